@@ -1,0 +1,131 @@
+"""One place that turns user input (models, destinations, x0, parameters) into canonical arrays."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import BiasedMinError, DestinationError, ParameterError
+from .graph import Graph
+from .grid import GridMap
+
+Model = Graph | GridMap
+
+
+def check_model(model: Any) -> Model:
+    if isinstance(model, (Graph, GridMap)):
+        return model
+    raise BiasedMinError(f"expected a biasedmin Graph or GridMap, got {type(model).__name__}")
+
+
+def state_shape(model: Model) -> tuple[int, ...]:
+    return (model.n_nodes,) if isinstance(model, Graph) else model.shape
+
+
+def node_index(model: Model, node: Any, what: str = "node") -> int:
+    """Flat state index of one node id (Graph) or (row, col) cell (GridMap), validated."""
+    if isinstance(model, Graph):
+        if isinstance(node, (bool, np.bool_)) or not isinstance(node, (int, np.integer)):
+            raise DestinationError(f"{what} must be an integer node id, got {node!r}")
+        i = int(node)
+        if not 0 <= i < model.n_nodes:
+            raise DestinationError(f"{what} {i} is out of range: the graph has nodes 0..{model.n_nodes - 1}")
+        return i
+    r, c = model.check_cell(node, what)
+    return r * model.shape[1] + c
+
+
+def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
+    """Flat boolean leader mask from an id, ids, a boolean mask, or (row, col) cells on a grid."""
+    n = model.n_nodes if isinstance(model, Graph) else model.shape[0] * model.shape[1]
+    shape = state_shape(model)
+    if destinations is None:
+        raise DestinationError("no destinations given: BMC needs at least one leader")
+    arr = np.asarray(destinations) if not isinstance(destinations, (list, tuple)) or destinations else None
+    if arr is not None and arr.dtype == bool:
+        if arr.shape != shape:
+            raise DestinationError(f"destination mask has shape {arr.shape}, expected {shape}")
+        mask = arr.ravel().copy()
+        if isinstance(model, GridMap):
+            blocked = mask & ~model.free.ravel()
+            if blocked.any():
+                r, c = divmod(int(np.flatnonzero(blocked)[0]), shape[1])
+                raise DestinationError(f"destination {(r, c)} is on an obstacle")
+    else:
+        mask = np.zeros(n, dtype=bool)
+        for i in _iter_nodes(model, destinations):
+            mask[node_index(model, i, "destination")] = True
+    if not mask.any():
+        raise DestinationError("no destinations given: BMC needs at least one leader")
+    return mask
+
+
+def _iter_nodes(model: Model, items: Any) -> list:
+    if isinstance(model, Graph):
+        if isinstance(items, (int, np.integer)) and not isinstance(items, (bool, np.bool_)):
+            return [items]
+        try:
+            return [int(v) if isinstance(v, (np.integer,)) else v for v in np.asarray(items).ravel().tolist()]
+        except Exception:  # noqa: BLE001
+            raise DestinationError(f"destinations must be node ids, got {items!r}") from None
+    arr = np.asarray(items, dtype=object) if not isinstance(items, np.ndarray) else items
+    if isinstance(items, tuple) and len(items) == 2 and all(isinstance(v, (int, np.integer)) for v in items):
+        return [items]
+    if arr.ndim == 1 and arr.shape[0] == 2 and all(isinstance(v, (int, np.integer)) for v in arr.tolist()):
+        return [tuple(arr.tolist())]
+    try:
+        return [tuple(v) for v in np.asarray(items).reshape(-1, 2).tolist()]
+    except Exception:  # noqa: BLE001
+        raise DestinationError(f"destinations on a grid must be (row, col) cells, got {items!r}") from None
+
+
+def positive(value: Any, name: str, allow_zero: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        need = ">= 0" if allow_zero else "> 0"
+        raise ParameterError(f"{name} must be a finite number {need}, got {value!r}")
+    return v
+
+
+def seed_int(seed: Any) -> int:
+    if seed is None:
+        return 0
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def initial_states(model: Model, x0: Any, seed: Any, scale: float) -> np.ndarray | None:
+    """Flat initial states: "zeros", "random" (uniform on [0, scale)), "high" (scale), or an array."""
+    n = int(np.prod(state_shape(model)))
+    if x0 is None:
+        return None
+    if isinstance(x0, str):
+        if x0 == "zeros":
+            return np.zeros(n)
+        if x0 == "random":
+            rng = np.random.default_rng(seed_int(seed))
+            return rng.uniform(0.0, scale, size=n)
+        if x0 == "high":
+            return np.full(n, float(scale))
+        raise ParameterError(f"x0 must be 'zeros', 'random', 'high' or an array, got {x0!r}")
+    try:
+        arr = np.array(x0, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError("x0 must be an array of numbers") from None
+    if arr.shape != state_shape(model) and arr.shape != (n,):
+        raise ParameterError(f"x0 has shape {arr.shape}, expected {state_shape(model)}")
+    arr = arr.ravel()
+    if isinstance(model, GridMap):
+        free = model.free.ravel()
+        bad = np.flatnonzero(free & ~np.isfinite(arr))
+    else:
+        bad = np.flatnonzero(np.isnan(arr) | (np.isinf(arr) & (arr < 0)))
+    if bad.size:
+        raise ParameterError(f"x0 entry {int(bad[0])} is {arr[bad[0]]}; initial states must be finite")
+    return arr

@@ -1,0 +1,120 @@
+"""The ``biasedmin`` command: a thin layer over the API; errors become one line and an exit code."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from .errors import BiasedMinError, ParameterError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Biased min-consensus: shortest paths, mazes and complete coverage.")
+console = Console()
+err_console = Console(stderr=True)
+
+GRAPH_SUFFIXES = {".txt", ".csv", ".edges", ".tsv", ".el"}
+
+
+def parse_cell(text: str) -> tuple[int, int]:
+    """'R,C' -> (R, C)."""
+    try:
+        r, c = (int(v) for v in text.split(","))
+    except ValueError:
+        raise ParameterError(f"a cell must be written ROW,COL (two integers), got {text!r}") from None
+    return r, c
+
+
+def parse_node(text: str) -> int | tuple[int, int]:
+    return parse_cell(text) if "," in text else _int(text)
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise ParameterError(f"a node must be an integer id (or ROW,COL on a map), got {text!r}") from None
+
+
+@app.command()
+def demo(out: Path = typer.Option(Path("demo_out"), "--out", help="folder for figures and videos")) -> None:
+    """Reproduce the paper's figures from built-in data."""
+    from . import demo as demo_mod
+
+    files = demo_mod.run(out, console)
+    console.rule("written")
+    for f in files:
+        console.print(f"  {f}")
+
+
+@app.command()
+def solve(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="edge list (u v w), image, ROS .yaml or MovingAI .map"),
+    start: str = typer.Option(..., "--start", help="start node id, or ROW,COL on a map"),
+    goal: list[str] = typer.Option(..., "--goal", help="destination(s); repeat for several"),
+    directed: bool = typer.Option(False, "--directed", help="edge list is directed (u -> v)"),
+    method: str = typer.Option("auto", "--method"),
+    image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Shortest path from START to the nearest GOAL."""
+    from . import solve as bm_solve
+
+    if map_file.suffix.lower() in GRAPH_SUFFIXES:
+        from .io import read_edgelist
+
+        model = read_edgelist(map_file, directed=directed)
+        src = _int(start)
+        goals = [_int(g) for g in goal]
+    else:
+        from .io import read_map
+
+        model = read_map(map_file)
+        src = parse_cell(start)
+        goals = [parse_cell(g) for g in goal]
+    field = bm_solve(model, goals, method=method)
+    path = field.path(src)
+    length = field.distance(src)
+    result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
+              "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
+    if image is not None:
+        from .viz.maps import path_figure
+
+        path_figure(model, field, path, goals, image)
+        result["image"] = str(image)
+    if as_json:
+        print(json.dumps(result))
+    else:
+        console.print(f"length      {length:.6g}")
+        console.print(f"destination {result['destination']}")
+        console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
+
+
+def main() -> None:
+    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
+    try:
+        app(standalone_mode=False)
+    except BiasedMinError as exc:
+        err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        err_console.print("interrupted")
+        sys.exit(130)
+    except Exception as exc:  # click usage errors and aborts
+        import click
+
+        if isinstance(exc, click.exceptions.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        if isinstance(exc, click.exceptions.Abort):
+            sys.exit(130)
+        if isinstance(exc, click.exceptions.Exit):
+            sys.exit(exc.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

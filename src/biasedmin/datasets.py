@@ -1,0 +1,46 @@
+"""Built-in data: the paper's 10-node example, its maze, generated mazes and floor plans."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .graph import Graph
+
+__all__ = ["paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS"]
+
+#: Edges (paper numbering, 1-based) and weights of the reconstructed 10-node example.
+PAPER_GRAPH_EDGES = [
+    (1, 2, 4.0), (1, 5, 1.0), (2, 3, 2.0), (2, 5, 4.0), (2, 7, 3.0), (3, 6, 2.0), (3, 8, 2.0), (4, 6, 1.0),
+    (4, 9, 1.0), (5, 6, 1.0), (6, 7, 3.0), (7, 10, 3.0), (8, 9, 2.0), (8, 10, 1.0), (9, 10, 4.0),
+]
+
+#: Drawing positions (x, y) of nodes 1..10 for the figure.
+PAPER_GRAPH_POSITIONS = np.array([
+    [0.0, 0.0], [0.2, 2.0], [1.6, 1.9], [2.2, -0.6], [1.0, -0.9], [1.4, 0.4], [2.6, 1.2], [3.0, 2.4],
+    [3.2, 0.2], [4.2, 1.5],
+])
+
+
+def paper_graph() -> tuple[Graph, list[int]]:
+    """The paper's 10-node example as ``(Graph, destinations)``; node ``i`` is paper node ``i + 1``.
+
+    Zhang & Li (2017) show a 10-node undirected weighted graph whose destination is node 1 and from whose
+    node 10 there are exactly two shortest paths, 10-8-3-6-5-1 and 10-8-9-4-6-5-1. The paper's weights
+    are not available, so this is a consistent *reconstruction*: 15 edges with weights chosen so that both
+    paths have length 7 (w(8,3) + w(3,6) = w(8,9) + w(9,4) + w(4,6) = 4; unit weights cannot give two
+    paths of equal length here) and every other route from node 10 is strictly longer. The only tie in
+    the whole graph is at node 8 (parents 3 and 9).
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> g.n_nodes, g.n_edges, dest
+    (10, 15, [0])
+    >>> sorted([i + 1 for i in p] for p in bm.solve(g, dest).all_paths(9))
+    [[10, 8, 3, 6, 5, 1], [10, 8, 9, 4, 6, 5, 1]]
+    """
+    u = [a - 1 for a, _, _ in PAPER_GRAPH_EDGES]
+    v = [b - 1 for _, b, _ in PAPER_GRAPH_EDGES]
+    w = [c for _, _, c in PAPER_GRAPH_EDGES]
+    return Graph.from_edges(u, v, w, n_nodes=10), [0]

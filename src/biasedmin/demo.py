@@ -1,0 +1,51 @@
+"""``biasedmin demo``: reproduce the paper's figures from built-in data.
+
+Each part is a function ``part(out, console) -> list[Path]``; :data:`PARTS` lists them in order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def paper_graph_part(out: Path, console: Any) -> list[Path]:
+    """Fig 1, Fig 2a and Fig 2b on the 10-node example, and both shortest paths from node 10."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from . import datasets, simulate, solve
+    from .viz import paper
+
+    g, dest = datasets.paper_graph()
+    field = solve(g, dest)
+    paths = [[i + 1 for i in p] for p in field.all_paths(9)]
+    for p in paths:
+        console.print(f"shortest path from node 10: {'-'.join(map(str, p))} (length {field.distances[9]:g})")
+    eps = 1e-6
+    traj = simulate(g, dest, eps=eps, t_end=3e-5, seed=2, n_samples=601)
+    ref = dijkstra(g.to_scipy(), directed=True, indices=dest, min_only=True)
+    err = float(np.max(np.abs(traj.final - ref)))
+    console.print(f"largest |steady state - scipy Dijkstra| at t = 30 eps: {err:.3e}")
+    files = [
+        paper.graph_figure(out / "fig1_graph.png", [[i - 1 for i in p] for p in paths]),
+        paper.transient_figure(out / "fig2a_transient.png", traj.times, traj.states, eps),
+        paper.steady_state_figure(out / "fig2b_steady_state.png", traj.final, ref),
+    ]
+    return files
+
+
+PARTS: list[tuple[str, Callable[[Path, Any], list[Path]]]] = [
+    ("10-node example (Figs 1-2)", paper_graph_part),
+]
+
+
+def run(out: Path, console: Any) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for title, part in PARTS:
+        console.rule(title)
+        written += part(out, console)
+    return written

@@ -1,0 +1,394 @@
+"""Compiled numba kernels shared by every topology.
+
+A *topology* is passed as plain arrays so that one compiled kernel serves both CSR graphs and grids:
+
+    is_grid, indptr, indices, weights, moves, offs, costs
+
+* CSR (``is_grid`` False): row ``i`` lists ``indices[indptr[i]:indptr[i+1]]`` with ``weights``.
+* grid (``is_grid`` True): states are the row-major flat cells; bit ``k`` of ``moves[p]`` says whether cell
+  ``p + offs[k]`` is a legal neighbour, at cost ``costs[k]``.
+
+Unused arrays are empty. ``act`` is the int64 list of nodes that evolve (reachable followers); every other
+entry of ``x`` (leaders at 0, unreachable nodes and obstacles at inf) is left untouched.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+INF = np.inf
+
+
+@nb.njit(cache=True, inline="always")
+def tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs):
+    """min_j (x_j + w_ij) over the neighbours of i."""
+    m = INF
+    if is_grid:
+        b = moves[i]
+        for k in range(8):
+            if (b >> k) & 1:
+                v = x[i + offs[k]] + costs[k]
+                if v < m:
+                    m = v
+    else:
+        for e in range(indptr[i], indptr[i + 1]):
+            v = x[indices[e]] + weights[e]
+            if v < m:
+                m = v
+    return m
+
+
+# ----------------------------------------------------------------------------- event (work-list) BMC
+@nb.njit(cache=True)
+def _heap_push(hk, hv, size, key, val):
+    i = size
+    hk[i] = key
+    hv[i] = val
+    while i > 0:
+        p = (i - 1) >> 1
+        if hk[p] <= hk[i]:
+            break
+        hk[p], hk[i] = hk[i], hk[p]
+        hv[p], hv[i] = hv[i], hv[p]
+        i = p
+    return size + 1
+
+
+@nb.njit(cache=True)
+def _heap_pop(hk, hv, size):
+    key = hk[0]
+    val = hv[0]
+    size -= 1
+    hk[0] = hk[size]
+    hv[0] = hv[size]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        c = left
+        if left + 1 < size and hk[left + 1] < hk[left]:
+            c = left + 1
+        if hk[i] <= hk[c]:
+            break
+        hk[c], hk[i] = hk[i], hk[c]
+        hv[c], hv[i] = hv[i], hv[c]
+        i = c
+    return key, val, size
+
+
+@nb.njit(cache=True)
+def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, costs):
+    """Event-triggered BMC: a node re-evaluates its min only when a neighbour's state changed.
+
+    Processing the pending events smallest state first makes every node settle once (label setting),
+    so the result is the exact equilibrium. ``x`` must hold 0 on leaders and inf elsewhere on entry;
+    the topology given must be the *reverse* one (who reads node j). Returns the number of updates.
+    """
+    n_edges = indices.shape[0] if not is_grid else 8 * x.shape[0]
+    cap = max(16, min(n_edges + leaders_idx.shape[0] + 1, 4 * x.shape[0] + 16))
+    hk = np.empty(cap, dtype=np.float64)
+    hv = np.empty(cap, dtype=np.int64)
+    size = 0
+    done = np.zeros(x.shape[0], dtype=np.bool_)
+    for s in leaders_idx:
+        size = _heap_push(hk, hv, size, 0.0, s)
+    updates = 0
+    while size > 0:
+        d, j, size = _heap_pop(hk, hv, size)
+        if done[j] or d > x[j]:
+            continue
+        done[j] = True
+        if is_grid:
+            b = moves[j]
+            for k in range(8):
+                if (b >> k) & 1:
+                    i = j + offs[k]
+                    # the opposite move (i -> j) has the same cost on a grid
+                    v = d + costs[k]
+                    if v < x[i]:
+                        x[i] = v
+                        updates += 1
+                        if size >= hk.shape[0]:
+                            hk = np.concatenate((hk, np.empty(hk.shape[0], np.float64)))
+                            hv = np.concatenate((hv, np.empty(hv.shape[0], np.int64)))
+                        size = _heap_push(hk, hv, size, v, i)
+        else:
+            for e in range(indptr[j], indptr[j + 1]):
+                i = indices[e]
+                v = d + weights[e]
+                if v < x[i]:
+                    x[i] = v
+                    updates += 1
+                    if size >= hk.shape[0]:
+                        hk = np.concatenate((hk, np.empty(hk.shape[0], np.float64)))
+                        hv = np.concatenate((hv, np.empty(hv.shape[0], np.int64)))
+                    size = _heap_push(hk, hv, size, v, i)
+    return updates
+
+
+# ----------------------------------------------------------------------------- discrete rounds
+@nb.njit(cache=True, parallel=True)
+def sync_rounds(x, act, max_rounds, tol, is_grid, indptr, indices, weights, moves, offs, costs):
+    """Synchronous BMC rounds x(k+1)_i = min_j (x_j(k) + w_ij) until no state moves by more than tol.
+
+    Returns (rounds, converged, n_changed_last).
+    """
+    y = x.copy()
+    m = act.shape[0]
+    for r in range(max_rounds):
+        for k in nb.prange(m):
+            i = act[k]
+            y[i] = tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs)
+        changed = 0
+        for k in nb.prange(m):
+            i = act[k]
+            a = y[i]
+            b = x[i]
+            if a != b and not (abs(a - b) <= tol):
+                changed += 1
+            x[i] = a
+        if changed == 0:
+            return r + 1, True, 0
+    return max_rounds, False, changed
+
+
+@nb.njit(cache=True)
+def _xorshift(state):
+    state ^= (state << np.uint64(13)) & np.uint64(0xFFFFFFFFFFFFFFFF)
+    state ^= state >> np.uint64(7)
+    state ^= (state << np.uint64(17)) & np.uint64(0xFFFFFFFFFFFFFFFF)
+    return state
+
+
+@nb.njit(cache=True)
+def async_rounds(x, act, max_rounds, tol, seed, sweep, is_grid, indptr, indices, weights, moves, offs, costs):
+    """Asynchronous (Gauss-Seidel) BMC: nodes update one at a time, in place.
+
+    Each round visits every node of ``act`` once, in a fresh seeded random order (``sweep`` False) or in
+    alternating forward/backward order (``sweep`` True). Returns (rounds, converged, n_changed_last).
+    """
+    m = act.shape[0]
+    order = act.copy()
+    state = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(1)
+    changed = 0
+    for r in range(max_rounds):
+        if sweep:
+            order = order[::-1].copy()
+        else:
+            for k in range(m - 1, 0, -1):
+                state = _xorshift(state)
+                j = np.int64(state % np.uint64(k + 1))
+                order[k], order[j] = order[j], order[k]
+        changed = 0
+        for k in range(m):
+            i = order[k]
+            v = tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs)
+            if v != x[i] and not (abs(v - x[i]) <= tol):
+                changed += 1
+            x[i] = v
+        if changed == 0:
+            return r + 1, True, 0
+    return max_rounds, False, changed
+
+
+@nb.njit(cache=True, parallel=True)
+def residual_max(x, act, is_grid, indptr, indices, weights, moves, offs, costs):
+    """(e_max, e_min, max |e|) with e_i = T(x)_i - x_i on evolving nodes and 0 on leaders.
+
+    Leaders count (their residual is 0), so e_max >= 0 >= e_min as in Lemmas 1-2 of the paper.
+    """
+    m = act.shape[0]
+    e = np.empty(m)
+    for k in nb.prange(m):
+        i = act[k]
+        e[k] = tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs) - x[i]
+    if m == 0:
+        return 0.0, 0.0, 0.0
+    emax = max(e.max(), 0.0)
+    emin = min(e.min(), 0.0)
+    return emax, emin, max(abs(emax), abs(emin))
+
+
+# ----------------------------------------------------------------------------- continuous time
+# Dormand-Prince 5(4) coefficients
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array(
+    [
+        [0, 0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+        [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+    ]
+)
+_E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+
+
+@nb.njit(cache=True, parallel=True)
+def _stage(x, kstore, s, a_row, h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs):
+    # xs = x + h * sum_{j<s} a_row[j] k_j ; then k_s = T(xs) - xs
+    m = act.shape[0]
+    for q in nb.prange(m):
+        i = act[q]
+        acc = x[i]
+        for j in range(s):
+            acc += h * a_row[j] * kstore[j, q]
+        xs[i] = acc
+    for q in nb.prange(m):
+        i = act[q]
+        kstore[s, q] = tmin(i, xs, is_grid, indptr, indices, weights, moves, offs, costs) - xs[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def _dp_error(x, kstore, h, rtol, atol, xs, act):
+    # xs holds the 5th-order solution (stage 7 input); error from the embedded 4th-order pair
+    m = act.shape[0]
+    err = 0.0
+    for q in nb.prange(m):
+        i = act[q]
+        d = 0.0
+        for j in range(7):
+            d += _E[j] * kstore[j, q]
+        d = abs(h * d)
+        sc = atol + rtol * max(abs(x[i]), abs(xs[i]))
+        err = max(err, d / sc)
+    return err
+
+
+@nb.njit(cache=True)
+def dp45_advance(x, act, s0, s1, h, rtol, atol, hmax, max_steps, is_grid, indptr, indices, weights, moves,
+                 offs, costs):
+    """Integrate dx/ds = T(x) - x (s = t / eps) from s0 to exactly s1 with adaptive Dormand-Prince 5(4).
+
+    ``x`` is updated in place. Returns (s, h_next, accepted, rejected); s < s1 only if max_steps ran out.
+    """
+    m = act.shape[0]
+    kstore = np.empty((7, m))
+    xs = x.copy()
+    s = s0
+    acc = 0
+    rej = 0
+    have_k1 = False
+    while s < s1 and acc + rej < max_steps:
+        last = False
+        if s + h >= s1:
+            h = s1 - s
+            last = True
+        if not have_k1:
+            _stage(x, kstore, 0, _A[0], h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs)
+            have_k1 = True
+        for st in range(1, 7):
+            _stage(x, kstore, st, _A[st], h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs)
+        err = _dp_error(x, kstore, h, rtol, atol, xs, act)
+        if err <= 1.0:
+            for q in range(m):
+                i = act[q]
+                x[i] = xs[i]
+                kstore[0, q] = kstore[6, q]
+            s = s1 if last else s + h
+            acc += 1
+            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+        else:
+            rej += 1
+            fac = max(0.2, 0.9 * err ** -0.2)
+        if last and err <= 1.0:
+            # keep the step size the controller wanted, not the clipped one
+            fac = max(fac, 1.0)
+        h = min(h * fac, hmax)
+    return s, h, acc, rej
+
+
+@nb.njit(cache=True, parallel=True)
+def _eval(xin, act, is_grid, indptr, indices, weights, moves, offs, costs, kout):
+    for q in nb.prange(act.shape[0]):
+        i = act[q]
+        kout[q] = tmin(i, xin, is_grid, indptr, indices, weights, moves, offs, costs) - xin[i]
+
+
+@nb.njit(cache=True)
+def fixed_advance(x, act, n_steps, h, order, is_grid, indptr, indices, weights, moves, offs, costs):
+    """``n_steps`` fixed steps of size h (scaled time) with forward Euler (order 1) or classical RK4 (4)."""
+    m = act.shape[0]
+    k1 = np.empty(m)
+    k2 = np.empty(m)
+    k3 = np.empty(m)
+    k4 = np.empty(m)
+    tmp = x.copy()
+    for _ in range(n_steps):
+        _eval(x, act, is_grid, indptr, indices, weights, moves, offs, costs, k1)
+        if order == 1:
+            for q in range(m):
+                x[act[q]] += h * k1[q]
+            continue
+        for q in range(m):
+            i = act[q]
+            tmp[i] = x[i] + 0.5 * h * k1[q]
+        _eval(tmp, act, is_grid, indptr, indices, weights, moves, offs, costs, k2)
+        for q in range(m):
+            i = act[q]
+            tmp[i] = x[i] + 0.5 * h * k2[q]
+        _eval(tmp, act, is_grid, indptr, indices, weights, moves, offs, costs, k3)
+        for q in range(m):
+            i = act[q]
+            tmp[i] = x[i] + h * k3[q]
+        _eval(tmp, act, is_grid, indptr, indices, weights, moves, offs, costs, k4)
+        for q in range(m):
+            i = act[q]
+            x[i] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+    return n_steps
+
+
+@nb.njit(cache=True)
+def trace_path(x, start, is_leader, rtol, atol, max_len, is_grid, indptr, indices, weights, moves, offs,
+               costs):
+    """Follow first-argmin parents from ``start`` until a leader; returns the node sequence.
+
+    Returns an empty array if the walk exceeds ``max_len`` steps (a field that is not an equilibrium).
+    """
+    out = np.empty(max_len + 1, dtype=np.int64)
+    out[0] = start
+    i = start
+    n = 1
+    while not is_leader[i]:
+        if n > max_len:
+            return out[:0]
+        m = INF
+        best = -1
+        if is_grid:
+            b = moves[i]
+            for k in range(8):
+                if (b >> k) & 1:
+                    v = x[i + offs[k]] + costs[k]
+                    if v < m:
+                        m = v
+                        best = i + offs[k]
+        else:
+            for e in range(indptr[i], indptr[i + 1]):
+                v = x[indices[e]] + weights[e]
+                if v < m:
+                    m = v
+                    best = indices[e]
+        if best < 0 or m == INF:
+            return out[:0]
+        # first argmin within tolerance (neighbour order decides ties)
+        tol = atol + rtol * abs(m)
+        if is_grid:
+            b = moves[i]
+            for k in range(8):
+                if (b >> k) & 1:
+                    if x[i + offs[k]] + costs[k] <= m + tol:
+                        best = i + offs[k]
+                        break
+        else:
+            for e in range(indptr[i], indptr[i + 1]):
+                if x[indices[e]] + weights[e] <= m + tol:
+                    best = indices[e]
+                    break
+        out[n] = best
+        n += 1
+        i = best
+    return out[:n]

@@ -1,0 +1,47 @@
+"""Turn a model (Graph or GridMap) into the flat arrays the compiled kernels take."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..graph import Graph
+from ..grid import DIRECTIONS, GridMap
+
+_EMPTY_I64 = np.zeros(1, dtype=np.int64)
+_EMPTY_I32 = np.zeros(0, dtype=np.int32)
+_EMPTY_F64 = np.zeros(0, dtype=np.float64)
+_EMPTY_U8 = np.zeros(0, dtype=np.uint8)
+_NO_OFFS = np.zeros(8, dtype=np.int64)
+_NO_COSTS = np.zeros(8, dtype=np.float64)
+
+
+class Topology(NamedTuple):
+    """Kernel arguments ``(is_grid, indptr, indices, weights, moves, offs, costs)``."""
+
+    is_grid: bool
+    indptr: np.ndarray
+    indices: np.ndarray
+    weights: np.ndarray
+    moves: np.ndarray
+    offs: np.ndarray
+    costs: np.ndarray
+
+
+def topology(model: Graph | GridMap, reverse: bool = False) -> Topology:
+    """Kernel topology of a model; ``reverse`` gives who-reads-whom (the same on undirected models)."""
+    if isinstance(model, Graph):
+        g = model.reverse() if reverse else model
+        return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
+    if isinstance(model, GridMap):
+        cols = model.shape[1]
+        offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+        return Topology(True, _EMPTY_I64, _EMPTY_I32, _EMPTY_F64, model.moves.ravel(), offs,
+                        np.ascontiguousarray(model.step_costs, dtype=np.float64))
+    raise TypeError(f"expected a Graph or GridMap, got {type(model).__name__}")
+
+
+def n_states(model: Graph | GridMap) -> int:
+    """Length of the flat state vector (nodes of a graph, all cells of a grid)."""
+    return model.n_nodes if isinstance(model, Graph) else int(np.prod(model.shape))

@@ -1,0 +1,112 @@
+"""``bm.iterate``: discrete-time BMC runs, x_i(k+1) = min_j (x_j(k) + w_ij), under a chosen schedule."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._validation import check_model, initial_states, leaders_mask, positive, seed_int, state_shape
+from .engines import get_engine
+from .errors import ConvergenceError, ParameterError
+
+SCHEDULES = ("synchronous", "asynchronous", "event")
+
+
+class ConvergenceWarning(UserWarning):
+    """A discrete run stopped at ``max_rounds`` before reaching its fixed point."""
+
+
+@dataclass
+class IterationResult:
+    """Outcome of :func:`iterate`.
+
+    Attributes
+    ----------
+    final : ndarray
+        States after the last round (grid-shaped on a grid).
+    rounds : int
+        Rounds used (a round = every node updated once).
+    converged : bool
+        Whether a round changed no state by more than ``tol``.
+    residual : float
+        ``max_i |T(x)_i - x_i|`` at the end.
+    """
+
+    final: np.ndarray
+    rounds: int
+    converged: bool
+    residual: float
+    schedule: str
+    info: dict = field(default_factory=dict)
+
+    @property
+    def states(self) -> np.ndarray:
+        return self.final
+
+
+def iterate(
+    model: Any,
+    destinations: Any,
+    schedule: str = "synchronous",
+    *,
+    x0: Any = "zeros",
+    max_rounds: int = 100_000,
+    tol: float = 0.0,
+    seed: int | None = 0,
+    order: str = "random",
+    x0_scale: float = 1.0,
+    strict: bool = False,
+    backend: str = "numba",
+) -> IterationResult:
+    """Run discrete-time BMC rounds until the states stop changing (or ``max_rounds``).
+
+    Parameters
+    ----------
+    model : Graph or GridMap
+    destinations : node id(s), mask or cells
+    schedule : {"synchronous", "asynchronous", "event"}
+        ``synchronous``: every node updates at once from the previous round's states (finite time: from
+        ``x0 = 0`` with uniform weights in D rounds, D the shortest-path tree depth). ``asynchronous``:
+        every node once per round, one at a time, in a seeded random order (``order="sweep"``:
+        alternating forward/backward). ``event``: the event-triggered work-list (exact, one pass).
+    x0 : {"zeros", "random", "high"} or array
+        Initial states (``"random"``: uniform on ``[0, x0_scale)``).
+    max_rounds : int
+    tol : float
+        A round that moves no state by more than ``tol`` ends the run (0: exact fixed point).
+    strict : bool
+        Raise :class:`~biasedmin.ConvergenceError` instead of warning when ``max_rounds`` runs out.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> chain = bm.Graph.from_edges(range(5), range(1, 6))
+    >>> res = bm.iterate(chain, 0)
+    >>> res.rounds, res.final.tolist()
+    (6, [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
+    """
+    model = check_model(model)
+    if schedule not in SCHEDULES:
+        raise ParameterError(f"unknown schedule {schedule!r}; choose one of {SCHEDULES}")
+    if isinstance(max_rounds, (bool, np.bool_)) or not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1:
+        raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    if order not in ("random", "sweep"):
+        raise ParameterError(f"order must be 'random' or 'sweep', got {order!r}")
+    tol = positive(tol, "tol", allow_zero=True)
+    leaders = leaders_mask(model, destinations)
+    engine = get_engine(backend)
+    seed = seed_int(seed)
+    x0_arr = initial_states(model, x0, seed, positive(x0_scale, "x0_scale"))
+    res = engine.equilibrium(model, leaders, schedule, x0=x0_arr, tol=tol, max_rounds=int(max_rounds),
+                             seed=seed, order=order)
+    if not res.converged:
+        msg = (f"{schedule} BMC did not converge within max_rounds={max_rounds}: residual "
+               f"{res.residual:.3g} after the last round")
+        if strict:
+            raise ConvergenceError(msg)
+        warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+    return IterationResult(res.x.reshape(state_shape(model)), res.rounds, res.converged, res.residual,
+                           schedule, dict(res.info))

@@ -1,0 +1,197 @@
+"""``bm.simulate``: the continuous-time BMC dynamics, integrated faithfully, sampled at chosen times."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._validation import check_model, initial_states, leaders_mask, positive, state_shape
+from .engines import get_engine
+from .errors import ParameterError
+
+INTEGRATORS = ("dp45", "rk4", "euler")
+
+
+class StepSizeWarning(UserWarning):
+    """A fixed step beyond the stability limit was clamped."""
+
+
+@dataclass
+class Trajectory:
+    """Samples of a simulated BMC run.
+
+    Attributes
+    ----------
+    times : ndarray (n_times,)
+        Sample times (seconds).
+    states : ndarray (n_times, n_nodes) or (n_times, rows, cols)
+        States at each sample time (inf on obstacles and on nodes that reach no destination).
+    residuals : ndarray (n_times,)
+        ``max_i |e_i|``, the distance from equilibrium at each sample.
+    e_max, e_min : ndarray (n_times,)
+        Largest and smallest residual ``e_i = T(x)_i - x_i`` (Lemma 1: e_max never increases; Lemma 2:
+        e_min never decreases).
+    eps : float
+    steps, rejected : int
+        Accepted / rejected integrator steps.
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    residuals: np.ndarray
+    e_max: np.ndarray
+    e_min: np.ndarray
+    eps: float
+    leaders: np.ndarray
+    steps: int = 0
+    rejected: int = 0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def final(self) -> np.ndarray:
+        """States at the last sample time."""
+        return self.states[-1]
+
+
+def simulate(
+    model: Any,
+    destinations: Any,
+    eps: float = 1e-4,
+    t_end: float | None = None,
+    *,
+    x0: Any = "random",
+    seed: int | None = 0,
+    sample_times: Any = None,
+    n_samples: int = 101,
+    x0_scale: float | None = None,
+    integrator: str = "dp45",
+    dt: float | None = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    progress: bool = False,
+    backend: str = "numba",
+) -> Trajectory:
+    """Integrate ``eps * dx_i/dt = -x_i + min_j (x_j + w_ij)`` (leaders held at 0) and sample it.
+
+    Parameters
+    ----------
+    model : Graph or GridMap
+    destinations : node id(s), mask or cells
+    eps : float
+        Time constant; the front advances about one hop per ``eps``.
+    t_end : float
+        End time (seconds). Default: long enough to settle, ``eps * (D + 4 sqrt(D) + 30)``.
+    x0 : {"random", "zeros", "high"} or array
+        Initial states. ``"random"`` is uniform on ``[0, x0_scale)``, with ``x0_scale`` defaulting to the
+        largest equilibrium distance, so the field starts scrambled at the scale of the answer.
+    seed : int
+        Seed for ``x0="random"``; the same seed gives bit-identical trajectories.
+    sample_times : array_like, optional
+        Times at which states are stored (only these are kept); default ``n_samples`` evenly spaced.
+    integrator : {"dp45", "rk4", "euler"}
+        ``"dp45"``: adaptive Dormand-Prince 5(4) with ``rtol``/``atol`` (default; accurate to about 1e-7 on
+        long chains). ``"rk4"``/``"euler"``: fixed step ``dt``; explicit steps are stable for BMC only up to
+        ``dt = eps`` (two nodes that are each other's argmin form a 2-cycle), so a larger ``dt`` is clamped
+        with a :class:`StepSizeWarning`. Euler with ``dt = eps`` is exactly the synchronous discrete BMC.
+    progress : bool
+        Show a progress bar (rich) over the sample times.
+
+    Returns
+    -------
+    Trajectory
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> traj = bm.simulate(g, dest, eps=1e-6, t_end=5e-5, seed=1)
+    >>> bool(abs(traj.final - bm.solve(g, dest).distances).max() < 1e-6)
+    True
+    """
+    model = check_model(model)
+    eps = positive(eps, "eps")
+    if integrator not in INTEGRATORS:
+        raise ParameterError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
+    leaders = leaders_mask(model, destinations)
+    engine = get_engine(backend)
+    exact = engine.reachable_states(model, leaders)
+    finite = exact[np.isfinite(exact)]
+    dmax = float(finite.max()) if finite.size else 0.0
+    if t_end is None and sample_times is None:
+        depth = dmax / _min_weight(model)
+        t_end = eps * (depth + 4 * np.sqrt(depth) + 30)
+    if sample_times is None:
+        t_end = positive(t_end, "t_end")
+        if not isinstance(n_samples, (int, np.integer)) or n_samples < 2:
+            raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+        times = np.linspace(0.0, t_end, int(n_samples))
+    else:
+        times = np.asarray(sample_times, dtype=np.float64).ravel()
+        if times.size == 0 or not np.all(np.isfinite(times)) or np.any(times < 0):
+            raise ParameterError("sample_times must be finite, non-negative times")
+        if np.any(np.diff(times) < 0):
+            raise ParameterError("sample_times must be sorted in increasing order")
+        if t_end is not None and positive(t_end, "t_end") < times[-1]:
+            raise ParameterError(f"t_end={t_end} is before the last sample time {times[-1]}")
+    ds = None
+    if integrator != "dp45":
+        if dt is None:
+            dt = eps / 50 if integrator == "rk4" else eps / 100
+        dt = positive(dt, "dt")
+        if dt > eps:
+            warnings.warn(f"dt={dt:g} exceeds the stability limit dt <= eps={eps:g} of explicit steps for BMC; "
+                          f"clamped to {eps:g}", StepSizeWarning, stacklevel=2)
+            dt = eps
+        ds = dt / eps
+    max_step = 1.0 if dt is None or integrator != "dp45" else min(1.0, positive(dt, "dt") / eps)
+    rtol = positive(rtol, "rtol")
+    atol = positive(atol, "atol")
+    scale = float(x0_scale) if x0_scale is not None else max(dmax, 1.0)
+    if x0_scale is not None:
+        positive(x0_scale, "x0_scale")
+    x0_arr = initial_states(model, x0, seed, scale)
+    s_samples = times / eps
+    bar = _progress(progress, float(s_samples[-1]))
+    try:
+        res = engine.integrate(model, leaders, x0=x0_arr, s_samples=s_samples, rtol=rtol, atol=atol,
+                               integrator=integrator, ds=ds, progress=bar.update if bar else None,
+                               max_step=max_step)
+    finally:
+        if bar:
+            bar.close()
+    shape = state_shape(model)
+    states = np.stack([s.reshape(shape) for s in res.states])
+    resid = np.maximum(np.abs(res.e_max), np.abs(res.e_min))
+    return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
+                      res.rejected, {"integrator": integrator, "x0_scale": scale})
+
+
+def _min_weight(model: Any) -> float:
+    from .graph import Graph
+
+    if isinstance(model, Graph):
+        return float(model.weights.min()) if model.weights.size else 1.0
+    return float(model.resolution)
+
+
+class _Bar:
+    def __init__(self, total: float) -> None:
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self._p = Progress(TextColumn("simulating"), BarColumn(), TextColumn("t/eps {task.completed:.0f}"),
+                           TimeElapsedColumn(), transient=True)
+        self._p.start()
+        self._task = self._p.add_task("sim", total=total)
+
+    def update(self, s: float) -> None:
+        self._p.update(self._task, completed=s)
+
+    def close(self) -> None:
+        self._p.stop()
+
+
+def _progress(enabled: bool, total: float) -> _Bar | None:
+    return _Bar(total) if enabled else None

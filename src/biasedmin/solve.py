@@ -1,0 +1,113 @@
+"""``bm.solve``: the equilibrium of biased min-consensus (shortest-path distances to the destinations)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._validation import check_model, initial_states, leaders_mask, positive, seed_int
+from .engines import get_engine
+from .errors import ParameterError
+from .field import DistanceField
+
+METHODS = ("auto", "event", "synchronous", "asynchronous", "continuous")
+
+
+def solve(
+    model: Any,
+    destinations: Any,
+    method: str = "auto",
+    backend: str = "numba",
+    *,
+    eps: float = 1.0,
+    tol: float | None = None,
+    x0: Any = None,
+    seed: int | None = None,
+    max_rounds: int | None = None,
+    order: str = "random",
+    **options: Any,
+) -> DistanceField:
+    """Run BMC to its equilibrium: the distance from every node to the nearest destination.
+
+    Parameters
+    ----------
+    model : Graph or GridMap
+    destinations : int, sequence, bool mask, or (row, col) cells on a grid
+        The leaders (set S1), held at state 0.
+    method : {"auto", "event", "synchronous", "asynchronous", "continuous"}
+        Execution semantics, all converging to the same equilibrium. ``"event"`` (event-triggered BMC: a
+        node recomputes only when a neighbour's state changed, smallest first) is exact and fastest and is
+        what ``"auto"`` picks. ``"synchronous"``: all nodes update at once per round. ``"asynchronous"``:
+        one node at a time in a seeded random order (``order="sweep"``: alternating sweeps).
+        ``"continuous"``: the ODE integrated until the residual is below ``tol`` times the smallest weight.
+    backend : str
+        Engine name (``"numba"`` default, ``"dask"`` for scale-out).
+    eps : float
+        Time constant of the continuous dynamics (only scales the reported time).
+    tol : float, optional
+        Stopping tolerance: discrete methods stop when no state moves by more than ``tol`` (default 0,
+        the exact fixed point); continuous stops at residual ``tol * w_min`` (default 1e-12).
+    x0 : {"zeros", "random", "high"} or array, optional
+        Initial follower states (default: +inf for discrete methods, a uniform over-estimate for
+        continuous, which avoids the slow "rising value" transient).
+    seed : int, optional
+        Seed of the asynchronous order and of random ``x0``.
+    max_rounds : int, optional
+        Round budget of the discrete methods (default 10 * n); scaled-time budget of continuous.
+
+    Returns
+    -------
+    DistanceField
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g = bm.Graph.from_edges([0, 1, 2], [1, 2, 3], [1.0, 2.0, 0.5])
+    >>> bm.solve(g, 0).distances.tolist()
+    [0.0, 1.0, 3.0, 3.5]
+    >>> bm.solve(g, [0, 3], method="synchronous").distances.tolist()
+    [0.0, 1.0, 0.5, 0.0]
+    """
+    model = check_model(model)
+    if method not in METHODS:
+        raise ParameterError(f"unknown method {method!r}; choose one of {METHODS}")
+    eps = positive(eps, "eps")
+    leaders = leaders_mask(model, destinations)
+    engine = get_engine(backend, **options.pop("engine_options", {}))
+    if method == "auto":
+        method = "event"
+    if tol is None:
+        tol = 1e-12 if method == "continuous" else 0.0
+    tol = positive(tol, "tol", allow_zero=True)
+    seed = seed_int(seed)
+    if max_rounds is not None and (not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1):
+        raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    if method == "continuous" and x0 is None:
+        x0 = "high"
+    x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
+    res = engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol, max_rounds=int(max_rounds or 0),
+                             seed=seed, order=order, **options)
+    info = dict(res.info)
+    if method == "continuous":
+        info["time"] = info.get("time_over_eps", 0.0) * eps
+    if not res.converged:
+        from .errors import ConvergenceError
+
+        raise ConvergenceError(
+            f"method {method!r} did not converge within its budget ({res.rounds} rounds/steps); residual "
+            f"reached {res.residual:.3g}; raise max_rounds or use method='event'"
+        )
+    return DistanceField(model, res.x, leaders, method=method, backend=getattr(engine, "name", str(backend)),
+                         rounds=res.rounds, converged=res.converged, residual=res.residual, info=info,
+                         engine=engine)
+
+
+def _upper_bound(model: Any) -> float:
+    """A state no shortest path can exceed (used for over-estimating initial states)."""
+    from .graph import Graph
+
+    if isinstance(model, Graph):
+        wmax = float(model.weights.max()) if model.weights.size else 1.0
+        return max(1.0, (model.n_nodes - 1) * wmax)
+    return max(1.0, model.n_free * model.resolution * np.sqrt(2))

@@ -1,0 +1,1 @@
+"""Figures and videos (matplotlib, imageio). Never imported by the core."""
