@@ -3,16 +3,24 @@
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
+from ..grid import GridMap
+from . import _grid_fast as F
 from . import _kernels as K
 from ._topology import topology
 from .base import IntegrateResult, RelaxResult
 
 METHODS = ("event", "synchronous", "asynchronous", "continuous")
+DTYPES = (np.float64, np.float32)
+
+
+class PrecisionWarning(UserWarning):
+    """float32 distances beyond 2**24 steps: neighbouring states may round to the same value."""
 
 
 class NumbaEngine:
@@ -23,18 +31,13 @@ class NumbaEngine:
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
         """Exact equilibrium by the event-triggered method (inf where no leader is reachable)."""
-        x = np.full(leaders.shape[0], np.inf)
-        x[leaders] = 0.0
-        K.event_relax(x, np.flatnonzero(leaders).astype(np.int64), *topology(model, reverse=True))
-        return x
+        return event_states(model, leaders)[0]
 
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: np.ndarray | None = None,
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
                     **options: Any) -> RelaxResult:
         if method == "event":
-            x = np.full(leaders.shape[0], np.inf)
-            x[leaders] = 0.0
-            upd = K.event_relax(x, np.flatnonzero(leaders).astype(np.int64), *topology(model, reverse=True))
+            x, upd = event_states(model, leaders, options.get("dtype", np.float64))
             return RelaxResult(x, "event", rounds=1, updates=int(upd))
         exact = self.reachable_states(model, leaders)
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
@@ -114,6 +117,59 @@ class NumbaEngine:
     def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, rtol: float, atol: float,
               max_len: int) -> np.ndarray:
         return K.trace_path(x, int(start), leaders, rtol, atol, int(max_len), *topology(model))
+
+
+def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tuple[np.ndarray, int]:
+    """Exact equilibrium (event-triggered BMC processed smallest state first) and its update count.
+
+    Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector, one tag
+    byte per cell and the wave front); graphs use the indexed-heap CSR kernel on the reverse graph.
+    ``dtype`` float32 halves the state memory for huge grids.
+    """
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}") from None
+    if dt not in DTYPES:
+        raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}")
+    x = np.full(leaders.shape[0], np.inf, dtype=dt)
+    x[leaders] = 0.0
+    if isinstance(model, GridMap):
+        upd = _grid_event(model, leaders, x)
+        step = float(model.resolution)
+    else:
+        g = model.reverse()
+        lead = np.flatnonzero(leaders).astype(np.int32)
+        upd = F.csr_event(x, lead, g.indptr, g.indices, g.weights)
+        step = float(g.weights.min()) if g.weights.size else 1.0
+    if dt == np.float32:
+        finite = x[np.isfinite(x)]
+        if finite.size and float(finite.max()) > 2.0**24 * step:
+            warnings.warn(f"float32 distances reach {float(finite.max()):.4g}, beyond 2**24 smallest steps: "
+                          f"states are no longer exact to one step; use dtype=float64", PrecisionWarning,
+                          stacklevel=4)
+    return x, upd
+
+
+def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
+    rows, cols = model.shape
+    n = rows * cols
+    idt = np.uint32 if n < 2**32 else np.uint64
+    lead = np.flatnonzero(leaders).astype(idt)
+    moves = model.moves.ravel()
+    c = model.step_costs.astype(x.dtype)
+    # ring buffers hold the wave front only; start at a few perimeters and retry larger on overflow
+    cap = 1 << max(12, int(4 * (rows + cols) + 2 * lead.shape[0]).bit_length())
+    while True:
+        if model.connectivity == 4:
+            upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
+        else:
+            upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt))
+        if upd >= 0:
+            return int(upd)
+        cap *= 4
+        x.fill(np.inf)
+        x[leaders] = 0.0
 
 
 def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarray | None) -> np.ndarray:

@@ -1,0 +1,326 @@
+"""Grid-native and CSR event kernels: exact event-triggered BMC (label setting) without per-edge arrays.
+
+Grids have only two step costs (``c1`` orthogonal, ``c2`` diagonal).  With one FIFO queue per cost the
+queues stay sorted by key on their own: the node popped next is the smaller of the two heads, and
+everything pushed onto queue ``q`` has key ``popped + c_q``, which never decreases because pops never
+decrease (floating-point addition is monotone).  So this is Dijkstra's algorithm with O(1) queue
+operations: every reachable cell is settled once and the result is the exact equilibrium.
+
+A cell enters each queue at most once (a later push onto the same queue has a key no smaller than the
+first one, so it cannot improve the cell); an entry is stale when the cell was later improved through
+the *other* queue, which a one-byte ``tag`` per cell records.  The queues are ring buffers that hold only
+the wave front (the caller retries with longer ones on overflow), so the memory is the state vector plus
+one byte per cell plus the front.
+
+The CSR kernel is Dijkstra with an indexed 4-ary heap and decrease-key (one heap slot per node, keys
+stored next to the ids for locality).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+_IN_Q0 = 0
+_IN_Q1 = 1
+_DONE = 2
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _relax(x, tag, q, h, cnt, mask, i, v, which):
+    """Lower x[i] to v if that improves it and queue i; returns the new queue length."""
+    if v < x[i]:
+        x[i] = v
+        tag[i] = which
+        q[(h + cnt) & mask] = i
+        return cnt + 1
+    return cnt
+
+
+@nb.njit(cache=True, nogil=True)
+def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1):
+    """Exact multi-source distances on a grid, in place in ``x`` (0 on leaders, inf elsewhere on entry).
+
+    ``moves[p]`` bit k says the move ``DIRECTIONS[k]`` (N, E, S, W, NE, SE, SW, NW) from cell p is legal;
+    orthogonal moves cost ``c1`` and diagonal ones ``c2`` (the reverse move has the same cost, so the grid
+    is its own reverse). ``q0``, ``q1`` are the two ring buffers (same power-of-two length, uint32 indices
+    below 2**32 cells). Returns the number of updates, or -1 if a queue overflowed (the caller retries with
+    longer buffers).
+
+    Indices are unsigned and the eight neighbour offsets are unrolled constants: this removes numba's
+    negative-index wrap-around checks from the inner loop (about 3x faster than a loop over ``offs``).
+    """
+    tag = np.empty(x.shape[0], dtype=np.uint8)
+    mask = q0.shape[0] - 1
+    h0 = 0
+    n0 = 0
+    h1 = 0
+    n1 = 0
+    for s in leaders_idx:
+        tag[s] = _IN_Q0
+        q0[n0] = s
+        n0 += 1
+        if n0 >= mask:
+            return -1
+    w = np.uint64(width)
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    updates = 0
+    while True:
+        # drop stale heads (cells settled, or improved later through the other queue)
+        while n0 > 0 and tag[q0[h0]] != _IN_Q0:
+            h0 = (h0 + 1) & mask
+            n0 -= 1
+        while n1 > 0 and tag[q1[h1]] != _IN_Q1:
+            h1 = (h1 + 1) & mask
+            n1 -= 1
+        if n0 == 0:
+            if n1 == 0:
+                break
+            j = np.uint64(q1[h1])
+            h1 = (h1 + 1) & mask
+            n1 -= 1
+        elif n1 == 0 or x[q0[h0]] <= x[q1[h1]]:
+            j = np.uint64(q0[h0])
+            h0 = (h0 + 1) & mask
+            n0 -= 1
+        else:
+            j = np.uint64(q1[h1])
+            h1 = (h1 + 1) & mask
+            n1 -= 1
+        tag[j] = _DONE
+        b = moves[j]
+        if b & 15:
+            v = x[j] + c1
+            m0 = n0
+            if b & 1:
+                n0 = _relax(x, tag, q0, h0, n0, mask, j - w, v, _IN_Q0)
+            if b & 2:
+                n0 = _relax(x, tag, q0, h0, n0, mask, j + one, v, _IN_Q0)
+            if b & 4:
+                n0 = _relax(x, tag, q0, h0, n0, mask, j + w, v, _IN_Q0)
+            if b & 8:
+                n0 = _relax(x, tag, q0, h0, n0, mask, j - one, v, _IN_Q0)
+            updates += n0 - m0
+            if n0 + 4 > mask:
+                return -1
+        if b & 240:
+            v = x[j] + c2
+            m1 = n1
+            if b & 16:
+                n1 = _relax(x, tag, q1, h1, n1, mask, j - wm, v, _IN_Q1)
+            if b & 32:
+                n1 = _relax(x, tag, q1, h1, n1, mask, j + wp, v, _IN_Q1)
+            if b & 64:
+                n1 = _relax(x, tag, q1, h1, n1, mask, j + wm, v, _IN_Q1)
+            if b & 128:
+                n1 = _relax(x, tag, q1, h1, n1, mask, j - wp, v, _IN_Q1)
+            updates += n1 - m1
+            if n1 + 4 > mask:
+                return -1
+    return updates
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _relax_bfs(x, q, h, cnt, mask, i, v):
+    if v < x[i]:
+        x[i] = v
+        q[(h + cnt) & mask] = i
+        return cnt + 1
+    return cnt
+
+
+@nb.njit(cache=True, nogil=True)
+def grid_bfs(x, leaders_idx, moves, width, c1, q):
+    """:func:`grid_event` for grids with orthogonal moves only (one cost): one FIFO queue is already
+    sorted, each cell is queued once, and no tag is needed. Returns updates, or -1 on queue overflow."""
+    mask = q.shape[0] - 1
+    h = 0
+    cnt = 0
+    for s in leaders_idx:
+        q[cnt] = s
+        cnt += 1
+        if cnt >= mask:
+            return -1
+    w = np.uint64(width)
+    one = np.uint64(1)
+    updates = 0
+    while cnt > 0:
+        j = np.uint64(q[h])
+        h = (h + 1) & mask
+        cnt -= 1
+        b = moves[j]
+        v = x[j] + c1
+        m = cnt
+        if b & 1:
+            cnt = _relax_bfs(x, q, h, cnt, mask, j - w, v)
+        if b & 2:
+            cnt = _relax_bfs(x, q, h, cnt, mask, j + one, v)
+        if b & 4:
+            cnt = _relax_bfs(x, q, h, cnt, mask, j + w, v)
+        if b & 8:
+            cnt = _relax_bfs(x, q, h, cnt, mask, j - one, v)
+        updates += cnt - m
+        if cnt + 4 > mask:
+            return -1
+    return updates
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _relax_fifo(x, inq, q, h, cnt, mask, i, v):
+    if v < x[i]:
+        x[i] = v
+        if not inq[i]:
+            inq[i] = True
+            q[(h + cnt) & mask] = i
+            return cnt + 1
+    return cnt
+
+
+@nb.njit(cache=True, nogil=True)
+def grid_fifo(x, leaders_idx, moves, width, c1, c2, q):
+    """FIFO label-correcting variant (SPFA) of :func:`grid_event`: exact at termination, but a cell can be
+    re-queued many times behind obstacles. Kept as the variant benchmarked against (returns pops, or -1
+    on queue overflow)."""
+    inq = np.zeros(x.shape[0], dtype=np.bool_)
+    mask = q.shape[0] - 1
+    h = 0
+    cnt = 0
+    for s in leaders_idx:
+        q[cnt] = s
+        cnt += 1
+        inq[s] = True
+        if cnt >= mask:
+            return -1
+    w = np.uint64(width)
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    pops = 0
+    while cnt > 0:
+        j = np.uint64(q[h])
+        h = (h + 1) & mask
+        cnt -= 1
+        pops += 1
+        inq[j] = False
+        b = moves[j]
+        v = x[j] + c1
+        if b & 1:
+            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - w, v)
+        if b & 2:
+            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + one, v)
+        if b & 4:
+            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + w, v)
+        if b & 8:
+            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - one, v)
+        if b & 240:
+            v = x[j] + c2
+            if b & 16:
+                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - wm, v)
+            if b & 32:
+                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + wp, v)
+            if b & 64:
+                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + wm, v)
+            if b & 128:
+                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - wp, v)
+        if cnt + 8 > mask:
+            return -1
+    return pops
+
+
+# ----------------------------------------------------------------------------- CSR: indexed 4-ary heap
+_NEVER = np.uint32(0xFFFFFFFF)
+_SETTLED = np.uint32(0xFFFFFFFE)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _up(hk, hv, pos, c, key, val):
+    zero = np.uint64(0)
+    one = np.uint64(1)
+    while c > zero:
+        p = (c - one) >> np.uint64(2)
+        if hk[p] <= key:
+            break
+        hk[c] = hk[p]
+        w = hv[p]
+        hv[c] = w
+        pos[w] = np.uint32(c)
+        c = p
+    hk[c] = key
+    hv[c] = val
+    pos[val] = np.uint32(c)
+
+
+@nb.njit(cache=True, nogil=True)
+def csr_event(x, leaders_idx, indptr, indices, weights):
+    """Exact multi-source distances on a CSR graph (row j lists the nodes that read j), in place in ``x``.
+
+    Dijkstra with an indexed 4-ary heap (decrease-key): at most one heap entry per node, so the heap needs
+    n slots and never pops a stale entry; keys sit next to the ids for locality. Indices are unsigned
+    throughout, which removes numba's negative-index checks (2x faster than the signed version and about
+    3x faster than scipy's dijkstra on random geometric graphs). Returns the number of updates.
+    """
+    n = x.shape[0]
+    pos = np.full(n, _NEVER, dtype=np.uint32)
+    hk = np.empty(max(n, 1), dtype=x.dtype)
+    hv = np.empty(max(n, 1), dtype=np.uint32)
+    one = np.uint64(1)
+    four = np.uint64(4)
+    size = np.uint64(0)
+    for s in leaders_idx:
+        hk[size] = 0.0
+        hv[size] = np.uint32(s)
+        pos[s] = np.uint32(size)
+        size += one
+    updates = 0
+    while size > 0:
+        j = np.uint64(hv[0])
+        d = hk[0]
+        pos[j] = _SETTLED
+        size -= one
+        if size > 0:
+            key = hk[size]
+            val = hv[size]
+            c = np.uint64(0)
+            while True:
+                first = four * c + one
+                if first >= size:
+                    break
+                best = first
+                bk = hk[first]
+                last = min(first + four, size)
+                q = first + one
+                while q < last:
+                    if hk[q] < bk:
+                        bk = hk[q]
+                        best = q
+                    q += one
+                if key <= bk:
+                    break
+                hk[c] = bk
+                w = hv[best]
+                hv[c] = w
+                pos[w] = np.uint32(c)
+                c = best
+            hk[c] = key
+            hv[c] = val
+            pos[val] = np.uint32(c)
+        e = np.uint64(indptr[j])
+        end = np.uint64(indptr[j + one])
+        while e < end:
+            i = np.uint64(indices[e])
+            v = d + weights[e]
+            e += one
+            if v < x[i]:
+                p = pos[i]
+                if p == _SETTLED:
+                    continue
+                x[i] = v
+                updates += 1
+                if p == _NEVER:
+                    _up(hk, hv, pos, size, v, np.uint32(i))
+                    size += one
+                else:
+                    _up(hk, hv, pos, np.uint64(p), v, np.uint32(i))
+    return updates

@@ -1,0 +1,125 @@
+"""The fast event kernels (grid two-queue, grid BFS, grid FIFO, CSR indexed heap) against scipy dijkstra."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import dijkstra
+
+import biasedmin as bm
+from biasedmin.engines import _grid_fast as F
+from biasedmin.engines.numba_engine import PrecisionWarning, event_states
+
+
+def _scipy_grid(grid: bm.GridMap, leaders: np.ndarray) -> np.ndarray:
+    """Reference: scipy dijkstra on the grid's explicit graph, back on the full cell layout."""
+    g = grid.graph()
+    ids = grid.node_ids.ravel()
+    d = dijkstra(g.to_scipy(), directed=True, indices=ids[leaders], min_only=True)
+    out = np.full(grid.shape[0] * grid.shape[1], np.inf)
+    out[grid.free.ravel()] = d
+    return out
+
+
+def _random_grid(seed: int, rows: int, cols: int, density: float) -> np.ndarray:
+    return np.random.default_rng(seed).random((rows, cols)) >= density
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+@pytest.mark.parametrize("corner_cutting", [False, True])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_grid_event_matches_scipy(connectivity, corner_cutting, seed):
+    free = _random_grid(seed, 37 + seed, 53, 0.3)
+    grid = bm.GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting, resolution=0.5 + seed)
+    cand = np.flatnonzero(free.ravel())
+    leaders = np.random.default_rng(seed).choice(cand, size=1 + 3 * seed, replace=False)
+    got = bm.solve(grid, free.ravel().reshape(free.shape) & np.isin(np.arange(free.size), leaders).reshape(
+        free.shape)).distances.ravel()
+    ref = _scipy_grid(grid, leaders)
+    assert np.array_equal(np.isinf(got), np.isinf(ref))  # obstacles and cut-off pockets stay inf
+    fin = np.isfinite(ref)
+    np.testing.assert_allclose(got[fin], ref[fin], rtol=1e-12, atol=0)
+
+
+def test_grid_maze_every_cell_and_variants_agree():
+    # a serpentine maze: long corridors, one leader; the FIFO variant re-settles cells but ends exact
+    free = np.ones((41, 41), bool)
+    free[2:-2:4, :-2] = False
+    free[4:-2:4, 2:] = False
+    grid = bm.GridMap(free)
+    leaders = np.zeros(free.size, bool)
+    leaders[0] = True
+    ref = _scipy_grid(grid, np.flatnonzero(leaders))
+    x, _ = event_states(grid, leaders)
+    np.testing.assert_allclose(x, ref, rtol=1e-12)
+    y = np.where(leaders, 0.0, np.inf)
+    c = grid.step_costs
+    assert F.grid_fifo(y, np.flatnonzero(leaders).astype(np.uint32), grid.moves.ravel(), 41, c[0], c[4],
+                       np.empty(1 << 12, np.uint32)) > 0
+    np.testing.assert_allclose(y, ref, rtol=1e-12)
+
+
+def test_queue_overflow_is_reported_and_retried():
+    grid = bm.GridMap(np.ones((64, 64), bool))
+    leaders = np.zeros(64 * 64, bool)
+    leaders[64 * 32 + 32] = True
+    x = np.where(leaders, 0.0, np.inf)
+    c = grid.step_costs
+    tiny = np.empty(16, np.uint32)
+    assert F.grid_event(x, np.flatnonzero(leaders).astype(np.uint32), grid.moves.ravel(), 64, c[0], c[4],
+                        tiny, tiny.copy()) == -1
+    # the engine retries with longer buffers and gets the exact answer
+    ref = _scipy_grid(grid, np.flatnonzero(leaders))
+    np.testing.assert_allclose(event_states(grid, leaders)[0], ref, rtol=1e-12)
+
+
+def test_many_leaders_more_than_initial_buffer():
+    free = np.ones((80, 80), bool)
+    leaders = np.random.default_rng(3).random(free.shape) < 0.9  # 5760 leaders > the first buffer
+    grid = bm.GridMap(free)
+    got = bm.solve(grid, leaders).distances.ravel()
+    np.testing.assert_allclose(got, _scipy_grid(grid, np.flatnonzero(leaders.ravel())), rtol=1e-12)
+
+
+def test_float32_option():
+    free = _random_grid(5, 60, 70, 0.25)
+    grid = bm.GridMap(free)
+    dest = tuple(np.argwhere(free)[0])
+    f64 = bm.solve(grid, [dest]).distances
+    f32 = bm.solve(grid, [dest], dtype=np.float32)
+    assert f32.distances.dtype == np.float32
+    fin = np.isfinite(f64)
+    assert np.array_equal(fin, np.isfinite(f32.distances))
+    np.testing.assert_allclose(f32.distances[fin], f64[fin], rtol=1e-6)
+    # paths still come out of a float32 field
+    far = tuple(np.argwhere(f64 == f64[fin].max())[0])
+    assert f32.path(far)[-1] == dest
+    with pytest.raises(bm.BiasedMinError):
+        bm.solve(grid, [dest], dtype=np.int32)
+
+
+def test_float32_warns_beyond_2_pow_24():
+    g = bm.Graph.from_edges([0, 1], [1, 2], [1.0, 2.0**25])
+    with pytest.warns(PrecisionWarning):
+        bm.solve(g, 0, dtype=np.float32)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 60), st.integers(1, 4), st.booleans(), st.integers(0, 10**6))
+def test_csr_event_matches_scipy(n, deg, directed, seed):
+    rng = np.random.default_rng(seed)
+    m = n * deg
+    u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+    pairs = np.stack([u, v], 1)[u != v]
+    if not directed:
+        pairs = np.sort(pairs, axis=1)
+    pairs = np.unique(pairs, axis=0)
+    w = rng.random(pairs.shape[0]) * 10 + 0.01
+    g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], w, n_nodes=n, directed=directed)
+    leaders = rng.choice(n, size=min(n, 1 + seed % 3), replace=False)
+    got = bm.solve(g, list(leaders)).distances
+    # follower i reads j along i -> j: distances to the leaders are scipy's on the transpose
+    ref = dijkstra(g.to_scipy().T.tocsr(), directed=True, indices=leaders, min_only=True)
+    np.testing.assert_allclose(got, ref, rtol=1e-12)
