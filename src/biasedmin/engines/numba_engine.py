@@ -12,6 +12,7 @@ from ..errors import ParameterError
 from ..grid import GridMap
 from . import _grid_fast as F
 from . import _kernels as K
+from . import _ode_fast as O
 from ._topology import topology
 from .base import IntegrateResult, RelaxResult
 
@@ -94,15 +95,35 @@ class NumbaEngine:
         s, h = 0.0, (ds if ds else 0.05)
         steps = rej = 0
         hmax = float(options.get("max_step", 1.0))
+        norm = options.get("norm", "max")
+        if norm not in ("max", "rms"):
+            raise ParameterError(f"norm must be 'max' or 'rms', got {norm!r}")
+        rms = norm == "rms"
+        grid_mv = None
+        if isinstance(model, GridMap):
+            # grid-specialised kernel: unrolled unsigned offsets, one parallel pass per stage
+            grid_mv = np.ascontiguousarray(model.moves.ravel()[act])
+            c1, c2 = float(model.step_costs[0]), float(model.step_costs[4])
+        elif rms:
+            raise ParameterError("norm='rms' is available on grids only")
         for target in s_samples:
             if target > s:
-                if integrator == "dp45":
+                if integrator == "dp45" and grid_mv is not None:
+                    s, h, a, r = O.grid_dp45(x, act, grid_mv, model.shape[1], c1, c2, s, float(target), h, rtol,
+                                             atol, hmax, 10**9, rms)
+                    steps += a
+                    rej += r
+                elif integrator == "dp45":
                     s, h, a, r = K.dp45_advance(x, act, s, float(target), h, rtol, atol, hmax, 10**9, *topo)
                     steps += a
                     rej += r
                 else:
                     n = max(1, int(math.ceil((target - s) / ds - 1e-9)))
-                    K.fixed_advance(x, act, n, (target - s) / n, 1 if integrator == "euler" else 4, *topo)
+                    order = 1 if integrator == "euler" else 4
+                    if grid_mv is not None:
+                        O.grid_fixed(x, act, grid_mv, model.shape[1], c1, c2, n, (target - s) / n, order)
+                    else:
+                        K.fixed_advance(x, act, n, (target - s) / n, order, *topo)
                     steps += n
                     s = float(target)
             e1, e0, _ = K.residual_max(x, act, *topo)

@@ -1,0 +1,86 @@
+"""The grid-specialised ODE kernels against solve_ivp and the exact chain solution."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.stats import poisson
+
+import biasedmin as bm
+from biasedmin.engines import get_engine
+
+
+def _numpy_rhs(grid: bm.GridMap, leaders: np.ndarray, act: np.ndarray):
+    """Independent vectorised right-hand side dx/ds = min_j (x_j + w_ij) - x_i on the evolving cells."""
+    from biasedmin.grid import DIRECTIONS
+
+    n = grid.shape[0] * grid.shape[1]
+    offs = DIRECTIONS[:, 0] * grid.shape[1] + DIRECTIONS[:, 1]
+    legal = ((grid.moves.ravel()[act][:, None] >> np.arange(8)) & 1).astype(bool)
+    nbr = np.where(legal, act[:, None] + offs[None, :], n)
+    cost = np.where(legal, grid.step_costs[None, :], np.inf)
+    full = np.full(n + 1, np.inf)
+    full[:n][leaders] = 0.0
+
+    def rhs(_t, y):
+        full[act] = y
+        return np.min(full[nbr] + cost, axis=1) - y
+
+    return rhs
+
+
+@pytest.mark.parametrize("integrator", ["dp45", "rk4"])
+def test_grid_simulate_matches_solve_ivp(integrator):
+    free = np.random.default_rng(4).random((14, 17)) > 0.2
+    grid = bm.GridMap(free)
+    dest = [tuple(np.argwhere(free)[0]), tuple(np.argwhere(free)[-1])]
+    eps = 1e-3
+    times = np.linspace(0, 0.03, 7)
+    traj = bm.simulate(grid, dest, eps=eps, sample_times=times, seed=2, integrator=integrator, dt=eps / 40)
+    leaders = traj.leaders.ravel()
+    x0 = traj.states[0].ravel()
+    act = np.flatnonzero(np.isfinite(x0) & ~leaders)
+    ref = solve_ivp(_numpy_rhs(grid, leaders, act), (0, times[-1] / eps), x0[act], method="DOP853",
+                    t_eval=times / eps, rtol=1e-12, atol=1e-12)
+    got = traj.states.reshape(len(times), -1)[:, act].T
+    # kinks (argmin switches) limit explicit RK accuracy: about 3e-6 at rtol=1e-8 here, generic kernel alike
+    assert np.abs(got - ref.y).max() < (1e-5 if integrator == "dp45" else 5e-5)
+
+
+def test_grid_rms_norm_option_is_accurate_and_rejects_graphs():
+    free = np.ones((12, 12), bool)
+    grid = bm.GridMap(free)
+    eng = get_engine("numba")
+    leaders = np.zeros(144, bool)
+    leaders[0] = True
+    x0 = np.random.default_rng(1).random(144) * 20
+    s = np.array([0.0, 5.0, 30.0])
+    a = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-8, atol=1e-10, norm="rms")
+    b = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-11, atol=1e-12)
+    assert max(np.abs(p - q).max() for p, q in zip(a.states, b.states, strict=True)) < 1e-4
+    with pytest.raises(bm.BiasedMinError):
+        eng.integrate(grid.graph(), leaders, x0=x0, s_samples=s, norm="rms")
+    with pytest.raises(bm.BiasedMinError):
+        eng.integrate(grid, leaders, x0=x0, s_samples=s, norm="l1")
+
+
+@pytest.mark.parametrize("as_grid", [True, False])
+def test_chain_matches_poisson_solution(as_grid):
+    # a unit chain from x(0) = 0: x_k(t) = E[min(N(t/eps), k)], N a Poisson process (exact solution)
+    k_max = 40
+    if as_grid:
+        model = bm.GridMap(np.ones((1, k_max + 1), bool), connectivity=4)
+        dest = [(0, 0)]
+    else:
+        model = bm.Graph.from_edges(np.arange(k_max), np.arange(1, k_max + 1), np.ones(k_max))
+        dest = 0
+    eps = 1e-4
+    times = np.linspace(0, 6e-3, 13)
+    traj = bm.simulate(model, dest, eps=eps, sample_times=times, x0="zeros")
+    k = np.arange(k_max + 1)
+    for t, state in zip(times, traj.states.reshape(len(times), -1), strict=True):
+        lam = t / eps
+        exact = np.array([np.sum(np.minimum(np.arange(kk + 1), kk) * poisson.pmf(np.arange(kk + 1), lam))
+                          + kk * poisson.sf(kk, lam) for kk in k])
+        assert np.abs(state - exact).max() <= 1e-6
