@@ -139,6 +139,8 @@ def grid_case(name: str, grid: bm.GridMap, repeat: int, peers: bool = True, nx_l
     try:
         import igraph as ig
 
+        if grid.n_free > 3_000_000:
+            raise ImportError  # building igraph from Python edge lists of 10^7 edges takes minutes here
         coo = sparse.triu(a).tocoo()
         g = ig.Graph(n=a.shape[0], edges=np.stack([coo.row, coo.col], 1).tolist(), directed=False)
         w = coo.data.tolist()
@@ -177,8 +179,7 @@ def grid_cases(quick: bool, repeat: int) -> list[dict]:
             (f"random{side}-20", lambda s=side: _maps.random_grid(s, 0.2, seed=2)),
         ]
         for name, make in gens:
-            rows.append(grid_case(name, bm.GridMap(make()), repeat if side <= 1024 else max(3, repeat // 2),
-                                  peers=side <= 1024 or not quick))
+            rows.append(grid_case(name, bm.GridMap(make()), repeat if side <= 1024 else 3))
             print(f"  {name}: {rows[-1]['biasedmin'] * 1e3:.2f} ms", flush=True)
         g4 = bm.GridMap(_maps.open_grid(side), connectivity=4)
         rows.append(grid_case(f"open{side}-4conn", g4, repeat, peers=False))
@@ -239,3 +240,364 @@ def graph_cases(quick: bool, repeat: int) -> list[dict]:
         rows.append(graph_case(f"road{n:.0e}".replace("+0", ""), _maps.road_like(n, seed=4), repeat))
         print(f"  {rows[-1]['case']}: {rows[-1]['biasedmin'] * 1e3:.1f} ms", flush=True)
     return rows
+
+
+# ----------------------------------------------------------------------------- P3 continuous time
+def paper_maze() -> tuple[bm.GridMap, list[tuple[int, int]]]:
+    """``bm.datasets.paper_maze()`` when present, else the same layout generated here (84 x 84 rooms,
+    2-cell corridors, 254 x 254, goals in three corners and the centre)."""
+    if hasattr(bm.datasets, "paper_maze"):
+        grid, _start, goals = bm.datasets.paper_maze()
+        return grid, list(goals)
+    free = np.zeros((254, 254), bool)
+    free[:253, :253] = _maps.perfect_maze(84, seed=2017, corridor=2)
+    return bm.GridMap(free), [(251, 251), (1, 251), (251, 1), (127, 127)]
+
+
+def numpy_rhs(grid: bm.GridMap, leaders: np.ndarray, act: np.ndarray):
+    """The vectorised numpy right-hand side a scipy user would write (padded neighbour table, ELL)."""
+    from biasedmin.grid import DIRECTIONS
+
+    n = grid.shape[0] * grid.shape[1]
+    offs = DIRECTIONS[:, 0] * grid.shape[1] + DIRECTIONS[:, 1]
+    legal = ((grid.moves.ravel()[act][:, None] >> np.arange(8)) & 1).astype(bool)
+    nbr = np.where(legal, act[:, None] + offs[None, :], n)
+    cost = np.where(legal, grid.step_costs[None, :], np.inf)
+    full = np.full(n + 1, np.inf)
+    full[:n][leaders] = 0.0
+
+    def rhs(_s, y):
+        full[act] = y
+        return np.min(full[nbr] + cost, axis=1) - y
+
+    return rhs
+
+
+class _Budget(Exception):
+    pass
+
+
+def ode_case(quick: bool, budget: float) -> list[dict]:
+    from scipy.integrate import solve_ivp
+
+    from biasedmin.engines import get_engine
+
+    grid, goals = paper_maze()
+    eps = 1e-4
+    t_end = 0.005 if quick else 0.05
+    times = np.linspace(0.0, t_end, 11)
+    s_samples = times / eps
+    x0_traj = bm.simulate(grid, goals, eps=eps, sample_times=[0.0], seed=0)  # the x0 simulate uses
+    x0 = x0_traj.states[0].ravel()
+    leaders = x0_traj.leaders.ravel()
+    act = np.flatnonzero(np.isfinite(x0) & ~leaders)
+    eng = get_engine("numba")
+    rtol, atol = 1e-7, 1e-9
+    rows: list[dict] = []
+
+    def ours(rt, at, norm):
+        return eng.integrate(grid, leaders, x0=x0, s_samples=s_samples, rtol=rt, atol=at, norm=norm)
+
+    ours(1e-3, 1e-3, "rms")  # compile / cache load
+    t_ref = time.perf_counter()
+    ref = np.stack([s.ravel()[act] for s in ours(1e-10, 1e-12, "rms").states])
+    t_ref = time.perf_counter() - t_ref
+
+    def err(states) -> float:
+        return float(np.abs(np.asarray(states) - ref).max())
+
+    t_rms, res, nrep = timeit(lambda: ours(rtol, atol, "rms"), 3, budget)
+    e_rms = err([s.ravel()[act] for s in res.states])
+    t_sim, traj, nsim = timeit(lambda: bm.simulate(grid, goals, eps=eps, sample_times=times, seed=0,
+                                                   rtol=rtol, atol=atol), 3, budget)
+    e_sim = err([s.ravel()[act] for s in traj.states])
+    rhs = numpy_rhs(grid, leaders, act)
+    deadline = [0.0]
+
+    def capped(s, y):
+        if time.perf_counter() > deadline[0]:
+            raise _Budget
+        return rhs(s, y)
+
+    deadline[0] = time.perf_counter() + 4 * budget
+    t = time.perf_counter()
+    try:
+        sol = solve_ivp(capped, (0.0, s_samples[-1]), x0[act], method="RK45", t_eval=s_samples, rtol=rtol,
+                        atol=atol)
+        t_ivp, e_ivp, ivp_done = time.perf_counter() - t, err(sol.y.T), True
+        nfev = int(sol.nfev)
+    except _Budget:
+        t_ivp, e_ivp, ivp_done, nfev = time.perf_counter() - t, float("nan"), False, -1
+    edges = int(np.unpackbits(grid.moves.ravel()[act][:, None], axis=1).sum())
+    rows.append({"case": "P3 maze dp45 (rms, = solve_ivp's norm)", "family": "P3 ode", "cells": grid.n_free,
+                 "t_end": t_end, "eps": eps, "rtol": rtol, "atol": atol, "biasedmin": t_rms,
+                 "biasedmin_error": e_rms, "steps": res.steps, "rejected": res.rejected, "repeats": nrep,
+                 "solve_ivp": t_ivp if ivp_done else None, "solve_ivp_lower_bound": None if ivp_done else t_ivp,
+                 "solve_ivp_error": e_ivp, "solve_ivp_nfev": nfev, "reference_time": t_ref,
+                 "edge_updates_per_s": (res.steps + res.rejected) * 7 * edges / t_rms})
+    rows.append({"case": "P3 maze simulate() default (max norm)", "family": "P3 ode", "cells": grid.n_free,
+                 "t_end": t_end, "rtol": rtol, "atol": atol, "biasedmin": t_sim, "biasedmin_error": e_sim,
+                 "steps": traj.steps, "rejected": traj.rejected, "repeats": nsim,
+                 "solve_ivp": t_ivp if ivp_done else None, "solve_ivp_lower_bound": None if ivp_done else t_ivp,
+                 "solve_ivp_error": e_ivp})
+    # fixed-step RK4 at the same step, ours vs numpy
+    h = 0.05
+    dt = h * eps
+    n_steps = int(round(s_samples[-1] / h))
+    t_rk, trk, nrk = timeit(lambda: bm.simulate(grid, goals, eps=eps, sample_times=times, seed=0,
+                                                integrator="rk4", dt=dt), 3, budget)
+    e_rk = float(np.abs(trk.states[-1].ravel()[act] - ref[-1]).max())  # final sample, as numpy's
+    y = x0[act].copy()
+    t = time.perf_counter()
+    done = 0
+    while done < n_steps and (time.perf_counter() - t < budget or done < 50):
+        k1 = rhs(0, y)
+        k2 = rhs(0, y + 0.5 * h * k1)
+        k3 = rhs(0, y + 0.5 * h * k2)
+        k4 = rhs(0, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        done += 1
+    t_np = (time.perf_counter() - t) * n_steps / done
+    e_np = float(np.abs(y - ref[-1]).max()) if done == n_steps else float("nan")
+    rows.append({"case": f"P3 maze rk4 h={h} eps", "family": "P3 ode", "cells": grid.n_free, "t_end": t_end,
+                 "biasedmin": t_rk, "biasedmin_error": e_rk, "numpy_rk4": t_np, "numpy_rk4_error": e_np,
+                 "numpy_rk4_steps_run": done, "steps": n_steps, "repeats": nrk,
+                 "edge_updates_per_s": n_steps * 4 * edges / t_rk})
+    return rows
+
+
+# ----------------------------------------------------------------------------- subprocess probes
+_MEM_PROBE = """
+import resource, sys, time, numpy as np, biasedmin as bm
+side, dtype = int(sys.argv[1]), sys.argv[2]
+grid = bm.GridMap(np.ones((side, side), bool)); grid.moves
+def rss():
+    return int(open('/proc/self/statm').read().split()[1]) * resource.getpagesize()
+bm.solve(bm.GridMap(np.ones((8, 8), bool)), [(0, 0)], dtype=dtype)   # load the kernels
+base = rss()
+t = time.perf_counter()
+f = bm.solve(grid, [(side // 2, side // 2)], dtype=dtype)
+t = time.perf_counter() - t
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+assert f.distances[0, 0] > 0
+print(max(peak - base, 0) / side**2, t)
+"""
+
+_COMPILE_PROBE = """
+import time, numpy as np
+t = time.perf_counter()
+import biasedmin as bm
+t_import = time.perf_counter() - t
+g = bm.GridMap(np.ones((16, 16), bool)); gr = g.graph()
+out = {}
+for name, fn in [("grid event", lambda: bm.solve(g, [(0, 0)])), ("csr event", lambda: bm.solve(gr, 0)),
+                 ("grid dp45", lambda: bm.simulate(g, [(0, 0)], eps=1e-3, t_end=1e-2, n_samples=2)),
+                 ("grid rk4", lambda: bm.simulate(g, [(0, 0)], eps=1e-3, t_end=1e-2, n_samples=2, integrator="rk4")),
+                 ("csr dp45", lambda: bm.simulate(gr, 0, eps=1e-3, t_end=1e-2, n_samples=2))]:
+    t = time.perf_counter(); fn(); out[name] = time.perf_counter() - t
+print(repr(out))
+"""
+
+
+def _python(code: str, *args: str, env: dict | None = None, timeout: float = 900) -> str:
+    src = str(Path(bm.__file__).resolve().parents[1])
+    e = dict(os.environ, PYTHONPATH=src + os.pathsep + os.environ.get("PYTHONPATH", ""), **(env or {}))
+    r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=e,
+                       timeout=timeout, check=True)
+    return r.stdout.strip().splitlines()[-1]
+
+
+def memory_cases(quick: bool, huge: bool) -> list[dict]:
+    rows = []
+    sides = [1024] if quick else [2048, 4096]
+    if huge:
+        sides.append(10_000)
+    for side in sides:
+        for dtype in ("float64", "float32"):
+            per_cell, t = (float(v) for v in _python(_MEM_PROBE, str(side), dtype).split())
+            rows.append({"case": f"P5 open{side} {dtype}", "family": "P5 memory", "cells": side * side,
+                         "bytes_per_cell": per_cell, "biasedmin": t})
+            print(f"  open{side} {dtype}: {per_cell:.2f} B/cell, {t:.2f} s", flush=True)
+    return rows
+
+
+def compile_times() -> dict:
+    with tempfile.TemporaryDirectory() as d:
+        cold = eval(_python(_COMPILE_PROBE, env={"NUMBA_CACHE_DIR": d}))  # noqa: S307 (our own repr)
+        warm = eval(_python(_COMPILE_PROBE, env={"NUMBA_CACHE_DIR": d}))  # noqa: S307
+    return {"compile_s": cold, "cache_load_s": warm}
+
+
+# ----------------------------------------------------------------------------- scaling
+def scaling(quick: bool, repeat: int) -> list[dict]:
+    sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]
+    fams = {
+        "open": lambda s: _maps.open_grid(s),
+        "random20": lambda s: _maps.random_grid(s, 0.2, seed=5),
+        "maze": lambda s: _maps.perfect_maze((s - 1) // 2, seed=6),
+    }
+    rows = []
+    for fam, make in fams.items():
+        ns, ts = [], []
+        for side in sides:
+            grid = bm.GridMap(make(side))
+            grid.moves  # noqa: B018
+            dest = _pick_leader(grid, 1)
+            t, _, _ = timeit(lambda g=grid, d=dest: bm.solve(g, [d]), repeat)
+            ns.append(grid.n_free)
+            ts.append(t)
+        slope = float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
+        rows.append({"case": f"scaling {fam}", "family": "scaling", "sizes": ns, "times": ts, "slope": slope})
+        print(f"  {fam}: slope {slope:.3f}", flush=True)
+    return rows
+
+
+def plot_scaling(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=120)
+    for r in rows:
+        ax.loglog(r["sizes"], np.array(r["times"]) * 1e3, "o-", label=f"{r['case'][8:]} (slope {r['slope']:.2f})")
+    n = np.array(rows[0]["sizes"], float)
+    ax.loglog(n, rows[0]["times"][0] * 1e3 * n / n[0], "k:", label="linear")
+    ax.set_xlabel("free cells")
+    ax.set_ylabel("bm.solve time (ms)")
+    ax.set_title("biasedmin event method on grids: time vs size")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- table
+PEERS = ["scipy", "scipy_prebuilt", "skimage", "igraph", "networkx", "graphblas"]
+
+
+def _ms(v: Any) -> str:
+    return "" if v is None or (isinstance(v, float) and np.isnan(v)) else f"{v * 1e3:.3g}"
+
+
+def table(rows: list[dict]) -> str:
+    out = ["| case | size | biasedmin ms | " + " | ".join(f"{p} ms" for p in PEERS) + " | "
+           + " | ".join(f"x {p}" for p in PEERS) + " |",
+           "|" + "---|" * (3 + 2 * len(PEERS))]
+    for r in rows:
+        if r["family"] not in ("P1 grid", "P2 graph"):
+            continue
+        size = r.get("free", r.get("nodes"))
+        t = r["biasedmin"]
+        vals = [_ms(r.get(p)) for p in PEERS]
+        ratios = [f"{r[p] / t:.1f}" if r.get(p) else "" for p in PEERS]
+        out.append(f"| {r['case']} | {size} | {t * 1e3:.3g} | " + " | ".join(vals) + " | " + " | ".join(ratios)
+                   + " |")
+    ode = [r for r in rows if r["family"] == "P3 ode"]
+    if ode:
+        out += ["", "| P3 case | cells | biasedmin s | error | peer | peer s | peer error | ratio | edge updates/s |",
+                "|---|---|---|---|---|---|---|---|---|"]
+        for r in ode:
+            if "numpy_rk4" in r:
+                peer, tp, ep = "numpy RK4 (same step)", r["numpy_rk4"], r["numpy_rk4_error"]
+                lb = r["numpy_rk4_steps_run"] < r["steps"]
+            else:
+                peer, ep = "solve_ivp RK45", r["solve_ivp_error"]
+                tp = r["solve_ivp"] if r["solve_ivp"] is not None else r["solve_ivp_lower_bound"]
+                lb = r["solve_ivp"] is None
+            ratio = f"{'>' if lb and 'numpy_rk4' not in r else ''}{tp / r['biasedmin']:.1f}"
+            if lb and "numpy_rk4" in r:
+                ratio += " (extrapolated)"
+            eps_ = f"{r.get('edge_updates_per_s', 0):.3g}" if r.get("edge_updates_per_s") else ""
+            out.append(f"| {r['case']} | {r['cells']} | {r['biasedmin']:.3g} | {r['biasedmin_error']:.2g} | {peer} "
+                       f"| {tp:.3g}{'+' if lb else ''} | {ep:.2g} | {ratio} | {eps_} |")
+    mem = [r for r in rows if r["family"] == "P5 memory"]
+    if mem:
+        out += ["", "| P5 case | cells | peak bytes/cell | solve s |", "|---|---|---|---|"]
+        out += [f"| {r['case']} | {r['cells']} | {r['bytes_per_cell']:.2f} | {r['biasedmin']:.3g} |" for r in mem]
+    sc = [r for r in rows if r["family"] == "scaling"]
+    if sc:
+        out += ["", "| scaling | free cells | ms | log-log slope |", "|---|---|---|---|"]
+        out += [f"| {r['case']} | {' / '.join(map(str, r['sizes']))} | "
+                f"{' / '.join(f'{t * 1e3:.3g}' for t in r['times'])} | {r['slope']:.3f} |" for r in sc]
+    return "\n".join(out)
+
+
+def machine() -> dict:
+    import numba
+    import scipy
+
+    info = {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "threads": numba.get_num_threads(), "cpus": os.cpu_count(),
+            "platform": platform.platform(), "load_before": os.getloadavg()}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                info["cpu"] = line.split(":", 1)[1].strip()
+                break
+        info["mem_gb"] = round(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30, 1)
+    except (OSError, ValueError):
+        pass
+    return info
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer and smaller cases (a few minutes)")
+    ap.add_argument("--repeat", type=int, default=5, help="runs per measurement (median reported)")
+    ap.add_argument("--huge", action="store_true", help="also solve a 10^8-cell grid (about 1.5 GB)")
+    ap.add_argument("--only", default="", help="comma list of parts: grids,graphs,ode,memory,scaling,compile")
+    ap.add_argument("--budget", type=float, default=120.0, help="seconds per slow peer before it is cut short")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    parts = set(args.only.split(",")) if args.only else {"grids", "graphs", "ode", "memory", "scaling", "compile"}
+    info = machine()
+    print(f"machine: {info}", flush=True)
+    rows: list[dict] = []
+    extra: dict[str, Any] = {}
+    t0 = time.perf_counter()
+    bm.solve(bm.GridMap(np.ones((4, 4), bool)), [(0, 0)])  # load the cached kernels before timing
+    if "compile" in parts:
+        print("compile times (fresh numba cache) ...", flush=True)
+        extra["numba"] = compile_times()
+        print(f"  {extra['numba']}", flush=True)
+    if "grids" in parts:
+        print("P1 grids ...", flush=True)
+        rows += grid_cases(args.quick, args.repeat)
+    if "graphs" in parts:
+        print("P2 sparse graphs ...", flush=True)
+        rows += graph_cases(args.quick, args.repeat)
+    if "ode" in parts:
+        print("P3 continuous time ...", flush=True)
+        rows += ode_case(args.quick, args.budget)
+    if "memory" in parts:
+        print("P5 memory ...", flush=True)
+        rows += memory_cases(args.quick, args.huge)
+    if "scaling" in parts:
+        print("scaling ...", flush=True)
+        sc = scaling(args.quick, args.repeat)
+        rows += sc
+    md = table(rows)
+    info["load_after"] = os.getloadavg()
+    info["wall_s"] = time.perf_counter() - t0
+    print()
+    print(md)
+    if "numba" in extra:
+        print("\nnumba first call, fresh cache (compile) / second process (cache load), seconds:")
+        for k, v in extra["numba"]["compile_s"].items():
+            print(f"  {k}: {v:.2f} / {extra['numba']['cache_load_s'][k]:.3f}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%dT%H%M%S")
+    name = "quick" if args.quick else "full"
+    payload = {"machine": info, "quick": args.quick, "rows": rows, **extra, "table": md}
+    (args.out / f"{name}-{stamp}.json").write_text(json.dumps(payload, indent=1, default=float))
+    (args.out / f"{name}-latest.json").write_text(json.dumps(payload, indent=1, default=float))
+    (args.out / f"{name}-latest.md").write_text(md + "\n")
+    if "scaling" in parts:
+        plot_scaling(sc, args.out / f"scaling-{name}.png")
+        print(f"\nwrote {args.out / f'scaling-{name}.png'}")
+    print(f"wrote {args.out / f'{name}-latest.json'}")
+    return 0

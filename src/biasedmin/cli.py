@@ -93,6 +93,29 @@ def solve(
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
 
 
+@app.command()
+def bench(
+    quick: bool = typer.Option(False, "--quick", help="fewer and smaller cases (a few minutes)"),
+    only: str = typer.Option("", "--only", help="comma list: grids,graphs,ode,memory,scaling,compile"),
+    repeat: int = typer.Option(5, "--repeat", help="runs per measurement (the median is reported)"),
+) -> None:
+    """Run the benchmark suite (biasedmin vs scipy, scikit-image, igraph, networkx) and print the table.
+
+    Needs the repository's ``benchmarks/`` folder (run from the repository root) and the bench extras.
+    """
+    import importlib
+    import os
+
+    sys.path.insert(0, os.getcwd())
+    try:
+        run = importlib.import_module("benchmarks.run")
+    except ImportError as exc:
+        raise ParameterError(f"the benchmark suite is not importable from {os.getcwd()} ({exc}); run "
+                             f"'biasedmin bench' from the repository root, or 'make bench'") from None
+    args = ["--repeat", str(repeat)] + (["--quick"] if quick else []) + (["--only", only] if only else [])
+    run.main(args)
+
+
 def main() -> None:
     """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
     try:

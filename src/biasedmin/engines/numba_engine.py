@@ -25,9 +25,37 @@ class PrecisionWarning(UserWarning):
 
 
 class NumbaEngine:
-    """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows)."""
+    """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows).
+
+    ``threads``: threads of the parallel ODE kernels. ``None`` (default) takes numba's thread count, but
+    only the cores that the 1-minute load average leaves idle: a parallel region on an oversubscribed
+    machine waits at every barrier for a descheduled thread, and was measured 7-15x *slower* than one
+    thread on this 2-core machine under load 8. The environment variable ``BIASEDMIN_THREADS`` overrides.
+    """
 
     name = "numba"
+
+    def __init__(self, threads: int | None = None) -> None:
+        if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
+            raise ParameterError(f"threads must be a positive integer, got {threads!r}")
+        self.threads = threads
+
+    def _threads(self) -> int:
+        import os
+
+        import numba
+
+        most = numba.config.NUMBA_NUM_THREADS
+        if self.threads is not None:
+            return min(int(self.threads), most)
+        env = os.environ.get("BIASEDMIN_THREADS")
+        if env and env.isdigit() and int(env) > 0:
+            return min(int(env), most)
+        try:
+            idle = (os.cpu_count() or 1) - os.getloadavg()[0]
+        except OSError:
+            return most
+        return max(1, min(most, int(idle + 0.5)))
 
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
@@ -85,6 +113,16 @@ class NumbaEngine:
     def integrate(self, model: Any, leaders: np.ndarray, *, x0: np.ndarray, s_samples: np.ndarray,
                   rtol: float = 1e-8, atol: float = 1e-10, integrator: str = "dp45", ds: float | None = None,
                   progress: Any = None, **options: Any) -> IntegrateResult:
+        import numba
+
+        before = numba.get_num_threads()
+        numba.set_num_threads(self._threads())
+        try:
+            return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+        finally:
+            numba.set_num_threads(before)
+
+    def _integrate(self, model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options):
         exact = self.reachable_states(model, leaders)
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = np.array(x0, dtype=np.float64, copy=True)
@@ -212,4 +250,4 @@ def _min_weight(model: Any) -> float:
 
 
 def make_engine(**options: Any) -> NumbaEngine:
-    return NumbaEngine()
+    return NumbaEngine(**options)
