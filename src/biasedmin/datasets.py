@@ -8,6 +8,12 @@ from .graph import Graph
 
 __all__ = ["paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS"]
 
+# --- mazes (grid engineer): generators live in _mazes.py
+from ._mazes import PAPER_MAZE_FREE, maze, paper_maze  # noqa: E402
+
+__all__ += ["maze", "paper_maze", "PAPER_MAZE_FREE"]
+# --- end mazes
+
 #: Edges (paper numbering, 1-based) and weights of the reconstructed 10-node example.
 PAPER_GRAPH_EDGES = [
     (1, 2, 4.0), (1, 5, 1.0), (2, 3, 2.0), (2, 5, 4.0), (2, 7, 3.0), (3, 6, 2.0), (3, 8, 2.0), (4, 6, 1.0),

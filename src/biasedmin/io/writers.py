@@ -1,0 +1,108 @@
+"""Writers: distance fields (.npy), paths (JSON / CSV). Each write is atomic (temp file + rename)."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import OutputError
+
+__all__ = ["write_distances", "write_path", "atomic_write"]
+
+
+def _resolve(path: str | Path, inputs: Iterable[str | Path] = ()) -> Path:
+    p = Path(path)
+    for src in inputs:
+        try:
+            if Path(src).exists() and p.exists() and os.path.samefile(p, src):
+                raise OutputError(f"refusing to overwrite the input file {src}")
+        except OSError:
+            continue
+    if p.is_dir():
+        raise OutputError(f"output path {p} is a folder")
+    if not p.parent.exists():
+        raise OutputError(f"output folder {p.parent} does not exist")
+    return p
+
+
+def atomic_write(path: str | Path, data: bytes, inputs: Iterable[str | Path] = ()) -> Path:
+    """Write ``data`` to ``path`` via a temporary file in the same folder and :func:`os.replace`.
+
+    A reader never sees a half-written file, and ``path`` is refused if it is one of ``inputs``.
+    """
+    p = _resolve(path, inputs)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    except OSError as exc:
+        raise OutputError(f"cannot write {p}: {exc.strerror}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, p)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise OutputError(f"cannot write {p}: {exc.strerror}") from None
+    return p
+
+
+def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Path] = ()) -> Path:
+    """Save a distance field (``field.distances``, any shape) as a ``.npy`` file, atomically.
+
+    Examples
+    --------
+    >>> import numpy as np, os, tempfile, biasedmin as bm
+    >>> f = os.path.join(tempfile.mkdtemp(), "d.npy")
+    >>> _ = bm.io.write_distances(f, np.array([[0.0, 1.0], [np.inf, 2.0]]))
+    >>> np.load(f).tolist()
+    [[0.0, 1.0], [inf, 2.0]]
+    """
+    buf = io.BytesIO()
+    np.save(buf, np.asarray(distances), allow_pickle=False)
+    return atomic_write(path, buf.getvalue(), inputs)
+
+
+def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = None,
+               inputs: Iterable[str | Path] = (), world: Any = None) -> Path:
+    """Save a path (node ids or (row, col) cells) as JSON or CSV, chosen by the suffix, atomically.
+
+    JSON: ``{"length": ..., "path": [[r, c], ...]}`` (plus ``"world"`` when given: (x, y) per cell).
+    CSV: a header (``node`` or ``row,col`` [``,x,y``]) and one line per step.
+
+    Examples
+    --------
+    >>> import os, tempfile, biasedmin as bm
+    >>> f = os.path.join(tempfile.mkdtemp(), "p.csv")
+    >>> _ = bm.io.write_path(f, [(0, 0), (1, 1)])
+    >>> open(f).read().split()
+    ['row,col', '0,0', '1,1']
+    """
+    p = Path(path)
+    items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
+    xy = None if world is None else np.asarray(world, dtype=float).tolist()
+    suffix = p.suffix.lower()
+    if suffix == ".json":
+        obj: dict[str, Any] = {"length": None if length is None else float(length), "path": items}
+        if xy is not None:
+            obj["world"] = xy
+        data = (json.dumps(obj) + "\n").encode()
+    elif suffix in (".csv", ".tsv"):
+        sio = io.StringIO()
+        wr = csv.writer(sio, delimiter="\t" if suffix == ".tsv" else ",", lineterminator="\n")
+        cells = bool(items) and isinstance(items[0], list)
+        wr.writerow((["row", "col"] if cells else ["node"]) + (["x", "y"] if xy is not None else []))
+        for k, it in enumerate(items):
+            wr.writerow((it if cells else [it]) + (xy[k] if xy is not None else []))
+        data = sio.getvalue().encode()
+    else:
+        raise OutputError(f"unknown path format {p.suffix!r} for {p}: use .json, .csv or .tsv")
+    return atomic_write(p, data, inputs)
