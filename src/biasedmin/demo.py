@@ -37,8 +37,40 @@ def paper_graph_part(out: Path, console: Any) -> list[Path]:
     return files
 
 
+def paper_maze_part(out: Path, console: Any) -> list[Path]:
+    """Figs 3-5 on the built-in 254x254 maze, plus the BMC wave as GIF and MP4."""
+    import time
+
+    from . import datasets
+    from .maze import simulate_maze, solve_maze
+    from .viz import maps
+
+    grid, start, goals = datasets.paper_maze()
+    console.print(f"maze {grid.shape[0]}x{grid.shape[1]}: {grid.n_free:,} free cells, {len(goals)} destinations")
+    t0 = time.perf_counter()
+    sol = solve_maze(grid, start, goals)
+    console.print(f"shortest path from {start} to destination {sol.destination}: length {sol.length:.4f}, "
+                  f"{len(sol.path)} cells ({time.perf_counter() - t0:.2f} s)")
+    t0 = time.perf_counter()
+    traj, snap, frames = simulate_maze(grid, goals, eps=1e-4, t_end=0.05, snapshots=6, frames=101, seed=0)
+    fin = np.isfinite(sol.field.distances)
+    err = float(np.max(np.abs(traj.final[fin] - sol.field.distances[fin])))
+    console.print(f"simulated eps=1e-4 to t=0.05 s from random states ({time.perf_counter() - t0:.1f} s); "
+                  f"max |x(0.05) - distance| = {err:.3g}")
+    vmax = float(np.nanmax(np.where(np.isfinite(traj.states[snap]), traj.states[snap], np.nan)))
+    return [
+        maps.map_figure(grid, start, goals, out / "fig3_maze.png"),
+        maps.snapshots_figure(grid, traj.times[snap], traj.states[snap], out / "fig4_snapshots.png", vmax=vmax,
+                              goals=goals, start=start),
+        maps.path_figure(grid, sol.field, sol.path, goals, out / "fig5_path.png"),
+        maps.wave_video(grid, traj.states[frames], out / "maze_wave.gif", fps=12, vmax=vmax),
+        maps.wave_video(grid, traj.states[frames], out / "maze_wave.mp4", fps=12, vmax=vmax),
+    ]
+
+
 PARTS: list[tuple[str, Callable[[Path, Any], list[Path]]]] = [
     ("10-node example (Figs 1-2)", paper_graph_part),
+    ("paper maze (Figs 3-5, wave video)", paper_maze_part),
 ]
 
 
