@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -73,11 +74,15 @@ def solve(
         from .io import read_map
 
         model = read_map(map_file)
-        src = parse_cell(start)
-        goals = [parse_cell(g) for g in goal]
+        src = model.check_cell(parse_cell(start), "start")
+        goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     field = bm_solve(model, goals, method=method)
-    path = field.path(src)
     length = field.distance(src)
+    if not math.isfinite(length):
+        from .errors import UnreachableError
+
+        raise UnreachableError(f"no goal is reachable from start {src}")
+    path = field.path(src)
     result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
     if image is not None:
@@ -91,6 +96,71 @@ def solve(
         console.print(f"length      {length:.6g}")
         console.print(f"destination {result['destination']}")
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
+
+
+def _parse_snapshots(text: str) -> int | list[float]:
+    try:
+        if "," in text:
+            return [float(v) for v in text.split(",")]
+        return int(text)
+    except ValueError:
+        raise ParameterError(f"--snapshots takes a count N or a list of times T1,T2,..., got {text!r}") from None
+
+
+@app.command()
+def simulate(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    goal: list[str] = typer.Option(..., "--goal", help="destination ROW,COL; repeat for several"),
+    eps: float = typer.Option(1e-4, "--eps", help="time constant eps (s)"),
+    t_end: float = typer.Option(0.05, "--t-end", help="end time (s)"),
+    snapshots: str = typer.Option("6", "--snapshots", help="number of evenly spaced snapshots, or T1,T2,..."),
+    image: Path | None = typer.Option(None, "--image", help="write the snapshots figure (PNG)"),
+    video: Path | None = typer.Option(None, "--video", help="write the wave animation (.mp4 or .gif)"),
+    frames: int = typer.Option(101, "--frames", help="frames of the video"),
+    seed: int = typer.Option(0, "--seed", help="seed of the random initial states"),
+    integrator: str = typer.Option("rk4", "--integrator", help="rk4 (dt = eps/2), dp45 or euler"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment)."""
+    from .io import read_map
+    from .maze import simulate_maze
+
+    model = read_map(map_file)
+    goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
+    for out in (image, video):
+        if out is not None and out.resolve() == map_file.resolve():
+            from .errors import OutputError
+
+            raise OutputError(f"refusing to overwrite the input file {map_file}")
+    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
+        raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
+    traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
+                                          frames=frames if video is not None else 0, seed=seed,
+                                          integrator=integrator, progress=not as_json and sys.stderr.isatty())
+    result: dict = {"times": traj.times[snap].tolist(), "residual": traj.residuals[snap].tolist(),
+                    "steps": traj.steps}
+    if image is not None or video is not None:
+        import numpy as np
+
+        from .viz import maps
+
+        sel = traj.states[snap]
+        vmax = float(np.nanmax(np.where(np.isfinite(sel) & model.free, sel, np.nan)))
+        if image is not None:
+            maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals,
+                                  title=f"BMC states on {map_file.name} (eps = {eps:g} s)")
+            result["image"] = str(image)
+        if video is not None:
+            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax)
+            result["video"] = str(video)
+    if as_json:
+        print(json.dumps(result))
+    else:
+        for t, r in zip(result["times"], result["residual"], strict=True):
+            console.print(f"t = {t:<10.4g} residual max|e_i| = {r:.4g}")
+        for key in ("image", "video"):
+            if key in result:
+                console.print(f"wrote {result[key]}")
 
 
 def main() -> None:

@@ -1,0 +1,196 @@
+"""MovingAI .map/.scen readers; BMC distances and paths against the benchmark's optimal lengths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _gridcheck import octile_length, path_problems
+from scipy import ndimage
+
+import biasedmin as bm
+from biasedmin.maze import solve_problems
+
+MAPS = ["arena", "arena2", "Berlin_0_256", "maze512-1-0", "maze512-4-0", "maze512-32-0", "random512-10-0",
+        "random512-40-0"]
+
+
+def _write(tmp_path, text, name="m.map", mode="w"):
+    f = tmp_path / name
+    if mode == "wb":
+        f.write_bytes(text)
+    else:
+        f.write_text(text)
+    return f
+
+
+def _mask_from_text(path):
+    """Independent parse: rows after the 'map' line; '.', 'G', 'S' free."""
+    lines = path.read_text().replace("\r", "").split("\n")
+    k = lines.index("map")
+    h = int(lines[1].split()[1])
+    rows = lines[k + 1:k + 1 + h]
+    return np.array([[ch in ".GS" for ch in r] for r in rows])
+
+
+def check_problems(grid, problems, free):
+    results = solve_problems(grid, problems)
+    worst = 0.0
+    for p, (dist, path) in zip(problems, results, strict=True):
+        assert abs(dist - p.optimal) <= p.tolerance, (p, dist)
+        worst = max(worst, abs(dist - p.optimal))
+        assert tuple(path[0]) == p.start and tuple(path[-1]) == p.goal
+        assert path_problems(free, path) == [], p
+        assert abs(octile_length(path) - dist) <= 1e-9 * max(1.0, dist)
+    return worst
+
+
+def test_read_arena_matches_independent_parse(shared_data):
+    f = shared_data / "movingai" / "arena.map"
+    g = bm.io.read_movingai(f)
+    assert (g.connectivity, g.corner_cutting) == (8, False)
+    np.testing.assert_array_equal(g.free, _mask_from_text(f))
+    assert bm.GridMap.from_movingai(f).n_free == g.n_free == bm.io.read_map(f).n_free
+
+
+@pytest.mark.parametrize("name", MAPS)
+def test_every_map_reads(shared_data, name):
+    f = shared_data / "movingai" / f"{name}.map"
+    g = bm.io.read_movingai(f)
+    np.testing.assert_array_equal(g.free, _mask_from_text(f))
+    probs = bm.io.read_scen(f.with_name(f.name + ".scen"))
+    w, h = probs[0].map_size
+    assert g.shape == (h, w)
+    assert all(g.free[p.start] and g.free[p.goal] for p in probs)
+
+
+def test_crlf_map(shared_data, tmp_path):
+    assert b"\r\n" in (shared_data / "movingai" / "Berlin_0_256.map").read_bytes()[:200]
+    f = _write(tmp_path, "type octile\r\nheight 2\r\nwidth 3\r\nmap\r\n.@.\r\nGTS\r\n")
+    g = bm.io.read_movingai(f)
+    assert g.free.tolist() == [[True, False, True], [True, False, True]]
+
+
+def test_arena_every_problem(shared_data):
+    d = shared_data / "movingai"
+    grid = bm.io.read_movingai(d / "arena.map")
+    probs = bm.io.read_scen(d / "arena.map.scen")
+    assert len(probs) == 160
+    assert probs[0].start == (11, 1) and probs[0].goal == (12, 1) and probs[0].optimal == 1.0
+    check_problems(grid, probs, _mask_from_text(d / "arena.map"))
+
+
+def test_berlin_every_problem(shared_data):
+    """Full street map (CRLF, 8-decimal generation): 930 problems."""
+    d = shared_data / "movingai"
+    grid = bm.io.read_movingai(d / "Berlin_0_256.map")
+    probs = bm.io.read_scen(d / "Berlin_0_256.map.scen")
+    assert len(probs) == 930 and all(p.decimals == 8 for p in probs)
+    assert check_problems(grid, probs, _mask_from_text(d / "Berlin_0_256.map")) <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["maze512-1-0", "maze512-4-0", "maze512-32-0", "random512-10-0",
+                                  "random512-40-0", "arena2"])
+def test_sampled_problems(shared_data, name):
+    """A few dozen problems per big map, always including the longest (the full set: benchmarks/validate_movingai)."""
+    d = shared_data / "movingai"
+    grid = bm.io.read_movingai(d / f"{name}.map")
+    probs = bm.io.read_scen(d / f"{name}.map.scen")
+    rng = np.random.default_rng(7)
+    pick = sorted(set(rng.choice(len(probs), 24, replace=False).tolist()) | {len(probs) - 1, 0})
+    check_problems(grid, [probs[i] for i in pick], _mask_from_text(d / f"{name}.map"))
+
+
+def test_start_equals_goal_problem(shared_data):
+    d = shared_data / "movingai"
+    probs = [p for p in bm.io.read_scen(d / "maze512-1-0.map.scen") if p.start == p.goal]
+    assert len(probs) == 1
+    field = bm.solve(bm.io.read_movingai(d / "maze512-1-0.map"), probs[0].goal)
+    assert field.distance(probs[0].start) == 0.0 and field.path(probs[0].start) == [probs[0].start]
+
+
+def test_maze512_1_0_is_a_tree_with_corner_rule(shared_data):
+    """maze512-1-0 has unique paths; with corner cutting most answers change (the rule matters)."""
+    d = shared_data / "movingai"
+    probs = bm.io.read_scen(d / "maze512-1-0.map.scen")
+    p = probs[-1]
+    free = _mask_from_text(d / "maze512-1-0.map")
+    cut = bm.GridMap(free, connectivity=8, corner_cutting=True)
+    assert bm.solve(cut, p.goal).distance(p.start) < p.optimal - 1
+
+
+def test_unreachable_pair_on_berlin(shared_data):
+    d = shared_data / "movingai"
+    grid = bm.io.read_movingai(d / "Berlin_0_256.map")
+    lab, n = ndimage.label(grid.free)  # 4-connected components == components under the no-corner-cut rule
+    assert n > 1
+    sizes = np.bincount(lab.ravel())[1:]
+    a = tuple(np.argwhere(lab == 1 + int(np.argmax(sizes)))[0])
+    b = tuple(np.argwhere(lab == 1 + int(np.argmin(sizes)))[0])
+    field = bm.solve(grid, b)
+    assert field.distance(a) == np.inf
+    with pytest.raises(bm.UnreachableError):
+        field.path(a)
+    assert np.isinf(field.distances[lab != lab[b]]).all()
+
+
+# ----------------------------------------------------------------------------- scen formats
+def test_scen_generations(tmp_path):
+    v1 = _write(tmp_path, "version 1\n0\tmaze512-1-0.map\t512\t512\t477\t130\t476\t131\t1.41421356\n", "a.scen")
+    old = _write(tmp_path, "version 1.0\n61 maps/bgmaps/AR0011SR.map 512 512 210 395 87 201 244.95\n\n", "b.scen")
+    p, q = bm.io.read_scen(v1)[0], bm.io.read_scen(old)[0]
+    assert (p.start, p.goal, p.bucket, p.map_name, p.decimals) == ((130, 477), (131, 476), 0, "maze512-1-0.map", 8)
+    assert (q.start, q.goal, q.optimal, q.map_size, q.decimals) == ((395, 210), (201, 87), 244.95, (512, 512), 2)
+    assert p.tolerance == pytest.approx(1.41421356e-6) and q.tolerance == 5e-3
+
+
+@pytest.mark.parametrize("text, match", [
+    ("version 2\n0 m 4 4 0 0 1 1 1.4\n", "version"),
+    ("version 1\n0 m 4 4 0 0 1 1\n", "9 fields"),
+    ("version 1\n0 m 4 4 0 0 x 1 1.4\n", "non-numeric"),
+    ("version 1\n0 m 4 4 0 9 1 1 1.4\n", "outside"),
+    ("version 1\n0 m 4 4 0 0 1 1 -2\n", ">= 0"),
+    ("version 1\n", "no problems"),
+])
+def test_bad_scen(tmp_path, text, match):
+    with pytest.raises(bm.MapFormatError, match=match) as err:
+        bm.io.read_scen(_write(tmp_path, text, "x.scen"))
+    assert "x.scen" in str(err.value)
+
+
+# ----------------------------------------------------------------------------- bad maps
+HDR = "type octile\nheight 2\nwidth 3\nmap\n"
+
+
+@pytest.mark.parametrize("text, match, line", [
+    ("", "empty", None),
+    ("type octile\nheight 2\n", "truncated", 3),
+    ("type hex\nheight 2\nwidth 3\nmap\n...\n...\n", "unsupported map type", 1),
+    ("kind octile\nheight 2\nwidth 3\nmap\n...\n...\n", "expected 'type octile'", 1),
+    ("type octile\nheight two\nwidth 3\nmap\n...\n...\n", "integer", 2),
+    ("type octile\nheight 2\nheight 3\nmap\n...\n...\n", "malformed header", 3),
+    ("type octile\nheight 2\nwidth 3\nmaps\n...\n...\n", "expected 'map'", 4),
+    (HDR + "...\n..\n", "row 1 has 2", 6),
+    (HDR + "...\n", "wrong row count", 6),
+    (HDR + "...\n...\n...\n", "wrong row count", 7),
+    (HDR + "...\n.x.\n", "unknown map character 'x' at column 1", 6),
+    ("type octile\nheight 0\nwidth 3\nmap\n", "positive", 2),
+    ("type octile\nheight 200000\nwidth 200000\nmap\n...\n", "exceeds the limit", 2),
+])
+def test_bad_maps(tmp_path, text, match, line):
+    f = _write(tmp_path, text)
+    with pytest.raises(bm.MapFormatError, match=match) as err:
+        bm.io.read_movingai(f)
+    assert err.value.path == f and err.value.line == line
+    assert str(f) in str(err.value)
+
+
+def test_binary_garbage(tmp_path):
+    f = _write(tmp_path, bytes(range(256)) * 8, mode="wb")
+    with pytest.raises(bm.MapFormatError, match="binary"):
+        bm.io.read_movingai(f)
+    with pytest.raises(bm.MapFormatError):
+        bm.io.read_scen(f)
+    with pytest.raises(bm.MapFormatError, match="not found"):
+        bm.io.read_movingai(tmp_path / "missing.map")
+    with pytest.raises(bm.MapFormatError, match="unknown map format"):
+        bm.io.read_map(tmp_path / "x.xyz")
