@@ -74,8 +74,7 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     vmax = _scale(states, grid.free, vmax)
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.0 * ncols + 1.0, 4.0 * nrows + 0.6), dpi=110,
                              squeeze=False)
-    cmap = plt.get_cmap(_CMAP).copy()
-    cmap.set_bad(WALL_RGB / 255.0)
+    cmap = plt.get_cmap(_CMAP).with_extremes(bad=WALL_RGB / 255.0)
     im = None
     for k, ax in enumerate(axes.ravel()):
         if k >= n:
@@ -108,8 +107,7 @@ def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any
     d = np.asarray(field.distances, dtype=float)
     fin = np.isfinite(d) & model.free
     shade = np.where(fin, d, np.nan)
-    cmap = plt.get_cmap("Blues_r").copy()
-    cmap.set_bad("black")
+    cmap = plt.get_cmap("Blues_r").with_extremes(bad="black")
     vmax = float(d[fin].max()) if fin.any() else 1.0
     # unreachable free cells: light grey
     base = np.zeros(model.shape + (3,))
