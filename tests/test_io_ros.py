@@ -144,6 +144,6 @@ def test_yaml_syntax_and_garbage(tmp_path):
 def test_image_relative_to_yaml(tmp_path, monkeypatch):
     sub = tmp_path / "maps"
     sub.mkdir()
-    y = _ros(sub, np.full((2, 2), 254))
+    _ros(sub, np.full((2, 2), 254))
     monkeypatch.chdir(tmp_path)
     assert bm.io.read_ros("maps/map.yaml").n_free == 4

@@ -125,7 +125,7 @@ def _map_file(tmp_path):
     g = bm.datasets.maze(11, 11, seed=3)
     rows = ["".join("." if v else "@" for v in r) for r in g.free]
     f = tmp_path / "m.map"
-    f.write_text(f"type octile\nheight 11\nwidth 11\nmap\n" + "\n".join(rows) + "\n")
+    f.write_text("type octile\nheight 11\nwidth 11\nmap\n" + "\n".join(rows) + "\n")
     return f, g
 
 
