@@ -75,6 +75,15 @@ def test_bad_images(tmp_path):
         bm.io.read_image(tmp_path / "ok.png", threshold=300)
 
 
+@pytest.mark.parametrize("size, match", [("100000 100000", "too large"), ("20000 20000", "too large|truncated"),
+                                         ("300 300", "truncated")])
+def test_huge_or_truncated_pgm_refused(tmp_path, size, match):
+    f = tmp_path / "h.pgm"
+    f.write_bytes(b"P5\n" + size.encode() + b"\n255\n\x00\x00")
+    with pytest.raises(bm.MapFormatError, match=match):
+        bm.io.read_image(f)
+
+
 def test_all_blocked_grid_solve_error(tmp_path):
     Image.fromarray(np.zeros((2, 2), np.uint8)).save(tmp_path / "b.png")
     g = bm.io.read_image(tmp_path / "b.png")

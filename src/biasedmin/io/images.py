@@ -28,6 +28,10 @@ def read_grey(path: str | Path, with_alpha: bool = False) -> tuple[np.ndarray, n
             w, h = im.size
             if w * h > MAX_CELLS:
                 raise MapFormatError(f"image of {w} x {h} pixels exceeds the limit of {MAX_CELLS:,} cells", p)
+            if im.format == "PPM" and p.stat().st_size < w * h * (3 if im.mode == "RGB" else 1):
+                # a raw PGM/PPM holds one byte per sample: refuse a truncated file before allocating it
+                raise MapFormatError(f"truncated image: the header declares {w} x {h} pixels but the file has "
+                                     f"only {p.stat().st_size} bytes", p)
             im.load()
             mode = im.mode
             alpha = None
@@ -48,6 +52,8 @@ def read_grey(path: str | Path, with_alpha: bool = False) -> tuple[np.ndarray, n
                     alpha = rgba[..., 3]
     except MapFormatError:
         raise
+    except Image.DecompressionBombError as exc:
+        raise MapFormatError(f"image too large to read safely ({exc})", p) from None
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
         raise MapFormatError(f"not a readable image ({exc})", p) from None
     if grey.ndim != 2 or grey.size == 0:
