@@ -15,7 +15,7 @@ Examples
 
 from __future__ import annotations
 
-from . import datasets, protocol
+from . import datasets, io, protocol
 from .errors import (
     BiasedMinError,
     ConvergenceError,
@@ -38,6 +38,6 @@ __version__ = "0.1.0"
 __all__ = [
     "BiasedMinError", "ConvergenceError", "DestinationError", "GraphError", "MapFormatError", "OutputError",
     "ParameterError", "UnreachableError", "DistanceField", "Graph", "GridMap", "IterationResult",
-    "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "iterate", "protocol", "simulate",
+    "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "io", "iterate", "protocol", "simulate",
     "solve",
 ]

@@ -94,26 +94,18 @@ def solve(
 
 
 def main() -> None:
-    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
+    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code.
+
+    Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
+    """
     try:
-        app(standalone_mode=False)
+        app()
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
     except KeyboardInterrupt:
         err_console.print("interrupted")
         sys.exit(130)
-    except Exception as exc:  # click usage errors and aborts
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(130)
-        if isinstance(exc, click.exceptions.Exit):
-            sys.exit(exc.exit_code)
-        raise
 
 
 if __name__ == "__main__":

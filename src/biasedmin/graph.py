@@ -117,6 +117,7 @@ class Graph:
 
         Stored entries are edges, so an explicit zero is an (invalid) zero-weight edge and is reported.
         A dense numpy array is accepted too; there 0 means "no edge" (as in scipy.sparse.csgraph).
+        Diagonal entries (self loops) are ignored: in BMC a node is not its own neighbour.
 
         Examples
         --------
@@ -137,9 +138,10 @@ class Graph:
             raise GraphError(f"adjacency must be square, got shape {A.shape}")
         if A.shape[0] == 0:
             raise GraphError("empty graph: the adjacency has no rows")
-        u = A.row.astype(np.int64)
-        v = A.col.astype(np.int64)
-        w = A.data.astype(np.float64)
+        off = A.row != A.col  # the diagonal is ignored: a node is not its own neighbour
+        u = A.row[off].astype(np.int64)
+        v = A.col[off].astype(np.int64)
+        w = A.data[off].astype(np.float64)
         _check_edges(u, v, w, A.shape[0])
         return cls._build(u, v, w, A.shape[0], directed)
 
@@ -159,7 +161,7 @@ class Graph:
         if not nodes:
             raise GraphError("empty graph: the networkx graph has no nodes")
         index = {node: k for k, node in enumerate(nodes)}
-        edges = list(G.edges(data=True))
+        edges = [e for e in G.edges(data=True) if e[0] != e[1]]  # self loops ignored, as in from_scipy
         u = np.fromiter((index[a] for a, _, _ in edges), dtype=np.int64, count=len(edges))
         v = np.fromiter((index[b] for _, b, _ in edges), dtype=np.int64, count=len(edges))
         try:

@@ -69,8 +69,8 @@ def simulate(
     x0_scale: float | None = None,
     integrator: str = "dp45",
     dt: float | None = None,
-    rtol: float = 1e-8,
-    atol: float = 1e-10,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
     progress: bool = False,
     backend: str = "numba",
 ) -> Trajectory:
@@ -92,10 +92,11 @@ def simulate(
     sample_times : array_like, optional
         Times at which states are stored (only these are kept); default ``n_samples`` evenly spaced.
     integrator : {"dp45", "rk4", "euler"}
-        ``"dp45"``: adaptive Dormand-Prince 5(4) with ``rtol``/``atol`` (default; accurate to about 1e-7 on
-        long chains). ``"rk4"``/``"euler"``: fixed step ``dt``; explicit steps are stable for BMC only up to
-        ``dt = eps`` (two nodes that are each other's argmin form a 2-cycle), so a larger ``dt`` is clamped
-        with a :class:`StepSizeWarning`. Euler with ``dt = eps`` is exactly the synchronous discrete BMC.
+        ``"dp45"``: adaptive Dormand-Prince 5(4) with ``rtol``/``atol`` (default; at the defaults the
+        trajectory is within about 1e-6 of a tight solve_ivp reference and of the exact chain solution).
+        ``"rk4"``/``"euler"``: fixed step ``dt``; explicit steps are stable for BMC only up to ``dt = eps``
+        (two nodes that are each other's argmin form a 2-cycle), so a larger ``dt`` is clamped with a
+        :class:`StepSizeWarning`. Euler with ``dt = eps`` is exactly the synchronous discrete BMC.
     progress : bool
         Show a progress bar (rich) over the sample times.
 

@@ -1,0 +1,81 @@
+import numpy as np
+import pytest
+from helpers import reference_distances
+
+import biasedmin as bm
+
+
+def _chain(L):
+    return bm.Graph.from_edges(range(L - 1), range(1, L))
+
+
+def test_synchronous_from_zeros_finite_rounds_on_chain():
+    # from x(0) = 0 with unit weights the discrete BMC is exact after D rounds (+1 to see no change)
+    for L in (2, 5, 40):
+        res = bm.iterate(_chain(L), 0)
+        assert res.converged and res.rounds == L
+        np.testing.assert_array_equal(res.final, np.arange(L))
+
+
+def test_asynchronous_and_event_schedules_agree_with_dijkstra():
+    rng = np.random.default_rng(2)
+    n = 300
+    u, v = rng.integers(0, n, 900), rng.integers(0, n, 900)
+    keep = u != v
+    a, b = np.minimum(u[keep], v[keep]), np.maximum(u[keep], v[keep])
+    pairs = np.unique(np.stack([a, b], 1), axis=0)
+    w = rng.uniform(0.1, 5, len(pairs))
+    g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], w, n_nodes=n)
+    ref = reference_distances(n, pairs[:, 0], pairs[:, 1], w, [0, 1], False)
+    fin = np.isfinite(ref)
+    for sched, kw in [("synchronous", {}), ("asynchronous", {}), ("asynchronous", {"order": "sweep"}),
+                      ("event", {})]:
+        for x0 in ("zeros", "random", "high"):
+            res = bm.iterate(g, [0, 1], schedule=sched, x0=x0, x0_scale=100.0, seed=4, **kw)
+            assert res.converged
+            np.testing.assert_allclose(res.final[fin], ref[fin], rtol=1e-12)
+            assert np.isinf(res.final[~fin]).all()
+
+
+def test_asynchronous_seeded_order_is_reproducible():
+    g = _chain(50)
+    a = bm.iterate(g, 0, schedule="asynchronous", seed=5, max_rounds=3).final
+    b = bm.iterate(g, 0, schedule="asynchronous", seed=5, max_rounds=3).final
+    c = bm.iterate(g, 0, schedule="asynchronous", seed=6, max_rounds=3).final
+    assert a.tobytes() == b.tobytes() and a.tobytes() != c.tobytes()
+
+
+def test_not_converged_is_reported():
+    g = _chain(30)
+    with pytest.warns(bm.ConvergenceWarning, match="did not converge within max_rounds=5: residual"):
+        res = bm.iterate(g, 0, max_rounds=5)
+    assert not res.converged and res.rounds == 5 and res.residual > 0
+    with pytest.raises(bm.ConvergenceError, match="max_rounds=5"):
+        bm.iterate(g, 0, max_rounds=5, strict=True)
+    with pytest.raises(bm.ConvergenceError, match="did not converge"):
+        bm.solve(g, 0, method="synchronous", max_rounds=3)
+
+
+def test_rising_value_problem_is_slow_from_zeros():
+    # source --10-- a --d-- b: from x(0) = 0 the node b can only rise by about d per round
+    for d, lo in [(1.0, 9), (0.1, 90)]:
+        g = bm.Graph.from_edges([0, 1], [1, 2], [10.0, d])
+        res = bm.iterate(g, 0)
+        assert res.converged and res.rounds >= lo
+        assert bm.iterate(g, 0, x0="high", x0_scale=1e3).rounds <= 4
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(schedule="chaotic"), "unknown schedule"),
+        (dict(max_rounds=0), "max_rounds must be a positive integer"),
+        (dict(max_rounds=2.5), "max_rounds must be a positive integer"),
+        (dict(tol=-1.0), "tol must be"),
+        (dict(order="zigzag"), "order must be"),
+        (dict(x0_scale=0.0), "x0_scale must be"),
+    ],
+)
+def test_iterate_bad_parameters(kwargs, match):
+    with pytest.raises(bm.ParameterError, match=match):
+        bm.iterate(_chain(4), 0, **kwargs)

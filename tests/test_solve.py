@@ -1,0 +1,168 @@
+"""Equilibria of every method against scipy's Dijkstra, paths, ties and bad destinations."""
+
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+from helpers import reference_distances
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import biasedmin as bm
+
+METHODS = ["event", "synchronous", "asynchronous", "continuous"]
+
+
+@st.composite
+def random_graphs(draw):
+    n = draw(st.integers(1, 200))
+    directed = draw(st.booleans())
+    integer = draw(st.booleans())
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    density = draw(st.sampled_from([0.5, 1.0, 2.0, 4.0]))  # edges per node; low -> disconnected
+    m = int(density * n)
+    u = rng.integers(0, n, m)
+    v = rng.integers(0, n, m)
+    keep = u != v
+    u, v = u[keep], v[keep]
+    # one weight per pair so undirected graphs stay symmetric
+    a, b = (np.minimum(u, v), np.maximum(u, v)) if not directed else (u, v)
+    pairs = np.unique(np.stack([a, b], 1), axis=0) if a.size else np.zeros((0, 2), int)
+    w = rng.integers(1, 10, len(pairs)).astype(float) if integer else rng.uniform(0.05, 10.0, len(pairs))
+    k = draw(st.integers(1, min(5, n)))
+    leaders = sorted(set(rng.choice(n, size=k, replace=False).tolist()))
+    return n, pairs[:, 0], pairs[:, 1], w, leaders, directed
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_graphs())
+def test_every_method_equals_dijkstra(case):
+    n, u, v, w, leaders, directed = case
+    g = bm.Graph.from_edges(u, v, w, n_nodes=n, directed=directed)
+    ref = reference_distances(n, u, v, w, leaders, directed)
+    for method in METHODS:
+        field = bm.solve(g, leaders, method=method, seed=3)
+        d = field.distances
+        assert np.array_equal(np.isinf(d), np.isinf(ref)), method
+        fin = np.isfinite(ref)
+        np.testing.assert_allclose(d[fin], ref[fin], rtol=1e-9, atol=1e-12, err_msg=method)
+    # paths from a few nodes: real edges, length equals the distance, ends at a leader
+    field = bm.solve(g, leaders)
+    for s in range(0, n, max(1, n // 7)):
+        if not np.isfinite(ref[s]):
+            with pytest.raises(bm.UnreachableError, match=f"source {s}"):
+                field.path(s)
+            continue
+        p = field.path(s)
+        assert p[0] == s and p[-1] in leaders
+        assert math.isclose(field.path_length(p), ref[s], rel_tol=1e-9, abs_tol=1e-12)
+
+
+def _nx_all_paths(n, u, v, w, leaders, directed, source):
+    G = nx.DiGraph()
+    G.add_nodes_from(range(n))
+    for a, b, c in zip(u, v, w, strict=True):
+        G.add_edge(int(a), int(b), weight=float(c))
+        if not directed:
+            G.add_edge(int(b), int(a), weight=float(c))
+    sink = n
+    for leader in leaders:
+        G.add_edge(leader, sink, weight=0.0)
+    return {tuple(p[:-1]) for p in nx.all_shortest_paths(G, source, sink, weight="weight")}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 25), st.integers(0, 10**6), st.booleans())
+def test_all_paths_equals_networkx(n, seed, directed):
+    rng = np.random.default_rng(seed)
+    m = 3 * n
+    u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+    keep = u != v
+    a, b = u[keep], v[keep]
+    if not directed:
+        a, b = np.minimum(a, b), np.maximum(a, b)
+    pairs = np.unique(np.stack([a, b], 1), axis=0)
+    w = rng.integers(1, 4, len(pairs)).astype(float)  # small integers: many ties
+    leaders = sorted(set(rng.choice(n, size=min(2, n), replace=False).tolist()))
+    g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], w, n_nodes=n, directed=directed)
+    field = bm.solve(g, leaders)
+    for s in range(n):
+        if not np.isfinite(field.distances[s]):
+            continue
+        ours = {tuple(p) for p in field.all_paths(s)}
+        assert ours == _nx_all_paths(n, pairs[:, 0], pairs[:, 1], w, leaders, directed, s)
+
+
+def test_all_paths_limit():
+    grid = bm.GridMap(np.ones((6, 6), bool), connectivity=4)
+    field = bm.solve(grid, [(0, 0)])
+    assert len(list(field.all_paths((5, 5)))) == math.comb(10, 5)
+    assert len(list(field.all_paths((5, 5), limit=7))) == 7
+
+
+def test_paper_graph():
+    g, dest = bm.datasets.paper_graph()
+    assert dest == [0]
+    field = bm.solve(g, dest)
+    paths = sorted([i + 1 for i in p] for p in field.all_paths(9))
+    assert paths == [[10, 8, 3, 6, 5, 1], [10, 8, 9, 4, 6, 5, 1]]
+    u = [a - 1 for a, _, _ in bm.datasets.PAPER_GRAPH_EDGES]
+    v = [b - 1 for _, b, _ in bm.datasets.PAPER_GRAPH_EDGES]
+    w = [c for _, _, c in bm.datasets.PAPER_GRAPH_EDGES]
+    ref = reference_distances(10, u, v, w, [0], False)
+    for method in METHODS:
+        np.testing.assert_allclose(bm.solve(g, dest, method=method).distances, ref, rtol=1e-12)
+    assert sorted(field.parents(7)) == [2, 8]  # node 8's two parents: 3 and 9
+    assert field.destination(9) == 0
+
+
+def test_destinations_forms_and_errors():
+    g = bm.Graph.from_edges([0, 1, 2], [1, 2, 3])
+    mask = np.array([True, False, False, True])
+    np.testing.assert_array_equal(bm.solve(g, mask).distances, [0, 1, 1, 0])
+    np.testing.assert_array_equal(bm.solve(g, np.int64(3)).distances, [3, 2, 1, 0])
+    with pytest.raises(bm.DestinationError, match="destination 9 is out of range"):
+        bm.solve(g, [0, 9])
+    with pytest.raises(bm.DestinationError, match="no destinations"):
+        bm.solve(g, [])
+    with pytest.raises(bm.DestinationError, match="no destinations"):
+        bm.solve(g, np.zeros(4, bool))
+    with pytest.raises(bm.DestinationError, match="mask has shape"):
+        bm.solve(g, np.zeros(3, bool))
+    with pytest.raises(bm.ParameterError, match="unknown method"):
+        bm.solve(g, 0, method="magic")
+    with pytest.raises(bm.ParameterError, match="unknown backend"):
+        bm.solve(g, 0, backend="nope")
+    with pytest.raises(bm.ParameterError, match="eps must be a finite number > 0"):
+        bm.solve(g, 0, eps=0)
+    with pytest.raises(bm.BiasedMinError, match="Graph or GridMap"):
+        bm.solve([[0, 1]], 0)
+
+
+def test_unreachable_component_is_inf_for_every_method():
+    g = bm.Graph.from_edges([0, 2], [1, 3], [1.0, 1.0], n_nodes=5)
+    for method in METHODS:
+        d = bm.solve(g, 0, method=method).distances
+        assert d[1] == pytest.approx(1.0, rel=1e-12) and np.isinf(d[2:]).all()
+
+
+def test_grid_solve_matches_graph():
+    rng = np.random.default_rng(5)
+    free = rng.random((40, 50)) > 0.25
+    free[0, 0] = True
+    grid = bm.GridMap(free)
+    g = grid.graph()
+    ref = reference_distances(g.n_nodes, *_coo(g), [int(grid.node_ids[0, 0])], False)
+    for method in METHODS:
+        d = bm.solve(grid, (0, 0), method=method).distances
+        assert d.shape == free.shape and np.isinf(d[~free]).all()
+        got = d[free]
+        assert np.array_equal(np.isinf(got), np.isinf(ref))
+        np.testing.assert_allclose(got[np.isfinite(ref)], ref[np.isfinite(ref)], rtol=1e-9)
+
+
+def _coo(g):
+    A = g.to_scipy().tocoo()
+    return A.row, A.col, A.data
