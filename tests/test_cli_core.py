@@ -26,7 +26,7 @@ def test_solve_errors_are_one_line_with_distinct_codes(tmp_path):
     f.write_text("0 1 2\n3 4 1\n")
     unreachable = run_cli("solve", f, "--start", 3, "--goal", 0)
     assert unreachable.returncode == bm.UnreachableError.exit_code
-    assert "cannot reach any destination" in unreachable.stderr and "Traceback" not in unreachable.stderr
+    assert "no goal is reachable from start 3" in unreachable.stderr and "Traceback" not in unreachable.stderr
     bad = tmp_path / "bad.txt"
     bad.write_text("0 1 2\n1 2 -3\n")
     res = run_cli("solve", bad, "--start", 2, "--goal", 0)

@@ -37,6 +37,7 @@ def test_asynchronous_and_event_schedules_agree_with_dijkstra():
             assert np.isinf(res.final[~fin]).all()
 
 
+@pytest.mark.filterwarnings("ignore::biasedmin.ConvergenceWarning")
 def test_asynchronous_seeded_order_is_reproducible():
     g = _chain(50)
     a = bm.iterate(g, 0, schedule="asynchronous", seed=5, max_rounds=3).final
