@@ -16,6 +16,7 @@ Examples
 from __future__ import annotations
 
 from . import datasets, protocol
+from .coverage import CoveragePlan, cover, coverage_metrics
 from .errors import (
     BiasedMinError,
     ConvergenceError,
@@ -39,5 +40,5 @@ __all__ = [
     "BiasedMinError", "ConvergenceError", "DestinationError", "GraphError", "MapFormatError", "OutputError",
     "ParameterError", "UnreachableError", "DistanceField", "Graph", "GridMap", "IterationResult",
     "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "iterate", "protocol", "simulate",
-    "solve",
+    "solve", "cover", "CoveragePlan", "coverage_metrics",
 ]

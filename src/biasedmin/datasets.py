@@ -8,6 +8,11 @@ from .graph import Graph
 
 __all__ = ["paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS"]
 
+# coverage maps (generated floor plans, room grids, corridor trees)
+from ._floorplans import corridor_tree, floor_plan, open_rectangle, room_grid  # noqa: E402
+
+__all__ += ["floor_plan", "open_rectangle", "room_grid", "corridor_tree"]
+
 #: Edges (paper numbering, 1-based) and weights of the reconstructed 10-node example.
 PAPER_GRAPH_EDGES = [
     (1, 2, 4.0), (1, 5, 1.0), (2, 3, 2.0), (2, 5, 4.0), (2, 7, 3.0), (3, 6, 2.0), (3, 8, 2.0), (4, 6, 1.0),

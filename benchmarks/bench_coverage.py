@@ -1,0 +1,303 @@
+"""Coverage benchmark: biasedmin's planner (policies "smooth" and "paper") against classic baselines.
+
+Baselines (independent pure-Python implementations, not the product API):
+
+- ``greedy``: plain nearest-uncovered greedy: BFS from the robot to the nearest uncovered cell, the first one
+  found with neighbour order N, E, S, W, and the BFS tree path to it (what BMC converges to).
+- ``boustrophedon``: a grid sweep in vertical (or horizontal) lanes: keep the lane direction while the cell
+  ahead is uncovered, else step sideways onto an uncovered neighbour and reverse, else take a BFS shortest
+  path to the nearest uncovered cell (ties: smallest lane, then position along it).
+
+All methods are 4-connected here, tool = 1, and measured with ``bm.coverage_metrics`` (overlap = revisit
+moves per reachable cell; a 180 degree reversal counts as one turn). Run::
+
+    PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+import biasedmin as bm
+
+ROOT = Path(__file__).resolve().parents[1]
+TB3 = ROOT.parent / "shared" / "data" / "rosmaps" / "turtlebot3_navigation2" / "map.yaml"
+DIRS4 = ((-1, 0), (0, 1), (1, 0), (0, -1))  # N, E, S, W
+
+
+# ---------------------------------------------------------------------------------------------- maps
+def read_ros_trinary(yaml_path: Path) -> bm.GridMap:
+    """Nav2 map_server trinary read (negate 0): free where (255 - v) / 255 < free_thresh."""
+    try:
+        return bm.io.read_ros(yaml_path, connectivity=4)  # type: ignore[attr-defined]
+    except (AttributeError, TypeError):
+        pass
+    import imageio.v3 as iio
+    import yaml
+
+    meta = yaml.safe_load(yaml_path.read_text())
+    img = iio.imread(yaml_path.parent / meta["image"]).astype(np.float64)
+    if img.ndim == 3:
+        img = img[..., :3].mean(axis=2)
+    occ = img / 255.0 if meta.get("negate", 0) else (255.0 - img) / 255.0
+    free = occ < float(meta["free_thresh"])
+    return bm.GridMap(free, connectivity=4, resolution=float(meta["resolution"]))
+
+
+def crop(grid: bm.GridMap, margin: int = 1) -> bm.GridMap:
+    r, c = np.nonzero(grid.free)
+    f = grid.free[max(0, r.min() - margin) : r.max() + margin + 1, max(0, c.min() - margin) : c.max() + margin + 1]
+    return bm.GridMap(f, connectivity=grid.connectivity, resolution=grid.resolution)
+
+
+def first_free(grid: bm.GridMap) -> tuple[int, int]:
+    """Top-left free cell of the largest 4-connected component."""
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(grid.free)
+    big = np.argmax(np.bincount(lab.ravel())[1:]) + 1
+    r, c = np.argwhere(lab == big)[0]
+    return int(r), int(c)
+
+
+def tree_lower_bound(grid: bm.GridMap, start: tuple[int, int]) -> int:
+    """2 (|R| - 1) - (longest branch from the start): exact for a tree of 1-wide corridors."""
+    dist = bm.solve(grid, [start]).distances
+    fin = np.isfinite(dist)
+    return int(2 * (fin.sum() - 1) - dist[fin].max())
+
+
+def maps(quick: bool = False) -> list[tuple[str, str, bm.GridMap, tuple[int, int], int | None]]:
+    """(name, kind, grid, start, lower bound or None); kind is "open" or "cluttered"."""
+    d = bm.datasets
+    out = []
+    rect = d.open_rectangle(40, 60)
+    out.append(("open rectangle 40x60", "open", rect, (0, 0), rect.n_free - 1))
+    for seed in (0, 1, 2):
+        g = d.floor_plan(60, 80, seed=seed)
+        out.append((f"floor plan 60x80 seed {seed}", "open", g, first_free(g), None))
+    if TB3.exists():
+        g = crop(read_ros_trinary(TB3))
+        out.append(("turtlebot3 ROS map 0.05 m", "open", g, first_free(g), None))
+    for seed in (0, 1):
+        g = d.room_grid(5, 6, room=5, seed=seed)
+        out.append((f"room grid 5x6 of 5x5, seed {seed}", "cluttered", g, first_free(g), None))
+    for spacing, seed in ((2, 0), (4, 1)):
+        n = 20 if spacing == 2 else 10
+        g = d.corridor_tree(n, n, spacing=spacing, seed=seed)
+        s = first_free(g)
+        out.append((f"corridor tree {n}x{n} spacing {spacing}", "cluttered", g, s, tree_lower_bound(g, s)))
+    g = d.floor_plan(60, 80, seed=3, min_room=6, door=1, furniture=1.0)
+    out.append(("dense floor plan (6-cell rooms, 1-cell doors)", "cluttered", g, first_free(g), None))
+    if quick:
+        out = [m for m in out if "seed 2" not in m[0] and "seed 1" not in m[0]]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- baselines
+def _bfs_to_uncovered(free, covered, start, order_key=None):
+    """BFS from start to the first uncovered free cell (neighbour order N, E, S, W); returns the path."""
+    rows, cols = free.shape
+    parent = {start: None}
+    q = deque([start])
+    found = []
+    best_d = None
+    dist = {start: 0}
+    while q:
+        u = q.popleft()
+        if best_d is not None and dist[u] > best_d:
+            break
+        if u != start and not covered[u]:
+            if order_key is None:
+                found = [u]
+                break
+            found.append(u)
+            best_d = dist[u]
+            continue
+        for dr, dc in DIRS4:
+            v = (u[0] + dr, u[1] + dc)
+            if 0 <= v[0] < rows and 0 <= v[1] < cols and free[v] and v not in parent:
+                parent[v] = u
+                dist[v] = dist[u] + 1
+                q.append(v)
+    if not found:
+        return None
+    tgt = min(found, key=order_key) if order_key else found[0]
+    seg = []
+    while tgt != start:
+        seg.append(tgt)
+        tgt = parent[tgt]
+    return seg[::-1]
+
+
+def reachable(free: np.ndarray, start) -> np.ndarray:
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(free)
+    return lab == lab[start]
+
+
+def greedy_bfs(grid: bm.GridMap, start) -> list:
+    free = reachable(grid.free, start)
+    covered = np.zeros_like(free)
+    covered[start] = True
+    left = int(free.sum()) - 1
+    path = [start]
+    p = start
+    while left > 0:
+        seg = _bfs_to_uncovered(free, covered, p)
+        for c in seg:
+            if not covered[c]:
+                covered[c] = True
+                left -= 1
+        path += seg
+        p = seg[-1]
+    return path
+
+
+def boustrophedon(grid: bm.GridMap, start, vertical: bool = True) -> list:
+    free = reachable(grid.free, start)
+    covered = np.zeros_like(free)
+    covered[start] = True
+    left = int(free.sum()) - 1
+    rows, cols = free.shape
+    along = ((1, 0), (-1, 0)) if vertical else ((0, 1), (0, -1))
+    side = ((0, 1), (0, -1)) if vertical else ((1, 0), (-1, 0))
+    lane_dir = 0
+    path = [start]
+    p = start
+
+    def unc(c):
+        return 0 <= c[0] < rows and 0 <= c[1] < cols and free[c] and not covered[c]
+
+    def key(c):
+        return (c[1], c[0]) if vertical else (c[0], c[1])
+
+    while left > 0:
+        ahead = (p[0] + along[lane_dir][0], p[1] + along[lane_dir][1])
+        back = (p[0] + along[1 - lane_dir][0], p[1] + along[1 - lane_dir][1])
+        if unc(ahead):
+            seg = [ahead]
+        elif unc(back):
+            lane_dir = 1 - lane_dir
+            seg = [back]
+        else:
+            sides = [(p[0] + s[0], p[1] + s[1]) for s in side]
+            nxt = [c for c in sides if unc(c)]
+            if nxt:
+                seg = [nxt[0]]
+                lane_dir = 1 - lane_dir
+            else:
+                seg = _bfs_to_uncovered(free, covered, p, order_key=key)
+        for c in seg:
+            if not covered[c]:
+                covered[c] = True
+                left -= 1
+        path += seg
+        p = seg[-1]
+    return path
+
+
+# ---------------------------------------------------------------------------------------------- run
+def check(grid: bm.GridMap, start, path) -> None:
+    """Independent validity check: unit 4-moves on free cells, every reachable cell visited."""
+    p = np.asarray(path)
+    assert tuple(p[0]) == tuple(start)
+    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1), "jump or diagonal in a 4-connected path"
+    assert grid.free[p[:, 0], p[:, 1]].all(), "path on an obstacle"
+    seen = np.zeros(grid.shape, bool)
+    seen[p[:, 0], p[:, 1]] = True
+    assert (seen == reachable(grid.free, tuple(start))).all(), "coverage incomplete"
+
+
+METHODS = ("smooth", "paper", "greedy", "boustrophedon")
+
+
+def run_one(grid, start, method):
+    t0 = time.perf_counter()
+    if method in ("smooth", "paper"):
+        plan = bm.cover(grid, start, policy=method)
+        path = plan.path
+    elif method == "greedy":
+        path = greedy_bfs(grid, start)
+    else:
+        f = reachable(grid.free, start)
+        runs_v = int((f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])).sum())
+        runs_h = int((f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])).sum())
+        path = boustrophedon(grid, start, vertical=runs_v <= runs_h)
+    dt = time.perf_counter() - t0
+    check(grid, start, path)
+    m = bm.coverage_metrics(grid, path, reachable=reachable(grid.free, start))
+    m["compute_time_s"] = dt
+    return m
+
+
+def table(quick: bool = False, markdown: bool = False) -> str:
+    bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+    lines = []
+    if markdown:
+        lines.append("| map | \\|R\\| | lower bound | method | moves | overlap | turns | turns/cell | rotation [rad] "
+                     "| time est. [s] | compute [s] |")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    summary = []
+    for name, kind, grid, start, lb in maps(quick):
+        res = {m: run_one(grid, start, m) for m in METHODS}
+        for meth, m in res.items():
+            lbs = str(lb if lb is not None else m["moves_lower_bound"])
+            row = (name, str(m["n_reachable"]), lbs, meth, str(m["moves"]), f"{100 * m['overlap']:.2f} %",
+                   str(m["turns"]), f"{m['turns_per_cell']:.3f}", f"{m['rotation_rad']:.0f}", f"{m['time_s']:.0f}",
+                   f"{m['compute_time_s']:.3f}")
+            lines.append("| " + " | ".join(row) + " |" if markdown else "  ".join(f"{v:>10}" for v in row))
+        s, g = res["smooth"], res["greedy"]
+        summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"]))
+        sys.stdout.flush()
+    lines.append("")
+    lines.append("smooth vs greedy (same run): map, kind, overlap smooth / greedy, turns smooth / greedy (reduction), "
+                 "turns per cell")
+    for name, kind, so, go, st, gt, tpc in summary:
+        lines.append(f"- {name} ({kind}): overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
+                     f"({100 * (1 - st / gt):.0f} % fewer), {tpc:.3f} turns/cell")
+    return "\n".join(lines)
+
+
+def timing_fit(sizes=(60, 120, 210, 300), seed: int = 0) -> str:
+    """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope."""
+    bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
+    ns, ts = [], []
+    lines = ["| map | N (free cells) | moves | compute [s] |", "|---|---|---|---|"]
+    for s in sizes:
+        g = bm.datasets.floor_plan(s, int(s * 4 / 3), seed=seed, min_room=max(10, s // 8))
+        st = first_free(g)
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            plan = bm.cover(g, st)
+            best = min(best, time.perf_counter() - t0)
+        ns.append(g.n_free)
+        ts.append(best)
+        lines.append(f"| floor plan {s}x{int(s * 4 / 3)} | {g.n_free} | {plan.metrics['moves']} | {best:.3f} |")
+    slope = np.polyfit(np.log(ns), np.log(ts), 1)[0]
+    lines.append("")
+    lines.append(f"log-log slope of time vs N: {slope:.2f} (1 = linear, N log N ~ 1.05-1.1 over this range)")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args()
+    print(table(args.quick, args.markdown))
+    print()
+    print(timing_fit())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,375 @@
+"""Compiled cores of the coverage planner (numba, cached).
+
+Everything works on the *configuration grid*: flat row-major cells ``u = r * W + c`` where the robot's
+k x k footprint (anchored at its top-left cell) fits on free cells. ``moves[u]`` is the GridMap bitmask of
+legal moves (bit k = ``DIRECTIONS[k]``), ``offs[k]`` the flat offset and ``costs[k]`` the length of move k.
+
+A *leader* (set S1 of the paper) is a reachable configuration whose footprint still holds an uncovered
+cell (``uncov[u] > 0``); every other configuration is a follower. The BMC equilibrium ``x`` is the
+distance to the nearest leader. Instead of recomputing ``x`` over the whole map after every target (O(N)
+each, O(N^2) per plan) the planner computes only the part the robot needs: a Dijkstra search from the
+robot ``p`` up to the nearest-leader distance ``d = x_p``. A node ``j`` lies on a shortest path from ``p``
+to a nearest leader iff ``D_p(j) + x_j = d``; on such nodes ``x_j = d - D_p(j)`` and the BMC parents of a
+node are exactly its successors ``j`` in that shortest-path DAG (``D_p(j) = D_p(i) + w_ij``). So following
+first-argmin parents inside the ball gives the same moves as following them on the global equilibrium.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+INF = np.inf
+# heading of move k in units of 45 degrees, counter-clockwise from east (N, E, S, W, NE, SE, SW, NW)
+ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3], dtype=np.int64)
+
+
+@njit(cache=True)
+def reach(moves, start, n_dirs, offs):
+    """Flood fill over legal moves from ``start``: bool mask of the reachable configurations."""
+    n = moves.shape[0]
+    seen = np.zeros(n, dtype=np.bool_)
+    stack = np.empty(n, dtype=np.int64)
+    stack[0] = start
+    seen[start] = True
+    top = 1
+    while top > 0:
+        top -= 1
+        u = stack[top]
+        b = moves[u]
+        for k in range(n_dirs):
+            if (b >> k) & 1:
+                v = u + offs[k]
+                if not seen[v]:
+                    seen[v] = True
+                    stack[top] = v
+                    top += 1
+    return seen
+
+
+@njit(cache=True)
+def _heap_push(hk, hv, size, key, val):
+    i = size
+    hk[i] = key
+    hv[i] = val
+    while i > 0:
+        par = (i - 1) >> 1
+        # ties on the key: the smaller push counter first, so the search order is deterministic
+        if hk[par] > hk[i] or (hk[par] == hk[i] and hv[par] > hv[i]):
+            hk[par], hk[i] = hk[i], hk[par]
+            hv[par], hv[i] = hv[i], hv[par]
+            i = par
+        else:
+            break
+    return size + 1
+
+
+@njit(cache=True)
+def _heap_pop(hk, hv, size):
+    key = hk[0]
+    val = hv[0]
+    size -= 1
+    hk[0] = hk[size]
+    hv[0] = hv[size]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        m = left
+        right = left + 1
+        if right < size and (hk[right] < hk[left] or (hk[right] == hk[left] and hv[right] < hv[left])):
+            m = right
+        if hk[m] < hk[i] or (hk[m] == hk[i] and hv[m] < hv[i]):
+            hk[m], hk[i] = hk[i], hk[m]
+            hv[m], hv[i] = hv[i], hv[m]
+            i = m
+        else:
+            break
+    return key, val, size
+
+
+@njit(cache=True)
+def _turn_steps(h, k):
+    a = abs(ANGLE8[h] - ANGLE8[k])
+    return min(a, 8 - a)
+
+
+@njit(cache=True)
+def _cover_at(u, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left):
+    """Cover the footprint of configuration ``u``; update the leader counts; returns the cells newly covered.
+
+    ``state[0]`` is the number of leaders left.
+    """
+    r0 = u // W
+    c0 = u % W
+    new = 0
+    for r in range(r0, r0 + k):
+        for c in range(c0, c0 + k):
+            f = r * W + c
+            if covered[f] or not coverable[f]:
+                continue
+            covered[f] = True
+            new += 1
+            # every reachable configuration whose footprint holds f loses one uncovered cell
+            for qr in range(max(0, r - k + 1), r + 1):
+                for qc in range(max(0, c - k + 1), c + 1):
+                    q = qr * W + qc
+                    if reach_mask[q] and uncov[q] > 0:
+                        uncov[q] -= 1
+                        if uncov[q] == 0:
+                            state[0] -= 1
+                            if region[q] >= 0:
+                                reg_left[region[q]] -= 1
+    return new
+
+
+@njit(cache=True)
+def propagate_labels(moves, labels, n_dirs, offs):
+    """Give every unlabelled (-1) configuration the label of the nearest labelled one (BFS over moves)."""
+    n = moves.shape[0]
+    out = labels.copy()
+    queue = np.empty(n, dtype=np.int64)
+    head = 0
+    tail = 0
+    for u in range(n):
+        if out[u] >= 0:
+            queue[tail] = u
+            tail += 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                v = u + offs[kk]
+                if out[v] < 0:
+                    out[v] = out[u]
+                    queue[tail] = v
+                    tail += 1
+    return out
+
+
+@njit(cache=True)
+def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
+         turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, dead_end_weight, record_targets):
+    """Plan a complete coverage path from ``start``.
+
+    policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
+    policy 1 (``"smooth"``): among the shortest paths to the nearest leaders, take the one minimising
+    ``turn_weight * turns + rot_weight * rotation[90 deg] + cross_weight * cross moves - hug_weight * hug``
+    (bit k of ``cross_mask``: move k crosses the sweep lanes).
+
+    ``region`` (labels >= 0, or -1 everywhere) restricts the leaders to the uncovered configurations of the
+    region of the last target while it has any (finish the room before leaving it), policy 1 only.
+
+    Returns (path, targets, target_dists, covered): the configurations in order, the leader reached at each
+    search (if ``record_targets``), its distance from the robot, and the covered fine cells.
+    """
+    n = moves.shape[0]
+    covered = np.zeros(n, dtype=np.bool_)
+    uncov = uncov0.copy()
+    state = np.zeros(1, dtype=np.int64)
+    reg_left = np.zeros(max(n_regions, 1), dtype=np.int64)
+    for u in range(n):
+        if reach_mask[u] and uncov[u] > 0:
+            state[0] += 1
+            if region[u] >= 0:
+                reg_left[region[u]] += 1
+    cur = -1
+    dist = np.full(n, INF)
+    stamp = np.zeros(n, dtype=np.int64)  # search id in which a node was popped (settled)
+    onpath = np.zeros(n, dtype=np.int64)  # search id in which a node is on a shortest path to a nearest leader
+    cap_heap = n * n_dirs + 16
+    hk = np.empty(cap_heap)
+    hv = np.empty(cap_heap, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    touched = np.empty(cap_heap, dtype=np.int64)
+    n_states = n * n_dirs if policy == 1 else 1
+    rot = np.full(n_states, INF)
+    pred = np.full(n_states, -1, dtype=np.int64)
+    rstamp = np.zeros(n_states, dtype=np.int64)
+    cap = 2 * n + 16
+    path = np.empty(cap, dtype=np.int64)
+    n_path = 1
+    path[0] = start
+    n_rec = 64
+    targets = np.empty(n_rec, dtype=np.int64)
+    tdist = np.empty(n_rec)
+    n_t = 0
+    seg = np.empty(n + 1, dtype=np.int64)
+    _cover_at(start, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
+    p = start
+    heading = -1
+    search = 0
+    while state[0] > 0:
+        search += 1
+        if cur >= 0 and reg_left[cur] == 0:
+            cur = -1
+        # ---- Dijkstra from p up to the nearest-leader distance (plus ties)
+        n_touch = 0
+        n_order = 0
+        size = 0
+        counter = 0
+        dist[p] = 0.0
+        touched[n_touch] = p
+        n_touch += 1
+        size = _heap_push(hk, hv, size, 0.0, counter * n + p)
+        counter += 1
+        dbest = INF
+        while size > 0:
+            du, code, size = _heap_pop(hk, hv, size)
+            u = code % n
+            if stamp[u] == search or du > dist[u]:
+                continue
+            if du > dbest + 1e-9 * (1.0 + dbest):
+                break
+            stamp[u] = search
+            order[n_order] = u
+            n_order += 1
+            if u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur):
+                if dbest == INF:
+                    dbest = du
+                continue  # leaders are end points: their successors lie beyond the nearest distance
+            b = moves[u]
+            for kk in range(n_dirs):
+                if (b >> kk) & 1:
+                    v = u + offs[kk]
+                    nd = du + costs[kk]
+                    if nd < dist[v] and stamp[v] != search:
+                        if dist[v] == INF:
+                            touched[n_touch] = v
+                            n_touch += 1
+                        dist[v] = nd
+                        size = _heap_push(hk, hv, size, nd, counter * n + v)
+                        counter += 1
+        tol = 1e-9 * (1.0 + dbest)
+        # ---- nodes on a shortest path to a nearest leader, in reverse settling order
+        for t in range(n_order - 1, -1, -1):
+            u = order[t]
+            if u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur):
+                if abs(dist[u] - dbest) <= tol:
+                    onpath[u] = search
+                continue
+            b = moves[u]
+            for kk in range(n_dirs):
+                if (b >> kk) & 1:
+                    v = u + offs[kk]
+                    if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                        onpath[u] = search
+                        break
+        # ---- choose the moves
+        n_seg = 0
+        if policy == 0:
+            u = p
+            while not (u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur)):
+                b = moves[u]
+                nxt = -1
+                for kk in range(n_dirs):
+                    if (b >> kk) & 1:
+                        v = u + offs[kk]
+                        if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                            nxt = v
+                            heading = kk
+                            break
+                u = nxt
+                seg[n_seg] = u
+                n_seg += 1
+            target = u
+        else:
+            # DP over (node, heading) on the shortest-path DAG, in settling order (a topological order)
+            best_score = INF
+            best_state = -1
+            for t in range(n_order):
+                u = order[t]
+                if onpath[u] != search:
+                    continue
+                if u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur):
+                    hug = 0
+                    for kk in range(4):
+                        v = u + offs[kk]
+                        r = u // W + (1 if kk == 2 else (-1 if kk == 0 else 0))
+                        c = u % W + (1 if kk == 1 else (-1 if kk == 3 else 0))
+                        if r < 0 or r >= H or c < 0 or c >= W:
+                            hug += 1
+                        elif not (reach_mask[v] and uncov[v] > 0):
+                            hug += 1
+                    for h in range(n_dirs):
+                        s = u * n_dirs + h
+                        if rstamp[s] == search:
+                            sc = rot[s] - hug_weight * hug - (dead_end_weight if hug >= 3 else 0.0)
+                            # ties go to the smallest state id, so the choice does not depend on the order
+                            # in which the search settled the nodes (field="global" reproduces it exactly)
+                            if sc < best_score - 1e-12 or (sc <= best_score + 1e-12 and s < best_state):
+                                best_score = sc
+                                best_state = s
+                    continue
+                b = moves[u]
+                for h in range(-1, n_dirs):
+                    if u == p:
+                        if h != -1:
+                            continue
+                        base = 0.0
+                    else:
+                        if h == -1:
+                            continue
+                        s = u * n_dirs + h
+                        if rstamp[s] != search:
+                            continue
+                        base = rot[s]
+                    for kk in range(n_dirs):
+                        if (b >> kk) & 1:
+                            v = u + offs[kk]
+                            if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                                hprev = heading if u == p else h
+                                cst = base
+                                if (cross_mask >> kk) & 1:
+                                    cst += cross_weight
+                                if hprev >= 0:
+                                    st = _turn_steps(hprev, kk)
+                                    if st > 0:
+                                        cst += turn_weight + rot_weight * st / 2.0
+                                sv = v * n_dirs + kk
+                                ps = -1 if u == p else s
+                                if (rstamp[sv] != search or cst < rot[sv] - 1e-12
+                                        or (cst <= rot[sv] + 1e-12 and ps < pred[sv])):
+                                    rstamp[sv] = search
+                                    rot[sv] = cst
+                                    pred[sv] = ps
+            s = best_state
+            target = s // n_dirs
+            heading = s % n_dirs
+            while s >= 0:
+                seg[n_seg] = s // n_dirs
+                n_seg += 1
+                s = pred[s]
+            # reverse into travel order
+            for a in range(n_seg // 2):
+                seg[a], seg[n_seg - 1 - a] = seg[n_seg - 1 - a], seg[a]
+        if record_targets:
+            if n_t == n_rec:
+                n_rec *= 2
+                t2 = np.empty(n_rec, dtype=np.int64)
+                t2[:n_t] = targets[:n_t]
+                targets = t2
+                d2 = np.empty(n_rec)
+                d2[:n_t] = tdist[:n_t]
+                tdist = d2
+            targets[n_t] = target
+            tdist[n_t] = dbest
+            n_t += 1
+        if n_path + n_seg > cap:
+            cap = 2 * (n_path + n_seg)
+            p2 = np.empty(cap, dtype=np.int64)
+            p2[:n_path] = path[:n_path]
+            path = p2
+        for a in range(n_seg):
+            path[n_path] = seg[a]
+            n_path += 1
+            _cover_at(seg[a], W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
+        p = target
+        if policy == 1 and region[target] >= 0:
+            cur = region[target]
+        for t in range(n_touch):
+            dist[touched[t]] = INF
+    return path[:n_path], targets[:n_t], tdist[:n_t], covered

@@ -1,0 +1,540 @@
+"""Complete coverage for cleaning robots with biased min-consensus (Zhang & Li 2017, Sec. V).
+
+The paper's procedure: on the grid of free cells the *uncovered* cells are the leaders (state 0, set S1)
+and the covered ones followers; BMC settles to the distance to the nearest uncovered cell; the robot follows
+parents (argmin neighbours) to that cell, every cell it passes leaves S1, and this repeats until S1 is
+empty. :func:`cover` runs it as a planner and measures the result with the metrics of the coverage
+literature (:func:`coverage_metrics`).
+
+Examples
+--------
+>>> import numpy as np, biasedmin as bm
+>>> grid = bm.GridMap(np.ones((4, 6), bool), connectivity=4)
+>>> plan = bm.cover(grid, (0, 0))
+>>> plan.metrics["coverage_ratio"], plan.metrics["moves"], plan.metrics["moves_lower_bound"]
+(1.0, 23, 23)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field as dc_field
+from typing import Any
+
+import numpy as np
+
+from .errors import DestinationError, MapFormatError, ParameterError
+from .grid import DIRECTIONS, GridMap
+
+__all__ = ["cover", "CoveragePlan", "coverage_metrics", "turn_profile", "configuration_space", "POLICIES"]
+
+POLICIES = ("smooth", "paper")
+FIELDS = ("incremental", "global")
+_ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3])  # heading of DIRECTIONS[k] in 45 degree units, CCW from east
+
+
+@dataclass
+class CoveragePlan:
+    """A complete coverage plan.
+
+    Attributes
+    ----------
+    path : list of (row, col)
+        Every configuration the robot occupies, in order (the top-left cell of its ``tool x tool``
+        footprint); consecutive entries are one legal move apart (no jumps).
+    covered : numpy.ndarray of bool
+        Map-shaped mask of the cells the footprint passed over.
+    reachable : numpy.ndarray of bool
+        Free cells the footprint can reach from the start (the set R the coverage ratio refers to).
+    unreachable : numpy.ndarray of bool
+        Free cells the footprint cannot reach from the start (reported, not silently dropped).
+    targets : list of (row, col)
+        The leader (nearest uncovered configuration) reached after each search, in order.
+    metrics : dict
+        See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field`` and ``tool``.
+    """
+
+    path: list
+    covered: np.ndarray
+    reachable: np.ndarray
+    unreachable: np.ndarray
+    targets: list
+    metrics: dict = dc_field(default_factory=dict)
+    grid: GridMap | None = None
+    tool: int = 1
+
+    @property
+    def path_array(self) -> np.ndarray:
+        """The path as an ``(n, 2)`` int array."""
+        return np.asarray(self.path, dtype=np.int64).reshape(-1, 2)
+
+    @property
+    def centers(self) -> np.ndarray:
+        """Footprint centres along the path, ``(n, 2)`` float (row, col) in cell units."""
+        return self.path_array + (self.tool - 1) / 2.0
+
+
+def configuration_space(grid: GridMap, tool: int = 1) -> np.ndarray:
+    """Cells where a ``tool x tool`` footprint anchored at its top-left cell lies entirely on free cells.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage import configuration_space
+    >>> configuration_space(bm.GridMap(np.ones((3, 3), bool)), tool=2).astype(int).tolist()
+    [[1, 1, 0], [1, 1, 0], [0, 0, 0]]
+    """
+    k = int(tool)
+    free = grid.free
+    if k == 1:
+        return free.copy()
+    rows, cols = free.shape
+    conf = np.zeros_like(free)
+    if k > rows or k > cols:
+        return conf
+    s = np.zeros((rows + 1, cols + 1), dtype=np.int64)
+    s[1:, 1:] = np.cumsum(np.cumsum(free, axis=0), axis=1)
+    win = s[k:, k:] - s[:-k, k:] - s[k:, :-k] + s[:-k, :-k]
+    conf[: rows - k + 1, : cols - k + 1] = win == k * k
+    return conf
+
+
+def _dilate(mask: np.ndarray, k: int) -> np.ndarray:
+    """Cells covered by some footprint anchored in ``mask`` (anchors up to k-1 above/left of the cell)."""
+    if k == 1:
+        return mask.copy()
+    rows, cols = mask.shape
+    s = np.zeros((rows + 1, cols + 1), dtype=np.int64)
+    s[1:, 1:] = np.cumsum(np.cumsum(mask, axis=0), axis=1)
+    r = np.arange(rows)
+    c = np.arange(cols)
+    r0, c0 = np.maximum(r - k + 1, 0), np.maximum(c - k + 1, 0)
+    win = s[r + 1][:, c + 1] - s[r0][:, c + 1] - s[r + 1][:, c0] + s[r0][:, c0]
+    return win > 0
+
+
+def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:
+    try:
+        r, c = (int(v) for v in start)
+    except (TypeError, ValueError):
+        raise DestinationError(f"start must be a (row, col) pair of integers, got {start!r}") from None
+    rows, cols = grid.shape
+    if not (0 <= r < rows and 0 <= c < cols):
+        raise DestinationError(f"start {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")
+    if not grid.free[r, c]:
+        raise DestinationError(f"start {(r, c)} is on an obstacle")
+    if not conf[r, c]:
+        raise DestinationError(
+            f"a {tool}x{tool} tool anchored (top-left) at start {(r, c)} overlaps an obstacle or the map edge; "
+            f"choose a start where the whole footprint is free"
+        )
+    return r, c
+
+
+def cover(
+    grid: GridMap,
+    start: Any,
+    policy: str = "smooth",
+    tool: int = 1,
+    connectivity: int | None = None,
+    field: str = "incremental",
+    *,
+    sweep: str | None = "auto",
+    room_width: int | None = None,
+    hug_weight: float = 0.5,
+    turn_weight: float = 1.0,
+    rotation_weight: float = 0.25,
+    cross_weight: float = 1.5,
+    dead_end_weight: float = 0.0,
+    speed: float = 0.3,
+    omega: float = 0.52,
+) -> CoveragePlan:
+    """Plan a complete coverage path with biased min-consensus.
+
+    The uncovered cells are the leaders of BMC (state 0); its equilibrium is the distance to the nearest
+    uncovered cell and the robot follows parents to it; passed cells leave the leader set; repeat until
+    every reachable cell is covered.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map (True = free). Not modified.
+    start : (row, col)
+        Start cell: the top-left cell of the robot's ``tool x tool`` footprint.
+    policy : {"smooth", "paper"}
+        ``"paper"``: exactly the paper's rule: the next cell is the *first* argmin parent (neighbour order
+        N, E, S, W, NE, SE, SW, NW) of the BMC field. ``"smooth"`` (default): the target is still a nearest
+        uncovered cell and the route still a shortest path (so it is the same BMC field and parent graph),
+        but among the tied nearest targets and tied shortest paths it picks the one minimising
+        ``turn_weight * turns + rotation_weight * rotation / 90deg - hug_weight * hug(target)`` where
+        ``hug`` counts the target's 4 neighbours that are walls, map edge or already covered. Keeping the
+        heading gives long straight lanes; hugging covered cells and walls leaves no stragglers behind, which
+        is what creates revisits (the wall-following spiral of BSA, from a BMC field). On an open rectangle
+        started in a corner it gives the Hamiltonian path (|R| - 1 moves, no overlap).
+    tool : int
+        Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
+    connectivity : {4, 8}, optional
+        Moves allowed (default: the grid's). Diagonals obey the grid's corner rule.
+    field : {"incremental", "global"}
+        ``"incremental"`` (default): compute only the part of the BMC equilibrium the robot needs, a search
+        from the robot up to the nearest uncovered cell (near the robot it equals the global field; exact).
+        ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
+        ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
+        checking only.
+    hug_weight, turn_weight, rotation_weight : float
+        Weights of the ``"smooth"`` tie-breaking score.
+    speed, omega : float
+        Linear speed [m/s] and turn rate [rad/s] of the time estimate (IPA's 0.3 and 0.52).
+
+    Returns
+    -------
+    CoveragePlan
+
+    Raises
+    ------
+    DestinationError
+        Start outside the map, on an obstacle, or where the footprint does not fit.
+    MapFormatError
+        A map with no free cell, or a tool larger than any free region.
+    ParameterError
+        Unknown policy/field, bad tool size or connectivity.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> free = np.ones((5, 7), bool); free[2, 2:5] = False
+    >>> plan = bm.cover(bm.GridMap(free, connectivity=4), (0, 0))
+    >>> plan.metrics["coverage_ratio"], int(plan.covered.sum())
+    (1.0, 32)
+    >>> paper = bm.cover(bm.GridMap(free, connectivity=4), (0, 0), policy="paper")
+    >>> paper.path[:4]
+    [(0, 0), (0, 1), (0, 2), (0, 3)]
+    """
+    from . import _coverage_kernels as K
+
+    t0 = time.perf_counter()
+    if not isinstance(grid, GridMap):
+        raise ParameterError(f"cover() needs a GridMap, got {type(grid).__name__}")
+    if policy not in POLICIES:
+        raise ParameterError(f"unknown policy {policy!r}; choose one of {POLICIES}")
+    if field not in FIELDS:
+        raise ParameterError(f"unknown field {field!r}; choose one of {FIELDS}")
+    if isinstance(tool, bool) or not isinstance(tool, (int, np.integer)) or tool < 1:
+        raise ParameterError(f"tool must be an integer >= 1 (footprint size in cells), got {tool!r}")
+    tool = int(tool)
+    conn = grid.connectivity if connectivity is None else connectivity
+    if conn not in (4, 8):
+        raise ParameterError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    for name, val in (("speed", speed), ("omega", omega)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+            raise ParameterError(f"{name} must be a finite number > 0, got {val!r}")
+    if grid.n_free == 0:
+        raise MapFormatError(f"the map has no free cell (shape {grid.shape})")
+    conf = configuration_space(grid, tool)
+    if not conf.any():
+        raise MapFormatError(f"a {tool}x{tool} tool fits nowhere on this map: it is larger than every free region")
+    start = _check_start(grid, start, conf, tool)
+    cgrid = GridMap(conf, connectivity=conn, corner_cutting=grid.corner_cutting, resolution=grid.resolution,
+                    origin=grid.origin)
+    rows, cols = grid.shape
+    moves = np.ascontiguousarray(cgrid.moves.reshape(-1))
+    offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+    costs = np.asarray(cgrid.step_costs / grid.resolution, dtype=np.float64)  # search in cell units
+    n_dirs = 4 if conn == 4 else 8
+    s_flat = start[0] * cols + start[1]
+    reach = K.reach(moves, s_flat, n_dirs, offs)
+    reach2 = reach.reshape(rows, cols)
+    coverable = _dilate(reach2, tool) & grid.free
+    uncov0 = np.where(reach, tool * tool, 0).astype(np.int64)
+    pol_code = 0 if policy == "paper" else 1
+    axis = _sweep_axis(reach2, sweep)
+    # moves with a component across the sweep lanes: E/W (+ diagonals) for vertical lanes, N/S for horizontal
+    cross_mask = 0 if axis is None else (0b11111010 if axis == "vertical" else 0b11110101)
+    region, n_regions = _regions(reach2, room_width if pol_code == 1 else None, moves, n_dirs, offs)
+    if field == "incremental":
+        path_f, targets_f, _, covered = K.plan(
+            moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
+            pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
+            region, n_regions, float(dead_end_weight), True)
+        covered = covered.reshape(rows, cols)
+    else:
+        path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
+                                                  float(hug_weight), float(turn_weight), float(rotation_weight),
+                                                  float(cross_weight), cross_mask, region.reshape(rows, cols),
+                                                  float(dead_end_weight))
+    compute = time.perf_counter() - t0
+    path = [divmod(int(u), cols) for u in path_f]
+    targets = [divmod(int(u), cols) for u in targets_f]
+    metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
+                               connectivity=conn)
+    metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
+                   n_targets=len(targets))
+    return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
+                        targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _footprint_cover(u: int, cols: int, k: int, covered: np.ndarray, coverable: np.ndarray,
+                     uncov: np.ndarray, reach: np.ndarray) -> None:
+    r0, c0 = divmod(u, cols)
+    for r in range(r0, r0 + k):
+        for c in range(c0, c0 + k):
+            if covered[r, c] or not coverable[r, c]:
+                continue
+            covered[r, c] = True
+            q0, q1 = max(0, r - k + 1), max(0, c - k + 1)
+            blk = uncov[q0 : r + 1, q1 : c + 1]
+            blk[reach[q0 : r + 1, q1 : c + 1] & (blk > 0)] -= 1
+
+
+def _regions(reach: np.ndarray, width: int | None, moves: np.ndarray, n_dirs: int,
+             offs: np.ndarray) -> tuple[np.ndarray, int]:
+    """Room labels: components of the cells a ``width x width`` square fits around (morphological opening),
+    then every other reachable cell joins the nearest room (geodesic BFS). -1 everywhere when disabled."""
+    from scipy import ndimage
+
+    from . import _coverage_kernels as K
+
+    if width is None or width <= 1:
+        return np.full(reach.size, -1, dtype=np.int64), 0
+    wide = ndimage.binary_opening(reach, structure=np.ones((width, width), bool))
+    lab, n = ndimage.label(wide)
+    if n == 0:
+        return np.full(reach.size, -1, dtype=np.int64), 0
+    lab = lab.reshape(-1).astype(np.int64) - 1
+    return K.propagate_labels(moves, lab, n_dirs, offs), int(n)
+
+
+def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
+    """Lane direction: ``"auto"`` takes the axis along which the reachable runs are longer on average."""
+    if sweep is None or sweep in ("vertical", "horizontal"):
+        return sweep
+    if sweep != "auto":
+        raise ParameterError(f"sweep must be 'auto', 'vertical', 'horizontal' or None, got {sweep!r}")
+    n = int(reach.sum())
+    if n == 0:
+        return "vertical"
+    # number of runs = cells whose predecessor along the axis is not reachable
+    runs_v = int((reach & ~np.vstack([np.zeros((1, reach.shape[1]), bool), reach[:-1]])).sum())
+    runs_h = int((reach & ~np.hstack([np.zeros((reach.shape[0], 1), bool), reach[:, :-1]])).sum())
+    return "vertical" if runs_v <= runs_h else "horizontal"
+
+
+def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
+                 hug_w: float, turn_w: float, rot_w: float, cross_w: float,
+                 cross_mask: int, region: np.ndarray, dead_w: float) -> tuple[list, list, np.ndarray]:
+    """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
+    from . import protocol
+    from .solve import solve
+
+    rows, cols = cgrid.shape
+    covered = np.zeros((rows, cols), dtype=bool)
+    uncov = np.where(reach, k * k, 0).astype(np.int64)
+    _footprint_cover(s_flat, cols, k, covered, coverable, uncov, reach)
+    path, targets = [s_flat], []
+    p = s_flat
+    heading = -1
+    cur = -1
+    n_dirs = 4 if cgrid.connectivity == 4 else 8
+    while True:
+        leaders = reach & (uncov > 0)
+        if not leaders.any():
+            break
+        if cur >= 0 and (leaders & (region == cur)).any():
+            leaders &= region == cur
+        fld = solve(cgrid, leaders, method="event")
+        x = fld.distances / cgrid.resolution
+        if pol_code == 0:
+            while True:  # one move per full BMC solve, as in the paper
+                nxt = fld.path(divmod(p, cols))[1]
+                p = nxt[0] * cols + nxt[1]
+                path.append(p)
+                _footprint_cover(p, cols, k, covered, coverable, uncov, reach)
+                if leaders[nxt]:
+                    targets.append(p)
+                    break
+                fld = solve(cgrid, reach & (uncov > 0), method="event")
+            continue
+        # smooth: DP over (node, heading) on the parent DAG of the global field from p
+        pr = divmod(p, cols)
+        dag: dict[int, list[tuple[int, int]]] = {}
+        todo, seen = [pr], {pr}
+        while todo:
+            u = todo.pop()
+            if leaders[u] and u != pr:
+                continue
+            kids = []
+            for q in protocol.parents(cgrid, fld.distances, u):
+                kk = _dir_index(q[0] - u[0], q[1] - u[1])
+                kids.append((q[0] * cols + q[1], kk))
+                if q not in seen:
+                    seen.add(q)
+                    todo.append(q)
+            dag[u[0] * cols + u[1]] = kids
+        nodes = sorted(seen, key=lambda c: -x[c])
+        rot: dict[tuple[int, int], float] = {}
+        pred: dict[tuple[int, int], int] = {}
+        for cell in nodes:
+            u = cell[0] * cols + cell[1]
+            if u not in dag:
+                continue
+            starts = [(-1, 0.0)] if u == p else [(h, rot[(u, h)]) for h in range(n_dirs) if (u, h) in rot]
+            for h, base in starts:
+                for v, kk in dag[u]:
+                    hprev = heading if u == p else h
+                    cst = base + (cross_w if (cross_mask >> kk) & 1 else 0.0)
+                    if hprev >= 0:
+                        st = _steps(hprev, kk)
+                        if st > 0:
+                            cst += turn_w + rot_w * st / 2.0
+                    ps = -1 if u == p else u * n_dirs + h
+                    key = (v, kk)
+                    if key not in rot or cst < rot[key] - 1e-12 or (cst <= rot[key] + 1e-12 and ps < pred[key]):
+                        rot[key] = cst
+                        pred[key] = ps
+        best, best_s = math.inf, -1
+        for (v, h), cst in rot.items():
+            vc = divmod(v, cols)
+            if not leaders[vc]:
+                continue
+            hug = 0
+            for kk in range(4):
+                r, c = vc[0] + int(DIRECTIONS[kk, 0]), vc[1] + int(DIRECTIONS[kk, 1])
+                if not (0 <= r < rows and 0 <= c < cols) or not (reach[r, c] and uncov[r, c] > 0):
+                    hug += 1
+            sc = cst - hug_w * hug - (dead_w if hug >= 3 else 0.0)
+            s = v * n_dirs + h
+            if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
+                best, best_s = sc, s
+        seg = []
+        s = best_s
+        heading = s % n_dirs
+        while s >= 0:
+            seg.append(s // n_dirs)
+            s = pred[(s // n_dirs, s % n_dirs)]
+        for u in reversed(seg):
+            path.append(u)
+            _footprint_cover(u, cols, k, covered, coverable, uncov, reach)
+        p = seg[0]
+        targets.append(p)
+        if region.flat[p] >= 0:
+            cur = int(region.flat[p])
+    return path, targets, covered
+
+
+def _dir_index(dr: int, dc: int) -> int:
+    for k in range(8):
+        if DIRECTIONS[k, 0] == dr and DIRECTIONS[k, 1] == dc:
+            return k
+    raise AssertionError((dr, dc))
+
+
+def _steps(h: int, k: int) -> int:
+    a = abs(int(_ANGLE8[h]) - int(_ANGLE8[k]))
+    return min(a, 8 - a)
+
+
+def turn_profile(path: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Move vectors' headings [rad] and the heading change at every move after the first.
+
+    A change is wrapped into (-pi, pi]; a 180 degree reversal counts as one turn of pi.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage import turn_profile
+    >>> h, d = turn_profile([(0, 0), (0, 1), (1, 1), (1, 0)])
+    >>> [round(float(v), 3) for v in d]
+    [-1.571, -1.571]
+    """
+    p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    if len(p) < 2:
+        return np.zeros(0), np.zeros(0)
+    dv = np.diff(p, axis=0)
+    head = np.arctan2(-dv[:, 0], dv[:, 1])  # rows grow downwards: north is -row
+    dth = np.diff(head)
+    dth = (dth + np.pi) % (2 * np.pi) - np.pi
+    dth[np.isclose(dth, -np.pi)] = np.pi
+    return head, dth
+
+
+def coverage_metrics(grid: GridMap, path: Any, tool: int = 1, reachable: np.ndarray | None = None,
+                     speed: float = 0.3, omega: float = 0.52, connectivity: int | None = None) -> dict:
+    """The standard coverage metrics of a path (coverage_anchors.md section 4).
+
+    Definitions (R = reachable free cells, C = covered cells, counted on the map's cells):
+
+    - ``coverage_ratio`` = |C ∩ R| / |R|; ``n_reachable``, ``n_covered``, ``n_unreachable`` (free cells not in R).
+    - ``moves`` = number of steps; ``length_cells`` = Euclidean length in cells (diagonal sqrt 2);
+      ``length_m`` = that times the resolution.
+    - ``overlap`` = (swept - |C|) / |C| where ``swept`` counts the cells entering the footprint at every move
+      (k^2 at the start, k per straight move, 2k - 1 per diagonal move). For ``tool=1`` and full coverage this
+      is (moves - (|R| - 1)) / |R|, the revisit moves per free cell.
+    - ``revisits`` = path positions already occupied earlier.
+    - ``turns`` = heading changes (a 180 degree reversal counts 1); ``turns_per_cell`` = turns / |C|;
+      ``rotation_rad`` = sum |dtheta|.
+    - ``time_s`` = length_m / speed + rotation_rad / omega (IPA's estimate, v = 0.3 m/s, omega = 0.52 rad/s).
+    - ``moves_lower_bound`` = a lower bound on moves: |R| - 1 for tool 1, else ceil((|R| - k^2) / s) with s =
+      k (4-connected) or 2k - 1 (diagonals).
+
+    Parameters
+    ----------
+    grid : GridMap
+    path : sequence of (row, col)
+        Footprint anchors (top-left cells) in order.
+    tool : int
+    reachable : bool array, optional
+        R; default: the free cells (all of them count as reachable).
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> grid = bm.GridMap(np.ones((2, 3), bool), connectivity=4)
+    >>> m = bm.coverage_metrics(grid, [(0, 0), (0, 1), (0, 2), (1, 2), (1, 1), (1, 0)])
+    >>> m["coverage_ratio"], m["moves"], m["overlap"], m["turns"]
+    (1.0, 5, 0.0, 2)
+    """
+    k = int(tool)
+    p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+    rows, cols = grid.shape
+    reach = grid.free if reachable is None else np.asarray(reachable, dtype=bool)
+    covered = np.zeros((rows, cols), dtype=bool)
+    anchors = np.zeros((rows, cols), dtype=bool)
+    anchors[p[:, 0], p[:, 1]] = True
+    covered = _dilate(anchors, k) & grid.free
+    n_r = int(reach.sum())
+    n_c = int((covered & reach).sum())
+    dv = np.abs(np.diff(p, axis=0))
+    diag = (dv[:, 0] == 1) & (dv[:, 1] == 1) if len(p) > 1 else np.zeros(0, bool)
+    moves = len(p) - 1
+    n_diag = int(diag.sum())
+    length_cells = (moves - n_diag) + n_diag * math.sqrt(2)
+    length_m = length_cells * grid.resolution
+    _, dth = turn_profile(p)
+    turns = int(np.count_nonzero(np.abs(dth) > 1e-9))
+    rotation = float(np.abs(dth).sum())
+    swept = k * k + (moves - n_diag) * k + n_diag * (2 * k - 1)
+    n_cov_all = int(covered.sum())
+    conn = grid.connectivity if connectivity is None else connectivity
+    step = k if conn == 4 else 2 * k - 1
+    lb = n_r - 1 if k == 1 else max(0, math.ceil((n_r - k * k) / step))
+    uniq = len({(int(a), int(b)) for a, b in p}) if len(p) < 2_000_000 else len(np.unique(p, axis=0))
+    return {
+        "coverage_ratio": n_c / n_r if n_r else 1.0,
+        "n_reachable": n_r,
+        "n_covered": n_c,
+        "n_unreachable": int((grid.free & ~reach).sum()),
+        "moves": moves,
+        "moves_lower_bound": lb,
+        "length_cells": length_cells,
+        "length_m": length_m,
+        "overlap": (swept - n_cov_all) / n_cov_all if n_cov_all else 0.0,
+        "revisits": len(p) - uniq,
+        "turns": turns,
+        "turns_per_cell": turns / n_c if n_c else 0.0,
+        "rotation_rad": rotation,
+        "time_s": length_m / speed + rotation / omega,
+        "speed": speed,
+        "omega": omega,
+        "resolution": grid.resolution,
+    }
+

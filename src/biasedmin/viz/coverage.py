@@ -1,0 +1,153 @@
+"""Figures and videos of coverage plans: the paper's Fig 6 and an animation of the robot covering the map."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import OutputError
+
+__all__ = ["coverage_figure", "coverage_video"]
+
+_OBST = np.array([0.15, 0.15, 0.18])
+_FREE = np.array([1.0, 1.0, 1.0])
+_REACH = np.array([0.80, 0.92, 0.80])
+_UNREACH = np.array([0.98, 0.72, 0.45])
+_COVER = np.array([0.62, 0.80, 0.98])
+
+
+def _base_rgb(plan: Any, covered: np.ndarray | None = None) -> np.ndarray:
+    grid = plan.grid
+    img = np.empty(grid.shape + (3,))
+    img[:] = _OBST
+    img[grid.free] = _FREE
+    img[plan.reachable] = _REACH
+    img[plan.unreachable] = _UNREACH
+    if covered is not None:
+        img[covered] = _COVER
+    return img
+
+
+def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: int = 130) -> Path:
+    """The paper's Fig 6: (a) the map with the reachable cells and the start, (b) the path over it.
+
+    Parameters
+    ----------
+    plan : CoveragePlan
+    out : path of the PNG to write
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm, tempfile, pathlib
+    >>> from biasedmin.viz.coverage import coverage_figure
+    >>> plan = bm.cover(bm.GridMap(np.ones((4, 5), bool), connectivity=4), (0, 0))
+    >>> p = coverage_figure(plan, pathlib.Path(tempfile.mkdtemp()) / "fig6.png")
+    >>> p.exists()
+    True
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    out = Path(out)
+    if not out.parent.exists():
+        raise OutputError(f"cannot write {out}: folder {out.parent} does not exist")
+    grid, m = plan.grid, plan.metrics
+    rows, cols = grid.shape
+    aspect = cols / rows
+    fig, axes = plt.subplots(1, 2, figsize=(min(16, 2 * 4.6 * aspect + 1.0), 5.2))
+    start = plan.centers[0]
+    ax = axes[0]
+    ax.imshow(_base_rgb(plan), interpolation="nearest")
+    ax.plot(start[1], start[0], marker="*", color="red", markersize=14, markeredgecolor="black", linestyle="none")
+    handles = [Patch(color=_REACH, label=f"reachable ({m['n_reachable']} cells)"),
+               Patch(color=_OBST, label="obstacle")]
+    if m["n_unreachable"]:
+        handles.append(Patch(color=_UNREACH, label=f"unreachable ({m['n_unreachable']})"))
+    handles.append(plt.Line2D([], [], marker="*", color="red", markeredgecolor="black", linestyle="none",
+                              markersize=12, label="start"))
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, fontsize=8, frameon=False)
+    ax.set_title("(a) map, reachable cells and start", fontsize=10)
+    ax = axes[1]
+    ax.imshow(_base_rgb(plan, plan.covered), interpolation="nearest")
+    c = plan.centers
+    ax.plot(c[:, 1], c[:, 0], color="navy", linewidth=0.9 if len(c) < 3000 else 0.5)
+    ax.plot(start[1], start[0], marker="*", color="red", markersize=14, markeredgecolor="black", linestyle="none")
+    ax.plot(c[-1, 1], c[-1, 0], marker="s", color="gold", markersize=8, markeredgecolor="black", linestyle="none")
+    ax.set_title(f"(b) path ({m['policy']}), covered area shaded", fontsize=10)
+    txt = (f"coverage {100 * m['coverage_ratio']:.1f} %   moves {m['moves']} (lower bound {m['moves_lower_bound']})   "
+           f"overlap {100 * m['overlap']:.1f} %   turns {m['turns']} ({m['turns_per_cell']:.3f}/cell)   "
+           f"est. time {m['time_s']:.0f} s")
+    ax.legend(handles=[Patch(color=_COVER, label="covered"),
+                       plt.Line2D([], [], color="navy", label="path"),
+                       plt.Line2D([], [], marker="s", color="gold", markeredgecolor="black", linestyle="none",
+                                  label="end")],
+              loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=3, fontsize=8, frameon=False)
+    for a in axes:
+        a.set_xlabel("column")
+        a.set_ylabel("row")
+    fig.suptitle(title or "Complete coverage by biased min-consensus", fontsize=12)
+    fig.text(0.5, 0.01, txt, ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
+def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15, scale: int | None = None) -> Path:
+    """A GIF (or MP4, by suffix) of the robot covering the map: covered cells fill in, the trail and robot.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm, tempfile, pathlib
+    >>> from biasedmin.viz.coverage import coverage_video
+    >>> plan = bm.cover(bm.GridMap(np.ones((4, 5), bool), connectivity=4), (0, 0))
+    >>> coverage_video(plan, pathlib.Path(tempfile.mkdtemp()) / "cover.gif", frames=5).exists()
+    True
+    """
+    import imageio.v3 as iio
+
+    out = Path(out)
+    if not out.parent.exists():
+        raise OutputError(f"cannot write {out}: folder {out.parent} does not exist")
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        raise OutputError(f"video must be .gif or .mp4, got {out.name}")
+    grid = plan.grid
+    rows, cols = grid.shape
+    if scale is None:
+        scale = max(1, min(8, 480 // max(rows, cols)))
+    k = plan.tool
+    p = plan.path_array
+    n = len(p)
+    stops = np.unique(np.linspace(1, n, max(2, min(frames, n))).astype(int))
+    imgs = []
+    base = _base_rgb(plan)
+    cov = np.zeros(grid.shape, bool)
+    visited = np.zeros(grid.shape, bool)
+    done = 0
+    for stop in stops:
+        for r, c in p[done:stop]:
+            cov[r : r + k, c : c + k] = True
+            visited[r, c] = True
+        done = stop
+        img = base.copy()
+        img[cov & grid.free] = _COVER
+        img[visited] = img[visited] * 0.75
+        r, c = p[stop - 1]
+        img[r : r + k, c : c + k] = (0.85, 0.1, 0.1)
+        big = np.kron(img, np.ones((scale, scale, 1)))
+        if out.suffix.lower() == ".mp4":
+            h, w = big.shape[:2]
+            # yuv420p needs even sides: pad the canvas up to a multiple of 16 pixels
+            big = np.pad(big, ((0, (-h) % 16), (0, (-w) % 16), (0, 0)), constant_values=1.0)
+        imgs.append((big * 255).astype(np.uint8))
+    imgs += [imgs[-1]] * max(1, fps)  # hold the last frame
+    if out.suffix.lower() == ".gif":
+        iio.imwrite(out, np.stack(imgs), extension=".gif", duration=1000 / fps, loop=0)
+    else:
+        iio.imwrite(out, np.stack(imgs), extension=".mp4", fps=fps, codec="libx264")
+    return out
