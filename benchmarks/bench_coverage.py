@@ -81,11 +81,14 @@ def maps(quick: bool = False) -> list[tuple[str, str, bm.GridMap, tuple[int, int
     rect = d.open_rectangle(40, 60)
     out.append(("open rectangle 40x60", "open", rect, (0, 0), rect.n_free - 1))
     for seed in (0, 1, 2):
-        g = d.floor_plan(60, 80, seed=seed)
-        out.append((f"floor plan 60x80 seed {seed}", "open", g, first_free(g), None))
+        g = d.floor_plan(100, 140, seed=seed)
+        out.append((f"floor plan 100x140 seed {seed}", "open", g, first_free(g), None))
     if TB3.exists():
         g = crop(read_ros_trinary(TB3))
         out.append(("turtlebot3 ROS map 0.05 m", "open", g, first_free(g), None))
+    for seed in (0, 1):
+        g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
+        out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g), None))
     for seed in (0, 1):
         g = d.room_grid(5, 6, room=5, seed=seed)
         out.append((f"room grid 5x6 of 5x5, seed {seed}", "cluttered", g, first_free(g), None))
@@ -267,13 +270,13 @@ def table(quick: bool = False, markdown: bool = False) -> str:
     return "\n".join(lines)
 
 
-def timing_fit(sizes=(60, 120, 210, 300), seed: int = 0) -> str:
+def timing_fit(sizes=(60, 120, 182, 300), seed: int = 0) -> str:
     """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope."""
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
     ns, ts = [], []
     lines = ["| map | N (free cells) | moves | compute [s] |", "|---|---|---|---|"]
     for s in sizes:
-        g = bm.datasets.floor_plan(s, int(s * 4 / 3), seed=seed, min_room=max(10, s // 8))
+        g = bm.datasets.floor_plan(s, int(s * 4 / 3), seed=seed, min_room=max(10, s // 5), door=max(3, s // 20))
         st = first_free(g)
         best = math.inf
         for _ in range(3):

@@ -312,3 +312,34 @@ def test_floorplans_deterministic_and_connected():
     assert n_edges == f.sum() - 1
     with pytest.raises(bm.ParameterError):
         d.room_grid(0, 3)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_maps(max_side=9), st.sampled_from(["vertical", "horizontal", None]))
+def test_regions_option_incremental_equals_global(data, sweep):
+    free, start = data
+    grid = bm.GridMap(free, connectivity=4)
+    a = bm.cover(grid, start, regions="bcd", sweep=sweep)
+    b = bm.cover(grid, start, regions="bcd", sweep=sweep, field="global")
+    assert a.path == b.path
+    assert (a.covered == reachable_oracle(free, start, 1, 4, False)).all()
+
+
+def test_figure_and_video(tmp_path):
+    from biasedmin.viz.coverage import coverage_figure, coverage_video
+
+    free = np.ones((8, 12), bool)
+    free[3:5, 4:8] = False
+    free[:, 10] = False
+    plan = bm.cover(bm.GridMap(free, connectivity=4), (0, 0), tool=2)
+    png = coverage_figure(plan, tmp_path / "fig6.png")
+    gif = coverage_video(plan, tmp_path / "cover.gif", frames=6)
+    import imageio.v3 as iio
+
+    assert iio.imread(png).ndim == 3
+    frames = iio.imread(gif, index=None)
+    assert frames.shape[0] >= 6
+    with pytest.raises(bm.OutputError):
+        coverage_video(plan, tmp_path / "cover.avi")
+    with pytest.raises(bm.OutputError):
+        coverage_figure(plan, tmp_path / "missing" / "x.png")

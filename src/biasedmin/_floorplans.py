@@ -31,18 +31,20 @@ def open_rectangle(rows: int = 30, cols: int = 40, connectivity: int = 4, resolu
     return GridMap(np.ones((rows, cols), bool), connectivity=connectivity, resolution=resolution)
 
 
-def floor_plan(rows: int = 60, cols: int = 80, seed: int = 0, min_room: int = 10, door: int = 3,
+def floor_plan(rows: int = 100, cols: int = 140, seed: int = 0, min_room: int = 24, door: int = 6,
                furniture: float = 0.6, connectivity: int = 4, resolution: float = 1.0) -> GridMap:
     """A building floor: rooms from a random binary split, one door per wall, furniture in rooms.
 
-    The outline is a 1-cell wall; each split adds a 1-cell wall with a ``door``-wide gap, so the rooms form
-    a tree and all free cells are connected. Each room gets furniture with probability ``furniture``: one
-    to three rectangular blocks (tables, beds, cupboards against a wall) that never disconnect the floor.
+    The defaults draw an open plan at about 0.1 m per cell (rooms of 2.4 m and more, 0.6 m doors); smaller
+    ``min_room`` and ``door`` give cluttered plans. The outline is a 1-cell wall; each split adds a 1-cell
+    wall with a ``door``-wide gap, so the rooms form a tree and all free cells are connected. Each room gets
+    furniture with probability ``furniture``: one to three rectangular blocks (tables, beds, cupboards
+    against a wall) that never disconnect the floor.
 
     Examples
     --------
     >>> import biasedmin as bm
-    >>> grid = bm.datasets.floor_plan(40, 50, seed=1)
+    >>> grid = bm.datasets.floor_plan(40, 50, seed=1, min_room=10, door=3)
     >>> grid.shape, grid.connectivity
     ((40, 50), 4)
     """

@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import typer
 from rich.console import Console
 
@@ -91,6 +92,108 @@ def solve(
         console.print(f"length      {length:.6g}")
         console.print(f"destination {result['destination']}")
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
+
+
+def _read_map(path: Path, connectivity: int | None):
+    """Read MAP with ``biasedmin.io.read_map``; a small fallback (images, ROS YAML) until it exists."""
+    try:
+        from .io import read_map
+    except ImportError:
+        read_map = None
+    grid = read_map(path) if read_map is not None else _fallback_read(path)
+    if connectivity is not None and connectivity != grid.connectivity:
+        from .grid import GridMap
+
+        grid = GridMap(grid.free, connectivity=connectivity, corner_cutting=grid.corner_cutting,
+                       resolution=grid.resolution, origin=grid.origin)
+    return grid
+
+
+def _fallback_read(path: Path):
+    from .errors import MapFormatError
+    from .grid import GridMap
+
+    if not path.exists():
+        raise MapFormatError("file not found", path)
+    suffix = path.suffix.lower()
+    resolution, origin, free_thresh, negate, image = 1.0, (0.0, 0.0), None, 0, path
+    if suffix in (".yaml", ".yml"):
+        import yaml
+
+        try:
+            meta = yaml.safe_load(path.read_text())
+            image = path.parent / meta["image"]
+            resolution = float(meta.get("resolution", 1.0))
+            origin = tuple(float(v) for v in meta.get("origin", (0.0, 0.0))[:2])
+            free_thresh = float(meta.get("free_thresh", 0.196))
+            negate = int(meta.get("negate", 0))
+        except (yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+            raise MapFormatError(f"not a ROS map YAML: {exc}", path) from None
+    elif suffix not in (".png", ".pgm", ".bmp", ".jpg", ".jpeg", ".tif", ".tiff"):
+        raise MapFormatError(f"unsupported map format {suffix!r} (image or ROS .yaml)", path)
+    import imageio.v3 as iio
+
+    try:
+        img = np.asarray(iio.imread(image), dtype=np.float64)
+    except Exception as exc:  # imageio raises many types
+        raise MapFormatError(f"cannot read image: {exc}", image) from None
+    if img.ndim == 3:
+        img = img[..., :3].mean(axis=2)
+    scale = 65535.0 if img.max() > 255 else 255.0
+    if free_thresh is None:
+        free = img > scale / 2  # light = free
+    else:
+        occ = img / scale if negate else (scale - img) / scale
+        free = occ < free_thresh
+    return GridMap(free, connectivity=4, resolution=resolution, origin=origin)
+
+
+@app.command()
+def cover(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    start: str = typer.Option(..., "--start", help="start cell ROW,COL (top-left cell of the tool footprint)"),
+    tool: int = typer.Option(1, "--tool", help="footprint size K: a K x K square"),
+    policy: str = typer.Option("smooth", "--policy", help="smooth (default) or paper"),
+    connectivity: int | None = typer.Option(None, "--connectivity", help="4 or 8 (default: the map's)"),
+    field: str = typer.Option("incremental", "--field", help="incremental (default) or global (full BMC each step)"),
+    speed: float = typer.Option(0.3, "--speed", help="linear speed [m/s] of the time estimate"),
+    omega: float = typer.Option(0.52, "--omega", help="turn rate [rad/s] of the time estimate"),
+    image: Path | None = typer.Option(None, "--image", help="write the paper's Fig 6 (map, path) as PNG"),
+    video: Path | None = typer.Option(None, "--video", help="write a GIF/MP4 of the robot covering the map"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Complete coverage path from START with biased min-consensus (uncovered cells are the leaders)."""
+    from .coverage import cover as bm_cover
+
+    grid = _read_map(map_file, connectivity)
+    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega)
+    result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
+              "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
+    if image is not None:
+        from .viz.coverage import coverage_figure
+
+        coverage_figure(plan, image, title=f"Complete coverage of {map_file.name}")
+        result["image"] = str(image)
+    if video is not None:
+        from .viz.coverage import coverage_video
+
+        coverage_video(plan, video)
+        result["video"] = str(video)
+    if as_json:
+        print(json.dumps(result))
+        return
+    m = plan.metrics
+    console.print(f"coverage     {100 * m['coverage_ratio']:.2f} % of {m['n_reachable']} reachable cells "
+                  f"({m['n_unreachable']} free cells unreachable)")
+    console.print(f"moves        {m['moves']} (lower bound {m['moves_lower_bound']}), {m['length_m']:.2f} m")
+    console.print(f"overlap      {100 * m['overlap']:.2f} %   revisits {m['revisits']}")
+    console.print(f"turns        {m['turns']} ({m['turns_per_cell']:.3f} per cell), "
+                  f"rotation {m['rotation_rad']:.1f} rad")
+    console.print(f"est. time    {m['time_s']:.1f} s (v = {m['speed']} m/s, omega = {m['omega']} rad/s)")
+    console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']})")
+    for key in ("image", "video"):
+        if key in result:
+            console.print(f"wrote        {result[key]}")
 
 
 def main() -> None:

@@ -142,12 +142,11 @@ def cover(
     field: str = "incremental",
     *,
     sweep: str | None = "auto",
-    room_width: int | None = None,
+    regions: str | None = None,
     hug_weight: float = 0.5,
     turn_weight: float = 1.0,
     rotation_weight: float = 0.25,
-    cross_weight: float = 1.5,
-    dead_end_weight: float = 0.0,
+    cross_weight: float = 0.75,
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -166,13 +165,21 @@ def cover(
     policy : {"smooth", "paper"}
         ``"paper"``: exactly the paper's rule: the next cell is the *first* argmin parent (neighbour order
         N, E, S, W, NE, SE, SW, NW) of the BMC field. ``"smooth"`` (default): the target is still a nearest
-        uncovered cell and the route still a shortest path (so it is the same BMC field and parent graph),
-        but among the tied nearest targets and tied shortest paths it picks the one minimising
-        ``turn_weight * turns + rotation_weight * rotation / 90deg - hug_weight * hug(target)`` where
-        ``hug`` counts the target's 4 neighbours that are walls, map edge or already covered. Keeping the
-        heading gives long straight lanes; hugging covered cells and walls leaves no stragglers behind, which
-        is what creates revisits (the wall-following spiral of BSA, from a BMC field). On an open rectangle
-        started in a corner it gives the Hamiltonian path (|R| - 1 moves, no overlap).
+        uncovered cell and the route still a shortest path (the same BMC field and parent graph: every
+        target is nearest, as for the paper), but among the tied nearest targets and tied shortest paths it
+        takes the one minimising
+
+            turn_weight * turns + rotation_weight * rotation / 90deg + cross_weight * cross moves
+            - hug_weight * hug(target)
+
+        a turn-cost bias on the parent graph. ``cross moves`` are moves across the sweep lanes (E/W for
+        vertical lanes), so straight runs follow one axis (a boustrophedon, instead of a spiral whose turns
+        multiply on slanted walls); ``hug`` counts the target's 4 neighbours that are walls, map edge or
+        already covered, so the robot hugs the covered area and leaves fewer stragglers. On an open
+        rectangle started in a corner it gives the Hamiltonian boustrophedon (|R| - 1 moves, no overlap).
+        The default weights were chosen on the maps of ``benchmarks/bench_coverage.py``: far fewer turns
+        than plain greedy everywhere, overlap within about a point of greedy's on cluttered maps (see
+        benchmarks/README.md for the table and for where it is worse).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
     connectivity : {4, 8}, optional
@@ -183,7 +190,14 @@ def cover(
         ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
         ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
         checking only.
-    hug_weight, turn_weight, rotation_weight : float
+    sweep : {"auto", "vertical", "horizontal", None}
+        Lane axis of ``"smooth"`` (``"auto"``: the axis with fewer, i.e. longer, runs of reachable cells;
+        None: no lane preference).
+    regions : {None, "bcd"}
+        ``"bcd"``: boustrophedon cells (lanes of neighbouring columns joined while one-to-one); the leaders
+        are restricted to the uncovered cells of the current cell while it has any. Off by default: on the
+        benchmark maps it did not lower the overlap.
+    hug_weight, turn_weight, rotation_weight, cross_weight : float
         Weights of the ``"smooth"`` tie-breaking score.
     speed, omega : float
         Linear speed [m/s] and turn rate [rad/s] of the time estimate (IPA's 0.3 and 0.52).
@@ -252,18 +266,22 @@ def cover(
     axis = _sweep_axis(reach2, sweep)
     # moves with a component across the sweep lanes: E/W (+ diagonals) for vertical lanes, N/S for horizontal
     cross_mask = 0 if axis is None else (0b11111010 if axis == "vertical" else 0b11110101)
-    region, n_regions = _regions(reach2, room_width if pol_code == 1 else None, moves, n_dirs, offs)
+    if regions not in (None, "bcd"):
+        raise ParameterError(f"regions must be None or 'bcd', got {regions!r}")
+    if pol_code == 1 and regions == "bcd":
+        region, n_regions = _bcd_regions(reach2, axis or "vertical")
+    else:
+        region, n_regions = np.full(reach.size, -1, dtype=np.int64), 0
     if field == "incremental":
         path_f, targets_f, _, covered = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
-            region, n_regions, float(dead_end_weight), True)
+            region, n_regions, True)
         covered = covered.reshape(rows, cols)
     else:
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
-                                                  float(cross_weight), cross_mask, region.reshape(rows, cols),
-                                                  float(dead_end_weight))
+                                                  float(cross_weight), cross_mask, region.reshape(rows, cols))
     compute = time.perf_counter() - t0
     path = [divmod(int(u), cols) for u in path_f]
     targets = [divmod(int(u), cols) for u in targets_f]
@@ -288,22 +306,52 @@ def _footprint_cover(u: int, cols: int, k: int, covered: np.ndarray, coverable: 
             blk[reach[q0 : r + 1, q1 : c + 1] & (blk > 0)] -= 1
 
 
-def _regions(reach: np.ndarray, width: int | None, moves: np.ndarray, n_dirs: int,
-             offs: np.ndarray) -> tuple[np.ndarray, int]:
-    """Room labels: components of the cells a ``width x width`` square fits around (morphological opening),
-    then every other reachable cell joins the nearest room (geodesic BFS). -1 everywhere when disabled."""
-    from scipy import ndimage
-
-    from . import _coverage_kernels as K
-
-    if width is None or width <= 1:
+def _bcd_regions(reach: np.ndarray, axis: str | None) -> tuple[np.ndarray, int]:
+    """Boustrophedon cells on the grid: lanes (maximal runs along the sweep axis) of neighbouring columns join
+    one region while the join is one-to-one; a region is then swept lane by lane without revisits."""
+    if axis is None:
         return np.full(reach.size, -1, dtype=np.int64), 0
-    wide = ndimage.binary_opening(reach, structure=np.ones((width, width), bool))
-    lab, n = ndimage.label(wide)
-    if n == 0:
-        return np.full(reach.size, -1, dtype=np.int64), 0
-    lab = lab.reshape(-1).astype(np.int64) - 1
-    return K.propagate_labels(moves, lab, n_dirs, offs), int(n)
+    m = reach if axis == "vertical" else reach.T
+    rows, cols = m.shape
+    pad = np.zeros((rows + 2, cols), bool)
+    pad[1:-1] = m
+    d = np.diff(pad.astype(np.int8), axis=0)
+    segs = []  # per column: (starts, ends) with ends exclusive
+    for c in range(cols):
+        segs.append((np.flatnonzero(d[:, c] == 1), np.flatnonzero(d[:, c] == -1)))
+    offset = np.zeros(cols + 1, dtype=np.int64)
+    offset[1:] = np.cumsum([len(a) for a, _ in segs])
+    parent = np.arange(offset[-1])
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for c in range(cols - 1):
+        a0, a1 = segs[c]
+        b0, b1 = segs[c + 1]
+        if len(a0) == 0 or len(b0) == 0:
+            continue
+        # overlap of [a0, a1) with [b0, b1): a0 < b1 and b0 < a1
+        ov = (a0[:, None] < b1[None, :]) & (b0[None, :] < a1[:, None])
+        one_a = ov.sum(axis=1) == 1
+        one_b = ov.sum(axis=0) == 1
+        for i, j in zip(*np.nonzero(ov & one_a[:, None] & one_b[None, :]), strict=True):
+            ri, rj = find(offset[c] + i), find(offset[c + 1] + j)
+            if ri != rj:
+                parent[rj] = ri
+    roots = np.array([find(i) for i in range(offset[-1])], dtype=np.int64)
+    _, lab = np.unique(roots, return_inverse=True)
+    out = np.full(m.shape, -1, dtype=np.int64)
+    for c in range(cols):
+        a0, a1 = segs[c]
+        for i in range(len(a0)):
+            out[a0[i] : a1[i], c] = lab[offset[c] + i]
+    if axis != "vertical":
+        out = out.T
+    return np.ascontiguousarray(out).reshape(-1), int(lab.max() + 1) if lab.size else 0
 
 
 def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
@@ -323,7 +371,7 @@ def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
 
 def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
-                 cross_mask: int, region: np.ndarray, dead_w: float) -> tuple[list, list, np.ndarray]:
+                 cross_mask: int, region: np.ndarray) -> tuple[list, list, np.ndarray]:
     """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
     from . import protocol
     from .solve import solve
@@ -403,7 +451,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                 r, c = vc[0] + int(DIRECTIONS[kk, 0]), vc[1] + int(DIRECTIONS[kk, 1])
                 if not (0 <= r < rows and 0 <= c < cols) or not (reach[r, c] and uncov[r, c] > 0):
                     hug += 1
-            sc = cst - hug_w * hug - (dead_w if hug >= 3 else 0.0)
+            sc = cst - hug_w * hug
             s = v * n_dirs + h
             if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
                 best, best_s = sc, s

@@ -37,8 +37,29 @@ def paper_graph_part(out: Path, console: Any) -> list[Path]:
     return files
 
 
+def coverage_part(out: Path, console: Any) -> list[Path]:
+    """Fig 6: complete coverage of a built-in room map (paper policy and the default), with a GIF."""
+    from . import cover, datasets
+    from .viz.coverage import coverage_figure, coverage_video
+
+    grid = datasets.floor_plan(40, 60, seed=4, min_room=12, door=4)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    files = []
+    for policy in ("paper", "smooth"):
+        plan = cover(grid, start, policy=policy)
+        m = plan.metrics
+        console.print(f"{policy:>6}: coverage {100 * m['coverage_ratio']:.1f} % of {m['n_reachable']} cells, "
+                      f"{m['moves']} moves (lower bound {m['moves_lower_bound']}), overlap {100 * m['overlap']:.1f} %, "
+                      f"{m['turns']} turns, est. {m['time_s']:.0f} s, computed in {m['compute_time_s']:.3f} s")
+        files.append(coverage_figure(plan, out / f"fig6_coverage_{policy}.png",
+                                     title=f"Complete coverage by BMC on a room map (policy {policy!r})"))
+    files.append(coverage_video(plan, out / "coverage.gif", frames=80))
+    return files
+
+
 PARTS: list[tuple[str, Callable[[Path, Any], list[Path]]]] = [
     ("10-node example (Figs 1-2)", paper_graph_part),
+    ("complete coverage (Fig 6)", coverage_part),
 ]
 
 

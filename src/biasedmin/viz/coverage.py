@@ -58,9 +58,14 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
         raise OutputError(f"cannot write {out}: folder {out.parent} does not exist")
     grid, m = plan.grid, plan.metrics
     rows, cols = grid.shape
-    aspect = cols / rows
-    fig, axes = plt.subplots(1, 2, figsize=(min(16, 2 * 4.6 * aspect + 1.0), 5.2))
     start = plan.centers[0]
+    # zoom on the free part of the map (ROS maps are mostly unknown space)
+    fr, fc = np.nonzero(grid.free)
+    r0, r1 = max(fr.min() - 2, 0), min(fr.max() + 2, rows - 1)
+    c0, c1 = max(fc.min() - 2, 0), min(fc.max() + 2, cols - 1)
+    lw = float(np.clip(260.0 / max(r1 - r0, c1 - c0, 1), 0.25, 1.4))
+    aspect = (c1 - c0 + 1) / (r1 - r0 + 1)
+    fig, axes = plt.subplots(1, 2, figsize=(float(np.clip(2 * 4.6 * aspect + 1.0, 7, 16)), 5.8))
     ax = axes[0]
     ax.imshow(_base_rgb(plan), interpolation="nearest")
     ax.plot(start[1], start[0], marker="*", color="red", markersize=14, markeredgecolor="black", linestyle="none")
@@ -70,12 +75,12 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
         handles.append(Patch(color=_UNREACH, label=f"unreachable ({m['n_unreachable']})"))
     handles.append(plt.Line2D([], [], marker="*", color="red", markeredgecolor="black", linestyle="none",
                               markersize=12, label="start"))
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, fontsize=8, frameon=False)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=8, frameon=False)
     ax.set_title("(a) map, reachable cells and start", fontsize=10)
     ax = axes[1]
     ax.imshow(_base_rgb(plan, plan.covered), interpolation="nearest")
     c = plan.centers
-    ax.plot(c[:, 1], c[:, 0], color="navy", linewidth=0.9 if len(c) < 3000 else 0.5)
+    ax.plot(c[:, 1], c[:, 0], color="navy", linewidth=lw)
     ax.plot(start[1], start[0], marker="*", color="red", markersize=14, markeredgecolor="black", linestyle="none")
     ax.plot(c[-1, 1], c[-1, 0], marker="s", color="gold", markersize=8, markeredgecolor="black", linestyle="none")
     ax.set_title(f"(b) path ({m['policy']}), covered area shaded", fontsize=10)
@@ -86,13 +91,15 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
                        plt.Line2D([], [], color="navy", label="path"),
                        plt.Line2D([], [], marker="s", color="gold", markeredgecolor="black", linestyle="none",
                                   label="end")],
-              loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=3, fontsize=8, frameon=False)
+              loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, fontsize=8, frameon=False)
     for a in axes:
-        a.set_xlabel("column")
+        a.set_xlim(c0 - 0.5, c1 + 0.5)
+        a.set_ylim(r1 + 0.5, r0 - 0.5)
         a.set_ylabel("row")
+        a.set_xlabel("column", labelpad=1)
     fig.suptitle(title or "Complete coverage by biased min-consensus", fontsize=12)
     fig.text(0.5, 0.01, txt, ha="center", fontsize=8)
-    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
+    fig.tight_layout(rect=(0, 0.09, 1, 0.97))
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
     return out

@@ -1,0 +1,69 @@
+"""The ``biasedmin cover`` command and the coverage demo part."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import biasedmin as bm
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "biasedmin", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+@pytest.fixture()
+def room_png(tmp_path):
+    import imageio.v3 as iio
+
+    grid = bm.datasets.floor_plan(30, 40, seed=2, min_room=8, door=3)
+    path = tmp_path / "room.png"
+    iio.imwrite(path, np.where(grid.free, 255, 0).astype(np.uint8))
+    return path, grid
+
+
+def test_cover_json_matches_api(room_png, tmp_path):
+    path, grid = room_png
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    out = run_cli("cover", path, "--start", f"{start[0]},{start[1]}", "--json", "--image", tmp_path / "f.png",
+                  "--video", tmp_path / "v.gif")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    api = bm.cover(bm.GridMap(grid.free, connectivity=grid.connectivity), start)
+    assert [tuple(p) for p in res["path"]] == api.path
+    assert res["metrics"]["moves"] == api.metrics["moves"]
+    assert res["metrics"]["coverage_ratio"] == 1.0
+    assert (tmp_path / "f.png").stat().st_size > 0 and (tmp_path / "v.gif").stat().st_size > 0
+
+
+def test_cover_bad_start_is_one_line_error(room_png):
+    path, _ = room_png
+    out = run_cli("cover", path, "--start", "0,0")
+    assert out.returncode == bm.DestinationError.exit_code
+    assert "obstacle" in out.stderr and "Traceback" not in out.stderr
+    out = run_cli("cover", path, "--start", "0,x")
+    assert out.returncode == bm.ParameterError.exit_code
+
+
+def test_cover_ros_map(shared_data):
+    yaml_path = shared_data / "rosmaps" / "turtlebot3_navigation2" / "map.yaml"
+    out = run_cli("cover", yaml_path, "--start", "180,200", "--json", "--policy", "paper")
+    assert out.returncode == 0, out.stderr
+    m = json.loads(out.stdout)["metrics"]
+    assert m["coverage_ratio"] == 1.0 and m["n_reachable"] == 7936 and m["n_unreachable"] == 3
+    assert m["resolution"] == pytest.approx(0.05)
+
+
+def test_demo_coverage_part(tmp_path):
+    from rich.console import Console
+
+    from biasedmin import demo
+
+    part = dict(demo.PARTS)["complete coverage (Fig 6)"]
+    files = part(tmp_path, Console(quiet=True))
+    assert {f.name for f in files} == {"fig6_coverage_paper.png", "fig6_coverage_smooth.png", "coverage.gif"}
