@@ -125,8 +125,34 @@ def _cover_at(u, W, k, covered, coverable, uncov, reach_mask, state, region, reg
 
 
 @njit(cache=True)
+def propagate_labels(moves, labels, n_dirs, offs):
+    """Give every unlabelled (-1) configuration the label of the nearest labelled one (BFS over moves)."""
+    n = moves.shape[0]
+    out = labels.copy()
+    queue = np.empty(n, dtype=np.int64)
+    head = 0
+    tail = 0
+    for u in range(n):
+        if out[u] >= 0:
+            queue[tail] = u
+            tail += 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                v = u + offs[kk]
+                if out[v] < 0:
+                    out[v] = out[u]
+                    queue[tail] = v
+                    tail += 1
+    return out
+
+
+@njit(cache=True)
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
-         turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, record_targets):
+         turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, record_targets):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -271,7 +297,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                     for h in range(n_dirs):
                         s = u * n_dirs + h
                         if rstamp[s] == search:
-                            sc = rot[s] - hug_weight * hug
+                            sc = rot[s] - hug_weight * hug - home_weight * home[u]
                             # ties go to the smallest state id, so the choice does not depend on the order
                             # in which the search settled the nodes (field="global" reproduces it exactly)
                             if sc < best_score - 1e-12 or (sc <= best_score + 1e-12 and s < best_state):

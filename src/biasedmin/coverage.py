@@ -143,10 +143,12 @@ def cover(
     *,
     sweep: str | None = "auto",
     regions: str | None = None,
+    room_width: int = 5,
     hug_weight: float = 0.5,
     turn_weight: float = 1.0,
     rotation_weight: float = 0.25,
-    cross_weight: float = 0.75,
+    cross_weight: float = 1.5,
+    home_weight: float = 1.0,
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -170,16 +172,19 @@ def cover(
         takes the one minimising
 
             turn_weight * turns + rotation_weight * rotation / 90deg + cross_weight * cross moves
-            - hug_weight * hug(target)
+            - hug_weight * hug(target) - home_weight * home(target)
 
         a turn-cost bias on the parent graph. ``cross moves`` are moves across the sweep lanes (E/W for
-        vertical lanes), so straight runs follow one axis (a boustrophedon, instead of a spiral whose turns
-        multiply on slanted walls); ``hug`` counts the target's 4 neighbours that are walls, map edge or
-        already covered, so the robot hugs the covered area and leaves fewer stragglers. On an open
+        vertical lanes), so straight runs follow one axis (a boustrophedon, instead of a spiral that ends in
+        the middle of a room and whose turns multiply on slanted walls); ``hug`` counts the target's 4
+        neighbours that are walls, map edge or already covered, so the robot hugs the covered area;
+        ``home`` is a second BMC field, computed once, with the start as its only leader (the distance
+        home, i.e. the wavefront of Zelinsky et al.): among equally near cells the robot takes the one
+        farther from home, so it works outwards first and ends near the start instead of leaving far pockets
+        behind (the long transits that dominate the overlap of plain greedy on floor plans). On an open
         rectangle started in a corner it gives the Hamiltonian boustrophedon (|R| - 1 moves, no overlap).
-        The default weights were chosen on the maps of ``benchmarks/bench_coverage.py``: far fewer turns
-        than plain greedy everywhere, overlap within about a point of greedy's on cluttered maps (see
-        benchmarks/README.md for the table and for where it is worse).
+        The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` (table and the maps where it
+        is still worse than greedy in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
     connectivity : {4, 8}, optional
@@ -193,12 +198,15 @@ def cover(
     sweep : {"auto", "vertical", "horizontal", None}
         Lane axis of ``"smooth"`` (``"auto"``: the axis with fewer, i.e. longer, runs of reachable cells;
         None: no lane preference).
-    regions : {None, "bcd"}
-        ``"bcd"``: boustrophedon cells (lanes of neighbouring columns joined while one-to-one); the leaders
-        are restricted to the uncovered cells of the current cell while it has any. Off by default: on the
-        benchmark maps it did not lower the overlap.
-    hug_weight, turn_weight, rotation_weight, cross_weight : float
+    regions : {None, "bcd", "rooms"}
+        Restrict the leaders to the uncovered cells of the current region while it has any (finish a region
+        before leaving it). ``"bcd"``: boustrophedon cells (lanes of neighbouring columns joined while
+        one-to-one); ``"rooms"``: components of a morphological opening, narrow cells joined to the nearest
+        room. Off by default: on the benchmark maps neither lowered the overlap.
+    hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
         Weights of the ``"smooth"`` tie-breaking score.
+    room_width : int
+        Square size of the morphological opening that finds the rooms for ``regions="rooms"``.
     speed, omega : float
         Linear speed [m/s] and turn rate [rad/s] of the time estimate (IPA's 0.3 and 0.52).
 
@@ -266,22 +274,33 @@ def cover(
     axis = _sweep_axis(reach2, sweep)
     # moves with a component across the sweep lanes: E/W (+ diagonals) for vertical lanes, N/S for horizontal
     cross_mask = 0 if axis is None else (0b11111010 if axis == "vertical" else 0b11110101)
-    if regions not in (None, "bcd"):
-        raise ParameterError(f"regions must be None or 'bcd', got {regions!r}")
+    if regions not in (None, "bcd", "rooms"):
+        raise ParameterError(f"regions must be None, 'rooms' or 'bcd', got {regions!r}")
     if pol_code == 1 and regions == "bcd":
         region, n_regions = _bcd_regions(reach2, axis or "vertical")
+    elif pol_code == 1 and regions == "rooms":
+        region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs)
     else:
         region, n_regions = np.full(reach.size, -1, dtype=np.int64), 0
+    if pol_code == 1 and home_weight != 0.0:
+        # BMC field with the start as the only leader: the distance home (the wavefront of Zelinsky et al.)
+        from .solve import solve
+
+        home = np.asarray(solve(cgrid, [start]).distances, dtype=np.float64).reshape(-1) / grid.resolution
+        home = np.where(np.isfinite(home), home, 0.0)
+    else:
+        home = np.zeros(rows * cols)
     if field == "incremental":
         path_f, targets_f, _, covered = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
-            region, n_regions, True)
+            region, n_regions, home, float(home_weight), True)
         covered = covered.reshape(rows, cols)
     else:
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
-                                                  float(cross_weight), cross_mask, region.reshape(rows, cols))
+                                                  float(cross_weight), cross_mask, region.reshape(rows, cols),
+                                                  home, float(home_weight))
     compute = time.perf_counter() - t0
     path = [divmod(int(u), cols) for u in path_f]
     targets = [divmod(int(u), cols) for u in targets_f]
@@ -304,6 +323,21 @@ def _footprint_cover(u: int, cols: int, k: int, covered: np.ndarray, coverable: 
             q0, q1 = max(0, r - k + 1), max(0, c - k + 1)
             blk = uncov[q0 : r + 1, q1 : c + 1]
             blk[reach[q0 : r + 1, q1 : c + 1] & (blk > 0)] -= 1
+
+
+def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: np.ndarray) -> tuple[np.ndarray, int]:
+    """Rooms: components of the cells a ``width x width`` square covers (morphological opening), then every
+    other reachable cell (doors, narrow gaps) joins the nearest room (geodesic BFS)."""
+    from scipy import ndimage
+
+    from . import _coverage_kernels as K
+
+    wide = ndimage.binary_opening(reach, structure=np.ones((width, width), bool))
+    lab, n = ndimage.label(wide)
+    if n == 0:
+        return np.full(reach.size, -1, dtype=np.int64), 0
+    lab = lab.reshape(-1).astype(np.int64) - 1
+    return K.propagate_labels(moves, lab, n_dirs, offs), int(n)
 
 
 def _bcd_regions(reach: np.ndarray, axis: str | None) -> tuple[np.ndarray, int]:
@@ -371,7 +405,8 @@ def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
 
 def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
-                 cross_mask: int, region: np.ndarray) -> tuple[list, list, np.ndarray]:
+                 cross_mask: int, region: np.ndarray, home: np.ndarray,
+                 home_w: float) -> tuple[list, list, np.ndarray]:
     """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
     from . import protocol
     from .solve import solve
@@ -451,7 +486,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                 r, c = vc[0] + int(DIRECTIONS[kk, 0]), vc[1] + int(DIRECTIONS[kk, 1])
                 if not (0 <= r < rows and 0 <= c < cols) or not (reach[r, c] and uncov[r, c] > 0):
                     hug += 1
-            sc = cst - hug_w * hug
+            sc = cst - hug_w * hug - home_w * home[v]
             s = v * n_dirs + h
             if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
                 best, best_s = sc, s
