@@ -208,6 +208,72 @@ def boustrophedon(grid: bm.GridMap, start, vertical: bool = True) -> list:
     return path
 
 
+def spiral_stc(grid: bm.GridMap, start) -> list:
+    """Spiral-STC (Gabriely & Rimon 2002) as in PythonRobotics: 2x2 blocks kept only when all 4 cells are
+    free; a DFS spanning tree of the blocks (neighbour order N, E, S, W) from the start's block; the path is
+    the Hamiltonian cycle of sub-cells around the tree. Cells of partly blocked blocks are dropped (coverage
+    below 100 %), as in the original. The start is moved to the nearest sub-cell of a complete block."""
+    f = grid.free
+    rows, cols = f.shape[0] // 2, f.shape[1] // 2
+    blk = f[: 2 * rows : 2, : 2 * cols : 2] & f[1 : 2 * rows : 2, : 2 * cols : 2]
+    blk &= f[: 2 * rows : 2, 1 : 2 * cols : 2] & f[1 : 2 * rows : 2, 1 : 2 * cols : 2]
+    free_blocks = np.argwhere(blk)
+    if len(free_blocks) == 0:
+        return [tuple(start)]  # no complete 2x2 block: STC covers nothing but the start
+    sb = tuple(free_blocks[np.argmin(np.abs(free_blocks - np.array(start) // 2).sum(axis=1))])
+    seen = {sb}
+    stack = [sb]
+    tree = []
+    while stack:  # iterative DFS
+        u = stack[-1]
+        for dr, dc in DIRS4:
+            v = (u[0] + dr, u[1] + dc)
+            if 0 <= v[0] < rows and 0 <= v[1] < cols and blk[v] and v not in seen:
+                seen.add(v)
+                tree.append((u, v))
+                stack.append(v)
+                break
+        else:
+            stack.pop()
+    adj: dict = {}
+
+    def link(a, b, on=True):
+        adj.setdefault(a, set())
+        adj.setdefault(b, set())
+        (adj[a].add if on else adj[a].discard)(b)
+        (adj[b].add if on else adj[b].discard)(a)
+
+    for br, bc in seen:
+        tl, tr, bl_, brr = (2 * br, 2 * bc), (2 * br, 2 * bc + 1), (2 * br + 1, 2 * bc), (2 * br + 1, 2 * bc + 1)
+        link(tl, tr)
+        link(tr, brr)
+        link(brr, bl_)
+        link(bl_, tl)
+    for a, b in tree:
+        a, b = min(a, b), max(a, b)
+        r, c = 2 * a[0], 2 * a[1]
+        if b[0] == a[0]:  # b east of a: open the shared vertical wall
+            link((r, c + 1), (r + 1, c + 1), False)
+            link((r, c + 2), (r + 1, c + 2), False)
+            link((r, c + 1), (r, c + 2))
+            link((r + 1, c + 1), (r + 1, c + 2))
+        else:  # b south of a
+            link((r + 1, c), (r + 1, c + 1), False)
+            link((r + 2, c), (r + 2, c + 1), False)
+            link((r + 1, c), (r + 2, c))
+            link((r + 1, c + 1), (r + 2, c + 1))
+    s0 = min(adj, key=lambda x: abs(x[0] - start[0]) + abs(x[1] - start[1]))
+    path = [s0]
+    prev, cur = None, s0
+    while True:
+        nxt = [v for v in sorted(adj[cur]) if v != prev]
+        if not nxt or nxt[0] == s0 or len(path) > len(adj):
+            break
+        prev, cur = cur, nxt[0]
+        path.append(cur)
+    return path
+
+
 # ---------------------------------------------------------------------------------------------- run
 def check(grid: bm.GridMap, start, path) -> None:
     """Independent validity check: unit 4-moves on free cells, every reachable cell visited."""
@@ -220,7 +286,7 @@ def check(grid: bm.GridMap, start, path) -> None:
     assert (seen == reachable(grid.free, tuple(start))).all(), "coverage incomplete"
 
 
-METHODS = ("smooth", "paper", "greedy", "boustrophedon")
+METHODS = ("smooth", "paper", "greedy", "boustrophedon", "spiral-stc")
 
 
 def run_one(grid, start, method):
@@ -230,6 +296,14 @@ def run_one(grid, start, method):
         path = plan.path
     elif method == "greedy":
         path = greedy_bfs(grid, start)
+    elif method == "spiral-stc":
+        path = spiral_stc(grid, start)
+        dt = time.perf_counter() - t0
+        p = np.asarray(path)
+        assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1) and grid.free[p[:, 0], p[:, 1]].all()
+        m = bm.coverage_metrics(grid, path, reachable=reachable(grid.free, start))
+        m["compute_time_s"] = dt
+        return m
     else:
         f = reachable(grid.free, start)
         runs_v = int((f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])).sum())
@@ -254,6 +328,8 @@ def table(quick: bool = False, markdown: bool = False) -> str:
         res = {m: run_one(grid, start, m) for m in METHODS}
         for meth, m in res.items():
             lbs = str(lb if lb is not None else m["moves_lower_bound"])
+            if m["coverage_ratio"] < 1:
+                meth = f"{meth} (covers {100 * m['coverage_ratio']:.1f} %)"
             row = (name, str(m["n_reachable"]), lbs, meth, str(m["moves"]), f"{100 * m['overlap']:.2f} %",
                    str(m["turns"]), f"{m['turns_per_cell']:.3f}", f"{m['rotation_rad']:.0f}", f"{m['time_s']:.0f}",
                    f"{m['compute_time_s']:.3f}")

@@ -153,13 +153,14 @@ def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, policy):
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(random_maps(max_side=9), st.sampled_from([4, 8]), st.sampled_from(["paper", "smooth"]))
-def test_incremental_equals_global_bmc(data, connectivity, policy):
+@given(random_maps(max_side=9), st.sampled_from([4, 8]), st.sampled_from(["paper", "smooth"]),
+       st.sampled_from(["line", "far", "start"]))
+def test_incremental_equals_global_bmc(data, connectivity, policy, sink):
     """The local search gives exactly the moves of the full BMC equilibrium recomputed each step."""
     free, start = data
     grid = bm.GridMap(free, connectivity=connectivity)
-    a = bm.cover(grid, start, policy=policy, field="incremental")
-    b = bm.cover(grid, start, policy=policy, field="global")
+    a = bm.cover(grid, start, policy=policy, field="incremental", sink=sink)
+    b = bm.cover(grid, start, policy=policy, field="global", sink=sink)
     assert a.path == b.path
     assert a.targets == b.targets
 
@@ -291,6 +292,12 @@ def test_bad_input_errors():
         bm.cover(grid, (0, 0), connectivity=6)
     with pytest.raises(bm.ParameterError, match="speed"):
         bm.cover(grid, (0, 0), speed=-1.0)
+    with pytest.raises(bm.ParameterError, match="sink"):
+        bm.cover(grid, (0, 0), sink="dock")
+    with pytest.raises(bm.ParameterError, match="regions"):
+        bm.cover(grid, (0, 0), regions="voronoi")
+    with pytest.raises(bm.ParameterError, match="sweep"):
+        bm.cover(grid, (0, 0), sweep="diagonal")
     with pytest.raises(bm.ParameterError, match="GridMap"):
         bm.cover(np.ones((3, 3), bool), (0, 0))
 
@@ -319,8 +326,10 @@ def test_floorplans_deterministic_and_connected():
 def test_regions_option_incremental_equals_global(data, sweep):
     free, start = data
     grid = bm.GridMap(free, connectivity=4)
-    a = bm.cover(grid, start, regions="bcd", sweep=sweep)
-    b = bm.cover(grid, start, regions="bcd", sweep=sweep, field="global")
+    for regions in ("bcd", "rooms"):
+        a = bm.cover(grid, start, regions=regions, sweep=sweep, room_width=3)
+        b = bm.cover(grid, start, regions=regions, sweep=sweep, room_width=3, field="global")
+        assert a.path == b.path
     assert a.path == b.path
     assert (a.covered == reachable_oracle(free, start, 1, 4, False)).all()
 

@@ -148,7 +148,8 @@ def cover(
     turn_weight: float = 1.0,
     rotation_weight: float = 0.25,
     cross_weight: float = 1.5,
-    home_weight: float = 1.0,
+    home_weight: float = 1.2,
+    sink: str = "line",
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -178,12 +179,13 @@ def cover(
         vertical lanes), so straight runs follow one axis (a boustrophedon, instead of a spiral that ends in
         the middle of a room and whose turns multiply on slanted walls); ``hug`` counts the target's 4
         neighbours that are walls, map edge or already covered, so the robot hugs the covered area;
-        ``home`` is a second BMC field, computed once, with the start as its only leader (the distance
-        home, i.e. the wavefront of Zelinsky et al.): among equally near cells the robot takes the one
-        farther from home, so it works outwards first and ends near the start instead of leaving far pockets
-        behind (the long transits that dominate the overlap of plain greedy on floor plans). On an open
-        rectangle started in a corner it gives the Hamiltonian boustrophedon (|R| - 1 moves, no overlap).
-        The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` (table and the maps where it
+        ``home`` is a second BMC field, computed once, whose leaders are the *sink* (see ``sink``): among
+        equally near cells the robot takes the one farther from the sink, so it works towards the sink in
+        wavefront order (Zelinsky et al.'s distance transform, here itself a BMC equilibrium) instead of
+        leaving pockets behind; those pockets and the long transits back to them dominate plain greedy's
+        overlap on floor plans, and the spiral that a pure heading rule draws ends in the middle of each
+        room. On an open rectangle started in a corner it gives the Hamiltonian boustrophedon (|R| - 1
+        moves, no overlap). The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` (table and the maps where it
         is still worse than greedy in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
@@ -195,6 +197,13 @@ def cover(
         ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
         ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
         checking only.
+    sink : {"line", "far", "start"}
+        Leaders of the ``home`` field. ``"line"`` (default): the far end of every line across the lanes (on
+        the side of the map away from the start), so the field's contours run along the lanes and wavefront
+        order is a boustrophedon that bends around obstacles (a 4-connected distance to a single cell has
+        diamond contours, a staircase of turns). ``"far"``: the reachable cell farthest from the start; on a
+        tree of corridors this explores side branches first and the longest branch last, which is optimal.
+        ``"start"``: the start itself (the robot ends near its dock).
     sweep : {"auto", "vertical", "horizontal", None}
         Lane axis of ``"smooth"`` (``"auto"``: the axis with fewer, i.e. longer, runs of reachable cells;
         None: no lane preference).
@@ -282,12 +291,34 @@ def cover(
         region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs)
     else:
         region, n_regions = np.full(reach.size, -1, dtype=np.int64), 0
+    if sink not in ("far", "start", "line"):
+        raise ParameterError(f"sink must be 'far', 'line' or 'start', got {sink!r}")
     if pol_code == 1 and home_weight != 0.0:
         # BMC field with the start as the only leader: the distance home (the wavefront of Zelinsky et al.)
         from .solve import solve
 
         home = np.asarray(solve(cgrid, [start]).distances, dtype=np.float64).reshape(-1) / grid.resolution
         home = np.where(np.isfinite(home), home, 0.0)
+        if sink == "line":
+            # leaders: the far end of every line across the lanes, so the contours of the field run along
+            # the lanes (4-connected distance to a point has diamond contours: a staircase of turns)
+            m = reach2 if (axis or "vertical") == "vertical" else reach2.T
+            idx = np.arange(m.shape[1])
+            has = m.any(axis=1)
+            lo = np.where(m, idx, m.shape[1]).min(axis=1)
+            hi = np.where(m, idx, -1).max(axis=1)
+            sc = start[1] if (axis or "vertical") == "vertical" else start[0]
+            ends = hi if (hi[has].max() - sc) >= (sc - lo[has].min()) else lo
+            mask = np.zeros_like(m)
+            mask[np.flatnonzero(has), ends[has]] = True
+            if (axis or "vertical") != "vertical":
+                mask = mask.T
+            home = np.asarray(solve(cgrid, mask).distances, dtype=np.float64).reshape(-1)
+            home = np.where(np.isfinite(home), home / grid.resolution, 0.0)
+        if sink == "far":
+            far = int(np.argmax(home))
+            home = np.asarray(solve(cgrid, [divmod(far, cols)]).distances, dtype=np.float64).reshape(-1)
+            home = np.where(np.isfinite(home), home / grid.resolution, 0.0)
     else:
         home = np.zeros(rows * cols)
     if field == "incremental":
