@@ -346,7 +346,7 @@ def table(quick: bool = False, markdown: bool = False) -> str:
     return "\n".join(lines)
 
 
-def timing_fit(sizes=(60, 120, 182, 300), seed: int = 0) -> str:
+def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0) -> str:
     """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope."""
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
     ns, ts = [], []

@@ -208,6 +208,19 @@ def test_corridor_tree_respects_tree_bound():
         assert m["coverage_ratio"] == 1.0
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_far_sink_is_optimal_on_corridor_trees(seed):
+    """Wavefront towards the farthest cell: side branches first, the longest last: exactly the tree bound."""
+    grid = bm.datasets.corridor_tree(5 + seed, 7, spacing=2 + seed % 3, seed=seed)
+    cells = np.argwhere(grid.free)
+    start = tuple(int(v) for v in cells[(seed * 7919) % len(cells)])
+    dist = bm.solve(grid, [start]).distances
+    fin = np.isfinite(dist)
+    bound = 2 * (fin.sum() - 1) - dist[fin].max()
+    plan = bm.cover(grid, start, sink="far", home_weight=3.0)
+    assert plan.metrics["moves"] == bound
+
+
 # ---------------------------------------------------------------------------------------------- metrics
 def test_metrics_by_hand():
     grid = bm.GridMap(np.ones((3, 3), bool), connectivity=8, resolution=0.5)

@@ -185,8 +185,8 @@ def cover(
         leaving pockets behind; those pockets and the long transits back to them dominate plain greedy's
         overlap on floor plans, and the spiral that a pure heading rule draws ends in the middle of each
         room. On an open rectangle started in a corner it gives the Hamiltonian boustrophedon (|R| - 1
-        moves, no overlap). The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` (table and the maps where it
-        is still worse than greedy in benchmarks/README.md).
+        moves, no overlap). The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` (the
+        table, and the maps where it is still worse than greedy, are in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
     connectivity : {4, 8}, optional
