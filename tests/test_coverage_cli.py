@@ -67,3 +67,16 @@ def test_demo_coverage_part(tmp_path):
     part = dict(demo.PARTS)["complete coverage (Fig 6)"]
     files = part(tmp_path, Console(quiet=True))
     assert {f.name for f in files} == {"fig6_coverage_paper.png", "fig6_coverage_smooth.png", "coverage.gif"}
+
+
+def test_cover_refuses_to_overwrite(room_png, tmp_path):
+    path, grid = room_png
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    out = run_cli("cover", path, "--start", f"{start[0]},{start[1]}", "--image", path)
+    assert out.returncode == bm.OutputError.exit_code and "input" in out.stderr
+    existing = tmp_path / "exists.png"
+    existing.write_bytes(b"x")
+    out = run_cli("cover", path, "--start", f"{start[0]},{start[1]}", "--image", existing)
+    assert out.returncode == bm.OutputError.exit_code and existing.read_bytes() == b"x"
+    out = run_cli("cover", path, "--start", f"{start[0]},{start[1]}", "--image", existing, "--force")
+    assert out.returncode == 0 and existing.read_bytes()[:4] == b"\x89PNG"

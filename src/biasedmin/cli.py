@@ -161,10 +161,15 @@ def cover(
     image: Path | None = typer.Option(None, "--image", help="write the paper's Fig 6 (map, path) as PNG"),
     video: Path | None = typer.Option(None, "--video", help="write a GIF/MP4 of the robot covering the map"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace existing --image/--video files"),
 ) -> None:
     """Complete coverage path from START with biased min-consensus (uncovered cells are the leaders)."""
+    from ._output import check_output
     from .coverage import cover as bm_cover
 
+    for out in (image, video):  # fail before planning, never over the input map
+        if out is not None:
+            check_output(out, force=force, inputs=[map_file])
     grid = _read_map(map_file, connectivity)
     plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
@@ -197,26 +202,18 @@ def cover(
 
 
 def main() -> None:
-    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
+    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code.
+
+    Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
+    """
     try:
-        app(standalone_mode=False)
+        app()
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
     except KeyboardInterrupt:
         err_console.print("interrupted")
         sys.exit(130)
-    except Exception as exc:  # click usage errors and aborts
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(130)
-        if isinstance(exc, click.exceptions.Exit):
-            sys.exit(exc.exit_code)
-        raise
 
 
 if __name__ == "__main__":

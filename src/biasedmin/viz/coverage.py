@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._output import atomic_output
 from ..errors import OutputError
 
 __all__ = ["coverage_figure", "coverage_video"]
@@ -100,8 +101,11 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     fig.suptitle(title or "Complete coverage by biased min-consensus", fontsize=12)
     fig.text(0.5, 0.01, txt, ha="center", fontsize=8)
     fig.tight_layout(rect=(0, 0.09, 1, 0.97))
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
+    try:
+        with atomic_output(out) as tmp:
+            fig.savefig(tmp, dpi=dpi)
+    finally:
+        plt.close(fig)
     return out
 
 
@@ -153,8 +157,9 @@ def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15,
             big = np.pad(big, ((0, (-h) % 16), (0, (-w) % 16), (0, 0)), constant_values=1.0)
         imgs.append((big * 255).astype(np.uint8))
     imgs += [imgs[-1]] * max(1, fps)  # hold the last frame
-    if out.suffix.lower() == ".gif":
-        iio.imwrite(out, np.stack(imgs), extension=".gif", duration=1000 / fps, loop=0)
-    else:
-        iio.imwrite(out, np.stack(imgs), extension=".mp4", fps=fps, codec="libx264")
+    with atomic_output(out) as tmp:
+        if out.suffix.lower() == ".gif":
+            iio.imwrite(tmp, np.stack(imgs), extension=".gif", duration=1000 / fps, loop=0)
+        else:
+            iio.imwrite(tmp, np.stack(imgs), extension=".mp4", fps=fps, codec="libx264")
     return out
