@@ -104,6 +104,7 @@ def test_random_maps_tool_footprint(data, connectivity, k):
     free[: k + 1, : k + 1] = True  # a start where the footprint fits
     grid = bm.GridMap(free, connectivity=connectivity)
     plan = bm.cover(grid, (0, 0), tool=k)
+    assert bm.cover(grid, (0, 0), tool=k, field="global").path == plan.path
     ref = reachable_oracle(free, (0, 0), k, connectivity, False)
     assert (plan.covered == ref).all()
     assert (replay_covered(free, plan.path, k) == ref).all()
@@ -193,6 +194,16 @@ def test_open_rectangle_reaches_lower_bound(shape, connectivity, corner):
     start = {"tl": (0, 0), "tr": (0, cols - 1), "bl": (rows - 1, 0), "br": (rows - 1, cols - 1)}[corner]
     plan = bm.cover(bm.GridMap(np.ones(shape, bool), connectivity=connectivity), start)
     assert plan.metrics["moves"] == rows * cols - 1
+    assert plan.metrics["overlap"] == 0.0
+
+
+@pytest.mark.parametrize("k", [2, 3, 5])
+def test_tool_lanes_reach_the_bound_on_a_rectangle(k):
+    """Lanes k apart: a 4k x 5k rectangle is swept with the minimum number of moves, every move adding k cells."""
+    rows, cols = 4 * k, 5 * k
+    plan = bm.cover(bm.GridMap(np.ones((rows, cols), bool), connectivity=4), (0, 0), tool=k)
+    assert plan.metrics["coverage_ratio"] == 1.0
+    assert plan.metrics["moves"] == plan.metrics["moves_lower_bound"]
     assert plan.metrics["overlap"] == 0.0
 
 

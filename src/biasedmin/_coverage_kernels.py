@@ -116,6 +116,8 @@ def _cover_at(u, W, k, covered, coverable, uncov, reach_mask, state, region, reg
                 for qc in range(max(0, c - k + 1), c + 1):
                     q = qr * W + qc
                     if reach_mask[q] and uncov[q] > 0:
+                        if uncov[q] == k * k:
+                            state[1] -= 1
                         uncov[q] -= 1
                         if uncov[q] == 0:
                             state[0] -= 1
@@ -152,7 +154,8 @@ def propagate_labels(moves, labels, n_dirs, offs):
 
 @njit(cache=True)
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
-         turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, record_targets):
+         turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
+         record_targets):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -163,17 +166,24 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     ``region`` (labels >= 0, or -1 everywhere) restricts the leaders to the uncovered configurations of the
     region of the last target while it has any (finish the room before leaving it), policy 1 only.
 
+    ``home`` (weight ``home_weight``) is the wavefront field of policy 1; ``full_first``: see state[1] below.
+
     Returns (path, targets, target_dists, covered): the configurations in order, the leader reached at each
     search (if ``record_targets``), its distance from the robot, and the covered fine cells.
     """
     n = moves.shape[0]
     covered = np.zeros(n, dtype=np.bool_)
     uncov = uncov0.copy()
-    state = np.zeros(1, dtype=np.int64)
+    # state[0]: leaders left; state[1]: footprints still entirely uncovered. With full_first only the latter
+    # are leaders while there are any, so a k x k tool sweeps lanes k apart before it cleans up the rest.
+    kk2 = k * k
+    state = np.zeros(2, dtype=np.int64)
     reg_left = np.zeros(max(n_regions, 1), dtype=np.int64)
     for u in range(n):
         if reach_mask[u] and uncov[u] > 0:
             state[0] += 1
+            if uncov[u] == kk2:
+                state[1] += 1
             if region[u] >= 0:
                 reg_left[region[u]] += 1
     cur = -1
@@ -206,6 +216,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         search += 1
         if cur >= 0 and reg_left[cur] == 0:
             cur = -1
+        thr = kk2 if (full_first and state[1] > 0) else 1
         # ---- Dijkstra from p up to the nearest-leader distance (plus ties)
         n_touch = 0
         n_order = 0
@@ -227,7 +238,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
             stamp[u] = search
             order[n_order] = u
             n_order += 1
-            if u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur):
+            if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
                 if dbest == INF:
                     dbest = du
                 continue  # leaders are end points: their successors lie beyond the nearest distance
@@ -247,7 +258,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         # ---- nodes on a shortest path to a nearest leader, in reverse settling order
         for t in range(n_order - 1, -1, -1):
             u = order[t]
-            if u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur):
+            if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
                 if abs(dist[u] - dbest) <= tol:
                     onpath[u] = search
                 continue
@@ -262,7 +273,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         n_seg = 0
         if policy == 0:
             u = p
-            while not (u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur)):
+            while not (u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur)):
                 b = moves[u]
                 nxt = -1
                 for kk in range(n_dirs):
@@ -284,7 +295,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                 u = order[t]
                 if onpath[u] != search:
                     continue
-                if u != p and uncov[u] > 0 and (cur < 0 or region[u] == cur):
+                if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
                     hug = 0
                     for kk in range(4):
                         v = u + offs[kk]

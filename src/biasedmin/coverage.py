@@ -150,6 +150,7 @@ def cover(
     cross_weight: float = 1.5,
     home_weight: float = 1.2,
     sink: str = "line",
+    tool_lanes: bool = True,
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -204,6 +205,11 @@ def cover(
         diamond contours, a staircase of turns). ``"far"``: the reachable cell farthest from the start; on a
         tree of corridors this explores side branches first and the longest branch last, which is optimal.
         ``"start"``: the start itself (the robot ends near its dock).
+    tool_lanes : bool
+        ``"smooth"`` with ``tool > 1``: while some footprint position is still entirely uncovered, only those
+        are leaders, so the tool sweeps lanes ``tool`` cells apart and cleans up the remaining strips after
+        (without it the nearest partly uncovered position is always one cell aside and lanes overlap).
+        Ignored when ``regions`` is set.
     sweep : {"auto", "vertical", "horizontal", None}
         Lane axis of ``"smooth"`` (``"auto"``: the axis with fewer, i.e. longer, runs of reachable cells;
         None: no lane preference).
@@ -280,6 +286,7 @@ def cover(
     coverable = _dilate(reach2, tool) & grid.free
     uncov0 = np.where(reach, tool * tool, 0).astype(np.int64)
     pol_code = 0 if policy == "paper" else 1
+    full_first = pol_code == 1 and tool > 1 and tool_lanes and regions is None
     axis = _sweep_axis(reach2, sweep)
     # moves with a component across the sweep lanes: E/W (+ diagonals) for vertical lanes, N/S for horizontal
     cross_mask = 0 if axis is None else (0b11111010 if axis == "vertical" else 0b11110101)
@@ -325,13 +332,13 @@ def cover(
         path_f, targets_f, _, covered = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
-            region, n_regions, home, float(home_weight), True)
+            region, n_regions, home, float(home_weight), full_first, True)
         covered = covered.reshape(rows, cols)
     else:
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
                                                   float(cross_weight), cross_mask, region.reshape(rows, cols),
-                                                  home, float(home_weight))
+                                                  home, float(home_weight), full_first)
     compute = time.perf_counter() - t0
     path = [divmod(int(u), cols) for u in path_f]
     targets = [divmod(int(u), cols) for u in targets_f]
@@ -436,8 +443,8 @@ def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
 
 def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
-                 cross_mask: int, region: np.ndarray, home: np.ndarray,
-                 home_w: float) -> tuple[list, list, np.ndarray]:
+                 cross_mask: int, region: np.ndarray, home: np.ndarray, home_w: float,
+                 full_first: bool) -> tuple[list, list, np.ndarray]:
     """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
     from . import protocol
     from .solve import solve
@@ -455,6 +462,8 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
         leaders = reach & (uncov > 0)
         if not leaders.any():
             break
+        if full_first and (reach & (uncov == k * k)).any():
+            leaders = reach & (uncov == k * k)
         if cur >= 0 and (leaders & (region == cur)).any():
             leaders &= region == cur
         fld = solve(cgrid, leaders, method="event")
