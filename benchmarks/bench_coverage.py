@@ -368,12 +368,35 @@ def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0) -> str:
     return "\n".join(lines)
 
 
+def tool_table() -> str:
+    """Footprint sizes: moves, overlap (swept cells per covered cell - 1) and turns for tool = 2, 3, 4."""
+    from biasedmin.coverage import configuration_space
+
+    lines = ["| map | tool | lower bound | paper | smooth, tool_lanes=False | smooth (default) |",
+             "|---|---|---|---|---|---|"]
+    cases = [("open rectangle 30x45", bm.datasets.open_rectangle(30, 45)), ("floor plan 100x140 seed 0",
+             bm.datasets.floor_plan(seed=0))]
+    if TB3.exists():
+        cases.append(("turtlebot3 ROS map", crop(read_ros_trinary(TB3))))
+    for name, g in cases:
+        for k in (2, 3, 4):
+            st = tuple(int(v) for v in np.argwhere(configuration_space(g, k))[0])
+            cells = []
+            for kw in ({"policy": "paper"}, {"tool_lanes": False}, {}):
+                m = bm.cover(g, st, tool=k, **kw).metrics
+                cells.append(f"{m['moves']} moves, {100 * m['overlap']:.0f} %, {m['turns']} turns")
+            lines.append(f"| {name} | {k} | {m['moves_lower_bound']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     print(table(args.quick, args.markdown))
+    print()
+    print(tool_table())
     print()
     print(timing_fit())
 
