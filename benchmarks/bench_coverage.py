@@ -34,21 +34,9 @@ DIRS4 = ((-1, 0), (0, 1), (1, 0), (0, -1))  # N, E, S, W
 
 # ---------------------------------------------------------------------------------------------- maps
 def read_ros_trinary(yaml_path: Path) -> bm.GridMap:
-    """Nav2 map_server trinary read (negate 0): free where (255 - v) / 255 < free_thresh."""
-    try:
-        return bm.io.read_ros(yaml_path, connectivity=4)  # type: ignore[attr-defined]
-    except (AttributeError, TypeError):
-        pass
-    import imageio.v3 as iio
-    import yaml
-
-    meta = yaml.safe_load(yaml_path.read_text())
-    img = iio.imread(yaml_path.parent / meta["image"]).astype(np.float64)
-    if img.ndim == 3:
-        img = img[..., :3].mean(axis=2)
-    occ = img / 255.0 if meta.get("negate", 0) else (255.0 - img) / 255.0
-    free = occ < float(meta["free_thresh"])
-    return bm.GridMap(free, connectivity=4, resolution=float(meta["resolution"]))
+    """The ROS map through ``bm.io.read_ros`` (Nav2 trinary rule: free where (255 - v) / 255 < free_thresh;
+    unknown counts as blocked), 4-connected."""
+    return bm.io.read_ros(yaml_path, connectivity=4)
 
 
 def crop(grid: bm.GridMap, margin: int = 1) -> bm.GridMap:

@@ -34,7 +34,9 @@ def test_cover_json_matches_api(room_png, tmp_path):
                   "--video", tmp_path / "v.gif")
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
-    api = bm.cover(bm.GridMap(grid.free, connectivity=grid.connectivity), start)
+    read = bm.io.read_map(path)
+    assert (read.free == grid.free).all()
+    api = bm.cover(read, start)
     assert [tuple(p) for p in res["path"]] == api.path
     assert res["metrics"]["moves"] == api.metrics["moves"]
     assert res["metrics"]["coverage_ratio"] == 1.0

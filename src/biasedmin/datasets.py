@@ -8,6 +8,12 @@ from .graph import Graph
 
 __all__ = ["paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS"]
 
+# --- mazes (grid engineer): generators live in _mazes.py
+from ._mazes import PAPER_MAZE_FREE, maze, paper_maze  # noqa: E402
+
+__all__ += ["maze", "paper_maze", "PAPER_MAZE_FREE"]
+# --- end mazes
+
 # coverage maps (generated floor plans, room grids, corridor trees)
 from ._floorplans import corridor_tree, floor_plan, open_rectangle, room_grid  # noqa: E402
 
