@@ -15,7 +15,8 @@ Examples
 
 from __future__ import annotations
 
-from . import datasets, protocol
+from . import datasets, io, protocol
+from .coverage import CoveragePlan, cover, coverage_metrics
 from .errors import (
     BiasedMinError,
     ConvergenceError,
@@ -38,6 +39,6 @@ __version__ = "0.1.0"
 __all__ = [
     "BiasedMinError", "ConvergenceError", "DestinationError", "GraphError", "MapFormatError", "OutputError",
     "ParameterError", "UnreachableError", "DistanceField", "Graph", "GridMap", "IterationResult",
-    "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "iterate", "protocol", "simulate",
-    "solve",
+    "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "io", "iterate", "protocol", "simulate",
+    "solve", "cover", "CoveragePlan", "coverage_metrics",
 ]

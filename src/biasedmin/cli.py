@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import typer
 from rich.console import Console
 
@@ -73,11 +75,15 @@ def solve(
         from .io import read_map
 
         model = read_map(map_file)
-        src = parse_cell(start)
-        goals = [parse_cell(g) for g in goal]
+        src = model.check_cell(parse_cell(start), "start")
+        goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     field = bm_solve(model, goals, method=method)
-    path = field.path(src)
     length = field.distance(src)
+    if not math.isfinite(length):
+        from .errors import UnreachableError
+
+        raise UnreachableError(f"no goal is reachable from start {src}")
+    path = field.path(src)
     result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
     if image is not None:
@@ -116,27 +122,150 @@ def bench(
     run.main(args)
 
 
-def main() -> None:
-    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
+def _parse_snapshots(text: str) -> int | list[float]:
     try:
-        app(standalone_mode=False)
+        if "," in text:
+            return [float(v) for v in text.split(",")]
+        return int(text)
+    except ValueError:
+        raise ParameterError(f"--snapshots takes a count N or a list of times T1,T2,..., got {text!r}") from None
+
+
+@app.command()
+def simulate(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    goal: list[str] = typer.Option(..., "--goal", help="destination ROW,COL; repeat for several"),
+    eps: float = typer.Option(1e-4, "--eps", help="time constant eps (s)"),
+    t_end: float = typer.Option(0.05, "--t-end", help="end time (s)"),
+    snapshots: str = typer.Option("6", "--snapshots", help="number of evenly spaced snapshots, or T1,T2,..."),
+    image: Path | None = typer.Option(None, "--image", help="write the snapshots figure (PNG)"),
+    video: Path | None = typer.Option(None, "--video", help="write the wave animation (.mp4 or .gif)"),
+    frames: int = typer.Option(101, "--frames", help="frames of the video"),
+    seed: int = typer.Option(0, "--seed", help="seed of the random initial states"),
+    integrator: str = typer.Option("rk4", "--integrator", help="rk4 (dt = eps/2), dp45 or euler"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment)."""
+    from .io import read_map
+    from .maze import simulate_maze
+
+    model = read_map(map_file)
+    goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
+    for out in (image, video):
+        if out is not None and out.resolve() == map_file.resolve():
+            from .errors import OutputError
+
+            raise OutputError(f"refusing to overwrite the input file {map_file}")
+    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
+        raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
+    traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
+                                          frames=frames if video is not None else 0, seed=seed,
+                                          integrator=integrator, progress=not as_json and sys.stderr.isatty())
+    result: dict = {"times": traj.times[snap].tolist(), "residual": traj.residuals[snap].tolist(),
+                    "steps": traj.steps}
+    if image is not None or video is not None:
+        import numpy as np
+
+        from .viz import maps
+
+        sel = traj.states[snap]
+        vmax = float(np.nanmax(np.where(np.isfinite(sel) & model.free, sel, np.nan)))
+        if image is not None:
+            maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals,
+                                  title=f"BMC states on {map_file.name} (eps = {eps:g} s)")
+            result["image"] = str(image)
+        if video is not None:
+            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax)
+            result["video"] = str(video)
+    if as_json:
+        print(json.dumps(result))
+    else:
+        for t, r in zip(result["times"], result["residual"], strict=True):
+            console.print(f"t = {t:<10.4g} residual max|e_i| = {r:.4g}")
+        for key in ("image", "video"):
+            if key in result:
+                console.print(f"wrote {result[key]}")
+
+
+def _read_map(path: Path, connectivity: int | None):
+    """Read MAP with :func:`biasedmin.io.read_map`, optionally with another connectivity."""
+    from .io import read_map
+
+    grid = read_map(path)
+    if connectivity is not None and connectivity != grid.connectivity:
+        from .grid import GridMap
+
+        grid = GridMap(grid.free, connectivity=connectivity, corner_cutting=grid.corner_cutting,
+                       resolution=grid.resolution, origin=grid.origin)
+    return grid
+
+
+@app.command()
+def cover(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    start: str = typer.Option(..., "--start", help="start cell ROW,COL (top-left cell of the tool footprint)"),
+    tool: int = typer.Option(1, "--tool", help="footprint size K: a K x K square"),
+    policy: str = typer.Option("smooth", "--policy", help="smooth (default) or paper"),
+    connectivity: int | None = typer.Option(None, "--connectivity", help="4 or 8 (default: the map's)"),
+    field: str = typer.Option("incremental", "--field", help="incremental (default) or global (full BMC each step)"),
+    speed: float = typer.Option(0.3, "--speed", help="linear speed [m/s] of the time estimate"),
+    omega: float = typer.Option(0.52, "--omega", help="turn rate [rad/s] of the time estimate"),
+    image: Path | None = typer.Option(None, "--image", help="write the paper's Fig 6 (map, path) as PNG"),
+    video: Path | None = typer.Option(None, "--video", help="write a GIF/MP4 of the robot covering the map"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace existing --image/--video files"),
+) -> None:
+    """Complete coverage path from START with biased min-consensus (uncovered cells are the leaders)."""
+    from ._output import check_output
+    from .coverage import cover as bm_cover
+
+    for out in (image, video):  # fail before planning, never over the input map
+        if out is not None:
+            check_output(out, force=force, inputs=[map_file])
+    grid = _read_map(map_file, connectivity)
+    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega)
+    result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
+              "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
+    if image is not None:
+        from .viz.coverage import coverage_figure
+
+        coverage_figure(plan, image, title=f"Complete coverage of {map_file.name}")
+        result["image"] = str(image)
+    if video is not None:
+        from .viz.coverage import coverage_video
+
+        coverage_video(plan, video)
+        result["video"] = str(video)
+    if as_json:
+        print(json.dumps(result))
+        return
+    m = plan.metrics
+    console.print(f"coverage     {100 * m['coverage_ratio']:.2f} % of {m['n_reachable']} reachable cells "
+                  f"({m['n_unreachable']} free cells unreachable)")
+    console.print(f"moves        {m['moves']} (lower bound {m['moves_lower_bound']}), {m['length_m']:.2f} m")
+    console.print(f"overlap      {100 * m['overlap']:.2f} %   revisits {m['revisits']}")
+    console.print(f"turns        {m['turns']} ({m['turns_per_cell']:.3f} per cell), "
+                  f"rotation {m['rotation_rad']:.1f} rad")
+    console.print(f"est. time    {m['time_s']:.1f} s (v = {m['speed']} m/s, omega = {m['omega']} rad/s)")
+    console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']})")
+    for key in ("image", "video"):
+        if key in result:
+            console.print(f"wrote        {result[key]}")
+
+
+def main() -> None:
+    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code.
+
+    Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
+    """
+    try:
+        app()
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
     except KeyboardInterrupt:
         err_console.print("interrupted")
         sys.exit(130)
-    except Exception as exc:  # click usage errors and aborts
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(130)
-        if isinstance(exc, click.exceptions.Exit):
-            sys.exit(exc.exit_code)
-        raise
 
 
 if __name__ == "__main__":
