@@ -300,7 +300,7 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
 
     ours(1e-3, 1e-3, "rms")  # compile / cache load
     t_ref = time.perf_counter()
-    ref = np.stack([s.ravel()[act] for s in ours(1e-10, 1e-12, "rms").states])
+    ref = np.stack([s.ravel()[act] for s in ours(1e-9 if not quick else 1e-10, 1e-11, "rms").states])
     t_ref = time.perf_counter() - t_ref
 
     def err(states) -> float:
@@ -308,9 +308,10 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
 
     t_rms, res, nrep = timeit(lambda: ours(rtol, atol, "rms"), 3, budget)
     e_rms = err([s.ravel()[act] for s in res.states])
-    t_sim, traj, nsim = timeit(lambda: bm.simulate(grid, goals, eps=eps, sample_times=times, seed=0,
-                                                   rtol=rtol, atol=atol), 3, budget)
-    e_sim = err([s.ravel()[act] for s in traj.states])
+    if quick:  # simulate()'s own default norm (max) is ~10x slower at the same rtol: quick mode only
+        t_sim, traj, nsim = timeit(lambda: bm.simulate(grid, goals, eps=eps, sample_times=times, seed=0,
+                                                       rtol=rtol, atol=atol), 3, budget)
+        e_sim = err([s.ravel()[act] for s in traj.states])
     rhs = numpy_rhs(grid, leaders, act)
     deadline = [0.0]
 
@@ -335,11 +336,12 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
                  "solve_ivp": t_ivp if ivp_done else None, "solve_ivp_lower_bound": None if ivp_done else t_ivp,
                  "solve_ivp_error": e_ivp, "solve_ivp_nfev": nfev, "reference_time": t_ref,
                  "edge_updates_per_s": (res.steps + res.rejected) * 7 * edges / t_rms})
-    rows.append({"case": "P3 maze simulate() default (max norm)", "family": "P3 ode", "cells": grid.n_free,
-                 "t_end": t_end, "rtol": rtol, "atol": atol, "biasedmin": t_sim, "biasedmin_error": e_sim,
-                 "steps": traj.steps, "rejected": traj.rejected, "repeats": nsim,
-                 "solve_ivp": t_ivp if ivp_done else None, "solve_ivp_lower_bound": None if ivp_done else t_ivp,
-                 "solve_ivp_error": e_ivp})
+    if quick:
+        rows.append({"case": "P3 maze simulate() default (max norm)", "family": "P3 ode", "cells": grid.n_free,
+                     "t_end": t_end, "rtol": rtol, "atol": atol, "biasedmin": t_sim, "biasedmin_error": e_sim,
+                     "steps": traj.steps, "rejected": traj.rejected, "repeats": nsim,
+                     "solve_ivp": t_ivp if ivp_done else None,
+                     "solve_ivp_lower_bound": None if ivp_done else t_ivp, "solve_ivp_error": e_ivp})
     # fixed-step RK4 at the same step, ours vs numpy
     h = 0.05
     dt = h * eps
@@ -550,13 +552,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="runs per measurement (median reported)")
     ap.add_argument("--huge", action="store_true", help="also solve a 10^8-cell grid (about 1.5 GB)")
     ap.add_argument("--only", default="", help="comma list of parts: grids,graphs,ode,memory,scaling,compile")
-    ap.add_argument("--budget", type=float, default=120.0, help="seconds per slow peer before it is cut short")
+    ap.add_argument("--budget", type=float, default=60.0, help="seconds per slow peer before it is cut short")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--tag", default="", help="suffix of the result file names")
     args = ap.parse_args(argv)
     parts = set(args.only.split(",")) if args.only else {"grids", "graphs", "ode", "memory", "scaling", "compile"}
     info = machine()
     print(f"machine: {info}", flush=True)
     rows: list[dict] = []
+    sc: list[dict] = []
     extra: dict[str, Any] = {}
     t0 = time.perf_counter()
     bm.solve(bm.GridMap(np.ones((4, 4), bool)), [(0, 0)])  # load the cached kernels before timing
@@ -567,22 +571,38 @@ def main(argv: list[str] | None = None) -> int:
     if "grids" in parts:
         print("P1 grids ...", flush=True)
         rows += grid_cases(args.quick, args.repeat)
+        save(args, info, rows, extra, parts, sc, t0)
     if "graphs" in parts:
         print("P2 sparse graphs ...", flush=True)
         rows += graph_cases(args.quick, args.repeat)
-    if "ode" in parts:
-        print("P3 continuous time ...", flush=True)
-        rows += ode_case(args.quick, args.budget)
+        save(args, info, rows, extra, parts, sc, t0)
     if "memory" in parts:
         print("P5 memory ...", flush=True)
         rows += memory_cases(args.quick, args.huge)
+        save(args, info, rows, extra, parts, sc, t0)
     if "scaling" in parts:
         print("scaling ...", flush=True)
         sc = scaling(args.quick, args.repeat)
         rows += sc
+        save(args, info, rows, extra, parts, sc, t0)
+    if "ode" in parts:
+        print("P3 continuous time ...", flush=True)
+        rows += ode_case(args.quick, args.budget)
+    save(args, info, rows, extra, parts, sc, t0, final=True)
+    return 0
+
+
+def save(args, info, rows, extra, parts, sc, t0, final=False) -> None:
+    """Write the JSON and markdown (after every part too, so a cut-short run keeps what it measured)."""
     md = table(rows)
     info["load_after"] = os.getloadavg()
     info["wall_s"] = time.perf_counter() - t0
+    if not final:
+        name = ("quick" if args.quick else "full") + (f"-{args.tag}" if args.tag else "")
+        args.out.mkdir(parents=True, exist_ok=True)
+        payload = {"machine": info, "quick": args.quick, "rows": rows, **extra, "table": md, "partial": True}
+        (args.out / f"{name}-latest.json").write_text(json.dumps(payload, indent=1, default=float))
+        return
     print()
     print(md)
     if "numba" in extra:
@@ -591,7 +611,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {k}: {v:.2f} / {extra['numba']['cache_load_s'][k]:.3f}")
     args.out.mkdir(parents=True, exist_ok=True)
     stamp = time.strftime("%Y%m%dT%H%M%S")
-    name = "quick" if args.quick else "full"
+    name = ("quick" if args.quick else "full") + (f"-{args.tag}" if args.tag else "")
     payload = {"machine": info, "quick": args.quick, "rows": rows, **extra, "table": md}
     (args.out / f"{name}-{stamp}.json").write_text(json.dumps(payload, indent=1, default=float))
     (args.out / f"{name}-latest.json").write_text(json.dumps(payload, indent=1, default=float))
@@ -600,4 +620,3 @@ def main(argv: list[str] | None = None) -> int:
         plot_scaling(sc, args.out / f"scaling-{name}.png")
         print(f"\nwrote {args.out / f'scaling-{name}.png'}")
     print(f"wrote {args.out / f'{name}-latest.json'}")
-    return 0
