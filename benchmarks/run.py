@@ -370,17 +370,20 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
 
 # ----------------------------------------------------------------------------- subprocess probes
 _MEM_PROBE = """
-import resource, sys, time, numpy as np, biasedmin as bm
+import sys, time, numpy as np, biasedmin as bm
 side, dtype = int(sys.argv[1]), sys.argv[2]
 grid = bm.GridMap(np.ones((side, side), bool)); grid.moves
-def rss():
-    return int(open('/proc/self/statm').read().split()[1]) * resource.getpagesize()
+def status(key):
+    for line in open('/proc/self/status'):
+        if line.startswith(key):
+            return int(line.split()[1]) * 1024
 bm.solve(bm.GridMap(np.ones((8, 8), bool)), [(0, 0)], dtype=dtype)   # load the kernels
-base = rss()
+open('/proc/self/clear_refs', 'w').write('5')   # reset the peak (VmHWM) to the current RSS
+base = status('VmRSS')
 t = time.perf_counter()
 f = bm.solve(grid, [(side // 2, side // 2)], dtype=dtype)
 t = time.perf_counter() - t
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+peak = status('VmHWM')
 assert f.distances[0, 0] > 0
 print(max(peak - base, 0) / side**2, t)
 """

@@ -324,3 +324,13 @@ def csr_event(x, leaders_idx, indptr, indices, weights):
                 else:
                     _up(hk, hv, pos, np.uint64(p), v, np.uint32(i))
     return updates
+
+
+@nb.njit(cache=True, nogil=True)
+def max_finite(x):
+    """Largest finite entry (0 if none), without the temporaries of ``x[np.isfinite(x)].max()``."""
+    m = 0.0
+    for v in x:
+        if v > m and v != np.inf:
+            m = v
+    return m

@@ -202,9 +202,9 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tu
         upd = F.csr_event(x, lead, g.indptr, g.indices, g.weights)
         step = float(g.weights.min()) if g.weights.size else 1.0
     if dt == np.float32:
-        finite = x[np.isfinite(x)]
-        if finite.size and float(finite.max()) > 2.0**24 * step:
-            warnings.warn(f"float32 distances reach {float(finite.max()):.4g}, beyond 2**24 smallest steps: "
+        top = float(F.max_finite(x))
+        if top > 2.0**24 * step:
+            warnings.warn(f"float32 distances reach {top:.4g}, beyond 2**24 smallest steps: "
                           f"states are no longer exact to one step; use dtype=float64", PrecisionWarning,
                           stacklevel=4)
     return x, upd
