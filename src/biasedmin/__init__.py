@@ -26,6 +26,7 @@ from .errors import (
     ParameterError,
     UnreachableError,
 )
+from .consensus import Consensus
 from .field import DistanceField
 from .graph import Graph
 from .grid import GridMap
@@ -41,3 +42,4 @@ __all__ = [
     "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "iterate", "protocol", "simulate",
     "solve",
 ]
+__all__ += ["Consensus"]

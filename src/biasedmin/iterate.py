@@ -60,6 +60,12 @@ def iterate(
     x0_scale: float = 1.0,
     strict: bool = False,
     backend: str = "numba",
+    max_gap: int = 1,
+    max_delay: int = 0,
+    loss: float = 0.0,
+    noise: float = 0.0,
+    delay: str = "uniform",
+    p_active: float = 0.5,
 ) -> IterationResult:
     """Run discrete-time BMC rounds until the states stop changing (or ``max_rounds``).
 
@@ -79,6 +85,15 @@ def iterate(
         A round that moves no state by more than ``tol`` ends the run (0: exact fixed point).
     strict : bool
         Raise :class:`~biasedmin.ConvergenceError` instead of warning when ``max_rounds`` runs out.
+    max_gap, max_delay, loss, noise, delay, p_active
+        Communication models (see :class:`~biasedmin.Consensus`): bounded activation gap ``B`` (each node
+        updates at least once in any ``B`` rounds), link delays ``0 <= tau <= max_delay``, message loss
+        with probability ``loss`` (the last received value is kept), additive noise ``U(-noise, noise)`` on
+        received values. Any of them runs the rounds of the paper's delayed/asynchronous model
+        ``x_i(k+1) = min_j (x_j(k - tau_ij(k)) + w_ij)`` for active ``i`` (``schedule`` "synchronous" or
+        "asynchronous" alike), seeded by ``seed``, until the network is at rest; with ``noise`` until
+        every state is inside the ultimate band, which is returned in ``info["band"]``. ``info`` also
+        holds ``round_bound`` (the derived worst case, :meth:`Consensus.round_bound`) and ``depth``.
 
     Examples
     --------
@@ -89,6 +104,12 @@ def iterate(
     (6, [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
     """
     model = check_model(model)
+    given = (max_gap, max_delay, loss, noise, delay, p_active)
+    comm = given != (1, 0, 0.0, 0.0, "uniform", 0.5) or any(isinstance(v, (bool, np.bool_)) for v in given)
+    if comm:
+        return _iterate_comm(model, destinations, schedule, x0=x0, max_rounds=max_rounds, tol=tol, seed=seed,
+                             x0_scale=x0_scale, strict=strict, max_gap=max_gap, max_delay=max_delay, loss=loss,
+                             noise=noise, delay=delay, p_active=p_active)
     if schedule not in SCHEDULES:
         raise ParameterError(f"unknown schedule {schedule!r}; choose one of {SCHEDULES}")
     if isinstance(max_rounds, (bool, np.bool_)) or not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1:
@@ -110,3 +131,37 @@ def iterate(
         warnings.warn(msg, ConvergenceWarning, stacklevel=2)
     return IterationResult(res.x.reshape(state_shape(model)), res.rounds, res.converged, res.residual,
                            schedule, dict(res.info))
+
+
+def _iterate_comm(model: Any, destinations: Any, schedule: str, *, x0: Any, max_rounds: int, tol: float,
+                  seed: Any, x0_scale: float, strict: bool, **comm: Any) -> IterationResult:
+    from .consensus import Consensus
+
+    if schedule not in ("synchronous", "asynchronous"):
+        raise ParameterError(f"communication models run discrete rounds: schedule must be 'synchronous' or "
+                             f"'asynchronous', got {schedule!r}")
+    if isinstance(max_rounds, (bool, np.bool_)) or not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1:
+        raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    tol = positive(tol, "tol", allow_zero=True)
+    leaders = leaders_mask(model, destinations)
+    x0_arr = initial_states(model, x0, seed_int(seed), positive(x0_scale, "x0_scale"))
+    net = Consensus(model, leaders.reshape(state_shape(model)), x0=x0_arr, seed=seed, **comm)
+    # like the other schedules, nodes that cannot reach a destination are inf from the start (in a running
+    # Consensus their states would keep rising: no equilibrium)
+    net._drop_unreachable()
+    bound = net.round_bound()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        rounds = net.run_until_converged(max_rounds=int(max_rounds), tol=tol)
+    info = {"round_bound": bound.get("rounds"), "depth": bound["depth"], "bound": bound}
+    if net.noise > 0:
+        lo, hi = net._band(net._exact())
+        info["band"] = (lo.reshape(state_shape(model)), hi.reshape(state_shape(model)))
+        info["round_bound"] = bound.get("band_rounds")
+    if not net.converged:
+        msg = f"BMC over the given links did not come to rest within max_rounds={max_rounds}"
+        if strict:
+            raise ConvergenceError(msg)
+        warnings.warn(msg, ConvergenceWarning, stacklevel=3)
+    field = net.field()
+    return IterationResult(net.states, int(rounds), net.converged, field.residual, schedule, info)
