@@ -3,14 +3,11 @@ derived round bounds."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
-import scipy.sparse as sp
+from _dyn_reference import grid_reference, reference
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
 
@@ -23,14 +20,6 @@ MODELS = [
     {"loss": 0.4},
     {"max_gap": 2, "max_delay": 2, "loss": 0.2},
 ]
-
-
-def reference(n, edges, dest, directed):
-    """Distance from every node to the nearest destination along edges u -> v (scipy dijkstra)."""
-    u, v, w = (np.array(a) for a in zip(*edges, strict=True)) if edges else ([], [], [])
-    A = sp.csr_array((np.asarray(w, float), (np.asarray(u, int), np.asarray(v, int))), shape=(n, n))
-    # BMC's x_i is the length of a path i -> S, so search from S on the reversed graph.
-    return dijkstra(A.T if directed else A, directed=directed, indices=dest, min_only=True)
 
 
 @st.composite
@@ -81,35 +70,6 @@ def test_models_reach_dijkstra_within_bound(case, comm, x0, seed):
         assert res.rounds <= res.info["round_bound"]
     else:
         assert comm.get("loss", 0) > 0
-
-
-def grid_reference(free, dest, conn):
-    """Independent grid Dijkstra: 4/8 moves, sqrt(2) diagonals, no corner cutting (built here cell by cell)."""
-    rows, cols = free.shape
-    ids = -np.ones(free.shape, int)
-    ids[free] = np.arange(free.sum())
-    u, v, w = [], [], []
-    moves = [(-1, 0), (1, 0), (0, -1), (0, 1)] + ([(-1, -1), (-1, 1), (1, -1), (1, 1)] if conn == 8 else [])
-    for r in range(rows):
-        for c in range(cols):
-            if not free[r, c]:
-                continue
-            for dr, dc in moves:
-                rr, cc = r + dr, c + dc
-                if not (0 <= rr < rows and 0 <= cc < cols) or not free[rr, cc]:
-                    continue
-                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
-                    continue
-                u.append(ids[r, c])
-                v.append(ids[rr, cc])
-                w.append(math.sqrt(2) if dr and dc else 1.0)
-    nfree = int(free.sum())
-    A = sp.csr_array((w, (u, v)), shape=(nfree, nfree))
-    src = [ids[r, c] for r, c in dest]
-    dist = dijkstra(A, indices=src, min_only=True)
-    out = np.full(free.shape, np.inf)
-    out[free] = dist
-    return out
 
 
 @st.composite

@@ -16,6 +16,7 @@ Examples
 from __future__ import annotations
 
 from . import datasets, protocol
+from .consensus import Consensus
 from .errors import (
     BiasedMinError,
     ConvergenceError,
@@ -26,7 +27,6 @@ from .errors import (
     ParameterError,
     UnreachableError,
 )
-from .consensus import Consensus
 from .field import DistanceField
 from .graph import Graph
 from .grid import GridMap

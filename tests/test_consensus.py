@@ -1,0 +1,398 @@
+"""bm.Consensus: a running network re-converges to Dijkstra on the current graph after every change."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from _dyn_reference import grid_reference, reference
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+import biasedmin as bm
+from biasedmin.consensus import load_events, run_script
+
+FAST = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+VARIANTS = [
+    {},
+    {"max_gap": 3},
+    {"max_delay": 2},
+    {"max_delay": 2, "delay": "fixed", "max_gap": 2},
+    {"loss": 0.3},
+    {"noise": "small"},
+    {"remedy": "poison"},
+]
+
+
+@st.composite
+def scenario(draw):
+    n = draw(st.integers(3, 14))
+    directed = draw(st.booleans())
+    seen, edges = set(), []
+    for _ in range(draw(st.integers(n, 3 * n))):
+        a, b = draw(st.integers(0, n - 1)), draw(st.integers(0, n - 1))
+        key = (a, b) if directed else (min(a, b), max(a, b))
+        if a != b and key not in seen:
+            seen.add(key)
+            edges.append([a, b, draw(st.sampled_from([1.0, 2.0, 0.5, 3.7]))])
+    if not edges:
+        edges = [[0, 1, 1.0]]
+    dest = sorted(set(draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=3))))
+    changes = draw(st.lists(st.tuples(st.sampled_from(["weight", "fail", "recover", "add", "remove"]),
+                                      st.integers(0, 10**6), st.sampled_from([0.25, 3.0, 12.0])),
+                            min_size=1, max_size=4))
+    return n, edges, dest, directed, changes
+
+
+def current_reference(n, edges, dests, alive, directed):
+    live = [e for e in edges if alive[e[0]] and alive[e[1]]]
+    src = [i for i in dests if alive[i]]
+    if not src:
+        return np.full(n, np.inf)
+    if not live:
+        d = np.full(n, np.inf)
+        d[src] = 0.0
+        return d
+    return reference(n, [tuple(e) for e in live], src, directed)
+
+
+def check(net, d, alive, noise, w_min):
+    x = net.states
+    fin = np.isfinite(d) & alive
+    assert np.all(np.isfinite(x[fin]))
+    if noise:
+        assert np.all(np.abs(x[fin] - d[fin]) <= noise * d[fin] / w_min + 1e-12)
+    else:
+        np.testing.assert_allclose(x[fin], d[fin], rtol=1e-9, atol=1e-12)
+        f = net.field()
+        np.testing.assert_array_equal(f.distances[fin], x[fin])
+        assert np.all(np.isinf(f.distances[~fin & ~f.leaders]))
+
+
+@FAST
+@given(scenario(), st.sampled_from(VARIANTS), st.integers(0, 2))
+def test_changes_on_graphs(case, variant, seed):
+    n, edges, dest, directed, changes = case
+    kw = dict(variant)
+    noise = 0.0
+    if kw.get("noise") == "small":
+        noise = kw["noise"] = 0.02  # < every weight ever set (>= 0.5 * 0.25)
+    g = bm.Graph.from_edges([e[0] for e in edges], [e[1] for e in edges], [e[2] for e in edges], n_nodes=n,
+                            directed=directed)
+    net = bm.Consensus(g, dest, seed=seed, **kw)
+    dests, alive = set(dest), np.ones(n, bool)
+    net.run_until_converged(strict=True)
+    check(net, current_reference(n, edges, dests, alive, directed), alive, noise, 0.5)
+    for kind, r, factor in changes:
+        before = net.states
+        if kind == "weight":
+            e = edges[r % len(edges)]
+            e[2] = e[2] * factor
+            net.set_weights((e[0], e[1]), e[2])
+        elif kind == "fail":
+            i = r % n
+            if not alive[i]:
+                continue
+            net.fail(i)
+            alive[i] = False
+        elif kind == "recover":
+            dead = np.flatnonzero(~alive)
+            if dead.size == 0:
+                continue
+            i = int(dead[r % dead.size])
+            net.recover(i)
+            alive[i] = True
+        elif kind == "add":
+            i = r % n
+            if not alive[i]:
+                continue
+            net.add_destination(i)
+            dests.add(i)
+        else:
+            if len(dests) < 2:
+                continue
+            i = sorted(dests)[r % len(dests)]
+            net.remove_destination(i)
+            dests.discard(i)
+        # a change keeps every state it does not define anew
+        keep = np.ones(n, bool)
+        keep[list(dests)] = False
+        np.testing.assert_array_equal(net.states[keep], before[keep])
+        bound = net.round_bound()
+        used = net.run_until_converged(strict=True)
+        check(net, current_reference(n, edges, dests, alive, directed), alive, noise, min(e[2] for e in edges))
+        limit = bound.get("band_rounds") if noise else bound["rounds"]
+        if limit is not None:
+            assert used <= limit
+
+
+@st.composite
+def grid_scenario(draw):
+    rows, cols = draw(st.integers(3, 8)), draw(st.integers(3, 8))
+    free = np.array(draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))).reshape(rows, cols)
+    free |= np.add.outer(np.arange(rows), np.arange(cols)) % 2 == 0
+    changes = draw(st.lists(st.tuples(st.sampled_from(["block", "unblock", "fail", "recover", "add", "remove"]),
+                                      st.integers(0, 10**6)), min_size=1, max_size=5))
+    return free, draw(st.sampled_from([4, 8])), changes
+
+
+@FAST
+@given(grid_scenario(), st.sampled_from(VARIANTS[:5] + VARIANTS[6:]), st.integers(0, 2))
+def test_changes_on_grids(case, variant, seed):
+    free, conn, changes = case
+    free = free.copy()
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    dests = {cells[0], cells[-1]}
+    net = bm.Consensus(bm.GridMap(free, connectivity=conn), sorted(dests), seed=seed, **variant)
+    alive = np.ones(free.shape, bool)
+    net.run_until_converged(strict=True)
+    for kind, r in changes:
+        if kind in ("block", "fail", "add", "remove"):
+            pool = sorted(dests) if kind == "remove" else [tuple(int(v) for v in c)
+                                                           for c in np.argwhere(free & alive)]
+            if not pool:
+                continue
+            c = pool[r % len(pool)]
+            if kind in ("block", "remove") and dests <= {c}:
+                with pytest.raises(bm.DestinationError):
+                    getattr(net, "block" if kind == "block" else "remove_destination")([c])
+                continue
+            if kind == "block":
+                net.block([c])
+                free[c] = False
+                dests.discard(c)
+            elif kind == "fail":
+                net.fail([c])
+                alive[c] = False
+            elif kind == "add":
+                net.add_destination([c])
+                dests.add(c)
+            else:
+                net.remove_destination([c])
+                dests.discard(c)
+        else:
+            pool = np.argwhere(~free) if kind == "unblock" else np.argwhere(~alive & free)
+            if len(pool) == 0:
+                continue
+            c = tuple(int(v) for v in pool[r % len(pool)])
+            if kind == "unblock":
+                net.unblock([c])
+                free[c] = True
+            else:
+                net.recover([c])
+                alive[c] = True
+        bound = net.round_bound()["rounds"]
+        used = net.run_until_converged(strict=True)
+        live = [c for c in dests if alive[c]]
+        d = grid_reference(free & alive, live, conn) if live else np.full(free.shape, np.inf)
+        x = net.states
+        fin = np.isfinite(d)
+        np.testing.assert_allclose(x[fin], d[fin], rtol=1e-9, atol=1e-12)
+        assert np.all(np.isinf(x[~free]))
+        if bound is not None:
+            assert used <= bound
+
+
+def door_maze():
+    free = np.ones((9, 15), bool)
+    free[:, 7] = False
+    return free
+
+
+def test_door_opens_and_closes_path_follows():
+    free = door_maze()
+    for kw in ({}, {"max_delay": 2}, {"loss": 0.3}, {"remedy": "poison"}):
+        net = bm.Consensus(bm.GridMap(free, connectivity=4), [(4, 0)], **kw)
+        net.run_until_converged(strict=True)
+        assert np.isinf(net.field().distance((4, 14)))
+        net.unblock([(4, 7)])
+        net.run_until_converged(strict=True)
+        f = net.field()
+        path = f.path((4, 14))
+        assert (4, 7) in path and f.path_length(path) == pytest.approx(14.0) == f.distance((4, 14))
+        net.unblock([(0, 7)])
+        net.block([(4, 7)])
+        net.run_until_converged(strict=True)
+        f = net.field()
+        np.testing.assert_allclose(f.distances, grid_reference(net.model.free, [(4, 0)], 4), rtol=1e-9)
+        assert (0, 7) in f.path((4, 14))
+
+
+def test_classical_bellman_ford_does_not_recover_bmc_does():
+    g = bm.Graph.from_edges([0, 1, 2, 0], [1, 2, 3, 3], [1.0, 1.0, 1.0, 10.0])
+    out = {}
+    for rule in ("bmc", "classical"):
+        net = bm.Consensus(g, 0, rule=rule)
+        net.run_until_converged(strict=True)
+        np.testing.assert_array_equal(net.states, [0, 1, 2, 3])
+        net.set_weights((0, 1), 20.0)
+        net.run(rounds=200)
+        out[rule] = net.states
+    d = reference(4, [(0, 1, 20.0), (1, 2, 1.0), (2, 3, 1.0), (0, 3, 10.0)], [0], False)
+    np.testing.assert_allclose(out["bmc"], d)  # [0, 12, 11, 10]
+    np.testing.assert_array_equal(out["classical"], [0, 1, 2, 3])  # stuck at the old distances
+
+
+def test_poison_remedy_beats_rising_value():
+    # leader 0 --100-- 1 -- 2 -- ... -- 11 --0.1-- leader 12 (all small edges 0.1): remove leader 12
+    m = 12
+    u = list(range(m))
+    w = [100.0] + [0.1] * (m - 1)
+    g = bm.Graph.from_edges(u, [i + 1 for i in u], w)
+    used = {}
+    for remedy in (None, "poison"):
+        net = bm.Consensus(g, [0, m], remedy=remedy)
+        net.run_until_converged(strict=True)
+        net.remove_destination(m)
+        used[remedy] = net.run_until_converged(strict=True)
+        d = reference(m + 1, list(zip(u, [i + 1 for i in u], w, strict=True)), [0], False)
+        np.testing.assert_allclose(net.states, d, rtol=1e-9)
+    assert used[None] >= 100 / (2 * 0.1) * 0.9  # rising value: ~ shortfall / (2 w_min) rounds
+    assert used["poison"] <= 4 * (m + 1) + 2  # poison down, ack up, release down, refill: ~4 x depth
+
+
+def test_failed_node_keeps_its_state():
+    g = bm.Graph.from_edges([0, 1, 2, 0], [1, 2, 3, 3], [1.0, 1.0, 1.0, 5.0])
+    net = bm.Consensus(g, 0)
+    net.run_until_converged()
+    net.fail(1)
+    net.run_until_converged()
+    assert net.states[1] == 1.0  # frozen
+    assert np.isinf(net.field().distances[1])
+    np.testing.assert_array_equal(net.states[[2, 3]], [6.0, 5.0])
+    net.recover(1)
+    net.run_until_converged()
+    np.testing.assert_array_equal(net.states, [0, 1, 2, 3])
+    net.fail(0)  # the only leader fails: everybody is cut off, the field is inf
+    net.run(rounds=5)
+    assert np.all(np.isinf(net.field().distances))
+
+
+def test_continuous_mode_matches_solve_ivp_and_reconverges():
+    u, v, w = [0, 1, 2, 3, 1], [1, 2, 3, 4, 4], [1.0, 0.5, 2.0, 1.0, 4.0]
+    g = bm.Graph.from_edges(u, v, w)
+    eps = 0.01
+    net = bm.Consensus(g, 0, mode="continuous", eps=eps)
+    net.run(t_end=0.05)
+    A = np.full((5, 5), np.inf)
+    A[u, v] = w
+    A[v, u] = w
+
+    def rhs(t, x):
+        dx = (-x + np.min(x[None, :] + A, axis=1)) / eps
+        dx[0] = 0.0
+        return dx
+
+    ref = solve_ivp(rhs, (0, 0.05), np.zeros(5), rtol=1e-11, atol=1e-13, method="DOP853").y[:, -1]
+    np.testing.assert_allclose(net.states, ref, rtol=1e-6, atol=1e-9)
+    assert net.time == pytest.approx(0.05)
+    t = net.run_until_converged()
+    assert t > 0
+    np.testing.assert_allclose(net.states, reference(5, list(zip(u, v, w, strict=True)), [0], False), rtol=1e-9)
+    net.set_weights((0, 1), 6.0)
+    net.add_destination(4)
+    net.run_until_converged()
+    w2 = [6.0] + w[1:]
+    np.testing.assert_allclose(net.states, reference(5, list(zip(u, v, w2, strict=True)), [0, 4], False),
+                               rtol=1e-9)
+
+
+def test_continuous_grid_door():
+    free = door_maze()
+    net = bm.Consensus(bm.GridMap(free), [(4, 0)], mode="continuous")
+    net.run_until_converged()
+    net.unblock([(4, 7)])
+    assert np.isfinite(net.states[4, 7])
+    net.run_until_converged()
+    np.testing.assert_allclose(net.states, grid_reference(net.model.free, [(4, 0)], 8), rtol=1e-9)
+
+
+def test_step_and_run_bookkeeping():
+    g = bm.Graph.from_edges(range(5), range(1, 6))
+    net = bm.Consensus(g, 0, eps=0.5)
+    net.step().step()
+    assert net.round == 2 and net.time == 1.0
+    assert net.states.tolist()[:3] == [0, 1, 2] and np.isinf(net.states[3])
+    net.run(rounds=3)
+    net.run(t_end=4.0)
+    assert net.round == 8
+    with pytest.raises(bm.ParameterError):
+        net.run(t_end=1.0)
+    with pytest.raises(bm.ParameterError):
+        net.run(rounds=1, t_end=9.0)
+    with pytest.raises(bm.ParameterError):
+        net.run()
+
+
+def test_bad_changes():
+    g = bm.Graph.from_edges([0, 1], [1, 2])
+    net = bm.Consensus(g, 0)
+    with pytest.raises(bm.DestinationError, match="7"):
+        net.fail(7)
+    with pytest.raises(bm.DestinationError):
+        net.recover(1)
+    with pytest.raises(bm.DestinationError):
+        net.add_destination(-1)
+    with pytest.raises(bm.DestinationError, match="not a destination"):
+        net.remove_destination(2)
+    with pytest.raises(bm.DestinationError, match="every destination"):
+        net.remove_destination(0)
+    with pytest.raises(bm.ParameterError, match="does not exist"):
+        net.set_weights((0, 2), 1.0)
+    with pytest.raises(bm.DestinationError):
+        net.set_weights((0, 9), 1.0)
+    with pytest.raises(bm.ParameterError):
+        net.set_weights((0, 1), -1.0)
+    with pytest.raises(bm.ParameterError, match="GridMap"):
+        net.block([(0, 0)])
+    grid = bm.Consensus(bm.GridMap(door_maze()), [(0, 0)])
+    with pytest.raises(bm.DestinationError, match="outside"):
+        grid.block([(9, 0)])
+    with pytest.raises(bm.DestinationError, match="already an obstacle"):
+        grid.block([(0, 7)])
+    with pytest.raises(bm.DestinationError, match="not an obstacle"):
+        grid.unblock([(0, 1)])
+    with pytest.raises(bm.DestinationError, match="obstacle"):
+        grid.fail([(3, 7)])
+    with pytest.raises(bm.DestinationError, match="every destination"):
+        grid.block([(0, 0)])
+    with pytest.raises(bm.ParameterError, match="Graph"):
+        grid.set_weights((0, 1), 2.0)
+    with pytest.raises(bm.ParameterError):
+        bm.Consensus(g, 0, mode="continuous", max_delay=1)
+    with pytest.raises(bm.ParameterError):
+        bm.Consensus(g, 0, mode="sideways")
+    with pytest.raises(bm.ParameterError):
+        bm.Consensus(g, 0, remedy="poison", loss=0.1)
+
+
+def test_event_script(tmp_path):
+    free = door_maze()
+    events = [{"round": 5, "action": "unblock", "cells": [[4, 7]]},
+              {"round": 60, "action": "block", "cells": [[4, 7]]},
+              {"round": 61, "action": "unblock", "cells": [[0, 7]]}]
+    p = tmp_path / "ev.json"
+    p.write_text(json.dumps({"events": events}))
+    py = tmp_path / "ev.yaml"
+    py.write_text("- {round: 5, action: unblock, cells: [[4, 7]]}\n- {round: 60, action: block, cells: [[4, 7]]}\n"
+                  "- {round: 61, action: unblock, cells: [[0, 7]]}\n")
+    assert load_events(p) == load_events(py)
+    net = bm.Consensus(bm.GridMap(free, connectivity=4), [(4, 0)])
+    recs = run_script(net, p)
+    assert [r["action"] for r in recs] == ["unblock", "block", "unblock"]
+    # after the block the right half is cut off; the left half is at rest after one quiet round
+    assert recs[0]["reconverged"] is not None and recs[1]["reconverged"] == 1
+    assert net.converged
+    np.testing.assert_allclose(net.states, grid_reference(net.model.free, [(4, 0)], 4), rtol=1e-9)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("- {round: 5, action: explode, cells: [[4, 7]]}\n")
+    with pytest.raises(bm.ParameterError, match="event 0"):
+        load_events(bad)
+    bad.write_text("- {round: -1, action: block, cells: [[4, 7]]}\n")
+    with pytest.raises(bm.ParameterError, match="round"):
+        load_events(bad)
+    with pytest.raises(bm.DestinationError):
+        run_script(bm.Consensus(bm.GridMap(free), [(4, 0)]), [{"round": 1, "action": "block", "cells": [[40, 7]]}])
