@@ -256,11 +256,9 @@ class Consensus:
         return self._exact().reshape(self.shape).copy()
 
     def _exact(self) -> np.ndarray:
-        lead = self._eff_leaders()
-        x = np.full(self._n, np.inf)
-        x[lead] = 0.0
-        K.event_relax(x, np.flatnonzero(lead).astype(np.int64), *topology(self.model, reverse=True))
-        return x
+        from .engines.numba_engine import NumbaEngine
+
+        return NumbaEngine().reachable_states(self.model, self._eff_leaders())
 
     def _drop_unreachable(self) -> None:
         """Set the states of nodes that cannot reach a destination to inf (what one-shot runs report)."""
@@ -457,8 +455,10 @@ class Consensus:
             (noise only), ``expected_chain_rounds`` (loss only).
         """
         d, act, chk = self._sets()
+        exact_links = self.loss == 0 and self.noise == 0 and self.rule == "bmc" and not self.remedy
         if chk.size == 0:
-            return {"depth": 0, "d_max": 0.0, "w_min": self._w_min(), "c": math.inf, "K": 0, "rounds": 1}
+            return {"depth": 0, "d_max": 0.0, "w_min": self._w_min(), "c": math.inf, "K": 0,
+                    "rounds": 1 if exact_links else None, "band_rounds": 1 if self.noise else None}
         h = self._hops(d)
         D = int(h[chk].max())
         d_max = float(d[chk].max())
@@ -471,7 +471,6 @@ class Consensus:
         G = 0 if c >= d_max else int(math.ceil((d_max - c) / w * (1 + 1e-12)))
         Kq = max(D, G)
         out: dict = {"depth": D, "d_max": d_max, "w_min": w, "c": c, "K": Kq, "rounds": None}
-        exact_links = self.loss == 0 and self.noise == 0 and self.rule == "bmc" and not self.remedy
         if exact_links:
             out["rounds"] = tb * Kq + self.max_delay + 1
         if self.noise > 0 and self.loss == 0:
