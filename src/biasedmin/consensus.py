@@ -357,14 +357,15 @@ class Consensus:
         d, act, chk = self._sets()
         topo = self._kernel_topology()
         alive = self._present()
+        watch = np.zeros(self._n, dtype=bool)
+        watch[chk] = True
         if self.remedy == "poison":
-            done, ok = C.poison_rounds(self._x, self._phase, self._par, act, alive, int(n_rounds), stop, *topo)
+            done, ok = C.poison_rounds(self._x, self._phase, self._par, act, watch, alive, int(n_rounds), stop,
+                                       *topo)
         else:
             lo = hi = self._x
             if stop == 2:
                 lo, hi = self._band(d)
-            watch = np.zeros(self._n, dtype=bool)
-            watch[chk] = True
             done, ok = C.comm_rounds(self._x, self._ring, self._recv, self._last, act, chk, watch, alive, self.round,
                                      int(n_rounds), stop, float(tol), lo, hi, self.seed, self.max_gap,
                                      self.p_active, self.max_delay, self.delay == "fixed", self.loss, self.noise,

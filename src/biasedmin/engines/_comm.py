@@ -242,7 +242,8 @@ def tight_hops(d, order, leaders, rtol, is_grid, indptr, indices, weights, moves
 
 # ----------------------------------------------------------------------------- the poisoning remedy
 @nb.njit(cache=True)
-def poison_rounds(x, phase, par, act, alive, n_rounds, stop, is_grid, indptr, indices, weights, moves, offs, costs):
+def poison_rounds(x, phase, par, act, watch, alive, n_rounds, stop, is_grid, indptr, indices, weights, moves, offs,
+                  costs):
     """Synchronous BMC with a distributed reset of the part of the field that must rise.
 
     Each follower keeps a parent (its argmin neighbour) and a phase: 0 normal, 1 poisoned (state inf,
@@ -259,8 +260,10 @@ def poison_rounds(x, phase, par, act, alive, n_rounds, stop, is_grid, indptr, in
 
     When a root is released its whole subtree is poisoned, so nobody holds a stale under-estimate and the
     refill is the finite-time convergence from over-estimates, instead of ~(shortfall / w_min) rounds.
-    Returns (rounds run, stopped early); ``stop`` 1 stops after a round that changed no state or phase
-    with every node back in phase 0 (then ``x`` is the BMC fixed point, the exact distances).
+    Returns (rounds run, stopped early); ``stop`` 1 stops after a round that changed no state, parent or
+    phase of a node of ``watch`` (the followers that can reach a destination) with all of them back in
+    phase 0 (then they hold the BMC fixed point, the exact distances). Nodes cut off from every destination
+    are poisoned and settle at inf (their true equilibrium) instead of counting to infinity.
     """
     n = x.shape[0]
     m = act.shape[0]
@@ -318,10 +321,11 @@ def poison_rounds(x, phase, par, act, alive, n_rounds, stop, is_grid, indptr, in
                 else:
                     y[i] = INF
             nphase[i] = newph
-            if newph != 0:
-                poisoned += 1
-            if newph != ph or y[i] != x[i] or npar[i] != par[i]:
-                changed += 1
+            if watch[i]:
+                if newph != 0:
+                    poisoned += 1
+                if newph != ph or y[i] != x[i] or npar[i] != par[i]:
+                    changed += 1
         for t in range(m):
             i = act[t]
             x[i] = y[i]
