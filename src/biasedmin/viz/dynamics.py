@@ -198,6 +198,7 @@ def noise_figure(res: dict, path: str | Path) -> Path:
     ax.plot(d, r["max_err"], "o-", label="max |x - d| over 500 rounds after entry")
     ax.plot(d, r["max_rel"], "s-", label="max |x - d| / d")
     ax.plot(d, d / r["w_min"], "k--", lw=1, label="bound on |x - d| / d: delta / w_min")
+    ax.plot(d, d * r["d_max"] / r["w_min"], "k:", lw=1, label="bound on max |x - d|: delta d_max / w_min")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("noise amplitude delta")
@@ -213,8 +214,7 @@ def _frame(ax: Any, net: Any, start: tuple[int, int], door: tuple[int, int], not
     free = net.model.free
     img = np.ma.masked_where(~np.isfinite(x) | ~free, x)
     ax.clear()
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("white")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="white")
     ax.imshow(np.where(free, 1.0, 0.0), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     ax.imshow(img, cmap=cmap, vmin=0, vmax=vmax, interpolation="nearest")
     ax.imshow(np.ma.masked_where(free, np.zeros_like(x)), cmap="gray", vmin=0, vmax=1, interpolation="nearest")
