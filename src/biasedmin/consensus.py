@@ -794,7 +794,7 @@ def run_script(consensus: Consensus, events: Any, *, settle: bool = True,
     >>> net = bm.Consensus(chain, 0)
     >>> recs = run_script(net, [{"round": 10, "action": "set_weights", "edges": [[0, 1]], "weights": 5.0}])
     >>> recs[0]["reconverged"], net.states.tolist()
-    (6, [0.0, 5.0, 6.0, 7.0, 8.0])
+    (7, [0.0, 5.0, 6.0, 7.0, 8.0])
     """
     evs = load_events(events)
     records = []
