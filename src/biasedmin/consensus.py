@@ -778,14 +778,15 @@ def load_events(source: str | Path | Iterable[dict]) -> list[dict]:
     return sorted(out, key=lambda e: (e["at"], e["index"]))
 
 
-def run_script(consensus: Consensus, events: Any, *, settle: bool = True,
-               callback: Callable[[Consensus], None] | None = None) -> list[dict]:
+def run_script(consensus: Consensus, events: Any, *, settle: bool = True, until: float | None = None,
+               every: float | None = None, callback: Callable[[Consensus], None] | None = None) -> list[dict]:
     """Run ``consensus`` through scheduled changes; returns one record per event.
 
     The network runs until each event's round (time, in continuous mode), the change is applied, and so
     on; each record says when the field was back at rest after that event (``reconverged``: rounds or time
-    after the event, None if the next event came first). With ``settle`` the run goes on after the last
-    event until at rest. ``callback(consensus)`` is called after every event and at the end.
+    after the event, None if the next event came first). After the last event the run goes on until
+    ``until`` (a round or time) if given, else with ``settle`` until at rest. ``callback(consensus)`` is
+    called at the start, every ``every`` rounds (time) if given, after every event and at the end.
 
     Examples
     --------
@@ -797,48 +798,86 @@ def run_script(consensus: Consensus, events: Any, *, settle: bool = True,
     (7, [0.0, 5.0, 6.0, 7.0, 8.0])
     """
     evs = load_events(events)
+    if every is not None:
+        every = positive(every, "every")
+    if until is not None:
+        until = positive(until, "until", allow_zero=True)
+    cb = callback if callback is not None else (lambda net: None)
+    cb(consensus)
     records = []
     for n, ev in enumerate(evs):
-        _run_to(consensus, ev["at"])
+        _segment(consensus, ev["at"], every, cb)
         consensus.apply(ev["action"], **{k: v for k, v in ev.items() if k not in ("at", "index", "action")})
-        if callback is not None:
-            callback(consensus)
-        rec = {"at": ev["at"], "action": ev["action"], "reconverged": None}
-        nxt = evs[n + 1]["at"] if n + 1 < len(evs) else None
-        if nxt is not None:
-            gap = _steps_between(consensus, nxt)
-            if gap > 0:
-                used, ok = _settle(consensus, gap)
-                rec["reconverged"] = used if ok else None
-        elif settle:
-            used, ok = _settle(consensus, None)
-            rec["reconverged"] = used if ok else None
-        records.append(rec)
-    if not evs and settle:
-        _settle(consensus, None)
-    if callback is not None:
-        callback(consensus)
+        cb(consensus)
+        nxt = evs[n + 1]["at"] if n + 1 < len(evs) else until
+        if nxt is None and not settle:
+            used = None
+        else:
+            used = _segment(consensus, nxt, every, cb)
+        records.append({"at": ev["at"], "action": ev["action"], "reconverged": used})
+    if not evs and (until is not None or settle):
+        _segment(consensus, until, every, cb)
+    cb(consensus)
     return records
 
 
-def _steps_between(net: Consensus, at: float) -> float:
-    return (int(math.ceil(at)) - net.round) if net.mode == "discrete" else (at - net.time) / net.eps
+def _now(net: Consensus) -> float:
+    return net.round if net.mode == "discrete" else net.time
 
 
-def _run_to(net: Consensus, at: float) -> None:
+def _segment(net: Consensus, end: float | None, every: float | None, cb: Callable[[Consensus], None]) -> Any:
+    """Run to round/time ``end`` (None: until at rest), calling ``cb`` every ``every``; returns the rounds
+    (time) after which the network was at rest, or None if it was not by ``end``."""
+    if end is not None and net.mode == "discrete":
+        end = int(math.ceil(end))
+    start = _now(net)
     if net.mode == "discrete":
-        k = int(math.ceil(at)) - net.round
-        if k > 0:
-            net.run(rounds=k)
-    elif at > net.time:
-        net.run(t_end=at)
+        b = net.round_bound()
+        cap = max([20 * (net._n + 10), *(int(b[k]) + 10 for k in ("rounds", "band_rounds") if b.get(k))])
+    else:
+        cap = 1e7 * net.eps
+    rested = None
+    while True:
+        now = _now(net)
+        left = (end - now) if end is not None else cap - (now - start)
+        if left <= 1e-12 * max(1.0, abs(now)):
+            return rested
+        if rested is not None:
+            _run_to(net, end, every, cb)
+            return rested
+        chunk = left if every is None else min(left, every)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if net.mode == "discrete":
+                net.run_until_converged(max_rounds=max(1, int(round(chunk))))
+            else:
+                net.run_until_converged(max_rounds=chunk / net.eps)
+        if every is not None:
+            cb(net)
+        if net.converged:
+            rested = _now(net) - start
+            if end is None:
+                return rested
+        elif every is None and end is None:
+            return None
 
 
-def _settle(net: Consensus, budget: float | None) -> tuple[Any, bool]:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+def _run_to(net: Consensus, at: float, every: float | None = None,
+            cb: Callable[[Consensus], None] | None = None) -> None:
+    """Run to round/time ``at``, calling ``cb`` every ``every`` rounds/time on the way."""
+    while True:
         if net.mode == "discrete":
-            used = net.run_until_converged(max_rounds=int(budget) if budget is not None else None)
+            left = int(math.ceil(at)) - net.round
+            if left <= 0:
+                return
+            k = left if every is None else min(left, max(1, int(round(every))))
+            net.run(rounds=k)
+            if every is not None and cb is not None and k < left:
+                cb(net)
         else:
-            used = net.run_until_converged(max_rounds=budget)
-    return used, net.converged
+            if at <= net.time * (1 + 1e-12):
+                return
+            t = at if every is None else min(at, net.time + every)
+            net.run(t_end=t)
+            if every is not None and cb is not None and t < at:
+                cb(net)
