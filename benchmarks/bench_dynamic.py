@@ -207,6 +207,17 @@ def main() -> None:
             errs.append(net.error())
         bf[key] = errs
     res["bellman_ford"] = bf
+    wrows = []
+    for label, factor in (("weight x50 (rising)", 50.0), ("weight / 50", 0.02)):
+        row = [label]
+        for kw in variants.values():
+            net = bm.Consensus(g, 0, **kw)
+            rest(net)
+            net.set_weights((0, hub), factor * float(g.neighbors(0)[1][list(nb).index(hub)]))
+            row.append(rest(net))
+        wrows.append(row)
+    res["graph_weights"] = {"variants": list(variants), "rows": wrows}
+    table(f"re-convergence after a weight change on link 0-{hub} of the RGG (n={n})", ["change", *variants], wrows)
     table("after a weight increase: max |x - d| vs rounds", ["round", "BMC", "classical Bellman-Ford"],
           [[k, a, b] for k, a, b in list(zip(bf["rounds"], bf["bmc_err"], bf["bf_err"], strict=True))[::6]])
 

@@ -169,6 +169,7 @@ class Consensus:
             raise ParameterError(f"noise={self.noise} must be smaller than the smallest weight {self._w_min()}: "
                                  "otherwise noisy minima can drift down without bound")
         self._eff: Any = None
+        self._sets_cache: tuple | None = None
         # ---- states
         if x0 is None:
             x0 = "inf" if mode == "discrete" else "zeros"
@@ -233,6 +234,7 @@ class Consensus:
 
     def _changed(self) -> None:
         self._eff = None
+        self._sets_cache = None
         self.converged = False
 
     def _eff_leaders(self) -> np.ndarray:
@@ -270,11 +272,14 @@ class Consensus:
             self._init_recv()
 
     def _sets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        d = self._exact()
-        follow = self._present() & ~self._eff_leaders()
-        act = np.flatnonzero(follow).astype(np.int64)
-        chk = np.flatnonzero(follow & np.isfinite(d)).astype(np.int64)
-        return d, act, chk
+        """(exact distances, evolving followers, followers that reach a destination); cached per network."""
+        if self._sets_cache is None:
+            d = self._exact()
+            follow = self._present() & ~self._eff_leaders()
+            act = np.flatnonzero(follow).astype(np.int64)
+            chk = np.flatnonzero(follow & np.isfinite(d)).astype(np.int64)
+            self._sets_cache = (d, act, chk)
+        return self._sets_cache
 
     # ------------------------------------------------------------------ stepping
     def step(self, dt: float | None = None) -> Consensus:
