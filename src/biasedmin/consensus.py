@@ -637,6 +637,8 @@ class Consensus:
         self._changed()
         self._fresh(idx)
         self._flush_links(idx)
+        if self.loss > 0:  # a new cell has heard nothing yet
+            self._recv[(8 * idx[:, None] + np.arange(8)).ravel()] = np.inf
         self._reset_poison(idx)
         self._changed()
 
