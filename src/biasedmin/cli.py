@@ -7,6 +7,7 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import typer
 from rich.console import Console
 
@@ -254,6 +255,72 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
     for key in ("image", "video"):
         if key in result:
             console.print(f"wrote {result[key]}")
+
+
+def _read_map(path: Path, connectivity: int | None):
+    """Read MAP with :func:`biasedmin.io.read_map`, optionally with another connectivity."""
+    from .io import read_map
+
+    grid = read_map(path)
+    if connectivity is not None and connectivity != grid.connectivity:
+        from .grid import GridMap
+
+        grid = GridMap(grid.free, connectivity=connectivity, corner_cutting=grid.corner_cutting,
+                       resolution=grid.resolution, origin=grid.origin)
+    return grid
+
+
+@app.command()
+def cover(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    start: str = typer.Option(..., "--start", help="start cell ROW,COL (top-left cell of the tool footprint)"),
+    tool: int = typer.Option(1, "--tool", help="footprint size K: a K x K square"),
+    policy: str = typer.Option("smooth", "--policy", help="smooth (default) or paper"),
+    connectivity: int | None = typer.Option(None, "--connectivity", help="4 or 8 (default: the map's)"),
+    field: str = typer.Option("incremental", "--field", help="incremental (default) or global (full BMC each step)"),
+    speed: float = typer.Option(0.3, "--speed", help="linear speed [m/s] of the time estimate"),
+    omega: float = typer.Option(0.52, "--omega", help="turn rate [rad/s] of the time estimate"),
+    image: Path | None = typer.Option(None, "--image", help="write the paper's Fig 6 (map, path) as PNG"),
+    video: Path | None = typer.Option(None, "--video", help="write a GIF/MP4 of the robot covering the map"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace existing --image/--video files"),
+) -> None:
+    """Complete coverage path from START with biased min-consensus (uncovered cells are the leaders)."""
+    from ._output import check_output
+    from .coverage import cover as bm_cover
+
+    for out in (image, video):  # fail before planning, never over the input map
+        if out is not None:
+            check_output(out, force=force, inputs=[map_file])
+    grid = _read_map(map_file, connectivity)
+    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega)
+    result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
+              "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
+    if image is not None:
+        from .viz.coverage import coverage_figure
+
+        coverage_figure(plan, image, title=f"Complete coverage of {map_file.name}")
+        result["image"] = str(image)
+    if video is not None:
+        from .viz.coverage import coverage_video
+
+        coverage_video(plan, video)
+        result["video"] = str(video)
+    if as_json:
+        print(json.dumps(result))
+        return
+    m = plan.metrics
+    console.print(f"coverage     {100 * m['coverage_ratio']:.2f} % of {m['n_reachable']} reachable cells "
+                  f"({m['n_unreachable']} free cells unreachable)")
+    console.print(f"moves        {m['moves']} (lower bound {m['moves_lower_bound']}), {m['length_m']:.2f} m")
+    console.print(f"overlap      {100 * m['overlap']:.2f} %   revisits {m['revisits']}")
+    console.print(f"turns        {m['turns']} ({m['turns_per_cell']:.3f} per cell), "
+                  f"rotation {m['rotation_rad']:.1f} rad")
+    console.print(f"est. time    {m['time_s']:.1f} s (v = {m['speed']} m/s, omega = {m['omega']} rad/s)")
+    console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']})")
+    for key in ("image", "video"):
+        if key in result:
+            console.print(f"wrote        {result[key]}")
 
 
 def main() -> None:
