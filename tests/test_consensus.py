@@ -396,3 +396,33 @@ def test_event_script(tmp_path):
         load_events(bad)
     with pytest.raises(bm.DestinationError):
         run_script(bm.Consensus(bm.GridMap(free), [(4, 0)]), [{"round": 1, "action": "block", "cells": [[40, 7]]}])
+
+
+@pytest.mark.parametrize("variant", [{}, {"remedy": "poison"}, {"max_delay": 2, "loss": 0.2, "max_gap": 2}])
+def test_changes_while_still_converging(variant):
+    # changes land every few rounds, long before the network is at rest; it still ends exact
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        n = int(rng.integers(6, 30))
+        pairs = {(int(a), int(b)) for a, b in rng.integers(0, n, (3 * n, 2)) if a < b}
+        edges = [[a, b, float(rng.choice([0.3, 1.0, 2.5]))] for a, b in sorted(pairs)]
+        g = bm.Graph.from_edges([e[0] for e in edges], [e[1] for e in edges], [e[2] for e in edges], n_nodes=n)
+        dests = {0, n - 1}
+        net = bm.Consensus(g, sorted(dests), seed=trial, x0="zeros", **variant)
+        for _ in range(6):
+            net.run(rounds=int(rng.integers(1, 4)))
+            e = edges[int(rng.integers(len(edges)))]
+            e[2] = float(e[2] * rng.choice([0.2, 5.0, 30.0]))
+            net.set_weights((e[0], e[1]), e[2])
+            if rng.random() < 0.3 and len(dests) > 1:
+                i = sorted(dests)[0]
+                net.remove_destination(i)
+                dests.discard(i)
+            elif rng.random() < 0.3:
+                i = int(rng.integers(n))
+                net.add_destination(i)
+                dests.add(i)
+        net.run_until_converged(strict=True)
+        d = current_reference(n, edges, dests, np.ones(n, bool), False)
+        fin = np.isfinite(d)
+        np.testing.assert_allclose(net.states[fin], d[fin], rtol=1e-9, atol=1e-12)
