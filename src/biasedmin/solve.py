@@ -26,6 +26,9 @@ def solve(
     seed: int | None = None,
     max_rounds: int | None = None,
     order: str = "random",
+    client: Any = None,
+    chunks: Any = None,
+    partitions: Any = None,
     **options: Any,
 ) -> DistanceField:
     """Run BMC to its equilibrium: the distance from every node to the nearest destination.
@@ -55,6 +58,9 @@ def solve(
         Seed of the asynchronous order and of random ``x0``.
     max_rounds : int, optional
         Round budget of the discrete methods (default 10 * n); scaled-time budget of continuous.
+    client, chunks, partitions : optional
+        Options of ``backend="dask"`` (a ``dask.distributed.Client`` or scheduler address, the tile shape
+        of a grid, the graph partitions); the result is then a ``DaskDistanceField`` (distributed).
 
     Returns
     -------
@@ -74,7 +80,11 @@ def solve(
         raise ParameterError(f"unknown method {method!r}; choose one of {METHODS}")
     eps = positive(eps, "eps")
     leaders = leaders_mask(model, destinations)
-    engine = get_engine(backend, **options.pop("engine_options", {}))
+    engine_options = dict(options.pop("engine_options", {}))
+    for key, value in (("client", client), ("chunks", chunks), ("partitions", partitions)):
+        if value is not None:
+            engine_options[key] = value
+    engine = get_engine(backend, **engine_options)
     if method == "auto":
         method = "event"
     if tol is None:
@@ -83,6 +93,8 @@ def solve(
     seed = seed_int(seed)
     if max_rounds is not None and (not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1):
         raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    if hasattr(engine, "solve_field"):  # scale-out engines keep their result distributed
+        return engine.solve_field(model, leaders, method, x0=x0, max_rounds=int(max_rounds or 0), **options)
     if method == "continuous" and x0 is None:
         x0 = "high"
     x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None

@@ -85,6 +85,11 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
     Processing the pending events smallest state first makes every node settle once (label setting),
     so the result is the exact equilibrium. ``x`` must hold 0 on leaders and inf elsewhere on entry;
     the topology given must be the *reverse* one (who reads node j). Returns the number of updates.
+
+    Each source ``s`` is pushed with its own state ``x[s]``, so the same kernel solves a multi-source
+    problem with different start values (the Dask engine's tiles: halo cells are sources holding their
+    neighbour's state) and restarts from a previous fixed point (entries already finite are valid upper
+    bounds; only the sources given are re-propagated).
     """
     n_edges = indices.shape[0] if not is_grid else 8 * x.shape[0]
     cap = max(16, min(n_edges + leaders_idx.shape[0] + 1, 4 * x.shape[0] + 16))
@@ -93,7 +98,7 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
     size = 0
     done = np.zeros(x.shape[0], dtype=np.bool_)
     for s in leaders_idx:
-        size = _heap_push(hk, hv, size, 0.0, s)
+        size = _heap_push(hk, hv, size, x[s], s)
     updates = 0
     while size > 0:
         d, j, size = _heap_pop(hk, hv, size)
