@@ -287,7 +287,7 @@ class _ClientScope:
         if client is None:
             from distributed import LocalCluster
 
-            self.owned = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=None)
+            self.owned = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
             self.client = Client(self.owned)
         elif isinstance(client, str):
             self.client = Client(client)

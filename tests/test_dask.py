@@ -1,0 +1,257 @@
+"""The Dask backend against the numba engine (and scipy Dijkstra) on a LocalCluster of 2 worker processes."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+
+import numpy as np
+import pytest
+
+import biasedmin as bm
+
+distributed = pytest.importorskip("distributed")
+zarr = pytest.importorskip("zarr")
+
+from biasedmin.engines.dask_engine import DaskDistanceField, partition_graph, solve_grid  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cl = distributed.Client(cluster)
+    yield cl
+    cl.close()
+    cluster.close()
+
+
+# ----------------------------------------------------------------------------- inputs
+def perfect_maze(cells: int, seed: int) -> np.ndarray:
+    """A perfect maze (random spanning tree of cells x cells rooms), shape (2 cells + 1, 2 cells + 1)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import minimum_spanning_tree
+
+    rng = np.random.default_rng(seed)
+    n = cells * cells
+    ids = np.arange(n).reshape(cells, cells)
+    u = np.concatenate([ids[:, :-1].ravel(), ids[:-1, :].ravel()])
+    v = np.concatenate([ids[:, 1:].ravel(), ids[1:, :].ravel()])
+    tree = minimum_spanning_tree(sp.csr_matrix((rng.random(u.size) + 1e-3, (u, v)), shape=(n, n))).tocoo()
+    free = np.zeros((2 * cells + 1, 2 * cells + 1), dtype=bool)
+    free[1::2, 1::2] = True
+    ra, ca = np.divmod(tree.row, cells)
+    rb, cb = np.divmod(tree.col, cells)
+    free[ra + rb + 1, ca + cb + 1] = True
+    return free
+
+
+def read_map(path) -> np.ndarray:
+    """Minimal MovingAI .map reader (passable: . G S)."""
+    lines = path.read_text().splitlines()
+    h = int(lines[1].split()[1])
+    rows = [ln.rstrip("\r") for ln in lines[4:4 + h]]
+    return np.array([[ch in ".GS" for ch in row] for row in rows], dtype=bool)
+
+
+def check_equal(field, ref: np.ndarray, unit: bool) -> None:
+    d = field.gather() if isinstance(field, DaskDistanceField) else field
+    assert d.shape == ref.shape
+    assert np.array_equal(np.isfinite(d), np.isfinite(ref))
+    fin = np.isfinite(ref)
+    if unit:
+        assert np.array_equal(d[fin], ref[fin])
+    else:
+        np.testing.assert_allclose(d[fin], ref[fin], rtol=1e-12, atol=0)
+
+
+def check_paths(field, ref_field, grid: bm.GridMap, sources) -> None:
+    for s in sources:
+        p = field.path(s)
+        assert ref_field.leaders[p[-1]]
+        assert p[0] == tuple(s)
+        for a, b in zip(p[:-1], p[1:], strict=True):
+            assert b in grid.neighbors(a)[0], f"{a} -> {b} is not a legal move"
+        assert math.isclose(field.path_length(p), ref_field.distance(s), rel_tol=1e-12)
+        assert math.isclose(field.path_length(p), ref_field.path_length(ref_field.path(s)), rel_tol=1e-12)
+
+
+def far_cells(ref: np.ndarray, k: int, seed: int = 0) -> list:
+    fin = np.argwhere(np.isfinite(ref))
+    order = np.argsort(ref[np.isfinite(ref)])
+    rng = np.random.default_rng(seed)
+    pick = np.concatenate([order[-2:], rng.choice(order, size=k, replace=False)])
+    return [tuple(int(v) for v in fin[i]) for i in pick]
+
+
+# ----------------------------------------------------------------------------- grids
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_maze_matches_numba(client, connectivity):
+    grid = bm.GridMap(perfect_maze(40, seed=connectivity), connectivity=connectivity)
+    dest = [(1, 1), (79, 41)]
+    ref = bm.solve(grid, dest)
+    field = bm.solve(grid, dest, backend="dask", client=client, chunks=(27, 31))   # uneven tiles
+    assert isinstance(field, DaskDistanceField)
+    check_equal(field, ref.distances, unit=connectivity == 4)
+    check_paths(field, ref, grid, far_cells(ref.distances, 3))
+    info = field.info
+    assert info["rounds"] == field.rounds == len(info["boundary_changed_per_round"]) > 5
+    assert info["boundary_changed_per_round"][-1] == 0 and sum(info["boundary_changed_per_round"]) > 0
+    assert info["bytes_moved"] > 0 and info["n_tiles"] == (3, 3)
+
+
+def test_open_grid_corner_rule_and_leaders(client):
+    rng = np.random.default_rng(3)
+    free = rng.random((90, 70)) > 0.25
+    free[:, 30] = False                       # a wall on a tile border ...
+    free[::9, 30] = True                      # ... with doors, so diagonals across the border need the rule
+    for cc in (False, True):
+        grid = bm.GridMap(free, corner_cutting=cc)
+        dest = np.zeros(free.shape, bool)
+        dest[tuple(np.argwhere(free)[[0, 500, -1]].T)] = True   # a boolean destination mask
+        ref = bm.solve(grid, dest)
+        field = bm.solve(grid, dest, backend="dask", client=client, chunks=(30, 15))
+        check_equal(field, ref.distances, unit=False)
+        check_paths(field, ref, grid, far_cells(ref.distances, 2, seed=1))
+    # the open grid without obstacles: rounds about the tile crossings of the longest shortest path
+    grid = bm.GridMap(np.ones((64, 64), bool))
+    field = bm.solve(grid, (0, 0), backend="dask", client=client, chunks=16)
+    assert field.distance((63, 63)) == pytest.approx(63 * math.sqrt(2), rel=1e-12)
+    assert 4 <= field.rounds <= 3 * 4
+
+
+def test_movingai_map(client, shared_data):
+    path = shared_data / "movingai" / "Berlin_0_256.map"
+    grid = bm.GridMap(read_map(path))
+    last = path.with_suffix(".map.scen").read_text().splitlines()[-1].split("\t")
+    sx, sy, gx, gy, optimal = int(last[4]), int(last[5]), int(last[6]), int(last[7]), float(last[8])
+    ref = bm.solve(grid, (gy, gx))
+    field = bm.solve(grid, (gy, gx), backend="dask", client=client, chunks=64)
+    check_equal(field, ref.distances, unit=False)
+    assert field.distance((sy, sx)) == pytest.approx(optimal, abs=1e-6)   # the benchmark's own answer
+    check_paths(field, ref, grid, [(sy, sx)] + far_cells(ref.distances, 2))
+
+
+def test_zarr_grid_not_loaded_whole(client, tmp_path):
+    free = perfect_maze(60, seed=7)[:112, :120]
+    store = tmp_path / "map.zarr"
+    z = zarr.create_array(store=str(store), shape=free.shape, chunks=(32, 40), dtype=bool)
+    z[:] = free
+    out = zarr.create_array(store=str(tmp_path / "dist.zarr"), shape=free.shape, chunks=(32, 40), dtype="f8")
+    field = solve_grid(z, [(1, 1)], client=client, out=out)
+    ref = bm.solve(bm.GridMap(free), (1, 1)).distances
+    check_equal(field, ref, unit=False)
+    np.testing.assert_allclose(np.asarray(out[:]), ref, rtol=1e-12)     # written tile by tile
+    # each task saw only its tile and a one-cell halo: (32 + 2) x (40 + 2) bool cells at most
+    assert field.info["max_task_input_bytes"] <= 34 * 42 < free.size // 8
+    assert field.info["tile_shape"] == (32, 40)
+    # a Dask array input gives the same field; so does a far cell's path (traced tile by tile, on workers)
+    import dask.array as da
+
+    f2 = solve_grid(da.from_zarr(z), [(1, 1)], client=client, chunks=50)
+    check_equal(f2, ref, unit=False)
+    far = far_cells(ref, 0)[0]
+    assert f2.path_length(f2.path(far)) == pytest.approx(ref[far], rel=1e-12)
+    with pytest.raises(bm.DestinationError, match="obstacle"):
+        solve_grid(z, [(0, 0)], client=client)
+
+
+# ----------------------------------------------------------------------------- graphs
+def random_graph(n: int, m: int, seed: int, directed: bool, unit: bool) -> bm.Graph:
+    rng = np.random.default_rng(seed)
+    u = rng.integers(0, n, m)
+    v = (u + rng.integers(1, n, m)) % n
+    w = np.ones(m) if unit else rng.uniform(0.1, 5.0, m)
+    # a ring keeps most nodes reachable
+    u = np.concatenate([u, np.arange(n)])
+    v = np.concatenate([v, (np.arange(n) + 1) % n])
+    w = np.concatenate([w, np.ones(n) if unit else rng.uniform(0.1, 5.0, n)])
+    if not directed:
+        u, v = np.minimum(u, v), np.maximum(u, v)
+    first = np.unique(u * n + v, return_index=True)[1]      # one weight per pair
+    u, v, w = u[first], v[first], w[first]
+    return bm.Graph.from_edges(u, v, w, n_nodes=n, directed=directed)
+
+
+@pytest.mark.parametrize(("directed", "unit"), [(True, False), (False, True)])
+def test_random_graphs(client, directed, unit):
+    from scipy.sparse.csgraph import dijkstra
+
+    g = random_graph(3000, 6000, seed=int(directed), directed=directed, unit=unit)
+    dest = [0, 1234]
+    ref = bm.solve(g, dest)
+    scipy_ref = dijkstra(g.to_scipy().T.tocsr(), directed=True, indices=dest, min_only=True)
+    np.testing.assert_allclose(ref.distances, scipy_ref, rtol=1e-12)
+    labels = np.random.default_rng(5).integers(0, 4, g.n_nodes)            # a user partition vector
+    for parts in (5, labels):
+        field = bm.solve(g, dest, backend="dask", client=client, partitions=parts)
+        check_equal(field, ref.distances, unit=unit)
+        assert field.rounds >= 2 and field.info["parts"] == (5 if isinstance(parts, int) else 4)
+        for s in np.argsort(ref.distances)[-300::100].tolist():
+            p = field.path(s)
+            assert p[0] == s and p[-1] in dest
+            assert field.path_length(p) == pytest.approx(ref.distance(s), rel=1e-12)
+            assert len(p) == len(ref.path(s))
+    rng_field = bm.solve(g, dest, backend="dask", engine_options={"client": client, "partitions": 3,
+                                                                  "partitioner": "range"})
+    check_equal(rng_field, ref.distances, unit=unit)
+
+
+def test_partition_graph_is_balanced_and_local():
+    grid = bm.GridMap(np.ones((40, 40), bool), connectivity=4)
+    g = grid.graph()
+    labels = partition_graph(g, 4)
+    assert np.bincount(labels).tolist() == [400] * 4
+    cut_bfs = np.count_nonzero(labels[np.repeat(np.arange(g.n_nodes), np.diff(g.indptr))] != labels[g.indices])
+    rand = np.random.default_rng(0).permutation(labels)
+    cut_rand = np.count_nonzero(rand[np.repeat(np.arange(g.n_nodes), np.diff(g.indptr))] != rand[g.indices])
+    assert cut_bfs < cut_rand / 5
+
+
+# ----------------------------------------------------------------------------- errors and small paths
+def test_bad_options(client):
+    grid = bm.GridMap(np.ones((10, 10), bool))
+    with pytest.raises(bm.ParameterError, match="method"):
+        bm.solve(grid, (0, 0), method="synchronous", backend="dask", client=client)
+    with pytest.raises(bm.ParameterError, match="chunks"):
+        bm.solve(grid, (0, 0), backend="dask", client=client, chunks=(3, 4, 5))
+    with pytest.raises(bm.ParameterError, match="partitions"):
+        bm.solve(grid.graph(), 0, backend="dask", client=client, partitions=np.zeros(3, int))
+    free = np.ones((10, 10), bool)
+    free[5] = False
+    field = bm.solve(bm.GridMap(free), (0, 0), backend="dask", client=client, chunks=4)
+    assert field.distance((9, 9)) == math.inf
+    with pytest.raises(bm.UnreachableError):
+        field.path((9, 9))
+    with pytest.raises(bm.DestinationError):
+        field.path((5, 5))
+
+
+def test_own_local_cluster_when_no_client():
+    g = bm.Graph.from_edges([0, 1, 2, 3], [1, 2, 3, 4], [1.0, 2.0, 0.5, 1.5])
+    field = bm.solve(g, 0, backend="dask", partitions=2)      # starts and closes a LocalCluster
+    assert field.client is None                                # gathered before the cluster closed
+    assert field.gather().tolist() == [0.0, 1.0, 3.0, 3.5, 5.0]
+    assert field.path(4) == [4, 3, 2, 1, 0]
+    assert field.to_field().path(4) == [4, 3, 2, 1, 0]
+
+
+# ----------------------------------------------------------------------------- fault tolerance (keep last)
+def test_worker_killed_mid_solve(client):
+    grid = bm.GridMap(perfect_maze(30, seed=11))
+    ref = bm.solve(grid, (1, 1))
+    killed = []
+
+    def kill_after_first_round(info):
+        if info["round"] == 2 and not killed:
+            pids = client.run(os.getpid)                    # worker address -> process id
+            addr = sorted(pids)[0]
+            killed.append(addr)
+            os.kill(pids[addr], signal.SIGKILL)             # the worker process dies mid-solve
+
+    field = bm.solve(grid, (1, 1), backend="dask",
+                     engine_options={"client": client, "chunks": 15, "progress": kill_after_first_round})
+    assert killed and field.rounds > 3
+    check_equal(field, ref.distances, unit=False)
+    far = far_cells(ref.distances, 0)[0]
+    assert field.path_length(field.path(far)) == pytest.approx(ref.distance(far), rel=1e-12)
