@@ -236,6 +236,27 @@ def test_own_local_cluster_when_no_client():
     assert field.to_field().path(4) == [4, 3, 2, 1, 0]
 
 
+# ----------------------------------------------------------------------------- command line
+def test_cli_solve_on_dask(client, tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from biasedmin.cli import _optional_values, app
+
+    assert _optional_values(["solve", "g.txt", "--dask", "--json"]) == ["solve", "g.txt", "--dask", "local", "--json"]
+    assert _optional_values(["solve", "--dask"]) == ["solve", "--dask", "local"]
+    assert _optional_values(["solve", "--dask", "tcp://h:1"]) == ["solve", "--dask", "tcp://h:1"]
+    edges = tmp_path / "g.txt"
+    edges.write_text("0 1 1.0\n1 2 2.0\n2 3 0.5\n3 4 1.5\n")
+    address = client.scheduler.address
+    res = CliRunner().invoke(app, ["solve", str(edges), "--start", "4", "--goal", "0", "--json", "--dask", address])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["length"] == 5.0 and out["path"] == [4, 3, 2, 1, 0] and out["rounds"] >= 1
+    assert "dask dashboard:" in res.stderr and "round    1:" in res.stderr
+
+
 # ----------------------------------------------------------------------------- fault tolerance (keep last)
 def test_worker_killed_mid_solve(client):
     grid = bm.GridMap(perfect_maze(30, seed=11))

@@ -59,6 +59,9 @@ def solve(
     method: str = typer.Option("auto", "--method"),
     image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    dask: str | None = typer.Option(None, "--dask", metavar="[ADDRESS]",
+                                    help="solve on Dask: a scheduler ADDRESS, or 'local' (also: no value) for a "
+                                         "LocalCluster"),
 ) -> None:
     """Shortest path from START to the nearest GOAL."""
     from . import solve as bm_solve
@@ -75,11 +78,19 @@ def solve(
         model = read_map(map_file)
         src = parse_cell(start)
         goals = [parse_cell(g) for g in goal]
-    field = bm_solve(model, goals, method=method)
+    if dask is not None:
+        field, client = _solve_dask(model, goals, method, dask)
+    else:
+        field = bm_solve(model, goals, method=method)
     path = field.path(src)
     length = field.distance(src)
     result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
+    if dask is not None:
+        result["rounds"] = field.rounds
+        if image is not None:
+            field = field.to_field()
+        client.close()
     if image is not None:
         from .viz.maps import path_figure
 
@@ -93,10 +104,51 @@ def solve(
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
 
 
+def _solve_dask(model, goals, method: str, address: str):
+    """``solve --dask``: connect (or start a LocalCluster), print the dashboard link and each round."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
+    from . import solve as bm_solve
+
+    if address == "local":
+        client = Client(LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0"))
+    else:
+        try:
+            client = Client(address, timeout=10)
+        except (OSError, ValueError) as exc:
+            raise ParameterError(f"--dask: cannot reach the Dask scheduler at {address!r}: {exc}") from None
+    err_console.print(f"dask dashboard: {client.dashboard_link}", highlight=False)
+
+    def progress(info: dict) -> None:
+        err_console.print(f"round {info['round']:4d}: {info['active_parts']} parts, {info['boundary_changed']} "
+                          f"boundary cells changed, {info['bytes_moved']} bytes moved, {info['seconds']:.3f} s",
+                          highlight=False)
+
+    try:
+        field = bm_solve(model, goals, method=method, backend="dask", client=client,
+                         engine_options={"progress": progress})
+    except BaseException:
+        client.close()
+        raise
+    return field, client
+
+
+def _optional_values(argv: list[str]) -> list[str]:
+    """Give ``--dask`` its optional value: a bare ``--dask`` means ``--dask local`` (typer has no such option)."""
+    out = []
+    for k, arg in enumerate(argv):
+        out.append(arg)
+        if arg == "--dask" and (k + 1 == len(argv) or argv[k + 1].startswith("-")):
+            out.append("local")
+    return out
+
+
 def main() -> None:
     """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
     try:
-        app(standalone_mode=False)
+        app(args=_optional_values(sys.argv[1:]), standalone_mode=False)
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)

@@ -32,14 +32,16 @@ import numpy as np
 from .. import protocol
 from ..errors import ConvergenceError, DestinationError, MapFormatError, ParameterError, UnreachableError
 from ..graph import Graph
-from ..grid import GridMap
+from ..grid import DIRECTIONS, GridMap
 from . import _dask_parts as P
 from .base import RelaxResult
 
 __all__ = ["DaskEngine", "DaskDistanceField", "solve_grid", "make_engine", "DEFAULT_TILE"]
 
+_UNIT_COSTS = np.array([1.0] * 4 + [math.sqrt(2)] * 4)
+
 #: default tile side (cells) for grids: large enough that a task's work dwarfs Dask's ~1-4 ms per task
-DEFAULT_TILE = 1024
+DEFAULT_TILE = 2048
 
 
 # ============================================================================= part layouts (client side)
@@ -558,16 +560,23 @@ class DaskDistanceField:
                 raise ConvergenceError(f"parent walk from {source} entered a part that was never solved")
 
     def path_length(self, path: list) -> float:
-        """Sum of the move costs along ``path``."""
-        if self.model is not None:
+        """Sum of the move costs along ``path`` (checks that every step is a legal move or edge)."""
+        lay = self._layout
+        if lay.kind == "graph":
             from ..field import DistanceField
 
             return DistanceField.path_length(self, path)  # type: ignore[arg-type]
-        lay = self._layout
-        steps = np.abs(np.diff(np.asarray(path, dtype=np.int64), axis=0)).sum(axis=1)
-        if np.any((steps < 1) | (steps > 2)):
+        p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+        step = np.diff(p, axis=0)
+        if np.any(np.abs(step).max(axis=1, initial=0) != 1):
             raise ValueError("consecutive cells of the path are not neighbours")
-        return float(np.where(steps == 2, math.sqrt(2), 1.0).sum() * lay.resolution)
+        k = np.argmax((DIRECTIONS[None, :, :] == step[:, None, :]).all(axis=2), axis=1)
+        if self.model is not None:
+            legal = (self.model.moves[p[:-1, 0], p[:-1, 1]] >> k.astype(np.uint8)) & 1
+            if not legal.all():
+                a = int(np.flatnonzero(legal == 0)[0])
+                raise ValueError(f"{tuple(p[a])} -> {tuple(p[a + 1])} is not a legal move")
+        return float(np.sum(_UNIT_COSTS[k]) * lay.resolution)
 
     def memory_per_worker(self) -> dict:
         """Bytes of part data (static + one state vector) held by each worker."""
