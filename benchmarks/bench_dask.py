@@ -41,14 +41,13 @@ def grid_for(kind: str, size: int) -> tuple[np.ndarray, tuple[int, int]]:
     return maze_grid(size, width=width, seed=0), (width, width)
 
 
-def _start_sampler() -> None:
+def _start_sampler(dask_worker=None) -> None:
     """In a worker: sample this process's RSS every 20 ms (ru_maxrss is useless here: it survives exec)."""
     import threading
 
     import psutil
-    from distributed import get_worker
 
-    w = get_worker()
+    w = dask_worker
     w._bmc_peak = psutil.Process().memory_info().rss
     w._bmc_stop = threading.Event()
 
@@ -60,12 +59,9 @@ def _start_sampler() -> None:
     threading.Thread(target=loop, daemon=True).start()
 
 
-def _stop_sampler() -> int:
-    from distributed import get_worker
-
-    w = get_worker()
-    w._bmc_stop.set()
-    return int(w._bmc_peak)
+def _stop_sampler(dask_worker=None) -> int:
+    dask_worker._bmc_stop.set()
+    return int(dask_worker._bmc_peak)
 
 
 def worker_peak_rss(client) -> dict:

@@ -265,14 +265,16 @@ def test_worker_killed_mid_solve(client):
 
     def kill_after_first_round(info):
         if info["round"] == 2 and not killed:
-            pids = client.run(os.getpid)                    # worker address -> process id
-            addr = sorted(pids)[0]
-            killed.append(addr)
-            os.kill(pids[addr], signal.SIGKILL)             # the worker process dies mid-solve
+            pids = client.run(os.getpid)                                   # worker address -> process id
+            held = client.run(lambda dask_worker: len(dask_worker.data))  # results each worker holds
+            addr = max(sorted(held), key=held.get)
+            killed.append((addr, held[addr]))
+            os.kill(pids[addr], signal.SIGKILL)             # the worker holding most tile states dies mid-solve
 
     field = bm.solve(grid, (1, 1), backend="dask",
                      engine_options={"client": client, "chunks": 15, "progress": kill_after_first_round})
-    assert killed and field.rounds > 3
+    assert killed and killed[0][1] > 0 and field.rounds > 3
+    assert killed[0][0] not in client.scheduler_info(n_workers=-1)["workers"]   # its states were lost
     check_equal(field, ref.distances, unit=False)
     far = far_cells(ref.distances, 0)[0]
     assert field.path_length(field.path(far)) == pytest.approx(ref.distance(far), rel=1e-12)

@@ -91,6 +91,8 @@ def solve(
         if image is not None:
             field = field.to_field()
         client.close()
+        if hasattr(client, "_biasedmin_cluster"):
+            client._biasedmin_cluster.close()
     if image is not None:
         from .viz.maps import path_figure
 
@@ -113,7 +115,9 @@ def _solve_dask(model, goals, method: str, address: str):
     from . import solve as bm_solve
 
     if address == "local":
-        client = Client(LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0"))
+        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+        client._biasedmin_cluster = cluster   # closed with the client below
     else:
         try:
             client = Client(address, timeout=10)
@@ -131,6 +135,8 @@ def _solve_dask(model, goals, method: str, address: str):
                          engine_options={"progress": progress})
     except BaseException:
         client.close()
+        if hasattr(client, "_biasedmin_cluster"):
+            client._biasedmin_cluster.close()
         raise
     return field, client
 
@@ -146,26 +152,18 @@ def _optional_values(argv: list[str]) -> list[str]:
 
 
 def main() -> None:
-    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code."""
+    """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code.
+
+    Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
+    """
     try:
-        app(args=_optional_values(sys.argv[1:]), standalone_mode=False)
+        app(args=_optional_values(sys.argv[1:]))
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
     except KeyboardInterrupt:
         err_console.print("interrupted")
         sys.exit(130)
-    except Exception as exc:  # click usage errors and aborts
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
-            sys.exit(130)
-        if isinstance(exc, click.exceptions.Exit):
-            sys.exit(exc.exit_code)
-        raise
 
 
 if __name__ == "__main__":
