@@ -217,6 +217,13 @@ def test_bad_options(client):
         bm.solve(grid, (0, 0), backend="dask", client=client, chunks=(3, 4, 5))
     with pytest.raises(bm.ParameterError, match="partitions"):
         bm.solve(grid.graph(), 0, backend="dask", client=client, partitions=np.zeros(3, int))
+    # the Engine interface (gathered flat states) gives the same equilibrium
+    eng = bm.engines.get_engine("dask", client=client, chunks=4)
+    leaders = np.zeros(100, bool)
+    leaders[[0, 55]] = True
+    res = eng.equilibrium(grid, leaders, "event")
+    assert res.rounds >= 2
+    np.testing.assert_allclose(res.x, bm.solve(grid, leaders.reshape(10, 10)).distances.ravel(), rtol=1e-12)
     free = np.ones((10, 10), bool)
     free[5] = False
     field = bm.solve(bm.GridMap(free), (0, 0), backend="dask", client=client, chunks=4)
@@ -234,6 +241,7 @@ def test_own_local_cluster_when_no_client():
     assert field.gather().tolist() == [0.0, 1.0, 3.0, 3.5, 5.0]
     assert field.path(4) == [4, 3, 2, 1, 0]
     assert field.to_field().path(4) == [4, 3, 2, 1, 0]
+    assert field.destination(3) == 0 and field.leader_nodes == [0]
 
 
 # ----------------------------------------------------------------------------- command line

@@ -513,9 +513,7 @@ class DaskDistanceField:
         from .._validation import leaders_mask
 
         x = self.gather().ravel()
-        lay = self._layout
-        dest = lay.leader_cells.tolist() if lay.kind == "grid" else np.flatnonzero(lay._leaders).tolist()
-        leaders = leaders_mask(self.model, [tuple(c) for c in dest] if lay.kind == "grid" else dest)
+        leaders = leaders_mask(self.model, self.leader_nodes)
         return DistanceField(self.model, x, leaders, method="event", backend="dask", rounds=self.rounds,
                              info=dict(self.info))
 
@@ -558,6 +556,18 @@ class DaskDistanceField:
             pid, local = lay.locate(keys[-1])
             if pid not in run.state:
                 raise ConvergenceError(f"parent walk from {source} entered a part that was never solved")
+
+    def destination(self, source: Any) -> Any:
+        """The destination reached by :meth:`path` from ``source``."""
+        return self.path(source)[-1]
+
+    @property
+    def leader_nodes(self) -> list:
+        """The destinations: (row, col) cells on a grid, node ids on a graph."""
+        lay = self._layout
+        if lay.kind == "grid":
+            return [tuple(c) for c in lay.leader_cells.tolist()]
+        return np.flatnonzero(lay._leaders).tolist()
 
     def path_length(self, path: list) -> float:
         """Sum of the move costs along ``path`` (checks that every step is a legal move or edge)."""
