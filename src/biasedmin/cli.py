@@ -61,6 +61,9 @@ def solve(
     method: str = typer.Option("auto", "--method"),
     image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    dask: str | None = typer.Option(None, "--dask", metavar="[ADDRESS]",
+                                    help="solve on Dask: a scheduler ADDRESS, or 'local' (also: no value) for a "
+                                         "LocalCluster"),
 ) -> None:
     """Shortest path from START to the nearest GOAL."""
     from . import solve as bm_solve
@@ -77,7 +80,21 @@ def solve(
         model = read_map(map_file)
         src = model.check_cell(parse_cell(start), "start")
         goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
+    if dask is not None:
+        field, client = _solve_dask(model, goals, method, dask)
+        try:
+            _report(model, field, src, goals, image, as_json, extra={"rounds": field.rounds})
+        finally:
+            client.close()
+            if hasattr(client, "_biasedmin_cluster"):
+                client._biasedmin_cluster.close()
+        return
     field = bm_solve(model, goals, method=method)
+    _report(model, field, src, goals, image, as_json)
+
+
+def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: dict | None = None) -> None:
+    """Print (or write) the path and length of a solved field."""
     length = field.distance(src)
     if not math.isfinite(length):
         from .errors import UnreachableError
@@ -86,6 +103,9 @@ def solve(
     path = field.path(src)
     result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
+    result.update(extra or {})
+    if image is not None and hasattr(field, "to_field"):
+        field = field.to_field()   # the figure needs the whole distance array
     if image is not None:
         from .viz.maps import path_figure
 
@@ -122,6 +142,51 @@ def bench(
     run.main(args)
 
 
+def _solve_dask(model, goals, method: str, address: str):
+    """``solve --dask``: connect (or start a LocalCluster), print the dashboard link and each round."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
+    from . import solve as bm_solve
+
+    if address == "local":
+        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+        client._biasedmin_cluster = cluster   # closed with the client below
+    else:
+        try:
+            client = Client(address, timeout=10)
+        except (OSError, ValueError) as exc:
+            raise ParameterError(f"--dask: cannot reach the Dask scheduler at {address!r}: {exc}") from None
+    err_console.print(f"dask dashboard: {client.dashboard_link}", highlight=False)
+
+    def progress(info: dict) -> None:
+        err_console.print(f"round {info['round']:4d}: {info['active_parts']} parts, {info['boundary_changed']} "
+                          f"boundary cells changed, {info['bytes_moved']} bytes moved, {info['seconds']:.3f} s",
+                          highlight=False)
+
+    try:
+        field = bm_solve(model, goals, method=method, backend="dask", client=client,
+                         engine_options={"progress": progress})
+    except BaseException:
+        client.close()
+        if hasattr(client, "_biasedmin_cluster"):
+            client._biasedmin_cluster.close()
+        raise
+    return field, client
+
+
+def _optional_values(argv: list[str]) -> list[str]:
+    """Give ``--dask`` its optional value: a bare ``--dask`` means ``--dask local`` (typer has no such option)."""
+    out = []
+    for k, arg in enumerate(argv):
+        out.append(arg)
+        if arg == "--dask" and (k + 1 == len(argv) or argv[k + 1].startswith("-")):
+            out.append("local")
+    return out
+
+
 def _parse_snapshots(text: str) -> int | list[float]:
     try:
         if "," in text:
@@ -144,8 +209,24 @@ def simulate(
     seed: int = typer.Option(0, "--seed", help="seed of the random initial states"),
     integrator: str = typer.Option("rk4", "--integrator", help="rk4 (dt = eps/2), dp45 or euler"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    events: Path | None = typer.Option(None, "--events", help="YAML/JSON script of scheduled map changes: "
+                                       "[{round|at: K, action: block|unblock|fail|recover|add_destination|"
+                                       "remove_destination, cells: [[R, C], ...]}, ...]; 'at' is a time (s) in "
+                                       "continuous mode, a round with the link options below"),
+    max_delay: int = typer.Option(0, "--max-delay", help="discrete rounds; each message is 0..N rounds old"),
+    loss: float = typer.Option(0.0, "--loss", help="discrete rounds; each message is lost with probability P "
+                               "(the last received value is kept)"),
+    max_gap: int = typer.Option(1, "--max-gap", help="discrete rounds; each cell updates at least every B rounds"),
+    noise: float = typer.Option(0.0, "--noise", help="discrete rounds; U(-D, D) noise on received values"),
+    rounds: int | None = typer.Option(None, "--rounds", help="discrete rounds: stop after N rounds (default: "
+                                      "until at rest after the last event)"),
 ) -> None:
-    """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment)."""
+    """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment).
+
+    With --events the map changes while the network runs (a door opens, an obstacle appears, a goal
+    moves) and the field re-converges; with --max-delay/--loss/--max-gap/--noise/--rounds the network runs
+    discrete rounds over imperfect links from x(0) = inf, and event times are rounds.
+    """
     from .io import read_map
     from .maze import simulate_maze
 
@@ -158,6 +239,12 @@ def simulate(
             raise OutputError(f"refusing to overwrite the input file {map_file}")
     if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
+    links = {"max_delay": max_delay, "loss": loss, "max_gap": max_gap, "noise": noise}
+    discrete = rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
+    if events is not None or discrete:
+        _simulate_network(model, goals, map_file, events, links if discrete else None, rounds, eps=eps,
+                          t_end=t_end, seed=seed, image=image, video=video, frames=frames, as_json=as_json)
+        return
     traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
                                           frames=frames if video is not None else 0, seed=seed,
                                           integrator=integrator, progress=not as_json and sys.stderr.isatty())
@@ -185,6 +272,77 @@ def simulate(
         for key in ("image", "video"):
             if key in result:
                 console.print(f"wrote {result[key]}")
+
+
+def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_end, seed, image, video, frames,
+                      as_json) -> None:
+    """``simulate --events`` / link options: a :class:`~biasedmin.Consensus` driven by an event script."""
+    import numpy as np
+
+    from .consensus import Consensus, load_events, run_script
+    from .grid import GridMap
+
+    evs = load_events(events) if events is not None else []
+    if links is not None:
+        net = Consensus(model, goals, seed=seed, **links)
+        until = rounds
+        last = max([e["at"] for e in evs], default=0)
+        span = rounds if rounds is not None else max(last, 1) + 2 * net.round_bound()["depth"]
+    else:
+        net = Consensus(model, goals, eps=eps, mode="continuous", x0="random", seed=seed, x0_scale=1.0)
+        until = max(t_end, max([e["at"] for e in evs], default=0.0))
+        span = until
+    shots: list = []
+    union = model.free.copy()
+
+    def record(c) -> None:
+        nonlocal union
+        union |= c.model.free
+        shots.append((c.time if links is None else c.round, c.states))
+
+    every = None
+    if video is not None or image is not None:
+        every = span / max(frames - 1, 1) if links is None else max(1, int(span // max(frames - 1, 1)))
+    recs = run_script(net, evs, until=until, every=every, callback=record)
+    field = net.field()
+    fin = np.isfinite(field.distances)
+    result: dict = {"mode": "discrete" if links is not None else "continuous",
+                    "rounds" if links is not None else "time": net.round if links is not None else net.time,
+                    "converged": bool(net.converged), "events": recs,
+                    "max_error": net.error(), "reachable": int(fin.sum())}
+    if links is not None:
+        result["links"] = links
+    if image is not None or video is not None:
+        from .viz import maps
+
+        grid = GridMap(union, connectivity=model.connectivity, corner_cutting=model.corner_cutting,
+                       resolution=model.resolution)
+        states = np.array([x for _, x in shots])
+        vals = states[np.isfinite(states) & union]
+        vmax = float(vals.max()) if vals.size else 1.0
+        if image is not None:
+            pick = np.unique(np.linspace(0, len(shots) - 1, min(6, len(shots))).round().astype(int))
+            # the figure labels times in seconds: one discrete round lasts eps
+            scale = eps if links is not None else 1.0
+            note = f", round = eps = {eps:g} s" if links is not None else ""
+            maps.snapshots_figure(grid, np.array([shots[k][0] * scale for k in pick], float), states[pick], image,
+                                  vmax=vmax, goals=goals, title=f"BMC on {map_file.name} with scheduled changes{note}")
+            result["image"] = str(image)
+        if video is not None:
+            maps.wave_video(grid, states, video, vmax=vmax)
+            result["video"] = str(video)
+    if as_json:
+        print(json.dumps(result, default=float))
+        return
+    for r in recs:
+        after = "not before the next event" if r["reconverged"] is None else f"{r['reconverged']:.6g}"
+        console.print(f"at {r['at']:<8g} {r['action']:<20} re-converged after {after}")
+    console.print(f"{result['mode']}: {'rounds' if links is not None else 'time'} "
+                  f"{result.get('rounds', result.get('time')):.6g}, at rest: {result['converged']}, "
+                  f"max |x - d| = {result['max_error']:.3g}")
+    for key in ("image", "video"):
+        if key in result:
+            console.print(f"wrote {result[key]}")
 
 
 def _read_map(path: Path, connectivity: int | None):
@@ -259,7 +417,7 @@ def main() -> None:
     Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
     """
     try:
-        app()
+        app(args=_optional_values(sys.argv[1:]))
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
