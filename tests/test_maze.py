@@ -154,12 +154,14 @@ def test_cli_simulate(tmp_path):
 @pytest.mark.parametrize("args, code, words", [
     (["solve", "{f}", "--start", "0,0", "--goal", "9,9"], 3, "obstacle"),
     (["solve", "{f}", "--start", "1,1", "--goal", "50,9"], 3, "outside"),
-    (["solve", "{u}", "--start", "1,1", "--goal", "3,3"], 4, "reachable"),
+    (["solve", "{u}", "--start", "1,1", "--goal", "3,3"], 4, "cannot reach any destination"),
     (["solve", "{f}", "--start", "1;1", "--goal", "9,9"], 2, "ROW,COL"),
     (["simulate", "{f}", "--goal", "0,0"], 3, "obstacle"),
     (["simulate", "{f}", "--goal", "9,9", "--eps", "-1"], 2, "eps"),
     (["simulate", "{f}", "--goal", "9,9", "--video", "x.avi"], 2, "mp4"),
     (["solve", "{b}", "--start", "1,1", "--goal", "9,9"], 3, "row 0 has"),
+    (["solve", "{f}", "--start", "1,1", "--goal", "9,9", "--image", "{f}"], 3, "input"),
+    (["simulate", "{f}", "--goal", "9,9", "--video", "{u}"], 3, "exists"),
 ])
 def test_cli_errors_one_line(tmp_path, args, code, words):
     f, _ = _map_file(tmp_path)

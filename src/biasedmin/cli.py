@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -60,9 +59,14 @@ def solve(
     method: str = typer.Option("auto", "--method"),
     image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace an existing --image file"),
 ) -> None:
     """Shortest path from START to the nearest GOAL."""
     from . import solve as bm_solve
+    from ._output import check_output
+
+    if image is not None:
+        check_output(image, force=force, inputs=[map_file])
 
     if map_file.suffix.lower() in GRAPH_SUFFIXES:
         from .io import read_edgelist
@@ -77,12 +81,8 @@ def solve(
         src = model.check_cell(parse_cell(start), "start")
         goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     field = bm_solve(model, goals, method=method)
+    path = field.path(src)  # UnreachableError (one line, exit 4) when no goal is reachable
     length = field.distance(src)
-    if not math.isfinite(length):
-        from .errors import UnreachableError
-
-        raise UnreachableError(f"no goal is reachable from start {src}")
-    path = field.path(src)
     result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
     if image is not None:
@@ -120,18 +120,18 @@ def simulate(
     seed: int = typer.Option(0, "--seed", help="seed of the random initial states"),
     integrator: str = typer.Option("rk4", "--integrator", help="rk4 (dt = eps/2), dp45 or euler"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace existing --image / --video files"),
 ) -> None:
     """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment)."""
+    from ._output import check_output
     from .io import read_map
     from .maze import simulate_maze
 
     model = read_map(map_file)
     goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     for out in (image, video):
-        if out is not None and out.resolve() == map_file.resolve():
-            from .errors import OutputError
-
-            raise OutputError(f"refusing to overwrite the input file {map_file}")
+        if out is not None:
+            check_output(out, force=force, inputs=[map_file])
     if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
     traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),

@@ -31,14 +31,23 @@ def _mark(ax: Any, start: Any, goals: Sequence[Any]) -> None:
                    zorder=5, label="destinations")
 
 
+def _save(fig: Any, out: Path) -> Path:
+    from .._output import atomic_output
+
+    try:
+        with atomic_output(out) as tmp:
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
+    return Path(out)
+
+
 def _finish(fig: Any, ax: Any, out: Path, title: str) -> Path:
     ax.set_title(title, fontsize=10)
     ax.set_xlabel("column")
     ax.set_ylabel("row")
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return Path(out)
+    return _save(fig, out)
 
 
 def map_figure(grid: Any, start: Any, goals: Sequence[Any], out: str | Path, title: str | None = None) -> Path:
@@ -90,9 +99,7 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     fig.subplots_adjust(left=0.02, right=0.86, top=0.9, bottom=0.03, wspace=0.05, hspace=0.15)
     cax = fig.add_axes([0.88, 0.1, 0.025, 0.75])
     fig.colorbar(im, cax=cax, label="state $x_i(t)$ (distance units)")
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return _save(fig, out)
 
 
 def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any], out: str | Path,
@@ -155,18 +162,20 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
     """Animate the BMC wave as GIF or MP4 (by suffix) with imageio / imageio-ffmpeg."""
     import imageio.v2 as imageio
 
-    out = Path(out)
-    frames = render_frames(grid, states, vmax=vmax, scale=scale)
-    suffix = out.suffix.lower()
-    if suffix == ".gif":
-        imageio.mimsave(out, list(frames), duration=1.0 / fps, loop=0)
-    elif suffix in (".mp4", ".mov", ".mkv", ".avi"):
-        with imageio.get_writer(out, fps=fps, codec="libx264", quality=7, macro_block_size=16,
-                                ffmpeg_log_level="error") as wr:
-            for f in frames:
-                wr.append_data(f)
-    else:
-        from ..errors import OutputError
+    from .._output import atomic_output
+    from ..errors import OutputError
 
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in (".gif", ".mp4", ".mov", ".mkv", ".avi"):
         raise OutputError(f"unknown video format {out.suffix!r} for {out}: use .gif or .mp4")
+    frames = render_frames(grid, states, vmax=vmax, scale=scale)
+    with atomic_output(out) as tmp:
+        if suffix == ".gif":
+            imageio.mimsave(tmp, list(frames), duration=1.0 / fps, loop=0)
+        else:
+            with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16,
+                                    ffmpeg_log_level="error") as wr:
+                for f in frames:
+                    wr.append_data(f)
     return out
