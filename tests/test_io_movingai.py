@@ -79,6 +79,7 @@ def test_arena_every_problem(shared_data):
     check_problems(grid, probs, _mask_from_text(d / "arena.map"))
 
 
+@pytest.mark.slow
 def test_berlin_every_problem(shared_data):
     """Full street map (CRLF, 8-decimal generation): 930 problems."""
     d = shared_data / "movingai"
