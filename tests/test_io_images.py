@@ -90,6 +90,8 @@ def test_all_blocked_grid_solve_error(tmp_path):
     assert g.n_free == 0
     with pytest.raises(bm.DestinationError):
         bm.solve(g, (0, 0))
+    with pytest.raises(bm.MapFormatError, match="no free cell"):
+        bm.io.read_map(tmp_path / "b.png")
 
 
 def test_writers(tmp_path):

@@ -25,7 +25,8 @@ def read_map(path: str | Path, **kwargs: Any):
     """Read any supported map file as a :class:`~biasedmin.GridMap`, choosing the reader by suffix.
 
     ``.png .pgm .bmp .jpg .jpeg ...`` -> :func:`read_image`; ``.yaml .yml`` -> :func:`read_ros`;
-    ``.map`` -> :func:`read_movingai`. Keyword arguments go to that reader.
+    ``.map`` -> :func:`read_movingai`. Keyword arguments go to that reader. A map without any free cell is
+    refused with :class:`~biasedmin.MapFormatError`.
 
     Examples
     --------
@@ -41,4 +42,7 @@ def read_map(path: str | Path, **kwargs: Any):
         raise MapFormatError(f"unknown map format {p.suffix or '(no suffix)'!r}; supported: "
                              f"{', '.join(sorted(MAP_SUFFIXES))}", p)
     reader = {"image": read_image, "ros": read_ros, "movingai": read_movingai}[kind]
-    return reader(p, **kwargs)
+    grid = reader(p, **kwargs)
+    if grid.n_free == 0:
+        raise MapFormatError("the map has no free cell (nothing to solve on; check threshold/invert/negate)", p)
+    return grid
