@@ -141,7 +141,8 @@ def solve_problems(grid: GridMap, problems: Sequence[Any], max_batch: int = 128
     its own ``optimal`` length, and likewise for the others. A problem counts as solved only when the path
     traced from its start ends at its own goal; then the distance at the start is exactly its distance to
     that goal (it is the minimum over the batch's goals and that path attains it). Any other problem
-    (ties, bad bounds) is solved alone.
+    (ties, bad bounds) is solved alone, on a window of the map around its ends when that provably gives
+    the same answer (see ``_solve_one``).
 
     Returns one ``(distance, path)`` per problem, in order.
     """
@@ -166,19 +167,49 @@ def solve_problems(grid: GridMap, problems: Sequence[Any], max_batch: int = 128
                 batch.append(i)
             else:
                 rest.append(i)
+        if len(batch) == 1:
+            out[batch[0]] = _solve_one(grid, problems[batch[0]])
+            remaining = rest
+            continue
         field = solve(grid, [problems[i].goal for i in batch])
         retry = []
         for i in batch:
             p = problems[i]
             d = field.distance(p.start)
             path = field.path(p.start) if np.isfinite(d) else []
-            if len(batch) == 1 or (path and tuple(path[-1]) == tuple(p.goal)):
+            if path and tuple(path[-1]) == tuple(p.goal):
                 out[i] = (d, path)
             else:
                 retry.append(i)
         for i in retry:
-            field = solve(grid, [problems[i].goal])
-            d = field.distance(problems[i].start)
-            out[i] = (d, field.path(problems[i].start) if np.isfinite(d) else [])
+            out[i] = _solve_one(grid, problems[i])
         remaining = rest
     return out
+
+
+def _solve_one(grid: GridMap, p: Any) -> tuple[float, list[tuple[int, int]]]:
+    """One problem, solved on a window of the map when that is provably enough.
+
+    A path of length L has at most L / resolution steps, so it stays within Chebyshev radius
+    R = floor(L / resolution) + 1 of both its ends. Solving on the intersection of the two radius-R boxes
+    (cells outside treated as walls, which only removes moves) gives a legal path of the full map; if its
+    length d is below R * resolution, every shorter path would also lie inside the window, so d is the true
+    distance. Otherwise (or when the window is most of the map) the whole map is solved.
+    """
+    (sr, sc), (gr, gc) = p.start, p.goal
+    res = grid.resolution
+    radius = int(np.floor(p.optimal / res)) + 2
+    rows, cols = grid.shape
+    r0, r1 = max(0, max(sr, gr) - radius), min(rows, min(sr, gr) + radius + 1)
+    c0, c1 = max(0, max(sc, gc) - radius), min(cols, min(sc, gc) + radius + 1)
+    if (r1 - r0) * (c1 - c0) < 0.5 * rows * cols:
+        sub = GridMap(grid.free[r0:r1, c0:c1], connectivity=grid.connectivity,
+                      corner_cutting=grid.corner_cutting, resolution=res)
+        field = solve(sub, [(gr - r0, gc - c0)])
+        d = field.distance((sr - r0, sc - c0))
+        bound = radius - 1
+        if np.isfinite(d) and d / res < bound:
+            return d, [(r + r0, c + c0) for r, c in field.path((sr - r0, sc - c0))]
+    field = solve(grid, [p.goal])
+    d = field.distance(p.start)
+    return d, field.path(p.start) if np.isfinite(d) else []
