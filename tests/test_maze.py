@@ -175,3 +175,26 @@ def test_cli_errors_one_line(tmp_path, args, code, words):
     assert proc.returncode == code, proc.stderr
     err = proc.stderr.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err and words in err, err
+
+
+def test_solve_problems_batches_windows_and_wrong_hints():
+    """solve_problems must give true distances even when the 'optimal' hints are wrong (window fallback)."""
+    from biasedmin.io import Problem
+    from biasedmin.maze import solve_problems
+
+    g = bm.datasets.maze(61, 61, seed=9, extra_openings=30)
+    cells = np.argwhere(g.free)
+    rng = np.random.default_rng(1)
+    a = g.graph().to_scipy()
+    ids = g.node_ids
+    probs = []
+    for k in range(30):
+        s, t = (tuple(int(v) for v in cells[i]) for i in rng.choice(len(cells), 2, replace=False))
+        true = float(dijkstra(a, indices=ids[t])[ids[s]])
+        hint = true if k % 3 else true * 0.3  # every third hint far too small
+        probs.append((Problem(s, t, hint, 0, "m", (61, 61), 8, k + 1), true))
+    out = solve_problems(g, [p for p, _ in probs])
+    for (p, true), (d, path) in zip(probs, out, strict=True):
+        assert d == pytest.approx(true, rel=1e-12)
+        assert tuple(path[0]) == p.start and tuple(path[-1]) == p.goal
+        assert path_problems(g.free, path) == [] and octile_length(path) == pytest.approx(true)
