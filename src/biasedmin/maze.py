@@ -147,15 +147,23 @@ def solve_problems(grid: GridMap, problems: Sequence[Any], max_batch: int = 128
     Returns one ``(distance, path)`` per problem, in order.
     """
     n = len(problems)
-    starts = np.array([p.start for p in problems], dtype=np.float64).reshape(n, 2)
+    starts = np.array([p.start for p in problems], dtype=np.float64).reshape(n, 2)  # (row, col)
     goals = np.array([p.goal for p in problems], dtype=np.float64).reshape(n, 2)
     opt = np.array([p.optimal for p in problems], dtype=np.float64)
     out: list[Any] = [None] * n
-    remaining = list(np.argsort(opt, kind="stable"))
+    rows, cols = grid.shape
+    diameter = (max(rows, cols) + (np.sqrt(2) - 1) * min(rows, cols)) * grid.resolution
+    order = np.argsort(opt, kind="stable")
+    # a problem at least as long as the map's octile diameter can never satisfy the batching bound
+    for i in order[opt[order] >= diameter]:
+        out[i] = _solve_one(grid, problems[i])
+    remaining = [int(i) for i in order[opt[order] < diameter]]
     while remaining:
         batch = [remaining[0]]
         rest = []
-        for i in remaining[1:]:
+        scan = remaining[1 : 1 + 8 * max_batch]  # bounded scan keeps the packing O(n) per batch
+        tail = remaining[1 + 8 * max_batch :]
+        for i in scan:
             if len(batch) >= max_batch:
                 rest.append(i)
                 continue
@@ -167,6 +175,7 @@ def solve_problems(grid: GridMap, problems: Sequence[Any], max_batch: int = 128
                 batch.append(i)
             else:
                 rest.append(i)
+        rest += tail
         if len(batch) == 1:
             out[batch[0]] = _solve_one(grid, problems[batch[0]])
             remaining = rest
