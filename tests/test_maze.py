@@ -154,7 +154,7 @@ def test_cli_simulate(tmp_path):
 @pytest.mark.parametrize("args, code, words", [
     (["solve", "{f}", "--start", "0,0", "--goal", "9,9"], 3, "obstacle"),
     (["solve", "{f}", "--start", "1,1", "--goal", "50,9"], 3, "outside"),
-    (["solve", "{u}", "--start", "1,1", "--goal", "3,3"], 4, "cannot reach any destination"),
+    (["solve", "{u}", "--start", "1,1", "--goal", "3,3"], 4, "reachable"),
     (["solve", "{f}", "--start", "1;1", "--goal", "9,9"], 2, "ROW,COL"),
     (["simulate", "{f}", "--goal", "0,0"], 3, "obstacle"),
     (["simulate", "{f}", "--goal", "9,9", "--eps", "-1"], 2, "eps"),

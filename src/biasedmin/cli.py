@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -60,6 +61,9 @@ def solve(
     method: str = typer.Option("auto", "--method"),
     image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    dask: str | None = typer.Option(None, "--dask", metavar="[ADDRESS]",
+                                    help="solve on Dask: a scheduler ADDRESS, or 'local' (also: no value) for a "
+                                         "LocalCluster"),
     force: bool = typer.Option(False, "--force", help="replace an existing --image file"),
 ) -> None:
     """Shortest path from START to the nearest GOAL."""
@@ -81,11 +85,32 @@ def solve(
         model = read_map(map_file)
         src = model.check_cell(parse_cell(start), "start")
         goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
+    if dask is not None:
+        field, client = _solve_dask(model, goals, method, dask)
+        try:
+            _report(model, field, src, goals, image, as_json, extra={"rounds": field.rounds})
+        finally:
+            client.close()
+            if hasattr(client, "_biasedmin_cluster"):
+                client._biasedmin_cluster.close()
+        return
     field = bm_solve(model, goals, method=method)
-    path = field.path(src)  # UnreachableError (one line, exit 4) when no goal is reachable
+    _report(model, field, src, goals, image, as_json)
+
+
+def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: dict | None = None) -> None:
+    """Print (or write) the path and length of a solved field."""
     length = field.distance(src)
+    if not math.isfinite(length):
+        from .errors import UnreachableError
+
+        raise UnreachableError(f"no goal is reachable from start {src}")
+    path = field.path(src)
     result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
+    result.update(extra or {})
+    if image is not None and hasattr(field, "to_field"):
+        field = field.to_field()   # the figure needs the whole distance array
     if image is not None:
         from .viz.maps import path_figure
 
@@ -97,6 +122,51 @@ def solve(
         console.print(f"length      {length:.6g}")
         console.print(f"destination {result['destination']}")
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
+
+
+def _solve_dask(model, goals, method: str, address: str):
+    """``solve --dask``: connect (or start a LocalCluster), print the dashboard link and each round."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
+    from . import solve as bm_solve
+
+    if address == "local":
+        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
+        client = Client(cluster)
+        client._biasedmin_cluster = cluster   # closed with the client below
+    else:
+        try:
+            client = Client(address, timeout=10)
+        except (OSError, ValueError) as exc:
+            raise ParameterError(f"--dask: cannot reach the Dask scheduler at {address!r}: {exc}") from None
+    err_console.print(f"dask dashboard: {client.dashboard_link}", highlight=False)
+
+    def progress(info: dict) -> None:
+        err_console.print(f"round {info['round']:4d}: {info['active_parts']} parts, {info['boundary_changed']} "
+                          f"boundary cells changed, {info['bytes_moved']} bytes moved, {info['seconds']:.3f} s",
+                          highlight=False)
+
+    try:
+        field = bm_solve(model, goals, method=method, backend="dask", client=client,
+                         engine_options={"progress": progress})
+    except BaseException:
+        client.close()
+        if hasattr(client, "_biasedmin_cluster"):
+            client._biasedmin_cluster.close()
+        raise
+    return field, client
+
+
+def _optional_values(argv: list[str]) -> list[str]:
+    """Give ``--dask`` its optional value: a bare ``--dask`` means ``--dask local`` (typer has no such option)."""
+    out = []
+    for k, arg in enumerate(argv):
+        out.append(arg)
+        if arg == "--dask" and (k + 1 == len(argv) or argv[k + 1].startswith("-")):
+            out.append("local")
+    return out
 
 
 def _parse_snapshots(text: str) -> int | list[float]:
@@ -329,7 +399,7 @@ def main() -> None:
     Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
     """
     try:
-        app()
+        app(args=_optional_values(sys.argv[1:]))
     except BiasedMinError as exc:
         err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
         sys.exit(exc.exit_code)
