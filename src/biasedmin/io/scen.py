@@ -49,8 +49,10 @@ class Problem:
 
     @property
     def tolerance(self) -> float:
-        """Absolute tolerance fitting the printed precision: 1e-6 relative for 8 decimals, else 5e-3."""
-        return 1e-6 * max(1.0, self.optimal) if self.decimals >= 8 else 5e-3
+        """Absolute tolerance fitting the printed precision: 1e-6 relative for 8 decimals; else 5e-3 absolute
+        (or 5e-6 relative on long paths: the 2011 files were computed in low precision, errors up to 4.7e-6
+        relative are documented in ../shared/research/grid_benchmarks.md)."""
+        return 1e-6 * max(1.0, self.optimal) if self.decimals >= 8 else max(5e-3, 5e-6 * self.optimal)
 
 
 def read_scen(path: str | Path) -> list[Problem]:
