@@ -64,9 +64,14 @@ def solve(
     dask: str | None = typer.Option(None, "--dask", metavar="[ADDRESS]",
                                     help="solve on Dask: a scheduler ADDRESS, or 'local' (also: no value) for a "
                                          "LocalCluster"),
+    force: bool = typer.Option(False, "--force", help="replace an existing --image file"),
 ) -> None:
     """Shortest path from START to the nearest GOAL."""
     from . import solve as bm_solve
+    from ._output import check_output
+
+    if image is not None:
+        check_output(image, force=force, inputs=[map_file])
 
     if map_file.suffix.lower() in GRAPH_SUFFIXES:
         from .io import read_edgelist
@@ -220,6 +225,7 @@ def simulate(
     noise: float = typer.Option(0.0, "--noise", help="discrete rounds; U(-D, D) noise on received values"),
     rounds: int | None = typer.Option(None, "--rounds", help="discrete rounds: stop after N rounds (default: "
                                       "until at rest after the last event)"),
+    force: bool = typer.Option(False, "--force", help="replace existing --image / --video files"),
 ) -> None:
     """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment).
 
@@ -227,16 +233,15 @@ def simulate(
     moves) and the field re-converges; with --max-delay/--loss/--max-gap/--noise/--rounds the network runs
     discrete rounds over imperfect links from x(0) = inf, and event times are rounds.
     """
+    from ._output import check_output
     from .io import read_map
     from .maze import simulate_maze
 
     model = read_map(map_file)
     goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     for out in (image, video):
-        if out is not None and out.resolve() == map_file.resolve():
-            from .errors import OutputError
-
-            raise OutputError(f"refusing to overwrite the input file {map_file}")
+        if out is not None:
+            check_output(out, force=force, inputs=[map_file])
     if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
     links = {"max_delay": max_delay, "loss": loss, "max_gap": max_gap, "noise": noise}
