@@ -89,6 +89,16 @@ def test_berlin_every_problem(shared_data):
     assert check_problems(grid, probs, _mask_from_text(d / "Berlin_0_256.map")) <= 1e-6
 
 
+@pytest.mark.slow
+def test_maze512_1_0_every_problem(shared_data):
+    """One full 512x512 map in CI: all 12,120 problems of maze512-1-0 (unique paths up to 4847 long)."""
+    d = shared_data / "movingai"
+    grid = bm.io.read_movingai(d / "maze512-1-0.map")
+    probs = bm.io.read_scen(d / "maze512-1-0.map.scen")
+    assert len(probs) == 12120
+    assert check_problems(grid, probs, _mask_from_text(d / "maze512-1-0.map")) <= 1e-9
+
+
 @pytest.mark.parametrize("name", ["maze512-1-0", "maze512-4-0", "maze512-32-0", "random512-10-0",
                                   "random512-40-0", "arena2"])
 def test_sampled_problems(shared_data, name):
