@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/biasedmin demo --out demo_out
+	$(BIN)/biasedmin demo --out demo_out --force
 
 test: $(STAMP)
 	$(BIN)/ruff check .

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from ._validation import seed_int
 from .errors import ParameterError
 from .grid import GridMap
 
@@ -51,7 +52,7 @@ def floor_plan(rows: int = 100, cols: int = 140, seed: int = 0, min_room: int = 
     rows, cols = _check_int(rows, "rows", 8), _check_int(cols, "cols", 8)
     min_room = _check_int(min_room, "min_room", 3)
     door = _check_int(door, "door", 1)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(seed_int(seed))
     free = np.zeros((rows, cols), bool)
     free[1:-1, 1:-1] = True
     doors: list[tuple[slice, slice]] = []
@@ -128,7 +129,7 @@ def room_grid(n_rows: int = 4, n_cols: int = 5, room: int = 5, door: int = 1, ex
     n_rows, n_cols = _check_int(n_rows, "n_rows", 1), _check_int(n_cols, "n_cols", 1)
     room = _check_int(room, "room", 1)
     door = min(_check_int(door, "door", 1), room)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(seed_int(seed))
     s = room + 1
     free = np.zeros((n_rows * s + 1, n_cols * s + 1), bool)
     for i in range(n_rows):
@@ -169,7 +170,7 @@ def corridor_tree(n_rows: int = 10, n_cols: int = 12, spacing: int = 4, seed: in
     """
     n_rows, n_cols = _check_int(n_rows, "n_rows", 1), _check_int(n_cols, "n_cols", 1)
     spacing = _check_int(spacing, "spacing", 2)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(seed_int(seed))
     free = np.zeros(((n_rows - 1) * spacing + 3, (n_cols - 1) * spacing + 3), bool)
     for (a, b) in _spanning_tree(n_rows, n_cols, rng):
         r0, c0 = 1 + a[0] * spacing, 1 + a[1] * spacing

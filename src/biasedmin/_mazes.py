@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._validation import seed_int
 from .errors import ParameterError
 
 __all__ = ["maze", "maze_mask", "paper_maze", "PAPER_MAZE_FREE"]
@@ -89,7 +90,7 @@ def maze_mask(h: int, w: int, corridor: int = 1, seed: int = 0, extra_openings: 
     h, w, c = _check(h, w, corridor)
     pitch = c + 1
     nh, nw = (h - 1) // pitch, (w - 1) // pitch
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(seed_int(seed))
     rnd = rng.integers(0, 2**31 - 1, size=max(2 * nh * nw, 1), dtype=np.int64)
     east, south = _dfs_tree(nh, nw, rnd, 0)
     if extra_openings:

@@ -61,13 +61,18 @@ def atomic_output(path: str | Path, *, force: bool = True, inputs: Iterable[str 
     'done'
     """
     p = check_output(path, force=force, inputs=inputs)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=f".partial{p.suffix}", dir=p.resolve().parent)
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=f".partial{p.suffix}", dir=p.resolve().parent)
+    except OSError as exc:
+        raise OutputError(f"{p}: cannot write here ({exc.strerror or exc})") from None
     os.close(fd)
     tmp = Path(tmp_name)
     try:
         yield tmp
         os.replace(tmp, p)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(exc, OSError):  # disk full, permission lost mid-write: one clear error, not a traceback
+            raise OutputError(f"{p}: cannot write ({exc.strerror or exc})") from None
         raise

@@ -42,10 +42,20 @@ def _int(text: str) -> int:
 
 
 @app.command()
-def demo(out: Path = typer.Option(Path("demo_out"), "--out", help="folder for figures and videos")) -> None:
+def demo(out: Path = typer.Option(Path("demo_out"), "--out", help="folder for figures and videos"),
+         force: bool = typer.Option(False, "--force", help="replace figures in a non-empty --out folder")) -> None:
     """Reproduce the paper's figures from built-in data."""
     from . import demo as demo_mod
+    from .errors import OutputError
 
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a folder; --out names the folder for the figures")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise OutputError(f"{out}: folder is not empty; pass --force to replace the demo's figures in it")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
     files = demo_mod.run(out, console)
     console.rule("written")
     for f in files:
@@ -61,9 +71,14 @@ def solve(
     method: str = typer.Option("auto", "--method"),
     image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace an existing --image file"),
 ) -> None:
     """Shortest path from START to the nearest GOAL."""
     from . import solve as bm_solve
+    from ._output import check_output
+
+    if image is not None:  # fail before solving, never over the input map
+        check_output(image, force=force, inputs=[map_file])
 
     if map_file.suffix.lower() in GRAPH_SUFFIXES:
         from .io import read_edgelist
@@ -121,20 +136,20 @@ def simulate(
     seed: int = typer.Option(0, "--seed", help="seed of the random initial states"),
     integrator: str = typer.Option("rk4", "--integrator", help="rk4 (dt = eps/2), dp45 or euler"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", help="replace existing --image/--video files"),
 ) -> None:
     """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment)."""
+    from ._output import check_output
     from .io import read_map
     from .maze import simulate_maze
 
-    model = read_map(map_file)
-    goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
-    for out in (image, video):
-        if out is not None and out.resolve() == map_file.resolve():
-            from .errors import OutputError
-
-            raise OutputError(f"refusing to overwrite the input file {map_file}")
     if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
+    for out in (image, video):  # fail before simulating, never over the input map
+        if out is not None:
+            check_output(out, force=force, inputs=[map_file])
+    model = read_map(map_file)
+    goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
                                           frames=frames if video is not None else 0, seed=seed,
                                           integrator=integrator, progress=not as_json and sys.stderr.isatty())

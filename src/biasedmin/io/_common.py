@@ -28,5 +28,19 @@ def check_size(rows: int, cols: int, path: Path, line: int | None = None) -> Non
         raise MapFormatError(f"map size must be positive, got height {rows} x width {cols}", path, line)
     if rows * cols > MAX_CELLS:
         raise MapFormatError(
-            f"declared map size {rows} x {cols} = {rows * cols:,} cells exceeds the limit of {MAX_CELLS:,}",
-            path, line)
+            f"declared map size {rows} x {cols} = {rows * cols:,} cells exceeds the limit of {MAX_CELLS:,}: "
+            f"it would need about {memory_needed(rows * cols)} of memory", path, line)
+
+
+#: Bytes per cell a solve needs at least: free mask + moves bitmask (1 + 1), float64 states and a parent index.
+BYTES_PER_CELL = 1 + 1 + 8 + 8
+
+
+def memory_needed(cells: int) -> str:
+    """Human-readable estimate of the memory a map of ``cells`` cells needs (mask, moves, states, parents)."""
+    b = float(cells) * BYTES_PER_CELL
+    for unit in ("B", "KB", "MB", "GB", "TB", "PB"):
+        if b < 1024 or unit == "PB":
+            return f"{b:.3g} {unit}"
+        b /= 1024
+    return f"{b:.3g} PB"

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import MapFormatError
 from ..grid import GridMap
-from ._common import MAX_CELLS, check_file
+from ._common import MAX_CELLS, check_file, memory_needed
 
 __all__ = ["read_image", "read_grey"]
 
@@ -27,7 +27,8 @@ def read_grey(path: str | Path, with_alpha: bool = False) -> tuple[np.ndarray, n
         with Image.open(p) as im:
             w, h = im.size
             if w * h > MAX_CELLS:
-                raise MapFormatError(f"image of {w} x {h} pixels exceeds the limit of {MAX_CELLS:,} cells", p)
+                raise MapFormatError(f"image of {w} x {h} pixels exceeds the limit of {MAX_CELLS:,} cells: it would "
+                                     f"need about {memory_needed(w * h)} of memory", p)
             if im.format == "PPM" and p.stat().st_size < w * h * (3 if im.mode == "RGB" else 1):
                 # a raw PGM/PPM holds one byte per sample: refuse a truncated file before allocating it
                 raise MapFormatError(f"truncated image: the header declares {w} x {h} pixels but the file has "
@@ -53,7 +54,11 @@ def read_grey(path: str | Path, with_alpha: bool = False) -> tuple[np.ndarray, n
     except MapFormatError:
         raise
     except Image.DecompressionBombError as exc:
-        raise MapFormatError(f"image too large to read safely ({exc})", p) from None
+        import re
+
+        m = re.search(r"\((\d+) pixels\)", str(exc))
+        need = f": it would need about {memory_needed(int(m.group(1)))} of memory" if m else ""
+        raise MapFormatError(f"image too large to read safely ({exc}){need}", p) from None
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
         raise MapFormatError(f"not a readable image ({exc})", p) from None
     if grey.ndim != 2 or grey.size == 0:

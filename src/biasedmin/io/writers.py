@@ -2,56 +2,30 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
-import os
-import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._output import atomic_output
 from ..errors import OutputError
 
 __all__ = ["write_distances", "write_path", "atomic_write"]
 
 
-def _resolve(path: str | Path, inputs: Iterable[str | Path] = ()) -> Path:
-    p = Path(path)
-    for src in inputs:
-        try:
-            if Path(src).exists() and p.exists() and os.path.samefile(p, src):
-                raise OutputError(f"refusing to overwrite the input file {src}")
-        except OSError:
-            continue
-    if p.is_dir():
-        raise OutputError(f"output path {p} is a folder")
-    if not p.parent.exists():
-        raise OutputError(f"output folder {p.parent} does not exist")
-    return p
-
-
 def atomic_write(path: str | Path, data: bytes, inputs: Iterable[str | Path] = ()) -> Path:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and :func:`os.replace`.
+    """Write ``data`` to ``path`` atomically with :func:`biasedmin._output.atomic_output`.
 
-    A reader never sees a half-written file, and ``path`` is refused if it is one of ``inputs``.
+    A reader never sees a half-written file, and ``path`` is refused if it is one of ``inputs`` (an existing
+    output is replaced, as by every library writer; the CLI asks for ``--force`` first).
     """
-    p = _resolve(path, inputs)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    except OSError as exc:
-        raise OutputError(f"cannot write {p}: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, p)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise OutputError(f"cannot write {p}: {exc.strerror}") from None
+    p = Path(path)
+    with atomic_output(p, force=True, inputs=inputs) as tmp:
+        tmp.write_bytes(data)
     return p
 
 

@@ -15,6 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._output import atomic_output  # noqa: E402
+
 __all__ = ["map_figure", "snapshots_figure", "path_figure", "wave_video", "render_frames", "WALL_RGB"]
 
 WALL_RGB = np.array([40, 40, 40], dtype=np.uint8)
@@ -36,8 +38,11 @@ def _finish(fig: Any, ax: Any, out: Path, title: str) -> Path:
     ax.set_xlabel("column")
     ax.set_ylabel("row")
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    try:
+        with atomic_output(out) as tmp:  # Ctrl-C mid-write leaves no half-written figure
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
     return Path(out)
 
 
@@ -159,10 +164,11 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
     frames = render_frames(grid, states, vmax=vmax, scale=scale)
     suffix = out.suffix.lower()
     if suffix == ".gif":
-        imageio.mimsave(out, list(frames), duration=1.0 / fps, loop=0)
+        with atomic_output(out) as tmp:
+            imageio.mimsave(tmp, list(frames), duration=1.0 / fps, loop=0)
     elif suffix in (".mp4", ".mov", ".mkv", ".avi"):
-        with imageio.get_writer(out, fps=fps, codec="libx264", quality=7, macro_block_size=16,
-                                ffmpeg_log_level="error") as wr:
+        with atomic_output(out) as tmp, imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7,
+                                                            macro_block_size=16, ffmpeg_log_level="error") as wr:
             for f in frames:
                 wr.append_data(f)
     else:

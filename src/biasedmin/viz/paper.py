@@ -10,7 +10,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._output import atomic_output  # noqa: E402
 from ..datasets import PAPER_GRAPH_EDGES, PAPER_GRAPH_POSITIONS  # noqa: E402
+
+
+def _save(fig: plt.Figure, path: Path) -> None:
+    try:
+        with atomic_output(path) as tmp:  # never a half-written figure
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
 
 
 def graph_figure(path: Path, highlight: list[list[int]] | None = None) -> Path:
@@ -35,8 +44,7 @@ def graph_figure(path: Path, highlight: list[list[int]] | None = None) -> Path:
     ax.set_axis_off()
     ax.set_aspect("equal")
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -52,8 +60,7 @@ def transient_figure(path: Path, times: np.ndarray, states: np.ndarray, eps: flo
     ax.legend(ncol=5, fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
@@ -71,6 +78,5 @@ def steady_state_figure(path: Path, final: np.ndarray, dijkstra: np.ndarray) -> 
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, path)
     return path

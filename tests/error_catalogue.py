@@ -1,0 +1,296 @@
+"""The catalogue of bad inputs: each entry triggers one kind of error and says which class and message.
+
+Used by ``tests/test_reliability_catalogue.py`` (every entry raises its class with its fragment; CLI entries
+also exit with the class's code and a one-line message) and by ``docs/gen_errors.py`` (the table in
+``docs/errors.md``). A trigger takes a fresh temporary folder (for the files it writes) and raises.
+CLI triggers call the typer app with ``standalone_mode=False`` so the error itself propagates; the exit code
+is checked separately through :func:`biasedmin.cli.main`.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+try:  # typer >= 0.16 vendors click
+    from typer._click.exceptions import UsageError
+except ImportError:  # pragma: no cover
+    from click.exceptions import UsageError
+
+import biasedmin as bm
+
+
+@dataclass(frozen=True)
+class Entry:
+    id: str
+    area: str
+    input: str  # what was wrong, in words
+    trigger: Callable[[Path], object]
+    error: type[BaseException]
+    fragment: str  # a piece of the message that must appear
+    cli: list[str] | None = None  # argv (after "biasedmin") when the entry is a CLI call; {tmp} is the folder
+
+
+def _write(tmp: Path, name: str, data: bytes | str) -> Path:
+    p = tmp / name
+    p.write_bytes(data.encode() if isinstance(data, str) else data)
+    return p
+
+
+def png_header(width: int, height: int, idat: bytes = b"") -> bytes:
+    """A PNG whose IHDR declares ``width x height`` 8-bit grey pixels, followed by ``idat`` (maybe nothing)."""
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF)
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    out = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr)
+    if idat:
+        out += chunk(b"IDAT", idat)
+    return out + chunk(b"IEND", b"")
+
+
+def noisy_png_data(width: int, height: int) -> bytes:
+    """Zlib-compressed, incompressible 8-bit grey scanlines (filter byte 0): cutting it short truncates pixels."""
+    rows = np.random.default_rng(0).integers(0, 256, (height, width + 1), dtype=np.uint8)
+    rows[:, 0] = 0
+    return zlib.compress(rows.tobytes())
+
+
+GOOD_MAP = "type octile\nheight 3\nwidth 4\nmap\n....\n.@@.\n....\n"
+GOOD_YAML = ("image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\n"
+             "free_thresh: 0.196\n")
+
+
+def _good_map(tmp: Path) -> Path:
+    return _write(tmp, "m.map", GOOD_MAP)
+
+
+def _good_pgm(tmp: Path) -> Path:
+    return _write(tmp, "m.pgm", b"P5\n4 3\n255\n" + bytes([254] * 12))
+
+
+def _cli(args: list[str]) -> Callable[[Path], object]:
+    def run(tmp: Path) -> object:
+        _good_map(tmp)
+        _write(tmp, "g.txt", "0 1 1\n1 2 1\n3 4 1\n")
+        (tmp / "exists.png").write_bytes(b"keep me")
+        from biasedmin.cli import app
+
+        return app([a.format(tmp=tmp) for a in args], standalone_mode=False, prog_name="biasedmin")
+    return run
+
+
+def _chain() -> bm.Graph:
+    return bm.Graph.from_edges([0, 1, 2], [1, 2, 3], [1.0, 1.0, 1.0])
+
+
+def _open(rows: int = 3, cols: int = 4) -> bm.GridMap:
+    free = np.ones((rows, cols), bool)
+    free[1, 1:3] = False
+    return bm.GridMap(free)
+
+
+def _entries() -> list[Entry]:
+    E = Entry
+
+    def C(id: str, what: str, args: list[str], error: type[BaseException], fragment: str) -> Entry:
+        return Entry(id, "cli", what, _cli(args), error, fragment, cli=args)
+
+    G, M, D, P = bm.GraphError, bm.MapFormatError, bm.DestinationError, bm.ParameterError
+    return [
+        # ---------------------------------------------------------------- graphs
+        E("graph-nan-weight", "graph", "an edge weight is NaN",
+          lambda t: bm.Graph.from_edges([0], [1], [float("nan")]), G, "weight nan is not finite"),
+        E("graph-inf-weight", "graph", "an edge weight is +inf",
+          lambda t: bm.Graph.from_edges([0, 1], [1, 2], [1.0, float("inf")]), G, "is not finite"),
+        E("graph-negative-weight", "graph", "an edge weight is negative",
+          lambda t: bm.Graph.from_edges([0], [1], [-1.0]), G, "weight"),
+        E("graph-zero-weight", "graph", "an edge weight is 0 (BMC needs w > 0)",
+          lambda t: bm.Graph.from_edges([0], [1], [0.0]), G, "> 0"),
+        E("graph-asymmetric", "graph", "undirected graph given two different weights for one pair",
+          lambda t: bm.Graph.from_edges([0, 1], [1, 0], [1.0, 2.0]), G, "asymmetric weights"),
+        E("graph-id-out-of-range", "graph", "an edge names node 5 in a 3-node graph",
+          lambda t: bm.Graph.from_edges([0], [5], [1.0], n_nodes=3), G, "out of range 0..2"),
+        E("graph-empty", "graph", "no edges and no node count",
+          lambda t: bm.Graph.from_edges([], [], []), G, "empty graph"),
+        E("edgelist-bad-weight", "graph", "edge-list line with a non-numeric weight",
+          lambda t: bm.io.read_edgelist(_write(t, "g.txt", "0 1 1\n1 2 heavy\n")), M, "g.txt:2: weight must be"),
+        E("edgelist-negative-weight", "graph", "edge-list line with weight -3",
+          lambda t: bm.io.read_edgelist(_write(t, "g.txt", "0 1 -3\n")), M, "finite and > 0"),
+        E("edgelist-binary", "graph", "edge list that is binary garbage",
+          lambda t: bm.io.read_edgelist(_write(t, "g.txt", b"\xff\xfe\x00\x81garbage")), M, "not a text file"),
+        # ---------------------------------------------------------------- destinations and cells
+        E("no-destinations", "destinations", "empty destination list",
+          lambda t: bm.solve(_chain(), []), D, "no destinations"),
+        E("destination-out-of-range", "destinations", "destination id 99 in a 4-node graph",
+          lambda t: bm.solve(_chain(), 99), D, "out of range"),
+        E("destination-on-obstacle", "destinations", "goal cell on a wall",
+          lambda t: bm.solve(_open(), (1, 1)), D, "on an obstacle"),
+        E("start-outside-map", "destinations", "coverage start outside the map",
+          lambda t: bm.cover(_open(), (7, 0)), D, "outside the map"),
+        E("path-from-outside", "destinations", "path() asked from a cell outside the map",
+          lambda t: bm.solve(_open(), (0, 0)).path((3, 9)), D, "outside the map"),
+        E("unreachable-path", "destinations", "path() from a node in a component without a leader",
+          lambda t: bm.solve(bm.Graph.from_edges([0, 2], [1, 3]), 0).path(3), bm.UnreachableError, "3"),
+        # ---------------------------------------------------------------- MovingAI maps
+        E("movingai-truncated-header", "map", "MovingAI map cut off after the height line",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", "type octile\nheight 3\n")), M, "truncated header"),
+        E("movingai-wrong-height", "map", "header says height 4, file has 3 rows",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", GOOD_MAP.replace("height 3", "height 4"))), M,
+          "wrong row count"),
+        E("movingai-wrong-width", "map", "a row shorter than the declared width",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", GOOD_MAP.replace(".@@.", ".@@"))), M,
+          "m.map:6: wrong row length"),
+        E("movingai-bad-char", "map", "an unknown character in the grid",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", GOOD_MAP.replace(".@@.", ".@x."))), M,
+          "unknown map character 'x'"),
+        E("movingai-binary", "map", "binary garbage with a .map suffix",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", bytes(range(256)) * 4)), M, "binary data"),
+        E("movingai-huge-size", "map", "header declares 10^6 x 10^6 cells",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", "type octile\nheight 1000000\nwidth 1000000\nmap\n.\n")),
+          M, "would need about 16.4 TB of memory"),
+        E("movingai-negative-size", "map", "header declares height -3",
+          lambda t: bm.io.read_movingai(_write(t, "m.map", GOOD_MAP.replace("height 3", "height -3"))), M,
+          "map size must be positive"),
+        E("map-empty-file", "map", "an empty .map file", lambda t: bm.io.read_map(_write(t, "m.map", b"")), M,
+          "empty MovingAI map file"),
+        E("map-missing-file", "map", "a map path that does not exist",
+          lambda t: bm.io.read_map(t / "nowhere.map"), M, "file not found"),
+        E("map-unknown-suffix", "map", "a map file with an unsupported suffix",
+          lambda t: bm.io.read_map(_write(t, "m.xyz", "x")), M, "unknown map format '.xyz'"),
+        # ---------------------------------------------------------------- images
+        E("image-garbage", "image", "random bytes with a .png suffix",
+          lambda t: bm.io.read_image(_write(t, "m.png", b"\x89PNG not really" * 8)), M, "not a readable image"),
+        E("image-truncated-pgm", "image", "raw PGM whose header declares more pixels than the file holds",
+          lambda t: bm.io.read_image(_write(t, "m.pgm", b"P5\n400 300\n255\n" + bytes(100))), M, "truncated image"),
+        E("image-truncated-png", "image", "PNG whose pixel data stops early",
+          lambda t: bm.io.read_image(_write(t, "m.png", png_header(64, 64, noisy_png_data(64, 64)[:2000]))),
+          M, "not a readable image"),
+        E("image-huge-declared", "image", "PNG header declaring 100000 x 100000 pixels (a decompression bomb)",
+          lambda t: bm.io.read_image(_write(t, "m.png", png_header(100_000, 100_000))), M, "of memory"),
+        E("image-bad-threshold", "image", "threshold 300 outside [0, 255]",
+          lambda t: bm.io.read_image(_good_pgm(t), threshold=300), M, "threshold must lie in [0, 255]"),
+        # ---------------------------------------------------------------- scenario files
+        E("scen-wrong-fields", "scen", "a scenario line with 8 fields instead of 9",
+          lambda t: bm.io.read_scen(_write(t, "a.scen", "version 1\n0 a.map 4 3 0 0 3 2\n")), M,
+          "a.scen:2: expected 9 fields"),
+        E("scen-start-outside", "scen", "a problem whose start lies outside the declared map",
+          lambda t: bm.io.read_scen(_write(t, "a.scen", "version 1\n0 a.map 4 3 9 0 3 2 4.0\n")), M,
+          "start (x=9, y=0) outside the declared 4 x 3 map"),
+        E("scen-bad-version", "scen", "version 7 header",
+          lambda t: bm.io.read_scen(_write(t, "a.scen", "version 7\n")), M, "unsupported scenario header"),
+        E("scen-nan-length", "scen", "optimal length nan",
+          lambda t: bm.io.read_scen(_write(t, "a.scen", "version 1\n0 a.map 4 3 0 0 3 2 nan\n")), M,
+          "optimal length must be a finite number"),
+        # ---------------------------------------------------------------- ROS yamls
+        E("ros-missing-image", "ros", "YAML naming an image that does not exist",
+          lambda t: bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML)), M, "m.yaml:1: image 'm.pgm' named by the YAML"),
+        E("ros-non-image", "ros", "YAML naming a file that is not an image",
+          lambda t: (_write(t, "m.pgm", "this is text"), bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML))), M,
+          "not a readable image"),
+        E("ros-missing-key", "ros", "YAML without 'resolution'",
+          lambda t: bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML.replace("resolution: 0.05\n", ""))), M,
+          "missing key(s) 'resolution'"),
+        E("ros-bad-thresholds", "ros", "free_thresh above occupied_thresh",
+          lambda t: (_good_pgm(t), bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML.replace("0.196", "0.9"))))[1], M,
+          "thresholds out of order"),
+        E("ros-invalid-yaml", "ros", "a YAML syntax error",
+          lambda t: bm.io.read_ros(_write(t, "m.yaml", "image: [m.pgm\nresolution: 0.05\n")), M, "invalid YAML"),
+        E("ros-negative-resolution", "ros", "resolution -0.05",
+          lambda t: (_good_pgm(t), bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML.replace("0.05", "-0.05"))))[1], M,
+          "'resolution' must be > 0"),
+        # ---------------------------------------------------------------- parameters
+        E("eps-zero", "parameter", "eps = 0", lambda t: bm.simulate(_chain(), 0, eps=0.0, t_end=1.0), P,
+          "eps must be a finite number > 0"),
+        E("eps-nan", "parameter", "eps = NaN", lambda t: bm.simulate(_chain(), 0, eps=float("nan"), t_end=1.0), P,
+          "eps must be a finite number > 0"),
+        E("t-end-zero", "parameter", "t_end = 0", lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=0.0), P,
+          "t_end must be a finite number > 0"),
+        E("t-end-negative", "parameter", "t_end = -1", lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=-1.0), P,
+          "t_end must be a finite number > 0"),
+        E("dt-negative", "parameter", "dt = -1 with the rk4 integrator",
+          lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=0.1, integrator="rk4", dt=-1.0), P,
+          "dt must be a finite number > 0"),
+        E("dt-above-eps", "parameter", "dt = 2 eps (Euler unstable): clamped to eps with a warning",
+          lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=0.01, integrator="euler", dt=2e-3), bm.StepSizeWarning,
+          "exceeds the stability limit"),
+        E("unknown-integrator", "parameter", "integrator 'leapfrog'",
+          lambda t: bm.simulate(_chain(), 0, eps=1e-3, integrator="leapfrog"), P, "unknown integrator"),
+        E("tol-negative", "parameter", "tol = -1", lambda t: bm.solve(_chain(), 0, tol=-1), P,
+          "tol must be a finite number >= 0"),
+        E("seed-negative", "parameter", "seed = -1", lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=0.01, seed=-1),
+          P, "seed must be a non-negative integer"),
+        E("seed-float", "parameter", "seed = 1.5 for a generated floor plan",
+          lambda t: bm.datasets.floor_plan(40, 50, seed=1.5), P, "seed must be a non-negative integer"),
+        E("max-rounds-zero", "parameter", "max_rounds = 0", lambda t: bm.iterate(_chain(), 0, max_rounds=0), P,
+          "max_rounds must be a positive integer"),
+        E("tool-zero", "parameter", "coverage tool size 0", lambda t: bm.cover(_open(), (0, 0), tool=0), P,
+          "tool must be an integer >= 1"),
+        E("tool-too-large", "parameter", "a 5 x 5 tool on a 3 x 4 map",
+          lambda t: bm.cover(_open(), (0, 0), tool=5), M, "fits nowhere"),
+        E("speed-zero", "parameter", "coverage speed 0 m/s", lambda t: bm.cover(_open(), (0, 0), speed=0.0), P,
+          "speed must be a finite number > 0"),
+        E("maze-too-small", "parameter", "a 2 x 2 maze", lambda t: bm.datasets.maze(2, 2), P, "too small"),
+        E("connectivity-5", "parameter", "grid connectivity 5",
+          lambda t: bm.GridMap(np.ones((2, 2), bool), connectivity=5), bm.BiasedMinError, "connectivity"),
+        # ---------------------------------------------------------------- numerical budgets
+        E("no-convergence-rounds", "numerics", "synchronous iteration stopped at max_rounds=2 (strict)",
+          lambda t: bm.iterate(bm.Graph.from_edges(range(9), range(1, 10)), 0, max_rounds=2, strict=True),
+          bm.ConvergenceError, "did not converge within max_rounds=2: residual"),
+        E("no-convergence-solve", "numerics", "solve(method='synchronous') with max_rounds=1",
+          lambda t: bm.solve(_chain(), 0, method="synchronous", max_rounds=1), bm.ConvergenceError,
+          "residual reached"),
+        # ---------------------------------------------------------------- outputs (library)
+        E("output-folder-missing", "output", "write_path into a folder that does not exist",
+          lambda t: bm.io.write_path(t / "no" / "p.json", [0, 1]), bm.OutputError, "does not exist"),
+        E("output-over-input", "output", "write_distances over the map it was computed from",
+          lambda t: bm.io.write_distances(_good_map(t), np.zeros(3), inputs=[t / "m.map"]), bm.OutputError,
+          "refusing to overwrite the input file"),
+        E("output-unknown-format", "output", "write_path to a .xml file",
+          lambda t: bm.io.write_path(t / "p.xml", [0, 1]), bm.OutputError, "unknown path format"),
+        # ---------------------------------------------------------------- command line
+        C("cli-bad-cell", "--start written 1;2 instead of ROW,COL",
+          ["solve", "{tmp}/m.map", "--start", "1;2", "--goal", "0,0"], P, "a cell must be written ROW,COL"),
+        C("cli-start-on-wall", "--start on a wall cell",
+          ["solve", "{tmp}/m.map", "--start", "1,1", "--goal", "0,0"], D, "start (1, 1) is on an obstacle"),
+        C("cli-missing-map", "MAP that does not exist",
+          ["cover", "{tmp}/missing.map", "--start", "0,0"], M, "file not found"),
+        C("cli-unreachable", "goal in another component of an edge list",
+          ["solve", "{tmp}/g.txt", "--start", "0", "--goal", "4"], bm.UnreachableError, "no goal is reachable"),
+        C("cli-unknown-option", "an option the command does not have",
+          ["solve", "{tmp}/m.map", "--frobnicate"], UsageError, "No such option"),
+        C("cli-bad-eps", "simulate --eps -1",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--eps", "-1"], P, "eps must be a finite number > 0"),
+        C("cli-bad-tool", "cover --tool 0",
+          ["cover", "{tmp}/m.map", "--start", "0,0", "--tool", "0"], P, "tool must be an integer >= 1"),
+        C("cli-output-is-input", "--image naming the input map",
+          ["cover", "{tmp}/m.map", "--start", "0,0", "--image", "{tmp}/m.map"],
+          bm.OutputError, "refusing to overwrite the input file"),
+        C("cli-output-exists", "--image naming an existing file, without --force",
+          ["solve", "{tmp}/m.map", "--start", "0,0", "--goal", "2,3", "--image", "{tmp}/exists.png"],
+          bm.OutputError, "exists; pass --force"),
+        C("cli-unwritable-output", "--video into a folder that does not exist",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--video", "{tmp}/no/dir/w.gif"],
+          bm.OutputError, "does not exist"),
+        C("cli-bad-video-suffix", "--video out.avi (only .mp4 / .gif)",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--video", "{tmp}/w.avi"],
+          P, "--video must end in .mp4 or .gif"),
+        C("cli-demo-out-not-empty", "demo --out into a non-empty folder, without --force",
+          ["demo", "--out", "{tmp}"], bm.OutputError, "folder is not empty; pass --force"),
+    ]
+
+
+CATALOGUE: list[Entry] = _entries()
+
+
+def exit_code(error: type[BaseException]) -> int | None:
+    """The exit code the CLI uses for an error class (None for warnings)."""
+    if issubclass(error, Warning):
+        return None
+    if issubclass(error, UsageError):
+        return 2
+    return getattr(error, "exit_code", None)
