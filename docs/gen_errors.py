@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import re
 import sys
 import tempfile
 import warnings
@@ -67,6 +68,7 @@ def _message(entry, tmp: Path) -> tuple[str, str]:
             name, msg = hits[0].category.__name__, str(hits[0].message)
     for t in {str(tmp.resolve()), str(tmp)}:
         msg = msg.replace(t, "<tmp>")
+    msg = re.sub(r"this machine's [\d.]+ [KMGTP]?B", "this machine's <RAM>", msg)  # same table on every machine
     return name, msg
 
 

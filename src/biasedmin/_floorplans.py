@@ -19,6 +19,18 @@ def _check_int(value: int, name: str, low: int) -> int:
     return int(value)
 
 
+def _check_prob(value: float, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not 0.0 <= value <= 1.0:
+        raise ParameterError(f"{name} must be a probability in [0, 1], got {value!r}")
+    return float(value)
+
+
+def _check_cells(rows: int, cols: int) -> None:
+    from ._memory import require
+
+    require(18.0 * rows * cols, f"a {rows} x {cols} map", ParameterError)  # mask, moves, states, parents
+
+
 def open_rectangle(rows: int = 30, cols: int = 40, connectivity: int = 4, resolution: float = 1.0) -> GridMap:
     """An obstacle-free ``rows x cols`` room (every cell free).
 
@@ -29,6 +41,7 @@ def open_rectangle(rows: int = 30, cols: int = 40, connectivity: int = 4, resolu
     12
     """
     rows, cols = _check_int(rows, "rows", 1), _check_int(cols, "cols", 1)
+    _check_cells(rows, cols)
     return GridMap(np.ones((rows, cols), bool), connectivity=connectivity, resolution=resolution)
 
 
@@ -50,6 +63,8 @@ def floor_plan(rows: int = 100, cols: int = 140, seed: int = 0, min_room: int = 
     ((40, 50), 4)
     """
     rows, cols = _check_int(rows, "rows", 8), _check_int(cols, "cols", 8)
+    _check_cells(rows, cols)
+    furniture = _check_prob(furniture, "furniture")
     min_room = _check_int(min_room, "min_room", 3)
     door = _check_int(door, "door", 1)
     rng = np.random.default_rng(seed_int(seed))
@@ -129,6 +144,8 @@ def room_grid(n_rows: int = 4, n_cols: int = 5, room: int = 5, door: int = 1, ex
     n_rows, n_cols = _check_int(n_rows, "n_rows", 1), _check_int(n_cols, "n_cols", 1)
     room = _check_int(room, "room", 1)
     door = min(_check_int(door, "door", 1), room)
+    _check_cells(n_rows * (room + 1) + 1, n_cols * (room + 1) + 1)
+    extra_doors = _check_prob(extra_doors, "extra_doors")
     rng = np.random.default_rng(seed_int(seed))
     s = room + 1
     free = np.zeros((n_rows * s + 1, n_cols * s + 1), bool)
@@ -170,6 +187,7 @@ def corridor_tree(n_rows: int = 10, n_cols: int = 12, spacing: int = 4, seed: in
     """
     n_rows, n_cols = _check_int(n_rows, "n_rows", 1), _check_int(n_cols, "n_cols", 1)
     spacing = _check_int(spacing, "spacing", 2)
+    _check_cells((n_rows - 1) * spacing + 3, (n_cols - 1) * spacing + 3)
     rng = np.random.default_rng(seed_int(seed))
     free = np.zeros(((n_rows - 1) * spacing + 3, (n_cols - 1) * spacing + 3), bool)
     for (a, b) in _spanning_tree(n_rows, n_cols, rng):

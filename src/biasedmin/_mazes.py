@@ -93,6 +93,8 @@ def maze_mask(h: int, w: int, corridor: int = 1, seed: int = 0, extra_openings: 
     rng = np.random.default_rng(seed_int(seed))
     rnd = rng.integers(0, 2**31 - 1, size=max(2 * nh * nw, 1), dtype=np.int64)
     east, south = _dfs_tree(nh, nw, rnd, 0)
+    if isinstance(extra_openings, bool) or not isinstance(extra_openings, (int, np.integer)):
+        raise ParameterError(f"extra_openings must be an integer, got {extra_openings!r}")
     if extra_openings:
         # knock out walls still standing between neighbouring cells (deterministic): loops, an imperfect maze
         closed_e = np.flatnonzero(~east[:, :-1].ravel())

@@ -43,7 +43,11 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
     shape = state_shape(model)
     if destinations is None:
         raise DestinationError("no destinations given: BMC needs at least one leader")
-    arr = np.asarray(destinations) if not isinstance(destinations, (list, tuple)) or destinations else None
+    try:
+        arr = np.asarray(destinations) if not isinstance(destinations, (list, tuple)) or destinations else None
+    except (TypeError, ValueError):  # ragged nesting such as [[0, 1], [2]]
+        raise DestinationError(f"destinations must be ids, (row, col) cells or a boolean mask, got "
+                               f"{destinations!r}") from None
     if arr is not None and arr.dtype == bool:
         if arr.shape != shape:
             raise DestinationError(f"destination mask has shape {arr.shape}, expected {shape}")

@@ -267,6 +267,12 @@ def cover(
     for name, val in (("speed", speed), ("omega", omega)):
         if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
             raise ParameterError(f"{name} must be a finite number > 0, got {val!r}")
+    for name, val in (("hug_weight", hug_weight), ("turn_weight", turn_weight), ("rotation_weight", rotation_weight),
+                      ("cross_weight", cross_weight), ("home_weight", home_weight)):
+        if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
+            raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
+    if isinstance(room_width, bool) or not isinstance(room_width, (int, np.integer)) or room_width < 1:
+        raise ParameterError(f"room_width must be an integer >= 1, got {room_width!r}")
     if grid.n_free == 0:
         raise MapFormatError(f"the map has no free cell (shape {grid.shape})")
     conf = configuration_space(grid, tool)
@@ -323,7 +329,7 @@ def cover(
             home = np.asarray(solve(cgrid, mask).distances, dtype=np.float64).reshape(-1)
             home = np.where(np.isfinite(home), home / grid.resolution, 0.0)
         if sink == "far":
-            far = int(np.argmax(home))
+            far = int(np.argmax(np.where(reach, home, -1.0)))  # a reachable cell, even if only the start
             home = np.asarray(solve(cgrid, [divmod(far, cols)]).distances, dtype=np.float64).reshape(-1)
             home = np.where(np.isfinite(home), home / grid.resolution, 0.0)
     else:

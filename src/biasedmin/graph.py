@@ -108,6 +108,10 @@ class Graph:
         n_nodes = int(n_nodes)
         if n_nodes <= 0:
             raise GraphError(f"empty graph: n_nodes={n_nodes}; a graph needs at least one node")
+        from ._memory import require
+
+        # indptr (int64) + states, parents and work arrays of a solve: ~32 bytes per node
+        require(32.0 * n_nodes, f"a graph of {n_nodes:,} nodes (largest node id {n_nodes - 1})", GraphError)
         _check_edges(u, v, w, n_nodes)
         return cls._build(u, v, w, n_nodes, directed)
 

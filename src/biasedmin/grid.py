@@ -74,7 +74,13 @@ class GridMap:
         self.connectivity = int(connectivity)
         self.corner_cutting = bool(corner_cutting)
         self.resolution = resolution
-        self.origin = (float(origin[0]), float(origin[1]))
+        try:
+            ox, oy = (float(v) for v in origin)
+        except (TypeError, ValueError):
+            raise MapFormatError(f"origin must be two numbers (x, y), got {origin!r}") from None
+        if not (math.isfinite(ox) and math.isfinite(oy)):
+            raise MapFormatError(f"origin must be finite, got {origin!r}")
+        self.origin = (ox, oy)
         self._moves: np.ndarray | None = None
         self._node_ids: np.ndarray | None = None
 
@@ -136,8 +142,11 @@ class GridMap:
         """Validate a (row, col) cell: inside the map and free; return it as a tuple of ints."""
         try:
             r, c = (int(v) for v in cell)
-        except (TypeError, ValueError):
+            exact = all(isinstance(v, (int, np.integer, str)) or float(v) == int(v) for v in cell)  # not 1.5 -> 1
+        except (TypeError, ValueError, OverflowError):
             raise DestinationError(f"{what} must be a (row, col) pair of integers, got {cell!r}") from None
+        if not exact:
+            raise DestinationError(f"{what} must be a (row, col) pair of integers, got {cell!r}")
         rows, cols = self.shape
         if not (0 <= r < rows and 0 <= c < cols):
             raise DestinationError(f"{what} {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")

@@ -100,7 +100,7 @@ def iterate(
     engine = get_engine(backend)
     seed = seed_int(seed)
     x0_arr = initial_states(model, x0, seed, positive(x0_scale, "x0_scale"))
-    res = engine.equilibrium(model, leaders, schedule, x0=x0_arr, tol=tol, max_rounds=int(max_rounds),
+    res = engine.equilibrium(model, leaders, schedule, x0=x0_arr, tol=tol, max_rounds=min(int(max_rounds), 2**62),
                              seed=seed, order=order)
     if not res.converged:
         msg = (f"{schedule} BMC did not converge within max_rounds={max_rounds}: residual "

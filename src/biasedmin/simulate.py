@@ -128,9 +128,17 @@ def simulate(
         t_end = positive(t_end, "t_end")
         if not isinstance(n_samples, (int, np.integer)) or n_samples < 2:
             raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+        from ._memory import require
+
+        n_states = int(np.prod(state_shape(model)))
+        require(8.0 * (n_states + 1) * int(n_samples), f"storing {int(n_samples):,} samples of {n_states:,} states",
+                ParameterError)
         times = np.linspace(0.0, t_end, int(n_samples))
     else:
-        times = np.asarray(sample_times, dtype=np.float64).ravel()
+        try:
+            times = np.asarray(sample_times, dtype=np.float64).ravel()
+        except (TypeError, ValueError):
+            raise ParameterError(f"sample_times must be an array of numbers, got {sample_times!r}") from None
         if times.size == 0 or not np.all(np.isfinite(times)) or np.any(times < 0):
             raise ParameterError("sample_times must be finite, non-negative times")
         if np.any(np.diff(times) < 0):
@@ -154,7 +162,9 @@ def simulate(
     if x0_scale is not None:
         positive(x0_scale, "x0_scale")
     x0_arr = initial_states(model, x0, seed, scale)
-    s_samples = times / eps
+    with np.errstate(over="ignore"):
+        s_samples = times / eps
+    _check_budget(model, s_samples, ds, integrator)
     bar = _progress(progress, float(s_samples[-1]))
     try:
         res = engine.integrate(model, leaders, x0=x0_arr, s_samples=s_samples, rtol=rtol, atol=atol,
@@ -168,6 +178,26 @@ def simulate(
     resid = np.maximum(np.abs(res.e_max), np.abs(res.e_min))
     return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
                       res.rejected, {"integrator": integrator, "x0_scale": scale})
+
+
+#: Most integration steps a simulate call may take (about a minute on a small map); refused beyond.
+MAX_STEPS = 2e8
+
+
+def _check_budget(model: Any, s_samples: np.ndarray, ds: float | None, integrator: str) -> None:
+    """Refuse before integrating a run that cannot finish (steps) or fit (stored samples)."""
+    from ._memory import require
+
+    n_states = int(np.prod(state_shape(model)))
+    require(8.0 * n_states * s_samples.size, f"storing {s_samples.size:,} samples of {n_states:,} states",
+            ParameterError)
+    s_end = float(s_samples[-1])
+    # dp45 takes steps of at most one eps (max_step), fixed-step integrators steps of ds eps
+    steps = s_end / (ds if ds is not None else 1.0)
+    if not np.isfinite(steps) or steps > MAX_STEPS:
+        raise ParameterError(f"t_end / eps = {s_end:.3g} needs at least {steps:.3g} {integrator} steps (limit "
+                             f"{MAX_STEPS:.0e}); shorten t_end or raise eps (the dynamics settle within about "
+                             f"eps * (D + 4 sqrt(D)), D the hop depth)")
 
 
 def _min_weight(model: Any) -> float:

@@ -86,7 +86,7 @@ def solve(
     if method == "continuous" and x0 is None:
         x0 = "high"
     x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
-    res = engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol, max_rounds=int(max_rounds or 0),
+    res = engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol, max_rounds=min(int(max_rounds or 0), 2**62),
                              seed=seed, order=order, **options)
     info = dict(res.info)
     if method == "continuous":
