@@ -262,6 +262,12 @@ def _entries() -> list[Entry]:
           lambda t: bm.datasets.maze(9, 9, extra_openings=1.5), P, "extra_openings must be an integer"),
         E("open-rectangle-huge", "parameter", "a 10^6 x 10^6 generated room",
           lambda t: bm.datasets.open_rectangle(10**6, 10**6), P, "of memory"),
+        E("loss-not-probability", "parameter", "communication loss probability 1.5",
+          lambda t: bm.iterate(_chain(), 0, loss=1.5), P, "loss must lie in [0, 1)"),
+        E("max-delay-huge", "parameter", "max_delay = 10^30 rounds",
+          lambda t: bm.iterate(_chain(), 0, max_delay=10**30), P, "max_delay must be an integer <="),
+        E("consensus-comm-continuous", "parameter", "Consensus with message loss in continuous mode",
+          lambda t: bm.Consensus(_chain(), 0, mode="continuous", loss=0.1), P, "discrete-time only"),
         # ---------------------------------------------------------------- numerical budgets
         E("no-convergence-rounds", "numerics", "synchronous iteration stopped at max_rounds=2 (strict)",
           lambda t: bm.iterate(bm.Graph.from_edges(range(9), range(1, 10)), 0, max_rounds=2, strict=True),
@@ -308,6 +314,10 @@ def _entries() -> list[Entry]:
         C("cli-bad-video-suffix", "--video out.avi (only .mp4 / .gif)",
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--video", "{tmp}/w.avi"],
           P, "--video must end in .mp4 or .gif"),
+        C("cli-bad-loss", "simulate --loss 2 (a probability)",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--loss", "2"], P, "loss must lie in [0, 1)"),
+        C("cli-events-missing", "simulate --events naming a file that does not exist",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--events", "{tmp}/none.yaml"], M, "none.yaml"),
         C("cli-demo-out-not-empty", "demo --out into a non-empty folder, without --force",
           ["demo", "--out", "{tmp}"], bm.OutputError, "folder is not empty; pass --force"),
     ]

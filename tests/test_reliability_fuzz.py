@@ -237,14 +237,16 @@ def cli_argv(draw) -> list[str]:
         argv.append(draw(st.sampled_from(maps)))
     opts = {"solve": ["--start", "--goal", "--method", "--directed", "--json", "--image", "--force"],
             "simulate": ["--goal", "--eps", "--t-end", "--snapshots", "--seed", "--integrator", "--frames", "--json",
-                         "--image", "--video", "--force"],
+                         "--image", "--video", "--force", "--events", "--max-delay", "--loss", "--max-gap", "--noise",
+                         "--rounds"],
             "cover": ["--start", "--tool", "--policy", "--connectivity", "--field", "--speed", "--omega", "--json",
                       "--image", "--video", "--force"]}.get(cmd, ["--x"])
     values = st.one_of(st.sampled_from(CLI_VALUES),
                        st.sampled_from(["auto", "event", "synchronous", "asynchronous", "continuous", "paper",
                                         "smooth", "global", "incremental", "rk4", "euler", "dp45", "xx"]),
                        st.sampled_from(["{tmp}/out.png", "{tmp}/m.map", "{tmp}/exists.png", "{tmp}/no/x.png",
-                                        "{tmp}/w.gif", "{tmp}/w.avi", "{tmp}"]))
+                                        "{tmp}/w.gif", "{tmp}/w.avi", "{tmp}", "{tmp}/ev.yaml", "{tmp}/bad.yaml",
+                                        "0.3", "0.99", "1.0"]))
     flags = {"--directed", "--json", "--force"}
     for _ in range(draw(st.integers(0, 6))):
         o = draw(st.sampled_from(opts))
@@ -266,6 +268,9 @@ def cli_files(tmp: Path) -> None:
     _write(tmp, "junk.png", b"\x89PNG garbage")
     _write(tmp, "m.xyz", b"?")
     _write(tmp, "exists.png", b"keep me")
+    _write(tmp, "ev.yaml", b"- {round: 2, action: block, cells: [[0, 1]]}\n"
+                           b"- {round: 4, action: unblock, cells: [[0, 1]]}\n")
+    _write(tmp, "bad.yaml", b"- {round: x, action: explode, cells: [[99, 1]]}\n- [1, 2\n")
 
 
 CLI_EXIT_CODES = {0, 2, 3, 4, 5}

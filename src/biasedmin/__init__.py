@@ -16,6 +16,7 @@ Examples
 from __future__ import annotations
 
 from . import datasets, io, protocol
+from .consensus import Consensus
 from .coverage import CoveragePlan, cover, coverage_metrics
 from .errors import (
     BiasedMinError,
@@ -42,3 +43,4 @@ __all__ = [
     "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "io", "iterate", "protocol", "simulate",
     "solve", "cover", "CoveragePlan", "coverage_metrics",
 ]
+__all__ += ["Consensus"]
