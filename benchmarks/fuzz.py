@@ -121,7 +121,7 @@ def run_atheris(name: str, argv: list[str]) -> None:  # pragma: no cover - optio
     """Feed atheris bytes to one parser target (bytes written to the target's file)."""
     import atheris
 
-    with atheris.instrument_imports():
+    with atheris.instrument_imports(include=["biasedmin"]):  # coverage feedback from biasedmin's code
         import test_reliability_fuzz as fz
 
         import biasedmin as bm
@@ -146,10 +146,12 @@ def run_atheris(name: str, argv: list[str]) -> None:  # pragma: no cover - optio
     atheris.Fuzz()
 
 
-def main() -> int:
-    import test_reliability_fuzz as fz
+#: the parser targets of tests/test_reliability_fuzz.py, plus the CLI
+TARGET_NAMES = ["edgelist", "movingai", "scen", "image_png", "image_pgm", "ros", "read_map", "cli"]
 
-    names = [t[0] for t in fz.TARGETS] + ["cli"]
+
+def main() -> int:
+    names = TARGET_NAMES
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=float, default=600.0, help="total seconds, split evenly over the targets")
     ap.add_argument("--targets", default=",".join(names), help=f"comma-separated subset of {','.join(names)}")

@@ -4,7 +4,7 @@ Each :data:`TARGETS` entry is ``(name, strategy, run)``: the strategy draws one 
 ``run(tmp, payload)`` writes it to files in ``tmp`` and parses it. :func:`check` runs one input and returns a
 description of a failure (an escaped exception of another class, an input file modified) or None.
 
-The in-suite run (marker ``fuzz``) draws ``BIASEDMIN_FUZZ_EXAMPLES`` inputs per target (default 150, well under
+The in-suite run (marker ``fuzz``) draws ``BIASEDMIN_FUZZ_EXAMPLES`` inputs per target (default 250, well under
 a minute in all); ``python benchmarks/fuzz.py --budget 600`` is the long run over the same targets.
 """
 
@@ -332,7 +332,7 @@ def check(write: Callable[[Path, Any], Path], parse: Callable[[Path], object], p
 
 
 def n_examples() -> int:
-    return int(os.environ.get("BIASEDMIN_FUZZ_EXAMPLES", "150"))
+    return int(os.environ.get("BIASEDMIN_FUZZ_EXAMPLES", "250"))
 
 
 _SETTINGS = dict(deadline=None, database=None, derandomize=True, print_blob=True,
