@@ -134,6 +134,29 @@ def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: 
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
 
 
+@app.command()
+def bench(
+    quick: bool = typer.Option(False, "--quick", help="fewer and smaller cases (a few minutes)"),
+    only: str = typer.Option("", "--only", help="comma list: grids,graphs,ode,memory,scaling,compile"),
+    repeat: int = typer.Option(5, "--repeat", help="runs per measurement (the median is reported)"),
+) -> None:
+    """Run the benchmark suite (biasedmin vs scipy, scikit-image, igraph, networkx) and print the table.
+
+    Needs the repository's ``benchmarks/`` folder (run from the repository root) and the bench extras.
+    """
+    import importlib
+    import os
+
+    sys.path.insert(0, os.getcwd())
+    try:
+        run = importlib.import_module("benchmarks.run")
+    except ImportError as exc:
+        raise ParameterError(f"the benchmark suite is not importable from {os.getcwd()} ({exc}); run "
+                             f"'biasedmin bench' from the repository root, or 'make bench'") from None
+    args = ["--repeat", str(repeat)] + (["--quick"] if quick else []) + (["--only", only] if only else [])
+    run.main(args)
+
+
 def _solve_dask(model, goals, method: str, address: str):
     """``solve --dask``: connect (or start a LocalCluster), print the dashboard link and each round."""
     try:

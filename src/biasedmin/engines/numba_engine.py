@@ -3,38 +3,70 @@
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
+from ..grid import GridMap
+from . import _grid_fast as F
 from . import _kernels as K
+from . import _ode_fast as O
 from ._topology import topology
 from .base import IntegrateResult, RelaxResult
 
 METHODS = ("event", "synchronous", "asynchronous", "continuous")
+DTYPES = (np.float64, np.float32)
+
+
+class PrecisionWarning(UserWarning):
+    """float32 distances beyond 2**24 steps: neighbouring states may round to the same value."""
 
 
 class NumbaEngine:
-    """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows)."""
+    """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows).
+
+    ``threads``: threads of the parallel ODE kernels. ``None`` (default) takes numba's thread count, but
+    only the cores that the 1-minute load average leaves idle: a parallel region on an oversubscribed
+    machine waits at every barrier for a descheduled thread, and was measured 7-15x *slower* than one
+    thread on this 2-core machine under load 8. The environment variable ``BIASEDMIN_THREADS`` overrides.
+    """
 
     name = "numba"
+
+    def __init__(self, threads: int | None = None) -> None:
+        if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
+            raise ParameterError(f"threads must be a positive integer, got {threads!r}")
+        self.threads = threads
+
+    def _threads(self) -> int:
+        import os
+
+        import numba
+
+        most = numba.config.NUMBA_NUM_THREADS
+        if self.threads is not None:
+            return min(int(self.threads), most)
+        env = os.environ.get("BIASEDMIN_THREADS")
+        if env and env.isdigit() and int(env) > 0:
+            return min(int(env), most)
+        try:
+            idle = (os.cpu_count() or 1) - os.getloadavg()[0]
+        except OSError:
+            return most
+        return max(1, min(most, int(idle + 0.5)))
 
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
         """Exact equilibrium by the event-triggered method (inf where no leader is reachable)."""
-        x = np.full(leaders.shape[0], np.inf)
-        x[leaders] = 0.0
-        K.event_relax(x, np.flatnonzero(leaders).astype(np.int64), *topology(model, reverse=True))
-        return x
+        return event_states(model, leaders)[0]
 
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: np.ndarray | None = None,
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
                     **options: Any) -> RelaxResult:
         if method == "event":
-            x = np.full(leaders.shape[0], np.inf)
-            x[leaders] = 0.0
-            upd = K.event_relax(x, np.flatnonzero(leaders).astype(np.int64), *topology(model, reverse=True))
+            x, upd = event_states(model, leaders, options.get("dtype", np.float64))
             return RelaxResult(x, "event", rounds=1, updates=int(upd))
         exact = self.reachable_states(model, leaders)
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
@@ -81,6 +113,16 @@ class NumbaEngine:
     def integrate(self, model: Any, leaders: np.ndarray, *, x0: np.ndarray, s_samples: np.ndarray,
                   rtol: float = 1e-8, atol: float = 1e-10, integrator: str = "dp45", ds: float | None = None,
                   progress: Any = None, **options: Any) -> IntegrateResult:
+        import numba
+
+        before = numba.get_num_threads()
+        numba.set_num_threads(self._threads())
+        try:
+            return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+        finally:
+            numba.set_num_threads(before)
+
+    def _integrate(self, model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options):
         exact = self.reachable_states(model, leaders)
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = np.array(x0, dtype=np.float64, copy=True)
@@ -91,15 +133,35 @@ class NumbaEngine:
         s, h = 0.0, (ds if ds else 0.05)
         steps = rej = 0
         hmax = float(options.get("max_step", 1.0))
+        norm = options.get("norm", "max")
+        if norm not in ("max", "rms"):
+            raise ParameterError(f"norm must be 'max' or 'rms', got {norm!r}")
+        rms = norm == "rms"
+        grid_mv = None
+        if isinstance(model, GridMap):
+            # grid-specialised kernel: unrolled unsigned offsets, one parallel pass per stage
+            grid_mv = np.ascontiguousarray(model.moves.ravel()[act])
+            c1, c2 = float(model.step_costs[0]), float(model.step_costs[4])
+        elif rms:
+            raise ParameterError("norm='rms' is available on grids only")
         for target in s_samples:
             if target > s:
-                if integrator == "dp45":
+                if integrator == "dp45" and grid_mv is not None:
+                    s, h, a, r = O.grid_dp45(x, act, grid_mv, model.shape[1], c1, c2, s, float(target), h, rtol,
+                                             atol, hmax, 10**9, rms)
+                    steps += a
+                    rej += r
+                elif integrator == "dp45":
                     s, h, a, r = K.dp45_advance(x, act, s, float(target), h, rtol, atol, hmax, 10**9, *topo)
                     steps += a
                     rej += r
                 else:
                     n = max(1, int(math.ceil((target - s) / ds - 1e-9)))
-                    K.fixed_advance(x, act, n, (target - s) / n, 1 if integrator == "euler" else 4, *topo)
+                    order = 1 if integrator == "euler" else 4
+                    if grid_mv is not None:
+                        O.grid_fixed(x, act, grid_mv, model.shape[1], c1, c2, n, (target - s) / n, order)
+                    else:
+                        K.fixed_advance(x, act, n, (target - s) / n, order, *topo)
                     steps += n
                     s = float(target)
             e1, e0, _ = K.residual_max(x, act, *topo)
@@ -114,6 +176,59 @@ class NumbaEngine:
     def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, rtol: float, atol: float,
               max_len: int) -> np.ndarray:
         return K.trace_path(x, int(start), leaders, rtol, atol, int(max_len), *topology(model))
+
+
+def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tuple[np.ndarray, int]:
+    """Exact equilibrium (event-triggered BMC processed smallest state first) and its update count.
+
+    Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector, one tag
+    byte per cell and the wave front); graphs use the indexed-heap CSR kernel on the reverse graph.
+    ``dtype`` float32 halves the state memory for huge grids.
+    """
+    try:
+        dt = np.dtype(dtype)
+    except TypeError:
+        raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}") from None
+    if dt not in DTYPES:
+        raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}")
+    x = np.full(leaders.shape[0], np.inf, dtype=dt)
+    x[leaders] = 0.0
+    if isinstance(model, GridMap):
+        upd = _grid_event(model, leaders, x)
+        step = float(model.resolution)
+    else:
+        g = model.reverse()
+        lead = np.flatnonzero(leaders).astype(np.int32)
+        upd = F.csr_event(x, lead, g.indptr, g.indices, g.weights)
+        step = float(g.weights.min()) if g.weights.size else 1.0
+    if dt == np.float32:
+        top = float(F.max_finite(x))
+        if top > 2.0**24 * step:
+            warnings.warn(f"float32 distances reach {top:.4g}, beyond 2**24 smallest steps: "
+                          f"states are no longer exact to one step; use dtype=float64", PrecisionWarning,
+                          stacklevel=4)
+    return x, upd
+
+
+def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
+    rows, cols = model.shape
+    n = rows * cols
+    idt = np.uint32 if n < 2**32 else np.uint64
+    lead = np.flatnonzero(leaders).astype(idt)
+    moves = model.moves.ravel()
+    c = model.step_costs.astype(x.dtype)
+    # ring buffers hold the wave front only; start at a few perimeters and retry larger on overflow
+    cap = 1 << max(12, int(4 * (rows + cols) + 2 * lead.shape[0]).bit_length())
+    while True:
+        if model.connectivity == 4:
+            upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
+        else:
+            upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt))
+        if upd >= 0:
+            return int(upd)
+        cap *= 4
+        x.fill(np.inf)
+        x[leaders] = 0.0
 
 
 def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarray | None) -> np.ndarray:
@@ -135,4 +250,4 @@ def _min_weight(model: Any) -> float:
 
 
 def make_engine(**options: Any) -> NumbaEngine:
-    return NumbaEngine()
+    return NumbaEngine(**options)

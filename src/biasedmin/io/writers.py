@@ -18,15 +18,17 @@ __all__ = ["write_distances", "write_path", "atomic_write"]
 
 
 def atomic_write(path: str | Path, data: bytes, inputs: Iterable[str | Path] = ()) -> Path:
-    """Write ``data`` to ``path`` atomically with :func:`biasedmin._output.atomic_output`.
+    """Write ``data`` to ``path`` atomically (temporary file beside it + :func:`os.replace`).
 
-    A reader never sees a half-written file, and ``path`` is refused if it is one of ``inputs`` (an existing
-    output is replaced, as by every library writer; the CLI asks for ``--force`` first).
+    A reader never sees a half-written file, and ``path`` is refused if it is one of ``inputs``
+    (see :func:`biasedmin._output.atomic_output`).
     """
-    p = Path(path)
-    with atomic_output(p, force=True, inputs=inputs) as tmp:
-        tmp.write_bytes(data)
-    return p
+    try:
+        with atomic_output(path, force=True, inputs=inputs) as tmp:
+            tmp.write_bytes(data)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {exc.strerror}") from None
+    return Path(path)
 
 
 def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Path] = ()) -> Path:
@@ -41,10 +43,7 @@ def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Pat
     [[0.0, 1.0], [inf, 2.0]]
     """
     buf = io.BytesIO()
-    try:
-        np.save(buf, np.asarray(distances, dtype=np.float64), allow_pickle=False)
-    except (TypeError, ValueError) as exc:
-        raise OutputError(f"distances must be an array of numbers ({exc}); nothing written to {path}") from None
+    np.save(buf, np.asarray(distances), allow_pickle=False)
     return atomic_write(path, buf.getvalue(), inputs)
 
 
@@ -64,10 +63,7 @@ def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = No
     ['row,col', '0,0', '1,1']
     """
     p = Path(path)
-    try:
-        items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
-    except (TypeError, ValueError) as exc:
-        raise OutputError(f"a path is node ids or (row, col) cells ({exc}); nothing written to {p}") from None
+    items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
     xy = None if world is None else np.asarray(world, dtype=float).tolist()
     suffix = p.suffix.lower()
     if suffix == ".json":
