@@ -49,8 +49,7 @@ def test_every_output_option_is_safe(cmd, args, option, name, map_file, monkeypa
     before = digest(map_file)
     # 1. never over the input map, even with --force
     code, err = run_main(monkeypatch, capsys, cmd, map_file, *args, option, map_file, "--force")
-    assert code in (2, 3)  # 3: refused as the input file; 2: a .map is no video suffix (simulate checks that first)
-    assert "refusing to overwrite the input file" in err or "--video must end in" in err
+    assert code == 3 and "refusing to overwrite the input file" in err
     assert digest(map_file) == before
     # 2. an existing output is kept without --force (refused before any work), replaced with it
     out = map_file.parent / name

@@ -247,11 +247,11 @@ def simulate(
     from .io import read_map
     from .maze import simulate_maze
 
-    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
-        raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
     for out in (image, video):  # fail before simulating, never over the input map (or events script)
         if out is not None:
             check_output(out, force=force, inputs=[map_file] + ([events] if events is not None else []))
+    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
+        raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
     model = read_map(map_file)
     goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     links = {"max_delay": max_delay, "loss": loss, "max_gap": max_gap, "noise": noise}

@@ -43,7 +43,10 @@ def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Pat
     [[0.0, 1.0], [inf, 2.0]]
     """
     buf = io.BytesIO()
-    np.save(buf, np.asarray(distances), allow_pickle=False)
+    try:
+        np.save(buf, np.asarray(distances, dtype=np.float64), allow_pickle=False)
+    except (TypeError, ValueError) as exc:
+        raise OutputError(f"distances must be an array of numbers ({exc}); nothing written to {path}") from None
     return atomic_write(path, buf.getvalue(), inputs)
 
 
@@ -63,7 +66,10 @@ def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = No
     ['row,col', '0,0', '1,1']
     """
     p = Path(path)
-    items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
+    try:
+        items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
+    except (TypeError, ValueError) as exc:
+        raise OutputError(f"a path is node ids or (row, col) cells ({exc}); nothing written to {path}") from None
     xy = None if world is None else np.asarray(world, dtype=float).tolist()
     suffix = p.suffix.lower()
     if suffix == ".json":
