@@ -24,7 +24,7 @@ from ._validation import check_model, initial_states, leaders_mask, node_index, 
 from .engines import _comm as C
 from .engines import _kernels as K
 from .engines._topology import topology
-from .errors import ConvergenceError, DestinationError, ParameterError
+from .errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from .field import DistanceField
 from .graph import Graph
 from .grid import DIRECTIONS, GridMap
@@ -40,6 +40,8 @@ DELAYS = ("uniform", "fixed")
 def _int_param(value: Any, name: str, low: int) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
         raise ParameterError(f"{name} must be an integer >= {low}, got {value!r}")
+    if value > 2**31 - 1:  # the kernels count rounds in machine integers
+        raise ParameterError(f"{name} must be an integer <= {2**31 - 1}, got {value!r}")
     return int(value)
 
 
@@ -185,6 +187,11 @@ class Consensus:
         x[self._leaders] = 0.0
         self._x = x
         L = self.max_delay + 1
+        if self.max_delay > 0:
+            from ._memory import require
+
+            require(8.0 * L * x.size, f"a delay history of max_delay + 1 = {L:,} rounds of {x.size:,} states",
+                    ParameterError)
         self._ring = np.repeat(x[None, :], L, axis=0) if self.max_delay > 0 else np.zeros((1, 1))
         self._recv = np.full(self._n_slots, np.inf) if self.loss > 0 else np.zeros(0)
         if self.loss > 0:
@@ -753,9 +760,11 @@ def load_events(source: str | Path | Iterable[dict]) -> list[dict]:
         path = Path(source)
         where = f"{path}: "
         try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ParameterError(f"cannot read event script {path}: {exc.strerror}") from None
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:  # a missing or unreadable input file is bad input (exit 3), like a map
+            raise MapFormatError(f"cannot read event script: {exc.strerror}", path) from None
+        except UnicodeDecodeError as exc:
+            raise MapFormatError(f"event script is not text: byte {exc.start} is not UTF-8", path) from None
         try:
             if path.suffix.lower() == ".json":
                 data = json.loads(text)
