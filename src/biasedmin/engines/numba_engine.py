@@ -95,7 +95,8 @@ class NumbaEngine:
         atol = float(options.get("atol", 1e-10))
         s, h, steps, rej = 0.0, 0.1, 0, 0
         chunk = 8.0
-        s_limit = float(max_time) if max_time else 1e9
+        # the wave needs about D + c sqrt(D) + ln(E0 / tol) time constants, and D <= number of nodes
+        s_limit = float(max_time) if max_time else 4.0 * act.shape[0] + 1000.0
         res = math.inf
         while s < s_limit:
             s_next = min(s + chunk, s_limit)
@@ -103,7 +104,11 @@ class NumbaEngine:
             steps += a
             rej += r
             _, _, res = K.residual_max(x, act, *topo)
-            if res <= target:
+            # below a few ulps of the largest state the residual is rounding noise, not distance from equilibrium
+            fin = x[act]
+            floor = 64 * np.finfo(np.float64).eps * (float(np.max(np.abs(fin))) if fin.size else 0.0)
+            if res <= max(target, floor):
+                target = max(target, floor)
                 break
             chunk = min(chunk * 1.5, 1e4)
         return RelaxResult(x, "continuous", rounds=steps, converged=res <= target, residual=float(res),
