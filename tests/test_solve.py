@@ -166,3 +166,13 @@ def test_grid_solve_matches_graph():
 def _coo(g):
     A = g.to_scipy().tocoo()
     return A.row, A.col, A.data
+
+
+def test_continuous_finishes_with_tiny_weights():
+    # tol * w_min would be below rounding noise of the largest state; the solve must still stop, exactly
+    u = np.arange(30)
+    w = np.where(u % 2 == 0, 1e-9, 50.0)
+    g = bm.Graph.from_edges(u, u + 1, w)
+    ref = reference_distances(31, u, u + 1, w, [0], False)
+    field = bm.solve(g, 0, method="continuous")
+    np.testing.assert_allclose(field.distances, ref, rtol=1e-9, atol=1e-12)
