@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from helpers import reference_distances
+from helpers import random_pairs, reference_distances
 
 import biasedmin as bm
 
@@ -20,10 +20,7 @@ def test_synchronous_from_zeros_finite_rounds_on_chain():
 def test_asynchronous_and_event_schedules_agree_with_dijkstra():
     rng = np.random.default_rng(2)
     n = 300
-    u, v = rng.integers(0, n, 900), rng.integers(0, n, 900)
-    keep = u != v
-    a, b = np.minimum(u[keep], v[keep]), np.maximum(u[keep], v[keep])
-    pairs = np.unique(np.stack([a, b], 1), axis=0)
+    pairs = random_pairs(rng, n, 900)
     w = rng.uniform(0.1, 5, len(pairs))
     g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], w, n_nodes=n)
     ref = reference_distances(n, pairs[:, 0], pairs[:, 1], w, [0, 1], False)

@@ -4,6 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import random_pairs
 from scipy.integrate import solve_ivp
 from scipy.stats import poisson
 
@@ -24,10 +25,7 @@ def _ivp(g, leaders_mask, x0, eps, times):
 def test_simulate_matches_solve_ivp(seed):
     rng = np.random.default_rng(seed)
     n = 25
-    u, v = rng.integers(0, n, 80), rng.integers(0, n, 80)
-    keep = u != v
-    a, b = np.minimum(u[keep], v[keep]), np.maximum(u[keep], v[keep])
-    pairs = np.unique(np.stack([a, b], 1), axis=0)
+    pairs = random_pairs(rng, n, 80)
     w = rng.uniform(0.2, 3.0, len(pairs))
     g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], w, n_nodes=n)
     leaders = [0, 7]

@@ -233,6 +233,16 @@ _A = np.array(
 _E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
+@nb.njit(cache=True, inline="always")
+def step_factor(err, last):
+    """Dormand-Prince step-size factor after a step with scaled error ``err`` (accepted when err <= 1)."""
+    if err <= 1.0:
+        fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
+        # after a step clipped to hit a sample time, keep the step size the controller wanted
+        return max(fac, 1.0) if last else fac
+    return max(0.2, 0.9 * err**-0.2)
+
+
 @nb.njit(cache=True, parallel=True)
 def _stage(x, kstore, s, a_row, h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs):
     # xs = x + h * sum_{j<s} a_row[j] k_j ; then k_s = T(xs) - xs
@@ -296,14 +306,9 @@ def dp45_advance(x, act, s0, s1, h, rtol, atol, hmax, max_steps, is_grid, indptr
                 kstore[0, q] = kstore[6, q]
             s = s1 if last else s + h
             acc += 1
-            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
         else:
             rej += 1
-            fac = max(0.2, 0.9 * err ** -0.2)
-        if last and err <= 1.0:
-            # keep the step size the controller wanted, not the clipped one
-            fac = max(fac, 1.0)
-        h = min(h * fac, hmax)
+        h = min(h * step_factor(err, last), hmax)
     return s, h, acc, rej
 
 

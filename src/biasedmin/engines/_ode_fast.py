@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import _A, _E
+from ._kernels import _A, _E, step_factor
 
 INF = np.inf
 
@@ -125,13 +125,9 @@ def grid_dp45(x, act, mv, width, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps,
             _accept(x, b2, k, act)
             s = s1 if last else s + h
             acc += 1
-            fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
         else:
             rej += 1
-            fac = max(0.2, 0.9 * err**-0.2)
-        if last and err <= 1.0:
-            fac = max(fac, 1.0)
-        h = min(h * fac, hmax)
+        h = min(h * step_factor(err, last), hmax)
     return s, h, acc, rej
 
 
