@@ -278,6 +278,13 @@ class _Budget(Exception):
 
 
 def ode_case(quick: bool, budget: float) -> list[dict]:
+    """Work-precision comparison on the paper's maze experiment, then fixed-step RK4 against numpy.
+
+    Every run is scored by its max abs error over all snapshots against a tight reference (our DP45 at
+    rtol 1e-12, RMS norm; ``tests/test_fast_ode.py`` checks that kernel against solve_ivp's DOP853). For
+    each solve_ivp tolerance the ratio is solve_ivp's time over the time of our fastest run whose error is
+    no larger ("matched accuracy").
+    """
     from scipy.integrate import solve_ivp
 
     from biasedmin.engines import get_engine
@@ -292,26 +299,29 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
     leaders = x0_traj.leaders.ravel()
     act = np.flatnonzero(np.isfinite(x0) & ~leaders)
     eng = get_engine("numba")
-    rtol, atol = 1e-7, 1e-9
-    rows: list[dict] = []
+    edges = int(np.unpackbits(grid.moves.ravel()[act][:, None], axis=1).sum())
 
-    def ours(rt, at, norm):
-        return eng.integrate(grid, leaders, x0=x0, s_samples=s_samples, rtol=rt, atol=at, norm=norm)
+    def ours(rt, norm):
+        return eng.integrate(grid, leaders, x0=x0, s_samples=s_samples, rtol=rt, atol=rt * 1e-2, norm=norm)
 
-    ours(1e-3, 1e-3, "rms")  # compile / cache load
+    ours(1e-3, "rms")  # compile / cache load
     t_ref = time.perf_counter()
-    ref = np.stack([s.ravel()[act] for s in ours(1e-9 if not quick else 1e-10, 1e-11, "rms").states])
+    ref = np.stack([s.ravel()[act] for s in ours(1e-12, "rms").states])
     t_ref = time.perf_counter() - t_ref
 
     def err(states) -> float:
         return float(np.abs(np.asarray(states) - ref).max())
 
-    t_rms, res, nrep = timeit(lambda: ours(rtol, atol, "rms"), 3, budget)
-    e_rms = err([s.ravel()[act] for s in res.states])
-    if quick:  # simulate()'s own default norm (max) is ~10x slower at the same rtol: quick mode only
-        t_sim, traj, nsim = timeit(lambda: bm.simulate(grid, goals, eps=eps, sample_times=times, seed=0,
-                                                       rtol=rtol, atol=atol), 3, budget)
-        e_sim = err([s.ravel()[act] for s in traj.states])
+    runs = []
+    plan = [("rms", r) for r in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10)] + [("max", r) for r in (1e-7, 1e-8)]
+    if quick:
+        plan = [("rms", 1e-7), ("rms", 1e-9), ("max", 1e-7)]
+    for norm, rt in plan:
+        t, res, nrep = timeit(lambda rt=rt, norm=norm: ours(rt, norm), 3, budget)
+        runs.append({"norm": norm, "rtol": rt, "time": t, "error": err([s.ravel()[act] for s in res.states]),
+                     "steps": res.steps, "rejected": res.rejected, "tile_fraction": res.info.get("tile_fraction"),
+                     "edge_updates_per_s": (res.steps + res.rejected) * 6 * edges / t})
+        print(f"    ours {norm} rtol {rt:g}: {t:.3f} s, error {runs[-1]['error']:.2e}, {res.steps} steps", flush=True)
     rhs = numpy_rhs(grid, leaders, act)
     deadline = [0.0]
 
@@ -320,28 +330,28 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
             raise _Budget
         return rhs(s, y)
 
-    deadline[0] = time.perf_counter() + 4 * budget
-    t = time.perf_counter()
-    try:
-        sol = solve_ivp(capped, (0.0, s_samples[-1]), x0[act], method="RK45", t_eval=s_samples, rtol=rtol,
-                        atol=atol)
-        t_ivp, e_ivp, ivp_done = time.perf_counter() - t, err(sol.y.T), True
-        nfev = int(sol.nfev)
-    except _Budget:
-        t_ivp, e_ivp, ivp_done, nfev = time.perf_counter() - t, float("nan"), False, -1
-    edges = int(np.unpackbits(grid.moves.ravel()[act][:, None], axis=1).sum())
-    rows.append({"case": "P3 maze dp45 (rms, = solve_ivp's norm)", "family": "P3 ode", "cells": grid.n_free,
-                 "t_end": t_end, "eps": eps, "rtol": rtol, "atol": atol, "biasedmin": t_rms,
-                 "biasedmin_error": e_rms, "steps": res.steps, "rejected": res.rejected, "repeats": nrep,
-                 "solve_ivp": t_ivp if ivp_done else None, "solve_ivp_lower_bound": None if ivp_done else t_ivp,
-                 "solve_ivp_error": e_ivp, "solve_ivp_nfev": nfev, "reference_time": t_ref,
-                 "edge_updates_per_s": (res.steps + res.rejected) * 7 * edges / t_rms})
-    if quick:
-        rows.append({"case": "P3 maze simulate() default (max norm)", "family": "P3 ode", "cells": grid.n_free,
-                     "t_end": t_end, "rtol": rtol, "atol": atol, "biasedmin": t_sim, "biasedmin_error": e_sim,
-                     "steps": traj.steps, "rejected": traj.rejected, "repeats": nsim,
-                     "solve_ivp": t_ivp if ivp_done else None,
-                     "solve_ivp_lower_bound": None if ivp_done else t_ivp, "solve_ivp_error": e_ivp})
+    rows: list[dict] = []
+    for rt in ((1e-7,) if quick else (1e-6, 1e-7, 1e-8, 1e-9)):
+        deadline[0] = time.perf_counter() + 4 * budget
+        t = time.perf_counter()
+        try:
+            sol = solve_ivp(capped, (0.0, s_samples[-1]), x0[act], method="RK45", t_eval=s_samples, rtol=rt,
+                            atol=rt * 1e-2)
+            t_ivp, e_ivp, done, nfev = time.perf_counter() - t, err(sol.y.T), True, int(sol.nfev)
+        except _Budget:
+            t_ivp, e_ivp, done, nfev = time.perf_counter() - t, float("nan"), False, -1
+        print(f"    solve_ivp rtol {rt:g}: {t_ivp:.1f} s, error {e_ivp:.2e}", flush=True)
+        ok = [r for r in runs if done and r["error"] <= e_ivp]
+        best = min(ok, key=lambda r: r["time"]) if ok else None
+        rows.append({"case": f"P3 maze, solve_ivp RK45 rtol={rt:g}", "family": "P3 ode", "cells": grid.n_free,
+                     "t_end": t_end, "eps": eps, "solve_ivp": t_ivp if done else None,
+                     "solve_ivp_lower_bound": None if done else t_ivp, "solve_ivp_error": e_ivp,
+                     "solve_ivp_nfev": nfev, "biasedmin": best["time"] if best else float("nan"),
+                     "biasedmin_error": best["error"] if best else float("nan"),
+                     "biasedmin_run": f"dp45 {best['norm']} rtol={best['rtol']:g}" if best else "none as accurate",
+                     "edge_updates_per_s": best["edge_updates_per_s"] if best else None,
+                     "reference_time": t_ref})
+    rows.append({"case": "P3 work-precision (ours)", "family": "P3 runs", "runs": runs})
     # fixed-step RK4 at the same step, ours vs numpy
     h = 0.05
     dt = h * eps
@@ -515,8 +525,15 @@ def table(rows: list[dict]) -> str:
             if lb and "numpy_rk4" in r:
                 ratio += " (extrapolated)"
             eps_ = f"{r.get('edge_updates_per_s', 0):.3g}" if r.get("edge_updates_per_s") else ""
-            out.append(f"| {r['case']} | {r['cells']} | {r['biasedmin']:.3g} | {r['biasedmin_error']:.2g} | {peer} "
+            case = r["case"] + (f" (ours: {r['biasedmin_run']})" if "biasedmin_run" in r else "")
+            out.append(f"| {case} | {r['cells']} | {r['biasedmin']:.3g} | {r['biasedmin_error']:.2g} | {peer} "
                        f"| {tp:.3g}{'+' if lb else ''} | {ep:.2g} | {ratio} | {eps_} |")
+    for r in rows:
+        if r["family"] == "P3 runs":
+            out += ["", "| ours (DP45, atol = rtol / 100) | s | max abs error | steps | rejected | tiles integrated |",
+                    "|---|---|---|---|---|---|"]
+            out += [f"| {q['norm']} norm, rtol {q['rtol']:g} | {q['time']:.3g} | {q['error']:.2g} | {q['steps']} | "
+                    f"{q['rejected']} | {q['tile_fraction'] or 0:.0%} |" for q in r["runs"]]
     mem = [r for r in rows if r["family"] == "P5 memory"]
     if mem:
         out += ["", "| P5 case | cells | peak bytes/cell | solve s |", "|---|---|---|---|"]

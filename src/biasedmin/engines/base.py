@@ -30,6 +30,7 @@ class IntegrateResult:
     e_min: np.ndarray
     steps: int
     rejected: int
+    info: dict = field(default_factory=dict)
 
 
 class Engine(Protocol):

@@ -12,7 +12,7 @@ from ..errors import ParameterError
 from ..grid import GridMap
 from . import _grid_fast as F
 from . import _kernels as K
-from . import _ode_fast as O
+from . import _ode_tiled as T
 from ._topology import topology
 from .base import IntegrateResult, RelaxResult
 
@@ -142,18 +142,17 @@ class NumbaEngine:
         if norm not in ("max", "rms"):
             raise ParameterError(f"norm must be 'max' or 'rms', got {norm!r}")
         rms = norm == "rms"
-        grid_mv = None
+        pad = None
         if isinstance(model, GridMap):
-            # grid-specialised kernel: unrolled unsigned offsets, one parallel pass per stage
-            grid_mv = np.ascontiguousarray(model.moves.ravel()[act])
-            c1, c2 = float(model.step_costs[0]), float(model.step_costs[4])
+            # grid kernels on a padded copy: branch-free vectorised passes, settled tiles skipped (dp45)
+            pad = _Padded(model, act, x, float(options.get("quiet", 1e-3)), int(options.get("recheck", 8)))
         elif rms:
             raise ParameterError("norm='rms' is available on grids only")
         for target in s_samples:
             if target > s:
-                if integrator == "dp45" and grid_mv is not None:
-                    s, h, a, r = O.grid_dp45(x, act, grid_mv, model.shape[1], c1, c2, s, float(target), h, rtol,
-                                             atol, hmax, 10**9, rms)
+                if integrator == "dp45" and pad is not None:
+                    s, h, a, r = pad.advance(s, float(target), h, rtol, atol, hmax, rms)
+                    pad.unpad(x)
                     steps += a
                     rej += r
                 elif integrator == "dp45":
@@ -163,8 +162,9 @@ class NumbaEngine:
                 else:
                     n = max(1, int(math.ceil((target - s) / ds - 1e-9)))
                     order = 1 if integrator == "euler" else 4
-                    if grid_mv is not None:
-                        O.grid_fixed(x, act, grid_mv, model.shape[1], c1, c2, n, (target - s) / n, order)
+                    if pad is not None:
+                        pad.fixed(n, (target - s) / n, order)
+                        pad.unpad(x)
                     else:
                         K.fixed_advance(x, act, n, (target - s) / n, order, *topo)
                     steps += n
@@ -175,7 +175,11 @@ class NumbaEngine:
             emin.append(e0)
             if progress is not None:
                 progress(s)
-        return IntegrateResult(states, np.array(emax), np.array(emin), steps, rej)
+        res = IntegrateResult(states, np.array(emax), np.array(emin), steps, rej)
+        if pad is not None and integrator == "dp45":
+            # the share of tiles integrated per accepted step (the rest had settled)
+            res.info["tile_fraction"] = float(pad.stats[0] / max(steps * pad.live.size, 1))
+        return res
 
     # ------------------------------------------------------------------ paths
     def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, rtol: float, atol: float,
@@ -256,3 +260,33 @@ def _min_weight(model: Any) -> float:
 
 def make_engine(**options: Any) -> NumbaEngine:
     return NumbaEngine(**options)
+
+
+class _Padded:
+    """The padded state and move bits that :func:`._ode_tiled.tiled_dp45` works on, and its tile flags."""
+
+    def __init__(self, model: GridMap, act: np.ndarray, x: np.ndarray, quiet: float, recheck: int) -> None:
+        rows, cols = model.shape
+        self.rows, self.cols = rows, cols
+        xp = np.full((rows + 2, cols + 2), np.inf)
+        xp[1:-1, 1:-1] = x.reshape(rows, cols)
+        mv = np.zeros(rows * cols, np.uint8)
+        mv[act] = model.moves.ravel()[act]
+        mvp = np.zeros((rows + 2, cols + 2), np.uint8)
+        mvp[1:-1, 1:-1] = mv.reshape(rows, cols)
+        self.xp, self.mv = xp.ravel(), mvp.ravel()
+        self.live = np.ones(T.n_tiles(rows, cols), np.uint8)
+        self.n_follow = int(act.size)
+        self.c1, self.c2 = float(model.step_costs[0]), float(model.step_costs[4])
+        self.quiet, self.recheck = quiet, recheck
+        self.stats = np.zeros(1, np.int64)
+
+    def advance(self, s0: float, s1: float, h: float, rtol: float, atol: float, hmax: float, rms: bool):
+        return T.tiled_dp45(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, s0, s1, h, rtol, atol, hmax,
+                            10**9, rms, self.n_follow, self.live, self.quiet, self.recheck, self.stats)
+
+    def fixed(self, n: int, h: float, order: int) -> None:
+        T.tiled_fixed(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, n, h, order)
+
+    def unpad(self, x: np.ndarray) -> None:
+        x.reshape(self.rows, self.cols)[...] = self.xp.reshape(self.rows + 2, self.cols + 2)[1:-1, 1:-1]

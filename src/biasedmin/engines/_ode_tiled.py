@@ -1,0 +1,386 @@
+"""Tiled Dormand-Prince 5(4) for grids: vectorised passes over a padded state, converged tiles skipped.
+
+Two things make :func:`tiled_dp45` faster than a pass over a list of follower indices:
+
+* The state lives in a copy padded by one ring of ``inf``, so every neighbour load is in bounds and the
+  min over the eight moves is branch-free (illegal moves are masked by a select on the move bits).
+  Rows of a tile are contiguous, so LLVM vectorises the inner loop.
+* The grid is cut into tiles of ``TR`` x ``TC`` cells. After an accepted step a tile whose followers all
+  move slower than ``quiet`` tolerances per unit of s = t / eps is *settled* (a converging state's remaining
+  change is about its rate: the decay time is 1); a tile is integrated in the next step
+  only when it or one of its eight neighbour tiles was still moving. Behind the BMC wave whole regions sit
+  at their equilibrium (``T(x) = x`` up to rounding), and the wave moves about one hop per unit of time, so
+  a one-tile halo is wide enough. Settled tiles are re-checked every ``recheck`` steps (their residual
+  ``|T(x) - x|`` against the tolerance), so a disturbance that grows slowly inside a tile wakes it.
+
+The error norm is the max norm or the RMS norm over *all* followers (settled ones contribute zero error),
+so the step-size controller behaves like the untiled one.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ._kernels import _A, _E, step_factor
+
+INF = np.inf
+TR = 8  # tile rows
+TC = 32  # tile columns (contiguous: the vectorised direction)
+
+
+# nnan/nsz only: no reassociation, so results do not depend on vectorisation; no NaN ever reaches a min (an
+# obstacle's inf - inf is masked by a select afterwards)
+_FM = {"nnan", "nsz"}
+_FM_SUM = {"nnan", "nsz", "reassoc"}  # the error norm only: a vectorised sum, not the states
+
+
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+def _tmin(x, j, b, w, wp, wm, one, c1, c2):
+    # every neighbour index is valid (padding); an illegal move is masked by a select, not branched around
+    m = x[j - w] + c1 if (b & 1) != 0 else INF
+    v = x[j + one] + c1
+    m = min(m, v if (b & 2) != 0 else INF)
+    v = x[j + w] + c1
+    m = min(m, v if (b & 4) != 0 else INF)
+    v = x[j - one] + c1
+    m = min(m, v if (b & 8) != 0 else INF)
+    v = x[j - wm] + c2
+    m = min(m, v if (b & 16) != 0 else INF)
+    v = x[j + wp] + c2
+    m = min(m, v if (b & 32) != 0 else INF)
+    v = x[j + wm] + c2
+    m = min(m, v if (b & 64) != 0 else INF)
+    v = x[j - wp] + c2
+    return min(m, v if (b & 128) != 0 else INF)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _span(t, ntc, rows, cols):
+    tr = t // ntc
+    tc = t - tr * ntc
+    r0 = 1 + tr * TR
+    c0 = 1 + tc * TC
+    return r0, min(r0 + TR, rows + 1), c0, min(c0 + TC, cols + 1)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM)
+def _stage(src, dst, x, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2):
+    """k[s] = T(src) - src on the tiles ``tl[:nt]``; dst = x + h * sum_{r<=s} arow[r] k[r].
+
+    Stage 0 recomputes k[0] only on tiles marked ``fresh`` (elsewhere it is the FSAL slope of the last step).
+    Each row segment is done in separate simple loops (slope, then one loop per term) so each vectorises.
+    """
+    ntc = (cols + TC - 1) // TC
+    wp_ = cols + 2
+    w = np.uint64(wp_)
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    ks = k[s]
+    for q in nb.prange(nt):
+        t = tl[q]
+        r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+        recompute = s > 0 or fresh[t] != 0
+        for r in range(r0, r1):
+            lo = np.uint64(r * wp_ + c0)
+            hi = np.uint64(r * wp_ + c1_)
+            if recompute:
+                for j in range(lo, hi):
+                    b = mv[j]
+                    g = _tmin(src, j, b, w, wp, wm, one, c1, c2)
+                    ks[j] = g - src[j] if b != 0 else 0.0
+            _combine(dst, x, k, s, arow, h, lo, hi)
+
+
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+def _combine(dst, x, k, s, a, h, lo, hi):
+    # dst = x + h * sum_{p<=s} a[p] k[p], one fused loop per stage count (each vectorises; no wasted loads)
+    k0 = k[0]
+    k1 = k[1]
+    k2 = k[2]
+    k3 = k[3]
+    k4 = k[4]
+    k5 = k[5]
+    if s == 0:
+        for j in range(lo, hi):
+            dst[j] = x[j] + h * (a[0] * k0[j])
+    elif s == 1:
+        for j in range(lo, hi):
+            dst[j] = x[j] + h * (a[0] * k0[j] + a[1] * k1[j])
+    elif s == 2:
+        for j in range(lo, hi):
+            dst[j] = x[j] + h * (a[0] * k0[j] + a[1] * k1[j] + a[2] * k2[j])
+    elif s == 3:
+        for j in range(lo, hi):
+            dst[j] = x[j] + h * (a[0] * k0[j] + a[1] * k1[j] + a[2] * k2[j] + a[3] * k3[j])
+    elif s == 4:
+        for j in range(lo, hi):
+            dst[j] = x[j] + h * (a[0] * k0[j] + a[1] * k1[j] + a[2] * k2[j] + a[3] * k3[j] + a[4] * k4[j])
+    else:
+        for j in range(lo, hi):
+            dst[j] = x[j] + h * (a[0] * k0[j] + a[1] * k1[j] + a[2] * k2[j] + a[3] * k3[j] + a[4] * k4[j]
+                                 + a[5] * k5[j])
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM_SUM)
+def _last(y, x, k, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr):
+    """Stage 7 (FSAL slope at the 5th-order solution ``y``) and each tile's error (sum of squares or max)."""
+    ntc = (cols + TC - 1) // TC
+    wp_ = cols + 2
+    w = np.uint64(wp_)
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    k0 = k[0]
+    k2 = k[2]
+    k3 = k[3]
+    k4 = k[4]
+    k5 = k[5]
+    k6 = k[6]
+    e0 = _E[0]
+    e2 = _E[2]
+    e3 = _E[3]
+    e4 = _E[4]
+    e5 = _E[5]
+    e6 = _E[6]  # _E[1] is 0
+    for q in nb.prange(nt):
+        t = tl[q]
+        r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+        acc = 0.0
+        for r in range(r0, r1):
+            lo = np.uint64(r * wp_ + c0)
+            hi = np.uint64(r * wp_ + c1_)
+            for j in range(lo, hi):
+                b = mv[j]
+                g = _tmin(y, j, b, w, wp, wm, one, c1, c2)
+                k6[j] = g - y[j] if b != 0 else 0.0
+            if rms:
+                for j in range(lo, hi):
+                    d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
+                    e = h * d / (atol + rtol * max(abs(x[j]), abs(y[j])))
+                    acc += e * e if mv[j] != 0 else 0.0
+            else:
+                for j in range(lo, hi):
+                    d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
+                    e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
+                    acc = max(acc, e if mv[j] != 0 else 0.0)
+        terr[q] = acc
+
+
+@nb.njit(cache=True, parallel=True)
+def _accept(x, y, k, tl, nt, mv, rows, cols, rtol, atol, tchg):
+    """x = y, k[0] = k[6] on the integrated tiles; tchg[q] = the tile's largest scaled change."""
+    ntc = (cols + TC - 1) // TC
+    wp_ = cols + 2
+    for q in nb.prange(nt):
+        t = tl[q]
+        r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+        big = 0.0
+        for r in range(r0, r1):
+            base = r * wp_
+            for c in range(c0, c1_):
+                j = base + c
+                if mv[j] != 0:
+                    d = abs(y[j] - x[j]) / (atol + rtol * abs(y[j]))
+                    big = max(big, d)
+                    x[j] = y[j]
+                    k[0, j] = k[6, j]
+        tchg[q] = big
+
+
+@nb.njit(cache=True, parallel=True)
+def _resid(x, tl, nt, mv, rows, cols, c1, c2, rtol, atol, out):
+    """out[q] = the tile's largest scaled residual |T(x) - x| / tolerance (for re-checking settled tiles)."""
+    ntc = (cols + TC - 1) // TC
+    wp_ = cols + 2
+    w = np.uint64(wp_)
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    for q in nb.prange(nt):
+        t = tl[q]
+        r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+        big = 0.0
+        for r in range(r0, r1):
+            base = r * wp_
+            for c in range(c0, c1_):
+                j = np.uint64(base + c)
+                b = mv[j]
+                if b != 0:
+                    e = abs(_tmin(x, j, b, w, wp, wm, one, c1, c2) - x[j]) / (atol + rtol * abs(x[j]))
+                    big = max(big, e)
+        out[q] = big
+
+
+@nb.njit(cache=True)
+def _sync(dst, x, t, ntc, rows, cols):
+    r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+    wp_ = cols + 2
+    for r in range(r0, r1):
+        base = r * wp_
+        for c in range(c0, c1_):
+            dst[base + c] = x[base + c]
+
+
+@nb.njit(cache=True)
+def _norm(terr, nt, rms, n_follow):
+    err = 0.0
+    for q in range(nt):
+        err = err + terr[q] if rms else max(err, terr[q])
+    return np.sqrt(err / max(n_follow, 1)) if rms else err
+
+
+@nb.njit(cache=True)
+def _dilate_tiles(flag, out, ntr, ntc):
+    out[:] = 0
+    for t in range(ntr * ntc):
+        if flag[t] != 0:
+            tr = t // ntc
+            tc = t - tr * ntc
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    rr = tr + dr
+                    cc = tc + dc
+                    if 0 <= rr < ntr and 0 <= cc < ntc:
+                        out[rr * ntc + cc] = 1
+
+
+@nb.njit(cache=True)
+def _tiles_with_followers(mv, rows, cols):
+    ntc = (cols + TC - 1) // TC
+    ntiles = ((rows + TR - 1) // TR) * ntc
+    has = np.zeros(ntiles, np.uint8)
+    for t in range(ntiles):
+        r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+        for r in range(r0, r1):
+            for c in range(c0, c1_):
+                if mv[r * (cols + 2) + c] != 0:
+                    has[t] = 1
+    return has
+
+
+@nb.njit(cache=True)
+def tiled_dp45(x, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
+               recheck, stats):
+    """Integrate the padded state ``x`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
+
+    ``mv``: move bits per padded cell, 0 on everything that is not an evolving follower. ``live``: one flag per
+    tile (1 = integrated), kept by the caller between calls. ``quiet``: scaled rate |dx/ds| / tolerance below
+    which a tile settles; ``recheck``: accepted steps between residual checks of settled tiles. ``stats[0]`` accumulates
+    the integrated tiles over accepted steps. Same step-size controller as :func:`._kernels.dp45_advance`.
+    Returns (s, h_next, accepted, rejected).
+    """
+    ntr = (rows + TR - 1) // TR
+    ntc = (cols + TC - 1) // TC
+    ntiles = ntr * ntc
+    has = _tiles_with_followers(mv, rows, cols)
+    k = np.zeros((7, x.shape[0]))
+    b1 = x.copy()
+    b2 = x.copy()
+    fresh = np.ones(ntiles, np.uint8)
+    tl = np.empty(ntiles, np.int64)
+    other = np.empty(ntiles, np.int64)
+    terr = np.zeros(ntiles)
+    tchg = np.zeros(ntiles)
+    moving = np.zeros(ntiles, np.uint8)
+    nxt = np.zeros(ntiles, np.uint8)
+    s = s0
+    acc = 0
+    rej = 0
+    since = 0
+    while s < s1 and acc + rej < max_steps:
+        nt = 0
+        for t in range(ntiles):
+            if live[t] != 0 and has[t] != 0:
+                tl[nt] = t
+                nt += 1
+        if nt == 0:
+            return s1, h, acc, rej  # everything has settled: the state no longer moves
+        last = False
+        if s + h >= s1:
+            h = s1 - s
+            last = True
+        _stage(x, b1, x, k, 0, _A[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        for q in range(nt):
+            fresh[tl[q]] = 0
+        _stage(b1, b2, x, k, 1, _A[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b2, b1, x, k, 2, _A[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b1, b2, x, k, 3, _A[4], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b2, b1, x, k, 4, _A[5], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b1, b2, x, k, 5, _A[6], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _last(b2, x, k, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr)
+        err = _norm(terr, nt, rms, n_follow)
+        if err <= 1.0:
+            _accept(x, b2, k, tl, nt, mv, rows, cols, rtol, atol, tchg)
+            s = s1 if last else s + h
+            acc += 1
+            stats[0] += nt
+            since += 1
+            # next step's tiles: the moving ones and their eight neighbours
+            moving[:] = 0
+            for q in range(nt):
+                if tchg[q] > quiet * h:  # a rate: |dx/ds| above quiet * tolerance
+                    moving[tl[q]] = 1
+            if since >= recheck:
+                since = 0
+                ns = 0
+                for t in range(ntiles):
+                    if live[t] == 0 and has[t] != 0:
+                        other[ns] = t
+                        ns += 1
+                _resid(x, other, ns, mv, rows, cols, c1, c2, rtol, atol, tchg)
+                for q in range(ns):
+                    if tchg[q] > quiet:
+                        moving[other[q]] = 1
+            _dilate_tiles(moving, nxt, ntr, ntc)
+            for t in range(ntiles):
+                if nxt[t] != 0 and live[t] == 0:
+                    fresh[t] = 1  # woken: its stored slope is stale
+                elif nxt[t] == 0 and live[t] != 0:
+                    # settled: the stage buffers must hold x there, neighbours read them
+                    _sync(b1, x, t, ntc, rows, cols)
+                    _sync(b2, x, t, ntc, rows, cols)
+                live[t] = nxt[t]
+        else:
+            rej += 1
+        h = min(h * step_factor(err, last), hmax)
+    return s, h, acc, rej
+
+
+_RK4 = np.array([[0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [1 / 6, 1 / 3, 1 / 3, 1 / 6]])
+_EULER = np.array([[1.0]])
+
+
+@nb.njit(cache=True)
+def tiled_fixed(x, mv, rows, cols, c1, c2, n_steps, h, order):
+    """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4)."""
+    has = _tiles_with_followers(mv, rows, cols)
+    ntiles = has.shape[0]
+    tl = np.empty(ntiles, np.int64)
+    nt = 0
+    for t in range(ntiles):
+        if has[t] != 0:
+            tl[nt] = t
+            nt += 1
+    fresh = np.ones(ntiles, np.uint8)
+    k = np.zeros((7, x.shape[0]))
+    b1 = x.copy()
+    b2 = x.copy()
+    tchg = np.zeros(ntiles)
+    for _ in range(n_steps):
+        if order == 1:
+            _stage(x, b1, x, k, 0, _EULER[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            _accept(x, b1, k, tl, nt, mv, rows, cols, 1.0, 1.0, tchg)
+            continue
+        _stage(x, b1, x, k, 0, _RK4[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b1, b2, x, k, 1, _RK4[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b2, b1, x, k, 2, _RK4[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b1, b2, x, k, 3, _RK4[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _accept(x, b2, k, tl, nt, mv, rows, cols, 1.0, 1.0, tchg)
+    return n_steps
+
+
+def n_tiles(rows: int, cols: int) -> int:
+    """Number of tiles :func:`tiled_dp45` cuts a ``rows`` x ``cols`` grid into."""
+    return ((rows + TR - 1) // TR) * ((cols + TC - 1) // TC)
