@@ -48,7 +48,7 @@ def test_grid_simulate_matches_solve_ivp(integrator):
     assert np.abs(got - ref.y).max() < (1e-5 if integrator == "dp45" else 5e-5)
 
 
-def test_grid_rms_norm_option_is_accurate_and_rejects_graphs():
+def test_rms_norm_option_is_accurate_on_grids_and_graphs():
     free = np.ones((12, 12), bool)
     grid = bm.GridMap(free)
     eng = get_engine("numba")
@@ -59,8 +59,9 @@ def test_grid_rms_norm_option_is_accurate_and_rejects_graphs():
     a = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-8, atol=1e-10, norm="rms")
     b = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-11, atol=1e-12)
     assert max(np.abs(p - q).max() for p, q in zip(a.states, b.states, strict=True)) < 1e-4
-    with pytest.raises(bm.BiasedMinError):
-        eng.integrate(grid.graph(), leaders, x0=x0, s_samples=s, norm="rms")
+    # the same cells as a CSR graph: the CSR kernel, same norm, same answer
+    c = eng.integrate(grid.graph(), leaders, x0=x0, s_samples=s, rtol=1e-8, atol=1e-10, norm="rms")
+    assert max(np.abs(p - q).max() for p, q in zip(c.states, b.states, strict=True)) < 1e-4
     with pytest.raises(bm.BiasedMinError):
         eng.integrate(grid, leaders, x0=x0, s_samples=s, norm="l1")
 

@@ -12,6 +12,7 @@ from ..errors import ParameterError
 from ..grid import GridMap
 from . import _grid_fast as F
 from . import _kernels as K
+from . import _ode_csr as C
 from . import _ode_tiled as T
 from ._topology import topology
 from .base import IntegrateResult, RelaxResult
@@ -98,9 +99,19 @@ class NumbaEngine:
         # the wave needs about D + c sqrt(D) + ln(E0 / tol) time constants, and D <= number of nodes
         s_limit = float(max_time) if max_time else 4.0 * act.shape[0] + 1000.0
         res = math.inf
+        pad = _Padded(model, act, x, 1e-3, 8) if isinstance(model, GridMap) else None
         while s < s_limit:
             s_next = min(s + chunk, s_limit)
-            s, h, a, r = K.dp45_advance(x, act, s, s_next, h, rtol, atol, 1.0, 10**9, *topo)
+            if pad is not None:
+                # a tile may settle only once its rate is below the residual this solve must reach
+                fin = x[act]
+                top = float(np.max(np.abs(fin[np.isfinite(fin)]), initial=0.0))
+                pad.quiet = 0.5 * target / (atol + rtol * top)
+                s, h, a, r = pad.advance(s, s_next, h, rtol, atol, 1.0, False)
+                pad.unpad(x)
+            else:
+                s, h, a, r = C.csr_dp45(x, act, topo.indptr, topo.indices, topo.weights, s, s_next, h, rtol, atol,
+                                        1.0, 10**9, False)
             steps += a
             rej += r
             _, _, res = K.residual_max(x, act, *topo)
@@ -146,8 +157,6 @@ class NumbaEngine:
         if isinstance(model, GridMap):
             # grid kernels on a padded copy: branch-free vectorised passes, settled tiles skipped (dp45)
             pad = _Padded(model, act, x, float(options.get("quiet", 1e-3)), int(options.get("recheck", 8)))
-        elif rms:
-            raise ParameterError("norm='rms' is available on grids only")
         for target in s_samples:
             if target > s:
                 if integrator == "dp45" and pad is not None:
@@ -156,7 +165,8 @@ class NumbaEngine:
                     steps += a
                     rej += r
                 elif integrator == "dp45":
-                    s, h, a, r = K.dp45_advance(x, act, s, float(target), h, rtol, atol, hmax, 10**9, *topo)
+                    s, h, a, r = C.csr_dp45(x, act, topo.indptr, topo.indices, topo.weights, s, float(target), h,
+                                            rtol, atol, hmax, 10**9, rms)
                     steps += a
                     rej += r
                 else:
