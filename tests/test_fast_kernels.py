@@ -61,15 +61,70 @@ def test_grid_maze_every_cell_and_variants_agree():
     np.testing.assert_allclose(y, ref, rtol=1e-12)
 
 
+def _modes_run(grid: bm.GridMap, leaders: np.ndarray, mode: int, dtype=np.float64) -> np.ndarray:
+    x = np.full(grid.shape[0] * grid.shape[1], np.inf, dtype=dtype)
+    x[leaders] = 0.0
+    c = grid.step_costs.astype(dtype)
+    cap = 1 << 14
+    assert F.grid_event(x, leaders.astype(np.uint32), grid.moves.ravel(), grid.shape[1], c[0], c[4],
+                        np.empty(cap, np.uint32), np.empty(cap, np.uint32), mode) > 0
+    return x
+
+
+@pytest.mark.parametrize("density", [0.0, 0.1, 0.4, 0.55])
+@pytest.mark.parametrize("corner_cutting", [False, True])
+def test_grid_event_modes_bit_identical_and_exact(density, corner_cutting):
+    # branchy, branch-free and corridor relaxation settle the same cells in the same float sums
+    rng = np.random.default_rng(int(density * 100) + corner_cutting)
+    free = rng.random((61, 47)) >= density
+    grid = bm.GridMap(free, connectivity=8, corner_cutting=corner_cutting, resolution=0.3)
+    leaders = rng.choice(np.flatnonzero(free.ravel()), size=3, replace=False)
+    ref = _scipy_grid(grid, leaders)
+    base = _modes_run(grid, leaders, F.MODE_BRANCHY)
+    fin = np.isfinite(ref)
+    assert np.array_equal(np.isfinite(base), fin)
+    np.testing.assert_allclose(base[fin], ref[fin], rtol=1e-12, atol=0)
+    for mode in (F.MODE_BRANCH_FREE, F.MODE_CORRIDOR):
+        assert np.array_equal(_modes_run(grid, leaders, mode), base)
+    f32 = [_modes_run(grid, leaders, m, np.float32) for m in (0, 1, 2)]
+    assert np.array_equal(f32[0], f32[1]) and np.array_equal(f32[0], f32[2])
+
+
+def test_grid_event_stale_heads_and_borders():
+    # leaders on all four borders and corners: cells reached first diagonally and then lowered
+    # orthogonally leave stale heads, and branch-free relaxation must not read past the grid
+    free = np.ones((33, 29), bool)
+    free[5:28:3, 4:25] = False
+    grid = bm.GridMap(free)
+    leaders = np.array([0, 28, 32 * 29, 33 * 29 - 1, 16 * 29, 14])
+    ref = _scipy_grid(grid, leaders)
+    for mode in (0, 1, 2):
+        np.testing.assert_allclose(_modes_run(grid, leaders, mode), ref, rtol=1e-12)
+
+
+def test_grid_mode_choice():
+    # the choice only affects speed; check it follows the move statistics it documents
+    assert F.grid_mode(bm.GridMap(np.ones((40, 40), bool)).moves.ravel()) == F.MODE_BRANCHY
+    rnd = np.random.default_rng(0).random((80, 80)) >= 0.4
+    assert F.grid_mode(bm.GridMap(rnd).moves.ravel()) == F.MODE_BRANCH_FREE
+    maze = np.ones((41, 41), bool)
+    maze[1::2, :] = False
+    maze[1::4, 0] = True
+    maze[3::4, -1] = True
+    assert F.grid_mode(bm.GridMap(maze).moves.ravel()) == F.MODE_CORRIDOR
+    assert F.grid_mode(np.zeros(10, np.uint8)) == F.MODE_BRANCHY
+
+
 def test_queue_overflow_is_reported_and_retried():
     grid = bm.GridMap(np.ones((64, 64), bool))
     leaders = np.zeros(64 * 64, bool)
     leaders[64 * 32 + 32] = True
-    x = np.where(leaders, 0.0, np.inf)
     c = grid.step_costs
     tiny = np.empty(16, np.uint32)
-    assert F.grid_event(x, np.flatnonzero(leaders).astype(np.uint32), grid.moves.ravel(), 64, c[0], c[4],
-                        tiny, tiny.copy()) == -1
+    for mode in (0, 1, 2):
+        x = np.where(leaders, 0.0, np.inf)
+        assert F.grid_event(x, np.flatnonzero(leaders).astype(np.uint32), grid.moves.ravel(), 64, c[0], c[4],
+                            tiny, tiny.copy(), mode) == -1
     # the engine retries with longer buffers and gets the exact answer
     ref = _scipy_grid(grid, np.flatnonzero(leaders))
     np.testing.assert_allclose(event_states(grid, leaders)[0], ref, rtol=1e-12)

@@ -2,15 +2,17 @@
 
 Grids have only two step costs (``c1`` orthogonal, ``c2`` diagonal).  With one FIFO queue per cost the
 queues stay sorted by key on their own: the node popped next is the smaller of the two heads, and
-everything pushed onto queue ``q`` has key ``popped + c_q``, which never decreases because pops never
-decrease (floating-point addition is monotone).  So this is Dijkstra's algorithm with O(1) queue
-operations: every reachable cell is settled once and the result is the exact equilibrium.
+everything pushed onto queue ``q`` has key ``popped + c_q``, which never decreases because first
+settlements never decrease (floating-point addition is monotone).  So this is Dijkstra's algorithm with
+O(1) queue operations: every reachable cell is settled at its exact equilibrium value.
 
 A cell enters each queue at most once (a later push onto the same queue has a key no smaller than the
-first one, so it cannot improve the cell); an entry is stale when the cell was later improved through
-the *other* queue, which a one-byte ``tag`` per cell records.  The queues are ring buffers that hold only
-the wave front (the caller retries with longer ones on overflow), so the memory is the state vector plus
-one byte per cell plus the front.
+first one, so it cannot improve the cell). An entry is stale when the cell was lowered later through the
+other queue; it is popped by its current state, which is exact (see :func:`grid_event`), and popping an
+already settled cell again only repeats relaxations that fail. Stale entries are 0.1-3 % of the pops on
+the benchmark maps, so this costs less than a tag array would (one byte per cell, read at every pop).
+The queues are ring buffers that hold only the wave front (the caller retries with longer ones on
+overflow), so the memory is the state vector plus the front.
 
 The CSR kernel is Dijkstra with an indexed 4-ary heap and decrease-key (one heap slot per node, keys
 stored next to the ids for locality).
@@ -21,24 +23,35 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-_IN_Q0 = 0
-_IN_Q1 = 1
-_DONE = 2
-
-
-@nb.njit(cache=True, nogil=True, inline="always")
-def _relax(x, tag, q, h, cnt, mask, i, v, which):
-    """Lower x[i] to v if that improves it and queue i; returns the new queue length."""
-    if v < x[i]:
-        x[i] = v
-        tag[i] = which
-        q[(h + cnt) & mask] = i
-        return cnt + 1
-    return cnt
+MODE_BRANCHY = 0
+MODE_BRANCH_FREE = 1
+MODE_CORRIDOR = 2
 
 
 @nb.njit(cache=True, nogil=True)
-def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1):
+def grid_mode(moves):
+    """Which relaxation code suits a map (see :func:`grid_event`), from its move bits.
+
+    Mostly all-legal cells (open maps, wide rooms) keep the branchy code, whose bit tests the CPU
+    predicts; irregular obstacle fields get branch-free relaxation; corridor maps, where diagonal moves are
+    rare, get branch-free orthogonal moves and a skipped diagonal group.
+    """
+    free = 0
+    full = 0
+    diag = 0
+    for b in moves:
+        free += b != 0
+        full += b == 255
+        diag += (b & 240) != 0
+    if free == 0 or full >= 0.7 * free:
+        return MODE_BRANCHY
+    if diag < 0.3 * free:
+        return MODE_CORRIDOR
+    return MODE_BRANCH_FREE
+
+
+@nb.njit(cache=True, nogil=True)
+def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0):
     """Exact multi-source distances on a grid, in place in ``x`` (0 on leaders, inf elsewhere on entry).
 
     ``moves[p]`` bit k says the move ``DIRECTIONS[k]`` (N, E, S, W, NE, SE, SW, NW) from cell p is legal;
@@ -47,17 +60,25 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1):
     below 2**32 cells). Returns the number of updates, or -1 if a queue overflowed (the caller retries with
     longer buffers).
 
+    The next cell is the head with the smaller state. A head may be stale (the cell was lowered later
+    through the other queue): its state is then still <= its queue's key, so it is the smallest unsettled
+    state or an already settled cell, whose relaxations all fail. So no tag array is needed.
+
+    ``mode`` (:func:`grid_mode`) picks the relaxation code; all give the same bits. ``MODE_BRANCHY`` tests
+    each move bit and ``v < x[i]`` with branches. ``MODE_BRANCH_FREE`` turns an illegal move into a
+    relaxation of the cell itself (``x[j] <= v``, so it never lowers) and writes ``min(v, x[i])`` and the
+    queue slot unconditionally, advancing the tail by the comparison: no branch on the move bits, which
+    are unpredictable on random obstacle maps. ``MODE_CORRIDOR`` does that for the orthogonal moves only.
+
     Indices are unsigned and the eight neighbour offsets are unrolled constants: this removes numba's
     negative-index wrap-around checks from the inner loop (about 3x faster than a loop over ``offs``).
     """
-    tag = np.empty(x.shape[0], dtype=np.uint8)
     mask = q0.shape[0] - 1
     h0 = 0
     n0 = 0
     h1 = 0
     n1 = 0
     for s in leaders_idx:
-        tag[s] = _IN_Q0
         q0[n0] = s
         n0 += 1
         if n0 >= mask:
@@ -68,57 +89,160 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1):
     wm = w - one
     updates = 0
     while True:
-        # drop stale heads (cells settled, or improved later through the other queue)
-        while n0 > 0 and tag[q0[h0]] != _IN_Q0:
-            h0 = (h0 + 1) & mask
-            n0 -= 1
-        while n1 > 0 and tag[q1[h1]] != _IN_Q1:
-            h1 = (h1 + 1) & mask
-            n1 -= 1
-        if n0 == 0:
-            if n1 == 0:
-                break
-            j = np.uint64(q1[h1])
-            h1 = (h1 + 1) & mask
-            n1 -= 1
-        elif n1 == 0 or x[q0[h0]] <= x[q1[h1]]:
+        if n0 > 0:
             j = np.uint64(q0[h0])
-            h0 = (h0 + 1) & mask
-            n0 -= 1
-        else:
+            d = x[j]
+            if n1 > 0:
+                j1 = np.uint64(q1[h1])
+                d1 = x[j1]
+                if d1 < d:
+                    j = j1
+                    d = d1
+                    h1 = (h1 + 1) & mask
+                    n1 -= 1
+                else:
+                    h0 = (h0 + 1) & mask
+                    n0 -= 1
+            else:
+                h0 = (h0 + 1) & mask
+                n0 -= 1
+        elif n1 > 0:
             j = np.uint64(q1[h1])
+            d = x[j]
             h1 = (h1 + 1) & mask
             n1 -= 1
-        tag[j] = _DONE
+        else:
+            break
         b = moves[j]
-        if b & 15:
-            v = x[j] + c1
-            m0 = n0
-            if b & 1:
-                n0 = _relax(x, tag, q0, h0, n0, mask, j - w, v, _IN_Q0)
-            if b & 2:
-                n0 = _relax(x, tag, q0, h0, n0, mask, j + one, v, _IN_Q0)
-            if b & 4:
-                n0 = _relax(x, tag, q0, h0, n0, mask, j + w, v, _IN_Q0)
-            if b & 8:
-                n0 = _relax(x, tag, q0, h0, n0, mask, j - one, v, _IN_Q0)
-            updates += n0 - m0
-            if n0 + 4 > mask:
-                return -1
-        if b & 240:
-            v = x[j] + c2
-            m1 = n1
-            if b & 16:
-                n1 = _relax(x, tag, q1, h1, n1, mask, j - wm, v, _IN_Q1)
-            if b & 32:
-                n1 = _relax(x, tag, q1, h1, n1, mask, j + wp, v, _IN_Q1)
-            if b & 64:
-                n1 = _relax(x, tag, q1, h1, n1, mask, j + wm, v, _IN_Q1)
-            if b & 128:
-                n1 = _relax(x, tag, q1, h1, n1, mask, j - wp, v, _IN_Q1)
-            updates += n1 - m1
-            if n1 + 4 > mask:
-                return -1
+        m = n0 + n1
+        if mode == 0:
+            if b & 15:
+                v = d + c1
+                if b & 1:
+                    i = j - w
+                    if v < x[i]:
+                        x[i] = v
+                        q0[(h0 + n0) & mask] = i
+                        n0 += 1
+                if b & 2:
+                    i = j + one
+                    if v < x[i]:
+                        x[i] = v
+                        q0[(h0 + n0) & mask] = i
+                        n0 += 1
+                if b & 4:
+                    i = j + w
+                    if v < x[i]:
+                        x[i] = v
+                        q0[(h0 + n0) & mask] = i
+                        n0 += 1
+                if b & 8:
+                    i = j - one
+                    if v < x[i]:
+                        x[i] = v
+                        q0[(h0 + n0) & mask] = i
+                        n0 += 1
+            if b & 240:
+                v = d + c2
+                if b & 16:
+                    i = j - wm
+                    if v < x[i]:
+                        x[i] = v
+                        q1[(h1 + n1) & mask] = i
+                        n1 += 1
+                if b & 32:
+                    i = j + wp
+                    if v < x[i]:
+                        x[i] = v
+                        q1[(h1 + n1) & mask] = i
+                        n1 += 1
+                if b & 64:
+                    i = j + wm
+                    if v < x[i]:
+                        x[i] = v
+                        q1[(h1 + n1) & mask] = i
+                        n1 += 1
+                if b & 128:
+                    i = j - wp
+                    if v < x[i]:
+                        x[i] = v
+                        q1[(h1 + n1) & mask] = i
+                        n1 += 1
+        else:
+            v = d + c1
+            i0 = j - w if b & 1 else j
+            i1 = j + one if b & 2 else j
+            i2 = j + w if b & 4 else j
+            i3 = j - one if b & 8 else j
+            y0 = x[i0]
+            y1 = x[i1]
+            y2 = x[i2]
+            y3 = x[i3]
+            x[i0] = min(v, y0)
+            x[i1] = min(v, y1)
+            x[i2] = min(v, y2)
+            x[i3] = min(v, y3)
+            q0[(h0 + n0) & mask] = i0
+            n0 += v < y0
+            q0[(h0 + n0) & mask] = i1
+            n0 += v < y1
+            q0[(h0 + n0) & mask] = i2
+            n0 += v < y2
+            q0[(h0 + n0) & mask] = i3
+            n0 += v < y3
+            if mode == 1:
+                v = d + c2
+                i0 = j - wm if b & 16 else j
+                i1 = j + wp if b & 32 else j
+                i2 = j + wm if b & 64 else j
+                i3 = j - wp if b & 128 else j
+                y0 = x[i0]
+                y1 = x[i1]
+                y2 = x[i2]
+                y3 = x[i3]
+                x[i0] = min(v, y0)
+                x[i1] = min(v, y1)
+                x[i2] = min(v, y2)
+                x[i3] = min(v, y3)
+                q1[(h1 + n1) & mask] = i0
+                n1 += v < y0
+                q1[(h1 + n1) & mask] = i1
+                n1 += v < y1
+                q1[(h1 + n1) & mask] = i2
+                n1 += v < y2
+                q1[(h1 + n1) & mask] = i3
+                n1 += v < y3
+            else:
+                if b & 240:
+                    v = d + c2
+                    if b & 16:
+                        i = j - wm
+                        if v < x[i]:
+                            x[i] = v
+                            q1[(h1 + n1) & mask] = i
+                            n1 += 1
+                    if b & 32:
+                        i = j + wp
+                        if v < x[i]:
+                            x[i] = v
+                            q1[(h1 + n1) & mask] = i
+                            n1 += 1
+                    if b & 64:
+                        i = j + wm
+                        if v < x[i]:
+                            x[i] = v
+                            q1[(h1 + n1) & mask] = i
+                            n1 += 1
+                    if b & 128:
+                        i = j - wp
+                        if v < x[i]:
+                            x[i] = v
+                            q1[(h1 + n1) & mask] = i
+                            n1 += 1
+
+        updates += n0 + n1 - m
+        if n0 + 4 > mask or n1 + 4 > mask:
+            return -1
     return updates
 
 

@@ -186,8 +186,8 @@ class NumbaEngine:
 def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tuple[np.ndarray, int]:
     """Exact equilibrium (event-triggered BMC processed smallest state first) and its update count.
 
-    Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector, one tag
-    byte per cell and the wave front); graphs use the indexed-heap CSR kernel on the reverse graph.
+    Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector and the
+    wave front); graphs use the indexed-heap CSR kernel on the reverse graph.
     ``dtype`` float32 halves the state memory for huge grids.
     """
     try:
@@ -224,11 +224,12 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
     c = model.step_costs.astype(x.dtype)
     # ring buffers hold the wave front only; start at a few perimeters and retry larger on overflow
     cap = 1 << max(12, int(4 * (rows + cols) + 2 * lead.shape[0]).bit_length())
+    mode = F.grid_mode(moves) if model.connectivity == 8 else 0
     while True:
         if model.connectivity == 4:
             upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
         else:
-            upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt))
+            upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode)
         if upd >= 0:
             return int(upd)
         cap *= 4
