@@ -32,9 +32,13 @@ MODE_CORRIDOR = 2
 def grid_mode(moves):
     """Which relaxation code suits a map (see :func:`grid_event`), from its move bits.
 
-    Mostly all-legal cells (open maps, wide rooms) keep the branchy code, whose bit tests the CPU
-    predicts; irregular obstacle fields get branch-free relaxation; corridor maps, where diagonal moves are
-    rare, get branch-free orthogonal moves and a skipped diagonal group.
+    Corridor maps (diagonal moves legal from under 30 % of the free cells: mazes) get branch-free
+    orthogonal moves and a skipped diagonal group. Irregular obstacle fields (under 25 % of the free cells
+    have all eight moves legal) get branch-free relaxation: their move bits are unpredictable. Maps that are
+    mostly open keep the branchy code, whose bit tests the CPU predicts and which does fewer stores.
+    Measured on the benchmark maps: branch-free is 1.3-1.6x faster on random 20-40 % obstacle maps but up to
+    2x slower on open maps, and no better on maps in between (random512-10-0, maze512-4-0) once the
+    machine is loaded.
     """
     free = 0
     full = 0
@@ -43,11 +47,13 @@ def grid_mode(moves):
         free += b != 0
         full += b == 255
         diag += (b & 240) != 0
-    if free == 0 or full >= 0.7 * free:
+    if free == 0:
         return MODE_BRANCHY
     if diag < 0.3 * free:
         return MODE_CORRIDOR
-    return MODE_BRANCH_FREE
+    if full < 0.25 * free:
+        return MODE_BRANCH_FREE
+    return MODE_BRANCHY
 
 
 @nb.njit(cache=True, nogil=True)
