@@ -113,6 +113,10 @@ def test_grid_mode_choice():
     maze[3::4, -1] = True
     assert F.grid_mode(bm.GridMap(maze).moves.ravel()) == F.MODE_CORRIDOR
     assert F.grid_mode(np.zeros(10, np.uint8)) == F.MODE_BRANCHY
+    # beyond the caches the branchy code is used whatever the map
+    big = np.random.default_rng(1).integers(0, 255, F.BRANCH_FREE_MAX_CELLS + 1).astype(np.uint8)
+    assert F.grid_mode(big[:1000]) == F.MODE_BRANCH_FREE
+    assert F.grid_mode(big) == F.MODE_BRANCHY
 
 
 def test_queue_overflow_is_reported_and_retried():

@@ -26,6 +26,7 @@ import numpy as np
 MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1
 MODE_CORRIDOR = 2
+BRANCH_FREE_MAX_CELLS = 1 << 21  # 16 MB of float64 states: more than the caches this code was tuned on
 
 
 @nb.njit(cache=True, nogil=True)
@@ -39,7 +40,14 @@ def grid_mode(moves):
     Measured on the benchmark maps: branch-free is 1.3-1.6x faster on random 20-40 % obstacle maps but up to
     2x slower on open maps, and no better on maps in between (random512-10-0, maze512-4-0) once the
     machine is loaded.
+
+    Grids above ``BRANCH_FREE_MAX_CELLS`` always get the branchy code: there the first touch of a cache
+    line of ``x`` misses to DRAM, and in branch-free code the queue slot of the next push depends on that
+    load, so the misses serialise (perfect mazes of 2048^2 cells ran 15-20 % slower); predicted branches
+    run past them.
     """
+    if moves.shape[0] > BRANCH_FREE_MAX_CELLS:
+        return MODE_BRANCHY
     free = 0
     full = 0
     diag = 0
