@@ -37,9 +37,10 @@ def grid_mode(moves):
     orthogonal moves and a skipped diagonal group. Irregular obstacle fields (under 25 % of the free cells
     have all eight moves legal) get branch-free relaxation: their move bits are unpredictable. Maps that are
     mostly open keep the branchy code, whose bit tests the CPU predicts and which does fewer stores.
-    Measured on the benchmark maps: branch-free is 1.3-1.6x faster on random 20-40 % obstacle maps but up to
-    2x slower on open maps, and no better on maps in between (random512-10-0, maze512-4-0) once the
-    machine is loaded.
+    Measured on the benchmark maps (benchmarks/bench_kernels.py): branch-free is 1.6x faster on
+    random512-40-0 and 1.1-1.2x on random 20 % maps, but 2x slower on open maps and no better on maps in
+    between (random512-10-0, maze512-4-0) once the machine is loaded; the corridor code is 1.8x faster on
+    maze512-1-0.
 
     Grids above ``BRANCH_FREE_MAX_CELLS`` always get the branchy code: there the first touch of a cache
     line of ``x`` misses to DRAM, and in branch-free code the queue slot of the next push depends on that
