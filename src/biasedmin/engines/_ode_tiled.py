@@ -65,10 +65,11 @@ def _span(t, ntc, rows, cols):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=_FM)
-def _stage(src, dst, x, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2):
-    """k[s] = T(src) - src on the tiles ``tl[:nt]``; dst = x + h * sum_{r<=s} arow[r] k[r].
+def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2):
+    """k_s = T(src) - src on the tiles ``tl[:nt]``; dst = x + h * sum_{r<=s} arow[r] k_r.
 
-    Stage 0 recomputes k[0] only on tiles marked ``fresh`` (elsewhere it is the FSAL slope of the last step).
+    ``k0`` holds k_0, ``k[1:6]`` the others. Stage 0 recomputes k_0 only on tiles marked ``fresh`` (elsewhere
+    it is the FSAL slope of the last step).
     Each row segment is done in separate simple loops (slope, then one loop per term) so each vectorises.
     """
     ntc = (cols + TC - 1) // TC
@@ -77,7 +78,7 @@ def _stage(src, dst, x, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2):
     one = np.uint64(1)
     wp = w + one
     wm = w - one
-    ks = k[s]
+    ks = k0 if s == 0 else k[s]
     for q in nb.prange(nt):
         t = tl[q]
         r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
@@ -90,13 +91,12 @@ def _stage(src, dst, x, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2):
                     b = mv[j]
                     g = _tmin(src, j, b, w, wp, wm, one, c1, c2)
                     ks[j] = g - src[j] if b != 0 else 0.0
-            _combine(dst, x, k, s, arow, h, lo, hi)
+            _combine(dst, x, k0, k, s, arow, h, lo, hi)
 
 
 @nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
-def _combine(dst, x, k, s, a, h, lo, hi):
-    # dst = x + h * sum_{p<=s} a[p] k[p], one fused loop per stage count (each vectorises; no wasted loads)
-    k0 = k[0]
+def _combine(dst, x, k0, k, s, a, h, lo, hi):
+    # dst = x + h * sum_{p<=s} a[p] k_p, one fused loop per stage count (each vectorises; no wasted loads)
     k1 = k[1]
     k2 = k[2]
     k3 = k[3]
@@ -124,20 +124,19 @@ def _combine(dst, x, k, s, a, h, lo, hi):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=_FM_SUM)
-def _last(y, x, k, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr):
-    """Stage 7 (FSAL slope at the 5th-order solution ``y``) and each tile's error (sum of squares or max)."""
+def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg):
+    """Stage 7 (the FSAL slope k6 at the 5th-order solution ``y``), each tile's error (sum of squares or
+    max) and each tile's largest scaled change |y - x| / tolerance (used if the step is accepted)."""
     ntc = (cols + TC - 1) // TC
     wp_ = cols + 2
     w = np.uint64(wp_)
     one = np.uint64(1)
     wp = w + one
     wm = w - one
-    k0 = k[0]
     k2 = k[2]
     k3 = k[3]
     k4 = k[4]
     k5 = k[5]
-    k6 = k[6]
     e0 = _E[0]
     e2 = _E[2]
     e3 = _E[3]
@@ -148,6 +147,7 @@ def _last(y, x, k, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr):
         t = tl[q]
         r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
         acc = 0.0
+        big = 0.0
         for r in range(r0, r1):
             lo = np.uint64(r * wp_ + c0)
             hi = np.uint64(r * wp_ + c1_)
@@ -165,27 +165,10 @@ def _last(y, x, k, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr):
                     d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
                     e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
                     acc = max(acc, e if mv[j] != 0 else 0.0)
+            for j in range(lo, hi):
+                c = abs(y[j] - x[j]) / (atol + rtol * abs(y[j]))
+                big = max(big, c if mv[j] != 0 else 0.0)
         terr[q] = acc
-
-
-@nb.njit(cache=True, parallel=True)
-def _accept(x, y, k, tl, nt, mv, rows, cols, rtol, atol, tchg):
-    """x = y, k[0] = k[6] on the integrated tiles; tchg[q] = the tile's largest scaled change."""
-    ntc = (cols + TC - 1) // TC
-    wp_ = cols + 2
-    for q in nb.prange(nt):
-        t = tl[q]
-        r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
-        big = 0.0
-        for r in range(r0, r1):
-            base = r * wp_
-            for c in range(c0, c1_):
-                j = base + c
-                if mv[j] != 0:
-                    d = abs(y[j] - x[j]) / (atol + rtol * abs(y[j]))
-                    big = max(big, d)
-                    x[j] = y[j]
-                    k[0, j] = k[6, j]
         tchg[q] = big
 
 
@@ -261,23 +244,28 @@ def _tiles_with_followers(mv, rows, cols):
 
 
 @nb.njit(cache=True)
-def tiled_dp45(x, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
+def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
                recheck, stats):
-    """Integrate the padded state ``x`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
+    """Integrate the padded state ``xin`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
 
     ``mv``: move bits per padded cell, 0 on everything that is not an evolving follower. ``live``: one flag per
     tile (1 = integrated), kept by the caller between calls. ``quiet``: scaled rate |dx/ds| / tolerance below
-    which a tile settles; ``recheck``: accepted steps between residual checks of settled tiles. ``stats[0]`` accumulates
-    the integrated tiles over accepted steps. Same step-size controller as :func:`._kernels.dp45_advance`.
-    Returns (s, h_next, accepted, rejected).
+    which a tile settles; ``recheck``: accepted steps between residual checks of settled tiles. ``stats[0]``
+    accumulates the integrated tiles over accepted steps. Same step-size controller as
+    :func:`._kernels.dp45_advance`. Returns (s, h_next, accepted, rejected).
     """
     ntr = (rows + TR - 1) // TR
     ntc = (cols + TC - 1) // TC
     ntiles = ntr * ntc
     has = _tiles_with_followers(mv, rows, cols)
-    k = np.zeros((7, x.shape[0]))
-    b1 = x.copy()
-    b2 = x.copy()
+    n = xin.shape[0]
+    x = xin
+    k0 = np.zeros(n)
+    k6 = np.zeros(n)
+    k = np.zeros((6, n))  # rows 1..5
+    b1 = xin.copy()
+    b2 = xin.copy()
+    swapped = False
     fresh = np.ones(ntiles, np.uint8)
     tl = np.empty(ntiles, np.int64)
     other = np.empty(ntiles, np.int64)
@@ -296,23 +284,28 @@ def tiled_dp45(x, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps
                 tl[nt] = t
                 nt += 1
         if nt == 0:
-            return s1, h, acc, rej  # everything has settled: the state no longer moves
+            s = s1  # everything has settled: the state no longer moves
+            break
         last = False
         if s + h >= s1:
             h = s1 - s
             last = True
-        _stage(x, b1, x, k, 0, _A[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(x, b1, x, k0, k, 0, _A[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
         for q in range(nt):
             fresh[tl[q]] = 0
-        _stage(b1, b2, x, k, 1, _A[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b2, b1, x, k, 2, _A[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b1, b2, x, k, 3, _A[4], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b2, b1, x, k, 4, _A[5], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b1, b2, x, k, 5, _A[6], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _last(b2, x, k, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr)
+        _stage(b1, b2, x, k0, k, 1, _A[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b2, b1, x, k0, k, 2, _A[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b1, b2, x, k0, k, 3, _A[4], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b2, b1, x, k0, k, 4, _A[5], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _stage(b1, b2, x, k0, k, 5, _A[6], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        _last(b2, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg)
         err = _norm(terr, nt, rms, n_follow)
         if err <= 1.0:
-            _accept(x, b2, k, tl, nt, mv, rows, cols, rtol, atol, tchg)
+            # accept by swapping buffers: b2 holds the new state on live tiles and x on settled ones, and the
+            # FSAL slope k6 becomes the next k0
+            x, b2 = b2, x
+            k0, k6 = k6, k0
+            swapped = not swapped
             s = s1 if last else s + h
             acc += 1
             stats[0] += nt
@@ -345,6 +338,8 @@ def tiled_dp45(x, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps
         else:
             rej += 1
         h = min(h * step_factor(err, last), hmax)
+    if swapped:
+        xin[:] = x
     return s, h, acc, rej
 
 
@@ -353,7 +348,7 @@ _EULER = np.array([[1.0]])
 
 
 @nb.njit(cache=True)
-def tiled_fixed(x, mv, rows, cols, c1, c2, n_steps, h, order):
+def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order):
     """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4)."""
     has = _tiles_with_followers(mv, rows, cols)
     ntiles = has.shape[0]
@@ -363,21 +358,27 @@ def tiled_fixed(x, mv, rows, cols, c1, c2, n_steps, h, order):
         if has[t] != 0:
             tl[nt] = t
             nt += 1
-    fresh = np.ones(ntiles, np.uint8)
-    k = np.zeros((7, x.shape[0]))
-    b1 = x.copy()
-    b2 = x.copy()
-    tchg = np.zeros(ntiles)
+    fresh = np.ones(ntiles, np.uint8)  # k0 is recomputed every step
+    n = xin.shape[0]
+    k0 = np.zeros(n)
+    k = np.zeros((6, n))  # rows 1..3 used (_combine views rows up to 5)
+    x = xin
+    b1 = xin.copy()
+    b2 = xin.copy()
+    swapped = False
     for _ in range(n_steps):
         if order == 1:
-            _stage(x, b1, x, k, 0, _EULER[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-            _accept(x, b1, k, tl, nt, mv, rows, cols, 1.0, 1.0, tchg)
-            continue
-        _stage(x, b1, x, k, 0, _RK4[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b1, b2, x, k, 1, _RK4[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b2, b1, x, k, 2, _RK4[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b1, b2, x, k, 3, _RK4[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _accept(x, b2, k, tl, nt, mv, rows, cols, 1.0, 1.0, tchg)
+            _stage(x, b1, x, k0, k, 0, _EULER[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            x, b1 = b1, x
+        else:
+            _stage(x, b1, x, k0, k, 0, _RK4[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            _stage(b1, b2, x, k0, k, 1, _RK4[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            _stage(b2, b1, x, k0, k, 2, _RK4[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            _stage(b1, b2, x, k0, k, 3, _RK4[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            x, b2 = b2, x
+        swapped = not swapped
+    if swapped:
+        xin[:] = x
     return n_steps
 
 
