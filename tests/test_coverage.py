@@ -114,42 +114,50 @@ def test_random_maps_tool_footprint(data, connectivity, k):
 
 
 # ---------------------------------------------------------------------------------------------- the paper's rule
-def _state_before_each_target(free, path):
-    """(robot cell, covered mask, target) at the start of each search, replayed from a tool-1 path: a
-    target is the first not-yet-covered cell reached after the previous target."""
+def _state_before_each_target(free, path, targets):
+    """(robot cell, covered mask, target, route) at the start of each search, replayed from a tool-1 path and
+    the plan's targets: each route runs from the previous target to the first later visit of the next one."""
     cov = np.zeros_like(free)
     cov[path[0]] = True
     out = []
-    last = path[0]
-    for cell in path[1:]:
-        if not cov[cell]:
-            out.append((last, cov.copy(), cell))
+    i = 0
+    for tgt in targets:
+        j = path.index(tgt, i + 1)
+        out.append((path[i], cov.copy(), tgt, path[i : j + 1]))
+        for cell in path[i + 1 : j + 1]:
             cov[cell] = True
-            last = cell
+        i = j
+    assert i == len(path) - 1, "the path goes on after the last target"
     return out
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(random_maps(), st.sampled_from([4, 8]), st.sampled_from(["paper", "smooth"]))
-def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, policy):
-    """Dijkstra on the same state: each search's target is at the minimum distance over uncovered cells and
-    the robot reaches it along a shortest path (both policies stay BMC-nearest)."""
+@given(random_maps(), st.sampled_from([4, 8]), st.sampled_from([("paper", 0.0), ("smooth", 0.0), ("smooth", 4.0),
+                                                                   ("smooth", 1.5)]))
+def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, rule):
+    """Dijkstra on the same state: each search's target is an uncovered cell at the minimum distance over
+    uncovered cells (the paper's rule; ``smooth`` with ``window=0``), or at most ``window`` farther (the
+    default ``smooth``), and the robot reaches it along a shortest path."""
+    policy, window = rule
     free, start = data
     grid = bm.GridMap(free, connectivity=connectivity)
-    plan = bm.cover(grid, start, policy=policy)
+    plan = bm.cover(grid, start, policy=policy, window=window)
     reach = plan.reachable
     g = grid.graph()
     ids = grid.node_ids
-    states = _state_before_each_target(free, plan.path)
-    assert [t for _, _, t in states] == plan.targets
-    for p, cov, tgt in states:
+    states = _state_before_each_target(free, plan.path, plan.targets)
+    for p, cov, tgt, route in states:
         d = dijkstra(g.to_scipy(), indices=ids[p])
         unc = reach & ~cov
-        assert math.isclose(d[ids[tgt]], d[ids[unc]].min(), rel_tol=1e-9), (p, tgt)
+        assert unc[tgt], (p, tgt)
+        dmin = d[ids[unc]].min()
+        if window == 0.0:
+            assert math.isclose(d[ids[tgt]], dmin, rel_tol=1e-9), (p, tgt)
+            assert not unc[tuple(np.array(route[1:-1]).T)].any() if len(route) > 2 else True
+        else:
+            assert d[ids[tgt]] <= dmin + window + 1e-9, (p, tgt, d[ids[tgt]], dmin)
         # the route to it is a shortest path
-        i, j = plan.path.index(p), plan.path.index(tgt)
-        seg = plan.path[i : j + 1]
-        assert math.isclose(bm.coverage_metrics(grid, seg)["length_cells"], d[ids[tgt]], rel_tol=1e-9)
+        assert math.isclose(bm.coverage_metrics(grid, route)["length_cells"], d[ids[tgt]], rel_tol=1e-9)
     assert len(plan.targets) > 0 or plan.metrics["n_reachable"] == 1
 
 
@@ -228,8 +236,9 @@ def test_far_sink_is_optimal_on_corridor_trees(seed):
     dist = bm.solve(grid, [start]).distances
     fin = np.isfinite(dist)
     bound = 2 * (fin.sum() - 1) - dist[fin].max()
-    plan = bm.cover(grid, start, sink="far", home_weight=3.0)
+    plan = bm.cover(grid, start, sink="far", home_weight=3.0, home_along=1.0, window=0.0)
     assert plan.metrics["moves"] == bound
+    assert bm.cover(grid, start).metrics["moves"] == bound  # the default (anisotropic field, window) too
 
 
 # ---------------------------------------------------------------------------------------------- metrics

@@ -95,6 +95,52 @@ def _turn_steps(h, k):
     return min(a, 8 - a)
 
 
+# the 8 neighbours in ring order N, NE, E, SE, S, SW, W, NW (row, col offsets)
+RING_DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1], dtype=np.int64)
+RING_DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], dtype=np.int64)
+
+
+@njit(cache=True)
+def split_count(u, W, H, uncov, reach_mask, n_dirs):
+    """Number of pieces the uncovered cells around ``u`` fall into once ``u`` is covered (0 or 1: no split).
+
+    The local (3 x 3) connectivity test of digital topology: walk the ring of the 8 neighbours; with
+    4-connected moves two edge neighbours (N, E, S, W) belong to one piece only through the uncovered corner
+    between them, with 8-connected moves any two consecutive uncovered ring cells do. Covering a cell that
+    splits its uncovered surroundings leaves a pocket behind, which costs a trip back later.
+    """
+    r0 = u // W
+    c0 = u % W
+    ring = np.zeros(8, dtype=np.bool_)
+    for i in range(8):
+        r = r0 + RING_DR[i]
+        c = c0 + RING_DC[i]
+        if 0 <= r < H and 0 <= c < W:
+            v = r * W + c
+            ring[i] = reach_mask[v] and uncov[v] > 0
+    pieces = 0
+    if n_dirs == 4:
+        n_edge = 0
+        for i in range(0, 8, 2):
+            if ring[i]:
+                n_edge += 1
+                # a new piece unless joined to the previous edge neighbour through the corner between them
+                if not (ring[(i + 6) % 8] and ring[(i + 7) % 8]):
+                    pieces += 1
+        if n_edge > 0 and pieces == 0:
+            pieces = 1  # all four edges joined round the ring
+    else:
+        n_on = 0
+        for i in range(8):
+            if ring[i]:
+                n_on += 1
+                if not ring[(i + 7) % 8]:
+                    pieces += 1
+        if n_on > 0 and pieces == 0:
+            pieces = 1
+    return pieces
+
+
 @njit(cache=True)
 def _cover_at(u, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left):
     """Cover the footprint of configuration ``u``; update the leader counts; returns the cells newly covered.
@@ -155,7 +201,7 @@ def propagate_labels(moves, labels, n_dirs, offs):
 @njit(cache=True)
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
          turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
-         record_targets):
+         record_targets, split_weight, window):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -233,7 +279,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
             u = code % n
             if stamp[u] == search or du > dist[u]:
                 continue
-            if du > dbest + 1e-9 * (1.0 + dbest):
+            if du > dbest + window + 1e-9 * (1.0 + dbest):
                 break
             stamp[u] = search
             order[n_order] = u
@@ -241,7 +287,8 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
             if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
                 if dbest == INF:
                     dbest = du
-                continue  # leaders are end points: their successors lie beyond the nearest distance
+                if window == 0.0:
+                    continue  # leaders are end points: their successors lie beyond the nearest distance
             b = moves[u]
             for kk in range(n_dirs):
                 if (b >> kk) & 1:
@@ -258,6 +305,9 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         # ---- nodes on a shortest path to a nearest leader, in reverse settling order
         for t in range(n_order - 1, -1, -1):
             u = order[t]
+            if window > 0.0:
+                onpath[u] = search  # every settled node: the DAG of shortest paths from p to all candidates
+                continue
             if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
                 if abs(dist[u] - dbest) <= tol:
                     onpath[u] = search
@@ -305,16 +355,22 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                             hug += 1
                         elif not (reach_mask[v] and uncov[v] > 0):
                             hug += 1
+                    pen = 0.0
+                    if split_weight > 0.0:
+                        pen = split_weight * max(split_count(u, W, H, uncov, reach_mask, n_dirs) - 1, 0)
+                    if window > 0.0:
+                        pen += dist[u]  # a farther target costs its extra moves
                     for h in range(n_dirs):
                         s = u * n_dirs + h
                         if rstamp[s] == search:
-                            sc = rot[s] - hug_weight * hug - home_weight * home[u]
+                            sc = rot[s] - hug_weight * hug - home_weight * home[u] + pen
                             # ties go to the smallest state id, so the choice does not depend on the order
                             # in which the search settled the nodes (field="global" reproduces it exactly)
                             if sc < best_score - 1e-12 or (sc <= best_score + 1e-12 and s < best_state):
                                 best_score = sc
                                 best_state = s
-                    continue
+                    if window == 0.0:
+                        continue
                 b = moves[u]
                 for h in range(-1, n_dirs):
                     if u == p:

@@ -144,12 +144,15 @@ def cover(
     sweep: str | None = "auto",
     regions: str | None = None,
     room_width: int = 5,
-    hug_weight: float = 0.5,
-    turn_weight: float = 1.0,
-    rotation_weight: float = 0.25,
-    cross_weight: float = 1.5,
-    home_weight: float = 1.2,
-    sink: str = "line",
+    hug_weight: float = 1.5,
+    turn_weight: float = 0.5,
+    rotation_weight: float = 0.5,
+    cross_weight: float = 3.0,
+    home_weight: float = 4.0,
+    split_weight: float = 0.0,
+    home_along: float = 0.15,
+    window: float = 4.0,
+    sink: str = "far",
     tool_lanes: bool = True,
     speed: float = 0.3,
     omega: float = 0.52,
@@ -268,7 +271,8 @@ def cover(
         if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
             raise ParameterError(f"{name} must be a finite number > 0, got {val!r}")
     for name, val in (("hug_weight", hug_weight), ("turn_weight", turn_weight), ("rotation_weight", rotation_weight),
-                      ("cross_weight", cross_weight), ("home_weight", home_weight)):
+                      ("cross_weight", cross_weight), ("home_weight", home_weight),
+                      ("split_weight", split_weight)):
         if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
             raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
     if isinstance(room_width, bool) or not isinstance(room_width, (int, np.integer)) or room_width < 1:
@@ -330,21 +334,23 @@ def cover(
             home = np.where(np.isfinite(home), home / grid.resolution, 0.0)
         if sink == "far":
             far = int(np.argmax(np.where(reach, home, -1.0)))  # a reachable cell, even if only the start
-            home = np.asarray(solve(cgrid, [divmod(far, cols)]).distances, dtype=np.float64).reshape(-1)
-            home = np.where(np.isfinite(home), home / grid.resolution, 0.0)
+            home = _home_field(cgrid, divmod(far, cols), axis, float(home_along))
     else:
         home = np.zeros(rows * cols)
+    win = float(window) if pol_code == 1 else 0.0  # the paper's rule: always the nearest leader
     if field == "incremental":
         path_f, targets_f, _, covered = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
-            region, n_regions, home, float(home_weight), full_first, True)
+            region, n_regions, home, float(home_weight), full_first, True, float(split_weight),
+            win)
         covered = covered.reshape(rows, cols)
     else:
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
                                                   float(cross_weight), cross_mask, region.reshape(rows, cols),
-                                                  home, float(home_weight), full_first)
+                                                  home, float(home_weight), full_first, float(split_weight),
+                                                  win)
     compute = time.perf_counter() - t0
     path = [divmod(int(u), cols) for u in path_f]
     targets = [divmod(int(u), cols) for u in targets_f]
@@ -354,6 +360,41 @@ def cover(
                    n_targets=len(targets))
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _home_field(cgrid: GridMap, leader: tuple[int, int], axis: str | None, along: float) -> np.ndarray:
+    """BMC equilibrium with one leader on the configuration grid, in cell units, flat (0 where unreachable).
+
+    ``along`` < 1 biases the edge weights: a move along the lanes (N/S for vertical lanes) costs ``along``,
+    one across them 1 (a diagonal sqrt(1 + along^2)), so in open space the contours run along the lanes.
+    With a single leader every sublevel set of the field stays connected (each cell's shortest path to the
+    leader runs through lower values), whatever the positive weights.
+    """
+    from .graph import Graph
+    from .solve import solve
+
+    if along == 1.0 or axis is None:
+        x = np.asarray(solve(cgrid, [leader]).distances, dtype=np.float64) / cgrid.resolution
+        return np.where(np.isfinite(x), x, 0.0).reshape(-1)
+    ids = cgrid.node_ids
+    us, vs, ws = [], [], []
+    for k in range(8):
+        r, c = np.nonzero((cgrid.moves >> k) & 1)
+        if r.size == 0:
+            continue
+        dr, dc = int(DIRECTIONS[k, 0]), int(DIRECTIONS[k, 1])
+        a, b = (abs(dr), abs(dc)) if axis == "vertical" else (abs(dc), abs(dr))  # (along, across) components
+        w = math.hypot(a * along, b)
+        us.append(ids[r, c])
+        vs.append(ids[r + dr, c + dc])
+        ws.append(np.full(r.size, w))
+    if not us:  # a single configuration, no move
+        return np.zeros(cgrid.free.size)
+    g = Graph.from_edges(np.concatenate(us), np.concatenate(vs), np.concatenate(ws), n_nodes=cgrid.n_free)
+    d = np.asarray(solve(g, int(ids[leader])).distances, dtype=np.float64)
+    out = np.zeros(cgrid.shape, dtype=np.float64)
+    out[cgrid.free] = np.where(np.isfinite(d), d, 0.0)
+    return out.reshape(-1)
 
 
 def _footprint_cover(u: int, cols: int, k: int, covered: np.ndarray, coverable: np.ndarray,
@@ -450,8 +491,9 @@ def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
 def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
                  cross_mask: int, region: np.ndarray, home: np.ndarray, home_w: float,
-                 full_first: bool) -> tuple[list, list, np.ndarray]:
+                 full_first: bool, split_w: float = 0.0, window: float = 0.0) -> tuple[list, list, np.ndarray]:
     """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
+    from . import _coverage_kernels as K
     from . import protocol
     from .solve import solve
 
@@ -489,6 +531,26 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
         pr = divmod(p, cols)
         dag: dict[int, list[tuple[int, int]]] = {}
         todo, seen = [pr], {pr}
+        dfrom = None
+        if window > 0.0:
+            # the BMC field with the robot as the only leader: distances from p; every cell within the window
+            # beyond the nearest leader, and the shortest-path DAG from p over them
+            dfrom = np.asarray(solve(cgrid, [pr], method="event").distances, dtype=np.float64) / cgrid.resolution
+            dbest = float(x[pr])
+            lim = dbest + window + 1e-9 * (1.0 + dbest)
+            inside = np.isfinite(dfrom) & (dfrom <= lim)
+            steps = cgrid.step_costs / cgrid.resolution
+            for cell in map(tuple, np.argwhere(inside)):
+                kids = []
+                b = int(cgrid.moves[cell])
+                for kk in range(n_dirs):
+                    if (b >> kk) & 1:
+                        q = (cell[0] + int(DIRECTIONS[kk, 0]), cell[1] + int(DIRECTIONS[kk, 1]))
+                        if inside[q] and abs(dfrom[q] - dfrom[cell] - steps[kk]) <= 1e-9 * (1.0 + dbest):
+                            kids.append((q[0] * cols + q[1], kk))
+                dag[cell[0] * cols + cell[1]] = kids
+                seen.add(cell)
+            todo = []
         while todo:
             u = todo.pop()
             if leaders[u] and u != pr:
@@ -501,7 +563,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                     seen.add(q)
                     todo.append(q)
             dag[u[0] * cols + u[1]] = kids
-        nodes = sorted(seen, key=lambda c: -x[c])
+        nodes = sorted(seen, key=lambda c: -x[c]) if dfrom is None else sorted(seen, key=lambda c: dfrom[c])
         rot: dict[tuple[int, int], float] = {}
         pred: dict[tuple[int, int], int] = {}
         for cell in nodes:
@@ -533,6 +595,10 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                 if not (0 <= r < rows and 0 <= c < cols) or not (reach[r, c] and uncov[r, c] > 0):
                     hug += 1
             sc = cst - hug_w * hug - home_w * home[v]
+            if dfrom is not None:
+                sc += dfrom[vc]
+            if split_w > 0.0:
+                sc += split_w * max(K.split_count(v, cols, rows, uncov.reshape(-1), reach.reshape(-1), n_dirs) - 1, 0)
             s = v * n_dirs + h
             if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
                 best, best_s = sc, s
