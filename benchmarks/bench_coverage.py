@@ -334,6 +334,38 @@ def table(quick: bool = False, markdown: bool = False) -> str:
     return "\n".join(lines)
 
 
+def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
+    """Seeds the default's weights were NOT chosen on (the check against over-fitting)."""
+    d = bm.datasets
+    out = []
+    for seed in (3, 4, 5):
+        g = d.floor_plan(100, 140, seed=seed)
+        out.append((f"floor plan 100x140 seed {seed}", "open", g, first_free(g)))
+    for seed in (2, 3):
+        g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
+        out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
+    g = d.room_grid(5, 6, room=5, seed=2)
+    out.append(("room grid 5x6 of 5x5, seed 2", "cluttered", g, first_free(g)))
+    g = d.corridor_tree(16, 16, spacing=3, seed=2)
+    out.append(("corridor tree 16x16 spacing 3", "cluttered", g, first_free(g)))
+    g = d.floor_plan(60, 80, seed=4, min_room=6, door=1, furniture=1.0)
+    out.append(("dense floor plan seed 4", "cluttered", g, first_free(g)))
+    return out
+
+
+def heldout() -> str:
+    """Default policy against plain greedy on the held-out maps (same run)."""
+    bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
+    lines = ["held-out maps, smooth vs greedy: overlap smooth / greedy, turns smooth / greedy (reduction), "
+             "turns per cell"]
+    for name, kind, grid, start in heldout_maps():
+        s, g = run_one(grid, start, "smooth"), run_one(grid, start, "greedy")
+        lines.append(f"- {name} ({kind}): overlap {100 * s['overlap']:.2f} % / {100 * g['overlap']:.2f} %, turns "
+                     f"{s['turns']} / {g['turns']} ({100 * (1 - s['turns'] / g['turns']):.0f} % fewer), "
+                     f"{s['turns_per_cell']:.3f} turns/cell")
+    return "\n".join(lines)
+
+
 def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0) -> str:
     """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope."""
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
@@ -384,6 +416,9 @@ def main() -> None:
     args = ap.parse_args()
     print(table(args.quick, args.markdown))
     print()
+    if not args.quick:
+        print(heldout())
+        print()
     print(tool_table())
     print()
     print(timing_fit())

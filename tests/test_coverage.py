@@ -333,6 +333,47 @@ def test_bad_input_errors():
         bm.cover(grid, (0, 0), sweep="diagonal")
     with pytest.raises(bm.ParameterError, match="GridMap"):
         bm.cover(np.ones((3, 3), bool), (0, 0))
+    with pytest.raises(bm.ParameterError, match="window"):
+        bm.cover(grid, (0, 0), window=-1.0)
+    with pytest.raises(bm.ParameterError, match="home_along"):
+        bm.cover(grid, (0, 0), home_along=0.0)
+    with pytest.raises(bm.ParameterError, match="split_weight"):
+        bm.cover(grid, (0, 0), split_weight=float("nan"))
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_maps(max_side=10), st.sampled_from([4, 8]), st.sampled_from(["vertical", "horizontal"]),
+       st.sampled_from([0.15, 0.5, 1.0]))
+def test_home_field_is_the_biased_shortest_path_distance(data, connectivity, axis, along):
+    """The lane-biased home field (a BMC equilibrium with one leader) against scipy's Dijkstra on the same
+    biased weights: a move along the lanes costs ``along``, across 1, a diagonal hypot(along, 1)."""
+    from biasedmin.coverage import _home_field
+
+    free, start = data
+    grid = bm.GridMap(free, connectivity=connectivity)
+    rows, cols = free.shape
+    ids = np.full(free.shape, -1)
+    ids[free] = np.arange(free.sum())
+    a_r, a_c = (along, 1.0) if axis == "vertical" else (1.0, along)
+    steps = [(-1, 0), (0, 1), (1, 0), (0, -1)] + ([(-1, 1), (1, 1), (1, -1), (-1, -1)] if connectivity == 8 else [])
+    us, vs, ws = [], [], []
+    for r, c in np.argwhere(free):
+        for dr, dc in steps:
+            q = (r + dr, c + dc)
+            if not (0 <= q[0] < rows and 0 <= q[1] < cols and free[q]):
+                continue
+            if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
+                continue  # no corner cutting
+            us.append(ids[r, c])
+            vs.append(ids[q])
+            ws.append(math.hypot(abs(dr) * a_r, abs(dc) * a_c))
+    from scipy.sparse import csr_array
+
+    n = int(free.sum())
+    ref = dijkstra(csr_array((ws, (us, vs)), shape=(n, n)), indices=ids[start])
+    got = _home_field(grid, start, axis, along).reshape(free.shape)[free]
+    want = np.where(np.isfinite(ref), ref, 0.0)
+    assert np.allclose(got, want, rtol=1e-9, atol=1e-9)
 
 
 # ---------------------------------------------------------------------------------------------- datasets

@@ -171,26 +171,32 @@ def cover(
         Start cell: the top-left cell of the robot's ``tool x tool`` footprint.
     policy : {"smooth", "paper"}
         ``"paper"``: exactly the paper's rule: the next cell is the *first* argmin parent (neighbour order
-        N, E, S, W, NE, SE, SW, NW) of the BMC field. ``"smooth"`` (default): the target is still a nearest
-        uncovered cell and the route still a shortest path (the same BMC field and parent graph: every
-        target is nearest, as for the paper), but among the tied nearest targets and tied shortest paths it
-        takes the one minimising
+        N, E, S, W, NE, SE, SW, NW) of the BMC field. ``"smooth"`` (default): the same search from the
+        robot (the part of the BMC equilibrium it needs), but the target may lie up to ``window`` moves
+        beyond the nearest uncovered cell; among those cells and the shortest paths to them it takes the
+        one minimising
 
-            turn_weight * turns + rotation_weight * rotation / 90deg + cross_weight * cross moves
+            moves + turn_weight * turns + rotation_weight * rotation / 90deg + cross_weight * cross moves
             - hug_weight * hug(target) - home_weight * home(target)
 
-        a turn-cost bias on the parent graph. ``cross moves`` are moves across the sweep lanes (E/W for
-        vertical lanes), so straight runs follow one axis (a boustrophedon, instead of a spiral that ends in
-        the middle of a room and whose turns multiply on slanted walls); ``hug`` counts the target's 4
-        neighbours that are walls, map edge or already covered, so the robot hugs the covered area;
-        ``home`` is a second BMC field, computed once, whose leaders are the *sink* (see ``sink``): among
-        equally near cells the robot takes the one farther from the sink, so it works towards the sink in
-        wavefront order (Zelinsky et al.'s distance transform, here itself a BMC equilibrium) instead of
-        leaving pockets behind; those pockets and the long transits back to them dominate plain greedy's
-        overlap on floor plans, and the spiral that a pure heading rule draws ends in the middle of each
-        room. On an open rectangle started in a corner it gives the Hamiltonian boustrophedon (|R| - 1
-        moves, no overlap). The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` (the
-        table, and the maps where it is still worse than greedy, are in benchmarks/README.md).
+        (turn-cost biased edge weights on the shortest-path graph; with ``window=0`` the target is always a
+        nearest uncovered cell and only ties are broken this way). ``home`` is a second BMC field, computed
+        once, with a single leader, the *sink* (see ``sink``; default: the reachable cell farthest from the
+        start); the robot prefers cells far from the sink, so it covers the map in wavefront order
+        (Zelinsky et al.'s distance transform, here itself a BMC equilibrium). With one leader every
+        sublevel set of that field is connected (each cell's shortest path to the sink runs through lower
+        values), so the uncovered area stays in one piece instead of leaving pockets behind; pockets and
+        the transits back to them are most of plain greedy's overlap. ``home_along`` biases that field's
+        edge weights: a move along the sweep lanes costs ``home_along``, one across them 1, so in open
+        rooms its contours run along the lanes and wavefront order becomes a boustrophedon that bends
+        around obstacles. The ``window`` lets the robot finish the lane it is in (or the row of a wedge-
+        shaped room) instead of stepping to a nearer cell of the next one, which is where a strictly
+        nearest rule adds turns and strands cells. ``cross moves`` are moves across the lanes (E/W for
+        vertical lanes); ``hug`` counts the target's 4 neighbours that are walls, map edge or already
+        covered (Warnsdorff-like: fill the corners first). On an open rectangle started in a corner it gives
+        the Hamiltonian boustrophedon (|R| - 1 moves, no overlap); on a tree of corridors it explores side
+        branches first and the longest branch last, which is optimal. The weights were chosen on the maps of
+        ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
     connectivity : {4, 8}, optional
@@ -201,13 +207,20 @@ def cover(
         ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
         ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
         checking only.
-    sink : {"line", "far", "start"}
-        Leaders of the ``home`` field. ``"line"`` (default): the far end of every line across the lanes (on
-        the side of the map away from the start), so the field's contours run along the lanes and wavefront
-        order is a boustrophedon that bends around obstacles (a 4-connected distance to a single cell has
-        diamond contours, a staircase of turns). ``"far"``: the reachable cell farthest from the start; on a
-        tree of corridors this explores side branches first and the longest branch last, which is optimal.
-        ``"start"``: the start itself (the robot ends near its dock).
+    sink : {"far", "line", "start"}
+        Leaders of the ``home`` field. ``"far"`` (default): the reachable cell farthest from the start.
+        ``"line"``: the far end of every line across the lanes (many leaders, so the sublevel sets are not
+        connected: more pockets; the default before ``home_along``). ``"start"``: the start itself (the
+        robot ends near its dock).
+    home_along : float
+        Cost of a move along the lanes in the ``home`` field (a move across costs 1); 1 gives the plain
+        distance. Used with ``sink="far"`` or ``"start"`` when lanes are on (``sweep`` not None).
+    window : float
+        How far (in moves) beyond the nearest uncovered cell the ``"smooth"`` target may lie (0: always a
+        nearest one). The search grows by that much, so its cost grows with it.
+    split_weight : float
+        Penalty on targets whose covering splits the uncovered cells around them into several pieces (the
+        3 x 3 connectivity test of digital topology). Off by default: on the benchmark maps it did not help.
     tool_lanes : bool
         ``"smooth"`` with ``tool > 1``: while some footprint position is still entirely uncovered, only those
         are leaders, so the tool sweeps lanes ``tool`` cells apart and cleans up the remaining strips after
@@ -275,6 +288,11 @@ def cover(
                       ("split_weight", split_weight)):
         if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
             raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
+    for name, val, low in (("home_along", home_along, 0.0), ("window", window, 0.0)):
+        ok = isinstance(val, (int, float, np.number)) and not isinstance(val, bool) and math.isfinite(val)
+        if not ok or val < low or (name == "home_along" and val <= 0):
+            raise ParameterError(f"{name} must be a finite number {'> 0' if name == 'home_along' else '>= 0'}, "
+                                 f"got {val!r}")
     if isinstance(room_width, bool) or not isinstance(room_width, (int, np.integer)) or room_width < 1:
         raise ParameterError(f"room_width must be an integer >= 1, got {room_width!r}")
     if grid.n_free == 0:
@@ -316,6 +334,8 @@ def cover(
 
         home = np.asarray(solve(cgrid, [start]).distances, dtype=np.float64).reshape(-1) / grid.resolution
         home = np.where(np.isfinite(home), home, 0.0)
+        if sink == "start" and home_along != 1.0:
+            home = _home_field(cgrid, start, axis, float(home_along))
         if sink == "line":
             # leaders: the far end of every line across the lanes, so the contours of the field run along
             # the lanes (4-connected distance to a point has diamond contours: a staircase of turns)
