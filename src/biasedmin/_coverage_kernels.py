@@ -206,8 +206,12 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
     policy 1 (``"smooth"``): among the shortest paths to the nearest leaders, take the one minimising
-    ``turn_weight * turns + rot_weight * rotation[90 deg] + cross_weight * cross moves - hug_weight * hug``
-    (bit k of ``cross_mask``: move k crosses the sweep lanes).
+    ``turn_weight * turns + rot_weight * rotation[90 deg] + cross_weight * cross moves - hug_weight * hug
+    - home_weight * home + split_weight * (pieces - 1)`` (bit k of ``cross_mask``: move k crosses the sweep
+    lanes). With ``window > 0`` the search goes on ``window`` beyond the nearest-leader distance, through
+    leaders too, every settled node is on the shortest-path DAG from ``p``, and every settled leader is a
+    candidate, its distance added to the score (so the target is at most ``window`` farther than the
+    nearest one). policy 0 is always called with ``window = 0``.
 
     ``region`` (labels >= 0, or -1 everywhere) restricts the leaders to the uncovered configurations of the
     region of the last target while it has any (finish the room before leaving it), policy 1 only.
