@@ -153,7 +153,7 @@ def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, rule):
         dmin = d[ids[unc]].min()
         if window == 0.0:
             assert math.isclose(d[ids[tgt]], dmin, rel_tol=1e-9), (p, tgt)
-            assert not unc[tuple(np.array(route[1:-1]).T)].any() if len(route) > 2 else True
+            assert not any(unc[c] for c in route[1:-1]), "an uncovered cell on the way is nearer"
         else:
             assert d[ids[tgt]] <= dmin + window + 1e-9, (p, tgt, d[ids[tgt]], dmin)
         # the route to it is a shortest path
