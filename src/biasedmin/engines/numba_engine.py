@@ -25,11 +25,26 @@ class PrecisionWarning(UserWarning):
     """float32 distances beyond 2**24 steps: neighbouring states may round to the same value."""
 
 
+def _own_running_threads() -> int:
+    """Threads of this process in state R (they are in /proc/loadavg's count but are not competition)."""
+    import os
+
+    n = 0
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            with open(f"/proc/self/task/{tid}/stat") as fh:
+                n += fh.read().rsplit(")", 1)[1].split()[0] == "R"
+        except OSError:
+            pass
+    return max(n, 1)
+
+
 class NumbaEngine:
     """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows).
 
     ``threads``: threads of the parallel ODE kernels. ``None`` (default) takes numba's thread count, but
-    only the cores that the 1-minute load average leaves idle: a parallel region on an oversubscribed
+    only the cores that other runnable tasks leave idle (``/proc/loadavg``; the 1-minute average where that
+    is missing): a parallel region on an oversubscribed
     machine waits at every barrier for a descheduled thread, and was measured 7-15x *slower* than one
     thread on this 2-core machine under load 8. The environment variable ``BIASEDMIN_THREADS`` overrides.
     """
@@ -43,6 +58,7 @@ class NumbaEngine:
 
     def _threads(self) -> int:
         import os
+        import time
 
         import numba
 
@@ -53,10 +69,24 @@ class NumbaEngine:
         if env and env.isdigit() and int(env) > 0:
             return min(int(env), most)
         try:
-            idle = (os.cpu_count() or 1) - os.getloadavg()[0]
-        except OSError:
-            return most
-        return max(1, min(most, int(idle + 0.5)))
+            cores = len(os.sched_getaffinity(0))
+            # runnable tasks right now, less this one (the 1-minute average lags and counts our own past
+            # work); the least of a few reads, so a passing short process does not halve the threads
+            busy = 1 << 30
+            for attempt in range(3):
+                if attempt:
+                    time.sleep(0.002)
+                with open("/proc/loadavg") as fh:
+                    running = int(fh.read().split()[3].split("/")[0])
+                busy = min(busy, max(running - _own_running_threads(), 0))
+                if busy == 0:
+                    break
+        except (OSError, AttributeError, ValueError, IndexError):
+            try:
+                cores, busy = os.cpu_count() or 1, os.getloadavg()[0]
+            except OSError:
+                return most
+        return max(1, min(most, int(cores - busy + 0.5)))
 
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
