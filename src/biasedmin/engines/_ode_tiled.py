@@ -273,6 +273,7 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     tchg = np.zeros(ntiles)
     moving = np.zeros(ntiles, np.uint8)
     nxt = np.zeros(ntiles, np.uint8)
+    tab = _A[1:]
     s = s0
     acc = 0
     rej = 0
@@ -290,14 +291,14 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
         if s + h >= s1:
             h = s1 - s
             last = True
-        _stage(x, b1, x, k0, k, 0, _A[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        for q in range(nt):
-            fresh[tl[q]] = 0
-        _stage(b1, b2, x, k0, k, 1, _A[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b2, b1, x, k0, k, 2, _A[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b1, b2, x, k0, k, 3, _A[4], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b2, b1, x, k0, k, 4, _A[5], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-        _stage(b1, b2, x, k0, k, 5, _A[6], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        # one call site per kernel (each call site of a parallel kernel is compiled on its own)
+        for st in range(6):
+            src = x if st == 0 else (b1 if st % 2 == 1 else b2)
+            dst = b1 if st % 2 == 0 else b2
+            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            if st == 0:
+                for q in range(nt):
+                    fresh[tl[q]] = 0
         _last(b2, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg)
         err = _norm(terr, nt, rms, n_follow)
         if err <= 1.0:
@@ -344,7 +345,7 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
 
 
 _RK4 = np.array([[0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [1 / 6, 1 / 3, 1 / 3, 1 / 6]])
-_EULER = np.array([[1.0]])
+_EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
 
 
 @nb.njit(cache=True)
@@ -366,15 +367,17 @@ def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order):
     b1 = xin.copy()
     b2 = xin.copy()
     swapped = False
+    tab = _EULER if order == 1 else _RK4
+    n_st = tab.shape[0]
     for _ in range(n_steps):
-        if order == 1:
-            _stage(x, b1, x, k0, k, 0, _EULER[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        # one call site of _stage (each call site of a parallel kernel is compiled on its own)
+        for st in range(n_st):
+            src = x if st == 0 else (b1 if st % 2 == 1 else b2)
+            dst = b1 if st % 2 == 0 else b2
+            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+        if n_st % 2 == 1:
             x, b1 = b1, x
         else:
-            _stage(x, b1, x, k0, k, 0, _RK4[0], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-            _stage(b1, b2, x, k0, k, 1, _RK4[1], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-            _stage(b2, b1, x, k0, k, 2, _RK4[2], h, tl, nt, fresh, mv, rows, cols, c1, c2)
-            _stage(b1, b2, x, k0, k, 3, _RK4[3], h, tl, nt, fresh, mv, rows, cols, c1, c2)
             x, b2 = b2, x
         swapped = not swapped
     if swapped:
