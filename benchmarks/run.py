@@ -313,7 +313,8 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
         return float(np.abs(np.asarray(states) - ref).max())
 
     runs = []
-    plan = [("rms", r) for r in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10)] + [("max", r) for r in (1e-7, 1e-8)]
+    rms_tols = (1e-6, 4e-7, 2e-7, 1e-7, 4e-8, 2e-8, 1e-8, 1e-9, 1e-10)
+    plan = [("rms", r) for r in rms_tols] + [("max", r) for r in (1e-7, 1e-8)]
     if quick:
         plan = [("rms", 1e-7), ("rms", 1e-9), ("max", 1e-7)]
     for norm, rt in plan:
