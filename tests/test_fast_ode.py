@@ -85,3 +85,36 @@ def test_chain_matches_poisson_solution(as_grid):
         exact = np.array([np.sum(np.minimum(np.arange(kk + 1), kk) * poisson.pmf(np.arange(kk + 1), lam))
                           + kk * poisson.sf(kk, lam) for kk in k])
         assert np.abs(state - exact).max() <= 1e-6
+
+
+def test_settled_tiles_wake_when_a_disturbance_reaches_them():
+    # equilibrium everywhere except a lowered patch far from the leader (false sources): the tiles near the
+    # leader settle at once, the others settle and must wake as the false wave spreads from the patch, exactly
+    # as in an integration that skips nothing
+    rng = np.random.default_rng(11)
+    free = rng.random((32, 130)) > 0.12
+    free[16, :] = True
+    grid = bm.GridMap(free)
+    eng = get_engine("numba")
+    leaders = np.zeros(free.size, bool)
+    leaders[16 * 130 + 2] = True
+    d = bm.solve(grid, (16, 2)).distances.ravel()
+    x0 = d.copy()
+    patch = np.zeros((32, 130), bool)
+    patch[12:21, 105:115] = True
+    low = (patch & free).ravel() & np.isfinite(d)
+    x0[low] *= 0.3
+    s = np.array([0.0, 3.0, 10.0, 30.0, 60.0])
+    tiled = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-10, atol=1e-12)
+    full = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-10, atol=1e-12, quiet=-1.0)
+    assert tiled.info["tile_fraction"] < 0.8  # a good part of the tile-steps was skipped
+    assert full.info["tile_fraction"] == 1.0
+    act = np.flatnonzero(np.isfinite(d) & ~leaders)
+    a = np.stack([st[act] for st in tiled.states])
+    b = np.stack([st[act] for st in full.states])
+    assert np.abs(a - b).max() < 1e-8  # skipping settled tiles changes nothing beyond the tolerance
+    # (the integration itself is checked against solve_ivp above; this test is about the skipping)
+    # the disturbance did travel: by s = 30 cells well outside the patch have moved
+    moved = np.zeros(d.size)
+    moved[act] = np.abs(tiled.states[3][act] - d[act])
+    assert (moved.reshape(32, 130)[:, :95] > 1e-3).any()
