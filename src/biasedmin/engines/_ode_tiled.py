@@ -14,7 +14,12 @@ Two things make :func:`tiled_dp45` faster than a pass over a list of follower in
   ``|T(x) - x|`` against the tolerance), so a disturbance that grows slowly inside a tile wakes it.
 
 The error norm is the max norm or the RMS norm over *all* followers (settled ones contribute zero error),
-so the step-size controller behaves like the untiled one.
+so the step-size controller behaves like the untiled one. :func:`tiled_fixed` runs RK4 and forward Euler on
+the same passes (no skipping: fixed steps are asked for exactly).
+
+The drivers call each parallel kernel from a single place: every call site of a ``parallel=True`` function
+inside a compiled function is compiled on its own (with one call site per stage, the first grid simulation
+took 100 s to compile instead of 41).
 """
 
 from __future__ import annotations
