@@ -24,6 +24,7 @@ from ._validation import check_model, initial_states, leaders_mask, node_index, 
 from .engines import _comm as C
 from .engines import _kernels as K
 from .engines._topology import topology
+from .engines.numba_engine import dp45_advance
 from .errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from .field import DistanceField
 from .graph import Graph
@@ -406,9 +407,9 @@ class Consensus:
     def _advance(self, s1: float) -> None:
         if self.mode != "continuous":
             raise ParameterError("continuous time needs mode='continuous'")
-        act, topo = self._cont_sets()
+        act, _ = self._cont_sets()
         if s1 > self._s:
-            s, h, _, _ = K.dp45_advance(self._x, act, self._s, float(s1), self._h, 1e-8, 1e-10, 1.0, 10**9, *topo)
+            s, h, _, _ = dp45_advance(self.model, self._x, act, self._s, float(s1), self._h, 1e-8, 1e-10)
             self._s, self._h = float(s), float(h)
 
     def _continuous_until(self, tol: float, budget: Any) -> tuple[float, bool]:
@@ -424,7 +425,11 @@ class Consensus:
             if res <= target or self._s >= limit:
                 break
             s_next = min(self._s + chunk, limit)
-            s, h, _, _ = K.dp45_advance(self._x, act, self._s, s_next, self._h, 1e-10, 1e-12, 1.0, 10**9, *topo)
+            fin = self._x[act]
+            top = float(np.max(np.abs(fin), initial=0.0))
+            # tiles may settle only below the residual this call must reach
+            s, h, _, _ = dp45_advance(self.model, self._x, act, self._s, s_next, self._h, 1e-10, 1e-12,
+                                      quiet=0.5 * target / (1e-12 + 1e-10 * top))
             self._s, self._h = float(s), float(h)
             chunk = min(chunk * 1.5, 1e4)
         return (self._s - s_start) * self.eps, bool(res <= target)

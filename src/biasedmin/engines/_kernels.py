@@ -218,7 +218,6 @@ def residual_max(x, act, is_grid, indptr, indices, weights, moves, offs, costs):
 
 # ----------------------------------------------------------------------------- continuous time
 # Dormand-Prince 5(4) coefficients
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = np.array(
     [
         [0, 0, 0, 0, 0, 0],
@@ -241,75 +240,6 @@ def step_factor(err, last):
         # after a step clipped to hit a sample time, keep the step size the controller wanted
         return max(fac, 1.0) if last else fac
     return max(0.2, 0.9 * err**-0.2)
-
-
-@nb.njit(cache=True, parallel=True)
-def _stage(x, kstore, s, a_row, h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs):
-    # xs = x + h * sum_{j<s} a_row[j] k_j ; then k_s = T(xs) - xs
-    m = act.shape[0]
-    for q in nb.prange(m):
-        i = act[q]
-        acc = x[i]
-        for j in range(s):
-            acc += h * a_row[j] * kstore[j, q]
-        xs[i] = acc
-    for q in nb.prange(m):
-        i = act[q]
-        kstore[s, q] = tmin(i, xs, is_grid, indptr, indices, weights, moves, offs, costs) - xs[i]
-
-
-@nb.njit(cache=True, parallel=True)
-def _dp_error(x, kstore, h, rtol, atol, xs, act):
-    # xs holds the 5th-order solution (stage 7 input); error from the embedded 4th-order pair
-    m = act.shape[0]
-    err = 0.0
-    for q in nb.prange(m):
-        i = act[q]
-        d = 0.0
-        for j in range(7):
-            d += _E[j] * kstore[j, q]
-        d = abs(h * d)
-        sc = atol + rtol * max(abs(x[i]), abs(xs[i]))
-        err = max(err, d / sc)
-    return err
-
-
-@nb.njit(cache=True)
-def dp45_advance(x, act, s0, s1, h, rtol, atol, hmax, max_steps, is_grid, indptr, indices, weights, moves,
-                 offs, costs):
-    """Integrate dx/ds = T(x) - x (s = t / eps) from s0 to exactly s1 with adaptive Dormand-Prince 5(4).
-
-    ``x`` is updated in place. Returns (s, h_next, accepted, rejected); s < s1 only if max_steps ran out.
-    """
-    m = act.shape[0]
-    kstore = np.empty((7, m))
-    xs = x.copy()
-    s = s0
-    acc = 0
-    rej = 0
-    have_k1 = False
-    while s < s1 and acc + rej < max_steps:
-        last = False
-        if s + h >= s1:
-            h = s1 - s
-            last = True
-        if not have_k1:
-            _stage(x, kstore, 0, _A[0], h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs)
-            have_k1 = True
-        for st in range(1, 7):
-            _stage(x, kstore, st, _A[st], h, xs, act, is_grid, indptr, indices, weights, moves, offs, costs)
-        err = _dp_error(x, kstore, h, rtol, atol, xs, act)
-        if err <= 1.0:
-            for q in range(m):
-                i = act[q]
-                x[i] = xs[i]
-                kstore[0, q] = kstore[6, q]
-            s = s1 if last else s + h
-            acc += 1
-        else:
-            rej += 1
-        h = min(h * step_factor(err, last), hmax)
-    return s, h, acc, rej
 
 
 @nb.njit(cache=True, parallel=True)

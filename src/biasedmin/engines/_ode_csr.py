@@ -81,7 +81,7 @@ def _accept(x, y, k, act):
 def csr_dp45(x, act, indptr, indices, weights, s0, s1, h, rtol, atol, hmax, max_steps, rms):
     """Integrate from s0 to exactly s1 in place (``act``: the evolving nodes).
 
-    Same controller as :func:`._kernels.dp45_advance`. Returns (s, h_next, accepted, rejected).
+    Same controller as :func:`._kernels.step_factor`. Returns (s, h_next, accepted, rejected).
     """
     m = act.shape[0]
     k = np.empty((7, m))

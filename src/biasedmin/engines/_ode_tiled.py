@@ -257,7 +257,7 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     tile (1 = integrated), kept by the caller between calls. ``quiet``: scaled rate |dx/ds| / tolerance below
     which a tile settles; ``recheck``: accepted steps between residual checks of settled tiles. ``stats[0]``
     accumulates the integrated tiles over accepted steps. Same step-size controller as
-    :func:`._kernels.dp45_advance`. Returns (s, h_next, accepted, rejected).
+    :func:`._kernels.step_factor`. Returns (s, h_next, accepted, rejected).
     """
     ntr = (rows + TR - 1) // TR
     ntc = (cols + TC - 1) // TC

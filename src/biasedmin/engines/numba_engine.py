@@ -303,6 +303,23 @@ def make_engine(**options: Any) -> NumbaEngine:
     return NumbaEngine(**options)
 
 
+def dp45_advance(model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: float, h: float, rtol: float,
+                 atol: float, hmax: float = 1.0, quiet: float = 1e-3) -> tuple[float, float, int, int]:
+    """Adaptive DP45 of ``dx/ds = T(x) - x`` from s0 to s1, in place on the flat states ``x``, for the nodes ``act``.
+
+    The engine's kernels without its bookkeeping, for callers that keep their own state (``bm.Consensus``):
+    grids get the tiled kernel (``quiet``: see :func:`._ode_tiled.tiled_dp45`), graphs the CSR kernel.
+    Returns (s, h_next, accepted, rejected).
+    """
+    if isinstance(model, GridMap):
+        pad = _Padded(model, act, x, quiet, 8)
+        out = pad.advance(s0, s1, h, rtol, atol, hmax, False)
+        pad.unpad(x)
+        return out
+    topo = topology(model)
+    return C.csr_dp45(x, act, topo.indptr, topo.indices, topo.weights, s0, s1, h, rtol, atol, hmax, 10**9, False)
+
+
 class _Padded:
     """The padded state and move bits that :func:`._ode_tiled.tiled_dp45` works on, and its tile flags."""
 
