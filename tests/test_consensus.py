@@ -426,3 +426,14 @@ def test_changes_while_still_converging(variant):
         d = current_reference(n, edges, dests, np.ones(n, bool), False)
         fin = np.isfinite(d)
         np.testing.assert_allclose(net.states[fin], d[fin], rtol=1e-9, atol=1e-12)
+
+
+def test_poison_does_not_stop_before_a_cut_off_node_passes_its_poison_on():
+    # found by hypothesis: removed destination 0 has no out-edges, so it is cut off and leaves the watched
+    # set; its poison (0 -> inf) reaches node 1, which named it as parent, only one round later
+    g = bm.Graph.from_edges([1, 1], [0, 2], [1.0, 2.0], n_nodes=3, directed=True)
+    net = bm.Consensus(g, [0, 2], remedy="poison")
+    net.run_until_converged(strict=True)
+    net.remove_destination(0)
+    net.run_until_converged(strict=True)
+    np.testing.assert_array_equal(net.states, [np.inf, 2.0, 0.0])

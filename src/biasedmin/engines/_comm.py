@@ -261,7 +261,7 @@ def poison_rounds(x, phase, par, act, watch, alive, n_rounds, stop, is_grid, ind
     When a root is released its whole subtree is poisoned, so nobody holds a stale under-estimate and the
     refill is the finite-time convergence from over-estimates, instead of ~(shortfall / w_min) rounds.
     Returns (rounds run, stopped early); ``stop`` 1 stops after a round that changed no state, parent or
-    phase of a node of ``watch`` (the followers that can reach a destination) with all of them back in
+    phase of any follower, with all of ``watch`` (the followers that can reach a destination) back in
     phase 0 (then they hold the BMC fixed point, the exact distances). Nodes cut off from every destination
     are poisoned and settle at inf (their true equilibrium) instead of counting to infinity.
     """
@@ -321,11 +321,12 @@ def poison_rounds(x, phase, par, act, watch, alive, n_rounds, stop, is_grid, ind
                 else:
                     y[i] = INF
             nphase[i] = newph
-            if watch[i]:
-                if newph != 0:
-                    poisoned += 1
-                if newph != ph or y[i] != x[i] or npar[i] != par[i]:
-                    changed += 1
+            if watch[i] and newph != 0:
+                poisoned += 1
+            # any change counts, also of a node cut off from the destinations: its poison (its state going
+            # to inf) reaches the nodes that named it as parent only in the next round
+            if newph != ph or y[i] != x[i] or npar[i] != par[i]:
+                changed += 1
         for t in range(m):
             i = act[t]
             x[i] = y[i]
