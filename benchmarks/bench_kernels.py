@@ -21,6 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import biasedmin as bm  # noqa: E402
 from benchmarks import _maps  # noqa: E402
+from benchmarks.run import SCALING_FAMILIES as SCALING  # noqa: E402
+from benchmarks.run import _pick_leader as _leader  # noqa: E402
 from biasedmin.engines import _grid_fast as F  # noqa: E402
 
 MODES = {"branchy": F.MODE_BRANCHY, "branch-free": F.MODE_BRANCH_FREE, "corridor": F.MODE_CORRIDOR}
@@ -60,18 +62,6 @@ def _grid(name: str) -> bm.GridMap:
     if name.startswith("maze") and name[4:].isdigit():
         return bm.GridMap(_maps.perfect_maze((int(name[4:]) - 1) // 2, seed=1))
     return _maps.read_movingai(_maps.DATA / "movingai" / f"{name}.map")
-
-
-SCALING = {  # benchmarks.run.scaling's families
-    "open": lambda s: _maps.open_grid(s),
-    "random20": lambda s: _maps.random_grid(s, 0.2, seed=5),
-    "maze": lambda s: _maps.perfect_maze((s - 1) // 2, seed=6),
-}
-
-
-def _leader(grid: bm.GridMap, seed: int) -> tuple[int, int]:
-    cells = np.argwhere(grid.free)  # the same pick as benchmarks.run._pick_leader
-    return tuple(int(v) for v in cells[np.random.default_rng(seed).integers(len(cells))])
 
 
 def _kernel(grid: bm.GridMap, flat: int, mode: int):

@@ -445,15 +445,17 @@ def compile_times() -> dict:
 
 
 # ----------------------------------------------------------------------------- scaling
+SCALING_FAMILIES = {  # free masks by side length, for the scaling fits (also benchmarks/bench_kernels.py)
+    "open": lambda s: _maps.open_grid(s),
+    "random20": lambda s: _maps.random_grid(s, 0.2, seed=5),
+    "maze": lambda s: _maps.perfect_maze((s - 1) // 2, seed=6),
+}
+
+
 def scaling(quick: bool, repeat: int) -> list[dict]:
     sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]
-    fams = {
-        "open": lambda s: _maps.open_grid(s),
-        "random20": lambda s: _maps.random_grid(s, 0.2, seed=5),
-        "maze": lambda s: _maps.perfect_maze((s - 1) // 2, seed=6),
-    }
     rows = []
-    for fam, make in fams.items():
+    for fam, make in SCALING_FAMILIES.items():
         ns, ts = [], []
         for side in sides:
             grid = bm.GridMap(make(side))

@@ -61,6 +61,15 @@ def _tmin(x, j, b, w, wp, wm, one, c1, c2):
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
+def _geometry(cols):
+    """Tile columns, padded row width, and the unsigned offsets (row, 1, row + 1, row - 1) of the moves."""
+    wp_ = cols + 2
+    w = np.uint64(wp_)
+    one = np.uint64(1)
+    return (cols + TC - 1) // TC, wp_, w, one, w + one, w - one
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
 def _span(t, ntc, rows, cols):
     tr = t // ntc
     tc = t - tr * ntc
@@ -77,12 +86,7 @@ def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2
     it is the FSAL slope of the last step).
     Each row segment is done in separate simple loops (slope, then one loop per term) so each vectorises.
     """
-    ntc = (cols + TC - 1) // TC
-    wp_ = cols + 2
-    w = np.uint64(wp_)
-    one = np.uint64(1)
-    wp = w + one
-    wm = w - one
+    ntc, wp_, w, one, wp, wm = _geometry(cols)
     ks = k0 if s == 0 else k[s]
     for q in nb.prange(nt):
         t = tl[q]
@@ -132,12 +136,7 @@ def _combine(dst, x, k0, k, s, a, h, lo, hi):
 def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg):
     """Stage 7 (the FSAL slope k6 at the 5th-order solution ``y``), each tile's error (sum of squares or
     max) and each tile's largest scaled change |y - x| / tolerance (used if the step is accepted)."""
-    ntc = (cols + TC - 1) // TC
-    wp_ = cols + 2
-    w = np.uint64(wp_)
-    one = np.uint64(1)
-    wp = w + one
-    wm = w - one
+    ntc, wp_, w, one, wp, wm = _geometry(cols)
     k2 = k[2]
     k3 = k[3]
     k4 = k[4]
@@ -180,12 +179,7 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
 @nb.njit(cache=True, parallel=True)
 def _resid(x, tl, nt, mv, rows, cols, c1, c2, rtol, atol, out):
     """out[q] = the tile's largest scaled residual |T(x) - x| / tolerance (for re-checking settled tiles)."""
-    ntc = (cols + TC - 1) // TC
-    wp_ = cols + 2
-    w = np.uint64(wp_)
-    one = np.uint64(1)
-    wp = w + one
-    wm = w - one
+    ntc, wp_, w, one, wp, wm = _geometry(cols)
     for q in nb.prange(nt):
         t = tl[q]
         r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
