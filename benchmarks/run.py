@@ -190,13 +190,24 @@ def grid_cases(quick: bool, repeat: int) -> list[dict]:
 # ----------------------------------------------------------------------------- P2 sparse graphs
 def graph_case(name: str, g: bm.Graph, repeat: int) -> dict:
     src = 0
+    # a big graph is renumbered breadth-first on its second solve (engines/_reorder.py): the first solve
+    # (original numbering) and the second (building the order) are timed on their own and reported
+    t = time.perf_counter()
+    first = bm.solve(g, src).distances
+    t_first = time.perf_counter() - t
+    t = time.perf_counter()
+    bm.solve(g, src)
+    t_second = time.perf_counter() - t
     t_bm, field, nrep = timeit(lambda: bm.solve(g, src), repeat)
     x = field.distances
     a = g.to_scipy()
     t_sp, d, _ = timeit(lambda: dijkstra(a, directed=False, indices=src, min_only=True), repeat)
     agree(f"{name} scipy", d, x)
+    agree(f"{name} scipy (first solve)", d, first)
     row = {"case": name, "family": "P2 graph", "nodes": g.n_nodes, "edges": g.n_edges, "repeats": nrep,
-           "biasedmin": t_bm, "scipy_prebuilt": t_sp}
+           "biasedmin": t_bm, "scipy_prebuilt": t_sp, "biasedmin_first_solve": t_first,
+           "biasedmin_second_solve": t_second, "renumbered": "bfs" in g.reverse()._engine_cache,
+           "x_scipy_prebuilt_first_solve": t_sp / t_first}
     try:
         import igraph as ig
 
@@ -512,6 +523,15 @@ def table(rows: list[dict]) -> str:
         ratios = [f"{r[p] / t:.1f}" if r.get(p) else "" for p in PEERS]
         out.append(f"| {r['case']} | {size} | {t * 1e3:.3g} | " + " | ".join(vals) + " | " + " | ".join(ratios)
                    + " |")
+    p2 = [r for r in rows if r["family"] == "P2 graph" and "biasedmin_first_solve" in r]
+    if p2:
+        out += ["", "| P2 case | nodes | first solve ms | second solve ms (builds the BFS order) | later solves ms "
+                "| scipy_prebuilt ms | x scipy first | x scipy later |", "|---|---|---|---|---|---|---|---|"]
+        out += [f"| {r['case']} | {r['nodes']} | {_ms(r['biasedmin_first_solve'])} | "
+                f"{_ms(r['biasedmin_second_solve'])}{'' if r['renumbered'] else ' (not renumbered)'} | "
+                f"{_ms(r['biasedmin'])} | {_ms(r['scipy_prebuilt'])} | "
+                f"{r['scipy_prebuilt'] / r['biasedmin_first_solve']:.1f} | {r['scipy_prebuilt'] / r['biasedmin']:.1f} |"
+                for r in p2]
     ode = [r for r in rows if r["family"] == "P3 ode"]
     if ode:
         out += ["", "| P3 case | cells | biasedmin s | error | peer | peer s | peer error | ratio | edge updates/s |",

@@ -47,7 +47,7 @@ class Graph:
     (3, 2, False)
     """
 
-    __slots__ = ("indptr", "indices", "weights", "n_nodes", "directed", "_reverse", "__weakref__")
+    __slots__ = ("indptr", "indices", "weights", "n_nodes", "directed", "_reverse", "_engine_cache", "__weakref__")
 
     def __init__(self, indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, directed: bool) -> None:
         # Trusted constructor: callers have validated; use the from_* class methods.
@@ -57,6 +57,7 @@ class Graph:
         self.n_nodes = int(self.indptr.shape[0] - 1)
         self.directed = bool(directed)
         self._reverse: Graph | None = None
+        self._engine_cache: dict = {}  # derived structures engines keep (the arrays are read-only)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -204,6 +205,13 @@ class Graph:
     def to_scipy(self) -> sp.csr_array:
         """The CSR adjacency as a scipy sparse array (``A[i, j] = w_ij``)."""
         return sp.csr_array((self.weights, self.indices, self.indptr), shape=(self.n_nodes, self.n_nodes))
+
+    def __getstate__(self) -> tuple:
+        # the arrays only: caches (reverse graph, engine structures) are rebuilt where they are needed
+        return self.indptr, self.indices, self.weights, self.directed
+
+    def __setstate__(self, state: tuple) -> None:
+        self.__init__(*state)
 
     def reverse(self) -> Graph:
         """The graph with every edge reversed (itself when undirected), cached."""

@@ -14,6 +14,7 @@ from . import _grid_fast as F
 from . import _kernels as K
 from . import _ode_csr as C
 from . import _ode_tiled as T
+from ._reorder import cached_order
 from ._topology import topology
 from .base import IntegrateResult, RelaxResult
 
@@ -248,7 +249,16 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tu
     else:
         g = model.reverse()
         lead = np.flatnonzero(leaders).astype(np.int32)
-        upd = F.csr_event(x, lead, g.indptr, g.indices, g.weights)
+        local = cached_order(g)  # big graphs, from their second solve on: renumbered for locality
+        if local is None:
+            upd = F.csr_event(x, lead, g.indptr, g.indices, g.weights)
+        else:
+            ip, ix, w, inv = local
+            xl = np.full(x.shape[0], np.inf, dtype=dt)
+            lead_l = inv[lead]
+            xl[lead_l] = 0.0
+            upd = F.csr_event(xl, lead_l, ip, ix, w)
+            np.take(xl, inv, out=x)
         step = float(g.weights.min()) if g.weights.size else 1.0
     if dt == np.float32:
         top = float(F.max_finite(x))
