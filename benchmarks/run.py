@@ -266,20 +266,35 @@ def paper_maze() -> tuple[bm.GridMap, list[tuple[int, int]]]:
 
 
 def numpy_rhs(grid: bm.GridMap, leaders: np.ndarray, act: np.ndarray):
-    """The vectorised numpy right-hand side a scipy user would write (padded neighbour table, ELL)."""
+    """The vectorised numpy right-hand side a careful scipy user would write: the state scattered into a
+    padded 2-D array, the min over eight shifted views plus the move costs (inf where a move is illegal).
+
+    On the paper maze it takes 1.0 ms per evaluation; the first version here (a gather through an n x 8
+    neighbour table) took 2.4 ms, so ratios against it were 2.3x too flattering."""
     from biasedmin.grid import DIRECTIONS
 
-    n = grid.shape[0] * grid.shape[1]
-    offs = DIRECTIONS[:, 0] * grid.shape[1] + DIRECTIONS[:, 1]
-    legal = ((grid.moves.ravel()[act][:, None] >> np.arange(8)) & 1).astype(bool)
-    nbr = np.where(legal, act[:, None] + offs[None, :], n)
-    cost = np.where(legal, grid.step_costs[None, :], np.inf)
-    full = np.full(n + 1, np.inf)
-    full[:n][leaders] = 0.0
+    rows, cols = grid.shape
+    full = np.full((rows + 2, cols + 2), np.inf)
+    r, c = np.divmod(np.arange(rows * cols), cols)
+    pidx = ((r + 1) * (cols + 2) + c + 1)
+    full.ravel()[pidx[leaders]] = 0.0
+    pact = pidx[act]
+    views, costs = [], []
+    for k in range(8):
+        dr, dc = int(DIRECTIONS[k, 0]), int(DIRECTIONS[k, 1])
+        views.append(full[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols])
+        costs.append(np.where((grid.moves >> k) & 1, grid.step_costs[k], np.inf))
+    out = np.empty((rows, cols))
+    tmp = np.empty((rows, cols))
+    flat = full.ravel()
 
     def rhs(_s, y):
-        full[act] = y
-        return np.min(full[nbr] + cost, axis=1) - y
+        flat[pact] = y
+        np.add(views[0], costs[0], out=out)
+        for v, w in zip(views[1:], costs[1:], strict=True):
+            np.add(v, w, out=tmp)
+            np.minimum(out, tmp, out=out)
+        return out.ravel()[act] - y
 
     return rhs
 
@@ -312,8 +327,9 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
     eng = get_engine("numba")
     edges = int(np.unpackbits(grid.moves.ravel()[act][:, None], axis=1).sum())
 
-    def ours(rt, norm):
-        return eng.integrate(grid, leaders, x0=x0, s_samples=s_samples, rtol=rt, atol=rt * 1e-2, norm=norm)
+    def ours(rt, norm, sub=0):
+        return eng.integrate(grid, leaders, x0=x0, s_samples=s_samples, rtol=rt, atol=rt * 1e-2, norm=norm,
+                             switch_substeps=sub)
 
     ours(1e-3, "rms")  # compile / cache load
     t_ref = time.perf_counter()
@@ -325,16 +341,25 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
 
     runs = []
     rms_tols = (1e-6, 4e-7, 2e-7, 1e-7, 4e-8, 2e-8, 1e-8, 1e-9, 1e-10)
-    plan = [("rms", r) for r in rms_tols] + [("max", r) for r in (1e-7, 1e-8)]
+    # (norm, rtol, switch_substeps): plain DP45, then with the switch correction (simulate(switch_substeps=k))
+    plan = ([("rms", r, 0) for r in rms_tols] + [("max", r, 0) for r in (1e-7, 1e-8)]
+            + [("rms", 4e-7, 4), ("rms", 1e-7, 4), ("rms", 1e-7, 8), ("rms", 1e-8, 8), ("max", 1e-7, 4),
+               ("max", 1e-8, 8)])
     if quick:
-        plan = [("rms", 1e-7), ("rms", 1e-9), ("max", 1e-7)]
-    for norm, rt in plan:
-        t, res, nrep = timeit(lambda rt=rt, norm=norm: ours(rt, norm), 3, budget)
-        runs.append({"norm": norm, "rtol": rt, "time": t, "error": err([s.ravel()[act] for s in res.states]),
-                     "steps": res.steps, "rejected": res.rejected, "tile_fraction": res.info.get("tile_fraction"),
+        plan = [("rms", 1e-7, 0), ("rms", 1e-9, 0), ("max", 1e-7, 0), ("rms", 1e-7, 4)]
+    for norm, rt, sub in plan:
+        t, res, nrep = timeit(lambda rt=rt, norm=norm, sub=sub: ours(rt, norm, sub), 3, budget)
+        runs.append({"norm": norm, "rtol": rt, "switch_substeps": sub, "time": t,
+                     "error": err([s.ravel()[act] for s in res.states]), "steps": res.steps,
+                     "rejected": res.rejected, "tile_fraction": res.info.get("tile_fraction"),
+                     "switch_cells_per_step": res.info.get("switch_cells", 0) / max(res.steps, 1),
                      "edge_updates_per_s": (res.steps + res.rejected) * 6 * edges / t})
-        print(f"    ours {norm} rtol {rt:g}: {t:.3f} s, error {runs[-1]['error']:.2e}, {res.steps} steps", flush=True)
+        print(f"    ours {norm} rtol {rt:g} switch {sub}: {t:.3f} s, error {runs[-1]['error']:.2e}, {res.steps} steps",
+              flush=True)
     rhs = numpy_rhs(grid, leaders, act)
+    # the peer's right-hand side is the paper's equation (biasedmin.protocol, plain numpy) before it is timed
+    want = bm.protocol.rhs(grid, x0.reshape(grid.shape), leaders.reshape(grid.shape), 1.0).ravel()[act]
+    assert np.allclose(rhs(0.0, x0[act]), want, rtol=0, atol=1e-12), "numpy right-hand side disagrees"
     deadline = [0.0]
 
     def capped(s, y):
@@ -360,7 +385,9 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
                      "solve_ivp_lower_bound": None if done else t_ivp, "solve_ivp_error": e_ivp,
                      "solve_ivp_nfev": nfev, "biasedmin": best["time"] if best else float("nan"),
                      "biasedmin_error": best["error"] if best else float("nan"),
-                     "biasedmin_run": f"dp45 {best['norm']} rtol={best['rtol']:g}" if best else "none as accurate",
+                     "biasedmin_run": (f"dp45 {best['norm']} rtol={best['rtol']:g}"
+                                       + (f" switch {best['switch_substeps']}" if best["switch_substeps"] else "")
+                                       if best else "none as accurate"),
                      "edge_updates_per_s": best["edge_updates_per_s"] if best else None,
                      "reference_time": t_ref})
     rows.append({"case": "P3 work-precision (ours)", "family": "P3 runs", "runs": runs})
@@ -553,10 +580,12 @@ def table(rows: list[dict]) -> str:
                        f"| {tp:.3g}{'+' if lb else ''} | {ep:.2g} | {ratio} | {eps_} |")
     for r in rows:
         if r["family"] == "P3 runs":
-            out += ["", "| ours (DP45, atol = rtol / 100) | s | max abs error | steps | rejected | tiles integrated |",
-                    "|---|---|---|---|---|---|"]
-            out += [f"| {q['norm']} norm, rtol {q['rtol']:g} | {q['time']:.3g} | {q['error']:.2g} | {q['steps']} | "
-                    f"{q['rejected']} | {q['tile_fraction'] or 0:.0%} |" for q in r["runs"]]
+            out += ["", "| ours (DP45, atol = rtol / 100) | s | max abs error | steps | rejected | tiles integrated "
+                    "| switch cells per step |", "|---|---|---|---|---|---|---|"]
+            out += [f"| {q['norm']} norm, rtol {q['rtol']:g}"
+                    + (f", switch_substeps {q['switch_substeps']}" if q.get("switch_substeps") else "")
+                    + f" | {q['time']:.3g} | {q['error']:.2g} | {q['steps']} | {q['rejected']} | "
+                    f"{q['tile_fraction'] or 0:.0%} | {q.get('switch_cells_per_step', 0):.0f} |" for q in r["runs"]]
     mem = [r for r in rows if r["family"] == "P5 memory"]
     if mem:
         out += ["", "| P5 case | cells | peak bytes/cell | solve s |", "|---|---|---|---|"]

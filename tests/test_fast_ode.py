@@ -118,3 +118,43 @@ def test_settled_tiles_wake_when_a_disturbance_reaches_them():
     moved = np.zeros(d.size)
     moved[act] = np.abs(tiled.states[3][act] - d[act])
     assert (moved.reshape(32, 130)[:, :95] > 1e-3).any()
+
+
+@pytest.mark.parametrize("norm", ["rms", "max"])
+def test_switch_correction_is_more_accurate_at_the_same_tolerance(norm):
+    # a small maze-like map: many argmin switches as the wave meets the random start
+    free = np.random.default_rng(7).random((24, 31)) > 0.25
+    grid = bm.GridMap(free)
+    cells = np.argwhere(free)
+    leaders = np.zeros(free.size, bool)
+    leaders[np.ravel_multi_index(cells[[0, -1]].T, free.shape)] = True
+    eng = get_engine("numba")
+    exact = eng.reachable_states(grid, leaders)
+    act = np.flatnonzero(np.isfinite(exact) & ~leaders)
+    x0 = np.where(np.isfinite(exact), np.random.default_rng(3).random(free.size) * exact[act].max(), np.inf)
+    s = np.linspace(0, 60, 7)
+    ref = solve_ivp(_numpy_rhs(grid, leaders, act), (0, s[-1]), x0[act], method="DOP853", t_eval=s, rtol=1e-13,
+                    atol=1e-13).y.T
+
+    def err(**kw):
+        r = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-6, atol=1e-8, norm=norm, **kw)
+        return np.abs(np.stack([q[act] for q in r.states]) - ref).max(), r
+
+    plain, _ = err()
+    fixed, r = err(switch_substeps=8)
+    assert r.info["switch_steps"] > 0 and r.info["switch_cells"] > 0
+    assert fixed < plain / 3, (plain, fixed)
+    assert fixed < 1e-3
+
+
+def test_switch_correction_options_are_checked():
+    grid = bm.GridMap(np.ones((4, 5), bool))
+    eng = get_engine("numba")
+    leaders = np.zeros(20, bool)
+    leaders[0] = True
+    x0 = np.zeros(20)
+    for bad in (-1, 65, 2.5, True):
+        with pytest.raises(bm.ParameterError, match="switch_substeps"):
+            eng.integrate(grid, leaders, x0=x0, s_samples=np.array([0.0, 1.0]), switch_substeps=bad)
+    with pytest.raises(bm.ParameterError, match="grids only"):
+        eng.integrate(grid.graph(), leaders, x0=x0, s_samples=np.array([0.0, 1.0]), switch_substeps=4)

@@ -71,6 +71,7 @@ def simulate(
     dt: float | None = None,
     rtol: float = 1e-9,
     atol: float = 1e-11,
+    switch_substeps: int = 0,
     progress: bool = False,
     backend: str = "numba",
 ) -> Trajectory:
@@ -97,6 +98,14 @@ def simulate(
         ``"rk4"``/``"euler"``: fixed step ``dt``; explicit steps are stable for BMC only up to ``dt = eps``
         (two nodes that are each other's argmin form a 2-cycle), so a larger ``dt`` is clamped with a
         :class:`StepSizeWarning`. Euler with ``dt = eps`` is exactly the synchronous discrete BMC.
+    switch_substeps : int
+        Grids with ``"dp45"`` only. 0 (default): off. k > 0: after each step, the cells whose parent (argmin)
+        switched within the step, or whose error failed their own tolerance, and the followers next to them
+        are re-integrated over the step with k RK4 substeps, their other neighbours following the step's
+        dense output. At a switch the right-hand side is only continuous and every Runge-Kutta step is
+        O(h^2) accurate there, so these few cells (1-10 %) carry nearly all the error: on the paper maze
+        k = 4 gives 10-18x smaller errors at the same tolerance (benchmarks/README.md, P3), for about twice
+        the cost per step.
     progress : bool
         Show a progress bar (rich) over the sample times.
 
@@ -169,7 +178,7 @@ def simulate(
     try:
         res = engine.integrate(model, leaders, x0=x0_arr, s_samples=s_samples, rtol=rtol, atol=atol,
                                integrator=integrator, ds=ds, progress=bar.update if bar else None,
-                               max_step=max_step)
+                               max_step=max_step, switch_substeps=switch_substeps)
     finally:
         if bar:
             bar.close()
@@ -177,7 +186,7 @@ def simulate(
     states = np.stack([s.reshape(shape) for s in res.states])
     resid = np.maximum(np.abs(res.e_max), np.abs(res.e_min))
     return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
-                      res.rejected, {"integrator": integrator, "x0_scale": scale})
+                      res.rejected, {"integrator": integrator, "x0_scale": scale, **res.info})
 
 
 #: Most integration steps a simulate call may take (about a minute on a small map); refused beyond.

@@ -60,6 +60,34 @@ def _tmin(x, j, b, w, wp, wm, one, c1, c2):
     return min(m, v if (b & 128) != 0 else INF)
 
 
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+def _targmin(x, j, b, w, wp, wm, one, c1, c2):
+    """(min, direction of the min) over the legal moves: _tmin with the argmin tracked (first of ties)."""
+    m = x[j - w] + c1 if (b & 1) != 0 else INF
+    d = np.uint8(0)
+    v = x[j + one] + c1 if (b & 2) != 0 else INF
+    d = np.uint8(1) if v < m else d
+    m = min(m, v)
+    v = x[j + w] + c1 if (b & 4) != 0 else INF
+    d = np.uint8(2) if v < m else d
+    m = min(m, v)
+    v = x[j - one] + c1 if (b & 8) != 0 else INF
+    d = np.uint8(3) if v < m else d
+    m = min(m, v)
+    v = x[j - wm] + c2 if (b & 16) != 0 else INF
+    d = np.uint8(4) if v < m else d
+    m = min(m, v)
+    v = x[j + wp] + c2 if (b & 32) != 0 else INF
+    d = np.uint8(5) if v < m else d
+    m = min(m, v)
+    v = x[j + wm] + c2 if (b & 64) != 0 else INF
+    d = np.uint8(6) if v < m else d
+    m = min(m, v)
+    v = x[j - wp] + c2 if (b & 128) != 0 else INF
+    d = np.uint8(7) if v < m else d
+    return min(m, v), d
+
+
 @nb.njit(cache=True, nogil=True, inline="always")
 def _geometry(cols):
     """Tile columns, padded row width, and the unsigned offsets (row, 1, row + 1, row - 1) of the moves."""
@@ -133,9 +161,13 @@ def _combine(dst, x, k0, k, s, a, h, lo, hi):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=_FM_SUM)
-def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg):
+def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg, ecell, tnf, tcnt,
+          kinks, amin):
     """Stage 7 (the FSAL slope k6 at the 5th-order solution ``y``), each tile's error (sum of squares or
-    max) and each tile's largest scaled change |y - x| / tolerance (used if the step is accepted)."""
+    max) and each tile's largest scaled change |y - x| / tolerance (used if the step is accepted).
+
+    For the switch correction also: ``ecell`` = each cell's scaled error |e|, per tile the error of the
+    cells within their own tolerance (|e| <= 1) in ``tnf`` and the number of the others in ``tcnt``."""
     ntc, wp_, w, one, wp, wm = _geometry(cols)
     k2 = k[2]
     k3 = k[3]
@@ -147,32 +179,58 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
     e4 = _E[4]
     e5 = _E[5]
     e6 = _E[6]  # _E[1] is 0
+    offu = np.array([np.uint64(0) - w, one, w, np.uint64(0) - one, np.uint64(0) - wm, wp, wm, np.uint64(0) - wp])
+    cst = np.array([c1, c1, c1, c1, c2, c2, c2, c2])
     for q in nb.prange(nt):
         t = tl[q]
         r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
         acc = 0.0
+        accn = 0.0
+        cnt = 0
         big = 0.0
         for r in range(r0, r1):
             lo = np.uint64(r * wp_ + c0)
             hi = np.uint64(r * wp_ + c1_)
-            for j in range(lo, hi):
-                b = mv[j]
-                g = _tmin(y, j, b, w, wp, wm, one, c1, c2)
-                k6[j] = g - y[j] if b != 0 else 0.0
-            if rms:
+            if kinks:
                 for j in range(lo, hi):
-                    d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
-                    e = h * d / (atol + rtol * max(abs(x[j]), abs(y[j])))
-                    acc += e * e if mv[j] != 0 else 0.0
+                    b = mv[j]
+                    g, dm = _targmin(y, j, b, w, wp, wm, one, c1, c2)
+                    k6[j] = g - y[j] if b != 0 else 0.0
+                    amin[j] = dm
             else:
                 for j in range(lo, hi):
-                    d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
-                    e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
-                    acc = max(acc, e if mv[j] != 0 else 0.0)
+                    b = mv[j]
+                    g = _tmin(y, j, b, w, wp, wm, one, c1, c2)
+                    k6[j] = g - y[j] if b != 0 else 0.0
+            for j in range(lo, hi):
+                d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
+                e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
+                ecell[j] = e if mv[j] != 0 else 0.0
+            if kinks:
+                # a switch: the new state's argmin was not an argmin of the old one (k0 = the old min - x,
+                # computed by the same operations, so an unchanged argmin gives exactly k0). Flagged as 2 + e.
+                for j in range(lo, hi):
+                    dm = amin[j]
+                    v = x[j + offu[dm]] + cst[dm] - x[j]
+                    ecell[j] = ecell[j] + 2.0 if (v > k0[j] and mv[j] != 0) else ecell[j]
+            if rms:
+                for j in range(lo, hi):
+                    e = ecell[j]
+                    acc += e * e
+                    accn += e * e if e <= 1.0 else 0.0
+            else:
+                for j in range(lo, hi):
+                    e = ecell[j]
+                    acc = max(acc, e)
+                    accn = max(accn, e if e <= 1.0 else 0.0)
+            for j in range(lo, hi):
+                cnt += 1 if ecell[j] > 1.0 else 0
             for j in range(lo, hi):
                 c = abs(y[j] - x[j]) / (atol + rtol * abs(y[j]))
                 big = max(big, c if mv[j] != 0 else 0.0)
         terr[q] = acc
+        tnf[q] = accn
+        tcnt[q] = cnt
         tchg[q] = big
 
 
@@ -193,6 +251,175 @@ def _resid(x, tl, nt, mv, rows, cols, c1, c2, rtol, atol, out):
                     e = abs(_tmin(x, j, b, w, wp, wm, one, c1, c2) - x[j]) / (atol + rtol * abs(x[j]))
                     big = max(big, e)
         out[q] = big
+
+
+# DP45's continuous extension (Hairer's, 4th order): y(s + th h) = x + h sum_q b_q(th) k_q with
+# b_q(th) = sum_p _P[q, p] th^(p + 1)
+_P = np.array([
+    [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+_RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
+
+
+@nb.njit(cache=True, nogil=True)
+def _flagged(ecell, tl, nt, tcnt, rows, cols, out):
+    """The cells whose scaled error exceeds their own tolerance (|e| > 1), from the tiles that have any."""
+    ntc = (cols + TC - 1) // TC
+    wp_ = cols + 2
+    n = 0
+    for q in range(nt):
+        if tcnt[q] == 0:
+            continue
+        r0, r1, c0, c1_ = _span(tl[q], ntc, rows, cols)
+        for r in range(r0, r1):
+            for c in range(c0, c1_):
+                j = r * wp_ + c
+                if ecell[j] > 1.0:
+                    out[n] = j
+                    n += 1
+    return n
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _tile_live(j, wp_, ntc, live):
+    r = j // wp_
+    c = j - r * wp_
+    return live[((r - 1) // TR) * ntc + (c - 1) // TC] != 0
+
+
+@nb.njit(cache=True, nogil=True)
+def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bstart):
+    """The cells to re-integrate, grouped into clusters that do not touch each other, and each cluster's
+    boundary (its other neighbours). ``F[:nf]``: the flagged cells; ``depth`` layers of followers around them
+    join (the cells downstream of a switch read its wrong stage values within the step). Cells of a cluster go
+    to ``C[cstart[k]:cstart[k + 1]]``, its boundary to ``B[bstart[k]:bstart[k + 1]]``. Returns the number
+    of clusters, or -1 when ``B`` is too small; ``mark`` and ``bmark`` are left as they were (zero)."""
+    ntc = (cols + TC - 1) // TC
+    wp_ = cols + 2
+    off = np.array([-wp_, 1, wp_, -1, -wp_ + 1, wp_ + 1, wp_ - 1, -wp_ - 1])
+    for i in range(nf):
+        mark[F[i]] = 1
+    lo = 0
+    for _ in range(depth):
+        hi = nf
+        for i in range(lo, hi):
+            f = F[i]
+            b = mv[f]
+            for d in range(8):
+                if (b >> d) & 1:
+                    j = f + off[d]
+                    if mark[j] == 0 and mv[j] != 0 and _tile_live(j, wp_, ntc, live):
+                        mark[j] = 1
+                        F[nf] = j
+                        nf += 1
+        lo = hi
+    # clusters: breadth-first over the marked cells (mark 1 -> 2 once placed)
+    ncl = 0
+    nc = 0
+    nbd = 0
+    full = False
+    for i in range(nf):
+        f0 = F[i]
+        if mark[f0] != 1:
+            continue
+        cstart[ncl] = nc
+        bstart[ncl] = nbd
+        mark[f0] = 2
+        C[nc] = f0
+        head = nc
+        nc += 1
+        while head < nc:
+            f = C[head]
+            head += 1
+            b = mv[f]
+            for d in range(8):
+                if (b >> d) & 1:
+                    j = f + off[d]
+                    if mark[j] == 1:
+                        mark[j] = 2
+                        C[nc] = j
+                        nc += 1
+                    elif mark[j] == 0 and bmark[j] != ncl + 1 and nbd < B.shape[0]:
+                        bmark[j] = ncl + 1
+                        B[nbd] = j
+                        nbd += 1
+                    elif mark[j] == 0 and bmark[j] != ncl + 1:
+                        full = True
+        ncl += 1
+    cstart[ncl] = nc
+    bstart[ncl] = nbd
+    for i in range(nc):
+        mark[C[i]] = 0
+    for i in range(nbd):
+        bmark[B[i]] = 0
+    return -1 if full else ncl
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM)
+def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2, h, M, live, Z, U, V, G, S):
+    """Re-integrate each cluster of :func:`_kink_sets` over the step just taken with ``M`` classical RK4
+    substeps (clusters in parallel: they share no cell, only boundary cells whose values are prescribed).
+
+    The clusters hold the cells whose argmin switched within the step (or whose DP45 error failed their own
+    tolerance) and the cells next to them. At a switch the right-hand side is only continuous and a
+    Runge-Kutta step drops to O(h^2) there, while everywhere else it is accurate. Boundary cells follow the
+    step's dense output (cells of settled tiles and leaders stay at ``x``). ``y`` (the new state) and ``k6``
+    (the FSAL slope) are corrected in place; ``U, V, G, S`` are scratch, one entry per cluster cell."""
+    ntc, wp_, w, one, wp, wm = _geometry(cols)
+    hs = h / M
+    for q in nb.prange(ncl):
+        a0 = cstart[q]
+        a1 = cstart[q + 1]
+        z0 = bstart[q]
+        z1 = bstart[q + 1]
+        bq = np.empty(7)
+        for i in range(z0, z1):
+            Z[B[i]] = x[B[i]]
+        for i in range(a0, a1):
+            U[i] = x[C[i]]
+        for m in range(M):
+            for st in range(4):
+                if st == 1 or st == 3:  # the boundary at the stage time (stage 2 shares stage 1's time)
+                    th = (m + _RK4_C[st]) / M
+                    for p_ in range(7):
+                        bq[p_] = th * (_P[p_, 0] + th * (_P[p_, 1] + th * (_P[p_, 2] + th * _P[p_, 3])))
+                    for i in range(z0, z1):
+                        j = B[i]
+                        if mv[j] != 0 and _tile_live(j, wp_, ntc, live):
+                            Z[j] = x[j] + h * (bq[0] * k0[j] + bq[2] * k[2][j] + bq[3] * k[3][j]
+                                               + bq[4] * k[4][j] + bq[5] * k[5][j] + bq[6] * k6[j])
+                for i in range(a0, a1):
+                    if st == 0:
+                        V[i] = U[i]
+                    elif st == 3:
+                        V[i] = U[i] + hs * G[i]
+                    else:
+                        V[i] = U[i] + 0.5 * hs * G[i]
+                    Z[C[i]] = V[i]
+                for i in range(a0, a1):
+                    f = np.uint64(C[i])
+                    G[i] = _tmin(Z, f, mv[f], w, wp, wm, one, c1, c2) - V[i]
+                wgt = 1.0 if st == 0 or st == 3 else 2.0
+                for i in range(a0, a1):
+                    S[i] = G[i] if st == 0 else S[i] + wgt * G[i]
+            for i in range(a0, a1):
+                U[i] = U[i] + hs / 6.0 * S[i]
+        for i in range(a0, a1):
+            y[C[i]] = U[i]
+    for q in nb.prange(ncl):
+        for i in range(cstart[q], cstart[q + 1]):
+            f = np.uint64(C[i])
+            k6[f] = _tmin(y, f, mv[f], w, wp, wm, one, c1, c2) - y[f]
+        for i in range(bstart[q], bstart[q + 1]):
+            j = np.uint64(B[i])
+            if mv[j] != 0:
+                k6[j] = _tmin(y, j, mv[j], w, wp, wm, one, c1, c2) - y[j]
 
 
 @nb.njit(cache=True)
@@ -244,14 +471,17 @@ def _tiles_with_followers(mv, rows, cols):
 
 @nb.njit(cache=True)
 def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
-               recheck, stats):
+               recheck, stats, kinks=0, kink_frac=0.05, kink_depth=2):
     """Integrate the padded state ``xin`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
 
     ``mv``: move bits per padded cell, 0 on everything that is not an evolving follower. ``live``: one flag per
     tile (1 = integrated), kept by the caller between calls. ``quiet``: scaled rate |dx/ds| / tolerance below
     which a tile settles; ``recheck``: accepted steps between residual checks of settled tiles. ``stats[0]``
     accumulates the integrated tiles over accepted steps. Same step-size controller as
-    :func:`._kernels.step_factor`. Returns (s, h_next, accepted, rejected).
+    :func:`._kernels.step_factor`. ``kinks`` > 0: switch correction with that many RK4 substeps (see
+    :func:`_correct`) whenever at most ``kink_frac`` of the followers fail their own tolerance; the step is
+    then judged by the other cells' error. ``stats[1]`` accumulates the corrected cells, ``stats[2]`` the
+    corrected steps. Returns (s, h_next, accepted, rejected).
     """
     ntr = (rows + TR - 1) // TR
     ntc = (cols + TC - 1) // TC
@@ -270,6 +500,24 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     other = np.empty(ntiles, np.int64)
     terr = np.zeros(ntiles)
     tchg = np.zeros(ntiles)
+    tnf = np.zeros(ntiles)
+    tcnt = np.zeros(ntiles, np.int64)
+    ecell = np.zeros(n)
+    amin = np.zeros(n if kinks > 0 else 1, np.uint8)
+    fmax = int(kink_frac * n_follow) if kinks > 0 else 0
+    nk = n if kinks > 0 else 1  # scratch of the switch correction
+    fbuf = np.empty(nk, np.int64)
+    cbuf = np.empty(nk, np.int64)
+    bbuf = np.empty(2 * nk, np.int64)
+    cst0 = np.empty(nk + 1, np.int64)
+    bst0 = np.empty(nk + 1, np.int64)
+    zbuf = np.empty(nk)
+    ubuf = np.empty(nk)
+    vbuf = np.empty(nk)
+    gbuf = np.empty(nk)
+    sbuf = np.empty(nk)
+    mark = np.zeros(nk, np.uint8)
+    bmark = np.zeros(nk, np.int64)
     moving = np.zeros(ntiles, np.uint8)
     nxt = np.zeros(ntiles, np.uint8)
     tab = _A[1:]
@@ -298,8 +546,25 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
             if st == 0:
                 for q in range(nt):
                     fresh[tl[q]] = 0
-        _last(b2, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg)
+        _last(b2, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg, ecell, tnf, tcnt,
+              kinks > 0, amin)
         err = _norm(terr, nt, rms, n_follow)
+        if kinks > 0:
+            nfl = 0
+            for q in range(nt):
+                nfl += tcnt[q]
+            if 0 < nfl <= fmax:
+                err_nf = _norm(tnf, nt, rms, n_follow)
+                if err_nf <= 1.0:
+                    _flagged(ecell, tl, nt, tcnt, rows, cols, fbuf)
+                    ncl = _kink_sets(fbuf, nfl, mv, rows, cols, kink_depth, live, mark, bmark, cbuf, cst0, bbuf,
+                                     bst0)
+                    if ncl >= 0:
+                        _correct(ncl, cbuf, cst0, bbuf, bst0, x, b2, k0, k, k6, mv, rows, cols, c1, c2, h, kinks,
+                                 live, zbuf, ubuf, vbuf, gbuf, sbuf)
+                        err = err_nf
+                        stats[1] += cst0[ncl]
+                        stats[2] += 1
         if err <= 1.0:
             # accept by swapping buffers: b2 holds the new state on live tiles and x on settled ones, and the
             # FSAL slope k6 becomes the next k0

@@ -185,9 +185,15 @@ class NumbaEngine:
             raise ParameterError(f"norm must be 'max' or 'rms', got {norm!r}")
         rms = norm == "rms"
         pad = None
+        sub = options.get("switch_substeps", 0) or 0
+        if not isinstance(sub, (int, np.integer)) or isinstance(sub, bool) or not 0 <= sub <= 64:
+            raise ParameterError(f"switch_substeps must be an integer from 0 (off) to 64, got {sub!r}")
+        if sub and (integrator != "dp45" or not isinstance(model, GridMap)):
+            raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids only")
         if isinstance(model, GridMap):
             # grid kernels on a padded copy: branch-free vectorised passes, settled tiles skipped (dp45)
             pad = _Padded(model, act, x, float(options.get("quiet", 1e-3)), int(options.get("recheck", 8)))
+            pad.switch_substeps = int(sub)
         for target in s_samples:
             if target > s:
                 if integrator == "dp45" and pad is not None:
@@ -220,6 +226,9 @@ class NumbaEngine:
         if pad is not None and integrator == "dp45":
             # the share of tiles integrated per accepted step (the rest had settled)
             res.info["tile_fraction"] = float(pad.stats[0] / max(steps * pad.live.size, 1))
+            if pad.switch_substeps:
+                res.info["switch_cells"] = int(pad.stats[1])  # cells re-integrated, summed over steps
+                res.info["switch_steps"] = int(pad.stats[2])
         return res
 
     # ------------------------------------------------------------------ paths
@@ -347,11 +356,14 @@ class _Padded:
         self.n_follow = int(act.size)
         self.c1, self.c2 = float(model.step_costs[0]), float(model.step_costs[4])
         self.quiet, self.recheck = quiet, recheck
-        self.stats = np.zeros(1, np.int64)
+        self.stats = np.zeros(3, np.int64)
+
+    switch_substeps = 0  # > 0: the switch correction of :func:`._ode_tiled._correct`
 
     def advance(self, s0: float, s1: float, h: float, rtol: float, atol: float, hmax: float, rms: bool):
         return T.tiled_dp45(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, s0, s1, h, rtol, atol, hmax,
-                            10**9, rms, self.n_follow, self.live, self.quiet, self.recheck, self.stats)
+                            10**9, rms, self.n_follow, self.live, self.quiet, self.recheck, self.stats,
+                            self.switch_substeps, 0.25, 1)
 
     def fixed(self, n: int, h: float, order: int) -> None:
         T.tiled_fixed(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, n, h, order)
