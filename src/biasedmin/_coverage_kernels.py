@@ -199,9 +199,253 @@ def propagate_labels(moves, labels, n_dirs, offs):
 
 
 @njit(cache=True)
+def _choose(moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr, cur, region, policy, hug_weight,
+            turn_weight, rot_weight, cross_weight, cross_mask, home, home_weight, split_weight, window, search,
+            dist, stamp, onpath, hk, hv, order, touched, rot, pred, rstamp, seg):
+    """One search of :func:`plan`: from ``p`` (arriving with ``heading``) choose the next target and the
+    moves to it (written to ``seg``). Returns (n_seg, target, heading at the target, nearest-leader distance).
+    ``dist`` is reset before returning; the stamps are valid for ``search`` only."""
+    n = moves.shape[0]
+    # ---- Dijkstra from p up to the nearest-leader distance (plus ties)
+    n_touch = 0
+    n_order = 0
+    size = 0
+    counter = 0
+    dist[p] = 0.0
+    touched[n_touch] = p
+    n_touch += 1
+    size = _heap_push(hk, hv, size, 0.0, counter * n + p)
+    counter += 1
+    dbest = INF
+    while size > 0:
+        du, code, size = _heap_pop(hk, hv, size)
+        u = code % n
+        if stamp[u] == search or du > dist[u]:
+            continue
+        if du > dbest + window + 1e-9 * (1.0 + dbest):
+            break
+        stamp[u] = search
+        order[n_order] = u
+        n_order += 1
+        if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
+            if dbest == INF:
+                dbest = du
+            if window == 0.0:
+                continue  # leaders are end points: their successors lie beyond the nearest distance
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                v = u + offs[kk]
+                nd = du + costs[kk]
+                if nd < dist[v] and stamp[v] != search:
+                    if dist[v] == INF:
+                        touched[n_touch] = v
+                        n_touch += 1
+                    dist[v] = nd
+                    size = _heap_push(hk, hv, size, nd, counter * n + v)
+                    counter += 1
+    tol = 1e-9 * (1.0 + dbest)
+    # ---- nodes on a shortest path to a nearest leader, in reverse settling order
+    for t in range(n_order - 1, -1, -1):
+        u = order[t]
+        if window > 0.0:
+            onpath[u] = search  # every settled node: the DAG of shortest paths from p to all candidates
+            continue
+        if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
+            if abs(dist[u] - dbest) <= tol:
+                onpath[u] = search
+            continue
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                v = u + offs[kk]
+                if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                    onpath[u] = search
+                    break
+    # ---- choose the moves
+    n_seg = 0
+    if policy == 0:
+        u = p
+        while not (u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur)):
+            b = moves[u]
+            nxt = -1
+            for kk in range(n_dirs):
+                if (b >> kk) & 1:
+                    v = u + offs[kk]
+                    if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                        nxt = v
+                        heading = kk
+                        break
+            u = nxt
+            seg[n_seg] = u
+            n_seg += 1
+        target = u
+    else:
+        # DP over (node, heading) on the shortest-path DAG, in settling order (a topological order)
+        best_score = INF
+        best_state = -1
+        for t in range(n_order):
+            u = order[t]
+            if onpath[u] != search:
+                continue
+            if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
+                hug = 0
+                for kk in range(4):
+                    v = u + offs[kk]
+                    r = u // W + (1 if kk == 2 else (-1 if kk == 0 else 0))
+                    c = u % W + (1 if kk == 1 else (-1 if kk == 3 else 0))
+                    if r < 0 or r >= H or c < 0 or c >= W:
+                        hug += 1
+                    elif not (reach_mask[v] and uncov[v] > 0):
+                        hug += 1
+                pen = 0.0
+                if split_weight > 0.0:
+                    pen = split_weight * max(split_count(u, W, H, uncov, reach_mask, n_dirs) - 1, 0)
+                if window > 0.0:
+                    pen += dist[u]  # a farther target costs its extra moves
+                for h in range(n_dirs):
+                    s = u * n_dirs + h
+                    if rstamp[s] == search:
+                        sc = rot[s] - hug_weight * hug - home_weight * home[u] + pen
+                        # ties go to the smallest state id, so the choice does not depend on the order
+                        # in which the search settled the nodes (field="global" reproduces it exactly)
+                        if sc < best_score - 1e-12 or (sc <= best_score + 1e-12 and s < best_state):
+                            best_score = sc
+                            best_state = s
+                if window == 0.0:
+                    continue
+            b = moves[u]
+            for h in range(-1, n_dirs):
+                if u == p:
+                    if h != -1:
+                        continue
+                    base = 0.0
+                else:
+                    if h == -1:
+                        continue
+                    s = u * n_dirs + h
+                    if rstamp[s] != search:
+                        continue
+                    base = rot[s]
+                for kk in range(n_dirs):
+                    if (b >> kk) & 1:
+                        v = u + offs[kk]
+                        if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                            hprev = heading if u == p else h
+                            cst = base
+                            if (cross_mask >> kk) & 1:
+                                cst += cross_weight
+                            if hprev >= 0:
+                                st = _turn_steps(hprev, kk)
+                                if st > 0:
+                                    cst += turn_weight + rot_weight * st / 2.0
+                            sv = v * n_dirs + kk
+                            ps = -1 if u == p else s
+                            if (rstamp[sv] != search or cst < rot[sv] - 1e-12
+                                    or (cst <= rot[sv] + 1e-12 and ps < pred[sv])):
+                                rstamp[sv] = search
+                                rot[sv] = cst
+                                pred[sv] = ps
+        s = best_state
+        target = s // n_dirs
+        heading = s % n_dirs
+        while s >= 0:
+            seg[n_seg] = s // n_dirs
+            n_seg += 1
+            s = pred[s]
+        # reverse into travel order
+        for a in range(n_seg // 2):
+            seg[a], seg[n_seg - 1 - a] = seg[n_seg - 1 - a], seg[a]
+    for t in range(n_touch):
+        dist[touched[t]] = INF
+    return n_seg, target, heading, dbest
+
+@njit(cache=True)
+def _cover_logged(u, covered, coverable, uncov, reach_mask, state, region, reg_left, log, n_log):
+    """Tool 1: cover ``u`` as :func:`_cover_at` does, and log it so that :func:`_undo` can take it back."""
+    if covered[u] or not coverable[u]:
+        return n_log
+    covered[u] = True
+    if reach_mask[u] and uncov[u] > 0:
+        uncov[u] = 0
+        state[0] -= 1
+        state[1] -= 1
+        if region[u] >= 0:
+            reg_left[region[u]] -= 1
+    log[n_log] = u
+    return n_log + 1
+
+
+@njit(cache=True)
+def _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log):
+    for i in range(n_log):
+        u = log[i]
+        covered[u] = False
+        if reach_mask[u]:
+            uncov[u] = 1
+            state[0] += 1
+            state[1] += 1
+            if region[u] >= 0:
+                reg_left[region[u]] += 1
+
+
+@njit(cache=True)
+def _move_dir(moves, offs, n_dirs, a, b):
+    bits = moves[a]
+    for kk in range(n_dirs):
+        if (bits >> kk) & 1 and a + offs[kk] == b:
+            return kk
+    return -1
+
+
+@njit(cache=True)
+def _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd, moves, offs, n_dirs, region,
+                 w_axis, cm_axis, cross_mask, hk, hv):
+    """Sweep plan ``v`` of ``room``: write its wavefront field into ``homew`` on the room's cells; returns its
+    cross-lane mask. v = 0: the global field and lanes; v = 1 + 2 j + a: the field of sink j of the room (a
+    door cell or a corner; the room is swept towards it, so the robot leaves it there) over the room's cells
+    only, with lanes along axis a (0 vertical, 1 horizontal)."""
+    c0 = room_ptr[room]
+    c1 = room_ptr[room + 1]
+    if v == 0:
+        for i in range(c0, c1):
+            homew[room_cells[i]] = home[room_cells[i]]
+        return cross_mask
+    j = (v - 1) // 2
+    a = (v - 1) % 2
+    src = sinks[sink_ptr[room] + j]
+    n = moves.shape[0]
+    hd[src] = 0.0
+    size = _heap_push(hk, hv, 0, 0.0, src)
+    counter = 1
+    while size > 0:
+        du, code, size = _heap_pop(hk, hv, size)
+        u = code % n
+        if du > hd[u]:
+            continue
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                w = u + offs[kk]
+                if region[w] != room:
+                    continue
+                nd = du + w_axis[a, kk]
+                if nd < hd[w]:
+                    hd[w] = nd
+                    size = _heap_push(hk, hv, size, nd, counter * n + w)
+                    counter += 1
+    for i in range(c0, c1):
+        u = room_cells[i]
+        homew[u] = hd[u] if hd[u] < INF else 0.0
+        hd[u] = INF
+    return cm_axis[a]
+
+
+@njit(cache=True)
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
          turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
-         record_targets, split_weight, window):
+         record_targets, split_weight, window, room_ptr, room_cells, sink_ptr, sinks, plan_max, move_cost,
+         w_axis, cm_axis, exit_weight, plannable):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -218,8 +462,17 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
 
     ``home`` (weight ``home_weight``) is the wavefront field of policy 1; ``full_first``: see state[1] below.
 
-    Returns (path, targets, target_dists, covered): the configurations in order, the leader reached at each
-    search (if ``record_targets``), its distance from the robot, and the covered fine cells.
+    Room plans (``plan_max > 0``, tool 1, policy 1; ``region`` = the rooms, ``room_cells[room_ptr[r]:
+    room_ptr[r + 1]]`` the cells of room r, ``sinks[sink_ptr[r]:sink_ptr[r + 1]]`` its door cells and
+    corners): when the robot's next target lies in a room of at most ``plan_max`` cells not planned yet, every
+    sweep plan of the room (:func:`_set_variant`: the global field, or a wavefront towards one of its sinks
+    with vertical or horizontal lanes) is simulated from the robot until the room is covered, plus the
+    transit to the next target after it, and undone; the plan with the fewest ``turns + move_cost * moves``
+    is kept and the room is covered with it (its leaders only, so the room is finished before it is left).
+
+    Returns (path, targets, target_dists, covered, room_choice): the configurations in order, the leader
+    reached at each search (if ``record_targets``), its distance from the robot, the covered fine cells and
+    the sweep plan chosen for each room (-1: none).
     """
     n = moves.shape[0]
     covered = np.zeros(n, dtype=np.bool_)
@@ -258,6 +511,12 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     tdist = np.empty(n_rec)
     n_t = 0
     seg = np.empty(n + 1, dtype=np.int64)
+    planned = np.zeros(max(n_regions, 1), dtype=np.bool_)
+    room_cross = np.full(max(n_regions, 1), cross_mask, dtype=np.int64)
+    room_choice = np.full(max(n_regions, 1), -1, dtype=np.int64)
+    homew = home.copy()
+    hd = np.full(n, INF)
+    log = np.empty(n, dtype=np.int64)
     _cover_at(start, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
     p = start
     heading = -1
@@ -267,156 +526,63 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         if cur >= 0 and reg_left[cur] == 0:
             cur = -1
         thr = kk2 if (full_first and state[1] > 0) else 1
-        # ---- Dijkstra from p up to the nearest-leader distance (plus ties)
-        n_touch = 0
-        n_order = 0
-        size = 0
-        counter = 0
-        dist[p] = 0.0
-        touched[n_touch] = p
-        n_touch += 1
-        size = _heap_push(hk, hv, size, 0.0, counter * n + p)
-        counter += 1
-        dbest = INF
-        while size > 0:
-            du, code, size = _heap_pop(hk, hv, size)
-            u = code % n
-            if stamp[u] == search or du > dist[u]:
-                continue
-            if du > dbest + window + 1e-9 * (1.0 + dbest):
-                break
-            stamp[u] = search
-            order[n_order] = u
-            n_order += 1
-            if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
-                if dbest == INF:
-                    dbest = du
-                if window == 0.0:
-                    continue  # leaders are end points: their successors lie beyond the nearest distance
-            b = moves[u]
-            for kk in range(n_dirs):
-                if (b >> kk) & 1:
-                    v = u + offs[kk]
-                    nd = du + costs[kk]
-                    if nd < dist[v] and stamp[v] != search:
-                        if dist[v] == INF:
-                            touched[n_touch] = v
-                            n_touch += 1
-                        dist[v] = nd
-                        size = _heap_push(hk, hv, size, nd, counter * n + v)
-                        counter += 1
-        tol = 1e-9 * (1.0 + dbest)
-        # ---- nodes on a shortest path to a nearest leader, in reverse settling order
-        for t in range(n_order - 1, -1, -1):
-            u = order[t]
-            if window > 0.0:
-                onpath[u] = search  # every settled node: the DAG of shortest paths from p to all candidates
-                continue
-            if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
-                if abs(dist[u] - dbest) <= tol:
-                    onpath[u] = search
-                continue
-            b = moves[u]
-            for kk in range(n_dirs):
-                if (b >> kk) & 1:
-                    v = u + offs[kk]
-                    if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
-                        onpath[u] = search
-                        break
-        # ---- choose the moves
-        n_seg = 0
-        if policy == 0:
-            u = p
-            while not (u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur)):
-                b = moves[u]
-                nxt = -1
-                for kk in range(n_dirs):
-                    if (b >> kk) & 1:
-                        v = u + offs[kk]
-                        if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
-                            nxt = v
-                            heading = kk
+        cm = room_cross[cur] if cur >= 0 else cross_mask
+        n_seg, target, heading2, dbest = _choose(
+            moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr, cur, region, policy, hug_weight,
+            turn_weight, rot_weight, cross_weight, cm, homew, home_weight, split_weight, window, search,
+            dist, stamp, onpath, hk, hv, order, touched, rot, pred, rstamp, seg)
+        if plan_max > 0 and cur < 0 and region[target] >= 0 and not planned[region[target]]:
+            room = region[target]
+            planned[room] = True
+            if plannable[room]:
+                best_c = INF
+                best_v = 0
+                for v in range(1 + 2 * (sink_ptr[room + 1] - sink_ptr[room])):
+                    cmv = _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd, moves, offs,
+                                       n_dirs, region, w_axis, cm_axis, cross_mask, hk, hv)
+                    # simulate: cover the room with plan v, then the transit to the next target; undo
+                    n_log = 0
+                    n_mv = 0
+                    n_turn = 0
+                    q = p
+                    h = heading
+                    exit_home = 0.0
+                    while reg_left[room] > 0 or state[0] > 0:
+                        inside = reg_left[room] > 0
+                        search += 1
+                        c_in = room if inside else -1
+                        cm_in = cmv if inside else cross_mask
+                        ns, tg, h2, _ = _choose(
+                            moves, offs, costs, n_dirs, W, H, q, h, uncov, reach_mask, 1, c_in,
+                            region, policy, hug_weight, turn_weight, rot_weight, cross_weight, cm_in, homew,
+                            home_weight, split_weight, window, search,
+                            dist, stamp, onpath, hk, hv, order, touched, rot, pred, rstamp, seg)
+                        prev = q
+                        for a in range(ns):
+                            kd = _move_dir(moves, offs, n_dirs, prev, seg[a])
+                            if h >= 0 and kd != h:
+                                n_turn += 1
+                            h = kd
+                            prev = seg[a]
+                            n_mv += 1
+                            if inside:
+                                n_log = _cover_logged(seg[a], covered, coverable, uncov, reach_mask, state, region,
+                                                      reg_left, log, n_log)
+                        q = tg
+                        if not inside:
+                            exit_home = home[tg]
                             break
-                u = nxt
-                seg[n_seg] = u
-                n_seg += 1
-            target = u
-        else:
-            # DP over (node, heading) on the shortest-path DAG, in settling order (a topological order)
-            best_score = INF
-            best_state = -1
-            for t in range(n_order):
-                u = order[t]
-                if onpath[u] != search:
-                    continue
-                if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
-                    hug = 0
-                    for kk in range(4):
-                        v = u + offs[kk]
-                        r = u // W + (1 if kk == 2 else (-1 if kk == 0 else 0))
-                        c = u % W + (1 if kk == 1 else (-1 if kk == 3 else 0))
-                        if r < 0 or r >= H or c < 0 or c >= W:
-                            hug += 1
-                        elif not (reach_mask[v] and uncov[v] > 0):
-                            hug += 1
-                    pen = 0.0
-                    if split_weight > 0.0:
-                        pen = split_weight * max(split_count(u, W, H, uncov, reach_mask, n_dirs) - 1, 0)
-                    if window > 0.0:
-                        pen += dist[u]  # a farther target costs its extra moves
-                    for h in range(n_dirs):
-                        s = u * n_dirs + h
-                        if rstamp[s] == search:
-                            sc = rot[s] - hug_weight * hug - home_weight * home[u] + pen
-                            # ties go to the smallest state id, so the choice does not depend on the order
-                            # in which the search settled the nodes (field="global" reproduces it exactly)
-                            if sc < best_score - 1e-12 or (sc <= best_score + 1e-12 and s < best_state):
-                                best_score = sc
-                                best_state = s
-                    if window == 0.0:
-                        continue
-                b = moves[u]
-                for h in range(-1, n_dirs):
-                    if u == p:
-                        if h != -1:
-                            continue
-                        base = 0.0
-                    else:
-                        if h == -1:
-                            continue
-                        s = u * n_dirs + h
-                        if rstamp[s] != search:
-                            continue
-                        base = rot[s]
-                    for kk in range(n_dirs):
-                        if (b >> kk) & 1:
-                            v = u + offs[kk]
-                            if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
-                                hprev = heading if u == p else h
-                                cst = base
-                                if (cross_mask >> kk) & 1:
-                                    cst += cross_weight
-                                if hprev >= 0:
-                                    st = _turn_steps(hprev, kk)
-                                    if st > 0:
-                                        cst += turn_weight + rot_weight * st / 2.0
-                                sv = v * n_dirs + kk
-                                ps = -1 if u == p else s
-                                if (rstamp[sv] != search or cst < rot[sv] - 1e-12
-                                        or (cst <= rot[sv] + 1e-12 and ps < pred[sv])):
-                                    rstamp[sv] = search
-                                    rot[sv] = cst
-                                    pred[sv] = ps
-            s = best_state
-            target = s // n_dirs
-            heading = s % n_dirs
-            while s >= 0:
-                seg[n_seg] = s // n_dirs
-                n_seg += 1
-                s = pred[s]
-            # reverse into travel order
-            for a in range(n_seg // 2):
-                seg[a], seg[n_seg - 1 - a] = seg[n_seg - 1 - a], seg[a]
+                    _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log)
+                    c = n_turn + move_cost * n_mv - exit_weight * exit_home
+                    if c < best_c - 1e-9:
+                        best_c = c
+                        best_v = v
+                room_choice[room] = best_v
+                room_cross[room] = _set_variant(best_v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd,
+                                                moves, offs, n_dirs, region, w_axis, cm_axis, cross_mask, hk, hv)
+                cur = room
+                continue  # search again, now inside the room with its plan
+        heading = heading2
         if record_targets:
             if n_t == n_rec:
                 n_rec *= 2
@@ -439,8 +605,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
             n_path += 1
             _cover_at(seg[a], W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
         p = target
-        if policy == 1 and region[target] >= 0:
-            cur = region[target]
-        for t in range(n_touch):
-            dist[touched[t]] = INF
-    return path[:n_path], targets[:n_t], tdist[:n_t], covered
+        if policy == 1 and region[target] >= 0 and (plan_max == 0 or planned[region[target]]):
+            if plan_max == 0 or plannable[region[target]]:
+                cur = region[target]
+    return path[:n_path], targets[:n_t], tdist[:n_t], covered, room_choice

@@ -144,6 +144,10 @@ def cover(
     sweep: str | None = "auto",
     regions: str | None = None,
     room_width: int = 5,
+    room_plan: int = 400,
+    move_cost: float = 0.5,
+    exit_weight: float = 1.5,
+    room_fill: float = 0.9,
     hug_weight: float = 1.5,
     turn_weight: float = 0.5,
     rotation_weight: float = 0.5,
@@ -326,6 +330,17 @@ def cover(
         region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs)
     else:
         region, n_regions = np.full(reach.size, -1, dtype=np.int64), 0
+    plan_max = int(room_plan) if (pol_code == 1 and regions is None and tool == 1) else 0
+    if plan_max > 0:
+        region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs, doors=False)
+    room_ptr, room_cells, sink_ptr, sinks = _room_tables(region, n_regions, moves, offs, n_dirs, cols)
+    plannable = np.zeros(max(n_regions, 1), dtype=bool)
+    if plan_max > 0:
+        for r in range(n_regions):
+            cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
+            rr, cc = np.divmod(cs, cols)
+            area = (rr.max() - rr.min() + 1) * (cc.max() - cc.min() + 1)
+            plannable[r] = cs.size <= plan_max and cs.size >= room_fill * area
     if sink not in ("far", "start", "line"):
         raise ParameterError(f"sink must be 'far', 'line' or 'start', got {sink!r}")
     if pol_code == 1 and home_weight != 0.0:
@@ -358,19 +373,26 @@ def cover(
     else:
         home = np.zeros(rows * cols)
     win = float(window) if pol_code == 1 else 0.0  # the paper's rule: always the nearest leader
-    if field == "incremental":
-        path_f, targets_f, _, covered = K.plan(
+    w_axis = _axis_weights(float(home_along))
+    cm_axis = np.array([0b11111010, 0b11110101], dtype=np.int64)
+    if field == "incremental" or plan_max > 0:
+        path_f, targets_f, _, covered, choice = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
             region, n_regions, home, float(home_weight), full_first, True, float(split_weight),
-            win)
+            win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
+            float(exit_weight), plannable)
         covered = covered.reshape(rows, cols)
-    else:
+    if field == "global":
+        rooms = None
+        if plan_max > 0:  # the room plans chosen by simulation, replayed with the full field
+            rooms = {"plannable": plannable, "choice": choice, "room_ptr": room_ptr, "room_cells": room_cells,
+                     "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis, "cm_axis": cm_axis}
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
                                                   float(cross_weight), cross_mask, region.reshape(rows, cols),
                                                   home, float(home_weight), full_first, float(split_weight),
-                                                  win)
+                                                  win, rooms)
     compute = time.perf_counter() - t0
     path = [divmod(int(u), cols) for u in path_f]
     targets = [divmod(int(u), cols) for u in targets_f]
@@ -380,6 +402,50 @@ def cover(
                    n_targets=len(targets))
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _axis_weights(along: float) -> np.ndarray:
+    """Edge weights of a room's wavefront field per move k: row 0 vertical lanes, row 1 horizontal."""
+    out = np.empty((2, 8))
+    for k in range(8):
+        dr, dc = abs(int(DIRECTIONS[k, 0])), abs(int(DIRECTIONS[k, 1]))
+        out[0, k] = math.hypot(dr * along, dc)
+        out[1, k] = math.hypot(dc * along, dr)
+    return out
+
+
+def _room_tables(region: np.ndarray, n_regions: int, moves: np.ndarray, offs: np.ndarray, n_dirs: int,
+                 cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """CSR tables of the rooms' cells and sinks (door cells: cells with a move into another room; and the 4
+    extreme corners), at most 12 sinks per room."""
+    n_r = max(n_regions, 0)
+    lab = region
+    cells = np.flatnonzero(lab >= 0)
+    order = np.argsort(lab[cells], kind="stable")
+    room_cells = cells[order].astype(np.int64)
+    room_ptr = np.zeros(n_r + 1, dtype=np.int64)
+    if n_r:
+        room_ptr[1:] = np.cumsum(np.bincount(lab[cells], minlength=n_r))
+    door = np.zeros(lab.size, bool)
+    for k in range(n_dirs):
+        has = ((moves >> k) & 1).astype(bool) & (lab >= 0)
+        u = np.flatnonzero(has)
+        door[u[lab[u + offs[k]] != lab[u]]] = True
+    sink_lists = []
+    for r in range(n_r):
+        cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
+        rr, cc = np.divmod(cs, cols)
+        d = list(cs[door[cs]])
+        if len(d) > 8:
+            d = [d[i] for i in np.linspace(0, len(d) - 1, 8).round().astype(int)]
+        for key in (rr + cc, rr - cc, cc - rr, -rr - cc):
+            d.append(cs[int(np.argmin(key))])
+        sink_lists.append(list(dict.fromkeys(int(v) for v in d)))
+    sink_ptr = np.zeros(n_r + 1, dtype=np.int64)
+    if n_r:
+        sink_ptr[1:] = np.cumsum([len(x) for x in sink_lists])
+    sinks = np.array([v for x in sink_lists for v in x], dtype=np.int64)
+    return room_ptr, room_cells, sink_ptr, sinks
 
 
 def _home_field(cgrid: GridMap, leader: tuple[int, int], axis: str | None, along: float) -> np.ndarray:
@@ -430,7 +496,8 @@ def _footprint_cover(u: int, cols: int, k: int, covered: np.ndarray, coverable: 
             blk[reach[q0 : r + 1, q1 : c + 1] & (blk > 0)] -= 1
 
 
-def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: np.ndarray) -> tuple[np.ndarray, int]:
+def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: np.ndarray,
+           doors: bool = True) -> tuple[np.ndarray, int]:
     """Rooms: components of the cells a ``width x width`` square covers (morphological opening), then every
     other reachable cell (doors, narrow gaps) joins the nearest room (geodesic BFS)."""
     from scipy import ndimage
@@ -442,7 +509,15 @@ def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: 
     if n == 0:
         return np.full(reach.size, -1, dtype=np.int64), 0
     lab = lab.reshape(-1).astype(np.int64) - 1
-    return K.propagate_labels(moves, lab, n_dirs, offs), int(n)
+    out = K.propagate_labels(moves, lab, n_dirs, offs)
+    if not doors:
+        # doors: joined cells next to a cell of another room belong to no room (covered on the way through)
+        door = np.zeros(out.size, bool)
+        for k in range(n_dirs):
+            u = np.flatnonzero(((moves >> k) & 1).astype(bool) & (lab < 0) & (out >= 0))
+            door[u[out[u + offs[k]] != out[u]]] = True
+        out[door] = -1
+    return out, int(n)
 
 
 def _bcd_regions(reach: np.ndarray, axis: str | None) -> tuple[np.ndarray, int]:
@@ -511,8 +586,14 @@ def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
 def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
                  cross_mask: int, region: np.ndarray, home: np.ndarray, home_w: float,
-                 full_first: bool, split_w: float = 0.0, window: float = 0.0) -> tuple[list, list, np.ndarray]:
-    """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
+                 full_first: bool, split_w: float = 0.0, window: float = 0.0,
+                 rooms: dict | None = None) -> tuple[list, list, np.ndarray]:
+    """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step.
+
+    ``rooms`` (room plans of the default policy): the sweep plan the incremental planner chose for each room
+    by simulation (``choice``) is applied when the robot first targets the room, exactly as there, and the
+    room's leaders are then the only leaders until it is covered; every move still follows the full BMC field.
+    """
     from . import _coverage_kernels as K
     from . import protocol
     from .solve import solve
@@ -526,6 +607,16 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
     heading = -1
     cur = -1
     n_dirs = 4 if cgrid.connectivity == 4 else 8
+    homew = home.copy()
+    room_cross: dict[int, int] = {}
+    planned: set[int] = set()
+    if rooms is not None:
+        flat_moves = np.ascontiguousarray(cgrid.moves.reshape(-1))
+        offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+        hd = np.full(rows * cols, math.inf)
+        hk = np.empty(rows * cols * n_dirs + 16)
+        hv = np.empty(rows * cols * n_dirs + 16, dtype=np.int64)
+        flat_region = np.ascontiguousarray(region.reshape(-1))
     while True:
         leaders = reach & (uncov > 0)
         if not leaders.any():
@@ -534,6 +625,9 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             leaders = reach & (uncov == k * k)
         if cur >= 0 and (leaders & (region == cur)).any():
             leaders &= region == cur
+        else:
+            cur = -1
+        cm = room_cross.get(cur, cross_mask)
         fld = solve(cgrid, leaders, method="event")
         x = fld.distances / cgrid.resolution
         if pol_code == 0:
@@ -594,7 +688,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             for h, base in starts:
                 for v, kk in dag[u]:
                     hprev = heading if u == p else h
-                    cst = base + (cross_w if (cross_mask >> kk) & 1 else 0.0)
+                    cst = base + (cross_w if (cm >> kk) & 1 else 0.0)
                     if hprev >= 0:
                         st = _steps(hprev, kk)
                         if st > 0:
@@ -614,7 +708,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                 r, c = vc[0] + int(DIRECTIONS[kk, 0]), vc[1] + int(DIRECTIONS[kk, 1])
                 if not (0 <= r < rows and 0 <= c < cols) or not (reach[r, c] and uncov[r, c] > 0):
                     hug += 1
-            sc = cst - hug_w * hug - home_w * home[v]
+            sc = cst - hug_w * hug - home_w * homew[v]
             if dfrom is not None:
                 sc += dfrom[vc]
             if split_w > 0.0:
@@ -622,6 +716,16 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             s = v * n_dirs + h
             if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
                 best, best_s = sc, s
+        room = int(region.flat[best_s // n_dirs])
+        if rooms is not None and cur < 0 and room >= 0 and room not in planned:
+            planned.add(room)
+            if rooms["plannable"][room]:
+                room_cross[room] = int(K._set_variant(
+                    int(rooms["choice"][room]), room, rooms["room_ptr"], rooms["room_cells"], rooms["sink_ptr"],
+                    rooms["sinks"], home, homew, hd, flat_moves, offs, n_dirs, flat_region, rooms["w_axis"],
+                    rooms["cm_axis"], cross_mask, hk, hv))
+                cur = room
+                continue  # search again, inside the room with its plan
         seg = []
         s = best_s
         heading = s % n_dirs
@@ -633,7 +737,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             _footprint_cover(u, cols, k, covered, coverable, uncov, reach)
         p = seg[0]
         targets.append(p)
-        if region.flat[p] >= 0:
+        if region.flat[p] >= 0 and (rooms is None or rooms["plannable"][region.flat[p]]):
             cur = int(region.flat[p])
     return path, targets, covered
 
