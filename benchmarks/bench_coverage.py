@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from collections import deque
@@ -26,6 +27,9 @@ from pathlib import Path
 import numpy as np
 
 import biasedmin as bm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _turn_bounds import min_turns_tree  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 TB3 = ROOT.parent / "shared" / "data" / "rosmaps" / "turtlebot3_navigation2" / "map.yaml"
@@ -304,33 +308,41 @@ def run_one(grid, start, method):
     return m
 
 
+def turn_bound(name: str, grid: bm.GridMap, start) -> int | None:
+    """Exact fewest turns of any complete coverage walk, where computable (corridor trees: tree DP)."""
+    return min_turns_tree(grid.free, start) if name.startswith("corridor tree") else None
+
+
 def table(quick: bool = False, markdown: bool = False) -> str:
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
     lines = []
     if markdown:
-        lines.append("| map | \\|R\\| | lower bound | method | moves | overlap | turns | turns/cell | rotation [rad] "
-                     "| time est. [s] | compute [s] |")
-        lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        lines.append("| map | \\|R\\| | lower bound | min turns | method | moves | overlap | turns | turns/cell "
+                     "| rotation [rad] | time est. [s] | compute [s] |")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     summary = []
     for name, kind, grid, start, lb in maps(quick):
+        tb = turn_bound(name, grid, start)
         res = {m: run_one(grid, start, m) for m in METHODS}
         for meth, m in res.items():
             lbs = str(lb if lb is not None else m["moves_lower_bound"])
             if m["coverage_ratio"] < 1:
                 meth = f"{meth} (covers {100 * m['coverage_ratio']:.1f} %)"
-            row = (name, str(m["n_reachable"]), lbs, meth, str(m["moves"]), f"{100 * m['overlap']:.2f} %",
-                   str(m["turns"]), f"{m['turns_per_cell']:.3f}", f"{m['rotation_rad']:.0f}", f"{m['time_s']:.0f}",
-                   f"{m['compute_time_s']:.3f}")
+            row = (name, str(m["n_reachable"]), lbs, "-" if tb is None else str(tb), meth, str(m["moves"]),
+                   f"{100 * m['overlap']:.2f} %", str(m["turns"]), f"{m['turns_per_cell']:.3f}",
+                   f"{m['rotation_rad']:.0f}", f"{m['time_s']:.0f}", f"{m['compute_time_s']:.3f}")
             lines.append("| " + " | ".join(row) + " |" if markdown else "  ".join(f"{v:>10}" for v in row))
         s, g = res["smooth"], res["greedy"]
-        summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"]))
+        summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"], tb))
         sys.stdout.flush()
     lines.append("")
     lines.append("smooth vs greedy (same run): map, kind, overlap smooth / greedy, turns smooth / greedy (reduction), "
                  "turns per cell")
-    for name, kind, so, go, st, gt, tpc in summary:
+    for name, kind, so, go, st, gt, tpc, tb in summary:
+        extra = "" if tb is None else (f"; exact min turns {tb} (at most {100 * (1 - tb / gt):.1f} % fewer than greedy "
+                                       f"is possible)")
         lines.append(f"- {name} ({kind}): overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
-                     f"({100 * (1 - st / gt):.0f} % fewer), {tpc:.3f} turns/cell")
+                     f"({100 * (1 - st / gt):.1f} % fewer), {tpc:.3f} turns/cell{extra}")
     return "\n".join(lines)
 
 
@@ -360,9 +372,11 @@ def heldout() -> str:
              "turns per cell"]
     for name, kind, grid, start in heldout_maps():
         s, g = run_one(grid, start, "smooth"), run_one(grid, start, "greedy")
+        tb = turn_bound(name, grid, start)
+        extra = "" if tb is None else f"; exact min turns {tb} (at most {100 * (1 - tb / g['turns']):.1f} % fewer)"
         lines.append(f"- {name} ({kind}): overlap {100 * s['overlap']:.2f} % / {100 * g['overlap']:.2f} %, turns "
-                     f"{s['turns']} / {g['turns']} ({100 * (1 - s['turns'] / g['turns']):.0f} % fewer), "
-                     f"{s['turns_per_cell']:.3f} turns/cell")
+                     f"{s['turns']} / {g['turns']} ({100 * (1 - s['turns'] / g['turns']):.1f} % fewer), "
+                     f"{s['turns_per_cell']:.3f} turns/cell, compute {s['compute_time_s']:.3f} s{extra}")
     return "\n".join(lines)
 
 
@@ -414,6 +428,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
+    print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(table(args.quick, args.markdown))
     print()
     if not args.quick:
@@ -422,6 +437,7 @@ def main() -> None:
     print(tool_table())
     print()
     print(timing_fit())
+    print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -402,9 +402,9 @@ def _move_dir(moves, offs, n_dirs, a, b):
 def _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd, moves, offs, n_dirs, region,
                  w_axis, cm_axis, cross_mask, hk, hv):
     """Sweep plan ``v`` of ``room``: write its wavefront field into ``homew`` on the room's cells; returns its
-    cross-lane mask. v = 0: the global field and lanes; v = 1 + 2 j + a: the field of sink j of the room (a
-    door cell or a corner; the room is swept towards it, so the robot leaves it there) over the room's cells
-    only, with lanes along axis a (0 vertical, 1 horizontal)."""
+    cross-lane mask. v = 0: the global field and lanes; v = 1 + 2 j + a: the field of sink j of the room (the
+    room-side middle cell of one of its doors; the room is swept towards it, so the robot leaves it there)
+    over the room's cells only, with lanes along axis a (0 vertical, 1 horizontal)."""
     c0 = room_ptr[room]
     c1 = room_ptr[room + 1]
     if v == 0:
@@ -463,12 +463,13 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     ``home`` (weight ``home_weight``) is the wavefront field of policy 1; ``full_first``: see state[1] below.
 
     Room plans (``plan_max > 0``, tool 1, policy 1; ``region`` = the rooms, ``room_cells[room_ptr[r]:
-    room_ptr[r + 1]]`` the cells of room r, ``sinks[sink_ptr[r]:sink_ptr[r + 1]]`` its door cells and
-    corners): when the robot's next target lies in a room of at most ``plan_max`` cells not planned yet, every
-    sweep plan of the room (:func:`_set_variant`: the global field, or a wavefront towards one of its sinks
-    with vertical or horizontal lanes) is simulated from the robot until the room is covered, plus the
-    transit to the next target after it, and undone; the plan with the fewest ``turns + move_cost * moves``
-    is kept and the room is covered with it (its leaders only, so the room is finished before it is left).
+    room_ptr[r + 1]]`` the cells of room r, ``sinks[sink_ptr[r]:sink_ptr[r + 1]]`` one cell per door,
+    ``plannable[r]`` whether it is planned): when the robot's next target lies in a plannable room not planned
+    yet, every sweep plan of the room (:func:`_set_variant`: the global field, or a wavefront towards one of
+    its sinks with vertical or horizontal lanes) is simulated from the robot until the room is covered, plus the
+    transit to the next target after it, and undone; the plan with the fewest ``turns + move_cost * moves
+    - exit_weight * home[next target]`` is kept and the room is covered with it (its leaders only, so the
+    room is finished before it is left).
 
     Returns (path, targets, target_dists, covered, room_choice): the configurations in order, the leader
     reached at each search (if ``record_targets``), its distance from the robot, the covered fine cells and

@@ -199,7 +199,10 @@ def cover(
         vertical lanes); ``hug`` counts the target's 4 neighbours that are walls, map edge or already
         covered (Warnsdorff-like: fill the corners first). On an open rectangle started in a corner it gives
         the Hamiltonian boustrophedon (|R| - 1 moves, no overlap); on a tree of corridors it explores side
-        branches first and the longest branch last, which is optimal. The weights were chosen on the maps of
+        branches first and the longest branch last, which is optimal in moves and, on the benchmark's
+        trees, also in turns (equal to the exact tree DP of ``benchmarks/_turn_bounds.py``). On top of
+        this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
+        door the room is left by, chosen by simulating each plan). The weights were chosen on the maps of
         ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
@@ -210,7 +213,8 @@ def cover(
         from the robot up to the nearest uncovered cell (near the robot it equals the global field; exact).
         ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
         ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
-        checking only.
+        checking only. The room sweep plans (``room_plan``) are chosen by the incremental planner's
+        simulations and replayed here, every move following the full field.
     sink : {"far", "line", "start"}
         Leaders of the ``home`` field. ``"far"`` (default): the reachable cell farthest from the start.
         ``"line"``: the far end of every line across the lanes (many leaders, so the sublevel sets are not
@@ -237,11 +241,31 @@ def cover(
         Restrict the leaders to the uncovered cells of the current region while it has any (finish a region
         before leaving it). ``"bcd"``: boustrophedon cells (lanes of neighbouring columns joined while
         one-to-one); ``"rooms"``: components of a morphological opening, narrow cells joined to the nearest
-        room. Off by default: on the benchmark maps neither lowered the overlap.
+        room. Off by default: on the benchmark maps neither lowered the overlap. Setting it turns the room
+        plans (``room_plan``) off.
+    room_plan : int
+        Room sweep plans of ``"smooth"`` (tool 1; 0 turns them off): rooms of at most this many cells are
+        planned as a whole. The rooms are the components of a ``room_width`` square opening of the reachable
+        cells with the narrow cells joined to the nearest one, except door cells (joined cells next to
+        another room), which belong to no room and are covered on the way through; only rooms filling at
+        least ``room_fill`` of their bounding box are planned (with furniture the room is not swept in
+        lanes anyway and finishing it first only adds transits). When the robot first targets such a room,
+        each sweep plan of the room is simulated from where the robot is (and undone): the global wavefront
+        field, or a wavefront towards one of the room's doors (the middle cell on the room's side
+        of each door, up to 8) with vertical or horizontal lanes, so the room is swept in lanes and left by that door.
+        A simulation runs until the room is covered plus the transit to the next target after it; the plan
+        with the fewest ``turns + move_cost * moves - exit_weight * home(next target)`` is kept and the room
+        is then covered with it before the robot leaves (its cells are the only leaders meanwhile). So the
+        lane direction and the end of each room are chosen for its doors; the ``home`` term keeps the rooms
+        in wavefront order (a plan that leaves the room towards cells the wavefront reaches late would
+        strand the rest and pay for it in transits). Cost: 1 + 2 x doors simulations of the room per planned
+        room, so only small rooms are planned; big open rooms are covered by the wavefront alone.
+    move_cost, exit_weight, room_fill : float
+        See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
         Weights of the ``"smooth"`` tie-breaking score.
     room_width : int
-        Square size of the morphological opening that finds the rooms for ``regions="rooms"``.
+        Square size of the morphological opening that finds the rooms (``regions="rooms"``, ``room_plan``).
     speed, omega : float
         Linear speed [m/s] and turn rate [rad/s] of the time estimate (IPA's 0.3 and 0.52).
 
@@ -299,6 +323,13 @@ def cover(
                                  f"got {val!r}")
     if isinstance(room_width, bool) or not isinstance(room_width, (int, np.integer)) or room_width < 1:
         raise ParameterError(f"room_width must be an integer >= 1, got {room_width!r}")
+    if isinstance(room_plan, bool) or not isinstance(room_plan, (int, np.integer)) or room_plan < 0:
+        raise ParameterError(f"room_plan must be an integer >= 0 (largest planned room, cells), got {room_plan!r}")
+    for name, val in (("move_cost", move_cost), ("exit_weight", exit_weight), ("room_fill", room_fill)):
+        if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
+            raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
+    if room_fill > 1:
+        raise ParameterError(f"room_fill must be a fraction in [0, 1], got {room_fill!r}")
     if grid.n_free == 0:
         raise MapFormatError(f"the map has no free cell (shape {grid.shape})")
     conf = configuration_space(grid, tool)
@@ -416,8 +447,8 @@ def _axis_weights(along: float) -> np.ndarray:
 
 def _room_tables(region: np.ndarray, n_regions: int, moves: np.ndarray, offs: np.ndarray, n_dirs: int,
                  cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """CSR tables of the rooms' cells and sinks (door cells: cells with a move into another room; and the 4
-    extreme corners), at most 12 sinks per room."""
+    """CSR tables of the rooms' cells and sinks: per door of the room (a run of its cells with a move into
+    another room or a door cell) its middle cell, at most 8 per room."""
     n_r = max(n_regions, 0)
     lab = region
     cells = np.flatnonzero(lab >= 0)
@@ -431,15 +462,21 @@ def _room_tables(region: np.ndarray, n_regions: int, moves: np.ndarray, offs: np
         has = ((moves >> k) & 1).astype(bool) & (lab >= 0)
         u = np.flatnonzero(has)
         door[u[lab[u + offs[k]] != lab[u]]] = True
+    # one sink per door: the middle cell of each run of door-side cells (8-connected components)
+    from scipy import ndimage
+
+    dlab, _ = ndimage.label(door.reshape(-1, cols), structure=np.ones((3, 3), bool))
+    dlab = dlab.reshape(-1)
     sink_lists = []
     for r in range(n_r):
         cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
-        rr, cc = np.divmod(cs, cols)
-        d = list(cs[door[cs]])
+        dc = cs[door[cs]]
+        d = []
+        for lab_d in np.unique(dlab[dc]):
+            run = np.sort(dc[dlab[dc] == lab_d])
+            d.append(run[len(run) // 2])
         if len(d) > 8:
             d = [d[i] for i in np.linspace(0, len(d) - 1, 8).round().astype(int)]
-        for key in (rr + cc, rr - cc, cc - rr, -rr - cc):
-            d.append(cs[int(np.argmin(key))])
         sink_lists.append(list(dict.fromkeys(int(v) for v in d)))
     sink_ptr = np.zeros(n_r + 1, dtype=np.int64)
     if n_r:

@@ -1,0 +1,100 @@
+"""Room sweep plans of the default coverage policy (``room_plan``): completeness and legality on random maps
+with planning forced everywhere, the full-BMC replay, rooms finished before they are left, and a plan that is
+never worse than the unplanned policy where the simulation sees the whole map (a single room)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
+
+import biasedmin as bm
+from biasedmin.coverage import _rooms
+from biasedmin.grid import DIRECTIONS
+
+FORCE = {"room_width": 2, "room_plan": 10**6, "room_fill": 0.0}  # every room planned, even tiny ones
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_maps(), st.sampled_from([4, 8]), st.booleans(), st.sampled_from([2, 3]))
+def test_room_plans_complete_and_legal(data, connectivity, corner_cutting, width):
+    free, start = data
+    grid = bm.GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting)
+    plan = bm.cover(grid, start, **{**FORCE, "room_width": width})
+    ref = reachable_oracle(free, start, 1, connectivity, corner_cutting)
+    assert plan.path[0] == start
+    assert (plan.covered == ref).all()
+    assert (replay_covered(free, plan.path, 1) == ref).all()
+    if len(plan.path) > 1:
+        assert_legal(free, plan.path, 1, connectivity, corner_cutting)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_maps(max_side=9), st.sampled_from([4, 8]))
+def test_room_plans_replayed_by_the_global_field(data, connectivity):
+    free, start = data
+    grid = bm.GridMap(free, connectivity=connectivity)
+    a = bm.cover(grid, start, **FORCE)
+    b = bm.cover(grid, start, field="global", **FORCE)
+    assert a.path == b.path
+    assert a.targets == b.targets
+
+
+def _cost(m):
+    return m["turns"] + 0.5 * m["moves"]
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(5, 16), st.integers(5, 16), st.integers(0, 10**6), st.sampled_from([4, 8]))
+def test_single_room_plan_never_worse_than_unplanned(rows, cols, pick, connectivity):
+    """One room = the whole map: the simulation of each plan is the whole remaining walk, and one of the plans
+    is the unplanned policy itself, so the kept plan costs at most as much (turns + move_cost * moves)."""
+    grid = bm.GridMap(np.ones((rows, cols), bool), connectivity=connectivity)
+    start = divmod(pick % (rows * cols), cols)
+    moves = np.ascontiguousarray(grid.moves.reshape(-1))
+    offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+    lab, n = _rooms(grid.free, 5, moves, 4 if connectivity == 4 else 8, offs, doors=False)
+    assert n == 1 and (lab == 0).all()
+    planned = bm.cover(grid, start).metrics
+    unplanned = bm.cover(grid, start, room_plan=0).metrics
+    assert planned["coverage_ratio"] == 1.0
+    assert _cost(planned) <= _cost(unplanned) + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_planned_rooms_are_finished_before_they_are_left(seed):
+    """Once a target lies in a planned room, every later target does too until the room is covered."""
+    size = 5
+    grid = bm.datasets.room_grid(3, 4, room=size, seed=seed)
+    plan = bm.cover(grid, (1, 1))
+    assert plan.metrics["coverage_ratio"] == 1.0
+    room_of = np.full(grid.shape, -1)
+    for i in range(3):
+        for j in range(4):
+            r0, c0 = 1 + i * (size + 1), 1 + j * (size + 1)
+            room_of[r0 : r0 + size, c0 : c0 + size] = 4 * i + j
+    seen = np.zeros(grid.shape, bool)
+    seen[plan.path[0]] = True
+    k = 0
+    cur = -1
+    n_rooms_entered = 0
+    for tgt in plan.targets:
+        k = plan.path.index(tgt, k + 1)
+        if cur >= 0 and not seen[room_of == cur].all():
+            assert room_of[tgt] == cur, f"target {tgt} outside room {cur} before it was covered"
+        for cell in plan.path[: k + 1]:
+            seen[cell] = True
+        if room_of[tgt] >= 0 and room_of[tgt] != cur:
+            cur = int(room_of[tgt])
+            n_rooms_entered += 1
+    assert n_rooms_entered >= 12
+
+
+def test_room_plan_parameters_checked():
+    grid = bm.datasets.open_rectangle(6, 6)
+    for kw in ({"room_plan": -1}, {"room_plan": 2.5}, {"move_cost": -1.0}, {"exit_weight": float("nan")},
+               {"room_fill": 1.5}, {"room_fill": True}):
+        with pytest.raises(bm.ParameterError):
+            bm.cover(grid, (0, 0), **kw)
