@@ -380,13 +380,17 @@ def heldout() -> str:
     return "\n".join(lines)
 
 
-def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0) -> str:
-    """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope."""
+def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0, small_rooms: bool = False) -> str:
+    """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope.
+
+    Default family: rooms and doors grow with the map (only the 60 x 80 plan has rooms small enough for room
+    plans); ``small_rooms``: rooms of 12+ cells and 3-cell doors at every size (room plans everywhere)."""
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
     ns, ts = [], []
     lines = ["| map | N (free cells) | moves | compute [s] |", "|---|---|---|---|"]
     for s in sizes:
-        g = bm.datasets.floor_plan(s, int(s * 4 / 3), seed=seed, min_room=max(10, s // 5), door=max(3, s // 20))
+        mr, dr = (12, 3) if small_rooms else (max(10, s // 5), max(3, s // 20))
+        g = bm.datasets.floor_plan(s, int(s * 4 / 3), seed=seed, min_room=mr, door=dr)
         st = first_free(g)
         best = math.inf
         for _ in range(3):
@@ -395,7 +399,8 @@ def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0) -> str:
             best = min(best, time.perf_counter() - t0)
         ns.append(g.n_free)
         ts.append(best)
-        lines.append(f"| floor plan {s}x{int(s * 4 / 3)} | {g.n_free} | {plan.metrics['moves']} | {best:.3f} |")
+        tag = " small rooms" if small_rooms else ""
+        lines.append(f"| floor plan {s}x{int(s * 4 / 3)}{tag} | {g.n_free} | {plan.metrics['moves']} | {best:.3f} |")
     slope = np.polyfit(np.log(ns), np.log(ts), 1)[0]
     lines.append("")
     lines.append(f"log-log slope of time vs N: {slope:.2f} (1 = linear, N log N ~ 1.05-1.1 over this range)")
@@ -437,6 +442,8 @@ def main() -> None:
     print(tool_table())
     print()
     print(timing_fit())
+    print()
+    print(timing_fit(small_rooms=True))
     print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 

@@ -43,7 +43,7 @@ def test_room_plans_replayed_by_the_global_field(data, connectivity):
 
 
 def _cost(m):
-    return m["turns"] + 0.5 * m["moves"]
+    return m["turns"] + 0.25 * m["moves"]  # the default move_cost
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
