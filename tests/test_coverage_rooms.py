@@ -40,6 +40,18 @@ def test_room_plans_replayed_by_the_global_field(data, connectivity):
     b = bm.cover(grid, start, field="global", **FORCE)
     assert a.path == b.path
     assert a.targets == b.targets
+    assert a.metrics["rooms_planned"] == b.metrics["rooms_planned"]
+
+
+def test_planning_happens_on_random_maps():
+    """The random maps of the property tests do get room plans (else those tests would test nothing new)."""
+    rng = np.random.default_rng(3)
+    planned = 0
+    for _ in range(20):
+        free = rng.random((12, 12)) >= 0.2
+        start = tuple(int(v) for v in np.argwhere(free)[0])
+        planned += bm.cover(bm.GridMap(free, connectivity=4), start, **FORCE).metrics["rooms_planned"]
+    assert planned >= 20
 
 
 def _cost(m):
@@ -60,6 +72,7 @@ def test_single_room_plan_never_worse_than_unplanned(rows, cols, pick, connectiv
     planned = bm.cover(grid, start).metrics
     unplanned = bm.cover(grid, start, room_plan=0).metrics
     assert planned["coverage_ratio"] == 1.0
+    assert planned["rooms_planned"] == 1 and unplanned["rooms_planned"] == 0
     assert _cost(planned) <= _cost(unplanned) + 1e-9
 
 
@@ -90,6 +103,7 @@ def test_planned_rooms_are_finished_before_they_are_left(seed):
             cur = int(room_of[tgt])
             n_rooms_entered += 1
     assert n_rooms_entered >= 12
+    assert plan.metrics["rooms_planned"] == 12
 
 
 def test_room_plan_parameters_checked():

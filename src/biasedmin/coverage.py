@@ -53,7 +53,8 @@ class CoveragePlan:
     targets : list of (row, col)
         The leader (nearest uncovered configuration) reached after each search, in order.
     metrics : dict
-        See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field`` and ``tool``.
+        See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field``, ``tool`` and
+        ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``).
     """
 
     path: list
@@ -430,7 +431,7 @@ def cover(
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
-                   n_targets=len(targets))
+                   n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
 
