@@ -9,7 +9,8 @@ Baselines (independent pure-Python implementations, not the product API):
   path to the nearest uncovered cell (ties: smallest lane, then position along it).
 
 All methods are 4-connected here, tool = 1, and measured with ``bm.coverage_metrics`` (overlap = revisit
-moves per reachable cell; a 180 degree reversal counts as one turn). Run::
+moves per reachable cell; a 180 degree reversal counts as one turn). On the corridor trees the table also
+gives the exact fewest turns of any complete coverage walk (``_turn_bounds.min_turns_tree``). Run::
 
     PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
 """
