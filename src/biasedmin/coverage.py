@@ -53,7 +53,8 @@ class CoveragePlan:
     targets : list of (row, col)
         The leader (nearest uncovered configuration) reached after each search, in order.
     metrics : dict
-        See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field`` and ``tool``.
+        See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field``, ``tool`` and
+        ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``).
     """
 
     path: list
@@ -144,6 +145,10 @@ def cover(
     sweep: str | None = "auto",
     regions: str | None = None,
     room_width: int = 5,
+    room_plan: int = 400,
+    move_cost: float = 0.25,
+    exit_weight: float = 1.0,
+    room_fill: float = 0.9,
     hug_weight: float = 1.5,
     turn_weight: float = 0.5,
     rotation_weight: float = 0.5,
@@ -195,7 +200,10 @@ def cover(
         vertical lanes); ``hug`` counts the target's 4 neighbours that are walls, map edge or already
         covered (Warnsdorff-like: fill the corners first). On an open rectangle started in a corner it gives
         the Hamiltonian boustrophedon (|R| - 1 moves, no overlap); on a tree of corridors it explores side
-        branches first and the longest branch last, which is optimal. The weights were chosen on the maps of
+        branches first and the longest branch last, which is optimal in moves and, on the benchmark's
+        trees, also in turns (equal to the exact tree DP of ``benchmarks/_turn_bounds.py``). On top of
+        this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
+        door the room is left by, chosen by simulating each plan). The weights were chosen on the maps of
         ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
@@ -206,7 +214,8 @@ def cover(
         from the robot up to the nearest uncovered cell (near the robot it equals the global field; exact).
         ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
         ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
-        checking only.
+        checking only. The room sweep plans (``room_plan``) are chosen by the incremental planner's
+        simulations and replayed here, every move following the full field.
     sink : {"far", "line", "start"}
         Leaders of the ``home`` field. ``"far"`` (default): the reachable cell farthest from the start.
         ``"line"``: the far end of every line across the lanes (many leaders, so the sublevel sets are not
@@ -233,11 +242,31 @@ def cover(
         Restrict the leaders to the uncovered cells of the current region while it has any (finish a region
         before leaving it). ``"bcd"``: boustrophedon cells (lanes of neighbouring columns joined while
         one-to-one); ``"rooms"``: components of a morphological opening, narrow cells joined to the nearest
-        room. Off by default: on the benchmark maps neither lowered the overlap.
+        room. Off by default: on the benchmark maps neither lowered the overlap. Setting it turns the room
+        plans (``room_plan``) off.
+    room_plan : int
+        Room sweep plans of ``"smooth"`` (tool 1; 0 turns them off): rooms of at most this many cells are
+        planned as a whole. The rooms are the components of a ``room_width`` square opening of the reachable
+        cells with the narrow cells joined to the nearest one, except door cells (joined cells next to
+        another room), which belong to no room and are covered on the way through; only rooms filling at
+        least ``room_fill`` of their bounding box are planned (with furniture the room is not swept in
+        lanes anyway and finishing it first only adds transits). When the robot first targets such a room,
+        each sweep plan of the room is simulated from where the robot is (and undone): the global wavefront
+        field, or a wavefront towards one of the room's doors (the middle cell on the room's side
+        of each door, up to 8) with vertical or horizontal lanes, so the room is swept in lanes and left by that door.
+        A simulation runs until the room is covered plus the transit to the next target after it; the plan
+        with the fewest ``turns + move_cost * moves - exit_weight * home(next target)`` is kept and the room
+        is then covered with it before the robot leaves (its cells are the only leaders meanwhile). So the
+        lane direction and the end of each room are chosen for its doors; the ``home`` term keeps the rooms
+        in wavefront order (a plan that leaves the room towards cells the wavefront reaches late would
+        strand the rest and pay for it in transits). Cost: 1 + 2 x doors simulations of the room per planned
+        room, so only small rooms are planned; big open rooms are covered by the wavefront alone.
+    move_cost, exit_weight, room_fill : float
+        See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
         Weights of the ``"smooth"`` tie-breaking score.
     room_width : int
-        Square size of the morphological opening that finds the rooms for ``regions="rooms"``.
+        Square size of the morphological opening that finds the rooms (``regions="rooms"``, ``room_plan``).
     speed, omega : float
         Linear speed [m/s] and turn rate [rad/s] of the time estimate (IPA's 0.3 and 0.52).
 
@@ -295,6 +324,13 @@ def cover(
                                  f"got {val!r}")
     if isinstance(room_width, bool) or not isinstance(room_width, (int, np.integer)) or room_width < 1:
         raise ParameterError(f"room_width must be an integer >= 1, got {room_width!r}")
+    if isinstance(room_plan, bool) or not isinstance(room_plan, (int, np.integer)) or room_plan < 0:
+        raise ParameterError(f"room_plan must be an integer >= 0 (largest planned room, cells), got {room_plan!r}")
+    for name, val in (("move_cost", move_cost), ("exit_weight", exit_weight), ("room_fill", room_fill)):
+        if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
+            raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
+    if room_fill > 1:
+        raise ParameterError(f"room_fill must be a fraction in [0, 1], got {room_fill!r}")
     if grid.n_free == 0:
         raise MapFormatError(f"the map has no free cell (shape {grid.shape})")
     conf = configuration_space(grid, tool)
@@ -326,6 +362,17 @@ def cover(
         region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs)
     else:
         region, n_regions = np.full(reach.size, -1, dtype=np.int64), 0
+    plan_max = int(room_plan) if (pol_code == 1 and regions is None and tool == 1) else 0
+    if plan_max > 0:
+        region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs, doors=False)
+    room_ptr, room_cells, sink_ptr, sinks = _room_tables(region, n_regions, moves, offs, n_dirs, cols)
+    plannable = np.zeros(max(n_regions, 1), dtype=bool)
+    if plan_max > 0:
+        for r in range(n_regions):
+            cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
+            rr, cc = np.divmod(cs, cols)
+            area = (rr.max() - rr.min() + 1) * (cc.max() - cc.min() + 1)
+            plannable[r] = cs.size <= plan_max and cs.size >= room_fill * area
     if sink not in ("far", "start", "line"):
         raise ParameterError(f"sink must be 'far', 'line' or 'start', got {sink!r}")
     if pol_code == 1 and home_weight != 0.0:
@@ -358,28 +405,85 @@ def cover(
     else:
         home = np.zeros(rows * cols)
     win = float(window) if pol_code == 1 else 0.0  # the paper's rule: always the nearest leader
-    if field == "incremental":
-        path_f, targets_f, _, covered = K.plan(
+    w_axis = _axis_weights(float(home_along))
+    cm_axis = np.array([0b11111010, 0b11110101], dtype=np.int64)
+    if field == "incremental" or plan_max > 0:
+        path_f, targets_f, _, covered, choice = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
             region, n_regions, home, float(home_weight), full_first, True, float(split_weight),
-            win)
+            win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
+            float(exit_weight), plannable)
         covered = covered.reshape(rows, cols)
-    else:
+    if field == "global":
+        rooms = None
+        if plan_max > 0:  # the room plans chosen by simulation, replayed with the full field
+            rooms = {"plannable": plannable, "choice": choice, "room_ptr": room_ptr, "room_cells": room_cells,
+                     "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis, "cm_axis": cm_axis}
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
                                                   float(cross_weight), cross_mask, region.reshape(rows, cols),
                                                   home, float(home_weight), full_first, float(split_weight),
-                                                  win)
+                                                  win, rooms)
     compute = time.perf_counter() - t0
     path = [divmod(int(u), cols) for u in path_f]
     targets = [divmod(int(u), cols) for u in targets_f]
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
-                   n_targets=len(targets))
+                   n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _axis_weights(along: float) -> np.ndarray:
+    """Edge weights of a room's wavefront field per move k: row 0 vertical lanes, row 1 horizontal."""
+    out = np.empty((2, 8))
+    for k in range(8):
+        dr, dc = abs(int(DIRECTIONS[k, 0])), abs(int(DIRECTIONS[k, 1]))
+        out[0, k] = math.hypot(dr * along, dc)
+        out[1, k] = math.hypot(dc * along, dr)
+    return out
+
+
+def _room_tables(region: np.ndarray, n_regions: int, moves: np.ndarray, offs: np.ndarray, n_dirs: int,
+                 cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """CSR tables of the rooms' cells and sinks: per door of the room (a run of its cells with a move into
+    another room or a door cell) its middle cell, at most 8 per room."""
+    n_r = max(n_regions, 0)
+    lab = region
+    cells = np.flatnonzero(lab >= 0)
+    order = np.argsort(lab[cells], kind="stable")
+    room_cells = cells[order].astype(np.int64)
+    room_ptr = np.zeros(n_r + 1, dtype=np.int64)
+    if n_r:
+        room_ptr[1:] = np.cumsum(np.bincount(lab[cells], minlength=n_r))
+    door = np.zeros(lab.size, bool)
+    for k in range(n_dirs):
+        has = ((moves >> k) & 1).astype(bool) & (lab >= 0)
+        u = np.flatnonzero(has)
+        door[u[lab[u + offs[k]] != lab[u]]] = True
+    # one sink per door: the middle cell of each run of door-side cells (8-connected components)
+    from scipy import ndimage
+
+    dlab, _ = ndimage.label(door.reshape(-1, cols), structure=np.ones((3, 3), bool))
+    dlab = dlab.reshape(-1)
+    sink_lists = []
+    for r in range(n_r):
+        cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
+        dc = cs[door[cs]]
+        d = []
+        for lab_d in np.unique(dlab[dc]):
+            run = np.sort(dc[dlab[dc] == lab_d])
+            d.append(run[len(run) // 2])
+        if len(d) > 8:
+            d = [d[i] for i in np.linspace(0, len(d) - 1, 8).round().astype(int)]
+        sink_lists.append(list(dict.fromkeys(int(v) for v in d)))
+    sink_ptr = np.zeros(n_r + 1, dtype=np.int64)
+    if n_r:
+        sink_ptr[1:] = np.cumsum([len(x) for x in sink_lists])
+    sinks = np.array([v for x in sink_lists for v in x], dtype=np.int64)
+    return room_ptr, room_cells, sink_ptr, sinks
 
 
 def _home_field(cgrid: GridMap, leader: tuple[int, int], axis: str | None, along: float) -> np.ndarray:
@@ -430,7 +534,8 @@ def _footprint_cover(u: int, cols: int, k: int, covered: np.ndarray, coverable: 
             blk[reach[q0 : r + 1, q1 : c + 1] & (blk > 0)] -= 1
 
 
-def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: np.ndarray) -> tuple[np.ndarray, int]:
+def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: np.ndarray,
+           doors: bool = True) -> tuple[np.ndarray, int]:
     """Rooms: components of the cells a ``width x width`` square covers (morphological opening), then every
     other reachable cell (doors, narrow gaps) joins the nearest room (geodesic BFS)."""
     from scipy import ndimage
@@ -442,7 +547,15 @@ def _rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: 
     if n == 0:
         return np.full(reach.size, -1, dtype=np.int64), 0
     lab = lab.reshape(-1).astype(np.int64) - 1
-    return K.propagate_labels(moves, lab, n_dirs, offs), int(n)
+    out = K.propagate_labels(moves, lab, n_dirs, offs)
+    if not doors:
+        # doors: joined cells next to a cell of another room belong to no room (covered on the way through)
+        door = np.zeros(out.size, bool)
+        for k in range(n_dirs):
+            u = np.flatnonzero(((moves >> k) & 1).astype(bool) & (lab < 0) & (out >= 0))
+            door[u[out[u + offs[k]] != out[u]]] = True
+        out[door] = -1
+    return out, int(n)
 
 
 def _bcd_regions(reach: np.ndarray, axis: str | None) -> tuple[np.ndarray, int]:
@@ -511,8 +624,14 @@ def _sweep_axis(reach: np.ndarray, sweep: str | None) -> str | None:
 def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, reach: np.ndarray, pol_code: int,
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
                  cross_mask: int, region: np.ndarray, home: np.ndarray, home_w: float,
-                 full_first: bool, split_w: float = 0.0, window: float = 0.0) -> tuple[list, list, np.ndarray]:
-    """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step."""
+                 full_first: bool, split_w: float = 0.0, window: float = 0.0,
+                 rooms: dict | None = None) -> tuple[list, list, np.ndarray]:
+    """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step.
+
+    ``rooms`` (room plans of the default policy): the sweep plan the incremental planner chose for each room
+    by simulation (``choice``) is applied when the robot first targets the room, exactly as there, and the
+    room's leaders are then the only leaders until it is covered; every move still follows the full BMC field.
+    """
     from . import _coverage_kernels as K
     from . import protocol
     from .solve import solve
@@ -526,6 +645,16 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
     heading = -1
     cur = -1
     n_dirs = 4 if cgrid.connectivity == 4 else 8
+    homew = home.copy()
+    room_cross: dict[int, int] = {}
+    planned: set[int] = set()
+    if rooms is not None:
+        flat_moves = np.ascontiguousarray(cgrid.moves.reshape(-1))
+        offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+        hd = np.full(rows * cols, math.inf)
+        hk = np.empty(rows * cols * n_dirs + 16)
+        hv = np.empty(rows * cols * n_dirs + 16, dtype=np.int64)
+        flat_region = np.ascontiguousarray(region.reshape(-1))
     while True:
         leaders = reach & (uncov > 0)
         if not leaders.any():
@@ -534,6 +663,9 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             leaders = reach & (uncov == k * k)
         if cur >= 0 and (leaders & (region == cur)).any():
             leaders &= region == cur
+        else:
+            cur = -1
+        cm = room_cross.get(cur, cross_mask)
         fld = solve(cgrid, leaders, method="event")
         x = fld.distances / cgrid.resolution
         if pol_code == 0:
@@ -594,7 +726,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             for h, base in starts:
                 for v, kk in dag[u]:
                     hprev = heading if u == p else h
-                    cst = base + (cross_w if (cross_mask >> kk) & 1 else 0.0)
+                    cst = base + (cross_w if (cm >> kk) & 1 else 0.0)
                     if hprev >= 0:
                         st = _steps(hprev, kk)
                         if st > 0:
@@ -614,7 +746,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                 r, c = vc[0] + int(DIRECTIONS[kk, 0]), vc[1] + int(DIRECTIONS[kk, 1])
                 if not (0 <= r < rows and 0 <= c < cols) or not (reach[r, c] and uncov[r, c] > 0):
                     hug += 1
-            sc = cst - hug_w * hug - home_w * home[v]
+            sc = cst - hug_w * hug - home_w * homew[v]
             if dfrom is not None:
                 sc += dfrom[vc]
             if split_w > 0.0:
@@ -622,6 +754,16 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             s = v * n_dirs + h
             if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
                 best, best_s = sc, s
+        room = int(region.flat[best_s // n_dirs])
+        if rooms is not None and cur < 0 and room >= 0 and room not in planned:
+            planned.add(room)
+            if rooms["plannable"][room]:
+                room_cross[room] = int(K._set_variant(
+                    int(rooms["choice"][room]), room, rooms["room_ptr"], rooms["room_cells"], rooms["sink_ptr"],
+                    rooms["sinks"], home, homew, hd, flat_moves, offs, n_dirs, flat_region, rooms["w_axis"],
+                    rooms["cm_axis"], cross_mask, hk, hv))
+                cur = room
+                continue  # search again, inside the room with its plan
         seg = []
         s = best_s
         heading = s % n_dirs
@@ -633,7 +775,7 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             _footprint_cover(u, cols, k, covered, coverable, uncov, reach)
         p = seg[0]
         targets.append(p)
-        if region.flat[p] >= 0:
+        if region.flat[p] >= 0 and (rooms is None or rooms["plannable"][region.flat[p]]):
             cur = int(region.flat[p])
     return path, targets, covered
 
