@@ -158,3 +158,49 @@ def test_switch_correction_options_are_checked():
             eng.integrate(grid, leaders, x0=x0, s_samples=np.array([0.0, 1.0]), switch_substeps=bad)
     with pytest.raises(bm.ParameterError, match="grids only"):
         eng.integrate(grid.graph(), leaders, x0=x0, s_samples=np.array([0.0, 1.0]), switch_substeps=4)
+
+
+def test_switch_correction_is_deterministic_across_threads():
+    # clusters of re-integrated cells run in parallel; a boundary cell shared by two clusters once made the
+    # result depend on thread timing
+    free = np.random.default_rng(5).random((40, 53)) > 0.3
+    grid = bm.GridMap(free)
+    leaders = np.zeros(free.size, bool)
+    leaders[np.flatnonzero(free.ravel())[[0, 50, 300]]] = True
+    x0 = np.random.default_rng(1).random(free.size) * 50
+    s = np.linspace(0, 40, 5)
+    runs = [get_engine("numba", threads=t).integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-7, atol=1e-9,
+                                                     norm="rms", switch_substeps=4) for t in (2, 2, 1)]
+    for r in runs[1:]:
+        assert r.steps == runs[0].steps and r.info["switch_cells"] == runs[0].info["switch_cells"]
+        for p, q in zip(r.states, runs[0].states, strict=True):
+            np.testing.assert_array_equal(p, q)
+
+
+@pytest.mark.parametrize("connectivity,corner_cutting", [(8, False), (8, True), (4, False)])
+def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity, corner_cutting):
+    # plain grids read the move rule off the inf states (engines/_ode_tiled.move_rule); forcing the masked
+    # code must give the same bits, for DP45, RK4 and the switch correction
+    from biasedmin.engines import _ode_tiled
+
+    free = np.random.default_rng(5).random((30, 41)) > 0.3
+    grid = bm.GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting)
+    leaders = np.zeros(free.size, bool)
+    leaders[np.flatnonzero(free.ravel())[[0, 40, 200]]] = True
+    x0 = np.random.default_rng(1).random(free.size) * 40
+    s = np.linspace(0, 30, 4)
+    eng = get_engine("numba")
+    act = np.flatnonzero(np.isfinite(eng.reachable_states(grid, leaders)) & ~leaders)
+    assert _ode_tiled.move_rule(grid.free, grid.moves, act, connectivity, corner_cutting) > 0
+
+    def runs():
+        return [eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-7, atol=1e-9, norm="rms"),
+                eng.integrate(grid, leaders, x0=x0, s_samples=s, integrator="rk4", ds=0.1),
+                eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-7, atol=1e-9, switch_substeps=4)]
+
+    fast = runs()
+    monkeypatch.setattr(_ode_tiled, "move_rule", lambda *a, **k: 0)
+    masked = runs()
+    for a, b in zip(fast, masked, strict=True):
+        for p, q in zip(a.states, b.states, strict=True):
+            np.testing.assert_array_equal(p, q)

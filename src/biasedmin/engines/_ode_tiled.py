@@ -60,6 +60,46 @@ def _tmin(x, j, b, w, wp, wm, one, c1, c2):
     return min(m, v if (b & 128) != 0 else INF)
 
 
+BIG = 1e300
+
+
+def move_rule(free: np.ndarray, moves: np.ndarray, act: np.ndarray, connectivity: int, corner_cutting: bool) -> int:
+    """1 / 2 / 3 when the followers' move bits are what the padded state implies by itself (8-connected
+    without / with corner cutting, 4-connected), else 0 (mask by the bits).
+
+    Obstacles and cells that cannot reach a destination hold ``inf`` in every state and stage buffer, so an
+    orthogonal move needs no mask, and a diagonal one without corner cutting is
+    ``max(x_diag, max(x_a, x_b) - BIG)`` (``inf`` when either side cell is an obstacle). The min is exact and
+    ``fl(a + c)`` is monotone in ``a``, so :func:`_tmin_rule` gives bit for bit what :func:`_tmin` gives."""
+    from ..grid import _legal_moves
+
+    implied = _legal_moves(free, connectivity, corner_cutting).ravel()[act]
+    if not np.array_equal(implied, np.asarray(moves).ravel()[act]):
+        return 0
+    if connectivity == 4:
+        return 3
+    return 2 if corner_cutting else 1
+
+
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+def _tmin_rule(x, j, w, wp, wm, one, c1, c2, rule):
+    """:func:`_tmin` without the move bits (see :func:`move_rule`); ``rule`` 1, 2 or 3."""
+    n_ = x[j - w]
+    s_ = x[j + w]
+    e_ = x[j + one]
+    w_ = x[j - one]
+    o = min(min(n_, s_), min(e_, w_)) + c1
+    if rule == 3:
+        return o
+    if rule == 2:
+        return min(o, min(min(x[j - wm], x[j + wp]), min(x[j + wm], x[j - wp])) + c2)
+    ne = max(x[j - wm], max(n_, e_) - BIG)
+    se = max(x[j + wp], max(s_, e_) - BIG)
+    sw = max(x[j + wm], max(s_, w_) - BIG)
+    nw = max(x[j - wp], max(n_, w_) - BIG)
+    return min(o, min(min(ne, se), min(sw, nw)) + c2)
+
+
 @nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _targmin(x, j, b, w, wp, wm, one, c1, c2):
     """(min, direction of the min) over the legal moves: _tmin with the argmin tracked (first of ties)."""
@@ -107,7 +147,7 @@ def _span(t, ntc, rows, cols):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=_FM)
-def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2):
+def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2, rule):
     """k_s = T(src) - src on the tiles ``tl[:nt]``; dst = x + h * sum_{r<=s} arow[r] k_r.
 
     ``k0`` holds k_0, ``k[1:6]`` the others. Stage 0 recomputes k_0 only on tiles marked ``fresh`` (elsewhere
@@ -124,11 +164,52 @@ def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2
             lo = np.uint64(r * wp_ + c0)
             hi = np.uint64(r * wp_ + c1_)
             if recompute:
-                for j in range(lo, hi):
-                    b = mv[j]
-                    g = _tmin(src, j, b, w, wp, wm, one, c1, c2)
-                    ks[j] = g - src[j] if b != 0 else 0.0
+                _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule)
             _combine(dst, x, k0, k, s, arow, h, lo, hi)
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FM)
+def _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule):
+    # ks = T(src) - src on [lo, hi) (0 off the followers); one loop per rule, so each vectorises. Not inlined:
+    # inside _last (compiled with reassociation for its error sums) LLVM rewrote (min + c) - x, and the
+    # FSAL slopes differed from the stage slopes in the last bit
+    if rule == 1:
+        for j in range(lo, hi):
+            g = _tmin_rule(src, j, w, wp, wm, one, c1, c2, 1)
+            ks[j] = g - src[j] if mv[j] != 0 else 0.0
+    elif rule == 2:
+        for j in range(lo, hi):
+            g = _tmin_rule(src, j, w, wp, wm, one, c1, c2, 2)
+            ks[j] = g - src[j] if mv[j] != 0 else 0.0
+    elif rule == 3:
+        for j in range(lo, hi):
+            g = _tmin_rule(src, j, w, wp, wm, one, c1, c2, 3)
+            ks[j] = g - src[j] if mv[j] != 0 else 0.0
+    else:
+        for j in range(lo, hi):
+            b = mv[j]
+            g = _tmin(src, j, b, w, wp, wm, one, c1, c2)
+            ks[j] = g - src[j] if b != 0 else 0.0
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FM)
+def _slopes_argmin(src, ks, amin, mv, lo, hi, w, wp, wm, one, c1, c2):
+    # _slopes with the direction of each min kept (the switch correction); bit-identical slopes
+    for j in range(lo, hi):
+        b = mv[j]
+        g, dm = _targmin(src, j, b, w, wp, wm, one, c1, c2)
+        ks[j] = g - src[j] if b != 0 else 0.0
+        amin[j] = dm
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FM)
+def _mark_switches(x, k0, amin, mv, ecell, lo, hi, offu, cst):
+    # the new state's argmin was not an argmin of the old one: k0 is the old min - x computed by the same
+    # operations, so an unchanged argmin gives exactly k0. Flagged as 2 + e.
+    for j in range(lo, hi):
+        dm = amin[j]
+        v = x[j + offu[dm]] + cst[dm] - x[j]
+        ecell[j] = ecell[j] + 2.0 if (v > k0[j] and mv[j] != 0) else ecell[j]
 
 
 @nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
@@ -162,7 +243,7 @@ def _combine(dst, x, k0, k, s, a, h, lo, hi):
 
 @nb.njit(cache=True, parallel=True, fastmath=_FM_SUM)
 def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg, ecell, tnf, tcnt,
-          kinks, amin):
+          kinks, amin, rule):
     """Stage 7 (the FSAL slope k6 at the 5th-order solution ``y``), each tile's error (sum of squares or
     max) and each tile's largest scaled change |y - x| / tolerance (used if the step is accepted).
 
@@ -192,16 +273,9 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
             lo = np.uint64(r * wp_ + c0)
             hi = np.uint64(r * wp_ + c1_)
             if kinks:
-                for j in range(lo, hi):
-                    b = mv[j]
-                    g, dm = _targmin(y, j, b, w, wp, wm, one, c1, c2)
-                    k6[j] = g - y[j] if b != 0 else 0.0
-                    amin[j] = dm
+                _slopes_argmin(y, k6, amin, mv, lo, hi, w, wp, wm, one, c1, c2)
             else:
-                for j in range(lo, hi):
-                    b = mv[j]
-                    g = _tmin(y, j, b, w, wp, wm, one, c1, c2)
-                    k6[j] = g - y[j] if b != 0 else 0.0
+                _slopes(y, k6, mv, lo, hi, w, wp, wm, one, c1, c2, rule)
             for j in range(lo, hi):
                 d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
                 e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
@@ -209,10 +283,7 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
             if kinks:
                 # a switch: the new state's argmin was not an argmin of the old one (k0 = the old min - x,
                 # computed by the same operations, so an unchanged argmin gives exactly k0). Flagged as 2 + e.
-                for j in range(lo, hi):
-                    dm = amin[j]
-                    v = x[j + offu[dm]] + cst[dm] - x[j]
-                    ecell[j] = ecell[j] + 2.0 if (v > k0[j] and mv[j] != 0) else ecell[j]
+                _mark_switches(x, k0, amin, mv, ecell, lo, hi, offu, cst)
             if rms:
                 for j in range(lo, hi):
                     e = ecell[j]
@@ -295,11 +366,13 @@ def _tile_live(j, wp_, ntc, live):
 
 @nb.njit(cache=True, nogil=True)
 def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bstart):
-    """The cells to re-integrate, grouped into clusters that do not touch each other, and each cluster's
-    boundary (its other neighbours). ``F[:nf]``: the flagged cells; ``depth`` layers of followers around them
-    join (the cells downstream of a switch read its wrong stage values within the step). Cells of a cluster go
-    to ``C[cstart[k]:cstart[k + 1]]``, its boundary to ``B[bstart[k]:bstart[k + 1]]``. Returns the number
-    of clusters, or -1 when ``B`` is too small; ``mark`` and ``bmark`` are left as they were (zero)."""
+    """The cells to re-integrate, grouped into clusters that share no cell and no boundary follower, and each
+    cluster's boundary (its other neighbours; leaders, whose value is fixed, may border several).
+
+    ``F[:nf]``: the flagged cells; ``depth`` layers of followers around them join (the cells downstream of a
+    switch read its wrong stage values within the step). Cells of a cluster go to ``C[cstart[k]:cstart[k +
+    1]]``, its boundary to ``B[bstart[k]:bstart[k + 1]]``. Returns the number of clusters, or -1 when ``B``
+    is too small; ``mark`` and ``bmark`` are left as they were (zero)."""
     ntc = (cols + TC - 1) // TC
     wp_ = cols + 2
     off = np.array([-wp_, 1, wp_, -1, -wp_ + 1, wp_ + 1, wp_ - 1, -wp_ - 1])
@@ -345,12 +418,23 @@ def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bs
                         mark[j] = 2
                         C[nc] = j
                         nc += 1
-                    elif mark[j] == 0 and bmark[j] != ncl + 1 and nbd < B.shape[0]:
+                    elif mark[j] == 0 and bmark[j] != ncl + 1:
+                        if nbd == B.shape[0]:
+                            full = True
+                            continue
                         bmark[j] = ncl + 1
                         B[nbd] = j
                         nbd += 1
-                    elif mark[j] == 0 and bmark[j] != ncl + 1:
-                        full = True
+                        # a boundary follower belongs to one cluster only (clusters run in parallel, each at its
+                        # own substep time): the flagged cells next to it join this cluster
+                        bj = mv[j]
+                        for dd in range(8):
+                            if (bj >> dd) & 1:
+                                jj = j + off[dd]
+                                if mark[jj] == 1:
+                                    mark[jj] = 2
+                                    C[nc] = jj
+                                    nc += 1
         ncl += 1
     cstart[ncl] = nc
     bstart[ncl] = nbd
@@ -471,7 +555,7 @@ def _tiles_with_followers(mv, rows, cols):
 
 @nb.njit(cache=True)
 def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
-               recheck, stats, kinks=0, kink_frac=0.05, kink_depth=2):
+               recheck, stats, kinks=0, kink_frac=0.05, kink_depth=2, rule=0):
     """Integrate the padded state ``xin`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
 
     ``mv``: move bits per padded cell, 0 on everything that is not an evolving follower. ``live``: one flag per
@@ -542,12 +626,12 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
         for st in range(6):
             src = x if st == 0 else (b1 if st % 2 == 1 else b2)
             dst = b1 if st % 2 == 0 else b2
-            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2, rule)
             if st == 0:
                 for q in range(nt):
                     fresh[tl[q]] = 0
         _last(b2, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg, ecell, tnf, tcnt,
-              kinks > 0, amin)
+              kinks > 0, amin, rule)
         err = _norm(terr, nt, rms, n_follow)
         if kinks > 0:
             nfl = 0
@@ -613,7 +697,7 @@ _EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
 
 
 @nb.njit(cache=True)
-def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order):
+def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0):
     """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4)."""
     has = _tiles_with_followers(mv, rows, cols)
     ntiles = has.shape[0]
@@ -638,7 +722,7 @@ def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order):
         for st in range(n_st):
             src = x if st == 0 else (b1 if st % 2 == 1 else b2)
             dst = b1 if st % 2 == 0 else b2
-            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2)
+            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2, rule)
         if n_st % 2 == 1:
             x, b1 = b1, x
         else:

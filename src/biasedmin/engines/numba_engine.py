@@ -351,6 +351,11 @@ class _Padded:
         mv[act] = model.moves.ravel()[act]
         mvp = np.zeros((rows + 2, cols + 2), np.uint8)
         mvp[1:-1, 1:-1] = mv.reshape(rows, cols)
+        # the move bits are the plain grid rule on every follower: the kernels read the rule off the inf
+        # states instead (bit-identical, fewer operations); obstacles must then hold inf
+        self.rule = T.move_rule(model.free, model.moves, act, model.connectivity, model.corner_cutting)
+        if self.rule:
+            xp[1:-1, 1:-1][~model.free] = np.inf
         self.xp, self.mv = xp.ravel(), mvp.ravel()
         self.live = np.ones(T.n_tiles(rows, cols), np.uint8)
         self.n_follow = int(act.size)
@@ -363,10 +368,10 @@ class _Padded:
     def advance(self, s0: float, s1: float, h: float, rtol: float, atol: float, hmax: float, rms: bool):
         return T.tiled_dp45(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, s0, s1, h, rtol, atol, hmax,
                             10**9, rms, self.n_follow, self.live, self.quiet, self.recheck, self.stats,
-                            self.switch_substeps, 0.25, 1)
+                            self.switch_substeps, 0.25, 1, self.rule)
 
     def fixed(self, n: int, h: float, order: int) -> None:
-        T.tiled_fixed(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, n, h, order)
+        T.tiled_fixed(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, n, h, order, self.rule)
 
     def unpad(self, x: np.ndarray) -> None:
         x.reshape(self.rows, self.cols)[...] = self.xp.reshape(self.rows + 2, self.cols + 2)[1:-1, 1:-1]
