@@ -106,16 +106,19 @@ def test_grid_mode_choice():
     # the choice only affects speed; check it follows the move statistics it documents
     assert F.grid_mode(bm.GridMap(np.ones((40, 40), bool)).moves.ravel()) == F.MODE_BRANCHY
     rnd = np.random.default_rng(0).random((80, 80)) >= 0.4
-    assert F.grid_mode(bm.GridMap(rnd).moves.ravel()) == F.MODE_BRANCH_FREE
+    assert F.grid_mode(bm.GridMap(rnd).moves.ravel()) == F.MODE_BUCKETS
     maze = np.ones((41, 41), bool)
     maze[1::2, :] = False
     maze[1::4, 0] = True
     maze[3::4, -1] = True
     assert F.grid_mode(bm.GridMap(maze).moves.ravel()) == F.MODE_CORRIDOR
     assert F.grid_mode(np.zeros(10, np.uint8)) == F.MODE_BRANCHY
-    # beyond the caches the branchy code is used whatever the map
+    # irregular move bits get the bucket kernel at every size; corridors beyond the caches the branchy code
     big = np.random.default_rng(1).integers(0, 255, F.BRANCH_FREE_MAX_CELLS + 1).astype(np.uint8)
-    assert F.grid_mode(big[:1000]) == F.MODE_BRANCH_FREE
+    assert F.grid_mode(big[:1000]) == F.MODE_BUCKETS
+    assert F.grid_mode(big) == F.MODE_BUCKETS
+    big &= 15
+    assert F.grid_mode(big[:1000]) == F.MODE_CORRIDOR
     assert F.grid_mode(big) == F.MODE_BRANCHY
 
 

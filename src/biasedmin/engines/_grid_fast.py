@@ -14,6 +14,10 @@ the benchmark maps, so this costs less than a tag array would (one byte per cell
 The queues are ring buffers that hold only the wave front (the caller retries with longer ones on
 overflow), so the memory is the state vector plus the front.
 
+Irregular obstacle fields use :func:`grid_buckets` instead: buckets of width ``c1`` (the smallest step)
+settle each bucket's cells in any order, so no comparison of two queue heads chooses the next cell and the
+branch-free relaxation keeps its speed beyond the caches.
+
 The CSR kernel is Dijkstra with an indexed 4-ary heap and decrease-key (one heap slot per node, keys
 stored next to the ids for locality).
 """
@@ -26,29 +30,32 @@ import numpy as np
 MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1
 MODE_CORRIDOR = 2
+MODE_BUCKETS = 3  # not a grid_event mode: the caller runs grid_buckets
 BRANCH_FREE_MAX_CELLS = 1 << 21  # 16 MB of float64 states: more than the caches this code was tuned on
+N_BUCKETS = 4  # c2 < 2 c1, so a relaxation lands at most 2 buckets ahead (+1 for rounding)
 
 
 @nb.njit(cache=True, nogil=True)
 def grid_mode(moves):
-    """Which relaxation code suits a map (see :func:`grid_event`), from its move bits.
+    """Which kernel and relaxation code suit a map (see :func:`grid_event`), from its move bits.
+
+    Maps with diagonal moves where under 60 % of the free cells have all eight moves legal (irregular
+    obstacle fields, mazes with wide corridors) get ``MODE_BUCKETS``: :func:`grid_buckets` with branch-free
+    relaxation, at every size. Their move bits are unpredictable, and without the comparison of two queue
+    heads the branch-free code keeps its speed beyond the caches. Measured against the best two-queue mode
+    (benchmarks/README.md, Kernels): 16-21 % faster on random512-40-0 and random1024-20, 18 % on
+    maze512-4-0, 5-10 % on random512-10-0, 7-19 % on random 20 % maps from 512^2 to 4096^2 cells; 15-80 %
+    slower on mostly open maps (arena2, Berlin_0_256, maze512-32-0, open grids), which keep the branchy
+    code: its bit tests are predicted and it does fewer stores.
 
     Corridor maps (diagonal moves legal from under 30 % of the free cells: mazes) get branch-free
-    orthogonal moves and a skipped diagonal group. Irregular obstacle fields (under 25 % of the free cells
-    have all eight moves legal) get branch-free relaxation: their move bits are unpredictable. Maps that are
-    mostly open keep the branchy code, whose bit tests the CPU predicts and which does fewer stores.
-    Measured on the benchmark maps (benchmarks/bench_kernels.py): branch-free is 1.6x faster on
-    random512-40-0 and 1.1-1.2x on random 20 % maps, but 2x slower on open maps and no better on maps in
-    between (random512-10-0, maze512-4-0) once the machine is loaded; the corridor code is 1.8x faster on
-    maze512-1-0.
-
-    Grids above ``BRANCH_FREE_MAX_CELLS`` always get the branchy code: there the first touch of a cache
-    line of ``x`` misses to DRAM, and in branch-free code the queue slot of the next push depends on that
+    orthogonal moves and a skipped diagonal group (1.8x faster on maze512-1-0) up to
+    ``BRANCH_FREE_MAX_CELLS``, the branchy code above: there the first touch of a cache line of ``x``
+    misses to DRAM, and in branch-free two-queue code the queue slot of the next push depends on that
     load, so the misses serialise (perfect mazes of 2048^2 cells ran 15-20 % slower); predicted branches
-    run past them.
+    run past them. ``MODE_BRANCH_FREE`` (all moves branch-free in the two-queue kernel) is kept for the
+    benchmarks; the bucket kernel replaced it.
     """
-    if moves.shape[0] > BRANCH_FREE_MAX_CELLS:
-        return MODE_BRANCHY
     free = 0
     full = 0
     diag = 0
@@ -58,10 +65,12 @@ def grid_mode(moves):
         diag += (b & 240) != 0
     if free == 0:
         return MODE_BRANCHY
+    if diag >= 0.3 * free and full < 0.6 * free:
+        return MODE_BUCKETS
+    if moves.shape[0] > BRANCH_FREE_MAX_CELLS:
+        return MODE_BRANCHY
     if diag < 0.3 * free:
         return MODE_CORRIDOR
-    if full < 0.25 * free:
-        return MODE_BRANCH_FREE
     return MODE_BRANCHY
 
 
@@ -258,6 +267,107 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0):
         updates += n0 + n1 - m
         if n0 + 4 > mask or n1 + 4 > mask:
             return -1
+    return updates
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _relax4(x, buf, o, n, i0, i1, i2, i3, v):
+    # branch-free: an illegal move is the cell itself (x[j] <= v never lowers), the slot is written always
+    # and the count advances by the comparison
+    y0 = x[i0]
+    y1 = x[i1]
+    y2 = x[i2]
+    y3 = x[i3]
+    x[i0] = min(v, y0)
+    x[i1] = min(v, y1)
+    x[i2] = min(v, y2)
+    x[i3] = min(v, y3)
+    buf[o + n] = i0
+    n += v < y0
+    buf[o + n] = i1
+    n += v < y1
+    buf[o + n] = i2
+    n += v < y2
+    buf[o + n] = i3
+    n += v < y3
+    return n
+
+
+@nb.njit(cache=True, nogil=True)
+def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
+    """:func:`grid_event` with buckets of width ``c1`` instead of two sorted queues (same arguments except
+    ``buf``: ``5 * cap`` uint32 or uint64 slots, four buckets and one work list of ``cap`` slots each).
+    Returns the number of updates, or -1 if a bucket overflowed (the caller retries with a longer ``buf``).
+
+    A cell with state ``d`` lies in bucket ``floor(d / c1)``. When bucket ``k`` is reached, every state
+    below ``k c1`` is final and relaxed, and a relaxation adds at least ``c1``, so no cell of bucket ``k``
+    can be lowered by a cell of bucket ``k`` or later: its cells are final and are settled in push order,
+    with no comparison of queue heads (a branch the CPU cannot predict, which caps how far it runs ahead
+    into the next cells' cache misses). Diagonal steps (``c2 < 2 c1``) land at most two buckets ahead, so
+    four buckets in a ring suffice. Should rounding of ``d / c1`` ever put a relaxed cell back into bucket
+    ``k``, it is queued again and bucket ``k`` is repeated: the kernel is label-correcting and stops at the
+    same unique fixpoint as Dijkstra, bit for bit. An entry is stale when its cell was lowered into an
+    earlier bucket since (it was settled there); it is skipped by its current bucket.
+
+    The relaxation is branch-free (``MODE_BRANCH_FREE`` of :func:`grid_event`), for irregular obstacle
+    fields; the buckets live in ``buf``, so the memory is the state vector plus the wave front.
+    """
+    cap = buf.shape[0] // (N_BUCKETS + 1)
+    off = np.arange(N_BUCKETS + 1) * cap  # off[b]: segment of bucket slot b; off[N_BUCKETS]: the work list
+    cnt = np.zeros(N_BUCKETS, np.int64)
+    inv = 1.0 / np.float64(c1)
+    n = 0
+    for s in leaders_idx:
+        buf[n] = s
+        n += 1
+        if n + 4 > cap:
+            return -1
+    cnt[0] = n
+    pending = n
+    w = np.uint64(width)
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    updates = 0
+    k = 0
+    while pending > 0:
+        b = k & (N_BUCKETS - 1)
+        m = cnt[b]
+        if m == 0:
+            k += 1
+            continue
+        base = off[b]  # bucket k becomes the work list; pushes into bucket k (rounding) go to a fresh one
+        off[b] = off[N_BUCKETS]
+        off[N_BUCKETS] = base
+        cnt[b] = 0
+        pending -= m
+        for t in range(m):
+            j = np.uint64(buf[base + t])
+            d = x[j]
+            if np.int64(np.float64(d) * inv) != k:
+                continue  # stale: settled in an earlier bucket
+            bb = moves[j]
+            v = d + c1
+            kb = np.int64(np.float64(v) * inv) & (N_BUCKETS - 1)
+            n0 = cnt[kb]
+            n = _relax4(x, buf, off[kb], n0, j - w if bb & 1 else j, j + one if bb & 2 else j,
+                        j + w if bb & 4 else j, j - one if bb & 8 else j, v)
+            cnt[kb] = n
+            if n + 4 > cap:
+                return -1
+            u = n - n0
+            if bb & 240:
+                v = d + c2
+                kb = np.int64(np.float64(v) * inv) & (N_BUCKETS - 1)
+                n0 = cnt[kb]
+                n = _relax4(x, buf, off[kb], n0, j - wm if bb & 16 else j, j + wp if bb & 32 else j,
+                            j + wm if bb & 64 else j, j - wp if bb & 128 else j, v)
+                cnt[kb] = n
+                if n + 4 > cap:
+                    return -1
+                u += n - n0
+            pending += u
+            updates += u
     return updates
 
 

@@ -272,6 +272,8 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
     while True:
         if model.connectivity == 4:
             upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
+        elif mode == F.MODE_BUCKETS:
+            upd = F.grid_buckets(x, lead, moves, cols, c[0], c[4], np.empty((F.N_BUCKETS + 1) * cap, idt))
         else:
             upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode)
         if upd >= 0:
