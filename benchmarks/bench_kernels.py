@@ -3,12 +3,14 @@ its scaling on large grids, the CSR kernel against scipy, and the memory latenci
 
 Run from the repository root: ``PYTHONPATH=src:. python benchmarks/bench_kernels.py [--quick] [--only ...]``.
 Every variant runs interleaved with the others in random order in one process (the machine is shared), and
-the times are medians (``--repeat``, default 9). All variants must agree bit for bit before a time is printed.
+the times are medians (``--repeat``, default 9; ``--min`` for minima). All variants must agree bit for bit
+before a time is printed.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import sys
 import time
@@ -25,11 +27,15 @@ from benchmarks.run import SCALING_FAMILIES as SCALING  # noqa: E402
 from benchmarks.run import _pick_leader as _leader  # noqa: E402
 from biasedmin.engines import _grid_fast as F  # noqa: E402
 
-MODES = {"branchy": F.MODE_BRANCHY, "branch-free": F.MODE_BRANCH_FREE, "corridor": F.MODE_CORRIDOR}
+MODES = {"branchy": F.MODE_BRANCHY, "branch-free": F.MODE_BRANCH_FREE, "corridor": F.MODE_CORRIDOR,
+         "buckets": F.MODE_BUCKETS}
+
+
+STAT = np.median  # --min switches to minima (the machine is shared: the least disturbed round)
 
 
 def _interleaved(fns: dict, repeat: int, check=None) -> dict[str, float]:
-    """Median seconds per function; each round runs all of them once, in a fresh random order."""
+    """Median (or minimum) seconds per function; each round runs all of them once, in a fresh random order."""
     times: dict[str, list[float]] = {k: [] for k in fns}
     ref = None
     for r in range(repeat + 1):  # round 0 warms up and is dropped
@@ -46,7 +52,7 @@ def _interleaved(fns: dict, repeat: int, check=None) -> dict[str, float]:
                     check(k, ref, out)
             if r:
                 times[k].append(dt)
-    return {k: float(np.median(v)) for k, v in times.items()}
+    return {k: float(STAT(v)) for k, v in times.items()}
 
 
 def _same(k, ref, out):
@@ -64,8 +70,12 @@ def _grid(name: str) -> bm.GridMap:
     return _maps.read_movingai(_maps.DATA / "movingai" / f"{name}.map")
 
 
-def _kernel(grid: bm.GridMap, flat: int, mode: int):
+def _kernel(grid: bm.GridMap, flat: int, mode: int, ahead: int | None = None):
+    """One run of a grid kernel from one leader: the two-queue kernel in ``mode``, or the bucket kernel.
+    ``ahead``: the two-queue kernel's prefetch distance (default: the engine's choice for this size)."""
     rows, cols = grid.shape
+    if ahead is None:
+        ahead = F.QUEUE_AHEAD if rows * cols > F.PREFETCH_MIN_CELLS else 0
     mv = grid.moves.ravel()
     c = grid.step_costs
     lead = np.array([flat], np.uint32)
@@ -74,17 +84,35 @@ def _kernel(grid: bm.GridMap, flat: int, mode: int):
     def run():
         x = np.full(rows * cols, np.inf)
         x[flat] = 0.0
-        assert F.grid_event(x, lead, mv, cols, c[0], c[4], np.empty(cap, np.uint32), np.empty(cap, np.uint32),
-                            mode) >= 0
+        if mode == F.MODE_BUCKETS:
+            upd = F.grid_buckets(x, lead, mv, cols, c[0], c[4], np.empty((F.N_BUCKETS + 1) * cap, np.uint32))
+        else:
+            upd = F.grid_event(x, lead, mv, cols, c[0], c[4], np.empty(cap, np.uint32), np.empty(cap, np.uint32),
+                               mode, ahead)
+        assert upd >= 0
         return x
 
     return run
 
 
+def _previous_mode(mv: np.ndarray) -> int:
+    """The dispatch before the bucket kernel (commit 14ab4c3): the two-queue kernel in the mode it picked."""
+    if mv.shape[0] > F.BRANCH_FREE_MAX_CELLS:
+        return F.MODE_BRANCHY
+    free = max(1, int(np.count_nonzero(mv)))
+    if np.count_nonzero(mv & 240) < 0.3 * free:
+        return F.MODE_CORRIDOR
+    return F.MODE_BRANCH_FREE if np.count_nonzero(mv == 255) < 0.25 * free else F.MODE_BRANCHY
+
+
+def _load() -> str:
+    return f"load average {os.getloadavg()[0]:.2f}"
+
+
 def grid_table(names: list[str], repeat: int, skimage: bool = True) -> None:
     print("| map | free cells | auto mode | solve ms | solve ns/cell | " + " | ".join(f"{m} ns/cell" for m in MODES)
-          + " | skimage ms | x skimage |")
-    print("|---|---|---|---|---|" + "---|" * len(MODES) + "---|---|")
+          + " | skimage ms | x skimage | previous mode | x skimage, previous dispatch |")
+    print("|---|---|---|---|---|" + "---|" * len(MODES) + "---|---|---|---|")
     for name in names:
         grid = _grid(name)
         grid.moves  # noqa: B018  (the model is in memory)
@@ -93,6 +121,8 @@ def grid_table(names: list[str], repeat: int, skimage: bool = True) -> None:
         fns = {"solve": lambda g=grid, d=dest: bm.solve(g, [d]).distances.ravel()}
         for m, code in MODES.items():
             fns[m] = _kernel(grid, flat, code)
+        prev = _previous_mode(grid.moves.ravel())
+        fns["previous"] = _kernel(grid, flat, prev, 0)
         t = _interleaved(fns, repeat, _same)
         t_sk = None
         if skimage:
@@ -105,27 +135,50 @@ def grid_table(names: list[str], repeat: int, skimage: bool = True) -> None:
 
             t_sk = _interleaved({"skimage": mcp, "solve": fns["solve"]}, repeat)
         nf = grid.n_free
-        auto = [k for k, v in MODES.items() if v == F.grid_mode(grid.moves.ravel())][0]
-        sk = f"{t_sk['skimage'] * 1e3:.1f} | {t_sk['skimage'] / t_sk['solve']:.1f}" if t_sk else " | "
+        name_of = {v: k for k, v in MODES.items()}
+        auto = name_of[F.grid_mode(grid.moves.ravel())]
+        sk = prev_sk = " "
+        if t_sk:
+            sk = f"{t_sk['skimage'] * 1e3:.1f} | {t_sk['skimage'] / t_sk['solve']:.1f}"
+            # solve time with the previous kernel in place of the current one (derived, same rounds)
+            prev_sk = f"{t_sk['skimage'] / (t_sk['solve'] + t['previous'] - t[auto]):.1f}"
         print(f"| {name} | {nf} | {auto} | {t['solve'] * 1e3:.2f} | {t['solve'] / nf * 1e9:.1f} | "
-              + " | ".join(f"{t[m] / nf * 1e9:.1f}" for m in MODES) + f" | {sk} |", flush=True)
+              + " | ".join(f"{t[m] / nf * 1e9:.1f}" for m in MODES) + f" | {sk} | {name_of[prev]} | {prev_sk} |",
+              flush=True)
+    print(_load())
 
 
 def scaling(sides: list[int], repeat: int) -> None:
-    print("| family | " + " | ".join(f"{s}^2 ns/cell" for s in sides) + " | log-log slope |")
-    print("|---|" + "---|" * len(sides) + "---|")
+    """Per family and size: bm.solve, the kernel it dispatches to and the previous dispatch, interleaved."""
+    print("| family | variant | " + " | ".join(f"{s}^2 ns/cell" for s in sides) + " | ms | log-log slope |")
+    print("|---|---|" + "---|" * len(sides) + "---|---|")
     for fam, make in SCALING.items():
-        ns, ts = [], []
+        ns, ts = [], {"solve": [], "kernel": [], "previous kernel": []}
+        modes = {"kernel": [], "previous kernel": []}
         for side in sides:
             grid = bm.GridMap(make(side))
-            grid.moves  # noqa: B018
+            mv = grid.moves.ravel()
             dest = _leader(grid, 1)
-            t = _interleaved({"solve": lambda g=grid, d=dest: bm.solve(g, [d])}, max(3, repeat // max(1, side // 512)))
+            flat = dest[0] * grid.shape[1] + dest[1]
+            auto, prev = F.grid_mode(mv), _previous_mode(mv)
+            fns = {"solve": lambda g=grid, d=dest: bm.solve(g, [d]).distances.ravel(),
+                   "kernel": _kernel(grid, flat, auto)}
+            if prev != auto or grid.shape[0] * grid.shape[1] > F.PREFETCH_MIN_CELLS:
+                fns["previous kernel"] = _kernel(grid, flat, prev, 0)
+            t = _interleaved(fns, max(3, repeat // max(1, side // 512)), _same)
+            t.setdefault("previous kernel", t["kernel"])
             ns.append(grid.n_free)
-            ts.append(t["solve"])
-        slope = float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
-        print(f"| {fam} | " + " | ".join(f"{t / n * 1e9:.1f}" for t, n in zip(ts, ns, strict=True))
-              + f" | {slope:.3f} |", flush=True)
+            for k in ts:
+                ts[k].append(t[k])
+            name_of = {v: k for k, v in MODES.items()}
+            modes["kernel"].append(name_of[auto])
+            modes["previous kernel"].append(name_of[prev])
+        for k, v in ts.items():
+            slope = float(np.polyfit(np.log(ns), np.log(v), 1)[0])
+            label = k if k == "solve" else f"{k} ({', '.join(modes[k])})"
+            print(f"| {fam} | {label} | " + " | ".join(f"{t / n * 1e9:.1f}" for t, n in zip(v, ns, strict=True))
+                  + " | " + " / ".join(f"{t * 1e3:.3g}" for t in v) + f" | {slope:.3f} |", flush=True)
+    print(_load())
 
 
 def csr_table(repeat: int) -> None:
@@ -179,7 +232,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--only", default="grids,scaling,csr,latency")
     ap.add_argument("--repeat", type=int, default=9)
     ap.add_argument("--maps", default=None, help="comma-separated map names (default: a fixed set)")
+    ap.add_argument("--min", action="store_true", help="minima of the rounds instead of medians")
     a = ap.parse_args(argv)
+    global STAT
+    STAT = np.min if a.min else np.median
     only = set(a.only.split(","))
     if "grids" in only:
         grid_table(a.maps.split(",") if a.maps else (MAPS[:4] if a.quick else MAPS), a.repeat)

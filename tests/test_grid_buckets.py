@@ -157,3 +157,40 @@ def _cases(draw):
 def test_buckets_random_small_maps(case):
     grid, leaders = case
     _check(grid, leaders)
+
+
+@pytest.mark.parametrize("mode", [F.MODE_BRANCHY, F.MODE_BRANCH_FREE, F.MODE_CORRIDOR])
+@pytest.mark.parametrize("ahead", [1, 4, 9])
+def test_two_queue_prefetch_changes_nothing(mode, ahead):
+    # prefetching is a hint: same bits and update count with and without it, rows past the border included
+    rng = np.random.default_rng(ahead)
+    free = rng.random((47, 39)) >= 0.25
+    grid = bm.GridMap(free, resolution=0.7)
+    leaders = rng.choice(np.flatnonzero(free.ravel()), size=2, replace=False).astype(np.uint32)
+    c = grid.step_costs
+    out = []
+    for a in (0, ahead):
+        x = _start(grid, leaders, np.float64)
+        q = np.empty(1 << 12, np.uint32)
+        out.append((x, F.grid_event(x, leaders, grid.moves.ravel(), 39, c[0], c[4], q, q.copy(), mode, a)))
+    assert out[0][1] > 0 and out[0][1] == out[1][1]
+    assert np.array_equal(out[0][0], out[1][0])
+
+
+def test_engine_prefetches_on_large_grids_with_the_same_bits():
+    # a corridor map above PREFETCH_MIN_CELLS: the engine runs the two-queue kernel with prefetching
+    free = np.ones((769, 700), bool)
+    free[2:-2:4, :-2] = False
+    free[4:-2:4, 2:] = False
+    grid = bm.GridMap(free)
+    assert free.size > F.PREFETCH_MIN_CELLS and F.grid_mode(grid.moves.ravel()) == F.MODE_CORRIDOR
+    lead = np.zeros(free.size, bool)
+    lead[[0, free.size - 1]] = True
+    got, _ = event_states(grid, lead)
+    x = _start(grid, np.flatnonzero(lead), np.float64)
+    q = np.empty(1 << 14, np.uint32)
+    c = grid.step_costs
+    assert F.grid_event(x, np.flatnonzero(lead).astype(np.uint32), grid.moves.ravel(), 700, c[0], c[4], q, q.copy(),
+                        F.MODE_CORRIDOR, 0) > 0
+    assert np.array_equal(got, x)
+    assert np.isfinite(got[free.ravel()]).all()

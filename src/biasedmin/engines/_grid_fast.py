@@ -26,6 +26,10 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1
@@ -33,6 +37,39 @@ MODE_CORRIDOR = 2
 MODE_BUCKETS = 3  # not a grid_event mode: the caller runs grid_buckets
 BRANCH_FREE_MAX_CELLS = 1 << 21  # 16 MB of float64 states: more than the caches this code was tuned on
 N_BUCKETS = 4  # c2 < 2 c1, so a relaxation lands at most 2 buckets ahead (+1 for rounding)
+BUCKET_AHEAD = 16  # grid_buckets prefetches for the cell this many places ahead in its bucket
+QUEUE_AHEAD = 4  # grid_event prefetches for the cells this many places behind each queue head ...
+PREFETCH_MIN_CELLS = 1 << 19  # ... on grids of more cells than this (4 MB of states: beyond the L2 cache)
+
+
+@intrinsic
+def _prefetch(typingctx, arr, idx):
+    """``llvm.prefetch`` (read, keep in all cache levels) of ``arr[idx]``: a hint that never faults, so an
+    index past the grid (a border cell's missing neighbour row) is harmless."""
+    sig = types.void(arr, idx)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        i = args[1]
+        if i.type.width < 64:
+            i = builder.zext(i, ir.IntType(64))
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(builder.gep(ary.data, [i]), i8p), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _prefetch_cell(x, moves, j, w):
+    # the lines a cell's relaxation first touches: its move bits and the rows above and below it in x
+    # (its own row was touched when it was queued)
+    _prefetch(moves, j)
+    _prefetch(x, j - w)
+    _prefetch(x, j + w)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -75,7 +112,7 @@ def grid_mode(moves):
 
 
 @nb.njit(cache=True, nogil=True)
-def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0):
+def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
     """Exact multi-source distances on a grid, in place in ``x`` (0 on leaders, inf elsewhere on entry).
 
     ``moves[p]`` bit k says the move ``DIRECTIONS[k]`` (N, E, S, W, NE, SE, SW, NW) from cell p is legal;
@@ -96,6 +133,11 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0):
 
     Indices are unsigned and the eight neighbour offsets are unrolled constants: this removes numba's
     negative-index wrap-around checks from the inner loop (about 3x faster than a loop over ``offs``).
+
+    ``ahead > 0`` prefetches, at every pop, the move bits and the rows above and below of the cells
+    ``ahead`` places behind both heads: beyond the L2 cache their first touches miss, and the queues say
+    which cells come next (``QUEUE_AHEAD`` = 4 was 10-25 % faster on mazes of 1-8M cells and open grids
+    of 4-16M; 5-10 % slower on grids that fit the caches, so the caller only asks for it on large grids).
     """
     mask = q0.shape[0] - 1
     h0 = 0
@@ -137,6 +179,11 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0):
             n1 -= 1
         else:
             break
+        if ahead > 0:
+            if n0 > ahead:
+                _prefetch_cell(x, moves, np.uint64(q0[(h0 + ahead) & mask]), w)
+            if n1 > ahead:
+                _prefetch_cell(x, moves, np.uint64(q1[(h1 + ahead) & mask]), w)
         b = moves[j]
         m = n0 + n1
         if mode == 0:
@@ -310,7 +357,10 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
     earlier bucket since (it was settled there); it is skipped by its current bucket.
 
     The relaxation is branch-free (``MODE_BRANCH_FREE`` of :func:`grid_event`), for irregular obstacle
-    fields; the buckets live in ``buf``, so the memory is the state vector plus the wave front.
+    fields; the buckets live in ``buf``, so the memory is the state vector plus the wave front. The move
+    bits and the rows above and below of the cell ``BUCKET_AHEAD`` places ahead in the bucket are
+    prefetched: this removes most of the growth of the time per cell with the grid size (random 20 % maps
+    of 4096^2 cells: 37 -> 26 ns per cell; 512^2: 20 -> 18).
     """
     cap = buf.shape[0] // (N_BUCKETS + 1)
     off = np.arange(N_BUCKETS + 1) * cap  # off[b]: segment of bucket slot b; off[N_BUCKETS]: the work list
@@ -343,6 +393,8 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
         pending -= m
         for t in range(m):
             j = np.uint64(buf[base + t])
+            if t + BUCKET_AHEAD < m:
+                _prefetch_cell(x, moves, np.uint64(buf[base + t + BUCKET_AHEAD]), w)
             d = x[j]
             if np.int64(np.float64(d) * inv) != k:
                 continue  # stale: settled in an earlier bucket
