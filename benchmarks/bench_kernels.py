@@ -75,7 +75,7 @@ def _kernel(grid: bm.GridMap, flat: int, mode: int, ahead: int | None = None):
     ``ahead``: the two-queue kernel's prefetch distance (default: the engine's choice for this size)."""
     rows, cols = grid.shape
     if ahead is None:
-        ahead = F.QUEUE_AHEAD if rows * cols > F.PREFETCH_MIN_CELLS else 0
+        ahead = F.queue_ahead(mode, rows * cols)
     mv = grid.moves.ravel()
     c = grid.step_costs
     lead = np.array([flat], np.uint32)
@@ -97,7 +97,7 @@ def _kernel(grid: bm.GridMap, flat: int, mode: int, ahead: int | None = None):
 
 def _previous_mode(mv: np.ndarray) -> int:
     """The dispatch before the bucket kernel (commit 14ab4c3): the two-queue kernel in the mode it picked."""
-    if mv.shape[0] > F.BRANCH_FREE_MAX_CELLS:
+    if mv.shape[0] > 1 << 21:
         return F.MODE_BRANCHY
     free = max(1, int(np.count_nonzero(mv)))
     if np.count_nonzero(mv & 240) < 0.3 * free:
@@ -163,7 +163,7 @@ def scaling(sides: list[int], repeat: int) -> None:
             auto, prev = F.grid_mode(mv), _previous_mode(mv)
             fns = {"solve": lambda g=grid, d=dest: bm.solve(g, [d]).distances.ravel(),
                    "kernel": _kernel(grid, flat, auto)}
-            if prev != auto or grid.shape[0] * grid.shape[1] > F.PREFETCH_MIN_CELLS:
+            if prev != auto or F.queue_ahead(auto, grid.shape[0] * grid.shape[1]):
                 fns["previous kernel"] = _kernel(grid, flat, prev, 0)
             t = _interleaved(fns, max(3, repeat // max(1, side // 512)), _same)
             t.setdefault("previous kernel", t["kernel"])

@@ -113,13 +113,15 @@ def test_grid_mode_choice():
     maze[3::4, -1] = True
     assert F.grid_mode(bm.GridMap(maze).moves.ravel()) == F.MODE_CORRIDOR
     assert F.grid_mode(np.zeros(10, np.uint8)) == F.MODE_BRANCHY
-    # irregular move bits get the bucket kernel at every size; corridors beyond the caches the branchy code
-    big = np.random.default_rng(1).integers(0, 255, F.BRANCH_FREE_MAX_CELLS + 1).astype(np.uint8)
+    # the choice does not depend on the size; prefetching does
+    big = np.random.default_rng(1).integers(0, 255, 1 << 22).astype(np.uint8)
     assert F.grid_mode(big[:1000]) == F.MODE_BUCKETS
     assert F.grid_mode(big) == F.MODE_BUCKETS
     big &= 15
     assert F.grid_mode(big[:1000]) == F.MODE_CORRIDOR
-    assert F.grid_mode(big) == F.MODE_BRANCHY
+    assert F.grid_mode(big) == F.MODE_CORRIDOR
+    assert F.queue_ahead(F.MODE_CORRIDOR, 100) > 0 and F.queue_ahead(F.MODE_BRANCHY, 100) == 0
+    assert F.queue_ahead(F.MODE_BRANCHY, F.PREFETCH_MIN_CELLS + 1) > 0
 
 
 def test_queue_overflow_is_reported_and_retried():

@@ -35,11 +35,10 @@ MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1
 MODE_CORRIDOR = 2
 MODE_BUCKETS = 3  # not a grid_event mode: the caller runs grid_buckets
-BRANCH_FREE_MAX_CELLS = 1 << 21  # 16 MB of float64 states: more than the caches this code was tuned on
 N_BUCKETS = 4  # c2 < 2 c1, so a relaxation lands at most 2 buckets ahead (+1 for rounding)
 BUCKET_AHEAD = 16  # grid_buckets prefetches for the cell this many places ahead in its bucket
 QUEUE_AHEAD = 4  # grid_event prefetches for the cells this many places behind each queue head ...
-PREFETCH_MIN_CELLS = 1 << 19  # ... on grids of more cells than this (4 MB of states: beyond the L2 cache)
+PREFETCH_MIN_CELLS = 1 << 19  # ... in corridor mode, and in branchy mode on grids of more cells than this
 
 
 @intrinsic
@@ -86,12 +85,12 @@ def grid_mode(moves):
     code: its bit tests are predicted and it does fewer stores.
 
     Corridor maps (diagonal moves legal from under 30 % of the free cells: mazes) get branch-free
-    orthogonal moves and a skipped diagonal group (1.8x faster on maze512-1-0) up to
-    ``BRANCH_FREE_MAX_CELLS``, the branchy code above: there the first touch of a cache line of ``x``
-    misses to DRAM, and in branch-free two-queue code the queue slot of the next push depends on that
-    load, so the misses serialise (perfect mazes of 2048^2 cells ran 15-20 % slower); predicted branches
-    run past them. ``MODE_BRANCH_FREE`` (all moves branch-free in the two-queue kernel) is kept for the
-    benchmarks; the bucket kernel replaced it.
+    orthogonal moves and a skipped diagonal group (1.8x faster on maze512-1-0), at every size: with the
+    prefetching of :func:`queue_ahead` it is as fast as the branchy code on mazes of 8M cells and faster
+    below (without it, the first touches of ``x`` beyond the caches serialised there, because the queue
+    slot of the next push depends on them: mazes of 2048^2 cells ran 15-20 % slower than branchy).
+    ``MODE_BRANCH_FREE`` (all moves branch-free in the two-queue kernel) is kept for the benchmarks; the
+    bucket kernel replaced it.
     """
     free = 0
     full = 0
@@ -104,11 +103,20 @@ def grid_mode(moves):
         return MODE_BRANCHY
     if diag >= 0.3 * free and full < 0.6 * free:
         return MODE_BUCKETS
-    if moves.shape[0] > BRANCH_FREE_MAX_CELLS:
-        return MODE_BRANCHY
     if diag < 0.3 * free:
         return MODE_CORRIDOR
     return MODE_BRANCHY
+
+
+def queue_ahead(mode: int, cells: int) -> int:
+    """The prefetch distance ``ahead`` for :func:`grid_event` in ``mode`` on a grid of ``cells`` cells.
+
+    Corridor code always prefetches (its next queue slot waits on the neighbour loads, so a miss stalls it:
+    9-13 % faster on maze512-1-0 and maze1024, 20-30 % on perfect mazes of 2-8M cells); branchy code
+    only beyond the L2 cache, where it gained up to 8 % on open grids of 16M cells and 10-15 % on
+    mazes of 2-8M, and lost 3-10 % on maps that fit it.
+    """
+    return QUEUE_AHEAD if mode == MODE_CORRIDOR or cells > PREFETCH_MIN_CELLS else 0
 
 
 @nb.njit(cache=True, nogil=True)
@@ -135,9 +143,8 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
     negative-index wrap-around checks from the inner loop (about 3x faster than a loop over ``offs``).
 
     ``ahead > 0`` prefetches, at every pop, the move bits and the rows above and below of the cells
-    ``ahead`` places behind both heads: beyond the L2 cache their first touches miss, and the queues say
-    which cells come next (``QUEUE_AHEAD`` = 4 was 10-25 % faster on mazes of 1-8M cells and open grids
-    of 4-16M; 5-10 % slower on grids that fit the caches, so the caller only asks for it on large grids).
+    ``ahead`` places behind both heads: the queues say which cells come next, and their first touches
+    miss beyond the caches (:func:`queue_ahead` says when it pays).
     """
     mask = q0.shape[0] - 1
     h0 = 0

@@ -275,8 +275,8 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
         elif mode == F.MODE_BUCKETS:
             upd = F.grid_buckets(x, lead, moves, cols, c[0], c[4], np.empty((F.N_BUCKETS + 1) * cap, idt))
         else:
-            ahead = F.QUEUE_AHEAD if n > F.PREFETCH_MIN_CELLS else 0
-            upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode, ahead)
+            upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode,
+                               F.queue_ahead(mode, n))
         if upd >= 0:
             return int(upd)
         cap *= 4
