@@ -78,11 +78,11 @@ def grid_mode(moves):
     Maps with diagonal moves where under 60 % of the free cells have all eight moves legal (irregular
     obstacle fields, mazes with wide corridors) get ``MODE_BUCKETS``: :func:`grid_buckets` with branch-free
     relaxation, at every size. Their move bits are unpredictable, and without the comparison of two queue
-    heads the branch-free code keeps its speed beyond the caches. Measured against the best two-queue mode
-    (benchmarks/README.md, Kernels): 16-21 % faster on random512-40-0 and random1024-20, 18 % on
-    maze512-4-0, 5-10 % on random512-10-0, 7-19 % on random 20 % maps from 512^2 to 4096^2 cells; 15-80 %
-    slower on mostly open maps (arena2, Berlin_0_256, maze512-32-0, open grids), which keep the branchy
-    code: its bit tests are predicted and it does fewer stores.
+    heads the branch-free code keeps its speed beyond the caches. Against the best two-queue mode, both
+    with prefetching (benchmarks/bench_kernels.py, minima of 25 interleaved rounds, loaded machine): 20-35 %
+    faster on random512-40-0, random512-10-0, maze512-4-0 and random1024-20; 17-83 % slower on mostly open
+    maps (Berlin_0_256, arena2, maze512-32-0, open1024), which keep the branchy code: its bit tests are
+    predicted and it does fewer stores.
 
     Corridor maps (diagonal moves legal from under 30 % of the free cells: mazes) get branch-free
     orthogonal moves and a skipped diagonal group (1.8x faster on maze512-1-0), at every size: with the
