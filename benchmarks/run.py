@@ -421,19 +421,23 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
 _MEM_PROBE = """
 import sys, time, numpy as np, biasedmin as bm
 side, dtype = int(sys.argv[1]), sys.argv[2]
-grid = bm.GridMap(np.ones((side, side), bool)); grid.moves
+free = np.load(sys.argv[3]) if len(sys.argv) > 3 else np.ones((side, side), bool)
+grid = bm.GridMap(free); grid.moves
+cells = np.argwhere(free)
+dest = tuple(cells[len(cells) // 2]) if len(sys.argv) > 3 else (side // 2, side // 2)
 def status(key):
     for line in open('/proc/self/status'):
         if line.startswith(key):
             return int(line.split()[1]) * 1024
-bm.solve(bm.GridMap(np.ones((8, 8), bool)), [(0, 0)], dtype=dtype)   # load the kernels
+small = free[:64, :64]  # load (or compile) the kernel this map uses: same family, same mode
+bm.solve(bm.GridMap(small), [tuple(np.argwhere(small)[0])], dtype=dtype)
 open('/proc/self/clear_refs', 'w').write('5')   # reset the peak (VmHWM) to the current RSS
 base = status('VmRSS')
 t = time.perf_counter()
-f = bm.solve(grid, [(side // 2, side // 2)], dtype=dtype)
+f = bm.solve(grid, [dest], dtype=dtype)
 t = time.perf_counter() - t
 peak = status('VmHWM')
-assert f.distances[0, 0] > 0
+assert np.isfinite(f.distances).sum() > 1
 print(max(peak - base, 0) / side**2, t)
 """
 
@@ -472,6 +476,16 @@ def memory_cases(quick: bool, huge: bool) -> list[dict]:
             rows.append({"case": f"P5 open{side} {dtype}", "family": "P5 memory", "cells": side * side,
                          "bytes_per_cell": per_cell, "biasedmin": t})
             print(f"  open{side} {dtype}: {per_cell:.2f} B/cell, {t:.2f} s", flush=True)
+    # the irregular families too (their wave fronts, hence the queues, are larger than an open grid's)
+    side = sides[-1] if sides[-1] <= 4096 else 4096
+    with tempfile.TemporaryDirectory() as d:
+        for fam in ("random20", "maze"):
+            path = str(Path(d) / f"{fam}.npy")
+            np.save(path, SCALING_FAMILIES[fam](side))
+            per_cell, t = (float(v) for v in _python(_MEM_PROBE, str(side), "float64", path).split())
+            rows.append({"case": f"P5 {fam}{side} float64", "family": "P5 memory", "cells": side * side,
+                         "bytes_per_cell": per_cell, "biasedmin": t})
+            print(f"  {fam}{side} float64: {per_cell:.2f} B/cell, {t:.2f} s", flush=True)
     return rows
 
 
