@@ -169,10 +169,21 @@ def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2
 
 
 @nb.njit(cache=True, nogil=True, fastmath=_FM)
+def _tile_slopes(src, ks, mv, r0, r1, c0, c1_, wp_, w, wp, wm, one, c1, c2, rule, amin, with_argmin):
+    # the slopes of one tile for _last, compiled apart from it: inside _last (which reassociates its error
+    # sums) LLVM rewrote (min + c) - x and the FSAL slopes differed from the stage slopes in the last bit
+    for r in range(r0, r1):
+        lo = np.uint64(r * wp_ + c0)
+        hi = np.uint64(r * wp_ + c1_)
+        if with_argmin:
+            _slopes_argmin(src, ks, amin, mv, lo, hi, w, wp, wm, one, c1, c2)
+        else:
+            _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule)
+
+
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule):
-    # ks = T(src) - src on [lo, hi) (0 off the followers); one loop per rule, so each vectorises. Not inlined:
-    # inside _last (compiled with reassociation for its error sums) LLVM rewrote (min + c) - x, and the
-    # FSAL slopes differed from the stage slopes in the last bit
+    # ks = T(src) - src on [lo, hi) (0 off the followers); one loop per rule, so each vectorises
     if rule == 1:
         for j in range(lo, hi):
             g = _tmin_rule(src, j, w, wp, wm, one, c1, c2, 1)
@@ -192,7 +203,7 @@ def _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule):
             ks[j] = g - src[j] if b != 0 else 0.0
 
 
-@nb.njit(cache=True, nogil=True, fastmath=_FM)
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _slopes_argmin(src, ks, amin, mv, lo, hi, w, wp, wm, one, c1, c2):
     # _slopes with the direction of each min kept (the switch correction); bit-identical slopes
     for j in range(lo, hi):
@@ -265,6 +276,7 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
     for q in nb.prange(nt):
         t = tl[q]
         r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
+        _tile_slopes(y, k6, mv, r0, r1, c0, c1_, wp_, w, wp, wm, one, c1, c2, rule, amin, kinks)
         acc = 0.0
         accn = 0.0
         cnt = 0
@@ -272,30 +284,35 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
         for r in range(r0, r1):
             lo = np.uint64(r * wp_ + c0)
             hi = np.uint64(r * wp_ + c1_)
-            if kinks:
-                _slopes_argmin(y, k6, amin, mv, lo, hi, w, wp, wm, one, c1, c2)
+            if not kinks:
+                if rms:
+                    for j in range(lo, hi):
+                        d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
+                        e = h * d / (atol + rtol * max(abs(x[j]), abs(y[j])))
+                        acc += e * e if mv[j] != 0 else 0.0
+                else:
+                    for j in range(lo, hi):
+                        d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
+                        e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
+                        acc = max(acc, e if mv[j] != 0 else 0.0)
             else:
-                _slopes(y, k6, mv, lo, hi, w, wp, wm, one, c1, c2, rule)
-            for j in range(lo, hi):
-                d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
-                e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
-                ecell[j] = e if mv[j] != 0 else 0.0
-            if kinks:
-                # a switch: the new state's argmin was not an argmin of the old one (k0 = the old min - x,
-                # computed by the same operations, so an unchanged argmin gives exactly k0). Flagged as 2 + e.
+                for j in range(lo, hi):
+                    d = e0 * k0[j] + e2 * k2[j] + e3 * k3[j] + e4 * k4[j] + e5 * k5[j] + e6 * k6[j]
+                    e = abs(h * d) / (atol + rtol * max(abs(x[j]), abs(y[j])))
+                    ecell[j] = e if mv[j] != 0 else 0.0
                 _mark_switches(x, k0, amin, mv, ecell, lo, hi, offu, cst)
-            if rms:
+                if rms:
+                    for j in range(lo, hi):
+                        e = ecell[j]
+                        acc += e * e
+                        accn += e * e if e <= 1.0 else 0.0
+                else:
+                    for j in range(lo, hi):
+                        e = ecell[j]
+                        acc = max(acc, e)
+                        accn = max(accn, e if e <= 1.0 else 0.0)
                 for j in range(lo, hi):
-                    e = ecell[j]
-                    acc += e * e
-                    accn += e * e if e <= 1.0 else 0.0
-            else:
-                for j in range(lo, hi):
-                    e = ecell[j]
-                    acc = max(acc, e)
-                    accn = max(accn, e if e <= 1.0 else 0.0)
-            for j in range(lo, hi):
-                cnt += 1 if ecell[j] > 1.0 else 0
+                    cnt += 1 if ecell[j] > 1.0 else 0
             for j in range(lo, hi):
                 c = abs(y[j] - x[j]) / (atol + rtol * abs(y[j]))
                 big = max(big, c if mv[j] != 0 else 0.0)
@@ -698,7 +715,12 @@ _EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
 
 @nb.njit(cache=True)
 def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0):
-    """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4)."""
+    """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4).
+
+    No tile is skipped: fixed steps are asked for exactly. (Skipping tiles at a fixed point of the step
+    itself, bit for bit, would be exact, but on the paper maze no tile ever gets there: at the discrete
+    fixed point the slopes are still up to ~60 ulps, so the stage values differ from the state.)
+    """
     has = _tiles_with_followers(mv, rows, cols)
     ntiles = has.shape[0]
     tl = np.empty(ntiles, np.int64)
