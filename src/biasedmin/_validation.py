@@ -43,6 +43,15 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
     shape = state_shape(model)
     if destinations is None:
         raise DestinationError("no destinations given: BMC needs at least one leader")
+    if (isinstance(model, GridMap) and isinstance(destinations, list) and 0 < len(destinations) <= 256
+            and all(type(d) is tuple and len(d) == 2 for d in destinations)):
+        # the common call, a few (row, col) cells: checked one by one without building object arrays
+        # (the general path below costs ~20 us, as much as solving a 2,000-cell map)
+        mask = np.zeros(n, dtype=bool)
+        for d in destinations:
+            r, c = model.check_cell(d, "destination")
+            mask[r * shape[1] + c] = True
+        return mask
     try:
         arr = np.asarray(destinations) if not isinstance(destinations, (list, tuple)) or destinations else None
     except (TypeError, ValueError):  # ragged nesting such as [[0, 1], [2]]
