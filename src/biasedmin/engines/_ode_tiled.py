@@ -381,6 +381,19 @@ def _tile_live(j, wp_, ntc, live):
     return live[((r - 1) // TR) * ntc + (c - 1) // TC] != 0
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _pull(f, b, off, mark, C, nc):
+    # the not yet placed cells to re-integrate (mark 1) next to f join the cluster being built
+    for d in range(8):
+        if (b >> d) & 1:
+            j = f + off[d]
+            if mark[j] == 1:
+                mark[j] = 2
+                C[nc] = j
+                nc += 1
+    return nc
+
+
 @nb.njit(cache=True, nogil=True)
 def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bstart):
     """The cells to re-integrate, grouped into clusters that share no cell and no boundary follower, and each
@@ -427,15 +440,12 @@ def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bs
         while head < nc:
             f = C[head]
             head += 1
+            nc = _pull(f, mv[f], off, mark, C, nc)
             b = mv[f]
             for d in range(8):
                 if (b >> d) & 1:
                     j = f + off[d]
-                    if mark[j] == 1:
-                        mark[j] = 2
-                        C[nc] = j
-                        nc += 1
-                    elif mark[j] == 0 and bmark[j] != ncl + 1:
+                    if mark[j] == 0 and bmark[j] != ncl + 1:
                         if nbd == B.shape[0]:
                             full = True
                             continue
@@ -444,14 +454,7 @@ def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bs
                         nbd += 1
                         # a boundary follower belongs to one cluster only (clusters run in parallel, each at its
                         # own substep time): the flagged cells next to it join this cluster
-                        bj = mv[j]
-                        for dd in range(8):
-                            if (bj >> dd) & 1:
-                                jj = j + off[dd]
-                                if mark[jj] == 1:
-                                    mark[jj] = 2
-                                    C[nc] = jj
-                                    nc += 1
+                        nc = _pull(j, mv[j], off, mark, C, nc)
         ncl += 1
     cstart[ncl] = nc
     bstart[ncl] = nbd
