@@ -204,3 +204,42 @@ def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity
     for a, b in zip(fast, masked, strict=True):
         for p, q in zip(a.states, b.states, strict=True):
             np.testing.assert_array_equal(p, q)
+
+
+@pytest.mark.parametrize("order", [1, 4])
+def test_banded_fixed_steps_are_bit_identical_for_any_band_count(order):
+    # each band computes the rows its later stages read next to its edges itself (both neighbours write the
+    # same bits there), so the split must not change a single bit
+    from biasedmin.engines import _ode_tiled
+    from biasedmin.engines.numba_engine import _Padded
+
+    free = np.random.default_rng(2).random((45, 38)) > 0.25
+    grid = bm.GridMap(free)
+    leaders = np.zeros(free.size, bool)
+    leaders[np.flatnonzero(free.ravel())[[0, 77]]] = True
+    eng = get_engine("numba")
+    exact = eng.reachable_states(grid, leaders)
+    act = np.flatnonzero(np.isfinite(exact) & ~leaders)
+    x0 = np.where(np.isfinite(exact), np.random.default_rng(4).random(free.size) * 30, np.inf)
+    x0[leaders] = 0.0
+    outs = []
+    for bands in (1, 2, 3, 7):
+        pad = _Padded(grid, act, x0.copy(), 1e-3, 8)
+        _ode_tiled.tiled_fixed(pad.xp, pad.mv, 45, 38, pad.c1, pad.c2, 60, 0.1, order, pad.rule, bands)
+        outs.append(pad.xp.copy())
+    for o in outs[1:]:
+        np.testing.assert_array_equal(o, outs[0])
+    # and it is the textbook method: the same 60 steps written out in numpy on an independent right-hand side
+    rhs = _numpy_rhs(grid, leaders, act)
+    y = x0[act].copy()
+    for _ in range(60):
+        if order == 1:
+            y = y + 0.1 * rhs(0, y)
+        else:
+            k1 = rhs(0, y)
+            k2 = rhs(0, y + 0.05 * k1)
+            k3 = rhs(0, y + 0.05 * k2)
+            k4 = rhs(0, y + 0.1 * k3)
+            y = y + 0.1 / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    got = outs[0].reshape(47, 40)[1:-1, 1:-1].ravel()[act]
+    assert np.abs(got - y).max() < 1e-9

@@ -717,45 +717,70 @@ _EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
 
 
 @nb.njit(cache=True)
-def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0):
+def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0, nbands=1):
     """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4).
 
-    No tile is skipped: fixed steps are asked for exactly. (Skipping tiles at a fixed point of the step
-    itself, bit for bit, would be exact, but on the paper maze no tile ever gets there: at the discrete
-    fixed point the slopes are still up to ~60 ulps, so the stage values differ from the state.)
+    Nothing is skipped: fixed steps are asked for exactly. (Skipping tiles at a fixed point of the step itself,
+    bit for bit, would be exact, but on the paper maze no tile ever gets there: at the discrete fixed point the
+    slopes are still up to ~60 ulps, so the stage values differ from the state.) Each step is one parallel
+    region (:func:`_fixed_step`); ``nbands``: row bands, one per thread (the caller passes the thread count).
     """
-    has = _tiles_with_followers(mv, rows, cols)
-    ntiles = has.shape[0]
-    tl = np.empty(ntiles, np.int64)
-    nt = 0
-    for t in range(ntiles):
-        if has[t] != 0:
-            tl[nt] = t
-            nt += 1
-    fresh = np.ones(ntiles, np.uint8)  # k0 is recomputed every step
     n = xin.shape[0]
-    k0 = np.zeros(n)
-    k = np.zeros((6, n))  # rows 1..3 used (_combine views rows up to 5)
-    x = xin
-    b1 = xin.copy()
-    b2 = xin.copy()
-    swapped = False
     tab = _EULER if order == 1 else _RK4
     n_st = tab.shape[0]
+    k0 = np.zeros(n)
+    k = np.zeros((6, n))  # rows 1..3 used (_combine views rows up to 5)
+    ys = np.empty((max(n_st - 1, 1), n))
+    for q in range(ys.shape[0]):
+        ys[q] = xin
+    x = xin
+    out = xin.copy()
+    bands = _bands(rows, nbands, n_st - 1)
+    swapped = False
     for _ in range(n_steps):
-        # one call site of _stage (each call site of a parallel kernel is compiled on its own)
-        for st in range(n_st):
-            src = x if st == 0 else (b1 if st % 2 == 1 else b2)
-            dst = b1 if st % 2 == 0 else b2
-            _stage(src, dst, x, k0, k, st, tab[st], h, tl, nt, fresh, mv, rows, cols, c1, c2, rule)
-        if n_st % 2 == 1:
-            x, b1 = b1, x
-        else:
-            x, b2 = b2, x
+        _fixed_step(x, out, ys, k0, k, mv, rows, cols, c1, c2, rule, h, tab, bands)
+        x, out = out, x
         swapped = not swapped
     if swapped:
         xin[:] = x
     return n_steps
+
+
+@nb.njit(cache=True)
+def _bands(rows, nbands, halo):
+    """Edges of ``nbands`` row bands of padded rows 1..rows (fewer when a band would be thinner than its halo)."""
+    k = max(1, min(nbands, rows // max(4 * halo, 1)))
+    out = np.empty(k + 1, np.int64)
+    for b in range(k + 1):
+        out[b] = 1 + (b * rows) // k
+    return out
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM)
+def _fixed_step(x, out, ys, k0, k, mv, rows, cols, c1, c2, rule, h, tab, bands):
+    """One fixed Runge-Kutta step (tableau ``tab``, one row per stage) from ``x`` into ``out``.
+
+    Each thread takes a band of rows and computes every stage there plus the rows its later stages read (stage
+    s on ``n_st - 1 - s`` extra rows each side), so a step needs one barrier, not one per stage. Rows next to a
+    band edge are computed by both threads from the same values, so both write the same bits. Same arithmetic
+    as :func:`_stage`, so the same results."""
+    ntc, wp_, w, one, wp, wm = _geometry(cols)
+    n_st = tab.shape[0]
+    for b in nb.prange(bands.shape[0] - 1):
+        a_ = bands[b]
+        b_ = bands[b + 1]
+        for s in range(n_st):
+            m = n_st - 1 - s
+            r0 = max(1, a_ - m)
+            r1 = min(rows + 1, b_ + m)
+            src = x if s == 0 else ys[s - 1]
+            dst = out if s == n_st - 1 else ys[s]
+            ks = k0 if s == 0 else k[s]
+            for r in range(r0, r1):
+                lo = np.uint64(r * wp_ + 1)
+                hi = np.uint64(r * wp_ + cols + 1)
+                _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule)
+                _combine(dst, x, k0, k, s, tab[s], h, lo, hi)
 
 
 def n_tiles(rows: int, cols: int) -> int:

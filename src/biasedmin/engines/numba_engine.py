@@ -374,7 +374,10 @@ class _Padded:
                             self.switch_substeps, 0.25, 1, self.rule)
 
     def fixed(self, n: int, h: float, order: int) -> None:
-        T.tiled_fixed(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, n, h, order, self.rule)
+        import numba
+
+        T.tiled_fixed(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, n, h, order, self.rule,
+                      numba.get_num_threads())
 
     def unpad(self, x: np.ndarray) -> None:
         x.reshape(self.rows, self.cols)[...] = self.xp.reshape(self.rows + 2, self.cols + 2)[1:-1, 1:-1]
