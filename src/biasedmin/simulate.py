@@ -99,12 +99,13 @@ def simulate(
         (two nodes that are each other's argmin form a 2-cycle), so a larger ``dt`` is clamped with a
         :class:`StepSizeWarning`. Euler with ``dt = eps`` is exactly the synchronous discrete BMC.
     switch_substeps : int
-        Grids with ``"dp45"`` only. 0 (default): off. k > 0: after each step, the cells whose parent (argmin)
-        switched within the step, or whose error failed their own tolerance, and the followers next to them
-        are re-integrated over the step with k RK4 substeps, their other neighbours following the step's
-        dense output. At a switch the right-hand side is only continuous and every Runge-Kutta step is
-        O(h^2) accurate there, so these few cells (1-10 %) carry nearly all the error: on the paper maze
-        k = 4 gives 10-18x smaller errors at the same tolerance (benchmarks/README.md, P3), for about twice
+        Grids with ``"dp45"`` only. 0 (default): off. k >= 2: after each step, the cells whose parent
+        (argmin) switched within the step, or whose error failed their own tolerance, and the followers next
+        to them are re-integrated over the step with k RK4 substeps, their other neighbours following the
+        step's dense output; the re-integration is checked against k / 2 substeps and that error counts in
+        the step's norm, so the tolerance still holds. At a switch the right-hand side is only continuous and
+        every Runge-Kutta step is O(h^2) accurate there, so these few cells (1-10 %) carry nearly all the
+        error: at the same tolerance the error is 3-40x smaller (benchmarks/README.md, P3), at about twice
         the cost per step.
     progress : bool
         Show a progress bar (rich) over the sample times.

@@ -465,8 +465,47 @@ def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bs
     return -1 if full else ncl
 
 
+@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+def _rk4_cluster(a0, a1, z0, z1, C, B, x, k0, k, k6, mv, ntc, wp_, w, wp, wm, one, c1, c2, h, M, live, Z, U, V, G,
+                 S, bq):
+    # U[a0:a1] = the cluster's cells after M classical RK4 substeps over the step, the boundary B[z0:z1]
+    # following the step's dense output (settled cells and leaders stay at x)
+    hs = h / M
+    for i in range(z0, z1):
+        Z[B[i]] = x[B[i]]
+    for i in range(a0, a1):
+        U[i] = x[C[i]]
+    for m in range(M):
+        for st in range(4):
+            if st == 1 or st == 3:  # the boundary at the stage time (stage 2 shares stage 1's time)
+                th = (m + _RK4_C[st]) / M
+                for p_ in range(7):
+                    bq[p_] = th * (_P[p_, 0] + th * (_P[p_, 1] + th * (_P[p_, 2] + th * _P[p_, 3])))
+                for i in range(z0, z1):
+                    j = B[i]
+                    if mv[j] != 0 and _tile_live(j, wp_, ntc, live):
+                        Z[j] = x[j] + h * (bq[0] * k0[j] + bq[2] * k[2][j] + bq[3] * k[3][j]
+                                           + bq[4] * k[4][j] + bq[5] * k[5][j] + bq[6] * k6[j])
+            for i in range(a0, a1):
+                if st == 0:
+                    V[i] = U[i]
+                elif st == 3:
+                    V[i] = U[i] + hs * G[i]
+                else:
+                    V[i] = U[i] + 0.5 * hs * G[i]
+                Z[C[i]] = V[i]
+            for i in range(a0, a1):
+                f = np.uint64(C[i])
+                G[i] = _tmin(Z, f, mv[f], w, wp, wm, one, c1, c2) - V[i]
+            wgt = 1.0 if st == 0 or st == 3 else 2.0
+            for i in range(a0, a1):
+                S[i] = G[i] if st == 0 else S[i] + wgt * G[i]
+        for i in range(a0, a1):
+            U[i] = U[i] + hs / 6.0 * S[i]
+
+
 @nb.njit(cache=True, parallel=True, fastmath=_FM)
-def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2, h, M, live, Z, U, V, G, S):
+def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2, h, M, live, Z, U, V, G, S, E):
     """Re-integrate each cluster of :func:`_kink_sets` over the step just taken with ``M`` classical RK4
     substeps (clusters in parallel: they share no cell, only boundary cells whose values are prescribed).
 
@@ -474,47 +513,24 @@ def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2,
     tolerance) and the cells next to them. At a switch the right-hand side is only continuous and a
     Runge-Kutta step drops to O(h^2) there, while everywhere else it is accurate. Boundary cells follow the
     step's dense output (cells of settled tiles and leaders stay at ``x``). ``y`` (the new state) and ``k6``
-    (the FSAL slope) are corrected in place; ``U, V, G, S`` are scratch, one entry per cluster cell."""
+    (the FSAL slope) are corrected in place. The re-integration is itself checked: ``E`` gets each cell's
+    error estimate |u_M - u_{M/2}| / 3 (M and M // 2 substeps; at a switch the error falls 4x per halving, so
+    this is about the error of u_M), which the step's norm then includes. ``U, V, G, S`` are scratch."""
     ntc, wp_, w, one, wp, wm = _geometry(cols)
-    hs = h / M
     for q in nb.prange(ncl):
         a0 = cstart[q]
         a1 = cstart[q + 1]
         z0 = bstart[q]
         z1 = bstart[q + 1]
         bq = np.empty(7)
-        for i in range(z0, z1):
-            Z[B[i]] = x[B[i]]
+        _rk4_cluster(a0, a1, z0, z1, C, B, x, k0, k, k6, mv, ntc, wp_, w, wp, wm, one, c1, c2, h, max(M // 2, 1),
+                     live, Z, U, V, G, S, bq)
         for i in range(a0, a1):
-            U[i] = x[C[i]]
-        for m in range(M):
-            for st in range(4):
-                if st == 1 or st == 3:  # the boundary at the stage time (stage 2 shares stage 1's time)
-                    th = (m + _RK4_C[st]) / M
-                    for p_ in range(7):
-                        bq[p_] = th * (_P[p_, 0] + th * (_P[p_, 1] + th * (_P[p_, 2] + th * _P[p_, 3])))
-                    for i in range(z0, z1):
-                        j = B[i]
-                        if mv[j] != 0 and _tile_live(j, wp_, ntc, live):
-                            Z[j] = x[j] + h * (bq[0] * k0[j] + bq[2] * k[2][j] + bq[3] * k[3][j]
-                                               + bq[4] * k[4][j] + bq[5] * k[5][j] + bq[6] * k6[j])
-                for i in range(a0, a1):
-                    if st == 0:
-                        V[i] = U[i]
-                    elif st == 3:
-                        V[i] = U[i] + hs * G[i]
-                    else:
-                        V[i] = U[i] + 0.5 * hs * G[i]
-                    Z[C[i]] = V[i]
-                for i in range(a0, a1):
-                    f = np.uint64(C[i])
-                    G[i] = _tmin(Z, f, mv[f], w, wp, wm, one, c1, c2) - V[i]
-                wgt = 1.0 if st == 0 or st == 3 else 2.0
-                for i in range(a0, a1):
-                    S[i] = G[i] if st == 0 else S[i] + wgt * G[i]
-            for i in range(a0, a1):
-                U[i] = U[i] + hs / 6.0 * S[i]
+            E[i] = U[i]
+        _rk4_cluster(a0, a1, z0, z1, C, B, x, k0, k, k6, mv, ntc, wp_, w, wp, wm, one, c1, c2, h, M, live, Z, U, V,
+                     G, S, bq)
         for i in range(a0, a1):
+            E[i] = abs(U[i] - E[i]) / 3.0
             y[C[i]] = U[i]
     for q in nb.prange(ncl):
         for i in range(cstart[q], cstart[q + 1]):
@@ -524,6 +540,17 @@ def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2,
             j = np.uint64(B[i])
             if mv[j] != 0:
                 k6[j] = _tmin(y, j, mv[j], w, wp, wm, one, c1, c2) - y[j]
+
+
+@nb.njit(cache=True, nogil=True)
+def _correction_error(C, nc, E, x, y, rtol, atol, rms):
+    """The corrected cells' part of the step's norm: sum of squared scaled errors (rms) or their max."""
+    acc = 0.0
+    for i in range(nc):
+        j = C[i]
+        e = E[i] / (atol + rtol * max(abs(x[j]), abs(y[j])))
+        acc = acc + e * e if rms else max(acc, e)
+    return acc
 
 
 @nb.njit(cache=True)
@@ -620,6 +647,7 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     vbuf = np.empty(nk)
     gbuf = np.empty(nk)
     sbuf = np.empty(nk)
+    ebuf = np.empty(nk)
     mark = np.zeros(nk, np.uint8)
     bmark = np.zeros(nk, np.int64)
     moving = np.zeros(ntiles, np.uint8)
@@ -665,9 +693,16 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
                                      bst0)
                     if ncl >= 0:
                         _correct(ncl, cbuf, cst0, bbuf, bst0, x, b2, k0, k, k6, mv, rows, cols, c1, c2, h, kinks,
-                                 live, zbuf, ubuf, vbuf, gbuf, sbuf)
-                        err = err_nf
-                        stats[1] += cst0[ncl]
+                                 live, zbuf, ubuf, vbuf, gbuf, sbuf, ebuf)
+                        nc = cst0[ncl]
+                        # the step is judged by the other cells' DP45 error and the correction's own error
+                        ce = _correction_error(cbuf, nc, ebuf, x, b2, rtol, atol, rms)
+                        if rms:
+                            # _norm gave sqrt(sum / n): the corrected cells' DP45 part is replaced by theirs
+                            err = np.sqrt(err_nf * err_nf + ce / max(n_follow, 1))
+                        else:
+                            err = max(err_nf, ce)
+                        stats[1] += nc
                         stats[2] += 1
         if err <= 1.0:
             # accept by swapping buffers: b2 holds the new state on live tiles and x on settled ones, and the

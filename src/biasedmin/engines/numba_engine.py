@@ -186,8 +186,9 @@ class NumbaEngine:
         rms = norm == "rms"
         pad = None
         sub = options.get("switch_substeps", 0) or 0
-        if not isinstance(sub, (int, np.integer)) or isinstance(sub, bool) or not 0 <= sub <= 64:
-            raise ParameterError(f"switch_substeps must be an integer from 0 (off) to 64, got {sub!r}")
+        if not isinstance(sub, (int, np.integer)) or isinstance(sub, bool) or not (sub == 0 or 2 <= sub <= 64):
+            # >= 2: the re-integration checks itself against half as many substeps
+            raise ParameterError(f"switch_substeps must be 0 (off) or an integer from 2 to 64, got {sub!r}")
         if sub and (integrator != "dp45" or not isinstance(model, GridMap)):
             raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids only")
         if isinstance(model, GridMap):
