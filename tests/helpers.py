@@ -21,3 +21,15 @@ def random_pairs(rng, n, m):
     keep = u != v
     a, b = np.minimum(u[keep], v[keep]), np.maximum(u[keep], v[keep])
     return np.unique(np.stack([a, b], 1), axis=0)
+
+
+def draw_free_mask(draw, min_side, max_side):
+    """A hypothesis-drawn rows x cols free mask (sides in [min_side, max_side]) with at least one free cell."""
+    from hypothesis import strategies as st
+
+    rows = draw(st.integers(min_side, max_side))
+    cols = draw(st.integers(min_side, max_side))
+    bits = draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))
+    free = np.array(bits).reshape(rows, cols)
+    free.flat[draw(st.integers(0, rows * cols - 1))] = True
+    return free

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import draw_free_mask
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
@@ -138,11 +139,7 @@ def test_solve_dispatches_to_buckets(dtype):
 
 @st.composite
 def _cases(draw):
-    rows = draw(st.integers(1, 12))
-    cols = draw(st.integers(1, 12))
-    bits = draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))
-    free = np.array(bits).reshape(rows, cols)
-    free.flat[draw(st.integers(0, rows * cols - 1))] = True
+    free = draw_free_mask(draw, 1, 12)
     cells = np.flatnonzero(free.ravel())
     k = draw(st.integers(1, min(3, len(cells))))
     leaders = np.array(draw(st.lists(st.sampled_from(list(cells)), min_size=k, max_size=k, unique=True)))

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from _gridcheck import octile_length, path_problems
+from helpers import draw_free_mask
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
@@ -50,11 +51,7 @@ def scipy_reference(free, connectivity, corner_cutting, leaders, resolution=1.0)
 
 @st.composite
 def grids(draw):
-    rows = draw(st.integers(2, 9))
-    cols = draw(st.integers(2, 9))
-    bits = draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))
-    free = np.array(bits).reshape(rows, cols)
-    free.flat[draw(st.integers(0, rows * cols - 1))] = True
+    free = draw_free_mask(draw, 2, 9)
     cells = np.argwhere(free)
     k = draw(st.integers(1, min(3, len(cells))))
     idx = draw(st.lists(st.integers(0, len(cells) - 1), min_size=k, max_size=k, unique=True))
