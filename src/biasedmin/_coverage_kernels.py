@@ -20,6 +20,8 @@ import numpy as np
 from numba import njit
 
 INF = np.inf
+DEBUG = False
+EXACT = 1 << 20  # room_choice code of a room covered by an exact walk (room_walks)
 # heading of move k in units of 45 degrees, counter-clockwise from east (N, E, S, W, NE, SE, SW, NW)
 ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3], dtype=np.int64)
 
@@ -445,7 +447,7 @@ def _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
          turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
          record_targets, split_weight, window, room_ptr, room_cells, sink_ptr, sinks, plan_max, move_cost,
-         w_axis, cm_axis, exit_weight, plannable):
+         w_axis, cm_axis, exit_weight, plannable, exact_max, exact_budget, exact_slack=1.0):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -474,6 +476,13 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     Returns (path, targets, target_dists, covered, room_choice): the configurations in order, the leader
     reached at each search (if ``record_targets``), its distance from the robot, the covered fine cells and
     the sweep plan chosen for each room (-1: none).
+
+    Exact room walks (``exact_max > 0``, 4-connected): for a plannable room of at most ``exact_max`` cells the
+    candidates also include the exact fewest-cost walks of :func:`room_walks` from where the robot enters the
+    room (the target of its unrestricted search) to every end state within 1 of the best, each simulated with
+    the transit to the next target after it like the sweep plans and compared with the same cost; a chosen
+    walk is followed as is (``room_choice`` = ``EXACT``) and also returned (``walk_ptr``, ``walk_cells``:
+    the walk of room r is ``walk_cells[walk_ptr[r, 0]:walk_ptr[r, 1]]``, after the entry cell), so ``field="global"`` replays it.
     """
     n = moves.shape[0]
     covered = np.zeros(n, dtype=np.bool_)
@@ -518,6 +527,12 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     homew = home.copy()
     hd = np.full(n, INF)
     log = np.empty(n, dtype=np.int64)
+    walk_ptr = np.zeros((max(n_regions, 1), 2), dtype=np.int64)  # walk of room r: walk_cells[start:end]
+    walk_cells = np.empty(n + 1, dtype=np.int64)
+    n_wc = 0
+    seg0 = np.empty(n + 1, dtype=np.int64)
+    onst_w = np.zeros(n, dtype=np.int64)
+    mark_w = np.zeros(n, dtype=np.int64)
     _cover_at(start, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
     p = start
     heading = -1
@@ -536,6 +551,9 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
             room = region[target]
             planned[room] = True
             if plannable[room]:
+                for a in range(n_seg):  # the segment to the room (the simulations below overwrite seg)
+                    seg0[a] = seg[a]
+                n_seg0 = n_seg
                 best_c = INF
                 best_v = 0
                 for v in range(1 + 2 * (sink_ptr[room + 1] - sink_ptr[room])):
@@ -578,6 +596,94 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                     if c < best_c - 1e-9:
                         best_c = c
                         best_v = v
+                if exact_max > 0 and n_dirs == 4 and room_ptr[room + 1] - room_ptr[room] <= exact_max:
+                    # exact walks from the room's entry (the unrestricted search's target), then the transit
+                    n_log = 0
+                    for a in range(n_seg0):
+                        n_log = _cover_logged(seg0[a], covered, coverable, uncov, reach_mask, state, region,
+                                              reg_left, log, n_log)
+                    n_c, c_state, c_cost, c_walk, c_len, exh = room_walks(
+                        moves, offs, n_dirs, region, room, room_cells[room_ptr[room]:room_ptr[room + 1]], uncov,
+                        reach_mask, target, heading2, reg_left[room], 2, move_cost, exact_budget, exact_slack, onst_w, mark_w, W)
+                    _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log)
+                    best_e = -1
+                    for e in range(n_c):
+                        n_log = 0
+                        n_mv = 0
+                        n_turn = 0
+                        h = heading
+                        prev = p
+                        for a in range(n_seg0 + c_len[e]):
+                            cell = seg0[a] if a < n_seg0 else c_walk[e, a - n_seg0]
+                            kd = _move_dir(moves, offs, n_dirs, prev, cell)
+                            if h >= 0 and kd != h:
+                                n_turn += 1
+                            h = kd
+                            prev = cell
+                            n_mv += 1
+                            n_log = _cover_logged(cell, covered, coverable, uncov, reach_mask, state, region,
+                                                  reg_left, log, n_log)
+                        exit_home = 0.0
+                        if state[0] > 0:
+                            search += 1
+                            ns, tg, h2, _ = _choose(
+                                moves, offs, costs, n_dirs, W, H, prev, h, uncov, reach_mask, 1, -1,
+                                region, policy, hug_weight, turn_weight, rot_weight, cross_weight, cross_mask, homew,
+                                home_weight, split_weight, window, search,
+                                dist, stamp, onpath, hk, hv, order, touched, rot, pred, rstamp, seg)
+                            for a in range(ns):
+                                kd = _move_dir(moves, offs, n_dirs, prev, seg[a])
+                                if h >= 0 and kd != h:
+                                    n_turn += 1
+                                h = kd
+                                prev = seg[a]
+                                n_mv += 1
+                            exit_home = home[tg]
+                        _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log)
+                        c = n_turn + move_cost * n_mv - exit_weight * exit_home
+                        if c < best_c - 1e-9:
+                            best_c = c
+                            best_e = e
+                    if DEBUG:
+                        print(room, n_c, exh, best_c, best_e, reg_left[room])
+                    if best_e >= 0:
+                        # follow the entry segment and the walk; every new cell is a target
+                        room_choice[room] = EXACT
+                        room_cross[room] = cross_mask
+                        walk_ptr[room, 0] = n_wc
+                        for a in range(c_len[best_e]):
+                            walk_cells[n_wc] = c_walk[best_e, a]
+                            n_wc += 1
+                        walk_ptr[room, 1] = n_wc
+                        since = 0
+                        for a in range(n_seg0 + c_len[best_e]):
+                            cell = seg0[a] if a < n_seg0 else c_walk[best_e, a - n_seg0]
+                            since += 1
+                            if a == n_seg0 - 1 or (a >= n_seg0 and uncov[cell] > 0):
+                                if record_targets:
+                                    if n_t == n_rec:
+                                        n_rec *= 2
+                                        t2 = np.empty(n_rec, dtype=np.int64)
+                                        t2[:n_t] = targets[:n_t]
+                                        targets = t2
+                                        d2 = np.empty(n_rec)
+                                        d2[:n_t] = tdist[:n_t]
+                                        tdist = d2
+                                    targets[n_t] = cell
+                                    tdist[n_t] = dbest if a == n_seg0 - 1 else float(since)
+                                    n_t += 1
+                                since = 0
+                            if n_path == cap:
+                                cap = 2 * cap
+                                p2 = np.empty(cap, dtype=np.int64)
+                                p2[:n_path] = path[:n_path]
+                                path = p2
+                            heading = _move_dir(moves, offs, n_dirs, path[n_path - 1], cell)
+                            path[n_path] = cell
+                            n_path += 1
+                            _cover_at(cell, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
+                        p = path[n_path - 1]
+                        continue
                 room_choice[room] = best_v
                 room_cross[room] = _set_variant(best_v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd,
                                                 moves, offs, n_dirs, region, w_axis, cm_axis, cross_mask, hk, hv)
@@ -609,4 +715,265 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         if policy == 1 and region[target] >= 0 and (plan_max == 0 or planned[region[target]]):
             if plan_max == 0 or plannable[region[target]]:
                 cur = region[target]
-    return path[:n_path], targets[:n_t], tdist[:n_t], covered, room_choice
+    return path[:n_path], targets[:n_t], tdist[:n_t], covered, room_choice, walk_ptr, walk_cells[:n_wc]
+
+
+@njit(cache=True)
+def _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark, queue, tag, W, rmark, cmark):
+    """Pieces (4-connected components inside the room) of its uncovered cells, the dead ends (uncovered
+    cells with at most one uncovered neighbour in the room, the walk's cell ``v`` counting as one) and the
+    size of a greedy matching of their rows to their columns (each cell an edge): any matching is at most the
+    fewest lines (rows or columns) holding all these cells (Koenig), so the rest of the walk, straight runs
+    along such lines, needs at least that many runs, i.e. that many - 1 turns."""
+    pieces = 0
+    dead = 0
+    match = 0
+    for i in range(cells.shape[0]):
+        u = cells[i]
+        if uncov[u] == 0 or onst[u] > 0:
+            continue
+        r = u // W
+        c = u % W
+        if rmark[r] != tag and cmark[c] != tag:
+            rmark[r] = tag
+            cmark[c] = tag
+            match += 1
+        deg = 0
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                w = u + offs[kk]
+                if w == v or (region[w] == room and uncov[w] > 0 and onst[w] == 0):
+                    deg += 1
+        if deg <= 1:
+            dead += 1
+        if mark[u] == tag:
+            continue
+        pieces += 1
+        mark[u] = tag
+        queue[0] = u
+        head = 0
+        tail = 1
+        while head < tail:
+            x = queue[head]
+            head += 1
+            b = moves[x]
+            for kk in range(n_dirs):
+                if (b >> kk) & 1:
+                    w = x + offs[kk]
+                    if region[w] == room and uncov[w] > 0 and onst[w] == 0 and mark[w] != tag:
+                        mark[w] = tag
+                        queue[tail] = w
+                        tail += 1
+    return pieces, dead, match
+
+
+@njit(cache=True)
+def _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start, heading, n_left, max_rev,
+              move_cost, budget, bound, slack, onst, mark, W):
+    """Exact (branch and bound) fewest-cost walks covering the rest of ``room`` from ``start`` (arriving with
+    ``heading``), cost = turns + ``move_cost`` x moves, one best walk per end state (cell, heading).
+
+    A depth-first search over the walks inside the room (``cells``, the cells with ``region == room``) that
+    cover its ``n_left`` uncovered cells (``uncov > 0``; ``start`` is already covered), moves tried straight
+    on first. Steps onto covered cells (revisits) are allowed, at most ``max_rev`` of them, each one alone (the
+    next step covers a new cell) and only from a cell with no uncovered neighbour at all (inside the room or
+    not): so each new cell of the walk is a nearest uncovered cell from the one before, reached along a
+    shortest path (1 move, or 2 around a covered cell), the paper's target rule. So the rest of a walk is at
+    most r + 1 chains of new cells (r = revisits left), and a branch is cut when the room's uncovered cells
+    fall into more than r + 1 pieces or have more than 2 (r + 1) dead ends (cells with at most one uncovered
+    neighbour: each ends a chain), or when its cost plus ``move_cost`` per cell still uncovered exceeds the
+    best complete walk found + ``slack`` (end states within ``slack`` of the best are all kept, for the
+    transit after the room to decide). Unless ``budget`` (search nodes) runs out the result is exact for this
+    walk model: the minimum over all such walks, per end state, for costs within ``slack`` of the optimum.
+    ``onst`` and ``mark`` are zero int arrays over all cells (scratch, left as found).
+
+    Returns (n_cand, cand_state, cand_cost, walks, walk_len, exhausted): the end states (cell * n_dirs +
+    heading of the last move) with a walk, their costs, the walks (cells after ``start``, one row per end
+    state) and whether the budget ran out.
+    """
+    L = n_left + max_rev + 2
+    pc = np.empty(L, dtype=np.int64)
+    ph = np.empty(L, dtype=np.int64)
+    pk = np.empty(L, dtype=np.int64)
+    pnew = np.zeros(L, dtype=np.bool_)
+    prev_ = np.zeros(L, dtype=np.bool_)
+    punc = np.zeros(L, dtype=np.bool_)
+    pcost = np.empty(L)
+    queue = np.empty(cells.shape[0] + 1, dtype=np.int64)
+    n_all = moves.shape[0]
+    rmark = np.zeros(n_all // W + 1, dtype=np.int64)
+    cmark = np.zeros(W, dtype=np.int64)
+    tag = 0
+    slot = {}  # end state -> row of walks
+    cap = 16
+    walks = np.empty((cap, L), dtype=np.int64)
+    wlen = np.zeros(cap, dtype=np.int64)
+    scost = np.empty(cap)
+    sstate = np.empty(cap, dtype=np.int64)
+    n_slot = 0
+    best = np.inf
+    if n_left == 0:
+        return 0, sstate[:0], scost[:0], walks[:0], wlen[:0], False, 0
+    depth = 0
+    pc[0] = start
+    ph[0] = heading
+    pk[0] = 0
+    pcost[0] = 0.0
+    onst[start] += 1
+    rem = n_left
+    revs = 0
+    nodes = 0
+    exhausted = False
+    # does start have an uncovered neighbour?
+    b = moves[start]
+    has = False
+    for kk in range(n_dirs):
+        if (b >> kk) & 1:
+            w = start + offs[kk]
+            if reach_mask[w] and uncov[w] > 0 and onst[w] == 0:
+                has = True
+    punc[0] = has
+    while depth >= 0:
+        u = pc[depth]
+        h = ph[depth]
+        i = pk[depth]
+        if i >= n_dirs:
+            if depth == 0:
+                break
+            if pnew[depth]:
+                rem += 1
+            if prev_[depth]:
+                revs -= 1
+            onst[u] -= 1
+            depth -= 1
+            continue
+        pk[depth] = i + 1
+        if h < 0:
+            kk = i
+        elif i == 0:
+            kk = h
+        else:
+            kk = i - 1 if i - 1 < h else i
+        if not (moves[u] >> kk) & 1:
+            continue
+        v = u + offs[kk]
+        if region[v] != room:
+            continue
+        new = uncov[v] > 0 and onst[v] == 0
+        if not new:
+            if revs >= max_rev or prev_[depth] or punc[depth]:
+                continue
+        cst = pcost[depth] + move_cost
+        if h >= 0 and kk != h:
+            cst += 1.0
+        rem2 = rem - (1 if new else 0)
+        if cst + move_cost * rem2 > bound + 1e-9:
+            continue
+        nodes += 1
+        if nodes > budget:
+            exhausted = True
+            break
+        if rem2 == 0:
+            key = v * n_dirs + kk
+            if key in slot:
+                s = slot[key]
+                if cst >= scost[s] - 1e-12:
+                    continue
+            else:
+                if n_slot == cap:
+                    cap *= 2
+                    w2 = np.empty((cap, L), dtype=np.int64)
+                    w2[:n_slot] = walks[:n_slot]
+                    walks = w2
+                    l2 = np.zeros(cap, dtype=np.int64)
+                    l2[:n_slot] = wlen[:n_slot]
+                    wlen = l2
+                    c2 = np.empty(cap)
+                    c2[:n_slot] = scost[:n_slot]
+                    scost = c2
+                    s2 = np.empty(cap, dtype=np.int64)
+                    s2[:n_slot] = sstate[:n_slot]
+                    sstate = s2
+                s = n_slot
+                slot[key] = s
+                sstate[s] = key
+                n_slot += 1
+            scost[s] = cst
+            for a in range(depth):
+                walks[s, a] = pc[a + 1]
+            walks[s, depth] = v
+            wlen[s] = depth + 1
+            if cst < best:
+                best = cst
+            continue
+        r_left = max_rev - revs - (0 if new else 1)
+        onst[v] += 1
+        tag += 1
+        pieces, dead, match = _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark, queue,
+                                           tag, W, rmark, cmark)
+        if (pieces > r_left + 1 or dead > 2 * (r_left + 1)
+                or cst + move_cost * rem2 + max(match - 1, 0) > bound + 1e-9):
+            onst[v] -= 1
+            continue
+        depth += 1
+        pc[depth] = v
+        ph[depth] = kk
+        pk[depth] = 0
+        pnew[depth] = new
+        prev_[depth] = not new
+        pcost[depth] = cst
+        rem = rem2
+        if not new:
+            revs += 1
+        b = moves[v]
+        has = False
+        for k2 in range(n_dirs):
+            if (b >> k2) & 1:
+                w = v + offs[k2]
+                if reach_mask[w] and uncov[w] > 0 and onst[w] == 0:
+                    has = True
+                    break
+        punc[depth] = has
+    for d in range(depth + 1):
+        onst[pc[d]] -= 1
+    for i in range(cells.shape[0]):
+        mark[cells[i]] = 0
+    # keep the end states within slack of the best
+    n_c = 0
+    keep = np.zeros(n_slot, dtype=np.bool_)
+    for s in range(n_slot):
+        if scost[s] <= best + slack + 1e-9:
+            keep[s] = True
+            n_c += 1
+    idx = np.flatnonzero(keep)
+    return n_c, sstate[idx], scost[idx], walks[idx], wlen[idx], exhausted, nodes
+
+
+@njit(cache=True)
+def room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start, heading, n_left, max_rev,
+               move_cost, budget, slack, onst, mark, W):
+    """Iterative deepening over :func:`_room_dfs`: the cost bound starts at ``move_cost * n_left`` (no turn)
+    and grows by one turn until a walk is found (so its cost c is the minimum), then one more search with the
+    bound c + ``slack`` collects every end state within ``slack`` of it. Each search of a tight bound is
+    small, so this is much faster than one search that tightens its bound as it goes. ``budget``: search
+    nodes over all rounds; when it runs out the walks found so far are returned (``exhausted`` True)."""
+    used = 0
+    extra = 0.0
+    while True:
+        bound = move_cost * n_left + extra
+        n_c, st, sc, wk, wl, exh, nodes = _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask,
+                                                    start, heading, n_left, max_rev, move_cost, budget - used,
+                                                    bound, 0.0, onst, mark, W)
+        used += nodes
+        if n_c > 0 or exh or used >= budget or extra > 4.0 * n_left + 8.0:
+            break
+        extra += 1.0
+    if n_c > 0 and slack > 0.0 and not exh and used < budget:
+        best = sc.min()
+        n2, st2, sc2, wk2, wl2, exh2, nodes = _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask,
+                                                        start, heading, n_left, max_rev, move_cost, budget - used,
+                                                        best + slack, slack, onst, mark, W)
+        if n2 > 0:
+            return n2, st2, sc2, wk2, wl2, exh2
+    return n_c, st, sc, wk, wl, exh

@@ -31,6 +31,7 @@ from .grid import DIRECTIONS, GridMap
 __all__ = ["cover", "CoveragePlan", "coverage_metrics", "turn_profile", "configuration_space", "POLICIES"]
 
 POLICIES = ("smooth", "paper")
+_EXACT_BUDGET = 50_000  # search nodes per room of the exact room walks (a 5 x 5 room needs a few thousand)
 FIELDS = ("incremental", "global")
 _ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3])  # heading of DIRECTIONS[k] in 45 degree units, CCW from east
 
@@ -146,6 +147,7 @@ def cover(
     regions: str | None = None,
     room_width: int = 5,
     room_plan: int = 400,
+    room_exact: int = 36,
     move_cost: float = 0.25,
     exit_weight: float = 1.0,
     room_fill: float = 0.9,
@@ -329,6 +331,9 @@ def cover(
     for name, val in (("move_cost", move_cost), ("exit_weight", exit_weight), ("room_fill", room_fill)):
         if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
             raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
+    if isinstance(room_exact, bool) or not isinstance(room_exact, (int, np.integer)) or room_exact < 0:
+        raise ParameterError(f"room_exact must be an integer >= 0 (largest room walked exactly, cells), "
+                             f"got {room_exact!r}")
     if room_fill > 1:
         raise ParameterError(f"room_fill must be a fraction in [0, 1], got {room_fill!r}")
     if grid.n_free == 0:
@@ -408,18 +413,19 @@ def cover(
     w_axis = _axis_weights(float(home_along))
     cm_axis = np.array([0b11111010, 0b11110101], dtype=np.int64)
     if field == "incremental" or plan_max > 0:
-        path_f, targets_f, _, covered, choice = K.plan(
+        path_f, targets_f, _, covered, choice, walk_ptr, walk_cells = K.plan(
             moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
             region, n_regions, home, float(home_weight), full_first, True, float(split_weight),
             win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
-            float(exit_weight), plannable)
+            float(exit_weight), plannable, int(room_exact) if conn == 4 else 0, _EXACT_BUDGET)
         covered = covered.reshape(rows, cols)
     if field == "global":
         rooms = None
         if plan_max > 0:  # the room plans chosen by simulation, replayed with the full field
             rooms = {"plannable": plannable, "choice": choice, "room_ptr": room_ptr, "room_cells": room_cells,
-                     "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis, "cm_axis": cm_axis}
+                     "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis, "cm_axis": cm_axis,
+                     "walk_ptr": walk_ptr, "walk_cells": walk_cells}
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
                                                   float(hug_weight), float(turn_weight), float(rotation_weight),
                                                   float(cross_weight), cross_mask, region.reshape(rows, cols),
@@ -431,7 +437,8 @@ def cover(
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
-                   n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0)
+                   n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0,
+                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
 
@@ -755,9 +762,14 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             if sc < best - 1e-12 or (sc <= best + 1e-12 and s < best_s):
                 best, best_s = sc, s
         room = int(region.flat[best_s // n_dirs])
+        walk: list[int] = []
         if rooms is not None and cur < 0 and room >= 0 and room not in planned:
             planned.add(room)
-            if rooms["plannable"][room]:
+            if rooms["plannable"][room] and int(rooms["choice"][room]) == K.EXACT:
+                # the exact room walk the incremental planner chose, after the segment to the room's entry
+                a, b = rooms["walk_ptr"][room]
+                walk = [int(v) for v in rooms["walk_cells"][a:b]]
+            elif rooms["plannable"][room]:
                 room_cross[room] = int(K._set_variant(
                     int(rooms["choice"][room]), room, rooms["room_ptr"], rooms["room_cells"], rooms["sink_ptr"],
                     rooms["sinks"], home, homew, hd, flat_moves, offs, n_dirs, flat_region, rooms["w_axis"],
@@ -775,6 +787,14 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
             _footprint_cover(u, cols, k, covered, coverable, uncov, reach)
         p = seg[0]
         targets.append(p)
+        if walk:
+            for u in walk:
+                if uncov.flat[u] > 0:
+                    targets.append(u)
+                path.append(u)
+                _footprint_cover(u, cols, k, covered, coverable, uncov, reach)
+            heading = _dir_index(*(np.subtract(divmod(walk[-1], cols), divmod(path[-2], cols))))
+            p = walk[-1]
         if region.flat[p] >= 0 and (rooms is None or rooms["plannable"][region.flat[p]]):
             cur = int(region.flat[p])
     return path, targets, covered
