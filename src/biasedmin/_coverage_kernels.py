@@ -447,7 +447,7 @@ def _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
          turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
          record_targets, split_weight, window, room_ptr, room_cells, sink_ptr, sinks, plan_max, move_cost,
-         w_axis, cm_axis, exit_weight, plannable, exact_max, exact_budget, exact_slack=1.0):
+         w_axis, cm_axis, exit_weight, plannable, exact_max, exact_budget, exact_room_budget, exact_slack):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -482,7 +482,9 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     room (the target of its unrestricted search) to every end state within 1 of the best, each simulated with
     the transit to the next target after it like the sweep plans and compared with the same cost; a chosen
     walk is followed as is (``room_choice`` = ``EXACT``) and also returned (``walk_ptr``, ``walk_cells``:
-    the walk of room r is ``walk_cells[walk_ptr[r, 0]:walk_ptr[r, 1]]``, after the entry cell), so ``field="global"`` replays it.
+    the walk of room r is ``walk_cells[walk_ptr[r, 0]:walk_ptr[r, 1]]``, after the entry cell), so
+    ``field="global"`` replays it. ``exact_budget``: search nodes for all rooms together (each room gets at
+    most ``exact_room_budget`` of them); rooms searched once it is spent keep their sweep plans.
     """
     n = moves.shape[0]
     covered = np.zeros(n, dtype=np.bool_)
@@ -531,6 +533,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     walk_cells = np.empty(n + 1, dtype=np.int64)
     n_wc = 0
     seg0 = np.empty(n + 1, dtype=np.int64)
+    exact_left = exact_budget
     onst_w = np.zeros(n, dtype=np.int64)
     mark_w = np.zeros(n, dtype=np.int64)
     _cover_at(start, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
@@ -596,15 +599,18 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                     if c < best_c - 1e-9:
                         best_c = c
                         best_v = v
-                if exact_max > 0 and n_dirs == 4 and room_ptr[room + 1] - room_ptr[room] <= exact_max:
+                if (exact_max > 0 and n_dirs == 4 and room_ptr[room + 1] - room_ptr[room] <= exact_max
+                        and exact_left > 0):
                     # exact walks from the room's entry (the unrestricted search's target), then the transit
                     n_log = 0
                     for a in range(n_seg0):
                         n_log = _cover_logged(seg0[a], covered, coverable, uncov, reach_mask, state, region,
                                               reg_left, log, n_log)
-                    n_c, c_state, c_cost, c_walk, c_len, exh = room_walks(
+                    n_c, c_state, c_cost, c_walk, c_len, exh, used = room_walks(
                         moves, offs, n_dirs, region, room, room_cells[room_ptr[room]:room_ptr[room + 1]], uncov,
-                        reach_mask, target, heading2, reg_left[room], 2, move_cost, exact_budget, exact_slack, onst_w, mark_w, W)
+                        reach_mask, target, heading2, reg_left[room], 2, move_cost,
+                        min(exact_room_budget, exact_left), exact_slack, onst_w, mark_w, W)
+                    exact_left -= used
                     _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log)
                     best_e = -1
                     for e in range(n_c):
@@ -957,7 +963,8 @@ def room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, star
     and grows by one turn until a walk is found (so its cost c is the minimum), then one more search with the
     bound c + ``slack`` collects every end state within ``slack`` of it. Each search of a tight bound is
     small, so this is much faster than one search that tightens its bound as it goes. ``budget``: search
-    nodes over all rounds; when it runs out the walks found so far are returned (``exhausted`` True)."""
+    nodes over all rounds; when it runs out the walks found so far are returned (``exhausted`` True).
+    Returns :func:`_room_dfs`'s first six values and the nodes used."""
     used = 0
     extra = 0.0
     while True:
@@ -974,6 +981,7 @@ def room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, star
         n2, st2, sc2, wk2, wl2, exh2, nodes = _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask,
                                                         start, heading, n_left, max_rev, move_cost, budget - used,
                                                         best + slack, slack, onst, mark, W)
+        used += nodes
         if n2 > 0:
-            return n2, st2, sc2, wk2, wl2, exh2
-    return n_c, st, sc, wk, wl, exh
+            return n2, st2, sc2, wk2, wl2, exh2, used
+    return n_c, st, sc, wk, wl, exh, used

@@ -31,7 +31,9 @@ from .grid import DIRECTIONS, GridMap
 __all__ = ["cover", "CoveragePlan", "coverage_metrics", "turn_profile", "configuration_space", "POLICIES"]
 
 POLICIES = ("smooth", "paper")
-_EXACT_BUDGET = 50_000  # search nodes per room of the exact room walks (a 5 x 5 room needs a few thousand)
+# exact room walks: search nodes for all rooms (a fixed part + per reachable cell, so the time stays linear),
+# at most _EXACT_ROOM per room (an open 5 x 5 room needs 5-20 thousand), every end state of the fewest cost kept (_EXACT_SLACK: also those within it)
+_EXACT_BUDGET, _EXACT_PER_CELL, _EXACT_ROOM, _EXACT_SLACK = 400_000, 15, 50_000, 0.0
 FIELDS = ("incremental", "global")
 _ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3])  # heading of DIRECTIONS[k] in 45 degree units, CCW from east
 
@@ -418,7 +420,8 @@ def cover(
             pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
             region, n_regions, home, float(home_weight), full_first, True, float(split_weight),
             win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
-            float(exit_weight), plannable, int(room_exact) if conn == 4 else 0, _EXACT_BUDGET)
+            float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
+            _EXACT_BUDGET + _EXACT_PER_CELL * int(reach.sum()), _EXACT_ROOM, _EXACT_SLACK)
         covered = covered.reshape(rows, cols)
     if field == "global":
         rooms = None
