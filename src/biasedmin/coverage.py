@@ -32,7 +32,8 @@ __all__ = ["cover", "CoveragePlan", "coverage_metrics", "turn_profile", "configu
 
 POLICIES = ("smooth", "paper")
 # exact room walks: search nodes for all rooms (a fixed part + per reachable cell, so the time stays linear),
-# at most _EXACT_ROOM per room (an open 5 x 5 room needs 5-20 thousand), every end state of the fewest cost kept (_EXACT_SLACK: also those within it)
+# at most _EXACT_ROOM per room (an open 5 x 5 room needs 5-20 thousand); every end state of the fewest cost is
+# kept (with _EXACT_SLACK > 0 also those within it of the fewest)
 _EXACT_BUDGET, _EXACT_PER_CELL, _EXACT_ROOM, _EXACT_SLACK = 400_000, 15, 50_000, 0.0
 FIELDS = ("incremental", "global")
 _ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3])  # heading of DIRECTIONS[k] in 45 degree units, CCW from east
@@ -57,7 +58,8 @@ class CoveragePlan:
         The leader (nearest uncovered configuration) reached after each search, in order.
     metrics : dict
         See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field``, ``tool`` and
-        ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``).
+        ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``) and
+        ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``).
     """
 
     path: list
@@ -207,7 +209,8 @@ def cover(
         branches first and the longest branch last, which is optimal in moves and, on the benchmark's
         trees, also in turns (equal to the exact tree DP of ``benchmarks/_turn_bounds.py``). On top of
         this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
-        door the room is left by, chosen by simulating each plan). The weights were chosen on the maps of
+        door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
+        may instead be covered by an exact fewest-turn walk from their entry. The weights were chosen on the maps of
         ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
@@ -265,6 +268,19 @@ def cover(
         in wavefront order (a plan that leaves the room towards cells the wavefront reaches late would
         strand the rest and pay for it in transits). Cost: 1 + 2 x doors simulations of the room per planned
         room, so only small rooms are planned; big open rooms are covered by the wavefront alone.
+    room_exact : int
+        Exact room walks (4-connected maps; 0 turns them off): for a planned room of at most this many cells
+        the candidates of ``room_plan`` also include the exact fewest-cost walks covering the room from where
+        the robot enters it (the target of its unrestricted search), cost = turns + ``move_cost`` x moves,
+        one per end cell and heading, found by a branch-and-bound depth-first search with iterative
+        deepening on the cost (cuts: more pieces of uncovered room cells or more dead ends than the revisits
+        left can join; a matching of the uncovered cells' rows to columns, which bounds the straight runs
+        still needed). Walks may step onto a covered cell (at most 2 times, each followed by a new cell and
+        only from a cell with no uncovered neighbour), so every new cell is still a nearest uncovered cell of
+        the one before, reached along a shortest path. Each end state is simulated with the transit to the
+        next target like the sweep plans and compared with the same cost; the chosen walk is followed as is
+        (and replayed by ``field="global"``). The search has a node budget (per room, and for all rooms
+        together, linear in the map size); a room searched after it is spent keeps its sweep plans.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
