@@ -316,7 +316,16 @@ def _choose(moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr
                             best_state = s
                 if window == 0.0:
                     continue
+            # the node's successors on the shortest-path DAG, found once for all its headings
             b = moves[u]
+            succ = 0
+            for kk in range(n_dirs):
+                if (b >> kk) & 1:
+                    v = u + offs[kk]
+                    if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
+                        succ |= 1 << kk
+            if succ == 0:
+                continue
             for h in range(-1, n_dirs):
                 if u == p:
                     if h != -1:
@@ -330,24 +339,23 @@ def _choose(moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr
                         continue
                     base = rot[s]
                 for kk in range(n_dirs):
-                    if (b >> kk) & 1:
+                    if (succ >> kk) & 1:
                         v = u + offs[kk]
-                        if onpath[v] == search and abs(dist[v] - (dist[u] + costs[kk])) <= tol:
-                            hprev = heading if u == p else h
-                            cst = base
-                            if (cross_mask >> kk) & 1:
-                                cst += cross_weight
-                            if hprev >= 0:
-                                st = _turn_steps(hprev, kk)
-                                if st > 0:
-                                    cst += turn_weight + rot_weight * st / 2.0
-                            sv = v * n_dirs + kk
-                            ps = -1 if u == p else s
-                            if (rstamp[sv] != search or cst < rot[sv] - 1e-12
-                                    or (cst <= rot[sv] + 1e-12 and ps < pred[sv])):
-                                rstamp[sv] = search
-                                rot[sv] = cst
-                                pred[sv] = ps
+                        hprev = heading if u == p else h
+                        cst = base
+                        if (cross_mask >> kk) & 1:
+                            cst += cross_weight
+                        if hprev >= 0:
+                            st = _turn_steps(hprev, kk)
+                            if st > 0:
+                                cst += turn_weight + rot_weight * st / 2.0
+                        sv = v * n_dirs + kk
+                        ps = -1 if u == p else s
+                        if (rstamp[sv] != search or cst < rot[sv] - 1e-12
+                                or (cst <= rot[sv] + 1e-12 and ps < pred[sv])):
+                            rstamp[sv] = search
+                            rot[sv] = cst
+                            pred[sv] = ps
         s = best_state
         target = s // n_dirs
         heading = s % n_dirs
@@ -536,6 +544,14 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     exact_left = exact_budget
     onst_w = np.zeros(n, dtype=np.int64)
     mark_w = np.zeros(n, dtype=np.int64)
+    # two buffers (the best simulation so far and the current one) of the in-room part of a room plan's
+    # simulation: its cells, per search the target, its distance and the cells so far; the last heading
+    sim_cells = np.empty((2, 256), dtype=np.int64)
+    sim_tg = np.empty((2, 64), dtype=np.int64)
+    sim_td = np.empty((2, 64))
+    sim_ns = np.empty((2, 64), dtype=np.int64)
+    sim_n = np.zeros(2, dtype=np.int64)
+    sim_h = np.zeros(2, dtype=np.int64)
     _cover_at(start, W, k, covered, coverable, uncov, reach_mask, state, region, reg_left)
     p = start
     heading = -1
@@ -559,7 +575,12 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                 n_seg0 = n_seg
                 best_c = INF
                 best_v = 0
+                best_b = 0
                 for v in range(1 + 2 * (sink_ptr[room + 1] - sink_ptr[room])):
+                    # the in-room part of this simulation is recorded in buffer bb (the best one is replayed below)
+                    bb = 1 - best_b
+                    n_sc = 0
+                    n_st = 0
                     cmv = _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd, moves, offs,
                                        n_dirs, region, w_axis, cm_axis, cross_mask, hk, hv)
                     # simulate: cover the room with plan v, then the transit to the next target; undo
@@ -574,11 +595,34 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                         search += 1
                         c_in = room if inside else -1
                         cm_in = cmv if inside else cross_mask
-                        ns, tg, h2, _ = _choose(
+                        ns, tg, h2, db = _choose(
                             moves, offs, costs, n_dirs, W, H, q, h, uncov, reach_mask, 1, c_in,
                             region, policy, hug_weight, turn_weight, rot_weight, cross_weight, cm_in, homew,
                             home_weight, split_weight, window, search,
                             dist, stamp, onpath, hk, hv, order, touched, rot, pred, rstamp, seg)
+                        if inside:
+                            if n_sc + ns > sim_cells.shape[1]:
+                                c2 = np.empty((2, 2 * (n_sc + ns)), dtype=np.int64)
+                                c2[:, : sim_cells.shape[1]] = sim_cells
+                                sim_cells = c2
+                            if n_st == sim_tg.shape[1]:
+                                g2 = np.empty((2, 2 * n_st), dtype=np.int64)
+                                g2[:, :n_st] = sim_tg
+                                sim_tg = g2
+                                e2 = np.empty((2, 2 * n_st))
+                                e2[:, :n_st] = sim_td
+                                sim_td = e2
+                                n2 = np.empty((2, 2 * n_st), dtype=np.int64)
+                                n2[:, :n_st] = sim_ns
+                                sim_ns = n2
+                            for a in range(ns):
+                                sim_cells[bb, n_sc + a] = seg[a]
+                            n_sc += ns
+                            sim_tg[bb, n_st] = tg
+                            sim_td[bb, n_st] = db
+                            sim_ns[bb, n_st] = n_sc
+                            n_st += 1
+                            sim_h[bb] = h2
                         prev = q
                         for a in range(ns):
                             kd = _move_dir(moves, offs, n_dirs, prev, seg[a])
@@ -599,6 +643,8 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                     if c < best_c - 1e-9:
                         best_c = c
                         best_v = v
+                        best_b = bb
+                        sim_n[bb] = n_st
                 if (exact_max > 0 and n_dirs == 4 and room_ptr[room + 1] - room_ptr[room] <= exact_max
                         and exact_left > 0):
                     # exact walks from the room's entry (the unrestricted search's target), then the transit
@@ -693,8 +739,38 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                 room_choice[room] = best_v
                 room_cross[room] = _set_variant(best_v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd,
                                                 moves, offs, n_dirs, region, w_axis, cm_axis, cross_mask, hk, hv)
+                # cover the room with its plan: the searches are those of the plan's simulation (the same state
+                # and arguments give the same choices), so its in-room part is replayed instead of searched again
+                a0 = 0
+                for i in range(sim_n[best_b]):
+                    a1 = sim_ns[best_b, i]
+                    if record_targets:
+                        if n_t == n_rec:
+                            n_rec *= 2
+                            t2 = np.empty(n_rec, dtype=np.int64)
+                            t2[:n_t] = targets[:n_t]
+                            targets = t2
+                            d2 = np.empty(n_rec)
+                            d2[:n_t] = tdist[:n_t]
+                            tdist = d2
+                        targets[n_t] = sim_tg[best_b, i]
+                        tdist[n_t] = sim_td[best_b, i]
+                        n_t += 1
+                    if n_path + a1 - a0 > cap:
+                        cap = 2 * (n_path + a1 - a0)
+                        p2 = np.empty(cap, dtype=np.int64)
+                        p2[:n_path] = path[:n_path]
+                        path = p2
+                    for a in range(a0, a1):
+                        path[n_path] = sim_cells[best_b, a]
+                        n_path += 1
+                        _cover_at(sim_cells[best_b, a], W, k, covered, coverable, uncov, reach_mask, state, region,
+                                  reg_left)
+                    a0 = a1
+                    p = sim_tg[best_b, i]
+                heading = sim_h[best_b]
                 cur = room
-                continue  # search again, now inside the room with its plan
+                continue  # the room is covered: search on from its last target
         heading = heading2
         if record_targets:
             if n_t == n_rec:
