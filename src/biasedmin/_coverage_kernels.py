@@ -292,13 +292,18 @@ def _choose(moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr
                 continue
             if u != p and uncov[u] >= thr and (cur < 0 or region[u] == cur):
                 hug = 0
-                for kk in range(4):
-                    v = u + offs[kk]
-                    r = u // W + (1 if kk == 2 else (-1 if kk == 0 else 0))
-                    c = u % W + (1 if kk == 1 else (-1 if kk == 3 else 0))
-                    if r < 0 or r >= H or c < 0 or c >= W:
-                        hug += 1
-                    elif not (reach_mask[v] and uncov[v] > 0):
+                r0 = u // W
+                c0 = u - r0 * W
+                for kk in range(4):  # N, E, S, W: the map edge, or a cell that is not an uncovered reachable one
+                    if kk == 0:
+                        edge = r0 == 0
+                    elif kk == 1:
+                        edge = c0 == W - 1
+                    elif kk == 2:
+                        edge = r0 == H - 1
+                    else:
+                        edge = c0 == 0
+                    if edge or not (reach_mask[u + offs[kk]] and uncov[u + offs[kk]] > 0):
                         hug += 1
                 pen = 0.0
                 if split_weight > 0.0:
@@ -801,7 +806,8 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
 
 
 @njit(cache=True)
-def _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark, queue, tag, W, rmark, cmark):
+def _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark, queue, tag, cell_r, cell_c, rmark,
+                 cmark):
     """Pieces (4-connected components inside the room) of its uncovered cells, the dead ends (uncovered
     cells with at most one uncovered neighbour in the room, the walk's cell ``v`` counting as one) and the
     size of a greedy matching of their rows to their columns (each cell an edge): any matching is at most the
@@ -814,8 +820,8 @@ def _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark,
         u = cells[i]
         if uncov[u] == 0 or onst[u] > 0:
             continue
-        r = u // W
-        c = u % W
+        r = cell_r[i]
+        c = cell_c[i]
         if rmark[r] != tag and cmark[c] != tag:
             rmark[r] = tag
             cmark[c] = tag
@@ -847,6 +853,57 @@ def _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark,
                         mark[w] = tag
                         queue[tail] = w
                         tail += 1
+    return pieces, dead, match
+
+
+# 2**i mod 67 differs for every i < 64: the index of a one-bit mask
+_BIT67 = np.zeros(67, dtype=np.int64)
+for _i in range(64):
+    _BIT67[pow(2, _i, 67)] = _i
+
+
+@njit(cache=True)
+def _room_pieces_bits(U, iv, nbm, lrow, lcol, m):
+    """:func:`_room_pieces` on bit masks, for rooms of at most 62 cells (bit i = the room's cell i): ``U`` the
+    uncovered cells not on the walk, ``iv`` the walk's cell, ``nbm[i]`` the room cells one legal move from cell
+    i, ``lrow``/``lcol`` the cells' rows and columns relative to the room's corner. Same values, same order."""
+    pieces = 0
+    dead = 0
+    match = 0
+    rm = 0
+    cm = 0
+    for i in range(m):
+        if not (U >> i) & 1:
+            continue
+        rb = 1 << lrow[i]
+        cb = 1 << lcol[i]
+        if (rm & rb) == 0 and (cm & cb) == 0:
+            rm |= rb
+            cm |= cb
+            match += 1
+        x = nbm[i] & U
+        deg = (nbm[i] >> iv) & 1
+        while x:
+            x &= x - 1
+            deg += 1
+        if deg <= 1:
+            dead += 1
+    rest = U
+    while rest:
+        comp = rest & -rest
+        front = comp
+        while front:
+            grow = 0
+            f = front
+            while f:
+                low = f & -f
+                grow |= nbm[_BIT67[low % 67]]
+                f ^= low
+            grow &= rest & ~comp
+            comp |= grow
+            front = grow
+        rest &= ~comp
+        pieces += 1
     return pieces, dead, match
 
 
@@ -885,8 +942,30 @@ def _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start
     queue = np.empty(cells.shape[0] + 1, dtype=np.int64)
     n_all = moves.shape[0]
     rmark = np.zeros(n_all // W + 1, dtype=np.int64)
+    cell_r = cells // W  # rows and columns of the room's cells, once (not per search node)
+    cell_c = cells - cell_r * W
     cmark = np.zeros(W, dtype=np.int64)
     tag = 0
+    # rooms of <= 62 cells: the cuts on bit masks (mark[cell] = 1 + the cell's bit while the search runs)
+    m = cells.shape[0]
+    bits = m <= 62
+    nbm = np.zeros(m, dtype=np.int64)
+    lrow = cell_r - cell_r.min() if m > 0 else cell_r
+    lcol = cell_c - cell_c.min() if m > 0 else cell_c
+    u0 = 0  # the room's uncovered cells
+    on = 0  # the room's cells on the walk (onst > 0)
+    if bits:
+        for i in range(m):
+            mark[cells[i]] = i + 1
+        for i in range(m):
+            b = moves[cells[i]]
+            for kk in range(n_dirs):
+                if (b >> kk) & 1:
+                    w = cells[i] + offs[kk]
+                    if region[w] == room:
+                        nbm[i] |= 1 << (mark[w] - 1)
+            if uncov[cells[i]] > 0:
+                u0 |= 1 << i
     slot = {}  # end state -> row of walks
     cap = 16
     walks = np.empty((cap, L), dtype=np.int64)
@@ -896,6 +975,8 @@ def _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start
     n_slot = 0
     best = np.inf
     if n_left == 0:
+        for i in range(m):
+            mark[cells[i]] = 0
         return 0, sstate[:0], scost[:0], walks[:0], wlen[:0], False, 0
     depth = 0
     pc[0] = start
@@ -903,6 +984,8 @@ def _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start
     pk[0] = 0
     pcost[0] = 0.0
     onst[start] += 1
+    if bits:
+        on |= 1 << (mark[start] - 1)
     rem = n_left
     revs = 0
     nodes = 0
@@ -928,6 +1011,8 @@ def _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start
             if prev_[depth]:
                 revs -= 1
             onst[u] -= 1
+            if bits and onst[u] == 0:
+                on &= ~(1 << (mark[u] - 1))
             depth -= 1
             continue
         pk[depth] = i + 1
@@ -991,12 +1076,20 @@ def _room_dfs(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start
             continue
         r_left = max_rev - revs - (0 if new else 1)
         onst[v] += 1
-        tag += 1
-        pieces, dead, match = _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark, queue,
-                                           tag, W, rmark, cmark)
+        if bits:
+            iv = mark[v] - 1
+            on_before = on
+            on |= 1 << iv
+            pieces, dead, match = _room_pieces_bits(u0 & ~on, iv, nbm, lrow, lcol, m)
+        else:
+            tag += 1
+            pieces, dead, match = _room_pieces(cells, v, moves, offs, n_dirs, region, room, uncov, onst, mark, queue,
+                                               tag, cell_r, cell_c, rmark, cmark)
         if (pieces > r_left + 1 or dead > 2 * (r_left + 1)
                 or cst + move_cost * rem2 + max(match - 1, 0) > bound + 1e-9):
             onst[v] -= 1
+            if bits:
+                on = on_before
             continue
         depth += 1
         pc[depth] = v
