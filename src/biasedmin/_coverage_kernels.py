@@ -208,20 +208,35 @@ def _choose(moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr
     moves to it (written to ``seg``). Returns (n_seg, target, heading at the target, nearest-leader distance).
     ``dist`` is reset before returning; the stamps are valid for ``search`` only."""
     n = moves.shape[0]
-    # ---- Dijkstra from p up to the nearest-leader distance (plus ties)
+    # ---- Dijkstra from p up to the nearest-leader distance (plus ties). With equal move costs (4-connected)
+    # it is a breadth-first search: a FIFO queue pops the nodes in the heap's order (distance, then push
+    # counter), since every push of distance d + 1 comes after every push of distance d, and a node's first
+    # push already has its least distance; so both give the same settling order.
+    unit = n_dirs == 4 and costs[0] == costs[1] and costs[0] == costs[2] and costs[0] == costs[3]
     n_touch = 0
     n_order = 0
     size = 0
+    qh = 0
     counter = 0
     dist[p] = 0.0
     touched[n_touch] = p
     n_touch += 1
-    size = _heap_push(hk, hv, size, 0.0, counter * n + p)
+    if unit:
+        hk[0] = 0.0
+        hv[0] = p
+        size = 1
+    else:
+        size = _heap_push(hk, hv, size, 0.0, counter * n + p)
     counter += 1
     dbest = INF
-    while size > 0:
-        du, code, size = _heap_pop(hk, hv, size)
-        u = code % n
+    while qh < size if unit else size > 0:
+        if unit:
+            du = hk[qh]
+            u = hv[qh]
+            qh += 1
+        else:
+            du, code, size = _heap_pop(hk, hv, size)
+            u = code % n
         if stamp[u] == search or du > dist[u]:
             continue
         if du > dbest + window + 1e-9 * (1.0 + dbest):
@@ -244,7 +259,12 @@ def _choose(moves, offs, costs, n_dirs, W, H, p, heading, uncov, reach_mask, thr
                         touched[n_touch] = v
                         n_touch += 1
                     dist[v] = nd
-                    size = _heap_push(hk, hv, size, nd, counter * n + v)
+                    if unit:
+                        hk[size] = nd
+                        hv[size] = v
+                        size += 1
+                    else:
+                        size = _heap_push(hk, hv, size, nd, counter * n + v)
                     counter += 1
     tol = 1e-9 * (1.0 + dbest)
     # ---- nodes on a shortest path to a nearest leader, in reverse settling order
