@@ -192,3 +192,43 @@ def test_exact_walks_happen_on_the_property_maps():
 def test_room_exact_checked():
     with pytest.raises(bm.ParameterError):
         bm.cover(bm.datasets.open_rectangle(4, 4), (0, 0), room_exact=-1)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_room_cuts_on_bit_masks_equal_the_scan(seed):
+    """The exact search's cuts (pieces, dead ends, row/column matching of the uncovered room cells) computed on
+    bit masks (rooms of <= 62 cells) equal the cell-by-cell scan with breadth-first search."""
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(1, 7)), int(rng.integers(1, 8))
+    free = np.zeros((h + 2, w + 2), bool)
+    free[1:-1, 1:-1] = rng.random((h, w)) < 0.8
+    if not free.any():
+        free[1, 1] = True
+    grid = bm.GridMap(free, connectivity=4)
+    W = free.shape[1]
+    moves = np.ascontiguousarray(grid.moves.reshape(-1))
+    offs = (DIRECTIONS[:, 0] * W + DIRECTIONS[:, 1]).astype(np.int64)
+    lab, _ = ndimage.label(free)
+    region = np.where(lab.reshape(-1) == lab.reshape(-1)[np.flatnonzero(free)[0]], 0, -1).astype(np.int64)
+    cells = np.flatnonzero(region == 0).astype(np.int64)
+    m = cells.size
+    uncov = (rng.random(free.size) < 0.7).astype(np.int64) * (region == 0)
+    onst = np.zeros(free.size, np.int64)
+    onst[cells[rng.random(m) < 0.3]] = 1
+    v = int(cells[rng.integers(m)])
+    onst[v] += 1
+    mark = np.zeros(free.size, np.int64)
+    queue = np.empty(m + 1, np.int64)
+    cr, cc = cells // W, cells % W
+    want = K._room_pieces(cells, v, moves, offs, 4, region, 0, uncov, onst, mark, queue, 1, cr, cc,
+                          np.zeros(free.shape[0], np.int64), np.zeros(W, np.int64))
+    loc = {int(c): i for i, c in enumerate(cells)}
+    nbm = np.zeros(m, np.int64)
+    for i, c in enumerate(cells):
+        for k in range(4):
+            if (moves[c] >> k) & 1 and region[c + offs[k]] == 0:
+                nbm[i] |= 1 << loc[int(c + offs[k])]
+    u_mask = sum(1 << i for i, c in enumerate(cells) if uncov[c] > 0 and onst[c] == 0)
+    got = K._room_pieces_bits(u_mask, loc[v], nbm, cr - cr.min(), cc - cc.min(), m)
+    assert tuple(got) == tuple(want)
