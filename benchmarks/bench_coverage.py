@@ -408,6 +408,26 @@ def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0, small_rooms: bool = Fal
     return "\n".join(lines)
 
 
+def timing_room_grid(n_rows: int = 33, n_cols: int = 55) -> str:
+    """Compute time of bm.cover (default policy, best of 3) on a large grid of 5 x 5 rooms with 1-cell doors
+    (47,633 cells for 33 x 55 rooms: every room is planned), with and without the exact room walks."""
+    g = bm.datasets.room_grid(n_rows, n_cols, room=5, seed=0)
+    st = first_free(g)
+    bm.cover(g, st)
+    out = []
+    for label, kw in (("default", {}), ("room_exact=0", {"room_exact": 0})):
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            plan = bm.cover(g, st, **kw)
+            best = min(best, time.perf_counter() - t0)
+        m = plan.metrics
+        out.append(f"room grid {n_rows}x{n_cols} of 5x5 ({g.n_free} cells), {label}: {best:.3f} s, "
+                   f"{m['turns']} turns, {m['moves']} moves, rooms planned {m['rooms_planned']}, "
+                   f"exact {m['rooms_exact']}")
+    return "\n".join(out)
+
+
 def tool_table() -> str:
     """Footprint sizes: moves, overlap (swept cells per covered cell - 1) and turns for tool = 2, 3, 4."""
     from biasedmin.coverage import configuration_space
@@ -445,6 +465,8 @@ def main() -> None:
     print(timing_fit())
     print()
     print(timing_fit(small_rooms=True))
+    print()
+    print(timing_room_grid())
     print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
