@@ -6,11 +6,13 @@ import math
 import warnings
 from typing import Any
 
+import numba
 import numpy as np
 
 from ..errors import ParameterError
 from ..grid import GridMap
 from . import _grid_fast as F
+from . import _grid_parallel as GP
 from . import _kernels as K
 from . import _ode_csr as C
 from . import _ode_tiled as T
@@ -98,8 +100,12 @@ class NumbaEngine:
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
                     **options: Any) -> RelaxResult:
         if method == "event":
-            x, upd = event_states(model, leaders, options.get("dtype", np.float64))
-            return RelaxResult(x, "event", rounds=1, updates=int(upd))
+            workers = 1
+            if isinstance(model, GridMap) and model.shape[0] * model.shape[1] >= GP.PARALLEL_MIN_CELLS:
+                workers = self._threads()
+            info: dict[str, Any] = {}
+            x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
+            return RelaxResult(x, "event", rounds=1, updates=int(upd), info=info)
         exact = self.reachable_states(model, leaders)
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = _start(exact, leaders, act, x0)
@@ -238,12 +244,15 @@ class NumbaEngine:
         return K.trace_path(x, int(start), leaders, rtol, atol, int(max_len), *topology(model))
 
 
-def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tuple[np.ndarray, int]:
+def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, workers: int = 1,
+                 info: dict | None = None) -> tuple[np.ndarray, int]:
     """Exact equilibrium (event-triggered BMC processed smallest state first) and its update count.
 
     Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector and the
-    wave front); graphs use the indexed-heap CSR kernel on the reverse graph.
-    ``dtype`` float32 halves the state memory for huge grids.
+    wave front), or with ``workers > 1`` on a mostly open 8-connected grid the striped kernel of
+    :mod:`._grid_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap CSR
+    kernel on the reverse graph. ``dtype`` float32 halves the state memory for huge grids. ``info``, if
+    given, gets ``"workers"``: the cores that ran the grid kernel's wave front (1 when serial throughout).
     """
     try:
         dt = np.dtype(dtype)
@@ -254,7 +263,9 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tu
     x = np.full(leaders.shape[0], np.inf, dtype=dt)
     x[leaders] = 0.0
     if isinstance(model, GridMap):
-        upd = _grid_event(model, leaders, x)
+        upd, used = _grid_event(model, leaders, x, workers)
+        if info is not None:
+            info["workers"] = used
         step = float(model.resolution)
     else:
         g = model.reverse()
@@ -279,7 +290,7 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tu
     return x, upd
 
 
-def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
+def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int = 1) -> tuple[int, int]:
     rows, cols = model.shape
     n = rows * cols
     idt = np.uint32 if n < 2**32 else np.uint64
@@ -289,6 +300,16 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
     # ring buffers hold the wave front only; start at a few perimeters and retry larger on overflow
     cap = 1 << max(12, int(4 * (rows + cols) + 2 * lead.shape[0]).bit_length())
     mode = F.grid_mode(moves) if model.connectivity == 8 else 0
+    done = 0
+    handed = False
+    # mostly open maps only: the striped kernel relaxes with the branchy code, which on irregular maps is no
+    # faster on two cores than the bucket kernel on one, and mazes have no wide front to share
+    if workers > 1 and mode == F.MODE_BRANCHY and model.connectivity == 8 and _barriers_cheap():
+        upd, lead = _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders)
+        if upd >= 0:
+            return upd, workers
+        # a thin front: the states so far are exact where relaxed; finish serially from the queued cells
+        done, handed = -upd - 2, True
     while True:
         if model.connectivity == 4:
             upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
@@ -298,10 +319,57 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
             upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode,
                                F.queue_ahead(mode, n))
         if upd >= 0:
-            return int(upd)
+            return int(upd) + done, 1
+        cap *= 4
+        if handed:  # restart from scratch: the hand-over's seeds do not fit the serial queues' order
+            done, handed = 0, False
+            lead = np.flatnonzero(leaders).astype(idt)
+        x.fill(np.inf)
+        x[leaders] = 0.0
+
+
+def _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders):
+    """Run the striped kernel; returns (updates, leaders) or, when it hands over, (-2 - updates, seeds)."""
+    idt = lead.dtype
+    ocap = max(GP.OUTBOX_MIN, GP.OUTBOX_PER_COL * cols)
+    # at least 4 stripes per worker, so that each gets a share of any front
+    shift = max(1, min(GP.STRIPE_SHIFT, (rows // (4 * workers)).bit_length() - 1))
+    while True:
+        q0 = np.empty((workers, cap), idt)
+        q1 = np.empty((workers, cap), idt)
+        st = np.zeros((workers, 8), np.int64)
+        ob_i = np.empty((2, workers, ocap), idt)
+        ob_v = np.empty((2, workers, ocap), x.dtype)
+        ob_k = np.empty((2, workers, ocap), np.uint8)
+        ob_n = np.zeros((2, workers), np.int64)
+        before = numba.get_num_threads()
+        numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
+        try:
+            upd = GP.grid_event_parallel(x, lead, moves, cols, c[0], c[4], q0, q1, st, ob_i, ob_v, ob_k, ob_n,
+                                         shift, c[0], F.QUEUE_AHEAD, GP.CHECK_ROUNDS,
+                                         GP.MIN_FRONT)
+        finally:
+            numba.set_num_threads(before)
+        if upd >= 0:
+            return int(upd), lead
+        if upd == -2:
+            seeds, done = GP.pending(x, q0, q1, st, ob_i, ob_v, ob_n)
+            return -2 - int(done), seeds
         cap *= 4
         x.fill(np.inf)
         x[leaders] = 0.0
+
+
+_CHEAP: list[bool] = []
+
+
+def _barriers_cheap() -> bool:
+    """Whether numba's threading layer synchronises a parallel region in about a microsecond (OpenMP, TBB);
+    its fallback ``workqueue`` takes about 80 us, which the striped kernel pays once per bucket."""
+    if not _CHEAP:
+        GP.warm_up()
+        _CHEAP.append(numba.threading_layer() in ("omp", "tbb"))
+    return _CHEAP[0]
 
 
 def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarray | None) -> np.ndarray:

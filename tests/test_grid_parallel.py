@@ -1,0 +1,111 @@
+"""The striped multi-core grid kernel (``engines/_grid_parallel``): exact against scipy dijkstra and
+bit-identical to the serial kernels, through its hand-over to the serial kernel, full outboxes and
+overflowing queues."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+
+import numba
+import numpy as np
+import pytest
+from helpers import draw_free_mask
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import dijkstra
+
+import biasedmin as bm
+from biasedmin.engines import _grid_fast as F
+from biasedmin.engines import _grid_parallel as GP
+from biasedmin.engines import numba_engine as NE
+
+
+def _scipy_grid(grid: bm.GridMap, leaders: np.ndarray) -> np.ndarray:
+    ids = grid.node_ids.ravel()
+    d = dijkstra(grid.graph().to_scipy(), directed=True, indices=ids[leaders], min_only=True)
+    out = np.full(grid.shape[0] * grid.shape[1], np.inf)
+    out[grid.free.ravel()] = d
+    return out
+
+
+@contextmanager
+def striped(check_rounds: int = 1024, outbox: int | None = None):
+    """Every map takes the striped kernel (meant for big open maps only), with stripes of 2 rows, a
+    hand-over to the serial kernel after ``check_rounds`` rounds and, if given, ``outbox`` slots."""
+    assert NE._barriers_cheap(), "numba's threading layer is workqueue: the striped kernel would be skipped"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(F, "grid_mode", lambda moves: F.MODE_BRANCHY)
+        mp.setattr(GP, "STRIPE_SHIFT", 1)
+        mp.setattr(GP, "CHECK_ROUNDS", check_rounds)
+        if outbox is not None:
+            mp.setattr(GP, "OUTBOX_MIN", outbox)
+            mp.setattr(GP, "OUTBOX_PER_COL", 0)
+        yield
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.data())
+def test_striped_kernel_is_exact_and_bit_identical(data):
+    free = draw_free_mask(data.draw, 2, 24)
+    grid = bm.GridMap(free, corner_cutting=data.draw(st.booleans()),
+                      resolution=data.draw(st.sampled_from([1.0, 0.05, 2.5])))
+    cells = np.flatnonzero(free.ravel())
+    leaders = np.zeros(free.size, bool)
+    leaders[data.draw(st.lists(st.sampled_from(list(cells)), min_size=1, max_size=4))] = True
+    dtype = data.draw(st.sampled_from([np.float64, np.float32]))
+    serial, _ = NE.event_states(grid, leaders, dtype)
+    workers = data.draw(st.integers(2, 4))
+    # hand over to the serial kernel after 1 or 2 rounds / never; outboxes of one pop per round / roomy
+    with striped(data.draw(st.sampled_from([1, 2, 1024])), data.draw(st.sampled_from([9, None]))):
+        got, upd = NE.event_states(grid, leaders, dtype, workers=workers)
+    assert np.array_equal(got, serial)
+    if dtype == np.float64:
+        ref = _scipy_grid(grid, np.flatnonzero(leaders))
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+    assert upd >= np.isfinite(got).sum() - leaders.sum()  # every reached follower was lowered at least once
+
+
+def test_striped_kernel_on_an_open_map_through_solve(monkeypatch):
+    """The public path: ``bm.solve`` on a mostly open map above the size limit (lowered here) runs the
+    striped kernel on two workers, restores numba's thread count, and matches scipy."""
+    rng = np.random.default_rng(3)
+    free = rng.random((300, 217)) > 0.02
+    grid = bm.GridMap(free)
+    assert F.grid_mode(grid.moves.ravel()) == F.MODE_BRANCHY
+    calls = []
+    real = GP.grid_event_parallel
+
+    def spy(*args):
+        calls.append(args[6].shape[0])
+        return real(*args)
+
+    monkeypatch.setattr(GP, "PARALLEL_MIN_CELLS", 0)
+    monkeypatch.setattr(GP, "grid_event_parallel", spy)
+    dest = [tuple(int(v) for v in np.argwhere(free)[k]) for k in (0, 5000, 40000)]
+    before = numba.get_num_threads()
+    field = bm.solve(grid, dest, backend=NE.NumbaEngine(threads=2))
+    x = field.distances.ravel()
+    assert numba.get_num_threads() == before
+    if numba.config.NUMBA_NUM_THREADS > 1:
+        assert calls == [2]
+        assert field.info["workers"] == 2
+    one = bm.solve(grid, dest, backend=NE.NumbaEngine(threads=1))
+    assert one.info["workers"] == 1 and calls == [2]
+    assert np.array_equal(one.distances, field.distances)
+    leaders_idx = np.array([r * free.shape[1] + c for r, c in dest])
+    np.testing.assert_allclose(np.where(free.ravel(), x, np.inf), _scipy_grid(grid, leaders_idx), rtol=1e-12)
+
+
+def test_striped_kernel_retries_overflowing_queues():
+    free = np.ones((40, 50), bool)
+    free[10:30, 20] = False
+    grid = bm.GridMap(free)
+    leaders = np.zeros(free.size, bool)
+    leaders[[0, 1999]] = True
+    x = np.full(free.size, np.inf)
+    x[leaders] = 0.0
+    lead = np.flatnonzero(leaders).astype(np.uint32)
+    with striped():
+        upd, _ = NE._grid_event_parallel(x, lead, grid.moves.ravel(), 40, 50, grid.step_costs, 16, 2, leaders)
+    assert upd > 0
+    assert np.array_equal(x, NE.event_states(grid, leaders)[0])
