@@ -21,8 +21,11 @@ serial kernel's (a state is the minimum over paths of its rounded path sum, what
 the states are bit-identical. (A wider bucket was tried: posts then arrive late by up to a bucket and the
 corrections cascade; on a 4096^2 open grid, 8 steps per round already doubled the updates.)
 
-A round costs about 1.3 us of synchronisation (numba's OpenMP layer), so the front must be wide: on
-mazes (fronts of a few cells) the kernel hands over to the serial one (``-2``, :func:`pending`).
+A round costs about 1.3 us of synchronisation (numba's OpenMP layer), so the front must be wide, and
+every core must be free: a parallel region waits at its end for a descheduled thread, a few ms per round
+when another process holds a core. So the kernels run a chunk of rounds per call, and the caller
+measures: on a thin front (mazes: a few cells) or slow rounds it hands over to the serial kernel, which
+finishes from the queued cells (:func:`pending`).
 
 Reading another worker's state to filter a post races with its writes; that is harmless because states
 only decrease (an out-of-date read is larger, so at worst a useless post is sent) and aligned 8-byte loads
@@ -34,12 +37,17 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._grid_fast import _prefetch_cell
+from ._grid_fast import N_BUCKETS as _NB
+from ._grid_fast import _prefetch_cell, _relax4
 
 STRIPE_SHIFT = 7  # stripes of 128 rows: 2 / 128 of the pops take the slow path across a stripe edge
 PARALLEL_MIN_CELLS = 1 << 21  # below this the rounds cost more than a second core gains
-CHECK_ROUNDS = 1024  # every this many rounds the front is measured ...
+CHECK_ROUNDS = 1024  # the front is measured over this many rounds ...
 MIN_FRONT = 256  # ... and below this many pops per round the serial kernel takes over
+POP_NS = 40.0  # the serial kernel also takes over when a chunk of rounds runs over 3x this per pop ...
+ROUND_US = 3.0  # ... plus 3x this per round plus SLACK_S (another process holds a core: barriers wait)
+SLACK_S = 5e-4
+CHUNK_S = 2e-3  # the length of a chunk of rounds (one kernel call) when the rounds run at full speed
 OUTBOX_MIN = 1 << 14  # outbox slots per worker and round, and at least ...
 OUTBOX_PER_COL = 8  # ... this many per grid column (a front along a stripe edge posts up to 3 per cell)
 _H0, _N0, _H1, _N1, _UPD, _OVER, _POPS = range(7)
@@ -259,36 +267,37 @@ def _next_bound(x, q0, q1, st, ob_v, ob_n, s, bound, delta):
 
 
 @nb.njit(cache=True, parallel=True)
-def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, ob_i, ob_v, ob_k, ob_n, shift, delta,
-                        ahead=0, check_rounds=1024, min_front=256):
+def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, gs, ob_i, ob_v, ob_k, ob_n, shift, delta,
+                        ahead, max_rounds):
     """Exact multi-source distances on a grid, in place in ``x`` (0 on leaders, inf elsewhere on entry), by
-    ``P = q0.shape[0]`` workers on stripes of ``2**shift`` rows (module docstring).
+    ``P = q0.shape[0]`` workers on stripes of ``2**shift`` rows (module docstring), at most ``max_rounds``
+    rounds per call.
 
     Same move bits and costs as :func:`._grid_fast.grid_event`. ``q0``, ``q1``: ``(P, cap)`` ring buffers
-    (power-of-two ``cap``); ``st``: ``(P, 8)`` int64 zeros (queue heads and counts, updates, pops);
-    ``ob_*``: the outboxes, ``(2, P, ocap)`` cells, states and kinds, and ``ob_n`` ``(2, P)``.
+    (power-of-two ``cap``); ``st``: ``(P, 8)`` int64 zeros (queue heads and counts, updates, pops); ``gs``:
+    4 float64 zeros (bound, outbox slot, -, rounds); ``ob_*``: the outboxes, ``(2, P, ocap)`` cells, states
+    and kinds, and ``ob_n`` ``(2, P)``. Pass ``leaders_idx`` on the first call only (empty later).
     Returns the number of updates (about the serial kernel's: a rounding-late post may re-lower a cell), -1
-    if a queue overflowed (retry with longer buffers), or -2 when the wave front is too thin to share:
-    fewer than ``min_front`` pops per round over the last ``check_rounds`` rounds (a maze's front is a few
-    cells, and a round costs about a microsecond of synchronisation). Then :func:`pending` lists the cells
-    to finish from with the serial kernel.
+    if a queue overflowed (retry with longer buffers), or -3 after ``max_rounds`` rounds: call again to go
+    on, or let :func:`pending` list the cells from which the serial kernel finishes.
     """
     n_workers = q0.shape[0]
     w = np.uint64(width)
     mask = q0.shape[1] - 1
-    for s in leaders_idx:
-        p = _owner(np.uint64(s), w, shift, n_workers)
-        q0[p, st[p, _N0]] = s
+    for s0 in leaders_idx:
+        p = _owner(np.uint64(s0), w, shift, n_workers)
+        q0[p, st[p, _N0]] = s0
         st[p, _N0] += 1
         if st[p, _N0] >= mask:
             return -1
-    bound = delta
-    s = 0
-    rounds = 0
-    pops_mark = 0
-    while True:
+    if leaders_idx.shape[0]:
+        gs[0] = delta
+    bound = gs[0]
+    s = np.int64(gs[1])
+    for _ in range(max_rounds):
         for p in nb.prange(n_workers):
             _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob_v, ob_k, ob_n, s, ahead)
+        gs[3] += 1
         busy = False
         for p in range(n_workers):
             if st[p, _OVER]:
@@ -296,25 +305,20 @@ def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, ob_i, 
             if st[p, _N0] + st[p, _N1] + ob_n[s, p] > 0:
                 busy = True
         if not busy:
-            break
-        rounds += 1
-        if rounds % check_rounds == 0:
-            pops = st[:, _POPS].sum()
-            if pops - pops_mark < min_front * check_rounds:
-                st[0, 7] = s
-                return -2
-            pops_mark = pops
+            return np.int64(st[:, _UPD].sum())
         bound = _next_bound(x, q0, q1, st, ob_v, ob_n, s, bound, delta)
         s = 1 - s
-    return np.int64(st[:, _UPD].sum())
+        gs[0] = bound
+        gs[1] = s
+    return -3
 
 
 @nb.njit(cache=True, nogil=True)
-def pending(x, q0, q1, st, ob_i, ob_v, ob_n):
-    """After a ``-2`` return: apply the undelivered posts and list every queued cell, sorted by state (the
+def pending(x, q0, q1, st, gs, ob_i, ob_v, ob_n):
+    """After a ``-3`` return: apply the undelivered posts and list every queued cell, sorted by state (the
     seeds from which the serial kernel finishes exactly: every other reached cell is relaxed already).
     Returns ``(cells, updates so far)``."""
-    s = st[0, 7]
+    s = 1 - np.int64(gs[1])  # the slot written by the last round
     upd = st[:, _UPD].sum()
     n = 0
     for p in range(q0.shape[0]):
@@ -349,3 +353,249 @@ def _touch(a):
 def warm_up() -> None:
     """Start numba's threading layer (``numba.threading_layer()`` names it only after a parallel region)."""
     _touch(np.zeros(2))
+
+
+# ----------------------------------------------------------------------------- buckets (irregular maps)
+_WB, _WT, _WM, _NL = 0, 1, 2, 3  # st columns of the bucket kernel: work list base, position, length; late count
+
+
+@nb.njit(cache=True, nogil=True)
+def _bucket_push(x, buf, off, cnt, late, st, p, i, v, k, inv, cap):
+    # a local relaxation (or an applied post) of cell i to v while bucket k is being settled
+    if v < x[i]:
+        x[i] = v
+        kb = np.int64(np.float64(v) * inv)
+        if kb < k:  # late (a post, or a rounding one): settle it before the bucket goes on
+            late[p, st[p, _NL]] = i
+            st[p, _NL] += 1
+            if st[p, _NL] >= cap:
+                st[p, _OVER] = 1
+        else:
+            b = kb & (_NB - 1)
+            n = cnt[p, b]
+            buf[p, off[p, b] + n] = i
+            cnt[p, b] = n + 1
+            if n + 8 > cap:
+                st[p, _OVER] = 1
+        st[p, _UPD] += 1
+
+
+@nb.njit(cache=True, nogil=True)
+def _bucket_relax(p, x, moves, j, d, w, c1, c2, buf, off, cnt, late, st, k, inv, cap, top, bottom,
+                  ob_i, ob_v, ob_n, s):
+    # all eight moves of cell j, branchy: for stripe-edge cells and late cells (the fast path is inline)
+    b = moves[j]
+    one = np.uint64(1)
+    for m in range(8):
+        if not (b >> m) & 1:
+            continue
+        v = d + (c2 if m >= 4 else c1)
+        if m == 0:
+            i, dt = j - w, -1
+        elif m == 1:
+            i, dt = j + one, 0
+        elif m == 2:
+            i, dt = j + w, 1
+        elif m == 3:
+            i, dt = j - one, 0
+        elif m == 4:
+            i, dt = j - w + one, -1
+        elif m == 5:
+            i, dt = j + w + one, 1
+        elif m == 6:
+            i, dt = j + w - one, 1
+        else:
+            i, dt = j - w - one, -1
+        if (dt < 0 and top) or (dt > 0 and bottom):
+            if v < x[i]:
+                kk = ob_n[s, p]
+                ob_i[s, p, kk] = i
+                ob_v[s, p, kk] = v
+                ob_n[s, p] = kk + 1
+        else:
+            _bucket_push(x, buf, off, cnt, late, st, p, i, v, k, inv, cap)
+
+
+@nb.njit(cache=True, nogil=True)
+def _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, shift, k, ob_i, ob_v, ob_n, s,
+                  ahead):
+    """One worker's round of bucket ``k``: apply the posts addressed to it, settle late cells, then the cells
+    of bucket ``k`` (repeated while relaxations land in it again; stops early when the outbox is nearly
+    full, and the driver repeats bucket ``k``)."""
+    cap = late.shape[1]
+    ocap = ob_i.shape[2]
+    inv = 1.0 / np.float64(c1)
+    last = 1 - s
+    ob_n[s, p] = 0
+    for src in range(n_workers):
+        if src == p:
+            continue
+        for e in range(ob_n[last, src]):
+            i = ob_i[last, src, e]
+            if n_workers > 2 and _owner(i, w, shift, n_workers) != p:
+                continue
+            _bucket_push(x, buf, off, cnt, late, st, p, i, ob_v[last, src, e], k, inv, cap)
+    smask = (1 << shift) - 1
+    one = np.uint64(1)
+    wp = w + one
+    wm = w - one
+    pops = 0
+    # late cells first: label-correcting, each relaxed with its current state
+    while st[p, _NL] > 0 and ob_n[s, p] + 8 <= ocap and not st[p, _OVER]:
+        st[p, _NL] -= 1
+        j = np.uint64(late[p, st[p, _NL]])
+        pos = np.int64(j // w) & smask
+        _bucket_relax(p, x, moves, j, x[j], w, c1, c2, buf, off, cnt, late, st, k, inv, cap, pos == 0,
+                      pos == smask, ob_i, ob_v, ob_n, s)
+        pops += 1
+    b = k & (_NB - 1)
+    while ob_n[s, p] + 8 <= ocap and not st[p, _OVER] and st[p, _NL] == 0:
+        if st[p, _WT] >= st[p, _WM]:
+            m = cnt[p, b]
+            if m == 0:
+                break
+            # bucket k becomes the work list; pushes into bucket k (rounding) go to a fresh segment
+            base = off[p, b]
+            off[p, b] = off[p, _NB]
+            off[p, _NB] = base
+            cnt[p, b] = 0
+            st[p, _WB] = base
+            st[p, _WT] = 0
+            st[p, _WM] = m
+        base = st[p, _WB]
+        m = st[p, _WM]
+        t = st[p, _WT]
+        while t < m and ob_n[s, p] + 8 <= ocap:
+            j = np.uint64(buf[p, base + t])
+            if ahead > 0 and t + ahead < m:
+                _prefetch_cell(x, moves, np.uint64(buf[p, base + t + ahead]), w)
+            t += 1
+            d = x[j]
+            if np.int64(np.float64(d) * inv) != k:
+                continue  # stale: settled in an earlier bucket
+            pops += 1
+            pos = np.int64(j // w) & smask
+            if pos == 0 or pos == smask:
+                _bucket_relax(p, x, moves, j, d, w, c1, c2, buf, off, cnt, late, st, k, inv, cap, pos == 0,
+                              pos == smask, ob_i, ob_v, ob_n, s)
+                if st[p, _OVER]:
+                    break
+                continue
+            bb = moves[j]
+            v = d + c1
+            kb = np.int64(np.float64(v) * inv) & (_NB - 1)
+            n0 = cnt[p, kb]
+            o = off[p, kb]
+            n = _relax4(x, buf[p], o, n0, j - w if bb & 1 else j, j + one if bb & 2 else j,
+                        j + w if bb & 4 else j, j - one if bb & 8 else j, v)
+            cnt[p, kb] = n
+            u = n - n0
+            if n + 8 > cap:
+                st[p, _OVER] = 1
+                break
+            if bb & 240:
+                v = d + c2
+                kb = np.int64(np.float64(v) * inv) & (_NB - 1)
+                n0 = cnt[p, kb]
+                n = _relax4(x, buf[p], off[p, kb], n0, j - wm if bb & 16 else j, j + wp if bb & 32 else j,
+                            j + wm if bb & 64 else j, j - wp if bb & 128 else j, v)
+                cnt[p, kb] = n
+                u += n - n0
+                if n + 8 > cap:
+                    st[p, _OVER] = 1
+                    break
+            st[p, _UPD] += u
+        st[p, _WT] = t
+        if st[p, _OVER] or t < m:
+            break
+    st[p, _POPS] += pops
+
+
+@nb.njit(cache=True, parallel=True)
+def grid_buckets_parallel(x, leaders_idx, moves, width, c1, c2, buf, off, cnt, late, st, gs, ob_i, ob_v, ob_n, shift,
+                          ahead, max_rounds):
+    """:func:`grid_event_parallel` with the bucket kernel's branch-free relaxation (irregular maps).
+
+    ``buf``: ``(P, 5 * cap)`` bucket slots (four buckets of ``cap`` and a work list, as
+    :func:`._grid_fast.grid_buckets`), ``off``: ``(P, 5)`` int64 segment starts ``b * cap``, ``cnt``:
+    ``(P, 4)`` int64 zeros, ``late``: ``(P, cap)``; ``st``: ``(P, 8)`` int64 zeros; ``gs``: 4 float64
+    zeros (-, outbox slot, bucket, rounds); outboxes as :func:`grid_event_parallel` (no kinds: the receiver
+    files a post by its state). One round settles bucket ``k`` (states in ``[k c1, (k + 1) c1)``) on every
+    worker; a relaxation adds at least ``c1``, so a post lands in a later bucket, except by rounding: such a
+    late cell is settled first in the next round (label-correcting, exact as in the module docstring).
+    Returns as :func:`grid_event_parallel` (``-3``: :func:`pending_buckets` lists the seeds).
+    """
+    n_workers = buf.shape[0]
+    cap = late.shape[1]
+    w = np.uint64(width)
+    for s0 in leaders_idx:
+        p = _owner(np.uint64(s0), w, shift, n_workers)
+        buf[p, cnt[p, 0]] = s0
+        cnt[p, 0] += 1
+        if cnt[p, 0] + 8 > cap:
+            return -1
+    s = np.int64(gs[1])
+    k = np.int64(gs[2])
+    inv = 1.0 / np.float64(c1)
+    for _ in range(max_rounds):
+        for p in nb.prange(n_workers):
+            _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, shift, k, ob_i, ob_v, ob_n,
+                          s, ahead)
+        gs[3] += 1
+        # bucket k is done when no worker has cells of it left and no post lands in it or before it
+        repeat = False
+        lo = np.int64(1) << 62
+        for p in range(n_workers):
+            if st[p, _OVER]:
+                return -1
+            if st[p, _NL] > 0 or st[p, _WT] < st[p, _WM] or cnt[p, k & (_NB - 1)] > 0:
+                repeat = True
+            for b in range(1, _NB):
+                if cnt[p, (k + b) & (_NB - 1)] > 0:
+                    lo = min(lo, k + b)
+            for e in range(ob_n[s, p]):
+                kb = np.int64(np.float64(ob_v[s, p, e]) * inv)
+                if kb <= k:
+                    repeat = True
+                lo = min(lo, kb)
+        if not repeat:
+            if lo == np.int64(1) << 62:
+                return np.int64(st[:, _UPD].sum())
+            k = lo
+        s = 1 - s
+        gs[1] = s
+        gs[2] = k
+    return -3
+
+
+@nb.njit(cache=True, nogil=True)
+def pending_buckets(x, buf, off, cnt, late, st, gs, ob_i, ob_v, ob_n):
+    """:func:`pending` for :func:`grid_buckets_parallel`: the rest of each work list, the buckets, the late
+    cells and the undelivered posts (applied), sorted by state."""
+    s = 1 - np.int64(gs[1])
+    upd = st[:, _UPD].sum()
+    n = 0
+    for p in range(buf.shape[0]):
+        n += st[p, _WM] - st[p, _WT] + cnt[p].sum() + st[p, _NL] + ob_n[s, p]
+    cells = np.empty(n, buf.dtype)
+    k = 0
+    for p in range(buf.shape[0]):
+        for t in range(st[p, _WT], st[p, _WM]):
+            cells[k] = buf[p, st[p, _WB] + t]
+            k += 1
+        for b in range(_NB):
+            for t in range(cnt[p, b]):
+                cells[k] = buf[p, off[p, b] + t]
+                k += 1
+        for t in range(st[p, _NL]):
+            cells[k] = late[p, t]
+            k += 1
+        for e in range(ob_n[s, p]):
+            i = ob_i[s, p, e]
+            if ob_v[s, p, e] < x[i]:
+                x[i] = ob_v[s, p, e]
+                upd += 1
+                cells[k] = i
+                k += 1
+    cells = cells[:k]
+    return cells[np.argsort(x[cells.astype(np.int64)], kind="mergesort")], upd

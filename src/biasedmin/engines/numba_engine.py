@@ -252,7 +252,8 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
     wave front), or with ``workers > 1`` on a mostly open 8-connected grid the striped kernel of
     :mod:`._grid_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap CSR
     kernel on the reverse graph. ``dtype`` float32 halves the state memory for huge grids. ``info``, if
-    given, gets ``"workers"``: the cores that ran the grid kernel's wave front (1 when serial throughout).
+    given, gets ``"workers"`` (the cores of the grid kernel: 1 when serial) and ``"serial_finish"`` (whether
+    the striped kernel handed over to the serial one: thin front, or a core taken by another process).
     """
     try:
         dt = np.dtype(dtype)
@@ -263,9 +264,10 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
     x = np.full(leaders.shape[0], np.inf, dtype=dt)
     x[leaders] = 0.0
     if isinstance(model, GridMap):
-        upd, used = _grid_event(model, leaders, x, workers)
+        upd, used, handed = _grid_event(model, leaders, x, workers)
         if info is not None:
             info["workers"] = used
+            info["serial_finish"] = handed
         step = float(model.resolution)
     else:
         g = model.reverse()
@@ -290,7 +292,7 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
     return x, upd
 
 
-def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int = 1) -> tuple[int, int]:
+def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int = 1) -> tuple[int, int, bool]:
     rows, cols = model.shape
     n = rows * cols
     idt = np.uint32 if n < 2**32 else np.uint64
@@ -300,16 +302,15 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int
     # ring buffers hold the wave front only; start at a few perimeters and retry larger on overflow
     cap = 1 << max(12, int(4 * (rows + cols) + 2 * lead.shape[0]).bit_length())
     mode = F.grid_mode(moves) if model.connectivity == 8 else 0
-    done = 0
-    handed = False
-    # mostly open maps only: the striped kernel relaxes with the branchy code, which on irregular maps is no
-    # faster on two cores than the bucket kernel on one, and mazes have no wide front to share
-    if workers > 1 and mode == F.MODE_BRANCHY and model.connectivity == 8 and _barriers_cheap():
-        upd, lead = _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders)
+    done, handed, used = 0, False, 1
+    # not on mazes: their front is a few cells, too thin to share
+    if workers > 1 and model.connectivity == 8 and mode in (F.MODE_BRANCHY, F.MODE_BUCKETS) and _barriers_cheap():
+        upd, lead = _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders, mode)
         if upd >= 0:
-            return upd, workers
+            return upd, workers, False
         # a thin front: the states so far are exact where relaxed; finish serially from the queued cells
-        done, handed = -upd - 2, True
+        done, handed, used = -upd - 2, True, workers
+        mode = F.MODE_BRANCH_FREE if mode == F.MODE_BUCKETS else mode  # the seeds need not fall into buckets
     while True:
         if model.connectivity == 4:
             upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
@@ -319,45 +320,77 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int
             upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode,
                                F.queue_ahead(mode, n))
         if upd >= 0:
-            return int(upd) + done, 1
+            return int(upd) + done, used, handed
         cap *= 4
         if handed:  # restart from scratch: the hand-over's seeds do not fit the serial queues' order
-            done, handed = 0, False
+            done, handed, used = 0, False, 1
             lead = np.flatnonzero(leaders).astype(idt)
         x.fill(np.inf)
         x[leaders] = 0.0
 
 
-def _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders):
-    """Run the striped kernel; returns (updates, leaders) or, when it hands over, (-2 - updates, seeds)."""
-    idt = lead.dtype
+def _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders, mode=F.MODE_BRANCHY):
+    """Run the striped kernel (two queues, or buckets in ``MODE_BUCKETS``); returns (updates, leaders) or,
+    when it hands over to the serial kernel, (-2 - updates, seeds)."""
     ocap = max(GP.OUTBOX_MIN, GP.OUTBOX_PER_COL * cols)
     # at least 4 stripes per worker, so that each gets a share of any front
     shift = max(1, min(GP.STRIPE_SHIFT, (rows // (4 * workers)).bit_length() - 1))
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
+    try:
+        while True:
+            upd, cells = _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift)
+            if upd != -1:
+                return upd, cells
+            cap *= 4
+            x.fill(np.inf)
+            x[leaders] = 0.0
+    finally:
+        numba.set_num_threads(before)
+
+
+def _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift):
+    """One try with queues of ``cap`` slots, in chunks of rounds: the serial kernel takes over when the
+    rounds run slow or the front is thin (see :mod:`._grid_parallel`)."""
+    import time
+
+    idt = lead.dtype
+    st = np.zeros((workers, 8), np.int64)
+    gs = np.zeros(4)
+    obox = (np.empty((2, workers, ocap), idt), np.empty((2, workers, ocap), x.dtype))
+    ob_n = np.zeros((2, workers), np.int64)
+    if mode == F.MODE_BUCKETS:
+        qs = (np.empty((workers, (F.N_BUCKETS + 1) * cap), idt),
+              np.tile(np.arange(F.N_BUCKETS + 1, dtype=np.int64) * cap, (workers, 1)),
+              np.zeros((workers, F.N_BUCKETS), np.int64), np.empty((workers, cap), idt))
+        kernel, rest = GP.grid_buckets_parallel, GP.pending_buckets
+        tail: tuple = (ob_n, shift, F.BUCKET_AHEAD)
+        mid = obox
+    else:
+        qs = (np.empty((workers, cap), idt), np.empty((workers, cap), idt))
+        kernel, rest = GP.grid_event_parallel, GP.pending
+        tail = (ob_n, shift, c[0], F.QUEUE_AHEAD)
+        mid = (*obox, np.empty((2, workers, ocap), np.uint8))
+    seeds, n, mark, mark_rounds = lead, 4, 0, 0
     while True:
-        q0 = np.empty((workers, cap), idt)
-        q1 = np.empty((workers, cap), idt)
-        st = np.zeros((workers, 8), np.int64)
-        ob_i = np.empty((2, workers, ocap), idt)
-        ob_v = np.empty((2, workers, ocap), x.dtype)
-        ob_k = np.empty((2, workers, ocap), np.uint8)
-        ob_n = np.zeros((2, workers), np.int64)
-        before = numba.get_num_threads()
-        numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
-        try:
-            upd = GP.grid_event_parallel(x, lead, moves, cols, c[0], c[4], q0, q1, st, ob_i, ob_v, ob_k, ob_n,
-                                         shift, c[0], F.QUEUE_AHEAD, GP.CHECK_ROUNDS,
-                                         GP.MIN_FRONT)
-        finally:
-            numba.set_num_threads(before)
-        if upd >= 0:
+        pops, rounds = int(st[:, 6].sum()), gs[3]
+        t = time.perf_counter()
+        upd = kernel(x, seeds, moves, cols, c[0], c[4], *qs, st, gs, *mid, *tail, n)
+        dt = time.perf_counter() - t
+        if upd != -3:
             return int(upd), lead
-        if upd == -2:
-            seeds, done = GP.pending(x, q0, q1, st, ob_i, ob_v, ob_n)
-            return -2 - int(done), seeds
-        cap *= 4
-        x.fill(np.inf)
-        x[leaders] = 0.0
+        seeds = lead[:0]
+        pops, rounds = int(st[:, 6].sum()) - pops, gs[3] - rounds
+        slow = dt > 3 * (pops * GP.POP_NS * 1e-9 + rounds * GP.ROUND_US * 1e-6) + GP.SLACK_S
+        thin = False
+        if gs[3] - mark_rounds >= GP.CHECK_ROUNDS:
+            thin = int(st[:, 6].sum()) - mark < GP.MIN_FRONT * (gs[3] - mark_rounds)
+            mark, mark_rounds = int(st[:, 6].sum()), gs[3]
+        if slow or thin:
+            cells, done = rest(x, *qs, st, gs, *obox, ob_n)
+            return -2 - int(done), cells
+        # chunks of about CHUNK_S: a core lost mid-chunk costs at most that chunk's rounds
+        n = int(min(max(GP.CHUNK_S * rounds / max(dt, 1e-9), 4), GP.CHECK_ROUNDS))
 
 
 _CHEAP: list[bool] = []
