@@ -355,14 +355,15 @@ def _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift):
     import time
 
     idt = lead.dtype
-    st = np.zeros((workers, 8), np.int64)
+    st = _own_lines(workers, 8)
     gs = np.zeros(4)
     obox = (np.empty((2, workers, ocap), idt), np.empty((2, workers, ocap), x.dtype))
-    ob_n = np.zeros((2, workers), np.int64)
+    ob_n = _ob_counts(workers)
     if mode == F.MODE_BUCKETS:
-        qs = (np.empty((workers, (F.N_BUCKETS + 1) * cap), idt),
-              np.tile(np.arange(F.N_BUCKETS + 1, dtype=np.int64) * cap, (workers, 1)),
-              np.zeros((workers, F.N_BUCKETS), np.int64), np.empty((workers, cap), idt))
+        off = _own_lines(workers, F.N_BUCKETS + 1)
+        off[:] = np.arange(F.N_BUCKETS + 1) * cap
+        qs = (np.empty((workers, (F.N_BUCKETS + 1) * cap), idt), off, _own_lines(workers, F.N_BUCKETS),
+              np.empty((workers, cap), idt))
         kernel, rest = GP.grid_buckets_parallel, GP.pending_buckets
         tail: tuple = (ob_n, shift, F.BUCKET_AHEAD)
         mid = obox
@@ -391,6 +392,17 @@ def _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift):
             return -2 - int(done), cells
         # chunks of about CHUNK_S: a core lost mid-chunk costs at most that chunk's rounds
         n = int(min(max(GP.CHUNK_S * rounds / max(dt, 1e-9), 4), GP.CHECK_ROUNDS))
+
+
+def _own_lines(rows: int, cols: int) -> np.ndarray:
+    """int64 zeros, each row on cache lines of its own (a strided view): the workers write their own rows
+    of the counters at every push, and rows sharing a line would bounce it between the cores."""
+    return np.zeros((rows, 16 * (1 + cols // 16)), np.int64)[:, :cols]
+
+
+def _ob_counts(workers: int) -> np.ndarray:
+    """The (2, workers) outbox counts, each on its own cache lines (see :func:`_own_lines`)."""
+    return np.zeros((2, workers, 16), np.int64)[:, :, 0]
 
 
 _CHEAP: list[bool] = []
