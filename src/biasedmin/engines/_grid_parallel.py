@@ -360,30 +360,31 @@ _WB, _WT, _WM, _NL = 0, 1, 2, 3  # st columns of the bucket kernel: work list ba
 
 
 @nb.njit(cache=True, nogil=True)
-def _bucket_push(x, buf, off, cnt, late, st, p, i, v, k, inv, cap):
-    # a local relaxation (or an applied post) of cell i to v while bucket k is being settled
+def _bucket_push(x, bufp, offp, cntp, latep, stp, i, v, k, inv, cap):
+    # a relaxation (or an applied post) of cell i to v while bucket k is settled; the arrays are the worker's
     if v < x[i]:
         x[i] = v
         kb = np.int64(np.float64(v) * inv)
         if kb < k:  # late (a post, or a rounding one): settle it before the bucket goes on
-            late[p, st[p, _NL]] = i
-            st[p, _NL] += 1
-            if st[p, _NL] >= cap:
-                st[p, _OVER] = 1
+            latep[stp[_NL]] = i
+            stp[_NL] += 1
+            if stp[_NL] >= cap:
+                stp[_OVER] = 1
         else:
             b = kb & (_NB - 1)
-            n = cnt[p, b]
-            buf[p, off[p, b] + n] = i
-            cnt[p, b] = n + 1
+            n = cntp[b]
+            bufp[offp[b] + n] = i
+            cntp[b] = n + 1
             if n + 8 > cap:
-                st[p, _OVER] = 1
-        st[p, _UPD] += 1
+                stp[_OVER] = 1
+        stp[_UPD] += 1
 
 
 @nb.njit(cache=True, nogil=True)
-def _bucket_relax(p, x, moves, j, d, w, c1, c2, buf, off, cnt, late, st, k, inv, cap, top, bottom,
-                  ob_i, ob_v, ob_n, s):
-    # all eight moves of cell j, branchy: for stripe-edge cells and late cells (the fast path is inline)
+def _bucket_relax(x, moves, j, d, w, c1, c2, bufp, offp, cntp, latep, stp, k, inv, cap, top, bottom, obi, obv,
+                  nob):
+    # all eight moves of cell j, branchy: stripe-edge and late cells (the fast path is inline); returns the
+    # worker's new outbox count
     b = moves[j]
     one = np.uint64(1)
     for m in range(8):
@@ -408,12 +409,12 @@ def _bucket_relax(p, x, moves, j, d, w, c1, c2, buf, off, cnt, late, st, k, inv,
             i, dt = j - w - one, -1
         if (dt < 0 and top) or (dt > 0 and bottom):
             if v < x[i]:
-                kk = ob_n[s, p]
-                ob_i[s, p, kk] = i
-                ob_v[s, p, kk] = v
-                ob_n[s, p] = kk + 1
+                obi[nob] = i
+                obv[nob] = v
+                nob += 1
         else:
-            _bucket_push(x, buf, off, cnt, late, st, p, i, v, k, inv, cap)
+            _bucket_push(x, bufp, offp, cntp, latep, stp, i, v, k, inv, cap)
+    return nob
 
 
 @nb.njit(cache=True, nogil=True)
@@ -426,7 +427,13 @@ def _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, sh
     ocap = ob_i.shape[2]
     inv = 1.0 / np.float64(c1)
     last = 1 - s
-    ob_n[s, p] = 0
+    bufp = buf[p]
+    offp = off[p]
+    cntp = cnt[p]
+    latep = late[p]
+    stp = st[p]
+    obi = ob_i[s, p]
+    obv = ob_v[s, p]
     for src in range(n_workers):
         if src == p:
             continue
@@ -434,41 +441,44 @@ def _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, sh
             i = ob_i[last, src, e]
             if n_workers > 2 and _owner(i, w, shift, n_workers) != p:
                 continue
-            _bucket_push(x, buf, off, cnt, late, st, p, i, ob_v[last, src, e], k, inv, cap)
+            _bucket_push(x, bufp, offp, cntp, latep, stp, i, ob_v[last, src, e], k, inv, cap)
     smask = (1 << shift) - 1
     one = np.uint64(1)
     wp = w + one
     wm = w - one
     pops = 0
+    nob = 0
+    upd = 0
     # late cells first: label-correcting, each relaxed with its current state
-    while st[p, _NL] > 0 and ob_n[s, p] + 8 <= ocap and not st[p, _OVER]:
-        st[p, _NL] -= 1
-        j = np.uint64(late[p, st[p, _NL]])
+    while stp[_NL] > 0 and nob + 8 <= ocap and not stp[_OVER]:
+        stp[_NL] -= 1
+        j = np.uint64(latep[stp[_NL]])
         pos = np.int64(j // w) & smask
-        _bucket_relax(p, x, moves, j, x[j], w, c1, c2, buf, off, cnt, late, st, k, inv, cap, pos == 0,
-                      pos == smask, ob_i, ob_v, ob_n, s)
+        nob = _bucket_relax(x, moves, j, x[j], w, c1, c2, bufp, offp, cntp, latep, stp, k, inv, cap, pos == 0,
+                            pos == smask, obi, obv, nob)
         pops += 1
     b = k & (_NB - 1)
-    while ob_n[s, p] + 8 <= ocap and not st[p, _OVER] and st[p, _NL] == 0:
-        if st[p, _WT] >= st[p, _WM]:
-            m = cnt[p, b]
+    over = stp[_OVER] != 0
+    while nob + 8 <= ocap and not over and stp[_NL] == 0:
+        if stp[_WT] >= stp[_WM]:
+            m = cntp[b]
             if m == 0:
                 break
             # bucket k becomes the work list; pushes into bucket k (rounding) go to a fresh segment
-            base = off[p, b]
-            off[p, b] = off[p, _NB]
-            off[p, _NB] = base
-            cnt[p, b] = 0
-            st[p, _WB] = base
-            st[p, _WT] = 0
-            st[p, _WM] = m
-        base = st[p, _WB]
-        m = st[p, _WM]
-        t = st[p, _WT]
-        while t < m and ob_n[s, p] + 8 <= ocap:
-            j = np.uint64(buf[p, base + t])
+            base = offp[b]
+            offp[b] = offp[_NB]
+            offp[_NB] = base
+            cntp[b] = 0
+            stp[_WB] = base
+            stp[_WT] = 0
+            stp[_WM] = m
+        base = stp[_WB]
+        m = stp[_WM]
+        t = stp[_WT]
+        while t < m and nob + 8 <= ocap:
+            j = np.uint64(bufp[base + t])
             if ahead > 0 and t + ahead < m:
-                _prefetch_cell(x, moves, np.uint64(buf[p, base + t + ahead]), w)
+                _prefetch_cell(x, moves, np.uint64(bufp[base + t + ahead]), w)
             t += 1
             d = x[j]
             if np.int64(np.float64(d) * inv) != k:
@@ -476,39 +486,42 @@ def _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, sh
             pops += 1
             pos = np.int64(j // w) & smask
             if pos == 0 or pos == smask:
-                _bucket_relax(p, x, moves, j, d, w, c1, c2, buf, off, cnt, late, st, k, inv, cap, pos == 0,
-                              pos == smask, ob_i, ob_v, ob_n, s)
-                if st[p, _OVER]:
+                nob = _bucket_relax(x, moves, j, d, w, c1, c2, bufp, offp, cntp, latep, stp, k, inv, cap, pos == 0,
+                                    pos == smask, obi, obv, nob)
+                if stp[_OVER]:
+                    over = True
                     break
                 continue
             bb = moves[j]
             v = d + c1
             kb = np.int64(np.float64(v) * inv) & (_NB - 1)
-            n0 = cnt[p, kb]
-            o = off[p, kb]
-            n = _relax4(x, buf[p], o, n0, j - w if bb & 1 else j, j + one if bb & 2 else j,
+            n0 = cntp[kb]
+            n = _relax4(x, bufp, offp[kb], n0, j - w if bb & 1 else j, j + one if bb & 2 else j,
                         j + w if bb & 4 else j, j - one if bb & 8 else j, v)
-            cnt[p, kb] = n
-            u = n - n0
+            cntp[kb] = n
+            upd += n - n0
             if n + 8 > cap:
-                st[p, _OVER] = 1
+                over = True
                 break
             if bb & 240:
                 v = d + c2
                 kb = np.int64(np.float64(v) * inv) & (_NB - 1)
-                n0 = cnt[p, kb]
-                n = _relax4(x, buf[p], off[p, kb], n0, j - wm if bb & 16 else j, j + wp if bb & 32 else j,
+                n0 = cntp[kb]
+                n = _relax4(x, bufp, offp[kb], n0, j - wm if bb & 16 else j, j + wp if bb & 32 else j,
                             j + wm if bb & 64 else j, j - wp if bb & 128 else j, v)
-                cnt[p, kb] = n
-                u += n - n0
+                cntp[kb] = n
+                upd += n - n0
                 if n + 8 > cap:
-                    st[p, _OVER] = 1
+                    over = True
                     break
-            st[p, _UPD] += u
-        st[p, _WT] = t
-        if st[p, _OVER] or t < m:
+        stp[_WT] = t
+        if over or t < m:
             break
-    st[p, _POPS] += pops
+    if over:
+        stp[_OVER] = 1
+    ob_n[s, p] = nob
+    stp[_UPD] += upd
+    stp[_POPS] += pops
 
 
 @nb.njit(cache=True, parallel=True)
