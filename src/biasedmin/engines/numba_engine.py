@@ -6,11 +6,13 @@ import math
 import warnings
 from typing import Any
 
+import numba
 import numpy as np
 
 from ..errors import ParameterError
 from ..grid import GridMap
 from . import _grid_fast as F
+from . import _grid_parallel as GP
 from . import _kernels as K
 from . import _ode_csr as C
 from . import _ode_tiled as T
@@ -98,8 +100,12 @@ class NumbaEngine:
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
                     **options: Any) -> RelaxResult:
         if method == "event":
-            x, upd = event_states(model, leaders, options.get("dtype", np.float64))
-            return RelaxResult(x, "event", rounds=1, updates=int(upd))
+            workers = 1
+            if isinstance(model, GridMap) and model.shape[0] * model.shape[1] >= GP.PARALLEL_MIN_CELLS:
+                workers = self._threads()
+            info: dict[str, Any] = {}
+            x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
+            return RelaxResult(x, "event", rounds=1, updates=int(upd), info=info)
         exact = self.reachable_states(model, leaders)
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = _start(exact, leaders, act, x0)
@@ -238,12 +244,16 @@ class NumbaEngine:
         return K.trace_path(x, int(start), leaders, rtol, atol, int(max_len), *topology(model))
 
 
-def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tuple[np.ndarray, int]:
+def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, workers: int = 1,
+                 info: dict | None = None) -> tuple[np.ndarray, int]:
     """Exact equilibrium (event-triggered BMC processed smallest state first) and its update count.
 
     Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector and the
-    wave front); graphs use the indexed-heap CSR kernel on the reverse graph.
-    ``dtype`` float32 halves the state memory for huge grids.
+    wave front), or with ``workers > 1`` on a mostly open 8-connected grid the striped kernel of
+    :mod:`._grid_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap CSR
+    kernel on the reverse graph. ``dtype`` float32 halves the state memory for huge grids. ``info``, if
+    given, gets ``"workers"`` (the cores of the grid kernel: 1 when serial) and ``"serial_finish"`` (whether
+    the striped kernel handed over to the serial one: thin front, or a core taken by another process).
     """
     try:
         dt = np.dtype(dtype)
@@ -254,7 +264,10 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tu
     x = np.full(leaders.shape[0], np.inf, dtype=dt)
     x[leaders] = 0.0
     if isinstance(model, GridMap):
-        upd = _grid_event(model, leaders, x)
+        upd, used, handed = _grid_event(model, leaders, x, workers)
+        if info is not None:
+            info["workers"] = used
+            info["serial_finish"] = handed
         step = float(model.resolution)
     else:
         g = model.reverse()
@@ -279,7 +292,7 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64) -> tu
     return x, upd
 
 
-def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
+def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int = 1) -> tuple[int, int, bool]:
     rows, cols = model.shape
     n = rows * cols
     idt = np.uint32 if n < 2**32 else np.uint64
@@ -289,6 +302,15 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
     # ring buffers hold the wave front only; start at a few perimeters and retry larger on overflow
     cap = 1 << max(12, int(4 * (rows + cols) + 2 * lead.shape[0]).bit_length())
     mode = F.grid_mode(moves) if model.connectivity == 8 else 0
+    done, handed, used = 0, False, 1
+    # not on mazes: their front is a few cells, too thin to share
+    if workers > 1 and model.connectivity == 8 and mode in (F.MODE_BRANCHY, F.MODE_BUCKETS) and _barriers_cheap():
+        upd, lead = _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders, mode)
+        if upd >= 0:
+            return upd, workers, False
+        # a thin front: the states so far are exact where relaxed; finish serially from the queued cells
+        done, handed, used = -upd - 2, True, workers
+        mode = F.MODE_BRANCH_FREE if mode == F.MODE_BUCKETS else mode  # the seeds need not fall into buckets
     while True:
         if model.connectivity == 4:
             upd = F.grid_bfs(x, lead, moves, cols, c[0], np.empty(cap, idt))
@@ -298,10 +320,101 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
             upd = F.grid_event(x, lead, moves, cols, c[0], c[4], np.empty(cap, idt), np.empty(cap, idt), mode,
                                F.queue_ahead(mode, n))
         if upd >= 0:
-            return int(upd)
+            return int(upd) + done, used, handed
         cap *= 4
+        if handed:  # restart from scratch: the hand-over's seeds do not fit the serial queues' order
+            done, handed, used = 0, False, 1
+            lead = np.flatnonzero(leaders).astype(idt)
         x.fill(np.inf)
         x[leaders] = 0.0
+
+
+def _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders, mode=F.MODE_BRANCHY):
+    """Run the striped kernel (two queues, or buckets in ``MODE_BUCKETS``); returns (updates, leaders) or,
+    when it hands over to the serial kernel, (-2 - updates, seeds)."""
+    ocap = max(GP.OUTBOX_MIN, GP.OUTBOX_PER_COL * cols)
+    # at least 4 stripes per worker, so that each gets a share of any front
+    shift = max(1, min(GP.STRIPE_SHIFT, (rows // (4 * workers)).bit_length() - 1))
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(workers, numba.config.NUMBA_NUM_THREADS))
+    try:
+        while True:
+            upd, cells = _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift)
+            if upd != -1:
+                return upd, cells
+            cap *= 4
+            x.fill(np.inf)
+            x[leaders] = 0.0
+    finally:
+        numba.set_num_threads(before)
+
+
+def _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift):
+    """One try with queues of ``cap`` slots, in chunks of rounds: the serial kernel takes over when the
+    rounds run slow or the front is thin (see :mod:`._grid_parallel`)."""
+    import time
+
+    idt = lead.dtype
+    st = _own_lines(workers, 8)
+    gs = np.zeros(4)
+    obox = (np.empty((2, workers, ocap), idt), np.empty((2, workers, ocap), x.dtype))
+    ob_n = _ob_counts(workers)
+    if mode == F.MODE_BUCKETS:
+        off = _own_lines(workers, F.N_BUCKETS + 1)
+        off[:] = np.arange(F.N_BUCKETS + 1) * cap
+        qs = (np.empty((workers, (F.N_BUCKETS + 1) * cap), idt), off, _own_lines(workers, F.N_BUCKETS),
+              np.empty((workers, cap), idt))
+        kernel, rest = GP.grid_buckets_parallel, GP.pending_buckets
+        tail: tuple = (ob_n, shift, F.BUCKET_AHEAD)
+        mid = obox
+    else:
+        qs = (np.empty((workers, cap), idt), np.empty((workers, cap), idt))
+        kernel, rest = GP.grid_event_parallel, GP.pending
+        tail = (ob_n, shift, c[0], F.QUEUE_AHEAD)
+        mid = (*obox, np.empty((2, workers, ocap), np.uint8))
+    seeds, n, mark, mark_rounds = lead, 4, 0, 0
+    while True:
+        pops, rounds = int(st[:, 6].sum()), gs[3]
+        t = time.perf_counter()
+        upd = kernel(x, seeds, moves, cols, c[0], c[4], *qs, st, gs, *mid, *tail, n)
+        dt = time.perf_counter() - t
+        if upd != -3:
+            return int(upd), lead
+        seeds = lead[:0]
+        pops, rounds = int(st[:, 6].sum()) - pops, gs[3] - rounds
+        slow = dt > 3 * (pops * GP.POP_NS * 1e-9 + rounds * GP.ROUND_US * 1e-6) + GP.SLACK_S
+        thin = False
+        if gs[3] - mark_rounds >= GP.CHECK_ROUNDS:
+            thin = int(st[:, 6].sum()) - mark < GP.MIN_FRONT * (gs[3] - mark_rounds)
+            mark, mark_rounds = int(st[:, 6].sum()), gs[3]
+        if slow or thin:
+            cells, done = rest(x, *qs, st, gs, *obox, ob_n)
+            return -2 - int(done), cells
+        # chunks of about CHUNK_S: a core lost mid-chunk costs at most that chunk's rounds
+        n = int(min(max(GP.CHUNK_S * rounds / max(dt, 1e-9), 4), GP.CHECK_ROUNDS))
+
+
+def _own_lines(rows: int, cols: int) -> np.ndarray:
+    """int64 zeros, each row on cache lines of its own (a strided view): the workers write their own rows
+    of the counters at every push, and rows sharing a line would bounce it between the cores."""
+    return np.zeros((rows, 16 * (1 + cols // 16)), np.int64)[:, :cols]
+
+
+def _ob_counts(workers: int) -> np.ndarray:
+    """The (2, workers) outbox counts, each on its own cache lines (see :func:`_own_lines`)."""
+    return np.zeros((2, workers, 16), np.int64)[:, :, 0]
+
+
+_CHEAP: list[bool] = []
+
+
+def _barriers_cheap() -> bool:
+    """Whether numba's threading layer synchronises a parallel region in about a microsecond (OpenMP, TBB);
+    its fallback ``workqueue`` takes about 80 us, which the striped kernel pays once per bucket."""
+    if not _CHEAP:
+        GP.warm_up()
+        _CHEAP.append(numba.threading_layer() in ("omp", "tbb"))
+    return _CHEAP[0]
 
 
 def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarray | None) -> np.ndarray:
