@@ -141,7 +141,10 @@ def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, rule):
     policy, window = rule
     free, start = data
     grid = bm.GridMap(free, connectivity=connectivity)
-    plan = bm.cover(grid, start, policy=policy, window=window)
+    # the strict rule without the room plans: a planned room is finished before it is left (its cells are the
+    # only leaders meanwhile), so there a target is a nearest uncovered cell of the room, not of the map
+    extra = {"room_plan": 0} if (policy == "smooth" and window == 0.0) else {}
+    plan = bm.cover(grid, start, policy=policy, window=window, **extra)
     reach = plan.reachable
     g = grid.graph()
     ids = grid.node_ids

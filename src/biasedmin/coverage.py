@@ -59,7 +59,8 @@ class CoveragePlan:
     metrics : dict
         See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field``, ``tool`` and
         ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``) and
-        ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``).
+        ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
+        (whole plans made for the building-level order, see ``sink_search``).
     """
 
     path: list
@@ -165,6 +166,7 @@ def cover(
     window: float = 4.0,
     sink: str = "far",
     tool_lanes: bool = True,
+    sink_search: int = 10_000,
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -281,6 +283,16 @@ def cover(
         next target like the sweep plans and compared with the same cost; the chosen walk is followed as is
         (and replayed by ``field="global"``). The search has a node budget (per room, and for all rooms
         together, linear in the map size); a room searched after it is spent keeps its sweep plans.
+    sink_search : int
+        Building-level order of the room plans (``room_plan`` on, ``sink="far"``; 0 turns it off): the
+        wavefront field ends the coverage at its sink, so the branch of the room graph that holds the sink is
+        covered last and every other branch is left the way it was entered (dead-end subtrees are finished on
+        the way). Which branch comes last is chosen by planning the whole map again with the sink in other
+        dead-end rooms (rooms with one door; in each the cell farthest from the start, farthest rooms first)
+        and keeping the plan with the fewest ``turns + move_cost x moves`` (the default sink's plan unless one
+        is strictly cheaper). Budget in cells: ``sink_search // |R| - 1`` extra plans, so only small maps get
+        them (with the default 10,000: up to 11 on a 782-cell room grid, none above 5,000 cells) and the time
+        stays linear in the map size. ``metrics["sinks_tried"]`` counts the plans made.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -352,6 +364,8 @@ def cover(
     if isinstance(room_exact, bool) or not isinstance(room_exact, (int, np.integer)) or room_exact < 0:
         raise ParameterError(f"room_exact must be an integer >= 0 (largest room walked exactly, cells), "
                              f"got {room_exact!r}")
+    if isinstance(sink_search, bool) or not isinstance(sink_search, (int, np.integer)) or sink_search < 0:
+        raise ParameterError(f"sink_search must be an integer >= 0 (cells), got {sink_search!r}")
     if room_fill > 1:
         raise ParameterError(f"room_fill must be a fraction in [0, 1], got {room_fill!r}")
     if grid.n_free == 0:
@@ -398,12 +412,14 @@ def cover(
             plannable[r] = cs.size <= plan_max and cs.size >= room_fill * area
     if sink not in ("far", "start", "line"):
         raise ParameterError(f"sink must be 'far', 'line' or 'start', got {sink!r}")
+    d_start, far = None, -1
     if pol_code == 1 and home_weight != 0.0:
         # BMC field with the start as the only leader: the distance home (the wavefront of Zelinsky et al.)
         from .solve import solve
 
         home = np.asarray(solve(cgrid, [start]).distances, dtype=np.float64).reshape(-1) / grid.resolution
         home = np.where(np.isfinite(home), home, 0.0)
+        d_start = home
         if sink == "start" and home_along != 1.0:
             home = _home_field(cgrid, start, axis, float(home_along))
         if sink == "line":
@@ -430,14 +446,34 @@ def cover(
     win = float(window) if pol_code == 1 else 0.0  # the paper's rule: always the nearest leader
     w_axis = _axis_weights(float(home_along))
     cm_axis = np.array([0b11111010, 0b11110101], dtype=np.int64)
+    n_sinks = 1
     if field == "incremental" or plan_max > 0:
-        path_f, targets_f, _, covered, choice, walk_ptr, walk_cells = K.plan(
-            moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
-            pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight), cross_mask,
-            region, n_regions, home, float(home_weight), full_first, True, float(split_weight),
-            win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
-            float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
-            _EXACT_BUDGET + _EXACT_PER_CELL * int(reach.sum()), _EXACT_ROOM, _EXACT_SLACK)
+        def run(home_f: np.ndarray) -> tuple:
+            return K.plan(
+                moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
+                pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight),
+                cross_mask, region, n_regions, home_f, float(home_weight), full_first, True, float(split_weight),
+                win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
+                float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
+                _EXACT_BUDGET + _EXACT_PER_CELL * int(reach.sum()), _EXACT_ROOM, _EXACT_SLACK)
+
+        res = run(home)
+        n_reach = int(reach.sum())
+        n_extra = int(sink_search) // max(n_reach, 1) - 1
+        if n_extra > 0 and plan_max > 0 and sink == "far" and d_start is not None:
+            # the building-level order: the wavefront field finishes the map at its sink, so the branch of the
+            # room graph holding the sink is covered last and every other one is left by the way it was
+            # entered. Each dead-end room (one door) is a candidate for that last branch: the whole plan is
+            # made with the sink there, and the plan of fewest turns + move_cost x moves is kept
+            best = _plan_cost(res[0], cols, float(move_cost))
+            for cell in _leaf_sinks(room_ptr, room_cells, sink_ptr, d_start, far)[:n_extra]:
+                home_c = _home_field(cgrid, divmod(int(cell), cols), axis, float(home_along))
+                res_c = run(home_c)
+                n_sinks += 1
+                c = _plan_cost(res_c[0], cols, float(move_cost))
+                if c < best - 1e-9:
+                    best, res, home = c, res_c, home_c
+        path_f, targets_f, _, covered, choice, walk_ptr, walk_cells = res
         covered = covered.reshape(rows, cols)
     if field == "global":
         rooms = None
@@ -457,9 +493,33 @@ def cover(
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
                    n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0,
-                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0)
+                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0, sinks_tried=n_sinks)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _plan_cost(path_f: np.ndarray, cols: int, move_cost: float) -> float:
+    """turns + move_cost x moves of a path of flat cells."""
+    p = np.asarray(path_f, dtype=np.int64)
+    if p.size < 2:
+        return 0.0
+    d = np.diff(p)
+    return float(np.count_nonzero(d[1:] != d[:-1]) + move_cost * d.size)
+
+
+def _leaf_sinks(room_ptr: np.ndarray, room_cells: np.ndarray, sink_ptr: np.ndarray, d_start: np.ndarray,
+                far: int) -> list:
+    """Sink candidates of the building-level order: in every dead-end room (one door) the cell farthest from
+    the start, farthest rooms first; not the default sink ``far``."""
+    out = []
+    for r in range(len(room_ptr) - 1):
+        if sink_ptr[r + 1] - sink_ptr[r] != 1:
+            continue
+        cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
+        cell = int(cs[np.argmax(d_start[cs])])
+        if cell != far and d_start[cell] > 0:
+            out.append((-float(d_start[cell]), cell))
+    return [c for _, c in sorted(out)]
 
 
 def _axis_weights(along: float) -> np.ndarray:
