@@ -119,15 +119,15 @@ def _plan_cost(plan, move_cost=0.25):
 
 
 def test_building_order_sink_search_lowers_turns_and_is_replayed():
-    """The building-level order (``sink_search``): with the wavefront's sink in another dead-end room the
-    3 x 3 room grid (seed 7) is covered with fewer turns (86 against 91 with the default sink only); the plan
-    stays complete and legal and ``field="global"`` replays it move for move."""
+    """The building-level order (``sink_search``): with the wavefront's sink in another room the 3 x 3 room
+    grid (seed 7) is covered with fewer turns and moves (86 / 260 against 91 / 280 with the default sink
+    only); the plan stays complete and legal and ``field="global"`` replays it move for move."""
     grid = bm.datasets.room_grid(3, 3, room=5, seed=7)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     plan = bm.cover(grid, start)
     one = bm.cover(grid, start, sink_search=0)
     assert one.metrics["sinks_tried"] == 1 and plan.metrics["sinks_tried"] > 1
-    assert plan.metrics["turns"] < one.metrics["turns"]
+    assert plan.metrics["turns"] < one.metrics["turns"] and plan.metrics["moves"] <= one.metrics["moves"]
     assert _plan_cost(plan) < _plan_cost(one)
     ref = reachable_oracle(grid.free, start, 1, 4, False)
     assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
@@ -137,11 +137,12 @@ def test_building_order_sink_search_lowers_turns_and_is_replayed():
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_sink_search_never_costs_more(seed):
-    """The kept plan has at most the cost (turns + 0.25 x moves) of the default sink's plan."""
+def test_sink_search_never_worse(seed):
+    """The kept plan has no more turns and no more moves (so no more overlap) than the default sink's plan."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    assert _plan_cost(bm.cover(grid, start)) <= _plan_cost(bm.cover(grid, start, sink_search=0)) + 1e-9
+    a, b = bm.cover(grid, start).metrics, bm.cover(grid, start, sink_search=0).metrics
+    assert a["turns"] <= b["turns"] and a["moves"] <= b["moves"] and a["coverage_ratio"] == 1.0
 
 
 def test_sink_search_bad_value():

@@ -288,11 +288,12 @@ def cover(
         wavefront field ends the coverage at its sink, so the branch of the room graph that holds the sink is
         covered last and every other branch is left the way it was entered (dead-end subtrees are finished on
         the way). Which branch comes last is chosen by planning the whole map again with the sink in other
-        dead-end rooms (rooms with one door; in each the cell farthest from the start, farthest rooms first)
-        and keeping the plan with the fewest ``turns + move_cost x moves`` (the default sink's plan unless one
-        is strictly cheaper). Budget in cells: ``sink_search // |R| - 1`` extra plans, so only small maps get
-        them (with the default 10,000: up to 11 on a 782-cell room grid, none above 5,000 cells) and the time
-        stays linear in the map size. ``metrics["sinks_tried"]`` counts the plans made.
+        rooms with one or two doors (dead ends and rooms along a chain of rooms; in each the cell farthest
+        from the start, farthest rooms first) and keeping, among the plans with no more turns and no more moves
+        than the default sink's, the one with the fewest ``turns + move_cost x moves`` (so it is never worse
+        than the default in turns or in overlap). Budget in cells: ``sink_search // |R| - 1`` extra plans,
+        so only small maps get them (with the default 10,000: up to 11 on a 782-cell room grid, none above
+        5,000 cells) and the time stays linear in the map size. ``metrics["sinks_tried"]`` counts the plans made.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -463,15 +464,18 @@ def cover(
         if n_extra > 0 and plan_max > 0 and sink == "far" and d_start is not None:
             # the building-level order: the wavefront field finishes the map at its sink, so the branch of the
             # room graph holding the sink is covered last and every other one is left by the way it was
-            # entered. Each dead-end room (one door) is a candidate for that last branch: the whole plan is
-            # made with the sink there, and the plan of fewest turns + move_cost x moves is kept
-            best = _plan_cost(res[0], cols, float(move_cost))
+            # entered. Rooms with one or two doors are candidates for the sink: the whole plan is made with the
+            # sink there; kept if it has no more turns and no more moves than the default sink's plan (so no
+            # metric gets worse) and the fewest turns + move_cost x moves of those
+            t0_, m0_ = _turns_moves(res[0])
+            best = t0_ + float(move_cost) * m0_
             for cell in _leaf_sinks(room_ptr, room_cells, sink_ptr, d_start, far)[:n_extra]:
                 home_c = _home_field(cgrid, divmod(int(cell), cols), axis, float(home_along))
                 res_c = run(home_c)
                 n_sinks += 1
-                c = _plan_cost(res_c[0], cols, float(move_cost))
-                if c < best - 1e-9:
+                t_c, m_c = _turns_moves(res_c[0])
+                c = t_c + float(move_cost) * m_c
+                if t_c <= t0_ and m_c <= m0_ and c < best - 1e-9:
                     best, res, home = c, res_c, home_c
         path_f, targets_f, _, covered, choice, walk_ptr, walk_cells = res
         covered = covered.reshape(rows, cols)
@@ -498,22 +502,19 @@ def cover(
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
 
 
-def _plan_cost(path_f: np.ndarray, cols: int, move_cost: float) -> float:
-    """turns + move_cost x moves of a path of flat cells."""
-    p = np.asarray(path_f, dtype=np.int64)
-    if p.size < 2:
-        return 0.0
-    d = np.diff(p)
-    return float(np.count_nonzero(d[1:] != d[:-1]) + move_cost * d.size)
+def _turns_moves(path_f: np.ndarray) -> tuple[int, int]:
+    """Turns (heading changes) and moves of a path of flat cells (a move's flat offset gives its heading)."""
+    d = np.diff(np.asarray(path_f, dtype=np.int64))
+    return int(np.count_nonzero(d[1:] != d[:-1])), int(d.size)
 
 
 def _leaf_sinks(room_ptr: np.ndarray, room_cells: np.ndarray, sink_ptr: np.ndarray, d_start: np.ndarray,
                 far: int) -> list:
-    """Sink candidates of the building-level order: in every dead-end room (one door) the cell farthest from
-    the start, farthest rooms first; not the default sink ``far``."""
+    """Sink candidates of the building-level order: in every room with one or two doors (dead ends, rooms along
+    a chain) the cell farthest from the start, farthest rooms first; not the default sink ``far``."""
     out = []
     for r in range(len(room_ptr) - 1):
-        if sink_ptr[r + 1] - sink_ptr[r] != 1:
+        if sink_ptr[r + 1] - sink_ptr[r] > 2:
             continue
         cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
         cell = int(cs[np.argmax(d_start[cs])])
