@@ -491,8 +491,8 @@ def cover(
                                                   home, float(home_weight), full_first, float(split_weight),
                                                   win, rooms)
     compute = time.perf_counter() - t0
-    path = [divmod(int(u), cols) for u in path_f]
-    targets = [divmod(int(u), cols) for u in targets_f]
+    path = _cells(path_f, cols)
+    targets = _cells(targets_f, cols)
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
@@ -500,6 +500,12 @@ def cover(
                    rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0, sinks_tried=n_sinks)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _cells(flat: np.ndarray, cols: int) -> list:
+    """Flat cell ids as a list of (row, col) tuples of Python ints."""
+    r, c = np.divmod(np.asarray(flat, dtype=np.int64), cols)
+    return list(zip(r.tolist(), c.tolist(), strict=True))
 
 
 def _turns_moves(path_f: np.ndarray) -> tuple[int, int]:
@@ -975,7 +981,7 @@ def coverage_metrics(grid: GridMap, path: Any, tool: int = 1, reachable: np.ndar
     conn = grid.connectivity if connectivity is None else connectivity
     step = k if conn == 4 else 2 * k - 1
     lb = n_r - 1 if k == 1 else max(0, math.ceil((n_r - k * k) / step))
-    uniq = len({(int(a), int(b)) for a, b in p}) if len(p) < 2_000_000 else len(np.unique(p, axis=0))
+    uniq = int(np.unique(p[:, 0] * (int(p[:, 1].max()) + 1 if len(p) else 1) + p[:, 1]).size)
     return {
         "coverage_ratio": n_c / n_r if n_r else 1.0,
         "n_reachable": n_r,
