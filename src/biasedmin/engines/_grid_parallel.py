@@ -58,60 +58,61 @@ def _owner(i, w, shift, n_workers):
     return np.int64((i // w) >> shift) % n_workers
 
 
-@nb.njit(cache=True, nogil=True)
-def _post(ob_i, ob_v, ob_k, ob_n, s, p, i, v, kind):
-    k = ob_n[s, p]
-    ob_i[s, p, k] = i
-    ob_v[s, p, k] = v
-    ob_k[s, p, k] = kind
-    ob_n[s, p] = k + 1
+@nb.njit(cache=True, nogil=True, inline="always")
+def _move(j, k, w):
+    """The neighbour of cell ``j`` by move ``k`` (N, E, S, W, NE, SE, SW, NW) and its row step (-1, 0, 1)."""
+    one = np.uint64(1)
+    if k == 0:
+        return j - w, -1
+    if k == 1:
+        return j + one, 0
+    if k == 2:
+        return j + w, 1
+    if k == 3:
+        return j - one, 0
+    if k == 4:
+        return j - w + one, -1
+    if k == 5:
+        return j + w + one, 1
+    if k == 6:
+        return j + w - one, 1
+    return j - w - one, -1
 
 
 @nb.njit(cache=True, nogil=True)
-def _push(x, q, st, p, qi, i, v, mask):
-    # qi = 0 or 1: which queue; st row holds (h0, n0, h1, n1, ...)
+def _push(x, q, stp, qi, i, v, mask):
+    # queue qi (0: orthogonal, 1: diagonal) of the worker whose row of st is stp
     if v < x[i]:
         x[i] = v
-        h = st[p, 2 * qi]
-        n = st[p, 2 * qi + 1]
-        q[p, (h + n) & mask] = i
-        st[p, 2 * qi + 1] = n + 1
-        st[p, _UPD] += 1
+        h = stp[2 * qi]
+        n = stp[2 * qi + 1]
+        q[(h + n) & mask] = i
+        stp[2 * qi + 1] = n + 1
+        stp[_UPD] += 1
 
 
 @nb.njit(cache=True, nogil=True)
-def _edge_relax(p, x, moves, j, d, w, c1, c2, q0, q1, st, mask, top, bottom, ob_i, ob_v, ob_k, ob_n, s):
-    # a cell in the first (top) or last (bottom) row of its stripe: the moves into the next stripe are posted
+def _edge_relax(x, moves, j, d, c1, c2, w, q0p, q1p, stp, mask, top, bottom, obi, obv, obk, nob):
+    # a cell in the first (top) or last (bottom) row of its stripe: the moves into the next stripe are posted;
+    # returns the new outbox count
     b = moves[j]
-    one = np.uint64(1)
     for k in range(8):
         if not (b >> k) & 1:
             continue
         diag = k >= 4
         v = d + (c2 if diag else c1)
-        if k == 0:
-            i, up, down = j - w, True, False
-        elif k == 1:
-            i, up, down = j + one, False, False
-        elif k == 2:
-            i, up, down = j + w, False, True
-        elif k == 3:
-            i, up, down = j - one, False, False
-        elif k == 4:
-            i, up, down = j - w + one, True, False
-        elif k == 5:
-            i, up, down = j + w + one, False, True
-        elif k == 6:
-            i, up, down = j + w - one, False, True
-        else:
-            i, up, down = j - w - one, True, False
-        if (up and top) or (down and bottom):
+        i, dt = _move(j, k, w)
+        if (dt < 0 and top) or (dt > 0 and bottom):
             if v < x[i]:
-                _post(ob_i, ob_v, ob_k, ob_n, s, p, i, v, np.uint8(diag))
+                obi[nob] = i
+                obv[nob] = v
+                obk[nob] = diag
+                nob += 1
         elif diag:
-            _push(x, q1, st, p, 1, i, v, mask)
+            _push(x, q1p, stp, 1, i, v, mask)
         else:
-            _push(x, q0, st, p, 0, i, v, mask)
+            _push(x, q0p, stp, 0, i, v, mask)
+    return nob
 
 
 @nb.njit(cache=True, nogil=True)
@@ -121,7 +122,12 @@ def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob
     mask = q0.shape[1] - 1
     ocap = ob_i.shape[2]
     last = 1 - s
-    ob_n[s, p] = 0
+    q0p = q0[p]
+    q1p = q1[p]
+    stp = st[p]
+    obi = ob_i[s, p]
+    obv = ob_v[s, p]
+    obk = ob_k[s, p]
     for src in range(n_workers):
         if src == p:
             continue
@@ -130,33 +136,34 @@ def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob
             if n_workers > 2 and _owner(i, w, shift, n_workers) != p:
                 continue
             if ob_k[last, src, e]:
-                _push(x, q1, st, p, 1, i, ob_v[last, src, e], mask)
+                _push(x, q1p, stp, 1, i, ob_v[last, src, e], mask)
             else:
-                _push(x, q0, st, p, 0, i, ob_v[last, src, e], mask)
-    h0 = st[p, _H0]
-    n0 = st[p, _N0]
-    h1 = st[p, _H1]
-    n1 = st[p, _N1]
+                _push(x, q0p, stp, 0, i, ob_v[last, src, e], mask)
+    h0 = stp[_H0]
+    n0 = stp[_N0]
+    h1 = stp[_H1]
+    n1 = stp[_N1]
     one = np.uint64(1)
     wp = w + one
     wm = w - one
     smask = (1 << shift) - 1
     updates = 0
     pops = 0
-    while n0 + n1 > 0 and ob_n[s, p] + 8 <= ocap:
+    nob = 0
+    while n0 + n1 > 0 and nob + 8 <= ocap:
         if n0 > 0:
-            j = np.uint64(q0[p, h0])
+            j = np.uint64(q0p[h0])
             d = x[j]
             take1 = False
             if n1 > 0:
-                j1 = np.uint64(q1[p, h1])
+                j1 = np.uint64(q1p[h1])
                 d1 = x[j1]
                 if d1 < d:
                     j = j1
                     d = d1
                     take1 = True
         else:
-            j = np.uint64(q1[p, h1])
+            j = np.uint64(q1p[h1])
             d = x[j]
             take1 = True
         if d >= bound:
@@ -170,21 +177,21 @@ def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob
         pops += 1
         if ahead > 0:
             if n0 > ahead:
-                _prefetch_cell(x, moves, np.uint64(q0[p, (h0 + ahead) & mask]), w)
+                _prefetch_cell(x, moves, np.uint64(q0p[(h0 + ahead) & mask]), w)
             if n1 > ahead:
-                _prefetch_cell(x, moves, np.uint64(q1[p, (h1 + ahead) & mask]), w)
+                _prefetch_cell(x, moves, np.uint64(q1p[(h1 + ahead) & mask]), w)
         pos = np.int64(j // w) & smask
         if pos == 0 or pos == smask:
-            st[p, _H0] = h0
-            st[p, _N0] = n0
-            st[p, _H1] = h1
-            st[p, _N1] = n1
-            _edge_relax(p, x, moves, j, d, w, c1, c2, q0, q1, st, mask, pos == 0, pos == smask,
-                        ob_i, ob_v, ob_k, ob_n, s)
-            h0 = st[p, _H0]
-            n0 = st[p, _N0]
-            h1 = st[p, _H1]
-            n1 = st[p, _N1]
+            stp[_H0] = h0
+            stp[_N0] = n0
+            stp[_H1] = h1
+            stp[_N1] = n1
+            nob = _edge_relax(x, moves, j, d, c1, c2, w, q0p, q1p, stp, mask, pos == 0, pos == smask, obi, obv, obk,
+                              nob)
+            h0 = stp[_H0]
+            n0 = stp[_N0]
+            h1 = stp[_H1]
+            n1 = stp[_N1]
         else:
             b = moves[j]
             m = n0 + n1
@@ -194,25 +201,25 @@ def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob
                     i = j - w
                     if v < x[i]:
                         x[i] = v
-                        q0[p, (h0 + n0) & mask] = i
+                        q0p[(h0 + n0) & mask] = i
                         n0 += 1
                 if b & 2:
                     i = j + one
                     if v < x[i]:
                         x[i] = v
-                        q0[p, (h0 + n0) & mask] = i
+                        q0p[(h0 + n0) & mask] = i
                         n0 += 1
                 if b & 4:
                     i = j + w
                     if v < x[i]:
                         x[i] = v
-                        q0[p, (h0 + n0) & mask] = i
+                        q0p[(h0 + n0) & mask] = i
                         n0 += 1
                 if b & 8:
                     i = j - one
                     if v < x[i]:
                         x[i] = v
-                        q0[p, (h0 + n0) & mask] = i
+                        q0p[(h0 + n0) & mask] = i
                         n0 += 1
             if b & 240:
                 v = d + c2
@@ -220,36 +227,37 @@ def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob
                     i = j - wm
                     if v < x[i]:
                         x[i] = v
-                        q1[p, (h1 + n1) & mask] = i
+                        q1p[(h1 + n1) & mask] = i
                         n1 += 1
                 if b & 32:
                     i = j + wp
                     if v < x[i]:
                         x[i] = v
-                        q1[p, (h1 + n1) & mask] = i
+                        q1p[(h1 + n1) & mask] = i
                         n1 += 1
                 if b & 64:
                     i = j + wm
                     if v < x[i]:
                         x[i] = v
-                        q1[p, (h1 + n1) & mask] = i
+                        q1p[(h1 + n1) & mask] = i
                         n1 += 1
                 if b & 128:
                     i = j - wp
                     if v < x[i]:
                         x[i] = v
-                        q1[p, (h1 + n1) & mask] = i
+                        q1p[(h1 + n1) & mask] = i
                         n1 += 1
             updates += n0 + n1 - m
         if n0 + 8 > mask or n1 + 8 > mask:
-            st[p, _OVER] = 1
+            stp[_OVER] = 1
             break
-    st[p, _H0] = h0
-    st[p, _N0] = n0
-    st[p, _H1] = h1
-    st[p, _N1] = n1
-    st[p, _UPD] += updates
-    st[p, _POPS] += pops
+    stp[_H0] = h0
+    stp[_N0] = n0
+    stp[_H1] = h1
+    stp[_N1] = n1
+    stp[_UPD] += updates
+    stp[_POPS] += pops
+    ob_n[s, p] = nob
 
 
 @nb.njit(cache=True, nogil=True)
@@ -386,27 +394,11 @@ def _bucket_relax(x, moves, j, d, w, c1, c2, bufp, offp, cntp, latep, stp, k, in
     # all eight moves of cell j, branchy: stripe-edge and late cells (the fast path is inline); returns the
     # worker's new outbox count
     b = moves[j]
-    one = np.uint64(1)
     for m in range(8):
         if not (b >> m) & 1:
             continue
         v = d + (c2 if m >= 4 else c1)
-        if m == 0:
-            i, dt = j - w, -1
-        elif m == 1:
-            i, dt = j + one, 0
-        elif m == 2:
-            i, dt = j + w, 1
-        elif m == 3:
-            i, dt = j - one, 0
-        elif m == 4:
-            i, dt = j - w + one, -1
-        elif m == 5:
-            i, dt = j + w + one, 1
-        elif m == 6:
-            i, dt = j + w - one, 1
-        else:
-            i, dt = j - w - one, -1
+        i, dt = _move(j, m, w)
         if (dt < 0 and top) or (dt > 0 and bottom):
             if v < x[i]:
                 obi[nob] = i
