@@ -104,7 +104,8 @@ def grid_case(name: str, grid: bm.GridMap, repeat: int, peers: bool = True, nx_l
     t_bm, field, nrep = timeit(lambda: bm.solve(grid, [dest]), repeat)
     x = field.distances[grid.free]
     row: dict[str, Any] = {"case": name, "family": "P1 grid", "cells": grid.shape[0] * grid.shape[1],
-                           "free": grid.n_free, "repeats": nrep, "biasedmin": t_bm}
+                           "free": grid.n_free, "repeats": nrep, "biasedmin": t_bm,
+                           "cores": field.info.get("workers", 1), "serial_finish": field.info.get("serial_finish")}
     row["ns_per_free_cell"] = t_bm / grid.n_free * 1e9
     src = ids[dest]
 
@@ -453,6 +454,13 @@ for name, fn in [("grid event", lambda: bm.solve(g, [(0, 0)])), ("csr event", la
                  ("grid rk4", lambda: bm.simulate(g, [(0, 0)], eps=1e-3, t_end=1e-2, n_samples=2, integrator="rk4")),
                  ("csr dp45", lambda: bm.simulate(gr, 0, eps=1e-3, t_end=1e-2, n_samples=2))]:
     t = time.perf_counter(); fn(); out[name] = time.perf_counter() - t
+from biasedmin.engines import numba_engine as NE, _grid_fast as F
+lead = np.zeros(256, bool); lead[0] = True
+for name, mode in (("grid striped", F.MODE_BRANCHY), ("grid striped buckets", F.MODE_BUCKETS)):
+    x = np.full(256, np.inf); x[0] = 0.0
+    t = time.perf_counter()
+    NE._grid_event_parallel(x, np.zeros(1, np.uint32), g.moves.ravel(), 16, 16, g.step_costs, 4096, 2, lead, mode)
+    out[name] = time.perf_counter() - t
 print(repr(out))
 """
 
@@ -505,20 +513,29 @@ SCALING_FAMILIES = {  # free masks by side length, for the scaling fits (also be
 
 
 def scaling(quick: bool, repeat: int) -> list[dict]:
+    """Each family twice: as ``bm.solve`` runs it (grids of >= 2^21 cells on both cores, where free), and on
+    one core (``NumbaEngine(threads=1)``)."""
+    from biasedmin.engines.numba_engine import NumbaEngine
+
     sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]
     rows = []
     for fam, make in SCALING_FAMILIES.items():
-        ns, ts = [], []
+        grids = []
         for side in sides:
             grid = bm.GridMap(make(side))
             grid.moves  # noqa: B018
-            dest = _pick_leader(grid, 1)
-            t, _, _ = timeit(lambda g=grid, d=dest: bm.solve(g, [d]), repeat)
-            ns.append(grid.n_free)
-            ts.append(t)
-        slope = float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
-        rows.append({"case": f"scaling {fam}", "family": "scaling", "sizes": ns, "times": ts, "slope": slope})
-        print(f"  {fam}: slope {slope:.3f}", flush=True)
+            grids.append((grid, _pick_leader(grid, 1)))
+        for label, eng in (("", "numba"), (" (1 core)", NumbaEngine(threads=1))):
+            ns, ts, cores = [], [], []
+            for grid, dest in grids:
+                t, f, _ = timeit(lambda g=grid, d=dest, e=eng: bm.solve(g, [d], backend=e), repeat)
+                ns.append(grid.n_free)
+                ts.append(t)
+                cores.append(f.info.get("workers", 1))
+            slope = float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
+            rows.append({"case": f"scaling {fam}{label}", "family": "scaling", "sizes": ns, "times": ts,
+                         "cores": cores, "slope": slope})
+            print(f"  {fam}{label}: slope {slope:.3f}, cores {cores}", flush=True)
     return rows
 
 
@@ -528,9 +545,14 @@ def plot_scaling(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4.2), dpi=120)
+    fig, ax = plt.subplots(figsize=(6.4, 4.6), dpi=120)
+    colours: dict[str, str] = {}
     for r in rows:
-        ax.loglog(r["sizes"], np.array(r["times"]) * 1e3, "o-", label=f"{r['case'][8:]} (slope {r['slope']:.2f})")
+        fam = r["case"][8:].split(" (")[0]
+        one = "(1 core)" in r["case"]
+        colour = colours.setdefault(fam, f"C{len(colours)}")
+        ax.loglog(r["sizes"], np.array(r["times"]) * 1e3, "s--" if one else "o-", color=colour, alpha=0.6 if one else 1,
+                  label=f"{r['case'][8:]} (slope {r['slope']:.2f})")
     n = np.array(rows[0]["sizes"], float)
     ax.loglog(n, rows[0]["times"][0] * 1e3 * n / n[0], "k:", label="linear")
     ax.set_xlabel("free cells")
@@ -552,9 +574,9 @@ def _ms(v: Any) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    out = ["| case | size | biasedmin ms | " + " | ".join(f"{p} ms" for p in PEERS) + " | "
+    out = ["| case | size | cores | biasedmin ms | " + " | ".join(f"{p} ms" for p in PEERS) + " | "
            + " | ".join(f"x {p}" for p in PEERS) + " |",
-           "|" + "---|" * (3 + 2 * len(PEERS))]
+           "|" + "---|" * (4 + 2 * len(PEERS))]
     for r in rows:
         if r["family"] not in ("P1 grid", "P2 graph"):
             continue
@@ -562,8 +584,9 @@ def table(rows: list[dict]) -> str:
         t = r["biasedmin"]
         vals = [_ms(r.get(p)) for p in PEERS]
         ratios = [f"{r[p] / t:.1f}" if r.get(p) else "" for p in PEERS]
-        out.append(f"| {r['case']} | {size} | {t * 1e3:.3g} | " + " | ".join(vals) + " | " + " | ".join(ratios)
-                   + " |")
+        cores = str(r.get("cores", "")) + (" (then 1)" if r.get("serial_finish") else "")
+        out.append(f"| {r['case']} | {size} | {cores} | {t * 1e3:.3g} | " + " | ".join(vals) + " | "
+                   + " | ".join(ratios) + " |")
     p2 = [r for r in rows if r["family"] == "P2 graph" and "biasedmin_first_solve" in r]
     if p2:
         out += ["", "| P2 case | nodes | first solve ms | second solve ms (builds the BFS order) | later solves ms "
@@ -606,8 +629,8 @@ def table(rows: list[dict]) -> str:
         out += [f"| {r['case']} | {r['cells']} | {r['bytes_per_cell']:.2f} | {r['biasedmin']:.3g} |" for r in mem]
     sc = [r for r in rows if r["family"] == "scaling"]
     if sc:
-        out += ["", "| scaling | free cells | ms | log-log slope |", "|---|---|---|---|"]
-        out += [f"| {r['case']} | {' / '.join(map(str, r['sizes']))} | "
+        out += ["", "| scaling | free cells | cores | ms | log-log slope |", "|---|---|---|---|---|"]
+        out += [f"| {r['case']} | {' / '.join(map(str, r['sizes']))} | {' / '.join(map(str, r.get('cores', [])))} | "
                 f"{' / '.join(f'{t * 1e3:.3g}' for t in r['times'])} | {r['slope']:.3f} |" for r in sc]
     return "\n".join(out)
 
