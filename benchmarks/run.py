@@ -514,28 +514,35 @@ SCALING_FAMILIES = {  # free masks by side length, for the scaling fits (also be
 
 def scaling(quick: bool, repeat: int) -> list[dict]:
     """Each family twice: as ``bm.solve`` runs it (grids of >= 2^21 cells on both cores, where free), and on
-    one core (``NumbaEngine(threads=1)``)."""
+    one core (``NumbaEngine(threads=1)``). The two are timed alternately, run by run, so that both see the
+    same machine (on mazes both run the same serial code: their difference is the noise)."""
     from biasedmin.engines.numba_engine import NumbaEngine
 
     sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]
+    engines = (("", "numba"), (" (1 core)", NumbaEngine(threads=1)))
     rows = []
     for fam, make in SCALING_FAMILIES.items():
-        grids = []
+        ns, ts, cores = [], {lab: [] for lab, _ in engines}, {lab: [] for lab, _ in engines}
         for side in sides:
             grid = bm.GridMap(make(side))
             grid.moves  # noqa: B018
-            grids.append((grid, _pick_leader(grid, 1)))
-        for label, eng in (("", "numba"), (" (1 core)", NumbaEngine(threads=1))):
-            ns, ts, cores = [], [], []
-            for grid, dest in grids:
-                t, f, _ = timeit(lambda g=grid, d=dest, e=eng: bm.solve(g, [d], backend=e), repeat)
-                ns.append(grid.n_free)
-                ts.append(t)
-                cores.append(f.info.get("workers", 1))
-            slope = float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
-            rows.append({"case": f"scaling {fam}{label}", "family": "scaling", "sizes": ns, "times": ts,
-                         "cores": cores, "slope": slope})
-            print(f"  {fam}{label}: slope {slope:.3f}, cores {cores}", flush=True)
+            dest = _pick_leader(grid, 1)
+            ns.append(grid.n_free)
+            runs: dict[str, list[float]] = {lab: [] for lab, _ in engines}
+            for _ in range(repeat):
+                for lab, eng in engines:
+                    t = time.perf_counter()
+                    f = bm.solve(grid, [dest], backend=eng)
+                    runs[lab].append(time.perf_counter() - t)
+                    if len(runs[lab]) == 1:
+                        cores[lab].append(f.info.get("workers", 1))
+            for lab, _ in engines:
+                ts[lab].append(float(np.median(runs[lab])))
+        for lab, _ in engines:
+            slope = float(np.polyfit(np.log(ns), np.log(ts[lab]), 1)[0])
+            rows.append({"case": f"scaling {fam}{lab}", "family": "scaling", "sizes": ns, "times": ts[lab],
+                         "cores": cores[lab], "slope": slope})
+            print(f"  {fam}{lab}: slope {slope:.3f}, cores {cores[lab]}", flush=True)
     return rows
 
 
