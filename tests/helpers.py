@@ -33,3 +33,13 @@ def draw_free_mask(draw, min_side, max_side):
     free = np.array(bits).reshape(rows, cols)
     free.flat[draw(st.integers(0, rows * cols - 1))] = True
     return free
+
+
+def scipy_grid_distances(grid, leaders):
+    """Distances on a GridMap by scipy dijkstra on its explicit graph, on the full row-major cell layout
+    (inf on obstacles); ``leaders`` are flat cell indices."""
+    ids = grid.node_ids.ravel()
+    d = dijkstra(grid.graph().to_scipy(), directed=True, indices=ids[leaders], min_only=True)
+    out = np.full(grid.shape[0] * grid.shape[1], np.inf)
+    out[grid.free.ravel()] = d
+    return out

@@ -4,23 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import draw_free_mask
+from helpers import draw_free_mask, scipy_grid_distances
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
 from biasedmin.engines import _grid_fast as F
 from biasedmin.engines.numba_engine import event_states
-
-
-def _scipy_grid(grid: bm.GridMap, leaders: np.ndarray) -> np.ndarray:
-    """Reference: scipy dijkstra on the grid's explicit graph, back on the full cell layout."""
-    ids = grid.node_ids.ravel()
-    d = dijkstra(grid.graph().to_scipy(), directed=True, indices=ids[leaders], min_only=True)
-    out = np.full(grid.shape[0] * grid.shape[1], np.inf)
-    out[grid.free.ravel()] = d
-    return out
 
 
 def _start(grid: bm.GridMap, leaders: np.ndarray, dtype) -> np.ndarray:
@@ -49,7 +39,7 @@ def _two_queue(grid: bm.GridMap, leaders: np.ndarray, dtype=np.float64) -> tuple
 def _check(grid: bm.GridMap, leaders: np.ndarray) -> None:
     got, upd = _buckets(grid, leaders)
     assert upd >= 0
-    ref = _scipy_grid(grid, leaders)
+    ref = scipy_grid_distances(grid, leaders)
     assert np.array_equal(np.isinf(got), np.isinf(ref))  # obstacles and cut-off pockets stay inf
     fin = np.isfinite(ref)
     np.testing.assert_allclose(got[fin], ref[fin], rtol=1e-12, atol=0)
@@ -116,7 +106,7 @@ def test_bucket_overflow_is_reported():
     assert _buckets(grid, idx, cap=16)[1] == -1  # fewer slots than leaders
     got, _ = event_states(grid, lead)
     np.testing.assert_array_equal(got, _two_queue(grid, idx)[0])
-    np.testing.assert_allclose(got, _scipy_grid(grid, idx), rtol=1e-12)
+    np.testing.assert_allclose(got, scipy_grid_distances(grid, idx), rtol=1e-12)
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
@@ -134,7 +124,7 @@ def test_solve_dispatches_to_buckets(dtype):
     assert got.dtype == dtype and np.array_equal(got, base)
     assert upd > 0
     field = bm.solve(grid, [tuple(c) for c in cells])
-    np.testing.assert_allclose(field.distances.ravel(), _scipy_grid(grid, np.flatnonzero(lead)), rtol=1e-12)
+    np.testing.assert_allclose(field.distances.ravel(), scipy_grid_distances(grid, np.flatnonzero(lead)), rtol=1e-12)
 
 
 @st.composite

@@ -9,23 +9,14 @@ from contextlib import contextmanager
 import numba
 import numpy as np
 import pytest
-from helpers import draw_free_mask
+from helpers import draw_free_mask, scipy_grid_distances
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
 from biasedmin.engines import _grid_fast as F
 from biasedmin.engines import _grid_parallel as GP
 from biasedmin.engines import numba_engine as NE
-
-
-def _scipy_grid(grid: bm.GridMap, leaders: np.ndarray) -> np.ndarray:
-    ids = grid.node_ids.ravel()
-    d = dijkstra(grid.graph().to_scipy(), directed=True, indices=ids[leaders], min_only=True)
-    out = np.full(grid.shape[0] * grid.shape[1], np.inf)
-    out[grid.free.ravel()] = d
-    return out
 
 
 @contextmanager
@@ -66,7 +57,7 @@ def test_striped_kernel_is_exact_and_bit_identical(data):
     assert info["workers"] == workers
     assert np.array_equal(got, serial)
     if dtype == np.float64:
-        ref = _scipy_grid(grid, np.flatnonzero(leaders))
+        ref = scipy_grid_distances(grid, np.flatnonzero(leaders))
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
     assert upd >= np.isfinite(got).sum() - leaders.sum()  # every reached follower was lowered at least once
 
@@ -101,7 +92,7 @@ def test_striped_kernel_on_an_open_map_through_solve(monkeypatch):
     assert one.info["workers"] == 1 and len(calls) == n_calls
     assert np.array_equal(one.distances, field.distances)
     leaders_idx = np.array([r * free.shape[1] + c for r, c in dest])
-    np.testing.assert_allclose(np.where(free.ravel(), x, np.inf), _scipy_grid(grid, leaders_idx), rtol=1e-12)
+    np.testing.assert_allclose(np.where(free.ravel(), x, np.inf), scipy_grid_distances(grid, leaders_idx), rtol=1e-12)
 
 
 def test_striped_kernel_retries_overflowing_queues():

@@ -27,6 +27,16 @@ ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3], dtype=np.int64)
 
 
 @njit(cache=True)
+def _grow_targets(targets, tdist, n_t, n_rec):
+    """The recorded targets and their distances, copied into arrays of ``n_rec`` slots."""
+    t2 = np.empty(n_rec, dtype=np.int64)
+    t2[:n_t] = targets[:n_t]
+    d2 = np.empty(n_rec)
+    d2[:n_t] = tdist[:n_t]
+    return t2, d2
+
+
+@njit(cache=True)
 def reach(moves, start, n_dirs, offs):
     """Flood fill over legal moves from ``start``: bool mask of the reachable configurations."""
     n = moves.shape[0]
@@ -740,12 +750,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                                 if record_targets:
                                     if n_t == n_rec:
                                         n_rec *= 2
-                                        t2 = np.empty(n_rec, dtype=np.int64)
-                                        t2[:n_t] = targets[:n_t]
-                                        targets = t2
-                                        d2 = np.empty(n_rec)
-                                        d2[:n_t] = tdist[:n_t]
-                                        tdist = d2
+                                        targets, tdist = _grow_targets(targets, tdist, n_t, n_rec)
                                     targets[n_t] = cell
                                     tdist[n_t] = dbest if a == n_seg0 - 1 else float(since)
                                     n_t += 1
@@ -772,12 +777,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                     if record_targets:
                         if n_t == n_rec:
                             n_rec *= 2
-                            t2 = np.empty(n_rec, dtype=np.int64)
-                            t2[:n_t] = targets[:n_t]
-                            targets = t2
-                            d2 = np.empty(n_rec)
-                            d2[:n_t] = tdist[:n_t]
-                            tdist = d2
+                            targets, tdist = _grow_targets(targets, tdist, n_t, n_rec)
                         targets[n_t] = sim_tg[best_b, i]
                         tdist[n_t] = sim_td[best_b, i]
                         n_t += 1
@@ -800,12 +800,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
         if record_targets:
             if n_t == n_rec:
                 n_rec *= 2
-                t2 = np.empty(n_rec, dtype=np.int64)
-                t2[:n_t] = targets[:n_t]
-                targets = t2
-                d2 = np.empty(n_rec)
-                d2[:n_t] = tdist[:n_t]
-                tdist = d2
+                targets, tdist = _grow_targets(targets, tdist, n_t, n_rec)
             targets[n_t] = target
             tdist[n_t] = dbest
             n_t += 1

@@ -322,6 +322,25 @@ def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, gs, ob
 
 
 @nb.njit(cache=True, nogil=True)
+def _take_posts(x, cells, k, ob_i, ob_v, ob_n, s, p):
+    # worker p's undelivered posts, applied; the cells they lower join the seeds from position k
+    upd = 0
+    for e in range(ob_n[s, p]):
+        i = ob_i[s, p, e]
+        if ob_v[s, p, e] < x[i]:
+            x[i] = ob_v[s, p, e]
+            upd += 1
+            cells[k] = i
+            k += 1
+    return k, upd
+
+
+@nb.njit(cache=True, nogil=True)
+def _by_state(x, cells):
+    return cells[np.argsort(x[cells.astype(np.int64)], kind="mergesort")]
+
+
+@nb.njit(cache=True, nogil=True)
 def pending(x, q0, q1, st, gs, ob_i, ob_v, ob_n):
     """After a ``-3`` return: apply the undelivered posts and list every queued cell, sorted by state (the
     seeds from which the serial kernel finishes exactly: every other reached cell is relaxed already).
@@ -341,15 +360,9 @@ def pending(x, q0, q1, st, gs, ob_i, ob_v, ob_n):
         for e in range(st[p, _N1]):
             cells[k] = q1[p, (st[p, _H1] + e) & mask]
             k += 1
-        for e in range(ob_n[s, p]):
-            i = ob_i[s, p, e]
-            if ob_v[s, p, e] < x[i]:
-                x[i] = ob_v[s, p, e]
-                upd += 1
-                cells[k] = i
-                k += 1
-    cells = cells[:k]
-    return cells[np.argsort(x[cells.astype(np.int64)], kind="mergesort")], upd
+        k, u = _take_posts(x, cells, k, ob_i, ob_v, ob_n, s, p)
+        upd += u
+    return _by_state(x, cells[:k]), upd
 
 
 @nb.njit(cache=True, parallel=True)
@@ -595,12 +608,6 @@ def pending_buckets(x, buf, off, cnt, late, st, gs, ob_i, ob_v, ob_n):
         for t in range(st[p, _NL]):
             cells[k] = late[p, t]
             k += 1
-        for e in range(ob_n[s, p]):
-            i = ob_i[s, p, e]
-            if ob_v[s, p, e] < x[i]:
-                x[i] = ob_v[s, p, e]
-                upd += 1
-                cells[k] = i
-                k += 1
-    cells = cells[:k]
-    return cells[np.argsort(x[cells.astype(np.int64)], kind="mergesort")], upd
+        k, u = _take_posts(x, cells, k, ob_i, ob_v, ob_n, s, p)
+        upd += u
+    return _by_state(x, cells[:k]), upd
