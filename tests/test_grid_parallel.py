@@ -133,3 +133,4 @@ def test_striped_kernel_hands_over_on_slow_rounds_and_thin_fronts(mode):
             got, _ = NE.event_states(grid, leaders, workers=2, info=info)
         assert info["serial_finish"]
         assert np.array_equal(got, serial)
+        np.testing.assert_allclose(got, scipy_grid_distances(grid, np.flatnonzero(leaders)), rtol=1e-12)

@@ -444,6 +444,20 @@ def _move_dir(moves, offs, n_dirs, a, b):
 
 
 @njit(cache=True)
+def _turns_along(moves, offs, n_dirs, prev, h, cells, n):
+    """Walk ``cells[:n]`` from ``prev`` with heading ``h`` (-1: none yet): returns the last cell, the last
+    heading and the number of heading changes."""
+    turns = 0
+    for a in range(n):
+        kd = _move_dir(moves, offs, n_dirs, prev, cells[a])
+        if h >= 0 and kd != h:
+            turns += 1
+        h = kd
+        prev = cells[a]
+    return prev, h, turns
+
+
+@njit(cache=True)
 def _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd, moves, offs, n_dirs, region,
                  w_axis, cm_axis, cross_mask, hk, hv):
     """Sweep plan ``v`` of ``room``: write its wavefront field into ``homew`` on the room's cells; returns its
@@ -658,15 +672,11 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                             sim_ns[bb, n_st] = n_sc
                             n_st += 1
                             sim_h[bb] = h2
-                        prev = q
-                        for a in range(ns):
-                            kd = _move_dir(moves, offs, n_dirs, prev, seg[a])
-                            if h >= 0 and kd != h:
-                                n_turn += 1
-                            h = kd
-                            prev = seg[a]
-                            n_mv += 1
-                            if inside:
+                        prev, h, dt = _turns_along(moves, offs, n_dirs, q, h, seg, ns)
+                        n_turn += dt
+                        n_mv += ns
+                        if inside:
+                            for a in range(ns):
                                 n_log = _cover_logged(seg[a], covered, coverable, uncov, reach_mask, state, region,
                                                       reg_left, log, n_log)
                         q = tg
@@ -698,16 +708,12 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                         n_log = 0
                         n_mv = 0
                         n_turn = 0
-                        h = heading
-                        prev = p
+                        prev, h, dt = _turns_along(moves, offs, n_dirs, p, heading, seg0, n_seg0)
+                        prev, h, dt2 = _turns_along(moves, offs, n_dirs, prev, h, c_walk[e], c_len[e])
+                        n_turn += dt + dt2
+                        n_mv += n_seg0 + c_len[e]
                         for a in range(n_seg0 + c_len[e]):
                             cell = seg0[a] if a < n_seg0 else c_walk[e, a - n_seg0]
-                            kd = _move_dir(moves, offs, n_dirs, prev, cell)
-                            if h >= 0 and kd != h:
-                                n_turn += 1
-                            h = kd
-                            prev = cell
-                            n_mv += 1
                             n_log = _cover_logged(cell, covered, coverable, uncov, reach_mask, state, region,
                                                   reg_left, log, n_log)
                         exit_home = 0.0
@@ -718,13 +724,9 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                                 region, policy, hug_weight, turn_weight, rot_weight, cross_weight, cross_mask, homew,
                                 home_weight, split_weight, window, search,
                                 dist, stamp, onpath, hk, hv, order, touched, rot, pred, rstamp, seg)
-                            for a in range(ns):
-                                kd = _move_dir(moves, offs, n_dirs, prev, seg[a])
-                                if h >= 0 and kd != h:
-                                    n_turn += 1
-                                h = kd
-                                prev = seg[a]
-                                n_mv += 1
+                            prev, h, dt = _turns_along(moves, offs, n_dirs, prev, h, seg, ns)
+                            n_turn += dt
+                            n_mv += ns
                             exit_home = home[tg]
                         _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log)
                         c = n_turn + move_cost * n_mv - exit_weight * exit_home
