@@ -359,6 +359,14 @@ def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
         out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
     g = d.room_grid(5, 6, room=5, seed=2)
     out.append(("room grid 5x6 of 5x5, seed 2", "cluttered", g, first_free(g)))
+    # session 5: first measured after the portfolio's weightings were chosen (turn_weight 1.5 on room grid
+    # seeds 0-3, home_weight 2.0 on small-room seeds 0-3)
+    for seed in range(6, 12):
+        g = d.room_grid(5, 6, room=5, seed=seed)
+        out.append((f"room grid 5x6 of 5x5, seed {seed}", "cluttered", g, first_free(g)))
+    for seed in range(4, 8):
+        g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
+        out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
     g = d.corridor_tree(16, 16, spacing=3, seed=2)
     out.append(("corridor tree 16x16 spacing 3", "cluttered", g, first_free(g)))
     g = d.floor_plan(60, 80, seed=4, min_room=6, door=1, furniture=1.0)

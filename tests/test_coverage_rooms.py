@@ -141,8 +141,42 @@ def test_sink_search_never_worse(seed):
     """The kept plan has no more turns and no more moves (so no more overlap) than the default sink's plan."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    a, b = bm.cover(grid, start).metrics, bm.cover(grid, start, sink_search=0).metrics
+    a = bm.cover(grid, start, alt_weights=()).metrics
+    b = bm.cover(grid, start, sink_search=0).metrics
     assert a["turns"] <= b["turns"] and a["moves"] <= b["moves"] and a["coverage_ratio"] == 1.0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_weight_portfolio_keeps_the_cheapest_plan(seed):
+    """The portfolio (``alt_weights``): the plan kept costs no more (turns + move_cost x moves) than the plan of
+    the default weights or of any alternative alone (each without portfolio and sink search), its weights are
+    reported, and ``field="global"`` replays it."""
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    alts = ({"turn_weight": 1.5}, {"home_weight": 2.0})
+    plan = bm.cover(grid, start, alt_weights=alts)
+    assert plan.metrics["weightings_tried"] == 3
+    alone = [bm.cover(grid, start, sink_search=0)] + [bm.cover(grid, start, sink_search=0, **a) for a in alts]
+    assert _plan_cost(plan) <= min(_plan_cost(p) for p in alone) + 1e-9
+    chosen = plan.metrics["weights"]
+    for p in alone:
+        if p.metrics["weights"] == chosen:
+            assert _plan_cost(plan) <= _plan_cost(p) + 1e-9
+            break
+    else:
+        raise AssertionError(f"the kept weights {chosen} are none of the portfolio's")
+    ref = reachable_oracle(grid.free, start, 1, 4, False)
+    assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
+    assert_legal(grid.free, plan.path, 1, 4)
+    glob = bm.cover(grid, start, field="global", alt_weights=alts)
+    assert glob.path == plan.path and glob.targets == plan.targets
+
+
+def test_weight_portfolio_bad_values():
+    grid = bm.datasets.room_grid(2, 2, room=5)
+    for bad in ([{"turn_wieght": 1.0}], [{"turn_weight": -1.0}], [{"home_weight": float("nan")}], [1.5], 3):
+        with pytest.raises(bm.ParameterError, match="alt_weights"):
+            bm.cover(grid, (1, 1), alt_weights=bad)
 
 
 def test_sink_search_bad_value():

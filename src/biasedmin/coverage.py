@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from typing import Any
@@ -167,6 +168,7 @@ def cover(
     sink: str = "far",
     tool_lanes: bool = True,
     sink_search: int = 10_000,
+    alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}),
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -212,8 +214,10 @@ def cover(
         trees, also in turns (equal to the exact tree DP of ``benchmarks/_turn_bounds.py``). On top of
         this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
         door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
-        may instead be covered by an exact fewest-turn walk from their entry. The weights were chosen on the maps of
-        ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in benchmarks/README.md).
+        may instead be covered by an exact fewest-turn walk from their entry; on small maps the whole plan
+        is also made with a few other weightings (``alt_weights``) and the cheapest kept. The weights were
+        chosen on the maps of ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in
+        benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
     connectivity : {4, 8}, optional
@@ -294,6 +298,16 @@ def cover(
         than the default in turns or in overlap). Budget in cells: ``sink_search // |R| - 1`` extra plans,
         so only small maps get them (with the default 10,000: up to 11 on a 782-cell room grid, none above
         5,000 cells) and the time stays linear in the map size. ``metrics["sinks_tried"]`` counts the plans made.
+    alt_weights : sequence of dict
+        The portfolio of weightings (``"smooth"``): on maps small enough for the sink search (at most
+        ``sink_search // 2`` reachable cells) the whole map is also planned with each of these overrides of
+        the weights below (keys ``turn_weight``, ``home_weight``, ``hug_weight``, ``cross_weight``,
+        ``rotation_weight``), and the plan with the fewest ``turns + move_cost x moves`` (the room plans' own
+        cost) is kept; the sink search then runs with its weights, and ``metrics["weights"]`` reports them.
+        No single weighting suits every map: on grids of small rooms ``turn_weight=1.5`` (the rooms are
+        swept as lanes even at the price of a transit) has 3-9 % fewer turns, where on floor plans with
+        furnished rooms it strands cells; ``home_weight=2.0`` (a weaker wavefront order) suits some furnished
+        plans. Empty: off. Each entry costs one more plan of the whole map.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -447,20 +461,40 @@ def cover(
     win = float(window) if pol_code == 1 else 0.0  # the paper's rule: always the nearest leader
     w_axis = _axis_weights(float(home_along))
     cm_axis = np.array([0b11111010, 0b11110101], dtype=np.int64)
-    n_sinks = 1
-    if field == "incremental" or plan_max > 0:
-        def run(home_f: np.ndarray) -> tuple:
+    n_sinks, n_weights = 1, 1
+    weights = {"hug_weight": float(hug_weight), "turn_weight": float(turn_weight),
+               "rotation_weight": float(rotation_weight), "cross_weight": float(cross_weight),
+               "home_weight": float(home_weight)}
+    w_used = weights
+    alt_w = _alt_weights(alt_weights, weights)
+    n_reach = int(reach.sum())
+    n_extra = int(sink_search) // max(n_reach, 1) - 1
+    portfolio = n_extra > 0 and pol_code == 1 and len(alt_w) > 0
+    # the global field replays the plan the incremental planner chose (room plans, weighting, sink)
+    if field == "incremental" or plan_max > 0 or portfolio:
+        def run(home_f: np.ndarray, w: dict) -> tuple:
             return K.plan(
                 moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
-                pol_code, float(hug_weight), float(turn_weight), float(rotation_weight), float(cross_weight),
-                cross_mask, region, n_regions, home_f, float(home_weight), full_first, True, float(split_weight),
+                pol_code, w["hug_weight"], w["turn_weight"], w["rotation_weight"], w["cross_weight"],
+                cross_mask, region, n_regions, home_f, w["home_weight"], full_first, True, float(split_weight),
                 win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
                 float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
                 _EXACT_BUDGET + _EXACT_PER_CELL * int(reach.sum()), _EXACT_ROOM, _EXACT_SLACK)
 
-        res = run(home)
-        n_reach = int(reach.sum())
-        n_extra = int(sink_search) // max(n_reach, 1) - 1
+        res = run(home, w_used)
+        if portfolio:
+            # the portfolio: the whole plan again with each alternative weighting; the cheapest plan wins
+            t0_, m0_ = _turns_moves(res[0])
+            best = t0_ + float(move_cost) * m0_
+            for alt in alt_w:
+                w_alt = {**weights, **alt}
+                if w_alt == weights:
+                    continue
+                res_w = run(home, w_alt)
+                n_weights += 1
+                t_w, m_w = _turns_moves(res_w[0])
+                if t_w + float(move_cost) * m_w < best - 1e-9:
+                    best, res, w_used = t_w + float(move_cost) * m_w, res_w, w_alt
         if n_extra > 0 and plan_max > 0 and sink == "far" and d_start is not None:
             # the building-level order: the wavefront field finishes the map at its sink, so the branch of the
             # room graph holding the sink is covered last and every other one is left by the way it was
@@ -471,7 +505,7 @@ def cover(
             best = t0_ + float(move_cost) * m0_
             for cell in _leaf_sinks(room_ptr, room_cells, sink_ptr, d_start, far)[:n_extra]:
                 home_c = _home_field(cgrid, divmod(int(cell), cols), axis, float(home_along))
-                res_c = run(home_c)
+                res_c = run(home_c, w_used)
                 n_sinks += 1
                 t_c, m_c = _turns_moves(res_c[0])
                 c = t_c + float(move_cost) * m_c
@@ -486,9 +520,10 @@ def cover(
                      "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis, "cm_axis": cm_axis,
                      "walk_ptr": walk_ptr, "walk_cells": walk_cells}
         path_f, targets_f, covered = _plan_global(cgrid, s_flat, tool, coverable, reach2, pol_code,
-                                                  float(hug_weight), float(turn_weight), float(rotation_weight),
-                                                  float(cross_weight), cross_mask, region.reshape(rows, cols),
-                                                  home, float(home_weight), full_first, float(split_weight),
+                                                  w_used["hug_weight"], w_used["turn_weight"],
+                                                  w_used["rotation_weight"], w_used["cross_weight"], cross_mask,
+                                                  region.reshape(rows, cols), home, w_used["home_weight"],
+                                                  full_first, float(split_weight),
                                                   win, rooms)
     compute = time.perf_counter() - t0
     path = _cells(path_f, cols)
@@ -497,7 +532,8 @@ def cover(
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
                    n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0,
-                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0, sinks_tried=n_sinks)
+                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0, sinks_tried=n_sinks,
+                   weightings_tried=n_weights, weights=dict(w_used))
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
 
@@ -506,6 +542,26 @@ def _cells(flat: np.ndarray, cols: int) -> list:
     """Flat cell ids as a list of (row, col) tuples of Python ints."""
     r, c = np.divmod(np.asarray(flat, dtype=np.int64), cols)
     return list(zip(r.tolist(), c.tolist(), strict=True))
+
+
+def _alt_weights(alts: Any, weights: dict) -> list[dict]:
+    """``alt_weights`` checked: a sequence of dicts mapping weight names to finite numbers >= 0."""
+    out = []
+    try:
+        items = list(alts)
+    except TypeError:
+        raise ParameterError(f"alt_weights must be a sequence of dicts, got {alts!r}") from None
+    for alt in items:
+        if not isinstance(alt, dict):
+            raise ParameterError(f"alt_weights entries must be dicts of weights, got {alt!r}")
+        for k, v in alt.items():
+            if k not in weights:
+                raise ParameterError(f"alt_weights: unknown weight {k!r}; choose from {sorted(weights)}")
+            ok = isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+            if not ok:
+                raise ParameterError(f"alt_weights: {k} must be a finite number >= 0, got {v!r}")
+        out.append({k: float(v) for k, v in alt.items()})
+    return out
 
 
 def _turns_moves(path_f: np.ndarray) -> tuple[int, int]:
