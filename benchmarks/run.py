@@ -221,19 +221,23 @@ def graph_case(name: str, g: bm.Graph, repeat: int) -> dict:
     except ImportError:
         pass
     try:
-        import graphblas as gb  # optional: min-plus Bellman-Ford rounds
+        import graphblas as gb  # optional: min-plus Bellman-Ford rounds on the changed frontier
 
         A = gb.io.from_scipy_sparse(a)
 
         def bf():
             dv = gb.Vector(float, g.n_nodes)
             dv[src] = 0.0
-            while True:
-                new = dv.dup()
-                new(gb.binary.min) << gb.semiring.min_plus(A @ dv)
-                if new.isequal(dv):
-                    return new.to_dense(fill_value=np.inf)
-                dv = new
+            front = dv.dup()
+            while front.nvals:
+                cand = gb.semiring.min_plus(front @ A).new()  # relax the out-edges of the nodes that changed
+                new = gb.Vector(float, g.n_nodes)
+                new(~dv.S) << cand  # reached for the first time
+                lower = gb.select.value(cand.ewise_mult(dv, gb.binary.lt) == True).new()  # noqa: E712
+                new(lower.S) << cand  # improved
+                dv(new.S) << new
+                front = new
+            return dv.to_dense(fill_value=np.inf)
 
         t, d, _ = timeit(bf, 1)
         agree(f"{name} graphblas", d, x)
