@@ -227,8 +227,9 @@ def cover(
         from the robot up to the nearest uncovered cell (near the robot it equals the global field; exact).
         ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
         ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
-        checking only. The room sweep plans (``room_plan``) are chosen by the incremental planner's
-        simulations and replayed here, every move following the full field.
+        checking only. The room sweep plans (``room_plan``), the portfolio's weighting (``alt_weights``) and
+        the sink (``sink_search``) are chosen by the incremental planner's simulations and replayed here, every
+        move following the full field.
     sink : {"far", "line", "start"}
         Leaders of the ``home`` field. ``"far"`` (default): the reachable cell farthest from the start.
         ``"line"``: the far end of every line across the lanes (many leaders, so the sublevel sets are not
