@@ -367,6 +367,10 @@ def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
     for seed in range(4, 8):
         g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
         out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
+    # session 5, later: first measured after the room_width 3 weighting was chosen on small-room seeds 0-7
+    for seed in range(8, 12):
+        g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
+        out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
     g = d.corridor_tree(16, 16, spacing=3, seed=2)
     out.append(("corridor tree 16x16 spacing 3", "cluttered", g, first_free(g)))
     g = d.floor_plan(60, 80, seed=4, min_room=6, door=1, furniture=1.0)

@@ -153,9 +153,9 @@ def test_weight_portfolio_keeps_the_cheapest_plan(seed):
     reported, and ``field="global"`` replays it."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    alts = ({"turn_weight": 1.5}, {"home_weight": 2.0})
+    alts = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
     plan = bm.cover(grid, start, alt_weights=alts)
-    assert plan.metrics["weightings_tried"] == 3
+    assert plan.metrics["weightings_tried"] == 4
     alone = [bm.cover(grid, start, sink_search=0)] + [bm.cover(grid, start, sink_search=0, **a) for a in alts]
     assert _plan_cost(plan) <= min(_plan_cost(p) for p in alone) + 1e-9
     chosen = plan.metrics["weights"]
@@ -174,7 +174,8 @@ def test_weight_portfolio_keeps_the_cheapest_plan(seed):
 
 def test_weight_portfolio_bad_values():
     grid = bm.datasets.room_grid(2, 2, room=5)
-    for bad in ([{"turn_wieght": 1.0}], [{"turn_weight": -1.0}], [{"home_weight": float("nan")}], [1.5], 3):
+    for bad in ([{"turn_wieght": 1.0}], [{"turn_weight": -1.0}], [{"home_weight": float("nan")}], [1.5], 3,
+                [{"room_width": 0}], [{"room_width": 2.5}]):
         with pytest.raises(bm.ParameterError, match="alt_weights"):
             bm.cover(grid, (1, 1), alt_weights=bad)
 

@@ -168,7 +168,7 @@ def cover(
     sink: str = "far",
     tool_lanes: bool = True,
     sink_search: int = 10_000,
-    alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}),
+    alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3}),
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -303,12 +303,15 @@ def cover(
         The portfolio of weightings (``"smooth"``): on maps small enough for the sink search (at most
         ``sink_search // 2`` reachable cells) the whole map is also planned with each of these overrides of
         the weights below (keys ``turn_weight``, ``home_weight``, ``hug_weight``, ``cross_weight``,
-        ``rotation_weight``), and the plan with the fewest ``turns + move_cost x moves`` (the room plans' own
-        cost) is kept; the sink search then runs with its weights, and ``metrics["weights"]`` reports them.
-        No single weighting suits every map: on grids of small rooms ``turn_weight=1.5`` (the rooms are
-        swept as lanes even at the price of a transit) has 3-9 % fewer turns, where on floor plans with
-        furnished rooms it strands cells; ``home_weight=2.0`` (a weaker wavefront order) suits some furnished
-        plans. Empty: off. Each entry costs one more plan of the whole map.
+        ``rotation_weight``, and ``room_width``, the opening that finds the rooms of the room plans), and the
+        plan with the fewest ``turns + move_cost x moves`` (the room plans' own cost) is kept; the sink search
+        then runs with its settings, and ``metrics["weights"]`` reports them. No single setting suits every
+        map: on grids of small rooms ``turn_weight=1.5`` (the rooms are swept as lanes even at the price of a
+        transit) has 3-9 % fewer turns, where on floor plans with furnished rooms it strands cells;
+        ``home_weight=2.0`` (a weaker wavefront order) suits some furnished plans; ``room_width=3`` keeps a
+        furnished room whole where the 5-cell opening cuts it into strips that are each finished first (on
+        plans of small furnished rooms it halves the overlap). Empty: off. Each entry costs one more plan of
+        the whole map.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -416,16 +419,27 @@ def cover(
     else:
         region, n_regions = np.full(reach.size, -1, dtype=np.int64), 0
     plan_max = int(room_plan) if (pol_code == 1 and regions is None and tool == 1) else 0
-    if plan_max > 0:
-        region, n_regions = _rooms(reach2, room_width, moves, n_dirs, offs, doors=False)
-    room_ptr, room_cells, sink_ptr, sinks = _room_tables(region, n_regions, moves, offs, n_dirs, cols)
-    plannable = np.zeros(max(n_regions, 1), dtype=bool)
-    if plan_max > 0:
-        for r in range(n_regions):
-            cs = room_cells[room_ptr[r] : room_ptr[r + 1]]
-            rr, cc = np.divmod(cs, cols)
-            area = (rr.max() - rr.min() + 1) * (cc.max() - cc.min() + 1)
-            plannable[r] = cs.size <= plan_max and cs.size >= room_fill * area
+    room_sets: dict[int, tuple] = {}
+
+    def rooms_of(width: int) -> tuple:
+        """The rooms of the room plans for an opening of ``width`` (or the ``regions`` labels): region,
+        n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable."""
+        if width not in room_sets:
+            reg, n_reg = region, n_regions
+            if plan_max > 0:
+                reg, n_reg = _rooms(reach2, width, moves, n_dirs, offs, doors=False)
+            tabs = _room_tables(reg, n_reg, moves, offs, n_dirs, cols)
+            plan_ok = np.zeros(max(n_reg, 1), dtype=bool)
+            if plan_max > 0:
+                for r in range(n_reg):
+                    cs = tabs[1][tabs[0][r] : tabs[0][r + 1]]
+                    rr, cc = np.divmod(cs, cols)
+                    area = (rr.max() - rr.min() + 1) * (cc.max() - cc.min() + 1)
+                    plan_ok[r] = cs.size <= plan_max and cs.size >= room_fill * area
+            room_sets[width] = (reg, n_reg, *tabs, plan_ok)
+        return room_sets[width]
+
+    region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(int(room_width))
     if sink not in ("far", "start", "line"):
         raise ParameterError(f"sink must be 'far', 'line' or 'start', got {sink!r}")
     d_start, far = None, -1
@@ -465,7 +479,7 @@ def cover(
     n_sinks, n_weights = 1, 1
     weights = {"hug_weight": float(hug_weight), "turn_weight": float(turn_weight),
                "rotation_weight": float(rotation_weight), "cross_weight": float(cross_weight),
-               "home_weight": float(home_weight)}
+               "home_weight": float(home_weight), "room_width": int(room_width)}
     w_used = weights
     alt_w = _alt_weights(alt_weights, weights)
     n_reach = int(reach.sum())
@@ -474,6 +488,7 @@ def cover(
     # the global field replays the plan the incremental planner chose (room plans, weighting, sink)
     if field == "incremental" or plan_max > 0 or portfolio:
         def run(home_f: np.ndarray, w: dict) -> tuple:
+            region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(w["room_width"])
             return K.plan(
                 moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
                 pol_code, w["hug_weight"], w["turn_weight"], w["rotation_weight"], w["cross_weight"],
@@ -489,6 +504,8 @@ def cover(
             best = t0_ + float(move_cost) * m0_
             for alt in alt_w:
                 w_alt = {**weights, **alt}
+                if plan_max == 0:  # the opening only shapes the room plans' rooms
+                    w_alt["room_width"] = weights["room_width"]
                 if w_alt == weights:
                     continue
                 res_w = run(home, w_alt)
@@ -496,6 +513,7 @@ def cover(
                 t_w, m_w = _turns_moves(res_w[0])
                 if t_w + float(move_cost) * m_w < best - 1e-9:
                     best, res, w_used = t_w + float(move_cost) * m_w, res_w, w_alt
+            region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(w_used["room_width"])
         if n_extra > 0 and plan_max > 0 and sink == "far" and d_start is not None:
             # the building-level order: the wavefront field finishes the map at its sink, so the branch of the
             # room graph holding the sink is covered last and every other one is left by the way it was
@@ -558,10 +576,14 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
         for k, v in alt.items():
             if k not in weights:
                 raise ParameterError(f"alt_weights: unknown weight {k!r}; choose from {sorted(weights)}")
+            if k == "room_width":
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                    raise ParameterError(f"alt_weights: room_width must be an integer >= 1, got {v!r}")
+                continue
             ok = isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
             if not ok:
                 raise ParameterError(f"alt_weights: {k} must be a finite number >= 0, got {v!r}")
-        out.append({k: float(v) for k, v in alt.items()})
+        out.append({k: int(v) if k == "room_width" else float(v) for k, v in alt.items()})
     return out
 
 
