@@ -495,7 +495,7 @@ def cover(
                 cross_mask, region, n_regions, home_f, w["home_weight"], full_first, True, float(split_weight),
                 win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
                 float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
-                _EXACT_BUDGET + _EXACT_PER_CELL * int(reach.sum()), _EXACT_ROOM, _EXACT_SLACK)
+                _EXACT_BUDGET + _EXACT_PER_CELL * n_reach, _EXACT_ROOM, _EXACT_SLACK)
 
         res = run(home, w_used)
         if portfolio:
@@ -511,8 +511,9 @@ def cover(
                 res_w = run(home, w_alt)
                 n_weights += 1
                 t_w, m_w = _turns_moves(res_w[0])
-                if t_w + float(move_cost) * m_w < best - 1e-9:
-                    best, res, w_used = t_w + float(move_cost) * m_w, res_w, w_alt
+                c_w = t_w + float(move_cost) * m_w
+                if c_w < best - 1e-9:
+                    best, res, w_used = c_w, res_w, w_alt
             region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(w_used["room_width"])
         if n_extra > 0 and plan_max > 0 and sink == "far" and d_start is not None:
             # the building-level order: the wavefront field finishes the map at its sink, so the branch of the
