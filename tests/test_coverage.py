@@ -143,7 +143,10 @@ def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, rule):
     grid = bm.GridMap(free, connectivity=connectivity)
     # the strict rule without the room plans: a planned room is finished before it is left (its cells are the
     # only leaders meanwhile), so there a target is a nearest uncovered cell of the room, not of the map
+    # (the rank tours, on by default on small 4-connected maps, follow a rank order instead of this rule)
     extra = {"room_plan": 0} if (policy == "smooth" and window == 0.0) else {}
+    if policy == "smooth":
+        extra["rank_tours"] = 0
     plan = bm.cover(grid, start, policy=policy, window=window, **extra)
     reach = plan.reachable
     g = grid.graph()

@@ -169,6 +169,7 @@ def cover(
     tool_lanes: bool = True,
     sink_search: int = 10_000,
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3}),
+    rank_tours: int = 4,
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -312,6 +313,21 @@ def cover(
         furnished room whole where the 5-cell opening cuts it into strips that are each finished first (on
         plans of small furnished rooms it halves the overlap). Empty: off. Each entry costs one more plan of
         the whole map.
+    rank_tours : int
+        Rank tours (``"smooth"``, tool 1, 4-connected, maps of at most ``sink_search // 2`` reachable cells;
+        0 turns them off): the reachable cells are cut into the fewest straight lanes ("ranks": each cell gets
+        a lane axis, and the number of lanes is minimised exactly by a minimum s-t cut), the ranks are
+        ordered and oriented by iterated local search on the cost ``turns + move_cost x moves`` of the
+        transits between them, and every transit follows the parents of a BMC field on the graph of
+        (cell, heading) states (a heading change costs ``1 / move_cost`` moves; its leader is the next
+        rank's first cell, heading along the rank). Walking the order, a rank already partly covered by a
+        transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
+        minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
+        costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
+        more overlap than plain nearest-uncovered greedy. ``metrics["planner"]`` says which plan was kept,
+        ``metrics["ranks"]`` its number of ranks. On small-room floor plans the rank tour makes 35-45 %
+        fewer turns than greedy where the incremental plan makes 15-27 % (benchmarks/README.md); its targets
+        are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -383,6 +399,8 @@ def cover(
     if isinstance(room_exact, bool) or not isinstance(room_exact, (int, np.integer)) or room_exact < 0:
         raise ParameterError(f"room_exact must be an integer >= 0 (largest room walked exactly, cells), "
                              f"got {room_exact!r}")
+    if isinstance(rank_tours, bool) or not isinstance(rank_tours, (int, np.integer)) or rank_tours < 0:
+        raise ParameterError(f"rank_tours must be an integer >= 0 (labellings tried; 0 = off), got {rank_tours!r}")
     if isinstance(sink_search, bool) or not isinstance(sink_search, (int, np.integer)) or sink_search < 0:
         raise ParameterError(f"sink_search must be an integer >= 0 (cells), got {sink_search!r}")
     if room_fill > 1:
@@ -533,7 +551,29 @@ def cover(
                     best, res, home = c, res_c, home_c
         path_f, targets_f, _, covered, choice, walk_ptr, walk_cells = res
         covered = covered.reshape(rows, cols)
-    if field == "global":
+    tour, n_tours = None, 0
+    if rank_tours > 0 and pol_code == 1 and tool == 1 and conn == 4 and regions is None and 2 * n_reach <= sink_search:
+        ran = field == "incremental" or plan_max > 0 or portfolio
+        tour, n_tours = _best_rank_tour(grid, start, reach2, s_flat, int(rank_tours), float(move_cost),
+                                        _turns_moves(path_f) if ran else None)
+    if tour is not None:
+        from . import _rank_tour as RT
+
+        if field == "global":  # the same rank order; every transit follows a full BMC equilibrium
+            from .solve import solve
+
+            sg = RT.state_graph(reach2, tour["turn_cost"])
+
+            def full_field(state: int) -> np.ndarray:
+                d = np.asarray(solve(sg, [state], method="event").distances)
+                return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
+
+            tour["path"], tour["targets"] = RT.walk(reach2, s_flat, tour, tour["turn_cost"], full_field)
+        path_f, targets_f = tour["path"], tour["targets"]
+        covered = np.zeros(rows * cols, dtype=bool)
+        covered[path_f] = True
+        covered = covered.reshape(rows, cols)
+    elif field == "global":
         rooms = None
         if plan_max > 0:  # the room plans chosen by simulation, replayed with the full field
             rooms = {"plannable": plannable, "choice": choice, "room_ptr": room_ptr, "room_cells": room_cells,
@@ -551,9 +591,12 @@ def cover(
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
-                   n_targets=len(targets), rooms_planned=int((choice >= 0).sum()) if plan_max > 0 else 0,
-                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 else 0, sinks_tried=n_sinks,
-                   weightings_tried=n_weights, weights=dict(w_used))
+                   n_targets=len(targets),
+                   rooms_planned=int((choice >= 0).sum()) if plan_max > 0 and tour is None else 0,
+                   rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 and tour is None else 0,
+                   sinks_tried=n_sinks, weightings_tried=n_weights, weights=dict(w_used),
+                   planner="rank tour" if tour is not None else "incremental",
+                   ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
 
@@ -586,6 +629,39 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
                 raise ParameterError(f"alt_weights: {k} must be a finite number >= 0, got {v!r}")
         out.append({k: int(v) if k == "room_width" else float(v) for k, v in alt.items()})
     return out
+
+
+_RANK_ITERS = 300  # local-search kicks per rank order
+
+
+def _rank_variant(i: int) -> tuple[int, int, str]:
+    """(noise, seed, side) of the i-th labelling: the two extreme minimum cuts, then tie-broken ones."""
+    return (0, 0, "source") if i == 0 else (0, 0, "sink") if i == 1 else (8, i - 1, "source" if i % 2 else "sink")
+
+
+def _best_rank_tour(grid: GridMap, start: tuple[int, int], reach2: np.ndarray, s_flat: int, n_variants: int,
+                    move_cost: float, incremental: tuple[int, int] | None) -> tuple[dict | None, int]:
+    """The cheapest rank tour (``rank_tours``) that does no more moves than the paper's procedure, if it is
+    cheaper (turns + move_cost x moves) than the incremental plan (``incremental`` = its turns and moves);
+    else None. Also returns the number of tours made."""
+    from . import _rank_tour as RT
+
+    turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
+    paper_moves = len(cover(grid, start, policy="paper", tool=1, connectivity=4).path) - 1
+    best_c = math.inf if incremental is None else incremental[0] + move_cost * incremental[1]
+    best = None
+    tried = 0
+    for noise, seed, side in map(_rank_variant, range(n_variants)):
+        plan = RT.plan_tour(reach2, s_flat, turn_cost, noise, seed, side, _RANK_ITERS)
+        plan["path"], plan["targets"] = RT.walk(reach2, s_flat, plan, turn_cost)
+        tried += 1
+        t, m = _turns_moves(plan["path"])
+        c = t + move_cost * m
+        if m <= paper_moves and c < best_c - 1e-9:
+            best_c, best = c, plan
+    if best is not None:
+        best["turn_cost"] = turn_cost
+    return best, tried
 
 
 def _turns_moves(path_f: np.ndarray) -> tuple[int, int]:

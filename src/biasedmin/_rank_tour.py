@@ -1,0 +1,582 @@
+"""Rank tours for coverage: the map cut into as few straight lanes ("ranks") as it allows, visited in a cheap
+order, every transit between two ranks following a BMC field.
+
+A robot sweeping a straight run of cells turns only where the run ends, so a coverage walk made of R runs
+needs about 2R turns. Each free cell gets one lane axis (horizontal or vertical); a rank is a maximal run of
+cells of one axis along that axis. The number of ranks is the number of cells that start one (a horizontal
+cell whose west neighbour is not a horizontal cell of the same run, likewise north for vertical), a sum of
+unary and pairwise terms over binary labels that are all submodular, so its minimum over all labellings is a
+minimum s-t cut (the graph-cut construction of Kolmogorov & Zabih; turn-minimising coverage by ranks is
+Bochkarev & Smith 2016 and Vandermeulen et al. 2019, who order the ranks with a GTSP solver).
+
+The ranks are then ordered and oriented (a generalised travelling-salesman path over the 2R oriented
+ranks, open at its end) by nearest neighbour plus iterated local search (2-opt with orientation flips,
+or-opt, double-bridge kicks, candidate lists). The cost of going from the end of one oriented rank to the
+start of another is the equilibrium of BMC on the graph of (cell, heading) states: a move costs 1, a
+heading change ``turn_cost``, the leader is the state "at the next rank's first cell, heading along it"
+(integer costs, so every field is exact). The walk follows first-argmin parents of that field (successor
+order: straight on, then headings N, E, S, W), so ``field="global"`` can rebuild it move for move from
+full :func:`biasedmin.solve` equilibria on the same state graph. While walking, a rank whose cells a
+transit already covered is trimmed to its uncovered span, or skipped.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numba import njit
+
+INF = 1 << 40
+_BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
+
+
+def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "source") -> tuple[np.ndarray, int]:
+    """Lane axis per reachable cell (1 horizontal, 0 vertical, -1 elsewhere) with the fewest ranks.
+
+    ``noise`` > 0 adds random tie-breaking costs (0..noise per cell and axis, far below one rank in total),
+    which picks another of the many minimum labellings; ``side`` takes the minimum cut nearest to the
+    source or to the sink. Returns the labels and the number of ranks.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+
+    free = np.asarray(reach, dtype=bool)
+    n = int(free.sum())
+    idx = -np.ones(free.shape, dtype=np.int64)
+    idx[free] = np.arange(n)
+    s, t = n, n + 1
+    hl = free[:, 1:] & free[:, :-1]
+    vu = free[1:, :] & free[:-1, :]
+    west_open = np.zeros(free.shape, bool)
+    west_open[:, 1:] = hl
+    north_open = np.zeros(free.shape, bool)
+    north_open[1:, :] = vu
+    # label H (sink side) costs a rank start where the west cell is not free; label V (source side) where
+    # the north cell is not free; a pair costs one start where the run changes axis
+    ids = np.arange(n)
+    rng = np.random.default_rng(seed)
+    cost_h = np.where(west_open[free], 0, _BIG) + (rng.integers(0, noise + 1, n) if noise else 0)
+    cost_v = np.where(north_open[free], 0, _BIG) + (rng.integers(0, noise + 1, n) if noise else 0)
+    a = np.concatenate([np.full(n, s), ids, idx[:, :-1][hl], idx[1:, :][vu]])
+    b = np.concatenate([ids, np.full(n, t), idx[:, 1:][hl], idx[:-1, :][vu]])
+    c = np.concatenate([cost_h, cost_v, np.full(int(hl.sum()), _BIG), np.full(int(vu.sum()), _BIG)])
+    keep = c > 0
+    cap = sp.csr_matrix((c[keep].astype(np.int32), (a[keep], b[keep])), shape=(n + 2, n + 2))
+    res = maximum_flow(cap, s, t)
+    resid = (cap - res.flow).tocsr()
+    resid.data[resid.data < 0] = 0
+    resid.eliminate_zeros()
+    if side == "source":
+        on_s = np.zeros(n + 2, bool)
+        on_s[breadth_first_order(resid, s, directed=True, return_predecessors=False)] = True
+    else:
+        on_s = np.ones(n + 2, bool)
+        on_s[breadth_first_order(resid.T.tocsr(), t, directed=True, return_predecessors=False)] = False
+    lab = np.full(free.shape, -1, dtype=np.int8)
+    lab[free] = np.where(on_s[:n], 0, 1)
+    return lab, int(res.flow_value // _BIG)
+
+
+def ranks_of(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ranks of a labelling: ``ptr``, ``cells`` (flat, increasing along the rank) and ``axis`` (1 H, 0 V)."""
+    rows, cols = lab.shape
+    out, axes = [], []
+    for axis, m in ((1, lab == 1), (0, (lab == 0).T)):
+        pad = np.zeros((m.shape[0], m.shape[1] + 2), dtype=np.int8)
+        pad[:, 1:-1] = m
+        d = np.diff(pad, axis=1)
+        r0, c0 = np.nonzero(d == 1)
+        _, c1 = np.nonzero(d == -1)
+        for r, a, b in zip(r0, c0, c1, strict=True):
+            out.append(r * cols + np.arange(a, b) if axis == 1 else np.arange(a, b) * cols + r)
+            axes.append(axis)
+    ptr = np.zeros(len(out) + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(x) for x in out])
+    cells = np.concatenate(out).astype(np.int64) if out else np.zeros(0, dtype=np.int64)
+    return ptr, cells, np.asarray(axes, dtype=np.int64)
+
+
+def state_graph(reach: np.ndarray, turn_cost: int):
+    """The (cell, heading) graph of the transits as a :class:`biasedmin.Graph` (node ``4 * cell + heading``,
+    headings N, E, S, W): a move costs 1, a heading change ``turn_cost``."""
+    from .graph import Graph
+
+    rows, cols = reach.shape
+    flat = reach.reshape(-1)
+    cells = np.flatnonzero(flat)
+    r, c = np.divmod(cells, cols)
+    src, dst, w = [], [], []
+    for h, (dr, dc) in enumerate(((-1, 0), (0, 1), (1, 0), (0, -1))):
+        rr, cc = r + dr, c + dc
+        ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+        ok[ok] = flat[rr[ok] * cols + cc[ok]]
+        src.append(4 * cells[ok] + h)
+        dst.append(4 * (rr[ok] * cols + cc[ok]) + h)
+        w.append(np.ones(int(ok.sum())))
+        for h2 in range(4):
+            if h2 != h:
+                src.append(4 * cells + h)
+                dst.append(4 * cells + h2)
+                w.append(np.full(cells.size, float(turn_cost)))
+    return Graph.from_edges(np.concatenate(src), np.concatenate(dst), np.concatenate(w), n_nodes=4 * flat.size,
+                            directed=True)
+
+
+@njit(cache=True)
+def _field(reach, cols, target, turn_cost, dist, head, nxt, qv):
+    """Distance of every (cell, heading) state to ``target`` (Dial's buckets over the reversed edges); the
+    BMC equilibrium with that one leader. ``dist`` is overwritten."""
+    n = reach.size
+    dist[:] = INF
+    nb = turn_cost + 2
+    head[:nb] = -1
+    m = 0
+    dist[target] = 0
+    qv[0] = target
+    nxt[0] = -1
+    head[0] = 0
+    m = 1
+    pending = 1
+    cur = 0
+    while pending > 0:
+        b = cur % nb
+        e = head[b]
+        if e < 0:
+            cur += 1
+            continue
+        head[b] = nxt[e]
+        pending -= 1
+        st = qv[e]
+        d = cur
+        if dist[st] != d:
+            continue
+        c = st // 4
+        h = st % 4
+        # predecessor by a move: the cell behind c along h, same heading
+        r = c // cols
+        col = c - r * cols
+        p = -1
+        if h == 0 and c + cols < n:
+            p = c + cols
+        elif h == 2 and r > 0:
+            p = c - cols
+        elif h == 1 and col > 0:
+            p = c - 1
+        elif h == 3 and col < cols - 1:
+            p = c + 1
+        if p >= 0 and reach[p]:
+            s2 = 4 * p + h
+            if d + 1 < dist[s2]:
+                dist[s2] = d + 1
+                bb = (d + 1) % nb
+                qv[m] = s2
+                nxt[m] = head[bb]
+                head[bb] = m
+                m += 1
+                pending += 1
+        for h2 in range(4):
+            if h2 != h:
+                s2 = 4 * c + h2
+                if d + turn_cost < dist[s2]:
+                    dist[s2] = d + turn_cost
+                    bb = (d + turn_cost) % nb
+                    qv[m] = s2
+                    nxt[m] = head[bb]
+                    head[bb] = m
+                    m += 1
+                    pending += 1
+    return dist
+
+
+@njit(cache=True)
+def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
+    """C[a, b]: cost from the end state of oriented rank a (row 2R: the start, any heading) to the first
+    state of oriented rank b; the same rank's two orientations are unreachable from each other."""
+    n = reach.size
+    k = entries.size
+    C = np.empty((k + 1, k), dtype=np.int64)
+    dist = np.empty(4 * n, dtype=np.int64)
+    cap = 4 * n * 4 + 8
+    nxt = np.empty(cap, dtype=np.int64)
+    qv = np.empty(cap, dtype=np.int64)
+    head = np.empty(turn_cost + 2, dtype=np.int64)
+    for j in range(k):
+        _field(reach, cols, entries[j], turn_cost, dist, head, nxt, qv)
+        for i in range(k):
+            C[i, j] = dist[exits[i]]
+        best = INF
+        for h in range(4):
+            best = min(best, dist[4 * start + h])
+        C[k, j] = best
+    for r in range(k // 2):
+        for a in range(2):
+            for b in range(2):
+                C[2 * r + a, 2 * r + b] = INF
+    return C
+
+
+@njit(cache=True)
+def _follow(reach, cols, dist, src, turn_cost, covered, out):
+    """The walk from state ``src`` down the field ``dist``: of the successors on a shortest path (the move,
+    then heading changes N, E, S, W) the first whose next move enters an uncovered cell, else the first;
+    writes the cells entered (not ``src``'s) to ``out`` and marks them covered; returns their number and the
+    last state."""
+    n = reach.size
+    m = 0
+    st = src
+    while dist[st] > 0:
+        c = st // 4
+        h = st % 4
+        pick = -1
+        pick_new = False
+        for k in range(5):
+            h2 = h if k == 0 else k - 1
+            if k > 0 and h2 == h:
+                continue
+            if k == 0:
+                q = _ahead(c, h, cols, n)
+                if q < 0 or not reach[q] or dist[4 * q + h] + 1 != dist[st]:
+                    continue
+                s2 = 4 * q + h
+                new = not covered[q]
+            else:
+                if dist[4 * c + h2] + turn_cost != dist[st]:
+                    continue
+                s2 = 4 * c + h2
+                q = _ahead(c, h2, cols, n)
+                new = q >= 0 and reach[q] and not covered[q] and dist[4 * q + h2] + 1 == dist[s2]
+            if pick < 0 or (new and not pick_new):
+                pick = s2
+                pick_new = new
+        if pick < 0:
+            return -1, st
+        if pick // 4 != c:
+            out[m] = pick // 4
+            covered[pick // 4] = True
+            m += 1
+        st = pick
+    return m, st
+
+
+@njit(cache=True)
+def _ahead(c, h, cols, n):
+    r = c // cols
+    col = c - r * cols
+    if h == 0:
+        return c - cols if r > 0 else -1
+    if h == 2:
+        return c + cols if c + cols < n else -1
+    if h == 1:
+        return c + 1 if col < cols - 1 else -1
+    return c - 1 if col > 0 else -1
+
+
+@njit(cache=True)
+def tour_cost(C, tour, ori):
+    R = tour.size
+    S = C.shape[0] - 1
+    tot = C[S, 2 * tour[0] + ori[0]]
+    for i in range(1, R):
+        tot += C[2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i]]
+    return tot
+
+
+@njit(cache=True)
+def _nd(tour, ori, i, S):
+    return S if i < 0 else 2 * tour[i] + ori[i]
+
+
+@njit(cache=True)
+def _push(stack, n, active, r):
+    if not active[r]:
+        active[r] = True
+        stack[n] = r
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _reverse(tour, ori, pos, i, j):
+    while i < j:
+        tour[i], tour[j] = tour[j], tour[i]
+        ori[i], ori[j] = 1 - ori[j], 1 - ori[i]
+        pos[tour[i]] = i
+        pos[tour[j]] = j
+        i += 1
+        j -= 1
+    if i == j:
+        ori[i] = 1 - ori[i]
+
+
+@njit(cache=True)
+def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
+    """Improve the order until no move around an active rank helps (don't-look bits): 2-opt with the rank
+    at either end of the reversed segment (a reversed segment has its orientations flipped; C is symmetric
+    under reversal) and or-opt of the 1-3 ranks starting there, moved elsewhere either way round; moves are
+    looked up in candidate lists (``succ``: cheapest successors, ``pred``: cheapest predecessors)."""
+    R = tour.size
+    S = C.shape[0] - 1
+    K = succ.shape[1]
+    while n > 0:
+        n -= 1
+        r = stack[n]
+        active[r] = False
+        i = pos[r]
+        done = False
+        # 2-opt, segment [i, j]: new edge node(i-1) -> rev(t_j)
+        pa = _nd(tour, ori, i - 1, S)
+        for q in range(K):
+            c = succ[pa, q]
+            if c >= 2 * R:
+                continue
+            j = pos[c // 2]
+            if j < i or (c % 2) != 1 - ori[j]:
+                continue
+            old = C[pa, 2 * tour[i] + ori[i]]
+            new = C[pa, c]
+            if j + 1 < R:
+                nx = 2 * tour[j + 1] + ori[j + 1]
+                old += C[2 * tour[j] + ori[j], nx]
+                new += C[2 * tour[i] + 1 - ori[i], nx]
+            if new < old:
+                for x in (i - 1, i, j, j + 1):
+                    if 0 <= x < R:
+                        n = _push(stack, n, active, tour[x])
+                _reverse(tour, ori, pos, i, j)
+                done = True
+                break
+        if done:
+            continue
+        # 2-opt, segment [a, i]: new edge rev(t_a) -> node(i+1)
+        if i + 1 < R:
+            nx = 2 * tour[i + 1] + ori[i + 1]
+            for q in range(K):
+                p = pred[nx, q]
+                if p == S:
+                    continue
+                a = pos[p // 2]
+                if a > i or (p % 2) != 1 - ori[a]:
+                    continue
+                pa = _nd(tour, ori, a - 1, S)
+                old = C[pa, 2 * tour[a] + ori[a]] + C[2 * tour[i] + ori[i], nx]
+                new = C[pa, 2 * tour[i] + 1 - ori[i]] + C[p, nx]
+                if new < old:
+                    for x in (a - 1, a, i, i + 1):
+                        if 0 <= x < R:
+                            n = _push(stack, n, active, tour[x])
+                    _reverse(tour, ori, pos, a, i)
+                    done = True
+                    break
+        if done:
+            continue
+        # or-opt: segment [i, i+L) inserted after a node that is a near predecessor of its first node
+        for L in range(1, 4):
+            if i + L > R:
+                break
+            pa = _nd(tour, ori, i - 1, S)
+            f = 2 * tour[i] + ori[i]
+            last = 2 * tour[i + L - 1] + ori[i + L - 1]
+            rem = C[pa, f]
+            if i + L < R:
+                nx = 2 * tour[i + L] + ori[i + L]
+                rem += C[last, nx] - C[pa, nx]
+            best = 0
+            bj = -2
+            brev = False
+            for side in range(2):
+                g = f if side == 0 else last ^ 1
+                e = last if side == 0 else f ^ 1
+                for q in range(K):
+                    a = pred[g, q]
+                    if a == S:
+                        j = -1
+                    else:
+                        j = pos[a // 2]
+                        if (a % 2) != ori[j]:
+                            continue
+                    if j >= i - 1 and j < i + L:
+                        continue
+                    if j + 1 < R:
+                        b = 2 * tour[j + 1] + ori[j + 1]
+                        add = C[a, g] + C[e, b] - C[a, b]
+                    else:
+                        add = C[a, g]
+                    if add - rem < best:
+                        best = add - rem
+                        bj = j
+                        brev = side == 1
+            if bj != -2:
+                for x in (i - 1, i, i + L - 1, i + L, bj, bj + 1):
+                    if 0 <= x < R:
+                        n = _push(stack, n, active, tour[x])
+                seg_t = tour[i : i + L].copy()
+                seg_o = ori[i : i + L].copy()
+                if brev:
+                    seg_t = seg_t[::-1].copy()
+                    seg_o = 1 - seg_o[::-1]
+                nt = np.empty(R, tour.dtype)
+                no = np.empty(R, ori.dtype)
+                m = 0
+                if bj == -1:
+                    for x in range(L):
+                        nt[m] = seg_t[x]
+                        no[m] = seg_o[x]
+                        m += 1
+                for x in range(R):
+                    if x >= i and x < i + L:
+                        continue
+                    nt[m] = tour[x]
+                    no[m] = ori[x]
+                    m += 1
+                    if x == bj:
+                        for y in range(L):
+                            nt[m] = seg_t[y]
+                            no[m] = seg_o[y]
+                            m += 1
+                tour[:] = nt
+                ori[:] = no
+                for x in range(R):
+                    pos[tour[x]] = x
+                break
+    return tour_cost(C, tour, ori)
+
+
+@njit(cache=True)
+def order_ranks(C, n_cand, kicks):
+    """Nearest neighbour from the start, then iterated local search with double-bridge kicks (``kicks``: one
+    row of three sorted cut points in 1..R-1 per kick; a kick is kept when it costs no more). Returns the
+    tour (rank ids) and orientations."""
+    k = C.shape[1]
+    R = k // 2
+    S = k
+    tour = np.empty(R, dtype=np.int64)
+    ori = np.empty(R, dtype=np.int64)
+    used = np.zeros(R, dtype=np.bool_)
+    cur = S
+    for i in range(R):
+        best = INF * 4
+        bj = -1
+        for j in range(k):
+            if not used[j // 2] and C[cur, j] < best:
+                best = C[cur, j]
+                bj = j
+        tour[i] = bj // 2
+        ori[i] = bj % 2
+        used[bj // 2] = True
+        cur = bj
+    K = min(n_cand, k)
+    succ = np.empty((k + 1, K), dtype=np.int64)
+    for u in range(k + 1):
+        succ[u] = np.argsort(C[u])[:K]
+    pred = np.empty((k, K), dtype=np.int64)
+    for v in range(k):
+        pred[v] = np.argsort(C[:, v])[:K]
+    pos = np.empty(R, dtype=np.int64)
+    for x in range(R):
+        pos[tour[x]] = x
+    active = np.ones(R, dtype=np.bool_)
+    stack = np.empty(R + 8, dtype=np.int64)
+    for x in range(R):
+        stack[x] = tour[R - 1 - x]
+    best = _local_search(C, succ, pred, tour, ori, pos, active, stack, R)
+    bt = tour.copy()
+    bo = ori.copy()
+    for it in range(kicks.shape[0]):
+        if R < 8:
+            break
+        a, b, c = kicks[it, 0], kicks[it, 1], kicks[it, 2]
+        t = np.concatenate((bt[:a], bt[c:], bt[b:c], bt[a:b]))
+        o = np.concatenate((bo[:a], bo[c:], bo[b:c], bo[a:b]))
+        for x in range(R):
+            pos[t[x]] = x
+        n = 0
+        for x in (a - 1, a, a + R - c - 1, a + R - c, a + R - b - 1, a + R - b):
+            if 0 <= x < R:
+                n = _push(stack, n, active, t[x])
+        cst = _local_search(C, succ, pred, t, o, pos, active, stack, n)
+        if cst <= best:
+            best = cst
+            bt = t
+            bo = o
+    return bt, bo
+
+
+_DIR_OF_AXIS = ((2, 0), (1, 3))  # axis 0 (vertical): forward S, reversed N; axis 1: forward E, reversed W
+
+
+def _oriented(ptr, cells, axes, r, o):
+    cs = cells[ptr[r] : ptr[r + 1]]
+    return (cs if o == 0 else cs[::-1]), _DIR_OF_AXIS[axes[r]][o]
+
+
+def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
+              iters: int) -> dict:
+    """Labels, ranks, cost matrix and the rank order of one variant."""
+    rows, cols = reach.shape
+    lab, n_ranks = rank_labels(reach, noise=noise, seed=seed, side=side)
+    ptr, cells, axes = ranks_of(lab)
+    R = axes.size
+    entries = np.empty(2 * R, dtype=np.int64)
+    exits = np.empty(2 * R, dtype=np.int64)
+    for r in range(R):
+        for o in range(2):
+            cs, h = _oriented(ptr, cells, axes, r, o)
+            entries[2 * r + o] = 4 * cs[0] + h
+            exits[2 * r + o] = 4 * cs[-1] + h
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    if R == 0:
+        tour = ori = np.zeros(0, dtype=np.int64)
+    else:
+        C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost))
+        rng = np.random.default_rng(seed)
+        kicks = np.zeros((int(iters) if R >= 8 else 0, 3), dtype=np.int64)
+        for i in range(kicks.shape[0]):
+            kicks[i] = np.sort(rng.choice(R - 1, 3, replace=False) + 1)
+        tour, ori = order_ranks(C, 10, kicks)
+    return {"ptr": ptr, "cells": cells, "axes": axes, "tour": tour, "ori": ori, "ranks": R,
+            "min_ranks": n_ranks}
+
+
+def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
+         field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The coverage walk of a rank order: for each oriented rank, its uncovered span (skipped when none is
+    left) reached along the field of its first state, then swept. ``field_to(state)`` gives that field
+    (default: Dial's buckets here; ``field="global"`` passes full BMC solves). Returns the flat cells of the
+    path and the targets (first cell of each swept span)."""
+    rows, cols = reach.shape
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    n = flat.size
+    if field_to is None:
+        dist = np.empty(4 * n, dtype=np.int64)
+        cap = 16 * n + 8
+        nxt, qv = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
+        head = np.empty(turn_cost + 2, dtype=np.int64)
+
+        def field_to(state: int) -> np.ndarray:
+            return _field(flat, cols, state, turn_cost, dist, head, nxt, qv)
+
+    covered = np.zeros(n, dtype=bool)
+    covered[start] = True
+    path = [np.array([start], dtype=np.int64)]
+    targets = []
+    buf = np.empty(4 * n + 4, dtype=np.int64)
+    state = -1
+    for r, o in zip(plan["tour"], plan["ori"], strict=True):
+        cs, h = _oriented(plan["ptr"], plan["cells"], plan["axes"], int(r), int(o))
+        un = np.flatnonzero(~covered[cs])
+        if un.size == 0:
+            continue
+        cs = cs[un[0] : un[-1] + 1]
+        d = field_to(4 * int(cs[0]) + h)
+        if state < 0:  # the start: the heading it is cheapest to leave with
+            state = 4 * start + int(np.argmin(d[4 * start : 4 * start + 4]))
+        m, state = _follow(flat, cols, d, state, turn_cost, covered, buf)
+        if m < 0:
+            raise RuntimeError("rank tour: a transit found no parent (field and map disagree)")
+        path.append(buf[:m].copy())
+        targets.append(int(cs[0]))
+        path.append(cs[1:])
+        covered[cs] = True
+        state = 4 * int(cs[-1]) + h
+    return np.concatenate(path), np.asarray(targets, dtype=np.int64)

@@ -1,0 +1,144 @@
+"""Rank tours (``bm.cover(..., rank_tours=k)``): the fewest lanes by a minimum cut, BMC transit fields on the
+(cell, heading) graph, and the plan kept only when it beats the incremental one without more overlap than
+the paper's procedure."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from scipy.sparse.csgraph import dijkstra
+from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
+
+import biasedmin as bm
+from biasedmin import _rank_tour as RT
+
+
+def _n_ranks(free: np.ndarray, lab: np.ndarray) -> int:
+    """Ranks of a labelling counted directly: maximal horizontal runs of H cells plus vertical runs of V."""
+    n = 0
+    rows, cols = free.shape
+    for r in range(rows):
+        for c in range(cols):
+            if not free[r, c]:
+                continue
+            if lab[r, c] == 1 and not (c > 0 and free[r, c - 1] and lab[r, c - 1] == 1):
+                n += 1
+            if lab[r, c] == 0 and not (r > 0 and free[r - 1, c] and lab[r - 1, c] == 0):
+                n += 1
+    return n
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_rank_labels_are_a_minimum(seed):
+    """The cut's labelling has as few ranks as the best of all 2^n labellings (brute force, n <= 12)."""
+    rng = np.random.default_rng(seed)
+    free = rng.random((3, 5)) >= 0.3
+    while free.sum() > 12:
+        free[tuple(rng.integers(0, [3, 5]))] = False
+    cells = np.argwhere(free)
+    best = None
+    for bits in itertools.product((0, 1), repeat=len(cells)):
+        lab = np.full(free.shape, -1)
+        lab[tuple(cells.T)] = bits
+        k = _n_ranks(free, lab)
+        best = k if best is None else min(best, k)
+    for side in ("source", "sink"):
+        for noise in (0, 8):
+            lab, n = RT.rank_labels(free, noise=noise, seed=seed, side=side)
+            assert n == best == _n_ranks(free, lab), (side, noise)
+            ptr, cells_r, axes = RT.ranks_of(lab)
+            assert axes.size == n and np.sort(cells_r).tolist() == np.flatnonzero(free).tolist()
+
+
+def test_transit_field_is_the_shortest_path_to_the_leader():
+    """Dial's field on the (cell, heading) graph equals scipy's Dijkstra to the same leader on
+    ``state_graph`` (reversed edges), for several leaders and turn costs."""
+    grid = bm.datasets.floor_plan(20, 26, seed=1, min_room=10, door=3)
+    reach = grid.free
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    n = flat.size
+    rng = np.random.default_rng(0)
+    for turn_cost in (1, 4, 7):
+        A = RT.state_graph(reach, turn_cost).to_scipy()
+        for cell in rng.choice(np.flatnonzero(flat), 4, replace=False):
+            target = 4 * int(cell) + int(rng.integers(4))
+            dist = np.empty(4 * n, dtype=np.int64)
+            nxt, qv = np.empty(16 * n + 8, dtype=np.int64), np.empty(16 * n + 8, dtype=np.int64)
+            RT._field(flat, reach.shape[1], target, turn_cost, dist, np.empty(turn_cost + 2, dtype=np.int64),
+                      nxt, qv)
+            ref = dijkstra(A.T.tocsr(), indices=target)
+            ok = np.isfinite(ref)
+            assert (dist[ok] == ref[ok]).all() and (dist[~ok] == RT.INF).all()
+
+
+def _cost(m, move_cost=0.25):
+    return m["turns"] + move_cost * m["moves"]
+
+
+@pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(3, 4, room=5, seed=2),
+                                   lambda: bm.datasets.floor_plan(30, 40, seed=2, min_room=10, door=3)])
+def test_rank_tour_kept_complete_legal_guarded_and_replayed(maker):
+    """Where the rank tour is kept: every reachable cell covered, every move legal, no more moves than the
+    paper's procedure, cheaper than the incremental plan alone, and ``field="global"`` (each transit from a
+    full ``bm.solve`` on the state graph) gives the same path and targets."""
+    grid = maker()
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    plan = bm.cover(grid, start)
+    assert plan.metrics["planner"] == "rank tour" and plan.metrics["ranks"] > 0
+    ref = reachable_oracle(grid.free, start, 1, 4, False)
+    assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
+    assert_legal(grid.free, plan.path, 1, 4)
+    paper = bm.cover(grid, start, policy="paper")
+    assert plan.metrics["moves"] <= paper.metrics["moves"]
+    alone = bm.cover(grid, start, rank_tours=0)
+    assert alone.metrics["planner"] == "incremental"
+    assert _cost(plan.metrics) < _cost(alone.metrics)
+    glob = bm.cover(grid, start, field="global")
+    assert glob.path == plan.path and glob.targets == plan.targets
+
+
+def test_rank_tour_beats_greedy_on_a_small_room_plan():
+    """Seed 0 of the benchmark's small-room plans: at least 25 % fewer turns than the paper's procedure (plain
+    greedy) with less overlap (the benchmark measures the rest)."""
+    grid = bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    plan = bm.cover(grid, start).metrics
+    greedy = bm.cover(grid, start, policy="paper").metrics
+    assert plan["planner"] == "rank tour"
+    assert plan["turns"] <= 0.75 * greedy["turns"] and plan["overlap"] <= greedy["overlap"]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_maps(max_side=12))
+def test_random_maps_rank_tour_complete_and_never_more_moves_than_paper(data):
+    free, start = data
+    grid = bm.GridMap(free, connectivity=4)
+    plan = bm.cover(grid, start)
+    ref = reachable_oracle(free, start, 1, 4, False)
+    assert (plan.covered == ref).all() and (replay_covered(free, plan.path, 1) == ref).all()
+    if len(plan.path) > 1:
+        assert_legal(free, plan.path, 1, 4)
+    if plan.metrics["planner"] == "rank tour":
+        assert plan.metrics["moves"] <= bm.cover(grid, start, policy="paper").metrics["moves"]
+
+
+def test_rank_tours_are_kept_on_random_maps():
+    """The random maps of the property tests do get rank tours (else those tests would test nothing new)."""
+    rng = np.random.default_rng(5)
+    kept = 0
+    for _ in range(20):
+        free = rng.random((12, 12)) >= 0.15
+        start = tuple(int(v) for v in np.argwhere(free)[0])
+        kept += bm.cover(bm.GridMap(free, connectivity=4), start).metrics["planner"] == "rank tour"
+    assert kept >= 3
+
+
+def test_rank_tours_parameter_checked():
+    grid = bm.datasets.open_rectangle(6, 6)
+    for bad in (-1, 2.5, True, "4"):
+        with pytest.raises(bm.ParameterError, match="rank_tours"):
+            bm.cover(grid, (0, 0), rank_tours=bad)
+    assert bm.cover(grid, (0, 0), rank_tours=0).metrics["rank_tours_tried"] == 0
