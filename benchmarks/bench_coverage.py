@@ -393,11 +393,14 @@ def heldout() -> str:
     return "\n".join(lines)
 
 
-def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0, small_rooms: bool = False) -> str:
-    """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slope.
+def timing_fit(sizes=(60, 90, 120, 196, 300), seed: int = 0, small_rooms: bool = False) -> str:
+    """Compute time of bm.cover (default policy) on floor plans of growing size; least-squares slopes.
 
     Default family: rooms and doors grow with the map (only the 60 x 80 plan has rooms small enough for room
-    plans); ``small_rooms``: rooms of 12+ cells and 3-cell doors at every size (room plans everywhere)."""
+    plans); ``small_rooms``: rooms of 12+ cells and 3-cell doors at every size (room plans everywhere). The
+    60 x 80 plan (under 5,000 cells) also gets the small-map extras (portfolio, sink search, rank tours),
+    whose work is bounded because they stop at 5,000 cells, so the slope is fitted over all sizes and over
+    the four above that gate."""
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
     ns, ts = [], []
     lines = ["| map | N (free cells) | moves | compute [s] |", "|---|---|---|---|"]
@@ -415,8 +418,13 @@ def timing_fit(sizes=(60, 120, 196, 300), seed: int = 0, small_rooms: bool = Fal
         tag = " small rooms" if small_rooms else ""
         lines.append(f"| floor plan {s}x{int(s * 4 / 3)}{tag} | {g.n_free} | {plan.metrics['moves']} | {best:.3f} |")
     slope = np.polyfit(np.log(ns), np.log(ts), 1)[0]
+    big = [i for i, n in enumerate(ns) if n > 5000]
     lines.append("")
-    lines.append(f"log-log slope of time vs N: {slope:.2f} (1 = linear, N log N ~ 1.05-1.1 over this range)")
+    lines.append(f"log-log slope of time vs N: {slope:.2f} over all sizes (1 = linear, N log N ~ 1.05-1.1 over "
+                 f"this range)")
+    if len(big) >= 2:
+        sb = np.polyfit(np.log(np.asarray(ns)[big]), np.log(np.asarray(ts)[big]), 1)[0]
+        lines.append(f"log-log slope over the {len(big)} sizes above 5,000 cells (no small-map extras): {sb:.2f}")
     return "\n".join(lines)
 
 

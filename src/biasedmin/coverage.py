@@ -216,7 +216,8 @@ def cover(
         this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
         door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
         may instead be covered by an exact fewest-turn walk from their entry; on small maps the whole plan
-        is also made with a few other weightings (``alt_weights``) and the cheapest kept. The weights were
+        is also made with a few other weightings (``alt_weights``) and the cheapest kept, and is compared
+        with rank tours (``rank_tours``: the fewest straight lanes, ordered by local search). The weights were
         chosen on the maps of ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in
         benchmarks/README.md).
     tool : int
