@@ -375,6 +375,17 @@ def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
     out.append(("corridor tree 16x16 spacing 3", "cluttered", g, first_free(g)))
     g = d.floor_plan(60, 80, seed=4, min_room=6, door=1, furniture=1.0)
     out.append(("dense floor plan seed 4", "cluttered", g, first_free(g)))
+    # session 6: first measured after the rank tours were built (developed on small-room seeds 0 and 8 and
+    # room grid seed 0, then checked on every seed above)
+    for seed in range(12, 18):
+        g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
+        out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
+    for seed in range(12, 18):
+        g = d.room_grid(5, 6, room=5, seed=seed)
+        out.append((f"room grid 5x6 of 5x5, seed {seed}", "cluttered", g, first_free(g)))
+    for seed in (5, 6):
+        g = d.floor_plan(60, 80, seed=seed, min_room=6, door=1, furniture=1.0)
+        out.append((f"dense floor plan seed {seed}", "cluttered", g, first_free(g)))
     return out
 
 
