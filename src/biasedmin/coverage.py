@@ -326,9 +326,9 @@ def cover(
         minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
         costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
         more overlap than plain nearest-uncovered greedy. ``metrics["planner"]`` says which plan was kept,
-        ``metrics["ranks"]`` its number of ranks. On small-room floor plans the rank tour makes 35-45 %
-        fewer turns than greedy where the incremental plan makes 15-27 % (benchmarks/README.md); its targets
-        are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
+        ``metrics["ranks"]`` its number of ranks. On 18 of 20 small-room floor plans a rank tour is kept and
+        makes 37-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
+        its targets are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
