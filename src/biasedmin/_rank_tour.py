@@ -124,9 +124,11 @@ def state_graph(reach: np.ndarray, turn_cost: int):
 
 
 @njit(cache=True)
-def _field(reach, cols, target, turn_cost, dist, head, nxt, qv):
+def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
     """Distance of every (cell, heading) state to ``target`` (Dial's buckets over the reversed edges); the
-    BMC equilibrium with that one leader. ``dist`` is overwritten."""
+    BMC equilibrium with that one leader. ``dist`` is overwritten. With ``stop`` >= 0 the search ends when
+    that state is settled: every state nearer than it is then final and every other one is no nearer, which
+    is all :func:`_follow` from ``stop`` reads, so it walks the same path as on the full field."""
     n = reach.size
     dist[:] = INF
     nb = turn_cost + 2
@@ -151,6 +153,8 @@ def _field(reach, cols, target, turn_cost, dist, head, nxt, qv):
         d = cur
         if dist[st] != d:
             continue
+        if st == stop:
+            break
         c = st // 4
         h = st % 4
         # predecessor by a move: the cell behind c along h, same heading
@@ -513,6 +517,8 @@ def _oriented(ptr, cells, axes, r, o):
 def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
               iters: int) -> dict:
     """Labels, ranks, cost matrix and the rank order of one variant."""
+    if turn_cost < 1:
+        raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
     rows, cols = reach.shape
     lab, n_ranks = rank_labels(reach, noise=noise, seed=seed, side=side)
     ptr, cells, axes = ranks_of(lab)
@@ -547,14 +553,17 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
     rows, cols = reach.shape
     flat = np.ascontiguousarray(reach.reshape(-1))
     n = flat.size
+    if turn_cost < 1:
+        raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
+    default_field = field_to is None
     if field_to is None:
         dist = np.empty(4 * n, dtype=np.int64)
         cap = 16 * n + 8
         nxt, qv = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
         head = np.empty(turn_cost + 2, dtype=np.int64)
 
-        def field_to(state: int) -> np.ndarray:
-            return _field(flat, cols, state, turn_cost, dist, head, nxt, qv)
+        def field_to(state: int, src: int = -1) -> np.ndarray:
+            return _field(flat, cols, state, turn_cost, dist, head, nxt, qv, src)
 
     covered = np.zeros(n, dtype=bool)
     covered[start] = True
@@ -568,7 +577,7 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
         if un.size == 0:
             continue
         cs = cs[un[0] : un[-1] + 1]
-        d = field_to(4 * int(cs[0]) + h)
+        d = field_to(4 * int(cs[0]) + h, state) if default_field else field_to(4 * int(cs[0]) + h)
         if state < 0:  # the start: the heading it is cheapest to leave with
             state = 4 * start + int(np.argmin(d[4 * start : 4 * start + 4]))
         m, state = _follow(flat, cols, d, state, turn_cost, covered, buf)
