@@ -9,6 +9,7 @@ import itertools
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
 
@@ -142,3 +143,48 @@ def test_rank_tours_parameter_checked():
         with pytest.raises(bm.ParameterError, match="rank_tours"):
             bm.cover(grid, (0, 0), rank_tours=bad)
     assert bm.cover(grid, (0, 0), rank_tours=0).metrics["rank_tours_tried"] == 0
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_maps(max_side=12), st.sampled_from([4, 8]), st.integers(1, 2))
+def test_default_never_more_overlap_than_the_paper_procedure(data, connectivity, k):
+    """The overlap guard: the default policy's overlap is never above the paper's procedure's (plain
+    nearest-uncovered greedy), for any connectivity and tool size."""
+    free, start = data
+    if k > 1:
+        free = free.copy()
+        free[start[0] : start[0] + k, start[1] : start[1] + k] = True
+        free = free[: max(free.shape[0], start[0] + k), : max(free.shape[1], start[1] + k)]
+        if start[0] + k > free.shape[0] or start[1] + k > free.shape[1]:
+            return
+    grid = bm.GridMap(free, connectivity=connectivity)
+    plan = bm.cover(grid, start, tool=k)
+    paper = bm.cover(grid, start, tool=k, policy="paper")
+    assert plan.metrics["overlap"] <= paper.metrics["overlap"] + 1e-12
+    assert (plan.covered == paper.covered).all()
+
+
+def test_overlap_guard_matters_on_random_maps():
+    """Without the guard the smooth policy trades moves for turns and does more moves than greedy on some
+    cluttered random maps; with it, never (and the paper's plan is returned where nothing else qualifies)."""
+    rng = np.random.default_rng(0)
+    unguarded_worse = fallbacks = 0
+    for _ in range(40):
+        rows, cols = rng.integers(4, 30, 2)
+        free = rng.random((rows, cols)) >= rng.uniform(0, 0.4)
+        if rng.random() < 0.3:
+            free[:, cols // 2] = False
+        if not free.any():
+            continue
+        cells = np.argwhere(free)
+        start = tuple(int(v) for v in cells[rng.integers(len(cells))])
+        grid = bm.GridMap(free, connectivity=int(rng.choice([4, 8])))
+        paper = bm.cover(grid, start, policy="paper").metrics
+        guarded = bm.cover(grid, start).metrics
+        unguarded = bm.cover(grid, start, overlap_guard=False).metrics
+        assert guarded["overlap"] <= paper["overlap"] + 1e-12
+        unguarded_worse += unguarded["overlap"] > paper["overlap"] + 1e-12
+        fallbacks += guarded["planner"] == "paper (overlap guard)"
+    assert unguarded_worse >= 1 and fallbacks <= unguarded_worse
+    with pytest.raises(bm.ParameterError, match="overlap_guard"):
+        bm.cover(bm.datasets.open_rectangle(4, 4), (0, 0), overlap_guard=1)

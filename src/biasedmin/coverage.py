@@ -170,6 +170,7 @@ def cover(
     sink_search: int = 10_000,
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3}),
     rank_tours: int = 4,
+    overlap_guard: bool = True,
     speed: float = 0.3,
     omega: float = 0.52,
 ) -> CoveragePlan:
@@ -329,6 +330,13 @@ def cover(
         ``metrics["ranks"]`` its number of ranks. On 18 of 20 small-room floor plans a rank tour is kept and
         makes 37-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
         its targets are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
+    overlap_guard : bool
+        ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
+        than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
+        if the kept plan still has more overlap, the paper's plan is returned (``metrics["planner"]`` says
+        ``"paper (overlap guard)"``). The smooth policy trades moves for turns, and on cluttered random maps it
+        did more moves than greedy on 74 of 400 maps without the guard. Costs one paper plan (0.05 s on 45k
+        cells).
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -400,6 +408,8 @@ def cover(
     if isinstance(room_exact, bool) or not isinstance(room_exact, (int, np.integer)) or room_exact < 0:
         raise ParameterError(f"room_exact must be an integer >= 0 (largest room walked exactly, cells), "
                              f"got {room_exact!r}")
+    if not isinstance(overlap_guard, (bool, np.bool_)):
+        raise ParameterError(f"overlap_guard must be True or False, got {overlap_guard!r}")
     if isinstance(rank_tours, bool) or not isinstance(rank_tours, (int, np.integer)) or rank_tours < 0:
         raise ParameterError(f"rank_tours must be an integer >= 0 (labellings tried; 0 = off), got {rank_tours!r}")
     if isinstance(sink_search, bool) or not isinstance(sink_search, (int, np.integer)) or sink_search < 0:
@@ -503,6 +513,16 @@ def cover(
     alt_w = _alt_weights(alt_weights, weights)
     n_reach = int(reach.sum())
     n_extra = int(sink_search) // max(n_reach, 1) - 1
+    paper = None
+    if pol_code == 1 and overlap_guard:
+        paper = cover(grid, start, policy="paper", tool=tool, connectivity=conn)
+    paper_moves = paper.metrics["moves"] if paper is not None else None
+
+    def key(path_f: np.ndarray) -> tuple:
+        """Plans with no more moves than the paper's first, then the fewest turns + move_cost x moves."""
+        t, m = _turns_moves(path_f)
+        return (paper_moves is not None and m > paper_moves, t + float(move_cost) * m)
+
     portfolio = n_extra > 0 and pol_code == 1 and len(alt_w) > 0
     # the global field replays the plan the incremental planner chose (room plans, weighting, sink)
     if field == "incremental" or plan_max > 0 or portfolio:
@@ -519,8 +539,7 @@ def cover(
         res = run(home, w_used)
         if portfolio:
             # the portfolio: the whole plan again with each alternative weighting; the cheapest plan wins
-            t0_, m0_ = _turns_moves(res[0])
-            best = t0_ + float(move_cost) * m0_
+            best = key(res[0])
             for alt in alt_w:
                 w_alt = {**weights, **alt}
                 if plan_max == 0:  # the opening only shapes the room plans' rooms
@@ -529,10 +548,9 @@ def cover(
                     continue
                 res_w = run(home, w_alt)
                 n_weights += 1
-                t_w, m_w = _turns_moves(res_w[0])
-                c_w = t_w + float(move_cost) * m_w
-                if c_w < best - 1e-9:
-                    best, res, w_used = c_w, res_w, w_alt
+                k_w = key(res_w[0])
+                if k_w[0] < best[0] or (k_w[0] == best[0] and k_w[1] < best[1] - 1e-9):
+                    best, res, w_used = k_w, res_w, w_alt
             region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(w_used["room_width"])
         if n_extra > 0 and plan_max > 0 and sink == "far" and d_start is not None:
             # the building-level order: the wavefront field finishes the map at its sink, so the branch of the
@@ -555,7 +573,9 @@ def cover(
     tour, n_tours = None, 0
     if rank_tours > 0 and pol_code == 1 and tool == 1 and conn == 4 and regions is None and 2 * n_reach <= sink_search:
         ran = field == "incremental" or plan_max > 0 or portfolio
-        tour, n_tours = _best_rank_tour(grid, start, reach2, s_flat, int(rank_tours), float(move_cost),
+        if paper_moves is None:
+            paper_moves = cover(grid, start, policy="paper", tool=1, connectivity=4).metrics["moves"]
+        tour, n_tours = _best_rank_tour(reach2, s_flat, int(rank_tours), float(move_cost), paper_moves,
                                         _turns_moves(path_f) if ran else None)
     if tour is not None:
         from . import _rank_tour as RT
@@ -586,17 +606,26 @@ def cover(
                                                   region.reshape(rows, cols), home, w_used["home_weight"],
                                                   full_first, float(split_weight),
                                                   win, rooms)
-    compute = time.perf_counter() - t0
     path = _cells(path_f, cols)
     targets = _cells(targets_f, cols)
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
+    planner = "rank tour" if tour is not None else "incremental"
+    if paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
+        # the overlap guard: never more overlap than the paper's procedure
+        if field == "global":
+            paper = cover(grid, start, policy="paper", tool=tool, connectivity=conn, field="global")
+        path, targets, covered, planner, tour = paper.path, paper.targets, paper.covered, "paper (overlap guard)", None
+        metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
+                                   connectivity=conn)
+        plan_max = 0  # no room plans in this plan
+    compute = time.perf_counter() - t0
     metrics.update(compute_time_s=compute, policy=policy, field=field, tool=tool, connectivity=conn,
                    n_targets=len(targets),
                    rooms_planned=int((choice >= 0).sum()) if plan_max > 0 and tour is None else 0,
                    rooms_exact=int((choice == K.EXACT).sum()) if plan_max > 0 and tour is None else 0,
                    sinks_tried=n_sinks, weightings_tried=n_weights, weights=dict(w_used),
-                   planner="rank tour" if tour is not None else "incremental",
+                   planner=planner,
                    ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
@@ -640,16 +669,18 @@ def _rank_variant(i: int) -> tuple[int, int, str]:
     return (0, 0, "source") if i == 0 else (0, 0, "sink") if i == 1 else (8, i - 1, "source" if i % 2 else "sink")
 
 
-def _best_rank_tour(grid: GridMap, start: tuple[int, int], reach2: np.ndarray, s_flat: int, n_variants: int,
-                    move_cost: float, incremental: tuple[int, int] | None) -> tuple[dict | None, int]:
-    """The cheapest rank tour (``rank_tours``) that does no more moves than the paper's procedure, if it is
-    cheaper (turns + move_cost x moves) than the incremental plan (``incremental`` = its turns and moves);
-    else None. Also returns the number of tours made."""
+def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
+                    incremental: tuple[int, int] | None) -> tuple[dict | None, int]:
+    """The cheapest rank tour (``rank_tours``) that does no more moves than the paper's procedure
+    (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental plan (``incremental``
+    = its turns and moves) or that plan does more moves than the paper's; else None. Also returns the number
+    of tours made."""
     from . import _rank_tour as RT
 
     turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
-    paper_moves = len(cover(grid, start, policy="paper", tool=1, connectivity=4).path) - 1
-    best_c = math.inf if incremental is None else incremental[0] + move_cost * incremental[1]
+    best_c = math.inf
+    if incremental is not None and incremental[1] <= paper_moves:
+        best_c = incremental[0] + move_cost * incremental[1]
     best = None
     tried = 0
     for noise, seed, side in map(_rank_variant, range(n_variants)):
