@@ -516,13 +516,14 @@ SCALING_FAMILIES = {  # free masks by side length, for the scaling fits (also be
 }
 
 
-def scaling(quick: bool, repeat: int) -> list[dict]:
+def scaling(quick: bool, repeat: int, sides: list[int] | None = None) -> list[dict]:
     """Each family twice: as ``bm.solve`` runs it (grids of >= 2^21 cells on both cores, where free), and on
     one core (``NumbaEngine(threads=1)``). The two are timed alternately, run by run, so that both see the
     same machine (on mazes both run the same serial code: their difference is the noise)."""
     from biasedmin.engines.numba_engine import NumbaEngine
 
-    sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]
+    if not sides:
+        sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]
     engines = (("", "numba"), (" (1 core)", NumbaEngine(threads=1)))
     rows = []
     for fam, make in SCALING_FAMILIES.items():
@@ -675,6 +676,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=60.0, help="seconds per slow peer before it is cut short")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--tag", default="", help="suffix of the result file names")
+    ap.add_argument("--sides", default="", help="comma list of the scaling grids' side lengths (default "
+                    "512,1024,2048,4096; --quick 256-2048)")
     args = ap.parse_args(argv)
     parts = set(args.only.split(",")) if args.only else {"grids", "graphs", "ode", "memory", "scaling", "compile"}
     info = machine()
@@ -702,7 +705,7 @@ def main(argv: list[str] | None = None) -> int:
         save(args, info, rows, extra, parts, sc, t0)
     if "scaling" in parts:
         print("scaling ...", flush=True)
-        sc = scaling(args.quick, args.repeat)
+        sc = scaling(args.quick, args.repeat, [int(v) for v in args.sides.split(",") if v])
         rows += sc
         save(args, info, rows, extra, parts, sc, t0)
     if "ode" in parts:
