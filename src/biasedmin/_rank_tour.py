@@ -314,6 +314,17 @@ def _reverse(tour, ori, pos, i, j):
 
 
 @njit(cache=True)
+def _two_opt(tour, ori, pos, stack, n, active, i, j):
+    """Reverse the segment [i, j] (orientations flipped) and mark the ranks at its two new edges active."""
+    R = tour.size
+    for x in (i - 1, i, j, j + 1):
+        if 0 <= x < R:
+            n = _push(stack, n, active, tour[x])
+    _reverse(tour, ori, pos, i, j)
+    return n
+
+
+@njit(cache=True)
 def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
     """Improve the order until no move around an active rank helps (don't-look bits): 2-opt with the rank
     at either end of the reversed segment (a reversed segment has its orientations flipped; C is symmetric
@@ -344,10 +355,7 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
                 old += C[2 * tour[j] + ori[j], nx]
                 new += C[2 * tour[i] + 1 - ori[i], nx]
             if new < old:
-                for x in (i - 1, i, j, j + 1):
-                    if 0 <= x < R:
-                        n = _push(stack, n, active, tour[x])
-                _reverse(tour, ori, pos, i, j)
+                n = _two_opt(tour, ori, pos, stack, n, active, i, j)
                 done = True
                 break
         if done:
@@ -366,10 +374,7 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
                 old = C[pa, 2 * tour[a] + ori[a]] + C[2 * tour[i] + ori[i], nx]
                 new = C[pa, 2 * tour[i] + 1 - ori[i]] + C[p, nx]
                 if new < old:
-                    for x in (a - 1, a, i, i + 1):
-                        if 0 <= x < R:
-                            n = _push(stack, n, active, tour[x])
-                    _reverse(tour, ori, pos, a, i)
+                    n = _two_opt(tour, ori, pos, stack, n, active, a, i)
                     done = True
                     break
         if done:
