@@ -43,6 +43,27 @@ def test_cover_json_matches_api(room_png, tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 0 and (tmp_path / "v.gif").stat().st_size > 0
 
 
+def test_cover_rank_tour_and_guard_flags(tmp_path):
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
+    import imageio.v3 as iio
+
+    path = tmp_path / "rooms.png"
+    iio.imwrite(path, np.where(grid.free, 255, 0).astype(np.uint8))
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    read = bm.GridMap(bm.io.read_map(path).free, connectivity=4)
+    planners = []
+    for flags, kw in ((["--rank-tours", "0"], {"rank_tours": 0}), ([], {}),
+                      (["--no-overlap-guard"], {"overlap_guard": False})):
+        out = run_cli("cover", path, "--start", f"{start[0]},{start[1]}", "--connectivity", "4", "--json", *flags)
+        assert out.returncode == 0, out.stderr
+        res = json.loads(out.stdout)
+        api = bm.cover(read, start, **kw)
+        assert [tuple(p) for p in res["path"]] == api.path
+        assert res["metrics"]["planner"] == api.metrics["planner"]
+        planners.append(res["metrics"]["planner"])
+    assert planners[:2] == ["incremental", "rank tour"]
+
+
 def test_cover_bad_start_is_one_line_error(room_png):
     path, _ = room_png
     out = run_cli("cover", path, "--start", "0,0")

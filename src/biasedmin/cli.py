@@ -383,6 +383,10 @@ def cover(
     field: str = typer.Option("incremental", "--field", help="incremental (default) or global (full BMC each step)"),
     speed: float = typer.Option(0.3, "--speed", help="linear speed [m/s] of the time estimate"),
     omega: float = typer.Option(0.52, "--omega", help="turn rate [rad/s] of the time estimate"),
+    rank_tours: int = typer.Option(4, "--rank-tours", help="rank-tour labellings tried on small 4-connected maps "
+                                   "(0: off)"),
+    overlap_guard: bool = typer.Option(True, "--overlap-guard/--no-overlap-guard",
+                                       help="never more overlap than the paper's procedure (smooth policy)"),
     image: Path | None = typer.Option(None, "--image", help="write the paper's Fig 6 (map, path) as PNG"),
     video: Path | None = typer.Option(None, "--video", help="write a GIF/MP4 of the robot covering the map"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
@@ -396,7 +400,8 @@ def cover(
         if out is not None:
             check_output(out, force=force, inputs=[map_file])
     grid = _read_map(map_file, connectivity)
-    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega)
+    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega,
+                    rank_tours=rank_tours, overlap_guard=overlap_guard)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
               "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
     if image is not None:
@@ -420,7 +425,7 @@ def cover(
     console.print(f"turns        {m['turns']} ({m['turns_per_cell']:.3f} per cell), "
                   f"rotation {m['rotation_rad']:.1f} rad")
     console.print(f"est. time    {m['time_s']:.1f} s (v = {m['speed']} m/s, omega = {m['omega']} rad/s)")
-    console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']})")
+    console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']}, plan: {m['planner']})")
     for key in ("image", "video"):
         if key in result:
             console.print(f"wrote        {result[key]}")
