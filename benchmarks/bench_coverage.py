@@ -386,6 +386,10 @@ def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
     for seed in (5, 6):
         g = d.floor_plan(60, 80, seed=seed, min_room=6, door=1, furniture=1.0)
         out.append((f"dense floor plan seed {seed}", "cluttered", g, first_free(g)))
+    # session 6, later: first measured after the extra restarts (_RANK_EXTRA), which came from seed 12
+    for seed in range(18, 24):
+        g = d.floor_plan(60, 80, seed=seed, min_room=10, door=3)
+        out.append((f"small-room floor plan 60x80 seed {seed}", "cluttered", g, first_free(g)))
     return out
 
 

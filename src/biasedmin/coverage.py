@@ -326,7 +326,9 @@ def cover(
         transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
         minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
         costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
-        more overlap than plain nearest-uncovered greedy. ``metrics["planner"]`` says which plan was kept,
+        more overlap than plain nearest-uncovered greedy. If every tour does more moves than that, but at most
+        3 % more, up to 8 more labellings are tried with a longer search (1000 kicks) until one does not.
+        ``metrics["planner"]`` says which plan was kept,
         ``metrics["ranks"]`` its number of ranks. On 18 of 20 small-room floor plans a rank tour is kept and
         makes 37-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
         its targets are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
@@ -662,6 +664,9 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
 
 
 _RANK_ITERS = 300  # local-search kicks per rank order
+# when every tour does more moves than the paper's procedure, but at most 3 % more: up to 8 more labellings
+# with 1000 kicks each, until one does not (small-room seed 12: 4 tours at 4152-4206 moves against 4149)
+_RANK_EXTRA, _RANK_NEAR, _RANK_ITERS_EXTRA = 8, 1.03, 1000
 
 
 def _rank_variant(i: int) -> tuple[int, int, str]:
@@ -683,11 +688,17 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         best_c = incremental[0] + move_cost * incremental[1]
     best = None
     tried = 0
-    for noise, seed, side in map(_rank_variant, range(n_variants)):
-        plan = RT.plan_tour(reach2, s_flat, turn_cost, noise, seed, side, _RANK_ITERS)
+    min_moves = math.inf
+    for i in range(n_variants + _RANK_EXTRA):
+        if i >= n_variants and (min_moves <= paper_moves or min_moves > _RANK_NEAR * paper_moves):
+            break  # more restarts only while every tour misses the guard, and by little
+        noise, seed, side = _rank_variant(i)
+        plan = RT.plan_tour(reach2, s_flat, turn_cost, noise, seed, side,
+                            _RANK_ITERS if i < n_variants else _RANK_ITERS_EXTRA)
         plan["path"], plan["targets"] = RT.walk(reach2, s_flat, plan, turn_cost)
         tried += 1
         t, m = _turns_moves(plan["path"])
+        min_moves = min(min_moves, m)
         c = t + move_cost * m
         if m <= paper_moves and c < best_c - 1e-9:
             best_c, best = c, plan
