@@ -329,8 +329,8 @@ def cover(
         more overlap than plain nearest-uncovered greedy. If every tour does more moves than that, but at most
         3 % more, up to 8 more labellings are tried with a longer search (1000 kicks) until one does not.
         ``metrics["planner"]`` says which plan was kept,
-        ``metrics["ranks"]`` its number of ranks. On 18 of 20 small-room floor plans a rank tour is kept and
-        makes 37-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
+        ``metrics["ranks"]`` its number of ranks. On 22 of 24 small-room floor plans a rank tour is kept and
+        makes 36-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
         its targets are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
