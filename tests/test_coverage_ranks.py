@@ -66,10 +66,8 @@ def test_transit_field_is_the_shortest_path_to_the_leader():
         A = RT.state_graph(reach, turn_cost).to_scipy()
         for cell in rng.choice(np.flatnonzero(flat), 4, replace=False):
             target = 4 * int(cell) + int(rng.integers(4))
-            dist = np.empty(4 * n, dtype=np.int64)
-            nxt, qv = np.empty(16 * n + 8, dtype=np.int64), np.empty(16 * n + 8, dtype=np.int64)
-            RT._field(flat, reach.shape[1], target, turn_cost, dist, np.empty(turn_cost + 2, dtype=np.int64),
-                      nxt, qv)
+            dist, head, nxt, qv = RT._buffers(n, turn_cost)
+            RT._field(flat, reach.shape[1], target, turn_cost, dist, head, nxt, qv)
             ref = dijkstra(A.T.tocsr(), indices=target)
             ok = np.isfinite(ref)
             assert (dist[ok] == ref[ok]).all() and (dist[~ok] == RT.INF).all()
@@ -151,12 +149,10 @@ def test_default_never_more_overlap_than_the_paper_procedure(data, connectivity,
     """The overlap guard: the default policy's overlap is never above the paper's procedure's (plain
     nearest-uncovered greedy), for any connectivity and tool size."""
     free, start = data
-    if k > 1:
-        free = free.copy()
-        free[start[0] : start[0] + k, start[1] : start[1] + k] = True
-        free = free[: max(free.shape[0], start[0] + k), : max(free.shape[1], start[1] + k)]
-        if start[0] + k > free.shape[0] or start[1] + k > free.shape[1]:
-            return
+    if start[0] + k > free.shape[0] or start[1] + k > free.shape[1]:
+        return  # the footprint cannot stand on this start
+    free = free.copy()
+    free[start[0] : start[0] + k, start[1] : start[1] + k] = True
     grid = bm.GridMap(free, connectivity=connectivity)
     plan = bm.cover(grid, start, tool=k)
     paper = bm.cover(grid, start, tool=k, policy="paper")

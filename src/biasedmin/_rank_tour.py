@@ -124,6 +124,14 @@ def state_graph(reach: np.ndarray, turn_cost: int):
 
 
 @njit(cache=True)
+def _buffers(n, turn_cost):
+    """Work arrays of :func:`_field` for a map of ``n`` cells: distances, bucket heads, links, states."""
+    cap = 16 * n + 8  # every state pushed at most once per incoming edge (1 move + 3 turns)
+    return (np.empty(4 * n, dtype=np.int64), np.empty(turn_cost + 2, dtype=np.int64),
+            np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64))
+
+
+@njit(cache=True)
 def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
     """Distance of every (cell, heading) state to ``target`` (Dial's buckets over the reversed edges); the
     BMC equilibrium with that one leader. ``dist`` is overwritten. With ``stop`` >= 0 the search ends when
@@ -200,11 +208,7 @@ def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
     n = reach.size
     k = entries.size
     C = np.empty((k + 1, k), dtype=np.int64)
-    dist = np.empty(4 * n, dtype=np.int64)
-    cap = 4 * n * 4 + 8
-    nxt = np.empty(cap, dtype=np.int64)
-    qv = np.empty(cap, dtype=np.int64)
-    head = np.empty(turn_cost + 2, dtype=np.int64)
+    dist, head, nxt, qv = _buffers(n, turn_cost)
     for j in range(k):
         _field(reach, cols, entries[j], turn_cost, dist, head, nxt, qv)
         for i in range(k):
@@ -562,10 +566,7 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
         raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
     default_field = field_to is None
     if field_to is None:
-        dist = np.empty(4 * n, dtype=np.int64)
-        cap = 16 * n + 8
-        nxt, qv = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
-        head = np.empty(turn_cost + 2, dtype=np.int64)
+        dist, head, nxt, qv = _buffers(n, turn_cost)
 
         def field_to(state: int, src: int = -1) -> np.ndarray:
             return _field(flat, cols, state, turn_cost, dist, head, nxt, qv, src)

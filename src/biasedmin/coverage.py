@@ -381,7 +381,7 @@ def cover(
         raise ParameterError(f"unknown policy {policy!r}; choose one of {POLICIES}")
     if field not in FIELDS:
         raise ParameterError(f"unknown field {field!r}; choose one of {FIELDS}")
-    if isinstance(tool, bool) or not isinstance(tool, (int, np.integer)) or tool < 1:
+    if not _is_int(tool, 1):
         raise ParameterError(f"tool must be an integer >= 1 (footprint size in cells), got {tool!r}")
     tool = int(tool)
     conn = grid.connectivity if connectivity is None else connectivity
@@ -400,21 +400,21 @@ def cover(
         if not ok or val < low or (name == "home_along" and val <= 0):
             raise ParameterError(f"{name} must be a finite number {'> 0' if name == 'home_along' else '>= 0'}, "
                                  f"got {val!r}")
-    if isinstance(room_width, bool) or not isinstance(room_width, (int, np.integer)) or room_width < 1:
+    if not _is_int(room_width, 1):
         raise ParameterError(f"room_width must be an integer >= 1, got {room_width!r}")
-    if isinstance(room_plan, bool) or not isinstance(room_plan, (int, np.integer)) or room_plan < 0:
+    if not _is_int(room_plan, 0):
         raise ParameterError(f"room_plan must be an integer >= 0 (largest planned room, cells), got {room_plan!r}")
     for name, val in (("move_cost", move_cost), ("exit_weight", exit_weight), ("room_fill", room_fill)):
         if isinstance(val, bool) or not (isinstance(val, (int, float, np.number)) and math.isfinite(val) and val >= 0):
             raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
-    if isinstance(room_exact, bool) or not isinstance(room_exact, (int, np.integer)) or room_exact < 0:
+    if not _is_int(room_exact, 0):
         raise ParameterError(f"room_exact must be an integer >= 0 (largest room walked exactly, cells), "
                              f"got {room_exact!r}")
     if not isinstance(overlap_guard, (bool, np.bool_)):
         raise ParameterError(f"overlap_guard must be True or False, got {overlap_guard!r}")
-    if isinstance(rank_tours, bool) or not isinstance(rank_tours, (int, np.integer)) or rank_tours < 0:
+    if not _is_int(rank_tours, 0):
         raise ParameterError(f"rank_tours must be an integer >= 0 (labellings tried; 0 = off), got {rank_tours!r}")
-    if isinstance(sink_search, bool) or not isinstance(sink_search, (int, np.integer)) or sink_search < 0:
+    if not _is_int(sink_search, 0):
         raise ParameterError(f"sink_search must be an integer >= 0 (cells), got {sink_search!r}")
     if room_fill > 1:
         raise ParameterError(f"room_fill must be a fraction in [0, 1], got {room_fill!r}")
@@ -639,6 +639,11 @@ def _cells(flat: np.ndarray, cols: int) -> list:
     return list(zip(r.tolist(), c.tolist(), strict=True))
 
 
+def _is_int(value: Any, low: int) -> bool:
+    """An integer (not a bool) of at least ``low``: the check of every count-like parameter of cover()."""
+    return not isinstance(value, bool) and isinstance(value, (int, np.integer)) and value >= low
+
+
 def _alt_weights(alts: Any, weights: dict) -> list[dict]:
     """``alt_weights`` checked: a sequence of dicts mapping weight names to finite numbers >= 0."""
     out = []
@@ -653,7 +658,7 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
             if k not in weights:
                 raise ParameterError(f"alt_weights: unknown weight {k!r}; choose from {sorted(weights)}")
             if k == "room_width":
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                if not _is_int(v, 1):
                     raise ParameterError(f"alt_weights: room_width must be an integer >= 1, got {v!r}")
                 continue
             ok = isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
