@@ -110,6 +110,50 @@ def test_rank_tour_beats_greedy_on_a_small_room_plan():
     assert plan["turns"] <= 0.75 * greedy["turns"] and plan["overlap"] <= greedy["overlap"]
 
 
+def test_search_pool_and_reorder():
+    """The pool holds orders the search kept: permutations with orientations, the final order first, none
+    cheaper than it; going on from an order never makes it dearer."""
+    grid = bm.datasets.room_grid(3, 3, room=4, seed=1)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    reach = bm.cover(grid, start).reachable
+    s = start[0] * grid.shape[1] + start[1]
+    plan = RT.plan_tour(reach, s, 4, 0, 0, "source", 500, n_pool=8)
+    R = plan["ranks"]
+    pool_t, pool_o = plan["pool"]
+    assert 1 <= pool_t.shape[0] <= 8 and pool_t.shape[1] == R
+    assert (pool_t[0] == plan["tour"]).all() and (pool_o[0] == plan["ori"]).all()
+    final = RT.tour_cost(plan["C"], plan["tour"], plan["ori"])
+    for t, o in zip(pool_t, pool_o, strict=True):
+        assert sorted(t.tolist()) == list(range(R)) and set(o.tolist()) <= {0, 1}
+        assert RT.tour_cost(plan["C"], t, o) >= final
+    before = final
+    RT.reorder(plan, 2000, seed=3)
+    assert RT.tour_cost(plan["C"], plan["tour"], plan["ori"]) <= before
+
+
+@pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(5, 6, room=5, seed=16),
+                                   lambda: bm.datasets.floor_plan(60, 80, seed=23, min_room=10, door=3),
+                                   lambda: bm.datasets.floor_plan(60, 80, seed=8, min_room=10, door=3)])
+def test_near_miss_searched_on(maker):
+    """Maps where the first four tours all miss narrowly (room grid seed 16 on cost, small-room seeds 23 and
+    8 on moves): the search goes on, or a tour is spliced with the incremental planner, and the plan kept
+    has at least 25 % fewer turns than greedy and no more moves; the global field replays it exactly."""
+    grid = maker()
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    plan = bm.cover(grid, start)
+    greedy = bm.cover(grid, start, policy="paper").metrics
+    m = plan.metrics
+    assert m["planner"] in ("rank tour", "rank tour + incremental") and m["rank_tours_tried"] > 4
+    assert m["moves"] <= greedy["moves"] and m["turns"] <= 0.75 * greedy["turns"]
+    assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
+    assert_legal(grid.free, plan.path, 1, 4)
+    alone = bm.cover(grid, start, rank_tours=0).metrics
+    assert _cost(m) < _cost(alone)
+    if m["planner"] == "rank tour + incremental":
+        glob = bm.cover(grid, start, field="global")
+        assert glob.path == plan.path and glob.targets == plan.targets
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_maps(max_side=12))
 def test_random_maps_rank_tour_complete_and_never_more_moves_than_paper(data):
@@ -120,7 +164,7 @@ def test_random_maps_rank_tour_complete_and_never_more_moves_than_paper(data):
     assert (plan.covered == ref).all() and (replay_covered(free, plan.path, 1) == ref).all()
     if len(plan.path) > 1:
         assert_legal(free, plan.path, 1, 4)
-    if plan.metrics["planner"] == "rank tour":
+    if plan.metrics["planner"].startswith("rank tour"):
         assert plan.metrics["moves"] <= bm.cover(grid, start, policy="paper").metrics["moves"]
 
 

@@ -456,10 +456,14 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
 
 
 @njit(cache=True)
-def order_ranks(C, n_cand, kicks):
-    """Nearest neighbour from the start, then iterated local search with double-bridge kicks (``kicks``: one
+def order_ranks(C, n_cand, kicks, n_pool, slack, init_t, init_o):
+    """Nearest neighbour from the start (or the order ``init_t``, ``init_o`` when they are not empty), then
+    iterated local search with double-bridge kicks (``kicks``: one
     row of three sorted cut points in 1..R-1 per kick; a kick is kept when it costs no more). Returns the
-    tour (rank ids) and orientations."""
+    tour (rank ids), orientations, and the pool: the final order (row 0), then the last ``n_pool`` - 1
+    local optima found within ``slack`` of the best cost at the time, newest first (rows of tours and of
+    orientations). Orders of about equal cost walk differently (a transit that covers part of a later rank
+    trims it), so the caller walks the pool rather than trusting the cost alone."""
     k = C.shape[1]
     R = k // 2
     S = k
@@ -467,7 +471,7 @@ def order_ranks(C, n_cand, kicks):
     ori = np.empty(R, dtype=np.int64)
     used = np.zeros(R, dtype=np.bool_)
     cur = S
-    for i in range(R):
+    for i in range(R if init_t.size == 0 else 0):
         best = INF * 4
         bj = -1
         for j in range(k):
@@ -478,6 +482,9 @@ def order_ranks(C, n_cand, kicks):
         ori[i] = bj % 2
         used[bj // 2] = True
         cur = bj
+    if init_t.size > 0:
+        tour[:] = init_t
+        ori[:] = init_o
     K = min(n_cand, k)
     succ = np.empty((k + 1, K), dtype=np.int64)
     for u in range(k + 1):
@@ -495,6 +502,10 @@ def order_ranks(C, n_cand, kicks):
     best = _local_search(C, succ, pred, tour, ori, pos, active, stack, R)
     bt = tour.copy()
     bo = ori.copy()
+    P = max(n_pool - 1, 1)
+    pool_t = np.empty((P, R), dtype=np.int64)
+    pool_o = np.empty((P, R), dtype=np.int64)
+    n_kept = 0
     for it in range(kicks.shape[0]):
         if R < 8:
             break
@@ -508,11 +519,23 @@ def order_ranks(C, n_cand, kicks):
             if 0 <= x < R:
                 n = _push(stack, n, active, t[x])
         cst = _local_search(C, succ, pred, t, o, pos, active, stack, n)
+        if n_pool > 1 and cst <= best + slack:
+            pool_t[n_kept % P] = t
+            pool_o[n_kept % P] = o
+            n_kept += 1
         if cst <= best:
             best = cst
             bt = t
             bo = o
-    return bt, bo
+    m = min(n_kept, P) if n_pool > 1 else 0
+    out_t = np.empty((m + 1, R), dtype=np.int64)
+    out_o = np.empty((m + 1, R), dtype=np.int64)
+    out_t[0] = bt
+    out_o[0] = bo
+    for x in range(m):
+        out_t[x + 1] = pool_t[(n_kept - 1 - x) % P]
+        out_o[x + 1] = pool_o[(n_kept - 1 - x) % P]
+    return bt, bo, out_t, out_o
 
 
 _DIR_OF_AXIS = ((2, 0), (1, 3))  # axis 0 (vertical): forward S, reversed N; axis 1: forward E, reversed W
@@ -524,8 +547,8 @@ def _oriented(ptr, cells, axes, r, o):
 
 
 def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
-              iters: int) -> dict:
-    """Labels, ranks, cost matrix and the rank order of one variant."""
+              iters: int, n_pool: int = 1, slack: int = 0) -> dict:
+    """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`)."""
     if turn_cost < 1:
         raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
     rows, cols = reach.shape
@@ -540,25 +563,36 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
             entries[2 * r + o] = 4 * cs[0] + h
             exits[2 * r + o] = 4 * cs[-1] + h
     flat = np.ascontiguousarray(reach.reshape(-1))
+    C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
+    plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C,
+            "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
+    return reorder(plan, iters, n_pool, seed, slack)
+
+
+def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0, slack: int = 0) -> dict:
+    """(Re)order the ranks of ``plan`` by ``iters`` kicks of iterated local search, from its current order
+    (nearest neighbour when it has none); ``plan["pool"]`` holds the final order and the last ``n_pool`` - 1
+    local optima within ``slack`` of the best cost at the time (:func:`order_ranks`)."""
+    R = plan["ranks"]
     if R == 0:
-        tour = ori = np.zeros(0, dtype=np.int64)
-    else:
-        C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost))
-        rng = np.random.default_rng(seed)
-        kicks = np.zeros((int(iters) if R >= 8 else 0, 3), dtype=np.int64)
-        for i in range(kicks.shape[0]):
-            kicks[i] = np.sort(rng.choice(R - 1, 3, replace=False) + 1)
-        tour, ori = order_ranks(C, 10, kicks)
-    return {"ptr": ptr, "cells": cells, "axes": axes, "tour": tour, "ori": ori, "ranks": R,
-            "min_ranks": n_ranks}
+        plan["pool"] = (plan["tour"][None], plan["ori"][None])
+        return plan
+    rng = np.random.default_rng(seed)
+    kicks = np.zeros((int(iters) if R >= 8 else 0, 3), dtype=np.int64)
+    for i in range(kicks.shape[0]):
+        kicks[i] = np.sort(rng.choice(R - 1, 3, replace=False) + 1)
+    tour, ori, pool_t, pool_o = order_ranks(plan["C"], 10, kicks, int(n_pool), int(slack), plan["tour"],
+                                            plan["ori"])
+    plan["tour"], plan["ori"], plan["pool"] = tour, ori, (pool_t, pool_o)
+    return plan
 
 
 def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
-         field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+         field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The coverage walk of a rank order: for each oriented rank, its uncovered span (skipped when none is
     left) reached along the field of its first state, then swept. ``field_to(state)`` gives that field
     (default: Dial's buckets here; ``field="global"`` passes full BMC solves). Returns the flat cells of the
-    path and the targets (first cell of each swept span)."""
+    path, the targets (first cell of each swept span) and the path's length after each sweep."""
     rows, cols = reach.shape
     flat = np.ascontiguousarray(reach.reshape(-1))
     n = flat.size
@@ -574,7 +608,8 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
     covered = np.zeros(n, dtype=bool)
     covered[start] = True
     path = [np.array([start], dtype=np.int64)]
-    targets = []
+    targets, stops = [], []
+    n_path = 1
     buf = np.empty(4 * n + 4, dtype=np.int64)
     state = -1
     for r, o in zip(plan["tour"], plan["ori"], strict=True):
@@ -594,4 +629,6 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
         path.append(cs[1:])
         covered[cs] = True
         state = 4 * int(cs[-1]) + h
-    return np.concatenate(path), np.asarray(targets, dtype=np.int64)
+        n_path += m + cs.size - 1
+        stops.append(n_path)
+    return np.concatenate(path), np.asarray(targets, dtype=np.int64), np.asarray(stops, dtype=np.int64)

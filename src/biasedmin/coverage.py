@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from typing import Any
@@ -326,12 +326,18 @@ def cover(
         transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
         minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
         costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
-        more overlap than plain nearest-uncovered greedy. If every tour does more moves than that, but at most
-        3 % more, up to 8 more labellings are tried with a longer search (1000 kicks) until one does not.
-        ``metrics["planner"]`` says which plan was kept,
-        ``metrics["ranks"]`` its number of ranks. On 22 of 24 small-room floor plans a rank tour is kept and
-        makes 36-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
-        its targets are the first cells of the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
+        more overlap than plain nearest-uncovered greedy. When no tour is kept but one misses by at most 3 %
+        (moves over the paper's, or cost over the incremental plan's), the nearest is searched on (20000
+        more kicks, the last 16 orders kept are all walked, since orders of equal cost walk differently);
+        then **splices**: the nearest tours of 3 labellings are cut after the sweep that covers 30, 40, ...,
+        90 % of the cells and the rest is planned by the incremental planner (same weighting and sink),
+        which spends moves where the rank tour spends turns; then up to 8 more labellings (3000 kicks
+        each); until a plan is kept. ``metrics["planner"]`` says which plan was kept (``"rank tour"``,
+        ``"rank tour + incremental"`` for a splice, ``"incremental"``), ``metrics["ranks"]`` its number of
+        ranks. On every small-room floor plan of the benchmark a rank tour or a splice is kept and makes
+        27-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
+        its targets are the first cells of the swept spans, not nearest uncovered cells. Module
+        ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
         than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
@@ -528,10 +534,10 @@ def cover(
     portfolio = n_extra > 0 and pol_code == 1 and len(alt_w) > 0
     # the global field replays the plan the incremental planner chose (room plans, weighting, sink)
     if field == "incremental" or plan_max > 0 or portfolio:
-        def run(home_f: np.ndarray, w: dict) -> tuple:
+        def run(home_f: np.ndarray, w: dict, start_f: int = s_flat, uncov_f: np.ndarray = uncov0) -> tuple:
             region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(w["room_width"])
             return K.plan(
-                moves, offs, costs, n_dirs, cols, rows, s_flat, tool, coverable.reshape(-1), uncov0, reach,
+                moves, offs, costs, n_dirs, cols, rows, start_f, tool, coverable.reshape(-1), uncov_f, reach,
                 pol_code, w["hug_weight"], w["turn_weight"], w["rotation_weight"], w["cross_weight"],
                 cross_mask, region, n_regions, home_f, w["home_weight"], full_first, True, float(split_weight),
                 win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
@@ -577,8 +583,15 @@ def cover(
         ran = field == "incremental" or plan_max > 0 or portfolio
         if paper_moves is None:
             paper_moves = cover(grid, start, policy="paper", tool=1, connectivity=4).metrics["moves"]
+        finish = None
+        if ran:
+            def finish(prefix: np.ndarray) -> tuple:
+                """The incremental plan (kept weighting and sink) on from the end of a rank tour's ``prefix``."""
+                unc = uncov0.copy()
+                unc[prefix] = 0
+                return run(home, w_used, int(prefix[-1]), unc)
         tour, n_tours = _best_rank_tour(reach2, s_flat, int(rank_tours), float(move_cost), paper_moves,
-                                        _turns_moves(path_f) if ran else None)
+                                        _turns_moves(path_f) if ran else None, finish)
     if tour is not None:
         from . import _rank_tour as RT
 
@@ -591,7 +604,20 @@ def cover(
                 d = np.asarray(solve(sg, [state], method="event").distances)
                 return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
 
-            tour["path"], tour["targets"] = RT.walk(reach2, s_flat, tour, tour["turn_cost"], full_field)
+            path_g, targets_g, _ = RT.walk(reach2, s_flat, tour, tour["turn_cost"], full_field)
+            if "splice" in tour:  # the incremental part replayed with the full field from the cut on
+                cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
+                rooms = {"plannable": plannable, "choice": suffix[4], "room_ptr": room_ptr,
+                         "room_cells": room_cells, "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis,
+                         "cm_axis": cm_axis, "walk_ptr": suffix[5], "walk_cells": suffix[6]}
+                rest, rest_t, _ = _plan_global(cgrid, int(path_g[cut - 1]), tool, coverable, reach2, pol_code,
+                                               w_used["hug_weight"], w_used["turn_weight"],
+                                               w_used["rotation_weight"], w_used["cross_weight"], cross_mask,
+                                               region.reshape(rows, cols), home, w_used["home_weight"],
+                                               full_first, float(split_weight), win, rooms, done=path_g[:cut])
+                path_g = np.concatenate([path_g[:cut], np.asarray(rest[1:], dtype=np.int64)])
+                targets_g = np.concatenate([targets_g[:n_pre], np.asarray(rest_t, dtype=np.int64)])
+            tour["path"], tour["targets"] = path_g, targets_g
         path_f, targets_f = tour["path"], tour["targets"]
         covered = np.zeros(rows * cols, dtype=bool)
         covered[path_f] = True
@@ -612,7 +638,7 @@ def cover(
     targets = _cells(targets_f, cols)
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
-    planner = "rank tour" if tour is not None else "incremental"
+    planner = "incremental" if tour is None else "rank tour + incremental" if "splice" in tour else "rank tour"
     if paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
         # the overlap guard: never more overlap than the paper's procedure
         if field == "global":
@@ -669,9 +695,15 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
 
 
 _RANK_ITERS = 300  # local-search kicks per rank order
-# when every tour does more moves than the paper's procedure, but at most 3 % more: up to 8 more labellings
-# with 1000 kicks each, until one does not (small-room seed 12: 4 tours at 4152-4206 moves against 4149)
-_RANK_EXTRA, _RANK_NEAR, _RANK_ITERS_EXTRA = 8, 1.03, 1000
+# when no tour is kept but one misses by at most 3 % (moves over the paper's, or cost over the incremental
+# plan's): the nearest is searched on from where it stopped (20000 kicks) and the last 16 orders kept are all
+# walked (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 8
+# more labellings, 3000 kicks each, pools walked (room grid seed 16: tours at 516.5 against 516)
+_RANK_NEAR, _RANK_POOL = 1.03, 16
+_RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 20_000, 8, 3000
+# splices: the nearest tours of 3 labellings cut after the sweep that covers 30, 40, ..., 90 % of the cells, the rest
+# planned incrementally (small-room seed 8: every tour 4108-4242 moves against 4105; spliced 622 / 4100)
+_SPLICE_TOURS, _SPLICE_AT = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
 
 def _rank_variant(i: int) -> tuple[int, int, str]:
@@ -680,35 +712,92 @@ def _rank_variant(i: int) -> tuple[int, int, str]:
 
 
 def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
-                    incremental: tuple[int, int] | None) -> tuple[dict | None, int]:
-    """The cheapest rank tour (``rank_tours``) that does no more moves than the paper's procedure
+                    incremental: tuple[int, int] | None,
+                    finish: Callable[[np.ndarray], tuple] | None = None) -> tuple[dict | None, int]:
+    """The cheapest rank tour (``rank_tours`` labellings) that does no more moves than the paper's procedure
     (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental plan (``incremental``
     = its turns and moves) or that plan does more moves than the paper's; else None. Also returns the number
-    of tours made."""
+    of rank orders searched.
+
+    When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest
+    planned by ``finish(prefix)`` (the incremental planner from the prefix's end, the prefix covered). A
+    rank tour spends few turns but more moves in its transits, the incremental plan the other way round; a
+    splice of the two can be inside both bounds where neither is."""
     from . import _rank_tour as RT
 
     turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
-    best_c = math.inf
+    bar = math.inf  # the cost a tour must beat
     if incremental is not None and incremental[1] <= paper_moves:
-        best_c = incremental[0] + move_cost * incremental[1]
-    best = None
-    tried = 0
-    min_moves = math.inf
-    for i in range(n_variants + _RANK_EXTRA):
-        if i >= n_variants and (min_moves <= paper_moves or min_moves > _RANK_NEAR * paper_moves):
-            break  # more restarts only while every tour misses the guard, and by little
-        noise, seed, side = _rank_variant(i)
-        plan = RT.plan_tour(reach2, s_flat, turn_cost, noise, seed, side,
-                            _RANK_ITERS if i < n_variants else _RANK_ITERS_EXTRA)
-        plan["path"], plan["targets"] = RT.walk(reach2, s_flat, plan, turn_cost)
-        tried += 1
-        t, m = _turns_moves(plan["path"])
-        min_moves = min(min_moves, m)
+        bar = incremental[0] + move_cost * incremental[1]
+    best, best_c, tried, near, walked = None, bar, 0, [], []
+
+    def keep(t: int, m: int, plan: dict) -> float:
+        """Keep ``plan`` if it is the best so far; return how far it misses (<= 1: it passes)."""
+        nonlocal best, best_c
         c = t + move_cost * m
         if m <= paper_moves and c < best_c - 1e-9:
-            best_c, best = c, plan
+            best_c, best = c, {**plan, "turn_cost": turn_cost}
+        over_cost = 0.0 if not math.isfinite(bar) else c / bar if bar > 0 else math.inf
+        return max(m / max(paper_moves, 1), over_cost)
+
+    def consider(plan: dict, tour: np.ndarray, ori: np.ndarray, source: int) -> float:
+        order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
+        order["path"], order["targets"], stops = RT.walk(reach2, s_flat, order, turn_cost)
+        miss = keep(*_turns_moves(order["path"]), order)
+        walked.append((miss, len(walked), source, order, stops))
+        return miss
+
+    def deep() -> None:
+        _, i, plan = min(near, key=lambda x: x[:2])
+        RT.reorder(plan, _RANK_DEEP, _RANK_POOL, seed=1000 + i)
+        for tour, ori in zip(*plan["pool"], strict=True):
+            consider(plan, tour, ori, i)
+
+    def splices() -> None:
+        n = int(reach2.sum())
+        nearest = {}  # the nearest tour of each labelling
+        for w in sorted(walked, key=lambda x: x[:2]):
+            nearest.setdefault(w[2], w)
+        for _, _, _, order, stops in sorted(nearest.values(), key=lambda x: x[:2])[:_SPLICE_TOURS]:
+            path = order["path"]
+            first = np.sort(np.unique(path, return_index=True)[1])
+            counts = np.searchsorted(first, stops)  # cells covered after each sweep
+            for j in sorted({int(np.searchsorted(counts, f * n)) for f in _SPLICE_AT}):
+                if j >= stops.size - 1:
+                    continue
+                cut = int(stops[j])
+                rest = finish(path[:cut])
+                full = np.concatenate([path[:cut], rest[0][1:]])
+                keep(*_turns_moves(full), {**order, "path": full,
+                                           "targets": np.concatenate([order["targets"][: j + 1], rest[1]]),
+                                           "splice": cut, "splice_targets": j + 1, "suffix": rest})
+
+    def extra(i: int) -> Callable[[], None]:
+        def search() -> None:
+            plan = RT.plan_tour(reach2, s_flat, turn_cost, *_rank_variant(i), _RANK_ITERS_EXTRA, _RANK_POOL)
+            for tour, ori in zip(*plan["pool"], strict=True):
+                consider(plan, tour, ori, i)
+        return search
+
+    for i in range(n_variants):
+        plan = RT.plan_tour(reach2, s_flat, turn_cost, *_rank_variant(i), _RANK_ITERS)
+        tried += 1
+        miss = consider(plan, plan["tour"], plan["ori"], i)
+        if miss <= _RANK_NEAR:
+            near.append((miss, i, plan))
+    steps = [deep] if near else []
+    if finish is not None and n_variants > 0:
+        steps.append(splices)
+    if near:
+        steps += [extra(i) for i in range(n_variants, n_variants + _RANK_EXTRA)]
+    for step in steps:
+        if best is not None:
+            break
+        step()
+        tried += step is not splices
     if best is not None:
-        best["turn_cost"] = turn_cost
+        for k in ("C", "pool"):
+            best.pop(k, None)
     return best, tried
 
 
@@ -922,8 +1011,10 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
                  hug_w: float, turn_w: float, rot_w: float, cross_w: float,
                  cross_mask: int, region: np.ndarray, home: np.ndarray, home_w: float,
                  full_first: bool, split_w: float = 0.0, window: float = 0.0,
-                 rooms: dict | None = None) -> tuple[list, list, np.ndarray]:
+                 rooms: dict | None = None, done: np.ndarray | None = None) -> tuple[list, list, np.ndarray]:
     """The paper's loop with a full BMC equilibrium (``bm.solve``) each step; O(N) per step.
+
+    ``done``: flat cells covered before the start (the rank-tour part of a spliced plan).
 
     ``rooms`` (room plans of the default policy): the sweep plan the incremental planner chose for each room
     by simulation (``choice``) is applied when the robot first targets the room, exactly as there, and the
@@ -936,7 +1027,8 @@ def _plan_global(cgrid: GridMap, s_flat: int, k: int, coverable: np.ndarray, rea
     rows, cols = cgrid.shape
     covered = np.zeros((rows, cols), dtype=bool)
     uncov = np.where(reach, k * k, 0).astype(np.int64)
-    _footprint_cover(s_flat, cols, k, covered, coverable, uncov, reach)
+    for u in ([] if done is None else done.tolist()) + [s_flat]:
+        _footprint_cover(u, cols, k, covered, coverable, uncov, reach)
     path, targets = [s_flat], []
     p = s_flat
     heading = -1
