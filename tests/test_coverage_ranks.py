@@ -154,6 +154,39 @@ def test_near_miss_searched_on(maker):
         assert glob.path == plan.path and glob.targets == plan.targets
 
 
+def _walled_maps(seed, count):
+    """Random maps, half of them split by walls with one-cell doors (where splices are kept)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        h, w = rng.integers(6, 30, 2)
+        free = rng.random((h, w)) >= rng.uniform(0.05, 0.35)
+        if rng.random() < 0.5:
+            for c in range(4, w - 1, int(rng.integers(4, 8))):
+                free[:, c] = False
+                free[rng.integers(0, h), c] = True
+        if free.any():
+            yield free, tuple(int(v) for v in np.argwhere(free)[0])
+
+
+def test_splices_guarded_complete_and_replayed_by_the_global_field():
+    """Spliced plans (rank tour, then the incremental planner or the paper's procedure) on random walled
+    maps: complete, legal, no more moves than the paper's procedure, and the global field gives the same
+    path and targets; both kinds occur."""
+    kinds = set()
+    for free, start in _walled_maps(1, 60):
+        grid = bm.GridMap(free, connectivity=4)
+        plan = bm.cover(grid, start)
+        if not plan.metrics["planner"].startswith("rank tour +"):
+            continue
+        kinds.add(plan.metrics["planner"])
+        assert (plan.covered == reachable_oracle(free, start, 1, 4, False)).all()
+        assert_legal(free, plan.path, 1, 4)
+        assert plan.metrics["moves"] <= bm.cover(grid, start, policy="paper").metrics["moves"]
+        glob = bm.cover(grid, start, field="global")
+        assert glob.path == plan.path and glob.targets == plan.targets
+    assert kinds == {"rank tour + incremental", "rank tour + paper"}
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_maps(max_side=12))
 def test_random_maps_rank_tour_complete_and_never_more_moves_than_paper(data):

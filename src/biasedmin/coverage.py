@@ -330,14 +330,14 @@ def cover(
         (moves over the paper's, or cost over the incremental plan's), the nearest is searched on (20000
         more kicks, the last 16 orders kept are all walked, since orders of equal cost walk differently);
         then **splices**: the nearest tours of 3 labellings are cut after the sweep that covers 30, 40, ...,
-        90 % of the cells and the rest is planned by the incremental planner (same weighting and sink),
-        which spends moves where the rank tour spends turns; then up to 8 more labellings (3000 kicks
-        each); until a plan is kept. ``metrics["planner"]`` says which plan was kept (``"rank tour"``,
-        ``"rank tour + incremental"`` for a splice, ``"incremental"``), ``metrics["ranks"]`` its number of
-        ranks. On every small-room floor plan of the benchmark a rank tour or a splice is kept and makes
-        27-46 % fewer turns than greedy, where the incremental plan makes 15-28 % (benchmarks/README.md);
-        its targets are the first cells of the swept spans, not nearest uncovered cells. Module
-        ``_rank_tour``.
+        90 % of the cells and the rest is planned by the incremental planner (same weighting and sink) or by
+        the paper's procedure, which spend moves where the rank tour spends turns; then up to 8 more
+        labellings (3000 kicks each); until a plan is kept. ``metrics["planner"]`` says which plan was kept:
+        ``"rank tour"``, ``"rank tour + incremental"`` or ``"rank tour + paper"`` (a splice), or
+        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. On the benchmark's small-room floor
+        plans a rank tour or a splice is kept on all but one and makes 27-46 % fewer turns than greedy,
+        where the incremental plan makes 15-28 % (benchmarks/README.md); its targets are the first cells of
+        the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
         than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
@@ -585,11 +585,20 @@ def cover(
             paper_moves = cover(grid, start, policy="paper", tool=1, connectivity=4).metrics["moves"]
         finish = None
         if ran:
-            def finish(prefix: np.ndarray) -> tuple:
-                """The incremental plan (kept weighting and sink) on from the end of a rank tour's ``prefix``."""
+            no_rooms = np.full(reach.size, -1, dtype=np.int64)
+            no_room_tabs = _room_tables(no_rooms, 0, moves, offs, n_dirs, cols)
+
+            def finish(prefix: np.ndarray, kind: str) -> tuple:
+                """The plan on from the end of a rank tour's ``prefix`` (covered): ``"incremental"`` (the kept
+                weighting and sink) or ``"paper"`` (first-argmin parents, as ``policy="paper"``)."""
                 unc = uncov0.copy()
                 unc[prefix] = 0
-                return run(home, w_used, int(prefix[-1]), unc)
+                if kind == "incremental":
+                    return run(home, w_used, int(prefix[-1]), unc)
+                return K.plan(moves, offs, costs, n_dirs, cols, rows, int(prefix[-1]), 1, coverable.reshape(-1),
+                              unc, reach, 0, 0.0, 0.0, 0.0, 0.0, 0, no_rooms, 0, np.zeros(reach.size), 0.0, False,
+                              True, 0.0, 0.0, *no_room_tabs, 0, float(move_cost), w_axis, cm_axis, 0.0,
+                              np.zeros(1, dtype=bool), 0, 0, 0, 0)
         tour, n_tours = _best_rank_tour(reach2, s_flat, int(rank_tours), float(move_cost), paper_moves,
                                         _turns_moves(path_f) if ran else None, finish)
     if tour is not None:
@@ -605,16 +614,22 @@ def cover(
                 return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
 
             path_g, targets_g, _ = RT.walk(reach2, s_flat, tour, tour["turn_cost"], full_field)
-            if "splice" in tour:  # the incremental part replayed with the full field from the cut on
+            if "splice" in tour:  # the planner after the cut replayed with the full field
                 cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
-                rooms = {"plannable": plannable, "choice": suffix[4], "room_ptr": room_ptr,
-                         "room_cells": room_cells, "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis,
-                         "cm_axis": cm_axis, "walk_ptr": suffix[5], "walk_cells": suffix[6]}
-                rest, rest_t, _ = _plan_global(cgrid, int(path_g[cut - 1]), tool, coverable, reach2, pol_code,
-                                               w_used["hug_weight"], w_used["turn_weight"],
-                                               w_used["rotation_weight"], w_used["cross_weight"], cross_mask,
-                                               region.reshape(rows, cols), home, w_used["home_weight"],
-                                               full_first, float(split_weight), win, rooms, done=path_g[:cut])
+                end = int(path_g[cut - 1])
+                if tour["splice_kind"] == "paper":
+                    rest, rest_t, _ = _plan_global(cgrid, end, 1, coverable, reach2, 0, 0.0, 0.0, 0.0, 0.0, 0,
+                                                   np.full((rows, cols), -1), np.zeros(rows * cols), 0.0, False,
+                                                   done=path_g[:cut])
+                else:
+                    rooms = {"plannable": plannable, "choice": suffix[4], "room_ptr": room_ptr,
+                             "room_cells": room_cells, "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis,
+                             "cm_axis": cm_axis, "walk_ptr": suffix[5], "walk_cells": suffix[6]}
+                    rest, rest_t, _ = _plan_global(cgrid, end, tool, coverable, reach2, pol_code,
+                                                   w_used["hug_weight"], w_used["turn_weight"],
+                                                   w_used["rotation_weight"], w_used["cross_weight"], cross_mask,
+                                                   region.reshape(rows, cols), home, w_used["home_weight"],
+                                                   full_first, float(split_weight), win, rooms, done=path_g[:cut])
                 path_g = np.concatenate([path_g[:cut], np.asarray(rest[1:], dtype=np.int64)])
                 targets_g = np.concatenate([targets_g[:n_pre], np.asarray(rest_t, dtype=np.int64)])
             tour["path"], tour["targets"] = path_g, targets_g
@@ -638,7 +653,9 @@ def cover(
     targets = _cells(targets_f, cols)
     metrics = coverage_metrics(grid, path, tool=tool, reachable=coverable, speed=speed, omega=omega,
                                connectivity=conn)
-    planner = "incremental" if tour is None else "rank tour + incremental" if "splice" in tour else "rank tour"
+    planner = "incremental" if tour is None else "rank tour"
+    if tour is not None and "splice" in tour:
+        planner += f" + {tour['splice_kind']}"
     if paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
         # the overlap guard: never more overlap than the paper's procedure
         if field == "global":
@@ -701,8 +718,9 @@ _RANK_ITERS = 300  # local-search kicks per rank order
 # more labellings, 3000 kicks each, pools walked (room grid seed 16: tours at 516.5 against 516)
 _RANK_NEAR, _RANK_POOL = 1.03, 16
 _RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 20_000, 8, 3000
-# splices: the nearest tours of 3 labellings cut after the sweep that covers 30, 40, ..., 90 % of the cells, the rest
-# planned incrementally (small-room seed 8: every tour 4108-4242 moves against 4105; spliced 622 / 4100)
+# splices: the nearest tours of 3 labellings cut after the sweep that covers 30, 40, ..., 90 % of the cells, the
+# rest planned incrementally or by the paper's procedure (small-room seed 8: every tour 4108-4242 moves against
+# 4105, spliced 694 / 4089; seed 25, where the incremental plan does more moves than the paper's too)
 _SPLICE_TOURS, _SPLICE_AT = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
 
@@ -713,16 +731,16 @@ def _rank_variant(i: int) -> tuple[int, int, str]:
 
 def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
                     incremental: tuple[int, int] | None,
-                    finish: Callable[[np.ndarray], tuple] | None = None) -> tuple[dict | None, int]:
+                    finish: Callable[[np.ndarray, str], tuple] | None = None) -> tuple[dict | None, int]:
     """The cheapest rank tour (``rank_tours`` labellings) that does no more moves than the paper's procedure
     (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental plan (``incremental``
     = its turns and moves) or that plan does more moves than the paper's; else None. Also returns the number
     of rank orders searched.
 
     When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest
-    planned by ``finish(prefix)`` (the incremental planner from the prefix's end, the prefix covered). A
-    rank tour spends few turns but more moves in its transits, the incremental plan the other way round; a
-    splice of the two can be inside both bounds where neither is."""
+    planned by ``finish(prefix, kind)`` (the incremental planner or the paper's procedure from the prefix's
+    end, the prefix covered). A rank tour spends few turns but more moves in its transits, the other two the
+    other way round; a splice can be inside both bounds where neither is."""
     from . import _rank_tour as RT
 
     turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
@@ -766,11 +784,13 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
                 if j >= stops.size - 1:
                     continue
                 cut = int(stops[j])
-                rest = finish(path[:cut])
-                full = np.concatenate([path[:cut], rest[0][1:]])
-                keep(*_turns_moves(full), {**order, "path": full,
-                                           "targets": np.concatenate([order["targets"][: j + 1], rest[1]]),
-                                           "splice": cut, "splice_targets": j + 1, "suffix": rest})
+                for kind in ("incremental", "paper"):
+                    rest = finish(path[:cut], kind)
+                    full = np.concatenate([path[:cut], rest[0][1:]])
+                    keep(*_turns_moves(full), {**order, "path": full,
+                                               "targets": np.concatenate([order["targets"][: j + 1], rest[1]]),
+                                               "splice": cut, "splice_targets": j + 1, "suffix": rest,
+                                               "splice_kind": kind})
 
     def extra(i: int) -> Callable[[], None]:
         def search() -> None:
