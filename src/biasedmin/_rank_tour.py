@@ -569,6 +569,18 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
     return reorder(plan, iters, n_pool, seed, slack)
 
 
+def _kicks(R: int, n: int, seed: int) -> np.ndarray:
+    """``n`` double-bridge kicks: rows of three distinct sorted cut points in 1..R-1."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros((0, 3), dtype=np.int64)
+    while out.shape[0] < n:
+        k = rng.integers(1, R, size=(2 * (n - out.shape[0]) + 8, 3))
+        k.sort(axis=1)
+        k = k[(k[:, 0] < k[:, 1]) & (k[:, 1] < k[:, 2])]
+        out = np.concatenate([out, k])
+    return out[:n]
+
+
 def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0, slack: int = 0) -> dict:
     """(Re)order the ranks of ``plan`` by ``iters`` kicks of iterated local search, from its current order
     (nearest neighbour when it has none); ``plan["pool"]`` holds the final order and the last ``n_pool`` - 1
@@ -577,10 +589,7 @@ def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0, slack: int =
     if R == 0:
         plan["pool"] = (plan["tour"][None], plan["ori"][None])
         return plan
-    rng = np.random.default_rng(seed)
-    kicks = np.zeros((int(iters) if R >= 8 else 0, 3), dtype=np.int64)
-    for i in range(kicks.shape[0]):
-        kicks[i] = np.sort(rng.choice(R - 1, 3, replace=False) + 1)
+    kicks = _kicks(R, int(iters) if R >= 8 else 0, seed)
     tour, ori, pool_t, pool_o = order_ranks(plan["C"], 10, kicks, int(n_pool), int(slack), plan["tour"],
                                             plan["ori"])
     plan["tour"], plan["ori"], plan["pool"] = tour, ori, (pool_t, pool_o)

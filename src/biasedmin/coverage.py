@@ -326,13 +326,14 @@ def cover(
         transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
         minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
         costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
-        more overlap than plain nearest-uncovered greedy. When no tour is kept but one misses by at most 3 %
-        (moves over the paper's, or cost over the incremental plan's), the nearest is searched on (20000
-        more kicks, the last 16 orders kept are all walked, since orders of equal cost walk differently);
-        then **splices**: the nearest tours of 3 labellings are cut after the sweep that covers 30, 40, ...,
-        90 % of the cells and the rest is planned by the incremental planner (same weighting and sink) or by
-        the paper's procedure, which spend moves where the rank tour spends turns; then up to 8 more
-        labellings (3000 kicks each); until a plan is kept. ``metrics["planner"]`` says which plan was kept:
+        more overlap than plain nearest-uncovered greedy. When none is kept, more is tried, in this order,
+        until a plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the
+        incremental plan's), the nearest is searched on (10000 more kicks; the last 16 orders kept are all
+        walked, since orders of equal cost walk differently); if a tour has at most 0.9 x the incremental
+        plan's turns, **splices**: the nearest tours of 3 labellings cut after the sweep that covers 30, 40,
+        ..., 90 % of the cells, the rest planned by the incremental planner (same weighting and sink) or by
+        the paper's procedure, which spend moves where the rank tour spends turns; for a near miss again,
+        up to 4 more labellings (3000 kicks each). ``metrics["planner"]`` says which plan was kept:
         ``"rank tour"``, ``"rank tour + incremental"`` or ``"rank tour + paper"`` (a splice), or
         ``"incremental"``; ``metrics["ranks"]`` its number of ranks. On the benchmark's small-room floor
         plans a rank tour or a splice is kept on all but one and makes 27-46 % fewer turns than greedy,
@@ -712,16 +713,16 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
 
 
 _RANK_ITERS = 300  # local-search kicks per rank order
-# when no tour is kept but one misses by at most 3 % (moves over the paper's, or cost over the incremental
-# plan's): the nearest is searched on from where it stopped (20000 kicks) and the last 16 orders kept are all
-# walked (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 8
+# when no tour is kept but one misses by at most 5 % (moves over the paper's, or cost over the incremental
+# plan's): the nearest is searched on from where it stopped (10000 kicks) and the last 16 orders kept are all
+# walked (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 4
 # more labellings, 3000 kicks each, pools walked (room grid seed 16: tours at 516.5 against 516)
-_RANK_NEAR, _RANK_POOL = 1.03, 16
-_RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 20_000, 8, 3000
-# splices: the nearest tours of 3 labellings cut after the sweep that covers 30, 40, ..., 90 % of the cells, the
-# rest planned incrementally or by the paper's procedure (small-room seed 8: every tour 4108-4242 moves against
-# 4105, spliced 694 / 4089; seed 25, where the incremental plan does more moves than the paper's too)
-_SPLICE_TOURS, _SPLICE_AT = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+_RANK_NEAR, _RANK_POOL = 1.05, 16
+_RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 10_000, 4, 3000
+# splices, when a tour has at most 0.9 x the incremental plan's turns: the nearest tours of 3 labellings cut
+# after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned incrementally or by the paper's
+# procedure (small-room seed 8: every tour 4108-4242 moves against 4105)
+_SPLICE_TOURS, _SPLICE_AT, _SPLICE_GAIN = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9), 0.9
 
 
 def _rank_variant(i: int) -> tuple[int, int, str]:
@@ -761,7 +762,9 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
     def consider(plan: dict, tour: np.ndarray, ori: np.ndarray, source: int) -> float:
         order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
         order["path"], order["targets"], stops = RT.walk(reach2, s_flat, order, turn_cost)
-        miss = keep(*_turns_moves(order["path"]), order)
+        t, m = _turns_moves(order["path"])
+        order["turns"] = t
+        miss = keep(t, m, order)
         walked.append((miss, len(walked), source, order, stops))
         return miss
 
@@ -805,8 +808,11 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         miss = consider(plan, plan["tour"], plan["ori"], i)
         if miss <= _RANK_NEAR:
             near.append((miss, i, plan))
+    # more work only where it can pay: more search for near misses (elsewhere rank tours lose by far, as on
+    # the corridor trees), splices where a tour saves turns that the other planners can pay moves for
     steps = [deep] if near else []
-    if finish is not None and n_variants > 0:
+    few_turns = incremental is not None and any(w[3]["turns"] <= _SPLICE_GAIN * incremental[0] for w in walked)
+    if finish is not None and few_turns:
         steps.append(splices)
     if near:
         steps += [extra(i) for i in range(n_variants, n_variants + _RANK_EXTRA)]
