@@ -547,12 +547,13 @@ def _oriented(ptr, cells, axes, r, o):
 
 
 def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
-              iters: int, n_pool: int = 1, slack: int = 0) -> dict:
-    """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`)."""
+              iters: int, n_pool: int = 1, slack: int = 0, todo: np.ndarray | None = None) -> dict:
+    """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``todo``:
+    the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it)."""
     if turn_cost < 1:
         raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
     rows, cols = reach.shape
-    lab, n_ranks = rank_labels(reach, noise=noise, seed=seed, side=side)
+    lab, n_ranks = rank_labels(reach if todo is None else todo, noise=noise, seed=seed, side=side)
     ptr, cells, axes = ranks_of(lab)
     R = axes.size
     entries = np.empty(2 * R, dtype=np.int64)
@@ -597,11 +598,13 @@ def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0, slack: int =
 
 
 def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
-         field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+         field_to: Callable[[int], np.ndarray] | None = None,
+         covered0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The coverage walk of a rank order: for each oriented rank, its uncovered span (skipped when none is
     left) reached along the field of its first state, then swept. ``field_to(state)`` gives that field
     (default: Dial's buckets here; ``field="global"`` passes full BMC solves). Returns the flat cells of the
-    path, the targets (first cell of each swept span) and the path's length after each sweep."""
+    path, the targets (first cell of each swept span) and the path's length after each sweep. ``covered0``:
+    flat cells covered before ``start`` (a plan that hands over to this walk)."""
     rows, cols = reach.shape
     flat = np.ascontiguousarray(reach.reshape(-1))
     n = flat.size
@@ -614,7 +617,7 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
         def field_to(state: int, src: int = -1) -> np.ndarray:
             return _field(flat, cols, state, turn_cost, dist, head, nxt, qv, src)
 
-    covered = np.zeros(n, dtype=bool)
+    covered = np.zeros(n, dtype=bool) if covered0 is None else covered0.astype(bool).copy()
     covered[start] = True
     path = [np.array([start], dtype=np.int64)]
     targets, stops = [], []

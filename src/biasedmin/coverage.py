@@ -333,12 +333,14 @@ def cover(
         plan's turns, **splices**: the nearest tours of 3 labellings cut after the sweep that covers 30, 40,
         ..., 90 % of the cells, the rest planned by the incremental planner (same weighting and sink) or by
         the paper's procedure, which spend moves where the rank tour spends turns; for a near miss again,
-        up to 4 more labellings (3000 kicks each). ``metrics["planner"]`` says which plan was kept:
-        ``"rank tour"``, ``"rank tour + incremental"`` or ``"rank tour + paper"`` (a splice), or
-        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. On the benchmark's small-room floor
-        plans a rank tour or a splice is kept on all but one and makes 27-46 % fewer turns than greedy,
-        where the incremental plan makes 15-28 % (benchmarks/README.md); its targets are the first cells of
-        the swept spans, not nearest uncovered cells. Module ``_rank_tour``.
+        up to 4 more labellings (3000 kicks each); with the splices' condition again, the other way round:
+        the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the cells, the rest by rank
+        tours of the cells left. ``metrics["planner"]`` says which plan was kept: ``"rank tour"``,
+        ``"rank tour + incremental"``, ``"rank tour + paper"`` or ``"paper + rank tour"`` (splices), or
+        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
+        cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
+        small-room floor plan there a rank tour or a splice is kept and makes 27-49 % fewer turns than
+        greedy, where the incremental plan makes 15-28 %. Module ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
         than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
@@ -582,8 +584,11 @@ def cover(
     tour, n_tours = None, 0
     if rank_tours > 0 and pol_code == 1 and tool == 1 and conn == 4 and regions is None and 2 * n_reach <= sink_search:
         ran = field == "incremental" or plan_max > 0 or portfolio
-        if paper_moves is None:
-            paper_moves = cover(grid, start, policy="paper", tool=1, connectivity=4).metrics["moves"]
+        if paper is None:
+            paper = cover(grid, start, policy="paper", tool=1, connectivity=4)
+            paper_moves = paper.metrics["moves"]
+        paper_flat = tuple(np.asarray([r * cols + c for r, c in cells], dtype=np.int64).reshape(-1)
+                           for cells in (paper.path, paper.targets))
         finish = None
         if ran:
             no_rooms = np.full(reach.size, -1, dtype=np.int64)
@@ -601,7 +606,7 @@ def cover(
                               True, 0.0, 0.0, *no_room_tabs, 0, float(move_cost), w_axis, cm_axis, 0.0,
                               np.zeros(1, dtype=bool), 0, 0, 0, 0)
         tour, n_tours = _best_rank_tour(reach2, s_flat, int(rank_tours), float(move_cost), paper_moves,
-                                        _turns_moves(path_f) if ran else None, finish)
+                                        _turns_moves(path_f) if ran else None, finish, paper_flat)
     if tour is not None:
         from . import _rank_tour as RT
 
@@ -614,7 +619,16 @@ def cover(
                 d = np.asarray(solve(sg, [state], method="event").distances)
                 return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
 
-            path_g, targets_g, _ = RT.walk(reach2, s_flat, tour, tour["turn_cost"], full_field)
+            if "prefix" in tour:  # the paper's procedure with the full field, then the rank tour
+                pg = cover(grid, start, policy="paper", tool=1, connectivity=4, field="global")
+                pre = np.asarray([r * cols + c for r, c in pg.path[: tour["prefix"]]], dtype=np.int64)
+                pre_t = np.asarray([r * cols + c for r, c in pg.targets[: tour["prefix_targets"]]], dtype=np.int64)
+                done = np.zeros(rows * cols, dtype=bool)
+                done[pre] = True
+                suf, suf_t, _ = RT.walk(reach2, int(pre[-1]), tour, tour["turn_cost"], full_field, covered0=done)
+                path_g, targets_g = np.concatenate([pre, suf[1:]]), np.concatenate([pre_t, suf_t])
+            else:
+                path_g, targets_g, _ = RT.walk(reach2, s_flat, tour, tour["turn_cost"], full_field)
             if "splice" in tour:  # the planner after the cut replayed with the full field
                 cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
                 end = int(path_g[cut - 1])
@@ -657,6 +671,8 @@ def cover(
     planner = "incremental" if tour is None else "rank tour"
     if tour is not None and "splice" in tour:
         planner += f" + {tour['splice_kind']}"
+    if tour is not None and "prefix" in tour:
+        planner = "paper + rank tour"
     if paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
         # the overlap guard: never more overlap than the paper's procedure
         if field == "global":
@@ -723,6 +739,11 @@ _RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 10_000, 4, 3000
 # after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned incrementally or by the paper's
 # procedure (small-room seed 8: every tour 4108-4242 moves against 4105)
 _SPLICE_TOURS, _SPLICE_AT, _SPLICE_GAIN = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9), 0.9
+# last, the other way round: the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the
+# cells, the rest by rank tours of 2 labellings, 10000 kicks each, pools walked (small-room seed 25, where
+# the incremental plan does more moves than the paper's and every rank tour or splice more too: 746 turns,
+# 4093 moves against 1067 / 4095)
+_PAPER_FIRST_AT, _PAPER_FIRST_LABELLINGS, _PAPER_FIRST_ITERS = (0.15, 0.2, 0.25, 0.3), 2, 10_000
 
 
 def _rank_variant(i: int) -> tuple[int, int, str]:
@@ -732,7 +753,8 @@ def _rank_variant(i: int) -> tuple[int, int, str]:
 
 def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
                     incremental: tuple[int, int] | None,
-                    finish: Callable[[np.ndarray, str], tuple] | None = None) -> tuple[dict | None, int]:
+                    finish: Callable[[np.ndarray, str], tuple] | None = None,
+                    paper_plan: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[dict | None, int]:
     """The cheapest rank tour (``rank_tours`` labellings) that does no more moves than the paper's procedure
     (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental plan (``incremental``
     = its turns and moves) or that plan does more moves than the paper's; else None. Also returns the number
@@ -741,7 +763,8 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
     When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest
     planned by ``finish(prefix, kind)`` (the incremental planner or the paper's procedure from the prefix's
     end, the prefix covered). A rank tour spends few turns but more moves in its transits, the other two the
-    other way round; a splice can be inside both bounds where neither is."""
+    other way round; a splice can be inside both bounds where neither is. Last, the other way round: the
+    paper's plan (``paper_plan``: flat path and targets) cut after a target, the rest by a rank tour."""
     from . import _rank_tour as RT
 
     turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
@@ -795,6 +818,32 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
                                                "splice": cut, "splice_targets": j + 1, "suffix": rest,
                                                "splice_kind": kind})
 
+    def paper_first() -> None:
+        path_p, targets_p = paper_plan
+        n = int(reach2.sum())
+        first_at = np.full(reach2.size, -1, dtype=np.int64)
+        cells, idx = np.unique(path_p, return_index=True)
+        first_at[cells] = idx
+        t_pos = first_at[targets_p]  # a target is first entered when it is reached
+        counts = np.searchsorted(np.sort(idx), t_pos, side="right")  # cells covered at each target
+        for j in sorted({int(np.searchsorted(counts, f * n)) for f in _PAPER_FIRST_AT}):
+            if j >= t_pos.size - 1:
+                continue
+            cut = int(t_pos[j]) + 1
+            done = np.zeros(reach2.size, dtype=bool)
+            done[path_p[:cut]] = True
+            end = int(path_p[cut - 1])
+            for i in range(_PAPER_FIRST_LABELLINGS):
+                plan = RT.plan_tour(reach2, end, turn_cost, *_rank_variant(i), _PAPER_FIRST_ITERS, _RANK_POOL,
+                                    todo=reach2 & ~done.reshape(reach2.shape))
+                for tour, ori in zip(*plan["pool"], strict=True):
+                    order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
+                    rest, rest_t, _ = RT.walk(reach2, end, order, turn_cost, covered0=done)
+                    full = np.concatenate([path_p[:cut], rest[1:]])
+                    keep(*_turns_moves(full), {**order, "path": full,
+                                               "targets": np.concatenate([targets_p[: j + 1], rest_t]),
+                                               "prefix": cut, "prefix_targets": j + 1})
+
     def extra(i: int) -> Callable[[], None]:
         def search() -> None:
             plan = RT.plan_tour(reach2, s_flat, turn_cost, *_rank_variant(i), _RANK_ITERS_EXTRA, _RANK_POOL)
@@ -816,11 +865,13 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         steps.append(splices)
     if near:
         steps += [extra(i) for i in range(n_variants, n_variants + _RANK_EXTRA)]
+    if paper_plan is not None and few_turns:
+        steps.append(paper_first)
     for step in steps:
         if best is not None:
             break
         step()
-        tried += step is not splices
+        tried += step is not splices and step is not paper_first
     if best is not None:
         for k in ("C", "pool"):
             best.pop(k, None)
