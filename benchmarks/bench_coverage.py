@@ -443,6 +443,50 @@ def timing_fit(sizes=(60, 90, 120, 196, 300), seed: int = 0, small_rooms: bool =
     return "\n".join(lines)
 
 
+# session 7: clean seeds, first measured after the near-miss search and the splices were built (the first
+# 12 / 8 / 4 of each family were then looked at once more, after which the last resort came, from small-room
+# seed 25); run with --sweep
+SWEEP = {"small-room floor plan": (range(24, 60), lambda s: bm.datasets.floor_plan(60, 80, seed=s, min_room=10,
+                                                                                     door=3)),
+         "room grid 5x6 of 5x5": (range(18, 38), lambda s: bm.datasets.room_grid(5, 6, room=5, seed=s)),
+         "dense floor plan": (range(7, 17), lambda s: bm.datasets.floor_plan(60, 80, seed=s, min_room=6, door=1,
+                                                                               furniture=1.0))}
+
+
+def sweep() -> str:
+    """Default policy against plain greedy on many clean seeds: one summary line per family, the misses named
+    (target: >= 25 % fewer turns, overlap no more than greedy's)."""
+    bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))
+    lines = []
+    for family, (seeds, make) in SWEEP.items():
+        reds, ovs, times, planners, misses = [], [], [], {}, []
+        for seed in seeds:
+            g = make(seed)
+            st = first_free(g)
+            mg = bm.coverage_metrics(g, greedy_bfs(g, st))
+            t0 = time.perf_counter()
+            m = bm.cover(g, st).metrics
+            times.append(time.perf_counter() - t0)
+            red = 1 - m["turns"] / mg["turns"]
+            reds.append(red)
+            ovs.append((m["overlap"], mg["overlap"]))
+            planners[m["planner"]] = planners.get(m["planner"], 0) + 1
+            if red < 0.25 or m["overlap"] > mg["overlap"] + 1e-12:
+                misses.append(f"seed {seed}: {100 * red:.1f} % fewer turns, overlap {100 * m['overlap']:.2f} % "
+                              f"against {100 * mg['overlap']:.2f} %")
+        n = len(reds)
+        worse = sum(o > og + 1e-12 for o, og in ovs)
+        lines.append(f"- {family}, seeds {seeds.start}-{seeds.stop - 1}: met on {n - len(misses)} of {n}; "
+                     f"turns {100 * min(reds):.1f}-{100 * max(reds):.1f} % fewer than greedy; overlap "
+                     f"{100 * min(o for o, _ in ovs):.2f}-{100 * max(o for o, _ in ovs):.2f} % (greedy "
+                     f"{100 * min(og for _, og in ovs):.2f}-{100 * max(og for _, og in ovs):.2f} %), more than "
+                     f"greedy's on {worse}; compute {min(times):.2f}-{max(times):.2f} s (median "
+                     f"{float(np.median(times)):.2f}); plans kept: "
+                     + ", ".join(f"{k} {v}" for k, v in sorted(planners.items(), key=lambda kv: -kv[1]))
+                     + "".join(f"\n  - miss, {x}" for x in misses))
+    return "\n".join(lines)
+
+
 def timing_room_grid(n_rows: int = 33, n_cols: int = 55) -> str:
     """Compute time of bm.cover (default policy, best of 3) on a large grid of 5 x 5 rooms with 1-cell doors
     (47,633 cells for 33 x 55 rooms: every room is planned), with and without the exact room walks."""
@@ -488,8 +532,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--sweep", action="store_true", help="only the summary over many clean seeds")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    if args.sweep:
+        print(sweep())
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
     print(table(args.quick, args.markdown))
     print()
     if not args.quick:

@@ -728,7 +728,7 @@ def _alt_weights(alts: Any, weights: dict) -> list[dict]:
     return out
 
 
-_RANK_ITERS = 300  # local-search kicks per rank order
+_RANK_ITERS = 3000  # local-search kicks per rank order (25 us each on 300 ranks)
 # when no tour is kept but one misses by at most 5 % (moves over the paper's, or cost over the incremental
 # plan's): the nearest is searched on from where it stopped (10000 kicks) and the last 16 orders kept are all
 # walked (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 4
