@@ -339,7 +339,7 @@ def cover(
         ``"rank tour + incremental"``, ``"rank tour + paper"`` or ``"paper + rank tour"`` (splices), or
         ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
         cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
-        small-room floor plan there a rank tour or a splice is kept and makes 27-49 % fewer turns than
+        small-room floor plan there a rank tour or a splice is kept and makes 26-49 % fewer turns than
         greedy, where the incremental plan makes 15-28 %. Module ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
@@ -601,6 +601,7 @@ def cover(
                 unc[prefix] = 0
                 if kind == "incremental":
                     return run(home, w_used, int(prefix[-1]), unc)
+                # policy 0 (first-argmin parents): no weights, no rooms, no room plans, no exact walks
                 return K.plan(moves, offs, costs, n_dirs, cols, rows, int(prefix[-1]), 1, coverable.reshape(-1),
                               unc, reach, 0, 0.0, 0.0, 0.0, 0.0, 0, no_rooms, 0, np.zeros(reach.size), 0.0, False,
                               True, 0.0, 0.0, *no_room_tabs, 0, float(move_cost), w_axis, cm_axis, 0.0,
@@ -792,8 +793,10 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         return miss
 
     def deep() -> None:
+        nonlocal tried
         _, i, plan = min(near, key=lambda x: x[:2])
         RT.reorder(plan, _RANK_DEEP, _RANK_POOL, seed=1000 + i)
+        tried += 1
         for tour, ori in zip(*plan["pool"], strict=True):
             consider(plan, tour, ori, i)
 
@@ -819,6 +822,7 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
                                                "splice_kind": kind})
 
     def paper_first() -> None:
+        nonlocal tried
         path_p, targets_p = paper_plan
         n = int(reach2.sum())
         first_at = np.full(reach2.size, -1, dtype=np.int64)
@@ -836,6 +840,7 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
             for i in range(_PAPER_FIRST_LABELLINGS):
                 plan = RT.plan_tour(reach2, end, turn_cost, *_rank_variant(i), _PAPER_FIRST_ITERS, _RANK_POOL,
                                     todo=reach2 & ~done.reshape(reach2.shape))
+                tried += 1
                 for tour, ori in zip(*plan["pool"], strict=True):
                     order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
                     rest, rest_t, _ = RT.walk(reach2, end, order, turn_cost, covered0=done)
@@ -846,7 +851,9 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
 
     def extra(i: int) -> Callable[[], None]:
         def search() -> None:
+            nonlocal tried
             plan = RT.plan_tour(reach2, s_flat, turn_cost, *_rank_variant(i), _RANK_ITERS_EXTRA, _RANK_POOL)
+            tried += 1
             for tour, ori in zip(*plan["pool"], strict=True):
                 consider(plan, tour, ori, i)
         return search
@@ -871,7 +878,6 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         if best is not None:
             break
         step()
-        tried += step is not splices and step is not paper_first
     if best is not None:
         for k in ("C", "pool"):
             best.pop(k, None)
