@@ -137,9 +137,9 @@ def test_search_pool_and_reorder():
                                    lambda: bm.datasets.floor_plan(60, 80, seed=25, min_room=10, door=3)])
 def test_near_miss_searched_on(maker):
     """Maps where the first four tours all miss narrowly (room grid seed 16 on cost, small-room seeds 23, 8
-    and 25 on moves; on 25 the incremental plan misses too): the search goes on, or a plan is spliced, and
-    the plan kept has at least 25 % fewer turns than greedy and no more moves; the global field replays a
-    splice exactly."""
+    and 25 on moves; on 25 the incremental plan misses too): the search goes on, or a rank tour is spliced
+    with another planner, and the plan kept has at least 25 % fewer turns than greedy and no more moves;
+    the global field replays a splice exactly."""
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     plan = bm.cover(grid, start)
@@ -154,6 +154,26 @@ def test_near_miss_searched_on(maker):
     if m["planner"] != "rank tour":
         glob = bm.cover(grid, start, field="global")
         assert glob.path == plan.path and glob.targets == plan.targets
+
+
+def test_paper_first_then_rank_tours():
+    """The last fallback, the paper's plan first and rank tours of the cells it left: small-room seed 25
+    with the default weighting alone (``alt_weights=()``), where every rank tour and splice does more moves
+    than greedy. The plan is complete and legal, has no more moves than greedy and 25 % fewer turns, its
+    first part is the paper's plan itself, and the global field replays it exactly."""
+    grid = bm.datasets.floor_plan(60, 80, seed=25, min_room=10, door=3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    plan = bm.cover(grid, start, alt_weights=())
+    paper = bm.cover(grid, start, policy="paper")
+    m = plan.metrics
+    assert m["planner"] == "paper + rank tour"
+    assert m["moves"] <= paper.metrics["moves"] and m["turns"] <= 0.75 * paper.metrics["turns"]
+    assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
+    assert_legal(grid.free, plan.path, 1, 4)
+    k = next(i for i, (a, b) in enumerate(zip(plan.path, paper.path, strict=False)) if a != b)
+    assert k > 0.1 * len(paper.path)  # the shared part: at least the first 15 % of the cells
+    glob = bm.cover(grid, start, alt_weights=(), field="global")
+    assert glob.path == plan.path and glob.targets == plan.targets
 
 
 def _walled_maps(seed, count):

@@ -326,21 +326,20 @@ def cover(
         transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
         minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
         costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
-        more overlap than plain nearest-uncovered greedy. When none is kept, more is tried, in this order,
-        until a plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the
-        incremental plan's), the nearest is searched on (10000 more kicks; the last 16 orders kept are all
-        walked, since orders of equal cost walk differently); if a tour has at most 0.9 x the incremental
-        plan's turns, **splices**: the nearest tours of 3 labellings cut after the sweep that covers 30, 40,
-        ..., 90 % of the cells, the rest planned by the incremental planner (same weighting and sink) or by
-        the paper's procedure, which spend moves where the rank tour spends turns; for a near miss again,
-        up to 4 more labellings (3000 kicks each); with the splices' condition again, the other way round:
-        the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the cells, the rest by rank
-        tours of the cells left. ``metrics["planner"]`` says which plan was kept: ``"rank tour"``,
-        ``"rank tour + incremental"``, ``"rank tour + paper"`` or ``"paper + rank tour"`` (splices), or
-        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
-        cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
-        small-room floor plan there a rank tour or a splice is kept and makes 26-49 % fewer turns than
-        greedy, where the incremental plan makes 15-28 %. Module ``_rank_tour``.
+        more overlap than plain nearest-uncovered greedy. When none is kept, more is tried, in this order, until a
+        plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the incremental plan's),
+        the nearest is searched on (10000 more kicks; the last 16 orders kept are all walked, since orders of equal
+        cost walk differently); if a tour has at most 0.9 x the incremental plan's turns, **splices**: the nearest
+        tours of 3 labellings cut after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned by
+        the incremental planner (each weighting of the portfolio, the kept sink) or by the paper's procedure, which
+        spend moves where the rank tour spends turns; for a near miss again, up to 4 more labellings (3000 kicks
+        each); with the splices' condition again, the other way round: the paper's plan cut after the target that
+        covers 15, 20, 25 or 30 % of the cells, the rest by rank tours of the cells left. ``metrics["planner"]``
+        says which plan was kept: ``"rank tour"``, ``"rank tour + incremental"``, ``"rank tour + paper"`` or
+        ``"paper + rank tour"`` (splices), or ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank
+        tour's targets are the first cells of the swept spans, not nearest uncovered cells. Measured in
+        benchmarks/README.md: on every small-room floor plan there a rank tour or a splice is kept and makes 26-49 %
+        fewer turns than greedy, where the incremental plan makes 15-28 %. Module ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
         than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
@@ -594,18 +593,21 @@ def cover(
             no_rooms = np.full(reach.size, -1, dtype=np.int64)
             no_room_tabs = _room_tables(no_rooms, 0, moves, offs, n_dirs, cols)
 
-            def finish(prefix: np.ndarray, kind: str) -> tuple:
-                """The plan on from the end of a rank tour's ``prefix`` (covered): ``"incremental"`` (the kept
-                weighting and sink) or ``"paper"`` (first-argmin parents, as ``policy="paper"``)."""
+            def finish(prefix: np.ndarray, w: dict | None) -> tuple:
+                """The plan on from the end of a rank tour's ``prefix`` (covered): the incremental planner with
+                weighting ``w`` (and the kept sink), or the paper's procedure for ``None``."""
                 unc = uncov0.copy()
                 unc[prefix] = 0
-                if kind == "incremental":
-                    return run(home, w_used, int(prefix[-1]), unc)
+                if w is not None:
+                    return run(home, w, int(prefix[-1]), unc)
                 # policy 0 (first-argmin parents): no weights, no rooms, no room plans, no exact walks
                 return K.plan(moves, offs, costs, n_dirs, cols, rows, int(prefix[-1]), 1, coverable.reshape(-1),
                               unc, reach, 0, 0.0, 0.0, 0.0, 0.0, 0, no_rooms, 0, np.zeros(reach.size), 0.0, False,
                               True, 0.0, 0.0, *no_room_tabs, 0, float(move_cost), w_axis, cm_axis, 0.0,
                               np.zeros(1, dtype=bool), 0, 0, 0, 0)
+            # the kept weighting first, then the portfolio's others
+            finish.weightings = [w_used] + [w for w in [weights, *({**weights, **a} for a in alt_w)]
+                                            if w != w_used]
         tour, n_tours = _best_rank_tour(reach2, s_flat, int(rank_tours), float(move_cost), paper_moves,
                                         _turns_moves(path_f) if ran else None, finish, paper_flat)
     if tour is not None:
@@ -633,18 +635,20 @@ def cover(
             if "splice" in tour:  # the planner after the cut replayed with the full field
                 cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
                 end = int(path_g[cut - 1])
-                if tour["splice_kind"] == "paper":
+                if tour["splice_weights"] is None:
                     rest, rest_t, _ = _plan_global(cgrid, end, 1, coverable, reach2, 0, 0.0, 0.0, 0.0, 0.0, 0,
                                                    np.full((rows, cols), -1), np.zeros(rows * cols), 0.0, False,
                                                    done=path_g[:cut])
                 else:
-                    rooms = {"plannable": plannable, "choice": suffix[4], "room_ptr": room_ptr,
-                             "room_cells": room_cells, "sink_ptr": sink_ptr, "sinks": sinks, "w_axis": w_axis,
+                    w_s = tour["splice_weights"]
+                    reg_s, _, ptr_s, cells_s, sptr_s, sinks_s, plannable_s = rooms_of(w_s["room_width"])
+                    rooms = {"plannable": plannable_s, "choice": suffix[4], "room_ptr": ptr_s,
+                             "room_cells": cells_s, "sink_ptr": sptr_s, "sinks": sinks_s, "w_axis": w_axis,
                              "cm_axis": cm_axis, "walk_ptr": suffix[5], "walk_cells": suffix[6]}
                     rest, rest_t, _ = _plan_global(cgrid, end, tool, coverable, reach2, pol_code,
-                                                   w_used["hug_weight"], w_used["turn_weight"],
-                                                   w_used["rotation_weight"], w_used["cross_weight"], cross_mask,
-                                                   region.reshape(rows, cols), home, w_used["home_weight"],
+                                                   w_s["hug_weight"], w_s["turn_weight"],
+                                                   w_s["rotation_weight"], w_s["cross_weight"], cross_mask,
+                                                   reg_s.reshape(rows, cols), home, w_s["home_weight"],
                                                    full_first, float(split_weight), win, rooms, done=path_g[:cut])
                 path_g = np.concatenate([path_g[:cut], np.asarray(rest[1:], dtype=np.int64)])
                 targets_g = np.concatenate([targets_g[:n_pre], np.asarray(rest_t, dtype=np.int64)])
@@ -737,8 +741,8 @@ _RANK_ITERS = 3000  # local-search kicks per rank order (25 us each on 300 ranks
 _RANK_NEAR, _RANK_POOL = 1.05, 16
 _RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 10_000, 4, 3000
 # splices, when a tour has at most 0.9 x the incremental plan's turns: the nearest tours of 3 labellings cut
-# after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned incrementally or by the paper's
-# procedure (small-room seed 8: every tour 4108-4242 moves against 4105)
+# after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned incrementally (each weighting of
+# the portfolio) or by the paper's procedure (small-room seed 8: every tour 4108-4242 moves against 4105)
 _SPLICE_TOURS, _SPLICE_AT, _SPLICE_GAIN = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9), 0.9
 # last, the other way round: the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the
 # cells, the rest by rank tours of 2 labellings, 10000 kicks each, pools walked (small-room seed 25, where
@@ -754,18 +758,19 @@ def _rank_variant(i: int) -> tuple[int, int, str]:
 
 def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
                     incremental: tuple[int, int] | None,
-                    finish: Callable[[np.ndarray, str], tuple] | None = None,
+                    finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
                     paper_plan: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[dict | None, int]:
     """The cheapest rank tour (``rank_tours`` labellings) that does no more moves than the paper's procedure
     (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental plan (``incremental``
     = its turns and moves) or that plan does more moves than the paper's; else None. Also returns the number
     of rank orders searched.
 
-    When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest
-    planned by ``finish(prefix, kind)`` (the incremental planner or the paper's procedure from the prefix's
-    end, the prefix covered). A rank tour spends few turns but more moves in its transits, the other two the
-    other way round; a splice can be inside both bounds where neither is. Last, the other way round: the
-    paper's plan (``paper_plan``: flat path and targets) cut after a target, the rest by a rank tour."""
+    When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest planned by
+    ``finish(prefix, w)`` from the prefix's end, the prefix covered: the incremental planner with each weighting of
+    ``finish.weightings``, or the paper's procedure (``w`` None). A rank tour spends few turns but more moves in its
+    transits, the other two the other way round; a splice can be inside both bounds where neither is. Last, the
+    other way round: the paper's plan (``paper_plan``: flat path and targets) cut after a target, the rest by a rank
+    tour."""
     from . import _rank_tour as RT
 
     turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
@@ -813,13 +818,14 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
                 if j >= stops.size - 1:
                     continue
                 cut = int(stops[j])
-                for kind in ("incremental", "paper"):
-                    rest = finish(path[:cut], kind)
+                for w in [*finish.weightings, None]:
+                    rest = finish(path[:cut], w)
                     full = np.concatenate([path[:cut], rest[0][1:]])
                     keep(*_turns_moves(full), {**order, "path": full,
                                                "targets": np.concatenate([order["targets"][: j + 1], rest[1]]),
                                                "splice": cut, "splice_targets": j + 1, "suffix": rest,
-                                               "splice_kind": kind})
+                                               "splice_weights": w,
+                                               "splice_kind": "paper" if w is None else "incremental"})
 
     def paper_first() -> None:
         nonlocal tried
