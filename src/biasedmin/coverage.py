@@ -868,7 +868,9 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         plan = RT.plan_tour(reach2, s_flat, turn_cost, *_rank_variant(i), _RANK_ITERS)
         tried += 1
         miss = consider(plan, plan["tour"], plan["ori"], i)
-        if miss <= _RANK_NEAR:
+        # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
+        # moves, which rank tours spend (the corridor trees, where the incremental plan is turn-optimal)
+        if miss <= _RANK_NEAR and (incremental is None or walked[-1][3]["turns"] < incremental[0]):
             near.append((miss, i, plan))
     # more work only where it can pay: more search for near misses (elsewhere rank tours lose by far, as on
     # the corridor trees), splices where a tour saves turns that the other planners can pay moves for
