@@ -327,19 +327,20 @@ def cover(
         minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
         costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
         more overlap than plain nearest-uncovered greedy. When none is kept, more is tried, in this order, until a
-        plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the incremental plan's),
-        the nearest is searched on (10000 more kicks; the last 16 orders kept are all walked, since orders of equal
-        cost walk differently); if a tour has at most 0.9 x the incremental plan's turns, **splices**: the nearest
-        tours of 3 labellings cut after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned by
-        the incremental planner (each weighting of the portfolio, the kept sink) or by the paper's procedure, which
-        spend moves where the rank tour spends turns; for a near miss again, up to 4 more labellings (3000 kicks
-        each); with the splices' condition again, the other way round: the paper's plan cut after the target that
-        covers 15, 20, 25 or 30 % of the cells, the rest by rank tours of the cells left. ``metrics["planner"]``
-        says which plan was kept: ``"rank tour"``, ``"rank tour + incremental"``, ``"rank tour + paper"`` or
-        ``"paper + rank tour"`` (splices), or ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank
-        tour's targets are the first cells of the swept spans, not nearest uncovered cells. Measured in
-        benchmarks/README.md: on every small-room floor plan there a rank tour or a splice is kept and makes 26-49 %
-        fewer turns than greedy, where the incremental plan makes 15-28 %. Module ``_rank_tour``.
+        plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the incremental plan's)
+        and has fewer turns than the incremental plan, the nearest is searched on (10000 more kicks; the last 16
+        orders kept are all walked, since orders of equal cost walk differently); if a tour has at most 0.9 x the
+        incremental plan's turns, **splices**: the nearest tours of 3 labellings cut after the sweep that covers 30,
+        40, ..., 90 % of the cells, the rest planned by the incremental planner (each weighting of the portfolio,
+        the kept sink) or by the paper's procedure, which spend moves where the rank tour spends turns; for a near
+        miss again, up to 4 more labellings (3000 kicks each); with the splices' condition again, the other way
+        round: the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the cells, the rest by rank
+        tours of the cells left. ``metrics["planner"]`` says which plan was kept: ``"rank tour"``,
+        ``"rank tour + incremental"``, ``"rank tour + paper"`` or ``"paper + rank tour"`` (splices), or
+        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
+        cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
+        small-room floor plan there a rank tour or a splice is kept and makes 26-49 % fewer turns than greedy,
+        where the incremental plan makes 15-28 %. Module ``_rank_tour``.
     overlap_guard : bool
         ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
         than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
