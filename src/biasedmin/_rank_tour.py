@@ -456,12 +456,12 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
 
 
 @njit(cache=True)
-def order_ranks(C, n_cand, kicks, n_pool, slack, init_t, init_o):
+def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
     """Nearest neighbour from the start (or the order ``init_t``, ``init_o`` when they are not empty), then
     iterated local search with double-bridge kicks (``kicks``: one
     row of three sorted cut points in 1..R-1 per kick; a kick is kept when it costs no more). Returns the
     tour (rank ids), orientations, and the pool: the final order (row 0), then the last ``n_pool`` - 1
-    local optima found within ``slack`` of the best cost at the time, newest first (rows of tours and of
+    orders the search kept (no dearer than the best at the time), newest first (rows of tours and of
     orientations). Orders of about equal cost walk differently (a transit that covers part of a later rank
     trims it), so the caller walks the pool rather than trusting the cost alone."""
     k = C.shape[1]
@@ -519,7 +519,7 @@ def order_ranks(C, n_cand, kicks, n_pool, slack, init_t, init_o):
             if 0 <= x < R:
                 n = _push(stack, n, active, t[x])
         cst = _local_search(C, succ, pred, t, o, pos, active, stack, n)
-        if n_pool > 1 and cst <= best + slack:
+        if n_pool > 1 and cst <= best:
             pool_t[n_kept % P] = t
             pool_o[n_kept % P] = o
             n_kept += 1
@@ -547,7 +547,7 @@ def _oriented(ptr, cells, axes, r, o):
 
 
 def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
-              iters: int, n_pool: int = 1, slack: int = 0, todo: np.ndarray | None = None) -> dict:
+              iters: int, n_pool: int = 1, todo: np.ndarray | None = None) -> dict:
     """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``todo``:
     the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it)."""
     if turn_cost < 1:
@@ -567,7 +567,7 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
     C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
     plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C,
             "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
-    return reorder(plan, iters, n_pool, seed, slack)
+    return reorder(plan, iters, n_pool, seed)
 
 
 def _kicks(R: int, n: int, seed: int) -> np.ndarray:
@@ -582,17 +582,16 @@ def _kicks(R: int, n: int, seed: int) -> np.ndarray:
     return out[:n]
 
 
-def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0, slack: int = 0) -> dict:
+def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0) -> dict:
     """(Re)order the ranks of ``plan`` by ``iters`` kicks of iterated local search, from its current order
     (nearest neighbour when it has none); ``plan["pool"]`` holds the final order and the last ``n_pool`` - 1
-    local optima within ``slack`` of the best cost at the time (:func:`order_ranks`)."""
+    orders the search kept (:func:`order_ranks`)."""
     R = plan["ranks"]
     if R == 0:
         plan["pool"] = (plan["tour"][None], plan["ori"][None])
         return plan
     kicks = _kicks(R, int(iters) if R >= 8 else 0, seed)
-    tour, ori, pool_t, pool_o = order_ranks(plan["C"], 10, kicks, int(n_pool), int(slack), plan["tour"],
-                                            plan["ori"])
+    tour, ori, pool_t, pool_o = order_ranks(plan["C"], 10, kicks, int(n_pool), plan["tour"], plan["ori"])
     plan["tour"], plan["ori"], plan["pool"] = tour, ori, (pool_t, pool_o)
     return plan
 
