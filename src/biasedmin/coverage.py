@@ -587,8 +587,7 @@ def cover(
         if paper is None:
             paper = cover(grid, start, policy="paper", tool=1, connectivity=4)
             paper_moves = paper.metrics["moves"]
-        paper_flat = tuple(np.asarray([r * cols + c for r, c in cells], dtype=np.int64).reshape(-1)
-                           for cells in (paper.path, paper.targets))
+        paper_flat = (_flat(paper.path, cols), _flat(paper.targets, cols))
         finish = None
         if ran:
             no_rooms = np.full(reach.size, -1, dtype=np.int64)
@@ -625,8 +624,8 @@ def cover(
 
             if "prefix" in tour:  # the paper's procedure with the full field, then the rank tour
                 pg = cover(grid, start, policy="paper", tool=1, connectivity=4, field="global")
-                pre = np.asarray([r * cols + c for r, c in pg.path[: tour["prefix"]]], dtype=np.int64)
-                pre_t = np.asarray([r * cols + c for r, c in pg.targets[: tour["prefix_targets"]]], dtype=np.int64)
+                pre = _flat(pg.path[: tour["prefix"]], cols)
+                pre_t = _flat(pg.targets[: tour["prefix_targets"]], cols)
                 done = np.zeros(rows * cols, dtype=bool)
                 done[pre] = True
                 suf, suf_t, _ = RT.walk(reach2, int(pre[-1]), tour, tour["turn_cost"], full_field, covered0=done)
@@ -697,6 +696,20 @@ def cover(
                    ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
     return CoveragePlan(path=path, covered=covered, reachable=coverable, unreachable=grid.free & ~coverable,
                         targets=targets, metrics=metrics, grid=grid, tool=tool)
+
+
+def _flat(cells: Sequence, cols: int) -> np.ndarray:
+    """(row, col) cells as flat cell ids (the inverse of :func:`_cells`)."""
+    rc = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    return rc[:, 0] * cols + rc[:, 1]
+
+
+def _cut_points(path: np.ndarray, ends: np.ndarray, fractions: Sequence[float], n: int) -> list[int]:
+    """Where to cut ``path`` for splices: of the candidate cuts ``path[:ends[j]]``, the first j by which each
+    fraction of the ``n`` cells is covered (sorted, without repeats)."""
+    first = np.sort(np.unique(path, return_index=True)[1])
+    counts = np.searchsorted(first, ends)  # distinct cells in path[:ends[j]]
+    return sorted({int(np.searchsorted(counts, f * n)) for f in fractions})
 
 
 def _cells(flat: np.ndarray, cols: int) -> list:
@@ -813,9 +826,7 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
             nearest.setdefault(w[2], w)
         for _, _, _, order, stops in sorted(nearest.values(), key=lambda x: x[:2])[:_SPLICE_TOURS]:
             path = order["path"]
-            first = np.sort(np.unique(path, return_index=True)[1])
-            counts = np.searchsorted(first, stops)  # cells covered after each sweep
-            for j in sorted({int(np.searchsorted(counts, f * n)) for f in _SPLICE_AT}):
+            for j in _cut_points(path, stops, _SPLICE_AT, n):
                 if j >= stops.size - 1:
                     continue
                 cut = int(stops[j])
@@ -835,12 +846,11 @@ def _best_rank_tour(reach2: np.ndarray, s_flat: int, n_variants: int, move_cost:
         first_at = np.full(reach2.size, -1, dtype=np.int64)
         cells, idx = np.unique(path_p, return_index=True)
         first_at[cells] = idx
-        t_pos = first_at[targets_p]  # a target is first entered when it is reached
-        counts = np.searchsorted(np.sort(idx), t_pos, side="right")  # cells covered at each target
-        for j in sorted({int(np.searchsorted(counts, f * n)) for f in _PAPER_FIRST_AT}):
-            if j >= t_pos.size - 1:
+        ends = first_at[targets_p] + 1  # a target is first entered when it is reached
+        for j in _cut_points(path_p, ends, _PAPER_FIRST_AT, n):
+            if j >= ends.size - 1:
                 continue
-            cut = int(t_pos[j]) + 1
+            cut = int(ends[j])
             done = np.zeros(reach2.size, dtype=bool)
             done[path_p[:cut]] = True
             end = int(path_p[cut - 1])
