@@ -236,6 +236,8 @@ def simulate(
     noise: float = typer.Option(0.0, "--noise", help="discrete rounds; U(-D, D) noise on received values"),
     rounds: int | None = typer.Option(None, "--rounds", help="discrete rounds: stop after N rounds (default: "
                                       "until at rest after the last event)"),
+    strict: bool = typer.Option(False, "--strict", help="exit 5 (ConvergenceError) when the run ends before it "
+                                "settled, instead of a warning"),
 ) -> None:
     """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment).
 
@@ -258,13 +260,33 @@ def simulate(
     discrete = rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
     if events is not None or discrete:
         _simulate_network(model, goals, map_file, events, links if discrete else None, rounds, eps=eps,
-                          t_end=t_end, seed=seed, image=image, video=video, frames=frames, as_json=as_json)
+                          t_end=t_end, seed=seed, image=image, video=video, frames=frames, as_json=as_json,
+                          strict=strict)
         return
-    traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
-                                          frames=frames if video is not None else 0, seed=seed,
-                                          integrator=integrator, progress=not as_json and sys.stderr.isatty())
-    result: dict = {"times": traj.times[snap].tolist(), "residual": traj.residuals[snap].tolist(),
-                    "steps": traj.steps}
+    import warnings
+
+    from .iterate import ConvergenceWarning
+
+    with warnings.catch_warnings():  # reported below as one line (or ConvergenceError under --strict)
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end,
+                                              snapshots=_parse_snapshots(snapshots),
+                                              frames=frames if video is not None else 0, seed=seed,
+                                              integrator=integrator, progress=not as_json and sys.stderr.isatty())
+    residual = traj.final_residual
+    if not traj.converged:
+        note = (f"the simulation ended at t = {traj.times[-1]:.6g} s before it settled: residual max|e_i| = "
+                f"{residual:.3g}; settling takes about {traj.info['t_needed']:.3g} s (eps * (D + 3.8 sqrt(D))): "
+                f"raise --t-end or lower --eps")
+        if strict:
+            from .errors import ConvergenceError
+
+            raise ConvergenceError(note)
+        err_console.print(f"warning: {note}", highlight=False, soft_wrap=True)
+    result: dict = {"times": traj.times[snap].tolist(), "residuals": [_finite_or_none(r) for r in traj.residuals[snap]],
+                    "residual": _finite_or_none(residual), "converged": bool(traj.converged), "steps": traj.steps}
+    if not traj.converged:
+        result["t_needed"] = _finite_or_none(traj.info["t_needed"])
     if image is not None or video is not None:
         import numpy as np
 
@@ -277,21 +299,33 @@ def simulate(
                                   title=f"BMC states on {map_file.name} (eps = {eps:g} s)")
             result["image"] = str(image)
         if video is not None:
-            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax)
+            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax, times=traj.times[frame_idx], goals=goals)
             result["video"] = str(video)
     if as_json:
-        print(json.dumps(result))
+        print(json.dumps(result, allow_nan=False))
     else:
-        for t, r in zip(result["times"], result["residual"], strict=True):
+        for t, r in zip(result["times"], traj.residuals[snap], strict=True):
             console.print(f"t = {t:<10.4g} residual max|e_i| = {r:.4g}")
+        console.print(f"final residual {residual:.4g} ({'settled' if traj.converged else 'NOT settled'})")
         for key in ("image", "video"):
             if key in result:
                 console.print(f"wrote {result[key]}")
 
 
+def _finite_or_none(value: float) -> float | None:
+    """A number for strict JSON: inf and NaN become null."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
 def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_end, seed, image, video, frames,
-                      as_json) -> None:
-    """``simulate --events`` / link options: a :class:`~biasedmin.Consensus` driven by an event script."""
+                      as_json, strict=False) -> None:
+    """``simulate --events`` / link options: a :class:`~biasedmin.Consensus` driven by an event script.
+
+    Cells that an event cuts off from every destination have no equilibrium (their states rise without
+    bound): they are counted (``cut_off``), inf in the field, kept out of the figures' colour scale, and
+    ``converged`` / ``max_error`` refer to the cells that reach a destination.
+    """
     import numpy as np
 
     from .consensus import Consensus, load_events, run_script
@@ -313,7 +347,7 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
     def record(c) -> None:
         nonlocal union
         union |= c.model.free
-        shots.append((c.time if links is None else c.round, c.states))
+        shots.append((c.time if links is None else c.round, c.states, c.cut_off, ~c.model.free))
 
     every = None
     if video is not None or image is not None:
@@ -321,43 +355,80 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
     recs = run_script(net, evs, until=until, every=every, callback=record)
     field = net.field()
     fin = np.isfinite(field.distances)
+    cut = net.cut_off
+    scope = "cells that reach a destination"
     result: dict = {"mode": "discrete" if links is not None else "continuous",
                     "rounds" if links is not None else "time": net.round if links is not None else net.time,
-                    "converged": bool(net.converged), "events": recs,
-                    "max_error": net.error(), "reachable": int(fin.sum())}
+                    "converged": bool(net.converged), "converged_scope": scope, "events": recs,
+                    "max_error": _finite_or_none(net.error()), "residual": _finite_or_none(field.residual),
+                    "reachable": int(fin.sum()), "cut_off": int(cut.sum())}
     if links is not None:
         result["links"] = links
+    when = f"round {net.round}" if links is not None else f"t = {net.time:.6g} s"
+    if not net.converged:
+        note = (f"the network was not at rest at the end ({when}; {scope}): max |x - d| = {net.error():.3g}; "
+                f"raise {'--rounds' if links is not None else '--t-end'}")
+        if strict:
+            from .errors import ConvergenceError
+
+            raise ConvergenceError(note)
+        err_console.print(f"warning: {note}", highlight=False, soft_wrap=True)
     if image is not None or video is not None:
         from .viz import maps
 
         grid = GridMap(union, connectivity=model.connectivity, corner_cutting=model.corner_cutting,
                        resolution=model.resolution)
-        states = np.array([x for _, x in shots])
-        vals = states[np.isfinite(states) & union]
+        states = np.array([x for _, x, _, _ in shots])
+        cuts = np.array([m for _, _, m, _ in shots])
+        walls = np.array([w for _, _, _, w in shots]) & union
+        vals = states[np.isfinite(states) & union & ~cuts & ~walls]  # rising cells stay out of the colour scale
         vmax = float(vals.max()) if vals.size else 1.0
+        # the figures label times in seconds: one discrete round lasts eps
+        scale = eps if links is not None else 1.0
+        times = np.array([t for t, _, _, _ in shots], float) * scale
         if image is not None:
             pick = np.unique(np.linspace(0, len(shots) - 1, min(6, len(shots))).round().astype(int))
-            # the figure labels times in seconds: one discrete round lasts eps
-            scale = eps if links is not None else 1.0
-            note = f", round = eps = {eps:g} s" if links is not None else ""
-            maps.snapshots_figure(grid, np.array([shots[k][0] * scale for k in pick], float), states[pick], image,
-                                  vmax=vmax, goals=goals, title=f"BMC on {map_file.name} with scheduled changes{note}")
+            maps.snapshots_figure(grid, times[pick], states[pick], image, vmax=vmax, goals=goals,
+                                  title=_network_title(map_file.name, evs, links, eps), cut_off=cuts[pick],
+                                  blocked=walls[pick])
             result["image"] = str(image)
         if video is not None:
-            maps.wave_video(grid, states, video, vmax=vmax)
+            stamps = None
+            if links is not None:
+                stamps = [f"round {int(t)} (t = {t * eps:.4g} s)" for t, _, _, _ in shots]
+            maps.wave_video(grid, states, video, vmax=vmax, times=times, stamps=stamps, goals=goals, cut_off=cuts,
+                            blocked=walls)
             result["video"] = str(video)
     if as_json:
-        print(json.dumps(result, default=float))
+        print(json.dumps(result, default=float, allow_nan=False))
         return
     for r in recs:
         after = "not before the next event" if r["reconverged"] is None else f"{r['reconverged']:.6g}"
         console.print(f"at {r['at']:<8g} {r['action']:<20} re-converged after {after}")
     console.print(f"{result['mode']}: {'rounds' if links is not None else 'time'} "
                   f"{result.get('rounds', result.get('time')):.6g}, at rest: {result['converged']}, "
-                  f"max |x - d| = {result['max_error']:.3g}")
+                  f"max |x - d| = {net.error():.3g} ({scope})")
+    if result["cut_off"]:
+        console.print(f"cut off: {result['cut_off']} cells reach no destination (no equilibrium: their states "
+                      f"rise without bound; inf in the field)")
     for key in ("image", "video"):
         if key in result:
             console.print(f"wrote {result[key]}")
+
+
+def _network_title(name: str, evs: list, links: dict | None, eps: float) -> str:
+    """The snapshots' title from what the run had: scheduled changes and / or imperfect links."""
+    parts = []
+    if evs:
+        parts.append(f"{len(evs)} scheduled change{'s' if len(evs) > 1 else ''}")
+    if links is not None:
+        told = {"max_delay": "max delay {} rounds", "loss": "loss p = {}", "max_gap": "max gap {} rounds",
+                "noise": "noise {}"}
+        default = {"max_delay": 0, "loss": 0.0, "max_gap": 1, "noise": 0.0}
+        kinds = [told[k].format(v) for k, v in links.items() if v != default[k]]
+        parts.append("links: " + (", ".join(kinds) if kinds else "exact") + f"; round = eps = {eps:g} s")
+    how = "discrete rounds" if links is not None else "continuous time"
+    return f"BMC on {name}, {how}" + (f" ({'; '.join(parts)})" if parts else "")
 
 
 def _read_map(path: Path, connectivity: int | None):

@@ -108,6 +108,9 @@ class Consensus:
         Rounds run so far (discrete mode).
     time : float
         Time so far (``round * eps`` in discrete mode).
+    converged : bool
+        Whether the last run came to rest: refers to the cells that reach a destination (cells cut off
+        from every destination, :attr:`cut_off`, have no equilibrium and rise without bound).
 
     Examples
     --------
@@ -499,8 +502,20 @@ class Consensus:
             out["expected_chain_rounds"] = D / (1.0 - self.loss)
         return out
 
+    @property
+    def cut_off(self) -> np.ndarray:
+        """Mask (model-shaped) of the present followers that reach no destination on the current network.
+
+        They have no equilibrium: with BMC their states rise without bound. :meth:`error`, ``converged``
+        and :meth:`field`'s residual refer to the other cells; :meth:`field` reports these as inf.
+        """
+        d, _, _ = self._sets()
+        gone = self._present() & ~self._eff_leaders() & ~np.isfinite(d)
+        return gone.reshape(self.shape).copy()
+
     def error(self) -> float:
-        """Largest ``|x_i - d_i|`` over the followers that can reach a destination."""
+        """Largest ``|x_i - d_i|`` over the followers that can reach a destination (cut-off cells excluded,
+        see :attr:`cut_off`)."""
         d, _, chk = self._sets()
         if chk.size == 0:
             return 0.0
@@ -510,7 +525,8 @@ class Consensus:
         """A :class:`~biasedmin.DistanceField` of the current states on the current network.
 
         Nodes that cannot reach a destination (or have failed) are reported as inf: they have no
-        equilibrium (with BMC their states keep rising).
+        equilibrium (with BMC their states keep rising). ``converged`` and ``residual`` refer to the nodes
+        that reach a destination; ``info["cut_off"]`` counts the present followers that reach none.
         """
         d, act, chk = self._sets()
         x = np.full(self._n, np.inf)
@@ -521,7 +537,7 @@ class Consensus:
         res = float(K.residual_max(x, chk, *topo)[2]) if chk.size else 0.0
         return DistanceField(self.model, x, lead.copy(), method=f"consensus-{self.mode}", backend="numba",
                              rounds=self.round, converged=self.converged, residual=res,
-                             info={"time": self.time})
+                             info={"time": self.time, "cut_off": int(np.count_nonzero(self.cut_off))})
 
     # ------------------------------------------------------------------ changes
     def _flat_nodes(self, nodes: Any, what: str, must_be_free: bool = True) -> np.ndarray:

@@ -11,6 +11,7 @@ import numpy as np
 from ._validation import check_model, initial_states, leaders_mask, positive, state_shape
 from .engines import get_engine
 from .errors import ParameterError
+from .iterate import ConvergenceWarning
 
 INTEGRATORS = ("dp45", "rk4", "euler")
 
@@ -37,6 +38,9 @@ class Trajectory:
     eps : float
     steps, rejected : int
         Accepted / rejected integrator steps.
+    converged : bool
+        Whether the run ended settled: final residual ``<= tol * w_min`` (see :func:`simulate`); when not,
+        ``info["t_needed"]`` estimates the end time that settling takes.
     """
 
     times: np.ndarray
@@ -49,11 +53,17 @@ class Trajectory:
     steps: int = 0
     rejected: int = 0
     info: dict = field(default_factory=dict)
+    converged: bool = True
 
     @property
     def final(self) -> np.ndarray:
         """States at the last sample time."""
         return self.states[-1]
+
+    @property
+    def final_residual(self) -> float:
+        """``max_i |e_i|`` at the last sample time: how far the run ended from equilibrium."""
+        return float(self.residuals[-1])
 
 
 def simulate(
@@ -74,6 +84,7 @@ def simulate(
     switch_substeps: int = 0,
     progress: bool = False,
     backend: str = "numba",
+    tol: float = 1e-3,
 ) -> Trajectory:
     """Integrate ``eps * dx_i/dt = -x_i + min_j (x_j + w_ij)`` (leaders held at 0) and sample it.
 
@@ -109,10 +120,20 @@ def simulate(
         the cost per step.
     progress : bool
         Show a progress bar (rich) over the sample times.
+    tol : float
+        The run counts as settled (``Trajectory.converged``) when its final residual ``max_i |e_i|`` is at
+        most ``tol`` times the smallest weight (the resolution on a grid).
 
     Returns
     -------
     Trajectory
+
+    Warns
+    -----
+    ConvergenceWarning
+        When the run ends (at ``t_end`` or the last sample time) before it settled: the message gives the
+        final residual and about the end time settling takes, ``eps * (D + 3.8 sqrt(D))`` with ``D`` the
+        hop depth (estimated as the largest distance over the smallest weight).
 
     Examples
     --------
@@ -168,6 +189,7 @@ def simulate(
     max_step = 1.0 if dt is None or integrator != "dp45" else min(1.0, positive(dt, "dt") / eps)
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")
+    tol = positive(tol, "tol")
     scale = float(x0_scale) if x0_scale is not None else max(dmax, 1.0)
     if x0_scale is not None:
         positive(x0_scale, "x0_scale")
@@ -186,8 +208,33 @@ def simulate(
     shape = state_shape(model)
     states = np.stack([s.reshape(shape) for s in res.states])
     resid = np.maximum(np.abs(res.e_max), np.abs(res.e_min))
+    info = {"integrator": integrator, "x0_scale": scale, **res.info}
+    converged = _settled(model, resid[-1], tol, eps, float(times[-1]), dmax, info)
     return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
-                      res.rejected, {"integrator": integrator, "x0_scale": scale, **res.info})
+                      res.rejected, info, converged)
+
+
+def _settled(model: Any, residual: float, tol: float, eps: float, t_end: float, dmax: float, info: dict) -> bool:
+    """Whether the final residual is within ``tol * w_min``; if not, warn with the end time settling takes."""
+    w_min = _min_weight(model)
+    target = tol * w_min
+    residual = float(residual)
+    info["residual"] = residual
+    if residual <= target:
+        return True
+    depth = dmax / w_min
+    need = eps * (depth + 3.8 * np.sqrt(depth))
+    info["t_needed"] = float(need)
+    msg = (f"simulate stopped at t = {t_end:.6g} s before the dynamics settled: residual max|e_i| = "
+           f"{residual:.3g} > tol * w_min = {target:.3g}; settling takes about eps * (D + 3.8 sqrt(D)) = "
+           f"{need:.3g} s (D ~ {depth:.0f} hops)")
+    if need > t_end:
+        msg += ": raise t_end (or lower eps)"
+    else:
+        msg += ", less than this run: states below their distances rise slowly (about eps * shortfall / w_min); "
+        msg += "raise t_end"
+    warnings.warn(msg, ConvergenceWarning, stacklevel=3)
+    return False
 
 
 #: Most integration steps a simulate call may take (about a minute on a small map); refused beyond.

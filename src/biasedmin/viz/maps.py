@@ -1,6 +1,10 @@
 """Figures and videos of grid maps: the map (Fig 3), state snapshots (Fig 4), the path (Fig 5), the wave.
 
-Frames of the animations are rendered by colormap lookup in numpy (no per-frame matplotlib).
+Every length carries its unit: metres for a map with a resolution, cells otherwise (:func:`length_unit`).
+Cells whose states have no equilibrium (cut off from every destination, rising without bound) stay out of
+the colour scale: they are drawn grey with dark stripes, "cut off (rising)". Frames of the animations are
+rendered by colormap lookup in numpy (no per-frame matplotlib) and carry a time stamp, the colour bar with
+its unit and the start / destination markers.
 """
 
 from __future__ import annotations
@@ -15,20 +19,28 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["map_figure", "snapshots_figure", "path_figure", "wave_video", "render_frames", "WALL_RGB"]
+from ._frames import CUT_RGB, CUT_STRIPE, INF_RGB, Canvas, colourbar_image, length_unit, stripes, write_video  # noqa: E402
+
+__all__ = ["map_figure", "snapshots_figure", "path_figure", "wave_video", "render_frames", "WALL_RGB",
+           "length_unit"]
 
 WALL_RGB = np.array([40, 40, 40], dtype=np.uint8)
 _CMAP = "viridis"
+_START = dict(marker="s", s=170, c="tab:red", edgecolors="white", linewidths=1.6, zorder=6, clip_on=False)
+_GOAL = dict(marker="o", s=150, c="tab:orange", edgecolors="black", linewidths=1.2, zorder=6, clip_on=False)
 
 
 def _mark(ax: Any, start: Any, goals: Sequence[Any]) -> None:
+    """Start (square) and destinations (circles), drawn over the axes' edge (corner cells stay whole)."""
     if start is not None:
-        ax.scatter([start[1]], [start[0]], marker="s", s=90, c="tab:red", edgecolors="white", linewidths=1.2,
-                   zorder=5, label="start")
+        ax.scatter([start[1]], [start[0]], label="start", **_START)
     if goals:
         g = np.asarray(goals)
-        ax.scatter(g[:, 1], g[:, 0], marker="o", s=90, c="tab:orange", edgecolors="black", linewidths=1.0,
-                   zorder=5, label="destinations")
+        ax.scatter(g[:, 1], g[:, 0], label="destinations", **_GOAL)
+
+
+def _axis_unit(grid: Any) -> str:
+    return f"cells of {grid.resolution:g} m" if length_unit(grid) == "m" else "cells"
 
 
 def _save(fig: Any, out: Path) -> Path:
@@ -42,10 +54,10 @@ def _save(fig: Any, out: Path) -> Path:
     return Path(out)
 
 
-def _finish(fig: Any, ax: Any, out: Path, title: str) -> Path:
+def _finish(fig: Any, ax: Any, out: Path, title: str, grid: Any) -> Path:
     ax.set_title(title, fontsize=10)
-    ax.set_xlabel("column")
-    ax.set_ylabel("row")
+    ax.set_xlabel(f"column [{_axis_unit(grid)}]")
+    ax.set_ylabel(f"row [{_axis_unit(grid)}]")
     fig.tight_layout()
     return _save(fig, out)
 
@@ -56,126 +68,215 @@ def map_figure(grid: Any, start: Any, goals: Sequence[Any], out: str | Path, tit
     fig, ax = plt.subplots(figsize=(6, 6.3), dpi=130)
     ax.imshow(grid.free, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     _mark(ax, start, goals)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8, frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
     rows, cols = grid.shape
-    return _finish(fig, ax, out, title or f"Fig. 3 - maze {rows}x{cols}, {grid.n_free:,} free cells (nodes)")
+    return _finish(fig, ax, out, title or f"Fig. 3 - maze {rows}x{cols} cells, {grid.n_free:,} free cells (nodes)",
+                   grid)
 
 
-def _scale(states: np.ndarray, free: np.ndarray, vmax: float | None) -> float:
+def _masks(grid: Any, n: int, cut_off: Any, blocked: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(cut off, wall) masks per time, (n, rows, cols): walls are the obstacles plus cells blocked then."""
+    shape = (n,) + tuple(grid.shape)
+    cut = np.zeros(shape, bool) if cut_off is None else np.broadcast_to(np.asarray(cut_off, bool), shape)
+    wall = ~grid.free if blocked is None else ~grid.free | np.asarray(blocked, bool)
+    return cut, np.broadcast_to(wall, shape)
+
+
+def _scale(states: np.ndarray, free: np.ndarray, vmax: float | None, keep: np.ndarray | None = None) -> float:
+    """The colour scale's top: the largest finite state on free cells (outside ``keep``=False cells)."""
     if vmax is None:
-        vals = states[:, free]
-        vals = vals[np.isfinite(vals)]
+        ok = np.broadcast_to(free, states.shape) & np.isfinite(states)
+        if keep is not None:
+            ok &= keep
+        vals = states[ok]
         vmax = float(vals.max()) if vals.size else 1.0
     return max(vmax, 1e-12)
 
 
+def _panel(x: np.ndarray, wall: np.ndarray, cut: np.ndarray, vmax: float, lut: np.ndarray, scale: int) -> np.ndarray:
+    """RGB pixels of one state field: colormap on valued cells, wall colour, x = inf colour, cut-off stripes."""
+    ok = ~wall & ~cut & np.isfinite(x)
+    idx = np.clip(np.where(ok, x, 0.0) / vmax * 255.0, 0, 255).astype(np.uint8)
+    img = lut[idx]
+    img[~wall & ~cut & ~ok] = INF_RGB
+    img[wall] = WALL_RGB
+    if scale > 1:
+        img = img.repeat(scale, axis=0).repeat(scale, axis=1)
+    stripes(img, cut & ~wall, scale)
+    return img
+
+
+def _lut(cmap: str = _CMAP) -> np.ndarray:
+    return (plt.get_cmap(cmap)(np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
+
+
+def _legend_handles(wall: np.ndarray, cut: np.ndarray, inf: bool, start: Any, goals: Sequence[Any]) -> list:
+    from matplotlib.patches import Patch
+
+    h = [Patch(facecolor=WALL_RGB / 255, edgecolor="k", label="obstacle")]
+    if inf:
+        h.append(Patch(facecolor=INF_RGB / 255, edgecolor="k", label="no value yet (x = inf)"))
+    if cut.any():
+        h.append(Patch(facecolor=CUT_RGB / 255, edgecolor=CUT_STRIPE / 255, hatch="////",
+                       label="cut off (rising)"))
+    if start is not None:
+        h.append(plt.Line2D([], [], linestyle="none", marker="s", markersize=9, color="tab:red",
+                            markeredgecolor="white", label="start"))
+    if goals:
+        h.append(plt.Line2D([], [], linestyle="none", marker="o", markersize=9, color="tab:orange",
+                            markeredgecolor="k", label="destinations"))
+    return h
+
+
 def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str | Path,
                      vmax: float | None = None, goals: Sequence[Any] = (), start: Any = None,
-                     title: str = "Fig. 4 - BMC states during the simulation (random initial states)") -> Path:
+                     title: str = "Fig. 4 - BMC states during the simulation (random initial states)",
+                     cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None) -> Path:
     """Fig 4: snapshots of the state field, one panel per time, same colour scale, one colour bar.
 
-    ``states`` is (n_times, rows, cols); obstacles (and cells that reach no destination) are dark grey.
+    ``states`` is (n_times, rows, cols); obstacles are dark grey, free cells with no value yet (inf: not
+    reached, or reaching no destination) pale sand. ``cut_off`` (n_times, rows, cols), optional: cells cut
+    off from every destination at that time, whose states rise without bound; they are drawn striped grey
+    and kept out of the colour scale. ``blocked``: cells that are obstacles at that time (events).
     """
     out = Path(out)
     n = len(times)
     ncols = min(3, n)
     nrows = int(np.ceil(n / ncols))
-    vmax = _scale(states, grid.free, vmax)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.0 * ncols + 1.0, 4.0 * nrows + 0.6), dpi=110,
+    cut, wall = _masks(grid, n, cut_off, blocked)
+    vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
+    unit = length_unit(grid)
+    s = int(np.clip(np.ceil(600 / max(grid.shape)), 1, 12))  # pixels per cell: stripes stay visible
+    lut = _lut()
+    rows, cols = grid.shape
+    ph = 4.0 * float(np.clip(rows / cols, 0.45, 1.6))  # panel height for the map's aspect
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.0 * ncols + 1.0, (ph + 0.45) * nrows + 1.3), dpi=110,
                              squeeze=False)
-    cmap = plt.get_cmap(_CMAP).with_extremes(bad=WALL_RGB / 255.0)
-    im = None
+    any_inf = False
     for k, ax in enumerate(axes.ravel()):
         if k >= n:
             ax.set_axis_off()
             continue
-        x = np.where(grid.free & np.isfinite(states[k]), states[k], np.nan)
-        im = ax.imshow(np.ma.masked_invalid(x), cmap=cmap, vmin=0.0, vmax=vmax, interpolation="nearest")
+        x = np.asarray(states[k], dtype=float)
+        any_inf |= bool((~wall[k] & ~cut[k] & ~np.isfinite(x)).any())
+        ax.imshow(_panel(x, wall[k], cut[k], vmax, lut, s), extent=(-0.5, cols - 0.5, rows - 0.5, -0.5),
+                  interpolation="nearest")
         _mark(ax, start, goals)
         ax.set_title(f"t = {times[k]:.3g} s", fontsize=11)
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(title, fontsize=12)
-    fig.subplots_adjust(left=0.02, right=0.86, top=0.9, bottom=0.03, wspace=0.05, hspace=0.15)
-    cax = fig.add_axes([0.88, 0.1, 0.025, 0.75])
-    fig.colorbar(im, cax=cax, label="state $x_i(t)$ (distance units)")
+    fig.suptitle(f"{title}\n{rows} x {cols} cells" + (f", 1 cell = {grid.resolution:g} m" if unit == "m" else ""),
+                 fontsize=11)
+    fig.subplots_adjust(left=0.02, right=0.86, top=0.86, bottom=0.1, wspace=0.05, hspace=0.2)
+    cax = fig.add_axes((0.88, 0.12, 0.025, 0.7))
+    sm = plt.cm.ScalarMappable(cmap=_CMAP, norm=plt.Normalize(0.0, vmax))
+    fig.colorbar(sm, cax=cax, label=f"state $x_i(t)$: distance [{unit}]")
+    fig.legend(handles=_legend_handles(wall, cut, any_inf, start, goals), loc="lower center", ncol=5, fontsize=9,
+               frameon=False)
     return _save(fig, out)
 
 
 def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any], out: str | Path,
                 title: str | None = None) -> Path:
-    """Fig 5: the shortest path over the map, with the distance field shaded underneath.
+    """Fig 5: the shortest path over the map, with the distance field shaded underneath and its colour bar.
 
     ``model`` is the GridMap, ``field`` the :class:`~biasedmin.DistanceField` of ``bm.solve``, ``path`` a
     list of (row, col) cells from the start to its nearest destination, ``goals`` all destinations.
     """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
     out = Path(out)
-    fig, ax = plt.subplots(figsize=(6, 6.3), dpi=130)
+    unit = length_unit(model)
+    fig, ax = plt.subplots(figsize=(6.6, 6.3), dpi=130)
     d = np.asarray(field.distances, dtype=float)
     fin = np.isfinite(d) & model.free
     shade = np.where(fin, d, np.nan)
-    cmap = plt.get_cmap("Blues_r").with_extremes(bad="black")
+    # the light part of Blues_r (dark blue at the destinations), so the path and markers stay visible
+    cmap = ListedColormap(plt.get_cmap("Blues_r")(np.linspace(0.0, 1 / 1.6, 256))).with_extremes(bad="black")
     vmax = float(d[fin].max()) if fin.any() else 1.0
-    # unreachable free cells: light grey
     base = np.zeros(model.shape + (3,))
-    base[model.free] = 0.85
+    base[model.free] = 0.85  # free cells that reach no destination: light grey
     ax.imshow(base, interpolation="nearest")
-    ax.imshow(np.ma.masked_invalid(shade), cmap=cmap, vmin=0, vmax=vmax * 1.6, interpolation="nearest")
+    im = ax.imshow(np.ma.masked_invalid(shade), cmap=cmap, vmin=0, vmax=max(vmax, 1e-12), interpolation="nearest")
+    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03, label=f"distance to the nearest destination [{unit}]")
     p = np.asarray(path)
     if p.size:
         ax.plot(p[:, 1], p[:, 0], color="tab:red", lw=2.0, zorder=4, label="shortest path")
     _mark(ax, tuple(p[0]) if p.size else None, goals)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=8, frameon=False)
+    handles, _ = ax.get_legend_handles_labels()
+    handles.append(Patch(facecolor="black", label="obstacle"))
+    if (model.free & ~fin).any():
+        handles.append(Patch(facecolor="0.85", edgecolor="k", label="reaches no destination"))
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     length = field.distance(tuple(p[0])) if p.size else float("nan")
-    return _finish(fig, ax, out, title or f"Fig. 5 - shortest path to the nearest destination: length {length:.2f},"
-                   f" {len(p)} cells")
+    return _finish(fig, ax, out, title or f"Fig. 5 - shortest path to the nearest destination: length {length:.2f}"
+                   f" {unit}, {len(p)} cells", model)
 
 
 def render_frames(grid: Any, states: np.ndarray, vmax: float | None = None, scale: int = 2,
-                  block: int = 16) -> np.ndarray:
-    """RGB frames (n, H, W, 3) uint8 of the state fields by 256-entry colormap lookup (no matplotlib figure).
+                  block: int = 16, cut_off: np.ndarray | None = None,
+                  blocked: np.ndarray | None = None) -> np.ndarray:
+    """RGB map panels (n, H, W, 3) uint8 of the state fields by 256-entry colormap lookup (no matplotlib).
 
-    Cells are ``scale`` x ``scale`` pixels; frames are padded with wall colour to a multiple of ``block``
-    (what H.264 encoders want).
+    Cells are ``scale`` x ``scale`` pixels; panels are padded with wall colour to a multiple of ``block``.
+    ``cut_off`` / ``blocked`` as in :func:`snapshots_figure`. :func:`wave_video` adds the time stamp,
+    colour bar and markers around these panels.
     """
-    vmax = _scale(states, grid.free, vmax)
-    lut = (plt.get_cmap(_CMAP)(np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
+    cut, wall = _masks(grid, len(states), cut_off, blocked)
+    vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
+    lut = _lut()
     rows, cols = grid.shape
     h = -(-rows * scale // block) * block
     w = -(-cols * scale // block) * block
     frames = np.empty((len(states), h, w, 3), dtype=np.uint8)
     frames[:] = WALL_RGB
-    ok_all = grid.free
     for k, x in enumerate(states):
-        ok = ok_all & np.isfinite(x)
-        idx = np.clip(np.where(ok, x, 0.0) / vmax * 255.0, 0, 255).astype(np.uint8)
-        img = lut[idx]
-        img[~ok] = WALL_RGB
-        if scale > 1:
-            img = img.repeat(scale, axis=0).repeat(scale, axis=1)
-        frames[k, : img.shape[0], : img.shape[1]] = img
+        frames[k, : rows * scale, : cols * scale] = _panel(np.asarray(x, float), wall[k], cut[k], vmax, lut, scale)
     return frames
 
 
 def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vmax: float | None = None,
-               scale: int = 2) -> Path:
-    """Animate the BMC wave as GIF or MP4 (by suffix) with imageio / imageio-ffmpeg."""
-    import imageio.v2 as imageio
+               scale: int | None = None, times: Sequence[float] | None = None, goals: Sequence[Any] = (),
+               start: Any = None, cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None,
+               stamps: Sequence[str] | None = None) -> Path:
+    """Animate the BMC wave as GIF or MP4 (by suffix): every frame lasts ``1 / fps`` s.
 
-    from .._output import atomic_output
+    Each frame shows the time stamp (``times`` in s, or ``stamps`` verbatim), the colour bar with the
+    distance unit, the start and destination markers, and a legend for obstacles and cut-off cells.
+    """
     from ..errors import OutputError
 
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".gif", ".mp4", ".mov", ".mkv", ".avi"):
         raise OutputError(f"unknown video format {out.suffix!r} for {out}: use .gif or .mp4")
-    frames = render_frames(grid, states, vmax=vmax, scale=scale)
-    with atomic_output(out) as tmp:
-        if suffix == ".gif":
-            imageio.mimsave(tmp, list(frames), duration=1.0 / fps, loop=0)
-        else:
-            with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16,
-                                    ffmpeg_log_level="error") as wr:
-                for f in frames:
-                    wr.append_data(f)
-    return out
+    n = len(states)
+    cut, wall = _masks(grid, n, cut_off, blocked)
+    vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
+    rows, cols = grid.shape
+    if scale is None:
+        scale = int(np.clip(round(420 / max(rows, cols)), 1, 16))
+    unit = length_unit(grid)
+    legend = [("box", WALL_RGB, "obstacle")]
+    if np.any(~wall & ~cut & ~np.isfinite(states)):
+        legend.append(("box", INF_RGB, "not reached (x = inf)"))
+    if cut.any():
+        legend.append(("stripes", CUT_RGB, "cut off (rising)"))
+    if goals:
+        legend.append(("circle", (255, 127, 14), "destination"))
+    if start is not None:
+        legend.append(("square", (214, 39, 40), "start"))
+    cbar = colourbar_image(_CMAP, vmax, f"state x_i: distance [{unit}]",
+                           height=max(rows * scale, 220))
+    canvas = Canvas((rows * scale, cols * scale), cbar, legend)
+    lut = _lut()
+    if stamps is None:
+        stamps = [f"t = {t:.4g} s" for t in times] if times is not None else [f"frame {k + 1}/{n}" for k in range(n)]
+
+    def frames():
+        for k in range(n):
+            panel = _panel(np.asarray(states[k], float), wall[k], cut[k], vmax, lut, scale)
+            yield canvas.frame(panel, stamps[k], start=start, goals=goals, scale=scale)
+
+    return write_video(frames(), out, fps)
