@@ -296,10 +296,12 @@ def simulate(
         vmax = float(np.nanmax(np.where(np.isfinite(sel) & model.free, sel, np.nan)))
         if image is not None:
             maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals,
-                                  title=f"BMC states on {map_file.name} (eps = {eps:g} s)")
+                                  title=f"BMC states on {map_file.name} (eps = {eps:g} s)",
+                                  inf_label="reaches no destination (x = inf)")
             result["image"] = str(image)
         if video is not None:
-            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax, times=traj.times[frame_idx], goals=goals)
+            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax, times=traj.times[frame_idx], goals=goals,
+                            inf_label="no destination (x = inf)")
             result["video"] = str(video)
     if as_json:
         print(json.dumps(result, allow_nan=False))

@@ -110,12 +110,13 @@ def _lut(cmap: str = _CMAP) -> np.ndarray:
     return (plt.get_cmap(cmap)(np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
 
 
-def _legend_handles(wall: np.ndarray, cut: np.ndarray, inf: bool, start: Any, goals: Sequence[Any]) -> list:
+def _legend_handles(wall: np.ndarray, cut: np.ndarray, inf: bool, start: Any, goals: Sequence[Any],
+                    inf_label: str) -> list:
     from matplotlib.patches import Patch
 
     h = [Patch(facecolor=WALL_RGB / 255, edgecolor="k", label="obstacle")]
     if inf:
-        h.append(Patch(facecolor=INF_RGB / 255, edgecolor="k", label="no value yet (x = inf)"))
+        h.append(Patch(facecolor=INF_RGB / 255, edgecolor="k", label=inf_label))
     if cut.any():
         h.append(Patch(facecolor=CUT_RGB / 255, edgecolor=CUT_STRIPE / 255, hatch="////",
                        label="cut off (rising)"))
@@ -131,13 +132,15 @@ def _legend_handles(wall: np.ndarray, cut: np.ndarray, inf: bool, start: Any, go
 def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str | Path,
                      vmax: float | None = None, goals: Sequence[Any] = (), start: Any = None,
                      title: str = "Fig. 4 - BMC states during the simulation (random initial states)",
-                     cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None) -> Path:
+                     cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None,
+                     inf_label: str = "not reached (x = inf)") -> Path:
     """Fig 4: snapshots of the state field, one panel per time, same colour scale, one colour bar.
 
-    ``states`` is (n_times, rows, cols); obstacles are dark grey, free cells with no value yet (inf: not
-    reached, or reaching no destination) pale sand. ``cut_off`` (n_times, rows, cols), optional: cells cut
-    off from every destination at that time, whose states rise without bound; they are drawn striped grey
-    and kept out of the colour scale. ``blocked``: cells that are obstacles at that time (events).
+    ``states`` is (n_times, rows, cols); obstacles are dark grey, free cells whose state is inf pale sand
+    (legend ``inf_label``: not reached yet from x(0) = inf, or reaching no destination at all).
+    ``cut_off`` (n_times, rows, cols), optional: cells cut off from every destination at that time, whose
+    states rise without bound; they are drawn striped grey and kept out of the colour scale. ``blocked``:
+    cells that are obstacles at that time (events).
     """
     out = Path(out)
     n = len(times)
@@ -171,8 +174,8 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     cax = fig.add_axes((0.88, 0.12, 0.025, 0.7))
     sm = plt.cm.ScalarMappable(cmap=_CMAP, norm=plt.Normalize(0.0, vmax))
     fig.colorbar(sm, cax=cax, label=f"state $x_i(t)$: distance [{unit}]")
-    fig.legend(handles=_legend_handles(wall, cut, any_inf, start, goals), loc="lower center", ncol=5, fontsize=9,
-               frameon=False)
+    fig.legend(handles=_legend_handles(wall, cut, any_inf, start, goals, inf_label), loc="lower center", ncol=5,
+               fontsize=9, frameon=False)
     return _save(fig, out)
 
 
@@ -239,7 +242,7 @@ def render_frames(grid: Any, states: np.ndarray, vmax: float | None = None, scal
 def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vmax: float | None = None,
                scale: int | None = None, times: Sequence[float] | None = None, goals: Sequence[Any] = (),
                start: Any = None, cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None,
-               stamps: Sequence[str] | None = None) -> Path:
+               stamps: Sequence[str] | None = None, inf_label: str = "not reached (x = inf)") -> Path:
     """Animate the BMC wave as GIF or MP4 (by suffix): every frame lasts ``1 / fps`` s.
 
     Each frame shows the time stamp (``times`` in s, or ``stamps`` verbatim), the colour bar with the
@@ -260,7 +263,7 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
     unit = length_unit(grid)
     legend = [("box", WALL_RGB, "obstacle")]
     if np.any(~wall & ~cut & ~np.isfinite(states)):
-        legend.append(("box", INF_RGB, "not reached (x = inf)"))
+        legend.append(("box", INF_RGB, inf_label))
     if cut.any():
         legend.append(("stripes", CUT_RGB, "cut off (rising)"))
     if goals:
