@@ -678,7 +678,7 @@ def cover(
         planner += f" + {tour['splice_kind']}"
     if tour is not None and "prefix" in tour:
         planner = "paper + rank tour"
-    if paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
+    if overlap_guard and paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
         # the overlap guard: never more overlap than the paper's procedure
         if field == "global":
             paper = cover(grid, start, policy="paper", tool=tool, connectivity=conn, field="global")

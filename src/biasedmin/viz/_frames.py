@@ -98,7 +98,7 @@ def draw_markers(img: np.ndarray, start: Any, goals: Sequence[Any], scale: int, 
 
 
 def _legend_items(img: np.ndarray, items: Sequence[tuple[str, Any, str]], y: int, x0: int) -> None:
-    """Legend entries ``(kind, rgb, label)``; kind is ``"box"``, ``"stripes"``, ``"circle"`` or ``"square"``."""
+    """Legend entries ``(kind, rgb, label)``; kind: ``"box"``, ``"stripes"``, ``"circle"``, ``"square"``, ``"text"``."""
     from PIL import Image, ImageDraw
 
     pil = Image.fromarray(img)
@@ -107,6 +107,10 @@ def _legend_items(img: np.ndarray, items: Sequence[tuple[str, Any, str]], y: int
     x = x0
     for kind, rgb, label in items:
         box = (x, y + 4, x + 14, y + 18)
+        if kind == "text":
+            d.text((x, y + 4), label, fill=TEXT, font=f)
+            x += 12 + int(d.textlength(label, font=f))
+            continue
         if kind == "circle":
             d.ellipse(box, fill=tuple(int(v) for v in rgb), outline=(0, 0, 0))
         elif kind == "square":
@@ -120,6 +124,14 @@ def _legend_items(img: np.ndarray, items: Sequence[tuple[str, Any, str]], y: int
         d.text((x + 18, y + 4), label, fill=TEXT, font=f)
         x += 26 + int(d.textlength(label, font=f))
     img[:] = np.asarray(pil)
+
+
+def _legend_width(items: Sequence[tuple[str, Any, str]]) -> int:
+    from PIL import Image, ImageDraw
+
+    d = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    f = font(12)
+    return sum((12 if kind == "text" else 26) + int(d.textlength(label, font=f)) for kind, _, label in items)
 
 
 class Canvas:
@@ -136,7 +148,7 @@ class Canvas:
         self.left = 8
         cw = 0 if cbar is None else cbar.shape[1] + 8
         h = HEADER_H + self.panel_h + LEGEND_H
-        w = max(self.left + pw + cw + 8, 320)
+        w = max(self.left + pw + cw + 8, 320, self.left + _legend_width(legend) + 8)
         h, w = -(-h // block) * block, -(-w // block) * block
         base = np.empty((h, w, 3), dtype=np.uint8)
         base[:] = BG

@@ -9,6 +9,7 @@ import numpy as np
 
 from .._output import atomic_output
 from ..errors import OutputError
+from ._frames import Canvas, length_unit, write_video
 
 __all__ = ["coverage_figure", "coverage_video"]
 
@@ -84,10 +85,14 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     ax.plot(c[:, 1], c[:, 0], color="navy", linewidth=lw)
     ax.plot(start[1], start[0], marker="*", color="red", markersize=14, markeredgecolor="black", linestyle="none")
     ax.plot(c[-1, 1], c[-1, 0], marker="s", color="gold", markersize=8, markeredgecolor="black", linestyle="none")
-    ax.set_title(f"(b) path ({m['policy']}), covered area shaded", fontsize=10)
+    # name the plan actually kept (metrics["planner"]), not only the policy asked for
+    ax.set_title(f"(b) path: plan {m.get('planner', m['policy'])!r} ({m['policy']} policy), covered area shaded",
+                 fontsize=10)
+    unit = length_unit(grid)
+    length = f"{m['length_m']:.1f} m" if unit == "m" else f"{m['length_cells']:.1f} cells"
     txt = (f"coverage {100 * m['coverage_ratio']:.1f} %   moves {m['moves']} (lower bound {m['moves_lower_bound']})   "
-           f"overlap {100 * m['overlap']:.1f} %   turns {m['turns']} ({m['turns_per_cell']:.3f}/cell)   "
-           f"est. time {m['time_s']:.0f} s")
+           f"length {length}   overlap {100 * m['overlap']:.1f} %   turns {m['turns']} "
+           f"({m['turns_per_cell']:.3f}/cell)   est. time {m['time_s']:.0f} s")
     ax.legend(handles=[Patch(color=_COVER, label="covered"),
                        plt.Line2D([], [], color="navy", label="path"),
                        plt.Line2D([], [], marker="s", color="gold", markeredgecolor="black", linestyle="none",
@@ -96,8 +101,8 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     for a in axes:
         a.set_xlim(c0 - 0.5, c1 + 0.5)
         a.set_ylim(r1 + 0.5, r0 - 0.5)
-        a.set_ylabel("row")
-        a.set_xlabel("column", labelpad=1)
+        a.set_ylabel(f"row [{_axis_unit(grid)}]")
+        a.set_xlabel(f"column [{_axis_unit(grid)}]", labelpad=1)
     fig.suptitle(title or "Complete coverage by biased min-consensus", fontsize=12)
     fig.text(0.5, 0.01, txt, ha="center", fontsize=8)
     fig.tight_layout(rect=(0, 0.09, 1, 0.97))
@@ -109,8 +114,35 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     return out
 
 
+def _axis_unit(grid: Any) -> str:
+    return f"cells of {grid.resolution:g} m" if length_unit(grid) == "m" else "cells"
+
+
+def _clock(plan: Any) -> np.ndarray:
+    """Estimated time [s] at each path index: the metrics' estimate (length / speed + rotation / omega)."""
+    from ..coverage import turn_profile
+
+    m = plan.metrics
+    p = np.asarray(plan.path_array, dtype=np.int64).reshape(-1, 2)
+    t = np.zeros(len(p))
+    if len(p) < 2:
+        return t
+    dv = np.abs(np.diff(p, axis=0))
+    step = np.where((dv[:, 0] == 1) & (dv[:, 1] == 1), np.sqrt(2), (dv[:, 0] + dv[:, 1] > 0).astype(float))
+    _, dth = turn_profile(p)
+    turn = np.concatenate([[0.0], np.abs(dth)])  # the turn before move j
+    t[1:] = np.cumsum(step * plan.grid.resolution / m.get("speed", 0.3) + turn / m.get("omega", 0.52))
+    return t
+
+
+_ROBOT = np.array([0.10, 0.10, 0.55])
+
+
 def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15, scale: int | None = None) -> Path:
     """A GIF (or MP4, by suffix) of the robot covering the map: covered cells fill in, the trail and robot.
+
+    Every frame lasts ``1 / fps`` s and shows the estimated time (the metrics' ``time_s`` model), the
+    moves made and the coverage so far, the start marker, and a legend with the cell size.
 
     Examples
     --------
@@ -120,8 +152,6 @@ def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15,
     >>> coverage_video(plan, pathlib.Path(tempfile.mkdtemp()) / "cover.gif", frames=5).exists()
     True
     """
-    import imageio.v3 as iio
-
     out = Path(out)
     if not out.parent.exists():
         raise OutputError(f"cannot write {out}: folder {out.parent} does not exist")
@@ -130,36 +160,44 @@ def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15,
     grid = plan.grid
     rows, cols = grid.shape
     if scale is None:
-        scale = max(1, min(8, 480 // max(rows, cols)))
+        scale = int(np.clip(round(420 / max(rows, cols)), 1, 16))
     k = plan.tool
     p = plan.path_array
     n = len(p)
     stops = np.unique(np.linspace(1, n, max(2, min(frames, n))).astype(int))
-    imgs = []
-    base = _base_rgb(plan)
-    cov = np.zeros(grid.shape, bool)
-    visited = np.zeros(grid.shape, bool)
-    done = 0
-    for stop in stops:
-        for r, c in p[done:stop]:
-            cov[r : r + k, c : c + k] = True
-            visited[r, c] = True
-        done = stop
-        img = base.copy()
-        img[cov & grid.free] = _COVER
-        img[visited] = img[visited] * 0.75
-        r, c = p[stop - 1]
-        img[r : r + k, c : c + k] = (0.85, 0.1, 0.1)
-        big = np.kron(img, np.ones((scale, scale, 1)))
-        if out.suffix.lower() == ".mp4":
-            h, w = big.shape[:2]
-            # yuv420p needs even sides: pad the canvas up to a multiple of 16 pixels
-            big = np.pad(big, ((0, (-h) % 16), (0, (-w) % 16), (0, 0)), constant_values=1.0)
-        imgs.append((big * 255).astype(np.uint8))
-    imgs += [imgs[-1]] * max(1, fps)  # hold the last frame
-    with atomic_output(out) as tmp:
-        if out.suffix.lower() == ".gif":
-            iio.imwrite(tmp, np.stack(imgs), extension=".gif", duration=1000 / fps, loop=0)
-        else:
-            iio.imwrite(tmp, np.stack(imgs), extension=".mp4", fps=fps, codec="libx264")
-    return out
+    clock = _clock(plan)
+    n_reach = max(int(plan.reachable.sum()), 1)
+    legend = [("box", (_OBST * 255).astype(int), "obstacle"), ("box", (_REACH * 255).astype(int), "to cover"),
+              ("box", (_COVER * 255).astype(int), "covered"), ("box", (_ROBOT * 255).astype(int), "robot"),
+              ("square", (214, 39, 40), "start"),
+              ("text", None, f"1 cell = {grid.resolution:g} m" if length_unit(grid) == "m" else "lengths in cells")]
+    if plan.unreachable.any():
+        legend.insert(2, ("box", (_UNREACH * 255).astype(int), "unreachable"))
+    canvas = Canvas((rows * scale, cols * scale), None, legend)
+    start = plan.centers[0]  # the footprint's centre (row, col)
+
+    def render():
+        base = _base_rgb(plan)
+        cov = np.zeros(grid.shape, bool)
+        visited = np.zeros(grid.shape, bool)
+        done = 0
+        frame = None
+        for stop in stops:
+            for r, c in p[done:stop]:
+                cov[r : r + k, c : c + k] = True
+                visited[r, c] = True
+            done = stop
+            img = base.copy()
+            img[cov & grid.free] = _COVER
+            img[visited] = img[visited] * 0.75
+            r, c = p[stop - 1]
+            img[r : r + k, c : c + k] = _ROBOT
+            big = (np.kron(img, np.ones((scale, scale, 1))) * 255).astype(np.uint8)
+            share = 100.0 * (cov & plan.reachable).sum() / n_reach
+            stamp = f"t = {clock[stop - 1]:.0f} s (est.)   move {stop - 1}/{n - 1}   covered {share:.1f} %"
+            frame = canvas.frame(big, stamp, start=start, scale=scale)
+            yield frame
+        for _ in range(max(1, fps)):  # hold the last frame for a second
+            yield frame
+
+    return write_video(render(), out, fps)
