@@ -147,7 +147,8 @@ def test_cli_simulate(tmp_path):
                                        "--video", str(tmp_path / "v.gif"), "--frames", "5"])
     assert res.exit_code == 0, res.output
     obj = json.loads(res.stdout.strip().splitlines()[-1])
-    assert obj["times"] == [0.0, 0.05, 0.1] and obj["residual"][-1] < 1e-3
+    assert obj["times"] == [0.0, 0.05, 0.1] and obj["residuals"][-1] < 1e-3
+    assert obj["converged"] and obj["residual"] == obj["residuals"][-1]
     assert (tmp_path / "s.png").exists() and (tmp_path / "v.gif").exists()
 
 

@@ -63,8 +63,10 @@ def paper_maze_part(out: Path, console: Any) -> list[Path]:
         maps.snapshots_figure(grid, traj.times[snap], traj.states[snap], out / "fig4_snapshots.png", vmax=vmax,
                               goals=goals, start=start),
         maps.path_figure(grid, sol.field, sol.path, goals, out / "fig5_path.png"),
-        maps.wave_video(grid, traj.states[frames], out / "maze_wave.gif", fps=12, vmax=vmax),
-        maps.wave_video(grid, traj.states[frames], out / "maze_wave.mp4", fps=12, vmax=vmax),
+        maps.wave_video(grid, traj.states[frames], out / "maze_wave.gif", fps=12, vmax=vmax, times=traj.times[frames],
+                        goals=goals, start=start),
+        maps.wave_video(grid, traj.states[frames], out / "maze_wave.mp4", fps=12, vmax=vmax, times=traj.times[frames],
+                        goals=goals, start=start),
     ]
 
 

@@ -186,7 +186,8 @@ def write_video(frames: Iterable[np.ndarray], out: str | Path, fps: float) -> Pa
             from PIL import Image
 
             ims = [Image.fromarray(f).convert("P", palette=Image.Palette.ADAPTIVE, colors=255) for f in frames]
-            ms = max(20, int(round(1000.0 / fps)))  # browsers play a GIF delay below 20 ms as 100 ms
+            # GIF delays are whole centiseconds; browsers play a delay below 20 ms as 100 ms
+            ms = max(20, 10 * int(round(100.0 / fps)))
             ims[0].save(tmp, format="GIF", save_all=True, append_images=ims[1:], duration=ms, loop=0)
         else:
             import imageio.v2 as imageio

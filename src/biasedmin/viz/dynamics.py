@@ -230,10 +230,13 @@ def _frame(ax: Any, net: Any, start: tuple[int, int], door: tuple[int, int], not
         txt = f"path length {length:.2f}"
     except Exception:  # noqa: BLE001 - the field is still a wave: no path yet
         txt = "no consistent path yet (the field is re-converging)"
-    ax.set_title(f"round {net.round}: {note}\n{txt}", fontsize=9)
+    ax.set_title(f"round {net.round} (t = {net.time:.4g} s): {note}\n{txt}", fontsize=9)
     if not hasattr(ax, "_bmc_cbar"):
+        from ._frames import length_unit
+
         sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, vmax))
-        ax._bmc_cbar = ax.figure.colorbar(sm, ax=ax, fraction=0.046, pad=0.02, label="state x_i")
+        ax._bmc_cbar = ax.figure.colorbar(sm, ax=ax, fraction=0.046, pad=0.02,
+                                          label=f"state x_i: distance [{length_unit(net.model)}]")
     ax.set_xticks([])
     ax.set_yticks([])
 
@@ -248,9 +251,9 @@ def door_video(grid: Any, start: tuple[int, int], goal: tuple[int, int], path: s
     writes a PNG of six key frames. ``comm`` is passed to ``bm.Consensus`` (delays, loss, ...).
     Returns the rounds each phase took.
     """
-    import imageio.v2 as imageio
-
     import biasedmin as bm
+
+    from ._frames import write_video
 
     door, old, new = find_door(grid, start, goal)
     net = bm.Consensus(grid, goal, **comm)
@@ -293,12 +296,8 @@ def door_video(grid: Any, start: tuple[int, int], goal: tuple[int, int], path: s
     phase("door_closed", f"door {door} closed again (rising value behind it)")
     plt.close(fig)
     out = Path(path)
-    # strip order per phase: start, middle, converged
-    with atomic_output(out) as tmp:
-        if out.suffix.lower() == ".gif":
-            imageio.mimsave(tmp, frames, duration=1.0 / fps, loop=0)
-        else:
-            imageio.mimsave(tmp, frames, fps=fps)
+    # every GIF frame lasts 1 / fps s (milliseconds in the file), an MP4 plays at fps
+    write_video(frames, out, fps)
     if strip is not None:
         ncol = 3
         nrow = -(-len(keys) // ncol)

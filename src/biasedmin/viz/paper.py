@@ -55,7 +55,7 @@ def transient_figure(path: Path, times: np.ndarray, states: np.ndarray, eps: flo
     for i in range(states.shape[1]):
         ax.plot(times * 1e6, states[:, i], color=cmap(i % 10), lw=1.6, label=f"$x_{{{i + 1}}}$")
     ax.set_xlabel("t (µs)")
-    ax.set_ylabel("state $x_i(t)$")
+    ax.set_ylabel("state $x_i(t)$ [edge-weight units]")
     ax.set_title(f"Fig. 2a - BMC transient, eps = {eps:g}, random initial states")
     ax.legend(ncol=5, fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
@@ -72,7 +72,7 @@ def steady_state_figure(path: Path, final: np.ndarray, dijkstra: np.ndarray) -> 
     ax.bar(nodes + 0.2, dijkstra, width=0.4, label="Dijkstra (scipy)", color="tab:gray")
     ax.set_xticks(nodes)
     ax.set_xlabel("node")
-    ax.set_ylabel("distance to node 1")
+    ax.set_ylabel("distance to node 1 [edge-weight units]")
     err = float(np.max(np.abs(final - dijkstra)))
     ax.set_title(f"Fig. 2b - steady state vs Dijkstra (max |diff| = {err:.1e})")
     ax.legend(fontsize=8, loc="upper left")
