@@ -275,6 +275,9 @@ def _entries() -> list[Entry]:
         E("no-convergence-solve", "numerics", "solve(method='synchronous') with max_rounds=1",
           lambda t: bm.solve(_chain(), 0, method="synchronous", max_rounds=1), bm.ConvergenceError,
           "residual reached"),
+        E("simulate-unsettled", "numerics", "simulate ending at t_end far from equilibrium (eps = 1e6): a warning",
+          lambda t: bm.simulate(_chain(), 0, eps=1e6, t_end=1.0), bm.ConvergenceWarning,
+          "before the dynamics settled"),
         # ---------------------------------------------------------------- outputs (library)
         E("output-folder-missing", "output", "write_path into a folder that does not exist",
           lambda t: bm.io.write_path(t / "no" / "p.json", [0, 1]), bm.OutputError, "does not exist"),
@@ -318,6 +321,9 @@ def _entries() -> list[Entry]:
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--loss", "2"], P, "loss must lie in [0, 1)"),
         C("cli-events-missing", "simulate --events naming a file that does not exist",
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--events", "{tmp}/none.yaml"], M, "none.yaml"),
+        C("cli-simulate-strict-unsettled", "simulate --strict ending at t_end before it settled (--eps 1e6)",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--eps", "1e6", "--strict"], bm.ConvergenceError,
+          "before it settled"),
         C("cli-demo-out-not-empty", "demo --out into a non-empty folder, without --force",
           ["demo", "--out", "{tmp}"], bm.OutputError, "folder is not empty; pass --force"),
     ]
