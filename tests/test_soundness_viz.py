@@ -251,7 +251,6 @@ def test_item24_simulate_gif_and_mp4_timing_stamps_colour_bar_markers(tmp_path):
 def test_item24_every_video_writer_has_real_frame_durations(tmp_path):
     """The demo's maze_wave.gif (maps.wave_video), the coverage video and the door video."""
     from biasedmin.viz import dynamics, maps
-    from biasedmin.viz.coverage import _clock, coverage_video
 
     g = bm.datasets.maze(11, 11, seed=3)
     from biasedmin.maze import simulate_maze
@@ -261,6 +260,8 @@ def test_item24_every_video_writer_has_real_frame_durations(tmp_path):
                     start=(1, 1))
     _, dur = gif_frames(tmp_path / "maze_wave.gif")
     assert len(dur) == 6 and all(d == 80 for d in dur)  # 12 fps: GIF delays are whole centiseconds
+    from biasedmin.viz.coverage import _clock, coverage_video
+
     plan = bm.cover(bm.GridMap(np.ones((6, 8), bool), connectivity=4), (0, 0))
     coverage_video(plan, tmp_path / "cover.gif", frames=8, fps=10)
     frames, dur = gif_frames(tmp_path / "cover.gif")

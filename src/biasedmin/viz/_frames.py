@@ -87,7 +87,7 @@ def draw_markers(img: np.ndarray, start: Any, goals: Sequence[Any], scale: int, 
 
     pil = Image.fromarray(img)
     d = ImageDraw.Draw(pil)
-    r = max(4.0, 0.6 * scale)
+    r = max(6.0, 0.6 * scale)
     for g in goals or ():
         y, x = top + (g[0] + 0.5) * scale, left + (g[1] + 0.5) * scale
         d.ellipse((x - r, y - r, x + r, y + r), fill=GOAL_RGB, outline=(0, 0, 0), width=1)

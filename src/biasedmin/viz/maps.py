@@ -39,6 +39,14 @@ def _mark(ax: Any, start: Any, goals: Sequence[Any]) -> None:
         ax.scatter(g[:, 1], g[:, 0], label="destinations", **_GOAL)
 
 
+def _pad(ax: Any, grid: Any) -> None:
+    """Limits a little beyond the map so markers on edge and corner cells are drawn whole."""
+    rows, cols = grid.shape
+    m = 0.5 + 0.025 * max(rows, cols)
+    ax.set_xlim(-m, cols - 1 + m)
+    ax.set_ylim(rows - 1 + m, -m)
+
+
 def _axis_unit(grid: Any) -> str:
     return f"cells of {grid.resolution:g} m" if length_unit(grid) == "m" else "cells"
 
@@ -68,6 +76,7 @@ def map_figure(grid: Any, start: Any, goals: Sequence[Any], out: str | Path, tit
     fig, ax = plt.subplots(figsize=(6, 6.3), dpi=130)
     ax.imshow(grid.free, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     _mark(ax, start, goals)
+    _pad(ax, grid)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
     rows, cols = grid.shape
     return _finish(fig, ax, out, title or f"Fig. 3 - maze {rows}x{cols} cells, {grid.n_free:,} free cells (nodes)",
@@ -165,6 +174,7 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
         ax.imshow(_panel(x, wall[k], cut[k], vmax, lut, s), extent=(-0.5, cols - 0.5, rows - 0.5, -0.5),
                   interpolation="nearest")
         _mark(ax, start, goals)
+        _pad(ax, grid)
         ax.set_title(f"t = {times[k]:.3g} s", fontsize=11)
         ax.set_xticks([])
         ax.set_yticks([])
@@ -207,6 +217,7 @@ def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any
     if p.size:
         ax.plot(p[:, 1], p[:, 0], color="tab:red", lw=2.0, zorder=4, label="shortest path")
     _mark(ax, tuple(p[0]) if p.size else None, goals)
+    _pad(ax, grid=model)
     handles, _ = ax.get_legend_handles_labels()
     handles.append(Patch(facecolor="black", label="obstacle"))
     if (model.free & ~fin).any():
@@ -214,7 +225,7 @@ def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     length = field.distance(tuple(p[0])) if p.size else float("nan")
     return _finish(fig, ax, out, title or f"Fig. 5 - shortest path to the nearest destination: length {length:.2f}"
-                   f" {unit}, {len(p)} cells", model)
+                   f" {unit}, {len(p)} cells on the path", model)
 
 
 def render_frames(grid: Any, states: np.ndarray, vmax: float | None = None, scale: int = 2,
