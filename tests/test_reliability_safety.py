@@ -92,6 +92,9 @@ def test_ctrl_c_during_write_leaves_no_partial_file(cmd, args, map_file, monkeyp
 
     monkeypatch.setattr(imageio.v2, "mimsave", interrupted)
     monkeypatch.setattr(imageio.v3, "imwrite", interrupted)
+    import PIL.Image  # GIFs are written by PIL directly (a real frame duration, issue 17 item 24)
+
+    monkeypatch.setattr(PIL.Image.Image, "save", lambda self, fp, *a, **k: interrupted(fp))
     out = map_file.parent / "wave.gif"
     code, err = run_main(monkeypatch, capsys, cmd, map_file, *args, "--video", out)
     assert code == 130
