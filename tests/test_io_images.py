@@ -25,23 +25,26 @@ def test_lossless_formats(tmp_path, grey, suffix):
     f = tmp_path / f"m{suffix}"
     Image.fromarray(grey).save(f)
     g = bm.io.read_image(f)
-    np.testing.assert_array_equal(g.free, grey > 127.5)
+    p = (255.0 - grey) / 255.0  # map_server's occupancy; free below 0.196, occupied above 0.65, else unknown
+    np.testing.assert_array_equal(g.free, p < 0.196)
     assert bm.io.read_map(f).n_free == g.n_free == bm.GridMap.from_image(f).n_free
+    np.testing.assert_array_equal(bm.io.read_image(f, unknown="free").free, p <= 0.65)
     np.testing.assert_array_equal(bm.io.read_image(f, threshold=150).free, grey > 150)
-    np.testing.assert_array_equal(bm.io.read_image(f, invert=True).free, grey < 127.5)
+    np.testing.assert_array_equal(bm.io.read_image(f, invert=True).free, grey / 255.0 < 0.196)
 
 
 def test_jpeg_and_colour(tmp_path, grey):
     f = tmp_path / "m.jpg"
     Image.fromarray(grey).convert("RGB").save(f, quality=95)
-    np.testing.assert_array_equal(bm.io.read_image(f).free, grey > 127.5)
+    np.testing.assert_array_equal(bm.io.read_image(f).free, (255.0 - grey) / 255.0 < 0.196)
     rgb = np.zeros((1, 3, 3), np.uint8)
     rgb[0, 0] = [255, 255, 255]
-    rgb[0, 1] = [255, 0, 0]      # mean 85 -> blocked
-    rgb[0, 2] = [255, 255, 0]    # mean 170 -> free
+    rgb[0, 1] = [255, 0, 0]      # mean 85: p = 0.67 -> occupied
+    rgb[0, 2] = [255, 255, 0]    # mean 170: p = 0.33 -> unknown
     f2 = tmp_path / "c.png"
     Image.fromarray(rgb).save(f2)
-    assert bm.io.read_image(f2).free.tolist() == [[True, False, True]]
+    assert bm.io.read_image(f2).free.tolist() == [[True, False, False]]
+    assert bm.io.read_image(f2, unknown="free").free.tolist() == [[True, False, True]]
 
 
 def test_alpha_blocks_transparent(tmp_path):

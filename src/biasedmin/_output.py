@@ -25,12 +25,8 @@ def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str 
     p = Path(path)
     target = p.resolve()
     for src in inputs:
-        try:
-            same = Path(src).resolve() == target
-        except OSError:
-            same = False
-        if same:
-            raise OutputError(f"{p}: refusing to overwrite the input file; choose another output name")
+        if _same_file(src, p, target):
+            raise OutputError(f"{p}: refusing to overwrite the input file {src}; choose another output name")
     if p.is_dir():
         raise OutputError(f"{p}: is a directory, expected a file name")
     if p.exists() and not force:
@@ -41,6 +37,14 @@ def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str 
     if not os.access(folder, os.W_OK):
         raise OutputError(f"{p}: folder {folder} is not writable")
     return p
+
+
+def _same_file(src: str | Path, p: Path, target: Path) -> bool:
+    """True when output ``p`` is input ``src``: the same resolved path, or a symlink or hard link to it."""
+    try:
+        return Path(src).resolve() == target or (p.exists() and Path(src).exists() and os.path.samefile(src, p))
+    except OSError:
+        return False
 
 
 @contextlib.contextmanager

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from .errors import BiasedMinError, ParameterError
 
@@ -19,6 +20,20 @@ console = Console()
 err_console = Console(stderr=True)
 
 GRAPH_SUFFIXES = {".txt", ".csv", ".edges", ".tsv", ".el"}
+
+# How a MAP is read (ROS map_server's options), shared by solve, simulate and cover: see biasedmin.io.load_map.
+FREE_THRESH = typer.Option(None, "--free-thresh", help="a pixel is free where its occupancy (255 - grey) / 255 is "
+                           "below this (0..1); default: the YAML's value, else 0.196")
+OCCUPIED_THRESH = typer.Option(None, "--occupied-thresh", help="a pixel is occupied where its occupancy is above "
+                               "this (0..1); in between it is unknown; default: the YAML's value, else 0.65")
+NEGATE = typer.Option(None, "--negate/--no-negate", help="dark pixels are free (occupancy = grey / 255); default: "
+                      "the YAML's value, else no")
+RESOLUTION = typer.Option(None, "--resolution", help="metres per cell; default: the YAML's value, else none "
+                          "(lengths in cells)")
+UNKNOWN = typer.Option(None, "--unknown", help="unknown cells (between the thresholds, or transparent): occupied "
+                       "(default) or free")
+ORIGIN = typer.Option(None, "--origin", metavar="X,Y", help="map-frame x,y in metres of the lower-left corner of "
+                      "the map; default: the YAML's value")
 
 
 def parse_cell(text: str) -> tuple[int, int]:
@@ -32,6 +47,70 @@ def parse_cell(text: str) -> tuple[int, int]:
 
 def parse_node(text: str) -> int | tuple[int, int]:
     return parse_cell(text) if "," in text else _int(text)
+
+
+def _map_options(free_thresh: float | None, occupied_thresh: float | None, negate: bool | None,
+                 resolution: float | None, unknown: str | None, origin: str | None):
+    """The MAP reading options as a :class:`biasedmin.io.MapReadOptions` (checked before any work)."""
+    from .io import MapReadOptions
+
+    xy = None
+    if origin is not None:
+        try:
+            xy = tuple(float(v) for v in origin.split(","))
+        except ValueError:
+            xy = ()
+        if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
+            raise ParameterError(f"--origin must be written X,Y (two finite numbers, metres), got {origin!r}")
+    try:
+        return MapReadOptions(free_thresh, occupied_thresh, negate, unknown, resolution, xy)
+    except ParameterError as exc:  # name the option, as the user wrote it
+        msg = str(exc)
+        for name in ("free_thresh", "occupied_thresh", "unknown", "resolution"):
+            msg = msg.replace(f"{name} must", f"--{name.replace('_', '-')} must")
+        raise ParameterError(msg) from None
+
+
+def _load_map(map_file: Path, opts, as_json: bool, connectivity: int | None = None):
+    """Read MAP with the reading options; in text mode say how it was read (before the work starts)."""
+    from .io import load_map
+
+    reading = load_map(map_file, opts, connectivity=connectivity)
+    if not as_json:
+        console.print(f"map         {reading.describe()}", highlight=False, soft_wrap=True)
+    return reading
+
+
+def _json_safe(obj, notes: dict, key: str = ""):
+    """``obj`` with numpy values as Python ones and non-finite floats as None (a reason goes to ``notes``)."""
+    if isinstance(obj, dict):
+        out = {}
+        for k, v in obj.items():
+            sub: dict = {}
+            out[k] = _json_safe(v, sub, str(k))
+            out.update({f"{k}_note": n for n in sub.values() if f"{k}_note" not in obj})
+        return out
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [_json_safe(v, notes, key) for v in (obj.tolist() if isinstance(obj, np.ndarray) else obj)]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        what = "NaN" if math.isnan(obj) else ("+inf" if obj > 0 else "-inf")
+        notes[key] = f"{what} in the result, written as null: " + _JSON_NOTES.get(key, "not a finite number")
+        return None
+    return obj
+
+
+_JSON_NOTES = {
+    "max_error": "some cells cannot reach any destination (cut off), so their error has no bound",
+    "residual": "some cells cannot reach any destination, so their states have no equilibrium",
+    "length": "no destination is reachable",
+}
+
+
+def _print_json(result: dict) -> None:
+    """Print one strict JSON object: never ``Infinity``/``NaN`` (null with a ``<key>_note`` saying why)."""
+    print(json.dumps(_json_safe(result, {}), allow_nan=False))
 
 
 def _int(text: str) -> int:
@@ -65,6 +144,12 @@ def demo(out: Path = typer.Option(Path("demo_out"), "--out", help="folder for fi
 @app.command()
 def solve(
     map_file: Path = typer.Argument(..., metavar="MAP", help="edge list (u v w), image, ROS .yaml or MovingAI .map"),
+    free_thresh: float | None = FREE_THRESH,
+    occupied_thresh: float | None = OCCUPIED_THRESH,
+    negate: bool | None = NEGATE,
+    resolution: float | None = RESOLUTION,
+    unknown: str | None = UNKNOWN,
+    origin: str | None = ORIGIN,
     start: str = typer.Option(..., "--start", help="start node id, or ROW,COL on a map"),
     goal: list[str] = typer.Option(..., "--goal", help="destination(s); repeat for several"),
     directed: bool = typer.Option(False, "--directed", help="edge list is directed (u -> v)"),
@@ -79,57 +164,80 @@ def solve(
     """Shortest path from START to the nearest GOAL."""
     from . import solve as bm_solve
     from ._output import check_output
+    from .io import map_inputs
 
-    if image is not None:  # fail before solving, never over the input map
-        check_output(image, force=force, inputs=[map_file])
+    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
+    is_graph = map_file.suffix.lower() in GRAPH_SUFFIXES
+    if image is not None:  # fail before solving, never over any file the command reads
+        check_output(image, force=force, inputs=[map_file] if is_graph else map_inputs(map_file))
 
-    if map_file.suffix.lower() in GRAPH_SUFFIXES:
+    reading = None
+    if is_graph:
         from .io import read_edgelist
 
+        if opts.given():
+            raise ParameterError(f"{', '.join('--' + k.replace('_', '-') for k in opts.given())}: map reading "
+                                 f"options, but {map_file.name} is an edge list (weights are its lengths)")
         model = read_edgelist(map_file, directed=directed)
         src = _int(start)
         goals = [_int(g) for g in goal]
-    else:
-        from .io import read_map
+        if image is not None:
+            from .viz.graphs import check_drawable
 
-        model = read_map(map_file)
+            check_drawable(model)
+    else:
+        reading = _load_map(map_file, opts, as_json)
+        model = reading.grid
         src = model.check_cell(parse_cell(start), "start")
         goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     if dask is not None:
         field, client = _solve_dask(model, goals, method, dask)
         try:
-            _report(model, field, src, goals, image, as_json, extra={"rounds": field.rounds})
+            _report(model, field, src, goals, image, as_json, extra={"rounds": field.rounds}, reading=reading)
         finally:
             client.close()
             if hasattr(client, "_biasedmin_cluster"):
                 client._biasedmin_cluster.close()
         return
     field = bm_solve(model, goals, method=method)
-    _report(model, field, src, goals, image, as_json)
+    _report(model, field, src, goals, image, as_json, reading=reading)
 
 
-def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: dict | None = None) -> None:
-    """Print (or write) the path and length of a solved field."""
+def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: dict | None = None,
+            reading=None) -> None:
+    """Print (or write) the path and length of a solved field (lengths with their unit; world x, y on a map
+    with an origin)."""
     length = field.distance(src)
     if not math.isfinite(length):
         from .errors import UnreachableError
 
         raise UnreachableError(f"no goal is reachable from start {src}")
     path = field.path(src)
-    result = {"length": length, "path": [list(p) if isinstance(p, tuple) else p for p in path],
+    unit = "weight units" if reading is None else reading.summary["unit"]
+    result = {"length": length, "length_unit": unit, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
+    if reading is not None:
+        result["map"] = reading.summary
+        if reading.summary["origin"] is not None:  # map frame (ROS): x right, y up, metres, cell centres
+            xy = model.cell_to_world(path)
+            result.update(world_frame="map", world_unit="m", path_world=xy.tolist(), destination_world=xy[-1].tolist())
     result.update(extra or {})
     if image is not None and hasattr(field, "to_field"):
         field = field.to_field()   # the figure needs the whole distance array
-    if image is not None:
+    if image is not None and reading is None:
+        from .viz.graphs import graph_path_figure
+
+        graph_path_figure(model, field, path, goals, image)
+        result["image"] = str(image)
+    elif image is not None:
         from .viz.maps import path_figure
 
         path_figure(model, field, path, goals, image)
         result["image"] = str(image)
     if as_json:
-        print(json.dumps(result))
+        _print_json(result)
     else:
-        console.print(f"length      {length:.6g}")
+        console.print(f"length      {length:.6g} {unit}")
         console.print(f"destination {result['destination']}")
         console.print(f"path        {' '.join(map(str, path)) if len(path) <= 60 else f'{len(path)} nodes'}")
 
@@ -214,6 +322,12 @@ def _parse_snapshots(text: str) -> int | list[float]:
 @app.command()
 def simulate(
     map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    free_thresh: float | None = FREE_THRESH,
+    occupied_thresh: float | None = OCCUPIED_THRESH,
+    negate: bool | None = NEGATE,
+    resolution: float | None = RESOLUTION,
+    unknown: str | None = UNKNOWN,
+    origin: str | None = ORIGIN,
     goal: list[str] = typer.Option(..., "--goal", help="destination ROW,COL; repeat for several"),
     eps: float = typer.Option(1e-4, "--eps", help="time constant eps (s)"),
     t_end: float = typer.Option(0.05, "--t-end", help="end time (s)"),
@@ -244,27 +358,32 @@ def simulate(
     discrete rounds over imperfect links from x(0) = inf, and event times are rounds.
     """
     from ._output import check_output
-    from .io import read_map
+    from .io import map_inputs
     from .maze import simulate_maze
 
-    for out in (image, video):  # fail before simulating, never over the input map (or events script)
+    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
+    inputs = map_inputs(map_file) + ([events] if events is not None else [])
+    for out in (image, video):  # fail before simulating, never over any file the command reads
         if out is not None:
-            check_output(out, force=force, inputs=[map_file] + ([events] if events is not None else []))
+            check_output(out, force=force, inputs=inputs)
     if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
         raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
-    model = read_map(map_file)
+    reading = _load_map(map_file, opts, as_json)
+    model = reading.grid
     goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     links = {"max_delay": max_delay, "loss": loss, "max_gap": max_gap, "noise": noise}
     discrete = rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
     if events is not None or discrete:
         _simulate_network(model, goals, map_file, events, links if discrete else None, rounds, eps=eps,
-                          t_end=t_end, seed=seed, image=image, video=video, frames=frames, as_json=as_json)
+                          t_end=t_end, seed=seed, image=image, video=video, frames=frames, as_json=as_json,
+                          map_info=reading.summary)
         return
     traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
                                           frames=frames if video is not None else 0, seed=seed,
                                           integrator=integrator, progress=not as_json and sys.stderr.isatty())
     result: dict = {"times": traj.times[snap].tolist(), "residual": traj.residuals[snap].tolist(),
                     "steps": traj.steps}
+    result["map"] = reading.summary
     if image is not None or video is not None:
         import numpy as np
 
@@ -280,7 +399,7 @@ def simulate(
             maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax)
             result["video"] = str(video)
     if as_json:
-        print(json.dumps(result))
+        _print_json(result)
     else:
         for t, r in zip(result["times"], result["residual"], strict=True):
             console.print(f"t = {t:<10.4g} residual max|e_i| = {r:.4g}")
@@ -290,7 +409,7 @@ def simulate(
 
 
 def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_end, seed, image, video, frames,
-                      as_json) -> None:
+                      as_json, map_info=None) -> None:
     """``simulate --events`` / link options: a :class:`~biasedmin.Consensus` driven by an event script."""
     import numpy as np
 
@@ -327,6 +446,7 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
                     "max_error": net.error(), "reachable": int(fin.sum())}
     if links is not None:
         result["links"] = links
+    result["map"] = map_info
     if image is not None or video is not None:
         from .viz import maps
 
@@ -347,7 +467,7 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
             maps.wave_video(grid, states, video, vmax=vmax)
             result["video"] = str(video)
     if as_json:
-        print(json.dumps(result, default=float))
+        _print_json(result)
         return
     for r in recs:
         after = "not before the next event" if r["reconverged"] is None else f"{r['reconverged']:.6g}"
@@ -360,22 +480,15 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
             console.print(f"wrote {result[key]}")
 
 
-def _read_map(path: Path, connectivity: int | None):
-    """Read MAP with :func:`biasedmin.io.read_map`, optionally with another connectivity."""
-    from .io import read_map
-
-    grid = read_map(path)
-    if connectivity is not None and connectivity != grid.connectivity:
-        from .grid import GridMap
-
-        grid = GridMap(grid.free, connectivity=connectivity, corner_cutting=grid.corner_cutting,
-                       resolution=grid.resolution, origin=grid.origin)
-    return grid
-
-
 @app.command()
 def cover(
     map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
+    free_thresh: float | None = FREE_THRESH,
+    occupied_thresh: float | None = OCCUPIED_THRESH,
+    negate: bool | None = NEGATE,
+    resolution: float | None = RESOLUTION,
+    unknown: str | None = UNKNOWN,
+    origin: str | None = ORIGIN,
     start: str = typer.Option(..., "--start", help="start cell ROW,COL (top-left cell of the tool footprint)"),
     tool: int = typer.Option(1, "--tool", help="footprint size K: a K x K square"),
     policy: str = typer.Option("smooth", "--policy", help="smooth (default) or paper"),
@@ -395,15 +508,19 @@ def cover(
     """Complete coverage path from START with biased min-consensus (uncovered cells are the leaders)."""
     from ._output import check_output
     from .coverage import cover as bm_cover
+    from .io import map_inputs
 
-    for out in (image, video):  # fail before planning, never over the input map
+    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
+    for out in (image, video):  # fail before planning, never over any file the command reads
         if out is not None:
-            check_output(out, force=force, inputs=[map_file])
-    grid = _read_map(map_file, connectivity)
+            check_output(out, force=force, inputs=map_inputs(map_file))
+    reading = _load_map(map_file, opts, as_json, connectivity)
+    grid = reading.grid
     plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega,
                     rank_tours=rank_tours, overlap_guard=overlap_guard)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
               "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
+    result["map"] = reading.summary
     if image is not None:
         from .viz.coverage import coverage_figure
 
@@ -415,7 +532,7 @@ def cover(
         coverage_video(plan, video)
         result["video"] = str(video)
     if as_json:
-        print(json.dumps(result))
+        _print_json(result)
         return
     m = plan.metrics
     console.print(f"coverage     {100 * m['coverage_ratio']:.2f} % of {m['n_reachable']} reachable cells "
@@ -439,7 +556,8 @@ def main() -> None:
     try:
         app(args=_optional_values(sys.argv[1:]))
     except BiasedMinError as exc:
-        err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
+        err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {escape(str(exc))}", highlight=False,
+                          soft_wrap=True)
         sys.exit(exc.exit_code)
     except KeyboardInterrupt:
         err_console.print("interrupted")

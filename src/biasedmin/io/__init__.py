@@ -8,6 +8,7 @@ from typing import Any
 from ..errors import MapFormatError
 from .edgelist import read_edgelist
 from .images import IMAGE_SUFFIXES, read_image
+from .maps import MapRead, MapReadOptions, load_map, map_inputs
 from .movingai import read_movingai
 from .ros import RosMap, read_ros, read_ros_occupancy
 from .scen import Problem, read_scen
@@ -15,7 +16,8 @@ from .writers import atomic_write, write_distances, write_path
 
 __all__ = [
     "read_edgelist", "read_image", "read_ros", "read_ros_occupancy", "RosMap", "read_movingai", "read_scen",
-    "Problem", "read_map", "write_distances", "write_path", "atomic_write", "MAP_SUFFIXES",
+    "Problem", "read_map", "write_distances", "write_path", "atomic_write", "MAP_SUFFIXES", "load_map", "map_inputs",
+    "MapReadOptions", "MapRead",
 ]
 
 MAP_SUFFIXES = {**{s: "image" for s in IMAGE_SUFFIXES}, ".yaml": "ros", ".yml": "ros", ".map": "movingai"}
@@ -44,5 +46,6 @@ def read_map(path: str | Path, **kwargs: Any):
     reader = {"image": read_image, "ros": read_ros, "movingai": read_movingai}[kind]
     grid = reader(p, **kwargs)
     if grid.n_free == 0:
-        raise MapFormatError("the map has no free cell (nothing to solve on; check threshold/invert/negate)", p)
+        raise MapFormatError("the map has no free cell (nothing to solve on; check the thresholds, negate/invert and "
+                             "unknown)", p)
     return grid

@@ -1,4 +1,4 @@
-"""Occupancy images (PNG, PGM, BMP, JPEG, ...) read with Pillow: light pixels are free."""
+"""Occupancy images (PNG, PGM, BMP, JPEG, ...) read with Pillow, classified by ROS map_server's thresholds."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from ..errors import MapFormatError
 from ..grid import GridMap
 from ._common import MAX_CELLS, check_file, memory_needed
 
-__all__ = ["read_image", "read_grey"]
+__all__ = ["read_image", "read_grey", "image_occupancy", "occupancy_to_free", "check_thresholds", "FREE_THRESH",
+           "OCCUPIED_THRESH", "UNKNOWN_CHOICES"]
 
 IMAGE_SUFFIXES = {".png", ".pgm", ".ppm", ".pbm", ".bmp", ".jpg", ".jpeg", ".tif", ".tiff", ".gif"}
 
@@ -66,6 +67,77 @@ def read_grey(path: str | Path, with_alpha: bool = False) -> tuple[np.ndarray, n
     return grey, (alpha if with_alpha else None)
 
 
+#: map_server's usual thresholds (the values ``map_saver`` writes into every ROS map YAML).
+FREE_THRESH = 0.196
+OCCUPIED_THRESH = 0.65
+#: How unknown cells (between the thresholds, or transparent) may be treated.
+UNKNOWN_CHOICES = ("occupied", "free")
+
+
+def check_thresholds(free_thresh: float, occupied_thresh: float, where: str = "") -> tuple[float, float]:
+    """Refuse thresholds outside [0, 1] or out of order (map_server's rule: 0 <= free < occupied <= 1)."""
+    from ..errors import ParameterError
+
+    vals = []
+    for name, v in (("free_thresh", free_thresh), ("occupied_thresh", occupied_thresh)):
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name}{where} must be a number in [0, 1], got {v!r}") from None
+        if not (0.0 <= v <= 1.0):
+            raise ParameterError(f"{name}{where} must lie in [0, 1], got {v!r}")
+        vals.append(v)
+    if not vals[0] < vals[1]:
+        raise ParameterError(f"thresholds out of order{where}: need free_thresh < occupied_thresh, got "
+                             f"free_thresh={vals[0]}, occupied_thresh={vals[1]}")
+    return vals[0], vals[1]
+
+
+def image_occupancy(
+    path: str | Path,
+    free_thresh: float = FREE_THRESH,
+    occupied_thresh: float = OCCUPIED_THRESH,
+    negate: bool = False,
+    threshold: float | None = None,
+) -> np.ndarray:
+    """Classify each pixel of an image as map_server does: int8 0 free, 100 occupied, -1 unknown.
+
+    ``p = (255 - grey) / 255`` (``grey / 255`` when ``negate``); occupied where ``p > occupied_thresh``,
+    free where ``p < free_thresh``, unknown in between. Transparent pixels (alpha < 128) are unknown.
+    With ``threshold`` (a grey level in [0, 255]) there is no unknown band: free where ``grey > threshold``
+    (``grey < threshold`` when ``negate``), occupied elsewhere.
+    """
+    grey, alpha = read_grey(path, with_alpha=True)
+    out = np.full(grey.shape, 100, dtype=np.int8)
+    if threshold is not None:
+        threshold = float(threshold)
+        if not (0.0 <= threshold <= 255.0):
+            raise MapFormatError(f"threshold must lie in [0, 255], got {threshold}", Path(path))
+        out[grey < threshold if negate else grey > threshold] = 0
+    else:
+        free_thresh, occupied_thresh = check_thresholds(free_thresh, occupied_thresh)
+        p = grey / 255.0 if negate else (255.0 - grey) / 255.0
+        out[p < free_thresh] = 0
+        out[~(p < free_thresh) & ~(p > occupied_thresh)] = -1
+    if alpha is not None:
+        out[alpha < 128] = -1
+    return out
+
+
+def occupancy_to_free(occupancy: np.ndarray, unknown: str = "occupied") -> np.ndarray:
+    """Free mask of an occupancy array (0..49 free, 50..100 occupied, -1 unknown as ``unknown`` says)."""
+    if unknown == "blocked":  # read_ros's older spelling
+        unknown = "occupied"
+    if unknown not in UNKNOWN_CHOICES:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"unknown must be 'occupied' or 'free', got {unknown!r}")
+    free = (occupancy >= 0) & (occupancy < 50)
+    if unknown == "free":
+        free |= occupancy == -1
+    return free
+
+
 def read_image(
     path: str | Path,
     threshold: float | None = None,
@@ -74,42 +146,46 @@ def read_image(
     corner_cutting: bool = False,
     resolution: float = 1.0,
     origin: tuple[float, float] = (0.0, 0.0),
+    *,
+    free_thresh: float = FREE_THRESH,
+    occupied_thresh: float = OCCUPIED_THRESH,
+    unknown: str = "occupied",
 ) -> GridMap:
-    """Read an occupancy image as a :class:`~biasedmin.GridMap`; light pixels are free by default.
+    """Read an occupancy image as a :class:`~biasedmin.GridMap` with ROS map_server's rule.
 
-    Colour images are converted to grey as the mean of R, G and B. Transparent pixels (alpha < 128) are
-    blocked. Image row 0 is grid row 0 (the top).
+    Colour images are converted to grey as the mean of R, G and B. A pixel's occupancy is
+    ``p = (255 - grey) / 255`` (``grey / 255`` when ``invert``, map_server's ``negate``): occupied where
+    ``p > occupied_thresh``, free where ``p < free_thresh`` and unknown in between; transparent pixels
+    (alpha < 128) are unknown. Unknown cells are blocked unless ``unknown="free"``. With the defaults
+    (0.196, 0.65) grey levels above 205 are free, below 90 occupied; light-grey walls are not free.
+    Image row 0 is grid row 0 (the top).
 
     Parameters
     ----------
     path : str or Path
         PNG, PGM, BMP, JPEG or any image Pillow reads.
     threshold : float, optional
-        Grey level in [0, 255]: a pixel is free where ``grey > threshold`` (``grey < threshold`` when
-        ``invert``). Default 127.5, the middle; for JPEG noise this is robust.
+        A single grey level in [0, 255] instead of the two thresholds: free where ``grey > threshold``
+        (``grey < threshold`` when ``invert``), no unknown band.
     invert : bool
-        Dark pixels are free instead (e.g. a maze drawn in white on black... or walls drawn light).
+        Dark pixels are free instead (map_server's ``negate``).
     connectivity, corner_cutting, resolution, origin
         Passed to :class:`~biasedmin.GridMap`.
+    free_thresh, occupied_thresh : float
+        map_server's thresholds in [0, 1] (default 0.196 and 0.65, as ``map_saver`` writes them).
+    unknown : {"occupied", "free"}
+        How unknown pixels are treated.
 
     Examples
     --------
     >>> import numpy as np, tempfile, os
     >>> from PIL import Image
     >>> import biasedmin as bm
-    >>> img = np.full((3, 5), 255, np.uint8); img[1, 1:4] = 0
+    >>> img = np.full((3, 5), 255, np.uint8); img[1, 1:4] = 0; img[0, 0] = 180   # 180: unknown
     >>> f = os.path.join(tempfile.mkdtemp(), "m.png"); Image.fromarray(img).save(f)
-    >>> bm.io.read_image(f).n_free
-    12
+    >>> bm.io.read_image(f).n_free, bm.io.read_image(f, unknown="free").n_free
+    (11, 12)
     """
-    grey, alpha = read_grey(path, with_alpha=True)
-    if threshold is None:
-        threshold = 127.5
-    threshold = float(threshold)
-    if not (0.0 <= threshold <= 255.0):
-        raise MapFormatError(f"threshold must lie in [0, 255], got {threshold}", Path(path))
-    free = grey < threshold if invert else grey > threshold
-    if alpha is not None:
-        free &= alpha >= 128
-    return GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting, resolution=resolution,
-                   origin=origin)
+    occ = image_occupancy(path, free_thresh, occupied_thresh, invert, threshold)
+    return GridMap(occupancy_to_free(occ, unknown), connectivity=connectivity, corner_cutting=corner_cutting,
+                   resolution=resolution, origin=origin)

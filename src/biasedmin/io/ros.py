@@ -17,14 +17,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ..errors import MapFormatError
 from ..grid import GridMap
 from ._common import check_file
-from .images import read_grey
+from .images import occupancy_to_free, read_grey
 
 __all__ = ["read_ros", "read_ros_occupancy", "RosMap"]
 
@@ -103,8 +102,17 @@ def _number(doc: dict, key: str, path: Path) -> float:
     return v
 
 
-def read_ros_occupancy(yaml_path: str | Path) -> RosMap:
+def read_ros_occupancy(
+    yaml_path: str | Path,
+    *,
+    free_thresh: float | None = None,
+    occupied_thresh: float | None = None,
+    negate: bool | None = None,
+) -> RosMap:
     """Read a map_server YAML and its image into the int8 occupancy values Nav2 would publish.
+
+    ``free_thresh``, ``occupied_thresh`` and ``negate`` override the YAML's values when given (the
+    command line's ``--free-thresh``, ``--occupied-thresh`` and ``--negate``).
 
     Examples
     --------
@@ -129,6 +137,9 @@ def read_ros_occupancy(yaml_path: str | Path) -> RosMap:
     img_path = Path(image)
     if not img_path.is_absolute():
         img_path = path.parent / img_path  # relative to the YAML, as map_server resolves it
+    if img_path.is_dir():
+        raise MapFormatError(f"image {image!r} named by the YAML is a folder ({img_path}), not an image file",
+                             path, _line_of(path, "image"))
     if not img_path.is_file():
         raise MapFormatError(f"image {image!r} named by the YAML not found (looked for {img_path})", path,
                              _line_of(path, "image"))
@@ -138,7 +149,7 @@ def read_ros_occupancy(yaml_path: str | Path) -> RosMap:
     origin = doc["origin"]
     if (not isinstance(origin, (list, tuple)) or len(origin) != 3
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin)):
-        raise MapFormatError(f"'origin' must be a list of three numbers [x, y, yaw], got {origin!r}", path,
+        raise MapFormatError(f"'origin' must be a list of three numbers (x, y, yaw), got {origin!r}", path,
                              _line_of(path, "origin"))
     occ_th = _number(doc, "occupied_thresh", path)
     free_th = _number(doc, "free_thresh", path)
@@ -148,10 +159,16 @@ def read_ros_occupancy(yaml_path: str | Path) -> RosMap:
             f"occupied_thresh={occ_th}", path, _line_of(path, "free_thresh"))
     negate_raw = doc["negate"]
     if isinstance(negate_raw, bool) or negate_raw in (0, 1):
-        negate = bool(negate_raw)
+        negate = bool(negate_raw) if negate is None else bool(negate)
     else:
         raise MapFormatError(f"'negate' must be 0, 1, true or false, got {negate_raw!r}", path,
                              _line_of(path, "negate"))
+    if free_thresh is not None or occupied_thresh is not None:
+        from .images import check_thresholds
+
+        free_th = free_th if free_thresh is None else free_thresh
+        occ_th = occ_th if occupied_thresh is None else occupied_thresh
+        free_th, occ_th = check_thresholds(free_th, occ_th, " (the options' values over the YAML's)")
     mode = doc.get("mode", "trinary")
     if mode not in MODES:
         raise MapFormatError(f"unknown 'mode' {mode!r}; one of {', '.join(MODES)}", path, _line_of(path, "mode"))
@@ -185,13 +202,20 @@ def read_ros(
     unknown: str = "blocked",
     connectivity: int = 8,
     corner_cutting: bool = False,
-    **kwargs: Any,
+    *,
+    free_thresh: float | None = None,
+    occupied_thresh: float | None = None,
+    negate: bool | None = None,
+    resolution: float | None = None,
+    origin: tuple[float, float] | None = None,
 ) -> GridMap:
     """Read a ROS map_server map (YAML + image) as a :class:`~biasedmin.GridMap`.
 
     A cell is free when its occupancy value is in [0, 50) (in trinary mode: exactly the free cells);
-    unknown cells (-1) are blocked unless ``unknown="free"``. The grid keeps ``resolution`` (so distances
-    are in metres) and ``origin`` (so :meth:`~biasedmin.GridMap.cell_to_world` gives map coordinates).
+    unknown cells (-1) are blocked unless ``unknown="free"`` (``"occupied"`` is the same as ``"blocked"``).
+    The grid keeps ``resolution`` (so distances are in metres) and ``origin`` (so
+    :meth:`~biasedmin.GridMap.cell_to_world` gives map coordinates). ``free_thresh``, ``occupied_thresh``,
+    ``negate``, ``resolution`` (m per cell) and ``origin`` (x, y) override the YAML's values when given.
 
     Examples
     --------
@@ -201,14 +225,11 @@ def read_ros(
     >>> grid is None or (grid.n_free, grid.resolution) == (7939, 0.05)
     True
     """
-    if unknown not in ("blocked", "free"):
-        raise MapFormatError(f"unknown= must be 'blocked' or 'free', got {unknown!r}", Path(yaml_path))
-    if kwargs:
-        raise TypeError(f"read_ros() got unexpected keyword argument(s) {', '.join(kwargs)}")
-    m = read_ros_occupancy(yaml_path)
-    occ = m.occupancy
-    free = (occ >= 0) & (occ < 50)
-    if unknown == "free":
-        free |= occ == -1
-    return GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting, resolution=m.resolution,
-                   origin=(m.origin[0], m.origin[1]))
+    if unknown not in ("blocked", "occupied", "free"):
+        raise MapFormatError(f"unknown= must be 'blocked' (or 'occupied') or 'free', got {unknown!r}",
+                             Path(yaml_path))
+    m = read_ros_occupancy(yaml_path, free_thresh=free_thresh, occupied_thresh=occupied_thresh, negate=negate)
+    free = occupancy_to_free(m.occupancy, unknown)
+    return GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting,
+                   resolution=m.resolution if resolution is None else resolution,
+                   origin=(m.origin[0], m.origin[1]) if origin is None else origin)
