@@ -76,6 +76,9 @@ def _good_pgm(tmp: Path) -> Path:
 def _cli(args: list[str]) -> Callable[[Path], object]:
     def run(tmp: Path) -> object:
         _good_map(tmp)
+        _good_pgm(tmp)
+        _write(tmp, "m.yaml", GOOD_YAML)
+        _write(tmp, "badorigin.yaml", GOOD_YAML.replace("[0.0, 0.0, 0.0]", "[0.0, 0.0]"))
         _write(tmp, "g.txt", "0 1 1\n1 2 1\n3 4 1\n")
         (tmp / "exists.png").write_bytes(b"keep me")
         from biasedmin.cli import app
@@ -200,6 +203,21 @@ def _entries() -> list[Entry]:
           "thresholds out of order"),
         E("ros-invalid-yaml", "ros", "a YAML syntax error",
           lambda t: bm.io.read_ros(_write(t, "m.yaml", "image: [m.pgm\nresolution: 0.05\n")), M, "invalid YAML"),
+        E("ros-image-is-folder", "ros", "YAML whose image is a folder ('image: .')",
+          lambda t: bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML.replace("m.pgm", "."))), M,
+          "m.yaml:1: image '.' named by the YAML is a folder"),
+        E("ros-threshold-override-order", "ros", "free_thresh=0.7 given over a YAML whose occupied_thresh is 0.65",
+          lambda t: (_good_pgm(t), bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML), free_thresh=0.7))[1], P,
+          "thresholds out of order (the options' values over the YAML's)"),
+        E("image-bad-unknown", "image", "read_image(unknown='maybe')",
+          lambda t: bm.io.read_image(_good_pgm(t), unknown="maybe"), P, "unknown must be 'occupied' or 'free'"),
+        E("image-thresholds-out-of-order", "image", "read_image with free_thresh 0.8 above occupied_thresh 0.65",
+          lambda t: bm.io.read_image(_good_pgm(t), free_thresh=0.8), P, "thresholds out of order"),
+        E("map-options-on-movingai", "map", "load_map of a .map with negate=True (a MovingAI map has no grey levels)",
+          lambda t: bm.io.load_map(_good_map(t), bm.io.MapReadOptions(negate=True)), P, "has no grey levels"),
+        E("graph-too-large-to-draw", "output", "a graph figure of 1001 nodes (above MAX_DRAW_NODES)",
+          lambda t: __import__("biasedmin.viz.graphs", fromlist=["check_drawable"]).check_drawable(
+              bm.Graph.from_edges(range(1000), range(1, 1001))), bm.OutputError, "at most 1000 nodes"),
         E("ros-negative-resolution", "ros", "resolution -0.05",
           lambda t: (_good_pgm(t), bm.io.read_ros(_write(t, "m.yaml", GOOD_YAML.replace("0.05", "-0.05"))))[1], M,
           "'resolution' must be > 0"),
@@ -318,6 +336,32 @@ def _entries() -> list[Entry]:
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--loss", "2"], P, "loss must lie in [0, 1)"),
         C("cli-events-missing", "simulate --events naming a file that does not exist",
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--events", "{tmp}/none.yaml"], M, "none.yaml"),
+        C("cli-free-thresh-range", "--free-thresh 1.5 (an occupancy in [0, 1])",
+          ["solve", "{tmp}/m.pgm", "--free-thresh", "1.5", "--start", "0,0", "--goal", "2,3"], P,
+          "--free-thresh must be a number in [0, 1]"),
+        C("cli-thresholds-out-of-order", "--free-thresh 0.7 --occupied-thresh 0.6",
+          ["cover", "{tmp}/m.pgm", "--free-thresh", "0.7", "--occupied-thresh", "0.6", "--start", "0,0"], P,
+          "thresholds out of order"),
+        C("cli-bad-unknown", "--unknown maybe (occupied or free)",
+          ["solve", "{tmp}/m.yaml", "--unknown", "maybe", "--start", "0,0", "--goal", "2,3"], P,
+          "--unknown must be one of occupied, free"),
+        C("cli-bad-resolution", "--resolution 0",
+          ["simulate", "{tmp}/m.map", "--resolution", "0", "--goal", "0,0"], P, "--resolution must be a finite number"),
+        C("cli-bad-origin", "--origin 1 (two numbers X,Y)",
+          ["solve", "{tmp}/m.yaml", "--origin", "1", "--start", "0,0", "--goal", "2,3"], P,
+          "--origin must be written X,Y"),
+        C("cli-origin-without-resolution", "--origin on an image without --resolution",
+          ["solve", "{tmp}/m.pgm", "--origin", "1,2", "--start", "0,0", "--goal", "2,3"], P, "needs --resolution"),
+        C("cli-negate-on-movingai", "--negate on a MovingAI .map",
+          ["solve", "{tmp}/m.map", "--negate", "--start", "0,0", "--goal", "2,3"], P, "has no grey levels"),
+        C("cli-map-option-on-edge-list", "--resolution on an edge list",
+          ["solve", "{tmp}/g.txt", "--resolution", "0.05", "--start", "0", "--goal", "2"], P, "is an edge list"),
+        C("cli-output-is-yaml-image", "--image naming the image a ROS YAML reads, with --force",
+          ["solve", "{tmp}/m.yaml", "--start", "0,0", "--goal", "2,3", "--image", "{tmp}/m.pgm", "--force"],
+          bm.OutputError, "refusing to overwrite the input file"),
+        C("cli-ros-bad-origin", "ROS YAML with a two-number origin (the message keeps (x, y, yaw))",
+          ["solve", "{tmp}/badorigin.yaml", "--start", "0,0", "--goal", "2,3"], M,
+          "'origin' must be a list of three numbers (x, y, yaw), got [0.0, 0.0]"),
         C("cli-demo-out-not-empty", "demo --out into a non-empty folder, without --force",
           ["demo", "--out", "{tmp}"], bm.OutputError, "folder is not empty; pass --force"),
     ]

@@ -18,7 +18,7 @@ def test_solve_edge_list_json(tmp_path):
     out = run_cli("solve", f, "--start", 2, "--goal", 0, "--json")
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
-    assert res == {"length": 3.5, "path": [2, 1, 0], "destination": 0}
+    assert res == {"length": 3.5, "length_unit": "weight units", "path": [2, 1, 0], "destination": 0}
 
 
 def test_solve_errors_are_one_line_with_distinct_codes(tmp_path):

@@ -102,8 +102,9 @@ def _json_safe(obj, notes: dict, key: str = ""):
 
 
 _JSON_NOTES = {
-    "max_error": "some cells cannot reach any destination (cut off), so their error has no bound",
-    "residual": "some cells cannot reach any destination, so their states have no equilibrium",
+    "max_error": "some states are still +inf or unbounded: cells the wave from the destinations has not reached "
+                 "yet, or cells cut off from every destination",
+    "residual": "some states are +inf or unbounded (cells not reached yet, or cut off from every destination)",
     "length": "no destination is reachable",
 }
 
