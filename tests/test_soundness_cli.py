@@ -165,6 +165,7 @@ def test_item12_resolution_scales_lengths_and_time(tmp_path):
     drive = [m["time_s"] - m["rotation_rad"] / m["omega"] for m in (a, b)]
     assert math.isclose(drive[1] * 20, drive[0], rel_tol=1e-9)
     assert (plain["map"]["unit"], fine["map"]["unit"], fine["map"]["resolution"]) == ("cells", "m", 0.05)
+    assert (plain["length_unit"], fine["length_unit"]) == ("cells", "m")
     s1 = strict_json(run_cli("solve", f, "--start", "0,0", "--goal", "7,10", "--json").stdout)
     s2 = strict_json(run_cli("solve", f, "--start", "0,0", "--goal", "7,10", "--json", "--resolution", "0.05").stdout)
     assert math.isclose(s2["length"], 0.05 * s1["length"], rel_tol=1e-12)
@@ -331,6 +332,11 @@ def test_item28_io_messages_keep_their_values(tmp_path):
     res = run_cli("solve", y, "--start", "0,0", "--goal", "1,1")
     assert res.returncode == 3
     assert "three numbers (x, y, yaw), got [0.0, 0.0]" in " ".join(res.stderr.split()), res.stderr
+    # an edge list's bad weight names the line and the edge
+    g = tmp_path / "g.txt"
+    g.write_text("0 1 1\n1 2 heavy\n")
+    res = run_cli("solve", g, "--start", "0", "--goal", "2")
+    assert res.returncode == 3 and "g.txt:2: weight must be a number, got 'heavy' (edge 1 2)" in res.stderr
     # a value in square brackets (a file name here) is printed as written, not eaten as markup
     res = run_cli("solve", tmp_path / "[plan].map", "--start", "0,0", "--goal", "1,1")
     assert res.returncode == 3 and "[plan].map" in res.stderr, res.stderr

@@ -30,8 +30,8 @@ NEGATE = typer.Option(None, "--negate/--no-negate", help="dark pixels are free (
                       "the YAML's value, else no")
 RESOLUTION = typer.Option(None, "--resolution", help="metres per cell; default: the YAML's value, else none "
                           "(lengths in cells)")
-UNKNOWN = typer.Option(None, "--unknown", help="unknown cells (between the thresholds, or transparent): occupied "
-                       "(default) or free")
+UNKNOWN = typer.Option(None, "--unknown", metavar="occupied|free", help="unknown cells (between the thresholds, "
+                       "or transparent): occupied (default) or free")
 ORIGIN = typer.Option(None, "--origin", metavar="X,Y", help="map-frame x,y in metres of the lower-left corner of "
                       "the map; default: the YAML's value")
 
@@ -177,8 +177,9 @@ def solve(
         from .io import read_edgelist
 
         if opts.given():
-            raise ParameterError(f"{', '.join('--' + k.replace('_', '-') for k in opts.given())}: map reading "
-                                 f"options, but {map_file.name} is an edge list (weights are its lengths)")
+            names = [f"--{k.replace('_', '-')}" for k in opts.given()]
+            raise ParameterError(f"{', '.join(names)}: {'options' if len(names) > 1 else 'an option'} for reading "
+                                 f"maps, but {map_file.name} is an edge list (its weights are the lengths)")
         model = read_edgelist(map_file, directed=directed)
         src = _int(start)
         goals = [_int(g) for g in goal]
@@ -384,7 +385,7 @@ def simulate(
                                           integrator=integrator, progress=not as_json and sys.stderr.isatty())
     result: dict = {"times": traj.times[snap].tolist(), "residual": traj.residuals[snap].tolist(),
                     "steps": traj.steps}
-    result["map"] = reading.summary
+    result.update(length_unit=reading.summary["unit"], map=reading.summary)
     if image is not None or video is not None:
         import numpy as np
 
@@ -447,7 +448,7 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
                     "max_error": net.error(), "reachable": int(fin.sum())}
     if links is not None:
         result["links"] = links
-    result["map"] = map_info
+    result.update(length_unit=None if map_info is None else map_info["unit"], map=map_info)
     if image is not None or video is not None:
         from .viz import maps
 
@@ -521,7 +522,7 @@ def cover(
                     rank_tours=rank_tours, overlap_guard=overlap_guard)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
               "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
-    result["map"] = reading.summary
+    result.update(length_unit=reading.summary["unit"], map=reading.summary)
     if image is not None:
         from .viz.coverage import coverage_figure
 

@@ -50,11 +50,11 @@ def read_edgelist(path: str | Path, directed: bool = False, n_nodes: int | None 
         try:
             w = float(parts[2]) if len(parts) == 3 else 1.0
         except ValueError:
-            raise MapFormatError(f"weight must be a number, got {parts[2]!r}", path, lineno) from None
+            raise MapFormatError(f"weight must be a number, got {parts[2]!r} (edge {u} {v})", path, lineno) from None
         if u < 0 or v < 0:
             raise MapFormatError(f"node ids must be >= 0, got {u} {v}", path, lineno)
         if not np.isfinite(w) or w <= 0:
-            raise MapFormatError(f"weight must be finite and > 0, got {parts[2]}", path, lineno)
+            raise MapFormatError(f"weight must be finite and > 0, got {parts[2]} (edge {u} {v})", path, lineno)
         us.append(u)
         vs.append(v)
         ws.append(w)

@@ -100,7 +100,7 @@ class MapRead:
         if s["unit"] == "m":
             parts.append(f"resolution {s['resolution']:g} m per cell ({src['resolution']})")
         else:
-            parts.append("resolution not given: lengths in cells")
+            parts.append("resolution not given: lengths in cells (time estimates take 1 m per cell)")
         if s.get("free_thresh") is not None:
             parts.append(f"free below {s['free_thresh']:g} ({src['free_thresh']}), occupied above "
                          f"{s['occupied_thresh']:g} ({src['occupied_thresh']}), negate {s['negate']} "
