@@ -36,7 +36,8 @@ import biasedmin as bm
 from . import _maps
 
 HERE = Path(__file__).resolve().parent
-RESULTS = HERE / "results"
+RESULTS = HERE / "results"  # the tracked numbers of benchmarks/README.md: written only with --out benchmarks/results
+USER_RESULTS = Path("bench_results")  # default --out: untracked (.gitignore), relative to where it runs
 DIAG = np.sqrt(2.0)
 
 
@@ -665,7 +666,8 @@ def machine() -> dict:
     return info
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser():
+    """The command line of ``python -m benchmarks`` (and ``biasedmin bench``)."""
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n")[0])
@@ -674,11 +676,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--huge", action="store_true", help="also solve a 10^8-cell grid (about 1.5 GB)")
     ap.add_argument("--only", default="", help="comma list of parts: grids,graphs,ode,memory,scaling,compile")
     ap.add_argument("--budget", type=float, default=60.0, help="seconds per slow peer before it is cut short")
-    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--out", type=Path, default=USER_RESULTS,
+                    help="folder for the results (default ./bench_results, untracked; the tracked numbers are "
+                         "refreshed with --out benchmarks/results)")
     ap.add_argument("--tag", default="", help="suffix of the result file names")
     ap.add_argument("--sides", default="", help="comma list of the scaling grids' side lengths (default "
                     "512,1024,2048,4096; --quick 256-2048)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     parts = set(args.only.split(",")) if args.only else {"grids", "graphs", "ode", "memory", "scaling", "compile"}
     info = machine()
     print(f"machine: {info}", flush=True)

@@ -94,6 +94,19 @@ def _open(rows: int = 3, cols: int = 4) -> bm.GridMap:
     return bm.GridMap(free)
 
 
+def _wave(out: Path, n_frames: int) -> Path:
+    """``viz.maps.wave_video`` of ``n_frames`` zero fields on :func:`_open` (a broadcast view: no memory)."""
+    from biasedmin.viz.maps import wave_video
+
+    return wave_video(_open(), np.broadcast_to(np.zeros((1, 3, 4)), (n_frames, 3, 4)), out)
+
+
+def _simulate_maze(**kwargs: object) -> object:
+    from biasedmin.maze import simulate_maze
+
+    return simulate_maze(_open(), [(0, 0)], **kwargs)
+
+
 def _entries() -> list[Entry]:
     E = Entry
 
@@ -286,7 +299,17 @@ def _entries() -> list[Entry]:
         E("output-bad-distances", "output", "write_distances given Python objects",
           lambda t: bm.io.write_distances(t / "d.npy", [object()]), bm.OutputError, "nothing written"),
         E("output-unknown-format", "output", "write_path to a .xml file",
-          lambda t: bm.io.write_path(t / "p.xml", [0, 1]), bm.OutputError, "unknown path format"),
+          lambda t: bm.io.write_path(t / "p.xml", [0, 1]), bm.OutputError, "unsupported path format '.xml'"),
+        E("output-exists-no-force", "output", "write_path over an existing file without force=True",
+          lambda t: bm.io.write_path(_write(t, "p.json", "{}"), [0, 1]), bm.OutputError, "exists; pass --force"),
+        E("output-video-suffix", "output", "wave_video to a .avi file (only .gif / .mp4)",
+          lambda t: _wave(t / "w.avi", 2), bm.OutputError,
+          "unsupported video format '.avi'"),
+        E("output-video-too-big", "output", "wave_video of 10^9 frames (memory refused before rendering)",
+          lambda t: _wave(t / "w.gif", 10**9), P, "of memory"),
+        E("maze-frames-too-many", "parameter", "simulate_maze with frames = 10^9 (memory refused before work)",
+          lambda t: _simulate_maze(frames=10**9), P,
+          "frames=1,000,000,000"),
         # ---------------------------------------------------------------- command line
         C("cli-bad-cell", "--start written 1;2 instead of ROW,COL",
           ["solve", "{tmp}/m.map", "--start", "1;2", "--goal", "0,0"], P, "a cell must be written ROW,COL"),
@@ -313,7 +336,42 @@ def _entries() -> list[Entry]:
           bm.OutputError, "does not exist"),
         C("cli-bad-video-suffix", "--video out.avi (only .mp4 / .gif)",
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--video", "{tmp}/w.avi"],
-          P, "--video must end in .mp4 or .gif"),
+          bm.OutputError, "unsupported --video format '.avi'; supported: .gif, .mp4"),
+        C("cli-cover-video-suffix", "cover --video out.avi: the same error and exit code as simulate",
+          ["cover", "{tmp}/m.map", "--start", "0,0", "--video", "{tmp}/w.avi"],
+          bm.OutputError, "unsupported --video format '.avi'"),
+        C("cli-bad-image-suffix", "solve --image p.pgm (not a format the figure can be written in)",
+          ["solve", "{tmp}/m.map", "--start", "0,0", "--goal", "2,3", "--image", "{tmp}/p.pgm"],
+          bm.OutputError, "unsupported --image format '.pgm'; supported: .png"),
+        C("cli-image-no-suffix", "simulate --image p (no suffix)",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--image", "{tmp}/p"],
+          bm.OutputError, "no suffix to tell the --image format"),
+        C("cli-frames-zero", "simulate --frames 0",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--frames", "0", "--video", "{tmp}/w.gif"],
+          P, "--frames must be an integer >= 2"),
+        C("cli-frames-too-many", "simulate --frames 10^9 --video (memory refused before simulating)",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--frames", "1000000000", "--video", "{tmp}/w.gif"],
+          P, "(--frames 1000000000) would need about"),
+        C("cli-bad-connectivity", "cover --connectivity 6",
+          ["cover", "{tmp}/m.map", "--start", "0,0", "--connectivity", "6"], P, "--connectivity must be 4 or 8"),
+        C("cli-bad-integrator", "simulate --integrator leapfrog",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--integrator", "leapfrog"], P,
+          "--integrator must be one of"),
+        C("cli-bad-method", "solve --method dijkstra",
+          ["solve", "{tmp}/m.map", "--start", "0,0", "--goal", "2,3", "--method", "dijkstra"], P,
+          "--method must be one of auto, event"),
+        C("cli-bad-policy", "cover --policy zigzag",
+          ["cover", "{tmp}/m.map", "--start", "0,0", "--policy", "zigzag"], P, "--policy must be one of smooth"),
+        C("cli-bad-snapshots", "simulate --snapshots 0",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--snapshots", "0"], P, "--snapshots must be a count >= 1"),
+        C("cli-bad-max-gap", "simulate --max-gap 0",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--max-gap", "0"], P, "--max-gap must be an integer >= 1"),
+        C("cli-bad-rounds", "simulate --rounds 0",
+          ["simulate", "{tmp}/m.map", "--goal", "0,0", "--rounds", "0"], P, "--rounds must be an integer >= 1"),
+        C("cli-bad-omega", "cover --omega 0",
+          ["cover", "{tmp}/m.map", "--start", "0,0", "--omega", "0"], P, "omega must be a finite number > 0"),
+        C("cli-bad-repeat", "bench --repeat 0",
+          ["bench", "--repeat", "0"], P, "--repeat must be an integer >= 1"),
         C("cli-bad-loss", "simulate --loss 2 (a probability)",
           ["simulate", "{tmp}/m.map", "--goal", "0,0", "--loss", "2"], P, "loss must lie in [0, 1)"),
         C("cli-events-missing", "simulate --events naming a file that does not exist",

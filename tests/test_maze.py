@@ -158,7 +158,7 @@ def test_cli_simulate(tmp_path):
     (["solve", "{f}", "--start", "1;1", "--goal", "9,9"], 2, "ROW,COL"),
     (["simulate", "{f}", "--goal", "0,0"], 3, "obstacle"),
     (["simulate", "{f}", "--goal", "9,9", "--eps", "-1"], 2, "eps"),
-    (["simulate", "{f}", "--goal", "9,9", "--video", "x.avi"], 2, "mp4"),
+    (["simulate", "{f}", "--goal", "9,9", "--video", "x.avi"], 3, "mp4"),  # OutputError, as in cover (item 20)
     (["solve", "{b}", "--start", "1,1", "--goal", "9,9"], 3, "row 0 has"),
     (["solve", "{f}", "--start", "1,1", "--goal", "9,9", "--image", "{f}"], 3, "input"),
     (["simulate", "{f}", "--goal", "9,9", "--video", "{u}"], 3, "exists"),

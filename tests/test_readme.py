@@ -1,6 +1,5 @@
-"""The README's Python examples run as written (from the repository root)."""
+"""The README's Python examples run as written, from a fresh clone alone (no ../shared data)."""
 
-import os
 import re
 from pathlib import Path
 
@@ -9,19 +8,27 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_readme_examples_run(shared_data, capsys):
-    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+def _blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+
+
+def test_readme_examples_run(tmp_path, monkeypatch, capsys):
+    """Item 26: every Python block runs from a folder with no ../shared beside it (a user's clone)."""
+    blocks = _blocks()
     assert len(blocks) >= 2
-    cwd = os.getcwd()
-    os.chdir(ROOT)
-    try:
-        for block in blocks:
-            exec(compile(block, "README.md", "exec"), {})
-    finally:
-        os.chdir(cwd)
+    assert not (tmp_path.parent / "shared").exists()
+    monkeypatch.chdir(tmp_path)
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "[0. 4. 4. 3. 1. 2. 5. 6. 4. 7.]" in out
     assert "[10, 8, 3, 6, 5, 1]" in out and "[10, 8, 9, 4, 6, 5, 1]" in out
+    assert "58.355 49" in out  # the shipped arena map: the length and cells the README's comment states
+
+
+def test_item26_readme_needs_no_shared_data():
+    text = (ROOT / "README.md").read_text()
+    assert "../shared" not in text and "shared/data" not in text
 
 
 def test_readme_keeps_the_two_setup_commands():

@@ -6,6 +6,10 @@ import os
 
 from .errors import BiasedMinError
 
+#: Extra memory of a GIF encoder (Pillow palette conversion of every frame), per byte of RGB frames;
+#: measured with imageio's Pillow writer (2.2-2.5), rounded up.
+GIF_ENCODER_FACTOR = 3.0
+
 
 def fmt_bytes(n: float) -> str:
     """1536 -> '1.5 KB'."""
@@ -25,9 +29,33 @@ def physical_memory() -> int | None:
         return None
 
 
+def available_memory() -> int | None:
+    """Bytes a new allocation can get now (Linux: MemAvailable), else the physical memory, or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return physical_memory()
+
+
 def require(nbytes: float, what: str, error: type[BiasedMinError]) -> None:
-    """Raise ``error`` when ``nbytes`` exceeds the physical memory, naming what needs how much."""
+    """Raise ``error`` when ``nbytes`` exceeds the memory available now, naming what needs how much."""
     total = physical_memory()
-    if total is not None and nbytes > total:
-        raise error(f"{what} would need about {fmt_bytes(nbytes)} of memory, more than this machine's "
-                    f"{fmt_bytes(total)}")
+    avail = available_memory()
+    if avail is not None and nbytes > avail:
+        of = f" (of {fmt_bytes(total)})" if total is not None and total != avail else ""
+        raise error(f"{what} would need about {fmt_bytes(nbytes)} of memory, more than the {fmt_bytes(avail)} "
+                    f"available on this machine{of}")
+
+
+def video_bytes(n_frames: int, height: int, width: int, suffix: str, copies: int = 1) -> float:
+    """Memory of writing ``n_frames`` RGB frames of ``height x width`` pixels as a ``suffix`` video.
+
+    ``copies`` of the frames are held at once (the rendered array, a stacked copy); a GIF's encoder
+    holds about :data:`GIF_ENCODER_FACTOR` more; MP4 frames are streamed to ffmpeg.
+    """
+    frames = 3.0 * n_frames * height * width
+    return frames * (copies + (GIF_ENCODER_FACTOR if suffix.lower() == ".gif" else 0.0))

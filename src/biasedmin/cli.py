@@ -11,14 +11,19 @@ import numpy as np
 import typer
 from rich.console import Console
 
+from .coverage import FIELDS, POLICIES
 from .errors import BiasedMinError, ParameterError
+from .simulate import INTEGRATORS
+from .solve import METHODS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Biased min-consensus: shortest paths, mazes and complete coverage.")
+                  help="Biased min-consensus: shortest paths, mazes and complete coverage.",
+                  rich_markup_mode=None)  # plain help: brackets such as [m/s] are text, not markup
 console = Console()
 err_console = Console(stderr=True)
 
 GRAPH_SUFFIXES = {".txt", ".csv", ".edges", ".tsv", ".el"}
+BENCH_PARTS = ("grids", "graphs", "ode", "memory", "scaling", "compile")
 
 
 def parse_cell(text: str) -> tuple[int, int]:
@@ -42,8 +47,9 @@ def _int(text: str) -> int:
 
 
 @app.command()
-def demo(out: Path = typer.Option(Path("demo_out"), "--out", help="folder for figures and videos"),
-         force: bool = typer.Option(False, "--force", help="replace figures in a non-empty --out folder")) -> None:
+def demo(out: Path = typer.Option(Path("demo_out"), "--out", metavar="DIR", help="folder for figures and videos"),
+         force: bool = typer.Option(False, "--force", metavar="", help="replace figures in a non-empty --out folder")
+         ) -> None:
     """Reproduce the paper's figures from built-in data."""
     from . import demo as demo_mod
     from .errors import OutputError
@@ -65,13 +71,17 @@ def demo(out: Path = typer.Option(Path("demo_out"), "--out", help="folder for fi
 @app.command()
 def solve(
     map_file: Path = typer.Argument(..., metavar="MAP", help="edge list (u v w), image, ROS .yaml or MovingAI .map"),
-    start: str = typer.Option(..., "--start", help="start node id, or ROW,COL on a map"),
-    goal: list[str] = typer.Option(..., "--goal", help="destination(s); repeat for several"),
-    directed: bool = typer.Option(False, "--directed", help="edge list is directed (u -> v)"),
-    method: str = typer.Option("auto", "--method"),
-    image: Path | None = typer.Option(None, "--image", help="write the path over the map as PNG"),
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
-    force: bool = typer.Option(False, "--force", help="replace an existing --image file"),
+    start: str = typer.Option(..., "--start", metavar="NODE|ROW,COL", help="start node id, or ROW,COL on a map"),
+    goal: list[str] = typer.Option(..., "--goal", metavar="NODE|ROW,COL",
+                                   help="destination; repeat --goal for several (the path goes to the nearest)"),
+    directed: bool = typer.Option(False, "--directed", metavar="", help="edge list is directed (u -> v)"),
+    method: str = typer.Option("auto", "--method", metavar="|".join(METHODS),
+                               help="event (event-triggered BMC, what auto picks), synchronous or asynchronous "
+                                    "rounds, continuous (the paper's ODE)"),
+    image: Path | None = typer.Option(None, "--image", metavar="FILE",
+                                      help="write the path over the map (.png, .jpg, .tif or .webp)"),
+    as_json: bool = typer.Option(False, "--json", metavar="", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", metavar="", help="replace an existing --image file"),
     dask: str | None = typer.Option(None, "--dask", metavar="[ADDRESS]",
                                     help="solve on Dask: a scheduler ADDRESS, or 'local' (also: no value) for a "
                                          "LocalCluster"),
@@ -80,8 +90,11 @@ def solve(
     from . import solve as bm_solve
     from ._output import check_output
 
+    _check_solve(method)
+
     if image is not None:  # fail before solving, never over the input map
         check_output(image, force=force, inputs=[map_file])
+    _check_suffixes(image, None)
 
     if map_file.suffix.lower() in GRAPH_SUFFIXES:
         from .io import read_edgelist
@@ -136,16 +149,24 @@ def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: 
 
 @app.command()
 def bench(
-    quick: bool = typer.Option(False, "--quick", help="fewer and smaller cases (a few minutes)"),
-    only: str = typer.Option("", "--only", help="comma list: grids,graphs,ode,memory,scaling,compile"),
-    repeat: int = typer.Option(5, "--repeat", help="runs per measurement (the median is reported)"),
+    quick: bool = typer.Option(False, "--quick", metavar="", help="fewer and smaller cases (a few minutes)"),
+    only: str = typer.Option("", "--only", metavar="PART,...",
+                             help="comma list of parts: " + ", ".join(BENCH_PARTS) + " (default: all)"),
+    repeat: int = typer.Option(5, "--repeat", help="runs per measurement, >= 1 (the median is reported)"),
+    out: Path = typer.Option(Path("bench_results"), "--out", metavar="DIR",
+                             help="folder for the result files (JSON, markdown, plot)"),
 ) -> None:
-    """Run the benchmark suite (biasedmin vs scipy, scikit-image, igraph, networkx) and print the table.
+    """Benchmarks against scipy, scikit-image, igraph and networkx.
 
-    Needs the repository's ``benchmarks/`` folder (run from the repository root) and the bench extras.
+    Runs the benchmark suite (biasedmin and the peers on the same inputs) and prints the table.
+
+    Needs the repository's benchmarks/ folder (run from the repository root) and the bench extras.
+    The results go to --out (./bench_results by default), never over the repository's tracked numbers.
     """
     import importlib
     import os
+
+    _check_bench(repeat, only, out)
 
     sys.path.insert(0, os.getcwd())
     try:
@@ -153,7 +174,8 @@ def bench(
     except ImportError as exc:
         raise ParameterError(f"the benchmark suite is not importable from {os.getcwd()} ({exc}); run "
                              f"'biasedmin bench' from the repository root, or 'make bench'") from None
-    args = ["--repeat", str(repeat)] + (["--quick"] if quick else []) + (["--only", only] if only else [])
+    args = ["--repeat", str(repeat), "--out", str(out)] + (["--quick"] if quick else []) + \
+        (["--only", only] if only else [])
     run.main(args)
 
 
@@ -211,56 +233,167 @@ def _parse_snapshots(text: str) -> int | list[float]:
         raise ParameterError(f"--snapshots takes a count N or a list of times T1,T2,..., got {text!r}") from None
 
 
+# ---------------------------------------------------------------- up-front checks (before any work)
+_AGG_MAX_PX = 1 << 16  # matplotlib's Agg canvas refuses figures this many pixels (or more) on a side
+
+
+def _need(ok: bool, message: str, value: object) -> None:
+    """Refuse an option value out of its range: one line naming the option and its rule."""
+    if not ok:
+        raise ParameterError(f"{message}, got {value!r}")
+
+
+def _real(x: float, low: float, *, strict: bool = False, high: float | None = None) -> bool:
+    """``x`` is finite, above ``low`` (or equal unless ``strict``) and below ``high`` when given."""
+    return math.isfinite(x) and (x > low if strict else x >= low) and (high is None or x < high)
+
+
+def _choice(value: str, option: str, choices: tuple[str, ...]) -> None:
+    _need(value in choices, f"{option} must be one of {', '.join(choices)}", value)
+
+
+def _check_suffixes(image: Path | None, video: Path | None) -> None:
+    """An output format the writer cannot produce is an OutputError (exit 3) before any work, in every command."""
+    from ._output import IMAGE_SUFFIXES, VIDEO_SUFFIXES, check_suffix
+
+    if image is not None:
+        check_suffix(image, IMAGE_SUFFIXES, "--image")
+    if video is not None:
+        check_suffix(video, VIDEO_SUFFIXES, "--video")
+
+
+def _check_solve(method: str) -> None:
+    _choice(method, "--method", METHODS)
+
+
+def _check_simulate(*, eps: float, t_end: float, snapshots: str, frames: int, seed: int, integrator: str,
+                    max_delay: int, loss: float, max_gap: int, noise: float, rounds: int | None) -> int | list[float]:
+    """Range of every ``simulate`` option; returns the parsed --snapshots (a count or a list of times)."""
+    _need(_real(eps, 0, strict=True), "--eps: eps must be a finite number > 0", eps)
+    _need(_real(t_end, 0, strict=True), "--t-end: t_end must be a finite number > 0", t_end)
+    snaps = _parse_snapshots(snapshots)
+    if isinstance(snaps, int):
+        _need(snaps >= 1, "--snapshots must be a count >= 1 (or times T1,T2,...)", snapshots)
+    else:
+        _need(all(_real(t, 0, high=None) and t <= t_end for t in snaps),
+              f"--snapshots times must lie in [0, --t-end = {t_end:g}]", snapshots)
+    _need(frames >= 2, "--frames must be an integer >= 2 (frames of the video)", frames)
+    _need(seed >= 0, "--seed must be an integer >= 0", seed)
+    _choice(integrator, "--integrator", INTEGRATORS)
+    _need(max_delay >= 0, "--max-delay must be an integer >= 0 (rounds)", max_delay)
+    _need(_real(loss, 0, high=1), "--loss: loss must lie in [0, 1) (a probability)", loss)
+    _need(max_gap >= 1, "--max-gap must be an integer >= 1 (rounds)", max_gap)
+    _need(_real(noise, 0), "--noise must be a finite number >= 0", noise)
+    _need(rounds is None or rounds >= 1, "--rounds must be an integer >= 1", rounds)
+    return snaps
+
+
+def _check_simulate_memory(model, snaps: int | list[float], frames: int, image: Path | None, video: Path | None,
+                           network: bool) -> None:
+    """Refuse, before simulating, sizes whose stored states, figure or video cannot fit in memory."""
+    from ._memory import require, video_bytes
+
+    n = int(np.prod(model.shape))
+    n_snap = snaps if isinstance(snaps, int) else len(snaps)
+    if image is not None and not network:
+        rows_px = (4 * -(-n_snap // 3) + 0.6) * 110  # viz.maps.snapshots_figure: 3 panels a row, 4 in, 110 dpi
+        _need(rows_px < _AGG_MAX_PX, f"--snapshots with --image: at most {3 * int((_AGG_MAX_PX / 110 - 0.6) / 4)} "
+              f"panels fit in one figure (matplotlib's limit is {_AGG_MAX_PX} pixels a side)", n_snap)
+    f = frames if video is not None or (network and image is not None) else 0
+    kept = f + 2 if network else n_snap + f  # states held: engine's list + stacked copy (+ the frames picked)
+    need = 16.0 * n * kept + (8.0 * n * f if video is not None else 0.0)
+    what = f"{kept:,} stored states of {n:,} cells (--frames {frames}" + ("" if network else f", --snapshots {n_snap}")
+    what += ")"
+    if video is not None:
+        h, w = (-(-s * 2 // 16) * 16 for s in model.shape)  # viz.maps.wave_video: 2 pixels a cell, 16-pixel blocks
+        need += video_bytes(f, h, w, video.suffix)
+        what += f" and a {f:,}-frame {video.suffix.lower()} of {w} x {h} pixels (--frames {frames})"
+    require(need, what, ParameterError)
+
+
+def _check_cover(*, tool: int, policy: str, connectivity: int | None, field: str, speed: float, omega: float,
+                 rank_tours: int) -> None:
+    _need(tool >= 1, "--tool: tool must be an integer >= 1 (footprint size in cells)", tool)
+    _choice(policy, "--policy", POLICIES)
+    _need(connectivity in (None, 4, 8), "--connectivity must be 4 or 8", connectivity)
+    _choice(field, "--field", FIELDS)
+    _need(_real(speed, 0, strict=True), "--speed: speed must be a finite number > 0 (m/s)", speed)
+    _need(_real(omega, 0, strict=True), "--omega: omega must be a finite number > 0 (rad/s)", omega)
+    _need(rank_tours >= 0, "--rank-tours must be an integer >= 0 (0: off)", rank_tours)
+
+
+def _check_bench(repeat: int, only: str, out: Path) -> None:
+    from .errors import OutputError
+
+    _need(repeat >= 1, "--repeat must be an integer >= 1", repeat)
+    parts = [p for p in only.split(",") if p] if only else []
+    _need(all(p in BENCH_PARTS for p in parts), f"--only takes a comma list of {', '.join(BENCH_PARTS)}", only)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a folder; --out names the folder for the results")
+
+
 @app.command()
 def simulate(
     map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
-    goal: list[str] = typer.Option(..., "--goal", help="destination ROW,COL; repeat for several"),
-    eps: float = typer.Option(1e-4, "--eps", help="time constant eps (s)"),
-    t_end: float = typer.Option(0.05, "--t-end", help="end time (s)"),
-    snapshots: str = typer.Option("6", "--snapshots", help="number of evenly spaced snapshots, or T1,T2,..."),
-    image: Path | None = typer.Option(None, "--image", help="write the snapshots figure (PNG)"),
-    video: Path | None = typer.Option(None, "--video", help="write the wave animation (.mp4 or .gif)"),
-    frames: int = typer.Option(101, "--frames", help="frames of the video"),
-    seed: int = typer.Option(0, "--seed", help="seed of the random initial states"),
-    integrator: str = typer.Option("rk4", "--integrator", help="rk4 (dt = eps/2), dp45 or euler"),
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
-    force: bool = typer.Option(False, "--force", help="replace existing --image/--video files"),
-    events: Path | None = typer.Option(None, "--events", help="YAML/JSON script of scheduled map changes: "
-                                       "[{round|at: K, action: block|unblock|fail|recover|add_destination|"
-                                       "remove_destination, cells: [[R, C], ...]}, ...]; 'at' is a time (s) in "
-                                       "continuous mode, a round with the link options below"),
-    max_delay: int = typer.Option(0, "--max-delay", help="discrete rounds; each message is 0..N rounds old"),
-    loss: float = typer.Option(0.0, "--loss", help="discrete rounds; each message is lost with probability P "
-                               "(the last received value is kept)"),
-    max_gap: int = typer.Option(1, "--max-gap", help="discrete rounds; each cell updates at least every B rounds"),
-    noise: float = typer.Option(0.0, "--noise", help="discrete rounds; U(-D, D) noise on received values"),
-    rounds: int | None = typer.Option(None, "--rounds", help="discrete rounds: stop after N rounds (default: "
+    goal: list[str] = typer.Option(..., "--goal", metavar="ROW,COL", help="destination cell; repeat for several"),
+    eps: float = typer.Option(1e-4, "--eps", help="time constant eps in s (> 0)"),
+    t_end: float = typer.Option(0.05, "--t-end", help="end time in s (> 0)"),
+    snapshots: str = typer.Option("6", "--snapshots", metavar="N|T1,T2,...",
+                                  help="number of evenly spaced snapshots (>= 1), or times in [0, --t-end]"),
+    image: Path | None = typer.Option(None, "--image", metavar="FILE",
+                                      help="write the snapshots figure (.png, .jpg, .tif or .webp)"),
+    video: Path | None = typer.Option(None, "--video", metavar="FILE", help="write the wave animation (.gif or .mp4)"),
+    frames: int = typer.Option(101, "--frames", help="frames of the video (>= 2)"),
+    seed: int = typer.Option(0, "--seed", help="seed of the random initial states (>= 0)"),
+    integrator: str = typer.Option("rk4", "--integrator", metavar="rk4|dp45|euler",
+                                   help="rk4 (fixed steps dt = eps/2), dp45 (adaptive) or euler"),
+    as_json: bool = typer.Option(False, "--json", metavar="", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", metavar="", help="replace existing --image/--video files"),
+    events: Path | None = typer.Option(None, "--events", metavar="FILE",
+                                       help="YAML or JSON list of scheduled map changes, each {at: T, action: A, "
+                                            "cells: [[R, C], ...]}; A is one of block, unblock, fail, recover, "
+                                            "add_destination, remove_destination; T is a time in s, or a round "
+                                            "('round: K' also works) with the link options below"),
+    max_delay: int = typer.Option(0, "--max-delay", help="discrete rounds; each message is 0..N rounds old (>= 0)"),
+    loss: float = typer.Option(0.0, "--loss", help="discrete rounds; each message is lost with probability P in "
+                               "[0, 1) (the last received value is kept)"),
+    max_gap: int = typer.Option(1, "--max-gap", help="discrete rounds; each cell updates at least every B rounds "
+                                "(>= 1)"),
+    noise: float = typer.Option(0.0, "--noise", help="discrete rounds; U(-D, D) noise on received values (D >= 0)"),
+    rounds: int | None = typer.Option(None, "--rounds", help="discrete rounds: stop after N >= 1 rounds (default: "
                                       "until at rest after the last event)"),
 ) -> None:
-    """Simulate the BMC dynamics on a map from random initial states (the paper's maze experiment).
+    """Simulate the BMC wave on a map (the paper's maze experiment).
 
-    With --events the map changes while the network runs (a door opens, an obstacle appears, a goal
-    moves) and the field re-converges; with --max-delay/--loss/--max-gap/--noise/--rounds the network runs
-    discrete rounds over imperfect links from x(0) = inf, and event times are rounds.
+    From random initial states by default. With --events the map changes while the network runs (a door
+    opens, an obstacle appears, a goal moves) and the field re-converges.
+
+    \b
+    With the link options --max-delay, --loss, --max-gap, --noise or --rounds
+    the network runs discrete rounds over imperfect links from x(0) = inf,
+    and event times are rounds.
     """
     from ._output import check_output
     from .io import read_map
     from .maze import simulate_maze
 
+    snaps = _check_simulate(eps=eps, t_end=t_end, snapshots=snapshots, frames=frames, seed=seed,
+                            integrator=integrator, max_delay=max_delay, loss=loss, max_gap=max_gap, noise=noise,
+                            rounds=rounds)
     for out in (image, video):  # fail before simulating, never over the input map (or events script)
         if out is not None:
             check_output(out, force=force, inputs=[map_file] + ([events] if events is not None else []))
-    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
-        raise ParameterError(f"--video must end in .mp4 or .gif, got {video.name!r}")
+    _check_suffixes(image, video)
     model = read_map(map_file)
     goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     links = {"max_delay": max_delay, "loss": loss, "max_gap": max_gap, "noise": noise}
     discrete = rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
+    _check_simulate_memory(model, snaps, frames, image, video, network=events is not None or discrete)
     if events is not None or discrete:
         _simulate_network(model, goals, map_file, events, links if discrete else None, rounds, eps=eps,
                           t_end=t_end, seed=seed, image=image, video=video, frames=frames, as_json=as_json)
         return
-    traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=_parse_snapshots(snapshots),
+    traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end, snapshots=snaps,
                                           frames=frames if video is not None else 0, seed=seed,
                                           integrator=integrator, progress=not as_json and sys.stderr.isatty())
     result: dict = {"times": traj.times[snap].tolist(), "residual": traj.residuals[snap].tolist(),
@@ -376,30 +509,46 @@ def _read_map(path: Path, connectivity: int | None):
 @app.command()
 def cover(
     map_file: Path = typer.Argument(..., metavar="MAP", help="image, ROS .yaml or MovingAI .map"),
-    start: str = typer.Option(..., "--start", help="start cell ROW,COL (top-left cell of the tool footprint)"),
-    tool: int = typer.Option(1, "--tool", help="footprint size K: a K x K square"),
-    policy: str = typer.Option("smooth", "--policy", help="smooth (default) or paper"),
-    connectivity: int | None = typer.Option(None, "--connectivity", help="4 or 8 (default: the map's)"),
-    field: str = typer.Option("incremental", "--field", help="incremental (default) or global (full BMC each step)"),
-    speed: float = typer.Option(0.3, "--speed", help="linear speed [m/s] of the time estimate"),
-    omega: float = typer.Option(0.52, "--omega", help="turn rate [rad/s] of the time estimate"),
+    start: str = typer.Option(..., "--start", metavar="ROW,COL",
+                              help="start cell (top-left cell of the tool footprint)"),
+    tool: int = typer.Option(1, "--tool", help="footprint size K >= 1: a K x K square"),
+    policy: str = typer.Option("smooth", "--policy", metavar="|".join(POLICIES),
+                               help="smooth (fewer turns) or paper (the paper's procedure)"),
+    connectivity: int | None = typer.Option(None, "--connectivity", metavar="4|8", help="moves between cells "
+                                            "(default: the map's)"),
+    field: str = typer.Option("incremental", "--field", metavar="|".join(FIELDS),
+                              help="incremental (default) or global (full BMC each step)"),
+    speed: float = typer.Option(0.3, "--speed", help="linear speed in m/s, for the time estimate"),
+    omega: float = typer.Option(0.52, "--omega", help="turn rate in rad/s, for the time estimate"),
     rank_tours: int = typer.Option(4, "--rank-tours", help="rank-tour labellings tried on small 4-connected maps "
                                    "(0: off)"),
-    overlap_guard: bool = typer.Option(True, "--overlap-guard/--no-overlap-guard",
+    overlap_guard: bool = typer.Option(True, "--overlap-guard/--no-overlap-guard", metavar="",
                                        help="never more overlap than the paper's procedure (smooth policy)"),
-    image: Path | None = typer.Option(None, "--image", help="write the paper's Fig 6 (map, path) as PNG"),
-    video: Path | None = typer.Option(None, "--video", help="write a GIF/MP4 of the robot covering the map"),
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
-    force: bool = typer.Option(False, "--force", help="replace existing --image/--video files"),
+    image: Path | None = typer.Option(None, "--image", metavar="FILE",
+                                      help="write the paper's Fig 6 (map, path): .png, .jpg, .tif or .webp"),
+    video: Path | None = typer.Option(None, "--video", metavar="FILE",
+                                      help="write a .gif or .mp4 of the robot covering the map"),
+    as_json: bool = typer.Option(False, "--json", metavar="", help="print one JSON object"),
+    force: bool = typer.Option(False, "--force", metavar="", help="replace existing --image/--video files"),
 ) -> None:
-    """Complete coverage path from START with biased min-consensus (uncovered cells are the leaders)."""
+    """Complete coverage path from START by biased min-consensus.
+
+    The uncovered cells are the leaders (destinations) of the field the robot descends.
+    """
     from ._output import check_output
     from .coverage import cover as bm_cover
 
+    _check_cover(tool=tool, policy=policy, connectivity=connectivity, field=field, speed=speed, omega=omega,
+                 rank_tours=rank_tours)
     for out in (image, video):  # fail before planning, never over the input map
         if out is not None:
             check_output(out, force=force, inputs=[map_file])
+    _check_suffixes(image, video)
     grid = _read_map(map_file, connectivity)
+    if video is not None:  # the frames are held for the encoder: refuse before planning what cannot fit
+        from .viz.coverage import check_coverage_video
+
+        check_coverage_video(grid.shape, suffix=video.suffix.lower())
     plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega,
                     rank_tours=rank_tours, overlap_guard=overlap_guard)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,

@@ -1,10 +1,13 @@
-"""Built-in data: the paper's 10-node example, its maze, generated mazes and floor plans."""
+"""Built-in data: the paper's 10-node example, its maze, generated mazes and floor plans, a sample map file."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
 from .graph import Graph
+from .grid import GridMap
 
 __all__ = ["paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS"]
 
@@ -18,6 +21,43 @@ __all__ += ["maze", "paper_maze", "PAPER_MAZE_FREE"]
 from ._floorplans import corridor_tree, floor_plan, open_rectangle, room_grid  # noqa: E402
 
 __all__ += ["floor_plan", "open_rectangle", "room_grid", "corridor_tree"]
+
+# small maps shipped in the package (biasedmin/data/), so examples run from a fresh clone or a wheel
+__all__ += ["sample_map_path", "small_arena", "SAMPLE_MAPS"]
+
+#: Names of the maps in the package data, each ``biasedmin/data/<name>.map`` (MovingAI format).
+SAMPLE_MAPS = ("arena",)
+
+
+def sample_map_path(name: str = "arena") -> Path:
+    """Path of a small MovingAI ``.map`` file shipped with biasedmin (see :data:`SAMPLE_MAPS`).
+
+    ``"arena"``: 40 x 48 cells, octile (8-connected), an outer wall, two rooms joined by two doors,
+    pillars, an L-shaped wall and a few trees (``T``, impassable). It is biasedmin's own map, in the
+    format of the MovingAI benchmark maps, for examples and tests that need a file.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> grid = bm.GridMap.from_movingai(bm.datasets.sample_map_path("arena"))
+    >>> grid.shape, grid.connectivity
+    ((40, 48), 8)
+    """
+    from .errors import ParameterError
+
+    if name not in SAMPLE_MAPS:
+        raise ParameterError(f"unknown sample map {name!r}; choose one of {', '.join(SAMPLE_MAPS)}")
+    path = Path(__file__).resolve().parent / "data" / f"{name}.map"
+    if not path.is_file():  # pragma: no cover - a broken installation
+        raise FileNotFoundError(f"{path}: the package data is missing; reinstall biasedmin")
+    return path
+
+
+def small_arena() -> GridMap:
+    """The shipped ``"arena"`` map (:func:`sample_map_path`) read as a :class:`~biasedmin.GridMap`."""
+    from .io import read_movingai
+
+    return read_movingai(sample_map_path("arena"))
 
 #: Edges (paper numbering, 1-based) and weights of the reconstructed 10-node example.
 PAPER_GRAPH_EDGES = [

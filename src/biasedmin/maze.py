@@ -116,8 +116,18 @@ def simulate_maze(map_or_grid: Any, goals: Any, eps: float = 1e-4, t_end: float 
     """
     grid = load(map_or_grid)
     gl = _cells(grid, goals, "goal")
+    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 0 or frames == 1:
+        raise ParameterError(f"frames must be 0 (no video) or an integer >= 2, got {frames!r}")
+    from ._memory import require
+
+    # the engine's samples and their stacked copy (and the sample times), before allocating any of them
+    count = isinstance(snapshots, (int, np.integer)) and not isinstance(snapshots, bool)
+    n_snap = max(int(snapshots), 0) if count else np.size(snapshots)
+    n = n_snap + int(frames)
+    require((16.0 * grid.free.size + 24.0) * n, f"simulate_maze: {n:,} stored states ({n_snap:,} snapshots, "
+            f"frames={int(frames):,}) of {grid.free.size:,} cells", ParameterError)
     snap = snapshot_times(t_end, snapshots)
-    frame_t = np.linspace(0.0, float(t_end), int(frames)) if frames and frames > 1 else np.zeros(0)
+    frame_t = np.linspace(0.0, float(t_end), int(frames)) if frames else np.zeros(0)
     times = np.unique(np.concatenate([snap, frame_t]))
     if integrator != "dp45" and dt is None:
         dt = eps / 2

@@ -1,4 +1,8 @@
-"""Writers: distance fields (.npy), paths (JSON / CSV). Each write is atomic (temp file + rename)."""
+"""Writers: distance fields (.npy), paths (JSON / CSV). Each write is atomic (temp file + rename).
+
+Like the command line, a writer refuses an existing file unless ``force=True`` and never writes over one
+of its ``inputs`` (the files the result was computed from), ``force`` or not.
+"""
 
 from __future__ import annotations
 
@@ -11,28 +15,36 @@ from typing import Any
 
 import numpy as np
 
-from .._output import atomic_output
+from .._output import atomic_output, check_output
 from ..errors import OutputError
 
 __all__ = ["write_distances", "write_path", "atomic_write"]
 
 
-def atomic_write(path: str | Path, data: bytes, inputs: Iterable[str | Path] = ()) -> Path:
+PATH_SUFFIXES = (".json", ".csv", ".tsv")
+
+
+def atomic_write(path: str | Path, data: bytes, inputs: Iterable[str | Path] = (), *, force: bool = False,
+                 suffixes: Iterable[str] | None = None) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file beside it + :func:`os.replace`).
 
-    A reader never sees a half-written file, and ``path`` is refused if it is one of ``inputs``
-    (see :func:`biasedmin._output.atomic_output`).
+    A reader never sees a half-written file. Raises :class:`~biasedmin.OutputError` when ``path`` exists
+    and ``force`` is False, when it is one of ``inputs`` (even with ``force``) or does not end in one of
+    ``suffixes`` (when given); see :func:`biasedmin._output.check_output`.
     """
     try:
-        with atomic_output(path, force=True, inputs=inputs) as tmp:
+        with atomic_output(path, force=force, inputs=inputs, suffixes=suffixes) as tmp:
             tmp.write_bytes(data)
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {exc.strerror}") from None
     return Path(path)
 
 
-def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Path] = ()) -> Path:
+def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Path] = (), *,
+                    force: bool = False) -> Path:
     """Save a distance field (``field.distances``, any shape) as a ``.npy`` file, atomically.
+
+    An existing ``path`` is replaced only with ``force=True``; one of ``inputs`` never (OutputError).
 
     Examples
     --------
@@ -42,17 +54,20 @@ def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Pat
     >>> np.load(f).tolist()
     [[0.0, 1.0], [inf, 2.0]]
     """
+    check_output(path, force=force, inputs=inputs, suffixes=(".npy",), what="distances")
     buf = io.BytesIO()
     try:
         np.save(buf, np.asarray(distances, dtype=np.float64), allow_pickle=False)
     except (TypeError, ValueError) as exc:
         raise OutputError(f"distances must be an array of numbers ({exc}); nothing written to {path}") from None
-    return atomic_write(path, buf.getvalue(), inputs)
+    return atomic_write(path, buf.getvalue(), inputs, force=force, suffixes=(".npy",))
 
 
 def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = None,
-               inputs: Iterable[str | Path] = (), world: Any = None) -> Path:
+               inputs: Iterable[str | Path] = (), world: Any = None, *, force: bool = False) -> Path:
     """Save a path (node ids or (row, col) cells) as JSON or CSV, chosen by the suffix, atomically.
+
+    An existing ``path`` is replaced only with ``force=True``; one of ``inputs`` never (OutputError).
 
     JSON: ``{"length": ..., "path": [[r, c], ...]}`` (plus ``"world"`` when given: (x, y) per cell).
     CSV: a header (``node`` or ``row,col`` [``,x,y``]) and one line per step.
@@ -65,7 +80,7 @@ def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = No
     >>> open(f).read().split()
     ['row,col', '0,0', '1,1']
     """
-    p = Path(path)
+    p = check_output(path, force=force, inputs=inputs, suffixes=PATH_SUFFIXES, what="path")
     try:
         items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
     except (TypeError, ValueError) as exc:
@@ -85,6 +100,6 @@ def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = No
         for k, it in enumerate(items):
             wr.writerow((it if cells else [it]) + (xy[k] if xy is not None else []))
         data = sio.getvalue().encode()
-    else:
-        raise OutputError(f"unknown path format {p.suffix!r} for {p}: use .json, .csv or .tsv")
-    return atomic_write(p, data, inputs)
+    else:  # pragma: no cover - check_output refused other suffixes
+        raise OutputError(f"{p}: unsupported path format {p.suffix!r}")
+    return atomic_write(p, data, inputs, force=force, suffixes=PATH_SUFFIXES)

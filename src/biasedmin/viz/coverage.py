@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from .._output import atomic_output
+from .._output import IMAGE_SUFFIXES, VIDEO_SUFFIXES, atomic_output, check_suffix
 from ..errors import OutputError
 
-__all__ = ["coverage_figure", "coverage_video"]
+__all__ = ["coverage_figure", "coverage_video", "check_coverage_video"]
 
 _OBST = np.array([0.15, 0.15, 0.18])
 _FREE = np.array([1.0, 1.0, 1.0])
@@ -57,6 +57,7 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     out = Path(out)
     if not out.parent.exists():
         raise OutputError(f"cannot write {out}: folder {out.parent} does not exist")
+    check_suffix(out, IMAGE_SUFFIXES, "image")
     grid, m = plan.grid, plan.metrics
     rows, cols = grid.shape
     start = plan.centers[0]
@@ -102,11 +103,38 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     fig.text(0.5, 0.01, txt, ha="center", fontsize=8)
     fig.tight_layout(rect=(0, 0.09, 1, 0.97))
     try:
-        with atomic_output(out) as tmp:
+        with atomic_output(out, suffixes=IMAGE_SUFFIXES, what="image") as tmp:
             fig.savefig(tmp, dpi=dpi)
     finally:
         plt.close(fig)
     return out
+
+
+def _default_scale(shape: tuple[int, int]) -> int:
+    return max(1, min(8, 480 // max(shape)))
+
+
+def check_coverage_video(shape: tuple[int, int], frames: int = 120, fps: int = 15, scale: int | None = None,
+                         suffix: str = ".gif") -> None:
+    """Refuse, before any planning, a coverage video of a ``shape`` map that would not fit in memory.
+
+    Raises :class:`~biasedmin.ParameterError` for frames, fps or scale below 1 and when the frames (all held
+    for the encoder) would need more memory than is available.
+    """
+    from .._memory import require, video_bytes
+    from ..errors import ParameterError
+
+    for name, val in (("frames", frames), ("fps", fps), ("scale", 1 if scale is None else scale)):
+        if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:
+            raise ParameterError(f"{name} must be an integer >= 1, got {val!r}")
+    scale = _default_scale(shape) if scale is None else int(scale)
+    h, w = shape[0] * scale, shape[1] * scale
+    if suffix == ".mp4":
+        h, w = h + (-h) % 16, w + (-w) % 16
+    n = int(frames) + int(fps)  # the stops and the held last frame
+    # the frames list and its stacked copy, plus one frame's float64 canvas while it is drawn
+    require(video_bytes(n, h, w, suffix, copies=2) + 48.0 * h * w,
+            f"a {n:,}-frame coverage video ({suffix}) of {w} x {h} pixels", ParameterError)
 
 
 def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15, scale: int | None = None) -> Path:
@@ -125,12 +153,12 @@ def coverage_video(plan: Any, out: str | Path, frames: int = 120, fps: int = 15,
     out = Path(out)
     if not out.parent.exists():
         raise OutputError(f"cannot write {out}: folder {out.parent} does not exist")
-    if out.suffix.lower() not in (".gif", ".mp4"):
-        raise OutputError(f"video must be .gif or .mp4, got {out.name}")
+    check_suffix(out, VIDEO_SUFFIXES, "video")
     grid = plan.grid
     rows, cols = grid.shape
     if scale is None:
-        scale = max(1, min(8, 480 // max(rows, cols)))
+        scale = _default_scale(grid.shape)
+    check_coverage_video(grid.shape, frames, fps, scale, out.suffix.lower())
     k = plan.tool
     p = plan.path_array
     n = len(p)

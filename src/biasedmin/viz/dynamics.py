@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .._output import atomic_output  # noqa: E402
+from .._output import IMAGE_SUFFIXES, atomic_output  # noqa: E402
 
 __all__ = ["demo_maze", "find_door", "convergence_figure", "rising_value_figure", "reconvergence_figure",
            "noise_figure", "door_video"]
@@ -83,7 +83,7 @@ def find_door(grid: Any, start: tuple[int, int], goal: tuple[int, int]) -> tuple
 
 
 def _save(fig: Any, path: str | Path) -> Path:
-    with atomic_output(path) as tmp:
+    with atomic_output(path, suffixes=IMAGE_SUFFIXES, what="image") as tmp:
         fig.savefig(tmp)
     plt.close(fig)
     return Path(path)

@@ -32,10 +32,10 @@ def _mark(ax: Any, start: Any, goals: Sequence[Any]) -> None:
 
 
 def _save(fig: Any, out: Path) -> Path:
-    from .._output import atomic_output
+    from .._output import IMAGE_SUFFIXES, atomic_output
 
     try:
-        with atomic_output(out) as tmp:
+        with atomic_output(out, suffixes=IMAGE_SUFFIXES, what="image") as tmp:
             fig.savefig(tmp)
     finally:
         plt.close(fig)
@@ -162,13 +162,18 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
     """Animate the BMC wave as GIF or MP4 (by suffix) with imageio / imageio-ffmpeg."""
     import imageio.v2 as imageio
 
-    from .._output import atomic_output
-    from ..errors import OutputError
+    from .._memory import require, video_bytes
+    from .._output import VIDEO_SUFFIXES, atomic_output, check_suffix
+    from ..errors import ParameterError
 
     out = Path(out)
+    check_suffix(out, VIDEO_SUFFIXES, "video")
     suffix = out.suffix.lower()
-    if suffix not in (".gif", ".mp4", ".mov", ".mkv", ".avi"):
-        raise OutputError(f"unknown video format {out.suffix!r} for {out}: use .gif or .mp4")
+    if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
+        raise ParameterError(f"scale must be an integer >= 1 (pixels per cell), got {scale!r}")
+    h, w = (-(-n * int(scale) // 16) * 16 for n in grid.shape)
+    require(video_bytes(len(states), h, w, suffix), f"a {len(states):,}-frame {suffix} of {w} x {h} pixels",
+            ParameterError)
     frames = render_frames(grid, states, vmax=vmax, scale=scale)
     with atomic_output(out) as tmp:
         if suffix == ".gif":

@@ -10,13 +10,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .._output import atomic_output  # noqa: E402
+from .._output import IMAGE_SUFFIXES, atomic_output  # noqa: E402
 from ..datasets import PAPER_GRAPH_EDGES, PAPER_GRAPH_POSITIONS  # noqa: E402
 
 
 def _save(fig: plt.Figure, path: Path) -> None:
     try:
-        with atomic_output(path) as tmp:  # never a half-written figure
+        with atomic_output(path, suffixes=IMAGE_SUFFIXES, what="image") as tmp:  # never a half-written figure
             fig.savefig(tmp)
     finally:
         plt.close(fig)
