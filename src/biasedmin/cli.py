@@ -267,7 +267,8 @@ def _check_solve(method: str) -> None:
 
 
 def _check_simulate(*, eps: float, t_end: float, snapshots: str, frames: int, seed: int, integrator: str,
-                    max_delay: int, loss: float, max_gap: int, noise: float, rounds: int | None) -> int | list[float]:
+                    max_delay: int, loss: float, max_gap: int, noise: float, rounds: int | None,
+                    image: Path | None, events: Path | None) -> int | list[float]:
     """Range of every ``simulate`` option; returns the parsed --snapshots (a count or a list of times)."""
     _need(_real(eps, 0, strict=True), "--eps: eps must be a finite number > 0", eps)
     _need(_real(t_end, 0, strict=True), "--t-end: t_end must be a finite number > 0", t_end)
@@ -275,7 +276,7 @@ def _check_simulate(*, eps: float, t_end: float, snapshots: str, frames: int, se
     if isinstance(snaps, int):
         _need(snaps >= 1, "--snapshots must be a count >= 1 (or times T1,T2,...)", snapshots)
     else:
-        _need(all(_real(t, 0, high=None) and t <= t_end for t in snaps),
+        _need(all(_real(t, 0) and t <= t_end for t in snaps),
               f"--snapshots times must lie in [0, --t-end = {t_end:g}]", snapshots)
     _need(frames >= 2, "--frames must be an integer >= 2 (frames of the video)", frames)
     _need(seed >= 0, "--seed must be an integer >= 0", seed)
@@ -285,6 +286,12 @@ def _check_simulate(*, eps: float, t_end: float, snapshots: str, frames: int, se
     _need(max_gap >= 1, "--max-gap must be an integer >= 1 (rounds)", max_gap)
     _need(_real(noise, 0), "--noise must be a finite number >= 0", noise)
     _need(rounds is None or rounds >= 1, "--rounds must be an integer >= 1", rounds)
+    network = events is not None or rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
+    if image is not None and not network:  # the figure has a panel per snapshot
+        n_snap = snaps if isinstance(snaps, int) else len(snaps)
+        rows_px = (4 * -(-n_snap // 3) + 0.6) * 110  # viz.maps.snapshots_figure: 3 panels a row, 4 in, 110 dpi
+        _need(rows_px < _AGG_MAX_PX, f"--snapshots with --image: at most {3 * int((_AGG_MAX_PX / 110 - 0.6) / 4)} "
+              f"panels fit in one figure (matplotlib's limit is {_AGG_MAX_PX} pixels a side)", n_snap)
     return snaps
 
 
@@ -295,10 +302,6 @@ def _check_simulate_memory(model, snaps: int | list[float], frames: int, image: 
 
     n = int(np.prod(model.shape))
     n_snap = snaps if isinstance(snaps, int) else len(snaps)
-    if image is not None and not network:
-        rows_px = (4 * -(-n_snap // 3) + 0.6) * 110  # viz.maps.snapshots_figure: 3 panels a row, 4 in, 110 dpi
-        _need(rows_px < _AGG_MAX_PX, f"--snapshots with --image: at most {3 * int((_AGG_MAX_PX / 110 - 0.6) / 4)} "
-              f"panels fit in one figure (matplotlib's limit is {_AGG_MAX_PX} pixels a side)", n_snap)
     f = frames if video is not None or (network and image is not None) else 0
     kept = f + 2 if network else n_snap + f  # states held: engine's list + stacked copy (+ the frames picked)
     need = 16.0 * n * kept + (8.0 * n * f if video is not None else 0.0)
@@ -379,7 +382,7 @@ def simulate(
 
     snaps = _check_simulate(eps=eps, t_end=t_end, snapshots=snapshots, frames=frames, seed=seed,
                             integrator=integrator, max_delay=max_delay, loss=loss, max_gap=max_gap, noise=noise,
-                            rounds=rounds)
+                            rounds=rounds, image=image, events=events)
     for out in (image, video):  # fail before simulating, never over the input map (or events script)
         if out is not None:
             check_output(out, force=force, inputs=[map_file] + ([events] if events is not None else []))
@@ -548,7 +551,10 @@ def cover(
     if video is not None:  # the frames are held for the encoder: refuse before planning what cannot fit
         from .viz.coverage import check_coverage_video
 
-        check_coverage_video(grid.shape, suffix=video.suffix.lower())
+        try:
+            check_coverage_video(grid.shape, suffix=video.suffix.lower())
+        except ParameterError as exc:
+            raise ParameterError(f"--video {video}: {exc}") from None
     plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega,
                     rank_tours=rank_tours, overlap_guard=overlap_guard)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
