@@ -52,10 +52,10 @@ def _axis_unit(grid: Any) -> str:
 
 
 def _save(fig: Any, out: Path) -> Path:
-    from .._output import atomic_output
+    from .._output import IMAGE_SUFFIXES, atomic_output
 
     try:
-        with atomic_output(out) as tmp:
+        with atomic_output(out, suffixes=IMAGE_SUFFIXES, what="image") as tmp:
             fig.savefig(tmp)
     finally:
         plt.close(fig)
@@ -259,18 +259,24 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
     Each frame shows the time stamp (``times`` in s, or ``stamps`` verbatim), the colour bar with the
     distance unit, the start and destination markers, and a legend for obstacles and cut-off cells.
     """
-    from ..errors import OutputError
+    from .._memory import require, video_bytes
+    from .._output import VIDEO_SUFFIXES, check_suffix
+    from ..errors import ParameterError
 
     out = Path(out)
+    check_suffix(out, VIDEO_SUFFIXES, "video")
     suffix = out.suffix.lower()
-    if suffix not in (".gif", ".mp4", ".mov", ".mkv", ".avi"):
-        raise OutputError(f"unknown video format {out.suffix!r} for {out}: use .gif or .mp4")
     n = len(states)
-    cut, wall = _masks(grid, n, cut_off, blocked)
-    vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
     rows, cols = grid.shape
     if scale is None:
         scale = int(np.clip(round(420 / max(rows, cols)), 1, 16))
+    if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
+        raise ParameterError(f"scale must be an integer >= 1 (pixels per cell), got {scale!r}")
+    if suffix == ".gif":  # the GIF encoder holds every frame; an MP4 streams them to ffmpeg
+        h, w = rows * scale, cols * scale
+        require(video_bytes(n, h, w, suffix), f"a {n:,}-frame {suffix} of {w} x {h} pixels", ParameterError)
+    cut, wall = _masks(grid, n, cut_off, blocked)
+    vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
     unit = length_unit(grid)
     legend = [("box", WALL_RGB, "obstacle")]
     if np.any(~wall & ~cut & ~np.isfinite(states)):
