@@ -537,10 +537,10 @@ def simulate(
 
             raise ConvergenceError(note)
         err_console.print(f"warning: {note}", highlight=False, soft_wrap=True)
-    result: dict = {"times": traj.times[snap].tolist(), "residuals": [_finite_or_none(r) for r in traj.residuals[snap]],
-                    "residual": _finite_or_none(residual), "converged": bool(traj.converged), "steps": traj.steps}
+    result: dict = {"times": traj.times[snap].tolist(), "residuals": traj.residuals[snap].tolist(),
+                    "residual": float(residual), "converged": bool(traj.converged), "steps": traj.steps}
     if not traj.converged:
-        result["t_needed"] = _finite_or_none(traj.info["t_needed"])
+        result["t_needed"] = float(traj.info["t_needed"])
     result.update(length_unit=reading.summary["unit"], map=reading.summary)
     if image is not None or video is not None:
         import numpy as np
@@ -567,12 +567,6 @@ def simulate(
         for key in ("image", "video"):
             if key in result:
                 console.print(f"wrote {result[key]}")
-
-
-def _finite_or_none(value: float) -> float | None:
-    """A number for strict JSON: inf and NaN become null."""
-    value = float(value)
-    return value if math.isfinite(value) else None
 
 
 def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_end, seed, image, video, frames,
@@ -617,7 +611,7 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
     result: dict = {"mode": "discrete" if links is not None else "continuous",
                     "rounds" if links is not None else "time": net.round if links is not None else net.time,
                     "converged": bool(net.converged), "converged_scope": scope, "events": recs,
-                    "max_error": _finite_or_none(net.error()), "residual": _finite_or_none(field.residual),
+                    "max_error": float(net.error()), "residual": float(field.residual),
                     "reachable": int(fin.sum()), "cut_off": int(cut.sum())}
     if links is not None:
         result["links"] = links
