@@ -84,7 +84,8 @@ def test_from_scipy_roundtrip_and_errors():
     with pytest.raises(bm.GraphError, match="not > 0"):
         bm.Graph.from_scipy(explicit_zero)
     with pytest.raises(bm.GraphError, match="scipy sparse"):
-        bm.Graph.from_scipy([[0, 1], [1, 0]])
+        bm.Graph.from_scipy("not a matrix")
+    assert bm.Graph.from_scipy([[0, 1], [1, 0]]).n_edges == 1  # nested lists are dense input, as in scipy
     gd = bm.Graph.from_scipy(sp.csr_array(np.array([[0, 1.0], [2.0, 0]])), directed=True)
     assert gd.directed and gd.n_edges == 2
 

@@ -25,9 +25,18 @@ def state_shape(model: Model) -> tuple[int, ...]:
 
 
 def node_index(model: Model, node: Any, what: str = "node") -> int:
-    """Flat state index of one node id (Graph) or (row, col) cell (GridMap), validated."""
+    """Flat state index of one node id (Graph), label (labelled Graph) or (row, col) cell (GridMap), validated."""
     if isinstance(model, Graph):
+        if model.labels is not None:
+            i = model.node_id(node)
+            if i is None:
+                raise DestinationError(f"{what} {node!r} is not a node of the graph (its nodes are the networkx "
+                                       f"labels, e.g. {model.labels[0]!r})")
+            return i
         if isinstance(node, (bool, np.bool_)) or not isinstance(node, (int, np.integer)):
+            if isinstance(node, (tuple, list, np.ndarray)) and len(node) == 2:
+                raise DestinationError(f"{what} {_show(node)} looks like a (row, col) cell: cells are for grids; a "
+                                       "Graph takes node ids")
             raise DestinationError(f"{what} must be an integer node id, got {node!r}")
         i = int(node)
         if not 0 <= i < model.n_nodes:
@@ -37,12 +46,28 @@ def node_index(model: Model, node: Any, what: str = "node") -> int:
     return r * model.shape[1] + c
 
 
+def _show(node: Any) -> str:
+    return repr(tuple(np.asarray(node).tolist())) if isinstance(node, np.ndarray) else repr(node)
+
+
 def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
-    """Flat boolean leader mask from an id, ids, a boolean mask, or (row, col) cells on a grid."""
+    """Flat boolean leader mask from an id, ids, a boolean mask, or (row, col) cells on a grid.
+
+    On a labelled graph (:attr:`Graph.labels`) ids are labels. A (row, col) pair or a (k, 2) array on a
+    graph is refused: cells are for grids.
+    """
     n = model.n_nodes if isinstance(model, Graph) else model.shape[0] * model.shape[1]
     shape = state_shape(model)
     if destinations is None:
         raise DestinationError("no destinations given: BMC needs at least one leader")
+    if (isinstance(model, Graph) and model.labels is not None
+            and not (isinstance(destinations, np.ndarray) and destinations.dtype == bool)):
+        mask = np.zeros(n, dtype=bool)
+        for label in _labels_of(model, destinations):
+            mask[node_index(model, label, "destination")] = True
+        if not mask.any():
+            raise DestinationError("no destinations given: BMC needs at least one leader")
+        return mask
     if (isinstance(model, GridMap) and isinstance(destinations, list) and 0 < len(destinations) <= 256
             and all(type(d) is tuple and len(d) == 2 for d in destinations)):
         # the common call, a few (row, col) cells: checked one by one without building object arrays
@@ -77,10 +102,19 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
 
 def _iter_nodes(model: Model, items: Any) -> list:
     if isinstance(model, Graph):
+        if model.labels is not None:
+            return _labels_of(model, items)
         if isinstance(items, (int, np.integer)) and not isinstance(items, (bool, np.bool_)):
             return [items]
         try:
-            return [int(v) if isinstance(v, (np.integer,)) else v for v in np.asarray(items).ravel().tolist()]
+            arr = np.asarray(items)
+        except (TypeError, ValueError):
+            raise DestinationError(f"destinations must be node ids, got {items!r}") from None
+        if arr.ndim >= 2 or (arr.ndim == 1 and any(isinstance(v, (tuple, list, np.ndarray)) for v in items)):
+            raise DestinationError(f"destinations {items!r} look like (row, col) cells: cells are for grids; a "
+                                   "Graph takes node ids (a list or 1-D array of ints)")
+        try:
+            return [int(v) if isinstance(v, (np.integer,)) else v for v in arr.ravel().tolist()]
         except Exception:  # noqa: BLE001
             raise DestinationError(f"destinations must be node ids, got {items!r}") from None
     arr = np.asarray(items, dtype=object) if not isinstance(items, np.ndarray) else items
@@ -92,6 +126,16 @@ def _iter_nodes(model: Model, items: Any) -> list:
         return [tuple(v) for v in np.asarray(items).reshape(-1, 2).tolist()]
     except Exception:  # noqa: BLE001
         raise DestinationError(f"destinations on a grid must be (row, col) cells, got {items!r}") from None
+
+
+def _labels_of(model: Graph, items: Any) -> list:
+    """Destinations of a labelled graph: one label, or an iterable of labels (node_index checks each)."""
+    if model.node_id(items) is not None:
+        return [items]
+    if isinstance(items, (str, bytes)) or not hasattr(items, "__iter__"):
+        raise DestinationError(f"destination {items!r} is not a node of the graph (its nodes are the networkx "
+                               f"labels, e.g. {model.labels[0]!r})")
+    return list(items)
 
 
 def positive(value: Any, name: str, allow_zero: bool = False) -> float:

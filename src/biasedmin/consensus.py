@@ -237,7 +237,8 @@ class Consensus:
                 keep = self._alive[rows] & self._alive[self._indices]
                 indptr = np.zeros(self._n + 1, dtype=np.int64)
                 np.cumsum(np.bincount(rows[keep], minlength=self._n), out=indptr[1:])
-                self._eff = Graph(indptr, self._indices[keep], self._w[keep], self._model0.directed)
+                self._eff = Graph(indptr, self._indices[keep], self._w[keep], self._model0.directed,
+                                  self._model0.labels)
         return self._eff
 
     def _changed(self) -> None:
@@ -709,19 +710,20 @@ class Consensus:
         self._reset_poison(idx)
         self._changed()
 
-    def apply(self, action: str, **kwargs: Any) -> None:
+    def apply(self, action: str, *, nodes: Any = None, cells: Any = None, edges: Any = None,
+              weights: Any = None) -> None:
         """Apply one change by name (the event-script form): ``block``, ``unblock``, ``fail``, ``recover``,
         ``add_destination``, ``remove_destination`` (keyword ``nodes`` or ``cells``) or ``set_weights``
         (``edges``, ``weights``)."""
         if action == "set_weights":
-            try:
-                self.set_weights(kwargs["edges"], kwargs["weights"])
-            except KeyError as exc:
-                raise ParameterError(f"set_weights needs {exc.args[0]!r}") from None
+            for name, value in (("edges", edges), ("weights", weights)):
+                if value is None:
+                    raise ParameterError(f"set_weights needs {name!r}")
+            self.set_weights(edges, weights)
             return
         if action not in ("block", "unblock", "fail", "recover", "add_destination", "remove_destination"):
             raise ParameterError(f"unknown action {action!r}")
-        target = kwargs.get("cells", kwargs.get("nodes"))
+        target = cells if cells is not None else nodes
         if target is None:
             raise ParameterError(f"{action} needs 'cells' or 'nodes'")
         if self._is_grid:
@@ -751,6 +753,7 @@ def _min_term(model: Any, x: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- event scripts
 _ACTIONS = ("block", "unblock", "fail", "recover", "add_destination", "remove_destination", "set_weights")
+_EVENT_KEYS = ("round", "at", "action", "nodes", "cells", "edges", "weights")
 
 
 def load_events(source: str | Path | Iterable[dict]) -> list[dict]:
@@ -795,6 +798,10 @@ def load_events(source: str | Path | Iterable[dict]) -> list[dict]:
         act = ev.get("action")
         if act not in _ACTIONS:
             raise ParameterError(f"{where}event {n}: action must be one of {_ACTIONS}, got {act!r}")
+        unknown = sorted(str(k) for k in ev if k not in _EVENT_KEYS)
+        if unknown:
+            raise ParameterError(f"{where}event {n}: unknown key {unknown[0]!r}; an event has "
+                                 f"{', '.join(_EVENT_KEYS)}")
         out.append({**{k: v for k, v in ev.items() if k not in ("round", "at")}, "at": at, "index": n})
     return sorted(out, key=lambda e: (e["at"], e["index"]))
 

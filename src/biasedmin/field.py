@@ -57,100 +57,153 @@ class DistanceField:
         self.residual = float(residual)
         self.info = info or {}
         self._engine = engine
+        self._hop_depth: np.ndarray | None = None
 
     # ------------------------------------------------------------------ node conversions
     def _key(self, flat: int) -> Any:
         if isinstance(self.model, Graph):
-            return int(flat)
+            labels = self.model.labels
+            return int(flat) if labels is None else labels[int(flat)]
         return divmod(int(flat), self.model.shape[1])
+
+    def _hops(self) -> np.ndarray:
+        """Hop depth of every node along the argmin relation (:func:`protocol.argmin_hops`), cached."""
+        if self._hop_depth is None:
+            self._hop_depth = protocol.argmin_hops(self.model, self._x, self.leaders.reshape(-1))
+        return self._hop_depth
+
+    def _slack(self) -> float:
+        # the states' distance from the equilibrium per hop: 0 for an exact field
+        r = abs(self.residual)
+        return r if np.isfinite(r) else 0.0
 
     def distance(self, source: Any) -> float:
         """Distance from ``source`` to the nearest destination (inf if none is reachable)."""
         return float(self._x[node_index(self.model, source, "source")])
 
-    def parents(self, node: Any, rtol: float = protocol.TIE_RTOL, atol: float = protocol.TIE_ATOL) -> list:
-        """Parent set of ``node``: the neighbours attaining ``min_j (x_j + w_ij)``, ties within tolerance.
+    def _parent_ids(self, i: int, rtol: float | None, atol: float | None) -> np.ndarray:
+        if self.leaders.reshape(-1)[i]:
+            return np.zeros(0, dtype=np.int64)
+        x = np.asarray(self._x, dtype=np.float64)
+        ids, cand = protocol.candidates(self.model, x, i)
+        hops = self._hops() if rtol is None and atol is None else None
+        return ids[protocol.tied(self.model, x, ids, cand, rtol, atol, hops, self._slack())]
+
+    def parents(self, node: Any, rtol: float | None = None, atol: float | None = None) -> list:
+        """Parent set of ``node``: the neighbours attaining ``min_j (x_j + w_ij)``, with floating-point ties.
+
+        Two terms ``x_j + w_ij`` tie when they differ by no more than the rounding their sums can carry:
+        ``(h_j + h_k + 2) * eps * min`` (:func:`biasedmin.protocol.tie_tolerance`), ``h`` the hop depths of
+        the two neighbours along the argmin tree (computed once per field and cached), plus, for a field
+        that is not exact (``residual > 0``), that many times the residual. A gap of more is a real
+        difference, however small relative to the distances. ``rtol``/``atol``, when given (default
+        None), replace this by the band ``atol + rtol * min``.
 
         A destination has no parent.
         """
         i = node_index(self.model, node)
-        if self._x.reshape(-1)[i] == 0 and self.leaders.reshape(-1)[i]:
-            return []
-        return protocol.parents(self.model, self.distances, self._key(i), rtol, atol)
+        return [self._key(j) for j in self._parent_ids(i, rtol, atol).tolist()]
 
     def path(self, source: Any) -> list:
-        """One shortest path from ``source`` to its nearest destination (first argmin at each step).
+        """One shortest path from ``source`` to its nearest destination.
+
+        Each step goes to the exact argmin ``min_j (x_j + w_ij)`` (the first neighbour on exact equality)
+        that is not on the path yet; where every exact argmin is (weights below the resolution of the
+        distances can make several nodes equal), the walk follows the argmin tree by hop depth instead.
+        On an exact field (``method="event"``) ``path_length(path(v)) == distance(v)`` holds exactly.
 
         Raises
         ------
         UnreachableError
             If no destination can be reached from ``source``.
+        ConvergenceError
+            If the states are not an equilibrium and following argmins does not reach a destination.
         """
         i = node_index(self.model, source, "source")
         if not np.isfinite(self._x[i]):
-            raise UnreachableError(f"source {self._key(i)} cannot reach any destination (distance inf)")
+            raise UnreachableError(f"source {self._key(i)!r} cannot reach any destination (distance inf)")
         from .engines.numba_engine import NumbaEngine
 
         eng = self._engine if hasattr(self._engine, "trace") else NumbaEngine()
-        nodes = eng.trace(self.model, self._x, i, self.leaders.reshape(-1), protocol.TIE_RTOL,
-                          protocol.TIE_ATOL, self._x.shape[0])
+        nodes = eng.trace(self.model, self._x, i, self.leaders.reshape(-1), self._x.shape[0])
         if nodes.size == 0:
-            raise ConvergenceError(
-                f"following parents from {self._key(i)} does not reach a destination: the states are not an "
-                f"equilibrium (residual {self.residual:.3g}); run longer or use method='event'"
-            )
+            nodes = self._hop_walk(i)
         return [self._key(j) for j in nodes.tolist()]
 
-    def all_paths(self, source: Any, limit: int | None = None, rtol: float = protocol.TIE_RTOL,
-                  atol: float = protocol.TIE_ATOL) -> Iterator[list]:
+    def _hop_walk(self, i: int) -> np.ndarray:
+        """Exact argmins of decreasing hop depth from ``i`` to a leader (never revisits a node)."""
+        h = self._hops()
+        if h[i] < 0:
+            raise ConvergenceError(
+                f"following parents from {self._key(i)!r} does not reach a destination: the states are not an "
+                f"equilibrium (residual {self.residual:.3g}); run longer or use method='event'"
+            )
+        x = np.asarray(self._x, dtype=np.float64)
+        lead = self.leaders.reshape(-1)
+        out = [i]
+        while not lead[i]:
+            ids, cand = protocol.candidates(self.model, x, i)
+            ok = (cand == cand.min()) & (h[ids] == h[i] - 1)
+            i = int(ids[np.argmax(ok)])
+            out.append(i)
+        return np.asarray(out, dtype=np.int64)
+
+    def all_paths(self, source: Any, limit: int | None = None, rtol: float | None = None,
+                  atol: float | None = None) -> Iterator[list]:
         """Every shortest path from ``source`` (every choice among tied parents), as an iterator.
 
-        ``limit`` caps how many are produced (their number can grow exponentially on grids).
+        Ties are floating-point ties as in :meth:`parents` (``rtol``/``atol`` override them the same way);
+        paths are simple (a path never returns to a node it passed). ``limit`` caps how many are produced
+        (their number can grow exponentially on grids).
         """
         i = node_index(self.model, source, "source")
         if not np.isfinite(self._x[i]):
-            raise UnreachableError(f"source {self._key(i)} cannot reach any destination (distance inf)")
+            raise UnreachableError(f"source {self._key(i)!r} cannot reach any destination (distance inf)")
         lead = self.leaders.reshape(-1)
-        shape1 = self.model.shape[1] if not isinstance(self.model, Graph) else 0
-
-        def flat(k: Any) -> int:
-            return int(k) if shape1 == 0 else k[0] * shape1 + k[1]
-
         produced = 0
-        stack: list[tuple[Any, list]] = [(self._key(i), [self._key(i)])]
+        stack: list[tuple[int, list[int]]] = [(i, [i])]
         while stack:
             node, path = stack.pop()
-            if lead[flat(node)]:
-                yield path
+            if lead[node]:
+                yield [self._key(j) for j in path]
                 produced += 1
                 if limit is not None and produced >= limit:
                     return
                 continue
-            if len(path) > self._x.shape[0]:
-                raise ConvergenceError("parent graph has a cycle: the states are not an equilibrium")
-            for p in reversed(protocol.parents(self.model, self.distances, node, rtol, atol)):
-                stack.append((p, path + [p]))
+            on_path = set(path)
+            for p in reversed(self._parent_ids(node, rtol, atol).tolist()):
+                if p not in on_path:  # a shortest path never revisits a node (w > 0)
+                    stack.append((p, path + [p]))
 
     def destination(self, source: Any) -> Any:
         """The destination reached by :meth:`path` from ``source``."""
         return self.path(source)[-1]
 
     def path_length(self, path: list) -> float:
-        """Sum of the edge weights along ``path`` (checks that each step is an edge)."""
-        total = 0.0
-        for a, b in zip(path[:-1], path[1:], strict=True):
-            if isinstance(self.model, Graph):
-                nb, w = self.model.neighbors(a)
-                k = np.flatnonzero(nb == b)
-            else:
-                cells, w = self.model.neighbors(a)
-                k = [cells.index(b)] if b in cells else []
-            if len(k) == 0:
-                raise ValueError(f"{a} -> {b} is not an edge")
-            total += float(np.asarray(w)[k[0]])
-        return total
+        """Sum of the edge weights along ``path`` (checks that each step is an edge).
+
+        The sum runs from the destination end, the order in which BMC builds the distances, so for a
+        path from :meth:`path` on an exact field it equals the distance bit for bit.
+        """
+        return path_length(self.model, path)
 
     def __repr__(self) -> str:
         finite = np.isfinite(self.distances)
         return (f"DistanceField(method={self.method!r}, nodes={int(np.prod(self.distances.shape))}, "
                 f"reachable={int(finite.sum())}, max={float(self.distances[finite].max()) if finite.any() else 0})")
+
+
+def path_length(model: Model, path: list) -> float:
+    """Sum of the edge weights along ``path`` (node ids, labels or cells), from the destination end."""
+    ids = [node_index(model, node, "path node") for node in path]
+    weights = []
+    for a, b in zip(ids[:-1], ids[1:], strict=True):
+        nb, w = protocol.edges_of(model, a)
+        k = np.flatnonzero(nb == b)
+        if k.size == 0:
+            raise ValueError(f"{path[len(weights)]!r} -> {path[len(weights) + 1]!r} is not an edge")
+        weights.append(float(w[k[0]]))
+    total = 0.0
+    for w in reversed(weights):  # the order in which BMC builds the distances: x_i = x_j + w_ij
+        total = w + total
+    return total

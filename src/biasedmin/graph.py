@@ -7,7 +7,7 @@ nearest destination along edges ``i -> j``. Undirected graphs store both directi
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any
 
 import numpy as np
@@ -38,6 +38,12 @@ class Graph:
     n_nodes, n_edges : int
         Number of nodes and of stored directed edges (an undirected edge counts once).
     directed : bool
+    labels : tuple or None
+        The node labels in node order when the graph was built by :meth:`from_networkx` (node ``k`` is
+        ``labels[k]``), else None. On a labelled graph :func:`biasedmin.solve` (and ``iterate``,
+        ``simulate``, ``Consensus``) take destinations as labels, and the field's ``path``, ``all_paths``,
+        ``parents``, ``distance`` and ``destination`` take and return labels; ``distances`` stays an array
+        in node order.
 
     Examples
     --------
@@ -47,15 +53,19 @@ class Graph:
     (3, 2, False)
     """
 
-    __slots__ = ("indptr", "indices", "weights", "n_nodes", "directed", "_reverse", "_engine_cache", "__weakref__")
+    __slots__ = ("indptr", "indices", "weights", "n_nodes", "directed", "labels", "_label_ids", "_reverse",
+                 "_engine_cache", "__weakref__")
 
-    def __init__(self, indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, directed: bool) -> None:
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, directed: bool,
+                 labels: Sequence[Hashable] | None = None) -> None:
         # Trusted constructor: callers have validated; use the from_* class methods.
         self.indptr = _frozen(np.asarray(indptr, dtype=np.int64))
         self.indices = _frozen(np.asarray(indices, dtype=np.int32))
         self.weights = _frozen(np.asarray(weights, dtype=np.float64))
         self.n_nodes = int(self.indptr.shape[0] - 1)
         self.directed = bool(directed)
+        self.labels: tuple | None = None if labels is None else tuple(labels)
+        self._label_ids: dict | None = None
         self._reverse: Graph | None = None
         self._engine_cache: dict = {}  # derived structures engines keep (the arrays are read-only)
 
@@ -99,7 +109,7 @@ class Graph:
             try:
                 w = np.asarray(weights, dtype=np.float64).ravel()
             except (TypeError, ValueError) as exc:
-                raise GraphError(f"weights must be numbers: {exc}") from None
+                raise GraphError(_bad_weight(weights, u, v, exc)) from None
             if w.shape != u.shape:
                 raise GraphError(f"weights has {w.size} entries but there are {u.size} edges; they must match")
         if n_nodes is None:
@@ -109,20 +119,37 @@ class Graph:
         n_nodes = int(n_nodes)
         if n_nodes <= 0:
             raise GraphError(f"empty graph: n_nodes={n_nodes}; a graph needs at least one node")
-        from ._memory import require
-
-        # indptr (int64) + states, parents and work arrays of a solve: ~32 bytes per node
-        require(32.0 * n_nodes, f"a graph of {n_nodes:,} nodes (largest node id {n_nodes - 1})", GraphError)
+        _require_nodes(n_nodes)
         _check_edges(u, v, w, n_nodes)
         return cls._build(u, v, w, n_nodes, directed)
 
     @classmethod
-    def from_scipy(cls, A: Any, directed: bool = False) -> Graph:
-        """Build a graph from a square scipy sparse matrix or array (``A[i, j] = w_ij``, edge i -> j).
+    def from_scipy(cls, A: Any, directed: bool = False, *, null_value: float | None = 0.0, nan_null: bool = True,
+                   infinity_null: bool = True) -> Graph:
+        """Build a graph from a square adjacency matrix (``A[i, j] = w_ij``, edge i -> j).
 
-        Stored entries are edges, so an explicit zero is an (invalid) zero-weight edge and is reported.
-        A dense numpy array is accepted too; there 0 means "no edge" (as in scipy.sparse.csgraph).
-        Diagonal entries (self loops) are ignored: in BMC a node is not its own neighbour.
+        The input follows scipy.sparse.csgraph's conventions:
+
+        - **sparse** (any scipy sparse matrix or array): every stored entry is an edge. Duplicate entries of
+          a non-canonical matrix (a COO matrix listing ``(i, j)`` twice) are summed, as ``A.tocsr()`` does.
+          An explicit stored zero is a zero-weight edge and is refused (BMC needs ``w_ij > 0``); drop such
+          entries with ``A.eliminate_zeros()`` if they mean "no edge".
+        - **masked** (``numpy.ma.MaskedArray``): a masked entry is "no edge", every unmasked entry an edge.
+        - **dense** (any other 2-D array_like): an entry equal to ``null_value`` (default 0), NaN (unless
+          ``nan_null=False``) or +-inf (unless ``infinity_null=False``) is "no edge"; every other entry is
+          an edge. ``null_value=None`` makes no value null.
+
+        Diagonal entries (self loops) are ignored in every form: in BMC a node is not its own neighbour.
+        Every edge must have a finite weight > 0 (:class:`~biasedmin.GraphError` names the entry).
+
+        Parameters
+        ----------
+        A : scipy sparse matrix or array, numpy masked array, or 2-D array_like
+        directed : bool
+            If False, ``A`` must be symmetric (``A[i, j] == A[j, i]`` wherever either is an edge).
+        null_value, nan_null, infinity_null
+            The "no edge" values of dense input (as ``scipy.sparse.csgraph.csgraph_from_dense``); they do
+            not apply to sparse or masked input.
 
         Examples
         --------
@@ -130,65 +157,100 @@ class Graph:
         >>> A = sp.csr_array(np.array([[0, 2.0], [2.0, 0]]))
         >>> bm.Graph.from_scipy(A).n_edges
         1
+        >>> bm.Graph.from_scipy(np.array([[0, 2.0, np.inf], [2.0, 0, 1.0], [np.inf, 1.0, 0]])).n_edges
+        2
         """
-        if isinstance(A, np.ndarray):
-            if A.ndim != 2:
-                raise GraphError(f"a dense adjacency must be 2-D, got shape {A.shape}")
-            A = sp.coo_array(A)
-        elif sp.issparse(A):
-            A = sp.coo_array(A)
-        else:
-            raise GraphError(f"from_scipy expects a scipy sparse matrix or a 2-D array, got {type(A).__name__}")
-        if A.shape[0] != A.shape[1]:
-            raise GraphError(f"adjacency must be square, got shape {A.shape}")
-        if A.shape[0] == 0:
-            raise GraphError("empty graph: the adjacency has no rows")
-        off = A.row != A.col  # the diagonal is ignored: a node is not its own neighbour
-        u = A.row[off].astype(np.int64)
-        v = A.col[off].astype(np.int64)
-        w = A.data[off].astype(np.float64)
-        _check_edges(u, v, w, A.shape[0])
-        return cls._build(u, v, w, A.shape[0], directed)
+        u, v, w, n, zero_is_explicit = _matrix_edges(A, null_value, nan_null, infinity_null)
+        if zero_is_explicit:
+            bad = np.flatnonzero(w == 0)
+            if bad.size:
+                a, b = int(u[bad[0]]), int(v[bad[0]])
+                raise GraphError(f"entry ({a}, {b}): weight 0.0 is not > 0: a stored zero of a "
+                                 f"{zero_is_explicit} is a zero-weight edge (scipy.sparse.csgraph's rule) and "
+                                 "biased min-consensus needs w_ij > 0; "
+                                 + ("remove it with A.eliminate_zeros() if it means no edge"
+                                    if zero_is_explicit == "sparse matrix" else "mask it if it means no edge"))
+        _check_edges(u, v, w, n)
+        return cls._build(u, v, w, n, directed)
 
     @classmethod
-    def from_networkx(cls, G: Any, weight: str = "weight", default: float = 1.0) -> Graph:
-        """Build a graph from a networkx graph; nodes are numbered in ``G``'s node order.
+    def from_networkx(cls, G: Any, weight: str | Callable[[Any, Any, dict], Any] | None = "weight",
+                      default: float = 1.0) -> Graph:
+        """Build a graph from a networkx graph; node ``k`` is the ``k``-th node of ``list(G)``.
 
-        Returns the graph; the node labels are in :attr:`labels` order of ``list(G)``.
+        The labels are kept in :attr:`labels`; ``solve`` and the field's path methods then take and return
+        labels. Weights follow networkx's shortest-path functions (``networkx``'s ``_weight_function``):
+
+        - ``weight`` a string: the edge attribute of that name, ``default`` (1) where it is missing; on a
+          MultiGraph the smallest over the parallel edges.
+        - ``weight`` a callable: ``weight(u, v, d)`` is the weight of the step ``u -> v``, where ``d`` is the
+          edge's attribute dict (on a MultiGraph, the dict of the parallel edges' dicts, keyed by edge key);
+          ``None`` means there is no such edge. On an undirected graph both ``weight(u, v, d)`` and
+          ``weight(v, u, d)`` are asked and must agree (use ``G.to_directed()`` for direction-dependent
+          weights).
+        - ``weight=None``: every edge weighs ``default``.
+
+        Self loops are ignored; every weight must be a finite number > 0 (:class:`~biasedmin.GraphError`
+        names the edge by its labels and gives the value).
 
         Examples
         --------
         >>> import networkx as nx, biasedmin as bm
-        >>> bm.Graph.from_networkx(nx.path_graph(4)).n_edges
-        3
+        >>> g = bm.Graph.from_networkx(nx.path_graph(["a", "b", "c"]))
+        >>> g.n_edges, g.labels
+        (2, ('a', 'b', 'c'))
+        >>> bm.solve(g, "a").path("c")
+        ['c', 'b', 'a']
         """
         nodes = list(G)
         if not nodes:
             raise GraphError("empty graph: the networkx graph has no nodes")
-        index = {node: k for k, node in enumerate(nodes)}
-        edges = [e for e in G.edges(data=True) if e[0] != e[1]]  # self loops ignored, as in from_scipy
-        u = np.fromiter((index[a] for a, _, _ in edges), dtype=np.int64, count=len(edges))
-        v = np.fromiter((index[b] for _, b, _ in edges), dtype=np.int64, count=len(edges))
-        try:
-            w = np.array([float(d.get(weight, default)) for _, _, d in edges], dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise GraphError(f"edge attribute {weight!r} must be a number: {exc}") from None
+        _require_nodes(len(nodes))
         directed = bool(G.is_directed())
+        fn = _nx_weight_function(G, weight, default)
+        index = {node: k for k, node in enumerate(nodes)}
+        # networkx's own inner dicts, as its shortest-path functions hand them to a weight function
+        adj = G._adj if isinstance(getattr(G, "_adj", None), dict) else G.adj
+        us: list[int] = []
+        vs: list[int] = []
+        ws: list[float] = []
+        done: set = set()
+        for a, nbrs in adj.items():
+            for b, d in nbrs.items():
+                if a == b or (not directed and b in done):
+                    continue  # self loops ignored (as in from_scipy); an undirected pair once
+                wab = _nx_number(fn(a, b, d), a, b)
+                if not directed and callable(weight):
+                    wba = _nx_number(fn(b, a, d), b, a)
+                    if not _same(wab, wba):
+                        raise GraphError(f"edge ({a!r}, {b!r}): the weight function gives {wab} for {a!r} -> "
+                                         f"{b!r} but {wba} for {b!r} -> {a!r} on an undirected graph; give "
+                                         "both directions one weight or pass G.to_directed()")
+                if wab is None:
+                    continue
+                us.append(index[a])
+                vs.append(index[b])
+                ws.append(wab)
+            done.add(a)
+        u = np.array(us, dtype=np.int64)
+        v = np.array(vs, dtype=np.int64)
+        w = np.array(ws, dtype=np.float64)
         _check_edges(u, v, w, len(nodes), labels=nodes)
-        return cls._build(u, v, w, len(nodes), directed)
+        return cls._build(u, v, w, len(nodes), directed, labels=nodes)
 
     @classmethod
-    def _build(cls, u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, directed: bool) -> Graph:
+    def _build(cls, u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, directed: bool,
+               labels: Sequence[Hashable] | None = None) -> Graph:
         if not directed:
             # Both directions; a pair listed twice must agree, which _dedupe checks.
             u, v = np.concatenate([u, v]), np.concatenate([v, u])
             w = np.concatenate([w, w])
-        u, v, w = _dedupe(u, v, w, directed)
+        u, v, w = _dedupe(u, v, w, directed, labels)
         order = np.lexsort((v, u))
         u, v, w = u[order], v[order], w[order]
         indptr = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
-        return cls(indptr, v, w, directed)
+        return cls(indptr, v, w, directed, labels)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -198,9 +260,20 @@ class Graph:
         return m if self.directed else m // 2
 
     def neighbors(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """Out-neighbours of node ``i`` and the weights ``w_ij``."""
+        """Out-neighbours of node ``i`` (a node id, not a label) and the weights ``w_ij``."""
         a, b = self.indptr[i], self.indptr[i + 1]
         return self.indices[a:b], self.weights[a:b]
+
+    def node_id(self, label: Any) -> int | None:
+        """Node id of a label of a labelled graph (None if ``label`` is not one of :attr:`labels`)."""
+        if self.labels is None:
+            return None
+        if self._label_ids is None:
+            self._label_ids = {lab: k for k, lab in enumerate(self.labels)}
+        try:
+            return self._label_ids.get(label)
+        except TypeError:  # unhashable: not a label
+            return None
 
     def to_scipy(self) -> sp.csr_array:
         """The CSR adjacency as a scipy sparse array (``A[i, j] = w_ij``)."""
@@ -208,7 +281,7 @@ class Graph:
 
     def __getstate__(self) -> tuple:
         # the arrays only: caches (reverse graph, engine structures) are rebuilt where they are needed
-        return self.indptr, self.indices, self.weights, self.directed
+        return self.indptr, self.indices, self.weights, self.directed, self.labels
 
     def __setstate__(self, state: tuple) -> None:
         self.__init__(*state)
@@ -220,12 +293,105 @@ class Graph:
         if self._reverse is None:
             t = self.to_scipy().T.tocsr()
             t.sort_indices()
-            self._reverse = Graph(t.indptr, t.indices, t.data, True)
+            self._reverse = Graph(t.indptr, t.indices, t.data, True, self.labels)
         return self._reverse
 
     def __repr__(self) -> str:
         kind = "directed" if self.directed else "undirected"
-        return f"Graph({kind}, n_nodes={self.n_nodes}, n_edges={self.n_edges})"
+        lab = ", labelled" if self.labels is not None else ""
+        return f"Graph({kind}, n_nodes={self.n_nodes}, n_edges={self.n_edges}{lab})"
+
+
+def _require_nodes(n_nodes: int) -> None:
+    from ._memory import require
+
+    # indptr (int64) + states, parents and work arrays of a solve: ~32 bytes per node
+    require(32.0 * n_nodes, f"a graph of {n_nodes:,} nodes (largest node id {n_nodes - 1})", GraphError)
+
+
+def _matrix_edges(A: Any, null_value: float | None, nan_null: bool, infinity_null: bool) -> tuple:
+    """(u, v, w, n, kind of explicit zeros) of an adjacency in scipy.sparse.csgraph's conventions."""
+    explicit = ""
+    if sp.issparse(A):
+        try:
+            B = sp.csr_array(A, dtype=np.float64, copy=True)  # a copy: sum_duplicates works in place
+        except (TypeError, ValueError) as exc:
+            raise GraphError(f"the sparse adjacency's entries must be real numbers: {exc}") from None
+        _square(B.shape)
+        B.sum_duplicates()  # scipy's rule: duplicate entries of a non-canonical matrix add up
+        C = B.tocoo()
+        u, v, w, explicit = C.row, C.col, C.data, "sparse matrix"
+    elif np.ma.isMaskedArray(A):
+        data, mask = _dense(np.ma.getdata(A)), np.ma.getmaskarray(A)
+        u, v = np.nonzero(~mask)
+        w, explicit = data[u, v], "masked array (unmasked entry)"
+    elif isinstance(A, (np.ndarray, list, tuple)):
+        data = _dense(A)
+        null = np.zeros(data.shape, dtype=bool)
+        if null_value is not None:
+            null |= data == float(null_value)
+        if nan_null:
+            null |= np.isnan(data)
+        if infinity_null:
+            null |= np.isinf(data)
+        u, v = np.nonzero(~null)
+        w = data[u, v]
+    else:
+        raise GraphError(f"from_scipy expects a scipy sparse matrix, a masked array or a 2-D array, got "
+                         f"{type(A).__name__}")
+    off = u != v  # the diagonal is ignored: a node is not its own neighbour
+    n = int(A.shape[0]) if hasattr(A, "shape") else len(A)
+    return u[off].astype(np.int64), v[off].astype(np.int64), np.asarray(w[off], dtype=np.float64), n, explicit
+
+
+def _dense(A: Any) -> np.ndarray:
+    try:
+        arr = np.asarray(A)
+    except (TypeError, ValueError) as exc:
+        raise GraphError(f"a dense adjacency must be a 2-D array of numbers: {exc}") from None
+    if arr.ndim != 2:
+        raise GraphError(f"a dense adjacency must be 2-D, got shape {arr.shape}")
+    if arr.dtype.kind not in "biuf":
+        raise GraphError(f"a dense adjacency must hold real numbers, got dtype {arr.dtype}")
+    _square(arr.shape)
+    return arr.astype(np.float64, copy=False)
+
+
+def _square(shape: tuple) -> None:
+    if shape[0] != shape[1]:
+        raise GraphError(f"adjacency must be square, got shape {shape}")
+    if shape[0] == 0:
+        raise GraphError("empty graph: the adjacency has no rows")
+
+
+def _nx_weight_function(G: Any, weight: Any, default: float) -> Callable[[Any, Any, Any], Any]:
+    """networkx's ``_weight_function`` (weighted.py), with ``default`` for a missing attribute."""
+    if callable(weight):
+        return weight
+    if weight is None:
+        return lambda u, v, d: default
+    if not isinstance(weight, str):
+        raise GraphError(f"weight must be an edge attribute name, a function weight(u, v, d) or None, got "
+                         f"{weight!r}")
+    if G.is_multigraph():
+        # the smallest over the parallel edges (each converted first, so a bad value names its edge)
+        return lambda u, v, d: min(_nx_number(attr.get(weight, default), u, v) for attr in d.values())
+    return lambda u, v, d: d.get(weight, default)
+
+
+def _same(a: float | None, b: float | None) -> bool:
+    return a == b or (a is not None and b is not None and a != a and b != b)  # equal, both None or both NaN
+
+
+def _nx_number(value: Any, a: Any, b: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, (str, bytes)):  # float("2.5") would accept text that is not a number
+        raise GraphError(f"edge ({a!r}, {b!r}): weight {value!r} is not a number")
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise GraphError(f"edge ({a!r}, {b!r}): weight {value!r} is not a number") from None
 
 
 def _as_ids(a: Any, name: str) -> np.ndarray:
@@ -243,11 +409,27 @@ def _as_ids(a: Any, name: str) -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def _check_edges(u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, labels: list | None = None) -> None:
-    def name(k: int) -> str:
-        a, b = (labels[u[k]], labels[v[k]]) if labels is not None else (int(u[k]), int(v[k]))
-        return f"edge {k} ({a} -> {b})"
+def _bad_weight(weights: Any, u: np.ndarray, v: np.ndarray, exc: Exception) -> str:
+    """The message for weights that are not numbers: the first bad entry and its edge."""
+    try:
+        items = np.asarray(weights, dtype=object).ravel().tolist()
+    except (TypeError, ValueError):
+        return f"weights must be numbers: {exc}"
+    for k, value in enumerate(items):
+        try:
+            float(value)
+        except (TypeError, ValueError):
+            edge = f" (edge {int(u[k])} -> {int(v[k])})" if k < u.size else ""
+            return f"weights entry {k}{edge} is {value!r}, not a number"
+    return f"weights must be numbers: {exc}"
 
+
+def _edge_name(u: np.ndarray, v: np.ndarray, k: int, labels: Sequence | None) -> str:
+    a, b = (labels[u[k]], labels[v[k]]) if labels is not None else (int(u[k]), int(v[k]))
+    return f"edge {k} ({a} -> {b})"
+
+
+def _check_edges(u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, labels: Sequence | None = None) -> None:
     for arr in (u, v):
         bad = np.flatnonzero((arr < 0) | (arr >= n))
         if bad.size:
@@ -256,18 +438,19 @@ def _check_edges(u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, labels: li
     bad = np.flatnonzero(~np.isfinite(w))
     if bad.size:
         k = int(bad[0])
-        raise GraphError(f"{name(k)}: weight {w[k]} is not finite; weights must be finite and > 0")
+        raise GraphError(f"{_edge_name(u, v, k, labels)}: weight {w[k]} is not finite; weights must be finite and > 0")
     bad = np.flatnonzero(w <= 0)
     if bad.size:
         k = int(bad[0])
-        raise GraphError(f"{name(k)}: weight {w[k]} is not > 0; biased min-consensus needs w_ij > 0")
+        raise GraphError(f"{_edge_name(u, v, k, labels)}: weight {w[k]} is not > 0; biased min-consensus needs "
+                         "w_ij > 0")
     bad = np.flatnonzero(u == v)
     if bad.size:
         k = int(bad[0])
-        raise GraphError(f"{name(k)}: self loop; a node is not its own neighbour in BMC")
+        raise GraphError(f"{_edge_name(u, v, k, labels)}: self loop; a node is not its own neighbour in BMC")
 
 
-def _dedupe(u: np.ndarray, v: np.ndarray, w: np.ndarray, directed: bool):
+def _dedupe(u: np.ndarray, v: np.ndarray, w: np.ndarray, directed: bool, labels: Sequence | None = None):
     if u.size == 0:
         return u, v, w
     order = np.lexsort((w, v, u))
@@ -276,10 +459,11 @@ def _dedupe(u: np.ndarray, v: np.ndarray, w: np.ndarray, directed: bool):
     clash = same & (w[1:] != w[:-1])
     if np.any(clash):
         k = int(np.flatnonzero(clash)[0])
-        a, b = int(u[k]), int(v[k])
+        a, b = (labels[u[k]], labels[v[k]]) if labels is not None else (int(u[k]), int(v[k]))
+        pair = f"({a!r}, {b!r})" if labels is not None else f"({a}, {b})"
         what = "parallel edges" if directed else "asymmetric weights on an undirected graph"
         raise GraphError(
-            f"{what}: pair ({a}, {b}) has weights {w[k]} and {w[k + 1]}; "
+            f"{what}: pair {pair} has weights {w[k]} and {w[k + 1]}; "
             + ("use directed=True or give each pair one weight" if not directed else "give each edge one weight")
         )
     keep = np.concatenate([[True], ~same])

@@ -32,12 +32,9 @@ import numpy as np
 from .graph import Graph
 from .grid import DIRECTIONS, GridMap
 
-__all__ = ["min_term", "rhs", "residual", "residual_bounds", "parents", "TIE_RTOL", "TIE_ATOL"]
+__all__ = ["min_term", "rhs", "residual", "residual_bounds", "parents", "argmin_hops", "tie_tolerance"]
 
-#: Default tolerances for deciding that two candidates of the min tie (states converge only
-#: asymptotically, so exact float equality would miss ties of a simulated field).
-TIE_RTOL = 1e-9
-TIE_ATOL = 1e-12
+_EPS = float(np.finfo(np.float64).eps)
 
 
 def min_term(model: Graph | GridMap, x: np.ndarray) -> np.ndarray:
@@ -96,30 +93,138 @@ def residual_bounds(e: np.ndarray) -> tuple[float, float]:
     return float(f.max()), float(f.min())
 
 
+def edges_of(model: Graph | GridMap, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat neighbour indices of flat node ``i`` and the weights ``w_ij``, in neighbour order.
+
+    On a grid the neighbours come in :data:`DIRECTIONS` order (the order of the kernels).
+    """
+    if isinstance(model, Graph):
+        nb, w = model.neighbors(int(i))
+        return nb.astype(np.int64), w
+    bits = int(model.moves.reshape(-1)[i])
+    ks = [k for k in range(8) if bits >> k & 1]
+    cols = model.shape[1]
+    ids = np.array([i + int(DIRECTIONS[k, 0]) * cols + int(DIRECTIONS[k, 1]) for k in ks], dtype=np.int64)
+    return ids, model.step_costs[ks] if ks else np.zeros(0)
+
+
+def candidates(model: Graph | GridMap, x: np.ndarray, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flat neighbour indices of flat node ``i`` and their terms ``x_j + w_ij`` (``x`` flat)."""
+    ids, w = edges_of(model, i)
+    return ids, x[ids] + w
+
+
+def tie_tolerance(m: float, hops_a: Any, hops_b: Any, slack: float = 0.0) -> Any:
+    """Largest gap between two terms of the min that can still be a tie in exact arithmetic.
+
+    A state is a left-to-right floating-point sum of the ``h`` weights along its argmin chain, so it is
+    within ``h * u * x`` of that path's real length (``u = eps / 2``, the unit round-off); a term
+    ``x_j + w_ij`` adds one more rounding. Two terms whose real values are equal therefore differ by at
+    most ``(h_a + h_b + 2) * u * m``; this returns twice that, ``(h_a + h_b + 2) * eps * |m|``, the factor 2
+    covering the second-order terms. ``slack`` is the distance of the states from the equilibrium per
+    hop (the field's residual; 0 for an exact field), which adds ``(h_a + h_b + 2) * slack``.
+    """
+    return (np.asarray(hops_a) + np.asarray(hops_b) + 2) * (_EPS * abs(m) + slack)
+
+
+def _hop_bound(model: Graph | GridMap, values: np.ndarray) -> np.ndarray:
+    """An upper bound on the hops of states ``values`` (when no hop depths are at hand)."""
+    if isinstance(model, Graph):
+        n, wmin = model.n_nodes, float(model.weights.min()) if model.weights.size else 1.0
+    else:
+        n, wmin = model.n_free, float(model.resolution)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.minimum(n - 1.0, np.ceil(np.asarray(values, dtype=np.float64) / wmin) + 1.0)
+
+
+def tied(model: Graph | GridMap, x: np.ndarray, ids: np.ndarray, cand: np.ndarray, rtol: float | None = None,
+         atol: float | None = None, hops: np.ndarray | None = None, slack: float = 0.0) -> np.ndarray:
+    """Positions (into ``ids``) of the terms that tie with the minimum, in neighbour order.
+
+    With ``rtol``/``atol`` both None the tie is a floating-point one (:func:`tie_tolerance`, with the hop
+    depths ``hops`` of the flat nodes, or a bound on them); otherwise the band ``atol + rtol * |min|``.
+    """
+    if cand.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    m = float(cand.min())
+    if not np.isfinite(m):
+        return np.zeros(0, dtype=np.int64)
+    if rtol is not None or atol is not None:
+        return np.flatnonzero(cand <= m + (atol or 0.0) + (rtol or 0.0) * abs(m))
+    if hops is not None:
+        h = hops[ids].astype(np.float64)
+        h = np.where(h < 0, _hop_bound(model, x[ids]), h)
+    else:
+        h = _hop_bound(model, x[ids])
+    star = int(np.argmax(cand == m))
+    return np.flatnonzero(cand - m <= tie_tolerance(m, h, h[star], slack))
+
+
 def parents(
     model: Graph | GridMap,
     x: np.ndarray,
     node: Any,
-    rtol: float = TIE_RTOL,
-    atol: float = TIE_ATOL,
+    rtol: float | None = None,
+    atol: float | None = None,
+    *,
+    hops: np.ndarray | None = None,
+    slack: float = 0.0,
 ) -> list:
-    """Parent set ``P(i) = argmin_j (x_j + w_ij)`` of one node, ties within ``rtol``/``atol``.
+    """Parent set ``P(i) = argmin_j (x_j + w_ij)`` of one node, with floating-point ties.
 
     ``node`` is a node id on a Graph, a ``(row, col)`` cell on a GridMap; parents come back the same way.
-    A node with no finite candidate has no parent (empty list).
+    Two terms tie when they differ by no more than the rounding their sums can carry
+    (:func:`tie_tolerance`): the hop depths ``hops`` (:func:`argmin_hops`, flat) when given, else a bound
+    on them (``min(n - 1, x / w_min + 1)``). ``rtol``/``atol``, when given, replace that by the band
+    ``atol + rtol * |min|``. A node with no finite candidate has no parent (empty list).
     """
+    xf = np.asarray(x, dtype=np.float64).reshape(-1)
     if isinstance(model, Graph):
-        nb, w = model.neighbors(int(node))
-        cand = x[nb] + w
-        keys: list = [int(j) for j in nb]
+        i = int(node)
     else:
-        cells, w = model.neighbors(node)
-        cand = np.array([x[c] for c in cells]) + np.array(w) if cells else np.zeros(0)
-        keys = cells
-    if cand.size == 0:
-        return []
-    m = float(cand.min())
-    if not np.isfinite(m):
-        return []
-    tol = atol + rtol * abs(m)
-    return [keys[k] for k in np.flatnonzero(cand <= m + tol)]
+        i = int(node[0]) * model.shape[1] + int(node[1])
+    ids, cand = candidates(model, xf, i)
+    pick = ids[tied(model, xf, ids, cand, rtol, atol, hops, slack)]
+    if isinstance(model, Graph):
+        return [int(j) for j in pick]
+    return [divmod(int(j), model.shape[1]) for j in pick]
+
+
+def argmin_hops(model: Graph | GridMap, x: np.ndarray, leaders: np.ndarray) -> np.ndarray:
+    """Hop depth of every node along the argmin relation (flat int64 array).
+
+    Leaders have depth 0; a follower ``i`` has ``1 + min h_j`` over its exact argmins ``j`` (the
+    neighbours whose term ``x_j + w_ij`` equals the minimum exactly), so following exact argmins of
+    decreasing depth reaches a leader in ``h_i`` steps. -1 where no chain of argmins reaches a leader
+    (unreachable nodes, or states that are not an equilibrium).
+    """
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import dijkstra
+
+    xf = np.asarray(x, dtype=np.float64).reshape(-1)
+    lead = np.asarray(leaders, dtype=bool).reshape(-1)
+    n = xf.shape[0]
+    t = np.asarray(min_term(model, xf.reshape((n,) if isinstance(model, Graph) else model.shape))).reshape(-1)
+    src, dst = [], []  # edges j -> i for every exact argmin j of follower i
+    if isinstance(model, Graph):
+        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(model.indptr))
+        cols = model.indices.astype(np.int64)
+        arg = (xf[cols] + model.weights == t[rows]) & np.isfinite(t[rows]) & ~lead[rows]
+        src.append(cols[arg])
+        dst.append(rows[arg])
+    else:
+        moves = model.moves.reshape(-1)
+        width = model.shape[1]
+        for k in range(8):
+            i = np.flatnonzero((moves >> k) & 1)
+            j = i + int(DIRECTIONS[k, 0]) * width + int(DIRECTIONS[k, 1])
+            arg = (xf[j] + model.step_costs[k] == t[i]) & np.isfinite(t[i]) & ~lead[i]
+            src.append(j[arg])
+            dst.append(i[arg])
+    s, d = np.concatenate(src), np.concatenate(dst)
+    adj = coo_array((np.ones(s.size), (s, d)), shape=(n, n)).tocsr()
+    roots = np.flatnonzero(lead)
+    if roots.size == 0:
+        return np.full(n, -1, dtype=np.int64)
+    depth = dijkstra(adj, directed=True, indices=roots, unweighted=True, min_only=True)
+    return np.where(np.isfinite(depth), depth, -1).astype(np.int64)

@@ -29,7 +29,8 @@ def solve(
     client: Any = None,
     chunks: Any = None,
     partitions: Any = None,
-    **options: Any,
+    dtype: Any = None,
+    engine_options: dict | None = None,
 ) -> DistanceField:
     """Run BMC to its equilibrium: the distance from every node to the nearest destination.
 
@@ -61,6 +62,15 @@ def solve(
     client, chunks, partitions : optional
         Options of ``backend="dask"`` (a ``dask.distributed.Client`` or scheduler address, the tile shape
         of a grid, the graph partitions); the result is then a ``DaskDistanceField`` (distributed).
+    dtype : {None, numpy.float64, numpy.float32}, optional
+        State type of ``method="event"`` on the numba backend (float32 halves the memory of huge grids;
+        default float64).
+    engine_options : dict, optional
+        Keyword arguments of the engine named by ``backend`` (``numba``: ``threads``; ``dask``: ``client``,
+        ``chunks``, ``partitions``, ``partitioner``, ``progress``, ``max_rounds``); an unknown key is a
+        TypeError, as an unknown keyword of ``solve`` itself is.
+
+    On a labelled graph (:attr:`Graph.labels`, from networkx) ``destinations`` are labels.
 
     Returns
     -------
@@ -80,11 +90,17 @@ def solve(
         raise ParameterError(f"unknown method {method!r}; choose one of {METHODS}")
     eps = positive(eps, "eps")
     leaders = leaders_mask(model, destinations)
-    engine_options = dict(options.pop("engine_options", {}))
+    if engine_options is not None and not isinstance(engine_options, dict):
+        raise ParameterError(f"engine_options must be a dict of engine keyword arguments, got "
+                             f"{type(engine_options).__name__}")
+    opts = dict(engine_options or {})
     for key, value in (("client", client), ("chunks", chunks), ("partitions", partitions)):
         if value is not None:
-            engine_options[key] = value
-    engine = get_engine(backend, **engine_options)
+            opts[key] = value
+    if opts and not isinstance(backend, str):
+        raise ParameterError(f"engine options {sorted(opts)} go to an engine built by name; backend is an engine "
+                             "object already (configure it when you build it)")
+    engine = get_engine(backend, **opts)
     if method == "auto":
         method = "event"
     if tol is None:
@@ -94,12 +110,14 @@ def solve(
     if max_rounds is not None and (not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1):
         raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
     if hasattr(engine, "solve_field"):  # scale-out engines keep their result distributed
-        return engine.solve_field(model, leaders, method, x0=x0, max_rounds=int(max_rounds or 0), **options)
+        if dtype is not None:
+            raise ParameterError(f"dtype is an option of backend 'numba' (got backend {backend!r})")
+        return engine.solve_field(model, leaders, method, x0=x0, max_rounds=int(max_rounds or 0))
     if method == "continuous" and x0 is None:
         x0 = "high"
     x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
     res = engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol, max_rounds=min(int(max_rounds or 0), 2**62),
-                             seed=seed, order=order, **options)
+                             seed=seed, order=order, **({} if dtype is None else {"dtype": dtype}))
     info = dict(res.info)
     if method == "continuous":
         info["time"] = info.get("time_over_eps", 0.0) * eps

@@ -220,14 +220,14 @@ def value_at(state: PartState | None, local: int) -> float:
     return float("inf") if state is None else float(state.x[local])
 
 
-def trace_local(state: PartState, static: PartStatic, start: int, rtol: float, atol: float) -> tuple:
-    """Follow first-argmin parents inside a part from ``start`` until a leader or a ghost.
+def trace_local(state: PartState, static: PartStatic, start: int) -> tuple:
+    """Follow exact argmins inside a part from ``start`` until a leader or a ghost.
 
-    Returns (local ids, ended_at_leader). Uses the shared kernel ``trace_path`` with the ghosts as stop
-    cells, so the choice at every step (first argmin within tolerance, neighbour order) is the one the
-    single-process trace makes on the full map.
+    Returns (local ids, ended_at_leader); no ids where the walk is stuck (every exact argmin already on
+    it). Uses the shared kernel ``trace_path`` with the ghosts as stop cells, so the choice at every step
+    (the first exact argmin in neighbour order) is the one the single-process trace makes on the full map.
     """
-    nodes = K.trace_path(state.x, int(start), static.stop, rtol, atol, int(static.n_local), *static.topo_fwd)
+    nodes = K.trace_path(state.x, int(start), static.stop, int(static.n_local), *static.topo_fwd)
     ok = nodes.size > 0 and bool(static.is_leader[nodes[-1]])
     return nodes, ok
 

@@ -283,21 +283,24 @@ def fixed_advance(x, act, n_steps, h, order, is_grid, indptr, indices, weights, 
 
 
 @nb.njit(cache=True)
-def trace_path(x, start, is_leader, rtol, atol, max_len, is_grid, indptr, indices, weights, moves, offs,
-               costs):
-    """Follow first-argmin parents from ``start`` until a leader; returns the node sequence.
+def trace_path(x, start, is_leader, max_len, is_grid, indptr, indices, weights, moves, offs, costs):
+    """Follow exact argmins from ``start`` until a leader; returns the node sequence.
 
-    Returns an empty array if the walk exceeds ``max_len`` steps (a field that is not an equilibrium).
+    Each step goes to the first neighbour (neighbour order) whose term ``x_j + w_ij`` equals the minimum
+    exactly and that is not on the path yet (weights below the resolution of the distances can make two
+    neighbours argmins of each other). Returns an empty array when every exact argmin is on the path
+    already or the walk exceeds ``max_len`` steps (a field that is not an equilibrium).
     """
     out = np.empty(max_len + 1, dtype=np.int64)
+    seen = np.zeros(x.shape[0], dtype=np.bool_)
     out[0] = start
+    seen[start] = True
     i = start
     n = 1
     while not is_leader[i]:
         if n > max_len:
             return out[:0]
         m = INF
-        best = -1
         if is_grid:
             b = moves[i]
             for k in range(8):
@@ -305,29 +308,31 @@ def trace_path(x, start, is_leader, rtol, atol, max_len, is_grid, indptr, indice
                     v = x[i + offs[k]] + costs[k]
                     if v < m:
                         m = v
-                        best = i + offs[k]
         else:
             for e in range(indptr[i], indptr[i + 1]):
                 v = x[indices[e]] + weights[e]
                 if v < m:
                     m = v
-                    best = indices[e]
-        if best < 0 or m == INF:
+        if m == INF:
             return out[:0]
-        # first argmin within tolerance (neighbour order decides ties)
-        tol = atol + rtol * abs(m)
+        best = -1
         if is_grid:
             b = moves[i]
             for k in range(8):
                 if (b >> k) & 1:
-                    if x[i + offs[k]] + costs[k] <= m + tol:
-                        best = i + offs[k]
+                    j = i + offs[k]
+                    if x[j] + costs[k] == m and not seen[j]:
+                        best = j
                         break
         else:
             for e in range(indptr[i], indptr[i + 1]):
-                if x[indices[e]] + weights[e] <= m + tol:
-                    best = indices[e]
+                j = indices[e]
+                if x[j] + weights[e] == m and not seen[j]:
+                    best = j
                     break
+        if best < 0:
+            return out[:0]
+        seen[best] = True
         out[n] = best
         n += 1
         i = best

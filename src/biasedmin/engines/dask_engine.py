@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 
-from .. import protocol
 from ..errors import ConvergenceError, DestinationError, MapFormatError, ParameterError, UnreachableError
 from ..graph import Graph
 from ..grid import DIRECTIONS, GridMap
@@ -519,13 +518,17 @@ class DaskDistanceField:
 
     def distance(self, source: Any) -> float:
         """Distance from ``source`` to the nearest destination (one value fetched from its part)."""
+        if getattr(self.model, "labels", None) is not None:
+            from .._validation import node_index
+
+            source = node_index(self.model, source, "source")
         pid, local = self._layout.locate(source)
         if pid not in self._run.state:
             return math.inf
         return self._run.call(P.value_at, self._run.state[pid], local)
 
     def path(self, source: Any) -> list:
-        """One shortest path from ``source`` (first argmin at each step, as the numba engine's trace).
+        """One shortest path from ``source`` (the exact argmin at each step, as the numba engine's trace).
 
         Each part the path crosses traces its own stretch on its worker; only the path comes back.
 
@@ -535,27 +538,30 @@ class DaskDistanceField:
             If no destination can be reached from ``source``.
         """
         lay, run = self._layout, self._run
+        labels = getattr(self.model, "labels", None)
+        key = source
+        if labels is not None:
+            from .._validation import node_index
+
+            source = node_index(self.model, source, "source")
         pid, local = lay.locate(source)
         if self.model is not None and lay.kind == "grid":
             self.model.check_cell(source, "source")
-        if pid not in run.state or not math.isfinite(self.distance(source)):
-            raise UnreachableError(f"source {tuple(source) if lay.kind == 'grid' else source} cannot reach any "
+        if pid not in run.state or not math.isfinite(self.distance(key)):
+            raise UnreachableError(f"source {tuple(source) if lay.kind == 'grid' else key!r} cannot reach any "
                                    "destination (distance inf)")
         out: list = []
         while True:
-            nodes, ok = run.call(P.trace_local, run.state[pid], run.static[pid], local, protocol.TIE_RTOL,
-                                 protocol.TIE_ATOL)
-            if nodes.size == 0:
-                raise ConvergenceError(f"following parents from {source} does not reach a destination")
-            keys = lay.to_global(pid, np.asarray(nodes))
+            nodes, ok = run.call(P.trace_local, run.state[pid], run.static[pid], local)
+            keys = lay.to_global(pid, np.asarray(nodes)) if nodes.size else []
             out.extend(keys if not out else keys[1:])
             if ok:
-                return out
-            if len(out) > lay.n_states:
-                raise ConvergenceError(f"parent walk from {source} does not end: the field is not an equilibrium")
+                return out if labels is None else [labels[int(j)] for j in out]
+            if nodes.size == 0 or len(out) > lay.n_states or lay.locate(keys[-1])[0] not in run.state:
+                # every exact argmin already on the path (weights below the distances' resolution), or a field
+                # that is not an equilibrium: the in-memory field walks by hop depth or says which
+                return self.to_field().path(key)
             pid, local = lay.locate(keys[-1])
-            if pid not in run.state:
-                raise ConvergenceError(f"parent walk from {source} entered a part that was never solved")
 
     def destination(self, source: Any) -> Any:
         """The destination reached by :meth:`path` from ``source``."""
@@ -573,9 +579,9 @@ class DaskDistanceField:
         """Sum of the move costs along ``path`` (checks that every step is a legal move or edge)."""
         lay = self._layout
         if lay.kind == "graph":
-            from ..field import DistanceField
+            from ..field import path_length
 
-            return DistanceField.path_length(self, path)  # type: ignore[arg-type]
+            return path_length(self.model, path)
         p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
         step = np.diff(p, axis=0)
         if np.any(np.abs(step).max(axis=1, initial=0) != 1):
@@ -586,7 +592,10 @@ class DaskDistanceField:
             if not legal.all():
                 a = int(np.flatnonzero(legal == 0)[0])
                 raise ValueError(f"{tuple(p[a])} -> {tuple(p[a + 1])} is not a legal move")
-        return float(np.sum(_UNIT_COSTS[k]) * lay.resolution)
+        total = 0.0
+        for c in (_UNIT_COSTS[k] * lay.resolution)[::-1].tolist():  # from the destination end, as BMC sums
+            total = c + total
+        return total
 
     def memory_per_worker(self) -> dict:
         """Bytes of part data (static + one state vector) held by each worker."""

@@ -239,9 +239,9 @@ class NumbaEngine:
         return res
 
     # ------------------------------------------------------------------ paths
-    def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, rtol: float, atol: float,
-              max_len: int) -> np.ndarray:
-        return K.trace_path(x, int(start), leaders, rtol, atol, int(max_len), *topology(model))
+    def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, max_len: int) -> np.ndarray:
+        """Exact argmins from ``start`` to a leader (:func:`_kernels.trace_path`); empty if stuck."""
+        return K.trace_path(x, int(start), leaders, int(max_len), *topology(model))
 
 
 def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, workers: int = 1,
