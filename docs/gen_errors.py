@@ -33,12 +33,14 @@ EXIT_CODES = [
 
 WHEN = {
     "BiasedMinError": "base class; `except bm.BiasedMinError` catches every error below (it is a `ValueError`)",
-    "GraphError": "`Graph.from_edges/from_scipy/from_networkx`: NaN/inf/<= 0 weights, ids out of range, "
+    "GraphError": "`Graph.from_edges/from_scipy/from_networkx`: NaN/inf/<= 0 weights (a stored zero of a sparse "
+                  "matrix is a zero-weight edge), non-numeric weights (the edge is named), ids out of range, "
                   "asymmetric undirected weights, empty graph",
     "MapFormatError": "every reader (`read_map`, `read_image`, `read_ros`, `read_movingai`, `read_scen`, "
                       "`read_edgelist`) and `GridMap`: names the file and line (`path:line: ...`); also a map "
                       "a coverage tool cannot fit",
-    "DestinationError": "destinations / start / path source empty, out of the map or graph, on an obstacle",
+    "DestinationError": "destinations / start / path source empty, out of the map or graph, on an obstacle, "
+                        "(row, col) cells given to a Graph, a label that is not a node of a labelled graph",
     "ParameterError": "numeric or option argument out of range: eps, t_end, dt, tol, seed, max_rounds, tool, "
                       "speed, maze sizes, CLI cells",
     "UnreachableError": "a path or distance asked from a node that reaches no destination",

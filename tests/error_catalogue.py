@@ -88,6 +88,33 @@ def _chain() -> bm.Graph:
     return bm.Graph.from_edges([0, 1, 2], [1, 2, 3], [1.0, 1.0, 1.0])
 
 
+def _numba_engine():
+    from biasedmin.engines import get_engine
+
+    return get_engine("numba")
+
+
+def _load_events(events: list) -> object:
+    from biasedmin.consensus import load_events
+
+    return load_events(events)
+
+
+def _sparse_zero():
+    import scipy.sparse as sp
+
+    return sp.csr_array((np.array([0.0, 0.0]), np.array([1, 0]), np.array([0, 1, 2])), shape=(2, 2))
+
+
+def _nx_graph(weight: object = 1.0):
+    import networkx as nx
+
+    G = nx.Graph()
+    G.add_edge("a", "b", weight=1.0)
+    G.add_edge("b", "c", weight=weight)
+    return G
+
+
 def _open(rows: int = 3, cols: int = 4) -> bm.GridMap:
     free = np.ones((rows, cols), bool)
     free[1, 1:3] = False
@@ -117,6 +144,20 @@ def _entries() -> list[Entry]:
           lambda t: bm.Graph.from_edges([0], [5], [1.0], n_nodes=3), G, "out of range 0..2"),
         E("graph-empty", "graph", "no edges and no node count",
           lambda t: bm.Graph.from_edges([], [], []), G, "empty graph"),
+        E("graph-text-weight", "graph", "from_edges weights with a text entry",
+          lambda t: bm.Graph.from_edges([0, 1], [1, 2], [1.0, "x"]), G, "weights entry 1 (edge 1 -> 2) is 'x'"),
+        E("graph-sparse-explicit-zero", "graph", "a sparse matrix with a stored 0 (a zero-weight edge, not 'no edge')",
+          lambda t: bm.Graph.from_scipy(_sparse_zero()), G, "zero-weight edge"),
+        E("graph-masked-unmasked-zero", "graph", "a masked adjacency with an unmasked 0 off the diagonal",
+          lambda t: bm.Graph.from_scipy(np.ma.masked_array(np.zeros((2, 2)), mask=np.eye(2, dtype=bool))), G,
+          "mask it if it means no edge"),
+        E("graph-nx-text-weight", "graph", "networkx edge with weight 'heavy'",
+          lambda t: bm.Graph.from_networkx(_nx_graph(weight="heavy")), G,
+          "edge ('b', 'c'): weight 'heavy' is not a number"),
+        E("graph-nx-one-way-function", "graph", "a weight function giving u -> v and v -> u different weights on an "
+          "undirected networkx graph",
+          lambda t: bm.Graph.from_networkx(_nx_graph(), weight=lambda u, v, d: 1.0 if u < v else 2.0), G,
+          "on an undirected graph"),
         E("edgelist-bad-weight", "graph", "edge-list line with a non-numeric weight",
           lambda t: bm.io.read_edgelist(_write(t, "g.txt", "0 1 1\n1 2 heavy\n")), M, "g.txt:2: weight must be"),
         E("edgelist-negative-weight", "graph", "edge-list line with weight -3",
@@ -134,6 +175,10 @@ def _entries() -> list[Entry]:
           lambda t: bm.cover(_open(), (7, 0)), D, "outside the map"),
         E("path-from-outside", "destinations", "path() asked from a cell outside the map",
           lambda t: bm.solve(_open(), (0, 0)).path((3, 9)), D, "outside the map"),
+        E("cells-on-graph", "destinations", "(row, col) cells given as destinations of a Graph",
+          lambda t: bm.solve(_chain(), [(0, 1)]), D, "cells are for grids; a Graph takes node ids"),
+        E("unknown-label", "destinations", "a destination that is not a label of a networkx-built graph",
+          lambda t: bm.solve(bm.Graph.from_networkx(_nx_graph()), "z"), D, "destination 'z' is not a node"),
         E("unreachable-path", "destinations", "path() from a node in a component without a leader",
           lambda t: bm.solve(bm.Graph.from_edges([0, 2], [1, 3]), 0).path(3), bm.UnreachableError, "3"),
         # ---------------------------------------------------------------- MovingAI maps
@@ -269,6 +314,12 @@ def _entries() -> list[Entry]:
         E("consensus-comm-continuous", "parameter", "Consensus with message loss in continuous mode",
           lambda t: bm.Consensus(_chain(), 0, mode="continuous", loss=0.1), P, "discrete-time only"),
         # ---------------------------------------------------------------- numerical budgets
+        E("engine-options-on-engine-object", "parameter", "engine_options given with an engine object as backend",
+          lambda t: bm.solve(_chain(), 0, backend=_numba_engine(), engine_options={"threads": 1}),
+          P, "engine object"),
+        E("event-unknown-key", "parameter", "an event script entry with a misspelt key ('cell')",
+          lambda t: _load_events([{"round": 1, "action": "block", "cell": [[0, 0]]}]), P,
+          "unknown key 'cell'"),
         E("no-convergence-rounds", "numerics", "synchronous iteration stopped at max_rounds=2 (strict)",
           lambda t: bm.iterate(bm.Graph.from_edges(range(9), range(1, 10)), 0, max_rounds=2, strict=True),
           bm.ConvergenceError, "did not converge within max_rounds=2: residual"),
