@@ -436,3 +436,49 @@ def test_item28_non_numeric_weight_names_the_edge():
         bm.Graph.from_networkx(G)
     with pytest.raises(bm.GraphError, match=r"weights entry 1 \(edge 1 -> 2\) is 'x', not a number"):
         bm.Graph.from_edges([0, 1], [1, 2], [1.0, "x"])
+
+
+# ----------------------------------------------------------------------------- fuzz: graph inputs (items 2-6)
+_VALUES = [0.0, 1.0, 2.5, -1.0, np.nan, np.inf, -np.inf, 1e-300, 1e308]
+_DESTS = [0, 1, 4, -1, (0, 1), [(0, 1)], [0, 1], "a", None, [], np.array([[0]]), 1.5, True, [0, [1]]]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 4), st.data())
+def test_items02_06_fuzz_graph_inputs_raise_only_biasedmin_errors(n, data):
+    vals = np.array(data.draw(st.lists(st.sampled_from(_VALUES), min_size=n * n, max_size=n * n))).reshape(n, n)
+    form = data.draw(st.sampled_from(["dense", "list", "masked", "coo-dup", "csr", "int", "complex", "text", "nx",
+                                      "nx-multi", "nx-func"]))
+    directed = data.draw(st.booleans())
+    null = data.draw(st.sampled_from([0.0, None, -1.0]))
+    dest = data.draw(st.sampled_from(_DESTS))
+    try:
+        if form.startswith("nx"):
+            G = (nx.MultiDiGraph() if directed else nx.MultiGraph()) if form == "nx-multi" else \
+                (nx.DiGraph() if directed else nx.Graph())
+            G.add_nodes_from("abcd"[:n])
+            for (i, j), w in np.ndenumerate(vals):
+                if w != 0:
+                    G.add_edge("abcd"[i], "abcd"[j], weight=data.draw(st.sampled_from([w, str(w), None])))
+            weight = (lambda u, v, d: data.draw(st.sampled_from([1.0, None, "x", -2.0]))) if form == "nx-func" \
+                else "weight"
+            g = bm.Graph.from_networkx(G, weight=weight)
+            dest = data.draw(st.sampled_from(["a", "b", "z", ["a", "c"], 0, ("a",)]))
+        else:
+            small = (np.abs(vals) < 1e18).all()
+            A: object = {"dense": vals, "list": vals.tolist(), "int": vals.astype(np.int64) if small else vals,
+                         "complex": vals.astype(complex), "text": vals.astype(str),
+                         "masked": np.ma.masked_array(vals, mask=np.isnan(vals) | (vals == 0)),
+                         "csr": sp.csr_array(np.nan_to_num(vals, nan=0.0)),
+                         "coo-dup": sp.coo_array((np.concatenate([vals.ravel(), vals.ravel()]),
+                                                  (np.tile(np.repeat(np.arange(n), n), 2),
+                                                   np.tile(np.tile(np.arange(n), n), 2))), shape=(n, n))}[form]
+            g = bm.Graph.from_scipy(A, directed=directed, null_value=null)
+        f = bm.solve(g, dest)
+        k = g.labels[0] if g.labels is not None else 0
+        if np.isfinite(f.distance(k)):
+            assert f.path_length(f.path(k)) == f.distance(k)
+            list(f.all_paths(k, limit=5))
+            f.parents(k)
+    except bm.BiasedMinError:
+        pass

@@ -165,11 +165,10 @@ class Graph:
             bad = np.flatnonzero(w == 0)
             if bad.size:
                 a, b = int(u[bad[0]]), int(v[bad[0]])
-                raise GraphError(f"entry ({a}, {b}): weight 0.0 is not > 0: a stored zero of a "
-                                 f"{zero_is_explicit} is a zero-weight edge (scipy.sparse.csgraph's rule) and "
-                                 "biased min-consensus needs w_ij > 0; "
+                raise GraphError(f"entry ({a}, {b}): weight 0.0 is not > 0: {zero_is_explicit} is a zero-weight "
+                                 "edge (scipy.sparse.csgraph's rule) and biased min-consensus needs w_ij > 0; "
                                  + ("remove it with A.eliminate_zeros() if it means no edge"
-                                    if zero_is_explicit == "sparse matrix" else "mask it if it means no edge"))
+                                    if "sparse" in zero_is_explicit else "mask it if it means no edge"))
         _check_edges(u, v, w, n)
         return cls._build(u, v, w, n, directed)
 
@@ -320,11 +319,11 @@ def _matrix_edges(A: Any, null_value: float | None, nan_null: bool, infinity_nul
         _square(B.shape)
         B.sum_duplicates()  # scipy's rule: duplicate entries of a non-canonical matrix add up
         C = B.tocoo()
-        u, v, w, explicit = C.row, C.col, C.data, "sparse matrix"
+        u, v, w, explicit = C.row, C.col, C.data, "a stored zero of a sparse matrix"
     elif np.ma.isMaskedArray(A):
         data, mask = _dense(np.ma.getdata(A)), np.ma.getmaskarray(A)
         u, v = np.nonzero(~mask)
-        w, explicit = data[u, v], "masked array (unmasked entry)"
+        w, explicit = data[u, v], "an unmasked zero of a masked array"
     elif isinstance(A, (np.ndarray, list, tuple)):
         data = _dense(A)
         null = np.zeros(data.shape, dtype=bool)
@@ -375,7 +374,7 @@ def _nx_weight_function(G: Any, weight: Any, default: float) -> Callable[[Any, A
                          f"{weight!r}")
     if G.is_multigraph():
         # the smallest over the parallel edges (each converted first, so a bad value names its edge)
-        return lambda u, v, d: min(_nx_number(attr.get(weight, default), u, v) for attr in d.values())
+        return lambda u, v, d: min(_nx_number(attr.get(weight, default), u, v, hide=False) for attr in d.values())
     return lambda u, v, d: d.get(weight, default)
 
 
@@ -383,8 +382,9 @@ def _same(a: float | None, b: float | None) -> bool:
     return a == b or (a is not None and b is not None and a != a and b != b)  # equal, both None or both NaN
 
 
-def _nx_number(value: Any, a: Any, b: Any) -> float | None:
-    if value is None:
+def _nx_number(value: Any, a: Any, b: Any, hide: bool = True) -> float | None:
+    """A weight as a float; None (a hidden edge, networkx's rule) only where ``hide``."""
+    if value is None and hide:
         return None
     if isinstance(value, (str, bytes)):  # float("2.5") would accept text that is not a number
         raise GraphError(f"edge ({a!r}, {b!r}): weight {value!r} is not a number")

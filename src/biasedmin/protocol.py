@@ -41,7 +41,8 @@ def min_term(model: Graph | GridMap, x: np.ndarray) -> np.ndarray:
     """``T(x)_i = min_{j in N(i)} (x_j + w_ij)`` for every node (inf where a node has no neighbour)."""
     if isinstance(model, Graph):
         out = np.full(model.n_nodes, np.inf)
-        cand = x[model.indices] + model.weights
+        with np.errstate(over="ignore"):  # sums beyond the float range are inf, as in the kernels
+            cand = x[model.indices] + model.weights
         starts = model.indptr[:-1]
         nonempty = model.indptr[1:] > starts
         if cand.size:
@@ -111,7 +112,8 @@ def edges_of(model: Graph | GridMap, i: int) -> tuple[np.ndarray, np.ndarray]:
 def candidates(model: Graph | GridMap, x: np.ndarray, i: int) -> tuple[np.ndarray, np.ndarray]:
     """Flat neighbour indices of flat node ``i`` and their terms ``x_j + w_ij`` (``x`` flat)."""
     ids, w = edges_of(model, i)
-    return ids, x[ids] + w
+    with np.errstate(over="ignore"):
+        return ids, x[ids] + w
 
 
 def tie_tolerance(m: float, hops_a: Any, hops_b: Any, slack: float = 0.0) -> Any:
@@ -206,6 +208,20 @@ def argmin_hops(model: Graph | GridMap, x: np.ndarray, leaders: np.ndarray) -> n
     n = xf.shape[0]
     t = np.asarray(min_term(model, xf.reshape((n,) if isinstance(model, Graph) else model.shape))).reshape(-1)
     src, dst = [], []  # edges j -> i for every exact argmin j of follower i
+    with np.errstate(over="ignore"):
+        _argmin_edges(model, xf, t, lead, src, dst)
+    s, d = np.concatenate(src), np.concatenate(dst)
+    adj = coo_array((np.ones(s.size), (s, d)), shape=(n, n)).tocsr()
+    roots = np.flatnonzero(lead)
+    if roots.size == 0:
+        return np.full(n, -1, dtype=np.int64)
+    depth = dijkstra(adj, directed=True, indices=roots, unweighted=True, min_only=True)
+    return np.where(np.isfinite(depth), depth, -1).astype(np.int64)
+
+
+def _argmin_edges(model: Graph | GridMap, xf: np.ndarray, t: np.ndarray, lead: np.ndarray, src: list,
+                  dst: list) -> None:
+    n = xf.shape[0]
     if isinstance(model, Graph):
         rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(model.indptr))
         cols = model.indices.astype(np.int64)
@@ -221,10 +237,3 @@ def argmin_hops(model: Graph | GridMap, x: np.ndarray, leaders: np.ndarray) -> n
             arg = (xf[j] + model.step_costs[k] == t[i]) & np.isfinite(t[i]) & ~lead[i]
             src.append(j[arg])
             dst.append(i[arg])
-    s, d = np.concatenate(src), np.concatenate(dst)
-    adj = coo_array((np.ones(s.size), (s, d)), shape=(n, n)).tocsr()
-    roots = np.flatnonzero(lead)
-    if roots.size == 0:
-        return np.full(n, -1, dtype=np.int64)
-    depth = dijkstra(adj, directed=True, indices=roots, unweighted=True, min_only=True)
-    return np.where(np.isfinite(depth), depth, -1).astype(np.int64)
