@@ -798,7 +798,7 @@ def load_events(source: str | Path | Iterable[dict]) -> list[dict]:
         act = ev.get("action")
         if act not in _ACTIONS:
             raise ParameterError(f"{where}event {n}: action must be one of {_ACTIONS}, got {act!r}")
-        unknown = sorted(str(k) for k in ev if k not in _EVENT_KEYS)
+        unknown = sorted(str(k) for k in ev if k not in _EVENT_KEYS and k != "index")  # index: a loaded event
         if unknown:
             raise ParameterError(f"{where}event {n}: unknown key {unknown[0]!r}; an event has "
                                  f"{', '.join(_EVENT_KEYS)}")

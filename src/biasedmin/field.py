@@ -17,7 +17,12 @@ class DistanceField:
     """Distances to the nearest destination and the shortest paths they encode.
 
     Returned by :func:`biasedmin.solve` (and by ``Consensus.field()``). On a grid every node is a
-    ``(row, col)`` cell and :attr:`distances` is grid-shaped with ``inf`` on obstacles.
+    ``(row, col)`` cell and :attr:`distances` is grid-shaped with ``inf`` on obstacles. On a labelled graph
+    (:attr:`Graph.labels`, built from networkx) the methods take and return labels and :attr:`distances`
+    is in node order (``distances[k]`` belongs to ``model.labels[k]``).
+
+    Paths follow exact argmins and ties are floating-point ties (see :meth:`path`, :meth:`parents`): a
+    path on an exact field is exactly as long as the distance, whatever the spread of the weights.
 
     Attributes
     ----------
