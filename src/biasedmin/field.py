@@ -9,8 +9,9 @@ import numpy as np
 
 from . import protocol
 from ._validation import Model, node_index, state_shape
-from .errors import ConvergenceError, UnreachableError
+from .errors import ConvergenceError, DestinationError, UnreachableError
 from .graph import Graph
+from .grid import DIRECTIONS, GridMap
 
 
 class DistanceField:
@@ -200,15 +201,41 @@ class DistanceField:
 
 def path_length(model: Model, path: list) -> float:
     """Sum of the edge weights along ``path`` (node ids, labels or cells), from the destination end."""
-    ids = [node_index(model, node, "path node") for node in path]
-    weights = []
-    for a, b in zip(ids[:-1], ids[1:], strict=True):
-        nb, w = protocol.edges_of(model, a)
-        k = np.flatnonzero(nb == b)
-        if k.size == 0:
-            raise ValueError(f"{path[len(weights)]!r} -> {path[len(weights) + 1]!r} is not an edge")
-        weights.append(float(w[k[0]]))
-    total = 0.0
-    for w in reversed(weights):  # the order in which BMC builds the distances: x_i = x_j + w_ij
-        total = w + total
-    return total
+    if isinstance(model, Graph) or len(path) < 2:
+        ids = [node_index(model, node, "path node") for node in path]
+        weights = []
+        for a, b in zip(ids[:-1], ids[1:], strict=True):
+            nb, w = protocol.edges_of(model, a)
+            k = np.flatnonzero(nb == b)
+            if k.size == 0:
+                raise ValueError(f"{path[len(weights)]!r} -> {path[len(weights) + 1]!r} is not an edge")
+            weights.append(float(w[k[0]]))
+        steps = np.asarray(weights, dtype=np.float64)
+    else:
+        steps = _grid_steps(model, path)
+    # the order in which BMC builds the distances (x_i = x_j + w_ij from the destination back); cumsum adds
+    # strictly one term after the other
+    return float(np.cumsum(steps[::-1])[-1]) if steps.size else 0.0
+
+
+def _grid_steps(grid: GridMap, path: list) -> np.ndarray:
+    """Move costs along a path of cells (every cell checked, every move checked legal)."""
+    try:
+        p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+        exact = p.shape[0] == len(path) and np.array_equal(p, np.asarray(path, dtype=np.float64).reshape(-1, 2))
+    except (TypeError, ValueError):
+        exact = False
+    rows, cols = grid.shape
+    ok = exact and bool(np.all((p >= 0) & (p < (rows, cols)))) and bool(grid.free[p[:, 0], p[:, 1]].all())
+    if not ok:  # name the first bad cell the way every other call does
+        for cell in path:
+            grid.check_cell(cell, "path node")
+        raise DestinationError(f"path must be a sequence of (row, col) cells, got {path!r}")
+    d = np.diff(p, axis=0)
+    match = (DIRECTIONS[None, :, :] == d[:, None, :]).all(axis=2)
+    k = np.argmax(match, axis=1)
+    legal = match.any(axis=1) & (((grid.moves[p[:-1, 0], p[:-1, 1]] >> k.astype(np.uint8)) & 1) == 1)
+    if not legal.all():
+        a = int(np.flatnonzero(~legal)[0])
+        raise ValueError(f"{tuple(p[a].tolist())} -> {tuple(p[a + 1].tolist())} is not an edge")
+    return grid.step_costs[k]
