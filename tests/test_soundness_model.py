@@ -165,11 +165,13 @@ def test_item01_grid_all_paths_keep_every_tie(connectivity, resolution):
     dest = (0, 0)
     grid = bm.GridMap(free, connectivity=connectivity, resolution=resolution)
     f = bm.solve(grid, [dest])
+    f32 = bm.solve(grid, [dest], dtype=np.float32)  # float32 states: ties to float32's resolution
     want = _exact_count(free, dest, connectivity)
     for cell, n_paths in want.items():
         got = list(f.all_paths(cell))
         assert len(got) == n_paths, (cell, len(got), n_paths)
         assert len({tuple(p) for p in got}) == n_paths
+        assert len(list(f32.all_paths(cell))) == n_paths, cell
     _check_paths_exact(f, list(want))
 
 

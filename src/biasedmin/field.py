@@ -93,7 +93,8 @@ class DistanceField:
         x = np.asarray(self._x, dtype=np.float64)
         ids, cand = protocol.candidates(self.model, x, i)
         hops = self._hops() if rtol is None and atol is None else None
-        return ids[protocol.tied(self.model, x, ids, cand, rtol, atol, hops, self._slack())]
+        return ids[protocol.tied(self.model, x, ids, cand, rtol, atol, hops, self._slack(),
+                                 protocol.state_eps(self._x))]
 
     def parents(self, node: Any, rtol: float | None = None, atol: float | None = None) -> list:
         """Parent set of ``node``: the neighbours attaining ``min_j (x_j + w_ij)``, with floating-point ties.

@@ -116,7 +116,7 @@ def candidates(model: Graph | GridMap, x: np.ndarray, i: int) -> tuple[np.ndarra
         return ids, x[ids] + w
 
 
-def tie_tolerance(m: float, hops_a: Any, hops_b: Any, slack: float = 0.0) -> Any:
+def tie_tolerance(m: float, hops_a: Any, hops_b: Any, slack: float = 0.0, eps: float = _EPS) -> Any:
     """Largest gap between two terms of the min that can still be a tie in exact arithmetic.
 
     A state is a left-to-right floating-point sum of the ``h`` weights along its argmin chain, so it is
@@ -124,9 +124,16 @@ def tie_tolerance(m: float, hops_a: Any, hops_b: Any, slack: float = 0.0) -> Any
     ``x_j + w_ij`` adds one more rounding. Two terms whose real values are equal therefore differ by at
     most ``(h_a + h_b + 2) * u * m``; this returns twice that, ``(h_a + h_b + 2) * eps * |m|``, the factor 2
     covering the second-order terms. ``slack`` is the distance of the states from the equilibrium per
-    hop (the field's residual; 0 for an exact field), which adds ``(h_a + h_b + 2) * slack``.
+    hop (the field's residual; 0 for an exact field), which adds ``(h_a + h_b + 2) * slack``. ``eps`` is
+    the machine epsilon of the states (float64 by default; float32 for a ``dtype=float32`` field).
     """
-    return (np.asarray(hops_a) + np.asarray(hops_b) + 2) * (_EPS * abs(m) + slack)
+    return (np.asarray(hops_a) + np.asarray(hops_b) + 2) * (eps * abs(m) + slack)
+
+
+def state_eps(x: np.ndarray) -> float:
+    """Machine epsilon of a state array (float64 unless the states are a coarser float)."""
+    dt = np.asarray(x).dtype
+    return max(float(np.finfo(dt).eps), _EPS) if np.issubdtype(dt, np.floating) else _EPS
 
 
 def _hop_bound(model: Graph | GridMap, values: np.ndarray) -> np.ndarray:
@@ -140,7 +147,8 @@ def _hop_bound(model: Graph | GridMap, values: np.ndarray) -> np.ndarray:
 
 
 def tied(model: Graph | GridMap, x: np.ndarray, ids: np.ndarray, cand: np.ndarray, rtol: float | None = None,
-         atol: float | None = None, hops: np.ndarray | None = None, slack: float = 0.0) -> np.ndarray:
+         atol: float | None = None, hops: np.ndarray | None = None, slack: float = 0.0, eps: float = _EPS
+         ) -> np.ndarray:
     """Positions (into ``ids``) of the terms that tie with the minimum, in neighbour order.
 
     With ``rtol``/``atol`` both None the tie is a floating-point one (:func:`tie_tolerance`, with the hop
@@ -159,7 +167,7 @@ def tied(model: Graph | GridMap, x: np.ndarray, ids: np.ndarray, cand: np.ndarra
     else:
         h = _hop_bound(model, x[ids])
     star = int(np.argmax(cand == m))
-    return np.flatnonzero(cand - m <= tie_tolerance(m, h, h[star], slack))
+    return np.flatnonzero(cand - m <= tie_tolerance(m, h, h[star], slack, eps))
 
 
 def parents(
@@ -181,12 +189,13 @@ def parents(
     ``atol + rtol * |min|``. A node with no finite candidate has no parent (empty list).
     """
     xf = np.asarray(x, dtype=np.float64).reshape(-1)
+    eps = state_eps(x)
     if isinstance(model, Graph):
         i = int(node)
     else:
         i = int(node[0]) * model.shape[1] + int(node[1])
     ids, cand = candidates(model, xf, i)
-    pick = ids[tied(model, xf, ids, cand, rtol, atol, hops, slack)]
+    pick = ids[tied(model, xf, ids, cand, rtol, atol, hops, slack, eps)]
     if isinstance(model, Graph):
         return [int(j) for j in pick]
     return [divmod(int(j), model.shape[1]) for j in pick]
