@@ -317,6 +317,8 @@ def _entries() -> list[Entry]:
         E("engine-options-on-engine-object", "parameter", "engine_options given with an engine object as backend",
           lambda t: bm.solve(_chain(), 0, backend=_numba_engine(), engine_options={"threads": 1}),
           P, "engine object"),
+        E("dtype-with-synchronous", "parameter", "solve(dtype=float32) with method='synchronous'",
+          lambda t: bm.solve(_chain(), 0, method="synchronous", dtype=np.float32), P, "dtype is an option of method"),
         E("event-unknown-key", "parameter", "an event script entry with a misspelt key ('cell')",
           lambda t: _load_events([{"round": 1, "action": "block", "cell": [[0, 0]]}]), P,
           "unknown key 'cell'"),

@@ -408,6 +408,10 @@ def test_item17_engine_options_still_reach_the_engine():
 
     with pytest.raises(bm.ParameterError, match="engine object"):
         bm.solve(g, 0, backend=NumbaEngine(), engine_options={"threads": 1})
+    # an option that only one method reads is refused elsewhere, not ignored
+    assert bm.solve(g, 0, dtype=np.float32).distances.dtype == np.float32
+    with pytest.raises(bm.ParameterError, match="dtype is an option of method 'event'"):
+        bm.solve(g, 0, method="synchronous", dtype=np.float32)
     net = bm.Consensus(g, 0)
     net.apply("fail", nodes=[2])
     assert net.field().distances[2] == np.inf

@@ -63,8 +63,8 @@ def solve(
         Options of ``backend="dask"`` (a ``dask.distributed.Client`` or scheduler address, the tile shape
         of a grid, the graph partitions); the result is then a ``DaskDistanceField`` (distributed).
     dtype : {None, numpy.float64, numpy.float32}, optional
-        State type of ``method="event"`` on the numba backend (float32 halves the memory of huge grids;
-        default float64).
+        State type of ``method="event"`` (or "auto") on the numba backend (float32 halves the memory of
+        huge grids; default float64); refused with the other methods and backends.
     engine_options : dict, optional
         Keyword arguments of the engine named by ``backend`` (``numba``: ``threads``; ``dask``: ``client``,
         ``chunks``, ``partitions``, ``partitioner``, ``progress``, ``max_rounds``); an unknown key is a
@@ -113,6 +113,9 @@ def solve(
         if dtype is not None:
             raise ParameterError(f"dtype is an option of backend 'numba' (got backend {backend!r})")
         return engine.solve_field(model, leaders, method, x0=x0, max_rounds=int(max_rounds or 0))
+    if dtype is not None and method != "event":
+        raise ParameterError(f"dtype is an option of method 'event' (got method {method!r}); the other methods "
+                             "iterate float64 states")
     if method == "continuous" and x0 is None:
         x0 = "high"
     x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
