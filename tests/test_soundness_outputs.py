@@ -127,7 +127,7 @@ def test_item09_library_simulate_maze_and_wave_video_refuse_before_allocating(tm
         with pytest.raises(bm.ParameterError, match="100,000,000,000 snapshots"):
             simulate_maze(grid, [(0, 0)], snapshots=10**11)
         states = np.broadcast_to(np.zeros((1, 30, 30)), (10**8, 30, 30))  # a view: no memory
-        with pytest.raises(bm.ParameterError, match=r"100,000,000-frame \.gif of 64 x 64 pixels would need"):
+        with pytest.raises(bm.ParameterError, match=r"100,000,000-frame \.gif of \d+ x \d+ pixels would need"):
             wave_video(grid, states, tmp_path / "w.gif")
         with pytest.raises(bm.ParameterError, match="coverage video"):
             check_coverage_video((10**5, 10**5))
@@ -157,7 +157,11 @@ def test_item09_memory_estimate_is_not_below_what_a_video_uses(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=300,
                          check=True).stdout.split()[-1]
     used = float(out)
-    assert used <= video_bytes(400, 128, 128, ".gif"), (used, video_bytes(400, 128, 128, ".gif"))
+    from PIL import Image
+
+    with Image.open(tmp_path / "w.gif") as im:  # the frames as written: map panel, colour bar, legend
+        need = video_bytes(400, im.height, im.width, ".gif")
+    assert used <= need, (used, need)
 
 
 # ------------------------------------------------------------------------------------------------ item 10

@@ -134,6 +134,18 @@ def _legend_width(items: Sequence[tuple[str, Any, str]]) -> int:
     return sum((12 if kind == "text" else 26) + int(d.textlength(label, font=f)) for kind, _, label in items)
 
 
+def frame_size(panel_shape: tuple[int, int], cbar_width: int = 96, block: int = 16) -> tuple[int, int]:
+    """Upper bound of a :class:`Canvas` frame's (height, width) in pixels, known before anything is drawn.
+
+    Used to check a video's memory before its frames exist (the legend's width is bounded by 320 px plus
+    a long label; a wider legend only occurs on tiny maps, where memory is no concern).
+    """
+    ph, pw = panel_shape
+    h = HEADER_H + max(ph, MIN_PANEL_H) + LEGEND_H
+    w = max(8 + pw + cbar_width + 16, 320)
+    return -(-h // block) * block, -(-w // block) * block
+
+
 class Canvas:
     """The fixed layout of a video: header (time stamp), map panel, colour bar or nothing, legend strip.
 

@@ -19,7 +19,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ._frames import CUT_RGB, CUT_STRIPE, INF_RGB, Canvas, colourbar_image, length_unit, stripes, write_video  # noqa: E402
+from ._frames import (  # noqa: E402
+    CUT_RGB,
+    CUT_STRIPE,
+    INF_RGB,
+    Canvas,
+    colourbar_image,
+    frame_size,
+    length_unit,
+    stripes,
+    write_video,
+)
 
 __all__ = ["map_figure", "snapshots_figure", "path_figure", "wave_video", "render_frames", "WALL_RGB",
            "length_unit"]
@@ -273,7 +283,7 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
     if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
         raise ParameterError(f"scale must be an integer >= 1 (pixels per cell), got {scale!r}")
     if suffix == ".gif":  # the GIF encoder holds every frame; an MP4 streams them to ffmpeg
-        h, w = rows * scale, cols * scale
+        h, w = frame_size((rows * scale, cols * scale))
         require(video_bytes(n, h, w, suffix), f"a {n:,}-frame {suffix} of {w} x {h} pixels", ParameterError)
     cut, wall = _masks(grid, n, cut_off, blocked)
     vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
