@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint clean compile
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -13,11 +13,17 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install -e ".[dev,dask]"
 	touch $(STAMP)
 
+# compile every numba kernel once, ahead (cached on disk): the demo and the test workers then only load them
+compile: $(STAMP)
+	$(BIN)/biasedmin compile
+
 demo: $(STAMP)
+	$(BIN)/biasedmin compile
 	$(BIN)/biasedmin demo --out demo_out --force
 
 test: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/biasedmin compile
 	$(BIN)/python -m pytest -n 2 tests
 
 bench: $(STAMP)

@@ -15,7 +15,8 @@ Examples
 
 from __future__ import annotations
 
-from . import datasets, io, protocol
+# _interrupt first: while the ``biasedmin`` command imports, Ctrl-C exits 130 with one line (see there)
+from . import _interrupt, datasets, io, protocol  # noqa: F401
 from .consensus import Consensus
 from .coverage import CoveragePlan, cover, coverage_metrics
 from .errors import (

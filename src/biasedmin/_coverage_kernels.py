@@ -17,7 +17,8 @@ first-argmin parents inside the ball gives the same moves as following them on t
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._compile import njit
 
 INF = np.inf
 DEBUG = False
@@ -500,11 +501,12 @@ def _set_variant(v, room, room_ptr, room_cells, sink_ptr, sinks, home, homew, hd
     return cm_axis[a]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # nogil: the progress display reads ``progress`` while it runs
 def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_mask, policy, hug_weight,
          turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
          record_targets, split_weight, window, room_ptr, room_cells, sink_ptr, sinks, plan_max, move_cost,
-         w_axis, cm_axis, exit_weight, plannable, exact_max, exact_budget, exact_room_budget, exact_slack):
+         w_axis, cm_axis, exit_weight, plannable, exact_max, exact_budget, exact_room_budget, exact_slack,
+         progress):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -542,6 +544,8 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     the walk of room r is ``walk_cells[walk_ptr[r, 0]:walk_ptr[r, 1]]``, after the entry cell), so
     ``field="global"`` replays it. ``exact_budget``: search nodes for all rooms together (each room gets at
     most ``exact_room_budget`` of them); rooms searched once it is spent keep their sweep plans.
+
+    ``progress[0]``: the leaders covered so far, written at each search (read by another thread).
     """
     n = moves.shape[0]
     covered = np.zeros(n, dtype=np.bool_)
@@ -605,7 +609,9 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     p = start
     heading = -1
     search = 0
+    n_lead0 = state[0]
     while state[0] > 0:
+        progress[0] = n_lead0 - state[0]
         search += 1
         if cur >= 0 and reg_left[cur] == 0:
             cur = -1

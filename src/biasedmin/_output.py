@@ -13,6 +13,7 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from . import _interrupt
 from .errors import OutputError
 
 
@@ -61,8 +62,12 @@ def atomic_output(path: str | Path, *, force: bool = True, inputs: Iterable[str 
     'done'
     """
     p = check_output(path, force=force, inputs=inputs)
+    # the pid tells this run's temporary files apart; announced first, so that a supervising CLI process
+    # that kills this one (Ctrl-C) removes the file even if it was killed inside mkstemp
+    folder, prefix, suffix = p.resolve().parent, f".{p.stem}.{_interrupt.pid_tag()}.", f".partial{p.suffix}"
+    _interrupt.announce(folder, prefix, suffix)
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=f".partial{p.suffix}", dir=p.resolve().parent)
+        fd, tmp_name = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=folder)
     except OSError as exc:
         raise OutputError(f"{p}: cannot write here ({exc.strerror or exc})") from None
     os.close(fd)

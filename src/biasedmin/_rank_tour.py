@@ -25,7 +25,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit
+
+from ._compile import njit
 
 INF = 1 << 40
 _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
@@ -455,7 +456,7 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
     return tour_cost(C, tour, ori)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
 def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
     """Nearest neighbour from the start (or the order ``init_t``, ``init_o`` when they are not empty), then
     iterated local search with double-bridge kicks (``kicks``: one
@@ -490,8 +491,9 @@ def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
     for u in range(k + 1):
         succ[u] = np.argsort(C[u])[:K]
     pred = np.empty((k, K), dtype=np.int64)
+    CT = C.T.copy()  # contiguous columns: one argsort specialisation (a column view is another compile)
     for v in range(k):
-        pred[v] = np.argsort(C[:, v])[:K]
+        pred[v] = np.argsort(CT[v])[:K]
     pos = np.empty(R, dtype=np.int64)
     for x in range(R):
         pos[tour[x]] = x

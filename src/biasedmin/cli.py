@@ -431,19 +431,78 @@ def cover(
             console.print(f"wrote        {result[key]}")
 
 
+@app.command("compile")
+def compile_kernels(
+    only: list[str] = typer.Option([], "--only", help="compile for these parts only (repeatable): solve, "
+                                   "simulate, mazes, cover, consensus, or a longer prefix of a part's title "
+                                   "('solve: event')"),
+) -> None:
+    """Compile every kernel ahead (the first run of a command otherwise compiles what it uses: minutes).
+
+    The compiled code is cached on disk (NUMBA_CACHE_DIR, default: __pycache__ beside the sources) and
+    reused by every later run and process. Prints each kernel compiled and its time.
+    """
+    import time
+
+    from ._compile import warm_up
+
+    t0 = time.perf_counter()
+    times = warm_up(lambda line: err_console.print(line, highlight=False, markup=False), only or None)
+    total = time.perf_counter() - t0
+    if times:
+        err_console.print(f"compiled {len(times)} kernels in {total:.1f} s", highlight=False)
+    else:
+        err_console.print(f"every kernel was compiled already (checked in {total:.1f} s)", highlight=False)
+
+
+def _run(argv: list[str]) -> int:
+    """The command itself (in the supervised child process): an exit code; errors as one line."""
+    import os
+
+    from . import _compile, _progress
+
+    tty = sys.stderr.isatty()
+    if tty:
+        reporter = _progress.RichReporter(err_console)
+    else:  # a plain line every BIASEDMIN_PROGRESS_INTERVAL seconds (5) for work that lasts that long
+        try:
+            every = float(os.environ.get("BIASEDMIN_PROGRESS_INTERVAL", "5"))
+        except ValueError:
+            every = 5.0
+        reporter = _progress.PlainReporter(sys.stderr, interval=every if every > 0 else 5.0)
+    noticed: list[bool] = []
+
+    def started(kernel: str) -> None:
+        _progress.compiling(kernel)
+        if tty and not noticed and argv[:1] != ["compile"]:  # a terminal only: scripts' stderr as it was
+            noticed.append(True)
+            reporter.console.print(_compile.NOTICE, highlight=False, markup=False)
+
+    try:
+        with _progress.showing(reporter), _compile.compile_events(started, lambda k, s: _progress.compiling(None)):
+            app(args=argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except BiasedMinError as exc:
+        err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        err_console.print("interrupted")
+        return 130
+    return 0
+
+
 def main() -> None:
     """Entry point: run the app, turning biasedmin errors into one line and a distinct exit code.
 
-    Usage errors are handled by click (exit code 2); library errors by their ``exit_code``.
+    Usage errors are handled by click (exit code 2); library errors by their ``exit_code``. The command runs
+    in a child process that the parent kills on Ctrl-C (exit 130, one line, no partial output file; see
+    :mod:`biasedmin._interrupt`).
     """
-    try:
-        app(args=_optional_values(sys.argv[1:]))
-    except BiasedMinError as exc:
-        err_console.print(f"[bold red]error:[/] {type(exc).__name__}: {exc}", highlight=False, soft_wrap=True)
-        sys.exit(exc.exit_code)
-    except KeyboardInterrupt:
-        err_console.print("interrupted")
-        sys.exit(130)
+    from ._interrupt import supervise
+
+    argv = _optional_values(sys.argv[1:])
+    sys.exit(supervise(lambda: _run(argv)))
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _progress
 from .errors import DestinationError, MapFormatError, ParameterError
 from .grid import DIRECTIONS, GridMap
 
@@ -539,13 +540,15 @@ def cover(
     if field == "incremental" or plan_max > 0 or portfolio:
         def run(home_f: np.ndarray, w: dict, start_f: int = s_flat, uncov_f: np.ndarray = uncov0) -> tuple:
             region, n_regions, room_ptr, room_cells, sink_ptr, sinks, plannable = rooms_of(w["room_width"])
-            return K.plan(
-                moves, offs, costs, n_dirs, cols, rows, start_f, tool, coverable.reshape(-1), uncov_f, reach,
-                pol_code, w["hug_weight"], w["turn_weight"], w["rotation_weight"], w["cross_weight"],
-                cross_mask, region, n_regions, home_f, w["home_weight"], full_first, True, float(split_weight),
-                win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
-                float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
-                _EXACT_BUDGET + _EXACT_PER_CELL * n_reach, _EXACT_ROOM, _EXACT_SLACK)
+            with _progress.task(f"coverage plan ({policy})", total=n_reach) as bar:
+                return K.plan(
+                    moves, offs, costs, n_dirs, cols, rows, start_f, tool, coverable.reshape(-1), uncov_f, reach,
+                    pol_code, w["hug_weight"], w["turn_weight"], w["rotation_weight"], w["cross_weight"],
+                    cross_mask, region, n_regions, home_f, w["home_weight"], full_first, True, float(split_weight),
+                    win, room_ptr, room_cells, sink_ptr, sinks, plan_max, float(move_cost), w_axis, cm_axis,
+                    float(exit_weight), plannable, int(room_exact) if conn == 4 else 0,
+                    _EXACT_BUDGET + _EXACT_PER_CELL * n_reach, _EXACT_ROOM, _EXACT_SLACK,
+                    bar.counter)
 
         res = run(home, w_used)
         if portfolio:
@@ -601,10 +604,12 @@ def cover(
                 if w is not None:
                     return run(home, w, int(prefix[-1]), unc)
                 # policy 0 (first-argmin parents): no weights, no rooms, no room plans, no exact walks
-                return K.plan(moves, offs, costs, n_dirs, cols, rows, int(prefix[-1]), 1, coverable.reshape(-1),
-                              unc, reach, 0, 0.0, 0.0, 0.0, 0.0, 0, no_rooms, 0, np.zeros(reach.size), 0.0, False,
-                              True, 0.0, 0.0, *no_room_tabs, 0, float(move_cost), w_axis, cm_axis, 0.0,
-                              np.zeros(1, dtype=bool), 0, 0, 0, 0)
+                with _progress.task("coverage plan (paper, after a rank tour)", total=n_reach) as bar:
+                    return K.plan(moves, offs, costs, n_dirs, cols, rows, int(prefix[-1]), 1,
+                                  coverable.reshape(-1), unc, reach, 0, 0.0, 0.0, 0.0, 0.0, 0, no_rooms, 0,
+                                  np.zeros(reach.size), 0.0, False, True, 0.0, 0.0, *no_room_tabs, 0,
+                                  float(move_cost), w_axis, cm_axis, 0.0, np.zeros(1, dtype=bool), 0, 0, 0,
+                                  0.0, bar.counter)  # 0.0: the types of the call above (one compile)
             # the kept weighting first, then the portfolio's others
             finish.weightings = [w_used] + [w for w in [weights, *({**weights, **a} for a in alt_w)]
                                             if w != w_used]

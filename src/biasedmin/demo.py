@@ -98,7 +98,10 @@ PARTS: list[tuple[str, Callable[[Path, Any], list[Path]]]] = [
 def run(out: Path, console: Any) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
+    from . import _progress
+
     for title, part in PARTS:
         console.rule(title)
-        written += part(out, console)
+        with _progress.task(title):
+            written += part(out, console)
     return written

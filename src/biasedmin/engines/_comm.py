@@ -31,6 +31,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._compile import njit
+
 INF = np.inf
 
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -40,26 +42,26 @@ _G2 = np.uint64(0xD1B54A32D192ED03)
 _G3 = np.uint64(0x8CB92BA72F3D8DD7)
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _mix(z):
     z = (z ^ (z >> np.uint64(30))) * _M1
     z = (z ^ (z >> np.uint64(27))) * _M2
     return z ^ (z >> np.uint64(31))
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _u64(key, r, s, stream):
     z = key + np.uint64(r) * _G1 + _mix(np.uint64(s) * _G2 + np.uint64(stream) * _G3)
     return _mix(_mix(z))
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _unit(key, r, s, stream):
     """Uniform float in [0, 1) from 53 hash bits."""
     return np.float64(_u64(key, r, s, stream) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _receive(i, j, slot, r, L, xj, ring, recv, key, tau_max, delay_fixed, loss, noise):
     """Value of x_j that reaches i in round r through link ``slot``."""
     if loss > 0.0 and _unit(key, r, slot, 1) < loss:
@@ -79,7 +81,7 @@ def _receive(i, j, slot, r, L, xj, ring, recv, key, tau_max, delay_fixed, loss, 
     return v
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def comm_rounds(x, ring, recv, last, act, chk, watch, alive, r0, n_rounds, stop, tol, lo, hi, seed, max_gap, p_active,
                 tau_max, delay_fixed, loss, noise, classical, is_grid, indptr, indices, weights, moves, offs, costs):
     """Run up to ``n_rounds`` rounds starting at global round ``r0``; ``x``, ``ring``, ``recv``, ``last``
@@ -150,12 +152,12 @@ def comm_rounds(x, ring, recv, last, act, chk, watch, alive, r0, n_rounds, stop,
     return n_rounds, False
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _close(a, b, tol):
     return a == b or abs(a - b) <= tol
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def at_rest(x, ring, recv, chk, alive, r_next, tau_max, loss, tol, is_grid, indptr, indices, weights, moves, offs,
             costs):
     """Whether no future round can change a checked state (with exact arithmetic: ``tol = 0``).
@@ -205,7 +207,7 @@ def at_rest(x, ring, recv, chk, alive, r_next, tau_max, loss, tol, is_grid, indp
     return bad == 0
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def tight_hops(d, order, leaders, rtol, is_grid, indptr, indices, weights, moves, offs, costs):
     """Fewest hops ``h_i`` over the shortest paths from each node to a leader (-1 where unreachable).
 
@@ -241,7 +243,7 @@ def tight_hops(d, order, leaders, rtol, is_grid, indptr, indices, weights, moves
 
 
 # ----------------------------------------------------------------------------- the poisoning remedy
-@nb.njit(cache=True)
+@njit(cache=True)
 def poison_rounds(x, phase, par, act, watch, alive, n_rounds, stop, is_grid, indptr, indices, weights, moves, offs,
                   costs):
     """Synchronous BMC with a distributed reset of the part of the field that must rise.

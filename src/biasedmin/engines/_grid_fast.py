@@ -24,12 +24,13 @@ stored next to the ids for locality).
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+from .._compile import njit
 
 MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1
@@ -62,7 +63,7 @@ def _prefetch(typingctx, arr, idx):
     return sig, codegen
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _prefetch_cell(x, moves, j, w):
     # the lines a cell's relaxation first touches: its move bits and the rows above and below it in x
     # (its own row was touched when it was queued)
@@ -71,7 +72,7 @@ def _prefetch_cell(x, moves, j, w):
     _prefetch(x, j + w)
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def grid_mode(moves):
     """Which kernel and relaxation code suit a map (see :func:`grid_event`), from its move bits.
 
@@ -119,7 +120,7 @@ def queue_ahead(mode: int, cells: int) -> int:
     return QUEUE_AHEAD if mode == MODE_CORRIDOR or cells > PREFETCH_MIN_CELLS else 0
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
     """Exact multi-source distances on a grid, in place in ``x`` (0 on leaders, inf elsewhere on entry).
 
@@ -324,7 +325,7 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
     return updates
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _relax4(x, buf, o, n, i0, i1, i2, i3, v):
     # branch-free: an illegal move is the cell itself (x[j] <= v never lowers), the slot is written always
     # and the count advances by the comparison
@@ -347,7 +348,7 @@ def _relax4(x, buf, o, n, i0, i1, i2, i3, v):
     return n
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
     """:func:`grid_event` with buckets of width ``c1`` instead of two sorted queues (same arguments except
     ``buf``: ``5 * cap`` uint32 or uint64 slots, four buckets and one work list of ``cap`` slots each).
@@ -430,7 +431,7 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
     return updates
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _relax_bfs(x, q, h, cnt, mask, i, v):
     if v < x[i]:
         x[i] = v
@@ -439,7 +440,7 @@ def _relax_bfs(x, q, h, cnt, mask, i, v):
     return cnt
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def grid_bfs(x, leaders_idx, moves, width, c1, q):
     """:func:`grid_event` for grids with orthogonal moves only (one cost): one FIFO queue is already
     sorted, each cell is queued once, and no tag is needed. Returns updates, or -1 on queue overflow."""
@@ -475,7 +476,7 @@ def grid_bfs(x, leaders_idx, moves, width, c1, q):
     return updates
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _relax_fifo(x, inq, q, h, cnt, mask, i, v):
     if v < x[i]:
         x[i] = v
@@ -486,7 +487,7 @@ def _relax_fifo(x, inq, q, h, cnt, mask, i, v):
     return cnt
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def grid_fifo(x, leaders_idx, moves, width, c1, c2, q):
     """FIFO label-correcting variant (SPFA) of :func:`grid_event`: exact at termination, but a cell can be
     re-queued many times behind obstacles. Kept as the variant benchmarked against (returns pops, or -1
@@ -542,7 +543,7 @@ _NEVER = np.uint32(0xFFFFFFFF)
 _SETTLED = np.uint32(0xFFFFFFFE)
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _up(hk, hv, pos, c, key, val):
     zero = np.uint64(0)
     one = np.uint64(1)
@@ -560,7 +561,7 @@ def _up(hk, hv, pos, c, key, val):
     pos[val] = np.uint32(c)
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def csr_event(x, leaders_idx, indptr, indices, weights):
     """Exact multi-source distances on a CSR graph (row j lists the nodes that read j), in place in ``x``.
 
@@ -634,7 +635,7 @@ def csr_event(x, leaders_idx, indptr, indices, weights):
     return updates
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def max_finite(x):
     """Largest finite entry (0 if none), without the temporaries of ``x[np.isfinite(x)].max()``."""
     m = 0.0

@@ -37,6 +37,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._compile import njit
 from ._grid_fast import N_BUCKETS as _NB
 from ._grid_fast import _prefetch_cell, _relax4
 
@@ -53,12 +54,12 @@ OUTBOX_PER_COL = 8  # ... this many per grid column (a front along a stripe edge
 _H0, _N0, _H1, _N1, _UPD, _OVER, _POPS = range(7)
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _owner(i, w, shift, n_workers):
     return np.int64((i // w) >> shift) % n_workers
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _move(j, k, w):
     """The neighbour of cell ``j`` by move ``k`` (N, E, S, W, NE, SE, SW, NW) and its row step (-1, 0, 1)."""
     one = np.uint64(1)
@@ -79,7 +80,7 @@ def _move(j, k, w):
     return j - w - one, -1
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _push(x, q, stp, qi, i, v, mask):
     # queue qi (0: orthogonal, 1: diagonal) of the worker whose row of st is stp
     if v < x[i]:
@@ -91,7 +92,7 @@ def _push(x, q, stp, qi, i, v, mask):
         stp[_UPD] += 1
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _edge_relax(x, moves, j, d, c1, c2, w, q0p, q1p, stp, mask, top, bottom, obi, obv, obk, nob):
     # a cell in the first (top) or last (bottom) row of its stripe: the moves into the next stripe are posted;
     # returns the new outbox count
@@ -115,7 +116,7 @@ def _edge_relax(x, moves, j, d, c1, c2, w, q0p, q1p, stp, mask, top, bottom, obi
     return nob
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob_v, ob_k, ob_n, s, ahead):
     """One worker's round: apply the posts of the last round addressed to it, then settle its cells below
     ``bound`` (stops early when its outbox is nearly full; the rest waits for the next round)."""
@@ -260,7 +261,7 @@ def _round(p, n_workers, x, moves, w, c1, c2, q0, q1, st, shift, bound, ob_i, ob
     ob_n[s, p] = nob
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _next_bound(x, q0, q1, st, ob_v, ob_n, s, bound, delta):
     # the bound jumps over empty ranges: at least delta above the smallest queued or posted state
     lo = np.inf
@@ -274,7 +275,7 @@ def _next_bound(x, q0, q1, st, ob_v, ob_n, s, bound, delta):
     return max(bound + delta, lo + delta)
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, gs, ob_i, ob_v, ob_k, ob_n, shift, delta,
                         ahead, max_rounds):
     """Exact multi-source distances on a grid, in place in ``x`` (0 on leaders, inf elsewhere on entry), by
@@ -321,7 +322,7 @@ def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, gs, ob
     return -3
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _take_posts(x, cells, k, ob_i, ob_v, ob_n, s, p):
     # worker p's undelivered posts, applied; the cells they lower join the seeds from position k
     upd = 0
@@ -335,12 +336,12 @@ def _take_posts(x, cells, k, ob_i, ob_v, ob_n, s, p):
     return k, upd
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _by_state(x, cells):
     return cells[np.argsort(x[cells.astype(np.int64)], kind="mergesort")]
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def pending(x, q0, q1, st, gs, ob_i, ob_v, ob_n):
     """After a ``-3`` return: apply the undelivered posts and list every queued cell, sorted by state (the
     seeds from which the serial kernel finishes exactly: every other reached cell is relaxed already).
@@ -365,7 +366,7 @@ def pending(x, q0, q1, st, gs, ob_i, ob_v, ob_n):
     return _by_state(x, cells[:k]), upd
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def _touch(a):
     for p in nb.prange(a.shape[0]):
         a[p] += 1.0
@@ -380,7 +381,7 @@ def warm_up() -> None:
 _WB, _WT, _WM, _NL = 0, 1, 2, 3  # st columns of the bucket kernel: work list base, position, length; late count
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _bucket_push(x, bufp, offp, cntp, latep, stp, i, v, k, inv, cap):
     # a relaxation (or an applied post) of cell i to v while bucket k is settled; the arrays are the worker's
     if v < x[i]:
@@ -401,7 +402,7 @@ def _bucket_push(x, bufp, offp, cntp, latep, stp, i, v, k, inv, cap):
         stp[_UPD] += 1
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _bucket_relax(x, moves, j, d, w, c1, c2, bufp, offp, cntp, latep, stp, k, inv, cap, top, bottom, obi, obv,
                   nob):
     # all eight moves of cell j, branchy: stripe-edge and late cells (the fast path is inline); returns the
@@ -422,7 +423,7 @@ def _bucket_relax(x, moves, j, d, w, c1, c2, bufp, offp, cntp, latep, stp, k, in
     return nob
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, shift, k, ob_i, ob_v, ob_n, s,
                   ahead):
     """One worker's round of bucket ``k``: apply the posts addressed to it, settle late cells, then the cells
@@ -529,7 +530,7 @@ def _bucket_round(p, n_workers, x, moves, w, c1, c2, buf, off, cnt, late, st, sh
     stp[_POPS] += pops
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def grid_buckets_parallel(x, leaders_idx, moves, width, c1, c2, buf, off, cnt, late, st, gs, ob_i, ob_v, ob_n, shift,
                           ahead, max_rounds):
     """:func:`grid_event_parallel` with the bucket kernel's branch-free relaxation (irregular maps).
@@ -586,7 +587,7 @@ def grid_buckets_parallel(x, leaders_idx, moves, width, c1, c2, buf, off, cnt, l
     return -3
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def pending_buckets(x, buf, off, cnt, late, st, gs, ob_i, ob_v, ob_n):
     """:func:`pending` for :func:`grid_buckets_parallel`: the rest of each work list, the buckets, the late
     cells and the undelivered posts (applied), sorted by state."""

@@ -17,10 +17,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._compile import njit
+
 INF = np.inf
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs):
     """min_j (x_j + w_ij) over the neighbours of i."""
     m = INF
@@ -40,7 +42,7 @@ def tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs):
 
 
 # ----------------------------------------------------------------------------- event (work-list) BMC
-@nb.njit(cache=True)
+@njit(cache=True)
 def _heap_push(hk, hv, size, key, val):
     i = size
     hk[i] = key
@@ -55,7 +57,7 @@ def _heap_push(hk, hv, size, key, val):
     return size + 1
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _heap_pop(hk, hv, size):
     key = hk[0]
     val = hv[0]
@@ -78,7 +80,7 @@ def _heap_pop(hk, hv, size):
     return key, val, size
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, costs):
     """Event-triggered BMC: a node re-evaluates its min only when a neighbour's state changed.
 
@@ -134,7 +136,7 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
 
 
 # ----------------------------------------------------------------------------- discrete rounds
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def sync_rounds(x, act, max_rounds, tol, is_grid, indptr, indices, weights, moves, offs, costs):
     """Synchronous BMC rounds x(k+1)_i = min_j (x_j(k) + w_ij) until no state moves by more than tol.
 
@@ -159,7 +161,7 @@ def sync_rounds(x, act, max_rounds, tol, is_grid, indptr, indices, weights, move
     return max_rounds, False, changed
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _xorshift(state):
     state ^= (state << np.uint64(13)) & np.uint64(0xFFFFFFFFFFFFFFFF)
     state ^= state >> np.uint64(7)
@@ -167,7 +169,7 @@ def _xorshift(state):
     return state
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def async_rounds(x, act, max_rounds, tol, seed, sweep, is_grid, indptr, indices, weights, moves, offs, costs):
     """Asynchronous (Gauss-Seidel) BMC: nodes update one at a time, in place.
 
@@ -198,7 +200,7 @@ def async_rounds(x, act, max_rounds, tol, seed, sweep, is_grid, indptr, indices,
     return max_rounds, False, changed
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def residual_max(x, act, is_grid, indptr, indices, weights, moves, offs, costs):
     """(e_max, e_min, max |e|) with e_i = T(x)_i - x_i on evolving nodes and 0 on leaders.
 
@@ -232,7 +234,7 @@ _A = np.array(
 _E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
-@nb.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def step_factor(err, last):
     """Dormand-Prince step-size factor after a step with scaled error ``err`` (accepted when err <= 1)."""
     if err <= 1.0:
@@ -242,14 +244,14 @@ def step_factor(err, last):
     return max(0.2, 0.9 * err**-0.2)
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def _eval(xin, act, is_grid, indptr, indices, weights, moves, offs, costs, kout):
     for q in nb.prange(act.shape[0]):
         i = act[q]
         kout[q] = tmin(i, xin, is_grid, indptr, indices, weights, moves, offs, costs) - xin[i]
 
 
-@nb.njit(cache=True)
+@njit(cache=True, nogil=True)
 def fixed_advance(x, act, n_steps, h, order, is_grid, indptr, indices, weights, moves, offs, costs):
     """``n_steps`` fixed steps of size h (scaled time) with forward Euler (order 1) or classical RK4 (4)."""
     m = act.shape[0]
@@ -282,7 +284,7 @@ def fixed_advance(x, act, n_steps, h, order, is_grid, indptr, indices, weights, 
     return n_steps
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def trace_path(x, start, is_leader, rtol, atol, max_len, is_grid, indptr, indices, weights, moves, offs,
                costs):
     """Follow first-argmin parents from ``start`` until a leader; returns the node sequence.

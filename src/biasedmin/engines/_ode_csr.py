@@ -12,13 +12,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._compile import njit
 from ._kernels import _A, _E, step_factor
 
 INF = np.inf
 _FM = {"nnan", "nsz"}  # no NaN reaches a min; no reassociation, so states do not depend on the thread count
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _cmin(x, i, indptr, indices, weights):
     m = INF
     for e in range(np.uint64(indptr[i]), np.uint64(indptr[i + 1])):
@@ -26,7 +27,7 @@ def _cmin(x, i, indptr, indices, weights):
     return m
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM)
 def _stage(src, dst, x, k, s, a_next, h, act, indptr, indices, weights):
     """k[s] = T(src) - src on act; dst = x + h * sum_{r<=s} a_next[r] k[r] (the next stage input)."""
     for q in nb.prange(act.shape[0]):
@@ -39,7 +40,7 @@ def _stage(src, dst, x, k, s, a_next, h, act, indptr, indices, weights):
         dst[i] = x[i] + h * acc
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM)
 def _build(dst, x, k, a_row, h, act):
     # stage-2 input from the stored k1 (FSAL)
     for q in nb.prange(act.shape[0]):
@@ -47,7 +48,7 @@ def _build(dst, x, k, a_row, h, act):
         dst[i] = x[i] + h * a_row[0] * k[0, q]
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM)
 def _last(y, x, k, h, rtol, atol, rms, act, indptr, indices, weights):
     """Stage 7 (FSAL slope at the 5th-order solution ``y``) and the embedded error norm."""
     m = act.shape[0]
@@ -69,7 +70,7 @@ def _last(y, x, k, h, rtol, atol, rms, act, indptr, indices, weights):
     return np.sqrt(err / m) if rms else err
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def _accept(x, y, k, act):
     for q in nb.prange(act.shape[0]):
         i = act[q]
@@ -77,7 +78,7 @@ def _accept(x, y, k, act):
         k[0, q] = k[6, q]
 
 
-@nb.njit(cache=True)
+@njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
 def csr_dp45(x, act, indptr, indices, weights, s0, s1, h, rtol, atol, hmax, max_steps, rms):
     """Integrate from s0 to exactly s1 in place (``act``: the evolving nodes).
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._compile import njit
 from ._kernels import _A, _E, step_factor
 
 INF = np.inf
@@ -40,7 +41,7 @@ _FM = {"nnan", "nsz"}
 _FM_SUM = {"nnan", "nsz", "reassoc"}  # the error norm only: a vectorised sum, not the states
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _tmin(x, j, b, w, wp, wm, one, c1, c2):
     # every neighbour index is valid (padding); an illegal move is masked by a select, not branched around
     m = x[j - w] + c1 if (b & 1) != 0 else INF
@@ -81,7 +82,7 @@ def move_rule(free: np.ndarray, moves: np.ndarray, act: np.ndarray, connectivity
     return 2 if corner_cutting else 1
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _tmin_rule(x, j, w, wp, wm, one, c1, c2, rule):
     """:func:`_tmin` without the move bits (see :func:`move_rule`); ``rule`` 1, 2 or 3."""
     n_ = x[j - w]
@@ -100,7 +101,7 @@ def _tmin_rule(x, j, w, wp, wm, one, c1, c2, rule):
     return min(o, min(min(ne, se), min(sw, nw)) + c2)
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _targmin(x, j, b, w, wp, wm, one, c1, c2):
     """(min, direction of the min) over the legal moves: _tmin with the argmin tracked (first of ties)."""
     m = x[j - w] + c1 if (b & 1) != 0 else INF
@@ -128,7 +129,7 @@ def _targmin(x, j, b, w, wp, wm, one, c1, c2):
     return min(m, v), d
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _geometry(cols):
     """Tile columns, padded row width, and the unsigned offsets (row, 1, row + 1, row - 1) of the moves."""
     wp_ = cols + 2
@@ -137,7 +138,7 @@ def _geometry(cols):
     return (cols + TC - 1) // TC, wp_, w, one, w + one, w - one
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _span(t, ntc, rows, cols):
     tr = t // ntc
     tc = t - tr * ntc
@@ -146,7 +147,7 @@ def _span(t, ntc, rows, cols):
     return r0, min(r0 + TR, rows + 1), c0, min(c0 + TC, cols + 1)
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM)
 def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2, rule):
     """k_s = T(src) - src on the tiles ``tl[:nt]``; dst = x + h * sum_{r<=s} arow[r] k_r.
 
@@ -168,7 +169,7 @@ def _stage(src, dst, x, k0, k, s, arow, h, tl, nt, fresh, mv, rows, cols, c1, c2
             _combine(dst, x, k0, k, s, arow, h, lo, hi)
 
 
-@nb.njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM)
 def _tile_slopes(src, ks, mv, r0, r1, c0, c1_, wp_, w, wp, wm, one, c1, c2, rule, amin, with_argmin):
     # the slopes of one tile for _last, compiled apart from it: inside _last (which reassociates its error
     # sums) LLVM rewrote (min + c) - x and the FSAL slopes differed from the stage slopes in the last bit
@@ -181,7 +182,7 @@ def _tile_slopes(src, ks, mv, r0, r1, c0, c1_, wp_, w, wp, wm, one, c1, c2, rule
             _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule)
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule):
     # ks = T(src) - src on [lo, hi) (0 off the followers); one loop per rule, so each vectorises
     if rule == 1:
@@ -203,7 +204,7 @@ def _slopes(src, ks, mv, lo, hi, w, wp, wm, one, c1, c2, rule):
             ks[j] = g - src[j] if b != 0 else 0.0
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _slopes_argmin(src, ks, amin, mv, lo, hi, w, wp, wm, one, c1, c2):
     # _slopes with the direction of each min kept (the switch correction); bit-identical slopes
     for j in range(lo, hi):
@@ -213,7 +214,7 @@ def _slopes_argmin(src, ks, amin, mv, lo, hi, w, wp, wm, one, c1, c2):
         amin[j] = dm
 
 
-@nb.njit(cache=True, nogil=True, fastmath=_FM)
+@njit(cache=True, nogil=True, fastmath=_FM)
 def _mark_switches(x, k0, amin, mv, ecell, lo, hi, offu, cst):
     # the new state's argmin was not an argmin of the old one: k0 is the old min - x computed by the same
     # operations, so an unchanged argmin gives exactly k0. Flagged as 2 + e.
@@ -223,7 +224,7 @@ def _mark_switches(x, k0, amin, mv, ecell, lo, hi, offu, cst):
         ecell[j] = ecell[j] + 2.0 if (v > k0[j] and mv[j] != 0) else ecell[j]
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _combine(dst, x, k0, k, s, a, h, lo, hi):
     # dst = x + h * sum_{p<=s} a[p] k_p, one fused loop per stage count (each vectorises; no wasted loads)
     k1 = k[1]
@@ -252,7 +253,7 @@ def _combine(dst, x, k0, k, s, a, h, lo, hi):
                                  + a[5] * k5[j])
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM_SUM)
+@njit(cache=True, parallel=True, fastmath=_FM_SUM)
 def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg, ecell, tnf, tcnt,
           kinks, amin, rule):
     """Stage 7 (the FSAL slope k6 at the 5th-order solution ``y``), each tile's error (sum of squares or
@@ -322,7 +323,7 @@ def _last(y, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, t
         tchg[q] = big
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True)
 def _resid(x, tl, nt, mv, rows, cols, c1, c2, rtol, atol, out):
     """out[q] = the tile's largest scaled residual |T(x) - x| / tolerance (for re-checking settled tiles)."""
     ntc, wp_, w, one, wp, wm = _geometry(cols)
@@ -355,7 +356,7 @@ _P = np.array([
 _RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _flagged(ecell, tl, nt, tcnt, rows, cols, out):
     """The cells whose scaled error exceeds their own tolerance (|e| > 1), from the tiles that have any."""
     ntc = (cols + TC - 1) // TC
@@ -374,14 +375,14 @@ def _flagged(ecell, tl, nt, tcnt, rows, cols, out):
     return n
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _tile_live(j, wp_, ntc, live):
     r = j // wp_
     c = j - r * wp_
     return live[((r - 1) // TR) * ntc + (c - 1) // TC] != 0
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _pull(f, b, off, mark, C, nc):
     # the not yet placed cells to re-integrate (mark 1) next to f join the cluster being built
     for d in range(8):
@@ -394,7 +395,7 @@ def _pull(f, b, off, mark, C, nc):
     return nc
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bstart):
     """The cells to re-integrate, grouped into clusters that share no cell and no boundary follower, and each
     cluster's boundary (its other neighbours; leaders, whose value is fixed, may border several).
@@ -465,7 +466,7 @@ def _kink_sets(F, nf, mv, rows, cols, depth, live, mark, bmark, C, cstart, B, bs
     return -1 if full else ncl
 
 
-@nb.njit(cache=True, nogil=True, inline="always", fastmath=_FM)
+@njit(cache=True, nogil=True, inline="always", fastmath=_FM)
 def _rk4_cluster(a0, a1, z0, z1, C, B, x, k0, k, k6, mv, ntc, wp_, w, wp, wm, one, c1, c2, h, M, live, Z, U, V, G,
                  S, bq):
     # U[a0:a1] = the cluster's cells after M classical RK4 substeps over the step, the boundary B[z0:z1]
@@ -504,7 +505,7 @@ def _rk4_cluster(a0, a1, z0, z1, C, B, x, k0, k, k6, mv, ntc, wp_, w, wp, wm, on
             U[i] = U[i] + hs / 6.0 * S[i]
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM)
 def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2, h, M, live, Z, U, V, G, S, E):
     """Re-integrate each cluster of :func:`_kink_sets` over the step just taken with ``M`` classical RK4
     substeps (clusters in parallel: they share no cell, only boundary cells whose values are prescribed).
@@ -542,7 +543,7 @@ def _correct(ncl, C, cstart, B, bstart, x, y, k0, k, k6, mv, rows, cols, c1, c2,
                 k6[j] = _tmin(y, j, mv[j], w, wp, wm, one, c1, c2) - y[j]
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _correction_error(C, nc, E, x, y, rtol, atol, rms):
     """The corrected cells' part of the step's norm: sum of squared scaled errors (rms) or their max."""
     acc = 0.0
@@ -553,7 +554,7 @@ def _correction_error(C, nc, E, x, y, rtol, atol, rms):
     return acc
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _sync(dst, x, t, ntc, rows, cols):
     r0, r1, c0, c1_ = _span(t, ntc, rows, cols)
     wp_ = cols + 2
@@ -563,7 +564,7 @@ def _sync(dst, x, t, ntc, rows, cols):
             dst[base + c] = x[base + c]
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _norm(terr, nt, rms, n_follow):
     err = 0.0
     for q in range(nt):
@@ -571,7 +572,7 @@ def _norm(terr, nt, rms, n_follow):
     return np.sqrt(err / max(n_follow, 1)) if rms else err
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _dilate_tiles(flag, out, ntr, ntc):
     out[:] = 0
     for t in range(ntr * ntc):
@@ -586,7 +587,7 @@ def _dilate_tiles(flag, out, ntr, ntc):
                         out[rr * ntc + cc] = 1
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _tiles_with_followers(mv, rows, cols):
     ntc = (cols + TC - 1) // TC
     ntiles = ((rows + TR - 1) // TR) * ntc
@@ -600,7 +601,7 @@ def _tiles_with_followers(mv, rows, cols):
     return has
 
 
-@nb.njit(cache=True)
+@njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
 def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
                recheck, stats, kinks=0, kink_frac=0.05, kink_depth=2, rule=0):
     """Integrate the padded state ``xin`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
@@ -751,7 +752,7 @@ _RK4 = np.array([[0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0
 _EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
 
 
-@nb.njit(cache=True)
+@njit(cache=True, nogil=True)
 def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0, nbands=1):
     """``n_steps`` fixed steps of size h on the padded state: forward Euler (order 1) or classical RK4 (4).
 
@@ -781,7 +782,7 @@ def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0, nbands=1
     return n_steps
 
 
-@nb.njit(cache=True)
+@njit(cache=True)
 def _bands(rows, nbands, halo):
     """Edges of ``nbands`` row bands of padded rows 1..rows (fewer when a band would be thinner than its halo)."""
     k = max(1, min(nbands, rows // max(4 * halo, 1)))
@@ -791,7 +792,7 @@ def _bands(rows, nbands, halo):
     return out
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
+@njit(cache=True, parallel=True, fastmath=_FM)
 def _fixed_step(x, out, ys, k0, k, mv, rows, cols, c1, c2, rule, h, tab, bands):
     """One fixed Runge-Kutta step (tableau ``tab``, one row per stage) from ``x`` into ``out``.
 

@@ -13,12 +13,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .._compile import njit
+
 # below this many nodes the whole graph stays in cache and the renumbered copy gains nothing (measured:
 # 10^5 nodes, 9.6 ms original vs 11.6 ms renumbered)
 MIN_NODES = 1 << 18
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def bfs_order(indptr, indices):
     """Nodes in breadth-first order (component by component, each from its lowest-numbered node)."""
     n = indptr.shape[0] - 1
@@ -44,7 +46,7 @@ def bfs_order(indptr, indices):
     return order
 
 
-@nb.njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def renumber(indptr, indices, weights, order):
     """The CSR with node ``order[k]`` renamed k; also returns ``inv`` (inv[old] = new)."""
     n = order.shape[0]

@@ -9,12 +9,20 @@ import numpy as np
 from ..graph import Graph
 from ..grid import DIRECTIONS, GridMap
 
-_EMPTY_I64 = np.zeros(1, dtype=np.int64)
-_EMPTY_I32 = np.zeros(0, dtype=np.int32)
-_EMPTY_F64 = np.zeros(0, dtype=np.float64)
-_EMPTY_U8 = np.zeros(0, dtype=np.uint8)
-_NO_OFFS = np.zeros(8, dtype=np.int64)
-_NO_COSTS = np.zeros(8, dtype=np.float64)
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+# Every array of a topology is read-only, as a Graph's own arrays are: the kernels then see the same types
+# for graphs and grids and are compiled once for both (a writable and a read-only array are two numba types)
+_EMPTY_I64 = _frozen(np.zeros(1, dtype=np.int64))
+_EMPTY_I32 = _frozen(np.zeros(0, dtype=np.int32))
+_EMPTY_F64 = _frozen(np.zeros(0, dtype=np.float64))
+_EMPTY_U8 = _frozen(np.zeros(0, dtype=np.uint8))
+_NO_OFFS = _frozen(np.zeros(8, dtype=np.int64))
+_NO_COSTS = _frozen(np.zeros(8, dtype=np.float64))
 
 
 class Topology(NamedTuple):
@@ -36,9 +44,12 @@ def topology(model: Graph | GridMap, reverse: bool = False) -> Topology:
         return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
     if isinstance(model, GridMap):
         cols = model.shape[1]
-        offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
-        return Topology(True, _EMPTY_I64, _EMPTY_I32, _EMPTY_F64, model.moves.ravel(), offs,
-                        np.ascontiguousarray(model.step_costs, dtype=np.float64))
+        offs = _frozen((DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64))
+        moves = model.moves.ravel()
+        if moves.flags.writeable:
+            moves = _frozen(moves.view())
+        return Topology(True, _EMPTY_I64, _EMPTY_I32, _EMPTY_F64, moves, offs,
+                        _frozen(np.array(model.step_costs, dtype=np.float64)))
     raise TypeError(f"expected a Graph or GridMap, got {type(model).__name__}")
 
 

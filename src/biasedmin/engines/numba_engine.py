@@ -168,10 +168,16 @@ class NumbaEngine:
                   progress: Any = None, **options: Any) -> IntegrateResult:
         import numba
 
+        from .. import _progress
+
         before = numba.get_num_threads()
         numba.set_num_threads(self._threads())
         try:
-            return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+            if progress is not None:  # the caller shows its own
+                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+            # the front end's display, if any (in units of eps: the samples' scaled times)
+            with _progress.task("simulating (t / eps)", total=float(s_samples[-1]) if len(s_samples) else None) as t:
+                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, t.update, options)
         finally:
             numba.set_num_threads(before)
 
