@@ -146,13 +146,16 @@ def _simulate_all() -> None:
 
 
 def _maze_all() -> None:
+    import numpy as np
+
     from . import datasets
     from .maze import simulate_maze, solve_maze
 
     grid, start, goals = datasets.paper_maze()
     solve_maze(grid, start, goals)
     small = datasets.maze(9, 9, seed=1)
-    simulate_maze(small, [(0, 0)], eps=1e-3, t_end=2e-3, snapshots=2, frames=2)
+    goal = tuple(int(v) for v in np.argwhere(small.free)[0])
+    simulate_maze(small, [goal], eps=1e-3, t_end=2e-3, snapshots=2, frames=2)
 
 
 def _cover_all() -> None:

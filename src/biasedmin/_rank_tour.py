@@ -211,7 +211,7 @@ def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
     C = np.empty((k + 1, k), dtype=np.int64)
     dist, head, nxt, qv = _buffers(n, turn_cost)
     for j in range(k):
-        _field(reach, cols, entries[j], turn_cost, dist, head, nxt, qv)
+        _field(reach, cols, entries[j], turn_cost, dist, head, nxt, qv, -1)  # stop given: one compile
         for i in range(k):
             C[i, j] = dist[exits[i]]
         best = INF

@@ -603,7 +603,7 @@ def _tiles_with_followers(mv, rows, cols):
 
 @njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
 def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_steps, rms, n_follow, live, quiet,
-               recheck, stats, kinks=0, kink_frac=0.05, kink_depth=2, rule=0):
+               recheck, stats, kinks=None, kink_frac=0.05, kink_depth=2, rule=0):
     """Integrate the padded state ``xin`` ((rows+2)*(cols+2), inf on padding/obstacles) from s0 to s1 in place.
 
     ``mv``: move bits per padded cell, 0 on everything that is not an evolving follower. ``live``: one flag per
@@ -614,7 +614,11 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     :func:`_correct`) whenever at most ``kink_frac`` of the followers fail their own tolerance; the step is
     then judged by the other cells' error. ``stats[1]`` accumulates the corrected cells, ``stats[2]`` the
     corrected steps. Returns (s, h_next, accepted, rejected).
+
+    ``kinks=None`` (or 0) is no correction; with None numba leaves the correction's code out of the compiled
+    kernel (it is compiled only for a call that asks for it: a third of the compile time).
     """
+    kz = 0 if kinks is None else kinks
     ntr = (rows + TR - 1) // TR
     ntc = (cols + TC - 1) // TC
     ntiles = ntr * ntc
@@ -635,9 +639,9 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     tnf = np.zeros(ntiles)
     tcnt = np.zeros(ntiles, np.int64)
     ecell = np.zeros(n)
-    amin = np.zeros(n if kinks > 0 else 1, np.uint8)
-    fmax = int(kink_frac * n_follow) if kinks > 0 else 0
-    nk = n if kinks > 0 else 1  # scratch of the switch correction
+    amin = np.zeros(n if kz > 0 else 1, np.uint8)
+    fmax = int(kink_frac * n_follow) if kz > 0 else 0
+    nk = n if kz > 0 else 1  # scratch of the switch correction
     fbuf = np.empty(nk, np.int64)
     cbuf = np.empty(nk, np.int64)
     bbuf = np.empty(2 * nk, np.int64)
@@ -680,9 +684,9 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
                 for q in range(nt):
                     fresh[tl[q]] = 0
         _last(b2, x, k0, k, k6, h, rtol, atol, rms, tl, nt, mv, rows, cols, c1, c2, terr, tchg, ecell, tnf, tcnt,
-              kinks > 0, amin, rule)
+              kz > 0, amin, rule)
         err = _norm(terr, nt, rms, n_follow)
-        if kinks > 0:
+        if kinks is not None and kz > 0:  # pruned from the compiled kernel when kinks is None
             nfl = 0
             for q in range(nt):
                 nfl += tcnt[q]
@@ -693,7 +697,7 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
                     ncl = _kink_sets(fbuf, nfl, mv, rows, cols, kink_depth, live, mark, bmark, cbuf, cst0, bbuf,
                                      bst0)
                     if ncl >= 0:
-                        _correct(ncl, cbuf, cst0, bbuf, bst0, x, b2, k0, k, k6, mv, rows, cols, c1, c2, h, kinks,
+                        _correct(ncl, cbuf, cst0, bbuf, bst0, x, b2, k0, k, k6, mv, rows, cols, c1, c2, h, kz,
                                  live, zbuf, ubuf, vbuf, gbuf, sbuf, ebuf)
                         nc = cst0[ncl]
                         # the step is judged by the other cells' DP45 error and the correction's own error

@@ -491,7 +491,8 @@ class _Padded:
     def advance(self, s0: float, s1: float, h: float, rtol: float, atol: float, hmax: float, rms: bool):
         return T.tiled_dp45(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, s0, s1, h, rtol, atol, hmax,
                             10**9, rms, self.n_follow, self.live, self.quiet, self.recheck, self.stats,
-                            self.switch_substeps, 0.25, 1, self.rule)
+                            # None, not 0: the kernel is then compiled without the switch correction's code
+                            self.switch_substeps or None, 0.25, 1, self.rule)
 
     def fixed(self, n: int, h: float, order: int) -> None:
         import numba
