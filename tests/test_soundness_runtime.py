@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -57,6 +58,15 @@ def small_plan(tmp_path_factory, big_plan) -> tuple[Path, str]:
     """A 150 x 200 floor plan: planned in about a second, then its figure is written."""
     path = tmp_path_factory.mktemp("small") / "small.png"
     return path, _write_plan(path, 150, 200)
+
+
+_PROGRESS = re.compile(r"^(.+ > )?coverage plan \(.+\): \d+ % \([\d,]+ of [\d,]+\), \d+ s"
+                       r"( \(compiling .+, first run only\))?$")
+
+
+def _after(lines: list[str], mark: int) -> list[str]:
+    """The stderr lines after the signal, less progress lines (the child may print one while it is killed)."""
+    return [ln for ln in lines[mark:] if not _PROGRESS.match(ln)]
 
 
 def _start(args: list[str], env: dict, cwd: Path) -> tuple[subprocess.Popen, list[str]]:
@@ -119,8 +129,8 @@ def test_item08_ctrl_c_during_compile(big_plan, tmp_path):
     env = _env(NUMBA_CACHE_DIR=str(tmp_path / "cold_cache"), BIASEDMIN_PROGRESS_INTERVAL="0.3")
     proc, lines = _start(_cover_args(plan, start, image), env, tmp_path)
     code, lines, mark = _ctrl_c(proc, lines, lambda: any("(compiling " in ln for ln in lines))
-    assert code == 130 and lines[mark:] == ["interrupted"], lines
-    assert all(" s" in ln and "coverage plan" in ln for ln in lines[:mark]), lines  # progress lines only
+    assert code == 130 and _after(lines, mark) == ["interrupted"], lines
+    assert all(_PROGRESS.match(ln) for ln in lines[:mark]), lines  # progress lines only
     _assert_clean(tmp_path, image)
     assert not image.exists()
 
@@ -133,7 +143,7 @@ def test_item08_ctrl_c_during_the_planning_kernel(big_plan, tmp_path):
     # a progress line of a running plan with some cells covered: the kernel K.plan is running
     code, lines, mark = _ctrl_c(proc, lines, lambda: any("coverage plan" in ln and ": 0 %" not in ln
                                                          and "%" in ln for ln in lines))
-    assert code == 130 and lines[mark:] == ["interrupted"], lines
+    assert code == 130 and _after(lines, mark) == ["interrupted"], lines
     _assert_clean(tmp_path, image)
     assert not image.exists()
 
@@ -145,7 +155,7 @@ def test_item08_ctrl_c_while_writing_the_image(small_plan, tmp_path):
     image = out / "fig.png"
     proc, lines = _start(_cover_args(plan, start, image), _env(), tmp_path)
     code, lines, mark = _ctrl_c(proc, lines, lambda: any(".partial" in p.name for p in out.iterdir()))
-    assert code == 130 and lines[mark:] == ["interrupted"], lines
+    assert code == 130 and _after(lines, 0) == ["interrupted"], lines
     _assert_clean(out, image)
 
 
@@ -174,8 +184,9 @@ def test_item23_long_cover_reports_progress_and_json_stays_one_object(big_plan, 
     result = json.loads(proc.stdout)  # stdout: the one JSON object, nothing else
     assert result["metrics"]["coverage_ratio"] == 1.0
     lines = proc.stderr.splitlines()
-    assert lines and all(ln.startswith("coverage plan (") for ln in lines), proc.stderr
-    assert any(" % (" in ln and " of " in ln for ln in lines), proc.stderr
+    assert lines and all(_PROGRESS.match(ln) for ln in lines), proc.stderr
+    done = [int(ln.split(": ")[1].split(" %")[0]) for ln in lines]
+    assert max(done) > 0, proc.stderr  # the kernel's counter moved while it ran
 
 
 def test_item23_short_commands_print_no_progress(tmp_path):

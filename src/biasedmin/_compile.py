@@ -20,7 +20,7 @@ import numba
 from numba.core import event, types
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["njit", "Kernel", "KERNELS", "compile_events", "NOTICE", "warm_up", "WORKLOADS"]
+__all__ = ["njit", "Kernel", "KERNELS", "compile_events", "NOTICE", "warm_up", "WORKLOADS", "compile_in_background"]
 
 #: Printed on a terminal the moment the first kernel starts compiling (see :func:`biasedmin.cli.main`).
 NOTICE = "compiling biasedmin's kernels for this machine (first run only; `biasedmin compile` does it ahead)"
@@ -158,6 +158,15 @@ def _maze_all() -> None:
     simulate_maze(small, [goal], eps=1e-3, t_end=2e-3, snapshots=2, frames=2)
 
 
+def _cover_demo() -> None:
+    import numpy as np
+
+    from . import cover, datasets
+
+    plan = datasets.floor_plan(24, 30, seed=4, min_room=8, door=3)
+    cover(plan, tuple(int(v) for v in np.argwhere(plan.free)[0]))  # smooth, and paper for the overlap guard
+
+
 def _cover_all() -> None:
     import numpy as np
 
@@ -195,6 +204,7 @@ WORKLOADS: list[tuple[str, Callable[[], None]]] = [
     ("solve: float32 states, parallel striped kernel", _solve_special),
     ("simulate: dp45, rk4, euler", _simulate_all),
     ("mazes: the paper maze", _maze_all),
+    ("cover: paper and smooth (the demo's)", _cover_demo),
     ("cover: paper, smooth, global field, tool 2, 8-connected", _cover_all),
     ("consensus: imperfect links, continuous", _consensus_all),
 ]
@@ -220,3 +230,30 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
             with _progress.task(title):  # a front end shows the kernel being compiled meanwhile
                 work()
     return times
+
+
+def _cached(kernel: Any) -> bool:
+    """Whether the disk cache holds some compiled version of ``kernel`` (numba's cache index)."""
+    try:
+        return bool(kernel._cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - numba internals: when unsure, say no
+        return False
+
+
+def compile_in_background(part: str, probe: Any) -> Any:
+    """Start ``biasedmin compile --only PART`` in a background process if ``probe`` (a kernel that part
+    uses) is not in the disk cache; returns the process (``wait()`` for it before the part runs) or None.
+
+    On a machine with a second core the part's kernels compile meanwhile, and the part then loads them.
+    """
+    import os
+    import subprocess
+    import sys
+
+    if _cached(probe) or (os.cpu_count() or 1) < 2 or os.environ.get("BIASEDMIN_NO_PREFETCH"):
+        return None
+    try:
+        return subprocess.Popen([sys.executable, "-m", "biasedmin", "compile", "--only", part],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None

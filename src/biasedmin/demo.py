@@ -98,9 +98,15 @@ PARTS: list[tuple[str, Callable[[Path, Any], list[Path]]]] = [
 def run(out: Path, console: Any) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    from . import _progress
+    from . import _coverage_kernels, _progress
+    from ._compile import compile_in_background
 
+    # a cold cache: the coverage kernels compile on the second core while the first two parts run
+    ahead = compile_in_background("cover: paper and smooth", _coverage_kernels.plan)
     for title, part in PARTS:
+        if part is coverage_part and ahead is not None:
+            with _progress.task("waiting for the coverage kernels to compile (first run only)"):
+                ahead.wait()
         console.rule(title)
         with _progress.task(title):
             written += part(out, console)
