@@ -48,7 +48,8 @@ def big_plan(tmp_path_factory) -> tuple[Path, str]:
     path = tmp_path_factory.mktemp("plan") / "plan.png"
     start = _write_plan(path, 480, 600)
     # compiled ahead, so that the moments below come when they are expected (a no-op when cached)
-    subprocess.run([sys.executable, "-m", "biasedmin", "compile", "--only", "cover"], env=_env(), check=True,
+    subprocess.run([sys.executable, "-m", "biasedmin", "compile", "--only", "cover: paper and smooth"], env=_env(),
+                   check=True,
                    capture_output=True, timeout=900)
     return path, start
 
@@ -70,7 +71,9 @@ def _after(lines: list[str], mark: int) -> list[str]:
 
 
 def _start(args: list[str], env: dict, cwd: Path) -> tuple[subprocess.Popen, list[str]]:
-    proc = subprocess.Popen([sys.executable, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    """Start the CLI in a session of its own (its process group gets the signal); stderr lines are collected
+    as they come."""
+    proc = subprocess.Popen([sys.executable, *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             env=env, cwd=cwd, start_new_session=True)
     lines: list[str] = []
 
@@ -78,13 +81,14 @@ def _start(args: list[str], env: dict, cwd: Path) -> tuple[subprocess.Popen, lis
         for line in proc.stderr:
             lines.append(line.rstrip("\n"))
 
-    threading.Thread(target=read, daemon=True).start()
+    proc.reader = threading.Thread(target=read, daemon=True)
+    proc.reader.start()
     return proc, lines
 
 
 def _ctrl_c(proc: subprocess.Popen, lines: list[str], when, timeout: float = 120) -> tuple[int, list[str], int]:
-    """Wait for ``when()``, then SIGINT the whole process group; returns (exit code, stderr lines, index
-    of the first line after the signal)."""
+    """Wait for ``when()``, then SIGINT the whole process group, as Ctrl-C in a terminal does; returns (exit
+    code, stderr lines, index of the first line after the signal)."""
     t0 = time.monotonic()
     while not when():
         assert proc.poll() is None, f"the command ended before the moment came: {lines}"
@@ -92,8 +96,8 @@ def _ctrl_c(proc: subprocess.Popen, lines: list[str], when, timeout: float = 120
         time.sleep(0.005)
     mark = len(lines)
     os.killpg(proc.pid, signal.SIGINT)
-    proc.communicate(timeout=60)
-    time.sleep(0.1)  # the reader thread's last line
+    proc.wait(timeout=60)
+    proc.reader.join(timeout=10)
     return proc.returncode, lines, mark
 
 
@@ -170,7 +174,8 @@ def test_item08_sigterm_also_cleans_up(small_plan, tmp_path):
         assert proc.poll() is None and time.monotonic() - t0 < 120, lines
         time.sleep(0.005)
     proc.terminate()  # the parent only, as `kill PID` does
-    proc.communicate(timeout=60)
+    proc.wait(timeout=60)
+    proc.reader.join(timeout=10)
     assert proc.returncode == 128 + signal.SIGTERM
     _assert_clean(out, image)
 

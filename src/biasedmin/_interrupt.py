@@ -132,6 +132,7 @@ def _child(command: Callable[[], int], read_fd: int, write_fd: int) -> None:
             if hasattr(signal, name):
                 signal.signal(getattr(signal, name), signal.SIG_DFL)
         os.close(read_fd)
+        os.set_blocking(write_fd, False)  # the parent reads only at the end: a full pipe must not block us
         _PIPE.append(write_fd)
         code = command()
     except _Stop as stop:  # a signal before SIG_IGN took effect: the parent is killing us anyway
