@@ -14,6 +14,7 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from . import _interrupt
 from .errors import OutputError
 
 #: Figure formats of ``--image`` (matplotlib's raster formats; by suffix).
@@ -54,7 +55,7 @@ def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str 
     p = Path(path)
     target = p.resolve()
     for src in inputs:
-        if _same_file(src, p, target):
+        if _same_file(p, src):
             raise OutputError(f"{p}: refusing to overwrite the input file {src}; choose another output name")
     if p.is_dir():
         raise OutputError(f"{p}: is a directory, expected a file name")
@@ -68,14 +69,6 @@ def check_output(path: str | Path, *, force: bool = False, inputs: Iterable[str 
     if not os.access(folder, os.W_OK):
         raise OutputError(f"{p}: folder {folder} is not writable")
     return p
-
-
-def _same_file(src: str | Path, p: Path, target: Path) -> bool:
-    """True when output ``p`` is input ``src``: the same resolved path, or a symlink or hard link to it."""
-    try:
-        return Path(src).resolve() == target or (p.exists() and Path(src).exists() and os.path.samefile(src, p))
-    except OSError:
-        return False
 
 
 _UMASK: int | None = None
@@ -128,8 +121,12 @@ def atomic_output(path: str | Path, *, force: bool = True, inputs: Iterable[str 
     'done'
     """
     p = check_output(path, force=force, inputs=inputs, suffixes=suffixes, what=what)
+    # the pid tells this run's temporary files apart; announced first, so that a supervising CLI process
+    # that kills this one (Ctrl-C) removes the file even if it was killed inside mkstemp
+    folder, prefix, suffix = p.resolve().parent, f".{p.stem}.{_interrupt.pid_tag()}.", f".partial{p.suffix}"
+    _interrupt.announce(folder, prefix, suffix)
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=f".partial{p.suffix}", dir=p.resolve().parent)
+        fd, tmp_name = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=folder)
     except OSError as exc:
         raise OutputError(f"{p}: cannot write here ({exc.strerror or exc})") from None
     os.close(fd)

@@ -168,10 +168,16 @@ class NumbaEngine:
                   progress: Any = None, **options: Any) -> IntegrateResult:
         import numba
 
+        from .. import _progress
+
         before = numba.get_num_threads()
         numba.set_num_threads(self._threads())
         try:
-            return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+            if progress is not None:  # the caller shows its own
+                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+            # the front end's display, if any (in units of eps: the samples' scaled times)
+            with _progress.task("simulating (t / eps)", total=float(s_samples[-1]) if len(s_samples) else None) as t:
+                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, t.update, options)
         finally:
             numba.set_num_threads(before)
 
@@ -485,7 +491,8 @@ class _Padded:
     def advance(self, s0: float, s1: float, h: float, rtol: float, atol: float, hmax: float, rms: bool):
         return T.tiled_dp45(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, s0, s1, h, rtol, atol, hmax,
                             10**9, rms, self.n_follow, self.live, self.quiet, self.recheck, self.stats,
-                            self.switch_substeps, 0.25, 1, self.rule)
+                            # None, not 0: the kernel is then compiled without the switch correction's code
+                            self.switch_substeps or None, 0.25, 1, self.rule)
 
     def fixed(self, n: int, h: float, order: int) -> None:
         import numba
