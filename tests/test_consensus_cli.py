@@ -71,7 +71,7 @@ def test_simulate_bad_link_options_and_scripts(tmp_path, door_map):
 
     for opt, val in (("--loss", 1.0), ("--max-delay", -1), ("--max-gap", 0)):
         exc = fails(opt, val)
-        assert isinstance(exc, bm.ParameterError) and opt.strip("-").replace("-", "_") in str(exc)
+        assert isinstance(exc, bm.ParameterError) and (opt in str(exc) or opt.strip("-").replace("-", "_") in str(exc))
     ev = tmp_path / "ev.yaml"
     ev.write_text("- {round: 3, action: block, cells: [[30, 5]]}\n")
     exc = fails("--events", ev, "--rounds", 10)

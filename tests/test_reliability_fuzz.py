@@ -228,26 +228,31 @@ CLI_VALUES = ["0,0", "1,1", "3,4", "0,4", "-1,0", "99,99", "1;2", "a,b", "1,2,3"
 def cli_argv(draw) -> list[str]:
     cmd = draw(st.sampled_from(["solve", "simulate", "cover", "demo", "bogus", "--help", ""]))
     maps = ["{tmp}/m.map", "{tmp}/m.pgm", "{tmp}/g.txt", "{tmp}/missing.map", "{tmp}/junk.png", "{tmp}",
-            "{tmp}/m.xyz"]
+            "{tmp}/m.xyz", "{tmp}/m.yaml"]
     argv = [cmd]
     if cmd == "demo":  # never a real demo run (slow): only outputs that must be refused
         return argv + draw(st.sampled_from([["--out", "{tmp}"], ["--out", "{tmp}/m.map"], ["--out", "{tmp}/m.map/x"],
                                             ["--frob"], ["--out"]]))
     if draw(st.integers(0, 9)):
         argv.append(draw(st.sampled_from(maps)))
-    opts = {"solve": ["--start", "--goal", "--method", "--directed", "--json", "--image", "--force"],
+    reading = ["--free-thresh", "--occupied-thresh", "--negate", "--no-negate", "--resolution", "--unknown",
+               "--origin"]  # the map_server reading options of every MAP command
+    opts = {"solve": ["--start", "--goal", "--method", "--directed", "--json", "--image", "--force", *reading],
             "simulate": ["--goal", "--eps", "--t-end", "--snapshots", "--seed", "--integrator", "--frames", "--json",
                          "--image", "--video", "--force", "--events", "--max-delay", "--loss", "--max-gap", "--noise",
-                         "--rounds"],
+                         "--rounds", "--strict", *reading],
             "cover": ["--start", "--tool", "--policy", "--connectivity", "--field", "--speed", "--omega", "--json",
-                      "--image", "--video", "--force"]}.get(cmd, ["--x"])
+                      "--image", "--video", "--force", "--rank-tours", "--overlap-guard", "--no-overlap-guard",
+                      *reading]}.get(cmd, ["--x"])
     values = st.one_of(st.sampled_from(CLI_VALUES),
                        st.sampled_from(["auto", "event", "synchronous", "asynchronous", "continuous", "paper",
                                         "smooth", "global", "incremental", "rk4", "euler", "dp45", "xx"]),
                        st.sampled_from(["{tmp}/out.png", "{tmp}/m.map", "{tmp}/exists.png", "{tmp}/no/x.png",
                                         "{tmp}/w.gif", "{tmp}/w.avi", "{tmp}", "{tmp}/ev.yaml", "{tmp}/bad.yaml",
-                                        "0.3", "0.99", "1.0"]))
-    flags = {"--directed", "--json", "--force"}
+                                        "0.3", "0.99", "1.0", "0.05", "1.5", "free", "occupied", "maybe", "1,2",
+                                        "{tmp}/m.pgm", "{tmp}/m.yaml", "{tmp}/p.pgm", "{tmp}/p", "{tmp}/v.mp4"]))
+    flags = {"--directed", "--json", "--force", "--strict", "--negate", "--no-negate", "--overlap-guard",
+             "--no-overlap-guard"}
     for _ in range(draw(st.integers(0, 6))):
         o = draw(st.sampled_from(opts))
         argv.append(o)
@@ -267,6 +272,8 @@ def cli_files(tmp: Path) -> None:
     _write(tmp, "g.txt", b"0 1 1\n1 2 1\n3 4 1\n")
     _write(tmp, "junk.png", b"\x89PNG garbage")
     _write(tmp, "m.xyz", b"?")
+    _write(tmp, "m.yaml", b"image: m.pgm\nresolution: 0.05\norigin: [-1.0, -2.0, 0.0]\nnegate: 0\n"
+                          b"occupied_thresh: 0.65\nfree_thresh: 0.196\n")
     _write(tmp, "exists.png", b"keep me")
     _write(tmp, "ev.yaml", b"- {round: 2, action: block, cells: [[0, 1]]}\n"
                            b"- {round: 4, action: unblock, cells: [[0, 1]]}\n")
@@ -363,6 +370,7 @@ def test_fuzz_cli():
             tmp = Path(d)
             cli_files(tmp)
             before = _digests(tmp)
+            before.pop("exists.png")  # an output target: --force may replace it; every other file is an input
             problem = run_cli(tmp, argv)
             assert problem is None, problem
             after = _digests(tmp)
