@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
@@ -43,3 +47,16 @@ def scipy_grid_distances(grid, leaders):
     out = np.full(grid.shape[0] * grid.shape[1], np.inf)
     out[grid.free.ravel()] = d
     return out
+
+
+def run_cli(*args, cwd=None, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Run the real ``biasedmin`` command in a subprocess (this interpreter, so PYTHONPATH is honoured)."""
+    return subprocess.run([sys.executable, "-m", "biasedmin", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+def strict_json(text: str) -> dict:
+    """``json.loads`` as a strict JSON parser reads it: ``Infinity`` / ``NaN`` are refused."""
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=refuse)

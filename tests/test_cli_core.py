@@ -1,15 +1,9 @@
 import json
-import subprocess
-import sys
 
 import numpy as np
+from helpers import run_cli
 
 import biasedmin as bm
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "biasedmin", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
 
 
 def test_solve_edge_list_json(tmp_path):

@@ -3,18 +3,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from helpers import run_cli
 
 import biasedmin as bm
-
-
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "biasedmin", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
 
 
 @pytest.fixture()

@@ -7,27 +7,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from helpers import scipy_grid_distances
+from helpers import run_cli, scipy_grid_distances, strict_json
 from PIL import Image
 
 import biasedmin as bm
-
-
-def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "biasedmin", *map(str, args)], capture_output=True, text=True,
-                          timeout=600, cwd=cwd)
-
-
-def strict_json(text: str) -> dict:
-    """json.loads that refuses Infinity / NaN (what a strict parser does)."""
-    def refuse(name):
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(text, parse_constant=refuse)
 
 
 def ros_map(tmp, pixels, name="m", resolution=0.1, origin=(-1.5, 2.0, 0.0), negate=0, free=0.196, occ=0.65):

@@ -10,13 +10,12 @@ from __future__ import annotations
 import json
 import math
 import re
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import run_cli, strict_json
 from PIL import Image
 from scipy import ndimage
 from scipy.sparse.csgraph import shortest_path
@@ -28,16 +27,6 @@ pytest.importorskip("matplotlib")
 pytest.importorskip("imageio")
 
 
-def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "biasedmin", *map(str, args)], capture_output=True, text=True,
-                          timeout=600, cwd=cwd)
-
-
-def strict_json(text: str) -> dict:
-    """Parse like a strict JSON parser: Infinity / NaN are refused."""
-    def refuse(name):
-        raise ValueError(f"not JSON: {name}")
-    return json.loads(text, parse_constant=refuse)
 
 
 @pytest.fixture()
