@@ -759,7 +759,8 @@ def cover(
     m = plan.metrics
     console.print(f"coverage     {100 * m['coverage_ratio']:.2f} % of {m['n_reachable']} reachable cells "
                   f"({m['n_unreachable']} free cells unreachable)")
-    console.print(f"moves        {m['moves']} (lower bound {m['moves_lower_bound']}), {m['length_m']:.2f} m")
+    length = f"{m['length_m']:.2f} {'m' if reading.summary['unit'] == 'm' else 'cells'}"
+    console.print(f"moves        {m['moves']} (lower bound {m['moves_lower_bound']}), {length}")
     console.print(f"overlap      {100 * m['overlap']:.2f} %   revisits {m['revisits']}")
     console.print(f"turns        {m['turns']} ({m['turns_per_cell']:.3f} per cell), "
                   f"rotation {m['rotation_rad']:.1f} rad")
@@ -776,7 +777,7 @@ def compile_kernels(
                                    "simulate, mazes, cover, consensus, or a longer prefix of a part's title "
                                    "('solve: event')"),
 ) -> None:
-    """Compile every kernel ahead (the first run of a command otherwise compiles what it uses: minutes).
+    """Compile every kernel ahead, once per machine (else each command's first run does: minutes).
 
     The compiled code is cached on disk (NUMBA_CACHE_DIR, default: __pycache__ beside the sources) and
     reused by every later run and process. Prints each kernel compiled and its time.
