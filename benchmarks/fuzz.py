@@ -62,6 +62,7 @@ def _target(name: str, c: Counter, esc: list[str], timeout: float):
                 tmp = Path(d)
                 fz.cli_files(tmp)
                 before = fz._digests(tmp)
+                before.pop("exists.png")  # an output target (--force may replace it); the rest are inputs
                 res = _outcome(lambda: fz.run_cli(tmp, argv), timeout)
                 if res == "ok" and {k: v for k, v in fz._digests(tmp).items() if k in before} != before:
                     res = f"escape: an input changed for {argv}"
