@@ -6,6 +6,7 @@ brute-force count); the item number is in each test's name.
 
 from __future__ import annotations
 
+import json
 import math
 from decimal import Decimal, getcontext
 
@@ -488,3 +489,29 @@ def test_items02_06_fuzz_graph_inputs_raise_only_biasedmin_errors(n, data):
             f.parents(k)
     except bm.BiasedMinError:
         pass
+
+
+def test_item06_consensus_takes_tuple_labels_like_solve():
+    """Consensus on a networkx grid graph: tuple labels in fail/add_destination, distances as networkx gives."""
+    G = nx.grid_2d_graph(4, 5)
+    c = bm.Consensus(bm.Graph.from_networkx(G), [(0, 0)])
+    c.add_destination((3, 4))
+    c.fail([(1, 1), (2, 1), (1, 3)])
+    c.run(rounds=100)
+    H = G.copy()
+    H.remove_nodes_from([(1, 1), (2, 1), (1, 3)])
+    ref = nx.multi_source_dijkstra_path_length(H, [(0, 0), (3, 4)])
+    field = c.field()
+    assert {v: field.distance(v) for v in ref} == {v: float(d) for v, d in ref.items()}
+    with pytest.raises(bm.DestinationError, match=r"\(9, 9\)"):
+        c.fail((9, 9))
+
+
+def test_item06_a_labelled_path_can_be_written(tmp_path):
+    G = nx.path_graph(["a", "b", "c"])
+    field = bm.solve(bm.Graph.from_networkx(G), "a")
+    path = field.path("c")
+    out = bm.io.write_path(tmp_path / "p.json", path, field.distance("c"))
+    assert json.loads(out.read_text()) == {"length": 2.0, "path": ["c", "b", "a"]}
+    csv_out = bm.io.write_path(tmp_path / "p.csv", path)
+    assert csv_out.read_text().split() == ["node", "c", "b", "a"]

@@ -63,7 +63,7 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
     if (isinstance(model, Graph) and model.labels is not None
             and not (isinstance(destinations, np.ndarray) and destinations.dtype == bool)):
         mask = np.zeros(n, dtype=bool)
-        for label in _labels_of(model, destinations):
+        for label in labels_of(model, destinations):
             mask[node_index(model, label, "destination")] = True
         if not mask.any():
             raise DestinationError("no destinations given: BMC needs at least one leader")
@@ -103,7 +103,7 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
 def _iter_nodes(model: Model, items: Any) -> list:
     if isinstance(model, Graph):
         if model.labels is not None:
-            return _labels_of(model, items)
+            return labels_of(model, items)
         if isinstance(items, (int, np.integer)) and not isinstance(items, (bool, np.bool_)):
             return [items]
         try:
@@ -128,10 +128,12 @@ def _iter_nodes(model: Model, items: Any) -> list:
         raise DestinationError(f"destinations on a grid must be (row, col) cells, got {items!r}") from None
 
 
-def _labels_of(model: Graph, items: Any) -> list:
+def labels_of(model: Graph, items: Any) -> list:
     """Destinations of a labelled graph: one label, or an iterable of labels (node_index checks each)."""
     if model.node_id(items) is not None:
         return [items]
+    if isinstance(items, tuple) and model.labels and isinstance(model.labels[0], tuple):
+        return [items]  # a tuple on a graph of tuple labels is one (unknown) label: node_index names it whole
     if isinstance(items, (str, bytes)) or not hasattr(items, "__iter__"):
         raise DestinationError(f"destination {items!r} is not a node of the graph (its nodes are the networkx "
                                f"labels, e.g. {model.labels[0]!r})")

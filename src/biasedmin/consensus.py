@@ -20,7 +20,16 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_model, initial_states, leaders_mask, node_index, positive, seed_int, state_shape
+from ._validation import (
+    check_model,
+    initial_states,
+    labels_of,
+    leaders_mask,
+    node_index,
+    positive,
+    seed_int,
+    state_shape,
+)
 from .engines import _comm as C
 from .engines import _kernels as K
 from .engines._topology import topology
@@ -554,7 +563,10 @@ class Consensus:
                     raise DestinationError(f"{what} {(r, c)} is an obstacle")
                 out.append(r * cols + c)
             return np.asarray(out, dtype=np.int64)
-        ids = [nodes] if isinstance(nodes, (int, np.integer)) else list(np.asarray(nodes).ravel().tolist())
+        if self._model0.labels is not None:  # a graph from networkx: labels (tuples such as (r, c) included)
+            ids = labels_of(self._model0, nodes)
+        else:
+            ids = [nodes] if isinstance(nodes, (int, np.integer)) else list(np.asarray(nodes).ravel().tolist())
         if not ids:
             raise DestinationError(f"no {what} given")
         return np.asarray([node_index(self._model0, v, what) for v in ids], dtype=np.int64)

@@ -65,7 +65,7 @@ def write_distances(path: str | Path, distances: Any, inputs: Iterable[str | Pat
 
 def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = None,
                inputs: Iterable[str | Path] = (), world: Any = None, *, force: bool = False) -> Path:
-    """Save a path (node ids or (row, col) cells) as JSON or CSV, chosen by the suffix, atomically.
+    """Save a path (node ids, string labels or (row, col) cells) as JSON or CSV, chosen by the suffix, atomically.
 
     An existing ``path`` is replaced only with ``force=True``; one of ``inputs`` never (OutputError).
 
@@ -82,7 +82,9 @@ def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = No
     """
     p = check_output(path, force=force, inputs=inputs, suffixes=PATH_SUFFIXES, what="path")
     try:
-        items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else int(n) for n in nodes]
+        # node ids, (row, col) cells, or the labels of a graph from networkx (strings kept as they are)
+        items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else n if isinstance(n, str)
+                 else int(n) for n in nodes]
     except (TypeError, ValueError) as exc:
         raise OutputError(f"a path is node ids or (row, col) cells ({exc}); nothing written to {path}") from None
     xy = None if world is None else np.asarray(world, dtype=float).tolist()
