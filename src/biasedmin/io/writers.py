@@ -86,7 +86,8 @@ def write_path(path: str | Path, nodes: Sequence[Any], length: float | None = No
         items = [list(map(int, n)) if isinstance(n, (tuple, list, np.ndarray)) else n if isinstance(n, str)
                  else int(n) for n in nodes]
     except (TypeError, ValueError) as exc:
-        raise OutputError(f"a path is node ids or (row, col) cells ({exc}); nothing written to {path}") from None
+        raise OutputError(f"a path is node ids, string labels or (row, col) cells ({exc}); nothing written to "
+                          f"{path}") from None
     xy = None if world is None else np.asarray(world, dtype=float).tolist()
     suffix = p.suffix.lower()
     if suffix == ".json":
