@@ -62,12 +62,7 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
         raise DestinationError("no destinations given: BMC needs at least one leader")
     if (isinstance(model, Graph) and model.labels is not None
             and not (isinstance(destinations, np.ndarray) and destinations.dtype == bool)):
-        mask = np.zeros(n, dtype=bool)
-        for label in labels_of(model, destinations):
-            mask[node_index(model, label, "destination")] = True
-        if not mask.any():
-            raise DestinationError("no destinations given: BMC needs at least one leader")
-        return mask
+        return _mask_of(model, n, labels_of(model, destinations))
     if (isinstance(model, GridMap) and isinstance(destinations, list) and 0 < len(destinations) <= 256
             and all(type(d) is tuple and len(d) == 2 for d in destinations)):
         # the common call, a few (row, col) cells: checked one by one without building object arrays
@@ -91,10 +86,17 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
             if blocked.any():
                 r, c = divmod(int(np.flatnonzero(blocked)[0]), shape[1])
                 raise DestinationError(f"destination {(r, c)} is on an obstacle")
-    else:
-        mask = np.zeros(n, dtype=bool)
-        for i in _iter_nodes(model, destinations):
-            mask[node_index(model, i, "destination")] = True
+        if not mask.any():
+            raise DestinationError("no destinations given: BMC needs at least one leader")
+        return mask
+    return _mask_of(model, n, _iter_nodes(model, destinations))
+
+
+def _mask_of(model: Model, n: int, nodes: list) -> np.ndarray:
+    """Flat leader mask of ``nodes`` (ids, labels or cells, each checked by :func:`node_index`)."""
+    mask = np.zeros(n, dtype=bool)
+    for v in nodes:
+        mask[node_index(model, v, "destination")] = True
     if not mask.any():
         raise DestinationError("no destinations given: BMC needs at least one leader")
     return mask

@@ -529,35 +529,16 @@ def simulate(
                                               integrator=integrator, progress=not as_json and sys.stderr.isatty())
     residual = traj.final_residual
     if not traj.converged:
-        note = (f"the simulation ended at t = {traj.times[-1]:.6g} s before it settled: residual max|e_i| = "
-                f"{residual:.3g}; settling takes about {traj.info['t_needed']:.3g} s (eps * (D + 3.8 sqrt(D))): "
-                f"raise --t-end or lower --eps")
-        if strict:
-            from .errors import ConvergenceError
-
-            raise ConvergenceError(note)
-        err_console.print(f"warning: {note}", highlight=False, soft_wrap=True)
+        _unsettled(f"the simulation ended at t = {traj.times[-1]:.6g} s before it settled: residual max|e_i| = "
+                   f"{residual:.3g}; settling takes about {traj.info['t_needed']:.3g} s (eps * (D + 3.8 sqrt(D))): "
+                   f"raise --t-end or lower --eps", strict)
     result: dict = {"times": traj.times[snap].tolist(), "residuals": traj.residuals[snap].tolist(),
                     "residual": float(residual), "converged": bool(traj.converged), "steps": traj.steps}
     if not traj.converged:
         result["t_needed"] = float(traj.info["t_needed"])
     result.update(length_unit=reading.summary["unit"], map=reading.summary)
-    if image is not None or video is not None:
-        import numpy as np
-
-        from .viz import maps
-
-        sel = traj.states[snap]
-        vmax = float(np.nanmax(np.where(np.isfinite(sel) & model.free, sel, np.nan)))
-        if image is not None:
-            maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals,
-                                  title=f"BMC states on {map_file.name} (eps = {eps:g} s)",
-                                  inf_label="reaches no destination (x = inf)")
-            result["image"] = str(image)
-        if video is not None:
-            maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax, times=traj.times[frame_idx], goals=goals,
-                            inf_label="no destination (x = inf)")
-            result["video"] = str(video)
+    result.update(_trajectory_outputs(model, goals, traj, snap, frame_idx, image, video,
+                                      title=f"BMC states on {map_file.name} (eps = {eps:g} s)"))
     if as_json:
         _print_json(result)
     else:
@@ -567,6 +548,36 @@ def simulate(
         for key in ("image", "video"):
             if key in result:
                 console.print(f"wrote {result[key]}")
+
+
+def _unsettled(note: str, strict: bool) -> None:
+    """A run that ended before it settled: ConvergenceError under --strict, else one warning line."""
+    if strict:
+        from .errors import ConvergenceError
+
+        raise ConvergenceError(note)
+    err_console.print(f"warning: {note}", highlight=False, soft_wrap=True)
+
+
+def _trajectory_outputs(model, goals, traj, snap, frame_idx, image: Path | None, video: Path | None, *,
+                        title: str) -> dict:
+    """Write ``simulate``'s snapshots figure and wave video (those asked for); returns their paths by key."""
+    if image is None and video is None:
+        return {}
+    from .viz import maps
+
+    sel = traj.states[snap]
+    vmax = float(np.nanmax(np.where(np.isfinite(sel) & model.free, sel, np.nan)))
+    written = {}
+    if image is not None:
+        maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals, title=title,
+                              inf_label="reaches no destination (x = inf)")
+        written["image"] = str(image)
+    if video is not None:
+        maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax, times=traj.times[frame_idx], goals=goals,
+                        inf_label="no destination (x = inf)")
+        written["video"] = str(video)
+    return written
 
 
 def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_end, seed, image, video, frames,
@@ -618,13 +629,8 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
     result.update(length_unit=None if map_info is None else map_info["unit"], map=map_info)
     when = f"round {net.round}" if links is not None else f"t = {net.time:.6g} s"
     if not net.converged:
-        note = (f"the network was not at rest at the end ({when}; {scope}): max |x - d| = {net.error():.3g}; "
-                f"raise {'--rounds' if links is not None else '--t-end'}")
-        if strict:
-            from .errors import ConvergenceError
-
-            raise ConvergenceError(note)
-        err_console.print(f"warning: {note}", highlight=False, soft_wrap=True)
+        _unsettled(f"the network was not at rest at the end ({when}; {scope}): max |x - d| = {net.error():.3g}; "
+                   f"raise {'--rounds' if links is not None else '--t-end'}", strict)
     if image is not None or video is not None:
         from .viz import maps
 
@@ -645,11 +651,8 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
                                   blocked=walls[pick])
             result["image"] = str(image)
         if video is not None:
-            stamps = None
-            if links is not None:
-                stamps = [f"round {int(t)} (t = {t * eps:.4g} s)" for t, _, _, _ in shots]
-            maps.wave_video(grid, states, video, vmax=vmax, times=times, stamps=stamps, goals=goals, cut_off=cuts,
-                            blocked=walls)
+            stamps = times if links is None else [f"round {int(t)} (t = {t * eps:.4g} s)" for t, _, _, _ in shots]
+            maps.wave_video(grid, states, video, vmax=vmax, times=stamps, goals=goals, cut_off=cuts, blocked=walls)
             result["video"] = str(video)
     if as_json:
         _print_json(result)

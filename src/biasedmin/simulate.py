@@ -152,41 +152,8 @@ def simulate(
     exact = engine.reachable_states(model, leaders)
     finite = exact[np.isfinite(exact)]
     dmax = float(finite.max()) if finite.size else 0.0
-    if t_end is None and sample_times is None:
-        depth = dmax / _min_weight(model)
-        t_end = eps * (depth + 4 * np.sqrt(depth) + 30)
-    if sample_times is None:
-        t_end = positive(t_end, "t_end")
-        if not isinstance(n_samples, (int, np.integer)) or n_samples < 2:
-            raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
-        from ._memory import require
-
-        n_states = int(np.prod(state_shape(model)))
-        require(8.0 * (n_states + 1) * int(n_samples), f"storing {int(n_samples):,} samples of {n_states:,} states",
-                ParameterError)
-        times = np.linspace(0.0, t_end, int(n_samples))
-    else:
-        try:
-            times = np.asarray(sample_times, dtype=np.float64).ravel()
-        except (TypeError, ValueError):
-            raise ParameterError(f"sample_times must be an array of numbers, got {sample_times!r}") from None
-        if times.size == 0 or not np.all(np.isfinite(times)) or np.any(times < 0):
-            raise ParameterError("sample_times must be finite, non-negative times")
-        if np.any(np.diff(times) < 0):
-            raise ParameterError("sample_times must be sorted in increasing order")
-        if t_end is not None and positive(t_end, "t_end") < times[-1]:
-            raise ParameterError(f"t_end={t_end} is before the last sample time {times[-1]}")
-    ds = None
-    if integrator != "dp45":
-        if dt is None:
-            dt = eps / 50 if integrator == "rk4" else eps / 100
-        dt = positive(dt, "dt")
-        if dt > eps:
-            warnings.warn(f"dt={dt:g} exceeds the stability limit dt <= eps={eps:g} of explicit steps for BMC; "
-                          f"clamped to {eps:g}", StepSizeWarning, stacklevel=2)
-            dt = eps
-        ds = dt / eps
-    max_step = 1.0 if dt is None or integrator != "dp45" else min(1.0, positive(dt, "dt") / eps)
+    times = _sample_times(model, t_end, sample_times, n_samples, eps, dmax)
+    ds, max_step = _step_sizes(integrator, dt, eps)
     rtol = positive(rtol, "rtol")
     atol = positive(atol, "atol")
     tol = positive(tol, "tol")
@@ -212,6 +179,51 @@ def simulate(
     converged = _settled(model, resid[-1], tol, eps, float(times[-1]), dmax, info)
     return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
                       res.rejected, info, converged)
+
+
+def _sample_times(model: Any, t_end: Any, sample_times: Any, n_samples: Any, eps: float, dmax: float) -> np.ndarray:
+    """The sample times of :func:`simulate`, validated (memory of the samples checked before any work)."""
+    if t_end is None and sample_times is None:
+        depth = dmax / _min_weight(model)
+        t_end = eps * (depth + 4 * np.sqrt(depth) + 30)
+    if sample_times is None:
+        t_end = positive(t_end, "t_end")
+        if not isinstance(n_samples, (int, np.integer)) or n_samples < 2:
+            raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
+        from ._memory import require
+
+        n_states = int(np.prod(state_shape(model)))
+        require(8.0 * (n_states + 1) * int(n_samples), f"storing {int(n_samples):,} samples of {n_states:,} states",
+                ParameterError)
+        times = np.linspace(0.0, t_end, int(n_samples))
+    else:
+        try:
+            times = np.asarray(sample_times, dtype=np.float64).ravel()
+        except (TypeError, ValueError):
+            raise ParameterError(f"sample_times must be an array of numbers, got {sample_times!r}") from None
+        if times.size == 0 or not np.all(np.isfinite(times)) or np.any(times < 0):
+            raise ParameterError("sample_times must be finite, non-negative times")
+        if np.any(np.diff(times) < 0):
+            raise ParameterError("sample_times must be sorted in increasing order")
+        if t_end is not None and positive(t_end, "t_end") < times[-1]:
+            raise ParameterError(f"t_end={t_end} is before the last sample time {times[-1]}")
+    return times
+
+
+def _step_sizes(integrator: str, dt: Any, eps: float) -> tuple[float | None, float]:
+    """Scaled fixed step ``dt / eps`` (None for dp45) and dp45's largest scaled step; ``dt > eps`` is clamped."""
+    ds = None
+    if integrator != "dp45":
+        if dt is None:
+            dt = eps / 50 if integrator == "rk4" else eps / 100
+        dt = positive(dt, "dt")
+        if dt > eps:
+            warnings.warn(f"dt={dt:g} exceeds the stability limit dt <= eps={eps:g} of explicit steps for BMC; "
+                          f"clamped to {eps:g}", StepSizeWarning, stacklevel=3)
+            dt = eps
+        ds = dt / eps
+    max_step = 1.0 if dt is None or integrator != "dp45" else min(1.0, positive(dt, "dt") / eps)
+    return ds, max_step
 
 
 def _settled(model: Any, residual: float, tol: float, eps: float, t_end: float, dmax: float, info: dict) -> bool:

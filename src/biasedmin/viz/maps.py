@@ -261,12 +261,12 @@ def render_frames(grid: Any, states: np.ndarray, vmax: float | None = None, scal
 
 
 def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vmax: float | None = None,
-               scale: int | None = None, times: Sequence[float] | None = None, goals: Sequence[Any] = (),
-               start: Any = None, cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None,
-               stamps: Sequence[str] | None = None, inf_label: str = "not reached (x = inf)") -> Path:
+               scale: int | None = None, times: Sequence[float] | Sequence[str] | None = None,
+               goals: Sequence[Any] = (), start: Any = None, cut_off: np.ndarray | None = None,
+               blocked: np.ndarray | None = None, inf_label: str = "not reached (x = inf)") -> Path:
     """Animate the BMC wave as GIF or MP4 (by suffix): every frame lasts ``1 / fps`` s.
 
-    Each frame shows the time stamp (``times`` in s, or ``stamps`` verbatim), the colour bar with the
+    Each frame shows its time stamp (``times``: numbers in s, or strings shown verbatim), the colour bar with the
     distance unit, the start and destination markers, and a legend for obstacles and cut-off cells.
     """
     from .._memory import require, video_bytes
@@ -301,8 +301,10 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
                            height=max(rows * scale, 220))
     canvas = Canvas((rows * scale, cols * scale), cbar, legend)
     lut = _lut()
-    if stamps is None:
-        stamps = [f"t = {t:.4g} s" for t in times] if times is not None else [f"frame {k + 1}/{n}" for k in range(n)]
+    if times is None:
+        stamps = [f"frame {k + 1}/{n}" for k in range(n)]
+    else:
+        stamps = [t if isinstance(t, str) else f"t = {t:.4g} s" for t in times]
 
     def frames():
         for k in range(n):
