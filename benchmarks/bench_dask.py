@@ -116,7 +116,7 @@ def run_numba(free: np.ndarray, dest) -> tuple[float, np.ndarray]:
 
 
 def run_dask(client, free, dest, tile: int, zarr_input: bool = False) -> dict:
-    from biasedmin.engines.dask_engine import solve_grid
+    from biasedmin.engines.dask.engine import solve_grid
 
     client.run(_start_sampler)
     if zarr_input:

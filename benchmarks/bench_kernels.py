@@ -25,7 +25,7 @@ import biasedmin as bm  # noqa: E402
 from benchmarks import _maps  # noqa: E402
 from benchmarks.run import SCALING_FAMILIES as SCALING  # noqa: E402
 from benchmarks.run import _pick_leader as _leader  # noqa: E402
-from biasedmin.engines import _grid_fast as F  # noqa: E402
+from biasedmin.engines.numba import grid_event as F  # noqa: E402
 
 MODES = {"branchy": F.MODE_BRANCHY, "branch-free": F.MODE_BRANCH_FREE, "corridor": F.MODE_CORRIDOR,
          "buckets": F.MODE_BUCKETS}

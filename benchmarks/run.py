@@ -192,7 +192,7 @@ def grid_cases(quick: bool, repeat: int) -> list[dict]:
 # ----------------------------------------------------------------------------- P2 sparse graphs
 def graph_case(name: str, g: bm.Graph, repeat: int) -> dict:
     src = 0
-    # a big graph is renumbered breadth-first on its second solve (engines/_reorder.py): the first solve
+    # a big graph is renumbered breadth-first on its second solve (engines/numba/reorder.py): the first solve
     # (original numbering) and the second (building the order) are timed on their own and reported
     t = time.perf_counter()
     first = bm.solve(g, src).distances
@@ -459,7 +459,7 @@ for name, fn in [("grid event", lambda: bm.solve(g, [(0, 0)])), ("csr event", la
                  ("grid rk4", lambda: bm.simulate(g, [(0, 0)], eps=1e-3, t_end=1e-2, n_samples=2, integrator="rk4")),
                  ("csr dp45", lambda: bm.simulate(gr, 0, eps=1e-3, t_end=1e-2, n_samples=2))]:
     t = time.perf_counter(); fn(); out[name] = time.perf_counter() - t
-from biasedmin.engines import numba_engine as NE, _grid_fast as F
+from biasedmin.engines.numba import engine as NE, _grid_fast as F
 lead = np.zeros(256, bool); lead[0] = True
 for name, mode in (("grid striped", F.MODE_BRANCHY), ("grid striped buckets", F.MODE_BUCKETS)):
     x = np.full(256, np.inf); x[0] = 0.0
@@ -521,7 +521,7 @@ def scaling(quick: bool, repeat: int, sides: list[int] | None = None) -> list[di
     """Each family twice: as ``bm.solve`` runs it (grids of >= 2^21 cells on both cores, where free), and on
     one core (``NumbaEngine(threads=1)``). The two are timed alternately, run by run, so that both see the
     same machine (on mazes both run the same serial code: their difference is the noise)."""
-    from biasedmin.engines.numba_engine import NumbaEngine
+    from biasedmin.engines.numba.engine import NumbaEngine
 
     if not sides:
         sides = [256, 512, 1024, 2048] if quick else [512, 1024, 2048, 4096]

@@ -14,7 +14,7 @@ import biasedmin as bm
 distributed = pytest.importorskip("distributed")
 zarr = pytest.importorskip("zarr")
 
-from biasedmin.engines.dask_engine import DaskDistanceField, partition_graph, solve_grid  # noqa: E402
+from biasedmin.engines.dask.engine import DaskDistanceField, partition_graph, solve_grid  # noqa: E402
 
 
 @pytest.fixture(scope="module")

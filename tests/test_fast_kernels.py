@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
-from biasedmin.engines import _grid_fast as F
-from biasedmin.engines.numba_engine import PrecisionWarning, event_states
+from biasedmin.engines.numba import grid_event as F
+from biasedmin.engines.numba.engine import PrecisionWarning, event_states
 
 
 def _scipy_grid(grid: bm.GridMap, leaders: np.ndarray) -> np.ndarray:

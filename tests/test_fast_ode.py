@@ -179,9 +179,9 @@ def test_switch_correction_is_deterministic_across_threads():
 
 @pytest.mark.parametrize("connectivity,corner_cutting", [(8, False), (8, True), (4, False)])
 def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity, corner_cutting):
-    # plain grids read the move rule off the inf states (engines/_ode_tiled.move_rule); forcing the masked
+    # plain grids read the move rule off the inf states (engines/numba/grid_ode.move_rule); forcing the masked
     # code must give the same bits, for DP45, RK4 and the switch correction
-    from biasedmin.engines import _ode_tiled
+    from biasedmin.engines.numba import grid_ode as _ode_tiled
 
     free = np.random.default_rng(5).random((30, 41)) > 0.3
     grid = bm.GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting)
@@ -210,8 +210,8 @@ def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity
 def test_banded_fixed_steps_are_bit_identical_for_any_band_count(order):
     # each band computes the rows its later stages read next to its edges itself (both neighbours write the
     # same bits there), so the split must not change a single bit
-    from biasedmin.engines import _ode_tiled
-    from biasedmin.engines.numba_engine import _Padded
+    from biasedmin.engines.numba import grid_ode as _ode_tiled
+    from biasedmin.engines.numba.engine import _Padded
 
     free = np.random.default_rng(2).random((45, 38)) > 0.25
     grid = bm.GridMap(free)

@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import biasedmin as bm
-from biasedmin.engines import _grid_fast as F
-from biasedmin.engines.numba_engine import event_states
+from biasedmin.engines.numba import grid_event as F
+from biasedmin.engines.numba.engine import event_states
 
 
 def _start(grid: bm.GridMap, leaders: np.ndarray, dtype) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The striped multi-core grid kernel (``engines/_grid_parallel``): exact against scipy dijkstra and
+"""The striped multi-core grid kernel (``engines/numba/grid_event_parallel``): exact against scipy dijkstra and
 bit-identical to the serial kernels, through its hand-over to the serial kernel, full outboxes and
 overflowing queues."""
 
@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import biasedmin as bm
-from biasedmin.engines import _grid_fast as F
-from biasedmin.engines import _grid_parallel as GP
-from biasedmin.engines import numba_engine as NE
+from biasedmin.engines.numba import engine as NE
+from biasedmin.engines.numba import grid_event as F
+from biasedmin.engines.numba import grid_event_parallel as GP
 
 
 @contextmanager

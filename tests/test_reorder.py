@@ -1,4 +1,4 @@
-"""Breadth-first renumbering of big CSR graphs (engines/_reorder.py): same distances as scipy, cache rules."""
+"""Breadth-first renumbering of big CSR graphs (engines/numba/reorder.py): same distances as scipy, cache rules."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
-from biasedmin.engines import _reorder as R
+from biasedmin.engines.numba import reorder as R
 
 
 def _graph(seed: int, n: int, directed: bool, components: int = 1) -> bm.Graph:

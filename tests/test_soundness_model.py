@@ -405,7 +405,7 @@ def test_item17_engine_options_still_reach_the_engine():
     assert bm.solve(g, 0, engine_options={"threads": 1}).distances.tolist() == [0.0, 1.0, 3.0]
     with pytest.raises(bm.ParameterError, match="threads must be a positive integer"):
         bm.solve(g, 0, engine_options={"threads": 0})
-    from biasedmin.engines.numba_engine import NumbaEngine
+    from biasedmin.engines.numba.engine import NumbaEngine
 
     with pytest.raises(bm.ParameterError, match="engine object"):
         bm.solve(g, 0, backend=NumbaEngine(), engine_options={"threads": 1})

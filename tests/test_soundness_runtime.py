@@ -271,7 +271,8 @@ def test_item22_compile_command_compiles_ahead(tmp_path):
     assert proc.returncode == 0, proc.stderr
     kernels = [ln.split() for ln in proc.stderr.splitlines() if ln.startswith("  ")]
     names = {k[0] for k in kernels}
-    assert {"engines._grid_fast.grid_event", "engines._kernels.trace_path", "engines._grid_fast.csr_event"} <= names
+    assert {"engines.numba.grid_event.grid_event", "engines.numba._common.trace_path",
+            "engines.numba.grid_event.csr_event"} <= names
     assert all(k[-1] == "s" and float(k[-2]) >= 0 for k in kernels)
     assert "compiled" in proc.stderr.splitlines()[-1]
     m = tmp_path / "m.map"
@@ -321,7 +322,7 @@ def test_item22_every_kernel_is_declared_through_biasedmin_compile():
     mine = ("biasedmin.engines.", "biasedmin._coverage_kernels", "biasedmin._rank_tour")
     plain = []
     for info in pkgutil.walk_packages(bm.__path__, "biasedmin."):
-        if not info.name.startswith(mine) or info.name.endswith("dask_engine") or "_dask" in info.name:
+        if not info.name.startswith(mine) or info.name.startswith("biasedmin.engines.dask"):
             continue
         mod = importlib.import_module(info.name)
         for name, obj in vars(mod).items():
@@ -335,7 +336,7 @@ def test_item22_grid_and_graph_topologies_share_kernel_types():
     """The kernels taking a topology see the same array types for a graph and a grid: one compile serves both."""
     from numba import typeof
 
-    from biasedmin.engines._topology import topology
+    from biasedmin.engines.numba.topology import topology
 
     g, _ = bm.datasets.paper_graph()
     grid = bm.GridMap(np.ones((3, 4), bool), connectivity=8)

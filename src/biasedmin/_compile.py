@@ -122,7 +122,7 @@ def _solve_special() -> None:
     # float32 states, and the striped parallel kernel that grids of 2**21 cells and more use
     import numpy as np
 
-    from .engines import numba_engine as ne
+    from .engines.numba import engine as ne
 
     grid = _models()[1][0]
     lead = np.zeros(grid.shape[0] * grid.shape[1], bool)

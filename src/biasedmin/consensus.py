@@ -3,7 +3,7 @@
 BMC is a dynamical system, not a one-shot solver: its states re-converge after any change of the graph
 (weights, obstacles, failing nodes, destinations) from wherever they are. :class:`Consensus` holds the
 states, steps them in discrete rounds (optionally over imperfect links: bounded activation gap, delays,
-message loss, additive noise; see :mod:`biasedmin.engines._comm`) or in continuous time, and applies
+message loss, additive noise; see :mod:`biasedmin.engines.numba.comm`) or in continuous time, and applies
 changes between steps without resetting anything.
 
 Convergence bounds (derived in the docstring of :meth:`Consensus.round_bound`) are checked by the tests.
@@ -30,10 +30,10 @@ from ._validation import (
     seed_int,
     state_shape,
 )
-from .engines import _comm as C
-from .engines import _kernels as K
-from .engines._topology import topology
-from .engines.numba_engine import dp45_advance
+from .engines.numba import _common as K
+from .engines.numba import comm as C
+from .engines.numba.engine import dp45_advance
+from .engines.numba.topology import topology
 from .errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from .field import DistanceField
 from .graph import Graph
@@ -106,7 +106,7 @@ class Consensus:
         ``"classical"`` is distributed Bellman-Ford, ``x_i <- min(x_i, min_j (x_j + w_ij))``: it can only
         decrease, so it never recovers when a weight grows or a destination disappears.
     remedy : {None, "poison"}
-        ``"poison"``: the distributed reset of :func:`biasedmin.engines._comm.poison_rounds` against the
+        ``"poison"``: the distributed reset of :func:`biasedmin.engines.numba.comm.poison_rounds` against the
         rising-value slow-down (synchronous rounds, exact links only).
     x0_scale : float
         Scale of ``x0="random"`` (uniform on ``[0, x0_scale)``) and ``x0="high"``.
@@ -279,7 +279,7 @@ class Consensus:
         return self._exact().reshape(self.shape).copy()
 
     def _exact(self) -> np.ndarray:
-        from .engines.numba_engine import NumbaEngine
+        from .engines.numba.engine import NumbaEngine
 
         return NumbaEngine().reachable_states(self.model, self._eff_leaders())
 
@@ -342,7 +342,7 @@ class Consensus:
 
         Discrete: stops after the first round that changed no state when no later round can change one
         either (every state is a fixed point and every value still in flight or kept on a link agrees,
-        see :func:`biasedmin.engines._comm.at_rest`); with ``noise`` it stops when every state has entered
+        see :func:`biasedmin.engines.numba.comm.at_rest`); with ``noise`` it stops when every state has entered
         the band of :meth:`round_bound`. ``max_rounds`` defaults to the bound (plus slack) or 20 (n + 10).
         Continuous: integrates until ``max_i |T(x)_i - x_i| <= tol * w_min`` (``tol`` default 1e-12);
         ``max_rounds`` is then a budget of time in units of ``eps``.

@@ -129,7 +129,7 @@ class DistanceField:
         i = node_index(self.model, source, "source")
         if not np.isfinite(self._x[i]):
             raise UnreachableError(f"source {self._key(i)!r} cannot reach any destination (distance inf)")
-        from .engines.numba_engine import NumbaEngine
+        from .engines.numba.engine import NumbaEngine
 
         eng = self._engine if hasattr(self._engine, "trace") else NumbaEngine()
         nodes = eng.trace(self.model, self._x, i, self.leaders.reshape(-1), self._x.shape[0])

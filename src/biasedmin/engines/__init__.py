@@ -1,7 +1,7 @@
 """Engine dispatch: ``backend=`` names an engine; every engine implements :class:`~.base.Engine`.
 
 ``numba`` is built in and the default. Others register themselves lazily by name (``dask`` imports
-``biasedmin.engines.dask_engine`` on first use, so Dask stays an optional dependency).
+``biasedmin.engines.dask.engine`` on first use, so Dask stays an optional dependency).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from .base import Engine, IntegrateResult, RelaxResult
 
 __all__ = ["get_engine", "register_engine", "available_backends", "Engine", "RelaxResult", "IntegrateResult"]
 
-_LAZY = {"numba": "biasedmin.engines.numba_engine", "dask": "biasedmin.engines.dask_engine"}
+_LAZY = {"numba": "biasedmin.engines.numba.engine", "dask": "biasedmin.engines.dask.engine"}
 _ENGINES: dict[str, Any] = {}
 
 

@@ -30,7 +30,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .._compile import njit
+from ..._compile import njit
 
 MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1

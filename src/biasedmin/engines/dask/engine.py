@@ -29,11 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConvergenceError, DestinationError, MapFormatError, ParameterError, UnreachableError
-from ..graph import Graph
-from ..grid import DIRECTIONS, GridMap
-from . import _dask_parts as P
-from .base import RelaxResult
+from ...errors import ConvergenceError, DestinationError, MapFormatError, ParameterError, UnreachableError
+from ...graph import Graph
+from ...grid import DIRECTIONS, GridMap
+from ..base import RelaxResult
+from . import parts as P
 
 __all__ = ["DaskEngine", "DaskDistanceField", "solve_grid", "make_engine", "DEFAULT_TILE"]
 
@@ -255,7 +255,7 @@ def partition_graph(graph: Graph, n_parts: int, method: str = "bfs") -> np.ndarr
     Examples
     --------
     >>> import biasedmin as bm
-    >>> from biasedmin.engines.dask_engine import partition_graph
+    >>> from biasedmin.engines.dask.engine import partition_graph
     >>> g = bm.Graph.from_edges(range(5), range(1, 6), [1.0] * 5)
     >>> partition_graph(g, 2, "range").tolist()
     [0, 0, 0, 1, 1, 1]
@@ -505,11 +505,11 @@ class DaskDistanceField:
 
     def to_field(self) -> Any:
         """A plain :class:`~biasedmin.DistanceField` (gathers the distances; needs the in-memory model)."""
-        from ..field import DistanceField
+        from ...field import DistanceField
 
         if self.model is None:
             raise ParameterError("to_field() needs the in-memory model; use gather() for the distances")
-        from .._validation import leaders_mask
+        from ..._validation import leaders_mask
 
         x = self.gather().ravel()
         leaders = leaders_mask(self.model, self.leader_nodes)
@@ -519,7 +519,7 @@ class DaskDistanceField:
     def distance(self, source: Any) -> float:
         """Distance from ``source`` to the nearest destination (one value fetched from its part)."""
         if getattr(self.model, "labels", None) is not None:
-            from .._validation import node_index
+            from ..._validation import node_index
 
             source = node_index(self.model, source, "source")
         pid, local = self._layout.locate(source)
@@ -541,7 +541,7 @@ class DaskDistanceField:
         labels = getattr(self.model, "labels", None)
         key = source
         if labels is not None:
-            from .._validation import node_index
+            from ..._validation import node_index
 
             source = node_index(self.model, source, "source")
         pid, local = lay.locate(source)
@@ -579,7 +579,7 @@ class DaskDistanceField:
         """Sum of the move costs along ``path`` (checks that every step is a legal move or edge)."""
         lay = self._layout
         if lay.kind == "graph":
-            from ..field import path_length
+            from ...field import path_length
 
             return path_length(self.model, path)
         p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
@@ -755,7 +755,7 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
     --------
     >>> import numpy as np                                                        # doctest: +SKIP
     >>> import zarr                                                               # doctest: +SKIP
-    >>> from biasedmin.engines.dask_engine import solve_grid                      # doctest: +SKIP
+    >>> from biasedmin.engines.dask.engine import solve_grid                      # doctest: +SKIP
     >>> z = zarr.create_array("map.zarr", shape=(4096, 4096), chunks=(1024, 1024), dtype=bool)  # doctest: +SKIP
     >>> z[:] = True                                                               # doctest: +SKIP
     >>> field = solve_grid(z, [(0, 0)], client=client)                            # doctest: +SKIP

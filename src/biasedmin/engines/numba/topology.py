@@ -6,8 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..graph import Graph
-from ..grid import DIRECTIONS, GridMap
+from ...graph import Graph
+from ...grid import DIRECTIONS, GridMap
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 Every part has a local index space ``own cells/nodes + ghosts`` (for a tile: the tile plus a one-cell ring
 holding the neighbouring tiles' boundary states). A round runs the shared numba kernel
-:func:`~biasedmin.engines._kernels.event_relax` on the part with every ghost whose state dropped pushed as a
+:func:`~biasedmin.engines.numba.common.event_relax` on the part with every ghost whose state dropped pushed as a
 source with its own value (a multi-source event relax from a previous fixed point: exact per part), then
 reports the states its readers need. Nothing here talks to Dask; these functions are what the tasks run.
 """
@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from ..grid import DIRECTIONS, GridMap
-from . import _kernels as K
-from ._topology import Topology, topology
+from ...grid import DIRECTIONS, GridMap
+from ..numba import _common as K
+from ..numba.topology import Topology, topology
 
 _EMPTY_U8 = np.zeros(0, dtype=np.uint8)
 _NO_OFFS = np.zeros(8, dtype=np.int64)

@@ -9,16 +9,16 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..errors import ParameterError
-from ..grid import GridMap
-from . import _grid_fast as F
-from . import _grid_parallel as GP
-from . import _kernels as K
-from . import _ode_csr as C
-from . import _ode_tiled as T
-from ._reorder import cached_order
-from ._topology import topology
-from .base import IntegrateResult, RelaxResult
+from ...errors import ParameterError
+from ...grid import GridMap
+from ..base import IntegrateResult, RelaxResult
+from . import _common as K
+from . import csr_ode as C
+from . import grid_event as F
+from . import grid_event_parallel as GP
+from . import grid_ode as T
+from .reorder import cached_order
+from .topology import topology
 
 METHODS = ("event", "synchronous", "asynchronous", "continuous")
 DTYPES = (np.float64, np.float32)
@@ -168,7 +168,7 @@ class NumbaEngine:
                   progress: Any = None, **options: Any) -> IntegrateResult:
         import numba
 
-        from .. import _progress
+        from ... import _progress
 
         before = numba.get_num_threads()
         numba.set_num_threads(self._threads())
@@ -246,7 +246,7 @@ class NumbaEngine:
 
     # ------------------------------------------------------------------ paths
     def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, max_len: int) -> np.ndarray:
-        """Exact argmins from ``start`` to a leader (:func:`_kernels.trace_path`); empty if stuck."""
+        """Exact argmins from ``start`` to a leader (:func:`_common.trace_path`); empty if stuck."""
         return K.trace_path(x, int(start), leaders, int(max_len), *topology(model))
 
 
@@ -254,9 +254,9 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
                  info: dict | None = None) -> tuple[np.ndarray, int]:
     """Exact equilibrium (event-triggered BMC processed smallest state first) and its update count.
 
-    Grids use the two-queue kernel of :mod:`._grid_fast` (no per-edge arrays: the state vector and the
+    Grids use the two-queue kernel of :mod:`.grid_event` (no per-edge arrays: the state vector and the
     wave front), or with ``workers > 1`` on a mostly open 8-connected grid the striped kernel of
-    :mod:`._grid_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap CSR
+    :mod:`.grid_event_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap CSR
     kernel on the reverse graph. ``dtype`` float32 halves the state memory for huge grids. ``info``, if
     given, gets ``"workers"`` (the cores of the grid kernel: 1 when serial) and ``"serial_finish"`` (whether
     the striped kernel handed over to the serial one: thin front, or a core taken by another process).
@@ -357,7 +357,7 @@ def _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders, m
 
 def _striped(x, lead, moves, cols, c, cap, workers, mode, ocap, shift):
     """One try with queues of ``cap`` slots, in chunks of rounds: the serial kernel takes over when the
-    rounds run slow or the front is thin (see :mod:`._grid_parallel`)."""
+    rounds run slow or the front is thin (see :mod:`.grid_event_parallel`)."""
     import time
 
     idt = lead.dtype
@@ -434,7 +434,7 @@ def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarr
 
 
 def _min_weight(model: Any) -> float:
-    from ..graph import Graph
+    from ...graph import Graph
 
     if isinstance(model, Graph):
         return float(model.weights.min()) if model.weights.size else 1.0
@@ -450,7 +450,7 @@ def dp45_advance(model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: floa
     """Adaptive DP45 of ``dx/ds = T(x) - x`` from s0 to s1, in place on the flat states ``x``, for the nodes ``act``.
 
     The engine's kernels without its bookkeeping, for callers that keep their own state (``bm.Consensus``):
-    grids get the tiled kernel (``quiet``: see :func:`._ode_tiled.tiled_dp45`), graphs the CSR kernel.
+    grids get the tiled kernel (``quiet``: see :func:`.grid_ode.tiled_dp45`), graphs the CSR kernel.
     Returns (s, h_next, accepted, rejected).
     """
     if isinstance(model, GridMap):
@@ -463,7 +463,7 @@ def dp45_advance(model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: floa
 
 
 class _Padded:
-    """The padded state and move bits that :func:`._ode_tiled.tiled_dp45` works on, and its tile flags."""
+    """The padded state and move bits that :func:`.grid_ode.tiled_dp45` works on, and its tile flags."""
 
     def __init__(self, model: GridMap, act: np.ndarray, x: np.ndarray, quiet: float, recheck: int) -> None:
         rows, cols = model.shape
@@ -486,7 +486,7 @@ class _Padded:
         self.quiet, self.recheck = quiet, recheck
         self.stats = np.zeros(3, np.int64)
 
-    switch_substeps = 0  # > 0: the switch correction of :func:`._ode_tiled._correct`
+    switch_substeps = 0  # > 0: the switch correction of :func:`.grid_ode._correct`
 
     def advance(self, s0: float, s1: float, h: float, rtol: float, atol: float, hmax: float, rms: bool):
         return T.tiled_dp45(self.xp, self.mv, self.rows, self.cols, self.c1, self.c2, s0, s1, h, rtol, atol, hmax,

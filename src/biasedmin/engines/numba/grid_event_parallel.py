@@ -1,4 +1,4 @@
-"""Exact grid distances on several cores: the two-queue kernel of :mod:`._grid_fast` on row stripes.
+"""Exact grid distances on several cores: the two-queue kernel of :mod:`.grid_event` on row stripes.
 
 The rows are cut into stripes of ``2**shift`` rows, dealt round-robin to ``P`` workers, so every wave front
 is shared by all workers whatever the leaders (one band per worker would leave a worker idle until the
@@ -11,7 +11,7 @@ relaxation into another worker's stripe is not written there but posted to the w
 start of the next round every worker applies the posts addressed to it (a post lowers the state and queues
 the cell, like a local relaxation). A cell settled in a round has a state in ``[B - c1, B)``, so what it
 posts is at least ``B``: no post arrives after its cell was due, and every cell is settled once, as in
-Dijkstra's algorithm (bucket width = smallest step, as :func:`._grid_fast.grid_buckets`).
+Dijkstra's algorithm (bucket width = smallest step, as :func:`.grid_event.grid_buckets`).
 
 Where rounding makes a post arrive a little late, the cell is simply queued and relaxed again: inside a
 worker the kernel is label-correcting, so it stays exact whatever the order. Every lowering queues its
@@ -37,9 +37,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .._compile import njit
-from ._grid_fast import N_BUCKETS as _NB
-from ._grid_fast import _prefetch_cell, _relax4
+from ..._compile import njit
+from .grid_event import N_BUCKETS as _NB
+from .grid_event import _prefetch_cell, _relax4
 
 STRIPE_SHIFT = 7  # stripes of 128 rows: 2 / 128 of the pops take the slow path across a stripe edge
 PARALLEL_MIN_CELLS = 1 << 21  # below this the rounds cost more than a second core gains
@@ -282,7 +282,7 @@ def grid_event_parallel(x, leaders_idx, moves, width, c1, c2, q0, q1, st, gs, ob
     ``P = q0.shape[0]`` workers on stripes of ``2**shift`` rows (module docstring), at most ``max_rounds``
     rounds per call.
 
-    Same move bits and costs as :func:`._grid_fast.grid_event`. ``q0``, ``q1``: ``(P, cap)`` ring buffers
+    Same move bits and costs as :func:`.grid_event.grid_event`. ``q0``, ``q1``: ``(P, cap)`` ring buffers
     (power-of-two ``cap``); ``st``: ``(P, 8)`` int64 zeros (queue heads and counts, updates, pops); ``gs``:
     4 float64 zeros (bound, outbox slot, -, rounds); ``ob_*``: the outboxes, ``(2, P, ocap)`` cells, states
     and kinds, and ``ob_n`` ``(2, P)``. Pass ``leaders_idx`` on the first call only (empty later).
@@ -536,7 +536,7 @@ def grid_buckets_parallel(x, leaders_idx, moves, width, c1, c2, buf, off, cnt, l
     """:func:`grid_event_parallel` with the bucket kernel's branch-free relaxation (irregular maps).
 
     ``buf``: ``(P, 5 * cap)`` bucket slots (four buckets of ``cap`` and a work list, as
-    :func:`._grid_fast.grid_buckets`), ``off``: ``(P, 5)`` int64 segment starts ``b * cap``, ``cnt``:
+    :func:`.grid_event.grid_buckets`), ``off``: ``(P, 5)`` int64 segment starts ``b * cap``, ``cnt``:
     ``(P, 4)`` int64 zeros, ``late``: ``(P, cap)``; ``st``: ``(P, 8)`` int64 zeros; ``gs``: 4 float64
     zeros (-, outbox slot, bucket, rounds); outboxes as :func:`grid_event_parallel` (no kinds: the receiver
     files a post by its state). One round settles bucket ``k`` (states in ``[k c1, (k + 1) c1)``) on every

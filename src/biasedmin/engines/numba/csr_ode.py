@@ -1,6 +1,6 @@
 """Dormand-Prince 5(4) for the continuous-time BMC on CSR graphs, ``dx/ds = T(x) - x`` (s = t / eps).
 
-Against the generic kernel in :mod:`._kernels` (two parallel regions per stage, a branch per edge): each stage
+Against the generic kernel in :mod:`._common` (two parallel regions per stage, a branch per edge): each stage
 is one parallel pass that evaluates ``k_s`` for a node and builds that node's next stage input into a second
 buffer (ping-pong; a node's stage input depends only on its own slopes), the min over the out-edges is a
 select rather than a branch, and edge indices are unsigned. The error norm is the max norm or the RMS norm
@@ -12,8 +12,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .._compile import njit
-from ._kernels import _A, _E, step_factor
+from ..._compile import njit
+from ._common import _A, _E, step_factor
 
 INF = np.inf
 _FM = {"nnan", "nsz"}  # no NaN reaches a min; no reassociation, so states do not depend on the thread count
@@ -82,7 +82,7 @@ def _accept(x, y, k, act):
 def csr_dp45(x, act, indptr, indices, weights, s0, s1, h, rtol, atol, hmax, max_steps, rms):
     """Integrate from s0 to exactly s1 in place (``act``: the evolving nodes).
 
-    Same controller as :func:`._kernels.step_factor`. Returns (s, h_next, accepted, rejected).
+    Same controller as :func:`._common.step_factor`. Returns (s, h_next, accepted, rejected).
     """
     m = act.shape[0]
     k = np.empty((7, m))

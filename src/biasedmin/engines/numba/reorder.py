@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .._compile import njit
+from ..._compile import njit
 
 # below this many nodes the whole graph stays in cache and the renumbered copy gains nothing (measured:
 # 10^5 nodes, 9.6 ms original vs 11.6 ms renumbered)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .._compile import njit
+from ..._compile import njit
 
 INF = np.inf
 

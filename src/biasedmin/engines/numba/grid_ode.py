@@ -27,8 +27,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .._compile import njit
-from ._kernels import _A, _E, step_factor
+from ..._compile import njit
+from ._common import _A, _E, step_factor
 
 INF = np.inf
 TR = 8  # tile rows
@@ -72,7 +72,7 @@ def move_rule(free: np.ndarray, moves: np.ndarray, act: np.ndarray, connectivity
     orthogonal move needs no mask, and a diagonal one without corner cutting is
     ``max(x_diag, max(x_a, x_b) - BIG)`` (``inf`` when either side cell is an obstacle). The min is exact and
     ``fl(a + c)`` is monotone in ``a``, so :func:`_tmin_rule` gives bit for bit what :func:`_tmin` gives."""
-    from ..grid import _legal_moves
+    from ...grid import _legal_moves
 
     implied = _legal_moves(free, connectivity, corner_cutting).ravel()[act]
     if not np.array_equal(implied, np.asarray(moves).ravel()[act]):
@@ -610,7 +610,7 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     tile (1 = integrated), kept by the caller between calls. ``quiet``: scaled rate |dx/ds| / tolerance below
     which a tile settles; ``recheck``: accepted steps between residual checks of settled tiles. ``stats[0]``
     accumulates the integrated tiles over accepted steps. Same step-size controller as
-    :func:`._kernels.step_factor`. ``kinks`` > 0: switch correction with that many RK4 substeps (see
+    :func:`._common.step_factor`. ``kinks`` > 0: switch correction with that many RK4 substeps (see
     :func:`_correct`) whenever at most ``kink_frac`` of the followers fail their own tolerance; the step is
     then judged by the other cells' error. ``stats[1]`` accumulates the corrected cells, ``stats[2]`` the
     corrected steps. Returns (s, h_next, accepted, rejected).

@@ -1,0 +1,1 @@
+"""The numba engine (the default ``backend="numba"``): compiled kernels on one process, one or more cores."""
