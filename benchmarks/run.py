@@ -459,7 +459,7 @@ for name, fn in [("grid event", lambda: bm.solve(g, [(0, 0)])), ("csr event", la
                  ("grid rk4", lambda: bm.simulate(g, [(0, 0)], eps=1e-3, t_end=1e-2, n_samples=2, integrator="rk4")),
                  ("csr dp45", lambda: bm.simulate(gr, 0, eps=1e-3, t_end=1e-2, n_samples=2))]:
     t = time.perf_counter(); fn(); out[name] = time.perf_counter() - t
-from biasedmin.engines.numba import engine as NE, _grid_fast as F
+from biasedmin.engines.numba import engine as NE, grid_event as F
 lead = np.zeros(256, bool); lead[0] = True
 for name, mode in (("grid striped", F.MODE_BRANCHY), ("grid striped buckets", F.MODE_BUCKETS)):
     x = np.full(256, np.inf); x[0] = 0.0

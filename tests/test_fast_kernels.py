@@ -1,4 +1,4 @@
-"""The fast event kernels (grid two-queue, grid BFS, grid FIFO, CSR indexed heap) against scipy dijkstra."""
+"""The event kernels (grid two-queue, buckets and BFS, CSR and generic indexed heap) against scipy dijkstra."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
 from biasedmin.engines.numba import grid_event as F
+from biasedmin.engines.numba.csr_event import csr_event, event_relax
 from biasedmin.engines.numba.engine import PrecisionWarning, event_states
+from biasedmin.engines.numba.topology import topology
 
 
 def _scipy_grid(grid: bm.GridMap, leaders: np.ndarray) -> np.ndarray:
@@ -43,22 +45,35 @@ def test_grid_event_matches_scipy(connectivity, corner_cutting, seed):
     np.testing.assert_allclose(got[fin], ref[fin], rtol=1e-12, atol=0)
 
 
-def test_grid_maze_every_cell_and_variants_agree():
-    # a serpentine maze: long corridors, one leader; the FIFO variant re-settles cells but ends exact
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_serpentine_maze_every_grid_kernel_matches_scipy(connectivity):
+    # long corridors, one leader: the engine's choice (corridor mode; BFS when 4-connected) and every other
+    # grid kernel, each exact against scipy
     free = np.ones((41, 41), bool)
     free[2:-2:4, :-2] = False
     free[4:-2:4, 2:] = False
-    grid = bm.GridMap(free)
+    grid = bm.GridMap(free, connectivity=connectivity)
     leaders = np.zeros(free.size, bool)
     leaders[0] = True
     ref = _scipy_grid(grid, np.flatnonzero(leaders))
-    x, _ = event_states(grid, leaders)
+    x, upd = event_states(grid, leaders)
     np.testing.assert_allclose(x, ref, rtol=1e-12)
-    y = np.where(leaders, 0.0, np.inf)
+    assert upd >= np.isfinite(ref).sum() - 1  # every reachable follower was lowered at least once
+    lead = np.flatnonzero(leaders).astype(np.uint32)
     c = grid.step_costs
-    assert F.grid_fifo(y, np.flatnonzero(leaders).astype(np.uint32), grid.moves.ravel(), 41, c[0], c[4],
-                       np.empty(1 << 12, np.uint32)) > 0
-    np.testing.assert_allclose(y, ref, rtol=1e-12)
+    runs = {}
+    if connectivity == 4:
+        y = np.where(leaders, 0.0, np.inf)
+        assert F.grid_bfs(y, lead, grid.moves.ravel(), 41, c[0], np.empty(1 << 12, np.uint32)) > 0
+        runs["bfs"] = y
+    for mode in (F.MODE_BRANCHY, F.MODE_BRANCH_FREE, F.MODE_CORRIDOR):
+        runs[mode] = _modes_run(grid, leaders, mode)
+    y = np.where(leaders, 0.0, np.inf)
+    assert F.grid_buckets(y, lead, grid.moves.ravel(), 41, c[0], c[4], np.empty(5 << 12, np.uint32)) > 0
+    runs["buckets"] = y
+    for name, y in runs.items():
+        np.testing.assert_allclose(y, ref, rtol=1e-12, err_msg=str(name))
+        assert np.array_equal(y, x), name  # the same bits as the engine's kernel
 
 
 def _modes_run(grid: bm.GridMap, leaders: np.ndarray, mode: int, dtype=np.float64) -> np.ndarray:
@@ -66,7 +81,8 @@ def _modes_run(grid: bm.GridMap, leaders: np.ndarray, mode: int, dtype=np.float6
     x[leaders] = 0.0
     c = grid.step_costs.astype(dtype)
     cap = 1 << 14
-    assert F.grid_event(x, leaders.astype(np.uint32), grid.moves.ravel(), grid.shape[1], c[0], c[4],
+    lead = np.flatnonzero(leaders) if leaders.dtype == bool else leaders
+    assert F.grid_event(x, lead.astype(np.uint32), grid.moves.ravel(), grid.shape[1], c[0], c[4],
                         np.empty(cap, np.uint32), np.empty(cap, np.uint32), mode) > 0
     return x
 
@@ -187,3 +203,67 @@ def test_csr_event_matches_scipy(n, deg, directed, seed):
     # follower i reads j along i -> j: distances to the leaders are scipy's on the transpose
     ref = dijkstra(g.to_scipy().T.tocsr(), directed=True, indices=leaders, min_only=True)
     np.testing.assert_allclose(got, ref, rtol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 60), st.integers(1, 4), st.booleans(), st.integers(0, 10**6))
+def test_event_relax_matches_scipy_and_csr_event(n, deg, directed, seed):
+    # the generic kernel (the Dask engine's parts) on the reverse topology: scipy's distances, csr_event's bits
+    rng = np.random.default_rng(seed)
+    m = n * deg
+    u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+    pairs = np.stack([u, v], 1)[u != v]
+    pairs = np.unique(pairs if directed else np.sort(pairs, axis=1), axis=0)
+    w = rng.random(pairs.shape[0]) * 10 + 0.01
+    g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], w, n_nodes=n, directed=directed)
+    leaders = rng.choice(n, size=min(n, 1 + seed % 3), replace=False)
+    x = np.full(n, np.inf)
+    x[leaders] = 0.0
+    upd = event_relax(x, np.r_[leaders, leaders[:1]].astype(np.int64), *topology(g, reverse=True))
+    ref = dijkstra(g.to_scipy().T.tocsr(), directed=True, indices=leaders, min_only=True)
+    np.testing.assert_allclose(x, ref, rtol=1e-12)
+    y = np.full(n, np.inf)
+    y[leaders] = 0.0
+    r = g.reverse()
+    assert csr_event(y, leaders.astype(np.int32), r.indptr, r.indices, r.weights) == upd
+    assert np.array_equal(x, y)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_event_relax_grid_sources_with_start_values_and_restart(seed):
+    # sources holding different start values (a Dask part's halo) are scipy's distances from a super-source
+    # with those weights; a restart from the fixed point with one lowered source re-propagates only that
+    rng = np.random.default_rng(seed)
+    free = rng.random((23, 31)) >= 0.25
+    grid = bm.GridMap(free, connectivity=8, resolution=0.7)
+    cells = np.flatnonzero(free.ravel())
+    src = rng.choice(cells, size=4, replace=False)
+    start = rng.random(4) * 3
+    x = np.full(free.size, np.inf)
+    x[src] = start
+    topo = topology(grid)
+    assert event_relax(x, src.astype(np.int64), *topo) > 0
+    A = grid.graph().to_scipy().tocoo()
+    ids = grid.node_ids.ravel()
+    k = cells.size
+    # node k: a super-source joined to each source by its start value
+    rows = np.r_[A.row, np.full(4, k)]
+    cols = np.r_[A.col, ids[src]]
+    import scipy.sparse as sp
+
+    S = sp.csr_matrix((np.r_[A.data, start], (rows, cols)), shape=(k + 1, k + 1))
+    ref = np.full(free.size, np.inf)
+    ref[cells] = dijkstra(S, directed=True, indices=k)[:k]
+    np.testing.assert_allclose(x, ref, rtol=1e-12)
+    assert np.array_equal(np.isinf(x), np.isinf(ref))
+    before = x.copy()
+    s = src[np.argmax(start)]
+    x[s] = 0.0
+    event_relax(x, np.array([s], np.int64), *topo)
+    assert np.all(x <= before) and x[s] == 0.0
+    start2 = start.copy()
+    start2[np.argmax(start)] = 0.0
+    S2 = sp.csr_matrix((np.r_[A.data, np.maximum(start2, 1e-300)], (rows, cols)), shape=(k + 1, k + 1))
+    ref2 = np.full(free.size, np.inf)
+    ref2[cells] = dijkstra(S2, directed=True, indices=k)[:k]
+    np.testing.assert_allclose(x, ref2, rtol=1e-12, atol=1e-12)

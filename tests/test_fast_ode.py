@@ -181,7 +181,7 @@ def test_switch_correction_is_deterministic_across_threads():
 def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity, corner_cutting):
     # plain grids read the move rule off the inf states (engines/numba/grid_ode.move_rule); forcing the masked
     # code must give the same bits, for DP45, RK4 and the switch correction
-    from biasedmin.engines.numba import grid_ode as _ode_tiled
+    from biasedmin.engines.numba import grid_ode
 
     free = np.random.default_rng(5).random((30, 41)) > 0.3
     grid = bm.GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting)
@@ -191,7 +191,7 @@ def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity
     s = np.linspace(0, 30, 4)
     eng = get_engine("numba")
     act = np.flatnonzero(np.isfinite(eng.reachable_states(grid, leaders)) & ~leaders)
-    assert _ode_tiled.move_rule(grid.free, grid.moves, act, connectivity, corner_cutting) > 0
+    assert grid_ode.move_rule(grid.free, grid.moves, act, connectivity, corner_cutting) > 0
 
     def runs():
         return [eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-7, atol=1e-9, norm="rms"),
@@ -199,7 +199,7 @@ def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity
                 eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-7, atol=1e-9, switch_substeps=4)]
 
     fast = runs()
-    monkeypatch.setattr(_ode_tiled, "move_rule", lambda *a, **k: 0)
+    monkeypatch.setattr(grid_ode, "move_rule", lambda *a, **k: 0)
     masked = runs()
     for a, b in zip(fast, masked, strict=True):
         for p, q in zip(a.states, b.states, strict=True):
@@ -210,7 +210,7 @@ def test_rule_kernels_are_bit_identical_to_masked_ones(monkeypatch, connectivity
 def test_banded_fixed_steps_are_bit_identical_for_any_band_count(order):
     # each band computes the rows its later stages read next to its edges itself (both neighbours write the
     # same bits there), so the split must not change a single bit
-    from biasedmin.engines.numba import grid_ode as _ode_tiled
+    from biasedmin.engines.numba import grid_ode
     from biasedmin.engines.numba.engine import _Padded
 
     free = np.random.default_rng(2).random((45, 38)) > 0.25
@@ -225,7 +225,7 @@ def test_banded_fixed_steps_are_bit_identical_for_any_band_count(order):
     outs = []
     for bands in (1, 2, 3, 7):
         pad = _Padded(grid, act, x0.copy(), 1e-3, 8)
-        _ode_tiled.tiled_fixed(pad.xp, pad.mv, 45, 38, pad.c1, pad.c2, 60, 0.1, order, pad.rule, bands)
+        grid_ode.tiled_fixed(pad.xp, pad.mv, 45, 38, pad.c1, pad.c2, 60, 0.1, order, pad.rule, bands)
         outs.append(pad.xp.copy())
     for o in outs[1:]:
         np.testing.assert_array_equal(o, outs[0])

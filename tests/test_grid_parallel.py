@@ -17,6 +17,7 @@ import biasedmin as bm
 from biasedmin.engines.numba import engine as NE
 from biasedmin.engines.numba import grid_event as F
 from biasedmin.engines.numba import grid_event_parallel as GP
+from biasedmin.engines.numba.threads import barriers_cheap
 
 
 @contextmanager
@@ -24,7 +25,7 @@ def striped(check_rounds: int = 1024, outbox: int | None = None, mode: int = F.M
     """Every map takes the striped kernel of ``mode`` (two queues or buckets; meant for big maps only), with
     stripes of 2 rows, the front measured over ``check_rounds`` rounds and, if given, ``outbox`` slots.
     ``slow``: every chunk of rounds counts as slow (hand-over after the first); else none does."""
-    assert NE._barriers_cheap(), "numba's threading layer is workqueue: the striped kernel would be skipped"
+    assert barriers_cheap(), "numba's threading layer is workqueue: the striped kernel would be skipped"
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(F, "grid_mode", lambda moves: mode)
         mp.setattr(GP, "STRIPE_SHIFT", 1)

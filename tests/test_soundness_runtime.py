@@ -272,7 +272,7 @@ def test_item22_compile_command_compiles_ahead(tmp_path):
     kernels = [ln.split() for ln in proc.stderr.splitlines() if ln.startswith("  ")]
     names = {k[0] for k in kernels}
     assert {"engines.numba.grid_event.grid_event", "engines.numba._common.trace_path",
-            "engines.numba.grid_event.csr_event"} <= names
+            "engines.numba.csr_event.csr_event"} <= names
     assert all(k[-1] == "s" and float(k[-2]) >= 0 for k in kernels)
     assert "compiled" in proc.stderr.splitlines()[-1]
     m = tmp_path / "m.map"

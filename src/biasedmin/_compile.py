@@ -123,12 +123,13 @@ def _solve_special() -> None:
     import numpy as np
 
     from .engines.numba import engine as ne
+    from .engines.numba.threads import barriers_cheap
 
     grid = _models()[1][0]
     lead = np.zeros(grid.shape[0] * grid.shape[1], bool)
     lead[0] = True
     ne.event_states(grid, lead, np.float32)
-    if numba.config.NUMBA_NUM_THREADS > 1 and ne._barriers_cheap():
+    if numba.config.NUMBA_NUM_THREADS > 1 and barriers_cheap():
         ne._grid_event(grid, lead, np.full(lead.size, np.inf), 2)
 
 

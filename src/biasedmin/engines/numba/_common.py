@@ -1,4 +1,4 @@
-"""Compiled numba kernels shared by every topology.
+"""What every numba kernel family shares: the min term, the relax steps, the heap and the Runge-Kutta tableaux.
 
 A *topology* is passed as plain arrays so that one compiled kernel serves both CSR graphs and grids:
 
@@ -6,15 +6,22 @@ A *topology* is passed as plain arrays so that one compiled kernel serves both C
 
 * CSR (``is_grid`` False): row ``i`` lists ``indices[indptr[i]:indptr[i+1]]`` with ``weights``.
 * grid (``is_grid`` True): states are the row-major flat cells; bit ``k`` of ``moves[p]`` says whether cell
-  ``p + offs[k]`` is a legal neighbour, at cost ``costs[k]``.
+  ``p + offs[k]`` is a legal neighbour, at cost ``costs[k]`` (``offs``: :func:`.topology.move_offsets`).
 
 Unused arrays are empty. ``act`` is the int64 list of nodes that evolve (reachable followers); every other
 entry of ``x`` (leaders at 0, unreachable nodes and obstacles at inf) is left untouched.
+
+The helpers are ``inline="always"``: a kernel that calls one compiles to the code it had with the helper
+written out, as long as the helper is called from the kernel itself (not from another inline helper) and,
+if it loops, returns no tuple; otherwise numba leaves reference counting of the array arguments in the
+kernel's loop, which made the grid and CSR event kernels 1.5-4x slower (measured; hence :func:`heap_down`
+and the written-out min of :func:`trace_path`). Kernels whose speed comes from a specialised form of the min term (the branch-free padded
+grid ODE of :mod:`.grid_ode`, the select-and-unsigned CSR ODE of :mod:`.csr_ode`, the unrolled grid event
+kernels of :mod:`.grid_event`) keep it and say so at the top of their module.
 """
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
 from ..._compile import njit
@@ -41,185 +48,179 @@ def tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs):
     return m
 
 
-# ----------------------------------------------------------------------------- event (work-list) BMC
-@njit(cache=True)
-def _heap_push(hk, hv, size, key, val):
-    i = size
-    hk[i] = key
-    hv[i] = val
-    while i > 0:
-        p = (i - 1) >> 1
-        if hk[p] <= hk[i]:
+@njit(cache=True, inline="always")
+def n_links(i, is_grid, indptr):
+    """Link slots of node ``i``: the eight moves of a grid cell, the out-edges of a CSR row."""
+    return 8 if is_grid else indptr[i + 1] - indptr[i]
+
+
+@njit(cache=True, inline="always")
+def link(i, kk, is_grid, indptr, indices, weights, moves, offs, costs):
+    """Link ``kk`` of node ``i``: (legal, neighbour j, weight w_ij, slot). The slot is ``8 i + kk`` on a grid
+    (legal when move bit ``kk`` is set) and the edge index on a CSR graph (always legal)."""
+    if is_grid:
+        return ((moves[i] >> kk) & 1) != 0, i + offs[kk], costs[kk], 8 * i + kk
+    e = indptr[i] + kk
+    return True, np.int64(indices[e]), weights[e], e
+
+
+# ----------------------------------------------------------------------------- grid geometry
+@njit(cache=True, nogil=True, inline="always")
+def grid_steps(width):
+    """Unsigned flat-index steps of the grid moves on rows of ``width`` cells: (row, 1, row + 1, row - 1).
+
+    N, E, S, W, NE, SE, SW, NW are ``-row, +1, +row, -1, -(row - 1), +(row + 1), +(row - 1), -(row + 1)``
+    (:func:`.topology.move_offsets` as signed offsets). Unsigned indices remove numba's negative-index
+    wrap-around checks from the inner loops.
+    """
+    w = np.uint64(width)
+    one = np.uint64(1)
+    return w, one, w + one, w - one
+
+
+# ----------------------------------------------------------------------------- relax steps
+@njit(cache=True, nogil=True, inline="always")
+def relax_ring(x, q, h, n, mask, i, v):
+    """Lower ``x[i]`` to ``v`` if that is lower and queue ``i`` at the tail of ring ``q`` (head ``h``, ``n``
+    entries, ``mask`` = length - 1); returns the new count."""
+    if v < x[i]:
+        x[i] = v
+        q[(h + n) & mask] = i
+        return n + 1
+    return n
+
+
+@njit(cache=True, nogil=True, inline="always")
+def relax4_ring(x, q, h, n, mask, i0, i1, i2, i3, v):
+    """:func:`relax4` into ring ``q`` (head ``h``, ``n`` entries, ``mask`` = length - 1)."""
+    y0 = x[i0]
+    y1 = x[i1]
+    y2 = x[i2]
+    y3 = x[i3]
+    x[i0] = min(v, y0)
+    x[i1] = min(v, y1)
+    x[i2] = min(v, y2)
+    x[i3] = min(v, y3)
+    q[(h + n) & mask] = i0
+    n += v < y0
+    q[(h + n) & mask] = i1
+    n += v < y1
+    q[(h + n) & mask] = i2
+    n += v < y2
+    q[(h + n) & mask] = i3
+    n += v < y3
+    return n
+
+
+@njit(cache=True, nogil=True, inline="always")
+def relax4(x, buf, o, n, i0, i1, i2, i3, v):
+    """Four moves of one cost, branch-free, into the segment of ``buf`` at ``o`` holding ``n`` entries.
+
+    An illegal move is the cell itself (``x[j] <= v`` never lowers it); every slot is written and the
+    count advances by the comparison, so no branch depends on the move bits. Returns the new count."""
+    y0 = x[i0]
+    y1 = x[i1]
+    y2 = x[i2]
+    y3 = x[i3]
+    x[i0] = min(v, y0)
+    x[i1] = min(v, y1)
+    x[i2] = min(v, y2)
+    x[i3] = min(v, y3)
+    buf[o + n] = i0
+    n += v < y0
+    buf[o + n] = i1
+    n += v < y1
+    buf[o + n] = i2
+    n += v < y2
+    buf[o + n] = i3
+    n += v < y3
+    return n
+
+
+# ----------------------------------------------------------------------------- the indexed 4-ary heap
+# A min-heap of (key, node) with one slot per node and decrease-key: ``pos[node]`` is the node's slot,
+# NEVER before it was pushed and SETTLED after it was popped. Keys sit next to the ids for locality;
+# indices are unsigned (no negative-index checks).
+NEVER = np.uint32(0xFFFFFFFF)
+SETTLED = np.uint32(0xFFFFFFFE)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def heap_up(hk, hv, pos, c, key, val):
+    """Put ``(key, val)`` at slot ``c`` (the tail, or ``val``'s own slot after its key dropped) and sift up."""
+    zero = np.uint64(0)
+    one = np.uint64(1)
+    while c > zero:
+        p = (c - one) >> np.uint64(2)
+        if hk[p] <= key:
             break
-        hk[p], hk[i] = hk[i], hk[p]
-        hv[p], hv[i] = hv[i], hv[p]
-        i = p
-    return size + 1
+        hk[c] = hk[p]
+        w = hv[p]
+        hv[c] = w
+        pos[w] = np.uint32(c)
+        c = p
+    hk[c] = key
+    hv[c] = val
+    pos[val] = np.uint32(c)
 
 
-@njit(cache=True)
-def _heap_pop(hk, hv, size):
-    key = hk[0]
-    val = hv[0]
-    size -= 1
-    hk[0] = hk[size]
-    hv[0] = hv[size]
-    i = 0
+@njit(cache=True, nogil=True, inline="always")
+def heap_down(hk, hv, pos, size):
+    """The sift-down of a pop: move the entry at slot ``size`` (the old tail; ``size`` is the new size, > 0)
+    to the root and sift it down.
+
+    A pop is ``j = hv[0]; d = hk[0]; pos[j] = SETTLED; size -= 1; if size > 0: heap_down(hk, hv, pos, size)``,
+    written out by the kernels: an inline helper that loops and returns a tuple leaves reference counting of
+    the arrays in the kernel's loop (measured: more NRT calls, a slower CSR kernel)."""
+    one = np.uint64(1)
+    four = np.uint64(4)
+    key = hk[size]
+    val = hv[size]
+    c = np.uint64(0)
     while True:
-        left = 2 * i + 1
-        if left >= size:
+        first = four * c + one
+        if first >= size:
             break
-        c = left
-        if left + 1 < size and hk[left + 1] < hk[left]:
-            c = left + 1
-        if hk[i] <= hk[c]:
+        best = first
+        bk = hk[first]
+        last = min(first + four, size)
+        q = first + one
+        while q < last:
+            if hk[q] < bk:
+                bk = hk[q]
+                best = q
+            q += one
+        if key <= bk:
             break
-        hk[c], hk[i] = hk[i], hk[c]
-        hv[c], hv[i] = hv[i], hv[c]
-        i = c
-    return key, val, size
+        hk[c] = bk
+        w = hv[best]
+        hv[c] = w
+        pos[w] = np.uint32(c)
+        c = best
+    hk[c] = key
+    hv[c] = val
+    pos[val] = np.uint32(c)
 
 
-@njit(cache=True)
-def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, costs):
-    """Event-triggered BMC: a node re-evaluates its min only when a neighbour's state changed.
-
-    Processing the pending events smallest state first makes every node settle once (label setting),
-    so the result is the exact equilibrium. ``x`` must hold 0 on leaders and inf elsewhere on entry;
-    the topology given must be the *reverse* one (who reads node j). Returns the number of updates.
-
-    Each source ``s`` is pushed with its own state ``x[s]``, so the same kernel solves a multi-source
-    problem with different start values (the Dask engine's tiles: halo cells are sources holding their
-    neighbour's state) and restarts from a previous fixed point (entries already finite are valid upper
-    bounds; only the sources given are re-propagated).
-    """
-    n_edges = indices.shape[0] if not is_grid else 8 * x.shape[0]
-    cap = max(16, min(n_edges + leaders_idx.shape[0] + 1, 4 * x.shape[0] + 16))
-    hk = np.empty(cap, dtype=np.float64)
-    hv = np.empty(cap, dtype=np.int64)
-    size = 0
-    done = np.zeros(x.shape[0], dtype=np.bool_)
-    for s in leaders_idx:
-        size = _heap_push(hk, hv, size, x[s], s)
-    updates = 0
-    while size > 0:
-        d, j, size = _heap_pop(hk, hv, size)
-        if done[j] or d > x[j]:
-            continue
-        done[j] = True
-        if is_grid:
-            b = moves[j]
-            for k in range(8):
-                if (b >> k) & 1:
-                    i = j + offs[k]
-                    # the opposite move (i -> j) has the same cost on a grid
-                    v = d + costs[k]
-                    if v < x[i]:
-                        x[i] = v
-                        updates += 1
-                        if size >= hk.shape[0]:
-                            hk = np.concatenate((hk, np.empty(hk.shape[0], np.float64)))
-                            hv = np.concatenate((hv, np.empty(hv.shape[0], np.int64)))
-                        size = _heap_push(hk, hv, size, v, i)
-        else:
-            for e in range(indptr[j], indptr[j + 1]):
-                i = indices[e]
-                v = d + weights[e]
-                if v < x[i]:
-                    x[i] = v
-                    updates += 1
-                    if size >= hk.shape[0]:
-                        hk = np.concatenate((hk, np.empty(hk.shape[0], np.float64)))
-                        hv = np.concatenate((hv, np.empty(hv.shape[0], np.int64)))
-                    size = _heap_push(hk, hv, size, v, i)
-    return updates
+@njit(cache=True, nogil=True, inline="always")
+def heap_relax(x, hk, hv, pos, size, i, v):
+    """The event relax step: lower ``x[i]`` to ``v`` if that is lower and ``i`` is not settled, pushing ``i``
+    or decreasing its key. Returns (new size, 1 if lowered else 0)."""
+    if v < x[i]:
+        p = pos[i]
+        if p == SETTLED:
+            return size, 0
+        x[i] = v
+        if p == NEVER:
+            heap_up(hk, hv, pos, size, v, np.uint32(i))
+            return size + np.uint64(1), 1
+        heap_up(hk, hv, pos, np.uint64(p), v, np.uint32(i))
+        return size, 1
+    return size, 0
 
 
-# ----------------------------------------------------------------------------- discrete rounds
-@njit(cache=True, parallel=True)
-def sync_rounds(x, act, max_rounds, tol, is_grid, indptr, indices, weights, moves, offs, costs):
-    """Synchronous BMC rounds x(k+1)_i = min_j (x_j(k) + w_ij) until no state moves by more than tol.
-
-    Returns (rounds, converged, n_changed_last).
-    """
-    y = x.copy()
-    m = act.shape[0]
-    for r in range(max_rounds):
-        for k in nb.prange(m):
-            i = act[k]
-            y[i] = tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs)
-        changed = 0
-        for k in nb.prange(m):
-            i = act[k]
-            a = y[i]
-            b = x[i]
-            if a != b and not (abs(a - b) <= tol):
-                changed += 1
-            x[i] = a
-        if changed == 0:
-            return r + 1, True, 0
-    return max_rounds, False, changed
-
-
-@njit(cache=True)
-def _xorshift(state):
-    state ^= (state << np.uint64(13)) & np.uint64(0xFFFFFFFFFFFFFFFF)
-    state ^= state >> np.uint64(7)
-    state ^= (state << np.uint64(17)) & np.uint64(0xFFFFFFFFFFFFFFFF)
-    return state
-
-
-@njit(cache=True)
-def async_rounds(x, act, max_rounds, tol, seed, sweep, is_grid, indptr, indices, weights, moves, offs, costs):
-    """Asynchronous (Gauss-Seidel) BMC: nodes update one at a time, in place.
-
-    Each round visits every node of ``act`` once, in a fresh seeded random order (``sweep`` False) or in
-    alternating forward/backward order (``sweep`` True). Returns (rounds, converged, n_changed_last).
-    """
-    m = act.shape[0]
-    order = act.copy()
-    state = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(1)
-    changed = 0
-    for r in range(max_rounds):
-        if sweep:
-            order = order[::-1].copy()
-        else:
-            for k in range(m - 1, 0, -1):
-                state = _xorshift(state)
-                j = np.int64(state % np.uint64(k + 1))
-                order[k], order[j] = order[j], order[k]
-        changed = 0
-        for k in range(m):
-            i = order[k]
-            v = tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs)
-            if v != x[i] and not (abs(v - x[i]) <= tol):
-                changed += 1
-            x[i] = v
-        if changed == 0:
-            return r + 1, True, 0
-    return max_rounds, False, changed
-
-
-@njit(cache=True, parallel=True)
-def residual_max(x, act, is_grid, indptr, indices, weights, moves, offs, costs):
-    """(e_max, e_min, max |e|) with e_i = T(x)_i - x_i on evolving nodes and 0 on leaders.
-
-    Leaders count (their residual is 0), so e_max >= 0 >= e_min as in Lemmas 1-2 of the paper.
-    """
-    m = act.shape[0]
-    e = np.empty(m)
-    for k in nb.prange(m):
-        i = act[k]
-        e[k] = tmin(i, x, is_grid, indptr, indices, weights, moves, offs, costs) - x[i]
-    if m == 0:
-        return 0.0, 0.0, 0.0
-    emax = max(e.max(), 0.0)
-    emin = min(e.min(), 0.0)
-    return emax, emin, max(abs(emax), abs(emin))
-
-
-# ----------------------------------------------------------------------------- continuous time
-# Dormand-Prince 5(4) coefficients
+# ----------------------------------------------------------------------------- Runge-Kutta tableaux
+# Dormand-Prince 5(4): the stages and the embedded error weights
 _A = np.array(
     [
         [0, 0, 0, 0, 0, 0],
@@ -244,46 +245,14 @@ def step_factor(err, last):
     return max(0.2, 0.9 * err**-0.2)
 
 
-@njit(cache=True, parallel=True)
-def _eval(xin, act, is_grid, indptr, indices, weights, moves, offs, costs, kout):
-    for q in nb.prange(act.shape[0]):
-        i = act[q]
-        kout[q] = tmin(i, xin, is_grid, indptr, indices, weights, moves, offs, costs) - xin[i]
+# the classical RK4 and forward Euler as explicit tableaux (row s: the weights of k_1..k_4 in stage s + 1,
+# the last row the update), for the kernels that step through a tableau (:func:`.grid_ode.tiled_fixed`)
+RK4 = np.array([[0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [1 / 6, 1 / 3, 1 / 3, 1 / 6]])
+EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
+RK4_NODES = np.array([0.0, 0.5, 0.5, 1.0])  # c_s: stage s is evaluated at s + c_s h
 
 
-@njit(cache=True, nogil=True)
-def fixed_advance(x, act, n_steps, h, order, is_grid, indptr, indices, weights, moves, offs, costs):
-    """``n_steps`` fixed steps of size h (scaled time) with forward Euler (order 1) or classical RK4 (4)."""
-    m = act.shape[0]
-    k1 = np.empty(m)
-    k2 = np.empty(m)
-    k3 = np.empty(m)
-    k4 = np.empty(m)
-    tmp = x.copy()
-    for _ in range(n_steps):
-        _eval(x, act, is_grid, indptr, indices, weights, moves, offs, costs, k1)
-        if order == 1:
-            for q in range(m):
-                x[act[q]] += h * k1[q]
-            continue
-        for q in range(m):
-            i = act[q]
-            tmp[i] = x[i] + 0.5 * h * k1[q]
-        _eval(tmp, act, is_grid, indptr, indices, weights, moves, offs, costs, k2)
-        for q in range(m):
-            i = act[q]
-            tmp[i] = x[i] + 0.5 * h * k2[q]
-        _eval(tmp, act, is_grid, indptr, indices, weights, moves, offs, costs, k3)
-        for q in range(m):
-            i = act[q]
-            tmp[i] = x[i] + h * k3[q]
-        _eval(tmp, act, is_grid, indptr, indices, weights, moves, offs, costs, k4)
-        for q in range(m):
-            i = act[q]
-            x[i] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
-    return n_steps
-
-
+# ----------------------------------------------------------------------------- paths
 @njit(cache=True)
 def trace_path(x, start, is_leader, max_len, is_grid, indptr, indices, weights, moves, offs, costs):
     """Follow exact argmins from ``start`` until a leader; returns the node sequence.
@@ -302,6 +271,8 @@ def trace_path(x, start, is_leader, max_len, is_grid, indptr, indices, weights, 
     while not is_leader[i]:
         if n > max_len:
             return out[:0]
+        # tmin written out: the inline helper leaves reference counting of the seven topology arrays in this
+        # loop (measured: 1.5-2.8x slower walks)
         m = INF
         if is_grid:
             b = moves[i]
@@ -339,3 +310,28 @@ def trace_path(x, start, is_leader, max_len, is_grid, indptr, indices, weights, 
         n += 1
         i = best
     return out[:n]
+
+
+@njit(cache=True, nogil=True)
+def max_finite(x):
+    """Largest finite entry (0 if none), without the temporaries of ``x[np.isfinite(x)].max()``."""
+    m = 0.0
+    for v in x:
+        if v > m and v != np.inf:
+            m = v
+    return m
+
+
+# Kernels that moved to their own modules, still read from here by consensus.py (residual_max) and
+# engines/dask/parts.py (event_relax) until the lead points those imports at :mod:`.rounds` and
+# :mod:`.csr_event`; looked up lazily, so this module imports neither (no import circle).
+_MOVED = {"event_relax": "csr_event", "sync_rounds": "rounds", "async_rounds": "rounds",
+          "residual_max": "rounds", "fixed_advance": "rounds"}
+
+
+def __getattr__(name: str):
+    if name in _MOVED:
+        import importlib
+
+        return getattr(importlib.import_module(f"{__package__}.{_MOVED[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -23,7 +23,9 @@ generator state, so rounds run in parallel and the same seed gives the same run 
 number of threads.
 
 Link slots: on a CSR graph slot ``e`` is the edge index; on a grid slot ``8 * i + k`` is move ``k`` of
-cell ``i``. ``alive[j] == 0`` hides node ``j`` from its readers (a failed node sends nothing).
+cell ``i``. ``alive[j] == 0`` hides node ``j`` from its readers (a failed node sends nothing). The
+kernels walk the links through :func:`._common.link`; :func:`comm_rounds` writes its min out per topology
+(the min is over *received* values, one :func:`_receive` per link, so it is not :func:`._common.tmin`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import numba as nb
 import numpy as np
 
 from ..._compile import njit
+from ._common import link, n_links
 
 INF = np.inf
 
@@ -174,19 +177,10 @@ def at_rest(x, ring, recv, chk, alive, r_next, tau_max, loss, tol, is_grid, indp
         xi = x[i]
         f = INF
         ok = True
-        nk = 8 if is_grid else indptr[i + 1] - indptr[i]
+        nk = n_links(i, is_grid, indptr)
         for kk in range(nk):
-            if is_grid:
-                if not (moves[i] >> kk) & 1:
-                    continue
-                j = i + offs[kk]
-                w = costs[kk]
-                slot = 8 * i + kk
-            else:
-                slot = indptr[i] + kk
-                j = indices[slot]
-                w = weights[slot]
-            if not alive[j]:
+            legal, j, w, slot = link(i, kk, is_grid, indptr, indices, weights, moves, offs, costs)
+            if not legal or not alive[j]:
                 continue
             fj = x[j] + w
             if fj < f:
@@ -225,17 +219,10 @@ def tight_hops(d, order, leaders, rtol, is_grid, indptr, indices, weights, moves
             h[i] = 0
             continue
         best = -1
-        nk = 8 if is_grid else indptr[i + 1] - indptr[i]
+        nk = n_links(i, is_grid, indptr)
         for kk in range(nk):
-            if is_grid:
-                if not (moves[i] >> kk) & 1:
-                    continue
-                j = i + offs[kk]
-                w = costs[kk]
-            else:
-                j = indices[indptr[i] + kk]
-                w = weights[indptr[i] + kk]
-            if h[j] >= 0 and abs(d[j] + w - d[i]) <= rtol * d[i]:
+            legal, j, w, _ = link(i, kk, is_grid, indptr, indices, weights, moves, offs, costs)
+            if legal and h[j] >= 0 and abs(d[j] + w - d[i]) <= rtol * d[i]:
                 if best < 0 or h[j] + 1 < best:
                     best = h[j] + 1
         h[i] = best
@@ -287,17 +274,10 @@ def poison_rounds(x, phase, par, act, watch, alive, n_rounds, stop, is_grid, ind
             ph = phase[i]
             best = INF
             arg = -1
-            nk = 8 if is_grid else indptr[i + 1] - indptr[i]
+            nk = n_links(i, is_grid, indptr)
             for kk in range(nk):
-                if is_grid:
-                    if not (moves[i] >> kk) & 1:
-                        continue
-                    j = i + offs[kk]
-                    w = costs[kk]
-                else:
-                    j = indices[indptr[i] + kk]
-                    w = weights[indptr[i] + kk]
-                if alive[j]:
+                legal, j, w, _ = link(i, kk, is_grid, indptr, indices, weights, moves, offs, costs)
+                if legal and alive[j]:
                     v = x[j] + w
                     if v < best:
                         best = v

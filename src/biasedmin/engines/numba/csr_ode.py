@@ -4,7 +4,8 @@ Against the generic kernel in :mod:`._common` (two parallel regions per stage, a
 is one parallel pass that evaluates ``k_s`` for a node and builds that node's next stage input into a second
 buffer (ping-pong; a node's stage input depends only on its own slopes), the min over the out-edges is a
 select rather than a branch, and edge indices are unsigned. The error norm is the max norm or the RMS norm
-that ``scipy.integrate.solve_ivp`` uses.
+that ``scipy.integrate.solve_ivp`` uses. So :func:`_cmin` is the min term of :func:`._common.tmin` in that
+specialised form (a select per edge, unsigned indices), kept here because it is what makes the kernel fast.
 """
 
 from __future__ import annotations

@@ -17,7 +17,10 @@ from . import csr_ode as C
 from . import grid_event as F
 from . import grid_event_parallel as GP
 from . import grid_ode as T
+from .csr_event import csr_event
 from .reorder import cached_order
+from .threads import barriers_cheap
+from .threads import decide as decide_threads
 from .topology import topology
 
 METHODS = ("event", "synchronous", "asynchronous", "continuous")
@@ -28,28 +31,11 @@ class PrecisionWarning(UserWarning):
     """float32 distances beyond 2**24 steps: neighbouring states may round to the same value."""
 
 
-def _own_running_threads() -> int:
-    """Threads of this process in state R (they are in /proc/loadavg's count but are not competition)."""
-    import os
-
-    n = 0
-    for tid in os.listdir("/proc/self/task"):
-        try:
-            with open(f"/proc/self/task/{tid}/stat") as fh:
-                n += fh.read().rsplit(")", 1)[1].split()[0] == "R"
-        except OSError:
-            pass
-    return max(n, 1)
-
-
 class NumbaEngine:
     """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows).
 
-    ``threads``: threads of the parallel ODE kernels. ``None`` (default) takes numba's thread count, but
-    only the cores that other runnable tasks leave idle (``/proc/loadavg``; the 1-minute average where that
-    is missing): a parallel region on an oversubscribed
-    machine waits at every barrier for a descheduled thread, and was measured 7-15x *slower* than one
-    thread on this 2-core machine under load 8. The environment variable ``BIASEDMIN_THREADS`` overrides.
+    ``threads``: threads of the parallel kernels. ``None`` (default) lets :func:`.threads.decide` choose
+    (``BIASEDMIN_THREADS``, else the cores of the CPU affinity that other runnable tasks leave idle).
     """
 
     name = "numba"
@@ -60,36 +46,7 @@ class NumbaEngine:
         self.threads = threads
 
     def _threads(self) -> int:
-        import os
-        import time
-
-        import numba
-
-        most = numba.config.NUMBA_NUM_THREADS
-        if self.threads is not None:
-            return min(int(self.threads), most)
-        env = os.environ.get("BIASEDMIN_THREADS")
-        if env and env.isdigit() and int(env) > 0:
-            return min(int(env), most)
-        try:
-            cores = len(os.sched_getaffinity(0))
-            # runnable tasks right now, less this one (the 1-minute average lags and counts our own past
-            # work); the least of a few reads, so a passing short process does not halve the threads
-            busy = 1 << 30
-            for attempt in range(3):
-                if attempt:
-                    time.sleep(0.002)
-                with open("/proc/loadavg") as fh:
-                    running = int(fh.read().split()[3].split("/")[0])
-                busy = min(busy, max(running - _own_running_threads(), 0))
-                if busy == 0:
-                    break
-        except (OSError, AttributeError, ValueError, IndexError):
-            try:
-                cores, busy = os.cpu_count() or 1, os.getloadavg()[0]
-            except OSError:
-                return most
-        return max(1, min(most, int(cores - busy + 0.5)))
+        return decide_threads(self.threads)
 
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
@@ -256,10 +213,11 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
 
     Grids use the two-queue kernel of :mod:`.grid_event` (no per-edge arrays: the state vector and the
     wave front), or with ``workers > 1`` on a mostly open 8-connected grid the striped kernel of
-    :mod:`.grid_event_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap CSR
-    kernel on the reverse graph. ``dtype`` float32 halves the state memory for huge grids. ``info``, if
-    given, gets ``"workers"`` (the cores of the grid kernel: 1 when serial) and ``"serial_finish"`` (whether
-    the striped kernel handed over to the serial one: thin front, or a core taken by another process).
+    :mod:`.grid_event_parallel` on that many cores (same states, bit for bit); graphs use the indexed-heap
+    kernel of :mod:`.csr_event` on the reverse graph. ``dtype`` float32 halves the state memory for huge grids.
+    ``info``, if given, gets ``"workers"`` (the cores of the grid kernel: 1 when serial) and
+    ``"serial_finish"`` (whether the striped kernel handed over to the serial one: thin front, or a core
+    taken by another process).
     """
     try:
         dt = np.dtype(dtype)
@@ -280,17 +238,17 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
         lead = np.flatnonzero(leaders).astype(np.int32)
         local = cached_order(g)  # big graphs, from their second solve on: renumbered for locality
         if local is None:
-            upd = F.csr_event(x, lead, g.indptr, g.indices, g.weights)
+            upd = csr_event(x, lead, g.indptr, g.indices, g.weights)
         else:
             ip, ix, w, inv = local
             xl = np.full(x.shape[0], np.inf, dtype=dt)
             lead_l = inv[lead]
             xl[lead_l] = 0.0
-            upd = F.csr_event(xl, lead_l, ip, ix, w)
+            upd = csr_event(xl, lead_l, ip, ix, w)
             np.take(xl, inv, out=x)
         step = float(g.weights.min()) if g.weights.size else 1.0
     if dt == np.float32:
-        top = float(F.max_finite(x))
+        top = float(K.max_finite(x))
         if top > 2.0**24 * step:
             warnings.warn(f"float32 distances reach {top:.4g}, beyond 2**24 smallest steps: "
                           f"states are no longer exact to one step; use dtype=float64", PrecisionWarning,
@@ -310,7 +268,7 @@ def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int
     mode = F.grid_mode(moves) if model.connectivity == 8 else 0
     done, handed, used = 0, False, 1
     # not on mazes: their front is a few cells, too thin to share
-    if workers > 1 and model.connectivity == 8 and mode in (F.MODE_BRANCHY, F.MODE_BUCKETS) and _barriers_cheap():
+    if workers > 1 and model.connectivity == 8 and mode in (F.MODE_BRANCHY, F.MODE_BUCKETS) and barriers_cheap():
         upd, lead = _grid_event_parallel(x, lead, moves, rows, cols, c, cap, workers, leaders, mode)
         if upd >= 0:
             return upd, workers, False
@@ -409,18 +367,6 @@ def _own_lines(rows: int, cols: int) -> np.ndarray:
 def _ob_counts(workers: int) -> np.ndarray:
     """The (2, workers) outbox counts, each on its own cache lines (see :func:`_own_lines`)."""
     return np.zeros((2, workers, 16), np.int64)[:, :, 0]
-
-
-_CHEAP: list[bool] = []
-
-
-def _barriers_cheap() -> bool:
-    """Whether numba's threading layer synchronises a parallel region in about a microsecond (OpenMP, TBB);
-    its fallback ``workqueue`` takes about 80 us, which the striped kernel pays once per bucket."""
-    if not _CHEAP:
-        GP.warm_up()
-        _CHEAP.append(numba.threading_layer() in ("omp", "tbb"))
-    return _CHEAP[0]
 
 
 def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarray | None) -> np.ndarray:

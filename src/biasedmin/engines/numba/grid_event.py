@@ -1,4 +1,10 @@
-"""Grid-native and CSR event kernels: exact event-triggered BMC (label setting) without per-edge arrays.
+"""Exact event-triggered BMC (label setting) on grids, without per-edge arrays.
+
+The kernels here are unrolled on purpose: the eight moves are written out with unsigned constant offsets
+(about 3x faster than a loop over ``offs``), in a branchy and a branch-free form per map type. Each move
+calls a shared relax step of :mod:`._common` (``inline="always"``) directly from the kernel: wrapping those
+calls in a helper of their own (an inline function inside an inline function) leaves reference counting of
+the arrays in the inner loop and made the branchy kernel 2-4x slower (measured).
 
 Grids have only two step costs (``c1`` orthogonal, ``c2`` diagonal).  With one FIFO queue per cost the
 queues stay sorted by key on their own: the node popped next is the smaller of the two heads, and
@@ -17,9 +23,6 @@ overflow), so the memory is the state vector plus the front.
 Irregular obstacle fields use :func:`grid_buckets` instead: buckets of width ``c1`` (the smallest step)
 settle each bucket's cells in any order, so no comparison of two queue heads chooses the next cell and the
 branch-free relaxation keeps its speed beyond the caches.
-
-The CSR kernel is Dijkstra with an indexed 4-ary heap and decrease-key (one heap slot per node, keys
-stored next to the ids for locality).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..._compile import njit
+from ._common import grid_steps, relax4, relax4_ring, relax_ring
 
 MODE_BRANCHY = 0
 MODE_BRANCH_FREE = 1
@@ -157,10 +161,7 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
         n0 += 1
         if n0 >= mask:
             return -1
-    w = np.uint64(width)
-    one = np.uint64(1)
-    wp = w + one
-    wm = w - one
+    w, one, wp, wm = grid_steps(width)
     updates = 0
     while True:
         if n0 > 0:
@@ -198,154 +199,44 @@ def grid_event(x, leaders_idx, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
             if b & 15:
                 v = d + c1
                 if b & 1:
-                    i = j - w
-                    if v < x[i]:
-                        x[i] = v
-                        q0[(h0 + n0) & mask] = i
-                        n0 += 1
+                    n0 = relax_ring(x, q0, h0, n0, mask, j - w, v)
                 if b & 2:
-                    i = j + one
-                    if v < x[i]:
-                        x[i] = v
-                        q0[(h0 + n0) & mask] = i
-                        n0 += 1
+                    n0 = relax_ring(x, q0, h0, n0, mask, j + one, v)
                 if b & 4:
-                    i = j + w
-                    if v < x[i]:
-                        x[i] = v
-                        q0[(h0 + n0) & mask] = i
-                        n0 += 1
+                    n0 = relax_ring(x, q0, h0, n0, mask, j + w, v)
                 if b & 8:
-                    i = j - one
-                    if v < x[i]:
-                        x[i] = v
-                        q0[(h0 + n0) & mask] = i
-                        n0 += 1
+                    n0 = relax_ring(x, q0, h0, n0, mask, j - one, v)
             if b & 240:
                 v = d + c2
                 if b & 16:
-                    i = j - wm
-                    if v < x[i]:
-                        x[i] = v
-                        q1[(h1 + n1) & mask] = i
-                        n1 += 1
+                    n1 = relax_ring(x, q1, h1, n1, mask, j - wm, v)
                 if b & 32:
-                    i = j + wp
-                    if v < x[i]:
-                        x[i] = v
-                        q1[(h1 + n1) & mask] = i
-                        n1 += 1
+                    n1 = relax_ring(x, q1, h1, n1, mask, j + wp, v)
                 if b & 64:
-                    i = j + wm
-                    if v < x[i]:
-                        x[i] = v
-                        q1[(h1 + n1) & mask] = i
-                        n1 += 1
+                    n1 = relax_ring(x, q1, h1, n1, mask, j + wm, v)
                 if b & 128:
-                    i = j - wp
-                    if v < x[i]:
-                        x[i] = v
-                        q1[(h1 + n1) & mask] = i
-                        n1 += 1
+                    n1 = relax_ring(x, q1, h1, n1, mask, j - wp, v)
         else:
-            v = d + c1
-            i0 = j - w if b & 1 else j
-            i1 = j + one if b & 2 else j
-            i2 = j + w if b & 4 else j
-            i3 = j - one if b & 8 else j
-            y0 = x[i0]
-            y1 = x[i1]
-            y2 = x[i2]
-            y3 = x[i3]
-            x[i0] = min(v, y0)
-            x[i1] = min(v, y1)
-            x[i2] = min(v, y2)
-            x[i3] = min(v, y3)
-            q0[(h0 + n0) & mask] = i0
-            n0 += v < y0
-            q0[(h0 + n0) & mask] = i1
-            n0 += v < y1
-            q0[(h0 + n0) & mask] = i2
-            n0 += v < y2
-            q0[(h0 + n0) & mask] = i3
-            n0 += v < y3
+            n0 = relax4_ring(x, q0, h0, n0, mask, j - w if b & 1 else j, j + one if b & 2 else j,
+                             j + w if b & 4 else j, j - one if b & 8 else j, d + c1)
             if mode == 1:
-                v = d + c2
-                i0 = j - wm if b & 16 else j
-                i1 = j + wp if b & 32 else j
-                i2 = j + wm if b & 64 else j
-                i3 = j - wp if b & 128 else j
-                y0 = x[i0]
-                y1 = x[i1]
-                y2 = x[i2]
-                y3 = x[i3]
-                x[i0] = min(v, y0)
-                x[i1] = min(v, y1)
-                x[i2] = min(v, y2)
-                x[i3] = min(v, y3)
-                q1[(h1 + n1) & mask] = i0
-                n1 += v < y0
-                q1[(h1 + n1) & mask] = i1
-                n1 += v < y1
-                q1[(h1 + n1) & mask] = i2
-                n1 += v < y2
-                q1[(h1 + n1) & mask] = i3
-                n1 += v < y3
+                n1 = relax4_ring(x, q1, h1, n1, mask, j - wm if b & 16 else j, j + wp if b & 32 else j,
+                                 j + wm if b & 64 else j, j - wp if b & 128 else j, d + c2)
             else:
                 if b & 240:
                     v = d + c2
                     if b & 16:
-                        i = j - wm
-                        if v < x[i]:
-                            x[i] = v
-                            q1[(h1 + n1) & mask] = i
-                            n1 += 1
+                        n1 = relax_ring(x, q1, h1, n1, mask, j - wm, v)
                     if b & 32:
-                        i = j + wp
-                        if v < x[i]:
-                            x[i] = v
-                            q1[(h1 + n1) & mask] = i
-                            n1 += 1
+                        n1 = relax_ring(x, q1, h1, n1, mask, j + wp, v)
                     if b & 64:
-                        i = j + wm
-                        if v < x[i]:
-                            x[i] = v
-                            q1[(h1 + n1) & mask] = i
-                            n1 += 1
+                        n1 = relax_ring(x, q1, h1, n1, mask, j + wm, v)
                     if b & 128:
-                        i = j - wp
-                        if v < x[i]:
-                            x[i] = v
-                            q1[(h1 + n1) & mask] = i
-                            n1 += 1
-
+                        n1 = relax_ring(x, q1, h1, n1, mask, j - wp, v)
         updates += n0 + n1 - m
         if n0 + 4 > mask or n1 + 4 > mask:
             return -1
     return updates
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _relax4(x, buf, o, n, i0, i1, i2, i3, v):
-    # branch-free: an illegal move is the cell itself (x[j] <= v never lowers), the slot is written always
-    # and the count advances by the comparison
-    y0 = x[i0]
-    y1 = x[i1]
-    y2 = x[i2]
-    y3 = x[i3]
-    x[i0] = min(v, y0)
-    x[i1] = min(v, y1)
-    x[i2] = min(v, y2)
-    x[i3] = min(v, y3)
-    buf[o + n] = i0
-    n += v < y0
-    buf[o + n] = i1
-    n += v < y1
-    buf[o + n] = i2
-    n += v < y2
-    buf[o + n] = i3
-    n += v < y3
-    return n
 
 
 @njit(cache=True, nogil=True)
@@ -382,10 +273,7 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
             return -1
     cnt[0] = n
     pending = n
-    w = np.uint64(width)
-    one = np.uint64(1)
-    wp = w + one
-    wm = w - one
+    w, one, wp, wm = grid_steps(width)
     updates = 0
     k = 0
     while pending > 0:
@@ -410,7 +298,7 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
             v = d + c1
             kb = np.int64(np.float64(v) * inv) & (N_BUCKETS - 1)
             n0 = cnt[kb]
-            n = _relax4(x, buf, off[kb], n0, j - w if bb & 1 else j, j + one if bb & 2 else j,
+            n = relax4(x, buf, off[kb], n0, j - w if bb & 1 else j, j + one if bb & 2 else j,
                         j + w if bb & 4 else j, j - one if bb & 8 else j, v)
             cnt[kb] = n
             if n + 4 > cap:
@@ -420,7 +308,7 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
                 v = d + c2
                 kb = np.int64(np.float64(v) * inv) & (N_BUCKETS - 1)
                 n0 = cnt[kb]
-                n = _relax4(x, buf, off[kb], n0, j - wm if bb & 16 else j, j + wp if bb & 32 else j,
+                n = relax4(x, buf, off[kb], n0, j - wm if bb & 16 else j, j + wp if bb & 32 else j,
                             j + wm if bb & 64 else j, j - wp if bb & 128 else j, v)
                 cnt[kb] = n
                 if n + 4 > cap:
@@ -429,15 +317,6 @@ def grid_buckets(x, leaders_idx, moves, width, c1, c2, buf):
             pending += u
             updates += u
     return updates
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _relax_bfs(x, q, h, cnt, mask, i, v):
-    if v < x[i]:
-        x[i] = v
-        q[(h + cnt) & mask] = i
-        return cnt + 1
-    return cnt
 
 
 @njit(cache=True, nogil=True)
@@ -452,8 +331,7 @@ def grid_bfs(x, leaders_idx, moves, width, c1, q):
         cnt += 1
         if cnt >= mask:
             return -1
-    w = np.uint64(width)
-    one = np.uint64(1)
+    w, one, wp, wm = grid_steps(width)
     updates = 0
     while cnt > 0:
         j = np.uint64(q[h])
@@ -463,183 +341,14 @@ def grid_bfs(x, leaders_idx, moves, width, c1, q):
         v = x[j] + c1
         m = cnt
         if b & 1:
-            cnt = _relax_bfs(x, q, h, cnt, mask, j - w, v)
+            cnt = relax_ring(x, q, h, cnt, mask, j - w, v)
         if b & 2:
-            cnt = _relax_bfs(x, q, h, cnt, mask, j + one, v)
+            cnt = relax_ring(x, q, h, cnt, mask, j + one, v)
         if b & 4:
-            cnt = _relax_bfs(x, q, h, cnt, mask, j + w, v)
+            cnt = relax_ring(x, q, h, cnt, mask, j + w, v)
         if b & 8:
-            cnt = _relax_bfs(x, q, h, cnt, mask, j - one, v)
+            cnt = relax_ring(x, q, h, cnt, mask, j - one, v)
         updates += cnt - m
         if cnt + 4 > mask:
             return -1
     return updates
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _relax_fifo(x, inq, q, h, cnt, mask, i, v):
-    if v < x[i]:
-        x[i] = v
-        if not inq[i]:
-            inq[i] = True
-            q[(h + cnt) & mask] = i
-            return cnt + 1
-    return cnt
-
-
-@njit(cache=True, nogil=True)
-def grid_fifo(x, leaders_idx, moves, width, c1, c2, q):
-    """FIFO label-correcting variant (SPFA) of :func:`grid_event`: exact at termination, but a cell can be
-    re-queued many times behind obstacles. Kept as the variant benchmarked against (returns pops, or -1
-    on queue overflow)."""
-    inq = np.zeros(x.shape[0], dtype=np.bool_)
-    mask = q.shape[0] - 1
-    h = 0
-    cnt = 0
-    for s in leaders_idx:
-        q[cnt] = s
-        cnt += 1
-        inq[s] = True
-        if cnt >= mask:
-            return -1
-    w = np.uint64(width)
-    one = np.uint64(1)
-    wp = w + one
-    wm = w - one
-    pops = 0
-    while cnt > 0:
-        j = np.uint64(q[h])
-        h = (h + 1) & mask
-        cnt -= 1
-        pops += 1
-        inq[j] = False
-        b = moves[j]
-        v = x[j] + c1
-        if b & 1:
-            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - w, v)
-        if b & 2:
-            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + one, v)
-        if b & 4:
-            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + w, v)
-        if b & 8:
-            cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - one, v)
-        if b & 240:
-            v = x[j] + c2
-            if b & 16:
-                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - wm, v)
-            if b & 32:
-                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + wp, v)
-            if b & 64:
-                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j + wm, v)
-            if b & 128:
-                cnt = _relax_fifo(x, inq, q, h, cnt, mask, j - wp, v)
-        if cnt + 8 > mask:
-            return -1
-    return pops
-
-
-# ----------------------------------------------------------------------------- CSR: indexed 4-ary heap
-_NEVER = np.uint32(0xFFFFFFFF)
-_SETTLED = np.uint32(0xFFFFFFFE)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _up(hk, hv, pos, c, key, val):
-    zero = np.uint64(0)
-    one = np.uint64(1)
-    while c > zero:
-        p = (c - one) >> np.uint64(2)
-        if hk[p] <= key:
-            break
-        hk[c] = hk[p]
-        w = hv[p]
-        hv[c] = w
-        pos[w] = np.uint32(c)
-        c = p
-    hk[c] = key
-    hv[c] = val
-    pos[val] = np.uint32(c)
-
-
-@njit(cache=True, nogil=True)
-def csr_event(x, leaders_idx, indptr, indices, weights):
-    """Exact multi-source distances on a CSR graph (row j lists the nodes that read j), in place in ``x``.
-
-    Dijkstra with an indexed 4-ary heap (decrease-key): at most one heap entry per node, so the heap needs
-    n slots and never pops a stale entry; keys sit next to the ids for locality. Indices are unsigned
-    throughout, which removes numba's negative-index checks (2x faster than the signed version and about
-    3x faster than scipy's dijkstra on random geometric graphs). Returns the number of updates.
-    """
-    n = x.shape[0]
-    pos = np.full(n, _NEVER, dtype=np.uint32)
-    hk = np.empty(max(n, 1), dtype=x.dtype)
-    hv = np.empty(max(n, 1), dtype=np.uint32)
-    one = np.uint64(1)
-    four = np.uint64(4)
-    size = np.uint64(0)
-    for s in leaders_idx:
-        hk[size] = 0.0
-        hv[size] = np.uint32(s)
-        pos[s] = np.uint32(size)
-        size += one
-    updates = 0
-    while size > 0:
-        j = np.uint64(hv[0])
-        d = hk[0]
-        pos[j] = _SETTLED
-        size -= one
-        if size > 0:
-            key = hk[size]
-            val = hv[size]
-            c = np.uint64(0)
-            while True:
-                first = four * c + one
-                if first >= size:
-                    break
-                best = first
-                bk = hk[first]
-                last = min(first + four, size)
-                q = first + one
-                while q < last:
-                    if hk[q] < bk:
-                        bk = hk[q]
-                        best = q
-                    q += one
-                if key <= bk:
-                    break
-                hk[c] = bk
-                w = hv[best]
-                hv[c] = w
-                pos[w] = np.uint32(c)
-                c = best
-            hk[c] = key
-            hv[c] = val
-            pos[val] = np.uint32(c)
-        e = np.uint64(indptr[j])
-        end = np.uint64(indptr[j + one])
-        while e < end:
-            i = np.uint64(indices[e])
-            v = d + weights[e]
-            e += one
-            if v < x[i]:
-                p = pos[i]
-                if p == _SETTLED:
-                    continue
-                x[i] = v
-                updates += 1
-                if p == _NEVER:
-                    _up(hk, hv, pos, size, v, np.uint32(i))
-                    size += one
-                else:
-                    _up(hk, hv, pos, np.uint64(p), v, np.uint32(i))
-    return updates
-
-
-@njit(cache=True, nogil=True)
-def max_finite(x):
-    """Largest finite entry (0 if none), without the temporaries of ``x[np.isfinite(x)].max()``."""
-    m = 0.0
-    for v in x:
-        if v > m and v != np.inf:
-            m = v
-    return m

@@ -30,6 +30,9 @@ finishes from the queued cells (:func:`pending`).
 Reading another worker's state to filter a post races with its writes; that is harmless because states
 only decrease (an out-of-date read is larger, so at worst a useless post is sent) and aligned 8-byte loads
 do not tear.
+
+The relax steps are this kernel's own (per-worker counters on their own cache lines, posts across stripe
+edges, late cells); only the branch-free bucket step is the shared :func:`._common.relax4`.
 """
 
 from __future__ import annotations
@@ -38,8 +41,9 @@ import numba as nb
 import numpy as np
 
 from ..._compile import njit
+from ._common import relax4 as _relax4
 from .grid_event import N_BUCKETS as _NB
-from .grid_event import _prefetch_cell, _relax4
+from .grid_event import _prefetch_cell
 
 STRIPE_SHIFT = 7  # stripes of 128 rows: 2 / 128 of the pops take the slow path across a stripe edge
 PARALLEL_MIN_CELLS = 1 << 21  # below this the rounds cost more than a second core gains

@@ -17,6 +17,10 @@ The error norm is the max norm or the RMS norm over *all* followers (settled one
 so the step-size controller behaves like the untiled one. :func:`tiled_fixed` runs RK4 and forward Euler on
 the same passes (no skipping: fixed steps are asked for exactly).
 
+The min term is written out here in three specialised forms (:func:`_tmin`, :func:`_tmin_rule`,
+:func:`_targmin`) rather than taken from :func:`._common.tmin`: on the padded state every load is in bounds
+and an illegal move is a select, which is what lets LLVM vectorise the passes.
+
 The drivers call each parallel kernel from a single place: every call site of a ``parallel=True`` function
 inside a compiled function is compiled on its own (with one call site per stage, the first grid simulation
 took 100 s to compile instead of 41).
@@ -28,7 +32,7 @@ import numba as nb
 import numpy as np
 
 from ..._compile import njit
-from ._common import _A, _E, step_factor
+from ._common import _A, _E, EULER, RK4, RK4_NODES, step_factor
 
 INF = np.inf
 TR = 8  # tile rows
@@ -353,7 +357,6 @@ _P = np.array([
     [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
     [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
 ])
-_RK4_C = np.array([0.0, 0.5, 0.5, 1.0])
 
 
 @njit(cache=True, nogil=True)
@@ -479,7 +482,7 @@ def _rk4_cluster(a0, a1, z0, z1, C, B, x, k0, k, k6, mv, ntc, wp_, w, wp, wm, on
     for m in range(M):
         for st in range(4):
             if st == 1 or st == 3:  # the boundary at the stage time (stage 2 shares stage 1's time)
-                th = (m + _RK4_C[st]) / M
+                th = (m + RK4_NODES[st]) / M
                 for p_ in range(7):
                     bq[p_] = th * (_P[p_, 0] + th * (_P[p_, 1] + th * (_P[p_, 2] + th * _P[p_, 3])))
                 for i in range(z0, z1):
@@ -752,8 +755,6 @@ def tiled_dp45(xin, mv, rows, cols, c1, c2, s0, s1, h, rtol, atol, hmax, max_ste
     return s, h, acc, rej
 
 
-_RK4 = np.array([[0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [1 / 6, 1 / 3, 1 / 3, 1 / 6]])
-_EULER = np.array([[1.0, 0.0, 0.0, 0.0]])
 
 
 @njit(cache=True, nogil=True)
@@ -766,7 +767,7 @@ def tiled_fixed(xin, mv, rows, cols, c1, c2, n_steps, h, order, rule=0, nbands=1
     region (:func:`_fixed_step`); ``nbands``: row bands, one per thread (the caller passes the thread count).
     """
     n = xin.shape[0]
-    tab = _EULER if order == 1 else _RK4
+    tab = EULER if order == 1 else RK4
     n_st = tab.shape[0]
     k0 = np.zeros(n)
     k = np.zeros((6, n))  # rows 1..3 used (_combine views rows up to 5)

@@ -37,14 +37,29 @@ class Topology(NamedTuple):
     costs: np.ndarray
 
 
+def move_offsets(cols: int) -> np.ndarray:
+    """Flat-index offsets of the eight moves ``DIRECTIONS`` (N, E, S, W, NE, SE, SW, NW) on rows of ``cols``
+    cells: cell ``(r, c)`` is state ``r * cols + c``, so move ``(dr, dc)`` adds ``dr * cols + dc``.
+
+    The one place the kernels' side computes the state index of a grid (the compiled kernels use its
+    unsigned form, :func:`._common.grid_steps`).
+
+    Examples
+    --------
+    >>> from biasedmin.engines.numba.topology import move_offsets
+    >>> move_offsets(10).tolist()
+    [-10, 1, 10, -1, -9, 11, 9, -11]
+    """
+    return _frozen((DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64))
+
+
 def topology(model: Graph | GridMap, reverse: bool = False) -> Topology:
     """Kernel topology of a model; ``reverse`` gives who-reads-whom (the same on undirected models)."""
     if isinstance(model, Graph):
         g = model.reverse() if reverse else model
         return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
     if isinstance(model, GridMap):
-        cols = model.shape[1]
-        offs = _frozen((DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64))
+        offs = move_offsets(model.shape[1])
         moves = model.moves.ravel()
         if moves.flags.writeable:
             moves = _frozen(moves.view())
