@@ -13,11 +13,13 @@ entry of ``x`` (leaders at 0, unreachable nodes and obstacles at inf) is left un
 
 The helpers are ``inline="always"``: a kernel that calls one compiles to the code it had with the helper
 written out, as long as the helper is called from the kernel itself (not from another inline helper) and,
-if it loops, returns no tuple; otherwise numba leaves reference counting of the array arguments in the
-kernel's loop, which made the grid and CSR event kernels 1.5-4x slower (measured; hence :func:`heap_down`
-and the written-out min of :func:`trace_path`). Kernels whose speed comes from a specialised form of the min term (the branch-free padded
-grid ODE of :mod:`.grid_ode`, the select-and-unsigned CSR ODE of :mod:`.csr_ode`, the unrolled grid event
-kernels of :mod:`.grid_event`) keep it and say so at the top of their module.
+if it loops, returns no tuple. Otherwise numba leaves reference counting of the array arguments in the
+kernel's loop: that made the branchy grid kernel 2-4x and path walks 1.5-2.8x slower and added NRT calls to
+the CSR kernel (measured), hence :func:`heap_down` and the written-out min of :func:`trace_path`.
+
+Kernels whose speed comes from a specialised form of the min term (the branch-free padded grid ODE of
+:mod:`.grid_ode`, the select-and-unsigned CSR ODE of :mod:`.csr_ode`, the unrolled grid event kernels of
+:mod:`.grid_event`) keep it and say so at the top of their module.
 """
 
 from __future__ import annotations

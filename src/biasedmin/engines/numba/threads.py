@@ -40,6 +40,7 @@ def decide(requested: int | None = None) -> int:
 
     Examples
     --------
+    >>> import numba
     >>> from biasedmin.engines.numba import threads
     >>> threads.decide(1)
     1
