@@ -14,7 +14,7 @@ from error_catalogue import CATALOGUE, UsageError, exit_code
 import biasedmin as bm
 from biasedmin import cli
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_catalogue_is_large_and_unique():

@@ -18,7 +18,7 @@ import pytest
 
 import biasedmin as bm
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SRC = str(ROOT / "src")
 SMALL_MAP = "type octile\nheight 3\nwidth 4\nmap\n....\n.@@.\n....\n"
 

@@ -22,7 +22,7 @@ import pytest
 
 import biasedmin as bm
 
-SRC = str(Path(__file__).resolve().parents[1] / "src")
+SRC = str(Path(__file__).resolve().parents[2] / "src")
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="signals and fork: POSIX")
 
 
@@ -286,7 +286,7 @@ def test_item22_compile_command_compiles_ahead(tmp_path):
 
 
 def test_item22_make_compiles_before_demo_and_tests():
-    make = (Path(__file__).resolve().parents[1] / "Makefile").read_text()
+    make = (Path(__file__).resolve().parents[2] / "Makefile").read_text()
     for target, runner in (("test", "pytest"), ("demo", "biasedmin demo")):
         recipe = make.split(f"\n{target}:", 1)[1].split("\n\n", 1)[0]
         assert "biasedmin compile" in recipe and recipe.index("biasedmin compile") < recipe.index(runner), recipe
