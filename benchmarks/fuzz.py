@@ -4,8 +4,8 @@
     PYTHONPATH=src python benchmarks/fuzz.py --targets movingai,cli --budget 60
     PYTHONPATH=src python benchmarks/fuzz.py --atheris movingai -- -max_total_time=60   # coverage-guided (optional)
 
-The targets and strategies are those of ``tests/test_reliability_fuzz.py`` (its in-suite run is a fixed small
-budget). An escape is any exception other than a ``BiasedMinError`` subclass (CLI: an exit code other than
+The targets and strategies are those of ``tests/regressions/test_reliability_fuzz.py`` (its in-suite run is a fixed
+small budget). An escape is any exception other than a ``BiasedMinError`` subclass (CLI: an exit code other than
 0/2/3/4/5, a traceback, or a multi-line error), an input file modified, or an input that took longer than
 ``--timeout`` seconds (a hang). Exit status 1 when anything escaped.
 """
@@ -21,7 +21,8 @@ from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "tests"))  # error_catalogue, imported by the fuzz targets
+sys.path.insert(0, str(ROOT / "tests" / "regressions"))
 sys.path.insert(0, str(ROOT / "src"))
 
 
@@ -147,7 +148,7 @@ def run_atheris(name: str, argv: list[str]) -> None:  # pragma: no cover - optio
     atheris.Fuzz()
 
 
-#: the parser targets of tests/test_reliability_fuzz.py, plus the CLI
+#: the parser targets of tests/regressions/test_reliability_fuzz.py, plus the CLI
 TARGET_NAMES = ["edgelist", "movingai", "scen", "image_png", "image_pgm", "ros", "read_map", "cli"]
 
 

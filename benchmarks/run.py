@@ -313,7 +313,7 @@ def ode_case(quick: bool, budget: float) -> list[dict]:
     """Work-precision comparison on the paper's maze experiment, then fixed-step RK4 against numpy.
 
     Every run is scored by its max abs error over all snapshots against a tight reference (our DP45 at
-    rtol 1e-12, RMS norm; ``tests/test_fast_ode.py`` checks that kernel against solve_ivp's DOP853). For
+    rtol 1e-12, RMS norm; ``tests/engines/numba/test_grid_ode.py`` checks that kernel against solve_ivp's DOP853). For
     each solve_ivp tolerance the ratio is solve_ivp's time over the time of our fastest run whose error is
     no larger ("matched accuracy").
     """

@@ -1,8 +1,8 @@
 """Generate ``docs/errors.md`` (the error hierarchy, CLI exit codes and the bad-input catalogue).
 
 The table is produced by running every entry of ``tests/error_catalogue.py`` and recording the message it
-actually raised (temporary folders shown as ``<tmp>``). ``tests/test_reliability_catalogue.py`` regenerates it
-and fails when the committed file is stale.
+actually raised (temporary folders shown as ``<tmp>``). ``tests/regressions/test_reliability_catalogue.py``
+regenerates it and fails when the committed file is stale.
 
     PYTHONPATH=src python docs/gen_errors.py          # rewrite docs/errors.md
     PYTHONPATH=src python docs/gen_errors.py --check  # exit 1 if it is stale
@@ -104,8 +104,8 @@ def render() -> str:
               "atomically (temporary file + rename) and never replace the input map; an existing output is "
               "replaced only with `--force`.", "",
               f"## Catalogue of bad inputs ({len(CATALOGUE)} entries)", "",
-              "Each row is a test in `tests/test_reliability_catalogue.py`; the message is the one actually "
-              "raised (temporary folders shown as `<tmp>`).", "",
+              "Each row is a test in `tests/regressions/test_reliability_catalogue.py`; the message is the one "
+              "actually raised (temporary folders shown as `<tmp>`).", "",
               "| id | area | input | error class | exit | message |", "|---|---|---|---|---|---|"]
     for e in CATALOGUE:
         with tempfile.TemporaryDirectory() as d:

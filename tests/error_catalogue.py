@@ -1,6 +1,6 @@
 """The catalogue of bad inputs: each entry triggers one kind of error and says which class and message.
 
-Used by ``tests/test_reliability_catalogue.py`` (every entry raises its class with its fragment; CLI entries
+Used by ``tests/regressions/test_reliability_catalogue.py`` (every entry raises its class with its fragment; CLI entries
 also exit with the class's code and a one-line message) and by ``docs/gen_errors.py`` (the table in
 ``docs/errors.md``). A trigger takes a fresh temporary folder (for the files it writes) and raises.
 CLI triggers call the typer app with ``standalone_mode=False`` so the error itself propagates; the exit code
