@@ -4,6 +4,46 @@ Leaders (destinations) hold ``x_i = 0``; every follower obeys
 ``eps * dx_i/dt = -x_i + min_{j in N(i)} (x_j + w_ij)``; the equilibrium is the distance to the nearest
 destination and following argmin neighbours (parents) traces shortest paths.
 
+Models
+------
+Graph               -- a weighted graph in CSR form (from_edges, from_scipy, from_networkx)
+GridMap             -- an occupancy grid (from_image, from_ros, from_movingai); states index every cell
+
+Solving and running the protocol
+--------------------------------
+solve               -- the equilibrium: distances to the nearest destination, as a DistanceField
+DistanceField       -- what solve returns: distances, parents, path, all_paths
+simulate            -- the continuous-time dynamics integrated and sampled, as a Trajectory
+Trajectory          -- what simulate returns: times, states, residuals
+iterate             -- discrete-time rounds under a schedule, as an IterationResult
+IterationResult     -- what iterate returns: final states, rounds, convergence
+Consensus           -- a stateful network that keeps running while the graph and the links change
+
+Coverage
+--------
+cover               -- a coverage path over a GridMap, as a CoveragePlan
+CoveragePlan        -- what cover returns: path, covered cells, metrics
+coverage_metrics    -- the metrics of a coverage path
+
+Errors and warnings
+-------------------
+BiasedMinError      -- base of every error biasedmin raises on purpose (a ValueError)
+GraphError          -- a malformed graph
+MapFormatError      -- a map, image, scenario or YAML file that cannot be read
+DestinationError    -- bad destinations, sources or cells
+ParameterError      -- a numeric or option argument out of range
+UnreachableError    -- a node that reaches no destination
+ConvergenceError    -- a run that did not converge within its budget
+OutputError         -- an output that cannot be written
+ConvergenceWarning  -- a run stopped at its budget before reaching its fixed point
+StepSizeWarning     -- a fixed step beyond the stability limit was clamped
+
+Modules
+-------
+datasets            -- the paper's graph and maze, generated mazes and floor plans, shipped maps
+io                  -- readers and writers for every supported format
+protocol            -- the paper's equations: right-hand side, residual, parents, bounds
+
 Examples
 --------
 >>> import biasedmin as bm
@@ -22,26 +62,29 @@ from .coverage import CoveragePlan, cover, coverage_metrics
 from .errors import (
     BiasedMinError,
     ConvergenceError,
+    ConvergenceWarning,
     DestinationError,
     GraphError,
     MapFormatError,
     OutputError,
     ParameterError,
+    StepSizeWarning,
     UnreachableError,
 )
 from .field import DistanceField
 from .graph import Graph
 from .grid import GridMap
-from .iterate import ConvergenceWarning, IterationResult, iterate
-from .simulate import StepSizeWarning, Trajectory, simulate
+from .iterate import IterationResult, iterate
+from .simulate import Trajectory, simulate
 from .solve import solve
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BiasedMinError", "ConvergenceError", "DestinationError", "GraphError", "MapFormatError", "OutputError",
-    "ParameterError", "UnreachableError", "DistanceField", "Graph", "GridMap", "IterationResult",
-    "ConvergenceWarning", "StepSizeWarning", "Trajectory", "datasets", "io", "iterate", "protocol", "simulate",
-    "solve", "cover", "CoveragePlan", "coverage_metrics",
+    "Graph", "GridMap",
+    "solve", "DistanceField", "simulate", "Trajectory", "iterate", "IterationResult", "Consensus",
+    "cover", "CoveragePlan", "coverage_metrics",
+    "BiasedMinError", "GraphError", "MapFormatError", "DestinationError", "ParameterError", "UnreachableError",
+    "ConvergenceError", "OutputError", "ConvergenceWarning", "StepSizeWarning",
+    "datasets", "io", "protocol",
 ]
-__all__ += ["Consensus"]

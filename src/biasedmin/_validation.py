@@ -1,17 +1,52 @@
-"""One place that turns user input (models, destinations, x0, parameters) into canonical arrays."""
+"""The one validation path: every entry point turns user input into canonical form here, before any work.
+
+As scipy.sparse.csgraph's ``validate_graph``, :func:`validate` is the first call of every public routine
+that takes a model and destinations (``solve``, ``simulate``, ``iterate``, ``Consensus``; ``cover`` and the
+Dask engine check their cells with the same :func:`~biasedmin.grid.check_cells`). It checks that the model
+is a :class:`~biasedmin.Graph` or :class:`~biasedmin.GridMap` (both validated once, on construction) and turns
+the destinations into the canonical flat leader mask over the model's state index. One error class per kind
+of error: a bad model -> :class:`~biasedmin.BiasedMinError`, bad destinations or cells ->
+:class:`~biasedmin.DestinationError`, bad numbers and options (connectivity included) ->
+:class:`~biasedmin.ParameterError`.
+
+Examples
+--------
+>>> import biasedmin as bm
+>>> from biasedmin._validation import validate
+>>> g, dest = bm.datasets.paper_graph()
+>>> model, leaders = validate(g, dest)
+>>> leaders.shape, int(leaders.sum())
+((10,), 1)
+"""
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from .errors import BiasedMinError, DestinationError, ParameterError
 from .graph import Graph
-from .grid import GridMap
+from .grid import GridMap, check_cells, check_connectivity, parse_cells
+
+__all__ = ["Model", "Problem", "validate", "check_model", "check_cells", "check_connectivity", "leaders_mask",
+           "node_index", "state_shape", "positive", "seed_int", "initial_states"]
 
 Model = Graph | GridMap
+
+
+class Problem(NamedTuple):
+    """A validated model and its destinations as a flat boolean leader mask (length ``model.n_states``)."""
+
+    model: Model
+    leaders: np.ndarray
+
+
+def validate(model: Any, destinations: Any) -> Problem:
+    """Check a model and its destinations once; return them in canonical form (see the module docstring)."""
+    model = check_model(model)
+    return Problem(model, leaders_mask(model, destinations))
 
 
 def check_model(model: Any) -> Model:
@@ -21,7 +56,7 @@ def check_model(model: Any) -> Model:
 
 
 def state_shape(model: Model) -> tuple[int, ...]:
-    return (model.n_nodes,) if isinstance(model, Graph) else model.shape
+    return model.state_shape
 
 
 def node_index(model: Model, node: Any, what: str = "node") -> int:
@@ -42,8 +77,7 @@ def node_index(model: Model, node: Any, what: str = "node") -> int:
         if not 0 <= i < model.n_nodes:
             raise DestinationError(f"{what} {i} is out of range: the graph has nodes 0..{model.n_nodes - 1}")
         return i
-    r, c = model.check_cell(node, what)
-    return r * model.shape[1] + c
+    return model.state_index(model.check_cell(node, what))
 
 
 def _show(node: Any) -> str:
@@ -56,8 +90,8 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
     On a labelled graph (:attr:`Graph.labels`) ids are labels. A (row, col) pair or a (k, 2) array on a
     graph is refused: cells are for grids.
     """
-    n = model.n_nodes if isinstance(model, Graph) else model.shape[0] * model.shape[1]
-    shape = state_shape(model)
+    n = model.n_states
+    shape = model.state_shape
     if destinations is None:
         raise DestinationError("no destinations given: BMC needs at least one leader")
     if (isinstance(model, Graph) and model.labels is not None
@@ -70,7 +104,7 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
         mask = np.zeros(n, dtype=bool)
         for d in destinations:
             r, c = model.check_cell(d, "destination")
-            mask[r * shape[1] + c] = True
+            mask[model.state_index((r, c))] = True
         return mask
     try:
         arr = np.asarray(destinations) if not isinstance(destinations, (list, tuple)) or destinations else None
@@ -84,7 +118,7 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
         if isinstance(model, GridMap):
             blocked = mask & ~model.free.ravel()
             if blocked.any():
-                r, c = divmod(int(np.flatnonzero(blocked)[0]), shape[1])
+                r, c = model.cell_of(np.flatnonzero(blocked)[0])
                 raise DestinationError(f"destination {(r, c)} is on an obstacle")
         if not mask.any():
             raise DestinationError("no destinations given: BMC needs at least one leader")
@@ -119,15 +153,7 @@ def _iter_nodes(model: Model, items: Any) -> list:
             return [int(v) if isinstance(v, (np.integer,)) else v for v in arr.ravel().tolist()]
         except Exception:  # noqa: BLE001
             raise DestinationError(f"destinations must be node ids, got {items!r}") from None
-    arr = np.asarray(items, dtype=object) if not isinstance(items, np.ndarray) else items
-    if isinstance(items, tuple) and len(items) == 2 and all(isinstance(v, (int, np.integer)) for v in items):
-        return [items]
-    if arr.ndim == 1 and arr.shape[0] == 2 and all(isinstance(v, (int, np.integer)) for v in arr.tolist()):
-        return [tuple(arr.tolist())]
-    try:
-        return [tuple(v) for v in np.asarray(items).reshape(-1, 2).tolist()]
-    except Exception:  # noqa: BLE001
-        raise DestinationError(f"destinations on a grid must be (row, col) cells, got {items!r}") from None
+    return parse_cells(items, "destinations")
 
 
 def labels_of(model: Graph, items: Any) -> list:
@@ -163,7 +189,7 @@ def seed_int(seed: Any) -> int:
 
 def initial_states(model: Model, x0: Any, seed: Any, scale: float) -> np.ndarray | None:
     """Flat initial states: "zeros", "random" (uniform on [0, scale)), "high" (scale), or an array."""
-    n = int(np.prod(state_shape(model)))
+    n = model.n_states
     if x0 is None:
         return None
     if isinstance(x0, str):
@@ -179,8 +205,8 @@ def initial_states(model: Model, x0: Any, seed: Any, scale: float) -> np.ndarray
         arr = np.array(x0, dtype=np.float64)
     except (TypeError, ValueError):
         raise ParameterError("x0 must be an array of numbers") from None
-    if arr.shape != state_shape(model) and arr.shape != (n,):
-        raise ParameterError(f"x0 has shape {arr.shape}, expected {state_shape(model)}")
+    if arr.shape != model.state_shape and arr.shape != (n,):
+        raise ParameterError(f"x0 has shape {arr.shape}, expected {model.state_shape}")
     arr = arr.ravel()
     if isinstance(model, GridMap):
         free = model.free.ravel()

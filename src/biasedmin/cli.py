@@ -519,7 +519,7 @@ def simulate(
         return
     import warnings
 
-    from .iterate import ConvergenceWarning
+    from .errors import ConvergenceWarning
 
     with warnings.catch_warnings():  # reported below as one line (or ConvergenceError under --strict)
         warnings.simplefilter("ignore", ConvergenceWarning)

@@ -21,14 +21,14 @@ from typing import Any
 import numpy as np
 
 from ._validation import (
-    check_model,
+    check_cells,
     initial_states,
     labels_of,
-    leaders_mask,
     node_index,
     positive,
     seed_int,
     state_shape,
+    validate,
 )
 from .engines.numba import _common as K
 from .engines.numba import comm as C
@@ -37,7 +37,7 @@ from .engines.numba.topology import topology
 from .errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from .field import DistanceField
 from .graph import Graph
-from .grid import DIRECTIONS, GridMap
+from .grid import GridMap
 
 __all__ = ["Consensus", "run_script", "load_events"]
 
@@ -139,7 +139,7 @@ class Consensus:
                  mode: str = "discrete", max_gap: int = 1, max_delay: int = 0, delay: str = "uniform",
                  loss: float = 0.0, noise: float = 0.0, p_active: float = 0.5, rule: str = "bmc",
                  remedy: str | None = None, x0_scale: float = 1.0) -> None:
-        model = check_model(model)
+        model, leaders = validate(model, destinations)
         if mode not in MODES:
             raise ParameterError(f"mode must be one of {MODES}, got {mode!r}")
         if rule not in RULES:
@@ -170,7 +170,7 @@ class Consensus:
         self._model0 = model
         if self._is_grid:
             self._free = model.free.copy()
-            self._n = int(np.prod(model.shape))
+            self._n = model.n_states
             self._n_slots = 8 * self._n
         else:
             self._indptr = model.indptr
@@ -179,7 +179,7 @@ class Consensus:
             self._n = model.n_nodes
             self._n_slots = int(self._indices.shape[0])
         self._alive = np.ones(self._n, dtype=bool)
-        self._leaders = leaders_mask(model, destinations)
+        self._leaders = leaders
         if self.noise > 0 and self.noise >= self._w_min():
             raise ParameterError(f"noise={self.noise} must be smaller than the smallest weight {self._w_min()}: "
                                  "otherwise noisy minima can drift down without bound")
@@ -350,7 +350,7 @@ class Consensus:
         Warns (:class:`~biasedmin.ConvergenceWarning`) or with ``strict`` raises
         :class:`~biasedmin.ConvergenceError` when the budget runs out.
         """
-        from .iterate import ConvergenceWarning
+        from .errors import ConvergenceWarning
 
         if self.mode == "continuous":
             used, ok = self._continuous_until(1e-12 if tol is None else positive(tol, "tol"), max_rounds)
@@ -552,17 +552,8 @@ class Consensus:
     # ------------------------------------------------------------------ changes
     def _flat_nodes(self, nodes: Any, what: str, must_be_free: bool = True) -> np.ndarray:
         if self._is_grid:
-            cells = _cells(nodes, what)
-            rows, cols = self._model0.shape
-            out = []
-            for r, c in cells:
-                if not (0 <= r < rows and 0 <= c < cols):
-                    raise DestinationError(f"{what} {(r, c)} is outside the map (rows 0..{rows - 1}, "
-                                           f"cols 0..{cols - 1})")
-                if must_be_free and not self._free[r, c]:
-                    raise DestinationError(f"{what} {(r, c)} is an obstacle")
-                out.append(r * cols + c)
-            return np.asarray(out, dtype=np.int64)
+            cells = check_cells(nodes, self._free.shape, self._free, what, must_be_free)  # free: the current map
+            return np.asarray(self._model0.state_index(cells), dtype=np.int64).reshape(-1)
         if self._model0.labels is not None:  # a graph from networkx: labels (tuples such as (r, c) included)
             ids = labels_of(self._model0, nodes)
         else:
@@ -589,8 +580,7 @@ class Consensus:
         if self.loss == 0:
             return
         if self._is_grid:
-            cols = self._model0.shape[1]
-            offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+            offs = self._model0.offsets
             for k in range(8):
                 src = idx - offs[k]
                 ok = (src >= 0) & (src < self._n)
@@ -600,8 +590,7 @@ class Consensus:
 
     def _init_recv(self) -> None:
         if self._is_grid:
-            cols = self._model0.shape[1]
-            offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+            offs = self._model0.offsets
             src = np.arange(self._n)
             for k in range(8):
                 j = src + offs[k]
@@ -761,16 +750,6 @@ class Consensus:
     def __repr__(self) -> str:
         comm = f", max_gap={self.max_gap}, max_delay={self.max_delay}, loss={self.loss}, noise={self.noise}"
         return f"Consensus({self.mode}, n={self._n}, round={self.round}{comm})"
-
-
-def _cells(items: Any, what: str) -> list[tuple[int, int]]:
-    try:
-        arr = np.asarray(items)
-        if arr.dtype == object or not np.issubdtype(arr.dtype, np.integer):
-            raise TypeError
-        return [tuple(int(v) for v in row) for row in arr.reshape(-1, 2).tolist()] if arr.size else []
-    except (TypeError, ValueError):
-        raise DestinationError(f"{what} must be (row, col) cells of integers, got {items!r}") from None
 
 
 def _min_term(model: Any, x: np.ndarray) -> np.ndarray:

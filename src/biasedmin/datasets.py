@@ -6,24 +6,17 @@ from pathlib import Path
 
 import numpy as np
 
+from ._floorplans import corridor_tree, floor_plan, open_rectangle, room_grid
+from ._mazes import PAPER_MAZE_FREE, maze, paper_maze
 from .graph import Graph
 from .grid import GridMap
 
-__all__ = ["paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS"]
-
-# --- mazes (grid engineer): generators live in _mazes.py
-from ._mazes import PAPER_MAZE_FREE, maze, paper_maze  # noqa: E402
-
-__all__ += ["maze", "paper_maze", "PAPER_MAZE_FREE"]
-# --- end mazes
-
-# coverage maps (generated floor plans, room grids, corridor trees)
-from ._floorplans import corridor_tree, floor_plan, open_rectangle, room_grid  # noqa: E402
-
-__all__ += ["floor_plan", "open_rectangle", "room_grid", "corridor_tree"]
-
-# small maps shipped in the package (biasedmin/data/), so examples run from a fresh clone or a wheel
-__all__ += ["sample_map_path", "small_arena", "SAMPLE_MAPS"]
+__all__ = [
+    "paper_graph", "PAPER_GRAPH_EDGES", "PAPER_GRAPH_POSITIONS",  # the paper's 10-node example
+    "maze", "paper_maze", "PAPER_MAZE_FREE",  # mazes (generators in _mazes.py)
+    "floor_plan", "open_rectangle", "room_grid", "corridor_tree",  # coverage maps (in _floorplans.py)
+    "sample_map_path", "small_arena", "SAMPLE_MAPS",  # small maps shipped in the package (biasedmin/data/)
+]
 
 #: Names of the maps in the package data, each ``biasedmin/data/<name>.map`` (MovingAI format).
 SAMPLE_MAPS = ("arena",)
@@ -58,6 +51,7 @@ def small_arena() -> GridMap:
     from .io import read_movingai
 
     return read_movingai(sample_map_path("arena"))
+
 
 #: Edges (paper numbering, 1-based) and weights of the reconstructed 10-node example.
 PAPER_GRAPH_EDGES = [

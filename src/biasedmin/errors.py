@@ -69,6 +69,16 @@ class OutputError(BiasedMinError):
     """An output cannot be written (unwritable path, would overwrite an input or an existing file)."""
 
 
+# Warnings live here too, below every module that issues them (iterate, simulate and Consensus all warn
+# ConvergenceWarning), so that no api module imports another one for a warning class.
+class ConvergenceWarning(UserWarning):
+    """A run stopped at its budget (``max_rounds``, ``t_end``) before reaching its fixed point."""
+
+
+class StepSizeWarning(UserWarning):
+    """A fixed step beyond the stability limit was clamped."""
+
+
 __all__ = [
     "BiasedMinError",
     "GraphError",
@@ -78,4 +88,6 @@ __all__ = [
     "UnreachableError",
     "ConvergenceError",
     "OutputError",
+    "ConvergenceWarning",
+    "StepSizeWarning",
 ]

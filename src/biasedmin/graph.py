@@ -54,7 +54,7 @@ class Graph:
     """
 
     __slots__ = ("indptr", "indices", "weights", "n_nodes", "directed", "labels", "_label_ids", "_reverse",
-                 "_engine_cache", "__weakref__")
+                 "_engine_cache", "_min_weight", "__weakref__")
 
     def __init__(self, indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, directed: bool,
                  labels: Sequence[Hashable] | None = None) -> None:
@@ -68,6 +68,7 @@ class Graph:
         self._label_ids: dict | None = None
         self._reverse: Graph | None = None
         self._engine_cache: dict = {}  # derived structures engines keep (the arrays are read-only)
+        self._min_weight: float | None = None
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -257,6 +258,30 @@ class Graph:
         """Number of edges (undirected edges counted once)."""
         m = int(self.indices.shape[0])
         return m if self.directed else m // 2
+
+    @property
+    def n_states(self) -> int:
+        """Length of a state vector: one state per node (state ``i`` is node ``i``), as :attr:`n_nodes`."""
+        return self.n_nodes
+
+    @property
+    def state_shape(self) -> tuple[int]:
+        """Shape of the states and distances the api returns: ``(n_nodes,)``."""
+        return (self.n_nodes,)
+
+    @property
+    def min_weight(self) -> float:
+        """The smallest edge weight (1.0 on a graph without edges): the unit of residual tolerances.
+
+        Examples
+        --------
+        >>> import biasedmin as bm
+        >>> bm.Graph.from_edges([0, 1], [1, 2], [0.5, 2.0]).min_weight
+        0.5
+        """
+        if self._min_weight is None:
+            self._min_weight = float(self.weights.min()) if self.weights.size else 1.0
+        return self._min_weight
 
     def neighbors(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Out-neighbours of node ``i`` (a node id, not a label) and the weights ``w_ij``."""

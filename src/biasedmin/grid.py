@@ -4,19 +4,27 @@ Cells are ``(row, col)`` with row 0 at the top. Neighbours are implicit: ``conne
 orthogonal moves (cost 1), ``connectivity=8`` adds diagonals (cost sqrt(2)); without ``corner_cutting`` a
 diagonal move needs both orthogonal cells beside it free (the MovingAI rule). Costs are multiplied by
 ``resolution`` so that distances come out in map units (metres for a ROS map).
+
+State index: state vectors (``x0``, the engines' flat states) cover *every* cell, free or not, in row-major
+order: cell ``(r, c)`` is state ``r * cols + c`` (:meth:`GridMap.state_index`, :meth:`GridMap.cell_of`), there
+are :attr:`GridMap.n_states` ``= rows * cols`` of them, and move ``DIRECTIONS[k]`` goes from state ``i`` to
+``i + GridMap.offsets[k]``. Obstacles hold ``inf``. :attr:`GridMap.n_nodes` counts the free cells only: they
+are the nodes of :meth:`GridMap.graph`, numbered by :attr:`GridMap.node_ids` (a different, dense numbering).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import DestinationError, MapFormatError
+from .errors import DestinationError, MapFormatError, ParameterError
 
-__all__ = ["GridMap", "DIRECTIONS"]
+__all__ = ["GridMap", "DIRECTIONS", "check_connectivity", "check_cells", "parse_cells",
+           "register_reader"]
 
 #: The eight moves (drow, dcol) in bit order: N, E, S, W, then NE, SE, SW, NW.
 DIRECTIONS = np.array([(-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1)], dtype=np.int64)
@@ -63,8 +71,7 @@ class GridMap:
             if not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.bool_)):
                 raise MapFormatError(f"a grid's free mask must be boolean (True = free), got dtype {arr.dtype}")
             arr = arr != 0
-        if connectivity not in (4, 8):
-            raise MapFormatError(f"connectivity must be 4 or 8, got {connectivity!r}")
+        connectivity = check_connectivity(connectivity)
         resolution = float(resolution)
         if not (math.isfinite(resolution) and resolution > 0):
             raise MapFormatError(f"resolution must be a finite number > 0, got {resolution!r}")
@@ -83,6 +90,7 @@ class GridMap:
         self.origin = (ox, oy)
         self._moves: np.ndarray | None = None
         self._node_ids: np.ndarray | None = None
+        self._offsets: np.ndarray | None = None
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -95,8 +103,63 @@ class GridMap:
 
     @property
     def n_nodes(self) -> int:
-        """Number of nodes (free cells)."""
+        """Number of nodes: the free cells. State vectors are longer (every cell): see :attr:`n_states`."""
         return self.n_free
+
+    @property
+    def n_states(self) -> int:
+        """Length of a flat state vector: every cell, free or not (``rows * cols``), see the state index."""
+        return int(self.free.size)
+
+    @property
+    def state_shape(self) -> tuple[int, int]:
+        """Shape of the states and distances the api returns: the map's ``(rows, cols)``."""
+        return self.shape
+
+    @property
+    def min_weight(self) -> float:
+        """The cheapest move, an orthogonal step: ``resolution`` (the unit of residual tolerances)."""
+        return self.resolution
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """int64 array (8,): state-index step of each move, ``DIRECTIONS[k, 0] * cols + DIRECTIONS[k, 1]``.
+
+        Read-only. Move ``k`` from state ``i`` (when bit ``k`` of :attr:`moves` is set there) reaches state
+        ``i + offsets[k]``.
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> bm.GridMap(np.ones((3, 5), bool)).offsets.tolist()
+        [-5, 1, 5, -1, -4, 6, 4, -6]
+        """
+        if self._offsets is None:
+            offs = (DIRECTIONS[:, 0] * self.shape[1] + DIRECTIONS[:, 1]).astype(np.int64)
+            offs.flags.writeable = False
+            self._offsets = offs
+        return self._offsets
+
+    def state_index(self, cell: Any) -> Any:
+        """State index ``r * cols + c`` of a ``(row, col)`` cell, or of each row of a (k, 2) array (unchecked).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> grid = bm.GridMap(np.ones((3, 5), bool))
+        >>> grid.state_index((2, 1)), grid.cell_of(11)
+        (11, (2, 1))
+        """
+        if type(cell) is tuple and len(cell) == 2:  # the common call, one checked cell: no array round trip
+            return int(cell[0]) * self.shape[1] + int(cell[1])
+        rc = np.asarray(cell, dtype=np.int64)
+        idx = rc[..., 0] * self.shape[1] + rc[..., 1]
+        return int(idx) if idx.ndim == 0 else idx
+
+    def cell_of(self, index: int) -> tuple[int, int]:
+        """The ``(row, col)`` cell of a state index (the inverse of :meth:`state_index`)."""
+        r, c = divmod(int(index), self.shape[1])
+        return r, c
 
     @property
     def step_costs(self) -> np.ndarray:
@@ -140,19 +203,11 @@ class GridMap:
 
     def check_cell(self, cell: Any, what: str = "cell") -> tuple[int, int]:
         """Validate a (row, col) cell: inside the map and free; return it as a tuple of ints."""
-        try:
-            r, c = (int(v) for v in cell)
-            exact = all(isinstance(v, (int, np.integer, str)) or float(v) == int(v) for v in cell)  # not 1.5 -> 1
-        except (TypeError, ValueError, OverflowError):
-            raise DestinationError(f"{what} must be a (row, col) pair of integers, got {cell!r}") from None
-        if not exact:
-            raise DestinationError(f"{what} must be a (row, col) pair of integers, got {cell!r}")
-        rows, cols = self.shape
-        if not (0 <= r < rows and 0 <= c < cols):
-            raise DestinationError(f"{what} {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")
-        if not self.free[r, c]:
-            raise DestinationError(f"{what} {(r, c)} is on an obstacle")
-        return r, c
+        return _check_cell(cell, self.shape, self.free, what, True)
+
+    def check_cells(self, cells: Any, what: str = "cell", need_free: bool = True) -> list[tuple[int, int]]:
+        """Validate one (row, col) cell or a sequence of cells; see :func:`check_cells`."""
+        return check_cells(cells, self.shape, self.free, what, need_free)
 
     # ------------------------------------------------------------------ conversions
     def graph(self):
@@ -204,29 +259,121 @@ class GridMap:
     @classmethod
     def from_image(cls, path: str | Path, **kwargs: Any) -> GridMap:
         """Read a PNG/PGM/BMP/JPEG occupancy image (light = free); see :func:`biasedmin.io.read_image`."""
-        from .io import read_image
-
-        return read_image(path, **kwargs)
+        return _read("image", path, **kwargs)
 
     @classmethod
     def from_ros(cls, yaml_path: str | Path, **kwargs: Any) -> GridMap:
         """Read a ROS map_server YAML + image; see :func:`biasedmin.io.read_ros`."""
-        from .io import read_ros
-
-        return read_ros(yaml_path, **kwargs)
+        return _read("ros", yaml_path, **kwargs)
 
     @classmethod
     def from_movingai(cls, map_path: str | Path, **kwargs: Any) -> GridMap:
-        """Read a MovingAI ``.map`` file; see :func:`biasedmin.io.read_movingai`."""
-        from .io import read_movingai
+        """Read a MovingAI ``.map`` file; see :func:`biasedmin.io.read_movingai`.
 
-        return read_movingai(map_path, **kwargs)
+        Examples
+        --------
+        >>> import biasedmin as bm, os, tempfile
+        >>> f = os.path.join(tempfile.mkdtemp(), "t.map")
+        >>> _ = open(f, "w").write("type octile\\nheight 1\\nwidth 3\\nmap\\n.@.\\n")
+        >>> bm.GridMap.from_movingai(f).free.tolist()
+        [[True, False, True]]
+        """
+        return _read("movingai", map_path, **kwargs)
 
     def __repr__(self) -> str:
         return (
             f"GridMap(shape={self.shape}, n_free={self.n_free}, connectivity={self.connectivity}, "
             f"corner_cutting={self.corner_cutting}, resolution={self.resolution})"
         )
+
+
+def check_connectivity(connectivity: Any) -> int:
+    """A grid's connectivity, 4 or 8 (:class:`~biasedmin.ParameterError` otherwise): the one check of it.
+
+    Examples
+    --------
+    >>> from biasedmin.grid import check_connectivity
+    >>> check_connectivity(8)
+    8
+    """
+    if isinstance(connectivity, (bool, np.bool_)) or connectivity not in (4, 8):
+        raise ParameterError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    return int(connectivity)
+
+
+def check_cells(cells: Any, shape: tuple[int, int], free: Any, what: str = "cell",
+                need_free: bool = True) -> list[tuple[int, int]]:
+    """Validate ``(row, col)`` cells against a map of ``shape`` with free mask ``free``: the one cell check.
+
+    ``cells`` is one pair or a sequence / (k, 2) array of pairs. Each must be a pair of integers inside the
+    map and, with ``need_free``, on a free cell; at least one is needed. ``free`` is any array indexable by
+    ``free[r, c]`` (numpy, Zarr or Dask), so engines that hold no :class:`GridMap` check cells the same way.
+    Raises :class:`~biasedmin.DestinationError` naming the cell and ``what`` it is.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.grid import check_cells
+    >>> free = np.array([[True, False], [True, True]])
+    >>> check_cells([(0, 0), (1, 1)], free.shape, free, "goal")
+    [(0, 0), (1, 1)]
+    >>> check_cells((0, 1), free.shape, free, "goal")
+    Traceback (most recent call last):
+    ...
+    biasedmin.errors.DestinationError: goal (0, 1) is on an obstacle
+    """
+    items = parse_cells(cells, what)
+    if not items:
+        need = "BMC needs at least one leader" if what == "destination" else "at least one is needed"
+        raise DestinationError(f"no {what} given: {need}")
+    return [_check_cell(c, shape, free, what, need_free) for c in items]
+
+
+def parse_cells(cells: Any, what: str = "cell") -> list[tuple]:
+    """``cells`` (one ``(row, col)`` pair, or a sequence / (k, 2) array of pairs) as a list of pairs, unchecked."""
+    if isinstance(cells, (tuple, list, np.ndarray)) and len(cells) == 2 and all(np.ndim(v) == 0 for v in cells):
+        return [tuple(cells)]  # one (row, col) pair
+    try:
+        arr = np.asarray(cells)
+        if arr.dtype == object:  # ragged, or not numbers at all
+            raise ValueError
+        return [tuple(v) for v in arr.reshape(-1, 2).tolist()]
+    except (TypeError, ValueError):
+        raise DestinationError(f"{what} must be (row, col) cells, got {cells!r}") from None
+
+
+def _check_cell(cell: Any, shape: tuple[int, int], free: Any, what: str, need_free: bool) -> tuple[int, int]:
+    try:
+        r, c = (int(v) for v in cell)
+        exact = all(isinstance(v, (int, np.integer, str)) or float(v) == int(v) for v in cell)  # not 1.5 -> 1
+    except (TypeError, ValueError, OverflowError):
+        raise DestinationError(f"{what} must be a (row, col) pair of integers, got {cell!r}") from None
+    if not exact:
+        raise DestinationError(f"{what} must be a (row, col) pair of integers, got {cell!r}")
+    rows, cols = shape
+    if not (0 <= r < rows and 0 <= c < cols):
+        raise DestinationError(f"{what} {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")
+    if need_free and not bool(np.asarray(free[r, c])):  # np.asarray: a Zarr or Dask cell too
+        raise DestinationError(f"{what} {(r, c)} is on an obstacle")
+    return r, c
+
+
+#: The file readers behind :meth:`GridMap.from_image`, ``from_ros`` and ``from_movingai``, by format. The
+#: reader modules of :mod:`biasedmin.io` build GridMaps, so they import this module and register themselves
+#: (``register_reader``) rather than this module importing them: no import circle between model and io.
+_READERS: dict[str, Callable[..., GridMap]] = {}
+
+
+def register_reader(kind: str, reader: Callable[..., GridMap]) -> None:
+    """Make ``reader`` the one behind ``GridMap.from_<kind>`` (called by the reader modules of biasedmin.io)."""
+    _READERS[kind] = reader
+
+
+def _read(kind: str, path: str | Path, **kwargs: Any) -> GridMap:
+    reader = _READERS.get(kind)
+    if reader is None:  # only if biasedmin.io was never imported (``import biasedmin`` imports it)
+        raise MapFormatError(f"no {kind} reader is registered: import biasedmin.io first", path)
+    return reader(path, **kwargs)
 
 
 def _legal_moves(free: np.ndarray, connectivity: int, corner_cutting: bool) -> np.ndarray:

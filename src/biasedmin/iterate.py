@@ -8,15 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_model, initial_states, leaders_mask, positive, seed_int, state_shape
+from ._validation import initial_states, leaders_mask, positive, seed_int, state_shape, validate
 from .engines import get_engine
-from .errors import ConvergenceError, ParameterError
+from .errors import ConvergenceError, ConvergenceWarning, ParameterError
 
 SCHEDULES = ("synchronous", "asynchronous", "event")
-
-
-class ConvergenceWarning(UserWarning):
-    """A discrete run stopped at ``max_rounds`` before reaching its fixed point."""
 
 
 @dataclass
@@ -103,7 +99,7 @@ def iterate(
     >>> res.rounds, res.final.tolist()
     (6, [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
     """
-    model = check_model(model)
+    model, leaders = validate(model, destinations)
     given = (max_gap, max_delay, loss, noise, delay, p_active)
     comm = given != (1, 0, 0.0, 0.0, "uniform", 0.5) or any(isinstance(v, (bool, np.bool_)) for v in given)
     if comm:
@@ -117,7 +113,6 @@ def iterate(
     if order not in ("random", "sweep"):
         raise ParameterError(f"order must be 'random' or 'sweep', got {order!r}")
     tol = positive(tol, "tol", allow_zero=True)
-    leaders = leaders_mask(model, destinations)
     engine = get_engine(backend)
     seed = seed_int(seed)
     x0_arr = initial_states(model, x0, seed, positive(x0_scale, "x0_scale"))

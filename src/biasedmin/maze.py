@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from . import io as bmio
-from .errors import DestinationError, ParameterError, UnreachableError
+from .errors import ParameterError, UnreachableError
 from .field import DistanceField
 from .grid import GridMap
 from .simulate import Trajectory, simulate
@@ -43,15 +43,6 @@ def load(map_or_grid: Any, **kwargs: Any) -> GridMap:
     return bmio.read_map(Path(map_or_grid), **kwargs)
 
 
-def _cells(grid: GridMap, cells: Any, what: str) -> list[tuple[int, int]]:
-    if isinstance(cells, tuple) and len(cells) == 2 and all(isinstance(v, (int, np.integer)) for v in cells):
-        cells = [cells]
-    out = [grid.check_cell(c, what) for c in cells]
-    if not out:
-        raise DestinationError(f"at least one {what} is needed")
-    return out
-
-
 def solve_maze(map_or_grid: Any, start: Sequence[int], goals: Any, method: str = "auto",
                **kwargs: Any) -> MazeSolution:
     """Shortest path from ``start`` to the nearest of ``goals`` on a map file or :class:`GridMap`.
@@ -73,7 +64,7 @@ def solve_maze(map_or_grid: Any, start: Sequence[int], goals: Any, method: str =
     """
     grid = load(map_or_grid)
     s = grid.check_cell(start, "start")
-    gl = _cells(grid, goals, "goal")
+    gl = grid.check_cells(goals, "goal")
     field = solve(grid, gl, method=method, **kwargs)
     if not np.isfinite(field.distance(s)):
         raise UnreachableError(f"no goal is reachable from start {s} (the start's region of the map holds none "
@@ -115,7 +106,7 @@ def simulate_maze(map_or_grid: Any, goals: Any, eps: float = 1e-4, t_end: float 
     [0.0, 0.05, 0.1]
     """
     grid = load(map_or_grid)
-    gl = _cells(grid, goals, "goal")
+    gl = grid.check_cells(goals, "goal")
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 0 or frames == 1:
         raise ParameterError(f"frames must be 0 (no video) or an integer >= 2, got {frames!r}")
     from ._memory import require

@@ -8,16 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_model, initial_states, leaders_mask, positive, state_shape
+from ._validation import initial_states, positive, state_shape, validate
 from .engines import get_engine
-from .errors import ParameterError
-from .iterate import ConvergenceWarning
+from .errors import ConvergenceWarning, ParameterError, StepSizeWarning
 
 INTEGRATORS = ("dp45", "rk4", "euler")
-
-
-class StepSizeWarning(UserWarning):
-    """A fixed step beyond the stability limit was clamped."""
 
 
 @dataclass
@@ -143,11 +138,10 @@ def simulate(
     >>> bool(abs(traj.final - bm.solve(g, dest).distances).max() < 1e-6)
     True
     """
-    model = check_model(model)
+    model, leaders = validate(model, destinations)
     eps = positive(eps, "eps")
     if integrator not in INTEGRATORS:
         raise ParameterError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
-    leaders = leaders_mask(model, destinations)
     engine = get_engine(backend)
     exact = engine.reachable_states(model, leaders)
     finite = exact[np.isfinite(exact)]
@@ -184,7 +178,7 @@ def simulate(
 def _sample_times(model: Any, t_end: Any, sample_times: Any, n_samples: Any, eps: float, dmax: float) -> np.ndarray:
     """The sample times of :func:`simulate`, validated (memory of the samples checked before any work)."""
     if t_end is None and sample_times is None:
-        depth = dmax / _min_weight(model)
+        depth = dmax / model.min_weight
         t_end = eps * (depth + 4 * np.sqrt(depth) + 30)
     if sample_times is None:
         t_end = positive(t_end, "t_end")
@@ -192,7 +186,7 @@ def _sample_times(model: Any, t_end: Any, sample_times: Any, n_samples: Any, eps
             raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
         from ._memory import require
 
-        n_states = int(np.prod(state_shape(model)))
+        n_states = model.n_states
         require(8.0 * (n_states + 1) * int(n_samples), f"storing {int(n_samples):,} samples of {n_states:,} states",
                 ParameterError)
         times = np.linspace(0.0, t_end, int(n_samples))
@@ -228,7 +222,7 @@ def _step_sizes(integrator: str, dt: Any, eps: float) -> tuple[float | None, flo
 
 def _settled(model: Any, residual: float, tol: float, eps: float, t_end: float, dmax: float, info: dict) -> bool:
     """Whether the final residual is within ``tol * w_min``; if not, warn with the end time settling takes."""
-    w_min = _min_weight(model)
+    w_min = model.min_weight
     target = tol * w_min
     residual = float(residual)
     info["residual"] = residual
@@ -257,7 +251,7 @@ def _check_budget(model: Any, s_samples: np.ndarray, ds: float | None, integrato
     """Refuse before integrating a run that cannot finish (steps) or fit (stored samples)."""
     from ._memory import require
 
-    n_states = int(np.prod(state_shape(model)))
+    n_states = model.n_states
     require(8.0 * n_states * s_samples.size, f"storing {s_samples.size:,} samples of {n_states:,} states",
             ParameterError)
     s_end = float(s_samples[-1])
@@ -267,14 +261,6 @@ def _check_budget(model: Any, s_samples: np.ndarray, ds: float | None, integrato
         raise ParameterError(f"t_end / eps = {s_end:.3g} needs at least {steps:.3g} {integrator} steps (limit "
                              f"{MAX_STEPS:.0e}); shorten t_end or raise eps (the dynamics settle within about "
                              f"eps * (D + 4 sqrt(D)), D the hop depth)")
-
-
-def _min_weight(model: Any) -> float:
-    from .graph import Graph
-
-    if isinstance(model, Graph):
-        return float(model.weights.min()) if model.weights.size else 1.0
-    return float(model.resolution)
 
 
 class _Bar:

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_model, initial_states, leaders_mask, positive, seed_int
+from ._validation import initial_states, positive, seed_int, validate
 from .engines import get_engine
 from .errors import ParameterError
 from .field import DistanceField
@@ -85,11 +85,10 @@ def solve(
     >>> bm.solve(g, [0, 3], method="synchronous").distances.tolist()
     [0.0, 1.0, 0.5, 0.0]
     """
-    model = check_model(model)
+    model, leaders = validate(model, destinations)
     if method not in METHODS:
         raise ParameterError(f"unknown method {method!r}; choose one of {METHODS}")
     eps = positive(eps, "eps")
-    leaders = leaders_mask(model, destinations)
     if engine_options is not None and not isinstance(engine_options, dict):
         raise ParameterError(f"engine_options must be a dict of engine keyword arguments, got "
                              f"{type(engine_options).__name__}")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MapFormatError
-from ..grid import GridMap
+from ..grid import GridMap, register_reader
 from ._common import MAX_CELLS, check_file, memory_needed
 
 __all__ = ["read_image", "read_grey", "image_occupancy", "occupancy_to_free", "check_thresholds", "FREE_THRESH",
@@ -189,3 +189,6 @@ def read_image(
     occ = image_occupancy(path, free_thresh, occupied_thresh, invert, threshold)
     return GridMap(occupancy_to_free(occ, unknown), connectivity=connectivity, corner_cutting=corner_cutting,
                    resolution=resolution, origin=origin)
+
+
+register_reader("image", read_image)  # GridMap.from_image (grid.py does not import the readers)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MapFormatError
-from ..grid import GridMap
+from ..grid import GridMap, register_reader
 from ._common import check_file, check_size
 
 __all__ = ["read_movingai", "PASSABLE", "BLOCKED"]
@@ -101,3 +101,6 @@ def read_movingai(path: str | Path, connectivity: int = 8, corner_cutting: bool 
         raise MapFormatError(f"unknown map character {ch!r} at column {c} (row {r}); expected one of "
                              f"'{PASSABLE.decode()}' (passable) or '{BLOCKED.decode()}' (blocked)", p, 5 + r)
     return GridMap(kind == 1, connectivity=connectivity, corner_cutting=corner_cutting)
+
+
+register_reader("movingai", read_movingai)  # GridMap.from_movingai (grid.py does not import the readers)

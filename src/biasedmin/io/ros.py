@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MapFormatError
-from ..grid import GridMap
+from ..grid import GridMap, register_reader
 from ._common import check_file
 from .images import occupancy_to_free, read_grey
 
@@ -233,3 +233,6 @@ def read_ros(
     return GridMap(free, connectivity=connectivity, corner_cutting=corner_cutting,
                    resolution=m.resolution if resolution is None else resolution,
                    origin=(m.origin[0], m.origin[1]) if origin is None else origin)
+
+
+register_reader("ros", read_ros)  # GridMap.from_ros (grid.py does not import the readers)

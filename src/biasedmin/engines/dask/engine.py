@@ -31,7 +31,7 @@ import numpy as np
 
 from ...errors import ConvergenceError, DestinationError, MapFormatError, ParameterError, UnreachableError
 from ...graph import Graph
-from ...grid import DIRECTIONS, GridMap
+from ...grid import DIRECTIONS, GridMap, check_cells, check_connectivity
 from ..base import RelaxResult
 from . import parts as P
 
@@ -762,15 +762,14 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
     >>> float(field.distances[-1, -1].compute())                                  # doctest: +SKIP
     4095.0 * 1.4142135623730951
     """
-    if connectivity not in (4, 8):
-        raise MapFormatError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    connectivity = check_connectivity(connectivity)
     shape = tuple(int(v) for v in getattr(free, "shape", ()))
     if len(shape) != 2 or 0 in shape:
         raise MapFormatError(f"a grid's free mask must be 2-D and non-empty, got shape {shape}")
     kind = _array_kind(free)
     if chunks is None and kind in ("zarr", "dask"):
         chunks = tuple(int(v) for v in free.chunks) if kind == "zarr" else free.chunks
-    cells = _cells(destinations, shape, free)
+    cells = np.asarray(check_cells(destinations, shape, free, "destination"), dtype=np.int64)
     scope = _ClientScope(client)
     try:
         if kind == "zarr":
@@ -805,24 +804,6 @@ def _array_kind(free: Any) -> str:
     if mod.startswith("dask"):
         return "dask"
     return "numpy"
-
-
-def _cells(destinations: Any, shape: tuple[int, int], free: Any) -> np.ndarray:
-    try:
-        cells = np.asarray(destinations, dtype=np.int64).reshape(-1, 2)
-    except (TypeError, ValueError):
-        raise DestinationError(f"destinations must be (row, col) cells, got {destinations!r}") from None
-    if cells.shape[0] == 0:
-        raise DestinationError("no destinations given: BMC needs at least one leader")
-    for r, c in cells.tolist():
-        if not (0 <= r < shape[0] and 0 <= c < shape[1]):
-            raise DestinationError(f"destination {(r, c)} is outside the map (rows 0..{shape[0] - 1}, "
-                                   f"cols 0..{shape[1] - 1})")
-        v = free[r, c]
-        v = v.compute() if hasattr(v, "compute") else v
-        if not bool(v):
-            raise DestinationError(f"destination {(r, c)} is on an obstacle")
-    return cells
 
 
 def make_engine(**options: Any) -> DaskEngine:

@@ -101,7 +101,7 @@ class NumbaEngine:
                     **options: Any) -> RelaxResult:
         if method == "event":
             workers = 1
-            if isinstance(model, GridMap) and model.shape[0] * model.shape[1] >= GP.PARALLEL_MIN_CELLS:
+            if isinstance(model, GridMap) and model.n_states >= GP.PARALLEL_MIN_CELLS:
                 workers = self._threads()
             info: dict[str, Any] = {}
             x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
@@ -127,7 +127,7 @@ class NumbaEngine:
 
     def _continuous_equilibrium(self, model, leaders, x, act, tol, max_time, options) -> RelaxResult:
         topo = topology(model)
-        wmin = _min_weight(model)
+        wmin = model.min_weight
         target = max(float(tol), 1e-13) * wmin
         rtol = float(options.get("rtol", 1e-8))
         atol = float(options.get("atol", 1e-10))
@@ -431,14 +431,6 @@ def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarr
     else:
         x[act] = x0[act]
     return x
-
-
-def _min_weight(model: Any) -> float:
-    from ...graph import Graph
-
-    if isinstance(model, Graph):
-        return float(model.weights.min()) if model.weights.size else 1.0
-    return float(model.resolution)
 
 
 def make_engine(**options: Any) -> NumbaEngine:
