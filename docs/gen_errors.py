@@ -92,6 +92,8 @@ def render() -> str:
              "## Hierarchy", "", "| class | parent | CLI exit code | raised when |", "|---|---|---|---|"]
     for name in errors.__all__:
         cls = getattr(errors, name)
+        if not issubclass(cls, errors.BiasedMinError):  # the warnings are described below the table
+            continue
         parent = cls.__mro__[1].__name__
         lines.append(f"| `{name}` | `{parent}` | {cls.exit_code} | {_cell(WHEN.get(name, inspect.getdoc(cls)))} |")
     lines += ["", "Warnings: `StepSizeWarning` (`simulate`: `dt > eps` clamped to `eps`), `ConvergenceWarning` "

@@ -103,6 +103,12 @@ def _load_events(events: list) -> object:
     return load_events(events)
 
 
+def _solve_maze(*args: object) -> object:
+    from biasedmin.maze import solve_maze
+
+    return solve_maze(*args)
+
+
 def _sparse_zero():
     import scipy.sparse as sp
 
@@ -312,7 +318,11 @@ def _entries() -> list[Entry]:
           "speed must be a finite number > 0"),
         E("maze-too-small", "parameter", "a 2 x 2 maze", lambda t: bm.datasets.maze(2, 2), P, "too small"),
         E("connectivity-5", "parameter", "grid connectivity 5",
-          lambda t: bm.GridMap(np.ones((2, 2), bool), connectivity=5), bm.BiasedMinError, "connectivity"),
+          lambda t: bm.GridMap(np.ones((2, 2), bool), connectivity=5), P, "connectivity must be 4 or 8"),
+        E("maze-no-goals", "destinations", "solve_maze with an empty goal list",
+          lambda t: _solve_maze(_open(), (0, 0), []), D, "no goal given"),
+        E("consensus-block-nothing", "destinations", "Consensus.block([]) on a grid (nothing to block)",
+          lambda t: bm.Consensus(_open(), (0, 0)).block([]), D, "no cell to block given"),
         E("cell-not-integer", "destinations", "goal cell (1.5, 0): not silently truncated to (1, 0)",
           lambda t: bm.solve(_open(), (1.5, 0)), D, "must be a (row, col) pair of integers"),
         E("destinations-ragged", "destinations", "ragged destination list [[0, 1], [2]]",
