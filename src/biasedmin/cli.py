@@ -409,7 +409,7 @@ def _check_simulate_memory(model, snaps: int | list[float], frames: int, image: 
     """Refuse, before simulating, sizes whose stored states, figure or video cannot fit in memory."""
     from ._memory import require, video_bytes
 
-    n = int(np.prod(model.shape))
+    n = model.n_states
     n_snap = snaps if isinstance(snaps, int) else len(snaps)
     f = frames if video is not None or (network and image is not None) else 0
     kept = f + 2 if network else n_snap + f  # states held: engine's list + stacked copy (+ the frames picked)

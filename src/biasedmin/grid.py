@@ -258,12 +258,36 @@ class GridMap:
     # ------------------------------------------------------------------ readers (see biasedmin.io)
     @classmethod
     def from_image(cls, path: str | Path, **kwargs: Any) -> GridMap:
-        """Read a PNG/PGM/BMP/JPEG occupancy image (light = free); see :func:`biasedmin.io.read_image`."""
+        """Read a PNG/PGM/BMP/JPEG occupancy image (light = free); see :func:`biasedmin.io.read_image`.
+
+        Examples
+        --------
+        >>> import numpy as np, os, tempfile, biasedmin as bm
+        >>> from PIL import Image
+        >>> f = os.path.join(tempfile.mkdtemp(), "m.png")
+        >>> Image.fromarray(np.array([[255, 0, 255]], np.uint8)).save(f)
+        >>> bm.GridMap.from_image(f).free.tolist()
+        [[True, False, True]]
+        """
         return _read("image", path, **kwargs)
 
     @classmethod
     def from_ros(cls, yaml_path: str | Path, **kwargs: Any) -> GridMap:
-        """Read a ROS map_server YAML + image; see :func:`biasedmin.io.read_ros`."""
+        """Read a ROS map_server YAML + image; see :func:`biasedmin.io.read_ros`.
+
+        Examples
+        --------
+        >>> import numpy as np, os, tempfile, biasedmin as bm
+        >>> from PIL import Image
+        >>> d = tempfile.mkdtemp()
+        >>> Image.fromarray(np.array([[254, 0, 254]], np.uint8)).save(os.path.join(d, "m.pgm"))
+        >>> _ = open(os.path.join(d, "m.yaml"), "w").write(
+        ...     "image: m.pgm\\nresolution: 0.05\\norigin: [0.0, 0.0, 0.0]\\nnegate: 0\\n"
+        ...     "occupied_thresh: 0.65\\nfree_thresh: 0.196\\n")
+        >>> grid = bm.GridMap.from_ros(os.path.join(d, "m.yaml"))
+        >>> grid.free.tolist(), grid.resolution
+        ([[True, False, True]], 0.05)
+        """
         return _read("ros", yaml_path, **kwargs)
 
     @classmethod
