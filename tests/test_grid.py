@@ -63,6 +63,9 @@ def test_state_index_and_offsets_walk_the_grid():
                     assert grid.cell_of(j) == (r + int(G.DIRECTIONS[k, 0]), c + int(G.DIRECTIONS[k, 1]))
     cells = np.argwhere(grid.free)
     np.testing.assert_array_equal(grid.state_index(cells), np.ravel_multi_index(cells.T, grid.shape))
+    flat = np.ravel_multi_index(cells.T, grid.shape)
+    assert grid.cell_of(flat) == [tuple(v) for v in cells.tolist()] and grid.cell_of(flat[:0]) == []
+    assert all(type(v) is int for cell in grid.cell_of(flat) for v in cell)
 
 
 def test_kernel_topology_uses_the_same_offsets():

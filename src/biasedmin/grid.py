@@ -156,10 +156,14 @@ class GridMap:
         idx = rc[..., 0] * self.shape[1] + rc[..., 1]
         return int(idx) if idx.ndim == 0 else idx
 
-    def cell_of(self, index: int) -> tuple[int, int]:
-        """The ``(row, col)`` cell of a state index (the inverse of :meth:`state_index`)."""
-        r, c = divmod(int(index), self.shape[1])
-        return r, c
+    def cell_of(self, index: Any) -> Any:
+        """The ``(row, col)`` cell of a state index, or a list of cells of an array of them (the inverse of
+        :meth:`state_index`; Python ints, unchecked)."""
+        if np.ndim(index) == 0:
+            r, c = divmod(int(index), self.shape[1])
+            return r, c
+        rows, cols = np.divmod(np.asarray(index, dtype=np.int64).ravel(), self.shape[1])
+        return list(zip(rows.tolist(), cols.tolist(), strict=True))
 
     @property
     def step_costs(self) -> np.ndarray:
