@@ -381,7 +381,7 @@ def _check_cell(cell: Any, shape: tuple[int, int], free: Any, what: str, need_fr
     rows, cols = shape
     if not (0 <= r < rows and 0 <= c < cols):
         raise DestinationError(f"{what} {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")
-    if need_free and not bool(np.asarray(free[r, c])):  # np.asarray: a Zarr or Dask cell too
+    if need_free and not (free[r, c] if isinstance(free, np.ndarray) else np.asarray(free[r, c])):  # Zarr, Dask
         raise DestinationError(f"{what} {(r, c)} is on an obstacle")
     return r, c
 
