@@ -39,7 +39,7 @@ LAYERS: list[tuple[str, ...]] = [
     # figures and videos: never imported by the layers above
     ("viz",),
     # the command line, the paper's demo, and the package's public facade
-    ("cli", "demo", "__main__", ""),
+    ("cli", "demo", "__main__", "_warmup", ""),
 ]
 
 # Upward edges being removed in parallel (the lead empties this list at merge). Each is (importer, imported).
@@ -47,10 +47,6 @@ ALLOWED_UPWARD: dict[tuple[str, str], str] = {
     # the api helper moves the result interface below api and engines: the Dask engine then imports neither
     ("engines.dask.engine", "field"): "DaskDistanceField.to_field builds a DistanceField",
     ("engines.dask.engine", "_validation"): "DaskDistanceField checks sources and leaders with the api's helpers",
-    # biasedmin/_compile.py is the njit wrapper every kernel imports (base), but its warm-up workloads
-    # (``biasedmin compile``) call the api; they belong in a module of the cli layer (kernels helper / lead)
-    **{("_compile", m): "warm-up workload of `biasedmin compile`" for m in (
-        "", "consensus", "datasets", "engines.numba.engine", "grid", "maze", "simulate", "solve")},
     # viz/dynamics.py uses the public facade (import biasedmin as bm); it should import the api modules it uses
     ("viz.dynamics", ""): "demo_maze and the Consensus videos use bm.GridMap, bm.Consensus",
 }

@@ -787,7 +787,7 @@ def compile_kernels(
     """
     import time
 
-    from ._compile import warm_up
+    from ._warmup import warm_up
 
     t0 = time.perf_counter()
     times = warm_up(lambda line: err_console.print(line, highlight=False, markup=False), only or None)

@@ -101,7 +101,7 @@ def run(out: Path, console: Any) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     from . import _coverage_kernels, _progress
-    from ._compile import compile_in_background
+    from ._warmup import compile_in_background
 
     # a cold cache: the coverage kernels compile on the second core while the first two parts run
     ahead = compile_in_background("cover: paper and smooth", _coverage_kernels.plan)

@@ -1,0 +1,185 @@
+"""What ``biasedmin compile`` runs: small problems through every public entry point, so that each numba kernel
+is compiled (and cached on disk) for exactly the argument types the commands and the library use.
+
+This sits in the command-line layer: it calls the api, the apps and the engines, which themselves import only
+:mod:`biasedmin._compile` (the ``njit`` wrapper and the compile-event listener, at the bottom of the layers).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numba
+
+from ._compile import compile_events
+
+__all__ = ["WORKLOADS", "warm_up", "compile_in_background"]
+
+
+def _models() -> list:
+    """A graph, an open 8-connected grid, a walled 8-connected grid and a 4-connected one, each with
+    (destinations, start)."""
+    import numpy as np
+
+    from . import datasets
+    from .grid import GridMap
+
+    g, dest = datasets.paper_graph()
+    walls = np.ones((12, 14), bool)
+    walls[3:9, 6] = False
+    return [(g, dest, 9), (GridMap(np.ones((12, 14), bool), connectivity=8), [(0, 0)], (11, 13)),
+            (GridMap(walls, connectivity=8), [(0, 0)], (11, 13)), (GridMap(walls, connectivity=4), [(0, 0)], (11, 13))]
+
+
+def _solve(methods: tuple[str, ...]) -> Callable[[], None]:
+    def work() -> None:
+        from . import solve
+
+        for model, goal, src in _models():
+            for method in methods:
+                solve(model, goal, method=method).path(src)
+
+    return work
+
+
+def _solve_special() -> None:
+    # float32 states, and the striped parallel kernel that grids of 2**21 cells and more use
+    import numpy as np
+
+    from .engines.numba import engine as ne
+    from .engines.numba.threads import barriers_cheap
+
+    grid = _models()[1][0]
+    lead = np.zeros(grid.shape[0] * grid.shape[1], bool)
+    lead[0] = True
+    ne.event_states(grid, lead, np.float32)
+    if numba.config.NUMBA_NUM_THREADS > 1 and barriers_cheap():
+        ne._grid_event(grid, lead, np.full(lead.size, np.inf), 2)
+
+
+def _simulate_all() -> None:
+    import numpy as np
+
+    from . import datasets, simulate
+    from .grid import GridMap
+
+    g, dest = datasets.paper_graph()
+    grid = GridMap(np.ones((10, 12), bool), connectivity=8)
+    for model, goal in ((g, dest), (grid, [(0, 0)])):
+        for integrator in ("dp45", "rk4", "euler"):
+            simulate(model, goal, eps=1e-3, t_end=2e-2, n_samples=3, integrator=integrator)
+
+
+def _maze_all() -> None:
+    import numpy as np
+
+    from . import datasets
+    from .maze import simulate_maze, solve_maze
+
+    grid, start, goals = datasets.paper_maze()
+    solve_maze(grid, start, goals)
+    small = datasets.maze(9, 9, seed=1)
+    goal = tuple(int(v) for v in np.argwhere(small.free)[0])
+    simulate_maze(small, [goal], eps=1e-3, t_end=2e-3, snapshots=2, frames=2)
+
+
+def _cover_demo() -> None:
+    import numpy as np
+
+    from . import cover, datasets
+
+    plan = datasets.floor_plan(24, 30, seed=4, min_room=8, door=3)
+    cover(plan, tuple(int(v) for v in np.argwhere(plan.free)[0]))  # smooth, and paper for the overlap guard
+
+
+def _cover_all() -> None:
+    import numpy as np
+
+    from . import cover, datasets
+
+    plan = datasets.floor_plan(24, 30, seed=4, min_room=8, door=3)
+    start = tuple(int(v) for v in np.argwhere(plan.free)[0])
+    for policy in ("paper", "smooth"):
+        cover(plan, start, policy=policy)
+    cover(plan, start, field="global")
+    cover(plan, start, tool=2)
+    cover(plan, start, connectivity=8)
+
+
+def _consensus_all() -> None:
+    import numpy as np
+
+    from .consensus import Consensus
+    from .grid import GridMap
+
+    grid = GridMap(np.ones((8, 9), bool), connectivity=8)
+    net = Consensus(grid, [(0, 0)], seed=0, max_delay=2, loss=0.2, max_gap=2, noise=0.01)
+    net.run(rounds=20)
+    Consensus(grid, [(0, 0)], seed=0).run(rounds=20)
+    net = Consensus(grid, [(0, 0)], eps=1e-3, mode="continuous", x0="random", seed=0, x0_scale=1.0)
+    net.run(t_end=5e-3)
+
+
+#: What ``biasedmin compile`` runs: small problems through every public entry point, so that each kernel is
+#: compiled for exactly the argument types the commands and the library use.
+WORKLOADS: list[tuple[str, Callable[[], None]]] = [
+    ("solve: event method and paths (graphs, grids)", _solve(("event",))),
+    ("solve: synchronous and asynchronous rounds", _solve(("synchronous", "asynchronous"))),
+    ("solve: continuous", _solve(("continuous",))),
+    ("solve: float32 states, parallel striped kernel", _solve_special),
+    ("simulate: dp45, rk4, euler", _simulate_all),
+    ("mazes: the paper maze", _maze_all),
+    ("cover: paper and smooth (the demo's)", _cover_demo),
+    ("cover: paper, smooth, global field, tool 2, 8-connected", _cover_all),
+    ("consensus: imperfect links, continuous", _consensus_all),
+]
+
+
+def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None) -> dict[str, float]:
+    """Run :data:`WORKLOADS` (those whose title starts with one of ``only``, if given), reporting each kernel
+    compiled and its time through ``report``. Returns {kernel: seconds} of the kernels compiled (empty when
+    every kernel was in the cache already)."""
+    times: dict[str, float] = {}
+
+    def end(name: str, seconds: float) -> None:
+        times[name] = times.get(name, 0.0) + seconds
+        report(f"  {name:<48} {seconds:6.1f} s")
+
+    from . import _progress
+
+    with compile_events(end=end):
+        for title, work in WORKLOADS:
+            if only and not any(title.startswith(o) for o in only):
+                continue
+            report(title)
+            with _progress.task(title):  # a front end shows the kernel being compiled meanwhile
+                work()
+    return times
+
+
+def _cached(kernel: Any) -> bool:
+    """Whether the disk cache holds some compiled version of ``kernel`` (numba's cache index)."""
+    try:
+        return bool(kernel._cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - numba internals: when unsure, say no
+        return False
+
+
+def compile_in_background(part: str, probe: Any) -> Any:
+    """Start ``biasedmin compile --only PART`` in a background process if ``probe`` (a kernel that part
+    uses) is not in the disk cache; returns the process (``wait()`` for it before the part runs) or None.
+
+    On a machine with a second core the part's kernels compile meanwhile, and the part then loads them.
+    """
+    import os
+    import subprocess
+    import sys
+
+    if _cached(probe) or (os.cpu_count() or 1) < 2 or os.environ.get("BIASEDMIN_NO_PREFETCH"):
+        return None
+    try:
+        return subprocess.Popen([sys.executable, "-m", "biasedmin", "compile", "--only", part],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
