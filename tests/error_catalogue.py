@@ -97,6 +97,18 @@ def _numba_engine():
     return get_engine("numba")
 
 
+def _faults(**kw: object) -> object:
+    from biasedmin.options import Faults
+
+    return Faults(**kw)
+
+
+def _dask_engine() -> object:
+    from biasedmin.engines.dask.engine import DaskEngine  # needs no cluster: refused before any work
+
+    return DaskEngine()
+
+
 def _load_events(events: list) -> object:
     from biasedmin.consensus import load_events
 
@@ -339,14 +351,24 @@ def _entries() -> list[Entry]:
         E("open-rectangle-huge", "parameter", "a 10^6 x 10^6 generated room",
           lambda t: bm.datasets.open_rectangle(10**6, 10**6), P, "of memory"),
         E("loss-not-probability", "parameter", "communication loss probability 1.5",
-          lambda t: bm.iterate(_chain(), 0, loss=1.5), P, "loss must lie in [0, 1)"),
+          lambda t: bm.iterate(_chain(), 0, faults=_faults(loss=1.5)), P, "loss must lie in [0, 1)"),
         E("max-delay-huge", "parameter", "max_delay = 10^30 rounds",
-          lambda t: bm.iterate(_chain(), 0, max_delay=10**30), P, "max_delay must be an integer <="),
+          lambda t: bm.iterate(_chain(), 0, faults=_faults(max_delay=10**30)), P, "max_delay must be an integer <="),
         E("consensus-comm-continuous", "parameter", "Consensus with message loss in continuous mode",
-          lambda t: bm.Consensus(_chain(), 0, mode="continuous", loss=0.1), P, "discrete-time only"),
+          lambda t: bm.Consensus(_chain(), 0, mode="continuous", faults=_faults(loss=0.1)), P, "discrete-time only"),
+        E("fault-keyword-moved", "parameter", "iterate(max_delay=2): a fault option given as a keyword",
+          lambda t: bm.iterate(_chain(), 0, max_delay=2), P, "max_delay= moved: pass faults=bm.Faults"),
+        E("simulate-option-moved", "parameter", "simulate(rtol=1e-6): a rarely used knob given as a keyword",
+          lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=1e-2, rtol=1e-6), P,
+          "rtol= moved: pass options=bm.SimulateOptions"),
+        E("dask-option-moved", "parameter", "solve(chunks=64): a Dask option given as a keyword of solve",
+          lambda t: bm.solve(_chain(), 0, backend="dask", chunks=64), P, "chunks= moved: pass backend_options="),
+        E("simulate-on-dask", "parameter", "simulate(backend='dask'): an engine without the ODE",
+          lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=1e-2, backend=_dask_engine()), P,
+          "backend 'dask' computes equilibria only"),
         # ---------------------------------------------------------------- numerical budgets
-        E("engine-options-on-engine-object", "parameter", "engine_options given with an engine object as backend",
-          lambda t: bm.solve(_chain(), 0, backend=_numba_engine(), engine_options={"threads": 1}),
+        E("engine-options-on-engine-object", "parameter", "backend_options given with an engine object as backend",
+          lambda t: bm.solve(_chain(), 0, backend=_numba_engine(), backend_options={"threads": 1}),
           P, "engine object"),
         E("dtype-with-synchronous", "parameter", "solve(dtype=float32) with method='synchronous'",
           lambda t: bm.solve(_chain(), 0, method="synchronous", dtype=np.float32), P, "dtype is an option of method"),
@@ -354,7 +376,7 @@ def _entries() -> list[Entry]:
           lambda t: _load_events([{"round": 1, "action": "block", "cell": [[0, 0]]}]), P,
           "unknown key 'cell'"),
         E("no-convergence-rounds", "numerics", "synchronous iteration stopped at max_rounds=2 (strict)",
-          lambda t: bm.iterate(bm.Graph.from_edges(range(9), range(1, 10)), 0, max_rounds=2, strict=True),
+          lambda t: bm.iterate(bm.Graph.from_edges(range(9), range(1, 10)), 0, x0="zeros", max_rounds=2, strict=True),
           bm.ConvergenceError, "did not converge within max_rounds=2: residual"),
         E("no-convergence-solve", "numerics", "solve(method='synchronous') with max_rounds=1",
           lambda t: bm.solve(_chain(), 0, method="synchronous", max_rounds=1), bm.ConvergenceError,

@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import biasedmin as bm
+from biasedmin.options import Faults
 
 MODELS = [
     {"delay": "fixed"},  # synchronous (tau = 0), through the communication kernel
@@ -63,7 +64,8 @@ FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthChe
 def test_models_reach_dijkstra_within_bound(case, comm, x0, seed):
     n, edges, dest, directed = case
     g = build(n, edges, directed)
-    res = bm.iterate(g, dest, x0=x0, seed=seed, x0_scale=5.0, max_rounds=200_000, strict=True, **comm)
+    res = bm.iterate(g, dest, x0=x0, seed=seed, x0_scale=5.0, max_rounds=200_000, strict=True,
+                     faults=Faults(**comm))
     d = reference(n, edges, dest, directed)
     assert_equal_dist(res.final, d)
     if res.info["round_bound"] is not None:
@@ -87,7 +89,7 @@ def grids(draw):
 def test_models_on_grids(case, comm, seed):
     free, dest, conn = case
     grid = bm.GridMap(free, connectivity=conn)
-    res = bm.iterate(grid, dest, x0=None, seed=seed, strict=True, **comm)
+    res = bm.iterate(grid, dest, x0=None, seed=seed, strict=True, faults=Faults(**comm))
     d = grid_reference(free, dest, conn)
     assert res.final.shape == free.shape
     assert_equal_dist(res.final, d.ravel())
@@ -101,7 +103,7 @@ def chain(n, w=1.0):
 
 @pytest.mark.parametrize("D", [1, 7, 30])
 def test_synchronous_from_inf_takes_depth_plus_one(D):
-    res = bm.iterate(chain(D + 1), 0, x0=None, max_delay=0, delay="fixed")
+    res = bm.iterate(chain(D + 1), 0, x0=None, faults=Faults(max_delay=0, delay="fixed"))
     assert res.rounds == D + 1 == res.info["round_bound"]
 
 
@@ -109,7 +111,7 @@ def test_synchronous_from_inf_takes_depth_plus_one(D):
 @pytest.mark.parametrize("delay", ["uniform", "fixed"])
 def test_delay_bound(tau, delay):
     D = 20
-    res = bm.iterate(chain(D + 1), 0, x0=None, max_delay=tau, delay=delay, seed=1)
+    res = bm.iterate(chain(D + 1), 0, x0=None, faults=Faults(max_delay=tau, delay=delay), seed=1)
     assert res.info["round_bound"] == (tau + 1) * (D + 1)
     assert res.rounds <= (tau + 1) * (D + 1)
     if delay == "fixed":  # a chain with every message tau old: hop h is exact at 1 + (tau + 1)(h - 1)
@@ -120,9 +122,9 @@ def test_delay_bound(tau, delay):
 def test_gap_bound_is_attained(B):
     D = 15
     # p_active = 0: every node updates exactly every B rounds, in phase: the worst case of the bound
-    res = bm.iterate(chain(D + 1), 0, x0=None, max_gap=B, p_active=0.0)
+    res = bm.iterate(chain(D + 1), 0, x0=None, faults=Faults(max_gap=B, p_active=0.0))
     assert res.rounds == B * D + 1 <= B * (D + 1)
-    res = bm.iterate(chain(D + 1), 0, x0=None, max_gap=B, p_active=0.5, seed=3)
+    res = bm.iterate(chain(D + 1), 0, x0=None, faults=Faults(max_gap=B, p_active=0.5), seed=3)
     assert D + 1 <= res.rounds <= B * D + 1
 
 
@@ -130,7 +132,7 @@ def test_rising_value_rounds():
     # source --10-- a --delta-- b from x0 = 0: a and b climb in steps of delta (rising value)
     for delta in (1.0, 0.1, 0.01):
         g = bm.Graph.from_edges([0, 1], [1, 2], [10.0, delta])
-        res = bm.iterate(g, 0, x0="zeros", delay="fixed")
+        res = bm.iterate(g, 0, x0="zeros", faults=Faults(delay="fixed"))
         np.testing.assert_allclose(res.final, [0, 10, 10 + delta], rtol=1e-9)
         assert res.rounds <= res.info["round_bound"]
         assert res.rounds >= 10 / (2 * delta) - 1  # a and b lift each other by <= 2 delta per two rounds
@@ -146,14 +148,14 @@ def test_noise_band(comm):
     w = 1.0 + dd[u, v]
     g = bm.Graph.from_edges(u, v, w, n_nodes=n)
     delta = 0.2
-    res = bm.iterate(g, [0], x0=None, noise=delta, seed=2, **comm)
+    res = bm.iterate(g, [0], x0=None, faults=Faults(noise=delta, **comm), seed=2)
     d = reference(n, list(zip(u, v, w, strict=True)), [0], False)
     fin = np.isfinite(d)
     assert res.converged and res.rounds <= res.info["round_bound"]
     lo, hi = res.info["band"]
     assert np.all(lo[fin] >= d[fin] * (1 - delta / w.min()) - 1e-12)
     # stays inside the band for a long time afterwards
-    net = bm.Consensus(g, [0], noise=delta, seed=2, **comm)
+    net = bm.Consensus(g, [0], faults=Faults(noise=delta, **comm), seed=2)
     net.run_until_converged()
     for _ in range(20):
         net.run(rounds=25)
@@ -170,18 +172,18 @@ def test_same_seed_same_run_bit_for_bit():
     pairs = np.unique(rng.integers(0, n, (300, 2)), axis=0)
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
     g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], rng.uniform(0.5, 2.0, len(pairs)), n_nodes=n, directed=True)
-    kw = {"max_gap": 3, "max_delay": 2, "loss": 0.3, "noise": 0.1, "seed": 11}
+    faults = Faults(max_gap=3, max_delay=2, loss=0.3, noise=0.1)
 
-    def run(**over):
-        net = bm.Consensus(g, [0, 1], **{**kw, **over})
+    def run(seed=11):
+        net = bm.Consensus(g, [0, 1], faults=faults, seed=seed)
         net.run(rounds=150)
         return net.states
 
     a, b = run(), run()
     assert np.array_equal(a, b, equal_nan=True)
     assert not np.array_equal(a, run(seed=12), equal_nan=True)
-    r1 = bm.iterate(g, [0, 1], x0="random", seed=4, max_delay=3, loss=0.5)
-    r2 = bm.iterate(g, [0, 1], x0="random", seed=4, max_delay=3, loss=0.5)
+    r1 = bm.iterate(g, [0, 1], x0="random", seed=4, faults=Faults(max_delay=3, loss=0.5))
+    r2 = bm.iterate(g, [0, 1], x0="random", seed=4, faults=Faults(max_delay=3, loss=0.5))
     assert r1.rounds == r2.rounds and np.array_equal(r1.final, r2.final)
 
 
@@ -191,14 +193,20 @@ def test_same_seed_same_run_bit_for_bit():
     {"delay": "sometimes"},
 ])
 def test_bad_parameters(kw):
+    # refused when the Faults are built, or (noise >= w_min) by the run that sees the weights
     with pytest.raises(bm.ParameterError):
+        bm.iterate(chain(4), 0, faults=Faults(**kw))
+    with pytest.raises(bm.ParameterError):
+        bm.Consensus(chain(4), 0, faults=Faults(**kw))
+    # the old keywords name where they went
+    with pytest.raises(bm.ParameterError, match=r"moved: pass faults=bm\.Faults"):
         bm.iterate(chain(4), 0, **kw)
-    with pytest.raises(bm.ParameterError):
+    with pytest.raises(bm.ParameterError, match=r"moved: pass faults=bm\.Faults"):
         bm.Consensus(chain(4), 0, **kw)
 
 
 def test_bad_schedule_and_old_signature():
     with pytest.raises(bm.ParameterError, match="schedule"):
-        bm.iterate(chain(4), 0, schedule="event", max_delay=1)
+        bm.iterate(chain(4), 0, schedule="event", faults=Faults(max_delay=1))
     res = bm.iterate(chain(6), 0)  # the existing call keeps working
     assert res.rounds == 6 and res.final.tolist() == [0, 1, 2, 3, 4, 5]

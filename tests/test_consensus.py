@@ -13,8 +13,18 @@ from scipy.integrate import solve_ivp
 
 import biasedmin as bm
 from biasedmin.consensus import load_events, run_script
+from biasedmin.options import Faults
 
 FAST = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+FAULT_KEYS = ("max_gap", "max_delay", "delay", "loss", "noise", "p_active")
+
+
+def consensus(model, dest, **kw):
+    """``bm.Consensus`` with the fault keys of a variant grouped in one ``bm.Faults``."""
+    faults = Faults(**{k: kw.pop(k) for k in FAULT_KEYS if k in kw})
+    return bm.Consensus(model, dest, faults=faults, **kw)
+
 
 VARIANTS = [
     {},
@@ -82,7 +92,7 @@ def test_changes_on_graphs(case, variant, seed):
         noise = kw["noise"] = 0.02  # < every weight ever set (>= 0.5 * 0.25)
     g = bm.Graph.from_edges([e[0] for e in edges], [e[1] for e in edges], [e[2] for e in edges], n_nodes=n,
                             directed=directed)
-    net = bm.Consensus(g, dest, seed=seed, **kw)
+    net = consensus(g, dest, seed=seed, **kw)
     dests, alive = set(dest), np.ones(n, bool)
     net.run_until_converged(strict=True)
     check(net, current_reference(n, edges, dests, alive, directed), alive, noise, 0.5)
@@ -146,7 +156,7 @@ def test_changes_on_grids(case, variant, seed):
     free = free.copy()
     cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
     dests = {cells[0], cells[-1]}
-    net = bm.Consensus(bm.GridMap(free, connectivity=conn), sorted(dests), seed=seed, **variant)
+    net = consensus(bm.GridMap(free, connectivity=conn), sorted(dests), seed=seed, **variant)
     alive = np.ones(free.shape, bool)
     net.run_until_converged(strict=True)
     for kind, r in changes:
@@ -205,7 +215,7 @@ def door_maze():
 def test_door_opens_and_closes_path_follows():
     free = door_maze()
     for kw in ({}, {"max_delay": 2}, {"loss": 0.3}, {"remedy": "poison"}):
-        net = bm.Consensus(bm.GridMap(free, connectivity=4), [(4, 0)], **kw)
+        net = consensus(bm.GridMap(free, connectivity=4), [(4, 0)], **kw)
         net.run_until_converged(strict=True)
         assert np.isinf(net.field().distance((4, 14)))
         net.unblock([(4, 7)])
@@ -362,11 +372,11 @@ def test_bad_changes():
     with pytest.raises(bm.ParameterError, match="Graph"):
         grid.set_weights((0, 1), 2.0)
     with pytest.raises(bm.ParameterError):
-        bm.Consensus(g, 0, mode="continuous", max_delay=1)
+        bm.Consensus(g, 0, mode="continuous", faults=Faults(max_delay=1))
     with pytest.raises(bm.ParameterError):
         bm.Consensus(g, 0, mode="sideways")
     with pytest.raises(bm.ParameterError):
-        bm.Consensus(g, 0, remedy="poison", loss=0.1)
+        bm.Consensus(g, 0, remedy="poison", faults=Faults(loss=0.1))
 
 
 def test_event_script(tmp_path):
@@ -408,7 +418,7 @@ def test_changes_while_still_converging(variant):
         edges = [[a, b, float(rng.choice([0.3, 1.0, 2.5]))] for a, b in sorted(pairs)]
         g = bm.Graph.from_edges([e[0] for e in edges], [e[1] for e in edges], [e[2] for e in edges], n_nodes=n)
         dests = {0, n - 1}
-        net = bm.Consensus(g, sorted(dests), seed=trial, x0="zeros", **variant)
+        net = consensus(g, sorted(dests), seed=trial, x0="zeros", **variant)
         for _ in range(6):
             net.run(rounds=int(rng.integers(1, 4)))
             e = edges[int(rng.integers(len(edges)))]

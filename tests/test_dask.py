@@ -90,7 +90,7 @@ def test_maze_matches_numba(client, connectivity):
     grid = bm.GridMap(perfect_maze(40, seed=connectivity), connectivity=connectivity)
     dest = [(1, 1), (79, 41)]
     ref = bm.solve(grid, dest)
-    field = bm.solve(grid, dest, backend="dask", client=client, chunks=(27, 31))   # uneven tiles
+    field = bm.solve(grid, dest, backend="dask", backend_options={"client": client, "chunks": (27, 31)})  # uneven
     assert isinstance(field, DaskDistanceField)
     check_equal(field, ref.distances, unit=connectivity == 4)
     check_paths(field, ref, grid, far_cells(ref.distances, 3))
@@ -110,12 +110,12 @@ def test_open_grid_corner_rule_and_leaders(client):
         dest = np.zeros(free.shape, bool)
         dest[tuple(np.argwhere(free)[[0, 500, -1]].T)] = True   # a boolean destination mask
         ref = bm.solve(grid, dest)
-        field = bm.solve(grid, dest, backend="dask", client=client, chunks=(30, 15))
+        field = bm.solve(grid, dest, backend="dask", backend_options={"client": client, "chunks": (30, 15)})
         check_equal(field, ref.distances, unit=False)
         check_paths(field, ref, grid, far_cells(ref.distances, 2, seed=1))
     # the open grid without obstacles: rounds about the tile crossings of the longest shortest path
     grid = bm.GridMap(np.ones((64, 64), bool))
-    field = bm.solve(grid, (0, 0), backend="dask", client=client, chunks=16)
+    field = bm.solve(grid, (0, 0), backend="dask", backend_options={"client": client, "chunks": 16})
     assert field.distance((63, 63)) == pytest.approx(63 * math.sqrt(2), rel=1e-12)
     assert 4 <= field.rounds <= 3 * 4
 
@@ -126,7 +126,7 @@ def test_movingai_map(client, shared_data):
     last = path.with_suffix(".map.scen").read_text().splitlines()[-1].split("\t")
     sx, sy, gx, gy, optimal = int(last[4]), int(last[5]), int(last[6]), int(last[7]), float(last[8])
     ref = bm.solve(grid, (gy, gx))
-    field = bm.solve(grid, (gy, gx), backend="dask", client=client, chunks=64)
+    field = bm.solve(grid, (gy, gx), backend="dask", backend_options={"client": client, "chunks": 64})
     check_equal(field, ref.distances, unit=False)
     assert field.distance((sy, sx)) == pytest.approx(optimal, abs=1e-6)   # the benchmark's own answer
     check_paths(field, ref, grid, [(sy, sx)] + far_cells(ref.distances, 2))
@@ -184,7 +184,7 @@ def test_random_graphs(client, directed, unit):
     np.testing.assert_allclose(ref.distances, scipy_ref, rtol=1e-12)
     labels = np.random.default_rng(5).integers(0, 4, g.n_nodes)            # a user partition vector
     for parts in (5, labels):
-        field = bm.solve(g, dest, backend="dask", client=client, partitions=parts)
+        field = bm.solve(g, dest, backend="dask", backend_options={"client": client, "partitions": parts})
         check_equal(field, ref.distances, unit=unit)
         assert field.rounds >= 2 and field.info["parts"] == (5 if isinstance(parts, int) else 4)
         for s in np.argsort(ref.distances)[-300::100].tolist():
@@ -192,8 +192,8 @@ def test_random_graphs(client, directed, unit):
             assert p[0] == s and p[-1] in dest
             assert field.path_length(p) == pytest.approx(ref.distance(s), rel=1e-12)
             assert len(p) == len(ref.path(s))
-    rng_field = bm.solve(g, dest, backend="dask", engine_options={"client": client, "partitions": 3,
-                                                                  "partitioner": "range"})
+    rng_field = bm.solve(g, dest, backend="dask", backend_options={"client": client, "partitions": 3,
+                                                                   "partitioner": "range"})
     check_equal(rng_field, ref.distances, unit=unit)
 
 
@@ -212,11 +212,12 @@ def test_partition_graph_is_balanced_and_local():
 def test_bad_options(client):
     grid = bm.GridMap(np.ones((10, 10), bool))
     with pytest.raises(bm.ParameterError, match="method"):
-        bm.solve(grid, (0, 0), method="synchronous", backend="dask", client=client)
+        bm.solve(grid, (0, 0), method="synchronous", backend="dask", backend_options={"client": client})
     with pytest.raises(bm.ParameterError, match="chunks"):
-        bm.solve(grid, (0, 0), backend="dask", client=client, chunks=(3, 4, 5))
+        bm.solve(grid, (0, 0), backend="dask", backend_options={"client": client, "chunks": (3, 4, 5)})
     with pytest.raises(bm.ParameterError, match="partitions"):
-        bm.solve(grid.graph(), 0, backend="dask", client=client, partitions=np.zeros(3, int))
+        bm.solve(grid.graph(), 0, backend="dask",
+                 backend_options={"client": client, "partitions": np.zeros(3, int)})
     # the Engine interface (gathered flat states) gives the same equilibrium
     eng = bm.engines.get_engine("dask", client=client, chunks=4)
     leaders = np.zeros(100, bool)
@@ -226,7 +227,7 @@ def test_bad_options(client):
     np.testing.assert_allclose(res.x, bm.solve(grid, leaders.reshape(10, 10)).distances.ravel(), rtol=1e-12)
     free = np.ones((10, 10), bool)
     free[5] = False
-    field = bm.solve(bm.GridMap(free), (0, 0), backend="dask", client=client, chunks=4)
+    field = bm.solve(bm.GridMap(free), (0, 0), backend="dask", backend_options={"client": client, "chunks": 4})
     assert field.distance((9, 9)) == math.inf
     with pytest.raises(bm.UnreachableError):
         field.path((9, 9))
@@ -234,9 +235,52 @@ def test_bad_options(client):
         field.path((5, 5))
 
 
+def test_engine_interface_answers_with_reasons(client):
+    # can_run: True or the reason; the api raises the reason as a ParameterError (never an AttributeError)
+    from biasedmin.engines import Engine
+
+    g = bm.Graph.from_edges([0, 1, 2], [1, 2, 3])
+    eng = bm.engines.get_engine("dask", client=client)
+    assert isinstance(eng, Engine)
+    assert eng.can_run("solve_field", g, "event") is True and eng.can_run("equilibrium", g, None) is True
+    for op in ("integrate", "rounds", "advance", "trace", "residual", "hops", "reachable_states"):
+        why = eng.can_run(op, g)
+        assert isinstance(why, str) and "backend 'dask'" in why and "backend='numba'" in why, op
+    assert "method 'continuous'" in eng.can_run("solve_field", g, "continuous")
+    with pytest.raises(bm.ParameterError, match="the ODE"):
+        bm.simulate(g, 0, eps=1e-3, t_end=1e-2, backend=eng)
+    with pytest.raises(bm.ParameterError, match="discrete rounds of a running network"):
+        bm.Consensus(g, 0, backend="dask")
+    with pytest.raises(bm.ParameterError, match="continuous time of a running network"):
+        bm.Consensus(g, 0, mode="continuous", backend="dask")
+    with pytest.raises(bm.ParameterError, match="backend 'dask'"):
+        bm.iterate(g, 0, backend="dask")
+    # the Dask engine imports no api module: the result interface lives in engines.base
+    import ast
+    import pathlib
+
+    import biasedmin.engines.dask as pkg
+
+    for path in pathlib.Path(pkg.__file__).parent.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        used = {("biasedmin." if n.level == 3 else "") + (n.module or "")
+                for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert not used & {"biasedmin.field", "biasedmin._validation", "biasedmin.solve"}, (path.name, used)
+
+
+def test_dask_options_moved_into_backend_options(client):
+    grid = bm.GridMap(np.ones((8, 8), bool))
+    for name, value in (("client", client), ("chunks", 4), ("partitions", 2), ("engine_options", {})):
+        with pytest.raises(bm.ParameterError, match=rf"{name}= moved: pass backend_options="):
+            bm.solve(grid, (0, 0), backend="dask", **{name: value})
+    field = bm.solve(grid, (0, 0), backend="dask", backend_options={"client": client, "chunks": 4})
+    assert field.local().distances.tolist() == bm.solve(grid, (0, 0)).distances.tolist()
+    assert isinstance(field, bm.engines.FieldResult) and isinstance(field.local(), bm.DistanceField)
+
+
 def test_own_local_cluster_when_no_client():
     g = bm.Graph.from_edges([0, 1, 2, 3], [1, 2, 3, 4], [1.0, 2.0, 0.5, 1.5])
-    field = bm.solve(g, 0, backend="dask", partitions=2)      # starts and closes a LocalCluster
+    field = bm.solve(g, 0, backend="dask", backend_options={"partitions": 2})  # starts, closes a LocalCluster
     assert field.client is None                                # gathered before the cluster closed
     assert field.gather().tolist() == [0.0, 1.0, 3.0, 3.5, 5.0]
     assert field.path(4) == [4, 3, 2, 1, 0]
@@ -280,7 +324,7 @@ def test_worker_killed_mid_solve(client):
             os.kill(pids[addr], signal.SIGKILL)             # the worker holding most tile states dies mid-solve
 
     field = bm.solve(grid, (1, 1), backend="dask",
-                     engine_options={"client": client, "chunks": 15, "progress": kill_after_first_round})
+                     backend_options={"client": client, "chunks": 15, "progress": kill_after_first_round})
     assert killed and killed[0][1] > 0 and field.rounds > 3
     assert killed[0][0] not in client.scheduler_info(n_workers=-1)["workers"]   # its states were lost
     check_equal(field, ref.distances, unit=False)

@@ -14,6 +14,7 @@ from error_catalogue import GOOD_MAP
 
 import biasedmin as bm
 from biasedmin import cli, protocol
+from biasedmin.options import Faults
 
 
 def run_main(monkeypatch, capsys, *args) -> tuple[int, str]:
@@ -187,10 +188,10 @@ def test_leaderless_components_simulate(integrator):
 def test_non_convergence_reports_the_residual():
     chain = bm.Graph.from_edges(range(30), range(1, 31))
     with pytest.warns(bm.ConvergenceWarning, match=r"residual \d"):
-        res = bm.iterate(chain, 0, max_rounds=5)
+        res = bm.iterate(chain, 0, x0="zeros", max_rounds=5)
     assert not res.converged and res.residual > 0
     with pytest.raises(bm.ConvergenceError, match=r"max_rounds=5: residual \d"):
-        bm.iterate(chain, 0, max_rounds=5, strict=True)
+        bm.iterate(chain, 0, x0="zeros", max_rounds=5, strict=True)
     # a simulation stopped before it settles carries its residual (max |e_i|, recomputed independently)
     traj = bm.simulate(chain, 0, eps=1e-3, t_end=5e-3, x0="zeros")
     leaders = np.zeros(31, bool)
@@ -266,11 +267,13 @@ RANDOMISED = {
                                                     seed=s).distances),
     "coverage": lambda s: _bytes(bm.cover(bm.datasets.floor_plan(30, 40, seed=s, min_room=8, door=3),
                                           (1, 1)).path_array),
-    "iterate lossy delayed links": lambda s: _bytes(bm.iterate(bm.datasets.maze(15, 15, seed=1), (1, 1), loss=0.3,
-                                                              max_delay=2, max_gap=2, noise=0.01, seed=s,
-                                                              max_rounds=40).final),
-    "Consensus comm model": lambda s: _bytes(bm.Consensus(bm.datasets.maze(15, 15, seed=1), (1, 1), loss=0.3,
-                                                          max_delay=2, x0="random", seed=s).run(rounds=5).states),
+    "iterate lossy delayed links": lambda s: _bytes(bm.iterate(bm.datasets.maze(15, 15, seed=1), (1, 1),
+                                                              faults=Faults(loss=0.3, max_delay=2, max_gap=2,
+                                                                            noise=0.01),
+                                                              x0="zeros", seed=s, max_rounds=40).final),
+    "Consensus comm model": lambda s: _bytes(bm.Consensus(bm.datasets.maze(15, 15, seed=1), (1, 1),
+                                                          faults=Faults(loss=0.3, max_delay=2), x0="random",
+                                                          seed=s).run(rounds=5).states),
     "maze generator": lambda s: _bytes(bm.datasets.maze(21, 31, seed=s, extra_openings=5).free),
     "floor plan": lambda s: _bytes(bm.datasets.floor_plan(40, 50, seed=s, min_room=10, door=3).free),
     "room grid": lambda s: _bytes(bm.datasets.room_grid(3, 4, seed=s).free),

@@ -10,6 +10,7 @@ from scipy.stats import poisson
 
 import biasedmin as bm
 from biasedmin import protocol
+from biasedmin.options import ATOL, RTOL, SimulateOptions
 
 
 def _ivp(g, leaders_mask, x0, eps, times):
@@ -67,7 +68,8 @@ def test_lemmas_residual_bounds_are_monotone():
 
 def test_lemmas_on_a_grid_from_high_start():
     grid = bm.GridMap(np.ones((12, 15), bool))
-    traj = bm.simulate(grid, [(0, 0), (11, 14)], eps=1.0, t_end=40.0, x0="high", x0_scale=50.0, n_samples=200)
+    traj = bm.simulate(grid, [(0, 0), (11, 14)], eps=1.0, t_end=40.0, x0="high", n_samples=200,
+                       options=SimulateOptions(x0_scale=50.0))
     assert np.all(np.diff(traj.e_max) <= 1e-7)
     assert np.all(np.diff(traj.e_min) >= -1e-7)
     np.testing.assert_allclose(traj.final, bm.solve(grid, [(0, 0), (11, 14)]).distances, atol=1e-6)
@@ -93,7 +95,7 @@ def test_fixed_step_integrators_and_clamp():
     eu = bm.simulate(g, 0, eps=eps, sample_times=np.arange(0, 6.0), x0="zeros", integrator="euler", dt=1.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", bm.ConvergenceWarning)
-        sync = [bm.iterate(g, 0, max_rounds=r).final for r in range(1, 6)]
+        sync = [bm.iterate(g, 0, x0="zeros", max_rounds=r).final for r in range(1, 6)]
     for r in range(1, 6):
         np.testing.assert_array_equal(eu.states[r], sync[r - 1])
     with pytest.warns(bm.StepSizeWarning, match="stability limit"):
@@ -132,3 +134,72 @@ def test_simulate_bad_parameters(kwargs, match):
     base.update(kwargs)
     with pytest.raises(bm.ParameterError, match=match):
         bm.simulate(g, dest, **base)
+
+
+def test_simulate_and_consensus_share_the_tolerances(monkeypatch):
+    # one pair of DP45 tolerances for simulate and Consensus(mode="continuous"), module constants
+    from biasedmin.engines.numba.engine import NumbaEngine
+
+    g = bm.Graph.from_edges(range(11), range(1, 12), np.linspace(0.5, 2.0, 11))
+    assert (SimulateOptions().rtol, SimulateOptions().atol) == (RTOL, ATOL) == (1e-9, 1e-11)
+    seen = []
+    real_adv, real_int = NumbaEngine.advance, NumbaEngine.integrate
+
+    def advance(self, *args, **kw):
+        seen.append(("advance", kw["rtol"], kw["atol"]))
+        return real_adv(self, *args, **kw)
+
+    def integrate(self, *args, **kw):
+        seen.append(("integrate", kw["rtol"], kw["atol"]))
+        return real_int(self, *args, **kw)
+
+    monkeypatch.setattr(NumbaEngine, "advance", advance)
+    monkeypatch.setattr(NumbaEngine, "integrate", integrate)
+    net = bm.Consensus(g, 0, mode="continuous", eps=1.0, x0="random", seed=3, x0_scale=4.0)
+    x0 = net.states
+    net.run(t_end=6.0)
+    net.run_until_converged()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", bm.ConvergenceWarning)
+        traj = bm.simulate(g, 0, eps=1.0, sample_times=[0.0, 6.0], x0=x0)
+    assert {(r, a) for _, r, a in seen} == {(RTOL, ATOL)} and {k for k, _, _ in seen} == {"advance", "integrate"}
+    # the same dynamics to well within the tolerance's accuracy (the kernels' thread counts may differ)
+    leaders = np.zeros(g.n_nodes, bool)
+    leaders[0] = True
+    ref = _ivp(g, leaders, x0, 1.0, np.array([0.0, 6.0]))[-1]
+    assert 0 < np.abs(traj.final - x0).max() and np.abs(traj.final - ref).max() < 1e-6
+
+
+def test_simulate_runs_the_exact_solve_once(monkeypatch):
+    from biasedmin.engines.numba.engine import NumbaEngine
+
+    calls = []
+    real = NumbaEngine.reachable_states
+    monkeypatch.setattr(NumbaEngine, "reachable_states", lambda self, m, lead: calls.append(1) or real(self, m, lead))
+    bm.simulate(bm.GridMap(np.ones((6, 7), bool)), [(0, 0)], eps=1e-3, t_end=5e-3, n_samples=3)
+    assert len(calls) == 1
+
+
+def test_simulate_refuses_engines_without_the_ode_and_moved_keywords():
+    g, dest = bm.datasets.paper_graph()
+    # the dask engine computes equilibria only: a ParameterError with its reason, not an AttributeError
+    with pytest.raises(bm.ParameterError, match="backend 'dask'"):
+        bm.simulate(g, dest, eps=1e-6, t_end=1e-5, backend="dask")
+    for name, value in (("rtol", 1e-6), ("atol", 1e-8), ("switch_substeps", 4), ("tol", 1e-2),
+                        ("x0_scale", 2.0), ("progress", True)):
+        with pytest.raises(bm.ParameterError, match=rf"{name}= moved: pass options=bm\.SimulateOptions"):
+            bm.simulate(g, dest, eps=1e-6, t_end=1e-5, **{name: value})
+    with pytest.raises(bm.ParameterError, match="options must be a bm.SimulateOptions"):
+        bm.simulate(g, dest, eps=1e-6, t_end=1e-5, options={"rtol": 1e-6})
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(rtol=0.0), "rtol must be a finite number > 0"),
+    (dict(atol=-1.0), "atol must be"),
+    (dict(tol=float("inf")), "tol must be"),
+    (dict(x0_scale=0.0), "x0_scale must be"),
+    (dict(switch_substeps=1), "switch_substeps must be 0"),
+])
+def test_simulate_options_are_checked_when_built(kwargs, match):
+    with pytest.raises(bm.ParameterError, match=match):
+        SimulateOptions(**kwargs)

@@ -176,3 +176,80 @@ def test_continuous_finishes_with_tiny_weights():
     ref = reference_distances(31, u, u + 1, w, [0], False)
     field = bm.solve(g, 0, method="continuous")
     np.testing.assert_allclose(field.distances, ref, rtol=1e-9, atol=1e-12)
+
+
+def test_engine_interface_and_registry():
+    # every engine is an Engine; can_run answers True or the reason, and the api raises that reason
+    from biasedmin.engines import OPERATIONS, Engine, get_engine, register_engine
+    from biasedmin.engines.numba.engine import NumbaEngine
+
+    g = bm.Graph.from_edges([0, 1, 2], [1, 2, 3], [1.0, 2.0, 0.5])
+    eng = get_engine("numba")
+    assert isinstance(eng, Engine) and eng.name == "numba"
+    for op in OPERATIONS:
+        ok = eng.can_run(op, g, None)
+        assert ok is True or (op == "solve_field" and "not a distributed field" in ok), op
+    assert "unknown method" in eng.can_run("equilibrium", g, "magic")
+    assert "Graph or GridMap" in eng.can_run("trace", [[0, 1]])
+
+    class NoODE(NumbaEngine):
+        name = "no-ode"
+
+        def can_run(self, op, model, method=None):
+            return "this engine runs no ODE" if op == "integrate" else super().can_run(op, model, method)
+
+    register_engine("no-ode", NoODE())
+    try:
+        assert bm.solve(g, 0, backend="no-ode").backend == "no-ode"
+        with pytest.raises(bm.ParameterError, match="this engine runs no ODE"):
+            bm.simulate(g, 0, eps=1e-3, t_end=1e-2, backend="no-ode")
+        with pytest.raises(bm.ParameterError, match="takes no options"):
+            bm.solve(g, 0, backend="no-ode", backend_options={"threads": 1})
+        register_engine("no-ode", lambda **kw: NoODE(**kw))   # a factory: built with the options
+        assert bm.solve(g, 0, backend="no-ode", backend_options={"threads": 1}).distances.tolist() == [0, 1, 3, 3.5]
+    finally:
+        from biasedmin import engines
+
+        engines._FACTORIES.pop("no-ode", None)
+        engines._INSTANCES.pop("no-ode", None)
+    with pytest.raises(bm.ParameterError, match="expected an Engine"):
+        register_engine("bad", 3)
+    with pytest.raises(bm.ParameterError, match="backend must be a name"):
+        bm.solve(g, 0, backend=3.5)
+
+
+def test_backend_options_and_moved_keywords():
+    g = bm.Graph.from_edges([0, 1, 2], [1, 2, 3], [1.0, 2.0, 0.5])
+    assert bm.solve(g, 0, backend_options={"threads": 1}).distances.tolist() == [0.0, 1.0, 3.0, 3.5]
+    with pytest.raises(bm.ParameterError, match="threads must be a positive integer"):
+        bm.solve(g, 0, backend_options={"threads": 0})
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        bm.solve(g, 0, backend_options={"threds": 1})
+    with pytest.raises(bm.ParameterError, match="backend_options must be a mapping"):
+        bm.solve(g, 0, backend_options=[("threads", 1)])
+    for name in ("client", "chunks", "partitions", "threads", "engine_options"):
+        with pytest.raises(bm.ParameterError, match=rf"solve\(\): {name}= moved: pass backend_options="):
+            bm.solve(g, 0, **{name: 1})
+    with pytest.raises(TypeError, match="unexpected keyword argument 'chunk'"):
+        bm.solve(g, 0, chunk=3)
+    with pytest.raises(bm.ParameterError, match="order must be"):   # the rounds' checks run for solve too
+        bm.solve(g, 0, method="asynchronous", order="zigzag")
+
+
+def test_paths_follow_the_engine_that_solved():
+    # the field traces through its own engine's trace operation (no import of a fixed engine)
+    from biasedmin.engines.numba.engine import NumbaEngine
+
+    calls = []
+
+    class Counting(NumbaEngine):
+        def trace(self, *args):
+            calls.append(1)
+            return super().trace(*args)
+
+    g, dest = bm.datasets.paper_graph()
+    field = bm.solve(g, dest, backend=Counting())
+    assert [i + 1 for i in field.path(9)] == [10, 8, 3, 6, 5, 1] and calls == [1]
+    net = bm.Consensus(g, dest, backend=Counting())
+    net.run_until_converged()
+    assert net.field().path(9) == field.path(9) and len(calls) == 3

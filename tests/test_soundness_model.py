@@ -383,7 +383,7 @@ def _grid():
 @pytest.mark.parametrize("call", [
     lambda g: bm.solve(g, 0, mehtod="continuous"),
     lambda g: bm.solve(g, 0, max_round=1),
-    lambda g: bm.solve(g, 0, engine_options={"threds": 2}),
+    lambda g: bm.solve(g, 0, backend_options={"threds": 2}),
     lambda g: bm.simulate(g, 0, eps=1e-3, t_ned=1.0),
     lambda g: bm.iterate(g, 0, max_round=3),
     lambda g: bm.cover(_grid(), (0, 0), tol=1),
@@ -402,13 +402,13 @@ def test_item17_unknown_keywords_raise_type_error(call):
 
 def test_item17_engine_options_still_reach_the_engine():
     g = bm.Graph.from_edges([0, 1], [1, 2], [1.0, 2.0])
-    assert bm.solve(g, 0, engine_options={"threads": 1}).distances.tolist() == [0.0, 1.0, 3.0]
+    assert bm.solve(g, 0, backend_options={"threads": 1}).distances.tolist() == [0.0, 1.0, 3.0]
     with pytest.raises(bm.ParameterError, match="threads must be a positive integer"):
-        bm.solve(g, 0, engine_options={"threads": 0})
+        bm.solve(g, 0, backend_options={"threads": 0})
     from biasedmin.engines.numba.engine import NumbaEngine
 
     with pytest.raises(bm.ParameterError, match="engine object"):
-        bm.solve(g, 0, backend=NumbaEngine(), engine_options={"threads": 1})
+        bm.solve(g, 0, backend=NumbaEngine(), backend_options={"threads": 1})
     # an option that only one method reads is refused elsewhere, not ignored
     assert bm.solve(g, 0, dtype=np.float32).distances.dtype == np.float32
     with pytest.raises(bm.ParameterError, match="dtype is an option of method 'event'"):

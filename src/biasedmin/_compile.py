@@ -186,9 +186,10 @@ def _consensus_all() -> None:
 
     from .consensus import Consensus
     from .grid import GridMap
+    from .options import Faults
 
     grid = GridMap(np.ones((8, 9), bool), connectivity=8)
-    net = Consensus(grid, [(0, 0)], seed=0, max_delay=2, loss=0.2, max_gap=2, noise=0.01)
+    net = Consensus(grid, [(0, 0)], seed=0, faults=Faults(max_delay=2, loss=0.2, max_gap=2, noise=0.01))
     net.run(rounds=20)
     Consensus(grid, [(0, 0)], seed=0).run(rounds=20)
     net = Consensus(grid, [(0, 0)], eps=1e-3, mode="continuous", x0="random", seed=0, x0_scale=1.0)

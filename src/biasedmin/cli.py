@@ -205,13 +205,11 @@ def solve(
         src = model.check_cell(parse_cell(start), "start")
         goals = [model.check_cell(parse_cell(g), "goal") for g in goal]
     if dask is not None:
-        field, client = _solve_dask(model, goals, method, dask)
+        field, close = _solve_dask(model, goals, method, dask)
         try:
             _report(model, field, src, goals, image, as_json, extra={"rounds": field.rounds}, reading=reading)
         finally:
-            client.close()
-            if hasattr(client, "_biasedmin_cluster"):
-                client._biasedmin_cluster.close()
+            close()
         return
     field = bm_solve(model, goals, method=method)
     _report(model, field, src, goals, image, as_json, reading=reading)
@@ -236,8 +234,8 @@ def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: 
             xy = model.cell_to_world(path)
             result.update(world_frame="map", world_unit="m", path_world=xy.tolist(), destination_world=xy[-1].tolist())
     result.update(extra or {})
-    if image is not None and hasattr(field, "to_field"):
-        field = field.to_field()   # the figure needs the whole distance array
+    if image is not None:
+        field = field.local()   # the figure needs the whole distance array (a distributed field gathers)
     if image is not None and reading is None:
         from .viz.graphs import graph_path_figure
 
@@ -296,10 +294,10 @@ def _solve_dask(model, goals, method: str, address: str):
         raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
     from . import solve as bm_solve
 
+    cluster = None
     if address == "local":
         cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
-        client._biasedmin_cluster = cluster   # closed with the client below
     else:
         try:
             client = Client(address, timeout=10)
@@ -312,15 +310,18 @@ def _solve_dask(model, goals, method: str, address: str):
                           f"boundary cells changed, {info['bytes_moved']} bytes moved, {info['seconds']:.3f} s",
                           highlight=False)
 
-    try:
-        field = bm_solve(model, goals, method=method, backend="dask", client=client,
-                         engine_options={"progress": progress})
-    except BaseException:
+    def close() -> None:
         client.close()
-        if hasattr(client, "_biasedmin_cluster"):
-            client._biasedmin_cluster.close()
+        if cluster is not None:   # the one started here
+            cluster.close()
+
+    try:
+        field = bm_solve(model, goals, method=method, backend="dask",
+                         backend_options={"client": client, "progress": progress})
+    except BaseException:
+        close()
         raise
-    return field, client
+    return field, close
 
 
 def _optional_values(argv: list[str]) -> list[str]:
@@ -595,7 +596,9 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
 
     evs = load_events(events) if events is not None else []
     if links is not None:
-        net = Consensus(model, goals, seed=seed, **links)
+        from .options import Faults
+
+        net = Consensus(model, goals, seed=seed, faults=Faults(**links))
         until = rounds
         last = max([e["at"] for e in evs], default=0)
         span = rounds if rounds is not None else max(last, 1) + 2 * net.round_bound()["depth"]

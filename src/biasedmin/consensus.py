@@ -3,8 +3,10 @@
 BMC is a dynamical system, not a one-shot solver: its states re-converge after any change of the graph
 (weights, obstacles, failing nodes, destinations) from wherever they are. :class:`Consensus` holds the
 states, steps them in discrete rounds (optionally over imperfect links: bounded activation gap, delays,
-message loss, additive noise; see :mod:`biasedmin.engines.numba.comm`) or in continuous time, and applies
-changes between steps without resetting anything.
+message loss, additive noise: :class:`~biasedmin.Faults`; see :mod:`biasedmin.engines.numba.comm`) or in
+continuous time, and applies changes between steps without resetting anything. It steps through the
+operations of its engine (``backend=``, as :func:`~biasedmin.solve`): ``rounds``, ``advance``,
+``reachable_states``, ``residual`` and ``hops`` of :class:`~biasedmin.engines.base.Engine`.
 
 Convergence bounds (derived in the docstring of :meth:`Consensus.round_bound`) are checked by the tests.
 """
@@ -30,40 +32,21 @@ from ._validation import (
     seed_int,
     state_shape,
 )
-from .engines.numba import _common as K
-from .engines.numba import comm as C
-from .engines.numba.engine import dp45_advance
-from .engines.numba.topology import topology
+from .engines import Engine, LinkState, RoundPlan, get_engine
 from .errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from .field import DistanceField
 from .graph import Graph
 from .grid import DIRECTIONS, GridMap
+from .options import ATOL, RTOL, Faults, _int_param, refuse_moved
 
 __all__ = ["Consensus", "run_script", "load_events"]
 
 MODES = ("discrete", "continuous")
 RULES = ("bmc", "classical")
 REMEDIES = (None, "poison")
-DELAYS = ("uniform", "fixed")
-
-
-def _int_param(value: Any, name: str, low: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ParameterError(f"{name} must be an integer >= {low}, got {value!r}")
-    if value > 2**31 - 1:  # the kernels count rounds in machine integers
-        raise ParameterError(f"{name} must be an integer <= {2**31 - 1}, got {value!r}")
-    return int(value)
-
-
-def _prob(value: Any, name: str, *, closed: bool) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    ok = 0.0 <= v <= 1.0 if closed else 0.0 <= v < 1.0
-    if not (math.isfinite(v) and ok):
-        raise ParameterError(f"{name} must lie in [0, 1{']' if closed else ')'}, got {value!r}")
-    return v
+#: Stopping tolerance of continuous ``run_until_converged`` (times the smallest weight) when ``tol`` is not given.
+CONTINUOUS_TOL = 1e-12
+_FAULT_NAMES = ("max_gap", "max_delay", "loss", "noise", "delay", "p_active")
 
 
 class Consensus:
@@ -83,25 +66,19 @@ class Consensus:
         Time constant; one discrete round is ``eps`` of time (forward Euler with h = eps is exactly a round).
     x0 : {None, "inf", "zeros", "random", "high"} or array
         Initial follower states. Default: ``inf`` for discrete rounds (over-estimates: finite-time
-        convergence), ``"zeros"`` for continuous time (the ODE needs finite states).
+        convergence; the default of ``iterate`` and ``solve``, :data:`biasedmin.iterate.X0`), ``"zeros"``
+        for continuous time (the ODE needs finite states).
     seed : int
         Seeds the communication models and ``x0="random"``. Same seed, same run, bit for bit.
     mode : {"discrete", "continuous"}
-    max_gap : int
-        Bounded activation gap ``B >= 1``: each follower is active in a round with probability
-        ``p_active`` and surely when it was idle for the last ``B - 1`` rounds (``B = 1``: synchronous).
-    max_delay : int
-        ``tau_max >= 0``: the value read on link ``i <- j`` in round ``k`` is ``x_j(k - tau)``,
-        ``0 <= tau <= tau_max`` drawn per link and round (``delay="uniform"``) or always ``tau_max``
-        (``delay="fixed"``, the worst case for chains).
-    loss : float
-        Probability in ``[0, 1)`` that a message is lost; the receiver keeps the last value it received.
-    noise : float
-        ``delta >= 0``: every received value gets ``U(-delta, delta)`` added; requires ``delta < w_min``.
-        The states then converge into the band ``d_i (1 - delta / w_min) <= x_i <= d_i + delta h_i``
-        (h_i: fewest hops of a shortest path) and stay there; see :meth:`round_bound`.
-    p_active : float
-        Activation probability of a follower in a round when ``max_gap > 1``.
+        Continuous time is integrated by DP45 at the tolerances of ``simulate``
+        (:data:`biasedmin.options.RTOL`, :data:`biasedmin.options.ATOL`).
+    faults : Faults, optional
+        Imperfect links of the discrete rounds (:class:`~biasedmin.Faults`: ``max_gap``, ``max_delay``,
+        ``delay``, ``loss``, ``noise``, ``p_active``); default exact links. With ``noise`` ``delta`` (which
+        must be below ``w_min``) the states converge into the band
+        ``d_i (1 - delta / w_min) <= x_i <= d_i + delta h_i`` (h_i: fewest hops of a shortest path) and stay
+        there; see :meth:`round_bound`.
     rule : {"bmc", "classical"}
         ``"classical"`` is distributed Bellman-Ford, ``x_i <- min(x_i, min_j (x_j + w_ij))``: it can only
         decrease, so it never recovers when a weight grows or a destination disappears.
@@ -110,6 +87,9 @@ class Consensus:
         rising-value slow-down (synchronous rounds, exact links only).
     x0_scale : float
         Scale of ``x0="random"`` (uniform on ``[0, x0_scale)``) and ``x0="high"``.
+    backend : str or Engine
+        The engine that runs the steps (default ``"numba"``); one that cannot (``"dask"``) is refused with
+        its reason.
 
     Attributes
     ----------
@@ -136,9 +116,9 @@ class Consensus:
     """
 
     def __init__(self, model: Any, destinations: Any, *, eps: float = 1.0, x0: Any = None, seed: int | None = 0,
-                 mode: str = "discrete", max_gap: int = 1, max_delay: int = 0, delay: str = "uniform",
-                 loss: float = 0.0, noise: float = 0.0, p_active: float = 0.5, rule: str = "bmc",
-                 remedy: str | None = None, x0_scale: float = 1.0) -> None:
+                 mode: str = "discrete", faults: Faults | None = None, rule: str = "bmc", remedy: str | None = None,
+                 x0_scale: float = 1.0, backend: str | Engine = "numba", **moved: Any) -> None:
+        refuse_moved("Consensus", moved, {k: f"faults=bm.Faults({k}=...)" for k in _FAULT_NAMES})
         model = check_model(model)
         if mode not in MODES:
             raise ParameterError(f"mode must be one of {MODES}, got {mode!r}")
@@ -146,20 +126,20 @@ class Consensus:
             raise ParameterError(f"rule must be one of {RULES}, got {rule!r}")
         if remedy not in REMEDIES:
             raise ParameterError(f"remedy must be one of {REMEDIES}, got {remedy!r}")
-        if delay not in DELAYS:
-            raise ParameterError(f"delay must be one of {DELAYS}, got {delay!r}")
+        if faults is None:
+            faults = Faults()
+        elif not isinstance(faults, Faults):
+            raise ParameterError(f"faults must be a bm.Faults, got {type(faults).__name__}")
+        self.faults = faults
         self.eps = positive(eps, "eps")
         self.mode = mode
-        self.max_gap = _int_param(max_gap, "max_gap", 1)
-        self.max_delay = _int_param(max_delay, "max_delay", 0)
-        self.delay = delay
-        self.loss = _prob(loss, "loss", closed=False)
-        self.noise = positive(noise, "noise", allow_zero=True)
-        self.p_active = _prob(p_active, "p_active", closed=True)
         self.rule = rule
         self.remedy = remedy
         self.seed = seed_int(seed)
-        comm = self.max_gap > 1 or self.max_delay > 0 or self.loss > 0 or self.noise > 0
+        self._engine = get_engine(backend)
+        for op in (("rounds", "hops") if mode == "discrete" else ("advance",)) + ("reachable_states", "residual"):
+            self._engine.check(op, model, mode)
+        comm = faults.comm
         if mode == "continuous" and (comm or rule != "bmc" or remedy):
             raise ParameterError("communication models, rule='classical' and remedies are discrete-time only; "
                                  "use mode='discrete'")
@@ -179,6 +159,7 @@ class Consensus:
             self._n = model.n_nodes
             self._n_slots = int(self._indices.shape[0])
         self._alive = np.ones(self._n, dtype=bool)
+        self._slot_graph: Graph | None = None
         self._leaders = leaders_mask(model, destinations)
         if self.noise > 0 and self.noise >= self._w_min():
             raise ParameterError(f"noise={self.noise} must be smaller than the smallest weight {self._w_min()}: "
@@ -216,6 +197,36 @@ class Consensus:
         self._s = 0.0  # scaled time t / eps of the continuous mode
         self._h = 0.05
         self.converged = False
+
+    # ------------------------------------------------------------------ the fault model
+    @property
+    def max_gap(self) -> int:
+        return self.faults.max_gap
+
+    @property
+    def max_delay(self) -> int:
+        return self.faults.max_delay
+
+    @property
+    def delay(self) -> str:
+        return self.faults.delay
+
+    @property
+    def loss(self) -> float:
+        return self.faults.loss
+
+    @property
+    def noise(self) -> float:
+        return self.faults.noise
+
+    @property
+    def p_active(self) -> float:
+        return self.faults.p_active
+
+    @property
+    def engine(self) -> Engine:
+        """The engine that steps the network."""
+        return self._engine
 
     # ------------------------------------------------------------------ current network
     @property
@@ -255,6 +266,7 @@ class Consensus:
 
     def _changed(self) -> None:
         self._eff = None
+        self._slot_graph = None
         self._sets_cache = None
         self.converged = False
 
@@ -269,23 +281,26 @@ class Consensus:
             return float(self._model0.resolution)
         return float(self._w.min()) if self._w.size else 1.0
 
-    def _kernel_topology(self) -> tuple:
+    def _round_model(self) -> Graph | GridMap:
+        """The model the rounds run on: the current grid, or on a graph the first graph's link slots with the
+        current weights (failed nodes stay, masked by ``alive``, so that the link buffers keep their slots)."""
         if self._is_grid:
-            return tuple(topology(self.model))
-        return (False, self._indptr, self._indices, self._w, *tuple(topology(self._model0))[4:])
+            return self.model
+        if self._slot_graph is None:
+            m = self._model0
+            self._slot_graph = Graph(self._indptr, self._indices, self._w.copy(), m.directed, m.labels)
+        return self._slot_graph
 
     def exact(self) -> np.ndarray:
         """Exact distances on the current network (event-triggered BMC = Dijkstra), model-shaped."""
         return self._exact().reshape(self.shape).copy()
 
     def _exact(self) -> np.ndarray:
-        from .engines.numba.engine import NumbaEngine
-
-        return NumbaEngine().reachable_states(self.model, self._eff_leaders())
+        return self._engine.reachable_states(self.model, self._eff_leaders())
 
     def _drop_unreachable(self) -> None:
         """Set the states of nodes that cannot reach a destination to inf (what one-shot runs report)."""
-        gone = ~np.isfinite(self._exact())
+        gone = ~np.isfinite(self._sets()[0])
         self._x[gone] = np.inf
         if self.max_delay > 0:
             self._ring[:, gone] = np.inf
@@ -353,7 +368,7 @@ class Consensus:
         from .iterate import ConvergenceWarning
 
         if self.mode == "continuous":
-            used, ok = self._continuous_until(1e-12 if tol is None else positive(tol, "tol"), max_rounds)
+            used, ok = self._continuous_until(CONTINUOUS_TOL if tol is None else positive(tol, "tol"), max_rounds)
         else:
             tol = 0.0 if tol is None else positive(tol, "tol", allow_zero=True)
             if max_rounds is None:
@@ -381,21 +396,15 @@ class Consensus:
         if self.mode != "discrete":
             raise ParameterError("rounds need mode='discrete'")
         d, act, chk = self._sets()
-        topo = self._kernel_topology()
-        alive = self._present()
         watch = np.zeros(self._n, dtype=bool)
         watch[chk] = True
-        if self.remedy == "poison":
-            done, ok = C.poison_rounds(self._x, self._phase, self._par, act, watch, alive, int(n_rounds), stop,
-                                       *topo)
-        else:
-            lo = hi = self._x
-            if stop == 2:
-                lo, hi = self._band(d)
-            done, ok = C.comm_rounds(self._x, self._ring, self._recv, self._last, act, chk, watch, alive, self.round,
-                                     int(n_rounds), stop, float(tol), lo, hi, self.seed, self.max_gap,
-                                     self.p_active, self.max_delay, self.delay == "fixed", self.loss, self.noise,
-                                     self.rule == "classical", *topo)
+        lo = hi = self._x
+        if stop == 2 and self.remedy != "poison":
+            lo, hi = self._band(d)
+        links = LinkState(self._x, self._ring, self._recv, self._last, self._phase, self._par)
+        plan = RoundPlan(act, chk, watch, self._present(), self.round, int(n_rounds), stop, float(tol), lo, hi)
+        done, ok = self._engine.rounds(self._round_model(), links, plan, self.faults, seed=self.seed,
+                                       classical=self.rule == "classical", poison=self.remedy == "poison")
         self.round += int(done)
         return int(done), bool(ok)
 
@@ -408,25 +417,24 @@ class Consensus:
         return lo, hi
 
     def _hops(self, d: np.ndarray) -> np.ndarray:
-        order = np.argsort(d, kind="stable").astype(np.int64)
-        return C.tight_hops(d, order, self._eff_leaders(), 1e-12, *topology(self.model))
+        return self._engine.hops(self.model, d, self._eff_leaders())
 
     # ------------------------------------------------------------------ continuous time
-    def _cont_sets(self) -> tuple[np.ndarray, tuple]:
+    def _cont_act(self) -> np.ndarray:
         follow = self._present() & ~self._eff_leaders()
-        act = np.flatnonzero(follow & np.isfinite(self._x)).astype(np.int64)
-        return act, tuple(topology(self.model))
+        return np.flatnonzero(follow & np.isfinite(self._x)).astype(np.int64)
 
     def _advance(self, s1: float) -> None:
         if self.mode != "continuous":
             raise ParameterError("continuous time needs mode='continuous'")
-        act, _ = self._cont_sets()
+        act = self._cont_act()
         if s1 > self._s:
-            s, h, _, _ = dp45_advance(self.model, self._x, act, self._s, float(s1), self._h, 1e-8, 1e-10)
+            s, h, _, _ = self._engine.advance(self.model, self._x, act, self._s, float(s1), self._h, rtol=RTOL,
+                                              atol=ATOL)
             self._s, self._h = float(s), float(h)
 
     def _continuous_until(self, tol: float, budget: Any) -> tuple[float, bool]:
-        act, topo = self._cont_sets()
+        act = self._cont_act()
         _, _, chk = self._sets()
         target = tol * self._w_min()
         s_start = self._s
@@ -434,15 +442,15 @@ class Consensus:
         chunk = 4.0
         res = math.inf
         while True:
-            _, _, res = K.residual_max(self._x, chk, *topo)
+            res = self._engine.residual(self.model, self._x, chk)[2]
             if res <= target or self._s >= limit:
                 break
             s_next = min(self._s + chunk, limit)
             fin = self._x[act]
             top = float(np.max(np.abs(fin), initial=0.0))
             # tiles may settle only below the residual this call must reach
-            s, h, _, _ = dp45_advance(self.model, self._x, act, self._s, s_next, self._h, 1e-10, 1e-12,
-                                      quiet=0.5 * target / (1e-12 + 1e-10 * top))
+            s, h, _, _ = self._engine.advance(self.model, self._x, act, self._s, s_next, self._h, rtol=RTOL,
+                                              atol=ATOL, quiet=0.5 * target / (ATOL + RTOL * top))
             self._s, self._h = float(s), float(h)
             chunk = min(chunk * 1.5, 1e4)
         return (self._s - s_start) * self.eps, bool(res <= target)
@@ -543,11 +551,11 @@ class Consensus:
         lead = self._eff_leaders()
         x[chk] = self._x[chk]
         x[lead] = 0.0
-        topo = tuple(topology(self.model))
-        res = float(K.residual_max(x, chk, *topo)[2]) if chk.size else 0.0
-        return DistanceField(self.model, x, lead.copy(), method=f"consensus-{self.mode}", backend="numba",
+        res = self._engine.residual(self.model, x, chk)[2] if chk.size else 0.0
+        return DistanceField(self.model, x, lead.copy(), method=f"consensus-{self.mode}", backend=self._engine.name,
                              rounds=self.round, converged=self.converged, residual=res,
-                             info={"time": self.time, "cut_off": int(np.count_nonzero(self.cut_off))})
+                             info={"time": self.time, "cut_off": int(np.count_nonzero(self.cut_off))},
+                             engine=self._engine)
 
     # ------------------------------------------------------------------ changes
     def _flat_nodes(self, nodes: Any, what: str, must_be_free: bool = True) -> np.ndarray:

@@ -9,12 +9,15 @@ import numpy as np
 
 from . import protocol
 from ._validation import Model, node_index, state_shape
+from .engines import Engine, FieldResult, FieldSupport, get_engine
 from .errors import ConvergenceError, DestinationError, UnreachableError
 from .graph import Graph
 from .grid import DIRECTIONS, GridMap
 
+__all__ = ["DistanceField", "path_length", "SUPPORT"]
 
-class DistanceField:
+
+class DistanceField(FieldResult):
     """Distances to the nearest destination and the shortest paths they encode.
 
     Returned by :func:`biasedmin.solve` (and by ``Consensus.field()``). On a grid every node is a
@@ -49,7 +52,7 @@ class DistanceField:
 
     def __init__(self, model: Model, x: np.ndarray, leaders: np.ndarray, *, method: str, backend: str,
                  rounds: int = 1, converged: bool = True, residual: float = 0.0, info: dict | None = None,
-                 engine: Any = None) -> None:
+                 engine: Engine | None = None) -> None:
         self.model = model
         shape = state_shape(model)
         self._x = x
@@ -129,13 +132,21 @@ class DistanceField:
         i = node_index(self.model, source, "source")
         if not np.isfinite(self._x[i]):
             raise UnreachableError(f"source {self._key(i)!r} cannot reach any destination (distance inf)")
-        from .engines.numba.engine import NumbaEngine
-
-        eng = self._engine if hasattr(self._engine, "trace") else NumbaEngine()
-        nodes = eng.trace(self.model, self._x, i, self.leaders.reshape(-1), self._x.shape[0])
+        nodes = self._tracer().trace(self.model, self._x, i, self.leaders.reshape(-1), self._x.shape[0])
         if nodes.size == 0:
             nodes = self._hop_walk(i)
         return [self._key(j) for j in nodes.tolist()]
+
+    def _tracer(self) -> Engine:
+        """The engine that computed the field if it traces paths in memory, else the default one."""
+        eng = self._engine
+        if eng is None or eng.can_run("trace", self.model) is not True:
+            eng = get_engine("numba")
+        return eng
+
+    def local(self) -> DistanceField:
+        """The field itself (it is in memory)."""
+        return self
 
     def _hop_walk(self, i: int) -> np.ndarray:
         """Exact argmins of decreasing hop depth from ``i`` to a leader (never revisits a node)."""
@@ -240,3 +251,11 @@ def _grid_steps(grid: GridMap, path: list) -> np.ndarray:
         a = int(np.flatnonzero(~legal)[0])
         raise ValueError(f"{tuple(p[a].tolist())} -> {tuple(p[a + 1].tolist())} is not an edge")
     return grid.step_costs[k]
+
+
+def _local_field(model: Model, x: np.ndarray, leaders: np.ndarray, **meta: Any) -> DistanceField:
+    return DistanceField(model, x, leaders, **meta)
+
+
+#: What an engine with a distributed field borrows from the api (see :class:`~.engines.base.FieldSupport`).
+SUPPORT = FieldSupport(node_index=node_index, local_field=_local_field, path_length=path_length)

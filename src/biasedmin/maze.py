@@ -17,6 +17,7 @@ from . import io as bmio
 from .errors import DestinationError, ParameterError, UnreachableError
 from .field import DistanceField
 from .grid import GridMap
+from .options import SimulateOptions
 from .simulate import Trajectory, simulate
 from .solve import solve
 
@@ -132,7 +133,7 @@ def simulate_maze(map_or_grid: Any, goals: Any, eps: float = 1e-4, t_end: float 
     if integrator != "dp45" and dt is None:
         dt = eps / 2
     traj = simulate(grid, gl, eps=eps, t_end=float(t_end), sample_times=times, x0="random", seed=seed,
-                    integrator=integrator, dt=dt, progress=progress)
+                    integrator=integrator, dt=dt, options=SimulateOptions(progress=progress))
     return traj, np.searchsorted(times, snap), np.searchsorted(times, frame_t)
 
 

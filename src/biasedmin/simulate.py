@@ -9,11 +9,19 @@ from typing import Any
 import numpy as np
 
 from ._validation import check_model, initial_states, leaders_mask, positive, state_shape
-from .engines import get_engine
+from .engines import Engine, get_engine
 from .errors import ParameterError
 from .iterate import ConvergenceWarning
+from .options import ATOL, RTOL, SETTLE_TOL, SimulateOptions, refuse_moved
+
+__all__ = ["simulate", "Trajectory", "StepSizeWarning", "INTEGRATORS", "INTEGRATOR", "RTOL", "ATOL", "SETTLE_TOL"]
 
 INTEGRATORS = ("dp45", "rk4", "euler")
+#: The default integrator (adaptive Dormand-Prince 5(4) with :data:`RTOL` / :data:`ATOL`).
+INTEGRATOR = "dp45"
+#: Default fixed step of ``"rk4"`` / ``"euler"``: eps divided by this.
+FIXED_STEPS_PER_EPS = {"rk4": 50, "euler": 100}
+_OPTION_NAMES = ("rtol", "atol", "switch_substeps", "tol", "x0_scale", "progress")
 
 
 class StepSizeWarning(UserWarning):
@@ -76,15 +84,11 @@ def simulate(
     seed: int | None = 0,
     sample_times: Any = None,
     n_samples: int = 101,
-    x0_scale: float | None = None,
-    integrator: str = "dp45",
+    integrator: str = INTEGRATOR,
     dt: float | None = None,
-    rtol: float = 1e-9,
-    atol: float = 1e-11,
-    switch_substeps: int = 0,
-    progress: bool = False,
-    backend: str = "numba",
-    tol: float = 1e-3,
+    backend: str | Engine = "numba",
+    options: SimulateOptions | None = None,
+    **moved: Any,
 ) -> Trajectory:
     """Integrate ``eps * dx_i/dt = -x_i + min_j (x_j + w_ij)`` (leaders held at 0) and sample it.
 
@@ -97,32 +101,30 @@ def simulate(
     t_end : float
         End time (seconds). Default: long enough to settle, ``eps * (D + 4 sqrt(D) + 30)``.
     x0 : {"random", "zeros", "high"} or array
-        Initial states. ``"random"`` is uniform on ``[0, x0_scale)``, with ``x0_scale`` defaulting to the
-        largest equilibrium distance, so the field starts scrambled at the scale of the answer.
+        Initial states. ``"random"`` is uniform on ``[0, x0_scale)``, with ``options.x0_scale`` defaulting
+        to the largest equilibrium distance, so the field starts scrambled at the scale of the answer.
     seed : int
         Seed for ``x0="random"``; the same seed gives bit-identical trajectories.
     sample_times : array_like, optional
         Times at which states are stored (only these are kept); default ``n_samples`` evenly spaced.
     integrator : {"dp45", "rk4", "euler"}
-        ``"dp45"``: adaptive Dormand-Prince 5(4) with ``rtol``/``atol`` (default; at the defaults the
-        trajectory is within about 1e-6 of a tight solve_ivp reference and of the exact chain solution).
-        ``"rk4"``/``"euler"``: fixed step ``dt``; explicit steps are stable for BMC only up to ``dt = eps``
-        (two nodes that are each other's argmin form a 2-cycle), so a larger ``dt`` is clamped with a
-        :class:`StepSizeWarning`. Euler with ``dt = eps`` is exactly the synchronous discrete BMC.
-    switch_substeps : int
-        Grids with ``"dp45"`` only. 0 (default): off. k >= 2: after each step, the cells whose parent
-        (argmin) switched within the step, or whose error failed their own tolerance, and the followers next
-        to them are re-integrated over the step with k RK4 substeps, their other neighbours following the
-        step's dense output; the re-integration is checked against k / 2 substeps and that error counts in
-        the step's norm, so the tolerance still holds. At a switch the right-hand side is only continuous and
-        every Runge-Kutta step is O(h^2) accurate there, so these few cells (1-10 %) carry nearly all the
-        error: at the same tolerance the error is 3-40x smaller (benchmarks/README.md, P3), at about twice
-        the cost per step.
-    progress : bool
-        Show a progress bar (rich) over the sample times.
-    tol : float
-        The run counts as settled (``Trajectory.converged``) when its final residual ``max_i |e_i|`` is at
-        most ``tol`` times the smallest weight (the resolution on a grid).
+        ``"dp45"``: adaptive Dormand-Prince 5(4) with ``options.rtol``/``atol`` (default; at the defaults
+        :data:`RTOL` / :data:`ATOL` the trajectory is within about 1e-6 of a tight solve_ivp reference and of
+        the exact chain solution). ``"rk4"``/``"euler"``: fixed step ``dt`` (default ``eps / 50`` and
+        ``eps / 100``); explicit steps are stable for BMC only up to ``dt = eps`` (two nodes that are each
+        other's argmin form a 2-cycle), so a larger ``dt`` is clamped with a :class:`StepSizeWarning`. Euler
+        with ``dt = eps`` is exactly the synchronous discrete BMC. With ``"dp45"`` a ``dt`` caps the step.
+    backend : str or Engine
+        The engine; it must run the ODE (``backend="dask"`` does not: a ParameterError says so).
+    options : SimulateOptions, optional
+        The rarely changed knobs (:class:`~biasedmin.SimulateOptions`): ``rtol``, ``atol``,
+        ``switch_substeps`` (grids with ``"dp45"``: after each step, the cells whose parent switched within
+        the step, or whose error failed their own tolerance, and the followers next to them are
+        re-integrated with k RK4 substeps, checked against k / 2; at a switch the right-hand side is only
+        continuous, so these few cells carry nearly all the error: 3-40x smaller at the same tolerance,
+        benchmarks/README.md, P3, at about twice the cost per step), ``tol`` (the run counts as settled,
+        ``Trajectory.converged``, when its final residual is at most ``tol`` times the smallest weight),
+        ``x0_scale`` and ``progress`` (a rich progress bar over the sample times).
 
     Returns
     -------
@@ -142,33 +144,38 @@ def simulate(
     >>> traj = bm.simulate(g, dest, eps=1e-6, t_end=5e-5, seed=1)
     >>> bool(abs(traj.final - bm.solve(g, dest).distances).max() < 1e-6)
     True
+    >>> tight = bm.simulate(g, dest, eps=1e-6, t_end=5e-5, options=bm.SimulateOptions(rtol=1e-11, atol=1e-13))
+    >>> tight.converged
+    True
     """
+    refuse_moved("simulate", moved, {k: f"options=bm.SimulateOptions({k}=...)" for k in _OPTION_NAMES})
     model = check_model(model)
     eps = positive(eps, "eps")
     if integrator not in INTEGRATORS:
         raise ParameterError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
+    if options is None:
+        options = SimulateOptions()
+    elif not isinstance(options, SimulateOptions):
+        raise ParameterError(f"options must be a bm.SimulateOptions, got {type(options).__name__}")
+    ds, max_step = _step_sizes(integrator, dt, eps)
     leaders = leaders_mask(model, destinations)
     engine = get_engine(backend)
-    exact = engine.reachable_states(model, leaders)
+    engine.check("integrate", model, integrator)
+    exact = engine.reachable_states(model, leaders)  # the one exact solve: reachability, depth, x0 scale
     finite = exact[np.isfinite(exact)]
     dmax = float(finite.max()) if finite.size else 0.0
     times = _sample_times(model, t_end, sample_times, n_samples, eps, dmax)
-    ds, max_step = _step_sizes(integrator, dt, eps)
-    rtol = positive(rtol, "rtol")
-    atol = positive(atol, "atol")
-    tol = positive(tol, "tol")
-    scale = float(x0_scale) if x0_scale is not None else max(dmax, 1.0)
-    if x0_scale is not None:
-        positive(x0_scale, "x0_scale")
-    x0_arr = initial_states(model, x0, seed, scale)
     with np.errstate(over="ignore"):
         s_samples = times / eps
     _check_budget(model, s_samples, ds, integrator)
-    bar = _progress(progress, float(s_samples[-1]))
+    scale = options.x0_scale if options.x0_scale is not None else max(dmax, 1.0)
+    x0_arr = initial_states(model, x0, seed, scale)
+    bar = _progress(options.progress, float(s_samples[-1]))
     try:
-        res = engine.integrate(model, leaders, x0=x0_arr, s_samples=s_samples, rtol=rtol, atol=atol,
-                               integrator=integrator, ds=ds, progress=bar.update if bar else None,
-                               max_step=max_step, switch_substeps=switch_substeps)
+        res = engine.integrate(model, leaders, x0=x0_arr, s_samples=s_samples, reach=exact, rtol=options.rtol,
+                               atol=options.atol, integrator=integrator, ds=ds,
+                               progress=bar.update if bar else None, max_step=max_step,
+                               switch_substeps=options.switch_substeps)
     finally:
         if bar:
             bar.close()
@@ -176,13 +183,14 @@ def simulate(
     states = np.stack([s.reshape(shape) for s in res.states])
     resid = np.maximum(np.abs(res.e_max), np.abs(res.e_min))
     info = {"integrator": integrator, "x0_scale": scale, **res.info}
-    converged = _settled(model, resid[-1], tol, eps, float(times[-1]), dmax, info)
+    converged = _settled(model, resid[-1], options.tol, eps, float(times[-1]), dmax, info)
     return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
                       res.rejected, info, converged)
 
 
 def _sample_times(model: Any, t_end: Any, sample_times: Any, n_samples: Any, eps: float, dmax: float) -> np.ndarray:
-    """The sample times of :func:`simulate`, validated (memory of the samples checked before any work)."""
+    """The sample times of :func:`simulate`, validated; the memory of the stored samples is checked here, once,
+    before any array of that size exists."""
     if t_end is None and sample_times is None:
         depth = dmax / _min_weight(model)
         t_end = eps * (depth + 4 * np.sqrt(depth) + 30)
@@ -190,40 +198,45 @@ def _sample_times(model: Any, t_end: Any, sample_times: Any, n_samples: Any, eps
         t_end = positive(t_end, "t_end")
         if not isinstance(n_samples, (int, np.integer)) or n_samples < 2:
             raise ParameterError(f"n_samples must be an integer >= 2, got {n_samples!r}")
-        from ._memory import require
-
-        n_states = int(np.prod(state_shape(model)))
-        require(8.0 * (n_states + 1) * int(n_samples), f"storing {int(n_samples):,} samples of {n_states:,} states",
-                ParameterError)
-        times = np.linspace(0.0, t_end, int(n_samples))
-    else:
-        try:
-            times = np.asarray(sample_times, dtype=np.float64).ravel()
-        except (TypeError, ValueError):
-            raise ParameterError(f"sample_times must be an array of numbers, got {sample_times!r}") from None
-        if times.size == 0 or not np.all(np.isfinite(times)) or np.any(times < 0):
-            raise ParameterError("sample_times must be finite, non-negative times")
-        if np.any(np.diff(times) < 0):
-            raise ParameterError("sample_times must be sorted in increasing order")
-        if t_end is not None and positive(t_end, "t_end") < times[-1]:
-            raise ParameterError(f"t_end={t_end} is before the last sample time {times[-1]}")
+        _check_samples(model, int(n_samples))
+        return np.linspace(0.0, t_end, int(n_samples))
+    try:
+        times = np.asarray(sample_times, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise ParameterError(f"sample_times must be an array of numbers, got {sample_times!r}") from None
+    if times.size == 0 or not np.all(np.isfinite(times)) or np.any(times < 0):
+        raise ParameterError("sample_times must be finite, non-negative times")
+    if np.any(np.diff(times) < 0):
+        raise ParameterError("sample_times must be sorted in increasing order")
+    if t_end is not None and positive(t_end, "t_end") < times[-1]:
+        raise ParameterError(f"t_end={t_end} is before the last sample time {times[-1]}")
+    _check_samples(model, times.size)
     return times
 
 
+def _check_samples(model: Any, n_samples: int) -> None:
+    """Refuse sample counts whose stored states cannot fit in memory."""
+    from ._memory import require
+
+    n_states = int(np.prod(state_shape(model)))
+    require(8.0 * (n_states + 1) * n_samples, f"storing {n_samples:,} samples of {n_states:,} states", ParameterError)
+
+
 def _step_sizes(integrator: str, dt: Any, eps: float) -> tuple[float | None, float]:
-    """Scaled fixed step ``dt / eps`` (None for dp45) and dp45's largest scaled step; ``dt > eps`` is clamped."""
-    ds = None
-    if integrator != "dp45":
-        if dt is None:
-            dt = eps / 50 if integrator == "rk4" else eps / 100
+    """Scaled fixed step ``dt / eps`` (None for dp45) and dp45's largest scaled step; ``dt > eps`` is clamped.
+
+    ``dt`` is validated here, once."""
+    if dt is not None:
         dt = positive(dt, "dt")
-        if dt > eps:
-            warnings.warn(f"dt={dt:g} exceeds the stability limit dt <= eps={eps:g} of explicit steps for BMC; "
-                          f"clamped to {eps:g}", StepSizeWarning, stacklevel=3)
-            dt = eps
-        ds = dt / eps
-    max_step = 1.0 if dt is None or integrator != "dp45" else min(1.0, positive(dt, "dt") / eps)
-    return ds, max_step
+    if integrator == "dp45":
+        return None, 1.0 if dt is None else min(1.0, dt / eps)
+    if dt is None:
+        dt = eps / FIXED_STEPS_PER_EPS[integrator]
+    if dt > eps:
+        warnings.warn(f"dt={dt:g} exceeds the stability limit dt <= eps={eps:g} of explicit steps for BMC; "
+                      f"clamped to {eps:g}", StepSizeWarning, stacklevel=3)
+        dt = eps
+    return dt / eps, 1.0
 
 
 def _settled(model: Any, residual: float, tol: float, eps: float, t_end: float, dmax: float, info: dict) -> bool:
@@ -254,12 +267,7 @@ MAX_STEPS = 2e8
 
 
 def _check_budget(model: Any, s_samples: np.ndarray, ds: float | None, integrator: str) -> None:
-    """Refuse before integrating a run that cannot finish (steps) or fit (stored samples)."""
-    from ._memory import require
-
-    n_states = int(np.prod(state_shape(model)))
-    require(8.0 * n_states * s_samples.size, f"storing {s_samples.size:,} samples of {n_states:,} states",
-            ParameterError)
+    """Refuse before integrating a run that cannot finish (the samples' memory: :func:`_check_samples`)."""
     s_end = float(s_samples[-1])
     # dp45 takes steps of at most one eps (max_step), fixed-step integrators steps of ds eps
     steps = s_end / (ds if ds is not None else 1.0)

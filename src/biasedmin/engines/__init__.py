@@ -1,37 +1,63 @@
-"""Engine dispatch: ``backend=`` names an engine; every engine implements :class:`~.base.Engine`.
+"""Engine dispatch: ``backend=`` names an engine; every engine is an :class:`~.base.Engine`.
 
 ``numba`` is built in and the default. Others register themselves lazily by name (``dask`` imports
-``biasedmin.engines.dask.engine`` on first use, so Dask stays an optional dependency).
+``biasedmin.engines.dask.engine`` on first use, so Dask stays an optional dependency). A name maps to a
+factory (called with the backend options: ``get_engine("dask", client=...)``) or to one engine instance.
 """
 
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from ..errors import ParameterError
-from .base import Engine, IntegrateResult, RelaxResult
+from .base import OPERATIONS, Engine, FieldResult, FieldSupport, IntegrateResult, LinkState, RelaxResult, RoundPlan
 
-__all__ = ["get_engine", "register_engine", "available_backends", "Engine", "RelaxResult", "IntegrateResult"]
+__all__ = ["get_engine", "register_engine", "available_backends", "Engine", "FieldResult", "FieldSupport",
+           "RelaxResult", "IntegrateResult", "LinkState", "RoundPlan", "OPERATIONS"]
 
 _LAZY = {"numba": "biasedmin.engines.numba.engine", "dask": "biasedmin.engines.dask.engine"}
-_ENGINES: dict[str, Any] = {}
+_FACTORIES: dict[str, Callable[..., Engine]] = {}
+_INSTANCES: dict[str, Engine] = {}
 
 
-def register_engine(name: str, engine: Any) -> None:
-    """Make ``engine`` available as ``backend=name``."""
-    _ENGINES[name] = engine
+def register_engine(name: str, engine: Engine | Callable[..., Engine]) -> None:
+    """Make ``engine`` available as ``backend=name``: an :class:`Engine` instance, or a factory that takes the
+    backend options and returns one."""
+    _INSTANCES.pop(name, None)
+    _FACTORIES.pop(name, None)
+    if isinstance(engine, Engine):
+        _INSTANCES[name] = engine
+    elif callable(engine):
+        _FACTORIES[name] = engine
+    else:
+        raise ParameterError(f"register_engine: expected an Engine or a factory of engines, got "
+                             f"{type(engine).__name__}")
 
 
 def available_backends() -> list[str]:
-    return sorted(set(_LAZY) | set(_ENGINES))
+    """Names that ``backend=`` accepts."""
+    return sorted(set(_LAZY) | set(_FACTORIES) | set(_INSTANCES))
 
 
-def get_engine(backend: str | Any = "numba", **options: Any) -> Any:
-    """Return the engine for ``backend`` (a name, or an engine object, returned as it is)."""
-    if not isinstance(backend, str):
+def get_engine(backend: str | Engine = "numba", options: Mapping[str, Any] | None = None, **more: Any) -> Engine:
+    """Return the engine for ``backend``: a name (built with the backend ``options``), or an :class:`Engine`
+    instance, returned as it is (it was configured when it was built: options are then refused)."""
+    opts = dict(options or {}, **more)
+    if isinstance(backend, Engine):
+        if opts:
+            raise ParameterError(f"backend options {sorted(opts)} go to an engine built by name; backend is an "
+                                 "engine object already (configure it when you build it)")
         return backend
-    if backend not in _ENGINES:
+    if not isinstance(backend, str):
+        raise ParameterError(f"backend must be a name ({available_backends()}) or an Engine, got "
+                             f"{type(backend).__name__}")
+    if backend in _INSTANCES:
+        if opts:
+            raise ParameterError(f"backend {backend!r} is a registered engine object; it takes no options")
+        return _INSTANCES[backend]
+    if backend not in _FACTORIES:
         if backend not in _LAZY:
             raise ParameterError(f"unknown backend {backend!r}; choose one of {available_backends()}")
         try:
@@ -39,5 +65,7 @@ def get_engine(backend: str | Any = "numba", **options: Any) -> Any:
         except ImportError as exc:
             raise ParameterError(f"backend {backend!r} needs an optional dependency: {exc}") from None
         register_engine(backend, module.make_engine)
-    factory = _ENGINES[backend]
-    return factory(**options) if callable(factory) and not hasattr(factory, "equilibrium") else factory
+    engine = _FACTORIES[backend](**opts)
+    if not isinstance(engine, Engine):
+        raise ParameterError(f"the factory of backend {backend!r} returned {type(engine).__name__}, not an Engine")
+    return engine

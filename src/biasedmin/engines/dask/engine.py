@@ -13,7 +13,11 @@ Part states stay on the workers between rounds (Dask futures); only boundary str
 round is an ordinary Dask task with its inputs as dependencies, a worker that dies mid-solve loses nothing
 for good: the scheduler recomputes the lost states from their lineage.
 
-Entry points: ``bm.solve(model, dest, backend="dask", client=..., chunks=..., partitions=...)`` and
+Modules: :mod:`.layout` (tiles and graph partitions), :mod:`.parts` (what the worker tasks run),
+:mod:`.field` (the distributed result), this one (the cluster, the rounds and the engine).
+
+Entry points: ``bm.solve(model, dest, backend="dask", backend_options={"client": ..., "chunks": ...,
+"partitions": ...})`` and
 :func:`solve_grid` for free masks given as numpy, Dask or Zarr arrays (maps larger than memory). Both return
 a :class:`DaskDistanceField` whose ``distances`` is a Dask array and whose :meth:`~DaskDistanceField.path`
 follows parents across parts without gathering the field.
@@ -21,7 +25,6 @@ follows parents across parts without gathering the field.
 
 from __future__ import annotations
 
-import math
 import time
 import uuid
 from collections.abc import Callable
@@ -29,253 +32,15 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import ConvergenceError, DestinationError, MapFormatError, ParameterError, UnreachableError
+from ...errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from ...graph import Graph
-from ...grid import DIRECTIONS, GridMap
-from ..base import RelaxResult
+from ...grid import GridMap
+from ..base import Engine, FieldSupport, RelaxResult
 from . import parts as P
+from .field import DaskDistanceField
+from .layout import DEFAULT_TILE, _GraphLayout, _GridLayout, partition_graph
 
-__all__ = ["DaskEngine", "DaskDistanceField", "solve_grid", "make_engine", "DEFAULT_TILE"]
-
-_UNIT_COSTS = np.array([1.0] * 4 + [math.sqrt(2)] * 4)
-
-#: default tile side (cells) for grids: large enough that a task's work dwarfs Dask's ~1-4 ms per task
-DEFAULT_TILE = 2048
-
-
-# ============================================================================= part layouts (client side)
-class _GridLayout:
-    """Rectangular tiles of an H x W grid; part id = (tile row, tile col)."""
-
-    kind = "grid"
-
-    def __init__(self, shape: tuple[int, int], chunks: Any, window: Callable[[int, int, int, int], Any],
-                 leader_cells: np.ndarray, connectivity: int, corner_cutting: bool, resolution: float) -> None:
-        self.shape = (int(shape[0]), int(shape[1]))
-        self.row_chunks, self.col_chunks = _normalize_chunks(chunks, self.shape)
-        self.row_bounds = np.concatenate([[0], np.cumsum(self.row_chunks)]).astype(np.int64)
-        self.col_bounds = np.concatenate([[0], np.cumsum(self.col_chunks)]).astype(np.int64)
-        self.n_tiles = (len(self.row_chunks), len(self.col_chunks))
-        self.window = window
-        self.connectivity, self.corner_cutting, self.resolution = connectivity, corner_cutting, resolution
-        cells = np.asarray(leader_cells, dtype=np.int64).reshape(-1, 2)
-        ta = np.searchsorted(self.row_bounds, cells[:, 0], side="right") - 1
-        tb = np.searchsorted(self.col_bounds, cells[:, 1], side="right") - 1
-        self.leader_cells = cells
-        self._leaders_by_tile: dict[tuple[int, int], np.ndarray] = {}
-        for key in set(zip(ta.tolist(), tb.tolist(), strict=True)):
-            sel = (ta == key[0]) & (tb == key[1])
-            self._leaders_by_tile[key] = cells[sel]
-        self._leader_flat = set((cells[:, 0] * self.shape[1] + cells[:, 1]).tolist())
-
-    @property
-    def pids(self) -> list:
-        return [(a, b) for a in range(self.n_tiles[0]) for b in range(self.n_tiles[1])]
-
-    def leader_parts(self) -> set:
-        return set(self._leaders_by_tile)
-
-    def _neighbour_dirs(self, pid: tuple[int, int]) -> list:
-        a, b = pid
-        return [(da, db) for da, db in P.TILE_DIRS
-                if 0 <= a + da < self.n_tiles[0] and 0 <= b + db < self.n_tiles[1]]
-
-    def sources(self, pid: tuple[int, int]) -> list:
-        return [(pid[0] + da, pid[1] + db) for da, db in self._neighbour_dirs(pid)]
-
-    def bounds(self, pid: tuple[int, int]) -> tuple[tuple[int, int], tuple[int, int]]:
-        a, b = pid
-        return ((int(self.row_bounds[a]), int(self.row_bounds[a + 1])),
-                (int(self.col_bounds[b]), int(self.col_bounds[b + 1])))
-
-    def hw(self, pid: tuple[int, int]) -> tuple[int, int]:
-        return int(self.row_chunks[pid[0]]), int(self.col_chunks[pid[1]])
-
-    def static_task(self, pid: tuple[int, int]) -> tuple:
-        rows, cols = self.bounds(pid)
-        er0, er1 = max(rows[0] - 1, 0), min(rows[1] + 1, self.shape[0])
-        ec0, ec1 = max(cols[0] - 1, 0), min(cols[1] + 1, self.shape[1])
-        lead = self._leaders_by_tile.get(pid, np.zeros((0, 2), np.int64))
-        return (P.grid_tile_static, pid, self.window(er0, er1, ec0, ec1), rows, cols, self.shape,
-                self._neighbour_dirs(pid), self.connectivity, self.corner_cutting, self.resolution, lead)
-
-    # node <-> (part, local id)
-    def locate(self, node: Any) -> tuple[tuple[int, int], int]:
-        r, c = (int(v) for v in node)
-        if not (0 <= r < self.shape[0] and 0 <= c < self.shape[1]):
-            raise DestinationError(f"cell {(r, c)} is outside the map (rows 0..{self.shape[0] - 1}, "
-                                   f"cols 0..{self.shape[1] - 1})")
-        a = int(np.searchsorted(self.row_bounds, r, side="right") - 1)
-        b = int(np.searchsorted(self.col_bounds, c, side="right") - 1)
-        w = int(self.col_chunks[b])
-        return (a, b), (r - int(self.row_bounds[a]) + 1) * (w + 2) + (c - int(self.col_bounds[b]) + 1)
-
-    def to_global(self, pid: tuple[int, int], local: np.ndarray) -> list:
-        w = int(self.col_chunks[pid[1]])
-        r = local // (w + 2) - 1 + int(self.row_bounds[pid[0]])
-        c = local % (w + 2) - 1 + int(self.col_bounds[pid[1]])
-        return list(zip(r.tolist(), c.tolist(), strict=True))
-
-    def is_leader(self, node: Any) -> bool:
-        return node[0] * self.shape[1] + node[1] in self._leader_flat
-
-    @property
-    def n_states(self) -> int:
-        return self.shape[0] * self.shape[1]
-
-    def tile_shape(self) -> tuple[int, int]:
-        return int(max(self.row_chunks)), int(max(self.col_chunks))
-
-
-class _GraphLayout:
-    """Node partitions of a CSR graph; part id = partition number; local ids = own nodes, then ghosts."""
-
-    kind = "graph"
-
-    def __init__(self, graph: Graph, leaders: np.ndarray, labels: np.ndarray) -> None:
-        import scipy.sparse as sp
-
-        n = graph.n_nodes
-        self.n = n
-        labels = np.asarray(labels, dtype=np.int64)
-        uniq, labels = np.unique(labels, return_inverse=True)
-        self.n_parts = int(uniq.shape[0])
-        self.part_of = labels
-        A = sp.csr_matrix((graph.weights, graph.indices, graph.indptr), shape=(n, n))
-        order = np.argsort(labels, kind="stable")
-        counts = np.bincount(labels, minlength=self.n_parts)
-        starts = np.concatenate([[0], np.cumsum(counts)])
-        self.own = [np.sort(order[starts[p]:starts[p + 1]]) for p in range(self.n_parts)]
-        loc = np.full(n, -1, dtype=np.int64)
-        self._specs: list[tuple] = []
-        self._sources: list[list[int]] = []
-        recv_all: list[dict] = []
-        ghosts_all: list[np.ndarray] = []
-        for p in range(self.n_parts):
-            own = self.own[p]
-            sub = A[own]
-            cols = sub.indices
-            ghosts = np.setdiff1d(np.unique(cols), own, assume_unique=True)
-            gid = np.concatenate([own, ghosts])
-            loc[gid] = np.arange(gid.shape[0])
-            n_loc = gid.shape[0]
-            indptr = np.concatenate([sub.indptr.astype(np.int64), np.full(ghosts.shape[0], sub.indptr[-1], np.int64)])
-            fwd = sp.csr_matrix((sub.data.astype(np.float64), loc[cols].astype(np.int32), indptr),
-                                shape=(n_loc, n_loc))
-            rev = fwd.T.tocsr()
-            rev.sort_indices()
-            owner = labels[ghosts]
-            recv = {int(q): loc[ghosts[owner == q]] for q in np.unique(owner)}
-            self._sources.append(sorted(recv))
-            recv_all.append(recv)
-            ghosts_all.append(ghosts)
-            lead_local = loc[own[leaders[own]]]
-            self._specs.append((gid, own.shape[0], _csr(fwd), _csr(rev), lead_local.astype(np.int64)))
-            loc[gid] = -1
-        # send lists: what part q sends to reader p = q's own nodes among p's ghosts, in p's ghost order
-        sends: list[dict] = [{} for _ in range(self.n_parts)]
-        for p in range(self.n_parts):
-            owner = labels[ghosts_all[p]]
-            for q in recv_all[p]:
-                g = ghosts_all[p][owner == q]
-                sends[q][p] = np.searchsorted(self.own[q], g).astype(np.int64)
-        self._recv, self._send = recv_all, sends
-        self._leader_parts = set(np.unique(labels[leaders]).tolist())
-        self._leaders = leaders
-
-    @property
-    def pids(self) -> list:
-        return list(range(self.n_parts))
-
-    def leader_parts(self) -> set:
-        return self._leader_parts
-
-    def sources(self, pid: int) -> list:
-        return self._sources[pid]
-
-    def static_task(self, pid: int) -> tuple:
-        gid, n_own, fwd, rev, lead = self._specs[pid]
-        return (P.graph_part_static, pid, gid, n_own, fwd, rev, lead, self._recv[pid], self._send[pid])
-
-    def locate(self, node: Any) -> tuple[int, int]:
-        i = int(node)
-        if not 0 <= i < self.n:
-            raise DestinationError(f"node {i} is out of range: the graph has nodes 0..{self.n - 1}")
-        p = int(self.part_of[i])
-        return p, int(np.searchsorted(self.own[p], i))
-
-    def to_global(self, pid: int, local: np.ndarray) -> list:
-        return self._specs[pid][0][local].tolist()
-
-    def is_leader(self, node: Any) -> bool:
-        return bool(self._leaders[int(node)])
-
-    @property
-    def n_states(self) -> int:
-        return self.n
-
-
-def _csr(m: Any) -> tuple:
-    return (m.indptr.astype(np.int64), m.indices.astype(np.int32), m.data.astype(np.float64))
-
-
-def _normalize_chunks(chunks: Any, shape: tuple[int, int]) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """Tile sizes per axis from an int, an (int, int), or explicit Dask-style ((rows...), (cols...))."""
-    if chunks is None or chunks == "auto":
-        chunks = DEFAULT_TILE
-    if isinstance(chunks, (int, np.integer)) and not isinstance(chunks, bool):
-        chunks = (int(chunks), int(chunks))
-    try:
-        a, b = chunks
-    except (TypeError, ValueError):
-        raise ParameterError(f"chunks must be an int, (rows, cols) or per-axis tile sizes, got {chunks!r}") from None
-    out = []
-    for spec, n, name in ((a, shape[0], "rows"), (b, shape[1], "cols")):
-        if isinstance(spec, (int, np.integer)) and not isinstance(spec, bool):
-            if spec < 1:
-                raise ParameterError(f"chunks: tile {name} must be >= 1, got {spec}")
-            s = min(int(spec), n)
-            out.append(tuple([s] * (n // s) + ([n % s] if n % s else [])))
-        else:
-            sizes = tuple(int(v) for v in spec)
-            if sum(sizes) != n or min(sizes) < 1:
-                raise ParameterError(f"chunks: tile {name} {sizes} must be positive and sum to {n}")
-            out.append(sizes)
-    return out[0], out[1]
-
-
-# ============================================================================= graph partitioning
-def partition_graph(graph: Graph, n_parts: int, method: str = "bfs") -> np.ndarray:
-    """Partition labels (0..n_parts-1) for a graph's nodes.
-
-    ``"bfs"`` (default) cuts a breadth-first (reverse Cuthill-McKee) order into equal contiguous pieces:
-    each part is a band of consecutive BFS levels, so shortest paths cross few part borders.
-    ``"range"`` cuts the node ids into contiguous ranges.
-
-    Examples
-    --------
-    >>> import biasedmin as bm
-    >>> from biasedmin.engines.dask.engine import partition_graph
-    >>> g = bm.Graph.from_edges(range(5), range(1, 6), [1.0] * 5)
-    >>> partition_graph(g, 2, "range").tolist()
-    [0, 0, 0, 1, 1, 1]
-    """
-    n = graph.n_nodes
-    k = max(1, min(int(n_parts), n))
-    if method == "range":
-        order = np.arange(n)
-    elif method == "bfs":
-        import scipy.sparse as sp
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-        A = sp.csr_matrix((np.ones_like(graph.weights), graph.indices, graph.indptr), shape=(n, n))
-        order = np.asarray(reverse_cuthill_mckee((A + A.T).tocsr(), symmetric_mode=True))
-    else:
-        raise ParameterError(f"unknown partition method {method!r}; choose 'bfs' or 'range'")
-    labels = np.empty(n, dtype=np.int64)
-    labels[order] = (np.arange(n) * k) // n
-    return labels
-
+__all__ = ["DaskEngine", "DaskDistanceField", "solve_grid", "make_engine", "partition_graph", "DEFAULT_TILE"]
 
 # ============================================================================= client scope
 class _ClientScope:
@@ -410,211 +175,8 @@ class _Run:
         return dask.delayed(fut)
 
 
-# ============================================================================= the result
-class DaskDistanceField:
-    """The equilibrium computed by the Dask engine, kept distributed.
-
-    Attributes
-    ----------
-    distances : dask.array.Array
-        Grid-shaped (or one entry per graph node) distances, a lazy Dask array over the part results;
-        ``.compute()`` (or :meth:`gather`) brings it to this process, ``.to_zarr`` writes it.
-    rounds : int
-        Global rounds (halo exchanges) until no boundary state changed.
-    info : dict
-        Diagnostics: ``boundary_changed_per_round``, ``bytes_moved_per_round``, ``active_parts_per_round``,
-        ``updates_per_round``, ``seconds_per_round``, ``parts``, ``tile_shape`` (grids), ``dashboard``.
-
-    Examples
-    --------
-    >>> import numpy as np, biasedmin as bm                          # doctest: +SKIP
-    >>> grid = bm.GridMap(np.ones((64, 64), bool))                   # doctest: +SKIP
-    >>> field = bm.solve(grid, (0, 0), backend="dask", chunks=16)    # doctest: +SKIP
-    >>> field.path((63, 63))[-1], field.rounds                       # doctest: +SKIP
-    ((0, 0), 8)
-    """
-
-    method = "event"
-    backend = "dask"
-    converged = True
-    residual = 0.0
-
-    def __init__(self, run: _Run, info: dict, model: Any = None, scope: _ClientScope | None = None) -> None:
-        self._run = run
-        self._layout = run.layout
-        self.model = model
-        self.info = info
-        self.rounds = int(info["rounds"])
-        self._scope = scope
-        self._distances = None
-
-    @property
-    def client(self) -> Any:
-        return None if self._run.local else self._run.client
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        lay = self._layout
-        return lay.shape if lay.kind == "grid" else (lay.n,)
-
-    @property
-    def distances(self) -> Any:
-        if self._distances is None:
-            self._distances = self._assemble()
-        return self._distances
-
-    def _assemble(self) -> Any:
-        import dask.array as da
-
-        lay, run = self._layout, self._run
-        if lay.kind == "grid":
-            rows = []
-            for a in range(lay.n_tiles[0]):
-                row = []
-                for b in range(lay.n_tiles[1]):
-                    pid, hw = (a, b), lay.hw((a, b))
-                    if pid not in run.state:
-                        row.append(da.full(hw, np.inf, chunks=hw))
-                    else:
-                        blk = run.part_array(pid, P.tile_interior, hw)
-                        row.append(da.from_array(blk, chunks=hw) if run.local
-                                   else da.from_delayed(blk, hw, dtype=np.float64))
-                rows.append(row)
-            return da.block(rows)
-        blocks, order = [], []
-        for p in lay.pids:
-            n_own = lay.own[p].shape[0]
-            if p not in run.state:
-                blocks.append(da.full((n_own,), np.inf, chunks=n_own))
-            else:
-                blk = run.part_array(p, P.part_own_values, n_own)
-                blocks.append(da.from_array(blk, chunks=n_own) if run.local
-                              else da.from_delayed(blk, (n_own,), dtype=np.float64))
-            order.append(lay.own[p])
-        perm = np.concatenate(order)
-        arr = da.concatenate(blocks)
-        if np.array_equal(perm, np.arange(perm.shape[0])):
-            return arr
-        inv = np.empty_like(perm)
-        inv[perm] = np.arange(perm.shape[0])
-        return arr[inv]
-
-    def gather(self) -> np.ndarray:
-        """The whole distance array in this process (numpy)."""
-        return np.asarray(self.distances.compute())
-
-    def to_field(self) -> Any:
-        """A plain :class:`~biasedmin.DistanceField` (gathers the distances; needs the in-memory model)."""
-        from ...field import DistanceField
-
-        if self.model is None:
-            raise ParameterError("to_field() needs the in-memory model; use gather() for the distances")
-        from ..._validation import leaders_mask
-
-        x = self.gather().ravel()
-        leaders = leaders_mask(self.model, self.leader_nodes)
-        return DistanceField(self.model, x, leaders, method="event", backend="dask", rounds=self.rounds,
-                             info=dict(self.info))
-
-    def distance(self, source: Any) -> float:
-        """Distance from ``source`` to the nearest destination (one value fetched from its part)."""
-        if getattr(self.model, "labels", None) is not None:
-            from ..._validation import node_index
-
-            source = node_index(self.model, source, "source")
-        pid, local = self._layout.locate(source)
-        if pid not in self._run.state:
-            return math.inf
-        return self._run.call(P.value_at, self._run.state[pid], local)
-
-    def path(self, source: Any) -> list:
-        """One shortest path from ``source`` (the exact argmin at each step, as the numba engine's trace).
-
-        Each part the path crosses traces its own stretch on its worker; only the path comes back.
-
-        Raises
-        ------
-        UnreachableError
-            If no destination can be reached from ``source``.
-        """
-        lay, run = self._layout, self._run
-        labels = getattr(self.model, "labels", None)
-        key = source
-        if labels is not None:
-            from ..._validation import node_index
-
-            source = node_index(self.model, source, "source")
-        pid, local = lay.locate(source)
-        if self.model is not None and lay.kind == "grid":
-            self.model.check_cell(source, "source")
-        if pid not in run.state or not math.isfinite(self.distance(key)):
-            raise UnreachableError(f"source {tuple(source) if lay.kind == 'grid' else key!r} cannot reach any "
-                                   "destination (distance inf)")
-        out: list = []
-        while True:
-            nodes, ok = run.call(P.trace_local, run.state[pid], run.static[pid], local)
-            keys = lay.to_global(pid, np.asarray(nodes)) if nodes.size else []
-            out.extend(keys if not out else keys[1:])
-            if ok:
-                return out if labels is None else [labels[int(j)] for j in out]
-            if nodes.size == 0 or len(out) > lay.n_states or lay.locate(keys[-1])[0] not in run.state:
-                # every exact argmin already on the path (weights below the distances' resolution), or a field
-                # that is not an equilibrium: the in-memory field walks by hop depth or says which
-                return self.to_field().path(key)
-            pid, local = lay.locate(keys[-1])
-
-    def destination(self, source: Any) -> Any:
-        """The destination reached by :meth:`path` from ``source``."""
-        return self.path(source)[-1]
-
-    @property
-    def leader_nodes(self) -> list:
-        """The destinations: (row, col) cells on a grid, node ids on a graph."""
-        lay = self._layout
-        if lay.kind == "grid":
-            return [tuple(c) for c in lay.leader_cells.tolist()]
-        return np.flatnonzero(lay._leaders).tolist()
-
-    def path_length(self, path: list) -> float:
-        """Sum of the move costs along ``path`` (checks that every step is a legal move or edge)."""
-        lay = self._layout
-        if lay.kind == "graph":
-            from ...field import path_length
-
-            return path_length(self.model, path)
-        p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
-        step = np.diff(p, axis=0)
-        if np.any(np.abs(step).max(axis=1, initial=0) != 1):
-            raise ValueError("consecutive cells of the path are not neighbours")
-        k = np.argmax((DIRECTIONS[None, :, :] == step[:, None, :]).all(axis=2), axis=1)
-        if self.model is not None:
-            legal = (self.model.moves[p[:-1, 0], p[:-1, 1]] >> k.astype(np.uint8)) & 1
-            if not legal.all():
-                a = int(np.flatnonzero(legal == 0)[0])
-                raise ValueError(f"{tuple(p[a])} -> {tuple(p[a + 1])} is not a legal move")
-        total = 0.0
-        for c in (_UNIT_COSTS[k] * lay.resolution)[::-1].tolist():  # from the destination end, as BMC sums
-            total = c + total
-        return total
-
-    def memory_per_worker(self) -> dict:
-        """Bytes of part data (static + one state vector) held by each worker."""
-        return self._run.memory_report()
-
-    def close(self) -> None:
-        """Release the part states on the cluster."""
-        self._run.state.clear()
-        self._run.static.clear()
-        self._run.bnd.clear()
-        self._distances = None
-
-    def __repr__(self) -> str:
-        return (f"DaskDistanceField(shape={self.shape}, rounds={self.rounds}, parts={self.info.get('parts')}, "
-                f"local={self._run.local})")
-
-
 # ============================================================================= the engine
-class DaskEngine:
+class DaskEngine(Engine):
     """BMC on a Dask cluster: tiles/partitions relaxed locally, boundaries exchanged per global round.
 
     Parameters
@@ -645,12 +207,25 @@ class DaskEngine:
         self.progress = progress
         self.max_rounds = int(max_rounds)
 
+    def can_run(self, op: str, model: Any, method: str | None = None) -> bool | str:
+        """The equilibrium by event relaxation on a Graph or GridMap (``solve_field``, ``equilibrium``); the
+        dynamics, discrete rounds and queries of a running network run on ``backend='numba'``."""
+        if op not in ("solve_field", "equilibrium"):
+            what = {"integrate": "the ODE (bm.simulate)", "rounds": "discrete rounds of a running network",
+                    "advance": "continuous time of a running network"}.get(op, f"operation {op!r}")
+            return (f"backend 'dask' computes equilibria only (method 'event'); {what} is not available there: "
+                    "use backend='numba'")
+        if not isinstance(model, (Graph, GridMap)):
+            return f"backend 'dask' runs on a Graph or GridMap, got {type(model).__name__}"
+        if method not in (None, "event", "auto"):
+            return (f"backend 'dask' computes the equilibrium by tile-local event relaxation; method {method!r} "
+                    "is not available there (use method='event' or backend='numba')")
+        return True
+
     # -------------------------------------------------------------- bm.solve entry
-    def solve_field(self, model: Any, leaders: np.ndarray, method: str, *, x0: Any = None,
-                    max_rounds: int = 0, **_: Any) -> DaskDistanceField:
-        if method not in ("event", "auto"):
-            raise ParameterError(f"backend 'dask' computes the equilibrium by tile-local event relaxation; method "
-                                 f"{method!r} is not available there (use method='event' or backend='numba')")
+    def solve_field(self, model: Any, leaders: np.ndarray, method: str, *, support: FieldSupport | None = None,
+                    x0: Any = None, max_rounds: int = 0) -> DaskDistanceField:
+        self.check("solve_field", model, method)
         if x0 is not None:
             raise ParameterError("backend 'dask' starts from +inf (exact); x0 is not supported")
         scope = _ClientScope(self.client)
@@ -662,9 +237,7 @@ class DaskEngine:
                                      cells, model.connectivity, model.corner_cutting, model.resolution)
             elif isinstance(model, Graph):
                 layout = _GraphLayout(model, leaders, self._labels(model, scope.client))
-            else:
-                raise ParameterError(f"expected a Graph or GridMap, got {type(model).__name__}")
-            return _execute(scope, layout, model, max_rounds or self.max_rounds, self.progress)
+            return _execute(scope, layout, model, max_rounds or self.max_rounds, self.progress, support=support)
         except BaseException:
             scope.close()
             raise
@@ -685,15 +258,16 @@ class DaskEngine:
         return labels
 
     # -------------------------------------------------------------- Engine protocol
-    def equilibrium(self, model: Any, leaders: np.ndarray, method: str, **options: Any) -> RelaxResult:
+    def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: Any = None, max_rounds: int = 0,
+                    **_: Any) -> RelaxResult:
         """Engine interface: solve and gather the flat states (for callers that want numpy)."""
-        field = self.solve_field(model, leaders, method, **options)
+        field = self.solve_field(model, leaders, method, x0=x0, max_rounds=max_rounds)
         x = field.gather().ravel()
         return RelaxResult(x, "event", rounds=field.rounds, info=dict(field.info))
 
 
 def _execute(scope: _ClientScope, layout: Any, model: Any, max_rounds: int, progress: Callable | None,
-             out: Any = None) -> DaskDistanceField:
+             out: Any = None, support: FieldSupport | None = None) -> DaskDistanceField:
     run = _Run(scope.client, layout)
     info = run.solve(max_rounds, progress)
     info["dashboard"] = getattr(scope.client, "dashboard_link", None)
@@ -708,7 +282,7 @@ def _execute(scope: _ClientScope, layout: Any, model: Any, max_rounds: int, prog
     if scope.owned is not None:
         run.gather_all()
         scope.close()
-    return DaskDistanceField(run, info, model=model, scope=scope)
+    return DaskDistanceField(run, info, model=model, scope=scope, support=support)
 
 
 def _input_bytes(static: P.PartStatic) -> int:

@@ -10,9 +10,11 @@ import numba
 import numpy as np
 
 from ...errors import ParameterError
+from ...graph import Graph
 from ...grid import GridMap
-from ..base import IntegrateResult, RelaxResult
+from ..base import Engine, IntegrateResult, LinkState, RelaxResult, RoundPlan
 from . import _common as K
+from . import comm as CM
 from . import csr_ode as C
 from . import grid_event as F
 from . import grid_event_parallel as GP
@@ -21,6 +23,7 @@ from .reorder import cached_order
 from .topology import topology
 
 METHODS = ("event", "synchronous", "asynchronous", "continuous")
+INTEGRATORS = ("dp45", "rk4", "euler")
 DTYPES = (np.float64, np.float32)
 
 
@@ -42,7 +45,7 @@ def _own_running_threads() -> int:
     return max(n, 1)
 
 
-class NumbaEngine:
+class NumbaEngine(Engine):
     """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows).
 
     ``threads``: threads of the parallel ODE kernels. ``None`` (default) takes numba's thread count, but
@@ -91,6 +94,21 @@ class NumbaEngine:
                 return most
         return max(1, min(most, int(cores - busy + 0.5)))
 
+    def can_run(self, op: str, model: Any, method: str | None = None) -> bool | str:
+        """Every operation on a Graph or GridMap; ``solve_field`` (a distributed field) is for scale-out
+        engines: this one returns states, which the api wraps in a :class:`~biasedmin.DistanceField`."""
+        if not isinstance(model, (GridMap, Graph)):
+            return f"backend 'numba' runs on a Graph or GridMap, got {type(model).__name__}"
+        if op == "solve_field":
+            return "backend 'numba' returns states (operation 'equilibrium'), not a distributed field"
+        if op == "equilibrium" and method is not None and method not in METHODS:
+            return f"unknown method {method!r}; choose one of {METHODS}"
+        if op == "integrate" and method is not None and method not in INTEGRATORS:
+            return f"unknown integrator {method!r}; choose one of {INTEGRATORS}"
+        if op not in _OPS:
+            return f"backend 'numba' has no operation {op!r}"
+        return True
+
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
         """Exact equilibrium by the event-triggered method (inf where no leader is reachable)."""
@@ -98,7 +116,7 @@ class NumbaEngine:
 
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: np.ndarray | None = None,
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
-                    **options: Any) -> RelaxResult:
+                    reach: np.ndarray | None = None, **options: Any) -> RelaxResult:
         if method == "event":
             workers = 1
             if isinstance(model, GridMap) and model.shape[0] * model.shape[1] >= GP.PARALLEL_MIN_CELLS:
@@ -106,7 +124,7 @@ class NumbaEngine:
             info: dict[str, Any] = {}
             x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
             return RelaxResult(x, "event", rounds=1, updates=int(upd), info=info)
-        exact = self.reachable_states(model, leaders)
+        exact = self.reachable_states(model, leaders) if reach is None else reach
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = _start(exact, leaders, act, x0)
         topo = topology(model)
@@ -164,25 +182,27 @@ class NumbaEngine:
 
     # ------------------------------------------------------------------ ODE
     def integrate(self, model: Any, leaders: np.ndarray, *, x0: np.ndarray, s_samples: np.ndarray,
-                  rtol: float = 1e-8, atol: float = 1e-10, integrator: str = "dp45", ds: float | None = None,
-                  progress: Any = None, **options: Any) -> IntegrateResult:
+                  reach: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-10, integrator: str = "dp45",
+                  ds: float | None = None, progress: Any = None, **options: Any) -> IntegrateResult:
         import numba
 
         from ... import _progress
 
+        exact = self.reachable_states(model, leaders) if reach is None else reach
+        step = {"rtol": rtol, "atol": atol, "integrator": integrator, "ds": ds, **options}
         before = numba.get_num_threads()
         numba.set_num_threads(self._threads())
         try:
             if progress is not None:  # the caller shows its own
-                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+                return self._integrate(model, leaders, x0, s_samples, exact, progress, step)
             # the front end's display, if any (in units of eps: the samples' scaled times)
             with _progress.task("simulating (t / eps)", total=float(s_samples[-1]) if len(s_samples) else None) as t:
-                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, t.update, options)
+                return self._integrate(model, leaders, x0, s_samples, exact, t.update, step)
         finally:
             numba.set_num_threads(before)
 
-    def _integrate(self, model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options):
-        exact = self.reachable_states(model, leaders)
+    def _integrate(self, model, leaders, x0, s_samples, exact, progress, options):
+        rtol, atol, integrator, ds = (options.pop(k) for k in ("rtol", "atol", "integrator", "ds"))
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = np.array(x0, dtype=np.float64, copy=True)
         x[leaders] = 0.0
@@ -244,10 +264,45 @@ class NumbaEngine:
                 res.info["switch_steps"] = int(pad.stats[2])
         return res
 
-    # ------------------------------------------------------------------ paths
+    # ------------------------------------------------------------------ a running network (bm.Consensus)
+    def advance(self, model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: float, h: float, *,
+                rtol: float, atol: float, quiet: float = 1e-3) -> tuple[float, float, int, int]:
+        return dp45_advance(model, x, act, s0, s1, h, rtol, atol, quiet=quiet)
+
+    def rounds(self, model: Any, links: LinkState, plan: RoundPlan, faults: Any, *, seed: int,
+               classical: bool = False, poison: bool = False) -> tuple[int, bool]:
+        """Rounds of :func:`.comm.comm_rounds` (or :func:`.comm.poison_rounds`) on the links' arrays in place.
+
+        On a graph ``model`` keeps the link slots of the network's first graph (failed nodes are masked by
+        ``plan.alive``, not removed), so that ``links.recv`` stays indexed by slot.
+        """
+        topo = topology(model)
+        if poison:
+            done, ok = CM.poison_rounds(links.x, links.phase, links.par, plan.act, plan.watch, plan.alive,
+                                        int(plan.n_rounds), plan.stop, *topo)
+        else:
+            done, ok = CM.comm_rounds(links.x, links.ring, links.recv, links.last, plan.act, plan.chk, plan.watch,
+                                      plan.alive, plan.first_round, int(plan.n_rounds), plan.stop, float(plan.tol),
+                                      plan.lo, plan.hi, seed, faults.max_gap, faults.p_active, faults.max_delay,
+                                      faults.delay == "fixed", faults.loss, faults.noise, classical, *topo)
+        return int(done), bool(ok)
+
+    # ------------------------------------------------------------------ queries
     def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, max_len: int) -> np.ndarray:
         """Exact argmins from ``start`` to a leader (:func:`_common.trace_path`); empty if stuck."""
         return K.trace_path(x, int(start), leaders, int(max_len), *topology(model))
+
+    def residual(self, model: Any, x: np.ndarray, act: np.ndarray) -> tuple[float, float, float]:
+        e1, e0, res = K.residual_max(x, act, *topology(model))
+        return float(e1), float(e0), float(res)
+
+    def hops(self, model: Any, d: np.ndarray, leaders: np.ndarray) -> np.ndarray:
+        """Fewest hops along tight edges (``x_i = x_j + w_ij`` within 1e-12 relative), by increasing distance."""
+        order = np.argsort(d, kind="stable").astype(np.int64)
+        return CM.tight_hops(d, order, leaders, 1e-12, *topology(model))
+
+
+_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops")
 
 
 def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, workers: int = 1,
@@ -434,8 +489,6 @@ def _start(exact: np.ndarray, leaders: np.ndarray, act: np.ndarray, x0: np.ndarr
 
 
 def _min_weight(model: Any) -> float:
-    from ...graph import Graph
-
     if isinstance(model, Graph):
         return float(model.weights.min()) if model.weights.size else 1.0
     return float(model.resolution)
