@@ -77,7 +77,8 @@ class Cluster:
         self.cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                                 dashboard_address=":0")
         self.client = distributed.Client(self.cluster)
-        f = bm.solve(bm.GridMap(np.ones((64, 64), bool)), (0, 0), backend="dask", client=self.client, chunks=32)
+        f = bm.solve(bm.GridMap(np.ones((64, 64), bool)), (0, 0), backend="dask",
+                     backend_options={"client": self.client, "chunks": 32})
         f.close()
         return self.client
 
@@ -131,7 +132,7 @@ def run_dask(client, free, dest, tile: int, zarr_input: bool = False) -> dict:
     else:
         grid = bm.GridMap(free)
         t = time.perf_counter()
-        field = bm.solve(grid, dest, backend="dask", client=client, chunks=tile)
+        field = bm.solve(grid, dest, backend="dask", backend_options={"client": client, "chunks": tile})
     seconds = time.perf_counter() - t
     info = field.info
     rss = worker_peak_rss(client)

@@ -19,7 +19,15 @@ from pathlib import Path
 import numpy as np
 
 import biasedmin as bm
+from biasedmin.options import Faults
 from biasedmin.viz import dynamics as V
+
+_FAULTS = ("max_gap", "max_delay", "delay", "loss", "noise", "p_active")
+
+
+def consensus(model, dest, **kw) -> bm.Consensus:
+    """``bm.Consensus`` with a variant's fault keys grouped in one ``bm.Faults``."""
+    return bm.Consensus(model, dest, faults=Faults(**{k: kw.pop(k) for k in _FAULTS if k in kw}), **kw)
 
 
 def rest(net: bm.Consensus, **kw) -> int:
@@ -55,21 +63,21 @@ def main() -> None:
     res: dict = {}
 
     t0 = time.perf_counter()
-    rest(bm.Consensus(chain(3), 0, max_delay=1, loss=0.1, max_gap=2))  # compile outside the timings
+    rest(consensus(chain(3), 0, max_delay=1, loss=0.1, max_gap=2))  # compile outside the timings
     compile_s = time.perf_counter() - t0
 
     maze = V.demo_maze(41, 41, seed=1)
     goal, start = (1, 1), (39, 39)
-    D_maze = bm.Consensus(maze, goal).round_bound()["depth"]
+    D_maze = consensus(maze, goal).round_bound()["depth"]
 
     # ---- rounds vs D (synchronous from inf)
     Ds, rounds = [], []
     for n in (5, 10, 20, 50, 100, 200, 500):
-        net = bm.Consensus(chain(n + 1), 0)
+        net = consensus(chain(n + 1), 0)
         Ds.append(n)
         rounds.append(rest(net))
     for size in (21, 41, 81):
-        net = bm.Consensus(V.demo_maze(size, size, seed=2), (1, 1))
+        net = consensus(V.demo_maze(size, size, seed=2), (1, 1))
         Ds.append(net.round_bound()["depth"])
         rounds.append(rest(net))
     res["depth"] = {"D": Ds, "rounds": rounds}
@@ -78,8 +86,8 @@ def main() -> None:
 
     # ---- delays
     taus = list(range(0, 9))
-    uni = [[rest(bm.Consensus(maze, goal, max_delay=t, seed=s)) for s in seeds] for t in taus]
-    fixed = [rest(bm.Consensus(maze, goal, max_delay=t, delay="fixed")) for t in taus]
+    uni = [[rest(consensus(maze, goal, max_delay=t, seed=s)) for s in seeds] for t in taus]
+    fixed = [rest(consensus(maze, goal, max_delay=t, delay="fixed")) for t in taus]
     res["delay"] = {"tau": taus, "D": D_maze, "uniform_mean": [float(np.mean(u)) for u in uni],
                     "uniform_min": [min(u) for u in uni], "uniform_max": [max(u) for u in uni], "fixed": fixed}
     table(f"delays on a 41x41 maze (D = {D_maze}): rounds vs tau_max",
@@ -89,15 +97,15 @@ def main() -> None:
 
     # ---- activation gap
     Bs = list(range(1, 9))
-    half = [float(np.mean([rest(bm.Consensus(maze, goal, max_gap=b, seed=s)) for s in seeds])) for b in Bs]
-    zero = [rest(bm.Consensus(maze, goal, max_gap=b, p_active=0.0)) for b in Bs]
+    half = [float(np.mean([rest(consensus(maze, goal, max_gap=b, seed=s)) for s in seeds])) for b in Bs]
+    zero = [rest(consensus(maze, goal, max_gap=b, p_active=0.0)) for b in Bs]
     res["gap"] = {"B": Bs, "D": D_maze, "p_half": half, "p_zero": zero}
     table("bounded activation gap: rounds vs B", ["B", "p_active=0.5 (mean)", "p_active=0", "bound B(D+1)"],
           [[b, h, z, b * (D_maze + 1)] for b, h, z in zip(Bs, half, zero, strict=True)])
 
     # ---- loss
     ps = [0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.8, 0.9]
-    lo = [[rest(bm.Consensus(maze, goal, loss=p, seed=s)) for s in seeds] for p in ps]
+    lo = [[rest(consensus(maze, goal, loss=p, seed=s)) for s in seeds] for p in ps]
     res["loss"] = {"p": ps, "D": D_maze, "mean": [float(np.mean(v)) for v in lo], "min": [min(v) for v in lo],
                    "max": [max(v) for v in lo]}
     table("message loss: rounds vs p", ["p", "mean", "min", "max", "D/(1-p)", "mean / (D/(1-p))"],
@@ -112,7 +120,7 @@ def main() -> None:
     res["noise"] = {"delta": deltas, "w_min": 1.0, "d_max": float(d_exact[fin].max()), "max_err": [],
                     "max_rel": [], "entry": [], "entry_bound": []}
     for dl in deltas:
-        net = bm.Consensus(maze, goal, noise=dl, seed=1)
+        net = consensus(maze, goal, noise=dl, seed=1)
         b = net.round_bound()["band_rounds"]
         entry = rest(net)
         err = rel = 0.0
@@ -152,7 +160,7 @@ def main() -> None:
     for key, kw in variants.items():
         ch[key] = []
         for _, fn in changes:
-            net = bm.Consensus(maze, goal, **kw)
+            net = consensus(maze, goal, **kw)
             rest(net)
             fn(net)
             ch[key].append(rest(net))
@@ -167,7 +175,7 @@ def main() -> None:
     for W in ratios:
         g = bm.Graph.from_edges(range(m + 1), range(1, m + 2), [float(W)] + [1.0] * m)
         for key, kw in (("bmc", {}), ("poison", {"remedy": "poison"})):
-            net = bm.Consensus(g, [0, m + 1], **kw)
+            net = consensus(g, [0, m + 1], **kw)
             rest(net)
             net.remove_destination(m + 1)
             if key == "bmc":
@@ -196,7 +204,7 @@ def main() -> None:
     hub = max(first, key=first.get)
     bf = {"rounds": list(range(0, 301, 5)), "title": f"RGG n={n}: weight of link 0-{hub} x 50"}
     for rule, key in (("bmc", "bmc_err"), ("classical", "bf_err")):
-        net = bm.Consensus(g, 0, rule=rule)
+        net = consensus(g, 0, rule=rule)
         rest(net)
         w = float(g.neighbors(0)[1][list(nb).index(hub)])
         net.set_weights((0, hub), 50 * w)
@@ -211,7 +219,7 @@ def main() -> None:
     for label, factor in (("weight x50 (rising)", 50.0), ("weight / 50", 0.02)):
         row = [label]
         for kw in variants.values():
-            net = bm.Consensus(g, 0, **kw)
+            net = consensus(g, 0, **kw)
             rest(net)
             net.set_weights((0, hub), factor * float(g.neighbors(0)[1][list(nb).index(hub)]))
             row.append(rest(net))
@@ -226,7 +234,7 @@ def main() -> None:
     trow = []
     for label, kw in (("synchronous", {}), ("max_gap=3", {"max_gap": 3}), ("max_delay=3", {"max_delay": 3}),
                       ("loss=0.3", {"loss": 0.3}), ("noise=0.1", {"noise": 0.1}), ("poison", {"remedy": "poison"})):
-        net = bm.Consensus(big, (1, 1), **kw)
+        net = consensus(big, (1, 1), **kw)
         net.run(rounds=2)
         t = time.perf_counter()
         net.run(rounds=200)

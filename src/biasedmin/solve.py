@@ -127,12 +127,8 @@ def solve(
         res = run_rounds(model, leaders, method, engine, x0=x0, scale=_upper_bound(model),
                          tol=tol, max_rounds=int(max_rounds or 0), seed=seed, order=order)
     else:
-        if method == "continuous" and x0 is None:
-            x0 = "high"
-        x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
-        res = engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol,
-                                 max_rounds=min(int(max_rounds or 0), 2**62), seed=seed, order=order,
-                                 **({} if dtype is None else {"dtype": dtype}))
+        res = _relax(model, leaders, method, engine, x0=x0, tol=tol, max_rounds=int(max_rounds or 0), seed=seed,
+                     dtype=dtype)
     info = dict(res.info)
     if method == "continuous":
         info["time"] = info.get("time_over_eps", 0.0) * eps
@@ -143,6 +139,16 @@ def solve(
         )
     return DistanceField(model, res.x, leaders, method=method, backend=engine.name, rounds=res.rounds,
                          converged=res.converged, residual=res.residual, info=info, engine=engine)
+
+
+def _relax(model: Any, leaders: np.ndarray, method: str, engine: Engine, *, x0: Any, tol: float, max_rounds: int,
+           seed: int, dtype: Any) -> Any:
+    """``event`` and ``continuous``: the engine's equilibrium (continuous starts from a high over-estimate)."""
+    if method == "continuous" and x0 is None:
+        x0 = "high"
+    x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
+    return engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol, max_rounds=min(max_rounds, 2**62),
+                              seed=seed, **({} if dtype is None else {"dtype": dtype}))
 
 
 def _upper_bound(model: Any) -> float:
