@@ -118,7 +118,8 @@ class Consensus:
     def __init__(self, model: Any, destinations: Any, *, eps: float = 1.0, x0: Any = None, seed: int | None = 0,
                  mode: str = "discrete", faults: Faults | None = None, rule: str = "bmc", remedy: str | None = None,
                  x0_scale: float = 1.0, backend: str | Engine = "numba", **moved: Any) -> None:
-        refuse_moved("Consensus", moved, {k: f"faults=bm.Faults({k}=...)" for k in _FAULT_NAMES})
+        if moved:
+            refuse_moved("Consensus", moved, {k: f"faults=bm.Faults({k}=...)" for k in _FAULT_NAMES})
         model = check_model(model)
         if mode not in MODES:
             raise ParameterError(f"mode must be one of {MODES}, got {mode!r}")

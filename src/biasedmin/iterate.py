@@ -117,7 +117,8 @@ def iterate(
     >>> bm.iterate(chain, 0, faults=bm.Faults(max_delay=1), seed=1).final.tolist()
     [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
     """
-    refuse_moved("iterate", moved, {k: f"faults=bm.Faults({k}=...)" for k in _FAULT_NAMES})
+    if moved:
+        refuse_moved("iterate", moved, {k: f"faults=bm.Faults({k}=...)" for k in _FAULT_NAMES})
     model = check_model(model)
     if faults is not None and not isinstance(faults, Faults):
         raise ParameterError(f"faults must be a bm.Faults, got {type(faults).__name__}")

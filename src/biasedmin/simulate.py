@@ -148,7 +148,8 @@ def simulate(
     >>> tight.converged
     True
     """
-    refuse_moved("simulate", moved, {k: f"options=bm.SimulateOptions({k}=...)" for k in _OPTION_NAMES})
+    if moved:
+        refuse_moved("simulate", moved, {k: f"options=bm.SimulateOptions({k}=...)" for k in _OPTION_NAMES})
     model = check_model(model)
     eps = positive(eps, "eps")
     if integrator not in INTEGRATORS:

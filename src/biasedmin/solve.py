@@ -96,8 +96,9 @@ def solve(
     >>> bm.solve(g, 0, backend_options={"threads": 1}).distance(3)
     3.5
     """
-    refuse_moved("solve", moved, {k: f"backend_options={{{k!r}: ...}}" for k in _BACKEND_ONLY}
-                 | {"engine_options": "backend_options= (the same mapping)"})
+    if moved:
+        refuse_moved("solve", moved, {k: f"backend_options={{{k!r}: ...}}" for k in _BACKEND_ONLY}
+                     | {"engine_options": "backend_options= (the same mapping)"})
     model = check_model(model)
     if method not in METHODS:
         raise ParameterError(f"unknown method {method!r}; choose one of {METHODS}")

@@ -44,6 +44,10 @@ def available_backends() -> list[str]:
 def get_engine(backend: str | Engine = "numba", options: Mapping[str, Any] | None = None, **more: Any) -> Engine:
     """Return the engine for ``backend``: a name (built with the backend ``options``), or an :class:`Engine`
     instance, returned as it is (it was configured when it was built: options are then refused)."""
+    if type(backend) is str and not options and not more and backend in _FACTORIES:
+        engine = _FACTORIES[backend]()   # the common call, kept to a few hundred nanoseconds
+        if isinstance(engine, Engine):
+            return engine
     opts = dict(options or {}, **more)
     if isinstance(backend, Engine):
         if opts:

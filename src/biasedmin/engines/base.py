@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ParameterError
+
 OPERATIONS = ("equilibrium", "solve_field", "reachable_states", "integrate", "trace", "rounds", "advance",
               "residual", "hops")
 
@@ -177,8 +179,6 @@ class Engine(abc.ABC):
         """Raise :class:`~biasedmin.ParameterError` with the reason when :meth:`can_run` refuses ``op``."""
         ok = self.can_run(op, model, method)
         if ok is not True:
-            from ..errors import ParameterError
-
             raise ParameterError(str(ok))
 
     def _missing(self, op: str) -> NotImplementedError:
