@@ -447,3 +447,36 @@ def test_poison_does_not_stop_before_a_cut_off_node_passes_its_poison_on():
     net.remove_destination(0)
     net.run_until_converged(strict=True)
     np.testing.assert_array_equal(net.states, [np.inf, 2.0, 0.0])
+
+
+def test_consensus_steps_through_engine_operations_only():
+    # consensus.py and field.py import no engine internals: every step is an operation of the engine
+    import ast
+    import pathlib
+
+    import biasedmin
+
+    root = pathlib.Path(biasedmin.__file__).parent
+    for name in ("consensus.py", "field.py"):
+        tree = ast.parse((root / name).read_text())
+        used = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert not [m for m in used if m.startswith("engines.") or "numba" in m], (name, used)
+    calls = []
+    from biasedmin.engines.numba.engine import NumbaEngine
+
+    class Recording(NumbaEngine):
+        def rounds(self, *args, **kw):
+            calls.append("rounds")
+            return super().rounds(*args, **kw)
+
+        def advance(self, *args, **kw):
+            calls.append("advance")
+            return super().advance(*args, **kw)
+
+    g = bm.Graph.from_edges(range(5), range(1, 6))
+    net = bm.Consensus(g, 0, backend=Recording(), faults=Faults(max_delay=1), seed=2)
+    assert net.run_until_converged() > 0 and net.states.tolist() == [0, 1, 2, 3, 4, 5] and "rounds" in calls
+    net = bm.Consensus(g, 0, backend=Recording(), mode="continuous")
+    net.run(t_end=3.0)
+    assert calls[-1] == "advance" and isinstance(net.engine, Recording)
+    assert net.max_delay == 0 and net.faults == Faults()
