@@ -33,7 +33,7 @@ LAYERS: list[tuple[str, ...]] = [
     # engines (interchangeable implementations of the operations)
     ("engines",),
     # api: the entry points and their one validation path
-    ("_validation", "solve", "simulate", "iterate", "field", "consensus"),
+    ("_validation", "options", "solve", "simulate", "iterate", "field", "consensus"),
     # apps and built-in data (over the api and the model)
     ("maze", "coverage", "_coverage_kernels", "_rank_tour", "datasets", "_mazes", "_floorplans"),
     # figures and videos: never imported by the layers above

@@ -18,6 +18,8 @@ Trajectory          -- what simulate returns: times, states, residuals
 iterate             -- discrete-time rounds under a schedule, as an IterationResult
 IterationResult     -- what iterate returns: final states, rounds, convergence
 Consensus           -- a stateful network that keeps running while the graph and the links change
+Faults              -- imperfect links for iterate and Consensus: gaps, delays, loss, noise
+SimulateOptions     -- simulate's rarely changed knobs: tolerances, switch substeps, settling, progress
 
 Coverage
 --------
@@ -75,6 +77,7 @@ from .field import DistanceField
 from .graph import Graph
 from .grid import GridMap
 from .iterate import IterationResult, iterate
+from .options import Faults, SimulateOptions
 from .simulate import Trajectory, simulate
 from .solve import solve
 
@@ -83,6 +86,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Graph", "GridMap",
     "solve", "DistanceField", "simulate", "Trajectory", "iterate", "IterationResult", "Consensus",
+    "Faults", "SimulateOptions",
     "cover", "CoveragePlan", "coverage_metrics",
     "BiasedMinError", "GraphError", "MapFormatError", "DestinationError", "ParameterError", "UnreachableError",
     "ConvergenceError", "OutputError", "ConvergenceWarning", "StepSizeWarning",

@@ -2,7 +2,7 @@
 
 Every part has a local index space ``own cells/nodes + ghosts`` (for a tile: the tile plus a one-cell ring
 holding the neighbouring tiles' boundary states). A round runs the shared numba kernel
-:func:`~biasedmin.engines.numba.common.event_relax` on the part with every ghost whose state dropped pushed as a
+:func:`~biasedmin.engines.numba.csr_event.event_relax` on the part with every ghost whose state dropped pushed as a
 source with its own value (a multi-source event relax from a previous fixed point: exact per part), then
 reports the states its readers need. Nothing here talks to Dask; these functions are what the tasks run.
 """
@@ -17,6 +17,7 @@ import numpy as np
 
 from ...grid import DIRECTIONS, GridMap
 from ..numba import _common as K
+from ..numba.csr_event import event_relax
 from ..numba.topology import Topology, topology
 
 _EMPTY_U8 = np.zeros(0, dtype=np.uint8)
@@ -201,7 +202,7 @@ def relax(state: PartState | None, static: PartStatic, incoming: list) -> PartSt
             sources.append(idx)
             n_in += idx.shape[0]
     src = np.concatenate(sources) if sources else np.zeros(0, np.int64)
-    updates = K.event_relax(x, src.astype(np.int64), *static.topo_rev) if src.size else 0
+    updates = event_relax(x, src.astype(np.int64), *static.topo_rev) if src.size else 0
     out = {q: x[ids] for q, ids in static.send.items()}
     changed = {q: int(np.count_nonzero(out[q] < sent[q])) for q in out}
     return PartState(x, out, changed, int(updates), int(n_in), time.perf_counter() - t0)

@@ -322,18 +322,3 @@ def max_finite(x):
         if v > m and v != np.inf:
             m = v
     return m
-
-
-# Kernels that moved to their own modules, still read from here by consensus.py (residual_max) and
-# engines/dask/parts.py (event_relax) until the lead points those imports at :mod:`.rounds` and
-# :mod:`.csr_event`; looked up lazily, so this module imports neither (no import circle).
-_MOVED = {"event_relax": "csr_event", "sync_rounds": "rounds", "async_rounds": "rounds",
-          "residual_max": "rounds", "fixed_advance": "rounds"}
-
-
-def __getattr__(name: str):
-    if name in _MOVED:
-        import importlib
-
-        return getattr(importlib.import_module(f"{__package__}.{_MOVED[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

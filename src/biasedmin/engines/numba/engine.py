@@ -10,13 +10,16 @@ import numba
 import numpy as np
 
 from ...errors import ParameterError
+from ...graph import Graph
 from ...grid import GridMap
-from ..base import IntegrateResult, RelaxResult
+from ..base import Engine, IntegrateResult, LinkState, RelaxResult, RoundPlan
 from . import _common as K
+from . import comm as CM
 from . import csr_ode as C
 from . import grid_event as F
 from . import grid_event_parallel as GP
 from . import grid_ode as T
+from . import rounds as R
 from .csr_event import csr_event
 from .reorder import cached_order
 from .threads import barriers_cheap
@@ -24,6 +27,7 @@ from .threads import decide as decide_threads
 from .topology import topology
 
 METHODS = ("event", "synchronous", "asynchronous", "continuous")
+INTEGRATORS = ("dp45", "rk4", "euler")
 DTYPES = (np.float64, np.float32)
 
 
@@ -31,7 +35,7 @@ class PrecisionWarning(UserWarning):
     """float32 distances beyond 2**24 steps: neighbouring states may round to the same value."""
 
 
-class NumbaEngine:
+class NumbaEngine(Engine):
     """Runs the BMC protocol with numba kernels (``cache=True``; ``parallel=True`` where a method allows).
 
     ``threads``: threads of the parallel kernels. ``None`` (default) lets :func:`.threads.decide` choose
@@ -48,6 +52,21 @@ class NumbaEngine:
     def _threads(self) -> int:
         return decide_threads(self.threads)
 
+    def can_run(self, op: str, model: Any, method: str | None = None) -> bool | str:
+        """Every operation on a Graph or GridMap; ``solve_field`` (a distributed field) is for scale-out
+        engines: this one returns states, which the api wraps in a :class:`~biasedmin.DistanceField`."""
+        if not isinstance(model, (GridMap, Graph)):
+            return f"backend 'numba' runs on a Graph or GridMap, got {type(model).__name__}"
+        if op == "solve_field":
+            return "backend 'numba' returns states (operation 'equilibrium'), not a distributed field"
+        if op == "equilibrium" and method is not None and method not in METHODS:
+            return f"unknown method {method!r}; choose one of {METHODS}"
+        if op == "integrate" and method is not None and method not in INTEGRATORS:
+            return f"unknown integrator {method!r}; choose one of {INTEGRATORS}"
+        if op not in _OPS:
+            return f"backend 'numba' has no operation {op!r}"
+        return True
+
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
         """Exact equilibrium by the event-triggered method (inf where no leader is reachable)."""
@@ -55,7 +74,7 @@ class NumbaEngine:
 
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: np.ndarray | None = None,
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
-                    **options: Any) -> RelaxResult:
+                    reach: np.ndarray | None = None, **options: Any) -> RelaxResult:
         if method == "event":
             workers = 1
             if isinstance(model, GridMap) and model.n_states >= GP.PARALLEL_MIN_CELLS:
@@ -63,22 +82,22 @@ class NumbaEngine:
             info: dict[str, Any] = {}
             x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
             return RelaxResult(x, "event", rounds=1, updates=int(upd), info=info)
-        exact = self.reachable_states(model, leaders)
+        exact = self.reachable_states(model, leaders) if reach is None else reach
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = _start(exact, leaders, act, x0)
         topo = topology(model)
         if max_rounds <= 0:
             max_rounds = 10 * (act.shape[0] + 10)
         if method == "synchronous":
-            rounds, ok, nchg = K.sync_rounds(x, act, int(max_rounds), float(tol), *topo)
+            rounds, ok, nchg = R.sync_rounds(x, act, int(max_rounds), float(tol), *topo)
         elif method == "asynchronous":
-            rounds, ok, nchg = K.async_rounds(x, act, int(max_rounds), float(tol), int(seed) & 0xFFFFFFFF,
+            rounds, ok, nchg = R.async_rounds(x, act, int(max_rounds), float(tol), int(seed) & 0xFFFFFFFF,
                                               order == "sweep", *topo)
         elif method == "continuous":
             return self._continuous_equilibrium(model, leaders, x, act, tol, max_rounds, options)
         else:
             raise ParameterError(f"unknown method {method!r}; choose one of {METHODS}")
-        _, _, res = K.residual_max(x, act, *topo)
+        _, _, res = R.residual_max(x, act, *topo)
         return RelaxResult(x, method, rounds=int(rounds), converged=bool(ok), residual=float(res),
                            info={"changed_last_round": int(nchg)})
 
@@ -108,7 +127,7 @@ class NumbaEngine:
                                         1.0, 10**9, False)
             steps += a
             rej += r
-            _, _, res = K.residual_max(x, act, *topo)
+            _, _, res = R.residual_max(x, act, *topo)
             # below a few ulps of the largest state the residual is rounding noise, not distance from equilibrium
             fin = x[act]
             floor = 64 * np.finfo(np.float64).eps * (float(np.max(np.abs(fin))) if fin.size else 0.0)
@@ -121,25 +140,27 @@ class NumbaEngine:
 
     # ------------------------------------------------------------------ ODE
     def integrate(self, model: Any, leaders: np.ndarray, *, x0: np.ndarray, s_samples: np.ndarray,
-                  rtol: float = 1e-8, atol: float = 1e-10, integrator: str = "dp45", ds: float | None = None,
-                  progress: Any = None, **options: Any) -> IntegrateResult:
+                  reach: np.ndarray | None = None, rtol: float = 1e-8, atol: float = 1e-10, integrator: str = "dp45",
+                  ds: float | None = None, progress: Any = None, **options: Any) -> IntegrateResult:
         import numba
 
         from ... import _progress
 
+        exact = self.reachable_states(model, leaders) if reach is None else reach
+        step = {"rtol": rtol, "atol": atol, "integrator": integrator, "ds": ds, **options}
         before = numba.get_num_threads()
         numba.set_num_threads(self._threads())
         try:
             if progress is not None:  # the caller shows its own
-                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options)
+                return self._integrate(model, leaders, x0, s_samples, exact, progress, step)
             # the front end's display, if any (in units of eps: the samples' scaled times)
             with _progress.task("simulating (t / eps)", total=float(s_samples[-1]) if len(s_samples) else None) as t:
-                return self._integrate(model, leaders, x0, s_samples, rtol, atol, integrator, ds, t.update, options)
+                return self._integrate(model, leaders, x0, s_samples, exact, t.update, step)
         finally:
             numba.set_num_threads(before)
 
-    def _integrate(self, model, leaders, x0, s_samples, rtol, atol, integrator, ds, progress, options):
-        exact = self.reachable_states(model, leaders)
+    def _integrate(self, model, leaders, x0, s_samples, exact, progress, options):
+        rtol, atol, integrator, ds = (options.pop(k) for k in ("rtol", "atol", "integrator", "ds"))
         act = np.flatnonzero(np.isfinite(exact) & ~leaders).astype(np.int64)
         x = np.array(x0, dtype=np.float64, copy=True)
         x[leaders] = 0.0
@@ -183,10 +204,10 @@ class NumbaEngine:
                         pad.fixed(n, (target - s) / n, order)
                         pad.unpad(x)
                     else:
-                        K.fixed_advance(x, act, n, (target - s) / n, order, *topo)
+                        R.fixed_advance(x, act, n, (target - s) / n, order, *topo)
                     steps += n
                     s = float(target)
-            e1, e0, _ = K.residual_max(x, act, *topo)
+            e1, e0, _ = R.residual_max(x, act, *topo)
             states.append(x.copy())
             emax.append(e1)
             emin.append(e0)
@@ -201,10 +222,45 @@ class NumbaEngine:
                 res.info["switch_steps"] = int(pad.stats[2])
         return res
 
-    # ------------------------------------------------------------------ paths
+    # ------------------------------------------------------------------ a running network (bm.Consensus)
+    def advance(self, model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: float, h: float, *,
+                rtol: float, atol: float, quiet: float = 1e-3) -> tuple[float, float, int, int]:
+        return dp45_advance(model, x, act, s0, s1, h, rtol, atol, quiet=quiet)
+
+    def rounds(self, model: Any, links: LinkState, plan: RoundPlan, faults: Any, *, seed: int,
+               classical: bool = False, poison: bool = False) -> tuple[int, bool]:
+        """Rounds of :func:`.comm.comm_rounds` (or :func:`.comm.poison_rounds`) on the links' arrays in place.
+
+        On a graph ``model`` keeps the link slots of the network's first graph (failed nodes are masked by
+        ``plan.alive``, not removed), so that ``links.recv`` stays indexed by slot.
+        """
+        topo = topology(model)
+        if poison:
+            done, ok = CM.poison_rounds(links.x, links.phase, links.par, plan.act, plan.watch, plan.alive,
+                                        int(plan.n_rounds), plan.stop, *topo)
+        else:
+            done, ok = CM.comm_rounds(links.x, links.ring, links.recv, links.last, plan.act, plan.chk, plan.watch,
+                                      plan.alive, plan.first_round, int(plan.n_rounds), plan.stop, float(plan.tol),
+                                      plan.lo, plan.hi, seed, faults.max_gap, faults.p_active, faults.max_delay,
+                                      faults.delay == "fixed", faults.loss, faults.noise, classical, *topo)
+        return int(done), bool(ok)
+
+    # ------------------------------------------------------------------ queries
     def trace(self, model: Any, x: np.ndarray, start: int, leaders: np.ndarray, max_len: int) -> np.ndarray:
         """Exact argmins from ``start`` to a leader (:func:`_common.trace_path`); empty if stuck."""
         return K.trace_path(x, int(start), leaders, int(max_len), *topology(model))
+
+    def residual(self, model: Any, x: np.ndarray, act: np.ndarray) -> tuple[float, float, float]:
+        e1, e0, res = R.residual_max(x, act, *topology(model))
+        return float(e1), float(e0), float(res)
+
+    def hops(self, model: Any, d: np.ndarray, leaders: np.ndarray) -> np.ndarray:
+        """Fewest hops along tight edges (``x_i = x_j + w_ij`` within 1e-12 relative), by increasing distance."""
+        order = np.argsort(d, kind="stable").astype(np.int64)
+        return CM.tight_hops(d, order, leaders, 1e-12, *topology(model))
+
+
+_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops")
 
 
 def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, workers: int = 1,
