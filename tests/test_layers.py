@@ -43,13 +43,7 @@ LAYERS: list[tuple[str, ...]] = [
 ]
 
 # Upward edges being removed in parallel (the lead empties this list at merge). Each is (importer, imported).
-ALLOWED_UPWARD: dict[tuple[str, str], str] = {
-    # the api helper moves the result interface below api and engines: the Dask engine then imports neither
-    ("engines.dask.engine", "field"): "DaskDistanceField.to_field builds a DistanceField",
-    ("engines.dask.engine", "_validation"): "DaskDistanceField checks sources and leaders with the api's helpers",
-    # viz/dynamics.py uses the public facade (import biasedmin as bm); it should import the api modules it uses
-    ("viz.dynamics", ""): "demo_maze and the Consensus videos use bm.GridMap, bm.Consensus",
-}
+ALLOWED_UPWARD: dict[tuple[str, str], str] = {}  # empty since the layout push: keep it so
 
 
 def _name(path: Path) -> str:

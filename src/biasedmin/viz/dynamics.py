@@ -1,7 +1,7 @@
 """Figures and videos of BMC on changing networks: convergence vs delay / loss / gap, re-convergence, a
 maze whose door opens and closes.
 
-Uses only the public API (``bm.Consensus``, ``bm.GridMap``); never imported by the core.
+Uses only the public API (``Consensus``, ``solve``, ``datasets``); never imported by the core.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ __all__ = ["demo_maze", "find_door", "convergence_figure", "rising_value_figure"
 
 
 def demo_maze(h: int = 41, w: int = 41, seed: int = 0) -> Any:
-    """A perfect DFS maze as a GridMap (``bm.datasets.maze`` when present, else a small local generator).
+    """A perfect DFS maze as a GridMap (:func:`biasedmin.datasets.maze`).
 
     Examples
     --------
@@ -31,39 +31,17 @@ def demo_maze(h: int = 41, w: int = 41, seed: int = 0) -> Any:
     >>> demo_maze(11, 11).shape
     (11, 11)
     """
-    import biasedmin as bm
+    from .. import datasets
 
-    gen = getattr(bm.datasets, "maze", None)
-    if gen is not None:
-        return gen(h, w, seed=seed)
-    rng = np.random.default_rng(seed)
-    nh, nw = (h - 1) // 2, (w - 1) // 2
-    free = np.zeros((h, w), dtype=bool)
-    seen = np.zeros((nh, nw), dtype=bool)
-    stack = [(0, 0)]
-    seen[0, 0] = True
-    free[1, 1] = True
-    while stack:
-        r, c = stack[-1]
-        nbrs = [(r + dr, c + dc) for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0))
-                if 0 <= r + dr < nh and 0 <= c + dc < nw and not seen[r + dr, c + dc]]
-        if not nbrs:
-            stack.pop()
-            continue
-        rr, cc = nbrs[rng.integers(len(nbrs))]
-        seen[rr, cc] = True
-        free[1 + 2 * rr, 1 + 2 * cc] = True
-        free[1 + r + rr, 1 + c + cc] = True
-        stack.append((rr, cc))
-    return bm.GridMap(free, connectivity=8)
+    return datasets.maze(h, w, seed=seed)
 
 
 def find_door(grid: Any, start: tuple[int, int], goal: tuple[int, int]) -> tuple[tuple[int, int], float, float]:
     """The wall cell whose opening shortens the start-goal path the most: ``(cell, old, new length)``."""
-    import biasedmin as bm
+    from ..solve import solve
 
-    ds = bm.solve(grid, start).distances
-    dg = bm.solve(grid, goal).distances
+    ds = solve(grid, start).distances
+    dg = solve(grid, goal).distances
     free = grid.free
     best = (None, ds[goal], ds[goal])
     rows, cols = free.shape
@@ -248,18 +226,18 @@ def door_video(grid: Any, start: tuple[int, int], goal: tuple[int, int], path: s
 
     Phases: converge from x(0) = inf, open the door (the best shortcut, :func:`find_door`), re-converge,
     close it again, re-converge (the rising-value transient is visible behind the closed door). ``strip``
-    writes a PNG of six key frames. ``comm`` is passed to ``bm.Consensus`` (delays, loss, ...).
+    writes a PNG of six key frames. ``comm`` is passed to ``Consensus`` (e.g. ``faults=bm.Faults(...)``).
     Returns the rounds each phase took.
     """
-    import biasedmin as bm
-
+    from ..consensus import Consensus
+    from ..solve import solve
     from ._frames import write_video
 
     door, old, new = find_door(grid, start, goal)
-    net = bm.Consensus(grid, goal, **comm)
+    net = Consensus(grid, goal, **comm)
     fig, ax = plt.subplots(figsize=(5.6, 6.0), dpi=90)
     frames, keys, phases = [], [], {}
-    d0 = bm.solve(grid, goal).distances
+    d0 = solve(grid, goal).distances
     vmax = float(d0[np.isfinite(d0)].max())
 
     def grab(note: str, key: bool = False) -> None:
