@@ -251,7 +251,7 @@ def test_far_sink_is_optimal_on_corridor_trees(seed):
 def test_metrics_by_hand():
     grid = bm.GridMap(np.ones((3, 3), bool), connectivity=8, resolution=0.5)
     path = [(0, 0), (0, 1), (1, 2), (2, 2), (2, 1), (1, 1), (1, 0), (2, 0), (1, 0), (0, 0)]
-    m = bm.coverage_metrics(grid, path, speed=0.25, omega=1.0)
+    m = bm.coverage_metrics(grid, path, speed=0.25, turn_rate=1.0)
     # headings (deg): 0, -45, -90, 180, 90, 180, -90, 90, 90 -> |changes| 45, 45, 90, 90, 90, 90, 180, 0
     assert m["turns"] == 7
     assert math.isclose(m["rotation_rad"], math.radians(45 + 45 + 90 + 90 + 90 + 90 + 180))
@@ -267,7 +267,7 @@ def test_metrics_by_hand():
 def test_plan_metrics_consistent_with_path():
     grid = bm.datasets.floor_plan(30, 40, seed=3)
     start = tuple(np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, speed=0.5, omega=1.0)
+    plan = bm.cover(grid, start, speed=0.5, turn_rate=1.0)
     m = plan.metrics
     assert m["moves"] == len(plan.path) - 1
     assert math.isclose(m["overlap"], (m["moves"] - (m["n_reachable"] - 1)) / m["n_reachable"])
@@ -353,7 +353,7 @@ def test_bad_input_errors():
 def test_home_field_is_the_biased_shortest_path_distance(data, connectivity, axis, along):
     """The lane-biased home field (a BMC equilibrium with one leader) against scipy's Dijkstra on the same
     biased weights: a move along the lanes costs ``along``, across 1, a diagonal hypot(along, 1)."""
-    from biasedmin.coverage import _home_field
+    from biasedmin.coverage.incremental import home_field as _home_field
 
     free, start = data
     grid = bm.GridMap(free, connectivity=connectivity)

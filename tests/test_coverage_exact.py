@@ -13,7 +13,7 @@ from scipy import ndimage
 from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
 
 import biasedmin as bm
-from biasedmin import _coverage_kernels as K
+from biasedmin.coverage import _kernels as K
 from biasedmin.grid import DIRECTIONS
 
 MC = 0.25  # the default move_cost

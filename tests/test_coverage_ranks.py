@@ -14,7 +14,7 @@ from scipy.sparse.csgraph import dijkstra
 from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
 
 import biasedmin as bm
-from biasedmin import _rank_tour as RT
+from biasedmin.coverage import _tour_kernels as RT
 
 
 def _n_ranks(free: np.ndarray, lab: np.ndarray) -> int:

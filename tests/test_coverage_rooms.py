@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
 
 import biasedmin as bm
-from biasedmin.coverage import _rooms
+from biasedmin.coverage.incremental import rooms as _rooms
 from biasedmin.grid import DIRECTIONS
 
 # every room planned, even tiny ones (the incremental planner alone: no rank tours, no overlap guard)

@@ -741,7 +741,7 @@ def cover(
             check_coverage_video(grid.shape, suffix=video.suffix.lower())
         except ParameterError as exc:
             raise ParameterError(f"--video {video}: {exc}") from None
-    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, omega=omega,
+    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, turn_rate=omega,
                     rank_tours=rank_tours, overlap_guard=overlap_guard)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
               "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}

@@ -100,8 +100,9 @@ PARTS: list[tuple[str, Callable[[Path, Any], list[Path]]]] = [
 def run(out: Path, console: Any) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    from . import _coverage_kernels, _progress
+    from . import _progress
     from ._compile import compile_in_background
+    from .coverage import _kernels as _coverage_kernels
 
     # a cold cache: the coverage kernels compile on the second core while the first two parts run
     ahead = compile_in_background("cover: paper and smooth", _coverage_kernels.plan)

@@ -12,16 +12,22 @@ robot ``p`` up to the nearest-leader distance ``d = x_p``. A node ``j`` lies on 
 to a nearest leader iff ``D_p(j) + x_j = d``; on such nodes ``x_j = d - D_p(j)`` and the BMC parents of a
 node are exactly its successors ``j`` in that shortest-path DAG (``D_p(j) = D_p(i) + w_ij``). So following
 first-argmin parents inside the ball gives the same moves as following them on the global equilibrium.
+
+Heap: these kernels keep their own binary heap (``_heap_push`` / ``_heap_pop``). Its order is NOT the same
+as the engine's (``engines/numba/_common.py``): the engine orders by key only, so equal keys leave the heap
+in an order set by the sift history; here equal keys are ordered by the value (the push counter or the cell),
+which makes every tie among equally near leaders resolve the same way as the paper's first-argmin rule and
+the plans reproducible bit for bit. Linking the engine's heap would change which of two equally near cells
+is taken, so it must stay separate unless the engine adopts the (key, value) order.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._compile import njit
+from .._compile import njit
 
 INF = np.inf
-DEBUG = False
 EXACT = 1 << 20  # room_choice code of a room covered by an exact walk (room_walks)
 # heading of move k in units of 45 degrees, counter-clockwise from east (N, E, S, W, NE, SE, SW, NW)
 ANGLE8 = np.array([2, 0, 6, 4, 1, 7, 5, 3], dtype=np.int64)
@@ -739,8 +745,6 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                         if c < best_c - 1e-9:
                             best_c = c
                             best_e = e
-                    if DEBUG:
-                        print(room, n_c, exh, best_c, best_e, reg_left[room])
                     if best_e >= 0:
                         # follow the entry segment and the walk; every new cell is a target
                         room_choice[room] = EXACT

@@ -26,7 +26,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._compile import njit
+from .._compile import njit
 
 INF = 1 << 40
 _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
@@ -101,7 +101,7 @@ def ranks_of(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def state_graph(reach: np.ndarray, turn_cost: int):
     """The (cell, heading) graph of the transits as a :class:`biasedmin.Graph` (node ``4 * cell + heading``,
     headings N, E, S, W): a move costs 1, a heading change ``turn_cost``."""
-    from .graph import Graph
+    from ..graph import Graph
 
     rows, cols = reach.shape
     flat = reach.reshape(-1)

@@ -1,0 +1,28 @@
+"""Complete coverage for cleaning robots with biased min-consensus (Zhang & Li 2017, Sec. V).
+
+The paper's procedure: on the grid of free cells the *uncovered* cells are the leaders (state 0, set S1)
+and the covered ones followers; BMC settles to the distance to the nearest uncovered cell; the robot follows
+parents (argmin neighbours) to that cell, every cell it passes leaves S1, and this repeats until S1 is
+empty. :class:`CoveragePlanner` (and its shortcut :func:`cover`) runs it as a planner; :func:`coverage_metrics`
+measures a path with the metrics of the coverage literature.
+
+Modules: ``config`` (:class:`CoverageConfig`), ``planner`` (:class:`CoveragePlanner`, :func:`cover`),
+``incremental`` (the compiled planner's workspace, rooms and home field), ``portfolio`` (weightings and
+sinks), ``rank_tour`` (rank tours and splices), ``paper`` (the full-field procedure), ``metrics``, and the
+compiled kernels ``_kernels`` and ``_tour_kernels``.
+
+Examples
+--------
+>>> import numpy as np, biasedmin as bm
+>>> grid = bm.GridMap(np.ones((4, 6), bool), connectivity=4)
+>>> plan = bm.cover(grid, (0, 0))
+>>> plan.metrics["coverage_ratio"], plan.metrics["moves"], plan.metrics["moves_lower_bound"]
+(1.0, 23, 23)
+"""
+
+from .config import CoverageConfig
+from .metrics import configuration_space, coverage_metrics, turn_profile
+from .planner import FIELDS, POLICIES, CoveragePlan, CoveragePlanner, cover
+
+__all__ = ["cover", "CoveragePlan", "CoveragePlanner", "CoverageConfig", "coverage_metrics", "turn_profile",
+           "configuration_space", "POLICIES", "FIELDS"]

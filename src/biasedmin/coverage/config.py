@@ -1,0 +1,284 @@
+"""The tuning of the coverage planner and the robot's figures, in one validated dataclass.
+
+Examples
+--------
+>>> from biasedmin.coverage import CoverageConfig
+>>> cfg = CoverageConfig(speed=0.5, turn_rate=1.0)
+>>> cfg.speed, cfg.rank_tours
+(0.5, 4)
+>>> cfg.replace(window=0.0).window
+0.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["CoverageConfig", "WEIGHT_NAMES"]
+
+# the weights an ``alt_weights`` entry may override
+WEIGHT_NAMES = ("hug_weight", "turn_weight", "rotation_weight", "cross_weight", "home_weight", "room_width")
+
+
+def _is_int(value: Any, low: int) -> bool:
+    """An integer (not a bool) of at least ``low``: the check of every count-like field."""
+    return not isinstance(value, bool) and isinstance(value, (int, np.integer)) and value >= low
+
+
+def _is_real(value: Any) -> bool:
+    """A finite real number (not a bool)."""
+    return (not isinstance(value, bool) and isinstance(value, (int, float, np.number))
+            and math.isfinite(value))
+
+
+@dataclass(frozen=True)
+class CoverageConfig:
+    """Tuning weights of :func:`biasedmin.cover` and the robot's figures; every value checked once, here.
+
+    The defaults were chosen on the maps of ``benchmarks/bench_coverage.py`` and checked on held-out seeds
+    (table in benchmarks/README.md). Change one with :meth:`replace` (validated again).
+
+    Parameters
+    ----------
+    sink : {"far", "line", "start"}
+        Leaders of the ``home`` field. ``"far"`` (default): the reachable cell farthest from the start.
+        ``"line"``: the far end of every line across the lanes (many leaders, so the sublevel sets are not
+        connected: more pockets; the default before ``home_along``). ``"start"``: the start itself (the
+        robot ends near its dock).
+    home_along : float
+        Cost of a move along the lanes in the ``home`` field (a move across costs 1); 1 gives the plain
+        distance. Used with ``sink="far"`` or ``"start"`` when lanes are on (``sweep`` not None).
+    window : float
+        How far (in moves) beyond the nearest uncovered cell the ``"smooth"`` target may lie (0: always a
+        nearest one). The search grows by that much, so its cost grows with it.
+    split_weight : float
+        Penalty on targets whose covering splits the uncovered cells around them into several pieces (the
+        3 x 3 connectivity test of digital topology). Off by default: on the benchmark maps it did not help.
+    tool_lanes : bool
+        ``"smooth"`` with ``tool > 1``: while some footprint position is still entirely uncovered, only those
+        are leaders, so the tool sweeps lanes ``tool`` cells apart and cleans up the remaining strips after
+        (without it the nearest partly uncovered position is always one cell aside and lanes overlap).
+        Ignored when ``regions`` is set.
+    sweep : {"auto", "vertical", "horizontal", None}
+        Lane axis of ``"smooth"`` (``"auto"``: the axis with fewer, i.e. longer, runs of reachable cells;
+        None: no lane preference).
+    regions : {None, "bcd", "rooms"}
+        Restrict the leaders to the uncovered cells of the current region while it has any (finish a region
+        before leaving it). ``"bcd"``: boustrophedon cells (lanes of neighbouring columns joined while
+        one-to-one); ``"rooms"``: components of a morphological opening, narrow cells joined to the nearest
+        room. Off by default: on the benchmark maps neither lowered the overlap. Setting it turns the room
+        plans (``room_plan``) off.
+    room_plan : int
+        Room sweep plans of ``"smooth"`` (tool 1; 0 turns them off): rooms of at most this many cells are
+        planned as a whole. The rooms are the components of a ``room_width`` square opening of the reachable
+        cells with the narrow cells joined to the nearest one, except door cells (joined cells next to
+        another room), which belong to no room and are covered on the way through; only rooms filling at
+        least ``room_fill`` of their bounding box are planned (with furniture the room is not swept in
+        lanes anyway and finishing it first only adds transits). When the robot first targets such a room,
+        each sweep plan of the room is simulated from where the robot is (and undone): the global wavefront
+        field, or a wavefront towards one of the room's doors (the middle cell on the room's side
+        of each door, up to 8) with vertical or horizontal lanes, so the room is swept in lanes and left by that door.
+        A simulation runs until the room is covered plus the transit to the next target after it; the plan
+        with the fewest ``turns + move_cost * moves - exit_weight * home(next target)`` is kept and the room
+        is then covered with it before the robot leaves (its cells are the only leaders meanwhile). So the
+        lane direction and the end of each room are chosen for its doors; the ``home`` term keeps the rooms
+        in wavefront order (a plan that leaves the room towards cells the wavefront reaches late would
+        strand the rest and pay for it in transits). Cost: 1 + 2 x doors simulations of the room per planned
+        room, so only small rooms are planned; big open rooms are covered by the wavefront alone.
+    room_exact : int
+        Exact room walks (4-connected maps; 0 turns them off): for a planned room of at most this many cells
+        the candidates of ``room_plan`` also include the exact fewest-cost walks covering the room from where
+        the robot enters it (the target of its unrestricted search), cost = turns + ``move_cost`` x moves,
+        one per end cell and heading, found by a branch-and-bound depth-first search with iterative
+        deepening on the cost (cuts: more pieces of uncovered room cells or more dead ends than the revisits
+        left can join; a matching of the uncovered cells' rows to columns, which bounds the straight runs
+        still needed). Walks may step onto a covered cell (at most 2 times, each followed by a new cell and
+        only from a cell with no uncovered neighbour), so every new cell is still a nearest uncovered cell of
+        the one before, reached along a shortest path. Each end state is simulated with the transit to the
+        next target like the sweep plans and compared with the same cost; the chosen walk is followed as is
+        (and replayed by ``field="global"``). The search has a node budget (per room, and for all rooms
+        together, linear in the map size); a room searched after it is spent keeps its sweep plans.
+    sink_search : int
+        Building-level order of the room plans (``room_plan`` on, ``sink="far"``; 0 turns it off): the
+        wavefront field ends the coverage at its sink, so the branch of the room graph that holds the sink is
+        covered last and every other branch is left the way it was entered (dead-end subtrees are finished on
+        the way). Which branch comes last is chosen by planning the whole map again with the sink in other
+        rooms with one or two doors (dead ends and rooms along a chain of rooms; in each the cell farthest
+        from the start, farthest rooms first) and keeping, among the plans with no more turns and no more moves
+        than the default sink's, the one with the fewest ``turns + move_cost x moves`` (so it is never worse
+        than the default in turns or in overlap). Budget in cells: ``sink_search // |R| - 1`` extra plans,
+        so only small maps get them (with the default 10,000: up to 11 on a 782-cell room grid, none above
+        5,000 cells) and the time stays linear in the map size. ``metrics["sinks_tried"]`` counts the plans made.
+    alt_weights : sequence of dict
+        The portfolio of weightings (``"smooth"``): on maps small enough for the sink search (at most
+        ``sink_search // 2`` reachable cells) the whole map is also planned with each of these overrides of
+        the weights below (keys ``turn_weight``, ``home_weight``, ``hug_weight``, ``cross_weight``,
+        ``rotation_weight``, and ``room_width``, the opening that finds the rooms of the room plans), and the
+        plan with the fewest ``turns + move_cost x moves`` (the room plans' own cost) is kept; the sink search
+        then runs with its settings, and ``metrics["weights"]`` reports them. No single setting suits every
+        map: on grids of small rooms ``turn_weight=1.5`` (the rooms are swept as lanes even at the price of a
+        transit) has 3-9 % fewer turns, where on floor plans with furnished rooms it strands cells;
+        ``home_weight=2.0`` (a weaker wavefront order) suits some furnished plans; ``room_width=3`` keeps a
+        furnished room whole where the 5-cell opening cuts it into strips that are each finished first (on
+        plans of small furnished rooms it halves the overlap). Empty: off. Each entry costs one more plan of
+        the whole map.
+    rank_tours : int
+        Rank tours (``"smooth"``, tool 1, 4-connected, maps of at most ``sink_search // 2`` reachable cells;
+        0 turns them off): the reachable cells are cut into the fewest straight lanes ("ranks": each cell gets
+        a lane axis, and the number of lanes is minimised exactly by a minimum s-t cut), the ranks are
+        ordered and oriented by iterated local search on the cost ``turns + move_cost x moves`` of the
+        transits between them, and every transit follows the parents of a BMC field on the graph of
+        (cell, heading) states (a heading change costs ``1 / move_cost`` moves; its leader is the next
+        rank's first cell, heading along the rank). Walking the order, a rank already partly covered by a
+        transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
+        minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
+        costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
+        more overlap than plain nearest-uncovered greedy. When none is kept, more is tried, in this order, until a
+        plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the incremental plan's)
+        and has fewer turns than the incremental plan, the nearest is searched on (10000 more kicks; the last 16
+        orders kept are all walked, since orders of equal cost walk differently); if a tour has at most 0.9 x the
+        incremental plan's turns, **splices**: the nearest tours of 3 labellings cut after the sweep that covers 30,
+        40, ..., 90 % of the cells, the rest planned by the incremental planner (each weighting of the portfolio,
+        the kept sink) or by the paper's procedure, which spend moves where the rank tour spends turns; for a near
+        miss again, up to 4 more labellings (3000 kicks each); with the splices' condition again, the other way
+        round: the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the cells, the rest by rank
+        tours of the cells left. ``metrics["planner"]`` says which plan was kept: ``"rank tour"``,
+        ``"rank tour + incremental"``, ``"rank tour + paper"`` or ``"paper + rank tour"`` (splices), or
+        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
+        cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
+        small-room floor plan there a rank tour or a splice is kept and makes 26-49 % fewer turns than greedy,
+        where the incremental plan makes 15-28 %. Module ``_rank_tour``.
+    overlap_guard : bool
+        ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
+        than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
+        if the kept plan still has more overlap, the paper's plan is returned (``metrics["planner"]`` says
+        ``"paper (overlap guard)"``). The smooth policy trades moves for turns, and on cluttered random maps it
+        did more moves than greedy on 74 of 400 maps without the guard. Costs one paper plan (0.05 s on 45k
+        cells).
+    move_cost, exit_weight, room_fill : float
+        See ``room_plan``.
+    hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
+        Weights of the ``"smooth"`` tie-breaking score.
+    room_width : int
+        Square size of the morphological opening that finds the rooms (``regions="rooms"``, ``room_plan``).
+    speed : float
+        Linear speed of the robot [m/s] (IPA's 0.3), for the estimated time T.
+    turn_rate : float
+        Turn rate of the robot [rad/s] (IPA's 0.52), for the estimated time T.
+
+    """
+
+    sink: str = "far"
+    home_along: float = 0.15
+    window: float = 4.0
+    split_weight: float = 0.0
+    tool_lanes: bool = True
+    sweep: str | None = "auto"
+    regions: str | None = None
+    room_plan: int = 400
+    room_exact: int = 36
+    sink_search: int = 10_000
+    alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
+    rank_tours: int = 4
+    overlap_guard: bool = True
+    move_cost: float = 0.25
+    exit_weight: float = 1.0
+    room_fill: float = 0.9
+    hug_weight: float = 1.5
+    turn_weight: float = 0.5
+    rotation_weight: float = 0.5
+    cross_weight: float = 3.0
+    home_weight: float = 4.0
+    room_width: int = 5
+    speed: float = 0.3
+    turn_rate: float = 0.52
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "turn_rate"):
+            val = getattr(self, name)
+            if not (_is_real(val) and val > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {val!r}")
+        for name in ("hug_weight", "turn_weight", "rotation_weight", "cross_weight", "home_weight",
+                     "split_weight", "move_cost", "exit_weight", "room_fill"):
+            val = getattr(self, name)
+            if not (_is_real(val) and val >= 0):
+                raise ParameterError(f"{name} must be a finite number >= 0, got {val!r}")
+        if not (_is_real(self.home_along) and self.home_along > 0):
+            raise ParameterError(f"home_along must be a finite number > 0, got {self.home_along!r}")
+        if not (_is_real(self.window) and self.window >= 0):
+            raise ParameterError(f"window must be a finite number >= 0, got {self.window!r}")
+        if self.room_fill > 1:
+            raise ParameterError(f"room_fill must be a fraction in [0, 1], got {self.room_fill!r}")
+        counts = {"room_width": (1, "an integer >= 1"),
+                  "room_plan": (0, "an integer >= 0 (largest planned room, cells)"),
+                  "room_exact": (0, "an integer >= 0 (largest room walked exactly, cells)"),
+                  "rank_tours": (0, "an integer >= 0 (labellings tried; 0 = off)"),
+                  "sink_search": (0, "an integer >= 0 (cells)")}
+        for name, (low, what) in counts.items():
+            if not _is_int(getattr(self, name), low):
+                raise ParameterError(f"{name} must be {what}, got {getattr(self, name)!r}")
+        for name in ("overlap_guard", "tool_lanes"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if self.sink not in ("far", "start", "line"):
+            raise ParameterError(f"sink must be 'far', 'line' or 'start', got {self.sink!r}")
+        if self.sweep not in (None, "auto", "vertical", "horizontal"):
+            raise ParameterError(f"sweep must be 'auto', 'vertical', 'horizontal' or None, got {self.sweep!r}")
+        if self.regions not in (None, "bcd", "rooms"):
+            raise ParameterError(f"regions must be None, 'rooms' or 'bcd', got {self.regions!r}")
+        object.__setattr__(self, "alt_weights", _check_alt_weights(self.alt_weights))
+
+    def replace(self, **changes: Any) -> CoverageConfig:
+        """A copy with ``changes`` applied and checked; an unknown name is a :class:`ParameterError`.
+
+        Examples
+        --------
+        >>> from biasedmin.coverage import CoverageConfig
+        >>> CoverageConfig().replace(rank_tours=0).rank_tours
+        0
+        """
+        known = {f.name for f in dataclasses.fields(self)}
+        for name in changes:
+            if name not in known:
+                raise ParameterError(f"unknown coverage option {name!r}; the options are {sorted(known)}")
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def weights(self) -> dict:
+        """The weights an ``alt_weights`` entry may override, as a dict (the base of the portfolio)."""
+        return {"hug_weight": float(self.hug_weight), "turn_weight": float(self.turn_weight),
+                "rotation_weight": float(self.rotation_weight), "cross_weight": float(self.cross_weight),
+                "home_weight": float(self.home_weight), "room_width": int(self.room_width)}
+
+
+def _check_alt_weights(alts: Any) -> tuple:
+    """``alt_weights`` checked: a sequence of dicts mapping weight names to finite numbers >= 0."""
+    out = []
+    if isinstance(alts, (str, bytes, dict)):
+        raise ParameterError(f"alt_weights must be a sequence of dicts, got {alts!r}")
+    try:
+        items = list(alts)
+    except TypeError:
+        raise ParameterError(f"alt_weights must be a sequence of dicts, got {alts!r}") from None
+    for alt in items:
+        if not isinstance(alt, dict):
+            raise ParameterError(f"alt_weights entries must be dicts of weights, got {alt!r}")
+        for k, v in alt.items():
+            if k not in WEIGHT_NAMES:
+                raise ParameterError(f"alt_weights: unknown weight {k!r}; choose from {sorted(WEIGHT_NAMES)}")
+            if k == "room_width":
+                if not _is_int(v, 1):
+                    raise ParameterError(f"alt_weights: room_width must be an integer >= 1, got {v!r}")
+                continue
+            if not (_is_real(v) and v >= 0):
+                raise ParameterError(f"alt_weights: {k} must be a finite number >= 0, got {v!r}")
+        out.append({k: int(v) if k == "room_width" else float(v) for k, v in alt.items()})
+    return tuple(out)

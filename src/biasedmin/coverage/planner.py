@@ -1,0 +1,430 @@
+"""The coverage planner: :class:`CoveragePlanner` (``CoveragePlanner(grid, config).plan(start)``, the shape of
+skimage's ``MCP``) and :func:`cover`, its shortcut. The planner prepares a :class:`~.incremental.Workspace`
+and runs the strategies in turn: the incremental planner (with its portfolio of weightings and sinks,
+:mod:`.portfolio`), rank tours and their splices (:mod:`.rank_tour`), and the full-field replay
+(:mod:`.paper`) for ``field="global"``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from dataclasses import field as dc_field
+from typing import Any
+
+import numpy as np
+
+from ..errors import DestinationError, MapFormatError, ParameterError
+from ..grid import GridMap
+from . import _kernels as K
+from . import _tour_kernels as RT
+from . import portfolio
+from .config import CoverageConfig
+from .incremental import KernelPlan, Workspace
+from .metrics import configuration_space, coverage_metrics, turns_moves
+from .paper import plan_global
+from .rank_tour import TourSearch
+
+__all__ = ["cover", "CoveragePlan", "CoveragePlanner", "POLICIES", "FIELDS"]
+
+POLICIES = ("smooth", "paper")
+FIELDS = ("incremental", "global")
+# keyword arguments cover() took before CoverageConfig and that no longer exist: refused, never ignored
+REMOVED = {"omega": "it is now called turn_rate (rad/s)"}
+
+
+@dataclass
+class CoveragePlan:
+    """A complete coverage plan.
+
+    Attributes
+    ----------
+    path : list of (row, col)
+        Every configuration the robot occupies, in order (the top-left cell of its ``tool x tool``
+        footprint); consecutive entries are one legal move apart (no jumps).
+    covered : numpy.ndarray of bool
+        Map-shaped mask of the cells the footprint passed over.
+    reachable : numpy.ndarray of bool
+        Free cells the footprint can reach from the start (the set R the coverage ratio refers to).
+    unreachable : numpy.ndarray of bool
+        Free cells the footprint cannot reach from the start (reported, not silently dropped).
+    targets : list of (row, col)
+        The leader (nearest uncovered configuration) reached after each search, in order.
+    metrics : dict
+        See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field``, ``tool`` and
+        ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``) and
+        ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
+        (whole plans made for the building-level order, see ``sink_search``).
+    """
+
+    path: list
+    covered: np.ndarray
+    reachable: np.ndarray
+    unreachable: np.ndarray
+    targets: list
+    metrics: dict = dc_field(default_factory=dict)
+    grid: GridMap | None = None
+    tool: int = 1
+
+    @property
+    def path_array(self) -> np.ndarray:
+        """The path as an ``(n, 2)`` int array."""
+        return np.asarray(self.path, dtype=np.int64).reshape(-1, 2)
+
+    @property
+    def centers(self) -> np.ndarray:
+        """Footprint centres along the path, ``(n, 2)`` float (row, col) in cell units."""
+        return self.path_array + (self.tool - 1) / 2.0
+
+
+class CoveragePlanner:
+    """Complete coverage planning with biased min-consensus on one map.
+
+    The uncovered cells are the leaders of BMC (state 0); its equilibrium is the distance to the nearest
+    uncovered cell and the robot follows parents to it; passed cells leave the leader set; repeat until
+    every reachable cell is covered. Build once per map and policy, then :meth:`plan` from a start.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map (True = free). Not modified.
+    config : CoverageConfig, optional
+        Tuning weights and the robot's figures (default: ``CoverageConfig()``).
+    policy : {"smooth", "paper"}
+        ``"paper"``: exactly the paper's rule: the next cell is the *first* argmin parent (neighbour order
+        N, E, S, W, NE, SE, SW, NW) of the BMC field. ``"smooth"`` (default): the same search from the
+        robot (the part of the BMC equilibrium it needs), but the target may lie up to ``window`` moves
+        beyond the nearest uncovered cell; among those cells and the shortest paths to them it takes the
+        one minimising
+
+            moves + turn_weight * turns + rotation_weight * rotation / 90deg + cross_weight * cross moves
+            - hug_weight * hug(target) - home_weight * home(target)
+
+        (turn-cost biased edge weights on the shortest-path graph; with ``window=0`` the target is always a
+        nearest uncovered cell and only ties are broken this way). ``home`` is a second BMC field, computed
+        once, with a single leader, the *sink* (see ``sink``; default: the reachable cell farthest from the
+        start); the robot prefers cells far from the sink, so it covers the map in wavefront order
+        (Zelinsky et al.'s distance transform, here itself a BMC equilibrium). With one leader every
+        sublevel set of that field is connected (each cell's shortest path to the sink runs through lower
+        values), so the uncovered area stays in one piece instead of leaving pockets behind; pockets and
+        the transits back to them are most of plain greedy's overlap. ``home_along`` biases that field's
+        edge weights: a move along the sweep lanes costs ``home_along``, one across them 1, so in open
+        rooms its contours run along the lanes and wavefront order becomes a boustrophedon that bends
+        around obstacles. The ``window`` lets the robot finish the lane it is in (or the row of a wedge-
+        shaped room) instead of stepping to a nearer cell of the next one, which is where a strictly
+        nearest rule adds turns and strands cells. ``cross moves`` are moves across the lanes (E/W for
+        vertical lanes); ``hug`` counts the target's 4 neighbours that are walls, map edge or already
+        covered (Warnsdorff-like: fill the corners first). On an open rectangle started in a corner it gives
+        the Hamiltonian boustrophedon (|R| - 1 moves, no overlap); on a tree of corridors it explores side
+        branches first and the longest branch last, which is optimal in moves and, on the benchmark's
+        trees, also in turns (equal to the exact tree DP of ``benchmarks/_turn_bounds.py``). On top of
+        this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
+        door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
+        may instead be covered by an exact fewest-turn walk from their entry; on small maps the whole plan
+        is also made with a few other weightings (``alt_weights``) and the cheapest kept, and is compared
+        with rank tours (``rank_tours``: the fewest straight lanes, ordered by local search). The weights were
+        chosen on the maps of ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in
+        benchmarks/README.md).
+    tool : int
+        Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
+    connectivity : {4, 8}, optional
+        Moves allowed (default: the grid's). Diagonals obey the grid's corner rule.
+    field : {"incremental", "global"}
+        ``"incremental"`` (default): compute only the part of the BMC equilibrium the robot needs, a search
+        from the robot up to the nearest uncovered cell (near the robot it equals the global field; exact).
+        ``"global"``: run the full BMC (:func:`biasedmin.solve`) over the whole map each step (per move for
+        ``"paper"``, per target for ``"smooth"``), as the paper describes. O(N) per step: small maps and
+        checking only. The room sweep plans (``room_plan``), the portfolio's weighting (``alt_weights``) and
+        the sink (``sink_search``) are chosen by the incremental planner's simulations and replayed here, every
+        move following the full field.
+
+    Raises
+    ------
+    MapFormatError
+        A map with no free cell, or a tool larger than any free region.
+    ParameterError
+        Unknown policy/field, bad tool size or connectivity, a config that is not a CoverageConfig.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage import CoverageConfig, CoveragePlanner
+    >>> free = np.ones((5, 7), bool); free[2, 2:5] = False
+    >>> planner = CoveragePlanner(bm.GridMap(free, connectivity=4), CoverageConfig(speed=0.5))
+    >>> plan = planner.plan((0, 0))
+    >>> plan.metrics["coverage_ratio"], int(plan.covered.sum()), plan.metrics["speed"]
+    (1.0, 32, 0.5)
+    """
+
+    def __init__(self, grid: GridMap, config: CoverageConfig | None = None, *, policy: str = "smooth",
+                 tool: int = 1, connectivity: int | None = None, field: str = "incremental") -> None:
+        if not isinstance(grid, GridMap):
+            raise ParameterError(f"cover() needs a GridMap, got {type(grid).__name__}")
+        if config is None:
+            config = CoverageConfig()
+        if not isinstance(config, CoverageConfig):
+            raise ParameterError(f"config must be a CoverageConfig, got {type(config).__name__}")
+        if policy not in POLICIES:
+            raise ParameterError(f"unknown policy {policy!r}; choose one of {POLICIES}")
+        if field not in FIELDS:
+            raise ParameterError(f"unknown field {field!r}; choose one of {FIELDS}")
+        if isinstance(tool, bool) or not isinstance(tool, (int, np.integer)) or tool < 1:
+            raise ParameterError(f"tool must be an integer >= 1 (footprint size in cells), got {tool!r}")
+        conn = grid.connectivity if connectivity is None else connectivity
+        if conn not in (4, 8):
+            raise ParameterError(f"connectivity must be 4 or 8, got {connectivity!r}")
+        if grid.n_free == 0:
+            raise MapFormatError(f"the map has no free cell (shape {grid.shape})")
+        self.grid, self.config, self.policy, self.tool, self.conn, self.field = grid, config, policy, int(tool), \
+            conn, field
+        self._conf = configuration_space(grid, self.tool)
+        if not self._conf.any():
+            raise MapFormatError(f"a {tool}x{tool} tool fits nowhere on this map: it is larger than every free "
+                                 f"region")
+        self._cgrid = GridMap(self._conf, connectivity=conn, corner_cutting=grid.corner_cutting,
+                              resolution=grid.resolution, origin=grid.origin)
+
+    def plan(self, start: Any) -> CoveragePlan:
+        """A complete coverage plan from ``start`` (the top-left cell of the footprint).
+
+        Parameters
+        ----------
+        start : (row, col)
+
+        Returns
+        -------
+        CoveragePlan
+
+        Raises
+        ------
+        DestinationError
+            Start outside the map, on an obstacle, or where the footprint does not fit.
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> from biasedmin.coverage import CoveragePlanner
+        >>> planner = CoveragePlanner(bm.GridMap(np.ones((3, 4), bool), connectivity=4), policy="paper")
+        >>> planner.plan((0, 0)).path[:5]
+        [(0, 0), (0, 1), (0, 2), (0, 3), (1, 3)]
+        """
+        t0 = time.perf_counter()
+        start = _check_start(self.grid, start, self._conf, self.tool)
+        ws = Workspace(self.grid, self._cgrid, start, self.policy, self.tool, self.conn, self.field, self.config)
+        cfg = self.config
+        paper = self._paper(start) if ws.pol_code == 1 and cfg.overlap_guard else None
+        inc = portfolio.incremental_plans(ws, paper.metrics["moves"] if paper is not None else None)
+        tour, n_tours = None, 0
+        if (cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
+                and 2 * ws.n_reach <= cfg.sink_search):
+            if paper is None:
+                paper = self._paper(start, tool=1, connectivity=4)
+            tour, n_tours = self._rank_tour(ws, inc, paper)
+        if tour is not None:
+            if self.field == "global":
+                self._replay_tour(ws, inc, tour)
+            path_f, targets_f = tour["path"], tour["targets"]
+            covered = np.zeros(ws.rows * ws.cols, dtype=bool)
+            covered[path_f] = True
+            covered = covered.reshape(ws.rows, ws.cols)
+        elif self.field == "global":
+            rm = ws.rooms_of(inc.weights["room_width"])
+            w = inc.weights
+            path_f, targets_f, covered = plan_global(
+                self._cgrid, ws.s_flat, self.tool, ws.coverable, ws.reach2, ws.pol_code, w["hug_weight"],
+                w["turn_weight"], w["rotation_weight"], w["cross_weight"], ws.cross_mask,
+                rm.region.reshape(ws.rows, ws.cols), inc.home, w["home_weight"], ws.full_first,
+                float(cfg.split_weight), ws.win, ws.replay_rooms(rm, inc.plan) if inc.plan is not None else None)
+        else:
+            path_f, targets_f = inc.plan.path, inc.plan.targets
+            covered = inc.plan.covered.reshape(ws.rows, ws.cols)
+        return self._finish(ws, inc, tour, n_tours, paper, path_f, targets_f, covered, t0)
+
+    def _paper(self, start: tuple[int, int], tool: int | None = None, connectivity: int | None = None,
+               field: str = "incremental") -> CoveragePlan:
+        """The paper's procedure from ``start`` (its rule takes no weights; the robot's figures are kept)."""
+        cfg = CoverageConfig(speed=self.config.speed, turn_rate=self.config.turn_rate)
+        return CoveragePlanner(self.grid, cfg, policy="paper", tool=self.tool if tool is None else tool,
+                               connectivity=self.conn if connectivity is None else connectivity,
+                               field=field).plan(start)
+
+    def _rank_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, paper: CoveragePlan) -> tuple:
+        """The rank tour kept (a dict, or None) and the number of rank orders searched."""
+        cols = ws.cols
+        paper_flat = (_flat(paper.path, cols), _flat(paper.targets, cols))
+        finish, weightings = None, ()
+        if inc.plan is not None:
+            def finish(prefix: np.ndarray, w: dict | None) -> KernelPlan:
+                """The plan on from the end of a rank tour's ``prefix`` (covered): the incremental planner with
+                weighting ``w`` (and the kept sink), or the paper's procedure for ``None``."""
+                unc = ws.uncov0.copy()
+                unc[prefix] = 0
+                if w is not None:
+                    return ws.run(inc.home, w, int(prefix[-1]), unc)
+                return ws.run_paper(int(prefix[-1]), unc)
+            # the kept weighting first, then the portfolio's others
+            base = ws.cfg.weights
+            weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
+                                          if w != inc.weights]
+        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), float(ws.cfg.move_cost),
+                            paper.metrics["moves"], turns_moves(inc.plan.path) if inc.plan is not None else None,
+                            finish, paper_flat, weightings)
+        return search.run()
+
+    def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
+        """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the
+        planner after a splice's cut replayed with the full field. Sets ``tour["path"]`` and ``["targets"]``."""
+        from ..solve import solve
+
+        rows, cols, cfg = ws.rows, ws.cols, ws.cfg
+        sg = RT.state_graph(ws.reach2, tour["turn_cost"])
+
+        def full_field(state: int) -> np.ndarray:
+            d = np.asarray(solve(sg, [state], method="event").distances)
+            return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
+
+        done = None
+        if "prefix" in tour:  # the paper's procedure with the full field, then the rank tour
+            pg = self._paper(ws.start, tool=1, connectivity=4, field="global")
+            pre = _flat(pg.path[: tour["prefix"]], cols)
+            pre_t = _flat(pg.targets[: tour["prefix_targets"]], cols)
+            done = np.zeros(rows * cols, dtype=bool)
+            done[pre] = True
+            suf, suf_t, _ = RT.walk(ws.reach2, int(pre[-1]), tour, tour["turn_cost"], full_field, covered0=done)
+            path_g, targets_g = np.concatenate([pre, suf[1:]]), np.concatenate([pre_t, suf_t])
+        else:
+            path_g, targets_g, _ = RT.walk(ws.reach2, ws.s_flat, tour, tour["turn_cost"], full_field)
+        if "splice" in tour:  # the planner after the cut replayed with the full field
+            cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
+            end = int(path_g[cut - 1])
+            if tour["splice_weights"] is None:
+                rest, rest_t, _ = plan_global(self._cgrid, end, 1, ws.coverable, ws.reach2, 0, 0.0, 0.0, 0.0, 0.0, 0,
+                                              np.full((rows, cols), -1), np.zeros(rows * cols), 0.0, False,
+                                              done=path_g[:cut])
+            else:
+                w_s = tour["splice_weights"]
+                rm = ws.rooms_of(w_s["room_width"])
+                rest, rest_t, _ = plan_global(self._cgrid, end, self.tool, ws.coverable, ws.reach2, ws.pol_code,
+                                              w_s["hug_weight"], w_s["turn_weight"], w_s["rotation_weight"],
+                                              w_s["cross_weight"], ws.cross_mask, rm.region.reshape(rows, cols),
+                                              inc.home, w_s["home_weight"], ws.full_first, float(cfg.split_weight),
+                                              ws.win, ws.replay_rooms(rm, suffix), done=path_g[:cut])
+            path_g = np.concatenate([path_g[:cut], np.asarray(rest[1:], dtype=np.int64)])
+            targets_g = np.concatenate([targets_g[:n_pre], np.asarray(rest_t, dtype=np.int64)])
+        tour["path"], tour["targets"] = path_g, targets_g
+
+    def _finish(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict | None, n_tours: int,
+                paper: CoveragePlan | None, path_f: Any, targets_f: Any, covered: np.ndarray,
+                t0: float) -> CoveragePlan:
+        """The plan kept, measured; the overlap guard applied."""
+        grid, cfg, cols = self.grid, self.config, ws.cols
+        path, targets = _cells(path_f, cols), _cells(targets_f, cols)
+        figures = {"speed": cfg.speed, "turn_rate": cfg.turn_rate, "connectivity": self.conn}
+        metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, **figures)
+        planner = "incremental" if tour is None else "rank tour"
+        if tour is not None and "splice" in tour:
+            planner += f" + {tour['splice_kind']}"
+        if tour is not None and "prefix" in tour:
+            planner = "paper + rank tour"
+        rooms_kept = ws.plan_max > 0 and tour is None
+        if cfg.overlap_guard and paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
+            # the overlap guard: never more overlap than the paper's procedure
+            if self.field == "global":
+                paper = self._paper(ws.start, field="global")
+            path, targets, covered, planner, tour = paper.path, paper.targets, paper.covered, \
+                "paper (overlap guard)", None
+            metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, **figures)
+            rooms_kept = False  # no room plans in this plan
+        choice = inc.plan.choice if rooms_kept else None
+        metrics.update(compute_time_s=time.perf_counter() - t0, policy=self.policy, field=self.field,
+                       tool=self.tool, connectivity=self.conn, n_targets=len(targets),
+                       rooms_planned=int((choice >= 0).sum()) if rooms_kept else 0,
+                       rooms_exact=int((choice == K.EXACT).sum()) if rooms_kept else 0,
+                       sinks_tried=inc.n_sinks, weightings_tried=inc.n_weights, weights=dict(inc.weights),
+                       planner=planner, ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
+        return CoveragePlan(path=path, covered=covered, reachable=ws.coverable,
+                            unreachable=grid.free & ~ws.coverable, targets=targets, metrics=metrics, grid=grid,
+                            tool=self.tool)
+
+
+def cover(grid: GridMap, start: Any, policy: str = "smooth", tool: int = 1, connectivity: int | None = None,
+          field: str = "incremental", *, config: CoverageConfig | None = None, **options: Any) -> CoveragePlan:
+    """Plan a complete coverage path with biased min-consensus: ``CoveragePlanner(grid, config, ...).plan(start)``.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map (True = free). Not modified.
+    start : (row, col)
+        Start cell: the top-left cell of the robot's ``tool x tool`` footprint.
+    policy, tool, connectivity, field
+        See :class:`CoveragePlanner`.
+    config : CoverageConfig, optional
+        Tuning weights and the robot's figures (default: ``CoverageConfig()``).
+    **options
+        Fields of :class:`CoverageConfig` overriding ``config`` (``speed=0.5``, ``rank_tours=0``, ...); checked
+        like the config. A name that is no field (or one that no longer exists, such as ``omega``) is a
+        :class:`~biasedmin.errors.ParameterError`.
+
+    Returns
+    -------
+    CoveragePlan
+
+    Raises
+    ------
+    DestinationError
+        Start outside the map, on an obstacle, or where the footprint does not fit.
+    MapFormatError
+        A map with no free cell, or a tool larger than any free region.
+    ParameterError
+        Unknown policy/field, bad tool size or connectivity, a bad or unknown option.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> free = np.ones((5, 7), bool); free[2, 2:5] = False
+    >>> plan = bm.cover(bm.GridMap(free, connectivity=4), (0, 0))
+    >>> plan.metrics["coverage_ratio"], int(plan.covered.sum())
+    (1.0, 32)
+    >>> paper = bm.cover(bm.GridMap(free, connectivity=4), (0, 0), policy="paper")
+    >>> paper.path[:4]
+    [(0, 0), (0, 1), (0, 2), (0, 3)]
+    """
+    for name, why in REMOVED.items():
+        if name in options:
+            raise ParameterError(f"cover() no longer takes {name}=: {why}")
+    if config is not None and not isinstance(config, CoverageConfig):
+        raise ParameterError(f"config must be a CoverageConfig, got {type(config).__name__}")
+    cfg = (config or CoverageConfig()).replace(**options) if options else config
+    return CoveragePlanner(grid, cfg, policy=policy, tool=tool, connectivity=connectivity, field=field).plan(start)
+
+
+def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:
+    try:
+        r, c = (int(v) for v in start)
+    except (TypeError, ValueError):
+        raise DestinationError(f"start must be a (row, col) pair of integers, got {start!r}") from None
+    rows, cols = grid.shape
+    if not (0 <= r < rows and 0 <= c < cols):
+        raise DestinationError(f"start {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")
+    if not grid.free[r, c]:
+        raise DestinationError(f"start {(r, c)} is on an obstacle")
+    if not conf[r, c]:
+        raise DestinationError(
+            f"a {tool}x{tool} tool anchored (top-left) at start {(r, c)} overlaps an obstacle or the map edge; "
+            f"choose a start where the whole footprint is free"
+        )
+    return r, c
+
+
+def _flat(cells: Sequence, cols: int) -> np.ndarray:
+    """(row, col) cells as flat cell ids (the inverse of :func:`_cells`)."""
+    rc = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    return rc[:, 0] * cols + rc[:, 1]
+
+
+def _cells(flat: np.ndarray, cols: int) -> list:
+    """Flat cell ids as a list of (row, col) tuples of Python ints."""
+    r, c = np.divmod(np.asarray(flat, dtype=np.int64), cols)
+    return list(zip(r.tolist(), c.tolist(), strict=True))

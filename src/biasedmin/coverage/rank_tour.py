@@ -1,0 +1,216 @@
+"""Rank tours: the fewest straight lanes ("ranks", an exact minimum s-t cut), ordered and oriented by local
+search on the transits between them, every transit following a BMC field on the (cell, heading) graph; and
+the splices of a rank tour with the other planners (:class:`TourSearch`). Kernels: ``_tour_kernels``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from . import _tour_kernels as RT
+from .metrics import turns_moves
+
+__all__ = ["TourSearch", "rank_variant", "cut_points"]
+
+_RANK_ITERS = 3000  # local-search kicks per rank order (25 us each on 300 ranks)
+# when no tour is kept but one misses by at most 5 % (moves over the paper's, or cost over the incremental
+# plan's): the nearest is searched on from where it stopped (10000 kicks) and the last 16 orders kept are all
+# walked (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 4
+# more labellings, 3000 kicks each, pools walked (room grid seed 16: tours at 516.5 against 516)
+_RANK_NEAR, _RANK_POOL = 1.05, 16
+_RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 10_000, 4, 3000
+# splices, when a tour has at most 0.9 x the incremental plan's turns: the nearest tours of 3 labellings cut
+# after the sweep that covers 30, 40, ..., 90 % of the cells, the rest planned incrementally (each weighting of
+# the portfolio) or by the paper's procedure (small-room seed 8: every tour 4108-4242 moves against 4105)
+_SPLICE_TOURS, _SPLICE_AT, _SPLICE_GAIN = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9), 0.9
+# last, the other way round: the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the
+# cells, the rest by rank tours of 2 labellings, 10000 kicks each, pools walked (small-room seed 25, where
+# the incremental plan does more moves than the paper's and every rank tour or splice more too: 746 turns,
+# 4093 moves against 1067 / 4095)
+_PAPER_FIRST_AT, _PAPER_FIRST_LABELLINGS, _PAPER_FIRST_ITERS = (0.15, 0.2, 0.25, 0.3), 2, 10_000
+
+
+def rank_variant(i: int) -> tuple[int, int, str]:
+    """(noise, seed, side) of the i-th labelling: the two extreme minimum cuts, then tie-broken ones.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.rank_tour import rank_variant
+    >>> rank_variant(0), rank_variant(3)
+    ((0, 0, 'source'), (8, 2, 'source'))
+    """
+    return (0, 0, "source") if i == 0 else (0, 0, "sink") if i == 1 else (8, i - 1, "source" if i % 2 else "sink")
+
+
+def cut_points(path: np.ndarray, ends: np.ndarray, fractions: Sequence[float], n: int) -> list[int]:
+    """Where to cut ``path`` for splices: of the candidate cuts ``path[:ends[j]]``, the first j by which each
+    fraction of the ``n`` cells is covered (sorted, without repeats).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.rank_tour import cut_points
+    >>> cut_points(np.array([0, 1, 2, 3]), np.array([1, 2, 3, 4]), [0.5], 4)
+    [1]
+    """
+    first = np.sort(np.unique(path, return_index=True)[1])
+    counts = np.searchsorted(first, ends)  # distinct cells in path[:ends[j]]
+    return sorted({int(np.searchsorted(counts, f * n)) for f in fractions})
+
+
+class TourSearch:
+    """The search for the cheapest rank tour (``n_variants`` labellings) that does no more moves than the
+    paper's procedure (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental
+    plan (``incremental`` = its turns and moves) or that plan does more moves than the paper's.
+
+    When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest planned
+    by ``finish(prefix, w)`` from the prefix's end, the prefix covered: the incremental planner with each
+    weighting of ``weightings``, or the paper's procedure (``w`` None). A rank tour spends few turns but more
+    moves in its transits, the other two the other way round; a splice can be inside both bounds where neither
+    is. Last, the other way round: the paper's plan (``paper_plan``: flat path and targets) cut after a target,
+    the rest by a rank tour. :meth:`run` returns the tour kept (a dict; None if none) and the orders searched.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.rank_tour import TourSearch
+    >>> reach = np.ones((4, 6), bool)
+    >>> tour, tried = TourSearch(reach, 0, 2, 0.25, 23, None).run()
+    >>> len(tour["path"]) - 1, len(set(tour["path"].tolist())), tried  # Hamiltonian: 24 cells, 23 moves
+    (23, 24, 2)
+    """
+
+    def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
+                 incremental: tuple[int, int] | None,
+                 finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
+                 paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = ()) -> None:
+        self.reach2, self.s_flat, self.n_variants, self.move_cost = reach2, s_flat, n_variants, move_cost
+        self.paper_moves, self.incremental, self.finish, self.paper_plan = paper_moves, incremental, finish, paper_plan
+        self.weightings = list(weightings)
+        self.turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
+        self.bar = math.inf  # the cost a tour must beat
+        if incremental is not None and incremental[1] <= paper_moves:
+            self.bar = incremental[0] + move_cost * incremental[1]
+        self.best, self.best_c, self.tried = None, self.bar, 0
+        self.near: list = []
+        self.walked: list = []
+
+    def keep(self, t: int, m: int, plan: dict) -> float:
+        """Keep ``plan`` if it is the best so far; return how far it misses (<= 1: it passes)."""
+        c = t + self.move_cost * m
+        if m <= self.paper_moves and c < self.best_c - 1e-9:
+            self.best_c, self.best = c, {**plan, "turn_cost": self.turn_cost}
+        over_cost = 0.0 if not math.isfinite(self.bar) else c / self.bar if self.bar > 0 else math.inf
+        return max(m / max(self.paper_moves, 1), over_cost)
+
+    def consider(self, plan: dict, tour: np.ndarray, ori: np.ndarray, source: int) -> float:
+        """Walk the order ``tour`` / ``ori`` of labelling ``source``, keep it if it is the best."""
+        order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
+        order["path"], order["targets"], stops = RT.walk(self.reach2, self.s_flat, order, self.turn_cost)
+        t, m = turns_moves(order["path"])
+        order["turns"] = t
+        miss = self.keep(t, m, order)
+        self.walked.append((miss, len(self.walked), source, order, stops))
+        return miss
+
+    def deep(self) -> None:
+        """The nearest miss searched on, every order of its pool walked."""
+        _, i, plan = min(self.near, key=lambda x: x[:2])
+        RT.reorder(plan, _RANK_DEEP, _RANK_POOL, seed=1000 + i)
+        self.tried += 1
+        for tour, ori in zip(*plan["pool"], strict=True):
+            self.consider(plan, tour, ori, i)
+
+    def splices(self) -> None:
+        """The nearest tours cut after a sweep, the rest by the incremental planner or the paper's."""
+        n = int(self.reach2.sum())
+        nearest = {}  # the nearest tour of each labelling
+        for w in sorted(self.walked, key=lambda x: x[:2]):
+            nearest.setdefault(w[2], w)
+        for _, _, _, order, stops in sorted(nearest.values(), key=lambda x: x[:2])[:_SPLICE_TOURS]:
+            path = order["path"]
+            for j in cut_points(path, stops, _SPLICE_AT, n):
+                if j >= stops.size - 1:
+                    continue
+                cut = int(stops[j])
+                for w in [*self.weightings, None]:
+                    rest = self.finish(path[:cut], w)
+                    full = np.concatenate([path[:cut], rest.path[1:]])
+                    self.keep(*turns_moves(full), {**order, "path": full,
+                                                   "targets": np.concatenate([order["targets"][: j + 1],
+                                                                              rest.targets]),
+                                                   "splice": cut, "splice_targets": j + 1, "suffix": rest,
+                                                   "splice_weights": w,
+                                                   "splice_kind": "paper" if w is None else "incremental"})
+
+    def paper_first(self) -> None:
+        """The paper's plan cut after a target, the rest by rank tours of the cells left."""
+        path_p, targets_p = self.paper_plan
+        reach2 = self.reach2
+        n = int(reach2.sum())
+        first_at = np.full(reach2.size, -1, dtype=np.int64)
+        cells, idx = np.unique(path_p, return_index=True)
+        first_at[cells] = idx
+        ends = first_at[targets_p] + 1  # a target is first entered when it is reached
+        for j in cut_points(path_p, ends, _PAPER_FIRST_AT, n):
+            if j >= ends.size - 1:
+                continue
+            cut = int(ends[j])
+            done = np.zeros(reach2.size, dtype=bool)
+            done[path_p[:cut]] = True
+            end = int(path_p[cut - 1])
+            for i in range(_PAPER_FIRST_LABELLINGS):
+                plan = RT.plan_tour(reach2, end, self.turn_cost, *rank_variant(i), _PAPER_FIRST_ITERS, _RANK_POOL,
+                                    todo=reach2 & ~done.reshape(reach2.shape))
+                self.tried += 1
+                for tour, ori in zip(*plan["pool"], strict=True):
+                    order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
+                    rest, rest_t, _ = RT.walk(reach2, end, order, self.turn_cost, covered0=done)
+                    full = np.concatenate([path_p[:cut], rest[1:]])
+                    self.keep(*turns_moves(full), {**order, "path": full,
+                                                   "targets": np.concatenate([targets_p[: j + 1], rest_t]),
+                                                   "prefix": cut, "prefix_targets": j + 1})
+
+    def extra(self, i: int) -> Callable[[], None]:
+        """One more labelling, ``i``, its pool walked."""
+        def search() -> None:
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS_EXTRA,
+                                _RANK_POOL)
+            self.tried += 1
+            for tour, ori in zip(*plan["pool"], strict=True):
+                self.consider(plan, tour, ori, i)
+        return search
+
+    def run(self) -> tuple[dict | None, int]:
+        """The tour kept (None if none) and the number of rank orders searched."""
+        inc = self.incremental
+        for i in range(self.n_variants):
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS)
+            self.tried += 1
+            miss = self.consider(plan, plan["tour"], plan["ori"], i)
+            # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
+            # moves, which rank tours spend (the corridor trees, where the incremental plan is turn-optimal)
+            if miss <= _RANK_NEAR and (inc is None or self.walked[-1][3]["turns"] < inc[0]):
+                self.near.append((miss, i, plan))
+        # more work only where it can pay: more search for near misses (elsewhere rank tours lose by far, as on
+        # the corridor trees), splices where a tour saves turns that the other planners can pay moves for
+        steps = [self.deep] if self.near else []
+        few_turns = inc is not None and any(w[3]["turns"] <= _SPLICE_GAIN * inc[0] for w in self.walked)
+        if self.finish is not None and few_turns:
+            steps.append(self.splices)
+        if self.near:
+            steps += [self.extra(i) for i in range(self.n_variants, self.n_variants + _RANK_EXTRA)]
+        if self.paper_plan is not None and few_turns:
+            steps.append(self.paper_first)
+        for step in steps:
+            if self.best is not None:
+                break
+            step()
+        best = self.best
+        if best is not None:
+            for k in ("C", "pool"):
+                best.pop(k, None)
+        return best, self.tried
