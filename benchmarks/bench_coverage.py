@@ -94,7 +94,8 @@ def maps(quick: bool = False) -> list[tuple[str, str, bm.GridMap, tuple[int, int
     out.append(("dense floor plan (6-cell rooms, 1-cell doors)", "cluttered", g, first_free(g), None))
     if quick:
         out = [m for m in out if "seed 2" not in m[0] and "seed 1" not in m[0]]
-    return out
+    # generated maps at 0.3 m cells (a cleaning robot's footprint), so T weighs moves and turns as on a robot
+    return [(n, k, g if n.startswith("turtlebot3") else _at(g), s, lb) for n, k, g, s, lb in out]
 
 
 # ---------------------------------------------------------------------------------------------- baselines
@@ -284,9 +285,10 @@ METHODS = ("smooth", "paper", "greedy", "boustrophedon", "spiral-stc")
 
 def run_one(grid, start, method):
     t0 = time.perf_counter()
+    kept = "-"
     if method in ("smooth", "paper"):
         plan = bm.cover(grid, start, policy=method)
-        path = plan.path
+        path, kept = plan.path, plan.metrics["planner"]
     elif method == "greedy":
         path = greedy_bfs(grid, start)
     elif method == "spiral-stc":
@@ -305,7 +307,7 @@ def run_one(grid, start, method):
     dt = time.perf_counter() - t0
     check(grid, start, path)
     m = bm.coverage_metrics(grid, path, reachable=reachable(grid.free, start))
-    m["compute_time_s"] = dt
+    m["compute_time_s"], m["planner"] = dt, kept
     return m
 
 
@@ -334,15 +336,18 @@ def table(quick: bool = False, markdown: bool = False) -> str:
                    f"{m['rotation_rad']:.0f}", f"{m['time_s']:.0f}", f"{m['compute_time_s']:.3f}")
             lines.append("| " + " | ".join(row) + " |" if markdown else "  ".join(f"{v:>10}" for v in row))
         s, g = res["smooth"], res["greedy"]
-        summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"], tb))
+        base = min(m["time_s"] for k, m in res.items() if k != "smooth" and m["coverage_ratio"] >= 1)
+        summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"], tb,
+                        s["time_s"] / g["time_s"], s["time_s"] / base, s["planner"]))
         sys.stdout.flush()
     lines.append("")
     lines.append("smooth vs greedy (same run): map, kind, overlap smooth / greedy, turns smooth / greedy (reduction), "
                  "turns per cell")
-    for name, kind, so, go, st, gt, tpc, tb in summary:
+    for name, kind, so, go, st, gt, tpc, tb, tg, tbest, kept in summary:
         extra = "" if tb is None else (f"; exact min turns {tb} (at most {100 * (1 - tb / gt):.1f} % fewer than greedy "
                                        f"is possible)")
-        lines.append(f"- {name} ({kind}): overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
+        lines.append(f"- {name} ({kind}): T / greedy's T {tg:.3f}, T / best baseline's T {tbest:.3f} (plan {kept}); "
+                     f"overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
                      f"({100 * (1 - st / gt):.1f} % fewer), {tpc:.3f} turns/cell{extra}")
     return "\n".join(lines)
 
@@ -528,15 +533,103 @@ def tool_table() -> str:
     return "\n".join(lines)
 
 
+MOVINGAI = ROOT.parent / "shared" / "data" / "movingai"
+CELL = 0.3  # metres per cell of the generated and MovingAI maps: a cleaning robot's footprint (IPA's 0.3 m cells)
+
+
+def _at(grid: bm.GridMap, resolution: float = CELL) -> bm.GridMap:
+    """The same free cells, 4-connected, at ``resolution`` metres per cell (the time T depends on it)."""
+    return bm.GridMap(grid.free, connectivity=4, resolution=resolution)
+
+
+def big_maps(largest: int = 200_000) -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
+    """Maps of 25k-200k reachable cells (offices of many small rooms, furnished floor plans) and the MovingAI
+    street and arena maps of ../shared/data, at 0.3 m cells; (name, kind, grid, start)."""
+    d = bm.datasets
+    out = []
+    for n in (25_000, 50_000, 100_000, 200_000):
+        if n > largest:
+            continue
+        rows = int(round(math.sqrt(n / 1.4 / 0.8)))
+        g = _at(d.floor_plan(rows, int(rows * 1.4), seed=1, min_room=10, door=3))
+        out.append((f"office of small rooms {g.shape[0]}x{g.shape[1]}", "cluttered", g, first_free(g)))
+    for n in (30_000, 200_000):
+        if n > largest:
+            continue
+        rows = int(round(math.sqrt(n / 1.4 / 0.7)))
+        g = _at(d.floor_plan(rows, int(rows * 1.4), seed=2, min_room=8, door=2, furniture=1.0))
+        out.append((f"furnished floor plan {g.shape[0]}x{g.shape[1]}", "cluttered", g, first_free(g)))
+    for name in ("arena.map", "arena2.map", "Berlin_0_256.map"):
+        f = MOVINGAI / name
+        if f.exists():
+            g = _at(bm.io.read_map(f))
+            out.append((f"MovingAI {name}", "open" if "arena" in name else "cluttered", g, first_free(g)))
+    return out
+
+
+def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "greedy", "boustrophedon",
+                                                       "spiral-stc")) -> tuple[str, list]:
+    """The benchmark table on the big maps: T, moves, turns, overlap and planning time of each method, all
+    measured from the path by ``bm.coverage_metrics`` in the same run; returns the markdown and the rows."""
+    lines = ["| map | kind | \\|R\\| | method | plan kept | T [s] | T / greedy | moves | turns | overlap | "
+             "planning [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for name, kind, grid, start in big_maps(largest):
+        res = {m: run_one(grid, start, m) for m in methods}
+        tg = res["greedy"]["time_s"]
+        for meth, m in res.items():
+            label = meth if m["coverage_ratio"] >= 1 else f"{meth} (covers {100 * m['coverage_ratio']:.1f} %)"
+            lines.append(f"| {name} | {kind} | {m['n_reachable']} | {label} | {m.get('planner', '-')} | "
+                         f"{m['time_s']:.0f} | {m['time_s'] / tg:.3f} | {m['moves']} | {m['turns']} | "
+                         f"{100 * m['overlap']:.2f} % | {m['compute_time_s']:.2f} |")
+            rows.append((name, kind, meth, m))
+        print(lines[-len(res)], flush=True)
+    return "\n".join(lines), rows
+
+
+def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
+    """Planning time of bm.cover on offices of small rooms of 4 sizes; log-log slope and the budget
+    1 s + 1 s per 10k reachable cells."""
+    lines = ["| map | reachable cells | planning [s] | budget [s] | plan kept |", "|---|---|---|---|---|"]
+    ns, ts = [], []
+    for n in sizes:
+        rows = int(round(math.sqrt(n / 1.4 / 0.8)))
+        g = _at(bm.datasets.floor_plan(rows, int(rows * 1.4), seed=1, min_room=10, door=3))
+        st = first_free(g)
+        t0 = time.perf_counter()
+        plan = bm.cover(g, st)
+        dt = time.perf_counter() - t0
+        nr = plan.metrics["n_reachable"]
+        ns.append(nr)
+        ts.append(dt)
+        lines.append(f"| office {g.shape[0]}x{g.shape[1]} | {nr} | {dt:.2f} | {1 + nr / 10_000:.1f} | "
+                     f"{plan.metrics['planner']} |")
+    slope = np.polyfit(np.log(ns), np.log(ts), 1)[0]
+    nlogn = np.polyfit(np.log(ns), np.log(np.asarray(ns) * np.log(ns)), 1)[0]
+    lines.append("")
+    lines.append(f"log-log slope of planning time vs N: {slope:.2f} (N log N over this range: {nlogn:.2f}); "
+                 f"load average {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--sweep", action="store_true", help="only the summary over many clean seeds")
+    ap.add_argument("--big", type=int, default=0, metavar="N",
+                    help="only the big maps (up to N reachable cells) and the scaling fit")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     if args.sweep:
         print(sweep())
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
+    if args.big:
+        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+        print(big_table(args.big)[0])
+        print()
+        print(scaling_fit(tuple(n for n in (25_000, 50_000, 100_000, 200_000) if n <= args.big)))
         print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
         return
     print(table(args.quick, args.markdown))

@@ -37,7 +37,7 @@ def test_cover_json_matches_api(room_png, tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 0 and (tmp_path / "v.gif").stat().st_size > 0
 
 
-def test_cover_rank_tour_and_guard_flags(tmp_path):
+def test_cover_rank_tour_and_robot_flags(tmp_path):
     grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
     import imageio.v3 as iio
 
@@ -47,7 +47,7 @@ def test_cover_rank_tour_and_guard_flags(tmp_path):
     read = bm.GridMap(bm.io.read_map(path).free, connectivity=4)
     planners = []
     for flags, kw in ((["--rank-tours", "0"], {"rank_tours": 0}), ([], {}),
-                      (["--no-overlap-guard"], {"overlap_guard": False})):
+                      (["--speed", "1.0", "--turn-rate", "0.2"], {"speed": 1.0, "turn_rate": 0.2})):
         out = run_cli("cover", path, "--start", f"{start[0]},{start[1]}", "--connectivity", "4", "--json", *flags)
         assert out.returncode == 0, out.stderr
         res = json.loads(out.stdout)

@@ -141,8 +141,8 @@ def test_exact_walks_used_on_room_grids_and_cut_turns():
     for seed in range(3):
         grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
         start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-        a = bm.cover(grid, start, rank_tours=0, overlap_guard=False).metrics
-        b = bm.cover(grid, start, room_exact=0, rank_tours=0, overlap_guard=False).metrics
+        a = bm.cover(grid, start, rank_tours=0, compare_paper=False).metrics
+        b = bm.cover(grid, start, room_exact=0, rank_tours=0, compare_paper=False).metrics
         assert a["coverage_ratio"] == b["coverage_ratio"] == 1.0
         assert a["rooms_exact"] >= 1 and b["rooms_exact"] == 0
         assert a["turns"] + MC * a["moves"] <= b["turns"] + MC * b["moves"]
@@ -169,13 +169,13 @@ def test_exact_walks_complete_legal_and_replayed(data):
     """Complete and legal; ``field="global"`` (full BMC each step) replays the chosen walks move for move."""
     free, start = data
     grid = bm.GridMap(free, connectivity=4)
-    a = bm.cover(grid, start, rank_tours=0, overlap_guard=False)
+    a = bm.cover(grid, start, rank_tours=0, compare_paper=False)
     ref = reachable_oracle(free, start, 1, 4, False)
     assert (a.covered == ref).all()
     assert (replay_covered(free, a.path, 1) == ref).all()
     if len(a.path) > 1:
         assert_legal(free, a.path, 1, 4)
-    b = bm.cover(grid, start, field="global", rank_tours=0, overlap_guard=False)
+    b = bm.cover(grid, start, field="global", rank_tours=0, compare_paper=False)
     assert a.path == b.path and a.targets == b.targets
     assert a.metrics["rooms_exact"] == b.metrics["rooms_exact"]
 
@@ -185,7 +185,7 @@ def test_exact_walks_happen_on_the_property_maps():
     used = 0
     for seed in range(10):
         grid = bm.datasets.room_grid(2, 3, room=5, seed=seed)
-        used += bm.cover(grid, (1, 1), rank_tours=0, overlap_guard=False).metrics["rooms_exact"]
+        used += bm.cover(grid, (1, 1), rank_tours=0, compare_paper=False).metrics["rooms_exact"]
     assert used >= 5
 
 

@@ -5,6 +5,7 @@ the paper's procedure."""
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -73,15 +74,11 @@ def test_transit_field_is_the_shortest_path_to_the_leader():
             assert (dist[ok] == ref[ok]).all() and (dist[~ok] == RT.INF).all()
 
 
-def _cost(m, move_cost=0.25):
-    return m["turns"] + move_cost * m["moves"]
-
-
 @pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(3, 4, room=5, seed=2),
                                    lambda: bm.datasets.floor_plan(30, 40, seed=2, min_room=10, door=3)])
 def test_rank_tour_kept_complete_legal_guarded_and_replayed(maker):
-    """Where the rank tour is kept: every reachable cell covered, every move legal, no more moves than the
-    paper's procedure, cheaper than the incremental plan alone, and ``field="global"`` (each transit from a
+    """Where the rank tour is kept: every reachable cell covered, every move legal, faster (T) than the
+    paper's procedure and than the incremental plan alone, and ``field="global"`` (each transit from a
     full ``bm.solve`` on the state graph) gives the same path and targets."""
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
@@ -91,10 +88,10 @@ def test_rank_tour_kept_complete_legal_guarded_and_replayed(maker):
     assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
     assert_legal(grid.free, plan.path, 1, 4)
     paper = bm.cover(grid, start, policy="paper")
-    assert plan.metrics["moves"] <= paper.metrics["moves"]
+    assert plan.metrics["time_s"] < paper.metrics["time_s"]
     alone = bm.cover(grid, start, rank_tours=0)
     assert alone.metrics["planner"] == "incremental"
-    assert _cost(plan.metrics) < _cost(alone.metrics)
+    assert plan.metrics["time_s"] < alone.metrics["time_s"]
     glob = bm.cover(grid, start, field="global")
     assert glob.path == plan.path and glob.targets == plan.targets
 
@@ -136,44 +133,49 @@ def test_search_pool_and_reorder():
                                    lambda: bm.datasets.floor_plan(60, 80, seed=8, min_room=10, door=3),
                                    lambda: bm.datasets.floor_plan(60, 80, seed=25, min_room=10, door=3)])
 def test_near_miss_searched_on(maker):
-    """Maps where the first four tours all miss narrowly (room grid seed 16 on cost, small-room seeds 23, 8
-    and 25 on moves; on 25 the incremental plan misses too): the search goes on, or a rank tour is spliced
-    with another planner, and the plan kept has at least 25 % fewer turns than greedy and no more moves;
-    the global field replays a splice exactly."""
+    """Maps where, under the old objective (turns + 0.25 moves, no more moves than greedy), the first four
+    tours all missed narrowly: under T the plan kept is the fastest of those computed, no slower than greedy
+    or than the plan without rank tours, complete and legal; the global field replays a splice exactly."""
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     plan = bm.cover(grid, start)
     greedy = bm.cover(grid, start, policy="paper").metrics
     m = plan.metrics
-    assert "rank tour" in m["planner"] and m["rank_tours_tried"] > 4
-    assert m["moves"] <= greedy["moves"] and m["turns"] <= 0.75 * greedy["turns"]
+    assert m["rank_tours_tried"] >= 4 and m["time_s"] <= min(m["candidates"].values()) * (1 + 1e-12)
+    assert m["time_s"] <= greedy["time_s"] * (1 + 1e-12)
     assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
     assert_legal(grid.free, plan.path, 1, 4)
     alone = bm.cover(grid, start, rank_tours=0).metrics
-    assert _cost(m) < _cost(alone) or alone["planner"] == "paper (overlap guard)"
-    if m["planner"] != "rank tour":
+    assert m["time_s"] <= alone["time_s"] * (1 + 1e-12)
+    if "rank tour +" in m["planner"]:
         glob = bm.cover(grid, start, field="global")
         assert glob.path == plan.path and glob.targets == plan.targets
 
 
 def test_paper_first_then_rank_tours():
-    """The last fallback, the paper's plan first and rank tours of the cells it left: small-room seed 25
-    with the default weighting alone (``alt_weights=()``), where every rank tour and splice does more moves
-    than greedy. The plan is complete and legal, has no more moves than greedy and 25 % fewer turns, its
-    first part is the paper's plan itself, and the global field replays it exactly."""
+    """The last fallback, the paper's plan first and rank tours of the cells it left (small-room seed 25, where
+    the old objective kept it; under T a plain rank tour wins there, so the step is run directly): every
+    candidate is complete and legal and starts with the paper's plan itself; the one kept has 25 % fewer
+    turns than greedy."""
+    from biasedmin.coverage.metrics import PlanTime
+    from biasedmin.coverage.rank_tour import TourSearch
+
     grid = bm.datasets.floor_plan(60, 80, seed=25, min_room=10, door=3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, alt_weights=())
     paper = bm.cover(grid, start, policy="paper")
-    m = plan.metrics
-    assert m["planner"] == "paper + rank tour"
-    assert m["moves"] <= paper.metrics["moves"] and m["turns"] <= 0.75 * paper.metrics["turns"]
-    assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
-    assert_legal(grid.free, plan.path, 1, 4)
-    k = next(i for i, (a, b) in enumerate(zip(plan.path, paper.path, strict=False)) if a != b)
-    assert k > 0.1 * len(paper.path)  # the shared part: at least the first 15 % of the cells
-    glob = bm.cover(grid, start, alt_weights=(), field="global")
-    assert glob.path == plan.path and glob.targets == plan.targets
+    cols = grid.shape[1]
+    flat = [np.array([r * cols + c for r, c in x], dtype=np.int64) for x in (paper.path, paper.targets)]
+    search = TourSearch(paper.reachable, flat[0][0], 2, 0.25, PlanTime(cols, 1.0, 0.3, 0.52), math.inf, None,
+                        paper_plan=tuple(flat))
+    search.paper_first()
+    best = search.best
+    assert best is not None and "prefix" in best and search.tried >= 2
+    path = [divmod(int(u), cols) for u in best["path"]]
+    assert (replay_covered(grid.free, path, 1) == reachable_oracle(grid.free, start, 1, 4, False)).all()
+    assert_legal(grid.free, path, 1, 4)
+    assert path[: best["prefix"]] == paper.path[: best["prefix"]]
+    assert best["prefix"] > 0.1 * len(paper.path)  # the shared part: at least the first 15 % of the cells
+    assert bm.coverage_metrics(grid, path)["turns"] <= 0.75 * paper.metrics["turns"]
 
 
 def _walled_maps(seed, count):
@@ -192,8 +194,9 @@ def _walled_maps(seed, count):
 
 def test_splices_guarded_complete_and_replayed_by_the_global_field():
     """Spliced plans (rank tour, then the incremental planner or the paper's procedure) on random walled
-    maps: complete, legal, no more moves than the paper's procedure, and the global field gives the same
-    path and targets; both kinds occur."""
+    maps: complete, legal, no slower than the paper's procedure, and the global field gives the same path and
+    targets; splices are kept (under the old objective both kinds were; under T the paper-suffix kind may not
+    be on these maps)."""
     kinds = set()
     for free, start in _walled_maps(1, 60):
         grid = bm.GridMap(free, connectivity=4)
@@ -203,15 +206,15 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
         kinds.add(plan.metrics["planner"])
         assert (plan.covered == reachable_oracle(free, start, 1, 4, False)).all()
         assert_legal(free, plan.path, 1, 4)
-        assert plan.metrics["moves"] <= bm.cover(grid, start, policy="paper").metrics["moves"]
+        assert plan.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
         glob = bm.cover(grid, start, field="global")
         assert glob.path == plan.path and glob.targets == plan.targets
-    assert kinds == {"rank tour + incremental", "rank tour + paper"}
+    assert kinds and kinds <= {"rank tour + incremental", "rank tour + paper"}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_maps(max_side=12))
-def test_random_maps_rank_tour_complete_and_never_more_moves_than_paper(data):
+def test_random_maps_rank_tour_complete_and_never_slower_than_paper(data):
     free, start = data
     grid = bm.GridMap(free, connectivity=4)
     plan = bm.cover(grid, start)
@@ -220,7 +223,7 @@ def test_random_maps_rank_tour_complete_and_never_more_moves_than_paper(data):
     if len(plan.path) > 1:
         assert_legal(free, plan.path, 1, 4)
     if plan.metrics["planner"].startswith("rank tour"):
-        assert plan.metrics["moves"] <= bm.cover(grid, start, policy="paper").metrics["moves"]
+        assert plan.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
 
 
 def test_rank_tours_are_kept_on_random_maps():
@@ -244,9 +247,9 @@ def test_rank_tours_parameter_checked():
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_maps(max_side=12), st.sampled_from([4, 8]), st.integers(1, 2))
-def test_default_never_more_overlap_than_the_paper_procedure(data, connectivity, k):
-    """The overlap guard: the default policy's overlap is never above the paper's procedure's (plain
-    nearest-uncovered greedy), for any connectivity and tool size."""
+def test_default_never_slower_than_the_paper_procedure(data, connectivity, k):
+    """The time objective: the default policy's estimated time T is never above the paper's procedure's (plain
+    nearest-uncovered greedy), for any connectivity and tool size, and it covers the same cells."""
     free, start = data
     if start[0] + k > free.shape[0] or start[1] + k > free.shape[1]:
         return  # the footprint cannot stand on this start
@@ -255,15 +258,16 @@ def test_default_never_more_overlap_than_the_paper_procedure(data, connectivity,
     grid = bm.GridMap(free, connectivity=connectivity)
     plan = bm.cover(grid, start, tool=k)
     paper = bm.cover(grid, start, tool=k, policy="paper")
-    assert plan.metrics["overlap"] <= paper.metrics["overlap"] + 1e-12
+    assert plan.metrics["time_s"] <= paper.metrics["time_s"] * (1 + 1e-12)
     assert (plan.covered == paper.covered).all()
 
 
-def test_overlap_guard_matters_on_random_maps():
-    """Without the guard the smooth policy trades moves for turns and does more moves than greedy on some
-    cluttered random maps; with it, never (and the paper's plan is returned where nothing else qualifies)."""
+def test_time_objective_on_random_maps():
+    """On cluttered random maps the plan kept is the one of least T among those computed (its T is the
+    candidates' minimum, equal times broken by revisits), never slower than greedy and faster on some; the old
+    ``overlap_guard`` option is refused."""
     rng = np.random.default_rng(0)
-    unguarded_worse = fallbacks = 0
+    faster = 0
     for _ in range(40):
         rows, cols = rng.integers(4, 30, 2)
         free = rng.random((rows, cols)) >= rng.uniform(0, 0.4)
@@ -275,11 +279,11 @@ def test_overlap_guard_matters_on_random_maps():
         start = tuple(int(v) for v in cells[rng.integers(len(cells))])
         grid = bm.GridMap(free, connectivity=int(rng.choice([4, 8])))
         paper = bm.cover(grid, start, policy="paper").metrics
-        guarded = bm.cover(grid, start).metrics
-        unguarded = bm.cover(grid, start, overlap_guard=False).metrics
-        assert guarded["overlap"] <= paper["overlap"] + 1e-12
-        unguarded_worse += unguarded["overlap"] > paper["overlap"] + 1e-12
-        fallbacks += guarded["planner"] == "paper (overlap guard)"
-    assert unguarded_worse >= 1 and fallbacks <= unguarded_worse
+        m = bm.cover(grid, start).metrics
+        assert math.isclose(m["time_s"], min(m["candidates"].values()), rel_tol=1e-12)
+        assert math.isclose(m["candidates"][m["planner"]], m["time_s"], rel_tol=1e-12)
+        assert m["time_s"] <= paper["time_s"] * (1 + 1e-12)
+        faster += m["time_s"] < 0.999 * paper["time_s"]
+    assert faster >= 5
     with pytest.raises(bm.ParameterError, match="overlap_guard"):
         bm.cover(bm.datasets.open_rectangle(4, 4), (0, 0), overlap_guard=1)

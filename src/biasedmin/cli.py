@@ -423,14 +423,18 @@ def _check_simulate_memory(model, snaps: int | list[float], frames: int, image: 
     require(need, what, ParameterError)
 
 
-def _check_cover(*, tool: int, policy: str, connectivity: int | None, field: str, speed: float, omega: float,
-                 rank_tours: int) -> None:
+def _check_cover(*, tool: int, policy: str, connectivity: int | None, field: str, speed: float, turn_rate: float,
+                 rank_tours: int, overlap_guard: bool | None) -> None:
+    if overlap_guard is not None:  # the flag of the old objective: refused, never ignored
+        raise ParameterError("--overlap-guard/--no-overlap-guard no longer exist: cover minimises the estimated "
+                             "time T (length / --speed + rotation / --turn-rate) and overlap only breaks ties")
     _need(tool >= 1, "--tool: tool must be an integer >= 1 (footprint size in cells)", tool)
     _choice(policy, "--policy", POLICIES)
     _need(connectivity in (None, 4, 8), "--connectivity must be 4 or 8", connectivity)
     _choice(field, "--field", FIELDS)
     _need(_real(speed, 0, strict=True), "--speed: speed must be a finite number > 0 (m/s)", speed)
-    _need(_real(omega, 0, strict=True), "--omega: omega must be a finite number > 0 (rad/s)", omega)
+    _need(_real(turn_rate, 0, strict=True), "--turn-rate (--omega): the turn rate must be a finite number > 0 "
+          "(rad/s)", turn_rate)
     _need(rank_tours >= 0, "--rank-tours must be an integer >= 0 (0: off)", rank_tours)
 
 
@@ -704,12 +708,13 @@ def cover(
                                             "(default: the map's)"),
     field: str = typer.Option("incremental", "--field", metavar="|".join(FIELDS),
                               help="incremental (default) or global (full BMC each step)"),
-    speed: float = typer.Option(0.3, "--speed", help="linear speed in m/s, for the time estimate"),
-    omega: float = typer.Option(0.52, "--omega", help="turn rate in rad/s, for the time estimate"),
+    speed: float = typer.Option(0.3, "--speed", help="the robot's linear speed in m/s (the time T it minimises; "
+                                "cells are --resolution or the map's resolution metres)"),
+    turn_rate: float = typer.Option(0.52, "--turn-rate", "--omega", help="the robot's turn rate in rad/s (the "
+                                    "time T it minimises)"),
     rank_tours: int = typer.Option(4, "--rank-tours", help="rank-tour labellings tried on small 4-connected maps "
                                    "(0: off)"),
-    overlap_guard: bool = typer.Option(True, "--overlap-guard/--no-overlap-guard", metavar="",
-                                       help="never more overlap than the paper's procedure (smooth policy)"),
+    overlap_guard: bool | None = typer.Option(None, "--overlap-guard/--no-overlap-guard", hidden=True),
     image: Path | None = typer.Option(None, "--image", metavar="FILE",
                                       help="write the paper's Fig 6 (map, path): .png, .jpg, .tif or .webp"),
     video: Path | None = typer.Option(None, "--video", metavar="FILE",
@@ -725,8 +730,8 @@ def cover(
     from .coverage import cover as bm_cover
     from .io import map_inputs
 
-    _check_cover(tool=tool, policy=policy, connectivity=connectivity, field=field, speed=speed, omega=omega,
-                 rank_tours=rank_tours)
+    _check_cover(tool=tool, policy=policy, connectivity=connectivity, field=field, speed=speed, turn_rate=turn_rate,
+                 rank_tours=rank_tours, overlap_guard=overlap_guard)
     opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
     for out in (image, video):  # fail before planning, never over any file the command reads
         if out is not None:
@@ -741,15 +746,15 @@ def cover(
             check_coverage_video(grid.shape, suffix=video.suffix.lower())
         except ParameterError as exc:
             raise ParameterError(f"--video {video}: {exc}") from None
-    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, turn_rate=omega,
-                    rank_tours=rank_tours, overlap_guard=overlap_guard)
+    plan = bm_cover(grid, parse_cell(start), policy=policy, tool=tool, field=field, speed=speed, turn_rate=turn_rate,
+                    rank_tours=rank_tours)
     result = {"path": [list(p) for p in plan.path], "metrics": plan.metrics,
               "unreachable": [[int(r), int(c)] for r, c in np.argwhere(plan.unreachable)]}
     result.update(length_unit=reading.summary["unit"], map=reading.summary)
     if image is not None:
         from .viz.coverage import coverage_figure
 
-        coverage_figure(plan, image, title=f"Complete coverage of {map_file.name}")
+        coverage_figure(plan, image, title=f"Complete coverage of {map_file.name} (plan: {plan.metrics['planner']})")
         result["image"] = str(image)
     if video is not None:
         from .viz.coverage import coverage_video
@@ -767,7 +772,9 @@ def cover(
     console.print(f"overlap      {100 * m['overlap']:.2f} %   revisits {m['revisits']}")
     console.print(f"turns        {m['turns']} ({m['turns_per_cell']:.3f} per cell), "
                   f"rotation {m['rotation_rad']:.1f} rad")
-    console.print(f"est. time    {m['time_s']:.1f} s (v = {m['speed']} m/s, omega = {m['omega']} rad/s)")
+    cell = f"{m['resolution']:g} m cells" if reading.summary["unit"] == "m" else "1 m cells (no resolution given)"
+    console.print(f"est. time    T = {m['time_s']:.1f} s (speed {m['speed']} m/s, turn rate {m['turn_rate']} rad/s, "
+                  f"{cell})")
     console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']}, plan: {m['planner']})")
     for key in ("image", "video"):
         if key in result:

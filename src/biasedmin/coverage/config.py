@@ -46,6 +46,10 @@ class CoverageConfig:
     The defaults were chosen on the maps of ``benchmarks/bench_coverage.py`` and checked on held-out seeds
     (table in benchmarks/README.md). Change one with :meth:`replace` (validated again).
 
+    All plans are compared by the estimated execution time T = length / ``speed`` + rotation / ``turn_rate``
+    (the cell size is the map's resolution); complete coverage is a constraint and revisits only break ties
+    between plans of equal T. The weights below steer the searches that propose plans.
+
     Parameters
     ----------
     sink : {"far", "line", "start"}
@@ -112,9 +116,8 @@ class CoverageConfig:
         covered last and every other branch is left the way it was entered (dead-end subtrees are finished on
         the way). Which branch comes last is chosen by planning the whole map again with the sink in other
         rooms with one or two doors (dead ends and rooms along a chain of rooms; in each the cell farthest
-        from the start, farthest rooms first) and keeping, among the plans with no more turns and no more moves
-        than the default sink's, the one with the fewest ``turns + move_cost x moves`` (so it is never worse
-        than the default in turns or in overlap). Budget in cells: ``sink_search // |R| - 1`` extra plans,
+        from the start, farthest rooms first) and keeping the plan of least estimated time T. Budget in cells:
+        ``sink_search // |R| - 1`` extra plans,
         so only small maps get them (with the default 10,000: up to 11 on a 782-cell room grid, none above
         5,000 cells) and the time stays linear in the map size. ``metrics["sinks_tried"]`` counts the plans made.
     alt_weights : sequence of dict
@@ -122,7 +125,7 @@ class CoverageConfig:
         ``sink_search // 2`` reachable cells) the whole map is also planned with each of these overrides of
         the weights below (keys ``turn_weight``, ``home_weight``, ``hug_weight``, ``cross_weight``,
         ``rotation_weight``, and ``room_width``, the opening that finds the rooms of the room plans), and the
-        plan with the fewest ``turns + move_cost x moves`` (the room plans' own cost) is kept; the sink search
+        plan with the least estimated time T (revisits break ties) is kept; the sink search
         then runs with its settings, and ``metrics["weights"]`` reports them. No single setting suits every
         map: on grids of small rooms ``turn_weight=1.5`` (the rooms are swept as lanes even at the price of a
         transit) has 3-9 % fewer turns, where on floor plans with furnished rooms it strands cells;
@@ -139,11 +142,10 @@ class CoverageConfig:
         (cell, heading) states (a heading change costs ``1 / move_cost`` moves; its leader is the next
         rank's first cell, heading along the rank). Walking the order, a rank already partly covered by a
         transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
-        minimum cuts, then randomly tie-broken ones); the cheapest tour replaces the incremental plan if it
-        costs less and does no more moves than the paper's procedure (``policy="paper"``), so it never has
-        more overlap than plain nearest-uncovered greedy. When none is kept, more is tried, in this order, until a
-        plan is kept: if a tour misses by at most 5 % (moves over the paper's, or cost over the incremental plan's)
-        and has fewer turns than the incremental plan, the nearest is searched on (10000 more kicks; the last 16
+        minimum cuts, then randomly tie-broken ones); the tour of least estimated time T is kept if its T is
+        below that of both the incremental plan and the paper's procedure (``policy="paper"``). When none is
+        kept, more is tried, in this order, until a plan is kept: if a tour's T misses by at most 5 % and has
+        fewer turns than the incremental plan, the nearest is searched on (10000 more kicks; the last 16
         orders kept are all walked, since orders of equal cost walk differently); if a tour has at most 0.9 x the
         incremental plan's turns, **splices**: the nearest tours of 3 labellings cut after the sweep that covers 30,
         40, ..., 90 % of the cells, the rest planned by the incremental planner (each weighting of the portfolio,
@@ -152,17 +154,14 @@ class CoverageConfig:
         round: the paper's plan cut after the target that covers 15, 20, 25 or 30 % of the cells, the rest by rank
         tours of the cells left. ``metrics["planner"]`` says which plan was kept: ``"rank tour"``,
         ``"rank tour + incremental"``, ``"rank tour + paper"`` or ``"paper + rank tour"`` (splices), or
-        ``"incremental"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
+        ``"incremental"`` or ``"paper"``; ``metrics["ranks"]`` its number of ranks. A rank tour's targets are the first
         cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
         small-room floor plan there a rank tour or a splice is kept and makes 26-49 % fewer turns than greedy,
         where the incremental plan makes 15-28 %. Module ``_rank_tour``.
-    overlap_guard : bool
-        ``"smooth"``: also plan the map with the paper's procedure and never return a plan with more overlap
-        than it (plain nearest-uncovered greedy): the portfolio prefers plans with no more moves than it, and
-        if the kept plan still has more overlap, the paper's plan is returned (``metrics["planner"]`` says
-        ``"paper (overlap guard)"``). The smooth policy trades moves for turns, and on cluttered random maps it
-        did more moves than greedy on 74 of 400 maps without the guard. Costs one paper plan (0.05 s on 45k
-        cells).
+    compare_paper : bool
+        ``"smooth"``: also plan the map with the paper's procedure (plain nearest-uncovered greedy, one cheap
+        compiled run) and keep it where its T is the least; it is also the bar a rank tour must beat. False
+        (for studying the other planners alone): it is not planned, unless the rank tours need it.
     move_cost, exit_weight, room_fill : float
         See ``room_plan``.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
@@ -188,7 +187,7 @@ class CoverageConfig:
     sink_search: int = 10_000
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
     rank_tours: int = 4
-    overlap_guard: bool = True
+    compare_paper: bool = True
     move_cost: float = 0.25
     exit_weight: float = 1.0
     room_fill: float = 0.9
@@ -225,7 +224,7 @@ class CoverageConfig:
         for name, (low, what) in counts.items():
             if not _is_int(getattr(self, name), low):
                 raise ParameterError(f"{name} must be {what}, got {getattr(self, name)!r}")
-        for name in ("overlap_guard", "tool_lanes"):
+        for name in ("tool_lanes", "compare_paper"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.sink not in ("far", "start", "line"):

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..grid import GridMap
 
-__all__ = ["coverage_metrics", "turn_profile", "configuration_space", "turns_moves"]
+__all__ = ["coverage_metrics", "turn_profile", "configuration_space", "turns_moves", "PlanTime"]
 
 
 def configuration_space(grid: GridMap, tool: int = 1) -> np.ndarray:
@@ -140,15 +140,9 @@ def coverage_metrics(grid: GridMap, path: Any, tool: int = 1, reachable: np.ndar
     covered = _dilate(anchors, k) & grid.free
     n_r = int(reach.sum())
     n_c = int((covered & reach).sum())
-    dv = np.abs(np.diff(p, axis=0))
-    diag = (dv[:, 0] == 1) & (dv[:, 1] == 1) if len(p) > 1 else np.zeros(0, bool)
     moves = len(p) - 1
-    n_diag = int(diag.sum())
-    length_cells = (moves - n_diag) + n_diag * math.sqrt(2)
+    length_cells, n_diag, turns, rotation = _drive(p)
     length_m = length_cells * grid.resolution
-    _, dth = turn_profile(p)
-    turns = int(np.count_nonzero(np.abs(dth) > 1e-9))
-    rotation = float(np.abs(dth).sum())
     swept = k * k + (moves - n_diag) * k + n_diag * (2 * k - 1)
     n_cov_all = int(covered.sum())
     conn = grid.connectivity if connectivity is None else connectivity
@@ -169,7 +163,7 @@ def coverage_metrics(grid: GridMap, path: Any, tool: int = 1, reachable: np.ndar
         "turns": turns,
         "turns_per_cell": turns / n_c if n_c else 0.0,
         "rotation_rad": rotation,
-        "time_s": length_m / speed + rotation / turn_rate,
+        "time_s": _time(length_m, rotation, speed, turn_rate),
         "speed": speed,
         "turn_rate": turn_rate,
         "omega": turn_rate,
@@ -188,3 +182,66 @@ def turns_moves(path_f: np.ndarray) -> tuple[int, int]:
     """
     d = np.diff(np.asarray(path_f, dtype=np.int64))
     return int(np.count_nonzero(d[1:] != d[:-1])), int(d.size)
+
+
+def _drive(p: np.ndarray) -> tuple[float, int, int, float]:
+    """Length in cells (diagonal sqrt 2), diagonal moves, turns and total rotation [rad] of an (n, 2) path."""
+    dv = np.abs(np.diff(p, axis=0))
+    diag = (dv[:, 0] == 1) & (dv[:, 1] == 1) if len(p) > 1 else np.zeros(0, bool)
+    n_diag = int(diag.sum())
+    length_cells = (len(p) - 1 - n_diag) + n_diag * math.sqrt(2)
+    _, dth = turn_profile(p)
+    return length_cells, n_diag, int(np.count_nonzero(np.abs(dth) > 1e-9)), float(np.abs(dth).sum())
+
+
+def _time(length_m: float, rotation: float, speed: float, turn_rate: float) -> float:
+    """The estimated execution time T [s] (IPA's): drive at ``speed``, turn on the spot at ``turn_rate``."""
+    return length_m / speed + rotation / turn_rate
+
+
+class PlanTime:
+    """The objective of the planner: T of a path of flat cells, and the order of plans by (T, revisits).
+
+    The same arithmetic as :func:`coverage_metrics`, so the T a plan is chosen by is the ``time_s`` it reports.
+
+    Parameters
+    ----------
+    cols : int
+        Columns of the map (flat cell ``u = row * cols + col``).
+    resolution, speed, turn_rate : float
+        Cell size [m], linear speed [m/s] and turn rate [rad/s].
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.metrics import PlanTime
+    >>> obj = PlanTime(cols=3, resolution=0.5, speed=0.25, turn_rate=1.0)
+    >>> obj.time([0, 1, 2, 5])  # 3 moves of 0.5 m at 0.25 m/s and one quarter turn at 1 rad/s
+    7.570796326794897
+    >>> obj.better([0, 1, 4], [0, 3, 4])  # equal time, equal revisits: not better
+    False
+    """
+
+    def __init__(self, cols: int, resolution: float, speed: float, turn_rate: float) -> None:
+        self.cols, self.resolution, self.speed, self.turn_rate = int(cols), float(resolution), speed, turn_rate
+
+    def time(self, path_f: Any) -> float:
+        """T [s] of a path of flat cells."""
+        f = np.asarray(path_f, dtype=np.int64)
+        p = np.stack(np.divmod(f, self.cols), axis=1)
+        length_cells, _, _, rotation = _drive(p)
+        return _time(length_cells * self.resolution, rotation, self.speed, self.turn_rate)
+
+    def key(self, path_f: Any) -> tuple[float, int]:
+        """(T, revisits): revisits only break ties between plans of equal time."""
+        f = np.asarray(path_f, dtype=np.int64)
+        return self.time(f), int(f.size - np.unique(f).size)
+
+    @staticmethod
+    def less(a: tuple[float, int], b: tuple[float, int]) -> bool:
+        """Key ``a`` strictly better than key ``b`` (times within 1e-9 relative count as equal)."""
+        tol = 1e-9 * (1.0 + abs(b[0])) if math.isfinite(b[0]) else 0.0
+        return a[0] < b[0] - tol or (abs(a[0] - b[0]) <= tol and a[1] < b[1])
+
+    def better(self, path_a: Any, path_b: Any) -> bool:
+        """Path ``a`` is a better plan than path ``b``."""
+        return self.less(self.key(path_a), self.key(path_b))

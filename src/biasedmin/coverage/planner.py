@@ -22,8 +22,8 @@ from . import _tour_kernels as RT
 from . import portfolio
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
-from .metrics import configuration_space, coverage_metrics, turns_moves
-from .paper import plan_global
+from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
+from .paper import Steering, plan_global
 from .rank_tour import TourSearch
 
 __all__ = ["cover", "CoveragePlan", "CoveragePlanner", "POLICIES", "FIELDS"]
@@ -31,7 +31,9 @@ __all__ = ["cover", "CoveragePlan", "CoveragePlanner", "POLICIES", "FIELDS"]
 POLICIES = ("smooth", "paper")
 FIELDS = ("incremental", "global")
 # keyword arguments cover() took before CoverageConfig and that no longer exist: refused, never ignored
-REMOVED = {"omega": "it is now called turn_rate (rad/s)"}
+REMOVED = {"omega": "it is now called turn_rate (rad/s)",
+           "overlap_guard": "the planner now minimises the estimated time T (overlap only breaks ties), so no plan "
+                            "is refused for its overlap; metrics['overlap'] still reports it"}
 
 
 @dataclass
@@ -55,7 +57,12 @@ class CoveragePlan:
         See :func:`coverage_metrics`; adds ``compute_time_s``, ``policy``, ``field``, ``tool`` and
         ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``) and
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
-        (whole plans made for the building-level order, see ``sink_search``).
+        (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
+        plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
+        ``"rank tour + paper"`` or ``"paper + rank tour"``) and ``candidates`` (the estimated time T [s] of every
+        plan computed, by name: the plan kept has the least, revisits breaking ties) and ``bound_skips``
+        (rank-tour searches and splice completions not run because a cheap lower bound on their T showed they
+        could not win).
     """
 
     path: list
@@ -122,10 +129,12 @@ class CoveragePlanner:
         this, small rooms get a sweep plan chosen for their doors (``room_plan``: lane direction and the
         door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
         may instead be covered by an exact fewest-turn walk from their entry; on small maps the whole plan
-        is also made with a few other weightings (``alt_weights``) and the cheapest kept, and is compared
-        with rank tours (``rank_tours``: the fewest straight lanes, ordered by local search). The weights were
-        chosen on the maps of ``benchmarks/bench_coverage.py`` and checked on held-out seeds (table in
-        benchmarks/README.md).
+        is also made with a few other weightings (``alt_weights``), and it is compared with rank tours
+        (``rank_tours``: the fewest straight lanes, ordered by local search) and with the paper's procedure
+        (``compare_paper``). Of all plans made, the one of least estimated time T = length / speed + rotation
+        / turn rate is kept (the config's ``speed`` and ``turn_rate``, the map's resolution as the cell size);
+        revisits only break ties. The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` and
+        checked on held-out seeds (table in benchmarks/README.md).
     tool : int
         Footprint size k: a k x k square covers all cells under it; it only moves where it fits entirely.
     connectivity : {4, 8}, optional
@@ -213,33 +222,55 @@ class CoveragePlanner:
         start = _check_start(self.grid, start, self._conf, self.tool)
         ws = Workspace(self.grid, self._cgrid, start, self.policy, self.tool, self.conn, self.field, self.config)
         cfg = self.config
-        paper = self._paper(start) if ws.pol_code == 1 and cfg.overlap_guard else None
-        inc = portfolio.incremental_plans(ws, paper.metrics["moves"] if paper is not None else None)
-        tour, n_tours = None, 0
+        objective = PlanTime(ws.cols, self.grid.resolution, cfg.speed, cfg.turn_rate)
+        # the paper's procedure is a candidate of the default policy: cheap (one compiled greedy run) and the
+        # plan the others must beat
+        paper = self._paper(start) if ws.pol_code == 1 and cfg.compare_paper else None
+        inc = portfolio.incremental_plans(ws, objective)
+        cands: dict[str, tuple] = {}
+        own = "paper" if ws.pol_code == 0 else "incremental"
+        # the policy's own plan; its full-field replay (global) only when kept, or when it is the only plan made
+        made = self._incremental_kept(ws, inc) if inc.plan is None or self.field != "global" else None
+        cands[own] = objective.key(inc.plan.path if inc.plan is not None else made[0])
+        if paper is not None:
+            cands["paper"] = objective.key(_flat(paper.path, ws.cols))
+        tour, n_tours, self._skipped = None, 0, 0
         if (cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
                 and 2 * ws.n_reach <= cfg.sink_search):
-            if paper is None:
+            if paper is None:  # the rank tours' last resort starts from it (not a candidate itself)
                 paper = self._paper(start, tool=1, connectivity=4)
-            tour, n_tours = self._rank_tour(ws, inc, paper)
-        if tour is not None:
+            tour, n_tours = self._rank_tour(ws, inc, paper, objective, min((c[0] for c in cands.values()),
+                                                                            default=float("inf")))
+            if tour is not None:
+                cands[_tour_name(tour)] = objective.key(tour["path"])
+        kept = min(cands, key=lambda n: _Key(cands[n]))
+        if kept == "paper" and ws.pol_code == 1:
+            tour = None
+            if self.field == "global":
+                paper = self._paper(start, field="global")
+            path_f, targets_f, covered = _flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered
+        elif kept not in ("incremental", "paper"):
             if self.field == "global":
                 self._replay_tour(ws, inc, tour)
             path_f, targets_f = tour["path"], tour["targets"]
             covered = np.zeros(ws.rows * ws.cols, dtype=bool)
             covered[path_f] = True
             covered = covered.reshape(ws.rows, ws.cols)
-        elif self.field == "global":
-            rm = ws.rooms_of(inc.weights["room_width"])
-            w = inc.weights
-            path_f, targets_f, covered = plan_global(
-                self._cgrid, ws.s_flat, self.tool, ws.coverable, ws.reach2, ws.pol_code, w["hug_weight"],
-                w["turn_weight"], w["rotation_weight"], w["cross_weight"], ws.cross_mask,
-                rm.region.reshape(ws.rows, ws.cols), inc.home, w["home_weight"], ws.full_first,
-                float(cfg.split_weight), ws.win, ws.replay_rooms(rm, inc.plan) if inc.plan is not None else None)
         else:
-            path_f, targets_f = inc.plan.path, inc.plan.targets
-            covered = inc.plan.covered.reshape(ws.rows, ws.cols)
-        return self._finish(ws, inc, tour, n_tours, paper, path_f, targets_f, covered, t0)
+            tour = None
+            path_f, targets_f, covered = made if made is not None else self._incremental_kept(ws, inc)
+        return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
+
+    def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
+        """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and
+        targets, covered mask."""
+        if self.field != "global":
+            return inc.plan.path, inc.plan.targets, inc.plan.covered.reshape(ws.rows, ws.cols)
+        rm = ws.rooms_of(inc.weights["room_width"])
+        w = inc.weights
+        return plan_global(self._cgrid, ws.s_flat, self.tool, ws.coverable, ws.reach2, _steering(ws, w, inc.home),
+                           rm.region.reshape(ws.rows, ws.cols),
+                           ws.replay_rooms(rm, inc.plan) if inc.plan is not None else None)
 
     def _paper(self, start: tuple[int, int], tool: int | None = None, connectivity: int | None = None,
                field: str = "incremental") -> CoveragePlan:
@@ -249,8 +280,9 @@ class CoveragePlanner:
                                connectivity=self.conn if connectivity is None else connectivity,
                                field=field).plan(start)
 
-    def _rank_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, paper: CoveragePlan) -> tuple:
-        """The rank tour kept (a dict, or None) and the number of rank orders searched."""
+    def _rank_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, paper: CoveragePlan,
+                   objective: PlanTime, bar: float) -> tuple:
+        """The rank tour kept (a dict, or None: none has a T below ``bar``) and the number of orders searched."""
         cols = ws.cols
         paper_flat = (_flat(paper.path, cols), _flat(paper.targets, cols))
         finish, weightings = None, ()
@@ -267,17 +299,19 @@ class CoveragePlanner:
             base = ws.cfg.weights
             weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
                                           if w != inc.weights]
-        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), float(ws.cfg.move_cost),
-                            paper.metrics["moves"], turns_moves(inc.plan.path) if inc.plan is not None else None,
+        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), float(ws.cfg.move_cost), objective, bar,
+                            turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             finish, paper_flat, weightings)
-        return search.run()
+        tour, tried = search.run()
+        self._skipped = search.skipped
+        return tour, tried
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the
         planner after a splice's cut replayed with the full field. Sets ``tour["path"]`` and ``["targets"]``."""
         from ..solve import solve
 
-        rows, cols, cfg = ws.rows, ws.cols, ws.cfg
+        rows, cols = ws.rows, ws.cols
         sg = RT.state_graph(ws.reach2, tour["turn_cost"])
 
         def full_field(state: int) -> np.ndarray:
@@ -299,50 +333,35 @@ class CoveragePlanner:
             cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
             end = int(path_g[cut - 1])
             if tour["splice_weights"] is None:
-                rest, rest_t, _ = plan_global(self._cgrid, end, 1, ws.coverable, ws.reach2, 0, 0.0, 0.0, 0.0, 0.0, 0,
-                                              np.full((rows, cols), -1), np.zeros(rows * cols), 0.0, False,
+                rest, rest_t, _ = plan_global(self._cgrid, end, 1, ws.coverable, ws.reach2,
+                                              Steering(home=np.zeros(rows * cols)), np.full((rows, cols), -1),
                                               done=path_g[:cut])
             else:
                 w_s = tour["splice_weights"]
                 rm = ws.rooms_of(w_s["room_width"])
-                rest, rest_t, _ = plan_global(self._cgrid, end, self.tool, ws.coverable, ws.reach2, ws.pol_code,
-                                              w_s["hug_weight"], w_s["turn_weight"], w_s["rotation_weight"],
-                                              w_s["cross_weight"], ws.cross_mask, rm.region.reshape(rows, cols),
-                                              inc.home, w_s["home_weight"], ws.full_first, float(cfg.split_weight),
-                                              ws.win, ws.replay_rooms(rm, suffix), done=path_g[:cut])
+                rest, rest_t, _ = plan_global(self._cgrid, end, self.tool, ws.coverable, ws.reach2,
+                                              _steering(ws, w_s, inc.home), rm.region.reshape(rows, cols),
+                                              ws.replay_rooms(rm, suffix), done=path_g[:cut])
             path_g = np.concatenate([path_g[:cut], np.asarray(rest[1:], dtype=np.int64)])
             targets_g = np.concatenate([targets_g[:n_pre], np.asarray(rest_t, dtype=np.int64)])
         tour["path"], tour["targets"] = path_g, targets_g
 
-    def _finish(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict | None, n_tours: int,
-                paper: CoveragePlan | None, path_f: Any, targets_f: Any, covered: np.ndarray,
-                t0: float) -> CoveragePlan:
-        """The plan kept, measured; the overlap guard applied."""
+    def _finish(self, ws: Workspace, inc: portfolio.IncrementalPlans, kept: str, tour: dict | None, n_tours: int,
+                cands: dict, path_f: Any, targets_f: Any, covered: np.ndarray, t0: float) -> CoveragePlan:
+        """The plan kept, measured."""
         grid, cfg, cols = self.grid, self.config, ws.cols
         path, targets = _cells(path_f, cols), _cells(targets_f, cols)
-        figures = {"speed": cfg.speed, "turn_rate": cfg.turn_rate, "connectivity": self.conn}
-        metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, **figures)
-        planner = "incremental" if tour is None else "rank tour"
-        if tour is not None and "splice" in tour:
-            planner += f" + {tour['splice_kind']}"
-        if tour is not None and "prefix" in tour:
-            planner = "paper + rank tour"
-        rooms_kept = ws.plan_max > 0 and tour is None
-        if cfg.overlap_guard and paper is not None and metrics["overlap"] > paper.metrics["overlap"] + 1e-12:
-            # the overlap guard: never more overlap than the paper's procedure
-            if self.field == "global":
-                paper = self._paper(ws.start, field="global")
-            path, targets, covered, planner, tour = paper.path, paper.targets, paper.covered, \
-                "paper (overlap guard)", None
-            metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, **figures)
-            rooms_kept = False  # no room plans in this plan
+        metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, speed=cfg.speed,
+                                   turn_rate=cfg.turn_rate, connectivity=self.conn)
+        rooms_kept = ws.plan_max > 0 and kept == "incremental"
         choice = inc.plan.choice if rooms_kept else None
         metrics.update(compute_time_s=time.perf_counter() - t0, policy=self.policy, field=self.field,
                        tool=self.tool, connectivity=self.conn, n_targets=len(targets),
                        rooms_planned=int((choice >= 0).sum()) if rooms_kept else 0,
                        rooms_exact=int((choice == K.EXACT).sum()) if rooms_kept else 0,
                        sinks_tried=inc.n_sinks, weightings_tried=inc.n_weights, weights=dict(inc.weights),
-                       planner=planner, ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
+                       planner=kept, candidates={n: c[0] for n, c in cands.items()}, bound_skips=self._skipped,
+                       ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
         return CoveragePlan(path=path, covered=covered, reachable=ws.coverable,
                             unreachable=grid.free & ~ws.coverable, targets=targets, metrics=metrics, grid=grid,
                             tool=self.tool)
@@ -398,6 +417,27 @@ def cover(grid: GridMap, start: Any, policy: str = "smooth", tool: int = 1, conn
         raise ParameterError(f"config must be a CoverageConfig, got {type(config).__name__}")
     cfg = (config or CoverageConfig()).replace(**options) if options else config
     return CoveragePlanner(grid, cfg, policy=policy, tool=tool, connectivity=connectivity, field=field).plan(start)
+
+
+class _Key(tuple):
+    """A plan's (T, revisits), ordered as :meth:`PlanTime.less` (times within 1e-9 relative are equal)."""
+
+    def __lt__(self, other: tuple) -> bool:
+        return PlanTime.less(self, other)
+
+
+def _steering(ws: Workspace, w: dict, home: np.ndarray) -> Steering:
+    """The full-field planner's steering for weighting ``w`` and ``home`` field (the policy's own rule)."""
+    return Steering(ws.pol_code, w["hug_weight"], w["turn_weight"], w["rotation_weight"], w["cross_weight"],
+                    ws.cross_mask, home, w["home_weight"], ws.full_first, float(ws.cfg.split_weight), ws.win)
+
+
+def _tour_name(tour: dict) -> str:
+    """The planner name of a rank tour: ``"rank tour"``, ``"rank tour + incremental"``, ``"rank tour + paper"``
+    or ``"paper + rank tour"``."""
+    if "prefix" in tour:
+        return "paper + rank tour"
+    return "rank tour" + (f" + {tour['splice_kind']}" if "splice" in tour else "")
 
 
 def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:

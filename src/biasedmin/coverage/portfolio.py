@@ -1,5 +1,6 @@
 """The portfolio of the incremental planner: the whole map planned with other weightings (``alt_weights``)
-and with the ``home`` field's sink in other rooms (``sink_search``), the cheapest plan kept.
+and with the ``home`` field's sink in other rooms (``sink_search``), the plan of least estimated time T kept
+(revisits break ties).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .incremental import KernelPlan, Workspace, home_field, leaf_sinks
-from .metrics import turns_moves
+from .metrics import PlanTime
 
 __all__ = ["IncrementalPlans", "incremental_plans"]
 
@@ -27,19 +28,19 @@ class IncrementalPlans:
     n_weights: int = 1
 
 
-def incremental_plans(ws: Workspace, paper_moves: int | None) -> IncrementalPlans:
-    """The incremental plan kept after the portfolio of weightings and the sink search.
-
-    ``paper_moves``: the moves of the paper's plan; the portfolio prefers plans with no more (None: no bound).
+def incremental_plans(ws: Workspace, objective: PlanTime) -> IncrementalPlans:
+    """The incremental plan kept after the portfolio of weightings and the sink search, by ``objective``.
 
     Examples
     --------
     >>> import numpy as np, biasedmin as bm
     >>> from biasedmin.coverage import CoverageConfig
     >>> from biasedmin.coverage.incremental import Workspace
+    >>> from biasedmin.coverage.metrics import PlanTime
     >>> from biasedmin.coverage.portfolio import incremental_plans
     >>> g = bm.GridMap(np.ones((3, 4), bool), connectivity=4)
-    >>> kept = incremental_plans(Workspace(g, g, (0, 0), "smooth", 1, 4, "incremental", CoverageConfig()), None)
+    >>> ws = Workspace(g, g, (0, 0), "smooth", 1, 4, "incremental", CoverageConfig())
+    >>> kept = incremental_plans(ws, PlanTime(4, 1.0, 0.3, 0.52))
     >>> len(kept.plan.path) - 1, kept.n_weights
     (11, 4)
     """
@@ -53,22 +54,16 @@ def incremental_plans(ws: Workspace, paper_moves: int | None) -> IncrementalPlan
         return out
     out.plan = ws.run(ws.home, weights)
     if portfolio:
-        _weightings(ws, out, paper_moves)
+        _weightings(ws, out, objective)
     if n_extra > 0 and ws.plan_max > 0 and cfg.sink == "far" and ws.d_start is not None:
-        _sinks(ws, out, n_extra)
+        _sinks(ws, out, n_extra, objective)
     return out
 
 
-def _key(path_f: np.ndarray, move_cost: float, paper_moves: int | None) -> tuple:
-    """Plans with no more moves than the paper's first, then the fewest turns + move_cost x moves."""
-    t, m = turns_moves(path_f)
-    return (paper_moves is not None and m > paper_moves, t + move_cost * m)
-
-
-def _weightings(ws: Workspace, out: IncrementalPlans, paper_moves: int | None) -> None:
-    """The whole plan again with each alternative weighting; the cheapest plan wins."""
-    weights, mc = ws.cfg.weights, float(ws.cfg.move_cost)
-    best = _key(out.plan.path, mc, paper_moves)
+def _weightings(ws: Workspace, out: IncrementalPlans, objective: PlanTime) -> None:
+    """The whole plan again with each alternative weighting; the plan of least T wins."""
+    weights = ws.cfg.weights
+    best = objective.key(out.plan.path)
     for alt in ws.cfg.alt_weights:
         w_alt = {**weights, **alt}
         if ws.plan_max == 0:  # the opening only shapes the room plans' rooms
@@ -77,26 +72,22 @@ def _weightings(ws: Workspace, out: IncrementalPlans, paper_moves: int | None) -
             continue
         res_w = ws.run(ws.home, w_alt)
         out.n_weights += 1
-        k_w = _key(res_w.path, mc, paper_moves)
-        if k_w[0] < best[0] or (k_w[0] == best[0] and k_w[1] < best[1] - 1e-9):
+        k_w = objective.key(res_w.path)
+        if objective.less(k_w, best):
             best, out.plan, out.weights = k_w, res_w, w_alt
 
 
-def _sinks(ws: Workspace, out: IncrementalPlans, n_extra: int) -> None:
+def _sinks(ws: Workspace, out: IncrementalPlans, n_extra: int, objective: PlanTime) -> None:
     """The building-level order: the wavefront field finishes the map at its sink, so the branch of the room
     graph holding the sink is covered last and every other one is left by the way it was entered. Rooms with
-    one or two doors are candidates for the sink: the whole plan is made with the sink there; kept if it has
-    no more turns and no more moves than the default sink's plan (so no metric gets worse) and the fewest
-    turns + move_cost x moves of those."""
-    mc = float(ws.cfg.move_cost)
+    one or two doors are candidates for the sink: the whole plan is made with the sink there; the plan of least
+    T is kept."""
     rm = ws.rooms_of(out.weights["room_width"])
-    t0_, m0_ = turns_moves(out.plan.path)
-    best = t0_ + mc * m0_
+    best = objective.key(out.plan.path)
     for cell in leaf_sinks(rm.room_ptr, rm.room_cells, rm.sink_ptr, ws.d_start, ws.far)[:n_extra]:
         home_c = home_field(ws.cgrid, divmod(int(cell), ws.cols), ws.axis, float(ws.cfg.home_along))
         res_c = ws.run(home_c, out.weights)
         out.n_sinks += 1
-        t_c, m_c = turns_moves(res_c.path)
-        c = t_c + mc * m_c
-        if t_c <= t0_ and m_c <= m0_ and c < best - 1e-9:
-            best, out.plan, out.home = c, res_c, home_c
+        k_c = objective.key(res_c.path)
+        if objective.less(k_c, best):
+            best, out.plan, out.home = k_c, res_c, home_c

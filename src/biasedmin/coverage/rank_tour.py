@@ -11,15 +11,15 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import _tour_kernels as RT
-from .metrics import turns_moves
+from .metrics import PlanTime, turns_moves
 
 __all__ = ["TourSearch", "rank_variant", "cut_points"]
 
 _RANK_ITERS = 3000  # local-search kicks per rank order (25 us each on 300 ranks)
-# when no tour is kept but one misses by at most 5 % (moves over the paper's, or cost over the incremental
-# plan's): the nearest is searched on from where it stopped (10000 kicks) and the last 16 orders kept are all
-# walked (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 4
-# more labellings, 3000 kicks each, pools walked (room grid seed 16: tours at 516.5 against 516)
+# when no tour is kept but one misses by at most 5 % (its T over the best T of the plans already made): the
+# nearest is searched on from where it stopped (10000 kicks) and the last 16 orders kept are all walked
+# (small-room seed 23: 4 tours at 4110-4216 moves against 4094); then splices (below); then up to 4 more labellings,
+# 3000 kicks each, pools walked (room grid seed 16: tours at 516.5 against 516)
 _RANK_NEAR, _RANK_POOL = 1.05, 16
 _RANK_DEEP, _RANK_EXTRA, _RANK_ITERS_EXTRA = 10_000, 4, 3000
 # splices, when a tour has at most 0.9 x the incremental plan's turns: the nearest tours of 3 labellings cut
@@ -62,57 +62,69 @@ def cut_points(path: np.ndarray, ends: np.ndarray, fractions: Sequence[float], n
 
 
 class TourSearch:
-    """The search for the cheapest rank tour (``n_variants`` labellings) that does no more moves than the
-    paper's procedure (``paper_moves``), if it is cheaper (turns + move_cost x moves) than the incremental
-    plan (``incremental`` = its turns and moves) or that plan does more moves than the paper's.
+    """The search for the rank tour (``n_variants`` labellings) of least estimated time T (``objective``), kept
+    only if its T is below ``bar`` (the least T of the plans already made: the incremental plan's and the
+    paper's procedure's).
 
-    When none is kept, near misses get more search, and tours are spliced: cut after a sweep, the rest planned
-    by ``finish(prefix, w)`` from the prefix's end, the prefix covered: the incremental planner with each
-    weighting of ``weightings``, or the paper's procedure (``w`` None). A rank tour spends few turns but more
-    moves in its transits, the other two the other way round; a splice can be inside both bounds where neither
-    is. Last, the other way round: the paper's plan (``paper_plan``: flat path and targets) cut after a target,
-    the rest by a rank tour. :meth:`run` returns the tour kept (a dict; None if none) and the orders searched.
+    ``inc_turns``: the turns of the incremental plan (None: none was made); tours with fewer turns are worth
+    more search. When none is kept, near misses (T within 5 % of ``bar``) get more search, and tours are
+    spliced: cut after a sweep, the rest planned by ``finish(prefix, w)`` from the prefix's end, the prefix
+    covered: the incremental planner with each weighting of ``weightings``, or the paper's procedure (``w``
+    None). A rank tour spends few turns but more moves in its transits, the other two the other way round; a
+    splice can beat both. Last, the other way round: the paper's plan (``paper_plan``: flat path and targets)
+    cut after a target, the rest by a rank tour. ``move_cost`` sets the turn cost of the transits' field
+    (a heading change costs ``1 / move_cost`` moves). :meth:`run` returns the tour kept (a dict; None if
+    none) and the orders searched.
 
     Examples
     --------
+    >>> import math
     >>> import numpy as np
+    >>> from biasedmin.coverage.metrics import PlanTime
     >>> from biasedmin.coverage.rank_tour import TourSearch
     >>> reach = np.ones((4, 6), bool)
-    >>> tour, tried = TourSearch(reach, 0, 2, 0.25, 23, None).run()
+    >>> tour, tried = TourSearch(reach, 0, 2, 0.25, PlanTime(6, 1.0, 0.3, 0.52), math.inf, None).run()
     >>> len(tour["path"]) - 1, len(set(tour["path"].tolist())), tried  # Hamiltonian: 24 cells, 23 moves
     (23, 24, 2)
     """
 
-    def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, paper_moves: int,
-                 incremental: tuple[int, int] | None,
+    def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, objective: PlanTime,
+                 bar: float, inc_turns: int | None,
                  finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
                  paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = ()) -> None:
-        self.reach2, self.s_flat, self.n_variants, self.move_cost = reach2, s_flat, n_variants, move_cost
-        self.paper_moves, self.incremental, self.finish, self.paper_plan = paper_moves, incremental, finish, paper_plan
+        self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
+        self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
         self.turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
-        self.bar = math.inf  # the cost a tour must beat
-        if incremental is not None and incremental[1] <= paper_moves:
-            self.bar = incremental[0] + move_cost * incremental[1]
-        self.best, self.best_c, self.tried = None, self.bar, 0
+        self.bar = bar  # the time a tour must beat
+        self.best, self.best_key, self.tried, self.skipped = None, (bar, -1), 0, 0
         self.near: list = []
         self.walked: list = []
 
-    def keep(self, t: int, m: int, plan: dict) -> float:
-        """Keep ``plan`` if it is the best so far; return how far it misses (<= 1: it passes)."""
-        c = t + self.move_cost * m
-        if m <= self.paper_moves and c < self.best_c - 1e-9:
-            self.best_c, self.best = c, {**plan, "turn_cost": self.turn_cost}
-        over_cost = 0.0 if not math.isfinite(self.bar) else c / self.bar if self.bar > 0 else math.inf
-        return max(m / max(self.paper_moves, 1), over_cost)
+    def keep(self, path: np.ndarray, plan: dict) -> float:
+        """Keep ``plan`` (whose path is ``path``) if it is the best so far; return how far its T misses the bar
+        (< 1: it passes)."""
+        key = self.objective.key(path)
+        if self.objective.less(key, self.best_key):
+            self.best_key, self.best = key, {**plan, "turn_cost": self.turn_cost}
+        return key[0] / self.bar if math.isfinite(self.bar) and self.bar > 0 else 0.0
+
+    def hopeless(self, prefix: np.ndarray) -> bool:
+        """A plan starting with ``prefix`` cannot beat the best so far: the prefix's own T plus one move per
+        cell it leaves uncovered (a lower bound on any completion) is no less (the cheap bound that saves a
+        whole plan of the rest)."""
+        n_left = int(self.reach2.sum()) - np.unique(prefix).size
+        obj = self.objective
+        bound = obj.time(prefix) + n_left * obj.resolution / obj.speed
+        best = self.best_key[0]
+        return math.isfinite(best) and bound >= best - 1e-9 * (1.0 + abs(best))
 
     def consider(self, plan: dict, tour: np.ndarray, ori: np.ndarray, source: int) -> float:
         """Walk the order ``tour`` / ``ori`` of labelling ``source``, keep it if it is the best."""
         order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
         order["path"], order["targets"], stops = RT.walk(self.reach2, self.s_flat, order, self.turn_cost)
-        t, m = turns_moves(order["path"])
-        order["turns"] = t
-        miss = self.keep(t, m, order)
+        order["turns"] = turns_moves(order["path"])[0]
+        miss = self.keep(order["path"], order)
         self.walked.append((miss, len(self.walked), source, order, stops))
         return miss
 
@@ -136,15 +148,16 @@ class TourSearch:
                 if j >= stops.size - 1:
                     continue
                 cut = int(stops[j])
+                if self.hopeless(path[:cut]):
+                    self.skipped += 1
+                    continue
                 for w in [*self.weightings, None]:
                     rest = self.finish(path[:cut], w)
                     full = np.concatenate([path[:cut], rest.path[1:]])
-                    self.keep(*turns_moves(full), {**order, "path": full,
-                                                   "targets": np.concatenate([order["targets"][: j + 1],
-                                                                              rest.targets]),
-                                                   "splice": cut, "splice_targets": j + 1, "suffix": rest,
-                                                   "splice_weights": w,
-                                                   "splice_kind": "paper" if w is None else "incremental"})
+                    self.keep(full, {**order, "path": full,
+                                     "targets": np.concatenate([order["targets"][: j + 1], rest.targets]),
+                                     "splice": cut, "splice_targets": j + 1, "suffix": rest,
+                                     "splice_weights": w, "splice_kind": "paper" if w is None else "incremental"})
 
     def paper_first(self) -> None:
         """The paper's plan cut after a target, the rest by rank tours of the cells left."""
@@ -159,6 +172,9 @@ class TourSearch:
             if j >= ends.size - 1:
                 continue
             cut = int(ends[j])
+            if self.hopeless(path_p[:cut]):
+                self.skipped += 1
+                continue
             done = np.zeros(reach2.size, dtype=bool)
             done[path_p[:cut]] = True
             end = int(path_p[cut - 1])
@@ -170,9 +186,9 @@ class TourSearch:
                     order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
                     rest, rest_t, _ = RT.walk(reach2, end, order, self.turn_cost, covered0=done)
                     full = np.concatenate([path_p[:cut], rest[1:]])
-                    self.keep(*turns_moves(full), {**order, "path": full,
-                                                   "targets": np.concatenate([targets_p[: j + 1], rest_t]),
-                                                   "prefix": cut, "prefix_targets": j + 1})
+                    self.keep(full, {**order, "path": full,
+                                     "targets": np.concatenate([targets_p[: j + 1], rest_t]),
+                                     "prefix": cut, "prefix_targets": j + 1})
 
     def extra(self, i: int) -> Callable[[], None]:
         """One more labelling, ``i``, its pool walked."""
@@ -186,19 +202,22 @@ class TourSearch:
 
     def run(self) -> tuple[dict | None, int]:
         """The tour kept (None if none) and the number of rank orders searched."""
-        inc = self.incremental
+        inc = self.inc_turns
+        if self.hopeless(np.array([self.s_flat], dtype=np.int64)):  # even a walk without turns cannot win
+            self.skipped += 1
+            return None, 0
         for i in range(self.n_variants):
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS)
             self.tried += 1
             miss = self.consider(plan, plan["tour"], plan["ori"], i)
             # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
             # moves, which rank tours spend (the corridor trees, where the incremental plan is turn-optimal)
-            if miss <= _RANK_NEAR and (inc is None or self.walked[-1][3]["turns"] < inc[0]):
+            if miss <= _RANK_NEAR and (inc is None or self.walked[-1][3]["turns"] < inc):
                 self.near.append((miss, i, plan))
         # more work only where it can pay: more search for near misses (elsewhere rank tours lose by far, as on
         # the corridor trees), splices where a tour saves turns that the other planners can pay moves for
         steps = [self.deep] if self.near else []
-        few_turns = inc is not None and any(w[3]["turns"] <= _SPLICE_GAIN * inc[0] for w in self.walked)
+        few_turns = inc is not None and any(w[3]["turns"] <= _SPLICE_GAIN * inc for w in self.walked)
         if self.finish is not None and few_turns:
             steps.append(self.splices)
         if self.near:

@@ -120,7 +120,7 @@ def _axis_unit(grid: Any) -> str:
 
 
 def _clock(plan: Any) -> np.ndarray:
-    """Estimated time [s] at each path index: the metrics' estimate (length / speed + rotation / omega)."""
+    """Estimated time [s] at each path index: the metrics' estimate (length / speed + rotation / turn rate)."""
     from ..coverage import turn_profile
 
     m = plan.metrics
@@ -132,7 +132,8 @@ def _clock(plan: Any) -> np.ndarray:
     step = np.where((dv[:, 0] == 1) & (dv[:, 1] == 1), np.sqrt(2), (dv[:, 0] + dv[:, 1] > 0).astype(float))
     _, dth = turn_profile(p)
     turn = np.concatenate([[0.0], np.abs(dth)])  # the turn before move j
-    t[1:] = np.cumsum(step * plan.grid.resolution / m.get("speed", 0.3) + turn / m.get("omega", 0.52))
+    rate = m.get("turn_rate", m.get("omega", 0.52))
+    t[1:] = np.cumsum(step * plan.grid.resolution / m.get("speed", 0.3) + turn / rate)
     return t
 
 
