@@ -184,7 +184,7 @@ def test_item14_cli_unsettled_simulation_warns_reports_and_strict_exits_5(tmp_pa
 
 # ----------------------------------------------------------------------------- item 18
 def _guard_map(tmp_path: Path) -> Path:
-    """A small cluttered map on which the smooth plan has more overlap than the paper's (the guard bites)."""
+    """A small cluttered map (where the old overlap guard used to return the paper's plan)."""
     free = np.random.default_rng(49).random((12, 14)) > 0.29
     p = tmp_path / "clutter.png"
     Image.fromarray(np.where(free, 255, 0).astype(np.uint8)).save(p)
@@ -200,22 +200,21 @@ def test_item18_cover_names_the_plan_kept(tmp_path, saved_figs):
     grid = bm.io.read_map(m)
     grid = bm.GridMap(grid.free, connectivity=4)
     paper = bm.cover(grid, (0, 0), policy="paper")
+    # the overlap guard is gone (cover minimises the time T): its flag is refused, not ignored
     off = run_cli("cover", m, "--start", "0,0", "--connectivity", "4", "--no-overlap-guard", "--json")
-    assert off.returncode == 0, off.stderr
-    met = strict_json(off.stdout)["metrics"]
-    assert met["planner"] != "paper (overlap guard)"
-    assert met["overlap"] > paper.metrics["overlap"]  # the guard did not act, and the plan says so
+    assert off.returncode == 2 and "no longer exist" in off.stderr, off.stderr
     on = run_cli("cover", m, "--start", "0,0", "--connectivity", "4", "--json")
-    met_on = strict_json(on.stdout)["metrics"]
-    assert met_on["planner"] == "paper (overlap guard)" and met_on["overlap"] == pytest.approx(paper.metrics["overlap"])
-    text = run_cli("cover", m, "--start", "0,0", "--connectivity", "4", "--no-overlap-guard")
+    met = strict_json(on.stdout)["metrics"]
+    assert met["planner"] in met["candidates"] and met["time_s"] == pytest.approx(min(met["candidates"].values()))
+    assert met["time_s"] <= paper.metrics["time_s"] * (1 + 1e-12)
+    text = run_cli("cover", m, "--start", "0,0", "--connectivity", "4")
     assert f"plan: {met['planner']})" in text.stdout
     # the figure's title names the plan kept, not the policy asked for
     res = CliRunner().invoke(cli.app, ["cover", str(m), "--start", "0,0", "--connectivity", "4", "--image",
                                        str(tmp_path / "c.png")])
     assert res.exit_code == 0, res.output
     titles = " ".join(a.get_title() for a in saved_figs[-1].axes)
-    assert "paper (overlap guard)" in titles
+    assert f"plan {met['planner']!r}" in titles
 
 
 # ----------------------------------------------------------------------------- item 24
