@@ -35,7 +35,7 @@ LAYERS: list[tuple[str, ...]] = [
     # api: the entry points and their one validation path
     ("_validation", "options", "solve", "simulate", "iterate", "field", "consensus"),
     # apps and built-in data (over the api and the model)
-    ("maze", "coverage", "_coverage_kernels", "_rank_tour", "datasets", "_mazes", "_floorplans"),
+    ("maze", "coverage", "datasets", "_mazes", "_floorplans"),
     # figures and videos: never imported by the layers above
     ("viz",),
     # the command line, the paper's demo, and the package's public facade

@@ -23,7 +23,9 @@ SimulateOptions     -- simulate's rarely changed knobs: tolerances, switch subst
 
 Coverage
 --------
-cover               -- a coverage path over a GridMap, as a CoveragePlan
+cover               -- a coverage path over a GridMap, as a CoveragePlan (the shortcut of CoveragePlanner)
+CoveragePlanner     -- the coverage planner: CoveragePlanner(grid, config).plan(start)
+CoverageConfig      -- the robot's figures and the planner's tuning, validated once
 CoveragePlan        -- what cover returns: path, covered cells, metrics
 coverage_metrics    -- the metrics of a coverage path
 
@@ -60,7 +62,7 @@ from __future__ import annotations
 # _interrupt first: while the ``biasedmin`` command imports, Ctrl-C exits 130 with one line (see there)
 from . import _interrupt, datasets, io, protocol  # noqa: F401
 from .consensus import Consensus
-from .coverage import CoveragePlan, cover, coverage_metrics
+from .coverage import CoverageConfig, CoveragePlan, CoveragePlanner, cover, coverage_metrics
 from .errors import (
     BiasedMinError,
     ConvergenceError,
@@ -87,7 +89,7 @@ __all__ = [
     "Graph", "GridMap",
     "solve", "DistanceField", "simulate", "Trajectory", "iterate", "IterationResult", "Consensus",
     "Faults", "SimulateOptions",
-    "cover", "CoveragePlan", "coverage_metrics",
+    "cover", "CoveragePlanner", "CoverageConfig", "CoveragePlan", "coverage_metrics",
     "BiasedMinError", "GraphError", "MapFormatError", "DestinationError", "ParameterError", "UnreachableError",
     "ConvergenceError", "OutputError", "ConvergenceWarning", "StepSizeWarning",
     "datasets", "io", "protocol",

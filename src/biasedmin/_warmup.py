@@ -90,7 +90,7 @@ def _cover_demo() -> None:
     from . import cover, datasets
 
     plan = datasets.floor_plan(24, 30, seed=4, min_room=8, door=3)
-    cover(plan, tuple(int(v) for v in np.argwhere(plan.free)[0]))  # smooth, and paper for the overlap guard
+    cover(plan, tuple(int(v) for v in np.argwhere(plan.free)[0]))  # the default, which also plans the paper policy
 
 
 def _cover_all() -> None:
