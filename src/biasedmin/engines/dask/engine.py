@@ -427,11 +427,14 @@ class DaskDistanceField:
 
     Examples
     --------
-    >>> import numpy as np, biasedmin as bm                          # doctest: +SKIP
-    >>> grid = bm.GridMap(np.ones((64, 64), bool))                   # doctest: +SKIP
-    >>> field = bm.solve(grid, (0, 0), backend="dask", chunks=16)    # doctest: +SKIP
-    >>> field.path((63, 63))[-1], field.rounds                       # doctest: +SKIP
+    >>> import numpy as np, biasedmin as bm
+    >>> from distributed import Client
+    >>> client = Client(processes=False, dashboard_address=None)  # in-process; or a cluster's address
+    >>> grid = bm.GridMap(np.ones((64, 64), bool))
+    >>> field = bm.solve(grid, (0, 0), backend="dask", client=client, chunks=16)
+    >>> field.path((63, 63))[-1], field.rounds
     ((0, 0), 8)
+    >>> client.close()
     """
 
     method = "event"
@@ -753,14 +756,17 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
 
     Examples
     --------
-    >>> import numpy as np                                                        # doctest: +SKIP
-    >>> import zarr                                                               # doctest: +SKIP
-    >>> from biasedmin.engines.dask.engine import solve_grid                      # doctest: +SKIP
-    >>> z = zarr.create_array("map.zarr", shape=(4096, 4096), chunks=(1024, 1024), dtype=bool)  # doctest: +SKIP
-    >>> z[:] = True                                                               # doctest: +SKIP
-    >>> field = solve_grid(z, [(0, 0)], client=client)                            # doctest: +SKIP
-    >>> float(field.distances[-1, -1].compute())                                  # doctest: +SKIP
-    4095.0 * 1.4142135623730951
+    >>> import os, tempfile, zarr
+    >>> from distributed import Client
+    >>> from biasedmin.engines.dask.engine import solve_grid
+    >>> client = Client(processes=False, dashboard_address=None)
+    >>> path = os.path.join(tempfile.mkdtemp(), "map.zarr")  # real maps: (4096, 4096) in (1024, 1024) chunks
+    >>> z = zarr.create_array(path, shape=(64, 64), chunks=(16, 16), dtype=bool)
+    >>> z[:] = True
+    >>> field = solve_grid(z, [(0, 0)], client=client)  # each tile task reads only its chunk and a halo
+    >>> round(float(field.distances[-1, -1].compute()), 6)  # 63 diagonal steps
+    89.095454
+    >>> client.close()
     """
     if connectivity not in (4, 8):
         raise MapFormatError(f"connectivity must be 4 or 8, got {connectivity!r}")
