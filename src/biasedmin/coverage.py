@@ -63,6 +63,13 @@ class CoveragePlan:
         ``rooms_planned`` (rooms covered with a sweep plan chosen by simulation, see ``room_plan``) and
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
         (whole plans made for the building-level order, see ``sink_search``).
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> plan = bm.cover(bm.datasets.open_rectangle(6, 8), (1, 1))
+    >>> plan.path[0], plan.metrics["coverage_ratio"], bool(plan.covered[plan.reachable].all())
+    ((1, 1), 1.0, True)
     """
 
     path: list

@@ -1,4 +1,14 @@
-"""Built-in data: the paper's 10-node example, its maze, generated mazes and floor plans, a sample map file."""
+"""Built-in data: the paper's 10-node example, its maze, generated mazes and floor plans, a sample map file.
+
+Examples
+--------
+>>> import biasedmin as bm
+>>> g, dest = bm.datasets.paper_graph()
+>>> g.n_nodes, dest
+(10, [0])
+>>> bm.datasets.maze(21, 21, seed=1).shape
+(21, 21)
+"""
 
 from __future__ import annotations
 

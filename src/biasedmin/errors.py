@@ -18,18 +18,45 @@ from __future__ import annotations
 
 
 class BiasedMinError(ValueError):
-    """Base class of every error biasedmin raises deliberately."""
+    """Base class of every error biasedmin raises deliberately.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> issubclass(bm.GraphError, bm.BiasedMinError), issubclass(bm.BiasedMinError, ValueError)
+    (True, True)
+    """
 
     #: exit code the command line uses for this kind of error
     exit_code: int = 3
 
 
 class GraphError(BiasedMinError):
-    """A graph is malformed: bad weights, ids out of range, asymmetric undirected weights, ..."""
+    """A graph is malformed: bad weights, ids out of range, asymmetric undirected weights, ...
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> try:
+    ...     bm.Graph.from_edges([0], [1], [-1.0])
+    ... except bm.GraphError as err:
+    ...     print(err)
+    edge 0 (0 -> 1): weight -1.0 is not > 0; biased min-consensus needs w_ij > 0
+    """
 
 
 class MapFormatError(BiasedMinError):
-    """A map, image, scenario or YAML file cannot be read; the message names the file and line/pixel."""
+    """A map, image, scenario or YAML file cannot be read; the message names the file and line/pixel.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> try:
+    ...     bm.GridMap(np.ones((2, 2), bool), connectivity=6)
+    ... except bm.MapFormatError as err:
+    ...     print(err)
+    connectivity must be 4 or 8, got 6
+    """
 
     def __init__(self, message: str, path: object | None = None, line: int | None = None) -> None:
         where = ""
@@ -44,29 +71,84 @@ class MapFormatError(BiasedMinError):
 
 
 class DestinationError(BiasedMinError):
-    """Destinations (leaders), sources or cells are empty, out of range or on an obstacle."""
+    """Destinations (leaders), sources or cells are empty, out of range or on an obstacle.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, _ = bm.datasets.paper_graph()
+    >>> try:
+    ...     bm.solve(g, 42)
+    ... except bm.DestinationError as err:
+    ...     print(err)
+    destination 42 is out of range: the graph has nodes 0..9
+    """
 
 
 class ParameterError(BiasedMinError):
-    """A numeric or option argument is out of its valid range (eps, tol, t_end, seeds, sizes, ...)."""
+    """A numeric or option argument is out of its valid range (eps, tol, t_end, seeds, sizes, ...).
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> try:
+    ...     bm.simulate(g, dest, eps=-1.0)
+    ... except bm.ParameterError as err:
+    ...     print(err)
+    eps must be a finite number > 0, got -1.0
+    """
 
     exit_code = 2
 
 
 class UnreachableError(BiasedMinError):
-    """A node cannot reach any destination, so it has no finite distance and no path."""
+    """A node cannot reach any destination, so it has no finite distance and no path.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> field = bm.solve(bm.Graph.from_edges([0, 2], [1, 3], [1.0, 1.0]), 0)  # two components
+    >>> try:
+    ...     field.path(3)
+    ... except bm.UnreachableError as err:
+    ...     print(err)
+    source 3 cannot reach any destination (distance inf)
+    """
 
     exit_code = 4
 
 
 class ConvergenceError(BiasedMinError):
-    """A run did not converge within its budget; the message gives the residual reached."""
+    """A run did not converge within its budget; the message gives the residual reached.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> try:
+    ...     bm.solve(g, dest, method="synchronous", max_rounds=1)
+    ... except bm.ConvergenceError:
+    ...     print("not converged in 1 round")
+    not converged in 1 round
+    """
 
     exit_code = 5
 
 
 class OutputError(BiasedMinError):
-    """An output cannot be written (unwritable path, would overwrite an input or an existing file)."""
+    """An output cannot be written (unwritable path, would overwrite an input or an existing file).
+
+    Examples
+    --------
+    >>> import os, tempfile, biasedmin as bm
+    >>> missing = os.path.join(tempfile.mkdtemp(), "no_such_folder", "path.json")
+    >>> try:
+    ...     bm.io.write_path(missing, [0, 1])
+    ... except bm.OutputError:
+    ...     print("refused")
+    refused
+    """
 
 
 __all__ = [

@@ -16,7 +16,18 @@ SCHEDULES = ("synchronous", "asynchronous", "event")
 
 
 class ConvergenceWarning(UserWarning):
-    """A discrete run stopped at ``max_rounds`` before reaching its fixed point."""
+    """A discrete run stopped at ``max_rounds`` before reaching its fixed point.
+
+    Examples
+    --------
+    >>> import warnings, biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     res = bm.iterate(g, dest, max_rounds=1)
+    >>> res.converged, caught[0].category is bm.ConvergenceWarning
+    (False, True)
+    """
 
 
 @dataclass
@@ -33,6 +44,14 @@ class IterationResult:
         Whether a round changed no state by more than ``tol``.
     residual : float
         ``max_i |T(x)_i - x_i|`` at the end.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> res = bm.iterate(g, dest)
+    >>> res.rounds, res.converged, res.final.tolist()
+    (8, True, [0.0, 4.0, 4.0, 3.0, 1.0, 2.0, 5.0, 6.0, 4.0, 7.0])
     """
 
     final: np.ndarray

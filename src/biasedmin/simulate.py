@@ -17,7 +17,18 @@ INTEGRATORS = ("dp45", "rk4", "euler")
 
 
 class StepSizeWarning(UserWarning):
-    """A fixed step beyond the stability limit was clamped."""
+    """A fixed step beyond the stability limit was clamped.
+
+    Examples
+    --------
+    >>> import warnings, biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     _ = bm.simulate(g, dest, eps=1e-3, t_end=0.05, integrator="euler", dt=2e-3)
+    >>> any(w.category is bm.StepSizeWarning for w in caught)
+    True
+    """
 
 
 @dataclass
@@ -41,6 +52,16 @@ class Trajectory:
     converged : bool
         Whether the run ended settled: final residual ``<= tol * w_min`` (see :func:`simulate`); when not,
         ``info["t_needed"]`` estimates the end time that settling takes.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> traj = bm.simulate(g, dest, eps=1e-6, t_end=3e-5)
+    >>> traj.times.shape, traj.states.shape, traj.converged
+    ((101,), (101, 10), True)
+    >>> round(float(traj.final[9]), 6)  # node 10 settles at its distance 7
+    7.0
     """
 
     times: np.ndarray

@@ -1,4 +1,16 @@
-"""Readers and writers for every supported format; each raises MapFormatError with file and line."""
+"""Readers and writers for every supported format; each raises MapFormatError with file and line.
+
+Examples
+--------
+>>> import os, tempfile, biasedmin as bm
+>>> f = os.path.join(tempfile.mkdtemp(), "bad.map")
+>>> _ = open(f, "w").write("type octile\\nheight 1\\nwidth 2\\nmap\\n.x\\n")
+>>> try:
+...     bm.io.read_map(f)
+... except bm.MapFormatError as err:
+...     print(str(err).startswith(f))  # the message names the file (and the line)
+True
+"""
 
 from __future__ import annotations
 
