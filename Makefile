@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean compile
+.PHONY: demo test doctest docs bench lint clean compile
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -25,6 +25,17 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/biasedmin compile
 	$(BIN)/python -m pytest -n 2 tests
+	$(BIN)/python -m pytest --doctest-modules src/biasedmin
+
+# only the ``>>>`` examples of src/ (also part of `make test`)
+doctest: $(STAMP)
+	$(BIN)/python -m pytest --doctest-modules src/biasedmin
+
+# the Sphinx site, built offline into docs/_build/html; the gallery (examples/) is executed during the build
+docs: $(STAMP)
+	$(BIN)/pip install -e ".[docs]" >/dev/null
+	$(BIN)/biasedmin compile
+	MPLBACKEND=Agg $(BIN)/python -m sphinx -b html -j 1 docs docs/_build/html
 
 bench: $(STAMP)
 	$(BIN)/pip install -e ".[bench]" >/dev/null
@@ -34,4 +45,4 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 clean:
-	rm -rf $(VENV) demo_out
+	rm -rf $(VENV) demo_out docs/_build docs/api docs/auto_examples
