@@ -38,6 +38,14 @@ class IterationResult:
         Whether a round changed no state by more than ``tol``.
     residual : float
         ``max_i |T(x)_i - x_i|`` at the end.
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> g, dest = bm.datasets.paper_graph()
+    >>> res = bm.iterate(g, dest)
+    >>> res.rounds, res.converged, res.final.tolist()
+    (8, True, [0.0, 4.0, 4.0, 3.0, 1.0, 2.0, 5.0, 6.0, 4.0, 7.0])
     """
 
     final: np.ndarray

@@ -63,6 +63,13 @@ class CoveragePlan:
         plan computed, by name: the plan kept has the least, revisits breaking ties) and ``bound_skips``
         (rank-tour searches and splice completions not run because a cheap lower bound on their T showed they
         could not win).
+
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> plan = bm.cover(bm.datasets.open_rectangle(6, 8), (1, 1))
+    >>> plan.path[0], plan.metrics["coverage_ratio"], bool(plan.covered[plan.reachable].all())
+    ((1, 1), 1.0, True)
     """
 
     path: list

@@ -36,11 +36,14 @@ class DaskDistanceField(FieldResult):
 
     Examples
     --------
-    >>> import numpy as np, biasedmin as bm                          # doctest: +SKIP
-    >>> grid = bm.GridMap(np.ones((64, 64), bool))                   # doctest: +SKIP
-    >>> field = bm.solve(grid, (0, 0), backend="dask", backend_options={"chunks": 16})  # doctest: +SKIP
-    >>> field.path((63, 63))[-1], field.rounds                       # doctest: +SKIP
+    >>> import numpy as np, biasedmin as bm
+    >>> from distributed import Client
+    >>> client = Client(processes=False, dashboard_address=None)  # in-process; or a cluster's address
+    >>> grid = bm.GridMap(np.ones((64, 64), bool))
+    >>> field = bm.solve(grid, (0, 0), backend="dask", backend_options={"client": client, "chunks": 16})
+    >>> field.path((63, 63))[-1], field.rounds
     ((0, 0), 8)
+    >>> client.close()
     """
 
     method = "event"
