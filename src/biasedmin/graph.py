@@ -293,6 +293,7 @@ class Graph:
             t = self.to_scipy().T.tocsr()
             t.sort_indices()
             self._reverse = Graph(t.indptr, t.indices, t.data, True, self.labels)
+            self._reverse._reverse = self  # reversing twice costs nothing
         return self._reverse
 
     def __repr__(self) -> str:
