@@ -34,15 +34,13 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order, csgraph_from_dense, csgraph_from_masked
+from scipy.sparse.csgraph import csgraph_from_dense, csgraph_from_masked
 
+from ._trees import NO_PREDECESSOR, FromSources
 from .errors import DestinationError, GraphError, ParameterError
-from .graph import Graph
-from .solve import solve
 
 __all__ = ["dijkstra", "shortest_path", "NegativeWeightError", "NO_PREDECESSOR"]
 
-NO_PREDECESSOR = -9999  # scipy's marker for "no predecessor" / "no source"
 METHODS = ("auto", "D", "FW", "BF", "J")
 
 
@@ -59,21 +57,6 @@ class NegativeWeightError(GraphError):
     ...     print("bellman_ford" in str(exc))
     True
     """
-
-
-class _Csgraph:
-    """The validated input: A as CSR (sources' rows) and the reversed graph BMC solves on."""
-
-    def __init__(self, A: sp.csr_array, directed: bool) -> None:
-        self.n = A.shape[0]
-        if directed:
-            self.A = A
-            # bm.solve gives distances TO the destinations along the rows, scipy's are FROM the sources: BMC
-            # runs on the reversed graph, whose own reverse (what the event kernel expands) is A itself.
-            self.graph = Graph(A.indptr, A.indices, A.data, directed=True).reverse()
-        else:
-            self.A = _undirected(A)  # symmetric: its own reverse
-            self.graph = Graph(self.A.indptr, self.A.indices, self.A.data, directed=False)
 
 
 def _as_csr(csgraph: Any, unweighted: bool) -> sp.csr_array:
@@ -130,21 +113,6 @@ def _check_weights(A: sp.csr_array) -> None:
             "scipy.sparse.csgraph.johnson for negative weights")
 
 
-def _undirected(A: sp.csr_array) -> sp.csr_array:
-    """Every edge both ways: A itself when it is already symmetric (no doubled edges to relax), else the
-    rows of A and of its transpose side by side (the solve takes the smaller weight of a pair)."""
-    n = A.shape[0]
-    AT = A.T.tocsr()
-    if not A.has_sorted_indices:
-        A = A.sorted_indices()
-    if (np.array_equal(A.indptr, AT.indptr) and np.array_equal(A.indices, AT.indices)
-            and np.array_equal(A.data, AT.data)):
-        return A
-    both = sp.hstack([A, AT], format="csr")
-    idx = both.indices
-    return sp.csr_array((both.data, np.where(idx >= n, idx - n, idx), both.indptr), shape=(n, n))
-
-
 def _indices(indices: Any, n: int) -> tuple[np.ndarray, tuple[int, ...]]:
     """Source ids (negative ones count from the end, as in scipy) and the leading shape of the output."""
     if indices is None:
@@ -168,40 +136,6 @@ def _limit(limit: Any) -> float:
     if not value >= 0:
         raise ParameterError(f"limit must be >= 0, got {limit!r}")
     return value
-
-
-def _distances(g: _Csgraph, sources: np.ndarray, limit: float) -> np.ndarray:
-    """Distances from the nearest of ``sources`` (inf past ``limit``), by the exact event method."""
-    if sources.size == 0:
-        return np.full(g.n, np.inf)
-    d = np.array(solve(g.graph, sources, method="event").distances, dtype=np.float64)
-    if limit < np.inf:
-        d[d > limit] = np.inf
-    return d
-
-
-def _tree(g: _Csgraph, d: np.ndarray, sources: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(predecessors, nearest source) of a shortest-path tree of ``d``: a breadth-first tree of the tight
-    edges (``d[u] + w_uv == d[v]``, exact in floating point as the solve adds the same numbers), grown from
-    every source at once, so zero-weight cycles can never make a predecessor cycle."""
-    n, A = g.n, g.A
-    rows = np.repeat(np.arange(n), np.diff(A.indptr))
-    du = d[rows]
-    tight = np.isfinite(du) & (du + A.data == d[A.indices])
-    r = np.concatenate([rows[tight], np.full(sources.size, n)])
-    c = np.concatenate([A.indices[tight], sources])
-    T = sp.csr_array((np.ones(r.size), (r, c)), shape=(n + 1, n + 1))
-    _order, pred = breadth_first_order(T, n, directed=True, return_predecessors=True)
-    pred = pred[:n].astype(np.int32)
-    pred[pred == n] = NO_PREDECESSOR
-    root = np.where(pred < 0, np.arange(n), pred).astype(np.int64)
-    while True:  # pointer jumping to the tree's roots: O(n log depth)
-        nxt = root[root]
-        if np.array_equal(nxt, root):
-            break
-        root = nxt
-    src = np.where(np.isfinite(d), root, NO_PREDECESSOR).astype(np.int32)
-    return pred, src
 
 
 def dijkstra(csgraph: Any, directed: bool = True, indices: Any = None, return_predecessors: bool = False,
@@ -251,21 +185,21 @@ def dijkstra(csgraph: Any, directed: bool = True, indices: Any = None, return_pr
     >>> dijkstra(A, indices=[0, 2], min_only=True, return_predecessors=True)
     (array([0., 1., 0.]), array([-9999,     0, -9999], dtype=int32), array([0, 0, 2], dtype=int32))
     """
-    g = _Csgraph(_as_csr(csgraph, bool(unweighted)), bool(directed))
+    g = FromSources(_as_csr(csgraph, bool(unweighted)), bool(directed))
     idx, lead = _indices(indices, g.n)
     lim = _limit(limit)
     if min_only:
-        d = _distances(g, idx, lim)
+        d = g.distances(idx, lim)
         if not return_predecessors:
             return d
-        pred, src = _tree(g, d, idx)
+        pred, src = g.tree(d, idx)
         return d, pred, src
     dist = np.empty((idx.size, g.n))
     pred = np.empty((idx.size, g.n), dtype=np.int32)
     for k in range(idx.size):
-        dist[k] = _distances(g, idx[k : k + 1], lim)
+        dist[k] = g.distances(idx[k : k + 1], lim)
         if return_predecessors:
-            pred[k] = _tree(g, dist[k], idx[k : k + 1])[0]
+            pred[k] = g.tree(dist[k], idx[k : k + 1])[0]
     shape = lead + (g.n,)
     if return_predecessors:
         return dist.reshape(shape), pred.reshape(shape)

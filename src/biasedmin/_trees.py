@@ -1,0 +1,110 @@
+"""Distances from sources along the edges, and shortest-path trees, over :func:`biasedmin.solve`.
+
+The drop-ins (:mod:`biasedmin.csgraph`, :mod:`biasedmin.nx_backend`) answer questions asked from the sources'
+side ("how far is every node from s, along the edges"); BMC answers them from the destinations' side ("how
+far is every node to the nearest leader"). :class:`FromSources` bridges the two on a scipy CSR adjacency
+(row ``u`` holds the edges ``u -> v``) with weights >= 0, and grows trees from the exact distances.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
+
+from .graph import Graph
+from .solve import solve
+
+__all__ = ["FromSources", "NO_PREDECESSOR"]
+
+NO_PREDECESSOR = -9999  # scipy's marker for "no predecessor" / "no source"
+
+
+class FromSources:
+    """A weighted adjacency prepared for distances from sources (``A[u, v]`` is the edge u -> v, >= 0).
+
+    Parameters
+    ----------
+    A : scipy.sparse.csr_array
+        float64 weights, int32 indices, no diagonal; every stored entry is an edge (zeros too).
+    directed : bool
+        False: an edge can be walked both ways (the smaller weight of a pair counts).
+    """
+
+    def __init__(self, A: sp.csr_array, directed: bool) -> None:
+        self.n = A.shape[0]
+        if directed:
+            self.A = A
+            # BMC gives distances TO the leaders along the rows; from the sources along A's edges is to the
+            # leaders along the reversed edges: BMC runs on the reversed graph, whose own reverse (the rows
+            # the event kernel expands) is A itself, so no transpose is made twice.
+            self.graph = Graph(A.indptr, A.indices, A.data, directed=True).reverse()
+        else:
+            self.A = _undirected(A)  # symmetric: its own reverse
+            self.graph = Graph(self.A.indptr, self.A.indices, self.A.data, directed=False)
+        self._rows: np.ndarray | None = None
+
+    @property
+    def rows(self) -> np.ndarray:
+        """The tail of every stored edge of :attr:`A` (cached)."""
+        if self._rows is None:
+            self._rows = np.repeat(np.arange(self.n), np.diff(self.A.indptr))
+        return self._rows
+
+    def distances(self, sources: np.ndarray, limit: float = np.inf) -> np.ndarray:
+        """Distances from the nearest of ``sources`` (ids), inf past ``limit``, by the exact event method."""
+        if sources.size == 0:
+            return np.full(self.n, np.inf)
+        d = np.array(solve(self.graph, sources, method="event").distances, dtype=np.float64)
+        if limit < np.inf:
+            d[d > limit] = np.inf
+        return d
+
+    def tight(self, d: np.ndarray) -> np.ndarray:
+        """Mask of the stored edges on a shortest path: ``d[u] + w == d[v]`` with ``d[u]`` finite. Exact in
+        floating point: the solve added the same two numbers for the parent it kept."""
+        du = d[self.rows]
+        return np.isfinite(du) & (du + self.A.data == d[self.A.indices])
+
+    def bfs(self, d: np.ndarray, sources: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(order, predecessors): a breadth-first tree of the tight edges grown from every source at once
+        (``order`` lists the reached nodes, parents first; predecessors are int32, -9999 for none), so
+        zero-weight cycles can never make a predecessor cycle."""
+        n, A = self.n, self.A
+        tight = self.tight(d)
+        r = np.concatenate([self.rows[tight], np.full(sources.size, n)])
+        c = np.concatenate([A.indices[tight], sources])
+        T = sp.csr_array((np.ones(r.size), (r, c)), shape=(n + 1, n + 1))
+        order, pred = breadth_first_order(T, n, directed=True, return_predecessors=True)
+        pred = pred[:n].astype(np.int32)
+        pred[pred == n] = NO_PREDECESSOR
+        return order[1:], pred
+
+    def tree(self, d: np.ndarray, sources: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(predecessors, nearest source) of the shortest-path tree of :meth:`bfs`, -9999 for none."""
+        n = self.n
+        _order, pred = self.bfs(d, sources)
+        root = np.where(pred < 0, np.arange(n), pred).astype(np.int64)
+        while True:  # pointer jumping to the tree's roots: O(n log depth)
+            nxt = root[root]
+            if np.array_equal(nxt, root):
+                break
+            root = nxt
+        src = np.where(np.isfinite(d), root, NO_PREDECESSOR).astype(np.int32)
+        return pred, src
+
+
+def _undirected(A: sp.csr_array) -> sp.csr_array:
+    """Every edge both ways: A itself when it is already symmetric (no doubled edges to relax), else the
+    rows of A and of its transpose side by side (the solve takes the smaller weight of a pair)."""
+    n = A.shape[0]
+    AT = A.T.tocsr()
+    if not A.has_sorted_indices:
+        A = A.sorted_indices()
+    if (np.array_equal(A.indptr, AT.indptr) and np.array_equal(A.indices, AT.indices)
+            and np.array_equal(A.data, AT.data)):
+        return A
+    both = sp.hstack([A, AT], format="csr")
+    idx = both.indices
+    return sp.csr_array((both.data, np.where(idx >= n, idx - n, idx).astype(np.int32), both.indptr),
+                        shape=(n, n))

@@ -1,0 +1,150 @@
+"""The networkx backend ``biasedmin``: networkx's own suite through it, and checks against networkx itself."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import networkx as nx
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from biasedmin.nx_backend import FUNCTIONS, backend, get_info
+from biasedmin.nx_backend._convert import BiasedMinGraph
+
+HERE = Path(__file__).resolve().parent
+
+
+def _registered() -> bool:
+    from importlib.metadata import entry_points
+
+    return any(ep.name == "biasedmin" for ep in entry_points(group="networkx.backends"))
+
+
+needs_entry_point = pytest.mark.skipif(not _registered(), reason="biasedmin is not installed (pip install -e .)")
+
+
+@needs_entry_point
+def test_networkx_own_shortest_path_suite_passes_through_the_backend():
+    """networkx's ``algorithms/shortest_paths`` tests in its backend-testing mode: every graph converted to
+    ours, every function we implement answered by us (the others fall back to networkx): 0 failures."""
+    nx_dir = Path(nx.__file__).resolve().parent
+    env = dict(os.environ, NETWORKX_TEST_BACKEND="biasedmin", NETWORKX_FALLBACK_TO_NX="True",
+               PYTHONPATH=os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "_nx_count_plugin", "-p", "no:cacheprovider", "-W", "ignore",
+         "-n", "0", f"--rootdir={nx_dir}", str(nx_dir / "algorithms" / "shortest_paths")],
+        capture_output=True, text=True, env=env, cwd=nx_dir.parent, timeout=600)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-4000:]
+    assert " failed" not in out and " error" not in out, out[-4000:]
+    reached = int(out.split("BIASEDMIN_BACKEND_TESTS")[1].split()[0])
+    assert reached >= 60, out[-2000:]  # 71 of 137 with networkx 3.6.1
+
+
+@needs_entry_point
+def test_dispatch_and_the_conversion_cache():
+    G = nx.grid_2d_graph(6, 6)
+    for u, v in G.edges:
+        G.edges[u, v]["weight"] = 1 + (u[0] * 7 + v[1]) % 3
+    want = nx.single_source_dijkstra_path_length(G, (0, 0))
+    got = nx.single_source_dijkstra_path_length(G, (0, 0), backend="biasedmin")
+    assert got == pytest.approx(want)
+    cached = [v for v in G.__networkx_cache__.get("backends", {}).get("biasedmin", {}).values()]
+    assert cached and all(isinstance(c, BiasedMinGraph) for c in cached)
+    prepared = cached[0]._prepared["weight"]
+    nx.single_source_dijkstra_path_length(G, (5, 5), backend="biasedmin")
+    assert cached[0]._prepared["weight"] is prepared  # the second call reuses the converted adjacency
+    with nx.config.backend_priority(algos=["biasedmin"]):
+        assert nx.dijkstra_path_length(G, (0, 0), (5, 5)) == want[(5, 5)]
+
+
+def test_every_function_is_networkxs_and_listed():
+    info = get_info()
+    names = {n for names in FUNCTIONS.values() for n in names}
+    assert set(info["functions"]) == names
+    for name in names:
+        assert callable(getattr(backend, name))
+        assert name in nx.utils.backends._registered_algorithms, name
+
+
+@st.composite
+def weighted_graphs(draw):
+    n = draw(st.integers(1, 9))
+    kind = draw(st.sampled_from([nx.Graph, nx.DiGraph, nx.MultiGraph, nx.MultiDiGraph]))
+    G = kind()
+    G.add_nodes_from(range(n))
+    for _ in range(draw(st.integers(0, 3 * n))):
+        u, v = draw(st.integers(0, n - 1)), draw(st.integers(0, n - 1))
+        G.add_edge(u, v, weight=draw(st.sampled_from([0, 1, 2, 3, 0.5, 2.25])), cost=draw(st.integers(1, 4)))
+    return G
+
+
+def _path_weight(G, path, weight):
+    fn = nx.algorithms.shortest_paths.weighted._weight_function(G, weight)
+    return sum(fn(a, b, G[a][b]) for a, b in zip(path, path[1:], strict=False))
+
+
+@settings(max_examples=150, deadline=None)
+@given(weighted_graphs(), st.sampled_from(["weight", "cost", None]), st.sampled_from([None, 0, 1.5, 3]))
+def test_single_source_matches_networkx(G, weight, cutoff):
+    bg = BiasedMinGraph(G)
+    s = 0
+    kw = {"weight": weight} if weight is not None else {"weight": lambda a, b, d: 1}
+    want_d, want_p = nx.single_source_dijkstra(G, s, cutoff=cutoff, **kw)
+    got_d, got_p = backend.single_source_dijkstra(bg, s, cutoff=cutoff, **kw)
+    assert got_d == pytest.approx(want_d) and set(got_p) == set(want_p)
+    for v, p in got_p.items():
+        assert p[0] == s and p[-1] == v
+        assert _path_weight(G, p, kw["weight"]) == pytest.approx(want_d[v])
+    want_pred, _ = nx.dijkstra_predecessor_and_distance(G, s, cutoff=cutoff, **kw)
+    got_pred, _ = backend.dijkstra_predecessor_and_distance(bg, s, cutoff=cutoff, **kw)
+    assert {k: sorted(v) for k, v in got_pred.items()} == {k: sorted(v) for k, v in want_pred.items()}
+
+
+@settings(max_examples=100, deadline=None)
+@given(weighted_graphs(), st.data())
+def test_all_shortest_paths_and_bfs_match_networkx(G, data):
+    bg = BiasedMinGraph(G)
+    s, t = data.draw(st.integers(0, len(G) - 1)), data.draw(st.integers(0, len(G) - 1))
+    for weight in (None, "weight"):
+        try:
+            # as a set: networkx yields [s] twice when s has a zero-weight self loop
+            want = sorted(set(map(tuple, nx.all_shortest_paths(G, s, t, weight=weight))))
+        except nx.NetworkXNoPath:
+            with pytest.raises(nx.NetworkXNoPath):
+                list(backend.all_shortest_paths(bg, s, t, weight=weight))
+            continue
+        got = [tuple(p) for p in backend.all_shortest_paths(bg, s, t, weight=weight)]
+        assert len(got) == len(set(got)) and sorted(got) == want
+    assert backend.single_source_shortest_path_length(bg, s) == nx.single_source_shortest_path_length(G, s)
+    assert backend.single_target_shortest_path_length(bg, t) == dict(nx.single_target_shortest_path_length(G, t))
+    assert backend.has_path(bg, s, t) == nx.has_path(G, s, t)
+
+
+def test_weight_callable_hides_edges_and_labels_round_trip():
+    G = nx.Graph()
+    G.add_edge("a", "b", weight=1, hidden=True)
+    G.add_edge("b", "c", weight=1)
+    G.add_edge("a", "c", weight=5)
+    fn = lambda u, v, d: None if d.get("hidden") else d["weight"]  # noqa: E731
+    assert backend.dijkstra_path(BiasedMinGraph(G), "a", "c", weight=fn) == nx.dijkstra_path(G, "a", "c", weight=fn)
+    assert backend.dijkstra_path(BiasedMinGraph(G), "a", "c") == ["a", "b", "c"]
+
+
+def test_errors_are_networkxs():
+    bg = BiasedMinGraph(nx.path_graph(3))
+    with pytest.raises(nx.NodeNotFound):
+        backend.single_source_dijkstra(bg, 7)
+    bg2 = BiasedMinGraph(nx.Graph([(0, 1), (2, 3)]))
+    with pytest.raises(nx.NetworkXNoPath):
+        backend.dijkstra_path(bg2, 0, 3)
+    with pytest.raises(ValueError, match="sources must not be empty"):
+        backend.multi_source_dijkstra(bg, [])
+    neg = nx.DiGraph()
+    neg.add_edge(0, 1, weight=-1)
+    with pytest.raises(NotImplementedError, match="weights >= 0"):
+        backend.single_source_dijkstra(BiasedMinGraph(neg), 0)
