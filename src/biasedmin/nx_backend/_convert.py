@@ -26,6 +26,7 @@ class Prepared:
 
     def __init__(self, nodes: list, index: dict, A: sp.csr_array) -> None:
         self.nodes, self.index, self.A = nodes, index, A
+        self.node_array = np.fromiter(nodes, dtype=object, count=len(nodes))  # fancy-indexed into dict keys
         self.forward = FromSources(A, directed=True)
         self._backward: FromSources | None = None
 
@@ -112,7 +113,22 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
 
 def _edges(G: Any, index: dict, weight: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out."""
-    fn = _weight_fn(G, weight)
+    if callable(weight):
+        return _edges_asked(G, index, weight)
+    # a name (or None): networkx's edge view reads the attribute in C-speed loops; parallel edges come one
+    # by one (the caller keeps the smallest) and an undirected edge once (mirrored here)
+    data = G.edges(data=weight, default=1) if weight is not None else ((a, b, 1) for a, b in G.edges())
+    a, b, w = zip(*data, strict=True) if G.number_of_edges() else ((), (), ())
+    u = np.fromiter(map(index.__getitem__, a), dtype=np.int64, count=len(a))
+    v = np.fromiter(map(index.__getitem__, b), dtype=np.int64, count=len(b))
+    w = _floats(w)
+    if not G.is_directed():
+        u, v, w = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w])
+    return u, v, w
+
+
+def _edges_asked(G: Any, index: dict, fn: Callable[[Any, Any, dict], Any]) -> tuple:
+    """A weight callable is asked, as networkx asks it, for each direction ``fn(u, v, G[u][v])``."""
     us, vs, ws = [], [], []
     for a, nbrs in G._adj.items():
         ia = index[a]
@@ -123,14 +139,13 @@ def _edges(G: Any, index: dict, weight: Any) -> tuple[np.ndarray, np.ndarray, np
             us.append(ia)
             vs.append(index[b])
             ws.append(c)
-    return (np.array(us, dtype=np.int64), np.array(vs, dtype=np.int64), np.array(ws, dtype=np.float64))
+    return np.array(us, dtype=np.int64), np.array(vs, dtype=np.int64), _floats(ws)
 
 
-def _weight_fn(G: Any, weight: Any) -> Callable[[Any, Any, dict], Any]:
-    if weight is None:
-        return lambda a, b, data: 1
-    if callable(weight):
-        return weight
-    if G.is_multigraph():
-        return lambda a, b, data: min(attr.get(weight, 1) for attr in data.values())
-    return lambda a, b, data: data.get(weight, 1)
+def _floats(values: Any) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise NotImplementedError("edge weights that are not numbers: left to networkx") from None
+
+

@@ -32,8 +32,7 @@ def lengths(prep: Prepared, d: np.ndarray, integer: bool = False) -> dict:
     reached = np.flatnonzero(np.isfinite(d))
     reached = reached[np.argsort(d[reached], kind="stable")]
     values = d[reached].astype(np.int64) if integer else d[reached]
-    nodes = prep.nodes
-    return dict(zip([nodes[k] for k in reached.tolist()], values.tolist(), strict=True))
+    return dict(zip(prep.node_array[reached].tolist(), values.tolist(), strict=True))
 
 
 def paths(prep: Prepared, fs: FromSources, d: np.ndarray, ids: np.ndarray) -> dict:

@@ -1,0 +1,122 @@
+"""The drop-ins against the libraries they replace, in one run: ``biasedmin.csgraph`` against
+``scipy.sparse.csgraph`` and the ``biasedmin`` networkx backend against networkx itself.
+
+Run from the repository root: ``python -m benchmarks.bench_dropins [--quick] [--repeat N]``. Answers are
+asserted equal (rtol 1e-9, same reachable set) before any time is printed. Every time includes what a user's
+call costs: input validation and conversion (csgraph), and for the backend's "first call" the conversion of
+the networkx graph; "cached" is a second call on the same graph (networkx keeps the converted graph).
+numba compile time is kept out (one untimed warm-up call).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from typing import Any
+
+import networkx as nx
+import numpy as np
+from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
+
+from benchmarks import _maps
+from biasedmin import csgraph
+
+
+def _median(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)), out
+
+
+def _agree(a: np.ndarray, b: np.ndarray, what: str) -> None:
+    fa, fb = np.isfinite(a), np.isfinite(b)
+    assert np.array_equal(fa, fb), f"{what}: reachable sets differ"
+    assert np.allclose(a[fa], b[fb], rtol=1e-9, atol=0), f"{what}: distances differ"
+
+
+def csgraph_rows(quick: bool, repeat: int) -> list[dict]:
+    rows = []
+    sizes = [100_000] if quick else [100_000, 1_000_000]
+    for n in sizes:
+        graphs = ((f"rgg{n:.0e}", _maps.random_geometric(n, seed=3)), (f"road{n:.0e}", _maps.road_like(n, seed=4)))
+        for name, g in graphs:
+            A = g.to_scipy()
+            for directed, preds in ((False, False), (True, False), (False, True)):
+                def ours(A=A, directed=directed, preds=preds):
+                    return csgraph.dijkstra(A, directed=directed, indices=0, return_predecessors=preds)
+
+                def theirs(A=A, directed=directed, preds=preds):
+                    return scipy_dijkstra(A, directed=directed, indices=0, return_predecessors=preds)
+
+                ours()  # warm-up: numba kernels loaded from the cache
+                t_ours, d_ours = _median(ours, repeat)
+                t_sp, d_sp = _median(theirs, repeat)
+                _agree(d_ours[0] if preds else d_ours, d_sp[0] if preds else d_sp, name)
+                rows.append({"case": name.replace("+0", ""), "call": f"dijkstra(directed={directed}"
+                             + (", return_predecessors=True)" if preds else ")"),
+                             "biasedmin_ms": t_ours * 1e3, "scipy_ms": t_sp * 1e3, "x_scipy": t_sp / t_ours})
+    return rows
+
+
+def _grid_graph(side: int) -> nx.Graph:
+    rng = np.random.default_rng(5)
+    G = nx.grid_2d_graph(side, side)
+    for (u, v), w in zip(G.edges, rng.uniform(1.0, 3.0, G.number_of_edges()), strict=True):
+        G.edges[u, v]["weight"] = float(w)
+    return G
+
+
+def _road_graph(n: int) -> nx.Graph:
+    g = _maps.road_like(n, seed=4)
+    A = g.to_scipy()
+    return nx.from_scipy_sparse_array(A)
+
+
+def networkx_rows(quick: bool, repeat: int) -> list[dict]:
+    rows = []
+    cases = [("grid 200^2", lambda: _grid_graph(200)), ("road 1e5", lambda: _road_graph(100_000))] if quick else [
+        ("grid 500^2 (250k)", lambda: _grid_graph(500)), ("road 1e6", lambda: _road_graph(1_000_000))]
+    for name, make in cases:
+        G = make()
+        src = next(iter(G))
+        t = time.perf_counter()
+        want = nx.single_source_dijkstra_path_length(G, src)
+        t_nx = time.perf_counter() - t
+        t = time.perf_counter()
+        got = nx.single_source_dijkstra_path_length(G, src, backend="biasedmin")  # converts and caches
+        t_first = time.perf_counter() - t
+        t_cached, got = _median(lambda G=G, src=src: nx.single_source_dijkstra_path_length(G, src, backend="biasedmin"),
+                                repeat)
+        order = list(want)
+        _agree(np.array([got[v] for v in order]), np.array([want[v] for v in order]), name)
+        assert set(got) == set(want), name
+        rows.append({"case": name, "call": "single_source_dijkstra_path_length", "networkx_ms": t_nx * 1e3,
+                     "backend_first_ms": t_first * 1e3, "backend_cached_ms": t_cached * 1e3,
+                     "x_networkx_first": t_nx / t_first, "x_networkx_cached": t_nx / t_cached})
+    return rows
+
+
+def _table(rows: list[dict]) -> str:
+    keys = list(rows[0])
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for r in rows:
+        lines.append("| " + " | ".join(f"{r[k]:.3g}" if isinstance(r[k], float) else str(r[k]) for k in keys) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller graphs (a minute)")
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args(argv)
+    print(_table(csgraph_rows(args.quick, args.repeat)), end="\n\n", flush=True)
+    print(_table(networkx_rows(args.quick, max(1, args.repeat // 2))))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
