@@ -1,0 +1,314 @@
+"""scikit-image-compatible minimum-cost paths through n-d cost arrays, answered by biased min-consensus.
+
+Drop-ins for ``skimage.graph.MCP``, ``MCP_Geometric`` and ``route_through_array`` with scikit-image's
+signatures and conventions:
+
+- ``MCP``: a path costs the sum of ``costs`` over the cells it visits, the start cell included;
+- ``MCP_Geometric``: a move from a to b costs its length (``|offset|``, scaled per axis by ``sampling``) times
+  ``(costs[a] + costs[b]) / 2``, and a start costs 0;
+- cells of infinite or negative cost are never entered; ``offsets`` (default: the
+  face neighbours, or every neighbour with ``fully_connected``) are moves from a cell, in scikit-image's order
+  (``make_offsets``), and moves may cut corners, as in scikit-image;
+- ``find_costs`` returns the cumulative costs (inf where not reached) and the traceback array: the index into
+  ``offsets`` of the move into each cell (int16; -1 at a start, -2 where nothing arrived).
+
+The array becomes a directed graph once per object (the move costs are the hook method ``_travel_cost``, which
+``MCP_Geometric`` overrides); every ``find_costs`` is one exact event-triggered BMC solve from all starts.
+Unlike scikit-image, a start on an impassable cell is refused (scikit-image returns meaningless costs).
+
+Examples
+--------
+>>> import numpy as np
+>>> from biasedmin.mcp import route_through_array
+>>> image = np.array([[1, 3], [10, 12]])
+>>> route_through_array(image, [0, 0], [1, 1], fully_connected=False)
+([(0, 0), (0, 1), (1, 1)], 9.5)
+>>> route_through_array(image, [0, 0], [1, 1], fully_connected=False, geometric=False)
+([(0, 0), (0, 1), (1, 1)], 16.0)
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ._trees import FromSources
+from .errors import DestinationError, MapFormatError, ParameterError
+
+__all__ = ["MCP", "MCP_Geometric", "route_through_array", "make_offsets"]
+
+START, UNREACHED = -1, -2  # scikit-image's traceback markers
+
+
+def make_offsets(d: int, fully_connected: bool) -> np.ndarray:
+    """The moves of a d-dimensional neighbourhood in scikit-image's order (lexicographic, centre left out).
+
+    Examples
+    --------
+    >>> make_offsets(2, False).tolist()
+    [[-1, 0], [0, -1], [0, 1], [1, 0]]
+    """
+    moves = [m for m in itertools.product((-1, 0, 1), repeat=d) if any(m)]
+    if not fully_connected:
+        moves = [m for m in moves if sum(map(abs, m)) == 1]
+    return np.array(moves, dtype=np.int64).reshape(-1, d)
+
+
+class MCP:
+    """Minimum-cost paths through an n-d array: the sum of the costs of the visited cells.
+
+    Parameters
+    ----------
+    costs : array_like
+        Cost of each cell (n-d); inf or negative: never entered.
+    offsets : iterable of n-tuples, optional
+        The moves allowed from a cell (default: :func:`make_offsets` with ``fully_connected``).
+    fully_connected : bool
+        Without ``offsets``: diagonal moves too (else axial moves only).
+    sampling : tuple of float, optional
+        Distance between cells along each axis (used by :class:`MCP_Geometric`).
+
+    Attributes
+    ----------
+    offsets : ndarray, shape (k, n)
+        The moves; ``find_costs``'s traceback indexes into it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.mcp import MCP
+    >>> m = MCP(np.array([[1.0, 3.0, 2.0], [10.0, -1.0, 4.0], [np.inf, 1.0, 1.0]]))
+    >>> costs, traceback = m.find_costs([(0, 0)])
+    >>> costs[2, 2], m.traceback((2, 2))
+    (np.float64(9.0), [(0, 0), (0, 1), (1, 2), (2, 2)])
+    """
+
+    def __init__(self, costs: Any, offsets: Iterable | None = None, fully_connected: bool = True,
+                 sampling: Any = None) -> None:
+        self.costs = _cost_array(costs)
+        d = self.costs.ndim
+        self.offsets = _offsets(offsets, d, fully_connected)
+        self.sampling = _sampling(sampling, d)
+        self.passable = np.isfinite(self.costs) & (self.costs >= 0)
+        self._u, self._v, self._w, self._k = self._moves()
+        self._pred: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ the graph of moves
+    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        """Cost of the moves a -> b (flat ids) by ``offset``: the cost of the cell entered."""
+        return self.costs.ravel()[b]
+
+    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
+        """Cumulative cost at each start: its own cost (the start cell is part of the path)."""
+        return self.costs.ravel()[starts]
+
+    def _moves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        shape = self.costs.shape
+        us, vs, ws, ks = [], [], [], []
+        for k, off in enumerate(self.offsets):
+            src = tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(off, shape, strict=True))
+            dst = tuple(slice(max(0, o), s - max(0, -o)) for o, s in zip(off, shape, strict=True))
+            ids = np.arange(self.costs.size).reshape(shape)
+            a, b = ids[src].ravel(), ids[dst].ravel()
+            ok = self.passable.ravel()[a] & self.passable.ravel()[b]
+            a, b = a[ok], b[ok]
+            us.append(a)
+            vs.append(b)
+            ws.append(np.asarray(self._travel_cost(a, b, off), dtype=np.float64))
+            ks.append(np.full(a.size, k, dtype=np.int64))
+        return _cat(us, np.int64), _cat(vs, np.int64), _cat(ws, np.float64), _cat(ks, np.int64)
+
+    def _graph(self, starts: np.ndarray, max_step_cost: float | None) -> tuple[FromSources, np.ndarray]:
+        """The moves (into cells costing at most ``max_step_cost``) plus a virtual node n -> each start."""
+        n = self.costs.size
+        keep = slice(None) if max_step_cost is None else self.costs.ravel()[self._v] <= max_step_cost
+        u = np.concatenate([self._u[keep], np.full(starts.size, n)])
+        v = np.concatenate([self._v[keep], starts])
+        w = np.concatenate([self._w[keep], self._start_cost(starts)])
+        order = np.lexsort((v, u))
+        indptr = np.zeros(n + 2, dtype=np.int64)
+        np.cumsum(np.bincount(u, minlength=n + 1), out=indptr[1:])
+        A = sp.csr_array((w[order], v[order].astype(np.int32), indptr), shape=(n + 1, n + 1))
+        return FromSources(A, directed=True), np.array([n])
+
+    # ------------------------------------------------------------------ the scikit-image interface
+    def find_costs(self, starts: Iterable, ends: Iterable | None = None, find_all_ends: bool = True,
+                   max_coverage: float = 1.0, max_cumulative_cost: float | None = None,
+                   max_cost: float | None = None, max_step_cost: float | None = None) -> tuple:
+        """Cumulative costs from the cheapest start and the traceback array (see the module docstring).
+
+        Parameters
+        ----------
+        starts : iterable of n-d indices
+        ends : iterable of n-d indices, optional
+            Costs are reported up to the most expensive end (``find_all_ends``) or the cheapest one;
+            cells costlier than that are inf, as scikit-image leaves the cells it did not evaluate.
+        find_all_ends : bool
+        max_coverage : float
+            Fraction of the passable cells reported (the cheapest ones), in (0, 1].
+        max_cumulative_cost : float, optional
+            Cells of a higher cumulative cost are inf.
+        max_cost, max_step_cost : float, optional
+            A cell costing more than this is a barrier: never entered (scikit-image's rule;
+            ``max_cost`` is its older name).
+
+        Returns
+        -------
+        cumulative_costs : ndarray of float64, the shape of ``costs``
+        traceback : ndarray of intp, the shape of ``costs``
+        """
+        start_ids = self._cells(starts, "start")
+        step = _positive_or_none(max_step_cost if max_step_cost is not None else max_cost, "max_step_cost")
+        if not 0 < float(max_coverage) <= 1:
+            raise ParameterError(f"max_coverage must be in (0, 1], got {max_coverage!r}")
+        solver, root = self._graph(start_ids, step)
+        d = solver.distances(root)
+        limit = _positive_or_none(max_cumulative_cost, "max_cumulative_cost")
+        if ends is not None:
+            end_costs = d[self._cells(ends, "end")]
+            reach = end_costs[np.isfinite(end_costs)]
+            if reach.size:
+                cap = reach.max() if find_all_ends else reach.min()
+                limit = cap if limit is None else min(limit, cap)
+        if max_coverage < 1:
+            finite = np.sort(d[:-1][np.isfinite(d[:-1])])
+            if finite.size:
+                keep = max(1, int(np.ceil(max_coverage * self.passable.sum())))
+                cap = finite[min(keep, finite.size) - 1]
+                limit = cap if limit is None else min(limit, cap)
+        if limit is not None:
+            d[d > limit] = np.inf
+        _order, self._pred = solver.bfs(d, root)
+        return d[:-1].reshape(self.costs.shape), self._traceback_array(self._pred)
+
+    def _traceback_array(self, pred: np.ndarray) -> np.ndarray:
+        n = self.costs.size
+        dtype = np.int16 if len(self.offsets) < 2**15 else np.intp  # scikit-image's int16, while it fits
+        tb = np.full(n, UNREACHED, dtype=dtype)
+        tb[pred[:n] == n] = START  # a start's predecessor is the virtual node
+        moved = np.flatnonzero((pred[:n] >= 0) & (pred[:n] < n))
+        if moved.size:
+            a = np.stack(np.unravel_index(pred[moved], self.costs.shape), axis=1)
+            b = np.stack(np.unravel_index(moved, self.costs.shape), axis=1)
+            lookup = {tuple(o): k for k, o in enumerate(self.offsets.tolist())}
+            tb[moved] = [lookup[tuple(o)] for o in (b - a).tolist()]
+        return tb.reshape(self.costs.shape)
+
+    def traceback(self, end: Iterable) -> list[tuple[int, ...]]:
+        """The cheapest path from a start of the last :meth:`find_costs` to ``end``, as index tuples."""
+        if self._pred is None:
+            raise ParameterError("call find_costs() before traceback()")
+        k = int(self._cells([end], "end")[0])
+        n = self.costs.size
+        if self._pred[k] < 0:  # neither reached nor a start (a start's predecessor is the virtual node n)
+            cell = tuple(int(i) for i in np.unravel_index(k, self.costs.shape))
+            raise DestinationError(f"no path from the starts reaches {cell}")
+        path = [k]
+        while 0 <= self._pred[path[-1]] < n:
+            path.append(int(self._pred[path[-1]]))
+        return [tuple(int(i) for i in np.unravel_index(p, self.costs.shape)) for p in reversed(path)]
+
+    def _cells(self, items: Iterable, what: str) -> np.ndarray:
+        idx = np.array([tuple(p) for p in items], dtype=np.int64).reshape(-1, self.costs.ndim)
+        if idx.size == 0 and what == "start":
+            raise DestinationError("find_costs needs at least one start")
+        shape = np.array(self.costs.shape)
+        bad = np.flatnonzero(((idx < 0) | (idx >= shape)).any(axis=1))
+        if bad.size:
+            raise DestinationError(f"{what} {tuple(idx[bad[0]].tolist())} is outside the array of shape "
+                                   f"{self.costs.shape}")
+        flat = np.ravel_multi_index(tuple(idx.T), self.costs.shape)
+        if what == "start":
+            blocked = np.flatnonzero(~self.passable.ravel()[flat])
+            if blocked.size:
+                raise DestinationError(f"start {tuple(idx[blocked[0]].tolist())} has cost "
+                                       f"{self.costs.ravel()[flat[blocked[0]]]}: an infinite or negative cost "
+                                       "cell cannot be a start")
+        return flat
+
+
+class MCP_Geometric(MCP):  # noqa: N801  (scikit-image's name)
+    """Distance-weighted minimum-cost paths: a move costs its length times the mean of its two cells' costs.
+
+    Parameters and attributes as :class:`MCP`; ``sampling`` scales the move lengths per axis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.mcp import MCP_Geometric
+    >>> costs, _ = MCP_Geometric(np.ones((3, 3))).find_costs([(0, 0)])
+    >>> round(float(costs[2, 2]), 6)
+    2.828427
+    """
+
+    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        c = self.costs.ravel()
+        return float(np.sqrt(np.sum((offset * self.sampling) ** 2))) * (c[a] + c[b]) / 2
+
+    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
+        return np.zeros(starts.size)
+
+
+def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connected: bool = True,
+                        geometric: bool = True) -> tuple[list[tuple[int, ...]], float]:
+    """The cheapest path from ``start`` to ``end`` through a cost array and its cost (scikit-image's call).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> route_through_array(np.array([[1, 3], [10, 12]]), [0, 0], [1, 1])
+    ([(0, 0), (1, 1)], 9.19238815542512)
+    """
+    m = (MCP_Geometric if geometric else MCP)(array, fully_connected=fully_connected)
+    costs, _ = m.find_costs([start], [end])
+    return m.traceback(end), float(costs[tuple(end)])
+
+
+def _cat(parts: list, dtype: Any) -> np.ndarray:
+    return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+
+
+def _cost_array(costs: Any) -> np.ndarray:
+    try:
+        arr = np.array(costs, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise MapFormatError("costs must be a numeric array") from None
+    if arr.ndim == 0 or arr.size == 0:
+        raise MapFormatError(f"costs must be a non-empty array of at least one dimension, got shape {arr.shape}")
+    if np.isnan(arr).any():
+        bad = tuple(int(i) for i in np.argwhere(np.isnan(arr))[0])
+        raise MapFormatError(f"costs{list(bad)} is NaN; use inf (or a negative cost) for a cell never entered")
+    return arr
+
+
+def _offsets(offsets: Iterable | None, d: int, fully_connected: bool) -> np.ndarray:
+    if offsets is None:
+        return make_offsets(d, bool(fully_connected))
+    arr = np.array([tuple(o) for o in offsets], dtype=np.int64)
+    if arr.ndim != 2 or arr.shape[1] != d or arr.shape[0] == 0:
+        raise ParameterError(f"offsets must be a non-empty list of {d}-tuples, got shape {arr.shape}")
+    if not arr.any(axis=1).all():
+        raise ParameterError("offsets must not contain the zero move")
+    return arr
+
+
+def _sampling(sampling: Any, d: int) -> np.ndarray:
+    if sampling is None:
+        return np.ones(d)
+    arr = np.array(sampling, dtype=np.float64).reshape(-1)
+    if arr.size != d or not (np.isfinite(arr).all() and (arr > 0).all()):
+        raise ParameterError(f"sampling must be {d} finite spacings > 0, got {sampling!r}")
+    return arr
+
+
+def _positive_or_none(value: Any, name: str) -> float | None:
+    if value is None:
+        return None
+    v = float(value)
+    if not v >= 0:
+        raise ParameterError(f"{name} must be >= 0, got {value!r}")
+    return v

@@ -1,0 +1,123 @@
+"""biasedmin.mcp against scikit-image's MCP / MCP_Geometric / route_through_array on random cost arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
+import biasedmin as bm
+from biasedmin import mcp as ours
+
+skg = pytest.importorskip("skimage.graph", reason="scikit-image is the reference")
+
+
+@st.composite
+def cost_arrays(draw):
+    ndim = draw(st.integers(1, 3))
+    shape = tuple(draw(st.lists(st.integers(1, 6 if ndim < 3 else 4), min_size=ndim, max_size=ndim)))
+    n = int(np.prod(shape))
+    values = draw(st.lists(st.sampled_from([0.0, 0.5, 1.0, 2.0, 3.0, 7.5, np.inf, -1.0]), min_size=n, max_size=n))
+    costs = np.array(values).reshape(shape)
+    free = np.argwhere(np.isfinite(costs) & (costs >= 0))
+    if free.size == 0:
+        costs.flat[0] = 1.0
+        free = np.argwhere(np.isfinite(costs) & (costs >= 0))
+    picks = draw(st.lists(st.integers(0, len(free) - 1), min_size=1, max_size=3))
+    return costs, [tuple(int(i) for i in free[p]) for p in picks]
+
+
+def _pair(geometric: bool):
+    return (ours.MCP_Geometric, skg.MCP_Geometric) if geometric else (ours.MCP, skg.MCP)
+
+
+@settings(max_examples=200, deadline=None)
+@given(cost_arrays(), st.booleans(), st.booleans())
+def test_cumulative_costs_match_scikit_image(case, geometric, fully):
+    costs, starts = case
+    mine, theirs = _pair(geometric)
+    m, s = mine(costs, fully_connected=fully), theirs(costs, fully_connected=fully)
+    got, tb = m.find_costs(starts)
+    want, tb_ref = s.find_costs(starts)
+    assert got.shape == want.shape and got.dtype == want.dtype
+    assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    tb_ref = np.asarray(tb_ref)
+    assert tb.dtype == tb_ref.dtype
+    assert np.array_equal(tb == -2, tb_ref == -2) and np.array_equal(tb == -1, tb_ref == -1)
+    assert np.array_equal(np.asarray(m.offsets), np.asarray(s.offsets))
+    for end in map(tuple, np.argwhere(np.isfinite(got))):
+        path = m.traceback(end)
+        assert path[0] in starts and path[-1] == end
+        assert_allclose(_cost_of(costs, path, geometric), got[end], rtol=1e-12, atol=1e-12)
+
+
+def _cost_of(costs, path, geometric):
+    if not geometric:
+        return sum(costs[p] for p in path)
+    steps = zip(path, path[1:], strict=False)
+    return sum(np.linalg.norm(np.subtract(b, a)) * (costs[a] + costs[b]) / 2 for a, b in steps)
+
+
+@settings(max_examples=80, deadline=None)
+@given(cost_arrays(), st.booleans(), st.sampled_from([None, 0.75, 2.0]), st.data())
+def test_ends_and_step_limits_match_scikit_image(case, geometric, max_step, data):
+    costs, starts = case
+    ends = [tuple(int(i) for i in np.unravel_index(k, costs.shape))
+            for k in data.draw(st.lists(st.integers(0, costs.size - 1), min_size=1, max_size=3))]
+    mine, theirs = _pair(geometric)
+    got, _ = mine(costs).find_costs(starts, ends, max_step_cost=max_step)
+    want, _ = theirs(costs).find_costs(starts, ends, max_step_cost=max_step)
+    for e in ends:
+        assert_allclose(got[e], want[e], rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(cost_arrays(), st.booleans(), st.booleans())
+def test_route_through_array_matches_scikit_image(case, geometric, fully):
+    costs, starts = case
+    reach, _ = skg.MCP(costs, fully_connected=fully).find_costs(starts[:1])
+    ends = np.argwhere(np.isfinite(reach))
+    end = tuple(int(i) for i in ends[-1])
+    path, cost = ours.route_through_array(costs, starts[0], end, fully_connected=fully, geometric=geometric)
+    _, want = skg.route_through_array(costs, starts[0], end, fully_connected=fully, geometric=geometric)
+    assert_allclose(cost, want, rtol=1e-12, atol=1e-12)
+    assert path[0] == starts[0] and path[-1] == end
+
+
+def test_sampling_scales_geometric_moves():
+    costs = np.random.default_rng(0).uniform(0.5, 2.0, (7, 5, 4))
+    got, _ = ours.MCP_Geometric(costs, sampling=(2.0, 1.0, 0.5)).find_costs([(0, 0, 0)])
+    want, _ = skg.MCP_Geometric(costs, sampling=(2.0, 1.0, 0.5)).find_costs([(0, 0, 0)])
+    assert_allclose(got, want, rtol=1e-12)
+
+
+def test_custom_offsets():
+    costs = np.ones((6, 6))
+    knight = [(1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)]
+    got, _ = ours.MCP(costs, offsets=knight).find_costs([(0, 0)])
+    want, _ = skg.MCP(costs, offsets=knight).find_costs([(0, 0)])
+    assert_allclose(got, want)
+
+
+@pytest.mark.parametrize(("call", "match"), [
+    (lambda: ours.MCP(np.ones((3, 3))).find_costs([(3, 0)]), "outside"),
+    (lambda: ours.MCP(np.array([[1.0, np.inf]])).find_costs([(0, 1)]), "cannot be a start"),
+    (lambda: ours.MCP(np.array([[1.0, np.nan]])), "NaN"),
+    (lambda: ours.MCP(np.ones((2, 2)), offsets=[(0, 0)]), "zero move"),
+    (lambda: ours.MCP(np.ones((2, 2)), offsets=[(1, 0, 0)]), "2-tuples"),
+    (lambda: ours.MCP_Geometric(np.ones((2, 2)), sampling=(1.0, -1.0)), "sampling"),
+    (lambda: ours.MCP(np.ones((2, 2))).traceback((1, 1)), "find_costs"),
+    (lambda: ours.MCP(np.ones((2, 2))).find_costs([(0, 0)], max_coverage=0), "max_coverage"),
+])
+def test_bad_input_is_a_clear_error(call, match):
+    with pytest.raises(bm.BiasedMinError, match=match):
+        call()
+
+
+def test_unreachable_end_is_named():
+    m = ours.MCP(np.array([[1.0, np.inf, 1.0]]))
+    m.find_costs([(0, 0)])
+    with pytest.raises(bm.DestinationError, match=r"\(0, 2\)"):
+        m.traceback((0, 2))
