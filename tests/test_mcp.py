@@ -121,3 +121,20 @@ def test_unreachable_end_is_named():
     m.find_costs([(0, 0)])
     with pytest.raises(bm.DestinationError, match=r"\(0, 2\)"):
         m.traceback((0, 2))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(2, 3), st.integers(0, 2), st.data())
+def test_spath_shortest_path_matches_scikit_image(ndim, reach, data):
+    shape = tuple(data.draw(st.lists(st.integers(2, 5), min_size=ndim, max_size=ndim)))
+    arr = np.array(data.draw(st.lists(st.sampled_from([0.0, 1.0, 2.5, 4.0, 9.0]), min_size=int(np.prod(shape)),
+                                      max_size=int(np.prod(shape))))).reshape(shape)
+    axis = data.draw(st.integers(-ndim, ndim - 1))
+    path, cost = ours.shortest_path(arr, reach=reach, axis=axis)
+    want_path, want_cost = skg.shortest_path(arr, reach=reach, axis=axis)
+    assert_allclose(cost, want_cost, rtol=1e-12, atol=1e-12)
+    assert np.shape(path) == np.shape(want_path)
+    cells, _ = ours.shortest_path(arr, reach=reach, axis=axis, output_indexlist=True)
+    ax = axis % ndim
+    assert [c[ax] for c in cells] == list(range(arr.shape[ax]))
+    assert_allclose(sum(abs(arr[b] - arr[a]) for a, b in zip(cells, cells[1:], strict=False)), cost, atol=1e-12)

@@ -39,7 +39,7 @@ import scipy.sparse as sp
 from ._trees import FromSources
 from .errors import DestinationError, MapFormatError, ParameterError
 
-__all__ = ["MCP", "MCP_Geometric", "route_through_array", "make_offsets"]
+__all__ = ["MCP", "MCP_Geometric", "MCP_Diff", "route_through_array", "shortest_path", "make_offsets"]
 
 START, UNREACHED = -1, -2  # scikit-image's traceback markers
 
@@ -251,6 +251,71 @@ class MCP_Geometric(MCP):  # noqa: N801  (scikit-image's name)
 
     def _start_cost(self, starts: np.ndarray) -> np.ndarray:
         return np.zeros(starts.size)
+
+
+class MCP_Diff(MCP):  # noqa: N801  (scikit-image's name)
+    """Paths whose cost is the summed absolute change of the array along them (``skimage.graph.spath``'s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.mcp import MCP_Diff
+    >>> costs, _ = MCP_Diff(np.array([[1.0, 4.0, 2.0]])).find_costs([(0, 0)])
+    >>> costs.tolist()
+    [[0.0, 3.0, 5.0]]
+    """
+
+    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        c = self.costs.ravel()
+        return np.abs(c[b] - c[a])
+
+    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
+        return np.zeros(starts.size)
+
+
+def shortest_path(arr: Any, reach: int = 1, axis: int = -1, output_indexlist: bool = False) -> tuple[Any, float]:
+    """The cheapest path across ``arr`` from its first to its last slice along ``axis``, each step one forward
+    along ``axis`` and at most ``reach`` along every other axis; cost = summed absolute change
+    (``skimage.graph.shortest_path``'s signature and return values).
+
+    Returns
+    -------
+    path : ndarray or list of tuples
+        The other axes' coordinates at each step (squeezed: 1-d for a 2-d ``arr``), or with
+        ``output_indexlist`` the n-d index tuples.
+    cost : float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.mcp import shortest_path
+    >>> heights = np.array([[0.0, 4.0, 9.0, 9.0], [5.0, 1.0, 3.0, 8.0], [9.0, 6.0, 7.0, 2.0]])
+    >>> path, cost = shortest_path(heights)  # one row per column; several paths tie here
+    >>> path.shape, cost
+    ((4,), 3.0)
+    """
+    a = _cost_array(arr)
+    if isinstance(reach, bool) or int(reach) != reach or reach < 0:
+        raise ParameterError(f"reach must be an integer >= 0, got {reach!r}")
+    if not -a.ndim <= axis < a.ndim:
+        raise ParameterError(f"axis {axis} is out of range for an array of {a.ndim} dimensions")
+    axis %= a.ndim
+    side = [np.arange(-int(reach), int(reach) + 1)] * (a.ndim - 1)
+    others = np.stack(np.meshgrid(*side, indexing="ij"), axis=-1).reshape(-1, a.ndim - 1)
+    offsets = np.insert(others, axis, 1, axis=1)
+    plane = [np.arange(n) for k, n in enumerate(a.shape) if k != axis]
+    cells = np.stack(np.meshgrid(*plane, indexing="ij"), axis=-1).reshape(-1, a.ndim - 1)
+    starts, ends = np.insert(cells, axis, 0, axis=1), np.insert(cells, axis, a.shape[axis] - 1, axis=1)
+    m = MCP_Diff(a, offsets=offsets)
+    costs, _ = m.find_costs(starts)
+    end_costs = costs[tuple(ends.T)]
+    if not np.isfinite(end_costs).any():
+        raise DestinationError(f"no path crosses the array along axis {axis}")
+    end = tuple(int(i) for i in ends[int(np.argmin(end_costs))])
+    path = m.traceback(end)
+    if not output_indexlist:
+        path = np.squeeze(np.delete(np.array(path), axis, axis=1))
+    return path, float(costs[end])
 
 
 def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connected: bool = True,
