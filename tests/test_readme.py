@@ -24,6 +24,7 @@ def test_readme_examples_run(tmp_path, monkeypatch, capsys):
     assert "[0. 4. 4. 3. 1. 2. 5. 6. 4. 7.]" in out
     assert "[10, 8, 3, 6, 5, 1]" in out and "[10, 8, 9, 4, 6, 5, 1]" in out
     assert "58.355 49" in out  # the shipped arena map: the length and cells the README's comment states
+    assert "[0. 1. 1.]" in out and "\n38\n" in out and "9.19238815542512" in out  # the drop-ins' comments
 
 
 def test_item26_readme_needs_no_shared_data():
