@@ -29,11 +29,16 @@ class FromSources:
         float64 weights, int32 indices, no diagonal; every stored entry is an edge (zeros too).
     directed : bool
         False: an edge can be walked both ways (the smaller weight of a pair counts).
+    symmetric : bool
+        The caller knows ``A`` equals its transpose (a networkx Graph's adjacency): used as it is.
     """
 
-    def __init__(self, A: sp.csr_array, directed: bool) -> None:
+    def __init__(self, A: sp.csr_array, directed: bool, symmetric: bool = False) -> None:
         self.n = A.shape[0]
-        if directed:
+        if symmetric:
+            self.A = A
+            self.graph = Graph(A.indptr, A.indices, A.data, directed=False)
+        elif directed:
             self.A = A
             # BMC gives distances TO the leaders along the rows; from the sources along A's edges is to the
             # leaders along the reversed edges: BMC runs on the reversed graph, whose own reverse (the rows

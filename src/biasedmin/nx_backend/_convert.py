@@ -11,6 +11,8 @@ predecessor of its node, as in networkx).
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable
+from itertools import chain
+from operator import methodcaller
 from typing import Any
 
 import numpy as np
@@ -24,11 +26,11 @@ __all__ = ["BiasedMinGraph", "Prepared", "prepared", "convert_from_nx", "convert
 class Prepared:
     """One weighting of a graph: node order, the forward adjacency and its solver (and the reversed one)."""
 
-    def __init__(self, nodes: list, index: dict, A: sp.csr_array) -> None:
+    def __init__(self, nodes: list, index: dict, A: sp.csr_array, symmetric: bool) -> None:
         self.nodes, self.index, self.A = nodes, index, A
         self.node_array = np.fromiter(nodes, dtype=object, count=len(nodes))  # fancy-indexed into dict keys
-        self.forward = FromSources(A, directed=True)
-        self._backward: FromSources | None = None
+        self.forward = FromSources(A, directed=True, symmetric=symmetric)
+        self._backward: FromSources | None = self.forward if symmetric else None
 
     @property
     def backward(self) -> FromSources:
@@ -83,10 +85,9 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     Raises NotImplementedError (networkx then runs its own code) for negative, NaN or infinite weights:
     BMC's equilibrium is a shortest-path distance only for finite weights >= 0.
     """
-    key = weight if (weight is None or isinstance(weight, str)) else None
-    cached = bg._prepared.get(key) if key is not None or weight is None else None
-    if cached is not None:
-        return cached
+    cacheable = weight is None or isinstance(weight, str)
+    if cacheable and weight in bg._prepared:
+        return bg._prepared[weight]
     G = bg.G
     nodes = list(G)
     index = {v: k for k, v in enumerate(nodes)}
@@ -96,18 +97,17 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
         k = int(np.flatnonzero(bad)[0])
         raise NotImplementedError(f"edge ({nodes[u[k]]!r}, {nodes[v[k]]!r}) has weight {w[k]}; the biasedmin "
                                   "backend needs finite weights >= 0")
-    order = np.lexsort((w, v, u))  # per pair the smallest weight first: parallel edges keep the minimum
-    u, v, w = u[order], v[order], w[order]
-    first = np.ones(u.size, dtype=bool)
-    first[1:] = (u[1:] != u[:-1]) | (v[1:] != v[:-1])
-    u, v, w = u[first], v[first], w[first]
+    # one entry per (tail, head) already: networkx keeps a node's neighbours in one dict (a MultiGraph's
+    # parallel edges in one keyed dict, reduced above), and the tails come in node order
     n = len(nodes)
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
     A = sp.csr_array((w, v.astype(np.int32), indptr), shape=(n, n))
-    prep = Prepared(nodes, index, A)
-    if weight is None or isinstance(weight, str):
-        bg._prepared[key] = prep
+    # an undirected graph read by attribute name is symmetric (both directions share one data dict)
+    symmetric = not G.is_directed() and not callable(weight)
+    prep = Prepared(nodes, index, A, symmetric)
+    if cacheable:
+        bg._prepared[weight] = prep
     return prep
 
 
@@ -115,16 +115,20 @@ def _edges(G: Any, index: dict, weight: Any) -> tuple[np.ndarray, np.ndarray, np
     """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out."""
     if callable(weight):
         return _edges_asked(G, index, weight)
-    # a name (or None): networkx's edge view reads the attribute in C-speed loops; parallel edges come one
-    # by one (the caller keeps the smallest) and an undirected edge once (mirrored here)
-    data = G.edges(data=weight, default=1) if weight is not None else ((a, b, 1) for a, b in G.edges())
-    a, b, w = zip(*data, strict=True) if G.number_of_edges() else ((), (), ())
-    u = np.fromiter(map(index.__getitem__, a), dtype=np.int64, count=len(a))
-    v = np.fromiter(map(index.__getitem__, b), dtype=np.int64, count=len(b))
-    w = _floats(w)
-    if not G.is_directed():
-        u, v, w = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w])
-    return u, v, w
+    # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, map, operator):
+    # no Python step per edge except the attribute read. A MultiGraph's pair takes its smallest edge.
+    adj = G._adj
+    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
+    u = np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
+    v = np.fromiter(map(index.__getitem__, chain.from_iterable(adj.values())), dtype=np.int64, count=u.size)
+    if weight is None:
+        return u, v, np.ones(u.size)
+    datas = chain.from_iterable(map(dict.values, adj.values()))
+    if G.is_multigraph():
+        ws = [min(e.get(weight, 1) for e in keyed.values()) for keyed in datas]
+    else:
+        ws = list(map(methodcaller("get", weight, 1), datas))
+    return u, v, _floats(ws)
 
 
 def _edges_asked(G: Any, index: dict, fn: Callable[[Any, Any, dict], Any]) -> tuple:
