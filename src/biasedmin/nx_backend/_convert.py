@@ -1,0 +1,155 @@
+"""networkx graphs as the backend sees them: the nx graph kept, its adjacency prepared once per weight.
+
+networkx caches the converted object on ``G.__networkx_cache__`` (and drops it when ``G`` changes), so a second
+call on the same graph costs only the solve. The conversion follows networkx's own edge rules
+(``_weight_function``): a string weight is the attribute with default 1, a MultiGraph takes the minimum over
+parallel edges, a callable ``weight(u, v, data)`` is asked for every direction of every edge and ``None`` from
+it hides the edge; ``weight=None`` means every edge counts 1. Self loops stay (a zero-weight one is a
+predecessor of its node, as in networkx).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable
+from itertools import chain
+from operator import methodcaller
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._trees import FromSources
+
+__all__ = ["BiasedMinGraph", "Prepared", "prepared", "convert_from_nx", "convert_to_nx"]
+
+
+class Prepared:
+    """One weighting of a graph: node order, the forward adjacency and its solver (and the reversed one)."""
+
+    def __init__(self, nodes: list, index: dict, A: sp.csr_array, symmetric: bool) -> None:
+        self.nodes, self.index, self.A = nodes, index, A
+        self.node_array = np.fromiter(nodes, dtype=object, count=len(nodes))  # fancy-indexed into dict keys
+        self.forward = FromSources(A, directed=True, symmetric=symmetric)
+        self._backward: FromSources | None = self.forward if symmetric else None
+
+    @property
+    def backward(self) -> FromSources:
+        """Distances to targets along the edges are distances from them along the reversed edges."""
+        if self._backward is None:
+            t = self.A.T.tocsr()
+            t.sort_indices()
+            self._backward = FromSources(t, directed=True)
+        return self._backward
+
+    def ids(self, nodes: list) -> np.ndarray:
+        return np.fromiter((self.index[v] for v in nodes), dtype=np.int64, count=len(nodes))
+
+
+class BiasedMinGraph:
+    """A networkx graph handed to the ``biasedmin`` backend (networkx's ``__networkx_backend__`` protocol)."""
+
+    __networkx_backend__ = "biasedmin"
+
+    def __init__(self, G: Any) -> None:
+        self.G = G
+        self._prepared: dict[Hashable, Prepared] = {}
+
+    def is_directed(self) -> bool:
+        return self.G.is_directed()
+
+    def is_multigraph(self) -> bool:
+        return self.G.is_multigraph()
+
+    def __contains__(self, node: Any) -> bool:
+        return node in self.G
+
+    def __len__(self) -> int:
+        return len(self.G)
+
+
+def convert_from_nx(graph: Any, *, edge_attrs: Any = None, node_attrs: Any = None, preserve_edge_attrs: bool = False,
+                    preserve_node_attrs: bool = False, preserve_graph_attrs: bool = False, name: str | None = None,
+                    graph_name: str | None = None) -> BiasedMinGraph:
+    """networkx's conversion hook: the graph is wrapped; its weights are read when a function asks for them."""
+    return graph if isinstance(graph, BiasedMinGraph) else BiasedMinGraph(graph)
+
+
+def convert_to_nx(obj: Any, *, name: str | None = None) -> Any:
+    """networkx's hook back: the wrapped graph (results are plain dicts, lists and numbers already)."""
+    return obj.G if isinstance(obj, BiasedMinGraph) else obj
+
+
+def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
+    """The adjacency of ``bg`` under ``weight`` (cached per weight name; callables are asked each call).
+
+    Raises NotImplementedError (networkx then runs its own code) for negative, NaN or infinite weights:
+    BMC's equilibrium is a shortest-path distance only for finite weights >= 0.
+    """
+    cacheable = weight is None or isinstance(weight, str)
+    if cacheable and weight in bg._prepared:
+        return bg._prepared[weight]
+    G = bg.G
+    nodes = list(G)
+    index = {v: k for k, v in enumerate(nodes)}
+    u, v, w = _edges(G, index, weight)
+    bad = ~np.isfinite(w) | (w < 0)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise NotImplementedError(f"edge ({nodes[u[k]]!r}, {nodes[v[k]]!r}) has weight {w[k]}; the biasedmin "
+                                  "backend needs finite weights >= 0")
+    # one entry per (tail, head) already: networkx keeps a node's neighbours in one dict (a MultiGraph's
+    # parallel edges in one keyed dict, reduced above), and the tails come in node order
+    n = len(nodes)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
+    A = sp.csr_array((w, v.astype(np.int32), indptr), shape=(n, n))
+    # an undirected graph read by attribute name is symmetric (both directions share one data dict)
+    symmetric = not G.is_directed() and not callable(weight)
+    prep = Prepared(nodes, index, A, symmetric)
+    if cacheable:
+        bg._prepared[weight] = prep
+    return prep
+
+
+def _edges(G: Any, index: dict, weight: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out."""
+    if callable(weight):
+        return _edges_asked(G, index, weight)
+    # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, map, operator):
+    # no Python step per edge except the attribute read. A MultiGraph's pair takes its smallest edge.
+    adj = G._adj
+    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
+    u = np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
+    v = np.fromiter(map(index.__getitem__, chain.from_iterable(adj.values())), dtype=np.int64, count=u.size)
+    if weight is None:
+        return u, v, np.ones(u.size)
+    datas = chain.from_iterable(map(dict.values, adj.values()))
+    if G.is_multigraph():
+        ws = [min(e.get(weight, 1) for e in keyed.values()) for keyed in datas]
+    else:
+        ws = list(map(methodcaller("get", weight, 1), datas))
+    return u, v, _floats(ws)
+
+
+def _edges_asked(G: Any, index: dict, fn: Callable[[Any, Any, dict], Any]) -> tuple:
+    """A weight callable is asked, as networkx asks it, for each direction ``fn(u, v, G[u][v])``."""
+    us, vs, ws = [], [], []
+    for a, nbrs in G._adj.items():
+        ia = index[a]
+        for b, data in nbrs.items():
+            c = fn(a, b, data)
+            if c is None:
+                continue
+            us.append(ia)
+            vs.append(index[b])
+            ws.append(c)
+    return np.array(us, dtype=np.int64), np.array(vs, dtype=np.int64), _floats(ws)
+
+
+def _floats(values: Any) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise NotImplementedError("edge weights that are not numbers: left to networkx") from None
+
+
