@@ -30,7 +30,7 @@ grid = bm.datasets.floor_plan(200, 300, seed=3)
 goal = tuple(int(v) for v in np.argwhere(grid.free)[0])
 tile = 100
 t0 = time.perf_counter()
-field = bm.solve(grid, [goal], backend="dask", client=client, chunks=tile)  # 2 x 3 tiles
+field = bm.solve(grid, [goal], backend="dask", backend_options={"client": client, "chunks": tile})  # 2 x 3 tiles
 seconds = time.perf_counter() - t0  # includes the workers' first load of the compiled kernels
 dist = field.gather()
 exact = bm.solve(grid, [goal]).distances

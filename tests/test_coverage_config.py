@@ -49,8 +49,10 @@ def test_fields_are_documented_one_by_one():
 
 def test_unknown_and_removed_options_are_refused_not_ignored():
     grid = bm.GridMap(np.ones((3, 4), bool), connectivity=4)
-    with pytest.raises(bm.ParameterError, match="unknown coverage option 'turn_weigth'"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'turn_weigth'"):  # as any function
         bm.cover(grid, (0, 0), turn_weigth=1.0)
+    with pytest.raises(bm.ParameterError, match="unknown coverage option 'turn_weigth'"):
+        bm.CoverageConfig().replace(turn_weigth=1.0)
     with pytest.raises(bm.ParameterError, match="overlap_guard"):
         bm.cover(grid, (0, 0), overlap_guard=False)
     with pytest.raises(bm.ParameterError, match="turn_rate"):

@@ -7,6 +7,7 @@ and runs the strategies in turn: the incremental planner (with its portfolio of 
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -390,8 +391,8 @@ def cover(grid: GridMap, start: Any, policy: str = "smooth", tool: int = 1, conn
         Tuning weights and the robot's figures (default: ``CoverageConfig()``).
     **options
         Fields of :class:`CoverageConfig` overriding ``config`` (``speed=0.5``, ``rank_tours=0``, ...); checked
-        like the config. A name that is no field (or one that no longer exists, such as ``omega``) is a
-        :class:`~biasedmin.errors.ParameterError`.
+        like the config. A name that is no field is a TypeError, as for any function; one that no longer
+        exists (``omega``, ``overlap_guard``) is a :class:`~biasedmin.errors.ParameterError` saying what replaced it.
 
     Returns
     -------
@@ -420,6 +421,11 @@ def cover(grid: GridMap, start: Any, policy: str = "smooth", tool: int = 1, conn
     for name, why in REMOVED.items():
         if name in options:
             raise ParameterError(f"cover() no longer takes {name}=: {why}")
+    fields = {f.name for f in dataclasses.fields(CoverageConfig)}
+    for name in options:
+        if name not in fields:  # as Python says it for any function: not a coverage option at all
+            raise TypeError(f"cover() got an unexpected keyword argument {name!r} (not a field of CoverageConfig: "
+                            f"{sorted(fields)})")
     if config is not None and not isinstance(config, CoverageConfig):
         raise ParameterError(f"config must be a CoverageConfig, got {type(config).__name__}")
     cfg = (config or CoverageConfig()).replace(**options) if options else config
