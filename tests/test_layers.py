@@ -29,13 +29,13 @@ LAYERS: list[tuple[str, ...]] = [
     # model
     ("graph", "grid"),
     # formats and the paper's equations, both over the model only
-    ("io", "protocol"),
+    ("io", "protocol", "costmap"),
     # engines (interchangeable implementations of the operations)
     ("engines",),
     # api: the entry points and their one validation path
     ("_validation", "options", "solve", "simulate", "iterate", "field", "consensus"),
     # apps and built-in data (over the api and the model)
-    ("maze", "coverage", "datasets", "_mazes", "_floorplans"),
+    ("maze", "coverage", "datasets", "_mazes", "_floorplans", "csgraph", "mcp", "nx_backend", "_trees"),
     # figures and videos: never imported by the layers above
     ("viz",),
     # the command line, the paper's demo, and the package's public facade

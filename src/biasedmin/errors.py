@@ -50,12 +50,15 @@ class MapFormatError(BiasedMinError):
 
     Examples
     --------
-    >>> import numpy as np, biasedmin as bm
+    >>> import os, tempfile, biasedmin as bm
+    >>> path = os.path.join(tempfile.mkdtemp(), "map.png")
+    >>> with open(path, "wb") as fh:
+    ...     _ = fh.write(b"not an image")
     >>> try:
-    ...     bm.GridMap(np.ones((2, 2), bool), connectivity=6)
+    ...     bm.GridMap.from_image(path)
     ... except bm.MapFormatError as err:
-    ...     print(err)
-    connectivity must be 4 or 8, got 6
+    ...     print(type(err).__name__, "map.png" in str(err))
+    MapFormatError True
     """
 
     def __init__(self, message: str, path: object | None = None, line: int | None = None) -> None:

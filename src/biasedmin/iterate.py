@@ -43,9 +43,9 @@ class IterationResult:
     --------
     >>> import biasedmin as bm
     >>> g, dest = bm.datasets.paper_graph()
-    >>> res = bm.iterate(g, dest)
+    >>> res = bm.iterate(g, dest)  # from +inf: exact after the hop depth of the tree, plus one round
     >>> res.rounds, res.converged, res.final.tolist()
-    (8, True, [0.0, 4.0, 4.0, 3.0, 1.0, 2.0, 5.0, 6.0, 4.0, 7.0])
+    (6, True, [0.0, 4.0, 4.0, 3.0, 1.0, 2.0, 5.0, 6.0, 4.0, 7.0])
     """
 
     final: np.ndarray

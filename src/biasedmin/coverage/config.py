@@ -173,6 +173,13 @@ class CoverageConfig:
     turn_rate : float
         Turn rate of the robot [rad/s] (IPA's 0.52), for the estimated time T.
 
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> config = bm.CoverageConfig(speed=0.5, turn_rate=1.0)
+    >>> plan = bm.cover(bm.datasets.open_rectangle(6, 8), (1, 1), config=config)
+    >>> plan.metrics["coverage_ratio"], config.replace(speed=0.2).speed
+    (1.0, 0.2)
     """
 
     sink: str = "far"
