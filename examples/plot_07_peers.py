@@ -3,7 +3,7 @@ Coming from scipy, networkx or scikit-image
 ===========================================
 
 The calls of :doc:`/peers`, executed: each biasedmin answer is compared with the peer library's on the same
-input. (Drop-in modules with the peers' own signatures are planned; these are today's mappings.)
+input. (For the peers' own signatures see ``biasedmin.csgraph``, the networkx backend and ``biasedmin.mcp``.)
 """
 
 # %%
