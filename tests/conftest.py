@@ -13,3 +13,55 @@ def shared_data() -> Path:
     if not data.is_dir():
         pytest.skip(f"shared data folder not found at {data} (tests on real maps need ../shared)")
     return data
+
+
+class Served:
+    """A ``biasedmin serve`` subprocess on a free port: ``url`` (with the token), ``base``, ``token``."""
+
+    def __init__(self, proc, url: str) -> None:
+        self.proc, self.url = proc, url
+        self.base, _, self.token = url.partition("?token=")
+
+    def stop(self) -> int:
+        """Ctrl-C (SIGINT), as a person would; the exit code."""
+        import signal
+        import subprocess
+
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode
+
+
+def start_server(*args: str, timeout: float = 180.0) -> Served:
+    """Start ``python -m biasedmin serve --port 0 --no-browser ARGS`` and wait for its one line."""
+    import os
+    import selectors
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "biasedmin", "serve", "--port", "0", "--no-browser", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    t0 = time.monotonic()
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    line = proc.stdout.readline() if sel.select(timeout) else ""
+    if "biasedmin serving at " not in line:
+        proc.kill()
+        raise RuntimeError(f"the server did not start ({time.monotonic() - t0:.0f} s): {line!r} "
+                           f"{proc.stderr.read()[-2000:]}")
+    return Served(proc, line.split("biasedmin serving at ", 1)[1].strip())
+
+
+@pytest.fixture(scope="module")
+def served():
+    """A server for the tests of one module (started once, stopped with Ctrl-C at the end)."""
+    s = start_server()
+    yield s
+    s.stop()

@@ -774,6 +774,31 @@ def cover(
             console.print(f"wrote        {result[key]}")
 
 
+@app.command()
+def serve(
+    map_file: Path | None = typer.Argument(None, metavar="[MAP]", help="map shown first (image, ROS .yaml or "
+                                           "MovingAI .map); default: the paper's maze"),
+    port: int = typer.Option(8765, "--port", metavar="N", help="port to listen on (0: a free one)"),
+    host: str = typer.Option("127.0.0.1", "--host", metavar="ADDR",
+                             help="address to listen on; anything but loopback is reachable from other machines"),
+    no_browser: bool = typer.Option(False, "--no-browser", metavar="", help="do not open the page in a browser"),
+) -> None:
+    """A local web page: draw or load a map, click destinations, watch the BMC wave, paths and coverage.
+
+    Prints one line with the page's address and its token (every request needs it); Ctrl-C stops it.
+    """
+    from .serve import MapChoice
+    from .serve import serve as bm_serve
+
+    initial = None
+    if map_file is not None:
+        reading = _load_map(map_file, None, True)
+        initial = MapChoice(reading.grid, map_file.name, unit=reading.summary["unit"],
+                            summary={k: v for k, v in reading.summary.items() if k not in ("file", "image")})
+    bm_serve(initial, host=host, port=port, open_browser=not no_browser,
+             say=lambda line: print(line, flush=True))
+
+
 @app.command("compile")
 def compile_kernels(
     only: list[str] = typer.Option([], "--only", help="compile for these parts only (repeatable): solve, "
