@@ -108,7 +108,11 @@ def make_app(token: str, initial: MapChoice | None = None) -> TokenGuard:
         finally:
             await session.close()  # a closed tab stops its simulation
 
+    async def favicon(request: Any) -> Response:
+        return Response(status_code=204)
+
     return TokenGuard(Starlette(routes=[Route("/", index), Route("/static/{name}", static),
+                                        Route("/favicon.ico", favicon),
                                         WebSocketRoute("/ws", ws)]), token)
 
 

@@ -49,7 +49,7 @@ def pack(header: dict, *arrays: np.ndarray) -> bytes:
     (0, 0)
     """
     parts = [{"dtype": str(a.dtype), "size": int(a.size)} for a in arrays]
-    head = json.dumps({**header, "parts": parts}).encode()
+    head = json.dumps({**header, "parts": parts}, allow_nan=False).encode()
     head += b" " * (-len(head) % 4)
     out = [len(head).to_bytes(4, "little"), head]
     for a in arrays:
@@ -287,8 +287,9 @@ class Session:
         net = self.net
         x = net.states.astype(np.float32)
         x[net.cut_off] = np.nan  # cut off from every destination: no equilibrium, shown as such
+        err = net.error()  # inf until the wave has reached every cell that can be reached
         head = {"type": "frame", "n": self.frames_sent + 1, "time": net.time, "round": net.round,
-                "error": net.error(), "dropped": self.dropped}
+                "error": err if math.isfinite(err) else None, "dropped": self.dropped}
         return pack(head, x.ravel())
 
     async def op_play(self, msg: dict) -> None:
@@ -348,9 +349,10 @@ class Session:
                     except asyncio.CancelledError:  # a thread cannot be stopped: let its rounds end first,
                         await work                   # so that nothing runs once close() returns
                         raise
-                    if self.sim["auto"]:  # rounds per frame from the measured cost of a round
+                    if self.sim["auto"]:  # the wave crosses the map in ~4 s, within the frame's time budget
                         per_round = max(1e-6, (loop.time() - t1) / k)
-                        self.sim["speed"] = int(min(max(1, 0.7 / MAX_FPS / per_round), 2 * k, 1000))
+                        watchable = math.ceil(sum(self.net.shape) / (4 * MAX_FPS))
+                        self.sim["speed"] = int(max(1, min(0.7 / MAX_FPS / per_round, 2 * k, watchable)))
                 if self.frames_sent - self.acked < MAX_IN_FLIGHT:
                     await self._emit(frame)
                 else:

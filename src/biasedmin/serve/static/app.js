@@ -55,6 +55,7 @@ function onBinary(buf) {
     canvas.dataset.rows = h.rows; canvas.dataset.cols = h.cols;
     $("map-name").textContent = `${h.name}: ${h.rows} x ${h.cols} cells, ${h.connectivity}-connected`;
     $("frames").textContent = "0"; $("sim-time").textContent = "0";
+    S.result = null; $("result").textContent = ""; $("summary").textContent = ""; $("metrics").innerHTML = "";
     img.width = h.cols; img.height = h.rows;
     layout(); paint();
   } else if (h.type === "field") {
@@ -186,8 +187,8 @@ function colourbar(vmax) {
   $("cb-min").textContent = vmax === null ? "" : "0";
 }
 
-function drive() {  // the robot follows the coverage path: the whole run in about 8 s
-  const per = Math.max(1, Math.ceil(S.cover.length / 480));
+function drive() {  // the robot follows the coverage path: the whole run in about 4 s
+  const per = Math.max(1, Math.ceil(S.cover.length / 240));
   const tick = () => {
     if (!S.cover || S.coverStep >= S.cover.length - 1) return;
     S.coverStep = Math.min(S.cover.length - 1, S.coverStep + per);
