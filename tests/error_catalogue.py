@@ -23,6 +23,7 @@ except ImportError:  # pragma: no cover
     from click.exceptions import UsageError
 
 import biasedmin as bm
+from biasedmin.serve import maps as serve_maps
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,28 @@ def _simulate_maze(**kwargs: object) -> object:
     from biasedmin.maze import simulate_maze
 
     return simulate_maze(_open(), [(0, 0)], **kwargs)
+
+
+def _upload(files: dict[str, bytes], limit: int | None = None) -> object:
+    """``biasedmin.serve``'s reading of an upload (what the page sends: names and base64 data)."""
+    import base64
+
+    from biasedmin.serve.maps import UPLOAD_LIMIT, read_upload
+
+    sent = [{"name": k, "data": base64.b64encode(v).decode()} for k, v in files.items()]
+    return read_upload(sent, UPLOAD_LIMIT if limit is None else limit)
+
+
+def _port_in_use() -> object:
+    """``biasedmin serve`` on a port another socket holds."""
+    import socket
+
+    from biasedmin.serve.app import bind
+
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen(1)
+        return bind("127.0.0.1", held.getsockname()[1])
 
 
 def _entries() -> list[Entry]:
@@ -479,6 +502,29 @@ def _entries() -> list[Entry]:
         C("cli-ros-bad-origin", "ROS YAML with a two-number origin (the message keeps (x, y, yaw))",
           ["solve", "{tmp}/badorigin.yaml", "--start", "0,0", "--goal", "2,3"], M,
           "'origin' must be a list of three numbers (x, y, yaw), got [0.0, 0.0]"),
+        # ---------------------------------------------------------------- biasedmin serve (the page)
+        C("serve-bad-port", "serve --port 70000",
+          ["serve", "--port", "70000", "--no-browser"], P, "--port must be an integer in 0..65535"),
+        C("serve-missing-map", "serve MAP that does not exist",
+          ["serve", "{tmp}/missing.map", "--no-browser"], M, "file not found"),
+        E("serve-port-in-use", "serve", "serve on a port another program listens on",
+          lambda t: _port_in_use(), P, "pass another --port (0 picks a free one)"),
+        E("serve-upload-too-large", "serve", "an upload over the size limit",
+          lambda t: _upload({"m.pgm": b"P5\n4 3\n255\n" + bytes(12)}, limit=8), M, "upload too large"),
+        E("serve-upload-yaml-image-elsewhere", "serve", "an uploaded ROS YAML naming a server file as its image",
+          lambda t: _upload({"m.yaml": GOOD_YAML.replace("m.pgm", "/etc/hostname").encode()}), M,
+          "which was not uploaded with it"),
+        E("serve-upload-no-map", "serve", "an upload with no map file (a .txt)",
+          lambda t: _upload({"notes.txt": b"hello"}), M, "no map files in the upload"),
+        E("serve-upload-bad-map", "serve", "an uploaded MovingAI map with a wrong row count (the reader's error)",
+          lambda t: _upload({"broken.map": b"type octile\nheight 2\nwidth 3\nmap\n..\n"}), M,
+          "broken.map:6: wrong row count"),
+        E("serve-unknown-builtin", "serve", "a built-in map name the page does not have",
+          lambda t: serve_maps.builtin_map("moon"), P,
+          "unknown built-in map 'moon'"),
+        E("serve-blank-too-big", "serve", "a blank grid of 5000 rows",
+          lambda t: serve_maps.blank_map(5000, 10), P,
+          "rows must be an integer in 4..2048"),
         C("cli-demo-out-not-empty", "demo --out into a non-empty folder, without --force",
           ["demo", "--out", "{tmp}"], bm.OutputError, "folder is not empty; pass --force"),
     ]
