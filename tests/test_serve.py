@@ -193,3 +193,30 @@ def test_session_solve_matches_bm_solve_and_a_live_wall_cuts_cells_off():
     assert np.array_equal(s.net.cut_off, gone) and gone[1, 1]
     frame = page.frames[-1]
     assert frame["type"] == "frame" and frame["round"] == 2
+
+
+def test_tied_paths_match_networkx_and_every_dynamics_mode_steps():
+    nx = pytest.importorskip("networkx")
+
+    async def scenario() -> tuple:
+        page = _Page()
+        s = Session(page.text, page.binary)
+        await s.handle({"op": "blank", "rows": 4, "cols": 4, "connectivity": 4})
+        for op, cell in (("start", [0, 0]), ("goal", [3, 3])):
+            await s.handle({"op": op, "cell": cell})
+        await s.handle({"op": "solve", "all_paths": True})
+        times = {}
+        for mode in ("continuous", "synchronous", "asynchronous"):
+            await s.handle({"op": "reset"})
+            await s.handle({"op": "step", "mode": mode, "eps": 0.25, "loss": 0.1 if mode == "asynchronous" else 0})
+            times[mode] = (s.net.mode, page.frames[-1]["time"])
+        return page, times
+
+    page, times = asyncio.run(scenario())
+    res = [t["result"] for t in page.texts if t["type"] == "result"][-1]
+    want = {tuple(map(tuple, p)) for p in nx.all_shortest_paths(nx.grid_2d_graph(4, 4), (0, 0), (3, 3))}
+    assert {tuple(map(tuple, p)) for p in res["ties"]} == want and len(want) == 20
+    assert res["length"] == 6.0 and not res["ties_capped"]
+    assert times == {"continuous": ("continuous", 0.25), "synchronous": ("discrete", 0.25),
+                     "asynchronous": ("discrete", 0.25)}
+    assert not [t for t in page.texts if t["type"] == "error"]

@@ -77,7 +77,7 @@ def make_app(token: str, initial: MapChoice | None = None) -> TokenGuard:
     'TokenGuard'
     """
     async def index(request: Any) -> Response:
-        html = _static("index.html").decode().replace("{{TOKEN}}", token)
+        html = _static("index.html").decode().replace("{{TOKEN}}", token).replace("{{UPLOAD_LIMIT}}", str(UPLOAD_LIMIT))
         resp = Response(html, media_type="text/html")
         resp.set_cookie(COOKIE, token, httponly=True, samesite="strict")
         return resp

@@ -32,6 +32,8 @@ MODES = ("continuous", "synchronous", "asynchronous")
 MAX_IN_FLIGHT = 2
 #: Upper bound of the frame rate (frames per second) of a simulation.
 MAX_FPS = 30.0
+#: While the page is behind, the simulation waits this long (s) for an acknowledgement before the next step.
+SLOW_PAGE_WAIT = 0.1
 #: Tied shortest paths sent at most (``all_paths``).
 MAX_TIES = 32
 
@@ -105,6 +107,7 @@ class Session:
         self.acked = 0
         self.dropped = 0
         self.solved = False
+        self.acked_event = asyncio.Event()
 
     # ------------------------------------------------------------------ answers
     async def send(self, kind: str, **payload: Any) -> None:
@@ -135,6 +138,7 @@ class Session:
             op = msg["op"]
             if op == "ack":  # the page drew a frame: no lock, it must never wait for the simulation
                 self.acked = max(self.acked, int(msg.get("n", 0)))
+                self.acked_event.set()
                 return
             handler = getattr(self, f"op_{op}", None) if op.isidentifier() else None
             if handler is None:
@@ -355,9 +359,14 @@ class Session:
                         self.sim["speed"] = int(max(1, min(0.7 / MAX_FPS / per_round, 2 * k, watchable)))
                 if self.frames_sent - self.acked < MAX_IN_FLIGHT:
                     await self._emit(frame)
-                else:
-                    self.dropped += 1
-                await asyncio.sleep(max(0.0, 1.0 / MAX_FPS - (loop.time() - t0)))
+                    await asyncio.sleep(max(0.0, 1.0 / MAX_FPS - (loop.time() - t0)))
+                else:  # the page is behind: this state is dropped (the next replaces it); give the page's
+                    self.dropped += 1  # machine the CPU for a while rather than racing ahead
+                    self.acked_event.clear()
+                    try:
+                        await asyncio.wait_for(self.acked_event.wait(), timeout=SLOW_PAGE_WAIT)
+                    except TimeoutError:
+                        pass
         except asyncio.CancelledError:
             raise
         except BiasedMinError as exc:

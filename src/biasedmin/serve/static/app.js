@@ -8,6 +8,10 @@ for (let i = 0; i < VIRIDIS_HEX.length; i += 6) {
 }
 const OBSTACLE = [45, 45, 45], UNREACHED = [230, 230, 230], CUTOFF = [227, 119, 194], FREE = [255, 255, 255];
 const COVERED = [120, 200, 255];
+const rgba = (c) => (255 << 24) | (c[2] << 16) | (c[1] << 8) | c[0];   // little-endian ImageData pixel
+const LUT32 = Uint32Array.from(LUT, rgba);
+const P_OBST = rgba(OBSTACLE), P_UNREACHED = rgba(UNREACHED), P_CUT = rgba(CUTOFF), P_FREE = rgba(FREE);
+const P_COVERED = rgba(COVERED);
 const $ = (id) => document.getElementById(id);
 const token = document.body.dataset.token;
 const canvas = $("map-canvas"), ctx = canvas.getContext("2d");
@@ -125,28 +129,28 @@ function layout() {
 }
 window.addEventListener("resize", () => { layout(); draw(); });
 
-function colour(v, vmax) {
-  if (v !== v) return CUTOFF;
-  if (v === Infinity) return UNREACHED;
-  const t = vmax > 0 ? Math.min(1, Math.max(0, v / vmax)) : 0;
-  return LUT[Math.round(t * (LUT.length - 1))];
-}
-
-function paint() {  // the map layer (cells) into the off-screen image, then draw()
+function paint() {  // the map layer (cells) into the off-screen image, then draw(); one pass, no allocation
   if (!S.rows) return;
-  const n = S.rows * S.cols, data = ictx.createImageData(S.cols, S.rows), px = data.data;
+  const n = S.rows * S.cols;
+  if (!S.image || S.image.width !== S.cols || S.image.height !== S.rows) {
+    S.image = ictx.createImageData(S.cols, S.rows);
+    S.pix = new Uint32Array(S.image.data.buffer);
+  }
+  const px = S.pix, free = S.free;
   const layer = S.showing === "wave" ? S.wave : S.showing === "field" ? S.field : null;
-  const vmax = S.showing === "wave" ? S.waveMax : S.fieldMax;
-  for (let i = 0; i < n; i++) {
-    const c = !S.free[i] ? OBSTACLE : layer ? colour(layer[i], vmax) : FREE;
-    px[4 * i] = c[0]; px[4 * i + 1] = c[1]; px[4 * i + 2] = c[2]; px[4 * i + 3] = 255;
+  const vmax = S.showing === "wave" ? S.waveMax : S.fieldMax, top = LUT32.length - 1;
+  const k = vmax > 0 ? top / vmax : 0;
+  if (!layer) for (let i = 0; i < n; i++) px[i] = free[i] ? P_FREE : P_OBST;
+  else for (let i = 0; i < n; i++) {
+    const v = layer[i];
+    px[i] = !free[i] ? P_OBST : v !== v ? P_CUT : v === Infinity ? P_UNREACHED : LUT32[Math.min(top, Math.round(v * k))];
   }
-  if (S.cover) for (let k = 0; k < Math.min(S.coverStep, S.cover.length); k++) {
-    const [r, c] = S.cover[k], i = 4 * (r * S.cols + c);
-    px[i] = COVERED[0]; px[i + 1] = COVERED[1]; px[i + 2] = COVERED[2];
+  if (S.cover) for (let j = 0; j < Math.min(S.coverStep, S.cover.length); j++) {
+    const [r, c] = S.cover[j];
+    px[r * S.cols + c] = P_COVERED;
   }
-  for (const [r, c, v] of S.pending) { const i = 4 * (r * S.cols + c); px[i] = px[i + 1] = px[i + 2] = v ? 200 : 90; }
-  ictx.putImageData(data, 0, 0);
+  for (const [r, c, v] of S.pending) px[r * S.cols + c] = v ? 0xffc8c8c8 : 0xff5a5a5a;
+  ictx.putImageData(S.image, 0, 0);
   colourbar(layer ? vmax : null);
   draw();
 }
@@ -157,16 +161,26 @@ function draw() {
   ctx.imageSmoothingEnabled = false;
   ctx.clearRect(0, 0, W, H);
   ctx.drawImage(img, 0, 0, W, H);
-  const line = (path, colourStyle, width) => {
+  const line = (g, path, colourStyle, width) => {
     if (!path || path.length < 1) return;
-    ctx.strokeStyle = colourStyle; ctx.lineWidth = width; ctx.lineJoin = "round"; ctx.beginPath();
-    path.forEach(([r, c], k) => { const x = (c + 0.5) * sx, y = (r + 0.5) * sy; k ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
-    ctx.stroke();
+    g.strokeStyle = colourStyle; g.lineWidth = width; g.lineJoin = "round"; g.beginPath();
+    path.forEach(([r, c], k) => { const x = (c + 0.5) * sx, y = (r + 0.5) * sy; k ? g.lineTo(x, y) : g.moveTo(x, y); });
+    g.stroke();
   };
   const lw = Math.max(1.5, Math.min(sx, sy) * 0.45);
-  if (S.ties) for (const p of S.ties) line(p, "rgba(255,140,0,0.8)", lw);
-  line(S.path, "#e8112d", lw);
-  if (S.cover) line(S.cover.slice(0, S.coverStep + 1), "rgba(0,60,160,0.7)", Math.max(1, lw * 0.6));
+  // the paths change only with a result: drawn once into their own layer, not at every frame of the wave
+  const key = [W, H, S.path, S.ties].map((v) => (typeof v === "object" ? v && v.length : v)).join();
+  if (!S.overlay || S.overlayKey !== key || S.overlayPath !== S.path) {
+    S.overlay = S.overlay || document.createElement("canvas");
+    S.overlay.width = W; S.overlay.height = H;
+    const g = S.overlay.getContext("2d");
+    g.clearRect(0, 0, W, H);
+    if (S.ties) for (const p of S.ties) line(g, p, "rgba(255,140,0,0.8)", lw);
+    line(g, S.path, "#e8112d", lw);
+    S.overlayKey = key; S.overlayPath = S.path;
+  }
+  ctx.drawImage(S.overlay, 0, 0);
+  if (S.cover) line(ctx, S.cover.slice(0, S.coverStep + 1), "rgba(0,60,160,0.7)", Math.max(1, lw * 0.6));
   const dot = (cell, fill) => {
     if (!cell) return;
     const rad = Math.max(4, Math.min(sx, sy) * 1.2);
@@ -260,7 +274,14 @@ $("blank").addEventListener("click", () => {
 });
 $("upload").addEventListener("change", async (ev) => {
   clearError();
-  const files = [];
+  const files = [], limit = Number(document.body.dataset.uploadLimit);
+  let total = 0;
+  for (const f of ev.target.files) total += f.size;
+  if (total > limit) {  // the server's check and message, before sending megabytes for nothing
+    showError(`MapFormatError: upload too large: ${(total / 2 ** 20).toFixed(1)} MiB; the limit is ${(limit / 2 ** 20).toFixed(0)} MiB`);
+    ev.target.value = "";
+    return;
+  }
   for (const f of ev.target.files) {
     const bytes = new Uint8Array(await f.arrayBuffer());
     let bin = "";
