@@ -125,6 +125,41 @@ def test_a_wall_across_the_path_changes_it(page):
     _shot(page, "3-wall-changes-path")
 
 
+def test_live_walls_while_playing_cut_cells_off_and_the_drawn_map_downloads(page, tmp_path):
+    """After the wall test: play, then box the destination in; the rest of the grid is cut off (pink)."""
+    page.get_by_test_id("play").click()
+    page.wait_for_function("Number(document.querySelector('[data-testid=frames]').textContent) >= 3")
+    box = page.get_by_test_id("map-canvas").bounding_box()
+
+    def stroke(cells: list[tuple[int, int]]) -> None:
+        at = [(box["x"] + (c + 0.5) * box["width"] / 40, box["y"] + (r + 0.5) * box["height"] / 30) for r, c in cells]
+        page.mouse.move(*at[0])
+        page.mouse.down()
+        for xy in at[1:]:
+            page.mouse.move(*xy, steps=40)   # every cell on the way
+        page.mouse.up()
+
+    ring = [(12, 33), (12, 39), (18, 39), (18, 33), (12, 33)]
+    for a, b in zip(ring, ring[1:], strict=False):
+        stroke([a, b])
+    page.wait_for_function("""() => { const c = document.querySelector('[data-testid=map-canvas]');
+        const g = c.getContext('2d'), x = Math.floor(5.5 * c.width / 40), y = Math.floor(5.5 * c.height / 30);
+        const p = g.getImageData(x, y, 1, 1).data; return p[0] === 227 && p[1] === 119 && p[2] === 194; }""")
+    f1 = int(page.get_by_test_id("frames").text_content())
+    time.sleep(0.5)
+    assert int(page.get_by_test_id("frames").text_content()) > f1   # still streaming after the edits
+    assert page.get_by_test_id("error").is_hidden()
+    _shot(page, "3b-live-wall-cuts-off")
+    page.get_by_test_id("pause").click()
+    with page.expect_download() as dl:
+        page.get_by_test_id("download-map").click()
+    saved = tmp_path / "drawn.pgm"
+    dl.value.save_as(saved)
+    free = bm.io.load_map(saved).grid.free
+    assert free.shape == (30, 40) and not free[4:27, 20].any() and not free[12, 33:40].any()
+    assert free[5, 5] and free[15, 36] and int((~free).sum()) == 23 + 24
+
+
 def test_cover_the_floor_plan_completely(page):
     grid = builtin_map("floor_plan").grid
     _load(page, "floor_plan", grid.shape[0])
@@ -155,3 +190,16 @@ def test_bad_upload_shows_the_readers_error(page, tmp_path):
     _shot(page, "5-bad-upload")
     _load(page, "maze", 129)   # the server goes on
     assert page.get_by_test_id("error").is_hidden()
+
+
+def test_the_page_without_its_token_is_refused(page, served):
+    fresh = page.context.browser.new_context()   # no cookie: the tab above holds one, set by its token
+    try:
+        other = fresh.new_page()
+        assert other.goto(served.base).status == 403
+        assert other.goto(served.base + "?token=wrong").status == 403
+        assert "needs the token" in other.content()
+        _shot(other, "6-no-token-403")
+        assert other.goto(served.url).status == 200
+    finally:
+        fresh.close()
