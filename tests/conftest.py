@@ -51,12 +51,19 @@ def start_server(*args: str, timeout: float = 180.0) -> Served:
     t0 = time.monotonic()
     sel = selectors.DefaultSelector()
     sel.register(proc.stdout, selectors.EVENT_READ)
-    line = proc.stdout.readline() if sel.select(timeout) else ""
+    lines: list[str] = []
+    while len(lines) < 5 and time.monotonic() - t0 < timeout and sel.select(timeout):
+        lines.append(proc.stdout.readline())
+        if "biasedmin serving at " in lines[-1] or not lines[-1]:
+            break
+    line = lines[-1] if lines else ""
     if "biasedmin serving at " not in line:
         proc.kill()
         raise RuntimeError(f"the server did not start ({time.monotonic() - t0:.0f} s): {line!r} "
                            f"{proc.stderr.read()[-2000:]}")
-    return Served(proc, line.split("biasedmin serving at ", 1)[1].strip())
+    served = Served(proc, line.split("biasedmin serving at ", 1)[1].strip())
+    served.before = lines[:-1]
+    return served
 
 
 @pytest.fixture(scope="module")

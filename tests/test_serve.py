@@ -79,6 +79,21 @@ def test_two_tabs_have_their_own_maps_and_a_bad_upload_leaves_the_server_up(serv
     assert pts == {"type": "points", "start": [1, 1], "goals": []}   # tab a still has its maze
 
 
+def test_a_non_loopback_host_warns_and_the_one_line_is_the_address():
+    s = start_server("--host", "0.0.0.0")
+    try:
+        assert [x for x in s.before if x.startswith("warning: serving on 0.0.0.0")]
+        assert s.base.startswith("http://0.0.0.0:") and len(s.token) == 48
+        assert _status(s.url.replace("0.0.0.0", "127.0.0.1")) == 200
+    finally:
+        s.stop()
+    plain = start_server()
+    try:
+        assert plain.before == [] and plain.base.startswith("http://127.0.0.1:")
+    finally:
+        plain.stop()
+
+
 def test_ctrl_c_stops_the_server_cleanly():
     s = start_server()
     assert _status(s.url) == 200
@@ -220,3 +235,21 @@ def test_tied_paths_match_networkx_and_every_dynamics_mode_steps():
     assert times == {"continuous": ("continuous", 0.25), "synchronous": ("discrete", 0.25),
                      "asynchronous": ("discrete", 0.25)}
     assert not [t for t in page.texts if t["type"] == "error"]
+
+
+def test_serve_map_starts_every_tab_on_that_map():
+    arena = bm.datasets.sample_map_path("arena")
+    s = start_server(str(arena))
+    try:
+        async def first_map() -> tuple:
+            ws = s.base.replace("http://", "ws://") + "ws?token=" + s.token
+            async with connect(ws) as tab:
+                await tab.send(json.dumps({"op": "hello"}))
+                return _unpack(await tab.recv())
+
+        head, free = asyncio.run(first_map())
+    finally:
+        s.stop()
+    grid = bm.io.load_map(arena).grid
+    assert (head["name"], head["rows"], head["cols"]) == ("arena.map", *grid.shape)
+    assert np.array_equal(np.frombuffer(free[:grid.free.size], np.uint8).reshape(grid.shape), grid.free)
