@@ -776,14 +776,16 @@ def cover(
 
 @app.command()
 def serve(
-    map_file: Path | None = typer.Argument(None, metavar="[MAP]", help="map shown first (image, ROS .yaml or "
+    map_file: Path | None = typer.Argument(None, metavar="MAP", help="map shown first (image, ROS .yaml or "
                                            "MovingAI .map); default: the paper's maze"),
     port: int = typer.Option(8765, "--port", metavar="N", help="port to listen on (0: a free one)"),
     host: str = typer.Option("127.0.0.1", "--host", metavar="ADDR",
                              help="address to listen on; anything but loopback is reachable from other machines"),
     no_browser: bool = typer.Option(False, "--no-browser", metavar="", help="do not open the page in a browser"),
 ) -> None:
-    """A local web page: draw or load a map, click destinations, watch the BMC wave, paths and coverage.
+    """Watch BMC in a local web page: maps, paths, the wave, coverage.
+
+    Draw or load a map, click a start and destinations, solve, play the wave and change walls while it runs.
 
     Prints one line with the page's address and its token (every request needs it); Ctrl-C stops it.
     """

@@ -304,7 +304,7 @@ $("pause").addEventListener("click", () => send({ op: "pause" }));
 $("step").addEventListener("click", () => { clearError(); send({ op: "step", ...simParams() }); });
 $("reset").addEventListener("click", () => send({ op: "reset" }));
 for (const id of ["sim-mode", "eps", "loss", "delay"]) $(id).addEventListener("change", () => send({ op: "reset" }));
-$("cover").addEventListener("click", () => { clearError(); send({ op: "cover" }); });
+$("cover").addEventListener("click", () => { clearError(); $("summary").textContent = "planning the coverage ..."; send({ op: "cover" }); });
 
 // ------------------------------------------------------------------ downloads
 function save(blob, name) {
