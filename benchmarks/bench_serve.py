@@ -63,10 +63,10 @@ async def _measure(url: str, size: int, seconds: float) -> dict:
         out.update(solve_server_ms=statistics.median(server[1:]), solve_round_trip_ms=statistics.median(trip[1:]),
                    path_cells=len(res["path"]), length=res["length"])
 
-        async def play(ack_every: float) -> dict:
+        async def play(ack_every: float, mode: str = "synchronous") -> dict:
             await ws.send(json.dumps({"op": "reset"}))
             await until("status")
-            await ws.send(json.dumps({"op": "play", "mode": "synchronous", "eps": 0.01}))
+            await ws.send(json.dumps({"op": "play", "mode": mode, "eps": 0.01}))
             await until("status")
             t0 = last_ack = time.perf_counter()
             n, first, last, in_flight_max, pending = 0, None, None, 0, []
@@ -94,6 +94,7 @@ async def _measure(url: str, size: int, seconds: float) -> dict:
 
         out["fast_page"] = await play(0.0)
         out["slow_page_200ms"] = await play(0.2)
+        out["fast_page_ode"] = await play(0.0, "continuous")
         out["max_in_flight"] = MAX_IN_FLIGHT
     return out
 

@@ -304,7 +304,9 @@ class Session:
                 self.net = await asyncio.to_thread(self._new_net, msg)
                 self.sim = {**self.sim, **{k: msg[k] for k in ("mode", "eps", "loss", "delay") if k in msg}}
             auto = msg.get("speed") is None  # auto: as many rounds per frame as keep MAX_FPS
-            self.sim["speed"] = 1 if auto else int(_number(msg, "speed", 1, 1, 10_000))
+            cont = self.net.mode == "continuous"  # the ODE may advance a fraction of eps per frame
+            speed = 1.0 if auto else _number(msg, "speed", 1, 0.01 if cont else 1, 10_000)
+            self.sim["speed"] = speed if cont else int(speed)
             self.sim["auto"] = auto
         self.running = True
         self.task = asyncio.create_task(self._loop())
@@ -328,8 +330,12 @@ class Session:
         self.net, self.frames_sent, self.acked, self.dropped = None, 0, 0, 0
         await self.send("status", running=False, reset=True)
 
-    def _advance(self, rounds: int) -> bytes:
-        self.net.run(rounds=rounds)
+    def _advance(self, rounds: float) -> bytes:
+        """``rounds`` rounds, or ``rounds * eps`` of time for the ODE (fractions allowed there)."""
+        if self.net.mode == "continuous":
+            self.net.run(t_end=self.net.time + rounds * self.net.eps)
+        else:
+            self.net.run(rounds=int(rounds))
         return self._frame()
 
     async def _emit(self, frame: bytes) -> None:
@@ -356,7 +362,9 @@ class Session:
                     if self.sim["auto"]:  # the wave crosses the map in ~4 s, within the frame's time budget
                         per_round = max(1e-6, (loop.time() - t1) / k)
                         watchable = math.ceil(sum(self.net.shape) / (4 * MAX_FPS))
-                        self.sim["speed"] = int(max(1, min(0.7 / MAX_FPS / per_round, 2 * k, watchable)))
+                        fit = min(0.7 / MAX_FPS / per_round, 2 * k, watchable)
+                        cont = self.net.mode == "continuous"
+                        self.sim["speed"] = max(0.01, fit) if cont else int(max(1, fit))
                 if self.frames_sent - self.acked < MAX_IN_FLIGHT:
                     await self._emit(frame)
                     await asyncio.sleep(max(0.0, 1.0 / MAX_FPS - (loop.time() - t0)))

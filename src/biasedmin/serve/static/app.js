@@ -295,7 +295,7 @@ $("solve").addEventListener("click", () => { clearError(); send({ op: "solve", a
 function simParams() {
   const p = { mode: $("sim-mode").value, eps: parseFloat($("eps").value), loss: parseFloat($("loss").value) || 0,
     delay: parseInt($("delay").value, 10) || 0 };
-  const sp = parseInt($("speed").value, 10);
+  const sp = parseFloat($("speed").value);
   if (sp > 0) p.speed = sp;
   return p;
 }
