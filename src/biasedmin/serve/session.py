@@ -32,6 +32,9 @@ MODES = ("continuous", "synchronous", "asynchronous")
 MAX_IN_FLIGHT = 2
 #: Upper bound of the frame rate (frames per second) of a simulation.
 MAX_FPS = 30.0
+#: Share of a frame's time that auto speed spends stepping: the rest is left to the page (often on the same
+#: machine: its browser needs the CPU to draw the frames).
+COMPUTE_SHARE = 0.4
 #: While the page is behind, the simulation waits this long (s) for an acknowledgement before the next step.
 SLOW_PAGE_WAIT = 0.1
 #: Tied shortest paths sent at most (``all_paths``).
@@ -362,7 +365,7 @@ class Session:
                     if self.sim["auto"]:  # the wave crosses the map in ~4 s, within the frame's time budget
                         per_round = max(1e-6, (loop.time() - t1) / k)
                         watchable = math.ceil(sum(self.net.shape) / (4 * MAX_FPS))
-                        fit = min(0.7 / MAX_FPS / per_round, 2 * k, watchable)
+                        fit = min(COMPUTE_SHARE / MAX_FPS / per_round, 2 * k, watchable)
                         cont = self.net.mode == "continuous"
                         self.sim["speed"] = max(0.01, fit) if cont else int(max(1, fit))
                 if self.frames_sent - self.acked < MAX_IN_FLIGHT:
