@@ -40,21 +40,23 @@ class Served:
 def start_server(*args: str, timeout: float = 180.0) -> Served:
     """Start ``python -m biasedmin serve --port 0 --no-browser ARGS`` and wait for its one line."""
     import os
-    import selectors
+    import queue
     import subprocess
     import sys
+    import threading
     import time
 
     proc = subprocess.Popen([sys.executable, "-m", "biasedmin", "serve", "--port", "0", "--no-browser", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     t0 = time.monotonic()
-    sel = selectors.DefaultSelector()
-    sel.register(proc.stdout, selectors.EVENT_READ)
+    got: queue.Queue = queue.Queue()  # a thread reads the lines: select() cannot see Python's read buffer
+    threading.Thread(target=lambda: [got.put(x) for x in iter(proc.stdout.readline, "")], daemon=True).start()
     lines: list[str] = []
-    while len(lines) < 5 and time.monotonic() - t0 < timeout and sel.select(timeout):
-        lines.append(proc.stdout.readline())
-        if "biasedmin serving at " in lines[-1] or not lines[-1]:
+    while len(lines) < 5 and not (lines and "biasedmin serving at " in lines[-1]):
+        try:
+            lines.append(got.get(timeout=max(0.1, timeout - (time.monotonic() - t0))))
+        except queue.Empty:
             break
     line = lines[-1] if lines else ""
     if "biasedmin serving at " not in line:
