@@ -69,6 +69,12 @@ def _result_after(pg, kind: str, action) -> dict:
 
 
 def test_paper_maze_solve_matches_bm_solve(page):
+    _paper_maze_solved(page)
+    _shot(page, "1-solve-paper-maze")
+
+
+def _paper_maze_solved(page) -> None:
+    """Each test sets up what it needs (under pytest-xdist the tests of a module may run on two workers)."""
     grid, start, goals = bm.datasets.paper_maze()
     _load(page, "paper_maze", grid.shape[0])
     page.get_by_test_id("mode-start").click()
@@ -84,10 +90,10 @@ def test_paper_maze_solve_matches_bm_solve(page):
     page.mouse.move(box["x"] + 1.5 * box["width"] / 254, box["y"] + 1.5 * box["height"] / 254)
     assert page.get_by_test_id("hover").text_content().startswith(f"row 1, col 1, distance {res['length']:.6g}"[:24])
     assert page.get_by_test_id("error").is_hidden()
-    _shot(page, "1-solve-paper-maze")
 
 
 def test_play_streams_frames_and_time_advances(page):
+    _paper_maze_solved(page)
     page.get_by_test_id("play").click()
     page.wait_for_function("Number(document.querySelector('[data-testid=frames]').textContent) >= 3")
     t1, f1 = float(page.get_by_test_id("sim-time").text_content()), int(page.get_by_test_id("frames").text_content())
@@ -99,6 +105,11 @@ def test_play_streams_frames_and_time_advances(page):
 
 
 def test_a_wall_across_the_path_changes_it(page):
+    _wall_across_the_path(page)
+    _shot(page, "3-wall-changes-path")
+
+
+def _wall_across_the_path(page) -> None:
     page.fill("#blank-rows", "30")
     page.fill("#blank-cols", "40")
     page.get_by_test_id("blank").click()
@@ -122,11 +133,11 @@ def test_a_wall_across_the_path_changes_it(page):
     ref = bm.solve(bm.GridMap(free, connectivity=8), [(15, 36)])
     assert after["length"] == pytest.approx(ref.distance((15, 3)), rel=1e-12) and after["length"] > 33.5
     assert not any(c == 20 and 4 <= r <= 26 for r, c in after["path"])
-    _shot(page, "3-wall-changes-path")
 
 
 def test_live_walls_while_playing_cut_cells_off_and_the_drawn_map_downloads(page, tmp_path):
-    """After the wall test: play, then box the destination in; the rest of the grid is cut off (pink)."""
+    """The wall case, then play and box the destination in: the rest of the grid is cut off (pink)."""
+    _wall_across_the_path(page)
     page.get_by_test_id("play").click()
     page.wait_for_function("Number(document.querySelector('[data-testid=frames]').textContent) >= 3")
     box = page.get_by_test_id("map-canvas").bounding_box()
