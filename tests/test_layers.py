@@ -39,7 +39,7 @@ LAYERS: list[tuple[str, ...]] = [
     # figures and videos: never imported by the layers above
     ("viz",),
     # the command line, the paper's demo, and the package's public facade
-    ("cli", "demo", "__main__", "_warmup", ""),
+    ("cli", "demo", "__main__", "_warmup", "serve", ""),
 ]
 
 # Upward edges being removed in parallel (the lead empties this list at merge). Each is (importer, imported).
