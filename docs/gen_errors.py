@@ -71,6 +71,7 @@ def _message(entry, tmp: Path) -> tuple[str, str]:
     for t in {str(tmp.resolve()), str(tmp)}:
         msg = msg.replace(t, "<tmp>")
     msg = re.sub(r"this machine's [\d.]+ [KMGTP]?B", "this machine's <RAM>", msg)  # same table on every machine
+    msg = re.sub(r"127\.0\.0\.1:\d+", "127.0.0.1:<port>", msg)  # a free port, different every run
     msg = re.sub(r"the [\d.]+ [KMGTP]?B available on this machine \(of [\d.]+ [KMGTP]?B\)",
                  "the <free RAM> available on this machine (of <RAM>)", msg)
     return name, msg
