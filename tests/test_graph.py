@@ -33,8 +33,7 @@ def test_graph_is_immutable():
     [
         (dict(sources=[0, 1], targets=[1, 2], weights=[1.0, np.nan]), "edge 1 (1 -> 2): weight nan is not finite"),
         (dict(sources=[0, 1], targets=[1, 2], weights=[1.0, np.inf]), "edge 1 (1 -> 2): weight inf is not finite"),
-        (dict(sources=[0, 1], targets=[1, 2], weights=[0.0, 1.0]), "edge 0 (0 -> 1): weight 0.0 is not > 0"),
-        (dict(sources=[0, 1], targets=[1, 2], weights=[1.0, -2.0]), "edge 1 (1 -> 2): weight -2.0 is not > 0"),
+        (dict(sources=[0, 1], targets=[1, 2], weights=[1.0, -2.0]), "edge 1 (1 -> 2): weight -2.0 is negative"),
         (dict(sources=[0, 5], targets=[1, 2], weights=[1.0, 1.0], n_nodes=3), "edge 1 (5 -> 2): node id out of range"),
         (dict(sources=[0, -1], targets=[1, 2], weights=[1.0, 1.0]), "edge 1 (-1 -> 2): node id out of range"),
         (dict(sources=[0, 1], targets=[1], weights=[1.0]), "sources has 2 entries but targets has 1"),
@@ -81,8 +80,8 @@ def test_from_scipy_roundtrip_and_errors():
     with pytest.raises(bm.GraphError, match="square"):
         bm.Graph.from_scipy(sp.csr_array(np.ones((2, 3))))
     explicit_zero = sp.csr_array((np.array([0.0, 0.0]), np.array([1, 0]), np.array([0, 1, 2])), shape=(2, 2))
-    with pytest.raises(bm.GraphError, match="not > 0"):
-        bm.Graph.from_scipy(explicit_zero)
+    zero = bm.Graph.from_scipy(explicit_zero)  # a zero-weight edge, as in scipy
+    assert zero.n_edges == 1 and zero.min_weight == 0.0 and bm.solve(zero, 0).distances.tolist() == [0.0, 0.0]
     with pytest.raises(bm.GraphError, match="scipy sparse"):
         bm.Graph.from_scipy("not a matrix")
     assert bm.Graph.from_scipy([[0, 1], [1, 0]]).n_edges == 1  # nested lists are dense input, as in scipy
@@ -99,5 +98,5 @@ def test_from_networkx():
     D = nx.DiGraph([(0, 1)])
     assert bm.Graph.from_networkx(D).directed
     G.add_edge("c", "d", weight=-1)
-    with pytest.raises(bm.GraphError, match="edge 2 \\(c -> d\\): weight -1.0 is not > 0"):
+    with pytest.raises(bm.GraphError, match="edge 2 \\(c -> d\\): weight -1.0 is negative"):
         bm.Graph.from_networkx(G)

@@ -41,7 +41,7 @@ class GraphError(BiasedMinError):
     ...     bm.Graph.from_edges([0], [1], [-1.0])
     ... except bm.GraphError as err:
     ...     print(err)
-    edge 0 (0 -> 1): weight -1.0 is not > 0; biased min-consensus needs w_ij > 0
+    edge 0 (0 -> 1): weight -1.0 is negative; biased min-consensus needs w_ij >= 0 ...
     """
 
 

@@ -28,8 +28,8 @@ class Graph:
     """A weighted graph for biased min-consensus, stored as CSR arrays.
 
     Build it with :meth:`from_edges`, :meth:`from_scipy` or :meth:`from_networkx`; every constructor checks
-    the input once (finite, strictly positive weights; ids in range; symmetric weights when undirected; no
-    self loops) and raises :class:`~biasedmin.GraphError` naming the offending edge.
+    the input once (finite weights >= 0; ids in range; symmetric weights when undirected; no self loops) and
+    raises :class:`~biasedmin.GraphError` naming the offending edge.
 
     Attributes
     ----------
@@ -133,15 +133,16 @@ class Graph:
 
         - **sparse** (any scipy sparse matrix or array): every stored entry is an edge. Duplicate entries of
           a non-canonical matrix (a COO matrix listing ``(i, j)`` twice) are summed, as ``A.tocsr()`` does.
-          An explicit stored zero is a zero-weight edge and is refused (BMC needs ``w_ij > 0``); drop such
-          entries with ``A.eliminate_zeros()`` if they mean "no edge".
+          An explicit stored zero is a zero-weight edge (solved exactly by ``method="event"``, the default;
+          the methods that need ``w_ij > 0`` refuse it); drop such entries with ``A.eliminate_zeros()`` if
+          they mean "no edge".
         - **masked** (``numpy.ma.MaskedArray``): a masked entry is "no edge", every unmasked entry an edge.
         - **dense** (any other 2-D array_like): an entry equal to ``null_value`` (default 0), NaN (unless
           ``nan_null=False``) or +-inf (unless ``infinity_null=False``) is "no edge"; every other entry is
           an edge. ``null_value=None`` makes no value null.
 
         Diagonal entries (self loops) are ignored in every form: in BMC a node is not its own neighbour.
-        Every edge must have a finite weight > 0 (:class:`~biasedmin.GraphError` names the entry).
+        Every edge must have a finite weight >= 0 (:class:`~biasedmin.GraphError` names the entry).
 
         Parameters
         ----------
@@ -161,15 +162,7 @@ class Graph:
         >>> bm.Graph.from_scipy(np.array([[0, 2.0, np.inf], [2.0, 0, 1.0], [np.inf, 1.0, 0]])).n_edges
         2
         """
-        u, v, w, n, zero_is_explicit = _matrix_edges(A, null_value, nan_null, infinity_null)
-        if zero_is_explicit:
-            bad = np.flatnonzero(w == 0)
-            if bad.size:
-                a, b = int(u[bad[0]]), int(v[bad[0]])
-                raise GraphError(f"entry ({a}, {b}): weight 0.0 is not > 0: {zero_is_explicit} is a zero-weight "
-                                 "edge (scipy.sparse.csgraph's rule) and biased min-consensus needs w_ij > 0; "
-                                 + ("remove it with A.eliminate_zeros() if it means no edge"
-                                    if "sparse" in zero_is_explicit else "mask it if it means no edge"))
+        u, v, w, n, _explicit = _matrix_edges(A, null_value, nan_null, infinity_null)
         _check_edges(u, v, w, n)
         return cls._build(u, v, w, n, directed)
 
@@ -190,7 +183,7 @@ class Graph:
           weights).
         - ``weight=None``: every edge weighs ``default``.
 
-        Self loops are ignored; every weight must be a finite number > 0 (:class:`~biasedmin.GraphError`
+        Self loops are ignored; every weight must be a finite number >= 0 (:class:`~biasedmin.GraphError`
         names the edge by its labels and gives the value).
 
         Examples
@@ -272,6 +265,10 @@ class Graph:
     @property
     def min_weight(self) -> float:
         """The smallest edge weight (1.0 on a graph without edges): the unit of residual tolerances.
+
+        0 when the graph has zero-weight edges: the event method (Dijkstra's order) and discrete rounds from
+        +inf are exact then; the continuous dynamics and rounds from other states are refused (a cycle of
+        zero-weight edges that reaches no leader has a continuum of equilibria below the true distances).
 
         Examples
         --------
@@ -464,12 +461,13 @@ def _check_edges(u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, labels: Se
     bad = np.flatnonzero(~np.isfinite(w))
     if bad.size:
         k = int(bad[0])
-        raise GraphError(f"{_edge_name(u, v, k, labels)}: weight {w[k]} is not finite; weights must be finite and > 0")
-    bad = np.flatnonzero(w <= 0)
+        raise GraphError(f"{_edge_name(u, v, k, labels)}: weight {w[k]} is not finite; weights must be finite and "
+                         ">= 0")
+    bad = np.flatnonzero(w < 0)
     if bad.size:
         k = int(bad[0])
-        raise GraphError(f"{_edge_name(u, v, k, labels)}: weight {w[k]} is not > 0; biased min-consensus needs "
-                         "w_ij > 0")
+        raise GraphError(f"{_edge_name(u, v, k, labels)}: weight {w[k]} is negative; biased min-consensus needs "
+                         "w_ij >= 0 (zero-weight edges are solved exactly by method='event')")
     bad = np.flatnonzero(u == v)
     if bad.size:
         k = int(bad[0])

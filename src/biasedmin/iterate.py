@@ -163,6 +163,10 @@ def run_rounds(model: Any, leaders: np.ndarray, schedule: str, engine: Engine, *
     tol = positive(tol, "tol", allow_zero=True)
     engine.check("equilibrium", model, schedule)
     x0_arr = initial_states(model, x0, seed, scale)
+    if model.min_weight == 0 and x0_arr is not None and not np.all(np.isinf(x0_arr[~leaders.ravel()])):
+        raise ParameterError("the graph has zero-weight edges: discrete rounds are exact from +inf only (x0=None); "
+                             "from other states a cycle of zero-weight edges that reaches no leader can settle below "
+                             "its true distance. Use x0=None, or method='event'")
     return engine.equilibrium(model, leaders, schedule, x0=x0_arr, tol=tol, max_rounds=min(int(max_rounds), 2**62),
                               seed=seed, order=order)
 

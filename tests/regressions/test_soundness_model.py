@@ -279,8 +279,9 @@ def test_item04_masked_array_mask_means_no_edge():
     np.testing.assert_allclose(bm.solve(bm.Graph.from_scipy(A.T.copy(), directed=True), 0).distances,
                                dijkstra(A, directed=True, indices=0), rtol=1e-12)
     Z = np.ma.masked_array(np.array([[0.0, 0.0], [1.0, 0.0]]), mask=[[True, False], [False, True]])
-    with pytest.raises(bm.GraphError, match=r"entry \(0, 1\).*zero-weight edge.*mask it"):
-        bm.Graph.from_scipy(Z, directed=True)
+    zero = bm.Graph.from_scipy(Z, directed=True)  # an unmasked 0 is a zero-weight edge (issue 20), as in scipy
+    assert zero.min_weight == 0.0
+    np.testing.assert_array_equal(bm.solve(zero, 1).distances, dijkstra(Z.T, directed=True, indices=1))
 
 
 def test_item04_dense_null_values_follow_scipy():
@@ -293,23 +294,28 @@ def test_item04_dense_null_values_follow_scipy():
     for dest in (0, 7):
         got = bm.solve(bm.Graph.from_scipy(D, directed=True), dest).distances
         np.testing.assert_allclose(got, dijkstra(D.T, directed=True, indices=dest), rtol=1e-12)
-    # null_value: -1 is "no edge", 0 is then an edge (zero weight, refused)
+    # null_value: -1 is "no edge", 0 is then an edge (zero weight, solved exactly by the event method)
     E = np.where(D == 0, -1.0, D)
     got = bm.solve(bm.Graph.from_scipy(E, directed=True, null_value=-1), 0).distances
     ref = dijkstra(csgraph_from_dense(E, null_value=-1).T, directed=True, indices=0)
     np.testing.assert_allclose(got, ref, rtol=1e-12)
-    with pytest.raises(bm.GraphError, match="not > 0"):
-        bm.Graph.from_scipy(np.array([[0, 0.0], [1.0, 0]]), directed=True, null_value=None)
+    zero = bm.Graph.from_scipy(np.array([[0, 0.0], [1.0, 0]]), directed=True, null_value=None)
+    assert zero.min_weight == 0.0 and bm.solve(zero, 1).distances.tolist() == [0.0, 0.0]
     with pytest.raises(bm.GraphError, match="not finite"):
         bm.Graph.from_scipy(np.array([[0, np.inf], [1.0, 0]]), directed=True, infinity_null=False)
     # nested lists are dense input too, as in scipy
     assert bm.Graph.from_scipy([[0, 2.0], [2.0, 0]]).n_edges == 1
 
 
-def test_item04_explicit_sparse_zero_is_a_refused_edge():
+def test_item04_explicit_sparse_zero_is_a_zero_weight_edge():
+    """Since issue 20 a stored zero is a zero-weight edge (scipy's rule), solved exactly by the event method;
+    the methods that need w_ij > 0 refuse it, naming method='event'."""
     A = sp.csr_array((np.array([0.0, 1.0]), np.array([1, 0]), np.array([0, 1, 2])), shape=(2, 2))
-    with pytest.raises(bm.GraphError, match=r"entry \(0, 1\).*zero-weight edge.*eliminate_zeros"):
-        bm.Graph.from_scipy(A, directed=True)
+    g = bm.Graph.from_scipy(A, directed=True)
+    assert g.n_edges == 2 and g.min_weight == 0.0
+    np.testing.assert_array_equal(bm.solve(g, 1).distances, dijkstra(A.T, directed=True, indices=1))
+    with pytest.raises(bm.ParameterError, match="zero-weight edges.*method='event'"):
+        bm.solve(g, 1, method="continuous")
     A.eliminate_zeros()
     assert bm.Graph.from_scipy(A, directed=True).n_edges == 1
 
@@ -431,7 +437,7 @@ def test_item28_multigraph_is_not_called_asymmetric_and_labels_are_named():
     g = bm.Graph.from_networkx(M)  # networkx's rule: the lightest parallel edge
     assert g.to_scipy()[0, 1] == 1.0
     M.add_edge("south", "east", weight=-1.0)
-    with pytest.raises(bm.GraphError, match=r"\(south -> east\): weight -1.0 is not > 0"):
+    with pytest.raises(bm.GraphError, match=r"\(south -> east\): weight -1.0 is negative"):
         bm.Graph.from_networkx(M)
 
 

@@ -36,6 +36,27 @@ OPERATIONS = ("equilibrium", "solve_field", "reachable_states", "integrate", "tr
               "residual", "hops")
 
 
+# ============================================================================ what every engine refuses
+#: Operations (and, for ``equilibrium``, methods) whose states may start or drift below the true distances, and
+#: which therefore need every weight > 0: a cycle of zero-weight edges that reaches no leader holds any common
+#: value below the truth as an equilibrium (the paper's theorem assumes w_ij > 0).
+NEEDS_POSITIVE_WEIGHTS = {"integrate": None, "advance": None, "rounds": None, "equilibrium": ("continuous",)}
+
+
+def zero_weight_reason(op: str, model: Any, method: str | None) -> str | None:
+    """Why ``op`` (with ``method``) cannot run on ``model``'s zero-weight edges, or None when it can."""
+    if op not in NEEDS_POSITIVE_WEIGHTS or float(getattr(model, "min_weight", 1.0)) > 0:
+        return None
+    methods = NEEDS_POSITIVE_WEIGHTS[op]
+    if methods is not None and method not in methods:
+        return None
+    what = {"integrate": "the continuous dynamics (simulate)", "advance": "continuous Consensus",
+            "rounds": "Consensus rounds from its running states"}.get(op, f"method {method!r}")
+    return (f"the graph has zero-weight edges: {what} needs w_ij > 0 (a cycle of zero-weight edges that reaches "
+            "no leader has a continuum of equilibria below the true distances); method='event' (Dijkstra's "
+            "order, the default of bm.solve) is exact for w_ij >= 0, and so are discrete rounds from +inf")
+
+
 # ============================================================================ results of operations
 @dataclass
 class RelaxResult:

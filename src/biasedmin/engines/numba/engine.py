@@ -12,7 +12,7 @@ import numpy as np
 from ...errors import ParameterError
 from ...graph import Graph
 from ...grid import GridMap
-from ..base import Engine, IntegrateResult, LinkState, RelaxResult, RoundPlan
+from ..base import Engine, IntegrateResult, LinkState, RelaxResult, RoundPlan, zero_weight_reason
 from . import _common as K
 from . import comm as CM
 from . import csr_ode as C
@@ -65,7 +65,7 @@ class NumbaEngine(Engine):
             return f"unknown integrator {method!r}; choose one of {INTEGRATORS}"
         if op not in _OPS:
             return f"backend 'numba' has no operation {op!r}"
-        return True
+        return zero_weight_reason(op, model, method) or True
 
     # ------------------------------------------------------------------ equilibria
     def reachable_states(self, model: Any, leaders: np.ndarray) -> np.ndarray:
