@@ -60,10 +60,9 @@ class FromSources:
         """Distances from the nearest of ``sources`` (ids), inf past ``limit``, by the exact event method."""
         if sources.size == 0:
             return np.full(self.n, np.inf)
-        d = np.array(solve(self.graph, sources, method="event").distances, dtype=np.float64)
-        if limit < np.inf:
-            d[d > limit] = np.inf
-        return d
+        # the search stops at the limit (the event kernel's early stop), it does not run to the end first
+        lim = None if limit == np.inf else limit
+        return np.array(solve(self.graph, sources, method="event", limit=lim).distances, dtype=np.float64)
 
     def tight(self, d: np.ndarray) -> np.ndarray:
         """Mask of the stored edges on a shortest path: ``d[u] + w == d[v]`` with ``d[u]`` finite. Exact in

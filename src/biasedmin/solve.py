@@ -35,6 +35,7 @@ def solve(
     max_rounds: int | None = None,
     order: str = "random",
     dtype: Any = None,
+    limit: float | None = None,
     backend_options: Mapping[str, Any] | None = None,
     **moved: Any,
 ) -> FieldResult:
@@ -72,6 +73,10 @@ def solve(
     dtype : {None, numpy.float64, numpy.float32}, optional
         State type of ``method="event"`` (or "auto") on the numba backend (float32 halves the memory of
         huge grids; default float64); refused with the other methods and backends.
+    limit : float, optional
+        Stop the event method once every state up to ``limit`` is final (scipy's ``limit``, networkx's
+        ``cutoff``): nodes farther than ``limit`` are inf, the others exact. The search itself stops there
+        (numba engine, graphs and grids), it is not a filter after a full solve.
     backend_options : mapping, optional
         Keyword arguments of the engine named by ``backend`` (``numba``: ``threads``; ``dask``: ``client``,
         ``chunks``, ``partitions``, ``partitioner``, ``progress``, ``max_rounds``; see ``docs/dask.md``);
@@ -114,7 +119,14 @@ def solve(
     tol = positive(tol, "tol", allow_zero=True)
     if max_rounds is not None and (not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1):
         raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
+    if limit is not None:
+        limit = positive(limit, "limit", allow_zero=True)
+        if method != "event" or dtype is not None:
+            raise ParameterError(f"limit stops the event method early: it goes with method 'event' (or 'auto') "
+                                 f"and float64 states, got method {method!r}" + (f", dtype {dtype!r}" if dtype else ""))
     if engine.can_run("solve_field", model, method) is True:  # scale-out engines keep their result distributed
+        if limit is not None:
+            raise ParameterError(f"limit is an option of backend 'numba' (got backend {engine.name!r})")
         if dtype is not None:
             raise ParameterError(f"dtype is an option of backend 'numba' (got backend {engine.name!r})")
         return engine.solve_field(model, leaders, method, support=SUPPORT, x0=x0, max_rounds=int(max_rounds or 0))
@@ -127,8 +139,9 @@ def solve(
         res = run_rounds(model, leaders, method, engine, x0=x0, scale=_upper_bound(model),
                          tol=tol, max_rounds=int(max_rounds or 0), seed=seed, order=order)
     else:
+        options = {k: v for k, v in (("dtype", dtype), ("limit", limit)) if v is not None}
         res = _relax(model, leaders, method, engine, x0=x0, tol=tol, max_rounds=int(max_rounds or 0), seed=seed,
-                     dtype=dtype)
+                     options=options)
     info = dict(res.info)
     if method == "continuous":
         info["time"] = info.get("time_over_eps", 0.0) * eps
@@ -142,13 +155,13 @@ def solve(
 
 
 def _relax(model: Any, leaders: np.ndarray, method: str, engine: Engine, *, x0: Any, tol: float, max_rounds: int,
-           seed: int, dtype: Any) -> Any:
+           seed: int, options: dict) -> Any:
     """``event`` and ``continuous``: the engine's equilibrium (continuous starts from a high over-estimate)."""
     if method == "continuous" and x0 is None:
         x0 = "high"
     x0_arr = initial_states(model, x0, seed, _upper_bound(model)) if x0 is not None else None
     return engine.equilibrium(model, leaders, method, x0=x0_arr, tol=tol, max_rounds=min(max_rounds, 2**62),
-                              seed=seed, **({} if dtype is None else {"dtype": dtype}))
+                              seed=seed, **options)
 
 
 def _upper_bound(model: Any) -> float:

@@ -53,7 +53,7 @@ def csr_event(x, leaders_idx, indptr, indices, weights):
 
 
 @njit(cache=True, nogil=True)
-def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, costs):
+def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, costs, limit=np.inf):
     """Event-triggered BMC on a kernel topology: a node re-evaluates its min only when a neighbour's state
     changed, smallest first, so the result is the exact equilibrium. Returns the number of updates.
 
@@ -61,6 +61,9 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
     starts from its own state ``x[s]``, so the kernel solves a multi-source problem with different start
     values and restarts from a previous fixed point (entries already finite are valid upper bounds; only the
     sources given are re-propagated). Keys are float64 whatever the dtype of ``x``.
+
+    ``limit``: the search stops at the first state popped above it (scipy's ``limit``, networkx's ``cutoff``):
+    every state <= ``limit`` is then exact; the caller turns the others (still tentative) into inf.
     """
     n = x.shape[0]
     pos = np.full(n, NEVER, dtype=np.uint32)
@@ -76,6 +79,8 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
     while size > 0:
         j = np.uint64(hv[0])
         d = hk[0]
+        if d > limit:  # every state left in the heap is larger: nothing below the limit can change
+            break
         pos[j] = SETTLED
         size -= one
         if size > 0:

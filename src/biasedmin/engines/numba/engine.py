@@ -20,7 +20,7 @@ from . import grid_event as F
 from . import grid_event_parallel as GP
 from . import grid_ode as T
 from . import rounds as R
-from .csr_event import csr_event
+from .csr_event import csr_event, event_relax
 from .reorder import cached_order
 from .threads import barriers_cheap
 from .threads import decide as decide_threads
@@ -75,6 +75,8 @@ class NumbaEngine(Engine):
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: np.ndarray | None = None,
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
                     reach: np.ndarray | None = None, **options: Any) -> RelaxResult:
+        if method == "event" and options.get("limit") is not None:
+            return _limited_event(model, leaders, float(options["limit"]))
         if method == "event":
             workers = 1
             if isinstance(model, GridMap) and model.n_states >= GP.PARALLEL_MIN_CELLS:
@@ -261,6 +263,16 @@ class NumbaEngine(Engine):
 
 
 _OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops")
+
+
+def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:
+    """The event method stopped early at ``limit`` (graphs and grids alike, on the generic topology kernel):
+    states above it are inf, those below exact."""
+    x = np.full(leaders.shape[0], np.inf)
+    x[leaders] = 0.0
+    upd = event_relax(x, np.flatnonzero(leaders).astype(np.int64), *topology(model, reverse=True), limit)
+    x[x > limit] = np.inf
+    return RelaxResult(x, "event", rounds=1, updates=int(upd), info={"limit": limit, "updates": int(upd)})
 
 
 def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, workers: int = 1,
