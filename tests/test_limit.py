@@ -1,4 +1,5 @@
-"""``bm.solve(..., limit=)``: the event method stopped early (scipy's ``limit``, networkx's ``cutoff``)."""
+"""The numba engine's ``limit`` (``bm.solve(..., backend_options={"limit": L})``): the event method stopped
+early, as scipy's ``limit`` and networkx's ``cutoff``."""
 
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ def test_limit_keeps_exactly_the_states_within_it(n, seed, limit, directed):
         A = A + A.T
     g = bm.Graph.from_scipy(A, directed=directed)
     full = bm.solve(g, 0).distances
-    got = bm.solve(g, 0, limit=limit).distances
+    got = bm.solve(g, 0, backend_options={"limit": limit}).distances
     np.testing.assert_array_equal(got, np.where(full <= limit, full, np.inf))
     np.testing.assert_array_equal(got, dijkstra(A.T, directed=directed, indices=0, limit=limit))
 
@@ -37,7 +38,7 @@ def test_limit_on_grids_stops_the_search(connectivity):
     free[50:150, 100] = False
     grid = bm.GridMap(free, connectivity=connectivity)
     full = bm.solve(grid, [(0, 0)])
-    near = bm.solve(grid, [(0, 0)], limit=20.0)
+    near = bm.solve(grid, [(0, 0)], backend_options={"limit": 20.0})
     np.testing.assert_array_equal(near.distances, np.where(full.distances <= 20.0, full.distances, np.inf))
     assert near.info["limit"] == 20.0
     assert near.path((10, 10))[-1] == (0, 0)
@@ -47,10 +48,10 @@ def test_limit_on_grids_stops_the_search(connectivity):
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"limit": -1.0}, "limit"),
-    ({"limit": float("nan")}, "limit"),
-    ({"limit": 2.0, "method": "synchronous"}, "goes with method 'event'"),
-    ({"limit": 2.0, "dtype": np.float32}, "float64"),
+    ({"backend_options": {"limit": -1.0}}, "limit"),
+    ({"backend_options": {"limit": float("nan")}}, "limit"),
+    ({"backend_options": {"limit": 2.0}, "method": "synchronous"}, "goes with method 'event'"),
+    ({"backend_options": {"limit": 2.0}, "dtype": np.float32}, "float64"),
 ])
 def test_bad_limits_are_refused(kwargs, match):
     g, dest = bm.datasets.paper_graph()

@@ -62,7 +62,8 @@ class FromSources:
             return np.full(self.n, np.inf)
         # the search stops at the limit (the event kernel's early stop), it does not run to the end first
         lim = None if limit == np.inf else limit
-        return np.array(solve(self.graph, sources, method="event", limit=lim).distances, dtype=np.float64)
+        opts = None if lim is None else {"limit": lim}
+        return np.array(solve(self.graph, sources, method="event", backend_options=opts).distances, dtype=np.float64)
 
     def tight(self, d: np.ndarray) -> np.ndarray:
         """Mask of the stored edges on a shortest path: ``d[u] + w == d[v]`` with ``d[u]`` finite. Exact in

@@ -39,8 +39,8 @@ def _solve(methods: tuple[str, ...]) -> Callable[[], None]:
         for model, goal, src in _models():
             for method in methods:
                 solve(model, goal, method=method).path(src)
-                if method == "event":
-                    solve(model, goal, limit=2.0)  # the early-stopping kernel (scipy's limit, networkx's cutoff)
+                if method == "event":  # the early-stopping kernel (scipy's limit, networkx's cutoff)
+                    solve(model, goal, backend_options={"limit": 2.0})
 
     return work
 

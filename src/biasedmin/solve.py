@@ -35,7 +35,6 @@ def solve(
     max_rounds: int | None = None,
     order: str = "random",
     dtype: Any = None,
-    limit: float | None = None,
     backend_options: Mapping[str, Any] | None = None,
     **moved: Any,
 ) -> FieldResult:
@@ -73,12 +72,10 @@ def solve(
     dtype : {None, numpy.float64, numpy.float32}, optional
         State type of ``method="event"`` (or "auto") on the numba backend (float32 halves the memory of
         huge grids; default float64); refused with the other methods and backends.
-    limit : float, optional
-        Stop the event method once every state up to ``limit`` is final (scipy's ``limit``, networkx's
-        ``cutoff``): nodes farther than ``limit`` are inf, the others exact. The search itself stops there
-        (numba engine, graphs and grids), it is not a filter after a full solve.
     backend_options : mapping, optional
-        Keyword arguments of the engine named by ``backend`` (``numba``: ``threads``; ``dask``: ``client``,
+        Keyword arguments of the engine named by ``backend`` (``numba``: ``threads``, and ``limit``, which stops
+        the event search once every state up to it is final, scipy's ``limit`` and networkx's ``cutoff``: nodes
+        farther are inf, the others exact; ``dask``: ``client``,
         ``chunks``, ``partitions``, ``partitioner``, ``progress``, ``max_rounds``; see ``docs/dask.md``);
         with ``backend="dask"`` the result is a ``DaskDistanceField`` (distributed). An unknown key is a
         TypeError, as an unknown keyword of ``solve`` itself is.
@@ -119,14 +116,7 @@ def solve(
     tol = positive(tol, "tol", allow_zero=True)
     if max_rounds is not None and (not isinstance(max_rounds, (int, np.integer)) or max_rounds < 1):
         raise ParameterError(f"max_rounds must be a positive integer, got {max_rounds!r}")
-    if limit is not None:
-        limit = positive(limit, "limit", allow_zero=True)
-        if method != "event" or dtype is not None:
-            raise ParameterError(f"limit stops the event method early: it goes with method 'event' (or 'auto') "
-                                 f"and float64 states, got method {method!r}" + (f", dtype {dtype!r}" if dtype else ""))
     if engine.can_run("solve_field", model, method) is True:  # scale-out engines keep their result distributed
-        if limit is not None:
-            raise ParameterError(f"limit is an option of backend 'numba' (got backend {engine.name!r})")
         if dtype is not None:
             raise ParameterError(f"dtype is an option of backend 'numba' (got backend {engine.name!r})")
         return engine.solve_field(model, leaders, method, support=SUPPORT, x0=x0, max_rounds=int(max_rounds or 0))
@@ -139,9 +129,8 @@ def solve(
         res = run_rounds(model, leaders, method, engine, x0=x0, scale=_upper_bound(model),
                          tol=tol, max_rounds=int(max_rounds or 0), seed=seed, order=order)
     else:
-        options = {k: v for k, v in (("dtype", dtype), ("limit", limit)) if v is not None}
         res = _relax(model, leaders, method, engine, x0=x0, tol=tol, max_rounds=int(max_rounds or 0), seed=seed,
-                     options=options)
+                     options={} if dtype is None else {"dtype": dtype})
     info = dict(res.info)
     if method == "continuous":
         info["time"] = info.get("time_over_eps", 0.0) * eps

@@ -44,10 +44,15 @@ class NumbaEngine(Engine):
 
     name = "numba"
 
-    def __init__(self, threads: int | None = None) -> None:
+    def __init__(self, threads: int | None = None, limit: float | None = None) -> None:
         if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
             raise ParameterError(f"threads must be a positive integer, got {threads!r}")
         self.threads = threads
+        # the event search's early stop (scipy's limit, networkx's cutoff); None: run to the end
+        if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float, np.number))
+                                  or not float(limit) >= 0):
+            raise ParameterError(f"limit must be a number >= 0, got {limit!r}")
+        self.limit = None if limit is None else float(limit)
 
     def _threads(self) -> int:
         return decide_threads(self.threads)
@@ -65,6 +70,8 @@ class NumbaEngine(Engine):
             return f"unknown integrator {method!r}; choose one of {INTEGRATORS}"
         if op not in _OPS:
             return f"backend 'numba' has no operation {op!r}"
+        if self.limit is not None and op == "equilibrium" and method != "event":
+            return f"limit stops the event method early: it goes with method 'event' (or 'auto'), got method {method!r}"
         return zero_weight_reason(op, model, method) or True
 
     # ------------------------------------------------------------------ equilibria
@@ -75,8 +82,11 @@ class NumbaEngine(Engine):
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: np.ndarray | None = None,
                     tol: float = 0.0, max_rounds: int = 0, seed: int = 0, order: str = "random",
                     reach: np.ndarray | None = None, **options: Any) -> RelaxResult:
-        if method == "event" and options.get("limit") is not None:
-            return _limited_event(model, leaders, float(options["limit"]))
+        if method == "event" and self.limit is not None:
+            if options.get("dtype") is not None:
+                raise ParameterError(f"limit stops the event method early on float64 states, got dtype "
+                                     f"{options['dtype']!r}")
+            return _limited_event(model, leaders, self.limit)
         if method == "event":
             workers = 1
             if isinstance(model, GridMap) and model.n_states >= GP.PARALLEL_MIN_CELLS:
