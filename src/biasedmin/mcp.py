@@ -30,6 +30,7 @@ Examples
 from __future__ import annotations
 
 import itertools
+import warnings
 from collections.abc import Iterable
 from typing import Any
 
@@ -110,6 +111,8 @@ class MCP:
         shape = self.costs.shape
         us, vs, ws, ks = [], [], [], []
         for k, off in enumerate(self.offsets):
+            if any(abs(int(o)) >= n for o, n in zip(off, shape, strict=True)):
+                continue  # a move longer than the array: never inside it
             src = tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(off, shape, strict=True))
             dst = tuple(slice(max(0, o), s - max(0, -o)) for o, s in zip(off, shape, strict=True))
             ids = np.arange(self.costs.size).reshape(shape)
@@ -162,6 +165,12 @@ class MCP:
         traceback : ndarray of intp, the shape of ``costs``
         """
         start_ids = self._cells(starts, "start")
+        if max_cost is not None:
+            warnings.warn("`max_cost` is deprecated and will be removed; use the parameter `max_step_cost` "
+                          "instead", FutureWarning, stacklevel=2)
+        if max_cumulative_cost is not None:
+            warnings.warn("`max_cumulative_cost` is deprecated and will be removed; "
+                          "do not use the parameter `max_cumulative_cost`", FutureWarning, stacklevel=2)
         step = _positive_or_none(max_step_cost if max_step_cost is not None else max_cost, "max_step_cost")
         if not 0 < float(max_coverage) <= 1:
             raise ParameterError(f"max_coverage must be in (0, 1], got {max_coverage!r}")
@@ -198,6 +207,10 @@ class MCP:
             tb[moved] = [lookup[tuple(o)] for o in (b - a).tolist()]
         return tb.reshape(self.costs.shape)
 
+    def _reset(self) -> None:
+        """Forget the last :meth:`find_costs` (scikit-image's method; ``find_costs`` starts afresh anyway)."""
+        self._pred = None
+
     def traceback(self, end: Iterable) -> list[tuple[int, ...]]:
         """The cheapest path from a start of the last :meth:`find_costs` to ``end``, as index tuples."""
         if self._pred is None:
@@ -217,10 +230,11 @@ class MCP:
         if idx.size == 0 and what == "start":
             raise DestinationError("find_costs needs at least one start")
         shape = np.array(self.costs.shape)
-        bad = np.flatnonzero(((idx < 0) | (idx >= shape)).any(axis=1))
+        bad = np.flatnonzero(((idx < -shape) | (idx >= shape)).any(axis=1))
         if bad.size:
             raise DestinationError(f"{what} {tuple(idx[bad[0]].tolist())} is outside the array of shape "
                                    f"{self.costs.shape}")
+        idx = idx % shape  # negative indices count from the end, as numpy's (and scikit-image's) do
         flat = np.ravel_multi_index(tuple(idx.T), self.costs.shape)
         if what == "start":
             blocked = np.flatnonzero(~self.passable.ravel()[flat])
