@@ -118,8 +118,8 @@ def leaders_mask(model: Model, destinations: Any) -> np.ndarray:
         if isinstance(model, GridMap):
             blocked = mask & ~model.free.ravel()
             if blocked.any():
-                r, c = model.cell_of(np.flatnonzero(blocked)[0])
-                raise DestinationError(f"destination {(r, c)} is on an obstacle")
+                cell = model.cell_of(np.flatnonzero(blocked)[0])
+                raise DestinationError(f"destination {cell} is on an obstacle")
         if not mask.any():
             raise DestinationError("no destinations given: BMC needs at least one leader")
         return mask
@@ -153,7 +153,7 @@ def _iter_nodes(model: Model, items: Any) -> list:
             return [int(v) if isinstance(v, (np.integer,)) else v for v in arr.ravel().tolist()]
         except Exception:  # noqa: BLE001
             raise DestinationError(f"destinations must be node ids, got {items!r}") from None
-    return parse_cells(items, "destinations")
+    return parse_cells(items, "destinations", model.ndim)
 
 
 def labels_of(model: Graph, items: Any) -> list:

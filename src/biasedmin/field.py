@@ -12,7 +12,7 @@ from ._validation import Model, node_index, state_shape
 from .engines import Engine, FieldResult, FieldSupport, get_engine
 from .errors import ConvergenceError, DestinationError, UnreachableError
 from .graph import Graph
-from .grid import DIRECTIONS, GridMap
+from .grid import DIRECTIONS, GridMap, path_steps_nd
 
 __all__ = ["DistanceField", "path_length", "SUPPORT"]
 
@@ -73,7 +73,7 @@ class DistanceField(FieldResult):
         if isinstance(self.model, Graph):
             labels = self.model.labels
             return int(flat) if labels is None else labels[int(flat)]
-        return divmod(int(flat), self.model.shape[1])
+        return self.model.cell_of(int(flat))
 
     def _hops(self) -> np.ndarray:
         """Hop depth of every node along the argmin relation (:func:`protocol.argmin_hops`), cached."""
@@ -232,6 +232,8 @@ def path_length(model: Model, path: list) -> float:
 
 def _grid_steps(grid: GridMap, path: list) -> np.ndarray:
     """Move costs along a path of cells (every cell checked, every move checked legal)."""
+    if grid.ndim != 2:
+        return path_steps_nd(grid, path)
     try:
         p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
         exact = p.shape[0] == len(path) and np.array_equal(p, np.asarray(path, dtype=np.float64).reshape(-1, 2))

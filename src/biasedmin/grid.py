@@ -10,10 +10,23 @@ order: cell ``(r, c)`` is state ``r * cols + c`` (:meth:`GridMap.state_index`, :
 are :attr:`GridMap.n_states` ``= rows * cols`` of them, and move ``DIRECTIONS[k]`` goes from state ``i`` to
 ``i + GridMap.offsets[k]``. Obstacles hold ``inf``. :attr:`GridMap.n_nodes` counts the free cells only: they
 are the nodes of :meth:`GridMap.graph`, numbered by :attr:`GridMap.node_ids` (a different, dense numbering).
+
+n-D grids (3-D voxel maps and up): a free mask of ``d >= 3`` axes is a grid whose cells are ``d``-tuples of
+indices, state ``numpy.ravel_multi_index(cell, shape)`` (C order, as in 2-D). Its moves are the
+:func:`nd_directions`: every offset in ``{-1, 0, 1}^d`` but the zero one, with at most ``m`` non-zero axes,
+``connectivity`` counting them (3-D: 6 faces ``m = 1``, 18 with the edges ``m = 2``, 26 with the corners
+``m = 3``); a move along ``m`` axes costs ``sqrt(m) * resolution``. The corner rule mirrors 2-D's: without
+``corner_cutting`` a move along ``m >= 2`` axes needs free every cell it passes, i.e. every cell of the unit
+box it spans (the ``2**m - 2`` cells ``a + u``, ``u`` a non-zero proper part of the move: an edge move needs
+its 2 face cells, a corner move its 3 face and 3 edge cells); with ``corner_cutting`` only the target. In
+3-D a cell is ``(layer, row, col)``: :meth:`GridMap.cell_to_world` maps it to ``(x, y, z)`` with x along the
+columns, y up the rows (as in 2-D) and z up the layers. The event method runs the dimension-agnostic kernel
+of :mod:`biasedmin.engines.numba.grid_nd`; the other methods run on :meth:`GridMap.state_graph` (CSR).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -24,7 +37,7 @@ import numpy as np
 from .errors import DestinationError, MapFormatError, ParameterError
 
 __all__ = ["GridMap", "DIRECTIONS", "check_connectivity", "check_cells", "parse_cells",
-           "register_reader"]
+           "register_reader", "nd_directions", "nd_connectivities"]
 
 #: The eight moves (drow, dcol) in bit order: N, E, S, W, then NE, SE, SW, NW.
 DIRECTIONS = np.array([(-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1)], dtype=np.int64)
@@ -36,15 +49,16 @@ class GridMap:
 
     Parameters
     ----------
-    free : array_like of bool, shape (rows, cols)
+    free : array_like of bool, shape (rows, cols), or n-D (a 3-D voxel map: (layers, rows, cols))
         True where a cell is free (traversable). Copied; the caller's array is never modified.
-    connectivity : {4, 8}
+    connectivity : {4, 8}; in 3-D {6, 18, 26} (n-D: :func:`nd_connectivities`)
     corner_cutting : bool
         Allow a diagonal move past a blocked orthogonal cell (default False: both must be free).
     resolution : float
         Size of a cell in map units; move costs are ``resolution`` and ``resolution * sqrt(2)``.
     origin : (float, float)
-        World ``(x, y)`` of the lower-left corner of the lower-left cell (the ROS convention).
+        World ``(x, y)`` of the lower-left corner of the lower-left cell (the ROS convention); n-D: one
+        number per axis of the world point (``(x, y, z)`` in 3-D; a pair is padded with zeros).
 
     Examples
     --------
@@ -52,6 +66,9 @@ class GridMap:
     >>> grid = bm.GridMap(np.ones((3, 4), bool), connectivity=4)
     >>> grid.shape, grid.n_free
     ((3, 4), 12)
+    >>> vox = bm.GridMap(np.ones((2, 3, 4), bool), connectivity=26)
+    >>> vox.n_free, round(float(bm.solve(vox, [(0, 0, 0)]).distance((1, 2, 3))), 6)
+    (24, 3.146264)
     """
 
     def __init__(
@@ -63,15 +80,16 @@ class GridMap:
         origin: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         arr = np.asarray(free)
-        if arr.ndim != 2:
-            raise MapFormatError(f"a grid's free mask must be 2-D, got shape {arr.shape}")
+        if arr.ndim < 2:
+            raise MapFormatError(f"a grid's free mask must be 2-D (or n-D: a voxel map), got shape {arr.shape}")
         if arr.size == 0:
             raise MapFormatError(f"empty grid: shape {arr.shape}")
         if arr.dtype != bool:
             if not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.bool_)):
                 raise MapFormatError(f"a grid's free mask must be boolean (True = free), got dtype {arr.dtype}")
             arr = arr != 0
-        connectivity = check_connectivity(connectivity)
+        connectivity = check_connectivity(connectivity) if arr.ndim == 2 else _check_nd_connectivity(
+            connectivity, arr.ndim)
         resolution = float(resolution)
         if not (math.isfinite(resolution) and resolution > 0):
             raise MapFormatError(f"resolution must be a finite number > 0, got {resolution!r}")
@@ -81,6 +99,14 @@ class GridMap:
         self.connectivity = int(connectivity)
         self.corner_cutting = bool(corner_cutting)
         self.resolution = resolution
+        self._moves: np.ndarray | None = None
+        self._node_ids: np.ndarray | None = None
+        self._offsets: np.ndarray | None = None
+        self._state_graph: Any = None
+        if arr.ndim != 2:
+            self.origin = _nd_origin(origin, arr.ndim)
+            self._dirs = nd_directions(arr.ndim, self.connectivity)
+            return
         try:
             ox, oy = (float(v) for v in origin)
         except (TypeError, ValueError):
@@ -88,14 +114,24 @@ class GridMap:
         if not (math.isfinite(ox) and math.isfinite(oy)):
             raise MapFormatError(f"origin must be finite, got {origin!r}")
         self.origin = (ox, oy)
-        self._moves: np.ndarray | None = None
-        self._node_ids: np.ndarray | None = None
-        self._offsets: np.ndarray | None = None
 
     # ------------------------------------------------------------------ basic properties
     @property
     def shape(self) -> tuple[int, int]:
         return self.free.shape  # type: ignore[return-value]
+
+    @property
+    def ndim(self) -> int:
+        """Number of axes: 2 for a map, 3 for a voxel map."""
+        return int(self.free.ndim)
+
+    @property
+    def directions(self) -> np.ndarray:
+        """int64 array (k, ndim) of the moves in bit order: ``DIRECTIONS[:connectivity]`` in 2-D,
+        :func:`nd_directions` in n-D (read-only)."""
+        if self.ndim != 2:
+            return self._dirs
+        return DIRECTIONS[: self.connectivity]
 
     @property
     def n_free(self) -> int:
@@ -134,6 +170,11 @@ class GridMap:
         >>> bm.GridMap(np.ones((3, 5), bool)).offsets.tolist()
         [-5, 1, 5, -1, -4, 6, 4, -6]
         """
+        if self._offsets is None and self.ndim != 2:
+            strides = np.array(self.free.strides, dtype=np.int64)  # bool: one byte a cell, C order
+            offs = (self._dirs @ strides).astype(np.int64)
+            offs.flags.writeable = False
+            self._offsets = offs
         if self._offsets is None:
             offs = (DIRECTIONS[:, 0] * self.shape[1] + DIRECTIONS[:, 1]).astype(np.int64)
             offs.flags.writeable = False
@@ -152,6 +193,10 @@ class GridMap:
         """
         if type(cell) is tuple and len(cell) == 2:  # the common call, one checked cell: no array round trip
             return int(cell[0]) * self.shape[1] + int(cell[1])
+        if self.ndim != 2:
+            ix = np.asarray(cell, dtype=np.int64)
+            idx = np.ravel_multi_index(tuple(np.moveaxis(ix, -1, 0)), self.shape, mode="wrap")
+            return int(idx) if np.ndim(idx) == 0 else np.asarray(idx, dtype=np.int64)
         rc = np.asarray(cell, dtype=np.int64)
         idx = rc[..., 0] * self.shape[1] + rc[..., 1]
         return int(idx) if idx.ndim == 0 else idx
@@ -159,6 +204,10 @@ class GridMap:
     def cell_of(self, index: Any) -> Any:
         """The ``(row, col)`` cell of a state index, or a list of cells of an array of them (the inverse of
         :meth:`state_index`; Python ints, unchecked)."""
+        if self.ndim != 2:
+            ix = np.unravel_index(np.asarray(index, dtype=np.int64).ravel(), self.shape)
+            cells = list(zip(*(a.tolist() for a in ix), strict=True))
+            return cells[0] if np.ndim(index) == 0 else cells
         if np.ndim(index) == 0:
             r, c = divmod(int(index), self.shape[1])
             return r, c
@@ -167,12 +216,26 @@ class GridMap:
 
     @property
     def step_costs(self) -> np.ndarray:
-        """Cost of each of the eight :data:`DIRECTIONS` (diagonals unused when 4-connected)."""
+        """Cost of each of the eight :data:`DIRECTIONS` (diagonals unused when 4-connected); n-D: of each
+        of the :attr:`directions`, ``sqrt(m) * resolution`` for a move along ``m`` axes."""
+        if self.ndim != 2:
+            return np.sqrt(np.abs(self._dirs).sum(axis=1).astype(np.float64)) * self.resolution
         return _UNIT * self.resolution
 
     @property
     def moves(self) -> np.ndarray:
-        """uint8 array (rows, cols): bit k set where move ``DIRECTIONS[k]`` from that cell is legal."""
+        """uint8 array (rows, cols): bit k set where move ``DIRECTIONS[k]`` from that cell is legal.
+
+        n-D: uint32 bits of the :attr:`directions` (up to 32 of them: every 3-D connectivity).
+        """
+        if self._moves is None and self.ndim != 2:
+            if len(self._dirs) > 32:
+                raise ParameterError(f"move bits hold 32 moves; this {self.ndim}-D grid has {len(self._dirs)}")
+            bits = np.zeros(self.shape, dtype=np.uint32)
+            for k, ok in _nd_legal(self.free, self._dirs, self.corner_cutting):
+                bits |= ok.astype(np.uint32) << np.uint32(k)
+            bits.flags.writeable = False
+            self._moves = bits
         if self._moves is None:
             self._moves = _legal_moves(self.free, self.connectivity, self.corner_cutting)
             self._moves.flags.writeable = False
@@ -190,11 +253,13 @@ class GridMap:
 
     @property
     def cells(self) -> np.ndarray:
-        """(n_free, 2) array of the free cells (row, col) in node order."""
+        """(n_free, ndim) array of the free cells (row, col) in node order."""
         return np.argwhere(self.free)
 
     def neighbors(self, cell: tuple[int, int]) -> tuple[list[tuple[int, int]], list[float]]:
         """Legal neighbour cells of ``cell`` and the cost of each move."""
+        if self.ndim != 2:
+            return _nd_neighbors(self, tuple(int(v) for v in cell))
         r, c = cell
         bits = int(self.moves[r, c])
         costs = self.step_costs
@@ -206,7 +271,8 @@ class GridMap:
         return out, w
 
     def check_cell(self, cell: Any, what: str = "cell") -> tuple[int, int]:
-        """Validate a (row, col) cell: inside the map and free; return it as a tuple of ints."""
+        """Validate a (row, col) cell (n-D: an index tuple): inside the map and free; return it as a tuple of
+        ints."""
         return _check_cell(cell, self.shape, self.free, what, True)
 
     def check_cells(self, cells: Any, what: str = "cell", need_free: bool = True) -> list[tuple[int, int]]:
@@ -217,6 +283,9 @@ class GridMap:
     def graph(self):
         """The same network as an explicit :class:`~biasedmin.Graph` (node ids = :attr:`node_ids`)."""
         from .graph import Graph
+
+        if self.ndim != 2:
+            return _nd_graph(self, self.node_ids, self.n_free)
 
         ids = self.node_ids
         rows, cols = self.shape
@@ -244,8 +313,31 @@ class GridMap:
         np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
         return Graph(indptr, v, w, directed=False)
 
+    def state_graph(self):
+        """The network on state indices: a :class:`~biasedmin.Graph` of :attr:`n_states` nodes (obstacles
+        without edges), node ``i`` the cell of state ``i``. The engines' topology of n-D grids for the
+        methods other than ``event`` (cached: 2 x 26 x 12 bytes a free voxel when 26-connected).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> g = bm.GridMap(np.ones((2, 2, 2), bool), connectivity=6).state_graph()
+        >>> g.n_nodes, g.neighbors(0)[0].tolist()
+        (8, [1, 2, 4])
+        """
+        if self._state_graph is None:
+            ids = np.arange(self.free.size, dtype=np.int64).reshape(self.shape)
+            self._state_graph = _nd_graph(self, ids, self.free.size)
+        return self._state_graph
+
     def cell_to_world(self, cell: Any) -> np.ndarray:
-        """World (x, y) of cell centres; rows grow downwards, y grows upwards (ROS convention)."""
+        """World (x, y) of cell centres; rows grow downwards, y grows upwards (ROS convention).
+
+        3-D: world (x, y, z) of ``(layer, row, col)`` cells, z up the layers; n-D (d > 3): each axis ``i``
+        to ``origin[i] + (index + 0.5) * resolution``.
+        """
+        if self.ndim != 2:
+            return _nd_to_world(self, np.asarray(cell, dtype=np.float64))
         rc = np.asarray(cell, dtype=np.float64)
         r, c = rc[..., 0], rc[..., 1]
         x = self.origin[0] + (c + 0.5) * self.resolution
@@ -253,8 +345,11 @@ class GridMap:
         return np.stack([x, y], axis=-1)
 
     def world_to_cell(self, xy: Any) -> np.ndarray:
-        """(row, col) of the cell containing world point(s) (x, y); may lie outside the map."""
+        """(row, col) of the cell containing world point(s) (x, y); may lie outside the map (n-D: the
+        inverse of :meth:`cell_to_world`)."""
         p = np.asarray(xy, dtype=np.float64)
+        if self.ndim != 2:
+            return _nd_from_world(self, p)
         c = np.floor((p[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
         r = self.shape[0] - 1 - np.floor((p[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
         return np.stack([r, c], axis=-1)
@@ -350,27 +445,36 @@ def check_cells(cells: Any, shape: tuple[int, int], free: Any, what: str = "cell
     ...
     biasedmin.errors.DestinationError: goal (0, 1) is on an obstacle
     """
-    items = parse_cells(cells, what)
+    items = parse_cells(cells, what, len(shape))
     if not items:
         need = "BMC needs at least one leader" if what == "destination" else "at least one is needed"
         raise DestinationError(f"no {what} given: {need}")
     return [_check_cell(c, shape, free, what, need_free) for c in items]
 
 
-def parse_cells(cells: Any, what: str = "cell") -> list[tuple]:
-    """``cells`` (one ``(row, col)`` pair, or a sequence / (k, 2) array of pairs) as a list of pairs, unchecked."""
-    if isinstance(cells, (tuple, list, np.ndarray)) and len(cells) == 2 and all(np.ndim(v) == 0 for v in cells):
+def parse_cells(cells: Any, what: str = "cell", ndim: int = 2) -> list[tuple]:
+    """``cells`` (one ``(row, col)`` pair, or a sequence / (k, 2) array of pairs) as a list of pairs, unchecked.
+
+    ``ndim``: the cells' length on an n-D grid (one index tuple, or a sequence / (k, ndim) array of them).
+    """
+    if (isinstance(cells, (tuple, list, np.ndarray)) and len(cells) == ndim
+            and all(np.ndim(v) == 0 for v in cells)):
         return [tuple(cells)]  # one (row, col) pair
     try:
         arr = np.asarray(cells)
         if arr.dtype == object:  # ragged, or not numbers at all
             raise ValueError
-        return [tuple(v) for v in arr.reshape(-1, 2).tolist()]
+        if ndim != 2 and arr.shape[-1:] != (ndim,):
+            raise ValueError
+        return [tuple(v) for v in arr.reshape(-1, ndim).tolist()]
     except (TypeError, ValueError):
-        raise DestinationError(f"{what} must be (row, col) cells, got {cells!r}") from None
+        kind = "(row, col) cells" if ndim == 2 else f"{ndim}-D cells (index tuples of {ndim} integers)"
+        raise DestinationError(f"{what} must be {kind}, got {cells!r}") from None
 
 
-def _check_cell(cell: Any, shape: tuple[int, int], free: Any, what: str, need_free: bool) -> tuple[int, int]:
+def _check_cell(cell: Any, shape: tuple[int, ...], free: Any, what: str, need_free: bool) -> tuple[int, ...]:
+    if len(shape) != 2:
+        return _check_cell_nd(cell, shape, free, what, need_free)
     try:
         r, c = (int(v) for v in cell)
         exact = all(isinstance(v, (int, np.integer, str)) or float(v) == int(v) for v in cell)  # not 1.5 -> 1
@@ -421,3 +525,186 @@ def _legal_moves(free: np.ndarray, connectivity: int, corner_cutting: bool) -> n
             ok &= at(dr, 0) & at(0, dc)
         moves |= ok.astype(np.uint8) << np.uint8(k)
     return moves
+
+
+# ---------------------------------------------------------------------------------------------- n-D grids
+def nd_connectivities(ndim: int) -> tuple[int, ...]:
+    """The connectivities of a ``ndim``-D grid: the moves along at most 1, 2, ..., ``ndim`` axes.
+
+    Examples
+    --------
+    >>> from biasedmin.grid import nd_connectivities
+    >>> nd_connectivities(2), nd_connectivities(3)
+    ((4, 8), (6, 18, 26))
+    """
+    return tuple(sum(math.comb(ndim, j) * 2**j for j in range(1, m + 1)) for m in range(1, ndim + 1))
+
+
+def nd_directions(ndim: int, connectivity: int) -> np.ndarray:
+    """The moves of a ``connectivity``-connected ``ndim``-D grid, in bit order: by the number of axes they
+    move along (faces, then edges, then corners), lexicographic within (read-only int64 (k, ndim)).
+
+    Examples
+    --------
+    >>> from biasedmin.grid import nd_directions
+    >>> nd_directions(3, 6).tolist()
+    [[-1, 0, 0], [0, -1, 0], [0, 0, -1], [0, 0, 1], [0, 1, 0], [1, 0, 0]]
+    """
+    m = nd_connectivities(ndim).index(_check_nd_connectivity(connectivity, ndim)) + 1
+    moves = [v for v in itertools.product((-1, 0, 1), repeat=ndim) if 0 < sum(map(abs, v)) <= m]
+    moves.sort(key=lambda v: sum(map(abs, v)))  # stable: lexicographic within a kind
+    out = np.array(moves, dtype=np.int64).reshape(-1, ndim)
+    out.flags.writeable = False
+    return out
+
+
+def _check_nd_connectivity(connectivity: Any, ndim: int) -> int:
+    allowed = nd_connectivities(ndim)
+    if isinstance(connectivity, (bool, np.bool_)) or connectivity not in allowed:
+        names = {6: "faces", 18: "faces and edges", 26: "faces, edges and corners"}
+        hint = ", ".join(f"{c} ({names[c]})" for c in allowed) if ndim == 3 else ", ".join(map(str, allowed))
+        raise ParameterError(f"connectivity of a {ndim}-D grid must be one of {hint}, got {connectivity!r}")
+    return int(connectivity)
+
+
+def _nd_origin(origin: Any, ndim: int) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in origin)
+    except (TypeError, ValueError):
+        raise MapFormatError(f"origin must be {ndim} numbers, got {origin!r}") from None
+    if len(vals) == 2:  # the default (x, y): the other axes at 0
+        vals = vals + (0.0,) * (ndim - 2)
+    if len(vals) != ndim or not all(math.isfinite(v) for v in vals):
+        raise MapFormatError(f"origin of a {ndim}-D grid must be {ndim} finite numbers, got {origin!r}")
+    return vals
+
+
+def _nd_legal(free: np.ndarray, dirs: np.ndarray, corner_cutting: bool):
+    """``(k, mask)`` for each move: where move ``dirs[k]`` is legal (both ends free and, without
+    ``corner_cutting``, every cell of the unit box the move spans; see the module docstring)."""
+    d = free.ndim
+    pad = np.zeros(tuple(n + 2 for n in free.shape), dtype=bool)
+    pad[(slice(1, -1),) * d] = free
+
+    def at(v) -> np.ndarray:
+        return pad[tuple(slice(1 + o, 1 + o + n) for o, n in zip(v, free.shape, strict=True))]
+
+    for k, v in enumerate(dirs.tolist()):
+        ok = free & at(v)
+        axes = [i for i in range(d) if v[i]]
+        if not corner_cutting and len(axes) > 1:
+            for part in itertools.product((0, 1), repeat=len(axes)):
+                if 0 < sum(part) < len(axes):
+                    u = [0] * d
+                    for i, keep in zip(axes, part, strict=True):
+                        u[i] = v[i] * keep
+                    ok &= at(u)
+        yield k, ok
+
+
+def _nd_graph(grid: GridMap, ids: np.ndarray, n: int):
+    """The grid's network as a Graph on the numbering ``ids`` (-1: not a node) of ``n`` nodes."""
+    from .errors import GraphError
+    from .graph import Graph
+
+    if grid.n_free == 0:
+        raise GraphError("the grid has no free cell")
+    us, vs, ws = [], [], []
+    costs = grid.step_costs
+    strides = np.array([int(np.prod(grid.shape[i + 1:])) for i in range(grid.ndim)], dtype=np.int64)
+    flat_ids = ids.ravel()
+    for k, ok in _nd_legal(grid.free, grid.directions, grid.corner_cutting):
+        src = np.flatnonzero(ok)
+        if src.size == 0:
+            continue
+        us.append(flat_ids[src])
+        vs.append(flat_ids[src + int(grid.directions[k] @ strides)])
+        ws.append(np.full(src.size, costs[k]))
+    u = np.concatenate(us) if us else np.zeros(0, np.int64)
+    v = np.concatenate(vs) if vs else np.zeros(0, np.int64)
+    w = np.concatenate(ws) if ws else np.zeros(0)
+    order = np.lexsort((v, u))
+    u, v, w = u[order], v[order], w[order]
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
+    return Graph(indptr, v, w, directed=False)
+
+
+def _nd_move_ok(grid: GridMap, a: tuple[int, ...], v: Any) -> bool:
+    """Whether move ``v`` from cell ``a`` is legal (the rule of :func:`_nd_legal`, at one cell)."""
+    def free_at(u) -> bool:
+        b = tuple(x + o for x, o in zip(a, u, strict=True))
+        return all(0 <= x < n for x, n in zip(b, grid.shape, strict=True)) and bool(grid.free[b])
+
+    if not (free_at([0] * grid.ndim) and free_at(v)):
+        return False
+    axes = [i for i in range(grid.ndim) if v[i]]
+    if grid.corner_cutting or len(axes) < 2:
+        return True
+    for part in itertools.product((0, 1), repeat=len(axes)):
+        if 0 < sum(part) < len(axes):
+            u = [0] * grid.ndim
+            for i, keep in zip(axes, part, strict=True):
+                u[i] = v[i] * keep
+            if not free_at(u):
+                return False
+    return True
+
+
+def _nd_neighbors(grid: GridMap, cell: tuple[int, ...]) -> tuple[list[tuple[int, ...]], list[float]]:
+    out, w = [], []
+    costs = grid.step_costs
+    for k, v in enumerate(grid.directions.tolist()):
+        if _nd_move_ok(grid, cell, v):
+            out.append(tuple(x + o for x, o in zip(cell, v, strict=True)))
+            w.append(float(costs[k]))
+    return out, w
+
+
+def path_steps_nd(grid: GridMap, path: list) -> np.ndarray:
+    """Move costs along a path of n-D cells (every cell checked, every move checked legal)."""
+    cells = [grid.check_cell(c, "path node") for c in path]
+    lookup = {tuple(v): k for k, v in enumerate(grid.directions.tolist())}
+    costs = grid.step_costs
+    out = []
+    for a, b in zip(cells[:-1], cells[1:], strict=True):
+        v = tuple(y - x for x, y in zip(a, b, strict=True))
+        k = lookup.get(v)
+        if k is None or not _nd_move_ok(grid, a, v):
+            raise ValueError(f"{a} -> {b} is not an edge")
+        out.append(costs[k])
+    return np.asarray(out, dtype=np.float64)
+
+
+def _nd_to_world(grid: GridMap, ix: np.ndarray) -> np.ndarray:
+    res, o = grid.resolution, np.asarray(grid.origin)
+    if grid.ndim == 3:  # (layer, row, col) -> (x, y, z): x along the columns, y up the rows, z up the layers
+        lay, r, c = ix[..., 0], ix[..., 1], ix[..., 2]
+        return np.stack([o[0] + (c + 0.5) * res, o[1] + (grid.shape[1] - 1 - r + 0.5) * res,
+                         o[2] + (lay + 0.5) * res], axis=-1)
+    return o + (ix + 0.5) * res
+
+
+def _nd_from_world(grid: GridMap, p: np.ndarray) -> np.ndarray:
+    res, o = grid.resolution, np.asarray(grid.origin)
+    q = np.floor((p - o) / res).astype(np.int64)
+    if grid.ndim == 3:
+        return np.stack([q[..., 2], grid.shape[1] - 1 - q[..., 1], q[..., 0]], axis=-1)
+    return q
+
+
+def _check_cell_nd(cell: Any, shape: tuple[int, ...], free: Any, what: str, need_free: bool) -> tuple[int, ...]:
+    d = len(shape)
+    try:
+        ix = tuple(int(v) for v in cell)
+        exact = all(isinstance(v, (int, np.integer, str)) or float(v) == int(v) for v in cell)
+    except (TypeError, ValueError, OverflowError):
+        raise DestinationError(f"{what} must be a {d}-D cell ({d} integers), got {cell!r}") from None
+    if not exact or len(ix) != d:
+        raise DestinationError(f"{what} must be a {d}-D cell ({d} integers), got {cell!r}")
+    if not all(0 <= v < n for v, n in zip(ix, shape, strict=True)):
+        ranges = ", ".join(f"0..{n - 1}" for n in shape)
+        raise DestinationError(f"{what} {ix} is outside the map (axes {ranges})")
+    if need_free and not (free[ix] if isinstance(free, np.ndarray) else np.asarray(free[ix])):
+        raise DestinationError(f"{what} {ix} is on an obstacle")
+    return ix

@@ -39,6 +39,8 @@ _EPS = float(np.finfo(np.float64).eps)
 
 def min_term(model: Graph | GridMap, x: np.ndarray) -> np.ndarray:
     """``T(x)_i = min_{j in N(i)} (x_j + w_ij)`` for every node (inf where a node has no neighbour)."""
+    if isinstance(model, GridMap) and model.ndim != 2:  # n-D grids: their network on state indices
+        return min_term(model.state_graph(), np.asarray(x).reshape(-1)).reshape(model.shape)
     if isinstance(model, Graph):
         out = np.full(model.n_nodes, np.inf)
         with np.errstate(over="ignore"):  # sums beyond the float range are inf, as in the kernels
@@ -97,8 +99,11 @@ def residual_bounds(e: np.ndarray) -> tuple[float, float]:
 def edges_of(model: Graph | GridMap, i: int) -> tuple[np.ndarray, np.ndarray]:
     """Flat neighbour indices of flat node ``i`` and the weights ``w_ij``, in neighbour order.
 
-    On a grid the neighbours come in :data:`DIRECTIONS` order (the order of the kernels).
+    On a grid the neighbours come in :data:`DIRECTIONS` order (the order of the kernels); on an n-D grid in
+    the order of :meth:`~biasedmin.GridMap.state_graph` (its kernels' topology).
     """
+    if isinstance(model, GridMap) and model.ndim != 2:
+        model = model.state_graph()
     if isinstance(model, Graph):
         nb, w = model.neighbors(int(i))
         return nb.astype(np.int64), w
@@ -193,12 +198,12 @@ def parents(
     if isinstance(model, Graph):
         i = int(node)
     else:
-        i = int(node[0]) * model.shape[1] + int(node[1])
+        i = model.state_index(tuple(int(v) for v in node))
     ids, cand = candidates(model, xf, i)
     pick = ids[tied(model, xf, ids, cand, rtol, atol, hops, slack, eps)]
     if isinstance(model, Graph):
         return [int(j) for j in pick]
-    return [divmod(int(j), model.shape[1]) for j in pick]
+    return [model.cell_of(int(j)) for j in pick]
 
 
 def argmin_hops(model: Graph | GridMap, x: np.ndarray, leaders: np.ndarray) -> np.ndarray:
@@ -231,6 +236,8 @@ def argmin_hops(model: Graph | GridMap, x: np.ndarray, leaders: np.ndarray) -> n
 def _argmin_edges(model: Graph | GridMap, xf: np.ndarray, t: np.ndarray, lead: np.ndarray, src: list,
                   dst: list) -> None:
     n = xf.shape[0]
+    if isinstance(model, GridMap) and model.ndim != 2:
+        model = model.state_graph()
     if isinstance(model, Graph):
         rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(model.indptr))
         cols = model.indices.astype(np.int64)

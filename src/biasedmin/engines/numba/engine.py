@@ -18,6 +18,7 @@ from . import comm as CM
 from . import csr_ode as C
 from . import grid_event as F
 from . import grid_event_parallel as GP
+from . import grid_nd as ND
 from . import grid_ode as T
 from . import rounds as R
 from .csr_event import csr_event, event_relax
@@ -89,7 +90,7 @@ class NumbaEngine(Engine):
             return _limited_event(model, leaders, self.limit)
         if method == "event":
             workers = 1
-            if isinstance(model, GridMap) and model.n_states >= GP.PARALLEL_MIN_CELLS:
+            if isinstance(model, GridMap) and model.ndim == 2 and model.n_states >= GP.PARALLEL_MIN_CELLS:
                 workers = self._threads()
             info: dict[str, Any] = {}
             x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
@@ -124,7 +125,7 @@ class NumbaEngine(Engine):
         # the wave needs about D + c sqrt(D) + ln(E0 / tol) time constants, and D <= number of nodes
         s_limit = float(max_time) if max_time else 4.0 * act.shape[0] + 1000.0
         res = math.inf
-        pad = _Padded(model, act, x, 1e-3, 8) if isinstance(model, GridMap) else None
+        pad = _Padded(model, act, x, 1e-3, 8) if _flat_grid(model) else None
         while s < s_limit:
             s_next = min(s + chunk, s_limit)
             if pad is not None:
@@ -191,9 +192,9 @@ class NumbaEngine(Engine):
         if not isinstance(sub, (int, np.integer)) or isinstance(sub, bool) or not (sub == 0 or 2 <= sub <= 64):
             # >= 2: the re-integration checks itself against half as many substeps
             raise ParameterError(f"switch_substeps must be 0 (off) or an integer from 2 to 64, got {sub!r}")
-        if sub and (integrator != "dp45" or not isinstance(model, GridMap)):
+        if sub and (integrator != "dp45" or not _flat_grid(model)):
             raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids only")
-        if isinstance(model, GridMap):
+        if _flat_grid(model):
             # grid kernels on a padded copy: branch-free vectorised passes, settled tiles skipped (dp45)
             pad = _Padded(model, act, x, float(options.get("quiet", 1e-3)), int(options.get("recheck", 8)))
             pad.switch_substeps = int(sub)
@@ -305,7 +306,12 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
         raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}")
     x = np.full(leaders.shape[0], np.inf, dtype=dt)
     x[leaders] = 0.0
-    if isinstance(model, GridMap):
+    if isinstance(model, GridMap) and model.ndim != 2:
+        upd = _nd_event(model, leaders, x)
+        if info is not None:
+            info["workers"], info["serial_finish"] = 1, False
+        step = float(model.resolution)
+    elif isinstance(model, GridMap):
         upd, used, handed = _grid_event(model, leaders, x, workers)
         if info is not None:
             info["workers"] = used
@@ -332,6 +338,27 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
                           f"states are no longer exact to one step; use dtype=float64", PrecisionWarning,
                           stacklevel=4)
     return x, upd
+
+
+def _flat_grid(model: Any) -> bool:
+    """A 2-D grid: the padded-grid kernels run on it (n-D grids run on their state graph, as graphs do)."""
+    return isinstance(model, GridMap) and model.ndim == 2
+
+
+def _nd_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
+    """The event method on an n-D grid: :func:`.grid_nd.nd_event` (more than :data:`.grid_nd.MAX_MOVES`
+    moves: the CSR kernel on the state graph). ``x`` is inf but 0 on the leaders; returns the pushes."""
+    lead = np.flatnonzero(leaders).astype(np.int64)
+    if len(model.directions) > ND.MAX_MOVES:
+        g = model.state_graph()
+        return int(csr_event(x, lead.astype(np.int32), g.indptr, g.indices, g.weights))
+    fp, off, off_pad, need, group = ND.nd_arrays(model.free, model.directions, model.corner_cutting)
+    pshape = tuple(n + 2 for n in model.shape)
+    lead_q = np.ravel_multi_index(tuple(c + 1 for c in np.unravel_index(lead, model.shape)), pshape)
+    cost = np.array([model.step_costs[np.flatnonzero(group == g)[0]] for g in range(int(group.max()) + 1)],
+                    dtype=x.dtype)
+    cap = 1 << max(10, int(2 * sum(model.shape) + lead.size).bit_length())
+    return int(ND.nd_event(x, lead, lead_q.astype(np.int64), fp, off, off_pad, need, group, cost, cap))
 
 
 def _grid_event(model: GridMap, leaders: np.ndarray, x: np.ndarray, workers: int = 1) -> tuple[int, int, bool]:
@@ -469,7 +496,7 @@ def dp45_advance(model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: floa
     grids get the tiled kernel (``quiet``: see :func:`.grid_ode.tiled_dp45`), graphs the CSR kernel.
     Returns (s, h_next, accepted, rejected).
     """
-    if isinstance(model, GridMap):
+    if _flat_grid(model):
         pad = _Padded(model, act, x, quiet, 8)
         out = pad.advance(s0, s1, h, rtol, atol, hmax, False)
         pad.unpad(x)

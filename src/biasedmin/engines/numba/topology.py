@@ -58,6 +58,9 @@ def topology(model: Graph | GridMap, reverse: bool = False) -> Topology:
     if isinstance(model, Graph):
         g = model.reverse() if reverse else model
         return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
+    if isinstance(model, GridMap) and model.ndim != 2:  # n-D grids: their network on state indices (CSR)
+        g = model.state_graph()
+        return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
     if isinstance(model, GridMap):
         offs = move_offsets(model.shape[1])
         moves = model.moves.ravel()
