@@ -66,6 +66,11 @@ GOOD_YAML = ("image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0
              "free_thresh: 0.196\n")
 
 
+def _npy(tmp: Path, arr: np.ndarray) -> Path:
+    np.save(tmp / "v.npy", arr, allow_pickle=True)
+    return tmp / "v.npy"
+
+
 def _good_map(tmp: Path) -> Path:
     return _write(tmp, "m.map", GOOD_MAP)
 
@@ -371,6 +376,21 @@ def _entries() -> list[Entry]:
           lambda t: bm.io.read_edgelist(_write(t, "g.txt", "0 1000000000000\n")), M, "of memory"),
         E("grid-bad-origin", "map", "GridMap origin with one coordinate",
           lambda t: bm.GridMap(np.ones((2, 2), bool), origin=(1.0,)), M, "origin must be two numbers"),
+        E("voxel-2d-connectivity", "parameter", "a 3-D GridMap with connectivity 8 (the 2-D default)",
+          lambda t: bm.GridMap(np.ones((2, 2, 2), bool)), P, "connectivity of a 3-D grid must be one of 6"),
+        E("voxel-cell-length", "destinations", "a (row, col) pair as a destination on a 3-D grid",
+          lambda t: bm.solve(bm.GridMap(np.ones((2, 2, 2), bool), connectivity=6), [(0, 0)]), D,
+          "must be a 3-D cell"),
+        E("voxel-npy-object", "map", "a .npy file holding an object array (a pickle)",
+          lambda t: bm.GridMap.from_npy(_npy(t, np.array([None, 1], dtype=object))), M, "not a plain .npy array"),
+        E("voxel-npy-1d", "map", "a .npy file holding a 1-D array",
+          lambda t: bm.GridMap.from_npy(_npy(t, np.ones(4, bool))), M, "at least 2 axes"),
+        E("voxel-stack-sizes", "map", "an image stack whose images differ in size",
+          lambda t: bm.GridMap.from_image_stack([_write(t, "a.pgm", b"P5\n4 3\n255\n" + bytes([254] * 12)),
+                                                 _write(t, "b.pgm", b"P5\n2 2\n255\n" + bytes([254] * 4))]),
+          M, "in a stack whose first image"),
+        E("voxel-stack-empty-folder", "map", "an image stack folder without images",
+          lambda t: bm.GridMap.from_image_stack(t), M, "no image in the folder"),
         E("simulate-too-many-steps", "parameter", "eps = 1e-300 with t_end = 1 (would never finish)",
           lambda t: bm.simulate(_chain(), 0, eps=1e-300, t_end=1.0), P, "shorten t_end or raise eps"),
         E("simulate-too-many-samples", "parameter", "n_samples = 10^13 (memory refused before allocating)",

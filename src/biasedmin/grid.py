@@ -68,7 +68,7 @@ class GridMap:
     ((3, 4), 12)
     >>> vox = bm.GridMap(np.ones((2, 3, 4), bool), connectivity=26)
     >>> vox.n_free, round(float(bm.solve(vox, [(0, 0, 0)]).distance((1, 2, 3))), 6)
-    (24, 3.146264)
+    (24, 4.146264)
     """
 
     def __init__(
@@ -402,6 +402,37 @@ class GridMap:
         [[True, False, True]]
         """
         return _read("movingai", map_path, **kwargs)
+
+    @classmethod
+    def from_npy(cls, path: str | Path, **kwargs: Any) -> GridMap:
+        """Read a voxel map (or a 2-D map) saved by :func:`numpy.save`; see :func:`biasedmin.io.read_npy`.
+
+        Examples
+        --------
+        >>> import numpy as np, os, tempfile, biasedmin as bm
+        >>> f = os.path.join(tempfile.mkdtemp(), "v.npy")
+        >>> np.save(f, np.array([[[1, 0], [1, 1]]], np.uint8))
+        >>> bm.GridMap.from_npy(f, connectivity=6).n_free
+        3
+        """
+        return _read("npy", path, **kwargs)
+
+    @classmethod
+    def from_image_stack(cls, source: Any, **kwargs: Any) -> GridMap:
+        """Read a 3-D map from a folder or a list of occupancy images, one a layer; see
+        :func:`biasedmin.io.read_image_stack`.
+
+        Examples
+        --------
+        >>> import numpy as np, os, tempfile, biasedmin as bm
+        >>> from PIL import Image
+        >>> d = tempfile.mkdtemp()
+        >>> for k in range(2):
+        ...     Image.fromarray(np.full((2, 3), 255, np.uint8)).save(os.path.join(d, f"{k}.png"))
+        >>> bm.GridMap.from_image_stack(d).shape
+        (2, 2, 3)
+        """
+        return _read("image_stack", source, **kwargs)
 
     def __repr__(self) -> str:
         return (

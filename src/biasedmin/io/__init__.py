@@ -24,12 +24,13 @@ from .maps import MapRead, MapReadOptions, load_map, map_inputs
 from .movingai import read_movingai
 from .ros import RosMap, read_ros, read_ros_occupancy
 from .scen import Problem, read_scen
+from .voxels import read_image_stack, read_npy
 from .writers import atomic_write, write_distances, write_path
 
 __all__ = [
     "read_edgelist", "read_image", "read_ros", "read_ros_occupancy", "RosMap", "read_movingai", "read_scen",
     "Problem", "read_map", "write_distances", "write_path", "atomic_write", "MAP_SUFFIXES", "load_map", "map_inputs",
-    "MapReadOptions", "MapRead",
+    "MapReadOptions", "MapRead", "read_npy", "read_image_stack",
 ]
 
 MAP_SUFFIXES = {**{s: "image" for s in IMAGE_SUFFIXES}, ".yaml": "ros", ".yml": "ros", ".map": "movingai"}
