@@ -80,39 +80,57 @@ def nd_event(x, lead, lead_q, fp, off, off_pad, need, group, cost, cap):  # prag
     """Settle every cell reachable from the leaders (``x`` inf but 0 on them); return the pushes.
 
     ``lead``/``lead_q``: the leaders' states and padded indices; ``cost[g]``: the step cost of group ``g``;
-    ``cap``: first length of each ring buffer (a power of two; doubled when a queue is full).
+    ``cap``: first length of each ring buffer (a power of two; doubled when a queue could overflow).
     """
     n_groups = cost.shape[0]
-    n_moves = off.shape[0]
+    while cap < lead.shape[0] + off.shape[0]:
+        cap *= 2
     keys = np.empty((n_groups, cap), x.dtype)
     ps = np.empty((n_groups, cap), np.int64)
     qs = np.empty((n_groups, cap), np.int64)
-    head = np.zeros(n_groups, np.int64)
-    tail = np.zeros(n_groups, np.int64)
+    ends = np.zeros((2, n_groups), np.int64)  # head and tail (counts; slot = count & (cap - 1))
     for i in range(lead.shape[0]):  # the leaders, key 0, on queue 0 (all keys equal: sorted)
-        if tail[0] - head[0] == cap:
-            keys, ps, qs, head, tail, cap = _grow(keys, ps, qs, head, tail, cap)
-        s = tail[0] & (cap - 1)
-        keys[0, s] = 0.0
-        ps[0, s] = lead[i]
-        qs[0, s] = lead_q[i]
-        tail[0] += 1
+        keys[0, i] = 0.0
+        ps[0, i] = lead[i]
+        qs[0, i] = lead_q[i]
+    ends[1, 0] = lead.shape[0]
+    pushes = 0
+    while True:
+        done = _settle(x, fp, off, off_pad, need, group, cost, keys, ps, qs, ends)
+        pushes += abs(done) - 1
+        if done > 0:
+            return pushes
+        # a queue has less room than one cell's moves: grow the buffers and go on (nothing was lost)
+        keys, ps, qs = _grow(keys, ps, qs, ends, cap)
+        cap *= 2
+
+
+@njit
+def _settle(x, fp, off, off_pad, need, group, cost, keys, ps, qs, ends):  # pragma: no cover - compiled
+    """Pop and relax until the queues are empty (returns 1 + pushes) or one has less room than a cell's
+    moves (returns -(1 + pushes)); the buffers are never rebound here, so the loop keeps them in registers."""
+    n_groups = cost.shape[0]
+    n_moves = off.shape[0]
+    cap = keys.shape[1]
+    m = cap - 1
     pushes = 0
     inf = np.inf
     while True:
         g = -1
         best = inf
         for h in range(n_groups):
-            if tail[h] > head[h]:
-                kh = keys[h, head[h] & (cap - 1)]
+            if ends[1, h] > ends[0, h]:
+                if cap - (ends[1, h] - ends[0, h]) < n_moves:
+                    return -(1 + pushes)
+                kh = keys[h, ends[0, h] & m]
                 if g < 0 or kh < best:
                     g, best = h, kh
         if g < 0:
-            return pushes
-        s = head[g] & (cap - 1)
+            return 1 + pushes
+        s = ends[0, g] & m
         p = ps[g, s]
         q = qs[g, s]
-        head[g] += 1
+        ends[0, g] += 1
         xp = x[p]
         if best > xp:
             continue  # stale: lowered since through another queue
@@ -129,30 +147,28 @@ def nd_event(x, lead, lead_q, fp, off, off_pad, need, group, cost, cap):  # prag
             t = p + off[k]
             if v < x[t]:
                 x[t] = v
-                if tail[gk] - head[gk] == cap:
-                    keys, ps, qs, head, tail, cap = _grow(keys, ps, qs, head, tail, cap)
-                s = tail[gk] & (cap - 1)
+                s = ends[1, gk] & m
                 keys[gk, s] = v
                 ps[gk, s] = t
                 qs[gk, s] = q + off_pad[k]
-                tail[gk] += 1
+                ends[1, gk] += 1
                 pushes += 1
 
 
 @njit
-def _grow(keys, ps, qs, head, tail, cap):  # pragma: no cover - compiled
-    """The ring buffers at twice the length, each queue's entries in order from slot 0."""
+def _grow(keys, ps, qs, ends, cap):  # pragma: no cover - compiled
+    """The ring buffers at twice the length, each queue's entries in order from slot 0 (``ends`` updated)."""
     new = 2 * cap
     k2 = np.empty((keys.shape[0], new), keys.dtype)
     p2 = np.empty((keys.shape[0], new), np.int64)
     q2 = np.empty((keys.shape[0], new), np.int64)
     for g in range(keys.shape[0]):
-        m = tail[g] - head[g]
-        for j in range(m):
-            s = (head[g] + j) & (cap - 1)
+        n = ends[1, g] - ends[0, g]
+        for j in range(n):
+            s = (ends[0, g] + j) & (cap - 1)
             k2[g, j] = keys[g, s]
             p2[g, j] = ps[g, s]
             q2[g, j] = qs[g, s]
-        head[g] = 0
-        tail[g] = m
-    return k2, p2, q2, head, tail, new
+        ends[0, g] = 0
+        ends[1, g] = n
+    return k2, p2, q2
