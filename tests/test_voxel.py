@@ -203,6 +203,18 @@ def test_bad_input():
         bm.solve(grid, [(1, 1, 1)])
     with pytest.raises(bm.DestinationError, match="outside the map"):
         bm.solve(grid, [(0, 0, 2)])
+    with pytest.raises(bm.ParameterError, match="backend 'dask' tiles 2-D grids"):
+        bm.solve(grid, [(0, 0, 0)], backend="dask")
     field = bm.solve(grid, [(0, 0, 0)])
     with pytest.raises(ValueError, match="is not an edge"):
         field.path_length([(0, 0, 0), (1, 1, 0), (0, 0, 1)])  # the corner move passes (1, 1, 1)
+
+
+def test_consensus_and_simulate_run_on_voxels():
+    grid = bm.GridMap(np.ones((3, 3, 3), bool), connectivity=6)
+    exact = bm.solve(grid, [(0, 0, 0)])
+    net = bm.Consensus(grid, [(0, 0, 0)])
+    net.run(10)
+    assert np.array_equal(net.field().distances, exact.distances)
+    sim = bm.simulate(grid, [(0, 0, 0)], eps=0.1, t_end=5.0)
+    np.testing.assert_allclose(np.asarray(sim.states[-1]).reshape(grid.shape), exact.distances, atol=1e-6)

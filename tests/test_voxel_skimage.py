@@ -1,0 +1,34 @@
+"""scikit-image's own MCP / spath tests against biasedmin.mcp, through tools/skimage_suite.py (issue 21).
+
+Runs when a scikit-image checkout or mirror is at hand (``BIASEDMIN_SKIMAGE`` or the session mirror) and
+scikit-image itself is installed (its testing helpers); skips with the reason otherwise. Two of scikit-image's
+21 tests compare whole traceback arrays / paths whose cells tie in cost: scikit-image breaks those ties by its
+heap's slot order, biasedmin by its own (both paths are shortest); they are the only failures allowed.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SOURCE = Path(os.environ.get("BIASEDMIN_SKIMAGE", "/work/.mirror/scikit-image+scikit-image/repo"))
+TIES = {"test_mcp.py::test_no_diagonal", "test_mcp.py::test_max_costs"}
+
+
+def test_skimage_suite_passes_but_for_ties():
+    if not SOURCE.exists():
+        pytest.skip(f"no scikit-image checkout at {SOURCE} (set BIASEDMIN_SKIMAGE)")
+    pytest.importorskip("skimage", reason="scikit-image's testing helpers are needed")
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "skimage_suite.py"), str(SOURCE)], capture_output=True,
+                       text=True, timeout=600)
+    out = r.stdout + r.stderr
+    passed = re.search(r"(\d+) passed", out)
+    failed = set(re.findall(r"FAILED (\S+)", out))
+    assert passed and int(passed.group(1)) >= 19, out[-3000:]
+    assert failed <= TIES, out[-3000:]
