@@ -152,7 +152,7 @@ def test_gridmap_readers_are_registered_by_io(tmp_path):
     via_class = bm.GridMap.from_movingai(f)
     direct = bm.io.read_movingai(f)
     np.testing.assert_array_equal(via_class.free, direct.free)
-    assert set(G._READERS) == {"image", "ros", "movingai"}
+    assert set(G._READERS) == {"image", "ros", "movingai", "npy", "image_stack"}  # the last two: voxel maps
     assert G._READERS["image"] is bm.io.read_image and G._READERS["ros"] is bm.io.read_ros
 
 
