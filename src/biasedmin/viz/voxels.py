@@ -101,7 +101,7 @@ def slice_figure(field: Any, out: str | Path, axis: int = 0, index: int | None =
                  path: Sequence[Any] | None = None, title: str | None = None) -> Path:
     """One slice of a 3-D distance field (``axis`` 0: a layer, 1: a row, 2: a column; ``index`` default: the
     slice of the path's start, else the middle), obstacles dark, cells no destination reaches grey; the
-    cells of ``path`` in that slice as white dots, the rest of the path projected onto it as a thin line.
+    cells of ``path`` in that slice as white dots, the whole path projected onto it as a dashed line.
 
     Examples
     --------
@@ -136,7 +136,7 @@ def slice_figure(field: Any, out: str | Path, axis: int = 0, index: int | None =
     fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=f"distance to the nearest destination [{unit}]")
     rest = [a for a in range(3) if a != axis]
     if cells is not None and len(cells):
-        ax.plot(cells[:, rest[1]], cells[:, rest[0]], "-", color="white", lw=0.9, alpha=0.6,
+        ax.plot(cells[:, rest[1]], cells[:, rest[0]], "--", color="#ff4fb0", lw=1.1,
                 label="path (projected)")
         on = cells[cells[:, axis] == index]
         if len(on):
