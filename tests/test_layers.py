@@ -33,7 +33,7 @@ LAYERS: list[tuple[str, ...]] = [
     # engines (interchangeable implementations of the operations)
     ("engines",),
     # api: the entry points and their one validation path
-    ("_validation", "options", "solve", "simulate", "iterate", "field", "consensus"),
+    ("_validation", "options", "solve", "solve_many", "simulate", "iterate", "field", "consensus"),
     # apps and built-in data (over the api and the model)
     ("maze", "coverage", "datasets", "_mazes", "_floorplans", "csgraph", "mcp", "nx_backend", "_trees"),
     # figures and videos: never imported by the layers above

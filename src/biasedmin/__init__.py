@@ -12,6 +12,7 @@ GridMap             -- an occupancy grid (from_image, from_ros, from_movingai); 
 Solving and running the protocol
 --------------------------------
 solve               -- the equilibrium: distances to the nearest destination, as a DistanceField
+solve_many          -- many independent solves of one model (start/goal pairs), on one process or Dask
 DistanceField       -- what solve returns: distances, parents, path, all_paths
 simulate            -- the continuous-time dynamics integrated and sampled, as a Trajectory
 Trajectory          -- what simulate returns: times, states, residuals
@@ -82,12 +83,13 @@ from .iterate import IterationResult, iterate
 from .options import Faults, SimulateOptions
 from .simulate import Trajectory, simulate
 from .solve import solve
+from .solve_many import solve_many
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Graph", "GridMap",
-    "solve", "DistanceField", "simulate", "Trajectory", "iterate", "IterationResult", "Consensus",
+    "solve", "solve_many", "DistanceField", "simulate", "Trajectory", "iterate", "IterationResult", "Consensus",
     "Faults", "SimulateOptions",
     "cover", "CoveragePlanner", "CoverageConfig", "CoveragePlan", "coverage_metrics",
     "BiasedMinError", "GraphError", "MapFormatError", "DestinationError", "ParameterError", "UnreachableError",

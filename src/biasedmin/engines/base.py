@@ -18,13 +18,14 @@ Operations (``op`` names of :meth:`Engine.can_run`):
 ``"advance"``                 continuous time of a running network (``Consensus``)
 ``"residual"``                the largest and smallest residual ``T(x)_i - x_i``
 ``"hops"``                    fewest hops of a shortest path of every node
+``"batch"``                   many independent exact solves of one model (``bm.solve_many``)
 ============================  ==================================================================
 """
 
 from __future__ import annotations
 
 import abc
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,7 +34,7 @@ import numpy as np
 from ..errors import ParameterError
 
 OPERATIONS = ("equilibrium", "solve_field", "reachable_states", "integrate", "trace", "rounds", "advance",
-              "residual", "hops")
+              "residual", "hops", "batch")
 
 
 # ============================================================================ what every engine refuses
@@ -119,6 +120,22 @@ class RoundPlan:
     tol: float
     lo: np.ndarray
     hi: np.ndarray
+
+
+@dataclass
+class BatchResult:
+    """What an engine's batch of independent problems returns (flat state indices).
+
+    With sources: ``lengths`` (one per problem, inf where no destination is reachable) and, when asked,
+    ``paths`` (flat node indices from the source to a destination; empty where unreachable). Without sources:
+    ``states`` (one flat exact state vector per problem). ``info``: what the engine measured (``updates``,
+    ``seconds``, ``workers``, ...).
+    """
+
+    lengths: np.ndarray | None = None
+    paths: list[np.ndarray] | None = None
+    states: list[np.ndarray] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
 
 
 # ============================================================================ what a field answers
@@ -252,3 +269,11 @@ class Engine(abc.ABC):
     def hops(self, model: Any, d: np.ndarray, leaders: np.ndarray) -> np.ndarray:
         """Fewest hops of a shortest path of every node on the exact states ``d`` (-1 where none)."""
         raise self._missing("hops")
+
+    # -- batches
+    def batch(self, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None = None, *,
+              paths: bool = False, progress: Callable[[int], None] | None = None) -> BatchResult:
+        """Independent exact solves of one model: problem ``k`` has the leaders ``leaders[k]`` (flat indices)
+        and, when ``sources`` is given, the source ``sources[k]`` (its length, and its path if ``paths``);
+        without sources every problem's whole field (``states``). ``progress(done)`` after problems finish."""
+        raise self._missing("batch")

@@ -35,7 +35,7 @@ import numpy as np
 from ...errors import ConvergenceError, MapFormatError, ParameterError
 from ...graph import Graph
 from ...grid import GridMap, check_cells, check_connectivity
-from ..base import Engine, FieldSupport, RelaxResult
+from ..base import BatchResult, Engine, FieldSupport, RelaxResult
 from . import parts as P
 from .field import DaskDistanceField
 from .layout import DEFAULT_TILE, _GraphLayout, _GridLayout, partition_graph
@@ -210,13 +210,16 @@ class DaskEngine(Engine):
     def can_run(self, op: str, model: Any, method: str | None = None) -> bool | str:
         """The equilibrium by event relaxation on a Graph or GridMap (``solve_field``, ``equilibrium``); the
         dynamics, discrete rounds and queries of a running network run on ``backend='numba'``."""
-        if op not in ("solve_field", "equilibrium"):
+        if op not in ("solve_field", "equilibrium", "batch"):
             what = {"integrate": "the ODE (bm.simulate)", "rounds": "discrete rounds of a running network",
                     "advance": "continuous time of a running network"}.get(op, f"operation {op!r}")
             return (f"backend 'dask' computes equilibria only (method 'event'); {what} is not available there: "
                     "use backend='numba'")
         if not isinstance(model, (Graph, GridMap)):
             return f"backend 'dask' runs on a Graph or GridMap, got {type(model).__name__}"
+        if op == "batch" and method not in (None, "event"):
+            return (f"a batch (bm.solve_many) is solved by the exact event method; method {method!r} is not "
+                    "available there (use method='event' or 'auto')")
         if method not in (None, "event", "auto"):
             return (f"backend 'dask' computes the equilibrium by tile-local event relaxation; method {method!r} "
                     "is not available there (use method='event' or backend='numba')")
@@ -256,6 +259,20 @@ class DaskEngine(Engine):
             raise ParameterError(f"partitions must be a part count or one integer label per node "
                                  f"(shape ({graph.n_nodes},)), got shape {labels.shape} dtype {labels.dtype}")
         return labels
+
+    # -------------------------------------------------------------- bm.solve_many entry
+    def batch(self, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None = None, *,
+              paths: bool = False, progress: Callable[[int], None] | None = None) -> BatchResult:
+        """Independent problems spread over the workers (:mod:`.batch`: the model scattered once, chunks of
+        problems solved by the numba kernels); the client as for :meth:`solve_field`."""
+        from .batch import solve_batch
+
+        self.check("batch", model, "event")
+        scope = _ClientScope(self.client)
+        try:
+            return solve_batch(scope.client, model, leaders, sources, paths=paths, progress=progress)
+        finally:
+            scope.close()
 
     # -------------------------------------------------------------- Engine protocol
     def equilibrium(self, model: Any, leaders: np.ndarray, method: str, *, x0: Any = None, max_rounds: int = 0,

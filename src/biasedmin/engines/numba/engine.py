@@ -12,8 +12,9 @@ import numpy as np
 from ...errors import ParameterError
 from ...graph import Graph
 from ...grid import GridMap
-from ..base import Engine, IntegrateResult, LinkState, RelaxResult, RoundPlan, zero_weight_reason
+from ..base import BatchResult, Engine, IntegrateResult, LinkState, RelaxResult, RoundPlan, zero_weight_reason
 from . import _common as K
+from . import batch as B
 from . import comm as CM
 from . import csr_ode as C
 from . import grid_event as F
@@ -70,6 +71,11 @@ class NumbaEngine(Engine):
             return f"unknown integrator {method!r}; choose one of {INTEGRATORS}"
         if op not in _OPS:
             return f"backend 'numba' has no operation {op!r}"
+        if op == "batch" and method not in (None, "event"):
+            return (f"a batch (bm.solve_many) is solved by the exact event method; method {method!r} converges to "
+                    "the same distances: use method='event' (or 'auto'), or loop over bm.solve for its dynamics")
+        if self.limit is not None and op == "batch":
+            return "limit is an option of bm.solve; bm.solve_many stops each search at its source by itself"
         if self.limit is not None and op == "equilibrium" and method != "event":
             return f"limit stops the event method early: it goes with method 'event' (or 'auto'), got method {method!r}"
         return zero_weight_reason(op, model, method) or True
@@ -271,8 +277,28 @@ class NumbaEngine(Engine):
         order = np.argsort(d, kind="stable").astype(np.int64)
         return CM.tight_hops(d, order, leaders, 1e-12, *topology(model))
 
+    # ------------------------------------------------------------------ batches (bm.solve_many)
+    def batch(self, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None = None, *,
+              paths: bool = False, progress: Any = None) -> BatchResult:
+        """With sources: each search stops at its source (:func:`.batch.to_sources`: a short problem costs what
+        it explores; past a budget on grids the whole field). Without: each problem's whole field by
+        :meth:`equilibrium` (what ``bm.solve`` runs)."""
+        def full(lead: np.ndarray) -> np.ndarray:
+            mask = np.zeros(model.n_states, dtype=bool)
+            mask[lead] = True
+            return self.equilibrium(model, mask, "event").x
 
-_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops")
+        if sources is not None:
+            return B.to_sources(model, leaders, sources, paths, progress, full)
+        states = []
+        for k, lead in enumerate(leaders):
+            states.append(full(lead))
+            if progress is not None:
+                progress(k + 1)
+        return BatchResult(states=states, info={"problems": len(leaders)})
+
+
+_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops", "batch")
 
 
 def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:

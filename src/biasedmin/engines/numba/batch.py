@@ -1,0 +1,197 @@
+"""Batches of independent problems on one model: the event search stopped at each problem's source.
+
+:func:`event_to` is :func:`.csr_event.event_relax` (Dijkstra's order on the generic topology, graphs and grids
+alike) with two changes for many problems on one model: it stops as soon as the source is settled (its state
+is then exact: every state still queued is larger), and it reuses its work arrays, clearing only the nodes the
+previous problem touched, so that a short problem on a big map costs what it explores, not the map's size.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..._compile import njit
+from ...grid import GridMap
+from ..base import BatchResult
+from ._common import NEVER, SETTLED, heap_down, heap_up, trace_path
+from .topology import n_states, topology
+
+
+class Work:
+    """The reusable arrays of :func:`event_to` for a model of ``n`` states (``n_touched``: to clear next)."""
+
+    def __init__(self, n: int) -> None:
+        self.x = np.full(n, np.inf)
+        self.pos = np.full(n, NEVER, dtype=np.uint32)
+        self.hk = np.empty(max(n, 1), dtype=np.float64)
+        self.hv = np.empty(max(n, 1), dtype=np.uint32)
+        self.touched = np.empty(max(n, 1), dtype=np.int64)
+        self.n_touched = 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _h(i, cols, sr, sc, hs, hd):
+    """Octile lower bound from cell ``i`` to the source cell (sr, sc); 0 when hs = hd = 0 (graphs)."""
+    r = i // cols
+    c = i - r * cols
+    dr = abs(r - sr)
+    dc = abs(c - sc)
+    lo = min(dr, dc)
+    return hs * (max(dr, dc) - lo) + hd * lo
+
+
+@njit(cache=True, nogil=True)
+def event_to(x, pos, hk, hv, touched, n_touched, leaders_idx, source, is_grid, indptr, indices, weights, moves,
+             offs, costs, cols, hs, hd, budget):
+    """Exact distance of ``source`` to the nearest of ``leaders_idx`` on the *reverse* topology, in ``x``.
+
+    On entry ``x``/``pos`` hold the previous problem's states on the ``n_touched`` nodes listed in
+    ``touched`` (inf/NEVER elsewhere); they are cleared first. The search stops when ``source`` is settled
+    (``source < 0``: never, the whole field). States are keyed by ``x + h``, ``h`` the octile bound to the
+    source (grids: A*, cells ``cols`` wide; ``hs``/``hd`` the straight/diagonal bound costs, 0 for plain
+    Dijkstra order), and a settled state that still drops is queued again: the bound is kept below the
+    true costs by more than rounding (see :func:`to_sources`), so ``x[source]`` is on return the minimum
+    over paths of the rounded path sums, what the full search computes, bit for bit. The other states are
+    upper bounds. The search gives up once more than ``budget`` nodes are touched (the caller then solves the
+    whole field with the faster grid kernels). Returns (nodes touched, updates, finished).
+    """
+    inf = np.inf
+    for k in range(n_touched):
+        t = touched[k]
+        x[t] = inf
+        pos[t] = NEVER
+    nt = 0
+    one = np.uint64(1)
+    size = np.uint64(0)
+    sr = source // cols if source >= 0 else 0
+    sc = source - sr * cols if source >= 0 else 0
+    for s in leaders_idx:
+        if pos[s] == NEVER:  # a leader given twice is queued once
+            x[s] = 0.0
+            heap_up(hk, hv, pos, size, _h(s, cols, sr, sc, hs, hd), np.uint32(s))
+            size += one
+            touched[nt] = s
+            nt += 1
+    updates = 0
+    while size > 0:
+        if nt > budget:
+            return nt, updates, False
+        j = np.uint64(hv[0])
+        d = np.float64(x[j])
+        pos[j] = SETTLED
+        size -= one
+        if size > 0:
+            heap_down(hk, hv, pos, size)
+        if np.int64(j) == source:
+            break
+        if is_grid:
+            jj = np.int64(j)
+            b = moves[jj]
+            for k in range(8):
+                if (b >> k) & 1:
+                    i = jj + offs[k]
+                    v = d + costs[k]
+                    if v < x[i]:
+                        size, nt = _lower(x, hk, hv, pos, touched, size, nt, i, v, v + _h(i, cols, sr, sc, hs, hd))
+                        updates += 1
+        else:
+            e = np.uint64(indptr[j])
+            end = np.uint64(indptr[j + one])
+            while e < end:
+                i = np.int64(indices[e])
+                v = d + weights[e]
+                if v < x[i]:
+                    size, nt = _lower(x, hk, hv, pos, touched, size, nt, i, v, v)
+                    updates += 1
+                e += one
+    return nt, updates, True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _lower(x, hk, hv, pos, touched, size, nt, i, v, key):
+    """Lower ``x[i]`` to ``v`` and queue it with ``key``: pushed (first time, or again once settled) or moved up."""
+    p = pos[i]
+    x[i] = v
+    if p == NEVER or p == SETTLED:
+        if p == NEVER:
+            touched[nt] = i
+            nt += 1
+        heap_up(hk, hv, pos, size, key, np.uint32(i))
+        return size + np.uint64(1), nt
+    heap_up(hk, hv, pos, np.uint64(p), key, np.uint32(i))
+    return size, nt
+
+
+#: On grids the search gives up past this share of the cells touched and the whole field is solved by the
+#: grid kernels instead (about 4x faster per cell than the heap: measured on maze512, see bench_batch.py).
+GRID_BUDGET = 1 / 16
+
+
+def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths: bool,
+               progress: Callable[[int], None] | None, full: Callable[[np.ndarray], np.ndarray]) -> BatchResult:
+    """Problem ``k``: the exact distance from ``sources[k]`` to the nearest of ``leaders[k]`` (flat indices) by
+    :func:`event_to` (A* on grids), or, past the grid budget, from ``full(leaders)`` (the whole field as
+    ``bm.solve`` computes it); with ``paths`` a shortest path by exact argmins (on the partial field its
+    argmins hold exact states: every state is an upper bound and the minimum is attained)."""
+    n = n_states(model)
+    rev = (*topology(model, reverse=True), *_bound(model, n))
+    fwd = topology(model) if paths else None
+    budget = int(GRID_BUDGET * n) if isinstance(model, GridMap) else n
+    w = Work(n)
+    lengths = np.empty(len(leaders))
+    out: list[np.ndarray] | None = [] if paths else None
+    is_leader = np.zeros(n, dtype=np.bool_)
+    info = {"updates": 0, "explored": 0, "whole_fields": 0, "states": n, "problems": len(leaders)}
+    shown = time.perf_counter()
+    for k, lead in enumerate(leaders):
+        s = int(sources[k])
+        w.n_touched, u, finished = event_to(w.x, w.pos, w.hk, w.hv, w.touched, w.n_touched, lead, s, *rev, budget)
+        info["updates"] += int(u)
+        info["explored"] += int(w.n_touched)
+        x = w.x
+        if not finished:
+            x = full(lead)
+            info["whole_fields"] += 1
+        lengths[k] = d = float(x[s])
+        if out is not None:
+            out.append(_path(x, w, lead, s, is_leader, rev, fwd) if math.isfinite(d) else _NO_PATH)
+        if progress is not None and (k + 1 == len(leaders) or time.perf_counter() - shown > 0.1):
+            shown = time.perf_counter()
+            progress(k + 1)
+    return BatchResult(lengths=lengths, paths=out, info=info)
+
+
+_NO_PATH = np.empty(0, dtype=np.int64)
+
+
+def _bound(model: Any, n: int) -> tuple[int, float, float]:
+    """(cols, straight, diagonal) costs of the octile bound of :func:`event_to` (0, 0 on graphs: no bound).
+
+    The bound is shrunk by ``delta`` > (rounding of a path sum of up to ``n`` steps, relative): then no node
+    of a path shorter in rounded sums than a popped source can hold a key above it (see the kernel)."""
+    if not isinstance(model, GridMap):
+        return 1, 0.0, 0.0
+    c = np.asarray(model.step_costs, dtype=np.float64)
+    delta = max(1e-9, 4.0 * n * np.finfo(np.float64).eps)
+    hs = float(c[:4].min())
+    hd = 2 * hs if model.connectivity == 4 else min(float(c[4:].min()), 2 * hs)
+    return int(model.shape[1]), hs * (1 - delta), hd * (1 - delta)
+
+
+def _path(x: np.ndarray, w: Work, lead: np.ndarray, s: int, is_leader: np.ndarray, rev: Any,
+          fwd: Any) -> np.ndarray:
+    is_leader[lead] = True
+    try:
+        p = trace_path(x, s, is_leader, x.shape[0], *fwd)
+        if p.size == 0 and x is w.x:  # argmins tied along zero-weight edges past the stop: the whole field
+            w.n_touched, _, _ = event_to(w.x, w.pos, w.hk, w.hv, w.touched, w.n_touched, lead, -1, *rev[:-3], 1,
+                                         0.0, 0.0, x.shape[0])
+            p = trace_path(x, s, is_leader, x.shape[0], *fwd)
+        return p
+    finally:
+        is_leader[lead] = False

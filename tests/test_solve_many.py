@@ -1,0 +1,142 @@
+"""bm.solve_many: equal to a loop of bm.solve (bit for bit), to scipy's Dijkstra, and to MovingAI's optimal lengths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import random_pairs, reference_distances, scipy_grid_distances
+
+import biasedmin as bm
+from biasedmin.solve_many import FieldSequence, ManyResult
+
+
+def _grid(seed: int = 3, shape=(37, 45), p_free: float = 0.72, **rules) -> bm.GridMap:
+    free = np.random.default_rng(seed).random(shape) < p_free
+    return bm.GridMap(free, **rules)
+
+
+def _problems(grid: bm.GridMap, n: int, seed: int = 5):
+    """n problems of 1-3 destination cells each and one source cell, on free cells."""
+    rng = np.random.default_rng(seed)
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(grid.free)]
+    sets = [[cells[i] for i in rng.choice(len(cells), rng.integers(1, 4), replace=False)] for _ in range(n)]
+    return sets, [cells[i] for i in rng.integers(0, len(cells), n)]
+
+
+@pytest.mark.parametrize("rules", [{}, {"connectivity": 4, "resolution": 0.1},
+                                   {"corner_cutting": True, "resolution": 0.3}])
+def test_grid_lengths_and_paths_equal_a_loop_of_solve_and_scipy(rules):
+    # resolutions 0.1 and 0.3 are not binary fractions: A*'s bound must not cost the last bit
+    grid = _grid(**rules)
+    sets, srcs = _problems(grid, 40)
+    res = bm.solve_many(grid, sets, sources=srcs, paths=True)
+    assert isinstance(res, ManyResult) and len(res) == 40 and res.backend == "numba"
+    reached = 0
+    for k, (dest, s) in enumerate(zip(sets, srcs, strict=True)):
+        field = bm.solve(grid, dest)
+        d = field.distance(s)
+        assert res.lengths[k] == d, k  # bit for bit
+        lead = [grid.state_index(c) for c in dest]
+        assert res.lengths[k] == pytest.approx(scipy_grid_distances(grid, lead)[grid.state_index(s)], rel=1e-12)
+        if np.isfinite(d):
+            reached += 1
+            # a shortest path (A* may break ties otherwise than the full field): legal moves, exact length
+            path = res.paths[k]
+            assert path[0] == s and path[-1] in dest and len(set(path)) == len(path)
+            assert field.path_length(path) == d
+        else:
+            assert res.paths[k] == []
+    assert 0 < reached and (reached < 40 or rules.get("corner_cutting"))  # walled-off pockets: both kinds checked
+    assert res.info["explored"] < 40 * grid.n_states  # the searches stopped at their sources
+
+
+def test_graph_directed_labels_and_scipy():
+    rng = np.random.default_rng(11)
+    n = 300
+    pairs = random_pairs(rng, n, 450)  # sparse and one-way: some sources reach no destination
+    u, v = pairs[:, 0], pairs[:, 1]
+    flip = rng.random(u.size) < 0.5
+    u, v = np.where(flip, v, u), np.where(flip, u, v)  # one-way edges in both directions
+    w = rng.random(u.size) + 0.05
+    g = bm.Graph.from_edges(u, v, w, n_nodes=n, directed=True)
+    sets = [list(rng.choice(n, rng.integers(1, 3), replace=False)) for _ in range(30)]
+    srcs = [int(s) for s in rng.integers(0, n, 30)]
+    res = bm.solve_many(g, sets, sources=srcs, paths=True)
+    for k, (dest, s) in enumerate(zip(sets, srcs, strict=True)):
+        ref = reference_distances(n, u, v, w, dest, True)[s]
+        field = bm.solve(g, dest)
+        assert res.lengths[k] == field.distance(s)
+        assert res.lengths[k] == pytest.approx(ref, rel=1e-12)
+        assert res.paths[k] == (field.path(s) if np.isfinite(ref) else [])
+    assert np.isinf(res.lengths).any() and np.isfinite(res.lengths).any()
+
+
+def test_labelled_graph_paths_are_labels():
+    nx = pytest.importorskip("networkx")
+    G = nx.path_graph(["a", "b", "c", "d"])
+    g = bm.Graph.from_networkx(G)
+    res = bm.solve_many(g, ["a", ["d", "c"]], sources=["d", "a"], paths=True)
+    assert res.lengths.tolist() == [3.0, 2.0]
+    assert res.paths == [["d", "c", "b", "a"], ["a", "b", "c"]]
+
+
+def test_fields_lazy_and_kept_equal_solve():
+    grid = _grid(seed=8, shape=(20, 30))
+    sets, _ = _problems(grid, 6, seed=2)
+    lazy = bm.solve_many(grid, sets)
+    assert isinstance(lazy, FieldSequence) and len(lazy) == 6
+    kept = bm.solve_many(grid, sets, keep_fields=True)
+    assert isinstance(kept, list) and len(kept) == 6
+    for k, dest in enumerate(sets):
+        ref = bm.solve(grid, dest).distances
+        assert np.array_equal(lazy[k].distances, ref)
+        assert np.array_equal(kept[k].distances, ref)
+    assert [f.distances.tolist() for f in lazy] == [f.distances.tolist() for f in kept]
+    assert np.array_equal(lazy[-1].distances, kept[5].distances)
+    assert len(lazy[1:4]) == 3
+    with pytest.raises(IndexError):
+        lazy[6]
+
+
+def test_progress_counts_problems():
+    grid = _grid(seed=1, shape=(12, 12), p_free=1.0)
+    seen = []
+    bm.solve_many(grid, [(0, 0)] * 5, sources=[(11, 11)] * 5, progress=lambda done, total: seen.append((done, total)))
+    assert seen and seen[-1] == (5, 5) and all(t == 5 for _, t in seen)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+
+
+def test_validated_before_any_work_and_errors_name_the_problem():
+    grid = _grid(seed=1, shape=(12, 12), p_free=1.0)
+    calls = []
+    tick = lambda d, t: calls.append(d)  # noqa: E731
+    with pytest.raises(bm.DestinationError, match="destination set 2: .*outside"):
+        bm.solve_many(grid, [(0, 0), (1, 1), (50, 0)], sources=[(3, 3)] * 3, progress=tick)
+    with pytest.raises(bm.DestinationError, match="source of problem 1"):
+        bm.solve_many(grid, [(0, 0), (1, 1)], sources=[(3, 3), (3, 99)], progress=tick)
+    with pytest.raises(bm.ParameterError, match="sources has 1 entries for 2 destination sets"):
+        bm.solve_many(grid, [(0, 0), (1, 1)], sources=[(3, 3)])
+    with pytest.raises(bm.ParameterError, match="paths=True needs sources"):
+        bm.solve_many(grid, [(0, 0)], paths=True)
+    with pytest.raises(bm.ParameterError, match="keep_fields=True goes without sources"):
+        bm.solve_many(grid, [(0, 0)], sources=[(1, 1)], keep_fields=True)
+    with pytest.raises(bm.ParameterError, match="solved by the exact event method"):
+        bm.solve_many(grid, [(0, 0)], sources=[(1, 1)], method="synchronous")
+    with pytest.raises(bm.ParameterError, match="destination_sets must be a sequence"):
+        bm.solve_many(grid, 5)
+    assert calls == []
+    assert len(bm.solve_many(grid, [], sources=[])) == 0
+
+
+def test_movingai_scenario_optimal_lengths(shared_data):
+    mai = shared_data / "movingai"
+    grid = bm.io.read_movingai(mai / "Berlin_0_256.map")
+    probs = bm.io.read_scen(mai / "Berlin_0_256.map.scen")
+    res = bm.solve_many(grid, [p.goal for p in probs], sources=[p.start for p in probs], paths=True)
+    err = np.abs(res.lengths - np.array([p.optimal for p in probs]))
+    assert (err <= np.array([p.tolerance for p in probs])).all(), float(err.max())
+    assert len(probs) > 900
+    assert 0 < res.info["whole_fields"] < len(probs)  # both the stopped search and the grid kernels answered
+    for p, d, path in list(zip(probs, res.lengths, res.paths, strict=True))[::37]:
+        assert path[0] == p.start and path[-1] == p.goal
+        assert bm.field.path_length(grid, path) == d  # legal moves (no corner cutting), the length reported
