@@ -1,0 +1,111 @@
+"""bm.solve_many on Dask (a LocalCluster of 2 worker processes): equal to numba, cancellable, validated up front."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+import biasedmin as bm
+
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cl = distributed.Client(cluster)
+    yield cl
+    cl.close()
+    cluster.close()
+
+
+def _grid_problems(n: int, seed: int = 4):
+    rng = np.random.default_rng(seed)
+    grid = bm.GridMap(rng.random((40, 52)) < 0.7)
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(grid.free)]
+    sets = [[cells[i] for i in rng.choice(len(cells), rng.integers(1, 3), replace=False)] for _ in range(n)]
+    return grid, sets, [cells[i] for i in rng.integers(0, len(cells), n)]
+
+
+def test_lengths_and_paths_equal_numba(client):
+    grid, sets, srcs = _grid_problems(60)
+    seen = []
+    res = bm.solve_many(grid, sets, sources=srcs, paths=True, backend="dask", backend_options={"client": client},
+                        progress=lambda d, t: seen.append(d))
+    ref = bm.solve_many(grid, sets, sources=srcs, paths=True)
+    assert res.backend == "dask" and res.info["workers"] == 2 and res.info["chunks"] == 8
+    assert np.array_equal(res.lengths, ref.lengths)  # bit for bit, inf where unreachable
+    assert np.isinf(res.lengths).any() and np.isfinite(res.lengths).any()
+    assert res.paths == ref.paths
+    assert seen[-1] == 60 and len(seen) == 8
+    for k in range(0, 60, 7):
+        assert res.lengths[k] == bm.solve(grid, sets[k]).distance(srcs[k])
+
+
+def test_graph_and_fields(client):
+    rng = np.random.default_rng(2)
+    n = 200
+    pairs = np.unique(rng.integers(0, n, (700, 2)), axis=0)
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    g = bm.Graph.from_edges(pairs[:, 0], pairs[:, 1], rng.random(len(pairs)) + 0.1, n_nodes=n, directed=True)
+    sets = [[int(a)] for a in rng.integers(0, n, 12)]
+    srcs = [int(a) for a in rng.integers(0, n, 12)]
+    res = bm.solve_many(g, sets, sources=srcs, backend="dask", backend_options={"client": client})
+    assert np.array_equal(res.lengths, bm.solve_many(g, sets, sources=srcs).lengths)
+    kept = bm.solve_many(g, sets, keep_fields=True, backend="dask", backend_options={"client": client})
+    lazy = bm.solve_many(g, sets, backend="dask", backend_options={"client": client})
+    for k, dest in enumerate(sets):
+        ref = bm.solve(g, dest).distances
+        assert np.array_equal(kept[k].distances, ref)
+        assert np.array_equal(lazy[k].distances, ref)
+    assert [f.distances.tolist() for f in lazy] == [f.distances.tolist() for f in kept]
+    assert kept[3].path(srcs[3]) == bm.solve(g, sets[3]).path(srcs[3]) or not np.isfinite(res.lengths[3])
+
+
+def test_movingai_scenario(client, shared_data):
+    mai = shared_data / "movingai"
+    grid = bm.io.read_movingai(mai / "arena2.map")
+    probs = bm.io.read_scen(mai / "arena2.map.scen")[::3]
+    res = bm.solve_many(grid, [p.goal for p in probs], sources=[p.start for p in probs], backend="dask",
+                        backend_options={"client": client})
+    err = np.abs(res.lengths - np.array([p.optimal for p in probs]))
+    assert (err <= np.array([p.tolerance for p in probs])).all(), float(err.max())
+
+
+def test_interrupt_cancels_the_pending_tasks(client):
+    # Ctrl-C while results arrive (KeyboardInterrupt raised in the progress callback): every task is cancelled
+    free = np.ones((300, 300), bool)
+    free[:, 150] = False
+    grid = bm.GridMap(free)
+    n = 400
+    sets = [[(0, 0)]] * n
+    srcs = [(299, 299)] * n  # walled off: each problem solves a whole field, the batch takes seconds
+
+    pending = []
+
+    def stop(done, total):
+        pending.append(sum(len(v) for v in client.processing().values()))
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options={"client": client}, progress=stop)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(client.processing().values()):
+        time.sleep(0.05)
+    assert pending[0] > 0  # there was work left to cancel
+    assert not any(client.processing().values())
+    assert not [k for k in client.futures if str(k).startswith("bmc-batch-")]
+
+
+def test_refused_before_a_cluster_starts():
+    grid = bm.GridMap(np.ones((5, 5), bool))
+    t = time.perf_counter()
+    with pytest.raises(bm.DestinationError, match="destination set 1"):
+        bm.solve_many(grid, [(0, 0), (9, 9)], sources=[(1, 1)] * 2, backend="dask")
+    with pytest.raises(bm.ParameterError, match="lazy fields on backend 'dask' need a running cluster"):
+        bm.solve_many(grid, [(0, 0)], backend="dask")
+    with pytest.raises(bm.ParameterError, match="exact event method"):
+        bm.solve_many(grid, [(0, 0)], sources=[(1, 1)], backend="dask", method="continuous")
+    assert time.perf_counter() - t < 2  # no LocalCluster was started
