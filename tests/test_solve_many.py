@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import random_pairs, reference_distances, scipy_grid_distances
+from helpers import random_pairs, reference_distances, run_cli, scipy_grid_distances, strict_json
 
 import biasedmin as bm
 from biasedmin.solve_many import FieldSequence, ManyResult
@@ -140,3 +140,28 @@ def test_movingai_scenario_optimal_lengths(shared_data):
     for p, d, path in list(zip(probs, res.lengths, res.paths, strict=True))[::37]:
         assert path[0] == p.start and path[-1] == p.goal
         assert bm.field.path_length(grid, path) == d  # legal moves (no corner cutting), the length reported
+
+
+def test_cli_scen(shared_data, tmp_path):
+    mai = shared_data / "movingai"
+    out = run_cli("scen", mai / "arena.map", mai / "arena.map.scen", "--json", "--paths")
+    assert out.returncode == 0, out.stderr
+    res = strict_json(out.stdout)
+    probs = bm.io.read_scen(mai / "arena.map.scen")
+    assert res["problems"] == len(probs) == res["agree"] and res["backend"] == "numba"
+    grid = bm.io.read_movingai(mai / "arena.map")
+    for p, d, path in zip(probs, res["lengths"], res["paths"], strict=True):
+        assert abs(d - p.optimal) <= p.tolerance
+        assert tuple(path[0]) == p.start and tuple(path[-1]) == p.goal
+    assert bm.field.path_length(grid, [tuple(c) for c in res["paths"][-1]]) == res["lengths"][-1]
+    # a wrong optimal length in the file: reported, exit 1
+    lines = (mai / "arena.map.scen").read_text().splitlines()
+    f = lines[5].split("\t")
+    f[-1] = str(float(f[-1]) + 1)
+    bad = tmp_path / "bad.scen"
+    bad.write_text("\n".join(lines[:5] + ["\t".join(f)] + lines[6:]) + "\n")
+    out = run_cli("scen", mai / "arena.map", bad)
+    assert out.returncode == 1 and "line 6:" in out.stdout and f"{len(probs) - 1} of {len(probs)} agree" in out.stdout
+    # a scenario of another map: refused before any work, naming the file and line
+    out = run_cli("scen", mai / "arena2.map", mai / "arena.map.scen")
+    assert out.returncode == 3 and "arena.map.scen:2: the problem declares a 49 x 49 map" in out.stderr

@@ -785,6 +785,90 @@ def cover(
 
 
 @app.command()
+def scen(
+    map_file: Path = typer.Argument(..., metavar="MAP", help="MovingAI .map (8-connected, no corner cutting)"),
+    scen_file: Path = typer.Argument(..., metavar="SCEN", help="MovingAI .scen: one start/goal problem per line"),
+    dask: str | None = typer.Option(None, "--dask", metavar="[N|ADDRESS]",
+                                    help="spread the problems over Dask workers: N local worker processes, "
+                                         "'local' (also: no value) for one per core, or a scheduler ADDRESS"),
+    paths: bool = typer.Option(False, "--paths", metavar="", help="also find each path (listed with --json)"),
+    as_json: bool = typer.Option(False, "--json", metavar="", help="print one JSON object"),
+) -> None:
+    """Solve every problem of a MovingAI scenario (bm.solve_many) and compare with its optimal lengths.
+
+    Exits 1 when a length differs from the scenario's beyond the precision the file is written in.
+    """
+    import time
+
+    from .errors import MapFormatError
+    from .io import read_scen
+    from .solve_many import solve_many
+
+    reading = _load_map(map_file, _map_options(None, None, None, None, None, None), as_json, connectivity=8)
+    grid = reading.grid
+    probs = read_scen(scen_file)
+    rows, cols = grid.shape
+    for p in probs:  # before any work: a scenario of another map
+        if p.map_size != (cols, rows):
+            raise MapFormatError(f"the problem declares a {p.map_size[0]} x {p.map_size[1]} map ({p.map_name}); "
+                                 f"{map_file.name} is {cols} x {rows}", scen_file, p.line)
+    options, close, workers = None, (lambda: None), 1
+    if dask is not None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
+        if dask.isdigit() or dask == "local":
+            if dask.isdigit() and int(dask) < 1:
+                raise ParameterError(f"--dask N needs N >= 1 workers, got {dask}")
+            cluster = LocalCluster(n_workers=int(dask) if dask.isdigit() else None, threads_per_worker=1,
+                                   processes=True, dashboard_address=":0")
+            client = Client(cluster)
+        else:
+            cluster = None
+            try:
+                client = Client(dask, timeout=10)
+            except (OSError, ValueError) as exc:
+                raise ParameterError(f"--dask: cannot reach the Dask scheduler at {dask!r}: {exc}") from None
+        err_console.print(f"dask dashboard: {client.dashboard_link}", highlight=False)
+
+        def close() -> None:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+        options = {"client": client}
+        workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+    try:
+        t0 = time.perf_counter()
+        res = solve_many(grid, [p.goal for p in probs], sources=[p.start for p in probs], paths=paths,
+                         backend="numba" if dask is None else "dask", backend_options=options)
+        seconds = time.perf_counter() - t0
+    finally:
+        close()
+    opt = np.array([p.optimal for p in probs])
+    diff = np.abs(res.lengths - opt)
+    bad = np.flatnonzero(~(diff <= np.array([p.tolerance for p in probs])))
+    result = {"map": str(map_file), "scenario": str(scen_file), "problems": len(probs), "agree": len(probs) - bad.size,
+              "max_difference": float(diff.max()), "backend": res.backend, "workers": workers, "seconds": seconds,
+              "lengths": res.lengths, "optimal": opt, "lines": [p.line for p in probs]}
+    if paths:
+        result["paths"] = [[list(c) for c in path] for path in res.paths]
+    if as_json:
+        _print_json(result)
+    else:
+        console.print(f"problems    {len(probs)} ({scen_file.name})")
+        console.print(f"optimal     {result['agree']} of {len(probs)} agree with the scenario's lengths (largest "
+                      f"difference {result['max_difference']:.3g})", soft_wrap=True)
+        for k in bad[:5].tolist():
+            console.print(f"differs     line {probs[k].line}: {res.lengths[k]:.8g}, scenario {opt[k]:.8g}")
+        where = "one process" if dask is None else f"{workers} Dask workers"
+        console.print(f"time        {seconds:.3f} s ({where}, {1e3 * seconds / max(len(probs), 1):.3g} ms per problem)")
+    if bad.size:
+        raise typer.Exit(1)
+
+
+@app.command()
 def serve(
     map_file: Path | None = typer.Argument(None, metavar="MAP", help="map shown first (image, ROS .yaml or "
                                            "MovingAI .map); default: the paper's maze"),
