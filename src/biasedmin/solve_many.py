@@ -137,9 +137,12 @@ def solve_many(
     --------
     >>> import biasedmin as bm, numpy as np
     >>> grid = bm.GridMap(np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], bool))  # a pillar in the middle
-    >>> res = bm.solve_many(grid, [(0, 0), [(2, 2)], (0, 2)], sources=[(2, 2), (0, 0), (2, 0)])
-    >>> res.lengths.round(4).tolist()
-    [4.0, 4.0, 2.0]
+    >>> res = bm.solve_many(grid, [(0, 0), [(2, 2), (2, 0)], (0, 2)], sources=[(2, 2), (0, 0), (1, 2)],
+    ...                     paths=True)
+    >>> res.lengths.tolist()  # around the pillar; down to (2, 0); one step
+    [4.0, 2.0, 1.0]
+    >>> res.paths[1]
+    [(0, 0), (1, 0), (2, 0)]
     >>> fields = bm.solve_many(grid, [(0, 0), (2, 2)])  # lazy: each field solved when asked for
     >>> len(fields), float(fields[1].distances[0, 0])
     (2, 4.0)

@@ -1,9 +1,12 @@
-"""Batches of independent problems on one model: the event search stopped at each problem's source.
+"""Batches of independent problems on one model: a search from each problem's destinations stopped at its source.
 
-:func:`event_to` is :func:`.csr_event.event_relax` (Dijkstra's order on the generic topology, graphs and grids
-alike) with two changes for many problems on one model: it stops as soon as the source is settled (its state
-is then exact: every state still queued is larger), and it reuses its work arrays, clearing only the nodes the
-previous problem touched, so that a short problem on a big map costs what it explores, not the map's size.
+:func:`event_to` is :func:`.csr_event.event_relax` (the event method in Dijkstra's order, on the generic
+topology of graphs and grids) with three changes for many problems on one model: it stops as soon as the
+source is settled; on grids it orders the states by state + octile bound to the source (A*), with the bound
+shrunk past any rounding so that the source's state is still the exact one, bit for bit; and it reuses its work
+arrays, clearing only the nodes the previous problem touched, so that a short problem on a big map costs what
+it explores, not the map's size. Where the bound does not help (mazes) the search gives up past
+:data:`GRID_BUDGET` of the cells and the grid kernels solve the whole field.
 """
 
 from __future__ import annotations
