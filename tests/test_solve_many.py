@@ -50,6 +50,24 @@ def test_grid_lengths_and_paths_equal_a_loop_of_solve_and_scipy(rules):
     assert res.info["explored"] < 40 * grid.n_states  # the searches stopped at their sources
 
 
+def test_a_star_bound_keeps_every_bit_on_random_maps():
+    # random sides, densities, rules and resolutions (most not binary fractions): lengths == bm.solve's, bitwise
+    rng = np.random.default_rng(2024)
+    checked = 0
+    for _ in range(25):
+        rules = {"connectivity": int(rng.choice([4, 8])), "corner_cutting": bool(rng.random() < 0.3),
+                 "resolution": float(rng.uniform(0.01, 5.0))}
+        grid = _grid(int(rng.integers(1 << 30)), tuple(rng.integers(4, 40, 2)), float(rng.uniform(0.5, 1.0)), **rules)
+        if grid.n_free < 2:
+            continue
+        sets, srcs = _problems(grid, 12, seed=int(rng.integers(1 << 30)))
+        res = bm.solve_many(grid, sets, sources=srcs)
+        for k, (dest, s) in enumerate(zip(sets, srcs, strict=True)):
+            assert res.lengths[k] == bm.solve(grid, dest).distance(s), (rules, k)
+            checked += np.isfinite(res.lengths[k])
+    assert checked > 150
+
+
 def test_graph_directed_labels_and_scipy():
     rng = np.random.default_rng(11)
     n = 300
