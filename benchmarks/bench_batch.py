@@ -58,7 +58,9 @@ def run_map(name: str, args, clients: dict) -> dict:
     row: dict = {"map": name, "problems": n, "cells": int(grid.n_states), "free": int(grid.n_free)}
     bm.solve_many(grid, goals[:4], sources=starts[:4])  # compiled kernels loaded
     row["load_before"] = load()
+    cpu0 = time.process_time()
     t1, ref = best(lambda: bm.solve_many(grid, goals, sources=starts), args.repeat)
+    row["one_process_cpu_s"] = (time.process_time() - cpu0) / args.repeat
     opt = np.array([p.optimal for p in probs])
     assert (np.abs(ref.lengths - opt) <= np.array([p.tolerance for p in probs])).all(), name
     row["one_process_s"] = t1
@@ -80,6 +82,8 @@ def run_map(name: str, args, clients: dict) -> dict:
         row[f"dask{w}_s"] = tw
         row[f"dask{w}_scatter_s"] = res.info["scatter_seconds"]
         row[f"dask{w}_task_s"] = res.info["task_seconds"]
+        # the slowest worker's CPU seconds: the time on idle cores, less the scheduling and transfers
+        row[f"dask{w}_worker_cpu_max_s"] = max(res.info["worker_cpu_seconds"].values())
     row["load_after"] = load()
     return row
 
@@ -119,6 +123,9 @@ def main(argv: list[str] | None = None) -> int:
             cols = " ".join(f"{r[f'dask{w}_s']:8.3f} {r['one_process_s'] / r[f'dask{w}_s']:6.2f}" for w in args.workers)
             print(f"{name:16} {r['problems']:8d} {loop} {r['one_process_s']:10.3f} {cols}   {r['load_before']} | "
                   f"{r['load_after']}", flush=True)
+            cpu = ", ".join(f"{w} workers {r['one_process_cpu_s'] / r[f'dask{w}_worker_cpu_max_s']:.2f}x"
+                            for w in args.workers)
+            print(f"{'':16} CPU seconds, one process / slowest worker (idle cores, no overheads): {cpu}", flush=True)
     finally:
         for c in clients.values():
             c.close()

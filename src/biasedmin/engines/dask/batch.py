@@ -57,20 +57,26 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
         client.cancel(futs)
         raise
     out = _merge(parts, groups, n, sources is not None, paths)
-    task_s = [p.info.get("seconds", 0.0) for p in parts]
+    cpu: dict[str, float] = {}
+    for p in parts:  # CPU seconds per worker: what the slowest worker needs on idle cores, whatever the load
+        cpu[p.info["worker"]] = cpu.get(p.info["worker"], 0.0) + p.info["cpu_seconds"]
     out.info.update(workers=workers, chunks=n_chunks, scatter_seconds=t_scatter, seconds=time.perf_counter() - t0,
-                    task_seconds=float(sum(task_s)), updates=int(sum(p.info.get("updates", 0) for p in parts)))
+                    task_seconds=float(sum(p.info["seconds"] for p in parts)), worker_cpu_seconds=cpu,
+                    updates=int(sum(p.info.get("updates", 0) for p in parts)))
     return out
 
 
 def _chunk(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, paths: bool) -> BatchResult:
     """One task: a chunk of problems by the numba engine in the worker (its kernels are compiled per process
     and cached on disk, like any other numba engine's)."""
+    from distributed import get_worker
+
     from ..numba.engine import NumbaEngine
 
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     res = NumbaEngine(threads=1).batch(model, leaders, sources, paths=paths)
-    res.info["seconds"] = time.perf_counter() - t
+    res.info.update(seconds=time.perf_counter() - t, cpu_seconds=time.process_time() - cpu,
+                    worker=get_worker().address)
     return res
 
 

@@ -6,7 +6,7 @@ source is settled; on grids it orders the states by state + octile bound to the 
 shrunk past any rounding so that the source's state is still the exact one, bit for bit; and it reuses its work
 arrays, clearing only the nodes the previous problem touched, so that a short problem on a big map costs what
 it explores, not the map's size. Where the bound does not help (mazes) the search gives up past
-:data:`GRID_BUDGET` of the cells and the grid kernels solve the whole field.
+:data:`GRID_BUDGET` of the cells, and soon is not tried at all: the grid kernels solve the whole field.
 """
 
 from __future__ import annotations
@@ -131,21 +131,54 @@ def _lower(x, hk, hv, pos, touched, size, nt, i, v, key):
 
 
 #: On grids the search gives up past this share of the cells touched and the whole field is solved by the
-#: grid kernels instead (about 4x faster per cell than the heap: measured on maze512, see bench_batch.py).
+#: grid kernels instead (several times faster per cell than the heap).
 GRID_BUDGET = 1 / 16
+
+
+class _Chooser:
+    """Whether to try the stopped search on the next grid problem, from what the tries earned so far.
+
+    A try that finishes saves (a whole field's time - its own); one that gives up loses its own time. The
+    balance decays by half every 8 problems, so that it follows a scenario's problems as they grow longer; while
+    it is negative only every 16th problem tries (on a maze most searches give up: then the problems go straight
+    to the grid kernels, as fast as a loop of ``bm.solve``)."""
+
+    def __init__(self) -> None:
+        self.balance, self.full_s, self.k = 0.0, None, 0
+        self.early: list[float] = []  # times of the tries that finished before any whole field was timed
+
+    def attempt(self) -> bool:
+        self.k += 1
+        return self.balance >= 0 or self.k % 16 == 0
+
+    def tried(self, seconds: float, finished: bool) -> None:
+        self.balance *= 0.917  # 0.917 ** 8 = 1/2
+        if finished and self.full_s is None:
+            self.early.append(seconds)
+        elif finished:
+            self.balance += self.full_s - seconds
+        else:
+            self.balance -= seconds
+
+    def solved_whole(self, seconds: float) -> None:
+        if self.full_s is None:  # the first whole field: credit the tries that finished before it
+            self.balance += sum(0.917 ** (len(self.early) - i) * (seconds - t) for i, t in enumerate(self.early))
+        self.full_s = seconds if self.full_s is None else 0.8 * self.full_s + 0.2 * seconds
 
 
 def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths: bool,
                progress: Callable[[int], None] | None, full: Callable[[np.ndarray], np.ndarray]) -> BatchResult:
     """Problem ``k``: the exact distance from ``sources[k]`` to the nearest of ``leaders[k]`` (flat indices) by
-    :func:`event_to` (A* on grids), or, past the grid budget, from ``full(leaders)`` (the whole field as
-    ``bm.solve`` computes it); with ``paths`` a shortest path by exact argmins (on the partial field its
-    argmins hold exact states: every state is an upper bound and the minimum is attained)."""
+    :func:`event_to` (A* on grids), or on grids where that does not pay (:class:`_Chooser`, and past
+    :data:`GRID_BUDGET`) from ``full(leaders)``, the whole field as ``bm.solve`` computes it; with ``paths`` a
+    shortest path by exact argmins (on a partial field the argmins hold exact states: every state is an upper
+    bound and the minimum is attained)."""
     n = n_states(model)
     rev = (*topology(model, reverse=True), *_bound(model, n))
     fwd = topology(model) if paths else None
-    budget = int(GRID_BUDGET * n) if isinstance(model, GridMap) else n
-    w = Work(n)
+    grid = isinstance(model, GridMap)
+    budget = int(GRID_BUDGET * n) if grid else n
+    w, choose = Work(n), _Chooser()
     lengths = np.empty(len(leaders))
     out: list[np.ndarray] | None = [] if paths else None
     is_leader = np.zeros(n, dtype=np.bool_)
@@ -153,12 +186,19 @@ def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths
     shown = time.perf_counter()
     for k, lead in enumerate(leaders):
         s = int(sources[k])
-        w.n_touched, u, finished = event_to(w.x, w.pos, w.hk, w.hv, w.touched, w.n_touched, lead, s, *rev, budget)
-        info["updates"] += int(u)
-        info["explored"] += int(w.n_touched)
+        finished = False
+        if not grid or choose.attempt():
+            t = time.perf_counter()
+            w.n_touched, u, finished = event_to(w.x, w.pos, w.hk, w.hv, w.touched, w.n_touched, lead, s, *rev,
+                                                budget)
+            choose.tried(time.perf_counter() - t, finished)
+            info["updates"] += int(u)
+            info["explored"] += int(w.n_touched)
         x = w.x
         if not finished:
+            t = time.perf_counter()
             x = full(lead)
+            choose.solved_whole(time.perf_counter() - t)
             info["whole_fields"] += 1
         lengths[k] = d = float(x[s])
         if out is not None:
