@@ -40,10 +40,8 @@ def test_grid_lengths_and_paths_equal_a_loop_of_solve_and_scipy(rules):
         assert res.lengths[k] == pytest.approx(scipy_grid_distances(grid, lead)[grid.state_index(s)], rel=1e-12)
         if np.isfinite(d):
             reached += 1
-            # a shortest path (A* may break ties otherwise than the full field): legal moves, exact length
-            path = res.paths[k]
-            assert path[0] == s and path[-1] in dest and len(set(path)) == len(path)
-            assert field.path_length(path) == d
+            assert res.paths[k] == field.path(s)  # the same path, whichever way the distance was found
+            assert field.path_length(res.paths[k]) == d
         else:
             assert res.paths[k] == []
     assert 0 < reached and (reached < 40 or rules.get("corner_cutting"))  # walled-off pockets: both kinds checked
@@ -150,12 +148,15 @@ def test_movingai_scenario_optimal_lengths(shared_data):
     mai = shared_data / "movingai"
     grid = bm.io.read_movingai(mai / "Berlin_0_256.map")
     probs = bm.io.read_scen(mai / "Berlin_0_256.map.scen")
-    res = bm.solve_many(grid, [p.goal for p in probs], sources=[p.start for p in probs], paths=True)
+    res = bm.solve_many(grid, [p.goal for p in probs], sources=[p.start for p in probs])  # A*
     err = np.abs(res.lengths - np.array([p.optimal for p in probs]))
     assert (err <= np.array([p.tolerance for p in probs])).all(), float(err.max())
     assert len(probs) > 900
     assert 0 < res.info["whole_fields"] < len(probs)  # both the stopped search and the grid kernels answered
-    for p, d, path in list(zip(probs, res.lengths, res.paths, strict=True))[::37]:
+    some = probs[::10]
+    with_paths = bm.solve_many(grid, [p.goal for p in some], sources=[p.start for p in some], paths=True)
+    assert np.array_equal(with_paths.lengths, res.lengths[::10])
+    for p, d, path in zip(some, with_paths.lengths, with_paths.paths, strict=True):
         assert path[0] == p.start and path[-1] == p.goal
         assert bm.field.path_length(grid, path) == d  # legal moves (no corner cutting), the length reported
 

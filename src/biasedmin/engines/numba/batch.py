@@ -131,54 +131,48 @@ def _lower(x, hk, hv, pos, touched, size, nt, i, v, key):
 
 
 #: On grids the search gives up past this share of the cells touched and the whole field is solved by the
-#: grid kernels instead (several times faster per cell than the heap).
+#: grid kernels instead.
 GRID_BUDGET = 1 / 16
+#: What a cell touched by the heap search costs, in cells of the grid kernels' whole field (measured on the
+#: MovingAI maze512 and random512 maps: 3.5-5).
+HEAP_COST = 4.0
 
 
 class _Chooser:
     """Whether to try the stopped search on the next grid problem, from what the tries earned so far.
 
-    A try that finishes saves (a whole field's time - its own); one that gives up loses its own time. The
-    balance decays by half every 8 problems, so that it follows a scenario's problems as they grow longer; while
-    it is negative only every 16th problem tries (on a maze most searches give up: then the problems go straight
-    to the grid kernels, as fast as a loop of ``bm.solve``)."""
+    A try that finishes saves (the free cells - its cells touched x :data:`HEAP_COST`); one that gives up loses
+    its cells x :data:`HEAP_COST`. The balance decays by half every 8 tries, so that it follows a scenario's
+    problems as they grow longer; while it is negative only every 16th problem tries (on a maze most searches
+    give up: the problems then go straight to the grid kernels, as fast as a loop of ``bm.solve``). Counted in
+    cells, not seconds: the same problems take the same way whatever the load.
+    """
 
-    def __init__(self) -> None:
-        self.balance, self.full_s, self.k = 0.0, None, 0
-        self.early: list[float] = []  # times of the tries that finished before any whole field was timed
+    def __init__(self, n_free: int) -> None:
+        self.balance, self.n_free, self.k = 0.0, n_free, 0
 
     def attempt(self) -> bool:
         self.k += 1
         return self.balance >= 0 or self.k % 16 == 0
 
-    def tried(self, seconds: float, finished: bool) -> None:
-        self.balance *= 0.917  # 0.917 ** 8 = 1/2
-        if finished and self.full_s is None:
-            self.early.append(seconds)
-        elif finished:
-            self.balance += self.full_s - seconds
-        else:
-            self.balance -= seconds
-
-    def solved_whole(self, seconds: float) -> None:
-        if self.full_s is None:  # the first whole field: credit the tries that finished before it
-            self.balance += sum(0.917 ** (len(self.early) - i) * (seconds - t) for i, t in enumerate(self.early))
-        self.full_s = seconds if self.full_s is None else 0.8 * self.full_s + 0.2 * seconds
+    def tried(self, touched: int, finished: bool) -> None:
+        self.balance = 0.917 * self.balance + (self.n_free if finished else 0) - HEAP_COST * touched  # 0.917^8 = 1/2
 
 
 def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths: bool,
                progress: Callable[[int], None] | None, full: Callable[[np.ndarray], np.ndarray]) -> BatchResult:
     """Problem ``k``: the exact distance from ``sources[k]`` to the nearest of ``leaders[k]`` (flat indices) by
-    :func:`event_to` (A* on grids), or on grids where that does not pay (:class:`_Chooser`, and past
-    :data:`GRID_BUDGET`) from ``full(leaders)``, the whole field as ``bm.solve`` computes it; with ``paths`` a
-    shortest path by exact argmins (on a partial field the argmins hold exact states: every state is an upper
-    bound and the minimum is attained)."""
+    :func:`event_to`, or on grids where that does not pay (:class:`_Chooser`, and past :data:`GRID_BUDGET`)
+    from ``full(leaders)``, the whole field as ``bm.solve`` computes it. On grids the search is A* unless
+    ``paths``: then it keeps Dijkstra's order, whose partial field holds every state below the source's
+    exactly, so that the path by exact argmins is the one ``DistanceField.path`` gives, whichever way the
+    distance was found."""
     n = n_states(model)
-    rev = (*topology(model, reverse=True), *_bound(model, n))
-    fwd = topology(model) if paths else None
     grid = isinstance(model, GridMap)
+    rev = (*topology(model, reverse=True), *(_bound(model, n) if not paths else (1, 0.0, 0.0)))
+    fwd = topology(model) if paths else None
     budget = int(GRID_BUDGET * n) if grid else n
-    w, choose = Work(n), _Chooser()
+    w, choose = Work(n), _Chooser(model.n_free if grid else n)
     lengths = np.empty(len(leaders))
     out: list[np.ndarray] | None = [] if paths else None
     is_leader = np.zeros(n, dtype=np.bool_)
@@ -188,17 +182,14 @@ def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths
         s = int(sources[k])
         finished = False
         if not grid or choose.attempt():
-            t = time.perf_counter()
             w.n_touched, u, finished = event_to(w.x, w.pos, w.hk, w.hv, w.touched, w.n_touched, lead, s, *rev,
                                                 budget)
-            choose.tried(time.perf_counter() - t, finished)
+            choose.tried(int(w.n_touched), finished)
             info["updates"] += int(u)
             info["explored"] += int(w.n_touched)
         x = w.x
         if not finished:
-            t = time.perf_counter()
             x = full(lead)
-            choose.solved_whole(time.perf_counter() - t)
             info["whole_fields"] += 1
         lengths[k] = d = float(x[s])
         if out is not None:
