@@ -163,7 +163,7 @@ def solve_many(
     engine = get_engine(backend, backend_options)
     engine.check("batch", model, "event" if method == "auto" else method)
     if srcs is None and not keep_fields:
-        if engine.name == "dask" and not (backend_options or {}).get("client"):
+        if backend == "dask" and not (backend_options or {}).get("client"):  # each block would start a cluster
             raise ParameterError("lazy fields on backend 'dask' need a running cluster: give backend_options="
                                  "{'client': ...}, or keep_fields=True (one LocalCluster for the whole batch)")
         return FieldSequence(model, leaders, engine, 1 if engine.name == "numba" else 16)
