@@ -26,10 +26,10 @@ PKG = SRC / "biasedmin"
 LAYERS: list[tuple[str, ...]] = [
     # base: errors and utilities every layer may use
     ("errors", "_compile", "_memory", "_interrupt", "_progress", "_output"),
-    # model
-    ("graph", "grid"),
+    # model (costmap: Nav2's cell rules as arrays, which GridMap.from_costmap and GridMap.inflate apply)
+    ("graph", "grid", "costmap"),
     # formats and the paper's equations, both over the model only
-    ("io", "protocol", "costmap"),
+    ("io", "protocol"),
     # engines (interchangeable implementations of the operations)
     ("engines",),
     # api: the entry points and their one validation path

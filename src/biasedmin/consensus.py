@@ -255,7 +255,8 @@ class Consensus:
             if self._is_grid:
                 m = self._model0
                 self._eff = GridMap(self._free & self._alive.reshape(m.shape), connectivity=m.connectivity,
-                                    corner_cutting=m.corner_cutting, resolution=m.resolution, origin=m.origin)
+                                    corner_cutting=m.corner_cutting, resolution=m.resolution, origin=m.origin,
+                                    costs=m.costs)
             else:
                 rows = np.repeat(np.arange(self._n), np.diff(self._indptr))
                 keep = self._alive[rows] & self._alive[self._indices]
@@ -279,7 +280,7 @@ class Consensus:
 
     def _w_min(self) -> float:
         if self._is_grid:
-            return float(self._model0.resolution)
+            return float(self._model0.min_weight)  # resolution without costs
         return float(self._w.min()) if self._w.size else 1.0
 
     def _round_model(self) -> Graph | GridMap:

@@ -250,7 +250,10 @@ def _grid_steps(grid: GridMap, path: list) -> np.ndarray:
     if not legal.all():
         a = int(np.flatnonzero(~legal)[0])
         raise ValueError(f"{tuple(p[a].tolist())} -> {tuple(p[a + 1].tolist())} is not an edge")
-    return grid.step_costs[k]
+    if grid.costs is None:
+        return grid.step_costs[k]
+    c, cols = grid.costs.ravel(), grid.shape[1]  # GridMap.move_weights's formula, vectorised over the path
+    return grid.step_costs[k] * (0.5 * (c[p[:-1, 0] * cols + p[:-1, 1]] + c[p[1:, 0] * cols + p[1:, 1]]))
 
 
 def _local_field(model: Model, x: np.ndarray, leaders: np.ndarray, **meta: Any) -> DistanceField:

@@ -5,6 +5,10 @@ orthogonal moves (cost 1), ``connectivity=8`` adds diagonals (cost sqrt(2)); wit
 diagonal move needs both orthogonal cells beside it free (the MovingAI rule). Costs are multiplied by
 ``resolution`` so that distances come out in map units (metres for a ROS map).
 
+Cost maps: with ``costs`` (a float per cell) a move from cell a to cell b costs its step length times
+``(costs[a] + costs[b]) / 2`` (scikit-image's ``MCP_Geometric`` convention), so a path's cost integrates the
+cost field along it; ``inf`` marks an obstacle, 0 a free ride (exact with ``method="event"``).
+
 State index: state vectors (``x0``, the engines' flat states) cover *every* cell, free or not, in row-major
 order: cell ``(r, c)`` is state ``r * cols + c`` (:meth:`GridMap.state_index`, :meth:`GridMap.cell_of`), there
 are :attr:`GridMap.n_states` ``= rows * cols`` of them, and move ``DIRECTIONS[k]`` goes from state ``i`` to
@@ -42,9 +46,14 @@ class GridMap:
     corner_cutting : bool
         Allow a diagonal move past a blocked orthogonal cell (default False: both must be free).
     resolution : float
-        Size of a cell in map units; move costs are ``resolution`` and ``resolution * sqrt(2)``.
+        Size of a cell in map units; step lengths are ``resolution`` and ``resolution * sqrt(2)``.
     origin : (float, float)
         World ``(x, y)`` of the lower-left corner of the lower-left cell (the ROS convention).
+    costs : array_like of float, shape (rows, cols), optional
+        Per-cell traversal cost (None: every move costs its step length). A move from ``a`` to ``b`` costs
+        ``step length * (costs[a] + costs[b]) / 2`` (``MCP_Geometric``'s rule); ``inf`` is an obstacle (the
+        cell is not free), 0 is allowed (only ``method="event"`` and rounds from +inf handle zero weights),
+        NaN and negative costs are refused. A cell that ``free`` blocks is an obstacle whatever its cost.
 
     Examples
     --------
@@ -61,6 +70,7 @@ class GridMap:
         corner_cutting: bool = False,
         resolution: float = 1.0,
         origin: tuple[float, float] = (0.0, 0.0),
+        costs: Any = None,
     ) -> None:
         arr = np.asarray(free)
         if arr.ndim != 2:
@@ -76,6 +86,7 @@ class GridMap:
         if not (math.isfinite(resolution) and resolution > 0):
             raise MapFormatError(f"resolution must be a finite number > 0, got {resolution!r}")
         free_copy = np.array(arr, dtype=bool, order="C", copy=True)
+        self._costs = None if costs is None else _check_costs(costs, free_copy)  # inf cells leave free_copy
         free_copy.flags.writeable = False
         self.free = free_copy
         self.connectivity = int(connectivity)
@@ -91,6 +102,8 @@ class GridMap:
         self._moves: np.ndarray | None = None
         self._node_ids: np.ndarray | None = None
         self._offsets: np.ndarray | None = None
+        self._min_weight: float | None = None
+        self._state_graph = None
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -117,9 +130,59 @@ class GridMap:
         return self.shape
 
     @property
+    def costs(self) -> np.ndarray | None:
+        """float64 array (rows, cols) of per-cell costs (read-only; inf on obstacles), or None (unit costs).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> grid = bm.GridMap(np.ones((1, 3), bool), costs=[[1.0, np.inf, 2.0]])
+        >>> grid.costs.tolist(), grid.free.tolist()
+        ([[1.0, inf, 2.0]], [[True, False, True]])
+        """
+        return self._costs
+
+    @property
     def min_weight(self) -> float:
-        """The cheapest move, an orthogonal step: ``resolution`` (the unit of residual tolerances)."""
-        return self.resolution
+        """The cheapest legal move (the unit of residual tolerances): ``resolution`` without costs, else the
+        least ``step length * (costs[a] + costs[b]) / 2`` over legal moves (``resolution`` if there is none).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> bm.GridMap(np.ones((1, 3), bool), costs=[[4.0, 2.0, 3.0]], resolution=0.5).min_weight
+        1.25
+        """
+        if self._costs is None:
+            return self.resolution
+        if self._min_weight is None:
+            best = math.inf
+            flat, moves, c = self.offsets, self.moves.ravel(), self._costs.ravel()
+            for k in range(8):
+                i = np.flatnonzero((moves >> k) & 1)
+                if i.size:
+                    best = min(best, float(np.min(self.step_costs[k] * (0.5 * (c[i] + c[i + flat[k]])))))
+            self._min_weight = best if math.isfinite(best) else self.resolution
+        return self._min_weight
+
+    def move_weights(self, k: int, index: Any) -> Any:
+        """Weights of move ``DIRECTIONS[k]`` from the flat states ``index`` (unchecked: the moves must be
+        legal): ``step_costs[k]``, times ``(costs[i] + costs[i + offsets[k]]) / 2`` on a cost map.
+
+        The one formula of a move's weight (kernels, graphs and path costs use it, bit for bit).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> bm.GridMap(np.ones((1, 3), bool), costs=[[4.0, 2.0, 3.0]]).move_weights(1, np.array([0, 1])).tolist()
+        [3.0, 2.5]
+        """
+        step = self.step_costs[k]
+        if self._costs is None:
+            return np.full(np.shape(index), step) if np.ndim(index) else float(step)
+        c = self._costs.ravel()
+        i = np.asarray(index, dtype=np.int64)
+        return step * (0.5 * (c[i] + c[i + self.offsets[k]]))
 
     @property
     def offsets(self) -> np.ndarray:
@@ -167,7 +230,8 @@ class GridMap:
 
     @property
     def step_costs(self) -> np.ndarray:
-        """Cost of each of the eight :data:`DIRECTIONS` (diagonals unused when 4-connected)."""
+        """Step length of each of the eight :data:`DIRECTIONS` (diagonals unused when 4-connected): the cost
+        of a move without ``costs``; with them see :meth:`move_weights`."""
         return _UNIT * self.resolution
 
     @property
@@ -197,12 +261,12 @@ class GridMap:
         """Legal neighbour cells of ``cell`` and the cost of each move."""
         r, c = cell
         bits = int(self.moves[r, c])
-        costs = self.step_costs
+        i = int(r) * self.shape[1] + int(c)
         out, w = [], []
         for k in range(8):
             if bits >> k & 1:
                 out.append((r + int(DIRECTIONS[k, 0]), c + int(DIRECTIONS[k, 1])))
-                w.append(float(costs[k]))
+                w.append(float(self.move_weights(k, i)))
         return out, w
 
     def check_cell(self, cell: Any, what: str = "cell") -> tuple[int, int]:
@@ -221,7 +285,6 @@ class GridMap:
         ids = self.node_ids
         rows, cols = self.shape
         us, vs, ws = [], [], []
-        costs = self.step_costs
         for k in range(8):
             bit = (self.moves >> k) & 1
             r, c = np.nonzero(bit)
@@ -229,7 +292,7 @@ class GridMap:
                 continue
             us.append(ids[r, c])
             vs.append(ids[r + DIRECTIONS[k, 0], c + DIRECTIONS[k, 1]])
-            ws.append(np.full(r.size, costs[k]))
+            ws.append(self.move_weights(k, r * cols + c))
         n = self.n_free
         if n == 0:
             from .errors import GraphError
@@ -243,6 +306,102 @@ class GridMap:
         indptr = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
         return Graph(indptr, v, w, directed=False)
+
+    def state_graph(self):
+        """The grid as a :class:`~biasedmin.Graph` on the state index (every cell a node, obstacles isolated),
+        with the move weights of :meth:`move_weights`; cached. Neighbours come in :data:`DIRECTIONS` order.
+
+        The engines' route for the methods that have no cost-map grid kernel (rounds, the ODE): their
+        states are the grid's flat states, so no renumbering is needed.
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> g = bm.GridMap(np.ones((1, 3), bool), costs=[[1.0, 3.0, 1.0]], connectivity=4).state_graph()
+        >>> g.n_nodes, g.neighbors(1)[1].tolist()
+        (3, [2.0, 2.0])
+        """
+        if self._state_graph is None:
+            from .graph import Graph
+
+            n = self.n_states
+            moves = self.moves.ravel()
+            us, vs, ws = [], [], []
+            for k in range(8):
+                i = np.flatnonzero((moves >> k) & 1)
+                us.append(i)
+                vs.append(i + self.offsets[k])
+                ws.append(np.asarray(self.move_weights(k, i), dtype=np.float64))
+            u, v, w = np.concatenate(us), np.concatenate(vs), np.concatenate(ws)
+            order = np.argsort(u, kind="stable")  # by node, then in DIRECTIONS order
+            indptr = np.zeros(n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
+            self._state_graph = Graph(indptr, v[order], w[order], directed=False)
+        return self._state_graph
+
+    def with_costs(self, costs: Any) -> GridMap:
+        """The same grid (free mask, moves, resolution, origin) with other per-cell ``costs`` (None: unit).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> bm.GridMap(np.ones((2, 2), bool)).with_costs(np.full((2, 2), 2.0)).min_weight
+        2.0
+        """
+        return GridMap(self.free, self.connectivity, self.corner_cutting, self.resolution, self.origin, costs)
+
+    @classmethod
+    def from_costmap(cls, values: Any, resolution: float = 1.0, allow_unknown: bool = True,
+                     connectivity: int = 8, corner_cutting: bool = False,
+                     origin: tuple[float, float] = (0.0, 0.0)) -> GridMap:
+        """A costed grid from Nav2 costmap values (0-252 cost, 253 inscribed, 254 lethal, 255 unknown).
+
+        Cell costs are NavFn's (:func:`biasedmin.costmap.navfn_cost`, from ``NavFn::setCostmap``):
+        ``int(50 + 0.8 v)`` for ``v < 253``; 253 and 254 are obstacles; 255 costs 253 with ``allow_unknown``
+        (Nav2's default) and is an obstacle otherwise. Row 0 is the top of the map (the image's order).
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> grid = bm.GridMap.from_costmap(np.array([[0, 100, 254, 255]], np.uint8), resolution=0.05)
+        >>> grid.costs.tolist(), grid.free.tolist()
+        ([[50.0, 130.0, inf, 253.0]], [[True, True, False, True]])
+        """
+        from .costmap import navfn_cost
+
+        cost = navfn_cost(values, allow_unknown=allow_unknown)
+        if cost.ndim != 2:
+            raise MapFormatError(f"a costmap must be 2-D, got shape {cost.shape}")
+        return cls(np.isfinite(cost), connectivity, corner_cutting, resolution, origin, cost)
+
+    def inflate(self, radius_m: float, inscribed_radius: float = 0.0, cost_scaling_factor: float = 10.0,
+                allow_unknown: bool = True) -> GridMap:
+        """Nav2's inflation layer around this grid's obstacles: a new costed grid keeping clear of walls.
+
+        The obstacles (cells that are not free) are Nav2's lethal cells; :func:`biasedmin.costmap.inflate`
+        gives each cell within ``radius_m`` (map units, metres for a ROS map) of one 253 up to
+        ``inscribed_radius`` and ``252 exp(-cost_scaling_factor (d - inscribed_radius))`` beyond
+        (``inflation_layer.hpp``'s ``computeCost``); NavFn's rule (:meth:`from_costmap`) turns the values into
+        costs, so inscribed cells become obstacles. A grid that already has costs keeps the larger of its own
+        cost and the inflated one.
+
+        Examples
+        --------
+        >>> import numpy as np, biasedmin as bm
+        >>> free = np.ones((1, 6), bool); free[0, 0] = False
+        >>> bm.GridMap(free, resolution=0.1).inflate(0.3).costs.tolist()
+        [[inf, 123.0, 77.0, 59.0, 50.0, 50.0]]
+        """
+        from .costmap import LETHAL, inflate, navfn_cost
+
+        values = np.where(self.free, 0, LETHAL).astype(np.uint8)
+        inflated = inflate(values, resolution=self.resolution, inflation_radius=radius_m,
+                           inscribed_radius=inscribed_radius, cost_scaling_factor=cost_scaling_factor)
+        cost = navfn_cost(inflated, allow_unknown=allow_unknown)
+        if self._costs is not None:
+            cost = np.maximum(cost, self._costs)
+        return GridMap(self.free & np.isfinite(cost), self.connectivity, self.corner_cutting, self.resolution,
+                       self.origin, cost)
 
     def cell_to_world(self, cell: Any) -> np.ndarray:
         """World (x, y) of cell centres; rows grow downwards, y grows upwards (ROS convention)."""
@@ -311,7 +470,8 @@ class GridMap:
     def __repr__(self) -> str:
         return (
             f"GridMap(shape={self.shape}, n_free={self.n_free}, connectivity={self.connectivity}, "
-            f"corner_cutting={self.corner_cutting}, resolution={self.resolution})"
+            f"corner_cutting={self.corner_cutting}, resolution={self.resolution}"
+            + (")" if self._costs is None else ", costs=...)")
         )
 
 
@@ -402,6 +562,25 @@ def _read(kind: str, path: str | Path, **kwargs: Any) -> GridMap:
     if reader is None:  # only if biasedmin.io was never imported (``import biasedmin`` imports it)
         raise MapFormatError(f"no {kind} reader is registered: import biasedmin.io first", path)
     return reader(path, **kwargs)
+
+
+def _check_costs(costs: Any, free: np.ndarray) -> np.ndarray:
+    """Per-cell costs as a read-only float64 C array with inf on obstacles; clears ``free`` where they are inf.
+    NaN and negative costs are refused, naming the first such cell."""
+    try:
+        c = np.array(costs, dtype=np.float64, order="C", copy=True)
+    except (TypeError, ValueError):
+        raise MapFormatError(f"costs must be an array of numbers, got {type(costs).__name__}") from None
+    if c.shape != free.shape:
+        raise MapFormatError(f"costs must have the free mask's shape {free.shape}, got {c.shape}")
+    bad = np.isnan(c) | (c < 0)
+    if bad.any():
+        cell = tuple(int(v) for v in np.argwhere(bad)[0])
+        raise MapFormatError(f"costs must be >= 0 or inf (an obstacle): cell {cell} has cost {float(c[cell])!r}")
+    free &= np.isfinite(c)
+    c[~free] = np.inf
+    c.flags.writeable = False
+    return c
 
 
 def _legal_moves(free: np.ndarray, connectivity: int, corner_cutting: bool) -> np.ndarray:

@@ -48,6 +48,8 @@ def min_term(model: Graph | GridMap, x: np.ndarray) -> np.ndarray:
         if cand.size:
             out[nonempty] = np.minimum.reduceat(cand, starts[nonempty])
         return out
+    if isinstance(model, GridMap) and model.costs is not None:  # a cost map: its state graph, same states
+        return min_term(model.state_graph(), np.asarray(x).ravel()).reshape(model.shape)
     if isinstance(model, GridMap):
         rows, cols = model.shape
         pad = np.full((rows + 2, cols + 2), np.inf)
@@ -106,7 +108,8 @@ def edges_of(model: Graph | GridMap, i: int) -> tuple[np.ndarray, np.ndarray]:
     ks = [k for k in range(8) if bits >> k & 1]
     cols = model.shape[1]
     ids = np.array([i + int(DIRECTIONS[k, 0]) * cols + int(DIRECTIONS[k, 1]) for k in ks], dtype=np.int64)
-    return ids, model.step_costs[ks] if ks else np.zeros(0)
+    w = np.array([model.move_weights(k, int(i)) for k in ks], dtype=np.float64)
+    return ids, w
 
 
 def candidates(model: Graph | GridMap, x: np.ndarray, i: int) -> tuple[np.ndarray, np.ndarray]:
@@ -243,6 +246,6 @@ def _argmin_edges(model: Graph | GridMap, xf: np.ndarray, t: np.ndarray, lead: n
         for k in range(8):
             i = np.flatnonzero((moves >> k) & 1)
             j = i + int(DIRECTIONS[k, 0]) * width + int(DIRECTIONS[k, 1])
-            arg = (xf[j] + model.step_costs[k] == t[i]) & np.isfinite(t[i]) & ~lead[i]
+            arg = (xf[j] + model.move_weights(k, i) == t[i]) & np.isfinite(t[i]) & ~lead[i]
             src.append(j[arg])
             dst.append(i[arg])

@@ -217,6 +217,8 @@ class DaskEngine(Engine):
                     "use backend='numba'")
         if not isinstance(model, (Graph, GridMap)):
             return f"backend 'dask' runs on a Graph or GridMap, got {type(model).__name__}"
+        if isinstance(model, GridMap) and model.costs is not None:  # its tiles know unit steps only
+            return "backend 'dask' runs grids without per-cell costs; a cost map runs on backend='numba'"
         if method not in (None, "event", "auto"):
             return (f"backend 'dask' computes the equilibrium by tile-local event relaxation; method {method!r} "
                     "is not available there (use method='event' or backend='numba')")

@@ -19,6 +19,7 @@ from . import csr_ode as C
 from . import grid_event as F
 from . import grid_event_parallel as GP
 from . import grid_ode as T
+from . import grid_weighted as W
 from . import rounds as R
 from .csr_event import csr_event, event_relax
 from .reorder import cached_order
@@ -89,7 +90,7 @@ class NumbaEngine(Engine):
             return _limited_event(model, leaders, self.limit)
         if method == "event":
             workers = 1
-            if isinstance(model, GridMap) and model.n_states >= GP.PARALLEL_MIN_CELLS:
+            if _unit_grid(model) and model.n_states >= GP.PARALLEL_MIN_CELLS:
                 workers = self._threads()
             info: dict[str, Any] = {}
             x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
@@ -124,7 +125,7 @@ class NumbaEngine(Engine):
         # the wave needs about D + c sqrt(D) + ln(E0 / tol) time constants, and D <= number of nodes
         s_limit = float(max_time) if max_time else 4.0 * act.shape[0] + 1000.0
         res = math.inf
-        pad = _Padded(model, act, x, 1e-3, 8) if isinstance(model, GridMap) else None
+        pad = _Padded(model, act, x, 1e-3, 8) if _unit_grid(model) else None
         while s < s_limit:
             s_next = min(s + chunk, s_limit)
             if pad is not None:
@@ -191,9 +192,10 @@ class NumbaEngine(Engine):
         if not isinstance(sub, (int, np.integer)) or isinstance(sub, bool) or not (sub == 0 or 2 <= sub <= 64):
             # >= 2: the re-integration checks itself against half as many substeps
             raise ParameterError(f"switch_substeps must be 0 (off) or an integer from 2 to 64, got {sub!r}")
-        if sub and (integrator != "dp45" or not isinstance(model, GridMap)):
-            raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids only")
-        if isinstance(model, GridMap):
+        if sub and (integrator != "dp45" or not _unit_grid(model)):
+            raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids "
+                                 "without costs only")
+        if _unit_grid(model):
             # grid kernels on a padded copy: branch-free vectorised passes, settled tiles skipped (dp45)
             pad = _Padded(model, act, x, float(options.get("quiet", 1e-3)), int(options.get("recheck", 8)))
             pad.switch_substeps = int(sub)
@@ -275,6 +277,12 @@ class NumbaEngine(Engine):
 _OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops")
 
 
+def _unit_grid(model: Any) -> bool:
+    """A grid without costs: the unit-step grid kernels run on it (a cost map's other methods go through
+    its state graph, :meth:`~biasedmin.GridMap.state_graph`, on the CSR kernels; see :func:`.topology.topology`)."""
+    return isinstance(model, GridMap) and model.costs is None
+
+
 def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:
     """The event method stopped early at ``limit`` (graphs and grids alike, on the generic topology kernel):
     states above it are inf, those below exact."""
@@ -305,7 +313,14 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
         raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}")
     x = np.full(leaders.shape[0], np.inf, dtype=dt)
     x[leaders] = 0.0
-    if isinstance(model, GridMap):
+    if isinstance(model, GridMap) and model.costs is not None:  # a cost map: the kernel of .grid_weighted
+        xw, upd = W.weighted_states(model, leaders)
+        x[:] = xw
+        if info is not None:
+            info["workers"] = 1
+            info["serial_finish"] = False
+        step = float(model.min_weight)
+    elif isinstance(model, GridMap):
         upd, used, handed = _grid_event(model, leaders, x, workers)
         if info is not None:
             info["workers"] = used
@@ -469,7 +484,7 @@ def dp45_advance(model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: floa
     grids get the tiled kernel (``quiet``: see :func:`.grid_ode.tiled_dp45`), graphs the CSR kernel.
     Returns (s, h_next, accepted, rejected).
     """
-    if isinstance(model, GridMap):
+    if _unit_grid(model):
         pad = _Padded(model, act, x, quiet, 8)
         out = pad.advance(s0, s1, h, rtol, atol, hmax, False)
         pad.unpad(x)

@@ -58,6 +58,10 @@ def topology(model: Graph | GridMap, reverse: bool = False) -> Topology:
     if isinstance(model, Graph):
         g = model.reverse() if reverse else model
         return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
+    if isinstance(model, GridMap) and model.costs is not None:
+        # a cost map: the CSR topology of its state graph (same flat states, per-move weights; undirected)
+        g = model.state_graph()
+        return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
     if isinstance(model, GridMap):
         offs = move_offsets(model.shape[1])
         moves = model.moves.ravel()
