@@ -39,6 +39,11 @@ UNKNOWN = typer.Option(None, "--unknown", metavar="occupied|free", help="unknown
                        "or transparent): occupied (default) or free")
 ORIGIN = typer.Option(None, "--origin", metavar="X,Y", help="map-frame x,y in metres of the lower-left corner of "
                       "the map; default: the YAML's value")
+COSTMAP = typer.Option(False, "--costmap", metavar="", help="read MAP as a costmap (Nav2's static layer and NavFn's "
+                       "costs 50-253: darker = costlier; ROS YAML by its mode, images by the scale rule); paths then "
+                       "minimise the cost integrated along them")
+INFLATE = typer.Option(None, "--inflate", metavar="RADIUS", help="inflate the obstacles by RADIUS (map units, metres "
+                       "with a resolution) as Nav2's inflation layer does: paths keep clear of walls")
 
 
 def parse_cell(text: str) -> tuple[int, int]:
@@ -55,7 +60,8 @@ def parse_node(text: str) -> int | tuple[int, int]:
 
 
 def _map_options(free_thresh: float | None, occupied_thresh: float | None, negate: bool | None,
-                 resolution: float | None, unknown: str | None, origin: str | None):
+                 resolution: float | None, unknown: str | None, origin: str | None, costmap: bool = False,
+                 inflate: float | None = None):
     """The MAP reading options as a :class:`biasedmin.io.MapReadOptions` (checked before any work)."""
     from .io import MapReadOptions
 
@@ -68,10 +74,10 @@ def _map_options(free_thresh: float | None, occupied_thresh: float | None, negat
         if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
             raise ParameterError(f"--origin must be written X,Y (two finite numbers, metres), got {origin!r}")
     try:
-        return MapReadOptions(free_thresh, occupied_thresh, negate, unknown, resolution, xy)
+        return MapReadOptions(free_thresh, occupied_thresh, negate, unknown, resolution, xy, costmap or None, inflate)
     except ParameterError as exc:  # name the option, as the user wrote it
         msg = str(exc)
-        for name in ("free_thresh", "occupied_thresh", "unknown", "resolution"):
+        for name in ("free_thresh", "occupied_thresh", "unknown", "resolution", "inflate"):
             msg = msg.replace(f"{name} must", f"--{name.replace('_', '-')} must")
         raise ParameterError(msg) from None
 
@@ -157,6 +163,8 @@ def solve(
     resolution: float | None = RESOLUTION,
     unknown: str | None = UNKNOWN,
     origin: str | None = ORIGIN,
+    costmap: bool = COSTMAP,
+    inflate: float | None = INFLATE,
     start: str = typer.Option(..., "--start", metavar="NODE|ROW,COL", help="start node id, or ROW,COL on a map"),
     goal: list[str] = typer.Option(..., "--goal", metavar="NODE|ROW,COL",
                                    help="destination; repeat --goal for several (the path goes to the nearest)"),
@@ -178,7 +186,7 @@ def solve(
     from .io import map_inputs
 
     _check_solve(method)
-    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
+    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin, costmap, inflate)
     is_graph = map_file.suffix.lower() in GRAPH_SUFFIXES
     if image is not None:  # fail before solving, never over any file the command reads
         check_output(image, force=force, inputs=[map_file] if is_graph else map_inputs(map_file))
@@ -226,6 +234,8 @@ def _report(model, field, src, goals, image: Path | None, as_json: bool, extra: 
         raise UnreachableError(f"no goal is reachable from start {src}")
     path = field.path(src)
     unit = "weight units" if reading is None else reading.summary["unit"]
+    if getattr(model, "costs", None) is not None:  # a cost map: the cost integrated along the path
+        unit = f"cost x {unit}"
     result = {"length": length, "length_unit": unit, "path": [list(p) if isinstance(p, tuple) else p for p in path],
               "destination": list(path[-1]) if isinstance(path[-1], tuple) else path[-1]}
     if reading is not None:
@@ -458,6 +468,8 @@ def simulate(
     resolution: float | None = RESOLUTION,
     unknown: str | None = UNKNOWN,
     origin: str | None = ORIGIN,
+    costmap: bool = COSTMAP,
+    inflate: float | None = INFLATE,
     goal: list[str] = typer.Option(..., "--goal", metavar="ROW,COL", help="destination cell; repeat for several"),
     eps: float = typer.Option(1e-4, "--eps", help="time constant eps in s (> 0)"),
     t_end: float = typer.Option(0.05, "--t-end", help="end time in s (> 0)"),
@@ -505,7 +517,7 @@ def simulate(
     snaps = _check_simulate(eps=eps, t_end=t_end, snapshots=snapshots, frames=frames, seed=seed,
                             integrator=integrator, max_delay=max_delay, loss=loss, max_gap=max_gap, noise=noise,
                             rounds=rounds, image=image, events=events)
-    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
+    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin, costmap, inflate)
     inputs = map_inputs(map_file) + ([events] if events is not None else [])
     for out in (image, video):  # fail before simulating, never over any file the command reads
         if out is not None:
@@ -702,6 +714,8 @@ def cover(
     resolution: float | None = RESOLUTION,
     unknown: str | None = UNKNOWN,
     origin: str | None = ORIGIN,
+    costmap: bool = COSTMAP,
+    inflate: float | None = INFLATE,
     start: str = typer.Option(..., "--start", metavar="ROW,COL",
                               help="start cell (top-left cell of the tool footprint)"),
     tool: int = typer.Option(1, "--tool", help="footprint size K >= 1: a K x K square"),
@@ -735,7 +749,7 @@ def cover(
 
     _check_cover(tool=tool, policy=policy, connectivity=connectivity, field=field, speed=speed, turn_rate=turn_rate,
                  rank_tours=rank_tours, overlap_guard=overlap_guard)
-    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin)
+    opts = _map_options(free_thresh, occupied_thresh, negate, resolution, unknown, origin, costmap, inflate)
     for out in (image, video):  # fail before planning, never over any file the command reads
         if out is not None:
             check_output(out, force=force, inputs=map_inputs(map_file))

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import MapFormatError
+from .costmaps import read_ros_costmap, static_layer_values
 from .edgelist import read_edgelist
 from .images import IMAGE_SUFFIXES, read_image
 from .maps import MapRead, MapReadOptions, load_map, map_inputs
@@ -29,7 +30,7 @@ from .writers import atomic_write, write_distances, write_path
 __all__ = [
     "read_edgelist", "read_image", "read_ros", "read_ros_occupancy", "RosMap", "read_movingai", "read_scen",
     "Problem", "read_map", "write_distances", "write_path", "atomic_write", "MAP_SUFFIXES", "load_map", "map_inputs",
-    "MapReadOptions", "MapRead",
+    "MapReadOptions", "MapRead", "read_ros_costmap", "static_layer_values",
 ]
 
 MAP_SUFFIXES = {**{s: "image" for s in IMAGE_SUFFIXES}, ".yaml": "ros", ".yml": "ros", ".map": "movingai"}

@@ -52,6 +52,13 @@ class MapReadOptions:
         Metres per cell. Default: the YAML's, else 1 (lengths are then in cells).
     origin : (float, float) or None
         Map-frame (x, y) in metres of the lower-left corner of the lower-left cell. Default: the YAML's.
+    costmap : True or None
+        Read the map as a costmap (graded costs, :mod:`biasedmin.io.costmaps`): a ROS YAML by its ``mode``,
+        an image by map_server's ``scale`` rule; unknown cells block unless ``unknown="free"`` (NavFn's
+        ``allow_unknown``: cost 253).
+    inflate : float or None
+        Inflate the obstacles by this radius in map units (:meth:`~biasedmin.GridMap.inflate`, Nav2's
+        inflation layer with its defaults).
     """
 
     free_thresh: float | None = None
@@ -60,6 +67,8 @@ class MapReadOptions:
     unknown: str | None = None
     resolution: float | None = None
     origin: tuple[float, float] | None = None
+    costmap: bool | None = None
+    inflate: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("free_thresh", "occupied_thresh"):
@@ -73,6 +82,9 @@ class MapReadOptions:
         r = self.resolution
         if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
             raise ParameterError(f"resolution must be a finite number > 0 (metres per cell), got {r!r}")
+        v = self.inflate
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0):
+            raise ParameterError(f"inflate must be a finite radius > 0 (map units), got {v!r}")
         if self.origin is not None:
             o = self.origin
             if len(o) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in o):
@@ -101,6 +113,10 @@ class MapRead:
             parts.append(f"resolution {s['resolution']:g} m per cell ({src['resolution']})")
         else:
             parts.append("resolution not given: lengths in cells (time estimates take 1 m per cell)")
+        if s.get("costmap"):
+            parts.append("read as a costmap (Nav2 static layer, NavFn costs 50-253)")
+        if s.get("inflate") is not None:
+            parts.append(f"obstacles inflated by {s['inflate']:g} (Nav2's inflation layer)")
         if s.get("free_thresh") is not None:
             parts.append(f"free below {s['free_thresh']:g} ({src['free_thresh']}), occupied above "
                          f"{s['occupied_thresh']:g} ({src['occupied_thresh']}), negate {s['negate']} "
@@ -177,6 +193,9 @@ def load_map(path: str | Path, options: MapReadOptions | None = None, connectivi
     if kind != "ros" and o.origin is not None and o.resolution is None:
         raise ParameterError("--origin (map-frame x, y in metres) needs --resolution (metres per cell) on an "
                              f"{'image' if kind == 'image' else 'MovingAI map'}: without it lengths are in cells")
+    if kind == "movingai" and o.costmap:
+        raise ParameterError("--costmap: a MovingAI .map has no cost levels (its cells are characters); costmaps "
+                             "are read from images and ROS maps")
     if kind == "movingai":
         bad = [f"--{k.replace('_', '-')}" for k in _PIXEL_OPTIONS if k in given]
         if bad:
@@ -192,7 +211,12 @@ def load_map(path: str | Path, options: MapReadOptions | None = None, connectivi
         ft = FREE_THRESH if o.free_thresh is None else o.free_thresh
         ot = OCCUPIED_THRESH if o.occupied_thresh is None else o.occupied_thresh
         check_thresholds(ft, ot)
-        occ = image_occupancy(p, ft, ot, bool(o.negate))
+        if o.costmap:
+            from .costmaps import image_scale_occupancy
+
+            occ = image_scale_occupancy(p, ft, ot, bool(o.negate))
+        else:
+            occ = image_occupancy(p, ft, ot, bool(o.negate))
         thresholds = (ft, ot, bool(o.negate))
         res, origin = 1.0, None
     else:
@@ -207,8 +231,15 @@ def load_map(path: str | Path, options: MapReadOptions | None = None, connectivi
         info.update(image=str(m.image), mode=m.mode, origin_yaw=m.origin[2])
     res = o.resolution if o.resolution is not None else res
     origin = o.origin if o.origin is not None else origin
-    free = occupancy_to_free(occ, unknown)
-    grid = GridMap(free, resolution=res, origin=origin or (0.0, 0.0), **conn)
+    if o.costmap:
+        from .costmaps import static_layer_values
+
+        grid = GridMap.from_costmap(static_layer_values(occ), resolution=res, allow_unknown=unknown == "free",
+                                    origin=origin or (0.0, 0.0), **conn)
+    else:
+        grid = GridMap(occupancy_to_free(occ, unknown), resolution=res, origin=origin or (0.0, 0.0), **conn)
+    if o.inflate is not None:
+        grid = grid.inflate(o.inflate)
     if grid.n_free == 0:
         raise MapFormatError("the map has no free cell (nothing to solve on; check the thresholds, --negate and "
                              "--unknown)", p)
@@ -217,7 +248,8 @@ def load_map(path: str | Path, options: MapReadOptions | None = None, connectivi
                 unknown=n_unknown, unknown_as=unknown, nodes=grid.n_free, resolution=grid.resolution,
                 unit="m" if src["resolution"] != "default" else "cells",
                 origin=None if origin is None else [float(origin[0]), float(origin[1])],
-                free_thresh=thresholds[0], occupied_thresh=thresholds[1], negate=thresholds[2], sources=src)
+                free_thresh=thresholds[0], occupied_thresh=thresholds[1], negate=thresholds[2], sources=src,
+                costmap=bool(o.costmap), inflate=o.inflate)
     if kind == "movingai":
         for k in _PIXEL_OPTIONS[:3]:
             src.pop(k)

@@ -32,7 +32,7 @@ from ._frames import (  # noqa: E402
 )
 
 __all__ = ["map_figure", "snapshots_figure", "path_figure", "wave_video", "render_frames", "WALL_RGB",
-           "length_unit"]
+           "length_unit", "cost_unit", "cost_layer"]
 
 WALL_RGB = np.array([40, 40, 40], dtype=np.uint8)
 _CMAP = "viridis"
@@ -80,11 +80,40 @@ def _finish(fig: Any, ax: Any, out: Path, title: str, grid: Any) -> Path:
     return _save(fig, out)
 
 
+def cost_unit(grid: Any) -> str:
+    """The unit of a cost map's distances: ``cost x m`` (or ``cost x cells``); the length unit without costs.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> cost_unit(bm.GridMap(np.ones((2, 2), bool), costs=np.ones((2, 2)), resolution=0.05))
+    'cost x m'
+    """
+    unit = length_unit(grid)
+    return unit if getattr(grid, "costs", None) is None else f"cost x {unit}"
+
+
+def cost_layer(fig: Any, ax: Any, grid: Any) -> None:
+    """Draw a cost map's per-cell costs (obstacles black) on ``ax`` with its colour bar: the cost per unit of
+    length travelled (a path's cost is the cost integrated along it, so its unit is ``cost x length``)."""
+    costs = np.asarray(grid.costs, dtype=float)
+    fin = np.isfinite(costs)
+    cmap = plt.get_cmap("YlOrBr").with_extremes(bad="black")
+    lo = float(costs[fin].min()) if fin.any() else 0.0
+    hi = float(costs[fin].max()) if fin.any() else 1.0
+    im = ax.imshow(np.ma.masked_invalid(costs), cmap=cmap, vmin=lo, vmax=max(hi, lo + 1e-12), interpolation="nearest")
+    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03, label=f"cell cost [cost per {length_unit(grid)} travelled]")
+
+
 def map_figure(grid: Any, start: Any, goals: Sequence[Any], out: str | Path, title: str | None = None) -> Path:
-    """Fig 3: the maze (free white, walls black), the start as a square and the destinations as circles."""
+    """Fig 3: the maze (free white, walls black), the start as a square and the destinations as circles; a cost
+    map shows its cost layer with a colour bar (:func:`cost_layer`)."""
     out = Path(out)
-    fig, ax = plt.subplots(figsize=(6, 6.3), dpi=130)
-    ax.imshow(grid.free, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
+    fig, ax = plt.subplots(figsize=(6.6 if getattr(grid, "costs", None) is not None else 6, 6.3), dpi=130)
+    if getattr(grid, "costs", None) is not None:
+        cost_layer(fig, ax, grid)
+    else:
+        ax.imshow(grid.free, cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     _mark(ax, start, goals)
     _pad(ax, grid)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
@@ -210,8 +239,19 @@ def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any
     from matplotlib.patches import Patch
 
     out = Path(out)
-    unit = length_unit(model)
-    fig, ax = plt.subplots(figsize=(6.6, 6.3), dpi=130)
+    unit = cost_unit(model)
+    costed = getattr(model, "costs", None) is not None
+    if costed:  # the cost layer beside the field, the path over both
+        fig, (ax0, ax) = plt.subplots(1, 2, figsize=(13.2, 6.3), dpi=130)
+        cost_layer(fig, ax0, model)
+        p0 = np.asarray(path)
+        if p0.size:
+            ax0.plot(p0[:, 1], p0[:, 0], color="tab:blue", lw=2.0, zorder=4)
+        _mark(ax0, tuple(p0[0]) if p0.size else None, goals)
+        _pad(ax0, grid=model)
+        ax0.set_title("cost layer and the cheapest path", fontsize=10)
+    else:
+        fig, ax = plt.subplots(figsize=(6.6, 6.3), dpi=130)
     d = np.asarray(field.distances, dtype=float)
     fin = np.isfinite(d) & model.free
     shade = np.where(fin, d, np.nan)
@@ -234,7 +274,8 @@ def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any
         handles.append(Patch(facecolor="0.85", edgecolor="k", label="reaches no destination"))
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     length = field.distance(tuple(p[0])) if p.size else float("nan")
-    return _finish(fig, ax, out, title or f"Fig. 5 - shortest path to the nearest destination: length {length:.2f}"
+    what = "cost" if costed else "length"
+    return _finish(fig, ax, out, title or f"Fig. 5 - shortest path to the nearest destination: {what} {length:.2f}"
                    f" {unit}, {len(p)} cells on the path", model)
 
 
