@@ -144,8 +144,11 @@ class GridMap:
 
     @property
     def min_weight(self) -> float:
-        """The cheapest legal move (the unit of residual tolerances): ``resolution`` without costs, else the
-        least ``step length * (costs[a] + costs[b]) / 2`` over legal moves (``resolution`` if there is none).
+        """The cheapest move (the unit of residual tolerances, the width of the cost-map kernel's buckets):
+        ``resolution`` without costs, else the least ``step length * (costs[a] + costs[b]) / 2`` over pairs of
+        neighbouring free cells (``resolution`` if there is none). Without corner cutting a diagonal pair whose
+        move the corner rule forbids still counts: a lower bound then, exact whenever an orthogonal move or a
+        legal diagonal is the cheapest.
 
         Examples
         --------
@@ -156,12 +159,16 @@ class GridMap:
         if self._costs is None:
             return self.resolution
         if self._min_weight is None:
+            c = self._costs
+            rows, cols = c.shape
             best = math.inf
-            flat, moves, c = self.offsets, self.moves.ravel(), self._costs.ravel()
-            for k in range(8):
-                i = np.flatnonzero((moves >> k) & 1)
-                if i.size:
-                    best = min(best, float(np.min(self.step_costs[k] * (0.5 * (c[i] + c[i + flat[k]])))))
+            pairs = ((0, 1), (1, 0)) + (((1, 1), (1, -1)) if self.connectivity == 8 else ())
+            for dr, dc in pairs:  # each undirected pair once, by slices (no index arrays)
+                a = c[0:rows - dr, max(0, -dc):cols - max(0, dc)]
+                b = c[dr:rows, max(0, dc):cols - max(0, -dc) if dc < 0 else cols]
+                if a.size:
+                    step = self.resolution * (math.sqrt(2) if dr and dc else 1.0)
+                    best = min(best, step * (0.5 * float(np.min(a + b))))  # fl(x * y) is monotone: min commutes
             self._min_weight = best if math.isfinite(best) else self.resolution
         return self._min_weight
 

@@ -314,8 +314,7 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
     x = np.full(leaders.shape[0], np.inf, dtype=dt)
     x[leaders] = 0.0
     if isinstance(model, GridMap) and model.costs is not None:  # a cost map: the kernel of .grid_weighted
-        xw, upd = W.weighted_states(model, leaders)
-        x[:] = xw
+        upd = W.weighted_states(model, leaders, x)
         if info is not None:
             info["workers"] = 1
             info["serial_finish"] = False

@@ -25,8 +25,10 @@ import numpy as np
 
 from ..._compile import njit
 from ._common import NEVER, SETTLED, heap_down, heap_up
+from .grid_event import _prefetch
 
 INF = np.inf
+AHEAD = 16  # weighted_buckets prefetches for the cell this many places ahead in its bucket
 
 
 @njit(cache=True, nogil=True)
@@ -88,10 +90,12 @@ def weighted_heap(x, cost, seeds, offs, steps, guards, n_guards, hk, hv, pos):
 
 
 @njit(cache=True, nogil=True)
-def weighted_buckets(x, cost, seeds, offs, steps, guards, n_guards, width, n_buckets, buf):
+def weighted_buckets(x, cost, seeds, offs, steps, guards, n_guards, width, n_buckets, buf, ahead):
     """:func:`weighted_heap` with a ring of ``n_buckets`` buckets of ``width`` (at most the cheapest legal
     move) instead of the heap; ``buf`` holds ``n_buckets + 1`` segments of ``cap`` slots (the buckets and a
-    work list). Returns the number of updates, or -1 if a bucket overflowed.
+    work list). Returns the number of updates, or -1 if a bucket overflowed. ``ahead`` (uint64 offsets, may
+    be empty): for the cell ``AHEAD`` places further in the bucket, the states and costs at these offsets
+    are prefetched (its rows above and below: the lines its relaxation touches first).
 
     A cell with state ``d`` lies in bucket ``floor(d / width)``. When bucket ``k`` is reached every state
     below ``k width`` is final, and a move adds at least ``width``, so no cell of bucket ``k`` can lower
@@ -130,6 +134,11 @@ def weighted_buckets(x, cost, seeds, offs, steps, guards, n_guards, width, n_buc
         pending -= m
         for t in range(m):
             j = np.uint64(buf[base + t])
+            if t + AHEAD < m:
+                jn = np.uint64(buf[base + t + AHEAD])
+                for p in ahead:
+                    _prefetch(x, jn + p)
+                    _prefetch(cost, jn + p)
             d = x[j]
             if np.int64(d * inv) != k:
                 continue  # stale: settled in an earlier bucket
@@ -170,7 +179,7 @@ def padded_layout(shape: tuple[int, ...], moves: np.ndarray, guards: list[list[t
     >>> import numpy as np
     >>> o, g, n = padded_layout((3, 4), np.array([(0, 1), (1, 1)]), [[], [(1, 0), (0, 1)]])
     >>> o.astype(np.int64).tolist(), n.tolist()
-    [[1, 7], [0, 2]]
+    ([1, 7], [0, 2])
     """
     padded = tuple(int(s) + 2 for s in shape)
     strides = np.array([int(np.prod(padded[a + 1:])) for a in range(len(padded))], dtype=np.int64)
@@ -210,11 +219,20 @@ def n_buckets(width: float, top: float) -> int:
 
 
 MAX_BUCKETS = 1024
+_NO_AHEAD = np.zeros(0, np.uint64)
+
+
+def row_offsets(shape: tuple[int, ...]) -> np.ndarray:
+    """Prefetch offsets for :func:`weighted_buckets` on the padded array of ``shape``: the cell and its
+    neighbours one step along the first axis (the rows above and below in 2-D), as uint64."""
+    padded = tuple(int(s) + 2 for s in shape)
+    stride = int(np.prod(padded[1:]))
+    return np.array([-stride, 0, stride], dtype=np.int64).view(np.uint64)
 
 
 def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, offs: np.ndarray,
                  steps: np.ndarray, guards: np.ndarray, n_guards: np.ndarray,
-                 width: float = 0.0) -> tuple[np.ndarray, int]:
+                 width: float = 0.0, ahead: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Exact states from the flat unpadded ``seeds`` (state 0): the unpadded states (shape ``shape``) and the
     update count. ``width`` > 0 (the cheapest legal move) picks :func:`weighted_buckets` when the cost range
     suits it (:func:`n_buckets`), else :func:`weighted_heap`; queues start at a few perimeters (a surface in
@@ -223,8 +241,7 @@ def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, 
     idx = np.unravel_index(np.asarray(seeds, dtype=np.int64), shape)
     seeds_p = np.ravel_multi_index(tuple(i + 1 for i in idx), padded).astype(np.uint64)
     n = cost_p.shape[0]
-    finite = cost_p[np.isfinite(cost_p)]
-    top = float(np.max(steps)) * float(finite.max()) if finite.size and steps.size else 0.0
+    top = float(np.max(steps)) * float(np.max(cost_p, where=np.isfinite(cost_p), initial=0.0)) if steps.size else 0.0
     nb = n_buckets(width, top)
     idt = np.uint32 if n < 2**32 else np.uint64
     pos = np.empty(n, dtype=np.uint32) if nb == 0 else None
@@ -234,7 +251,7 @@ def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, 
         xp[seeds_p] = 0.0
         if nb:
             upd = weighted_buckets(xp, cost_p, seeds_p, offs, steps, guards, n_guards, float(width), nb,
-                                   np.empty((nb + 1) * cap, idt))
+                                   np.empty((nb + 1) * cap, idt), _NO_AHEAD if ahead is None else ahead)
         else:
             pos.fill(NEVER)
             upd = weighted_heap(xp, cost_p, seeds_p, offs, steps, guards, n_guards, np.empty(cap),
@@ -258,9 +275,11 @@ def grid_layout(model):
     return pad(model.costs, math.inf), offs, steps, goffs, ng
 
 
-def weighted_states(model, leaders: np.ndarray) -> tuple[np.ndarray, int]:
-    """Exact states (flat, float64) of a costed 2-D grid from the boolean flat ``leaders``, and the updates."""
+def weighted_states(model, leaders: np.ndarray, out: np.ndarray) -> int:
+    """Exact states of a costed 2-D grid from the boolean flat ``leaders``, written into the flat ``out``
+    (float64 or float32); returns the number of updates."""
     cost_p, offs, steps, goffs, ng = grid_layout(model)
     x, upd = solve_padded(cost_p, model.shape, np.flatnonzero(leaders), offs, steps, goffs, ng,
-                          float(model.min_weight))
-    return np.ascontiguousarray(x).ravel(), upd
+                          float(model.min_weight), row_offsets(model.shape))
+    out.reshape(model.shape)[...] = x
+    return upd
