@@ -210,6 +210,10 @@ def test_simulate_iterate_and_consensus_on_a_cost_map():
     net = bm.Consensus(grid, (0, 0))
     np.testing.assert_array_equal(net.exact(), want)
     np.testing.assert_array_equal(net.model.costs, grid.costs)
+    net.block((0, 8))  # a blocked cell becomes an obstacle of the cost map; its cost infinite there
+    assert np.isinf(net.model.costs[0, 8]) and np.isfinite(grid.costs[0, 8])
+    with pytest.raises(bm.ParameterError, match=r"\(3, 2\) has infinite cost"):
+        net.unblock((3, 2))
 
 
 def test_dask_refuses_a_cost_map():

@@ -673,6 +673,10 @@ class Consensus:
         """Turn obstacle cells into free cells (a door opens). Grid only; new cells start knowing nothing."""
         idx = self._grid_cells(cells, "cell to unblock", free=False)
         r, c = np.divmod(idx, self._model0.shape[1])
+        costs = self._model0.costs
+        if costs is not None and not np.isfinite(costs[r, c]).all():  # a cost map's obstacle has no finite cost
+            k = int(np.flatnonzero(~np.isfinite(costs[r, c]))[0])
+            raise ParameterError(f"cell to unblock {(int(r[k]), int(c[k]))} has infinite cost on this cost map")
         self._free[r, c] = True
         self._changed()
         self._fresh(idx)
