@@ -196,7 +196,7 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     nrows = int(np.ceil(n / ncols))
     cut, wall = _masks(grid, n, cut_off, blocked)
     vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
-    unit = length_unit(grid)
+    unit = cost_unit(grid)
     s = int(np.clip(np.ceil(600 / max(grid.shape)), 1, 12))  # pixels per cell: stripes stay visible
     lut = _lut()
     rows, cols = grid.shape
@@ -217,7 +217,8 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
         ax.set_title(f"t = {times[k]:.3g} s", fontsize=11)
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(f"{title}\n{rows} x {cols} cells" + (f", 1 cell = {grid.resolution:g} m" if unit == "m" else ""),
+    metres = length_unit(grid) == "m"
+    fig.suptitle(f"{title}\n{rows} x {cols} cells" + (f", 1 cell = {grid.resolution:g} m" if metres else ""),
                  fontsize=11)
     fig.subplots_adjust(left=0.02, right=0.86, top=0.86, bottom=0.1, wspace=0.05, hspace=0.2)
     cax = fig.add_axes((0.88, 0.12, 0.025, 0.7))
@@ -328,7 +329,7 @@ def wave_video(grid: Any, states: np.ndarray, out: str | Path, fps: int = 20, vm
         require(video_bytes(n, h, w, suffix), f"a {n:,}-frame {suffix} of {w} x {h} pixels", ParameterError)
     cut, wall = _masks(grid, n, cut_off, blocked)
     vmax = _scale(states, grid.free, vmax, keep=~cut & ~wall)
-    unit = length_unit(grid)
+    unit = cost_unit(grid)
     legend = [("box", WALL_RGB, "obstacle")]
     if np.any(~wall & ~cut & ~np.isfinite(states)):
         legend.append(("box", INF_RGB, inf_label))
