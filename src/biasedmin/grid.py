@@ -163,12 +163,15 @@ class GridMap:
             rows, cols = c.shape
             best = math.inf
             pairs = ((0, 1), (1, 0)) + (((1, 1), (1, -1)) if self.connectivity == 8 else ())
+            chunk = max(1, (1 << 18) // cols)  # rows per pass: the sums stay in the cache (no big temporaries)
             for dr, dc in pairs:  # each undirected pair once, by slices (no index arrays)
-                a = c[0:rows - dr, max(0, -dc):cols - max(0, dc)]
-                b = c[dr:rows, max(0, dc):cols - max(0, -dc) if dc < 0 else cols]
-                if a.size:
-                    step = self.resolution * (math.sqrt(2) if dr and dc else 1.0)
-                    best = min(best, step * (0.5 * float(np.min(a + b))))  # fl(x * y) is monotone: min commutes
+                step = self.resolution * (math.sqrt(2) if dr and dc else 1.0)
+                for r0 in range(0, rows - dr, chunk):
+                    r1 = min(rows - dr, r0 + chunk)
+                    a = c[r0:r1, max(0, -dc):cols - max(0, dc)]
+                    b = c[r0 + dr:r1 + dr, max(0, dc):cols - max(0, -dc) if dc < 0 else cols]
+                    if a.size:  # fl(x * y) is monotone: the min commutes with the scaling
+                        best = min(best, step * (0.5 * float(np.min(a + b))))
             self._min_weight = best if math.isfinite(best) else self.resolution
         return self._min_weight
 

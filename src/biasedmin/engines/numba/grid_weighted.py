@@ -20,6 +20,7 @@ computed as the graph's are (:meth:`GridMap.move_weights`), so the states equal 
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 
@@ -195,10 +196,13 @@ def padded_layout(shape: tuple[int, ...], moves: np.ndarray, guards: list[list[t
 
 
 def pad(values: np.ndarray, fill: float) -> np.ndarray:
-    """``values`` (n-D) inside a border of one ``fill`` cell on every side, flattened (C order), float64."""
+    """``values`` (n-D) inside a border of one ``fill`` cell on every side, flattened (C order), float64,
+    read-only (the kernels are compiled for read-only costs only)."""
     out = np.full(tuple(s + 2 for s in values.shape), fill, dtype=np.float64)
     out[tuple(slice(1, -1) for _ in values.shape)] = values
-    return out.ravel()
+    flat = out.ravel()
+    flat.flags.writeable = False
+    return flat
 
 
 def interior(shape: tuple[int, ...]) -> tuple[slice, ...]:
@@ -261,10 +265,21 @@ def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, 
         cap = cap * 4 if nb else min(n + 1, cap * 4)
 
 
+_LAYOUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def grid_layout(model):
     """The padded kernel arguments of a 2-D :class:`~biasedmin.GridMap` with costs: (cost_p, offs, steps,
     guards, n_guards). Moves are ``DIRECTIONS`` (4 or 8); a diagonal without corner cutting is guarded by its
-    two orthogonal cells."""
+    two orthogonal cells. Kept while the grid lives (a GridMap is immutable): a second solve on the same map
+    pads nothing."""
+    out = _LAYOUTS.get(model)
+    if out is None:
+        out = _LAYOUTS[model] = _grid_layout(model)
+    return out
+
+
+def _grid_layout(model):
     from ...grid import DIRECTIONS
 
     k = 4 if model.connectivity == 4 else 8
