@@ -255,7 +255,8 @@ class Consensus:
             if self._is_grid:
                 m = self._model0
                 self._eff = GridMap(self._free & self._alive.reshape(m.shape), connectivity=m.connectivity,
-                                    corner_cutting=m.corner_cutting, resolution=m.resolution, origin=m.origin)
+                                    corner_cutting=m.corner_cutting, resolution=m.resolution, origin=m.origin,
+                                    costs=m.costs)
             else:
                 rows = np.repeat(np.arange(self._n), np.diff(self._indptr))
                 keep = self._alive[rows] & self._alive[self._indices]
@@ -279,7 +280,7 @@ class Consensus:
 
     def _w_min(self) -> float:
         if self._is_grid:
-            return float(self._model0.resolution)
+            return float(self._model0.min_weight)  # resolution without costs
         return float(self._w.min()) if self._w.size else 1.0
 
     def _round_model(self) -> Graph | GridMap:
@@ -672,6 +673,10 @@ class Consensus:
         """Turn obstacle cells into free cells (a door opens). Grid only; new cells start knowing nothing."""
         idx = self._grid_cells(cells, "cell to unblock", free=False)
         r, c = np.divmod(idx, self._model0.shape[1])
+        costs = self._model0.costs
+        if costs is not None and not np.isfinite(costs[r, c]).all():  # a cost map's obstacle has no finite cost
+            k = int(np.flatnonzero(~np.isfinite(costs[r, c]))[0])
+            raise ParameterError(f"cell to unblock {(int(r[k]), int(c[k]))} has infinite cost on this cost map")
         self._free[r, c] = True
         self._changed()
         self._fresh(idx)

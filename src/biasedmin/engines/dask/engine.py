@@ -222,6 +222,8 @@ class DaskEngine(Engine):
         if op == "batch" and method not in (None, "event"):
             return (f"a batch (bm.solve_many) is solved by the exact event method; method {method!r} is not "
                     "available there (use method='event' or 'auto')")
+        if isinstance(model, GridMap) and model.costs is not None:  # its tiles know unit steps only
+            return "backend 'dask' runs grids without per-cell costs; a cost map runs on backend='numba'"
         if method not in (None, "event", "auto"):
             return (f"backend 'dask' computes the equilibrium by tile-local event relaxation; method {method!r} "
                     "is not available there (use method='event' or backend='numba')")

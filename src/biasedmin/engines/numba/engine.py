@@ -21,6 +21,7 @@ from . import grid_event as F
 from . import grid_event_parallel as GP
 from . import grid_nd as ND
 from . import grid_ode as T
+from . import grid_weighted as W
 from . import rounds as R
 from .csr_event import csr_event, event_relax
 from .reorder import cached_order
@@ -96,7 +97,7 @@ class NumbaEngine(Engine):
             return _limited_event(model, leaders, self.limit)
         if method == "event":
             workers = 1
-            if isinstance(model, GridMap) and model.ndim == 2 and model.n_states >= GP.PARALLEL_MIN_CELLS:
+            if _unit_grid(model) and model.n_states >= GP.PARALLEL_MIN_CELLS:
                 workers = self._threads()
             info: dict[str, Any] = {}
             x, upd = event_states(model, leaders, options.get("dtype", np.float64), workers, info)
@@ -131,7 +132,7 @@ class NumbaEngine(Engine):
         # the wave needs about D + c sqrt(D) + ln(E0 / tol) time constants, and D <= number of nodes
         s_limit = float(max_time) if max_time else 4.0 * act.shape[0] + 1000.0
         res = math.inf
-        pad = _Padded(model, act, x, 1e-3, 8) if _flat_grid(model) else None
+        pad = _Padded(model, act, x, 1e-3, 8) if _unit_grid(model) else None
         while s < s_limit:
             s_next = min(s + chunk, s_limit)
             if pad is not None:
@@ -198,9 +199,10 @@ class NumbaEngine(Engine):
         if not isinstance(sub, (int, np.integer)) or isinstance(sub, bool) or not (sub == 0 or 2 <= sub <= 64):
             # >= 2: the re-integration checks itself against half as many substeps
             raise ParameterError(f"switch_substeps must be 0 (off) or an integer from 2 to 64, got {sub!r}")
-        if sub and (integrator != "dp45" or not _flat_grid(model)):
-            raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids only")
-        if _flat_grid(model):
+        if sub and (integrator != "dp45" or not _unit_grid(model)):
+            raise ParameterError("switch_substeps (the switch correction) works with integrator='dp45' on grids "
+                                 "without costs only")
+        if _unit_grid(model):
             # grid kernels on a padded copy: branch-free vectorised passes, settled tiles skipped (dp45)
             pad = _Padded(model, act, x, float(options.get("quiet", 1e-3)), int(options.get("recheck", 8)))
             pad.switch_substeps = int(sub)
@@ -302,6 +304,13 @@ class NumbaEngine(Engine):
 _OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops", "batch")
 
 
+def _unit_grid(model: Any) -> bool:
+    """A 2-D grid without costs: the padded unit-step grid kernels run on it (a cost map's and an n-D grid's
+    other methods go through its state graph, :meth:`~biasedmin.GridMap.state_graph`, on the CSR kernels;
+    see :func:`.topology.topology`)."""
+    return isinstance(model, GridMap) and model.ndim == 2 and model.costs is None
+
+
 def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:
     """The event method stopped early at ``limit`` (graphs and grids alike, on the generic topology kernel):
     states above it are inf, those below exact."""
@@ -337,6 +346,12 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
         if info is not None:
             info["workers"], info["serial_finish"] = 1, False
         step = float(model.resolution)
+    elif isinstance(model, GridMap) and model.costs is not None:  # a cost map: the kernel of .grid_weighted
+        upd = W.weighted_states(model, leaders, x)
+        if info is not None:
+            info["workers"] = 1
+            info["serial_finish"] = False
+        step = float(model.min_weight)
     elif isinstance(model, GridMap):
         upd, used, handed = _grid_event(model, leaders, x, workers)
         if info is not None:
@@ -364,11 +379,6 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
                           f"states are no longer exact to one step; use dtype=float64", PrecisionWarning,
                           stacklevel=4)
     return x, upd
-
-
-def _flat_grid(model: Any) -> bool:
-    """A 2-D grid: the padded-grid kernels run on it (n-D grids run on their state graph, as graphs do)."""
-    return isinstance(model, GridMap) and model.ndim == 2
 
 
 def _nd_event(model: GridMap, leaders: np.ndarray, x: np.ndarray) -> int:
@@ -522,7 +532,7 @@ def dp45_advance(model: Any, x: np.ndarray, act: np.ndarray, s0: float, s1: floa
     grids get the tiled kernel (``quiet``: see :func:`.grid_ode.tiled_dp45`), graphs the CSR kernel.
     Returns (s, h_next, accepted, rejected).
     """
-    if _flat_grid(model):
+    if _unit_grid(model):
         pad = _Padded(model, act, x, quiet, 8)
         out = pad.advance(s0, s1, h, rtol, atol, hmax, False)
         pad.unpad(x)

@@ -58,7 +58,8 @@ def topology(model: Graph | GridMap, reverse: bool = False) -> Topology:
     if isinstance(model, Graph):
         g = model.reverse() if reverse else model
         return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
-    if isinstance(model, GridMap) and model.ndim != 2:  # n-D grids: their network on state indices (CSR)
+    if isinstance(model, GridMap) and (model.ndim != 2 or model.costs is not None):
+        # n-D grids and cost maps: the CSR topology of its state graph (same flat states, per-move weights; undirected)
         g = model.state_graph()
         return Topology(False, g.indptr, g.indices, g.weights, _EMPTY_U8, _NO_OFFS, _NO_COSTS)
     if isinstance(model, GridMap):
