@@ -124,6 +124,23 @@ def _consensus_all() -> None:
     net.run(t_end=5e-3)
 
 
+def _costs_voxels_batches() -> None:
+    # the cost-map kernel (buckets; the heap for zero costs), the n-D kernel, and solve_many's searches
+    import numpy as np
+
+    from . import solve, solve_many
+    from .grid import GridMap
+
+    costs = np.arange(1.0, 1.0 + 12 * 14).reshape(12, 14) % 7 + 1
+    for c in (costs, np.where(costs > 3, costs, 0.0)):
+        solve(GridMap(np.ones((12, 14), bool), costs=c), [(0, 0)], method="event").path((11, 13))
+    for conn in (6, 26):
+        solve(GridMap(np.ones((4, 5, 6), bool), connectivity=conn), [(0, 0, 0)], method="event").path((3, 4, 5))
+    for model, goal, src in _models():
+        solve_many(model, [goal], sources=[src])
+        solve_many(model, [goal], sources=[src], paths=True)
+
+
 #: What ``biasedmin compile`` runs: small problems through every public entry point, so that each kernel is
 #: compiled for exactly the argument types the commands and the library use.
 WORKLOADS: list[tuple[str, Callable[[], None]]] = [
@@ -131,6 +148,7 @@ WORKLOADS: list[tuple[str, Callable[[], None]]] = [
     ("solve: synchronous and asynchronous rounds", _solve(("synchronous", "asynchronous"))),
     ("solve: continuous", _solve(("continuous",))),
     ("solve: float32 states, parallel striped kernel", _solve_special),
+    ("solve: cost maps, 3-D grids, batches (solve_many)", _costs_voxels_batches),
     ("simulate: dp45, rk4, euler", _simulate_all),
     ("mazes: the paper maze", _maze_all),
     ("cover: paper and smooth (the demo's)", _cover_demo),
