@@ -21,7 +21,7 @@ BAD = {
     "sweep": ("diagonal", "sweep"), "regions": ("halls", "regions"), "room_plan": (-1, "room_plan"),
     "room_exact": (1.5, "room_exact"), "sink_search": (True, "sink_search"),
     "alt_weights": ([{"speed": 1.0}], "alt_weights"), "rank_tours": (-2, "rank_tours"),
-    "compare_paper": (0, "compare_paper"),
+    "local_ranks": (2.5, "local_ranks"), "compare_paper": (0, "compare_paper"),
     "move_cost": (-0.5, "move_cost"), "exit_weight": (float("inf"), "exit_weight"), "room_fill": (1.5, "room_fill"),
     "hug_weight": ("1", "hug_weight"), "turn_weight": (-1, "turn_weight"), "rotation_weight": (None, "rotation_weight"),
     "cross_weight": (float("nan"), "cross_weight"), "home_weight": (-3.0, "home_weight"),

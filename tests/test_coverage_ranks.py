@@ -1,6 +1,6 @@
 """Rank tours (``bm.cover(..., rank_tours=k)``): the fewest lanes by a minimum cut, BMC transit fields on the
-(cell, heading) graph, and the plan kept only when it beats the incremental one without more overlap than
-the paper's procedure."""
+(cell, heading) graph, the local cost matrix of big maps, and the plan kept only when its time T is the
+least."""
 
 from __future__ import annotations
 
@@ -65,10 +65,13 @@ def test_transit_field_is_the_shortest_path_to_the_leader():
     rng = np.random.default_rng(0)
     for turn_cost in (1, 4, 7):
         A = RT.state_graph(reach, turn_cost).to_scipy()
-        for cell in rng.choice(np.flatnonzero(flat), 4, replace=False):
+        dist, head, nxt, qv = RT._buffers(n, turn_cost)  # reused: each search resets only what the last touched
+        for i, cell in enumerate(rng.choice(np.flatnonzero(flat), 6, replace=False)):
             target = 4 * int(cell) + int(rng.integers(4))
-            dist, head, nxt, qv = RT._buffers(n, turn_cost)
-            RT._field(flat, reach.shape[1], target, turn_cost, dist, head, nxt, qv)
+            stop = 4 * int(rng.choice(np.flatnonzero(flat))) if i % 2 else -1  # an early stop, then a full one
+            RT._field(flat, reach.shape[1], target, turn_cost, dist, head, nxt, qv, stop)
+            if stop >= 0:
+                continue
             ref = dijkstra(A.T.tocsr(), indices=target)
             ok = np.isfinite(ref)
             assert (dist[ok] == ref[ok]).all() and (dist[~ok] == RT.INF).all()
@@ -287,3 +290,88 @@ def test_time_objective_on_random_maps():
     assert faster >= 5
     with pytest.raises(bm.ParameterError, match="overlap_guard"):
         bm.cover(bm.datasets.open_rectangle(4, 4), (0, 0), overlap_guard=1)
+
+
+def test_local_cost_matrix_lists_the_nearest_ranks_exactly():
+    """The local cost matrix: each oriented rank's K listed successors are its K nearest first states of
+    other ranks, at their shortest-path costs on the (cell, heading) graph (scipy's Dijkstra from its end
+    state; from every heading at the start), and its reach is no more than any unlisted rank's cost."""
+    grid = bm.datasets.floor_plan(24, 30, seed=4, min_room=8, door=2)
+    reach = grid.free
+    lab, _ = RT.rank_labels(reach)
+    ptr, cells, axes = RT.ranks_of(lab)
+    R, cols, K, turn_cost = axes.size, reach.shape[1], 6, 3
+    entries = np.array([4 * RT._oriented(ptr, cells, axes, r, o)[0][0] + RT._oriented(ptr, cells, axes, r, o)[1]
+                        for r in range(R) for o in range(2)], dtype=np.int64)
+    exits = np.array([4 * RT._oriented(ptr, cells, axes, r, o)[0][-1] + RT._oriented(ptr, cells, axes, r, o)[1]
+                      for r in range(R) for o in range(2)], dtype=np.int64)
+    start = int(np.flatnonzero(reach.reshape(-1))[0])
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    succ, scost, rad = RT._near_entries(flat, cols, entries, exits, start, turn_cost, K)
+    A = RT.state_graph(reach, turn_cost).to_scipy()
+    for a in [*range(0, 2 * R, 7), 2 * R]:
+        src = [4 * start + h for h in range(4)] if a == 2 * R else [int(exits[a])]
+        d = dijkstra(A, indices=src, min_only=True)[entries]
+        if a < 2 * R:
+            d[2 * (a // 2) : 2 * (a // 2) + 2] = np.inf  # the rank's own orientations
+        listed = succ[a][succ[a] >= 0]
+        assert listed.size == min(K, int(np.isfinite(d).sum()))
+        assert (scost[a][: listed.size] == d[listed]).all()  # exact costs
+        assert (np.sort(d)[: listed.size] == scost[a][: listed.size]).all()  # the nearest ones
+        rest = np.setdiff1d(np.flatnonzero(np.isfinite(d)), listed)
+        assert (d[rest] >= rad[a]).all()  # the reach bounds every unlisted cost from below
+
+
+def test_local_rank_tours_on_big_maps_complete_least_time_and_replayed():
+    """With the local cost matrix (a map above ``sink_search // 2`` cells, here by setting it to 0): the
+    local rank tour is kept where its T is the least of the candidates, covers the flood fill, moves legally,
+    and ``field="global"`` rebuilds the same path from full BMC equilibria; ``local_ranks=0`` turns it off."""
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    plan = bm.cover(grid, start, sink_search=0)
+    m = plan.metrics
+    assert m["planner"] == "rank tour (local)" and m["ranks"] > 0
+    assert m["candidates"]["rank tour (local)"] == min(m["candidates"].values()) == m["time_s"]
+    assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
+    assert_legal(grid.free, plan.path, 1, 4)
+    glob = bm.cover(grid, start, sink_search=0, field="global")
+    assert glob.path == plan.path and glob.targets == plan.targets
+    off = bm.cover(grid, start, sink_search=0, local_ranks=0)
+    assert off.metrics["planner"] != "rank tour (local)" and "rank tour (local)" not in off.metrics["candidates"]
+
+
+def test_splices_compute_both_kinds_and_each_is_complete(monkeypatch):
+    """Every splice cut is completed both ways, by the incremental planner (each weighting) and by the
+    paper's procedure, and every spliced candidate covers the reachable set with legal moves, whether or not
+    it is kept (the stronger form of the test above, which under T can only ask for the kinds kept)."""
+    from biasedmin.coverage.rank_tour import TourSearch
+
+    seen = []
+    keep = TourSearch.keep
+
+    def spy(self, path, plan):
+        if "splice" in plan:
+            seen.append((plan["splice_kind"], plan["splice"], np.asarray(path).copy()))
+        return keep(self, path, plan)
+
+    monkeypatch.setattr(TourSearch, "keep", spy)
+    checked = 0
+    for free, start in _walled_maps(1, 60):
+        seen.clear()
+        grid = bm.GridMap(free, connectivity=4)
+        bm.cover(grid, start)
+        if not seen:
+            continue
+        oracle = reachable_oracle(free, start, 1, 4, False)
+        by_cut: dict = {}
+        for kind, cut, path in seen:
+            by_cut.setdefault(cut, set()).add(kind)
+            cov = np.zeros(free.size, bool)
+            cov[path] = True
+            assert (cov.reshape(free.shape) == oracle).all()
+            assert_legal(free, [divmod(int(u), free.shape[1]) for u in path], 1, 4)
+        assert all(kinds == {"incremental", "paper"} for kinds in by_cut.values()), by_cut
+        checked += 1
+        if checked == 3:
+            break
+    assert checked == 3

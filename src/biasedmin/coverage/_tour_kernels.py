@@ -29,6 +29,8 @@ import numpy as np
 from .._compile import njit
 
 INF = 1 << 40
+_EST = [4, 1]
+_LOCAL_SPAN = 30  # kicks on a local cost matrix cut the order within this many places
 _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
 
 
@@ -128,7 +130,9 @@ def state_graph(reach: np.ndarray, turn_cost: int):
 def _buffers(n, turn_cost):
     """Work arrays of :func:`_field` for a map of ``n`` cells: distances, bucket heads, links, states."""
     cap = 16 * n + 8  # every state pushed at most once per incoming edge (1 move + 3 turns)
-    return (np.empty(4 * n, dtype=np.int64), np.empty(turn_cost + 2, dtype=np.int64),
+    # dist starts at INF and each search resets only the states the previous one pushed (their count is kept
+    # in the last slot of the bucket heads): a search that stops early costs its ball, not the map
+    return (np.full(4 * n, INF, dtype=np.int64), np.zeros(turn_cost + 3, dtype=np.int64),
             np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64))
 
 
@@ -139,8 +143,9 @@ def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
     that state is settled: every state nearer than it is then final and every other one is no nearer, which
     is all :func:`_follow` from ``stop`` reads, so it walks the same path as on the full field."""
     n = reach.size
-    dist[:] = INF
     nb = turn_cost + 2
+    for e in range(head[nb]):  # the previous search's states (every write to dist pushes the state)
+        dist[qv[e]] = INF
     head[:nb] = -1
     m = 0
     dist[target] = 0
@@ -199,6 +204,7 @@ def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
                     head[bb] = m
                     m += 1
                     pending += 1
+    head[nb] = m
     return dist
 
 
@@ -223,6 +229,119 @@ def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
             for b in range(2):
                 C[2 * r + a, 2 * r + b] = INF
     return C
+
+
+@njit(cache=True)
+def _near_entries(reach, cols, entries, exits, start, turn_cost, K):
+    """The local cost matrix: for each oriented rank's end state (row 2R: the start, any heading) its ``K``
+    nearest first states of other ranks, by a forward search (Dial's buckets) that stops when it has settled
+    ``K`` of them. Returns ``succ`` (-1 where fewer were found), their costs (ascending), and ``rad``: the
+    cost the search had reached, a lower bound on the cost to every rank it did not list. Work: one ball per
+    rank holding about ``K`` ranks, so O(K N) in all instead of the dense matrix's O(R N)."""
+    n = reach.size
+    k = entries.size
+    entry_of = np.full(4 * n, -1, dtype=np.int64)
+    for j in range(k):
+        entry_of[entries[j]] = j
+    succ = np.full((k + 1, K), -1, dtype=np.int64)
+    scost = np.full((k + 1, K), INF, dtype=np.int64)
+    rad = np.zeros(k + 1, dtype=np.int64)
+    dist, head, nxt, qv = _buffers(n, turn_cost)
+    nb = turn_cost + 2
+    for i in range(k + 1):
+        for e in range(head[nb]):
+            dist[qv[e]] = INF
+        head[:nb] = -1
+        m = 0
+        for h in range(4 if i == k else 1):
+            st0 = 4 * start + h if i == k else exits[i]
+            dist[st0] = 0
+            qv[m] = st0
+            nxt[m] = head[0]
+            head[0] = m
+            m += 1
+        pending = m
+        cur = 0
+        found = 0
+        own = i // 2 if i < k else -1
+        while pending > 0 and found < K:
+            b = cur % nb
+            e = head[b]
+            if e < 0:
+                cur += 1
+                continue
+            head[b] = nxt[e]
+            pending -= 1
+            st = qv[e]
+            d = cur
+            if dist[st] != d:
+                continue
+            j = entry_of[st]
+            if j >= 0 and j // 2 != own:
+                succ[i, found] = j
+                scost[i, found] = d
+                found += 1
+            c = st // 4
+            h = st % 4
+            q = _ahead(c, h, cols, n)
+            if q >= 0 and reach[q]:
+                s2 = 4 * q + h
+                if d + 1 < dist[s2]:
+                    dist[s2] = d + 1
+                    bb = (d + 1) % nb
+                    qv[m] = s2
+                    nxt[m] = head[bb]
+                    head[bb] = m
+                    m += 1
+                    pending += 1
+            for h2 in range(4):
+                if h2 != h:
+                    s2 = 4 * c + h2
+                    if d + turn_cost < dist[s2]:
+                        dist[s2] = d + turn_cost
+                        bb = (d + turn_cost) % nb
+                        qv[m] = s2
+                        nxt[m] = head[bb]
+                        head[bb] = m
+                        m += 1
+                        pending += 1
+        head[nb] = m
+        rad[i] = cur if found == K else INF // 4  # exhausted: every rank it can reach is listed
+    return succ, scost, rad
+
+
+@njit(cache=True)
+def _cost(C, sp, a, b):
+    """C[a, b] of the dense matrix, or of the local one ``sp`` = (succ, scost, rad, exit cells, entry cells,
+    cols, turn_cost): the listed cost of a -> b or of its reversal (rev(b) -> rev(a) costs the same), else an
+    estimate that is no cheaper than the cost either search had reached when it stopped, nor than the
+    Manhattan distance, plus one turn (unlisted transits are far: the estimate keeps the order away from
+    them)."""
+    if C.shape[1] > 0:
+        return C[a, b]
+    succ, scost, rad, ex, en, cols, turn_cost, mul, add = sp
+    K = succ.shape[1]
+    for q in range(K):
+        v = succ[a, q]
+        if v == b:
+            return scost[a, q]
+        if v < 0:
+            break
+    S = succ.shape[0] - 1
+    r = rad[a]
+    if a != S:
+        ra = b ^ 1
+        rb = a ^ 1
+        for q in range(K):
+            v = succ[ra, q]
+            if v == rb:
+                return scost[ra, q]
+            if v < 0:
+                break
+        r = max(r, rad[ra])
+    x, y = ex[a], en[b]
+    man = abs(x // cols - y // cols) + abs(x % cols - y % cols)
+    return (max(r, man) * mul) // 4 + add * turn_cost
 
 
 @njit(cache=True)
@@ -281,13 +400,25 @@ def _ahead(c, h, cols, n):
     return c - 1 if col > 0 else -1
 
 
+def no_local() -> tuple:
+    """The local cost matrix's place in the kernels' arguments when the dense one is used (same types)."""
+    z1, z2 = np.zeros(0, dtype=np.int64), np.zeros((1, 0), dtype=np.int64)
+    return z2, z2, z1, z1, z1, 1, 1, 1, 1
+
+
+def tour_cost(C: np.ndarray, tour: np.ndarray, ori: np.ndarray, sp: tuple | None = None) -> int:
+    """The cost of the order ``tour`` / ``ori`` on the dense matrix ``C`` or (``C`` without columns) the local
+    one ``sp`` (:func:`_near_entries`)."""
+    return int(_tour_cost(C, no_local() if sp is None else sp, tour, ori))
+
+
 @njit(cache=True)
-def tour_cost(C, tour, ori):
+def _tour_cost(C, sp, tour, ori):
     R = tour.size
-    S = C.shape[0] - 1
-    tot = C[S, 2 * tour[0] + ori[0]]
+    S = 2 * R
+    tot = _cost(C, sp, S, 2 * tour[0] + ori[0])
     for i in range(1, R):
-        tot += C[2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i]]
+        tot += _cost(C, sp, 2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i])
     return tot
 
 
@@ -330,13 +461,14 @@ def _two_opt(tour, ori, pos, stack, n, active, i, j):
 
 
 @njit(cache=True)
-def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
+def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
     """Improve the order until no move around an active rank helps (don't-look bits): 2-opt with the rank
     at either end of the reversed segment (a reversed segment has its orientations flipped; C is symmetric
     under reversal) and or-opt of the 1-3 ranks starting there, moved elsewhere either way round; moves are
-    looked up in candidate lists (``succ``: cheapest successors, ``pred``: cheapest predecessors)."""
+    looked up in candidate lists (``succ``: cheapest successors, ``pred``: cheapest predecessors; -1: none).
+    Costs come from the dense matrix ``C`` or, when it has no columns, from the local one ``sp``."""
     R = tour.size
-    S = C.shape[0] - 1
+    S = 2 * R
     K = succ.shape[1]
     while n > 0:
         n -= 1
@@ -348,17 +480,17 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
         pa = _nd(tour, ori, i - 1, S)
         for q in range(K):
             c = succ[pa, q]
-            if c >= 2 * R:
+            if c < 0 or c >= 2 * R:
                 continue
             j = pos[c // 2]
             if j < i or (c % 2) != 1 - ori[j]:
                 continue
-            old = C[pa, 2 * tour[i] + ori[i]]
-            new = C[pa, c]
+            old = _cost(C, sp, pa, 2 * tour[i] + ori[i])
+            new = _cost(C, sp, pa, c)
             if j + 1 < R:
                 nx = 2 * tour[j + 1] + ori[j + 1]
-                old += C[2 * tour[j] + ori[j], nx]
-                new += C[2 * tour[i] + 1 - ori[i], nx]
+                old += _cost(C, sp, 2 * tour[j] + ori[j], nx)
+                new += _cost(C, sp, 2 * tour[i] + 1 - ori[i], nx)
             if new < old:
                 n = _two_opt(tour, ori, pos, stack, n, active, i, j)
                 done = True
@@ -370,14 +502,14 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
             nx = 2 * tour[i + 1] + ori[i + 1]
             for q in range(K):
                 p = pred[nx, q]
-                if p == S:
+                if p == S or p < 0:
                     continue
                 a = pos[p // 2]
                 if a > i or (p % 2) != 1 - ori[a]:
                     continue
                 pa = _nd(tour, ori, a - 1, S)
-                old = C[pa, 2 * tour[a] + ori[a]] + C[2 * tour[i] + ori[i], nx]
-                new = C[pa, 2 * tour[i] + 1 - ori[i]] + C[p, nx]
+                old = _cost(C, sp, pa, 2 * tour[a] + ori[a]) + _cost(C, sp, 2 * tour[i] + ori[i], nx)
+                new = _cost(C, sp, pa, 2 * tour[i] + 1 - ori[i]) + _cost(C, sp, p, nx)
                 if new < old:
                     n = _two_opt(tour, ori, pos, stack, n, active, a, i)
                     done = True
@@ -391,10 +523,10 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
             pa = _nd(tour, ori, i - 1, S)
             f = 2 * tour[i] + ori[i]
             last = 2 * tour[i + L - 1] + ori[i + L - 1]
-            rem = C[pa, f]
+            rem = _cost(C, sp, pa, f)
             if i + L < R:
                 nx = 2 * tour[i + L] + ori[i + L]
-                rem += C[last, nx] - C[pa, nx]
+                rem += _cost(C, sp, last, nx) - _cost(C, sp, pa, nx)
             best = 0
             bj = -2
             brev = False
@@ -403,6 +535,8 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
                 e = last if side == 0 else f ^ 1
                 for q in range(K):
                     a = pred[g, q]
+                    if a < 0:
+                        continue
                     if a == S:
                         j = -1
                     else:
@@ -413,9 +547,9 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
                         continue
                     if j + 1 < R:
                         b = 2 * tour[j + 1] + ori[j + 1]
-                        add = C[a, g] + C[e, b] - C[a, b]
+                        add = _cost(C, sp, a, g) + _cost(C, sp, e, b) - _cost(C, sp, a, b)
                     else:
-                        add = C[a, g]
+                        add = _cost(C, sp, a, g)
                     if add - rem < best:
                         best = add - rem
                         bj = j
@@ -453,19 +587,22 @@ def _local_search(C, succ, pred, tour, ori, pos, active, stack, n):
                 for x in range(R):
                     pos[tour[x]] = x
                 break
-    return tour_cost(C, tour, ori)
+    return _tour_cost(C, sp, tour, ori)
 
 
 @njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
-def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
+def order_ranks(C, sp, n_cand, kicks, n_pool, init_t, init_o):
     """Nearest neighbour from the start (or the order ``init_t``, ``init_o`` when they are not empty), then
     iterated local search with double-bridge kicks (``kicks``: one
     row of three sorted cut points in 1..R-1 per kick; a kick is kept when it costs no more). Returns the
     tour (rank ids), orientations, and the pool: the final order (row 0), then the last ``n_pool`` - 1
     orders the search kept (no dearer than the best at the time), newest first (rows of tours and of
     orientations). Orders of about equal cost walk differently (a transit that covers part of a later rank
-    trims it), so the caller walks the pool rather than trusting the cost alone."""
-    k = C.shape[1]
+    trims it), so the caller walks the pool rather than trusting the cost alone. Costs: the dense matrix
+    ``C``, or where it has no columns the local one ``sp`` (its lists are the candidate lists; the
+    predecessors are the reversed successors of the reversed rank, as a transit reversed costs the same)."""
+    dense = C.shape[1] > 0
+    k = C.shape[1] if dense else sp[0].shape[0] - 1
     R = k // 2
     S = k
     tour = np.empty(R, dtype=np.int64)
@@ -475,10 +612,26 @@ def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
     for i in range(R if init_t.size == 0 else 0):
         best = INF * 4
         bj = -1
-        for j in range(k):
-            if not used[j // 2] and C[cur, j] < best:
-                best = C[cur, j]
-                bj = j
+        if dense:
+            for j in range(k):
+                if not used[j // 2] and C[cur, j] < best:
+                    best = C[cur, j]
+                    bj = j
+        else:
+            for q in range(sp[0].shape[1]):  # the nearest listed rank not yet used, else the nearest estimate
+                j = sp[0][cur, q]
+                if j < 0:
+                    break
+                if not used[j // 2]:
+                    bj = j
+                    break
+            if bj < 0:
+                for j in range(k):
+                    if not used[j // 2]:
+                        cj = _cost(C, sp, cur, j)
+                        if cj < best:
+                            best = cj
+                            bj = j
         tour[i] = bj // 2
         ori[i] = bj % 2
         used[bj // 2] = True
@@ -486,14 +639,24 @@ def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
     if init_t.size > 0:
         tour[:] = init_t
         ori[:] = init_o
-    K = min(n_cand, k)
-    succ = np.empty((k + 1, K), dtype=np.int64)
-    for u in range(k + 1):
-        succ[u] = np.argsort(C[u])[:K]
-    pred = np.empty((k, K), dtype=np.int64)
-    CT = C.T.copy()  # contiguous columns: one argsort specialisation (a column view is another compile)
-    for v in range(k):
-        pred[v] = np.argsort(CT[v])[:K]
+    if dense:
+        K = min(n_cand, k)
+        succ = np.empty((k + 1, K), dtype=np.int64)
+        for u in range(k + 1):
+            succ[u] = np.argsort(C[u])[:K]
+        pred = np.empty((k, K), dtype=np.int64)
+        CT = C.T.copy()  # contiguous columns: one argsort specialisation (a column view is another compile)
+        for v in range(k):
+            pred[v] = np.argsort(CT[v])[:K]
+    else:
+        K = min(n_cand, sp[0].shape[1])
+        succ = sp[0][:, :K].copy()
+        pred = np.full((k, K), -1, dtype=np.int64)
+        for v in range(k):
+            for q in range(K):
+                u = succ[v ^ 1, q]
+                if u >= 0:
+                    pred[v, q] = u ^ 1
     pos = np.empty(R, dtype=np.int64)
     for x in range(R):
         pos[tour[x]] = x
@@ -501,7 +664,7 @@ def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
     stack = np.empty(R + 8, dtype=np.int64)
     for x in range(R):
         stack[x] = tour[R - 1 - x]
-    best = _local_search(C, succ, pred, tour, ori, pos, active, stack, R)
+    best = _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, R)
     bt = tour.copy()
     bo = ori.copy()
     P = max(n_pool - 1, 1)
@@ -520,7 +683,7 @@ def order_ranks(C, n_cand, kicks, n_pool, init_t, init_o):
         for x in (a - 1, a, a + R - c - 1, a + R - c, a + R - b - 1, a + R - b):
             if 0 <= x < R:
                 n = _push(stack, n, active, t[x])
-        cst = _local_search(C, succ, pred, t, o, pos, active, stack, n)
+        cst = _local_search(C, sp, succ, pred, t, o, pos, active, stack, n)
         if n_pool > 1 and cst <= best:
             pool_t[n_kept % P] = t
             pool_o[n_kept % P] = o
@@ -549,9 +712,15 @@ def _oriented(ptr, cells, axes, r, o):
 
 
 def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
-              iters: int, n_pool: int = 1, todo: np.ndarray | None = None) -> dict:
+              iters: int, n_pool: int = 1, todo: np.ndarray | None = None, local: int = 0,
+              guide: np.ndarray | None = None) -> dict:
     """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``todo``:
-    the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it)."""
+    the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it).
+    ``local`` > 0: instead of the dense matrix (one field per rank over the whole map: quadratic), the local
+    one, each rank's ``local`` nearest successors (:func:`_near_entries`; ``C`` then has no columns and
+    ``plan["sp"]`` holds it). ``guide``: a coverage path (flat cells) whose order the local search starts
+    from instead of nearest neighbour (:func:`guided_order`): on a local matrix, nearest neighbour strands
+    ranks and comes back for them along transits the matrix does not list."""
     if turn_cost < 1:
         raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
     rows, cols = reach.shape
@@ -566,18 +735,51 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
             entries[2 * r + o] = 4 * cs[0] + h
             exits[2 * r + o] = 4 * cs[-1] + h
     flat = np.ascontiguousarray(reach.reshape(-1))
-    C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
-    plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C,
+    sp = no_local()
+    if local > 0 and R:
+        succ, scost, rad = _near_entries(flat, cols, entries, exits, start, int(turn_cost), int(local))
+        ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
+        sp = (succ, scost, rad, ex, entries // 4, int(cols), int(turn_cost), _EST[0], _EST[1])
+        C = np.zeros((1, 0), np.int64)
+    else:
+        C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
+    plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C, "sp": sp,
             "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
+    if guide is not None and R:
+        plan["tour"], plan["ori"] = guided_order(ptr, cells, guide, reach.size)
     return reorder(plan, iters, n_pool, seed)
 
 
-def _kicks(R: int, n: int, seed: int) -> np.ndarray:
-    """``n`` double-bridge kicks: rows of three distinct sorted cut points in 1..R-1."""
+def guided_order(ptr: np.ndarray, cells: np.ndarray, guide: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ranks in the order a coverage path ``guide`` (flat cells; it covers every rank) first enters them, each
+    oriented away from the end it is entered nearer to (a global order with the local search left to
+    straighten it)."""
+    first = np.full(n, np.iinfo(np.int64).max, dtype=np.int64)
+    cs_u, idx = np.unique(np.asarray(guide, dtype=np.int64), return_index=True)
+    first[cs_u] = idx
+    t_cell = first[cells]
+    rank_of = np.repeat(np.arange(ptr.size - 1), np.diff(ptr))
+    when = np.minimum.reduceat(t_cell, ptr[:-1])  # each rank's first visit
+    at = np.flatnonzero(t_cell == np.repeat(when, np.diff(ptr)))  # the cell visited then
+    first_pos = np.full(ptr.size - 1, -1, dtype=np.int64)
+    first_pos[rank_of[at[::-1]]] = at[::-1] - ptr[:-1][rank_of[at[::-1]]]
+    length = np.diff(ptr)
+    ori = (2 * first_pos >= length).astype(np.int64)  # entered in its far half: swept the other way
+    return np.argsort(when, kind="stable").astype(np.int64), ori[np.argsort(when, kind="stable")]
+
+
+def _kicks(R: int, n: int, seed: int, span: int = 0) -> np.ndarray:
+    """``n`` double-bridge kicks: rows of three distinct sorted cut points in 1..R-1 (with ``span`` > 0, all
+    three within ``span`` places: on a local cost matrix a kick that joins far ranks is all estimates)."""
     rng = np.random.default_rng(seed)
     out = np.zeros((0, 3), dtype=np.int64)
     while out.shape[0] < n:
-        k = rng.integers(1, R, size=(2 * (n - out.shape[0]) + 8, 3))
+        m = 2 * (n - out.shape[0]) + 8
+        if span > 0:
+            k = rng.integers(1, max(2, R - span), size=(m, 1)) + rng.integers(0, span, size=(m, 3))
+            k = np.minimum(k, R - 1)
+        else:
+            k = rng.integers(1, R, size=(m, 3))
         k.sort(axis=1)
         k = k[(k[:, 0] < k[:, 1]) & (k[:, 1] < k[:, 2])]
         out = np.concatenate([out, k])
@@ -592,8 +794,10 @@ def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0) -> dict:
     if R == 0:
         plan["pool"] = (plan["tour"][None], plan["ori"][None])
         return plan
-    kicks = _kicks(R, int(iters) if R >= 8 else 0, seed)
-    tour, ori, pool_t, pool_o = order_ranks(plan["C"], 10, kicks, int(n_pool), plan["tour"], plan["ori"])
+    sp = plan.get("sp", no_local())
+    local = plan["C"].shape[1] == 0
+    kicks = _kicks(R, int(iters) if R >= 8 else 0, seed, _LOCAL_SPAN if local else 0)
+    tour, ori, pool_t, pool_o = order_ranks(plan["C"], sp, 10, kicks, int(n_pool), plan["tour"], plan["ori"])
     plan["tour"], plan["ori"], plan["pool"] = tour, ori, (pool_t, pool_o)
     return plan
 

@@ -158,6 +158,16 @@ class CoverageConfig:
         cells of the swept spans, not nearest uncovered cells. Measured in benchmarks/README.md: on every
         small-room floor plan there a rank tour or a splice is kept and makes 26-49 % fewer turns than greedy,
         where the incremental plan makes 15-28 %. Module ``_rank_tour``.
+    local_ranks : int
+        Rank tours on bigger maps (more than ``sink_search // 2`` reachable cells; same conditions as
+        ``rank_tours``; the two extreme minimum cuts, above 50,000 cells only the source-side one; 0 turns them
+        off): the cost
+        matrix is local, each oriented rank's ``local_ranks`` nearest successors found by one forward search
+        that stops when it has them (O(``local_ranks`` x N) work in all instead of the dense matrix's
+        O(ranks x N)); transits it does not list are estimated (no cheaper than that search's reach nor than
+        the Manhattan distance, plus one turn). The order starts from the incremental plan's (ranks in the
+        order it first enters them), then local search (no kicks, no splices); the tour is kept if its T is
+        the least. ``metrics["planner"]`` is then ``"rank tour (local)"``.
     compare_paper : bool
         ``"smooth"``: also plan the map with the paper's procedure (plain nearest-uncovered greedy, one cheap
         compiled run) and keep it where its T is the least; it is also the bar a rank tour must beat. False
@@ -194,6 +204,7 @@ class CoverageConfig:
     sink_search: int = 10_000
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
     rank_tours: int = 4
+    local_ranks: int = 16
     compare_paper: bool = True
     move_cost: float = 0.25
     exit_weight: float = 1.0
@@ -227,6 +238,7 @@ class CoverageConfig:
                   "room_plan": (0, "an integer >= 0 (largest planned room, cells)"),
                   "room_exact": (0, "an integer >= 0 (largest room walked exactly, cells)"),
                   "rank_tours": (0, "an integer >= 0 (labellings tried; 0 = off)"),
+                  "local_ranks": (0, "an integer >= 0 (successors per rank of the local cost matrix; 0 = off)"),
                   "sink_search": (0, "an integer >= 0 (cells)")}
         for name, (low, what) in counts.items():
             if not _is_int(getattr(self, name), low):

@@ -95,10 +95,10 @@ class Workspace:
         self.tool, self.conn, self.start = tool, connectivity, start
         rows, cols = self.rows, self.cols = grid.shape
         self.moves = np.ascontiguousarray(cgrid.moves.reshape(-1))
-        self.offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+        self.offs = np.array(cgrid.offsets)  # the model's flat step of each move (a writable copy)
         self.costs = np.asarray(cgrid.step_costs / grid.resolution, dtype=np.float64)  # search in cell units
         self.n_dirs = 4 if connectivity == 4 else 8
-        self.s_flat = start[0] * cols + start[1]
+        self.s_flat = grid.state_index(start)
         self.reach = K.reach(self.moves, self.s_flat, self.n_dirs, self.offs)
         self.reach2 = self.reach.reshape(rows, cols)
         self.coverable = _dilate(self.reach2, tool) & grid.free

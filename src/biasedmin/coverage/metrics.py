@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..grid import GridMap
+from ..grid import GridMap, check_connectivity
 
 __all__ = ["coverage_metrics", "turn_profile", "configuration_space", "turns_moves", "PlanTime"]
 
@@ -145,7 +145,7 @@ def coverage_metrics(grid: GridMap, path: Any, tool: int = 1, reachable: np.ndar
     length_m = length_cells * grid.resolution
     swept = k * k + (moves - n_diag) * k + n_diag * (2 * k - 1)
     n_cov_all = int(covered.sum())
-    conn = grid.connectivity if connectivity is None else connectivity
+    conn = grid.connectivity if connectivity is None else check_connectivity(connectivity)
     step = k if conn == 4 else 2 * k - 1
     lb = n_r - 1 if k == 1 else max(0, math.ceil((n_r - k * k) / step))
     uniq = int(np.unique(p[:, 0] * (int(p[:, 1].max()) + 1 if len(p) else 1) + p[:, 1]).size)

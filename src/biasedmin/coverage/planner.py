@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DestinationError, MapFormatError, ParameterError
-from ..grid import GridMap
+from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
 from . import portfolio
@@ -60,10 +60,10 @@ class CoveragePlan:
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
-        ``"rank tour + paper"`` or ``"paper + rank tour"``) and ``candidates`` (the estimated time T [s] of every
-        plan computed, by name: the plan kept has the least, revisits breaking ties) and ``bound_skips``
-        (rank-tour searches and splice completions not run because a cheap lower bound on their T showed they
-        could not win).
+        ``"rank tour + paper"``, ``"paper + rank tour"`` or ``"rank tour (local)"``, big maps) and
+        ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
+        revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
+        a cheap lower bound on their T showed they could not win).
 
     Examples
     --------
@@ -188,9 +188,7 @@ class CoveragePlanner:
             raise ParameterError(f"unknown field {field!r}; choose one of {FIELDS}")
         if isinstance(tool, bool) or not isinstance(tool, (int, np.integer)) or tool < 1:
             raise ParameterError(f"tool must be an integer >= 1 (footprint size in cells), got {tool!r}")
-        conn = grid.connectivity if connectivity is None else connectivity
-        if conn not in (4, 8):
-            raise ParameterError(f"connectivity must be 4 or 8, got {connectivity!r}")
+        conn = grid.connectivity if connectivity is None else check_connectivity(connectivity)
         if grid.n_free == 0:
             raise MapFormatError(f"the map has no free cell (shape {grid.shape})")
         self.grid, self.config, self.policy, self.tool, self.conn, self.field = grid, config, policy, int(tool), \
@@ -243,14 +241,19 @@ class CoveragePlanner:
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
         tour, n_tours, self._skipped = None, 0, 0
-        if (cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
-                and 2 * ws.n_reach <= cfg.sink_search):
+        tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
+        bar = min((c[0] for c in cands.values()), default=float("inf"))
+        if tours and 2 * ws.n_reach <= cfg.sink_search:
             if paper is None:  # the rank tours' last resort starts from it (not a candidate itself)
                 paper = self._paper(start, tool=1, connectivity=4)
-            tour, n_tours = self._rank_tour(ws, inc, paper, objective, min((c[0] for c in cands.values()),
-                                                                            default=float("inf")))
-            if tour is not None:
-                cands[_tour_name(tour)] = objective.key(tour["path"])
+            tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
+        elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
+            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), float(cfg.move_cost), objective, bar,
+                                None)
+            tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
+            self._skipped = search.skipped
+        if tour is not None:
+            cands[_tour_name(tour)] = objective.key(tour["path"])
         kept = min(cands, key=lambda n: _Key(cands[n]))
         if kept == "paper" and ws.pol_code == 1:
             tour = None
@@ -357,8 +360,8 @@ class CoveragePlanner:
     def _finish(self, ws: Workspace, inc: portfolio.IncrementalPlans, kept: str, tour: dict | None, n_tours: int,
                 cands: dict, path_f: Any, targets_f: Any, covered: np.ndarray, t0: float) -> CoveragePlan:
         """The plan kept, measured."""
-        grid, cfg, cols = self.grid, self.config, ws.cols
-        path, targets = _cells(path_f, cols), _cells(targets_f, cols)
+        grid, cfg = self.grid, self.config
+        path, targets = grid.cell_of(np.asarray(path_f)), grid.cell_of(np.asarray(targets_f))
         metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, speed=cfg.speed,
                                    turn_rate=cfg.turn_rate, connectivity=self.conn)
         rooms_kept = ws.plan_max > 0 and kept == "incremental"
@@ -450,19 +453,14 @@ def _tour_name(tour: dict) -> str:
     or ``"paper + rank tour"``."""
     if "prefix" in tour:
         return "paper + rank tour"
+    if tour.get("local"):
+        return "rank tour (local)"
     return "rank tour" + (f" + {tour['splice_kind']}" if "splice" in tour else "")
 
 
 def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:
-    try:
-        r, c = (int(v) for v in start)
-    except (TypeError, ValueError):
-        raise DestinationError(f"start must be a (row, col) pair of integers, got {start!r}") from None
-    rows, cols = grid.shape
-    if not (0 <= r < rows and 0 <= c < cols):
-        raise DestinationError(f"start {(r, c)} is outside the map (rows 0..{rows - 1}, cols 0..{cols - 1})")
-    if not grid.free[r, c]:
-        raise DestinationError(f"start {(r, c)} is on an obstacle")
+    """The model's cell check (a pair of integers, inside the map, free), then the footprint's."""
+    r, c = grid.check_cell(start, "start")
     if not conf[r, c]:
         raise DestinationError(
             f"a {tool}x{tool} tool anchored (top-left) at start {(r, c)} overlaps an obstacle or the map edge; "
@@ -472,12 +470,6 @@ def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tupl
 
 
 def _flat(cells: Sequence, cols: int) -> np.ndarray:
-    """(row, col) cells as flat cell ids (the inverse of :func:`_cells`)."""
+    """(row, col) cells as flat cell ids (the inverse of ``GridMap.cell_of``)."""
     rc = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
     return rc[:, 0] * cols + rc[:, 1]
-
-
-def _cells(flat: np.ndarray, cols: int) -> list:
-    """Flat cell ids as a list of (row, col) tuples of Python ints."""
-    r, c = np.divmod(np.asarray(flat, dtype=np.int64), cols)
-    return list(zip(r.tolist(), c.tolist(), strict=True))

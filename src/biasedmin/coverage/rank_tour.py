@@ -31,6 +31,11 @@ _SPLICE_TOURS, _SPLICE_AT, _SPLICE_GAIN = 3, (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 # the incremental plan does more moves than the paper's and every rank tour or splice more too: 746 turns,
 # 4093 moves against 1067 / 4095)
 _PAPER_FIRST_AT, _PAPER_FIRST_LABELLINGS, _PAPER_FIRST_ITERS = (0.15, 0.2, 0.25, 0.3), 2, 10_000
+# big maps (local cost matrix): the two extreme minimum cuts up to 50k cells, above it only the source-side
+# one (the other was within 0.5 % of T on the 25k-200k office and furnished plans and arena2, and each costs
+# about as much as the incremental plan at 200k; on the 313-cell room grid seed 2 only the sink side wins);
+# no kicks (on the local matrix they gained -1.5..+1.3 % of T at 2-3x the time)
+_LOCAL_VARIANTS, _LOCAL_ONE_ABOVE = 2, 50_000
 
 
 def rank_variant(i: int) -> tuple[int, int, str]:
@@ -200,6 +205,27 @@ class TourSearch:
                 self.consider(plan, tour, ori, i)
         return search
 
+    def run_local(self, guide: np.ndarray, local: int) -> tuple[dict | None, int]:
+        """Big maps: rank tours on a local cost matrix (``local`` successors per rank), each order started
+        from the coverage path ``guide`` (the incremental plan); the tour kept (None if none) and the number
+        of rank orders searched."""
+        if self.hopeless(np.array([self.s_flat], dtype=np.int64)):
+            self.skipped += 1
+            return None, 0
+        for i in range(min(self.n_variants, _LOCAL_VARIANTS if self.reach2.sum() <= _LOCAL_ONE_ABOVE else 1)):
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), 0, 1, local=local,
+                                guide=guide)
+            self.tried += 1
+            self.consider({**plan, "local": True}, plan["tour"], plan["ori"], i)
+        return self._result()
+
+    def _result(self) -> tuple[dict | None, int]:
+        best = self.best
+        if best is not None:
+            for k in ("C", "sp", "pool"):
+                best.pop(k, None)
+        return best, self.tried
+
     def run(self) -> tuple[dict | None, int]:
         """The tour kept (None if none) and the number of rank orders searched."""
         inc = self.inc_turns
@@ -228,8 +254,4 @@ class TourSearch:
             if self.best is not None:
                 break
             step()
-        best = self.best
-        if best is not None:
-            for k in ("C", "pool"):
-                best.pop(k, None)
-        return best, self.tried
+        return self._result()
