@@ -7,12 +7,16 @@ Baselines (independent pure-Python implementations, not the product API):
 - ``boustrophedon``: a grid sweep in vertical (or horizontal) lanes: keep the lane direction while the cell
   ahead is uncovered, else step sideways onto an uncovered neighbour and reverse, else take a BFS shortest
   path to the nearest uncovered cell (ties: smallest lane, then position along it).
+- ``spiral-stc``: Spiral-STC on 2 x 2 blocks (as in PythonRobotics), reached from the start by a shortest
+  path, then plain greedy over the cells it leaves (partly blocked blocks, rooms behind 1-cell doors), so it
+  covers every reachable cell and counts as a baseline on every map.
 
 All methods are 4-connected here, tool = 1, and measured with ``bm.coverage_metrics`` (overlap = revisit
 moves per reachable cell; a 180 degree reversal counts as one turn). On the corridor trees the table also
 gives the exact fewest turns of any complete coverage walk (``_turn_bounds.min_turns_tree``). Run::
 
     PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
+    PYTHONPATH=src python benchmarks/bench_coverage.py --big 200000   # the 25k-212k maps and the scaling fit
 """
 
 from __future__ import annotations
@@ -141,13 +145,16 @@ def reachable(free: np.ndarray, start) -> np.ndarray:
     return lab == lab[start]
 
 
-def greedy_bfs(grid: bm.GridMap, start) -> list:
+def greedy_bfs(grid: bm.GridMap, start, path: list | None = None) -> list:
+    """Plain greedy from ``start``; with ``path`` (a walk from ``start``), greedy from its end, the cells it
+    passed covered (the leftovers of another plan)."""
     free = reachable(grid.free, start)
     covered = np.zeros_like(free)
-    covered[start] = True
-    left = int(free.sum()) - 1
-    path = [start]
-    p = start
+    path = [start] if path is None else list(path)
+    for c in path:
+        covered[c] = True
+    left = int((free & ~covered).sum())
+    p = path[-1]
     while left > 0:
         seg = _bfs_to_uncovered(free, covered, p)
         for c in seg:
@@ -203,6 +210,38 @@ def boustrophedon(grid: bm.GridMap, start, vertical: bool = True) -> list:
 
 
 def spiral_stc(grid: bm.GridMap, start) -> list:
+    """Spiral-STC with a fallback, so that it covers every reachable cell: a shortest path from the start to
+    the STC cycle's first cell, the cycle (:func:`spiral_stc_cycle`), then plain greedy over the cells it left
+    (partly blocked blocks, rooms behind 1-cell doors)."""
+    cyc = spiral_stc_cycle(grid, start)
+    if tuple(cyc[0]) != tuple(start):
+        lead = _bfs_path(reachable(grid.free, start), start, tuple(cyc[0]))
+        cyc = [tuple(start), *lead, *cyc[1:]] if lead is not None else [tuple(start)]
+    return greedy_bfs(grid, tuple(start), [tuple(c) for c in cyc])
+
+
+def _bfs_path(free, a, b) -> list | None:
+    """A BFS shortest path from ``a`` to ``b`` (cells after ``a``, ``b`` included), None if unreachable."""
+    rows, cols = free.shape
+    parent = {a: None}
+    q = deque([a])
+    while q:
+        u = q.popleft()
+        if u == b:
+            seg = []
+            while u != a:
+                seg.append(u)
+                u = parent[u]
+            return seg[::-1]
+        for dr, dc in DIRS4:
+            v = (u[0] + dr, u[1] + dc)
+            if 0 <= v[0] < rows and 0 <= v[1] < cols and free[v] and v not in parent:
+                parent[v] = u
+                q.append(v)
+    return None
+
+
+def spiral_stc_cycle(grid: bm.GridMap, start) -> list:
     """Spiral-STC (Gabriely & Rimon 2002) as in PythonRobotics: 2x2 blocks kept only when all 4 cells are
     free; a DFS spanning tree of the blocks (neighbour order N, E, S, W) from the start's block; the path is
     the Hamiltonian cycle of sub-cells around the tree. Cells of partly blocked blocks are dropped (coverage
@@ -293,12 +332,6 @@ def run_one(grid, start, method):
         path = greedy_bfs(grid, start)
     elif method == "spiral-stc":
         path = spiral_stc(grid, start)
-        dt = time.perf_counter() - t0
-        p = np.asarray(path)
-        assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1) and grid.free[p[:, 0], p[:, 1]].all()
-        m = bm.coverage_metrics(grid, path, reachable=reachable(grid.free, start))
-        m["compute_time_s"] = dt
-        return m
     else:
         f = reachable(grid.free, start)
         runs_v = int((f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])).sum())

@@ -375,3 +375,26 @@ def test_splices_compute_both_kinds_and_each_is_complete(monkeypatch):
         if checked == 3:
             break
     assert checked == 3
+
+
+def test_near_miss_gate_searches_on_only_within_five_percent():
+    """The near-miss rule itself (the test above only sees it through whole plans, where under T it may not
+    fire): a tour that misses the bar by 1 % is searched on (the deep search and 4 more labellings, so more
+    than the 4 first orders), one that misses by 10 % is not, and whatever is kept beats the bar."""
+    from biasedmin.coverage.metrics import PlanTime
+    from biasedmin.coverage.rank_tour import TourSearch
+
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
+    reach = grid.free
+    s = int(np.flatnonzero(reach.reshape(-1))[0])
+    obj = PlanTime(reach.shape[1], 1.0, 0.3, 0.52)
+    first, tried = TourSearch(reach, s, 4, 0.25, obj, math.inf, None).run()
+    assert tried == 4 and first is not None
+    t0 = obj.time(first["path"])
+    far, tried_far = TourSearch(reach, s, 4, 0.25, obj, t0 / 1.10, None).run()
+    assert tried_far == 4
+    near_bar = t0 / 1.01
+    near, tried_near = TourSearch(reach, s, 4, 0.25, obj, near_bar, None).run()
+    assert tried_near > 4
+    assert far is None or obj.time(far["path"]) < t0 / 1.10
+    assert near is None or obj.time(near["path"]) < near_bar
