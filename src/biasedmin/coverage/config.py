@@ -173,7 +173,12 @@ class CoverageConfig:
         compiled run) and keep it where its T is the least; it is also the bar a rank tour must beat. False
         (for studying the other planners alone): it is not planned, unless the rank tours need it.
     move_cost, exit_weight, room_fill : float
-        See ``room_plan``.
+        See ``room_plan``. ``move_cost`` is a weight of the planners' own scores (room plans; the rank tours'
+        transit fields, where a heading change costs ``round(1 / move_cost)`` moves), tuned with the others on
+        the benchmark maps, not derived from ``speed`` and ``turn_rate``: the plan kept is chosen by the time
+        T itself, a turn cost of 2, 3 or 4 moves changed the local rank tours' T by under 0.5 % on the 25k-cell
+        office and furnished plans, and the ratio T implies (3 moves at 0.3 m cells, 18 at 0.05 m) would move
+        every room plan away from its tuning.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
         Weights of the ``"smooth"`` tie-breaking score.
     room_width : int
