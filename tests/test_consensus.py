@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -82,6 +83,24 @@ def check(net, d, alive, noise, w_min):
         assert np.all(np.isinf(f.distances[~fin & ~f.leaders]))
 
 
+def settle(net, d, present, leaders):
+    """run_until_converged, checked against the reference ``d`` of the current network: the cut-off mask is
+    the present followers with no finite distance; the others are at rest; ``converged`` (and the warning)
+    says whether a cut-off follower still holds a finite, rising state."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", bm.ConvergenceWarning)
+        used = net.run_until_converged()
+    cut = present & ~leaders & ~np.isfinite(d)
+    np.testing.assert_array_equal(net.cut_off, cut)
+    rising = cut & np.isfinite(net.states)
+    assert net.at_rest
+    assert net.converged == (not rising.any())
+    msgs = [str(w.message) for w in caught if issubclass(w.category, bm.ConvergenceWarning)]
+    assert bool(msgs) == bool(rising.any())
+    assert all(f"{int(rising.sum())} follower" in m and "cut off" in m for m in msgs)
+    return used
+
+
 @FAST
 @given(scenario(), st.sampled_from(VARIANTS), st.integers(0, 2))
 def test_changes_on_graphs(case, variant, seed):
@@ -105,6 +124,10 @@ def test_changes_on_graphs(case, variant, seed):
         elif kind == "fail":
             i = r % n
             if not alive[i]:
+                continue
+            if {j for j in dests if alive[j]} <= {i}:  # the last destination: refused, as remove_destination
+                with pytest.raises(bm.DestinationError, match="every destination"):
+                    net.fail(i)
                 continue
             net.fail(i)
             alive[i] = False
@@ -132,8 +155,11 @@ def test_changes_on_graphs(case, variant, seed):
         keep[list(dests)] = False
         np.testing.assert_array_equal(net.states[keep], before[keep])
         bound = net.round_bound()
-        used = net.run_until_converged(strict=True)
-        check(net, current_reference(n, edges, dests, alive, directed), alive, noise, min(e[2] for e in edges))
+        d = current_reference(n, edges, dests, alive, directed)
+        lead = np.zeros(n, bool)
+        lead[list(dests)] = True
+        used = settle(net, d, alive, lead & alive)
+        check(net, d, alive, noise, min(e[2] for e in edges))
         limit = bound.get("band_rounds") if noise else bound["rounds"]
         if limit is not None:
             assert used <= limit
@@ -170,6 +196,10 @@ def test_changes_on_grids(case, variant, seed):
                 with pytest.raises(bm.DestinationError):
                     getattr(net, "block" if kind == "block" else "remove_destination")([c])
                 continue
+            if kind == "fail" and {g for g in dests if alive[g]} <= {c}:
+                with pytest.raises(bm.DestinationError, match="every destination"):
+                    net.fail([c])
+                continue
             if kind == "block":
                 net.block([c])
                 free[c] = False
@@ -195,9 +225,11 @@ def test_changes_on_grids(case, variant, seed):
                 net.recover([c])
                 alive[c] = True
         bound = net.round_bound()["rounds"]
-        used = net.run_until_converged(strict=True)
         live = [c for c in dests if alive[c]]
         d = grid_reference(free & alive, live, conn) if live else np.full(free.shape, np.inf)
+        lead = np.zeros(free.shape, bool)
+        lead[tuple(np.array(live).T)] = True
+        used = settle(net, d, free & alive, lead)
         x = net.states
         fin = np.isfinite(d)
         np.testing.assert_allclose(x[fin], d[fin], rtol=1e-9, atol=1e-12)
@@ -276,9 +308,11 @@ def test_failed_node_keeps_its_state():
     net.recover(1)
     net.run_until_converged()
     np.testing.assert_array_equal(net.states, [0, 1, 2, 3])
-    net.fail(0)  # the only leader fails: everybody is cut off, the field is inf
-    net.run(rounds=5)
-    assert np.all(np.isinf(net.field().distances))
+    with pytest.raises(bm.DestinationError, match="every destination"):  # the only leader: refused
+        net.fail(0)
+    net.fail([1, 2])  # node 3 stays connected to the leader through the heavy edge
+    assert net.run_until_converged() > 0 and net.converged and net.max_error == 0.0
+    np.testing.assert_array_equal(net.field().distances, [0.0, np.inf, np.inf, 5.0])
 
 
 def test_continuous_mode_matches_solve_ivp_and_reconverges():

@@ -180,8 +180,11 @@ def positive(value: Any, name: str, allow_zero: bool = False) -> float:
 
 
 def seed_int(seed: Any) -> int:
+    """A seed as a non-negative int; None draws fresh entropy from the operating system, as numpy's
+    ``default_rng(None)`` does (each call a different run; a given integer seed repeats bit for bit)."""
     if seed is None:
-        return 0
+        # 63 bits: the kernels take the seed as a signed 64-bit integer
+        return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)

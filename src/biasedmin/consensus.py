@@ -98,8 +98,13 @@ class Consensus:
     time : float
         Time so far (``round * eps`` in discrete mode).
     converged : bool
-        Whether the last run came to rest: refers to the cells that reach a destination (cells cut off
-        from every destination, :attr:`cut_off`, have no equilibrium and rise without bound).
+        Whether the last run ended at the equilibrium: the followers that reach a destination at rest and
+        no follower cut off from every destination (:attr:`cut_off`) with a finite state (such a state has
+        no equilibrium and rises without bound). :attr:`at_rest` is the first half alone.
+    at_rest : bool
+        Whether the last run brought the followers that reach a destination to rest (cut-off ones aside).
+    max_error : float
+        ``max |x_i - d_i|`` against the exact distances of the current network (:meth:`error`).
 
     Examples
     --------
@@ -198,6 +203,7 @@ class Consensus:
         self._s = 0.0  # scaled time t / eps of the continuous mode
         self._h = 0.05
         self.converged = False
+        self.at_rest = False
 
     # ------------------------------------------------------------------ the fault model
     @property
@@ -270,6 +276,7 @@ class Consensus:
         self._slot_graph = None
         self._sets_cache = None
         self.converged = False
+        self.at_rest = False
 
     def _eff_leaders(self) -> np.ndarray:
         return self._leaders & self._alive
@@ -363,8 +370,28 @@ class Consensus:
         Continuous: integrates until ``max_i |T(x)_i - x_i| <= tol * w_min`` (``tol`` default 1e-12);
         ``max_rounds`` is then a budget of time in units of ``eps``.
 
+        Followers cut off from every destination (:attr:`cut_off`) have no equilibrium: when one of them
+        holds a finite state (it rises without bound) the run stops once the others are at rest, and says so:
+        ``at_rest`` is True, ``converged`` False, with the warning (or error) below naming how many.
+
         Warns (:class:`~biasedmin.ConvergenceWarning`) or with ``strict`` raises
-        :class:`~biasedmin.ConvergenceError` when the budget runs out.
+        :class:`~biasedmin.ConvergenceError` when the budget runs out or followers are cut off.
+
+        Examples
+        --------
+        >>> import warnings
+        >>> import numpy as np
+        >>> import biasedmin as bm
+        >>> free = np.ones((3, 5), bool)
+        >>> net = bm.Consensus(bm.GridMap(free, connectivity=4), (1, 0))
+        >>> net.run_until_converged(), net.converged
+        (6, True)
+        >>> net.block([(0, 2), (1, 2), (2, 2)])  # a wall: the right part is cut off with finite states
+        >>> with warnings.catch_warnings(record=True) as caught:
+        ...     warnings.simplefilter("always")
+        ...     _ = net.run_until_converged()
+        >>> net.at_rest, net.converged, int(net.cut_off.sum()), "cut off" in str(caught[0].message)
+        (True, False, 6, True)
         """
         from .errors import ConvergenceWarning
 
@@ -385,9 +412,14 @@ class Consensus:
                 used, ok = self._discrete(max_rounds, stop=2, tol=tol)
             else:
                 used, ok = self._discrete(max_rounds, stop=1, tol=tol)
-        self.converged = bool(ok)
-        if not ok:
-            msg = f"the network did not come to rest within max_rounds={max_rounds}"
+        self.at_rest = bool(ok)
+        rising = self._rising()
+        self.converged = self.at_rest and rising == 0
+        if not self.converged:
+            msg = (f"the network did not come to rest within max_rounds={max_rounds}" if not ok else
+                   f"the followers that reach a destination are at rest, but {rising} follower"
+                   f"{'s are' if rising > 1 else ' is'} cut off from every destination (Consensus.cut_off): no "
+                   f"equilibrium, {'their states rise' if rising > 1 else 'its state rises'} without bound")
             if strict:
                 raise ConvergenceError(msg)
             warnings.warn(msg, ConvergenceWarning, stacklevel=2)
@@ -531,6 +563,17 @@ class Consensus:
         d, _, _ = self._sets()
         gone = self._present() & ~self._eff_leaders() & ~np.isfinite(d)
         return gone.reshape(self.shape).copy()
+
+    def _rising(self) -> int:
+        """How many cut-off followers hold a finite state (with BMC it rises without bound)."""
+        d, act, _ = self._sets()
+        gone = act[~np.isfinite(d[act])]
+        return int(np.count_nonzero(np.isfinite(self._x[gone])))
+
+    @property
+    def max_error(self) -> float:
+        """``max |x_i - d_i|`` against the exact distances of the current network (:meth:`error`)."""
+        return self.error()
 
     def error(self) -> float:
         """Largest ``|x_i - d_i|`` over the followers that can reach a destination (cut-off cells excluded,
@@ -721,6 +764,10 @@ class Consensus:
         bad = idx[~self._alive[idx]]
         if bad.size:
             raise DestinationError(f"node {self._key(bad[0])} has already failed")
+        rest = self._eff_leaders().copy()
+        rest[idx] = False
+        if not rest.any():  # as remove_destination and block refuse it
+            raise DestinationError("failing these nodes would fail every destination: BMC needs at least one leader")
         self._alive[idx] = False
         self._flush_links(idx)
         self._reset_poison(idx)
@@ -753,12 +800,30 @@ class Consensus:
         if target is None:
             raise ParameterError(f"{action} needs 'cells' or 'nodes'")
         if self._is_grid:
-            target = [tuple(c) for c in np.asarray(target, dtype=np.int64).reshape(-1, 2).tolist()]
+            target = _cell_pairs(target, action)
         getattr(self, action)(target)
 
     def __repr__(self) -> str:
         comm = f", max_gap={self.max_gap}, max_delay={self.max_delay}, loss={self.loss}, noise={self.noise}"
         return f"Consensus({self.mode}, n={self._n}, round={self.round}{comm})"
+
+
+def _cell_pairs(target: Any, action: str) -> list[tuple[int, int]]:
+    """The cells of an event as (row, col) pairs: one pair, shape (2,), or a list of them, shape (n, 2)."""
+    try:
+        arr = np.asarray(target)
+    except ValueError:  # ragged lists
+        arr = None
+    if arr is not None and arr.size == 0:
+        return []  # nothing to change: the action itself says so
+    if arr is None or arr.dtype == object or not (arr.shape == (2,) or (arr.ndim == 2 and arr.shape[1] == 2)):
+        got = "a ragged list" if arr is None or arr.dtype == object else f"shape {arr.shape}"
+        raise ParameterError(f"{action}: cells must be one (row, col) pair, shape (2,), or a list of them, shape "
+                             f"(n, 2); got {got}: {target!r}")
+    if arr.size and not (np.issubdtype(arr.dtype, np.integer) or
+                         (np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)))):
+        raise ParameterError(f"{action}: cells must be integer (row, col) pairs, got {target!r}")
+    return [tuple(c) for c in arr.reshape(-1, 2).astype(np.int64).tolist()]
 
 
 def _min_term(model: Any, x: np.ndarray) -> np.ndarray:
@@ -828,9 +893,11 @@ def run_script(consensus: Consensus, events: Any, *, settle: bool = True, until:
 
     The network runs until each event's round (time, in continuous mode), the change is applied, and so
     on; each record says when the field was back at rest after that event (``reconverged``: rounds or time
-    after the event, None if the next event came first). After the last event the run goes on until
-    ``until`` (a round or time) if given, else with ``settle`` until at rest. ``callback(consensus)`` is
-    called at the start, every ``every`` rounds (time) if given, after every event and at the end.
+    after the event, None if the next event came first) and how many followers the change cut off from every
+    destination (``cut_off``: a disconnection, not a recovery; ``reconverged`` then refers to the others).
+    After the last event the run goes on until ``until`` (a round or time) if given, else with ``settle``
+    until at rest. ``callback(consensus)`` is called at the start, every ``every`` rounds (time) if given,
+    after every event and at the end.
 
     Examples
     --------
@@ -838,8 +905,8 @@ def run_script(consensus: Consensus, events: Any, *, settle: bool = True, until:
     >>> chain = bm.Graph.from_edges(range(4), range(1, 5))
     >>> net = bm.Consensus(chain, 0)
     >>> recs = run_script(net, [{"round": 10, "action": "set_weights", "edges": [[0, 1]], "weights": 5.0}])
-    >>> recs[0]["reconverged"], net.states.tolist()
-    (7, [0.0, 5.0, 6.0, 7.0, 8.0])
+    >>> recs[0]["reconverged"], recs[0]["cut_off"], net.states.tolist()
+    (7, 0, [0.0, 5.0, 6.0, 7.0, 8.0])
     """
     evs = load_events(events)
     if every is not None:
@@ -852,13 +919,14 @@ def run_script(consensus: Consensus, events: Any, *, settle: bool = True, until:
     for n, ev in enumerate(evs):
         _segment(consensus, ev["at"], every, cb)
         consensus.apply(ev["action"], **{k: v for k, v in ev.items() if k not in ("at", "index", "action")})
+        cut = int(np.count_nonzero(consensus.cut_off))
         cb(consensus)
         nxt = evs[n + 1]["at"] if n + 1 < len(evs) else until
         if nxt is None and not settle:
             used = None
         else:
             used = _segment(consensus, nxt, every, cb)
-        records.append({"at": ev["at"], "action": ev["action"], "reconverged": used})
+        records.append({"at": ev["at"], "action": ev["action"], "reconverged": used, "cut_off": cut})
     if not evs and (until is not None or settle):
         _segment(consensus, until, every, cb)
     cb(consensus)
@@ -898,7 +966,7 @@ def _segment(net: Consensus, end: float | None, every: float | None, cb: Callabl
                 net.run_until_converged(max_rounds=chunk / net.eps)
         if every is not None:
             cb(net)
-        if net.converged:
+        if net.at_rest:  # cut-off followers (no equilibrium) aside: the record counts them
             rested = _now(net) - start
             if end is None:
                 return rested

@@ -24,7 +24,8 @@ __all__ = ["Faults", "SimulateOptions", "RTOL", "ATOL", "SETTLE_TOL", "DELAYS", 
 #: reference and of the exact chain solution (tests/test_simulate.py).
 RTOL = 1e-9
 ATOL = 1e-11
-#: A simulation counts as settled when its final residual is at most this times the smallest weight.
+#: A simulation counts as settled when its final error against the exact equilibrium, max |x_i - d_i|, is at most
+#: this times the smallest weight.
 SETTLE_TOL = 1e-3
 
 DELAYS = ("uniform", "fixed")
@@ -123,7 +124,8 @@ class SimulateOptions:
         Grids with ``"dp45"`` only. 0 (default): off. k >= 2: the cells whose parent switched within a step
         are re-integrated with k RK4 substeps (see :func:`biasedmin.simulate`).
     tol : float
-        The run counts as settled when its final residual is at most ``tol`` times the smallest weight
+        The run counts as settled when its final error against the exact equilibrium, ``max_i |x_i - d_i|``,
+        is at most ``tol`` times the smallest weight
         (default :data:`SETTLE_TOL`).
     x0_scale : float, optional
         Scale of ``x0="random"`` / ``"high"``; default the largest equilibrium distance.

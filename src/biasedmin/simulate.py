@@ -34,7 +34,11 @@ class Trajectory:
     states : ndarray (n_times, n_nodes) or (n_times, rows, cols)
         States at each sample time (inf on obstacles and on nodes that reach no destination).
     residuals : ndarray (n_times,)
-        ``max_i |e_i|``, the distance from equilibrium at each sample.
+        ``max_i |e_i|`` at each sample. A small residual is not closeness to the answer: while a front is
+        still climbing the residual sits at about ``w`` however far the states are from it.
+    errors : ndarray (n_times,)
+        ``max_i |x_i - d_i|`` at each sample, against the exact equilibrium ``d`` (the one exact event solve
+        :func:`simulate` makes), over the nodes that reach a destination.
     e_max, e_min : ndarray (n_times,)
         Largest and smallest residual ``e_i = T(x)_i - x_i`` (Lemma 1: e_max never increases; Lemma 2:
         e_min never decreases).
@@ -42,16 +46,16 @@ class Trajectory:
     steps, rejected : int
         Accepted / rejected integrator steps.
     converged : bool
-        Whether the run ended settled: final residual ``<= tol * w_min`` (see :func:`simulate`); when not,
-        ``info["t_needed"]`` estimates the end time that settling takes.
+        Whether the run ended at the equilibrium: :attr:`max_error` ``<= tol * w_min`` (see :func:`simulate`);
+        when not, ``info["t_needed"]`` estimates the end time that settling takes.
 
     Examples
     --------
     >>> import biasedmin as bm
     >>> g, dest = bm.datasets.paper_graph()
     >>> traj = bm.simulate(g, dest, eps=1e-6, t_end=3e-5)
-    >>> traj.times.shape, traj.states.shape, traj.converged
-    ((101,), (101, 10), True)
+    >>> traj.times.shape, traj.states.shape, traj.converged, bool(traj.max_error < 1e-3)
+    ((101,), (101, 10), True, True)
     >>> round(float(traj.final[9]), 6)  # node 10 settles at its distance 7
     7.0
     """
@@ -67,6 +71,7 @@ class Trajectory:
     rejected: int = 0
     info: dict = field(default_factory=dict)
     converged: bool = True
+    errors: np.ndarray | None = None
 
     @property
     def final(self) -> np.ndarray:
@@ -77,6 +82,12 @@ class Trajectory:
     def final_residual(self) -> float:
         """``max_i |e_i|`` at the last sample time: how far the run ended from equilibrium."""
         return float(self.residuals[-1])
+
+    @property
+    def max_error(self) -> float:
+        """``max_i |x_i - d_i|`` at the last sample time, against the exact equilibrium: how far the run ended
+        from the answer (nodes that reach no destination excluded; they are inf in both)."""
+        return float(self.errors[-1]) if self.errors is not None else float("nan")
 
 
 def simulate(
@@ -108,8 +119,9 @@ def simulate(
     x0 : {"random", "zeros", "high"} or array
         Initial states. ``"random"`` is uniform on ``[0, x0_scale)``, with ``options.x0_scale`` defaulting
         to the largest equilibrium distance, so the field starts scrambled at the scale of the answer.
-    seed : int
-        Seed for ``x0="random"``; the same seed gives bit-identical trajectories.
+    seed : int or None
+        Seed for ``x0="random"``; the same seed gives bit-identical trajectories. None: fresh entropy from
+        the operating system, as ``numpy.random.default_rng(None)`` (a different run each call).
     sample_times : array_like, optional
         Times at which states are stored (only these are kept); default ``n_samples`` evenly spaced.
     integrator : {"dp45", "rk4", "euler"}
@@ -139,8 +151,9 @@ def simulate(
     -----
     ConvergenceWarning
         When the run ends (at ``t_end`` or the last sample time) before it settled: the message gives the
-        final residual and about the end time settling takes, ``eps * (D + 3.8 sqrt(D))`` with ``D`` the
-        hop depth (estimated as the largest distance over the smallest weight).
+        final error against the exact equilibrium, the residual and about the end time settling takes,
+        ``eps * (D + 3.8 sqrt(D))`` with ``D`` the hop depth (estimated as the largest distance over the
+        smallest weight).
 
     Examples
     --------
@@ -187,10 +200,23 @@ def simulate(
     shape = state_shape(model)
     states = np.stack([s.reshape(shape) for s in res.states])
     resid = np.maximum(np.abs(res.e_max), np.abs(res.e_min))
-    info = {"integrator": integrator, "x0_scale": scale, **res.info}
-    converged = _settled(model, resid[-1], options.tol, eps, float(times[-1]), dmax, info)
+    errors = _errors(states, exact)
+    info = {"integrator": integrator, "x0_scale": scale, "residual": float(resid[-1]), **res.info}
+    converged = _settled(model, float(errors[-1]), options.tol, eps, float(times[-1]), dmax, info)
     return Trajectory(times, states, resid, res.e_max, res.e_min, eps, leaders.reshape(shape), res.steps,
-                      res.rejected, info, converged)
+                      res.rejected, info, converged, errors)
+
+
+def _errors(states: np.ndarray, exact: np.ndarray) -> np.ndarray:
+    """``max_i |x_i(t) - d_i|`` per sample over the nodes with a finite distance (0 when there are none)."""
+    reach = np.flatnonzero(np.isfinite(exact))
+    if reach.size == 0:
+        return np.zeros(states.shape[0])
+    flat = states.reshape(states.shape[0], -1)
+    out = np.empty(states.shape[0])
+    for k in range(states.shape[0]):  # one sample at a time: no second copy of every stored state
+        out[k] = np.max(np.abs(flat[k, reach] - exact[reach]))
+    return out
 
 
 def _sample_times(model: Any, t_end: Any, sample_times: Any, n_samples: Any, eps: float, dmax: float) -> np.ndarray:
@@ -244,20 +270,20 @@ def _step_sizes(integrator: str, dt: Any, eps: float) -> tuple[float | None, flo
     return dt / eps, 1.0
 
 
-def _settled(model: Any, residual: float, tol: float, eps: float, t_end: float, dmax: float, info: dict) -> bool:
-    """Whether the final residual is within ``tol * w_min``; if not, warn with the end time settling takes."""
+def _settled(model: Any, error: float, tol: float, eps: float, t_end: float, dmax: float, info: dict) -> bool:
+    """Whether the final error against the exact equilibrium is within ``tol * w_min``; if not, warn with the
+    end time settling takes (the residual alone can be small while a front is still far from the answer)."""
     w_min = model.min_weight
     target = tol * w_min
-    residual = float(residual)
-    info["residual"] = residual
-    if residual <= target:
+    info["max_error"] = error
+    if error <= target:
         return True
     depth = dmax / w_min
     need = eps * (depth + 3.8 * np.sqrt(depth))
     info["t_needed"] = float(need)
-    msg = (f"simulate stopped at t = {t_end:.6g} s before the dynamics settled: residual max|e_i| = "
-           f"{residual:.3g} > tol * w_min = {target:.3g}; settling takes about eps * (D + 3.8 sqrt(D)) = "
-           f"{need:.3g} s (D ~ {depth:.0f} hops)")
+    msg = (f"simulate stopped at t = {t_end:.6g} s before the dynamics settled: max |x_i - d_i| = {error:.3g} "
+           f"(of d_max = {dmax:.6g}) > tol * w_min = {target:.3g}, residual max|e_i| = {info['residual']:.3g}; "
+           f"settling takes about eps * (D + 3.8 sqrt(D)) = {need:.3g} s (D ~ {depth:.0f} hops)")
     if need > t_end:
         msg += ": raise t_end (or lower eps)"
     else:
