@@ -148,6 +148,10 @@ def test_changes_on_graphs(case, variant, seed):
             if len(dests) < 2:
                 continue
             i = sorted(dests)[r % len(dests)]
+            if {j for j in dests if alive[j]} <= {i}:  # the last one in force: refused
+                with pytest.raises(bm.DestinationError, match="every destination"):
+                    net.remove_destination(i)
+                continue
             net.remove_destination(i)
             dests.discard(i)
         # a change keeps every state it does not define anew
@@ -192,7 +196,7 @@ def test_changes_on_grids(case, variant, seed):
             if not pool:
                 continue
             c = pool[r % len(pool)]
-            if kind in ("block", "remove") and dests <= {c}:
+            if kind in ("block", "remove") and {g for g in dests if alive[g]} <= {c}:
                 with pytest.raises(bm.DestinationError):
                     getattr(net, "block" if kind == "block" else "remove_destination")([c])
                 continue

@@ -390,13 +390,20 @@ def _check_simulate(*, eps: float, t_end: float, snapshots: str, frames: int, se
               f"--snapshots times must lie in [0, --t-end = {t_end:g}]", snapshots)
     _need(frames >= 2, "--frames must be an integer >= 2 (frames of the video)", frames)
     _need(seed >= 0, "--seed must be an integer >= 0", seed)
-    _choice(integrator, "--integrator", INTEGRATORS)
+    discrete = rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
+    network = events is not None or discrete
+    # refused, not ignored: discrete rounds have no integrator, --events runs Consensus' dp45
+    _need(integrator is None or not discrete, "--integrator: discrete rounds (--rounds, --max-delay, --loss, "
+          "--max-gap, --noise) have no integrator; leave --integrator out", integrator)
+    if integrator is not None:
+        _choice(integrator, "--integrator", INTEGRATORS)
+    _need(integrator in (None, "dp45") or not network, "--integrator: simulate --events integrates continuous "
+          "time with dp45 (Consensus); leave --integrator out or give dp45", integrator)
     _need(max_delay >= 0, "--max-delay must be an integer >= 0 (rounds)", max_delay)
     _need(_real(loss, 0, high=1), "--loss: loss must lie in [0, 1) (a probability)", loss)
     _need(max_gap >= 1, "--max-gap must be an integer >= 1 (rounds)", max_gap)
     _need(_real(noise, 0), "--noise must be a finite number >= 0", noise)
     _need(rounds is None or rounds >= 1, "--rounds must be an integer >= 1", rounds)
-    network = events is not None or rounds is not None or (max_delay, loss, max_gap, noise) != (0, 0.0, 1, 0.0)
     if image is not None and not network:  # the figure has a panel per snapshot
         n_snap = snaps if isinstance(snaps, int) else len(snaps)
         rows_px = (4 * -(-n_snap // 3) + 0.6) * 110  # viz.maps.snapshots_figure: 3 panels a row, 4 in, 110 dpi
@@ -468,8 +475,9 @@ def simulate(
     video: Path | None = typer.Option(None, "--video", metavar="FILE", help="write the wave animation (.gif or .mp4)"),
     frames: int = typer.Option(101, "--frames", help="frames of the video (>= 2)"),
     seed: int = typer.Option(0, "--seed", help="seed of the random initial states (>= 0)"),
-    integrator: str = typer.Option("rk4", "--integrator", metavar="rk4|dp45|euler",
-                                   help="rk4 (fixed steps dt = eps/2), dp45 (adaptive) or euler"),
+    integrator: str | None = typer.Option(None, "--integrator", metavar="rk4|dp45|euler",
+                                          help="continuous time without --events: rk4 (default; fixed steps dt = "
+                                               "eps/2), dp45 (adaptive) or euler"),
     as_json: bool = typer.Option(False, "--json", metavar="", help="print one JSON object"),
     force: bool = typer.Option(False, "--force", metavar="", help="replace existing --image/--video files"),
     events: Path | None = typer.Option(None, "--events", metavar="FILE",
@@ -531,14 +539,17 @@ def simulate(
         traj, snap, frame_idx = simulate_maze(model, goals, eps=eps, t_end=t_end,
                                               snapshots=snaps,
                                               frames=frames if video is not None else 0, seed=seed,
-                                              integrator=integrator, progress=not as_json and sys.stderr.isatty())
+                                              integrator=integrator or "rk4",
+                                              progress=not as_json and sys.stderr.isatty())
     residual = traj.final_residual
-    if not traj.converged:
-        _unsettled(f"the simulation ended at t = {traj.times[-1]:.6g} s before it settled: residual max|e_i| = "
-                   f"{residual:.3g}; settling takes about {traj.info['t_needed']:.3g} s (eps * (D + 3.8 sqrt(D))): "
-                   f"raise --t-end or lower --eps", strict)
+    if not traj.converged:  # judged against the exact distances: the residual can be w with the answer far off
+        _unsettled(f"the simulation ended at t = {traj.times[-1]:.6g} s before it settled: max |x - d| = "
+                   f"{traj.max_error:.4g} against the exact distances (residual max|e_i| = {residual:.3g}); settling "
+                   f"takes about {traj.info['t_needed']:.3g} s (eps * (D + 3.8 sqrt(D))): raise --t-end or lower "
+                   f"--eps", strict)
     result: dict = {"times": traj.times[snap].tolist(), "residuals": traj.residuals[snap].tolist(),
-                    "residual": float(residual), "converged": bool(traj.converged), "steps": traj.steps}
+                    "errors": traj.errors[snap].tolist(), "residual": float(residual),
+                    "max_error": traj.max_error, "converged": bool(traj.converged), "steps": traj.steps}
     if not traj.converged:
         result["t_needed"] = float(traj.info["t_needed"])
     result.update(length_unit=reading.summary["unit"], map=reading.summary)
@@ -547,9 +558,10 @@ def simulate(
     if as_json:
         _print_json(result)
     else:
-        for t, r in zip(result["times"], traj.residuals[snap], strict=True):
-            console.print(f"t = {t:<10.4g} residual max|e_i| = {r:.4g}")
-        console.print(f"final residual {residual:.4g} ({'settled' if traj.converged else 'NOT settled'})")
+        for t, r, e in zip(result["times"], traj.residuals[snap], traj.errors[snap], strict=True):
+            console.print(f"t = {t:<10.4g} max |x - d| = {e:<10.4g} residual max|e_i| = {r:.4g}")
+        console.print(f"final max |x - d| {traj.max_error:.4g}, residual {residual:.4g} "
+                      f"({'settled' if traj.converged else 'NOT settled'})")
         for key in ("image", "video"):
             if key in result:
                 console.print(f"wrote {result[key]}")
@@ -625,19 +637,24 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
     field = net.field()
     fin = np.isfinite(field.distances)
     cut = net.cut_off
-    scope = "cells that reach a destination"
+    scope = "cells that reach a destination"  # of at_rest and max_error; converged: also none cut off and rising
     result: dict = {"mode": "discrete" if links is not None else "continuous",
                     "rounds" if links is not None else "time": net.round if links is not None else net.time,
-                    "converged": bool(net.converged), "converged_scope": scope, "events": recs,
+                    "converged": bool(net.converged), "at_rest": bool(net.at_rest), "converged_scope": scope,
+                    "events": recs,
                     "max_error": float(net.error()), "residual": float(field.residual),
                     "reachable": int(fin.sum()), "cut_off": int(cut.sum())}
     if links is not None:
         result["links"] = links
     result.update(length_unit=None if map_info is None else map_info["unit"], map=map_info)
     when = f"round {net.round}" if links is not None else f"t = {net.time:.6g} s"
-    if not net.converged:
+    if not net.at_rest:
         _unsettled(f"the network was not at rest at the end ({when}; {scope}): max |x - d| = {net.error():.3g}; "
                    f"raise {'--rounds' if links is not None else '--t-end'}", strict)
+    elif not net.converged:  # the rest is at rest; these have no equilibrium at all
+        _unsettled(f"not converged at the end ({when}): {int(cut.sum())} cells are cut off from every destination "
+                   f"and their states rise without bound (the {int(fin.sum())} cells that reach one are at rest, "
+                   f"max |x - d| = {net.error():.3g})", strict)
     if image is not None or video is not None:
         from .viz import maps
 
@@ -666,10 +683,14 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
         return
     for r in recs:
         after = "not before the next event" if r["reconverged"] is None else f"{r['reconverged']:.6g}"
-        console.print(f"at {r['at']:<8g} {r['action']:<20} re-converged after {after}")
+        if r["cut_off"]:  # a disconnection, not a recovery
+            console.print(f"at {r['at']:<8g} {r['action']:<20} cut {r['cut_off']} cells off from every destination;"
+                          f" the others at rest after {after}")
+        else:
+            console.print(f"at {r['at']:<8g} {r['action']:<20} re-converged after {after}")
     console.print(f"{result['mode']}: {'rounds' if links is not None else 'time'} "
-                  f"{result.get('rounds', result.get('time')):.6g}, at rest: {result['converged']}, "
-                  f"max |x - d| = {net.error():.3g} ({scope})")
+                  f"{result.get('rounds', result.get('time')):.6g}, at rest: {result['at_rest']}, "
+                  f"max |x - d| = {net.error():.3g} ({scope}), converged: {result['converged']}")
     if result["cut_off"]:
         console.print(f"cut off: {result['cut_off']} cells reach no destination (no equilibrium: their states "
                       f"rise without bound; inf in the field)")

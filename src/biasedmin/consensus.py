@@ -697,10 +697,10 @@ class Consensus:
         A blocked destination stops being one; its state and what neighbours heard from it are dropped.
         """
         idx = self._grid_cells(cells, "cell to block", free=True)
-        rest = self._leaders.copy()
+        rest = self._eff_leaders().copy()  # failed destinations are not in force
         rest[idx] = False
         if not rest.any():
-            raise DestinationError("blocking these cells would remove every destination")
+            raise DestinationError("blocking these cells would remove every destination (in force)")
         r, c = np.divmod(idx, self._model0.shape[1])
         self._free[r, c] = False
         self._leaders[idx] = False
@@ -752,8 +752,10 @@ class Consensus:
         bad = idx[~self._leaders[idx]]
         if bad.size:
             raise DestinationError(f"{self._key(bad[0])} is not a destination")
-        if np.unique(idx).size >= int(self._leaders.sum()):
-            raise DestinationError("cannot remove every destination: BMC needs at least one leader")
+        rest = self._eff_leaders().copy()  # failed destinations are not in force
+        rest[idx] = False
+        if not rest.any():
+            raise DestinationError("cannot remove every destination (in force): BMC needs at least one leader")
         self._leaders[idx] = False
         self._reset_poison(idx)
         self._changed()
@@ -767,7 +769,8 @@ class Consensus:
         rest = self._eff_leaders().copy()
         rest[idx] = False
         if not rest.any():  # as remove_destination and block refuse it
-            raise DestinationError("failing these nodes would fail every destination: BMC needs at least one leader")
+            raise DestinationError("failing these nodes would fail every destination (in force): BMC needs at least "
+                                   "one leader")
         self._alive[idx] = False
         self._flush_links(idx)
         self._reset_poison(idx)

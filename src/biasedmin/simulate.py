@@ -282,8 +282,9 @@ def _settled(model: Any, error: float, tol: float, eps: float, t_end: float, dma
     need = eps * (depth + 3.8 * np.sqrt(depth))
     info["t_needed"] = float(need)
     msg = (f"simulate stopped at t = {t_end:.6g} s before the dynamics settled: max |x_i - d_i| = {error:.3g} "
-           f"(of d_max = {dmax:.6g}) > tol * w_min = {target:.3g}, residual max|e_i| = {info['residual']:.3g}; "
-           f"settling takes about eps * (D + 3.8 sqrt(D)) = {need:.3g} s (D ~ {depth:.0f} hops)")
+           f"against the exact distances (d_max = {dmax:.6g}; tol * w_min = {target:.3g}), residual max|e_i| = "
+           f"{info['residual']:.3g} (near w_min while a front still climbs); settling takes about "
+           f"eps * (D + 3.8 sqrt(D)) = {need:.3g} s (D ~ {depth:.0f} hops)")
     if need > t_end:
         msg += ": raise t_end (or lower eps)"
     else:

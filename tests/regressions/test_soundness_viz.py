@@ -93,7 +93,10 @@ def test_item13_cut_off_cells_counted_inf_and_out_of_the_colour_scale(tmp_path):
     cut = _cut_reference(after, (5, 2))
     assert res["cut_off"] == int(cut.sum()) == 108
     assert res["converged_scope"] == "cells that reach a destination"
-    assert res["converged"] is True and res["max_error"] == 0.0
+    # the cells that reach the goal are at rest, exact; the cut-off ones rise: not converged, and said so
+    assert res["at_rest"] is True and res["max_error"] == 0.0
+    assert res["converged"] is False and "108 cells are cut off" in out.stderr
+    assert res["events"][0]["cut_off"] == 108
     # the last frame: the cut-off cells are drawn grey (striped), not in the colour scale; walls stay dark
     frames, _ = gif_frames(tmp_path / "v.gif")
     from biasedmin.viz._frames import CUT_RGB, CUT_STRIPE

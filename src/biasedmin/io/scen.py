@@ -50,22 +50,31 @@ class Problem:
     @property
     def tolerance(self) -> float:
         """Absolute tolerance fitting the printed precision: 1e-6 relative for 8 decimals; else 5e-3 absolute
-        (or 5e-6 relative on long paths: the 2011 files were computed in low precision, errors up to 4.7e-6
-        relative are documented in ../shared/research/grid_benchmarks.md)."""
+        (or 5e-6 relative on long paths: the 2011 files were computed in low precision, with errors of up to
+        4.7e-6 relative)."""
         return 1e-6 * max(1.0, self.optimal) if self.decimals >= 8 else max(5e-3, 5e-6 * self.optimal)
 
 
 def read_scen(path: str | Path) -> list[Problem]:
     """Read a MovingAI ``.scen`` file into a list of :class:`Problem`.
 
+    The map named on each line is not opened (``map_name`` keeps it as written); read it with
+    :meth:`biasedmin.GridMap.from_movingai`.
+
     Examples
     --------
+    A problem on the map shipped with the package (:func:`biasedmin.datasets.sample_map_path`, 48 x 40
+    cells), written to a temporary scenario file:
+
     >>> import biasedmin as bm, os, tempfile
-    >>> f = os.path.join(tempfile.mkdtemp(), "a.scen")
-    >>> _ = open(f, "w").write("version 1\\n0 maps/dao/arena.map 49 49 1 13 4 12 3.41421\\n")
+    >>> grid = bm.GridMap.from_movingai(bm.datasets.sample_map_path("arena"))
+    >>> f = os.path.join(tempfile.mkdtemp(), "arena.map.scen")
+    >>> _ = open(f, "w").write("version 1\\n0\\tarena.map\\t48\\t40\\t2\\t3\\t40\\t30\\t52.69848481\\n")
     >>> p = bm.io.read_scen(f)[0]
-    >>> p.start, p.goal, p.optimal
-    ((13, 1), (12, 4), 3.41421)
+    >>> p.start, p.goal, p.optimal, p.map_name
+    ((3, 2), (30, 40), 52.69848481, 'arena.map')
+    >>> bool(abs(bm.solve(grid, p.goal).distance(p.start) - p.optimal) <= p.tolerance)
+    True
     """
     p = check_file(path, "scenario")
     data = p.read_bytes()
