@@ -35,7 +35,9 @@ def rest(net: bm.Consensus, **kw) -> int:
         warnings.simplefilter("ignore")
         used = net.run_until_converged(**kw)
     if not net.noise:
-        assert net.converged and net.error() == 0.0, (net, net.error())
+        # the followers that reach a destination are exact; converged also says no cut-off follower rises
+        assert net.at_rest and net.error() == 0.0, (net, net.error())
+        assert net.converged == (not np.isfinite(net.states[net.cut_off]).any())
     return int(used)
 
 
@@ -158,15 +160,23 @@ def main() -> None:
                 "loss": {"loss": 0.3, "seed": 1}}
     ch = {"kinds": [c[0] for c in changes], "maze": "41x41", "D": D_maze}
     for key, kw in variants.items():
-        ch[key] = []
+        ch[key], cut = [], []
         for _, fn in changes:
             net = consensus(maze, goal, **kw)
             rest(net)
             fn(net)
+            cut.append(int(net.cut_off.sum()))  # a disconnection: these cells have no equilibrium
             ch[key].append(rest(net))
+        assert ch.setdefault("cut_off", cut) == cut  # the same cells whatever the links
     res["changes"] = ch
-    table("re-convergence after a change (41x41 maze; rounds from the change until at rest)",
-          ["change", *variants], [[k, *(ch[v][i] for v in variants)] for i, k in enumerate(ch["kinds"])])
+
+    def kind(i: int) -> str:
+        c = ch["cut_off"][i]
+        return ch["kinds"][i] + (f" (DISCONNECTS {c} cells: rounds until the rest is at rest)" if c else "")
+
+    table("re-convergence after a change (41x41 maze; rounds from the change until at rest; a change that cuts "
+          "cells off from the goal is a disconnection, not a recovery)",
+          ["change", *variants], [[kind(i), *(ch[v][i] for v in variants)] for i in range(len(ch["kinds"]))])
 
     # ---- rising value: leader A --W-- chain of m unit edges -- leader B; remove B
     m = 10

@@ -665,17 +665,17 @@ def _simulate_network(model, goals, map_file, events, links, rounds, *, eps, t_e
         walls = np.array([w for _, _, _, w in shots]) & union
         vals = states[np.isfinite(states) & union & ~cuts & ~walls]  # rising cells stay out of the colour scale
         vmax = float(vals.max()) if vals.size else 1.0
-        # the figures label times in seconds: one discrete round lasts eps
-        scale = eps if links is not None else 1.0
-        times = np.array([t for t, _, _, _ in shots], float) * scale
+        times = np.array([t for t, _, _, _ in shots], float)  # rounds in discrete mode, else seconds
         if image is not None:
             pick = np.unique(np.linspace(0, len(shots) - 1, min(6, len(shots))).round().astype(int))
+            marks = [(e["at"], e["action"], e.get("cells", e.get("nodes"))) for e in evs
+                     if e.get("cells", e.get("nodes")) is not None]
             maps.snapshots_figure(grid, times[pick], states[pick], image, vmax=vmax, goals=goals,
                                   title=_network_title(map_file.name, evs, links, eps), cut_off=cuts[pick],
-                                  blocked=walls[pick])
+                                  blocked=walls[pick], clock="round" if links is not None else "s", events=marks)
             result["image"] = str(image)
         if video is not None:
-            stamps = times if links is None else [f"round {int(t)} (t = {t * eps:.4g} s)" for t, _, _, _ in shots]
+            stamps = times if links is None else [f"round {int(t)} (t = {t * eps:.4g} s)" for t in times]
             maps.wave_video(grid, states, video, vmax=vmax, times=stamps, goals=goals, cut_off=cuts, blocked=walls)
             result["video"] = str(video)
     if as_json:

@@ -113,7 +113,11 @@ def _scale(states: np.ndarray, free: np.ndarray, vmax: float | None, keep: np.nd
 
 
 def _panel(x: np.ndarray, wall: np.ndarray, cut: np.ndarray, vmax: float, lut: np.ndarray, scale: int) -> np.ndarray:
-    """RGB pixels of one state field: colormap on valued cells, wall colour, x = inf colour, cut-off stripes."""
+    """RGB pixels of one state field: colormap on valued cells, wall colour, x = inf colour, cut-off stripes.
+
+    Only cut-off cells with a finite state rise; a cut-off cell still at inf (never reached) is drawn as x = inf.
+    """
+    cut = cut & np.isfinite(x)
     ok = ~wall & ~cut & np.isfinite(x)
     idx = np.clip(np.where(ok, x, 0.0) / vmax * 255.0, 0, 255).astype(np.uint8)
     img = lut[idx]
@@ -130,7 +134,7 @@ def _lut(cmap: str = _CMAP) -> np.ndarray:
 
 
 def _legend_handles(wall: np.ndarray, cut: np.ndarray, inf: bool, start: Any, goals: Sequence[Any],
-                    inf_label: str) -> list:
+                    inf_label: str, actions: Sequence[str] = ()) -> list:
     from matplotlib.patches import Patch
 
     h = [Patch(facecolor=WALL_RGB / 255, edgecolor="k", label="obstacle")]
@@ -145,21 +149,65 @@ def _legend_handles(wall: np.ndarray, cut: np.ndarray, inf: bool, start: Any, go
     if goals:
         h.append(plt.Line2D([], [], linestyle="none", marker="o", markersize=9, color="tab:orange",
                             markeredgecolor="k", label="destinations"))
+    for action in actions:
+        style = _EVENT_STYLE.get(action, _EVENT_STYLE["other"])
+        h.append(plt.Line2D([], [], linestyle="none", marker=style["marker"], markersize=10,
+                            markerfacecolor="none", markeredgecolor=style["color"], markeredgewidth=2.2,
+                            label=f"{action.replace('_', ' ')} (event)"))
     return h
+
+
+#: How the cells of an event are marked on the snapshots.
+_EVENT_STYLE = {"block": {"marker": "X", "color": "red"}, "unblock": {"marker": "P", "color": "lime"},
+                "fail": {"marker": "X", "color": "magenta"}, "recover": {"marker": "P", "color": "cyan"},
+                "add_destination": {"marker": "*", "color": "orange"},
+                "remove_destination": {"marker": "*", "color": "red"}, "other": {"marker": "D", "color": "white"}}
+
+
+def _event_marks(ax: Any, events: Sequence[tuple[float, str, Any]], t: float, clock: str) -> str:
+    """Mark the cells of the events up to time ``t`` (hollow markers, white edge underneath; a later event on
+    the same cell is drawn over an earlier one); returns a note naming the latest for the panel's title."""
+    last = ""
+    for at, action, cells in events:
+        if at > t:
+            continue
+        c = np.asarray(cells, dtype=float).reshape(-1, 2)
+        style = _EVENT_STYLE.get(action, _EVENT_STYLE["other"])
+        for colour, width in (("white", 4.5), (style["color"], 2.2)):
+            ax.scatter(c[:, 1], c[:, 0], marker=style["marker"], s=150, facecolors="none", edgecolors=colour,
+                       linewidths=width, zorder=7, clip_on=False)
+        when = f"round {int(round(at))}" if clock == "round" else f"{at:.3g} s"
+        last = f"{action.replace('_', ' ')} at {when}"
+    return last
 
 
 def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str | Path,
                      vmax: float | None = None, goals: Sequence[Any] = (), start: Any = None,
                      title: str = "Fig. 4 - BMC states during the simulation (random initial states)",
                      cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None,
-                     inf_label: str = "not reached (x = inf)") -> Path:
+                     inf_label: str = "not reached (x = inf)", clock: str = "s",
+                     events: Sequence[tuple[float, str, Any]] = ()) -> Path:
     """Fig 4: snapshots of the state field, one panel per time, same colour scale, one colour bar.
 
     ``states`` is (n_times, rows, cols); obstacles are dark grey, free cells whose state is inf pale sand
     (legend ``inf_label``: not reached yet from x(0) = inf, or reaching no destination at all).
-    ``cut_off`` (n_times, rows, cols), optional: cells cut off from every destination at that time, whose
-    states rise without bound; they are drawn striped grey and kept out of the colour scale. ``blocked``:
-    cells that are obstacles at that time (events).
+    ``cut_off`` (n_times, rows, cols), optional: cells cut off from every destination at that time; those
+    whose states are finite rise without bound: they are drawn striped grey and kept out of the colour scale.
+    ``blocked``: cells that are obstacles at that time (events). ``clock``: ``"s"`` (``times`` in seconds)
+    or ``"round"`` (``times`` are rounds of discrete BMC, titled "round k"). ``events``: ``(time, action,
+    cells)`` of the changes the run had; each panel marks the cells of those at or before its time.
+
+    Examples
+    --------
+    >>> import numpy as np, os, tempfile
+    >>> import biasedmin as bm
+    >>> from biasedmin.viz import maps
+    >>> grid = bm.GridMap(np.ones((5, 8), bool), connectivity=4)
+    >>> d = bm.solve(grid, [(2, 0)]).distances
+    >>> out = os.path.join(tempfile.mkdtemp(), "s.png")
+    >>> maps.snapshots_figure(grid, np.array([0, 12]), np.stack([np.where(d > 0, np.inf, 0.0), d]), out,
+    ...                       goals=[(2, 0)], clock="round", events=[(5, "block", [(0, 7)])]).name
+    's.png'
     """
     out = Path(out)
     n = len(times)
@@ -174,18 +222,23 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     ph = 4.0 * float(np.clip(rows / cols, 0.45, 1.6))  # panel height for the map's aspect
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.0 * ncols + 1.0, (ph + 0.45) * nrows + 1.3), dpi=110,
                              squeeze=False)
-    any_inf = False
+    if clock not in ("s", "round"):
+        raise ValueError(f"clock must be 's' or 'round', got {clock!r}")
+    any_inf = any_cut = False
     for k, ax in enumerate(axes.ravel()):
         if k >= n:
             ax.set_axis_off()
             continue
         x = np.asarray(states[k], dtype=float)
-        any_inf |= bool((~wall[k] & ~cut[k] & ~np.isfinite(x)).any())
+        any_inf |= bool((~wall[k] & ~np.isfinite(x)).any())
+        any_cut |= bool((cut[k] & ~wall[k] & np.isfinite(x)).any())
         ax.imshow(_panel(x, wall[k], cut[k], vmax, lut, s), extent=(-0.5, cols - 0.5, rows - 0.5, -0.5),
                   interpolation="nearest")
         _mark(ax, start, goals)
+        note = _event_marks(ax, events, float(times[k]), clock)
         _pad(ax, grid)
-        ax.set_title(f"t = {times[k]:.3g} s", fontsize=11)
+        when = f"round {int(round(float(times[k])))}" if clock == "round" else f"t = {times[k]:.3g} s"
+        ax.set_title(when + (f"\nlast change: {note}" if note else ""), fontsize=11)
         ax.set_xticks([])
         ax.set_yticks([])
     fig.suptitle(f"{title}\n{rows} x {cols} cells" + (f", 1 cell = {grid.resolution:g} m" if unit == "m" else ""),
@@ -194,8 +247,9 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     cax = fig.add_axes((0.88, 0.12, 0.025, 0.7))
     sm = plt.cm.ScalarMappable(cmap=_CMAP, norm=plt.Normalize(0.0, vmax))
     fig.colorbar(sm, cax=cax, label=f"state $x_i(t)$: distance [{unit}]")
-    fig.legend(handles=_legend_handles(wall, cut, any_inf, start, goals, inf_label), loc="lower center", ncol=5,
-               fontsize=9, frameon=False)
+    actions = list(dict.fromkeys(a for _, a, _ in events))
+    handles = _legend_handles(wall, np.array([any_cut]), any_inf, start, goals, inf_label, actions)
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 6), fontsize=9, frameon=False)
     return _save(fig, out)
 
 
