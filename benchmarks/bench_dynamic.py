@@ -212,7 +212,7 @@ def main() -> None:
         if len(p) > 1:
             first[p[-2]] = first.get(p[-2], 0) + 1
     hub = max(first, key=first.get)
-    bf = {"rounds": list(range(0, 301, 5)), "title": f"RGG n={n}: weight of link 0-{hub} x 50"}
+    bf = {"rounds": list(range(0, 301, 5)), "title": f"RGG $n = {n}$: weight of link 0-{hub} $\\times 50$"}
     for rule, key in (("bmc", "bmc_err"), ("classical", "bf_err")):
         net = consensus(g, 0, rule=rule)
         rest(net)

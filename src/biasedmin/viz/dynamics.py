@@ -105,7 +105,7 @@ def convergence_figure(res: dict, path: str | Path) -> Path:
                fmt="o-", capsize=3, label="measured (mean, min-max)")
     a.plot(p, r["D"] / (1 - p), "k:", lw=1, label=r"$D / (1 - p)$: one chain, mean")
     a.set_xlabel(r"message loss probability $p$")
-    a.set_title(f"(d) lossy links, maze $D = {r['D']}$ (no worst-case bound)")
+    a.set_title(f"(d) lossy links, maze $D = {r['D']}$\n(no worst-case bound)")
     a.set_yscale("log")
     for a in axes:
         a.set_ylabel("rounds until at rest")
@@ -140,7 +140,7 @@ def rising_value_figure(res: dict, path: str | Path) -> Path:
     a.plot(b["rounds"], b["bmc_err"], "-", label=r"BMC $x_i \leftarrow \min_j (x_j + w_{ij})$")
     a.plot(b["rounds"], b["bf_err"], "-", label=r"classical Bellman-Ford $x_i \leftarrow \min(x_i, \ldots)$")
     a.set_xlabel("rounds after the weight increase")
-    a.set_ylabel(r"$\max_i |x_i - d_i|$  ($d$: Dijkstra on the new graph)")
+    a.set_ylabel(r"$\mathrm{max}_i |x_i - d_i|$  ($d$: Dijkstra on the new graph)")
     a.set_yscale("symlog", linthresh=1e-3)
     a.set_title("(b) " + b["title"], fontsize=10)
     a.legend(fontsize=8)
@@ -173,7 +173,9 @@ def reconvergence_figure(res: dict, path: str | Path) -> Path:
     ax.set_yscale("log")
     ax.set_title(f"re-convergence after a change, {r['maze']} maze ($D = {r['D']}$); hatched: a disconnection "
                  "(rounds until the cells that still reach the goal are at rest)", fontsize=9)
-    ax.legend(fontsize=8)
+    top = max(max(r[k]) for k in ("bmc", "poison", "delay", "loss"))
+    ax.set_ylim(top=top * 12)  # room for the legend above the bars
+    ax.legend(fontsize=8, ncol=4, loc="upper center")
     ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
     return _save(fig, path)
@@ -184,11 +186,11 @@ def noise_figure(res: dict, path: str | Path) -> Path:
     r = res["noise"]
     d = np.array(r["delta"])
     fig, ax = plt.subplots(figsize=(6, 4.4), dpi=130)
-    ax.plot(d, r["max_err"], "o-", label=r"$\max_i |x_i - d_i|$ over 500 rounds after entry")
-    ax.plot(d, r["max_rel"], "s-", label=r"$\max_i |x_i - d_i| / d_i$")
+    ax.plot(d, r["max_err"], "o-", label=r"$\mathrm{max}_i |x_i - d_i|$ over 500 rounds after entry")
+    ax.plot(d, r["max_rel"], "s-", label=r"$\mathrm{max}_i |x_i - d_i| / d_i$")
     ax.plot(d, d / r["w_min"], "k--", lw=1, label=r"bound on $|x_i - d_i| / d_i$: $\delta / w_{\min}$")
     ax.plot(d, d * r["d_max"] / r["w_min"], "k:", lw=1,
-            label=r"bound on $\max_i |x_i - d_i|$: $\delta\, d_{\max} / w_{\min}$")
+            label=r"bound on $\mathrm{max}_i |x_i - d_i|$: $\delta\, d_{\max} / w_{\min}$")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"noise amplitude $\delta$ (received values get $U(-\delta, \delta)$)")
