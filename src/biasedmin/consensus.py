@@ -68,8 +68,10 @@ class Consensus:
         Initial follower states. Default: ``inf`` for discrete rounds (over-estimates: finite-time
         convergence; the default of ``iterate`` and ``solve``, :data:`biasedmin.iterate.X0`), ``"zeros"``
         for continuous time (the ODE needs finite states).
-    seed : int
-        Seeds the communication models and ``x0="random"``. Same seed, same run, bit for bit.
+    seed : int or None
+        Seeds the communication models and ``x0="random"``. Same seed, same run, bit for bit; None draws
+        fresh entropy from the operating system (as ``numpy.random.default_rng(None)``): a different run
+        each time.
     mode : {"discrete", "continuous"}
         Continuous time is integrated by DP45 at the tolerances of ``simulate``
         (:data:`biasedmin.options.RTOL`, :data:`biasedmin.options.ATOL`).

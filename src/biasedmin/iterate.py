@@ -97,8 +97,9 @@ def iterate(
         Round budget (default :data:`MAX_ROUNDS`).
     tol : float
         A round that moves no state by more than ``tol`` ends the run (0: exact fixed point).
-    seed : int
-        Seeds the asynchronous order, ``x0="random"`` and the fault model.
+    seed : int or None
+        Seeds the asynchronous order, ``x0="random"`` and the fault model (same seed, same run, bit for
+        bit); None draws fresh entropy, as ``numpy.random.default_rng(None)``.
     strict : bool
         Raise :class:`~biasedmin.ConvergenceError` instead of warning when ``max_rounds`` runs out.
     backend : str or Engine
