@@ -587,8 +587,7 @@ def _trajectory_outputs(model, goals, traj, snap, frame_idx, image: Path | None,
     vmax = float(np.nanmax(np.where(np.isfinite(sel) & model.free, sel, np.nan)))
     written = {}
     if image is not None:
-        maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals, title=title,
-                              inf_label="reaches no destination (x = inf)")
+        maps.snapshots_figure(model, traj.times[snap], sel, image, vmax=vmax, goals=goals, title=title)
         written["image"] = str(image)
     if video is not None:
         maps.wave_video(model, traj.states[frame_idx], video, vmax=vmax, times=traj.times[frame_idx], goals=goals,

@@ -185,12 +185,12 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
                      vmax: float | None = None, goals: Sequence[Any] = (), start: Any = None,
                      title: str = "Fig. 4 - BMC states during the simulation (random initial states)",
                      cut_off: np.ndarray | None = None, blocked: np.ndarray | None = None,
-                     inf_label: str = "not reached (x = inf)", clock: str = "s",
-                     events: Sequence[tuple[float, str, Any]] = ()) -> Path:
+                     clock: str = "s", events: Sequence[tuple[float, str, Any]] = ()) -> Path:
     """Fig 4: snapshots of the state field, one panel per time, same colour scale, one colour bar.
 
-    ``states`` is (n_times, rows, cols); obstacles are dark grey, free cells whose state is inf pale sand
-    (legend ``inf_label``: not reached yet from x(0) = inf, or reaching no destination at all).
+    ``states`` is (n_times, rows, cols); obstacles are dark grey, free cells whose state is inf pale sand:
+    "not reached (x = inf)" in rounds (discrete BMC starts from x(0) = inf), "reaches no destination
+    (x = inf)" in continuous time (whose states start finite).
     ``cut_off`` (n_times, rows, cols), optional: cells cut off from every destination at that time; those
     whose states are finite rise without bound: they are drawn striped grey and kept out of the colour scale.
     ``blocked``: cells that are obstacles at that time (events). ``clock``: ``"s"`` (``times`` in seconds)
@@ -248,6 +248,7 @@ def snapshots_figure(grid: Any, times: np.ndarray, states: np.ndarray, out: str 
     sm = plt.cm.ScalarMappable(cmap=_CMAP, norm=plt.Normalize(0.0, vmax))
     fig.colorbar(sm, cax=cax, label=f"state $x_i(t)$: distance [{unit}]")
     actions = list(dict.fromkeys(a for _, a, _ in events))
+    inf_label = "not reached (x = inf)" if clock == "round" else "reaches no destination (x = inf)"
     handles = _legend_handles(wall, np.array([any_cut]), any_inf, start, goals, inf_label, actions)
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 6), fontsize=9, frameon=False)
     return _save(fig, out)
