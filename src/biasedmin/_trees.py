@@ -12,8 +12,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
+from .engines import get_engine
 from .graph import Graph
-from .solve import solve
 
 __all__ = ["FromSources", "NO_PREDECESSOR"]
 
@@ -35,18 +35,10 @@ class FromSources:
 
     def __init__(self, A: sp.csr_array, directed: bool, symmetric: bool = False) -> None:
         self.n = A.shape[0]
-        if symmetric:
-            self.A = A
-            self.graph = Graph(A.indptr, A.indices, A.data, directed=False)
-        elif directed:
-            self.A = A
-            # BMC gives distances TO the leaders along the rows; from the sources along A's edges is to the
-            # leaders along the reversed edges: BMC runs on the reversed graph, whose own reverse (the rows
-            # the event kernel expands) is A itself, so no transpose is made twice.
-            self.graph = Graph(A.indptr, A.indices, A.data, directed=True).reverse()
-        else:
-            self.A = _undirected(A)  # symmetric: its own reverse
-            self.graph = Graph(self.A.indptr, self.A.indices, self.A.data, directed=False)
+        # the engine's forward search expands A's own rows (u -> v), so directed input is used as it is (no
+        # transpose); undirected input needs both directions in the rows, which a symmetric A already has
+        self.A = A if symmetric or directed else _undirected(A)
+        self.graph = Graph(self.A.indptr, self.A.indices, self.A.data, directed=directed and not symmetric)
         self._rows: np.ndarray | None = None
 
     @property
@@ -56,14 +48,21 @@ class FromSources:
             self._rows = np.repeat(np.arange(self.n), np.diff(self.A.indptr))
         return self._rows
 
-    def distances(self, sources: np.ndarray, limit: float = np.inf) -> np.ndarray:
-        """Distances from the nearest of ``sources`` (ids), inf past ``limit``, by the exact event method."""
+    def search(self, sources: np.ndarray, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+        """(distances from the nearest of ``sources``, predecessors) by one exact forward search that stops at
+        ``limit`` (inf beyond it). Predecessors are int32, -9999 at the sources and unreached nodes: the node
+        each was reached from, with ``d[v] == d[pred[v]] + w`` exactly and no cycle (see :meth:`Engine.expand`)."""
         if sources.size == 0:
-            return np.full(self.n, np.inf)
-        # the search stops at the limit (the event kernel's early stop), it does not run to the end first
-        lim = None if limit == np.inf else limit
-        opts = None if lim is None else {"limit": lim}
-        return np.array(solve(self.graph, sources, method="event", backend_options=opts).distances, dtype=np.float64)
+            return np.full(self.n, np.inf), np.full(self.n, NO_PREDECESSOR, dtype=np.int32)
+        engine = get_engine("numba")
+        engine.check("expand", self.graph)
+        d, pred = engine.expand(self.graph, sources, limit=limit)
+        pred[pred < 0] = NO_PREDECESSOR
+        return d, pred
+
+    def distances(self, sources: np.ndarray, limit: float = np.inf) -> np.ndarray:
+        """Distances from the nearest of ``sources`` (ids), inf past ``limit``, by the exact forward search."""
+        return self.search(sources, limit)[0]
 
     def tight(self, d: np.ndarray) -> np.ndarray:
         """Mask of the stored edges on a shortest path: ``d[u] + w == d[v]`` with ``d[u]`` finite. Exact in
@@ -85,18 +84,17 @@ class FromSources:
         pred[pred == n] = NO_PREDECESSOR
         return order[1:], pred
 
-    def tree(self, d: np.ndarray, sources: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(predecessors, nearest source) of the shortest-path tree of :meth:`bfs`, -9999 for none."""
-        n = self.n
-        _order, pred = self.bfs(d, sources)
+    @staticmethod
+    def nearest_source(d: np.ndarray, pred: np.ndarray) -> np.ndarray:
+        """The root (source) of every node's tree of ``pred`` (int32, -9999 where ``d`` is inf)."""
+        n = pred.shape[0]
         root = np.where(pred < 0, np.arange(n), pred).astype(np.int64)
-        while True:  # pointer jumping to the tree's roots: O(n log depth)
+        while True:  # pointer jumping to the trees' roots: O(n log depth)
             nxt = root[root]
             if np.array_equal(nxt, root):
                 break
             root = nxt
-        src = np.where(np.isfinite(d), root, NO_PREDECESSOR).astype(np.int32)
-        return pred, src
+        return np.where(np.isfinite(d), root, NO_PREDECESSOR).astype(np.int32)
 
 
 def _undirected(A: sp.csr_array) -> sp.csr_array:

@@ -10,6 +10,9 @@ with scipy's signatures, input rules, output shapes and dtypes:
 - distances are float64 of shape ``(len(indices), N)`` (``(N,)`` for a scalar index, ``indices.shape + (N,)``
   for an array), predecessors int32 with -9999 for "none", ``min_only=True`` gives 1-D outputs (and the
   nearest source of each node with ``return_sources``);
+- predecessors come from the search itself (the node each was reached from: exact, ``d[p] + w == d[v]``
+  in floating point, and never a cycle, zero-weight cycles included); directed input is searched along its
+  own rows, without a transpose;
 - negative weights are refused with :class:`NegativeWeightError` (a ``ValueError``), which names scipy's
   ``bellman_ford`` and ``johnson``: BMC's equilibrium is a shortest-path distance only for ``w_ij >= 0``.
 
@@ -189,17 +192,14 @@ def dijkstra(csgraph: Any, directed: bool = True, indices: Any = None, return_pr
     idx, lead = _indices(indices, g.n)
     lim = _limit(limit)
     if min_only:
-        d = g.distances(idx, lim)
+        d, pred = g.search(idx, lim)
         if not return_predecessors:
             return d
-        pred, src = g.tree(d, idx)
-        return d, pred, src
+        return d, pred, g.nearest_source(d, pred)
     dist = np.empty((idx.size, g.n))
     pred = np.empty((idx.size, g.n), dtype=np.int32)
     for k in range(idx.size):
-        dist[k] = g.distances(idx[k : k + 1], lim)
-        if return_predecessors:
-            pred[k] = g.tree(dist[k], idx[k : k + 1])[0]
+        dist[k], pred[k] = g.search(idx[k : k + 1], lim)  # the tree comes from the same search
     shape = lead + (g.n,)
     if return_predecessors:
         return dist.reshape(shape), pred.reshape(shape)

@@ -19,7 +19,8 @@ __all__ = ["Graph"]
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
+    # a read-only view: the caller's own array (a scipy matrix's, when nothing needed converting) stays writable
+    a = np.ascontiguousarray(a).view()
     a.flags.writeable = False
     return a
 

@@ -18,6 +18,7 @@ Operations (``op`` names of :meth:`Engine.can_run`):
 ``"advance"``                 continuous time of a running network (``Consensus``)
 ``"residual"``                the largest and smallest residual ``T(x)_i - x_i``
 ``"hops"``                    fewest hops of a shortest path of every node
+``"expand"``                  distances *from* sources along the edges, and their shortest-path tree
 ============================  ==================================================================
 """
 
@@ -33,7 +34,7 @@ import numpy as np
 from ..errors import ParameterError
 
 OPERATIONS = ("equilibrium", "solve_field", "reachable_states", "integrate", "trace", "rounds", "advance",
-              "residual", "hops")
+              "residual", "hops", "expand")
 
 
 # ============================================================================ what every engine refuses
@@ -252,3 +253,12 @@ class Engine(abc.ABC):
     def hops(self, model: Any, d: np.ndarray, leaders: np.ndarray) -> np.ndarray:
         """Fewest hops of a shortest path of every node on the exact states ``d`` (-1 where none)."""
         raise self._missing("hops")
+
+    # -- the drop-ins' orientation (scipy.sparse.csgraph, networkx): from sources, along the edges
+    def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distances from the nearest of ``sources`` (node ids) along the edges of a graph (row ``u``
+        holds the edges ``u -> v``; BMC's own operations solve toward leaders, along the reversed edges),
+        inf beyond ``limit``, with a shortest-path tree found in the same search: ``(d, pred)``, ``pred`` int32
+        with -1 at the sources and at unreached nodes, ``d[v] == d[pred[v]] + w`` exactly and no cycles
+        (zero-weight cycles included)."""
+        raise self._missing("expand")

@@ -10,6 +10,9 @@ is monotone in ``a``, so the min over paths commutes with each addition). Both k
   version and about 3x faster than scipy's dijkstra on random geometric graphs).
 * :func:`event_relax`: the same on the generic topology arrays (graphs or grids), from any start values
   (the Dask engine's parts: halo cells are sources holding their neighbour's state).
+* :func:`csr_expand`: the same search run *forward* from sources along the rows of a forward CSR (row u
+  lists the edges u -> v: scipy's and networkx's orientation, so directed input needs no transpose), with
+  an early stop and the shortest-path tree recorded in the same pass.
 """
 
 from __future__ import annotations
@@ -100,4 +103,48 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
                 size, u = heap_relax(x, hk, hv, pos, size, np.uint64(indices[e]), d + weights[e])
                 updates += u
                 e += one
+    return updates
+
+
+@njit(cache=True, nogil=True)
+def csr_expand(x, pred, sources, indptr, indices, weights, limit):
+    """Exact distances from ``sources`` along the edges of a forward CSR (row u lists u -> v), in place.
+
+    ``x`` holds the sources' start values (0) and inf elsewhere on entry, ``pred`` -1 everywhere. On return
+    ``pred[v]`` is the node whose relaxation last lowered ``x[v]``: ``x[v] == fl(x[pred[v]] + w)`` exactly,
+    and ``pred[v]`` was settled before ``v`` was, so the predecessors form a forest (no cycle, zero-weight
+    cycles included) rooted at the sources. The search stops at the first state popped above ``limit``:
+    every state <= ``limit`` (and its predecessor) is then final; the caller turns the others into inf.
+    Returns the number of updates.
+    """
+    n = x.shape[0]
+    pos = np.full(n, NEVER, dtype=np.uint32)
+    hk = np.empty(max(n, 1), dtype=np.float64)
+    hv = np.empty(max(n, 1), dtype=np.uint32)
+    one = np.uint64(1)
+    size = np.uint64(0)
+    for s in sources:
+        if pos[s] == NEVER:  # a source given twice is queued once
+            heap_up(hk, hv, pos, size, x[s], np.uint32(s))
+            size += one
+    updates = 0
+    while size > 0:
+        j = np.uint64(hv[0])
+        d = hk[0]
+        if d > limit:  # every key left is larger: nothing at or below the limit can change
+            break
+        pos[j] = SETTLED
+        size -= one
+        if size > 0:
+            heap_down(hk, hv, pos, size)
+        pj = np.int32(j)
+        e = np.uint64(indptr[j])
+        end = np.uint64(indptr[j + one])
+        while e < end:
+            i = np.uint64(indices[e])
+            size, u = heap_relax(x, hk, hv, pos, size, i, d + weights[e])
+            if u:
+                pred[i] = pj
+                updates += 1
+            e += one
     return updates

@@ -20,7 +20,7 @@ from . import grid_event as F
 from . import grid_event_parallel as GP
 from . import grid_ode as T
 from . import rounds as R
-from .csr_event import csr_event, event_relax
+from .csr_event import csr_event, csr_expand, event_relax
 from .reorder import cached_order
 from .threads import barriers_cheap
 from .threads import decide as decide_threads
@@ -70,6 +70,8 @@ class NumbaEngine(Engine):
             return f"unknown integrator {method!r}; choose one of {INTEGRATORS}"
         if op not in _OPS:
             return f"backend 'numba' has no operation {op!r}"
+        if op == "expand" and not isinstance(model, Graph):
+            return f"operation 'expand' runs on a Graph, got {type(model).__name__}"
         if self.limit is not None and op == "equilibrium" and method != "event":
             return f"limit stops the event method early: it goes with method 'event' (or 'auto'), got method {method!r}"
         return zero_weight_reason(op, model, method) or True
@@ -272,7 +274,27 @@ class NumbaEngine(Engine):
         return CM.tight_hops(d, order, leaders, 1e-12, *topology(model))
 
 
-_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops")
+    def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+        """One forward search (:func:`.csr_event.csr_expand`) on the graph's own rows: no reverse graph."""
+        return expand_states(model, sources, limit)
+
+
+_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops", "expand")
+
+
+def expand_states(model: Graph, sources: np.ndarray, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+    """(distances from ``sources``, predecessors) along ``model``'s edges; see :meth:`Engine.expand`."""
+    n = model.n_nodes
+    src = np.asarray(sources, dtype=np.int64).ravel()
+    x = np.full(n, np.inf)
+    x[src] = 0.0
+    pred = np.full(n, -1, dtype=np.int32)
+    csr_expand(x, pred, src, model.indptr, model.indices, model.weights, float(limit))
+    if limit < np.inf:
+        beyond = x > limit  # still tentative where the search stopped
+        x[beyond] = np.inf
+        pred[beyond] = -1
+    return x, pred
 
 
 def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:
