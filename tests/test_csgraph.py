@@ -153,3 +153,52 @@ def test_explicit_zero_sentinel_node():
     assert_array_equal(ours.dijkstra(A, indices=3), scg.dijkstra(A, indices=3))
     assert_array_equal(ours.dijkstra(A, indices=3), [0.0, 1.0, 0.0, 0.0])
     assert_array_equal(ours.dijkstra(A, indices=[0, 2], min_only=True), [0.0, 1.0, 0.0, np.inf])
+
+
+@settings(max_examples=120, deadline=None)
+@given(graphs(), st.data())
+def test_non_canonical_csr_is_summed_and_never_written(case, data):
+    """A CSR with unsorted rows, duplicate entries and diagonal entries, built from its raw arrays (nothing
+    canonicalises it): the one-pass scan sends it down the copying path; the caller's arrays stay as they
+    were, writable."""
+    A, directed = case
+    n = A.shape[0]
+    coo = A.tocoo()
+    perm = np.array(data.draw(st.permutations(range(coo.nnz))), dtype=np.int64)
+    extra = data.draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1),
+                                         st.sampled_from([0.0, 0.5, 2.0])), max_size=4))
+    u = np.concatenate([coo.row[perm], [e[0] for e in extra]]).astype(np.int64)
+    v = np.concatenate([coo.col[perm], [e[1] for e in extra]]).astype(np.int64)
+    w = np.concatenate([coo.data[perm], [e[2] for e in extra]])
+    order = np.argsort(u, kind="stable")  # rows grouped, columns left unsorted within them
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(u, minlength=n))]).astype(np.int32)
+    raw = sp.csr_array((w[order], v[order].astype(np.int32), indptr), shape=(n, n))
+    before = (raw.data.copy(), raw.indices.copy(), raw.indptr.copy())
+    canon = raw.copy()
+    canon.sum_duplicates()
+    idx = data.draw(st.integers(0, n - 1))
+    d, pred = ours.dijkstra(raw, directed=directed, indices=idx, return_predecessors=True)
+    assert_allclose(d, scg.dijkstra(canon, directed=directed, indices=idx), rtol=1e-12, atol=0)
+    _check_tree(canon, directed, d, pred, {idx})
+    for arr, old in zip((raw.data, raw.indices, raw.indptr), before, strict=True):
+        assert np.array_equal(arr, old) and arr.flags.writeable
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 9), st.data())
+def test_symmetry_pass_agrees_with_the_transpose(n, data):
+    from biasedmin.graph import csr_symmetric
+
+    dense = np.array(data.draw(st.lists(st.sampled_from([0.0, 0.0, 1.0, 2.0]), min_size=n * n,
+                                        max_size=n * n))).reshape(n, n)
+    np.fill_diagonal(dense, 0)
+    if data.draw(st.booleans()):
+        dense = np.maximum(dense, dense.T)  # symmetric half the time
+    stored = dense > 0
+    if data.draw(st.booleans()) and n > 1:  # a stored zero: symmetric only with its mirror stored too
+        stored[0, 1] = True
+    u, v = np.nonzero(stored)
+    A = sp.csr_array((dense[u, v], (u, v)), shape=(n, n))
+    A.sort_indices()
+    expect = np.array_equal(stored, stored.T) and np.array_equal(dense, dense.T)
+    assert bool(csr_symmetric(A.indptr, A.indices, A.data)) == expect

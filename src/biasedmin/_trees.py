@@ -13,7 +13,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
 from .engines import get_engine
-from .graph import Graph
+from .graph import Graph, csr_symmetric
 
 __all__ = ["FromSources", "NO_PREDECESSOR"]
 
@@ -98,15 +98,13 @@ class FromSources:
 
 
 def _undirected(A: sp.csr_array) -> sp.csr_array:
-    """Every edge both ways: A itself when it is already symmetric (no doubled edges to relax), else the
+    """Every edge both ways (``A`` canonical: sorted rows, no duplicates, no diagonal): A itself when it is
+    already symmetric (no doubled edges to relax), else the
     rows of A and of its transpose side by side (the solve takes the smaller weight of a pair)."""
     n = A.shape[0]
-    AT = A.T.tocsr()
-    if not A.has_sorted_indices:
-        A = A.sorted_indices()
-    if (np.array_equal(A.indptr, AT.indptr) and np.array_equal(A.indices, AT.indices)
-            and np.array_equal(A.data, AT.data)):
+    if csr_symmetric(A.indptr, A.indices, A.data):  # one pass, no transpose built
         return A
+    AT = A.T.tocsr()
     both = sp.hstack([A, AT], format="csr")
     idx = both.indices
     return sp.csr_array((both.data, np.where(idx >= n, idx - n, idx).astype(np.int32), both.indptr),

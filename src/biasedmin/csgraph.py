@@ -41,6 +41,7 @@ from scipy.sparse.csgraph import csgraph_from_dense, csgraph_from_masked
 
 from ._trees import NO_PREDECESSOR, FromSources
 from .errors import DestinationError, GraphError, ParameterError
+from .graph import csr_scan
 
 __all__ = ["dijkstra", "shortest_path", "NegativeWeightError", "NO_PREDECESSOR"]
 
@@ -63,10 +64,13 @@ class NegativeWeightError(GraphError):
 
 
 def _as_csr(csgraph: Any, unweighted: bool) -> sp.csr_array:
-    """scipy's ``validate_graph`` rules: any accepted input as a float64 CSR without the diagonal."""
+    """scipy's ``validate_graph`` rules: any accepted input as a float64 CSR without the diagonal.
+
+    A float64 CSR is read where it lies (its arrays are shared, never written to) and checked in one compiled
+    pass (:func:`~biasedmin.graph.csr_scan`); a copy is made only where something must change (duplicates
+    to sum, unsorted rows, the diagonal, unit weights)."""
     if sp.issparse(csgraph):
-        A = sp.csr_array(csgraph, dtype=np.float64, copy=True)  # tocsr sums duplicates; a copy is never shared
-        A.sum_duplicates()
+        A = sp.csr_array(csgraph, dtype=np.float64)  # a new object; a float64 CSR's arrays are shared
     else:
         if isinstance(csgraph, np.ma.MaskedArray):
             _square(csgraph.shape)
@@ -77,11 +81,20 @@ def _as_csr(csgraph: Any, unweighted: bool) -> sp.csr_array:
             _square(dense.shape)
             A = sp.csr_array(csgraph_from_dense(dense, null_value=0, infinity_null=True, nan_null=True))
     _square(A.shape)
+    bad, canonical, diagonal = csr_scan(A.indptr, A.indices, A.data)
+    if not canonical:
+        A = A.copy()  # sum_duplicates works in place
+        A.sum_duplicates()  # scipy's rule: duplicates add up (and the rows come out sorted)
+        bad, canonical, diagonal = csr_scan(A.indptr, A.indices, A.data)
     if unweighted:
-        A.data[:] = 1.0
-    _check_weights(A)  # before the diagonal goes: a negative self loop is a negative cycle
-    A = _without_diagonal(A)
-    A.indices = A.indices.astype(np.int32, copy=False)
+        A = sp.csr_array((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+        bad = -1
+    if bad >= 0:  # before the diagonal goes: a negative self loop is a negative cycle
+        _weight_error(A, int(bad))
+    if diagonal:
+        A = _without_diagonal(A)
+    if A.indices.dtype != np.int32:
+        A = sp.csr_array((A.data, A.indices.astype(np.int32), A.indptr), shape=A.shape)
     return A
 
 
@@ -101,19 +114,17 @@ def _square(shape: tuple) -> None:
         raise GraphError(f"csgraph must be a square (N, N) array or matrix, got shape {tuple(shape)}")
 
 
-def _check_weights(A: sp.csr_array) -> None:
+def _weight_error(A: sp.csr_array, k: int) -> None:
+    """Raise the error for stored entry ``k`` of ``A``, negative or NaN."""
     data = A.data
-    bad = np.flatnonzero(~(data >= 0))  # NaN too
-    if bad.size:
-        k = int(bad[0])
-        row = int(np.searchsorted(A.indptr, k, side="right") - 1)
-        if np.isnan(data[k]):
-            raise GraphError(f"csgraph entry ({row}, {int(A.indices[k])}) is NaN; a sparse entry is an edge and "
-                             "needs a weight >= 0")
-        raise NegativeWeightError(
-            f"csgraph entry ({row}, {int(A.indices[k])}) has the negative weight {data[k]}; biased "
-            "min-consensus (Dijkstra's order) needs weights >= 0: use scipy.sparse.csgraph.bellman_ford or "
-            "scipy.sparse.csgraph.johnson for negative weights")
+    row = int(np.searchsorted(A.indptr, k, side="right") - 1)
+    if np.isnan(data[k]):
+        raise GraphError(f"csgraph entry ({row}, {int(A.indices[k])}) is NaN; a sparse entry is an edge and "
+                         "needs a weight >= 0")
+    raise NegativeWeightError(
+        f"csgraph entry ({row}, {int(A.indices[k])}) has the negative weight {data[k]}; biased "
+        "min-consensus (Dijkstra's order) needs weights >= 0: use scipy.sparse.csgraph.bellman_ford or "
+        "scipy.sparse.csgraph.johnson for negative weights")
 
 
 def _indices(indices: Any, n: int) -> tuple[np.ndarray, tuple[int, ...]]:

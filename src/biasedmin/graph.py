@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ._compile import njit
 from .errors import GraphError
 
 __all__ = ["Graph"]
@@ -493,3 +494,53 @@ def _dedupe(u: np.ndarray, v: np.ndarray, w: np.ndarray, directed: bool, labels:
         )
     keep = np.concatenate([[True], ~same])
     return u[keep], v[keep], w[keep]
+
+
+# ----------------------------------------------------------------------------- one-pass checks of a CSR
+@njit(cache=True, nogil=True)
+def csr_scan(indptr, indices, data):
+    """One pass over a CSR: (first entry that is negative or NaN, or -1; rows strictly sorted, i.e. canonical
+    with no duplicates; number of diagonal entries). Replaces several whole-array numpy passes; the loops
+    count without branching (they vectorise)."""
+    n = indptr.shape[0] - 1
+    unsorted = 0
+    diagonal = 0
+    for u in range(n):
+        a = indptr[u]
+        b = indptr[u + 1]
+        for e in range(a, b):
+            diagonal += indices[e] == u
+        for e in range(a + 1, b):
+            unsorted += indices[e] <= indices[e - 1]
+    bad = 0
+    for e in range(data.shape[0]):
+        bad += not data[e] >= 0.0  # NaN too
+    first = -1
+    if bad:
+        for e in range(data.shape[0]):
+            if not data[e] >= 0.0:
+                first = e
+                break
+    return first, unsorted == 0, diagonal
+
+
+@njit(cache=True, nogil=True)
+def csr_symmetric(indptr, indices, data):
+    """Whether a canonical CSR (sorted rows, no duplicates, no diagonal) equals its transpose, without
+    building it. Rows are read in order, so the mirrors ``(v, u)`` of the entries above the diagonal are
+    asked for in increasing ``u`` within each row ``v``: a cursor per row must meet them one after the other
+    (a merge, no search), with equal values; and each row's entries below the diagonal must all be met."""
+    n = indptr.shape[0] - 1
+    cur = indptr[:-1].copy()
+    for u in range(n):
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            if v < u:
+                if cur[u] <= e:  # an entry below the diagonal that no mirror met
+                    return False
+                continue
+            c = cur[v]
+            if c == indptr[v + 1] or indices[c] != u or data[c] != data[e]:
+                return False
+            cur[v] = c + 1
+    return True
