@@ -148,3 +148,31 @@ def test_errors_are_networkxs():
     neg.add_edge(0, 1, weight=-1)
     with pytest.raises(NotImplementedError, match="weights >= 0"):
         backend.single_source_dijkstra(BiasedMinGraph(neg), 0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(weighted_graphs(), st.sampled_from(["str", "shuffled", "range"]), st.sampled_from([None, 1.5]), st.data())
+def test_labels_and_order_of_the_lengths(G, labels, cutoff, data):
+    """Nodes that are not 0 .. n-1 in order (labels, ints in another order) go through the label dict, the
+    others are their own ids; either way the lengths are networkx's, nearest first."""
+    n = len(G)
+    if labels == "str":
+        G = nx.relabel_nodes(G, {k: f"n{k}" for k in range(n)})
+    elif labels == "shuffled":
+        perm = data.draw(st.permutations(range(n)))
+        H = G.__class__()
+        H.add_nodes_from(perm)
+        H.add_edges_from(G.edges(data=True))
+        G = H
+    s = data.draw(st.sampled_from(list(G)))
+    got = backend.single_source_dijkstra_path_length(BiasedMinGraph(G), s, cutoff=cutoff)
+    assert got == pytest.approx(nx.single_source_dijkstra_path_length(G, s, cutoff=cutoff))
+    assert list(got.values()) == sorted(got.values()) and set(map(type, got)) == set(map(type, G))
+    t = data.draw(st.sampled_from(list(G)))
+    try:
+        want = nx.dijkstra_path_length(G, s, t)
+    except nx.NetworkXNoPath:
+        with pytest.raises(nx.NetworkXNoPath):
+            backend.dijkstra_path_length(BiasedMinGraph(G), s, t)
+    else:
+        assert backend.dijkstra_path_length(BiasedMinGraph(G), s, t) == pytest.approx(want)

@@ -48,17 +48,19 @@ class FromSources:
             self._rows = np.repeat(np.arange(self.n), np.diff(self.A.indptr))
         return self._rows
 
-    def search(self, sources: np.ndarray, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
-        """(distances from the nearest of ``sources``, predecessors) by one exact forward search that stops at
-        ``limit`` (inf beyond it). Predecessors are int32, -9999 at the sources and unreached nodes: the node
-        each was reached from, with ``d[v] == d[pred[v]] + w`` exactly and no cycle (see :meth:`Engine.expand`)."""
+    def search(self, sources: np.ndarray, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distances from the nearest of ``sources``, predecessors, reached nodes nearest first) by one exact
+        forward search that stops at ``limit`` (inf beyond it). Predecessors are int32, -9999 at the sources
+        and unreached nodes: the node each was reached from, with ``d[v] == d[pred[v]] + w`` exactly and no
+        cycle (see :meth:`Engine.expand`)."""
         if sources.size == 0:
-            return np.full(self.n, np.inf), np.full(self.n, NO_PREDECESSOR, dtype=np.int32)
+            none = np.full(self.n, NO_PREDECESSOR, dtype=np.int32)
+            return np.full(self.n, np.inf), none, np.empty(0, dtype=np.int64)
         engine = get_engine("numba")
         engine.check("expand", self.graph)
-        d, pred = engine.expand(self.graph, sources, limit=limit)
+        d, pred, order = engine.expand(self.graph, sources, limit=limit)
         pred[pred < 0] = NO_PREDECESSOR
-        return d, pred
+        return d, pred, order
 
     def distances(self, sources: np.ndarray, limit: float = np.inf) -> np.ndarray:
         """Distances from the nearest of ``sources`` (ids), inf past ``limit``, by the exact forward search."""

@@ -203,14 +203,14 @@ def dijkstra(csgraph: Any, directed: bool = True, indices: Any = None, return_pr
     idx, lead = _indices(indices, g.n)
     lim = _limit(limit)
     if min_only:
-        d, pred = g.search(idx, lim)
+        d, pred, _order = g.search(idx, lim)
         if not return_predecessors:
             return d
         return d, pred, g.nearest_source(d, pred)
     dist = np.empty((idx.size, g.n))
     pred = np.empty((idx.size, g.n), dtype=np.int32)
     for k in range(idx.size):
-        dist[k], pred[k] = g.search(idx[k : k + 1], lim)  # the tree comes from the same search
+        dist[k], pred[k], _order = g.search(idx[k : k + 1], lim)  # the tree comes from the same search
     shape = lead + (g.n,)
     if return_predecessors:
         return dist.reshape(shape), pred.reshape(shape)

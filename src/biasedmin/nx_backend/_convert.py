@@ -11,7 +11,7 @@ predecessor of its node, as in networkx).
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable
-from itertools import chain
+from itertools import chain, compress
 from operator import methodcaller
 from typing import Any
 
@@ -24,13 +24,37 @@ __all__ = ["BiasedMinGraph", "Prepared", "prepared", "convert_from_nx", "convert
 
 
 class Prepared:
-    """One weighting of a graph: node order, the forward adjacency and its solver (and the reversed one)."""
+    """One weighting of a graph: node order, the forward adjacency and its solver (and the reversed one).
 
-    def __init__(self, nodes: list, index: dict, A: sp.csr_array, symmetric: bool) -> None:
-        self.nodes, self.index, self.A = nodes, index, A
-        self.node_array = np.fromiter(nodes, dtype=object, count=len(nodes))  # fancy-indexed into dict keys
+    ``ranged``: the nodes are the ints ``0 .. n-1`` in order (a graph from ``from_scipy_sparse_array``,
+    ``convert_node_labels_to_integers``, ...), so a node is its own id and no label dict is needed.
+    """
+
+    def __init__(self, nodes: list, A: sp.csr_array, symmetric: bool, ranged: bool = False) -> None:
+        self.nodes, self.A, self.ranged = nodes, A, ranged
+        self._index: dict | None = None
+        self._node_array: np.ndarray | None = None
         self.forward = FromSources(A, directed=True, symmetric=symmetric)
         self._backward: FromSources | None = self.forward if symmetric else None
+        self.last: tuple = (None, None)  # (distances, settle order) of the latest search: lengths' order
+
+    @property
+    def index(self) -> dict:
+        """{node: id}, built on first use."""
+        if self._index is None:
+            self._index = {v: k for k, v in enumerate(self.nodes)}
+        return self._index
+
+    @property
+    def node_array(self) -> np.ndarray:
+        """The nodes as an object array (fancy-indexed into dict keys), built on first use."""
+        if self._node_array is None:
+            self._node_array = np.fromiter(self.nodes, dtype=object, count=len(self.nodes))
+        return self._node_array
+
+    def labels(self, ids: np.ndarray) -> list:
+        """The nodes of ``ids`` as a list (the ids themselves on a ranged graph: they are its nodes)."""
+        return ids.tolist() if self.ranged else self.node_array[ids].tolist()
 
     @property
     def backward(self) -> FromSources:
@@ -41,7 +65,24 @@ class Prepared:
             self._backward = FromSources(t, directed=True)
         return self._backward
 
+    def id_of(self, node: Any) -> int | None:
+        """The id of ``node``, None when it is not a node."""
+        if self.ranged:
+            try:
+                k = int(node)
+            except (TypeError, ValueError, OverflowError):
+                return None
+            return k if 0 <= k < len(self.nodes) and self.nodes[k] == node else None
+        try:
+            return self.index.get(node)
+        except TypeError:  # unhashable: not a node
+            return None
+
     def ids(self, nodes: list) -> np.ndarray:
+        if self.ranged:  # a node equal to k (an int, a numpy int, 3.0 for 3) is node k
+            ks = [self.id_of(v) for v in nodes]
+            if None not in ks:
+                return np.array(ks, dtype=np.int64)
         return np.fromiter((self.index[v] for v in nodes), dtype=np.int64, count=len(nodes))
 
 
@@ -90,45 +131,60 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
         return bg._prepared[weight]
     G = bg.G
     nodes = list(G)
-    index = {v: k for k, v in enumerate(nodes)}
+    n = len(nodes)
+    # nodes 0 .. n-1 in order: a neighbour key is its own id (no label dict to build or probe)
+    ranged = set(map(type, nodes)) == {int} and nodes == list(range(n))
+    index = None if ranged else {x: k for k, x in enumerate(nodes)}
     u, v, w = _edges(G, index, weight)
     bad = ~np.isfinite(w) | (w < 0)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         raise NotImplementedError(f"edge ({nodes[u[k]]!r}, {nodes[v[k]]!r}) has weight {w[k]}; the biasedmin "
                                   "backend needs finite weights >= 0")
-    # one entry per (tail, head) already: networkx keeps a node's neighbours in one dict (a MultiGraph's
-    # parallel edges in one keyed dict, reduced above), and the tails come in node order
-    n = len(nodes)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
-    A = sp.csr_array((w, v.astype(np.int32), indptr), shape=(n, n))
+    # one entry per (tail, head): networkx keeps a node's neighbours in one dict (a MultiGraph's parallel
+    # edges in one keyed dict, reduced in _edges)
+    if u.size and np.any(u[1:] < u[:-1]):  # the undirected halves (see _edges): a counting sort by tail
+        A = sp.csr_array((w, (u, v)), shape=(n, n))
+        A.indices = A.indices.astype(np.int32, copy=False)
+    else:
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
+        A = sp.csr_array((w, v.astype(np.int32), indptr), shape=(n, n))
     # an undirected graph read by attribute name is symmetric (both directions share one data dict)
     symmetric = not G.is_directed() and not callable(weight)
-    prep = Prepared(nodes, index, A, symmetric)
+    prep = Prepared(nodes, A, symmetric, ranged)
+    prep._index = index
     if cacheable:
         bg._prepared[weight] = prep
     return prep
 
 
-def _edges(G: Any, index: dict, weight: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out."""
+def _edges(G: Any, index: dict | None, weight: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out. ``index``:
+    {node: id}, None when the nodes are their own ids."""
     if callable(weight):
-        return _edges_asked(G, index, weight)
-    # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, map, operator):
-    # no Python step per edge except the attribute read. A MultiGraph's pair takes its smallest edge.
+        return _edges_asked(G, index if index is not None else {k: k for k in range(len(G))}, weight)
+    # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, compress, map,
+    # operator): no Python step per edge. What dominates is reading networkx's scattered dicts, so each
+    # is read once: the neighbour keys, then (undirected) the data dict of one direction of each edge only.
     adj = G._adj
     degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
     u = np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
-    v = np.fromiter(map(index.__getitem__, chain.from_iterable(adj.values())), dtype=np.int64, count=u.size)
+    keys = chain.from_iterable(adj.values())
+    v = np.fromiter(keys if index is None else map(index.__getitem__, keys), dtype=np.int64, count=u.size)
     if weight is None:
         return u, v, np.ones(u.size)
     datas = chain.from_iterable(map(dict.values, adj.values()))
     if G.is_multigraph():
-        ws = [min(e.get(weight, 1) for e in keyed.values()) for keyed in datas]
-    else:
-        ws = list(map(methodcaller("get", weight, 1), datas))
-    return u, v, _floats(ws)
+        return u, v, _floats([min(e.get(weight, 1) for e in keyed.values()) for keyed in datas])
+    if G.is_directed():
+        return u, v, _floats(list(map(methodcaller("get", weight, 1), datas)))
+    # undirected: G[a][b] is G[b][a] (one dict), so the entries a < b (and self loops) carry every weight
+    half = v >= u
+    wh = _floats(list(map(methodcaller("get", weight, 1), compress(datas, half))))
+    uh, vh = u[half], v[half]
+    pair = uh != vh  # mirrored; a self loop is listed once
+    return (np.concatenate([uh, vh[pair]]), np.concatenate([vh, uh[pair]]), np.concatenate([wh, wh[pair]]))
 
 
 def _edges_asked(G: Any, index: dict, fn: Callable[[Any, Any, dict], Any]) -> tuple:

@@ -23,16 +23,22 @@ def solve_from(bg: BiasedMinGraph, sources: list, weight: Any, cutoff: Any = Non
     prep = prepared(bg, weight)
     fs = prep.backward if backward else prep.forward
     ids = prep.ids(sources)
-    d = fs.distances(ids, np.inf if cutoff is None else float(cutoff))
+    d, _pred, order = fs.search(ids, np.inf if cutoff is None else float(cutoff))
+    prep.last = (d, order)
     return prep, fs, ids, d
 
 
 def lengths(prep: Prepared, d: np.ndarray, integer: bool = False) -> dict:
-    """{node: distance} of the reached nodes, nearest first (ties in node order), as networkx returns them."""
-    reached = np.flatnonzero(np.isfinite(d))
-    reached = reached[np.argsort(d[reached], kind="stable")]
+    """{node: distance} of the reached nodes, nearest first, as networkx returns them: in the order the
+    search settled them (no sort), or by a stable sort of the distances when ``d`` is not the latest search's."""
+    last_d, order = prep.last
+    if last_d is d:
+        reached = order
+    else:
+        reached = np.flatnonzero(np.isfinite(d))
+        reached = reached[np.argsort(d[reached], kind="stable")]
     values = d[reached].astype(np.int64) if integer else d[reached]
-    return dict(zip(prep.node_array[reached].tolist(), values.tolist(), strict=True))
+    return dict(zip(prep.labels(reached), values.tolist(), strict=True))
 
 
 def paths(prep: Prepared, fs: FromSources, d: np.ndarray, ids: np.ndarray) -> dict:

@@ -48,7 +48,7 @@ def bidirectional_shortest_path(G: BiasedMinGraph, source: Any, target: Any) -> 
     if source == target:
         return [source]
     prep, fs, ids, d = solve_from(G, [source], None)
-    if not np.isfinite(d[prep.index[target]]):
+    if not np.isfinite(d[prep.id_of(target)]):
         raise nx.NetworkXNoPath(f"No path between {source} and {target}.")
     return paths(prep, fs, d, ids)[target]
 

@@ -40,7 +40,7 @@ def multi_source_dijkstra(G: BiasedMinGraph, sources: Any, target: Any = None, c
     prep, fs, ids, d = solve_from(G, sources, weight, cutoff)
     if target is None:
         return lengths(prep, d), paths(prep, fs, d, ids)
-    k = prep.index.get(target)
+    k = prep.id_of(target)
     if k is None or not np.isfinite(d[k]):
         raise nx.NetworkXNoPath(f"No path to {target}.")
     return number(d[k]), paths(prep, fs, d, ids)[target]
@@ -80,7 +80,7 @@ def dijkstra_path_length(G: BiasedMinGraph, source: Any, target: Any, weight: An
     if source == target:
         return 0
     prep, _fs, _ids, d = solve_from(G, [source], weight)
-    k = prep.index.get(target)
+    k = prep.id_of(target)
     if k is None or not np.isfinite(d[k]):
         raise nx.NetworkXNoPath(f"Node {target} not reachable from {source}")
     return number(d[k])

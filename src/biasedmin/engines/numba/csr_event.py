@@ -107,7 +107,7 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
 
 
 @njit(cache=True, nogil=True)
-def csr_expand(x, pred, sources, indptr, indices, weights, limit):
+def csr_expand(x, pred, order, sources, indptr, indices, weights, limit):
     """Exact distances from ``sources`` along the edges of a forward CSR (row u lists u -> v), in place.
 
     ``x`` holds the sources' start values (0) and inf elsewhere on entry, ``pred`` -1 everywhere. On return
@@ -115,7 +115,8 @@ def csr_expand(x, pred, sources, indptr, indices, weights, limit):
     and ``pred[v]`` was settled before ``v`` was, so the predecessors form a forest (no cycle, zero-weight
     cycles included) rooted at the sources. The search stops at the first state popped above ``limit``:
     every state <= ``limit`` (and its predecessor) is then final; the caller turns the others into inf.
-    Returns the number of updates.
+    ``order`` receives the settled nodes in the order they settled (nondecreasing distance: networkx's
+    "nearest first" without a sort). Returns the number of nodes settled.
     """
     n = x.shape[0]
     pos = np.full(n, NEVER, dtype=np.uint32)
@@ -127,13 +128,15 @@ def csr_expand(x, pred, sources, indptr, indices, weights, limit):
         if pos[s] == NEVER:  # a source given twice is queued once
             heap_up(hk, hv, pos, size, x[s], np.uint32(s))
             size += one
-    updates = 0
+    settled = 0
     while size > 0:
         j = np.uint64(hv[0])
         d = hk[0]
         if d > limit:  # every key left is larger: nothing at or below the limit can change
             break
         pos[j] = SETTLED
+        order[settled] = j
+        settled += 1
         size -= one
         if size > 0:
             heap_down(hk, hv, pos, size)
@@ -145,6 +148,5 @@ def csr_expand(x, pred, sources, indptr, indices, weights, limit):
             size, u = heap_relax(x, hk, hv, pos, size, i, d + weights[e])
             if u:
                 pred[i] = pj
-                updates += 1
             e += one
-    return updates
+    return settled
