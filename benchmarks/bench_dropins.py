@@ -4,7 +4,8 @@
 Run from the repository root: ``python -m benchmarks.bench_dropins [--quick] [--repeat N]``. Answers are
 asserted equal (rtol 1e-9, same reachable set) before any time is printed. Every time includes what a user's
 call costs: input validation and conversion (csgraph), and for the backend's "first call" the conversion of
-the networkx graph; "cached" is a second call on the same graph (networkx keeps the converted graph).
+the networkx graph; "second" is the next call on the same graph (networkx keeps the converted graph; a big
+graph also gets its breadth-first numbering then), "cached" the median of the calls after it.
 numba compile time is kept out (one untimed warm-up call).
 """
 
@@ -89,14 +90,21 @@ def networkx_rows(quick: bool, repeat: int) -> list[dict]:
         t = time.perf_counter()
         got = nx.single_source_dijkstra_path_length(G, src, backend="biasedmin")  # converts and caches
         t_first = time.perf_counter() - t
-        t_cached, got = _median(lambda G=G, src=src: nx.single_source_dijkstra_path_length(G, src, backend="biasedmin"),
-                                repeat)
         order = list(want)
         _agree(np.array([got[v] for v in order]), np.array([want[v] for v in order]), name)
         assert set(got) == set(want), name
+
+        def cached(G=G, src=src):
+            return nx.single_source_dijkstra_path_length(G, src, backend="biasedmin")
+
+        # the second call on a big graph also builds its breadth-first numbering (once, kept on the graph)
+        t_second, _ = _median(cached, 1)
+        t_cached, got = _median(cached, repeat)
+        assert got == want or set(got) == set(want), name
         rows.append({"case": name, "call": "single_source_dijkstra_path_length", "networkx_ms": t_nx * 1e3,
-                     "backend_first_ms": t_first * 1e3, "backend_cached_ms": t_cached * 1e3,
-                     "x_networkx_first": t_nx / t_first, "x_networkx_cached": t_nx / t_cached})
+                     "backend_first_ms": t_first * 1e3, "second_ms": t_second * 1e3,
+                     "backend_cached_ms": t_cached * 1e3, "x_networkx_first": t_nx / t_first,
+                     "x_networkx_cached": t_nx / t_cached})
     return rows
 
 
@@ -113,9 +121,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="smaller graphs (a minute)")
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
+    print(f"load average at start: {_load()}", flush=True)
     print(_table(csgraph_rows(args.quick, args.repeat)), end="\n\n", flush=True)
-    print(_table(networkx_rows(args.quick, max(1, args.repeat // 2))))
+    print(_table(networkx_rows(args.quick, max(3, args.repeat // 2))))
+    print(f"load average at end: {_load()}")
     return 0
+
+
+def _load() -> str:
+    try:
+        return " ".join(open("/proc/loadavg").read().split()[:3])
+    except OSError:
+        return "unknown"
 
 
 if __name__ == "__main__":

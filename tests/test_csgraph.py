@@ -202,3 +202,42 @@ def test_symmetry_pass_agrees_with_the_transpose(n, data):
     A.sort_indices()
     expect = np.array_equal(stored, stored.T) and np.array_equal(dense, dense.T)
     assert bool(csr_symmetric(A.indptr, A.indices, A.data)) == expect
+
+
+@pytest.mark.parametrize("n", [300, 1 << 18])  # the second size is renumbered breadth-first from its 2nd search
+def test_engine_expand_against_scipy(n):
+    """The engine operation under csgraph: forward distances equal scipy's (directed, zero-weight cycles),
+    every predecessor closes its distance exactly and settled before its node (so no cycle), the settle order
+    is nondecreasing, the limit cuts; on a big graph the renumbered searches give the same answers."""
+    from biasedmin.engines import get_engine
+
+    rng = np.random.default_rng(n)
+    m = 3 * n
+    u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+    w = rng.choice([0.0, 0.25, 1.0, 2.5], m)
+    _, first = np.unique(u * n + v, return_index=True)  # one weight per pair
+    keep = first[u[first] != v[first]]
+    g = bm.Graph.from_edges(u[keep], v[keep], w[keep], n_nodes=n, directed=True)
+    A = g.to_scipy()
+    has = sp.csr_array((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+    eng = get_engine("numba")
+    assert eng.can_run("expand", g) is True and "Graph" in eng.can_run("expand", bm.GridMap(np.ones((2, 2), bool)))
+    src = np.array([0, n // 2])
+    ref = scg.dijkstra(A, indices=src, min_only=True)
+    first = None
+    for _ in range(3):
+        d, pred, order = eng.expand(g, src)
+        assert_array_equal(d, ref)
+        first = d if first is None else first
+        assert_array_equal(d, first)
+        rank = np.full(n, -1)
+        rank[order] = np.arange(order.size)
+        assert np.array_equal(np.sort(order), np.flatnonzero(np.isfinite(d))) and np.all(np.diff(d[order]) >= 0)
+        kids = np.flatnonzero(pred >= 0)
+        assert set(np.flatnonzero(np.isfinite(d) & (pred < 0))) == set(src.tolist())
+        p = pred[kids]
+        assert np.all(has[p, kids] == 1) and np.all(d[p] + A[p, kids] == d[kids]) and np.all(rank[p] < rank[kids])
+    lim = float(np.median(ref[np.isfinite(ref)]))
+    d, pred, _ = eng.expand(g, src, limit=lim, predecessors=False)
+    assert pred is None
+    assert_array_equal(d, np.where(ref <= lim, ref, np.inf))

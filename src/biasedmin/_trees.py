@@ -48,23 +48,25 @@ class FromSources:
             self._rows = np.repeat(np.arange(self.n), np.diff(self.A.indptr))
         return self._rows
 
-    def search(self, sources: np.ndarray, limit: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def search(self, sources: np.ndarray, limit: float = np.inf,
+               predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
         """(distances from the nearest of ``sources``, predecessors, reached nodes nearest first) by one exact
         forward search that stops at ``limit`` (inf beyond it). Predecessors are int32, -9999 at the sources
         and unreached nodes: the node each was reached from, with ``d[v] == d[pred[v]] + w`` exactly and no
-        cycle (see :meth:`Engine.expand`)."""
+        cycle (see :meth:`Engine.expand`); None with ``predecessors=False``."""
         if sources.size == 0:
-            none = np.full(self.n, NO_PREDECESSOR, dtype=np.int32)
+            none = np.full(self.n, NO_PREDECESSOR, dtype=np.int32) if predecessors else None
             return np.full(self.n, np.inf), none, np.empty(0, dtype=np.int64)
         engine = get_engine("numba")
         engine.check("expand", self.graph)
-        d, pred, order = engine.expand(self.graph, sources, limit=limit)
-        pred[pred < 0] = NO_PREDECESSOR
+        d, pred, order = engine.expand(self.graph, sources, limit=limit, predecessors=predecessors)
+        if pred is not None:
+            pred[pred < 0] = NO_PREDECESSOR
         return d, pred, order
 
     def distances(self, sources: np.ndarray, limit: float = np.inf) -> np.ndarray:
         """Distances from the nearest of ``sources`` (ids), inf past ``limit``, by the exact forward search."""
-        return self.search(sources, limit)[0]
+        return self.search(sources, limit, predecessors=False)[0]
 
     def tight(self, d: np.ndarray) -> np.ndarray:
         """Mask of the stored edges on a shortest path: ``d[u] + w == d[v]`` with ``d[u]`` finite. Exact in

@@ -202,15 +202,18 @@ def dijkstra(csgraph: Any, directed: bool = True, indices: Any = None, return_pr
     g = FromSources(_as_csr(csgraph, bool(unweighted)), bool(directed))
     idx, lead = _indices(indices, g.n)
     lim = _limit(limit)
+    want = bool(return_predecessors)
     if min_only:
-        d, pred, _order = g.search(idx, lim)
-        if not return_predecessors:
+        d, pred, _order = g.search(idx, lim, want)
+        if not want:
             return d
         return d, pred, g.nearest_source(d, pred)
     dist = np.empty((idx.size, g.n))
-    pred = np.empty((idx.size, g.n), dtype=np.int32)
+    pred = np.empty((idx.size, g.n) if want else (0, 0), dtype=np.int32)
     for k in range(idx.size):
-        dist[k], pred[k], _order = g.search(idx[k : k + 1], lim)  # the tree comes from the same search
+        dist[k], p, _order = g.search(idx[k : k + 1], lim, want)  # the tree comes from the same search
+        if want:
+            pred[k] = p
     shape = lead + (g.n,)
     if return_predecessors:
         return dist.reshape(shape), pred.reshape(shape)

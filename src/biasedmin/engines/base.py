@@ -255,12 +255,12 @@ class Engine(abc.ABC):
         raise self._missing("hops")
 
     # -- the drop-ins' orientation (scipy.sparse.csgraph, networkx): from sources, along the edges
-    def expand(self, model: Any, sources: np.ndarray, *,
-               limit: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf,
+               predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
         """Exact distances from the nearest of ``sources`` (node ids) along the edges of a graph (row ``u``
         holds the edges ``u -> v``; BMC's own operations solve toward leaders, along the reversed edges),
         inf beyond ``limit``, with a shortest-path tree found in the same search: ``(d, pred, order)``.
         ``pred`` is int32, -1 at the sources and at unreached nodes, ``d[v] == d[pred[v]] + w`` exactly, and
         has no cycles (zero-weight cycles included); ``order`` lists the reached nodes by nondecreasing
-        distance (the order they settled)."""
+        distance (the order they settled). ``predecessors=False``: ``pred`` is None (not recorded)."""
         raise self._missing("expand")

@@ -23,7 +23,7 @@ def solve_from(bg: BiasedMinGraph, sources: list, weight: Any, cutoff: Any = Non
     prep = prepared(bg, weight)
     fs = prep.backward if backward else prep.forward
     ids = prep.ids(sources)
-    d, _pred, order = fs.search(ids, np.inf if cutoff is None else float(cutoff))
+    d, _pred, order = fs.search(ids, np.inf if cutoff is None else float(cutoff), predecessors=False)
     prep.last = (d, order)
     return prep, fs, ids, d
 

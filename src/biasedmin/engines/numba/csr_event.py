@@ -107,7 +107,7 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
 
 
 @njit(cache=True, nogil=True)
-def csr_expand(x, pred, order, sources, indptr, indices, weights, limit):
+def csr_expand(x, pred, order, sources, indptr, indices, weights, limit, want_pred):
     """Exact distances from ``sources`` along the edges of a forward CSR (row u lists u -> v), in place.
 
     ``x`` holds the sources' start values (0) and inf elsewhere on entry, ``pred`` -1 everywhere. On return
@@ -116,7 +116,8 @@ def csr_expand(x, pred, order, sources, indptr, indices, weights, limit):
     cycles included) rooted at the sources. The search stops at the first state popped above ``limit``:
     every state <= ``limit`` (and its predecessor) is then final; the caller turns the others into inf.
     ``order`` receives the settled nodes in the order they settled (nondecreasing distance: networkx's
-    "nearest first" without a sort). Returns the number of nodes settled.
+    "nearest first" without a sort). ``want_pred`` False leaves ``pred`` alone (it may then be a 1-entry
+    dummy): on a big graph its random writes cost a cache miss per update. Returns the number settled.
     """
     n = x.shape[0]
     pos = np.full(n, NEVER, dtype=np.uint32)
@@ -146,7 +147,7 @@ def csr_expand(x, pred, order, sources, indptr, indices, weights, limit):
         while e < end:
             i = np.uint64(indices[e])
             size, u = heap_relax(x, hk, hv, pos, size, i, d + weights[e])
-            if u:
+            if want_pred and u:
                 pred[i] = pj
             e += one
     return settled

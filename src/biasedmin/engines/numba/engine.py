@@ -274,17 +274,17 @@ class NumbaEngine(Engine):
         return CM.tight_hops(d, order, leaders, 1e-12, *topology(model))
 
 
-    def expand(self, model: Any, sources: np.ndarray, *,
-               limit: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf,
+               predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
         """One forward search (:func:`.csr_event.csr_expand`) on the graph's own rows: no reverse graph."""
-        return expand_states(model, sources, limit)
+        return expand_states(model, sources, limit, predecessors)
 
 
 _OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops", "expand")
 
 
-def expand_states(model: Graph, sources: np.ndarray,
-                  limit: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def expand_states(model: Graph, sources: np.ndarray, limit: float = np.inf,
+                  predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
     """(distances from ``sources``, predecessors, settle order) along ``model``'s edges; see
     :meth:`Engine.expand`. A big graph searched again is searched in breadth-first numbering (built on its
     second search and kept, as for the event method: see :mod:`.reorder`), the answers mapped back."""
@@ -298,22 +298,25 @@ def expand_states(model: Graph, sources: np.ndarray,
         src = inv[src]
     x = np.full(n, np.inf)
     x[src] = 0.0
-    pred = np.full(n, -1, dtype=np.int32)
+    pred = np.full(n if predecessors else 1, -1, dtype=np.int32)
     order = np.empty(n, dtype=np.int64)
-    order = order[: csr_expand(x, pred, order, src, ip, ix, w, float(limit))]
+    order = order[: csr_expand(x, pred, order, src, ip, ix, w, float(limit), bool(predecessors))]
     if inv is not None:
         old = model._engine_cache.get("expand_old")
         if old is None:  # new number -> old number, once per graph
             old = np.empty(n, dtype=np.int64)
             old[inv] = np.arange(n)
             model._engine_cache["expand_old"] = old
-        pl = pred[inv]
-        x, pred, order = x[inv], np.where(pl >= 0, old[np.maximum(pl, 0)], -1).astype(np.int32), old[order]
+        if predecessors:
+            pl = pred[inv]
+            pred = np.where(pl >= 0, old[np.maximum(pl, 0)], -1).astype(np.int32)
+        x, order = x[inv], old[order]
     if limit < np.inf:
         beyond = x > limit  # still tentative where the search stopped
         x[beyond] = np.inf
-        pred[beyond] = -1
-    return x, pred, order
+        if predecessors:
+            pred[beyond] = -1
+    return x, (pred if predecessors else None), order
 
 
 def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:
