@@ -241,3 +241,35 @@ def test_engine_expand_against_scipy(n):
     d, pred, _ = eng.expand(g, src, limit=lim, predecessors=False)
     assert pred is None
     assert_array_equal(d, np.where(ref <= lim, ref, np.inf))
+
+
+@settings(max_examples=150, deadline=None)
+@given(graphs(), st.booleans())
+def test_from_scipy_fast_path_builds_the_general_paths_graph(case, symmetric):
+    """Graph.from_scipy takes a canonical CSR as it is (compiled checks, no edge-list sort): the same arrays
+    as the general path's, and the same errors (which only the general path raises)."""
+    from biasedmin import graph as G
+
+    A, directed = case
+    if symmetric:
+        A = A.maximum(A.T).tocsr()  # structurally and numerically symmetric
+    fast = G._canonical_csr(A, directed)
+    try:
+        u, v, w, n, _ = G._matrix_edges(A, 0.0, True, True)
+        G._check_edges(u, v, w, n)
+        slow = bm.Graph._build(u, v, w, n, directed)
+    except bm.GraphError:
+        assert fast is None
+        return
+    got = bm.Graph.from_scipy(A, directed=directed)
+    for a, b in ((got.indptr, slow.indptr), (got.indices, slow.indices), (got.weights, slow.weights)):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    coo = A.tocoo()
+    mirror = sp.csr_array((coo.data, (coo.col, coo.row)), shape=A.shape)
+    same = (A != mirror).nnz == 0 and np.array_equal(_stored(A), _stored(mirror))  # values and structure
+    if not np.any(coo.row == coo.col) and (directed or same):
+        assert fast is not None  # the fast path was taken
+
+
+def _stored(A):
+    return sp.csr_array((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape).toarray() > 0

@@ -164,6 +164,9 @@ class Graph:
         >>> bm.Graph.from_scipy(np.array([[0, 2.0, np.inf], [2.0, 0, 1.0], [np.inf, 1.0, 0]])).n_edges
         2
         """
+        fast = _canonical_csr(A, directed)
+        if fast is not None:
+            return cls(fast.indptr, fast.indices, fast.data, directed)
         u, v, w, n, _explicit = _matrix_edges(A, null_value, nan_null, infinity_null)
         _check_edges(u, v, w, n)
         return cls._build(u, v, w, n, directed)
@@ -331,6 +334,27 @@ def _require_nodes(n_nodes: int) -> None:
 
     # indptr (int64) + states, parents and work arrays of a solve: ~32 bytes per node
     require(32.0 * n_nodes, f"a graph of {n_nodes:,} nodes (largest node id {n_nodes - 1})", GraphError)
+
+
+def _canonical_csr(A: Any, directed: bool) -> sp.csr_array | None:
+    """A sparse adjacency that is already what :meth:`Graph._build` would make of it (duplicates summed, no
+    diagonal, finite weights >= 0, symmetric when undirected): its CSR, checked in compiled passes instead of
+    the edge-list sort. None sends anything else (and every error) down the general path."""
+    if not sp.issparse(A) or len(A.shape) != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        return None
+    try:
+        B = sp.csr_array(A, dtype=np.float64, copy=True)
+    except (TypeError, ValueError):
+        return None
+    B.sum_duplicates()  # scipy's rule; the rows come out sorted
+    bad, canonical, diagonal = csr_scan(B.indptr, B.indices, B.data)
+    if bad >= 0 or not canonical or diagonal or not np.isfinite(B.data).all():
+        return None
+    if B.indices.dtype != np.int32:
+        B.indices = B.indices.astype(np.int32)
+    if not directed and not csr_symmetric(B.indptr, B.indices, B.data):
+        return None  # mirrored (or refused) by the general path
+    return B
 
 
 def _matrix_edges(A: Any, null_value: float | None, nan_null: bool, infinity_null: bool) -> tuple:
