@@ -2,7 +2,8 @@
 ``scipy.sparse.csgraph`` and the ``biasedmin`` networkx backend against networkx itself.
 
 Run from the repository root: ``python -m benchmarks.bench_dropins [--quick] [--repeat N]``. Answers are
-asserted equal (rtol 1e-9, same reachable set) before any time is printed. Every time includes what a user's
+asserted equal (rtol 1e-9, same reachable set) before any time is printed; each pair of peers runs
+alternately and the medians are compared (a passing load hits both). Every time includes what a user's
 call costs: input validation and conversion (csgraph), and for the backend's "first call" the conversion of
 the networkx graph; "second" is the next call on the same graph (networkx keeps the converted graph; a big
 graph also gets its breadth-first numbering then), "cached" the median of the calls after it.
@@ -33,6 +34,19 @@ def _median(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return float(np.median(times)), out
 
 
+def _paired(ours: Callable[[], Any], theirs: Callable[[], Any], repeat: int) -> tuple[float, Any, float, Any]:
+    """Median times of ``ours`` and ``theirs`` run alternately (a load that comes and goes hits both alike)."""
+    ta, tb, a, b = [], [], None, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        a = ours()
+        ta.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        b = theirs()
+        tb.append(time.perf_counter() - t)
+    return float(np.median(ta)), a, float(np.median(tb)), b
+
+
 def _agree(a: np.ndarray, b: np.ndarray, what: str) -> None:
     fa, fb = np.isfinite(a), np.isfinite(b)
     assert np.array_equal(fa, fb), f"{what}: reachable sets differ"
@@ -54,8 +68,7 @@ def csgraph_rows(quick: bool, repeat: int) -> list[dict]:
                     return scipy_dijkstra(A, directed=directed, indices=0, return_predecessors=preds)
 
                 ours()  # warm-up: numba kernels loaded from the cache
-                t_ours, d_ours = _median(ours, repeat)
-                t_sp, d_sp = _median(theirs, repeat)
+                t_ours, d_ours, t_sp, d_sp = _paired(ours, theirs, repeat)
                 _agree(d_ours[0] if preds else d_ours, d_sp[0] if preds else d_sp, name)
                 rows.append({"case": name.replace("+0", ""), "call": f"dijkstra(directed={directed}"
                              + (", return_predecessors=True)" if preds else ")"),
@@ -84,12 +97,13 @@ def networkx_rows(quick: bool, repeat: int) -> list[dict]:
     for name, make in cases:
         G = make()
         src = next(iter(G))
-        t = time.perf_counter()
-        want = nx.single_source_dijkstra_path_length(G, src)
-        t_nx = time.perf_counter() - t
-        t = time.perf_counter()
-        got = nx.single_source_dijkstra_path_length(G, src, backend="biasedmin")  # converts and caches
-        t_first = time.perf_counter() - t
+
+        def first(G=G, src=src):
+            G.__networkx_cache__.clear()  # the conversion again
+            return nx.single_source_dijkstra_path_length(G, src, backend="biasedmin")  # converts and caches
+
+        t_first, got, t_nx, want = _paired(first, lambda G=G, src=src: nx.single_source_dijkstra_path_length(G, src),
+                                           repeat)
         order = list(want)
         _agree(np.array([got[v] for v in order]), np.array([want[v] for v in order]), name)
         assert set(got) == set(want), name
@@ -123,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     print(f"load average at start: {_load()}", flush=True)
     print(_table(csgraph_rows(args.quick, args.repeat)), end="\n\n", flush=True)
-    print(_table(networkx_rows(args.quick, max(3, args.repeat // 2))))
+    print(_table(networkx_rows(args.quick, 3)))
     print(f"load average at end: {_load()}")
     return 0
 
