@@ -153,3 +153,123 @@ def test_explicit_zero_sentinel_node():
     assert_array_equal(ours.dijkstra(A, indices=3), scg.dijkstra(A, indices=3))
     assert_array_equal(ours.dijkstra(A, indices=3), [0.0, 1.0, 0.0, 0.0])
     assert_array_equal(ours.dijkstra(A, indices=[0, 2], min_only=True), [0.0, 1.0, 0.0, np.inf])
+
+
+@settings(max_examples=120, deadline=None)
+@given(graphs(), st.data())
+def test_non_canonical_csr_is_summed_and_never_written(case, data):
+    """A CSR with unsorted rows, duplicate entries and diagonal entries, built from its raw arrays (nothing
+    canonicalises it): the one-pass scan sends it down the copying path; the caller's arrays stay as they
+    were, writable."""
+    A, directed = case
+    n = A.shape[0]
+    coo = A.tocoo()
+    perm = np.array(data.draw(st.permutations(range(coo.nnz))), dtype=np.int64)
+    extra = data.draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1),
+                                         st.sampled_from([0.0, 0.5, 2.0])), max_size=4))
+    u = np.concatenate([coo.row[perm], [e[0] for e in extra]]).astype(np.int64)
+    v = np.concatenate([coo.col[perm], [e[1] for e in extra]]).astype(np.int64)
+    w = np.concatenate([coo.data[perm], [e[2] for e in extra]])
+    order = np.argsort(u, kind="stable")  # rows grouped, columns left unsorted within them
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(u, minlength=n))]).astype(np.int32)
+    raw = sp.csr_array((w[order], v[order].astype(np.int32), indptr), shape=(n, n))
+    before = (raw.data.copy(), raw.indices.copy(), raw.indptr.copy())
+    canon = raw.copy()
+    canon.sum_duplicates()
+    idx = data.draw(st.integers(0, n - 1))
+    d, pred = ours.dijkstra(raw, directed=directed, indices=idx, return_predecessors=True)
+    assert_allclose(d, scg.dijkstra(canon, directed=directed, indices=idx), rtol=1e-12, atol=0)
+    _check_tree(canon, directed, d, pred, {idx})
+    for arr, old in zip((raw.data, raw.indices, raw.indptr), before, strict=True):
+        assert np.array_equal(arr, old) and arr.flags.writeable
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 9), st.data())
+def test_symmetry_pass_agrees_with_the_transpose(n, data):
+    from biasedmin.graph import csr_symmetric
+
+    dense = np.array(data.draw(st.lists(st.sampled_from([0.0, 0.0, 1.0, 2.0]), min_size=n * n,
+                                        max_size=n * n))).reshape(n, n)
+    np.fill_diagonal(dense, 0)
+    if data.draw(st.booleans()):
+        dense = np.maximum(dense, dense.T)  # symmetric half the time
+    stored = dense > 0
+    if data.draw(st.booleans()) and n > 1:  # a stored zero: symmetric only with its mirror stored too
+        stored[0, 1] = True
+    u, v = np.nonzero(stored)
+    A = sp.csr_array((dense[u, v], (u, v)), shape=(n, n))
+    A.sort_indices()
+    expect = np.array_equal(stored, stored.T) and np.array_equal(dense, dense.T)
+    assert bool(csr_symmetric(A.indptr, A.indices, A.data)) == expect
+
+
+@pytest.mark.parametrize("n", [300, 1 << 18])  # the second size is renumbered breadth-first from its 2nd search
+def test_engine_expand_against_scipy(n):
+    """The engine operation under csgraph: forward distances equal scipy's (directed, zero-weight cycles),
+    every predecessor closes its distance exactly and settled before its node (so no cycle), the settle order
+    is nondecreasing, the limit cuts; on a big graph the renumbered searches give the same answers."""
+    from biasedmin.engines import get_engine
+
+    rng = np.random.default_rng(n)
+    m = 3 * n
+    u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+    w = rng.choice([0.0, 0.25, 1.0, 2.5], m)
+    _, first = np.unique(u * n + v, return_index=True)  # one weight per pair
+    keep = first[u[first] != v[first]]
+    g = bm.Graph.from_edges(u[keep], v[keep], w[keep], n_nodes=n, directed=True)
+    A = g.to_scipy()
+    has = sp.csr_array((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+    eng = get_engine("numba")
+    assert eng.can_run("expand", g) is True and "Graph" in eng.can_run("expand", bm.GridMap(np.ones((2, 2), bool)))
+    src = np.array([0, n // 2])
+    ref = scg.dijkstra(A, indices=src, min_only=True)
+    first = None
+    for _ in range(3):
+        d, pred, order = eng.expand(g, src)
+        assert_array_equal(d, ref)
+        first = d if first is None else first
+        assert_array_equal(d, first)
+        rank = np.full(n, -1)
+        rank[order] = np.arange(order.size)
+        assert np.array_equal(np.sort(order), np.flatnonzero(np.isfinite(d))) and np.all(np.diff(d[order]) >= 0)
+        kids = np.flatnonzero(pred >= 0)
+        assert set(np.flatnonzero(np.isfinite(d) & (pred < 0))) == set(src.tolist())
+        p = pred[kids]
+        assert np.all(has[p, kids] == 1) and np.all(d[p] + A[p, kids] == d[kids]) and np.all(rank[p] < rank[kids])
+    lim = float(np.median(ref[np.isfinite(ref)]))
+    d, pred, _ = eng.expand(g, src, limit=lim, predecessors=False)
+    assert pred is None
+    assert_array_equal(d, np.where(ref <= lim, ref, np.inf))
+
+
+@settings(max_examples=150, deadline=None)
+@given(graphs(), st.booleans())
+def test_from_scipy_fast_path_builds_the_general_paths_graph(case, symmetric):
+    """Graph.from_scipy takes a canonical CSR as it is (compiled checks, no edge-list sort): the same arrays
+    as the general path's, and the same errors (which only the general path raises)."""
+    from biasedmin import graph as G
+
+    A, directed = case
+    if symmetric:
+        A = A.maximum(A.T).tocsr()  # structurally and numerically symmetric
+    fast = G._canonical_csr(A, directed)
+    try:
+        u, v, w, n, _ = G._matrix_edges(A, 0.0, True, True)
+        G._check_edges(u, v, w, n)
+        slow = bm.Graph._build(u, v, w, n, directed)
+    except bm.GraphError:
+        assert fast is None
+        return
+    got = bm.Graph.from_scipy(A, directed=directed)
+    for a, b in ((got.indptr, slow.indptr), (got.indices, slow.indices), (got.weights, slow.weights)):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    coo = A.tocoo()
+    mirror = sp.csr_array((coo.data, (coo.col, coo.row)), shape=A.shape)
+    same = (A != mirror).nnz == 0 and np.array_equal(_stored(A), _stored(mirror))  # values and structure
+    if not np.any(coo.row == coo.col) and (directed or same):
+        assert fast is not None  # the fast path was taken
+
+
+def _stored(A):
+    return sp.csr_array((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape).toarray() > 0

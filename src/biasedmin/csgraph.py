@@ -10,6 +10,9 @@ with scipy's signatures, input rules, output shapes and dtypes:
 - distances are float64 of shape ``(len(indices), N)`` (``(N,)`` for a scalar index, ``indices.shape + (N,)``
   for an array), predecessors int32 with -9999 for "none", ``min_only=True`` gives 1-D outputs (and the
   nearest source of each node with ``return_sources``);
+- predecessors come from the search itself (the node each was reached from: exact, ``d[p] + w == d[v]``
+  in floating point, and never a cycle, zero-weight cycles included); directed input is searched along its
+  own rows, without a transpose;
 - negative weights are refused with :class:`NegativeWeightError` (a ``ValueError``), which names scipy's
   ``bellman_ford`` and ``johnson``: BMC's equilibrium is a shortest-path distance only for ``w_ij >= 0``.
 
@@ -38,6 +41,7 @@ from scipy.sparse.csgraph import csgraph_from_dense, csgraph_from_masked
 
 from ._trees import NO_PREDECESSOR, FromSources
 from .errors import DestinationError, GraphError, ParameterError
+from .graph import csr_scan
 
 __all__ = ["dijkstra", "shortest_path", "NegativeWeightError", "NO_PREDECESSOR"]
 
@@ -60,10 +64,13 @@ class NegativeWeightError(GraphError):
 
 
 def _as_csr(csgraph: Any, unweighted: bool) -> sp.csr_array:
-    """scipy's ``validate_graph`` rules: any accepted input as a float64 CSR without the diagonal."""
+    """scipy's ``validate_graph`` rules: any accepted input as a float64 CSR without the diagonal.
+
+    A float64 CSR is read where it lies (its arrays are shared, never written to) and checked in one compiled
+    pass (:func:`~biasedmin.graph.csr_scan`); a copy is made only where something must change (duplicates
+    to sum, unsorted rows, the diagonal, unit weights)."""
     if sp.issparse(csgraph):
-        A = sp.csr_array(csgraph, dtype=np.float64, copy=True)  # tocsr sums duplicates; a copy is never shared
-        A.sum_duplicates()
+        A = sp.csr_array(csgraph, dtype=np.float64)  # a new object; a float64 CSR's arrays are shared
     else:
         if isinstance(csgraph, np.ma.MaskedArray):
             _square(csgraph.shape)
@@ -74,11 +81,20 @@ def _as_csr(csgraph: Any, unweighted: bool) -> sp.csr_array:
             _square(dense.shape)
             A = sp.csr_array(csgraph_from_dense(dense, null_value=0, infinity_null=True, nan_null=True))
     _square(A.shape)
+    bad, canonical, diagonal = csr_scan(A.indptr, A.indices, A.data)
+    if not canonical:
+        A = A.copy()  # sum_duplicates works in place
+        A.sum_duplicates()  # scipy's rule: duplicates add up (and the rows come out sorted)
+        bad, canonical, diagonal = csr_scan(A.indptr, A.indices, A.data)
     if unweighted:
-        A.data[:] = 1.0
-    _check_weights(A)  # before the diagonal goes: a negative self loop is a negative cycle
-    A = _without_diagonal(A)
-    A.indices = A.indices.astype(np.int32, copy=False)
+        A = sp.csr_array((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+        bad = -1
+    if bad >= 0:  # before the diagonal goes: a negative self loop is a negative cycle
+        _weight_error(A, int(bad))
+    if diagonal:
+        A = _without_diagonal(A)
+    if A.indices.dtype != np.int32:
+        A = sp.csr_array((A.data, A.indices.astype(np.int32), A.indptr), shape=A.shape)
     return A
 
 
@@ -98,19 +114,17 @@ def _square(shape: tuple) -> None:
         raise GraphError(f"csgraph must be a square (N, N) array or matrix, got shape {tuple(shape)}")
 
 
-def _check_weights(A: sp.csr_array) -> None:
+def _weight_error(A: sp.csr_array, k: int) -> None:
+    """Raise the error for stored entry ``k`` of ``A``, negative or NaN."""
     data = A.data
-    bad = np.flatnonzero(~(data >= 0))  # NaN too
-    if bad.size:
-        k = int(bad[0])
-        row = int(np.searchsorted(A.indptr, k, side="right") - 1)
-        if np.isnan(data[k]):
-            raise GraphError(f"csgraph entry ({row}, {int(A.indices[k])}) is NaN; a sparse entry is an edge and "
-                             "needs a weight >= 0")
-        raise NegativeWeightError(
-            f"csgraph entry ({row}, {int(A.indices[k])}) has the negative weight {data[k]}; biased "
-            "min-consensus (Dijkstra's order) needs weights >= 0: use scipy.sparse.csgraph.bellman_ford or "
-            "scipy.sparse.csgraph.johnson for negative weights")
+    row = int(np.searchsorted(A.indptr, k, side="right") - 1)
+    if np.isnan(data[k]):
+        raise GraphError(f"csgraph entry ({row}, {int(A.indices[k])}) is NaN; a sparse entry is an edge and "
+                         "needs a weight >= 0")
+    raise NegativeWeightError(
+        f"csgraph entry ({row}, {int(A.indices[k])}) has the negative weight {data[k]}; biased "
+        "min-consensus (Dijkstra's order) needs weights >= 0: use scipy.sparse.csgraph.bellman_ford or "
+        "scipy.sparse.csgraph.johnson for negative weights")
 
 
 def _indices(indices: Any, n: int) -> tuple[np.ndarray, tuple[int, ...]]:
@@ -188,18 +202,18 @@ def dijkstra(csgraph: Any, directed: bool = True, indices: Any = None, return_pr
     g = FromSources(_as_csr(csgraph, bool(unweighted)), bool(directed))
     idx, lead = _indices(indices, g.n)
     lim = _limit(limit)
+    want = bool(return_predecessors)
     if min_only:
-        d = g.distances(idx, lim)
-        if not return_predecessors:
+        d, pred, _order = g.search(idx, lim, want)
+        if not want:
             return d
-        pred, src = g.tree(d, idx)
-        return d, pred, src
+        return d, pred, g.nearest_source(d, pred)
     dist = np.empty((idx.size, g.n))
-    pred = np.empty((idx.size, g.n), dtype=np.int32)
+    pred = np.empty((idx.size, g.n) if want else (0, 0), dtype=np.int32)
     for k in range(idx.size):
-        dist[k] = g.distances(idx[k : k + 1], lim)
-        if return_predecessors:
-            pred[k] = g.tree(dist[k], idx[k : k + 1])[0]
+        dist[k], p, _order = g.search(idx[k : k + 1], lim, want)  # the tree comes from the same search
+        if want:
+            pred[k] = p
     shape = lead + (g.n,)
     if return_predecessors:
         return dist.reshape(shape), pred.reshape(shape)

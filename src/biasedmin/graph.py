@@ -13,13 +13,15 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ._compile import njit
 from .errors import GraphError
 
 __all__ = ["Graph"]
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.ascontiguousarray(a)
+    # a read-only view: the caller's own array (a scipy matrix's, when nothing needed converting) stays writable
+    a = np.ascontiguousarray(a).view()
     a.flags.writeable = False
     return a
 
@@ -162,6 +164,9 @@ class Graph:
         >>> bm.Graph.from_scipy(np.array([[0, 2.0, np.inf], [2.0, 0, 1.0], [np.inf, 1.0, 0]])).n_edges
         2
         """
+        fast = _canonical_csr(A, directed)
+        if fast is not None:
+            return cls(fast.indptr, fast.indices, fast.data, directed)
         u, v, w, n, _explicit = _matrix_edges(A, null_value, nan_null, infinity_null)
         _check_edges(u, v, w, n)
         return cls._build(u, v, w, n, directed)
@@ -331,6 +336,27 @@ def _require_nodes(n_nodes: int) -> None:
     require(32.0 * n_nodes, f"a graph of {n_nodes:,} nodes (largest node id {n_nodes - 1})", GraphError)
 
 
+def _canonical_csr(A: Any, directed: bool) -> sp.csr_array | None:
+    """A sparse adjacency that is already what :meth:`Graph._build` would make of it (duplicates summed, no
+    diagonal, finite weights >= 0, symmetric when undirected): its CSR, checked in compiled passes instead of
+    the edge-list sort. None sends anything else (and every error) down the general path."""
+    if not sp.issparse(A) or len(A.shape) != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        return None
+    try:
+        B = sp.csr_array(A, dtype=np.float64, copy=True)
+    except (TypeError, ValueError):
+        return None
+    B.sum_duplicates()  # scipy's rule; the rows come out sorted
+    bad, canonical, diagonal = csr_scan(B.indptr, B.indices, B.data)
+    if bad >= 0 or not canonical or diagonal or not np.isfinite(B.data).all():
+        return None
+    if B.indices.dtype != np.int32:
+        B.indices = B.indices.astype(np.int32)
+    if not directed and not csr_symmetric(B.indptr, B.indices, B.data):
+        return None  # mirrored (or refused) by the general path
+    return B
+
+
 def _matrix_edges(A: Any, null_value: float | None, nan_null: bool, infinity_null: bool) -> tuple:
     """(u, v, w, n, kind of explicit zeros) of an adjacency in scipy.sparse.csgraph's conventions."""
     explicit = ""
@@ -492,3 +518,53 @@ def _dedupe(u: np.ndarray, v: np.ndarray, w: np.ndarray, directed: bool, labels:
         )
     keep = np.concatenate([[True], ~same])
     return u[keep], v[keep], w[keep]
+
+
+# ----------------------------------------------------------------------------- one-pass checks of a CSR
+@njit(cache=True, nogil=True)
+def csr_scan(indptr, indices, data):
+    """One pass over a CSR: (first entry that is negative or NaN, or -1; rows strictly sorted, i.e. canonical
+    with no duplicates; number of diagonal entries). Replaces several whole-array numpy passes; the loops
+    count without branching (they vectorise)."""
+    n = indptr.shape[0] - 1
+    unsorted = 0
+    diagonal = 0
+    for u in range(n):
+        a = indptr[u]
+        b = indptr[u + 1]
+        for e in range(a, b):
+            diagonal += indices[e] == u
+        for e in range(a + 1, b):
+            unsorted += indices[e] <= indices[e - 1]
+    bad = 0
+    for e in range(data.shape[0]):
+        bad += not data[e] >= 0.0  # NaN too
+    first = -1
+    if bad:
+        for e in range(data.shape[0]):
+            if not data[e] >= 0.0:
+                first = e
+                break
+    return first, unsorted == 0, diagonal
+
+
+@njit(cache=True, nogil=True)
+def csr_symmetric(indptr, indices, data):
+    """Whether a canonical CSR (sorted rows, no duplicates, no diagonal) equals its transpose, without
+    building it. Rows are read in order, so the mirrors ``(v, u)`` of the entries above the diagonal are
+    asked for in increasing ``u`` within each row ``v``: a cursor per row must meet them one after the other
+    (a merge, no search), with equal values; and each row's entries below the diagonal must all be met."""
+    n = indptr.shape[0] - 1
+    cur = indptr[:-1].copy()
+    for u in range(n):
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            if v < u:
+                if cur[u] <= e:  # an entry below the diagonal that no mirror met
+                    return False
+                continue
+            c = cur[v]
+            if c == indptr[v + 1] or indices[c] != u or data[c] != data[e]:
+                return False
+            cur[v] = c + 1
+    return True

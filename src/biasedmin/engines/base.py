@@ -19,6 +19,7 @@ Operations (``op`` names of :meth:`Engine.can_run`):
 ``"residual"``                the largest and smallest residual ``T(x)_i - x_i``
 ``"hops"``                    fewest hops of a shortest path of every node
 ``"batch"``                   many independent exact solves of one model (``bm.solve_many``)
+``"expand"``                  distances *from* sources along the edges, and their shortest-path tree
 ============================  ==================================================================
 """
 
@@ -34,7 +35,7 @@ import numpy as np
 from ..errors import ParameterError
 
 OPERATIONS = ("equilibrium", "solve_field", "reachable_states", "integrate", "trace", "rounds", "advance",
-              "residual", "hops", "batch")
+              "residual", "hops", "batch", "expand")
 
 
 # ============================================================================ what every engine refuses
@@ -277,3 +278,13 @@ class Engine(abc.ABC):
         and, when ``sources`` is given, the source ``sources[k]`` (its length, and its path if ``paths``);
         without sources every problem's whole field (``states``). ``progress(done)`` after problems finish."""
         raise self._missing("batch")
+    # -- the drop-ins' orientation (scipy.sparse.csgraph, networkx): from sources, along the edges
+    def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf,
+               predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+        """Exact distances from the nearest of ``sources`` (node ids) along the edges of a graph (row ``u``
+        holds the edges ``u -> v``; BMC's own operations solve toward leaders, along the reversed edges),
+        inf beyond ``limit``, with a shortest-path tree found in the same search: ``(d, pred, order)``.
+        ``pred`` is int32, -1 at the sources and at unreached nodes, ``d[v] == d[pred[v]] + w`` exactly, and
+        has no cycles (zero-weight cycles included); ``order`` lists the reached nodes by nondecreasing
+        distance (the order they settled). ``predecessors=False``: ``pred`` is None (not recorded)."""
+        raise self._missing("expand")

@@ -23,7 +23,7 @@ from . import grid_nd as ND
 from . import grid_ode as T
 from . import grid_weighted as W
 from . import rounds as R
-from .csr_event import csr_event, event_relax
+from .csr_event import csr_event, csr_expand, event_relax
 from .reorder import cached_order
 from .threads import barriers_cheap
 from .threads import decide as decide_threads
@@ -78,6 +78,8 @@ class NumbaEngine(Engine):
                     "the same distances: use method='event' (or 'auto'), or loop over bm.solve for its dynamics")
         if self.limit is not None and op == "batch":
             return "limit is an option of bm.solve; bm.solve_many stops each search at its source by itself"
+        if op == "expand" and not isinstance(model, Graph):
+            return f"operation 'expand' runs on a Graph, got {type(model).__name__}"
         if self.limit is not None and op == "equilibrium" and method != "event":
             return f"limit stops the event method early: it goes with method 'event' (or 'auto'), got method {method!r}"
         return zero_weight_reason(op, model, method) or True
@@ -300,8 +302,14 @@ class NumbaEngine(Engine):
                 progress(k + 1)
         return BatchResult(states=states, info={"problems": len(leaders)})
 
+    def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf,
+               predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+        """One forward search (:func:`.csr_event.csr_expand`) on the graph's own rows: no reverse graph."""
+        return expand_states(model, sources, limit, predecessors)
 
-_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops", "batch")
+
+_OPS = ("equilibrium", "reachable_states", "integrate", "trace", "rounds", "advance", "residual", "hops", "batch",
+        "expand")
 
 
 def _unit_grid(model: Any) -> bool:
@@ -309,6 +317,42 @@ def _unit_grid(model: Any) -> bool:
     other methods go through its state graph, :meth:`~biasedmin.GridMap.state_graph`, on the CSR kernels;
     see :func:`.topology.topology`)."""
     return isinstance(model, GridMap) and model.ndim == 2 and model.costs is None
+
+
+def expand_states(model: Graph, sources: np.ndarray, limit: float = np.inf,
+                  predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """(distances from ``sources``, predecessors, settle order) along ``model``'s edges; see
+    :meth:`Engine.expand`. A big graph searched again is searched in breadth-first numbering (built on its
+    second search and kept, as for the event method: see :mod:`.reorder`), the answers mapped back."""
+    n = model.n_nodes
+    src = np.asarray(sources, dtype=np.int64).ravel()
+    local = cached_order(model)
+    if local is None:
+        ip, ix, w, inv = model.indptr, model.indices, model.weights, None
+    else:
+        ip, ix, w, inv = local
+        src = inv[src]
+    x = np.full(n, np.inf)
+    x[src] = 0.0
+    pred = np.full(n if predecessors else 1, -1, dtype=np.int32)
+    order = np.empty(n, dtype=np.int64)
+    order = order[: csr_expand(x, pred, order, src, ip, ix, w, float(limit), bool(predecessors))]
+    if inv is not None:
+        old = model._engine_cache.get("expand_old")
+        if old is None:  # new number -> old number, once per graph
+            old = np.empty(n, dtype=np.int64)
+            old[inv] = np.arange(n)
+            model._engine_cache["expand_old"] = old
+        if predecessors:
+            pl = pred[inv]
+            pred = np.where(pl >= 0, old[np.maximum(pl, 0)], -1).astype(np.int32)
+        x, order = x[inv], old[order]
+    if limit < np.inf:
+        beyond = x > limit  # still tentative where the search stopped
+        x[beyond] = np.inf
+        if predecessors:
+            pred[beyond] = -1
+    return x, (pred if predecessors else None), order
 
 
 def _limited_event(model: Any, leaders: np.ndarray, limit: float) -> RelaxResult:
