@@ -156,7 +156,7 @@ def test_switch_correction_options_are_checked():
     for bad in (-1, 1, 65, 2.5, True):
         with pytest.raises(bm.ParameterError, match="switch_substeps"):
             eng.integrate(grid, leaders, x0=x0, s_samples=np.array([0.0, 1.0]), switch_substeps=bad)
-    with pytest.raises(bm.ParameterError, match="grids only"):
+    with pytest.raises(bm.ParameterError, match="on grids without costs only"):
         eng.integrate(grid.graph(), leaders, x0=x0, s_samples=np.array([0.0, 1.0]), switch_substeps=4)
 
 
