@@ -294,21 +294,28 @@ def _solve_dask(model, goals, method: str, address: str):
         raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
     from . import solve as bm_solve
 
+    if method not in ("event", "auto"):   # before any cluster starts (the engine would refuse it later)
+        raise ParameterError(f"--dask computes the equilibrium by tile-local event relaxation; --method {method} "
+                             "is not available there: use --method event, or drop --dask")
     cluster = None
     if address == "local":
         cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
         client = Client(cluster)
     else:
-        try:
-            client = Client(address, timeout=10)
-        except (OSError, ValueError) as exc:
-            raise ParameterError(f"--dask: cannot reach the Dask scheduler at {address!r}: {exc}") from None
+        from .engines.dask.engine import connect
+
+        client = connect(address)   # a one-line ParameterError within seconds
     err_console.print(f"dask dashboard: {client.dashboard_link}", highlight=False)
 
     def progress(info: dict) -> None:
-        err_console.print(f"round {info['round']:4d}: {info['active_parts']} parts, {info['boundary_changed']} "
-                          f"boundary cells changed, {info['bytes_moved']} bytes moved, {info['seconds']:.3f} s",
-                          highlight=False)
+        if info["round"] == 1 and info.get("estimate"):
+            est = info["estimate"]
+            err_console.print(f"dask plan: {est['parts']} parts on {est['workers']} workers, >= {est['rounds']} "
+                              f"rounds, about {est['seconds']:.1f} s (one process: {est['one_process_seconds']:.1f} s)",
+                              highlight=False)
+        err_console.print(f"round {info['round']:4d}: {info['active_parts']}/{info['parts']} parts active, "
+                          f"{info['boundary_changed']} boundary cells changed, {info['bytes_moved']} bytes moved, "
+                          f"{info['seconds']:.3f} s ({info['overhead_seconds']:.3f} s scheduling)", highlight=False)
 
     def close() -> None:
         client.close()

@@ -186,6 +186,18 @@ class StepSizeWarning(UserWarning):
     """
 
 
+class ScaleOutWarning(UserWarning):
+    """A scale-out plan (``backend="dask"``) that one process would beat, said before the solve starts.
+
+    Examples
+    --------
+    >>> import warnings, biasedmin as bm
+    >>> from biasedmin.errors import ScaleOutWarning
+    >>> issubclass(ScaleOutWarning, UserWarning)
+    True
+    """
+
+
 __all__ = [
     "BiasedMinError",
     "GraphError",
@@ -197,4 +209,5 @@ __all__ = [
     "OutputError",
     "ConvergenceWarning",
     "StepSizeWarning",
+    "ScaleOutWarning",
 ]

@@ -39,8 +39,10 @@ from ..base import Engine, FieldSupport, RelaxResult
 from . import parts as P
 from .field import DaskDistanceField
 from .layout import DEFAULT_TILE, _GraphLayout, _GridLayout, partition_graph
+from .plan import check_plan, fits_in_memory
 
-__all__ = ["DaskEngine", "DaskDistanceField", "solve_grid", "make_engine", "partition_graph", "DEFAULT_TILE"]
+__all__ = ["DaskEngine", "DaskDistanceField", "solve_grid", "make_engine", "partition_graph", "DEFAULT_TILE",
+           "connect"]
 
 # ============================================================================= client scope
 class _ClientScope:
@@ -56,7 +58,7 @@ class _ClientScope:
             self.owned = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
             self.client = Client(self.owned)
         elif isinstance(client, str):
-            self.client = Client(client)
+            self.client = connect(client)
         elif isinstance(client, Client):
             self.client = client
         else:
@@ -66,6 +68,36 @@ class _ClientScope:
         if self.owned is not None:
             self.client.close()
             self.owned.close()
+            self.owned = None
+
+
+def connect(address: str, timeout: float = 5.0) -> Any:
+    """A Client for a scheduler ``address``, or within ``timeout`` seconds a one-line ParameterError.
+
+    Examples
+    --------
+    >>> from biasedmin.engines.dask.engine import connect
+    >>> try:
+    ...     connect("tcp://127.0.0.1:9", timeout=1)
+    ... except Exception as exc:
+    ...     print(type(exc).__name__)
+    ParameterError
+    """
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, ValueError, TypeError) as exc:   # asyncio/distributed timeouts are OSError subclasses
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ParameterError(f"client: cannot reach a Dask scheduler at {address!r} within {timeout:g} s "
+                             f"({msg})") from None
+
+
+def _n_workers(client: Any) -> int:
+    try:
+        return max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
+    except Exception:  # noqa: BLE001 - only for the plan
+        return 1
 
 
 # ============================================================================= the rounds
@@ -85,11 +117,33 @@ class _Run:
         p = "-".join(map(str, pid)) if isinstance(pid, tuple) else str(pid)
         return f"bmc-{what}-{self.token}-{p}" + ("" if r is None else f"-r{r}")
 
-    def solve(self, max_rounds: int, progress: Callable | None) -> dict:
+    def _placement(self) -> dict:
+        """Part -> worker address: contiguous blocks of parts per worker, so most halo exchanges stay inside
+        a worker; tasks may still move (``allow_other_workers``), e.g. when a worker dies."""
+        try:
+            workers = sorted(self.client.scheduler_info(n_workers=-1).get("workers", {}))
+        except Exception:  # noqa: BLE001 - placement is only a hint
+            workers = []
+        pids = self.layout.pids
+        if not workers:
+            return {}
+        return {p: workers[k * len(workers) // len(pids)] for k, p in enumerate(pids)}
+
+    def _submit(self, fn: Callable, *args: Any, key: str, where: str | None) -> Any:
+        if where is None:
+            return self.client.submit(fn, *args, key=key)
+        return self.client.submit(fn, *args, key=key, workers=[where], allow_other_workers=True)
+
+    def solve(self, max_rounds: int, progress: Callable | None, plan: dict | None = None) -> dict:
+        """The rounds: submit a relax per active part, gather the small boundary summaries, repeat.
+
+        ``overhead_seconds_per_round`` is a round's wall time minus the busiest worker's task time: what
+        Dask's scheduling, the transfers and the client's round trip cost in that round."""
         client, lay = self.client, self.layout
+        place = self._placement()
         active = set(lay.leader_parts())
-        hist: dict[str, list] = {"active": [], "changed": [], "bytes": [], "updates": [], "seconds": [],
-                                 "task_seconds": []}
+        hist: dict[str, list] = {k: [] for k in ("active", "changed", "bytes", "updates", "seconds",
+                                                  "task_seconds", "overhead")}
         bsize: dict = {}
         t_all = time.perf_counter()
         r = 0
@@ -100,19 +154,21 @@ class _Run:
             futs = []
             moved = 0
             for p in sorted(active):
+                where = place.get(p)
                 if p not in self.static:
                     fn, *args = lay.static_task(p)
-                    self.static[p] = client.submit(fn, *args, key=self._key("static", p))
+                    self.static[p] = self._submit(fn, *args, key=self._key("static", p), where=where)
                 inc = [self.bnd[q] for q in lay.sources(p) if q in self.bnd]
                 moved += sum(bsize[q] for q in lay.sources(p) if q in self.bnd)
-                s = client.submit(P.relax, self.state.get(p), self.static[p], inc, key=self._key("relax", p, r))
-                b = client.submit(P.boundary, s, p, key=self._key("boundary", p, r))
+                s = self._submit(P.relax, self.state.get(p), self.static[p], inc, key=self._key("relax", p, r),
+                                 where=where)
+                b = self._submit(P.boundary, s, p, key=self._key("boundary", p, r), where=where)
                 self.state[p] = s
                 futs.append((p, b))
             results = client.gather([b for _, b in futs])
             nxt: set = set()
             changed = updates = 0
-            busy = 0.0
+            per_worker: dict = {}
             for (p, b), res in zip(futs, results, strict=True):
                 self.bnd[p] = b
                 bsize[p] = res.nbytes
@@ -120,20 +176,26 @@ class _Run:
                 nxt.update(res.changed)
                 changed += sum(res.changed.values())
                 updates += res.updates
-                busy += res.seconds
+                per_worker[place.get(p)] = per_worker.get(place.get(p), 0.0) + res.seconds
             dt = time.perf_counter() - t0
+            over = max(0.0, dt - max(per_worker.values()))
             for k, v in (("active", len(futs)), ("changed", changed), ("bytes", moved), ("updates", updates),
-                         ("seconds", dt), ("task_seconds", busy)):
+                         ("seconds", dt), ("task_seconds", sum(per_worker.values())), ("overhead", over)):
                 hist[k].append(v)
             if progress is not None:
-                progress({"round": r + 1, "active_parts": len(futs), "boundary_changed": changed,
-                          "bytes_moved": moved, "updates": updates, "seconds": dt})
+                progress({"round": r + 1, "active_parts": len(futs), "parts": len(lay.pids),
+                          "boundary_changed": changed, "bytes_moved": moved, "updates": updates, "seconds": dt,
+                          "overhead_seconds": over, "estimate": plan})
             active = nxt
             r += 1
+        n_r = max(1, r)
         return {"rounds": r, "active_parts_per_round": hist["active"], "boundary_changed_per_round": hist["changed"],
                 "bytes_moved_per_round": hist["bytes"], "updates_per_round": hist["updates"],
                 "seconds_per_round": hist["seconds"], "task_seconds_per_round": hist["task_seconds"],
-                "bytes_moved": int(sum(hist["bytes"])),
+                "overhead_seconds_per_round": hist["overhead"],
+                "overhead_seconds": float(sum(hist["overhead"])),
+                "overhead_seconds_mean": float(sum(hist["overhead"]) / n_r),
+                "bytes_moved": int(sum(hist["bytes"])), "estimate": plan,
                 "parts": len(lay.pids), "parts_reached": len(self.state), "seconds": time.perf_counter() - t_all}
 
     def memory_report(self) -> dict:
@@ -233,7 +295,8 @@ class DaskEngine(Engine):
             if isinstance(model, GridMap):
                 free = model.free
                 cells = np.argwhere(leaders.reshape(model.shape))
-                layout = _GridLayout(model.shape, self.chunks, lambda r0, r1, c0, c1: free[r0:r1, c0:c1].copy(),
+                chunks = self.chunks if self.chunks is not None else _strips(model.shape, _n_workers(scope.client))
+                layout = _GridLayout(model.shape, chunks, lambda r0, r1, c0, c1: free[r0:r1, c0:c1].copy(),
                                      cells, model.connectivity, model.corner_cutting, model.resolution)
             elif isinstance(model, Graph):
                 layout = _GraphLayout(model, leaders, self._labels(model, scope.client))
@@ -250,6 +313,10 @@ class DaskEngine(Engine):
         if isinstance(parts, (int, np.integer)) and not isinstance(parts, bool):
             if parts < 1:
                 raise ParameterError(f"partitions must be >= 1, got {parts}")
+            if parts > graph.n_nodes:
+                sane = max(1, min(graph.n_nodes, 2 * _n_workers(client)))
+                raise ParameterError(f"partitions={parts} exceeds the graph's {graph.n_nodes} nodes; use "
+                                     f"partitions={sane} (2 per worker) or a label vector")
             return partition_graph(graph, int(parts), self.partitioner)
         labels = np.asarray(parts)
         if labels.shape != (graph.n_nodes,) or not np.issubdtype(labels.dtype, np.integer):
@@ -266,10 +333,24 @@ class DaskEngine(Engine):
         return RelaxResult(x, "event", rounds=field.rounds, info=dict(field.info))
 
 
+def _strips(shape: tuple[int, int], n_workers: int) -> tuple:
+    """Default tiles of a map held in memory: one row strip per worker (the fewest borders, so the fewest
+    rounds; a winding map crosses every border many times)."""
+    rows = -(-shape[0] // max(1, n_workers))
+    return (rows, shape[1])
+
+
 def _execute(scope: _ClientScope, layout: Any, model: Any, max_rounds: int, progress: Callable | None,
-             out: Any = None, support: FieldSupport | None = None) -> DaskDistanceField:
+             out: Any = None, support: FieldSupport | None = None, fits_here: bool = True) -> DaskDistanceField:
+    n_workers = _n_workers(scope.client)
+    if layout.kind == "grid":
+        side = max(1024, -(-max(layout.shape) // max(1, n_workers)))
+        plan = check_plan(layout, n_workers, "chunks", f"chunks of about {side} cells or more (the default: "
+                          "one strip per worker)", fits_here)
+    else:
+        plan = check_plan(layout, n_workers, "partitions", f"partitions={2 * n_workers} (2 per worker)", fits_here)
     run = _Run(scope.client, layout)
-    info = run.solve(max_rounds, progress)
+    info = run.solve(max_rounds, progress, plan)
     info["dashboard"] = getattr(scope.client, "dashboard_link", None)
     if layout.kind == "grid":
         info["tile_shape"] = layout.tile_shape()
@@ -278,8 +359,8 @@ def _execute(scope: _ClientScope, layout: Any, model: Any, max_rounds: int, prog
                              for s in run.static.values()]) if run.static else [0]
     info["max_task_input_bytes"] = int(max(mem))
     if out is not None:
-        _write_zarr(run, out)
-    if scope.owned is not None:
+        info["bytes_written"] = _write_zarr(run, out)
+    if scope.owned is not None and out is None:
         run.gather_all()
         scope.close()
     return DaskDistanceField(run, info, model=model, scope=scope, support=support)
@@ -291,18 +372,22 @@ def _input_bytes(static: P.PartStatic) -> int:
 
 def _write_zarr(run: _Run, arr: Any) -> None:
     lay = run.layout
+    place = run._placement()
     futs = []
     for pid in lay.pids:
         rows, cols = lay.bounds(pid)
+        w = place.get(pid)
         futs.append(run.client.submit(P.write_tile_zarr, run.state.get(pid), lay.hw(pid), arr, rows, cols,
-                                      key=run._key("zarr", pid)))
-    run.client.gather(futs)
+                                      key=run._key("zarr", pid), workers=[w] if w else None,
+                                      allow_other_workers=True))
+    return int(sum(run.client.gather(futs)))   # bytes written: ints only, nothing of the field
 
 
 # ============================================================================= grids beyond memory
 def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cutting: bool = False,
                resolution: float = 1.0, client: Any = None, chunks: Any = None, out: Any = None,
-               progress: Callable | None = None, max_rounds: int = 1_000_000) -> DaskDistanceField:
+               progress: Callable | None = None, max_rounds: int = 1_000_000,
+               dtype: Any = None) -> DaskDistanceField:
     """Distances to the nearest destination on a grid given as a numpy, Dask or Zarr free mask.
 
     The map is never loaded whole: each tile task reads only its tile and a one-cell halo (from the Zarr
@@ -319,7 +404,15 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
     chunks : tile shape; default: the Zarr/Dask chunking of ``free`` if it has one, else
         :data:`DEFAULT_TILE`.
     out : zarr.Array, optional
-        A float64 array of the map's shape, chunked by the tiles, that receives the distances.
+        A float32 or float64 array of the map's shape, chunked by the tiles, that receives the distances:
+        each worker writes its own tiles (nothing is gathered here). Integer arrays are refused.
+    progress : callable, optional
+        Called after every round with a dict (round, active_parts, parts, boundary_changed, bytes_moved,
+        updates, seconds, overhead_seconds, estimate).
+    max_rounds : int
+    dtype : {None, "float64", "float32"}
+        The states' float type; float32 halves the memory of huge maps (exact while distances stay below
+        2**24 steps). None: ``out``'s dtype if given, else float64.
 
     Returns
     -------
@@ -344,9 +437,18 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
     if len(shape) != 2 or 0 in shape:
         raise MapFormatError(f"a grid's free mask must be 2-D and non-empty, got shape {shape}")
     kind = _array_kind(free)
+    _check_mask(free, kind)
+    dt = _check_out_dtype(out, dtype)
     if chunks is None and kind in ("zarr", "dask"):
         chunks = tuple(int(v) for v in free.chunks) if kind == "zarr" else free.chunks
     cells = np.asarray(check_cells(destinations, shape, free, "destination"), dtype=np.int64)
+    layout = _GridLayout(shape, chunks, None, cells, connectivity, corner_cutting, float(resolution))
+    layout.dtype = dt.name
+    if out is not None:
+        oc = tuple(getattr(out, "chunks", ()))
+        if tuple(out.shape) != shape or (oc and (any(set(layout.row_chunks[:-1]) - {oc[0]})
+                                                 or any(set(layout.col_chunks[:-1]) - {oc[1]}))):
+            raise ParameterError(f"out must have shape {shape} and chunks equal to the tiles {layout.tile_shape()}")
     scope = _ClientScope(client)
     try:
         if kind == "zarr":
@@ -360,20 +462,47 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
 
             def window(r0: int, r1: int, c0: int, c1: int) -> Any:
                 return arr[r0:r1, c0:c1].copy()
-        layout = _GridLayout(shape, chunks, window, cells, connectivity, corner_cutting, float(resolution))
-        layout.resolution = float(resolution)
-        if out is not None:
-            oc = tuple(getattr(out, "chunks", ()))
-            if tuple(out.shape) != shape or (oc and (any(set(layout.row_chunks[:-1]) - {oc[0]})
-                                                     or any(set(layout.col_chunks[:-1]) - {oc[1]}))):
-                raise ParameterError(f"out must have shape {shape} and chunks equal to the tiles {layout.tile_shape()}")
-        model = None
-        return _execute(scope, layout, model, max_rounds, progress, out=out)
+        layout.window = window
+        fits = kind == "numpy" or fits_in_memory(shape[0] * shape[1])
+        return _execute(scope, layout, None, max_rounds, progress, out=out, fits_here=fits)
     except BaseException:
         scope.close()
         raise
 
 
+def _check_mask(free: Any, kind: str) -> None:
+    """A free mask is bool or numbers with 0 = blocked; NaN is neither (refused here for in-memory masks,
+    by each tile task for Zarr/Dask ones, which the client never reads whole)."""
+    dt = np.dtype(getattr(free, "dtype", bool))
+    if dt.kind not in "biuf":
+        raise MapFormatError(f"the free mask must be bool (True = free) or numeric 0/1, got dtype {dt}")
+    if kind == "numpy" and dt.kind == "f" and np.isnan(np.asarray(free)).any():
+        raise MapFormatError("the free mask holds NaN: a mask must be bool (True = free) or 0/1 numbers, "
+                             "with no NaN (NaN is neither free nor blocked)")
+
+
+def _check_out_dtype(out: Any, dtype: Any) -> np.dtype:
+    """The states' dtype from ``dtype`` and ``out``; refuses integer outputs (they would store 127 for
+    12279) and a float32 ``out`` for float64 states (it would round them)."""
+    if dtype is not None:
+        try:
+            dt = np.dtype(dtype)
+        except TypeError:
+            dt = None
+        if dt not in (np.dtype(np.float64), np.dtype(np.float32)):
+            raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}")
+    if out is None:
+        return dt if dtype is not None else np.dtype(np.float64)
+    odt = np.dtype(out.dtype)
+    if odt not in (np.dtype(np.float64), np.dtype(np.float32)):
+        raise ParameterError(f"out must be a float64 or float32 array (distances, inf where unreachable), got "
+                             f"dtype {odt}: an integer array cannot hold them")
+    if dtype is None:
+        return odt
+    if odt.itemsize < dt.itemsize:
+        raise ParameterError(f"out has dtype {odt} but dtype={dt.name}: it would round the distances; "
+                             "create out as float64 or pass dtype='float32'")
+    return dt
 def _array_kind(free: Any) -> str:
     mod = type(free).__module__
     if mod.startswith("zarr"):

@@ -87,12 +87,13 @@ class DaskDistanceField(FieldResult):
                 row = []
                 for b in range(lay.n_tiles[1]):
                     pid, hw = (a, b), lay.hw((a, b))
+                    dt = np.dtype(lay.dtype)
                     if pid not in run.state:
-                        row.append(da.full(hw, np.inf, chunks=hw))
+                        row.append(da.full(hw, np.inf, chunks=hw, dtype=dt))
                     else:
-                        blk = run.part_array(pid, P.tile_interior, hw)
+                        blk = run.part_array(pid, P.tile_interior, hw, dt)
                         row.append(da.from_array(blk, chunks=hw) if run.local
-                                   else da.from_delayed(blk, hw, dtype=np.float64))
+                                   else da.from_delayed(blk, hw, dtype=dt))
                 rows.append(row)
             return da.block(rows)
         blocks, order = [], []
@@ -225,6 +226,8 @@ class DaskDistanceField(FieldResult):
         self._run.static.clear()
         self._run.bnd.clear()
         self._distances = None
+        if self._scope is not None and not self._run.local:
+            self._scope.close()   # a LocalCluster started for a solve_grid(..., out=) call
 
     def __repr__(self) -> str:
         return (f"DaskDistanceField(shape={self.shape}, rounds={self.rounds}, parts={self.info.get('parts')}, "

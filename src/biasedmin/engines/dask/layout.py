@@ -36,6 +36,7 @@ class _GridLayout:
         self.n_tiles = (len(self.row_chunks), len(self.col_chunks))
         self.window = window
         self.connectivity, self.corner_cutting, self.resolution = connectivity, corner_cutting, resolution
+        self.dtype = "float64"   # the states' float type (solve_grid's dtype=)
         cells = np.asarray(leader_cells, dtype=np.int64).reshape(-1, 2)
         ta = np.searchsorted(self.row_bounds, cells[:, 0], side="right") - 1
         tb = np.searchsorted(self.col_bounds, cells[:, 1], side="right") - 1
@@ -75,7 +76,8 @@ class _GridLayout:
         ec0, ec1 = max(cols[0] - 1, 0), min(cols[1] + 1, self.shape[1])
         lead = self._leaders_by_tile.get(pid, np.zeros((0, 2), np.int64))
         return (P.grid_tile_static, pid, self.window(er0, er1, ec0, ec1), rows, cols, self.shape,
-                self._neighbour_dirs(pid), self.connectivity, self.corner_cutting, self.resolution, lead)
+                self._neighbour_dirs(pid), (self.connectivity, self.corner_cutting, self.resolution), lead,
+                self.dtype)
 
     # node <-> (part, local id)
     def locate(self, node: Any) -> tuple[tuple[int, int], int]:
@@ -115,6 +117,7 @@ class _GraphLayout:
 
         n = graph.n_nodes
         self.n = n
+        self.n_edges = int(graph.indices.shape[0])
         labels = np.asarray(labels, dtype=np.int64)
         uniq, labels = np.unique(labels, return_inverse=True)
         self.n_parts = int(uniq.shape[0])

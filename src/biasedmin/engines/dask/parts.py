@@ -15,8 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import MapFormatError
 from ...grid import DIRECTIONS, GridMap
 from ..numba import _common as K
+from ..numba import grid_event as K_GRID
 from ..numba.csr_event import event_relax
 from ..numba.topology import Topology, topology
 
@@ -84,61 +86,85 @@ def _ring_slices(h: int, w: int, da: int, db: int, ring: bool) -> tuple[slice, s
     return one(da, h), one(db, w)
 
 
+def _ring_cells(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of the one-cell ring of an (h + 2) x (w + 2) extended tile."""
+    top = np.arange(w + 2)
+    side = np.arange(1, h + 1)
+    rr = np.concatenate([np.zeros(w + 2, np.int64), np.full(w + 2, h + 1), side, side])
+    rc = np.concatenate([top, top, np.zeros(h, np.int64), np.full(h, w + 1)])
+    return rr, rc
+
+
+def _strip_ids(h: int, w: int, da: int, db: int, ring: bool) -> np.ndarray:
+    """Local ids (row-major in the extended tile) of the ring strip or own boundary strip towards (da, db)."""
+    rs, cs = _ring_slices(h, w, da, db, ring)
+    r = np.arange(rs.start, rs.stop, dtype=np.int64)
+    c = np.arange(cs.start, cs.stop, dtype=np.int64)
+    return (r[:, None] * (w + 2) + c[None, :]).ravel()
+
+
 def grid_tile_static(pid: tuple[int, int], window: Any, rows: tuple[int, int], cols: tuple[int, int],
-                     shape: tuple[int, int], neighbours: list, connectivity: int, corner_cutting: bool,
-                     resolution: float, leader_cells: np.ndarray) -> PartStatic:
+                     shape: tuple[int, int], neighbours: list, rules: tuple, leader_cells: np.ndarray,
+                     dtype: str = "float64") -> PartStatic:
     """Build a tile's static data from its window of the free mask (the tile plus a one-cell ring).
 
     ``window`` is a bool array covering rows ``r0-1 .. r1`` and cols ``c0-1 .. c1`` clipped to the map, or
     ``("zarr", array)`` to read exactly that window from a Zarr array (so no task ever holds more than its
     tile and halo). The legal moves of the tile's cells are computed from this window, so the
-    corner rule of the full map holds across tile borders.
+    corner rule of the full map holds across tile borders. ``rules`` is (connectivity, corner_cutting,
+    resolution); ``dtype`` the states' float type.
     """
+    connectivity, corner_cutting, resolution = rules
     (r0, r1), (c0, c1) = rows, cols
     h, w = r1 - r0, c1 - c0
     er0, er1, ec0, ec1 = max(r0 - 1, 0), min(r1 + 1, shape[0]), max(c0 - 1, 0), min(c1 + 1, shape[1])
     if isinstance(window, tuple) and window and window[0] == "zarr":
         window = window[1][er0:er1, ec0:ec1]
     win = np.asarray(window)
+    if win.dtype.kind == "f" and np.isnan(win).any():
+        raise MapFormatError(f"tile {pid}: the free mask holds NaN; a mask must be bool (True = free) or 0/1")
     if win.shape != (er1 - er0, ec1 - ec0):
         raise ValueError(f"tile {pid}: window has shape {win.shape}, expected {(er1 - er0, ec1 - ec0)}")
     ext = np.zeros((h + 2, w + 2), dtype=bool)   # outside the map = obstacle
     ext[er0 - (r0 - 1):er1 - (r0 - 1), ec0 - (c0 - 1):ec1 - (c0 - 1)] = win != 0
     local = GridMap(ext, connectivity=connectivity, corner_cutting=corner_cutting, resolution=resolution)
     moves = np.array(local.moves, dtype=np.uint8)
-    interior = np.zeros((h + 2, w + 2), dtype=bool)
-    interior[1:-1, 1:-1] = True
-    # ring cells are sources only: keep their moves into the tile (the reverse of the tile's moves out)
-    pad = np.zeros((h + 4, w + 4), dtype=bool)
-    pad[1:-1, 1:-1] = interior
+    # ring cells are sources only: keep their moves into the tile (the reverse of the tile's moves out);
+    # only the ring is touched (a pass over the whole tile per direction cost as much as the moves)
+    rr, rc = _ring_cells(h, w)
     for k, (dr, dc) in enumerate(TILE_DIRS):
-        into = pad[1 + dr:1 + dr + h + 2, 1 + dc:1 + dc + w + 2]
-        clear = ~interior & ~into
-        moves[clear] &= np.uint8(0xFF ^ (1 << k))
+        out_of_tile = (rr + dr < 1) | (rr + dr > h) | (rc + dc < 1) | (rc + dc > w)
+        moves[rr[out_of_tile], rc[out_of_tile]] &= np.uint8(0xFF ^ (1 << k))
     topo = topology(local)._replace(moves=moves.ravel())
     n_local = (h + 2) * (w + 2)
-    ids = np.arange(n_local, dtype=np.int64).reshape(h + 2, w + 2)
     recv, send = {}, {}
     for da, db in neighbours:
         q = (pid[0] + da, pid[1] + db)
-        rs, cs = _ring_slices(h, w, da, db, ring=True)
-        recv[q] = ids[rs, cs].ravel().copy()
-        rs, cs = _ring_slices(h, w, da, db, ring=False)
-        send[q] = ids[rs, cs].ravel().copy()
+        recv[q] = _strip_ids(h, w, da, db, ring=True)
+        send[q] = _strip_ids(h, w, da, db, ring=False)
     lead = np.asarray(leader_cells, dtype=np.int64).reshape(-1, 2)
     lead_local = ((lead[:, 0] - r0 + 1) * (w + 2) + (lead[:, 1] - c0 + 1)).astype(np.int64)
     is_leader = np.zeros(n_local, dtype=bool)
     is_leader[lead_local] = True
-    stop = ~interior.ravel() | is_leader
+    stop = np.ones((h + 2, w + 2), dtype=bool)
+    stop[1:-1, 1:-1] = False
+    stop = stop.ravel() | is_leader
+    flat = topo.moves
+    mode = K_GRID.grid_mode(flat) if connectivity == 8 else K_GRID.MODE_BRANCHY
+    dt = np.dtype(dtype)
+    costs = local.step_costs.astype(dt)
+    grid = {"moves": flat, "width": w + 2, "c1": costs[0], "c2": costs[4], "mode": int(mode),
+            "ahead": K_GRID.queue_ahead(int(mode), n_local), "dtype": dt,
+            "cap": 1 << max(12, int(4 * (h + w) + 2 * lead_local.shape[0] + 64).bit_length())}
     return PartStatic(pid, n_local, topo, topo, lead_local, recv, send, stop, is_leader,
-                      input_bytes=int(win.nbytes), extra={"rows": rows, "cols": cols, "h": h, "w": w})
+                      input_bytes=int(win.nbytes), extra={"rows": rows, "cols": cols, "h": h, "w": w, "grid": grid})
 
 
-def tile_interior(state: PartState | None, static_hw: tuple[int, int]) -> np.ndarray:
+def tile_interior(state: PartState | None, static_hw: tuple[int, int], dtype: Any = np.float64) -> np.ndarray:
     """The tile's own states as an (h, w) array (inf if the tile was never reached)."""
     h, w = static_hw
     if state is None:
-        return np.full((h, w), np.inf)
+        return np.full((h, w), np.inf, dtype=dtype)
     return state.x.reshape(h + 2, w + 2)[1:-1, 1:-1].copy()
 
 
@@ -179,6 +205,8 @@ def relax(state: PartState | None, static: PartStatic, incoming: list) -> PartSt
     ``incoming`` is a list of :class:`Boundary` objects of the parts this one reads from (the latest of
     each; stale ones are harmless because states only decrease).
     """
+    if "grid" in static.extra:
+        return relax_tile(state, static, incoming)
     t0 = time.perf_counter()
     if state is None:
         x = np.full(static.n_local, np.inf)
@@ -206,6 +234,63 @@ def relax(state: PartState | None, static: PartStatic, incoming: list) -> PartSt
     out = {q: x[ids] for q, ids in static.send.items()}
     changed = {q: int(np.count_nonzero(out[q] < sent[q])) for q in out}
     return PartState(x, out, changed, int(updates), int(n_in), time.perf_counter() - t0)
+
+
+def relax_tile(state: PartState | None, static: PartStatic, incoming: list) -> PartState:
+    """:func:`relax` on a grid tile, with the single-process grid kernel
+    (:func:`~biasedmin.engines.numba.grid_event.grid_event_seeded`): only the halo cells that improved
+    (and, on the first solve, the leaders) are seeds, so a round costs what the improvements reach.
+
+    The states are lowered **in place** (a tile's state is the largest object of a solve; copying it every
+    round cost as much as the solve). That is safe under Dask's recomputation: states only decrease, the
+    relax of given inputs is idempotent (a rerun on already lowered states finds no seed and returns the
+    same states), and what drives the rounds (``sent``, ``changed``) is a new object per round.
+    """
+    t0 = time.perf_counter()
+    g = static.extra["grid"]
+    if state is None:
+        x = np.full(static.n_local, np.inf, dtype=g["dtype"])
+        x[static.leaders] = 0.0
+        seeds = [static.leaders]
+        sent = {q: np.full(ids.shape[0], np.inf, dtype=x.dtype) for q, ids in static.send.items()}
+    else:
+        x, seeds, sent = state.x, [], state.sent
+    n_in = 0
+    for bnd in incoming:
+        vals = bnd.values.get(static.pid)
+        if vals is None:
+            continue
+        slots = static.recv[bnd.pid]
+        better = vals < x[slots]
+        if better.any():
+            idx = slots[better]
+            x[idx] = vals[better]
+            seeds.append(idx)
+            n_in += idx.shape[0]
+    updates = 0
+    if seeds:
+        src = np.unique(np.concatenate(seeds))
+        src = src[np.argsort(x[src], kind="stable")].astype(np.uint32 if x.shape[0] < 2**32 else np.uint64)
+        updates = _seeded(x, src, g)
+    out = {q: x[ids] for q, ids in static.send.items()}
+    changed = {q: int(np.count_nonzero(out[q] < sent[q])) for q in out}
+    return PartState(x, out, changed, int(updates), int(n_in), time.perf_counter() - t0)
+
+
+def _seeded(x: np.ndarray, src: np.ndarray, g: dict) -> int:
+    """Run the seeded grid kernel; on a queue overflow, go on from every finite state as a seed (valid:
+    the states are upper bounds and the kernel is label-correcting) with queues 4x longer."""
+    cap = g["cap"]
+    while True:
+        q0, q1 = np.empty(cap, src.dtype), np.empty(cap, src.dtype)
+        upd = K_GRID.grid_event_seeded(x, src, g["moves"], g["width"], g["c1"], g["c2"], q0, q1, g["mode"],
+                                       g["ahead"])
+        if upd >= 0:
+            g["cap"] = cap   # remembered for the next round of this tile (same worker)
+            return int(upd)
+        cap *= 4
+        fin = np.flatnonzero(np.isfinite(x))
+        src = fin[np.argsort(x[fin], kind="stable")].astype(src.dtype)
 
 
 def boundary(state: PartState, pid: Any) -> Boundary:

@@ -352,3 +352,109 @@ def grid_bfs(x, leaders_idx, moves, width, c1, q):
         if cnt + 4 > mask:
             return -1
     return updates
+
+
+@njit(cache=True, nogil=True)
+def grid_event_seeded(x, seeds, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
+    """:func:`grid_event` from given states: propagate only the improvements of ``seeds`` (in place in ``x``).
+
+    ``x`` holds valid upper bounds (a previous fixed point, +inf where unknown); ``seeds`` are the cells
+    whose states were just lowered (a Dask tile's improved halo cells, and its leaders on its first solve),
+    **sorted by state**. They form a third sorted queue beside the two of :func:`grid_event`: every pop
+    takes the smallest of the three heads, so the two queues stay sorted and each cell the improvements
+    reach is settled once, as in a single-process solve; cells they do not reach are never touched. The
+    fixed point is the one :func:`grid_event` reaches (the kernel is label-correcting: an unsorted
+    ``seeds`` only costs time). Same arguments and return value as :func:`grid_event` (``seeds`` for
+    ``leaders_idx``); ``mode`` 0, 1 or 2.
+    """
+    mask = q0.shape[0] - 1
+    ns = seeds.shape[0]
+    hs = 0
+    h0 = 0
+    n0 = 0
+    h1 = 0
+    n1 = 0
+    w, one, wp, wm = grid_steps(width)
+    updates = 0
+    inf = np.inf
+    while True:
+        # the smallest of three heads (seed list, orthogonal queue, diagonal queue)
+        d = inf
+        k = -1
+        j = np.uint64(0)
+        if hs < ns:
+            j = np.uint64(seeds[hs])
+            d = x[j]
+            k = 2
+        if n0 > 0:
+            j0 = np.uint64(q0[h0])
+            d0 = x[j0]
+            if k < 0 or d0 < d:
+                j = j0
+                d = d0
+                k = 0
+        if n1 > 0:
+            j1 = np.uint64(q1[h1])
+            d1 = x[j1]
+            if k < 0 or d1 < d:
+                j = j1
+                d = d1
+                k = 1
+        if k < 0:
+            break
+        if k == 2:
+            hs += 1
+        elif k == 0:
+            h0 = (h0 + 1) & mask
+            n0 -= 1
+        else:
+            h1 = (h1 + 1) & mask
+            n1 -= 1
+        if ahead > 0:
+            if n0 > ahead:
+                _prefetch_cell(x, moves, np.uint64(q0[(h0 + ahead) & mask]), w)
+            if n1 > ahead:
+                _prefetch_cell(x, moves, np.uint64(q1[(h1 + ahead) & mask]), w)
+        b = moves[j]
+        m = n0 + n1
+        if mode == 0:
+            if b & 15:
+                v = d + c1
+                if b & 1:
+                    n0 = relax_ring(x, q0, h0, n0, mask, j - w, v)
+                if b & 2:
+                    n0 = relax_ring(x, q0, h0, n0, mask, j + one, v)
+                if b & 4:
+                    n0 = relax_ring(x, q0, h0, n0, mask, j + w, v)
+                if b & 8:
+                    n0 = relax_ring(x, q0, h0, n0, mask, j - one, v)
+            if b & 240:
+                v = d + c2
+                if b & 16:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j - wm, v)
+                if b & 32:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j + wp, v)
+                if b & 64:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j + wm, v)
+                if b & 128:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j - wp, v)
+        else:
+            n0 = relax4_ring(x, q0, h0, n0, mask, j - w if b & 1 else j, j + one if b & 2 else j,
+                             j + w if b & 4 else j, j - one if b & 8 else j, d + c1)
+            if mode == 1:
+                n1 = relax4_ring(x, q1, h1, n1, mask, j - wm if b & 16 else j, j + wp if b & 32 else j,
+                                 j + wm if b & 64 else j, j - wp if b & 128 else j, d + c2)
+            elif b & 240:
+                v = d + c2
+                if b & 16:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j - wm, v)
+                if b & 32:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j + wp, v)
+                if b & 64:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j + wm, v)
+                if b & 128:
+                    n1 = relax_ring(x, q1, h1, n1, mask, j - wp, v)
+        updates += n0 + n1 - m
+        if n0 + 4 > mask or n1 + 4 > mask:
+            return -1
+    return updates
