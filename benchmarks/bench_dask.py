@@ -1,48 +1,169 @@
-"""Dask backend vs the single-process numba engine on large grids (maze and open), and rounds vs tile size.
+"""Dask backend against one process (numba), issue 23's targets: 2 workers <= 3x one process.
 
-    PYTHONPATH=src python -m benchmarks.bench_dask                 # 4096^2 runs, tile sweep, 16384^2 runs
-    PYTHONPATH=src python -m benchmarks.bench_dask --sizes 4096    # skip the 16384^2 runs
+    PYTHONPATH=src python -m benchmarks.bench_dask            # open 4096^2, maze 8192^2, city 16384^2
+    PYTHONPATH=src python -m benchmarks.bench_dask --quick    # the same maps at 1/4 the side (minutes)
+    PYTHONPATH=src python -m benchmarks.bench_dask --huge     # also 32768^2 (10^9 cells) from Zarr,
+                                                              # 2 workers limited to 4 GB, float32
 
-Cluster: LocalCluster of 2 single-threaded worker processes (one per core of the benchmark machine); each
-measured Dask run starts from restarted workers that have loaded the numba kernels (warm-up solve), so the
-peak RSS per worker belongs to that run. Every Dask result is checked: against the numba engine where it
-fits in memory, else against the closed-form octile distance (open grid) and by tracing the farthest cell's
-path (maze). Writes ``benchmarks/results/dask.json`` and ``benchmarks/results/dask_rounds_vs_tile.png``.
+Maps: an open grid with the goal in a corner; ``bm.datasets.maze(n, n)``; the MovingAI city map
+Berlin_0_256 tiled to n x n (``np.tile``; /work/shared/data). One process = ``GridMap(free)`` plus
+``bm.solve`` (the legal moves are part of both sides: the Dask tiles compute theirs). Dask = the same
+``bm.solve(..., backend="dask")`` on a warmed-up LocalCluster of 1 or 2 single-threaded worker processes
+(default tiles: one strip per worker). Every Dask answer is asserted equal (bit for bit) to one process
+before any time is printed. "Simulated W workers": the tiles of W strips solved in this process round by
+round, each round costing its busiest worker's task time plus the scheduling overhead per round measured
+on the 2-worker cluster. The load average is printed with every number. Writes results/dask.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shutil
+import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 import biasedmin as bm
-
-from ._mazes import maze_grid
+from biasedmin.engines.dask import parts as P
+from biasedmin.engines.dask.layout import _GridLayout
+from biasedmin.errors import ScaleOutWarning
 
 OUT = Path(__file__).resolve().parent / "results"
-ZARR_DIR = Path("/tmp/biasedmin_bench_cache/zarr")
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "movingai"
+ZARR_DIR = Path(os.environ.get("BM_BENCH_ZARR", "/tmp/biasedmin_bench_cache/zarr"))
 
 
 def load() -> str:
-    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
+    return "load " + " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
-def grid_for(kind: str, size: int) -> tuple[np.ndarray, tuple[int, int]]:
-    if kind == "open":
-        return np.ones((size, size), dtype=bool), (0, 0)
-    width = max(1, size // 4096)            # 16384^2: the 4096^2 maze scaled up (corridors 4 wide)
-    return maze_grid(size, width=width, seed=0), (width, width)
+def city(n: int) -> np.ndarray:
+    lines = (DATA / "Berlin_0_256.map").read_text().splitlines()
+    h = int(lines[1].split()[1])
+    base = np.array([[ch in ".GS" for ch in row[:h]] for row in lines[4:4 + h]], dtype=bool)
+    return np.tile(base, (-(-n // h), -(-n // h)))[:n, :n].copy()
+
+
+def maps(quick: bool) -> list[tuple[str, np.ndarray]]:
+    k = 4 if quick else 1
+    out = [("open", np.ones((4096 // k, 4096 // k), bool)),
+           ("maze", np.asarray(bm.datasets.maze(8192 // k, 8192 // k).free))]
+    if (DATA / "Berlin_0_256.map").exists():
+        out.append(("city", city(16384 // k)))
+    return out
+
+
+def one_process(free: np.ndarray, goal) -> tuple[float, np.ndarray]:
+    t = time.perf_counter()
+    d = bm.solve(bm.GridMap(free), goal).distances
+    return time.perf_counter() - t, d
+
+
+def cluster(n_workers: int, memory_limit: str | None = None):
+    import distributed
+
+    kw = {"memory_limit": memory_limit} if memory_limit else {}
+    c = distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                 dashboard_address=None, **kw)
+    cl = distributed.Client(c)
+    bm.solve(bm.GridMap(np.ones((64, 64), bool)), (0, 0), backend="dask",
+             backend_options={"client": cl, "chunks": 32}).close()   # workers load the kernels
+    return c, cl
+
+
+def dask_run(client, free, goal, ref) -> dict:
+    t = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScaleOutWarning)
+        f = bm.solve(bm.GridMap(free), goal, backend="dask", backend_options={"client": client})
+    seconds = time.perf_counter() - t
+    d = f.gather()
+    assert np.array_equal(d, ref), "dask answer differs from one process"
+    info = f.info
+    f.close()
+    return {"seconds": seconds, "rounds": info["rounds"], "parts": info["parts"],
+            "task_seconds": float(sum(info["task_seconds_per_round"])),
+            "overhead_seconds": info["overhead_seconds"], "overhead_per_round": info["overhead_seconds_mean"],
+            "bytes_moved": info["bytes_moved"], "estimate_s": info["estimate"]["seconds"], "load": load()}
+
+
+def simulated(free, goal, workers: int, overhead_per_round: float) -> dict:
+    """The rounds of ``workers`` strips in this process: per round the busiest strip's task time."""
+    rows = -(-free.shape[0] // workers)
+    lay = _GridLayout(free.shape, (rows, free.shape[1]), lambda a, b, c, d: free[a:b, c:d].copy(),
+                      np.array([goal]), 8, False, 1.0)
+    static, state, bnd, setup = {}, {}, {}, {}
+    active, total, r = set(lay.leader_parts()), 0.0, 0
+    while active:
+        secs = []
+        for p in sorted(active):
+            if p not in static:
+                t = time.perf_counter()
+                static[p] = P.grid_tile_static(*lay.static_task(p)[1:])
+                setup[p] = time.perf_counter() - t
+            state[p] = P.relax(state.get(p), static[p], [bnd[q] for q in lay.sources(p) if q in bnd])
+            secs.append(state[p].seconds + setup.pop(p, 0.0))
+        nxt = set()
+        for p in active:
+            bnd[p] = P.boundary(state[p], p)
+            nxt.update(bnd[p].changed)
+        total += max(secs) + overhead_per_round
+        active, r = nxt, r + 1
+    return {"workers": workers, "seconds": total, "rounds": r, "load": load()}
+
+
+def huge(n: int = 32768) -> dict:
+    """10^9 cells from Zarr on 2 workers limited to 4 GB each, float32, results to a Zarr out=."""
+    import zarr
+
+    from biasedmin.engines.dask.engine import solve_grid
+
+    ZARR_DIR.mkdir(parents=True, exist_ok=True)
+    src, dst = ZARR_DIR / f"city_{n}.zarr", ZARR_DIR / f"dist_{n}.zarr"
+    tile = 4096
+    if not src.exists():
+        z = zarr.create_array(store=str(src), shape=(n, n), chunks=(tile, tile), dtype=bool)
+        for a in range(0, n, tile):
+            z[a:a + tile] = city(n)[a:a + tile] if n <= 16384 else np.tile(city(tile), (1, n // tile))
+    shutil.rmtree(dst, ignore_errors=True)
+    free = zarr.open_array(str(src), mode="r")
+    out = zarr.create_array(store=str(dst), shape=(n, n), chunks=(tile, tile), dtype="f4")
+    c, cl = cluster(2, "4GB")
+    try:
+        cl.run(_start_sampler)
+        t = time.perf_counter()
+        f = solve_grid(free, [(0, 0)], client=cl, out=out, dtype="float32")
+        seconds = time.perf_counter() - t
+        peak = sorted(cl.run(_stop_sampler).values())
+        info = dict(f.info)
+        f.close()
+    finally:
+        cl.close()
+        c.close()
+    res = {"cells": n * n, "seconds": seconds, "rounds": info["rounds"], "peak_rss_per_worker": peak,
+           "overhead_seconds": info["overhead_seconds"], "load": load()}
+    # one process (no limit), float32: compare a sample of cells
+    t = time.perf_counter()
+    g = bm.GridMap(np.asarray(free[:]))
+    ref = bm.solve(g, (0, 0), method="event", dtype="float32")
+    res["one_process_seconds"] = time.perf_counter() - t
+    if True:
+        rng = np.random.default_rng(0)
+        rr, cc = rng.integers(0, n, 2000), rng.integers(0, n, 2000)
+        z = zarr.open_array(str(dst), mode="r")
+        got = np.array([z[a, b] for a, b in zip(rr.tolist(), cc.tolist(), strict=True)])
+        want = ref.distances[rr, cc]
+        assert np.array_equal(got, want), "huge: sample differs from one process"
+        res["sample_checked"] = 2000
+    return res
 
 
 def _start_sampler(dask_worker=None) -> None:
-    """In a worker: sample this process's RSS every 20 ms (ru_maxrss is useless here: it survives exec)."""
     import threading
 
     import psutil
@@ -53,7 +174,7 @@ def _start_sampler(dask_worker=None) -> None:
 
     def loop() -> None:
         proc = psutil.Process()
-        while not w._bmc_stop.wait(0.02):
+        while not w._bmc_stop.wait(0.05):
             w._bmc_peak = max(w._bmc_peak, proc.memory_info().rss)
 
     threading.Thread(target=loop, daemon=True).start()
@@ -64,206 +185,49 @@ def _stop_sampler(dask_worker=None) -> int:
     return int(dask_worker._bmc_peak)
 
 
-def worker_peak_rss(client) -> dict:
-    return client.run(_stop_sampler)
-
-
-class Cluster:
-    """A fresh LocalCluster of 2 single-threaded worker processes, warmed up (numba kernels loaded)."""
-
-    def __enter__(self):
-        import distributed
-
-        self.cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                                dashboard_address=":0")
-        self.client = distributed.Client(self.cluster)
-        f = bm.solve(bm.GridMap(np.ones((64, 64), bool)), (0, 0), backend="dask",
-                     backend_options={"client": self.client, "chunks": 32})
-        f.close()
-        return self.client
-
-    def __exit__(self, *exc) -> None:
-        self.client.close()
-        self.cluster.close()
-
-
-def octile(shape: tuple[int, int], r: np.ndarray, c: np.ndarray) -> np.ndarray:
-    a, b = np.maximum(r, c), np.minimum(r, c)
-    return a + (math.sqrt(2) - 1) * b
-
-
-def farthest(field) -> tuple[int, int]:
-    import dask.array as da
-
-    d = field.distances
-    m = da.where(da.isfinite(d), d, -1.0)
-    return tuple(int(v) for v in np.unravel_index(int(m.argmax().compute()), d.shape))
-
-
-def crossings(path: list, field) -> int:
-    rb = np.cumsum((0,) + field._layout.row_chunks)
-    cb = np.cumsum((0,) + field._layout.col_chunks)
-    p = np.asarray(path)
-    ta = np.searchsorted(rb, p[:, 0], side="right")
-    tb = np.searchsorted(cb, p[:, 1], side="right")
-    return int(np.count_nonzero((np.diff(ta) != 0) | (np.diff(tb) != 0)))
-
-
-def run_numba(free: np.ndarray, dest) -> tuple[float, np.ndarray]:
-    grid = bm.GridMap(free)
-    t = time.perf_counter()
-    ref = bm.solve(grid, dest)
-    return time.perf_counter() - t, ref.distances
-
-
-def run_dask(client, free, dest, tile: int, zarr_input: bool = False) -> dict:
-    from biasedmin.engines.dask.engine import solve_grid
-
-    client.run(_start_sampler)
-    if zarr_input:
-        import zarr
-
-        path = ZARR_DIR / f"map_{free.shape[0]}.zarr"
-        shutil.rmtree(path, ignore_errors=True)
-        z = zarr.create_array(store=str(path), shape=free.shape, chunks=(tile, tile), dtype=bool)
-        z[:] = free
-        t = time.perf_counter()
-        field = solve_grid(z, [dest], client=client, chunks=tile)
-    else:
-        grid = bm.GridMap(free)
-        t = time.perf_counter()
-        field = bm.solve(grid, dest, backend="dask", backend_options={"client": client, "chunks": tile})
-    seconds = time.perf_counter() - t
-    info = field.info
-    rss = worker_peak_rss(client)
-    held = field.memory_per_worker()
-    res = {"tile": tile, "seconds": seconds, "rounds": field.rounds, "bytes_moved": info["bytes_moved"],
-           "tile_solves": int(sum(info["active_parts_per_round"])), "updates": int(sum(info["updates_per_round"])),
-           "task_seconds": float(sum(info["task_seconds_per_round"])), "peak_rss_per_worker": sorted(rss.values()),
-           "part_bytes_per_worker": sorted(held.values()), "n_tiles": list(info["n_tiles"])}
-    return res, field
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sizes", type=int, nargs="+", default=[4096, 16384])
-    ap.add_argument("--tiles", type=int, nargs="+", default=[256, 512, 1024, 2048])
-    ap.add_argument("--tile", type=int, default=1024, help="tile of the headline 4096^2 comparison")
-    ap.add_argument("--name", default="dask", help="results/NAME.json and results/NAME_rounds_vs_tile.png")
+    ap.add_argument("--quick", action="store_true", help="maps at 1/4 the side (a run of minutes)")
+    ap.add_argument("--huge", action="store_true", help="also the 32768^2 Zarr run (needs ~12 GB free)")
+    ap.add_argument("--simulate", type=int, nargs="*", default=[4, 8], help="simulated worker counts")
     args = ap.parse_args()
-
-    import sys
-
     import cloudpickle
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])   # workers need not import benchmarks/
+    results: dict = {"maps": {}}
+    clusters = {w: cluster(w) for w in (1, 2)}
+    try:
+        for name, free in maps(args.quick):
+            goal = tuple(int(v) for v in np.argwhere(free)[0])
+            one_process(np.ones((64, 64), bool), (0, 0))   # kernels loaded
+            t1, ref = one_process(free, goal)
+            row = {"shape": list(free.shape), "one_process": {"seconds": t1, "load": load()}}
+            for w, (_, cl) in clusters.items():
+                row[f"dask{w}"] = dask_run(cl, free, goal, ref)
+            t1b, _ = one_process(free, goal)   # again after the Dask runs: the load changes
+            row["one_process"]["seconds_again"] = t1b
+            base = min(t1, t1b)
+            for w in (1, 2):
+                d = row[f"dask{w}"]
+                print(f"{name} {free.shape[0]}x{free.shape[1]}: one process {base:.2f} s; dask {w} worker(s) "
+                      f"{d['seconds']:.2f} s = {d['seconds'] / base:.2f}x, {d['rounds']} rounds, scheduling "
+                      f"{d['overhead_seconds']:.2f} s ({1e3 * d['overhead_per_round']:.1f} ms/round), "
+                      f"estimate {d['estimate_s']:.1f} s [{d['load']}]", flush=True)
+            per_round = row["dask2"]["overhead_per_round"]
+            row["simulated"] = [simulated(free, goal, w, per_round) for w in args.simulate]
+            for s in row["simulated"]:
+                print(f"{name}: simulated {s['workers']} workers {s['seconds']:.2f} s = "
+                      f"{s['seconds'] / base:.2f}x, {s['rounds']} rounds [{s['load']}]", flush=True)
+            results["maps"][name] = row
+    finally:
+        for c, cl in clusters.values():
+            cl.close()
+            c.close()
+    if args.huge:
+        results["huge"] = huge()
+        print("huge:", json.dumps(results["huge"]), flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
-    t = time.perf_counter()
-    bm.solve(bm.GridMap(np.ones((64, 64), bool)), (0, 0))
-    compile_s = time.perf_counter() - t
-    results: dict = {"machine": f"{os.cpu_count()} cores, shared with other jobs", "numba_first_call_s": compile_s,
-                     "runs": [], "sweep": []}
-    print(f"numba first call (compile or cache load) {compile_s:.2f} s; {load()}")
-    for size in [s for s in args.sizes if s <= 4096]:
-        for kind in ("maze", "open"):
-            free, dest = grid_for(kind, size)
-            t_nb, ref = run_numba(free, dest)
-            t_nb2, _ = run_numba(free, dest)
-            t_nb = min(t_nb, t_nb2)
-            for tile in sorted(set(args.tiles) | {args.tile}):
-                with Cluster() as client:
-                    res, field, d, path = run_checked(client, free, dest, tile, ref)
-                res.update(size=size, kind=kind, numba_seconds=t_nb, ratio=res["seconds"] / t_nb, load=load())
-                results["sweep"].append(res)
-                if tile == args.tile:
-                    results["runs"].append(res)
-                print(f"{kind:5s} {size}^2 tile {tile:5d}: dask {res['seconds']:7.2f} s  numba {t_nb:6.2f} s  "
-                      f"ratio {res['ratio']:5.2f}  rounds {res['rounds']:4d}  "
-                      f"crossings {res['longest_path_tile_crossings']:4d}  moved {res['bytes_moved'] / 1e6:7.2f} MB  "
-                      f"peak RSS/worker {[round(v / 2**20) for v in res['peak_rss_per_worker']]} MiB  "
-                      f"err {res['max_rel_err']:.1e}  [{res['load']}]", flush=True)
-            del ref, free
-    for size in [s for s in args.sizes if s > 4096]:
-        for kind in ("maze", "open"):
-            free, dest = grid_for(kind, size)
-            tile = 2048
-            with Cluster() as client:
-                res = run_big(client, free, dest, tile, kind, size)
-            del free
-            results["runs"].append(res)
-            print(f"{kind:5s} {size}^2 tile {tile:5d}: dask {res['seconds']:7.2f} s  (numba single process not run: "
-                  f"its event kernel needs ~{16 * 4 * size * size / 2**30:.0f} GiB of heap)  rounds {res['rounds']}  "
-                  f"crossings {res['longest_path_tile_crossings']}  moved {res['bytes_moved'] / 1e6:.2f} MB  peak "
-                  f"RSS/worker {[round(v / 2**20) for v in res['peak_rss_per_worker']]} MiB  "
-                  f"err {res.get('max_rel_err', float('nan')):.1e}  [{res['load']}]", flush=True)
-    (OUT / f"{args.name}.json").write_text(json.dumps(results, indent=1))
-    plot(results, OUT / f"{args.name}_rounds_vs_tile.png")
-    print(f"wrote {OUT / (args.name + '.json')} and {OUT / (args.name + '_rounds_vs_tile.png')}")
-
-
-def run_checked(client, free, dest, tile, ref):
-    res, field = run_dask(client, free, dest, tile)
-    d = field.gather()
-    fin = np.isfinite(ref)
-    res["max_rel_err"] = float(np.max(np.abs(d[fin] - ref[fin]) / np.maximum(ref[fin], 1)))
-    res["same_reachable"] = bool(np.array_equal(np.isfinite(d), fin))
-    far = tuple(int(v) for v in np.unravel_index(int(np.argmax(np.where(fin, ref, -1))), ref.shape))
-    path = field.path(far)
-    res["longest_path_cells"] = len(path)
-    res["longest_path_tile_crossings"] = crossings(path, field)
-    res["path_length_rel_err"] = abs(field.path_length(path) - ref[far]) / ref[far]
-    field.close()
-    return res, field, d, path
-
-
-def run_big(client, free, dest, tile, kind, size):
-    res, field = run_dask(client, free, dest, tile, zarr_input=True)
-    if kind == "open":
-        rng = np.random.default_rng(0)
-        r, c = rng.integers(0, size, 2000), rng.integers(0, size, 2000)
-        vals = field.distances.vindex[r, c].compute()
-        res["max_rel_err"] = float(np.max(np.abs(vals - octile((size, size), r, c)) / np.maximum(vals, 1)))
-    far = farthest(field)
-    path = field.path(far)
-    res["longest_path_cells"] = len(path)
-    res["longest_path_tile_crossings"] = crossings(path, field)
-    res["path_length_rel_err"] = abs(field.path_length(path) - field.distance(far)) / field.distance(far)
-    res.update(size=size, kind=kind, numba_seconds=None, ratio=None, load=load(), input="zarr")
-    field.close()
-    return res
-
-
-def plot(results: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for kind, colour in (("maze", "tab:red"), ("open", "tab:blue")):
-        rows = sorted({r["tile"]: r for r in results["sweep"] if r["kind"] == kind}.values(), key=lambda r: r["tile"])
-        if not rows:
-            continue
-        tiles = [r["tile"] for r in rows]
-        ax1.plot(tiles, [r["rounds"] for r in rows], "o-", color=colour, label=f"{kind}: global rounds")
-        ax1.plot(tiles, [r["longest_path_tile_crossings"] for r in rows], "s--", color=colour, alpha=0.6,
-                 label=f"{kind}: tile crossings of the longest shortest path")
-        ax2.plot(tiles, [r["ratio"] for r in rows], "o-", color=colour, label=kind)
-    for ax in (ax1, ax2):
-        ax.set_xscale("log", base=2)
-        ax.set_xlabel("tile side (cells)")
-        ax.grid(alpha=0.3)
-    ax1.set_yscale("log")
-    ax1.set_ylabel("count")
-    ax1.set_title("4096 x 4096 grid: rounds vs tile size")
-    ax1.legend(fontsize=8)
-    ax2.axhline(3.0, color="grey", ls=":", label="target 3x")
-    ax2.set_ylabel("Dask time / single-process numba time")
-    ax2.set_title("2 worker processes (shared 2-core machine)")
-    ax2.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    (OUT / ("dask_quick.json" if args.quick else "dask.json")).write_text(json.dumps(results, indent=1))
 
 
 if __name__ == "__main__":

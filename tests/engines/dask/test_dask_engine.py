@@ -142,8 +142,10 @@ def test_zarr_grid_not_loaded_whole(client, tmp_path):
     ref = bm.solve(bm.GridMap(free), (1, 1)).distances
     check_equal(field, ref, unit=False)
     np.testing.assert_allclose(np.asarray(out[:]), ref, rtol=1e-12)     # written tile by tile
-    # each task saw only its tile and a one-cell halo: (32 + 2) x (40 + 2) bool cells at most
-    assert field.info["max_task_input_bytes"] <= 34 * 42 < free.size // 8
+    # each task saw only its tile, the overlap (default: 1/8 of the tile side) and a one-cell halo
+    o = field.info["overlap"]
+    assert o == 16 // 8   # the smallest tile side across a border: 112 = 3 * 32 + 16 rows
+    assert field.info["max_task_input_bytes"] <= (34 + 2 * o) * (42 + 2 * o) < free.size // 4
     assert field.info["tile_shape"] == (32, 40)
     # a Dask array input gives the same field; so does a far cell's path (traced tile by tile, on workers)
     import dask.array as da

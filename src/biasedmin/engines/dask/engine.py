@@ -253,17 +253,23 @@ class DaskEngine(Engine):
         partition vector (one label per node). Default: 2 parts per worker.
     partitioner : {"bfs", "range"}
     progress : callable, optional
-        Called after every round with a dict (round, active_parts, boundary_changed, bytes_moved, ...).
+        Called after every round with a dict (round, active_parts, parts, boundary_changed, bytes_moved,
+        updates, seconds, overhead_seconds, estimate).
     max_rounds : int
         Bound on global rounds (ConvergenceError beyond).
+    overlap : int or None
+        Grids: cells each tile also solves beyond its borders (None: :data:`~.layout.DEFAULT_OVERLAP`, at
+        most 1/8 of the smallest tile side); a path that strays less than this into the next tile and
+        comes back costs no round.
     """
 
     name = "dask"
 
     def __init__(self, client: Any = None, chunks: Any = None, partitions: Any = None, partitioner: str = "bfs",
-                 progress: Callable | None = None, max_rounds: int = 1_000_000) -> None:
+                 progress: Callable | None = None, max_rounds: int = 1_000_000, overlap: Any = None) -> None:
         self.client = client
         self.chunks = chunks
+        self.overlap = overlap
         self.partitions = partitions
         self.partitioner = partitioner
         self.progress = progress
@@ -297,7 +303,8 @@ class DaskEngine(Engine):
                 cells = np.argwhere(leaders.reshape(model.shape))
                 chunks = self.chunks if self.chunks is not None else _strips(model.shape, _n_workers(scope.client))
                 layout = _GridLayout(model.shape, chunks, lambda r0, r1, c0, c1: free[r0:r1, c0:c1].copy(),
-                                     cells, model.connectivity, model.corner_cutting, model.resolution)
+                                     cells, model.connectivity, model.corner_cutting, model.resolution,
+                                     self.overlap)
             elif isinstance(model, Graph):
                 layout = _GraphLayout(model, leaders, self._labels(model, scope.client))
             return _execute(scope, layout, model, max_rounds or self.max_rounds, self.progress, support=support)
@@ -354,6 +361,7 @@ def _execute(scope: _ClientScope, layout: Any, model: Any, max_rounds: int, prog
     info["dashboard"] = getattr(scope.client, "dashboard_link", None)
     if layout.kind == "grid":
         info["tile_shape"] = layout.tile_shape()
+        info["overlap"] = layout.overlap
         info["n_tiles"] = layout.n_tiles
     mem = run.client.gather([run.client.submit(_input_bytes, s, pure=False)
                              for s in run.static.values()]) if run.static else [0]
@@ -377,7 +385,7 @@ def _write_zarr(run: _Run, arr: Any) -> None:
     for pid in lay.pids:
         rows, cols = lay.bounds(pid)
         w = place.get(pid)
-        futs.append(run.client.submit(P.write_tile_zarr, run.state.get(pid), lay.hw(pid), arr, rows, cols,
+        futs.append(run.client.submit(P.write_tile_zarr, run.state.get(pid), lay.geom(pid), arr, rows, cols,
                                       key=run._key("zarr", pid), workers=[w] if w else None,
                                       allow_other_workers=True))
     return int(sum(run.client.gather(futs)))   # bytes written: ints only, nothing of the field
@@ -387,7 +395,7 @@ def _write_zarr(run: _Run, arr: Any) -> None:
 def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cutting: bool = False,
                resolution: float = 1.0, client: Any = None, chunks: Any = None, out: Any = None,
                progress: Callable | None = None, max_rounds: int = 1_000_000,
-               dtype: Any = None) -> DaskDistanceField:
+               dtype: Any = None, overlap: Any = None) -> DaskDistanceField:
     """Distances to the nearest destination on a grid given as a numpy, Dask or Zarr free mask.
 
     The map is never loaded whole: each tile task reads only its tile and a one-cell halo (from the Zarr
@@ -413,6 +421,8 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
     dtype : {None, "float64", "float32"}
         The states' float type; float32 halves the memory of huge maps (exact while distances stay below
         2**24 steps). None: ``out``'s dtype if given, else float64.
+    overlap : int or None
+        Cells each tile also solves (and reads) beyond its borders; see :class:`DaskEngine`.
 
     Returns
     -------
@@ -442,7 +452,7 @@ def solve_grid(free: Any, destinations: Any, *, connectivity: int = 8, corner_cu
     if chunks is None and kind in ("zarr", "dask"):
         chunks = tuple(int(v) for v in free.chunks) if kind == "zarr" else free.chunks
     cells = np.asarray(check_cells(destinations, shape, free, "destination"), dtype=np.int64)
-    layout = _GridLayout(shape, chunks, None, cells, connectivity, corner_cutting, float(resolution))
+    layout = _GridLayout(shape, chunks, None, cells, connectivity, corner_cutting, float(resolution), overlap)
     layout.dtype = dt.name
     if out is not None:
         oc = tuple(getattr(out, "chunks", ()))

@@ -91,7 +91,7 @@ class DaskDistanceField(FieldResult):
                     if pid not in run.state:
                         row.append(da.full(hw, np.inf, chunks=hw, dtype=dt))
                     else:
-                        blk = run.part_array(pid, P.tile_interior, hw, dt)
+                        blk = run.part_array(pid, P.tile_interior, lay.geom(pid), dt)
                         row.append(da.from_array(blk, chunks=hw) if run.local
                                    else da.from_delayed(blk, hw, dtype=dt))
                 rows.append(row)
@@ -116,7 +116,10 @@ class DaskDistanceField(FieldResult):
 
     def gather(self) -> np.ndarray:
         """The whole distance array in this process (numpy)."""
-        return np.asarray(self.distances.compute())
+        if self._run.local:
+            return np.asarray(self.distances.compute())
+        # on this field's own client: with several clients the default one may be another cluster's
+        return np.asarray(self._run.client.compute(self.distances).result())
 
     def to_field(self) -> FieldResult:
         """A plain :class:`~biasedmin.DistanceField` (gathers the distances; needs the in-memory model)."""

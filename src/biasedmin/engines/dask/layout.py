@@ -15,10 +15,21 @@ from ...errors import DestinationError, ParameterError
 from ...graph import Graph
 from . import parts as P
 
-__all__ = ["DEFAULT_TILE", "partition_graph"]
+__all__ = ["DEFAULT_TILE", "DEFAULT_OVERLAP", "partition_graph"]
 
 #: default tile side (cells) for grids: large enough that a task's work dwarfs Dask's ~1-4 ms per task
 DEFAULT_TILE = 2048
+#: default overlap (cells each tile also solves beyond its borders), at most 1/8 of the smallest tile side:
+#: a winding path that strays less than this into the next tile comes back without a round (a perfect maze
+#: of 2048^2 cut in two strips: 97 crossings of the border along its longest path, 15 beyond 64 cells of it,
+#: 5 beyond 256)
+DEFAULT_OVERLAP = 256
+
+
+def auto_overlap(row_chunks: tuple, col_chunks: tuple, n_tiles: tuple) -> int:
+    """:data:`DEFAULT_OVERLAP`, capped at 1/8 of the smallest tile side across a border (0: one tile)."""
+    sides = ([min(row_chunks)] if n_tiles[0] > 1 else []) + ([min(col_chunks)] if n_tiles[1] > 1 else [])
+    return min(DEFAULT_OVERLAP, min(sides) // 8) if sides else 0
 
 
 # ============================================================================= part layouts (client side)
@@ -28,7 +39,8 @@ class _GridLayout:
     kind = "grid"
 
     def __init__(self, shape: tuple[int, int], chunks: Any, window: Callable[[int, int, int, int], Any],
-                 leader_cells: np.ndarray, connectivity: int, corner_cutting: bool, resolution: float) -> None:
+                 leader_cells: np.ndarray, connectivity: int, corner_cutting: bool, resolution: float,
+                 overlap: Any = None) -> None:
         self.shape = (int(shape[0]), int(shape[1]))
         self.row_chunks, self.col_chunks = _normalize_chunks(chunks, self.shape)
         self.row_bounds = np.concatenate([[0], np.cumsum(self.row_chunks)]).astype(np.int64)
@@ -37,15 +49,23 @@ class _GridLayout:
         self.window = window
         self.connectivity, self.corner_cutting, self.resolution = connectivity, corner_cutting, resolution
         self.dtype = "float64"   # the states' float type (solve_grid's dtype=)
+        if overlap is None or overlap == "auto":
+            overlap = auto_overlap(self.row_chunks, self.col_chunks, self.n_tiles)
+        if isinstance(overlap, bool) or not isinstance(overlap, (int, np.integer)) or overlap < 0:
+            raise ParameterError(f"overlap must be an int >= 0 (cells each tile also solves beyond its "
+                                 f"borders), got {overlap!r}")
+        self.overlap = int(overlap)
         cells = np.asarray(leader_cells, dtype=np.int64).reshape(-1, 2)
-        ta = np.searchsorted(self.row_bounds, cells[:, 0], side="right") - 1
-        tb = np.searchsorted(self.col_bounds, cells[:, 1], side="right") - 1
         self.leader_cells = cells
-        self._leaders_by_tile: dict[tuple[int, int], np.ndarray] = {}
-        for key in set(zip(ta.tolist(), tb.tolist(), strict=True)):
-            sel = (ta == key[0]) & (tb == key[1])
-            self._leaders_by_tile[key] = cells[sel]
         self._leader_flat = set((cells[:, 0] * self.shape[1] + cells[:, 1]).tolist())
+        self._halo: dict = {}
+        # leaders seed every tile whose solved region (own cells + overlap) holds them
+        self._leaders_by_tile: dict[tuple[int, int], np.ndarray] = {}
+        for pid in self.pids:
+            e_r0, e_r1, e_c0, e_c1 = self.ext(pid)
+            sel = (cells[:, 0] >= e_r0) & (cells[:, 0] < e_r1) & (cells[:, 1] >= e_c0) & (cells[:, 1] < e_c1)
+            if sel.any():
+                self._leaders_by_tile[pid] = cells[sel]
 
     @property
     def pids(self) -> list:
@@ -54,30 +74,76 @@ class _GridLayout:
     def leader_parts(self) -> set:
         return set(self._leaders_by_tile)
 
-    def _neighbour_dirs(self, pid: tuple[int, int]) -> list:
-        a, b = pid
-        return [(da, db) for da, db in P.TILE_DIRS
-                if 0 <= a + da < self.n_tiles[0] and 0 <= b + db < self.n_tiles[1]]
-
-    def sources(self, pid: tuple[int, int]) -> list:
-        return [(pid[0] + da, pid[1] + db) for da, db in self._neighbour_dirs(pid)]
-
     def bounds(self, pid: tuple[int, int]) -> tuple[tuple[int, int], tuple[int, int]]:
         a, b = pid
         return ((int(self.row_bounds[a]), int(self.row_bounds[a + 1])),
                 (int(self.col_bounds[b]), int(self.col_bounds[b + 1])))
 
+    def ext(self, pid: tuple[int, int]) -> tuple[int, int, int, int]:
+        """The region a tile solves: its own cells and ``overlap`` cells beyond each border (in the map)."""
+        (r0, r1), (c0, c1) = self.bounds(pid)
+        o = self.overlap
+        return max(r0 - o, 0), min(r1 + o, self.shape[0]), max(c0 - o, 0), min(c1 + o, self.shape[1])
+
+    def geom(self, pid: tuple[int, int]) -> tuple[int, int, int, int, int, int]:
+        """(h, w, local rows, local cols, top, left): own size, the local array (solved region + a one-cell
+        ring) and where the own cells start in it."""
+        (r0, r1), (c0, c1) = self.bounds(pid)
+        e_r0, e_r1, e_c0, e_c1 = self.ext(pid)
+        return r1 - r0, c1 - c0, e_r1 - e_r0 + 2, e_c1 - e_c0 + 2, r0 - e_r0 + 1, c0 - e_c0 + 1
+
     def hw(self, pid: tuple[int, int]) -> tuple[int, int]:
         return int(self.row_chunks[pid[0]]), int(self.col_chunks[pid[1]])
 
+    def _owner(self, r: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (np.searchsorted(self.row_bounds, r, side="right") - 1,
+                np.searchsorted(self.col_bounds, c, side="right") - 1)
+
+    def _local(self, pid: tuple[int, int], r: np.ndarray, c: np.ndarray) -> np.ndarray:
+        e_r0, _, e_c0, _ = self.ext(pid)
+        lw = self.geom(pid)[3]
+        return ((r - e_r0 + 1) * lw + (c - e_c0 + 1)).astype(np.int64)
+
+    def halo(self, pid: tuple[int, int]) -> tuple[dict, dict]:
+        """(recv, send) of a tile: recv[q] = its local ids of the ring cells tile q owns; send[q] = its local
+        ids of the cells that are ring cells of tile q, in q's recv order (all tiles built at the first call:
+        with an overlap the readers of a tile need not be the tiles it reads)."""
+        if not self._halo:
+            recv: dict = {p: {} for p in self.pids}
+            send: dict = {p: {} for p in self.pids}
+            for p in self.pids:
+                rr, rc = self._ring(p)
+                ta, tb = self._owner(rr, rc)
+                loc = self._local(p, rr, rc)
+                for q in sorted(set(zip(ta.tolist(), tb.tolist(), strict=True))):
+                    sel = (ta == q[0]) & (tb == q[1])
+                    recv[p][q] = loc[sel]
+                    send[q][p] = self._local(q, rr[sel], rc[sel])
+            self._halo = {p: (recv[p], send[p]) for p in self.pids}
+        return self._halo[pid]
+
+    def _ring(self, pid: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """Global (rows, cols) of the ring around a tile's solved region, inside the map."""
+        e_r0, e_r1, e_c0, e_c1 = self.ext(pid)
+        cols = np.arange(e_c0 - 1, e_c1 + 1)
+        rows = np.arange(e_r0, e_r1)
+        rr = np.concatenate([np.full(cols.size, e_r0 - 1), np.full(cols.size, e_r1), rows, rows])
+        rc = np.concatenate([cols, cols, np.full(rows.size, e_c0 - 1), np.full(rows.size, e_c1)])
+        ok = (rr >= 0) & (rr < self.shape[0]) & (rc >= 0) & (rc < self.shape[1])
+        return rr[ok], rc[ok]
+
+    def sources(self, pid: tuple[int, int]) -> list:
+        return sorted(self.halo(pid)[0])
+
     def static_task(self, pid: tuple[int, int]) -> tuple:
-        rows, cols = self.bounds(pid)
-        er0, er1 = max(rows[0] - 1, 0), min(rows[1] + 1, self.shape[0])
-        ec0, ec1 = max(cols[0] - 1, 0), min(cols[1] + 1, self.shape[1])
+        recv, send = self.halo(pid)
+        e_r0, e_r1, e_c0, e_c1 = self.ext(pid)
+        wr0, wr1 = max(e_r0 - 1, 0), min(e_r1 + 1, self.shape[0])
+        wc0, wc1 = max(e_c0 - 1, 0), min(e_c1 + 1, self.shape[1])
         lead = self._leaders_by_tile.get(pid, np.zeros((0, 2), np.int64))
-        return (P.grid_tile_static, pid, self.window(er0, er1, ec0, ec1), rows, cols, self.shape,
-                self._neighbour_dirs(pid), (self.connectivity, self.corner_cutting, self.resolution), lead,
-                self.dtype)
+        return (P.grid_tile_static, pid, self.window(wr0, wr1, wc0, wc1), (e_r0, e_r1, e_c0, e_c1), self.shape,
+                recv, send, (self.connectivity, self.corner_cutting, self.resolution),
+                self._local(pid, lead[:, 0], lead[:, 1]), self.dtype)
 
     # node <-> (part, local id)
     def locate(self, node: Any) -> tuple[tuple[int, int], int]:
@@ -85,15 +151,15 @@ class _GridLayout:
         if not (0 <= r < self.shape[0] and 0 <= c < self.shape[1]):
             raise DestinationError(f"cell {(r, c)} is outside the map (rows 0..{self.shape[0] - 1}, "
                                    f"cols 0..{self.shape[1] - 1})")
-        a = int(np.searchsorted(self.row_bounds, r, side="right") - 1)
-        b = int(np.searchsorted(self.col_bounds, c, side="right") - 1)
-        w = int(self.col_chunks[b])
-        return (a, b), (r - int(self.row_bounds[a]) + 1) * (w + 2) + (c - int(self.col_bounds[b]) + 1)
+        ta, tb = self._owner(np.array([r]), np.array([c]))
+        pid = (int(ta[0]), int(tb[0]))
+        return pid, int(self._local(pid, np.array([r]), np.array([c]))[0])
 
     def to_global(self, pid: tuple[int, int], local: np.ndarray) -> list:
-        w = int(self.col_chunks[pid[1]])
-        r = local // (w + 2) - 1 + int(self.row_bounds[pid[0]])
-        c = local % (w + 2) - 1 + int(self.col_bounds[pid[1]])
+        e_r0, _, e_c0, _ = self.ext(pid)
+        lw = self.geom(pid)[3]
+        r = local // lw - 1 + e_r0
+        c = local % lw - 1 + e_c0
         return list(zip(r.tolist(), c.tolist(), strict=True))
 
     def is_leader(self, node: Any) -> bool:

@@ -41,8 +41,8 @@ class PartStatic:
     leaders: np.ndarray           # local ids of leaders (int64)
     recv: dict                    # source part -> local ghost ids, in the sender's order
     send: dict                    # reader part -> local own ids whose states it needs
-    stop: np.ndarray              # bool: ghost or leader (where a local trace stops)
-    is_leader: np.ndarray         # bool
+    stop: np.ndarray | None       # bool: ghost or leader (where a local trace stops); None: built on demand
+    is_leader: np.ndarray | None  # bool
     input_bytes: int = 0          # bytes of map/graph data this part was built from (memory bound check)
     extra: dict = field(default_factory=dict)
 
@@ -73,19 +73,6 @@ class Boundary:
 
 
 # ----------------------------------------------------------------------------- grid tiles
-def _ring_slices(h: int, w: int, da: int, db: int, ring: bool) -> tuple[slice, slice]:
-    """Rows/cols (in extended-tile coordinates) of the ring strip (``ring``) or own boundary strip
-    facing the neighbour in direction (da, db)."""
-    def one(d: int, n: int) -> slice:
-        if d == 0:
-            return slice(1, n + 1)
-        if ring:
-            return slice(0, 1) if d < 0 else slice(n + 1, n + 2)
-        return slice(1, 2) if d < 0 else slice(n, n + 1)
-
-    return one(da, h), one(db, w)
-
-
 def _ring_cells(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
     """(rows, cols) of the one-cell ring of an (h + 2) x (w + 2) extended tile."""
     top = np.arange(w + 2)
@@ -95,27 +82,20 @@ def _ring_cells(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
     return rr, rc
 
 
-def _strip_ids(h: int, w: int, da: int, db: int, ring: bool) -> np.ndarray:
-    """Local ids (row-major in the extended tile) of the ring strip or own boundary strip towards (da, db)."""
-    rs, cs = _ring_slices(h, w, da, db, ring)
-    r = np.arange(rs.start, rs.stop, dtype=np.int64)
-    c = np.arange(cs.start, cs.stop, dtype=np.int64)
-    return (r[:, None] * (w + 2) + c[None, :]).ravel()
-
-
-def grid_tile_static(pid: tuple[int, int], window: Any, rows: tuple[int, int], cols: tuple[int, int],
-                     shape: tuple[int, int], neighbours: list, rules: tuple, leader_cells: np.ndarray,
+def grid_tile_static(pid: tuple[int, int], window: Any, region: tuple[int, int, int, int], shape: tuple[int, int],
+                     recv: dict, send: dict, rules: tuple, leaders_local: np.ndarray,
                      dtype: str = "float64") -> PartStatic:
-    """Build a tile's static data from its window of the free mask (the tile plus a one-cell ring).
+    """Build a tile's static data from its window of the free mask (its solved region plus a one-cell ring).
 
+    ``region`` = (r0, r1, c0, c1): the cells the tile solves (its own cells and the overlap around them).
     ``window`` is a bool array covering rows ``r0-1 .. r1`` and cols ``c0-1 .. c1`` clipped to the map, or
     ``("zarr", array)`` to read exactly that window from a Zarr array (so no task ever holds more than its
-    tile and halo). The legal moves of the tile's cells are computed from this window, so the
-    corner rule of the full map holds across tile borders. ``rules`` is (connectivity, corner_cutting,
-    resolution); ``dtype`` the states' float type.
+    tile and halo). The legal moves are computed from this window, so the corner rule of the full map holds
+    across tile borders. ``recv``/``send``: the layout's halo lists (:meth:`_GridLayout.halo`); ``rules`` is
+    (connectivity, corner_cutting, resolution); ``dtype`` the states' float type.
     """
     connectivity, corner_cutting, resolution = rules
-    (r0, r1), (c0, c1) = rows, cols
+    r0, r1, c0, c1 = region
     h, w = r1 - r0, c1 - c0
     er0, er1, ec0, ec1 = max(r0 - 1, 0), min(r1 + 1, shape[0]), max(c0 - 1, 0), min(c1 + 1, shape[1])
     if isinstance(window, tuple) and window and window[0] == "zarr":
@@ -129,48 +109,53 @@ def grid_tile_static(pid: tuple[int, int], window: Any, rows: tuple[int, int], c
     ext[er0 - (r0 - 1):er1 - (r0 - 1), ec0 - (c0 - 1):ec1 - (c0 - 1)] = win != 0
     local = GridMap(ext, connectivity=connectivity, corner_cutting=corner_cutting, resolution=resolution)
     moves = np.array(local.moves, dtype=np.uint8)
+    in_bytes = int(win.nbytes)
+    del ext, win
     # ring cells are sources only: keep their moves into the tile (the reverse of the tile's moves out);
     # only the ring is touched (a pass over the whole tile per direction cost as much as the moves)
     rr, rc = _ring_cells(h, w)
     for k, (dr, dc) in enumerate(TILE_DIRS):
         out_of_tile = (rr + dr < 1) | (rr + dr > h) | (rc + dc < 1) | (rc + dc > w)
         moves[rr[out_of_tile], rc[out_of_tile]] &= np.uint8(0xFF ^ (1 << k))
-    topo = topology(local)._replace(moves=moves.ravel())
+    flat = moves.ravel()
+    topo = topology(local)._replace(moves=flat)
     n_local = (h + 2) * (w + 2)
-    recv, send = {}, {}
-    for da, db in neighbours:
-        q = (pid[0] + da, pid[1] + db)
-        recv[q] = _strip_ids(h, w, da, db, ring=True)
-        send[q] = _strip_ids(h, w, da, db, ring=False)
-    lead = np.asarray(leader_cells, dtype=np.int64).reshape(-1, 2)
-    lead_local = ((lead[:, 0] - r0 + 1) * (w + 2) + (lead[:, 1] - c0 + 1)).astype(np.int64)
-    is_leader = np.zeros(n_local, dtype=bool)
-    is_leader[lead_local] = True
-    stop = np.ones((h + 2, w + 2), dtype=bool)
-    stop[1:-1, 1:-1] = False
-    stop = stop.ravel() | is_leader
-    flat = topo.moves
+    lead_local = np.asarray(leaders_local, dtype=np.int64)
     mode = K_GRID.grid_mode(flat) if connectivity == 8 else K_GRID.MODE_BRANCHY
     dt = np.dtype(dtype)
     costs = local.step_costs.astype(dt)
     grid = {"moves": flat, "width": w + 2, "c1": costs[0], "c2": costs[4], "mode": int(mode),
             "ahead": K_GRID.queue_ahead(int(mode), n_local), "dtype": dt,
             "cap": 1 << max(12, int(4 * (h + w) + 2 * lead_local.shape[0] + 64).bit_length())}
-    return PartStatic(pid, n_local, topo, topo, lead_local, recv, send, stop, is_leader,
-                      input_bytes=int(win.nbytes), extra={"rows": rows, "cols": cols, "h": h, "w": w, "grid": grid})
+    # the trace masks (stop, is_leader) are built when a path is traced, not held all along: 2 B per cell
+    return PartStatic(pid, n_local, topo, topo, lead_local, recv, send, None, None,
+                      input_bytes=in_bytes,
+                      extra={"region": region, "h": h, "w": w, "grid": grid})
 
 
-def tile_interior(state: PartState | None, static_hw: tuple[int, int], dtype: Any = np.float64) -> np.ndarray:
-    """The tile's own states as an (h, w) array (inf if the tile was never reached)."""
-    h, w = static_hw
+def _trace_masks(static: PartStatic) -> tuple[np.ndarray, np.ndarray]:
+    if static.stop is None:   # a grid tile: the ring and the leaders stop a local trace
+        h, w = static.extra["h"], static.extra["w"]
+        is_leader = np.zeros(static.n_local, dtype=bool)
+        is_leader[static.leaders] = True
+        stop = np.ones((h + 2, w + 2), dtype=bool)
+        stop[1:-1, 1:-1] = False
+        return stop.ravel() | is_leader, is_leader
+    return static.stop, static.is_leader
+
+
+def tile_interior(state: PartState | None, geom: tuple, dtype: Any = np.float64) -> np.ndarray:
+    """The tile's own states as an (h, w) array (inf if the tile was never reached); ``geom`` is the
+    layout's (h, w, local rows, local cols, top, left)."""
+    h, w, lh, lw, top, left = geom
     if state is None:
         return np.full((h, w), np.inf, dtype=dtype)
-    return state.x.reshape(h + 2, w + 2)[1:-1, 1:-1].copy()
+    return state.x.reshape(lh, lw)[top:top + h, left:left + w].copy()
 
 
-def write_tile_zarr(state: PartState | None, hw: tuple[int, int], arr: Any, rows: tuple, cols: tuple) -> int:
+def write_tile_zarr(state: PartState | None, geom: tuple, arr: Any, rows: tuple, cols: tuple) -> int:
     """Write a tile's own states into its (chunk-aligned) region of a Zarr array; returns bytes written."""
-    block = tile_interior(state, hw)
+    block = tile_interior(state, geom)
     arr[rows[0]:rows[1], cols[0]:cols[1]] = block
     return int(block.nbytes)
 
@@ -313,14 +298,16 @@ def trace_local(state: PartState, static: PartStatic, start: int) -> tuple:
     it). Uses the shared kernel ``trace_path`` with the ghosts as stop cells, so the choice at every step
     (the first exact argmin in neighbour order) is the one the single-process trace makes on the full map.
     """
-    nodes = K.trace_path(state.x, int(start), static.stop, int(static.n_local), *static.topo_fwd)
-    ok = nodes.size > 0 and bool(static.is_leader[nodes[-1]])
+    stop, is_leader = _trace_masks(static)
+    nodes = K.trace_path(state.x, int(start), stop, int(static.n_local), *static.topo_fwd)
+    ok = nodes.size > 0 and bool(is_leader[nodes[-1]])
     return nodes, ok
 
 
 def part_memory(static: PartStatic) -> int:
     """Bytes a part's static data and one state vector take (reported per worker)."""
-    b = static.n_local * 8 + static.stop.nbytes + static.is_leader.nbytes
+    b = static.n_local * np.dtype(static.extra.get("grid", {}).get("dtype", np.float64)).itemsize
+    b += 0 if static.stop is None else static.stop.nbytes + static.is_leader.nbytes
     for t in (static.topo_rev,) + (() if static.topo_fwd is static.topo_rev else (static.topo_fwd,)):
         b += sum(getattr(a, "nbytes", 0) for a in t[1:])
     return int(b)
