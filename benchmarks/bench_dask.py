@@ -92,11 +92,11 @@ def dask_run(client, free, goal, ref) -> dict:
             "bytes_moved": info["bytes_moved"], "estimate_s": info["estimate"]["seconds"], "load": load()}
 
 
-def simulated(free, goal, workers: int, overhead_per_round: float) -> dict:
+def simulated(free, goal, workers: int, overhead_per_round: float, overlap=None) -> dict:
     """The rounds of ``workers`` strips in this process: per round the busiest strip's task time."""
     rows = -(-free.shape[0] // workers)
     lay = _GridLayout(free.shape, (rows, free.shape[1]), lambda a, b, c, d: free[a:b, c:d].copy(),
-                      np.array([goal]), 8, False, 1.0)
+                      np.array([goal]), 8, False, 1.0, overlap)
     static, state, bnd, setup = {}, {}, {}, {}
     active, total, r = set(lay.leader_parts()), 0.0, 0
     while active:
@@ -115,6 +115,39 @@ def simulated(free, goal, workers: int, overhead_per_round: float) -> dict:
         total += max(secs) + overhead_per_round
         active, r = nxt, r + 1
     return {"workers": workers, "seconds": total, "rounds": r, "load": load()}
+
+
+def rounds_figure(n: int = 2048) -> dict:
+    """Rounds vs overlap for W strips of ``bm.datasets.maze(n, n)`` and the open grid (in-process rounds,
+    the same tiles and kernel as the cluster's); plotted to results/dask_rounds_vs_overlap.png."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    overlaps = [0, 4, 16, 64, 256]
+    out: dict = {}
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    for ax, (name, free) in zip(axes, [("maze", np.asarray(bm.datasets.maze(n, n).free)),
+                                       ("open", np.ones((n, n), bool))], strict=True):
+        goal = tuple(int(v) for v in np.argwhere(free)[0])
+        for w in (2, 4, 8):
+            r = [simulated(free, goal, w, 0.0, o)["rounds"] for o in overlaps]
+            out[f"{name}-{w}"] = r
+            ax.plot(overlaps, r, "o-", label=f"{w} strips")
+        ax.set_xscale("symlog", linthresh=4)
+        ax.set_xticks(overlaps, [str(o) for o in overlaps])
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+        ax.set_yscale("log")
+        ax.set_xlabel("overlap (cells beyond each tile border)")
+        ax.set_title(f"{name} {n}$^2$, goal in a corner")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("rounds (halo exchanges)")
+    axes[0].legend()
+    fig.tight_layout()
+    OUT.mkdir(parents=True, exist_ok=True)
+    fig.savefig(OUT / "dask_rounds_vs_overlap.png", dpi=120)
+    return {"overlaps": overlaps, **out}
 
 
 def huge(n: int = 32768) -> dict:
@@ -190,7 +223,11 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="maps at 1/4 the side (a run of minutes)")
     ap.add_argument("--huge", action="store_true", help="also the 32768^2 Zarr run (needs ~12 GB free)")
     ap.add_argument("--simulate", type=int, nargs="*", default=[4, 8], help="simulated worker counts")
+    ap.add_argument("--figure", action="store_true", help="only the rounds-vs-overlap figure (no cluster)")
     args = ap.parse_args()
+    if args.figure:
+        print(json.dumps(rounds_figure(1024 if args.quick else 2048)))
+        return
     import cloudpickle
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])   # workers need not import benchmarks/

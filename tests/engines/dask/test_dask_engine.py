@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import warnings
 
 import numpy as np
 import pytest
@@ -142,9 +143,9 @@ def test_zarr_grid_not_loaded_whole(client, tmp_path):
     ref = bm.solve(bm.GridMap(free), (1, 1)).distances
     check_equal(field, ref, unit=False)
     np.testing.assert_allclose(np.asarray(out[:]), ref, rtol=1e-12)     # written tile by tile
-    # each task saw only its tile, the overlap (default: 1/8 of the tile side) and a one-cell halo
+    # each task saw only its tile, the overlap (default: 1/16 of the tile side) and a one-cell halo
     o = field.info["overlap"]
-    assert o == 16 // 8   # the smallest tile side across a border: 112 = 3 * 32 + 16 rows
+    assert o == 16 // 16   # the smallest tile side across a border: 112 = 3 * 32 + 16 rows
     assert field.info["max_task_input_bytes"] <= (34 + 2 * o) * (42 + 2 * o) < free.size // 4
     assert field.info["tile_shape"] == (32, 40)
     # a Dask array input gives the same field; so does a far cell's path (traced tile by tile, on workers)
@@ -309,6 +310,164 @@ def test_cli_solve_on_dask(client, tmp_path):
     out = json.loads(res.stdout.strip().splitlines()[-1])
     assert out["length"] == 5.0 and out["path"] == [4, 3, 2, 1, 0] and out["rounds"] >= 1
     assert "dask dashboard:" in res.stderr and "round    1:" in res.stderr
+
+
+# ----------------------------------------------------------------------------- issue 23: kernel, overlap, plans
+def test_seeded_grid_kernel_is_incremental_and_exact():
+    """grid_event_seeded from a previous fixed point plus a new seed = a full solve with both leaders
+    (scipy Dijkstra on the grid's graph as the reference), touching only the cells the new seed improves."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    from biasedmin.engines.numba import grid_event as K
+
+    rng = np.random.default_rng(3)
+    free = rng.random((90, 70)) > 0.25
+    free[[2, 80], [3, 60]] = True
+    grid = bm.GridMap(free)
+    g = grid.graph()
+    A = sp.csr_matrix((g.weights, g.indices, g.indptr), shape=(g.n_nodes, g.n_nodes))
+    ids = grid.node_ids
+    want = dijkstra(A.T, indices=[ids[2, 3], ids[80, 60]], min_only=True)
+    ref = np.full(free.shape, np.inf)
+    ref[free] = want[ids[free]]
+    moves, c = grid.moves.ravel(), grid.step_costs
+    q = (np.empty(1 << 14, np.uint32), np.empty(1 << 14, np.uint32))
+    x = np.full(free.size, np.inf)
+    x[2 * 70 + 3] = 0.0
+    assert K.grid_event_seeded(x, np.array([2 * 70 + 3], np.uint32), moves, 70, c[0], c[4], *q, 0, 0) > 0
+    first = x.copy()
+    x[80 * 70 + 60] = 0.0
+    upd = K.grid_event_seeded(x, np.array([80 * 70 + 60], np.uint32), moves, 70, c[0], c[4], *q, 0, 0)
+    np.testing.assert_allclose(x.reshape(free.shape), ref, rtol=1e-12)
+    improved = np.count_nonzero(x < first) - 1   # the seed was set by hand
+    # only the improvements propagate: about one update per improved cell (a few twice, first by a diagonal
+    # then by an orthogonal move), far fewer than a solve from scratch
+    assert improved <= upd < 1.2 * improved
+    y = np.full(free.size, np.inf)
+    y[[2 * 70 + 3, 80 * 70 + 60]] = 0.0
+    assert upd < 0.7 * K.grid_event_seeded(y, np.array([2 * 70 + 3, 80 * 70 + 60], np.uint32), moves, 70, c[0],
+                                           c[4], *q, 0, 0)
+    for mode in (1, 2):   # the other relaxation codes reach the same bits
+        y = np.full(free.size, np.inf)
+        y[[2 * 70 + 3, 80 * 70 + 60]] = 0.0
+        K.grid_event_seeded(y, np.array([80 * 70 + 60, 2 * 70 + 3], np.uint32), moves, 70, c[0], c[4], *q, mode, 0)
+        assert np.array_equal(y, x)
+
+
+@pytest.mark.parametrize("overlap", [0, 3, 40])
+def test_overlap_same_answers_fewer_rounds(client, overlap):
+    free = perfect_maze(40, seed=5)            # 81 x 81, winding corridors
+    ref = bm.solve(bm.GridMap(free), (1, 1)).distances
+    field = bm.solve(bm.GridMap(free), (1, 1), backend="dask",
+                     backend_options={"client": client, "chunks": (20, 27), "overlap": overlap})
+    assert np.array_equal(field.gather(), ref)
+    assert field.info["overlap"] == overlap
+    far = far_cells(ref, 0)[0]
+    assert field.path_length(field.path(far)) == pytest.approx(ref[far], rel=1e-12)
+    if overlap == 40:   # an overlap beyond a whole tile: the halo comes from tiles two away
+        base = bm.solve(bm.GridMap(free), (1, 1), backend="dask",
+                        backend_options={"client": client, "chunks": (20, 27), "overlap": 0})
+        assert field.rounds < base.rounds
+
+
+def test_progress_and_overhead_reported(client):
+    seen = []
+    free = perfect_maze(30, seed=2)
+    field = bm.solve(bm.GridMap(free), (1, 1), backend="dask",
+                     backend_options={"client": client, "chunks": 20, "progress": seen.append})
+    info = field.info
+    assert len(seen) == field.rounds == len(info["overhead_seconds_per_round"])
+    assert {"round", "active_parts", "parts", "boundary_changed", "bytes_moved", "overhead_seconds",
+            "estimate"} <= set(seen[0])
+    assert seen[0]["estimate"]["rounds"] >= 1 and seen[0]["parts"] == info["parts"] == 16
+    assert info["overhead_seconds"] == pytest.approx(sum(info["overhead_seconds_per_round"]))
+    assert all(v >= 0 for v in info["overhead_seconds_per_round"])
+    # default tiles: one strip per worker
+    strips = bm.solve(bm.GridMap(free), (1, 1), backend="dask", backend_options={"client": client})
+    assert strips.info["n_tiles"] == (2, 1)
+    assert np.array_equal(strips.gather(), field.gather())
+
+
+def test_plans_refused_or_warned_up_front(client):
+    from biasedmin.engines.dask.layout import _GridLayout
+    from biasedmin.engines.dask.plan import check_plan, estimate
+    from biasedmin.errors import ScaleOutWarning
+
+    grid = bm.GridMap(np.ones((512, 512), bool))
+    calls = []
+    with pytest.raises(bm.ParameterError, match=r"chunks: 262144 parts.*use chunks of about 1024"):
+        bm.solve(grid, (0, 0), backend="dask",
+                 backend_options={"client": client, "chunks": 1, "progress": calls.append})
+    assert calls == []   # refused before the first round
+    g = bm.GridMap(np.ones((20, 20), bool)).graph()
+    with pytest.raises(bm.ParameterError, match=r"partitions=1000 exceeds the graph's 400 nodes; use partitions=4"):
+        bm.solve(g, 0, backend="dask", backend_options={"client": client, "partitions": 1000})
+    # 1024 tiles of 64^2 on 2048^2: slower than one process by far, not absurd -> a warning, not a refusal
+    lay = _GridLayout((2048, 2048), 64, None, np.array([[0, 0]]), 8, False, 1.0)
+    with pytest.warns(ScaleOutWarning, match="backend='numba' is likely faster"):
+        est = check_plan(lay, 2, "chunks", "bigger chunks", fits_here=True)
+    assert est["rounds"] == 63 and est["seconds"] > 10 * est["one_process_seconds"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_plan(lay, 2, "chunks", "bigger chunks", fits_here=False)   # a map one process cannot hold
+        check_plan(_GridLayout((2048, 2048), (1024, 2048), None, np.array([[0, 0]]), 8, False, 1.0), 2,
+                   "chunks", "-", fits_here=True)
+    assert estimate(lay, 8)["overhead_seconds"] < estimate(lay, 2)["overhead_seconds"]
+
+
+def test_bad_scheduler_address_fails_fast():
+    import time
+
+    t = time.perf_counter()
+    with pytest.raises(bm.ParameterError, match=r"cannot reach a Dask scheduler at 'tcp://127.0.0.1:9'") as exc:
+        bm.solve(bm.GridMap(np.ones((8, 8), bool)), (0, 0), backend="dask",
+                 backend_options={"client": "tcp://127.0.0.1:9"})
+    assert time.perf_counter() - t < 10 and "\n" not in str(exc.value)
+
+
+def test_solve_grid_outputs_and_masks(client, tmp_path):
+    free = perfect_maze(20, seed=1)
+    z = zarr.create_array(store=str(tmp_path / "m.zarr"), shape=free.shape, chunks=(16, 16), dtype=bool)
+    z[:] = free
+    bad = zarr.create_array(store=str(tmp_path / "i8.zarr"), shape=free.shape, chunks=(16, 16), dtype="i1")
+    with pytest.raises(bm.ParameterError, match="out must be a float64 or float32 array.*int8"):
+        solve_grid(z, [(1, 1)], client=client, out=bad)
+    f4 = zarr.create_array(store=str(tmp_path / "f4.zarr"), shape=free.shape, chunks=(16, 16), dtype="f4")
+    with pytest.raises(bm.ParameterError, match="would round"):
+        solve_grid(z, [(1, 1)], client=client, out=f4, dtype="float64")
+    nan = free.astype(float)
+    nan[0, 0] = np.nan
+    with pytest.raises(bm.MapFormatError, match="NaN.*bool"):
+        solve_grid(nan, [(1, 1)], client=client)
+    znan = zarr.create_array(store=str(tmp_path / "nan.zarr"), shape=free.shape, chunks=(16, 16), dtype="f8")
+    znan[:] = nan
+    with pytest.raises(bm.MapFormatError, match="NaN"):   # read by the tile tasks, never here
+        solve_grid(znan, [(1, 1)], client=client)
+    # float32 states into a float32 out: written by the workers, equal to numba's float32 solve
+    field = solve_grid(z, [(1, 1)], client=client, out=f4)
+    ref = bm.solve(bm.GridMap(free), (1, 1), method="event", dtype=np.float32).distances
+    assert np.array_equal(np.asarray(f4[:]), ref)
+    assert field.info["bytes_written"] == free.size * 4 and not field._run.local
+    # what reaches the client: boundary strips only (4 sides of a 16 + 2 overlap + 2 ring cell region),
+    # never a tile's states
+    side = 16 + 2 * field.info["overlap"] + 2
+    assert 0 < field.info["max_boundary_bytes"] <= 4 * 4 * side < 4 * side * side
+
+
+def test_cli_dask_refuses_method_before_cluster(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    edges = tmp_path / "g.txt"
+    edges.write_text("0 1 1.0\n1 2 2.0\n")
+    t = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "biasedmin", "solve", str(edges), "--start", "2", "--goal", "0",
+                          "--dask", "--method", "synchronous"], capture_output=True, text=True, timeout=120)
+    assert res.returncode != 0
+    assert "--method synchronous is not available" in res.stderr
+    assert "dashboard" not in res.stderr and time.perf_counter() - t < 60
 
 
 # ----------------------------------------------------------------------------- fault tolerance (keep last)

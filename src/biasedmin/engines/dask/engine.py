@@ -146,7 +146,7 @@ class _Run:
                                                   "task_seconds", "overhead")}
         bsize: dict = {}
         t_all = time.perf_counter()
-        r = 0
+        r = big = 0
         while active:
             if r >= max_rounds:
                 raise ConvergenceError(f"dask engine: boundaries still changing after {r} rounds; raise max_rounds")
@@ -172,6 +172,7 @@ class _Run:
             for (p, b), res in zip(futs, results, strict=True):
                 self.bnd[p] = b
                 bsize[p] = res.nbytes
+                big = max(big, res.nbytes)
                 moved += res.nbytes   # gathered by the client for the convergence test
                 nxt.update(res.changed)
                 changed += sum(res.changed.values())
@@ -195,7 +196,7 @@ class _Run:
                 "overhead_seconds_per_round": hist["overhead"],
                 "overhead_seconds": float(sum(hist["overhead"])),
                 "overhead_seconds_mean": float(sum(hist["overhead"]) / n_r),
-                "bytes_moved": int(sum(hist["bytes"])), "estimate": plan,
+                "bytes_moved": int(sum(hist["bytes"])), "max_boundary_bytes": int(big), "estimate": plan,
                 "parts": len(lay.pids), "parts_reached": len(self.state), "seconds": time.perf_counter() - t_all}
 
     def memory_report(self) -> dict:
@@ -259,7 +260,7 @@ class DaskEngine(Engine):
         Bound on global rounds (ConvergenceError beyond).
     overlap : int or None
         Grids: cells each tile also solves beyond its borders (None: :data:`~.layout.DEFAULT_OVERLAP`, at
-        most 1/8 of the smallest tile side); a path that strays less than this into the next tile and
+        most 1/16 of the smallest tile side); a path that strays less than this into the next tile and
         comes back costs no round.
     """
 

@@ -42,7 +42,7 @@ class DaskDistanceField(FieldResult):
     >>> grid = bm.GridMap(np.ones((64, 64), bool))
     >>> field = bm.solve(grid, (0, 0), backend="dask", backend_options={"client": client, "chunks": 16})
     >>> field.path((63, 63))[-1], field.rounds
-    ((0, 0), 8)
+    ((0, 0), 7)
     >>> client.close()
     """
 

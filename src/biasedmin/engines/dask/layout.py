@@ -19,7 +19,7 @@ __all__ = ["DEFAULT_TILE", "DEFAULT_OVERLAP", "partition_graph"]
 
 #: default tile side (cells) for grids: large enough that a task's work dwarfs Dask's ~1-4 ms per task
 DEFAULT_TILE = 2048
-#: default overlap (cells each tile also solves beyond its borders), at most 1/8 of the smallest tile side:
+#: default overlap (cells each tile also solves beyond its borders), at most 1/16 of the smallest tile side:
 #: a winding path that strays less than this into the next tile comes back without a round (a perfect maze
 #: of 2048^2 cut in two strips: 97 crossings of the border along its longest path, 15 beyond 64 cells of it,
 #: 5 beyond 256)
@@ -27,9 +27,9 @@ DEFAULT_OVERLAP = 256
 
 
 def auto_overlap(row_chunks: tuple, col_chunks: tuple, n_tiles: tuple) -> int:
-    """:data:`DEFAULT_OVERLAP`, capped at 1/8 of the smallest tile side across a border (0: one tile)."""
+    """:data:`DEFAULT_OVERLAP`, capped at 1/16 of the smallest tile side across a border (0: one tile)."""
     sides = ([min(row_chunks)] if n_tiles[0] > 1 else []) + ([min(col_chunks)] if n_tiles[1] > 1 else [])
-    return min(DEFAULT_OVERLAP, min(sides) // 8) if sides else 0
+    return min(DEFAULT_OVERLAP, min(sides) // 16) if sides else 0
 
 
 # ============================================================================= part layouts (client side)

@@ -94,6 +94,7 @@ def grid_tile_static(pid: tuple[int, int], window: Any, region: tuple[int, int, 
     across tile borders. ``recv``/``send``: the layout's halo lists (:meth:`_GridLayout.halo`); ``rules`` is
     (connectivity, corner_cutting, resolution); ``dtype`` the states' float type.
     """
+    t0 = time.perf_counter()
     connectivity, corner_cutting, resolution = rules
     r0, r1, c0, c1 = region
     h, w = r1 - r0, c1 - c0
@@ -130,7 +131,8 @@ def grid_tile_static(pid: tuple[int, int], window: Any, region: tuple[int, int, 
     # the trace masks (stop, is_leader) are built when a path is traced, not held all along: 2 B per cell
     return PartStatic(pid, n_local, topo, topo, lead_local, recv, send, None, None,
                       input_bytes=in_bytes,
-                      extra={"region": region, "h": h, "w": w, "grid": grid})
+                      extra={"region": region, "h": h, "w": w, "grid": grid,
+                             "build_seconds": time.perf_counter() - t0})
 
 
 def _trace_masks(static: PartStatic) -> tuple[np.ndarray, np.ndarray]:
@@ -231,7 +233,7 @@ def relax_tile(state: PartState | None, static: PartStatic, incoming: list) -> P
     relax of given inputs is idempotent (a rerun on already lowered states finds no seed and returns the
     same states), and what drives the rounds (``sent``, ``changed``) is a new object per round.
     """
-    t0 = time.perf_counter()
+    t0 = time.perf_counter() - static.extra.pop("build_seconds", 0.0)   # the first round counts the set-up
     g = static.extra["grid"]
     if state is None:
         x = np.full(static.n_local, np.inf, dtype=g["dtype"])

@@ -44,7 +44,7 @@ def estimate(layout: Any, n_workers: int) -> dict:
     >>> lay = _GridLayout((4096, 4096), 1024, None, np.array([[0, 0]]), 8, False, 1.0)
     >>> est = estimate(lay, 2)
     >>> est["rounds"], est["parts"]
-    (8, 16)
+    (7, 16)
     """
     w = max(1, int(n_workers))
     if layout.kind == "grid":
