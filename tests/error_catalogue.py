@@ -110,6 +110,12 @@ def _dask_engine() -> object:
     return DaskEngine()
 
 
+def _solve_grid(free: np.ndarray, **kw: object) -> object:
+    from biasedmin.engines.dask.engine import solve_grid  # refused before any cluster starts
+
+    return solve_grid(free, [(0, 1)], **kw)
+
+
 def _load_events(events: list) -> object:
     from biasedmin.consensus import load_events
 
@@ -410,6 +416,11 @@ def _entries() -> list[Entry]:
         E("simulate-on-dask", "parameter", "simulate(backend='dask'): an engine without the ODE",
           lambda t: bm.simulate(_chain(), 0, eps=1e-3, t_end=1e-2, backend=_dask_engine()), P,
           "backend 'dask' computes equilibria only"),
+        E("dask-out-integer", "parameter", "solve_grid(out=an int8 array): distances would be stored as 127",
+          lambda t: _solve_grid(np.ones((8, 8), bool), out=np.zeros((8, 8), np.int8)), P,
+          "out must be a float64 or float32 array"),
+        E("dask-mask-nan", "map", "solve_grid on a float free mask holding NaN",
+          lambda t: _solve_grid(np.where(np.eye(8) > 0, np.nan, 1.0)), M, "the free mask holds NaN"),
         # ---------------------------------------------------------------- numerical budgets
         E("engine-options-on-engine-object", "parameter", "backend_options given with an engine object as backend",
           lambda t: bm.solve(_chain(), 0, backend=_numba_engine(), backend_options={"threads": 1}),
@@ -451,6 +462,9 @@ def _entries() -> list[Entry]:
           lambda t: _simulate_maze(frames=10**9), P,
           "frames=1,000,000,000"),
         # ---------------------------------------------------------------- command line
+        C("cli-dask-method", "--dask with --method synchronous (refused before a cluster starts)",
+          ["solve", "{tmp}/g.txt", "--start", "2", "--goal", "0", "--dask", "local", "--method", "synchronous"], P,
+          "--method synchronous is not available there"),
         C("cli-bad-cell", "--start written 1;2 instead of ROW,COL",
           ["solve", "{tmp}/m.map", "--start", "1;2", "--goal", "0,0"], P, "a cell must be written ROW,COL"),
         C("cli-start-on-wall", "--start on a wall cell",
