@@ -1,20 +1,25 @@
 """Scale-out engine: BMC on Dask, by local solves on tiles/partitions and halo exchange.
 
 BMC is local: a node reads only its neighbours. This engine cuts the network into *parts* (rectangular
-tiles of a grid, node partitions of a graph). A global *round* runs one task per part whose halo changed:
-the task takes the neighbouring parts' boundary states as fixed ghost values and relaxes its part to the
-local fixed point with the same numba kernel the single-process engine uses (an exact multi-source event
-relax, restarted from the previous round's states), then returns the states its neighbours read. Rounds
+tiles of a grid, by default one row strip per worker; node partitions of a graph). A global *round* runs one
+task per part whose halo improved (a part whose halo did not improve is not scheduled): the task takes the
+neighbouring parts' boundary states as fixed ghost values and propagates only the improvements through its
+part, from the previous round's states, with the single-process kernels (grids:
+:func:`~biasedmin.engines.numba.grid_event.grid_event_seeded`, the two-queue grid kernel with the improved
+ghosts as a sorted seed queue; graphs: the event relax), then returns the states its neighbours read. Rounds
 repeat until no boundary state drops: then every part is at its fixed point with the true halo, which is
 the global equilibrium (the unique solution of the Bellman equations), bit for bit what the numba engine
-computes. The number of rounds is about the number of part borders the longest shortest path crosses.
+computes. Grid tiles also solve an *overlap* beyond their borders, so a path that strays into the next tile
+and comes back within it costs no round (mazes: 5-30x fewer rounds). Before the first round the plan is
+estimated and absurd plans refused (:mod:`.plan`).
 
 Part states stay on the workers between rounds (Dask futures); only boundary strips move. Because every
 round is an ordinary Dask task with its inputs as dependencies, a worker that dies mid-solve loses nothing
 for good: the scheduler recomputes the lost states from their lineage.
 
 Modules: :mod:`.layout` (tiles and graph partitions), :mod:`.parts` (what the worker tasks run),
-:mod:`.field` (the distributed result), this one (the cluster, the rounds and the engine).
+:mod:`.field` (the distributed result), :mod:`.plan` (estimates, refusals, warnings), this one (the
+cluster, the rounds and the engine).
 
 Entry points: ``bm.solve(model, dest, backend="dask", backend_options={"client": ..., "chunks": ...,
 "partitions": ...})`` and
