@@ -49,13 +49,13 @@ def city(n: int) -> np.ndarray:
     return np.tile(base, (-(-n // h), -(-n // h)))[:n, :n].copy()
 
 
-def maps(quick: bool) -> list[tuple[str, np.ndarray]]:
+def maps(quick: bool):
+    """The maps, one at a time (built when their turn comes: the 8192^2 maze takes a while)."""
     k = 4 if quick else 1
-    out = [("open", np.ones((4096 // k, 4096 // k), bool)),
-           ("maze", np.asarray(bm.datasets.maze(8192 // k, 8192 // k).free))]
+    yield "open", np.ones((4096 // k, 4096 // k), bool)
+    yield "maze", np.asarray(bm.datasets.maze(8192 // k, 8192 // k).free)
     if (DATA / "Berlin_0_256.map").exists():
-        out.append(("city", city(16384 // k)))
-    return out
+        yield "city", city(16384 // k)
 
 
 def one_process(free: np.ndarray, goal) -> tuple[float, np.ndarray]:
