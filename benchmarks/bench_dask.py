@@ -166,11 +166,16 @@ def huge(n: int = 32768) -> dict:
     shutil.rmtree(dst, ignore_errors=True)
     free = zarr.open_array(str(src), mode="r")
     out = zarr.create_array(store=str(dst), shape=(n, n), chunks=(tile, tile), dtype="f4")
+    import dask
+
+    # the tile states are the data: spill only near the limit (the default spills from 60 %)
+    dask.config.set({"distributed.worker.memory.target": False, "distributed.worker.memory.spill": 0.9,
+                     "distributed.worker.memory.pause": 0.95})
     c, cl = cluster(2, "4GB")
     try:
         cl.run(_start_sampler)
         t = time.perf_counter()
-        f = solve_grid(free, [(0, 0)], client=cl, out=out, dtype="float32")
+        f = solve_grid(free, [(0, 0)], client=cl, out=out, dtype="float32", overlap=0)   # open city: no gain
         seconds = time.perf_counter() - t
         peak = sorted(cl.run(_stop_sampler).values())
         info = dict(f.info)
@@ -178,6 +183,8 @@ def huge(n: int = 32768) -> dict:
     finally:
         cl.close()
         c.close()
+    print(f"huge: dask 2 workers (4 GB each) {seconds:.1f} s, {info['rounds']} rounds, peak RSS {peak} "
+          f"[{load()}]", flush=True)
     res = {"cells": n * n, "seconds": seconds, "rounds": info["rounds"], "peak_rss_per_worker": peak,
            "overhead_seconds": info["overhead_seconds"], "load": load()}
     # one process (no limit), float32: compare a sample of cells
@@ -224,6 +231,7 @@ def main() -> None:
     ap.add_argument("--huge", action="store_true", help="also the 32768^2 Zarr run (needs ~12 GB free)")
     ap.add_argument("--simulate", type=int, nargs="*", default=[4, 8], help="simulated worker counts")
     ap.add_argument("--figure", action="store_true", help="only the rounds-vs-overlap figure (no cluster)")
+    ap.add_argument("--huge-only", action="store_true", help="only the 32768^2 Zarr run")
     args = ap.parse_args()
     if args.figure:
         print(json.dumps(rounds_figure(1024 if args.quick else 2048)))
@@ -232,6 +240,9 @@ def main() -> None:
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])   # workers need not import benchmarks/
     results: dict = {"maps": {}}
+    if args.huge_only:
+        print("huge:", json.dumps(huge()), flush=True)
+        return
     clusters = {w: cluster(w) for w in (1, 2)}
     try:
         for name, free in maps(args.quick):
