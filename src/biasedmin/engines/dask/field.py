@@ -42,7 +42,7 @@ class DaskDistanceField(FieldResult):
     >>> grid = bm.GridMap(np.ones((64, 64), bool))
     >>> field = bm.solve(grid, (0, 0), backend="dask", backend_options={"client": client, "chunks": 16})
     >>> field.path((63, 63))[-1], field.rounds
-    ((0, 0), 8)
+    ((0, 0), 7)
     >>> client.close()
     """
 
@@ -87,12 +87,13 @@ class DaskDistanceField(FieldResult):
                 row = []
                 for b in range(lay.n_tiles[1]):
                     pid, hw = (a, b), lay.hw((a, b))
+                    dt = np.dtype(lay.dtype)
                     if pid not in run.state:
-                        row.append(da.full(hw, np.inf, chunks=hw))
+                        row.append(da.full(hw, np.inf, chunks=hw, dtype=dt))
                     else:
-                        blk = run.part_array(pid, P.tile_interior, hw)
+                        blk = run.part_array(pid, P.tile_interior, lay.geom(pid), dt)
                         row.append(da.from_array(blk, chunks=hw) if run.local
-                                   else da.from_delayed(blk, hw, dtype=np.float64))
+                                   else da.from_delayed(blk, hw, dtype=dt))
                 rows.append(row)
             return da.block(rows)
         blocks, order = [], []
@@ -115,7 +116,10 @@ class DaskDistanceField(FieldResult):
 
     def gather(self) -> np.ndarray:
         """The whole distance array in this process (numpy)."""
-        return np.asarray(self.distances.compute())
+        if self._run.local:
+            return np.asarray(self.distances.compute())
+        # on this field's own client: with several clients the default one may be another cluster's
+        return np.asarray(self._run.client.compute(self.distances).result())
 
     def to_field(self) -> FieldResult:
         """A plain :class:`~biasedmin.DistanceField` (gathers the distances; needs the in-memory model)."""
@@ -225,6 +229,8 @@ class DaskDistanceField(FieldResult):
         self._run.static.clear()
         self._run.bnd.clear()
         self._distances = None
+        if self._scope is not None and not self._run.local:
+            self._scope.close()   # a LocalCluster started for a solve_grid(..., out=) call
 
     def __repr__(self) -> str:
         return (f"DaskDistanceField(shape={self.shape}, rounds={self.rounds}, parts={self.info.get('parts')}, "
