@@ -42,6 +42,7 @@ ConvergenceError    -- a run that did not converge within its budget
 OutputError         -- an output that cannot be written
 ConvergenceWarning  -- a run stopped at its budget before reaching its fixed point
 StepSizeWarning     -- a fixed step beyond the stability limit was clamped
+ScaleOutWarning     -- a Dask plan that one process would run faster (estimated before it starts)
 
 Modules
 -------
@@ -73,6 +74,7 @@ from .errors import (
     MapFormatError,
     OutputError,
     ParameterError,
+    ScaleOutWarning,
     StepSizeWarning,
     UnreachableError,
 )
@@ -93,6 +95,6 @@ __all__ = [
     "Faults", "SimulateOptions",
     "cover", "CoveragePlanner", "CoverageConfig", "CoveragePlan", "coverage_metrics",
     "BiasedMinError", "GraphError", "MapFormatError", "DestinationError", "ParameterError", "UnreachableError",
-    "ConvergenceError", "OutputError", "ConvergenceWarning", "StepSizeWarning",
+    "ConvergenceError", "OutputError", "ConvergenceWarning", "StepSizeWarning", "ScaleOutWarning",
     "datasets", "io", "protocol",
 ]

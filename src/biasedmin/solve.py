@@ -75,8 +75,8 @@ def solve(
     backend_options : mapping, optional
         Keyword arguments of the engine named by ``backend`` (``numba``: ``threads``, and ``limit``, which stops
         the event search once every state up to it is final, scipy's ``limit`` and networkx's ``cutoff``: nodes
-        farther are inf, the others exact; ``dask``: ``client``,
-        ``chunks``, ``partitions``, ``partitioner``, ``progress``, ``max_rounds``; see ``docs/dask.md``);
+        farther are inf, the others exact; ``dask``: ``client``, ``chunks``, ``overlap`` (cells a tile solves
+        beyond its border), ``partitions``, ``partitioner``, ``progress``, ``max_rounds``; see ``docs/dask.md``);
         with ``backend="dask"`` the result is a ``DaskDistanceField`` (distributed). An unknown key is a
         TypeError, as an unknown keyword of ``solve`` itself is.
 
