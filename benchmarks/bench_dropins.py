@@ -24,6 +24,8 @@ from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
 from benchmarks import _maps
 from biasedmin import csgraph
 
+nx.config.warnings_to_ignore.add("cache")  # the cached second call is what the benchmark measures
+
 
 def _median(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     times, out = [], None

@@ -22,6 +22,7 @@ Examples
 from __future__ import annotations
 
 import math
+import secrets
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -183,8 +184,9 @@ def seed_int(seed: Any) -> int:
     """A seed as a non-negative int; None draws fresh entropy from the operating system, as numpy's
     ``default_rng(None)`` does (each call a different run; a given integer seed repeats bit for bit)."""
     if seed is None:
-        # 63 bits: the kernels take the seed as a signed 64-bit integer
-        return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
+        # 63 bits (the kernels take a signed 64-bit seed) from the OS, as numpy's SeedSequence draws its
+        # entropy; secrets is ~20x cheaper per call, which every solve pays even when nothing is random
+        return secrets.randbits(63)
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
