@@ -84,3 +84,19 @@ def served():
     s = start_server()
     yield s
     s.stop()
+
+
+@pytest.fixture()
+def saved_figs(monkeypatch):
+    """Every matplotlib Figure saved during the test (still inspectable after plt.close)."""
+    import matplotlib.figure
+
+    figs = []
+    orig = matplotlib.figure.Figure.savefig
+
+    def spy(self, *a, **k):
+        figs.append(self)
+        return orig(self, *a, **k)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", spy)
+    return figs

@@ -60,3 +60,8 @@ def strict_json(text: str) -> dict:
     def refuse(name):
         raise ValueError(f"not JSON: {name}")
     return json.loads(text, parse_constant=refuse)
+
+
+def colourbars(fig) -> list:
+    """The colour-bar axes of a matplotlib figure."""
+    return [a for a in fig.axes if hasattr(a, "_colorbar")]

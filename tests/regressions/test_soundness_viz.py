@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import run_cli, strict_json
+from helpers import colourbars, run_cli, strict_json
 from PIL import Image
 from scipy import ndimage
 from scipy.sparse.csgraph import shortest_path
@@ -27,26 +27,6 @@ pytest.importorskip("matplotlib")
 pytest.importorskip("imageio")
 
 
-
-
-@pytest.fixture()
-def saved_figs(monkeypatch):
-    """Every matplotlib Figure saved during the test (still inspectable after plt.close)."""
-    import matplotlib.figure
-
-    figs = []
-    orig = matplotlib.figure.Figure.savefig
-
-    def spy(self, *a, **k):
-        figs.append(self)
-        return orig(self, *a, **k)
-
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", spy)
-    return figs
-
-
-def colourbars(fig) -> list:
-    return [a for a in fig.axes if hasattr(a, "_colorbar")]
 
 
 def gif_frames(path: Path) -> tuple[list[np.ndarray], list[int]]:

@@ -4,32 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import colourbars
 
 import biasedmin as bm
 
 pytest.importorskip("matplotlib")
 V = pytest.importorskip("biasedmin.viz.dynamics")
 from biasedmin.viz import maps  # noqa: E402
-
-
-@pytest.fixture()
-def saved_figs(monkeypatch):
-    """Every matplotlib Figure saved during the test (still inspectable after plt.close)."""
-    import matplotlib.figure
-
-    figs = []
-    orig = matplotlib.figure.Figure.savefig
-
-    def spy(self, *a, **k):
-        figs.append(self)
-        return orig(self, *a, **k)
-
-    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", spy)
-    return figs
-
-
-def _colourbars(fig) -> list:
-    return [a for a in fig.axes if hasattr(a, "_colorbar")]
 
 
 def _titles(fig) -> list[str]:
@@ -63,7 +44,7 @@ def test_door_strip_has_six_panels_one_colour_bar_and_a_path(tmp_path, saved_fig
                         strip=tmp_path / "strip.png", frames_per_phase=3, fps=2)
     fig = saved_figs[-1]
     panels = [a for a in fig.axes if a.get_images()]
-    assert info["strip_panels"] == len(panels) == 6 and len(_colourbars(fig)) == 1
+    assert info["strip_panels"] == len(panels) == 6 and len(colourbars(fig)) == 1
     assert all(a.title.get_fontsize() >= 10 for a in panels)
     paths = [ln for a in panels for ln in a.get_lines() if ln.get_label() == "path from the start"]
     assert paths and all(ln.get_linewidth() >= 3 for ln in paths)
