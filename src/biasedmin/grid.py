@@ -358,7 +358,6 @@ class GridMap:
     # ------------------------------------------------------------------ conversions
     def graph(self):
         """The same network as an explicit :class:`~biasedmin.Graph` (node ids = :attr:`node_ids`)."""
-        from .graph import Graph
 
         if self.ndim != 2:
             return _nd_graph(self, self.node_ids, self.n_free)
@@ -379,14 +378,7 @@ class GridMap:
             from .errors import GraphError
 
             raise GraphError("the grid has no free cell")
-        u = np.concatenate(us) if us else np.zeros(0, np.int64)
-        v = np.concatenate(vs) if vs else np.zeros(0, np.int64)
-        w = np.concatenate(ws) if ws else np.zeros(0)
-        order = np.lexsort((v, u))
-        u, v, w = u[order], v[order], w[order]
-        indptr = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
-        return Graph(indptr, v, w, directed=False)
+        return _edges_graph(us, vs, ws, n)
 
     def state_graph(self):
         """The grid as a :class:`~biasedmin.Graph` on the state index (every cell a node, obstacles isolated),
@@ -407,7 +399,6 @@ class GridMap:
             ids = np.arange(self.free.size, dtype=np.int64).reshape(self.shape)
             self._state_graph = _nd_graph(self, ids, self.free.size)
         if self._state_graph is None:
-            from .graph import Graph
 
             n = self.n_states
             moves = self.moves.ravel()
@@ -417,11 +408,7 @@ class GridMap:
                 us.append(i)
                 vs.append(i + self.offsets[k])
                 ws.append(np.asarray(self.move_weights(k, i), dtype=np.float64))
-            u, v, w = np.concatenate(us), np.concatenate(vs), np.concatenate(ws)
-            order = np.argsort(u, kind="stable")  # by node, then in DIRECTIONS order
-            indptr = np.zeros(n + 1, dtype=np.int64)
-            np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
-            self._state_graph = Graph(indptr, v[order], w[order], directed=False)
+            self._state_graph = _edges_graph(us, vs, ws, n, by_target=False)  # neighbours in DIRECTIONS order
         return self._state_graph
 
     def with_costs(self, costs: Any) -> GridMap:
@@ -814,7 +801,6 @@ def _nd_legal(free: np.ndarray, dirs: np.ndarray, corner_cutting: bool):
 def _nd_graph(grid: GridMap, ids: np.ndarray, n: int):
     """The grid's network as a Graph on the numbering ``ids`` (-1: not a node) of ``n`` nodes."""
     from .errors import GraphError
-    from .graph import Graph
 
     if grid.n_free == 0:
         raise GraphError("the grid has no free cell")
@@ -829,14 +815,21 @@ def _nd_graph(grid: GridMap, ids: np.ndarray, n: int):
         us.append(flat_ids[src])
         vs.append(flat_ids[src + int(grid.directions[k] @ strides)])
         ws.append(np.full(src.size, costs[k]))
+    return _edges_graph(us, vs, ws, n)
+
+
+def _edges_graph(us: list, vs: list, ws: list, n: int, by_target: bool = True) -> Any:
+    """An undirected :class:`~biasedmin.Graph` of ``n`` nodes from per-move lists of edge sources, targets and
+    weights; each row sorted by target (``by_target``) or kept in the order of the lists (stable)."""
+    from .graph import Graph
+
     u = np.concatenate(us) if us else np.zeros(0, np.int64)
     v = np.concatenate(vs) if vs else np.zeros(0, np.int64)
     w = np.concatenate(ws) if ws else np.zeros(0)
-    order = np.lexsort((v, u))
-    u, v, w = u[order], v[order], w[order]
+    order = np.lexsort((v, u)) if by_target else np.argsort(u, kind="stable")
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
-    return Graph(indptr, v, w, directed=False)
+    return Graph(indptr, v[order], w[order], directed=False)
 
 
 def _nd_move_ok(grid: GridMap, a: tuple[int, ...], v: Any) -> bool:

@@ -204,6 +204,17 @@ def relax(state: PartState | None, static: PartStatic, incoming: list) -> PartSt
         x = state.x.copy()   # never mutate a task input: Dask may reuse or recompute it
         sources = []
         sent = state.sent
+    n_in = _take_halo(x, static, incoming, sources)
+    src = np.concatenate(sources) if sources else np.zeros(0, np.int64)
+    updates = event_relax(x, src.astype(np.int64), *static.topo_rev) if src.size else 0
+    out = {q: x[ids] for q, ids in static.send.items()}
+    changed = {q: int(np.count_nonzero(out[q] < sent[q])) for q in out}
+    return PartState(x, out, changed, int(updates), int(n_in), time.perf_counter() - t0)
+
+
+def _take_halo(x: np.ndarray, static: PartStatic, incoming: list, seeds: list) -> int:
+    """Lower ``x`` at the halo slots where a neighbour's boundary values are better, appending the lowered
+    slots to ``seeds``; returns how many there were."""
     n_in = 0
     for bnd in incoming:
         vals = bnd.values.get(static.pid)
@@ -214,13 +225,9 @@ def relax(state: PartState | None, static: PartStatic, incoming: list) -> PartSt
         if better.any():
             idx = slots[better]
             x[idx] = vals[better]
-            sources.append(idx)
+            seeds.append(idx)
             n_in += idx.shape[0]
-    src = np.concatenate(sources) if sources else np.zeros(0, np.int64)
-    updates = event_relax(x, src.astype(np.int64), *static.topo_rev) if src.size else 0
-    out = {q: x[ids] for q, ids in static.send.items()}
-    changed = {q: int(np.count_nonzero(out[q] < sent[q])) for q in out}
-    return PartState(x, out, changed, int(updates), int(n_in), time.perf_counter() - t0)
+    return n_in
 
 
 def relax_tile(state: PartState | None, static: PartStatic, incoming: list) -> PartState:
@@ -242,18 +249,7 @@ def relax_tile(state: PartState | None, static: PartStatic, incoming: list) -> P
         sent = {q: np.full(ids.shape[0], np.inf, dtype=x.dtype) for q, ids in static.send.items()}
     else:
         x, seeds, sent = state.x, [], state.sent
-    n_in = 0
-    for bnd in incoming:
-        vals = bnd.values.get(static.pid)
-        if vals is None:
-            continue
-        slots = static.recv[bnd.pid]
-        better = vals < x[slots]
-        if better.any():
-            idx = slots[better]
-            x[idx] = vals[better]
-            seeds.append(idx)
-            n_in += idx.shape[0]
+    n_in = _take_halo(x, static, incoming, seeds)
     updates = 0
     if seeds:
         src = np.unique(np.concatenate(seeds))
