@@ -331,8 +331,9 @@ def path_figure(model: Any, field: Any, path: Sequence[Any], goals: Sequence[Any
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     length = field.distance(tuple(p[0])) if p.size else float("nan")
     what = "cost" if costed else "length"
+    sep = "\n" if costed else ", "  # half the width beside the cost layer: two lines
     return _finish(fig, ax, out, title or f"Fig. 5 - shortest path to the nearest destination: {what} {length:.2f}"
-                   f" {unit}, {len(p)} cells on the path", model)
+                   f" {unit}{sep}{len(p)} cells on the path", model)
 
 
 def render_frames(grid: Any, states: np.ndarray, vmax: float | None = None, scale: int = 2,

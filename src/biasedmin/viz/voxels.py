@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ._frames import length_unit  # noqa: E402
 from .maps import _save  # noqa: E402
@@ -147,6 +148,8 @@ def slice_figure(field: Any, out: str | Path, axis: int = 0, index: int | None =
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=7, frameon=False)
     if rest[0] == 0:  # a vertical slice: layers go up
         ax.invert_yaxis()
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # cells are whole numbers
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel(_AXES[rest[1]])
     ax.set_ylabel(_AXES[rest[0]] + (" (up)" if rest[0] == 0 else ""))
     ax.set_title(title or f"distance field, {_AXES[axis]} {index} of {grid.shape[axis]} (axis {axis})", fontsize=10)
