@@ -1,7 +1,7 @@
 """Validate BMC on every problem of every MovingAI scenario in ../shared/data/movingai (the full set).
 
-For each problem: the BMC distance at the start (``bm.solve`` with the goal as destination; goals whose
-problems cannot interfere are batched, see ``biasedmin.maze.solve_problems``) must equal the optimal
+For each problem: the BMC distance at the start (one exact search per problem with the goal as destination,
+stopped when the start is final: ``biasedmin.maze.solve_problems`` through ``bm.solve_many``) must equal the optimal
 length (1e-6 relative for the 8-decimal files, 5e-3 absolute for older ones); the path must be legal (no
 obstacle, no corner cutting, unit/diagonal steps), start at the start, end at the goal, and its octile
 length must equal the distance. Prints one table row per map; exits 1 if any problem fails.

@@ -178,8 +178,8 @@ def test_cli_errors_one_line(tmp_path, args, code, words):
     assert len(err.splitlines()) == 1 and "Traceback" not in err and words in err, err
 
 
-def test_solve_problems_batches_windows_and_wrong_hints():
-    """solve_problems must give true distances even when the 'optimal' hints are wrong (window fallback)."""
+def test_solve_problems_ignores_wrong_hints():
+    """solve_problems gives true distances even when the "optimal" hints are wrong (they are not used)."""
     from biasedmin.io import Problem
     from biasedmin.maze import solve_problems
 

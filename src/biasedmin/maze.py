@@ -20,6 +20,7 @@ from .grid import GridMap
 from .options import SimulateOptions
 from .simulate import Trajectory, simulate
 from .solve import solve
+from .solve_many import solve_many
 
 __all__ = ["MazeSolution", "load", "solve_maze", "simulate_maze", "snapshot_times", "solve_problems"]
 
@@ -128,99 +129,24 @@ def simulate_maze(map_or_grid: Any, goals: Any, eps: float = 1e-4, t_end: float 
     return traj, np.searchsorted(times, snap), np.searchsorted(times, frame_t)
 
 
-def _octile(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = np.abs(a - b)
-    lo, hi = d.min(axis=-1), d.max(axis=-1)
-    return hi + (np.sqrt(2) - 1) * lo
+def solve_problems(grid: GridMap, problems: Sequence[Any]) -> list[tuple[float, list[tuple[int, int]]]]:
+    """Solve many (start, goal) problems (e.g. a MovingAI scenario): each problem's distance and path.
 
+    One exact search per problem through :func:`biasedmin.solve_many` (it stops as soon as the start is
+    final); a problem's ``optimal`` length is only a hint for people and is not used, so a wrong hint cannot
+    change an answer.
 
-def solve_problems(grid: GridMap, problems: Sequence[Any], max_batch: int = 128
-                   ) -> list[tuple[float, list[tuple[int, int]]]]:
-    """Solve many (start, goal) problems (e.g. a MovingAI scenario), several goals per BMC solve.
+    Returns one ``(distance, path)`` per problem, in order; ``(inf, [])`` where the goal is unreachable.
 
-    Goals whose problems cannot interfere are solved together: problem i joins a batch only if the octile
-    distance (a lower bound on the true distance) from its start to every other goal of the batch exceeds
-    its own ``optimal`` length, and likewise for the others. A problem counts as solved only when the path
-    traced from its start ends at its own goal; then the distance at the start is exactly its distance to
-    that goal (it is the minimum over the batch's goals and that path attains it). Any other problem
-    (ties, bad bounds) is solved alone, on a window of the map around its ends when that provably gives
-    the same answer (see ``_solve_one``).
-
-    Returns one ``(distance, path)`` per problem, in order.
+    Examples
+    --------
+    >>> import biasedmin as bm
+    >>> from biasedmin.io import Problem
+    >>> g = bm.GridMap([[1, 1, 1], [0, 0, 1], [1, 1, 1]], connectivity=4)
+    >>> solve_problems(g, [Problem((0, 0), (2, 0), 6.0, 0, "m", (3, 3), 4, 1)])
+    [(6.0, [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2), (2, 1), (2, 0)])]
     """
-    n = len(problems)
-    starts = np.array([p.start for p in problems], dtype=np.float64).reshape(n, 2)  # (row, col)
-    goals = np.array([p.goal for p in problems], dtype=np.float64).reshape(n, 2)
-    opt = np.array([p.optimal for p in problems], dtype=np.float64)
-    out: list[Any] = [None] * n
-    rows, cols = grid.shape
-    diameter = (max(rows, cols) + (np.sqrt(2) - 1) * min(rows, cols)) * grid.resolution
-    order = np.argsort(opt, kind="stable")
-    # a problem at least as long as the map's octile diameter can never satisfy the batching bound
-    for i in order[opt[order] >= diameter]:
-        out[i] = _solve_one(grid, problems[i])
-    remaining = [int(i) for i in order[opt[order] < diameter]]
-    while remaining:
-        batch = [remaining[0]]
-        rest = []
-        scan = remaining[1 : 1 + 8 * max_batch]  # bounded scan keeps the packing O(n) per batch
-        tail = remaining[1 + 8 * max_batch :]
-        for i in scan:
-            if len(batch) >= max_batch:
-                rest.append(i)
-                continue
-            b = np.array(batch)
-            same = np.all(goals[b] == goals[i], axis=1)
-            ok_i = np.all(same | (_octile(starts[i], goals[b]) > opt[i] + 1e-6))
-            ok_b = np.all(same | (_octile(starts[b], goals[i]) > opt[b] + 1e-6))
-            if ok_i and ok_b:
-                batch.append(i)
-            else:
-                rest.append(i)
-        rest += tail
-        if len(batch) == 1:
-            out[batch[0]] = _solve_one(grid, problems[batch[0]])
-            remaining = rest
-            continue
-        field = solve(grid, [problems[i].goal for i in batch])
-        retry = []
-        for i in batch:
-            p = problems[i]
-            d = field.distance(p.start)
-            path = field.path(p.start) if np.isfinite(d) else []
-            if path and tuple(path[-1]) == tuple(p.goal):
-                out[i] = (d, path)
-            else:
-                retry.append(i)
-        for i in retry:
-            out[i] = _solve_one(grid, problems[i])
-        remaining = rest
-    return out
-
-
-def _solve_one(grid: GridMap, p: Any) -> tuple[float, list[tuple[int, int]]]:
-    """One problem, solved on a window of the map when that is provably enough.
-
-    A path of length L has at most L / resolution steps, so it stays within Chebyshev radius
-    R = floor(L / resolution) + 1 of both its ends. Solving on the intersection of the two radius-R boxes
-    (cells outside treated as walls, which only removes moves) gives a legal path of the full map; if its
-    length d is below R * resolution, every shorter path would also lie inside the window, so d is the true
-    distance. Otherwise (or when the window is most of the map) the whole map is solved.
-    """
-    (sr, sc), (gr, gc) = p.start, p.goal
-    res = grid.resolution
-    radius = int(np.floor(p.optimal / res)) + 2
-    rows, cols = grid.shape
-    r0, r1 = max(0, max(sr, gr) - radius), min(rows, min(sr, gr) + radius + 1)
-    c0, c1 = max(0, max(sc, gc) - radius), min(cols, min(sc, gc) + radius + 1)
-    if (r1 - r0) * (c1 - c0) < 0.5 * rows * cols:
-        sub = GridMap(grid.free[r0:r1, c0:c1], connectivity=grid.connectivity,
-                      corner_cutting=grid.corner_cutting, resolution=res)
-        field = solve(sub, [(gr - r0, gc - c0)])
-        d = field.distance((sr - r0, sc - c0))
-        bound = radius - 1
-        if np.isfinite(d) and d / res < bound:
-            return d, [(r + r0, c + c0) for r, c in field.path((sr - r0, sc - c0))]
-    field = solve(grid, [p.goal])
-    d = field.distance(p.start)
-    return d, field.path(p.start) if np.isfinite(d) else []
+    if not len(problems):
+        return []
+    res = solve_many(grid, [[p.goal] for p in problems], sources=[p.start for p in problems], paths=True)
+    return [(float(d), [tuple(c) for c in path]) for d, path in zip(res.lengths, res.paths, strict=True)]

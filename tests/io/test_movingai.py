@@ -90,13 +90,84 @@ def test_berlin_every_problem(shared_data):
 
 
 @pytest.mark.slow
+def _tree_parents(free, x):
+    """Each free cell's tight 8-neighbour (x_j + w_ij == x_i, no corner cut) from distances ``x`` alone; -1 at
+    the root. On a tree every other cell has exactly one (its children sit at x_i + w), which is asserted."""
+    rows, cols = free.shape
+    flat = np.flatnonzero(free)
+    r, c = np.divmod(flat, cols)
+    parent = np.full(free.size, -1)
+    n_tight = np.zeros(len(flat), dtype=int)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == dc == 0:
+                continue
+            rr, cc = r + dr, c + dc
+            ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+            ok[ok] &= free[rr[ok], cc[ok]]
+            if dr and dc:  # MovingAI: a diagonal move needs both side cells free
+                ok[ok] &= free[r[ok] + dr, c[ok]] & free[r[ok], c[ok] + dc]
+            j = np.where(ok, rr * cols + cc, 0)
+            tight = ok & (np.abs(x.ravel()[j] + np.hypot(dr, dc) - x.ravel()[flat]) <= 1e-9)
+            parent[flat[tight]] = j[tight]
+            n_tight += tight
+    root = x.ravel()[flat] == 0
+    assert (n_tight[~root] == 1).all() and (n_tight[root] == 0).all()
+    return parent
+
+
+def _tree_lca(parent, x, a, b):
+    """The lowest common ancestors of the pairs (a, b) on the tree ``parent`` rooted where x == 0 (binary
+    lifting, vectorised over the pairs)."""
+    order = np.argsort(x, kind="stable")
+    order = order[np.isfinite(x[order])]
+    depth = np.zeros(len(x), dtype=int)
+    for i in order:  # parents come first (smaller x)
+        if parent[i] >= 0:
+            depth[i] = depth[parent[i]] + 1
+    up = [np.where(parent >= 0, parent, np.arange(len(x)))]
+    while (1 << len(up)) <= depth.max():
+        up.append(up[-1][up[-1]])
+    a, b = a.copy(), b.copy()
+    swap = depth[a] < depth[b]
+    a[swap], b[swap] = b[swap], a[swap]
+    for k in range(len(up) - 1, -1, -1):  # lift a to b's depth
+        lift = (depth[a] - depth[b]) >= (1 << k)
+        a[lift] = up[k][a[lift]]
+    for k in range(len(up) - 1, -1, -1):
+        diff = up[k][a] != up[k][b]
+        a[diff], b[diff] = up[k][a[diff]], up[k][b[diff]]
+    lca = np.where(a == b, a, up[0][a])
+    return lca
+
+
 def test_maze512_1_0_every_problem(shared_data):
-    """One full 512x512 map in CI: all 12,120 problems of maze512-1-0 (unique paths up to 4847 long)."""
+    """One full 512x512 map: all 12,120 problems of maze512-1-0 (unique paths up to 4847 long).
+
+    maze512-1-0 is a tree, so one BMC field from a single root answers every problem: the tight neighbours of
+    the field are the tree, and d(s, g) = x_s + x_g - 2 x_lca. Every problem's length is checked that way
+    against MovingAI's optimal length; every 12th problem (and the longest) is also solved on its own, path
+    and all, by ``solve_problems`` (the full per-problem run: benchmarks/validate_movingai.py).
+    """
     d = shared_data / "movingai"
     grid = bm.io.read_movingai(d / "maze512-1-0.map")
     probs = bm.io.read_scen(d / "maze512-1-0.map.scen")
     assert len(probs) == 12120
-    assert check_problems(grid, probs, _mask_from_text(d / "maze512-1-0.map")) <= 1e-9
+    free = _mask_from_text(d / "maze512-1-0.map")
+    x = bm.solve(grid, probs[0].goal).distances.reshape(free.shape)
+    parent = _tree_parents(free, x)
+    cols = free.shape[1]
+    s = np.array([p.start[0] * cols + p.start[1] for p in probs])
+    g = np.array([p.goal[0] * cols + p.goal[1] for p in probs])
+    xf = x.ravel()
+    lca = _tree_lca(parent, xf, s, g)
+    dist = xf[s] + xf[g] - 2 * xf[lca]
+    opt = np.array([p.optimal for p in probs])
+    tol = np.array([p.tolerance for p in probs])
+    bad = np.flatnonzero(np.abs(dist - opt) > tol)
+    assert len(bad) == 0, [(probs[i], dist[i]) for i in bad[:3]]
+    pick = sorted(set(range(0, len(probs), 12)) | {len(probs) - 1})
+    assert check_problems(grid, [probs[i] for i in pick], free) <= 1e-9
 
 
 @pytest.mark.parametrize("name", ["maze512-1-0", "maze512-4-0", "maze512-32-0", "random512-10-0",
