@@ -24,7 +24,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/biasedmin compile
-	$(BIN)/python -m pytest -n 2 tests
+	$(BIN)/python -m pytest -n 2 --durations=15 tests
 	$(BIN)/python -m pytest --doctest-modules src/biasedmin
 
 # only the ``>>>`` examples of src/ (also part of `make test`)

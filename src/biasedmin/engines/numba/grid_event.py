@@ -366,6 +366,10 @@ def grid_event_seeded(x, seeds, moves, width, c1, c2, q0, q1, mode=0, ahead=0):
     fixed point is the one :func:`grid_event` reaches (the kernel is label-correcting: an unsorted
     ``seeds`` only costs time). Same arguments and return value as :func:`grid_event` (``seeds`` for
     ``leaders_idx``); ``mode`` 0, 1 or 2.
+
+    It repeats :func:`grid_event`'s relaxations rather than replacing it: the third head costs every pop a
+    comparison, and a single-process solve through this kernel (seeds = the leaders) took 1.00-1.30x the
+    time of :func:`grid_event` (session 11, 5 maps, same answers; slowest on small open maps).
     """
     mask = q0.shape[0] - 1
     ns = seeds.shape[0]
