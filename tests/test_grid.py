@@ -142,6 +142,9 @@ def test_check_connectivity_accepts(value):
 def test_connectivity_has_one_check_and_one_class(value):
     with pytest.raises(bm.ParameterError, match="connectivity must be 4 or 8"):
         G.check_connectivity(value)
+    if value is None:  # GridMap's default: the full neighbourhood
+        assert bm.GridMap(np.ones((2, 2), bool), connectivity=value).connectivity == 8
+        return
     with pytest.raises(bm.ParameterError, match="connectivity must be 4 or 8"):
         bm.GridMap(np.ones((2, 2), bool), connectivity=value)
 

@@ -191,7 +191,8 @@ def test_bad_input():
     free = np.ones((2, 2, 2), bool)
     free[1, 1, 1] = False
     with pytest.raises(bm.ParameterError, match="connectivity of a 3-D grid must be one of 6"):
-        bm.GridMap(free)  # the 2-D default, 8, is no 3-D connectivity
+        bm.GridMap(free, connectivity=8)  # a 2-D connectivity
+    assert bm.GridMap(free).connectivity == 26 and bm.GridMap(free[0]).connectivity == 8  # the full default
     with pytest.raises(bm.MapFormatError, match="2-D"):
         bm.GridMap(np.ones(4, bool))
     with pytest.raises(bm.MapFormatError, match="origin of a 3-D grid"):

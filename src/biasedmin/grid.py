@@ -55,7 +55,8 @@ class GridMap:
     ----------
     free : array_like of bool, shape (rows, cols), or n-D (a 3-D voxel map: (layers, rows, cols))
         True where a cell is free (traversable). Copied; the caller's array is never modified.
-    connectivity : {4, 8}; in 3-D {6, 18, 26} (n-D: :func:`nd_connectivities`)
+    connectivity : {4, 8}; in 3-D {6, 18, 26} (n-D: :func:`nd_connectivities`), optional
+        Default: every neighbour of the unit box (8 in 2-D, 26 in 3-D, 3^n - 1 in n-D).
     corner_cutting : bool
         Allow a diagonal move past a blocked orthogonal cell (default False: both must be free).
     resolution : float
@@ -83,7 +84,7 @@ class GridMap:
     def __init__(
         self,
         free: Any,
-        connectivity: int = 8,
+        connectivity: int | None = None,
         corner_cutting: bool = False,
         resolution: float = 1.0,
         origin: tuple[float, float] = (0.0, 0.0),
@@ -98,6 +99,8 @@ class GridMap:
             if not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.bool_)):
                 raise MapFormatError(f"a grid's free mask must be boolean (True = free), got dtype {arr.dtype}")
             arr = arr != 0
+        if connectivity is None:
+            connectivity = 3**arr.ndim - 1
         connectivity = check_connectivity(connectivity) if arr.ndim == 2 else _check_nd_connectivity(
             connectivity, arr.ndim)
         resolution = float(resolution)
