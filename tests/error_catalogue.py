@@ -450,6 +450,8 @@ def _entries() -> list[Entry]:
           lambda t: bm.CoverageConfig().replace(hug_wieght=1.0), P, "unknown coverage option 'hug_wieght'"),
         E("cover-overlap-guard", "parameter", "cover(overlap_guard=False): the old objective's option, refused",
           lambda t: bm.cover(_open(), (0, 0), overlap_guard=False), P, "no longer takes overlap_guard"),
+        E("cover-cost-transits-text", "parameter", "CoverageConfig cost_transits='yes' (a flag)",
+          lambda t: bm.CoverageConfig(cost_transits="yes"), P, "cost_transits must be True or False"),
         E("cover-room-width-0", "parameter", "coverage regions='rooms' with room_width 0",
           lambda t: bm.cover(_open(), (0, 0), regions="rooms", room_width=0), P, "room_width must be an integer"),
         E("furniture-not-probability", "parameter", "floor_plan furniture = 5 (a probability)",

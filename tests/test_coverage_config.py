@@ -26,6 +26,7 @@ BAD = {
     "hug_weight": ("1", "hug_weight"), "turn_weight": (-1, "turn_weight"), "rotation_weight": (None, "rotation_weight"),
     "cross_weight": (float("nan"), "cross_weight"), "home_weight": (-3.0, "home_weight"),
     "room_width": (0, "room_width"), "speed": (0.0, "speed"), "turn_rate": (-0.52, "turn_rate"),
+    "cost_transits": (1, "cost_transits"),
 }
 
 

@@ -820,6 +820,9 @@ def cover(
     console.print(f"est. time    T = {m['time_s']:.1f} s (speed {m['speed']} m/s, turn rate {m['turn_rate']} rad/s, "
                   f"{cell})")
     console.print(f"compute      {m['compute_time_s']:.3f} s ({m['policy']}, {m['field']}, plan: {m['planner']})")
+    if "transit_cost" in m:  # a cost map: the transits follow its field
+        console.print(f"transits     cost {m['transit_cost']:.2f} (as planned {m['transit_cost_before']:.2f}): "
+                      f"{m['transits_rerouted']} of {m['transit_legs']} legs rerouted on the cost field")
     for key in ("image", "video"):
         if key in result:
             console.print(f"wrote        {result[key]}")

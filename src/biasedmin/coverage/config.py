@@ -187,6 +187,15 @@ class CoverageConfig:
         Linear speed of the robot [m/s] (IPA's 0.3), for the estimated time T.
     turn_rate : float
         Turn rate of the robot [rad/s] (IPA's 0.52), for the estimated time T.
+    cost_transits : bool
+        On a grid with costs (``GridMap(costs=...)``, ``from_costmap``, ``inflate``): once the plan is kept, each
+        of its transit legs (moves over covered cells between two positions that cover something new) is
+        replaced by the cost-optimal path between the same two positions on the cost field, where that is
+        strictly cheaper (:mod:`biasedmin.coverage.transits`), so the robot keeps its clearance between lanes.
+        The metrics are those of the final path, plus ``transit_cost`` and ``transit_cost_before`` (the legs'
+        summed move weights after and before), ``transit_legs`` and ``transits_rerouted``. Plans are still
+        chosen by their T as planned. Ignored on unit-cost grids (True by default; False keeps the transits
+        as planned; the transit cost is still reported).
 
     Examples
     --------
@@ -222,6 +231,7 @@ class CoverageConfig:
     room_width: int = 5
     speed: float = 0.3
     turn_rate: float = 0.52
+    cost_transits: bool = True
 
     def __post_init__(self) -> None:
         for name in ("speed", "turn_rate"):
@@ -248,7 +258,7 @@ class CoverageConfig:
         for name, (low, what) in counts.items():
             if not _is_int(getattr(self, name), low):
                 raise ParameterError(f"{name} must be {what}, got {getattr(self, name)!r}")
-        for name in ("tool_lanes", "compare_paper"):
+        for name in ("tool_lanes", "compare_paper", "cost_transits"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.sink not in ("far", "start", "line"):

@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio
+from . import portfolio, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -286,7 +286,8 @@ class CoveragePlanner:
     def _paper(self, start: tuple[int, int], tool: int | None = None, connectivity: int | None = None,
                field: str = "incremental") -> CoveragePlan:
         """The paper's procedure from ``start`` (its rule takes no weights; the robot's figures are kept)."""
-        cfg = CoverageConfig(speed=self.config.speed, turn_rate=self.config.turn_rate)
+        # its transits stay as planned: a candidate is compared as planned, the kept plan's are rerouted once
+        cfg = CoverageConfig(speed=self.config.speed, turn_rate=self.config.turn_rate, cost_transits=False)
         return CoveragePlanner(self.grid, cfg, policy="paper", tool=self.tool if tool is None else tool,
                                connectivity=self.conn if connectivity is None else connectivity,
                                field=field).plan(start)
@@ -361,6 +362,10 @@ class CoveragePlanner:
                 cands: dict, path_f: Any, targets_f: Any, covered: np.ndarray, t0: float) -> CoveragePlan:
         """The plan kept, measured."""
         grid, cfg = self.grid, self.config
+        transit = None
+        if grid.costs is not None:  # the transits follow the cost field (issue 21), measured before and after
+            path_f, covered, transit = transits.reroute(self._cgrid, grid, path_f, covered, self.tool,
+                                                        cfg.cost_transits)
         path, targets = grid.cell_of(np.asarray(path_f)), grid.cell_of(np.asarray(targets_f))
         metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, speed=cfg.speed,
                                    turn_rate=cfg.turn_rate, connectivity=self.conn)
@@ -373,6 +378,8 @@ class CoveragePlanner:
                        sinks_tried=inc.n_sinks, weightings_tried=inc.n_weights, weights=dict(inc.weights),
                        planner=kept, candidates={n: c[0] for n, c in cands.items()}, bound_skips=self._skipped,
                        ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
+        if transit is not None:
+            metrics.update(transit)
         return CoveragePlan(path=path, covered=covered, reachable=ws.coverable,
                             unreachable=grid.free & ~ws.coverable, targets=targets, metrics=metrics, grid=grid,
                             tool=self.tool)

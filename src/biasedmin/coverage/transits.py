@@ -1,0 +1,260 @@
+"""Coverage transits that follow a cost map: the kept plan's moves over covered cells, rerouted on the cost field.
+
+A coverage plan sweeps lanes and, between them, *transits*: runs of moves over cells already covered. The
+planners search those in unit steps on their own grid, so on an inflated costmap a transit hugs the walls the
+inflation tells the robot to keep away from. Here, once a plan is final, every transit leg (the moves from
+the last newly covered position to the next position that covers something new, with at least one covered
+position in between) is replaced by a cost-optimal path between the same two positions on the cost field
+(:func:`biasedmin.solve_many` with the leg's end as destination and its start as source: a search that
+stops at the source, so a short leg costs what it explores). The lanes are untouched, so the plan still
+covers every cell it covered; a leg is replaced only where the cost field's path is strictly cheaper.
+
+The robot model is the planner's: the moves of the configuration grid (the tool's connectivity and the
+grid's corner rule). A ``tool x tool`` footprint at an anchor costs the largest cell cost under it (Nav2's
+``FootprintCollisionChecker::footprintCost`` takes the maximum over the footprint's cells), so a move costs
+``step x (c_a + c_b) / 2`` of those footprint costs (:meth:`~biasedmin.GridMap.move_weights`).
+
+Examples
+--------
+>>> import numpy as np, biasedmin as bm
+>>> from biasedmin.coverage.transits import follow_costs, transit_legs
+>>> costs = np.ones((3, 5)); costs[0, 1:4] = 9.0      # an expensive strip along the top row
+>>> grid = bm.GridMap(np.ones((3, 5), bool), connectivity=4, costs=costs)
+>>> path = [grid.state_index(c) for c in [(2, 0), (1, 0), (0, 0), (0, 1), (0, 2), (0, 3), (0, 4),
+...                                        (0, 3), (0, 2), (0, 1), (0, 0), (1, 0), (1, 1)]]
+>>> transit_legs(np.array(path), 1, 5).tolist()     # (first, last) position of each leg
+[[6, 12]]
+>>> out = follow_costs(grid, np.array(path))
+>>> [grid.cell_of(int(u)) for u in out.path[6:]]
+[(0, 4), (1, 4), (1, 3), (1, 2), (1, 1)]
+>>> out.info["transit_cost_before"], out.info["transit_cost"]
+(30.0, 4.0)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..grid import DIRECTIONS, GridMap
+
+__all__ = ["reroute", "follow_costs", "transit_legs", "footprint_costs", "path_move_costs", "cost_grid",
+           "TransitResult"]
+
+# a leg is rerouted only when the cost field's path is cheaper by more than this (relative): the two costs
+# are sums of the same weights in different orders, and an equal-cost reroute would only reshuffle moves
+_GAIN = 1e-9
+
+
+@dataclass
+class TransitResult:
+    """The plan after its transits follow the cost field.
+
+    Attributes
+    ----------
+    path : numpy.ndarray of int64
+        Flat anchors (``row * cols + col``), every move legal on the cost grid.
+    legs : numpy.ndarray of int64, shape (k, 2)
+        The transit legs of the original path, (first, last) position.
+    rerouted : numpy.ndarray of bool, shape (k,)
+        Which legs were replaced.
+    placed : numpy.ndarray of int64, shape (k, 2)
+        The same legs' (first, last) positions in the new ``path``.
+    info : dict
+        ``transit_legs``, ``transits_rerouted``, ``transit_cost_before`` and ``transit_cost`` (the summed move
+        weights of the legs' moves on the cost grid, before and after).
+    """
+
+    path: np.ndarray
+    legs: np.ndarray
+    rerouted: np.ndarray
+    placed: np.ndarray
+    info: dict
+
+
+def footprint_costs(grid: GridMap, tool: int = 1) -> np.ndarray:
+    """Cost of a ``tool x tool`` footprint anchored at each cell (top-left): the largest cell cost under it.
+
+    ``inf`` where the footprint leaves the map or covers an obstacle; the grid's own costs for ``tool=1``.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage.transits import footprint_costs
+    >>> grid = bm.GridMap(np.ones((2, 3), bool), costs=[[1.0, 5.0, 2.0], [3.0, 1.0, 1.0]])
+    >>> footprint_costs(grid, 2).tolist()
+    [[5.0, 5.0, inf], [inf, inf, inf]]
+    """
+    c = np.where(grid.free, grid.costs if grid.costs is not None else 1.0, np.inf)
+    k = int(tool)
+    if k == 1:
+        return c
+    out = np.full(c.shape, np.inf)
+    rows, cols = c.shape
+    if k <= rows and k <= cols:
+        out[: rows - k + 1, : cols - k + 1] = np.lib.stride_tricks.sliding_window_view(c, (k, k)).max(axis=(2, 3))
+    return out
+
+
+def transit_legs(path_f: np.ndarray, tool: int, cols: int) -> np.ndarray:
+    """The transit legs of a path of flat anchors: (first, last) positions, ``last - first >= 2``.
+
+    Position ``i`` is *new* when the footprint there covers a cell no earlier position covered (the start
+    is new). A leg runs from a new position to the next new one with only covered positions between.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.transits import transit_legs
+    >>> transit_legs(np.array([0, 1, 2, 1, 0, 5, 6, 5, 10]), 1, 5).tolist()
+    [[2, 5], [6, 8]]
+    """
+    p = np.asarray(path_f, dtype=np.int64)
+    k = int(tool)
+    if p.size < 3:
+        return np.zeros((0, 2), dtype=np.int64)
+    foot = (np.arange(k)[:, None] * cols + np.arange(k)[None, :]).ravel()
+    cells = (p[:, None] + foot[None, :]).ravel()  # position-major: a cell's first index // k^2 is its position
+    _, first = np.unique(cells, return_index=True)
+    new = np.zeros(p.size, dtype=bool)
+    new[first // foot.size] = True
+    idx = np.flatnonzero(new)
+    gap = np.diff(idx) >= 2
+    return np.stack([idx[:-1][gap], idx[1:][gap]], axis=1).astype(np.int64)
+
+
+def path_move_costs(grid: GridMap, path_f: np.ndarray) -> np.ndarray:
+    """The weight of each move of a path of flat cells on ``grid`` (:meth:`GridMap.move_weights`).
+
+    Raises
+    ------
+    ValueError
+        A move that is not one of the grid's legal moves (a jump, a blocked cell or corner).
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage.transits import path_move_costs
+    >>> grid = bm.GridMap(np.ones((1, 3), bool), costs=[[4.0, 2.0, 3.0]])
+    >>> path_move_costs(grid, np.array([0, 1, 2])).tolist()
+    [3.0, 2.5]
+    """
+    p = np.asarray(path_f, dtype=np.int64)
+    if p.size < 2:
+        return np.zeros(0)
+    d = np.diff(p)
+    w = np.full(d.size, np.nan)
+    bits = grid.moves.ravel()[p[:-1]]
+    cols = grid.shape[1]
+    rr, cc = np.divmod(p, cols)
+    dr, dc = np.diff(rr), np.diff(cc)
+    for k in range(grid.connectivity):
+        on = (dr == DIRECTIONS[k, 0]) & (dc == DIRECTIONS[k, 1]) & ((bits >> k) & 1).astype(bool)
+        if on.any():
+            w[on] = grid.move_weights(k, p[:-1][on])
+    if np.isnan(w).any():
+        bad = int(np.flatnonzero(np.isnan(w))[0])
+        raise ValueError(f"move {bad} of the path, {grid.cell_of(int(p[bad]))} -> {grid.cell_of(int(p[bad + 1]))}, "
+                         f"is not a legal move of the grid")
+    return w
+
+
+def cost_grid(cgrid: GridMap, grid: GridMap, tool: int) -> GridMap:
+    """The configuration grid ``cgrid`` (the planner's moves) with the footprint costs of ``grid``."""
+    return GridMap(cgrid.free, cgrid.connectivity, cgrid.corner_cutting, cgrid.resolution, cgrid.origin,
+                   np.where(cgrid.free, footprint_costs(grid, tool), np.inf))
+
+
+def follow_costs(cgrid: GridMap, path_f: np.ndarray, tool: int = 1, search: bool = True) -> TransitResult:
+    """Reroute a coverage path's transit legs along the cost field of ``cgrid`` (a grid with costs).
+
+    Parameters
+    ----------
+    cgrid : GridMap
+        The robot's moves with the costs they pay (see :func:`cost_grid`); every move of ``path_f`` must be
+        legal on it.
+    path_f : numpy.ndarray of int
+        Flat anchors of the plan.
+    tool : int
+        Footprint size (which positions cover something new, :func:`transit_legs`).
+    search : bool
+        False: only find the legs and their costs (nothing rerouted).
+
+    Returns
+    -------
+    TransitResult
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage.transits import follow_costs
+    >>> grid = bm.GridMap(np.ones((1, 4), bool), connectivity=4, costs=[[1.0, 1.0, 1.0, 1.0]])
+    >>> follow_costs(grid, np.array([0, 1, 2, 3])).info["transit_legs"]  # no transit at all
+    0
+    """
+    from ..solve_many import solve_many
+
+    p = np.asarray(path_f, dtype=np.int64)
+    legs = transit_legs(p, tool, cgrid.shape[1])
+    w = path_move_costs(cgrid, p)
+    csum = np.concatenate([[0.0], np.cumsum(w)])
+    before = csum[legs[:, 1]] - csum[legs[:, 0]]  # the legs' costs on the original path
+    rerouted = np.zeros(len(legs), dtype=bool)
+    after = before.copy()
+    new_legs: list = [None] * len(legs)
+    if len(legs) and search:
+        # one search per leg, from its end, stopping at its start (solve_many's sources)
+        res = solve_many(cgrid, [[cgrid.cell_of(int(p[b]))] for b in legs[:, 1]],
+                         sources=[cgrid.cell_of(int(p[a])) for a in legs[:, 0]], paths=True)
+        for j, (length, cells) in enumerate(zip(res.lengths, res.paths, strict=True)):
+            if length < before[j] * (1.0 - _GAIN):
+                seg = np.asarray([cgrid.state_index(c) for c in cells], dtype=np.int64)
+                new_legs[j] = seg
+                rerouted[j] = True
+    pieces, at, shift = [], 0, 0
+    placed = legs.copy()
+    for j, (a, b) in enumerate(legs.tolist()):
+        placed[j] = (a + shift, b + shift)
+        if rerouted[j]:
+            pieces.append(p[at:a])
+            pieces.append(new_legs[j][:-1])
+            at = b
+            shift += new_legs[j].size - 1 - (b - a)
+            placed[j, 1] = a + shift + (b - a)
+    pieces.append(p[at:])
+    out = np.concatenate(pieces) if len(pieces) > 1 else p.copy()
+    if rerouted.any():
+        after[rerouted] = [float(path_move_costs(cgrid, s).sum()) for s in (new_legs[j] for j in
+                                                                          np.flatnonzero(rerouted))]
+    info = {"transit_legs": int(len(legs)), "transits_rerouted": int(rerouted.sum()),
+            "transit_cost_before": float(before.sum()), "transit_cost": float(after.sum())}
+    return TransitResult(out, legs, rerouted, placed, info)
+
+
+def reroute(cgrid: GridMap, grid: GridMap, path_f: np.ndarray, covered: np.ndarray, tool: int = 1,
+            apply: bool = True) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The planner's hook: ``path_f`` with its transits on ``grid``'s cost field, moving as on ``cgrid``.
+
+    Returns the new flat path, the covered mask (the old one and whatever the rerouted legs pass over) and
+    the metrics of :class:`TransitResult`. ``apply=False`` (``CoverageConfig(cost_transits=False)``) only
+    measures: the path as planned, its transit cost before and after both the planned one.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage.transits import reroute
+    >>> grid = bm.GridMap(np.ones((2, 3), bool), connectivity=4, costs=np.ones((2, 3)))
+    >>> path, covered, info = reroute(grid, grid, np.array([0, 1, 2, 5, 4, 3]), np.ones((2, 3), bool))
+    >>> path.tolist(), info["transit_legs"]
+    ([0, 1, 2, 5, 4, 3], 0)
+    """
+    from .metrics import _dilate
+
+    res = follow_costs(cost_grid(cgrid, grid, tool), path_f, tool, search=apply)
+    if not res.rerouted.any():
+        return np.asarray(path_f, dtype=np.int64), covered, res.info
+    anchors = np.zeros(grid.free.size, dtype=bool)
+    anchors[res.path] = True
+    covered = covered | (_dilate(anchors.reshape(grid.shape), int(tool)) & grid.free)
+    return res.path, covered, res.info
