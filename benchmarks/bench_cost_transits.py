@@ -8,11 +8,17 @@ procedure (greedy: hundreds of transit legs) and with the default planner. For e
 rerouted three ways, answers asserted equal first (every leg's cost, rel 1e-9), then timed (the least of
 ``--repeat`` runs, after one untimed run):
 
-* ``solve_many``: what the planner runs (:func:`biasedmin.coverage.transits.follow_costs`): one
-  ``bm.solve_many(grid, ends, sources=starts, paths=True)``, each search from a leg's end stopped at its start;
+* ``reroute``: what the planner runs (:func:`biasedmin.coverage.transits.follow_costs`): ``bm.solve`` per
+  distinct end stopped at its legs' planned cost (``backend_options={"limit": ...}``), then a walk down the
+  field's parents that keeps the heading where parents tie;
+* ``solve_many``: one ``bm.solve_many(grid, ends, sources=starts, paths=True)``, each search from a leg's end
+  stopped at its start (A* on grids), its paths ``DistanceField.path``'s;
 * ``solve per end``: ``bm.solve(grid, end)`` (the whole field) once per distinct end, ``field.path(start)``;
-* ``solve + limit``: ``bm.solve(grid, end, backend_options={"limit": planned cost})`` per leg (the event
-  search stopped at the leg's planned cost), ``field.path(start)``.
+* ``solve + limit``: ``bm.solve(grid, end, backend_options={"limit": planned cost})`` per leg,
+  ``field.path(start)`` (the reroute's search without its walk).
+
+``T path`` is the plan's T with the legs spliced from ``field.path`` (first argmin) instead of the reroute's
+straight walk: the walk's gain in turns.
 
 Then the plan's figures before and after: transit cost (summed move weights of the legs), T, overlap, and the
 clearance of the legs' interior cells (``distance_transform_edt`` of the free mask, cells): the mean, the least,
@@ -30,6 +36,7 @@ import numpy as np
 from scipy import ndimage
 
 import biasedmin as bm
+from biasedmin.coverage.metrics import PlanTime
 from biasedmin.coverage.transits import follow_costs, path_move_costs, transit_legs
 
 RES = 0.05
@@ -69,6 +76,23 @@ def limited(grid: bm.GridMap, flat: np.ndarray, legs: np.ndarray, planned: np.nd
     return out
 
 
+def many(grid: bm.GridMap, flat: np.ndarray, legs: np.ndarray) -> list:
+    """One ``bm.solve_many`` with the legs' ends as destinations and their starts as sources."""
+    res = bm.solve_many(grid, [[grid.cell_of(int(flat[b]))] for b in legs[:, 1]],
+                        sources=[grid.cell_of(int(flat[a])) for a in legs[:, 0]], paths=True)
+    return list(zip(res.lengths.tolist(), res.paths, strict=True))
+
+
+def spliced(grid: bm.GridMap, flat: np.ndarray, legs: np.ndarray, moved: np.ndarray, paths: list) -> np.ndarray:
+    """``flat`` with the moved legs replaced by ``paths`` (cells)."""
+    pieces, at = [], 0
+    for (a, b), m, cells in zip(legs.tolist(), moved, paths, strict=True):
+        if m:
+            pieces += [flat[at:a], np.array([grid.state_index(c) for c in cells[:-1]], dtype=np.int64)]
+            at = b
+    return np.concatenate(pieces + [flat[at:]])
+
+
 def clearance(clear: np.ndarray, path: np.ndarray, legs: np.ndarray) -> np.ndarray:
     """Least clearance over each leg's interior cells."""
     return np.array([clear[path[a + 1:b]].min() for a, b in legs.tolist()])
@@ -94,13 +118,14 @@ def row(name: str, grid: bm.GridMap, free: np.ndarray, policy: str, repeat: int)
     w = np.concatenate([[0.0], np.cumsum(path_move_costs(grid, flat))])
     planned = w[legs[:, 1]] - w[legs[:, 0]]
     follow_costs(grid, flat)  # compiled kernels loaded (untimed)
-    t_many, res = best(lambda: follow_costs(grid, flat), repeat)
+    t_re, res = best(lambda: follow_costs(grid, flat), repeat)
+    t_many, sm = best(lambda: many(grid, flat, legs), repeat)
     t_end, ends = best(lambda: per_end(grid, flat, legs), repeat)
     t_lim, lim = best(lambda: limited(grid, flat, legs, planned), repeat)
     # answers first: each leg's least cost, three ways, and the reroute's legs at exactly that cost
     for j in range(len(legs)):
-        d_end, d_lim = ends[j][0], lim[j][0]
-        assert abs(d_end - d_lim) <= 1e-9 * d_end, (j, d_end, d_lim)
+        d_end, d_lim, d_many = ends[j][0], lim[j][0], sm[j][0]
+        assert abs(d_end - d_lim) <= 1e-9 * d_end and abs(d_end - d_many) <= 1e-9 * d_end, (j, d_end, d_lim, d_many)
         pa, pb = res.placed[j]
         got = path_move_costs(grid, res.path[pa:pb + 1]).sum()
         want = d_end if res.rerouted[j] else planned[j]
@@ -112,10 +137,13 @@ def row(name: str, grid: bm.GridMap, free: np.ndarray, policy: str, repeat: int)
     c0, c1 = clearance(clear, flat, legs), clearance(clear, res.path, res.placed)
     moved = res.rerouted
     m0, m1 = plan.metrics, after.metrics
+    t_path = PlanTime(grid.shape[1], grid.resolution, m1["speed"], m1["turn_rate"]).time(
+        spliced(grid, flat, legs, moved, [c for _, c in sm]))
     print(f"{name:<14} {policy:<7} {grid.n_free:>6} {m0['planner'][:18]:<18} {t_plan:>7.2f} {len(legs):>5} "
-          f"{int(moved.sum()):>5} {t_many:>7.3f} {t_end:>7.3f} {t_end / t_many:>6.1f}x {t_lim:>7.3f} "
-          f"{t_lim / t_many:>6.1f}x | {res.info['transit_cost_before']:>8.1f} {res.info['transit_cost']:>8.1f} "
-          f"{m0['time_s']:>7.0f} {m1['time_s']:>7.0f} {100 * m0['overlap']:>5.1f} {100 * m1['overlap']:>5.1f} "
+          f"{int(moved.sum()):>5} {t_re:>7.3f} {t_many:>7.3f} {t_many / t_re:>6.1f}x {t_end:>7.3f} "
+          f"{t_end / t_re:>6.1f}x {t_lim:>7.3f} {t_lim / t_re:>6.1f}x | {res.info['transit_cost_before']:>8.1f} "
+          f"{res.info['transit_cost']:>8.1f} {m0['time_s']:>7.0f} {m1['time_s']:>7.0f} {t_path:>7.0f} "
+          f"{100 * m0['overlap']:>5.1f} {100 * m1['overlap']:>5.1f} "
           f"{c0[moved].mean() if moved.any() else float('nan'):>5.2f} "
           f"{c1[moved].mean() if moved.any() else float('nan'):>5.2f} {c0.min():>4.1f} {c1.min():>4.1f} "
           f"{int((c1 < c0).sum()):>4}   {load()}")
@@ -172,9 +200,9 @@ def main() -> None:
     n = 100 if args.quick else 200
     print(f"load average at start: {load()}")
     print(f"{'map':<14} {'policy':<7} {'free':>6} {'plan kept':<18} {'plan s':>7} {'legs':>5} {'rer.':>5} "
-          f"{'many s':>7} {'end s':>7} {'x many':>7} {'limit s':>7} {'x many':>7} | {'cost bef':>8} {'cost aft':>8} "
-          f"{'T bef':>7} {'T aft':>7} {'ov0 %':>5} {'ov1 %':>5} {'cl0':>5} {'cl1':>5} {'min0':>4} {'min1':>4} "
-          f"{'worse':>4}   load")
+          f"{'rerou s':>7} {'many s':>7} {'x':>7} {'end s':>7} {'x':>7} {'limit s':>7} {'x':>7} | "
+          f"{'cost bef':>8} {'cost aft':>8} {'T bef':>7} {'T aft':>7} {'T path':>7} {'ov0 %':>5} {'ov1 %':>5} "
+          f"{'cl0':>5} {'cl1':>5} {'min0':>4} {'min1':>4} {'worse':>4}   load")
     for seed in (0, 1):
         grid, free = inflated_plan(n, seed)
         for policy in ("paper",) if args.quick else ("paper", "smooth"):

@@ -243,3 +243,18 @@ def test_cli_cover_inflate_prints_the_transit_cost(tmp_path):
     text = run_cli(*args)
     assert text.returncode == 0, text.stderr
     assert f"transits     cost {api.metrics['transit_cost']:.2f}" in text.stdout
+
+
+def test_rerouted_leg_keeps_its_heading_where_parents_tie():
+    # a flat field: every monotone staircase from (1, 1) to (7, 9) is cheapest; the walk entering east goes on
+    # east while that is a parent, then turns once, where DistanceField.path may zigzag
+    grid = bm.GridMap(np.ones((9, 11), bool), connectivity=4, costs=np.full((9, 11), 3.0), resolution=RES)
+    field = bm.solve(grid, [(7, 9)])
+    walk = transits._straight_walk(grid, field, grid.state_index((1, 1)), 1)
+    cells = grid.cell_of(walk)
+    assert cells[0] == (1, 1) and cells[-1] == (7, 9) and len(cells) == 15
+    assert bm.coverage.metrics.turns_moves(walk) == (1, 14)
+    assert cells[8] == (1, 9)  # straight on east first
+    assert field.path_length(cells) == pytest.approx(field.distance((1, 1)), rel=1e-12)
+    assert bm.coverage.metrics.turns_moves(walk)[0] <= bm.coverage.metrics.turns_moves(
+        grid.state_index(np.array(field.path((1, 1)))))[0]

@@ -5,9 +5,10 @@ planners search those in unit steps on their own grid, so on an inflated costmap
 inflation tells the robot to keep away from. Here, once a plan is final, every transit leg (the moves from
 the last newly covered position to the next position that covers something new, with at least one covered
 position in between) is replaced by a cost-optimal path between the same two positions on the cost field
-(:func:`biasedmin.solve_many` with the leg's end as destination and its start as source: a search that
-stops at the source, so a short leg costs what it explores). The lanes are untouched, so the plan still
-covers every cell it covered; a leg is replaced only where the cost field's path is strictly cheaper.
+(:func:`biasedmin.solve` with the leg's end as destination, its event search stopped at the leg's planned
+cost, so a short leg costs what it explores; then the field's parents from the leg's start, keeping the
+heading where parents tie). The lanes are untouched, so the plan still covers every cell it covered; a leg
+is replaced only where the cost field's path is strictly cheaper.
 
 The robot model is the planner's: the moves of the configuration grid (the tool's connectivity and the
 grid's corner rule). A ``tool x tool`` footprint at an anchor costs the largest cell cost under it (Nav2's
@@ -34,6 +35,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +47,9 @@ __all__ = ["reroute", "follow_costs", "transit_legs", "footprint_costs", "path_m
 # a leg is rerouted only when the cost field's path is cheaper by more than this (relative): the two costs
 # are sums of the same weights in different orders, and an equal-cost reroute would only reshuffle moves
 _GAIN = 1e-9
+# parents within this of the least term are ties (sums of the same weights in another order): the walk's cost
+# stays the field's distance to ~ steps x 1e-12
+_TIE = 1e-12
 
 
 @dataclass
@@ -193,25 +198,14 @@ def follow_costs(cgrid: GridMap, path_f: np.ndarray, tool: int = 1, search: bool
     >>> follow_costs(grid, np.array([0, 1, 2, 3])).info["transit_legs"]  # no transit at all
     0
     """
-    from ..solve_many import solve_many
-
     p = np.asarray(path_f, dtype=np.int64)
     legs = transit_legs(p, tool, cgrid.shape[1])
     w = path_move_costs(cgrid, p)
     csum = np.concatenate([[0.0], np.cumsum(w)])
     before = csum[legs[:, 1]] - csum[legs[:, 0]]  # the legs' costs on the original path
-    rerouted = np.zeros(len(legs), dtype=bool)
     after = before.copy()
-    new_legs: list = [None] * len(legs)
-    if len(legs) and search:
-        # one search per leg, from its end, stopping at its start (solve_many's sources)
-        res = solve_many(cgrid, [[cgrid.cell_of(int(p[b]))] for b in legs[:, 1]],
-                         sources=[cgrid.cell_of(int(p[a])) for a in legs[:, 0]], paths=True)
-        for j, (length, cells) in enumerate(zip(res.lengths, res.paths, strict=True)):
-            if length < before[j] * (1.0 - _GAIN):
-                seg = np.asarray([cgrid.state_index(c) for c in cells], dtype=np.int64)
-                new_legs[j] = seg
-                rerouted[j] = True
+    new_legs = _searches(cgrid, p, legs, before) if len(legs) and search else [None] * len(legs)
+    rerouted = np.array([seg is not None for seg in new_legs], dtype=bool)
     pieces, at, shift = [], 0, 0
     placed = legs.copy()
     for j, (a, b) in enumerate(legs.tolist()):
@@ -230,6 +224,60 @@ def follow_costs(cgrid: GridMap, path_f: np.ndarray, tool: int = 1, search: bool
     info = {"transit_legs": int(len(legs)), "transits_rerouted": int(rerouted.sum()),
             "transit_cost_before": float(before.sum()), "transit_cost": float(after.sum())}
     return TransitResult(out, legs, rerouted, placed, info)
+
+
+def _searches(cgrid: GridMap, p: np.ndarray, legs: np.ndarray, before: np.ndarray) -> list:
+    """The cost field's path of each leg (flat cells), or None where it is not strictly cheaper than planned.
+
+    One ``bm.solve`` per distinct end, stopped at the dearest planned cost of its legs (every state up to it is
+    exact, so is each start's distance and every cell of its cheapest paths); then a walk down the field's
+    parents from each start that keeps the robot's heading while a tied parent allows it (on a flat stretch of
+    the field every staircase is cheapest: the straight one has the fewest turns).
+    """
+    from ..solve import solve
+
+    out: list = [None] * len(legs)
+    ends: dict[int, list[int]] = {}
+    for j, b in enumerate(legs[:, 1].tolist()):
+        ends.setdefault(int(p[b]), []).append(j)
+    for end, js in ends.items():
+        cap = float(before[js].max()) * (1.0 + 1e-9)
+        field = solve(cgrid, [cgrid.cell_of(end)], backend_options={"limit": cap})
+        for j in js:
+            a = int(legs[j, 0])
+            if field.distance(cgrid.cell_of(int(p[a]))) < before[j] * (1.0 - _GAIN):
+                out[j] = _straight_walk(cgrid, field, int(p[a]), int(p[a] - p[a - 1]) if a > 0 else 0)
+    return out
+
+
+def _straight_walk(cgrid: GridMap, field: Any, src: int, heading: int) -> np.ndarray:
+    """Flat cells from ``src`` down ``field``'s parents to its destination, on in direction ``heading`` (a flat
+    offset) wherever that move is a parent.
+
+    The parents of :meth:`~biasedmin.DistanceField.parents` with ``rtol=1e-12``, computed here on flat arrays
+    (one Python loop over the moves per step instead of a call per step) with the one weight formula of
+    :meth:`~biasedmin.GridMap.move_weights`.
+    """
+    x = np.asarray(field.distances, dtype=np.float64).ravel()
+    lead = np.asarray(field.leaders).ravel()
+    bits, c = cgrid.moves.ravel(), cgrid.costs.ravel()
+    offs = [int(o) for o in cgrid.offsets[: cgrid.connectivity]]
+    steps = [float(v) for v in cgrid.step_costs[: cgrid.connectivity]]
+    cells, i = [src], src
+    for _ in range(cgrid.n_states):  # each step lowers the distance: no walk is longer
+        if lead[i]:
+            break
+        b, terms = int(bits[i]), []
+        for k, off in enumerate(offs):
+            if b >> k & 1:
+                j = i + off
+                terms.append((x[j] + steps[k] * (0.5 * (c[i] + c[j])), off))
+        m = min(t for t, _ in terms)
+        ties = [off for t, off in terms if t <= m + _TIE * abs(m)]
+        heading = heading if heading in ties else ties[0]
+        i += heading
+        cells.append(i)
+    return np.asarray(cells, dtype=np.int64)
 
 
 def reroute(cgrid: GridMap, grid: GridMap, path_f: np.ndarray, covered: np.ndarray, tool: int = 1,
