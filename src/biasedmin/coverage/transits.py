@@ -166,7 +166,18 @@ def path_move_costs(grid: GridMap, path_f: np.ndarray) -> np.ndarray:
 
 
 def cost_grid(cgrid: GridMap, grid: GridMap, tool: int) -> GridMap:
-    """The configuration grid ``cgrid`` (the planner's moves) with the footprint costs of ``grid``."""
+    """The configuration grid ``cgrid`` (the planner's moves) with the footprint costs of ``grid``.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage import configuration_space
+    >>> from biasedmin.coverage.transits import cost_grid
+    >>> grid = bm.GridMap(np.ones((2, 3), bool), costs=[[1.0, 5.0, 2.0], [3.0, 1.0, 1.0]])
+    >>> cg = cost_grid(bm.GridMap(configuration_space(grid, 2), connectivity=4), grid, 2)
+    >>> cg.costs.tolist(), cg.connectivity
+    ([[5.0, 5.0, inf], [inf, inf, inf]], 4)
+    """
     return GridMap(cgrid.free, cgrid.connectivity, cgrid.corner_cutting, cgrid.resolution, cgrid.origin,
                    np.where(cgrid.free, footprint_costs(grid, tool), np.inf))
 
