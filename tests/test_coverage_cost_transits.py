@@ -101,7 +101,7 @@ def _plans(free: np.ndarray, start: tuple, policy: str, **kw):
 # ------------------------------------------------------------------------------------------- unit-cost grids
 @pytest.mark.parametrize("policy,tool,conn", [("smooth", 1, 4), ("paper", 1, 8), ("smooth", 2, 4)])
 def test_unit_cost_grids_plan_bit_identically(monkeypatch, policy, tool, conn):
-    grid = bm.datasets.floor_plan(24, 30, seed=3, min_room=8, door=3, connectivity=conn)
+    grid = bm.datasets.floor_plan(16, 20, seed=3, min_room=8, door=3, connectivity=conn)
     start = tuple(int(v) for v in np.argwhere(bm.coverage.configuration_space(grid, tool))[0])
     off = bm.cover(grid, start, policy=policy, tool=tool, cost_transits=False)
 

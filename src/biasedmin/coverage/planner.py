@@ -63,7 +63,8 @@ class CoveragePlan:
         ``"rank tour + paper"``, ``"paper + rank tour"`` or ``"rank tour (local)"``, big maps) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
-        a cheap lower bound on their T showed they could not win).
+        a cheap lower bound on their T showed they could not win). On a grid with costs also ``transit_cost``,
+        ``transit_cost_before``, ``transit_legs`` and ``transits_rerouted`` (see ``CoverageConfig.cost_transits``).
 
     Examples
     --------
