@@ -258,3 +258,26 @@ def test_rerouted_leg_keeps_its_heading_where_parents_tie():
     assert field.path_length(cells) == pytest.approx(field.distance((1, 1)), rel=1e-12)
     assert bm.coverage.metrics.turns_moves(walk)[0] <= bm.coverage.metrics.turns_moves(
         grid.state_index(np.array(field.path((1, 1)))))[0]
+
+
+def test_zero_cost_cells_reroute_without_looping():
+    # the paper's transit down the left wall (column 1, dear) has a free lane beside it (columns 2-3, cost 0:
+    # the field is flat there, and zero-cost moves tie both ways)
+    costs = np.full(BUILT.shape, 4.0)
+    costs[:, 1] = 20.0
+    costs[:, 2:4] = 0.0
+    costs[~BUILT] = np.inf
+    grid = bm.GridMap(BUILT, connectivity=4, costs=costs, resolution=RES)
+    before = bm.cover(grid, (1, 1), policy="paper", cost_transits=False)
+    after = bm.cover(grid, (1, 1), policy="paper")
+    assert after.metrics["coverage_ratio"] == 1.0 and _moves_legal(after.path, grid.free, 4)
+    flat = np.array([grid.state_index(c) for c in before.path])
+    res = follow_costs(grid, flat)
+    assert res.rerouted.any()
+    csr = _csr(costs, 4, RES)
+    for (a, b), (pa, pb), moved in zip(res.legs.tolist(), res.placed.tolist(), res.rerouted, strict=True):
+        seg = after.path[pa:pb + 1]
+        assert len(set(seg)) == len(seg)  # no cell twice on a rerouted leg
+        if moved:
+            cost = sum(_weight(costs, seg[i], seg[i + 1], RES) for i in range(len(seg) - 1))
+            assert cost == pytest.approx(dijkstra(csr, indices=flat[b])[flat[a]], rel=1e-9, abs=1e-12)

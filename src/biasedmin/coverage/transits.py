@@ -274,19 +274,21 @@ def _straight_walk(cgrid: GridMap, field: Any, src: int, heading: int) -> np.nda
     bits, c = cgrid.moves.ravel(), cgrid.costs.ravel()
     offs = [int(o) for o in cgrid.offsets[: cgrid.connectivity]]
     steps = [float(v) for v in cgrid.step_costs[: cgrid.connectivity]]
-    cells, i = [src], src
-    for _ in range(cgrid.n_states):  # each step lowers the distance: no walk is longer
-        if lead[i]:
-            break
+    cells, i, seen = [src], src, {src}
+    while not lead[i]:
         b, terms = int(bits[i]), []
         for k, off in enumerate(offs):
             if b >> k & 1:
                 j = i + off
                 terms.append((x[j] + steps[k] * (0.5 * (c[i] + c[j])), off))
         m = min(t for t, _ in terms)
-        ties = [off for t, off in terms if t <= m + _TIE * abs(m)]
+        # a parent not on the walk yet: zero-cost moves tie back and forth (the distance does not fall)
+        ties = [off for t, off in terms if t <= m + _TIE * abs(m) and i + off not in seen]
+        if not ties:  # only where zero costs make a plateau: DistanceField.path's own walk handles those
+            return np.asarray(cgrid.state_index(np.array(field.path(cgrid.cell_of(src)))), dtype=np.int64)
         heading = heading if heading in ties else ties[0]
         i += heading
+        seen.add(i)
         cells.append(i)
     return np.asarray(cells, dtype=np.int64)
 
