@@ -130,6 +130,9 @@ def test_inflated_room_transits_follow_the_cost_field(name, policy):
     assert m1["coverage_ratio"] == 1.0 and _moves_legal(after.path, grid.free, 4)
     assert all(np.isfinite(costs[c]) for c in after.path)
     assert (after.covered >= before.covered).all()
+    cells = np.zeros(grid.shape, bool)
+    cells[tuple(np.array(after.path).T)] = True
+    assert (after.covered == cells).all()  # the covered mask is the final path's
     # the metrics are those of the final path
     ref = bm.coverage_metrics(grid, after.path, reachable=after.reachable, speed=m1["speed"],
                               turn_rate=m1["turn_rate"], connectivity=4)
