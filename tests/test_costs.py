@@ -125,6 +125,62 @@ def test_buckets_and_heap_agree_bit_for_bit():
         np.testing.assert_array_equal(heap, csr)
 
 
+@pytest.mark.parametrize("connectivity, corner_cutting", [(4, False), (8, False), (8, True)])
+def test_unrolled_2d_kernel_equals_the_generic_one_bit_for_bit(connectivity, corner_cutting):
+    from biasedmin.engines.numba.grid_weighted2d import weighted2d
+
+    rng = np.random.default_rng(11)
+    costs = rng.uniform(1, 10, (70, 83))
+    costs[rng.random(costs.shape) < 0.25] = np.inf
+    seeds = np.array([0, 82, 69 * 83, 3000, 3001])  # corners and border cells: their moves reach the padding
+    costs.ravel()[seeds] = 1.0
+    for resolution in (1.0, 0.05):
+        grid = bm.GridMap(np.ones(costs.shape, bool), connectivity, corner_cutting, resolution, costs=costs)
+        cost_p, offs, steps, goffs, ng = W.grid_layout(grid)
+        nb = W.n_buckets(grid.min_weight, float(steps.max()) * 10.0)
+        assert nb > 0
+        generic, _ = W.solve_padded(cost_p, grid.shape, seeds, offs, steps, goffs, ng, width=grid.min_weight)
+        unrolled, _ = W.solve_2d(cost_p, grid.shape, seeds, steps, connectivity == 8, not corner_cutting,
+                                 grid.min_weight, nb)
+        np.testing.assert_array_equal(unrolled, generic)
+        np.testing.assert_array_equal(bm.solve(grid, [divmod(int(s), 83) for s in seeds]).distances, generic)
+        # a bucket too small: the kernel says so (-1) instead of writing past it
+        xp = np.full(cost_p.shape[0], np.inf)
+        sp_ = W.padded_seeds(grid.shape, seeds).astype(np.int64)
+        xp[sp_] = 0.0
+        tiny = 8
+        assert weighted2d(xp, cost_p, sp_, 85, float(steps[0]), float(steps[-1]), connectivity == 8,
+                          not corner_cutting, grid.min_weight, nb, np.empty((nb + 1) * (tiny + 1), np.uint32),
+                          tiny) == -1
+
+
+def test_cost_scan_matches_numpy_rules():
+    # the one compiled pass (validation, padding, min_weight) against the rules written with numpy
+    rng = np.random.default_rng(4)
+    for trial in range(6):
+        rows, cols = rng.integers(1, 40, 2)
+        costs = rng.choice([0.25, 1.0, 3.5, 9.0, np.inf], (rows, cols)) * rng.uniform(1, 2, (rows, cols))
+        free = rng.random((rows, cols)) > 0.1
+        conn = 8 if trial % 2 else 4
+        order = "F" if trial % 3 == 0 else "C"  # any layout is read in place
+        grid = bm.GridMap(free, conn, costs=np.asarray(costs, order=order), resolution=0.5)
+        c = np.where(free & np.isfinite(costs), costs, np.inf)
+        np.testing.assert_array_equal(grid.costs, c)
+        np.testing.assert_array_equal(grid.free, np.isfinite(c))
+        pairs = [(c[:, :-1], c[:, 1:], 1.0), (c[:-1, :], c[1:, :], 1.0)]
+        if conn == 8:
+            pairs += [(c[:-1, :-1], c[1:, 1:], math.sqrt(2)), (c[:-1, 1:], c[1:, :-1], math.sqrt(2))]
+        best = min((0.5 * s * 0.5 * float(np.min(a + b, initial=np.inf)) for a, b, s in pairs), default=np.inf)
+        assert grid.min_weight == pytest.approx(best if np.isfinite(best) else 0.5, rel=1e-15)
+        assert grid._max_cost == float(np.max(c, where=np.isfinite(c), initial=0.0))
+    src = np.ones((3, 3))
+    grid = bm.GridMap(np.ones((3, 3), bool), costs=src)
+    src[1, 1] = 50.0  # the grid keeps its own copy
+    assert grid.costs[1, 1] == 1.0
+    with pytest.raises(bm.MapFormatError, match=r"cell \(0, 2\) has cost -1.0"):  # the first bad cell, C order
+        bm.GridMap(np.ones((2, 3), bool), costs=[[1, 1, -1.0], [np.nan, 1, 1]])
+
+
 def test_three_d_offsets_run_the_same_kernel():
     # the kernel is dimension-agnostic: a 3-D cost cube, 26 neighbours, corners cut, against scipy
     rng = np.random.default_rng(2)

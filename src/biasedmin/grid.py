@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from ._compile import njit
 from .errors import DestinationError, MapFormatError, ParameterError
 
 __all__ = ["GridMap", "DIRECTIONS", "check_connectivity", "check_cells", "parse_cells",
@@ -104,7 +105,13 @@ class GridMap:
         if not (math.isfinite(resolution) and resolution > 0):
             raise MapFormatError(f"resolution must be a finite number > 0, got {resolution!r}")
         free_copy = np.array(arr, dtype=bool, order="C", copy=True)
-        self._costs = None if costs is None or arr.ndim != 2 else _check_costs(costs, free_copy)  # inf: not free
+        self._costs: np.ndarray | None = None  # built from the padded costs when first asked for
+        self._costs_p: np.ndarray | None = None
+        self._max_cost = 0.0
+        self._min_weight: float | None = None
+        if costs is not None and arr.ndim == 2:  # clears free where the costs are inf
+            self._costs_p, self._max_cost, self._min_weight = _check_costs(
+                costs, free_copy, connectivity == 8, resolution)
         free_copy.flags.writeable = False
         self.free = free_copy
         self.connectivity = int(connectivity)
@@ -114,7 +121,6 @@ class GridMap:
         self._node_ids: np.ndarray | None = None
         self._offsets: np.ndarray | None = None
         self._state_graph: Any = None
-        self._min_weight: float | None = None
         if arr.ndim != 2:
             if costs is not None:
                 raise ParameterError(f"per-cell costs are supported on 2-D grids; this grid is {arr.ndim}-D "
@@ -178,6 +184,11 @@ class GridMap:
         >>> grid.costs.tolist(), grid.free.tolist()
         ([[1.0, inf, 2.0]], [[True, False, True]])
         """
+        if self._costs is None and self._costs_p is not None:  # the kernels read the padded copy only
+            rows, cols = self.shape
+            c = np.ascontiguousarray(self._costs_p.reshape(rows + 2, cols + 2)[1:-1, 1:-1])
+            c.flags.writeable = False
+            self._costs = c
         return self._costs
 
     @property
@@ -194,23 +205,8 @@ class GridMap:
         >>> bm.GridMap(np.ones((1, 3), bool), costs=[[4.0, 2.0, 3.0]], resolution=0.5).min_weight
         1.25
         """
-        if self._costs is None:
+        if self._costs_p is None:
             return self.resolution
-        if self._min_weight is None:
-            c = self._costs
-            rows, cols = c.shape
-            best = math.inf
-            pairs = ((0, 1), (1, 0)) + (((1, 1), (1, -1)) if self.connectivity == 8 else ())
-            chunk = max(1, (1 << 18) // cols)  # rows per pass: the sums stay in the cache (no big temporaries)
-            for dr, dc in pairs:  # each undirected pair once, by slices (no index arrays)
-                step = self.resolution * (math.sqrt(2) if dr and dc else 1.0)
-                for r0 in range(0, rows - dr, chunk):
-                    r1 = min(rows - dr, r0 + chunk)
-                    a = c[r0:r1, max(0, -dc):cols - max(0, dc)]
-                    b = c[r0 + dr:r1 + dr, max(0, dc):cols - max(0, -dc) if dc < 0 else cols]
-                    if a.size:  # fl(x * y) is monotone: the min commutes with the scaling
-                        best = min(best, step * (0.5 * float(np.min(a + b))))
-            self._min_weight = best if math.isfinite(best) else self.resolution
         return self._min_weight
 
     def move_weights(self, k: int, index: Any) -> Any:
@@ -226,9 +222,9 @@ class GridMap:
         [3.0, 2.5]
         """
         step = self.step_costs[k]
-        if self._costs is None:
+        if self._costs_p is None:
             return np.full(np.shape(index), step) if np.ndim(index) else float(step)
-        c = self._costs.ravel()
+        c = self.costs.ravel()
         i = np.asarray(index, dtype=np.int64)
         return step * (0.5 * (c[i] + c[i + self.offsets[k]]))
 
@@ -470,8 +466,8 @@ class GridMap:
         inflated = inflate(values, resolution=self.resolution, inflation_radius=radius_m,
                            inscribed_radius=inscribed_radius, cost_scaling_factor=cost_scaling_factor)
         cost = navfn_cost(inflated, allow_unknown=allow_unknown)
-        if self._costs is not None:
-            cost = np.maximum(cost, self._costs)
+        if self._costs_p is not None:
+            cost = np.maximum(cost, self.costs)
         return GridMap(self.free & np.isfinite(cost), self.connectivity, self.corner_cutting, self.resolution,
                        self.origin, cost)
 
@@ -583,7 +579,7 @@ class GridMap:
         return (
             f"GridMap(shape={self.shape}, n_free={self.n_free}, connectivity={self.connectivity}, "
             f"corner_cutting={self.corner_cutting}, resolution={self.resolution}"
-            + (")" if self._costs is None else ", costs=...)")
+            + (")" if self._costs_p is None else ", costs=...)")
         )
 
 
@@ -685,23 +681,66 @@ def _read(kind: str, path: str | Path, **kwargs: Any) -> GridMap:
     return reader(path, **kwargs)
 
 
-def _check_costs(costs: Any, free: np.ndarray) -> np.ndarray:
-    """Per-cell costs as a read-only float64 C array with inf on obstacles; clears ``free`` where they are inf.
-    NaN and negative costs are refused, naming the first such cell."""
+def _check_costs(costs: Any, free: np.ndarray, diagonals: bool, resolution: float) -> tuple[np.ndarray, float, float]:
+    """Per-cell costs checked and padded in one compiled pass (:func:`_scan_costs`): the flat read-only float64
+    padded array (a border of inf, inf on obstacles) the cost-map kernels read, the largest finite cost and
+    the cheapest move (:attr:`GridMap.min_weight`). Clears ``free`` where the costs are inf. NaN and negative
+    costs are refused, naming the first such cell. A float64 input is read in place (no converted copy)."""
     try:
-        c = np.array(costs, dtype=np.float64, order="C", copy=True)
+        c = np.asarray(costs, dtype=np.float64)
     except (TypeError, ValueError):
         raise MapFormatError(f"costs must be an array of numbers, got {type(costs).__name__}") from None
     if c.shape != free.shape:
         raise MapFormatError(f"costs must have the free mask's shape {free.shape}, got {c.shape}")
-    bad = np.isnan(c) | (c < 0)
-    if bad.any():
-        cell = tuple(int(v) for v in np.argwhere(bad)[0])
+    rows, cols = c.shape
+    out = np.empty((rows + 2) * (cols + 2))
+    bad, top, orth, diag = _scan_costs(c, free, out)
+    if bad >= 0:
+        cell = (int(bad) // cols, int(bad) % cols)
         raise MapFormatError(f"costs must be >= 0 or inf (an obstacle): cell {cell} has cost {float(c[cell])!r}")
-    free &= np.isfinite(c)
-    c[~free] = np.inf
-    c.flags.writeable = False
-    return c
+    out.flags.writeable = False
+    # each class's cheapest move: fl(x * y) is monotone, so the minimum commutes with the scaling
+    best = resolution * (0.5 * orth)
+    if diagonals:
+        best = min(best, resolution * math.sqrt(2) * (0.5 * diag))
+    return out, top, (best if math.isfinite(best) else resolution)
+
+
+@njit(cache=True, nogil=True)
+def _scan_costs(c, free, out):
+    """One pass over the costs ``c`` (rows, cols): writes ``out``, the flat padded costs ((rows + 2) * (cols + 2),
+    inf on the border and wherever ``free`` is False or the cost is inf), clears ``free`` where the cost is
+    inf, and returns ``(bad, top, orth, diag)``: the flat index of the first NaN or negative cost (-1 if none),
+    the largest finite cost, and the least ``c_a + c_b`` over orthogonal and over diagonal neighbour pairs."""
+    rows, cols = c.shape
+    w = cols + 2
+    inf = np.inf
+    for p in range(w):
+        out[p] = inf
+        out[(rows + 1) * w + p] = inf
+    top = 0.0
+    orth = inf
+    diag = inf
+    for r in range(rows):
+        row = (r + 1) * w
+        out[row] = inf
+        out[row + w - 1] = inf
+        for q in range(cols):
+            v = c[r, q]
+            if not v >= 0:  # NaN or negative
+                return r * cols + q, top, orth, diag
+            p = row + q + 1
+            if free[r, q] and v < inf:
+                out[p] = v
+                top = max(top, v)
+            else:
+                out[p] = inf
+                free[r, q] = False
+                v = inf
+            # pairs with the cells already written: left, up, up-left, up-right (inf on the border)
+            orth = min(orth, min(v + out[p - 1], v + out[p - w]))
+            diag = min(diag, min(v + out[p - w - 1], v + out[p - w + 1]))
+    return -1, top, orth, diag
 
 
 def _legal_moves(free: np.ndarray, connectivity: int, corner_cutting: bool) -> np.ndarray:

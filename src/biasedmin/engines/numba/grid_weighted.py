@@ -236,20 +236,22 @@ def row_offsets(shape: tuple[int, ...]) -> np.ndarray:
 
 def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, offs: np.ndarray,
                  steps: np.ndarray, guards: np.ndarray, n_guards: np.ndarray,
-                 width: float = 0.0, ahead: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+                 width: float = 0.0, ahead: np.ndarray | None = None,
+                 max_cost: float | None = None) -> tuple[np.ndarray, int]:
     """Exact states from the flat unpadded ``seeds`` (state 0): the unpadded states (shape ``shape``) and the
     update count. ``width`` > 0 (the cheapest legal move) picks :func:`weighted_buckets` when the cost range
     suits it (:func:`n_buckets`), else :func:`weighted_heap`; queues start at a few perimeters (a surface in
-    3-D: the wave front) and grow on overflow."""
+    3-D: the wave front) and grow on overflow. ``max_cost``: the largest finite cost, if known (else a pass
+    over ``cost_p`` finds it)."""
     padded = tuple(s + 2 for s in shape)
-    idx = np.unravel_index(np.asarray(seeds, dtype=np.int64), shape)
-    seeds_p = np.ravel_multi_index(tuple(i + 1 for i in idx), padded).astype(np.uint64)
+    seeds_p = padded_seeds(shape, seeds)
     n = cost_p.shape[0]
-    top = float(np.max(steps)) * float(np.max(cost_p, where=np.isfinite(cost_p), initial=0.0)) if steps.size else 0.0
-    nb = n_buckets(width, top)
+    if max_cost is None:
+        max_cost = float(np.max(cost_p, where=np.isfinite(cost_p), initial=0.0))
+    nb = n_buckets(width, float(np.max(steps)) * max_cost if steps.size else 0.0)
     idt = np.uint32 if n < 2**32 else np.uint64
     pos = np.empty(n, dtype=np.uint32) if nb == 0 else None
-    cap = min(n + 1, max(1 << 12, 8 * sum(n // s for s in padded) + 2 * seeds_p.shape[0]))
+    cap = _front_cap(n, padded, seeds_p.shape[0])
     while True:
         xp = np.full(n, np.inf)
         xp[seeds_p] = 0.0
@@ -263,6 +265,38 @@ def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, 
         if upd >= 0:
             return xp.reshape(padded)[interior(shape)], int(upd)
         cap = cap * 4 if nb else min(n + 1, cap * 4)
+
+
+def padded_seeds(shape: tuple[int, ...], seeds: np.ndarray) -> np.ndarray:
+    """The flat unpadded ``seeds`` as flat indices of the padded array of ``shape`` (uint64)."""
+    idx = np.unravel_index(np.asarray(seeds, dtype=np.int64), shape)
+    return np.ravel_multi_index(tuple(i + 1 for i in idx), tuple(s + 2 for s in shape)).astype(np.uint64)
+
+
+def _front_cap(n: int, padded: tuple[int, ...], n_seeds: int) -> int:
+    """First size of a bucket (or of the heap): a few perimeters (a surface in 3-D: the wave front)."""
+    return min(n + 1, max(1 << 12, 8 * sum(n // s for s in padded) + 2 * n_seeds))
+
+
+def solve_2d(cost_p: np.ndarray, shape: tuple[int, int], seeds: np.ndarray, steps: np.ndarray, eight: bool,
+             guarded: bool, width: float, nb: int) -> tuple[np.ndarray, int]:
+    """:func:`solve_padded`'s bucket case on a 2-D grid by the unrolled kernel of :mod:`.grid_weighted2d`
+    (same states, bit for bit): the unpadded states and the update count. ``nb``: :func:`n_buckets`."""
+    from .grid_weighted2d import weighted2d
+
+    padded = (shape[0] + 2, shape[1] + 2)
+    seeds_p = padded_seeds(shape, seeds).astype(np.int64)
+    n = cost_p.shape[0]
+    idt = np.uint32 if n < 2**32 else np.uint64
+    cap = _front_cap(n, padded, seeds_p.shape[0])
+    while True:
+        xp = np.full(n, np.inf)
+        xp[seeds_p] = 0.0
+        upd = weighted2d(xp, cost_p, seeds_p, padded[1], float(steps[0]), float(steps[4] if eight else steps[0]),
+                         eight, guarded, float(width), nb, np.empty((nb + 1) * (cap + 1), idt), cap)
+        if upd >= 0:
+            return xp.reshape(padded)[1:-1, 1:-1], int(upd)
+        cap *= 4
 
 
 _LAYOUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -287,14 +321,20 @@ def _grid_layout(model):
     guards = [[] if (i < 4 or model.corner_cutting) else [(int(d[0]), 0), (0, int(d[1]))] for i, d in enumerate(dirs)]
     offs, goffs, ng = padded_layout(model.shape, dirs, guards)
     steps = np.ascontiguousarray(model.step_costs[:k], dtype=np.float64)
-    return pad(model.costs, math.inf), offs, steps, goffs, ng
+    return model._costs_p, offs, steps, goffs, ng  # padded when the grid was built
 
 
 def weighted_states(model, leaders: np.ndarray, out: np.ndarray) -> int:
     """Exact states of a costed 2-D grid from the boolean flat ``leaders``, written into the flat ``out``
     (float64 or float32); returns the number of updates."""
     cost_p, offs, steps, goffs, ng = grid_layout(model)
-    x, upd = solve_padded(cost_p, model.shape, np.flatnonzero(leaders), offs, steps, goffs, ng,
-                          float(model.min_weight), row_offsets(model.shape))
+    seeds = np.flatnonzero(leaders)
+    width = float(model.min_weight)
+    nb = n_buckets(width, float(np.max(steps)) * model._max_cost)
+    if nb:  # the unrolled 2-D kernel
+        x, upd = solve_2d(cost_p, model.shape, seeds, steps, model.connectivity == 8, not model.corner_cutting,
+                          width, nb)
+    else:  # zero costs or a wide cost range: the heap
+        x, upd = solve_padded(cost_p, model.shape, seeds, offs, steps, goffs, ng, 0.0, max_cost=model._max_cost)
     out.reshape(model.shape)[...] = x
     return upd
