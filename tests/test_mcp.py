@@ -138,3 +138,36 @@ def test_spath_shortest_path_matches_scikit_image(ndim, reach, data):
     ax = axis % ndim
     assert [c[ax] for c in cells] == list(range(arr.shape[ax]))
     assert_allclose(sum(abs(arr[b] - arr[a]) for a, b in zip(cells, cells[1:], strict=False)), cost, atol=1e-12)
+
+
+@pytest.mark.parametrize("fully", [False, True])
+def test_traceback_follows_scikit_images_first_settled_rule(fully):
+    # integer costs make exact ties: a cell with several cheapest-path predecessors of different cumulative
+    # costs. scikit-image keeps the first one its Dijkstra settles (strict < on update): the cheapest one.
+    # Where that one is unique the traceback must be scikit-image's exactly; elsewhere (predecessors of equal
+    # cumulative cost: its heap's slot order decides) it must be a valid cheapest move.
+    rng = np.random.default_rng(7)
+    costs = rng.integers(1, 5, (14, 17)).astype(float)
+    costs[rng.random(costs.shape) < 0.1] = np.inf
+    starts = [(0, 0), (13, 16)]
+    costs[0, 0] = costs[13, 16] = 1.0
+    m = ours.MCP_Geometric(costs, fully_connected=fully)
+    d, tb = m.find_costs(starts)
+    ref_d, ref_tb = skg.MCP_Geometric(np.where(np.isfinite(costs), costs, -1), fully_connected=fully).find_costs(starts)
+    np.testing.assert_array_equal(d, np.where(np.isfinite(costs), ref_d, np.inf))
+    decided = tied = 0
+    for cell in zip(*np.nonzero(np.isfinite(d) & (tb >= 0)), strict=True):
+        cands = []
+        for k, off in enumerate(m.offsets):
+            a = tuple(np.subtract(cell, off))
+            if all(0 <= a[i] < costs.shape[i] for i in range(2)) and np.isfinite(d[a]):
+                w = float(np.hypot(*off)) * (costs[a] + costs[cell]) / 2
+                if d[a] + w == d[cell]:
+                    cands.append((d[a], k))
+        assert (d[tuple(np.subtract(cell, m.offsets[tb[cell]]))], tb[cell]) in cands  # a cheapest move
+        least = min(c[0] for c in cands)
+        if sum(c[0] == least for c in cands) == 1:
+            decided += 1
+            tied += len(cands) > 1
+            assert tb[cell] == ref_tb[cell], cell
+    assert tied > (10 if not fully else 1)  # the rule was exercised (diagonals of sqrt 2 seldom tie exactly)

@@ -11,6 +11,9 @@ signatures and conventions:
   (``make_offsets``), and moves may cut corners, as in scikit-image;
 - ``find_costs`` returns the cumulative costs (inf where not reached) and the traceback array: the index into
   ``offsets`` of the move into each cell (int16; -1 at a start, -2 where nothing arrived).
+  Where several cheapest moves reach a cell, the traceback keeps scikit-image's rule: the move from the
+  predecessor its Dijkstra settles first, i.e. of least cumulative cost; ties between predecessors of equal
+  cumulative cost (scikit-image: its heap's slot order) go to the first move in ``offsets``.
 
 The array becomes a directed graph once per object (the move costs are the hook method ``_travel_cost``, which
 ``MCP_Geometric`` overrides); every ``find_costs`` is one exact event-triggered BMC solve from all starts.
@@ -37,7 +40,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ._trees import FromSources
+from ._trees import NO_PREDECESSOR, FromSources
 from .errors import DestinationError, MapFormatError, ParameterError
 
 __all__ = ["MCP", "MCP_Geometric", "MCP_Diff", "route_through_array", "shortest_path", "make_offsets"]
@@ -125,18 +128,20 @@ class MCP:
             ks.append(np.full(a.size, k, dtype=np.int64))
         return _cat(us, np.int64), _cat(vs, np.int64), _cat(ws, np.float64), _cat(ks, np.int64)
 
-    def _graph(self, starts: np.ndarray, max_step_cost: float | None) -> tuple[FromSources, np.ndarray]:
-        """The moves (into cells costing at most ``max_step_cost``) plus a virtual node n -> each start."""
+    def _graph(self, starts: np.ndarray, max_step_cost: float | None) -> tuple[FromSources, np.ndarray, np.ndarray]:
+        """The moves (into cells costing at most ``max_step_cost``) plus a virtual node n -> each start, and
+        the index into ``offsets`` of each stored edge (-1 on the virtual node's)."""
         n = self.costs.size
         keep = slice(None) if max_step_cost is None else self.costs.ravel()[self._v] <= max_step_cost
         u = np.concatenate([self._u[keep], np.full(starts.size, n)])
         v = np.concatenate([self._v[keep], starts])
         w = np.concatenate([self._w[keep], self._start_cost(starts)])
+        k = np.concatenate([self._k[keep], np.full(starts.size, -1)])
         order = np.lexsort((v, u))
         indptr = np.zeros(n + 2, dtype=np.int64)
         np.cumsum(np.bincount(u, minlength=n + 1), out=indptr[1:])
         A = sp.csr_array((w[order], v[order].astype(np.int32), indptr), shape=(n + 1, n + 1))
-        return FromSources(A, directed=True), np.array([n])
+        return FromSources(A, directed=True), np.array([n]), k[order]
 
     # ------------------------------------------------------------------ the scikit-image interface
     def find_costs(self, starts: Iterable, ends: Iterable | None = None, find_all_ends: bool = True,
@@ -174,7 +179,7 @@ class MCP:
         step = _positive_or_none(max_step_cost if max_step_cost is not None else max_cost, "max_step_cost")
         if not 0 < float(max_coverage) <= 1:
             raise ParameterError(f"max_coverage must be in (0, 1], got {max_coverage!r}")
-        solver, root = self._graph(start_ids, step)
+        solver, root, moves = self._graph(start_ids, step)
         d = solver.distances(root)
         limit = _positive_or_none(max_cumulative_cost, "max_cumulative_cost")
         if ends is not None:
@@ -191,7 +196,7 @@ class MCP:
                 limit = cap if limit is None else min(limit, cap)
         if limit is not None:
             d[d > limit] = np.inf
-        _order, self._pred = solver.bfs(d, root)
+        self._pred = _first_settled(solver, d, root, moves)
         return d[:-1].reshape(self.costs.shape), self._traceback_array(self._pred)
 
     def _traceback_array(self, pred: np.ndarray) -> np.ndarray:
@@ -345,6 +350,37 @@ def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connec
     m = (MCP_Geometric if geometric else MCP)(array, fully_connected=fully_connected)
     costs, _ = m.find_costs([start], [end])
     return m.traceback(end), float(costs[tuple(end)])
+
+
+def _first_settled(solver: FromSources, d: np.ndarray, root: np.ndarray, moves: np.ndarray) -> np.ndarray:
+    """Predecessors by scikit-image's rule: the cell's cheapest-path predecessor that its Dijkstra settles first.
+
+    scikit-image's ``find_costs`` records a cell's move when ``push_if_lower`` lowers it (strictly), so among
+    the tight predecessors (``d[a] + w == d[b]``, exactly) the first one popped wins: the one of least
+    cumulative cost ``d[a]``, and among moves out of that one cell the first in ``offsets``; a start keeps
+    its own mark unless a strictly cheaper path reaches it. Predecessors of *equal* ``d[a]`` are popped in
+    the order of their heap slots (``heap.pyx``: the leftmost slot of the least value, and a popped slot
+    takes the last one's entry), an artefact of the heap's history that no rule reproduces; there the first
+    move in ``offsets`` wins. To keep zero-cost (or absorbed) moves, where ``d[a] == d[b]``, free of cycles,
+    such a predecessor must come earlier in the breadth-first order of the tight moves (one always does).
+    Returns the predecessors (int32, the virtual node for a start, -9999 where nothing arrived).
+    """
+    order, _ = solver.bfs(d, root)
+    n1 = d.size
+    rank = np.full(n1, n1, dtype=np.int64)
+    rank[order] = np.arange(order.size)
+    rank[root] = -1
+    u, v, w = solver.rows, solver.A.indices, solver.A.data
+    du, dv = d[u], d[v]
+    ok = np.isfinite(du) & (du + w == dv) & ((du < dv) | (rank[u] < rank[v]))
+    e = np.flatnonzero(ok)
+    key = np.where(u[e] == root[0], -np.inf, du[e])  # a start's own mark first (pushed before any pop)
+    e = e[np.lexsort((moves[e], key, v[e]))]
+    first = np.ones(e.size, dtype=bool)
+    first[1:] = v[e][1:] != v[e][:-1]
+    pred = np.full(n1, NO_PREDECESSOR, dtype=np.int32)
+    pred[v[e][first]] = u[e][first]
+    return pred
 
 
 def _cat(parts: list, dtype: Any) -> np.ndarray:
