@@ -711,7 +711,8 @@ def _scan_costs(c, free, out):
     """One pass over the costs ``c`` (rows, cols): writes ``out``, the flat padded costs ((rows + 2) * (cols + 2),
     inf on the border and wherever ``free`` is False or the cost is inf), clears ``free`` where the cost is
     inf, and returns ``(bad, top, orth, diag)``: the flat index of the first NaN or negative cost (-1 if none),
-    the largest finite cost, and the least ``c_a + c_b`` over orthogonal and over diagonal neighbour pairs."""
+    the largest finite cost, and the least ``c_a + c_b`` over orthogonal and over diagonal neighbour pairs.
+    Branch-free per cell (obstacles are random on real maps); a row with a bad cost is searched again."""
     rows, cols = c.shape
     w = cols + 2
     inf = np.inf
@@ -719,28 +720,41 @@ def _scan_costs(c, free, out):
         out[p] = inf
         out[(rows + 1) * w + p] = inf
     top = 0.0
-    orth = inf
-    diag = inf
     for r in range(rows):
         row = (r + 1) * w
         out[row] = inf
         out[row + w - 1] = inf
+        bad = False
         for q in range(cols):
             v = c[r, q]
-            if not v >= 0:  # NaN or negative
-                return r * cols + q, top, orth, diag
-            p = row + q + 1
-            if free[r, q] and v < inf:
-                out[p] = v
-                top = max(top, v)
-            else:
-                out[p] = inf
-                free[r, q] = False
-                v = inf
-            # pairs with the cells already written: left, up, up-left, up-right (inf on the border)
-            orth = min(orth, min(v + out[p - 1], v + out[p - w]))
-            diag = min(diag, min(v + out[p - w - 1], v + out[p - w + 1]))
+            bad |= not v >= 0  # NaN or negative
+            ok = free[r, q] & (v < inf)
+            o = v if ok else inf
+            out[row + q + 1] = o
+            free[r, q] = ok
+            top = max(top, o if ok else 0.0)
+        if bad:
+            for q in range(cols):
+                if not c[r, q] >= 0:
+                    return r * cols + q, top, inf, inf
+    orth, diag = _pair_minima(out, rows, cols)
     return -1, top, orth, diag
+
+
+@njit(cache=True, nogil=True, fastmath={"nnan", "nsz"})
+def _pair_minima(out, rows, cols):
+    """The least ``c_a + c_b`` over orthogonal and over diagonal neighbour pairs of the padded costs ``out``
+    (no NaN in it: the minima may be vectorised; inf on the border, so pairs leaving the grid never count)."""
+    w = cols + 2
+    orth = np.inf
+    diag = np.inf
+    for r in range(1, rows + 1):
+        row = r * w
+        for p in range(row + 1, row + cols + 1):
+            v = out[p]
+            orth = min(orth, min(v + out[p + 1], v + out[p + w]))
+            diag = min(diag, min(v + out[p + w + 1], v + out[p + w - 1]))
+    return orth, diag
 
 
 def _legal_moves(free: np.ndarray, connectivity: int, corner_cutting: bool) -> np.ndarray:
