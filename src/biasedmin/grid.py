@@ -177,6 +177,8 @@ class GridMap:
     def costs(self) -> np.ndarray | None:
         """float64 array (rows, cols) of per-cell costs (read-only; inf on obstacles), or None (unit costs).
 
+        A view into the grid's padded copy (one border cell of inf; not C-contiguous), so no second copy.
+
         Examples
         --------
         >>> import numpy as np, biasedmin as bm
@@ -184,11 +186,9 @@ class GridMap:
         >>> grid.costs.tolist(), grid.free.tolist()
         ([[1.0, inf, 2.0]], [[True, False, True]])
         """
-        if self._costs is None and self._costs_p is not None:  # the kernels read the padded copy only
+        if self._costs is None and self._costs_p is not None:  # a view into the padded costs the kernels read
             rows, cols = self.shape
-            c = np.ascontiguousarray(self._costs_p.reshape(rows + 2, cols + 2)[1:-1, 1:-1])
-            c.flags.writeable = False
-            self._costs = c
+            self._costs = self._costs_p.reshape(rows + 2, cols + 2)[1:-1, 1:-1]
         return self._costs
 
     @property
@@ -224,9 +224,12 @@ class GridMap:
         step = self.step_costs[k]
         if self._costs_p is None:
             return np.full(np.shape(index), step) if np.ndim(index) else float(step)
-        c = self.costs.ravel()
+        cols = self.shape[1]
         i = np.asarray(index, dtype=np.int64)
-        return step * (0.5 * (c[i] + c[i + self.offsets[k]]))
+        p = i + 2 * (i // cols) + (cols + 3)  # the padded index of state i
+        dr, dc = (int(v) for v in DIRECTIONS[k])
+        c = self._costs_p
+        return step * (0.5 * (c[p] + c[p + dr * (cols + 2) + dc]))
 
     @property
     def offsets(self) -> np.ndarray:
