@@ -7,15 +7,18 @@ corner cutting (scikit-image's ``fully_connected=True`` moves), 1024^2 and 4096^
 and 1024^2). Peers, each timed as a user calls it:
 
 * ``biasedmin``: ``bm.solve(GridMap(costs=...), src)`` on a built grid ("solve"), and with the grid's
-  construction from the cost array included ("build+solve");
+  construction from the cost array included ("build+solve", the scope of the targets); "build" alone is
+  ``GridMap(free, costs=...)`` (one compiled pass: checks, padding, ``min_weight``);
 * ``MCP_Geometric(costs, fully_connected=True).find_costs([src])`` (construction included);
 * scipy: the CSR matrix of the same moves built from the cost array with numpy, then ``dijkstra``;
-* the kernel's two queues on the same padded arrays: buckets (what the engine picks here) and the heap.
+* the kernels on the same padded arrays: the unrolled 2-D one ("2-D", what the engine picks here), the
+  generic n-D one with buckets and with the heap.
 
 Answers are asserted equal (rtol 1e-12, same reachable set) before any time is printed. Then unit-cost
 grids (no ``costs``): ``bm.solve`` on an open and a random 20 % obstacle grid, for comparison with
 ``python -m benchmarks.compare --base main --only grids`` (their code path is unchanged: one type test).
-numba compile time is kept out (one untimed warm-up call).
+numba compile time is kept out (one untimed warm-up call). ``--clock cpu`` times by ``time.process_time``
+(this process's CPU time): steadier than the wall clock on a machine other processes load.
 """
 
 from __future__ import annotations
@@ -37,12 +40,16 @@ from biasedmin.engines.numba import grid_weighted as W
 DIRS = np.array([(-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1)])
 
 
+CLOCK = {"wall": time.perf_counter, "cpu": time.process_time}
+_clock = time.perf_counter
+
+
 def _best(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     times, out = [], None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = _clock()
         out = fn()
-        times.append(time.perf_counter() - t)
+        times.append(_clock() - t)
     return float(np.min(times)), out
 
 
@@ -92,6 +99,7 @@ def cost_case(n: int, repeat: int, skimage_repeat: int) -> dict:
 
     grid = build()
     bm.solve(grid, src)  # warm-up
+    t_grid, _ = _best(build, repeat)
     t_solve, ours = _best(lambda: bm.solve(grid, src).distances, repeat)
     t_build, _ = _best(lambda: bm.solve(build(), src).distances, repeat)
     t_mcp, mcp = _best(lambda: MCP_Geometric(np.where(np.isfinite(costs), costs, -1.0),
@@ -103,12 +111,14 @@ def cost_case(n: int, repeat: int, skimage_repeat: int) -> dict:
     cost_p, offs, steps, goffs, ng = W.grid_layout(grid)
     seeds = np.array([flat_src])
     ahead = W.row_offsets(grid.shape)
+    nb = W.n_buckets(grid.min_weight, float(steps.max()) * float(np.max(costs[np.isfinite(costs)])))
+    t_2d, x2 = _best(lambda: W.solve_2d(cost_p, grid.shape, seeds, steps, True, False, grid.min_weight, nb)[0], repeat)
     t_bk, xb = _best(lambda: W.solve_padded(cost_p, grid.shape, seeds, offs, steps, goffs, ng, grid.min_weight,
                                             ahead)[0], repeat)
     t_hp, xh = _best(lambda: W.solve_padded(cost_p, grid.shape, seeds, offs, steps, goffs, ng, 0.0)[0], repeat)
-    assert np.array_equal(xb, xh) and np.array_equal(xb, ours), f"{n}^2: kernels differ"
-    return {"case": f"random costs {n}^2", "solve": t_solve, "build+solve": t_build, "skimage": t_mcp,
-            "scipy": t_sp, "buckets": t_bk, "heap": t_hp, "cells": n * n}
+    assert np.array_equal(xb, xh) and np.array_equal(xb, ours) and np.array_equal(x2, ours), f"{n}^2: kernels differ"
+    return {"case": f"random costs {n}^2", "build": t_grid, "solve": t_solve, "build+solve": t_build,
+            "skimage": t_mcp, "scipy": t_sp, "2-D": t_2d, "buckets": t_bk, "heap": t_hp, "cells": n * n}
 
 
 def unit_case(free: np.ndarray, repeat: int) -> float:
@@ -123,19 +133,25 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="512^2 and 1024^2 instead of 1024^2 and 4096^2")
     ap.add_argument("--repeat", type=int, default=5, help="runs per measurement of biasedmin (the minimum is kept)")
+    ap.add_argument("--clock", choices=sorted(CLOCK), default="wall",
+                    help="wall: time.perf_counter; cpu: time.process_time (steadier on a loaded machine)")
     args = ap.parse_args(argv)
+    global _clock
+    _clock = CLOCK[args.clock]
     sizes = [512, 1024] if args.quick else [1024, 4096]
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}; "
           f"{os.cpu_count()} cores", flush=True)
     rows = [cost_case(n, args.repeat, 1 if n >= 4096 else 2) for n in sizes]
-    print("\ncost maps (answers equal to skimage and scipy, rtol 1e-12; times in s, best of runs)")
-    print(f"{'case':22} {'solve':>8} {'build+sv':>8} {'skimage':>8} {'scipy':>8} {'x skimage':>9} {'x scipy':>8}"
-          f" {'buckets':>8} {'heap':>8} {'ns/cell':>8}")
+    print(f"\ncost maps (answers equal to skimage and scipy, rtol 1e-12; times in s by the {args.clock} clock, "
+          "best of runs)")
+    print(f"{'case':22} {'build':>7} {'solve':>7} {'build+sv':>8} {'skimage':>8} {'scipy':>8} {'x skimage':>9} "
+          f"{'x scipy':>8} {'2-D':>7} {'buckets':>8} {'heap':>7} {'ns/cell':>8}")
     for r in rows:
-        print(f"{r['case']:22} {r['solve']:8.3f} {r['build+solve']:8.3f} {r['skimage']:8.3f} {r['scipy']:8.3f} "
-              f"{r['skimage'] / r['build+solve']:9.1f} {r['scipy'] / r['build+solve']:8.1f} {r['buckets']:8.3f} "
-              f"{r['heap']:8.3f} {1e9 * r['solve'] / r['cells']:8.1f}")
-    print("(x skimage, x scipy: their time over biasedmin's build+solve)")
+        print(f"{r['case']:22} {r['build']:7.4f} {r['solve']:7.4f} {r['build+solve']:8.4f} {r['skimage']:8.3f} "
+              f"{r['scipy']:8.3f} {r['skimage'] / r['build+solve']:9.1f} {r['scipy'] / r['build+solve']:8.1f} "
+              f"{r['2-D']:7.4f} {r['buckets']:8.4f} {r['heap']:7.4f} {1e9 * r['solve'] / r['cells']:8.1f}")
+    print("(x skimage, x scipy: their time over biasedmin's build+solve; 2-D, buckets, heap: the kernels alone, "
+          "with their state array and its unpadding)")
     print("\nunit-cost grids (compare with: python -m benchmarks.compare --base main --only grids)")
     n = sizes[0]
     for name, free in (("open", np.ones((n, n), bool)), ("random20", np.random.default_rng(1).random((n, n)) >= 0.2)):

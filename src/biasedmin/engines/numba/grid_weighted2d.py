@@ -12,7 +12,10 @@ same states. What differs:
 * the staged cells (those whose state dropped, about 1.3 per settled cell on random costs against 8
   neighbours) are then dealt into their buckets in one loop. Dealing each neighbour straight into its bucket
   chains every write through the bucket's count in memory; staging keeps the count in a register;
-* the three rows of the cell ``AHEAD`` places further in the bucket are prefetched.
+* the three rows of the cell ``AHEAD`` places further in the bucket are prefetched;
+* every index in the hot loops is unsigned (uint64 cells, offsets and staging slots): numba wraps a negative
+  signed index around (a test and an add per access), which an unsigned one cannot need (about 20 % of the
+  kernel's time at 1024^2).
 
 On 1024^2 random costs 1-10 (20 % obstacles, 8-connected) the kernel takes about 0.45 of the generic one's
 time (``benchmarks/bench_costs.py`` prints both).
@@ -38,17 +41,18 @@ def _stage(x, si, sv, n, i, v):
     x[i] = min(v, xi)
     si[n] = i
     sv[n] = v
-    return n + lower
+    return n + np.uint64(lower)
 
 
 @njit(cache=True, nogil=True)
 def _deal(si, sv, n, buf, off, cnt, inv, ring, cap):
     """Queue the ``n`` staged cells in the buckets of their states. A full bucket (``cap``) keeps writing its
     spare last slot and its count stops at ``cap + 1``: the overflow mark, checked after each bucket."""
+    ur = np.uint64(ring)
     for t in range(n):
-        kb = np.int64(sv[t] * inv) & ring
+        kb = np.uint64(sv[t] * inv) & ur
         n0 = min(cnt[kb], cap)
-        buf[off[kb] + n0] = si[t]
+        buf[np.uint64(off[kb] + n0)] = si[t]
         cnt[kb] = n0 + 1
 
 
@@ -72,6 +76,8 @@ def weighted2d(x, cost, seeds, w, s1, s2, eight, guarded, width, n_buckets, buf,
     cnt = np.zeros(n_buckets, np.int64)
     ring = n_buckets - 1
     inv = 1.0 / width
+    w = np.uint64(w)
+    one = np.uint64(1)
     si = np.empty(STAGE + 8, buf.dtype)
     sv = np.empty(STAGE + 8)
     pending = 0
@@ -95,11 +101,11 @@ def weighted2d(x, cost, seeds, w, s1, s2, eight, guarded, width, n_buckets, buf,
         off[n_buckets] = base
         cnt[b] = 0
         pending -= m
-        n = 0
+        n = np.uint64(0)
         for t in range(m):
-            j = np.int64(buf[base + t])
+            j = np.uint64(buf[base + t])
             if t + AHEAD < m:
-                jn = np.int64(buf[base + t + AHEAD])
+                jn = np.uint64(buf[base + t + AHEAD])
                 _prefetch(x, jn - w)
                 _prefetch(x, jn)
                 _prefetch(x, jn + w)
@@ -111,35 +117,35 @@ def weighted2d(x, cost, seeds, w, s1, s2, eight, guarded, width, n_buckets, buf,
                 continue  # stale: settled in an earlier bucket
             cj = cost[j]
             cu = cost[j - w]
-            cr = cost[j + 1]
+            cr = cost[j + one]
             cd = cost[j + w]
-            cl = cost[j - 1]
+            cl = cost[j - one]
             n = _stage(x, si, sv, n, j - w, d + s1 * (0.5 * (cj + cu)))
-            n = _stage(x, si, sv, n, j + 1, d + s1 * (0.5 * (cj + cr)))
+            n = _stage(x, si, sv, n, j + one, d + s1 * (0.5 * (cj + cr)))
             n = _stage(x, si, sv, n, j + w, d + s1 * (0.5 * (cj + cd)))
-            n = _stage(x, si, sv, n, j - 1, d + s1 * (0.5 * (cj + cl)))
+            n = _stage(x, si, sv, n, j - one, d + s1 * (0.5 * (cj + cl)))
             if eight:
-                vur = d + s2 * (0.5 * (cj + cost[j - w + 1]))
-                vdr = d + s2 * (0.5 * (cj + cost[j + w + 1]))
-                vdl = d + s2 * (0.5 * (cj + cost[j + w - 1]))
-                vul = d + s2 * (0.5 * (cj + cost[j - w - 1]))
+                vur = d + s2 * (0.5 * (cj + cost[j - w + one]))
+                vdr = d + s2 * (0.5 * (cj + cost[j + w + one]))
+                vdl = d + s2 * (0.5 * (cj + cost[j + w - one]))
+                vul = d + s2 * (0.5 * (cj + cost[j - w - one]))
                 if guarded:  # the corner rule: both orthogonal cells beside a diagonal passable
                     vur = vur if max(cu, cr) < np.inf else np.inf
                     vdr = vdr if max(cd, cr) < np.inf else np.inf
                     vdl = vdl if max(cd, cl) < np.inf else np.inf
                     vul = vul if max(cu, cl) < np.inf else np.inf
-                n = _stage(x, si, sv, n, j - w + 1, vur)
-                n = _stage(x, si, sv, n, j + w + 1, vdr)
-                n = _stage(x, si, sv, n, j + w - 1, vdl)
-                n = _stage(x, si, sv, n, j - w - 1, vul)
-            if n > STAGE - 8:  # room for one more cell's eight
+                n = _stage(x, si, sv, n, j - w + one, vur)
+                n = _stage(x, si, sv, n, j + w + one, vdr)
+                n = _stage(x, si, sv, n, j + w - one, vdl)
+                n = _stage(x, si, sv, n, j - w - one, vul)
+            if n > np.uint64(STAGE - 8):  # room for one more cell's eight
                 _deal(si, sv, n, buf, off, cnt, inv, ring, cap)
-                pending += n
-                updates += n
-                n = 0
+                pending += np.int64(n)
+                updates += np.int64(n)
+                n = np.uint64(0)
         _deal(si, sv, n, buf, off, cnt, inv, ring, cap)
-        pending += n
-        updates += n
+        pending += np.int64(n)
+        updates += np.int64(n)
         for q in range(n_buckets):
             if cnt[q] > cap:
                 return -1
