@@ -15,6 +15,10 @@ machine: 0.15 s against 0.30 s; ``benchmarks/bench_costs.py`` runs both). The bu
 range needs at most ``MAX_BUCKETS`` of them; zero costs (and very wide ranges) take the heap. Weights are
 computed as the graph's are (:meth:`GridMap.move_weights`), so the states equal the CSR kernel's on
 :meth:`GridMap.state_graph` bit for bit (Dijkstra's states do not depend on the order of ties).
+
+2-D cost maps (``GridMap(costs=...)``) whose cost range suits the buckets are solved by the unrolled kernel of
+:mod:`.grid_weighted2d` (:func:`solve_2d`: same ring, same states, branch-free relaxation); the kernels here
+serve the heap case, n-D arrays and the tests that hold the two to the same bits.
 """
 
 from __future__ import annotations
