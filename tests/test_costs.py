@@ -126,7 +126,7 @@ def test_buckets_and_heap_agree_bit_for_bit():
 
 
 @pytest.mark.parametrize("connectivity, corner_cutting", [(4, False), (8, False), (8, True)])
-def test_unrolled_2d_kernel_equals_the_generic_one_bit_for_bit(connectivity, corner_cutting):
+def test_unrolled_2d_kernel_equals_the_generic_one_bit_for_bit(connectivity, corner_cutting, monkeypatch):
     from biasedmin.engines.numba.grid_weighted2d import weighted2d
 
     rng = np.random.default_rng(11)
@@ -152,6 +152,12 @@ def test_unrolled_2d_kernel_equals_the_generic_one_bit_for_bit(connectivity, cor
         assert weighted2d(xp, cost_p, sp_, 85, float(steps[0]), float(steps[-1]), connectivity == 8,
                           not corner_cutting, grid.min_weight, nb, np.empty((nb + 1) * (tiny + 1), np.uint32),
                           tiny) == -1
+        # and the solve retries with larger buckets until they hold the front: the same states
+        with monkeypatch.context() as m:
+            m.setattr(W, "_front_cap", lambda n, padded, n_seeds: 8)
+            again, _ = W.solve_2d(cost_p, grid.shape, seeds, steps, connectivity == 8, not corner_cutting,
+                                  grid.min_weight, nb)
+        np.testing.assert_array_equal(again, generic)
 
 
 def test_cost_scan_matches_numpy_rules():
