@@ -19,8 +19,9 @@ predecessor its heap pops first, and among equal values ``heap.pyx`` pops the le
 the swap-with-last removals have shuffled: (3, 1), (1, 1), (0, 1), (2, 1) (a replay with scikit-image's own
 ``FastUpdateBinaryHeap`` reproduces the expected array). In both cells the predecessors by moves 3 and 0
 have the same cost (3) and cumulative cost (6), yet one cell takes move 3 and the other move 0, so no rule
-over costs and moves gives both answers; nor is the pop order any order of the cell indices. :mod:`biasedmin.mcp` follows the rule part (least cumulative cost first) and gives the first offset
-on equal costs.
+over costs and moves gives both answers; nor is the pop order any order of the cell indices.
+:mod:`biasedmin.mcp` follows the rule part (least cumulative cost first) and gives the first offset on equal
+costs.
 """
 
 from __future__ import annotations

@@ -383,15 +383,17 @@ def event_states(model: Any, leaders: np.ndarray, dtype: Any = np.float64, worke
         raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}") from None
     if dt not in DTYPES:
         raise ParameterError(f"dtype must be float64 or float32, got {dtype!r}")
-    x = np.full(leaders.shape[0], np.inf, dtype=dt)
-    x[leaders] = 0.0
+    cost_map = isinstance(model, GridMap) and model.ndim == 2 and model.costs is not None
+    x = np.full(leaders.shape[0], np.inf, dtype=dt) if not cost_map else None  # a cost map's kernel makes its own
+    if x is not None:
+        x[leaders] = 0.0
     if isinstance(model, GridMap) and model.ndim != 2:
         upd = _nd_event(model, leaders, x)
         if info is not None:
             info["workers"], info["serial_finish"] = 1, False
         step = float(model.resolution)
-    elif isinstance(model, GridMap) and model.costs is not None:  # a cost map: the kernel of .grid_weighted
-        upd = W.weighted_states(model, leaders, x)
+    elif cost_map:  # the kernels of .grid_weighted: their padded states, unpadded in place
+        x, upd = W.weighted_states(model, leaders, dt)
         if info is not None:
             info["workers"] = 1
             info["serial_finish"] = False

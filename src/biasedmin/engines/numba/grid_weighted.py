@@ -241,12 +241,12 @@ def row_offsets(shape: tuple[int, ...]) -> np.ndarray:
 def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, offs: np.ndarray,
                  steps: np.ndarray, guards: np.ndarray, n_guards: np.ndarray,
                  width: float = 0.0, ahead: np.ndarray | None = None,
-                 max_cost: float | None = None) -> tuple[np.ndarray, int]:
+                 max_cost: float | None = None, unpad: bool = True) -> tuple[np.ndarray, int]:
     """Exact states from the flat unpadded ``seeds`` (state 0): the unpadded states (shape ``shape``) and the
     update count. ``width`` > 0 (the cheapest legal move) picks :func:`weighted_buckets` when the cost range
     suits it (:func:`n_buckets`), else :func:`weighted_heap`; queues start at a few perimeters (a surface in
     3-D: the wave front) and grow on overflow. ``max_cost``: the largest finite cost, if known (else a pass
-    over ``cost_p`` finds it)."""
+    over ``cost_p`` finds it). ``unpad=False``: the flat padded states instead."""
     padded = tuple(s + 2 for s in shape)
     seeds_p = padded_seeds(shape, seeds)
     n = cost_p.shape[0]
@@ -267,7 +267,7 @@ def solve_padded(cost_p: np.ndarray, shape: tuple[int, ...], seeds: np.ndarray, 
             upd = weighted_heap(xp, cost_p, seeds_p, offs, steps, guards, n_guards, np.empty(cap),
                                 np.empty(cap, np.uint32), pos)
         if upd >= 0:
-            return xp.reshape(padded)[interior(shape)], int(upd)
+            return (xp.reshape(padded)[interior(shape)] if unpad else xp), int(upd)
         cap = cap * 4 if nb else min(n + 1, cap * 4)
 
 
@@ -283,9 +283,10 @@ def _front_cap(n: int, padded: tuple[int, ...], n_seeds: int) -> int:
 
 
 def solve_2d(cost_p: np.ndarray, shape: tuple[int, int], seeds: np.ndarray, steps: np.ndarray, eight: bool,
-             guarded: bool, width: float, nb: int) -> tuple[np.ndarray, int]:
+             guarded: bool, width: float, nb: int, unpad: bool = True) -> tuple[np.ndarray, int]:
     """:func:`solve_padded`'s bucket case on a 2-D grid by the unrolled kernel of :mod:`.grid_weighted2d`
-    (same states, bit for bit): the unpadded states and the update count. ``nb``: :func:`n_buckets`."""
+    (same states, bit for bit): the unpadded states (``unpad=False``: the flat padded array) and the update
+    count. ``nb``: :func:`n_buckets`."""
     from .grid_weighted2d import weighted2d
 
     padded = (shape[0] + 2, shape[1] + 2)
@@ -299,7 +300,7 @@ def solve_2d(cost_p: np.ndarray, shape: tuple[int, int], seeds: np.ndarray, step
         upd = weighted2d(xp, cost_p, seeds_p, padded[1], float(steps[0]), float(steps[4] if eight else steps[0]),
                          eight, guarded, float(width), nb, np.empty((nb + 1) * (cap + 1), idt), cap)
         if upd >= 0:
-            return xp.reshape(padded)[1:-1, 1:-1], int(upd)
+            return (xp.reshape(padded)[1:-1, 1:-1] if unpad else xp), int(upd)
         cap *= 4
 
 
@@ -328,17 +329,33 @@ def _grid_layout(model):
     return model._costs_p, offs, steps, goffs, ng  # padded when the grid was built
 
 
-def weighted_states(model, leaders: np.ndarray, out: np.ndarray) -> int:
-    """Exact states of a costed 2-D grid from the boolean flat ``leaders``, written into the flat ``out``
-    (float64 or float32); returns the number of updates."""
+def weighted_states(model, leaders: np.ndarray, dtype: np.dtype) -> tuple[np.ndarray, int]:
+    """Exact states of a costed 2-D grid from the boolean flat ``leaders``: the flat states (``dtype``, float64
+    or float32) and the number of updates. The float64 states are the kernel's own padded array, unpadded in
+    place (:func:`unpad_in_place`): no second state array, no copy."""
     cost_p, offs, steps, goffs, ng = grid_layout(model)
     seeds = np.flatnonzero(leaders)
     width = float(model.min_weight)
     nb = n_buckets(width, float(np.max(steps)) * model._max_cost)
     if nb:  # the unrolled 2-D kernel
-        x, upd = solve_2d(cost_p, model.shape, seeds, steps, model.connectivity == 8, not model.corner_cutting,
-                          width, nb)
+        xp, upd = solve_2d(cost_p, model.shape, seeds, steps, model.connectivity == 8, not model.corner_cutting,
+                           width, nb, unpad=False)
     else:  # zero costs or a wide cost range: the heap
-        x, upd = solve_padded(cost_p, model.shape, seeds, offs, steps, goffs, ng, 0.0, max_cost=model._max_cost)
-    out.reshape(model.shape)[...] = x
-    return upd
+        xp, upd = solve_padded(cost_p, model.shape, seeds, offs, steps, goffs, ng, 0.0, max_cost=model._max_cost,
+                               unpad=False)
+    rows, cols = model.shape
+    unpad_in_place(xp, rows, cols)
+    x = xp[:rows * cols]
+    return (x if dtype == np.float64 else x.astype(dtype)), upd
+
+
+@njit(cache=True, nogil=True)
+def unpad_in_place(xp, rows, cols):
+    """Move the interior of the flat padded ``(rows + 2, cols + 2)`` array ``xp`` to its first ``rows * cols``
+    slots, row after row (each row moves down to a lower address than any row not yet moved reads)."""
+    w = cols + 2
+    for r in range(rows):
+        src = (r + 1) * w + 1
+        dst = r * cols
+        for c in range(cols):
+            xp[dst + c] = xp[src + c]

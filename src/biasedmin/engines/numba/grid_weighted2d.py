@@ -17,7 +17,7 @@ same states. What differs:
   signed index around (a test and an add per access), which an unsigned one cannot need (about 20 % of the
   kernel's time at 1024^2).
 
-On 1024^2 random costs 1-10 (20 % obstacles, 8-connected) the kernel takes about 0.45 of the generic one's
+On 1024^2 random costs 1-10 (20 % obstacles, 8-connected) the kernel takes 0.4-0.5 of the generic one's
 time (``benchmarks/bench_costs.py`` prints both).
 """
 
