@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCE = Path(os.environ.get("BIASEDMIN_SKIMAGE", "/work/.mirror/scikit-image+scikit-image/repo"))
-TIES = {"test_mcp.py::test_no_diagonal", "test_mcp.py::test_max_costs"}
+TIES = {"test_mcp.py::test_max_costs"}  # scikit-image heap slot order (tools/skimage_suite.py says why)
 
 
 def test_skimage_suite_passes_but_for_ties():
@@ -30,5 +30,5 @@ def test_skimage_suite_passes_but_for_ties():
     out = r.stdout + r.stderr
     passed = re.search(r"(\d+) passed", out)
     failed = set(re.findall(r"FAILED (\S+)", out))
-    assert passed and int(passed.group(1)) >= 19, out[-3000:]
+    assert passed and int(passed.group(1)) >= 20, out[-3000:]
     assert failed <= TIES, out[-3000:]
