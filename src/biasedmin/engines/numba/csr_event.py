@@ -129,7 +129,15 @@ def csr_expand(x, pred, order, sources, indptr, indices, weights, limit, want_pr
         if pos[s] == NEVER:  # a source given twice is queued once
             heap_up(hk, hv, pos, size, x[s], np.uint32(s))
             size += one
-    settled = 0
+    return heap_expand(x, pred, order, 0, pos, hk, hv, size, indptr, indices, weights, limit, want_pred)
+
+
+@njit(cache=True, nogil=True)
+def heap_expand(x, pred, order, settled, pos, hk, hv, size, indptr, indices, weights, limit, want_pred):
+    """The heap loop of :func:`csr_expand` from a given state: ``size`` entries queued in the indexed heap
+    ``(hk, hv, pos)``, ``settled`` nodes already in ``order`` (their ``pos`` SETTLED). Returns the number
+    settled. (A kernel of its own, not an inline helper, so that :func:`csr_buckets` can hand over to it.)"""
+    one = np.uint64(1)
     while size > 0:
         j = np.uint64(hv[0])
         d = hk[0]
@@ -151,3 +159,152 @@ def csr_expand(x, pred, order, sources, indptr, indices, weights, limit, want_pr
                 pred[i] = pj
             e += one
     return settled
+
+
+# Dinitz's bucket rule in floating point. Buckets are ``delta = w_min (1 - BUCKET_MARGIN)`` wide, so two states
+# in one bucket differ by less than any edge weight even after the roundings of ``x * (1 / delta)`` and of
+# ``x + w``: those errors are below 2^-52 * MAX_BUCKETS = 2^-24 of w_min, far under the 2^-16 margin.
+BUCKET_MARGIN = 2.0**-16
+MAX_BUCKETS = 1 << 28  # beyond this many buckets the search hands over to the heap
+SMALL_BUCKET = 16  # insertion sort up to this many nodes, argsort above
+
+
+@njit(cache=True, nogil=True)
+def csr_buckets(x, pred, order, sources, indptr, indices, weights, limit, want_pred, delta, ring_bits, max_empty):
+    """:func:`csr_expand` with Dinitz's buckets instead of a heap: the same distances bit for bit, the same
+    predecessor rule (the last strict improvement), ``order`` nondecreasing too.
+
+    With every weight >= ``w_min`` > 0 and buckets ``delta`` < ``w_min`` wide, the nodes of the lowest
+    non-empty bucket are final (a relaxation from one adds at least ``w_min``), so a bucket is settled without a
+    heap; it is sorted (small: insertion sort) only so that ``order`` stays nearest first. The buckets are a
+    ring of ``2**ring_bits`` lists (longer than the widest edge in buckets) of pushes; a node lowered within
+    its bucket is not pushed again, and an entry whose node has since moved to a lower bucket is stale. After
+    ``max_empty`` empty buckets (or :data:`MAX_BUCKETS`) the search hands its state to the heap
+    (:func:`heap_expand`): buckets pay O(n + m + D / delta), the heap O(m log n). Returns the number settled.
+    """
+    n = x.shape[0]
+    inv = 1.0 / delta
+    mask = np.int64((1 << ring_bits) - 1)
+    head = np.full(1 << ring_bits, -1, dtype=np.int32)
+    src = np.unique(sources)  # a source given twice is queued once
+    cap = src.shape[0] + indices.shape[0]  # every push is a strict improvement: one per edge at most
+    ent = np.empty(cap, dtype=np.uint32)
+    nxt = np.empty(cap, dtype=np.int32)
+    top = 0
+    cur = np.int64(MAX_BUCKETS)
+    for s in src:
+        b = np.int64(x[s] * inv)
+        cur = min(cur, b)
+        ent[top] = np.uint32(s)
+        nxt[top] = head[b & mask]
+        head[b & mask] = top
+        top += 1
+    live = top  # entries in the ring, stale ones included
+    buf = np.empty(max(n, 1), dtype=np.uint32)
+    key = np.empty(max(n, 1), dtype=np.float64)
+    settled = 0
+    empty = 0
+    while live > 0:
+        h = head[cur & mask]
+        if h < 0:
+            cur += 1
+            empty += 1
+            if empty > max_empty or cur >= MAX_BUCKETS:
+                return _to_heap(x, pred, order, settled, inv, cur, indptr, indices, weights, limit, want_pred)
+            continue
+        head[cur & mask] = -1
+        k = 0
+        while h >= 0:  # the bucket's live entries
+            v = ent[h]
+            h = nxt[h]
+            live -= 1
+            xv = x[v]
+            if np.int64(xv * inv) == cur:  # else stale: v was lowered into a bucket already settled
+                key[k] = xv
+                buf[k] = v
+                k += 1
+        if k > SMALL_BUCKET:  # sorted by state, only for the nearest-first order
+            by = np.argsort(key[:k])
+            buf[:k] = buf[:k][by]
+            key[:k] = key[:k][by]
+        else:
+            for q in range(1, k):
+                kv = key[q]
+                bv = buf[q]
+                r = q
+                while r > 0 and key[r - 1] > kv:
+                    key[r] = key[r - 1]
+                    buf[r] = buf[r - 1]
+                    r -= 1
+                key[r] = kv
+                buf[r] = bv
+        for q in range(k):
+            d = key[q]
+            if d > limit:
+                return settled  # every state in a later bucket is larger still
+            j = buf[q]
+            order[settled] = j
+            settled += 1
+            pj = np.int32(j)
+            for e in range(indptr[j], indptr[j + 1]):
+                i = indices[e]
+                v = d + weights[e]
+                old = x[i]
+                if v < old:  # never a settled node, nor one of this bucket: those are below d + w_min
+                    x[i] = v
+                    if want_pred:
+                        pred[i] = pj
+                    b = np.int64(v * inv)
+                    if old == np.inf or np.int64(old * inv) != b:
+                        ent[top] = np.uint32(i)
+                        nxt[top] = head[b & mask]
+                        head[b & mask] = top
+                        top += 1
+                        live += 1
+        cur += 1
+    return settled
+
+
+@njit(cache=True, nogil=True)
+def _to_heap(x, pred, order, settled, inv, cur, indptr, indices, weights, limit, want_pred):
+    """Hand a bucket search over to the heap between buckets: the nodes below bucket ``cur`` are settled,
+    every other finite state is queued."""
+    n = x.shape[0]
+    pos = np.full(n, NEVER, dtype=np.uint32)
+    hk = np.empty(max(n, 1), dtype=np.float64)
+    hv = np.empty(max(n, 1), dtype=np.uint32)
+    size = np.uint64(0)
+    for v in range(n):
+        if x[v] < np.inf:
+            if np.int64(x[v] * inv) < cur:
+                pos[v] = SETTLED
+            else:
+                heap_up(hk, hv, pos, size, x[v], np.uint32(v))
+                size += np.uint64(1)
+    return heap_expand(x, pred, order, settled, pos, hk, hv, size, indptr, indices, weights, limit, want_pred)
+
+
+@njit(cache=True, nogil=True)
+def weight_range(weights):
+    """(smallest, largest) weight in one pass ((inf, -inf) without edges)."""
+    lo = np.inf
+    hi = -np.inf
+    for e in range(weights.shape[0]):
+        w = weights[e]
+        lo = min(lo, w)
+        hi = max(hi, w)
+    return lo, hi
+
+
+def bucket_plan(n: int, m: int, w_min: float, w_max: float) -> tuple[float, int] | None:
+    """(bucket width, ring bits) for :func:`csr_buckets` on a graph of ``n`` nodes, ``m`` edges and weights in
+    ``[w_min, w_max]``, or None where the heap must run: a zero weight (no bucket is final), a ring longer than
+    the graph (``w_max / w_min`` above about ``4 n``: its memory and its scan would cost more than the heap
+    saves), more pushes than int32 entry numbers hold."""
+    if not (0.0 < w_min <= w_max < np.inf) or n + m >= 2**31 - 1:  # no edges: (inf, -inf)
+        return None
+    delta = w_min * (1.0 - BUCKET_MARGIN)
+    span = w_max / delta + 2.0
+    if span > 4.0 * n + 65536.0:
+        return None
+    return delta, max(1, int(np.ceil(np.log2(span))))

@@ -23,7 +23,7 @@ from . import grid_nd as ND
 from . import grid_ode as T
 from . import grid_weighted as W
 from . import rounds as R
-from .csr_event import csr_event, csr_expand, event_relax
+from .csr_event import bucket_plan, csr_buckets, csr_event, csr_expand, event_relax, weight_range
 from .reorder import cached_order
 from .threads import barriers_cheap
 from .threads import decide as decide_threads
@@ -304,7 +304,8 @@ class NumbaEngine(Engine):
 
     def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf,
                predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-        """One forward search (:func:`.csr_event.csr_expand`) on the graph's own rows: no reverse graph."""
+        """One forward search on the graph's own rows, no reverse graph: Dinitz's buckets
+        (:func:`.csr_event.csr_buckets`) where the weights allow, else the heap (:func:`.csr_event.csr_expand`)."""
         return expand_states(model, sources, limit, predecessors)
 
 
@@ -336,7 +337,16 @@ def expand_states(model: Graph, sources: np.ndarray, limit: float = np.inf,
     x[src] = 0.0
     pred = np.full(n if predecessors else 1, -1, dtype=np.int32)
     order = np.empty(n, dtype=np.int64)
-    order = order[: csr_expand(x, pred, order, src, ip, ix, w, float(limit), bool(predecessors))]
+    wr = model._engine_cache.get("weight_range")
+    if wr is None:
+        wr = model._engine_cache["weight_range"] = weight_range(model.weights)
+    plan = bucket_plan(n, w.shape[0], *wr)
+    if plan is None:  # a zero weight, or too wide a weight ratio: the heap
+        settled = csr_expand(x, pred, order, src, ip, ix, w, float(limit), bool(predecessors))
+    else:  # Dinitz's buckets (handing over to the heap if they turn out sparse)
+        settled = csr_buckets(x, pred, order, src, ip, ix, w, float(limit), bool(predecessors), plan[0], plan[1],
+                              n + w.shape[0])
+    order = order[:settled]
     if inv is not None:
         old = model._engine_cache.get("expand_old")
         if old is None:  # new number -> old number, once per graph
