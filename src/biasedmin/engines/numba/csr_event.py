@@ -18,6 +18,10 @@ is monotone in ``a``, so the min over paths commutes with each addition). Both k
 from __future__ import annotations
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from ..._compile import njit
 from ._common import NEVER, SETTLED, heap_down, heap_relax, heap_up
@@ -161,12 +165,30 @@ def heap_expand(x, pred, order, settled, pos, hk, hv, size, indptr, indices, wei
     return settled
 
 
+@intrinsic
+def prefetch(typingctx, arr, idx):
+    """Hint the CPU to load ``arr[idx]`` into cache (LLVM's prefetch: read, keep; no fault if out of range)."""
+    def codegen(context, builder, sig, args):
+        aryty = sig.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False, boundscheck=False)
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+    return types.none(arr, idx), codegen
+
+
 # Dinitz's bucket rule in floating point. Buckets are ``delta = w_min (1 - BUCKET_MARGIN)`` wide, so two states
 # in one bucket differ by less than any edge weight even after the roundings of ``x * (1 / delta)`` and of
 # ``x + w``: those errors are below 2^-52 * MAX_BUCKETS = 2^-24 of w_min, far under the 2^-16 margin.
 BUCKET_MARGIN = 2.0**-16
 MAX_BUCKETS = 1 << 28  # beyond this many buckets the search hands over to the heap
 SMALL_BUCKET = 16  # insertion sort up to this many nodes, argsort above
+AHEAD_PTR = 32
+AHEAD_ROW = 12
 
 
 @njit(cache=True, nogil=True)
@@ -205,6 +227,18 @@ def csr_buckets(x, pred, order, sources, indptr, indices, weights, limit, want_p
     settled = 0
     empty = 0
     while live > 0:
+        # software pipeline: the rows of the nodes due in AHEAD_ROW buckets, the row bounds of those due in
+        # AHEAD_PTR (the list of a bucket that far ahead is mostly complete: edges are many buckets long)
+        h = head[(cur + AHEAD_PTR) & mask]
+        while h >= 0:
+            prefetch(indptr, ent[h])
+            h = nxt[h]
+        h = head[(cur + AHEAD_ROW) & mask]
+        while h >= 0:
+            a = indptr[ent[h]]
+            prefetch(indices, a)
+            prefetch(weights, a)
+            h = nxt[h]
         h = head[cur & mask]
         if h < 0:
             cur += 1
