@@ -99,6 +99,7 @@ def test_hand_over_to_the_heap_keeps_every_answer(max_empty, monkeypatch):
         return heap(*args)
 
     monkeypatch.setattr(CE, "_to_heap", to_heap)
+    monkeypatch.setattr(CE, "prefetch", lambda arr, i: None)  # a compiled-code hint only
     monkeypatch.setattr(CE, "csr_buckets", CE.csr_buckets.py_func)
     d2, pred2, order2 = _run(CE.csr_buckets, A, src, max_empty=max_empty)
     assert len(seen) == 1 and src.size <= seen[0] < order.size
