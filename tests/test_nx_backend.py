@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -148,6 +149,22 @@ def test_errors_are_networkxs():
     neg.add_edge(0, 1, weight=-1)
     with pytest.raises(NotImplementedError, match="weights >= 0"):
         backend.single_source_dijkstra(BiasedMinGraph(neg), 0)
+
+
+@pytest.mark.parametrize("kind", [nx.Graph, nx.DiGraph])
+def test_weights_read_by_name_missing_numpy_and_not_numbers(kind):
+    """The attribute read (itemgetter, then ``get`` with networkx's default 1 where one is missing): numpy
+    scalars and missing attributes as networkx reads them; a weight that is no number is left to networkx."""
+    for missing in (False, True):
+        G = kind()
+        G.add_edge(0, 1, weight=np.float32(2.5))
+        G.add_edge(0, 2, weight=np.int64(4))
+        G.add_edge(1, 2, **({} if missing else {"weight": 1}))
+        assert backend.single_source_dijkstra_path_length(BiasedMinGraph(G), 0) == \
+            nx.single_source_dijkstra_path_length(G, 0)
+        G.add_edge(2, 3, weight=[1])
+        with pytest.raises(NotImplementedError):
+            backend.single_source_dijkstra_path_length(BiasedMinGraph(G), 0)
 
 
 @settings(max_examples=100, deadline=None)

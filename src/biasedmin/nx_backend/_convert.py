@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Hashable
 from itertools import chain, compress
-from operator import methodcaller
+from operator import itemgetter, methodcaller
 from typing import Any
 
 import numpy as np
@@ -178,13 +178,30 @@ def _edges(G: Any, index: dict | None, weight: Any) -> tuple[np.ndarray, np.ndar
     if G.is_multigraph():
         return u, v, _floats([min(e.get(weight, 1) for e in keyed.values()) for keyed in datas])
     if G.is_directed():
-        return u, v, _floats(list(map(methodcaller("get", weight, 1), datas)))
+        return u, v, _weights(adj, weight, None, u.size)
     # undirected: G[a][b] is G[b][a] (one dict), so the entries a < b (and self loops) carry every weight
     half = v >= u
-    wh = _floats(list(map(methodcaller("get", weight, 1), compress(datas, half))))
+    wh = _weights(adj, weight, half, int(np.count_nonzero(half)))
     uh, vh = u[half], v[half]
     pair = uh != vh  # mirrored; a self loop is listed once
     return (np.concatenate([uh, vh[pair]]), np.concatenate([vh, uh[pair]]), np.concatenate([wh, wh[pair]]))
+
+
+def _weights(adj: dict, weight: str, half: np.ndarray | None, count: int) -> np.ndarray:
+    """The ``weight`` attribute of every data dict of ``adj`` (only where ``half``), 1 where it is missing.
+
+    ``itemgetter`` reads a dict 5x faster than ``methodcaller("get", ...)`` (no method lookup per edge); a
+    missing attribute (KeyError) sends the read to ``get`` with networkx's default."""
+    def datas() -> Any:
+        it = chain.from_iterable(map(dict.values, adj.values()))
+        return it if half is None else compress(it, half)
+
+    try:
+        return np.fromiter(map(itemgetter(weight), datas()), dtype=np.float64, count=count)
+    except KeyError:
+        return _floats(list(map(methodcaller("get", weight, 1), datas())))
+    except (TypeError, ValueError):
+        raise NotImplementedError("edge weights that are not numbers: left to networkx") from None
 
 
 def _edges_asked(G: Any, index: dict, fn: Callable[[Any, Any, dict], Any]) -> tuple:
