@@ -74,7 +74,8 @@ def csgraph_rows(quick: bool, repeat: int) -> list[dict]:
                 _agree(d_ours[0] if preds else d_ours, d_sp[0] if preds else d_sp, name)
                 rows.append({"case": name.replace("+0", ""), "call": f"dijkstra(directed={directed}"
                              + (", return_predecessors=True)" if preds else ")"),
-                             "biasedmin_ms": t_ours * 1e3, "scipy_ms": t_sp * 1e3, "x_scipy": t_sp / t_ours})
+                             "biasedmin_ms": t_ours * 1e3, "scipy_ms": t_sp * 1e3, "x_scipy": t_sp / t_ours,
+                             "load": _load().split()[0]})
     return rows
 
 
@@ -120,7 +121,7 @@ def networkx_rows(quick: bool, repeat: int) -> list[dict]:
         rows.append({"case": name, "call": "single_source_dijkstra_path_length", "networkx_ms": t_nx * 1e3,
                      "backend_first_ms": t_first * 1e3, "second_ms": t_second * 1e3,
                      "backend_cached_ms": t_cached * 1e3, "x_networkx_first": t_nx / t_first,
-                     "x_networkx_cached": t_nx / t_cached})
+                     "x_networkx_cached": t_nx / t_cached, "load": _load().split()[0]})
     return rows
 
 
