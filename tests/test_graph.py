@@ -2,8 +2,10 @@ import networkx as nx
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from numpy.testing import assert_array_equal
 
 import biasedmin as bm
+from biasedmin.graph import _nx_arrays
 
 
 def test_from_edges_undirected_stores_both_directions():
@@ -100,3 +102,43 @@ def test_from_networkx():
     G.add_edge("c", "d", weight=-1)
     with pytest.raises(bm.GraphError, match="edge 2 \\(c -> d\\): weight -1.0 is negative"):
         bm.Graph.from_networkx(G)
+
+
+@pytest.mark.parametrize("kind", [nx.Graph, nx.DiGraph])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_from_networkx_fast_read_equals_the_per_edge_loop(kind, seed):
+    """Weights read by name go through C-level iteration; a callable with the same rule goes through the
+    per-edge loop: the same graph bit for bit (self loops dropped, missing attributes default, labels), and the
+    same error naming the same edge."""
+    rng = np.random.default_rng(seed)
+    G = kind()
+    G.add_nodes_from(f"n{k}" for k in rng.permutation(40))
+    names = list(G)
+    for _ in range(120):
+        a, b = names[rng.integers(40)], names[rng.integers(40)]
+        attrs = {} if rng.random() < 0.2 else {"w": [1, 2.5, np.float64(0.25), np.int64(3)][rng.integers(4)]}
+        G.add_edge(a, b, **attrs)
+    for weight, default in (("w", 1.0), ("w", 2.0), (None, 1.5)):
+        def same(u, v, d, weight=weight, default=default):
+            return default if weight is None else d.get(weight, default)
+
+        index = {x: k for k, x in enumerate(names)}
+        assert _nx_arrays(G, G._adj, index, weight, default) is not None  # the fast read is the one taken
+        fast = bm.Graph.from_networkx(G, weight=weight, default=default)
+        slow = bm.Graph.from_networkx(G, weight=same, default=default)
+        for x, y in ((fast.indptr, slow.indptr), (fast.indices, slow.indices), (fast.weights, slow.weights)):
+            assert_array_equal(x, y)
+        assert fast.labels == slow.labels == tuple(names) and fast.directed == slow.directed
+    a, b = names[3], names[7]
+    G.add_edge(a, b, w=-2)
+    with pytest.raises(bm.GraphError) as fast_err:
+        bm.Graph.from_networkx(G, weight="w")
+    with pytest.raises(bm.GraphError) as slow_err:
+        bm.Graph.from_networkx(G, weight=lambda u, v, d: d.get("w", 1))
+    assert str(fast_err.value) == str(slow_err.value) and "negative" in str(fast_err.value)
+    G.add_edge(a, b, w="2")  # text: the loop names it
+    with pytest.raises(bm.GraphError, match="not a number"):
+        bm.Graph.from_networkx(G, weight="w")
+    G.add_edge(a, b, w=None)  # None hides the edge, as in networkx
+    assert bm.Graph.from_networkx(G, weight="w").n_edges == bm.Graph.from_networkx(
+        G, weight=lambda u, v, d: d.get("w", 1)).n_edges

@@ -8,6 +8,8 @@ nearest destination along edges ``i -> j``. Undirected graphs store both directi
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
+from itertools import chain, compress
+from operator import itemgetter, methodcaller
 from typing import Any
 
 import numpy as np
@@ -209,6 +211,10 @@ class Graph:
         index = {node: k for k, node in enumerate(nodes)}
         # networkx's own inner dicts, as its shortest-path functions hand them to a weight function
         adj = G._adj if isinstance(getattr(G, "_adj", None), dict) else G.adj
+        fast = _nx_arrays(G, adj, index, weight, default) if isinstance(adj, dict) else None
+        if fast is not None:
+            _check_edges(*fast, len(nodes), labels=nodes)
+            return cls._build(*fast, len(nodes), directed, labels=nodes, unique=True)  # one dict entry per pair
         us: list[int] = []
         vs: list[int] = []
         ws: list[float] = []
@@ -238,12 +244,15 @@ class Graph:
 
     @classmethod
     def _build(cls, u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int, directed: bool,
-               labels: Sequence[Hashable] | None = None) -> Graph:
+               labels: Sequence[Hashable] | None = None, unique: bool = False) -> Graph:
+        """The CSR of the edges ``u -> v`` (both ways when undirected). ``unique``: the caller knows no pair is
+        listed twice (a networkx graph's dicts), so the duplicate check and its sort are skipped."""
         if not directed:
             # Both directions; a pair listed twice must agree, which _dedupe checks.
             u, v = np.concatenate([u, v]), np.concatenate([v, u])
             w = np.concatenate([w, w])
-        u, v, w = _dedupe(u, v, w, directed, labels)
+        if not unique:
+            u, v, w = _dedupe(u, v, w, directed, labels)
         order = np.lexsort((v, u))
         u, v, w = u[order], v[order], w[order]
         indptr = np.zeros(n + 1, dtype=np.int64)
@@ -425,6 +434,32 @@ def _nx_weight_function(G: Any, weight: Any, default: float) -> Callable[[Any, A
         # the smallest over the parallel edges (each converted first, so a bad value names its edge)
         return lambda u, v, d: min(_nx_number(attr.get(weight, default), u, v, hide=False) for attr in d.values())
     return lambda u, v, d: d.get(weight, default)
+
+
+def _nx_arrays(G: Any, adj: dict, index: dict, weight: Any,
+               default: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """:meth:`Graph.from_networkx`'s edges read by C-level iteration over the adjacency dicts (no Python step
+    per edge): (tails, heads, weights) without self loops, an undirected pair once; None where the per-edge
+    loop must decide (a callable or a MultiGraph, or a weight that is not a Python int or float: None hides
+    an edge, text is an error)."""
+    if callable(weight) or G.is_multigraph() or not (weight is None or isinstance(weight, str)):
+        return None
+    n = len(adj)
+    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=n)
+    u = np.repeat(np.arange(n, dtype=np.int64), degrees)
+    v = np.fromiter(map(index.__getitem__, chain.from_iterable(adj.values())), dtype=np.int64, count=u.size)
+    keep = u != v if G.is_directed() else u < v  # self loops ignored; an undirected pair once
+    if weight is None:
+        return u[keep], v[keep], np.full(int(np.count_nonzero(keep)), float(default))
+    datas = compress(chain.from_iterable(map(dict.values, adj.values())), keep)
+    try:
+        ws = list(map(itemgetter(weight), datas))
+    except KeyError:  # some edge lacks the attribute: networkx's default there
+        ws = list(map(methodcaller("get", weight, default),
+                      compress(chain.from_iterable(map(dict.values, adj.values())), keep)))
+    if not set(map(type, ws)) <= {float, int, np.float64, np.int64}:
+        return None
+    return u[keep], v[keep], np.array(ws, dtype=np.float64)
 
 
 def _same(a: float | None, b: float | None) -> bool:
