@@ -192,8 +192,9 @@ def prefetch(typingctx, arr, idx):
 BUCKET_MARGIN = 2.0**-16
 MAX_BUCKETS = 1 << 28  # beyond this many buckets the search hands over to the heap
 SMALL_BUCKET = 16  # insertion sort up to this many nodes, argsort above
-AHEAD_PTR = 32
-AHEAD_ROW = 12
+AHEAD_PTR = 32  # buckets ahead whose row bounds are prefetched
+AHEAD_ROW = 12  # buckets ahead whose rows (indices, weights) are prefetched
+AHEAD_IN = 6  # nodes ahead within one bucket
 
 
 @njit(cache=True, nogil=True)
@@ -231,19 +232,21 @@ def csr_buckets(x, pred, order, sources, indptr, indices, weights, limit, want_p
     key = np.empty(max(n, 1), dtype=np.float64)
     settled = 0
     empty = 0
+    ahead = mask > 2 * AHEAD_PTR  # a short ring (weights within a factor ~64) would look at itself
     while live > 0:
-        # software pipeline: the rows of the nodes due in AHEAD_ROW buckets, the row bounds of those due in
-        # AHEAD_PTR (the list of a bucket that far ahead is mostly complete: edges are many buckets long)
-        h = head[(cur + AHEAD_PTR) & mask]
-        while h >= 0:
-            prefetch(indptr, ent[h])
-            h = nxt[h]
-        h = head[(cur + AHEAD_ROW) & mask]
-        while h >= 0:
-            a = indptr[ent[h]]
-            prefetch(indices, a)
-            prefetch(weights, a)
-            h = nxt[h]
+        if ahead:
+            # software pipeline: the rows of the nodes due in AHEAD_ROW buckets, the row bounds of those due in
+            # AHEAD_PTR (the list of a bucket that far ahead is mostly complete: edges are many buckets long)
+            h = head[(cur + AHEAD_PTR) & mask]
+            while h >= 0:
+                prefetch(indptr, ent[h])
+                h = nxt[h]
+            h = head[(cur + AHEAD_ROW) & mask]
+            while h >= 0:
+                a = indptr[ent[h]]
+                prefetch(indices, a)
+                prefetch(weights, a)
+                h = nxt[h]
         h = head[cur & mask]
         if h < 0:
             cur += 1
@@ -278,6 +281,12 @@ def csr_buckets(x, pred, order, sources, indptr, indices, weights, limit, want_p
                 key[r] = kv
                 buf[r] = bv
         for q in range(k):
+            if q + 2 * AHEAD_IN < k:  # a big bucket (a narrow weight range): the same pipeline within it
+                prefetch(indptr, buf[q + 2 * AHEAD_IN])
+            if q + AHEAD_IN < k:
+                a = indptr[buf[q + AHEAD_IN]]
+                prefetch(indices, a)
+                prefetch(weights, a)
             d = key[q]
             if d > limit:
                 return settled  # every state in a later bucket is larger still
