@@ -138,14 +138,15 @@ def csr_expand(x, pred, order, sources, indptr, indices, weights, limit, want_pr
         if pos[s] == NEVER:  # a source given twice is queued once
             heap_up(hk, hv, pos, size, x[s], np.uint32(s))
             size += one
-    return heap_expand(x, pred, order, 0, pos, hk, hv, size, indptr, indices, weights, limit, want_pred)
+    return heap_expand(x, pred, order, 0, (pos, hk, hv), size, indptr, indices, weights, limit, want_pred)
 
 
 @njit(cache=True, nogil=True)
-def heap_expand(x, pred, order, settled, pos, hk, hv, size, indptr, indices, weights, limit, want_pred):
+def heap_expand(x, pred, order, settled, heap, size, indptr, indices, weights, limit, want_pred):
     """The heap loop of :func:`csr_expand` from a given state: ``size`` entries queued in the indexed heap
-    ``(hk, hv, pos)``, ``settled`` nodes already in ``order`` (their ``pos`` SETTLED). Returns the number
-    settled. (A kernel of its own, not an inline helper, so that :func:`csr_buckets` can hand over to it.)"""
+    ``heap = (pos, hk, hv)``, ``settled`` nodes already in ``order`` (their ``pos`` SETTLED). Returns the
+    number settled. (A kernel of its own, not an inline helper, so that :func:`csr_buckets` can hand over.)"""
+    pos, hk, hv = heap
     one = np.uint64(1)
     while size > 0:
         j = np.uint64(hv[0])
@@ -329,7 +330,7 @@ def _to_heap(x, pred, order, settled, inv, cur, indptr, indices, weights, limit,
             else:
                 heap_up(hk, hv, pos, size, x[v], np.uint32(v))
                 size += np.uint64(1)
-    return heap_expand(x, pred, order, settled, pos, hk, hv, size, indptr, indices, weights, limit, want_pred)
+    return heap_expand(x, pred, order, settled, (pos, hk, hv), size, indptr, indices, weights, limit, want_pred)
 
 
 @njit(cache=True, nogil=True)
