@@ -208,7 +208,7 @@ class Graph:
         _require_nodes(len(nodes))
         directed = bool(G.is_directed())
         fn = _nx_weight_function(G, weight, default)
-        index = {node: k for k, node in enumerate(nodes)}
+        index = dict(zip(nodes, range(len(nodes)), strict=True))
         # networkx's own inner dicts, as its shortest-path functions hand them to a weight function
         adj = G._adj if isinstance(getattr(G, "_adj", None), dict) else G.adj
         fast = _nx_arrays(G, adj, index, weight, default) if isinstance(adj, dict) else None

@@ -42,7 +42,7 @@ class Prepared:
     def index(self) -> dict:
         """{node: id}, built on first use."""
         if self._index is None:
-            self._index = {v: k for k, v in enumerate(self.nodes)}
+            self._index = dict(zip(self.nodes, range(len(self.nodes)), strict=True))
         return self._index
 
     @property
@@ -134,7 +134,7 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     n = len(nodes)
     # nodes 0 .. n-1 in order: a neighbour key is its own id (no label dict to build or probe)
     ranged = set(map(type, nodes)) == {int} and nodes == list(range(n))
-    index = None if ranged else {x: k for k, x in enumerate(nodes)}
+    index = None if ranged else dict(zip(nodes, range(n), strict=True))  # C-level: faster than a comprehension
     u, v, w = _edges(G, index, weight)
     bad = ~np.isfinite(w) | (w < 0)
     if bad.any():
