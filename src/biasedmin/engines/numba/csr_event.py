@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 from llvmlite import ir
+from llvmlite.binding import llvm_version_info
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -171,6 +172,10 @@ def heap_expand(x, pred, order, settled, heap, size, indptr, indices, weights, l
     return settled
 
 
+# the intrinsic's name carries its pointer type: "p0" where LLVM has only opaque pointers (17 on), "p0i8" before
+_PREFETCH = "llvm.prefetch.p0" if llvm_version_info[0] >= 17 else "llvm.prefetch.p0i8"
+
+
 @intrinsic
 def prefetch(typingctx, arr, idx):
     """Hint the CPU to load ``arr[idx]`` into cache (LLVM's prefetch: read, keep; no fault if out of range)."""
@@ -181,7 +186,7 @@ def prefetch(typingctx, arr, idx):
         i8p = ir.IntType(8).as_pointer()
         i32 = ir.IntType(32)
         fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
-                                            "llvm.prefetch.p0")
+                                            _PREFETCH)
         builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
         return context.get_dummy_value()
     return types.none(arr, idx), codegen
