@@ -414,11 +414,14 @@ def tour_cost(C: np.ndarray, tour: np.ndarray, ori: np.ndarray, sp: tuple | None
 
 @njit(cache=True)
 def _tour_cost(C, sp, tour, ori):
+    def cost(a, b):  # the dense matrix read in place: a call of _cost passes sp's arrays (16x slower kicks)
+        return C[a, b] if C.shape[1] > 0 else _cost(C, sp, a, b)
+
     R = tour.size
     S = 2 * R
-    tot = _cost(C, sp, S, 2 * tour[0] + ori[0])
+    tot = cost(S, 2 * tour[0] + ori[0])
     for i in range(1, R):
-        tot += _cost(C, sp, 2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i])
+        tot += cost(2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i])
     return tot
 
 
@@ -467,6 +470,9 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
     under reversal) and or-opt of the 1-3 ranks starting there, moved elsewhere either way round; moves are
     looked up in candidate lists (``succ``: cheapest successors, ``pred``: cheapest predecessors; -1: none).
     Costs come from the dense matrix ``C`` or, when it has no columns, from the local one ``sp``."""
+    def cost(a, b):  # as in _tour_cost
+        return C[a, b] if C.shape[1] > 0 else _cost(C, sp, a, b)
+
     R = tour.size
     S = 2 * R
     K = succ.shape[1]
@@ -485,12 +491,12 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
             j = pos[c // 2]
             if j < i or (c % 2) != 1 - ori[j]:
                 continue
-            old = _cost(C, sp, pa, 2 * tour[i] + ori[i])
-            new = _cost(C, sp, pa, c)
+            old = cost(pa, 2 * tour[i] + ori[i])
+            new = cost(pa, c)
             if j + 1 < R:
                 nx = 2 * tour[j + 1] + ori[j + 1]
-                old += _cost(C, sp, 2 * tour[j] + ori[j], nx)
-                new += _cost(C, sp, 2 * tour[i] + 1 - ori[i], nx)
+                old += cost(2 * tour[j] + ori[j], nx)
+                new += cost(2 * tour[i] + 1 - ori[i], nx)
             if new < old:
                 n = _two_opt(tour, ori, pos, stack, n, active, i, j)
                 done = True
@@ -508,8 +514,8 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                 if a > i or (p % 2) != 1 - ori[a]:
                     continue
                 pa = _nd(tour, ori, a - 1, S)
-                old = _cost(C, sp, pa, 2 * tour[a] + ori[a]) + _cost(C, sp, 2 * tour[i] + ori[i], nx)
-                new = _cost(C, sp, pa, 2 * tour[i] + 1 - ori[i]) + _cost(C, sp, p, nx)
+                old = cost(pa, 2 * tour[a] + ori[a]) + cost(2 * tour[i] + ori[i], nx)
+                new = cost(pa, 2 * tour[i] + 1 - ori[i]) + cost(p, nx)
                 if new < old:
                     n = _two_opt(tour, ori, pos, stack, n, active, a, i)
                     done = True
@@ -523,10 +529,10 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
             pa = _nd(tour, ori, i - 1, S)
             f = 2 * tour[i] + ori[i]
             last = 2 * tour[i + L - 1] + ori[i + L - 1]
-            rem = _cost(C, sp, pa, f)
+            rem = cost(pa, f)
             if i + L < R:
                 nx = 2 * tour[i + L] + ori[i + L]
-                rem += _cost(C, sp, last, nx) - _cost(C, sp, pa, nx)
+                rem += cost(last, nx) - cost(pa, nx)
             best = 0
             bj = -2
             brev = False
@@ -547,9 +553,9 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                         continue
                     if j + 1 < R:
                         b = 2 * tour[j + 1] + ori[j + 1]
-                        add = _cost(C, sp, a, g) + _cost(C, sp, e, b) - _cost(C, sp, a, b)
+                        add = cost(a, g) + cost(e, b) - cost(a, b)
                     else:
-                        add = _cost(C, sp, a, g)
+                        add = cost(a, g)
                     if add - rem < best:
                         best = add - rem
                         bj = j
