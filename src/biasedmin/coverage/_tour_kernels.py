@@ -414,14 +414,13 @@ def tour_cost(C: np.ndarray, tour: np.ndarray, ori: np.ndarray, sp: tuple | None
 
 @njit(cache=True)
 def _tour_cost(C, sp, tour, ori):
-    def cost(a, b):  # the dense matrix read in place: a call of _cost passes sp's arrays (16x slower kicks)
-        return C[a, b] if C.shape[1] > 0 else _cost(C, sp, a, b)
-
+    dense = C.shape[1] > 0  # the dense matrix read in place: a call of _cost passes sp's arrays (16x slower)
     R = tour.size
     S = 2 * R
-    tot = cost(S, 2 * tour[0] + ori[0])
+    tot = (C[S, 2 * tour[0] + ori[0]] if dense else _cost(C, sp, S, 2 * tour[0] + ori[0]))
     for i in range(1, R):
-        tot += cost(2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i])
+        a, b = 2 * tour[i - 1] + ori[i - 1], 2 * tour[i] + ori[i]
+        tot += (C[a, b] if dense else _cost(C, sp, a, b))
     return tot
 
 
@@ -470,9 +469,7 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
     under reversal) and or-opt of the 1-3 ranks starting there, moved elsewhere either way round; moves are
     looked up in candidate lists (``succ``: cheapest successors, ``pred``: cheapest predecessors; -1: none).
     Costs come from the dense matrix ``C`` or, when it has no columns, from the local one ``sp``."""
-    def cost(a, b):  # as in _tour_cost
-        return C[a, b] if C.shape[1] > 0 else _cost(C, sp, a, b)
-
+    dense = C.shape[1] > 0  # the dense matrix read in place (see _tour_cost)
     R = tour.size
     S = 2 * R
     K = succ.shape[1]
@@ -491,12 +488,12 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
             j = pos[c // 2]
             if j < i or (c % 2) != 1 - ori[j]:
                 continue
-            old = cost(pa, 2 * tour[i] + ori[i])
-            new = cost(pa, c)
+            old = (C[pa, 2 * tour[i] + ori[i]] if dense else _cost(C, sp, pa, 2 * tour[i] + ori[i]))
+            new = (C[pa, c] if dense else _cost(C, sp, pa, c))
             if j + 1 < R:
                 nx = 2 * tour[j + 1] + ori[j + 1]
-                old += cost(2 * tour[j] + ori[j], nx)
-                new += cost(2 * tour[i] + 1 - ori[i], nx)
+                old += (C[2 * tour[j] + ori[j], nx] if dense else _cost(C, sp, 2 * tour[j] + ori[j], nx))
+                new += (C[2 * tour[i] + 1 - ori[i], nx] if dense else _cost(C, sp, 2 * tour[i] + 1 - ori[i], nx))
             if new < old:
                 n = _two_opt(tour, ori, pos, stack, n, active, i, j)
                 done = True
@@ -514,8 +511,10 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                 if a > i or (p % 2) != 1 - ori[a]:
                     continue
                 pa = _nd(tour, ori, a - 1, S)
-                old = cost(pa, 2 * tour[a] + ori[a]) + cost(2 * tour[i] + ori[i], nx)
-                new = cost(pa, 2 * tour[i] + 1 - ori[i]) + cost(p, nx)
+                ta, ti = 2 * tour[a] + ori[a], 2 * tour[i] + ori[i]
+                old = (C[pa, ta] if dense else _cost(C, sp, pa, ta)) + (C[ti, nx] if dense else _cost(C, sp, ti, nx))
+                new = C[pa, ti ^ 1] if dense else _cost(C, sp, pa, ti ^ 1)
+                new += C[p, nx] if dense else _cost(C, sp, p, nx)
                 if new < old:
                     n = _two_opt(tour, ori, pos, stack, n, active, a, i)
                     done = True
@@ -529,10 +528,11 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
             pa = _nd(tour, ori, i - 1, S)
             f = 2 * tour[i] + ori[i]
             last = 2 * tour[i + L - 1] + ori[i + L - 1]
-            rem = cost(pa, f)
+            rem = (C[pa, f] if dense else _cost(C, sp, pa, f))
             if i + L < R:
                 nx = 2 * tour[i + L] + ori[i + L]
-                rem += cost(last, nx) - cost(pa, nx)
+                rem += C[last, nx] if dense else _cost(C, sp, last, nx)
+                rem -= C[pa, nx] if dense else _cost(C, sp, pa, nx)
             best = 0
             bj = -2
             brev = False
@@ -553,9 +553,10 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                         continue
                     if j + 1 < R:
                         b = 2 * tour[j + 1] + ori[j + 1]
-                        add = cost(a, g) + cost(e, b) - cost(a, b)
+                        add = (C[a, g] if dense else _cost(C, sp, a, g)) + (C[e, b] if dense else _cost(C, sp, e, b))
+                        add -= C[a, b] if dense else _cost(C, sp, a, b)
                     else:
-                        add = cost(a, g)
+                        add = (C[a, g] if dense else _cost(C, sp, a, g))
                     if add - rem < best:
                         best = add - rem
                         bj = j
