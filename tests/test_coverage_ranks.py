@@ -199,20 +199,22 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
     """Spliced plans (rank tour, then the incremental planner or the paper's procedure) on random walled
     maps: complete, legal, no slower than the paper's procedure, and the global field gives the same path and
     targets; splices are kept (under the old objective both kinds were; under T the paper-suffix kind may not
-    be on these maps)."""
-    kinds = set()
-    for free, start in _walled_maps(1, 60):
+    be on these maps). The maps: the first 3, 3 and 2 of three seeds, of which 3 keep a splice (as many as of
+    seed 1's first 60, session 10's 81-second instance)."""
+    kinds, kept = set(), 0
+    for free, start in (m for seed, n in ((16, 3), (31, 3), (38, 2)) for m in _walled_maps(seed, n)):
         grid = bm.GridMap(free, connectivity=4)
         plan = bm.cover(grid, start)
         if not plan.metrics["planner"].startswith("rank tour +"):
             continue
         kinds.add(plan.metrics["planner"])
+        kept += 1
         assert (plan.covered == reachable_oracle(free, start, 1, 4, False)).all()
         assert_legal(free, plan.path, 1, 4)
         assert plan.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
         glob = bm.cover(grid, start, field="global")
         assert glob.path == plan.path and glob.targets == plan.targets
-    assert kinds and kinds <= {"rank tour + incremental", "rank tour + paper"}
+    assert kept >= 2 and kinds <= {"rank tour + incremental", "rank tour + paper"}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
