@@ -31,6 +31,7 @@ from .._compile import njit
 INF = 1 << 40
 _EST = [4, 1]
 _LOCAL_SPAN = 30  # kicks on a local cost matrix cut the order within this many places
+KICKS_PER_RANK = 100  # the most local-search kicks per rank in one ordering (see reorder)
 _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
 
 
@@ -803,7 +804,10 @@ def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0) -> dict:
         return plan
     sp = plan.get("sp", no_local())
     local = plan["C"].shape[1] == 0
-    kicks = _kicks(R, int(iters) if R >= 8 else 0, seed, _LOCAL_SPAN if local else 0)
+    # at most KICKS_PER_RANK kicks per rank: the orders of a few ranks are searched out long before 10000 kicks
+    # (a 105-cell map spent 4 s in 17 such searches, 1 s + 1 s per 10k cells being its budget)
+    iters = min(int(iters), KICKS_PER_RANK * R)
+    kicks = _kicks(R, iters if R >= 8 else 0, seed, _LOCAL_SPAN if local else 0)
     tour, ori, pool_t, pool_o = order_ranks(plan["C"], sp, 10, kicks, int(n_pool), plan["tour"], plan["ori"])
     plan["tour"], plan["ori"], plan["pool"] = tour, ori, (pool_t, pool_o)
     return plan
