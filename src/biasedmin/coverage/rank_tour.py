@@ -36,6 +36,14 @@ _PAPER_FIRST_AT, _PAPER_FIRST_LABELLINGS, _PAPER_FIRST_ITERS = (0.15, 0.2, 0.25,
 # about as much as the incremental plan at 200k; on the 313-cell room grid seed 2 only the sink side wins);
 # no kicks (on the local matrix they gained -1.5..+1.3 % of T at 2-3x the time)
 _LOCAL_VARIANTS, _LOCAL_ONE_ABOVE = 2, 50_000
+# the work of the searches after the first labellings (near misses, splices, more labellings, paper first) is
+# estimated before each is run, in microseconds of this 2-core machine at load 3-5 (measured on a 3,967-cell
+# floor plan where all of them ran and lost, 28 s: a kick 0.27 us per rank, a walk 4.5 us per cell, an
+# incremental plan 12 us per cell, a cost matrix 0.19 us per oriented rank and cell), and a search is skipped
+# when it would take the total past 1 s + 100 us per cell (about half of that on a quiet machine, so the plan
+# stays within the issue's 1 s + 1 s per 10k cells); the counts are deterministic, the clock is never read
+_US_KICK_RANK, _US_WALK_CELL, _US_PLAN_CELL, _US_MATRIX = 0.27, 4.5, 12.0, 0.19
+_US_BUDGET, _US_BUDGET_CELL = 1.0e6, 100.0
 
 
 def rank_variant(i: int) -> tuple[int, int, str]:
@@ -242,16 +250,39 @@ class TourSearch:
                 self.near.append((miss, i, plan))
         # more work only where it can pay: more search for near misses (elsewhere rank tours lose by far, as on
         # the corridor trees), splices where a tour saves turns that the other planners can pay moves for
-        steps = [self.deep] if self.near else []
+        steps = [(self.deep, self.work("deep"))] if self.near else []
         few_turns = inc is not None and any(w[3]["turns"] <= _SPLICE_GAIN * inc for w in self.walked)
         if self.finish is not None and few_turns:
-            steps.append(self.splices)
+            steps.append((self.splices, self.work("splices")))
         if self.near:
-            steps += [self.extra(i) for i in range(self.n_variants, self.n_variants + _RANK_EXTRA)]
+            steps += [(self.extra(i), self.work("extra"))
+                      for i in range(self.n_variants, self.n_variants + _RANK_EXTRA)]
         if self.paper_plan is not None and few_turns:
-            steps.append(self.paper_first)
-        for step in steps:
+            steps.append((self.paper_first, self.work("paper_first")))
+        left = _US_BUDGET + _US_BUDGET_CELL * int(self.reach2.sum())
+        for step, cost in steps:
             if self.best is not None:
                 break
+            if cost > left:  # over the planning budget: not run (counted with the bound skips)
+                self.skipped += 1
+                continue
+            left -= cost
             step()
         return self._result()
+
+    def work(self, step: str) -> float:
+        """The estimated work [us] of one of :meth:`run`'s later searches (see ``_US_KICK_RANK``)."""
+        n = int(self.reach2.sum())
+        ranks = max((w[3]["ranks"] for w in self.walked), default=0)
+        kicks = min(_RANK_DEEP, RT.KICKS_PER_RANK * ranks)
+        walks = _RANK_POOL * n * _US_WALK_CELL
+        matrix = _US_MATRIX * 2 * ranks * n
+        if step == "deep":
+            return kicks * ranks * _US_KICK_RANK + walks
+        if step == "splices":
+            return _SPLICE_TOURS * len(_SPLICE_AT) * (len(self.weightings) + 1) * n * _US_PLAN_CELL
+        if step == "extra":
+            return matrix + min(_RANK_ITERS_EXTRA, RT.KICKS_PER_RANK * ranks) * ranks * _US_KICK_RANK + walks
+        # paper first: per cut and labelling a matrix, an ordering and its pool walked
+        per = matrix + min(_PAPER_FIRST_ITERS, RT.KICKS_PER_RANK * ranks) * ranks * _US_KICK_RANK + walks
+        return len(_PAPER_FIRST_AT) * _PAPER_FIRST_LABELLINGS * per
