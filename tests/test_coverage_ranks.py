@@ -400,3 +400,22 @@ def test_near_miss_gate_searches_on_only_within_five_percent():
     assert tried_near > 4
     assert far is None or obj.time(far["path"]) < t0 / 1.10
     assert near is None or obj.time(near["path"]) < near_bar
+
+
+def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
+    """The searches after the first labellings (near misses, splices, more labellings, paper first) run while
+    their counted work fits the planning budget: all of them on a 105-cell map where every one runs and
+    loses, none with a zero budget, where the plan is still complete, legal and no slower than the paper's."""
+    from biasedmin.coverage import rank_tour
+
+    free, start = list(_walled_maps(38, 3))[2]
+    grid = bm.GridMap(free, connectivity=4)
+    full = bm.cover(grid, start).metrics
+    assert full["budget_skips"] == 0 and full["rank_tours_tried"] > 4
+    monkeypatch.setattr(rank_tour, "_US_BUDGET", 0.0)
+    monkeypatch.setattr(rank_tour, "_US_BUDGET_CELL", 0.0)
+    cut = bm.cover(grid, start)
+    assert cut.metrics["budget_skips"] > 0 and cut.metrics["rank_tours_tried"] == 4
+    assert (cut.covered == reachable_oracle(free, start, 1, 4, False)).all()
+    assert_legal(free, cut.path, 1, 4)
+    assert cut.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)

@@ -63,7 +63,8 @@ class CoveragePlan:
         ``"rank tour + paper"``, ``"paper + rank tour"`` or ``"rank tour (local)"``, big maps) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
-        a cheap lower bound on their T showed they could not win).
+        a cheap lower bound on their T showed they could not win) and ``budget_skips`` (later rank-tour searches
+        not run because their counted work would exceed the planning budget, 1 s + 100 us per cell).
 
     Examples
     --------
@@ -240,7 +241,7 @@ class CoveragePlanner:
         cands[own] = objective.key(inc.plan.path if inc.plan is not None else made[0])
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
-        tour, n_tours, self._skipped = None, 0, 0
+        tour, n_tours, self._skipped, self._budget_skips = None, 0, 0, 0
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -314,7 +315,7 @@ class CoveragePlanner:
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             finish, paper_flat, weightings)
         tour, tried = search.run()
-        self._skipped = search.skipped
+        self._skipped, self._budget_skips = search.skipped, search.budget_skips
         return tour, tried
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
@@ -372,6 +373,7 @@ class CoveragePlanner:
                        rooms_exact=int((choice == K.EXACT).sum()) if rooms_kept else 0,
                        sinks_tried=inc.n_sinks, weightings_tried=inc.n_weights, weights=dict(inc.weights),
                        planner=kept, candidates={n: c[0] for n, c in cands.items()}, bound_skips=self._skipped,
+                       budget_skips=self._budget_skips,
                        ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
         return CoveragePlan(path=path, covered=covered, reachable=ws.coverable,
                             unreachable=grid.free & ~ws.coverable, targets=targets, metrics=metrics, grid=grid,

@@ -110,7 +110,7 @@ class TourSearch:
         self.weightings = list(weightings)
         self.turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
         self.bar = bar  # the time a tour must beat
-        self.best, self.best_key, self.tried, self.skipped = None, (bar, -1), 0, 0
+        self.best, self.best_key, self.tried, self.skipped, self.budget_skips = None, (bar, -1), 0, 0, 0
         self.near: list = []
         self.walked: list = []
 
@@ -263,8 +263,8 @@ class TourSearch:
         for step, cost in steps:
             if self.best is not None:
                 break
-            if cost > left:  # over the planning budget: not run (counted with the bound skips)
-                self.skipped += 1
+            if cost > left:  # over the planning budget: not run
+                self.budget_skips += 1
                 continue
             left -= cost
             step()
