@@ -13,7 +13,11 @@ Baselines (independent pure-Python implementations, not the product API):
 
 All methods are 4-connected here, tool = 1, and measured with ``bm.coverage_metrics`` (overlap = revisit
 moves per reachable cell; a 180 degree reversal counts as one turn). On the corridor trees the table also
-gives the exact fewest turns of any complete coverage walk (``_turn_bounds.min_turns_tree``). Run::
+gives the exact fewest turns of any complete coverage walk (``_turn_bounds.min_turns_tree``). On every map a
+lower bound on the T of ANY complete walk (:func:`time_lower_bound`: |R| - 1 moves and one quarter turn per
+straight lane of a minimum lane cover, minus one) is checked against every plan and set against greedy's T, so
+a target like "T <= 0.80 x greedy" can be judged reachable or not. The big maps include generated open halls
+(:func:`open_hall`, rooms with few obstacles) at 5k, 25k and 200k cells. Run::
 
     PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
     PYTHONPATH=src python benchmarks/bench_coverage.py --big 200000   # the 25k-212k maps and the scaling fit
@@ -69,6 +73,29 @@ def tree_lower_bound(grid: bm.GridMap, start: tuple[int, int]) -> int:
     dist = bm.solve(grid, [start]).distances
     fin = np.isfinite(dist)
     return int(2 * (fin.sum() - 1) - dist[fin].max())
+
+
+def time_lower_bound(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52) -> tuple[float, int]:
+    """A lower bound on the estimated time T of ANY complete 4-connected coverage walk from ``start``, and the
+    lane count it rests on: (|R| - 1) moves (each new cell needs one) plus (tau - 1) quarter turns, where tau is
+    the fewest maximal straight runs (rows and columns of free cells) that cover R. A walk is a chain of
+    straight segments joined by turns (each at least 90 degrees); each segment lies in one maximal run, so the
+    runs of its segments cover R and there are at least tau segments. tau is a minimum vertex cover of the
+    bipartite graph cell = edge (its row run, its column run), so by Konig's theorem a maximum matching."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import maximum_bipartite_matching
+
+    f = reachable(grid.free, start)
+    n = int(f.sum())
+    # run ids: a new horizontal run starts where the west cell is not reachable, a vertical one likewise north
+    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
+    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
+    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
+    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
+    graph = csr_matrix((np.ones(n, np.int8), (h_id[f], v_id[f])), shape=(int(h_start.sum()), int(v_start.sum())))
+    tau = int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
+    t_lb = (n - 1) * grid.resolution / speed + max(tau - 1, 0) * (math.pi / 2) / turn_rate
+    return t_lb, tau
 
 
 def maps(quick: bool = False) -> list[tuple[str, str, bm.GridMap, tuple[int, int], int | None]]:
@@ -370,16 +397,20 @@ def table(quick: bool = False, markdown: bool = False) -> str:
             lines.append("| " + " | ".join(row) + " |" if markdown else "  ".join(f"{v:>10}" for v in row))
         s, g = res["smooth"], res["greedy"]
         base = min(m["time_s"] for k, m in res.items() if k != "smooth" and m["coverage_ratio"] >= 1)
+        t_lb = time_lower_bound(grid, start)[0]
+        assert all(m["time_s"] >= t_lb - 1e-6 for m in res.values()), "a plan below the lower bound"
         summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"], tb,
-                        s["time_s"] / g["time_s"], s["time_s"] / base, s["planner"]))
+                        s["time_s"] / g["time_s"], s["time_s"] / base, s["planner"], t_lb / g["time_s"],
+                        s["compute_time_s"], 1 + s["n_reachable"] / 10_000))
         sys.stdout.flush()
     lines.append("")
     lines.append("smooth vs greedy (same run): map, kind, overlap smooth / greedy, turns smooth / greedy (reduction), "
                  "turns per cell")
-    for name, kind, so, go, st, gt, tpc, tb, tg, tbest, kept in summary:
+    for name, kind, so, go, st, gt, tpc, tb, tg, tbest, kept, lbg, dt, budget in summary:
         extra = "" if tb is None else (f"; exact min turns {tb} (at most {100 * (1 - tb / gt):.1f} % fewer than greedy "
                                        f"is possible)")
-        lines.append(f"- {name} ({kind}): T / greedy's T {tg:.3f}, T / best baseline's T {tbest:.3f} (plan {kept}); "
+        lines.append(f"- {name} ({kind}): T / greedy's T {tg:.3f} (lower bound of any walk {lbg:.3f}), T / best "
+                     f"baseline's T {tbest:.3f} (plan {kept}); planning {dt:.2f} s (budget {budget:.2f} s); "
                      f"overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
                      f"({100 * (1 - st / gt):.1f} % fewer), {tpc:.3f} turns/cell{extra}")
     return "\n".join(lines)
@@ -592,12 +623,43 @@ def big_maps(largest: int = 200_000) -> list[tuple[str, str, bm.GridMap, tuple[i
         rows = int(round(math.sqrt(n / 1.4 / 0.7)))
         g = _at(d.floor_plan(rows, int(rows * 1.4), seed=2, min_room=8, door=2, furniture=1.0))
         out.append((f"furnished floor plan {g.shape[0]}x{g.shape[1]}", "cluttered", g, first_free(g)))
+    for n in (5_000, 25_000, 200_000):
+        if n > largest:
+            continue
+        g = open_hall(n)
+        out.append((f"open hall {g.shape[0]}x{g.shape[1]}", "open", g, first_free(g)))
     for name in ("arena.map", "arena2.map", "Berlin_0_256.map"):
         f = MOVINGAI / name
         if f.exists():
             g = _at(bm.io.read_map(f))
             out.append((f"MovingAI {name}", "open" if "arena" in name else "cluttered", g, first_free(g)))
     return out
+
+
+def open_hall(n: int, seed: int = 0) -> bm.GridMap:
+    """An open plan of about ``n`` free cells at 0.3 m: a few big rooms (at least a third of the map's height
+    each), wide doors (an eighth of it), one to three furniture blocks in every room: rooms with few obstacles,
+    the issue's "open plans", generated at any size (the MovingAI arenas are one open 2k-cell room with 5
+    pillars and a 24k-cell pillared hall with side rooms)."""
+    rows = int(round(math.sqrt(n / 1.4 / 0.9)))
+    return _at(bm.datasets.floor_plan(rows, int(rows * 1.4), seed=seed, min_room=max(12, rows // 3),
+                                      door=max(4, rows // 8), furniture=1.0))
+
+
+def bound_table(rows: list, bounds: dict) -> str:
+    """Per map: the lower bound on T of any complete walk (:func:`time_lower_bound`) against greedy's and the
+    default policy's T, so a target such as T <= 0.80 x greedy can be judged reachable or not."""
+    lines = ["| map | kind | \\|R\\| | lanes (tau) | T lower bound [s] | bound / greedy | smooth / greedy | "
+             "smooth / bound |", "|---|---|---|---|---|---|---|---|"]
+    by = {(name, meth): m for name, _, meth, m in rows}
+    for name, kind, _, m in rows:
+        if _ != "smooth":
+            continue
+        t_lb, tau = bounds[name]
+        tg = by[(name, "greedy")]["time_s"]
+        lines.append(f"| {name} | {kind} | {m['n_reachable']} | {tau} | {t_lb:.0f} | {t_lb / tg:.3f} | "
+                     f"{m['time_s'] / tg:.3f} | {m['time_s'] / t_lb:.3f} |")
+    return "\n".join(lines)
 
 
 def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "greedy", "boustrophedon",
@@ -607,8 +669,11 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
     lines = ["| map | kind | \\|R\\| | method | plan kept | T [s] | T / greedy | moves | turns | overlap | "
              "planning [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = []
+    bounds = {}
     for name, kind, grid, start in big_maps(largest):
         res = {m: run_one(grid, start, m) for m in methods}
+        bounds[name] = time_lower_bound(grid, start)
+        assert all(m["time_s"] >= bounds[name][0] - 1e-6 for m in res.values()), "a plan below the lower bound"
         tg = res["greedy"]["time_s"]
         for meth, m in res.items():
             label = meth if m["coverage_ratio"] >= 1 else f"{meth} (covers {100 * m['coverage_ratio']:.1f} %)"
@@ -617,7 +682,7 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
                          f"{100 * m['overlap']:.2f} % | {m['compute_time_s']:.2f} |")
             rows.append((name, kind, meth, m))
         print(lines[-len(res)], flush=True)
-    return "\n".join(lines), rows
+    return "\n".join(lines) + "\n\n" + bound_table(rows, bounds), rows
 
 
 def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
