@@ -419,3 +419,22 @@ def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
     assert (cut.covered == reachable_oracle(free, start, 1, 4, False)).all()
     assert_legal(free, cut.path, 1, 4)
     assert cut.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
+
+
+def test_shared_matrices_equal_the_matrices_made_one_by_one():
+    """The four first labellings' ranks and dense cost matrices from one field per distinct entry state are
+    those plan_tour makes for each labelling alone (bit for bit), and they do share fields."""
+    from biasedmin.coverage.rank_tour import rank_variant
+
+    grid = bm.datasets.floor_plan(30, 40, seed=3, min_room=8, door=2)
+    reach = reachable_oracle(grid.free, tuple(int(v) for v in np.argwhere(grid.free)[0]), 1, 4, False)
+    s = int(np.flatnonzero(reach.reshape(-1))[0])
+    pre = RT.shared_matrices(reach, s, 4, [rank_variant(i) for i in range(4)])
+    entries = set()
+    for i, (ptr, cells, axes, n_ranks, C) in enumerate(pre):
+        alone = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
+        assert np.array_equal(ptr, alone["ptr"]) and np.array_equal(cells, alone["cells"])
+        assert np.array_equal(axes, alone["axes"]) and n_ranks == alone["min_ranks"]
+        assert C.dtype == alone["C"].dtype and np.array_equal(C, alone["C"])
+        entries |= set(RT._rank_ends(ptr, cells, axes)[0].tolist())
+    assert len(entries) < sum(2 * p[2].size for p in pre)

@@ -210,21 +210,31 @@ def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
 
 
 @njit(cache=True)
-def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
-    """C[a, b]: cost from the end state of oriented rank a (row 2R: the start, any heading) to the first
-    state of oriented rank b; the same rank's two orientations are unreachable from each other."""
+def _cost_table(reach, cols, entries, exits, start, turn_cost):
+    """T[i, j]: cost from state ``exits[i]`` (row ``exits.size``: the start, any heading) to state
+    ``entries[j]``, one field per entry."""
     n = reach.size
     k = entries.size
-    C = np.empty((k + 1, k), dtype=np.int64)
+    m = exits.size
+    C = np.empty((m + 1, k), dtype=np.int64)
     dist, head, nxt, qv = _buffers(n, turn_cost)
     for j in range(k):
         _field(reach, cols, entries[j], turn_cost, dist, head, nxt, qv, -1)  # stop given: one compile
-        for i in range(k):
+        for i in range(m):
             C[i, j] = dist[exits[i]]
         best = INF
         for h in range(4):
             best = min(best, dist[4 * start + h])
-        C[k, j] = best
+        C[m, j] = best
+    return C
+
+
+@njit(cache=True)
+def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
+    """C[a, b]: cost from the end state of oriented rank a (row 2R: the start, any heading) to the first
+    state of oriented rank b; the same rank's two orientations are unreachable from each other."""
+    k = entries.size
+    C = _cost_table(reach, cols, entries, exits, start, turn_cost)
     for r in range(k // 2):
         for a in range(2):
             for b in range(2):
@@ -721,8 +731,9 @@ def _oriented(ptr, cells, axes, r, o):
 
 def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
               iters: int, n_pool: int = 1, todo: np.ndarray | None = None, local: int = 0,
-              guide: np.ndarray | None = None) -> dict:
-    """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``todo``:
+              guide: np.ndarray | None = None, pre: tuple | None = None) -> dict:
+    """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``pre``: the
+    variant's (ptr, cells, axes, min ranks, C) from :func:`shared_matrices` (dense, all of ``reach``). ``todo``:
     the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it).
     ``local`` > 0: instead of the dense matrix (one field per rank over the whole map: quadratic), the local
     one, each rank's ``local`` nearest successors (:func:`_near_entries`; ``C`` then has no columns and
@@ -732,8 +743,32 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
     if turn_cost < 1:
         raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
     rows, cols = reach.shape
-    lab, n_ranks = rank_labels(reach if todo is None else todo, noise=noise, seed=seed, side=side)
-    ptr, cells, axes = ranks_of(lab)
+    if pre is not None:  # labels, ranks and dense matrix made already (:func:`shared_matrices`)
+        ptr, cells, axes, n_ranks, C = pre
+        R = axes.size
+    else:
+        lab, n_ranks = rank_labels(reach if todo is None else todo, noise=noise, seed=seed, side=side)
+        ptr, cells, axes = ranks_of(lab)
+        R = axes.size
+        entries, exits = _rank_ends(ptr, cells, axes)
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    sp = no_local()
+    if pre is None and local > 0 and R:
+        succ, scost, rad = _near_entries(flat, cols, entries, exits, start, int(turn_cost), int(local))
+        ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
+        sp = (succ, scost, rad, ex, entries // 4, int(cols), int(turn_cost), _EST[0], _EST[1])
+        C = np.zeros((1, 0), np.int64)
+    elif pre is None:
+        C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
+    plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C, "sp": sp,
+            "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
+    if guide is not None and R:
+        plan["tour"], plan["ori"] = guided_order(ptr, cells, guide, reach.size)
+    return reorder(plan, iters, n_pool, seed)
+
+
+def _rank_ends(ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and last state (4 x cell + heading) of each oriented rank 2 r + o."""
     R = axes.size
     entries = np.empty(2 * R, dtype=np.int64)
     exits = np.empty(2 * R, dtype=np.int64)
@@ -742,20 +777,35 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
             cs, h = _oriented(ptr, cells, axes, r, o)
             entries[2 * r + o] = 4 * cs[0] + h
             exits[2 * r + o] = 4 * cs[-1] + h
+    return entries, exits
+
+
+def shared_matrices(reach: np.ndarray, start: int, turn_cost: int, variants: list) -> list[tuple]:
+    """The ranks and dense cost matrices of several labellings (``variants``: (noise, seed, side) each), with
+    one field per distinct rank entry state: a field depends only on its target, and labellings share most
+    ranks (the first four of the benchmark's small maps need 25-52 % distinct fields). The same matrices as
+    :func:`plan_tour` makes one by one; returns its ``pre`` argument per variant."""
     flat = np.ascontiguousarray(reach.reshape(-1))
-    sp = no_local()
-    if local > 0 and R:
-        succ, scost, rad = _near_entries(flat, cols, entries, exits, start, int(turn_cost), int(local))
-        ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
-        sp = (succ, scost, rad, ex, entries // 4, int(cols), int(turn_cost), _EST[0], _EST[1])
-        C = np.zeros((1, 0), np.int64)
-    else:
-        C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
-    plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C, "sp": sp,
-            "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
-    if guide is not None and R:
-        plan["tour"], plan["ori"] = guided_order(ptr, cells, guide, reach.size)
-    return reorder(plan, iters, n_pool, seed)
+    parts = []
+    for noise, seed, side in variants:
+        lab, n_ranks = rank_labels(reach, noise=noise, seed=seed, side=side)
+        ptr, cells, axes = ranks_of(lab)
+        parts.append((ptr, cells, axes, n_ranks, *_rank_ends(ptr, cells, axes)))
+    u_en = np.unique(np.concatenate([p[4] for p in parts]))
+    u_ex = np.unique(np.concatenate([p[5] for p in parts]))
+    table = _cost_table(flat, reach.shape[1], u_en, u_ex, start, int(turn_cost)) if u_en.size else None
+    out = []
+    for ptr, cells, axes, n_ranks, en, ex in parts:
+        R = axes.size
+        if R == 0:
+            out.append((ptr, cells, axes, n_ranks, np.zeros((1, 0), np.int64)))
+            continue
+        rows = np.append(np.searchsorted(u_ex, ex), u_ex.size)
+        C = np.ascontiguousarray(table[np.ix_(rows, np.searchsorted(u_en, en))])
+        for r in range(R):  # the same rank's two orientations are unreachable from each other
+            C[2 * r : 2 * r + 2, 2 * r : 2 * r + 2] = INF
+        out.append((ptr, cells, axes, n_ranks, C))
+    return out
 
 
 def guided_order(ptr: np.ndarray, cells: np.ndarray, guide: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -240,8 +240,10 @@ class TourSearch:
         if self.hopeless(np.array([self.s_flat], dtype=np.int64)):  # even a walk without turns cannot win
             self.skipped += 1
             return None, 0
+        pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost,
+                                 [rank_variant(i) for i in range(self.n_variants)])
         for i in range(self.n_variants):
-            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS)
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS, pre=pre[i])
             self.tried += 1
             miss = self.consider(plan, plan["tour"], plan["ori"], i)
             # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
