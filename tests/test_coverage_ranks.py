@@ -199,20 +199,22 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
     """Spliced plans (rank tour, then the incremental planner or the paper's procedure) on random walled
     maps: complete, legal, no slower than the paper's procedure, and the global field gives the same path and
     targets; splices are kept (under the old objective both kinds were; under T the paper-suffix kind may not
-    be on these maps)."""
-    kinds = set()
-    for free, start in _walled_maps(1, 60):
+    be on these maps). The maps: the first 3, 3 and 2 of three seeds, of which 3 keep a splice (as many as of
+    seed 1's first 60, session 10's 81-second instance)."""
+    kinds, kept = set(), 0
+    for free, start in (m for seed, n in ((16, 3), (31, 3), (38, 2)) for m in _walled_maps(seed, n)):
         grid = bm.GridMap(free, connectivity=4)
         plan = bm.cover(grid, start)
         if not plan.metrics["planner"].startswith("rank tour +"):
             continue
         kinds.add(plan.metrics["planner"])
+        kept += 1
         assert (plan.covered == reachable_oracle(free, start, 1, 4, False)).all()
         assert_legal(free, plan.path, 1, 4)
         assert plan.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
         glob = bm.cover(grid, start, field="global")
         assert glob.path == plan.path and glob.targets == plan.targets
-    assert kinds and kinds <= {"rank tour + incremental", "rank tour + paper"}
+    assert kept >= 2 and kinds <= {"rank tour + incremental", "rank tour + paper"}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -398,3 +400,41 @@ def test_near_miss_gate_searches_on_only_within_five_percent():
     assert tried_near > 4
     assert far is None or obj.time(far["path"]) < t0 / 1.10
     assert near is None or obj.time(near["path"]) < near_bar
+
+
+def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
+    """The searches after the first labellings (near misses, splices, more labellings, paper first) run while
+    their counted work fits the planning budget: all of them on a 105-cell map where every one runs and
+    loses, none with a zero budget, where the plan is still complete, legal and no slower than the paper's."""
+    from biasedmin.coverage import rank_tour
+
+    free, start = list(_walled_maps(38, 3))[2]
+    grid = bm.GridMap(free, connectivity=4)
+    full = bm.cover(grid, start).metrics
+    assert full["budget_skips"] == 0 and full["rank_tours_tried"] > 4
+    monkeypatch.setattr(rank_tour, "_US_BUDGET", 0.0)
+    monkeypatch.setattr(rank_tour, "_US_BUDGET_CELL", 0.0)
+    cut = bm.cover(grid, start)
+    assert cut.metrics["budget_skips"] > 0 and cut.metrics["rank_tours_tried"] == 4
+    assert (cut.covered == reachable_oracle(free, start, 1, 4, False)).all()
+    assert_legal(free, cut.path, 1, 4)
+    assert cut.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
+
+
+def test_shared_matrices_equal_the_matrices_made_one_by_one():
+    """The four first labellings' ranks and dense cost matrices from one field per distinct entry state are
+    those plan_tour makes for each labelling alone (bit for bit), and they do share fields."""
+    from biasedmin.coverage.rank_tour import rank_variant
+
+    grid = bm.datasets.floor_plan(30, 40, seed=3, min_room=8, door=2)
+    reach = reachable_oracle(grid.free, tuple(int(v) for v in np.argwhere(grid.free)[0]), 1, 4, False)
+    s = int(np.flatnonzero(reach.reshape(-1))[0])
+    pre = RT.shared_matrices(reach, s, 4, [rank_variant(i) for i in range(4)])
+    entries = set()
+    for i, (ptr, cells, axes, n_ranks, C) in enumerate(pre):
+        alone = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
+        assert np.array_equal(ptr, alone["ptr"]) and np.array_equal(cells, alone["cells"])
+        assert np.array_equal(axes, alone["axes"]) and n_ranks == alone["min_ranks"]
+        assert C.dtype == alone["C"].dtype and np.array_equal(C, alone["C"])
+        entries |= set(RT._rank_ends(ptr, cells, axes)[0].tolist())
+    assert len(entries) < sum(2 * p[2].size for p in pre)
