@@ -184,3 +184,29 @@ def test_cli_scen(shared_data, tmp_path):
     # a scenario of another map: refused before any work, naming the file and line
     out = run_cli("scen", mai / "arena2.map", mai / "arena.map.scen")
     assert out.returncode == 3 and "arena.map.scen:2: the problem declares a 49 x 49 map" in out.stderr
+
+
+@pytest.mark.parametrize("kind", ["open", "maze", "random", "four", "overflow"])
+def test_kept_array_fields_equal_solve_in_every_kernel_mode(kind, monkeypatch):
+    # GridFields runs the serial grid kernels itself (arrays kept across problems): every mode, and the
+    # retry after a queue overflow, give bm.solve's states bit for bit, however many problems came before
+    from biasedmin.engines.numba import grid_event as F
+    from biasedmin.engines.numba.batch import GridFields
+
+    if kind == "maze":
+        grid = bm.datasets.maze(41, 61, seed=3)
+    elif kind == "open":
+        grid = bm.GridMap(np.ones((40, 50), bool), resolution=0.3)
+    else:
+        grid = _grid(7, (40, 50), 0.8, **({"connectivity": 4, "resolution": 0.1} if kind == "four" else {}))
+    fields = GridFields(grid)
+    want = {"open": F.MODE_BRANCHY, "maze": F.MODE_CORRIDOR, "random": F.MODE_BUCKETS}
+    assert fields.mode == want.get(kind, fields.mode) and fields.four == (kind == "four")
+    if kind == "overflow":
+        monkeypatch.setattr(GridFields, "first_cap", lambda self, n: 8)  # too short for any front
+    sets, _ = _problems(grid, 6, seed=11)
+    for dest in sets + sets[:2]:
+        x = fields([grid.state_index(c) for c in dest])
+        assert np.array_equal(x.reshape(grid.shape), bm.solve(grid, dest).distances, equal_nan=True)
+    if kind == "overflow":
+        assert max(fields._queues) > 8  # it grew

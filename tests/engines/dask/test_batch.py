@@ -109,3 +109,33 @@ def test_refused_before_a_cluster_starts():
     with pytest.raises(bm.ParameterError, match="exact event method"):
         bm.solve_many(grid, [(0, 0)], sources=[(1, 1)], backend="dask", method="continuous")
     assert time.perf_counter() - t < 2  # no LocalCluster was started
+
+
+def test_map_scattered_once_and_a_problem_costs_no_fresh_arrays(client):
+    # the second call with the same client reuses the workers' copy of the map; a new map is sent. Whole fields
+    # reuse their arrays in the worker: far fewer page faults than one fresh state vector per whole field (the
+    # nanny's MALLOC_TRIM_THRESHOLD_ maps every big array afresh)
+    from biasedmin.engines.dask.batch import _faults, solve_batch
+
+    grid = bm.datasets.maze(257, 257, seed=5)  # corridors: the stopped searches give up, whole fields run
+    rng = np.random.default_rng(8)
+    cells = np.argwhere(grid.free)
+    pick = rng.integers(0, len(cells), (80, 2))
+    sets, srcs = [[tuple(cells[a])] for a, _ in pick], [tuple(cells[b]) for _, b in pick]
+    opts = {"client": client}
+    first = bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options=opts)
+    again = bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options=opts)
+    assert first.info["scattered"] and not again.info["scattered"]
+    assert np.array_equal(again.lengths, first.lengths)
+    assert np.array_equal(first.lengths, bm.solve_many(grid, sets, sources=srcs).lengths)
+    other = bm.GridMap(grid.free)
+    assert bm.solve_many(other, sets[:4], sources=srcs[:4], backend="dask", backend_options=opts).info["scattered"]
+    assert set(first.info["worker_cpu_seconds"]) == set(first.info["worker_process_cpu_seconds"])
+    if client.run(_faults) and max(client.run(_faults).values()) == 0:
+        pytest.skip("no per-thread page fault counts on this system")
+    leaders = [np.array([grid.state_index(s[0])]) for s in sets]
+    sources = np.array([grid.state_index(s) for s in srcs])
+    res = solve_batch(client, grid, leaders, sources, paths=False, progress=None, chunks=2)
+    pages = grid.n_states * 8 // 4096  # one float64 state vector
+    assert res.info["whole_fields"] >= 40
+    assert res.info["page_faults"] < res.info["whole_fields"] * pages / 4, res.info

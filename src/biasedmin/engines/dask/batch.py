@@ -7,22 +7,69 @@ short and the long ones: MovingAI scenarios list them by length), and each chunk
 numba engine's batch (:meth:`~biasedmin.engines.numba.engine.NumbaEngine.batch`, the same compiled kernels,
 single-threaded: one worker process per core). Only the chunk's leaders and sources go out, only lengths
 (and paths) or states come back. An exception in the caller (Ctrl-C included) cancels every pending task.
+
+What a problem costs in a worker is what it costs in one process (the task's thread CPU, in ``info``): the
+whole fields reuse their arrays (:class:`~biasedmin.engines.numba.batch.GridFields`), which matters here
+because a nanny's ``MALLOC_TRIM_THRESHOLD_`` makes every fresh full-map array page-fault. A cluster also
+spends CPU of its own, idle or not, which competes with the tasks for the cores: the workers' statistical
+profiler and every server's event-loop watchdog and system monitor. On 2 cores an idle 2-worker LocalCluster
+used 13 % of a core in all; with :data:`QUIET_CLUSTER` 1.4 %. The cluster ``solve_many`` starts for itself
+(no ``client``) is started with it; :func:`local_cluster` starts one for callers who keep it.
 """
 
 from __future__ import annotations
 
 import time
 import uuid
+import weakref
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from ...graph import Graph
 from ..base import BatchResult
+
+#: Dask settings for a cluster of compute-bound numba tasks: no statistical profiler in the workers (it samples
+#: every thread every 10 ms), the event-loop watchdog and the system monitor at 1 s and 5 s instead of 20 ms
+#: and 0.5 s. Only the dashboard's profile page and early warnings of a blocked event loop are lost.
+QUIET_CLUSTER = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s"}
+
+#: Models up to this size stay on the workers after a call, for the next call with the same client (a bigger
+#: one is scattered again: its solves dwarf the transfer, and the workers' memory is not held for it).
+KEEP_SCATTERED_BYTES = 64 << 20
+
+# model -> (client id, its future): a model is immutable (read-only arrays), so its copy on the workers stays
+# valid while it lives in this process; the entry (and the workers' copy) goes with it
+_SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 #: Chunks per worker: enough for the slow chunks of one worker to be balanced by the others' next ones,
 #: few enough that each task's overhead (a few ms) stays small against its work.
 CHUNKS_PER_WORKER = 4
+
+
+def local_cluster(n_workers: int | None = None, **options: Any) -> Any:
+    """A LocalCluster of single-threaded worker processes with :data:`QUIET_CLUSTER`, for batches.
+
+    Examples
+    --------
+    >>> import biasedmin as bm, numpy as np
+    >>> from distributed import Client
+    >>> from biasedmin.engines.dask.batch import local_cluster
+    >>> grid = bm.GridMap(np.ones((8, 8), bool))
+    >>> with local_cluster(1) as cluster, Client(cluster) as client:
+    ...     res = bm.solve_many(grid, [(0, 0), (7, 7)], sources=[(7, 0), (1, 7)], backend="dask",
+    ...                         backend_options={"client": client})
+    >>> res.lengths.tolist()
+    [7.0, 6.0]
+    """
+    import dask
+    from distributed import LocalCluster
+
+    kw = {"threads_per_worker": 1, "processes": True, "dashboard_address": ":0", **options}
+    with dask.config.set(QUIET_CLUSTER):  # read when the servers start: nannies pass it to their workers
+        return LocalCluster(n_workers=n_workers, **kw)
 
 
 def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, *, paths: bool,
@@ -38,7 +85,7 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
     token = uuid.uuid4().hex[:10]
     futs: list = []
     try:
-        [mfut] = client.scatter([model], broadcast=True, hash=False)
+        mfut, scattered = _scattered(client, model)
         t_scatter = time.perf_counter() - t0
         for c, idx in enumerate(groups):
             src = None if sources is None else sources[idx]
@@ -58,12 +105,37 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
         raise
     out = _merge(parts, groups, n, sources is not None, paths)
     cpu: dict[str, float] = {}
+    proc: dict[str, float] = {}
     for p in parts:  # CPU seconds per worker: what the slowest worker needs on idle cores, whatever the load
-        cpu[p.info["worker"]] = cpu.get(p.info["worker"], 0.0) + p.info["cpu_seconds"]
-    out.info.update(workers=workers, chunks=n_chunks, scatter_seconds=t_scatter, seconds=time.perf_counter() - t0,
-                    task_seconds=float(sum(p.info["seconds"] for p in parts)), worker_cpu_seconds=cpu,
-                    updates=int(sum(p.info.get("updates", 0) for p in parts)))
+        w = p.info["worker"]
+        cpu[w] = cpu.get(w, 0.0) + p.info["cpu_seconds"]  # the tasks' own thread
+        proc[w] = proc.get(w, 0.0) + p.info["process_cpu_seconds"]  # and the worker's other threads meanwhile
+    out.info.update(workers=workers, chunks=n_chunks, scatter_seconds=t_scatter, scattered=scattered,
+                    seconds=time.perf_counter() - t0, task_seconds=float(sum(p.info["seconds"] for p in parts)),
+                    worker_cpu_seconds=cpu, worker_process_cpu_seconds=proc,
+                    **{k: int(sum(p.info.get(k, 0) for p in parts))
+                       for k in ("updates", "explored", "whole_fields", "page_faults")})
     return out
+
+
+def _scattered(client: Any, model: Any) -> tuple[Any, bool]:
+    """The model's future on ``client``'s workers and whether this call sent it: broadcast to every worker on
+    first use, then reused by later calls with the same client while the model lives (up to
+    :data:`KEEP_SCATTERED_BYTES`; a copy lost with its workers is sent again)."""
+    held = _SCATTERED.get(model)
+    if held is not None and held[0] == client.id and held[1].status == "finished":
+        return held[1], False
+    [fut] = client.scatter([model], broadcast=True, hash=False)
+    if _nbytes(model) <= KEEP_SCATTERED_BYTES:
+        _SCATTERED[model] = (client.id, fut)
+    return fut, True
+
+
+def _nbytes(model: Any) -> int:
+    """What scattering the model sends, roughly: its arrays (a grid's free mask and move bits, a graph's CSR)."""
+    if isinstance(model, Graph):
+        return int(model.indptr.nbytes + model.indices.nbytes + model.weights.nbytes)
+    return int(2 * model.free.nbytes + (0 if model.costs is None else model.costs.nbytes))
 
 
 def _chunk(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, paths: bool) -> BatchResult:
@@ -73,11 +145,21 @@ def _chunk(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, pa
 
     from ..numba.engine import NumbaEngine
 
-    t, cpu = time.perf_counter(), time.process_time()
+    f0, t, cpu, tcpu = _faults(), time.perf_counter(), time.process_time(), time.thread_time()
     res = NumbaEngine(threads=1).batch(model, leaders, sources, paths=paths)
-    res.info.update(seconds=time.perf_counter() - t, cpu_seconds=time.process_time() - cpu,
-                    worker=get_worker().address)
+    res.info.update(seconds=time.perf_counter() - t, process_cpu_seconds=time.process_time() - cpu,
+                    cpu_seconds=time.thread_time() - tcpu, page_faults=_faults() - f0, worker=get_worker().address)
     return res
+
+
+def _faults() -> int:
+    """Minor page faults of this thread so far (0 where getrusage has no per-thread counts)."""
+    try:
+        import resource
+
+        return int(resource.getrusage(resource.RUSAGE_THREAD).ru_minflt)
+    except (ImportError, AttributeError, OSError):
+        return 0
 
 
 def _merge(parts: list[BatchResult], groups: list[np.ndarray], n: int, with_sources: bool,

@@ -348,11 +348,17 @@ class DaskEngine(Engine):
     def batch(self, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None = None, *,
               paths: bool = False, progress: Callable[[int], None] | None = None) -> BatchResult:
         """Independent problems spread over the workers (:mod:`.batch`: the model scattered once, chunks of
-        problems solved by the numba kernels); the client as for :meth:`solve_field`."""
-        from .batch import solve_batch
+        problems solved by the numba kernels); the client as for :meth:`solve_field`, a cluster started for
+        the call with :data:`.batch.QUIET_CLUSTER`."""
+        from contextlib import nullcontext
+
+        import dask
+
+        from .batch import QUIET_CLUSTER, solve_batch
 
         self.check("batch", model, "event")
-        scope = _ClientScope(self.client)
+        with dask.config.set(QUIET_CLUSTER) if self.client is None else nullcontext():  # a cluster of its own
+            scope = _ClientScope(self.client)
         try:
             return solve_batch(scope.client, model, leaders, sources, paths=paths, progress=progress)
         finally:

@@ -21,6 +21,7 @@ import numpy as np
 from ..._compile import njit
 from ...grid import GridMap
 from ..base import BatchResult
+from . import grid_event as F
 from ._common import NEVER, SETTLED, heap_down, heap_up, trace_path
 from .topology import n_states, topology
 
@@ -157,6 +158,60 @@ class _Chooser:
 
     def tried(self, touched: int, finished: bool) -> None:
         self.balance = 0.917 * self.balance + (self.n_free if finished else 0) - HEAP_COST * touched  # 0.917^8 = 1/2
+
+
+class GridFields:
+    """Whole fields of a 2-D unit-step grid, one problem after another, in arrays kept across problems.
+
+    The serial path of the engine's ``_grid_event`` (what ``bm.solve`` runs below the striped kernel's size):
+    the same kernel, mode, prefetch distance and queue sizes for the same leaders, so the same states bit for
+    bit, without what it does per call besides the search: allocating a state vector, a leader mask and the
+    queues, and scanning the moves for the mode. Those allocations are what made a problem cost more inside a
+    Dask worker than in a plain process: the nanny sets ``MALLOC_TRIM_THRESHOLD_``, which fixes glibc's mmap
+    threshold, so every array over 128 KiB is mapped afresh and page-faulted on first touch (random512-10-0,
+    1,000 problems: 218k minor page faults in the worker, none in a plain process). A call returns the kept
+    state vector: read it before the next call.
+    """
+
+    def __init__(self, model: GridMap) -> None:
+        self.rows, self.cols = model.shape
+        n = self.rows * self.cols
+        self.idt = np.uint32 if n < 2**32 else np.uint64
+        self.moves = model.moves.ravel()
+        self.c = model.step_costs.astype(np.float64)
+        self.four = model.connectivity == 4
+        self.mode = 0 if self.four else F.grid_mode(self.moves)
+        self.ahead = F.queue_ahead(self.mode, n)
+        self.x = np.empty(n)
+        self._queues: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, lead: np.ndarray) -> np.ndarray:
+        lead = np.unique(lead).astype(self.idt)  # as np.flatnonzero of a leader mask gives them
+        cap = self.first_cap(lead.shape[0])
+        x, c = self.x, self.c
+        while True:
+            x.fill(np.inf)
+            x[lead] = 0.0
+            q0, q1 = self._ring(cap)
+            if self.four:
+                upd = F.grid_bfs(x, lead, self.moves, self.cols, c[0], q0)
+            elif self.mode == F.MODE_BUCKETS:
+                upd = F.grid_buckets(x, lead, self.moves, self.cols, c[0], c[4], q0)
+            else:
+                upd = F.grid_event(x, lead, self.moves, self.cols, c[0], c[4], q0, q1, self.mode, self.ahead)
+            if upd >= 0:
+                return x
+            cap *= 4  # a queue overflowed: longer ones, from scratch (kept for the next problems)
+
+    def first_cap(self, n_leaders: int) -> int:
+        """The first queue length ``_grid_event`` tries: a few perimeters (the wave front), a power of two."""
+        return 1 << max(12, int(4 * (self.rows + self.cols) + 2 * n_leaders).bit_length())
+
+    def _ring(self, cap: int) -> tuple[np.ndarray, np.ndarray]:
+        if cap not in self._queues:
+            size = (F.N_BUCKETS + 1) * cap if self.mode == F.MODE_BUCKETS and not self.four else cap
+            self._queues[cap] = (np.empty(size, self.idt), np.empty(cap, self.idt))
+        return self._queues[cap]
 
 
 def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths: bool,

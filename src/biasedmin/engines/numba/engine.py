@@ -294,6 +294,9 @@ class NumbaEngine(Engine):
             return self.equilibrium(model, mask, "event").x
 
         if sources is not None:
+            serial = model.n_states < GP.PARALLEL_MIN_CELLS or self._threads() == 1
+            if self.limit is None and _unit_grid(model) and serial:  # what full() runs, in arrays kept
+                return B.to_sources(model, leaders, sources, paths, progress, B.GridFields(model))
             return B.to_sources(model, leaders, sources, paths, progress, full)
         states = []
         for k, lead in enumerate(leaders):
