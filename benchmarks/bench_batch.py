@@ -1,16 +1,21 @@
 """bm.solve_many of MovingAI scenario problems: one process vs Dask workers, and vs a loop of bm.solve.
 
-    PYTHONPATH=src python -m benchmarks.bench_batch            # 1,000 problems on 3 maps, 1 and 2 workers
+    PYTHONPATH=src python -m benchmarks.bench_batch            # 1,000 problems on 3 maps; 1, 2 workers; plain 2
     PYTHONPATH=src python -m benchmarks.bench_batch --quick    # 200 problems on maze512-4-0, 2 workers
 
-Peers, in the same run on the same problems (sampled evenly from each ``.scen``, so short and long ones):
-``loop`` (``bm.solve(grid, goal).distance(start)`` per problem: every field whole), ``one process``
-(``bm.solve_many(..., backend="numba")``: sequential), and ``dask N`` (``backend="dask"`` on a LocalCluster of
-N single-threaded worker processes, warmed by one small batch first so that the workers have loaded the
-kernels; the timed call includes scattering the map). Every answer is asserted equal to one process's bit for
-bit, and to the scenario's optimal lengths, before any time is printed. Times: best of ``--repeat``.
-Target (issue 23): 2 workers >= 1.7x one process on 1,000 problems. The load average is printed with every
-row: the numbers mean little on a loaded machine. Writes ``benchmarks/results/NAME.json``.
+Peers, on the same problems (sampled evenly from each ``.scen``, so short and long ones): ``loop``
+(``bm.solve(grid, goal).distance(start)`` per problem: every field whole), ``one process``
+(``bm.solve_many(..., backend="numba")``: sequential, timed while no cluster runs), ``daskN``
+(``backend="dask"`` on the cluster ``solve_many`` starts for itself, :func:`~biasedmin.engines.dask.batch.
+local_cluster`: N single-threaded worker processes, Dask's profiler off) and ``dask2_default`` (a plain
+LocalCluster with Dask's default settings, full run or ``--default-cluster``). One cluster runs at a time,
+and each is warmed first by a batch of 32 problems spread over the scenario, so that every worker has loaded
+the kernels. Each Dask time is given twice: with the map already on the workers (sent by an earlier call
+with the same client, the main column) and with the map sent by the timed call (``with the map sent``).
+Every answer is asserted equal to one process's bit for bit, and to the scenario's optimal lengths, before
+any time is printed. Times: best of ``--repeat``. Target (issue 23): 2 workers >= 1.7x one process on 1,000
+problems of every map. The load average is printed with every row: the numbers mean little on a loaded
+machine. Writes ``benchmarks/results/NAME.json``.
 """
 
 from __future__ import annotations
@@ -52,11 +57,19 @@ def best(fn, repeat: int):
     return min(times), out
 
 
-def run_map(name: str, args, clients: dict) -> dict:
+def _warm(grid, goals, starts, **kw) -> None:
+    """32 problems spread over the scenario (short ones: the stopped search; long ones: whole fields), so that
+    every kernel a batch runs is compiled or loaded (in each worker too) before any timing."""
+    pick = np.linspace(0, len(goals) - 1, min(32, len(goals))).round().astype(int)
+    bm.solve_many(grid, [goals[k] for k in pick], sources=[starts[k] for k in pick], **kw)
+
+
+def run_one(name: str, args) -> dict:
+    """One process (and the bm.solve loop) on a map's problems, no cluster running."""
     grid, goals, starts, probs = problems(name, args.problems, args.data)
     n = len(goals)
     row: dict = {"map": name, "problems": n, "cells": int(grid.n_states), "free": int(grid.n_free)}
-    bm.solve_many(grid, goals[:4], sources=starts[:4])  # compiled kernels loaded
+    _warm(grid, goals, starts)
     row["load_before"] = load()
     cpu0 = time.process_time()
     t1, ref = best(lambda: bm.solve_many(grid, goals, sources=starts), args.repeat)
@@ -64,6 +77,7 @@ def run_map(name: str, args, clients: dict) -> dict:
     opt = np.array([p.optimal for p in probs])
     assert (np.abs(ref.lengths - opt) <= np.array([p.tolerance for p in probs])).all(), name
     row["one_process_s"] = t1
+    row["lengths"] = ref.lengths
     row["whole_fields"] = ref.info["whole_fields"]
     row["explored_share"] = ref.info["explored"] / (n * grid.n_states)
     if not args.no_loop:
@@ -73,19 +87,55 @@ def run_map(name: str, args, clients: dict) -> dict:
         assert np.array_equal(np.array(lens), ref.lengths[sub]), name
         row["loop_s"] = t_loop * n / m  # scaled to all the problems when --loop is below them
         row["loop_problems"] = m
-    for w, client in clients.items():
-        opts = {"client": client}
-        bm.solve_many(grid, goals[:2 * w], sources=starts[:2 * w], backend="dask", backend_options=opts)  # warm
-        tw, res = best(lambda opts=opts: bm.solve_many(grid, goals, sources=starts, backend="dask",
-                                                       backend_options=opts), args.repeat)
-        assert np.array_equal(res.lengths, ref.lengths), (name, w)
-        row[f"dask{w}_s"] = tw
-        row[f"dask{w}_scatter_s"] = res.info["scatter_seconds"]
-        row[f"dask{w}_task_s"] = res.info["task_seconds"]
-        # the slowest worker's CPU seconds: the time on idle cores, less the scheduling and transfers
-        row[f"dask{w}_worker_cpu_max_s"] = max(res.info["worker_cpu_seconds"].values())
     row["load_after"] = load()
     return row
+
+
+def run_dask(row: dict, label: str, client, args) -> None:
+    """Dask on the same problems: the map sent by the call (a first call with this client) and already on the
+    workers (sent by an earlier call); answers asserted equal to one process's first."""
+    from biasedmin.engines.dask.batch import _SCATTERED
+
+    grid, goals, starts, _ = problems(row["map"], args.problems, args.data)
+    opts = {"client": client}
+    _warm(grid, goals, starts, backend="dask", backend_options=opts)
+
+    def fresh():
+        _SCATTERED.pop(grid, None)
+        return bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts)
+
+    row[f"{label}_load_before"] = load()
+    t_first, first = best(fresh, args.repeat)
+    tw, res = best(lambda: bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts),
+                   args.repeat)
+    assert first.info["scattered"] and not res.info["scattered"], label
+    assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(first.lengths, row["lengths"]), label
+    row[f"{label}_s"] = tw
+    row[f"{label}_with_scatter_s"] = t_first
+    row[f"{label}_scatter_s"] = first.info["scatter_seconds"]
+    # the slowest worker's task CPU seconds: the time on idle cores, less the scheduling and transfers
+    row[f"{label}_worker_cpu_max_s"] = max(res.info["worker_cpu_seconds"].values())
+    row[f"{label}_worker_process_cpu_max_s"] = max(res.info["worker_process_cpu_seconds"].values())
+    row[f"{label}_page_faults"] = res.info["page_faults"]
+    row[f"{label}_load_after"] = load()
+
+
+def _cluster(label: str, workers: int):
+    from distributed import LocalCluster
+
+    from biasedmin.engines.dask.batch import local_cluster
+
+    if label.endswith("default"):  # a plain LocalCluster, Dask's own settings
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+    return local_cluster(workers)  # what solve_many starts for itself
+
+
+def _quiet_shutdown() -> None:
+    """Closing a cluster logs the workers' lost connections (CommClosedError tracebacks): not results."""
+    import logging
+
+    for name in ("distributed", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,6 +148,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--loop", type=int, default=200, help="problems timed for the bm.solve loop (evenly spread, "
                     "time scaled to all)")
     ap.add_argument("--no-loop", action="store_true", help="skip the bm.solve loop")
+    ap.add_argument("--default-cluster", action="store_true", default=None,
+                    help="also 2 workers of a plain LocalCluster (Dask's default settings; on in the full run)")
     ap.add_argument("--data", type=Path, default=DATA)
     ap.add_argument("--name", default=None, help="results/NAME.json (default batch, batch_quick)")
     args = ap.parse_args(argv)
@@ -107,39 +159,51 @@ def main(argv: list[str] | None = None) -> int:
     args.workers = args.workers or ([2] if q else [1, 2])
     args.repeat = args.repeat or (1 if q else 3)
     args.name = args.name or ("batch_quick" if q else "batch")
-    from distributed import Client, LocalCluster
+    args.default_cluster = (not q) if args.default_cluster is None else args.default_cluster
+    from distributed import Client
 
-    clusters = {w: LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0")
-                for w in args.workers}
-    clients = {w: Client(c) for w, c in clusters.items()}
-    rows = []
-    try:
-        print(f"{'map':16} {'problems':>8} {'loop s':>8} {'one proc s':>10} "
-              + " ".join(f"{f'dask{w} s':>8} {f'x{w}':>6}" for w in args.workers) + "   load avg before | after")
-        for name in args.maps:
-            r = run_map(name, args, clients)
-            rows.append(r)
-            loop = f"{r['loop_s']:8.3f}" if "loop_s" in r else f"{'-':>8}"
-            cols = " ".join(f"{r[f'dask{w}_s']:8.3f} {r['one_process_s'] / r[f'dask{w}_s']:6.2f}" for w in args.workers)
-            print(f"{name:16} {r['problems']:8d} {loop} {r['one_process_s']:10.3f} {cols}   {r['load_before']} | "
-                  f"{r['load_after']}", flush=True)
-            cpu = ", ".join(f"{w} workers {r['one_process_cpu_s'] / r[f'dask{w}_worker_cpu_max_s']:.2f}x"
-                            for w in args.workers)
-            print(f"{'':16} CPU seconds, one process / slowest worker (idle cores, no overheads): {cpu}", flush=True)
-    finally:
-        for c in clients.values():
-            c.close()
-        for c in clusters.values():
-            c.close()
-    if 2 in args.workers:
-        total1 = sum(r["one_process_s"] for r in rows)
-        total2 = sum(r["dask2_s"] for r in rows)
-        ok = total1 / total2 >= TARGET
-        print(f"2 workers vs one process, all maps: {total1 / total2:.2f}x (target >= {TARGET}x: "
-              f"{'met' if ok else 'NOT met'}); cores {os.cpu_count()}, load average now {load()}")
+    labels = [f"dask{w}" for w in args.workers] + (["dask2_default"] if args.default_cluster else [])
+    rows = [run_one(name, args) for name in args.maps]  # no cluster running meanwhile
+    for label in labels:  # one cluster at a time: an idle one takes CPU too
+        cluster = _cluster(label, int(label[4:].split("_")[0]))
+        client = Client(cluster)
+        try:
+            for r in rows:
+                run_dask(r, label, client, args)
+        finally:
+            _quiet_shutdown()
+            client.close()
+            cluster.close()
+    _report(rows, labels, args)
     OUT.mkdir(exist_ok=True)
+    for r in rows:
+        r.pop("lengths")
     (OUT / f"{args.name}.json").write_text(json.dumps({"rows": rows, "cpu_count": os.cpu_count()}, indent=1))
     return 0
+
+
+def _report(rows: list[dict], labels: list[str], args) -> None:
+    print(f"{'map':16} {'problems':>8} {'loop s':>8} {'one proc s':>10} "
+          + " ".join(f"{label + ' s':>14} {'x':>5}" for label in labels) + "   load avg (one process)")
+    for r in rows:
+        loop = f"{r['loop_s']:8.3f}" if "loop_s" in r else f"{'-':>8}"
+        cols = " ".join(f"{r[f'{lb}_s']:14.3f} {r['one_process_s'] / r[f'{lb}_s']:5.2f}" for lb in labels)
+        print(f"{r['map']:16} {r['problems']:8d} {loop} {r['one_process_s']:10.3f} {cols}   {r['load_before']} | "
+              f"{r['load_after']}")
+        for lb in labels:
+            print(f"{'':16} {lb}: with the map sent by the call {r[f'{lb}_with_scatter_s']:.3f} s "
+                  f"({r['one_process_s'] / r[f'{lb}_with_scatter_s']:.2f}x, scatter {r[f'{lb}_scatter_s']:.3f} s); "
+                  f"CPU one process / slowest worker: tasks {r['one_process_cpu_s'] / r[f'{lb}_worker_cpu_max_s']:.2f}x"
+                  f", whole worker {r['one_process_cpu_s'] / r[f'{lb}_worker_process_cpu_max_s']:.2f}x; "
+                  f"page faults {r[f'{lb}_page_faults']}; load {r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}")
+    for lb in labels:
+        if lb.startswith("dask2"):
+            total1 = sum(r["one_process_s"] for r in rows)
+            total2 = sum(r[f"{lb}_s"] for r in rows)
+            worst = min(r["one_process_s"] / r[f"{lb}_s"] for r in rows)
+            ok = worst >= TARGET
+            print(f"{lb} vs one process: all maps {total1 / total2:.2f}x, worst map {worst:.2f}x (target >= {TARGET}x "
+                  f"on every map: {'met' if ok else 'NOT met'}); cores {os.cpu_count()}, load average now {load()}")
 
 
 if __name__ == "__main__":

@@ -210,3 +210,25 @@ def test_kept_array_fields_equal_solve_in_every_kernel_mode(kind, monkeypatch):
         assert np.array_equal(x.reshape(grid.shape), bm.solve(grid, dest).distances, equal_nan=True)
     if kind == "overflow":
         assert max(fields._queues) > 8  # it grew
+
+
+def test_quick_cell_sets_equal_the_full_validation():
+    # a scenario's goals take a short path (no mask of the map per problem): the same leaders as validate()
+    # gives, and anything wrong still gets validate()'s message with the problem's index
+    from biasedmin._validation import validate
+    from biasedmin.solve_many import _destination_sets
+
+    grid = _grid(seed=2, shape=(9, 11), p_free=0.7)
+    free = [tuple(int(v) for v in c) for c in np.argwhere(grid.free)]
+    wall = tuple(int(v) for v in np.argwhere(~grid.free)[0])
+    numpy_int = (free[6][0], np.int64(free[6][1]))  # not a plain int: the full path
+    sets = [free[0], [free[3], free[1]], [free[2], free[2]], [free[4]], np.array(free[5]), numpy_int]
+    _, leaders = _destination_sets(grid, sets)
+    for lead, dest in zip(leaders, sets, strict=True):
+        assert lead.dtype == np.int64 and np.array_equal(lead, np.flatnonzero(validate(grid, dest).leaders))
+    for bad in ([free[0], wall], wall, (0, 99), [(0, -1)]):
+        with pytest.raises(bm.DestinationError) as want:
+            bm.solve(grid, bad)
+        with pytest.raises(bm.DestinationError) as got:
+            bm.solve_many(grid, [free[0], bad], sources=[free[1]] * 2)
+        assert str(got.value) == f"destination set 1: {want.value}"

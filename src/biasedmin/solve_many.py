@@ -20,6 +20,7 @@ from .engines import Engine, get_engine
 from .errors import BiasedMinError, ParameterError
 from .field import DistanceField
 from .graph import Graph
+from .grid import GridMap
 from .solve import METHODS
 
 __all__ = ["solve_many", "ManyResult", "FieldSequence"]
@@ -187,14 +188,36 @@ def _destination_sets(model: Any, destination_sets: Any) -> tuple[Any, list[np.n
     if isinstance(destination_sets, (str, bytes)) or not isinstance(destination_sets, (Sequence, np.ndarray)):
         raise ParameterError(f"destination_sets must be a sequence of destination sets (one per problem), got "
                              f"{type(destination_sets).__name__}")
+    model = check_model(model)
     leaders = []
     for k, dest in enumerate(destination_sets):
-        try:
-            model, mask = validate(model, dest)
-        except BiasedMinError as exc:
-            raise type(exc)(f"destination set {k}: {exc}") from None
-        leaders.append(np.flatnonzero(mask).astype(np.int64))
-    return check_model(model), leaders
+        lead = _cells_quick(model, dest)
+        if lead is None:
+            try:
+                model, mask = validate(model, dest)
+            except BiasedMinError as exc:
+                raise type(exc)(f"destination set {k}: {exc}") from None
+            lead = np.flatnonzero(mask).astype(np.int64)
+        leaders.append(lead)
+    return model, leaders
+
+
+def _cells_quick(model: Any, dest: Any) -> np.ndarray | None:
+    """The common set, one (row, col) cell of a 2-D grid or a few of them (a scenario's goal), as sorted flat
+    indices by the one cell check, without a mask of the whole map (which cost 57 us a problem on 512^2
+    maps: in series before a Dask batch starts); None for anything else or anything wrong: then
+    :func:`validate` takes it, and names the error."""
+    if not isinstance(model, GridMap) or model.ndim != 2:
+        return None
+    cells = [dest] if type(dest) is tuple and len(dest) == 2 else dest
+    if not (type(cells) is list and 0 < len(cells) <= 256
+            and all(type(d) is tuple and len(d) == 2 and type(d[0]) is int and type(d[1]) is int for d in cells)):
+        return None
+    try:
+        idx = [model.state_index(model.check_cell(d, "destination")) for d in cells]
+    except BiasedMinError:
+        return None
+    return np.unique(np.array(idx, dtype=np.int64))
 
 
 def _sources(model: Any, sources: Any, n: int) -> np.ndarray:
