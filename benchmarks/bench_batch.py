@@ -106,8 +106,11 @@ def run_dask(row: dict, label: str, client, args) -> None:
 
     row[f"{label}_load_before"] = load()
     t_first, first = best(fresh, args.repeat)
+    cpu = time.thread_time(), time.process_time()
     tw, res = best(lambda: bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts),
                    args.repeat)
+    main_cpu = (time.thread_time() - cpu[0]) / args.repeat  # validation, submission, merging: in series
+    other_cpu = (time.process_time() - cpu[1]) / args.repeat - main_cpu  # the scheduler and nannies, in-process
     assert first.info["scattered"] and not res.info["scattered"], label
     assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(first.lengths, row["lengths"]), label
     row[f"{label}_s"] = tw
@@ -117,6 +120,11 @@ def run_dask(row: dict, label: str, client, args) -> None:
     row[f"{label}_worker_cpu_max_s"] = max(res.info["worker_cpu_seconds"].values())
     row[f"{label}_worker_process_cpu_max_s"] = max(res.info["worker_process_cpu_seconds"].values())
     row[f"{label}_page_faults"] = res.info["page_faults"]
+    row[f"{label}_client_thread_cpu_s"] = main_cpu
+    row[f"{label}_client_other_cpu_s"] = other_cpu
+    # on 2 idle cores, roughly: the client's serial part, then the slowest worker, which shares its core with
+    # half of the scheduler's and nannies' CPU (the load's CPU share, not the engine, decides a loaded wall time)
+    row[f"{label}_idle_estimate_s"] = main_cpu + row[f"{label}_worker_process_cpu_max_s"] + other_cpu / 2
     row[f"{label}_load_after"] = load()
 
 
@@ -196,6 +204,10 @@ def _report(rows: list[dict], labels: list[str], args) -> None:
                   f"CPU one process / slowest worker: tasks {r['one_process_cpu_s'] / r[f'{lb}_worker_cpu_max_s']:.2f}x"
                   f", whole worker {r['one_process_cpu_s'] / r[f'{lb}_worker_process_cpu_max_s']:.2f}x; "
                   f"page faults {r[f'{lb}_page_faults']}; load {r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}")
+            est = r[f"{lb}_idle_estimate_s"]
+            print(f"{'':16} {lb}: CPU s: client {r[f'{lb}_client_thread_cpu_s']:.3f} in series, scheduler+nannies "
+                  f"{r[f'{lb}_client_other_cpu_s']:.3f}, slowest worker {r[f'{lb}_worker_process_cpu_max_s']:.3f}; "
+                  f"on idle cores about {est:.3f} s = {r['one_process_cpu_s'] / est:.2f}x one process's CPU")
     for lb in labels:
         if lb.startswith("dask2"):
             total1 = sum(r["one_process_s"] for r in rows)

@@ -29,17 +29,23 @@ def _grid_problems(n: int, seed: int = 4):
     return grid, sets, [cells[i] for i in rng.integers(0, len(cells), n)]
 
 
-def test_lengths_and_paths_equal_numba(client):
+@pytest.mark.parametrize("per_chunk, chunks", [(None, 2), (10, 6)])
+def test_lengths_and_paths_equal_numba(client, per_chunk, chunks, monkeypatch):
+    # one chunk per worker; a batch of CHUNK_PROBLEMS per worker or more gets more (here 3 per worker)
+    from biasedmin.engines.dask import batch as DB
+
+    if per_chunk:
+        monkeypatch.setattr(DB, "CHUNK_PROBLEMS", per_chunk)
     grid, sets, srcs = _grid_problems(60)
     seen = []
     res = bm.solve_many(grid, sets, sources=srcs, paths=True, backend="dask", backend_options={"client": client},
                         progress=lambda d, t: seen.append(d))
     ref = bm.solve_many(grid, sets, sources=srcs, paths=True)
-    assert res.backend == "dask" and res.info["workers"] == 2 and res.info["chunks"] == 8
+    assert res.backend == "dask" and res.info["workers"] == 2 and res.info["chunks"] == chunks
     assert np.array_equal(res.lengths, ref.lengths)  # bit for bit, inf where unreachable
     assert np.isinf(res.lengths).any() and np.isfinite(res.lengths).any()
     assert res.paths == ref.paths
-    assert seen[-1] == 60 and len(seen) == 8
+    assert seen[-1] == 60 and len(seen) == chunks
     for k in range(0, 60, 7):
         assert res.lengths[k] == bm.solve(grid, sets[k]).distance(srcs[k])
 
@@ -74,8 +80,11 @@ def test_movingai_scenario(client, shared_data):
     assert (err <= np.array([p.tolerance for p in probs])).all(), float(err.max())
 
 
-def test_interrupt_cancels_the_pending_tasks(client):
+def test_interrupt_cancels_the_pending_tasks(client, monkeypatch):
     # Ctrl-C while results arrive (KeyboardInterrupt raised in the progress callback): every task is cancelled
+    from biasedmin.engines.dask import batch as DB
+
+    monkeypatch.setattr(DB, "CHUNK_PROBLEMS", 10)  # 4 chunks per worker: some still queued at the first result
     free = np.ones((300, 300), bool)
     free[:, 150] = False
     grid = bm.GridMap(free)

@@ -2,11 +2,12 @@
 
 Each problem of ``bm.solve_many`` is a whole solve of its own, so there is nothing to exchange between them:
 the model goes to every worker once (``client.scatter(..., broadcast=True)``), the problems are dealt into
-chunks (a few per worker, problem ``k`` into chunk ``k % n_chunks`` so that every chunk gets a share of the
-short and the long ones: MovingAI scenarios list them by length), and each chunk is one task that runs the
-numba engine's batch (:meth:`~biasedmin.engines.numba.engine.NumbaEngine.batch`, the same compiled kernels,
-single-threaded: one worker process per core). Only the chunk's leaders and sources go out, only lengths
-(and paths) or states come back. An exception in the caller (Ctrl-C included) cancels every pending task.
+chunks (one per worker, up to :data:`CHUNKS_PER_WORKER` in big batches; problem ``k`` into chunk
+``k % n_chunks`` so that every chunk gets a share of the short and the long ones: MovingAI scenarios list
+them by length), and each chunk is one task that runs the numba engine's batch
+(:meth:`~biasedmin.engines.numba.engine.NumbaEngine.batch`, the same compiled kernels, single-threaded: one
+worker process per core). Only the chunk's leaders and sources go out, only lengths (and paths) or states
+come back. An exception in the caller (Ctrl-C included) cancels every pending task.
 
 What a problem costs in a worker is what it costs in one process (the task's thread CPU, in ``info``): the
 whole fields reuse their arrays (:class:`~biasedmin.engines.numba.batch.GridFields`), which matters here
@@ -44,9 +45,14 @@ KEEP_SCATTERED_BYTES = 64 << 20
 # valid while it lives in this process; the entry (and the workers' copy) goes with it
 _SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-#: Chunks per worker: enough for the slow chunks of one worker to be balanced by the others' next ones,
-#: few enough that each task's overhead (a few ms) stays small against its work.
+#: Chunks per worker at most: a worker takes a second chunk only with :data:`CHUNK_PROBLEMS` problems for each.
+#: Every chunk learns anew when the stopped search pays (:class:`~biasedmin.engines.numba.batch._Chooser`),
+#: paying a dozen searches that give up as the problems grow long: 1,000 scenario problems in 8 chunks
+#: explored 31-36 % more cells than in one (random512-10-0, Berlin_0_256). The problems are dealt so that each
+#: chunk gets a share of the short and the long ones, which balances the workers without more chunks
+#: (measured: the two workers' task CPU within 1-3 %); more chunks give finer progress and a quicker stop.
 CHUNKS_PER_WORKER = 4
+CHUNK_PROBLEMS = 2000
 
 
 def local_cluster(n_workers: int | None = None, **options: Any) -> Any:
@@ -79,8 +85,10 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
 
     t0 = time.perf_counter()
     n = len(leaders)
-    workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
-    n_chunks = max(1, min(n, chunks or CHUNKS_PER_WORKER * workers))
+    addresses = sorted(client.scheduler_info(n_workers=-1).get("workers", {}))
+    workers = max(1, len(addresses))
+    per_worker = max(1, min(CHUNKS_PER_WORKER, n // (CHUNK_PROBLEMS * workers)))
+    n_chunks = max(1, min(n, chunks or per_worker * workers))
     groups = [np.arange(c, n, n_chunks) for c in range(n_chunks)]
     token = uuid.uuid4().hex[:10]
     futs: list = []
@@ -89,8 +97,12 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
         t_scatter = time.perf_counter() - t0
         for c, idx in enumerate(groups):
             src = None if sources is None else sources[idx]
+            # dealt to the workers in turn: left to itself the scheduler put both chunks of a short batch on
+            # one worker (their durations, learnt from a warm-up, looked too short to spread); a lost worker's
+            # chunk still runs elsewhere
+            where = {"workers": [addresses[c % workers]], "allow_other_workers": True} if addresses else {}
             futs.append(client.submit(_chunk, mfut, [leaders[k] for k in idx], src, paths,
-                                      key=f"bmc-batch-{token}-{c}"))
+                                      key=f"bmc-batch-{token}-{c}", **where))
         by_key = {f.key: c for c, f in enumerate(futs)}
         parts: list[Any] = [None] * n_chunks
         done = 0
