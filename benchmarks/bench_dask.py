@@ -76,6 +76,17 @@ def cluster(n_workers: int, memory_limit: str | None = None):
     return c, cl
 
 
+def close(c, cl) -> None:
+    """Client first, then its cluster; the workers' lost connections that closing logs (CommClosedError
+    tracebacks after the last row) are silenced: they are the shutdown, not a result."""
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    cl.close()
+    c.close()
+
+
 def dask_run(client, free, goal, ref) -> dict:
     t = time.perf_counter()
     with warnings.catch_warnings():
@@ -181,8 +192,7 @@ def huge(n: int = 32768) -> dict:
         info = dict(f.info)
         f.close()
     finally:
-        cl.close()
-        c.close()
+        close(c, cl)
     print(f"huge: dask 2 workers (4 GB each) {seconds:.1f} s, {info['rounds']} rounds, peak RSS {peak} "
           f"[{load()}]", flush=True)
     res = {"cells": n * n, "seconds": seconds, "rounds": info["rounds"], "peak_rss_per_worker": peak,
@@ -269,8 +279,7 @@ def main() -> None:
             results["maps"][name] = row
     finally:
         for c, cl in clusters.values():
-            cl.close()
-            c.close()
+            close(c, cl)
     if args.huge:
         results["huge"] = huge()
         print("huge:", json.dumps(results["huge"]), flush=True)
