@@ -232,3 +232,15 @@ def test_quick_cell_sets_equal_the_full_validation():
         with pytest.raises(bm.DestinationError) as got:
             bm.solve_many(grid, [free[0], bad], sources=[free[1]] * 2)
         assert str(got.value) == f"destination set 1: {want.value}"
+    # a list of single cells (a scenario's goals, and its starts) is checked at once
+    goals, starts = free[:7], free[7:14]
+    _, leaders = _destination_sets(grid, goals)
+    assert [lead.tolist() for lead in leaders] == [[grid.state_index(g)] for g in goals]
+    assert all(lead.dtype == np.int64 for lead in leaders)
+    res = bm.solve_many(grid, goals, sources=starts)
+    assert res.lengths.tolist() == [bm.solve(grid, g).distance(s) for g, s in zip(goals, starts, strict=True)]
+    for bad in (wall, (-1, 0), (0, 11), (2**70, 0)):
+        with pytest.raises(bm.DestinationError, match=r"destination set 3: destination \("):
+            bm.solve_many(grid, goals[:3] + [bad] + goals[4:], sources=starts)
+        with pytest.raises(bm.DestinationError, match=r"source of problem 5 \("):
+            bm.solve_many(grid, goals, sources=starts[:5] + [bad] + starts[6:])

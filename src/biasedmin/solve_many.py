@@ -189,6 +189,9 @@ def _destination_sets(model: Any, destination_sets: Any) -> tuple[Any, list[np.n
         raise ParameterError(f"destination_sets must be a sequence of destination sets (one per problem), got "
                              f"{type(destination_sets).__name__}")
     model = check_model(model)
+    one_each = _plain_cells(model, destination_sets)
+    if one_each is not None:
+        return model, [np.array([i], dtype=np.int64) for i in one_each.tolist()]
     leaders = []
     for k, dest in enumerate(destination_sets):
         lead = _cells_quick(model, dest)
@@ -220,12 +223,35 @@ def _cells_quick(model: Any, dest: Any) -> np.ndarray | None:
     return np.unique(np.array(idx, dtype=np.int64))
 
 
+def _plain_cells(model: Any, items: Any) -> np.ndarray | None:
+    """Flat indices of ``items`` when every one is a (row, col) tuple of plain ints of a 2-D grid, inside it and
+    free (a scenario's goals or starts: checked at once, 1 us a problem instead of 10); None otherwise, when
+    the problems go one by one and the first wrong one is named."""
+    if not isinstance(model, GridMap) or model.ndim != 2 or not isinstance(items, list) or not items:
+        return None
+    if not all(type(d) is tuple and len(d) == 2 and type(d[0]) is int and type(d[1]) is int for d in items):
+        return None
+    try:
+        rc = np.array(items, dtype=np.int64)
+    except OverflowError:
+        return None
+    rows, cols = model.shape
+    r, c = rc[:, 0], rc[:, 1]
+    if not ((r >= 0) & (r < rows) & (c >= 0) & (c < cols)).all():
+        return None
+    idx = r * cols + c
+    return idx if model.free.ravel()[idx].all() else None
+
+
 def _sources(model: Any, sources: Any, n: int) -> np.ndarray:
     if isinstance(sources, (str, bytes)) or not isinstance(sources, (Sequence, np.ndarray)):
         raise ParameterError(f"sources must be a sequence (one source per destination set), got "
                              f"{type(sources).__name__}")
     if len(sources) != n:
         raise ParameterError(f"sources has {len(sources)} entries for {n} destination sets: give one per set")
+    checked = _plain_cells(model, sources)
+    if checked is not None:
+        return checked
     return np.array([node_index(model, s, f"source of problem {k}") for k, s in enumerate(sources)], dtype=np.int64)
 
 

@@ -6,7 +6,8 @@ source is settled; on grids it orders the states by state + octile bound to the 
 shrunk past any rounding so that the source's state is still the exact one, bit for bit; and it reuses its work
 arrays, clearing only the nodes the previous problem touched, so that a short problem on a big map costs what
 it explores, not the map's size. Where the bound does not help (mazes) the search gives up past
-:data:`GRID_BUDGET` of the cells, and soon is not tried at all: the grid kernels solve the whole field.
+:data:`GRID_BUDGET` of the cells, and soon is not tried at all: the grid kernels solve the whole field, in
+arrays kept across the problems (:class:`GridFields`).
 """
 
 from __future__ import annotations
