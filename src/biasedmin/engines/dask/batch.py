@@ -101,7 +101,7 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
             # one worker (their durations, learnt from a warm-up, looked too short to spread); a lost worker's
             # chunk still runs elsewhere
             where = {"workers": [addresses[c % workers]], "allow_other_workers": True} if addresses else {}
-            futs.append(client.submit(_chunk, mfut, [leaders[k] for k in idx], src, paths,
+            futs.append(client.submit(_chunk, mfut, *_packed([leaders[k] for k in idx]), src, paths,
                                       key=f"bmc-batch-{token}-{c}", **where))
         by_key = {f.key: c for c, f in enumerate(futs)}
         parts: list[Any] = [None] * n_chunks
@@ -150,7 +150,15 @@ def _nbytes(model: Any) -> int:
     return int(2 * model.free.nbytes + (0 if model.costs is None else model.costs.nbytes))
 
 
-def _chunk(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, paths: bool) -> BatchResult:
+def _packed(leaders: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """A chunk's leader sets as one flat array and their sizes: pickled in one piece (a list of a thousand
+    one-cell arrays cost 2.5 ms to pickle in the client and 1 ms to unpickle in the worker)."""
+    sizes = np.array([lead.shape[0] for lead in leaders], dtype=np.int64)
+    return (np.concatenate(leaders) if leaders else np.empty(0, np.int64)), sizes
+
+
+def _chunk(model: Any, flat: np.ndarray, sizes: np.ndarray, sources: np.ndarray | None,
+           paths: bool) -> BatchResult:
     """One task: a chunk of problems by the numba engine in the worker (its kernels are compiled per process
     and cached on disk, like any other numba engine's)."""
     from distributed import get_worker
@@ -158,6 +166,9 @@ def _chunk(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, pa
     from ..numba.engine import NumbaEngine
 
     f0, t, cpu, tcpu = _faults(), time.perf_counter(), time.process_time(), time.thread_time()
+    if not flat.flags.writeable:  # a buffer received zero-copy: a read-only array is another type to numba
+        flat = flat.copy()
+    leaders = np.split(flat.astype(np.int64, copy=False), np.cumsum(sizes)[:-1])
     res = NumbaEngine(threads=1).batch(model, leaders, sources, paths=paths)
     res.info.update(seconds=time.perf_counter() - t, process_cpu_seconds=time.process_time() - cpu,
                     cpu_seconds=time.thread_time() - tcpu, page_faults=_faults() - f0, worker=get_worker().address)
