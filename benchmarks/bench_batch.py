@@ -10,12 +10,19 @@ Peers, on the same problems (sampled evenly from each ``.scen``, so short and lo
 local_cluster`: N single-threaded worker processes, Dask's profiler off) and ``dask2_default`` (a plain
 LocalCluster with Dask's default settings, full run or ``--default-cluster``). One cluster runs at a time,
 and each is warmed first by a batch of 32 problems spread over the scenario, so that every worker has loaded
-the kernels. Each Dask time is given twice: with the map already on the workers (sent by an earlier call
-with the same client, the main column) and with the map sent by the timed call (``with the map sent``).
-Every answer is asserted equal to one process's bit for bit, and to the scenario's optimal lengths, before
-any time is printed. Times: best of ``--repeat``. Target (issue 23): 2 workers >= 1.7x one process on 1,000
-problems of every map. The load average is printed with every row: the numbers mean little on a loaded
-machine. Writes ``benchmarks/results/NAME.json``.
+the kernels. Each repeat of a Dask peer runs one process, then Dask with the map already on the workers (sent
+by an earlier call with the same client: the main column), then Dask with the map sent by the timed call:
+a loaded machine's share of CPU changes from minute to minute, so each ratio is against the one-process runs
+interleaved with it (the ``one proc s`` column is one process alone, before any cluster started). Every
+answer is asserted equal to one process's bit for bit, and to the scenario's optimal lengths, before any time
+is printed. Times: best of ``--repeat``. Target (issue 23): 2 workers >= 1.7x one process on 1,000 problems
+of every map.
+
+On a loaded machine the wall-time ratios say little: Linux shares the CPU between sessions (autogroups), so
+the two workers of one session get about the CPU its one process got. The CPU accounting is printed too: one
+process's thread CPU against (the client's thread CPU, in series, + the slowest worker's process CPU + half of
+the in-process scheduler's and nannies' CPU), the time on two idle cores, roughly. The load average is
+printed with every row. Writes ``benchmarks/results/NAME.json``.
 """
 
 from __future__ import annotations
@@ -92,39 +99,47 @@ def run_one(name: str, args) -> dict:
 
 
 def run_dask(row: dict, label: str, client, args) -> None:
-    """Dask on the same problems: the map sent by the call (a first call with this client) and already on the
-    workers (sent by an earlier call); answers asserted equal to one process's first."""
+    """Dask on the same problems, each repeat interleaved with a one-process run (a loaded machine's share of
+    CPU changes from minute to minute): the map already on the workers (sent by an earlier call) and sent by
+    the call (a first call with this client); answers asserted equal to one process's first."""
     from biasedmin.engines.dask.batch import _SCATTERED
 
     grid, goals, starts, _ = problems(row["map"], args.problems, args.data)
     opts = {"client": client}
     _warm(grid, goals, starts, backend="dask", backend_options=opts)
-
-    def fresh():
-        _SCATTERED.pop(grid, None)
-        return bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts)
-
     row[f"{label}_load_before"] = load()
-    t_first, first = best(fresh, args.repeat)
-    cpu = time.thread_time(), time.process_time()
-    tw, res = best(lambda: bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts),
-                   args.repeat)
-    main_cpu = (time.thread_time() - cpu[0]) / args.repeat  # validation, submission, merging: in series
-    other_cpu = (time.process_time() - cpu[1]) / args.repeat - main_cpu  # the scheduler and nannies, in-process
-    assert first.info["scattered"] and not res.info["scattered"], label
-    assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(first.lengths, row["lengths"]), label
-    row[f"{label}_s"] = tw
-    row[f"{label}_with_scatter_s"] = t_first
+    one, kept, sent, cpu_ratio = [], [], [], []
+    for _ in range(args.repeat):
+        c0, t = time.thread_time(), time.perf_counter()
+        bm.solve_many(grid, goals, sources=starts)
+        one.append(time.perf_counter() - t)
+        one_cpu = time.thread_time() - c0
+        c0, p0, t = time.thread_time(), time.process_time(), time.perf_counter()
+        res = bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts)
+        kept.append(time.perf_counter() - t)
+        main_cpu = time.thread_time() - c0  # validation, submission, merging: in series
+        other_cpu = time.process_time() - p0 - main_cpu  # the in-process scheduler and nannies
+        _SCATTERED.pop(grid, None)
+        t = time.perf_counter()
+        first = bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts)
+        sent.append(time.perf_counter() - t)
+        assert first.info["scattered"] and not res.info["scattered"], label
+        assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(first.lengths, row["lengths"]), label
+        # on 2 idle cores, roughly: the client's part in series, then the slowest worker, which shares its core
+        # with half of the scheduler's and nannies' CPU
+        est = main_cpu + max(res.info["worker_process_cpu_seconds"].values()) + other_cpu / 2
+        cpu_ratio.append(one_cpu / est)
+    row[f"{label}_one_process_s"] = min(one)
+    row[f"{label}_s"] = min(kept)
+    row[f"{label}_with_scatter_s"] = min(sent)
     row[f"{label}_scatter_s"] = first.info["scatter_seconds"]
-    # the slowest worker's task CPU seconds: the time on idle cores, less the scheduling and transfers
-    row[f"{label}_worker_cpu_max_s"] = max(res.info["worker_cpu_seconds"].values())
-    row[f"{label}_worker_process_cpu_max_s"] = max(res.info["worker_process_cpu_seconds"].values())
+    row[f"{label}_worker_cpu_s"] = sorted(res.info["worker_cpu_seconds"].values())  # the tasks' own thread
+    row[f"{label}_worker_process_cpu_s"] = sorted(res.info["worker_process_cpu_seconds"].values())
     row[f"{label}_page_faults"] = res.info["page_faults"]
     row[f"{label}_client_thread_cpu_s"] = main_cpu
     row[f"{label}_client_other_cpu_s"] = other_cpu
-    # on 2 idle cores, roughly: the client's serial part, then the slowest worker, which shares its core with
-    # half of the scheduler's and nannies' CPU (the load's CPU share, not the engine, decides a loaded wall time)
-    row[f"{label}_idle_estimate_s"] = main_cpu + row[f"{label}_worker_process_cpu_max_s"] + other_cpu / 2
+    row[f"{label}_one_process_cpu_s"] = one_cpu
+    row[f"{label}_cpu_ratios"] = cpu_ratio  # one process's CPU / the Dask estimate on idle cores, per repeat
     row[f"{label}_load_after"] = load()
 
 
@@ -191,31 +206,36 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _report(rows: list[dict], labels: list[str], args) -> None:
+    """Wall times (best of the repeats; each Dask peer against one-process runs interleaved with it), then the
+    CPU accounting, which the load disturbs less (median over the repeats)."""
     print(f"{'map':16} {'problems':>8} {'loop s':>8} {'one proc s':>10} "
           + " ".join(f"{label + ' s':>14} {'x':>5}" for label in labels) + "   load avg (one process)")
     for r in rows:
         loop = f"{r['loop_s']:8.3f}" if "loop_s" in r else f"{'-':>8}"
-        cols = " ".join(f"{r[f'{lb}_s']:14.3f} {r['one_process_s'] / r[f'{lb}_s']:5.2f}" for lb in labels)
+        cols = " ".join(f"{r[f'{lb}_s']:14.3f} {r[f'{lb}_one_process_s'] / r[f'{lb}_s']:5.2f}" for lb in labels)
         print(f"{r['map']:16} {r['problems']:8d} {loop} {r['one_process_s']:10.3f} {cols}   {r['load_before']} | "
               f"{r['load_after']}")
         for lb in labels:
-            print(f"{'':16} {lb}: with the map sent by the call {r[f'{lb}_with_scatter_s']:.3f} s "
-                  f"({r['one_process_s'] / r[f'{lb}_with_scatter_s']:.2f}x, scatter {r[f'{lb}_scatter_s']:.3f} s); "
-                  f"CPU one process / slowest worker: tasks {r['one_process_cpu_s'] / r[f'{lb}_worker_cpu_max_s']:.2f}x"
-                  f", whole worker {r['one_process_cpu_s'] / r[f'{lb}_worker_process_cpu_max_s']:.2f}x; "
-                  f"page faults {r[f'{lb}_page_faults']}; load {r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}")
-            est = r[f"{lb}_idle_estimate_s"]
-            print(f"{'':16} {lb}: CPU s: client {r[f'{lb}_client_thread_cpu_s']:.3f} in series, scheduler+nannies "
-                  f"{r[f'{lb}_client_other_cpu_s']:.3f}, slowest worker {r[f'{lb}_worker_process_cpu_max_s']:.3f}; "
-                  f"on idle cores about {est:.3f} s = {r['one_process_cpu_s'] / est:.2f}x one process's CPU")
+            one = r[f"{lb}_one_process_s"]
+            print(f"{'':16} {lb}: interleaved one process {one:.3f} s; map kept {r[f'{lb}_s']:.3f} s "
+                  f"({one / r[f'{lb}_s']:.2f}x), map sent by the call {r[f'{lb}_with_scatter_s']:.3f} s "
+                  f"({one / r[f'{lb}_with_scatter_s']:.2f}x, scatter {r[f'{lb}_scatter_s']:.3f} s); "
+                  f"load {r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}")
+            tasks = " ".join(f"{v:.3f}" for v in r[f"{lb}_worker_cpu_s"])
+            procs = " ".join(f"{v:.3f}" for v in r[f"{lb}_worker_process_cpu_s"])
+            ratio = float(np.median(r[f"{lb}_cpu_ratios"]))
+            print(f"{'':16} {lb}: CPU s: one process {r[f'{lb}_one_process_cpu_s']:.3f}; client "
+                  f"{r[f'{lb}_client_thread_cpu_s']:.3f} in series, scheduler+nannies "
+                  f"{r[f'{lb}_client_other_cpu_s']:.3f}, worker tasks {tasks}, whole workers {procs}, page faults "
+                  f"{r[f'{lb}_page_faults']}; on idle cores about {ratio:.2f}x one process")
     for lb in labels:
         if lb.startswith("dask2"):
-            total1 = sum(r["one_process_s"] for r in rows)
-            total2 = sum(r[f"{lb}_s"] for r in rows)
-            worst = min(r["one_process_s"] / r[f"{lb}_s"] for r in rows)
-            ok = worst >= TARGET
-            print(f"{lb} vs one process: all maps {total1 / total2:.2f}x, worst map {worst:.2f}x (target >= {TARGET}x "
-                  f"on every map: {'met' if ok else 'NOT met'}); cores {os.cpu_count()}, load average now {load()}")
+            walls = [r[f"{lb}_one_process_s"] / r[f"{lb}_s"] for r in rows]
+            cpus = [float(np.median(r[f"{lb}_cpu_ratios"])) for r in rows]
+            ok = min(walls) >= TARGET
+            print(f"{lb} vs one process: wall worst map {min(walls):.2f}x (target >= {TARGET}x on every map: "
+                  f"{'met' if ok else 'NOT met'}), by CPU on idle cores worst {min(cpus):.2f}x; cores "
+                  f"{os.cpu_count()}, load average now {load()}")
 
 
 if __name__ == "__main__":

@@ -39,8 +39,11 @@ class ManyResult:
         (node ids, labels, or (row, col) cells); ``[]`` where no destination is reachable.
     backend : str
     info : dict
-        What the engine measured: ``updates``, ``seconds``; on Dask ``workers``, ``chunks``,
-        ``scatter_seconds``, ``task_seconds``.
+        What the engine measured: ``updates``, ``explored`` (states touched by the stopped searches),
+        ``whole_fields`` (problems solved whole instead); on Dask also ``workers``, ``chunks``, ``seconds``,
+        ``scattered`` (whether this call sent the map: a later call with the same client reuses it),
+        ``scatter_seconds``, ``task_seconds``, ``worker_cpu_seconds`` (per worker, its tasks' thread),
+        ``worker_process_cpu_seconds`` (the whole worker meanwhile) and ``page_faults`` (in the tasks).
     """
 
     lengths: np.ndarray
@@ -114,11 +117,13 @@ def solve_many(
     method : {"auto", "event"}
         The exact event method (the other methods of ``bm.solve`` reach the same distances more slowly).
     backend : {"numba", "dask"} or Engine
-        ``"numba"``: the problems one after another in this process. ``"dask"``: the model is scattered once
-        to every worker and chunks of problems are spread over them (each solved by the numba kernels).
+        ``"numba"``: the problems one after another in this process. ``"dask"``: the model is sent to every
+        worker (once per client: later calls reuse it) and a chunk of problems goes to each worker (solved by
+        the numba kernels).
     backend_options : mapping, optional
         Options of the engine (``dask``: ``client``, an existing Client or scheduler address; without one a
-        LocalCluster is started for the call).
+        LocalCluster is started for the call, with Dask's profiler off: see
+        :data:`~biasedmin.engines.dask.batch.QUIET_CLUSTER`).
     progress : callable, optional
         Called as ``progress(done, total)`` as problems finish (by chunk on Dask).
     paths : bool
