@@ -184,3 +184,63 @@ def test_cli_scen(shared_data, tmp_path):
     # a scenario of another map: refused before any work, naming the file and line
     out = run_cli("scen", mai / "arena2.map", mai / "arena.map.scen")
     assert out.returncode == 3 and "arena.map.scen:2: the problem declares a 49 x 49 map" in out.stderr
+
+
+@pytest.mark.parametrize("kind", ["open", "maze", "random", "four", "overflow"])
+def test_kept_array_fields_equal_solve_in_every_kernel_mode(kind, monkeypatch):
+    # GridFields runs the serial grid kernels itself (arrays kept across problems): every mode, and the
+    # retry after a queue overflow, give bm.solve's states bit for bit, however many problems came before
+    from biasedmin.engines.numba import grid_event as F
+    from biasedmin.engines.numba.batch import GridFields
+
+    if kind == "maze":
+        grid = bm.datasets.maze(41, 61, seed=3)
+    elif kind == "open":
+        grid = bm.GridMap(np.ones((40, 50), bool), resolution=0.3)
+    else:
+        grid = _grid(7, (40, 50), 0.8, **({"connectivity": 4, "resolution": 0.1} if kind == "four" else {}))
+    fields = GridFields(grid)
+    want = {"open": F.MODE_BRANCHY, "maze": F.MODE_CORRIDOR, "random": F.MODE_BUCKETS}
+    assert fields.mode == want.get(kind, fields.mode) and fields.four == (kind == "four")
+    if kind == "overflow":
+        monkeypatch.setattr(GridFields, "first_cap", lambda self, n: 8)  # too short for any front
+    sets, _ = _problems(grid, 6, seed=11)
+    for dest in sets + sets[:2]:
+        x = fields([grid.state_index(c) for c in dest])
+        assert np.array_equal(x.reshape(grid.shape), bm.solve(grid, dest).distances, equal_nan=True)
+    if kind == "overflow":
+        assert max(fields._queues) > 8  # it grew
+
+
+def test_quick_cell_sets_equal_the_full_validation():
+    # a scenario's goals take a short path (no mask of the map per problem): the same leaders as validate()
+    # gives, and anything wrong still gets validate()'s message with the problem's index
+    from biasedmin._validation import validate
+    from biasedmin.solve_many import _destination_sets
+
+    grid = _grid(seed=2, shape=(9, 11), p_free=0.7)
+    free = [tuple(int(v) for v in c) for c in np.argwhere(grid.free)]
+    wall = tuple(int(v) for v in np.argwhere(~grid.free)[0])
+    numpy_int = (free[6][0], np.int64(free[6][1]))  # not a plain int: the full path
+    sets = [free[0], [free[3], free[1]], [free[2], free[2]], [free[4]], np.array(free[5]), numpy_int]
+    _, leaders = _destination_sets(grid, sets)
+    for lead, dest in zip(leaders, sets, strict=True):
+        assert lead.dtype == np.int64 and np.array_equal(lead, np.flatnonzero(validate(grid, dest).leaders))
+    for bad in ([free[0], wall], wall, (0, 99), [(0, -1)]):
+        with pytest.raises(bm.DestinationError) as want:
+            bm.solve(grid, bad)
+        with pytest.raises(bm.DestinationError) as got:
+            bm.solve_many(grid, [free[0], bad], sources=[free[1]] * 2)
+        assert str(got.value) == f"destination set 1: {want.value}"
+    # a list of single cells (a scenario's goals, and its starts) is checked at once
+    goals, starts = free[:7], free[7:14]
+    _, leaders = _destination_sets(grid, goals)
+    assert [lead.tolist() for lead in leaders] == [[grid.state_index(g)] for g in goals]
+    assert all(lead.dtype == np.int64 for lead in leaders)
+    res = bm.solve_many(grid, goals, sources=starts)
+    assert res.lengths.tolist() == [bm.solve(grid, g).distance(s) for g, s in zip(goals, starts, strict=True)]
+    for bad in (wall, (-1, 0), (0, 11), (2**70, 0)):
+        with pytest.raises(bm.DestinationError, match=r"destination set 3: destination \("):
+            bm.solve_many(grid, goals[:3] + [bad] + goals[4:], sources=starts)
+        with pytest.raises(bm.DestinationError, match=r"source of problem 5 \("):
+            bm.solve_many(grid, goals, sources=starts[:5] + [bad] + starts[6:])

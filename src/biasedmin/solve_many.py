@@ -20,6 +20,7 @@ from .engines import Engine, get_engine
 from .errors import BiasedMinError, ParameterError
 from .field import DistanceField
 from .graph import Graph
+from .grid import GridMap
 from .solve import METHODS
 
 __all__ = ["solve_many", "ManyResult", "FieldSequence"]
@@ -38,8 +39,11 @@ class ManyResult:
         (node ids, labels, or (row, col) cells); ``[]`` where no destination is reachable.
     backend : str
     info : dict
-        What the engine measured: ``updates``, ``seconds``; on Dask ``workers``, ``chunks``,
-        ``scatter_seconds``, ``task_seconds``.
+        What the engine measured: ``updates``, ``explored`` (states touched by the stopped searches),
+        ``whole_fields`` (problems solved whole instead); on Dask also ``workers``, ``chunks``, ``seconds``,
+        ``scattered`` (whether this call sent the map: a later call with the same client reuses it),
+        ``scatter_seconds``, ``task_seconds``, ``worker_cpu_seconds`` (per worker, its tasks' thread),
+        ``worker_process_cpu_seconds`` (the whole worker meanwhile) and ``page_faults`` (in the tasks).
     """
 
     lengths: np.ndarray
@@ -113,11 +117,13 @@ def solve_many(
     method : {"auto", "event"}
         The exact event method (the other methods of ``bm.solve`` reach the same distances more slowly).
     backend : {"numba", "dask"} or Engine
-        ``"numba"``: the problems one after another in this process. ``"dask"``: the model is scattered once
-        to every worker and chunks of problems are spread over them (each solved by the numba kernels).
+        ``"numba"``: the problems one after another in this process. ``"dask"``: the model is sent to every
+        worker (once per client: later calls reuse it) and a chunk of problems goes to each worker (solved by
+        the numba kernels).
     backend_options : mapping, optional
         Options of the engine (``dask``: ``client``, an existing Client or scheduler address; without one a
-        LocalCluster is started for the call).
+        LocalCluster is started for the call, with Dask's profiler off: see
+        :data:`~biasedmin.engines.dask.batch.QUIET_CLUSTER`).
     progress : callable, optional
         Called as ``progress(done, total)`` as problems finish (by chunk on Dask).
     paths : bool
@@ -187,14 +193,59 @@ def _destination_sets(model: Any, destination_sets: Any) -> tuple[Any, list[np.n
     if isinstance(destination_sets, (str, bytes)) or not isinstance(destination_sets, (Sequence, np.ndarray)):
         raise ParameterError(f"destination_sets must be a sequence of destination sets (one per problem), got "
                              f"{type(destination_sets).__name__}")
+    model = check_model(model)
+    one_each = _plain_cells(model, destination_sets)
+    if one_each is not None:
+        return model, [np.array([i], dtype=np.int64) for i in one_each.tolist()]
     leaders = []
     for k, dest in enumerate(destination_sets):
-        try:
-            model, mask = validate(model, dest)
-        except BiasedMinError as exc:
-            raise type(exc)(f"destination set {k}: {exc}") from None
-        leaders.append(np.flatnonzero(mask).astype(np.int64))
-    return check_model(model), leaders
+        lead = _cells_quick(model, dest)
+        if lead is None:
+            try:
+                model, mask = validate(model, dest)
+            except BiasedMinError as exc:
+                raise type(exc)(f"destination set {k}: {exc}") from None
+            lead = np.flatnonzero(mask).astype(np.int64)
+        leaders.append(lead)
+    return model, leaders
+
+
+def _cells_quick(model: Any, dest: Any) -> np.ndarray | None:
+    """The common set, one (row, col) cell of a 2-D grid or a few of them (a scenario's goal), as sorted flat
+    indices by the one cell check, without a mask of the whole map (which cost 57 us a problem on 512^2
+    maps: in series before a Dask batch starts); None for anything else or anything wrong: then
+    :func:`validate` takes it, and names the error."""
+    if not isinstance(model, GridMap) or model.ndim != 2:
+        return None
+    cells = [dest] if type(dest) is tuple and len(dest) == 2 else dest
+    if not (type(cells) is list and 0 < len(cells) <= 256
+            and all(type(d) is tuple and len(d) == 2 and type(d[0]) is int and type(d[1]) is int for d in cells)):
+        return None
+    try:
+        idx = [model.state_index(model.check_cell(d, "destination")) for d in cells]
+    except BiasedMinError:
+        return None
+    return np.unique(np.array(idx, dtype=np.int64))
+
+
+def _plain_cells(model: Any, items: Any) -> np.ndarray | None:
+    """Flat indices of ``items`` when every one is a (row, col) tuple of plain ints of a 2-D grid, inside it and
+    free (a scenario's goals or starts: checked at once, 1 us a problem instead of 10); None otherwise, when
+    the problems go one by one and the first wrong one is named."""
+    if not isinstance(model, GridMap) or model.ndim != 2 or not isinstance(items, list) or not items:
+        return None
+    if not all(type(d) is tuple and len(d) == 2 and type(d[0]) is int and type(d[1]) is int for d in items):
+        return None
+    try:
+        rc = np.array(items, dtype=np.int64)
+    except OverflowError:
+        return None
+    rows, cols = model.shape
+    r, c = rc[:, 0], rc[:, 1]
+    if not ((r >= 0) & (r < rows) & (c >= 0) & (c < cols)).all():
+        return None
+    idx = r * cols + c
+    return idx if model.free.ravel()[idx].all() else None
 
 
 def _sources(model: Any, sources: Any, n: int) -> np.ndarray:
@@ -203,6 +254,9 @@ def _sources(model: Any, sources: Any, n: int) -> np.ndarray:
                              f"{type(sources).__name__}")
     if len(sources) != n:
         raise ParameterError(f"sources has {len(sources)} entries for {n} destination sets: give one per set")
+    checked = _plain_cells(model, sources)
+    if checked is not None:
+        return checked
     return np.array([node_index(model, s, f"source of problem {k}") for k, s in enumerate(sources)], dtype=np.int64)
 
 

@@ -29,17 +29,23 @@ def _grid_problems(n: int, seed: int = 4):
     return grid, sets, [cells[i] for i in rng.integers(0, len(cells), n)]
 
 
-def test_lengths_and_paths_equal_numba(client):
+@pytest.mark.parametrize("per_chunk, chunks", [(None, 2), (10, 6)])
+def test_lengths_and_paths_equal_numba(client, per_chunk, chunks, monkeypatch):
+    # one chunk per worker; a batch of CHUNK_PROBLEMS per worker or more gets more (here 3 per worker)
+    from biasedmin.engines.dask import batch as DB
+
+    if per_chunk:
+        monkeypatch.setattr(DB, "CHUNK_PROBLEMS", per_chunk)
     grid, sets, srcs = _grid_problems(60)
     seen = []
     res = bm.solve_many(grid, sets, sources=srcs, paths=True, backend="dask", backend_options={"client": client},
                         progress=lambda d, t: seen.append(d))
     ref = bm.solve_many(grid, sets, sources=srcs, paths=True)
-    assert res.backend == "dask" and res.info["workers"] == 2 and res.info["chunks"] == 8
+    assert res.backend == "dask" and res.info["workers"] == 2 and res.info["chunks"] == chunks
     assert np.array_equal(res.lengths, ref.lengths)  # bit for bit, inf where unreachable
     assert np.isinf(res.lengths).any() and np.isfinite(res.lengths).any()
     assert res.paths == ref.paths
-    assert seen[-1] == 60 and len(seen) == 8
+    assert seen[-1] == 60 and len(seen) == chunks
     for k in range(0, 60, 7):
         assert res.lengths[k] == bm.solve(grid, sets[k]).distance(srcs[k])
 
@@ -74,8 +80,11 @@ def test_movingai_scenario(client, shared_data):
     assert (err <= np.array([p.tolerance for p in probs])).all(), float(err.max())
 
 
-def test_interrupt_cancels_the_pending_tasks(client):
+def test_interrupt_cancels_the_pending_tasks(client, monkeypatch):
     # Ctrl-C while results arrive (KeyboardInterrupt raised in the progress callback): every task is cancelled
+    from biasedmin.engines.dask import batch as DB
+
+    monkeypatch.setattr(DB, "CHUNK_PROBLEMS", 10)  # 4 chunks per worker: some still queued at the first result
     free = np.ones((300, 300), bool)
     free[:, 150] = False
     grid = bm.GridMap(free)
@@ -109,3 +118,33 @@ def test_refused_before_a_cluster_starts():
     with pytest.raises(bm.ParameterError, match="exact event method"):
         bm.solve_many(grid, [(0, 0)], sources=[(1, 1)], backend="dask", method="continuous")
     assert time.perf_counter() - t < 2  # no LocalCluster was started
+
+
+def test_map_scattered_once_and_a_problem_costs_no_fresh_arrays(client):
+    # the second call with the same client reuses the workers' copy of the map; a new map is sent. Whole fields
+    # reuse their arrays in the worker: far fewer page faults than one fresh state vector per whole field (the
+    # nanny's MALLOC_TRIM_THRESHOLD_ maps every big array afresh)
+    from biasedmin.engines.dask.batch import _faults, solve_batch
+
+    grid = bm.datasets.maze(257, 257, seed=5)  # corridors: the stopped searches give up, whole fields run
+    rng = np.random.default_rng(8)
+    cells = np.argwhere(grid.free)
+    pick = rng.integers(0, len(cells), (80, 2))
+    sets, srcs = [[tuple(cells[a])] for a, _ in pick], [tuple(cells[b]) for _, b in pick]
+    opts = {"client": client}
+    first = bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options=opts)
+    again = bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options=opts)
+    assert first.info["scattered"] and not again.info["scattered"]
+    assert np.array_equal(again.lengths, first.lengths)
+    assert np.array_equal(first.lengths, bm.solve_many(grid, sets, sources=srcs).lengths)
+    other = bm.GridMap(grid.free)
+    assert bm.solve_many(other, sets[:4], sources=srcs[:4], backend="dask", backend_options=opts).info["scattered"]
+    assert set(first.info["worker_cpu_seconds"]) == set(first.info["worker_process_cpu_seconds"])
+    if client.run(_faults) and max(client.run(_faults).values()) == 0:
+        pytest.skip("no per-thread page fault counts on this system")
+    leaders = [np.array([grid.state_index(s[0])]) for s in sets]
+    sources = np.array([grid.state_index(s) for s in srcs])
+    res = solve_batch(client, grid, leaders, sources, paths=False, progress=None, chunks=2)
+    pages = grid.n_states * 8 // 4096  # one float64 state vector
+    assert res.info["whole_fields"] >= 40
+    assert res.info["page_faults"] < res.info["whole_fields"] * pages / 4, res.info
