@@ -299,7 +299,7 @@ def bench(
 def _solve_dask(model, goals, method: str, address: str):
     """``solve --dask``: connect (or start a LocalCluster), print the dashboard link and each round."""
     try:
-        from distributed import Client, LocalCluster
+        from distributed import Client
     except ImportError:
         raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
     from . import solve as bm_solve
@@ -309,7 +309,9 @@ def _solve_dask(model, goals, method: str, address: str):
                              "is not available there: use --method event, or drop --dask")
     cluster = None
     if address == "local":
-        cluster = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
+        from .engines.dask.batch import local_cluster
+
+        cluster = local_cluster()
         client = Client(cluster)
     else:
         from .engines.dask.engine import connect
@@ -859,14 +861,15 @@ def scen(
     options, close, workers = None, (lambda: None), 1
     if dask is not None:
         try:
-            from distributed import Client, LocalCluster
+            from distributed import Client
         except ImportError:
             raise ParameterError("--dask needs dask[distributed]: pip install 'biasedmin[dask]'") from None
         if dask.isdigit() or dask == "local":
             if dask.isdigit() and int(dask) < 1:
                 raise ParameterError(f"--dask N needs N >= 1 workers, got {dask}")
-            cluster = LocalCluster(n_workers=int(dask) if dask.isdigit() else None, threads_per_worker=1,
-                                   processes=True, dashboard_address=":0")
+            from .engines.dask.batch import local_cluster
+
+            cluster = local_cluster(int(dask) if dask.isdigit() else None)
             client = Client(cluster)
         else:
             cluster = None

@@ -58,9 +58,9 @@ class _ClientScope:
 
         self.owned = None
         if client is None:
-            from distributed import LocalCluster
+            from .batch import local_cluster
 
-            self.owned = LocalCluster(threads_per_worker=1, processes=True, dashboard_address=":0")
+            self.owned = local_cluster()  # single-threaded worker processes, Dask's idle housekeeping turned down
             self.client = Client(self.owned)
         elif isinstance(client, str):
             self.client = connect(client)
