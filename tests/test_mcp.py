@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -171,3 +173,75 @@ def test_traceback_follows_scikit_images_first_settled_rule(fully):
             tied += len(cands) > 1
             assert tb[cell] == ref_tb[cell], cell
     assert tied > (10 if not fully else 1)  # the rule was exercised (diagonals of sqrt 2 seldom tie exactly)
+
+
+@st.composite
+def integer_cases(draw):
+    """Integer costs (many exact ties), zeros included, 2-D or 3-D, several starts, optional custom offsets."""
+    ndim = draw(st.integers(2, 3))
+    shape = tuple(draw(st.lists(st.integers(2, 7 if ndim == 2 else 4), min_size=ndim, max_size=ndim)))
+    n = int(np.prod(shape))
+    costs = np.array(draw(st.lists(st.sampled_from([0.0, 1.0, 1.0, 2.0, 3.0, np.inf]), min_size=n,
+                                   max_size=n))).reshape(shape)
+    costs.flat[0] = 1.0
+    free = np.argwhere(np.isfinite(costs))
+    picks = draw(st.lists(st.integers(0, len(free) - 1), min_size=1, max_size=4))
+    offsets = None
+    if draw(st.booleans()):
+        every = ours.make_offsets(ndim, True).tolist()
+        offsets = draw(st.lists(st.sampled_from(every), min_size=1, max_size=len(every), unique_by=tuple))
+    return costs, [tuple(int(i) for i in free[p]) for p in picks], offsets
+
+
+@settings(max_examples=250, deadline=None)
+@given(integer_cases(), st.booleans(), st.booleans(), st.sampled_from(["plain", "ends", "coverage", "step",
+                                                                          "cumulative"]), st.data())
+def test_tied_tracebacks_equal_scikit_images(case, geometric, fully, limit, data):
+    # the traceback arrays (not only valid ones) and the costs, bit for bit, where predecessors tie
+    costs, starts, offsets = case
+    kw = {}
+    if limit == "ends":
+        free = np.argwhere(np.isfinite(costs))
+        kw["ends"] = [tuple(int(i) for i in free[data.draw(st.integers(0, len(free) - 1))]) for _ in range(2)]
+        kw["find_all_ends"] = data.draw(st.booleans())
+    elif limit == "coverage":
+        kw["max_coverage"] = data.draw(st.sampled_from([0.2, 0.5, 0.9]))
+    elif limit == "step":
+        kw["max_step_cost"] = 1.0
+    elif limit == "cumulative":
+        kw["max_cumulative_cost"] = 2.0
+    mine, theirs = _pair(geometric)
+    m, s = mine(costs, offsets=offsets, fully_connected=fully), theirs(costs, offsets=offsets,
+                                                                      fully_connected=fully)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        got, tb = m.find_costs(starts, **kw)
+        want, tb_ref = s.find_costs(starts, **kw)
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(tb, np.asarray(tb_ref))
+    for end in map(tuple, np.argwhere(np.isfinite(want))):
+        assert m.traceback(end) == s.traceback(end)
+
+
+def test_tie_check_sees_exact_ties_only():
+    # random float costs: no two predecessors tie (the fast path stands); integer costs: ties everywhere
+    rng = np.random.default_rng(3)
+    floats = ours.MCP_Geometric(rng.uniform(1, 10, (40, 40)))
+    d, _ = floats.find_costs([(0, 0), (39, 5)])
+    assert not floats._tied(d.ravel(), np.array([0, 39 * 40 + 5]), None)
+    ints = ours.MCP(rng.integers(1, 3, (40, 40)).astype(float))
+    d, _ = ints.find_costs([(0, 0)])
+    assert ints._tied(d.ravel(), np.array([0]), None)
+
+
+def test_float_costs_tracebacks_equal_scikit_images():
+    # the fast path's traceback (no ties) is scikit-image's array too
+    rng = np.random.default_rng(4)
+    costs = rng.uniform(1, 10, (30, 25))
+    costs[rng.random(costs.shape) < 0.2] = np.inf
+    costs[0, 0] = costs[29, 24] = 1.0
+    for mine, theirs in (_pair(True), _pair(False)):
+        got, tb = mine(costs).find_costs([(0, 0), (29, 24)])
+        want, tb_ref = theirs(costs).find_costs([(0, 0), (29, 24)])
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(tb, tb_ref)

@@ -1,9 +1,9 @@
 """scikit-image's own MCP / spath tests against biasedmin.mcp, through tools/skimage_suite.py (issue 21).
 
 Runs when a scikit-image checkout or mirror is at hand (``BIASEDMIN_SKIMAGE`` or the session mirror) and
-scikit-image itself is installed (its testing helpers); skips with the reason otherwise. Two of scikit-image's
-21 tests compare whole traceback arrays / paths whose cells tie in cost: scikit-image breaks those ties by its
-heap's slot order, biasedmin by its own (both paths are shortest); they are the only failures allowed.
+scikit-image itself is installed (its testing helpers); skips with the reason otherwise. All 21 must pass,
+test_max_costs included (its traceback array has cells whose cheapest predecessors tie: biasedmin replays
+scikit-image's heap order there).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCE = Path(os.environ.get("BIASEDMIN_SKIMAGE", "/work/.mirror/scikit-image+scikit-image/repo"))
-TIES = {"test_mcp.py::test_max_costs"}  # scikit-image heap slot order (tools/skimage_suite.py says why)
+TIES: set[str] = set()  # no failure allowed (session 11: the heap-order replay passes test_max_costs)
 
 
 def test_skimage_suite_passes_but_for_ties():
@@ -30,5 +30,5 @@ def test_skimage_suite_passes_but_for_ties():
     out = r.stdout + r.stderr
     passed = re.search(r"(\d+) passed", out)
     failed = set(re.findall(r"FAILED (\S+)", out))
-    assert passed and int(passed.group(1)) >= 20, out[-3000:]
+    assert passed and int(passed.group(1)) >= 21, out[-3000:]
     assert failed <= TIES, out[-3000:]

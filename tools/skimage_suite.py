@@ -12,16 +12,12 @@ are extracted to a temporary directory, never into this repository, next to a ``
 ``_skimage2._shared`` at the installed ``skimage._shared``, for test files of the skimage2 era); then pytest
 runs there. Prints the pass / fail counts and exits with pytest's status.
 
-Session 11: 20 of 21 pass. ``test_max_costs`` compares a whole traceback array in which cells (1, 0) and
-(2, 0) of its 4 x 4 image each have three cheapest predecessors of equal cumulative cost 6, reached by the
-same three moves (offsets 5, 3 and 0); scikit-image answers 3 for one and 0 for the other. It keeps the
-predecessor its heap pops first, and among equal values ``heap.pyx`` pops the leftmost slot, whose order
-the swap-with-last removals have shuffled: (3, 1), (1, 1), (0, 1), (2, 1) (a replay with scikit-image's own
-``FastUpdateBinaryHeap`` reproduces the expected array). In both cells the predecessors by moves 3 and 0
-have the same cost (3) and cumulative cost (6), yet one cell takes move 3 and the other move 0, so no rule
-over costs and moves gives both answers; nor is the pop order any order of the cell indices.
-:mod:`biasedmin.mcp` follows the rule part (least cumulative cost first) and gives the first offset on equal
-costs.
+Session 11: 21 of 21 pass. The last one, ``test_max_costs``, compares a whole traceback array in which cells
+(1, 0) and (2, 0) of its 4 x 4 image each have three cheapest predecessors of equal cumulative cost 6;
+scikit-image keeps the one its heap pops first, and among equal values ``heap.pyx`` pops the leftmost slot,
+whose order the swap-with-last removals have shuffled, so no rule over costs and moves gives both answers.
+:mod:`biasedmin.mcp` detects such ties after its fast solve and then replays scikit-image's search and heap
+order (:mod:`biasedmin.engines.numba.mcp_order`), which gives the expected array.
 """
 
 from __future__ import annotations

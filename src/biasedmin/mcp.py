@@ -11,12 +11,15 @@ signatures and conventions:
   (``make_offsets``), and moves may cut corners, as in scikit-image;
 - ``find_costs`` returns the cumulative costs (inf where not reached) and the traceback array: the index into
   ``offsets`` of the move into each cell (int16; -1 at a start, -2 where nothing arrived).
-  Where several cheapest moves reach a cell, the traceback keeps scikit-image's rule: the move from the
-  predecessor its Dijkstra settles first, i.e. of least cumulative cost; ties between predecessors of equal
-  cumulative cost (scikit-image: its heap's slot order) go to the first move in ``offsets``.
+  Where several cheapest moves reach a cell, the traceback is scikit-image's, array for array: the move
+  from the predecessor its Dijkstra pops first. Without ties between predecessors of equal cumulative cost
+  that is the one of least cumulative cost (first move in ``offsets`` among one cell's moves), read off the
+  fast solve; where such ties exist (integer costs), or ``ends`` / ``max_coverage`` stop the search part-way,
+  a compiled replay of scikit-image's search and heap order (:mod:`biasedmin.engines.numba.mcp_order`) answers instead.
 
 The array becomes a directed graph once per object (the move costs are the hook method ``_travel_cost``, which
-``MCP_Geometric`` overrides); every ``find_costs`` is one exact event-triggered BMC solve from all starts.
+``MCP_Geometric`` overrides); a ``find_costs`` without ties is one exact event-triggered BMC solve from all
+starts.
 Unlike scikit-image, a start on an impassable cell is refused (scikit-image returns meaningless costs).
 
 Examples
@@ -41,6 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._trees import NO_PREDECESSOR, FromSources
+from .engines.numba.mcp_order import MCP_ABSDIFF, MCP_GEOMETRIC, MCP_SUM, has_tie, replay_order
 from .errors import DestinationError, MapFormatError, ParameterError
 
 __all__ = ["MCP", "MCP_Geometric", "MCP_Diff", "route_through_array", "shortest_path", "make_offsets"]
@@ -90,6 +94,9 @@ class MCP:
     >>> costs[2, 2], m.traceback((2, 2))
     (np.float64(9.0), [(0, 0), (0, 1), (1, 2), (2, 2)])
     """
+
+    _mode = MCP_SUM  # the travel cost, for the compiled replay of scikit-image's search order
+    _use_start_cost = True
 
     def __init__(self, costs: Any, offsets: Iterable | None = None, fully_connected: bool = True,
                  sampling: Any = None) -> None:
@@ -153,13 +160,13 @@ class MCP:
         ----------
         starts : iterable of n-d indices
         ends : iterable of n-d indices, optional
-            Costs are reported up to the most expensive end (``find_all_ends``) or the cheapest one;
-            cells costlier than that are inf, as scikit-image leaves the cells it did not evaluate.
+            The search stops once it settles the last end (``find_all_ends``) or the first one; the cells it
+            did not settle are inf, and those it had queued keep their move, as in scikit-image.
         find_all_ends : bool
         max_coverage : float
-            Fraction of the passable cells reported (the cheapest ones), in (0, 1].
+            In (0, 1]: the search settles at most ``int(max_coverage * costs.size)`` cells (scikit-image's cap).
         max_cumulative_cost : float, optional
-            Cells of a higher cumulative cost are inf.
+            Deprecated and without effect, as in scikit-image 0.26 (a FutureWarning).
         max_cost, max_step_cost : float, optional
             A cell costing more than this is a barrier: never entered (scikit-image's rule;
             ``max_cost`` is its older name).
@@ -179,25 +186,39 @@ class MCP:
         step = _positive_or_none(max_step_cost if max_step_cost is not None else max_cost, "max_step_cost")
         if not 0 < float(max_coverage) <= 1:
             raise ParameterError(f"max_coverage must be in (0, 1], got {max_coverage!r}")
-        solver, root, moves = self._graph(start_ids, step)
-        d = solver.distances(root)
-        limit = _positive_or_none(max_cumulative_cost, "max_cumulative_cost")
-        if ends is not None:
-            end_costs = d[self._cells(ends, "end")]
-            reach = end_costs[np.isfinite(end_costs)]
-            if reach.size:
-                cap = reach.max() if find_all_ends else reach.min()
-                limit = cap if limit is None else min(limit, cap)
-        if max_coverage < 1:
-            finite = np.sort(d[:-1][np.isfinite(d[:-1])])
-            if finite.size:
-                keep = max(1, int(np.ceil(max_coverage * self.passable.sum())))
-                cap = finite[min(keep, finite.size) - 1]
-                limit = cap if limit is None else min(limit, cap)
-        if limit is not None:
-            d[d > limit] = np.inf
-        self._pred = _first_settled(solver, d, root, moves)
-        return d[:-1].reshape(self.costs.shape), self._traceback_array(self._pred)
+        maxiter = int(max_coverage * self.costs.size)  # scikit-image's cap on the pops
+        end_ids = None if ends is None else self._cells(ends, "end")
+        if end_ids is None and maxiter >= self.costs.size:
+            solver, root, moves = self._graph(start_ids, step)
+            d = solver.distances(root)
+            if not self._tied(d[:-1], start_ids, step):
+                self._pred = _first_settled(solver, d, root, moves)
+                return d[:-1].reshape(self.costs.shape), self._traceback_array(self._pred)
+        # ties, ends or a coverage cap: the outcome depends on scikit-image's pop order, so replay it
+        cum, tb = replay_order(self.costs, self.offsets, self._lengths(), self._mode, start_ids,
+                               self._use_start_cost, step, maxiter, end_ids, find_all_ends)
+        n = self.costs.size
+        pred = np.full(n + 1, NO_PREDECESSOR, dtype=np.int32)
+        settled = np.isfinite(cum)
+        moved = np.flatnonzero(settled & (tb >= 0))
+        pred[np.flatnonzero(settled & (tb == START))] = n
+        if moved.size:
+            back = np.stack(np.unravel_index(moved, self.costs.shape), axis=1) - self.offsets[tb[moved]]
+            pred[moved] = np.ravel_multi_index(tuple(back.T), self.costs.shape)
+        self._pred = pred
+        dtype = np.int16 if len(self.offsets) < 2**15 else np.intp
+        return cum.reshape(self.costs.shape), tb.astype(dtype).reshape(self.costs.shape)
+
+    def _lengths(self) -> np.ndarray:
+        return np.sqrt(np.sum((self.sampling * self.offsets) ** 2, axis=1))
+
+    def _tied(self, d: np.ndarray, start_ids: np.ndarray, step: float | None) -> bool:
+        """Whether a reached cell has two cheapest predecessors of equal cumulative cost (their order in
+        scikit-image's heap then decides its traceback)."""
+        own = np.full(self.costs.size, np.nan)
+        own[start_ids] = self._start_cost(start_ids)
+        return bool(has_tie(d, self.costs.ravel(), np.array(self.costs.shape, dtype=np.int64), self.offsets,
+                            self._lengths(), self._mode, own, np.inf if step is None else step))
 
     def _traceback_array(self, pred: np.ndarray) -> np.ndarray:
         n = self.costs.size
@@ -264,9 +285,11 @@ class MCP_Geometric(MCP):  # noqa: N801  (scikit-image's name)
     2.828427
     """
 
+    _mode, _use_start_cost = MCP_GEOMETRIC, False
+
     def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
         c = self.costs.ravel()
-        return float(np.sqrt(np.sum((offset * self.sampling) ** 2))) * (c[a] + c[b]) / 2
+        return float(np.sqrt(np.sum((offset * self.sampling) ** 2))) * 0.5 * (c[a] + c[b])  # skimage's rounding
 
     def _start_cost(self, starts: np.ndarray) -> np.ndarray:
         return np.zeros(starts.size)
@@ -284,9 +307,11 @@ class MCP_Diff(MCP):  # noqa: N801  (scikit-image's name)
     [[0.0, 3.0, 5.0]]
     """
 
+    _mode, _use_start_cost = MCP_ABSDIFF, False
+
     def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
         c = self.costs.ravel()
-        return np.abs(c[b] - c[a])
+        return np.abs(c[a] - c[b])
 
     def _start_cost(self, starts: np.ndarray) -> np.ndarray:
         return np.zeros(starts.size)
@@ -353,16 +378,16 @@ def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connec
 
 
 def _first_settled(solver: FromSources, d: np.ndarray, root: np.ndarray, moves: np.ndarray) -> np.ndarray:
-    """Predecessors by scikit-image's rule: the cell's cheapest-path predecessor that its Dijkstra settles first.
+    """Predecessors by scikit-image's rule where no tie is left: the cheapest-path predecessor it pops first.
 
     scikit-image's ``find_costs`` records a cell's move when ``push_if_lower`` lowers it (strictly), so among
     the tight predecessors (``d[a] + w == d[b]``, exactly) the first one popped wins: the one of least
     cumulative cost ``d[a]``, and among moves out of that one cell the first in ``offsets``; a start keeps
-    its own mark unless a strictly cheaper path reaches it. Predecessors of *equal* ``d[a]`` are popped in
-    the order of their heap slots (``heap.pyx``: the leftmost slot of the least value, and a popped slot
-    takes the last one's entry), an artefact of the heap's history that no rule reproduces; there the first
-    move in ``offsets`` wins. To keep zero-cost (or absorbed) moves, where ``d[a] == d[b]``, free of cycles,
-    such a predecessor must come earlier in the breadth-first order of the tight moves (one always does).
+    its own mark unless a strictly cheaper path reaches it. Called only when no cell has two tight
+    predecessors of equal least ``d[a]`` (``MCP._tied``): those are popped in heap slot order, which
+    :func:`biasedmin.engines.numba.mcp_order.replay` reproduces. To keep zero-cost (or absorbed) moves, where
+    ``d[a] == d[b]``, free of cycles, such a predecessor must come earlier in the breadth-first order of the
+    tight moves (one always does).
     Returns the predecessors (int32, the virtual node for a start, -9999 where nothing arrived).
     """
     order, _ = solver.bfs(d, root)
