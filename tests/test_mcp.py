@@ -157,6 +157,7 @@ def test_traceback_follows_scikit_images_first_settled_rule(fully):
     d, tb = m.find_costs(starts)
     ref_d, ref_tb = skg.MCP_Geometric(np.where(np.isfinite(costs), costs, -1), fully_connected=fully).find_costs(starts)
     np.testing.assert_array_equal(d, np.where(np.isfinite(costs), ref_d, np.inf))
+    np.testing.assert_array_equal(tb, ref_tb)  # the whole array, ties included (the heap-order replay)
     decided = tied = 0
     for cell in zip(*np.nonzero(np.isfinite(d) & (tb >= 0)), strict=True):
         cands = []
@@ -223,19 +224,8 @@ def test_tied_tracebacks_equal_scikit_images(case, geometric, fully, limit, data
         assert m.traceback(end) == s.traceback(end)
 
 
-def test_tie_check_sees_exact_ties_only():
-    # random float costs: no two predecessors tie (the fast path stands); integer costs: ties everywhere
-    rng = np.random.default_rng(3)
-    floats = ours.MCP_Geometric(rng.uniform(1, 10, (40, 40)))
-    d, _ = floats.find_costs([(0, 0), (39, 5)])
-    assert not floats._tied(d.ravel(), np.array([0, 39 * 40 + 5]), None)
-    ints = ours.MCP(rng.integers(1, 3, (40, 40)).astype(float))
-    d, _ = ints.find_costs([(0, 0)])
-    assert ints._tied(d.ravel(), np.array([0]), None)
-
-
 def test_float_costs_tracebacks_equal_scikit_images():
-    # the fast path's traceback (no ties) is scikit-image's array too
+    # without ties too, the traceback array is scikit-image's
     rng = np.random.default_rng(4)
     costs = rng.uniform(1, 10, (30, 25))
     costs[rng.random(costs.shape) < 0.2] = np.inf

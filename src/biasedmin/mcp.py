@@ -1,4 +1,4 @@
-"""scikit-image-compatible minimum-cost paths through n-d cost arrays, answered by biased min-consensus.
+"""scikit-image-compatible minimum-cost paths through n-d cost arrays, with scikit-image's answers exactly.
 
 Drop-ins for ``skimage.graph.MCP``, ``MCP_Geometric`` and ``route_through_array`` with scikit-image's
 signatures and conventions:
@@ -11,15 +11,14 @@ signatures and conventions:
   (``make_offsets``), and moves may cut corners, as in scikit-image;
 - ``find_costs`` returns the cumulative costs (inf where not reached) and the traceback array: the index into
   ``offsets`` of the move into each cell (int16; -1 at a start, -2 where nothing arrived).
-  Where several cheapest moves reach a cell, the traceback is scikit-image's, array for array: the move
-  from the predecessor its Dijkstra pops first. Without ties between predecessors of equal cumulative cost
-  that is the one of least cumulative cost (first move in ``offsets`` among one cell's moves), read off the
-  fast solve; where such ties exist (integer costs), or ``ends`` / ``max_coverage`` stop the search part-way,
-  a compiled replay of scikit-image's search and heap order (:mod:`biasedmin.engines.numba.mcp_order`) answers instead.
 
-The array becomes a directed graph once per object (the move costs are the hook method ``_travel_cost``, which
-``MCP_Geometric`` overrides); a ``find_costs`` without ties is one exact event-triggered BMC solve from all
-starts.
+Where several cheapest moves reach a cell, scikit-image keeps the move from the predecessor its Dijkstra pops
+first, and among predecessors of equal cumulative cost (integer costs make many) that is its heap's slot
+order. So ``find_costs`` runs a compiled replay of scikit-image's search and heap
+(:mod:`biasedmin.engines.numba.mcp_order`): the cumulative costs and traceback arrays are scikit-image's bit
+for bit, ``ends`` / ``max_coverage`` cut-offs included. (Session 11 measured the alternative, the exact BMC
+solve on the graph of moves plus a tie check, at 3x the replay's time on 1024^2 maps:
+``benchmarks/bench_mcp_ties.py``; the grid solvers ``biasedmin.solve`` are the fast path for cost maps.)
 Unlike scikit-image, a start on an impassable cell is refused (scikit-image returns meaningless costs).
 
 Examples
@@ -41,10 +40,9 @@ from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
-from ._trees import NO_PREDECESSOR, FromSources
-from .engines.numba.mcp_order import MCP_ABSDIFF, MCP_GEOMETRIC, MCP_SUM, has_tie, replay_order
+from ._trees import NO_PREDECESSOR
+from .engines.numba.mcp_order import MCP_ABSDIFF, MCP_GEOMETRIC, MCP_SUM, replay_order
 from .errors import DestinationError, MapFormatError, ParameterError
 
 __all__ = ["MCP", "MCP_Geometric", "MCP_Diff", "route_through_array", "shortest_path", "make_offsets"]
@@ -105,50 +103,7 @@ class MCP:
         self.offsets = _offsets(offsets, d, fully_connected)
         self.sampling = _sampling(sampling, d)
         self.passable = np.isfinite(self.costs) & (self.costs >= 0)
-        self._u, self._v, self._w, self._k = self._moves()
         self._pred: np.ndarray | None = None
-
-    # ------------------------------------------------------------------ the graph of moves
-    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
-        """Cost of the moves a -> b (flat ids) by ``offset``: the cost of the cell entered."""
-        return self.costs.ravel()[b]
-
-    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
-        """Cumulative cost at each start: its own cost (the start cell is part of the path)."""
-        return self.costs.ravel()[starts]
-
-    def _moves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        shape = self.costs.shape
-        us, vs, ws, ks = [], [], [], []
-        for k, off in enumerate(self.offsets):
-            if any(abs(int(o)) >= n for o, n in zip(off, shape, strict=True)):
-                continue  # a move longer than the array: never inside it
-            src = tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(off, shape, strict=True))
-            dst = tuple(slice(max(0, o), s - max(0, -o)) for o, s in zip(off, shape, strict=True))
-            ids = np.arange(self.costs.size).reshape(shape)
-            a, b = ids[src].ravel(), ids[dst].ravel()
-            ok = self.passable.ravel()[a] & self.passable.ravel()[b]
-            a, b = a[ok], b[ok]
-            us.append(a)
-            vs.append(b)
-            ws.append(np.asarray(self._travel_cost(a, b, off), dtype=np.float64))
-            ks.append(np.full(a.size, k, dtype=np.int64))
-        return _cat(us, np.int64), _cat(vs, np.int64), _cat(ws, np.float64), _cat(ks, np.int64)
-
-    def _graph(self, starts: np.ndarray, max_step_cost: float | None) -> tuple[FromSources, np.ndarray, np.ndarray]:
-        """The moves (into cells costing at most ``max_step_cost``) plus a virtual node n -> each start, and
-        the index into ``offsets`` of each stored edge (-1 on the virtual node's)."""
-        n = self.costs.size
-        keep = slice(None) if max_step_cost is None else self.costs.ravel()[self._v] <= max_step_cost
-        u = np.concatenate([self._u[keep], np.full(starts.size, n)])
-        v = np.concatenate([self._v[keep], starts])
-        w = np.concatenate([self._w[keep], self._start_cost(starts)])
-        k = np.concatenate([self._k[keep], np.full(starts.size, -1)])
-        order = np.lexsort((v, u))
-        indptr = np.zeros(n + 2, dtype=np.int64)
-        np.cumsum(np.bincount(u, minlength=n + 1), out=indptr[1:])
-        A = sp.csr_array((w[order], v[order].astype(np.int32), indptr), shape=(n + 1, n + 1))
-        return FromSources(A, directed=True), np.array([n]), k[order]
 
     # ------------------------------------------------------------------ the scikit-image interface
     def find_costs(self, starts: Iterable, ends: Iterable | None = None, find_all_ends: bool = True,
@@ -186,52 +141,27 @@ class MCP:
         step = _positive_or_none(max_step_cost if max_step_cost is not None else max_cost, "max_step_cost")
         if not 0 < float(max_coverage) <= 1:
             raise ParameterError(f"max_coverage must be in (0, 1], got {max_coverage!r}")
-        maxiter = int(max_coverage * self.costs.size)  # scikit-image's cap on the pops
+        # scikit-image's search, its heap's order on ties included (engines/numba/mcp_order.py); it beat the
+        # BMC solve on the graph of moves plus a tie check at 1024^2 (benchmarks/bench_mcp_ties.py)
         end_ids = None if ends is None else self._cells(ends, "end")
-        if end_ids is None and maxiter >= self.costs.size:
-            solver, root, moves = self._graph(start_ids, step)
-            d = solver.distances(root)
-            if not self._tied(d[:-1], start_ids, step):
-                self._pred = _first_settled(solver, d, root, moves)
-                return d[:-1].reshape(self.costs.shape), self._traceback_array(self._pred)
-        # ties, ends or a coverage cap: the outcome depends on scikit-image's pop order, so replay it
         cum, tb = replay_order(self.costs, self.offsets, self._lengths(), self._mode, start_ids,
-                               self._use_start_cost, step, maxiter, end_ids, find_all_ends)
+                               self._use_start_cost, step, int(max_coverage * self.costs.size), end_ids,
+                               find_all_ends)
         n = self.costs.size
         pred = np.full(n + 1, NO_PREDECESSOR, dtype=np.int32)
         settled = np.isfinite(cum)
         moved = np.flatnonzero(settled & (tb >= 0))
-        pred[np.flatnonzero(settled & (tb == START))] = n
+        pred[np.flatnonzero(settled & (tb == START))] = n  # a start's predecessor: the virtual node n
         if moved.size:
             back = np.stack(np.unravel_index(moved, self.costs.shape), axis=1) - self.offsets[tb[moved]]
             pred[moved] = np.ravel_multi_index(tuple(back.T), self.costs.shape)
         self._pred = pred
-        dtype = np.int16 if len(self.offsets) < 2**15 else np.intp
+        dtype = np.int16 if len(self.offsets) < 2**15 else np.intp  # scikit-image's int16, while it fits
         return cum.reshape(self.costs.shape), tb.astype(dtype).reshape(self.costs.shape)
 
     def _lengths(self) -> np.ndarray:
+        """The length of each move (scaled per axis by ``sampling``), as scikit-image computes it."""
         return np.sqrt(np.sum((self.sampling * self.offsets) ** 2, axis=1))
-
-    def _tied(self, d: np.ndarray, start_ids: np.ndarray, step: float | None) -> bool:
-        """Whether a reached cell has two cheapest predecessors of equal cumulative cost (their order in
-        scikit-image's heap then decides its traceback)."""
-        own = np.full(self.costs.size, np.nan)
-        own[start_ids] = self._start_cost(start_ids)
-        return bool(has_tie(d, self.costs.ravel(), np.array(self.costs.shape, dtype=np.int64), self.offsets,
-                            self._lengths(), self._mode, own, np.inf if step is None else step))
-
-    def _traceback_array(self, pred: np.ndarray) -> np.ndarray:
-        n = self.costs.size
-        dtype = np.int16 if len(self.offsets) < 2**15 else np.intp  # scikit-image's int16, while it fits
-        tb = np.full(n, UNREACHED, dtype=dtype)
-        tb[pred[:n] == n] = START  # a start's predecessor is the virtual node
-        moved = np.flatnonzero((pred[:n] >= 0) & (pred[:n] < n))
-        if moved.size:
-            a = np.stack(np.unravel_index(pred[moved], self.costs.shape), axis=1)
-            b = np.stack(np.unravel_index(moved, self.costs.shape), axis=1)
-            lookup = {tuple(o): k for k, o in enumerate(self.offsets.tolist())}
-            tb[moved] = [lookup[tuple(o)] for o in (b - a).tolist()]
-        return tb.reshape(self.costs.shape)
 
     def _reset(self) -> None:
         """Forget the last :meth:`find_costs` (scikit-image's method; ``find_costs`` starts afresh anyway)."""
@@ -287,12 +217,6 @@ class MCP_Geometric(MCP):  # noqa: N801  (scikit-image's name)
 
     _mode, _use_start_cost = MCP_GEOMETRIC, False
 
-    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
-        c = self.costs.ravel()
-        return float(np.sqrt(np.sum((offset * self.sampling) ** 2))) * 0.5 * (c[a] + c[b])  # skimage's rounding
-
-    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
-        return np.zeros(starts.size)
 
 
 class MCP_Diff(MCP):  # noqa: N801  (scikit-image's name)
@@ -309,12 +233,6 @@ class MCP_Diff(MCP):  # noqa: N801  (scikit-image's name)
 
     _mode, _use_start_cost = MCP_ABSDIFF, False
 
-    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
-        c = self.costs.ravel()
-        return np.abs(c[a] - c[b])
-
-    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
-        return np.zeros(starts.size)
 
 
 def shortest_path(arr: Any, reach: int = 1, axis: int = -1, output_indexlist: bool = False) -> tuple[Any, float]:
@@ -375,41 +293,6 @@ def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connec
     m = (MCP_Geometric if geometric else MCP)(array, fully_connected=fully_connected)
     costs, _ = m.find_costs([start], [end])
     return m.traceback(end), float(costs[tuple(end)])
-
-
-def _first_settled(solver: FromSources, d: np.ndarray, root: np.ndarray, moves: np.ndarray) -> np.ndarray:
-    """Predecessors by scikit-image's rule where no tie is left: the cheapest-path predecessor it pops first.
-
-    scikit-image's ``find_costs`` records a cell's move when ``push_if_lower`` lowers it (strictly), so among
-    the tight predecessors (``d[a] + w == d[b]``, exactly) the first one popped wins: the one of least
-    cumulative cost ``d[a]``, and among moves out of that one cell the first in ``offsets``; a start keeps
-    its own mark unless a strictly cheaper path reaches it. Called only when no cell has two tight
-    predecessors of equal least ``d[a]`` (``MCP._tied``): those are popped in heap slot order, which
-    :func:`biasedmin.engines.numba.mcp_order.replay` reproduces. To keep zero-cost (or absorbed) moves, where
-    ``d[a] == d[b]``, free of cycles, such a predecessor must come earlier in the breadth-first order of the
-    tight moves (one always does).
-    Returns the predecessors (int32, the virtual node for a start, -9999 where nothing arrived).
-    """
-    order, _ = solver.bfs(d, root)
-    n1 = d.size
-    rank = np.full(n1, n1, dtype=np.int64)
-    rank[order] = np.arange(order.size)
-    rank[root] = -1
-    u, v, w = solver.rows, solver.A.indices, solver.A.data
-    du, dv = d[u], d[v]
-    ok = np.isfinite(du) & (du + w == dv) & ((du < dv) | (rank[u] < rank[v]))
-    e = np.flatnonzero(ok)
-    key = np.where(u[e] == root[0], -np.inf, du[e])  # a start's own mark first (pushed before any pop)
-    e = e[np.lexsort((moves[e], key, v[e]))]
-    first = np.ones(e.size, dtype=bool)
-    first[1:] = v[e][1:] != v[e][:-1]
-    pred = np.full(n1, NO_PREDECESSOR, dtype=np.int32)
-    pred[v[e][first]] = u[e][first]
-    return pred
-
-
-def _cat(parts: list, dtype: Any) -> np.ndarray:
-    return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
 
 
 def _cost_array(costs: Any) -> np.ndarray:

@@ -134,47 +134,6 @@ def replay(costs, shape, offsets, lengths, mode, starts, use_start_cost, step_li
     return cum, tb
 
 
-@njit(cache=True)
-def has_tie(d, costs, shape, offsets, lengths, mode, start_cost, step_limit):  # pragma: no cover - compiled
-    """Whether some reached cell has two cheapest-path predecessors of equal least cumulative cost, which
-    only the heap's slot order can rank (``start_cost``: a start's own cost, NaN elsewhere; a start that keeps
-    it keeps its mark)."""
-    n = costs.size
-    nd, k = shape.size, offsets.shape[0]
-    strides = np.ones(nd, dtype=np.int64)
-    for a in range(nd - 2, -1, -1):
-        strides[a] = strides[a + 1] * shape[a + 1]
-    coord = np.empty(nd, dtype=np.int64)
-    for v in range(n):
-        dv = d[v]
-        if dv == np.inf or dv == start_cost[v] or costs[v] > step_limit:
-            continue
-        rest = v
-        for a in range(nd):
-            coord[a] = rest // strides[a]
-            rest -= coord[a] * strides[a]
-        best, ties = np.inf, 0
-        for j in range(k):
-            u = v
-            inside = True
-            for a in range(nd):
-                c = coord[a] - offsets[j, a]
-                if c < 0 or c >= shape[a]:
-                    inside = False
-                    break
-                u -= offsets[j, a] * strides[a]
-            if not inside or d[u] == np.inf:
-                continue
-            if d[u] + _step(mode, lengths[j], costs[u], costs[v]) == dv:
-                if d[u] < best:
-                    best, ties = d[u], 1
-                elif d[u] == best:
-                    ties += 1
-        if ties > 1:
-            return True
-    return False
-
-
 def replay_order(costs: np.ndarray, offsets: np.ndarray, lengths: np.ndarray, mode: int, starts: np.ndarray,
                  use_start_cost: bool, step_limit: float | None, maxiter: int, ends: np.ndarray | None,
                  all_ends: bool) -> tuple[np.ndarray, np.ndarray]:
