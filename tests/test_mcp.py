@@ -235,3 +235,18 @@ def test_float_costs_tracebacks_equal_scikit_images():
         want, tb_ref = theirs(costs).find_costs([(0, 0), (29, 24)])
         np.testing.assert_array_equal(got, want)
         np.testing.assert_array_equal(tb, tb_ref)
+
+
+@pytest.mark.parametrize(("geometric", "shape", "n_starts"), [(True, (90, 110), 150), (False, (18, 21, 17), 3)])
+def test_wide_fronts_and_many_starts_equal_scikit_images(geometric, shape, n_starts):
+    # queues and start lists longer than the replay's first tree (64 slots): growing keeps the slot order
+    rng = np.random.default_rng(5)
+    costs = rng.integers(0, 4, shape).astype(float)
+    costs[rng.random(shape) < 0.15] = np.inf
+    free = np.argwhere(np.isfinite(costs))
+    starts = [tuple(int(i) for i in free[p]) for p in rng.integers(0, len(free), n_starts)]
+    mine, theirs = _pair(geometric)
+    got, tb = mine(costs).find_costs(starts)
+    want, tb_ref = theirs(costs).find_costs(starts)
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(tb, tb_ref)

@@ -144,18 +144,11 @@ class MCP:
         # scikit-image's search, its heap's order on ties included (engines/numba/mcp_order.py); it beat the
         # BMC solve on the graph of moves plus a tie check at 1024^2 (benchmarks/bench_mcp_ties.py)
         end_ids = None if ends is None else self._cells(ends, "end")
-        cum, tb = replay_order(self.costs, self.offsets, self._lengths(), self._mode, start_ids,
-                               self._use_start_cost, step, int(max_coverage * self.costs.size), end_ids,
-                               find_all_ends)
-        n = self.costs.size
-        pred = np.full(n + 1, NO_PREDECESSOR, dtype=np.int32)
-        settled = np.isfinite(cum)
-        moved = np.flatnonzero(settled & (tb >= 0))
-        pred[np.flatnonzero(settled & (tb == START))] = n  # a start's predecessor: the virtual node n
-        if moved.size:
-            back = np.stack(np.unravel_index(moved, self.costs.shape), axis=1) - self.offsets[tb[moved]]
-            pred[moved] = np.ravel_multi_index(tuple(back.T), self.costs.shape)
-        self._pred = pred
+        cum, tb, pred = replay_order(self.costs, self.offsets, self._lengths(), self._mode, start_ids,
+                                     self._use_start_cost, step, int(max_coverage * self.costs.size), end_ids,
+                                     find_all_ends)
+        pred[pred < 0] = NO_PREDECESSOR
+        self._pred = pred  # n (the virtual node) at a start, as traceback() expects
         dtype = np.int16 if len(self.offsets) < 2**15 else np.intp  # scikit-image's int16, while it fits
         return cum.reshape(self.costs.shape), tb.astype(dtype).reshape(self.costs.shape)
 

@@ -38,10 +38,22 @@ def _sift(tree, i):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _grow(tree, leaves, count):  # pragma: no cover - compiled
+    """The slot tree with twice the leaves (the slots, hence the pop order, unchanged)."""
+    bigger = np.full(4 * leaves, np.inf)
+    bigger[2 * leaves:2 * leaves + count] = tree[leaves:leaves + count]
+    for i in range(2 * leaves - 1, 0, -1):
+        a, b = bigger[2 * i], bigger[2 * i + 1]
+        bigger[i] = a if a <= b else b
+    return bigger
+
+
+@njit(cache=True)
 def replay(costs, shape, offsets, lengths, mode, starts, use_start_cost, step_limit, maxiter, ends,
            all_ends):  # pragma: no cover - compiled
-    """scikit-image's search over a C-ordered cost array: cumulative costs (inf: not settled) and the
-    traceback (index into ``offsets``; -1 start, -2 never queued), in scikit-image's values bit for bit."""
+    """scikit-image's search over a C-ordered cost array: cumulative costs (inf: not settled), the traceback
+    (index into ``offsets``; -1 start, -2 never queued), in scikit-image's values bit for bit, and each
+    settled cell's predecessor (int32 of n + 1 entries: n for a start, -1 where not settled)."""
     n = costs.size
     d, k = shape.size, offsets.shape[0]
     strides = np.ones(d, dtype=np.int64)
@@ -51,20 +63,29 @@ def replay(costs, shape, offsets, lengths, mode, starts, use_start_cost, step_li
     for i in range(k):
         for a in range(d):
             flat[i] += offsets[i, a] * strides[a]
-    leaves = 1
-    while leaves < n:
-        leaves *= 2
+    lo = np.zeros(d, dtype=np.int64)  # a cell with lo <= coord < shape - hi has every move inside
+    hi = np.zeros(d, dtype=np.int64)
+    for i in range(k):
+        for a in range(d):
+            lo[a] = max(lo[a], -offsets[i, a])
+            hi[a] = max(hi[a], offsets[i, a])
+    leaves = 64  # the tree grows with the queue (as scikit-image's): its depth follows the front, not n
     tree = np.full(2 * leaves, np.inf)
-    ref = np.empty(leaves, dtype=np.int64)
+    ref = np.empty(n, dtype=np.int64)
     slot_of = np.full(n, -1, dtype=np.int64)
     count = 0
     cum = np.full(n, np.inf)
     tb = np.full(n, -2, dtype=np.int64)
+    pred = np.full(n + 1, -1, dtype=np.int32)
     for s in starts:
         tb[s] = -1
+        pred[s] = n
         v = costs[s] if use_start_cost else 0.0
         r = slot_of[s]
         if r < 0:  # scikit-image's push: an appended slot, or the queued cell's value overwritten
+            if count == leaves:
+                tree = _grow(tree, leaves, count)
+                leaves *= 2
             r = count
             count += 1
             ref[r] = s
@@ -99,12 +120,14 @@ def replay(costs, shape, offsets, lengths, mode, starts, use_start_cost, step_li
             if (found > 0 and not all_ends) or found == ends.size:
                 break
         rest = index
+        interior = True
         for a in range(d):
             coord[a] = rest // strides[a]
             rest -= coord[a] * strides[a]
+            interior = interior and lo[a] <= coord[a] < shape[a] - hi[a]
         for j in range(k):
             inside = True
-            for a in range(d):
+            for a in range(0 if interior else d):
                 c = coord[a] + offsets[j, a]
                 if c < 0 or c >= shape[a]:
                     inside = False
@@ -122,6 +145,9 @@ def replay(costs, shape, offsets, lengths, mode, starts, use_start_cost, step_li
                 continue
             r = slot_of[new]
             if r < 0:
+                if count == leaves:
+                    tree = _grow(tree, leaves, count)
+                    leaves *= 2
                 r = count
                 count += 1
                 ref[r] = new
@@ -131,12 +157,16 @@ def replay(costs, shape, offsets, lengths, mode, starts, use_start_cost, step_li
             tree[leaves + r] = new_cum
             _sift(tree, leaves + r)
             tb[new] = j
-    return cum, tb
+            pred[new] = index
+    for v in range(n):
+        if cum[v] == np.inf:
+            pred[v] = -1  # queued, not settled: no path (scikit-image's traceback refuses it too)
+    return cum, tb, pred
 
 
 def replay_order(costs: np.ndarray, offsets: np.ndarray, lengths: np.ndarray, mode: int, starts: np.ndarray,
                  use_start_cost: bool, step_limit: float | None, maxiter: int, ends: np.ndarray | None,
-                 all_ends: bool) -> tuple[np.ndarray, np.ndarray]:
+                 all_ends: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`replay` on an n-d cost array (flat C-order ids for ``starts`` / ``ends``).
 
     Examples
@@ -144,10 +174,10 @@ def replay_order(costs: np.ndarray, offsets: np.ndarray, lengths: np.ndarray, mo
     >>> import numpy as np
     >>> from biasedmin.mcp import make_offsets
     >>> off = make_offsets(2, False)
-    >>> cum, tb = replay_order(np.ones((2, 2)), off, np.ones(4), MCP_SUM, np.array([0]), True, None, 4, None,
+    >>> cum, tb, pred = replay_order(np.ones((2, 2)), off, np.ones(4), MCP_SUM, np.array([0]), True, None, 4, None,
     ...                        True)
-    >>> cum.tolist(), tb.tolist()
-    ([1.0, 2.0, 2.0, 3.0], [-1, 2, 3, 3])
+    >>> cum.tolist(), tb.tolist(), pred.tolist()
+    ([1.0, 2.0, 2.0, 3.0], [-1, 2, 3, 3], [4, 0, 0, 1, -1])
     """
     return replay(np.ascontiguousarray(costs, dtype=np.float64).ravel(), np.array(costs.shape, dtype=np.int64),
                   np.ascontiguousarray(offsets, dtype=np.int64), np.asarray(lengths, dtype=np.float64), int(mode),
