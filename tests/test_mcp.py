@@ -136,6 +136,7 @@ def test_spath_shortest_path_matches_scikit_image(ndim, reach, data):
     want_path, want_cost = skg.shortest_path(arr, reach=reach, axis=axis)
     assert_allclose(cost, want_cost, rtol=1e-12, atol=1e-12)
     assert np.shape(path) == np.shape(want_path)
+    np.testing.assert_array_equal(path, want_path)  # the same path, ties included
     cells, _ = ours.shortest_path(arr, reach=reach, axis=axis, output_indexlist=True)
     ax = axis % ndim
     assert [c[ax] for c in cells] == list(range(arr.shape[ax]))

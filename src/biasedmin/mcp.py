@@ -255,18 +255,18 @@ def shortest_path(arr: Any, reach: int = 1, axis: int = -1, output_indexlist: bo
     if not -a.ndim <= axis < a.ndim:
         raise ParameterError(f"axis {axis} is out of range for an array of {a.ndim} dimensions")
     axis %= a.ndim
-    side = [np.arange(-int(reach), int(reach) + 1)] * (a.ndim - 1)
-    others = np.stack(np.meshgrid(*side, indexing="ij"), axis=-1).reshape(-1, a.ndim - 1)
+    # scikit-image's orders (first axis fastest) for the moves, starts and ends: on ties its heap order, which
+    # find_costs replays, and its pick of the first end reached decide the path
+    others = _fortran_order((2 * int(reach) + 1,) * (a.ndim - 1)) - int(reach)
     offsets = np.insert(others, axis, 1, axis=1)
-    plane = [np.arange(n) for k, n in enumerate(a.shape) if k != axis]
-    cells = np.stack(np.meshgrid(*plane, indexing="ij"), axis=-1).reshape(-1, a.ndim - 1)
+    cells = _fortran_order(tuple(n for k, n in enumerate(a.shape) if k != axis))
     starts, ends = np.insert(cells, axis, 0, axis=1), np.insert(cells, axis, a.shape[axis] - 1, axis=1)
     m = MCP_Diff(a, offsets=offsets)
-    costs, _ = m.find_costs(starts)
+    costs, _ = m.find_costs(starts, ends, find_all_ends=False)
     end_costs = costs[tuple(ends.T)]
     if not np.isfinite(end_costs).any():
         raise DestinationError(f"no path crosses the array along axis {axis}")
-    end = tuple(int(i) for i in ends[int(np.argmin(end_costs))])
+    end = tuple(int(i) for i in ends[int(np.flatnonzero(np.isfinite(end_costs))[0])])
     path = m.traceback(end)
     if not output_indexlist:
         path = np.squeeze(np.delete(np.array(path), axis, axis=1))
@@ -286,6 +286,12 @@ def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connec
     m = (MCP_Geometric if geometric else MCP)(array, fully_connected=fully_connected)
     costs, _ = m.find_costs([start], [end])
     return m.traceback(end), float(costs[tuple(end)])
+
+
+def _fortran_order(shape: tuple[int, ...]) -> np.ndarray:
+    """Every index of ``shape``, the first axis varying fastest (one row per index; one empty row for ())."""
+    rows = [t[::-1] for t in itertools.product(*[range(n) for n in reversed(shape)])]
+    return np.array(rows, dtype=np.int64).reshape(len(rows), len(shape))
 
 
 def _cost_array(costs: Any) -> np.ndarray:
