@@ -21,7 +21,7 @@ SOURCE = Path(os.environ.get("BIASEDMIN_SKIMAGE", "/work/.mirror/scikit-image+sc
 TIES: set[str] = set()  # no failure allowed (session 11: the heap-order replay passes test_max_costs)
 
 
-def test_skimage_suite_passes_but_for_ties():
+def test_skimage_suite_passes_all():
     if not SOURCE.exists():
         pytest.skip(f"no scikit-image checkout at {SOURCE} (set BIASEDMIN_SKIMAGE)")
     pytest.importorskip("skimage", reason="scikit-image's testing helpers are needed")
