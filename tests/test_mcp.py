@@ -69,10 +69,10 @@ def test_ends_and_step_limits_match_scikit_image(case, geometric, max_step, data
     ends = [tuple(int(i) for i in np.unravel_index(k, costs.shape))
             for k in data.draw(st.lists(st.integers(0, costs.size - 1), min_size=1, max_size=3))]
     mine, theirs = _pair(geometric)
-    got, _ = mine(costs).find_costs(starts, ends, max_step_cost=max_step)
-    want, _ = theirs(costs).find_costs(starts, ends, max_step_cost=max_step)
-    for e in ends:
-        assert_allclose(got[e], want[e], rtol=1e-12, atol=1e-12)
+    got, tb = mine(costs).find_costs(starts, ends, max_step_cost=max_step)
+    want, tb_ref = theirs(costs).find_costs(starts, ends, max_step_cost=max_step)
+    np.testing.assert_array_equal(got, want)  # the whole arrays: scikit-image stops at the last end
+    np.testing.assert_array_equal(tb, tb_ref)
 
 
 @settings(max_examples=60, deadline=None)
@@ -83,9 +83,10 @@ def test_route_through_array_matches_scikit_image(case, geometric, fully):
     ends = np.argwhere(np.isfinite(reach))
     end = tuple(int(i) for i in ends[-1])
     path, cost = ours.route_through_array(costs, starts[0], end, fully_connected=fully, geometric=geometric)
-    _, want = skg.route_through_array(costs, starts[0], end, fully_connected=fully, geometric=geometric)
+    want_path, want = skg.route_through_array(costs, starts[0], end, fully_connected=fully, geometric=geometric)
     assert_allclose(cost, want, rtol=1e-12, atol=1e-12)
     assert path[0] == starts[0] and path[-1] == end
+    assert path == [tuple(int(i) for i in p) for p in want_path]  # the same path, ties included
 
 
 def test_sampling_scales_geometric_moves():
