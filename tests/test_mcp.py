@@ -44,9 +44,10 @@ def test_cumulative_costs_match_scikit_image(case, geometric, fully):
     got, tb = m.find_costs(starts)
     want, tb_ref = s.find_costs(starts)
     assert got.shape == want.shape and got.dtype == want.dtype
-    assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(got, want)  # bit for bit: the same sums in the same order
     tb_ref = np.asarray(tb_ref)
     assert tb.dtype == tb_ref.dtype
+    np.testing.assert_array_equal(tb, tb_ref)
     assert np.array_equal(tb == -2, tb_ref == -2) and np.array_equal(tb == -1, tb_ref == -1)
     assert np.array_equal(np.asarray(m.offsets), np.asarray(s.offsets))
     for end in map(tuple, np.argwhere(np.isfinite(got))):
