@@ -13,10 +13,11 @@ and biasedmin's (the compiled replay of scikit-image's search, ``engines/numba/m
 costs and the traceback arrays are asserted *equal* (bit for bit) before any time is printed. numba compile
 time is kept out (one untimed warm-up). Prints the load average with the numbers.
 
-Session 11 (load ~1.4, 2 cores shared), 1024^2: skimage 0.44 s (float) / 0.41 s (integer); the replay alone
-0.38 / 0.36 s. The alternative first built at commit 9f740a0 (the BMC solve on the graph of moves, a tie check,
-the replay only on ties) took 1.90 / 1.18 s in ``find_costs`` (graph construction 0.8 s of it; BMC solve and
-traceback 1.12 s, tie check 0.06 s), so ``find_costs`` always replays.
+Session 11 (load 1.4, 2 cores shared), 1024^2, float / integer map: skimage 0.37 / 0.34 s, biasedmin
+0.27 / 0.24 s (1.4x). The alternative first built at commit 9f740a0 (the BMC solve on the graph of moves, a tie
+check, the replay only on ties) took 1.90 / 1.18 s in ``find_costs`` against skimage's 0.44 / 0.41 s in that
+run (graph construction 0.8 s; BMC solve and traceback 1.12 s; tie check 0.06 s; the replay, before its tree
+grew with the queue, 0.38 s), so ``find_costs`` always replays.
 """
 
 from __future__ import annotations
