@@ -1,4 +1,4 @@
-"""scikit-image-compatible minimum-cost paths through n-d cost arrays, answered by biased min-consensus.
+"""scikit-image-compatible minimum-cost paths through n-d cost arrays, with scikit-image's answers exactly.
 
 Drop-ins for ``skimage.graph.MCP``, ``MCP_Geometric`` and ``route_through_array`` with scikit-image's
 signatures and conventions:
@@ -11,12 +11,14 @@ signatures and conventions:
   (``make_offsets``), and moves may cut corners, as in scikit-image;
 - ``find_costs`` returns the cumulative costs (inf where not reached) and the traceback array: the index into
   ``offsets`` of the move into each cell (int16; -1 at a start, -2 where nothing arrived).
-  Where several cheapest moves reach a cell, the traceback keeps scikit-image's rule: the move from the
-  predecessor its Dijkstra settles first, i.e. of least cumulative cost; ties between predecessors of equal
-  cumulative cost (scikit-image: its heap's slot order) go to the first move in ``offsets``.
 
-The array becomes a directed graph once per object (the move costs are the hook method ``_travel_cost``, which
-``MCP_Geometric`` overrides); every ``find_costs`` is one exact event-triggered BMC solve from all starts.
+Where several cheapest moves reach a cell, scikit-image keeps the move from the predecessor its Dijkstra pops
+first, and among predecessors of equal cumulative cost (integer costs make many) that is its heap's slot
+order. So ``find_costs`` runs a compiled replay of scikit-image's search and heap
+(:mod:`biasedmin.engines.numba.mcp_order`): the cumulative costs and traceback arrays are scikit-image's bit
+for bit, ``ends`` / ``max_coverage`` cut-offs included. (Session 11 measured the alternative, the exact BMC
+solve on the graph of moves plus a tie check, at 3x the replay's time on 1024^2 maps:
+``benchmarks/bench_mcp_ties.py``; the grid solvers ``biasedmin.solve`` are the fast path for cost maps.)
 Unlike scikit-image, a start on an impassable cell is refused (scikit-image returns meaningless costs).
 
 Examples
@@ -38,9 +40,9 @@ from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
-from ._trees import NO_PREDECESSOR, FromSources
+from ._trees import NO_PREDECESSOR
+from .engines.numba.mcp_order import MCP_ABSDIFF, MCP_GEOMETRIC, MCP_SUM, replay_order
 from .errors import DestinationError, MapFormatError, ParameterError
 
 __all__ = ["MCP", "MCP_Geometric", "MCP_Diff", "route_through_array", "shortest_path", "make_offsets"]
@@ -91,6 +93,9 @@ class MCP:
     (np.float64(9.0), [(0, 0), (0, 1), (1, 2), (2, 2)])
     """
 
+    _mode = MCP_SUM  # the travel cost, for the compiled replay of scikit-image's search order
+    _use_start_cost = True
+
     def __init__(self, costs: Any, offsets: Iterable | None = None, fully_connected: bool = True,
                  sampling: Any = None) -> None:
         self.costs = _cost_array(costs)
@@ -98,50 +103,7 @@ class MCP:
         self.offsets = _offsets(offsets, d, fully_connected)
         self.sampling = _sampling(sampling, d)
         self.passable = np.isfinite(self.costs) & (self.costs >= 0)
-        self._u, self._v, self._w, self._k = self._moves()
         self._pred: np.ndarray | None = None
-
-    # ------------------------------------------------------------------ the graph of moves
-    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
-        """Cost of the moves a -> b (flat ids) by ``offset``: the cost of the cell entered."""
-        return self.costs.ravel()[b]
-
-    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
-        """Cumulative cost at each start: its own cost (the start cell is part of the path)."""
-        return self.costs.ravel()[starts]
-
-    def _moves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        shape = self.costs.shape
-        us, vs, ws, ks = [], [], [], []
-        for k, off in enumerate(self.offsets):
-            if any(abs(int(o)) >= n for o, n in zip(off, shape, strict=True)):
-                continue  # a move longer than the array: never inside it
-            src = tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(off, shape, strict=True))
-            dst = tuple(slice(max(0, o), s - max(0, -o)) for o, s in zip(off, shape, strict=True))
-            ids = np.arange(self.costs.size).reshape(shape)
-            a, b = ids[src].ravel(), ids[dst].ravel()
-            ok = self.passable.ravel()[a] & self.passable.ravel()[b]
-            a, b = a[ok], b[ok]
-            us.append(a)
-            vs.append(b)
-            ws.append(np.asarray(self._travel_cost(a, b, off), dtype=np.float64))
-            ks.append(np.full(a.size, k, dtype=np.int64))
-        return _cat(us, np.int64), _cat(vs, np.int64), _cat(ws, np.float64), _cat(ks, np.int64)
-
-    def _graph(self, starts: np.ndarray, max_step_cost: float | None) -> tuple[FromSources, np.ndarray, np.ndarray]:
-        """The moves (into cells costing at most ``max_step_cost``) plus a virtual node n -> each start, and
-        the index into ``offsets`` of each stored edge (-1 on the virtual node's)."""
-        n = self.costs.size
-        keep = slice(None) if max_step_cost is None else self.costs.ravel()[self._v] <= max_step_cost
-        u = np.concatenate([self._u[keep], np.full(starts.size, n)])
-        v = np.concatenate([self._v[keep], starts])
-        w = np.concatenate([self._w[keep], self._start_cost(starts)])
-        k = np.concatenate([self._k[keep], np.full(starts.size, -1)])
-        order = np.lexsort((v, u))
-        indptr = np.zeros(n + 2, dtype=np.int64)
-        np.cumsum(np.bincount(u, minlength=n + 1), out=indptr[1:])
-        A = sp.csr_array((w[order], v[order].astype(np.int32), indptr), shape=(n + 1, n + 1))
-        return FromSources(A, directed=True), np.array([n]), k[order]
 
     # ------------------------------------------------------------------ the scikit-image interface
     def find_costs(self, starts: Iterable, ends: Iterable | None = None, find_all_ends: bool = True,
@@ -153,13 +115,13 @@ class MCP:
         ----------
         starts : iterable of n-d indices
         ends : iterable of n-d indices, optional
-            Costs are reported up to the most expensive end (``find_all_ends``) or the cheapest one;
-            cells costlier than that are inf, as scikit-image leaves the cells it did not evaluate.
+            The search stops once it settles the last end (``find_all_ends``) or the first one; the cells it
+            did not settle are inf, and those it had queued keep their move, as in scikit-image.
         find_all_ends : bool
         max_coverage : float
-            Fraction of the passable cells reported (the cheapest ones), in (0, 1].
+            In (0, 1]: the search settles at most ``int(max_coverage * costs.size)`` cells (scikit-image's cap).
         max_cumulative_cost : float, optional
-            Cells of a higher cumulative cost are inf.
+            Deprecated and without effect, as in scikit-image 0.26 (a FutureWarning).
         max_cost, max_step_cost : float, optional
             A cell costing more than this is a barrier: never entered (scikit-image's rule;
             ``max_cost`` is its older name).
@@ -179,38 +141,20 @@ class MCP:
         step = _positive_or_none(max_step_cost if max_step_cost is not None else max_cost, "max_step_cost")
         if not 0 < float(max_coverage) <= 1:
             raise ParameterError(f"max_coverage must be in (0, 1], got {max_coverage!r}")
-        solver, root, moves = self._graph(start_ids, step)
-        d = solver.distances(root)
-        limit = _positive_or_none(max_cumulative_cost, "max_cumulative_cost")
-        if ends is not None:
-            end_costs = d[self._cells(ends, "end")]
-            reach = end_costs[np.isfinite(end_costs)]
-            if reach.size:
-                cap = reach.max() if find_all_ends else reach.min()
-                limit = cap if limit is None else min(limit, cap)
-        if max_coverage < 1:
-            finite = np.sort(d[:-1][np.isfinite(d[:-1])])
-            if finite.size:
-                keep = max(1, int(np.ceil(max_coverage * self.passable.sum())))
-                cap = finite[min(keep, finite.size) - 1]
-                limit = cap if limit is None else min(limit, cap)
-        if limit is not None:
-            d[d > limit] = np.inf
-        self._pred = _first_settled(solver, d, root, moves)
-        return d[:-1].reshape(self.costs.shape), self._traceback_array(self._pred)
-
-    def _traceback_array(self, pred: np.ndarray) -> np.ndarray:
-        n = self.costs.size
+        # scikit-image's search, its heap's order on ties included (engines/numba/mcp_order.py); it beat the
+        # BMC solve on the graph of moves plus a tie check at 1024^2 (benchmarks/bench_mcp_ties.py)
+        end_ids = None if ends is None else self._cells(ends, "end")
+        cum, tb, pred = replay_order(self.costs, self.offsets, self._lengths(), self._mode, start_ids,
+                                     self._use_start_cost, step, int(max_coverage * self.costs.size), end_ids,
+                                     find_all_ends)
+        pred[pred < 0] = NO_PREDECESSOR
+        self._pred = pred  # n (the virtual node) at a start, as traceback() expects
         dtype = np.int16 if len(self.offsets) < 2**15 else np.intp  # scikit-image's int16, while it fits
-        tb = np.full(n, UNREACHED, dtype=dtype)
-        tb[pred[:n] == n] = START  # a start's predecessor is the virtual node
-        moved = np.flatnonzero((pred[:n] >= 0) & (pred[:n] < n))
-        if moved.size:
-            a = np.stack(np.unravel_index(pred[moved], self.costs.shape), axis=1)
-            b = np.stack(np.unravel_index(moved, self.costs.shape), axis=1)
-            lookup = {tuple(o): k for k, o in enumerate(self.offsets.tolist())}
-            tb[moved] = [lookup[tuple(o)] for o in (b - a).tolist()]
-        return tb.reshape(self.costs.shape)
+        return cum.reshape(self.costs.shape), tb.astype(dtype).reshape(self.costs.shape)
+
+    def _lengths(self) -> np.ndarray:
+        """The length of each move (scaled per axis by ``sampling``), as scikit-image computes it."""
+        return np.sqrt(np.sum((self.sampling * self.offsets) ** 2, axis=1))
 
     def _reset(self) -> None:
         """Forget the last :meth:`find_costs` (scikit-image's method; ``find_costs`` starts afresh anyway)."""
@@ -264,12 +208,8 @@ class MCP_Geometric(MCP):  # noqa: N801  (scikit-image's name)
     2.828427
     """
 
-    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
-        c = self.costs.ravel()
-        return float(np.sqrt(np.sum((offset * self.sampling) ** 2))) * (c[a] + c[b]) / 2
+    _mode, _use_start_cost = MCP_GEOMETRIC, False
 
-    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
-        return np.zeros(starts.size)
 
 
 class MCP_Diff(MCP):  # noqa: N801  (scikit-image's name)
@@ -284,12 +224,8 @@ class MCP_Diff(MCP):  # noqa: N801  (scikit-image's name)
     [[0.0, 3.0, 5.0]]
     """
 
-    def _travel_cost(self, a: np.ndarray, b: np.ndarray, offset: np.ndarray) -> np.ndarray:
-        c = self.costs.ravel()
-        return np.abs(c[b] - c[a])
+    _mode, _use_start_cost = MCP_ABSDIFF, False
 
-    def _start_cost(self, starts: np.ndarray) -> np.ndarray:
-        return np.zeros(starts.size)
 
 
 def shortest_path(arr: Any, reach: int = 1, axis: int = -1, output_indexlist: bool = False) -> tuple[Any, float]:
@@ -319,18 +255,18 @@ def shortest_path(arr: Any, reach: int = 1, axis: int = -1, output_indexlist: bo
     if not -a.ndim <= axis < a.ndim:
         raise ParameterError(f"axis {axis} is out of range for an array of {a.ndim} dimensions")
     axis %= a.ndim
-    side = [np.arange(-int(reach), int(reach) + 1)] * (a.ndim - 1)
-    others = np.stack(np.meshgrid(*side, indexing="ij"), axis=-1).reshape(-1, a.ndim - 1)
+    # scikit-image's orders (first axis fastest) for the moves, starts and ends: on ties its heap order, which
+    # find_costs replays, and its pick of the first end reached decide the path
+    others = _fortran_order((2 * int(reach) + 1,) * (a.ndim - 1)) - int(reach)
     offsets = np.insert(others, axis, 1, axis=1)
-    plane = [np.arange(n) for k, n in enumerate(a.shape) if k != axis]
-    cells = np.stack(np.meshgrid(*plane, indexing="ij"), axis=-1).reshape(-1, a.ndim - 1)
+    cells = _fortran_order(tuple(n for k, n in enumerate(a.shape) if k != axis))
     starts, ends = np.insert(cells, axis, 0, axis=1), np.insert(cells, axis, a.shape[axis] - 1, axis=1)
     m = MCP_Diff(a, offsets=offsets)
-    costs, _ = m.find_costs(starts)
+    costs, _ = m.find_costs(starts, ends, find_all_ends=False)
     end_costs = costs[tuple(ends.T)]
     if not np.isfinite(end_costs).any():
         raise DestinationError(f"no path crosses the array along axis {axis}")
-    end = tuple(int(i) for i in ends[int(np.argmin(end_costs))])
+    end = tuple(int(i) for i in ends[int(np.flatnonzero(np.isfinite(end_costs))[0])])
     path = m.traceback(end)
     if not output_indexlist:
         path = np.squeeze(np.delete(np.array(path), axis, axis=1))
@@ -352,39 +288,10 @@ def route_through_array(array: Any, start: Iterable, end: Iterable, fully_connec
     return m.traceback(end), float(costs[tuple(end)])
 
 
-def _first_settled(solver: FromSources, d: np.ndarray, root: np.ndarray, moves: np.ndarray) -> np.ndarray:
-    """Predecessors by scikit-image's rule: the cell's cheapest-path predecessor that its Dijkstra settles first.
-
-    scikit-image's ``find_costs`` records a cell's move when ``push_if_lower`` lowers it (strictly), so among
-    the tight predecessors (``d[a] + w == d[b]``, exactly) the first one popped wins: the one of least
-    cumulative cost ``d[a]``, and among moves out of that one cell the first in ``offsets``; a start keeps
-    its own mark unless a strictly cheaper path reaches it. Predecessors of *equal* ``d[a]`` are popped in
-    the order of their heap slots (``heap.pyx``: the leftmost slot of the least value, and a popped slot
-    takes the last one's entry), an artefact of the heap's history that no rule reproduces; there the first
-    move in ``offsets`` wins. To keep zero-cost (or absorbed) moves, where ``d[a] == d[b]``, free of cycles,
-    such a predecessor must come earlier in the breadth-first order of the tight moves (one always does).
-    Returns the predecessors (int32, the virtual node for a start, -9999 where nothing arrived).
-    """
-    order, _ = solver.bfs(d, root)
-    n1 = d.size
-    rank = np.full(n1, n1, dtype=np.int64)
-    rank[order] = np.arange(order.size)
-    rank[root] = -1
-    u, v, w = solver.rows, solver.A.indices, solver.A.data
-    du, dv = d[u], d[v]
-    ok = np.isfinite(du) & (du + w == dv) & ((du < dv) | (rank[u] < rank[v]))
-    e = np.flatnonzero(ok)
-    key = np.where(u[e] == root[0], -np.inf, du[e])  # a start's own mark first (pushed before any pop)
-    e = e[np.lexsort((moves[e], key, v[e]))]
-    first = np.ones(e.size, dtype=bool)
-    first[1:] = v[e][1:] != v[e][:-1]
-    pred = np.full(n1, NO_PREDECESSOR, dtype=np.int32)
-    pred[v[e][first]] = u[e][first]
-    return pred
-
-
-def _cat(parts: list, dtype: Any) -> np.ndarray:
-    return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+def _fortran_order(shape: tuple[int, ...]) -> np.ndarray:
+    """Every index of ``shape``, the first axis varying fastest (one row per index; one empty row for ())."""
+    rows = [t[::-1] for t in itertools.product(*[range(n) for n in reversed(shape)])]
+    return np.array(rows, dtype=np.int64).reshape(len(rows), len(shape))
 
 
 def _cost_array(costs: Any) -> np.ndarray:
