@@ -139,6 +139,12 @@ def _costs_voxels_batches() -> None:
     for model, goal, src in _models():
         solve_many(model, [goal], sources=[src])
         solve_many(model, [goal], sources=[src], paths=True)
+    from . import mcp  # the scikit-image drop-in's own search (its queue order), 2-D and 3-D
+
+    for shape in ((4, 5), (3, 4, 5)):
+        m = mcp.MCP_Geometric(np.ones(shape))
+        m.find_costs([(0,) * len(shape)])
+        m.traceback(tuple(k - 1 for k in shape))
 
 
 #: What ``biasedmin compile`` runs: small problems through every public entry point, so that each kernel is
@@ -148,7 +154,7 @@ WORKLOADS: list[tuple[str, Callable[[], None]]] = [
     ("solve: synchronous and asynchronous rounds", _solve(("synchronous", "asynchronous"))),
     ("solve: continuous", _solve(("continuous",))),
     ("solve: float32 states, parallel striped kernel", _solve_special),
-    ("solve: cost maps, 3-D grids, batches (solve_many)", _costs_voxels_batches),
+    ("solve: cost maps, 3-D grids, batches (solve_many), biasedmin.mcp", _costs_voxels_batches),
     ("simulate: dp45, rk4, euler", _simulate_all),
     ("mazes: the paper maze", _maze_all),
     ("cover: paper and smooth (the demo's)", _cover_demo),
