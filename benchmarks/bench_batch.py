@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 import biasedmin as bm
+from benchmarks._timing import best
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai"
 OUT = Path(__file__).resolve().parent / "results"
@@ -55,13 +56,6 @@ def problems(name: str, n: int, data: Path):
     return grid, [p.goal for p in probs], [p.start for p in probs], probs
 
 
-def best(fn, repeat: int):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
 
 
 def _warm(grid, goals, starts, **kw) -> None:

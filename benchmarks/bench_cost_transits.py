@@ -36,6 +36,7 @@ import numpy as np
 from scipy import ndimage
 
 import biasedmin as bm
+from benchmarks._timing import best
 from biasedmin.coverage.metrics import PlanTime
 from biasedmin.coverage.transits import follow_costs, path_move_costs, transit_legs
 
@@ -98,14 +99,6 @@ def clearance(clear: np.ndarray, path: np.ndarray, legs: np.ndarray) -> np.ndarr
     return np.array([clear[path[a + 1:b]].min() for a, b in legs.tolist()])
 
 
-def best(fn, repeat: int) -> tuple[float, object]:
-    """The least wall time of ``repeat`` calls, and the last answer."""
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
 
 
 def row(name: str, grid: bm.GridMap, free: np.ndarray, policy: str, repeat: int) -> None:
