@@ -66,6 +66,23 @@ def csr_event(x, leaders_idx, indptr, indices, weights):
 
 
 @njit(cache=True, nogil=True)
+def heap_of_sources(x, sources):
+    """A float64-keyed indexed heap (pos, keys, nodes, size) over ``x.shape[0]`` nodes holding each source at
+    its state ``x[s]`` (a source given twice is queued once): the start of :func:`event_relax` and
+    :func:`csr_expand`."""
+    n = x.shape[0]
+    pos = np.full(n, NEVER, dtype=np.uint32)
+    hk = np.empty(max(n, 1), dtype=np.float64)
+    hv = np.empty(max(n, 1), dtype=np.uint32)
+    size = np.uint64(0)
+    for s in sources:
+        if pos[s] == NEVER:
+            heap_up(hk, hv, pos, size, np.float64(x[s]), np.uint32(s))
+            size += np.uint64(1)
+    return pos, hk, hv, size
+
+
+@njit(cache=True, nogil=True)
 def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, costs, limit=np.inf):
     """Event-triggered BMC on a kernel topology: a node re-evaluates its min only when a neighbour's state
     changed, smallest first, so the result is the exact equilibrium. Returns the number of updates.
@@ -78,16 +95,8 @@ def event_relax(x, leaders_idx, is_grid, indptr, indices, weights, moves, offs, 
     ``limit``: the search stops at the first state popped above it (scipy's ``limit``, networkx's ``cutoff``):
     every state <= ``limit`` is then exact; the caller turns the others (still tentative) into inf.
     """
-    n = x.shape[0]
-    pos = np.full(n, NEVER, dtype=np.uint32)
-    hk = np.empty(max(n, 1), dtype=np.float64)
-    hv = np.empty(max(n, 1), dtype=np.uint32)
+    pos, hk, hv, size = heap_of_sources(x, leaders_idx)
     one = np.uint64(1)
-    size = np.uint64(0)
-    for s in leaders_idx:
-        if pos[s] == NEVER:  # a source given twice is queued once
-            heap_up(hk, hv, pos, size, np.float64(x[s]), np.uint32(s))
-            size += one
     updates = 0
     while size > 0:
         j = np.uint64(hv[0])
@@ -129,16 +138,7 @@ def csr_expand(x, pred, order, sources, indptr, indices, weights, limit, want_pr
     "nearest first" without a sort). ``want_pred`` False leaves ``pred`` alone (it may then be a 1-entry
     dummy): on a big graph its random writes cost a cache miss per update. Returns the number settled.
     """
-    n = x.shape[0]
-    pos = np.full(n, NEVER, dtype=np.uint32)
-    hk = np.empty(max(n, 1), dtype=np.float64)
-    hv = np.empty(max(n, 1), dtype=np.uint32)
-    one = np.uint64(1)
-    size = np.uint64(0)
-    for s in sources:
-        if pos[s] == NEVER:  # a source given twice is queued once
-            heap_up(hk, hv, pos, size, x[s], np.uint32(s))
-            size += one
+    pos, hk, hv, size = heap_of_sources(x, sources)
     return heap_expand(x, pred, order, 0, (pos, hk, hv), size, indptr, indices, weights, limit, want_pred)
 
 
