@@ -6,7 +6,7 @@
 Peers, on the same problems (sampled evenly from each ``.scen``, so short and long ones): ``loop``
 (``bm.solve(grid, goal).distance(start)`` per problem: every field whole), ``one process``
 (``bm.solve_many(..., backend="numba")``: sequential, timed while no cluster runs), ``daskN``
-(``backend="dask"`` on the cluster ``solve_many`` starts for itself, :func:`~biasedmin.engines.dask.batch.
+(``backend="dask"`` on the cluster ``solve_many`` starts for itself, :func:`~biasedmin.engines.dask.cluster.
 local_cluster`: N single-threaded worker processes, Dask's profiler off) and ``dask2_default`` (a plain
 LocalCluster with Dask's default settings, full run or ``--default-cluster``). One cluster runs at a time,
 and each is warmed first by a batch of 32 problems spread over the scenario, so that every worker has loaded
@@ -140,7 +140,7 @@ def run_dask(row: dict, label: str, client, args) -> None:
 def _cluster(label: str, workers: int):
     from distributed import LocalCluster
 
-    from biasedmin.engines.dask.batch import local_cluster
+    from biasedmin.engines.dask.cluster import local_cluster
 
     if label.endswith("default"):  # a plain LocalCluster, Dask's own settings
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")

@@ -309,7 +309,7 @@ def _solve_dask(model, goals, method: str, address: str):
                              "is not available there: use --method event, or drop --dask")
     cluster = None
     if address == "local":
-        from .engines.dask.batch import local_cluster
+        from .engines.dask.cluster import local_cluster
 
         cluster = local_cluster()
         client = Client(cluster)
@@ -867,7 +867,7 @@ def scen(
         if dask.isdigit() or dask == "local":
             if dask.isdigit() and int(dask) < 1:
                 raise ParameterError(f"--dask N needs N >= 1 workers, got {dask}")
-            from .engines.dask.batch import local_cluster
+            from .engines.dask.cluster import local_cluster
 
             cluster = local_cluster(int(dask) if dask.isdigit() else None)
             client = Client(cluster)

@@ -123,7 +123,7 @@ def solve_many(
     backend_options : mapping, optional
         Options of the engine (``dask``: ``client``, an existing Client or scheduler address; without one a
         LocalCluster is started for the call, with Dask's profiler off: see
-        :data:`~biasedmin.engines.dask.batch.QUIET_CLUSTER`).
+        :data:`~biasedmin.engines.dask.cluster.QUIET_CLUSTER`).
     progress : callable, optional
         Called as ``progress(done, total)`` as problems finish (by chunk on Dask).
     paths : bool

@@ -14,8 +14,9 @@ whole fields reuse their arrays (:class:`~biasedmin.engines.numba.batch.GridFiel
 because a nanny's ``MALLOC_TRIM_THRESHOLD_`` makes every fresh full-map array page-fault. A cluster also
 spends CPU of its own, idle or not, which competes with the tasks for the cores: the workers' statistical
 profiler and every server's event-loop watchdog and system monitor. On 2 cores an idle 2-worker LocalCluster
-used 13 % of a core in all; with :data:`QUIET_CLUSTER` 1.4 %. The cluster ``solve_many`` starts for itself
-(no ``client``) is started with it; :func:`local_cluster` starts one for callers who keep it.
+used 13 % of a core in all; with :data:`.cluster.QUIET_CLUSTER` 1.4 %. The cluster ``solve_many`` starts
+for itself (no ``client``) is started with it; :func:`.cluster.local_cluster` starts one for callers who keep
+it.
 """
 
 from __future__ import annotations
@@ -30,12 +31,6 @@ import numpy as np
 
 from ...graph import Graph
 from ..base import BatchResult
-
-#: Dask settings for a cluster of compute-bound numba tasks: no statistical profiler in the workers (it samples
-#: every thread every 10 ms), the event-loop watchdog and the system monitor at 1 s and 5 s instead of 20 ms
-#: and 0.5 s. Only the dashboard's profile page and early warnings of a blocked event loop are lost.
-QUIET_CLUSTER = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
-                 "distributed.admin.system-monitor.interval": "5s"}
 
 #: Models up to this size stay on the workers after a call, for the next call with the same client (a bigger
 #: one is scattered again: its solves dwarf the transfer, and the workers' memory is not held for it).
@@ -53,29 +48,6 @@ _SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 #: (measured: the two workers' task CPU within 1-3 %); more chunks give finer progress and a quicker stop.
 CHUNKS_PER_WORKER = 4
 CHUNK_PROBLEMS = 2000
-
-
-def local_cluster(n_workers: int | None = None, **options: Any) -> Any:
-    """A LocalCluster of single-threaded worker processes with :data:`QUIET_CLUSTER`, for batches.
-
-    Examples
-    --------
-    >>> import biasedmin as bm, numpy as np
-    >>> from distributed import Client
-    >>> from biasedmin.engines.dask.batch import local_cluster
-    >>> grid = bm.GridMap(np.ones((8, 8), bool))
-    >>> with local_cluster(1) as cluster, Client(cluster) as client:
-    ...     res = bm.solve_many(grid, [(0, 0), (7, 7)], sources=[(7, 0), (1, 7)], backend="dask",
-    ...                         backend_options={"client": client})
-    >>> res.lengths.tolist()
-    [7.0, 6.0]
-    """
-    import dask
-    from distributed import LocalCluster
-
-    kw = {"threads_per_worker": 1, "processes": True, "dashboard_address": ":0", **options}
-    with dask.config.set(QUIET_CLUSTER):  # read when the servers start: nannies pass it to their workers
-        return LocalCluster(n_workers=n_workers, **kw)
 
 
 def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, *, paths: bool,

@@ -58,7 +58,7 @@ class _ClientScope:
 
         self.owned = None
         if client is None:
-            from .batch import local_cluster
+            from .cluster import local_cluster
 
             self.owned = local_cluster()  # single-threaded worker processes, Dask's idle housekeeping turned down
             self.client = Client(self.owned)
@@ -349,16 +349,11 @@ class DaskEngine(Engine):
               paths: bool = False, progress: Callable[[int], None] | None = None) -> BatchResult:
         """Independent problems spread over the workers (:mod:`.batch`: the model scattered once, chunks of
         problems solved by the numba kernels); the client as for :meth:`solve_field`, a cluster started for
-        the call with :data:`.batch.QUIET_CLUSTER`."""
-        from contextlib import nullcontext
-
-        import dask
-
-        from .batch import QUIET_CLUSTER, solve_batch
+        the call by :func:`.cluster.local_cluster`."""
+        from .batch import solve_batch
 
         self.check("batch", model, "event")
-        with dask.config.set(QUIET_CLUSTER) if self.client is None else nullcontext():  # a cluster of its own
-            scope = _ClientScope(self.client)
+        scope = _ClientScope(self.client)
         try:
             return solve_batch(scope.client, model, leaders, sources, paths=paths, progress=progress)
         finally:
