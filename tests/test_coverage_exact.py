@@ -232,3 +232,73 @@ def test_room_cuts_on_bit_masks_equal_the_scan(seed):
     u_mask = sum(1 << i for i, c in enumerate(cells) if uncov[c] > 0 and onst[c] == 0)
     got = K._room_pieces_bits(u_mask, loc[v], nbm, cr - cr.min(), cc - cc.min(), m)
     assert tuple(got) == tuple(want)
+
+
+def test_walk_memo_answers_as_the_search_and_keys_every_input():
+    """The memo of exact walks (``room_walks_memo``) against ``room_walks`` itself: a repeat is answered from
+    the memo (a hit) with the same walks and nodes charged; another entry cell, another heading, one more
+    covered cell or a tighter node budget is searched afresh and equals the search."""
+    from biasedmin.coverage.incremental import walk_memo
+
+    room = np.ones((4, 5), bool)
+    (n_c, _, _, walks, lens, _, used), free, s, cols = kernel(room, (0, 0), 2, 2)
+    moves = np.ascontiguousarray(bm.GridMap(free, connectivity=4).moves.reshape(-1))
+    offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
+    region = np.where(free.reshape(-1), 0, -1).astype(np.int64)
+    cells = np.flatnonzero(region == 0)
+    memo = walk_memo(10_000, 64)
+
+    def both(start, heading, uncov, budget):
+        args = (moves, offs, 4, region, 0, cells, uncov, free.reshape(-1), start, heading,
+                int((uncov[cells] > 0).sum()), 2, MC, budget, 0.0, np.zeros(free.size, np.int64),
+                np.zeros(free.size, np.int64), cols)
+        ref = K.room_walks(*args)
+        got = K.room_walks_memo(memo, *args)
+        assert got[0] == ref[0] and got[3] == ref[6]
+        assert np.array_equal(got[2], ref[4])  # each walk's length, then its cells (the rest of a row is unused)
+        assert all(np.array_equal(got[1][e, :n], ref[3][e, :n]) for e, n in enumerate(ref[4]))
+        return int(memo[3 + memo[1]])
+
+    uncov = free.reshape(-1).astype(np.int64)
+    uncov[s] = 0
+    assert both(s, 2, uncov, 10**7) == 0
+    assert both(s, 2, uncov, 10**7) == 1  # the same search: answered by the memo
+    assert both(s, 2, uncov, used + 1) == 2  # a budget it did not need: the same search
+    assert both(s, 1, uncov, 10**7) == 2  # another heading
+    other = s + 1
+    u2 = uncov.copy()
+    u2[other] = 0
+    assert both(other, 1, u2, 10**7) == 2  # another entry and covered set
+    u3 = uncov.copy()
+    u3[s + cols] = 0
+    assert both(s, 2, u3, 10**7) == 2  # one more covered cell
+    assert both(s, 2, uncov, used // 2) == 2  # too tight a budget: searched, cut short like the search
+    assert both(s, 2, uncov, used // 2) == 3
+
+
+def test_walk_memo_keeps_every_plan_of_the_portfolio(monkeypatch):
+    """The whole default plan (portfolio of weightings, sink search, rank tours, splices) is the same bit for
+    bit with the memo of exact walks and without it, on maps where the memo answers most walks."""
+    from biasedmin.coverage import incremental
+
+    for grid in (bm.datasets.room_grid(3, 4, room=5, seed=0), bm.datasets.room_grid(2, 3, room=5, seed=1)):
+        start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+        seen = []
+        rooms_of = incremental.Workspace.rooms_of
+
+        def spy(self, width, seen=seen, rooms_of=rooms_of):
+            rm = rooms_of(self, width)
+            seen.append(rm.walk_memo)
+            return rm
+
+        monkeypatch.setattr(incremental.Workspace, "rooms_of", spy)
+        with_memo = bm.cover(grid, start)
+        hits = max(int(m[3 + m[1]]) if m[1] else 0 for m in seen)
+        monkeypatch.setattr(incremental.Workspace, "rooms_of", rooms_of)
+        monkeypatch.setattr(incremental, "MEMO_WORDS_PER_CELL", 0)
+        without = bm.cover(grid, start)
+        monkeypatch.undo()
+        assert hits > 10
+        assert with_memo.path == without.path and with_memo.targets == without.targets
+        assert with_memo.metrics["candidates"] == without.metrics["candidates"]
+        assert with_memo.metrics["rooms_exact"] == without.metrics["rooms_exact"]

@@ -512,7 +512,7 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
          turn_weight, rot_weight, cross_weight, cross_mask, region, n_regions, home, home_weight, full_first,
          record_targets, split_weight, window, room_ptr, room_cells, sink_ptr, sinks, plan_max, move_cost,
          w_axis, cm_axis, exit_weight, plannable, exact_max, exact_budget, exact_room_budget, exact_slack,
-         progress):
+         walk_memo, progress):
     """Plan a complete coverage path from ``start``.
 
     policy 0 (``"paper"``): follow first-argmin BMC parents to the nearest leader.
@@ -549,7 +549,8 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
     walk is followed as is (``room_choice`` = ``EXACT``) and also returned (``walk_ptr``, ``walk_cells``:
     the walk of room r is ``walk_cells[walk_ptr[r, 0]:walk_ptr[r, 1]]``, after the entry cell), so
     ``field="global"`` replays it. ``exact_budget``: search nodes for all rooms together (each room gets at
-    most ``exact_room_budget`` of them); rooms searched once it is spent keep their sweep plans.
+    most ``exact_room_budget`` of them); rooms searched once it is spent keep their sweep plans. ``walk_memo``:
+    the exact walks already searched in other plans of the map (:func:`room_walks_memo`; the same answers).
 
     ``progress[0]``: the leaders covered so far, written at each search (read by another thread).
     """
@@ -709,9 +710,9 @@ def plan(moves, offs, costs, n_dirs, W, H, start, k, coverable, uncov0, reach_ma
                     for a in range(n_seg0):
                         n_log = _cover_logged(seg0[a], covered, coverable, uncov, reach_mask, state, region,
                                               reg_left, log, n_log)
-                    n_c, c_state, c_cost, c_walk, c_len, exh, used = room_walks(
-                        moves, offs, n_dirs, region, room, room_cells[room_ptr[room]:room_ptr[room + 1]], uncov,
-                        reach_mask, target, heading2, reg_left[room], 2, move_cost,
+                    n_c, c_walk, c_len, used = room_walks_memo(
+                        walk_memo, moves, offs, n_dirs, region, room, room_cells[room_ptr[room]:room_ptr[room + 1]],
+                        uncov, reach_mask, target, heading2, reg_left[room], 2, move_cost,
                         min(exact_room_budget, exact_left), exact_slack, onst_w, mark_w, W)
                     exact_left -= used
                     _undo(covered, uncov, reach_mask, state, region, reg_left, log, n_log)
@@ -1181,3 +1182,97 @@ def room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, star
         if n2 > 0:
             return n2, st2, sc2, wk2, wl2, exh2, used
     return n_c, st, sc, wk, wl, exh, used
+
+
+# the memo of exact room walks (room_walks_memo, made by incremental.walk_memo): one int64 array, [0] the next
+# free word, [1] the number S of hash slots, [2 : 2 + S] the slots (entry offset + 1, 0 empty), [2 + S] the
+# slots in use, [3 + S] the searches answered from the memo, then the entries:
+# room, start, heading, n_left, n_sig, budget, used, exhausted, n_cand, L, signature, walk lengths, walks (n_cand x L)
+_MEMO_HEAD = 10
+
+
+@njit(cache=True)
+def _walk_signature(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, sig):
+    """What :func:`room_walks` reads of the coverage state, as 0/1 flags in ``sig``: each room cell uncovered,
+    then each move out of the room (in cell and move order) leading to an uncovered reachable cell. Returns
+    the number of flags."""
+    n = 0
+    for i in range(cells.shape[0]):
+        sig[n] = 1 if uncov[cells[i]] > 0 else 0
+        n += 1
+    for i in range(cells.shape[0]):
+        u = cells[i]
+        b = moves[u]
+        for kk in range(n_dirs):
+            if (b >> kk) & 1:
+                w = u + offs[kk]
+                if region[w] != room:
+                    sig[n] = 1 if (reach_mask[w] and uncov[w] > 0) else 0
+                    n += 1
+    return n
+
+
+@njit(cache=True)
+def room_walks_memo(memo, moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start, heading, n_left,
+                    max_rev, move_cost, budget, slack, onst, mark, W):
+    """:func:`room_walks` (its candidates ``n_cand``, ``walks``, ``walk_len`` and the nodes used), remembered in
+    ``memo`` across the plans of one map (the portfolio's weightings and sinks, the splices' completions enter
+    the same rooms from the same doors again). A walk depends only on the room, its entry cell and heading,
+    ``n_left`` and the flags of :func:`_walk_signature`, all compared in full on a hit, and on the node
+    ``budget``: a remembered search is reused for the same budget, or for any budget above the nodes it used if
+    it was not cut short by its own (then the search runs the same way). So the answers, and the nodes charged
+    to the caller's budget, are those of :func:`room_walks` itself. ``memo`` with no slots (``memo[1] == 0``):
+    no memo. The memo never grows: when its words or half its slots are used, new searches are not kept."""
+    m = cells.shape[0]
+    sig = np.empty(m * (1 + n_dirs) + 1, dtype=np.int64)
+    n_sig = _walk_signature(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, sig)
+    n_slots = memo[1]
+    slot = -1
+    if n_slots > 0:
+        h = np.int64(1469598103934665603)
+        for v in (room, start, heading, n_left):
+            h = (h ^ v) * np.int64(1099511628211)
+        for i in range(n_sig):
+            h = (h ^ sig[i]) * np.int64(1099511628211)
+        slot = (h & np.int64(0x7FFFFFFFFFFFFFFF)) % n_slots
+        while memo[2 + slot] != 0:
+            o = memo[2 + slot] - 1
+            same = (memo[o] == room and memo[o + 1] == start and memo[o + 2] == heading and memo[o + 3] == n_left
+                    and memo[o + 4] == n_sig)
+            if same:
+                for i in range(n_sig):
+                    if memo[o + _MEMO_HEAD + i] != sig[i]:
+                        same = False
+                        break
+            if same:
+                b0, used, exh = memo[o + 5], memo[o + 6], memo[o + 7]
+                if b0 == budget or (exh == 0 and used < b0 and used < budget):
+                    n_c, L = memo[o + 8], memo[o + 9]
+                    a = o + _MEMO_HEAD + n_sig
+                    wl = memo[a : a + n_c].copy()
+                    wk = memo[a + n_c : a + n_c + n_c * L].copy().reshape(n_c, L)
+                    memo[3 + n_slots] += 1
+                    return n_c, wk, wl, used
+                break  # the same walk under another budget: searched again, the slot then holds the new one
+            slot = (slot + 1) % n_slots
+    n_c, _, _, wk, wl, exh, used = room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start,
+                                              heading, n_left, max_rev, move_cost, budget, slack, onst, mark, W)
+    if slot >= 0:
+        L = wk.shape[1]
+        o = memo[0]
+        size = _MEMO_HEAD + n_sig + n_c + n_c * L
+        fresh = memo[2 + slot] == 0
+        if o + size <= memo.shape[0] and (not fresh or 2 * memo[2 + n_slots] < n_slots):
+            head = (room, start, heading, n_left, n_sig, budget, used, 1 if exh else 0, n_c, L)
+            for i in range(_MEMO_HEAD):
+                memo[o + i] = head[i]
+            memo[o + _MEMO_HEAD : o + _MEMO_HEAD + n_sig] = sig[:n_sig]
+            a = o + _MEMO_HEAD + n_sig
+            memo[a : a + n_c] = wl
+            memo[a + n_c : a + n_c + n_c * L] = wk.reshape(-1)
+            memo[0] = o + size
+            memo[2 + slot] = o + 1
+            if fresh:
+                memo[2 + n_slots] += 1
+    return n_c, wk, wl, used
+

@@ -22,7 +22,7 @@ from ..solve import solve
 from . import _kernels as K
 from .config import CoverageConfig
 
-__all__ = ["Workspace", "KernelPlan", "Rooms", "home_field"]
+__all__ = ["Workspace", "KernelPlan", "Rooms", "home_field", "walk_memo"]
 
 
 @dataclass
@@ -57,6 +57,7 @@ class Rooms:
     sink_ptr: np.ndarray
     sinks: np.ndarray
     plannable: np.ndarray
+    walk_memo: np.ndarray  # the exact room walks searched so far in this workspace's plans (see walk_memo)
 
 
 class Workspace:
@@ -136,7 +137,10 @@ class Workspace:
                     rr, cc = np.divmod(cs, self.cols)
                     area = (rr.max() - rr.min() + 1) * (cc.max() - cc.min() + 1)
                     plan_ok[r] = cs.size <= self.plan_max and cs.size >= self.cfg.room_fill * area
-            self._room_sets[width] = Rooms(reg, n_reg, *tabs, plan_ok)
+            # small maps get many whole plans (portfolio, sinks, splices), which enter the same rooms again
+            many = self.plan_max > 0 and self.conn == 4 and 2 * self.n_reach <= self.cfg.sink_search
+            self._room_sets[width] = Rooms(reg, n_reg, *tabs, plan_ok,
+                                           walk_memo(MEMO_WORDS_PER_CELL * self.n_reach if many else 0))
         return self._room_sets[width]
 
     def _home(self) -> tuple[np.ndarray, np.ndarray | None, int]:
@@ -189,7 +193,7 @@ class Workspace:
                 w["home_weight"], self.full_first, True, float(cfg.split_weight), self.win, rm.room_ptr,
                 rm.room_cells, rm.sink_ptr, rm.sinks, self.plan_max, float(cfg.move_cost), self.w_axis,
                 self.cm_axis, float(cfg.exit_weight), rm.plannable, int(cfg.room_exact) if self.conn == 4 else 0,
-                EXACT_BUDGET + EXACT_PER_CELL * self.n_reach, EXACT_ROOM, EXACT_SLACK, bar.counter))
+                EXACT_BUDGET + EXACT_PER_CELL * self.n_reach, EXACT_ROOM, EXACT_SLACK, rm.walk_memo, bar.counter))
 
     def run_paper(self, start_f: int, uncov_f: np.ndarray) -> KernelPlan:
         """The paper's procedure (policy 0: first-argmin parents; no weights, rooms or room plans) from
@@ -202,7 +206,7 @@ class Workspace:
                 self.coverable.reshape(-1), uncov_f, self.reach, 0, 0.0, 0.0, 0.0, 0.0, 0, no_rooms, 0,
                 np.zeros(self.reach.size), 0.0, False, True, 0.0, 0.0, *tabs, 0, float(self.cfg.move_cost),
                 self.w_axis, self.cm_axis, 0.0, np.zeros(1, dtype=bool), 0, 0, 0,
-                0.0, bar.counter))  # 0.0: the types of the call in run (one compile)
+                0.0, walk_memo(0), bar.counter))  # 0.0: the types of the call in run (one compile)
 
     def replay_rooms(self, rm: Rooms, plan: KernelPlan) -> dict | None:
         """The room plans ``plan`` chose, as ``paper.plan_global`` replays them with the full field."""
@@ -217,6 +221,27 @@ class Workspace:
 # at most EXACT_ROOM per room (an open 5 x 5 room needs 5-20 thousand); every end state of the fewest cost is
 # kept (with EXACT_SLACK > 0 also those within it of the fewest)
 EXACT_BUDGET, EXACT_PER_CELL, EXACT_ROOM, EXACT_SLACK = 400_000, 15, 50_000, 0.0
+# the memo of those walks across the plans of one small map: words per reachable cell (its zeros are only
+# touched as it fills; about MEMO_USED words per cell were used on the benchmark's small maps)
+MEMO_WORDS_PER_CELL, MEMO_SLOTS = 512, 1 << 13
+
+
+def walk_memo(n_words: int, n_slots: int = MEMO_SLOTS) -> np.ndarray:
+    """An empty memo of exact room walks for ``_kernels.room_walks_memo``, of ``n_words`` words and
+    ``n_slots`` hash slots (``n_words`` 0: no memo, nothing is kept).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.incremental import walk_memo
+    >>> m = walk_memo(100, 8)
+    >>> int(m[0]), int(m[1]), m.size, int(walk_memo(0)[1])
+    (12, 8, 112, 0)
+    """
+    if n_words <= 0:
+        return np.zeros(4, dtype=np.int64)
+    memo = np.zeros(4 + n_slots + n_words, dtype=np.int64)
+    memo[0], memo[1] = 4 + n_slots, n_slots  # memo[2 + n_slots]: the slots in use, [3 + n_slots]: the hits
+    return memo
 
 
 def leaf_sinks(room_ptr: np.ndarray, room_cells: np.ndarray, sink_ptr: np.ndarray, d_start: np.ndarray,
