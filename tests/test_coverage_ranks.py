@@ -438,3 +438,36 @@ def test_shared_matrices_equal_the_matrices_made_one_by_one():
         assert C.dtype == alone["C"].dtype and np.array_equal(C, alone["C"])
         entries |= set(RT._rank_ends(ptr, cells, axes)[0].tolist())
     assert len(entries) < sum(2 * p[2].size for p in pre)
+
+
+def test_dense_rank_matrix_symmetric_under_reversal_and_kick_costs_exact():
+    """What the rank-order search counts on: a transit reversed costs the same (``C[a, b] == C[b ^ 1, a ^ 1]``,
+    so a reversed segment keeps its inner cost and a kick's cost is its three new edges less the local
+    search's gain), checked on the dense matrices of random walled maps; and, as ``tour_cost`` counts them, the
+    order it returns costs no more than the locally searched nearest-neighbour order it started from nor than
+    any order of its pool (each was kept at no more than the best cost at the time)."""
+    from biasedmin.coverage import _tour_kernels as RT
+    from biasedmin.coverage.rank_tour import rank_variant
+
+    checked = 0
+    for free, start in _walled_maps(5, 12):
+        reach = reachable_oracle(free, start, 1, 4, False)
+        s = start[0] * free.shape[1] + start[1]
+        for i in range(2):
+            plan = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
+            C, R = plan["C"], plan["ranks"]
+            if R < 8:
+                continue
+            inner = C[: 2 * R, : 2 * R]
+            idx = np.arange(2 * R) ^ 1
+            assert np.array_equal(inner, inner[np.ix_(idx, idx)].T)
+            nn = RT.tour_cost(C, plan["tour"], plan["ori"])
+            kicked = RT.reorder({**plan, "tour": np.zeros(0, np.int64), "ori": np.zeros(0, np.int64)}, 400, 4, 3)
+            t_cost = RT.tour_cost(C, kicked["tour"], kicked["ori"])
+            assert t_cost <= nn
+            pool_t, pool_o = kicked["pool"]
+            assert len(pool_t) > 1 and np.array_equal(pool_t[0], kicked["tour"])
+            assert all(t_cost <= RT.tour_cost(C, t, o) for t, o in zip(pool_t, pool_o, strict=True))
+            assert sorted(kicked["tour"].tolist()) == list(range(R))
+            checked += 1
+    assert checked >= 5

@@ -1186,7 +1186,8 @@ def room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, star
 
 # the memo of exact room walks (room_walks_memo, made by incremental.walk_memo): one int64 array, [0] the next
 # free word, [1] the number S of hash slots, [2 : 2 + S] the slots (entry offset + 1, 0 empty), [2 + S] the
-# slots in use, [3 + S] the searches answered from the memo, then the entries:
+# slots in use, [3 + S] the searches answered from the memo, [4 + S] the nodes of the searches not answered
+# from it (the work done), then the entries:
 # room, start, heading, n_left, n_sig, budget, used, exhausted, n_cand, L, signature, walk lengths, walks (n_cand x L)
 _MEMO_HEAD = 10
 
@@ -1257,6 +1258,8 @@ def room_walks_memo(memo, moves, offs, n_dirs, region, room, cells, uncov, reach
             slot = (slot + 1) % n_slots
     n_c, _, _, wk, wl, exh, used = room_walks(moves, offs, n_dirs, region, room, cells, uncov, reach_mask, start,
                                               heading, n_left, max_rev, move_cost, budget, slack, onst, mark, W)
+    if n_slots > 0:
+        memo[4 + n_slots] += used
     if slot >= 0:
         L = wk.shape[1]
         o = memo[0]

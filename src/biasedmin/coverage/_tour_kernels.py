@@ -479,11 +479,15 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
     at either end of the reversed segment (a reversed segment has its orientations flipped; C is symmetric
     under reversal) and or-opt of the 1-3 ranks starting there, moved elsewhere either way round; moves are
     looked up in candidate lists (``succ``: cheapest successors, ``pred``: cheapest predecessors; -1: none).
-    Costs come from the dense matrix ``C`` or, when it has no columns, from the local one ``sp``."""
+    Costs come from the dense matrix ``C`` or, when it has no columns, from the local one ``sp``. Returns the
+    cost saved (the moves are made in place; or-opt shifts only the ranks between a segment's two places)."""
     dense = C.shape[1] > 0  # the dense matrix read in place (see _tour_cost)
     R = tour.size
     S = 2 * R
     K = succ.shape[1]
+    seg_t = np.empty(3, tour.dtype)
+    seg_o = np.empty(3, ori.dtype)
+    gain = 0
     while n > 0:
         n -= 1
         r = stack[n]
@@ -506,6 +510,7 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                 old += (C[2 * tour[j] + ori[j], nx] if dense else _cost(C, sp, 2 * tour[j] + ori[j], nx))
                 new += (C[2 * tour[i] + 1 - ori[i], nx] if dense else _cost(C, sp, 2 * tour[i] + 1 - ori[i], nx))
             if new < old:
+                gain += old - new
                 n = _two_opt(tour, ori, pos, stack, n, active, i, j)
                 done = True
                 break
@@ -527,6 +532,7 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                 new = C[pa, ti ^ 1] if dense else _cost(C, sp, pa, ti ^ 1)
                 new += C[p, nx] if dense else _cost(C, sp, p, nx)
                 if new < old:
+                    gain += old - new
                     n = _two_opt(tour, ori, pos, stack, n, active, a, i)
                     done = True
                     break
@@ -573,39 +579,34 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
                         bj = j
                         brev = side == 1
             if bj != -2:
+                gain -= best
                 for x in (i - 1, i, i + L - 1, i + L, bj, bj + 1):
                     if 0 <= x < R:
                         n = _push(stack, n, active, tour[x])
-                seg_t = tour[i : i + L].copy()
-                seg_o = ori[i : i + L].copy()
-                if brev:
-                    seg_t = seg_t[::-1].copy()
-                    seg_o = 1 - seg_o[::-1]
-                nt = np.empty(R, tour.dtype)
-                no = np.empty(R, ori.dtype)
-                m = 0
-                if bj == -1:
-                    for x in range(L):
-                        nt[m] = seg_t[x]
-                        no[m] = seg_o[x]
-                        m += 1
-                for x in range(R):
-                    if x >= i and x < i + L:
-                        continue
-                    nt[m] = tour[x]
-                    no[m] = ori[x]
-                    m += 1
-                    if x == bj:
-                        for y in range(L):
-                            nt[m] = seg_t[y]
-                            no[m] = seg_o[y]
-                            m += 1
-                tour[:] = nt
-                ori[:] = no
-                for x in range(R):
+                # the segment moved in place: the ranks between its old and new places shift by L
+                for y in range(L):
+                    seg_t[y] = tour[i + L - 1 - y] if brev else tour[i + y]
+                    seg_o[y] = 1 - ori[i + L - 1 - y] if brev else ori[i + y]
+                if bj >= i + L:  # to the right: [i + L, bj] moves left by L, the segment ends at bj
+                    lo, hi = i, bj + 1
+                    for x in range(i, bj - L + 1):
+                        tour[x] = tour[x + L]
+                        ori[x] = ori[x + L]
+                    for y in range(L):
+                        tour[bj - L + 1 + y] = seg_t[y]
+                        ori[bj - L + 1 + y] = seg_o[y]
+                else:  # to the left (bj < i - 1): [bj + 1, i) moves right by L, the segment starts at bj + 1
+                    lo, hi = bj + 1, i + L
+                    for x in range(i + L - 1, bj + L, -1):
+                        tour[x] = tour[x - L]
+                        ori[x] = ori[x - L]
+                    for y in range(L):
+                        tour[bj + 1 + y] = seg_t[y]
+                        ori[bj + 1 + y] = seg_o[y]
+                for x in range(lo, hi):
                     pos[tour[x]] = x
                 break
-    return _tour_cost(C, sp, tour, ori)
+    return gain
 
 
 @njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
@@ -682,34 +683,51 @@ def order_ranks(C, sp, n_cand, kicks, n_pool, init_t, init_o):
     stack = np.empty(R + 8, dtype=np.int64)
     for x in range(R):
         stack[x] = tour[R - 1 - x]
-    best = _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, R)
+    _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, R)
+    best = _tour_cost(C, sp, tour, ori)
     bt = tour.copy()
     bo = ori.copy()
     P = max(n_pool - 1, 1)
     pool_t = np.empty((P, R), dtype=np.int64)
     pool_o = np.empty((P, R), dtype=np.int64)
     n_kept = 0
+    t = np.empty(R, dtype=np.int64)
+    o = np.empty(R, dtype=np.int64)
     for it in range(kicks.shape[0]):
         if R < 8:
             break
         a, b, c = kicks[it, 0], kicks[it, 1], kicks[it, 2]
-        t = np.concatenate((bt[:a], bt[c:], bt[b:c], bt[a:b]))
-        o = np.concatenate((bo[:a], bo[c:], bo[b:c], bo[a:b]))
+        # the double bridge bt[:a] + bt[c:] + bt[b:c] + bt[a:b], written into the spare buffers
+        t[:a] = bt[:a]
+        t[a : a + R - c] = bt[c:]
+        t[a + R - c : a + R - b] = bt[b:c]
+        t[a + R - b :] = bt[a:b]
+        o[:a] = bo[:a]
+        o[a : a + R - c] = bo[c:]
+        o[a + R - c : a + R - b] = bo[b:c]
+        o[a + R - b :] = bo[a:b]
         for x in range(R):
             pos[t[x]] = x
         n = 0
         for x in (a - 1, a, a + R - c - 1, a + R - c, a + R - b - 1, a + R - b):
             if 0 <= x < R:
                 n = _push(stack, n, active, t[x])
-        cst = _local_search(C, sp, succ, pred, t, o, pos, active, stack, n)
+        gain = _local_search(C, sp, succ, pred, t, o, pos, active, stack, n)
+        if dense:  # the kick's three new edges, less the local search's gain (C is symmetric under reversal)
+            na, nb, nc = 2 * bt[a] + bo[a], 2 * bt[b] + bo[b], 2 * bt[c] + bo[c]
+            pa, pb, pc, pz = (2 * bt[a - 1] + bo[a - 1], 2 * bt[b - 1] + bo[b - 1], 2 * bt[c - 1] + bo[c - 1],
+                              2 * bt[R - 1] + bo[R - 1])
+            cst = best + C[pa, nc] + C[pz, nb] + C[pc, na] - C[pa, na] - C[pb, nb] - C[pc, nc] - gain
+        else:
+            cst = _tour_cost(C, sp, t, o)
         if n_pool > 1 and cst <= best:
             pool_t[n_kept % P] = t
             pool_o[n_kept % P] = o
             n_kept += 1
-        if cst <= best:
+        if cst <= best:  # kept: the buffers change roles
             best = cst
-            bt = t
-            bo = o
+            bt, t = t, bt
+            bo, o = o, bo
     m = min(n_kept, P) if n_pool > 1 else 0
     out_t = np.empty((m + 1, R), dtype=np.int64)
     out_o = np.empty((m + 1, R), dtype=np.int64)

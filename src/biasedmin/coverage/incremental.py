@@ -235,12 +235,13 @@ def walk_memo(n_words: int, n_slots: int = MEMO_SLOTS) -> np.ndarray:
     >>> from biasedmin.coverage.incremental import walk_memo
     >>> m = walk_memo(100, 8)
     >>> int(m[0]), int(m[1]), m.size, int(walk_memo(0)[1])
-    (12, 8, 112, 0)
+    (13, 8, 113, 0)
     """
     if n_words <= 0:
         return np.zeros(4, dtype=np.int64)
-    memo = np.zeros(4 + n_slots + n_words, dtype=np.int64)
-    memo[0], memo[1] = 4 + n_slots, n_slots  # memo[2 + n_slots]: the slots in use, [3 + n_slots]: the hits
+    memo = np.zeros(5 + n_slots + n_words, dtype=np.int64)
+    # memo[2 + n_slots]: the slots in use, [3 + n_slots]: the hits, [4 + n_slots]: the nodes searched
+    memo[0], memo[1] = 5 + n_slots, n_slots
     return memo
 
 
