@@ -403,9 +403,10 @@ def test_near_miss_gate_searches_on_only_within_five_percent():
 
 
 def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
-    """The searches after the first labellings (near misses, splices, more labellings, paper first) run while
-    their counted work fits the planning budget: all of them on a 105-cell map where every one runs and
-    loses, none with a zero budget, where the plan is still complete, legal and no slower than the paper's."""
+    """The searches after the first labellings (near misses, splices, more labellings, paper first) and the
+    tie-broken first labellings run while their counted work fits the planning budget: all of them on a
+    105-cell map where every one runs and loses; with a zero budget only the two extreme minimum cuts, and the
+    plan is still complete, legal and no slower than the paper's."""
     from biasedmin.coverage import rank_tour
 
     free, start = list(_walled_maps(38, 3))[2]
@@ -415,10 +416,31 @@ def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
     monkeypatch.setattr(rank_tour, "_US_BUDGET", 0.0)
     monkeypatch.setattr(rank_tour, "_US_BUDGET_CELL", 0.0)
     cut = bm.cover(grid, start)
-    assert cut.metrics["budget_skips"] > 0 and cut.metrics["rank_tours_tried"] == 4
+    assert cut.metrics["budget_skips"] > 0 and cut.metrics["rank_tours_tried"] == rank_tour._RANK_ALWAYS == 2
     assert (cut.covered == reachable_oracle(free, start, 1, 4, False)).all()
     assert_legal(free, cut.path, 1, 4)
     assert cut.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
+
+
+def test_planning_budget_counts_the_portfolio(monkeypatch):
+    """The budget is the whole plan's: the work of the portfolio's plans counts against it (so what the
+    portfolio spends is not given to the rank searches again). Priced at a whole budget's worth, the same
+    105-cell map skips every later search and the tie-broken labellings, as with no budget at all; priced at
+    nothing, it runs them all, as by default."""
+    from biasedmin.coverage import portfolio, rank_tour
+
+    free, start = list(_walled_maps(38, 3))[2]
+    grid = bm.GridMap(free, connectivity=4)
+    monkeypatch.setattr(portfolio, "US_PLAN_CELL", 0.0)
+    monkeypatch.setattr(portfolio, "US_WALK_NODE", 0.0)
+    free_plans = bm.cover(grid, start).metrics
+    assert free_plans["budget_skips"] == 0 and free_plans["rank_tours_tried"] > 4
+    n = int(free_plans["n_reachable"])
+    monkeypatch.setattr(portfolio, "US_PLAN_CELL", (rank_tour._US_BUDGET + rank_tour._US_BUDGET_CELL * n) / n)
+    dear = bm.cover(grid, start)
+    assert dear.metrics["budget_skips"] > 0 and dear.metrics["rank_tours_tried"] == rank_tour._RANK_ALWAYS
+    assert (dear.covered == reachable_oracle(free, start, 1, 4, False)).all()
+    assert dear.metrics["time_s"] <= min(dear.metrics["candidates"].values()) * (1 + 1e-12)
 
 
 def test_shared_matrices_equal_the_matrices_made_one_by_one():

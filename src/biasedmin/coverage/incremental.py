@@ -143,6 +143,11 @@ class Workspace:
                                            walk_memo(MEMO_WORDS_PER_CELL * self.n_reach if many else 0))
         return self._room_sets[width]
 
+    def walk_nodes(self) -> int:
+        """The nodes of the exact room walks searched so far in this workspace's plans (those the walk memo
+        answered not counted; 0 where no memo is kept)."""
+        return int(sum(int(m[4 + m[1]]) for m in (r.walk_memo for r in self._room_sets.values()) if m[1] > 0))
+
     def _home(self) -> tuple[np.ndarray, np.ndarray | None, int]:
         """The ``home`` field (flat, cell units), the distance from the start (None if not computed) and the
         default sink ``far`` (-1 unless ``sink="far"``)."""

@@ -316,7 +316,7 @@ class CoveragePlanner:
                                           if w != inc.weights]
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), float(ws.cfg.move_cost), objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
-                            finish, paper_flat, weightings)
+                            finish, paper_flat, weightings, spent=inc.work)  # the budget counts the portfolio
         tour, tried = search.run()
         self._skipped, self._budget_skips = search.skipped, search.budget_skips
         return tour, tried

@@ -14,18 +14,25 @@ from .metrics import PlanTime
 
 __all__ = ["IncrementalPlans", "incremental_plans"]
 
+# the counted work of the plans [us of CPU time on this 2-core machine, about its quiet wall time]: per plan
+# and reachable cell (4.6-10 on the small-room plans, 2-5 on the corridor trees and walled test maps), per node of
+# the exact room walks searched (0.22-0.29 on the room grids; repeats answered by the walk memo are not counted)
+US_PLAN_CELL, US_WALK_NODE = 10.0, 0.25
+
 
 @dataclass
 class IncrementalPlans:
     """What the incremental planner kept: its ``plan`` (None where none was made: ``field="global"`` without
     room plans or portfolio), the ``home`` field and ``weights`` it was made with, and how many whole plans
-    were made for the sink search (``n_sinks``) and the weightings (``n_weights``)."""
+    were made for the sink search (``n_sinks``) and the weightings (``n_weights``), and their counted ``work``
+    [us] (``US_PLAN_CELL``; the rank tours' planning budget counts it)."""
 
     plan: KernelPlan | None
     home: np.ndarray
     weights: dict
     n_sinks: int = 1
     n_weights: int = 1
+    work: float = 0.0
 
 
 def incremental_plans(ws: Workspace, objective: PlanTime) -> IncrementalPlans:
@@ -57,6 +64,8 @@ def incremental_plans(ws: Workspace, objective: PlanTime) -> IncrementalPlans:
         _weightings(ws, out, objective)
     if n_extra > 0 and ws.plan_max > 0 and cfg.sink == "far" and ws.d_start is not None:
         _sinks(ws, out, n_extra, objective)
+    n_plans = out.n_weights + out.n_sinks - 1
+    out.work = n_plans * ws.n_reach * US_PLAN_CELL + ws.walk_nodes() * US_WALK_NODE
     return out
 
 

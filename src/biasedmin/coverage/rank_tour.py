@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _tour_kernels as RT
 from .metrics import PlanTime, turns_moves
+from .portfolio import US_PLAN_CELL
 
 __all__ = ["TourSearch", "rank_variant", "cut_points"]
 
@@ -36,13 +37,19 @@ _PAPER_FIRST_AT, _PAPER_FIRST_LABELLINGS, _PAPER_FIRST_ITERS = (0.15, 0.2, 0.25,
 # about as much as the incremental plan at 200k; on the 313-cell room grid seed 2 only the sink side wins);
 # no kicks (on the local matrix they gained -1.5..+1.3 % of T at 2-3x the time)
 _LOCAL_VARIANTS, _LOCAL_ONE_ABOVE = 2, 50_000
-# the work of the searches after the first labellings (near misses, splices, more labellings, paper first) is
-# estimated before each is run, in microseconds of this 2-core machine at load 3-5 (measured on a 3,967-cell
-# floor plan where all of them ran and lost, 28 s: a kick 0.27 us per rank, a walk 4.5 us per cell, an
-# incremental plan 12 us per cell, a cost matrix 0.19 us per oriented rank and cell), and a search is skipped
-# when it would take the total past 1 s + 100 us per cell (about half of that on a quiet machine, so the plan
-# stays within the issue's 1 s + 1 s per 10k cells); the counts are deterministic, the clock is never read
-_US_KICK_RANK, _US_WALK_CELL, _US_PLAN_CELL, _US_MATRIX = 0.27, 4.5, 12.0, 0.19
+# the planning budget (the issue's 1 s + 1 s per 10k cells, i.e. 1 s + 100 us per cell) counts the work of the
+# whole plan, without reading the clock (so plans stay reproducible): the incremental plans of the portfolio
+# (portfolio.US_PLAN_CELL), the first labellings (their cost matrices, kicks and walks), and before each later
+# search (near misses, splices, more labellings, paper first) its estimate; a later search is skipped when it
+# would take the total past the budget (metrics["budget_skips"]). Units: us of CPU time on this 2-core machine
+# (about its quiet wall time), from cProfile / process_time on the benchmark's small maps and held-out maps:
+# a kick 8 us + 0.15 us per rank (0.12-0.19 on 136-325 ranks, 12 us a kick on 35), a walk 2.5 us per cell
+# (1.2-2.6), a field of the cost matrix 0.1 us per cell (0.08-0.10). Session 11 counted only the later searches,
+# in units measured under load, against the same budget, so the fixed work came on top of it (room grid seed
+# 16: 5.1 s at load 4, 1.6 s of CPU)
+_US_KICK, _US_KICK_RANK, _US_WALK_CELL, _US_FIELD_CELL = 8.0, 0.15, 2.5, 0.1
+# the first labellings past the budget are skipped too, except the two extreme minimum cuts (rank_variant 0, 1)
+_RANK_ALWAYS = 2
 _US_BUDGET, _US_BUDGET_CELL = 1.0e6, 100.0
 
 
@@ -86,8 +93,9 @@ class TourSearch:
     None). A rank tour spends few turns but more moves in its transits, the other two the other way round; a
     splice can beat both. Last, the other way round: the paper's plan (``paper_plan``: flat path and targets)
     cut after a target, the rest by a rank tour. ``move_cost`` sets the turn cost of the transits' field
-    (a heading change costs ``1 / move_cost`` moves). :meth:`run` returns the tour kept (a dict; None if
-    none) and the orders searched.
+    (a heading change costs ``1 / move_cost`` moves). ``spent``: the counted work [us] of the plans made before
+    (the portfolio's), which the planning budget counts with the searches'. :meth:`run` returns the tour kept
+    (a dict; None if none) and the orders searched.
 
     Examples
     --------
@@ -104,10 +112,12 @@ class TourSearch:
     def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, objective: PlanTime,
                  bar: float, inc_turns: int | None,
                  finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
-                 paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = ()) -> None:
+                 paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = (),
+                 spent: float = 0.0) -> None:
         self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
+        self.spent = float(spent)  # counted work [us] of the planning so far (see _US_KICK)
         self.turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
         self.bar = bar  # the time a tour must beat
         self.best, self.best_key, self.tried, self.skipped, self.budget_skips = None, (bar, -1), 0, 0, 0
@@ -242,7 +252,16 @@ class TourSearch:
             return None, 0
         pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost,
                                  [rank_variant(i) for i in range(self.n_variants)])
+        n = int(self.reach2.sum())
+        budget = _US_BUDGET + _US_BUDGET_CELL * n
+        # the shared matrices: one field per distinct entry, 33-52 % of all labellings' entries (measured)
+        self.spent += 0.4 * sum(2 * p[2].size for p in pre) * n * _US_FIELD_CELL
         for i in range(self.n_variants):
+            work = _kick_work(_RANK_ITERS, pre[i][2].size) + n * _US_WALK_CELL
+            if i >= _RANK_ALWAYS and self.spent + work > budget:  # a tie-broken labelling past the budget
+                self.budget_skips += 1
+                continue
+            self.spent += work
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS, pre=pre[i])
             self.tried += 1
             miss = self.consider(plan, plan["tour"], plan["ori"], i)
@@ -261,7 +280,7 @@ class TourSearch:
                       for i in range(self.n_variants, self.n_variants + _RANK_EXTRA)]
         if self.paper_plan is not None and few_turns:
             steps.append((self.paper_first, self.work("paper_first")))
-        left = _US_BUDGET + _US_BUDGET_CELL * int(self.reach2.sum())
+        left = budget - self.spent
         for step, cost in steps:
             if self.best is not None:
                 break
@@ -273,18 +292,25 @@ class TourSearch:
         return self._result()
 
     def work(self, step: str) -> float:
-        """The estimated work [us] of one of :meth:`run`'s later searches (see ``_US_KICK_RANK``)."""
+        """The estimated work [us] of one of :meth:`run`'s later searches (see ``_US_KICK``)."""
         n = int(self.reach2.sum())
         ranks = max((w[3]["ranks"] for w in self.walked), default=0)
-        kicks = min(_RANK_DEEP, RT.KICKS_PER_RANK * ranks)
         walks = _RANK_POOL * n * _US_WALK_CELL
-        matrix = _US_MATRIX * 2 * ranks * n
         if step == "deep":
-            return kicks * ranks * _US_KICK_RANK + walks
-        if step == "splices":
-            return _SPLICE_TOURS * len(_SPLICE_AT) * (len(self.weightings) + 1) * n * _US_PLAN_CELL
+            return _kick_work(_RANK_DEEP, ranks) + walks
+        if step == "splices":  # a plan of the cells after each cut, per weighting and the paper's procedure
+            rest = sum(1.0 - f for f in _SPLICE_AT)
+            return _SPLICE_TOURS * rest * (len(self.weightings) + 1) * n * US_PLAN_CELL
         if step == "extra":
-            return matrix + min(_RANK_ITERS_EXTRA, RT.KICKS_PER_RANK * ranks) * ranks * _US_KICK_RANK + walks
-        # paper first: per cut and labelling a matrix, an ordering and its pool walked
-        per = matrix + min(_PAPER_FIRST_ITERS, RT.KICKS_PER_RANK * ranks) * ranks * _US_KICK_RANK + walks
-        return len(_PAPER_FIRST_AT) * _PAPER_FIRST_LABELLINGS * per
+            return 2 * ranks * n * _US_FIELD_CELL + _kick_work(_RANK_ITERS_EXTRA, ranks) + walks
+        # paper first: per cut and labelling a matrix of the ranks after the cut, an ordering and its pool walked
+        total = 0.0
+        for f in _PAPER_FIRST_AT:
+            r_f = int(round(ranks * (1.0 - f)))
+            total += 2 * r_f * n * _US_FIELD_CELL + _kick_work(_PAPER_FIRST_ITERS, r_f) + walks
+        return _PAPER_FIRST_LABELLINGS * total
+
+
+def _kick_work(iters: int, ranks: int) -> float:
+    """The counted work [us] of ordering ``ranks`` ranks with ``iters`` kicks (at most KICKS_PER_RANK per rank)."""
+    return min(iters, RT.KICKS_PER_RANK * ranks) * (_US_KICK + _US_KICK_RANK * ranks)
