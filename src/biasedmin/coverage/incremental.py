@@ -226,9 +226,10 @@ class Workspace:
 # at most EXACT_ROOM per room (an open 5 x 5 room needs 5-20 thousand); every end state of the fewest cost is
 # kept (with EXACT_SLACK > 0 also those within it of the fewest)
 EXACT_BUDGET, EXACT_PER_CELL, EXACT_ROOM, EXACT_SLACK = 400_000, 15, 50_000, 0.0
-# the memo of those walks across the plans of one small map: words per reachable cell (its zeros are only
-# touched as it fills; about MEMO_USED words per cell were used on the benchmark's small maps)
-MEMO_WORDS_PER_CELL, MEMO_SLOTS = 512, 1 << 13
+# the memo of those walks across the plans of one small map: int64 words per reachable cell and hash slots (the
+# room grids used 6-19 words per cell and at most 77 slots, the floor plans under 1 word per cell; when it is
+# full, walks are searched as without it)
+MEMO_WORDS_PER_CELL, MEMO_SLOTS = 64, 1 << 13
 
 
 def walk_memo(n_words: int, n_slots: int = MEMO_SLOTS) -> np.ndarray:
