@@ -274,6 +274,8 @@ def test_walk_memo_answers_as_the_search_and_keys_every_input():
     assert both(s, 2, u3, 10**7) == 2  # one more covered cell
     assert both(s, 2, uncov, used // 2) == 2  # too tight a budget: searched, cut short like the search
     assert both(s, 2, uncov, used // 2) == 3
+    memo = walk_memo(12, 4)  # too small for one walk: every search runs, nothing is kept
+    assert both(s, 2, uncov, 10**7) == 0 and both(s, 2, uncov, 10**7) == 0 and int(memo[0]) == 4 + 5
 
 
 def test_walk_memo_keeps_every_plan_of_the_portfolio(monkeypatch):
