@@ -193,3 +193,103 @@ def test_labels_and_order_of_the_lengths(G, labels, cutoff, data):
             backend.dijkstra_path_length(BiasedMinGraph(G), s, t)
     else:
         assert backend.dijkstra_path_length(BiasedMinGraph(G), s, t) == pytest.approx(want)
+
+
+class _ThinGraph(nx.Graph):
+    """networkx's own example of a subclass whose edges all share one data dict."""
+
+    all_edge_dict = {"weight": 2}
+
+    def single_edge_dict(self):
+        return self.all_edge_dict
+
+    edge_attr_dict_factory = single_edge_dict
+
+
+def _triples(u, v, w):
+    return sorted(zip(u.tolist(), v.tolist(), w.tolist(), strict=True))
+
+
+@settings(max_examples=100, deadline=None)
+@given(weighted_graphs(), st.sampled_from(["weight", None]), st.booleans())
+def test_entries_paired_by_their_data_dict_match_the_label_lookup(G, weight, tuples):
+    """An exact nx.Graph's entries are paired by the dict both ends share (no label hashed): the same
+    edges and weights as the label lookup gives, self loops and isolated nodes included."""
+    from biasedmin.nx_backend._convert import _edges, _mirrors, _tails
+
+    if G.is_directed() or G.is_multigraph():
+        G = nx.Graph(G)
+    if tuples:
+        G = nx.relabel_nodes(G, {k: (k % 3, f"n{k}") for k in G})
+    nodes = list(G)
+    tails = _tails(G._adj)
+    mirror = _mirrors(G, nodes, tails)
+    assert mirror is not None
+    index = {x: k for k, x in enumerate(nodes)}
+    looked_up = _edges(G, index, weight, tails)
+    assert _triples(*_edges(G, None, weight, tails, mirror)) == _triples(*looked_up)
+    # the mirror of an entry is the same edge from its other end, holding the same dict
+    heads = np.array([index[b] for a in G._adj for b in G._adj[a]], dtype=np.int64)
+    m = mirror[0]
+    assert np.array_equal(tails[m], heads) and np.array_equal(heads[m], tails)
+    assert all(a is b for a, b in zip(mirror[1], mirror[1][m], strict=True))
+
+
+def test_pairing_is_refused_where_networkx_does_not_promise_it():
+    from biasedmin.nx_backend._convert import _mirrors, _tails
+
+    def mirrors(G):
+        return _mirrors(G, list(G), _tails(G._adj))
+
+    thin = _ThinGraph([(0, 1), (1, 2), (2, 3)])  # one dict for every edge
+    assert mirrors(thin) is None
+    assert backend.single_source_dijkstra_path_length(BiasedMinGraph(thin), 0) == \
+        nx.single_source_dijkstra_path_length(thin, 0)
+    G = nx.Graph()
+    G.add_edge("a", "b", weight=1)
+    G.add_edge("b", "c", weight=2)
+    assert mirrors(G) is not None
+    assert mirrors(G.subgraph(["a", "b"])) is None  # a view: its adjacency is no dict
+    assert mirrors(nx.DiGraph(G)) is None and mirrors(nx.MultiGraph(G)) is None
+    hand = G.copy()
+    hand._adj["a"]["c"] = hand._adj["a"]["b"]  # one dict twice in one row (written by hand, not by networkx)
+    hand._adj["c"]["a"] = {"weight": 5}
+    assert mirrors(hand) is None
+    lone = G.copy()
+    lone._adj["c"]["b"] = {"weight": 2}  # the two ends of b-c hold two dicts: neither is a self loop
+    assert mirrors(lone) is None
+    loop = G.copy()
+    loop.add_edge("b", "b", weight=0)
+    assert mirrors(loop) is not None
+
+
+class _Alike:
+    """Nodes that all compare equal but hash apart: a scan of the node list would find the wrong one."""
+
+    def __init__(self, k):
+        self.k = k
+
+    def __eq__(self, other):
+        return isinstance(other, _Alike)
+
+    def __hash__(self):
+        return hash(self.k)
+
+
+def test_first_lookups_scan_the_nodes_and_agree_with_the_index():
+    G = nx.Graph()
+    nodes = [(i, j) for i in range(4) for j in range(4)]
+    nx.add_path(G, nodes, weight=1.5)
+    bg = BiasedMinGraph(G)
+    got = backend.dijkstra_path_length(bg, (3, 3), (0, 2))  # source and target found by the scan
+    assert got == nx.dijkstra_path_length(G, (3, 3), (0, 2))
+    prep = bg._prepared["weight"]
+    assert prep._index is None  # no label dict built for the first call
+    assert backend.single_source_dijkstra_path_length(bg, (1, 1)) == nx.single_source_dijkstra_path_length(G, (1, 1))
+    assert prep._index is not None
+    odd = [_Alike(k) for k in range(5)]
+    H = nx.Graph()
+    nx.add_path(H, odd, weight=1)
+    s = odd[3]
+    got = backend.single_source_dijkstra_path_length(BiasedMinGraph(H), s)
+    assert {x.k: d for x, d in got.items()} == {x.k: d for x, d in nx.single_source_dijkstra_path_length(H, s).items()}

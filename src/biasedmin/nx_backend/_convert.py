@@ -10,6 +10,7 @@ predecessor of its node, as in networkx).
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable, Hashable
 from itertools import chain, compress
 from operator import itemgetter, methodcaller
@@ -33,6 +34,7 @@ class Prepared:
     def __init__(self, nodes: list, A: sp.csr_array, symmetric: bool, ranged: bool = False) -> None:
         self.nodes, self.A, self.ranged = nodes, A, ranged
         self._index: dict | None = None
+        self._scans = 2  # the first lookups (a source, a target) scan the node list; later ones build the index
         self._node_array: np.ndarray | None = None
         self.forward = FromSources(A, directed=True, symmetric=symmetric)
         self._backward: FromSources | None = self.forward if symmetric else None
@@ -74,7 +76,8 @@ class Prepared:
                 return None
             return k if 0 <= k < len(self.nodes) and self.nodes[k] == node else None
         try:
-            return self.index.get(node)
+            k = self._scan(node)
+            return k if k is not None else self.index.get(node)
         except TypeError:  # unhashable: not a node
             return None
 
@@ -83,7 +86,24 @@ class Prepared:
             ks = [self.id_of(v) for v in nodes]
             if None not in ks:
                 return np.array(ks, dtype=np.int64)
+        elif len(nodes) <= self._scans:
+            ks = [self._scan(v) for v in nodes]
+            if None not in ks:
+                return np.array(ks, dtype=np.int64)
         return np.fromiter((self.index[v] for v in nodes), dtype=np.int64, count=len(nodes))
+
+    def _scan(self, node: Any) -> int | None:
+        """The id of ``node`` by a scan of the node list while no index is built and scans are left, else (or
+        when it is not sure) None. A first call asks for one or two nodes: a C-level scan of 250k tuples costs
+        about a tenth of building {node: id} (7 ms, not 70)."""
+        if self._index is not None or self._scans <= 0:
+            return None
+        self._scans -= 1
+        try:
+            k = self.nodes.index(node)
+        except ValueError:
+            return None
+        return k if hash(self.nodes[k]) == hash(node) else None  # the node a dict lookup would find
 
 
 class BiasedMinGraph:
@@ -134,8 +154,11 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     n = len(nodes)
     # nodes 0 .. n-1 in order: a neighbour key is its own id (no label dict to build or probe)
     ranged = set(map(type, nodes)) == {int} and nodes == list(range(n))
-    index = None if ranged else dict(zip(nodes, range(n), strict=True))  # C-level: faster than a comprehension
-    u, v, w = _edges(G, index, weight)
+    # a networkx Graph's entries pair up by their shared data dict: no label dict is needed for the heads
+    tails = None if callable(weight) else _tails(G._adj)
+    mirror = None if ranged or tails is None else _mirrors(G, nodes, tails)
+    index = None if ranged or mirror is not None else dict(zip(nodes, range(n), strict=True))  # C-level zip
+    u, v, w = _edges(G, index, weight, tails, mirror)
     bad = ~np.isfinite(w) | (w < 0)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
@@ -159,17 +182,25 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     return prep
 
 
-def _edges(G: Any, index: dict | None, weight: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _tails(adj: Any) -> np.ndarray:
+    """The tail id of every adjacency entry, rows in order."""
+    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
+    return np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
+
+
+def _edges(G: Any, index: dict | None, weight: Any, u: np.ndarray | None,
+           mirror: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out. ``index``:
-    {node: id}, None when the nodes are their own ids."""
+    {node: id}, None when the nodes are their own ids or ``mirror`` (see :func:`_mirrors`) gives the heads;
+    ``u``: :func:`_tails` (None for a weight callable)."""
     if callable(weight):
         return _edges_asked(G, index if index is not None else {k: k for k in range(len(G))}, weight)
     # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, compress, map,
     # operator): no Python step per edge. What dominates is reading networkx's scattered dicts, so each
     # is read once: the neighbour keys, then (undirected) the data dict of one direction of each edge only.
     adj = G._adj
-    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
-    u = np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
+    if mirror is not None:  # rows in adjacency order: the head of an entry is the tail of its mirror
+        return u, u[mirror[0]], _mirrored_weights(weight, *mirror)
     keys = chain.from_iterable(adj.values())
     v = np.fromiter(keys if index is None else map(index.__getitem__, keys), dtype=np.int64, count=u.size)
     if weight is None:
@@ -187,15 +218,84 @@ def _edges(G: Any, index: dict | None, weight: Any) -> tuple[np.ndarray, np.ndar
     return (np.concatenate([uh, vh[pair]]), np.concatenate([vh, uh[pair]]), np.concatenate([wh, wh[pair]]))
 
 
-def _weights(adj: dict, weight: str, half: np.ndarray | None, count: int) -> np.ndarray:
-    """The ``weight`` attribute of every data dict of ``adj`` (only where ``half``), 1 where it is missing.
+def _mirrors(G: Any, nodes: list, tails: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(mirror, datas): for each entry of ``G._adj`` (rows in order, each row in its dict's order) the
+    position of its mirror, the same edge seen from its other end (itself for a self loop), and the entries'
+    data dicts as an object array; None where the pairing is not known exactly.
 
-    ``itemgetter`` reads a dict 5x faster than ``methodcaller("get", ...)`` (no method lookup per edge); a
-    missing attribute (KeyError) sends the read to ``get`` with networkx's default."""
+    networkx's ``Graph.add_edge`` and ``add_edges_from`` (the only writers of a Graph's adjacency) store one
+    new data dict per edge under ``G._adj[u][v]`` and ``G._adj[v][u]``, so the two entries that hold one
+    dict are an edge's two ends, and the identity of the dict pairs them without hashing a single label.
+    Only an exact ``nx.Graph`` with plain dicts is paired (a subclass may share one dict among all edges, as
+    networkx's own ``ThinGraph`` example does; a view's adjacency is no dict), and only if every dict is held
+    by two entries in two rows, or by one entry that is its row's self loop."""
+    import networkx as nx  # the caller holds a networkx graph: already imported
+
+    adj = getattr(G, "_adj", None)
+    if type(G) is not nx.Graph or type(adj) is not dict:
+        return None
+    m = tails.size
+    try:
+        datas = np.fromiter(chain.from_iterable(map(dict.values, adj.values())), dtype=object, count=m)
+    except TypeError:  # an inner mapping that is no dict
+        return None
+    if m == 0:
+        return np.empty(0, dtype=np.int64), datas
+    address = _addresses(datas)
+    order = np.argsort(address, kind="stable")  # timsort: dicts made one after another lie in runs
+    held = address[order]
+    first = np.ones(m, dtype=bool)
+    first[1:] = held[1:] != held[:-1]
+    starts = np.flatnonzero(first)
+    counts = np.diff(np.append(starts, m))
+    if counts.max() > 2:
+        return None
+    p, q = order[starts[counts == 2]], order[starts[counts == 2] + 1]
+    if np.any(tails[p] == tails[q]):
+        return None
+    mirror = np.empty(m, dtype=np.int64)
+    mirror[p], mirror[q] = q, p
+    alone = order[starts[counts == 1]]
+    for k in alone.tolist():  # a self loop is held once; any other lone dict is not networkx's
+        a = nodes[tails[k]]
+        if adj[a].get(a) is not datas[k]:
+            return None
+    mirror[alone] = alone
+    return mirror, datas
+
+
+def _addresses(objs: np.ndarray) -> np.ndarray:
+    """The object pointers an object array holds, as integers (equal exactly where the objects are one):
+    C-level, where ``map(id, ...)`` makes a Python int per entry. ``objs`` must stay alive while they are used."""
+    return np.ctypeslib.as_array((ctypes.c_size_t * objs.size).from_address(objs.ctypes.data))
+
+
+def _mirrored_weights(weight: str | None, mirror: np.ndarray, datas: np.ndarray) -> np.ndarray:
+    """The weights of all entries, read from the first of each mirrored pair only (one dict per edge)."""
+    if weight is None:
+        return np.ones(mirror.size)
+    half = mirror >= np.arange(mirror.size)
+    w = np.empty(mirror.size)
+    w[half] = _read(weight, lambda: compress(datas, half), int(np.count_nonzero(half)))
+    rest = ~half
+    w[rest] = w[mirror[rest]]
+    return w
+
+
+def _weights(adj: dict, weight: str, half: np.ndarray | None, count: int) -> np.ndarray:
+    """The ``weight`` attribute of every data dict of ``adj`` (only where ``half``), 1 where it is missing."""
     def datas() -> Any:
         it = chain.from_iterable(map(dict.values, adj.values()))
         return it if half is None else compress(it, half)
 
+    return _read(weight, datas, count)
+
+
+def _read(weight: str, datas: Callable[[], Any], count: int) -> np.ndarray:
+    """The ``weight`` attribute of the data dicts ``datas()`` yields, 1 where it is missing.
+
+    ``itemgetter`` reads a dict 5x faster than ``methodcaller("get", ...)`` (no method lookup per edge); a
+    missing attribute (KeyError) sends the read to ``get`` with networkx's default."""
     try:
         return np.fromiter(map(itemgetter(weight), datas()), dtype=np.float64, count=count)
     except KeyError:
