@@ -22,7 +22,7 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
 
 from benchmarks import _maps
-from biasedmin import csgraph
+from biasedmin import Graph, csgraph
 
 nx.config.warnings_to_ignore.add("cache")  # the cached second call is what the benchmark measures
 
@@ -93,8 +93,20 @@ def _road_graph(n: int) -> nx.Graph:
     return nx.from_scipy_sparse_array(A)
 
 
+def _warm_renumbering() -> None:
+    """Load (or compile) the kernels a big graph's second solve adds, its breadth-first renumbering
+    (``engines/numba/reorder.py``), before anything is timed: the "second" call of the 1e6 road graph once
+    printed 6.15 s, and 31.8 s under load with a fresh numba cache, against 1.2 s warm (cProfile: the
+    compilation of ``bfs_order`` and the parallel ``renumber``, not a garbage collection)."""
+    from biasedmin.engines.numba import reorder
+
+    g = Graph.from_edges([0], [1])  # read-only CSR arrays, typed as the engine passes them
+    reorder.renumber(g.indptr, g.indices, g.weights, reorder.bfs_order(g.indptr, g.indices))
+
+
 def networkx_rows(quick: bool, repeat: int) -> list[dict]:
     rows = []
+    _warm_renumbering()
     cases = [("grid 200^2", lambda: _grid_graph(200)), ("road 1e5", lambda: _road_graph(100_000))] if quick else [
         ("grid 500^2 (250k)", lambda: _grid_graph(500)), ("road 1e6", lambda: _road_graph(1_000_000))]
     for name, make in cases:
