@@ -154,9 +154,10 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     n = len(nodes)
     # nodes 0 .. n-1 in order: a neighbour key is its own id (no label dict to build or probe)
     ranged = set(map(type, nodes)) == {int} and nodes == list(range(n))
-    # a networkx Graph's entries pair up by their shared data dict: no label dict is needed for the heads
+    # a networkx Graph's entries pair up by their shared data dict: no label hashed (nor, on ranged nodes,
+    # any key object read: 0.8 s of a 1e6-node road graph's 2.5 s) and the rows stay in order (no COO sort)
     tails = None if callable(weight) else _tails(G._adj)
-    mirror = None if ranged or tails is None else _mirrors(G, nodes, tails)
+    mirror = None if tails is None else _mirrors(G, nodes, tails)
     index = None if ranged or mirror is not None else dict(zip(nodes, range(n), strict=True))  # C-level zip
     u, v, w = _edges(G, index, weight, tails, mirror)
     bad = ~np.isfinite(w) | (w < 0)
