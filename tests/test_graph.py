@@ -5,7 +5,7 @@ import scipy.sparse as sp
 from numpy.testing import assert_array_equal
 
 import biasedmin as bm
-from biasedmin.graph import _nx_arrays
+from biasedmin.graph import _nx_arrays, nx_mirrors, nx_tails
 
 
 def test_from_edges_undirected_stores_both_directions():
@@ -123,7 +123,12 @@ def test_from_networkx_fast_read_equals_the_per_edge_loop(kind, seed):
             return default if weight is None else d.get(weight, default)
 
         index = {x: k for k, x in enumerate(names)}
-        assert _nx_arrays(G, G._adj, index, weight, default) is not None  # the fast read is the one taken
+        looked_up = _nx_arrays(G, G._adj, index, weight, default)
+        assert looked_up is not None  # the fast read is the one taken
+        # an undirected nx.Graph's heads come from the data dicts both ends share: the same arrays
+        assert (nx_mirrors(G, names, nx_tails(G._adj)) is not None) == (kind is nx.Graph)
+        for x, y in zip(_nx_arrays(G, G._adj, None, weight, default, names), looked_up, strict=True):
+            assert_array_equal(x, y)
         fast = bm.Graph.from_networkx(G, weight=weight, default=default)
         slow = bm.Graph.from_networkx(G, weight=same, default=default)
         for x, y in ((fast.indptr, slow.indptr), (fast.indices, slow.indices), (fast.weights, slow.weights)):

@@ -215,7 +215,9 @@ def _triples(u, v, w):
 def test_entries_paired_by_their_data_dict_match_the_label_lookup(G, weight, tuples):
     """An exact nx.Graph's entries are paired by the dict both ends share (no label hashed): the same
     edges and weights as the label lookup gives, self loops and isolated nodes included."""
-    from biasedmin.nx_backend._convert import _edges, _mirrors, _tails
+    from biasedmin.graph import nx_mirrors as _mirrors
+    from biasedmin.graph import nx_tails as _tails
+    from biasedmin.nx_backend._convert import _edges
 
     if G.is_directed() or G.is_multigraph():
         G = nx.Graph(G)
@@ -236,7 +238,8 @@ def test_entries_paired_by_their_data_dict_match_the_label_lookup(G, weight, tup
 
 
 def test_pairing_is_refused_where_networkx_does_not_promise_it():
-    from biasedmin.nx_backend._convert import _mirrors, _tails
+    from biasedmin.graph import nx_mirrors as _mirrors
+    from biasedmin.graph import nx_tails as _tails
 
     def mirrors(G):
         return _mirrors(G, list(G), _tails(G._adj))

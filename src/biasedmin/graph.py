@@ -7,6 +7,7 @@ nearest destination along edges ``i -> j``. Undirected graphs store both directi
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable, Hashable, Sequence
 from itertools import chain, compress
 from operator import itemgetter, methodcaller
@@ -208,13 +209,13 @@ class Graph:
         _require_nodes(len(nodes))
         directed = bool(G.is_directed())
         fn = _nx_weight_function(G, weight, default)
-        index = dict(zip(nodes, range(len(nodes)), strict=True))
         # networkx's own inner dicts, as its shortest-path functions hand them to a weight function
         adj = G._adj if isinstance(getattr(G, "_adj", None), dict) else G.adj
-        fast = _nx_arrays(G, adj, index, weight, default) if isinstance(adj, dict) else None
+        fast = _nx_arrays(G, adj, None, weight, default, nodes) if isinstance(adj, dict) else None
         if fast is not None:
             _check_edges(*fast, len(nodes), labels=nodes)
             return cls._build(*fast, len(nodes), directed, labels=nodes, unique=True)  # one dict entry per pair
+        index = dict(zip(nodes, range(len(nodes)), strict=True))
         us: list[int] = []
         vs: list[int] = []
         ws: list[float] = []
@@ -436,30 +437,95 @@ def _nx_weight_function(G: Any, weight: Any, default: float) -> Callable[[Any, A
     return lambda u, v, d: d.get(weight, default)
 
 
-def _nx_arrays(G: Any, adj: dict, index: dict, weight: Any,
-               default: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def _nx_arrays(G: Any, adj: dict, index: dict | None, weight: Any, default: float,
+               nodes: list | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """:meth:`Graph.from_networkx`'s edges read by C-level iteration over the adjacency dicts (no Python step
     per edge): (tails, heads, weights) without self loops, an undirected pair once; None where the per-edge
     loop must decide (a callable or a MultiGraph, or a weight that is not a Python int or float: None hides
-    an edge, text is an error)."""
+    an edge, text is an error). ``index`` None: the heads by :func:`nx_mirrors` where it pairs the entries,
+    else by ``{node: id}`` built from ``nodes``."""
     if callable(weight) or G.is_multigraph() or not (weight is None or isinstance(weight, str)):
         return None
-    n = len(adj)
-    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=n)
-    u = np.repeat(np.arange(n, dtype=np.int64), degrees)
-    v = np.fromiter(map(index.__getitem__, chain.from_iterable(adj.values())), dtype=np.int64, count=u.size)
+    u = nx_tails(adj)
+    mirror = nx_mirrors(G, nodes, u) if index is None else None
+    if mirror is not None:
+        v = u[mirror[0]]
+    else:
+        index = dict(zip(nodes, range(len(nodes)), strict=True)) if index is None else index
+        v = np.fromiter(map(index.__getitem__, chain.from_iterable(adj.values())), dtype=np.int64, count=u.size)
     keep = u != v if G.is_directed() else u < v  # self loops ignored; an undirected pair once
+
+    def datas() -> Any:  # the data dicts of the kept entries
+        return compress(mirror[1] if mirror is not None else chain.from_iterable(map(dict.values, adj.values())),
+                        keep)
+
     if weight is None:
         return u[keep], v[keep], np.full(int(np.count_nonzero(keep)), float(default))
-    datas = compress(chain.from_iterable(map(dict.values, adj.values())), keep)
     try:
-        ws = list(map(itemgetter(weight), datas))
+        ws = list(map(itemgetter(weight), datas()))
     except KeyError:  # some edge lacks the attribute: networkx's default there
-        ws = list(map(methodcaller("get", weight, default),
-                      compress(chain.from_iterable(map(dict.values, adj.values())), keep)))
+        ws = list(map(methodcaller("get", weight, default), datas()))
     if not set(map(type, ws)) <= {float, int, np.float64, np.int64}:
         return None
     return u[keep], v[keep], np.array(ws, dtype=np.float64)
+
+
+def nx_tails(adj: Any) -> np.ndarray:
+    """The tail id of every entry of a networkx adjacency, rows in order."""
+    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
+    return np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
+
+
+def nx_mirrors(G: Any, nodes: list, tails: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(mirror, datas): for each entry of ``G._adj`` (rows in order, each row in its dict's order) the
+    position of its mirror, the same edge seen from its other end (itself for a self loop), and the entries'
+    data dicts as an object array; None where the pairing is not known exactly.
+
+    networkx's ``Graph.add_edge`` and ``add_edges_from`` (the only writers of a Graph's adjacency) store one
+    new data dict per edge under ``G._adj[u][v]`` and ``G._adj[v][u]``, so the two entries that hold one
+    dict are an edge's two ends, and the identity of the dict pairs them without hashing a single label.
+    Only an exact ``nx.Graph`` with plain dicts is paired (a subclass may share one dict among all edges, as
+    networkx's own ``ThinGraph`` example does; a view's adjacency is no dict), and only if every dict is held
+    by two entries in two rows, or by one entry that is its row's self loop."""
+    import networkx as nx  # the caller holds a networkx graph: already imported
+
+    adj = getattr(G, "_adj", None)
+    if type(G) is not nx.Graph or type(adj) is not dict:
+        return None
+    m = tails.size
+    try:
+        datas = np.fromiter(chain.from_iterable(map(dict.values, adj.values())), dtype=object, count=m)
+    except TypeError:  # an inner mapping that is no dict
+        return None
+    if m == 0:
+        return np.empty(0, dtype=np.int64), datas
+    address = _addresses(datas)
+    order = np.argsort(address, kind="stable")  # timsort: dicts made one after another lie in runs
+    held = address[order]
+    first = np.ones(m, dtype=bool)
+    first[1:] = held[1:] != held[:-1]
+    starts = np.flatnonzero(first)
+    counts = np.diff(np.append(starts, m))
+    if counts.max() > 2:
+        return None
+    p, q = order[starts[counts == 2]], order[starts[counts == 2] + 1]
+    if np.any(tails[p] == tails[q]):
+        return None
+    mirror = np.empty(m, dtype=np.int64)
+    mirror[p], mirror[q] = q, p
+    alone = order[starts[counts == 1]]
+    for k in alone.tolist():  # a self loop is held once; any other lone dict is not networkx's
+        a = nodes[tails[k]]
+        if adj[a].get(a) is not datas[k]:
+            return None
+    mirror[alone] = alone
+    return mirror, datas
+
+
+def _addresses(objs: np.ndarray) -> np.ndarray:
+    """The object pointers an object array holds, as integers (equal exactly where the objects are one):
+    C-level, where ``map(id, ...)`` makes a Python int per entry. ``objs`` must stay alive while they are used."""
+    return np.ctypeslib.as_array((ctypes.c_size_t * objs.size).from_address(objs.ctypes.data))
 
 
 def _same(a: float | None, b: float | None) -> bool:

@@ -10,7 +10,6 @@ predecessor of its node, as in networkx).
 
 from __future__ import annotations
 
-import ctypes
 from collections.abc import Callable, Hashable
 from itertools import chain, compress
 from operator import itemgetter, methodcaller
@@ -20,6 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._trees import FromSources
+from ..graph import nx_mirrors, nx_tails
 
 __all__ = ["BiasedMinGraph", "Prepared", "prepared", "convert_from_nx", "convert_to_nx"]
 
@@ -156,8 +156,8 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     ranged = set(map(type, nodes)) == {int} and nodes == list(range(n))
     # a networkx Graph's entries pair up by their shared data dict: no label hashed (nor, on ranged nodes,
     # any key object read: 0.8 s of a 1e6-node road graph's 2.5 s) and the rows stay in order (no COO sort)
-    tails = None if callable(weight) else _tails(G._adj)
-    mirror = None if tails is None else _mirrors(G, nodes, tails)
+    tails = None if callable(weight) else nx_tails(G._adj)
+    mirror = None if tails is None else nx_mirrors(G, nodes, tails)
     index = None if ranged or mirror is not None else dict(zip(nodes, range(n), strict=True))  # C-level zip
     u, v, w = _edges(G, index, weight, tails, mirror)
     bad = ~np.isfinite(w) | (w < 0)
@@ -183,17 +183,11 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     return prep
 
 
-def _tails(adj: Any) -> np.ndarray:
-    """The tail id of every adjacency entry, rows in order."""
-    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
-    return np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
-
-
 def _edges(G: Any, index: dict | None, weight: Any, u: np.ndarray | None,
            mirror: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out. ``index``:
-    {node: id}, None when the nodes are their own ids or ``mirror`` (see :func:`_mirrors`) gives the heads;
-    ``u``: :func:`_tails` (None for a weight callable)."""
+    {node: id}, None when the nodes are their own ids or ``mirror`` (:func:`biasedmin.graph.nx_mirrors`)
+    gives the heads; ``u``: :func:`biasedmin.graph.nx_tails` (None for a weight callable)."""
     if callable(weight):
         return _edges_asked(G, index if index is not None else {k: k for k in range(len(G))}, weight)
     # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, compress, map,
@@ -217,58 +211,6 @@ def _edges(G: Any, index: dict | None, weight: Any, u: np.ndarray | None,
     uh, vh = u[half], v[half]
     pair = uh != vh  # mirrored; a self loop is listed once
     return (np.concatenate([uh, vh[pair]]), np.concatenate([vh, uh[pair]]), np.concatenate([wh, wh[pair]]))
-
-
-def _mirrors(G: Any, nodes: list, tails: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(mirror, datas): for each entry of ``G._adj`` (rows in order, each row in its dict's order) the
-    position of its mirror, the same edge seen from its other end (itself for a self loop), and the entries'
-    data dicts as an object array; None where the pairing is not known exactly.
-
-    networkx's ``Graph.add_edge`` and ``add_edges_from`` (the only writers of a Graph's adjacency) store one
-    new data dict per edge under ``G._adj[u][v]`` and ``G._adj[v][u]``, so the two entries that hold one
-    dict are an edge's two ends, and the identity of the dict pairs them without hashing a single label.
-    Only an exact ``nx.Graph`` with plain dicts is paired (a subclass may share one dict among all edges, as
-    networkx's own ``ThinGraph`` example does; a view's adjacency is no dict), and only if every dict is held
-    by two entries in two rows, or by one entry that is its row's self loop."""
-    import networkx as nx  # the caller holds a networkx graph: already imported
-
-    adj = getattr(G, "_adj", None)
-    if type(G) is not nx.Graph or type(adj) is not dict:
-        return None
-    m = tails.size
-    try:
-        datas = np.fromiter(chain.from_iterable(map(dict.values, adj.values())), dtype=object, count=m)
-    except TypeError:  # an inner mapping that is no dict
-        return None
-    if m == 0:
-        return np.empty(0, dtype=np.int64), datas
-    address = _addresses(datas)
-    order = np.argsort(address, kind="stable")  # timsort: dicts made one after another lie in runs
-    held = address[order]
-    first = np.ones(m, dtype=bool)
-    first[1:] = held[1:] != held[:-1]
-    starts = np.flatnonzero(first)
-    counts = np.diff(np.append(starts, m))
-    if counts.max() > 2:
-        return None
-    p, q = order[starts[counts == 2]], order[starts[counts == 2] + 1]
-    if np.any(tails[p] == tails[q]):
-        return None
-    mirror = np.empty(m, dtype=np.int64)
-    mirror[p], mirror[q] = q, p
-    alone = order[starts[counts == 1]]
-    for k in alone.tolist():  # a self loop is held once; any other lone dict is not networkx's
-        a = nodes[tails[k]]
-        if adj[a].get(a) is not datas[k]:
-            return None
-    mirror[alone] = alone
-    return mirror, datas
-
-
-def _addresses(objs: np.ndarray) -> np.ndarray:
-    """The object pointers an object array holds, as integers (equal exactly where the objects are one):
-    C-level, where ``map(id, ...)`` makes a Python int per entry. ``objs`` must stay alive while they are used."""
-    return np.ctypeslib.as_array((ctypes.c_size_t * objs.size).from_address(objs.ctypes.data))
 
 
 def _mirrored_weights(weight: str | None, mirror: np.ndarray, datas: np.ndarray) -> np.ndarray:
