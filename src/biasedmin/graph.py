@@ -490,7 +490,7 @@ def nx_mirrors(G: Any, nodes: list, tails: np.ndarray) -> tuple[np.ndarray, np.n
     import networkx as nx  # the caller holds a networkx graph: already imported
 
     adj = getattr(G, "_adj", None)
-    if type(G) is not nx.Graph or type(adj) is not dict:
+    if type(G) is not nx.Graph or type(adj) is not dict or len(adj) != len(nodes):
         return None
     m = tails.size
     try:
