@@ -96,8 +96,8 @@ def _road_graph(n: int) -> nx.Graph:
 def _warm_renumbering() -> None:
     """Load (or compile) the kernels a big graph's second solve adds, its breadth-first renumbering
     (``engines/numba/reorder.py``), before anything is timed: the "second" call of the 1e6 road graph once
-    printed 6.15 s, and 31.8 s under load with a fresh numba cache, against 1.2 s warm (cProfile: the
-    compilation of ``bfs_order`` and the parallel ``renumber``, not a garbage collection)."""
+    printed 6.15 s, and 31.8 s under load with a fresh numba cache (whose files for ``bfs_order`` and the
+    parallel ``renumber`` were written during that call), against 1.2 s warm with no garbage collection."""
     from biasedmin.engines.numba import reorder
 
     g = Graph.from_edges([0], [1])  # read-only CSR arrays, typed as the engine passes them
