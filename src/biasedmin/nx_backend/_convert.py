@@ -19,6 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._trees import FromSources
+from ..graph import nx_mirrors, nx_tails
 
 __all__ = ["BiasedMinGraph", "Prepared", "prepared", "convert_from_nx", "convert_to_nx"]
 
@@ -33,6 +34,7 @@ class Prepared:
     def __init__(self, nodes: list, A: sp.csr_array, symmetric: bool, ranged: bool = False) -> None:
         self.nodes, self.A, self.ranged = nodes, A, ranged
         self._index: dict | None = None
+        self._scans = 2  # the first lookups (a source, a target) scan the node list; later ones build the index
         self._node_array: np.ndarray | None = None
         self.forward = FromSources(A, directed=True, symmetric=symmetric)
         self._backward: FromSources | None = self.forward if symmetric else None
@@ -74,7 +76,8 @@ class Prepared:
                 return None
             return k if 0 <= k < len(self.nodes) and self.nodes[k] == node else None
         try:
-            return self.index.get(node)
+            k = self._scan(node)
+            return k if k is not None else self.index.get(node)
         except TypeError:  # unhashable: not a node
             return None
 
@@ -83,7 +86,24 @@ class Prepared:
             ks = [self.id_of(v) for v in nodes]
             if None not in ks:
                 return np.array(ks, dtype=np.int64)
+        elif len(nodes) <= self._scans:
+            ks = [self._scan(v) for v in nodes]
+            if None not in ks:
+                return np.array(ks, dtype=np.int64)
         return np.fromiter((self.index[v] for v in nodes), dtype=np.int64, count=len(nodes))
+
+    def _scan(self, node: Any) -> int | None:
+        """The id of ``node`` by a scan of the node list while no index is built and scans are left, else (or
+        when it is not sure) None. A first call asks for one or two nodes: a C-level scan of 250k tuples costs
+        about a tenth of building {node: id} (7 ms, not 70)."""
+        if self._index is not None or self._scans <= 0:
+            return None
+        self._scans -= 1
+        try:
+            k = self.nodes.index(node)
+        except ValueError:
+            return None
+        return k if hash(self.nodes[k]) == hash(node) else None  # the node a dict lookup would find
 
 
 class BiasedMinGraph:
@@ -134,8 +154,12 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     n = len(nodes)
     # nodes 0 .. n-1 in order: a neighbour key is its own id (no label dict to build or probe)
     ranged = set(map(type, nodes)) == {int} and nodes == list(range(n))
-    index = None if ranged else dict(zip(nodes, range(n), strict=True))  # C-level: faster than a comprehension
-    u, v, w = _edges(G, index, weight)
+    # a networkx Graph's entries pair up by their shared data dict: no label hashed (nor, on ranged nodes,
+    # any key object read: 0.8 s of a 1e6-node road graph's 2.5 s) and the rows stay in order (no COO sort)
+    tails = None if callable(weight) else nx_tails(G._adj)
+    mirror = None if tails is None else nx_mirrors(G, nodes, tails)
+    index = None if ranged or mirror is not None else dict(zip(nodes, range(n), strict=True))  # C-level zip
+    u, v, w = _edges(G, index, weight, tails, mirror)
     bad = ~np.isfinite(w) | (w < 0)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
@@ -159,17 +183,19 @@ def prepared(bg: BiasedMinGraph, weight: Any) -> Prepared:
     return prep
 
 
-def _edges(G: Any, index: dict | None, weight: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _edges(G: Any, index: dict | None, weight: Any, u: np.ndarray | None,
+           mirror: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every direction of every edge as (tail ids, head ids, weights); hidden edges left out. ``index``:
-    {node: id}, None when the nodes are their own ids."""
+    {node: id}, None when the nodes are their own ids or ``mirror`` (:func:`biasedmin.graph.nx_mirrors`)
+    gives the heads; ``u``: :func:`biasedmin.graph.nx_tails` (None for a weight callable)."""
     if callable(weight):
         return _edges_asked(G, index if index is not None else {k: k for k in range(len(G))}, weight)
     # a name (or None): C-level iteration over the adjacency dicts (itertools.chain, compress, map,
     # operator): no Python step per edge. What dominates is reading networkx's scattered dicts, so each
     # is read once: the neighbour keys, then (undirected) the data dict of one direction of each edge only.
     adj = G._adj
-    degrees = np.fromiter(map(len, adj.values()), dtype=np.int64, count=len(adj))
-    u = np.repeat(np.arange(len(adj), dtype=np.int64), degrees)
+    if mirror is not None:  # rows in adjacency order: the head of an entry is the tail of its mirror
+        return u, u[mirror[0]], _mirrored_weights(weight, *mirror)
     keys = chain.from_iterable(adj.values())
     v = np.fromiter(keys if index is None else map(index.__getitem__, keys), dtype=np.int64, count=u.size)
     if weight is None:
@@ -187,15 +213,32 @@ def _edges(G: Any, index: dict | None, weight: Any) -> tuple[np.ndarray, np.ndar
     return (np.concatenate([uh, vh[pair]]), np.concatenate([vh, uh[pair]]), np.concatenate([wh, wh[pair]]))
 
 
-def _weights(adj: dict, weight: str, half: np.ndarray | None, count: int) -> np.ndarray:
-    """The ``weight`` attribute of every data dict of ``adj`` (only where ``half``), 1 where it is missing.
+def _mirrored_weights(weight: str | None, mirror: np.ndarray, datas: np.ndarray) -> np.ndarray:
+    """The weights of all entries, read from the first of each mirrored pair only (one dict per edge)."""
+    if weight is None:
+        return np.ones(mirror.size)
+    half = mirror >= np.arange(mirror.size)
+    w = np.empty(mirror.size)
+    w[half] = _read(weight, lambda: compress(datas, half), int(np.count_nonzero(half)))
+    rest = ~half
+    w[rest] = w[mirror[rest]]
+    return w
 
-    ``itemgetter`` reads a dict 5x faster than ``methodcaller("get", ...)`` (no method lookup per edge); a
-    missing attribute (KeyError) sends the read to ``get`` with networkx's default."""
+
+def _weights(adj: dict, weight: str, half: np.ndarray | None, count: int) -> np.ndarray:
+    """The ``weight`` attribute of every data dict of ``adj`` (only where ``half``), 1 where it is missing."""
     def datas() -> Any:
         it = chain.from_iterable(map(dict.values, adj.values()))
         return it if half is None else compress(it, half)
 
+    return _read(weight, datas, count)
+
+
+def _read(weight: str, datas: Callable[[], Any], count: int) -> np.ndarray:
+    """The ``weight`` attribute of the data dicts ``datas()`` yields, 1 where it is missing.
+
+    ``itemgetter`` reads a dict 5x faster than ``methodcaller("get", ...)`` (no method lookup per edge); a
+    missing attribute (KeyError) sends the read to ``get`` with networkx's default."""
     try:
         return np.fromiter(map(itemgetter(weight), datas()), dtype=np.float64, count=count)
     except KeyError:
