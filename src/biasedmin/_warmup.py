@@ -58,6 +58,11 @@ def _solve_special() -> None:
     ne.event_states(grid, lead, np.float32)
     if numba.config.NUMBA_NUM_THREADS > 1 and barriers_cheap():
         ne._grid_event(grid, lead, np.full(lead.size, np.inf), 2)
+    # the breadth-first renumbering a graph of reorder.MIN_NODES nodes or more gets on its second solve
+    from .engines.numba import reorder
+
+    g = _models()[0][0]
+    reorder.renumber(g.indptr, g.indices, g.weights, reorder.bfs_order(g.indptr, g.indices))
 
 
 def _simulate_all() -> None:
@@ -153,7 +158,7 @@ WORKLOADS: list[tuple[str, Callable[[], None]]] = [
     ("solve: event method and paths (graphs, grids)", _solve(("event",))),
     ("solve: synchronous and asynchronous rounds", _solve(("synchronous", "asynchronous"))),
     ("solve: continuous", _solve(("continuous",))),
-    ("solve: float32 states, parallel striped kernel", _solve_special),
+    ("solve: float32 states, parallel striped kernel, graph renumbering", _solve_special),
     ("solve: cost maps, 3-D grids, batches (solve_many), biasedmin.mcp", _costs_voxels_batches),
     ("simulate: dp45, rk4, euler", _simulate_all),
     ("mazes: the paper maze", _maze_all),
