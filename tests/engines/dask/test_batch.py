@@ -29,9 +29,9 @@ def _grid_problems(n: int, seed: int = 4):
     return grid, sets, [cells[i] for i in rng.integers(0, len(cells), n)]
 
 
-@pytest.mark.parametrize("per_chunk, chunks", [(None, 2), (10, 6)])
+@pytest.mark.parametrize("per_chunk, chunks", [(None, 3), (10, 6)])
 def test_lengths_and_paths_equal_numba(client, per_chunk, chunks, monkeypatch):
-    # one chunk per worker; a batch of CHUNK_PROBLEMS per worker or more gets more (here 3 per worker)
+    # CHUNK_PROBLEMS problems per chunk at least, up to CHUNKS_PER_SLOT chunks per worker (60 problems: 3, or 6)
     from biasedmin.engines.dask import batch as DB
 
     if per_chunk:

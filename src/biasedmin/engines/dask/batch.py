@@ -21,6 +21,7 @@ it.
 
 from __future__ import annotations
 
+import threading
 import time
 import uuid
 import weakref
@@ -40,14 +41,15 @@ KEEP_SCATTERED_BYTES = 64 << 20
 # valid while it lives in this process; the entry (and the workers' copy) goes with it
 _SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-#: Chunks per worker at most: a worker takes a second chunk only with :data:`CHUNK_PROBLEMS` problems for each.
-#: Every chunk learns anew when the stopped search pays (:class:`~biasedmin.engines.numba.batch._Chooser`),
-#: paying a dozen searches that give up as the problems grow long: 1,000 scenario problems in 8 chunks
-#: explored 31-36 % more cells than in one (random512-10-0, Berlin_0_256). The problems are dealt so that each
-#: chunk gets a share of the short and the long ones, which balances the workers without more chunks
-#: (measured: the two workers' task CPU within 1-3 %); more chunks give finer progress and a quicker stop.
-CHUNKS_PER_WORKER = 4
-CHUNK_PROBLEMS = 2000
+#: Chunks per task slot (a worker's thread): fed to the slots as they finish, so that a slot that drew the long
+#: problems takes fewer chunks; the longest (by the octile distance) go first, so that the last chunks, which
+#: decide when the batch ends, are short ones. A chunk costs a round trip and no fresh arrays: the slot keeps
+#: its work arrays and the stopped search's balance across the chunks (:class:`_Pool`).
+CHUNKS_PER_SLOT = 4
+#: Problems per chunk at least (a smaller batch gets fewer chunks).
+CHUNK_PROBLEMS = 16
+#: Chunks waiting at a slot besides the one it runs: the next one starts without a round trip to the client.
+AHEAD = 1
 
 
 def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, *, paths: bool,
@@ -57,30 +59,38 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
 
     t0 = time.perf_counter()
     n = len(leaders)
-    addresses = sorted(client.scheduler_info(n_workers=-1).get("workers", {}))
-    workers = max(1, len(addresses))
-    per_worker = max(1, min(CHUNKS_PER_WORKER, n // (CHUNK_PROBLEMS * workers)))
-    n_chunks = max(1, min(n, chunks or per_worker * workers))
-    groups = [np.arange(c, n, n_chunks) for c in range(n_chunks)]
+    slots = {a: int(w.get("nthreads", 1)) for a, w in client.scheduler_info(n_workers=-1).get("workers", {}).items()}
+    n_slots = max(1, sum(slots.values()))
+    n_chunks = max(1, min(n, chunks or min(CHUNKS_PER_SLOT * n_slots, n // CHUNK_PROBLEMS)))
+    groups = _groups(model, leaders, sources, n_chunks)
     token = uuid.uuid4().hex[:10]
     futs: list = []
     try:
         mfut, scattered = _scattered(client, model)
         t_scatter = time.perf_counter() - t0
-        for c, idx in enumerate(groups):
-            src = None if sources is None else sources[idx]
-            # dealt to the workers in turn: left to itself the scheduler put both chunks of a short batch on
-            # one worker (their durations, learnt from a warm-up, looked too short to spread); a lost worker's
-            # chunk still runs elsewhere
-            where = {"workers": [addresses[c % workers]], "allow_other_workers": True} if addresses else {}
-            futs.append(client.submit(_chunk, mfut, *_packed([leaders[k] for k in idx]), src, paths,
-                                      key=f"bmc-batch-{token}-{c}", **where))
-        by_key = {f.key: c for c, f in enumerate(futs)}
+        todo = list(range(n_chunks))[::-1]  # popped from the end: chunk 0 (the longest problems) first
+
+        def submit(address: str | None) -> Any:
+            c = todo.pop()
+            src = None if sources is None else sources[groups[c]]
+            # each chunk to a chosen worker (left to itself the scheduler put both chunks of a short batch on one
+            # worker: their durations, learnt from a warm-up, looked too short to spread); a lost worker's chunks
+            # still run elsewhere
+            where = {"workers": [address], "allow_other_workers": True} if address else {}
+            fut = client.submit(_chunk, mfut, mfut.key, token, *_packed([leaders[k] for k in groups[c]]), src,
+                                paths, key=f"bmc-batch-{token}-{c}", **where)
+            futs.append(fut)
+            return fut
+
+        first = [a for _ in range(1 + AHEAD) for a, k in sorted(slots.items()) for _ in range(k)] or [None]
+        ready = as_completed([submit(a) for a in first[:n_chunks]])
         parts: list[Any] = [None] * n_chunks
         done = 0
-        for fut in as_completed(futs):
-            c = by_key[fut.key]
+        for fut in ready:
+            c = int(fut.key.rsplit("-", 1)[1])
             parts[c] = fut.result()
+            if todo:  # the worker that finished takes the next chunk
+                ready.add(submit(parts[c].info["worker"]))
             done += len(groups[c])
             if progress is not None:
                 progress(done)
@@ -88,18 +98,52 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
         client.cancel(futs)
         raise
     out = _merge(parts, groups, n, sources is not None, paths)
-    cpu: dict[str, float] = {}
-    proc: dict[str, float] = {}
-    for p in parts:  # CPU seconds per worker: what the slowest worker needs on idle cores, whatever the load
-        w = p.info["worker"]
-        cpu[w] = cpu.get(w, 0.0) + p.info["cpu_seconds"]  # the tasks' own thread
-        proc[w] = proc.get(w, 0.0) + p.info["process_cpu_seconds"]  # and the worker's other threads meanwhile
-    out.info.update(workers=workers, chunks=n_chunks, scatter_seconds=t_scatter, scattered=scattered,
-                    seconds=time.perf_counter() - t0, task_seconds=float(sum(p.info["seconds"] for p in parts)),
-                    worker_cpu_seconds=cpu, worker_process_cpu_seconds=proc,
-                    **{k: int(sum(p.info.get(k, 0) for p in parts))
-                       for k in ("updates", "explored", "whole_fields", "page_faults")})
+    out.info.update(workers=len(slots) or 1, slots=n_slots, chunks=n_chunks, scatter_seconds=t_scatter,
+                    scattered=scattered, seconds=time.perf_counter() - t0, **_accounts(parts))
     return out
+
+
+def _accounts(parts: list[BatchResult]) -> dict[str, Any]:
+    """What the tasks measured, per worker and per slot (its thread): CPU seconds are what the slowest slot needs
+    on idle cores, whatever the load; ``slot_explored``, the cells it touched, is the work it drew."""
+    acc: dict[str, Any] = {k: {} for k in ("worker_cpu_seconds", "worker_process_cpu_seconds", "slot_cpu_seconds",
+                                           "slot_explored")}
+    for p in parts:
+        i = p.info
+        for name, key, value in (("worker_cpu_seconds", i["worker"], i["cpu_seconds"]),  # the tasks' own thread
+                                 ("worker_process_cpu_seconds", i["worker"], i["process_cpu_seconds"]),  # + others
+                                 ("slot_cpu_seconds", i["slot"], i["cpu_seconds"]),
+                                 ("slot_explored", i["slot"], i["explored"] + i["whole_fields"] * i["states"])):
+            acc[name][key] = acc[name].get(key, 0) + value
+    acc["task_seconds"] = float(sum(p.info["seconds"] for p in parts))
+    for k in ("updates", "explored", "whole_fields", "page_faults"):
+        acc[k] = int(sum(p.info.get(k, 0) for p in parts))
+    return acc
+
+
+def _groups(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, n_chunks: int) -> list[np.ndarray]:
+    """The problems of each chunk: in order of estimated work, longest first, cut into chunks of equal counts
+    (problems of the same length cost alike: a maze's are all whole fields, whatever the estimate says), each
+    chunk's own problems shortest first (the order the stopped search learns best in, as in a scenario)."""
+    est = _estimates(model, leaders, sources)
+    order = np.arange(len(leaders)) if est is None else np.argsort(-est, kind="stable")
+    return [g[::-1].copy() for g in np.array_split(order, n_chunks)]
+
+
+def _estimates(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None) -> np.ndarray | None:
+    """Each problem's work, roughly: the area of the octile distance from its source to its nearest leader on a
+    2-D grid, at most the free cells (a whole field); None without sources or coordinates."""
+    if sources is None or isinstance(model, Graph) or model.ndim != 2 or not leaders:
+        return None
+    cols = model.shape[1]
+    flat = np.concatenate(leaders)
+    owner = np.repeat(np.arange(len(leaders)), [lead.shape[0] for lead in leaders])
+    dr = np.abs(flat // cols - sources[owner] // cols)
+    dc = np.abs(flat % cols - sources[owner] % cols)
+    d = np.maximum(dr, dc) + (np.sqrt(2) - 1) * np.minimum(dr, dc)
+    nearest = np.full(len(leaders), np.inf)
+    np.minimum.at(nearest, owner, d)
+    return np.minimum(nearest**2, float(model.n_free))
 
 
 def _scattered(client: Any, model: Any) -> tuple[Any, bool]:
@@ -129,10 +173,46 @@ def _packed(leaders: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return (np.concatenate(leaders) if leaders else np.empty(0, np.int64)), sizes
 
 
-def _chunk(model: Any, flat: np.ndarray, sizes: np.ndarray, sources: np.ndarray | None,
-           paths: bool) -> BatchResult:
+class _Pool:
+    """Each worker process's scratch arrays (:class:`~biasedmin.engines.numba.batch.Scratch`), one per task slot,
+    per model (the key of the model's future), for the models of the last :data:`KEEP_MODELS` batches up to
+    :data:`KEEP_STATES` states: a slot's next chunk runs in the arrays its last one touched (no page faults: see
+    the module's docstring), threads of one worker each in their own."""
+
+    KEEP_MODELS = 2
+    KEEP_STATES = 1 << 23
+
+    def __init__(self) -> None:
+        self.idle: dict[str, list[Any]] = {}
+        self.lock = threading.Lock()
+
+    def take(self, key: str, model: Any) -> Any:
+        with self.lock:
+            held = self.idle.get(key)
+            if held:
+                return held.pop()
+        from ..numba.engine import NumbaEngine
+
+        return NumbaEngine(threads=1).batch_scratch(model)
+
+    def give(self, key: str, scratch: Any) -> None:
+        if scratch.n > self.KEEP_STATES:
+            return
+        with self.lock:
+            self.idle[key] = self.idle.pop(key, [])  # the newest last
+            self.idle[key].append(scratch)
+            while len(self.idle) > self.KEEP_MODELS:
+                del self.idle[next(iter(self.idle))]
+
+
+_POOL = _Pool()
+
+
+def _chunk(model: Any, model_key: str, token: str, flat: np.ndarray, sizes: np.ndarray,
+           sources: np.ndarray | None, paths: bool) -> BatchResult:
     """One task: a chunk of problems by the numba engine in the worker (its kernels are compiled per process
-    and cached on disk, like any other numba engine's)."""
+    and cached on disk, like any other numba engine's), in the slot's kept arrays; the chunks of one batch
+    (``token``) share what the stopped searches learnt."""
     from distributed import get_worker
 
     from ..numba.engine import NumbaEngine
@@ -141,9 +221,21 @@ def _chunk(model: Any, flat: np.ndarray, sizes: np.ndarray, sources: np.ndarray 
     if not flat.flags.writeable:  # a buffer received zero-copy: a read-only array is another type to numba
         flat = flat.copy()
     leaders = np.split(flat.astype(np.int64, copy=False), np.cumsum(sizes)[:-1])
-    res = NumbaEngine(threads=1).batch(model, leaders, sources, paths=paths)
+    if sources is None:  # whole fields, each returned: nothing to keep
+        res = NumbaEngine(threads=1).batch(model, leaders, None)
+    else:
+        scratch = _POOL.take(str(model_key), model)
+        scratch.restart(token)
+        try:
+            res = NumbaEngine(threads=1).batch(model, leaders, sources, paths=paths, scratch=scratch)
+        finally:
+            _POOL.give(str(model_key), scratch)
+    address = get_worker().address
     res.info.update(seconds=time.perf_counter() - t, process_cpu_seconds=time.process_time() - cpu,
-                    cpu_seconds=time.thread_time() - tcpu, page_faults=_faults() - f0, worker=get_worker().address)
+                    cpu_seconds=time.thread_time() - tcpu, page_faults=_faults() - f0, worker=address,
+                    slot=f"{address}/{threading.get_ident()}")
+    for k in ("explored", "whole_fields", "states"):
+        res.info.setdefault(k, 0)
     return res
 
 

@@ -215,23 +215,58 @@ class GridFields:
         return self._queues[cap]
 
 
+class Scratch:
+    """What a batch keeps across its problems, and may keep across batches of one model (a Dask worker keeps one
+    per task slot, :mod:`biasedmin.engines.dask.batch`, so that a chunk of a few dozen problems costs no fresh
+    arrays): the work arrays of :func:`event_to`, the chooser's balance, the kernel topologies, and ``full``,
+    the whole-field solver (:class:`GridFields` or the engine's equilibrium).
+
+    ``restart(token)`` starts a new batch's chooser unless ``token`` is the batch it already follows (the
+    chunks of one batch share what the stopped searches earned: 8 chunks that each learnt anew explored 31-36 %
+    more cells than one). Only the work, never the answers, depends on it: every length is exact either way.
+    """
+
+    def __init__(self, model: Any, full: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.n = n_states(model)
+        self.grid = isinstance(model, GridMap)
+        self.full = full
+        self.work = Work(self.n)
+        self.is_leader = np.zeros(self.n, dtype=np.bool_)
+        self._n_free = model.n_free if self.grid else self.n
+        self.chooser = _Chooser(self._n_free)
+        self.token: Any = None
+        self._topologies: dict[bool, tuple] = {}
+        self._model = model
+
+    def restart(self, token: Any) -> None:
+        if token is None or token != self.token:
+            self.chooser, self.token = _Chooser(self._n_free), token
+
+    def topologies(self, paths: bool) -> tuple[tuple, Any]:
+        """(reverse topology + octile bound, forward topology or None) for ``paths``, built once."""
+        if paths not in self._topologies:
+            model = self._model
+            rev = (*topology(model, reverse=True), *(_bound(model, self.n) if not paths else (1, 0.0, 0.0)))
+            self._topologies[paths] = (rev, topology(model) if paths else None)
+        return self._topologies[paths]
+
+
 def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths: bool,
-               progress: Callable[[int], None] | None, full: Callable[[np.ndarray], np.ndarray]) -> BatchResult:
+               progress: Callable[[int], None] | None, full: Callable[[np.ndarray], np.ndarray],
+               scratch: Scratch | None = None) -> BatchResult:
     """Problem ``k``: the exact distance from ``sources[k]`` to the nearest of ``leaders[k]`` (flat indices) by
     :func:`event_to`, or on grids where that does not pay (:class:`_Chooser`, and past :data:`GRID_BUDGET`)
     from ``full(leaders)``, the whole field as ``bm.solve`` computes it. On grids the search is A* unless
     ``paths``: then it keeps Dijkstra's order, whose partial field holds every state below the source's
     exactly, so that the path by exact argmins is the one ``DistanceField.path`` gives, whichever way the
-    distance was found."""
-    n = n_states(model)
-    grid = isinstance(model, GridMap)
-    rev = (*topology(model, reverse=True), *(_bound(model, n) if not paths else (1, 0.0, 0.0)))
-    fwd = topology(model) if paths else None
+    distance was found. ``scratch``: the arrays and chooser of an earlier call on the same model (its ``full``
+    is used instead of ``full``); a fresh one by default."""
+    sc = Scratch(model, full) if scratch is None else scratch
+    n, grid, w, choose, is_leader = sc.n, sc.grid, sc.work, sc.chooser, sc.is_leader
+    rev, fwd = sc.topologies(paths)
     budget = int(GRID_BUDGET * n) if grid else n
-    w, choose = Work(n), _Chooser(model.n_free if grid else n)
     lengths = np.empty(len(leaders))
     out: list[np.ndarray] | None = [] if paths else None
-    is_leader = np.zeros(n, dtype=np.bool_)
     info = {"updates": 0, "explored": 0, "whole_fields": 0, "states": n, "problems": len(leaders)}
     shown = time.perf_counter()
     for k, lead in enumerate(leaders):
@@ -245,7 +280,7 @@ def to_sources(model: Any, leaders: list[np.ndarray], sources: np.ndarray, paths
             info["explored"] += int(w.n_touched)
         x = w.x
         if not finished:
-            x = full(lead)
+            x = sc.full(lead)
             info["whole_fields"] += 1
         lengths[k] = d = float(x[s])
         if out is not None:

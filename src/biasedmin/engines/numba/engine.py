@@ -284,26 +284,34 @@ class NumbaEngine(Engine):
 
     # ------------------------------------------------------------------ batches (bm.solve_many)
     def batch(self, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None = None, *,
-              paths: bool = False, progress: Any = None) -> BatchResult:
+              paths: bool = False, progress: Any = None, scratch: B.Scratch | None = None) -> BatchResult:
         """With sources: each search stops at its source (:func:`.batch.to_sources`: a short problem costs what
-        it explores; past a budget on grids the whole field). Without: each problem's whole field by
+        it explores; past a budget on grids the whole field), in ``scratch`` (:meth:`batch_scratch` of this
+        model, kept by a caller between batches) or fresh arrays. Without: each problem's whole field by
         :meth:`equilibrium` (what ``bm.solve`` runs)."""
-        def full(lead: np.ndarray) -> np.ndarray:
-            mask = np.zeros(model.n_states, dtype=bool)
-            mask[lead] = True
-            return self.equilibrium(model, mask, "event").x
-
         if sources is not None:
-            serial = model.n_states < GP.PARALLEL_MIN_CELLS or self._threads() == 1
-            if self.limit is None and _unit_grid(model) and serial:  # what full() runs, in arrays kept
-                return B.to_sources(model, leaders, sources, paths, progress, B.GridFields(model))
-            return B.to_sources(model, leaders, sources, paths, progress, full)
+            sc = self.batch_scratch(model) if scratch is None else scratch
+            return B.to_sources(model, leaders, sources, paths, progress, sc.full, sc)
         states = []
         for k, lead in enumerate(leaders):
-            states.append(full(lead))
+            states.append(self._full(model, lead))
             if progress is not None:
                 progress(k + 1)
         return BatchResult(states=states, info={"problems": len(leaders)})
+
+    def batch_scratch(self, model: Any) -> B.Scratch:
+        """The arrays a batch with sources on ``model`` works in: its whole fields by :class:`.batch.GridFields`
+        (arrays kept across problems) where ``bm.solve`` would run the serial grid kernel, else by
+        :meth:`equilibrium`."""
+        serial = model.n_states < GP.PARALLEL_MIN_CELLS or self._threads() == 1
+        if self.limit is None and _unit_grid(model) and serial:  # what _full() runs, in arrays kept
+            return B.Scratch(model, B.GridFields(model))
+        return B.Scratch(model, lambda lead: self._full(model, lead))
+
+    def _full(self, model: Any, lead: np.ndarray) -> np.ndarray:
+        mask = np.zeros(model.n_states, dtype=bool)
+        mask[lead] = True
+        return self.equilibrium(model, mask, "event").x
 
     def expand(self, model: Any, sources: np.ndarray, *, limit: float = np.inf,
                predecessors: bool = True) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
