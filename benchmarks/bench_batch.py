@@ -1,28 +1,35 @@
 """bm.solve_many of MovingAI scenario problems: one process vs Dask workers, and vs a loop of bm.solve.
 
-    PYTHONPATH=src python -m benchmarks.bench_batch            # 1,000 problems on 3 maps; 1, 2 workers; plain 2
-    PYTHONPATH=src python -m benchmarks.bench_batch --quick    # 200 problems on maze512-4-0, 2 workers
+    PYTHONPATH=src python -m benchmarks.bench_batch --quick    # 1,000 problems on 3 maps; 2 processes, 2 threads
+    PYTHONPATH=src python -m benchmarks.bench_batch            # also 1 worker, a plain LocalCluster, 5 repeats
 
 Peers, on the same problems (sampled evenly from each ``.scen``, so short and long ones): ``loop``
 (``bm.solve(grid, goal).distance(start)`` per problem: every field whole), ``one process``
-(``bm.solve_many(..., backend="numba")``: sequential, timed while no cluster runs), ``daskN``
-(``backend="dask"`` on the cluster ``solve_many`` starts for itself, :func:`~biasedmin.engines.dask.cluster.
-local_cluster`: N single-threaded worker processes, Dask's profiler off) and ``dask2_default`` (a plain
-LocalCluster with Dask's default settings, full run or ``--default-cluster``). One cluster runs at a time,
-and each is warmed first by a batch of 32 problems spread over the scenario, so that every worker has loaded
-the kernels. Each repeat of a Dask peer runs one process, then Dask with the map already on the workers (sent
-by an earlier call with the same client: the main column), then Dask with the map sent by the timed call:
-a loaded machine's share of CPU changes from minute to minute, so each ratio is against the one-process runs
-interleaved with it (the ``one proc s`` column is one process alone, before any cluster started). Every
-answer is asserted equal to one process's bit for bit, and to the scenario's optimal lengths, before any time
-is printed. Times: best of ``--repeat``. Target (issue 23): 2 workers >= 1.7x one process on 1,000 problems
-of every map.
+(``bm.solve_many(..., backend="numba")``: sequential, timed while no cluster runs), ``daskN`` (``backend="dask"``
+on :func:`~biasedmin.engines.dask.cluster.local_cluster`: N single-threaded worker processes, what
+``solve_many`` starts for itself), ``dask2_threads`` (``local_cluster(2, threads=True)``: one worker in this
+process, 2 threads) and ``dask2_default`` (a plain LocalCluster with Dask's default settings, full run or
+``--default-cluster``). One cluster runs at a time, each warmed first by a batch of 32 problems per map (every
+worker loads the kernels; the map is sent and kept). Each peer's runs alternate with one-process runs (one
+process, Dask, one process, Dask, ...: a loaded machine's share of CPU changes from minute to minute) and the
+ratio printed is the median over the pairs. Every answer is asserted equal to one process's bit for bit, and
+to the scenario's optimal lengths, before any time is printed. Target (issue 23): 2 workers >= 1.7x one
+process on 1,000 problems of every map.
 
-On a loaded machine the wall-time ratios say little: Linux shares the CPU between sessions (autogroups), so
-the two workers of one session get about the CPU its one process got. The CPU accounting is printed too: one
-process's thread CPU against (the client's thread CPU, in series, + the slowest worker's process CPU + half of
-the in-process scheduler's and nannies' CPU), the time on two idle cores, roughly. The load average is
-printed with every row. Writes ``benchmarks/results/NAME.json``.
+While other sessions are busy the wall-time ratios say little: Linux shares the CPU between sessions
+(autogroups), so the two workers of one session get about the CPU its one process got. What does not depend
+on the load is printed beside them (medians over the pairs), the factors of the ratio on two idle cores:
+
+* ``cpu overhead``: the task slots' thread CPU summed, over one process's thread CPU for the same problems
+  (1.00: a problem costs in a worker what it costs alone);
+* ``imbalance``: the busiest slot's CPU over the mean slot's (1.00: both finish together), and ``work
+  imbalance``, the same by cells touched (stopped searches' cells + whole fields' cells: no clock at all);
+* ``serial``: the client's thread CPU during the call (validation, submission, merging: mostly in series with
+  the workers), and ``extra``, the other CPU of the cluster meanwhile (scheduler, workers' event loops);
+* ``by CPU``: one process's CPU / (serial + busiest slot + extra / 2), the ratio expected on two idle cores:
+  about 2 / (cpu overhead x imbalance) less the serial part.
+
+The load average is printed with every row. Writes ``benchmarks/results/NAME.json``.
 """
 
 from __future__ import annotations
@@ -73,8 +80,8 @@ def run_one(name: str, args) -> dict:
     _warm(grid, goals, starts)
     row["load_before"] = load()
     cpu0 = time.process_time()
-    t1, ref = best(lambda: bm.solve_many(grid, goals, sources=starts), args.repeat)
-    row["one_process_cpu_s"] = (time.process_time() - cpu0) / args.repeat
+    t1, ref = best(lambda: bm.solve_many(grid, goals, sources=starts), 1)
+    row["one_process_cpu_s"] = time.process_time() - cpu0
     opt = np.array([p.optimal for p in probs])
     assert (np.abs(ref.lengths - opt) <= np.array([p.tolerance for p in probs])).all(), name
     row["one_process_s"] = t1
@@ -93,48 +100,47 @@ def run_one(name: str, args) -> dict:
 
 
 def run_dask(row: dict, label: str, client, args) -> None:
-    """Dask on the same problems, each repeat interleaved with a one-process run (a loaded machine's share of
-    CPU changes from minute to minute): the map already on the workers (sent by an earlier call) and sent by
-    the call (a first call with this client); answers asserted equal to one process's first."""
-    from biasedmin.engines.dask.batch import _SCATTERED
-
+    """Dask on the same problems, its runs alternating with one-process runs; answers asserted equal first."""
     grid, goals, starts, _ = problems(row["map"], args.problems, args.data)
     opts = {"client": client}
-    _warm(grid, goals, starts, backend="dask", backend_options=opts)
+    t = time.perf_counter()
+    _warm(grid, goals, starts, backend="dask", backend_options=opts)  # sends the map: later calls reuse it
+    row[f"{label}_warm_s"] = time.perf_counter() - t
     row[f"{label}_load_before"] = load()
-    one, kept, sent, cpu_ratio = [], [], [], []
+    runs = []
     for _ in range(args.repeat):
         c0, t = time.thread_time(), time.perf_counter()
-        bm.solve_many(grid, goals, sources=starts)
-        one.append(time.perf_counter() - t)
-        one_cpu = time.thread_time() - c0
+        one = bm.solve_many(grid, goals, sources=starts)
+        one_s, one_cpu = time.perf_counter() - t, time.thread_time() - c0
         c0, p0, t = time.thread_time(), time.process_time(), time.perf_counter()
         res = bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts)
-        kept.append(time.perf_counter() - t)
-        main_cpu = time.thread_time() - c0  # validation, submission, merging: in series
-        other_cpu = time.process_time() - p0 - main_cpu  # the in-process scheduler and nannies
-        _SCATTERED.pop(grid, None)
-        t = time.perf_counter()
-        first = bm.solve_many(grid, goals, sources=starts, backend="dask", backend_options=opts)
-        sent.append(time.perf_counter() - t)
-        assert first.info["scattered"] and not res.info["scattered"], label
-        assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(first.lengths, row["lengths"]), label
-        # on 2 idle cores, roughly: the client's part in series, then the slowest worker, which shares its core
-        # with half of the scheduler's and nannies' CPU
-        est = main_cpu + max(res.info["worker_process_cpu_seconds"].values()) + other_cpu / 2
-        cpu_ratio.append(one_cpu / est)
-    row[f"{label}_one_process_s"] = min(one)
-    row[f"{label}_s"] = min(kept)
-    row[f"{label}_with_scatter_s"] = min(sent)
-    row[f"{label}_scatter_s"] = first.info["scatter_seconds"]
-    row[f"{label}_worker_cpu_s"] = sorted(res.info["worker_cpu_seconds"].values())  # the tasks' own thread
-    row[f"{label}_worker_process_cpu_s"] = sorted(res.info["worker_process_cpu_seconds"].values())
-    row[f"{label}_page_faults"] = res.info["page_faults"]
-    row[f"{label}_client_thread_cpu_s"] = main_cpu
-    row[f"{label}_client_other_cpu_s"] = other_cpu
-    row[f"{label}_one_process_cpu_s"] = one_cpu
-    row[f"{label}_cpu_ratios"] = cpu_ratio  # one process's CPU / the Dask estimate on idle cores, per repeat
+        wall = time.perf_counter() - t
+        serial = time.thread_time() - c0  # validation, submission, merging: in series with the workers
+        here = time.process_time() - p0 - serial  # this process's other threads: scheduler (and threaded tasks)
+        assert not res.info["scattered"], label
+        assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(one.lengths, row["lengths"]), label
+        runs.append(_factors(res.info, one, one_s, one_cpu, wall, serial, here))
+    row[f"{label}_runs"] = runs
+    for k in runs[0]:
+        if not isinstance(runs[0][k], (list, dict)):
+            row[f"{label}_{k}"] = float(np.median([r[k] for r in runs]))
     row[f"{label}_load_after"] = load()
+
+
+def _factors(info: dict, one, one_s: float, one_cpu: float, wall: float, serial: float, here: float) -> dict:
+    """One pair of runs: the wall ratio and the factors that explain it without the load (see the docstring)."""
+    slots = np.array(sorted(info["slot_cpu_seconds"].values()))
+    work = np.array(sorted(info["slot_explored"].values()), dtype=float)
+    threaded = all(w.startswith("inproc://") for w in info["worker_cpu_seconds"])
+    # the cluster's CPU besides the tasks: the workers' other threads (processes) or this process's (threads)
+    workers_other = 0.0 if threaded else sum(info["worker_process_cpu_seconds"].values()) - slots.sum()
+    extra = max(0.0, workers_other + here - (slots.sum() if threaded else 0.0))
+    one_work = one.info["explored"] + one.info["whole_fields"] * one.info["states"]
+    return {"one_s": one_s, "dask_s": wall, "ratio": one_s / wall, "one_cpu_s": one_cpu, "slot_cpu_s": slots.tolist(),
+            "cpu_overhead": slots.sum() / one_cpu, "imbalance": slots.max() / slots.mean(),
+            "work_imbalance": work.max() / work.mean(), "work_overhead": work.sum() / max(1, one_work),
+            "serial_s": serial, "extra_s": extra, "page_faults": info["page_faults"], "chunks": info["chunks"],
+            "by_cpu": one_cpu / (serial + slots.max() + extra / 2)}
 
 
 def _cluster(label: str, workers: int):
@@ -144,7 +150,7 @@ def _cluster(label: str, workers: int):
 
     if label.endswith("default"):  # a plain LocalCluster, Dask's own settings
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
-    return local_cluster(workers)  # what solve_many starts for itself
+    return local_cluster(workers, threads=label.endswith("threads"))
 
 
 def _quiet_shutdown() -> None:
@@ -157,29 +163,29 @@ def _quiet_shutdown() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="200 problems on maze512-4-0, 2 workers, 1 repeat")
+    ap.add_argument("--quick", action="store_true", help="1,000 problems on each map, 2 processes and 2 threads, "
+                    "3 alternating pairs, a 50-problem bm.solve loop")
     ap.add_argument("--maps", nargs="+", default=None, help=f"scenario maps (default {' '.join(MAPS)})")
     ap.add_argument("--problems", type=int, default=None, help="problems per map (default 1000)")
-    ap.add_argument("--workers", type=int, nargs="+", default=None, help="Dask worker counts (default 1 2)")
-    ap.add_argument("--repeat", type=int, default=None, help="runs per measurement, best kept (default 3)")
-    ap.add_argument("--loop", type=int, default=200, help="problems timed for the bm.solve loop (evenly spread, "
-                    "time scaled to all)")
+    ap.add_argument("--peers", nargs="+", default=None, help="Dask peers: daskN (N worker processes), "
+                    "dask2_threads, dask2_default (default: dask2 dask2_threads; full run also dask1 dask2_default)")
+    ap.add_argument("--repeat", type=int, default=None, help="alternating pairs per peer and map, median kept "
+                    "(default 3, full run 5)")
+    ap.add_argument("--loop", type=int, default=None, help="problems timed for the bm.solve loop (evenly spread, "
+                    "time scaled to all; default 200, quick 50)")
     ap.add_argument("--no-loop", action="store_true", help="skip the bm.solve loop")
-    ap.add_argument("--default-cluster", action="store_true", default=None,
-                    help="also 2 workers of a plain LocalCluster (Dask's default settings; on in the full run)")
     ap.add_argument("--data", type=Path, default=DATA)
     ap.add_argument("--name", default=None, help="results/NAME.json (default batch, batch_quick)")
     args = ap.parse_args(argv)
     q = args.quick
-    args.maps = args.maps or (["maze512-4-0"] if q else list(MAPS))
-    args.problems = args.problems or (200 if q else 1000)
-    args.workers = args.workers or ([2] if q else [1, 2])
-    args.repeat = args.repeat or (1 if q else 3)
+    args.maps = args.maps or list(MAPS)
+    args.problems = args.problems or 1000
+    args.repeat = max(1, args.repeat or (3 if q else 5))
+    args.loop = args.loop or (50 if q else 200)
     args.name = args.name or ("batch_quick" if q else "batch")
-    args.default_cluster = (not q) if args.default_cluster is None else args.default_cluster
+    labels = args.peers or (["dask2", "dask2_threads"] if q else ["dask1", "dask2", "dask2_threads", "dask2_default"])
     from distributed import Client
 
-    labels = [f"dask{w}" for w in args.workers] + (["dask2_default"] if args.default_cluster else [])
     rows = [run_one(name, args) for name in args.maps]  # no cluster running meanwhile
     for label in labels:  # one cluster at a time: an idle one takes CPU too
         cluster = _cluster(label, int(label[4:].split("_")[0]))
@@ -191,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
             _quiet_shutdown()
             client.close()
             cluster.close()
-    _report(rows, labels, args)
+    _report(rows, labels)
     OUT.mkdir(exist_ok=True)
     for r in rows:
         r.pop("lengths")
@@ -199,37 +205,32 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _report(rows: list[dict], labels: list[str], args) -> None:
-    """Wall times (best of the repeats; each Dask peer against one-process runs interleaved with it), then the
-    CPU accounting, which the load disturbs less (median over the repeats)."""
-    print(f"{'map':16} {'problems':>8} {'loop s':>8} {'one proc s':>10} "
-          + " ".join(f"{label + ' s':>14} {'x':>5}" for label in labels) + "   load avg (one process)")
+def _report(rows: list[dict], labels: list[str]) -> None:
+    """Per map and peer: the median wall ratio over the alternating pairs, then the factors that explain it."""
+    print(f"{'map':16} {'problems':>8} {'loop s':>8} {'one proc s':>10}   load avg (one process)")
     for r in rows:
         loop = f"{r['loop_s']:8.3f}" if "loop_s" in r else f"{'-':>8}"
-        cols = " ".join(f"{r[f'{lb}_s']:14.3f} {r[f'{lb}_one_process_s'] / r[f'{lb}_s']:5.2f}" for lb in labels)
-        print(f"{r['map']:16} {r['problems']:8d} {loop} {r['one_process_s']:10.3f} {cols}   {r['load_before']} | "
+        print(f"{r['map']:16} {r['problems']:8d} {loop} {r['one_process_s']:10.3f}   {r['load_before']} | "
               f"{r['load_after']}")
-        for lb in labels:
-            one = r[f"{lb}_one_process_s"]
-            print(f"{'':16} {lb}: interleaved one process {one:.3f} s; map kept {r[f'{lb}_s']:.3f} s "
-                  f"({one / r[f'{lb}_s']:.2f}x), map sent by the call {r[f'{lb}_with_scatter_s']:.3f} s "
-                  f"({one / r[f'{lb}_with_scatter_s']:.2f}x, scatter {r[f'{lb}_scatter_s']:.3f} s); "
-                  f"load {r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}")
-            tasks = " ".join(f"{v:.3f}" for v in r[f"{lb}_worker_cpu_s"])
-            procs = " ".join(f"{v:.3f}" for v in r[f"{lb}_worker_process_cpu_s"])
-            ratio = float(np.median(r[f"{lb}_cpu_ratios"]))
-            print(f"{'':16} {lb}: CPU s: one process {r[f'{lb}_one_process_cpu_s']:.3f}; client "
-                  f"{r[f'{lb}_client_thread_cpu_s']:.3f} in series, scheduler+nannies "
-                  f"{r[f'{lb}_client_other_cpu_s']:.3f}, worker tasks {tasks}, whole workers {procs}, page faults "
-                  f"{r[f'{lb}_page_faults']}; on idle cores about {ratio:.2f}x one process")
+    print(f"\n{'peer':14} {'map':16} {'one s':>6} {'dask s':>6} {'ratio':>5} {'by CPU':>6} {'cpu ovh':>7} "
+          f"{'imbal':>5} {'work imb':>8} {'work ovh':>8} {'serial s':>8} {'extra s':>7} {'chunks':>6}  load avg")
+    keys = ("one_s", "dask_s", "ratio", "by_cpu", "cpu_overhead", "imbalance", "work_imbalance", "work_overhead",
+            "serial_s", "extra_s")
+    for lb in labels:
+        for r in rows:
+            v = [r[f"{lb}_{k}"] for k in keys]
+            ratios = " ".join(f"{x['ratio']:.2f}" for x in r[f"{lb}_runs"])
+            print(f"{lb:14} {r['map']:16} {v[0]:6.3f} {v[1]:6.3f} {v[2]:5.2f} {v[3]:6.2f} {v[4]:7.3f} {v[5]:5.3f} "
+                  f"{v[6]:8.3f} {v[7]:8.3f} {v[8]:8.3f} {v[9]:7.3f} {int(r[f'{lb}_chunks']):6d}  "
+                  f"{r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}  (pairs: {ratios})")
     for lb in labels:
         if lb.startswith("dask2"):
-            walls = [r[f"{lb}_one_process_s"] / r[f"{lb}_s"] for r in rows]
-            cpus = [float(np.median(r[f"{lb}_cpu_ratios"])) for r in rows]
+            walls = [r[f"{lb}_ratio"] for r in rows]
+            cpus = [r[f"{lb}_by_cpu"] for r in rows]
             ok = min(walls) >= TARGET
-            print(f"{lb} vs one process: wall worst map {min(walls):.2f}x (target >= {TARGET}x on every map: "
-                  f"{'met' if ok else 'NOT met'}), by CPU on idle cores worst {min(cpus):.2f}x; cores "
-                  f"{os.cpu_count()}, load average now {load()}")
+            print(f"{lb} vs one process: wall worst map {min(walls):.2f}x (median of {len(rows[0][f'{lb}_runs'])} "
+                  f"alternating pairs; target >= {TARGET}x on every map: {'met' if ok else 'NOT met'}), by CPU on "
+                  f"idle cores worst {min(cpus):.2f}x; cores {os.cpu_count()}, load average now {load()}")
 
 
 if __name__ == "__main__":

@@ -148,3 +148,76 @@ def test_map_scattered_once_and_a_problem_costs_no_fresh_arrays(client):
     pages = grid.n_states * 8 // 4096  # one float64 state vector
     assert res.info["whole_fields"] >= 40
     assert res.info["page_faults"] < res.info["whole_fields"] * pages / 4, res.info
+
+
+def test_threaded_cluster_equal_numba():
+    # one worker in this process, 2 threads (the kernels release the GIL): the same answers, two task slots
+    from biasedmin.engines.dask.cluster import local_cluster
+
+    grid, sets, srcs = _grid_problems(90, seed=6)
+    ref = bm.solve_many(grid, sets, sources=srcs, paths=True)
+    with local_cluster(2, threads=True) as cluster, distributed.Client(cluster) as cl:
+        for _ in range(2):  # the second call runs in the slots' kept arrays
+            res = bm.solve_many(grid, sets, sources=srcs, paths=True, backend="dask", backend_options={"client": cl})
+            assert np.array_equal(res.lengths, ref.lengths) and res.paths == ref.paths
+    assert res.info["workers"] == 1 and res.info["slots"] == 2 and len(res.info["slot_cpu_seconds"]) == 2
+    assert sum(res.info["slot_explored"].values()) > 0
+
+
+def test_chunks_longest_first_every_problem_once():
+    from biasedmin.engines.dask.batch import _estimates, _groups
+
+    grid = bm.GridMap(np.ones((50, 60), bool))
+    rng = np.random.default_rng(3)
+    leaders = [np.array([int(a)]) for a in rng.integers(0, 3000, 200)]
+    sources = rng.integers(0, 3000, 200)
+    est = _estimates(grid, leaders, sources)
+    r, c = np.divmod(np.array([lead[0] for lead in leaders]), 60), np.divmod(sources, 60)
+    dr, dc = np.abs(r[0] - c[0]), np.abs(r[1] - c[1])
+    octile = np.maximum(dr, dc) + (np.sqrt(2) - 1) * np.minimum(dr, dc)
+    assert np.allclose(est, np.minimum(octile**2, 3000))  # an area, at most the free cells (a whole field)
+    groups = _groups(grid, leaders, sources, 8)
+    assert sorted(np.concatenate(groups).tolist()) == list(range(200))
+    assert [len(g) for g in groups] == [25] * 8
+    firsts = [est[g].max() for g in groups]
+    assert firsts == sorted(firsts, reverse=True) and all((np.diff(est[g]) >= 0).all() for g in groups)
+
+
+# ----------------------------------------------------------------------------- fault tolerance (keep last)
+def test_worker_killed_mid_batch(client):
+    # the worker running most chunks dies when the first chunk is in: its chunks run on the others, every answer
+    import os
+    import signal
+
+    from biasedmin.engines.dask import batch as DB
+
+    free = np.ones((200, 200), bool)
+    free[:, 100] = False
+    free[150, 100] = True
+    grid = bm.GridMap(free)
+    rng = np.random.default_rng(9)
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    n = 320
+    sets = [[cells[i]] for i in rng.integers(0, len(cells), n)]
+    srcs = [cells[i] for i in rng.integers(0, len(cells), n)]
+    killed = []
+
+    def kill(done, total):
+        if not killed:
+            busy = client.processing()
+            addr = max(sorted(busy), key=lambda a: len(busy[a]))
+            killed.append((addr, len(busy[addr])))
+            os.kill(client.run(os.getpid)[addr], signal.SIGKILL)
+
+    old = DB.CHUNK_PROBLEMS
+    DB.CHUNK_PROBLEMS = 10  # 8 chunks: some still to run when the first is in
+    try:
+        res = bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options={"client": client},
+                            progress=kill)
+    finally:
+        DB.CHUNK_PROBLEMS = old
+    assert killed and killed[0][1] > 0
+    assert killed[0][0] not in client.scheduler_info(n_workers=-1)["workers"]
+    assert np.array_equal(res.lengths, bm.solve_many(grid, sets, sources=srcs).lengths)
+    for k in range(0, n, 41):
+        assert res.lengths[k] == bm.solve(grid, sets[k]).distance(srcs[k])
