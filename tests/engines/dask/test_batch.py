@@ -29,9 +29,10 @@ def _grid_problems(n: int, seed: int = 4):
     return grid, sets, [cells[i] for i in rng.integers(0, len(cells), n)]
 
 
-@pytest.mark.parametrize("per_chunk, chunks", [(None, 3), (10, 6)])
+@pytest.mark.parametrize("per_chunk, chunks", [(None, 2), (10, 6)])
 def test_lengths_and_paths_equal_numba(client, per_chunk, chunks, monkeypatch):
-    # CHUNK_PROBLEMS problems per chunk at least, up to CHUNKS_PER_SLOT chunks per worker (60 problems: 3, or 6)
+    # one chunk per worker; a batch of CHUNK_PROBLEMS per worker or more gets more (here 3 per worker, fed as
+    # the workers finish)
     from biasedmin.engines.dask import batch as DB
 
     if per_chunk:
@@ -162,25 +163,6 @@ def test_threaded_cluster_equal_numba():
             assert np.array_equal(res.lengths, ref.lengths) and res.paths == ref.paths
     assert res.info["workers"] == 1 and res.info["slots"] == 2 and len(res.info["slot_cpu_seconds"]) == 2
     assert sum(res.info["slot_explored"].values()) > 0
-
-
-def test_chunks_longest_first_every_problem_once():
-    from biasedmin.engines.dask.batch import _estimates, _groups
-
-    grid = bm.GridMap(np.ones((50, 60), bool))
-    rng = np.random.default_rng(3)
-    leaders = [np.array([int(a)]) for a in rng.integers(0, 3000, 200)]
-    sources = rng.integers(0, 3000, 200)
-    est = _estimates(grid, leaders, sources)
-    r, c = np.divmod(np.array([lead[0] for lead in leaders]), 60), np.divmod(sources, 60)
-    dr, dc = np.abs(r[0] - c[0]), np.abs(r[1] - c[1])
-    octile = np.maximum(dr, dc) + (np.sqrt(2) - 1) * np.minimum(dr, dc)
-    assert np.allclose(est, np.minimum(octile**2, 3000))  # an area, at most the free cells (a whole field)
-    groups = _groups(grid, leaders, sources, 8)
-    assert sorted(np.concatenate(groups).tolist()) == list(range(200))
-    assert [len(g) for g in groups] == [25] * 8
-    firsts = [est[g].max() for g in groups]
-    assert firsts == sorted(firsts, reverse=True) and all((np.diff(est[g]) >= 0).all() for g in groups)
 
 
 # ----------------------------------------------------------------------------- fault tolerance (keep last)

@@ -2,21 +2,23 @@
 
 Each problem of ``bm.solve_many`` is a whole solve of its own, so there is nothing to exchange between them:
 the model goes to every worker once (``client.scatter(..., broadcast=True)``), the problems are dealt into
-chunks (one per worker, up to :data:`CHUNKS_PER_WORKER` in big batches; problem ``k`` into chunk
-``k % n_chunks`` so that every chunk gets a share of the short and the long ones: MovingAI scenarios list
-them by length), and each chunk is one task that runs the numba engine's batch
-(:meth:`~biasedmin.engines.numba.engine.NumbaEngine.batch`, the same compiled kernels, single-threaded: one
-worker process per core). Only the chunk's leaders and sources go out, only lengths (and paths) or states
-come back. An exception in the caller (Ctrl-C included) cancels every pending task.
+chunks (one per task slot, a worker's thread, up to :data:`CHUNKS_PER_SLOT` in big batches, fed to the slots
+as they finish; problem ``k`` into chunk ``k % n_chunks`` so that every chunk gets a share of the short and the
+long ones: MovingAI scenarios list them by length), and each chunk is one task that runs the numba engine's
+batch (:meth:`~biasedmin.engines.numba.engine.NumbaEngine.batch`, the same compiled kernels, single-threaded:
+one worker process per core, or one worker with a thread per core, ``local_cluster(threads=True)``: the
+kernels release the GIL). Only the chunk's leaders and sources go out, only lengths (and paths) or states come
+back. An exception in the caller (Ctrl-C included) cancels every pending task; a lost worker's chunks run on
+the others.
 
-What a problem costs in a worker is what it costs in one process (the task's thread CPU, in ``info``): the
-whole fields reuse their arrays (:class:`~biasedmin.engines.numba.batch.GridFields`), which matters here
-because a nanny's ``MALLOC_TRIM_THRESHOLD_`` makes every fresh full-map array page-fault. A cluster also
-spends CPU of its own, idle or not, which competes with the tasks for the cores: the workers' statistical
-profiler and every server's event-loop watchdog and system monitor. On 2 cores an idle 2-worker LocalCluster
-used 13 % of a core in all; with :data:`.cluster.QUIET_CLUSTER` 1.4 %. The cluster ``solve_many`` starts
-for itself (no ``client``) is started with it; :func:`.cluster.local_cluster` starts one for callers who keep
-it.
+What a problem costs in a worker is what it costs in one process (the task's thread CPU, in ``info``): every
+slot keeps its work arrays across chunks and calls (:class:`_Pool`) and the whole fields reuse theirs
+(:class:`~biasedmin.engines.numba.batch.GridFields`), which matters here because a nanny's
+``MALLOC_TRIM_THRESHOLD_`` makes every fresh full-map array page-fault. A cluster also spends CPU of its own,
+idle or not, which competes with the tasks for the cores: the workers' statistical profiler and every
+server's event-loop watchdog and system monitor. On 2 cores an idle 2-worker LocalCluster used 13 % of a core
+in all; with :data:`.cluster.QUIET_CLUSTER` 1.4 %. The cluster ``solve_many`` starts for itself (no
+``client``) is started with it; :func:`.cluster.local_cluster` starts one for callers who keep it.
 """
 
 from __future__ import annotations
@@ -41,13 +43,17 @@ KEEP_SCATTERED_BYTES = 64 << 20
 # valid while it lives in this process; the entry (and the workers' copy) goes with it
 _SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-#: Chunks per task slot (a worker's thread): fed to the slots as they finish, so that a slot that drew the long
-#: problems takes fewer chunks; the longest (by the octile distance) go first, so that the last chunks, which
-#: decide when the batch ends, are short ones. A chunk costs a round trip and no fresh arrays: the slot keeps
-#: its work arrays and the stopped search's balance across the chunks (:class:`_Pool`).
+#: Chunks per task slot (a worker's thread) at most: a slot takes a second chunk only with :data:`CHUNK_PROBLEMS`
+#: problems for each. Problem ``k`` goes into chunk ``k % n_chunks``, so that every chunk gets a share of the
+#: short and the long ones (MovingAI scenarios list them by length): measured in cells touched, the slots'
+#: shares of 1,000 scenario problems were within 0.2-0.4 % of each other. More chunks cost work, not only a
+#: round trip each: every slot learns for itself when the stopped search pays
+#: (:class:`~biasedmin.engines.numba.batch._Chooser`), and the more its problems jump between short and long,
+#: the worse it learns: 8 chunks dealt so, or 8-16 chunks of equal estimated work fed longest first as slots
+#: finish, touched 3-22 % more cells than one process (4-12 % with a chooser by length class), where one chunk
+#: per slot touched 0.99-1.01x. Chunks beyond the first per slot are fed to the slots as they finish.
 CHUNKS_PER_SLOT = 4
-#: Problems per chunk at least (a smaller batch gets fewer chunks).
-CHUNK_PROBLEMS = 16
+CHUNK_PROBLEMS = 2000
 #: Chunks waiting at a slot besides the one it runs: the next one starts without a round trip to the client.
 AHEAD = 1
 
@@ -61,14 +67,15 @@ def solve_batch(client: Any, model: Any, leaders: list[np.ndarray], sources: np.
     n = len(leaders)
     slots = {a: int(w.get("nthreads", 1)) for a, w in client.scheduler_info(n_workers=-1).get("workers", {}).items()}
     n_slots = max(1, sum(slots.values()))
-    n_chunks = max(1, min(n, chunks or min(CHUNKS_PER_SLOT * n_slots, n // CHUNK_PROBLEMS)))
-    groups = _groups(model, leaders, sources, n_chunks)
+    per_slot = max(1, min(CHUNKS_PER_SLOT, n // (CHUNK_PROBLEMS * n_slots)))
+    n_chunks = max(1, min(n, chunks or per_slot * n_slots))
+    groups = [np.arange(c, n, n_chunks) for c in range(n_chunks)]
     token = uuid.uuid4().hex[:10]
     futs: list = []
     try:
         mfut, scattered = _scattered(client, model)
         t_scatter = time.perf_counter() - t0
-        todo = list(range(n_chunks))[::-1]  # popped from the end: chunk 0 (the longest problems) first
+        todo = list(range(n_chunks))[::-1]  # popped from the end: chunk 0 first
 
         def submit(address: str | None) -> Any:
             c = todo.pop()
@@ -119,31 +126,6 @@ def _accounts(parts: list[BatchResult]) -> dict[str, Any]:
     for k in ("updates", "explored", "whole_fields", "page_faults"):
         acc[k] = int(sum(p.info.get(k, 0) for p in parts))
     return acc
-
-
-def _groups(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None, n_chunks: int) -> list[np.ndarray]:
-    """The problems of each chunk: in order of estimated work, longest first, cut into chunks of equal counts
-    (problems of the same length cost alike: a maze's are all whole fields, whatever the estimate says), each
-    chunk's own problems shortest first (the order the stopped search learns best in, as in a scenario)."""
-    est = _estimates(model, leaders, sources)
-    order = np.arange(len(leaders)) if est is None else np.argsort(-est, kind="stable")
-    return [g[::-1].copy() for g in np.array_split(order, n_chunks)]
-
-
-def _estimates(model: Any, leaders: list[np.ndarray], sources: np.ndarray | None) -> np.ndarray | None:
-    """Each problem's work, roughly: the area of the octile distance from its source to its nearest leader on a
-    2-D grid, at most the free cells (a whole field); None without sources or coordinates."""
-    if sources is None or isinstance(model, Graph) or model.ndim != 2 or not leaders:
-        return None
-    cols = model.shape[1]
-    flat = np.concatenate(leaders)
-    owner = np.repeat(np.arange(len(leaders)), [lead.shape[0] for lead in leaders])
-    dr = np.abs(flat // cols - sources[owner] // cols)
-    dc = np.abs(flat % cols - sources[owner] % cols)
-    d = np.maximum(dr, dc) + (np.sqrt(2) - 1) * np.minimum(dr, dc)
-    nearest = np.full(len(leaders), np.inf)
-    np.minimum.at(nearest, owner, d)
-    return np.minimum(nearest**2, float(model.n_free))
 
 
 def _scattered(client: Any, model: Any) -> tuple[Any, bool]:
