@@ -1,20 +1,21 @@
 """bm.solve_many of MovingAI scenario problems: one process vs Dask workers, and vs a loop of bm.solve.
 
-    PYTHONPATH=src python -m benchmarks.bench_batch --quick    # 1,000 problems on 3 maps; 2 processes, 2 threads
+    PYTHONPATH=src python -m benchmarks.bench_batch --quick    # 1,000 problems on 3 maps: plain2, dask2, dask2_threads
     PYTHONPATH=src python -m benchmarks.bench_batch            # also 1 worker, a plain LocalCluster, 5 repeats
 
 Peers, on the same problems (sampled evenly from each ``.scen``, so short and long ones): ``loop``
-(``bm.solve(grid, goal).distance(start)`` per problem: every field whole), ``one process``
-(``bm.solve_many(..., backend="numba")``: sequential, timed while no cluster runs), ``daskN`` (``backend="dask"``
-on :func:`~biasedmin.engines.dask.cluster.local_cluster`: N single-threaded worker processes, what
-``solve_many`` starts for itself), ``dask2_threads`` (``local_cluster(2, threads=True)``: one worker in this
-process, 2 threads) and ``dask2_default`` (a plain LocalCluster with Dask's default settings, full run or
-``--default-cluster``). One cluster runs at a time, each warmed first by a batch of 32 problems per map (every
-worker loads the kernels; the map is sent and kept). Each peer's runs alternate with one-process runs (one
-process, Dask, one process, Dask, ...: a loaded machine's share of CPU changes from minute to minute) and the
-ratio printed is the median over the pairs. Every answer is asserted equal to one process's bit for bit, and
-to the scenario's optimal lengths, before any time is printed. Target (issue 23): 2 workers >= 1.7x one
-process on 1,000 problems of every map.
+(``bm.solve(grid, goal).distance(start)`` per problem: every field whole), ``one process`` (``bm.solve_many(...,
+backend="numba")``: sequential, timed while no cluster runs), ``daskN`` (``backend="dask"`` on
+:func:`~biasedmin.engines.dask.cluster.local_cluster`: N single-threaded worker processes, what ``solve_many``
+starts for itself), ``dask2_threads`` (``local_cluster(2, threads=True)``: one worker in this process, 2
+threads), ``plain2`` (two forked processes without Dask, each solving every other problem: what this machine
+gives two processes, the ceiling of the Dask peers) and ``dask2_default`` (a plain LocalCluster with Dask's
+default settings: full run, or ``--peers dask2_default``). One cluster runs at a time, each warmed first by a
+batch of 32 problems per map (every worker loads the kernels; the map is sent and kept). Each peer's runs
+alternate with one-process runs (one process, Dask, one process, Dask, ...: a loaded machine's share of CPU
+changes from minute to minute) and the ratio printed is the median over the pairs. Every answer is asserted
+equal to one process's bit for bit, and to the scenario's optimal lengths, before any time is printed. Target
+(issue 23): 2 workers >= 1.7x one process on 1,000 problems of every map.
 
 While other sessions are busy the wall-time ratios say little: Linux shares the CPU between sessions
 (autogroups), so the two workers of one session get about the CPU its one process got. What does not depend
@@ -120,11 +121,7 @@ def run_dask(row: dict, label: str, client, args) -> None:
         assert not res.info["scattered"], label
         assert np.array_equal(res.lengths, row["lengths"]) and np.array_equal(one.lengths, row["lengths"]), label
         runs.append(_factors(res.info, one, one_s, one_cpu, wall, serial, here))
-    row[f"{label}_runs"] = runs
-    for k in runs[0]:
-        if not isinstance(runs[0][k], (list, dict)):
-            row[f"{label}_{k}"] = float(np.median([r[k] for r in runs]))
-    row[f"{label}_load_after"] = load()
+    _keep(row, label, runs)
 
 
 def _factors(info: dict, one, one_s: float, one_cpu: float, wall: float, serial: float, here: float) -> dict:
@@ -133,7 +130,8 @@ def _factors(info: dict, one, one_s: float, one_cpu: float, wall: float, serial:
     work = np.array(sorted(info["slot_explored"].values()), dtype=float)
     threaded = all(w.startswith("inproc://") for w in info["worker_cpu_seconds"])
     # the cluster's CPU besides the tasks: the workers' other threads (processes) or this process's (threads)
-    workers_other = 0.0 if threaded else sum(info["worker_process_cpu_seconds"].values()) - slots.sum()
+    workers_other = 0.0 if threaded or not info["worker_process_cpu_seconds"] else \
+        sum(info["worker_process_cpu_seconds"].values()) - slots.sum()
     extra = max(0.0, workers_other + here - (slots.sum() if threaded else 0.0))
     one_work = one.info["explored"] + one.info["whole_fields"] * one.info["states"]
     return {"one_s": one_s, "dask_s": wall, "ratio": one_s / wall, "one_cpu_s": one_cpu, "slot_cpu_s": slots.tolist(),
@@ -141,6 +139,58 @@ def _factors(info: dict, one, one_s: float, one_cpu: float, wall: float, serial:
             "work_imbalance": work.max() / work.mean(), "work_overhead": work.sum() / max(1, one_work),
             "serial_s": serial, "extra_s": extra, "page_faults": info["page_faults"], "chunks": info["chunks"],
             "by_cpu": one_cpu / (serial + slots.max() + extra / 2)}
+
+
+_HELD: dict = {}
+
+
+def _half(name: str, n: int, data: Path, part: int, parts: int) -> dict:
+    """In a forked process of the ``plain2`` peer: problems ``part::parts`` by the numba engine, no Dask."""
+    from biasedmin.engines.numba.engine import NumbaEngine
+
+    if (name, n) not in _HELD:
+        grid, goals, starts, _ = problems(name, n, data)
+        _HELD[(name, n)] = (grid, [np.array([grid.state_index(g)]) for g in goals],
+                            np.array([grid.state_index(s) for s in starts]))
+    grid, leaders, sources = _HELD[(name, n)]
+    idx = np.arange(part, len(leaders), parts)
+    t = time.thread_time()
+    res = NumbaEngine(threads=1).batch(grid, [leaders[k] for k in idx], sources[idx])
+    return {"idx": idx, "lengths": res.lengths, "cpu": time.thread_time() - t, "pid": os.getpid(),
+            "work": res.info["explored"] + res.info["whole_fields"] * res.info["states"]}
+
+
+def run_plain(row: dict, label: str, pool, args) -> None:
+    """``plain2``: two forked processes, no Dask, each solving every other problem: the machine's own ceiling for
+    two processes (shared caches and memory), against which the Dask peers' overhead shows."""
+    n, name = row["problems"], row["map"]
+    pool.starmap(_half, [(name, n, args.data, k, 2) for k in range(2)], chunksize=1)  # each child loads the map
+    grid, goals, starts, _ = problems(name, n, args.data)
+    runs = []
+    for _ in range(args.repeat):
+        c0, t = time.thread_time(), time.perf_counter()
+        one = bm.solve_many(grid, goals, sources=starts)
+        one_s, one_cpu = time.perf_counter() - t, time.thread_time() - c0
+        c0, t = time.thread_time(), time.perf_counter()
+        halves = pool.starmap(_half, [(name, n, args.data, k, 2) for k in range(2)], chunksize=1)
+        wall, serial = time.perf_counter() - t, time.thread_time() - c0
+        lengths = np.empty(n)
+        for h in halves:
+            lengths[h["idx"]] = h["lengths"]
+        assert np.array_equal(lengths, row["lengths"]) and np.array_equal(one.lengths, row["lengths"]), label
+        info = {"slot_cpu_seconds": {k: h["cpu"] for k, h in enumerate(halves)},
+                "slot_explored": {k: h["work"] for k, h in enumerate(halves)},
+                "worker_cpu_seconds": {}, "worker_process_cpu_seconds": {}, "page_faults": 0, "chunks": 2}
+        runs.append(_factors(info, one, one_s, one_cpu, wall, serial, 0.0))
+    _keep(row, label, runs)
+
+
+def _keep(row: dict, label: str, runs: list[dict]) -> None:
+    row[f"{label}_runs"] = runs
+    for k in runs[0]:
+        if not isinstance(runs[0][k], (list, dict)):
+            row[f"{label}_{k}"] = float(np.median([r[k] for r in runs]))
+    row[f"{label}_load_after"] = load()
 
 
 def _cluster(label: str, workers: int):
@@ -167,8 +217,9 @@ def main(argv: list[str] | None = None) -> int:
                     "3 alternating pairs, a 50-problem bm.solve loop")
     ap.add_argument("--maps", nargs="+", default=None, help=f"scenario maps (default {' '.join(MAPS)})")
     ap.add_argument("--problems", type=int, default=None, help="problems per map (default 1000)")
-    ap.add_argument("--peers", nargs="+", default=None, help="Dask peers: daskN (N worker processes), "
-                    "dask2_threads, dask2_default (default: dask2 dask2_threads; full run also dask1 dask2_default)")
+    ap.add_argument("--peers", nargs="+", default=None, help="peers: plain2 (2 forked processes, no Dask), daskN "
+                    "(N worker processes), dask2_threads, dask2_default (default: plain2 dask2 dask2_threads; full "
+                    "run also dask1 dask2_default)")
     ap.add_argument("--repeat", type=int, default=None, help="alternating pairs per peer and map, median kept "
                     "(default 3, full run 5)")
     ap.add_argument("--loop", type=int, default=None, help="problems timed for the bm.solve loop (evenly spread, "
@@ -183,11 +234,20 @@ def main(argv: list[str] | None = None) -> int:
     args.repeat = max(1, args.repeat or (3 if q else 5))
     args.loop = args.loop or (50 if q else 200)
     args.name = args.name or ("batch_quick" if q else "batch")
-    labels = args.peers or (["dask2", "dask2_threads"] if q else ["dask1", "dask2", "dask2_threads", "dask2_default"])
+    labels = args.peers or (["plain2", "dask2", "dask2_threads"] if q else
+                            ["plain2", "dask1", "dask2", "dask2_threads", "dask2_default"])
     from distributed import Client
 
     rows = [run_one(name, args) for name in args.maps]  # no cluster running meanwhile
     for label in labels:  # one cluster at a time: an idle one takes CPU too
+        if label == "plain2":
+            import multiprocessing
+
+            with multiprocessing.get_context("fork").Pool(2) as pool:
+                for r in rows:
+                    r[f"{label}_load_before"] = load()
+                    run_plain(r, label, pool, args)
+            continue
         cluster = _cluster(label, int(label[4:].split("_")[0]))
         client = Client(cluster)
         try:
@@ -224,10 +284,14 @@ def _report(rows: list[dict], labels: list[str]) -> None:
                   f"{v[6]:8.3f} {v[7]:8.3f} {v[8]:8.3f} {v[9]:7.3f} {int(r[f'{lb}_chunks']):6d}  "
                   f"{r[f'{lb}_load_before']} | {r[f'{lb}_load_after']}  (pairs: {ratios})")
     for lb in labels:
-        if lb.startswith("dask2"):
+        if lb.startswith("dask2") or lb == "plain2":
             walls = [r[f"{lb}_ratio"] for r in rows]
             cpus = [r[f"{lb}_by_cpu"] for r in rows]
             ok = min(walls) >= TARGET
+            if lb == "plain2":
+                print(f"plain2 (2 forked processes, no Dask: this machine's ceiling) vs one process: wall worst map "
+                      f"{min(walls):.2f}x, by CPU worst {min(cpus):.2f}x")
+                continue
             print(f"{lb} vs one process: wall worst map {min(walls):.2f}x (median of {len(rows[0][f'{lb}_runs'])} "
                   f"alternating pairs; target >= {TARGET}x on every map: {'met' if ok else 'NOT met'}), by CPU on "
                   f"idle cores worst {min(cpus):.2f}x; cores {os.cpu_count()}, load average now {load()}")
