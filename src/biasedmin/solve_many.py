@@ -40,10 +40,12 @@ class ManyResult:
     backend : str
     info : dict
         What the engine measured: ``updates``, ``explored`` (states touched by the stopped searches),
-        ``whole_fields`` (problems solved whole instead); on Dask also ``workers``, ``chunks``, ``seconds``,
-        ``scattered`` (whether this call sent the map: a later call with the same client reuses it),
-        ``scatter_seconds``, ``task_seconds``, ``worker_cpu_seconds`` (per worker, its tasks' thread),
-        ``worker_process_cpu_seconds`` (the whole worker meanwhile) and ``page_faults`` (in the tasks).
+        ``whole_fields`` (problems solved whole instead); on Dask also ``workers``, ``slots`` (their threads),
+        ``chunks``, ``seconds``, ``scattered`` (whether this call sent the map: a later call with the same
+        client reuses it), ``scatter_seconds``, ``task_seconds``, ``worker_cpu_seconds`` (per worker, its
+        tasks' threads), ``worker_process_cpu_seconds`` (the whole worker meanwhile), ``slot_cpu_seconds`` and
+        ``slot_explored`` (per slot: CPU and cells touched, whole fields counted whole: its share of the work)
+        and ``page_faults`` (in the tasks).
     """
 
     lengths: np.ndarray
@@ -118,12 +120,12 @@ def solve_many(
         The exact event method (the other methods of ``bm.solve`` reach the same distances more slowly).
     backend : {"numba", "dask"} or Engine
         ``"numba"``: the problems one after another in this process. ``"dask"``: the model is sent to every
-        worker (once per client: later calls reuse it) and a chunk of problems goes to each worker (solved by
-        the numba kernels).
+        worker (once per client: later calls reuse it) and a chunk of problems goes to each task slot (a
+        worker's thread; solved by the numba kernels, which release the GIL).
     backend_options : mapping, optional
-        Options of the engine (``dask``: ``client``, an existing Client or scheduler address; without one a
-        LocalCluster is started for the call, with Dask's profiler off: see
-        :data:`~biasedmin.engines.dask.cluster.QUIET_CLUSTER`).
+        Options of the engine (``dask``: ``client``, an existing Client or scheduler address; without one the
+        call starts a LocalCluster of one worker in this process with a thread per core, Dask's profiler off:
+        see :func:`~biasedmin.engines.dask.cluster.local_cluster`, which also starts worker processes).
     progress : callable, optional
         Called as ``progress(done, total)`` as problems finish (by chunk on Dask).
     paths : bool

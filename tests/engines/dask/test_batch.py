@@ -151,6 +151,18 @@ def test_map_scattered_once_and_a_problem_costs_no_fresh_arrays(client):
     assert res.info["page_faults"] < res.info["whole_fields"] * pages / 4, res.info
 
 
+def test_without_a_client_a_threaded_cluster_in_this_process():
+    # no client: the call starts one worker in this process, a thread per core (no processes to spawn, the
+    # kernels already loaded), and closes it
+    import os
+
+    grid, sets, srcs = _grid_problems(40, seed=7)
+    res = bm.solve_many(grid, sets, sources=srcs, backend="dask")
+    assert np.array_equal(res.lengths, bm.solve_many(grid, sets, sources=srcs).lengths)
+    assert res.info["workers"] == 1 and res.info["slots"] == (os.cpu_count() or 1)
+    assert all(w.startswith("inproc://") for w in res.info["worker_cpu_seconds"])
+
+
 def test_threaded_cluster_equal_numba():
     # one worker in this process, 2 threads (the kernels release the GIL): the same answers, two task slots
     from biasedmin.engines.dask.cluster import local_cluster

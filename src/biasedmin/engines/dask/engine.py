@@ -348,11 +348,20 @@ class DaskEngine(Engine):
     def batch(self, model: Any, leaders: list[np.ndarray], sources: np.ndarray | None = None, *,
               paths: bool = False, progress: Callable[[int], None] | None = None) -> BatchResult:
         """Independent problems spread over the workers (:mod:`.batch`: the model scattered once, chunks of
-        problems solved by the numba kernels); the client as for :meth:`solve_field`, a cluster started for
-        the call by :func:`.cluster.local_cluster`."""
+        problems solved by the numba kernels); the client as for :meth:`solve_field`. Without one the call
+        starts ``local_cluster(threads=True)``: one worker in this process, a thread per core. It starts in
+        0.05 s where worker processes take 4-5 s and 2 s more to load the kernels, which this process holds
+        already (186 problems on Berlin_0_256: 0.2-0.3 s in all against 8-9 s), and spends a third of their
+        CPU besides the tasks (``python -m benchmarks.bench_batch``)."""
+        from distributed import Client
+
         from .batch import solve_batch
+        from .cluster import local_cluster
 
         self.check("batch", model, "event")
+        if self.client is None:
+            with local_cluster(threads=True) as cluster, Client(cluster) as client:
+                return solve_batch(client, model, leaders, sources, paths=paths, progress=progress)
         scope = _ClientScope(self.client)
         try:
             return solve_batch(scope.client, model, leaders, sources, paths=paths, progress=progress)
