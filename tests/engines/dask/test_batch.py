@@ -169,12 +169,23 @@ def test_threaded_cluster_equal_numba():
 
     grid, sets, srcs = _grid_problems(90, seed=6)
     ref = bm.solve_many(grid, sets, sources=srcs, paths=True)
+    import gc
+
+    from biasedmin.engines.dask.batch import _POOL
+
+    kept, before = [], set(_POOL.idle)
     with local_cluster(2, threads=True) as cluster, distributed.Client(cluster) as cl:
         for _ in range(2):  # the second call runs in the slots' kept arrays
             res = bm.solve_many(grid, sets, sources=srcs, paths=True, backend="dask", backend_options={"client": cl})
             assert np.array_equal(res.lengths, ref.lengths) and res.paths == ref.paths
+            kept.append({k: {id(x) for x in v} for k, v in _POOL.idle.items()})
     assert res.info["workers"] == 1 and res.info["slots"] == 2 and len(res.info["slot_cpu_seconds"]) == 2
     assert sum(res.info["slot_explored"].values()) > 0
+    [key] = [k for k in kept[0] if k in kept[1] and k not in before]
+    assert len(kept[0][key]) == 2 and kept[1][key] == kept[0][key]  # one per slot, the same ones again
+    del grid
+    gc.collect()
+    assert key not in _POOL.idle  # gone with the model
 
 
 # ----------------------------------------------------------------------------- fault tolerance (keep last)

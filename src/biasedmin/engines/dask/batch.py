@@ -157,16 +157,17 @@ def _packed(leaders: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 class _Pool:
     """Each worker process's scratch arrays (:class:`~biasedmin.engines.numba.batch.Scratch`), one per task slot,
-    per model (the key of the model's future), for the models of the last :data:`KEEP_MODELS` batches up to
-    :data:`KEEP_STATES` states: a slot's next chunk runs in the arrays its last one touched (no page faults: see
-    the module's docstring), threads of one worker each in their own."""
+    per model (the key of the model's future), for 2-D unit grids up to :data:`KEEP_STATES` cells (whose whole
+    fields run in :class:`~biasedmin.engines.numba.batch.GridFields`): a slot's next chunk runs in the arrays
+    its last one touched (no page faults: see the module's docstring), threads of one worker each in their own. An entry goes with the worker's copy of the model (with the model itself on a threaded
+    worker in the client's process), and only the last :data:`KEEP_MODELS` models keep theirs."""
 
     KEEP_MODELS = 2
-    KEEP_STATES = 1 << 23
+    KEEP_STATES = 1 << 20  # about 45 MB per slot; a bigger map's fresh arrays cost little beside its fields
 
     def __init__(self) -> None:
         self.idle: dict[str, list[Any]] = {}
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()  # a model collected while the lock is held drops its entry
 
     def take(self, key: str, model: Any) -> Any:
         with self.lock:
@@ -177,14 +178,22 @@ class _Pool:
 
         return NumbaEngine(threads=1).batch_scratch(model)
 
-    def give(self, key: str, scratch: Any) -> None:
-        if scratch.n > self.KEEP_STATES:
-            return
+    def give(self, key: str, model: Any, scratch: Any) -> None:
+        from ..numba.batch import GridFields
+
+        if scratch.n > self.KEEP_STATES or not isinstance(scratch.full, GridFields):
+            return  # big maps; and fields by the engine's equilibrium, which allocates its own (and holds the model)
         with self.lock:
+            if key not in self.idle:
+                weakref.finalize(model, self.drop, key)
             self.idle[key] = self.idle.pop(key, [])  # the newest last
             self.idle[key].append(scratch)
             while len(self.idle) > self.KEEP_MODELS:
                 del self.idle[next(iter(self.idle))]
+
+    def drop(self, key: str) -> None:
+        with self.lock:
+            self.idle.pop(key, None)
 
 
 _POOL = _Pool()
@@ -211,7 +220,7 @@ def _chunk(model: Any, model_key: str, token: str, flat: np.ndarray, sizes: np.n
         try:
             res = NumbaEngine(threads=1).batch(model, leaders, sources, paths=paths, scratch=scratch)
         finally:
-            _POOL.give(str(model_key), scratch)
+            _POOL.give(str(model_key), model, scratch)
     address = get_worker().address
     res.info.update(seconds=time.perf_counter() - t, process_cpu_seconds=time.process_time() - cpu,
                     cpu_seconds=time.thread_time() - tcpu, page_faults=_faults() - f0, worker=address,

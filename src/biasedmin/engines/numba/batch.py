@@ -235,19 +235,17 @@ class Scratch:
         self._n_free = model.n_free if self.grid else self.n
         self.chooser = _Chooser(self._n_free)
         self.token: Any = None
-        self._topologies: dict[bool, tuple] = {}
-        self._model = model
+        # built now, so that the scratch holds the model's arrays but not the model (a keeper can let it go)
+        rev = topology(model, reverse=True)
+        fwd = rev if self.grid else topology(model)  # a grid's moves go both ways: the same topology
+        self._topologies = {False: ((*rev, *_bound(model, self.n)), None), True: ((*rev, 1, 0.0, 0.0), fwd)}
 
     def restart(self, token: Any) -> None:
         if token is None or token != self.token:
             self.chooser, self.token = _Chooser(self._n_free), token
 
     def topologies(self, paths: bool) -> tuple[tuple, Any]:
-        """(reverse topology + octile bound, forward topology or None) for ``paths``, built once."""
-        if paths not in self._topologies:
-            model = self._model
-            rev = (*topology(model, reverse=True), *(_bound(model, self.n) if not paths else (1, 0.0, 0.0)))
-            self._topologies[paths] = (rev, topology(model) if paths else None)
+        """(reverse topology + octile bound, forward topology or None) for ``paths``."""
         return self._topologies[paths]
 
 
