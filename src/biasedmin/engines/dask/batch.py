@@ -45,13 +45,13 @@ _SCATTERED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 #: Chunks per task slot (a worker's thread) at most: a slot takes a second chunk only with :data:`CHUNK_PROBLEMS`
 #: problems for each. Problem ``k`` goes into chunk ``k % n_chunks``, so that every chunk gets a share of the
-#: short and the long ones (MovingAI scenarios list them by length): measured in cells touched, the slots'
-#: shares of 1,000 scenario problems were within 0.2-0.4 % of each other. More chunks cost work, not only a
+#: short and the long ones (MovingAI scenarios list them by length): measured in cells touched, the busiest
+#: slot's share of 1,000 scenario problems was 0.1-1.2 % above the mean. More chunks cost work, not only a
 #: round trip each: every slot learns for itself when the stopped search pays
 #: (:class:`~biasedmin.engines.numba.batch._Chooser`), and the more its problems jump between short and long,
 #: the worse it learns: 8 chunks dealt so, or 8-16 chunks of equal estimated work fed longest first as slots
-#: finish, touched 3-22 % more cells than one process (4-12 % with a chooser by length class), where one chunk
-#: per slot touched 0.99-1.01x. Chunks beyond the first per slot are fed to the slots as they finish.
+#: finish, touched 3-22 % more cells than one process (1-6 % with a chooser learning by length class, tried),
+#: where one chunk per slot touched 0.99-1.00x. Chunks beyond the first per slot are fed to the slots as they finish.
 CHUNKS_PER_SLOT = 4
 CHUNK_PROBLEMS = 2000
 #: Chunks waiting at a slot besides the one it runs: the next one starts without a round trip to the client.
@@ -159,8 +159,9 @@ class _Pool:
     """Each worker process's scratch arrays (:class:`~biasedmin.engines.numba.batch.Scratch`), one per task slot,
     per model (the key of the model's future), for 2-D unit grids up to :data:`KEEP_STATES` cells (whose whole
     fields run in :class:`~biasedmin.engines.numba.batch.GridFields`): a slot's next chunk runs in the arrays
-    its last one touched (no page faults: see the module's docstring), threads of one worker each in their own. An entry goes with the worker's copy of the model (with the model itself on a threaded
-    worker in the client's process), and only the last :data:`KEEP_MODELS` models keep theirs."""
+    its last one touched (no page faults: see the module's docstring), threads of one worker each in their own.
+    An entry goes with the worker's copy of the model (on a threaded worker in the client's process, with the
+    model itself), and only the last :data:`KEEP_MODELS` models keep theirs."""
 
     KEEP_MODELS = 2
     KEEP_STATES = 1 << 20  # about 45 MB per slot; a bigger map's fresh arrays cost little beside its fields
