@@ -351,7 +351,7 @@ class DaskEngine(Engine):
         problems solved by the numba kernels); the client as for :meth:`solve_field`. Without one the call
         starts ``local_cluster(threads=True)``: one worker in this process, a thread per core. It starts in
         0.05 s where worker processes take 4-5 s and 2 s more to load the kernels, which this process holds
-        already (186 problems on Berlin_0_256: 0.2-0.3 s in all against 8-9 s), and spends a third of their
+        already (186 problems on Berlin_0_256: 0.2-0.3 s in all against 8-9 s), and spends a third to a half of their
         CPU besides the tasks (``python -m benchmarks.bench_batch``)."""
         from distributed import Client
 
