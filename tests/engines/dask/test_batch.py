@@ -31,7 +31,8 @@ def _grid_problems(n: int, seed: int = 4):
 
 @pytest.mark.parametrize("per_chunk, chunks", [(None, 2), (10, 6)])
 def test_lengths_and_paths_equal_numba(client, per_chunk, chunks, monkeypatch):
-    # one chunk per worker; a batch of CHUNK_PROBLEMS per worker or more gets more (here 3 per worker)
+    # one chunk per worker; a batch of CHUNK_PROBLEMS per worker or more gets more (here 3 per worker, fed as
+    # the workers finish)
     from biasedmin.engines.dask import batch as DB
 
     if per_chunk:
@@ -148,3 +149,81 @@ def test_map_scattered_once_and_a_problem_costs_no_fresh_arrays(client):
     pages = grid.n_states * 8 // 4096  # one float64 state vector
     assert res.info["whole_fields"] >= 40
     assert res.info["page_faults"] < res.info["whole_fields"] * pages / 4, res.info
+
+
+def test_without_a_client_a_threaded_cluster_in_this_process():
+    # no client: the call starts one worker in this process, a thread per core (no processes to spawn, the
+    # kernels already loaded), and closes it
+    import os
+
+    grid, sets, srcs = _grid_problems(40, seed=7)
+    res = bm.solve_many(grid, sets, sources=srcs, backend="dask")
+    assert np.array_equal(res.lengths, bm.solve_many(grid, sets, sources=srcs).lengths)
+    assert res.info["workers"] == 1 and res.info["slots"] == (os.cpu_count() or 1)
+    assert all(w.startswith("inproc://") for w in res.info["worker_cpu_seconds"])
+
+
+def test_threaded_cluster_equal_numba():
+    # one worker in this process, 2 threads (the kernels release the GIL): the same answers, two task slots
+    from biasedmin.engines.dask.cluster import local_cluster
+
+    grid, sets, srcs = _grid_problems(90, seed=6)
+    ref = bm.solve_many(grid, sets, sources=srcs, paths=True)
+    import gc
+
+    from biasedmin.engines.dask.batch import _POOL
+
+    kept, before = [], set(_POOL.idle)
+    with local_cluster(2, threads=True) as cluster, distributed.Client(cluster) as cl:
+        for _ in range(2):  # the second call runs in the slots' kept arrays
+            res = bm.solve_many(grid, sets, sources=srcs, paths=True, backend="dask", backend_options={"client": cl})
+            assert np.array_equal(res.lengths, ref.lengths) and res.paths == ref.paths
+            kept.append({k: {id(x) for x in v} for k, v in _POOL.idle.items()})
+    # two slots; a chunk that finishes before the other starts leaves both to one thread
+    assert res.info["workers"] == 1 and res.info["slots"] == 2 and len(res.info["slot_cpu_seconds"]) in (1, 2)
+    assert sum(res.info["slot_explored"].values()) > 0
+    [key] = [k for k in kept[0] if k in kept[1] and k not in before]
+    assert 1 <= len(kept[0][key]) <= 2 and kept[0][key] <= kept[1][key]  # one per thread used, reused again
+    del grid
+    gc.collect()
+    assert key not in _POOL.idle  # gone with the model
+
+
+# ----------------------------------------------------------------------------- fault tolerance (keep last)
+def test_worker_killed_mid_batch(client):
+    # the worker running most chunks dies when the first chunk is in: its chunks run on the others, every answer
+    import os
+    import signal
+
+    from biasedmin.engines.dask import batch as DB
+
+    free = np.ones((200, 200), bool)
+    free[:, 100] = False
+    free[150, 100] = True
+    grid = bm.GridMap(free)
+    rng = np.random.default_rng(9)
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(free)]
+    n = 320
+    sets = [[cells[i]] for i in rng.integers(0, len(cells), n)]
+    srcs = [cells[i] for i in rng.integers(0, len(cells), n)]
+    killed = []
+
+    def kill(done, total):
+        if not killed:
+            busy = client.processing()
+            addr = max(sorted(busy), key=lambda a: len(busy[a]))
+            killed.append((addr, len(busy[addr])))
+            os.kill(client.run(os.getpid)[addr], signal.SIGKILL)
+
+    old = DB.CHUNK_PROBLEMS
+    DB.CHUNK_PROBLEMS = 10  # 8 chunks: some still to run when the first is in
+    try:
+        res = bm.solve_many(grid, sets, sources=srcs, backend="dask", backend_options={"client": client},
+                            progress=kill)
+    finally:
+        DB.CHUNK_PROBLEMS = old
+    assert killed and killed[0][1] > 0
+    assert killed[0][0] not in client.scheduler_info(n_workers=-1)["workers"]
+    assert np.array_equal(res.lengths, bm.solve_many(grid, sets, sources=srcs).lengths)
+    for k in range(0, n, 41):
+        assert res.lengths[k] == bm.solve(grid, sets[k]).distance(srcs[k])
