@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio, transits
+from . import portfolio, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -60,7 +60,7 @@ class CoveragePlan:
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
-        ``"rank tour + paper"``, ``"paper + rank tour"`` or ``"rank tour (local)"``, big maps) and
+        ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
         a cheap lower bound on their T showed they could not win) and ``budget_skips`` (later rank-tour searches
@@ -257,7 +257,12 @@ class CoveragePlanner:
             self._skipped = search.skipped
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour["path"])
+        region = self._region_tour(ws, inc, tour, objective, cands)
+        if region is not None:
+            cands["region tour"] = objective.key(region["path"])
         kept = min(cands, key=lambda n: _Key(cands[n]))
+        if kept == "region tour":
+            tour = region
         if kept == "paper" and ws.pol_code == 1:
             tour = None
             if self.field == "global":
@@ -320,6 +325,29 @@ class CoveragePlanner:
         tour, tried = search.run()
         self._skipped, self._budget_skips = search.skipped, search.budget_skips
         return tour, tried
+
+    def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict | None,
+                     objective: PlanTime, cands: dict) -> dict | None:
+        """The region tour (:mod:`.sweeps`) on maps of more than ``region_cells`` cells, its regions cut along
+        the best plan made so far; None where it is off, over its work allowance, or cannot win (bounds)."""
+        cfg = self.config
+        if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
+                or inc.plan is None or ws.n_reach <= max(cfg.region_cells, cfg.sink_search // 2)):
+            return None
+        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.turn_cost(cfg.move_cost), int(cfg.region_cells),
+                                   int(cfg.region_kicks))
+        ranks = search.labels()
+        bar = min(c[0] for c in cands.values())
+        if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
+            self._skipped += 1
+            return None
+        if sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, cfg.region_kicks) > \
+                sweeps.US_PER_CELL * ws.n_reach:
+            self._budget_skips += 1
+            return None
+        best = tour["path"] if tour is not None and objective.less(objective.key(tour["path"]), cands["incremental"]) \
+            else inc.plan.path
+        return search.plan(best, ranks)
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the

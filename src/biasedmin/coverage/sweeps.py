@@ -1,0 +1,240 @@
+"""Region tours: the map cut into regions of about ``region_cells`` cells along the best plan made so far
+(the order in which it first covers them), each region's lanes ordered by the rank tours' dense local search
+(a cost matrix over the region only, ``region_kicks`` kicks), and the regions swept in that order. On big
+maps the rank tours order all lanes on a *local* cost matrix without kicks (the dense one is quadratic); a
+region's dense matrix is linear in the map in all (regions x region area), so the lanes get the small maps'
+search quality at about the cost of one more rank tour.
+
+Why not a boustrophedon cellular decomposition (Choset's BCD with a tour over its cells, measured first, at
+0.3 m cells, T / greedy's T): its monotone cells are many (50-70 on the 4k-cell small-room plan and the 2.6k
+dense plan) and each fixes its exit corner by its lane parity; its lanes are the maximal runs of one axis
+(311 and 308-315 lanes against the minimum cover's 265 and 276, each lane change at least pi of rotation).
+Nearest neighbour over (cell, corner): 0.948-0.959 (small-room) and 0.895-0.925 (dense) against the kept
+plans' 0.827 and 0.806; the same lanes ordered lane by lane by the rank tours' search: 0.887-0.890 and
+0.835-0.848; per BCD cell the axis with fewer lanes: 0.871-0.893 and 0.816-0.856; the minimum cover's lanes
+in the same search: 0.841 and 0.805. The minimum lane cover with a good order is the better frame, and what
+big maps lack is the order's quality, which regions give back.
+
+Kernels: the rank tours' (``_tour_kernels``: cost matrix, ordering, walk); the cutting into regions is numpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _tour_kernels as RT
+from .metrics import PlanTime
+
+__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_floor", "turn_cost"]
+
+# counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
+# matrix per oriented rank over its mask, a kick per rank
+_US_MATRIX, _US_KICK_RANK = 0.19, 0.27
+US_PER_CELL = 70.0  # a region tour runs when its counted work is at most this per reachable cell (see below)
+_MARGIN = 4  # cells around a region its transits may use (more: dearer fields, no better orders measured)
+
+
+def turn_cost(move_cost: float) -> int:
+    """The transits' heading-change cost in moves for the config's ``move_cost`` (as the rank tours').
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import turn_cost
+    >>> turn_cost(0.25), turn_cost(0.0)
+    (4, 1000)
+    """
+    return int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
+
+
+def guide_regions(guide: np.ndarray, n: int, size: int) -> np.ndarray:
+    """Region of every flat cell: the ``size`` cells the walk ``guide`` covers first are region 0, the next
+    ``size`` region 1, ...; -1 for cells it never enters.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.sweeps import guide_regions
+    >>> guide_regions(np.array([0, 1, 2, 1, 5, 4]), 6, 2).tolist()
+    [0, 0, 1, -1, 2, 1]
+    """
+    if size < 1:
+        raise ValueError(f"size must be >= 1, got {size}")
+    cells, first = np.unique(np.asarray(guide, dtype=np.int64), return_index=True)
+    by_time = cells[np.argsort(first, kind="stable")]
+    region = np.full(n, -1, dtype=np.int64)
+    region[by_time] = np.arange(by_time.size) // size
+    return region
+
+
+def _rank_regions(ptr: np.ndarray, cells: np.ndarray, region: np.ndarray) -> np.ndarray:
+    """Each rank's region: the region of its cell covered first (the earliest region it touches)."""
+    reg = region[cells]
+    reg = np.where(reg < 0, np.iinfo(np.int64).max, reg)
+    return np.minimum.reduceat(reg, ptr[:-1]) if cells.size else np.zeros(0, dtype=np.int64)
+
+
+def _sub_map(reach2: np.ndarray, cs: np.ndarray, cur: int) -> tuple[np.ndarray, int, int]:
+    """The mask a region's matrix is computed on: reachable cells within ``_MARGIN`` of its cells ``cs`` or of
+    the start ``cur``, cropped to their bounding box; the whole box when the start is not connected to the
+    region within that mask. Returns the mask and the box's top-left (row, col)."""
+    from scipy import ndimage
+
+    rows, cols = reach2.shape
+    rr, cc = np.divmod(np.append(cs, cur), cols)
+    r0, c0 = max(int(rr.min()) - _MARGIN, 0), max(int(cc.min()) - _MARGIN, 0)
+    r1, c1 = min(int(rr.max()) + _MARGIN + 1, rows), min(int(cc.max()) + _MARGIN + 1, cols)
+    box = reach2[r0:r1, c0:c1]
+    near = np.zeros(box.shape, dtype=bool)
+    near[rr - r0, cc - c0] = True
+    near = ndimage.binary_dilation(near, np.ones((3, 3), bool), iterations=_MARGIN) & box
+    lab, _ = ndimage.label(near)
+    if lab[rr[-1] - r0, cc[-1] - c0] not in set(lab[rr[:-1] - r0, cc[:-1] - c0].tolist()):
+        near = box.copy()
+    return np.ascontiguousarray(near), r0, c0
+
+
+def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> float:
+    """The counted work [us] of a region tour (before it is run, no clock read): per region a dense matrix
+    (2 fields per rank over about ``size`` cells plus margin) and ``kicks`` kicks of its ranks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.sweeps import region_work
+    >>> round(region_work(np.ones((10, 10), bool), 10, 50, 100))
+    650
+    """
+    n = int(reach2.sum())
+    regions = max(1, math.ceil(n / size))
+    per = n_ranks / regions
+    area = min(n, 2 * size)
+    return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
+
+
+@dataclass
+class RegionTour:
+    """The region tour of a map: ``reach2`` (bool, rows x cols, 4-connected reachable cells), start
+    ``s_flat``, transits' heading-change cost ``turn_cost`` (moves), regions of ``size`` cells, ``kicks``
+    kicks per region's order. :meth:`plan` returns the tour as a rank-tour dict (``ptr``, ``cells``,
+    ``axes``, ``tour``, ``ori``, ``path``, ``targets``, ``ranks``, ``regions``, ``turn_cost``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.sweeps import RegionTour
+    >>> reach = np.ones((6, 8), bool); reach[2:4, 3] = False
+    >>> guide = np.flatnonzero(reach.ravel())  # a row-by-row order of the cells (not a walk)
+    >>> tour = RegionTour(reach, 0, 4, 12, 50).plan(guide)
+    >>> sorted(set(tour["path"].tolist())) == guide.tolist(), tour["regions"]
+    (True, 4)
+    """
+
+    reach2: np.ndarray
+    s_flat: int
+    turn_cost: int
+    size: int
+    kicks: int
+
+    def labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """The ranks of the minimum lane cover (the rank tours' first labelling): ptr, cells, axes, count."""
+        lab, n_min = RT.rank_labels(self.reach2)
+        ptr, cells, axes = RT.ranks_of(lab)
+        return ptr, cells, axes, n_min
+
+    def plan(self, guide: np.ndarray, ranks: tuple | None = None) -> dict:
+        """The tour with regions cut along ``guide`` (flat cells; it must cover every reachable cell);
+        ``ranks``: :meth:`labels` when made already."""
+        ptr, cells, axes, n_min = self.labels() if ranks is None else ranks
+        region = guide_regions(guide, self.reach2.size, self.size)
+        if (region[cells] < 0).any():
+            raise ValueError("the guide does not cover every reachable cell")
+        rreg = _rank_regions(ptr, cells, region)
+        tour, ori = [], []
+        cur = int(self.s_flat)
+        n_reg = 0
+        for k in np.unique(rreg):
+            rk = np.flatnonzero(rreg == k)
+            t, o = self._order(ptr, cells, axes, rk, cur, int(k))
+            tour.append(rk[t])
+            ori.append(o)
+            last = cells[ptr[rk[t[-1]]] : ptr[rk[t[-1]] + 1]]
+            cur = int(last[-1] if o[-1] == 0 else last[0])
+            n_reg += 1
+        out = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": int(axes.size), "min_ranks": n_min,
+               "tour": np.concatenate(tour) if tour else np.zeros(0, np.int64),
+               "ori": np.concatenate(ori) if ori else np.zeros(0, np.int64), "regions": n_reg,
+               "turn_cost": int(self.turn_cost)}
+        out["path"], out["targets"], _ = RT.walk(self.reach2, int(self.s_flat), out, int(self.turn_cost))
+        return out
+
+    def _order(self, ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray, rk: np.ndarray, cur: int,
+               seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """The order (positions in ``rk``) and orientations of the ranks ``rk`` of one region from ``cur``:
+        their dense cost matrix on the region's mask (:func:`_sub_map`), nearest neighbour and kicks."""
+        cols = self.reach2.shape[1]
+        lens = ptr[rk + 1] - ptr[rk]
+        cs = np.concatenate([cells[ptr[r] : ptr[r + 1]] for r in rk])
+        sub, r0, c0 = _sub_map(self.reach2, cs, cur)
+        scols = sub.shape[1]
+        rr, cc = np.divmod(cs, cols)
+        sptr = np.zeros(rk.size + 1, dtype=np.int64)
+        sptr[1:] = np.cumsum(lens)
+        scells = ((rr - r0) * scols + (cc - c0)).astype(np.int64)
+        saxes = axes[rk].astype(np.int64)
+        en, ex = RT._rank_ends(sptr, scells, saxes)
+        cr, cc0 = divmod(cur, cols)
+        start = (cr - r0) * scols + (cc0 - c0)
+        C = RT._cost_matrix(sub.reshape(-1), scols, en, ex, int(start), int(self.turn_cost))
+        plan = {"ptr": sptr, "cells": scells, "axes": saxes, "ranks": int(rk.size), "C": C,
+                "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
+        RT.reorder(plan, int(self.kicks), 1, seed)
+        return plan["tour"], plan["ori"]
+
+
+def fewest_lanes(reach2: np.ndarray) -> int:
+    """tau, the fewest maximal straight runs (rows and columns of ``reach2``) that cover every cell, overlaps
+    allowed: a minimum vertex cover of the bipartite graph with an edge (row run, column run) per cell, by
+    Konig's theorem a maximum matching (scipy). A partition into lanes, as the rank tours' labelling, may need
+    more (a cell in two chosen runs belongs to one lane only, splitting the other).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.sweeps import fewest_lanes
+    >>> plus = np.zeros((3, 3), bool); plus[1] = True; plus[:, 1] = True
+    >>> fewest_lanes(plus), fewest_lanes(np.ones((4, 6), bool))
+    (2, 4)
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import maximum_bipartite_matching
+
+    f = np.asarray(reach2, dtype=bool)
+    n = int(f.sum())
+    if n == 0:
+        return 0
+    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
+    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
+    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
+    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
+    graph = csr_matrix((np.ones(n, np.int8), (h_id[f], v_id[f])), shape=(int(h_start.sum()), int(v_start.sum())))
+    return int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
+
+
+def time_floor(objective: PlanTime, n_cells: int, n_ranks: int) -> float:
+    """A lower bound on T of any complete walk of ``n_cells`` cells whose fewest covering runs are ``n_ranks``
+    (:func:`fewest_lanes`): a move per new cell and a quarter turn per straight segment after the first (each
+    segment lies in one run, so there are at least ``n_ranks``; ``bench_coverage.time_lower_bound``'s
+    argument).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.metrics import PlanTime
+    >>> from biasedmin.coverage.sweeps import time_floor
+    >>> round(time_floor(PlanTime(10, 0.3, 0.3, 0.52), 100, 10), 2)
+    126.19
+    """
+    move = objective.resolution / objective.speed
+    return (n_cells - 1) * move + max(n_ranks - 1, 0) * (math.pi / 2) / objective.turn_rate
