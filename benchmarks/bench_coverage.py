@@ -352,9 +352,10 @@ METHODS = ("smooth", "paper", "greedy", "boustrophedon", "spiral-stc")
 def run_one(grid, start, method):
     t0 = time.perf_counter()
     kept = "-"
+    cands = None
     if method in ("smooth", "paper"):
         plan = bm.cover(grid, start, policy=method)
-        path, kept = plan.path, plan.metrics["planner"]
+        path, kept, cands = plan.path, plan.metrics["planner"], plan.metrics["candidates"]
     elif method == "greedy":
         path = greedy_bfs(grid, start)
     elif method == "spiral-stc":
@@ -367,7 +368,7 @@ def run_one(grid, start, method):
     dt = time.perf_counter() - t0
     check(grid, start, path)
     m = bm.coverage_metrics(grid, path, reachable=reachable(grid.free, start))
-    m["compute_time_s"], m["planner"] = dt, kept
+    m["compute_time_s"], m["planner"], m["candidates"] = dt, kept, cands
     return m
 
 
@@ -383,10 +384,12 @@ def table(quick: bool = False, markdown: bool = False) -> str:
         lines.append("| map | \\|R\\| | lower bound | min turns | method | moves | overlap | turns | turns/cell "
                      "| rotation [rad] | time est. [s] | compute [s] |")
         lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    summary = []
+    summary, rows, used = [], [], []
     for name, kind, grid, start, lb in maps(quick):
         tb = turn_bound(name, grid, start)
         res = {m: run_one(grid, start, m) for m in METHODS}
+        rows += [(name, kind, meth, m) for meth, m in res.items()]
+        used.append((name, kind, grid, start))
         for meth, m in res.items():
             lbs = str(lb if lb is not None else m["moves_lower_bound"])
             if m["coverage_ratio"] < 1:
@@ -413,7 +416,7 @@ def table(quick: bool = False, markdown: bool = False) -> str:
                      f"baseline's T {tbest:.3f} (plan {kept}); planning {dt:.2f} s (budget {budget:.2f} s); "
                      f"overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
                      f"({100 * (1 - st / gt):.1f} % fewer), {tpc:.3f} turns/cell{extra}")
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n\n" + region_table(rows, used)
 
 
 def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
@@ -685,6 +688,33 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
     return "\n".join(lines) + "\n\n" + bound_table(rows, bounds), rows
 
 
+def region_table(rows: list, maps: list) -> str:
+    """The region tour (``CoverageConfig.region_cells``, :mod:`biasedmin.coverage.sweeps`) on the maps where it
+    can run (more than 5,000 reachable cells): its T and the local rank tour's against greedy's, from the
+    default run's candidates, and planning with it and without it (``region_cells=0``, a second run here,
+    whose other candidates must be the same)."""
+    lines = ["| map | \\|R\\| | rank tour (local) / greedy | region tour / greedy | plan kept | T kept / greedy | "
+             "planning [s] | without region tours [s] |", "|---|---|---|---|---|---|---|---|"]
+    by = {(name, meth): m for name, _, meth, m in rows}
+    for name, _, grid, start in maps:
+        m = by.get((name, "smooth"))
+        if m is None or m["n_reachable"] <= 5000:
+            continue
+        tg = by[(name, "greedy")]["time_s"]
+        t0 = time.perf_counter()
+        off = bm.cover(grid, start, region_cells=0)
+        dt_off = time.perf_counter() - t0
+        others = {k: v for k, v in m["candidates"].items() if k != "region tour"}
+        assert others == off.metrics["candidates"], "region tours changed another candidate"
+        assert m["time_s"] <= off.metrics["time_s"] * (1 + 1e-12), "region tours made the kept plan slower"
+        loc = m["candidates"].get("rank tour (local)")
+        reg = m["candidates"].get("region tour")
+        lines.append(f"| {name} | {m['n_reachable']} | {'-' if loc is None else f'{loc / tg:.3f}'} | "
+                     f"{'skipped' if reg is None else f'{reg / tg:.3f}'} | {m['planner']} | "
+                     f"{m['time_s'] / tg:.3f} | {m['compute_time_s']:.2f} | {dt_off:.2f} |")
+    return "\n".join(lines)
+
+
 def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
     """Planning time of bm.cover on offices of small rooms of 4 sizes; log-log slope and the budget
     1 s + 1 s per 10k reachable cells."""
@@ -725,7 +755,10 @@ def main() -> None:
         return
     if args.big:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
-        print(big_table(args.big)[0])
+        text, rows = big_table(args.big)
+        print(text)
+        print()
+        print(region_table(rows, big_maps(args.big)))
         print()
         print(scaling_fit(tuple(n for n in (25_000, 50_000, 100_000, 200_000) if n <= args.big)))
         print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

@@ -21,7 +21,7 @@ BAD = {
     "sweep": ("diagonal", "sweep"), "regions": ("halls", "regions"), "room_plan": (-1, "room_plan"),
     "room_exact": (1.5, "room_exact"), "sink_search": (True, "sink_search"),
     "alt_weights": ([{"speed": 1.0}], "alt_weights"), "rank_tours": (-2, "rank_tours"),
-    "local_ranks": (2.5, "local_ranks"), "region_cells": (-1, "region_cells"), "region_kicks": (0.5, "region_kicks"),
+    "local_ranks": (2.5, "local_ranks"), "region_cells": (-1, "region_cells"), "region_max": (0.5, "region_max"),
     "compare_paper": (0, "compare_paper"),
     "move_cost": (-0.5, "move_cost"), "exit_weight": (float("inf"), "exit_weight"), "room_fill": (1.5, "room_fill"),
     "hug_weight": ("1", "hug_weight"), "turn_weight": (-1, "turn_weight"), "rotation_weight": (None, "rotation_weight"),

@@ -168,21 +168,20 @@ class CoverageConfig:
         the Manhattan distance, plus one turn). The order starts from the incremental plan's (ranks in the
         order it first enters them), then local search (no kicks, no splices); the tour is kept if its T is
         the least. ``metrics["planner"]`` is then ``"rank tour (local)"``.
-    region_cells : int
+    region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
-        ``max(region_cells, sink_search // 2)`` reachable cells; 0 turns them off): the map cut into regions of
-        ``region_cells`` cells in the order the best plan made so far first covers them, each region's lanes
-        (the minimum lane cover's) ordered on a dense cost matrix over the region alone (nearest neighbour,
-        local search, ``region_kicks`` kicks), the regions swept in that order. The small maps' search
-        quality where the rank tours fall back to a local matrix; its counted work (a field per oriented
-        rank over its region, a kick per rank) must stay within 70 us per reachable cell, so it runs where
-        lanes are long (open plans, halls, streets) and is skipped on maps of many short lanes. Kept only
-        where its T is the least (``metrics["planner"]`` ``"region tour"``); a bound-skip when even the lower
-        bound on T of any walk (a move per cell, a quarter turn per lane of the minimum cover) cannot beat the
-        best plan. Measured in benchmarks/README.md (floor plans 100x140: T 0.7 % and 1.3 % below the local
-        rank tour's).
-    region_kicks : int
-        Local-search kicks per region of the region tour (at most 100 per rank, as the rank tours').
+        ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
+        turns them off): the map cut into regions of ``region_cells`` cells in the order the best plan made so
+        far first covers them, each region's lanes (the minimum partition's, as the rank tours') ordered on a
+        dense cost matrix over the region alone (nearest neighbour, local search, 1000 kicks), the regions
+        swept in that order. It gives the dense search's quality on maps where the rank tours fall back to a
+        local matrix. Measured in benchmarks/README.md: it wins on the 7.9k-12k-cell maps (floor plans 100x140,
+        TurtleBot3 map: T 1.3-3 % below the local rank tour's) and loses by 0.3-2 % on every map of 16k-107k
+        cells (more regions, more transits between them), hence ``region_max``. It is skipped when its counted
+        work (a field per oriented rank over its region, a kick per rank) would pass 70 us per reachable cell,
+        and when the lower bound on T of any walk (a move per cell, a quarter turn per lane of the fewest
+        covering runs) cannot beat the best plan. Kept only where its T is the least (``metrics["planner"]``
+        ``"region tour"``).
     compare_paper : bool
         ``"smooth"``: also plan the map with the paper's procedure (plain nearest-uncovered greedy, one cheap
         compiled run) and keep it where its T is the least; it is also the bar a rank tour must beat. False
@@ -234,8 +233,8 @@ class CoverageConfig:
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
     rank_tours: int = 4
     local_ranks: int = 16
-    region_cells: int = 2000
-    region_kicks: int = 1000
+    region_cells: int = 3000
+    region_max: int = 15_000
     compare_paper: bool = True
     move_cost: float = 0.25
     exit_weight: float = 1.0
@@ -272,7 +271,7 @@ class CoverageConfig:
                   "rank_tours": (0, "an integer >= 0 (labellings tried; 0 = off)"),
                   "local_ranks": (0, "an integer >= 0 (successors per rank of the local cost matrix; 0 = off)"),
                   "region_cells": (0, "an integer >= 0 (cells per region of the region tour; 0 = off)"),
-                  "region_kicks": (0, "an integer >= 0 (local-search kicks per region of the region tour)"),
+                  "region_max": (0, "an integer >= 0 (largest map of the region tour, reachable cells)"),
                   "sink_search": (0, "an integer >= 0 (cells)")}
         for name, (low, what) in counts.items():
             if not _is_int(getattr(self, name), low):

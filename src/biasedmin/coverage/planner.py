@@ -328,20 +328,20 @@ class CoveragePlanner:
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict | None,
                      objective: PlanTime, cands: dict) -> dict | None:
-        """The region tour (:mod:`.sweeps`) on maps of more than ``region_cells`` cells, its regions cut along
-        the best plan made so far; None where it is off, over its work allowance, or cannot win (bounds)."""
+        """The region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions cut
+        along the best plan made so far; None where it is off, over its work allowance, or cannot win (bound)."""
         cfg = self.config
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
-                or inc.plan is None or ws.n_reach <= max(cfg.region_cells, cfg.sink_search // 2)):
+                or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
             return None
         search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.turn_cost(cfg.move_cost), int(cfg.region_cells),
-                                   int(cfg.region_kicks))
+                                   sweeps.KICKS)
         ranks = search.labels()
         bar = min(c[0] for c in cands.values())
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
             self._skipped += 1
             return None
-        if sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, cfg.region_kicks) > \
+        if sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS) > \
                 sweeps.US_PER_CELL * ws.n_reach:
             self._budget_skips += 1
             return None

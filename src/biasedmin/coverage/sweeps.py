@@ -1,19 +1,23 @@
 """Region tours: the map cut into regions of about ``region_cells`` cells along the best plan made so far
 (the order in which it first covers them), each region's lanes ordered by the rank tours' dense local search
-(a cost matrix over the region only, ``region_kicks`` kicks), and the regions swept in that order. On big
-maps the rank tours order all lanes on a *local* cost matrix without kicks (the dense one is quadratic); a
-region's dense matrix is linear in the map in all (regions x region area), so the lanes get the small maps'
-search quality at about the cost of one more rank tour.
+(a cost matrix over the region only, ``KICKS`` kicks), and the regions swept in that order. Above 5,000 cells
+the rank tours order all lanes on a *local* cost matrix without kicks (the dense one is quadratic); the
+regions' dense matrices cost regions x region area, linear in the map, and give its lanes the small maps'
+search quality. Measured (benchmarks/README.md): a win on 7.9k-12k-cell maps (T 1.3-3 % below the local rank
+tour's; floor plan 100x140 seed 0 from 0.905 to 0.890 x greedy, overlap 6.28 -> 4.85 %), a loss of 0.3-2 % on
+every map of 16k-107k cells tried (offices, furnished plans, halls, arena2, Berlin, floor plans): more
+regions, more transits between them, each region's order ending where the next one is not. Hence
+``CoverageConfig.region_max``.
 
 Why not a boustrophedon cellular decomposition (Choset's BCD with a tour over its cells, measured first, at
 0.3 m cells, T / greedy's T): its monotone cells are many (50-70 on the 4k-cell small-room plan and the 2.6k
 dense plan) and each fixes its exit corner by its lane parity; its lanes are the maximal runs of one axis
-(311 and 308-315 lanes against the minimum cover's 265 and 276, each lane change at least pi of rotation).
-Nearest neighbour over (cell, corner): 0.948-0.959 (small-room) and 0.895-0.925 (dense) against the kept
-plans' 0.827 and 0.806; the same lanes ordered lane by lane by the rank tours' search: 0.887-0.890 and
-0.835-0.848; per BCD cell the axis with fewer lanes: 0.871-0.893 and 0.816-0.856; the minimum cover's lanes
-in the same search: 0.841 and 0.805. The minimum lane cover with a good order is the better frame, and what
-big maps lack is the order's quality, which regions give back.
+(311 and 308-315 lanes against the rank tours' minimum partition's 265 and 276, each lane change at least pi
+of rotation). Nearest neighbour over (cell, corner): 0.948-0.959 (small-room) and 0.895-0.925 (dense)
+against the kept plans' 0.827 and 0.806; the same lanes ordered lane by lane by the rank tours' search:
+0.887-0.890 and 0.835-0.848 (a tour over cells is one of the orders that search ranges over); per BCD cell
+the axis with fewer lanes: 0.871-0.893 and 0.816-0.856; the minimum partition's lanes in the same search:
+0.841 and 0.805. The fewest lanes with a good order is the better frame.
 
 Kernels: the rank tours' (``_tour_kernels``: cost matrix, ordering, walk); the cutting into regions is numpy.
 """
@@ -33,6 +37,7 @@ __all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_f
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
 _US_MATRIX, _US_KICK_RANK = 0.19, 0.27
+KICKS = 1000  # local-search kicks per region's order (at most 100 per rank, as the rank tours')
 US_PER_CELL = 70.0  # a region tour runs when its counted work is at most this per reachable cell (see below)
 _MARGIN = 4  # cells around a region its transits may use (more: dearer fields, no better orders measured)
 
@@ -98,19 +103,19 @@ def _sub_map(reach2: np.ndarray, cs: np.ndarray, cur: int) -> tuple[np.ndarray, 
 
 def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> float:
     """The counted work [us] of a region tour (before it is run, no clock read): per region a dense matrix
-    (2 fields per rank over about ``size`` cells plus margin) and ``kicks`` kicks of its ranks.
+    (2 fields per rank over about 1.5 ``size`` cells: the region and its margin) and ``kicks`` kicks of its ranks.
 
     Examples
     --------
     >>> import numpy as np
     >>> from biasedmin.coverage.sweeps import region_work
     >>> round(region_work(np.ones((10, 10), bool), 10, 50, 100))
-    650
+    555
     """
     n = int(reach2.sum())
     regions = max(1, math.ceil(n / size))
     per = n_ranks / regions
-    area = min(n, 2 * size)
+    area = min(n, 1.5 * size)  # a region and the margin of its mask (1.2-1.5 x on the benchmark's maps)
     return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
 
 
