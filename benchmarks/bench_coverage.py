@@ -709,8 +709,9 @@ def region_table(rows: list, maps: list) -> str:
         assert m["time_s"] <= off.metrics["time_s"] * (1 + 1e-12), "region tours made the kept plan slower"
         loc = m["candidates"].get("rank tour (local)")
         reg = m["candidates"].get("region tour")
+        why = "not run (> region_max)" if m["n_reachable"] > bm.CoverageConfig().region_max else "skipped (work, bound)"
         lines.append(f"| {name} | {m['n_reachable']} | {'-' if loc is None else f'{loc / tg:.3f}'} | "
-                     f"{'skipped' if reg is None else f'{reg / tg:.3f}'} | {m['planner']} | "
+                     f"{why if reg is None else f'{reg / tg:.3f}'} | {m['planner']} | "
                      f"{m['time_s'] / tg:.3f} | {m['compute_time_s']:.2f} | {dt_off:.2f} |")
     return "\n".join(lines)
 

@@ -1,8 +1,8 @@
 """The coverage planner: :class:`CoveragePlanner` (``CoveragePlanner(grid, config).plan(start)``, the shape of
 skimage's ``MCP``) and :func:`cover`, its shortcut. The planner prepares a :class:`~.incremental.Workspace`
 and runs the strategies in turn: the incremental planner (with its portfolio of weightings and sinks,
-:mod:`.portfolio`), rank tours and their splices (:mod:`.rank_tour`), and the full-field replay
-(:mod:`.paper`) for ``field="global"``.
+:mod:`.portfolio`), rank tours and their splices (:mod:`.rank_tour`), region tours (:mod:`.sweeps`), and the
+full-field replay (:mod:`.paper`) for ``field="global"``.
 """
 
 from __future__ import annotations
@@ -141,7 +141,8 @@ class CoveragePlanner:
         door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
         may instead be covered by an exact fewest-turn walk from their entry; on small maps the whole plan
         is also made with a few other weightings (``alt_weights``), and it is compared with rank tours
-        (``rank_tours``: the fewest straight lanes, ordered by local search) and with the paper's procedure
+        (``rank_tours``: the fewest straight lanes, ordered by local search), on maps of 5k-15k cells with
+        region tours (``region_cells``: those lanes ordered region by region) and with the paper's procedure
         (``compare_paper``). Of all plans made, the one of least estimated time T = length / speed + rotation
         / turn rate is kept (the config's ``speed`` and ``turn_rate``, the map's resolution as the cell size);
         revisits only break ties. The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` and
