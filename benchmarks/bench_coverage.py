@@ -716,6 +716,48 @@ def region_table(rows: list, maps: list) -> str:
     return "\n".join(lines)
 
 
+def region_seeds(seeds: range = range(10), shapes: tuple = ((100, 140), (80, 110), (110, 130))) -> str:
+    """The region tour on open floor plans of 5k-15k cells (``bm.datasets.floor_plan``, seeds the benchmark's
+    maps do not use beside 100x140 seed 0): T / greedy's T and overlap without region tours
+    (``region_cells=0``) and with them (default), both runs complete and legal, the default never slower."""
+    lines = ["| map | \\|R\\| | without: T / greedy (plan kept) | region tour / greedy | with: T / greedy | "
+             "overlap without -> with | planning with / without [s] |", "|---|---|---|---|---|---|---|"]
+    n90, n5, n_both, kept, ratios = [0, 0], [0, 0], [0, 0], 0, []
+    for seed in seeds:
+        for shape in shapes:
+            g = _at(bm.datasets.floor_plan(*shape, seed=seed))
+            st = first_free(g)
+            if g.n_free <= 5000:
+                continue
+            tg = bm.coverage_metrics(g, greedy_bfs(g, st))["time_s"]
+            t0 = time.perf_counter()
+            on = bm.cover(g, st)
+            t1 = time.perf_counter()
+            off = bm.cover(g, st, region_cells=0)
+            t2 = time.perf_counter()
+            check(g, st, on.path)
+            check(g, st, off.path)
+            m, mo = on.metrics, off.metrics
+            assert m["time_s"] <= mo["time_s"] * (1 + 1e-12), "region tours made the kept plan slower"
+            reg = m["candidates"].get("region tour")
+            kept += m["planner"] == "region tour"
+            ratios.append(m["time_s"] / mo["time_s"])
+            for i, mm in enumerate((mo, m)):
+                n90[i] += mm["time_s"] <= 0.9 * tg
+                n5[i] += mm["overlap"] <= 0.05
+                n_both[i] += mm["time_s"] <= 0.9 * tg and mm["overlap"] <= 0.05
+            lines.append(f"| floor plan {shape[0]}x{shape[1]} seed {seed} | {m['n_reachable']} | "
+                         f"{mo['time_s'] / tg:.3f} ({mo['planner']}) | {'-' if reg is None else f'{reg / tg:.3f}'} | "
+                         f"{m['time_s'] / tg:.3f} | {100 * mo['overlap']:.2f} -> {100 * m['overlap']:.2f} % | "
+                         f"{t1 - t0:.2f} / {t2 - t1:.2f} |")
+    lines.append("")
+    lines.append(f"{len(ratios)} maps: region tour kept on {kept}; T with / without: mean {np.mean(ratios):.3f}, least "
+                 f"{min(ratios):.3f}; T <= 0.90 x greedy on {n90[0]} -> {n90[1]}, overlap <= 5 % on {n5[0]} -> "
+                 f"{n5[1]}, both on {n_both[0]} -> {n_both[1]}; load average "
+                 f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    return "\n".join(lines)
+
+
 def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
     """Planning time of bm.cover on offices of small rooms of 4 sizes; log-log slope and the budget
     1 s + 1 s per 10k reachable cells."""
@@ -748,8 +790,15 @@ def main() -> None:
     ap.add_argument("--sweep", action="store_true", help="only the summary over many clean seeds")
     ap.add_argument("--big", type=int, default=0, metavar="N",
                     help="only the big maps (up to N reachable cells) and the scaling fit")
+    ap.add_argument("--regions", action="store_true",
+                    help="only the region tours on 30 open floor plans of 5k-15k cells, with and without")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    if args.regions:
+        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+        print(region_seeds())
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
     if args.sweep:
         print(sweep())
         print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
