@@ -8,8 +8,8 @@ measures a path with the metrics of the coverage literature.
 
 Modules: ``config`` (:class:`CoverageConfig`), ``planner`` (:class:`CoveragePlanner`, :func:`cover`),
 ``incremental`` (the compiled planner's workspace, rooms and home field), ``portfolio`` (weightings and
-sinks), ``rank_tour`` (rank tours and splices), ``paper`` (the full-field procedure), ``metrics``, and the
-compiled kernels ``_kernels`` and ``_tour_kernels``.
+sinks), ``rank_tour`` (rank tours and splices), ``sweeps`` (region tours), ``paper`` (the full-field
+procedure), ``metrics``, and the compiled kernels ``_kernels`` and ``_tour_kernels``.
 
 Examples
 --------

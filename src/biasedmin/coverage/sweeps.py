@@ -39,7 +39,9 @@ __all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_f
 _US_MATRIX, _US_KICK_RANK = 0.19, 0.27
 KICKS = 1000  # local-search kicks per region's order (at most 100 per rank, as the rank tours')
 US_PER_CELL = 70.0  # a region tour runs when its counted work is at most this per reachable cell (see below)
-_MARGIN = 4  # cells around a region its transits may use (more: dearer fields, no better orders measured)
+# cells around a region its transits may use: margins 2, 4, 8 and the whole box gave T within 0.3 % on the
+# 12k floor plans, -1.5 .. +0.4 % on arena2, the whole box at 2-5x the time
+_MARGIN = 4
 
 
 def turn_cost(move_cost: float) -> int:
@@ -103,7 +105,8 @@ def _sub_map(reach2: np.ndarray, cs: np.ndarray, cur: int) -> tuple[np.ndarray, 
 
 def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> float:
     """The counted work [us] of a region tour (before it is run, no clock read): per region a dense matrix
-    (2 fields per rank over about 1.5 ``size`` cells: the region and its margin) and ``kicks`` kicks of its ranks.
+    (2 fields per rank over about 1.5 ``size`` cells: the region and its margin) and ``kicks`` kicks of its
+    ranks.
 
     Examples
     --------
@@ -115,7 +118,9 @@ def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> floa
     n = int(reach2.sum())
     regions = max(1, math.ceil(n / size))
     per = n_ranks / regions
-    area = min(n, 1.5 * size)  # a region and the margin of its mask (1.2-1.5 x on the benchmark's maps)
+    # masks measured 1.1-9 x their region's cells (a start far off takes the whole box); 1.5 x is what makes the
+    # estimate match the clock on the 12k floor plans (0.3-0.5 s run, 0.57 s estimated, load 2-4)
+    area = min(n, 1.5 * size)
     return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
 
 
