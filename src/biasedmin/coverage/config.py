@@ -171,8 +171,8 @@ class CoverageConfig:
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
-        turns them off): the map cut into regions of ``region_cells`` cells in the order the best plan made so
-        far first covers them, each region's lanes (the minimum partition's, as the rank tours') ordered on a
+        turns them off): the map cut into regions of ``region_cells`` cells in the order the incremental plan
+        first covers them, each region's lanes (the minimum partition's, as the rank tours') ordered on a
         dense cost matrix over the region alone (nearest neighbour, local search, 1000 kicks), the regions
         swept in that order. It gives the dense search's quality on maps where the rank tours fall back to a
         local matrix. Measured in benchmarks/README.md: it wins on the 7.9k-12k-cell maps (floor plans 100x140,

@@ -258,7 +258,7 @@ class CoveragePlanner:
             self._skipped = search.skipped
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour["path"])
-        region = self._region_tour(ws, inc, tour, objective, cands)
+        region = self._region_tour(ws, inc, objective, cands)
         if region is not None:
             cands["region tour"] = objective.key(region["path"])
         kept = min(cands, key=lambda n: _Key(cands[n]))
@@ -327,28 +327,27 @@ class CoveragePlanner:
         self._skipped, self._budget_skips = search.skipped, search.budget_skips
         return tour, tried
 
-    def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict | None,
-                     objective: PlanTime, cands: dict) -> dict | None:
+    def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime,
+                     cands: dict) -> dict | None:
         """The region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions cut
-        along the best plan made so far; None where it is off, over its work allowance, or cannot win (bound)."""
+        along the incremental plan; None where it is off, over its work allowance, or cannot win (bound)."""
         cfg = self.config
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
             return None
         search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.turn_cost(cfg.move_cost), int(cfg.region_cells),
                                    sweeps.KICKS)
-        ranks = search.labels()
         bar = min(c[0] for c in cands.values())
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
             self._skipped += 1
             return None
+        ranks = search.labels()
         if sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS) > \
                 sweeps.US_PER_CELL * ws.n_reach:
             self._budget_skips += 1
             return None
-        best = tour["path"] if tour is not None and objective.less(objective.key(tour["path"]), cands["incremental"]) \
-            else inc.plan.path
-        return search.plan(best, ranks)
+        # cut along the incremental plan (it won 27 of 30 open floor plans as the guide, the best plan so far 22)
+        return search.plan(inc.plan.path, ranks)
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the

@@ -1,5 +1,5 @@
-"""Region tours: the map cut into regions of about ``region_cells`` cells along the best plan made so far
-(the order in which it first covers them), each region's lanes ordered by the rank tours' dense local search
+"""Region tours: the map cut into regions of about ``region_cells`` cells along the incremental plan (the
+order in which it first covers them), each region's lanes ordered by the rank tours' dense local search
 (a cost matrix over the region only, ``KICKS`` kicks), and the regions swept in that order. Above 5,000 cells
 the rank tours order all lanes on a *local* cost matrix without kicks (the dense one is quadratic); the
 regions' dense matrices cost regions x region area, linear in the map, and give its lanes the small maps'
