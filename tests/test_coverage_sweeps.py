@@ -199,6 +199,7 @@ def test_work_allowance_and_bound_skip(monkeypatch):
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     cfg = dict(sink_search=400, region_cells=150, region_max=10_000)
     monkeypatch.setattr(sweeps, "US_PER_CELL", 0.0)
+    monkeypatch.setattr(sweeps, "US_BUDGET", 0.0)
     m = bm.cover(grid, start, **cfg).metrics
     assert "region tour" not in m["candidates"] and m["budget_skips"] >= 1
     monkeypatch.setattr(sweeps, "US_PER_CELL", float("inf"))

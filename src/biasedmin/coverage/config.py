@@ -171,16 +171,17 @@ class CoverageConfig:
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
-        turns them off): the map cut into regions of ``region_cells`` cells in the order the incremental plan
-        first covers them, each region's lanes (the minimum partition's, as the rank tours') ordered on a
-        dense cost matrix over the region alone (nearest neighbour, local search, 1000 kicks), the regions
-        swept in that order. It gives the dense search's quality on maps where the rank tours fall back to a
-        local matrix. Measured in benchmarks/README.md: it wins on the 7.9k-12k-cell maps (floor plans 100x140,
-        TurtleBot3 map: T 1.3-3 % below the local rank tour's) and loses by 0.3-2 % on every map of 16k-107k
-        cells (more regions, more transits between them), hence ``region_max``. It is skipped when its counted
-        work (a field per oriented rank over its region, a kick per rank) would pass 70 us per reachable cell,
-        and when the lower bound on T of any walk (a move per cell, a quarter turn per lane of the fewest
-        covering runs) cannot beat the best plan. Kept only where its T is the least (``metrics["planner"]``
+        turns them off): the map cut into regions of ``region_cells`` cells in the order a guide plan first
+        covers them (the incremental plan, then the local rank tour), each region's lanes (the minimum
+        partition's, as the rank tours') ordered on a dense cost matrix over the region alone (nearest
+        neighbour, local search, 1000 kicks), the regions swept in that order. It gives the dense search's
+        quality on maps where the rank tours fall back to a local matrix. Measured in benchmarks/README.md: it
+        wins on open plans of 7k-13k cells (kept on most of 30 floor plans, T down by up to 2.3 %) and lost
+        on every map of 16k-107k cells tried (more regions, more transits between them), hence
+        ``region_max``. A guide is skipped when the counted work (a field per oriented rank over its region,
+        a kick per rank) would take the region tours past 1 s + 100 us per reachable cell, and all are when
+        the lower bound on T of any walk (a move per cell, a quarter turn per lane of the fewest covering
+        runs) cannot beat the best plan. Kept only where its T is the least (``metrics["planner"]``
         ``"region tour"``).
     compare_paper : bool
         ``"smooth"``: also plan the map with the paper's procedure (plain nearest-uncovered greedy, one cheap

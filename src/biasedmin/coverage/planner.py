@@ -258,7 +258,7 @@ class CoveragePlanner:
             self._skipped = search.skipped
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour["path"])
-        region = self._region_tour(ws, inc, objective, cands)
+        region = self._region_tour(ws, inc, objective, cands, tour["path"] if tour is not None else None)
         if region is not None:
             cands["region tour"] = objective.key(region["path"])
         kept = min(cands, key=lambda n: _Key(cands[n]))
@@ -327,10 +327,11 @@ class CoveragePlanner:
         self._skipped, self._budget_skips = search.skipped, search.budget_skips
         return tour, tried
 
-    def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime,
-                     cands: dict) -> dict | None:
-        """The region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions cut
-        along the incremental plan; None where it is off, over its work allowance, or cannot win (bound)."""
+    def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
+                     tour_path: np.ndarray | None) -> dict | None:
+        """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
+        cut along the incremental plan, then along the rank tour ``tour_path`` where its counted work still
+        fits; None where it is off, over its work allowance, or cannot win (bound)."""
         cfg = self.config
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
@@ -342,12 +343,19 @@ class CoveragePlanner:
             self._skipped += 1
             return None
         ranks = search.labels()
-        if sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS) > \
-                sweeps.US_PER_CELL * ws.n_reach:
-            self._budget_skips += 1
-            return None
-        # cut along the incremental plan (it won 27 of 30 open floor plans as the guide, the best plan so far 22)
-        return search.plan(inc.plan.path, ranks)
+        work = sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS)
+        # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
+        guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
+        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach
+        for guide in guides:
+            if work > left:
+                self._budget_skips += 1
+                continue
+            left -= work
+            out = search.plan(guide, ranks)
+            if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
+                best = out
+        return best
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the

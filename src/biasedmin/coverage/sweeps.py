@@ -38,7 +38,10 @@ __all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_f
 # matrix per oriented rank over its mask, a kick per rank
 _US_MATRIX, _US_KICK_RANK = 0.19, 0.27
 KICKS = 1000  # local-search kicks per region's order (at most 100 per rank, as the rank tours')
-US_PER_CELL = 70.0  # a region tour runs when its counted work is at most this per reachable cell (see below)
+# region tours run while their counted work in all stays within 1 s + 100 us per reachable cell, the issue's
+# planning budget: the estimate is about 2x the clock (0.8 s counted, 0.36 s run per guide on the 12k floor plan
+# at load 2), so they take about half of it
+US_BUDGET, US_PER_CELL = 1.0e6, 100.0
 # cells around a region its transits may use: margins 2, 4, 8 and the whole box gave T within 0.3 % on the
 # 12k floor plans, -1.5 .. +0.4 % on arena2, the whole box at 2-5x the time
 _MARGIN = 4
@@ -118,8 +121,7 @@ def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> floa
     n = int(reach2.sum())
     regions = max(1, math.ceil(n / size))
     per = n_ranks / regions
-    # masks measured 1.1-9 x their region's cells (a start far off takes the whole box); 1.5 x is what makes the
-    # estimate match the clock on the 12k floor plans (0.3-0.5 s run, 0.57 s estimated, load 2-4)
+    # masks measured 1.1-9 x their region's cells (a start far off takes the whole box); the estimate takes 1.5 x
     area = min(n, 1.5 * size)
     return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
 
