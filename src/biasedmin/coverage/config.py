@@ -176,8 +176,9 @@ class CoverageConfig:
         partition's, as the rank tours') ordered on a dense cost matrix over the region alone (nearest
         neighbour, local search, 1000 kicks), the regions swept in that order. It gives the dense search's
         quality on maps where the rank tours fall back to a local matrix. Measured in benchmarks/README.md: it
-        wins on open plans of 7k-13k cells (kept on most of 30 floor plans, T down by up to 2.3 %) and lost
-        on every map of 16k-107k cells tried (more regions, more transits between them), hence
+        wins on open plans of 7k-13k cells (kept on 28 of 30 floor plans, T down by up to 2.4 %) and was
+        at best 0.6 % better, mostly worse, on the maps of 16k-107k cells tried (more regions, more transits
+        between them), hence
         ``region_max``. A guide is skipped when the counted work (a field per oriented rank over its region,
         a kick per rank) would take the region tours past 1 s + 100 us per reachable cell, and all are when
         the lower bound on T of any walk (a move per cell, a quarter turn per lane of the fewest covering

@@ -3,11 +3,12 @@ order in which it first covers them), each region's lanes ordered by the rank to
 (a cost matrix over the region only, ``KICKS`` kicks), and the regions swept in that order. Above 5,000 cells
 the rank tours order all lanes on a *local* cost matrix without kicks (the dense one is quadratic); the
 regions' dense matrices cost regions x region area, linear in the map, and give its lanes the small maps'
-search quality. Measured (benchmarks/README.md): a win on 7.9k-12k-cell maps (T 1.3-3 % below the local rank
-tour's; floor plan 100x140 seed 0 from 0.905 to 0.890 x greedy, overlap 6.28 -> 4.85 %), a loss of 0.3-2 % on
-every map of 16k-107k cells tried (offices, furnished plans, halls, arena2, Berlin, floor plans): more
-regions, more transits between them, each region's order ending where the next one is not. Hence
-``CoverageConfig.region_max``.
+search quality. Measured (benchmarks/README.md): on 7k-13k-cell open maps it is kept on 28 of 30 floor
+plans (T 1.2 % lower on average, at most 2.4 %) and on the TurtleBot3 map (3.4 %); floor plan 100x140 seed 0
+goes from 0.905 to 0.890 x greedy, overlap 6.28 -> 4.85 %. On 16k-107k cells (offices, furnished plans,
+halls, arena2, Berlin, floor plans) it was at most 0.6 % better and up to 2.5 % worse than the local rank
+tour: more regions, more transits between them, each region's order ending with no regard to the next.
+Hence ``CoverageConfig.region_max``.
 
 Why not a boustrophedon cellular decomposition (Choset's BCD with a tour over its cells, measured first, at
 0.3 m cells, T / greedy's T): its monotone cells are many (50-70 on the 4k-cell small-room plan and the 2.6k
