@@ -1,8 +1,8 @@
 """The coverage planner: :class:`CoveragePlanner` (``CoveragePlanner(grid, config).plan(start)``, the shape of
 skimage's ``MCP``) and :func:`cover`, its shortcut. The planner prepares a :class:`~.incremental.Workspace`
 and runs the strategies in turn: the incremental planner (with its portfolio of weightings and sinks,
-:mod:`.portfolio`), rank tours and their splices (:mod:`.rank_tour`), and the full-field replay
-(:mod:`.paper`) for ``field="global"``.
+:mod:`.portfolio`), rank tours and their splices (:mod:`.rank_tour`), region tours (:mod:`.sweeps`), and the
+full-field replay (:mod:`.paper`) for ``field="global"``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio, transits
+from . import portfolio, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -60,7 +60,7 @@ class CoveragePlan:
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
-        ``"rank tour + paper"``, ``"paper + rank tour"`` or ``"rank tour (local)"``, big maps) and
+        ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
         a cheap lower bound on their T showed they could not win) and ``budget_skips`` (later rank-tour searches
@@ -141,7 +141,8 @@ class CoveragePlanner:
         door the room is left by, chosen by simulating each plan), and rooms of up to ``room_exact`` cells
         may instead be covered by an exact fewest-turn walk from their entry; on small maps the whole plan
         is also made with a few other weightings (``alt_weights``), and it is compared with rank tours
-        (``rank_tours``: the fewest straight lanes, ordered by local search) and with the paper's procedure
+        (``rank_tours``: the fewest straight lanes, ordered by local search), on maps of 5k-15k cells with
+        region tours (``region_cells``: those lanes ordered region by region) and with the paper's procedure
         (``compare_paper``). Of all plans made, the one of least estimated time T = length / speed + rotation
         / turn rate is kept (the config's ``speed`` and ``turn_rate``, the map's resolution as the cell size);
         revisits only break ties. The weights were chosen on the maps of ``benchmarks/bench_coverage.py`` and
@@ -257,7 +258,12 @@ class CoveragePlanner:
             self._skipped = search.skipped
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour["path"])
+        region = self._region_tour(ws, inc, objective, cands, tour["path"] if tour is not None else None)
+        if region is not None:
+            cands["region tour"] = objective.key(region["path"])
         kept = min(cands, key=lambda n: _Key(cands[n]))
+        if kept == "region tour":
+            tour = region
         if kept == "paper" and ws.pol_code == 1:
             tour = None
             if self.field == "global":
@@ -320,6 +326,36 @@ class CoveragePlanner:
         tour, tried = search.run()
         self._skipped, self._budget_skips = search.skipped, search.budget_skips
         return tour, tried
+
+    def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
+                     tour_path: np.ndarray | None) -> dict | None:
+        """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
+        cut along the incremental plan, then along the rank tour ``tour_path`` where its counted work still
+        fits; None where it is off, over its work allowance, or cannot win (bound)."""
+        cfg = self.config
+        if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
+                or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
+            return None
+        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.turn_cost(cfg.move_cost), int(cfg.region_cells),
+                                   sweeps.KICKS)
+        bar = min(c[0] for c in cands.values())
+        if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
+            self._skipped += 1
+            return None
+        ranks = search.labels()
+        work = sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS)
+        # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
+        guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
+        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach
+        for guide in guides:
+            if work > left:
+                self._budget_skips += 1
+                continue
+            left -= work
+            out = search.plan(guide, ranks)
+            if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
+                best = out
+        return best
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the
