@@ -63,8 +63,9 @@ class CoveragePlan:
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
-        a cheap lower bound on their T showed they could not win) and ``budget_skips`` (later rank-tour searches
-        not run because their counted work would exceed the planning budget, 1 s + 100 us per cell). On a grid
+        a cheap lower bound on their T showed they could not win) and ``budget_skips`` (rank-tour labellings after the
+        first two, later rank-tour searches and region tours not run because their counted work, added to that of
+        the plans made before them, would exceed the planning budget, 1 s + 100 us per cell). On a grid
         with costs also ``transit_cost``, ``transit_cost_before``, ``transit_legs`` and ``transits_rerouted``
         (see ``CoverageConfig.cost_transits``).
 
@@ -346,7 +347,8 @@ class CoveragePlanner:
         work = sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS)
         # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
         guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
-        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach
+        # the same planning budget as the rank tours', less what the portfolio's plans already counted
+        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach - inc.work
         for guide in guides:
             if work > left:
                 self._budget_skips += 1
