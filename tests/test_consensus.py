@@ -518,3 +518,44 @@ def test_consensus_steps_through_engine_operations_only():
     net.run(t_end=3.0)
     assert calls[-1] == "advance" and isinstance(net.engine, Recording)
     assert net.max_delay == 0 and net.faults == Faults()
+
+
+def test_no_rest_while_a_cut_off_follower_still_attains_a_checked_state():
+    # found by test_changes_on_graphs: after node 0 fails, follower 2 is cut off with a stale 3 that follower 1
+    # (true distance 5) still attains as 3 + 1; with an activation gap node 2 had not yet updated to inf, so
+    # the checked states were a fixed point of the current ones and the run stopped at 4
+    edges = [[0, 7, 1.0], [0, 1, 1.0], [1, 3, 1.0], [0, 2, 1.0], [2, 4, 1.0], [3, 1, 2.0], [0, 8, 1.0],
+             [3, 5, 1.0], [0, 3, 1.0], [0, 4, 1.0], [5, 8, 1.0], [2, 0, 1.0], [0, 6, 1.0], [4, 0, 1.0], [5, 0, 1.0],
+             [1, 0, 1.0], [1, 4, 1.0], [3, 0, 1.0], [1, 2, 1.0], [0, 5, 1.0]]
+    src, dst, w = zip(*edges)
+    g = bm.Graph.from_edges(src, dst, w, n_nodes=10, directed=True)
+    net = consensus(g, [8], seed=0, max_gap=3)
+    net.run_until_converged(strict=True)
+    edges[7][2] = 3.0
+    net.set_weights((3, 5), 3.0)
+    net.run_until_converged(strict=True)
+    net.fail(0)
+    net.run_until_converged()
+    alive = np.ones(10, bool)
+    alive[0] = False
+    d = current_reference(10, edges, {8}, alive, True)
+    fin = np.isfinite(d) & alive
+    assert d[1] == 5.0
+    np.testing.assert_allclose(net.states[fin], d[fin], rtol=1e-12)
+
+
+def test_rising_cut_off_cycle_stops_once_it_cannot_reach_below_the_checked_states():
+    # a cut-off cycle beside a path to the leader: its states rise without bound; the run stops once their
+    # least value plus the link weight is above every checked state they feed, with the exact distances
+    free = np.ones((3, 6), bool)
+    net = consensus(bm.GridMap(free, connectivity=4), [(1, 0)], seed=1, max_gap=2)
+    net.run_until_converged(strict=True)
+    net.block([(0, 3), (1, 3), (2, 3)])
+    with pytest.warns(bm.ConvergenceWarning, match="cut off"):
+        net.run_until_converged()
+    np.testing.assert_array_equal(net.cut_off[:, 4:], True)
+    d = bm.solve(bm.GridMap(free & ~np.isin(np.arange(18).reshape(3, 6) % 6, [3]), connectivity=4),
+                 [(1, 0)]).distances
+    left = np.isfinite(d)
+    np.testing.assert_allclose(net.states[left], d[left])
+    assert np.isfinite(net.states[:, 4:]).all()  # the cut-off part still holds finite, rising states

@@ -141,8 +141,8 @@ def comm_rounds(x, ring, recv, last, act, chk, watch, alive, r0, n_rounds, stop,
             i = act[t]
             x[i] = y[i]
         if stop == 1 and changed == 0:
-            if at_rest(x, ring, recv, chk, alive, r + 1, tau_max, loss, tol, is_grid, indptr, indices, weights,
-                       moves, offs, costs):
+            if at_rest(x, ring, recv, act, chk, watch, alive, r + 1, tau_max, loss, tol, classical, is_grid, indptr,
+                       indices, weights, moves, offs, costs):
                 return q + 1, True
         elif stop == 2:
             bad = 0
@@ -160,17 +160,50 @@ def _close(a, b, tol):
     return a == b or abs(a - b) <= tol
 
 
+@njit(cache=True)
+def _cut_floor(x, ring, recv, act, watch, alive, r_next, tau_max, loss, is_grid, indptr, indices, weights, moves, offs,
+               costs):
+    """(mask of the cut-off followers, the least value they hold or may still deliver): their states, the ring
+    rows of the next ``tau_max`` rounds and the kept ``recv`` values of their links. The cut-off followers read
+    only one another (a reader of a node that reaches a destination reaches it too) and each new state is at
+    least that least value plus ``w_min``, so the floor never falls."""
+    L = ring.shape[0]
+    cut = np.zeros(x.shape[0], np.bool_)
+    floor = INF
+    for t in range(act.shape[0]):
+        j = act[t]
+        if watch[j] or not alive[j]:
+            continue
+        cut[j] = True
+        floor = min(floor, x[j])
+        for d in range(1, tau_max + 1):
+            floor = min(floor, ring[(r_next - d) % L, j])
+        if loss > 0.0:
+            for kk in range(n_links(j, is_grid, indptr)):
+                legal, _, _, slot = link(j, kk, is_grid, indptr, indices, weights, moves, offs, costs)
+                if legal:
+                    floor = min(floor, recv[slot])
+    return cut, floor
+
+
 @njit(cache=True, parallel=True)
-def at_rest(x, ring, recv, chk, alive, r_next, tau_max, loss, tol, is_grid, indptr, indices, weights, moves, offs,
-            costs):
+def at_rest(x, ring, recv, act, chk, watch, alive, r_next, tau_max, loss, tol, classical, is_grid, indptr, indices,
+            weights, moves, offs, costs):
     """Whether no future round can change a checked state (with exact arithmetic: ``tol = 0``).
 
-    True iff every checked node ``i`` is a fixed point, ``x_i = min_j (x_j + w_ij)``, and every value that a
-    later round may still deliver on a link (the ring rows of the next ``tau_max`` rounds, the kept
-    ``recv`` value) is no lower than ``x_i - w_ij`` and equals ``x_j`` on the links attaining the min.
-    Then every future min is again ``x_i``; the kept values only get replaced by current ones.
+    True iff every checked node ``i`` is a fixed point, ``x_i = min_j (x_j + w_ij)``, every value that a
+    later round may still deliver on a link from a checked node or a leader (the ring rows of the next
+    ``tau_max`` rounds, the kept ``recv`` value) is no lower than ``x_i - w_ij`` and equals ``x_j`` on the
+    links attaining the min, and no link from a cut-off follower can ever attain it: the least value the cut-off
+    followers hold or may deliver (:func:`_cut_floor`, which never falls) plus ``w_ij`` is above ``x_i``. A
+    cut-off follower has no equilibrium (its state changes, rises or leaves for inf), so a checked state it
+    attains is not at rest even when it is a fixed point of the current states. Then every future min is again
+    ``x_i``; the kept values only get replaced by current ones. Under the ``classical`` rule (``x_i <- min(x_i,
+    ...)``) no state rises, so a cut-off follower's link is checked as any other.
     """
     L = ring.shape[0]
+    cut, floor = _cut_floor(x, ring, recv, act, watch, alive, r_next, tau_max, loss, is_grid, indptr, indices,
+                            weights, moves, offs, costs)
     bad = 0
     for t in nb.prange(chk.shape[0]):
         i = chk[t]
@@ -185,6 +218,10 @@ def at_rest(x, ring, recv, chk, alive, r_next, tau_max, loss, tol, is_grid, indp
             fj = x[j] + w
             if fj < f:
                 f = fj
+            if cut[j] and not classical:
+                if not floor + w > xi + tol or (loss > 0.0 and not recv[slot] + w > xi + tol):
+                    ok = False
+                continue
             tight = _close(fj, xi, tol)
             for d in range(1, tau_max + 1):
                 v = ring[(r_next - d) % L, j]
