@@ -527,7 +527,7 @@ def test_no_rest_while_a_cut_off_follower_still_attains_a_checked_state():
     edges = [[0, 7, 1.0], [0, 1, 1.0], [1, 3, 1.0], [0, 2, 1.0], [2, 4, 1.0], [3, 1, 2.0], [0, 8, 1.0],
              [3, 5, 1.0], [0, 3, 1.0], [0, 4, 1.0], [5, 8, 1.0], [2, 0, 1.0], [0, 6, 1.0], [4, 0, 1.0], [5, 0, 1.0],
              [1, 0, 1.0], [1, 4, 1.0], [3, 0, 1.0], [1, 2, 1.0], [0, 5, 1.0]]
-    src, dst, w = zip(*edges)
+    src, dst, w = zip(*edges, strict=True)
     g = bm.Graph.from_edges(src, dst, w, n_nodes=10, directed=True)
     net = consensus(g, [8], seed=0, max_gap=3)
     net.run_until_converged(strict=True)
