@@ -112,6 +112,8 @@ def _cover_all() -> None:
     cover(plan, start, field="global")
     cover(plan, start, tool=2)
     cover(plan, start, connectivity=8)
+    # the big maps' paths: the local rank tour and the region tours (maps of sink_search // 2 cells or more)
+    cover(plan, start, sink_search=200, region_cells=150)
 
 
 def _consensus_all() -> None:
