@@ -27,7 +27,7 @@ BAD = {
     "hug_weight": ("1", "hug_weight"), "turn_weight": (-1, "turn_weight"), "rotation_weight": (None, "rotation_weight"),
     "cross_weight": (float("nan"), "cross_weight"), "home_weight": (-3.0, "home_weight"),
     "room_width": (0, "room_width"), "speed": (0.0, "speed"), "turn_rate": (-0.52, "turn_rate"),
-    "cost_transits": (1, "cost_transits"),
+    "cost_transits": (1, "cost_transits"), "turn_pricing": ("by angle", "turn_pricing"),
 }
 
 
@@ -101,8 +101,10 @@ def _time(grid, path, speed, turn_rate):
 def test_kept_plan_has_the_least_time_of_those_computed(maker):
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    for speed, rate in ((0.3, 0.52), (2.0, 0.1)):
-        plan = bm.cover(grid, start, speed=speed, turn_rate=rate)
+    # turn pricing by angle (the default: quarter 1 move, half 2 at 1 m cells; 31 and 63 at the slow turn rate)
+    # and flat (any heading change 4 moves) price the tours' transits differently: the objective holds for both
+    for speed, rate, pricing in ((0.3, 0.52, "angle"), (0.3, 0.52, "flat"), (2.0, 0.1, "angle")):
+        plan = bm.cover(grid, start, speed=speed, turn_rate=rate, turn_pricing=pricing)
         m = plan.metrics
         assert math.isclose(m["time_s"], _time(grid, plan.path, speed, rate), rel_tol=1e-9)
         cands = m["candidates"]

@@ -167,7 +167,8 @@ def test_inflated_room_transits_follow_the_cost_field(name, policy):
         cost = sum(_weight(costs, new[i], new[i + 1], RES) for i in range(pa, pb))
         dist = dijkstra(_csr(costs, 4, RES), indices=flat[b])[flat[a]]
         assert cost == pytest.approx(dist, rel=1e-9)
-        assert min(clear[c] for c in new[pa + 1:pb]) >= min(clear[c] for c in before.path[a + 1:b])
+        if pb - pa > 1:  # a leg rerouted to one move has no inner cell to be near a wall
+            assert min(clear[c] for c in new[pa + 1:pb]) >= min(clear[c] for c in before.path[a + 1:b])
 
 
 def test_built_room_transit_keeps_its_clearance():

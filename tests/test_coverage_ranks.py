@@ -57,14 +57,20 @@ def test_rank_labels_are_a_minimum(seed):
 
 def test_transit_field_is_the_shortest_path_to_the_leader():
     """Dial's field on the (cell, heading) graph equals scipy's Dijkstra to the same leader on
-    ``state_graph`` (reversed edges), for several leaders and turn costs."""
+    ``state_graph`` (reversed edges), for several leaders and turn costs: flat (any heading change alike) and
+    by angle (a half turn dearer than a quarter, also below two quarters, where the half-turn edge matters)."""
     grid = bm.datasets.floor_plan(20, 26, seed=1, min_room=10, door=3)
     reach = grid.free
     flat = np.ascontiguousarray(reach.reshape(-1))
     n = flat.size
     rng = np.random.default_rng(0)
-    for turn_cost in (1, 4, 7):
+    c0 = int(np.flatnonzero(flat)[0])
+    for turn_cost in ((1, 1), (4, 4), (7, 7), (3, 6), (3, 5), (2, 3)):
         A = RT.state_graph(reach, turn_cost).to_scipy()
+        for h in range(4):  # the state graph's own turn weights, by angle
+            for h2 in range(4):
+                want = 0 if h == h2 else turn_cost[1] if abs(h - h2) == 2 else turn_cost[0]
+                assert A[4 * c0 + h, 4 * c0 + h2] == want
         dist, head, nxt, qv = RT._buffers(n, turn_cost)  # reused: each search resets only what the last touched
         for i, cell in enumerate(rng.choice(np.flatnonzero(flat), 6, replace=False)):
             target = 4 * int(cell) + int(rng.integers(4))
@@ -200,11 +206,13 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
     maps: complete, legal, no slower than the paper's procedure, and the global field gives the same path and
     targets; splices are kept (under the old objective both kinds were; under T the paper-suffix kind may not
     be on these maps). The maps: the first 3, 3 and 2 of three seeds, of which 3 keep a splice (as many as of
-    seed 1's first 60, session 10's 81-second instance)."""
+    seed 1's first 60, session 10's 81-second instance) under the flat turn pricing these maps were picked
+    with (by angle, at 1 m cells a quarter turn is 1 move, and fewer of them keep a splice)."""
     kinds, kept = set(), 0
+    flat = {"turn_pricing": "flat"}
     for free, start in (m for seed, n in ((16, 3), (31, 3), (38, 2)) for m in _walled_maps(seed, n)):
         grid = bm.GridMap(free, connectivity=4)
-        plan = bm.cover(grid, start)
+        plan = bm.cover(grid, start, **flat)
         if not plan.metrics["planner"].startswith("rank tour +"):
             continue
         kinds.add(plan.metrics["planner"])
@@ -212,7 +220,7 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
         assert (plan.covered == reachable_oracle(free, start, 1, 4, False)).all()
         assert_legal(free, plan.path, 1, 4)
         assert plan.metrics["time_s"] <= bm.cover(grid, start, policy="paper").metrics["time_s"] * (1 + 1e-12)
-        glob = bm.cover(grid, start, field="global")
+        glob = bm.cover(grid, start, field="global", **flat)
         assert glob.path == plan.path and glob.targets == plan.targets
     assert kept >= 2 and kinds <= {"rank tour + incremental", "rank tour + paper"}
 
@@ -302,7 +310,7 @@ def test_local_cost_matrix_lists_the_nearest_ranks_exactly():
     reach = grid.free
     lab, _ = RT.rank_labels(reach)
     ptr, cells, axes = RT.ranks_of(lab)
-    R, cols, K, turn_cost = axes.size, reach.shape[1], 6, 3
+    R, cols, K, turn_cost = axes.size, reach.shape[1], 6, (3, 5)
     entries = np.array([4 * RT._oriented(ptr, cells, axes, r, o)[0][0] + RT._oriented(ptr, cells, axes, r, o)[1]
                         for r in range(R) for o in range(2)], dtype=np.int64)
     exits = np.array([4 * RT._oriented(ptr, cells, axes, r, o)[0][-1] + RT._oriented(ptr, cells, axes, r, o)[1]

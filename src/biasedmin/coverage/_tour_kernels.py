@@ -13,7 +13,8 @@ The ranks are then ordered and oriented (a generalised travelling-salesman path 
 ranks, open at its end) by nearest neighbour plus iterated local search (2-opt with orientation flips,
 or-opt, double-bridge kicks, candidate lists). The cost of going from the end of one oriented rank to the
 start of another is the equilibrium of BMC on the graph of (cell, heading) states: a move costs 1, a
-heading change ``turn_cost``, the leader is the state "at the next rank's first cell, heading along it"
+heading change ``turn = (quarter, half)`` moves by its angle (a quarter or a half turn; see
+:func:`turns_of`), the leader is the state "at the next rank's first cell, heading along it"
 (integer costs, so every field is exact). The walk follows first-argmin parents of that field (successor
 order: straight on, then headings N, E, S, W), so ``field="global"`` can rebuild it move for move from
 full :func:`biasedmin.solve` equilibria on the same state graph. While walking, a rank whose cells a
@@ -101,11 +102,22 @@ def ranks_of(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ptr, cells, np.asarray(axes, dtype=np.int64)
 
 
-def state_graph(reach: np.ndarray, turn_cost: int):
+def turns_of(turn) -> tuple[int, int]:
+    """The transits' heading-change costs ``(quarter, half)`` in moves: an int ``t`` is the flat pricing
+    ``(t, t)`` (any heading change costs ``t``), a pair is taken as it is; both at least 1."""
+    tq, th = (turn, turn) if np.ndim(turn) == 0 else turn
+    if int(tq) < 1 or int(th) < 1:
+        raise ValueError(f"turn costs must be >= 1 move, got {turn!r}")
+    return int(tq), int(th)
+
+
+def state_graph(reach: np.ndarray, turn):
     """The (cell, heading) graph of the transits as a :class:`biasedmin.Graph` (node ``4 * cell + heading``,
-    headings N, E, S, W): a move costs 1, a heading change ``turn_cost``."""
+    headings N, E, S, W): a move costs 1, a quarter turn ``turn[0]``, a half turn ``turn[1]`` (an int: both;
+    :func:`turns_of`)."""
     from ..graph import Graph
 
+    tq, th = turns_of(turn)
     rows, cols = reach.shape
     flat = reach.reshape(-1)
     cells = np.flatnonzero(flat)
@@ -122,29 +134,29 @@ def state_graph(reach: np.ndarray, turn_cost: int):
             if h2 != h:
                 src.append(4 * cells + h)
                 dst.append(4 * cells + h2)
-                w.append(np.full(cells.size, float(turn_cost)))
+                w.append(np.full(cells.size, float(th if abs(h2 - h) == 2 else tq)))
     return Graph.from_edges(np.concatenate(src), np.concatenate(dst), np.concatenate(w), n_nodes=4 * flat.size,
                             directed=True)
 
 
 @njit(cache=True)
-def _buffers(n, turn_cost):
+def _buffers(n, turn):
     """Work arrays of :func:`_field` for a map of ``n`` cells: distances, bucket heads, links, states."""
     cap = 16 * n + 8  # every state pushed at most once per incoming edge (1 move + 3 turns)
     # dist starts at INF and each search resets only the states the previous one pushed (their count is kept
     # in the last slot of the bucket heads): a search that stops early costs its ball, not the map
-    return (np.full(4 * n, INF, dtype=np.int64), np.zeros(turn_cost + 3, dtype=np.int64),
+    return (np.full(4 * n, INF, dtype=np.int64), np.zeros(max(turn[0], turn[1]) + 3, dtype=np.int64),
             np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64))
 
 
 @njit(cache=True)
-def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
+def _field(reach, cols, target, turn, dist, head, nxt, qv, stop=-1):
     """Distance of every (cell, heading) state to ``target`` (Dial's buckets over the reversed edges); the
     BMC equilibrium with that one leader. ``dist`` is overwritten. With ``stop`` >= 0 the search ends when
     that state is settled: every state nearer than it is then final and every other one is no nearer, which
     is all :func:`_follow` from ``stop`` reads, so it walks the same path as on the full field."""
     n = reach.size
-    nb = turn_cost + 2
+    nb = max(turn[0], turn[1]) + 2
     for e in range(head[nb]):  # the previous search's states (every write to dist pushes the state)
         dist[qv[e]] = INF
     head[:nb] = -1
@@ -197,9 +209,10 @@ def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
         for h2 in range(4):
             if h2 != h:
                 s2 = 4 * c + h2
-                if d + turn_cost < dist[s2]:
-                    dist[s2] = d + turn_cost
-                    bb = (d + turn_cost) % nb
+                tc = turn[1] if abs(h2 - h) == 2 else turn[0]
+                if d + tc < dist[s2]:
+                    dist[s2] = d + tc
+                    bb = (d + tc) % nb
                     qv[m] = s2
                     nxt[m] = head[bb]
                     head[bb] = m
@@ -210,16 +223,16 @@ def _field(reach, cols, target, turn_cost, dist, head, nxt, qv, stop=-1):
 
 
 @njit(cache=True)
-def _cost_table(reach, cols, entries, exits, start, turn_cost):
+def _cost_table(reach, cols, entries, exits, start, turn):
     """T[i, j]: cost from state ``exits[i]`` (row ``exits.size``: the start, any heading) to state
     ``entries[j]``, one field per entry."""
     n = reach.size
     k = entries.size
     m = exits.size
     C = np.empty((m + 1, k), dtype=np.int64)
-    dist, head, nxt, qv = _buffers(n, turn_cost)
+    dist, head, nxt, qv = _buffers(n, turn)
     for j in range(k):
-        _field(reach, cols, entries[j], turn_cost, dist, head, nxt, qv, -1)  # stop given: one compile
+        _field(reach, cols, entries[j], turn, dist, head, nxt, qv, -1)  # stop given: one compile
         for i in range(m):
             C[i, j] = dist[exits[i]]
         best = INF
@@ -230,11 +243,11 @@ def _cost_table(reach, cols, entries, exits, start, turn_cost):
 
 
 @njit(cache=True)
-def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
+def _cost_matrix(reach, cols, entries, exits, start, turn):
     """C[a, b]: cost from the end state of oriented rank a (row 2R: the start, any heading) to the first
     state of oriented rank b; the same rank's two orientations are unreachable from each other."""
     k = entries.size
-    C = _cost_table(reach, cols, entries, exits, start, turn_cost)
+    C = _cost_table(reach, cols, entries, exits, start, turn)
     for r in range(k // 2):
         for a in range(2):
             for b in range(2):
@@ -243,7 +256,7 @@ def _cost_matrix(reach, cols, entries, exits, start, turn_cost):
 
 
 @njit(cache=True)
-def _near_entries(reach, cols, entries, exits, start, turn_cost, K):
+def _near_entries(reach, cols, entries, exits, start, turn, K):
     """The local cost matrix: for each oriented rank's end state (row 2R: the start, any heading) its ``K``
     nearest first states of other ranks, by a forward search (Dial's buckets) that stops when it has settled
     ``K`` of them. Returns ``succ`` (-1 where fewer were found), their costs (ascending), and ``rad``: the
@@ -257,8 +270,8 @@ def _near_entries(reach, cols, entries, exits, start, turn_cost, K):
     succ = np.full((k + 1, K), -1, dtype=np.int64)
     scost = np.full((k + 1, K), INF, dtype=np.int64)
     rad = np.zeros(k + 1, dtype=np.int64)
-    dist, head, nxt, qv = _buffers(n, turn_cost)
-    nb = turn_cost + 2
+    dist, head, nxt, qv = _buffers(n, turn)
+    nb = max(turn[0], turn[1]) + 2
     for i in range(k + 1):
         for e in range(head[nb]):
             dist[qv[e]] = INF
@@ -308,9 +321,10 @@ def _near_entries(reach, cols, entries, exits, start, turn_cost, K):
             for h2 in range(4):
                 if h2 != h:
                     s2 = 4 * c + h2
-                    if d + turn_cost < dist[s2]:
-                        dist[s2] = d + turn_cost
-                        bb = (d + turn_cost) % nb
+                    tc = turn[1] if abs(h2 - h) == 2 else turn[0]
+                    if d + tc < dist[s2]:
+                        dist[s2] = d + tc
+                        bb = (d + tc) % nb
                         qv[m] = s2
                         nxt[m] = head[bb]
                         head[bb] = m
@@ -324,13 +338,13 @@ def _near_entries(reach, cols, entries, exits, start, turn_cost, K):
 @njit(cache=True)
 def _cost(C, sp, a, b):
     """C[a, b] of the dense matrix, or of the local one ``sp`` = (succ, scost, rad, exit cells, entry cells,
-    cols, turn_cost): the listed cost of a -> b or of its reversal (rev(b) -> rev(a) costs the same), else an
+    cols, quarter-turn cost): the listed cost of a -> b or of its reversal (rev(b) -> rev(a) costs the same), else an
     estimate that is no cheaper than the cost either search had reached when it stopped, nor than the
     Manhattan distance, plus one turn (unlisted transits are far: the estimate keeps the order away from
     them)."""
     if C.shape[1] > 0:
         return C[a, b]
-    succ, scost, rad, ex, en, cols, turn_cost, mul, add = sp
+    succ, scost, rad, ex, en, cols, quarter, mul, add = sp
     K = succ.shape[1]
     for q in range(K):
         v = succ[a, q]
@@ -352,11 +366,11 @@ def _cost(C, sp, a, b):
         r = max(r, rad[ra])
     x, y = ex[a], en[b]
     man = abs(x // cols - y // cols) + abs(x % cols - y % cols)
-    return (max(r, man) * mul) // 4 + add * turn_cost
+    return (max(r, man) * mul) // 4 + add * quarter
 
 
 @njit(cache=True)
-def _follow(reach, cols, dist, src, turn_cost, covered, out):
+def _follow(reach, cols, dist, src, turn, covered, out):
     """The walk from state ``src`` down the field ``dist``: of the successors on a shortest path (the move,
     then heading changes N, E, S, W) the first whose next move enters an uncovered cell, else the first;
     writes the cells entered (not ``src``'s) to ``out`` and marks them covered; returns their number and the
@@ -380,7 +394,7 @@ def _follow(reach, cols, dist, src, turn_cost, covered, out):
                 s2 = 4 * q + h
                 new = not covered[q]
             else:
-                if dist[4 * c + h2] + turn_cost != dist[st]:
+                if dist[4 * c + h2] + (turn[1] if abs(h2 - h) == 2 else turn[0]) != dist[st]:
                     continue
                 s2 = 4 * c + h2
                 q = _ahead(c, h2, cols, n)
@@ -747,7 +761,7 @@ def _oriented(ptr, cells, axes, r, o):
     return (cs if o == 0 else cs[::-1]), _DIR_OF_AXIS[axes[r]][o]
 
 
-def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: int, side: str,
+def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: str,
               iters: int, n_pool: int = 1, todo: np.ndarray | None = None, local: int = 0,
               guide: np.ndarray | None = None, pre: tuple | None = None) -> dict:
     """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``pre``: the
@@ -758,8 +772,7 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
     ``plan["sp"]`` holds it). ``guide``: a coverage path (flat cells) whose order the local search starts
     from instead of nearest neighbour (:func:`guided_order`): on a local matrix, nearest neighbour strands
     ranks and comes back for them along transits the matrix does not list."""
-    if turn_cost < 1:
-        raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
+    turn = turns_of(turn)
     rows, cols = reach.shape
     if pre is not None:  # labels, ranks and dense matrix made already (:func:`shared_matrices`)
         ptr, cells, axes, n_ranks, C = pre
@@ -772,12 +785,12 @@ def plan_tour(reach: np.ndarray, start: int, turn_cost: int, noise: int, seed: i
     flat = np.ascontiguousarray(reach.reshape(-1))
     sp = no_local()
     if pre is None and local > 0 and R:
-        succ, scost, rad = _near_entries(flat, cols, entries, exits, start, int(turn_cost), int(local))
+        succ, scost, rad = _near_entries(flat, cols, entries, exits, start, turn, int(local))
         ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
-        sp = (succ, scost, rad, ex, entries // 4, int(cols), int(turn_cost), _EST[0], _EST[1])
+        sp = (succ, scost, rad, ex, entries // 4, int(cols), turn[0], _EST[0], _EST[1])
         C = np.zeros((1, 0), np.int64)
     elif pre is None:
-        C = _cost_matrix(flat, cols, entries, exits, start, int(turn_cost)) if R else np.zeros((1, 0), np.int64)
+        C = _cost_matrix(flat, cols, entries, exits, start, turn) if R else np.zeros((1, 0), np.int64)
     plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C, "sp": sp,
             "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
     if guide is not None and R:
@@ -798,7 +811,7 @@ def _rank_ends(ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray) -> tuple[np
     return entries, exits
 
 
-def shared_matrices(reach: np.ndarray, start: int, turn_cost: int, variants: list) -> list[tuple]:
+def shared_matrices(reach: np.ndarray, start: int, turn, variants: list) -> list[tuple]:
     """The ranks and dense cost matrices of several labellings (``variants``: (noise, seed, side) each), with
     one field per distinct rank entry state: a field depends only on its target, and labellings share most
     ranks (the first four of the benchmark's small maps need 25-52 % distinct fields). The same matrices as
@@ -811,7 +824,7 @@ def shared_matrices(reach: np.ndarray, start: int, turn_cost: int, variants: lis
         parts.append((ptr, cells, axes, n_ranks, *_rank_ends(ptr, cells, axes)))
     u_en = np.unique(np.concatenate([p[4] for p in parts]))
     u_ex = np.unique(np.concatenate([p[5] for p in parts]))
-    table = _cost_table(flat, reach.shape[1], u_en, u_ex, start, int(turn_cost)) if u_en.size else None
+    table = _cost_table(flat, reach.shape[1], u_en, u_ex, start, turns_of(turn)) if u_en.size else None
     out = []
     for ptr, cells, axes, n_ranks, en, ex in parts:
         R = axes.size
@@ -881,7 +894,7 @@ def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0) -> dict:
     return plan
 
 
-def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
+def walk(reach: np.ndarray, start: int, plan: dict, turn,
          field_to: Callable[[int], np.ndarray] | None = None,
          covered0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The coverage walk of a rank order: for each oriented rank, its uncovered span (skipped when none is
@@ -892,14 +905,13 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
     rows, cols = reach.shape
     flat = np.ascontiguousarray(reach.reshape(-1))
     n = flat.size
-    if turn_cost < 1:
-        raise ValueError(f"turn_cost must be >= 1, got {turn_cost}")
+    turn = turns_of(turn)
     default_field = field_to is None
     if field_to is None:
-        dist, head, nxt, qv = _buffers(n, turn_cost)
+        dist, head, nxt, qv = _buffers(n, turn)
 
         def field_to(state: int, src: int = -1) -> np.ndarray:
-            return _field(flat, cols, state, turn_cost, dist, head, nxt, qv, src)
+            return _field(flat, cols, state, turn, dist, head, nxt, qv, src)
 
     covered = np.zeros(n, dtype=bool) if covered0 is None else covered0.astype(bool).copy()
     covered[start] = True
@@ -917,7 +929,7 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn_cost: int,
         d = field_to(4 * int(cs[0]) + h, state) if default_field else field_to(4 * int(cs[0]) + h)
         if state < 0:  # the start: the heading it is cheapest to leave with
             state = 4 * start + int(np.argmin(d[4 * start : 4 * start + 4]))
-        m, state = _follow(flat, cols, d, state, turn_cost, covered, buf)
+        m, state = _follow(flat, cols, d, state, turn, covered, buf)
         if m < 0:
             raise RuntimeError("rank tour: a transit found no parent (field and map disagree)")
         path.append(buf[:m].copy())

@@ -139,7 +139,7 @@ class CoverageConfig:
         a lane axis, and the number of lanes is minimised exactly by a minimum s-t cut), the ranks are
         ordered and oriented by iterated local search on the cost ``turns + move_cost x moves`` of the
         transits between them, and every transit follows the parents of a BMC field on the graph of
-        (cell, heading) states (a heading change costs ``1 / move_cost`` moves; its leader is the next
+        (cell, heading) states (heading changes priced by ``turn_pricing``; its leader is the next
         rank's first cell, heading along the rank). Walking the order, a rank already partly covered by a
         transit is trimmed to its uncovered span. Up to this many labellings are tried (the two extreme
         minimum cuts, then randomly tie-broken ones); the tour of least estimated time T is kept if its T is
@@ -189,12 +189,19 @@ class CoverageConfig:
         compiled run) and keep it where its T is the least; it is also the bar a rank tour must beat. False
         (for studying the other planners alone): it is not planned, unless the rank tours need it.
     move_cost, exit_weight, room_fill : float
-        See ``room_plan``. ``move_cost`` is a weight of the planners' own scores (room plans; the rank tours'
-        transit fields, where a heading change costs ``round(1 / move_cost)`` moves), tuned with the others on
+        See ``room_plan``. ``move_cost`` is a weight of the planners' own scores (room plans; with
+        ``turn_pricing="flat"`` the rank tours' transit fields, where a heading change costs ``round(1 / move_cost)``
+        moves), tuned with the others on
         the benchmark maps, not derived from ``speed`` and ``turn_rate``: the plan kept is chosen by the time
         T itself, a turn cost of 2, 3 or 4 moves changed the local rank tours' T by under 0.5 % on the 25k-cell
         office and furnished plans, and the ratio T implies (3 moves at 0.3 m cells, 18 at 0.05 m) would move
         every room plan away from its tuning.
+    turn_pricing : str
+        How the rank tours' and region tours' transit fields (and their lane-order cost matrices) price a heading
+        change. ``"angle"`` (default): as T does, by its angle, from the robot's figures: a quarter turn
+        ``round(q)`` moves, a half turn ``round(2 q)``, ``q = (pi / 2 / turn_rate) / (resolution / speed)``
+        (at least 1; 3 and 6 moves with the defaults at 0.3 m cells). ``"flat"``: any heading change, a half turn
+        included, ``round(1 / move_cost)`` moves (4 with the defaults; sessions 9-11), for comparison.
     hug_weight, turn_weight, rotation_weight, cross_weight, home_weight : float
         Weights of the ``"smooth"`` tie-breaking score.
     room_width : int
@@ -239,6 +246,7 @@ class CoverageConfig:
     region_max: int = 15_000
     compare_paper: bool = True
     move_cost: float = 0.25
+    turn_pricing: str = "angle"
     exit_weight: float = 1.0
     room_fill: float = 0.9
     hug_weight: float = 1.5
@@ -285,6 +293,8 @@ class CoverageConfig:
             raise ParameterError(f"sink must be 'far', 'line' or 'start', got {self.sink!r}")
         if self.sweep not in (None, "auto", "vertical", "horizontal"):
             raise ParameterError(f"sweep must be 'auto', 'vertical', 'horizontal' or None, got {self.sweep!r}")
+        if self.turn_pricing not in ("angle", "flat"):
+            raise ParameterError(f"turn_pricing must be 'angle' or 'flat', got {self.turn_pricing!r}")
         if self.regions not in (None, "bcd", "rooms"):
             raise ParameterError(f"regions must be None, 'rooms' or 'bcd', got {self.regions!r}")
         object.__setattr__(self, "alt_weights", _check_alt_weights(self.alt_weights))

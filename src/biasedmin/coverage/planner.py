@@ -253,8 +253,8 @@ class CoveragePlanner:
                 paper = self._paper(start, tool=1, connectivity=4)
             tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
         elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
-            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), float(cfg.move_cost), objective, bar,
-                                None)
+            turn = sweeps.transit_turns(cfg, self.grid.resolution)
+            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None)
             tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
             self._skipped = search.skipped
         if tour is not None:
@@ -321,7 +321,8 @@ class CoveragePlanner:
             base = ws.cfg.weights
             weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
                                           if w != inc.weights]
-        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), float(ws.cfg.move_cost), objective, bar,
+        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
+                            sweeps.transit_turns(ws.cfg, self.grid.resolution), objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             finish, paper_flat, weightings, spent=inc.work)  # the budget counts the portfolio
         tour, tried = search.run()
@@ -337,8 +338,8 @@ class CoveragePlanner:
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
             return None
-        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.turn_cost(cfg.move_cost), int(cfg.region_cells),
-                                   sweeps.KICKS)
+        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.transit_turns(cfg, self.grid.resolution),
+                                   int(cfg.region_cells), sweeps.KICKS)
         bar = min(c[0] for c in cands.values())
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
             self._skipped += 1

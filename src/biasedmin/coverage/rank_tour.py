@@ -92,8 +92,9 @@ class TourSearch:
     covered: the incremental planner with each weighting of ``weightings``, or the paper's procedure (``w``
     None). A rank tour spends few turns but more moves in its transits, the other two the other way round; a
     splice can beat both. Last, the other way round: the paper's plan (``paper_plan``: flat path and targets)
-    cut after a target, the rest by a rank tour. ``move_cost`` sets the turn cost of the transits' field
-    (a heading change costs ``1 / move_cost`` moves). ``spent``: the counted work [us] of the plans made before
+    cut after a target, the rest by a rank tour. ``turn`` prices the heading changes of the transits' field:
+    ``(quarter, half)`` in moves (:func:`.sweeps.transit_turns`), or a float ``move_cost`` (any heading change
+    ``round(1 / move_cost)`` moves, the flat pricing). ``spent``: the counted work [us] of the plans made before
     (the portfolio's), which the planning budget counts with the searches'. :meth:`run` returns the tour kept
     (a dict; None if none) and the orders searched.
 
@@ -109,7 +110,8 @@ class TourSearch:
     (23, 24, 2)
     """
 
-    def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, move_cost: float, objective: PlanTime,
+    def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, turn: float | tuple[int, int],
+                 objective: PlanTime,
                  bar: float, inc_turns: int | None,
                  finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
                  paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = (),
@@ -118,7 +120,11 @@ class TourSearch:
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
         self.spent = float(spent)  # counted work [us] of the planning so far (see _US_KICK)
-        self.turn_cost = int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
+        if isinstance(turn, tuple):
+            self.turn_cost = RT.turns_of(turn)
+        else:  # the flat pricing of a move_cost
+            t = int(min(1000, max(1, round(1.0 / turn)))) if turn > 0 else 1000
+            self.turn_cost = (t, t)
         self.bar = bar  # the time a tour must beat
         self.best, self.best_key, self.tried, self.skipped, self.budget_skips = None, (bar, -1), 0, 0, 0
         self.near: list = []

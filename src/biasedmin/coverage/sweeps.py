@@ -33,7 +33,7 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_floor", "turn_cost"]
+__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_floor", "turn_cost", "transit_turns"]
 
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
@@ -58,6 +58,28 @@ def turn_cost(move_cost: float) -> int:
     (4, 1000)
     """
     return int(min(1000, max(1, round(1.0 / move_cost)))) if move_cost > 0 else 1000
+
+
+def transit_turns(config, resolution: float) -> tuple[int, int]:
+    """The transits' heading-change costs ``(quarter, half)`` in moves for ``config.turn_pricing``.
+
+    ``"angle"``: priced as T prices them, from the robot's figures: a quarter turn ``round(q)``, a half turn
+    ``round(2 q)`` with ``q = (pi / 2 / turn_rate) / (resolution / speed)`` (at least 1, at most 1000 each).
+    ``"flat"``: any heading change ``turn_cost(move_cost)``, a half turn included (sessions 9-11).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage import CoverageConfig
+    >>> from biasedmin.coverage.sweeps import transit_turns
+    >>> cfg = CoverageConfig(turn_pricing="angle")
+    >>> transit_turns(cfg, 0.3), transit_turns(cfg.replace(turn_pricing="flat"), 0.3)
+    ((3, 6), (4, 4))
+    """
+    if config.turn_pricing == "flat":
+        t = turn_cost(config.move_cost)
+        return t, t
+    q = (math.pi / 2 / config.turn_rate) / (resolution / config.speed)
+    return int(min(1000, max(1, round(q)))), int(min(1000, max(1, round(2 * q))))
 
 
 def guide_regions(guide: np.ndarray, n: int, size: int) -> np.ndarray:
@@ -130,7 +152,8 @@ def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> floa
 @dataclass
 class RegionTour:
     """The region tour of a map: ``reach2`` (bool, rows x cols, 4-connected reachable cells), start
-    ``s_flat``, transits' heading-change cost ``turn_cost`` (moves), regions of ``size`` cells, ``kicks``
+    ``s_flat``, transits' heading-change costs ``turn_cost`` (moves: an int for any heading change, or
+    ``(quarter, half)``, :func:`transit_turns`), regions of ``size`` cells, ``kicks``
     kicks per region's order. :meth:`plan` returns the tour as a rank-tour dict (``ptr``, ``cells``,
     ``axes``, ``tour``, ``ori``, ``path``, ``targets``, ``ranks``, ``regions``, ``turn_cost``).
 
@@ -147,7 +170,7 @@ class RegionTour:
 
     reach2: np.ndarray
     s_flat: int
-    turn_cost: int
+    turn_cost: int | tuple[int, int]
     size: int
     kicks: int
 
@@ -179,8 +202,8 @@ class RegionTour:
         out = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": int(axes.size), "min_ranks": n_min,
                "tour": np.concatenate(tour) if tour else np.zeros(0, np.int64),
                "ori": np.concatenate(ori) if ori else np.zeros(0, np.int64), "regions": n_reg,
-               "turn_cost": int(self.turn_cost)}
-        out["path"], out["targets"], _ = RT.walk(self.reach2, int(self.s_flat), out, int(self.turn_cost))
+               "turn_cost": RT.turns_of(self.turn_cost)}
+        out["path"], out["targets"], _ = RT.walk(self.reach2, int(self.s_flat), out, out["turn_cost"])
         return out
 
     def _order(self, ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray, rk: np.ndarray, cur: int,
@@ -200,7 +223,7 @@ class RegionTour:
         en, ex = RT._rank_ends(sptr, scells, saxes)
         cr, cc0 = divmod(cur, cols)
         start = (cr - r0) * scols + (cc0 - c0)
-        C = RT._cost_matrix(sub.reshape(-1), scols, en, ex, int(start), int(self.turn_cost))
+        C = RT._cost_matrix(sub.reshape(-1), scols, en, ex, int(start), RT.turns_of(self.turn_cost))
         plan = {"ptr": sptr, "cells": scells, "axes": saxes, "ranks": int(rk.size), "C": C,
                 "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
         RT.reorder(plan, int(self.kicks), 1, seed)
