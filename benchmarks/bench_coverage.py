@@ -21,6 +21,7 @@ a target like "T <= 0.80 x greedy" can be judged reachable or not. The big maps 
 
     PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
     PYTHONPATH=src python benchmarks/bench_coverage.py --big 200000   # the 25k-212k maps and the scaling fit
+    PYTHONPATH=src python benchmarks/bench_coverage.py --pricing [--big 200000]   # turn_pricing angle vs flat
 """
 
 from __future__ import annotations
@@ -783,6 +784,30 @@ def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
     return "\n".join(lines)
 
 
+def pricing_table(largest: int = 0) -> str:
+    """The default policy with the transits' heading changes priced by angle (``turn_pricing="angle"``, the
+    default) and flat (``"flat"``, any heading change ``round(1 / move_cost)`` moves) on the quick maps and,
+    with ``largest`` > 0, the big maps up to that size: T / greedy's T of each, its change, planning times (same
+    run; both plans complete)."""
+    lines = ["| map | kind | \\|R\\| | T / greedy, flat | T / greedy, angle | T change | planning flat / angle [s] | "
+             "budget [s] |", "|---|---|---|---|---|---|---|---|"]
+    rows = [(n, k, g, s) for n, k, g, s, _ in maps(True)] + (big_maps(largest) if largest else [])
+    for name, kind, grid, start in rows:
+        tg = bm.coverage_metrics(grid, greedy_bfs(grid, start))["time_s"]
+        got = {}
+        for pricing in ("flat", "angle"):
+            t0 = time.perf_counter()
+            m = bm.cover(grid, start, turn_pricing=pricing).metrics
+            got[pricing] = (m["time_s"], time.perf_counter() - t0)
+            assert m["coverage_ratio"] == 1.0, (name, pricing)
+        (tf, pf), (ta, pa) = got["flat"], got["angle"]
+        n = m["n_reachable"]
+        lines.append(f"| {name} | {kind} | {n} | {tf / tg:.3f} | {ta / tg:.3f} | {100 * (ta / tf - 1):+.2f} % | "
+                     f"{pf:.2f} / {pa:.2f} | {1 + n / 1e4:.2f} |")
+        print(lines[-1], flush=True)
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -792,8 +817,15 @@ def main() -> None:
                     help="only the big maps (up to N reachable cells) and the scaling fit")
     ap.add_argument("--regions", action="store_true",
                     help="only the region tours on 30 open floor plans of 5k-15k cells, with and without")
+    ap.add_argument("--pricing", action="store_true",
+                    help="only the transits' turn pricing, angle against flat (quick maps; with --big N also those)")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    if args.pricing:
+        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+        print(pricing_table(args.big))
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
     if args.regions:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
         print(region_seeds())
