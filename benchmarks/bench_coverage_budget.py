@@ -27,22 +27,6 @@ MORE = ["small-room floor plan 60x80 seed 1", "room grid 5x6 of 5x5, seed 1", "r
         "small-room floor plan 60x80 seed 8", "dense floor plan seed 5"]
 
 
-def walled(seed: int, count: int):
-    """tests/test_coverage_ranks.py's random walled maps (half split by walls with one-cell doors)."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    for _ in range(count):
-        h, w = rng.integers(6, 30, 2)
-        free = rng.random((h, w)) >= rng.uniform(0.05, 0.35)
-        if rng.random() < 0.5:
-            for c in range(4, w - 1, int(rng.integers(4, 8))):
-                free[:, c] = False
-                free[rng.integers(0, h), c] = True
-        if free.any():
-            yield free, tuple(int(v) for v in np.argwhere(free)[0])
-
-
 def _maps(name: str) -> list:
     """(grid, start) of a map name: bench_coverage's maps and held-out maps, timing_fit's 60x80 plan, the
     first 20 walled test maps of seed 1 (one entry, summed)."""
@@ -51,8 +35,12 @@ def _maps(name: str) -> list:
     import biasedmin as bm
     from benchmarks import bench_coverage as B
 
-    if name == "walled test maps (20)":
-        return [(bm.GridMap(f, connectivity=4), s) for f, s in walled(1, 20)]
+    if name == "walled test maps (20)":  # the tests' own random walled maps, timed
+        if str(ROOT / "tests") not in sys.path:
+            sys.path.insert(0, str(ROOT / "tests"))
+        from test_coverage_ranks import _walled_maps
+
+        return [(bm.GridMap(f, connectivity=4), s) for f, s in _walled_maps(1, 20)]
     if name == "timing_fit floor plan 60x80":
         g = bm.datasets.floor_plan(60, 80, seed=0, min_room=12, door=3)
         return [(g, B.first_free(g))]
