@@ -83,19 +83,12 @@ def time_lower_bound(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: flo
     straight segments joined by turns (each at least 90 degrees); each segment lies in one maximal run, so the
     runs of its segments cover R and there are at least tau segments. tau is a minimum vertex cover of the
     bipartite graph cell = edge (its row run, its column run), so by Konig's theorem a maximum matching."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import maximum_bipartite_matching
+    from biasedmin.coverage.metrics import PlanTime
+    from biasedmin.coverage.sweeps import fewest_lanes, time_floor
 
     f = reachable(grid.free, start)
-    n = int(f.sum())
-    # run ids: a new horizontal run starts where the west cell is not reachable, a vertical one likewise north
-    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
-    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
-    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
-    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
-    graph = csr_matrix((np.ones(n, np.int8), (h_id[f], v_id[f])), shape=(int(h_start.sum()), int(v_start.sum())))
-    tau = int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
-    t_lb = (n - 1) * grid.resolution / speed + max(tau - 1, 0) * (math.pi / 2) / turn_rate
+    tau = fewest_lanes(f)  # the planner's own skip uses the same bound (sweeps.time_floor)
+    t_lb = time_floor(PlanTime(f.shape[1], grid.resolution, speed, turn_rate), int(f.sum()), tau)
     return t_lb, tau
 
 
