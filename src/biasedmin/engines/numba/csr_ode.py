@@ -53,7 +53,7 @@ def _build(dst, x, k, a_row, h, act):
 def _last(y, x, k, h, rtol, atol, rms, act, indptr, indices, weights):
     """Stage 7 (FSAL slope at the 5th-order solution ``y``) and the embedded error norm."""
     m = act.shape[0]
-    err = 0.0
+    es = np.empty(m)
     for q in nb.prange(m):
         i = act[q]
         k6 = _cmin(y, i, indptr, indices, weights) - y[i]
@@ -61,13 +61,14 @@ def _last(y, x, k, h, rtol, atol, rms, act, indptr, indices, weights):
         d = _E[6] * k6
         for r in range(6):
             d += _E[r] * k[r, q]
-        e = abs(h * d) / (atol + rtol * max(abs(x[i]), abs(y[i])))
-        if rms:
-            err += e * e
-        else:
-            err = max(err, e)
+        es[q] = abs(h * d) / (atol + rtol * max(abs(x[i]), abs(y[i])))
     if m == 0:
         return 0.0
+    # summed in one thread, in node order: a parallel reduction's partial sums may combine in another order from
+    # run to run, and the step-size controller then drifts (same seed, different trajectories)
+    err = 0.0
+    for q in range(m):
+        err = err + es[q] * es[q] if rms else max(err, es[q])
     return np.sqrt(err / m) if rms else err
 
 
