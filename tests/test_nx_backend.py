@@ -171,7 +171,7 @@ def test_weights_read_by_name_missing_numpy_and_not_numbers(kind):
 @given(weighted_graphs(), st.sampled_from(["str", "shuffled", "range"]), st.sampled_from([None, 1.5]), st.data())
 def test_labels_and_order_of_the_lengths(G, labels, cutoff, data):
     """Nodes that are not 0 .. n-1 in order (labels, ints in another order) go through the label dict, the
-    others are their own ids; either way the lengths are networkx's, nearest first."""
+    others are their own ids; either way the lengths are networkx's, in the graph's node order."""
     n = len(G)
     if labels == "str":
         G = nx.relabel_nodes(G, {k: f"n{k}" for k in range(n)})
@@ -184,7 +184,7 @@ def test_labels_and_order_of_the_lengths(G, labels, cutoff, data):
     s = data.draw(st.sampled_from(list(G)))
     got = backend.single_source_dijkstra_path_length(BiasedMinGraph(G), s, cutoff=cutoff)
     assert got == pytest.approx(nx.single_source_dijkstra_path_length(G, s, cutoff=cutoff))
-    assert list(got.values()) == sorted(got.values()) and set(map(type, got)) == set(map(type, G))
+    assert list(got) == [v for v in G if v in got] and set(map(type, got)) == set(map(type, G))
     t = data.draw(st.sampled_from(list(G)))
     try:
         want = nx.dijkstra_path_length(G, s, t)

@@ -38,7 +38,6 @@ class Prepared:
         self._node_array: np.ndarray | None = None
         self.forward = FromSources(A, directed=True, symmetric=symmetric)
         self._backward: FromSources | None = self.forward if symmetric else None
-        self.last: tuple = (None, None)  # (distances, settle order) of the latest search: lengths' order
 
     @property
     def index(self) -> dict:

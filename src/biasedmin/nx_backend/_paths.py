@@ -23,22 +23,27 @@ def solve_from(bg: BiasedMinGraph, sources: list, weight: Any, cutoff: Any = Non
     prep = prepared(bg, weight)
     fs = prep.backward if backward else prep.forward
     ids = prep.ids(sources)
-    d, _pred, order = fs.search(ids, np.inf if cutoff is None else float(cutoff), predecessors=False)
-    prep.last = (d, order)
+    d, _pred, _order = fs.search(ids, np.inf if cutoff is None else float(cutoff), predecessors=False)
     return prep, fs, ids, d
 
 
 def lengths(prep: Prepared, d: np.ndarray, integer: bool = False) -> dict:
-    """{node: distance} of the reached nodes, nearest first, as networkx returns them: in the order the
-    search settled them (no sort), or by a stable sort of the distances when ``d`` is not the latest search's."""
-    last_d, order = prep.last
-    if last_d is d:
-        reached = order
+    """{node: distance} of the reached nodes, in the graph's node order.
+
+    networkx's own search yields them nearest first; its docs promise no order, and nx-cugraph too returns
+    vertex order. Node order is what makes the dict cheap: its keys are read in the order they were made, so
+    hashing 250k tuple labels streams through memory (50 ms on the 500 x 500 grid) instead of jumping
+    (100-130 ms nearest first), which is most of a cached call.
+    """
+    if np.isfinite(d).all():  # everything reached: the node list itself, no gather
+        keys: list = prep.nodes
+        values = d
     else:
         reached = np.flatnonzero(np.isfinite(d))
-        reached = reached[np.argsort(d[reached], kind="stable")]
-    values = d[reached].astype(np.int64) if integer else d[reached]
-    return dict(zip(prep.labels(reached), values.tolist(), strict=True))
+        keys, values = prep.labels(reached), d[reached]
+    if integer:
+        values = values.astype(np.int64)
+    return dict(zip(keys, values.tolist(), strict=True))
 
 
 def paths(prep: Prepared, fs: FromSources, d: np.ndarray, ids: np.ndarray) -> dict:
