@@ -6,7 +6,9 @@ asserted equal (rtol 1e-9, same reachable set) before any time is printed; each 
 alternately and the medians are compared (a passing load hits both). Every time includes what a user's
 call costs: input validation and conversion (csgraph), and for the backend's "first call" the conversion of
 the networkx graph; "second" is the next call on the same graph (networkx keeps the converted graph; a big
-graph also gets its breadth-first numbering then), "cached" the median of the calls after it.
+graph also gets its breadth-first numbering then), "cached" the median of the 9 calls after it (a cached call
+takes 0.1-0.3 s; after the conversions and the csgraph rows the first few ran up to 1.6x slower than the
+steady state, 81-153 ms against 92 ms on the grid, and a median of 3 measured that transient: 139 ms).
 numba compile time is kept out (one untimed warm-up call).
 """
 
@@ -128,7 +130,7 @@ def networkx_rows(quick: bool, repeat: int) -> list[dict]:
 
         # the second call on a big graph also builds its breadth-first numbering (once, kept on the graph)
         t_second, _ = _median(cached, 1)
-        t_cached, got = _median(cached, repeat)
+        t_cached, got = _median(cached, 3 * repeat)
         assert got == want or set(got) == set(want), name
         rows.append({"case": name, "call": "single_source_dijkstra_path_length", "networkx_ms": t_nx * 1e3,
                      "backend_first_ms": t_first * 1e3, "second_ms": t_second * 1e3,
