@@ -33,7 +33,8 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_floor", "turn_cost", "transit_turns"]
+__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "balanced_lanes", "time_floor", "turn_cost",
+           "transit_turns"]
 
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
@@ -230,6 +231,16 @@ class RegionTour:
         return plan["tour"], plan["ori"]
 
 
+def _run_ids(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Every cell's row run and column run (maximal straight runs of ``f``), in the order of ``f``'s cells,
+    and the numbers of row runs and column runs."""
+    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
+    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
+    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
+    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
+    return h_id[f], v_id[f], int(h_start.sum()), int(v_start.sum())
+
+
 def fewest_lanes(reach2: np.ndarray) -> int:
     """tau, the fewest maximal straight runs (rows and columns of ``reach2``) that cover every cell, overlaps
     allowed: a minimum vertex cover of the bipartite graph with an edge (row run, column run) per cell, by
@@ -251,26 +262,78 @@ def fewest_lanes(reach2: np.ndarray) -> int:
     n = int(f.sum())
     if n == 0:
         return 0
-    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
-    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
-    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
-    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
-    graph = csr_matrix((np.ones(n, np.int8), (h_id[f], v_id[f])), shape=(int(h_start.sum()), int(v_start.sum())))
+    h, v, n_h, n_v = _run_ids(f)
+    graph = csr_matrix((np.ones(n, np.int8), (h, v)), shape=(n_h, n_v))
     return int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
 
 
-def time_floor(objective: PlanTime, n_cells: int, n_ranks: int) -> float:
+def balanced_lanes(reach2: np.ndarray, time_limit: float = 30.0) -> int:
+    """A lower bound on mu, the least ``max(|A|, |B|)`` over covers of every cell of ``reach2`` by a set A of
+    column runs and a set B of row runs (maximal straight runs, overlaps allowed).
+
+    Why it bounds turns: a walk is a chain of straight segments; of two consecutive ones, perpendicular ones
+    meet in a quarter turn and collinear ones (a reversal) in a half turn. With v vertical and h horizontal
+    segments at least ``|v - h| - 1`` neighbours share an axis, so the walk turns at least
+    ``(v + h - 1) + (|v - h| - 1) = 2 max(v, h) - 2`` quarter turns; its vertical segments' column runs and its
+    horizontal segments' row runs cover the cells, so ``max(v, h) >= mu`` (:func:`time_floor`). On an open
+    rectangle every cover takes all rows or all columns: mu is the shorter side and the boustrophedon's
+    ``2 mu - 2`` quarter turns are the least; ``fewest_lanes`` gives only ``mu - 1`` there.
+
+    Solved as an integer program by HiGHS (scipy's ``milp``; a vertex cover of the run graph with both sides
+    capped): the value returned is its proven dual bound, rounded up, so it stays a bound if ``time_limit``
+    [s] stops the search early (then it may be below mu).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.sweeps import balanced_lanes
+    >>> balanced_lanes(np.ones((4, 6), bool))
+    4
+    >>> plus = np.zeros((3, 3), bool); plus[1] = True; plus[:, 1] = True
+    >>> balanced_lanes(plus)  # the middle row and the middle column
+    1
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import csr_matrix
+
+    f = np.asarray(reach2, dtype=bool)
+    n = int(f.sum())
+    if n == 0:
+        return 0
+    h, v, n_h, n_v = _run_ids(f)
+    n_var = n_h + n_v + 1  # x (row runs, column runs), z = max(|A|, |B|)
+    cover = csr_matrix((np.ones(2 * n), (np.repeat(np.arange(n), 2), np.stack([h, n_h + v], 1).ravel())),
+                       shape=(n, n_var))
+    sides = np.zeros((2, n_var))
+    sides[0, :n_h] = sides[1, n_h : n_h + n_v] = 1
+    sides[:, -1] = -1
+    cost = np.zeros(n_var)
+    cost[-1] = 1
+    res = milp(cost, constraints=[LinearConstraint(cover, 1, np.inf), LinearConstraint(sides, -np.inf, 0)],
+               integrality=np.r_[np.ones(n_h + n_v), 0], bounds=Bounds(0, np.r_[np.ones(n_h + n_v), np.inf]),
+               options={"time_limit": float(time_limit)})
+    dual = getattr(res, "mip_dual_bound", None)
+    if dual is None or not np.isfinite(dual):  # no bound proven: half of tau (max(|A|, |B|) >= (|A| + |B|) / 2)
+        return math.ceil(fewest_lanes(f) / 2)
+    return max(math.ceil(float(dual) - 1e-6), math.ceil(fewest_lanes(f) / 2))
+
+
+def time_floor(objective: PlanTime, n_cells: int, n_ranks: int, revisits: int = 0, balanced: int = 0) -> float:
     """A lower bound on T of any complete walk of ``n_cells`` cells whose fewest covering runs are ``n_ranks``
     (:func:`fewest_lanes`): a move per new cell and a quarter turn per straight segment after the first (each
     segment lies in one run, so there are at least ``n_ranks``; ``bench_coverage.time_lower_bound``'s
-    argument).
+    argument). ``revisits``: moves into visited cells every such walk makes
+    (:func:`biasedmin.coverage.forced.forced_revisits`), added to the moves; ``balanced``: mu
+    (:func:`balanced_lanes`), at least ``2 balanced - 2`` quarter turns. The defaults add nothing.
 
     Examples
     --------
     >>> from biasedmin.coverage.metrics import PlanTime
     >>> from biasedmin.coverage.sweeps import time_floor
-    >>> round(time_floor(PlanTime(10, 0.3, 0.3, 0.52), 100, 10), 2)
-    126.19
+    >>> obj = PlanTime(10, 0.3, 0.3, 0.52)
+    >>> round(time_floor(obj, 100, 10), 2), round(time_floor(obj, 100, 10, revisits=2, balanced=10), 2)
+    (126.19, 155.37)
     """
     move = objective.resolution / objective.speed
-    return (n_cells - 1) * move + max(n_ranks - 1, 0) * (math.pi / 2) / objective.turn_rate
+    quarters = max(n_ranks - 1, 2 * balanced - 2, 0)
+    return (n_cells - 1 + revisits) * move + quarters * (math.pi / 2) / objective.turn_rate
