@@ -92,6 +92,44 @@ def time_lower_bound(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: flo
     return t_lb, tau
 
 
+def open_bounds(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52,
+                time_limit: float = 10.0) -> dict:
+    """The bounds that judge the open-plan target (T <= 0.90 x greedy and overlap <= 5 %) on a map, for ANY
+    complete 4-connected walk from ``start``: ``forced`` revisit moves (coverage.forced: the pockets behind a
+    single cell that must be left again; overlap >= forced / |R|), ``mu`` (sweeps.balanced_lanes: at least
+    2 mu - 2 quarter turns, HiGHS's proven bound within ``time_limit`` s), and ``t_lb``, the time floor with
+    both (sweeps.time_floor), beside :func:`time_lower_bound`'s ``t_lb0``."""
+    from biasedmin.coverage.forced import forced_revisits
+    from biasedmin.coverage.metrics import PlanTime
+    from biasedmin.coverage.sweeps import balanced_lanes, time_floor
+
+    f = reachable(grid.free, start)
+    n = int(f.sum())
+    t_lb0, tau = time_lower_bound(grid, start, speed, turn_rate)
+    forced, mu = forced_revisits(f, start), balanced_lanes(f, time_limit)
+    obj = PlanTime(f.shape[1], grid.resolution, speed, turn_rate)
+    return {"n": n, "tau": tau, "mu": mu, "forced": forced, "overlap_lb": forced / n, "t_lb0": t_lb0,
+            "t_lb": time_floor(obj, n, tau, forced, mu)}
+
+
+def open_table(rows: list, bounds: dict) -> str:
+    """The open-plan target per map (T <= 0.90 x greedy's T and overlap <= 5 %): the kept plan's figures beside
+    the bounds of :func:`open_bounds`; "impossible" where a bound alone rules a half of the target out."""
+    lines = ["| map | \\|R\\| | T / greedy | overlap | forced revisits (overlap >=) | tau / mu | T bound / greedy "
+             "(was) | T <= 0.90 | overlap <= 5 % |", "|---|---|---|---|---|---|---|---|---|"]
+    by = {(name, meth): m for name, _, meth, m in rows}
+    for name, kind, meth, m in rows:
+        if meth != "smooth" or kind != "open":
+            continue
+        b, tg = bounds[name], by[(name, "greedy")]["time_s"]
+        t_ok = "met" if m["time_s"] <= 0.9 * tg else ("impossible" if b["t_lb"] > 0.9 * tg else "missed")
+        o_ok = "met" if m["overlap"] <= 0.05 else ("impossible" if b["overlap_lb"] > 0.05 else "missed")
+        lines.append(f"| {name} | {b['n']} | {m['time_s'] / tg:.3f} | {100 * m['overlap']:.2f} % | {b['forced']} "
+                     f"({100 * b['overlap_lb']:.2f} %) | {b['tau']} / {b['mu']} | {b['t_lb'] / tg:.3f} "
+                     f"({b['t_lb0'] / tg:.3f}) | {t_ok} | {o_ok} |")
+    return "\n".join(lines)
+
+
 def maps(quick: bool = False) -> list[tuple[str, str, bm.GridMap, tuple[int, int], int | None]]:
     """(name, kind, grid, start, lower bound or None); kind is "open" or "cluttered"."""
     d = bm.datasets
@@ -378,7 +416,7 @@ def table(quick: bool = False, markdown: bool = False) -> str:
         lines.append("| map | \\|R\\| | lower bound | min turns | method | moves | overlap | turns | turns/cell "
                      "| rotation [rad] | time est. [s] | compute [s] |")
         lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    summary, rows, used = [], [], []
+    summary, rows, used, obounds = [], [], [], {}
     for name, kind, grid, start, lb in maps(quick):
         tb = turn_bound(name, grid, start)
         res = {m: run_one(grid, start, m) for m in METHODS}
@@ -396,6 +434,10 @@ def table(quick: bool = False, markdown: bool = False) -> str:
         base = min(m["time_s"] for k, m in res.items() if k != "smooth" and m["coverage_ratio"] >= 1)
         t_lb = time_lower_bound(grid, start)[0]
         assert all(m["time_s"] >= t_lb - 1e-6 for m in res.values()), "a plan below the lower bound"
+        if kind == "open":
+            obounds[name] = b = open_bounds(grid, start)
+            assert all(m["time_s"] >= b["t_lb"] * (1 - 1e-12) for m in res.values() if m["coverage_ratio"] >= 1)
+            assert all(m["moves"] - (b["n"] - 1) >= b["forced"] for m in res.values() if m["coverage_ratio"] >= 1)
         summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"], tb,
                         s["time_s"] / g["time_s"], s["time_s"] / base, s["planner"], t_lb / g["time_s"],
                         s["compute_time_s"], 1 + s["n_reachable"] / 10_000))
@@ -410,7 +452,7 @@ def table(quick: bool = False, markdown: bool = False) -> str:
                      f"baseline's T {tbest:.3f} (plan {kept}); planning {dt:.2f} s (budget {budget:.2f} s); "
                      f"overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
                      f"({100 * (1 - st / gt):.1f} % fewer), {tpc:.3f} turns/cell{extra}")
-    return "\n".join(lines) + "\n\n" + region_table(rows, used)
+    return "\n".join(lines) + "\n\n" + open_table(rows, obounds) + "\n\n" + region_table(rows, used)
 
 
 def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
@@ -666,11 +708,15 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
     lines = ["| map | kind | \\|R\\| | method | plan kept | T [s] | T / greedy | moves | turns | overlap | "
              "planning [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = []
-    bounds = {}
+    bounds, obounds = {}, {}
     for name, kind, grid, start in big_maps(largest):
         res = {m: run_one(grid, start, m) for m in methods}
         bounds[name] = time_lower_bound(grid, start)
         assert all(m["time_s"] >= bounds[name][0] - 1e-6 for m in res.values()), "a plan below the lower bound"
+        if kind == "open":
+            obounds[name] = b = open_bounds(grid, start)
+            assert all(m["time_s"] >= b["t_lb"] * (1 - 1e-12) for m in res.values() if m["coverage_ratio"] >= 1)
+            assert all(m["moves"] - (b["n"] - 1) >= b["forced"] for m in res.values() if m["coverage_ratio"] >= 1)
         tg = res["greedy"]["time_s"]
         for meth, m in res.items():
             label = meth if m["coverage_ratio"] >= 1 else f"{meth} (covers {100 * m['coverage_ratio']:.1f} %)"
@@ -679,7 +725,7 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
                          f"{100 * m['overlap']:.2f} % | {m['compute_time_s']:.2f} |")
             rows.append((name, kind, meth, m))
         print(lines[-len(res)], flush=True)
-    return "\n".join(lines) + "\n\n" + bound_table(rows, bounds), rows
+    return "\n".join(lines) + "\n\n" + bound_table(rows, bounds) + "\n\n" + open_table(rows, obounds), rows
 
 
 def region_table(rows: list, maps: list) -> str:
