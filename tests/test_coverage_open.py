@@ -243,3 +243,35 @@ def test_time_floor_never_above_the_least_time_of_any_walk():
         if i % 3 == 0:  # a rectangle from its corner: the boustrophedon is the least time and meets the floor
             assert floor == pytest.approx(t_best)
     assert sharper > 15
+
+
+# ------------------------------------------------------------------ region tours on bigger maps: bigger regions
+def test_region_size_doubles_above_the_threshold_and_the_planner_uses_it(monkeypatch):
+    from biasedmin.coverage import sweeps
+
+    assert sweeps.region_size(sweeps._BIG_REGIONS, 3000) == 3000
+    assert sweeps.region_size(sweeps._BIG_REGIONS + 1, 3000) == 6000
+    grid = bm.GridMap(bm.datasets.floor_plan(40, 56, seed=1).free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    monkeypatch.setattr(sweeps, "US_PER_CELL", float("inf"))
+    sizes, regions = [], []
+
+    class Recorded(sweeps.RegionTour):
+        def plan(self, guide, ranks=None):
+            out = super().plan(guide, ranks)
+            sizes.append(self.size)
+            regions.append(out["regions"])
+            return out
+
+    monkeypatch.setattr(sweeps, "RegionTour", Recorded)
+    cfg = dict(sink_search=400, region_cells=150, region_max=10_000)
+    small = bm.cover(grid, start, **cfg).metrics
+    n = small["n_reachable"]
+    monkeypatch.setattr(sweeps, "_BIG_REGIONS", n - 1)  # this map now counts as big
+    big = bm.cover(grid, start, **cfg).metrics
+    assert sizes[0] == 150 and sizes[-1] == 300
+    assert regions[-1] < regions[0]
+    for m in (small, big):  # either way the kept plan has the least T of its candidates, complete
+        assert m["time_s"] <= min(m["candidates"].values()) * (1 + 1e-12) and m["coverage_ratio"] == 1.0
+    assert {k: v for k, v in big["candidates"].items() if k != "region tour"} == \
+        {k: v for k, v in small["candidates"].items() if k != "region tour"}

@@ -338,14 +338,15 @@ class CoveragePlanner:
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
             return None
-        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.transit_turns(cfg, self.grid.resolution),
-                                   int(cfg.region_cells), sweeps.KICKS)
+        size = sweeps.region_size(ws.n_reach, int(cfg.region_cells))
+        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.transit_turns(cfg, self.grid.resolution), size,
+                                   sweeps.KICKS)
         bar = min(c[0] for c in cands.values())
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
             self._skipped += 1
             return None
         ranks = search.labels()
-        work = sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS)
+        work = sweeps.region_work(ws.reach2, ranks[2].size, size, sweeps.KICKS)
         # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
         guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
         # the same planning budget as the rank tours', less what the portfolio's plans already counted

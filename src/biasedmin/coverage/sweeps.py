@@ -33,8 +33,8 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "balanced_lanes", "time_floor", "turn_cost",
-           "transit_turns"]
+__all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "fewest_lanes", "balanced_lanes",
+           "time_floor", "turn_cost", "transit_turns"]
 
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
@@ -128,6 +128,26 @@ def _sub_map(reach2: np.ndarray, cs: np.ndarray, cur: int) -> tuple[np.ndarray, 
     if lab[rr[-1] - r0, cc[-1] - c0] not in set(lab[rr[:-1] - r0, cc[:-1] - c0].tolist()):
         near = box.copy()
     return np.ascontiguousarray(near), r0, c0
+
+
+# maps above this many reachable cells get regions of twice ``region_cells``: on 20 open floor plans of 15k-36k
+# cells (benchmarks/README.md, session 13) 6000-cell regions gave T 0.5-2.5 % below the local rank tour on 14,
+# 3000-cell ones less (mean 0.8 % against 1.3 % on the 15k-22k plans), 9000-cell ones ran past the budget
+_BIG_REGIONS = 15_000
+
+
+def region_size(n_reach: int, region_cells: int) -> int:
+    """Cells per region of the region tour on a map of ``n_reach`` reachable cells: ``region_cells``, twice
+    that above 15,000 cells (fewer, bigger regions: fewer transits between them, each region's order ending
+    at fewer borders; the dense matrix's cost per region grows with its size, the number of regions falls).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import region_size
+    >>> region_size(12_000, 3000), region_size(24_000, 3000)
+    (3000, 6000)
+    """
+    return int(region_cells) * (2 if n_reach > _BIG_REGIONS else 1)
 
 
 def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> float:
