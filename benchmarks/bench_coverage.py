@@ -22,6 +22,7 @@ a target like "T <= 0.80 x greedy" can be judged reachable or not. The big maps 
     PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
     PYTHONPATH=src python benchmarks/bench_coverage.py --big 200000   # the 25k-212k maps and the scaling fit
     PYTHONPATH=src python benchmarks/bench_coverage.py --pricing [--big 200000]   # turn_pricing angle vs flat
+    PYTHONPATH=src python benchmarks/bench_coverage.py --regions-big   # region tours on 15k-36k open plans
 """
 
 from __future__ import annotations
@@ -798,6 +799,44 @@ def region_seeds(seeds: range = range(10), shapes: tuple = ((100, 140), (80, 110
     return "\n".join(lines)
 
 
+def region_big(seeds: range = range(20, 25), shapes: tuple = ((120, 160), (140, 180), (160, 210), (175, 235)),
+               region_max: int = 40_000) -> str:
+    """Region tours on open floor plans of 15k-36k cells (above today's ``region_max``, where
+    ``sweeps.region_size`` gives them regions of twice ``region_cells``): the default plan against the plan with
+    ``region_max`` raised, both complete and legal, the raised one never slower (its candidates include the
+    default's), planning against the budget 1 s + 1 s per 10k cells."""
+    lines = [f"| map | \\|R\\| | default: T / greedy (plan kept) | region_max={region_max}: T / greedy (plan kept) | "
+             "overlap default -> raised | planning default / raised [s] (budget) |", "|---|---|---|---|---|---|"]
+    ratios, n5 = [], [0, 0]
+    for seed in seeds:
+        for shape in shapes:
+            g = _at(bm.datasets.floor_plan(*shape, seed=seed))
+            st = first_free(g)
+            tg = bm.coverage_metrics(g, greedy_bfs(g, st))["time_s"]
+            t0 = time.perf_counter()
+            off = bm.cover(g, st)
+            t1 = time.perf_counter()
+            on = bm.cover(g, st, region_max=region_max)
+            t2 = time.perf_counter()
+            check(g, st, on.path)
+            check(g, st, off.path)
+            m, mo = on.metrics, off.metrics
+            assert m["time_s"] <= mo["time_s"] * (1 + 1e-12), "region tours made the kept plan slower"
+            ratios.append(m["time_s"] / mo["time_s"])
+            n5[0] += mo["overlap"] <= 0.05
+            n5[1] += m["overlap"] <= 0.05
+            lines.append(f"| floor plan {shape[0]}x{shape[1]} seed {seed} | {m['n_reachable']} | "
+                         f"{mo['time_s'] / tg:.3f} ({mo['planner']}) | {m['time_s'] / tg:.3f} ({m['planner']}) | "
+                         f"{100 * mo['overlap']:.2f} -> {100 * m['overlap']:.2f} % | {t1 - t0:.2f} / {t2 - t1:.2f} "
+                         f"({1 + m['n_reachable'] / 10_000:.2f}) |")
+            print(lines[-1], flush=True)
+    lines.append("")
+    lines.append(f"{len(ratios)} maps: T raised / default: mean {np.mean(ratios):.4f}, least {min(ratios):.4f}, "
+                 f"lower on {sum(r < 1 - 1e-12 for r in ratios)}; overlap <= 5 % on {n5[0]} -> {n5[1]}; load average "
+                 f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    return "\n".join(lines)
+
+
 def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
     """Planning time of bm.cover on offices of small rooms of 4 sizes; log-log slope and the budget
     1 s + 1 s per 10k reachable cells."""
@@ -856,6 +895,8 @@ def main() -> None:
                     help="only the big maps (up to N reachable cells) and the scaling fit")
     ap.add_argument("--regions", action="store_true",
                     help="only the region tours on 30 open floor plans of 5k-15k cells, with and without")
+    ap.add_argument("--regions-big", action="store_true",
+                    help="only the region tours on 20 open floor plans of 15k-36k cells, region_max raised to 40,000")
     ap.add_argument("--pricing", action="store_true",
                     help="only the transits' turn pricing, angle against flat (quick maps; with --big N also those)")
     args = ap.parse_args()
@@ -863,6 +904,11 @@ def main() -> None:
     if args.pricing:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
         print(pricing_table(args.big))
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
+    if args.regions_big:
+        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+        print(region_big())
         print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
         return
     if args.regions:
