@@ -8,7 +8,13 @@ plans (T 1.2 % lower on average, at most 2.4 %) and on the TurtleBot3 map (3.4 %
 goes from 0.905 to 0.890 x greedy, overlap 6.28 -> 4.85 %. On 16k-107k cells (offices, furnished plans,
 halls, arena2, Berlin, floor plans) it was at most 0.6 % better and up to 2.5 % worse than the local rank
 tour: more regions, more transits between them, each region's order ending with no regard to the next.
-Hence ``CoverageConfig.region_max``.
+Hence ``CoverageConfig.region_max``. With regions of twice ``region_cells`` above 15,000 cells
+(:func:`region_size`) they win there too: on 20 open floor plans of 15k-36k cells (``region_max=40_000``) kept
+on 15, T 1.1 % lower on average, at most 2.5 %, within 0.75 of the planning budget (session 13).
+
+Also here: the lower bounds that judge a map's targets, :func:`fewest_lanes` (a quarter turn per lane but one)
+and :func:`balanced_lanes` (``2 mu - 2`` quarter turns), combined with the forced revisits of
+:mod:`.forced` by :func:`time_floor`.
 
 Why not a boustrophedon cellular decomposition (Choset's BCD with a tour over its cells, measured first, at
 0.3 m cells, T / greedy's T): its monotone cells are many (50-70 on the 4k-cell small-room plan and the 2.6k
@@ -131,8 +137,8 @@ def _sub_map(reach2: np.ndarray, cs: np.ndarray, cur: int) -> tuple[np.ndarray, 
 
 
 # maps above this many reachable cells get regions of twice ``region_cells``: on 20 open floor plans of 15k-36k
-# cells (benchmarks/README.md, session 13) 6000-cell regions gave T 0.5-2.5 % below the local rank tour on 14,
-# 3000-cell ones less (mean 0.8 % against 1.3 % on the 15k-22k plans), 9000-cell ones ran past the budget
+# cells (benchmarks/README.md, session 13) 6000-cell regions lowered the kept T on 15 (0.1-2.5 %, mean 1.1 % over
+# all 20), 3000-cell ones less (mean 0.8 % against 1.3 % on the 15k-22k plans), 9000-cell ones ran past the budget
 _BIG_REGIONS = 15_000
 
 
