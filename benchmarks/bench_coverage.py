@@ -23,6 +23,7 @@ a target like "T <= 0.80 x greedy" can be judged reachable or not. The big maps 
     PYTHONPATH=src python benchmarks/bench_coverage.py --big 200000   # the 25k-212k maps and the scaling fit
     PYTHONPATH=src python benchmarks/bench_coverage.py --pricing [--big 200000]   # turn_pricing angle vs flat
     PYTHONPATH=src python benchmarks/bench_coverage.py --regions-big   # region tours on 15k-36k open plans
+    PYTHONPATH=src python benchmarks/bench_coverage.py --revisits   # where the open maps' revisits are
 """
 
 from __future__ import annotations
@@ -837,6 +838,43 @@ def region_big(seeds: range = range(20, 25), shapes: tuple = ((120, 160), (140, 
     return "\n".join(lines)
 
 
+def revisit_runs(path: list, cols: int) -> np.ndarray:
+    """Lengths of the maximal runs of consecutive moves into cells the path visited before."""
+    f = np.asarray(path, dtype=np.int64).reshape(-1, 2) @ np.array([cols, 1])
+    seen = np.zeros(int(f.max()) + 1, dtype=bool)
+    seen[f[0]] = True
+    runs, cur = [], 0
+    for u in f[1:]:
+        if seen[u]:
+            cur += 1
+        elif cur:
+            runs.append(cur)
+            cur = 0
+        seen[u] = True
+    return np.asarray(runs + ([cur] if cur else []), dtype=np.int64)
+
+
+def revisit_table() -> str:
+    """Where the default plan's revisits are on the open maps of ``maps(quick=True)`` and the open maps of up to
+    25k cells of :func:`big_maps`: revisit moves, their maximal runs by length, the moves in runs of more than
+    10 (transits along swept lanes) and the plan kept."""
+    lines = ["| map (plan kept) | revisit moves | runs | runs of 1 / 2 / 3-5 / 6-10 / > 10 moves | moves in runs "
+             "> 10 |", "|---|---|---|---|---|"]
+    todo = [(n, g, s) for n, k, g, s, _ in maps(True) if k == "open"]
+    todo += [(n, g, s) for n, k, g, s in big_maps(25_000) if k == "open" and g.n_free < 25_000]
+    for name, grid, start in todo:
+        plan = bm.cover(grid, start)
+        L = revisit_runs(plan.path, grid.shape[1])
+        n_rev = int(L.sum())
+        assert n_rev == plan.metrics["moves"] - (plan.metrics["n_reachable"] - 1)  # tool 1: every revisit counted
+        bins = [(L == 1).sum(), (L == 2).sum(), ((L >= 3) & (L <= 5)).sum(), ((L >= 6) & (L <= 10)).sum(),
+                (L > 10).sum()]
+        long = int(L[L > 10].sum())
+        lines.append(f"| {name} ({plan.metrics['planner']}) | {n_rev} | {L.size} | "
+                     f"{' / '.join(str(int(b)) for b in bins)} | {long} ({100 * long / max(n_rev, 1):.0f} %) |")
+    return "\n".join(lines)
+
+
 def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
     """Planning time of bm.cover on offices of small rooms of 4 sizes; log-log slope and the budget
     1 s + 1 s per 10k reachable cells."""
@@ -895,6 +933,8 @@ def main() -> None:
                     help="only the big maps (up to N reachable cells) and the scaling fit")
     ap.add_argument("--regions", action="store_true",
                     help="only the region tours on 30 open floor plans of 5k-15k cells, with and without")
+    ap.add_argument("--revisits", action="store_true",
+                    help="only where the default plan's revisits are on the open maps (runs by length)")
     ap.add_argument("--regions-big", action="store_true",
                     help="only the region tours on 20 open floor plans of 15k-36k cells, region_max raised to 40,000")
     ap.add_argument("--pricing", action="store_true",
@@ -904,6 +944,10 @@ def main() -> None:
     if args.pricing:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
         print(pricing_table(args.big))
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
+    if args.revisits:
+        print(revisit_table())
         print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
         return
     if args.regions_big:
