@@ -275,3 +275,77 @@ def test_region_size_doubles_above_the_threshold_and_the_planner_uses_it(monkeyp
         assert m["time_s"] <= min(m["candidates"].values()) * (1 + 1e-12) and m["coverage_ratio"] == 1.0
     assert {k: v for k, v in big["candidates"].items() if k != "region tour"} == \
         {k: v for k, v in small["candidates"].items() if k != "region tour"}
+
+
+# ------------------------------------------------------------------ region tours polished across their regions
+def _legal_complete(path: np.ndarray, reach: np.ndarray, start: int) -> None:
+    cols = reach.shape[1]
+    assert path[0] == start and reach.ravel()[path].all()
+    r, c = np.divmod(path, cols)
+    assert (np.abs(np.diff(r)) + np.abs(np.diff(c)) == 1).all()
+    assert np.unique(path).size == int(reach.sum())
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_polish_is_a_complete_walk_no_dearer_on_its_matrix(seed):
+    from biasedmin.coverage import _tour_kernels as RT
+    from biasedmin.coverage import sweeps
+
+    free = bm.datasets.floor_plan(40, 56, seed=seed).free
+    start = tuple(int(v) for v in np.argwhere(free)[0])
+    reach = _component(free, start)
+    s = start[0] * free.shape[1] + start[1]
+    search = sweeps.RegionTour(reach, s, (3, 6), 150, 200)
+    ranks = search.labels()
+    out = search.plan(np.flatnonzero(reach.ravel()), ranks)
+    sp = search.local_matrix(ranks, 16)
+    pol = search.polish(out, sp)
+    _legal_complete(pol["path"], reach, s)
+    assert sorted(pol["tour"].tolist()) == list(range(out["ranks"])) and pol["polished"]
+    none = np.zeros((1, 0), np.int64)
+    assert RT.tour_cost(none, pol["tour"], pol["ori"], sp) <= RT.tour_cost(none, out["tour"], out["ori"], sp)
+    assert "polished" not in out  # the region tour itself is left as it was
+
+
+def test_planner_region_candidate_never_dearer_with_the_polish(monkeypatch):
+    from biasedmin.coverage import sweeps
+
+    monkeypatch.setattr(sweeps, "US_PER_CELL", float("inf"))
+    cfg = dict(sink_search=400, region_cells=400, region_max=10_000)
+    gained = 0
+    for seed in range(3):
+        grid = bm.GridMap(bm.datasets.floor_plan(60, 80, seed=seed).free, connectivity=4, resolution=0.3)
+        start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+        on = bm.cover(grid, start, **cfg)
+        with monkeypatch.context() as mp:
+            mp.setattr(sweeps.RegionTour, "polish", lambda self, out, sp: out)  # the region tours as before
+            off = bm.cover(grid, start, **cfg).metrics
+        m = on.metrics
+        assert m["candidates"]["region tour"] <= off["candidates"]["region tour"] * (1 + 1e-12)
+        assert {k: v for k, v in m["candidates"].items() if k != "region tour"} == \
+            {k: v for k, v in off["candidates"].items() if k != "region tour"}
+        assert m["time_s"] <= off["time_s"] * (1 + 1e-12) and m["coverage_ratio"] == 1.0
+        gained += m["candidates"]["region tour"] < off["candidates"]["region tour"] * (1 - 1e-12)
+        _legal_complete(on.path_array[:, 0] * grid.shape[1] + on.path_array[:, 1], on.reachable,
+                        start[0] * grid.shape[1] + start[1])
+    assert gained >= 1  # the polish found a cheaper order on at least one of the three
+
+
+def test_polish_skipped_without_budget(monkeypatch):
+    from biasedmin.coverage import sweeps
+
+    calls = []
+    real = sweeps.RegionTour.polish
+    monkeypatch.setattr(sweeps.RegionTour, "polish", lambda self, out, sp: calls.append(1) or real(self, out, sp))
+    grid = bm.GridMap(bm.datasets.floor_plan(40, 56, seed=1).free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    cfg = dict(sink_search=400, region_cells=150, region_max=10_000)
+    monkeypatch.setattr(sweeps, "US_BUDGET", 1e12)  # room for both guides and both polishes
+    bm.cover(grid, start, **cfg)
+    assert len(calls) == 2  # one per guide
+    calls.clear()
+    monkeypatch.setattr(sweeps, "polish_work", lambda n: float("inf"))
+    assert "region tour" in bm.cover(grid, start, **cfg).metrics["candidates"] and not calls
+    calls.clear()
+    bm.cover(grid, start, **cfg, local_ranks=0)
+    assert not calls

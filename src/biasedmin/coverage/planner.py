@@ -351,12 +351,23 @@ class CoveragePlanner:
         guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
         # the same planning budget as the rank tours', less what the portfolio's plans already counted
         best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach - inc.work
+        outs = []
         for guide in guides:
             if work > left:
                 self._budget_skips += 1
                 continue
             left -= work
-            out = search.plan(guide, ranks)
+            outs.append(search.plan(guide, ranks))
+        # then each tour polished across its regions where the budget still has room (after the guides, so
+        # that it never takes a guide's place); the better of the two is the candidate
+        sp = None
+        for out in list(outs):
+            if cfg.local_ranks == 0 or sweeps.polish_work(ws.n_reach) > left:
+                break
+            left -= sweeps.polish_work(ws.n_reach)
+            sp = search.local_matrix(ranks, int(cfg.local_ranks)) if sp is None else sp
+            outs.append(search.polish(out, sp))
+        for out in outs:
             if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
                 best = out
         return best

@@ -39,12 +39,15 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "fewest_lanes", "balanced_lanes",
+__all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "polish_work", "fewest_lanes", "balanced_lanes",
            "time_floor", "turn_cost", "transit_turns"]
 
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
 _US_MATRIX, _US_KICK_RANK = 0.19, 0.27
+# a polish (the local matrix, its local search, the walk): 15 + 3 + 9 ms on the 12k floor plan at load 1.4, counted
+# about 2x the clock as the estimates above
+_US_POLISH_CELL = 5.0
 KICKS = 1000  # local-search kicks per region's order (at most 100 per rank, as the rank tours')
 # region tours run while their counted work in all stays within 1 s + 100 us per reachable cell, the issue's
 # planning budget: the estimate is about 2x the clock (0.8 s counted, 0.36 s run per guide on the 12k floor plan
@@ -176,6 +179,18 @@ def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> floa
     return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
 
 
+def polish_work(n_reach: int) -> float:
+    """The counted work [us] of one :meth:`RegionTour.polish` on a map of ``n_reach`` reachable cells.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import polish_work
+    >>> polish_work(10_000)
+    50000.0
+    """
+    return _US_POLISH_CELL * n_reach
+
+
 @dataclass
 class RegionTour:
     """The region tour of a map: ``reach2`` (bool, rows x cols, 4-connected reachable cells), start
@@ -232,6 +247,32 @@ class RegionTour:
                "turn_cost": RT.turns_of(self.turn_cost)}
         out["path"], out["targets"], _ = RT.walk(self.reach2, int(self.s_flat), out, out["turn_cost"])
         return out
+
+    def local_matrix(self, ranks: tuple, k: int) -> tuple:
+        """The local cost matrix of the ranks ``ranks`` (:meth:`labels`) over the whole map: each oriented
+        rank's ``k`` nearest successors (the local rank tours' ``plan["sp"]``)."""
+        ptr, cells, axes, _ = ranks
+        en, ex = RT._rank_ends(ptr, cells, axes)
+        turn = RT.turns_of(self.turn_cost)
+        flat = np.ascontiguousarray(self.reach2.reshape(-1))
+        cols = self.reach2.shape[1]
+        succ, scost, rad = RT._near_entries(flat, cols, en, ex, int(self.s_flat), turn, int(k))
+        exits = np.concatenate([ex // 4, [int(self.s_flat)]]).astype(np.int64)
+        return succ, scost, rad, exits, en // 4, int(cols), turn[0], RT._EST[0], RT._EST[1]
+
+    def polish(self, out: dict, sp: tuple) -> dict:
+        """The tour ``out`` (:meth:`plan`) with its order straightened across the regions: the local search
+        (2-opt and moves of rank segments, no kicks) on the whole map's local matrix ``sp``
+        (:meth:`local_matrix`), started from the region order, which it leaves only where its estimate falls
+        (each region's order ends with no regard to the next region; the search joins them). A new dict
+        (``"polished": True``), walked again."""
+        plan = {"ptr": out["ptr"], "cells": out["cells"], "axes": out["axes"], "ranks": out["ranks"],
+                "C": np.zeros((1, 0), dtype=np.int64), "sp": sp, "tour": out["tour"].copy(),
+                "ori": out["ori"].copy()}
+        RT.reorder(plan, 0)
+        res = {**out, "tour": plan["tour"], "ori": plan["ori"], "polished": True}
+        res["path"], res["targets"], _ = RT.walk(self.reach2, int(self.s_flat), res, res["turn_cost"])
+        return res
 
     def _order(self, ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray, rk: np.ndarray, cur: int,
                seed: int) -> tuple[np.ndarray, np.ndarray]:
