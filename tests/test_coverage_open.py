@@ -342,9 +342,9 @@ def test_polish_skipped_without_budget(monkeypatch):
     cfg = dict(sink_search=400, region_cells=150, region_max=10_000)
     monkeypatch.setattr(sweeps, "US_BUDGET", 1e12)  # room for both guides and both polishes
     bm.cover(grid, start, **cfg)
-    assert len(calls) == 2  # one per guide
+    assert len(calls) == 4  # one per guide and local matrix (16 and 64 successors)
     calls.clear()
-    monkeypatch.setattr(sweeps, "polish_work", lambda n: float("inf"))
+    monkeypatch.setattr(sweeps, "polish_work", lambda n, k: float("inf"))
     assert "region tour" in bm.cover(grid, start, **cfg).metrics["candidates"] and not calls
     calls.clear()
     bm.cover(grid, start, **cfg, local_ranks=0)

@@ -359,14 +359,17 @@ class CoveragePlanner:
             left -= work
             outs.append(search.plan(guide, ranks))
         # then each tour polished across its regions where the budget still has room (after the guides, so
-        # that it never takes a guide's place); the better of the two is the candidate
-        sp = None
-        for out in list(outs):
-            if cfg.local_ranks == 0 or sweeps.polish_work(ws.n_reach) > left:
-                break
-            left -= sweeps.polish_work(ws.n_reach)
-            sp = search.local_matrix(ranks, int(cfg.local_ranks)) if sp is None else sp
-            outs.append(search.polish(out, sp))
+        # that it never takes a guide's place), on local matrices of local_ranks and 4 x local_ranks successors;
+        # the best of them all is the candidate
+        tours = list(outs)
+        for k in sweeps.polish_ranks(int(cfg.local_ranks)):
+            sp = None
+            for out in tours:
+                if sweeps.polish_work(ws.n_reach, k) > left:
+                    break
+                left -= sweeps.polish_work(ws.n_reach, k)
+                sp = search.local_matrix(ranks, k) if sp is None else sp
+                outs.append(search.polish(out, sp))
         for out in outs:
             if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
                 best = out

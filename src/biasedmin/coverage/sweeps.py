@@ -42,8 +42,8 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "polish_work", "fewest_lanes", "balanced_lanes",
-           "time_floor", "turn_cost", "transit_turns"]
+__all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "polish_work", "polish_ranks",
+           "fewest_lanes", "balanced_lanes", "time_floor", "turn_cost", "transit_turns"]
 
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
@@ -182,16 +182,32 @@ def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> floa
     return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
 
 
-def polish_work(n_reach: int) -> float:
-    """The counted work [us] of one :meth:`RegionTour.polish` on a map of ``n_reach`` reachable cells.
+def polish_work(n_reach: int, k: int = 16) -> float:
+    """The counted work [us] of one :meth:`RegionTour.polish` on a map of ``n_reach`` reachable cells with a
+    local matrix of ``k`` successors per rank (its searches grow with ``k``: 27 ms for 16, 80 ms for 64 on the
+    12k floor plan).
 
     Examples
     --------
     >>> from biasedmin.coverage.sweeps import polish_work
-    >>> polish_work(10_000)
-    50000.0
+    >>> polish_work(10_000), polish_work(10_000, 64)
+    (50000.0, 200000.0)
     """
-    return _US_POLISH_CELL * n_reach
+    return _US_POLISH_CELL * n_reach * max(k, 1) / 16
+
+
+def polish_ranks(local_ranks: int) -> tuple[int, ...]:
+    """The local matrices' successors per rank a region tour is polished with: ``local_ranks`` and four times
+    that (on 12 open plans of 7k-13k cells 64 beat 16 on 6 and lost on 4; the best of both beat either), none
+    for 0.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import polish_ranks
+    >>> polish_ranks(16), polish_ranks(0)
+    ((16, 64), ())
+    """
+    return (local_ranks, 4 * local_ranks) if local_ranks > 0 else ()
 
 
 @dataclass
