@@ -10,10 +10,11 @@ halls, arena2, Berlin, floor plans) it was at most 0.6 % better and up to 2.5 % 
 tour: more regions, more transits between them, each region's order ending with no regard to the next.
 Hence ``CoverageConfig.region_max``. With regions of twice ``region_cells`` above 15,000 cells
 (:func:`region_size`) they win there too: on 20 open floor plans of 15k-36k cells (``region_max=40_000``) kept
-on 15, T 1.1 % lower on average, at most 2.5 %, within 0.75 of the planning budget (session 13). Each region
-tour is then polished (:meth:`RegionTour.polish`): the local rank tours' local search over the whole map, from
-the region order, joins each region's end to the next region's start; on 13 of the 30 held-out open plans of
-7k-13k cells that lowered T (by up to 1.3 %) and overlap (by 0.1-1.5 points), on none raised it.
+on 15, T 1.2 % lower on average, at most 2.5 %, within 0.68 of the planning budget (session 13). Each region
+tour is then polished (:meth:`RegionTour.polish`): the local rank tours' local search over the whole map (16 and
+64 successors per rank), from the region order, joins each region's end to the next region's start; on 16 of
+the 30 held-out open plans of 7k-13k cells that lowered T (by up to 1.3 %), on none raised it, and the overlap
+fell with it on 15 of the 16 (by 0.2-1.5 points).
 
 Also here: the lower bounds that judge a map's targets, :func:`fewest_lanes` (a quarter turn per lane but one)
 and :func:`balanced_lanes` (``2 mu - 2`` quarter turns), combined with the forced revisits of
