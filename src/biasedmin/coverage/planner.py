@@ -333,7 +333,8 @@ class CoveragePlanner:
                      tour_path: np.ndarray | None) -> dict | None:
         """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
         cut along the incremental plan, then along the rank tour ``tour_path`` where its counted work still
-        fits; None where it is off, over its work allowance, or cannot win (bound)."""
+        fits, each then polished across its regions (:meth:`.sweeps.RegionTour.polish`) where the budget has room
+        left; None where it is off, over its work allowance, or cannot win (bound)."""
         cfg = self.config
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
