@@ -22,6 +22,8 @@ a target like "T <= 0.80 x greedy" can be judged reachable or not. The big maps 
     PYTHONPATH=src python benchmarks/bench_coverage.py [--quick] [--markdown]
     PYTHONPATH=src python benchmarks/bench_coverage.py --big 200000   # the 25k-212k maps and the scaling fit
     PYTHONPATH=src python benchmarks/bench_coverage.py --pricing [--big 200000]   # turn_pricing angle vs flat
+    PYTHONPATH=src python benchmarks/bench_coverage.py --regions-big   # region tours on 15k-36k open plans
+    PYTHONPATH=src python benchmarks/bench_coverage.py --revisits   # where the open maps' revisits are
 """
 
 from __future__ import annotations
@@ -90,6 +92,44 @@ def time_lower_bound(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: flo
     tau = fewest_lanes(f)  # the planner's own skip uses the same bound (sweeps.time_floor)
     t_lb = time_floor(PlanTime(f.shape[1], grid.resolution, speed, turn_rate), int(f.sum()), tau)
     return t_lb, tau
+
+
+def open_bounds(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52,
+                time_limit: float = 10.0) -> dict:
+    """The bounds that judge the open-plan target (T <= 0.90 x greedy and overlap <= 5 %) on a map, for ANY
+    complete 4-connected walk from ``start``: ``forced`` revisit moves (coverage.forced: the pockets behind a
+    single cell that must be left again; overlap >= forced / |R|), ``mu`` (sweeps.balanced_lanes: at least
+    2 mu - 2 quarter turns, HiGHS's proven bound within ``time_limit`` s), and ``t_lb``, the time floor with
+    both (sweeps.time_floor), beside :func:`time_lower_bound`'s ``t_lb0``."""
+    from biasedmin.coverage.forced import forced_revisits
+    from biasedmin.coverage.metrics import PlanTime
+    from biasedmin.coverage.sweeps import balanced_lanes, time_floor
+
+    f = reachable(grid.free, start)
+    n = int(f.sum())
+    t_lb0, tau = time_lower_bound(grid, start, speed, turn_rate)
+    forced, mu = forced_revisits(f, start), balanced_lanes(f, time_limit)
+    obj = PlanTime(f.shape[1], grid.resolution, speed, turn_rate)
+    return {"n": n, "tau": tau, "mu": mu, "forced": forced, "overlap_lb": forced / n, "t_lb0": t_lb0,
+            "t_lb": time_floor(obj, n, tau, forced, mu)}
+
+
+def open_table(rows: list, bounds: dict) -> str:
+    """The open-plan target per map (T <= 0.90 x greedy's T and overlap <= 5 %): the kept plan's figures beside
+    the bounds of :func:`open_bounds`; "impossible" where a bound alone rules a half of the target out."""
+    lines = ["| map | \\|R\\| | T / greedy | overlap | forced revisits (overlap >=) | tau / mu | T bound / greedy "
+             "(was) | T <= 0.90 | overlap <= 5 % |", "|---|---|---|---|---|---|---|---|---|"]
+    by = {(name, meth): m for name, _, meth, m in rows}
+    for name, kind, meth, m in rows:
+        if meth != "smooth" or kind != "open":
+            continue
+        b, tg = bounds[name], by[(name, "greedy")]["time_s"]
+        t_ok = "met" if m["time_s"] <= 0.9 * tg else ("impossible" if b["t_lb"] > 0.9 * tg else "missed")
+        o_ok = "met" if m["overlap"] <= 0.05 else ("impossible" if b["overlap_lb"] > 0.05 else "missed")
+        lines.append(f"| {name} | {b['n']} | {m['time_s'] / tg:.3f} | {100 * m['overlap']:.2f} % | {b['forced']} "
+                     f"({100 * b['overlap_lb']:.2f} %) | {b['tau']} / {b['mu']} | {b['t_lb'] / tg:.3f} "
+                     f"({b['t_lb0'] / tg:.3f}) | {t_ok} | {o_ok} |")
+    return "\n".join(lines)
 
 
 def maps(quick: bool = False) -> list[tuple[str, str, bm.GridMap, tuple[int, int], int | None]]:
@@ -378,7 +418,7 @@ def table(quick: bool = False, markdown: bool = False) -> str:
         lines.append("| map | \\|R\\| | lower bound | min turns | method | moves | overlap | turns | turns/cell "
                      "| rotation [rad] | time est. [s] | compute [s] |")
         lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    summary, rows, used = [], [], []
+    summary, rows, used, obounds = [], [], [], {}
     for name, kind, grid, start, lb in maps(quick):
         tb = turn_bound(name, grid, start)
         res = {m: run_one(grid, start, m) for m in METHODS}
@@ -396,6 +436,10 @@ def table(quick: bool = False, markdown: bool = False) -> str:
         base = min(m["time_s"] for k, m in res.items() if k != "smooth" and m["coverage_ratio"] >= 1)
         t_lb = time_lower_bound(grid, start)[0]
         assert all(m["time_s"] >= t_lb - 1e-6 for m in res.values()), "a plan below the lower bound"
+        if kind == "open":
+            obounds[name] = b = open_bounds(grid, start)
+            assert all(m["time_s"] >= b["t_lb"] * (1 - 1e-12) for m in res.values() if m["coverage_ratio"] >= 1)
+            assert all(m["moves"] - (b["n"] - 1) >= b["forced"] for m in res.values() if m["coverage_ratio"] >= 1)
         summary.append((name, kind, s["overlap"], g["overlap"], s["turns"], g["turns"], s["turns_per_cell"], tb,
                         s["time_s"] / g["time_s"], s["time_s"] / base, s["planner"], t_lb / g["time_s"],
                         s["compute_time_s"], 1 + s["n_reachable"] / 10_000))
@@ -410,7 +454,7 @@ def table(quick: bool = False, markdown: bool = False) -> str:
                      f"baseline's T {tbest:.3f} (plan {kept}); planning {dt:.2f} s (budget {budget:.2f} s); "
                      f"overlap {100 * so:.2f} % / {100 * go:.2f} %, turns {st} / {gt} "
                      f"({100 * (1 - st / gt):.1f} % fewer), {tpc:.3f} turns/cell{extra}")
-    return "\n".join(lines) + "\n\n" + region_table(rows, used)
+    return "\n".join(lines) + "\n\n" + open_table(rows, obounds) + "\n\n" + region_table(rows, used)
 
 
 def heldout_maps() -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
@@ -666,11 +710,15 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
     lines = ["| map | kind | \\|R\\| | method | plan kept | T [s] | T / greedy | moves | turns | overlap | "
              "planning [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = []
-    bounds = {}
+    bounds, obounds = {}, {}
     for name, kind, grid, start in big_maps(largest):
         res = {m: run_one(grid, start, m) for m in methods}
         bounds[name] = time_lower_bound(grid, start)
         assert all(m["time_s"] >= bounds[name][0] - 1e-6 for m in res.values()), "a plan below the lower bound"
+        if kind == "open":
+            obounds[name] = b = open_bounds(grid, start)
+            assert all(m["time_s"] >= b["t_lb"] * (1 - 1e-12) for m in res.values() if m["coverage_ratio"] >= 1)
+            assert all(m["moves"] - (b["n"] - 1) >= b["forced"] for m in res.values() if m["coverage_ratio"] >= 1)
         tg = res["greedy"]["time_s"]
         for meth, m in res.items():
             label = meth if m["coverage_ratio"] >= 1 else f"{meth} (covers {100 * m['coverage_ratio']:.1f} %)"
@@ -679,7 +727,7 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
                          f"{100 * m['overlap']:.2f} % | {m['compute_time_s']:.2f} |")
             rows.append((name, kind, meth, m))
         print(lines[-len(res)], flush=True)
-    return "\n".join(lines) + "\n\n" + bound_table(rows, bounds), rows
+    return "\n".join(lines) + "\n\n" + bound_table(rows, bounds) + "\n\n" + open_table(rows, obounds), rows
 
 
 def region_table(rows: list, maps: list) -> str:
@@ -752,6 +800,81 @@ def region_seeds(seeds: range = range(10), shapes: tuple = ((100, 140), (80, 110
     return "\n".join(lines)
 
 
+def region_big(seeds: range = range(20, 25), shapes: tuple = ((120, 160), (140, 180), (160, 210), (175, 235)),
+               region_max: int = 40_000) -> str:
+    """Region tours on open floor plans of 15k-36k cells (above today's ``region_max``, where
+    ``sweeps.region_size`` gives them regions of twice ``region_cells``): the default plan against the plan with
+    ``region_max`` raised, both complete and legal, the raised one never slower (its candidates include the
+    default's), planning against the budget 1 s + 1 s per 10k cells."""
+    lines = [f"| map | \\|R\\| | default: T / greedy (plan kept) | region_max={region_max}: T / greedy (plan kept) | "
+             "overlap default -> raised | planning default / raised [s] (budget) |", "|---|---|---|---|---|---|"]
+    ratios, n5 = [], [0, 0]
+    for seed in seeds:
+        for shape in shapes:
+            g = _at(bm.datasets.floor_plan(*shape, seed=seed))
+            st = first_free(g)
+            tg = bm.coverage_metrics(g, greedy_bfs(g, st))["time_s"]
+            t0 = time.perf_counter()
+            off = bm.cover(g, st)
+            t1 = time.perf_counter()
+            on = bm.cover(g, st, region_max=region_max)
+            t2 = time.perf_counter()
+            check(g, st, on.path)
+            check(g, st, off.path)
+            m, mo = on.metrics, off.metrics
+            assert m["time_s"] <= mo["time_s"] * (1 + 1e-12), "region tours made the kept plan slower"
+            ratios.append(m["time_s"] / mo["time_s"])
+            n5[0] += mo["overlap"] <= 0.05
+            n5[1] += m["overlap"] <= 0.05
+            lines.append(f"| floor plan {shape[0]}x{shape[1]} seed {seed} | {m['n_reachable']} | "
+                         f"{mo['time_s'] / tg:.3f} ({mo['planner']}) | {m['time_s'] / tg:.3f} ({m['planner']}) | "
+                         f"{100 * mo['overlap']:.2f} -> {100 * m['overlap']:.2f} % | {t1 - t0:.2f} / {t2 - t1:.2f} "
+                         f"({1 + m['n_reachable'] / 10_000:.2f}) |")
+            print(lines[-1], flush=True)
+    lines.append("")
+    lines.append(f"{len(ratios)} maps: T raised / default: mean {np.mean(ratios):.4f}, least {min(ratios):.4f}, "
+                 f"lower on {sum(r < 1 - 1e-12 for r in ratios)}; overlap <= 5 % on {n5[0]} -> {n5[1]}; load average "
+                 f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    return "\n".join(lines)
+
+
+def revisit_runs(path: list, cols: int) -> np.ndarray:
+    """Lengths of the maximal runs of consecutive moves into cells the path visited before."""
+    f = np.asarray(path, dtype=np.int64).reshape(-1, 2) @ np.array([cols, 1])
+    seen = np.zeros(int(f.max()) + 1, dtype=bool)
+    seen[f[0]] = True
+    runs, cur = [], 0
+    for u in f[1:]:
+        if seen[u]:
+            cur += 1
+        elif cur:
+            runs.append(cur)
+            cur = 0
+        seen[u] = True
+    return np.asarray(runs + ([cur] if cur else []), dtype=np.int64)
+
+
+def revisit_table() -> str:
+    """Where the default plan's revisits are on the open maps of ``maps(quick=True)`` and the open maps of up to
+    25k cells of :func:`big_maps`: revisit moves, their maximal runs by length, the moves in runs of more than
+    10 (transits along swept lanes) and the plan kept."""
+    lines = ["| map (plan kept) | revisit moves | runs | runs of 1 / 2 / 3-5 / 6-10 / > 10 moves | moves in runs "
+             "> 10 |", "|---|---|---|---|---|"]
+    todo = [(n, g, s) for n, k, g, s, _ in maps(True) if k == "open"]
+    todo += [(n, g, s) for n, k, g, s in big_maps(25_000) if k == "open" and g.n_free < 25_000]
+    for name, grid, start in todo:
+        plan = bm.cover(grid, start)
+        L = revisit_runs(plan.path, grid.shape[1])
+        n_rev = int(L.sum())
+        assert n_rev == plan.metrics["moves"] - (plan.metrics["n_reachable"] - 1)  # tool 1: every revisit counted
+        bins = [(L == 1).sum(), (L == 2).sum(), ((L >= 3) & (L <= 5)).sum(), ((L >= 6) & (L <= 10)).sum(),
+                (L > 10).sum()]
+        long = int(L[L > 10].sum())
+        lines.append(f"| {name} ({plan.metrics['planner']}) | {n_rev} | {L.size} | "
+                     f"{' / '.join(str(int(b)) for b in bins)} | {long} ({100 * long / max(n_rev, 1):.0f} %) |")
+    return "\n".join(lines)
+
+
 def scaling_fit(sizes=(25_000, 50_000, 100_000, 200_000)) -> str:
     """Planning time of bm.cover on offices of small rooms of 4 sizes; log-log slope and the budget
     1 s + 1 s per 10k reachable cells."""
@@ -810,6 +933,10 @@ def main() -> None:
                     help="only the big maps (up to N reachable cells) and the scaling fit")
     ap.add_argument("--regions", action="store_true",
                     help="only the region tours on 30 open floor plans of 5k-15k cells, with and without")
+    ap.add_argument("--revisits", action="store_true",
+                    help="only where the default plan's revisits are on the open maps (runs by length)")
+    ap.add_argument("--regions-big", action="store_true",
+                    help="only the region tours on 20 open floor plans of 15k-36k cells, region_max raised to 40,000")
     ap.add_argument("--pricing", action="store_true",
                     help="only the transits' turn pricing, angle against flat (quick maps; with --big N also those)")
     args = ap.parse_args()
@@ -817,6 +944,15 @@ def main() -> None:
     if args.pricing:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
         print(pricing_table(args.big))
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
+    if args.revisits:
+        print(revisit_table())
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
+    if args.regions_big:
+        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+        print(region_big())
         print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
         return
     if args.regions:

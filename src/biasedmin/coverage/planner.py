@@ -333,29 +333,45 @@ class CoveragePlanner:
                      tour_path: np.ndarray | None) -> dict | None:
         """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
         cut along the incremental plan, then along the rank tour ``tour_path`` where its counted work still
-        fits; None where it is off, over its work allowance, or cannot win (bound)."""
+        fits, each then polished across its regions (:meth:`.sweeps.RegionTour.polish`) where the budget has room
+        left; None where it is off, over its work allowance, or cannot win (bound)."""
         cfg = self.config
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
             return None
-        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.transit_turns(cfg, self.grid.resolution),
-                                   int(cfg.region_cells), sweeps.KICKS)
+        size = sweeps.region_size(ws.n_reach, int(cfg.region_cells))
+        search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.transit_turns(cfg, self.grid.resolution), size,
+                                   sweeps.KICKS)
         bar = min(c[0] for c in cands.values())
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
             self._skipped += 1
             return None
         ranks = search.labels()
-        work = sweeps.region_work(ws.reach2, ranks[2].size, cfg.region_cells, sweeps.KICKS)
+        work = sweeps.region_work(ws.reach2, ranks[2].size, size, sweeps.KICKS)
         # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
         guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
         # the same planning budget as the rank tours', less what the portfolio's plans already counted
         best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach - inc.work
+        outs = []
         for guide in guides:
             if work > left:
                 self._budget_skips += 1
                 continue
             left -= work
-            out = search.plan(guide, ranks)
+            outs.append(search.plan(guide, ranks))
+        # then each tour polished across its regions where the budget still has room (after the guides, so
+        # that it never takes a guide's place), on local matrices of local_ranks and 4 x local_ranks successors;
+        # the best of them all is the candidate
+        tours = list(outs)
+        for k in sweeps.polish_ranks(int(cfg.local_ranks)):
+            sp = None
+            for out in tours:
+                if sweeps.polish_work(ws.n_reach, k) > left:
+                    break
+                left -= sweeps.polish_work(ws.n_reach, k)
+                sp = search.local_matrix(ranks, k) if sp is None else sp
+                outs.append(search.polish(out, sp))
+        for out in outs:
             if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
                 best = out
         return best

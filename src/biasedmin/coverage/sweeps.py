@@ -8,7 +8,17 @@ plans (T 1.2 % lower on average, at most 2.4 %) and on the TurtleBot3 map (3.4 %
 goes from 0.905 to 0.890 x greedy, overlap 6.28 -> 4.85 %. On 16k-107k cells (offices, furnished plans,
 halls, arena2, Berlin, floor plans) it was at most 0.6 % better and up to 2.5 % worse than the local rank
 tour: more regions, more transits between them, each region's order ending with no regard to the next.
-Hence ``CoverageConfig.region_max``.
+Hence ``CoverageConfig.region_max``. With regions of twice ``region_cells`` above 15,000 cells
+(:func:`region_size`) they win there too: on 20 open floor plans of 15k-36k cells (``region_max=40_000``) kept
+on 15, T 1.2 % lower on average, at most 2.5 %, within 0.68 of the planning budget (session 13). Each region
+tour is then polished (:meth:`RegionTour.polish`): the local rank tours' local search over the whole map (16 and
+64 successors per rank), from the region order, joins each region's end to the next region's start; on 16 of
+the 30 held-out open plans of 7k-13k cells that lowered T (by up to 1.3 %), on none raised it, and the overlap
+fell with it on 15 of the 16 (by 0.2-1.5 points).
+
+Also here: the lower bounds that judge a map's targets, :func:`fewest_lanes` (a quarter turn per lane but one)
+and :func:`balanced_lanes` (``2 mu - 2`` quarter turns), combined with the forced revisits of
+:mod:`.forced` by :func:`time_floor`.
 
 Why not a boustrophedon cellular decomposition (Choset's BCD with a tour over its cells, measured first, at
 0.3 m cells, T / greedy's T): its monotone cells are many (50-70 on the 4k-cell small-room plan and the 2.6k
@@ -33,11 +43,15 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["guide_regions", "RegionTour", "region_work", "fewest_lanes", "time_floor", "turn_cost", "transit_turns"]
+__all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "polish_work", "polish_ranks",
+           "fewest_lanes", "balanced_lanes", "time_floor", "turn_cost", "transit_turns"]
 
 # counted work [us] of one region on this 2-core machine (as rank_tour's _US_*): a field of the region's
 # matrix per oriented rank over its mask, a kick per rank
 _US_MATRIX, _US_KICK_RANK = 0.19, 0.27
+# a polish (the local matrix, its local search, the walk): 15 + 3 + 9 ms on the 12k floor plan at load 1.4, counted
+# about 2x the clock as the estimates above
+_US_POLISH_CELL = 5.0
 KICKS = 1000  # local-search kicks per region's order (at most 100 per rank, as the rank tours')
 # region tours run while their counted work in all stays within 1 s + 100 us per reachable cell, the issue's
 # planning budget: the estimate is about 2x the clock (0.8 s counted, 0.36 s run per guide on the 12k floor plan
@@ -129,6 +143,26 @@ def _sub_map(reach2: np.ndarray, cs: np.ndarray, cur: int) -> tuple[np.ndarray, 
     return np.ascontiguousarray(near), r0, c0
 
 
+# maps above this many reachable cells get regions of twice ``region_cells``: on 20 open floor plans of 15k-36k
+# cells (benchmarks/README.md, session 13) 6000-cell regions lowered the kept T on 15 (0.1-2.5 %, mean 1.1 % over
+# all 20), 3000-cell ones less (mean 0.8 % against 1.3 % on the 15k-22k plans), 9000-cell ones ran past the budget
+_BIG_REGIONS = 15_000
+
+
+def region_size(n_reach: int, region_cells: int) -> int:
+    """Cells per region of the region tour on a map of ``n_reach`` reachable cells: ``region_cells``, twice
+    that above 15,000 cells (fewer, bigger regions: fewer transits between them, each region's order ending
+    at fewer borders; the dense matrix's cost per region grows with its size, the number of regions falls).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import region_size
+    >>> region_size(12_000, 3000), region_size(24_000, 3000)
+    (3000, 6000)
+    """
+    return int(region_cells) * (2 if n_reach > _BIG_REGIONS else 1)
+
+
 def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> float:
     """The counted work [us] of a region tour (before it is run, no clock read): per region a dense matrix
     (2 fields per rank over about 1.5 ``size`` cells: the region and its margin) and ``kicks`` kicks of its
@@ -147,6 +181,34 @@ def region_work(reach2: np.ndarray, n_ranks: int, size: int, kicks: int) -> floa
     # masks measured 1.1-9 x their region's cells (a start far off takes the whole box); the estimate takes 1.5 x
     area = min(n, 1.5 * size)
     return regions * (_US_MATRIX * 2 * per * area + min(kicks, RT.KICKS_PER_RANK * per) * per * _US_KICK_RANK)
+
+
+def polish_work(n_reach: int, k: int = 16) -> float:
+    """The counted work [us] of one :meth:`RegionTour.polish` on a map of ``n_reach`` reachable cells with a
+    local matrix of ``k`` successors per rank (its searches grow with ``k``: 27 ms for 16, 80 ms for 64 on the
+    12k floor plan).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import polish_work
+    >>> polish_work(10_000), polish_work(10_000, 64)
+    (50000.0, 200000.0)
+    """
+    return _US_POLISH_CELL * n_reach * max(k, 1) / 16
+
+
+def polish_ranks(local_ranks: int) -> tuple[int, ...]:
+    """The local matrices' successors per rank a region tour is polished with: ``local_ranks`` and four times
+    that (on 12 open plans of 7k-13k cells 64 beat 16 on 6 and lost on 4; the best of both beat either), none
+    for 0.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import polish_ranks
+    >>> polish_ranks(16), polish_ranks(0)
+    ((16, 64), ())
+    """
+    return (local_ranks, 4 * local_ranks) if local_ranks > 0 else ()
 
 
 @dataclass
@@ -206,6 +268,32 @@ class RegionTour:
         out["path"], out["targets"], _ = RT.walk(self.reach2, int(self.s_flat), out, out["turn_cost"])
         return out
 
+    def local_matrix(self, ranks: tuple, k: int) -> tuple:
+        """The local cost matrix of the ranks ``ranks`` (:meth:`labels`) over the whole map: each oriented
+        rank's ``k`` nearest successors (the local rank tours' ``plan["sp"]``)."""
+        ptr, cells, axes, _ = ranks
+        en, ex = RT._rank_ends(ptr, cells, axes)
+        turn = RT.turns_of(self.turn_cost)
+        flat = np.ascontiguousarray(self.reach2.reshape(-1))
+        cols = self.reach2.shape[1]
+        succ, scost, rad = RT._near_entries(flat, cols, en, ex, int(self.s_flat), turn, int(k))
+        exits = np.concatenate([ex // 4, [int(self.s_flat)]]).astype(np.int64)
+        return succ, scost, rad, exits, en // 4, int(cols), turn[0], RT._EST[0], RT._EST[1]
+
+    def polish(self, out: dict, sp: tuple) -> dict:
+        """The tour ``out`` (:meth:`plan`) with its order straightened across the regions: the local search
+        (2-opt and moves of rank segments, no kicks) on the whole map's local matrix ``sp``
+        (:meth:`local_matrix`), started from the region order, which it leaves only where its estimate falls
+        (each region's order ends with no regard to the next region; the search joins them). A new dict
+        (``"polished": True``), walked again."""
+        plan = {"ptr": out["ptr"], "cells": out["cells"], "axes": out["axes"], "ranks": out["ranks"],
+                "C": np.zeros((1, 0), dtype=np.int64), "sp": sp, "tour": out["tour"].copy(),
+                "ori": out["ori"].copy()}
+        RT.reorder(plan, 0)
+        res = {**out, "tour": plan["tour"], "ori": plan["ori"], "polished": True}
+        res["path"], res["targets"], _ = RT.walk(self.reach2, int(self.s_flat), res, res["turn_cost"])
+        return res
+
     def _order(self, ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray, rk: np.ndarray, cur: int,
                seed: int) -> tuple[np.ndarray, np.ndarray]:
         """The order (positions in ``rk``) and orientations of the ranks ``rk`` of one region from ``cur``:
@@ -230,6 +318,16 @@ class RegionTour:
         return plan["tour"], plan["ori"]
 
 
+def _run_ids(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Every cell's row run and column run (maximal straight runs of ``f``), in the order of ``f``'s cells,
+    and the numbers of row runs and column runs."""
+    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
+    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
+    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
+    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
+    return h_id[f], v_id[f], int(h_start.sum()), int(v_start.sum())
+
+
 def fewest_lanes(reach2: np.ndarray) -> int:
     """tau, the fewest maximal straight runs (rows and columns of ``reach2``) that cover every cell, overlaps
     allowed: a minimum vertex cover of the bipartite graph with an edge (row run, column run) per cell, by
@@ -251,26 +349,78 @@ def fewest_lanes(reach2: np.ndarray) -> int:
     n = int(f.sum())
     if n == 0:
         return 0
-    h_start = f & ~np.hstack([np.zeros((f.shape[0], 1), bool), f[:, :-1]])
-    v_start = f & ~np.vstack([np.zeros((1, f.shape[1]), bool), f[:-1]])
-    h_id = np.cumsum(h_start.ravel()).reshape(f.shape) - 1
-    v_id = (np.cumsum(v_start.T.ravel()).reshape(f.T.shape) - 1).T
-    graph = csr_matrix((np.ones(n, np.int8), (h_id[f], v_id[f])), shape=(int(h_start.sum()), int(v_start.sum())))
+    h, v, n_h, n_v = _run_ids(f)
+    graph = csr_matrix((np.ones(n, np.int8), (h, v)), shape=(n_h, n_v))
     return int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
 
 
-def time_floor(objective: PlanTime, n_cells: int, n_ranks: int) -> float:
+def balanced_lanes(reach2: np.ndarray, time_limit: float = 30.0) -> int:
+    """A lower bound on mu, the least ``max(|A|, |B|)`` over covers of every cell of ``reach2`` by a set A of
+    column runs and a set B of row runs (maximal straight runs, overlaps allowed).
+
+    Why it bounds turns: a walk is a chain of straight segments; of two consecutive ones, perpendicular ones
+    meet in a quarter turn and collinear ones (a reversal) in a half turn. With v vertical and h horizontal
+    segments at least ``|v - h| - 1`` neighbours share an axis, so the walk turns at least
+    ``(v + h - 1) + (|v - h| - 1) = 2 max(v, h) - 2`` quarter turns; its vertical segments' column runs and its
+    horizontal segments' row runs cover the cells, so ``max(v, h) >= mu`` (:func:`time_floor`). On an open
+    rectangle every cover takes all rows or all columns: mu is the shorter side and the boustrophedon's
+    ``2 mu - 2`` quarter turns are the least; ``fewest_lanes`` gives only ``mu - 1`` there.
+
+    Solved as an integer program by HiGHS (scipy's ``milp``; a vertex cover of the run graph with both sides
+    capped): the value returned is its proven dual bound, rounded up, so it stays a bound if ``time_limit``
+    [s] stops the search early (then it may be below mu).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.sweeps import balanced_lanes
+    >>> balanced_lanes(np.ones((4, 6), bool))
+    4
+    >>> plus = np.zeros((3, 3), bool); plus[1] = True; plus[:, 1] = True
+    >>> balanced_lanes(plus)  # the middle row and the middle column
+    1
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import csr_matrix
+
+    f = np.asarray(reach2, dtype=bool)
+    n = int(f.sum())
+    if n == 0:
+        return 0
+    h, v, n_h, n_v = _run_ids(f)
+    n_var = n_h + n_v + 1  # x (row runs, column runs), z = max(|A|, |B|)
+    cover = csr_matrix((np.ones(2 * n), (np.repeat(np.arange(n), 2), np.stack([h, n_h + v], 1).ravel())),
+                       shape=(n, n_var))
+    sides = np.zeros((2, n_var))
+    sides[0, :n_h] = sides[1, n_h : n_h + n_v] = 1
+    sides[:, -1] = -1
+    cost = np.zeros(n_var)
+    cost[-1] = 1
+    res = milp(cost, constraints=[LinearConstraint(cover, 1, np.inf), LinearConstraint(sides, -np.inf, 0)],
+               integrality=np.r_[np.ones(n_h + n_v), 0], bounds=Bounds(0, np.r_[np.ones(n_h + n_v), np.inf]),
+               options={"time_limit": float(time_limit)})
+    dual = getattr(res, "mip_dual_bound", None)
+    if dual is None or not np.isfinite(dual):  # no bound proven: half of tau (max(|A|, |B|) >= (|A| + |B|) / 2)
+        return math.ceil(fewest_lanes(f) / 2)
+    return max(math.ceil(float(dual) - 1e-6), math.ceil(fewest_lanes(f) / 2))
+
+
+def time_floor(objective: PlanTime, n_cells: int, n_ranks: int, revisits: int = 0, balanced: int = 0) -> float:
     """A lower bound on T of any complete walk of ``n_cells`` cells whose fewest covering runs are ``n_ranks``
     (:func:`fewest_lanes`): a move per new cell and a quarter turn per straight segment after the first (each
     segment lies in one run, so there are at least ``n_ranks``; ``bench_coverage.time_lower_bound``'s
-    argument).
+    argument). ``revisits``: moves into visited cells every such walk makes
+    (:func:`biasedmin.coverage.forced.forced_revisits`), added to the moves; ``balanced``: mu
+    (:func:`balanced_lanes`), at least ``2 balanced - 2`` quarter turns. The defaults add nothing.
 
     Examples
     --------
     >>> from biasedmin.coverage.metrics import PlanTime
     >>> from biasedmin.coverage.sweeps import time_floor
-    >>> round(time_floor(PlanTime(10, 0.3, 0.3, 0.52), 100, 10), 2)
-    126.19
+    >>> obj = PlanTime(10, 0.3, 0.3, 0.52)
+    >>> round(time_floor(obj, 100, 10), 2), round(time_floor(obj, 100, 10, revisits=2, balanced=10), 2)
+    (126.19, 155.37)
     """
     move = objective.resolution / objective.speed
-    return (n_cells - 1) * move + max(n_ranks - 1, 0) * (math.pi / 2) / objective.turn_rate
+    quarters = max(n_ranks - 1, 2 * balanced - 2, 0)
+    return (n_cells - 1 + revisits) * move + quarters * (math.pi / 2) / objective.turn_rate
