@@ -8,8 +8,9 @@ measures a path with the metrics of the coverage literature.
 
 Modules: ``config`` (:class:`CoverageConfig`), ``planner`` (:class:`CoveragePlanner`, :func:`cover`),
 ``incremental`` (the compiled planner's workspace, rooms and home field), ``portfolio`` (weightings and
-sinks), ``rank_tour`` (rank tours and splices), ``sweeps`` (region tours), ``paper`` (the full-field
-procedure), ``metrics``, and the compiled kernels ``_kernels`` and ``_tour_kernels``.
+sinks), ``rank_tour`` (rank tours and splices), ``sweeps`` (region tours, lane covers and the lower bound on
+T), ``forced`` (revisits every complete walk must make), ``transits`` (turn-priced transits), ``paper`` (the
+full-field procedure), ``metrics``, and the compiled kernels ``_kernels`` and ``_tour_kernels``.
 
 Examples
 --------
