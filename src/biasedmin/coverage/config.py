@@ -176,10 +176,11 @@ class CoverageConfig:
         partition's, as the rank tours') ordered on a dense cost matrix over the region alone (nearest
         neighbour, local search, 1000 kicks), the regions swept in that order. It gives the dense search's
         quality on maps where the rank tours fall back to a local matrix. Measured in benchmarks/README.md: it
-        wins on open plans of 7k-13k cells (kept on 28 of 30 floor plans, T down by up to 2.4 %) and was
-        at best 0.6 % better, mostly worse, on the maps of 16k-107k cells tried (more regions, more transits
-        between them), hence
-        ``region_max``. A guide is skipped when the counted work (a field per oriented rank over its region,
+        wins on open plans of 7k-13k cells (kept on 28 of 30 floor plans, T down by up to 2.4 %). Above
+        15,000 cells the regions are twice ``region_cells`` (:func:`.sweeps.region_size`): with 3000-cell
+        regions the maps of 16k-107k cells were at best 0.6 % better, mostly worse (more regions, more
+        transits between them); with 6000-cell ones T fell on 15 of 20 open plans of 15k-36k (by up to
+        2.5 %, none higher), hence ``region_max`` = 40,000. A guide is skipped when the counted work (a field per oriented rank over its region,
         a kick per rank) would take the region tours past 1 s + 100 us per reachable cell, and all are when
         the lower bound on T of any walk (a move per cell, a quarter turn per lane of the fewest covering
         runs) cannot beat the best plan. Kept only where its T is the least (``metrics["planner"]``
@@ -243,7 +244,7 @@ class CoverageConfig:
     rank_tours: int = 4
     local_ranks: int = 16
     region_cells: int = 3000
-    region_max: int = 15_000
+    region_max: int = 40_000
     compare_paper: bool = True
     move_cost: float = 0.25
     turn_pricing: str = "angle"
