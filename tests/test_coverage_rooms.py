@@ -15,7 +15,8 @@ from biasedmin.coverage.incremental import rooms as _rooms
 from biasedmin.grid import DIRECTIONS
 
 # every room planned, even tiny ones (the incremental planner alone: no rank tours, no paper candidate)
-FORCE = {"room_width": 2, "room_plan": 10**6, "room_fill": 0.0, "rank_tours": 0, "compare_paper": False}
+FORCE = {"room_width": 2, "room_plan": 10**6, "room_fill": 0.0, "rank_tours": 0, "compare_paper": False,
+         "reorder_rounds": 0}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -82,7 +83,7 @@ def test_planned_rooms_are_finished_before_they_are_left(seed):
     """Once a target lies in a planned room, every later target does too until the room is covered."""
     size = 5
     grid = bm.datasets.room_grid(3, 4, room=size, seed=seed)
-    plan = bm.cover(grid, (1, 1), rank_tours=0, compare_paper=False)
+    plan = bm.cover(grid, (1, 1), rank_tours=0, compare_paper=False, reorder_rounds=0)
     assert plan.metrics["coverage_ratio"] == 1.0
     room_of = np.full(grid.shape, -1)
     for i in range(3):
@@ -155,10 +156,11 @@ def test_weight_portfolio_keeps_the_cheapest_plan(seed):
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     alts = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
-    plan = bm.cover(grid, start, alt_weights=alts, rank_tours=0, compare_paper=False)
+    plan = bm.cover(grid, start, alt_weights=alts, rank_tours=0, compare_paper=False, reorder_rounds=0)
     assert plan.metrics["weightings_tried"] == 4
-    alone = [bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False)]
-    alone += [bm.cover(grid, start, sink_search=0, **a, rank_tours=0, compare_paper=False) for a in alts]
+    alone = [bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False, reorder_rounds=0)]
+    alone += [bm.cover(grid, start, sink_search=0, **a, rank_tours=0, compare_paper=False, reorder_rounds=0)
+              for a in alts]
     assert plan.metrics["time_s"] <= min(p.metrics["time_s"] for p in alone) + 1e-9
     chosen = plan.metrics["weights"]
     for p in alone:
@@ -170,7 +172,8 @@ def test_weight_portfolio_keeps_the_cheapest_plan(seed):
     ref = reachable_oracle(grid.free, start, 1, 4, False)
     assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
     assert_legal(grid.free, plan.path, 1, 4)
-    glob = bm.cover(grid, start, field="global", alt_weights=alts, rank_tours=0, compare_paper=False)
+    glob = bm.cover(grid, start, field="global", alt_weights=alts, rank_tours=0, compare_paper=False,
+                    reorder_rounds=0)
     assert glob.path == plan.path and glob.targets == plan.targets
 
 

@@ -219,6 +219,14 @@ class CoverageConfig:
         summed move weights after and before), ``transit_legs`` and ``transits_rerouted``. Plans are still
         chosen by their T as planned. Ignored on unit-cost grids (True by default; False keeps the transits
         as planned; the transit cost is still reported).
+    reorder_rounds : int
+        The kept plan's coverage pieces re-ordered (:mod:`.reorder`; ``"smooth"``, tool 1, 4-connected,
+        ``field="incremental"``; 0 turns it off): the path cut into its maximal runs of moves that enter new
+        cells, those runs re-ordered and re-oriented by local search (2-opt with orientation flips, or-opt) on
+        the turn-priced transits between them and walked again, then cut again; at most this many rounds,
+        fewer where the planning budget (1 s + 100 us per reachable cell) allows fewer, stopping at the first
+        round that does not cut T. Kept only where its T is less (``metrics["planner"]`` is then the plan's
+        name plus ``" + reorder"``, e.g. ``"rank tour (local) + reorder"``). Measured in benchmarks/README.md.
 
     Examples
     --------
@@ -258,6 +266,7 @@ class CoverageConfig:
     speed: float = 0.3
     turn_rate: float = 0.52
     cost_transits: bool = True
+    reorder_rounds: int = 6
 
     def __post_init__(self) -> None:
         for name in ("speed", "turn_rate"):
@@ -282,7 +291,8 @@ class CoverageConfig:
                   "local_ranks": (0, "an integer >= 0 (successors per rank of the local cost matrix; 0 = off)"),
                   "region_cells": (0, "an integer >= 0 (cells per region of the region tour; 0 = off)"),
                   "region_max": (0, "an integer >= 0 (largest map of the region tour, reachable cells)"),
-                  "sink_search": (0, "an integer >= 0 (cells)")}
+                  "sink_search": (0, "an integer >= 0 (cells)"),
+                  "reorder_rounds": (0, "an integer >= 0 (rounds re-ordering the kept plan's pieces; 0 = off)")}
         for name, (low, what) in counts.items():
             if not _is_int(getattr(self, name), low):
                 raise ParameterError(f"{name} must be {what}, got {getattr(self, name)!r}")

@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio, sweeps, transits
+from . import portfolio, reorder, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -60,7 +60,8 @@ class CoveragePlan:
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
-        ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps) and
+        ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
+        any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
         a cheap lower bound on their T showed they could not win) and ``budget_skips`` (rank-tour labellings after the
@@ -280,7 +281,38 @@ class CoveragePlanner:
         else:
             tour = None
             path_f, targets_f, covered = made if made is not None else self._incremental_kept(ws, inc)
+        path_f, targets_f, covered, kept = self._reorder(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
+
+    def _reorder(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
+                 plan: tuple) -> tuple:
+        """The kept plan ``plan`` (flat path, targets, covered mask) with its coverage pieces re-ordered
+        (:mod:`.reorder`): a candidate, ``kept + " + reorder"``, kept where its T is less (the pieces' first
+        cells its targets); the plan and the name kept."""
+        cfg = self.config
+        if cfg.reorder_rounds == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
+            return (*plan, kept)
+        rounds = reorder.rounds_allowed(ws.n_reach, int(cfg.reorder_rounds), inc.work)
+        turn = sweeps.transit_turns(cfg, self.grid.resolution)
+        field_to = None
+        if self.field == "global":  # every transit from a full BMC equilibrium on the state graph: the same walk
+            from ..solve import solve
+
+            sg = RT.state_graph(ws.reach2, turn)
+
+            def field_to(state: int) -> np.ndarray:
+                d = np.asarray(solve(sg, [state], method="event").distances)
+                return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
+        out, info = reorder.reorder_pieces(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
+                                           rounds=rounds, field_to=field_to)
+        if info["rounds"] == 0:
+            return (*plan, kept)
+        name = kept + " + reorder"
+        cands[name] = objective.key(out)
+        ptr, cells = reorder.cut_pieces(out)
+        covered = np.zeros(ws.rows * ws.cols, dtype=bool)
+        covered[out] = True
+        return out, cells[ptr[1:-1]], covered.reshape(ws.rows, ws.cols), name
 
     def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
         """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and

@@ -1,0 +1,267 @@
+"""Re-ordering a finished coverage plan's pieces: the kept path cut into *coverage pieces* (maximal runs of
+positions that enter new cells) and the transits between them; the pieces re-ordered and re-oriented (each may
+be walked reversed: the same cells, the same turns inside) to cut the transits' time.
+
+That is an asymmetric travelling-salesman path over the oriented pieces, open at its end, the first piece (it
+holds the start) fixed: a join costs the turn-priced shortest transit from one piece's end state (cell,
+heading) to the next one's first state in the (cell, heading) graph of the rank tours (a move 1, a quarter
+or half turn by its angle: :func:`.sweeps.transit_turns`), which may pass any reachable cell. The costs are the
+rank tours' local matrix (:func:`._tour_kernels._near_entries`: each piece end's ``K`` nearest piece starts
+by one bounded search) and the order the rank tours' iterated local search (2-opt with orientation flips,
+or-opt, double-bridge kicks near each other; :func:`._tour_kernels.order_ranks`), started from the plan's own
+order. The new order is walked as the rank tours walk theirs (:func:`._tour_kernels._follow`: shortest
+transits that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered
+span, or skipped. Every cell of every piece is then visited and every move is a unit move between reachable
+cells, so the plan stays complete and legal by construction; the caller keeps it only where its T is less.
+
+Examples
+--------
+>>> import numpy as np
+>>> from biasedmin.coverage.reorder import cut_pieces
+>>> ptr, cells = cut_pieces(np.array([0, 1, 2, 1, 0, 5, 6, 5, 10]))
+>>> [cells[a:b].tolist() for a, b in zip(ptr[:-1], ptr[1:])]
+[[0, 1, 2], [5, 6], [10]]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from . import _tour_kernels as RT
+from .metrics import PlanTime
+
+__all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "rounds_allowed"]
+
+# successors per piece end in the local matrix: 32 gave T 0.2-0.5 % below 16 on the 25k office and the 32k
+# furnished plan, for 10-40 % more time per round
+K_NEAR = 32
+# kicks per piece: 0. Kicks are accepted on the local matrix's estimates, and walked they came out dearer
+# (the 25k office: 40 kicks per piece 0.842 -> 0.842 in 5.7 s, local search alone 0.842 -> 0.833 in 0.4 s);
+# a re-cut and a new local search per round gains more (8 rounds: 0.808)
+KICKS_PER_PIECE = 0
+# counted work of one round [us per reachable cell]: 11-12 us measured at load 1.3 on the 25k office and the
+# 32k furnished plan (the local matrix about half, the walk a quarter); the rounds may take up to half of what
+# the planning budget leaves after the portfolio's counted work
+US_ROUND_CELL = 12.0
+_BUDGET_SHARE = 0.5
+
+
+def cut_pieces(path_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The coverage pieces of a path of flat cells: ``ptr`` and ``cells`` (piece ``k`` is
+    ``cells[ptr[k]:ptr[k + 1]]``, in path order), each a maximal run of consecutive positions that enter a cell
+    no earlier position entered (the start is one). Every cell of the path lies in exactly one piece.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.reorder import cut_pieces
+    >>> cut_pieces(np.array([3, 4, 3, 2]))[0].tolist()
+    [0, 2, 3]
+    """
+    p = np.asarray(path_f, dtype=np.int64)
+    new = np.zeros(p.size, dtype=bool)
+    new[np.unique(p, return_index=True)[1]] = True
+    idx = np.flatnonzero(new)
+    starts = np.flatnonzero(np.diff(idx, prepend=-2) != 1)
+    ptr = np.append(starts, idx.size).astype(np.int64)
+    return ptr, p[idx]
+
+
+def rounds_allowed(n_reach: int, rounds: int, spent: float = 0.0) -> int:
+    """The rounds the planning budget allows (at most ``rounds``): ``spent`` [us] counted already.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.reorder import rounds_allowed
+    >>> rounds_allowed(25_000, 6), rounds_allowed(200_000, 6), rounds_allowed(25_000, 0)
+    (5, 4, 0)
+    """
+    from .sweeps import US_BUDGET, US_PER_CELL
+
+    left = _BUDGET_SHARE * max(0.0, US_BUDGET + US_PER_CELL * n_reach - spent)
+    return int(min(rounds, left // (US_ROUND_CELL * max(n_reach, 1))))
+
+
+def _dirs(d: np.ndarray, cols: int) -> np.ndarray:
+    """Headings (N, E, S, W = 0..3) of unit moves by their flat offsets ``d``."""
+    return np.where(d == -cols, 0, np.where(d == 1, 1, np.where(d == cols, 2, 3))).astype(np.int64)
+
+
+def _heads(cs: np.ndarray, cols: int, h_in: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell of a piece walked as ``cs``: the heading it is left with (``lv``) and arrived with (``ar``)
+    inside the piece (N, E, S, W = 0..3); the first cell's arrival and a one-cell piece's headings are
+    ``h_in``."""
+    h = _dirs(np.diff(cs), cols)
+    lv = np.append(h, h[-1] if h.size else h_in)
+    ar = np.insert(h, 0, h[0] if h.size else h_in)
+    return lv, ar
+
+
+class PieceOrder:
+    """The pieces of a coverage path and their re-ordering (see the module's docstring).
+
+    Parameters
+    ----------
+    reach2 : numpy.ndarray of bool
+        The reachable cells (the transits may use any of them).
+    path_f : numpy.ndarray of int
+        The plan: flat cells from the start, unit moves.
+    turn : (int, int)
+        The transits' quarter and half turn costs in moves (:func:`.sweeps.transit_turns`).
+    """
+
+    def __init__(self, reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]) -> None:
+        self.reach2 = reach2
+        self.flat = np.ascontiguousarray(reach2.reshape(-1))
+        self.cols = reach2.shape[1]
+        self.turn = RT.turns_of(turn)
+        self.path = np.asarray(path_f, dtype=np.int64)
+        self.ptr, self.cells = cut_pieces(self.path)
+        p, cols = self.path, self.cols
+        # the heading each piece is entered with on the path (the transit's last move): a one-cell piece keeps it
+        first = self.ptr[:-1]
+        pos = np.unique(p, return_index=True)
+        at = np.searchsorted(pos[0], self.cells[first])
+        i0 = pos[1][at]
+        self.h_in = _dirs(np.where(i0 > 0, p[i0] - p[np.maximum(i0 - 1, 0)], 1), cols)
+
+    @property
+    def n_pieces(self) -> int:
+        """The number of pieces (the first holds the start)."""
+        return self.ptr.size - 1
+
+    def oriented(self, k: int, o: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Piece ``k`` walked forward (``o = 0``) or reversed: cells, leaving and arrival headings."""
+        cs = self.cells[self.ptr[k]: self.ptr[k + 1]]
+        h = int(self.h_in[k])
+        if o == 1:
+            cs, h = cs[::-1], h ^ 2
+        lv, ar = _heads(cs, self.cols, h)
+        return cs, lv, ar
+
+    def ends(self) -> tuple[np.ndarray, np.ndarray]:
+        """First and last state (4 x cell + heading) of each oriented piece 2 (k - 1) + o, k >= 1 (as
+        :meth:`oriented` gives them, for all pieces at once)."""
+        a, b = self.ptr[1:-1], self.ptr[2:] - 1  # first and last cell of pieces 1..
+        cs, cols = self.cells, self.cols
+        one = a == b
+        nxt, prv = cs[np.minimum(a + 1, b)], cs[np.maximum(b - 1, a)]
+        h_first = np.where(one, self.h_in[1:], _dirs(nxt - cs[a], cols))  # forward: left with / arrived with
+        h_last = np.where(one, self.h_in[1:], _dirs(cs[b] - prv, cols))
+        entries = np.empty(2 * a.size, dtype=np.int64)
+        exits = np.empty(2 * a.size, dtype=np.int64)
+        entries[0::2], exits[0::2] = 4 * cs[a] + h_first, 4 * cs[b] + h_last
+        entries[1::2], exits[1::2] = 4 * cs[b] + (h_last ^ 2), 4 * cs[a] + (h_first ^ 2)
+        return entries, exits
+
+    def order(self, K: int, kicks: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The pieces after the first re-ordered: their ids (1..) and orientations, by the rank tours' local
+        matrix (``K`` successors each) and iterated local search with ``kicks`` double-bridge kicks, from the
+        path's own order."""
+        P = self.n_pieces - 1
+        if P < 2:
+            return np.arange(1, P + 1, dtype=np.int64), np.zeros(P, dtype=np.int64)
+        entries, exits = self.ends()
+        c0 = self.cells[self.ptr[0]: self.ptr[1]]
+        start = int(c0[-1])  # the first piece's end (any heading: the search's start row)
+        succ, scost, rad = RT._near_entries(self.flat, self.cols, entries, exits, start, self.turn, int(K))
+        ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
+        sp = (succ, scost, rad, ex, entries // 4, int(self.cols), self.turn[0], RT._EST[0], RT._EST[1])
+        kk = RT._kicks(P, kicks if P >= 8 else 0, seed, RT._LOCAL_SPAN)
+        t0, o0 = np.arange(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
+        tour, ori, _, _ = RT.order_ranks(np.zeros((1, 0), np.int64), sp, 10, kk, 1, t0, o0)
+        return tour + 1, ori
+
+    def walk(self, tour: np.ndarray, ori: np.ndarray, field_to: Callable[[int], np.ndarray] | None = None
+             ) -> np.ndarray:
+        """The path of an order: the first piece, then each piece's uncovered span (skipped when none is left)
+        reached by a shortest transit (preferring uncovered cells) and walked. ``field_to(state)``: the
+        transit field to ``state`` (default: Dial's buckets, stopped where the walk starts; ``field="global"``
+        passes full BMC solves on the same state graph, which walk the same path)."""
+        flat, cols, turn = self.flat, self.cols, self.turn
+        n = flat.size
+        dist, head, nxt, qv = RT._buffers(n, turn)
+        covered = np.zeros(n, dtype=bool)
+        c0 = self.cells[self.ptr[0]: self.ptr[1]]
+        covered[c0] = True
+        out = [c0]
+        _, _, ar0 = self.oriented(0, 0)
+        state = 4 * int(c0[-1]) + int(ar0[-1]) if c0.size > 1 else -1
+        buf = np.empty(4 * n + 4, dtype=np.int64)
+        for k, o in zip(tour.tolist(), ori.tolist(), strict=True):
+            cs, lv, ar = self.oriented(k, o)
+            un = np.flatnonzero(~covered[cs])
+            if un.size == 0:
+                continue
+            j, e = int(un[0]), int(un[-1])
+            target = 4 * int(cs[j]) + int(lv[j])
+            d = RT._field(flat, cols, target, turn, dist, head, nxt, qv, state) if field_to is None else \
+                field_to(target)
+            if state < 0:  # a one-cell first piece: the start, left with the cheapest heading
+                state = 4 * int(c0[0]) + int(np.argmin(d[4 * c0[0]: 4 * c0[0] + 4]))
+            m, state = RT._follow(flat, cols, d, state, turn, covered, buf)
+            if m < 0:
+                raise RuntimeError("piece reorder: a transit found no parent (field and map disagree)")
+            out.append(buf[:m].copy())
+            out.append(cs[j + 1: e + 1])
+            covered[cs[j: e + 1]] = True
+            state = 4 * int(cs[e]) + (int(ar[e]) if e > j else int(lv[j]))
+        return np.concatenate(out)
+
+
+def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
+                   K: int = K_NEAR, kicks_per_piece: int = KICKS_PER_PIECE, rounds: int = 6,
+                   seed: int = 0, field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
+    """``path_f`` with its coverage pieces re-ordered where that cuts its T (else ``path_f`` itself).
+
+    Parameters
+    ----------
+    reach2 : numpy.ndarray of bool
+        Reachable cells.
+    path_f : numpy.ndarray of int
+        A complete coverage path (flat cells).
+    turn : (int, int)
+        Quarter and half turn costs of the transits in moves.
+    objective : PlanTime
+        T of a path; the result's key is never worse than ``path_f``'s.
+    K, kicks_per_piece, rounds, seed
+        Successors per piece end, double-bridge kicks per piece, re-cut-and-reorder rounds, kick seed.
+    field_to : callable, optional
+        The transits' fields (:meth:`PieceOrder.walk`).
+
+    Returns
+    -------
+    path, info
+        The path and ``{"pieces": ..., "rounds": ..., "before": T, "after": T}``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.metrics import PlanTime
+    >>> from biasedmin.coverage.reorder import reorder_pieces
+    >>> reach = np.ones((3, 4), bool)
+    >>> path = np.array([0, 1, 2, 3, 7, 6, 5, 4, 8, 9, 10, 11])
+    >>> out, info = reorder_pieces(reach, path, (3, 6), PlanTime(4, 0.3, 0.3, 0.52))
+    >>> out.tolist() == path.tolist(), info["pieces"]  # one piece: nothing to reorder
+    (True, 1)
+    """
+    best = np.asarray(path_f, dtype=np.int64)
+    key = objective.key(best)
+    info = {"before": key[0], "pieces": 0, "rounds": 0}
+    for r in range(rounds):
+        po = PieceOrder(reach2, best, turn)
+        if r == 0:
+            info["pieces"] = po.n_pieces
+        if po.n_pieces < 3:
+            break
+        tour, ori = po.order(K, kicks_per_piece * (po.n_pieces - 1), seed + r)
+        cand = po.walk(tour, ori, field_to)
+        ck = objective.key(cand)
+        if not objective.less(ck, key):
+            break
+        best, key = cand, ck
+        info["rounds"] = r + 1
+    info["after"] = key[0]
+    return best, info

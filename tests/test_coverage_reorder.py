@@ -1,0 +1,209 @@
+"""The kept plan's coverage pieces re-ordered (biasedmin.coverage.reorder): pieces cut as a loop over the path
+cuts them, join costs against scipy's Dijkstra on the (cell, heading) graph, complete legal walks (covered set ==
+flood fill of the reachable set), T never raised, the planner's kept plan of least T."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+import biasedmin as bm
+from biasedmin.coverage import _tour_kernels as RT
+from biasedmin.coverage.metrics import PlanTime
+from biasedmin.coverage.reorder import PieceOrder, cut_pieces, reorder_pieces, rounds_allowed
+
+TURN = (3, 6)
+
+
+def _maps():
+    d = bm.datasets
+    out = [d.room_grid(3, 3, room=4, seed=0), d.floor_plan(30, 40, seed=0, min_room=6, door=1),
+           d.floor_plan(36, 44, seed=3, min_room=6, door=1, furniture=1.0)]
+    return [bm.GridMap(g.free, connectivity=4, resolution=0.3) for g in out]
+
+
+def _first_free(grid):
+    r, c = np.argwhere(grid.free)[0]
+    return int(r), int(c)
+
+
+def _flood(free, start):
+    lab, _ = ndimage.label(free)  # 4-connected by default
+    return lab == lab[start]
+
+
+def _check_walk(grid, start, path_f):
+    """Unit 4-moves on free cells from the start, every cell of the start's component visited."""
+    cols = grid.shape[1]
+    r, c = np.divmod(np.asarray(path_f), cols)
+    assert (r[0], c[0]) == start
+    assert np.all(np.abs(np.diff(r)) + np.abs(np.diff(c)) == 1), "a jump or a diagonal"
+    assert grid.free[r, c].all(), "a move onto an obstacle"
+    seen = np.zeros(grid.shape, bool)
+    seen[r, c] = True
+    assert (seen == _flood(grid.free, start)).all(), "coverage incomplete"
+
+
+def _state_matrix(reach, turn):
+    """The (cell, heading) graph built with loops: node 4 x cell + heading (N, E, S, W), a move 1, a quarter
+    turn turn[0], a half turn turn[1]."""
+    rows, cols = reach.shape
+    src, dst, w = [], [], []
+    for r in range(rows):
+        for c in range(cols):
+            if not reach[r, c]:
+                continue
+            u = r * cols + c
+            for h, (dr, dc) in enumerate(((-1, 0), (0, 1), (1, 0), (0, -1))):
+                rr, cc = r + dr, c + dc
+                if 0 <= rr < rows and 0 <= cc < cols and reach[rr, cc]:
+                    src.append(4 * u + h)
+                    dst.append(4 * (rr * cols + cc) + h)
+                    w.append(1.0)
+                for h2 in range(4):
+                    if h2 != h:
+                        src.append(4 * u + h)
+                        dst.append(4 * u + h2)
+                        w.append(float(turn[1] if abs(h2 - h) == 2 else turn[0]))
+    n = 4 * reach.size
+    return csr_matrix((w, (src, dst)), shape=(n, n))
+
+
+def _paper_path(grid, start):
+    plan = bm.cover(grid, start, policy="paper")
+    p = plan.path_array
+    return p[:, 0] * grid.shape[1] + p[:, 1]
+
+
+def _pieces_by_loop(path):
+    """The reference: walk the path, a new piece wherever a position enters a new cell after one that did not."""
+    seen, pieces, prev_new = set(), [], False
+    for u in path:
+        new = u not in seen
+        seen.add(u)
+        if new and prev_new:
+            pieces[-1].append(u)
+        elif new:
+            pieces.append([u])
+        prev_new = new
+    return pieces
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_pieces_match_a_loop_over_the_path(seed):
+    rng = np.random.default_rng(seed)
+    path = rng.integers(0, 12, size=40)  # cutting does not need legal moves
+    ptr, cells = cut_pieces(path)
+    assert [cells[a:b].tolist() for a, b in zip(ptr[:-1], ptr[1:], strict=True)] == _pieces_by_loop(path.tolist())
+    assert sorted(cells.tolist()) == sorted(set(path.tolist()))  # every cell in exactly one piece
+
+
+def test_pieces_of_a_plan_are_unit_runs_and_their_ends_match_the_oriented_pieces():
+    grid = _maps()[1]
+    start = _first_free(grid)
+    path = _paper_path(grid, start)
+    po = PieceOrder(_flood(grid.free, start), path, TURN)
+    cols = grid.shape[1]
+    assert po.n_pieces > 3
+    entries, exits = po.ends()
+    for k in range(po.n_pieces):
+        cs = po.cells[po.ptr[k]: po.ptr[k + 1]]
+        d = np.abs(np.diff(cs))
+        assert np.all((d == 1) | (d == cols))
+        if k == 0:
+            continue
+        for o in range(2):
+            ocs, lv, ar = po.oriented(k, o)
+            assert ocs.tolist() == (cs if o == 0 else cs[::-1]).tolist()
+            assert entries[2 * (k - 1) + o] == 4 * ocs[0] + lv[0]
+            assert exits[2 * (k - 1) + o] == 4 * ocs[-1] + ar[-1]
+            # a piece walked reversed turns as much inside as forward
+            steps = np.diff(ocs)
+            assert np.count_nonzero(steps[1:] != steps[:-1]) == np.count_nonzero(np.diff(cs)[1:] != np.diff(cs)[:-1])
+
+
+def test_join_costs_are_shortest_transits_in_the_state_graph():
+    grid = _maps()[0]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    po = PieceOrder(reach, _paper_path(grid, start), TURN)
+    entries, exits = po.ends()
+    mat = _state_matrix(reach, TURN)
+    ref = dijkstra(mat, directed=True, indices=exits[:6])
+    succ, scost, _ = RT._near_entries(po.flat, po.cols, entries, exits, int(po.cells[po.ptr[1] - 1]), TURN, 8)
+    for i in range(6):
+        for q in range(8):
+            if succ[i, q] >= 0:
+                assert scost[i, q] == ref[i, entries[succ[i, q]]]
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_reordered_paths_are_complete_legal_and_never_slower(i):
+    grid = _maps()[i]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    path = _paper_path(grid, start)
+    obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
+    out, info = reorder_pieces(reach, path, TURN, obj, rounds=3)
+    _check_walk(grid, start, out)
+    assert not PlanTime.less(obj.key(path), obj.key(out))
+    assert math.isclose(info["before"], obj.time(path)) and math.isclose(info["after"], obj.time(out))
+    # every round's walk, kept or not, is complete and legal too
+    po = PieceOrder(reach, path, TURN)
+    _check_walk(grid, start, po.walk(*po.order(8, 0)))
+    _check_walk(grid, start, po.walk(*po.order(8, 20 * po.n_pieces)))  # with kicks
+
+
+def test_reorder_cuts_the_paper_plans_time():
+    # the paper's greedy plan strands pockets and comes back for them: re-ordered, its transits get shorter
+    grid = _maps()[2]
+    start = _first_free(grid)
+    obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
+    path = _paper_path(grid, start)
+    out, info = reorder_pieces(_flood(grid.free, start), path, TURN, obj)
+    assert info["rounds"] >= 1 and obj.time(out) < 0.99 * obj.time(path)
+
+
+def test_rounds_follow_the_budget():
+    assert rounds_allowed(1000, 0) == 0
+    assert rounds_allowed(1000, 6) == 6
+    assert rounds_allowed(200_000, 100) < rounds_allowed(25_000, 100)
+    assert rounds_allowed(25_000, 100, spent=1e12) == 0
+    assert rounds_allowed(25_000, 100) >= 1
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_planner_keeps_the_plan_of_least_time(i):
+    grid = _maps()[i]
+    start = _first_free(grid)
+    plan = bm.cover(grid, start)
+    m = plan.metrics
+    cols = grid.shape[1]
+    _check_walk(grid, start, plan.path_array[:, 0] * cols + plan.path_array[:, 1])
+    assert (plan.covered == _flood(grid.free, start)).all()
+    assert m["planner"] in m["candidates"]
+    assert math.isclose(m["candidates"][m["planner"]], m["time_s"], rel_tol=1e-9)
+    assert m["time_s"] == pytest.approx(min(m["candidates"].values()), rel=1e-12)
+    off = bm.cover(grid, start, reorder_rounds=0).metrics
+    assert not any(n.endswith("+ reorder") for n in off["candidates"])
+    # the other candidates are the same plans: the pass only adds one, and never a slower kept plan
+    assert {n: t for n, t in m["candidates"].items() if not n.endswith("+ reorder")} == off["candidates"]
+    assert m["time_s"] <= off["time_s"]
+    if m["planner"].endswith(" + reorder"):
+        assert m["planner"][: -len(" + reorder")] == off["planner"]
+        assert m["time_s"] < off["time_s"]
+
+
+def test_planner_reorders_somewhere_and_leaves_the_paper_policy_alone():
+    kept = [bm.cover(g, _first_free(g)).metrics["planner"] for g in _maps()]
+    assert any(k.endswith(" + reorder") for k in kept), kept
+    grid = _maps()[1]
+    paper = bm.cover(grid, _first_free(grid), policy="paper").metrics
+    assert paper["planner"] == "paper" and list(paper["candidates"]) == ["paper"]
+    glob = bm.cover(grid, _first_free(grid), field="global").metrics
+    assert not glob["planner"].endswith("+ reorder")
