@@ -698,9 +698,13 @@ def region_table(rows: list, maps: list) -> str:
         t0 = time.perf_counter()
         off = bm.cover(grid, start, region_cells=0)
         dt_off = time.perf_counter() - t0
-        others = {k: v for k, v in m["candidates"].items() if k != "region tour"}
-        assert others == off.metrics["candidates"], "region tours changed another candidate"
-        assert m["time_s"] <= off.metrics["time_s"] * (1 + 1e-12), "region tours made the kept plan slower"
+        # the plans before the reorder pass (coverage.reorder re-orders only the plan kept, so its candidate
+        # follows the kept plan and is left out of both sides)
+        others = {k: v for k, v in m["candidates"].items() if k != "region tour" and not k.endswith(" + reorder")}
+        off_c = {k: v for k, v in off.metrics["candidates"].items() if not k.endswith(" + reorder")}
+        assert others == off_c, "region tours changed another candidate"
+        best = min(v for k, v in m["candidates"].items() if not k.endswith(" + reorder"))
+        assert best <= min(off_c.values()) * (1 + 1e-12), "region tours made the kept plan slower"
         loc = m["candidates"].get("rank tour (local)")
         reg = m["candidates"].get("region tour")
         why = "not run (> region_max)" if m["n_reachable"] > bm.CoverageConfig().region_max else "skipped (work, bound)"

@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra
 import biasedmin as bm
 from biasedmin.coverage import _tour_kernels as RT
 from biasedmin.coverage.metrics import PlanTime
-from biasedmin.coverage.reorder import PieceOrder, cut_pieces, reorder_pieces, rounds_allowed
+from biasedmin.coverage.reorder import PieceOrder, allowance, cut_pieces, reorder_pieces
 
 TURN = (3, 6)
 
@@ -149,14 +149,16 @@ def test_reordered_paths_are_complete_legal_and_never_slower(i):
     reach = _flood(grid.free, start)
     path = _paper_path(grid, start)
     obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
-    out, info = reorder_pieces(reach, path, TURN, obj, rounds=3)
-    _check_walk(grid, start, out)
-    assert not PlanTime.less(obj.key(path), obj.key(out))
-    assert math.isclose(info["before"], obj.time(path)) and math.isclose(info["after"], obj.time(out))
+    for dense in (False, True):
+        out, info = reorder_pieces(reach, path, TURN, obj, rounds=3, dense=dense)
+        _check_walk(grid, start, out)
+        assert not PlanTime.less(obj.key(path), obj.key(out))
+        assert math.isclose(info["before"], obj.time(path)) and math.isclose(info["after"], obj.time(out))
     # every round's walk, kept or not, is complete and legal too
     po = PieceOrder(reach, path, TURN)
     _check_walk(grid, start, po.walk(*po.order(8, 0)))
     _check_walk(grid, start, po.walk(*po.order(8, 20 * po.n_pieces)))  # with kicks
+    _check_walk(grid, start, po.walk(*po.order(0, 20 * po.n_pieces)))  # the dense matrix
 
 
 def test_reorder_cuts_the_paper_plans_time():
@@ -165,16 +167,26 @@ def test_reorder_cuts_the_paper_plans_time():
     start = _first_free(grid)
     obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
     path = _paper_path(grid, start)
-    out, info = reorder_pieces(_flood(grid.free, start), path, TURN, obj)
-    assert info["rounds"] >= 1 and obj.time(out) < 0.99 * obj.time(path)
+    for dense in (False, True):
+        out, info = reorder_pieces(_flood(grid.free, start), path, TURN, obj, dense=dense)
+        assert info["rounds"] >= 1 and obj.time(out) < 0.99 * obj.time(path)
 
 
 def test_rounds_follow_the_budget():
-    assert rounds_allowed(1000, 0) == 0
-    assert rounds_allowed(1000, 6) == 6
-    assert rounds_allowed(200_000, 100) < rounds_allowed(25_000, 100)
-    assert rounds_allowed(25_000, 100, spent=1e12) == 0
-    assert rounds_allowed(25_000, 100) >= 1
+    grid = _maps()[2]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
+    path = _paper_path(grid, start)
+    assert allowance(1000, spent=1e12) == 0.3 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
+    for dense in (False, True):
+        one = PieceOrder(reach, path, TURN).work(dense, 0)
+        out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * one, dense=dense)
+        assert info["rounds"] == 0 and info["work"] == 0 and out.tolist() == path.tolist()
+        out, info = reorder_pieces(reach, path, TURN, obj, rounds=0, dense=dense)
+        assert info["rounds"] == 0 and out.tolist() == path.tolist()
+        out, info = reorder_pieces(reach, path, TURN, obj, allowance=1e12, dense=dense)
+        assert 0 < info["work"] and info["rounds"] >= 1
 
 
 @pytest.mark.parametrize("i", range(3))

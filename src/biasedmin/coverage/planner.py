@@ -246,7 +246,7 @@ class CoveragePlanner:
         cands[own] = objective.key(inc.plan.path if inc.plan is not None else made[0])
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
-        tour, n_tours, self._skipped, self._budget_skips = None, 0, 0, 0
+        tour, n_tours, self._skipped, self._budget_skips, self._tour_work = None, 0, 0, 0, 0.0
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -292,7 +292,8 @@ class CoveragePlanner:
         cfg = self.config
         if cfg.reorder_rounds == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
             return (*plan, kept)
-        rounds = reorder.rounds_allowed(ws.n_reach, int(cfg.reorder_rounds), inc.work)
+        # the plans made before counted: the portfolio's, and the rank tours' (which count the portfolio's too)
+        left = reorder.allowance(ws.n_reach, max(inc.work, self._tour_work))
         turn = sweeps.transit_turns(cfg, self.grid.resolution)
         field_to = None
         if self.field == "global":  # every transit from a full BMC equilibrium on the state graph: the same walk
@@ -304,7 +305,8 @@ class CoveragePlanner:
                 d = np.asarray(solve(sg, [state], method="event").distances)
                 return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
         out, info = reorder.reorder_pieces(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
-                                           rounds=rounds, field_to=field_to)
+                                           int(cfg.reorder_rounds), left, ws.n_reach <= reorder.DENSE_MAX,
+                                           field_to=field_to)
         if info["rounds"] == 0:
             return (*plan, kept)
         name = kept + " + reorder"
@@ -358,7 +360,7 @@ class CoveragePlanner:
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             finish, paper_flat, weightings, spent=inc.work)  # the budget counts the portfolio
         tour, tried = search.run()
-        self._skipped, self._budget_skips = search.skipped, search.budget_skips
+        self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips, search.spent
         return tour, tried
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,

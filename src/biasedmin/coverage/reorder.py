@@ -6,10 +6,12 @@ That is an asymmetric travelling-salesman path over the oriented pieces, open at
 holds the start) fixed: a join costs the turn-priced shortest transit from one piece's end state (cell,
 heading) to the next one's first state in the (cell, heading) graph of the rank tours (a move 1, a quarter
 or half turn by its angle: :func:`.sweeps.transit_turns`), which may pass any reachable cell. The costs are the
-rank tours' local matrix (:func:`._tour_kernels._near_entries`: each piece end's ``K`` nearest piece starts
-by one bounded search) and the order the rank tours' iterated local search (2-opt with orientation flips,
-or-opt, double-bridge kicks near each other; :func:`._tour_kernels.order_ranks`), started from the plan's own
-order. The new order is walked as the rank tours walk theirs (:func:`._tour_kernels._follow`: shortest
+rank tours' matrices: on small maps the dense one (:func:`._tour_kernels._cost_matrix`, one field per oriented
+piece), else the local one (:func:`._tour_kernels._near_entries`: each piece end's ``K_NEAR`` nearest piece
+starts by one bounded search); the order is the rank tours' iterated local search (2-opt with orientation
+flips, or-opt; double-bridge kicks on the dense matrix only; :func:`._tour_kernels.order_ranks`), started from
+the plan's own order. A round re-cuts the path it walked, so pieces that transits joined or trimmed are
+ordered again. The new order is walked as the rank tours walk theirs (:func:`._tour_kernels._follow`: shortest
 transits that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered
 span, or skipped. Every cell of every piece is then visited and every move is a unit move between reachable
 cells, so the plan stays complete and legal by construction; the caller keeps it only where its T is less.
@@ -32,20 +34,45 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "rounds_allowed"]
+__all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 
 # successors per piece end in the local matrix: 32 gave T 0.2-0.5 % below 16 on the 25k office and the 32k
 # furnished plan, for 10-40 % more time per round
 K_NEAR = 32
-# kicks per piece: 0. Kicks are accepted on the local matrix's estimates, and walked they came out dearer
-# (the 25k office: 40 kicks per piece 0.842 -> 0.842 in 5.7 s, local search alone 0.842 -> 0.833 in 0.4 s);
-# a re-cut and a new local search per round gains more (8 rounds: 0.808)
-KICKS_PER_PIECE = 0
-# counted work of one round [us per reachable cell]: 11-12 us measured at load 1.3 on the 25k office and the
-# 32k furnished plan (the local matrix about half, the walk a quarter); the rounds may take up to half of what
-# the planning budget leaves after the portfolio's counted work
+# no kicks on the local matrix: they are accepted on its estimates, and walked they came out dearer (the 25k
+# office: 40 kicks per piece 0.842 -> 0.842 x greedy's T in 5.7 s, local search alone 0.842 -> 0.833 in 0.4 s);
+# a re-cut and a new local search per round gains more (8 rounds: 0.808). On the dense matrix (small maps) the
+# costs are exact and kicks pay: 10 per piece took the dense floor plan's rank tour 0.809 -> 0.798 in 4 rounds
+# (local search alone: 0.800), the small-room plan 0.828 -> 0.818 (0.824); 20-200 per piece gained no more
+KICKS_DENSE = 10
+# the dense matrix up to this many reachable cells (one field per oriented piece over the whole map)
+DENSE_MAX = 15_000
+# counted work [us]: a round's cutting, walk and local matrix 12 us per reachable cell (11-12 measured at load
+# 1.3 on the 25k office and the 32k furnished plan); the dense matrix and the kicks as the rank tours count
+# theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s
+# counted on the dense floor plan). The rounds may take half of what the planning budget leaves after the plans
+# made before them, and at least 30 % of the budget: the rank tours count work up to the whole budget on the
+# small cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in
+# 0.80 s of its 1.26 s budget at load 1.9, with nothing left counted)
 US_ROUND_CELL = 12.0
-_BUDGET_SHARE = 0.5
+_US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
+_BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.3
+
+
+def allowance(n_reach: int, spent: float = 0.0) -> float:
+    """The counted work [us] the rounds may take on a map of ``n_reach`` cells, ``spent`` counted already:
+    half of what is left of the planning budget (1 s + 100 us per cell), at least 30 % of the budget.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.reorder import allowance
+    >>> allowance(10_000), allowance(10_000, spent=3e6)
+    (1000000.0, 600000.0)
+    """
+    from .sweeps import US_BUDGET, US_PER_CELL
+
+    budget = US_BUDGET + US_PER_CELL * n_reach
+    return max(_BUDGET_SHARE * (budget - spent), _BUDGET_FLOOR * budget)
 
 
 def cut_pieces(path_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -67,21 +94,6 @@ def cut_pieces(path_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     starts = np.flatnonzero(np.diff(idx, prepend=-2) != 1)
     ptr = np.append(starts, idx.size).astype(np.int64)
     return ptr, p[idx]
-
-
-def rounds_allowed(n_reach: int, rounds: int, spent: float = 0.0) -> int:
-    """The rounds the planning budget allows (at most ``rounds``): ``spent`` [us] counted already.
-
-    Examples
-    --------
-    >>> from biasedmin.coverage.reorder import rounds_allowed
-    >>> rounds_allowed(25_000, 6), rounds_allowed(200_000, 6), rounds_allowed(25_000, 0)
-    (5, 4, 0)
-    """
-    from .sweeps import US_BUDGET, US_PER_CELL
-
-    left = _BUDGET_SHARE * max(0.0, US_BUDGET + US_PER_CELL * n_reach - spent)
-    return int(min(rounds, left // (US_ROUND_CELL * max(n_reach, 1))))
 
 
 def _dirs(d: np.ndarray, cols: int) -> np.ndarray:
@@ -157,22 +169,34 @@ class PieceOrder:
         return entries, exits
 
     def order(self, K: int, kicks: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-        """The pieces after the first re-ordered: their ids (1..) and orientations, by the rank tours' local
-        matrix (``K`` successors each) and iterated local search with ``kicks`` double-bridge kicks, from the
-        path's own order."""
+        """The pieces after the first re-ordered: their ids (1..) and orientations, by iterated local search
+        with ``kicks`` double-bridge kicks from the path's own order, on the rank tours' local matrix (``K``
+        successors each) or, ``K = 0``, on the dense one (one field per oriented piece over the whole map)."""
         P = self.n_pieces - 1
         if P < 2:
             return np.arange(1, P + 1, dtype=np.int64), np.zeros(P, dtype=np.int64)
         entries, exits = self.ends()
         c0 = self.cells[self.ptr[0]: self.ptr[1]]
         start = int(c0[-1])  # the first piece's end (any heading: the search's start row)
-        succ, scost, rad = RT._near_entries(self.flat, self.cols, entries, exits, start, self.turn, int(K))
-        ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
-        sp = (succ, scost, rad, ex, entries // 4, int(self.cols), self.turn[0], RT._EST[0], RT._EST[1])
-        kk = RT._kicks(P, kicks if P >= 8 else 0, seed, RT._LOCAL_SPAN)
+        if K > 0:
+            succ, scost, rad = RT._near_entries(self.flat, self.cols, entries, exits, start, self.turn, int(K))
+            ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
+            sp = (succ, scost, rad, ex, entries // 4, int(self.cols), self.turn[0], RT._EST[0], RT._EST[1])
+            C = np.zeros((1, 0), np.int64)
+        else:
+            sp, C = RT.no_local(), RT._cost_matrix(self.flat, self.cols, entries, exits, start, self.turn)
+        kk = RT._kicks(P, kicks if P >= 8 else 0, seed, RT._LOCAL_SPAN if K > 0 else 0)
         t0, o0 = np.arange(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
-        tour, ori, _, _ = RT.order_ranks(np.zeros((1, 0), np.int64), sp, 10, kk, 1, t0, o0)
+        tour, ori, _, _ = RT.order_ranks(C, sp, 10, kk, 1, t0, o0)
         return tour + 1, ori
+
+    def work(self, dense: bool, kicks: int) -> float:
+        """The counted work [us] of one round (:meth:`order` and :meth:`walk`), as the rank tours count theirs."""
+        n, P = int(self.flat.sum()), self.n_pieces - 1
+        w = US_ROUND_CELL * n
+        if dense:
+            w += 2 * P * n * _US_FIELD_CELL + kicks * (_US_KICK + _US_KICK_PIECE * P)
+        return w
 
     def walk(self, tour: np.ndarray, ori: np.ndarray, field_to: Callable[[int], np.ndarray] | None = None
              ) -> np.ndarray:
@@ -212,8 +236,8 @@ class PieceOrder:
 
 
 def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
-                   K: int = K_NEAR, kicks_per_piece: int = KICKS_PER_PIECE, rounds: int = 6,
-                   seed: int = 0, field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
+                   rounds: int = 6, allowance: float = float("inf"), dense: bool = False, seed: int = 0,
+                   field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
     """``path_f`` with its coverage pieces re-ordered where that cuts its T (else ``path_f`` itself).
 
     Parameters
@@ -226,15 +250,21 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         Quarter and half turn costs of the transits in moves.
     objective : PlanTime
         T of a path; the result's key is never worse than ``path_f``'s.
-    K, kicks_per_piece, rounds, seed
-        Successors per piece end, double-bridge kicks per piece, re-cut-and-reorder rounds, kick seed.
+    rounds, allowance
+        At most this many re-cut-and-reorder rounds, and only while their counted work [us]
+        (:meth:`PieceOrder.work`) stays within ``allowance``; they stop at the first that does not cut T.
+    dense : bool
+        The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps), else the local one (``K_NEAR``
+        successors) and local search alone.
+    seed : int
+        Seed of the kicks.
     field_to : callable, optional
         The transits' fields (:meth:`PieceOrder.walk`).
 
     Returns
     -------
     path, info
-        The path and ``{"pieces": ..., "rounds": ..., "before": T, "after": T}``.
+        The path and ``{"pieces": ..., "rounds": ..., "work": counted us, "before": T, "after": T}``.
 
     Examples
     --------
@@ -249,14 +279,17 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     """
     best = np.asarray(path_f, dtype=np.int64)
     key = objective.key(best)
-    info = {"before": key[0], "pieces": 0, "rounds": 0}
+    info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
     for r in range(rounds):
         po = PieceOrder(reach2, best, turn)
         if r == 0:
             info["pieces"] = po.n_pieces
-        if po.n_pieces < 3:
+        kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
+        w = po.work(dense, kicks)
+        if po.n_pieces < 3 or info["work"] + w > allowance:
             break
-        tour, ori = po.order(K, kicks_per_piece * (po.n_pieces - 1), seed + r)
+        info["work"] += w
+        tour, ori = po.order(0 if dense else K_NEAR, kicks, seed + r)
         cand = po.walk(tour, ori, field_to)
         ck = objective.key(cand)
         if not objective.less(ck, key):

@@ -1,0 +1,71 @@
+"""The kept plan's coverage pieces re-ordered (``CoverageConfig.reorder_rounds``, biasedmin.coverage.reorder):
+T / greedy's T with it and without it (``reorder_rounds=0``) in the same run, on the coverage benchmark's maps,
+with planning time against the budget (1 s + 1 s per 10k reachable cells).
+
+Every path is checked first (unit moves on free cells, every reachable cell visited: ``bench_coverage.check``),
+and the two runs' other candidates must be the same plans (the pass only adds one).
+
+    PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --quick          # the small maps (quick set)
+    PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --big 200000     # also the 25k-200k maps
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_coverage import big_maps, check, greedy_bfs, maps, reachable  # noqa: E402
+
+import biasedmin as bm  # noqa: E402
+
+
+def _plan(grid, start, **kw):
+    t0 = time.perf_counter()
+    plan = bm.cover(grid, start, **kw)
+    dt = time.perf_counter() - t0
+    check(grid, start, plan.path)
+    return plan.metrics, dt
+
+
+def row(name: str, grid: bm.GridMap, start) -> str:
+    """One map: greedy's T, then the default planner without and with the reorder pass."""
+    g = greedy_bfs(grid, start)
+    check(grid, start, g)
+    tg = bm.coverage_metrics(grid, g, reachable=reachable(grid.free, start))["time_s"]
+    off, dt_off = _plan(grid, start, reorder_rounds=0)
+    on, dt_on = _plan(grid, start)
+    same = {n: t for n, t in on["candidates"].items() if not n.endswith(" + reorder")}
+    assert same == off["candidates"], (name, same, off["candidates"])
+    assert on["time_s"] <= off["time_s"] * (1 + 1e-12), name
+    n = on["n_reachable"]
+    return (f"| {name} | {n} | {off['planner']} | {off['time_s'] / tg:.3f} | {on['planner']} | "
+            f"{on['time_s'] / tg:.3f} | {100 * (1 - on['time_s'] / off['time_s']):.1f} % | "
+            f"{off['moves']} -> {on['moves']} | {dt_off:.2f} | {dt_on:.2f} | {1 + n / 10_000:.2f} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="the quick set of the small maps")
+    ap.add_argument("--big", type=int, default=0, metavar="N", help="also the big maps of up to N reachable cells")
+    ap.add_argument("--only-big", action="store_true", help="the big maps only")
+    args = ap.parse_args()
+    print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+    bm.cover(bm.datasets.room_grid(2, 2, room=4, seed=0), (1, 1))
+    print("| map | \\|R\\| | kept without | T / greedy | kept with | T / greedy | T saved | moves | planning "
+          "without [s] | with [s] | budget [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    todo = [] if args.only_big else [(n, g, s) for n, _, g, s, _ in maps(args.quick)]
+    todo += [(n, g, s) for n, _, g, s in big_maps(args.big)] if args.big else []
+    for name, grid, start in todo:
+        print(row(name, grid, start), flush=True)
+    print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
