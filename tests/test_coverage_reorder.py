@@ -180,7 +180,7 @@ def test_rounds_follow_the_budget():
     path = _paper_path(grid, start)
     assert allowance(1000, spent=1e12) == 0.3 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
     for dense in (False, True):
-        one = PieceOrder(reach, path, TURN).work(dense, 0)
+        one = PieceOrder(reach, path, TURN).work(0 if dense else 32, 0)
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * one, dense=dense)
         assert info["rounds"] == 0 and info["work"] == 0 and out.tolist() == path.tolist()
         out, info = reorder_pieces(reach, path, TURN, obj, rounds=0, dense=dense)

@@ -220,12 +220,13 @@ class CoverageConfig:
         chosen by their T as planned. Ignored on unit-cost grids (True by default; False keeps the transits
         as planned; the transit cost is still reported).
     reorder_rounds : int
-        The kept plan's coverage pieces re-ordered (:mod:`.reorder`; ``"smooth"``, tool 1, 4-connected,
-        ``field="incremental"``; 0 turns it off): the path cut into its maximal runs of moves that enter new
-        cells, those runs re-ordered and re-oriented by local search (2-opt with orientation flips, or-opt) on
-        the turn-priced transits between them and walked again, then cut again; at most this many rounds,
-        fewer where the planning budget (1 s + 100 us per reachable cell) allows fewer, stopping at the first
-        round that does not cut T. Kept only where its T is less (``metrics["planner"]`` is then the plan's
+        The kept plan's coverage pieces re-ordered (:mod:`.reorder`; ``"smooth"``, tool 1, 4-connected; 0 turns
+        it off): the path cut into its maximal runs of moves that enter new cells, those runs re-ordered and
+        re-oriented by local search (2-opt with orientation flips, or-opt) on the turn-priced transits between
+        them (up to 15,000 reachable cells on the dense matrix with kicks, else on a local one) and walked
+        again, then cut again; at most this many rounds, fewer where the planning budget (1 s + 100 us per
+        reachable cell) allows fewer, stopping when rounds stop cutting T. ``field="global"`` walks the same
+        orders on full BMC fields. Kept only where its T is less (``metrics["planner"]`` is then the plan's
         name plus ``" + reorder"``, e.g. ``"rank tour (local) + reorder"``). Measured in benchmarks/README.md.
 
     Examples
@@ -266,7 +267,7 @@ class CoverageConfig:
     speed: float = 0.3
     turn_rate: float = 0.52
     cost_transits: bool = True
-    reorder_rounds: int = 6
+    reorder_rounds: int = 12
 
     def __post_init__(self) -> None:
         for name in ("speed", "turn_rate"):

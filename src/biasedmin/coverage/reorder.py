@@ -37,8 +37,9 @@ from .metrics import PlanTime
 __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 
 # successors per piece end in the local matrix: 32 gave T 0.2-0.5 % below 16 on the 25k office and the 32k
-# furnished plan, for 10-40 % more time per round
-K_NEAR = 32
+# furnished plan, for 10-40 % more time per round; once a round with 32 gains nothing, rounds with 64 go on
+# (the 25k office: 0.808 -> 0.802 x greedy's T in 12 more rounds; the 32k furnished plan 0.786 -> 0.786)
+K_NEAR, K_WIDE = 32, 64
 # no kicks on the local matrix: they are accepted on its estimates, and walked they came out dearer (the 25k
 # office: 40 kicks per piece 0.842 -> 0.842 x greedy's T in 5.7 s, local search alone 0.842 -> 0.833 in 0.4 s);
 # a re-cut and a new local search per round gains more (8 rounds: 0.808). On the dense matrix (small maps) the
@@ -47,14 +48,15 @@ K_NEAR = 32
 KICKS_DENSE = 10
 # the dense matrix up to this many reachable cells (one field per oriented piece over the whole map)
 DENSE_MAX = 15_000
-# counted work [us]: a round's cutting, walk and local matrix 12 us per reachable cell (11-12 measured at load
-# 1.3 on the 25k office and the 32k furnished plan); the dense matrix and the kicks as the rank tours count
+# counted work [us]: a round's cutting, walk and local matrix of K successors 3 + 0.09 K us per reachable cell
+# (K = 32: 4.7-4.8 measured on the 25k office and the 32k furnished plan, K = 64: 7.1-8.9, process time at
+# load 1.5); the dense matrix and the kicks as the rank tours count
 # theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s
 # counted on the dense floor plan). The rounds may take half of what the planning budget leaves after the plans
 # made before them, and at least 30 % of the budget: the rank tours count work up to the whole budget on the
 # small cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in
 # 0.80 s of its 1.26 s budget at load 1.9, with nothing left counted)
-US_ROUND_CELL = 12.0
+US_ROUND_CELL, US_ROUND_CELL_K = 3.0, 0.09
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.3
 
@@ -190,11 +192,12 @@ class PieceOrder:
         tour, ori, _, _ = RT.order_ranks(C, sp, 10, kk, 1, t0, o0)
         return tour + 1, ori
 
-    def work(self, dense: bool, kicks: int) -> float:
-        """The counted work [us] of one round (:meth:`order` and :meth:`walk`), as the rank tours count theirs."""
+    def work(self, K: int, kicks: int) -> float:
+        """The counted work [us] of one round (:meth:`order` with ``K`` and ``kicks``, :meth:`walk`), as the rank
+        tours count theirs."""
         n, P = int(self.flat.sum()), self.n_pieces - 1
-        w = US_ROUND_CELL * n
-        if dense:
+        w = (US_ROUND_CELL + US_ROUND_CELL_K * K) * n
+        if K == 0:  # the dense matrix
             w += 2 * P * n * _US_FIELD_CELL + kicks * (_US_KICK + _US_KICK_PIECE * P)
         return w
 
@@ -236,7 +239,7 @@ class PieceOrder:
 
 
 def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
-                   rounds: int = 6, allowance: float = float("inf"), dense: bool = False, seed: int = 0,
+                   rounds: int = 12, allowance: float = float("inf"), dense: bool = False, seed: int = 0,
                    field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
     """``path_f`` with its coverage pieces re-ordered where that cuts its T (else ``path_f`` itself).
 
@@ -252,7 +255,8 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         T of a path; the result's key is never worse than ``path_f``'s.
     rounds, allowance
         At most this many re-cut-and-reorder rounds, and only while their counted work [us]
-        (:meth:`PieceOrder.work`) stays within ``allowance``; they stop at the first that does not cut T.
+        (:meth:`PieceOrder.work`) stays within ``allowance``; on the local matrix the first round that does not
+        cut T switches to ``K_WIDE`` successors, the next one (or the first on the dense matrix) ends them.
     dense : bool
         The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps), else the local one (``K_NEAR``
         successors) and local search alone.
@@ -264,7 +268,7 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     Returns
     -------
     path, info
-        The path and ``{"pieces": ..., "rounds": ..., "work": counted us, "before": T, "after": T}``.
+        The path and ``{"pieces": ..., "rounds": rounds kept, "work": counted us, "before": T, "after": T}``.
 
     Examples
     --------
@@ -280,21 +284,25 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     best = np.asarray(path_f, dtype=np.int64)
     key = objective.key(best)
     info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
+    ks = [0] if dense else [K_NEAR, K_WIDE]  # the next list where a round gains nothing
     for r in range(rounds):
         po = PieceOrder(reach2, best, turn)
         if r == 0:
             info["pieces"] = po.n_pieces
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
-        w = po.work(dense, kicks)
+        w = po.work(ks[0], kicks)
         if po.n_pieces < 3 or info["work"] + w > allowance:
             break
         info["work"] += w
-        tour, ori = po.order(0 if dense else K_NEAR, kicks, seed + r)
+        tour, ori = po.order(ks[0], kicks, seed + r)
         cand = po.walk(tour, ori, field_to)
         ck = objective.key(cand)
         if not objective.less(ck, key):
-            break
+            ks.pop(0)
+            if not ks:
+                break
+            continue
         best, key = cand, ck
-        info["rounds"] = r + 1
+        info["rounds"] += 1
     info["after"] = key[0]
     return best, info
