@@ -50,12 +50,13 @@ KICKS_DENSE = 10
 DENSE_MAX = 15_000
 # counted work [us]: a round's cutting, walk and local matrix of K successors 3 + 0.09 K us per reachable cell
 # (K = 32: 4.7-4.8 measured on the 25k office and the 32k furnished plan, K = 64: 7.1-8.9, process time at
-# load 1.5); the dense matrix and the kicks as the rank tours count
-# theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s
-# counted on the dense floor plan). The rounds may take half of what the planning budget leaves after the plans
-# made before them, and at least 30 % of the budget: the rank tours count work up to the whole budget on the
-# small cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in
-# 0.80 s of its 1.26 s budget at load 1.9, with nothing left counted)
+# load 1.5); the dense matrix and the kicks as the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK,
+# _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s counted on the dense floor plan). The rounds may
+# take half of what the planning budget leaves after the plans made before them (70 % was tried: the 25k-203k
+# offices gained 0.000-0.001 x greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of
+# 11.6 s), and at least 30 % of the budget: the rank tours count work up to the whole budget on the small
+# cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in 0.80 s of
+# its 1.26 s budget at load 1.9, with nothing left counted)
 US_ROUND_CELL, US_ROUND_CELL_K = 3.0, 0.09
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.3
@@ -255,8 +256,9 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         T of a path; the result's key is never worse than ``path_f``'s.
     rounds, allowance
         At most this many re-cut-and-reorder rounds, and only while their counted work [us]
-        (:meth:`PieceOrder.work`) stays within ``allowance``; on the local matrix the first round that does not
-        cut T switches to ``K_WIDE`` successors, the next one (or the first on the dense matrix) ends them.
+        (:meth:`PieceOrder.work`) stays within ``allowance``; on the local matrix a round that does not cut T
+        hands over from ``K_NEAR`` successors to ``K_WIDE`` or back, and two in a row end them (on the dense
+        matrix one does).
     dense : bool
         The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps), else the local one (``K_NEAR``
         successors) and local search alone.
@@ -284,9 +286,12 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     best = np.asarray(path_f, dtype=np.int64)
     key = objective.key(best)
     info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
-    ks = [0] if dense else [K_NEAR, K_WIDE]  # the next list where a round gains nothing
+    # on the local matrix the lists take turns: a round that gains nothing hands over to the other list, two in a
+    # row end the rounds (on the dense matrix one does)
+    ks = [0] if dense else [K_NEAR, K_WIDE]
+    fails, po = 0, None
     for r in range(rounds):
-        po = PieceOrder(reach2, best, turn)
+        po = PieceOrder(reach2, best, turn) if po is None else po  # the same pieces after a round that failed
         if r == 0:
             info["pieces"] = po.n_pieces
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
@@ -298,11 +303,12 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         cand = po.walk(tour, ori, field_to)
         ck = objective.key(cand)
         if not objective.less(ck, key):
-            ks.pop(0)
-            if not ks:
+            fails += 1
+            if fails == len(ks):
                 break
+            ks = ks[1:] + ks[:1]
             continue
-        best, key = cand, ck
+        best, key, fails, po = cand, ck, 0, None
         info["rounds"] += 1
     info["after"] = key[0]
     return best, info
