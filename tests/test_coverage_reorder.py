@@ -178,15 +178,19 @@ def test_rounds_follow_the_budget():
     reach = _flood(grid.free, start)
     obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
     path = _paper_path(grid, start)
-    assert allowance(1000, spent=1e12) == 0.3 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
+    assert allowance(1000, spent=1e12) == 0.15 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
+    po = PieceOrder(reach, path, TURN)
+    local, dense_round = po.work(32, 0), po.work(0, 10 * (po.n_pieces - 1))
+    assert dense_round > local > 0
     for dense in (False, True):
-        one = PieceOrder(reach, path, TURN).work(0 if dense else 32, 0)
-        out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * one, dense=dense)
+        out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * local, dense=dense)
         assert info["rounds"] == 0 and info["work"] == 0 and out.tolist() == path.tolist()
         out, info = reorder_pieces(reach, path, TURN, obj, rounds=0, dense=dense)
         assert info["rounds"] == 0 and out.tolist() == path.tolist()
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=1e12, dense=dense)
-        assert 0 < info["work"] and info["rounds"] >= 1
+        assert 0 < info["work"] and info["rounds"] >= 1 and info["dense"] == dense
+        out, info = reorder_pieces(reach, path, TURN, obj, allowance=2.5 * dense_round, dense=dense)
+        assert not info["dense"] and info["work"] <= 2.5 * dense_round  # too little for 3 dense rounds: local
 
 
 @pytest.mark.parametrize("i", range(3))

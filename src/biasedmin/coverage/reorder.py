@@ -46,31 +46,34 @@ K_NEAR, K_WIDE = 32, 64
 # costs are exact and kicks pay: 10 per piece took the dense floor plan's rank tour 0.809 -> 0.798 in 4 rounds
 # (local search alone: 0.800), the small-room plan 0.828 -> 0.818 (0.824); 20-200 per piece gained no more
 KICKS_DENSE = 10
-# the dense matrix up to this many reachable cells (one field per oriented piece over the whole map)
-DENSE_MAX = 15_000
+# the dense matrix up to this many reachable cells (one field per oriented piece over the whole map), where the
+# allowance holds DENSE_ROUNDS of its rounds: on the dense floor plan 1 / 2 / 3 dense rounds gave 0.803 / 0.801 /
+# 0.799 x greedy's T (0.07 s each), the local rounds 0.800 in 0.05 s in all; on the small-room plan 0.826 /
+# 0.824 / 0.823 against 0.824
+DENSE_MAX, DENSE_ROUNDS = 15_000, 3
 # counted work [us]: a round's cutting, walk and local matrix of K successors 3 + 0.09 K us per reachable cell
 # (K = 32: 4.7-4.8 measured on the 25k office and the 32k furnished plan, K = 64: 7.1-8.9, process time at
 # load 1.5); the dense matrix and the kicks as the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK,
 # _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s counted on the dense floor plan). The rounds may
 # take half of what the planning budget leaves after the plans made before them (70 % was tried: the 25k-203k
 # offices gained 0.000-0.001 x greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of
-# 11.6 s), and at least 30 % of the budget: the rank tours count work up to the whole budget on the small
-# cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in 0.80 s of
-# its 1.26 s budget at load 1.9, with nothing left counted)
+# 11.6 s), and at least 15 % of the budget: the rank tours count work up to the whole budget on the small
+# cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in 0.84-1.08 s
+# of its 1.26 s budget at load 0.7-1.9 with nothing left counted; 30 % bought it 3 dense rounds and 1.31 s)
 US_ROUND_CELL, US_ROUND_CELL_K = 3.0, 0.09
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
-_BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.3
+_BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
 
 
 def allowance(n_reach: int, spent: float = 0.0) -> float:
     """The counted work [us] the rounds may take on a map of ``n_reach`` cells, ``spent`` counted already:
-    half of what is left of the planning budget (1 s + 100 us per cell), at least 30 % of the budget.
+    half of what is left of the planning budget (1 s + 100 us per cell), at least 15 % of the budget.
 
     Examples
     --------
     >>> from biasedmin.coverage.reorder import allowance
     >>> allowance(10_000), allowance(10_000, spent=3e6)
-    (1000000.0, 600000.0)
+    (1000000.0, 300000.0)
     """
     from .sweeps import US_BUDGET, US_PER_CELL
 
@@ -260,8 +263,8 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         hands over from ``K_NEAR`` successors to ``K_WIDE`` or back, and two in a row end them (on the dense
         matrix one does).
     dense : bool
-        The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps), else the local one (``K_NEAR``
-        successors) and local search alone.
+        The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps) where ``allowance`` holds
+        ``DENSE_ROUNDS`` of its rounds, else the local one (``K_NEAR`` successors) and local search alone.
     seed : int
         Seed of the kicks.
     field_to : callable, optional
@@ -270,7 +273,8 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     Returns
     -------
     path, info
-        The path and ``{"pieces": ..., "rounds": rounds kept, "work": counted us, "before": T, "after": T}``.
+        The path and ``{"pieces": ..., "rounds": rounds kept, "work": counted us, "dense": the dense matrix
+        used, "before": T, "after": T}``.
 
     Examples
     --------
@@ -288,8 +292,12 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
     # on the local matrix the lists take turns: a round that gains nothing hands over to the other list, two in a
     # row end the rounds (on the dense matrix one does)
+    po = PieceOrder(reach2, best, turn)
+    if dense and DENSE_ROUNDS * po.work(0, KICKS_DENSE * (po.n_pieces - 1)) > allowance:
+        dense = False  # a round or two on the dense matrix gain less than the local rounds the same work buys
+    info["dense"] = bool(dense)
     ks = [0] if dense else [K_NEAR, K_WIDE]
-    fails, po = 0, None
+    fails = 0
     for r in range(rounds):
         po = PieceOrder(reach2, best, turn) if po is None else po  # the same pieces after a round that failed
         if r == 0:
