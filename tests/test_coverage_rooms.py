@@ -71,8 +71,8 @@ def test_single_room_plan_never_worse_than_unplanned(rows, cols, pick, connectiv
     offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
     lab, n = _rooms(grid.free, 5, moves, 4 if connectivity == 4 else 8, offs, doors=False)
     assert n == 1 and (lab == 0).all()
-    planned = bm.cover(grid, start, rank_tours=0, compare_paper=False).metrics
-    unplanned = bm.cover(grid, start, room_plan=0, rank_tours=0, compare_paper=False).metrics
+    planned = bm.cover(grid, start, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
+    unplanned = bm.cover(grid, start, room_plan=0, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
     assert planned["coverage_ratio"] == 1.0
     assert planned["rooms_planned"] == 1 and unplanned["rooms_planned"] == 0
     assert _cost(planned) <= _cost(unplanned) + 1e-9
@@ -143,8 +143,8 @@ def test_sink_search_never_worse(seed):
     """The kept plan has no more turns and no more moves (so no more overlap) than the default sink's plan."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    a = bm.cover(grid, start, alt_weights=(), rank_tours=0, compare_paper=False).metrics
-    b = bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False).metrics
+    a = bm.cover(grid, start, alt_weights=(), rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
+    b = bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
     assert a["turns"] <= b["turns"] and a["moves"] <= b["moves"] and a["coverage_ratio"] == 1.0
 
 

@@ -445,7 +445,8 @@ class CoveragePlanner:
         path, targets = grid.cell_of(np.asarray(path_f)), grid.cell_of(np.asarray(targets_f))
         metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, speed=cfg.speed,
                                    turn_rate=cfg.turn_rate, connectivity=self.conn)
-        rooms_kept = ws.plan_max > 0 and kept == "incremental"
+        # a reordered incremental plan sweeps the same rooms' planned pieces, in another order
+        rooms_kept = ws.plan_max > 0 and kept in ("incremental", "incremental + reorder")
         choice = inc.plan.choice if rooms_kept else None
         metrics.update(compute_time_s=time.perf_counter() - t0, policy=self.policy, field=self.field,
                        tool=self.tool, connectivity=self.conn, n_targets=len(targets),
