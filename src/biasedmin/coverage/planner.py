@@ -246,7 +246,8 @@ class CoveragePlanner:
         cands[own] = objective.key(inc.plan.path if inc.plan is not None else made[0])
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
-        tour, n_tours, self._skipped, self._budget_skips, self._tour_work = None, 0, 0, 0, 0.0
+        tour, n_tours, self._skipped, self._budget_skips = None, 0, 0, 0
+        self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -292,8 +293,9 @@ class CoveragePlanner:
         cfg = self.config
         if cfg.reorder_rounds == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
             return (*plan, kept)
-        # the plans made before counted: the portfolio's, and the rank tours' (which count the portfolio's too)
-        left = reorder.allowance(ws.n_reach, max(inc.work, self._tour_work))
+        # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
+        # region tours'
+        left = reorder.allowance(ws.n_reach, max(inc.work, self._tour_work) + self._region_work)
         turn = sweeps.transit_turns(cfg, self.grid.resolution)
         field_to = None
         if self.field == "global":  # every transit from a full BMC equilibrium on the state graph: the same walk
@@ -389,6 +391,7 @@ class CoveragePlanner:
                 self._budget_skips += 1
                 continue
             left -= work
+            self._region_work += work
             out = search.plan(guide, ranks)
             if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
                 best = out
