@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio, sweeps, transits
+from . import portfolio, reorder, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -60,7 +60,8 @@ class CoveragePlan:
         ``rooms_exact`` (of those, rooms covered by an exact walk, see ``room_exact``) and ``sinks_tried``
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
-        ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps) and
+        ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
+        any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
         a cheap lower bound on their T showed they could not win) and ``budget_skips`` (rank-tour labellings after the
@@ -246,6 +247,7 @@ class CoveragePlanner:
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
         tour, n_tours, self._skipped, self._budget_skips = None, 0, 0, 0
+        self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -280,7 +282,41 @@ class CoveragePlanner:
         else:
             tour = None
             path_f, targets_f, covered = made if made is not None else self._incremental_kept(ws, inc)
+        path_f, targets_f, covered, kept = self._reorder(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
+
+    def _reorder(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
+                 plan: tuple) -> tuple:
+        """The kept plan ``plan`` (flat path, targets, covered mask) with its coverage pieces re-ordered
+        (:mod:`.reorder`): a candidate, ``kept + " + reorder"``, kept where its T is less (the pieces' first
+        cells its targets); the plan and the name kept."""
+        cfg = self.config
+        if cfg.reorder_rounds == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
+            return (*plan, kept)
+        # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
+        # region tours'
+        left = reorder.allowance(ws.n_reach, max(inc.work, self._tour_work) + self._region_work)
+        turn = sweeps.transit_turns(cfg, self.grid.resolution)
+        field_to = None
+        if self.field == "global":  # every transit from a full BMC equilibrium on the state graph: the same walk
+            from ..solve import solve
+
+            sg = RT.state_graph(ws.reach2, turn)
+
+            def field_to(state: int) -> np.ndarray:
+                d = np.asarray(solve(sg, [state], method="event").distances)
+                return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
+        out, info = reorder.reorder_pieces(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
+                                           int(cfg.reorder_rounds), left, ws.n_reach <= reorder.DENSE_MAX,
+                                           field_to=field_to)
+        if info["rounds"] == 0:
+            return (*plan, kept)
+        name = kept + " + reorder"
+        cands[name] = objective.key(out)
+        ptr, cells = reorder.cut_pieces(out)
+        covered = np.zeros(ws.rows * ws.cols, dtype=bool)
+        covered[out] = True
+        return out, cells[ptr[1:-1]], covered.reshape(ws.rows, ws.cols), name
 
     def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
         """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and
@@ -326,7 +362,7 @@ class CoveragePlanner:
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             finish, paper_flat, weightings, spent=inc.work)  # the budget counts the portfolio
         tour, tried = search.run()
-        self._skipped, self._budget_skips = search.skipped, search.budget_skips
+        self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips, search.spent
         return tour, tried
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
@@ -358,6 +394,7 @@ class CoveragePlanner:
                 self._budget_skips += 1
                 continue
             left -= work
+            self._region_work += work
             outs.append(search.plan(guide, ranks))
         # then each tour polished across its regions where the budget still has room (after the guides, so
         # that it never takes a guide's place), on local matrices of local_ranks and 4 x local_ranks successors;
@@ -369,6 +406,7 @@ class CoveragePlanner:
                 if sweeps.polish_work(ws.n_reach, k) > left:
                     break
                 left -= sweeps.polish_work(ws.n_reach, k)
+                self._region_work += sweeps.polish_work(ws.n_reach, k)
                 sp = search.local_matrix(ranks, k) if sp is None else sp
                 outs.append(search.polish(out, sp))
         for out in outs:
@@ -427,7 +465,8 @@ class CoveragePlanner:
         path, targets = grid.cell_of(np.asarray(path_f)), grid.cell_of(np.asarray(targets_f))
         metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, speed=cfg.speed,
                                    turn_rate=cfg.turn_rate, connectivity=self.conn)
-        rooms_kept = ws.plan_max > 0 and kept == "incremental"
+        # a reordered incremental plan sweeps the same rooms' planned pieces, in another order
+        rooms_kept = ws.plan_max > 0 and kept in ("incremental", "incremental + reorder")
         choice = inc.plan.choice if rooms_kept else None
         metrics.update(compute_time_s=time.perf_counter() - t0, policy=self.policy, field=self.field,
                        tool=self.tool, connectivity=self.conn, n_targets=len(targets),
