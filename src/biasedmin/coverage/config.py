@@ -180,11 +180,11 @@ class CoverageConfig:
         15,000 cells the regions are twice ``region_cells`` (:func:`.sweeps.region_size`): with 3000-cell
         regions the maps of 16k-107k cells were at best 0.6 % better, mostly worse (more regions, more
         transits between them); with 6000-cell ones T fell on 15 of 20 open plans of 15k-36k (by up to
-        2.5 %, none higher), hence ``region_max`` = 40,000. A guide is skipped when the counted work (a field per oriented rank over its region,
-        a kick per rank) would take the region tours past 1 s + 100 us per reachable cell, and all are when
-        the lower bound on T of any walk (a move per cell, a quarter turn per lane of the fewest covering
-        runs) cannot beat the best plan. Kept only where its T is the least (``metrics["planner"]``
-        ``"region tour"``).
+        2.5 %, none higher), hence ``region_max`` = 40,000. A guide is skipped when the counted work (a
+        field per oriented rank over its region, a kick per rank) would take the region tours past 1 s +
+        100 us per reachable cell, and all are when the lower bound on T of any walk (a move per cell, a
+        quarter turn per lane of the fewest covering runs) cannot beat the best plan. Kept only where its T
+        is the least (``metrics["planner"]`` ``"region tour"``).
     compare_paper : bool
         ``"smooth"``: also plan the map with the paper's procedure (plain nearest-uncovered greedy, one cheap
         compiled run) and keep it where its T is the least; it is also the bar a rank tour must beat. False
