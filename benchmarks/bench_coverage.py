@@ -945,29 +945,16 @@ def main() -> None:
                     help="only the transits' turn pricing, angle against flat (quick maps; with --big N also those)")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    if args.pricing:
-        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
-        print(pricing_table(args.big))
-        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-        return
-    if args.revisits:
-        print(revisit_table())
-        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-        return
-    if args.regions_big:
-        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
-        print(region_big())
-        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-        return
-    if args.regions:
-        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
-        print(region_seeds())
-        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-        return
-    if args.sweep:
-        print(sweep())
-        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-        return
+    # the options that print one table each (and whether their timings need the kernels compiled first)
+    single = [(args.pricing, True, lambda: pricing_table(args.big)), (args.revisits, False, revisit_table),
+              (args.regions_big, True, region_big), (args.regions, True, region_seeds), (args.sweep, False, sweep)]
+    for wanted, warm, table_of in single:
+        if wanted:
+            if warm:
+                bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+            print(table_of())
+            print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+            return
     if args.big:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
         text, rows = big_table(args.big)
