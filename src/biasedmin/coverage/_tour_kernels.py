@@ -425,6 +425,18 @@ def _ahead(c, h, cols, n):
     return c - 1 if col > 0 else -1
 
 
+def local_matrix(flat: np.ndarray, cols: int, entries: np.ndarray, exits: np.ndarray, start: int, turn: tuple,
+                 K: int) -> tuple:
+    """The local cost matrix of oriented ranks (or pieces) with first / last states ``entries`` / ``exits``
+    (4 x cell + heading) on the flat map ``flat``: each one's ``K`` nearest successors by one bounded search
+    (:func:`_near_entries`), with the exit cells (and ``start``, the row before any rank) and entry cells the
+    kernels' estimates beyond the list need; ``turn`` = :func:`turns_of`'s pair. Its place in the kernels'
+    arguments is the one :func:`no_local` fills for the dense matrix."""
+    succ, scost, rad = _near_entries(flat, cols, entries, exits, start, turn, int(K))
+    ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
+    return succ, scost, rad, ex, entries // 4, int(cols), turn[0], _EST[0], _EST[1]
+
+
 def no_local() -> tuple:
     """The local cost matrix's place in the kernels' arguments when the dense one is used (same types)."""
     z1, z2 = np.zeros(0, dtype=np.int64), np.zeros((1, 0), dtype=np.int64)
@@ -785,9 +797,7 @@ def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: 
     flat = np.ascontiguousarray(reach.reshape(-1))
     sp = no_local()
     if pre is None and local > 0 and R:
-        succ, scost, rad = _near_entries(flat, cols, entries, exits, start, turn, int(local))
-        ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
-        sp = (succ, scost, rad, ex, entries // 4, int(cols), turn[0], _EST[0], _EST[1])
+        sp = local_matrix(flat, cols, entries, exits, start, turn, local)
         C = np.zeros((1, 0), np.int64)
     elif pre is None:
         C = _cost_matrix(flat, cols, entries, exits, start, turn) if R else np.zeros((1, 0), np.int64)

@@ -185,9 +185,7 @@ class PieceOrder:
         c0 = self.cells[self.ptr[0]: self.ptr[1]]
         start = int(c0[-1])  # the first piece's end (any heading: the search's start row)
         if K > 0:
-            succ, scost, rad = RT._near_entries(self.flat, self.cols, entries, exits, start, self.turn, int(K))
-            ex = np.concatenate([exits // 4, [start]]).astype(np.int64)
-            sp = (succ, scost, rad, ex, entries // 4, int(self.cols), self.turn[0], RT._EST[0], RT._EST[1])
+            sp = RT.local_matrix(self.flat, self.cols, entries, exits, start, self.turn, K)
             C = np.zeros((1, 0), np.int64)
         else:
             sp, C = RT.no_local(), RT._cost_matrix(self.flat, self.cols, entries, exits, start, self.turn)

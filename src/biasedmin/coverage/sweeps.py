@@ -276,9 +276,7 @@ class RegionTour:
         turn = RT.turns_of(self.turn_cost)
         flat = np.ascontiguousarray(self.reach2.reshape(-1))
         cols = self.reach2.shape[1]
-        succ, scost, rad = RT._near_entries(flat, cols, en, ex, int(self.s_flat), turn, int(k))
-        exits = np.concatenate([ex // 4, [int(self.s_flat)]]).astype(np.int64)
-        return succ, scost, rad, exits, en // 4, int(cols), turn[0], RT._EST[0], RT._EST[1]
+        return RT.local_matrix(flat, cols, en, ex, int(self.s_flat), turn, k)
 
     def polish(self, out: dict, sp: tuple) -> dict:
         """The tour ``out`` (:meth:`plan`) with its order straightened across the regions: the local search
