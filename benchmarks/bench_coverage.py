@@ -648,17 +648,18 @@ def _at(grid: bm.GridMap, resolution: float = CELL) -> bm.GridMap:
 
 
 def big_maps(largest: int = 200_000) -> list[tuple[str, str, bm.GridMap, tuple[int, int]]]:
-    """Maps of 25k-200k reachable cells (offices of many small rooms, furnished floor plans) and the MovingAI
-    street and arena maps of ../shared/data, at 0.3 m cells; (name, kind, grid, start)."""
+    """Maps of 5k-200k reachable cells (offices of many small rooms and furnished floor plans at the issue's
+    5k, 30k and 200k and between, open halls) and the MovingAI street and arena maps of ../shared/data, at
+    0.3 m cells; (name, kind, grid, start)."""
     d = bm.datasets
     out = []
-    for n in (25_000, 50_000, 100_000, 200_000):
+    for n in (5_000, 25_000, 50_000, 100_000, 200_000):
         if n > largest:
             continue
         rows = int(round(math.sqrt(n / 1.4 / 0.8)))
         g = _at(d.floor_plan(rows, int(rows * 1.4), seed=1, min_room=10, door=3))
         out.append((f"office of small rooms {g.shape[0]}x{g.shape[1]}", "cluttered", g, first_free(g)))
-    for n in (30_000, 200_000):
+    for n in (5_000, 30_000, 200_000):
         if n > largest:
             continue
         rows = int(round(math.sqrt(n / 1.4 / 0.7)))
