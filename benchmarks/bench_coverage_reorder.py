@@ -37,8 +37,8 @@ def row(name: str, grid: bm.GridMap, start) -> str:
     g = greedy_bfs(grid, start)
     check(grid, start, g)
     tg = bm.coverage_metrics(grid, g, reachable=reachable(grid.free, start))["time_s"]
-    off, dt_off = _plan(grid, start, reorder_rounds=0)
-    on, dt_on = _plan(grid, start)
+    off, dt_off = _plan(grid, start, reorder_rounds=0, shortcuts=False)  # the reorder pass alone (shortcuts off)
+    on, dt_on = _plan(grid, start, shortcuts=False)
     same = {n: t for n, t in on["candidates"].items() if not n.endswith(" + reorder")}
     assert same == off["candidates"], (name, same, off["candidates"])
     assert on["time_s"] <= off["time_s"] * (1 + 1e-12), name

@@ -453,6 +453,8 @@ def _entries() -> list[Entry]:
           lambda t: bm.cover(_open(), (0, 0), overlap_guard=False), P, "no longer takes overlap_guard"),
         E("cover-cost-transits-text", "parameter", "CoverageConfig cost_transits='yes' (a flag)",
           lambda t: bm.CoverageConfig(cost_transits="yes"), P, "cost_transits must be True or False"),
+        E("cover-shortcuts-number", "parameter", "CoverageConfig shortcuts=1 (a flag, not a count)",
+          lambda t: bm.CoverageConfig(shortcuts=1), P, "shortcuts must be True or False"),
         E("cover-turn-pricing", "parameter", "CoverageConfig turn_pricing='by angle' (no such pricing)",
           lambda t: bm.CoverageConfig(turn_pricing="by angle"), P, "turn_pricing must be 'angle' or 'flat'"),
         E("cover-room-width-0", "parameter", "coverage regions='rooms' with room_width 0",

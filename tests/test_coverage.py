@@ -147,7 +147,8 @@ def test_every_target_is_a_nearest_uncovered_cell(data, connectivity, rule):
     extra = {"room_plan": 0} if (policy == "smooth" and window == 0.0) else {}
     if policy == "smooth":
         extra["rank_tours"] = 0
-    plan = bm.cover(grid, start, policy=policy, window=window, reorder_rounds=0, **extra)  # the planner's own targets
+    # the planner's own targets
+    plan = bm.cover(grid, start, policy=policy, window=window, reorder_rounds=0, shortcuts=False, **extra)
     reach = plan.reachable
     g = grid.graph()
     ids = grid.node_ids

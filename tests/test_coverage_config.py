@@ -28,7 +28,7 @@ BAD = {
     "cross_weight": (float("nan"), "cross_weight"), "home_weight": (-3.0, "home_weight"),
     "room_width": (0, "room_width"), "speed": (0.0, "speed"), "turn_rate": (-0.52, "turn_rate"),
     "cost_transits": (1, "cost_transits"), "turn_pricing": ("by angle", "turn_pricing"),
-    "reorder_rounds": (-1, "reorder_rounds"),
+    "reorder_rounds": (-1, "reorder_rounds"), "shortcuts": (1, "shortcuts"),
 }
 
 

@@ -141,8 +141,9 @@ def test_exact_walks_used_on_room_grids_and_cut_turns():
     for seed in range(3):
         grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
         start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-        a = bm.cover(grid, start, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
-        b = bm.cover(grid, start, room_exact=0, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
+        a = bm.cover(grid, start, rank_tours=0, compare_paper=False, reorder_rounds=0, shortcuts=False).metrics
+        b = bm.cover(grid, start, room_exact=0, rank_tours=0, compare_paper=False, reorder_rounds=0,
+                     shortcuts=False).metrics
         assert a["coverage_ratio"] == b["coverage_ratio"] == 1.0
         assert a["rooms_exact"] >= 1 and b["rooms_exact"] == 0
         assert a["turns"] + MC * a["moves"] <= b["turns"] + MC * b["moves"]

@@ -312,7 +312,7 @@ def test_planner_region_candidate_never_dearer_with_the_polish(monkeypatch):
 
     monkeypatch.setattr(sweeps, "US_PER_CELL", float("inf"))
     # the reorder pass off: it follows whichever plan is kept, and the polish's counted work shrinks its allowance
-    cfg = dict(sink_search=400, region_cells=400, region_max=10_000, reorder_rounds=0)
+    cfg = dict(sink_search=400, region_cells=400, region_max=10_000, reorder_rounds=0, shortcuts=False)
     gained = 0
     for seed in range(3):
         grid = bm.GridMap(bm.datasets.floor_plan(60, 80, seed=seed).free, connectivity=4, resolution=0.3)

@@ -91,17 +91,17 @@ def test_rank_tour_kept_complete_legal_guarded_and_replayed(maker):
     full ``bm.solve`` on the state graph) gives the same path and targets."""
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, reorder_rounds=0)  # the rank tour itself (not reordered)
+    plan = bm.cover(grid, start, reorder_rounds=0, shortcuts=False)  # the rank tour itself (not reordered)
     assert plan.metrics["planner"] == "rank tour" and plan.metrics["ranks"] > 0
     ref = reachable_oracle(grid.free, start, 1, 4, False)
     assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
     assert_legal(grid.free, plan.path, 1, 4)
     paper = bm.cover(grid, start, policy="paper")
     assert plan.metrics["time_s"] < paper.metrics["time_s"]
-    alone = bm.cover(grid, start, rank_tours=0, reorder_rounds=0)
+    alone = bm.cover(grid, start, rank_tours=0, reorder_rounds=0, shortcuts=False)
     assert alone.metrics["planner"] == "incremental"
     assert plan.metrics["time_s"] < alone.metrics["time_s"]
-    glob = bm.cover(grid, start, field="global", reorder_rounds=0)
+    glob = bm.cover(grid, start, field="global", reorder_rounds=0, shortcuts=False)
     assert glob.path == plan.path and glob.targets == plan.targets
 
 
@@ -110,7 +110,7 @@ def test_rank_tour_beats_greedy_on_a_small_room_plan():
     greedy) with less overlap (the benchmark measures the rest)."""
     grid = bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, reorder_rounds=0).metrics  # the rank tour itself (not reordered)
+    plan = bm.cover(grid, start, reorder_rounds=0, shortcuts=False).metrics  # the rank tour itself (not reordered)
     greedy = bm.cover(grid, start, policy="paper").metrics
     assert plan["planner"] == "rank tour"
     assert plan["turns"] <= 0.75 * greedy["turns"] and plan["overlap"] <= greedy["overlap"]
@@ -209,7 +209,8 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
     seed 1's first 60, session 10's 81-second instance) under the flat turn pricing these maps were picked
     with (by angle, at 1 m cells a quarter turn is 1 move, and fewer of them keep a splice)."""
     kinds, kept = set(), 0
-    flat = {"turn_pricing": "flat", "reorder_rounds": 0}  # the splices themselves, not their reordering
+    # the splices themselves, not their reordering
+    flat = {"turn_pricing": "flat", "reorder_rounds": 0, "shortcuts": False}
     for free, start in (m for seed, n in ((16, 3), (31, 3), (38, 2)) for m in _walled_maps(seed, n)):
         grid = bm.GridMap(free, connectivity=4)
         plan = bm.cover(grid, start, **flat)
@@ -338,15 +339,16 @@ def test_local_rank_tours_on_big_maps_complete_least_time_and_replayed():
     and ``field="global"`` rebuilds the same path from full BMC equilibria; ``local_ranks=0`` turns it off."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, sink_search=0, reorder_rounds=0)  # the local tour itself (not reordered)
+    # the local tour itself (not reordered)
+    plan = bm.cover(grid, start, sink_search=0, reorder_rounds=0, shortcuts=False)
     m = plan.metrics
     assert m["planner"] == "rank tour (local)" and m["ranks"] > 0
     assert m["candidates"]["rank tour (local)"] == min(m["candidates"].values()) == m["time_s"]
     assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
     assert_legal(grid.free, plan.path, 1, 4)
-    glob = bm.cover(grid, start, sink_search=0, field="global", reorder_rounds=0)
+    glob = bm.cover(grid, start, sink_search=0, field="global", reorder_rounds=0, shortcuts=False)
     assert glob.path == plan.path and glob.targets == plan.targets
-    off = bm.cover(grid, start, sink_search=0, local_ranks=0, reorder_rounds=0)
+    off = bm.cover(grid, start, sink_search=0, local_ranks=0, reorder_rounds=0, shortcuts=False)
     assert off.metrics["planner"] != "rank tour (local)" and "rank tour (local)" not in off.metrics["candidates"]
 
 

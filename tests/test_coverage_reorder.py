@@ -197,7 +197,7 @@ def test_rounds_follow_the_budget():
 def test_planner_keeps_the_plan_of_least_time(i):
     grid = _maps()[i]
     start = _first_free(grid)
-    plan = bm.cover(grid, start)
+    plan = bm.cover(grid, start, shortcuts=False)  # the reorder pass as the last one (the shortcuts follow it)
     m = plan.metrics
     cols = grid.shape[1]
     _check_walk(grid, start, plan.path_array[:, 0] * cols + plan.path_array[:, 1])
@@ -205,7 +205,7 @@ def test_planner_keeps_the_plan_of_least_time(i):
     assert m["planner"] in m["candidates"]
     assert math.isclose(m["candidates"][m["planner"]], m["time_s"], rel_tol=1e-9)
     assert m["time_s"] == pytest.approx(min(m["candidates"].values()), rel=1e-12)
-    off = bm.cover(grid, start, reorder_rounds=0).metrics
+    off = bm.cover(grid, start, reorder_rounds=0, shortcuts=False).metrics
     assert not any(n.endswith("+ reorder") for n in off["candidates"])
     # the other candidates are the same plans: the pass only adds one, and never a slower kept plan
     assert {n: t for n, t in m["candidates"].items() if not n.endswith("+ reorder")} == off["candidates"]
@@ -216,10 +216,10 @@ def test_planner_keeps_the_plan_of_least_time(i):
 
 
 def test_planner_reorders_somewhere_and_leaves_the_paper_policy_alone():
-    kept = [bm.cover(g, _first_free(g)).metrics["planner"] for g in _maps()]
+    kept = [bm.cover(g, _first_free(g), shortcuts=False).metrics["planner"] for g in _maps()]
     assert any(k.endswith(" + reorder") for k in kept), kept
     grid = _maps()[1]
     paper = bm.cover(grid, _first_free(grid), policy="paper").metrics
     assert paper["planner"] == "paper" and list(paper["candidates"]) == ["paper"]
-    glob = bm.cover(grid, _first_free(grid), field="global").metrics
+    glob = bm.cover(grid, _first_free(grid), field="global", shortcuts=False).metrics
     assert not glob["planner"].endswith("+ reorder")

@@ -16,7 +16,7 @@ from biasedmin.grid import DIRECTIONS
 
 # every room planned, even tiny ones (the incremental planner alone: no rank tours, no paper candidate)
 FORCE = {"room_width": 2, "room_plan": 10**6, "room_fill": 0.0, "rank_tours": 0, "compare_paper": False,
-         "reorder_rounds": 0}
+         "reorder_rounds": 0, "shortcuts": False}
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -71,8 +71,9 @@ def test_single_room_plan_never_worse_than_unplanned(rows, cols, pick, connectiv
     offs = (DIRECTIONS[:, 0] * cols + DIRECTIONS[:, 1]).astype(np.int64)
     lab, n = _rooms(grid.free, 5, moves, 4 if connectivity == 4 else 8, offs, doors=False)
     assert n == 1 and (lab == 0).all()
-    planned = bm.cover(grid, start, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
-    unplanned = bm.cover(grid, start, room_plan=0, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
+    planned = bm.cover(grid, start, rank_tours=0, compare_paper=False, reorder_rounds=0, shortcuts=False).metrics
+    unplanned = bm.cover(grid, start, room_plan=0, rank_tours=0, compare_paper=False, reorder_rounds=0,
+                         shortcuts=False).metrics
     assert planned["coverage_ratio"] == 1.0
     assert planned["rooms_planned"] == 1 and unplanned["rooms_planned"] == 0
     assert _cost(planned) <= _cost(unplanned) + 1e-9
@@ -83,7 +84,7 @@ def test_planned_rooms_are_finished_before_they_are_left(seed):
     """Once a target lies in a planned room, every later target does too until the room is covered."""
     size = 5
     grid = bm.datasets.room_grid(3, 4, room=size, seed=seed)
-    plan = bm.cover(grid, (1, 1), rank_tours=0, compare_paper=False, reorder_rounds=0)
+    plan = bm.cover(grid, (1, 1), rank_tours=0, compare_paper=False, reorder_rounds=0, shortcuts=False)
     assert plan.metrics["coverage_ratio"] == 1.0
     room_of = np.full(grid.shape, -1)
     for i in range(3):
@@ -143,8 +144,10 @@ def test_sink_search_never_worse(seed):
     """The kept plan has no more turns and no more moves (so no more overlap) than the default sink's plan."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    a = bm.cover(grid, start, alt_weights=(), rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
-    b = bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False, reorder_rounds=0).metrics
+    a = bm.cover(grid, start, alt_weights=(), rank_tours=0, compare_paper=False, reorder_rounds=0,
+                 shortcuts=False).metrics
+    b = bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False, reorder_rounds=0,
+                 shortcuts=False).metrics
     assert a["turns"] <= b["turns"] and a["moves"] <= b["moves"] and a["coverage_ratio"] == 1.0
 
 
@@ -156,10 +159,11 @@ def test_weight_portfolio_keeps_the_cheapest_plan(seed):
     grid = bm.datasets.room_grid(3, 4, room=5, seed=seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     alts = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
-    plan = bm.cover(grid, start, alt_weights=alts, rank_tours=0, compare_paper=False, reorder_rounds=0)
+    plan = bm.cover(grid, start, alt_weights=alts, rank_tours=0, compare_paper=False, reorder_rounds=0, shortcuts=False)
     assert plan.metrics["weightings_tried"] == 4
-    alone = [bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False, reorder_rounds=0)]
-    alone += [bm.cover(grid, start, sink_search=0, **a, rank_tours=0, compare_paper=False, reorder_rounds=0)
+    alone = [bm.cover(grid, start, sink_search=0, rank_tours=0, compare_paper=False, reorder_rounds=0, shortcuts=False)]
+    alone += [bm.cover(grid, start, sink_search=0, **a, rank_tours=0, compare_paper=False, reorder_rounds=0,
+                       shortcuts=False)
               for a in alts]
     assert plan.metrics["time_s"] <= min(p.metrics["time_s"] for p in alone) + 1e-9
     chosen = plan.metrics["weights"]
@@ -173,7 +177,7 @@ def test_weight_portfolio_keeps_the_cheapest_plan(seed):
     assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
     assert_legal(grid.free, plan.path, 1, 4)
     glob = bm.cover(grid, start, field="global", alt_weights=alts, rank_tours=0, compare_paper=False,
-                    reorder_rounds=0)
+                    reorder_rounds=0, shortcuts=False)
     assert glob.path == plan.path and glob.targets == plan.targets
 
 

@@ -229,6 +229,13 @@ class CoverageConfig:
         reachable cell) allows fewer, stopping when rounds stop cutting T. ``field="global"`` walks the same
         orders on full BMC fields. Kept only where its T is less (``metrics["planner"]`` is then the plan's
         name plus ``" + reorder"``, e.g. ``"rank tour (local) + reorder"``). Measured in benchmarks/README.md.
+    shortcuts : bool
+        After the reorder pass, the kept plan's redundant stretches dropped (:mod:`.shortcut`; ``"smooth"``, tool
+        1, 4-connected; False turns it off): a stretch of the path whose every cell is visited elsewhere too is
+        replaced by the shortest turn-priced transit between its ends where that lowers T (or keeps T with fewer
+        moves), repeated while the planning budget allows. ``field="global"`` walks the same transits on full BMC
+        fields. Kept only where its T is less (``metrics["planner"]`` is then the plan's name plus
+        ``" + shortcuts"``). Measured in benchmarks/README.md ("Session 14: shortcuts").
 
     Examples
     --------
@@ -269,6 +276,7 @@ class CoverageConfig:
     turn_rate: float = 0.52
     cost_transits: bool = True
     reorder_rounds: int = 12
+    shortcuts: bool = True
 
     def __post_init__(self) -> None:
         for name in ("speed", "turn_rate"):
@@ -298,7 +306,7 @@ class CoverageConfig:
         for name, (low, what) in counts.items():
             if not _is_int(getattr(self, name), low):
                 raise ParameterError(f"{name} must be {what}, got {getattr(self, name)!r}")
-        for name in ("tool_lanes", "compare_paper", "cost_transits"):
+        for name in ("tool_lanes", "compare_paper", "cost_transits", "shortcuts"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ParameterError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.sink not in ("far", "start", "line"):

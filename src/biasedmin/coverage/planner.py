@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio, reorder, sweeps, transits
+from . import portfolio, reorder, shortcut, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -61,7 +61,8 @@ class CoveragePlan:
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
-        any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``) and
+        any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
+        and plus ``" + shortcuts"`` where redundant stretches were dropped, see ``CoverageConfig.shortcuts``) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
         a cheap lower bound on their T showed they could not win) and ``budget_skips`` (rank-tour labellings after the
@@ -283,6 +284,8 @@ class CoveragePlanner:
             tour = None
             path_f, targets_f, covered = made if made is not None else self._incremental_kept(ws, inc)
         path_f, targets_f, covered, kept = self._reorder(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
+        plan = self._shortcuts(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
+        path_f, targets_f, covered, kept = plan
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
 
     def _reorder(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
@@ -312,6 +315,31 @@ class CoveragePlanner:
         if info["rounds"] == 0:
             return (*plan, kept)
         name = kept + " + reorder"
+        cands[name] = objective.key(out)
+        ptr, cells = reorder.cut_pieces(out)
+        covered = np.zeros(ws.rows * ws.cols, dtype=bool)
+        covered[out] = True
+        return out, cells[ptr[1:-1]], covered.reshape(ws.rows, ws.cols), name
+
+    def _shortcuts(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
+                   plan: tuple) -> tuple:
+        """The kept plan ``plan`` (flat path, targets, covered mask) with its redundant stretches replaced by
+        shorter transits (:mod:`.shortcut`): a candidate, ``kept + " + shortcuts"``, kept where its T is less (the
+        targets those of its pieces, as the reorder pass's); the plan and the name kept."""
+        cfg = self.config
+        if not cfg.shortcuts or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
+            return (*plan, kept)
+        # counted before: the plans made (as the reorder pass counts them) and the reorder pass's whole allowance
+        spent = max(inc.work, self._tour_work) + self._region_work
+        if cfg.reorder_rounds > 0:
+            spent += reorder.allowance(ws.n_reach, spent)
+        turn = sweeps.transit_turns(cfg, self.grid.resolution)
+        out, info = shortcut.shortcut_path(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
+                                           shortcut.allowance(ws.n_reach, spent),
+                                           field_to=_full_fields(ws.reach2, turn) if self.field == "global" else None)
+        if info["splices"] == 0:
+            return (*plan, kept)
+        name = kept + " + shortcuts"
         cands[name] = objective.key(out)
         ptr, cells = reorder.cut_pieces(out)
         covered = np.zeros(ws.rows * ws.cols, dtype=bool)
@@ -466,7 +494,8 @@ class CoveragePlanner:
         metrics = coverage_metrics(grid, path, tool=self.tool, reachable=ws.coverable, speed=cfg.speed,
                                    turn_rate=cfg.turn_rate, connectivity=self.conn)
         # a reordered incremental plan sweeps the same rooms' planned pieces, in another order
-        rooms_kept = ws.plan_max > 0 and kept in ("incremental", "incremental + reorder")
+        rooms_kept = ws.plan_max > 0 and kept.split(" + ")[0] == "incremental" and set(kept.split(" + ")[1:]) <= {
+            "reorder", "shortcuts"}
         choice = inc.plan.choice if rooms_kept else None
         metrics.update(compute_time_s=time.perf_counter() - t0, policy=self.policy, field=self.field,
                        tool=self.tool, connectivity=self.conn, n_targets=len(targets),
@@ -545,6 +574,18 @@ class _Key(tuple):
 
     def __lt__(self, other: tuple) -> bool:
         return PlanTime.less(self, other)
+
+
+def _full_fields(reach2: np.ndarray, turn: tuple[int, int]) -> Any:
+    """``field="global"``'s transit fields: ``state -> `` a full BMC equilibrium on the transits' state graph."""
+    from ..solve import solve
+
+    sg = RT.state_graph(reach2, turn)
+
+    def field_to(state: int) -> np.ndarray:
+        d = np.asarray(solve(sg, [state], method="event").distances)
+        return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
+    return field_to
 
 
 def _steering(ws: Workspace, w: dict, home: np.ndarray) -> Steering:
