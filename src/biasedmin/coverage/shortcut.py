@@ -18,7 +18,7 @@ passes repeat until one makes none or the counted work reaches the allowance.
 What it gains (benchmarks/README.md, "Session 14: shortcuts"): U-turns through a row that a later transit walks
 (the lanes then turn one row earlier, two moves saved each) and lane ends a later transit passes. The revisit
 runs on the open maps are mostly transits across lanes that an earlier sweep crossed at right angles, and
-those cells are lane interiors, which no splice can drop, so the gains are small (T 0.1-0.3 %).
+those cells are lane interiors, which no splice can drop, so the gains are small (T 0.04-0.7 %).
 
 Examples
 --------
@@ -45,13 +45,13 @@ from .metrics import PlanTime
 
 __all__ = ["shortcut_path", "allowance", "MAX_TRIES", "MAX_PASSES"]
 
-# searches per run and pass (longest stretch first) and passes at most: on arena, the 24k hall and the 25k
-# office the passes end by themselves (a pass with no splice) after 2-6 passes; more tries per run found nothing
-# more (all sub-runs tried: the same T on all three)
+# searches per run and pass (longest stretch first) and passes at most: on arena, arena2, turtlebot3, the 24k hall
+# and the 25k office the passes end by themselves after 2 (the second makes no splice); every sub-run of every run
+# of up to 40 positions tried, up to 1000 per run (the prototype), found the same T on arena, the hall and the office
 MAX_TRIES, MAX_PASSES = 16, 32
-# counted work [us]: a state pushed by a transit's search, a path position scanned (measured on the 25k office
-# and the 24k hall, process time at load ~2; about 1.5x the clock there)
-_US_PUSH, _US_POS = 0.02, 0.01
+# counted work [us]: a state pushed by a transit's search, a path position scanned; 1.1-2.6x the process time
+# on arena, arena2, turtlebot3, the 24k hall and the 25k office (4-76 ms) at load 2.6
+_US_PUSH, _US_POS = 0.05, 0.025
 # the pass may take this share of what the planning budget leaves after the plans and the reorder pass, and at
 # least this share of the budget (it is cheap: 2-40 ms on 2k-25k cells)
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.05
