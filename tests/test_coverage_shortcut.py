@@ -141,7 +141,7 @@ def test_tiny_maps_at_least_as_good_as_the_best_single_splice_by_brute_force(k):
     assert info["after"] == pytest.approx(obj.time(out)) and info["before"] == pytest.approx(t0)
 
 
-def _replayed(free, p, obj, turn):
+def _replayed(free, p, obj, turn, flips=0):
     """The pass run once, its splices walked again on scipy's fields: the path after each splice."""
     cols = free.shape[1]
     flat = np.ascontiguousarray(free.reshape(-1))
@@ -150,24 +150,30 @@ def _replayed(free, p, obj, turn):
     buf = np.empty(2 * p.size + 64, dtype=np.int64)
     buf[: p.size] = p
     cnt = np.bincount(p, minlength=flat.size).astype(np.int64)
-    log = np.zeros((4 * p.size, 5), dtype=np.int64)
-    n_path, made, n_log, _ = SK.shortcut_pass(flat, cols, buf, p.size, cnt, np.array(turn), price, 16, math.inf,
-                                              0.02, 0.01, log, 0)
+    log = np.zeros((4 * p.size, 8), dtype=np.int64)
+    n_path, made, n_log, _ = SK.shortcut_pass(flat, cols, buf, p.size, cnt, np.array(turn), price, 16, flips,
+                                              math.inf, 0.02, 0.01, log, 0)
     paths = [p.tolist()]
     cov = np.ones(flat.size, bool)
     out = np.empty(4 * flat.size + 4, dtype=np.int64)
-    for i, j, src, tgt, m in log[:n_log].tolist():
-        cur = paths[-1]
-        if m < 0:
-            paths.append(cur[:i])
-            continue
+
+    def leg(src, tgt):
         d = np.where(np.isfinite(rev[tgt]), rev[tgt], float(RT.INF)).astype(np.int64)
-        k, _ = RT._follow(flat, cols, d, src, turn, cov, out)
-        assert k == m, "the kernel's transit is not a shortest one on scipy's field"
-        paths.append(cur[:i] + out[:k].tolist() + cur[j + 2:])
-    assert paths[-1] == buf[:n_path].tolist()
+        m, _ = RT._follow(flat, cols, d, src, turn, cov, out)
+        assert m >= 0
+        return out[:m].tolist()
+
+    for i, j, k, s1, t1, s2, t2, m in log[:n_log].tolist():
+        cur = paths[-1]
+        if k < 0 and m < 0:  # a tail cut
+            paths.append(cur[:i])
+        elif k < 0:
+            paths.append(cur[:i] + leg(s1, t1) + cur[j + 2:])
+        else:  # the walk after the stretch reversed
+            paths.append(cur[:i] + leg(s1, t1) + cur[j + 1:k][::-1] + leg(s2, t2) + cur[k + 2:])
+    assert paths[-1] == buf[:n_path].tolist(), "the kernel's transits are not shortest ones on scipy's fields"
     assert made == n_log
-    return paths
+    return paths, int((log[:n_log, 2] >= 0).sum())
 
 
 def _random_maps():
@@ -186,11 +192,12 @@ def test_splices_replayed_on_scipy_fields_complete_legal_and_each_lowers_T(k):
     plan = bm.cover(grid, start, shortcuts=False)
     p = plan.path_array[:, 0] * cols + plan.path_array[:, 1]
     obj = PlanTime(cols, 0.3, 0.3, 0.52)
-    paths = _replayed(_flood(free, start), p, obj, TURN)
-    for a, b in zip(paths[:-1], paths[1:], strict=True):
-        _check_walk(free, start, b)
-        ta, tb = obj.time(a), obj.time(b)
-        assert tb < ta - 1e-9 or (tb <= ta + 1e-9 and len(b) < len(a)), (ta, tb)
+    for flips in (0, 4):
+        paths, _ = _replayed(_flood(free, start), p, obj, TURN, flips)
+        for a, b in zip(paths[:-1], paths[1:], strict=True):
+            _check_walk(free, start, b)
+            ta, tb = obj.time(a), obj.time(b)
+            assert tb < ta - 1e-9 or (tb <= ta + 1e-9 and len(b) < len(a)), (ta, tb)
     out, info = shortcut_path(_flood(free, start), p, TURN, obj)
     _check_walk(free, start, out)
     assert obj.time(out) <= obj.time(p)
@@ -198,8 +205,8 @@ def test_splices_replayed_on_scipy_fields_complete_legal_and_each_lowers_T(k):
 
 def test_random_walks_never_lose_a_cell_or_time():
     rng = np.random.default_rng(5)
-    gained = 0
-    for trial in range(12):
+    gained = flipped = 0
+    for _ in range(12):
         free = rng.random((9, 11)) > 0.2
         start = tuple(int(v) for v in np.argwhere(free)[0])
         reach = _flood(free, start)
@@ -225,9 +232,13 @@ def test_random_walks_never_lose_a_cell_or_time():
         _check_walk(free, start, out)
         assert obj.key(out)[0] <= obj.key(p)[0] + 1e-9
         gained += info["splices"] > 0 and obj.time(out) < obj.time(p) - 1e-9
-        if trial < 3:
-            _replayed(reach, p, obj, TURN)
+        paths, n_flips = _replayed(reach, p, obj, TURN, flips=4)
+        flipped += n_flips
+        for a, b in zip(paths[:-1], paths[1:], strict=True):
+            _check_walk(free, start, b)
+            assert obj.time(b) < obj.time(a) - 1e-9 or (obj.time(b) <= obj.time(a) + 1e-9 and len(b) < len(a))
     assert gained >= 6  # random walks are full of redundant stretches
+    assert flipped >= 1  # and some pay only with the walk after them reversed
 
 
 def _grid_graph(reach):

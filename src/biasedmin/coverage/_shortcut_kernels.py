@@ -29,6 +29,12 @@ def _heading(a, b, cols):
 
 
 @njit(cache=True)
+def _manhattan(a, b, cols):
+    """Moves between flat cells ``a`` and ``b`` on an open grid (a lower bound on any walk's)."""
+    return abs(a // cols - b // cols) + abs(a % cols - b % cols)
+
+
+@njit(cache=True)
 def _turn_s(h0, h1, price):
     """Seconds of the heading change ``h0 -> h1`` (``price``: move, quarter, half turn [s])."""
     if h0 == h1:
@@ -132,28 +138,112 @@ def _try(flat, cols, p, n_path, i, j, turn, price, bufs, tmp):
 
 
 @njit(cache=True)
+def _transit(flat, cols, src, tgt, turn, bufs, out):
+    """The shortest transit from state ``src`` to state ``tgt``, its cells entered written to ``out``:
+    ``(m, pushes)``, ``m = -1`` where there is none."""
+    dist, head, nxt, qv, _, cov = bufs
+    d = RT._field(flat, cols, tgt, turn, dist, head, nxt, qv, src)
+    pushes = head[max(turn[0], turn[1]) + 2]
+    if d[src] >= RT.INF:
+        return -1, pushes
+    m, _ = RT._follow(flat, cols, d, src, turn, cov, out)
+    return m, pushes
+
+
+@njit(cache=True)
+def _try_flip(flat, cols, p, n_path, i, j, k, turn, price, bufs, out2, mid, tmp):
+    """``p[i..j]`` dropped and ``p[j+1..k]`` walked reversed (2 <= i, j + 2 <= k <= n_path - 3):
+    ``p[:i] + T1 + p[k-1..j+1] + T2 + p[k+2:]``, ``T1`` from ``p[i-1]`` (as the path arrived) to ``p[k]`` (heading
+    to ``p[k-1]``), ``T2`` from ``p[j+1]`` (as the reversed walk arrives) to ``p[k+1]`` (heading on to ``p[k+2]``).
+    Returns ``(dT, dmoves, lm, m1, m2, s1, t1, s2, t2, pushes)``: ``mid[:lm]`` replaces ``p[i..k+1]``."""
+    s1 = 4 * p[i - 1] + _heading(p[i - 2], p[i - 1], cols)
+    t1 = 4 * p[k] + _heading(p[k], p[k - 1], cols)
+    s2 = 4 * p[j + 1] + _heading(p[j + 2], p[j + 1], cols)
+    t2 = 4 * p[k + 1] + _heading(p[k + 1], p[k + 2], cols)
+    lo, hi = i - 2, min(k + 3, n_path - 1)
+    old = _window_s(p, lo, hi, price, cols)
+    # a lower bound first (the transits at least their Manhattan lengths, the reversed walk its own time, no turn
+    # at the junctions): most reversals are ruled out without a search; after T1, with its length
+    fixed = price[0] * ((i - 1 - lo) + (hi - k - 1)) + _window_s(p, j + 1, k, price, cols)
+    man2 = _manhattan(p[j + 1], p[k + 1], cols)
+    if fixed + price[0] * (_manhattan(p[i - 1], p[k], cols) + man2) >= old:
+        return np.inf, 0, 0, 0, 0, s1, t1, s2, t2, 0
+    out = bufs[4]
+    m1, w1 = _transit(flat, cols, s1, t1, turn, bufs, out)
+    if m1 < 1 or fixed + price[0] * (m1 + man2) >= old:
+        return np.inf, 0, 0, 0, 0, s1, t1, s2, t2, w1
+    m2, w2 = _transit(flat, cols, s2, t2, turn, bufs, out2)
+    lm = m1 + (k - 1 - j) + m2
+    if m2 < 1 or n_path - (k + 2 - i) + lm > p.size:
+        return np.inf, 0, 0, 0, 0, s1, t1, s2, t2, w1 + w2
+    q = 0
+    for x in range(m1):
+        mid[q] = out[x]
+        q += 1
+    for x in range(k - 1, j, -1):
+        mid[q] = p[x]
+        q += 1
+    for x in range(m2):
+        mid[q] = out2[x]
+        q += 1
+    new, moves = _joined_s(p, lo, i, mid, lm, k + 2, hi, price, cols, tmp)
+    return new - old, moves - (hi - lo), lm, m1, m2, s1, t1, s2, t2, w1 + w2
+
+
+@njit(cache=True)
+def _replace(p, n_path, i, e, mid, lm):
+    """``p[i..e]`` replaced by ``mid[:lm]`` in place; returns the new length."""
+    tail = n_path - (e + 1)
+    if lm < e + 1 - i:  # shrinking: move the tail left, front to back
+        for k in range(tail):
+            p[i + lm + k] = p[e + 1 + k]
+    else:  # growing (or equal): back to front
+        for k in range(tail - 1, -1, -1):
+            p[i + lm + k] = p[e + 1 + k]
+    for k in range(lm):
+        p[i + k] = mid[k]
+    return i + lm + tail
+
+
+@njit(cache=True)
+def _recount(p, i, j, cnt, t1, m1, t2, m2):
+    """Visit counts after ``p[i..j]`` is dropped and the transits ``t1[:m1]``, ``t2[:m2]`` are added, each but
+    its last cell (a cell of the path, counted already)."""
+    for k in range(i, j + 1):
+        cnt[p[k]] -= 1
+    for k in range(m1 - 1):
+        cnt[t1[k]] += 1
+    for k in range(m2 - 1):
+        cnt[t2[k]] += 1
+
+
+@njit(cache=True)
 def _splice(p, n_path, i, j, out, m, cnt):
     """``p[i..j]`` replaced by the transit ``out[:m]`` (ending at ``p[j + 1]``, which it replaces; ``m = 0``: the
     transit is turns only and ``p[j + 1] == p[i - 1]`` goes too; ``m = -1``: the tail cut); visit counts kept.
     Returns the new length."""
-    for k in range(i, j + 1):
-        cnt[p[k]] -= 1
     if m < 0:
+        for k in range(i, j + 1):
+            cnt[p[k]] -= 1
         return i
-    cnt[p[j + 1]] -= 1
-    for k in range(m):
-        cnt[out[k]] += 1
-    tail = n_path - (j + 2)
-    new_n = i + m + tail
-    if m < j + 2 - i:  # shrinking: move the tail left, front to back
-        for k in range(tail):
-            p[i + m + k] = p[j + 2 + k]
-    else:  # growing (or equal): back to front
-        for k in range(tail - 1, -1, -1):
-            p[i + m + k] = p[j + 2 + k]
-    for k in range(m):
-        p[i + k] = out[k]
-    return new_n
+    _recount(p, i, j, cnt, out, m, out, 0)
+    if m == 0:
+        cnt[p[j + 1]] -= 1
+    return _replace(p, n_path, i, j + 1, out, m)
+
+
+@njit(cache=True)
+def _flip_ends(p, j, n_path, cols, flip_k, kk):
+    """The first ``flip_k`` turn positions ``k`` after ``j + 1`` (``k <= n_path - 3``, within 4096 positions): the
+    ends of the reversed walks tried with a dropped stretch ending at ``j``."""
+    nk = 0
+    for k in range(j + 2, min(n_path - 2, j + 4096)):
+        if nk >= flip_k:
+            break
+        if _heading(p[k - 1], p[k], cols) != _heading(p[k], p[k + 1], cols):
+            kk[nk] = k
+            nk += 1
+    return nk
 
 
 @njit(cache=True)
@@ -177,16 +267,32 @@ def _pairs(ks, nk, jmax, a, per_end, pi, pj):
 
 
 @njit(cache=True)
-def shortcut_pass(flat, cols, p, n_path, cnt, turn, price, max_tries, work_left, us_push, us_pos, log, n_log):
+def _log(log, n_log, i, j, k, s1, t1, s2, t2, m):
+    """Row ``n_log`` of the splice log (where it has room); returns ``n_log + 1``."""
+    if n_log < log.shape[0]:
+        row = (i, j, k, s1, t1, s2, t2, m)
+        for c in range(8):
+            log[n_log, c] = row[c]
+    return n_log + 1
+
+
+@njit(cache=True)
+def shortcut_pass(flat, cols, p, n_path, cnt, turn, price, max_tries, flip_k, work_left, us_push, us_pos, log,
+                  n_log):
     """One pass over the path from its end: for each maximal run of positions whose cells are visited twice or
     more, its candidate stretches (ends at the run's ends, turns and their neighbours; every cell visited
     outside the stretch too), longest first, searched (at most ``max_tries`` per run) until one whose splice
-    lowers T, or keeps T and saves moves; that splice is made and the pass goes on before it. Stops when the
-    counted work [us] would pass ``work_left``. Returns ``(n_path, splices, n_log, work)``; splice ``k`` is
-    logged as ``(i, j, src, tgt, m)`` in ``log[k]`` (where it has room)."""
+    lowers T, or keeps T and saves moves; with ``flip_k > 0`` a stretch that does not pay alone is also tried
+    with the walk after it reversed up to each of the next ``flip_k`` turns (:func:`_try_flip`). The first that
+    pays is made and the pass goes on before it. Stops when the counted work [us] would pass ``work_left``.
+    Returns ``(n_path, splices, n_log, work)``; splice ``k`` is logged in ``log[k]`` (where it has room) as
+    ``(i, j, -1, src, tgt, 0, 0, m)`` or, with a reversed walk, ``(i, j, k, s1, t1, s2, t2, lm)``."""
     n = flat.size
     dist, head, nxt, qv = RT._buffers(n, turn)
     out = np.empty(4 * n + 4, dtype=np.int64)
+    out2 = np.empty(4 * n + 4, dtype=np.int64)
+    mid = np.empty(p.size, dtype=np.int64)
+    kk = np.empty(max(flip_k, 1), dtype=np.int64)
     cov = np.ones(n, dtype=np.bool_)  # every cell counts as covered: _follow takes the first shortest transit
     bufs = (dist, head, nxt, qv, out, cov)
     tmp = np.empty(4 * n + 16, dtype=np.int64)
@@ -219,11 +325,27 @@ def shortcut_pass(flat, cols, p, n_path, cnt, turn, price, max_tries, work_left,
             dt, dm, m, src, tgt, pushes = _try(flat, cols, p, n_path, i, j, turn, price, bufs, tmp)
             work += us_push * pushes + us_pos * (j - i + 5)
             if dt < -tie or (dt <= tie and dm < 0):
-                if n_log < log.shape[0]:
-                    log[n_log, 0], log[n_log, 1], log[n_log, 2], log[n_log, 3], log[n_log, 4] = i, j, src, tgt, m
-                n_log += 1
+                n_log = _log(log, n_log, i, j, -1, src, tgt, 0, 0, m)
                 n_path = _splice(p, n_path, i, j, out, m, cnt)
                 splices += 1
+                break
+            made = False
+            nf = _flip_ends(p, j, n_path, cols, flip_k, kk) if i >= 2 else 0
+            for f in range(nf):
+                k = kk[f]
+                dt, dm, lm, m1, m2, s1, t1, s2, t2, pushes = _try_flip(flat, cols, p, n_path, i, j, k, turn, price,
+                                                                       bufs, out2, mid, tmp)
+                work += us_push * pushes + us_pos * (k - i + 8)
+                if dt < -tie or (dt <= tie and dm < 0):
+                    n_log = _log(log, n_log, i, j, k, s1, t1, s2, t2, lm)
+                    _recount(p, i, j, cnt, out, m1, out2, m2)
+                    n_path = _replace(p, n_path, i, k + 1, mid, lm)
+                    splices += 1
+                    made = True
+                    break
+                if work >= work_left:
+                    break
+            if made:
                 break
         b = a - 1
     return n_path, splices, n_log, work

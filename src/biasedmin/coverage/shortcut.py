@@ -49,8 +49,10 @@ __all__ = ["shortcut_path", "allowance", "MAX_TRIES", "MAX_PASSES"]
 # and the 25k office the passes end by themselves after 2 (the second makes no splice); every sub-run of every run
 # of up to 40 positions tried, up to 1000 per run (the prototype), found the same T on arena, the hall and the office
 MAX_TRIES, MAX_PASSES = 16, 32
-# counted work [us]: a state pushed by a transit's search, a path position scanned; 1.1-2.6x the process time
-# on arena, arena2, turtlebot3, the 24k hall and the 25k office (4-76 ms) at load 2.6
+# a stretch that does not pay alone is tried with the walk after it reversed up to each of the next FLIP_K turns
+FLIP_K = 4
+# counted work [us]: a state pushed by a transit's search, a path position scanned; 1.9-3.7x the process time
+# on arena, arena2, turtlebot3, the 24k hall and the 25k office (11-550 ms with no allowance) at load 4
 _US_PUSH, _US_POS = 0.05, 0.025
 # the pass may take this share of what the planning budget leaves after the plans and the reorder pass, and at
 # least this share of the budget (it is cheap: 2-40 ms on 2k-25k cells)
@@ -74,7 +76,7 @@ def allowance(n_reach: int, spent: float = 0.0) -> float:
 
 
 def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
-                  allowance: float = math.inf, passes: int = MAX_PASSES,
+                  allowance: float = math.inf, passes: int = MAX_PASSES, flips: int = FLIP_K,
                   field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
     """``path_f`` with its redundant stretches replaced by shorter transits where that cuts its T.
 
@@ -92,6 +94,9 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
         Counted work [us] the passes may take (see :func:`allowance`).
     passes : int
         At most this many passes.
+    flips : int
+        Once plain splices stop paying, each redundant stretch is also tried with the walk after it reversed up to
+        each of its next ``flips`` turns (the lane after a dropped lane walked the other way); 0: plain only.
     field_to : callable, optional
         ``field_to(state)``: the transit field to ``state`` (``field="global"`` passes full BMC solves on the
         same state graph); the splices found are then walked again on those fields, which give the same path.
@@ -127,19 +132,26 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
     p[: src.size] = src
     n_path = int(src.size)
     cnt = np.bincount(src, minlength=flat.size).astype(np.int64)
-    log = np.zeros((4 * src.size + 16, 5), dtype=np.int64)
+    log = np.zeros((4 * src.size + 16, 8), dtype=np.int64)
     n_log = 0
+    # plain splices until a pass makes none, then passes that also reverse (FLIP_K), while the allowance lasts
+    flip = 0
     for _ in range(int(passes)):
-        n_path, made, n_log, w = SK.shortcut_pass(flat, cols, p, n_path, cnt, tr, price, MAX_TRIES,
+        n_path, made, n_log, w = SK.shortcut_pass(flat, cols, p, n_path, cnt, tr, price, MAX_TRIES, flip,
                                                   float(allowance - info["work"]), _US_PUSH, _US_POS, log, n_log)
         info["work"] += float(w)
         info["passes"] += 1
         info["splices"] += int(made)
-        if made == 0 or info["work"] >= allowance:
+        if info["work"] >= allowance or (made == 0 and flip == flips):
             break
+        if made == 0:
+            flip = flips
     out = p[:n_path].copy()
     if field_to is not None and n_log:
-        out = _replay(src, log[:n_log], flat, cols, (tq, th), field_to)
+        again = _replay(src, log[:n_log], flat, cols, (tq, th), field_to)
+        if not np.array_equal(again, out):
+            raise RuntimeError("shortcuts: the full fields' transits differ from the bounded searches'")
+        out = again
     key = objective.key(out)
     if not objective.less(key, key0):  # the splices' sum of exact deltas fell: never kept otherwise
         return src, {**info, "splices": 0}
@@ -153,13 +165,16 @@ def _replay(path_f: np.ndarray, log: np.ndarray, flat: np.ndarray, cols: int, tu
     p = list(path_f.tolist())
     cov = np.ones(flat.size, dtype=bool)
     buf = np.empty(4 * flat.size + 4, dtype=np.int64)
-    for i, j, src, tgt, m in log.tolist():
-        if m < 0:  # a tail cut
+
+    def leg(src: int, tgt: int) -> list:
+        k, _ = RT._follow(flat, cols, field_to(tgt), src, turn, cov, buf)
+        return buf[:k].tolist()
+
+    for i, j, k, s1, t1, s2, t2, m in log.tolist():
+        if k < 0 and m < 0:  # a tail cut
             p = p[:i]
-            continue
-        d = field_to(tgt)
-        k, _ = RT._follow(flat, cols, d, src, turn, cov, buf)
-        if k != m:
-            raise RuntimeError("shortcuts: the full field's transit differs from the bounded search's")
-        p = p[:i] + buf[:k].tolist() + p[j + 2:]
+        elif k < 0:  # a stretch dropped
+            p = p[:i] + leg(s1, t1) + p[j + 2:]
+        else:  # a stretch dropped and the walk after it reversed
+            p = p[:i] + leg(s1, t1) + p[j + 1:k][::-1] + leg(s2, t2) + p[k + 2:]
     return np.asarray(p, dtype=np.int64)
