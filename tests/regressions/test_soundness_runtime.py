@@ -319,7 +319,8 @@ def test_item22_every_kernel_is_declared_through_biasedmin_compile():
 
     from biasedmin._compile import KERNELS, Kernel
 
-    mine = ("biasedmin.engines.", "biasedmin.coverage._kernels", "biasedmin.coverage._tour_kernels")
+    mine = ("biasedmin.engines.", "biasedmin.coverage._kernels", "biasedmin.coverage._tour_kernels",
+            "biasedmin.coverage._shortcut_kernels")
     plain = []
     for info in pkgutil.walk_packages(bm.__path__, "biasedmin."):
         if not info.name.startswith(mine) or info.name.startswith("biasedmin.engines.dask"):
