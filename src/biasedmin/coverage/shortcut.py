@@ -52,7 +52,8 @@ MAX_TRIES, MAX_PASSES = 16, 32
 # a stretch that does not pay alone is tried with the walk after it reversed up to each of the next FLIP_K turns
 FLIP_K = 4
 # counted work [us]: a state pushed by a transit's search, a path position scanned; 1.9-3.7x the process time
-# on arena, arena2, turtlebot3, the 24k hall and the 25k office (11-550 ms with no allowance) at load 4
+# on arena, arena2, turtlebot3, the 24k hall and the 25k office (11-550 ms with no allowance) at load 4, 1.2-1.6x
+# on the 195k hall and the 203k office (4.6-4.8 s counted, their whole allowance; a push costs more on big maps)
 _US_PUSH, _US_POS = 0.05, 0.025
 # the pass may take this share of what the planning budget leaves after the plans and the reorder pass, and at
 # least this share of the budget (it is cheap: 2-40 ms on 2k-25k cells)
