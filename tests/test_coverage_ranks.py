@@ -247,7 +247,7 @@ def test_rank_tours_are_kept_on_random_maps():
     for _ in range(20):
         free = rng.random((12, 12)) >= 0.15
         start = tuple(int(v) for v in np.argwhere(free)[0])
-        kept += bm.cover(bm.GridMap(free, connectivity=4), start).metrics["planner"] == "rank tour"
+        kept += bm.cover(bm.GridMap(free, connectivity=4), start, shortcuts=False).metrics["planner"] == "rank tour"
     assert kept >= 3
 
 
