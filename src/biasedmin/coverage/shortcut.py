@@ -122,7 +122,7 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
     flat = np.ascontiguousarray(np.asarray(reach2, dtype=bool).reshape(-1))
     cols = int(reach2.shape[1])
     tq, th = RT.turns_of(turn)
-    tr = np.array([tq, th], dtype=np.int64)
+    tr = (tq, th)  # a tuple, as the rank tours pass it: the same compiled _field and _follow
     price = np.array([objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate,
                       math.pi / objective.turn_rate])
     key0 = objective.key(src)
