@@ -49,7 +49,9 @@ __all__ = ["shortcut_path", "allowance", "MAX_TRIES", "MAX_PASSES"]
 # and the 25k office the passes end by themselves after 2 (the second makes no splice); every sub-run of every run
 # of up to 40 positions tried, up to 1000 per run (the prototype), found the same T on arena, the hall and the office
 MAX_TRIES, MAX_PASSES = 16, 32
-# a stretch that does not pay alone is tried with the walk after it reversed up to each of the next FLIP_K turns
+# a stretch that does not pay alone is tried with the walk after it reversed up to each of the next FLIP_K turns;
+# with no allowance 8 gave 0.8036 -> 0.8033 x greedy's T on the 25k office and 0.7143 -> 0.7140 on arena2 for 1.6x
+# the time, 32 searches per run instead of 16 nothing
 FLIP_K = 4
 # counted work [us]: a state pushed by a transit's search, a path position scanned; 1.9-3.7x the process time
 # on arena, arena2, turtlebot3, the 24k hall and the 25k office (11-550 ms with no allowance) at load 4, 1.2-1.6x
