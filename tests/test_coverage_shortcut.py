@@ -151,8 +151,8 @@ def _replayed(free, p, obj, turn, flips=0):
     buf[: p.size] = p
     cnt = np.bincount(p, minlength=flat.size).astype(np.int64)
     log = np.zeros((4 * p.size, 8), dtype=np.int64)
-    n_path, made, n_log, _ = SK.shortcut_pass(flat, cols, buf, p.size, cnt, tuple(turn), price, 16, flips,
-                                              math.inf, 0.02, 0.01, log, 0)
+    n_path, made, n_log, _ = SK.shortcut_pass(flat, cols, buf, p.size, cnt, tuple(turn), price, (16, flips),
+                                              math.inf, (0.02, 0.01), log, 0)
     paths = [p.tolist()]
     cov = np.ones(flat.size, bool)
     out = np.empty(4 * flat.size + 4, dtype=np.int64)

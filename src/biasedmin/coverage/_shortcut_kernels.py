@@ -108,7 +108,7 @@ def _try(flat, cols, p, n_path, i, j, turn, price, bufs, tmp):
     [s] (``inf`` where no transit fits), ``dmoves`` that of the moves, ``m`` the transit's cells in ``bufs[4]``
     (-1: the stretch is the path's tail, cut), ``src``/``tgt`` the transit's states, ``pushes`` the search's
     work (states pushed)."""
-    dist, head, nxt, qv, out, cov = bufs
+    dist, head, nxt, qv, out, cov = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5]
     lo, hi = max(i - 2, 0), min(j + 2, n_path - 1)
     old = _window_s(p, lo, hi, price, cols)
     if j == n_path - 1:  # the tail: cut it
@@ -141,7 +141,7 @@ def _try(flat, cols, p, n_path, i, j, turn, price, bufs, tmp):
 def _transit(flat, cols, src, tgt, turn, bufs, out):
     """The shortest transit from state ``src`` to state ``tgt``, its cells entered written to ``out``:
     ``(m, pushes)``, ``m = -1`` where there is none."""
-    dist, head, nxt, qv, _, cov = bufs
+    dist, head, nxt, qv, cov = bufs[0], bufs[1], bufs[2], bufs[3], bufs[5]
     d = RT._field(flat, cols, tgt, turn, dist, head, nxt, qv, src)
     pushes = head[max(turn[0], turn[1]) + 2]
     if d[src] >= RT.INF:
@@ -151,11 +151,12 @@ def _transit(flat, cols, src, tgt, turn, bufs, out):
 
 
 @njit(cache=True)
-def _try_flip(flat, cols, p, n_path, i, j, k, turn, price, bufs, out2, mid, tmp):
+def _try_flip(flat, cols, p, n_path, i, j, k, turn, price, bufs, tmp):
     """``p[i..j]`` dropped and ``p[j+1..k]`` walked reversed (2 <= i, j + 2 <= k <= n_path - 3):
     ``p[:i] + T1 + p[k-1..j+1] + T2 + p[k+2:]``, ``T1`` from ``p[i-1]`` (as the path arrived) to ``p[k]`` (heading
     to ``p[k-1]``), ``T2`` from ``p[j+1]`` (as the reversed walk arrives) to ``p[k+1]`` (heading on to ``p[k+2]``).
-    Returns ``(dT, dmoves, lm, m1, m2, s1, t1, s2, t2, pushes)``: ``mid[:lm]`` replaces ``p[i..k+1]``."""
+    Returns ``(dT, dmoves, lm, m1, m2, s1, t1, s2, t2, pushes)``: ``mid[:lm]`` (``bufs[7]``) replaces
+    ``p[i..k+1]``; the transits are in ``bufs[4]`` and ``bufs[6]``."""
     s1 = 4 * p[i - 1] + _heading(p[i - 2], p[i - 1], cols)
     t1 = 4 * p[k] + _heading(p[k], p[k - 1], cols)
     s2 = 4 * p[j + 1] + _heading(p[j + 2], p[j + 1], cols)
@@ -168,7 +169,7 @@ def _try_flip(flat, cols, p, n_path, i, j, k, turn, price, bufs, out2, mid, tmp)
     man2 = _manhattan(p[j + 1], p[k + 1], cols)
     if fixed + price[0] * (_manhattan(p[i - 1], p[k], cols) + man2) >= old:
         return np.inf, 0, 0, 0, 0, s1, t1, s2, t2, 0
-    out = bufs[4]
+    out, out2, mid = bufs[4], bufs[6], bufs[7]
     m1, w1 = _transit(flat, cols, s1, t1, turn, bufs, out)
     if m1 < 1 or fixed + price[0] * (m1 + man2) >= old:
         return np.inf, 0, 0, 0, 0, s1, t1, s2, t2, w1
@@ -277,24 +278,26 @@ def _log(log, n_log, i, j, k, s1, t1, s2, t2, m):
 
 
 @njit(cache=True)
-def shortcut_pass(flat, cols, p, n_path, cnt, turn, price, max_tries, flip_k, work_left, us_push, us_pos, log,
-                  n_log):
+def shortcut_pass(flat, cols, p, n_path, cnt, turn, price, limits, work_left, rates, log, n_log):
     """One pass over the path from its end: for each maximal run of positions whose cells are visited twice or
     more, its candidate stretches (ends at the run's ends, turns and their neighbours; every cell visited
-    outside the stretch too), longest first, searched (at most ``max_tries`` per run) until one whose splice
-    lowers T, or keeps T and saves moves; with ``flip_k > 0`` a stretch that does not pay alone is also tried
+    outside the stretch too), longest first, searched (at most ``limits[0]`` per run) until one whose splice
+    lowers T, or keeps T and saves moves; with ``limits[1] > 0`` a stretch that does not pay alone is also tried
     with the walk after it reversed up to each of the next ``flip_k`` turns (:func:`_try_flip`). The first that
-    pays is made and the pass goes on before it. Stops when the counted work [us] would pass ``work_left``.
+    pays is made and the pass goes on before it. Stops when the counted work [us] (``rates``: per state pushed,
+    per position) would pass ``work_left``.
     Returns ``(n_path, splices, n_log, work)``; splice ``k`` is logged in ``log[k]`` (where it has room) as
     ``(i, j, -1, src, tgt, 0, 0, m)`` or, with a reversed walk, ``(i, j, k, s1, t1, s2, t2, lm)``."""
     n = flat.size
+    max_tries, flip_k = limits
+    us_push, us_pos = rates
     dist, head, nxt, qv = RT._buffers(n, turn)
     out = np.empty(4 * n + 4, dtype=np.int64)
     out2 = np.empty(4 * n + 4, dtype=np.int64)
     mid = np.empty(p.size, dtype=np.int64)
     kk = np.empty(max(flip_k, 1), dtype=np.int64)
     cov = np.ones(n, dtype=np.bool_)  # every cell counts as covered: _follow takes the first shortest transit
-    bufs = (dist, head, nxt, qv, out, cov)
+    bufs = (dist, head, nxt, qv, out, cov, out2, mid)
     tmp = np.empty(4 * n + 16, dtype=np.int64)
     loc = np.zeros(n, dtype=np.int64)
     ks = np.empty(n_path + 1, dtype=np.int64)
@@ -334,7 +337,7 @@ def shortcut_pass(flat, cols, p, n_path, cnt, turn, price, max_tries, flip_k, wo
             for f in range(nf):
                 k = kk[f]
                 dt, dm, lm, m1, m2, s1, t1, s2, t2, pushes = _try_flip(flat, cols, p, n_path, i, j, k, turn, price,
-                                                                       bufs, out2, mid, tmp)
+                                                                       bufs, tmp)
                 work += us_push * pushes + us_pos * (k - i + 8)
                 if dt < -tie or (dt <= tie and dm < 0):
                     n_log = _log(log, n_log, i, j, k, s1, t1, s2, t2, lm)

@@ -140,8 +140,8 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
     # plain splices until a pass makes none, then passes that also reverse (FLIP_K), while the allowance lasts
     flip = 0
     for _ in range(int(passes)):
-        n_path, made, n_log, w = SK.shortcut_pass(flat, cols, p, n_path, cnt, tr, price, MAX_TRIES, flip,
-                                                  float(allowance - info["work"]), _US_PUSH, _US_POS, log, n_log)
+        n_path, made, n_log, w = SK.shortcut_pass(flat, cols, p, n_path, cnt, tr, price, (MAX_TRIES, flip),
+                                                  float(allowance - info["work"]), (_US_PUSH, _US_POS), log, n_log)
         info["work"] += float(w)
         info["passes"] += 1
         info["splices"] += int(made)
