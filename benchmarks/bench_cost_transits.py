@@ -134,8 +134,8 @@ def row(name: str, grid: bm.GridMap, free: np.ndarray, policy: str, repeat: int)
         spliced(grid, flat, legs, moved, [c for _, c in sm]))
     print(f"{name:<14} {policy:<7} {grid.n_free:>6} {m0['planner'][:18]:<18} {t_plan:>7.2f} {len(legs):>5} "
           f"{int(moved.sum()):>5} {t_re:>7.3f} {t_many:>7.3f} {t_many / t_re:>6.1f}x {t_end:>7.3f} "
-          f"{t_end / t_re:>6.1f}x {t_lim:>7.3f} {t_lim / t_re:>6.1f}x | {res.info['transit_cost_before']:>8.1f} "
-          f"{res.info['transit_cost']:>8.1f} {m0['time_s']:>7.0f} {m1['time_s']:>7.0f} {t_path:>7.0f} "
+          f"{t_end / t_re:>6.1f}x {t_lim:>7.3f} {t_lim / t_re:>6.1f}x | {res.info.transit_cost_before:>8.1f} "
+          f"{res.info.transit_cost:>8.1f} {m0['time_s']:>7.0f} {m1['time_s']:>7.0f} {t_path:>7.0f} "
           f"{100 * m0['overlap']:>5.1f} {100 * m1['overlap']:>5.1f} "
           f"{c0[moved].mean() if moved.any() else float('nan'):>5.2f} "
           f"{c1[moved].mean() if moved.any() else float('nan'):>5.2f} {c0.min():>4.1f} {c1.min():>4.1f} "

@@ -157,6 +157,10 @@ def test_inflated_room_transits_follow_the_cost_field(name, policy):
     flat = np.array([r * cols + c for r, c in before.path])
     res = follow_costs(grid, flat)
     assert [grid.cell_of(int(u)) for u in res.path] == after.path
+    # the counts are the plan's metrics of the same names, and count the legs and reroutes returned
+    assert res.info.metrics() == {k: m1[k] for k in ("transit_legs", "transits_rerouted", "transit_cost_before",
+                                                      "transit_cost")}
+    assert res.info.transit_legs == len(res.legs) and res.info.transits_rerouted == int(res.rerouted.sum())
     clear = ndimage.distance_transform_edt(free)
     new = after.path
     for (a, b), (pa, pb), moved in zip(res.legs.tolist(), res.placed.tolist(), res.rerouted, strict=True):

@@ -260,7 +260,7 @@ def test_region_size_doubles_above_the_threshold_and_the_planner_uses_it(monkeyp
         def plan(self, guide, ranks=None):
             out = super().plan(guide, ranks)
             sizes.append(self.size)
-            regions.append(out["regions"])
+            regions.append(out.regions)
             return out
 
     monkeypatch.setattr(sweeps, "RegionTour", Recorded)
@@ -299,12 +299,15 @@ def test_polish_is_a_complete_walk_no_dearer_on_its_matrix(seed):
     ranks = search.labels()
     out = search.plan(np.flatnonzero(reach.ravel()), ranks)
     sp = search.local_matrix(ranks, 16)
+    tour0, path0 = out.order.tour.copy(), out.path.copy()
     pol = search.polish(out, sp)
-    _legal_complete(pol["path"], reach, s)
-    assert sorted(pol["tour"].tolist()) == list(range(out["ranks"])) and pol["polished"]
+    _legal_complete(pol.path, reach, s)
+    assert sorted(pol.order.tour.tolist()) == list(range(out.ranks)) and pol.polished
     none = np.zeros((1, 0), np.int64)
-    assert RT.tour_cost(none, pol["tour"], pol["ori"], sp) <= RT.tour_cost(none, out["tour"], out["ori"], sp)
-    assert "polished" not in out  # the region tour itself is left as it was
+    o, p = pol.order, out.order
+    assert RT.tour_cost(none, o.tour, o.ori, sp) <= RT.tour_cost(none, p.tour, p.ori, sp)
+    # the region tour itself is left as it was
+    assert not out.polished and np.array_equal(out.order.tour, tour0) and np.array_equal(out.path, path0)
 
 
 def test_planner_region_candidate_never_dearer_with_the_polish(monkeypatch):

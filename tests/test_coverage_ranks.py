@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -124,17 +125,17 @@ def test_search_pool_and_reorder():
     reach = bm.cover(grid, start).reachable
     s = start[0] * grid.shape[1] + start[1]
     plan = RT.plan_tour(reach, s, 4, 0, 0, "source", 500, n_pool=8)
-    R = plan["ranks"]
-    pool_t, pool_o = plan["pool"]
+    R = plan.ranks
+    pool_t, pool_o = plan.pool
     assert 1 <= pool_t.shape[0] <= 8 and pool_t.shape[1] == R
-    assert (pool_t[0] == plan["tour"]).all() and (pool_o[0] == plan["ori"]).all()
-    final = RT.tour_cost(plan["C"], plan["tour"], plan["ori"])
+    assert (pool_t[0] == plan.tour).all() and (pool_o[0] == plan.ori).all()
+    final = RT.tour_cost(plan.C, plan.tour, plan.ori)
     for t, o in zip(pool_t, pool_o, strict=True):
         assert sorted(t.tolist()) == list(range(R)) and set(o.tolist()) <= {0, 1}
-        assert RT.tour_cost(plan["C"], t, o) >= final
+        assert RT.tour_cost(plan.C, t, o) >= final
     before = final
-    RT.reorder(plan, 2000, seed=3)
-    assert RT.tour_cost(plan["C"], plan["tour"], plan["ori"]) <= before
+    plan = RT.reorder(plan, 2000, seed=3)
+    assert RT.tour_cost(plan.C, plan.tour, plan.ori) <= before
 
 
 @pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(5, 6, room=5, seed=16),
@@ -178,12 +179,12 @@ def test_paper_first_then_rank_tours():
                         paper_plan=tuple(flat))
     search.paper_first()
     best = search.best
-    assert best is not None and "prefix" in best and search.tried >= 2
-    path = [divmod(int(u), cols) for u in best["path"]]
+    assert best is not None and best.splice is not None and best.splice.kind == "paper first" and search.tried >= 2
+    path = [divmod(int(u), cols) for u in best.path]
     assert (replay_covered(grid.free, path, 1) == reachable_oracle(grid.free, start, 1, 4, False)).all()
     assert_legal(grid.free, path, 1, 4)
-    assert path[: best["prefix"]] == paper.path[: best["prefix"]]
-    assert best["prefix"] > 0.1 * len(paper.path)  # the shared part: at least the first 15 % of the cells
+    assert path[: best.splice.cut] == paper.path[: best.splice.cut]
+    assert best.splice.cut > 0.1 * len(paper.path)  # the shared part: at least the first 15 % of the cells
     assert bm.coverage_metrics(grid, path)["turns"] <= 0.75 * paper.metrics["turns"]
 
 
@@ -360,8 +361,8 @@ def test_splices_compute_both_kinds_and_each_is_complete(monkeypatch):
     keep = TourSearch.keep
 
     def spy(self, path, plan):
-        if "splice" in plan:
-            seen.append((plan["splice_kind"], plan["splice"], np.asarray(path).copy()))
+        if plan.splice is not None and plan.splice.rank_tour_first:
+            seen.append((plan.splice.kind, plan.splice.cut, np.asarray(path).copy()))
         return keep(self, path, plan)
 
     monkeypatch.setattr(TourSearch, "keep", spy)
@@ -387,6 +388,29 @@ def test_splices_compute_both_kinds_and_each_is_complete(monkeypatch):
     assert checked == 3
 
 
+def test_kept_tour_drops_its_cost_matrices_and_pool():
+    """A kept rank tour (dense and local) holds no cost matrix nor pool, the big arrays that the orders walked
+    during the search hold; its path and targets are the walk of its own order."""
+    from biasedmin.coverage.metrics import PlanTime
+    from biasedmin.coverage.rank_tour import TourSearch
+
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
+    reach = grid.free
+    s = int(np.flatnonzero(reach.reshape(-1))[0])
+    obj = PlanTime(reach.shape[1], 1.0, 0.3, 0.52)
+    search = TourSearch(reach, s, 2, 0.25, obj, math.inf, None)
+    best, _ = search.run()
+    assert best is not None and best.splice is None and not best.local
+    assert best.order.C is None and best.order.sp is None and best.order.pool is None
+    assert all(w[3].order.C is not None and w[3].order.pool is not None for w in search.walked)
+    path, targets, _ = RT.walk(reach, s, best.order, best.turn_cost)
+    assert np.array_equal(path, best.path) and np.array_equal(targets, best.targets)
+    local = TourSearch(reach, s, 2, 0.25, obj, math.inf, None)
+    tour, _ = local.run_local(path, 8)
+    assert tour is not None and tour.local and tour.order.sp is None and tour.order.pool is None
+    assert all(w[3].order.sp is not None for w in local.walked)
+
+
 def test_near_miss_gate_searches_on_only_within_five_percent():
     """The near-miss rule itself (the test above only sees it through whole plans, where under T it may not
     fire): a tour that misses the bar by 1 % is searched on (the deep search and 4 more labellings, so more
@@ -400,14 +424,14 @@ def test_near_miss_gate_searches_on_only_within_five_percent():
     obj = PlanTime(reach.shape[1], 1.0, 0.3, 0.52)
     first, tried = TourSearch(reach, s, 4, 0.25, obj, math.inf, None).run()
     assert tried == 4 and first is not None
-    t0 = obj.time(first["path"])
+    t0 = obj.time(first.path)
     far, tried_far = TourSearch(reach, s, 4, 0.25, obj, t0 / 1.10, None).run()
     assert tried_far == 4
     near_bar = t0 / 1.01
     near, tried_near = TourSearch(reach, s, 4, 0.25, obj, near_bar, None).run()
     assert tried_near > 4
-    assert far is None or obj.time(far["path"]) < t0 / 1.10
-    assert near is None or obj.time(near["path"]) < near_bar
+    assert far is None or obj.time(far.path) < t0 / 1.10
+    assert near is None or obj.time(near.path) < near_bar
 
 
 def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
@@ -463,9 +487,9 @@ def test_shared_matrices_equal_the_matrices_made_one_by_one():
     entries = set()
     for i, (ptr, cells, axes, n_ranks, C) in enumerate(pre):
         alone = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
-        assert np.array_equal(ptr, alone["ptr"]) and np.array_equal(cells, alone["cells"])
-        assert np.array_equal(axes, alone["axes"]) and n_ranks == alone["min_ranks"]
-        assert C.dtype == alone["C"].dtype and np.array_equal(C, alone["C"])
+        assert np.array_equal(ptr, alone.ptr) and np.array_equal(cells, alone.cells)
+        assert np.array_equal(axes, alone.axes) and n_ranks == alone.min_ranks
+        assert C.dtype == alone.C.dtype and np.array_equal(C, alone.C)
         entries |= set(RT._rank_ends(ptr, cells, axes)[0].tolist())
     assert len(entries) < sum(2 * p[2].size for p in pre)
 
@@ -485,19 +509,19 @@ def test_dense_rank_matrix_symmetric_under_reversal_and_kick_costs_exact():
         s = start[0] * free.shape[1] + start[1]
         for i in range(2):
             plan = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
-            C, R = plan["C"], plan["ranks"]
+            C, R = plan.C, plan.ranks
             if R < 8:
                 continue
             inner = C[: 2 * R, : 2 * R]
             idx = np.arange(2 * R) ^ 1
             assert np.array_equal(inner, inner[np.ix_(idx, idx)].T)
-            nn = RT.tour_cost(C, plan["tour"], plan["ori"])
-            kicked = RT.reorder({**plan, "tour": np.zeros(0, np.int64), "ori": np.zeros(0, np.int64)}, 400, 4, 3)
-            t_cost = RT.tour_cost(C, kicked["tour"], kicked["ori"])
+            nn = RT.tour_cost(C, plan.tour, plan.ori)
+            kicked = RT.reorder(replace(plan, tour=np.zeros(0, np.int64), ori=np.zeros(0, np.int64)), 400, 4, 3)
+            t_cost = RT.tour_cost(C, kicked.tour, kicked.ori)
             assert t_cost <= nn
-            pool_t, pool_o = kicked["pool"]
-            assert len(pool_t) > 1 and np.array_equal(pool_t[0], kicked["tour"])
+            pool_t, pool_o = kicked.pool
+            assert len(pool_t) > 1 and np.array_equal(pool_t[0], kicked.tour)
             assert all(t_cost <= RT.tour_cost(C, t, o) for t, o in zip(pool_t, pool_o, strict=True))
-            assert sorted(kicked["tour"].tolist()) == list(range(R))
+            assert sorted(kicked.tour.tolist()) == list(range(R))
             checked += 1
     assert checked >= 5

@@ -128,12 +128,12 @@ def test_region_tour_is_complete_legal_and_sweeps_regions_in_order(seed, size):
     guide = guide[:, 0] * reach.shape[1] + guide[:, 1]
     rt = sweeps.RegionTour(reach, 0, 4, size, 100)
     out = rt.plan(guide)
-    _check_walk(out["path"], reach, 0)
-    assert np.sort(out["tour"]).tolist() == list(range(out["ranks"]))  # every lane once
-    rreg = sweeps._rank_regions(out["ptr"], out["cells"], sweeps.guide_regions(guide, reach.size, size))
-    along = rreg[out["tour"]]
-    assert np.all(np.diff(along) >= 0) and out["regions"] == np.unique(along).size
-    assert out["regions"] == math.ceil(int(reach.sum()) / size) or size < 10  # a small region may own no rank
+    _check_walk(out.path, reach, 0)
+    assert np.sort(out.order.tour).tolist() == list(range(out.ranks))  # every lane once
+    rreg = sweeps._rank_regions(out.order.ptr, out.order.cells, sweeps.guide_regions(guide, reach.size, size))
+    along = rreg[out.order.tour]
+    assert np.all(np.diff(along) >= 0) and out.regions == np.unique(along).size
+    assert out.regions == math.ceil(int(reach.sum()) / size) or size < 10  # a small region may own no rank
     with pytest.raises(ValueError, match="guide"):
         rt.plan(guide[: len(guide) // 2])
 

@@ -24,10 +24,12 @@ transit already covered is trimmed to its uncovered span, or skipped.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from .._compile import njit
+from .tour_plan import RankOrder
 
 INF = 1 << 40
 _EST = [4, 1]
@@ -775,13 +777,13 @@ def _oriented(ptr, cells, axes, r, o):
 
 def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: str,
               iters: int, n_pool: int = 1, todo: np.ndarray | None = None, local: int = 0,
-              guide: np.ndarray | None = None, pre: tuple | None = None) -> dict:
+              guide: np.ndarray | None = None, pre: tuple | None = None) -> RankOrder:
     """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``pre``: the
     variant's (ptr, cells, axes, min ranks, C) from :func:`shared_matrices` (dense, all of ``reach``). ``todo``:
     the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it).
     ``local`` > 0: instead of the dense matrix (one field per rank over the whole map: quadratic), the local
-    one, each rank's ``local`` nearest successors (:func:`_near_entries`; ``C`` then has no columns and
-    ``plan["sp"]`` holds it). ``guide``: a coverage path (flat cells) whose order the local search starts
+    one, each rank's ``local`` nearest successors (:func:`_near_entries`; the order's ``C`` is then None
+    and its ``sp`` holds it). ``guide``: a coverage path (flat cells) whose order the local search starts
     from instead of nearest neighbour (:func:`guided_order`): on a local matrix, nearest neighbour strands
     ranks and comes back for them along transits the matrix does not list."""
     turn = turns_of(turn)
@@ -795,17 +797,16 @@ def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: 
         R = axes.size
         entries, exits = _rank_ends(ptr, cells, axes)
     flat = np.ascontiguousarray(reach.reshape(-1))
-    sp = no_local()
+    sp = None
     if pre is None and local > 0 and R:
         sp = local_matrix(flat, cols, entries, exits, start, turn, local)
-        C = np.zeros((1, 0), np.int64)
+        C = None
     elif pre is None:
         C = _cost_matrix(flat, cols, entries, exits, start, turn) if R else np.zeros((1, 0), np.int64)
-    plan = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": R, "min_ranks": n_ranks, "C": C, "sp": sp,
-            "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
+    tour, ori = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     if guide is not None and R:
-        plan["tour"], plan["ori"] = guided_order(ptr, cells, guide, reach.size)
-    return reorder(plan, iters, n_pool, seed)
+        tour, ori = guided_order(ptr, cells, guide, reach.size)
+    return reorder(RankOrder(ptr, cells, axes, tour, ori, n_ranks, C, sp), iters, n_pool, seed)
 
 
 def _rank_ends(ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -885,26 +886,26 @@ def _kicks(R: int, n: int, seed: int, span: int = 0) -> np.ndarray:
     return out[:n]
 
 
-def reorder(plan: dict, iters: int, n_pool: int = 1, seed: int = 0) -> dict:
-    """(Re)order the ranks of ``plan`` by ``iters`` kicks of iterated local search, from its current order
-    (nearest neighbour when it has none); ``plan["pool"]`` holds the final order and the last ``n_pool`` - 1
-    orders the search kept (:func:`order_ranks`)."""
-    R = plan["ranks"]
+def reorder(plan: RankOrder, iters: int, n_pool: int = 1, seed: int = 0) -> RankOrder:
+    """``plan`` with its ranks (re)ordered by ``iters`` kicks of iterated local search, from its current order
+    (nearest neighbour when it has none), on its dense matrix ``C`` or, where that is None or has no columns,
+    its local one ``sp``; the new order's ``pool`` holds the final order and the last ``n_pool`` - 1 orders the
+    search kept (:func:`order_ranks`). A new :class:`RankOrder` (``plan`` is left as it was)."""
+    R = plan.ranks
     if R == 0:
-        plan["pool"] = (plan["tour"][None], plan["ori"][None])
-        return plan
-    sp = plan.get("sp", no_local())
-    local = plan["C"].shape[1] == 0
+        return replace(plan, pool=(plan.tour[None], plan.ori[None]))
+    sp = no_local() if plan.sp is None else plan.sp
+    C = np.zeros((1, 0), np.int64) if plan.C is None else plan.C
+    local = C.shape[1] == 0
     # at most KICKS_PER_RANK kicks per rank: the orders of a few ranks are searched out long before 10000 kicks
     # (a 105-cell map spent 4 s in 17 such searches, 1 s + 1 s per 10k cells being its budget)
     iters = min(int(iters), KICKS_PER_RANK * R)
     kicks = _kicks(R, iters if R >= 8 else 0, seed, _LOCAL_SPAN if local else 0)
-    tour, ori, pool_t, pool_o = order_ranks(plan["C"], sp, 10, kicks, int(n_pool), plan["tour"], plan["ori"])
-    plan["tour"], plan["ori"], plan["pool"] = tour, ori, (pool_t, pool_o)
-    return plan
+    tour, ori, pool_t, pool_o = order_ranks(C, sp, 10, kicks, int(n_pool), plan.tour, plan.ori)
+    return replace(plan, tour=tour, ori=ori, pool=(pool_t, pool_o))
 
 
-def walk(reach: np.ndarray, start: int, plan: dict, turn,
+def walk(reach: np.ndarray, start: int, plan: RankOrder, turn,
          field_to: Callable[[int], np.ndarray] | None = None,
          covered0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The coverage walk of a rank order: for each oriented rank, its uncovered span (skipped when none is
@@ -930,8 +931,8 @@ def walk(reach: np.ndarray, start: int, plan: dict, turn,
     n_path = 1
     buf = np.empty(4 * n + 4, dtype=np.int64)
     state = -1
-    for r, o in zip(plan["tour"], plan["ori"], strict=True):
-        cs, h = _oriented(plan["ptr"], plan["cells"], plan["axes"], int(r), int(o))
+    for r, o in zip(plan.tour, plan.ori, strict=True):
+        cs, h = _oriented(plan.ptr, plan.cells, plan.axes, int(r), int(o))
         un = np.flatnonzero(~covered[cs])
         if un.size == 0:
             continue

@@ -26,6 +26,7 @@ from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
 from .paper import Steering, plan_global
 from .rank_tour import TourSearch
+from .tour_plan import Tour
 
 __all__ = ["cover", "CoveragePlan", "CoveragePlanner", "POLICIES", "FIELDS"]
 
@@ -260,10 +261,10 @@ class CoveragePlanner:
             tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
             self._skipped = search.skipped
         if tour is not None:
-            cands[_tour_name(tour)] = objective.key(tour["path"])
-        region = self._region_tour(ws, inc, objective, cands, tour["path"] if tour is not None else None)
+            cands[_tour_name(tour)] = objective.key(tour.path)
+        region = self._region_tour(ws, inc, objective, cands, tour.path if tour is not None else None)
         if region is not None:
-            cands["region tour"] = objective.key(region["path"])
+            cands["region tour"] = objective.key(region.path)
         kept = min(cands, key=lambda n: _Key(cands[n]))
         if kept == "region tour":
             tour = region
@@ -274,8 +275,8 @@ class CoveragePlanner:
             path_f, targets_f, covered = _flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered
         elif kept not in ("incremental", "paper"):
             if self.field == "global":
-                self._replay_tour(ws, inc, tour)
-            path_f, targets_f = tour["path"], tour["targets"]
+                tour = self._replay_tour(ws, inc, tour)
+            path_f, targets_f = tour.path, tour.targets
             covered = np.zeros(ws.rows * ws.cols, dtype=bool)
             covered[path_f] = True
             covered = covered.reshape(ws.rows, ws.cols)
@@ -340,7 +341,8 @@ class CoveragePlanner:
 
     def _rank_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, paper: CoveragePlan,
                    objective: PlanTime, bar: float) -> tuple:
-        """The rank tour kept (a dict, or None: none has a T below ``bar``) and the number of orders searched."""
+        """The rank tour kept (a :class:`.tour_plan.Tour`, or None: none has a T below ``bar``) and the number of
+        orders searched."""
         cols = ws.cols
         paper_flat = (_flat(paper.path, cols), _flat(paper.targets, cols))
         finish, weightings = None, ()
@@ -366,7 +368,7 @@ class CoveragePlanner:
         return tour, tried
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
-                     tour_path: np.ndarray | None) -> dict | None:
+                     tour_path: np.ndarray | None) -> Tour | None:
         """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
         cut along the incremental plan, then along the rank tour ``tour_path`` where its counted work still
         fits, each then polished across its regions (:meth:`.sweeps.RegionTour.polish`) where the budget has room
@@ -410,51 +412,52 @@ class CoveragePlanner:
                 sp = search.local_matrix(ranks, k) if sp is None else sp
                 outs.append(search.polish(out, sp))
         for out in outs:
-            if best is None or objective.less(objective.key(out["path"]), objective.key(best["path"])):
+            if best is None or objective.less(objective.key(out.path), objective.key(best.path)):
                 best = out
         return best
 
-    def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: dict) -> None:
+    def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: Tour) -> Tour:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the
-        planner after a splice's cut replayed with the full field. Sets ``tour["path"]`` and ``["targets"]``."""
+        planner after a splice's cut replayed with the full field. The tour with that path and targets."""
         from ..solve import solve
 
         rows, cols = ws.rows, ws.cols
-        sg = RT.state_graph(ws.reach2, tour["turn_cost"])
+        sg = RT.state_graph(ws.reach2, tour.turn_cost)
 
         def full_field(state: int) -> np.ndarray:
             d = np.asarray(solve(sg, [state], method="event").distances)
             return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
 
         done = None
-        if "prefix" in tour:  # the paper's procedure with the full field, then the rank tour
+        sp = tour.splice
+        if sp is not None and not sp.rank_tour_first:  # the paper's procedure with the full field, then the tour
             pg = self._paper(ws.start, tool=1, connectivity=4, field="global")
-            pre = _flat(pg.path[: tour["prefix"]], cols)
-            pre_t = _flat(pg.targets[: tour["prefix_targets"]], cols)
+            pre = _flat(pg.path[: sp.cut], cols)
+            pre_t = _flat(pg.targets[: sp.n_targets], cols)
             done = np.zeros(rows * cols, dtype=bool)
             done[pre] = True
-            suf, suf_t, _ = RT.walk(ws.reach2, int(pre[-1]), tour, tour["turn_cost"], full_field, covered0=done)
+            suf, suf_t, _ = RT.walk(ws.reach2, int(pre[-1]), tour.order, tour.turn_cost, full_field, covered0=done)
             path_g, targets_g = np.concatenate([pre, suf[1:]]), np.concatenate([pre_t, suf_t])
         else:
-            path_g, targets_g, _ = RT.walk(ws.reach2, ws.s_flat, tour, tour["turn_cost"], full_field)
-        if "splice" in tour:  # the planner after the cut replayed with the full field
-            cut, n_pre, suffix = tour["splice"], tour["splice_targets"], tour["suffix"]
+            path_g, targets_g, _ = RT.walk(ws.reach2, ws.s_flat, tour.order, tour.turn_cost, full_field)
+        if sp is not None and sp.rank_tour_first:  # the planner after the cut replayed with the full field
+            cut, n_pre, suffix = sp.cut, sp.n_targets, sp.suffix
             end = int(path_g[cut - 1])
-            if tour["splice_weights"] is None:
+            if sp.weights is None:
                 rest, rest_t, _ = plan_global(self._cgrid, end, 1, ws.coverable, ws.reach2,
                                               Steering(home=np.zeros(rows * cols)), np.full((rows, cols), -1),
                                               done=path_g[:cut])
             else:
-                w_s = tour["splice_weights"]
+                w_s = sp.weights
                 rm = ws.rooms_of(w_s["room_width"])
                 rest, rest_t, _ = plan_global(self._cgrid, end, self.tool, ws.coverable, ws.reach2,
                                               _steering(ws, w_s, inc.home), rm.region.reshape(rows, cols),
                                               ws.replay_rooms(rm, suffix), done=path_g[:cut])
             path_g = np.concatenate([path_g[:cut], np.asarray(rest[1:], dtype=np.int64)])
             targets_g = np.concatenate([targets_g[:n_pre], np.asarray(rest_t, dtype=np.int64)])
-        tour["path"], tour["targets"] = path_g, targets_g
+        return dataclasses.replace(tour, path=path_g, targets=targets_g)
 
-    def _finish(self, ws: Workspace, inc: portfolio.IncrementalPlans, kept: str, tour: dict | None, n_tours: int,
+    def _finish(self, ws: Workspace, inc: portfolio.IncrementalPlans, kept: str, tour: Tour | None, n_tours: int,
                 cands: dict, path_f: Any, targets_f: Any, covered: np.ndarray, t0: float) -> CoveragePlan:
         """The plan kept, measured."""
         grid, cfg = self.grid, self.config
@@ -475,7 +478,7 @@ class CoveragePlanner:
                        sinks_tried=inc.n_sinks, weightings_tried=inc.n_weights, weights=dict(inc.weights),
                        planner=kept, candidates={n: c[0] for n, c in cands.items()}, bound_skips=self._skipped,
                        budget_skips=self._budget_skips,
-                       ranks=tour["ranks"] if tour is not None else 0, rank_tours_tried=n_tours)
+                       ranks=tour.ranks if tour is not None else 0, rank_tours_tried=n_tours)
         if transit is not None:
             metrics.update(transit)
         return CoveragePlan(path=path, covered=covered, reachable=ws.coverable,
@@ -553,14 +556,14 @@ def _steering(ws: Workspace, w: dict, home: np.ndarray) -> Steering:
                     ws.cross_mask, home, w["home_weight"], ws.full_first, float(ws.cfg.split_weight), ws.win)
 
 
-def _tour_name(tour: dict) -> str:
-    """The planner name of a rank tour: ``"rank tour"``, ``"rank tour + incremental"``, ``"rank tour + paper"``
-    or ``"paper + rank tour"``."""
-    if "prefix" in tour:
+def _tour_name(tour: Tour) -> str:
+    """The planner name of a rank tour: ``"rank tour"``, ``"rank tour (local)"``, ``"rank tour + incremental"``,
+    ``"rank tour + paper"`` or ``"paper + rank tour"``."""
+    if tour.splice is not None and not tour.splice.rank_tour_first:
         return "paper + rank tour"
-    if tour.get("local"):
+    if tour.local:
         return "rank tour (local)"
-    return "rank tour" + (f" + {tour['splice_kind']}" if "splice" in tour else "")
+    return "rank tour" + (f" + {tour.splice.kind}" if tour.splice is not None else "")
 
 
 def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from . import _tour_kernels as RT
 from .metrics import PlanTime, turns_moves
 from .portfolio import US_PLAN_CELL
+from .tour_plan import RankOrder, Splice, Tour
 
 __all__ = ["TourSearch", "rank_variant", "cut_points"]
 
@@ -96,7 +98,7 @@ class TourSearch:
     ``(quarter, half)`` in moves (:func:`.sweeps.transit_turns`), or a float ``move_cost`` (any heading change
     ``round(1 / move_cost)`` moves, the flat pricing). ``spent``: the counted work [us] of the plans made before
     (the portfolio's), which the planning budget counts with the searches'. :meth:`run` returns the tour kept
-    (a dict; None if none) and the orders searched.
+    (a :class:`.tour_plan.Tour`; None if none) and the orders searched.
 
     Examples
     --------
@@ -106,7 +108,7 @@ class TourSearch:
     >>> from biasedmin.coverage.rank_tour import TourSearch
     >>> reach = np.ones((4, 6), bool)
     >>> tour, tried = TourSearch(reach, 0, 2, 0.25, PlanTime(6, 1.0, 0.3, 0.52), math.inf, None).run()
-    >>> len(tour["path"]) - 1, len(set(tour["path"].tolist())), tried  # Hamiltonian: 24 cells, 23 moves
+    >>> len(tour.path) - 1, len(set(tour.path.tolist())), tried  # Hamiltonian: 24 cells, 23 moves
     (23, 24, 2)
     """
 
@@ -130,12 +132,12 @@ class TourSearch:
         self.near: list = []
         self.walked: list = []
 
-    def keep(self, path: np.ndarray, plan: dict) -> float:
+    def keep(self, path: np.ndarray, plan: Tour) -> float:
         """Keep ``plan`` (whose path is ``path``) if it is the best so far; return how far its T misses the bar
         (< 1: it passes)."""
         key = self.objective.key(path)
         if self.objective.less(key, self.best_key):
-            self.best_key, self.best = key, {**plan, "turn_cost": self.turn_cost}
+            self.best_key, self.best = key, plan
         return key[0] / self.bar if math.isfinite(self.bar) and self.bar > 0 else 0.0
 
     def hopeless(self, prefix: np.ndarray) -> bool:
@@ -148,21 +150,23 @@ class TourSearch:
         best = self.best_key[0]
         return math.isfinite(best) and bound >= best - 1e-9 * (1.0 + abs(best))
 
-    def consider(self, plan: dict, tour: np.ndarray, ori: np.ndarray, source: int) -> float:
-        """Walk the order ``tour`` / ``ori`` of labelling ``source``, keep it if it is the best."""
-        order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
-        order["path"], order["targets"], stops = RT.walk(self.reach2, self.s_flat, order, self.turn_cost)
-        order["turns"] = turns_moves(order["path"])[0]
-        miss = self.keep(order["path"], order)
-        self.walked.append((miss, len(self.walked), source, order, stops))
+    def consider(self, plan: RankOrder, tour: np.ndarray, ori: np.ndarray, source: int, local: bool = False
+                 ) -> float:
+        """Walk the order ``tour`` / ``ori`` of labelling ``source`` (``local``: ordered on the local cost
+        matrix), keep it if it is the best."""
+        order = replace(plan, tour=tour.copy(), ori=ori.copy())
+        path, targets, stops = RT.walk(self.reach2, self.s_flat, order, self.turn_cost)
+        walked = Tour(order, path, targets, self.turn_cost, turns=turns_moves(path)[0], local=local)
+        miss = self.keep(path, walked)
+        self.walked.append((miss, len(self.walked), source, walked, stops))
         return miss
 
     def deep(self) -> None:
         """The nearest miss searched on, every order of its pool walked."""
         _, i, plan = min(self.near, key=lambda x: x[:2])
-        RT.reorder(plan, _RANK_DEEP, _RANK_POOL, seed=1000 + i)
+        plan = RT.reorder(plan, _RANK_DEEP, _RANK_POOL, seed=1000 + i)
         self.tried += 1
-        for tour, ori in zip(*plan["pool"], strict=True):
+        for tour, ori in zip(*plan.pool, strict=True):
             self.consider(plan, tour, ori, i)
 
     def splices(self) -> None:
@@ -171,8 +175,8 @@ class TourSearch:
         nearest = {}  # the nearest tour of each labelling
         for w in sorted(self.walked, key=lambda x: x[:2]):
             nearest.setdefault(w[2], w)
-        for _, _, _, order, stops in sorted(nearest.values(), key=lambda x: x[:2])[:_SPLICE_TOURS]:
-            path = order["path"]
+        for _, _, _, walked, stops in sorted(nearest.values(), key=lambda x: x[:2])[:_SPLICE_TOURS]:
+            path = walked.path
             for j in cut_points(path, stops, _SPLICE_AT, n):
                 if j >= stops.size - 1:
                     continue
@@ -183,10 +187,9 @@ class TourSearch:
                 for w in [*self.weightings, None]:
                     rest = self.finish(path[:cut], w)
                     full = np.concatenate([path[:cut], rest.path[1:]])
-                    self.keep(full, {**order, "path": full,
-                                     "targets": np.concatenate([order["targets"][: j + 1], rest.targets]),
-                                     "splice": cut, "splice_targets": j + 1, "suffix": rest,
-                                     "splice_weights": w, "splice_kind": "paper" if w is None else "incremental"})
+                    splice = Splice("paper" if w is None else "incremental", cut, j + 1, w, rest)
+                    self.keep(full, replace(walked, path=full, splice=splice, turns=None,
+                                            targets=np.concatenate([walked.targets[: j + 1], rest.targets])))
 
     def paper_first(self) -> None:
         """The paper's plan cut after a target, the rest by rank tours of the cells left."""
@@ -211,13 +214,12 @@ class TourSearch:
                 plan = RT.plan_tour(reach2, end, self.turn_cost, *rank_variant(i), _PAPER_FIRST_ITERS, _RANK_POOL,
                                     todo=reach2 & ~done.reshape(reach2.shape))
                 self.tried += 1
-                for tour, ori in zip(*plan["pool"], strict=True):
-                    order = {**plan, "tour": tour.copy(), "ori": ori.copy()}
+                for tour, ori in zip(*plan.pool, strict=True):
+                    order = replace(plan, tour=tour.copy(), ori=ori.copy())
                     rest, rest_t, _ = RT.walk(reach2, end, order, self.turn_cost, covered0=done)
                     full = np.concatenate([path_p[:cut], rest[1:]])
-                    self.keep(full, {**order, "path": full,
-                                     "targets": np.concatenate([targets_p[: j + 1], rest_t]),
-                                     "prefix": cut, "prefix_targets": j + 1})
+                    self.keep(full, Tour(order, full, np.concatenate([targets_p[: j + 1], rest_t]), self.turn_cost,
+                                         splice=Splice("paper first", cut, j + 1)))
 
     def extra(self, i: int) -> Callable[[], None]:
         """One more labelling, ``i``, its pool walked."""
@@ -225,11 +227,11 @@ class TourSearch:
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS_EXTRA,
                                 _RANK_POOL)
             self.tried += 1
-            for tour, ori in zip(*plan["pool"], strict=True):
+            for tour, ori in zip(*plan.pool, strict=True):
                 self.consider(plan, tour, ori, i)
         return search
 
-    def run_local(self, guide: np.ndarray, local: int) -> tuple[dict | None, int]:
+    def run_local(self, guide: np.ndarray, local: int) -> tuple[Tour | None, int]:
         """Big maps: rank tours on a local cost matrix (``local`` successors per rank), each order started
         from the coverage path ``guide`` (the incremental plan); the tour kept (None if none) and the number
         of rank orders searched."""
@@ -240,17 +242,16 @@ class TourSearch:
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), 0, 1, local=local,
                                 guide=guide)
             self.tried += 1
-            self.consider({**plan, "local": True}, plan["tour"], plan["ori"], i)
+            self.consider(plan, plan.tour, plan.ori, i, local=True)
         return self._result()
 
-    def _result(self) -> tuple[dict | None, int]:
+    def _result(self) -> tuple[Tour | None, int]:
         best = self.best
-        if best is not None:
-            for k in ("C", "sp", "pool"):
-                best.pop(k, None)
+        if best is not None:  # the cost matrices and the pool are the big arrays: not kept with the tour
+            best = replace(best, order=replace(best.order, C=None, sp=None, pool=None))
         return best, self.tried
 
-    def run(self) -> tuple[dict | None, int]:
+    def run(self) -> tuple[Tour | None, int]:
         """The tour kept (None if none) and the number of rank orders searched."""
         inc = self.inc_turns
         if self.hopeless(np.array([self.s_flat], dtype=np.int64)):  # even a walk without turns cannot win
@@ -270,15 +271,15 @@ class TourSearch:
             self.spent += work
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS, pre=pre[i])
             self.tried += 1
-            miss = self.consider(plan, plan["tour"], plan["ori"], i)
+            miss = self.consider(plan, plan.tour, plan.ori, i)
             # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
             # moves, which rank tours spend (the corridor trees, where the incremental plan is turn-optimal)
-            if miss <= _RANK_NEAR and (inc is None or self.walked[-1][3]["turns"] < inc):
+            if miss <= _RANK_NEAR and (inc is None or self.walked[-1][3].turns < inc):
                 self.near.append((miss, i, plan))
         # more work only where it can pay: more search for near misses (elsewhere rank tours lose by far, as on
         # the corridor trees), splices where a tour saves turns that the other planners can pay moves for
         steps = [(self.deep, self.work("deep"))] if self.near else []
-        few_turns = inc is not None and any(w[3]["turns"] <= _SPLICE_GAIN * inc for w in self.walked)
+        few_turns = inc is not None and any(w[3].turns <= _SPLICE_GAIN * inc for w in self.walked)
         if self.finish is not None and few_turns:
             steps.append((self.splices, self.work("splices")))
         if self.near:
@@ -300,7 +301,7 @@ class TourSearch:
     def work(self, step: str) -> float:
         """The estimated work [us] of one of :meth:`run`'s later searches (see ``_US_KICK``)."""
         n = int(self.reach2.sum())
-        ranks = max((w[3]["ranks"] for w in self.walked), default=0)
+        ranks = max((w[3].ranks for w in self.walked), default=0)
         walks = _RANK_POOL * n * _US_WALK_CELL
         if step == "deep":
             return _kick_work(_RANK_DEEP, ranks) + walks

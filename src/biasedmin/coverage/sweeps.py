@@ -36,12 +36,13 @@ Kernels: the rank tours' (``_tour_kernels``: cost matrix, ordering, walk); the c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from . import _tour_kernels as RT
 from .metrics import PlanTime
+from .tour_plan import RankOrder, Tour
 
 __all__ = ["guide_regions", "RegionTour", "region_work", "region_size", "polish_work", "polish_ranks",
            "fewest_lanes", "balanced_lanes", "time_floor", "turn_cost", "transit_turns"]
@@ -216,8 +217,8 @@ class RegionTour:
     """The region tour of a map: ``reach2`` (bool, rows x cols, 4-connected reachable cells), start
     ``s_flat``, transits' heading-change costs ``turn_cost`` (moves: an int for any heading change, or
     ``(quarter, half)``, :func:`transit_turns`), regions of ``size`` cells, ``kicks``
-    kicks per region's order. :meth:`plan` returns the tour as a rank-tour dict (``ptr``, ``cells``,
-    ``axes``, ``tour``, ``ori``, ``path``, ``targets``, ``ranks``, ``regions``, ``turn_cost``).
+    kicks per region's order. :meth:`plan` returns the tour as a :class:`.tour_plan.Tour` (its ``regions``
+    set).
 
     Examples
     --------
@@ -226,7 +227,7 @@ class RegionTour:
     >>> reach = np.ones((6, 8), bool); reach[2:4, 3] = False
     >>> guide = np.flatnonzero(reach.ravel())  # a row-by-row order of the cells (not a walk)
     >>> tour = RegionTour(reach, 0, 4, 12, 50).plan(guide)
-    >>> sorted(set(tour["path"].tolist())) == guide.tolist(), tour["regions"]
+    >>> sorted(set(tour.path.tolist())) == guide.tolist(), tour.regions
     (True, 4)
     """
 
@@ -242,7 +243,7 @@ class RegionTour:
         ptr, cells, axes = RT.ranks_of(lab)
         return ptr, cells, axes, n_min
 
-    def plan(self, guide: np.ndarray, ranks: tuple | None = None) -> dict:
+    def plan(self, guide: np.ndarray, ranks: tuple | None = None) -> Tour:
         """The tour with regions cut along ``guide`` (flat cells; it must cover every reachable cell);
         ``ranks``: :meth:`labels` when made already."""
         ptr, cells, axes, n_min = self.labels() if ranks is None else ranks
@@ -261,16 +262,15 @@ class RegionTour:
             last = cells[ptr[rk[t[-1]]] : ptr[rk[t[-1]] + 1]]
             cur = int(last[-1] if o[-1] == 0 else last[0])
             n_reg += 1
-        out = {"ptr": ptr, "cells": cells, "axes": axes, "ranks": int(axes.size), "min_ranks": n_min,
-               "tour": np.concatenate(tour) if tour else np.zeros(0, np.int64),
-               "ori": np.concatenate(ori) if ori else np.zeros(0, np.int64), "regions": n_reg,
-               "turn_cost": RT.turns_of(self.turn_cost)}
-        out["path"], out["targets"], _ = RT.walk(self.reach2, int(self.s_flat), out, out["turn_cost"])
-        return out
+        order = RankOrder(ptr, cells, axes, np.concatenate(tour) if tour else np.zeros(0, np.int64),
+                          np.concatenate(ori) if ori else np.zeros(0, np.int64), n_min)
+        turn = RT.turns_of(self.turn_cost)
+        path, targets, _ = RT.walk(self.reach2, int(self.s_flat), order, turn)
+        return Tour(order, path, targets, turn, regions=n_reg)
 
     def local_matrix(self, ranks: tuple, k: int) -> tuple:
         """The local cost matrix of the ranks ``ranks`` (:meth:`labels`) over the whole map: each oriented
-        rank's ``k`` nearest successors (the local rank tours' ``plan["sp"]``)."""
+        rank's ``k`` nearest successors (the local rank tours' :attr:`.tour_plan.RankOrder.sp`)."""
         ptr, cells, axes, _ = ranks
         en, ex = RT._rank_ends(ptr, cells, axes)
         turn = RT.turns_of(self.turn_cost)
@@ -278,19 +278,17 @@ class RegionTour:
         cols = self.reach2.shape[1]
         return RT.local_matrix(flat, cols, en, ex, int(self.s_flat), turn, k)
 
-    def polish(self, out: dict, sp: tuple) -> dict:
+    def polish(self, out: Tour, sp: tuple) -> Tour:
         """The tour ``out`` (:meth:`plan`) with its order straightened across the regions: the local search
         (2-opt and moves of rank segments, no kicks) on the whole map's local matrix ``sp``
         (:meth:`local_matrix`), started from the region order, which it leaves only where its estimate falls
-        (each region's order ends with no regard to the next region; the search joins them). A new dict
-        (``"polished": True``), walked again."""
-        plan = {"ptr": out["ptr"], "cells": out["cells"], "axes": out["axes"], "ranks": out["ranks"],
-                "C": np.zeros((1, 0), dtype=np.int64), "sp": sp, "tour": out["tour"].copy(),
-                "ori": out["ori"].copy()}
-        RT.reorder(plan, 0)
-        res = {**out, "tour": plan["tour"], "ori": plan["ori"], "polished": True}
-        res["path"], res["targets"], _ = RT.walk(self.reach2, int(self.s_flat), res, res["turn_cost"])
-        return res
+        (each region's order ends with no regard to the next region; the search joins them). A new tour
+        (``polished`` True), walked again; ``out`` is left as it was."""
+        o = out.order
+        plan = RT.reorder(RankOrder(o.ptr, o.cells, o.axes, o.tour.copy(), o.ori.copy(), sp=sp), 0)
+        order = replace(o, tour=plan.tour, ori=plan.ori)
+        path, targets, _ = RT.walk(self.reach2, int(self.s_flat), order, out.turn_cost)
+        return replace(out, order=order, path=path, targets=targets, polished=True)
 
     def _order(self, ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray, rk: np.ndarray, cur: int,
                seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -310,10 +308,9 @@ class RegionTour:
         cr, cc0 = divmod(cur, cols)
         start = (cr - r0) * scols + (cc0 - c0)
         C = RT._cost_matrix(sub.reshape(-1), scols, en, ex, int(start), RT.turns_of(self.turn_cost))
-        plan = {"ptr": sptr, "cells": scells, "axes": saxes, "ranks": int(rk.size), "C": C,
-                "tour": np.zeros(0, dtype=np.int64), "ori": np.zeros(0, dtype=np.int64)}
-        RT.reorder(plan, int(self.kicks), 1, seed)
-        return plan["tour"], plan["ori"]
+        plan = RT.reorder(RankOrder(sptr, scells, saxes, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
+                                    C=C), int(self.kicks), 1, seed)
+        return plan.tour, plan.ori
 
 
 def _run_ids(f: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:

@@ -28,13 +28,13 @@ Examples
 >>> out = follow_costs(grid, np.array(path))
 >>> [grid.cell_of(int(u)) for u in out.path[6:]]
 [(0, 4), (1, 4), (1, 3), (1, 2), (1, 1)]
->>> out.info["transit_cost_before"], out.info["transit_cost"]
+>>> out.info.transit_cost_before, out.info.transit_cost
 (30.0, 4.0)
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -42,7 +42,7 @@ import numpy as np
 from ..grid import DIRECTIONS, GridMap
 
 __all__ = ["reroute", "follow_costs", "transit_legs", "footprint_costs", "path_move_costs", "cost_grid",
-           "TransitResult"]
+           "TransitResult", "TransitCounts"]
 
 # a leg is rerouted only when the cost field's path is cheaper by more than this (relative): the two costs
 # are sums of the same weights in different orders, and an equal-cost reroute would only reshuffle moves
@@ -50,6 +50,36 @@ _GAIN = 1e-9
 # parents within this of the least term are ties (sums of the same weights in another order): the walk's cost
 # stays the field's distance to ~ steps x 1e-12
 _TIE = 1e-12
+
+
+@dataclass(frozen=True)
+class TransitCounts:
+    """A plan's transit legs counted, and what their moves cost (the plan's metrics of the same names).
+
+    Attributes
+    ----------
+    transit_legs : int
+        The transit legs of the path (:func:`transit_legs`).
+    transits_rerouted : int
+        How many of them were replaced by the cost field's path.
+    transit_cost_before, transit_cost : float
+        The summed move weights of the legs' moves on the cost grid, before and after.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.transits import TransitCounts
+    >>> TransitCounts(3, 1, 30.0, 24.5).metrics()
+    {'transit_legs': 3, 'transits_rerouted': 1, 'transit_cost_before': 30.0, 'transit_cost': 24.5}
+    """
+
+    transit_legs: int
+    transits_rerouted: int
+    transit_cost_before: float
+    transit_cost: float
+
+    def metrics(self) -> dict[str, Any]:
+        """The counts as entries of :attr:`~biasedmin.coverage.CoveragePlan.metrics`."""
+        return asdict(self)
 
 
 @dataclass
@@ -66,16 +96,15 @@ class TransitResult:
         Which legs were replaced.
     placed : numpy.ndarray of int64, shape (k, 2)
         The same legs' (first, last) positions in the new ``path``.
-    info : dict
-        ``transit_legs``, ``transits_rerouted``, ``transit_cost_before`` and ``transit_cost`` (the summed move
-        weights of the legs' moves on the cost grid, before and after).
+    info : TransitCounts
+        The legs counted and their costs before and after.
     """
 
     path: np.ndarray
     legs: np.ndarray
     rerouted: np.ndarray
     placed: np.ndarray
-    info: dict
+    info: TransitCounts
 
 
 def footprint_costs(grid: GridMap, tool: int = 1) -> np.ndarray:
@@ -206,7 +235,7 @@ def follow_costs(cgrid: GridMap, path_f: np.ndarray, tool: int = 1, search: bool
     >>> import numpy as np, biasedmin as bm
     >>> from biasedmin.coverage.transits import follow_costs
     >>> grid = bm.GridMap(np.ones((1, 4), bool), connectivity=4, costs=[[1.0, 1.0, 1.0, 1.0]])
-    >>> follow_costs(grid, np.array([0, 1, 2, 3])).info["transit_legs"]  # no transit at all
+    >>> follow_costs(grid, np.array([0, 1, 2, 3])).info.transit_legs  # no transit at all
     0
     """
     p = np.asarray(path_f, dtype=np.int64)
@@ -232,8 +261,7 @@ def follow_costs(cgrid: GridMap, path_f: np.ndarray, tool: int = 1, search: bool
     if rerouted.any():
         after[rerouted] = [float(path_move_costs(cgrid, s).sum()) for s in (new_legs[j] for j in
                                                                           np.flatnonzero(rerouted))]
-    info = {"transit_legs": int(len(legs)), "transits_rerouted": int(rerouted.sum()),
-            "transit_cost_before": float(before.sum()), "transit_cost": float(after.sum())}
+    info = TransitCounts(int(len(legs)), int(rerouted.sum()), float(before.sum()), float(after.sum()))
     return TransitResult(out, legs, rerouted, placed, info)
 
 
@@ -298,8 +326,9 @@ def reroute(cgrid: GridMap, grid: GridMap, path_f: np.ndarray, covered: np.ndarr
     """The planner's hook: ``path_f`` with its transits on ``grid``'s cost field, moving as on ``cgrid``.
 
     Returns the new flat path, the covered mask (the old one and whatever the rerouted legs pass over) and
-    the metrics of :class:`TransitResult`. ``apply=False`` (``CoverageConfig(cost_transits=False)``) only
-    measures: the path as planned, its transit cost before and after both the planned one.
+    the plan's metrics of :class:`TransitCounts` (a dict, :meth:`TransitCounts.metrics`). ``apply=False``
+    (``CoverageConfig(cost_transits=False)``) only measures: the path as planned, its transit cost before and
+    after both the planned one.
 
     Examples
     --------
@@ -314,8 +343,8 @@ def reroute(cgrid: GridMap, grid: GridMap, path_f: np.ndarray, covered: np.ndarr
 
     res = follow_costs(cost_grid(cgrid, grid, tool), path_f, tool, search=apply)
     if not res.rerouted.any():
-        return np.asarray(path_f, dtype=np.int64), covered, res.info
+        return np.asarray(path_f, dtype=np.int64), covered, res.info.metrics()
     anchors = np.zeros(grid.free.size, dtype=bool)
     anchors[res.path] = True
     covered = covered | (_dilate(anchors.reshape(grid.shape), int(tool)) & grid.free)
-    return res.path, covered, res.info
+    return res.path, covered, res.info.metrics()
