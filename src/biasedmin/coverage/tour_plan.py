@@ -4,7 +4,8 @@
 :mod:`._tour_kernels` makes and reorders a :class:`RankOrder` and walks it; :mod:`.rank_tour` and
 :mod:`.sweeps` turn the walks into :class:`Tour` objects, and the planner reads them (their path and targets,
 the splice to replay with the full field). None of them is public API: the planner's result is
-:class:`~biasedmin.coverage.CoveragePlan`.
+:class:`~biasedmin.coverage.CoveragePlan`. They compare by identity (``eq=False``: their fields are arrays);
+copies with a field changed are made with :func:`dataclasses.replace`, which shares the other fields' arrays.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 __all__ = ["RankOrder", "Tour", "Splice"]
 
 
-@dataclass
+@dataclass(eq=False)
 class RankOrder:
     """Ranks (straight lanes of cells) and the order and orientations they are swept in.
 
@@ -76,7 +77,7 @@ class RankOrder:
         return int(self.axes.size)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Splice:
     """How a spliced tour was made: one planner's plan cut, the rest planned by another.
 
@@ -116,7 +117,7 @@ class Splice:
         return self.kind != "paper first"
 
 
-@dataclass
+@dataclass(eq=False)
 class Tour:
     """A rank order walked: the coverage path of a rank tour or region tour.
 
