@@ -8,7 +8,8 @@ measures a path with the metrics of the coverage literature.
 
 Modules: ``config`` (:class:`CoverageConfig`), ``planner`` (:class:`CoveragePlanner`, :func:`cover`),
 ``incremental`` (the compiled planner's workspace, rooms and home field), ``portfolio`` (weightings and
-sinks), ``rank_tour`` (rank tours and splices), ``sweeps`` (region tours, lane covers and the lower bound on
+sinks), ``rank_tour`` (rank tours and splices), ``tour_plan`` (the tours' results: ranks and their order, the walked
+tour, its splice), ``sweeps`` (region tours, lane covers and the lower bound on
 T), ``forced`` (revisits every complete walk must make), ``transits`` (turn-priced transits), ``reorder`` and
 ``shortcut`` (passes over the kept plan: its pieces re-ordered, its redundant stretches dropped), ``paper`` (the
 full-field procedure), ``metrics``, and the compiled kernels ``_kernels``, ``_tour_kernels`` and
