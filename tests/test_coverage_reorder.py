@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra
 import biasedmin as bm
 from biasedmin.coverage import _tour_kernels as RT
 from biasedmin.coverage.metrics import PlanTime
-from biasedmin.coverage.reorder import PieceOrder, allowance, cut_pieces, reorder_pieces
+from biasedmin.coverage.reorder import ESTIMATES, K_VIEWS, PieceOrder, allowance, cut_pieces, reorder_pieces
 
 TURN = (3, 6)
 
@@ -180,7 +180,8 @@ def test_rounds_follow_the_budget():
     path = _paper_path(grid, start)
     assert allowance(1000, spent=1e12) == 0.15 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
     po = PieceOrder(reach, path, TURN)
-    local, dense_round = po.work(32, 0), po.work(0, 10 * (po.n_pieces - 1))
+    # the first local round: the first view's matrix, ordered once per estimate
+    local, dense_round = po.work(K_VIEWS[0], 0, len(ESTIMATES)), po.work(0, 10 * (po.n_pieces - 1))
     assert dense_round > local > 0
     for dense in (False, True):
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * local, dense=dense)
@@ -221,5 +222,47 @@ def test_planner_reorders_somewhere_and_leaves_the_paper_policy_alone():
     grid = _maps()[1]
     paper = bm.cover(grid, _first_free(grid), policy="paper").metrics
     assert paper["planner"] == "paper" and list(paper["candidates"]) == ["paper"]
-    glob = bm.cover(grid, _first_free(grid), field="global").metrics
-    assert not glob["planner"].endswith("+ reorder")
+    # global replays the pass on full BMC fields: where " + reorder" is kept, the same path as the incremental one
+    grid = _maps()[2]
+    start = _first_free(grid)
+    inc, glob = bm.cover(grid, start), bm.cover(grid, start, field="global")
+    assert inc.metrics["planner"].endswith(" + reorder") and glob.metrics["planner"] == inc.metrics["planner"]
+    assert np.array_equal(glob.path_array, inc.path_array)
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_compiled_walk_is_the_walk_on_scipy_fields(i):
+    # the compiled walk (stopped Dial searches) against the Python walk on fields from scipy's Dijkstra over the
+    # state graph built with loops, for random orders and orientations
+    grid = _maps()[i]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    po = PieceOrder(reach, _paper_path(grid, start), TURN)
+    rev = _state_matrix(reach, TURN).T.tocsr()
+
+    def field_to(state):
+        d = dijkstra(rev, directed=True, indices=state)
+        return np.where(np.isfinite(d), d, RT.INF).astype(np.int64)
+
+    rng = np.random.default_rng(i)
+    P = po.n_pieces - 1
+    for _ in range(3):
+        tour, ori = rng.permutation(P) + 1, rng.integers(0, 2, P)
+        out = po.walk(tour, ori)
+        assert np.array_equal(out, po.walk(tour, ori, field_to))
+        _check_walk(grid, start, out)
+
+
+def test_a_sliced_matrix_is_the_search_for_fewer_successors():
+    grid = _maps()[2]
+    start = _first_free(grid)
+    po = PieceOrder(_flood(grid.free, start), _paper_path(grid, start), TURN)
+    entries, exits = po.ends()
+    big = po.matrix(12)
+    assert po.made and po.slices(5) and not po.slices(13)
+    _, cut = po.matrix(5)
+    assert not po.made
+    fresh = RT.local_matrix(po.flat, po.cols, entries, exits, int(po.cells[po.ptr[1] - 1]), po.turn, 5)
+    for a, b in zip(cut, fresh, strict=True):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    assert big[1][0].shape[1] == 12 and (fresh[2] <= big[1][2]).all()

@@ -7,14 +7,15 @@ holds the start) fixed: a join costs the turn-priced shortest transit from one p
 heading) to the next one's first state in the (cell, heading) graph of the rank tours (a move 1, a quarter
 or half turn by its angle: :func:`.sweeps.transit_turns`), which may pass any reachable cell. The costs are the
 rank tours' matrices: on small maps the dense one (:func:`._tour_kernels._cost_matrix`, one field per oriented
-piece), else the local one (:func:`._tour_kernels._near_entries`: each piece end's ``K_NEAR`` nearest piece
-starts by one bounded search); the order is the rank tours' iterated local search (2-opt with orientation
-flips, or-opt; double-bridge kicks on the dense matrix only; :func:`._tour_kernels.order_ranks`), started from
-the plan's own order. A round re-cuts the path it walked, so pieces that transits joined or trimmed are
-ordered again. The new order is walked as the rank tours walk theirs (:func:`._tour_kernels._follow`: shortest
-transits that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered
-span, or skipped. Every cell of every piece is then visited and every move is a unit move between reachable
-cells, so the plan stays complete and legal by construction; the caller keeps it only where its T is less.
+piece), else the local one (:func:`._tour_kernels._near_entries`: each piece end's 16 or 32 nearest piece starts by
+one bounded search, the joins it misses estimated cheap or dear: ``K_VIEWS``, ``ESTIMATES``); the order is the rank
+tours' iterated local search (2-opt with orientation flips, or-opt; double-bridge kicks on the dense matrix only;
+:func:`._tour_kernels.order_ranks`), started from the plan's own order. A round re-cuts the path it walked, so
+pieces that transits joined or trimmed are ordered again. The new order is walked as the rank tours walk theirs (in
+one compiled call, :func:`._reorder_kernels.walk_order`, with :func:`._tour_kernels._follow`: shortest transits
+that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered span, or
+skipped. Every cell of every piece is then visited and every move is a unit move between reachable cells, so
+the plan stays complete and legal by construction; the caller keeps it only where its T is less.
 
 Examples
 --------
@@ -31,36 +32,44 @@ from collections.abc import Callable
 
 import numpy as np
 
+from . import _reorder_kernels as RK
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
 __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 
-# successors per piece end in the local matrix: 32 gave T 0.2-0.5 % below 16 on the 25k office and the 32k
-# furnished plan, for 10-40 % more time per round; once a round with 32 gains nothing, rounds with 64 go on
-# (the 25k office: 0.808 -> 0.802 x greedy's T in 12 more rounds; the 32k furnished plan 0.786 -> 0.786)
-K_NEAR, K_WIDE = 32, 64
-# no kicks on the local matrix: they are accepted on its estimates, and walked they came out dearer (the 25k
-# office: 40 kicks per piece 0.842 -> 0.842 x greedy's T in 5.7 s, local search alone 0.842 -> 0.833 in 0.4 s);
-# a re-cut and a new local search per round gains more (8 rounds: 0.808). On the dense matrix (small maps) the
-# costs are exact and kicks pay: 10 per piece took the dense floor plan's rank tour 0.809 -> 0.798 in 4 rounds
-# (local search alone: 0.800), the small-room plan 0.828 -> 0.818 (0.824); 20-200 per piece gained no more
+# the local matrix's views, round by round (session 14, helper pieces14): the successor lists take turns between
+# K_VIEWS (a round whose matrix lists K or fewer of a matrix made for the same pieces slices it: the first K a
+# search settles are the same), and each matrix is ordered once per ESTIMATES entry and the walk of least T kept.
+# An estimate (mul, add) prices a join its lists miss as the larger of the two searches' radii and the Manhattan
+# distance, times mul / 4, plus add quarter turns: the rank tours' (4, 1) and a dear one, (16, 4), under which
+# the local search keeps to the joins it knows (listed costs are exact; the walk is the truth). Unlimited, the dear
+# estimate alone took the 25k office 0.842 -> 0.800 x greedy's T against (4, 1)'s 0.802, and the 50k office
+# 0.873 -> 0.812 against 0.822; it lost on the 12k floor plan's region tour (0.890 against 0.888), so both run.
+# Lists of 16 cost half of 32 and gain as much per round under the dear estimate (within the planner's
+# allowance, the 25k / 50k offices: 16 and 32 taking turns 0.799 / 0.817, 16 / 32 / 64 0.799 / 0.819, session
+# 13's 32 / 64 with (4, 1) alone 0.808 / 0.822)
+K_VIEWS = (16, 32)
+ESTIMATES = ((16, 4), (4, 1))
+# the dense matrix (K = 0, small maps): its costs are exact and kicks pay: 10 per piece took the dense floor
+# plan's rank tour 0.809 -> 0.798 in 4 rounds (local search alone: 0.800), the small-room plan 0.828 -> 0.818
+# (0.824); 20-200 per piece gained no more. No kicks on the local matrix: they are accepted on its estimates, and
+# walked they came out dearer (the 25k office: 40 kicks per piece 0.842 -> 0.842 in 5.7 s)
 KICKS_DENSE = 10
 # the dense matrix up to this many reachable cells (one field per oriented piece over the whole map), where the
 # allowance holds DENSE_ROUNDS of its rounds: on the dense floor plan 1 / 2 / 3 dense rounds gave 0.803 / 0.801 /
-# 0.799 x greedy's T (0.07 s each), the local rounds 0.800 in 0.05 s in all; on the small-room plan 0.826 /
-# 0.824 / 0.823 against 0.824
+# 0.799 x greedy's T (0.07 s each); on the small-room plan 0.826 / 0.824 / 0.823 against 0.824
 DENSE_MAX, DENSE_ROUNDS = 15_000, 3
-# counted work [us]: a round's cutting, walk and local matrix of K successors 3 + 0.09 K us per reachable cell
-# (K = 32: 4.7-4.8 measured on the 25k office and the 32k furnished plan, K = 64: 7.1-8.9, process time at
-# load 1.5); the dense matrix and the kicks as the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK,
-# _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s counted on the dense floor plan). The rounds may
-# take half of what the planning budget leaves after the plans made before them (70 % was tried: the 25k-203k
-# offices gained 0.000-0.001 x greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of
-# 11.6 s), and at least 15 % of the budget: the rank tours count work up to the whole budget on the small
-# cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in 0.84-1.08 s
-# of its 1.26 s budget at load 0.7-1.9 with nothing left counted; 30 % bought it 3 dense rounds and 1.31 s)
-US_ROUND_CELL, US_ROUND_CELL_K = 3.0, 0.09
+# counted work [us] per reachable cell: a round's cutting US_ROUND_CELL, its local matrix US_MATRIX_CELL_K per
+# successor listed (none where it slices the last one), each order and its walk US_ORDER_CELL (process time on the
+# 25k-101k offices, see benchmarks/README.md "Session 14"); the dense matrix and the kicks as the rank tours count
+# theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s counted
+# on the dense floor plan). The rounds may take half of what the planning budget leaves after the plans made
+# before them (70 % was tried in session 13: the 25k-203k offices gained 0.000-0.001 x greedy's T and the 203k
+# office planned in 18.0 s of its 21.3 s budget instead of 11.6 s), and at least 15 % of the budget: the rank
+# tours count work up to the whole budget on the small cluttered maps, where their counted work is about 1.5-2x
+# the clock
+US_ROUND_CELL, US_MATRIX_CELL_K, US_ORDER_CELL = 0.5, 0.105, 1.6
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
 
@@ -174,34 +183,61 @@ class PieceOrder:
         entries[1::2], exits[1::2] = 4 * cs[b] + (h_last ^ 2), 4 * cs[a] + (h_first ^ 2)
         return entries, exits
 
-    def order(self, K: int, kicks: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    def matrix(self, K: int) -> tuple[np.ndarray, tuple]:
+        """The cost matrix of the oriented pieces after the first: ``(C, sp)`` as the rank tours' kernels take it,
+        the local one of ``K`` successors per piece end (``C`` without columns) or, ``K = 0``, the dense one (one
+        field per oriented piece over the whole map). A local matrix of at most as many successors as the last
+        one made is sliced from it (a search settles its first ``K`` entries in the same order whatever its
+        ``K``), and :attr:`made` says whether this call searched."""
+        last = getattr(self, "_matrix", None)
+        if last is not None and (last[0] == K or 0 < K < last[0]):
+            self.made = False
+            if last[0] == K:
+                return last[1], last[2]
+            sp = last[2]
+            succ, scost = np.ascontiguousarray(sp[0][:, :K]), np.ascontiguousarray(sp[1][:, :K])
+            # the radius: the cost of the K-th entry settled, as the search of K would have stopped there
+            rad = np.where(succ[:, K - 1] >= 0, scost[:, K - 1], RT.INF // 4)
+            return last[1], (succ, scost, rad.astype(np.int64), *sp[3:])
+        entries, exits = self.ends()
+        start = int(self.cells[self.ptr[1] - 1])  # the first piece's end (any heading: the search's start row)
+        if K > 0:
+            C, sp = np.zeros((1, 0), np.int64), RT.local_matrix(self.flat, self.cols, entries, exits, start,
+                                                                self.turn, K)
+        else:
+            C, sp = RT._cost_matrix(self.flat, self.cols, entries, exits, start, self.turn), RT.no_local()
+        self._matrix, self.made = (K, C, sp), True
+        return C, sp
+
+    def order(self, K: int, kicks: int, seed: int = 0, estimate: tuple[int, int] = ESTIMATES[0]
+              ) -> tuple[np.ndarray, np.ndarray]:
         """The pieces after the first re-ordered: their ids (1..) and orientations, by iterated local search
-        with ``kicks`` double-bridge kicks from the path's own order, on the rank tours' local matrix (``K``
-        successors each) or, ``K = 0``, on the dense one (one field per oriented piece over the whole map)."""
+        with ``kicks`` double-bridge kicks from the path's own order, on :meth:`matrix` ``(K)``; ``estimate``:
+        the ``(mul, add)`` of the local matrix's price of a join it does not list (see ``ESTIMATES``)."""
         P = self.n_pieces - 1
         if P < 2:
             return np.arange(1, P + 1, dtype=np.int64), np.zeros(P, dtype=np.int64)
-        entries, exits = self.ends()
-        c0 = self.cells[self.ptr[0]: self.ptr[1]]
-        start = int(c0[-1])  # the first piece's end (any heading: the search's start row)
+        C, sp = self.matrix(K)
         if K > 0:
-            sp = RT.local_matrix(self.flat, self.cols, entries, exits, start, self.turn, K)
-            C = np.zeros((1, 0), np.int64)
-        else:
-            sp, C = RT.no_local(), RT._cost_matrix(self.flat, self.cols, entries, exits, start, self.turn)
+            sp = (*sp[:7], int(estimate[0]), int(estimate[1]))
         kk = RT._kicks(P, kicks if P >= 8 else 0, seed, RT._LOCAL_SPAN if K > 0 else 0)
         t0, o0 = np.arange(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
         tour, ori, _, _ = RT.order_ranks(C, sp, 10, kk, 1, t0, o0)
         return tour + 1, ori
 
-    def work(self, K: int, kicks: int) -> float:
-        """The counted work [us] of one round (:meth:`order` with ``K`` and ``kicks``, :meth:`walk`), as the rank
-        tours count theirs."""
+    def work(self, K: int, kicks: int, orders: int = 1, matrix: bool = True) -> float:
+        """The counted work [us] of one round: :meth:`matrix` ``(K)`` (where ``matrix``: not sliced), ``orders``
+        times :meth:`order` with ``kicks`` and :meth:`walk`, as the rank tours count theirs."""
         n, P = int(self.flat.sum()), self.n_pieces - 1
-        w = (US_ROUND_CELL + US_ROUND_CELL_K * K) * n
+        w = (US_ROUND_CELL + orders * US_ORDER_CELL + (US_MATRIX_CELL_K * K if matrix else 0.0)) * n
         if K == 0:  # the dense matrix
-            w += 2 * P * n * _US_FIELD_CELL + kicks * (_US_KICK + _US_KICK_PIECE * P)
+            w += (2 * P * n * _US_FIELD_CELL if matrix else 0.0) + orders * kicks * (_US_KICK + _US_KICK_PIECE * P)
         return w
+
+    def slices(self, K: int) -> bool:
+        """Whether :meth:`matrix` ``(K)`` would reuse the last matrix made (no search)."""
+        last = getattr(self, "_matrix", None)
+        return last is not None and (last[0] == K or 0 < K < last[0])
 
     def walk(self, tour: np.ndarray, ori: np.ndarray, field_to: Callable[[int], np.ndarray] | None = None
              ) -> np.ndarray:
@@ -210,6 +246,12 @@ class PieceOrder:
         transit field to ``state`` (default: Dial's buckets, stopped where the walk starts; ``field="global"``
         passes full BMC solves on the same state graph, which walk the same path)."""
         flat, cols, turn = self.flat, self.cols, self.turn
+        if field_to is None:  # the same walk in one compiled call
+            path, ok = RK.walk_order(flat, cols, self.ptr, self.cells, self.h_in, np.asarray(tour, dtype=np.int64),
+                                     np.asarray(ori, dtype=np.int64), turn)
+            if not ok:
+                raise RuntimeError("piece reorder: a transit found no parent (field and map disagree)")
+            return path
         n = flat.size
         dist, head, nxt, qv = RT._buffers(n, turn)
         covered = np.zeros(n, dtype=bool)
@@ -226,8 +268,7 @@ class PieceOrder:
                 continue
             j, e = int(un[0]), int(un[-1])
             target = 4 * int(cs[j]) + int(lv[j])
-            d = RT._field(flat, cols, target, turn, dist, head, nxt, qv, state) if field_to is None else \
-                field_to(target)
+            d = field_to(target)
             if state < 0:  # a one-cell first piece: the start, left with the cheapest heading
                 state = 4 * int(c0[0]) + int(np.argmin(d[4 * c0[0]: 4 * c0[0] + 4]))
             m, state = RT._follow(flat, cols, d, state, turn, covered, buf)
@@ -257,12 +298,13 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         T of a path; the result's key is never worse than ``path_f``'s.
     rounds, allowance
         At most this many re-cut-and-reorder rounds, and only while their counted work [us]
-        (:meth:`PieceOrder.work`) stays within ``allowance``; on the local matrix a round that does not cut T
-        hands over from ``K_NEAR`` successors to ``K_WIDE`` or back, and two in a row end them (on the dense
-        matrix one does).
+        (:meth:`PieceOrder.work`) stays within ``allowance``. On the local matrix the rounds take turns between
+        the ``K_VIEWS`` successor lists, each ordered under every one of ``ESTIMATES`` and the walk of least T
+        kept; as many rounds in a row that do not cut T as there are views end them (on the dense matrix one
+        does).
     dense : bool
         The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps) where ``allowance`` holds
-        ``DENSE_ROUNDS`` of its rounds, else the local one (``K_NEAR`` successors) and local search alone.
+        ``DENSE_ROUNDS`` of its rounds, else the local one and local search alone.
     seed : int
         Seed of the kicks.
     field_to : callable, optional
@@ -288,33 +330,51 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     best = np.asarray(path_f, dtype=np.int64)
     key = objective.key(best)
     info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
-    # on the local matrix the lists take turns: a round that gains nothing hands over to the other list, two in a
-    # row end the rounds (on the dense matrix one does)
     po = PieceOrder(reach2, best, turn)
-    if dense and DENSE_ROUNDS * po.work(0, KICKS_DENSE * (po.n_pieces - 1)) > allowance:
-        dense = False  # a round or two on the dense matrix gain less than the local rounds the same work buys
-    info["dense"] = bool(dense)
-    ks = [0] if dense else [K_NEAR, K_WIDE]
+    info["pieces"] = po.n_pieces
+    # the dense rounds alone where the allowance holds DENSE_ROUNDS of them; else the local rounds, then dense
+    # ones with what they leave (small maps: the local rounds end on a local optimum within a fraction of it)
+    whole = dense and DENSE_ROUNDS * po.work(0, KICKS_DENSE * (po.n_pieces - 1)) <= allowance
+    info["dense"] = bool(whole)
+    phases = [True] if whole else [False, True] if dense else [False]
+    state = [best, key, po, 0]  # path, key, its pieces (None: cut them again), rounds made
+    for on_dense in phases:
+        _rounds(state, reach2, turn, objective, on_dense, rounds, allowance, seed, field_to, info)
+    best, key = state[0], state[1]
+    info["after"] = key[0]
+    return best, info
+
+
+def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: PlanTime, dense: bool, rounds: int,
+            allowance: float, seed: int, field_to: Callable[[int], np.ndarray] | None, info: dict) -> None:
+    """Rounds on the dense matrix or on the local one's views (see :func:`reorder_pieces`) from ``state`` =
+    [path, key, pieces or None, rounds made], updated in place with ``info``'s counts."""
+    best, key, po, r0 = state
+    # the views take turns round by round; as many rounds in a row that gain nothing as there are views end them
+    ks, ests = ([0], ESTIMATES[:1]) if dense else (list(K_VIEWS), ESTIMATES)
     fails = 0
-    for r in range(rounds):
+    for r in range(r0, rounds):
         po = PieceOrder(reach2, best, turn) if po is None else po  # the same pieces after a round that failed
-        if r == 0:
-            info["pieces"] = po.n_pieces
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
-        w = po.work(ks[0], kicks)
+        w = po.work(ks[0], kicks, len(ests), not po.slices(ks[0]))
         if po.n_pieces < 3 or info["work"] + w > allowance:
             break
         info["work"] += w
-        tour, ori = po.order(ks[0], kicks, seed + r)
-        cand = po.walk(tour, ori, field_to)
-        ck = objective.key(cand)
+        state[3] = r + 1
+        cand, ck = None, None
+        for est in ests:  # each order walked, the least T kept
+            c = po.walk(*po.order(ks[0], kicks, seed + r, est), field_to)
+            k = objective.key(c)
+            if ck is None or objective.less(k, ck):
+                cand, ck = c, k
+        ks = ks[1:] + ks[:1]
         if not objective.less(ck, key):
             fails += 1
             if fails == len(ks):
                 break
-            ks = ks[1:] + ks[:1]
             continue
         best, key, fails, po = cand, ck, 0, None
         info["rounds"] += 1
-    info["after"] = key[0]
-    return best, info
+        if dense:
+            info["dense"] = True
+    state[:3] = best, key, po
