@@ -127,6 +127,42 @@ def test_pieces_of_a_plan_are_unit_runs_and_their_ends_match_the_oriented_pieces
             assert np.count_nonzero(steps[1:] != steps[:-1]) == np.count_nonzero(np.diff(cs)[1:] != np.diff(cs)[:-1])
 
 
+def _u_turn_cuts_by_loop(cells, ptr, cols):
+    """The piece starts after cutting every piece after the middle move of each U-turn inside it, by a loop."""
+    starts = []
+    for a, b in zip(ptr[:-1], ptr[1:], strict=True):
+        starts.append(a)
+        cs = cells[a:b].tolist()
+        moves = [(cs[i + 1] - cs[i]) for i in range(len(cs) - 1)]
+        for i in range(1, len(moves) - 1):
+            if moves[i - 1] == -moves[i + 1] and moves[i] != moves[i - 1]:
+                starts.append(a + i + 1)
+    return starts
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_pieces_split_at_u_turns_match_a_loop_and_walk_completely(i):
+    grid = _maps()[i]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    path = bm.cover(grid, start, reorder_rounds=0).path_array
+    cols = grid.shape[1]
+    path = path[:, 0] * cols + path[:, 1]
+    po, sp = PieceOrder(reach, path, TURN), PieceOrder(reach, path, TURN, split=True)
+    assert sp.split and not po.split and np.array_equal(sp.cells, po.cells)
+    assert sp.ptr[:-1].tolist() == _u_turn_cuts_by_loop(po.cells, po.ptr, cols)
+    assert sp.n_pieces > po.n_pieces  # the plans sweep lanes: U-turns inside their pieces
+    for k in range(1, sp.n_pieces):  # a piece cut off is entered with the heading of the move into it
+        a = sp.ptr[k]
+        if a not in po.ptr:
+            assert sp.h_in[k] == {-cols: 0, 1: 1, cols: 2, -1: 3}[int(sp.cells[a] - sp.cells[a - 1])]
+    rng = np.random.default_rng(i)
+    P = sp.n_pieces - 1
+    for tour, ori in ((np.arange(1, P + 1), np.zeros(P, np.int64)), (rng.permutation(P) + 1, rng.integers(0, 2, P))):
+        out = sp.walk(tour, ori)
+        _check_walk(grid, start, out)
+
+
 def test_join_costs_are_shortest_transits_in_the_state_graph():
     grid = _maps()[0]
     start = _first_free(grid)

@@ -222,11 +222,13 @@ class CoverageConfig:
         as planned; the transit cost is still reported).
     reorder_rounds : int
         The kept plan's coverage pieces re-ordered (:mod:`.reorder`; ``"smooth"``, tool 1, 4-connected; 0 turns
-        it off): the path cut into its maximal runs of moves that enter new cells, those runs re-ordered and
-        re-oriented by local search (2-opt with orientation flips, or-opt) on the turn-priced transits between
-        them (up to 15,000 reachable cells on the dense matrix with kicks, else on a local one) and walked
-        again, then cut again; at most this many rounds, fewer where the planning budget (1 s + 100 us per
-        reachable cell) allows fewer, stopping when rounds stop cutting T. ``field="global"`` walks the same
+        it off): the path cut into its maximal runs of moves that enter new cells (every other round also at
+        the U-turns inside them), those runs re-ordered and re-oriented by local search (2-opt with orientation
+        flips, or-opt) on the turn-priced transits between them (up to 15,000 reachable cells on the dense
+        matrix with kicks, else on local ones of 16 or 32 successors per run, each searched under a cheap and a
+        dear estimate of the transits they do not list) and walked again, then cut again; at most this many
+        rounds, fewer where the planning budget (1 s + 100 us per reachable cell) allows fewer, stopping when
+        rounds stop cutting T. ``field="global"`` walks the same
         orders on full BMC fields. Kept only where its T is less (``metrics["planner"]`` is then the plan's
         name plus ``" + reorder"``, e.g. ``"rank tour (local) + reorder"``). Measured in benchmarks/README.md.
 

@@ -50,6 +50,11 @@ __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 # allowance, the 25k / 50k offices: 16 and 32 taking turns 0.799 / 0.817, 16 / 32 / 64 0.799 / 0.819, session
 # 13's 32 / 64 with (4, 1) alone 0.808 / 0.822)
 K_VIEWS = (16, 32)
+# the views' lists doubled where a quarter turn costs more than FINE_TURN moves (cells finer than ~0.2 m at the
+# default figures): on the 0.05 m turtlebot3 map (a quarter turn: 18 moves) 16 / 32 gave 0.2723 x greedy's T,
+# 16 / 32 / 64 0.2717, 32 / 64 0.2698 (session 13's lists: 0.2698)
+FINE_TURN = 4
+SPLIT = True
 ESTIMATES = ((16, 4), (4, 1))
 # the dense matrix (K = 0, small maps): its costs are exact and kicks pay: 10 per piece took the dense floor
 # plan's rank tour 0.809 -> 0.798 in 4 rounds (local search alone: 0.800), the small-room plan 0.828 -> 0.818
@@ -139,7 +144,7 @@ class PieceOrder:
         The transits' quarter and half turn costs in moves (:func:`.sweeps.transit_turns`).
     """
 
-    def __init__(self, reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]) -> None:
+    def __init__(self, reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], split: bool = False) -> None:
         self.reach2 = reach2
         self.flat = np.ascontiguousarray(reach2.reshape(-1))
         self.cols = reach2.shape[1]
@@ -153,6 +158,31 @@ class PieceOrder:
         at = np.searchsorted(pos[0], self.cells[first])
         i0 = pos[1][at]
         self.h_in = _dirs(np.where(i0 > 0, p[i0] - p[np.maximum(i0 - 1, 0)], 1), cols)
+        self.split = bool(split)
+        if split:
+            self._split_u_turns()
+
+    def _split_u_turns(self) -> None:
+        """Each piece cut after the middle move of every U-turn inside it (a move between two opposite ones, as
+        where a sweep's lane ends and the next begins): the lanes can then be joined in another order (the
+        next round's cut joins those walked one after the other again). The new piece is entered with that
+        middle move's heading."""
+        cs, ptr = self.cells, self.ptr
+        if cs.size < 4:
+            return
+        h = _dirs(np.diff(cs), self.cols)  # move j: cells j -> j + 1
+        inside = np.ones(h.size, dtype=bool)
+        inside[ptr[1:-1] - 1] = False  # no move between two pieces
+        j = np.arange(1, h.size - 1)
+        u = inside[j - 1] & inside[j] & inside[j + 1] & ((h[j - 1] ^ 2) == h[j + 1]) & (h[j] != h[j - 1])
+        new = j[u] + 1  # the cell after the middle move starts a piece
+        if new.size == 0:
+            return
+        starts = np.concatenate([ptr[:-1], new])
+        hin = np.concatenate([self.h_in, h[new - 1]])
+        order = np.argsort(starts, kind="stable")
+        self.ptr = np.append(starts[order], cs.size).astype(np.int64)
+        self.h_in = hin[order].astype(np.int64)
 
     @property
     def n_pieces(self) -> int:
@@ -313,8 +343,8 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     Returns
     -------
     path, info
-        The path and ``{"pieces": ..., "rounds": rounds kept, "work": counted us, "dense": the dense matrix
-        used, "before": T, "after": T}``.
+        The path and ``{"pieces": ..., "rounds": rounds kept, "tried": rounds made, "work": counted us,
+        "dense": the dense matrix used, "before": T, "after": T}``.
 
     Examples
     --------
@@ -340,7 +370,7 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     state = [best, key, po, 0]  # path, key, its pieces (None: cut them again), rounds made
     for on_dense in phases:
         _rounds(state, reach2, turn, objective, on_dense, rounds, allowance, seed, field_to, info)
-    best, key = state[0], state[1]
+    best, key, info["tried"] = state[0], state[1], state[3]
     info["after"] = key[0]
     return best, info
 
@@ -350,27 +380,34 @@ def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: P
     """Rounds on the dense matrix or on the local one's views (see :func:`reorder_pieces`) from ``state`` =
     [path, key, pieces or None, rounds made], updated in place with ``info``'s counts."""
     best, key, po, r0 = state
-    # the views take turns round by round; as many rounds in a row that gain nothing as there are views end them
+    # a view: (successors listed, pieces split at their U-turns); they take turns, and as many rounds in a row
+    # that gain nothing as there are views end them
     ks, ests = ([0], ESTIMATES[:1]) if dense else (list(K_VIEWS), ESTIMATES)
+    if not dense and turn[0] > FINE_TURN:
+        ks = [2 * k for k in ks]
+    views = [(k, sp) for k in ks for sp in ((False, True) if SPLIT and not dense and turn[0] <= FINE_TURN else
+                                            (False,))]
     fails = 0
     for r in range(r0, rounds):
-        po = PieceOrder(reach2, best, turn) if po is None else po  # the same pieces after a round that failed
+        K, split = views[0]
+        if po is None or po.split != split:  # else the same pieces as the round that failed
+            po = PieceOrder(reach2, best, turn, split=split)
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
-        w = po.work(ks[0], kicks, len(ests), not po.slices(ks[0]))
+        w = po.work(K, kicks, len(ests), not po.slices(K))
         if po.n_pieces < 3 or info["work"] + w > allowance:
             break
         info["work"] += w
         state[3] = r + 1
         cand, ck = None, None
         for est in ests:  # each order walked, the least T kept
-            c = po.walk(*po.order(ks[0], kicks, seed + r, est), field_to)
+            c = po.walk(*po.order(K, kicks, seed + r, est), field_to)
             k = objective.key(c)
             if ck is None or objective.less(k, ck):
                 cand, ck = c, k
-        ks = ks[1:] + ks[:1]
+        views = views[1:] + views[:1]
         if not objective.less(ck, key):
             fails += 1
-            if fails == len(ks):
+            if fails == len(views):
                 break
             continue
         best, key, fails, po = cand, ck, 0, None
