@@ -7,6 +7,12 @@ and the two runs' other candidates must be the same plans (the pass only adds on
 
     PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --quick          # the small maps (quick set)
     PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --big 200000     # also the 25k-200k maps
+    PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --quick --ablation  # also without the U-turn
+                                                                                # splits and the dear estimate
+
+``--ablation`` adds a third run per map with the pass as it was before session 14's neighbourhoods (pieces never
+split at their U-turns, the cheap estimate only, lists of 32 and 64: ``reorder.SPLIT``, ``ESTIMATES``, ``K_VIEWS``),
+with session 14's compiled walk and work counts.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import argparse
 import os
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -22,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_coverage import big_maps, check, greedy_bfs, maps, reachable  # noqa: E402
 
 import biasedmin as bm  # noqa: E402
+from biasedmin.coverage import reorder as RO  # noqa: E402
 
 
 def _plan(grid, start, **kw):
@@ -32,8 +40,20 @@ def _plan(grid, start, **kw):
     return plan.metrics, dt
 
 
-def row(name: str, grid: bm.GridMap, start) -> str:
-    """One map: greedy's T, then the default planner without and with the reorder pass."""
+@contextmanager
+def _session13_views():
+    """The pass's neighbourhoods as in session 13: no U-turn splits, the cheap estimate, lists of 32 and 64."""
+    saved = RO.SPLIT, RO.ESTIMATES, RO.K_VIEWS
+    RO.SPLIT, RO.ESTIMATES, RO.K_VIEWS = False, RO.ESTIMATES[1:], (32, 64)
+    try:
+        yield
+    finally:
+        RO.SPLIT, RO.ESTIMATES, RO.K_VIEWS = saved
+
+
+def row(name: str, grid: bm.GridMap, start, ablation: bool = False) -> str:
+    """One map: greedy's T, then the default planner without and with the reorder pass (and, ``ablation``, with
+    session 13's neighbourhoods)."""
     g = greedy_bfs(grid, start)
     check(grid, start, g)
     tg = bm.coverage_metrics(grid, g, reachable=reachable(grid.free, start))["time_s"]
@@ -43,8 +63,13 @@ def row(name: str, grid: bm.GridMap, start) -> str:
     assert same == off["candidates"], (name, same, off["candidates"])
     assert on["time_s"] <= off["time_s"] * (1 + 1e-12), name
     n = on["n_reachable"]
-    return (f"| {name} | {n} | {off['planner']} | {off['time_s'] / tg:.3f} | {on['planner']} | "
-            f"{on['time_s'] / tg:.3f} | {100 * (1 - on['time_s'] / off['time_s']):.1f} % | "
+    abl = ""
+    if ablation:
+        with _session13_views():
+            old, _ = _plan(grid, start)
+        abl = f" {old['time_s'] / tg:.4f} |"
+    return (f"| {name} | {n} | {off['planner']} | {off['time_s'] / tg:.4f} | {on['planner']} | "
+            f"{on['time_s'] / tg:.4f} |{abl} {100 * (1 - on['time_s'] / off['time_s']):.1f} % | "
             f"{off['moves']} -> {on['moves']} | {dt_off:.2f} | {dt_on:.2f} | {1 + n / 10_000:.2f} |")
 
 
@@ -53,17 +78,19 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="the quick set of the small maps")
     ap.add_argument("--big", type=int, default=0, metavar="N", help="also the big maps of up to N reachable cells")
     ap.add_argument("--only-big", action="store_true", help="the big maps only")
+    ap.add_argument("--ablation", action="store_true", help="also the pass with session 13's neighbourhoods")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
     bm.cover(bm.datasets.room_grid(2, 2, room=4, seed=0), (1, 1))
-    print("| map | \\|R\\| | kept without | T / greedy | kept with | T / greedy | T saved | moves | planning "
+    abl = " session 13's views |" if args.ablation else ""
+    print(f"| map | \\|R\\| | kept without | T / greedy | kept with | T / greedy |{abl} T saved | moves | planning "
           "without [s] | with [s] | budget [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|" + ("---|" if args.ablation else "") + "---|---|---|---|---|")
     todo = [] if args.only_big else [(n, g, s) for n, _, g, s, _ in maps(args.quick)]
     todo += [(n, g, s) for n, _, g, s in big_maps(args.big)] if args.big else []
     for name, grid, start in todo:
-        print(row(name, grid, start), flush=True)
+        print(row(name, grid, start, args.ablation), flush=True)
     print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 

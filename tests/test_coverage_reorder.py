@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra
 import biasedmin as bm
 from biasedmin.coverage import _tour_kernels as RT
 from biasedmin.coverage.metrics import PlanTime
-from biasedmin.coverage.reorder import ESTIMATES, K_VIEWS, PieceOrder, allowance, cut_pieces, reorder_pieces
+from biasedmin.coverage.reorder import K_VIEWS, PieceOrder, allowance, cut_pieces, reorder_pieces
 
 TURN = (3, 6)
 
@@ -216,8 +216,8 @@ def test_rounds_follow_the_budget():
     path = _paper_path(grid, start)
     assert allowance(1000, spent=1e12) == 0.15 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
     po = PieceOrder(reach, path, TURN)
-    # the first local round: the first view's matrix, ordered once per estimate
-    local, dense_round = po.work(K_VIEWS[0], 0, len(ESTIMATES)), po.work(0, 10 * (po.n_pieces - 1))
+    # the first local round: the first view's matrix (pieces as they are), one order
+    local, dense_round = po.work(K_VIEWS[0], 0), po.work(0, 10 * (po.n_pieces - 1))
     assert dense_round > local > 0
     for dense in (False, True):
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * local, dense=dense)

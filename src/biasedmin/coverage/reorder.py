@@ -38,24 +38,25 @@ from .metrics import PlanTime
 
 __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 
-# the local matrix's views, round by round (session 14, helper pieces14): the successor lists take turns between
-# K_VIEWS (a round whose matrix lists K or fewer of a matrix made for the same pieces slices it: the first K a
-# search settles are the same), and each matrix is ordered once per ESTIMATES entry and the walk of least T kept.
-# An estimate (mul, add) prices a join its lists miss as the larger of the two searches' radii and the Manhattan
-# distance, times mul / 4, plus add quarter turns: the rank tours' (4, 1) and a dear one, (16, 4), under which
-# the local search keeps to the joins it knows (listed costs are exact; the walk is the truth). Unlimited, the dear
-# estimate alone took the 25k office 0.842 -> 0.800 x greedy's T against (4, 1)'s 0.802, and the 50k office
-# 0.873 -> 0.812 against 0.822; it lost on the 12k floor plan's region tour (0.890 against 0.888), so both run.
-# Lists of 16 cost half of 32 and gain as much per round under the dear estimate (within the planner's
-# allowance, the 25k / 50k offices: 16 and 32 taking turns 0.799 / 0.817, 16 / 32 / 64 0.799 / 0.819, session
-# 13's 32 / 64 with (4, 1) alone 0.808 / 0.822)
+# the local rounds' views (session 14): a round orders the pieces on one view, (successors listed, pieces split
+# at their U-turns or not, estimate of the joins the lists miss), and the views take turns round by round
+# (:func:`_views`: 16 plain, 16 split, 32 plain, 32 split, each with either estimate: 8 views). A matrix of K or
+# fewer successors for the same pieces as the last one is sliced from it (a search settles its first K entries in
+# the same order whatever its K). An estimate (mul, add) prices a join the lists miss as the larger of the two
+# searches' radii and the Manhattan distance, times mul / 4, plus add quarter turns: the rank tours' cheap (4, 1)
+# and a dear (16, 4) under which the local search keeps to the joins it knows (listed costs are exact; the walk is
+# the truth). Measured on the planner's kept plans within the planner's allowance (T / greedy's T, 25k / 50k /
+# 101k offices, dense plan, 12k floor plan seed 0): session 13's views (32 / 64, cheap) 0.808 / 0.823 / 0.813 /
+# 0.800 / 0.8875; 16 / 32 with both estimates per round 0.799 / 0.817 / 0.812 / 0.797 / 0.887; with the U-turn
+# splits taking turns 0.798 / 0.811 / 0.805 / 0.792 / 0.887, one estimate per round (more rounds) 0.796 / 0.812 /
+# see benchmarks/README.md "Session 14". Splitting every round instead of every other: 0.801 / 0.812 / 0.810.
 K_VIEWS = (16, 32)
-# the views' lists doubled where a quarter turn costs more than FINE_TURN moves (cells finer than ~0.2 m at the
-# default figures): on the 0.05 m turtlebot3 map (a quarter turn: 18 moves) 16 / 32 gave 0.2723 x greedy's T,
-# 16 / 32 / 64 0.2717, 32 / 64 0.2698 (session 13's lists: 0.2698)
-FINE_TURN = 4
-SPLIT = True
 ESTIMATES = ((16, 4), (4, 1))
+SPLIT = True
+# where a quarter turn costs more than FINE_TURN moves (cells finer than ~0.2 m at the default figures) the views
+# are session 13's: on the 0.05 m turtlebot3 map (a quarter turn: 18 moves) 16 / 32 gave 0.2723 x greedy's T,
+# 16 / 32 / 64 0.2717, 32 / 64 0.2698 (session 13: 0.2698); with U-turn splits 0.2706-0.2708
+FINE_TURN = 4
 # the dense matrix (K = 0, small maps): its costs are exact and kicks pay: 10 per piece took the dense floor
 # plan's rank tour 0.809 -> 0.798 in 4 rounds (local search alone: 0.800), the small-room plan 0.828 -> 0.818
 # (0.824); 20-200 per piece gained no more. No kicks on the local matrix: they are accepted on its estimates, and
@@ -65,16 +66,18 @@ KICKS_DENSE = 10
 # allowance holds DENSE_ROUNDS of its rounds: on the dense floor plan 1 / 2 / 3 dense rounds gave 0.803 / 0.801 /
 # 0.799 x greedy's T (0.07 s each); on the small-room plan 0.826 / 0.824 / 0.823 against 0.824
 DENSE_MAX, DENSE_ROUNDS = 15_000, 3
-# counted work [us] per reachable cell: a round's cutting US_ROUND_CELL, its local matrix US_MATRIX_CELL_K per
-# successor listed (none where it slices the last one), each order and its walk US_ORDER_CELL (process time on the
-# 25k-101k offices, see benchmarks/README.md "Session 14"); the dense matrix and the kicks as the rank tours count
-# theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s counted
-# on the dense floor plan). The rounds may take half of what the planning budget leaves after the plans made
-# before them (70 % was tried in session 13: the 25k-203k offices gained 0.000-0.001 x greedy's T and the 203k
-# office planned in 18.0 s of its 21.3 s budget instead of 11.6 s), and at least 15 % of the budget: the rank
-# tours count work up to the whole budget on the small cluttered maps, where their counted work is about 1.5-2x
-# the clock
-US_ROUND_CELL, US_MATRIX_CELL_K, US_ORDER_CELL = 0.5, 0.105, 1.6
+# counted work [us]: per reachable cell a round's cutting US_ROUND_CELL, its local matrix US_MATRIX_CELL_K per
+# successor listed (none where it slices the last one), each walk and its T US_WALK_CELL; each order
+# US_ORDER_PIECE per piece (process time, least of 3, on the 25k / 101k / 203k offices at load 2.5: cutting
+# 0.15-0.19, matrix 0.10 (0.11-0.14 on split pieces) per successor, walk 0.40-0.65 and T 0.25-1.13 (a sort:
+# N log N), order 9.6-11.7 us per piece; the counts are set above the means). The dense matrix and the kicks as
+# the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s
+# against 0.10 s counted on the dense floor plan). The rounds may take half of what the planning budget leaves
+# after the plans made before them (70 % was tried in session 13: the 25k-203k offices gained 0.000-0.001 x
+# greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of 11.6 s), and at least 15 % of
+# the budget: the rank tours count work up to the whole budget on the small cluttered maps, where their counted
+# work is about 1.5-2x the clock
+US_ROUND_CELL, US_MATRIX_CELL_K, US_WALK_CELL, US_ORDER_PIECE = 0.3, 0.14, 1.5, 13.0
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
 
@@ -259,7 +262,8 @@ class PieceOrder:
         """The counted work [us] of one round: :meth:`matrix` ``(K)`` (where ``matrix``: not sliced), ``orders``
         times :meth:`order` with ``kicks`` and :meth:`walk`, as the rank tours count theirs."""
         n, P = int(self.flat.sum()), self.n_pieces - 1
-        w = (US_ROUND_CELL + orders * US_ORDER_CELL + (US_MATRIX_CELL_K * K if matrix else 0.0)) * n
+        w = (US_ROUND_CELL + orders * US_WALK_CELL + (US_MATRIX_CELL_K * K if matrix else 0.0)) * n
+        w += orders * US_ORDER_PIECE * P
         if K == 0:  # the dense matrix
             w += (2 * P * n * _US_FIELD_CELL if matrix else 0.0) + orders * kicks * (_US_KICK + _US_KICK_PIECE * P)
         return w
@@ -329,9 +333,9 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     rounds, allowance
         At most this many re-cut-and-reorder rounds, and only while their counted work [us]
         (:meth:`PieceOrder.work`) stays within ``allowance``. On the local matrix the rounds take turns between
-        the ``K_VIEWS`` successor lists, each ordered under every one of ``ESTIMATES`` and the walk of least T
-        kept; as many rounds in a row that do not cut T as there are views end them (on the dense matrix one
-        does).
+        views (:func:`_views`: the ``K_VIEWS`` successor lists, pieces as cut or split at their U-turns, the
+        ``ESTIMATES``); as many rounds in a row that do not cut T as there are views end them (on the dense
+        matrix one does).
     dense : bool
         The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps) where ``allowance`` holds
         ``DENSE_ROUNDS`` of its rounds, else the local one and local search alone.
@@ -375,35 +379,45 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     return best, info
 
 
+def _views(dense: bool, fine: bool) -> list[tuple[int, bool, tuple[int, int]]]:
+    """The rounds' views in turn: (successors listed, 0 for the dense matrix; pieces split at their U-turns;
+    the estimate of the joins a local matrix does not list). ``fine``: a quarter turn costs more than
+    ``FINE_TURN`` moves.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.reorder import _views
+    >>> [(k, s) for k, s, _ in _views(False, False)][:4], len(_views(False, False)), _views(False, True)
+    ([(16, False), (16, True), (32, False), (32, True)], 8, [(32, False, (4, 1)), (64, False, (4, 1))])
+    """
+    if dense:
+        return [(0, False, ESTIMATES[0])]
+    if fine or not SPLIT:  # session 13's search: lists of 32 and 64, the cheap estimate, pieces as they are
+        return [(2 * k if fine else k, False, ESTIMATES[-1]) for k in K_VIEWS]
+    base = [(k, sp) for k in K_VIEWS for sp in (False, True)]
+    m = len(base)  # every (list, split) with every estimate, the estimate changing round by round
+    return [(*base[i % m], ESTIMATES[(i + i // m) % len(ESTIMATES)]) for i in range(m * len(ESTIMATES))]
+
+
 def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: PlanTime, dense: bool, rounds: int,
             allowance: float, seed: int, field_to: Callable[[int], np.ndarray] | None, info: dict) -> None:
     """Rounds on the dense matrix or on the local one's views (see :func:`reorder_pieces`) from ``state`` =
     [path, key, pieces or None, rounds made], updated in place with ``info``'s counts."""
     best, key, po, r0 = state
-    # a view: (successors listed, pieces split at their U-turns); they take turns, and as many rounds in a row
-    # that gain nothing as there are views end them
-    ks, ests = ([0], ESTIMATES[:1]) if dense else (list(K_VIEWS), ESTIMATES)
-    if not dense and turn[0] > FINE_TURN:
-        ks = [2 * k for k in ks]
-    views = [(k, sp) for k in ks for sp in ((False, True) if SPLIT and not dense and turn[0] <= FINE_TURN else
-                                            (False,))]
+    views = _views(dense, turn[0] > FINE_TURN)
     fails = 0
     for r in range(r0, rounds):
-        K, split = views[0]
+        K, split, est = views[0]
         if po is None or po.split != split:  # else the same pieces as the round that failed
             po = PieceOrder(reach2, best, turn, split=split)
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
-        w = po.work(K, kicks, len(ests), not po.slices(K))
+        w = po.work(K, kicks, 1, not po.slices(K))
         if po.n_pieces < 3 or info["work"] + w > allowance:
             break
         info["work"] += w
         state[3] = r + 1
-        cand, ck = None, None
-        for est in ests:  # each order walked, the least T kept
-            c = po.walk(*po.order(K, kicks, seed + r, est), field_to)
-            k = objective.key(c)
-            if ck is None or objective.less(k, ck):
-                cand, ck = c, k
+        cand = po.walk(*po.order(K, kicks, seed + r, est), field_to)
+        ck = objective.key(cand)
         views = views[1:] + views[:1]
         if not objective.less(ck, key):
             fails += 1
