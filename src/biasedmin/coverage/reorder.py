@@ -69,7 +69,7 @@ DENSE_MAX, DENSE_ROUNDS = 15_000, 3
 # counted work [us]: per reachable cell a round's cutting US_ROUND_CELL, its local matrix US_MATRIX_CELL_K per
 # successor listed (none where it slices the last one), each walk and its T US_WALK_CELL; each order
 # US_ORDER_PIECE per piece (process time, least of 3, on the 25k / 101k / 203k offices at load 2.5: cutting
-# 0.15-0.19, matrix 0.10 (0.11-0.14 on split pieces) per successor, walk 0.40-0.65 and T 0.25-1.13 (a sort:
+# 0.15-0.19, matrix 0.10 (0.11-0.14 on split pieces) per successor and cell, walk 0.40-0.65 and T 0.25-1.13 (a sort:
 # N log N), order 9.6-11.7 us per piece; the counts are set above the means). The dense matrix and the kicks as
 # the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s
 # against 0.10 s counted on the dense floor plan). The rounds may take half of what the planning budget leaves
@@ -77,7 +77,8 @@ DENSE_MAX, DENSE_ROUNDS = 15_000, 3
 # greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of 11.6 s), and at least 15 % of
 # the budget: the rank tours count work up to the whole budget on the small cluttered maps, where their counted
 # work is about 1.5-2x the clock
-US_ROUND_CELL, US_MATRIX_CELL_K, US_WALK_CELL, US_ORDER_PIECE = 0.3, 0.14, 1.5, 13.0
+US_ROUND_CELL, US_WALK_CELL, US_ORDER_PIECE = 0.3, 1.5, 13.0
+US_MATRIX_CELL_K = {False: 0.11, True: 0.14}  # pieces as cut, split at their U-turns
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
 
@@ -262,7 +263,7 @@ class PieceOrder:
         """The counted work [us] of one round: :meth:`matrix` ``(K)`` (where ``matrix``: not sliced), ``orders``
         times :meth:`order` with ``kicks`` and :meth:`walk`, as the rank tours count theirs."""
         n, P = int(self.flat.sum()), self.n_pieces - 1
-        w = (US_ROUND_CELL + orders * US_WALK_CELL + (US_MATRIX_CELL_K * K if matrix else 0.0)) * n
+        w = (US_ROUND_CELL + orders * US_WALK_CELL + (US_MATRIX_CELL_K[self.split] * K if matrix else 0.0)) * n
         w += orders * US_ORDER_PIECE * P
         if K == 0:  # the dense matrix
             w += (2 * P * n * _US_FIELD_CELL if matrix else 0.0) + orders * kicks * (_US_KICK + _US_KICK_PIECE * P)
