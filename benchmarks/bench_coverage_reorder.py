@@ -11,7 +11,7 @@ and the two runs' other candidates must be the same plans (the pass only adds on
                                                                                 # splits and the dear estimate
 
 ``--ablation`` adds a third run per map with the pass as it was before session 14's neighbourhoods (pieces never
-split at their U-turns, the cheap estimate only, lists of 32 and 64: ``reorder.SPLIT``, ``ESTIMATES``, ``K_VIEWS``),
+split at their U-turns, the cheap estimate only, lists of 32 and 64: ``reorder.VIEWS_13``),
 with session 14's compiled walk and work counts.
 """
 
@@ -43,12 +43,11 @@ def _plan(grid, start, **kw):
 @contextmanager
 def _session13_views():
     """The pass's neighbourhoods as in session 13: no U-turn splits, the cheap estimate, lists of 32 and 64."""
-    saved = RO.SPLIT, RO.ESTIMATES, RO.K_VIEWS
-    RO.SPLIT, RO.ESTIMATES, RO.K_VIEWS = False, RO.ESTIMATES[1:], (32, 64)
+    RO.VIEWS_13 = True
     try:
         yield
     finally:
-        RO.SPLIT, RO.ESTIMATES, RO.K_VIEWS = saved
+        RO.VIEWS_13 = False
 
 
 def row(name: str, grid: bm.GridMap, start, ablation: bool = False) -> str:

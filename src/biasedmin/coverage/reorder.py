@@ -52,7 +52,9 @@ __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 # see benchmarks/README.md "Session 14". Splitting every round instead of every other: 0.801 / 0.812 / 0.810.
 K_VIEWS = (16, 32)
 ESTIMATES = ((16, 4), (4, 1))
-SPLIT = True
+# session 13's views (lists of 32 and 64, the cheap estimate, pieces as cut); VIEWS_13: everywhere (the benchmark's
+# --ablation)
+K_VIEWS_13, VIEWS_13 = (32, 64), False
 # where a quarter turn costs more than FINE_TURN moves (cells finer than ~0.2 m at the default figures) the views
 # are session 13's: on the 0.05 m turtlebot3 map (a quarter turn: 18 moves) 16 / 32 gave 0.2723 x greedy's T,
 # 16 / 32 / 64 0.2717, 32 / 64 0.2698 (session 13: 0.2698); with U-turn splits 0.2706-0.2708
@@ -349,7 +351,7 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     -------
     path, info
         The path and ``{"pieces": ..., "rounds": rounds kept, "tried": rounds made, "work": counted us,
-        "dense": the dense matrix used, "before": T, "after": T}``.
+        "dense": the dense rounds alone, or a dense round kept after the local ones, "before": T, "after": T}``.
 
     Examples
     --------
@@ -393,8 +395,8 @@ def _views(dense: bool, fine: bool) -> list[tuple[int, bool, tuple[int, int]]]:
     """
     if dense:
         return [(0, False, ESTIMATES[0])]
-    if fine or not SPLIT:  # session 13's search: lists of 32 and 64, the cheap estimate, pieces as they are
-        return [(2 * k if fine else k, False, ESTIMATES[-1]) for k in K_VIEWS]
+    if fine or VIEWS_13:  # session 13's search: lists of 32 and 64, the cheap estimate, pieces as they are
+        return [(k, False, ESTIMATES[-1]) for k in K_VIEWS_13]
     base = [(k, sp) for k in K_VIEWS for sp in (False, True)]
     m = len(base)  # every (list, split) with every estimate, the estimate changing round by round
     return [(*base[i % m], ESTIMATES[(i + i // m) % len(ESTIMATES)]) for i in range(m * len(ESTIMATES))]
