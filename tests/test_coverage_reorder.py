@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra
 import biasedmin as bm
 from biasedmin.coverage import _tour_kernels as RT
 from biasedmin.coverage.metrics import PlanTime
-from biasedmin.coverage.reorder import PieceOrder, allowance, cut_pieces, reorder_pieces
+from biasedmin.coverage.reorder import K_VIEWS, PieceOrder, allowance, cut_pieces, reorder_pieces
 
 TURN = (3, 6)
 
@@ -127,6 +127,42 @@ def test_pieces_of_a_plan_are_unit_runs_and_their_ends_match_the_oriented_pieces
             assert np.count_nonzero(steps[1:] != steps[:-1]) == np.count_nonzero(np.diff(cs)[1:] != np.diff(cs)[:-1])
 
 
+def _u_turn_cuts_by_loop(cells, ptr, cols):
+    """The piece starts after cutting every piece after the middle move of each U-turn inside it, by a loop."""
+    starts = []
+    for a, b in zip(ptr[:-1], ptr[1:], strict=True):
+        starts.append(a)
+        cs = cells[a:b].tolist()
+        moves = [(cs[i + 1] - cs[i]) for i in range(len(cs) - 1)]
+        for i in range(1, len(moves) - 1):
+            if moves[i - 1] == -moves[i + 1] and moves[i] != moves[i - 1]:
+                starts.append(a + i + 1)
+    return starts
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_pieces_split_at_u_turns_match_a_loop_and_walk_completely(i):
+    grid = _maps()[i]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    path = bm.cover(grid, start, reorder_rounds=0).path_array
+    cols = grid.shape[1]
+    path = path[:, 0] * cols + path[:, 1]
+    po, sp = PieceOrder(reach, path, TURN), PieceOrder(reach, path, TURN, split=True)
+    assert sp.split and not po.split and np.array_equal(sp.cells, po.cells)
+    assert sp.ptr[:-1].tolist() == _u_turn_cuts_by_loop(po.cells, po.ptr, cols)
+    assert sp.n_pieces > po.n_pieces  # the plans sweep lanes: U-turns inside their pieces
+    for k in range(1, sp.n_pieces):  # a piece cut off is entered with the heading of the move into it
+        a = sp.ptr[k]
+        if a not in po.ptr:
+            assert sp.h_in[k] == {-cols: 0, 1: 1, cols: 2, -1: 3}[int(sp.cells[a] - sp.cells[a - 1])]
+    rng = np.random.default_rng(i)
+    P = sp.n_pieces - 1
+    for tour, ori in ((np.arange(1, P + 1), np.zeros(P, np.int64)), (rng.permutation(P) + 1, rng.integers(0, 2, P))):
+        out = sp.walk(tour, ori)
+        _check_walk(grid, start, out)
+
+
 def test_join_costs_are_shortest_transits_in_the_state_graph():
     grid = _maps()[0]
     start = _first_free(grid)
@@ -180,7 +216,8 @@ def test_rounds_follow_the_budget():
     path = _paper_path(grid, start)
     assert allowance(1000, spent=1e12) == 0.15 * (1e6 + 100 * 1000) and allowance(200_000) > allowance(25_000)
     po = PieceOrder(reach, path, TURN)
-    local, dense_round = po.work(32, 0), po.work(0, 10 * (po.n_pieces - 1))
+    # the first local round: the first view's matrix (pieces as they are), one order
+    local, dense_round = po.work(K_VIEWS[0], 0), po.work(0, 10 * (po.n_pieces - 1))
     assert dense_round > local > 0
     for dense in (False, True):
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * local, dense=dense)
@@ -221,5 +258,48 @@ def test_planner_reorders_somewhere_and_leaves_the_paper_policy_alone():
     grid = _maps()[1]
     paper = bm.cover(grid, _first_free(grid), policy="paper").metrics
     assert paper["planner"] == "paper" and list(paper["candidates"]) == ["paper"]
-    glob = bm.cover(grid, _first_free(grid), field="global", shortcuts=False).metrics
-    assert not glob["planner"].endswith("+ reorder")
+    # global replays the pass on full BMC fields: where " + reorder" is kept, the same path as the incremental one
+    grid = _maps()[2]
+    start = _first_free(grid)
+    inc = bm.cover(grid, start, shortcuts=False)
+    glob = bm.cover(grid, start, field="global", shortcuts=False)
+    assert inc.metrics["planner"].endswith(" + reorder") and glob.metrics["planner"] == inc.metrics["planner"]
+    assert np.array_equal(glob.path_array, inc.path_array)
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_compiled_walk_is_the_walk_on_scipy_fields(i):
+    # the compiled walk (stopped Dial searches) against the Python walk on fields from scipy's Dijkstra over the
+    # state graph built with loops, for random orders and orientations
+    grid = _maps()[i]
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    po = PieceOrder(reach, _paper_path(grid, start), TURN)
+    rev = _state_matrix(reach, TURN).T.tocsr()
+
+    def field_to(state):
+        d = dijkstra(rev, directed=True, indices=state)
+        return np.where(np.isfinite(d), d, RT.INF).astype(np.int64)
+
+    rng = np.random.default_rng(i)
+    P = po.n_pieces - 1
+    for _ in range(3):
+        tour, ori = rng.permutation(P) + 1, rng.integers(0, 2, P)
+        out = po.walk(tour, ori)
+        assert np.array_equal(out, po.walk(tour, ori, field_to))
+        _check_walk(grid, start, out)
+
+
+def test_a_sliced_matrix_is_the_search_for_fewer_successors():
+    grid = _maps()[2]
+    start = _first_free(grid)
+    po = PieceOrder(_flood(grid.free, start), _paper_path(grid, start), TURN)
+    entries, exits = po.ends()
+    big = po.matrix(12)
+    assert po.made and po.slices(5) and not po.slices(13)
+    _, cut = po.matrix(5)
+    assert not po.made
+    fresh = RT.local_matrix(po.flat, po.cols, entries, exits, int(po.cells[po.ptr[1] - 1]), po.turn, 5)
+    for a, b in zip(cut, fresh, strict=True):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    assert big[1][0].shape[1] == 12 and (fresh[2] <= big[1][2]).all()

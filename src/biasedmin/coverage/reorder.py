@@ -7,14 +7,15 @@ holds the start) fixed: a join costs the turn-priced shortest transit from one p
 heading) to the next one's first state in the (cell, heading) graph of the rank tours (a move 1, a quarter
 or half turn by its angle: :func:`.sweeps.transit_turns`), which may pass any reachable cell. The costs are the
 rank tours' matrices: on small maps the dense one (:func:`._tour_kernels._cost_matrix`, one field per oriented
-piece), else the local one (:func:`._tour_kernels._near_entries`: each piece end's ``K_NEAR`` nearest piece
-starts by one bounded search); the order is the rank tours' iterated local search (2-opt with orientation
-flips, or-opt; double-bridge kicks on the dense matrix only; :func:`._tour_kernels.order_ranks`), started from
-the plan's own order. A round re-cuts the path it walked, so pieces that transits joined or trimmed are
-ordered again. The new order is walked as the rank tours walk theirs (:func:`._tour_kernels._follow`: shortest
-transits that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered
-span, or skipped. Every cell of every piece is then visited and every move is a unit move between reachable
-cells, so the plan stays complete and legal by construction; the caller keeps it only where its T is less.
+piece), else the local one (:func:`._tour_kernels._near_entries`: each piece end's 16 or 32 nearest piece starts by
+one bounded search, the joins it misses estimated cheap or dear: ``K_VIEWS``, ``ESTIMATES``); the order is the rank
+tours' iterated local search (2-opt with orientation flips, or-opt; double-bridge kicks on the dense matrix only;
+:func:`._tour_kernels.order_ranks`), started from the plan's own order. A round re-cuts the path it walked, so
+pieces that transits joined or trimmed are ordered again. The new order is walked as the rank tours walk theirs (in
+one compiled call, :func:`._reorder_kernels.walk_order`, with :func:`._tour_kernels._follow`: shortest transits
+that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered span, or
+skipped. Every cell of every piece is then visited and every move is a unit move between reachable cells, so
+the plan stays complete and legal by construction; the caller keeps it only where its T is less.
 
 Examples
 --------
@@ -31,36 +32,55 @@ from collections.abc import Callable
 
 import numpy as np
 
+from . import _reorder_kernels as RK
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
 __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
 
-# successors per piece end in the local matrix: 32 gave T 0.2-0.5 % below 16 on the 25k office and the 32k
-# furnished plan, for 10-40 % more time per round; once a round with 32 gains nothing, rounds with 64 go on
-# (the 25k office: 0.808 -> 0.802 x greedy's T in 12 more rounds; the 32k furnished plan 0.786 -> 0.786)
-K_NEAR, K_WIDE = 32, 64
-# no kicks on the local matrix: they are accepted on its estimates, and walked they came out dearer (the 25k
-# office: 40 kicks per piece 0.842 -> 0.842 x greedy's T in 5.7 s, local search alone 0.842 -> 0.833 in 0.4 s);
-# a re-cut and a new local search per round gains more (8 rounds: 0.808). On the dense matrix (small maps) the
-# costs are exact and kicks pay: 10 per piece took the dense floor plan's rank tour 0.809 -> 0.798 in 4 rounds
-# (local search alone: 0.800), the small-room plan 0.828 -> 0.818 (0.824); 20-200 per piece gained no more
+# the local rounds' views (session 14): a round orders the pieces on one view, (successors listed, pieces split
+# at their U-turns or not, estimate of the joins the lists miss), and the views take turns round by round
+# (:func:`_views`: 16 plain, 16 split, 32 plain, 32 split, each with either estimate: 8 views). A matrix of K or
+# fewer successors for the same pieces as the last one is sliced from it (a search settles its first K entries in
+# the same order whatever its K). An estimate (mul, add) prices a join the lists miss as the larger of the two
+# searches' radii and the Manhattan distance, times mul / 4, plus add quarter turns: the rank tours' cheap (4, 1)
+# and a dear (16, 4) under which the local search keeps to the joins it knows (listed costs are exact; the walk is
+# the truth). Measured on the planner's kept plans within the planner's allowance (T / greedy's T, 25k / 50k /
+# 101k offices, dense plan, 12k floor plan seed 0): session 13's views (32 / 64, cheap) 0.808 / 0.823 / 0.813 /
+# 0.800 / 0.8875; 16 / 32 with both estimates per round 0.799 / 0.817 / 0.812 / 0.797 / 0.887; with the U-turn
+# splits taking turns 0.798 / 0.811 / 0.805 / 0.792 / 0.887, one estimate per round (more rounds) 0.796 / 0.812 /
+# see benchmarks/README.md "Session 14". Splitting every round instead of every other: 0.801 / 0.812 / 0.810.
+K_VIEWS = (16, 32)
+ESTIMATES = ((16, 4), (4, 1))
+# session 13's views (lists of 32 and 64, the cheap estimate, pieces as cut); VIEWS_13: everywhere (the benchmark's
+# --ablation)
+K_VIEWS_13, VIEWS_13 = (32, 64), False
+# where a quarter turn costs more than FINE_TURN moves (cells finer than ~0.2 m at the default figures) the views
+# are session 13's: on the 0.05 m turtlebot3 map (a quarter turn: 18 moves) 16 / 32 gave 0.2723 x greedy's T,
+# 16 / 32 / 64 0.2717, 32 / 64 0.2698 (session 13: 0.2698); with U-turn splits 0.2706-0.2708
+FINE_TURN = 4
+# the dense matrix (K = 0, small maps): its costs are exact and kicks pay: 10 per piece took the dense floor
+# plan's rank tour 0.809 -> 0.798 in 4 rounds (local search alone: 0.800), the small-room plan 0.828 -> 0.818
+# (0.824); 20-200 per piece gained no more. No kicks on the local matrix: they are accepted on its estimates, and
+# walked they came out dearer (the 25k office: 40 kicks per piece 0.842 -> 0.842 in 5.7 s)
 KICKS_DENSE = 10
 # the dense matrix up to this many reachable cells (one field per oriented piece over the whole map), where the
 # allowance holds DENSE_ROUNDS of its rounds: on the dense floor plan 1 / 2 / 3 dense rounds gave 0.803 / 0.801 /
-# 0.799 x greedy's T (0.07 s each), the local rounds 0.800 in 0.05 s in all; on the small-room plan 0.826 /
-# 0.824 / 0.823 against 0.824
+# 0.799 x greedy's T (0.07 s each); on the small-room plan 0.826 / 0.824 / 0.823 against 0.824
 DENSE_MAX, DENSE_ROUNDS = 15_000, 3
-# counted work [us]: a round's cutting, walk and local matrix of K successors 3 + 0.09 K us per reachable cell
-# (K = 32: 4.7-4.8 measured on the 25k office and the 32k furnished plan, K = 64: 7.1-8.9, process time at
-# load 1.5); the dense matrix and the kicks as the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK,
-# _US_KICK_RANK; a dense round measured 0.07 s against 0.10 s counted on the dense floor plan). The rounds may
-# take half of what the planning budget leaves after the plans made before them (70 % was tried: the 25k-203k
-# offices gained 0.000-0.001 x greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of
-# 11.6 s), and at least 15 % of the budget: the rank tours count work up to the whole budget on the small
-# cluttered maps, where their counted work is about 1.5-2x the clock (the dense floor plan: planned in 0.84-1.08 s
-# of its 1.26 s budget at load 0.7-1.9 with nothing left counted; 30 % bought it 3 dense rounds and 1.31 s)
-US_ROUND_CELL, US_ROUND_CELL_K = 3.0, 0.09
+# counted work [us]: per reachable cell a round's cutting US_ROUND_CELL, its local matrix US_MATRIX_CELL_K per
+# successor listed (none where it slices the last one), each walk and its T US_WALK_CELL; each order
+# US_ORDER_PIECE per piece (process time, least of 3, on the 25k / 101k / 203k offices at load 2.5: cutting
+# 0.15-0.19, matrix 0.10 (0.11-0.14 on split pieces) per successor and cell, walk 0.40-0.65 and T 0.25-1.13 (a sort:
+# N log N), order 9.6-11.7 us per piece; the counts are set above the means). The dense matrix and the kicks as
+# the rank tours count theirs (rank_tour._US_FIELD_CELL, _US_KICK, _US_KICK_RANK; a dense round measured 0.07 s
+# against 0.10 s counted on the dense floor plan). The rounds may take half of what the planning budget leaves
+# after the plans made before them (70 % was tried in session 13: the 25k-203k offices gained 0.000-0.001 x
+# greedy's T and the 203k office planned in 18.0 s of its 21.3 s budget instead of 11.6 s), and at least 15 % of
+# the budget: the rank tours count work up to the whole budget on the small cluttered maps, where their counted
+# work is about 1.5-2x the clock
+US_ROUND_CELL, US_WALK_CELL, US_ORDER_PIECE = 0.3, 1.5, 13.0
+US_MATRIX_CELL_K = {False: 0.11, True: 0.14}  # pieces as cut, split at their U-turns
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
 
@@ -130,7 +150,7 @@ class PieceOrder:
         The transits' quarter and half turn costs in moves (:func:`.sweeps.transit_turns`).
     """
 
-    def __init__(self, reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]) -> None:
+    def __init__(self, reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], split: bool = False) -> None:
         self.reach2 = reach2
         self.flat = np.ascontiguousarray(reach2.reshape(-1))
         self.cols = reach2.shape[1]
@@ -144,6 +164,31 @@ class PieceOrder:
         at = np.searchsorted(pos[0], self.cells[first])
         i0 = pos[1][at]
         self.h_in = _dirs(np.where(i0 > 0, p[i0] - p[np.maximum(i0 - 1, 0)], 1), cols)
+        self.split = bool(split)
+        if split:
+            self._split_u_turns()
+
+    def _split_u_turns(self) -> None:
+        """Each piece cut after the middle move of every U-turn inside it (a move between two opposite ones, as
+        where a sweep's lane ends and the next begins): the lanes can then be joined in another order (the
+        next round's cut joins those walked one after the other again). The new piece is entered with that
+        middle move's heading."""
+        cs, ptr = self.cells, self.ptr
+        if cs.size < 4:
+            return
+        h = _dirs(np.diff(cs), self.cols)  # move j: cells j -> j + 1
+        inside = np.ones(h.size, dtype=bool)
+        inside[ptr[1:-1] - 1] = False  # no move between two pieces
+        j = np.arange(1, h.size - 1)
+        u = inside[j - 1] & inside[j] & inside[j + 1] & ((h[j - 1] ^ 2) == h[j + 1]) & (h[j] != h[j - 1])
+        new = j[u] + 1  # the cell after the middle move starts a piece
+        if new.size == 0:
+            return
+        starts = np.concatenate([ptr[:-1], new])
+        hin = np.concatenate([self.h_in, h[new - 1]])
+        order = np.argsort(starts, kind="stable")
+        self.ptr = np.append(starts[order], cs.size).astype(np.int64)
+        self.h_in = hin[order].astype(np.int64)
 
     @property
     def n_pieces(self) -> int:
@@ -174,34 +219,62 @@ class PieceOrder:
         entries[1::2], exits[1::2] = 4 * cs[b] + (h_last ^ 2), 4 * cs[a] + (h_first ^ 2)
         return entries, exits
 
-    def order(self, K: int, kicks: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    def matrix(self, K: int) -> tuple[np.ndarray, tuple]:
+        """The cost matrix of the oriented pieces after the first: ``(C, sp)`` as the rank tours' kernels take it,
+        the local one of ``K`` successors per piece end (``C`` without columns) or, ``K = 0``, the dense one (one
+        field per oriented piece over the whole map). A local matrix of at most as many successors as the last
+        one made is sliced from it (a search settles its first ``K`` entries in the same order whatever its
+        ``K``), and :attr:`made` says whether this call searched."""
+        last = getattr(self, "_matrix", None)
+        if last is not None and (last[0] == K or 0 < K < last[0]):
+            self.made = False
+            if last[0] == K:
+                return last[1], last[2]
+            sp = last[2]
+            succ, scost = np.ascontiguousarray(sp[0][:, :K]), np.ascontiguousarray(sp[1][:, :K])
+            # the radius: the cost of the K-th entry settled, as the search of K would have stopped there
+            rad = np.where(succ[:, K - 1] >= 0, scost[:, K - 1], RT.INF // 4)
+            return last[1], (succ, scost, rad.astype(np.int64), *sp[3:])
+        entries, exits = self.ends()
+        start = int(self.cells[self.ptr[1] - 1])  # the first piece's end (any heading: the search's start row)
+        if K > 0:
+            C, sp = np.zeros((1, 0), np.int64), RT.local_matrix(self.flat, self.cols, entries, exits, start,
+                                                                self.turn, K)
+        else:
+            C, sp = RT._cost_matrix(self.flat, self.cols, entries, exits, start, self.turn), RT.no_local()
+        self._matrix, self.made = (K, C, sp), True
+        return C, sp
+
+    def order(self, K: int, kicks: int, seed: int = 0, estimate: tuple[int, int] = ESTIMATES[0]
+              ) -> tuple[np.ndarray, np.ndarray]:
         """The pieces after the first re-ordered: their ids (1..) and orientations, by iterated local search
-        with ``kicks`` double-bridge kicks from the path's own order, on the rank tours' local matrix (``K``
-        successors each) or, ``K = 0``, on the dense one (one field per oriented piece over the whole map)."""
+        with ``kicks`` double-bridge kicks from the path's own order, on :meth:`matrix` ``(K)``; ``estimate``:
+        the ``(mul, add)`` of the local matrix's price of a join it does not list (see ``ESTIMATES``)."""
         P = self.n_pieces - 1
         if P < 2:
             return np.arange(1, P + 1, dtype=np.int64), np.zeros(P, dtype=np.int64)
-        entries, exits = self.ends()
-        c0 = self.cells[self.ptr[0]: self.ptr[1]]
-        start = int(c0[-1])  # the first piece's end (any heading: the search's start row)
+        C, sp = self.matrix(K)
         if K > 0:
-            sp = RT.local_matrix(self.flat, self.cols, entries, exits, start, self.turn, K)
-            C = np.zeros((1, 0), np.int64)
-        else:
-            sp, C = RT.no_local(), RT._cost_matrix(self.flat, self.cols, entries, exits, start, self.turn)
+            sp = (*sp[:7], int(estimate[0]), int(estimate[1]))
         kk = RT._kicks(P, kicks if P >= 8 else 0, seed, RT._LOCAL_SPAN if K > 0 else 0)
         t0, o0 = np.arange(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
         tour, ori, _, _ = RT.order_ranks(C, sp, 10, kk, 1, t0, o0)
         return tour + 1, ori
 
-    def work(self, K: int, kicks: int) -> float:
-        """The counted work [us] of one round (:meth:`order` with ``K`` and ``kicks``, :meth:`walk`), as the rank
-        tours count theirs."""
+    def work(self, K: int, kicks: int, orders: int = 1, matrix: bool = True) -> float:
+        """The counted work [us] of one round: :meth:`matrix` ``(K)`` (where ``matrix``: not sliced), ``orders``
+        times :meth:`order` with ``kicks`` and :meth:`walk`, as the rank tours count theirs."""
         n, P = int(self.flat.sum()), self.n_pieces - 1
-        w = (US_ROUND_CELL + US_ROUND_CELL_K * K) * n
+        w = (US_ROUND_CELL + orders * US_WALK_CELL + (US_MATRIX_CELL_K[self.split] * K if matrix else 0.0)) * n
+        w += orders * US_ORDER_PIECE * P
         if K == 0:  # the dense matrix
-            w += 2 * P * n * _US_FIELD_CELL + kicks * (_US_KICK + _US_KICK_PIECE * P)
+            w += (2 * P * n * _US_FIELD_CELL if matrix else 0.0) + orders * kicks * (_US_KICK + _US_KICK_PIECE * P)
         return w
+
+    def slices(self, K: int) -> bool:
+        """Whether :meth:`matrix` ``(K)`` would reuse the last matrix made (no search)."""
+        last = getattr(self, "_matrix", None)
+        return last is not None and (last[0] == K or 0 < K < last[0])
 
     def walk(self, tour: np.ndarray, ori: np.ndarray, field_to: Callable[[int], np.ndarray] | None = None
              ) -> np.ndarray:
@@ -210,6 +283,12 @@ class PieceOrder:
         transit field to ``state`` (default: Dial's buckets, stopped where the walk starts; ``field="global"``
         passes full BMC solves on the same state graph, which walk the same path)."""
         flat, cols, turn = self.flat, self.cols, self.turn
+        if field_to is None:  # the same walk in one compiled call
+            path, ok = RK.walk_order(flat, cols, self.ptr, self.cells, self.h_in, np.asarray(tour, dtype=np.int64),
+                                     np.asarray(ori, dtype=np.int64), turn)
+            if not ok:
+                raise RuntimeError("piece reorder: a transit found no parent (field and map disagree)")
+            return path
         n = flat.size
         dist, head, nxt, qv = RT._buffers(n, turn)
         covered = np.zeros(n, dtype=bool)
@@ -226,8 +305,7 @@ class PieceOrder:
                 continue
             j, e = int(un[0]), int(un[-1])
             target = 4 * int(cs[j]) + int(lv[j])
-            d = RT._field(flat, cols, target, turn, dist, head, nxt, qv, state) if field_to is None else \
-                field_to(target)
+            d = field_to(target)
             if state < 0:  # a one-cell first piece: the start, left with the cheapest heading
                 state = 4 * int(c0[0]) + int(np.argmin(d[4 * c0[0]: 4 * c0[0] + 4]))
             m, state = RT._follow(flat, cols, d, state, turn, covered, buf)
@@ -257,12 +335,13 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         T of a path; the result's key is never worse than ``path_f``'s.
     rounds, allowance
         At most this many re-cut-and-reorder rounds, and only while their counted work [us]
-        (:meth:`PieceOrder.work`) stays within ``allowance``; on the local matrix a round that does not cut T
-        hands over from ``K_NEAR`` successors to ``K_WIDE`` or back, and two in a row end them (on the dense
+        (:meth:`PieceOrder.work`) stays within ``allowance``. On the local matrix the rounds take turns between
+        views (:func:`_views`: the ``K_VIEWS`` successor lists, pieces as cut or split at their U-turns, the
+        ``ESTIMATES``); as many rounds in a row that do not cut T as there are views end them (on the dense
         matrix one does).
     dense : bool
         The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps) where ``allowance`` holds
-        ``DENSE_ROUNDS`` of its rounds, else the local one (``K_NEAR`` successors) and local search alone.
+        ``DENSE_ROUNDS`` of its rounds, else the local one and local search alone.
     seed : int
         Seed of the kicks.
     field_to : callable, optional
@@ -271,8 +350,8 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     Returns
     -------
     path, info
-        The path and ``{"pieces": ..., "rounds": rounds kept, "work": counted us, "dense": the dense matrix
-        used, "before": T, "after": T}``.
+        The path and ``{"pieces": ..., "rounds": rounds kept, "tried": rounds made, "work": counted us,
+        "dense": the dense rounds alone, or a dense round kept after the local ones, "before": T, "after": T}``.
 
     Examples
     --------
@@ -288,33 +367,68 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     best = np.asarray(path_f, dtype=np.int64)
     key = objective.key(best)
     info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
-    # on the local matrix the lists take turns: a round that gains nothing hands over to the other list, two in a
-    # row end the rounds (on the dense matrix one does)
     po = PieceOrder(reach2, best, turn)
-    if dense and DENSE_ROUNDS * po.work(0, KICKS_DENSE * (po.n_pieces - 1)) > allowance:
-        dense = False  # a round or two on the dense matrix gain less than the local rounds the same work buys
-    info["dense"] = bool(dense)
-    ks = [0] if dense else [K_NEAR, K_WIDE]
+    info["pieces"] = po.n_pieces
+    # the dense rounds alone where the allowance holds DENSE_ROUNDS of them; else the local rounds, then dense
+    # ones with what they leave (small maps: the local rounds end on a local optimum within a fraction of it)
+    whole = dense and DENSE_ROUNDS * po.work(0, KICKS_DENSE * (po.n_pieces - 1)) <= allowance
+    info["dense"] = bool(whole)
+    phases = [True] if whole else [False, True] if dense else [False]
+    state = [best, key, po, 0]  # path, key, its pieces (None: cut them again), rounds made
+    for on_dense in phases:
+        _rounds(state, reach2, turn, objective, on_dense, rounds, allowance, seed, field_to, info)
+    best, key, info["tried"] = state[0], state[1], state[3]
+    info["after"] = key[0]
+    return best, info
+
+
+def _views(dense: bool, fine: bool) -> list[tuple[int, bool, tuple[int, int]]]:
+    """The rounds' views in turn: (successors listed, 0 for the dense matrix; pieces split at their U-turns;
+    the estimate of the joins a local matrix does not list). ``fine``: a quarter turn costs more than
+    ``FINE_TURN`` moves.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.reorder import _views
+    >>> [(k, s) for k, s, _ in _views(False, False)][:4], len(_views(False, False)), _views(False, True)
+    ([(16, False), (16, True), (32, False), (32, True)], 8, [(32, False, (4, 1)), (64, False, (4, 1))])
+    """
+    if dense:
+        return [(0, False, ESTIMATES[0])]
+    if fine or VIEWS_13:  # session 13's search: lists of 32 and 64, the cheap estimate, pieces as they are
+        return [(k, False, ESTIMATES[-1]) for k in K_VIEWS_13]
+    base = [(k, sp) for k in K_VIEWS for sp in (False, True)]
+    m = len(base)  # every (list, split) with every estimate, the estimate changing round by round
+    return [(*base[i % m], ESTIMATES[(i + i // m) % len(ESTIMATES)]) for i in range(m * len(ESTIMATES))]
+
+
+def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: PlanTime, dense: bool, rounds: int,
+            allowance: float, seed: int, field_to: Callable[[int], np.ndarray] | None, info: dict) -> None:
+    """Rounds on the dense matrix or on the local one's views (see :func:`reorder_pieces`) from ``state`` =
+    [path, key, pieces or None, rounds made], updated in place with ``info``'s counts."""
+    best, key, po, r0 = state
+    views = _views(dense, turn[0] > FINE_TURN)
     fails = 0
-    for r in range(rounds):
-        po = PieceOrder(reach2, best, turn) if po is None else po  # the same pieces after a round that failed
-        if r == 0:
-            info["pieces"] = po.n_pieces
+    for r in range(r0, rounds):
+        K, split, est = views[0]
+        if po is None or po.split != split:  # else the same pieces as the round that failed
+            po = PieceOrder(reach2, best, turn, split=split)
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
-        w = po.work(ks[0], kicks)
+        w = po.work(K, kicks, 1, not po.slices(K))
         if po.n_pieces < 3 or info["work"] + w > allowance:
             break
         info["work"] += w
-        tour, ori = po.order(ks[0], kicks, seed + r)
-        cand = po.walk(tour, ori, field_to)
+        state[3] = r + 1
+        cand = po.walk(*po.order(K, kicks, seed + r, est), field_to)
         ck = objective.key(cand)
+        views = views[1:] + views[:1]
         if not objective.less(ck, key):
             fails += 1
-            if fails == len(ks):
+            if fails == len(views):
                 break
-            ks = ks[1:] + ks[:1]
             continue
         best, key, fails, po = cand, ck, 0, None
         info["rounds"] += 1
-    info["after"] = key[0]
-    return best, info
+        if dense:
+            info["dense"] = True
+    state[:3] = best, key, po
