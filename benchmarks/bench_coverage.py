@@ -731,6 +731,11 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
     return "\n".join(lines) + "\n\n" + bound_table(rows, bounds) + "\n\n" + open_table(rows, obounds), rows
 
 
+def _post_pass(name: str) -> bool:
+    """Whether a candidate's name is that of a pass over the kept plan (" + reorder", " + shortcuts")."""
+    return name.endswith(" + reorder") or name.endswith(" + shortcuts")
+
+
 def region_table(rows: list, maps: list) -> str:
     """The region tour (``CoverageConfig.region_cells``, :mod:`biasedmin.coverage.sweeps`) on the maps where it
     can run (more than 5,000 reachable cells): its T and the local rank tour's against greedy's, from the
@@ -747,12 +752,12 @@ def region_table(rows: list, maps: list) -> str:
         t0 = time.perf_counter()
         off = bm.cover(grid, start, region_cells=0)
         dt_off = time.perf_counter() - t0
-        # the plans before the reorder pass (coverage.reorder re-orders only the plan kept, so its candidate
-        # follows the kept plan and is left out of both sides)
-        others = {k: v for k, v in m["candidates"].items() if k != "region tour" and not k.endswith(" + reorder")}
-        off_c = {k: v for k, v in off.metrics["candidates"].items() if not k.endswith(" + reorder")}
+        # the plans before the passes over the kept plan (coverage.reorder and coverage.shortcut work on the plan
+        # kept only, so their candidates follow the kept plan and are left out of both sides)
+        others = {k: v for k, v in m["candidates"].items() if k != "region tour" and not _post_pass(k)}
+        off_c = {k: v for k, v in off.metrics["candidates"].items() if not _post_pass(k)}
         assert others == off_c, "region tours changed another candidate"
-        best = min(v for k, v in m["candidates"].items() if not k.endswith(" + reorder"))
+        best = min(v for k, v in m["candidates"].items() if not _post_pass(k))
         assert best <= min(off_c.values()) * (1 + 1e-12), "region tours made the kept plan slower"
         loc = m["candidates"].get("rank tour (local)")
         reg = m["candidates"].get("region tour")
