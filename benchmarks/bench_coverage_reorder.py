@@ -10,6 +10,14 @@ and the two runs' other candidates must be the same plans (the pass only adds on
     PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --quick --ablation  # also without the U-turn
                                                                                 # splits and the dear estimate
 
+    PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --quick --orders   # the passes in other orders
+    PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --only-big --big 60000 --orders
+
+``--orders`` plans each map with the passes over the kept plan in each order of ``ORDERS``
+(``planner.PASS_ORDER``, ``planner.PASS_CYCLES``: reorder then shortcuts, the default; shortcuts then reorder;
+reorder, shortcuts, reorder; the two in turn while either keeps a plan, up to 4 cycles), within the same one
+allowance.
+
 ``--ablation`` adds a third run per map with the pass as it was before session 14's neighbourhoods (pieces never
 split at their U-turns, the cheap estimate only, lists of 32 and 64: ``reorder.VIEWS_13``),
 with session 14's compiled walk and work counts.
@@ -29,7 +37,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_coverage import big_maps, check, greedy_bfs, maps, reachable  # noqa: E402
 
 import biasedmin as bm  # noqa: E402
+from biasedmin.coverage import planner as PL  # noqa: E402
 from biasedmin.coverage import reorder as RO  # noqa: E402
+
+ORDERS = {"R S": (("reorder", "shortcuts"), 1), "S R": (("shortcuts", "reorder"), 1),
+          "R S R": (("reorder", "shortcuts", "reorder"), 1), "(R S) x4": (("reorder", "shortcuts"), 4)}
 
 
 def _plan(grid, start, **kw):
@@ -72,22 +84,47 @@ def row(name: str, grid: bm.GridMap, start, ablation: bool = False) -> str:
             f"{off['moves']} -> {on['moves']} | {dt_off:.2f} | {dt_on:.2f} | {1 + n / 10_000:.2f} |")
 
 
+def orders_row(name: str, grid: bm.GridMap, start) -> str:
+    """One map: greedy's T, then the default planner with the passes in each order of ``ORDERS``."""
+    g = greedy_bfs(grid, start)
+    check(grid, start, g)
+    tg = bm.coverage_metrics(grid, g, reachable=reachable(grid.free, start))["time_s"]
+    cells = []
+    default = PL.PASS_ORDER, PL.PASS_CYCLES
+    try:
+        for order in ORDERS.values():
+            PL.PASS_ORDER, PL.PASS_CYCLES = order
+            m, dt = _plan(grid, start)
+            cells.append(f"{m['time_s'] / tg:.4f} ({dt:.2f} s)")
+    finally:
+        PL.PASS_ORDER, PL.PASS_CYCLES = default
+    return f"| {name} | {m['n_reachable']} | " + " | ".join(cells) + f" | {1 + m['n_reachable'] / 10_000:.2f} |"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="the quick set of the small maps")
     ap.add_argument("--big", type=int, default=0, metavar="N", help="also the big maps of up to N reachable cells")
     ap.add_argument("--only-big", action="store_true", help="the big maps only")
     ap.add_argument("--ablation", action="store_true", help="also the pass with session 13's neighbourhoods")
+    ap.add_argument("--orders", action="store_true", help="the passes over the kept plan in other orders")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
     bm.cover(bm.datasets.room_grid(2, 2, room=4, seed=0), (1, 1))
+    todo = [] if args.only_big else [(n, g, s) for n, _, g, s, _ in maps(args.quick)]
+    todo += [(n, g, s) for n, _, g, s in big_maps(args.big)] if args.big else []
+    if args.orders:
+        print("| map | \\|R\\| | " + " | ".join(f"{k}: T / greedy (planning)" for k in ORDERS) + " | budget [s] |")
+        print("|---|---|" + "---|" * len(ORDERS) + "---|")
+        for name, grid, start in todo:
+            print(orders_row(name, grid, start), flush=True)
+        print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return
     abl = " session 13's views |" if args.ablation else ""
     print(f"| map | \\|R\\| | kept without | T / greedy | kept with | T / greedy |{abl} T saved | moves | planning "
           "without [s] | with [s] | budget [s] |")
     print("|---|---|---|---|---|---|" + ("---|" if args.ablation else "") + "---|---|---|---|---|")
-    todo = [] if args.only_big else [(n, g, s) for n, _, g, s, _ in maps(args.quick)]
-    todo += [(n, g, s) for n, _, g, s in big_maps(args.big)] if args.big else []
     for name, grid, start in todo:
         print(row(name, grid, start, args.ablation), flush=True)
     print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

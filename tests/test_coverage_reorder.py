@@ -303,3 +303,29 @@ def test_a_sliced_matrix_is_the_search_for_fewer_successors():
     for a, b in zip(cut, fresh, strict=True):
         assert np.array_equal(np.asarray(a), np.asarray(b))
     assert big[1][0].shape[1] == 12 and (fresh[2] <= big[1][2]).all()
+
+
+def test_passes_in_turn_within_one_allowance(monkeypatch):
+    """The passes over the kept plan (planner.PASS_ORDER) share one allowance of counted work, each a candidate
+    named after the plan it started from; more cycles keep the first cycle's plan or a faster one."""
+    from biasedmin.coverage import planner as PL
+
+    for grid in _maps():
+        start = _first_free(grid)
+        one = PL.CoveragePlanner(grid)
+        m = one.plan(start).metrics
+        assert one._pass_work and sum(w for _, w, _ in one._pass_work) <= one._pass_allowance
+        # the name kept: the plan before the passes, then each pass that kept a plan, in turn
+        base = m["planner"].split(" + ")[0]
+        assert base in m["candidates"] and m["planner"] == " + ".join(
+            [base] + [n for n, _, kept in one._pass_work if kept])
+        assert m["time_s"] == pytest.approx(min(m["candidates"].values()), rel=1e-12)
+        monkeypatch.setattr(PL, "PASS_CYCLES", 3)
+        more = PL.CoveragePlanner(grid)
+        plan = more.plan(start)
+        monkeypatch.setattr(PL, "PASS_CYCLES", 1)
+        assert more._pass_work[: len(one._pass_work)] == one._pass_work  # the same first cycle
+        assert sum(w for _, w, _ in more._pass_work) <= more._pass_allowance
+        assert plan.metrics["time_s"] <= m["time_s"]
+        cols = grid.shape[1]
+        _check_walk(grid, start, plan.path_array[:, 0] * cols + plan.path_array[:, 1])

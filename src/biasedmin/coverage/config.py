@@ -237,7 +237,9 @@ class CoverageConfig:
         replaced by the shortest turn-priced transit between its ends where that lowers T (or keeps T with fewer
         moves), repeated while the planning budget allows. ``field="global"`` walks the same transits on full BMC
         fields. Kept only where its T is less (``metrics["planner"]`` is then the plan's name plus
-        ``" + shortcuts"``). Measured in benchmarks/README.md ("Session 14: shortcuts").
+        ``" + shortcuts"``). Measured in benchmarks/README.md ("Session 14: shortcuts"). The two passes share
+        one allowance of counted work (:func:`.planner.passes_allowance`); shortcuts first, a second reorder
+        after them, or the two in turn measured no lower T ("Session 14: the passes together").
 
     Examples
     --------

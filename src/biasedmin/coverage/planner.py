@@ -38,6 +38,11 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
                             "is refused for its overlap; metrics['overlap'] still reports it"}
 
 
+# the passes over the kept plan, in turn (:meth:`CoveragePlanner._passes`), the order repeated up to PASS_CYCLES
+# times while a pass of it keeps a plan
+PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 1
+
+
 @dataclass
 class CoveragePlan:
     """A complete coverage plan.
@@ -284,22 +289,47 @@ class CoveragePlanner:
         else:
             tour = None
             path_f, targets_f, covered = made if made is not None else self._incremental_kept(ws, inc)
-        path_f, targets_f, covered, kept = self._reorder(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
-        plan = self._shortcuts(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
-        path_f, targets_f, covered, kept = plan
+        path_f, targets_f, covered, kept = self._passes(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
 
-    def _reorder(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
-                 plan: tuple) -> tuple:
-        """The kept plan ``plan`` (flat path, targets, covered mask) with its coverage pieces re-ordered
-        (:mod:`.reorder`): a candidate, ``kept + " + reorder"``, kept where its T is less (the pieces' first
-        cells its targets); the plan and the name kept."""
+    def _passes(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
+                plan: tuple) -> tuple:
+        """The passes over the kept plan ``plan`` (flat path, targets, covered mask) in turn, ``PASS_ORDER``:
+        each a candidate kept where its T is less (:meth:`_reorder`, :meth:`_shortcuts`), all of them within one
+        allowance of counted work (:func:`passes_allowance`); the plan and the name kept."""
         cfg = self.config
-        if cfg.reorder_rounds == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
+        self._pass_work, self._pass_allowance = [], 0.0  # (pass, counted work, kept a plan) in turn; their allowance
+        if ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
             return (*plan, kept)
+        order = [p for p in PASS_ORDER if (p == "reorder" and cfg.reorder_rounds > 0) or (p == "shortcuts" and
+                                                                                        cfg.shortcuts)]
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours'
-        left = reorder.allowance(ws.n_reach, max(inc.work, self._tour_work) + self._region_work)
+        spent = max(inc.work, self._tour_work) + self._region_work
+        shares = passes_allowance(ws.n_reach, spent, tuple(order))
+        left = self._pass_allowance = sum(shares.values())
+        idle = 0  # passes in a row that kept nothing
+        for i in range(len(order) * PASS_CYCLES):
+            name = order[i % len(order)]
+            if left <= 0 or idle >= len(order):  # the allowance spent, or a whole cycle kept nothing
+                break
+            # the first cycle: each pass within its own share (a pass that ends early leaves its rest to the
+            # cycles after it); then what is left
+            allow = min(left, shares[name]) if i < len(order) else left
+            run = self._reorder if name == "reorder" else self._shortcuts
+            before = kept
+            *plan, kept, work = run(ws, objective, cands, kept, tuple(plan), allow)
+            self._pass_work.append((name, work, kept != before))
+            idle = 0 if kept != before else idle + 1
+            left -= work
+        return (*plan, kept)
+
+    def _reorder(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple,
+                 left: float) -> tuple:
+        """The kept plan ``plan`` (flat path, targets, covered mask) with its coverage pieces re-ordered
+        (:mod:`.reorder`) within ``left`` counted work [us]: a candidate, ``kept + " + reorder"``, kept where its
+        T is less (the pieces' first cells its targets); the plan, the name kept and the work counted."""
+        cfg = self.config
         turn = sweeps.transit_turns(cfg, self.grid.resolution)
         field_to = None
         if self.field == "global":  # every transit from a full BMC equilibrium on the state graph: the same walk
@@ -314,38 +344,21 @@ class CoveragePlanner:
                                            int(cfg.reorder_rounds), left, ws.n_reach <= reorder.DENSE_MAX,
                                            field_to=field_to)
         if info["rounds"] == 0:
-            return (*plan, kept)
-        name = kept + " + reorder"
-        cands[name] = objective.key(out)
-        ptr, cells = reorder.cut_pieces(out)
-        covered = np.zeros(ws.rows * ws.cols, dtype=bool)
-        covered[out] = True
-        return out, cells[ptr[1:-1]], covered.reshape(ws.rows, ws.cols), name
+            return (*plan, kept, info["work"])
+        return (*_pieced(ws, out), _add_name(cands, kept, " + reorder", objective.key(out)), info["work"])
 
-    def _shortcuts(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
-                   plan: tuple) -> tuple:
+    def _shortcuts(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple,
+                   left: float) -> tuple:
         """The kept plan ``plan`` (flat path, targets, covered mask) with its redundant stretches replaced by
-        shorter transits (:mod:`.shortcut`): a candidate, ``kept + " + shortcuts"``, kept where its T is less (the
-        targets those of its pieces, as the reorder pass's); the plan and the name kept."""
-        cfg = self.config
-        if not cfg.shortcuts or ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
-            return (*plan, kept)
-        # counted before: the plans made (as the reorder pass counts them) and the reorder pass's whole allowance
-        spent = max(inc.work, self._tour_work) + self._region_work
-        if cfg.reorder_rounds > 0:
-            spent += reorder.allowance(ws.n_reach, spent)
-        turn = sweeps.transit_turns(cfg, self.grid.resolution)
-        out, info = shortcut.shortcut_path(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
-                                           shortcut.allowance(ws.n_reach, spent),
+        shorter transits (:mod:`.shortcut`) within ``left`` counted work [us]: a candidate, ``kept + " +
+        shortcuts"``, kept where its T is less (the targets those of its pieces, as the reorder pass's); the plan,
+        the name kept and the work counted."""
+        turn = sweeps.transit_turns(self.config, self.grid.resolution)
+        out, info = shortcut.shortcut_path(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective, left,
                                            field_to=_full_fields(ws.reach2, turn) if self.field == "global" else None)
         if info["splices"] == 0:
-            return (*plan, kept)
-        name = kept + " + shortcuts"
-        cands[name] = objective.key(out)
-        ptr, cells = reorder.cut_pieces(out)
-        covered = np.zeros(ws.rows * ws.cols, dtype=bool)
-        covered[out] = True
-        return out, cells[ptr[1:-1]], covered.reshape(ws.rows, ws.cols), name
+            return (*plan, kept, info["work"])
+        return (*_pieced(ws, out), _add_name(cands, kept, " + shortcuts", objective.key(out)), info["work"])
 
     def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
         """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and
@@ -577,6 +590,37 @@ class _Key(tuple):
 
     def __lt__(self, other: tuple) -> bool:
         return PlanTime.less(self, other)
+
+
+def passes_allowance(n_reach: int, spent: float = 0.0, passes: tuple = ("reorder", "shortcuts")) -> dict:
+    """The counted work [us] each pass over the kept plan (``passes``) may take in its first turn on a map of
+    ``n_reach`` cells, ``spent`` counted already: the reorder pass's allowance (:func:`.reorder.allowance`), the
+    shortcut pass's after the reorder pass's whole allowance (:func:`.shortcut.allowance`). The passes together
+    take at most the sum.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.planner import passes_allowance
+    >>> passes_allowance(10_000, spent=3e6)
+    {'reorder': 300000.0, 'shortcuts': 100000.0}
+    """
+    first = reorder.allowance(n_reach, spent) if "reorder" in passes else 0.0
+    shares = {"reorder": first, "shortcuts": shortcut.allowance(n_reach, spent + first)}
+    return {p: shares[p] for p in dict.fromkeys(passes)}
+
+
+def _pieced(ws: Workspace, out: np.ndarray) -> tuple:
+    """A pass's path ``out`` with its targets (its coverage pieces' first cells) and covered mask."""
+    ptr, cells = reorder.cut_pieces(out)
+    covered = np.zeros(ws.rows * ws.cols, dtype=bool)
+    covered[out] = True
+    return out, cells[ptr[1:-1]], covered.reshape(ws.rows, ws.cols)
+
+
+def _add_name(cands: dict, kept: str, suffix: str, key: tuple) -> str:
+    """A pass's plan as a candidate named ``kept + suffix``; its name."""
+    cands[kept + suffix] = key
+    return kept + suffix
 
 
 def _full_fields(reach2: np.ndarray, turn: tuple[int, int]) -> Any:
