@@ -14,9 +14,9 @@ and the two runs' other candidates must be the same plans (the pass only adds on
     PYTHONPATH=src python benchmarks/bench_coverage_reorder.py --only-big --big 60000 --orders
 
 ``--orders`` plans each map with the passes over the kept plan in each order of ``ORDERS``
-(``planner.PASS_ORDER``, ``planner.PASS_CYCLES``: reorder then shortcuts, the default; shortcuts then reorder;
-reorder, shortcuts, reorder; the two in turn while either keeps a plan, up to 4 cycles), within the same one
-allowance.
+(``planner.PASS_ORDER``, ``planner.PASS_CYCLES``: reorder then shortcuts once; shortcuts then reorder;
+reorder, shortcuts, reorder; the two in turn while each keeps a plan, up to 4 cycles: the default), within the
+same one allowance (``planner.passes_allowance``).
 
 ``--ablation`` adds a third run per map with the pass as it was before session 14's neighbourhoods (pieces never
 split at their U-turns, the cheap estimate only, lists of 32 and 64: ``reorder.VIEWS_13``),

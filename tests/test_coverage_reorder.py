@@ -312,6 +312,7 @@ def test_passes_in_turn_within_one_allowance(monkeypatch):
 
     for grid in _maps():
         start = _first_free(grid)
+        monkeypatch.setattr(PL, "PASS_CYCLES", 1)
         one = PL.CoveragePlanner(grid)
         m = one.plan(start).metrics
         assert one._pass_work and sum(w for _, w, _ in one._pass_work) <= one._pass_allowance
@@ -323,9 +324,26 @@ def test_passes_in_turn_within_one_allowance(monkeypatch):
         monkeypatch.setattr(PL, "PASS_CYCLES", 3)
         more = PL.CoveragePlanner(grid)
         plan = more.plan(start)
-        monkeypatch.setattr(PL, "PASS_CYCLES", 1)
         assert more._pass_work[: len(one._pass_work)] == one._pass_work  # the same first cycle
         assert sum(w for _, w, _ in more._pass_work) <= more._pass_allowance
         assert plan.metrics["time_s"] <= m["time_s"]
         cols = grid.shape[1]
         _check_walk(grid, start, plan.path_array[:, 0] * cols + plan.path_array[:, 1])
+
+
+def test_passes_in_turn_gain_on_a_furnished_plan(monkeypatch):
+    """On the benchmark's 5k furnished floor plan a reorder after the shortcuts (the second cycle) keeps a plan:
+    the default (planner.PASS_CYCLES) beats one cycle, with the name of every pass kept, in turn."""
+    from biasedmin.coverage import planner as PL
+
+    g = bm.datasets.floor_plan(71, 99, seed=2, min_room=8, door=2, furniture=1.0)
+    grid = bm.GridMap(g.free, connectivity=4, resolution=0.3)
+    start = _first_free(grid)
+    default = PL.CoveragePlanner(grid).plan(start)
+    monkeypatch.setattr(PL, "PASS_CYCLES", 1)
+    one = PL.CoveragePlanner(grid).plan(start).metrics
+    m = default.metrics
+    assert m["time_s"] < one["time_s"] and m["planner"].startswith(one["planner"] + " + reorder")
+    assert m["time_s"] == pytest.approx(min(m["candidates"].values()), rel=1e-12)
+    cols = grid.shape[1]
+    _check_walk(grid, start, default.path_array[:, 0] * cols + default.path_array[:, 1])

@@ -38,9 +38,13 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
                             "is refused for its overlap; metrics['overlap'] still reports it"}
 
 
-# the passes over the kept plan, in turn (:meth:`CoveragePlanner._passes`), the order repeated up to PASS_CYCLES
-# times while a pass of it keeps a plan
-PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 1
+# the passes over the kept plan in turn (:meth:`CoveragePlanner._passes`), the order repeated up to PASS_CYCLES
+# times while a pass keeps a plan, the cycles after the first on what the first left of the allowance. Measured
+# (benchmarks/README.md, "Session 14: the passes together"; T / greedy's T): shortcuts first lose on 14 of 18
+# maps (small-room 0.8083 -> 0.8095, 25k office 0.7950 -> 0.7979), gain on the dense plan (0.7877 -> 0.7873);
+# a reorder after the shortcuts gains on the furnished plans only (5k 0.7837 -> 0.7835, 32k 0.7729 -> 0.7727),
+# the cycles on to 0.7834 on the 5k; elsewhere the same T (the first cycle is the same whatever the cycles)
+PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 
 
 @dataclass
@@ -309,9 +313,12 @@ class CoveragePlanner:
         shares = passes_allowance(ws.n_reach, spent, tuple(order))
         left = self._pass_allowance = sum(shares.values())
         idle = 0  # passes in a row that kept nothing
-        for i in range(len(order) * PASS_CYCLES):
+        # a pass alone is not repeated: its own loop ends where it stops paying
+        for i in range(len(order) * (PASS_CYCLES if len(set(order)) > 1 else 1)):
             name = order[i % len(order)]
-            if left <= 0 or idle >= len(order):  # the allowance spent, or a whole cycle kept nothing
+            # the allowance spent, or (after the first cycle) a pass kept nothing: the next one would see the plan
+            # it made itself
+            if left <= 0 or (i >= len(order) and idle >= len(order) - 1):
                 break
             # the first cycle: each pass within its own share (a pass that ends early leaves its rest to the
             # cycles after it); then what is left
