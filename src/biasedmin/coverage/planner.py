@@ -42,8 +42,9 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
 # times while a pass keeps a plan, the cycles after the first on what the first left of the allowance. Measured
 # (benchmarks/README.md, "Session 14: the passes together"; T / greedy's T): shortcuts first lose on 14 of 18
 # maps (small-room 0.8083 -> 0.8095, 25k office 0.7950 -> 0.7979), gain on the dense plan (0.7877 -> 0.7873);
-# a reorder after the shortcuts gains on the furnished plans only (5k 0.7837 -> 0.7835, 32k 0.7729 -> 0.7727),
-# the cycles on to 0.7834 on the 5k; elsewhere the same T (the first cycle is the same whatever the cycles)
+# the turns after the first gain on the furnished plans (5k 0.7837 -> 0.7834, 32k 0.7729 -> 0.7727) and on 7 of
+# the 42 held-out seeds (up to 0.0031: room grid seed 12 0.8223 -> 0.8192); elsewhere the same T (the first turn
+# is the same plan whatever the cycles)
 PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 
 
