@@ -43,14 +43,15 @@ def row(name: str, grid: bm.GridMap, start) -> tuple[str, dict, dict]:
     tg = bm.coverage_metrics(grid, g, reachable=reachable(grid.free, start))["time_s"]
     off, dt_off = _plan(grid, start, shortcuts=False)
     on, dt_on = _plan(grid, start)
-    same = {n: t for n, t in on["candidates"].items() if not n.endswith(" + shortcuts")}
+    # the candidates of the passes after a shortcut pass (planner.PASS_CYCLES) left out too
+    same = {n: t for n, t in on["candidates"].items() if " + shortcuts" not in n}
     assert same == off["candidates"], (name, same, off["candidates"])
     assert on["time_s"] <= off["time_s"] * (1 + 1e-12), name
     n = on["n_reachable"]
     line = (f"| {name} | {n} | {on['planner']} | {off['time_s'] / tg:.4f} | {on['time_s'] / tg:.4f} | "
             f"{100 * (1 - on['time_s'] / off['time_s']):.2f} % | {100 * off['overlap']:.2f} -> "
             f"{100 * on['overlap']:.2f} % | {off['moves']} -> {on['moves']} | "
-            f"{'yes' if on['planner'].endswith(' + shortcuts') else '-'} | {dt_off:.2f} | {dt_on:.2f} | "
+            f"{'yes' if ' + shortcuts' in on['planner'] else '-'} | {dt_off:.2f} | {dt_on:.2f} | "
             f"{1 + n / 10_000:.2f} |")
     return line, off, on
 
