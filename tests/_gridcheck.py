@@ -38,3 +38,30 @@ def octile_length(path, resolution: float = 1.0) -> float:
     ad = np.abs(np.diff(p, axis=0))
     diag = int(((ad[:, 0] == 1) & (ad[:, 1] == 1)).sum())
     return resolution * ((len(ad) - diag) + diag * math.sqrt(2))
+
+
+def heading_graph(reach: np.ndarray, move: float, quarter: float, half: float):
+    """The (cell, heading) graph built with loops, as a scipy sparse matrix: node 4 x cell + heading (N, E, S, W);
+    a move along the heading costs ``move``, a quarter turn in place ``quarter``, a half turn ``half``."""
+    from scipy.sparse import csr_matrix
+
+    rows, cols = reach.shape
+    src, dst, w = [], [], []
+    for r in range(rows):
+        for c in range(cols):
+            if not reach[r, c]:
+                continue
+            u = r * cols + c
+            for h, (dr, dc) in enumerate(((-1, 0), (0, 1), (1, 0), (0, -1))):
+                rr, cc = r + dr, c + dc
+                if 0 <= rr < rows and 0 <= cc < cols and reach[rr, cc]:
+                    src.append(4 * u + h)
+                    dst.append(4 * (rr * cols + cc) + h)
+                    w.append(float(move))
+                for h2 in range(4):
+                    if h2 != h:
+                        src.append(4 * u + h)
+                        dst.append(4 * u + h2)
+                        w.append(float(half if abs(h2 - h) == 2 else quarter))
+    n = 4 * rows * cols
+    return csr_matrix((w, (src, dst)), shape=(n, n))

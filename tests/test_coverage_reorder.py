@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from _gridcheck import heading_graph
 from scipy import ndimage
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
@@ -50,28 +50,8 @@ def _check_walk(grid, start, path_f):
 
 
 def _state_matrix(reach, turn):
-    """The (cell, heading) graph built with loops: node 4 x cell + heading (N, E, S, W), a move 1, a quarter
-    turn turn[0], a half turn turn[1]."""
-    rows, cols = reach.shape
-    src, dst, w = [], [], []
-    for r in range(rows):
-        for c in range(cols):
-            if not reach[r, c]:
-                continue
-            u = r * cols + c
-            for h, (dr, dc) in enumerate(((-1, 0), (0, 1), (1, 0), (0, -1))):
-                rr, cc = r + dr, c + dc
-                if 0 <= rr < rows and 0 <= cc < cols and reach[rr, cc]:
-                    src.append(4 * u + h)
-                    dst.append(4 * (rr * cols + cc) + h)
-                    w.append(1.0)
-                for h2 in range(4):
-                    if h2 != h:
-                        src.append(4 * u + h)
-                        dst.append(4 * u + h2)
-                        w.append(float(turn[1] if abs(h2 - h) == 2 else turn[0]))
-    n = 4 * reach.size
-    return csr_matrix((w, (src, dst)), shape=(n, n))
+    """The (cell, heading) graph built with loops: a move 1, a quarter turn turn[0], a half turn turn[1]."""
+    return heading_graph(reach, 1.0, turn[0], turn[1])
 
 
 def _paper_path(grid, start):

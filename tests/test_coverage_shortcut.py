@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from _gridcheck import heading_graph
 from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -43,23 +44,7 @@ def _check_walk(free, start, path_f):
 
 def _states(reach, move, quarter, half):
     """The (cell, heading) graph built with loops (node 4 x cell + heading), as a sparse matrix."""
-    rows, cols = reach.shape
-    src, dst, w = [], [], []
-    for r in range(rows):
-        for c in range(cols):
-            if not reach[r, c]:
-                continue
-            u = r * cols + c
-            for h, (dr, dc) in enumerate(STEPS):
-                rr, cc = r + dr, c + dc
-                if 0 <= rr < rows and 0 <= cc < cols and reach[rr, cc]:
-                    src.append(4 * u + h), dst.append(4 * (rr * cols + cc) + h), w.append(move)
-                for h2 in range(4):
-                    if h2 != h:
-                        src.append(4 * u + h), dst.append(4 * u + h2)
-                        w.append(half if abs(h2 - h) == 2 else quarter)
-    n = 4 * rows * cols
-    return csr_matrix((w, (src, dst)), shape=(n, n))
+    return heading_graph(reach, move, quarter, half)
 
 
 def _heading(a, b, cols):

@@ -13,19 +13,13 @@ import numpy as np
 
 from .._compile import njit
 from . import _tour_kernels as RT
+from ._reorder_kernels import _dir
 
 
 @njit(cache=True)
 def _heading(a, b, cols):
     """Heading (N, E, S, W = 0..3) of the unit move from flat cell ``a`` to ``b``."""
-    d = b - a
-    if d == -cols:
-        return 0
-    if d == 1:
-        return 1
-    if d == cols:
-        return 2
-    return 3
+    return _dir(b - a, cols)
 
 
 @njit(cache=True)

@@ -95,10 +95,9 @@ def allowance(n_reach: int, spent: float = 0.0) -> float:
     >>> allowance(10_000), allowance(10_000, spent=3e6)
     (1000000.0, 300000.0)
     """
-    from .sweeps import US_BUDGET, US_PER_CELL
+    from .sweeps import budget_share
 
-    budget = US_BUDGET + US_PER_CELL * n_reach
-    return max(_BUDGET_SHARE * (budget - spent), _BUDGET_FLOOR * budget)
+    return budget_share(n_reach, spent, _BUDGET_SHARE, _BUDGET_FLOOR)
 
 
 def cut_pieces(path_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -63,6 +63,20 @@ US_BUDGET, US_PER_CELL = 1.0e6, 100.0
 _MARGIN = 4
 
 
+def budget_share(n_reach: int, spent: float, share: float, floor: float) -> float:
+    """The counted work [us] a later pass may take on a map of ``n_reach`` cells, ``spent`` counted already:
+    ``share`` of what is left of the planning budget (1 s + 100 us per cell), at least ``floor`` of the budget.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import budget_share
+    >>> budget_share(10_000, 3e6, 0.5, 0.15)
+    300000.0
+    """
+    budget = US_BUDGET + US_PER_CELL * n_reach
+    return max(share * (budget - spent), floor * budget)
+
+
 def turn_cost(move_cost: float) -> int:
     """The transits' heading-change cost in moves for the config's ``move_cost`` (as the rank tours').
 
