@@ -169,7 +169,7 @@ def test_reordered_paths_are_complete_legal_and_never_slower(i):
         out, info = reorder_pieces(reach, path, TURN, obj, rounds=3, dense=dense)
         _check_walk(grid, start, out)
         assert not PlanTime.less(obj.key(path), obj.key(out))
-        assert math.isclose(info["before"], obj.time(path)) and math.isclose(info["after"], obj.time(out))
+        assert math.isclose(info.before, obj.time(path)) and math.isclose(info.after, obj.time(out))
     # every round's walk, kept or not, is complete and legal too
     po = PieceOrder(reach, path, TURN)
     _check_walk(grid, start, po.walk(*po.order(8, 0)))
@@ -185,7 +185,7 @@ def test_reorder_cuts_the_paper_plans_time():
     path = _paper_path(grid, start)
     for dense in (False, True):
         out, info = reorder_pieces(_flood(grid.free, start), path, TURN, obj, dense=dense)
-        assert info["rounds"] >= 1 and obj.time(out) < 0.99 * obj.time(path)
+        assert info.rounds >= 1 and obj.time(out) < 0.99 * obj.time(path)
 
 
 def test_rounds_follow_the_budget():
@@ -201,13 +201,13 @@ def test_rounds_follow_the_budget():
     assert dense_round > local > 0
     for dense in (False, True):
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=0.999 * local, dense=dense)
-        assert info["rounds"] == 0 and info["work"] == 0 and out.tolist() == path.tolist()
+        assert info.rounds == 0 and info.work == 0 and out.tolist() == path.tolist()
         out, info = reorder_pieces(reach, path, TURN, obj, rounds=0, dense=dense)
-        assert info["rounds"] == 0 and out.tolist() == path.tolist()
+        assert info.rounds == 0 and out.tolist() == path.tolist()
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=1e12, dense=dense)
-        assert 0 < info["work"] and info["rounds"] >= 1 and info["dense"] == dense
+        assert 0 < info.work and info.rounds >= 1 and info.dense == dense
         out, info = reorder_pieces(reach, path, TURN, obj, allowance=2.5 * dense_round, dense=dense)
-        assert not info["dense"] and info["work"] <= 2.5 * dense_round  # too little for 3 dense rounds: local
+        assert not info.dense and info.work <= 2.5 * dense_round  # too little for 3 dense rounds: local
 
 
 @pytest.mark.parametrize("i", range(3))

@@ -80,7 +80,7 @@ def test_docstring_examples_and_allowance():
     free, start, cells = _tiny_maps()[0]
     cols = free.shape[1]
     out, info = shortcut_path(free, _flat(cells, cols), TURN, PlanTime(cols, 0.3, 0.3, 0.52), allowance=0.0)
-    assert info["splices"] == 0 and out.tolist() == _flat(cells, cols).tolist()  # no work allowed: unchanged
+    assert info.splices == 0 and out.tolist() == _flat(cells, cols).tolist()  # no work allowed: unchanged
 
 
 @pytest.mark.parametrize("k", range(2))
@@ -121,9 +121,9 @@ def test_tiny_maps_at_least_as_good_as_the_best_single_splice_by_brute_force(k):
     assert best < t0 - 1.0  # each tiny map has a splice worth a move or more
     out, info = shortcut_path(free, p, TURN, obj)
     _check_walk(free, start, out)
-    assert info["splices"] >= 1
+    assert info.splices >= 1
     assert obj.time(out) <= best + 1e-9, (obj.time(out), best, t0)
-    assert info["after"] == pytest.approx(obj.time(out)) and info["before"] == pytest.approx(t0)
+    assert info.after == pytest.approx(obj.time(out)) and info.before == pytest.approx(t0)
 
 
 def _replayed(free, p, obj, turn, flips=0):
@@ -216,7 +216,7 @@ def test_random_walks_never_lose_a_cell_or_time():
         out, info = shortcut_path(reach, p, TURN, obj)
         _check_walk(free, start, out)
         assert obj.key(out)[0] <= obj.key(p)[0] + 1e-9
-        gained += info["splices"] > 0 and obj.time(out) < obj.time(p) - 1e-9
+        gained += info.splices > 0 and obj.time(out) < obj.time(p) - 1e-9
         paths, n_flips = _replayed(reach, p, obj, TURN, flips=4)
         flipped += n_flips
         for a, b in zip(paths[:-1], paths[1:], strict=True):

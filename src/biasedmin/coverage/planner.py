@@ -351,9 +351,9 @@ class CoveragePlanner:
         out, info = reorder.reorder_pieces(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
                                            int(cfg.reorder_rounds), left, ws.n_reach <= reorder.DENSE_MAX,
                                            field_to=field_to)
-        if info["rounds"] == 0:
-            return (*plan, kept, info["work"])
-        return (*_pieced(ws, out), _add_name(cands, kept, " + reorder", objective.key(out)), info["work"])
+        if info.rounds == 0:
+            return (*plan, kept, info.work)
+        return (*_pieced(ws, out), _add_name(cands, kept, " + reorder", objective.key(out)), info.work)
 
     def _shortcuts(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple,
                    left: float) -> tuple:
@@ -364,9 +364,9 @@ class CoveragePlanner:
         turn = sweeps.transit_turns(self.config, self.grid.resolution)
         out, info = shortcut.shortcut_path(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective, left,
                                            field_to=_full_fields(ws.reach2, turn) if self.field == "global" else None)
-        if info["splices"] == 0:
-            return (*plan, kept, info["work"])
-        return (*_pieced(ws, out), _add_name(cands, kept, " + shortcuts", objective.key(out)), info["work"])
+        if info.splices == 0:
+            return (*plan, kept, info.work)
+        return (*_pieced(ws, out), _add_name(cands, kept, " + shortcuts", objective.key(out)), info.work)
 
     def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
         """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and

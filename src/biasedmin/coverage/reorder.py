@@ -29,6 +29,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from . import _reorder_kernels as RK
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "allowance"]
+__all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "ReorderInfo", "allowance"]
 
 # the local rounds' views (session 14): a round orders the pieces on one view, (successors listed, pieces split
 # at their U-turns or not, estimate of the joins the lists miss), and the views take turns round by round
@@ -317,9 +318,42 @@ class PieceOrder:
         return np.concatenate(out)
 
 
+@dataclass
+class ReorderInfo:
+    """What :func:`reorder_pieces` did.
+
+    Attributes
+    ----------
+    before, after : float
+        T of the path given and of the path returned [s].
+    pieces : int
+        Coverage pieces of the path given.
+    rounds, tried : int
+        Rounds kept (each cut T) and rounds made.
+    work : float
+        Counted work of the rounds [us].
+    dense : bool
+        The dense rounds alone, or a dense round kept after the local ones.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.reorder import ReorderInfo
+    >>> ReorderInfo(before=10.0, after=9.5).rounds
+    0
+    """
+
+    before: float
+    after: float
+    pieces: int = 0
+    rounds: int = 0
+    tried: int = 0
+    work: float = 0.0
+    dense: bool = False
+
+
 def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
                    rounds: int = 12, allowance: float = float("inf"), dense: bool = False, seed: int = 0,
-                   field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
+                   field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, ReorderInfo]:
     """``path_f`` with its coverage pieces re-ordered where that cuts its T (else ``path_f`` itself).
 
     Parameters
@@ -348,9 +382,8 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
 
     Returns
     -------
-    path, info
-        The path and ``{"pieces": ..., "rounds": rounds kept, "tried": rounds made, "work": counted us,
-        "dense": the dense rounds alone, or a dense round kept after the local ones, "before": T, "after": T}``.
+    path, info : numpy.ndarray, ReorderInfo
+        The path and what the rounds did.
 
     Examples
     --------
@@ -360,24 +393,24 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     >>> reach = np.ones((3, 4), bool)
     >>> path = np.array([0, 1, 2, 3, 7, 6, 5, 4, 8, 9, 10, 11])
     >>> out, info = reorder_pieces(reach, path, (3, 6), PlanTime(4, 0.3, 0.3, 0.52))
-    >>> out.tolist() == path.tolist(), info["pieces"]  # one piece: nothing to reorder
+    >>> out.tolist() == path.tolist(), info.pieces  # one piece: nothing to reorder
     (True, 1)
     """
     best = np.asarray(path_f, dtype=np.int64)
     key = objective.key(best)
-    info = {"before": key[0], "pieces": 0, "rounds": 0, "work": 0.0}
+    info = ReorderInfo(before=key[0], after=key[0])
     po = PieceOrder(reach2, best, turn)
-    info["pieces"] = po.n_pieces
+    info.pieces = po.n_pieces
     # the dense rounds alone where the allowance holds DENSE_ROUNDS of them; else the local rounds, then dense
     # ones with what they leave (small maps: the local rounds end on a local optimum within a fraction of it)
     whole = dense and DENSE_ROUNDS * po.work(0, KICKS_DENSE * (po.n_pieces - 1)) <= allowance
-    info["dense"] = bool(whole)
+    info.dense = bool(whole)
     phases = [True] if whole else [False, True] if dense else [False]
     state = [best, key, po, 0]  # path, key, its pieces (None: cut them again), rounds made
     for on_dense in phases:
         _rounds(state, reach2, turn, objective, on_dense, rounds, allowance, seed, field_to, info)
-    best, key, info["tried"] = state[0], state[1], state[3]
-    info["after"] = key[0]
+    best, key, info.tried = state[0], state[1], state[3]
+    info.after = key[0]
     return best, info
 
 
@@ -402,7 +435,7 @@ def _views(dense: bool, fine: bool) -> list[tuple[int, bool, tuple[int, int]]]:
 
 
 def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: PlanTime, dense: bool, rounds: int,
-            allowance: float, seed: int, field_to: Callable[[int], np.ndarray] | None, info: dict) -> None:
+            allowance: float, seed: int, field_to: Callable[[int], np.ndarray] | None, info: ReorderInfo) -> None:
     """Rounds on the dense matrix or on the local one's views (see :func:`reorder_pieces`) from ``state`` =
     [path, key, pieces or None, rounds made], updated in place with ``info``'s counts."""
     best, key, po, r0 = state
@@ -414,9 +447,9 @@ def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: P
             po = PieceOrder(reach2, best, turn, split=split)
         kicks = KICKS_DENSE * (po.n_pieces - 1) if dense else 0
         w = po.work(K, kicks, 1, not po.slices(K))
-        if po.n_pieces < 3 or info["work"] + w > allowance:
+        if po.n_pieces < 3 or info.work + w > allowance:
             break
-        info["work"] += w
+        info.work += w
         state[3] = r + 1
         cand = po.walk(*po.order(K, kicks, seed + r, est), field_to)
         ck = objective.key(cand)
@@ -427,7 +460,7 @@ def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: P
                 break
             continue
         best, key, fails, po = cand, ck, 0, None
-        info["rounds"] += 1
+        info.rounds += 1
         if dense:
-            info["dense"] = True
+            info.dense = True
     state[:3] = best, key, po

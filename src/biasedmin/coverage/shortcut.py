@@ -28,7 +28,7 @@ Examples
 >>> reach = np.ones((3, 4), bool)
 >>> path = np.array([0, 1, 2, 3, 7, 11, 10, 9, 8, 4, 5, 6, 7])  # ends on (1, 3) again: a redundant tail
 >>> out, info = shortcut_path(reach, path, (3, 6), PlanTime(4, 0.3, 0.3, 0.52))
->>> out.tolist(), info["splices"]
+>>> out.tolist(), info.splices
 ([0, 1, 2, 3, 7, 11, 10, 9, 8, 4, 5, 6], 1)
 """
 
@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -43,7 +44,7 @@ from . import _shortcut_kernels as SK
 from . import _tour_kernels as RT
 from .metrics import PlanTime
 
-__all__ = ["shortcut_path", "allowance", "MAX_TRIES", "MAX_PASSES"]
+__all__ = ["shortcut_path", "ShortcutInfo", "allowance", "MAX_TRIES", "MAX_PASSES"]
 
 # searches per run and pass (longest stretch first) and passes at most: on arena, arena2, turtlebot3, the 24k hall
 # and the 25k office the passes end by themselves after 2 (the second makes no splice); every sub-run of every run
@@ -77,9 +78,38 @@ def allowance(n_reach: int, spent: float = 0.0) -> float:
     return budget_share(n_reach, spent, _BUDGET_SHARE, _BUDGET_FLOOR)
 
 
+@dataclass
+class ShortcutInfo:
+    """What :func:`shortcut_path` did.
+
+    Attributes
+    ----------
+    before, after : float
+        T of the path given and of the path returned [s].
+    splices : int
+        Stretches replaced (0 where the path is returned as given).
+    passes : int
+        Passes over the path made.
+    work : float
+        Counted work [us].
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.shortcut import ShortcutInfo
+    >>> ShortcutInfo(before=10.0, after=10.0).splices
+    0
+    """
+
+    before: float
+    after: float
+    splices: int = 0
+    passes: int = 0
+    work: float = 0.0
+
+
 def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
                   allowance: float = math.inf, passes: int = MAX_PASSES, flips: int = FLIP_K,
-                  field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, dict]:
+                  field_to: Callable[[int], np.ndarray] | None = None) -> tuple[np.ndarray, ShortcutInfo]:
     """``path_f`` with its redundant stretches replaced by shorter transits where that cuts its T.
 
     Parameters
@@ -105,8 +135,8 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
 
     Returns
     -------
-    path, info
-        The path and ``{"splices": ..., "passes": ..., "work": counted us, "before": T, "after": T}``.
+    path, info : numpy.ndarray, ShortcutInfo
+        The path and what the passes did.
 
     Examples
     --------
@@ -116,7 +146,7 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
     >>> reach = np.ones((3, 3), bool)
     >>> path = np.array([0, 1, 2, 5, 4, 3, 6, 7, 8])  # a boustrophedon: nothing is redundant
     >>> out, info = shortcut_path(reach, path, (3, 6), PlanTime(3, 0.3, 0.3, 0.52))
-    >>> out.tolist() == path.tolist(), info["splices"]
+    >>> out.tolist() == path.tolist(), info.splices
     (True, 0)
     """
     src = np.asarray(path_f, dtype=np.int64)
@@ -127,7 +157,7 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
     price = np.array([objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate,
                       math.pi / objective.turn_rate])
     key0 = objective.key(src)
-    info = {"before": key0[0], "after": key0[0], "splices": 0, "passes": 0, "work": 0.0}
+    info = ShortcutInfo(before=key0[0], after=key0[0])
     if src.size < 3:
         return src, info
     p = np.empty(2 * src.size + 64, dtype=np.int64)  # room for splices that add moves (and save turns)
@@ -140,11 +170,11 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
     flip = 0
     for _ in range(int(passes)):
         n_path, made, n_log, w = SK.shortcut_pass(flat, cols, p, n_path, cnt, tr, price, (MAX_TRIES, flip),
-                                                  float(allowance - info["work"]), (_US_PUSH, _US_POS), log, n_log)
-        info["work"] += float(w)
-        info["passes"] += 1
-        info["splices"] += int(made)
-        if info["work"] >= allowance or (made == 0 and flip == flips):
+                                                  float(allowance - info.work), (_US_PUSH, _US_POS), log, n_log)
+        info.work += float(w)
+        info.passes += 1
+        info.splices += int(made)
+        if info.work >= allowance or (made == 0 and flip == flips):
             break
         if made == 0:
             flip = flips
@@ -156,8 +186,8 @@ def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int],
         out = again
     key = objective.key(out)
     if not objective.less(key, key0):  # the splices' sum of exact deltas fell: never kept otherwise
-        return src, {**info, "splices": 0}
-    info["after"] = key[0]
+        return src, replace(info, splices=0)
+    info.after = key[0]
     return out, info
 
 
