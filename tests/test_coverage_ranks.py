@@ -447,8 +447,8 @@ def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
     grid = bm.GridMap(free, connectivity=4)
     full = bm.cover(grid, start).metrics
     assert full["budget_skips"] == 0 and full["rank_tours_tried"] > 4
-    monkeypatch.setattr(rank_tour, "_US_BUDGET", 0.0)
-    monkeypatch.setattr(rank_tour, "_US_BUDGET_CELL", 0.0)
+    monkeypatch.setattr(rank_tour, "US_BUDGET", 0.0)
+    monkeypatch.setattr(rank_tour, "US_PER_CELL", 0.0)
     cut = bm.cover(grid, start)
     assert cut.metrics["budget_skips"] > 0 and cut.metrics["rank_tours_tried"] == rank_tour._RANK_ALWAYS == 2
     assert (cut.covered == reachable_oracle(free, start, 1, 4, False)).all()
@@ -470,7 +470,7 @@ def test_planning_budget_counts_the_portfolio(monkeypatch):
     free_plans = bm.cover(grid, start).metrics
     assert free_plans["budget_skips"] == 0 and free_plans["rank_tours_tried"] > 4
     n = int(free_plans["n_reachable"])
-    monkeypatch.setattr(portfolio, "US_PLAN_CELL", (rank_tour._US_BUDGET + rank_tour._US_BUDGET_CELL * n) / n)
+    monkeypatch.setattr(portfolio, "US_PLAN_CELL", (rank_tour.US_BUDGET + rank_tour.US_PER_CELL * n) / n)
     dear = bm.cover(grid, start)
     assert dear.metrics["budget_skips"] > 0 and dear.metrics["rank_tours_tried"] == rank_tour._RANK_ALWAYS
     assert (dear.covered == reachable_oracle(free, start, 1, 4, False)).all()

@@ -14,6 +14,7 @@ import numpy as np
 from . import _tour_kernels as RT
 from .metrics import PlanTime, turns_moves
 from .portfolio import US_PLAN_CELL
+from .sweeps import US_BUDGET, US_PER_CELL
 from .tour_plan import RankOrder, Splice, Tour
 
 __all__ = ["TourSearch", "rank_variant", "cut_points"]
@@ -52,7 +53,6 @@ _LOCAL_VARIANTS, _LOCAL_ONE_ABOVE = 2, 50_000
 _US_KICK, _US_KICK_RANK, _US_WALK_CELL, _US_FIELD_CELL = 8.0, 0.15, 2.5, 0.1
 # the first labellings past the budget are skipped too, except the two extreme minimum cuts (rank_variant 0, 1)
 _RANK_ALWAYS = 2
-_US_BUDGET, _US_BUDGET_CELL = 1.0e6, 100.0
 
 
 def rank_variant(i: int) -> tuple[int, int, str]:
@@ -260,7 +260,7 @@ class TourSearch:
         pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost,
                                  [rank_variant(i) for i in range(self.n_variants)])
         n = int(self.reach2.sum())
-        budget = _US_BUDGET + _US_BUDGET_CELL * n
+        budget = US_BUDGET + US_PER_CELL * n
         # the shared matrices: one field per distinct entry, 33-52 % of all labellings' entries (measured)
         self.spent += 0.4 * sum(2 * p[2].size for p in pre) * n * _US_FIELD_CELL
         for i in range(self.n_variants):

@@ -36,6 +36,7 @@ import numpy as np
 from . import _reorder_kernels as RK
 from . import _tour_kernels as RT
 from .metrics import PlanTime
+from .tour_plan import PassInfo
 
 __all__ = ["cut_pieces", "reorder_pieces", "PieceOrder", "ReorderInfo", "allowance"]
 
@@ -319,19 +320,16 @@ class PieceOrder:
 
 
 @dataclass
-class ReorderInfo:
-    """What :func:`reorder_pieces` did.
+class ReorderInfo(PassInfo):
+    """What :func:`reorder_pieces` did: a :class:`.tour_plan.PassInfo` (T before and after, counted work)
+    with the attributes below.
 
     Attributes
     ----------
-    before, after : float
-        T of the path given and of the path returned [s].
     pieces : int
         Coverage pieces of the path given.
     rounds, tried : int
         Rounds kept (each cut T) and rounds made.
-    work : float
-        Counted work of the rounds [us].
     dense : bool
         The dense rounds alone, or a dense round kept after the local ones.
 
@@ -342,12 +340,9 @@ class ReorderInfo:
     0
     """
 
-    before: float
-    after: float
     pieces: int = 0
     rounds: int = 0
     tried: int = 0
-    work: float = 0.0
     dense: bool = False
 
 

@@ -43,6 +43,7 @@ import numpy as np
 from . import _shortcut_kernels as SK
 from . import _tour_kernels as RT
 from .metrics import PlanTime
+from .tour_plan import PassInfo
 
 __all__ = ["shortcut_path", "ShortcutInfo", "allowance", "MAX_TRIES", "MAX_PASSES"]
 
@@ -79,19 +80,16 @@ def allowance(n_reach: int, spent: float = 0.0) -> float:
 
 
 @dataclass
-class ShortcutInfo:
-    """What :func:`shortcut_path` did.
+class ShortcutInfo(PassInfo):
+    """What :func:`shortcut_path` did: a :class:`.tour_plan.PassInfo` (T before and after, counted work)
+    with the attributes below.
 
     Attributes
     ----------
-    before, after : float
-        T of the path given and of the path returned [s].
     splices : int
         Stretches replaced (0 where the path is returned as given).
     passes : int
         Passes over the path made.
-    work : float
-        Counted work [us].
 
     Examples
     --------
@@ -100,11 +98,8 @@ class ShortcutInfo:
     0
     """
 
-    before: float
-    after: float
     splices: int = 0
     passes: int = 0
-    work: float = 0.0
 
 
 def shortcut_path(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,

@@ -1,5 +1,6 @@
 """The rank tours' and region tours' plans: the ordered ranks (:class:`RankOrder`), the walked tour
-(:class:`Tour`) and a spliced tour's record (:class:`Splice`).
+(:class:`Tour`) and a spliced tour's record (:class:`Splice`); and what a pass over the kept plan did
+(:class:`PassInfo`, extended by :class:`.reorder.ReorderInfo` and :class:`.shortcut.ShortcutInfo`).
 
 :mod:`._tour_kernels` makes and reorders a :class:`RankOrder` and walks it; :mod:`.rank_tour` and
 :mod:`.sweeps` turn the walks into :class:`Tour` objects, and the planner reads them (their path and targets,
@@ -15,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["RankOrder", "Tour", "Splice"]
+__all__ = ["RankOrder", "Tour", "Splice", "PassInfo"]
 
 
 @dataclass(eq=False)
@@ -167,3 +168,20 @@ class Tour:
     def ranks(self) -> int:
         """R, the number of ranks of its order."""
         return self.order.ranks
+
+
+@dataclass
+class PassInfo:
+    """What a pass over the kept plan did: T of the path given and of the path returned [s], and its counted
+    work [us] (the planning budget's unit).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.tour_plan import PassInfo
+    >>> PassInfo(before=10.0, after=9.5).work
+    0.0
+    """
+
+    before: float
+    after: float
+    work: float = 0.0
