@@ -46,6 +46,10 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
 # the 42 held-out seeds (up to 0.0031: room grid seed 12 0.8223 -> 0.8192); elsewhere the same T (the first turn
 # is the same plan whatever the cycles)
 PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
+# the passes start from the RUNNERS plans of least T before them (:meth:`CoveragePlanner._starts`): the best within
+# the passes' whole allowance, as before, each runner-up within RUNNER_SHARE of it; the least T they end at is
+# kept. Measured (benchmarks/README.md, "Session 15: runner-up tours"; T / greedy's T): ...
+RUNNERS, RUNNER_SHARE = 2, 0.5
 
 
 @dataclass
@@ -258,7 +262,7 @@ class CoveragePlanner:
         cands[own] = objective.key(inc.plan.path if inc.plan is not None else made[0])
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
-        tour, n_tours, self._skipped, self._budget_skips = None, 0, 0, 0
+        tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         bar = min((c[0] for c in cands.values()), default=float("inf"))
@@ -268,40 +272,89 @@ class CoveragePlanner:
             tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
         elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
             turn = sweeps.transit_turns(cfg, self.grid.resolution)
-            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None)
+            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None, runners=RUNNERS)
             tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
-            self._skipped = search.skipped
+            self._skipped, self._runner_tours = search.skipped, search.runner_ups()
+        named = {}  # the tours among the candidates, by name
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour.path)
+            named[_tour_name(tour)] = tour
         region = self._region_tour(ws, inc, objective, cands, tour.path if tour is not None else None)
         if region is not None:
             cands["region tour"] = objective.key(region.path)
-        kept = min(cands, key=lambda n: _Key(cands[n]))
-        if kept == "region tour":
-            tour = region
-        if kept == "paper" and ws.pol_code == 1:
-            tour = None
-            if self.field == "global":
-                paper = self._paper(start, field="global")
-            path_f, targets_f, covered = _flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered
-        elif kept not in ("incremental", "paper"):
-            if self.field == "global":
-                tour = self._replay_tour(ws, inc, tour)
-            path_f, targets_f = tour.path, tour.targets
-            covered = np.zeros(ws.rows * ws.cols, dtype=bool)
-            covered[path_f] = True
-            covered = covered.reshape(ws.rows, ws.cols)
-        else:
-            tour = None
-            path_f, targets_f, covered = made if made is not None else self._incremental_kept(ws, inc)
-        path_f, targets_f, covered, kept = self._passes(ws, inc, objective, cands, kept, (path_f, targets_f, covered))
+            named["region tour"] = region
+        starts = self._starts(ws, objective, cands, named)
+        plans = [(name, *self._start_plan(ws, inc, name, named.get(name), paper, made, start)) for name in starts]
+        path_f, targets_f, covered, kept, tour = self._passes(ws, inc, objective, cands, plans)
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
 
-    def _passes(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict, kept: str,
-                plan: tuple) -> tuple:
-        """The passes over the kept plan ``plan`` (flat path, targets, covered mask) in turn, ``PASS_ORDER``:
-        each a candidate kept where its T is less (:meth:`_reorder`, :meth:`_shortcuts`), all of them within one
-        allowance of counted work (:func:`passes_allowance`); the plan and the name kept."""
+    def _starts(self, ws: Workspace, objective: PlanTime, cands: dict, named: dict) -> list[str]:
+        """The names of the plans the passes start from: the ``RUNNERS`` distinct plans of least T before the
+        passes, the candidates' and the rank searches' runner-up tours (:meth:`.rank_tour.TourSearch.runner_ups`)
+        together, least T first (revisits breaking ties, the candidates' order then); each runner-up among them
+        becomes a candidate, ``"rank tour #2"`` and so on (``named`` gets its tour)."""
+        if ws.pol_code != 1 or self.tool != 1 or self.conn != 4:  # no passes: the plan kept
+            return [min(cands, key=lambda n: _Key(cands[n]))]
+        pool = list(cands.items())
+        extra = {}
+        for i, t in enumerate(self._runner_tours):  # the first is the tour kept, where the search kept one
+            extra[f"{_tour_name(t)} #{i + 1}"] = t
+            pool.append((f"{_tour_name(t)} #{i + 1}", objective.key(t.path)))
+        pool.sort(key=lambda x: _Key(x[1]))  # stable: of equal keys the candidates' order
+        chosen: list[tuple[str, np.ndarray | None]] = []
+        for name, _ in pool:
+            t = named.get(name, extra.get(name))
+            path = None if t is None else t.path
+            if path is not None and any(p is not None and np.array_equal(path, p) for _, p in chosen):
+                continue  # the same walk again: the tour kept, or a region tour's
+            chosen.append((name, path))
+            if len(chosen) >= max(1, RUNNERS):
+                break
+        for name, _ in chosen:
+            if name in extra:
+                cands[name], named[name] = objective.key(extra[name].path), extra[name]
+        return [name for name, _ in chosen]
+
+    def _start_plan(self, ws: Workspace, inc: portfolio.IncrementalPlans, name: str, tour: Tour | None,
+                    paper: CoveragePlan | None, made: tuple | None, start: tuple[int, int]) -> tuple:
+        """Candidate ``name``'s plan as the passes take it (``field="global"``: replayed with the full field):
+        its tour (None for the incremental plan and the paper's) and (flat path, targets, covered mask)."""
+        if name == "paper" and ws.pol_code == 1:
+            if self.field == "global":
+                paper = self._paper(start, field="global")
+            return None, (_flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered)
+        if name not in ("incremental", "paper"):
+            if self.field == "global":
+                tour = self._replay_tour(ws, inc, tour)
+            covered = np.zeros(ws.rows * ws.cols, dtype=bool)
+            covered[tour.path] = True
+            return tour, (tour.path, tour.targets, covered.reshape(ws.rows, ws.cols))
+        return None, made if made is not None else self._incremental_kept(ws, inc)
+
+    def _passes(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
+                plans: list) -> tuple:
+        """The passes (:meth:`_passes_from`) on each start of ``plans`` (name, tour, (flat path, targets, covered
+        mask)), least T first: the first within the whole allowance (:func:`passes_allowance`), each runner-up
+        within ``RUNNER_SHARE`` of it; the plan of least T they end at (a runner-up's only where strictly less).
+        The plan, the name kept (the start's, then its passes') and the start's tour. ``_pass_work`` and
+        ``_pass_allowance`` are the kept start's; ``_runner_work`` holds every start's (name, counted work, allowance,
+        T [s] its passes end at), in turn."""
+        best, self._runner_work = None, []
+        for j, (name, tour, plan) in enumerate(plans):
+            *out, kept = self._passes_from(ws, inc, objective, cands, name, plan, 1.0 if j == 0 else RUNNER_SHARE)
+            self._runner_work.append((name, sum(w for _, w, _ in self._pass_work), self._pass_allowance,
+                                      objective.key(out[0])[0]))
+            if best is None or objective.less(objective.key(out[0]), objective.key(best[0][0])):
+                best = (out, kept, tour, self._pass_work, self._pass_allowance)
+        out, kept, tour, self._pass_work, self._pass_allowance = best
+        return (*out, kept, tour)
+
+    def _passes_from(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
+                     kept: str, plan: tuple, scale: float = 1.0) -> tuple:
+        """The passes over plan ``plan`` (flat path, targets, covered mask), named ``kept``, in turn,
+        ``PASS_ORDER``: each a candidate kept where its T is less (:meth:`_reorder`, :meth:`_shortcuts`), all of
+        them within ``scale`` times one allowance of counted work (:func:`passes_allowance`); the plan and the
+        name kept."""
         cfg = self.config
         self._pass_work, self._pass_allowance = [], 0.0  # (pass, counted work, kept a plan) in turn; their allowance
         if ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
@@ -309,9 +362,9 @@ class CoveragePlanner:
         order = [p for p in PASS_ORDER if (p == "reorder" and cfg.reorder_rounds > 0) or (p == "shortcuts" and
                                                                                         cfg.shortcuts)]
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
-        # region tours'
+        # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README)
         spent = max(inc.work, self._tour_work) + self._region_work
-        shares = passes_allowance(ws.n_reach, spent, tuple(order))
+        shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = self._pass_allowance = sum(shares.values())
         idle = 0  # passes in a row that kept nothing
         # a pass alone is not repeated: its own loop ends where it stops paying
@@ -411,9 +464,11 @@ class CoveragePlanner:
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
                             sweeps.transit_turns(ws.cfg, self.grid.resolution), objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
-                            finish, paper_flat, weightings, spent=inc.work)  # the budget counts the portfolio
+                            finish, paper_flat, weightings, spent=inc.work,  # the budget counts the portfolio
+                            runners=RUNNERS)
         tour, tried = search.run()
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips, search.spent
+        self._runner_tours = search.runner_ups()
         return tour, tried
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,

@@ -5,6 +5,7 @@ the splices of a rank tour with the other planners (:class:`TourSearch`). Kernel
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -98,7 +99,8 @@ class TourSearch:
     ``(quarter, half)`` in moves (:func:`.sweeps.transit_turns`), or a float ``move_cost`` (any heading change
     ``round(1 / move_cost)`` moves, the flat pricing). ``spent``: the counted work [us] of the plans made before
     (the portfolio's), which the planning budget counts with the searches'. :meth:`run` returns the tour kept
-    (a :class:`.tour_plan.Tour`; None if none) and the orders searched.
+    (a :class:`.tour_plan.Tour`; None if none) and the orders searched. ``runners``: how many of the best distinct
+    tours walked, whatever their T, :meth:`runner_ups` hands back (0: none are kept; the search is the same).
 
     Examples
     --------
@@ -117,7 +119,7 @@ class TourSearch:
                  bar: float, inc_turns: int | None,
                  finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
                  paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = (),
-                 spent: float = 0.0) -> None:
+                 spent: float = 0.0, runners: int = 0) -> None:
         self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
@@ -131,6 +133,8 @@ class TourSearch:
         self.best, self.best_key, self.tried, self.skipped, self.budget_skips = None, (bar, -1), 0, 0, 0
         self.near: list = []
         self.walked: list = []
+        self.n_runners = int(runners)
+        self.runners: list = []  # (key, path, tour) of the best n_runners distinct tours so far, least T first
 
     def keep(self, path: np.ndarray, plan: Tour) -> float:
         """Keep ``plan`` (whose path is ``path``) if it is the best so far; return how far its T misses the bar
@@ -138,7 +142,43 @@ class TourSearch:
         key = self.objective.key(path)
         if self.objective.less(key, self.best_key):
             self.best_key, self.best = key, plan
+        if self.n_runners > 0:
+            self._runner(key, path, plan)
         return key[0] / self.bar if math.isfinite(self.bar) and self.bar > 0 else 0.0
+
+    def _runner(self, key: tuple, path: np.ndarray, plan: Tour) -> None:
+        """Keep ``plan`` among the runner-ups if it is one of the ``n_runners`` best distinct paths so far (without
+        its order's big arrays: they are not needed to walk the passes)."""
+        obj = self.objective
+        if len(self.runners) >= self.n_runners and not obj.less(key, self.runners[-1][0]):
+            return
+        if any(not obj.less(key, k) and not obj.less(k, key) and np.array_equal(path, p) for k, p, _ in self.runners):
+            return  # the same walk again (a pool repeats orders)
+        lean = replace(plan, order=replace(plan.order, C=None, sp=None, pool=None))
+        self.runners.append((key, path, lean))
+        # stable: of equal keys the one found first stays first (as ``best``)
+        self.runners.sort(key=functools.cmp_to_key(lambda a, b: -1 if obj.less(a[0], b[0]) else
+                                                   1 if obj.less(b[0], a[0]) else 0))
+        del self.runners[self.n_runners:]
+
+    def runner_ups(self) -> list[Tour]:
+        """The best ``runners`` distinct tours walked (plain, spliced or paper-first), least T first (revisits
+        breaking ties), whatever their T against the bar: where :meth:`run` keeps a tour it is the first.
+
+        Examples
+        --------
+        >>> import math
+        >>> import numpy as np
+        >>> from biasedmin.coverage.metrics import PlanTime
+        >>> from biasedmin.coverage.rank_tour import TourSearch
+        >>> search = TourSearch(np.ones((4, 6), bool), 0, 2, 0.25, PlanTime(6, 1.0, 0.3, 0.52), math.inf, None,
+        ...                     runners=3)
+        >>> tour, _ = search.run()
+        >>> tours = search.runner_ups()
+        >>> tours[0].path.tolist() == tour.path.tolist(), len(tours) <= 3
+        (True, True)
+        """
+        return [t for _, _, t in self.runners]
 
     def hopeless(self, prefix: np.ndarray) -> bool:
         """A plan starting with ``prefix`` cannot beat the best so far: the prefix's own T plus one move per
