@@ -55,8 +55,9 @@ def test_cover_rank_tour_and_robot_flags(tmp_path):
         assert [tuple(p) for p in res["path"]] == api.path
         assert res["metrics"]["planner"] == api.metrics["planner"]
         planners.append(res["metrics"]["planner"])
-    # the plan the passes over the kept plan started from (" + reorder", " + shortcuts", in turn, any number)
-    assert [p.split(" + ")[0] for p in planners[:2]] == ["incremental", "rank tour"]
+    # the plan the passes over the kept plan started from (" + reorder", " + shortcuts", in turn, any number), a
+    # rank tour or a runner-up one ("rank tour #2", planner.RUNNERS)
+    assert [p.split(" + ")[0].split(" #")[0] for p in planners[:2]] == ["incremental", "rank tour"]
 
 
 def test_cover_bad_start_is_one_line_error(room_png):

@@ -159,6 +159,7 @@ def test_the_paper_policy_and_no_passes_keep_one_plan(monkeypatch):
     paper = bm.cover(grid, start, policy="paper")
     assert paper.metrics["planner"] == "paper" and list(paper.metrics["candidates"]) == ["paper"]
     planner, plan = _plan(grid, start, 3, monkeypatch, reorder_rounds=0, shortcuts=False)
-    assert all(work == 0 for _, work, *_ in planner._runner_work)
+    assert [(w, a) for _, w, a, _ in planner._runner_work] == [(0, 0.0)]  # one start, no pass run
+    assert not any(" #" in n for n in plan.metrics["candidates"])
     assert " + " not in plan.metrics["planner"]
     assert plan.metrics["time_s"] == pytest.approx(min(plan.metrics["candidates"].values()), rel=1e-12)

@@ -157,9 +157,14 @@ def _open_plan(seed: int) -> bm.GridMap:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_planner_keeps_least_time_with_region_tour_a_candidate(seed, monkeypatch):
+    from biasedmin.coverage import planner as PL
+
     grid = _open_plan(seed)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     monkeypatch.setattr(sweeps, "US_PER_CELL", float("inf"))
+    # the passes on one start: with runner-ups, the region tour would also change which plans they start from
+    # (tests/test_coverage_passes.py)
+    monkeypatch.setattr(PL, "RUNNERS", 1)
     cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False)  # the region tour itself
     plan = bm.cover(grid, start, **cfg)
     m = plan.metrics

@@ -76,6 +76,7 @@ class CoveragePlan:
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
+        a runner-up rank tour, ``"rank tour #2"`` and so on, where the passes started from it (see ``RUNNERS``);
         any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
         and plus ``" + shortcuts"`` where redundant stretches were dropped, see ``CoverageConfig.shortcuts``) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
@@ -293,8 +294,9 @@ class CoveragePlanner:
         passes, the candidates' and the rank searches' runner-up tours (:meth:`.rank_tour.TourSearch.runner_ups`)
         together, least T first (revisits breaking ties, the candidates' order then); each runner-up among them
         becomes a candidate, ``"rank tour #2"`` and so on (``named`` gets its tour)."""
-        if ws.pol_code != 1 or self.tool != 1 or self.conn != 4:  # no passes: the plan kept
-            return [min(cands, key=lambda n: _Key(cands[n]))]
+        cfg = self.config
+        if ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or (cfg.reorder_rounds == 0 and not cfg.shortcuts):
+            return [min(cands, key=lambda n: _Key(cands[n]))]  # no passes: the plan kept
         pool = list(cands.items())
         extra = {}
         for i, t in enumerate(self._runner_tours):  # the first is the tour kept, where the search kept one
