@@ -9,7 +9,9 @@ run: T / greedy, the plan kept, planning time against the budget. Every path is 
 (``bench_coverage.check``).
 
     PYTHONPATH=src python benchmarks/bench_coverage_runners.py --quick            # quick small maps + 5k maps
-    PYTHONPATH=src python benchmarks/bench_coverage_runners.py --heldout          # also the held-out seeds
+    PYTHONPATH=src python benchmarks/bench_coverage_runners.py --heldout          # also 10 held-out seeds
+    PYTHONPATH=src python benchmarks/bench_coverage_runners.py --only-heldout --bench-heldout  # bench_coverage's
+    PYTHONPATH=src python benchmarks/bench_coverage_runners.py --quick --big 50000  # also the 25k-50k maps
     PYTHONPATH=src python benchmarks/bench_coverage_runners.py --measure --quick  # the per-k table
 """
 
@@ -25,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_coverage import _at, big_maps, check, first_free, greedy_bfs, maps, reachable  # noqa: E402
+from bench_coverage import _at, big_maps, check, first_free, greedy_bfs, heldout_maps, maps, reachable  # noqa: E402
 
 import biasedmin as bm  # noqa: E402
 from biasedmin.coverage import planner as P  # noqa: E402
@@ -229,6 +231,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="the quick set of the small maps")
     ap.add_argument("--measure", action="store_true", help="the per-k table (passes on every start, no limit)")
     ap.add_argument("--heldout", action="store_true", help="also 10 held-out small cluttered seeds")
+    ap.add_argument("--bench-heldout", action="store_true",
+                    help="also bench_coverage.py --heldout's maps (at 0.3 m cells)")
     ap.add_argument("--only-heldout", action="store_true", help="the held-out seeds only")
     ap.add_argument("--starts", type=int, default=4, help="--measure: passes on this many starts")
     ap.add_argument("--scales", default="", help="--measure: allowance factors, e.g. 1,0.5,inf")
@@ -241,6 +245,8 @@ def main() -> None:
     todo = [] if args.only_heldout else small_maps(args.quick)
     if args.heldout or args.only_heldout:
         todo += heldout_small()
+    if args.bench_heldout:
+        todo += [(n, _at(g), s) for n, _, g, s in heldout_maps()]
     if args.big:
         todo += [(n, g, s) for n, _, g, s in big_maps(args.big) if g.n_free > 6000 and "MovingAI" not in n]
     todo = [m for m in todo if args.only in m[0]]

@@ -264,6 +264,10 @@ def test_region_size_doubles_above_the_threshold_and_the_planner_uses_it(monkeyp
             return out
 
     monkeypatch.setattr(sweeps, "RegionTour", Recorded)
+    # the passes on one start: a region tour among the runner-ups (planner.RUNNERS) would get passes of its own
+    from biasedmin.coverage import planner as PL
+
+    monkeypatch.setattr(PL, "RUNNERS", 1)
     cfg = dict(sink_search=400, region_cells=150, region_max=10_000)
     small = bm.cover(grid, start, **cfg).metrics
     n = small["n_reachable"]
