@@ -197,21 +197,25 @@ def measure(todo: list, n_starts: int) -> None:
 
 # ------------------------------------------------------------------------------------------------ --compare
 def _plan(grid, start, runners: int):
-    """The default plan with the passes on the ``runners`` best starts (planner.RUNNERS) and its wall time."""
+    """The default plan with the passes on the ``runners`` best starts (planner.RUNNERS): its metrics, wall and CPU
+    time [s] and counted work [s] (the plans before the passes and every start's passes)."""
     keep, P.RUNNERS = P.RUNNERS, runners
     try:
-        t0 = time.perf_counter()
-        plan = bm.cover(grid, start)
-        dt = time.perf_counter() - t0
+        t0, c0 = time.perf_counter(), time.process_time()
+        planner = P.CoveragePlanner(grid)
+        plan = planner.plan(start)
+        dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     finally:
         P.RUNNERS = keep
     check(grid, start, plan.path)
-    return plan.metrics, dt
+    counted = (planner._spent + sum(w for _, w, *_ in planner._runner_work)) / 1e6
+    return plan.metrics, (dt, cpu, counted)
 
 
 def compare(todo: list) -> None:
-    print("| map | \\|R\\| | kept (RUNNERS = 1) | T / greedy | kept (default) | T / greedy | planning [s] 1 / default "
-          "| default / budget | budget [s] |\n|---|---|---|---|---|---|---|---|---|")
+    print(f"| map | \\|R\\| | kept (RUNNERS = 1) | T / greedy | kept (RUNNERS = {P.RUNNERS}) | T / greedy | "
+          "wall [s] 1 / default | CPU [s] 1 / default | counted [s] 1 / default | default's CPU / budget | budget [s] |"
+          "\n|---|---|---|---|---|---|---|---|---|---|---|")
     lower = higher = 0
     for name, grid, start in todo:
         tg = greedy_t(grid, start)
@@ -222,7 +226,8 @@ def compare(todo: list) -> None:
         n = new["n_reachable"]
         budget = 1 + n / 10_000
         print(f"| {name} | {n} | {one['planner']} | {one['time_s'] / tg:.4f} | {new['planner']} | "
-              f"{new['time_s'] / tg:.4f} | {dt1:.2f} / {dt:.2f} | {dt / budget:.2f} | {budget:.2f} |", flush=True)
+              f"{new['time_s'] / tg:.4f} | {dt1[0]:.2f} / {dt[0]:.2f} | {dt1[1]:.2f} / {dt[1]:.2f} | "
+              f"{dt1[2]:.2f} / {dt[2]:.2f} | {dt[1] / budget:.2f} | {budget:.2f} |", flush=True)
     print(f"\n{len(todo)} maps: T lower on {lower}, higher on {higher}; load average at end: {load()}")
 
 
@@ -234,6 +239,8 @@ def main() -> None:
     ap.add_argument("--bench-heldout", action="store_true",
                     help="also bench_coverage.py --heldout's maps (at 0.3 m cells)")
     ap.add_argument("--only-heldout", action="store_true", help="the held-out seeds only")
+    ap.add_argument("--runners", type=int, default=0, help="the default's starts (planner.RUNNERS; 0: as set)")
+    ap.add_argument("--share", type=float, default=0.0, help="the runner-ups' share (planner.RUNNER_SHARE; 0: as set)")
     ap.add_argument("--starts", type=int, default=4, help="--measure: passes on this many starts")
     ap.add_argument("--scales", default="", help="--measure: allowance factors, e.g. 1,0.5,inf")
     ap.add_argument("--only", default="", help="only the maps whose name contains this")
@@ -250,6 +257,8 @@ def main() -> None:
     if args.big:
         todo += [(n, g, s) for n, _, g, s in big_maps(args.big) if g.n_free > 6000 and "MovingAI" not in n]
     todo = [m for m in todo if args.only in m[0]]
+    P.RUNNERS = args.runners or P.RUNNERS
+    P.RUNNER_SHARE = args.share or P.RUNNER_SHARE
     if args.scales:
         SCALES[:] = [float(v) for v in args.scales.split(",")]
     if args.measure:

@@ -100,7 +100,7 @@ def test_kept_plan_has_the_least_time_of_its_candidates(i, monkeypatch):
     # the starts are the candidates of least T made before the passes, least T first
     before = {n: t for n, t in cands.items() if " + " not in n}
     start_t = [before[s] for s in starts]
-    assert start_t == sorted(start_t)
+    assert start_t == sorted(start_t) and start_t[-1] <= PL.RUNNER_GAP * start_t[0]
     if len(starts) == 3:  # fewer: every distinct plan made is a start
         assert all(t >= start_t[-1] - 1e-9 for n, t in before.items() if n not in starts)
     # each start's passes within its share: the first the whole allowance, each runner-up RUNNER_SHARE of it

@@ -46,10 +46,15 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
 # the 42 held-out seeds (up to 0.0031: room grid seed 12 0.8223 -> 0.8192); elsewhere the same T (the first turn
 # is the same plan whatever the cycles)
 PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
-# the passes start from the RUNNERS plans of least T before them (:meth:`CoveragePlanner._starts`): the best within
-# the passes' whole allowance, as before, each runner-up within RUNNER_SHARE of it; the least T they end at is
-# kept. Measured (benchmarks/README.md, "Session 15: runner-up tours"; T / greedy's T): ...
-RUNNERS, RUNNER_SHARE = 2, 0.5
+# the passes start from the RUNNERS plans of least T before them (:meth:`CoveragePlanner._starts`), a runner-up only
+# where its T is within RUNNER_GAP of the best's: the best within the passes' whole allowance, as before, each
+# runner-up within RUNNER_SHARE of it; the least T they end at is kept (a runner-up's only where strictly less).
+# Measured (benchmarks/README.md, "Session 15: runner-up tours"; T / greedy's T, 15 small cluttered maps): the
+# second start wins on room grid seed 0 (0.7815 -> 0.7780) and small-room seeds 63 and 64 (0.8073 -> 0.8057,
+# 0.8108 -> 0.8097), 0-0.5 % slower than the best before the passes; with its whole allowance (share 1.0) also on
+# the dense plan (0.7877 -> 0.7856), at ~12 % more planning time; a third or fourth start only on dense seed 8; the
+# small-room plan seed 0 stays at 0.8083 (its runner-ups end at 0.813-0.839)
+RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 
 
 @dataclass
@@ -292,8 +297,9 @@ class CoveragePlanner:
     def _starts(self, ws: Workspace, objective: PlanTime, cands: dict, named: dict) -> list[str]:
         """The names of the plans the passes start from: the ``RUNNERS`` distinct plans of least T before the
         passes, the candidates' and the rank searches' runner-up tours (:meth:`.rank_tour.TourSearch.runner_ups`)
-        together, least T first (revisits breaking ties, the candidates' order then); each runner-up among them
-        becomes a candidate, ``"rank tour #2"`` and so on (``named`` gets its tour)."""
+        together, least T first (revisits breaking ties, the candidates' order then), those after the first only
+        within ``RUNNER_GAP`` of its T; each runner-up tour among them becomes a candidate, ``"rank tour #2"`` and
+        so on (``named`` gets its tour)."""
         cfg = self.config
         if ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or (cfg.reorder_rounds == 0 and not cfg.shortcuts):
             return [min(cands, key=lambda n: _Key(cands[n]))]  # no passes: the plan kept
@@ -304,7 +310,9 @@ class CoveragePlanner:
             pool.append((f"{_tour_name(t)} #{i + 1}", objective.key(t.path)))
         pool.sort(key=lambda x: _Key(x[1]))  # stable: of equal keys the candidates' order
         chosen: list[tuple[str, np.ndarray | None]] = []
-        for name, _ in pool:
+        for name, key in pool:
+            if chosen and key[0] > RUNNER_GAP * pool[0][1][0]:
+                break  # too slow before the passes (the winners were within 0.5 %: README)
             t = named.get(name, extra.get(name))
             path = None if t is None else t.path
             if path is not None and any(p is not None and np.array_equal(path, p) for _, p in chosen):
@@ -359,13 +367,14 @@ class CoveragePlanner:
         name kept."""
         cfg = self.config
         self._pass_work, self._pass_allowance = [], 0.0  # (pass, counted work, kept a plan) in turn; their allowance
+        self._spent = 0.0  # the counted work [us] of the plans made before the passes
         if ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
             return (*plan, kept)
         order = [p for p in PASS_ORDER if (p == "reorder" and cfg.reorder_rounds > 0) or (p == "shortcuts" and
                                                                                         cfg.shortcuts)]
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README)
-        spent = max(inc.work, self._tour_work) + self._region_work
+        spent = self._spent = max(inc.work, self._tour_work) + self._region_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = self._pass_allowance = sum(shares.values())
         idle = 0  # passes in a row that kept nothing
