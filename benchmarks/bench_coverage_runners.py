@@ -12,6 +12,7 @@ run: T / greedy, the plan kept, planning time against the budget. Every path is 
     PYTHONPATH=src python benchmarks/bench_coverage_runners.py --heldout          # also 10 held-out seeds
     PYTHONPATH=src python benchmarks/bench_coverage_runners.py --only-heldout --bench-heldout  # bench_coverage's
     PYTHONPATH=src python benchmarks/bench_coverage_runners.py --quick --big 50000  # also the 25k-50k maps
+    PYTHONPATH=src python benchmarks/bench_coverage_runners.py --quick --repeat 4   # timings, best of 4
     PYTHONPATH=src python benchmarks/bench_coverage_runners.py --measure --quick  # the per-k table
 """
 
@@ -212,7 +213,7 @@ def _plan(grid, start, runners: int):
     return plan.metrics, (dt, cpu, counted)
 
 
-def compare(todo: list) -> None:
+def compare(todo: list, repeat: int = 1) -> None:
     print(f"| map | \\|R\\| | kept (RUNNERS = 1) | T / greedy | kept (RUNNERS = {P.RUNNERS}) | T / greedy | "
           "wall [s] 1 / default | CPU [s] 1 / default | counted [s] 1 / default | default's CPU / budget | budget [s] |"
           "\n|---|---|---|---|---|---|---|---|---|---|---|")
@@ -221,6 +222,9 @@ def compare(todo: list) -> None:
         tg = greedy_t(grid, start)
         one, dt1 = _plan(grid, start, runners=1)
         new, dt = _plan(grid, start, runners=P.RUNNERS)
+        for _ in range(repeat - 1):  # best of repeat, interleaved (the plans are deterministic: same T)
+            a, b = _plan(grid, start, runners=1)[1], _plan(grid, start, runners=P.RUNNERS)[1]
+            dt1, dt = tuple(map(min, dt1, a)), tuple(map(min, dt, b))
         lower += new["time_s"] < one["time_s"] * (1 - 1e-12)
         higher += new["time_s"] > one["time_s"] * (1 + 1e-12)
         n = new["n_reachable"]
@@ -239,6 +243,7 @@ def main() -> None:
     ap.add_argument("--bench-heldout", action="store_true",
                     help="also bench_coverage.py --heldout's maps (at 0.3 m cells)")
     ap.add_argument("--only-heldout", action="store_true", help="the held-out seeds only")
+    ap.add_argument("--repeat", type=int, default=1, help="best of this many runs each, interleaved (timings)")
     ap.add_argument("--runners", type=int, default=0, help="the default's starts (planner.RUNNERS; 0: as set)")
     ap.add_argument("--share", type=float, default=0.0, help="the runner-ups' share (planner.RUNNER_SHARE; 0: as set)")
     ap.add_argument("--starts", type=int, default=4, help="--measure: passes on this many starts")
@@ -264,7 +269,7 @@ def main() -> None:
     if args.measure:
         measure(todo, args.starts)
     else:
-        compare(todo)
+        compare(todo, args.repeat)
     print(f"load average at end: {load()}")
 
 

@@ -53,7 +53,8 @@ PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 # second start wins on room grid seed 0 (0.7815 -> 0.7780) and small-room seeds 63 and 64 (0.8073 -> 0.8057,
 # 0.8108 -> 0.8097), 0-0.5 % slower than the best before the passes; with its whole allowance (share 1.0) also on
 # the dense plan (0.7877 -> 0.7856), at ~12 % more planning time; a third or fourth start only on dense seed 8; the
-# small-room plan seed 0 stays at 0.8083 (its runner-ups end at 0.813-0.839)
+# small-room plan seed 0 stays at 0.8083 (its runner-ups end at 0.813-0.839). On 42 held-out seeds lower on 12
+# (mean -0.0034), higher on none. The small maps only (see _starts)
 RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 
 
@@ -278,9 +279,9 @@ class CoveragePlanner:
             tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
         elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
             turn = sweeps.transit_turns(cfg, self.grid.resolution)
-            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None, runners=RUNNERS)
+            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None)
             tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
-            self._skipped, self._runner_tours = search.skipped, search.runner_ups()
+            self._skipped = search.skipped
         named = {}  # the tours among the candidates, by name
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour.path)
@@ -299,10 +300,14 @@ class CoveragePlanner:
         passes, the candidates' and the rank searches' runner-up tours (:meth:`.rank_tour.TourSearch.runner_ups`)
         together, least T first (revisits breaking ties, the candidates' order then), those after the first only
         within ``RUNNER_GAP`` of its T; each runner-up tour among them becomes a candidate, ``"rank tour #2"`` and
-        so on (``named`` gets its tour)."""
+        so on (``named`` gets its tour). The small maps only (the dense rank tours'): elsewhere the best alone."""
         cfg = self.config
-        if ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or (cfg.reorder_rounds == 0 and not cfg.shortcuts):
-            return [min(cands, key=lambda n: _Key(cands[n]))]  # no passes: the plan kept
+        # one start where no pass runs, and on the big maps (beyond the dense rank tours' sink_search // 2 cells):
+        # their passes' allowance is half the budget left, not the floors, and a second start gained nothing there
+        # (25k / 50k offices, 32k furnished plan, 24k hall) at up to 1.2 s more counted work
+        if (ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or (cfg.reorder_rounds == 0 and not cfg.shortcuts)
+                or 2 * ws.n_reach > cfg.sink_search):
+            return [min(cands, key=lambda n: _Key(cands[n]))]
         pool = list(cands.items())
         extra = {}
         for i, t in enumerate(self._runner_tours):  # the first is the tour kept, where the search kept one
