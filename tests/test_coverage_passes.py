@@ -43,6 +43,13 @@ def _check_plan(grid, start, plan):
     assert (seen == (lab == lab[start])).all(), "coverage incomplete"
 
 
+def _start_of(name):
+    """The plan the passes started from: ``name`` without its passes' suffixes."""
+    while name.endswith((" + reorder", " + shortcuts")):
+        name = name.rsplit(" + ", 1)[0]
+    return name
+
+
 def _plan(grid, start, runners, monkeypatch, **kw):
     monkeypatch.setattr(PL, "RUNNERS", runners)
     planner = PL.CoveragePlanner(grid, bm.coverage.CoverageConfig(**kw) if kw else None)
@@ -95,10 +102,10 @@ def test_kept_plan_has_the_least_time_of_its_candidates(i, monkeypatch):
     assert m["time_s"] == pytest.approx(bm.coverage_metrics(grid, plan.path)["time_s"], rel=1e-12)
     # the plan the passes started from is a candidate, and so is every start's
     starts = [s for s, *_ in planner._runner_work]
-    assert m["planner"].split(" + ")[0] in starts and set(starts) <= set(cands)
+    assert _start_of(m["planner"]) in starts and set(starts) <= set(cands)
     assert 1 <= len(starts) <= 3 and len(set(starts)) == len(starts)
     # the starts are the candidates of least T made before the passes, least T first
-    before = {n: t for n, t in cands.items() if " + " not in n}
+    before = {n: t for n, t in cands.items() if _start_of(n) == n}
     start_t = [before[s] for s in starts]
     assert start_t == sorted(start_t) and start_t[-1] <= PL.RUNNER_GAP * start_t[0]
     if len(starts) == 3:  # fewer: every distinct plan made is a start
@@ -125,10 +132,10 @@ def test_one_start_is_the_passes_on_the_best_start(i, monkeypatch):
     assert one_p._runner_work[0] == (name0, work0, allow0, t0)
     assert one.metrics["time_s"] == pytest.approx(t0, rel=1e-12)
     # the candidates of the one-start run are those of the other that do not come from a runner-up's passes
-    same = {n: t for n, t in more.metrics["candidates"].items() if n.split(" + ")[0] not in
+    same = {n: t for n, t in more.metrics["candidates"].items() if _start_of(n) not in
             [s for s, *_ in more_p._runner_work[1:]]}
     assert same == one.metrics["candidates"]
-    if more.metrics["planner"].split(" + ")[0] == name0:
+    if _start_of(more.metrics["planner"]) == name0:
         assert more.path == one.path
     else:  # a runner-up won: strictly faster
         assert more.metrics["time_s"] < one.metrics["time_s"]
@@ -143,10 +150,10 @@ def test_a_runner_up_wins_somewhere(monkeypatch):
     _, one = _plan(grid, start, 1, monkeypatch)
     _, two = _plan(grid, start, 2, monkeypatch)
     _check_plan(grid, start, two)
-    base = two.metrics["planner"].split(" + ")[0]
+    base = _start_of(two.metrics["planner"])
     assert base.startswith("rank tour #"), two.metrics["planner"]
     assert two.metrics["time_s"] < one.metrics["time_s"]
-    assert two.metrics["candidates"][base] > two.metrics["candidates"][one.metrics["planner"].split(" + ")[0]]
+    assert two.metrics["candidates"][base] > two.metrics["candidates"][_start_of(one.metrics["planner"])]
     monkeypatch.setattr(PL, "RUNNERS", 2)
     glob = bm.cover(grid, start, field="global")
     assert glob.metrics["planner"] == two.metrics["planner"] and glob.path == two.path

@@ -82,7 +82,8 @@ class CoveragePlan:
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
-        a runner-up rank tour, ``"rank tour #2"`` and so on, where the passes started from it (see ``RUNNERS``);
+        a runner-up rank tour, ``"rank tour #2"``, ``"rank tour #2 + incremental"`` and so on, where the passes
+        started from it (see ``RUNNERS``);
         any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
         and plus ``" + shortcuts"`` where redundant stretches were dropped, see ``CoverageConfig.shortcuts``) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
@@ -311,8 +312,9 @@ class CoveragePlanner:
         pool = list(cands.items())
         extra = {}
         for i, t in enumerate(self._runner_tours):  # the first is the tour kept, where the search kept one
-            extra[f"{_tour_name(t)} #{i + 1}"] = t
-            pool.append((f"{_tour_name(t)} #{i + 1}", objective.key(t.path)))
+            name = _tour_name(t).replace("rank tour", f"rank tour #{i + 1}", 1)  # "rank tour #2 + incremental"
+            extra[name] = t
+            pool.append((name, objective.key(t.path)))
         pool.sort(key=lambda x: _Key(x[1]))  # stable: of equal keys the candidates' order
         chosen: list[tuple[str, np.ndarray | None]] = []
         for name, key in pool:
