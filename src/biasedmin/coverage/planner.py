@@ -53,8 +53,9 @@ PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 # second start wins on room grid seed 0 (0.7815 -> 0.7780) and small-room seeds 63 and 64 (0.8073 -> 0.8057,
 # 0.8108 -> 0.8097), 0-0.5 % slower than the best before the passes; with its whole allowance (share 1.0) also on
 # the dense plan (0.7877 -> 0.7856), at ~12 % more planning time; a third or fourth start only on dense seed 8; the
-# small-room plan seed 0 stays at 0.8083 (its runner-ups end at 0.813-0.839). On 42 held-out seeds lower on 12
-# (mean -0.0034), higher on none. The small maps only (see _starts)
+# small-room plan seed 0 stays at 0.8083 (its runner-ups end at 0.813-0.839). Of 57 small maps (the quick ones,
+# bench_coverage's 42 held-out, 10 new seeds) T is lower on 13 (mean -0.0034, room grid seed 9 0.7467 -> 0.7358),
+# higher on none; RUNNER_SHARE 0.34: lower on 11 (mean -0.0029). The small maps only (see _starts)
 RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 
 
