@@ -293,6 +293,8 @@ class CoveragePlanner:
             cands["region tour"] = objective.key(region.path)
             named["region tour"] = region
         starts = self._starts(ws, objective, cands, named)
+        if cfg.reorder_rounds == 0 and not cfg.shortcuts:  # no pass: a runner-up cannot end lower (a candidate still)
+            starts = starts[:1]
         plans = [(name, *self._start_plan(ws, inc, name, named.get(name), paper, made, start)) for name in starts]
         path_f, targets_f, covered, kept, tour = self._passes(ws, inc, objective, cands, plans)
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
@@ -303,12 +305,10 @@ class CoveragePlanner:
         together, least T first (revisits breaking ties, the candidates' order then), those after the first only
         within ``RUNNER_GAP`` of its T; each runner-up tour among them becomes a candidate, ``"rank tour #2"`` and
         so on (``named`` gets its tour). The small maps only (the dense rank tours'): elsewhere the best alone."""
-        cfg = self.config
-        # one start where no pass runs, and on the big maps (beyond the dense rank tours' sink_search // 2 cells):
-        # their passes' allowance is half the budget left, not the floors, and a second start gained nothing there
-        # (25k / 50k offices, 32k furnished plan, 24k hall) at up to 1.2 s more counted work
-        if (ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or (cfg.reorder_rounds == 0 and not cfg.shortcuts)
-                or 2 * ws.n_reach > cfg.sink_search):
+        # one start where the passes never run, and on the big maps (beyond the dense rank tours' sink_search // 2
+        # cells): their passes' allowance is half the budget left, not the floors, and a second start gained nothing
+        # there (25k / 50k offices, 32k furnished plan, 24k hall) at up to 1.2 s more counted work
+        if ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or 2 * ws.n_reach > self.config.sink_search:
             return [min(cands, key=lambda n: _Key(cands[n]))]
         pool = list(cands.items())
         extra = {}
