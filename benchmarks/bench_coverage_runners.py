@@ -97,9 +97,9 @@ class _Capture:
                 cap.got.setdefault("paper", p)
             return p
 
-        def passes(planner, ws, inc, objective, cands, kept, plan):
-            cap.got.update(planner=planner, ws=ws, inc=inc, objective=objective, cands=dict(cands), kept=kept)
-            return cap._orig[1](planner, ws, inc, objective, cands, kept, plan)
+        def passes(planner, ws, inc, objective, cands, plans):
+            cap.got.update(planner=planner, ws=ws, inc=inc, objective=objective, cands=dict(cands))
+            return cap._orig[1](planner, ws, inc, objective, cands, plans)
 
         P.TourSearch, P.CoveragePlanner._passes, P.CoveragePlanner._region_tour = search, passes, region
         P.CoveragePlanner._paper = paper
@@ -129,7 +129,7 @@ def starts(got: dict) -> list:
     if s is not None:
         tours = s.runner_ups()
         for i, t in enumerate(tours):
-            name = P._tour_name(t) + ("" if i == 0 else f" #{i + 1}")
+            name = P._tour_name(t).replace("rank tour", f"rank tour #{i + 1}", 1) if i else P._tour_name(t)
             out.append((name, obj.key(t.path), (t.path, t.targets, _plan_of(ws, t.path)[2])))
     if got.get("region") is not None:
         r = got["region"]
@@ -152,7 +152,7 @@ def run_passes(got: dict, name: str, plan: tuple, scale: float) -> tuple[float, 
                                                               for p, a in orig(n, spent, passes).items()}
     try:
         cands = {name: obj.key(plan[0])}
-        path, _, _, kept = P.CoveragePlanner._passes(planner, ws, inc, obj, cands, name, plan)
+        path, _, _, kept = P.CoveragePlanner._passes_from(planner, ws, inc, obj, cands, name, plan)
     finally:
         P.passes_allowance = orig
     work = sum(w for _, w, _ in planner._pass_work)
@@ -242,6 +242,7 @@ def main() -> None:
     ap.add_argument("--heldout", action="store_true", help="also 10 held-out small cluttered seeds")
     ap.add_argument("--bench-heldout", action="store_true",
                     help="also bench_coverage.py --heldout's maps (at 0.3 m cells)")
+    ap.add_argument("--other-quick", action="store_true", help="the open maps and corridor trees of the quick set")
     ap.add_argument("--only-heldout", action="store_true", help="the held-out seeds only")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many runs each, interleaved (timings)")
     ap.add_argument("--runners", type=int, default=0, help="the default's starts (planner.RUNNERS; 0: as set)")
@@ -255,6 +256,8 @@ def main() -> None:
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
     bm.cover(bm.datasets.room_grid(2, 2, room=4, seed=0), (1, 1))
     todo = [] if args.only_heldout else small_maps(args.quick)
+    if args.other_quick:  # the rest of bench_coverage's quick maps: open plans, corridor trees
+        todo = [(n, g, s) for n, k, g, s, _ in maps(True) if k == "open" or "corridor" in n]
     if args.heldout or args.only_heldout:
         todo += heldout_small()
     if args.bench_heldout:
