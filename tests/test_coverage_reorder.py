@@ -327,3 +327,128 @@ def test_passes_in_turn_gain_on_a_furnished_plan(monkeypatch):
     assert m["time_s"] == pytest.approx(min(m["candidates"].values()), rel=1e-12)
     cols = grid.shape[1]
     _check_walk(grid, start, default.path_array[:, 0] * cols + default.path_array[:, 1])
+
+
+def _office():
+    """A small office of many rooms (the benchmark's offices, smaller) and its paper plan's pieces."""
+    g = bm.datasets.floor_plan(36, 50, seed=3, min_room=5, door=1)
+    grid = bm.GridMap(g.free, connectivity=4, resolution=0.3)
+    start = _first_free(grid)
+    reach = _flood(grid.free, start)
+    return grid, start, reach, _paper_path(grid, start)
+
+
+@pytest.mark.parametrize("split", [False, True])
+def test_a_window_matrix_is_the_whole_maps_dense_matrix_on_its_joins(split):
+    # with a sub-map holding the whole map, a window's exact matrix is the whole map's dense matrix restricted to
+    # its pieces, its start row the row of the piece before it, its forced-last piece the column of the piece
+    # after it (the whole map's matrix is checked against scipy's Dijkstra above)
+    from biasedmin.coverage.reorder import _FAR
+
+    grid, start, reach, path = _office()
+    po = PieceOrder(reach, path, TURN, split=split)
+    full, _ = po.matrix(0)
+    P = po.n_pieces - 1
+    big = max(grid.shape)
+    for lo, hi in ((1, 7), (4, 13), (P - 5, P + 1)):
+        C, n = po.window_matrix(lo, hi, K=0, margin=big)
+        W = hi - lo
+        assert n == reach.sum()
+        ix = np.arange(2 * (lo - 1), 2 * (hi - 1))
+        inner = C[: 2 * W, : 2 * W]
+        assert np.array_equal(inner, full[np.ix_(ix, ix)])
+        srow = full[2 * (lo - 2)] if lo > 1 else full[-1]  # the piece before, forward (piece 0: the start row)
+        if lo > 1 or po.ptr[1] == 1:
+            assert np.array_equal(C[-1, : 2 * W], srow[ix])
+        else:  # from the start piece's last state, as walked: scipy's Dijkstra on the state graph
+            c1, c0 = po.cells[po.ptr[1] - 2: po.ptr[1]]
+            h = {-grid.shape[1]: 0, 1: 1, grid.shape[1]: 2, -1: 3}[int(c0 - c1)]
+            ref = dijkstra(_state_matrix(reach, TURN), directed=True, indices=4 * int(c0) + h)
+            assert np.array_equal(C[-1, : 2 * W], ref[po.ends()[0][ix]])
+        if hi <= P:
+            assert np.array_equal(C[: 2 * W, 2 * W], full[ix, 2 * (hi - 1)])  # into the piece after
+            assert (C[2 * W, : 2 * W] >= _FAR).all() and (C[:, 2 * W + 1] >= _FAR).all()
+        else:
+            assert C.shape == (2 * W + 1, 2 * W)
+        # the local searches' matrix: the same nearest join from every piece end, a join and its reversal alike
+        CK, _ = po.window_matrix(lo, hi, K=6, margin=big)
+        assert np.array_equal(CK[:, : 2 * W].min(axis=1)[: 2 * W], inner.min(axis=1))
+        o = np.arange(2 * W) ^ 1
+        assert np.array_equal(CK[: 2 * W, : 2 * W], CK[: 2 * W, : 2 * W][o][:, o].T)
+
+
+def test_a_window_reorder_is_priced_as_on_the_whole_map():
+    # a window re-ordered on its own exact matrix (its sub-map: the path's box, widened by WINDOW_MARGIN, holds the
+    # shortest transits on this map): spliced into the order, its joins cost on the whole map's dense matrix what
+    # they saved on the window's, and no order of a window of 4 (brute force on the whole map) is cheaper
+    import itertools
+
+    import biasedmin.coverage.reorder as RO
+
+    grid, start, reach, path = _office()
+    po = PieceOrder(reach, path, TURN)
+    full, _ = po.matrix(0)
+    P = po.n_pieces - 1
+
+    def cost_on_full(tour, ori, lo, hi):  # from the piece before the window into the piece after it
+        nodes = [2 * (lo - 2) if lo > 1 else full.shape[0] - 1]
+        nodes += [2 * (t - 1) + o for t, o in zip(tour, ori, strict=True)]
+        c = sum(int(full[a, b]) for a, b in zip(nodes[:-1], nodes[1:], strict=True))
+        return c + (int(full[nodes[-1], 2 * (hi - 1)]) if hi <= P else 0)
+
+    gains = 0
+    for lo, hi in ((1, 11), (11, 15), (P - 9, P + 1)):
+        own = cost_on_full(np.arange(lo, hi), np.zeros(hi - lo, np.int64), lo, hi)
+        tour, ori, gain = po.window_order(lo, hi, 10 * (hi - lo), seed=1, K=0)
+        assert sorted(tour.tolist()) == list(range(lo, hi))
+        assert cost_on_full(tour, ori, lo, hi) == own - gain
+        gains += gain
+        if hi - lo == 4:
+            best = min(cost_on_full(np.array(p), np.array(o), lo, hi) for p in itertools.permutations(range(lo, hi))
+                       for o in itertools.product((0, 1), repeat=4))
+            assert own - gain >= best
+        assert RO._FAR > 4 * own
+    assert gains > 0
+
+
+def test_windowed_rounds_walk_complete_legal_never_slower_and_within_the_allowance(monkeypatch):
+    import biasedmin.coverage.reorder as RO
+
+    monkeypatch.setattr(RO, "WINDOW_PIECES", 10)
+    kept = 0
+    for grid, start, reach, path in [_office()] + [(g, _first_free(g), _flood(g.free, _first_free(g)),
+                                                    _paper_path(g, _first_free(g))) for g in _maps()[1:]]:
+        obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
+        key = obj.key(path)
+        # the windows alone, from the paper's plan
+        info = RO.ReorderInfo(before=key[0], after=key[0])
+        state = [path, key, None, 0]
+        RO._window_rounds(state, reach, TURN, obj, 6, float("inf"), 0, None, info)
+        _check_walk(grid, start, state[0])
+        assert not PlanTime.less(key, state[1]) and state[1] == obj.key(state[0])
+        kept += info.windows
+        assert info.windows == info.rounds <= state[3] <= 6
+        # after the local rounds, with a share of the allowance
+        monkeypatch.setattr(RO, "WINDOW_SHARE", 0.5)
+        po = PieceOrder(reach, path, TURN)
+        allow = 6 * po.work(K_VIEWS[0], 0)
+        out, info = reorder_pieces(reach, path, TURN, obj, allowance=allow)
+        _check_walk(grid, start, out)
+        assert info.work <= allow and not PlanTime.less(key, obj.key(out))
+        monkeypatch.setattr(RO, "WINDOW_SHARE", 0.0)
+    assert kept >= 1
+
+
+def test_the_dense_rounds_never_open_windows(monkeypatch):
+    # maps up to DENSE_MAX keep today's rounds: the planner passes dense=True there, and no window is ordered
+    import biasedmin.coverage.reorder as RO
+
+    def no(*a, **k):
+        raise AssertionError("a window on the dense path")
+
+    monkeypatch.setattr(RO, "_window_rounds", no)
+    grid, start, reach, path = _office()
+    obj = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
+    out, _ = reorder_pieces(reach, path, TURN, obj, dense=True)
+    _check_walk(grid, start, out)
+    assert bm.cover(grid, start).metrics["n_reachable"] <= RO.DENSE_MAX

@@ -82,6 +82,30 @@ DENSE_MAX, DENSE_ROUNDS = 15_000, 3
 # the budget: the rank tours count work up to the whole budget on the small cluttered maps, where their counted
 # work is about 1.5-2x the clock
 US_ROUND_CELL, US_WALK_CELL, US_ORDER_PIECE = 0.3, 1.5, 13.0
+# windowed dense rounds (session 15; maps above DENSE_MAX, after the local rounds, :func:`_window_rounds`): the
+# current order cut into windows of WINDOW_PIECES consecutive pieces, each re-ordered by the rank tours' iterated
+# local search with WINDOW_KICKS double-bridge kicks per piece on its own matrix over a sub-map (the path's bounding
+# box from the piece before the window to the piece after it, widened by WINDOW_MARGIN cells), both ends fixed: the
+# last state of the piece before is the start row, the piece after is a one-cell piece that the least order has
+# last (_FAR). The matrix: each piece end's WINDOW_K nearest piece starts in the sub-map, exact, the rest the dear
+# estimate (K = 0: one field per oriented piece, exact everywhere: 4-5x the work, the same walks on the 50k
+# office). A round orders the windows of the most transit moves per unit of work first, WINDOW_COVER of the
+# round's work (on the 50k / 101k offices 30 % of the work held 54-71 % of the gain), then walks the spliced order
+# once; the windows start half a window later every other pair of rounds and the pieces are split at their U-turns
+# every other round. The windows take what the local rounds leave of the allowance, and the local rounds may take
+# (1 - WINDOW_SHARE) of it. Measured (first reorder pass, T / greedy's T, 25k / 50k / 101k / 203k offices; today
+# 0.7967 / 0.8119 / 0.8040 / 0.8087): WINDOW_SHARE 0 0.7958 / 0.8119 / 0.8040 / 0.8085 (never higher on 8 maps
+# above DENSE_MAX), 0.2 0.7962 / 0.8108 / 0.8044 / 0.8088, 0.3 0.7973 / 0.8103 / 0.8050 / 0.8098; at twice the
+# allowance the local rounds alone 0.8102 / 0.8015 (50k, 101k; 101k with 40 rounds), with windows at 0.3 0.8077 /
+# 0.8000. See benchmarks/README.md "Session 15: windowed dense rounds"
+WINDOW_PIECES, WINDOW_MARGIN, WINDOW_K, WINDOW_KICKS = 60, 2, 32, 5
+WINDOW_SHARE, WINDOW_COVER = 0.0, 0.3
+# the fixed end's price: out of the forced-last piece forward and into it reversed (so a join and its reversal
+# still cost the same, as the local search assumes); more than any order of a window costs without it
+_FAR = 1 << 52
+# counted work [us] of a window's matrix per successor listed and reachable cell of its sub-map (process time on
+# the 50k office at load 1.9: 0.045)
+US_WINDOW_CELL_K = 0.06
 US_MATRIX_CELL_K = {False: 0.11, True: 0.14}  # pieces as cut, split at their U-turns
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
@@ -138,6 +162,32 @@ def _heads(cs: np.ndarray, cols: int, h_in: int) -> tuple[np.ndarray, np.ndarray
     return lv, ar
 
 
+def _near_dense(sub: np.ndarray, cols: int, en: np.ndarray, ex: np.ndarray, s: np.ndarray, start: int,
+                turn: tuple[int, int], K: int) -> np.ndarray:
+    """The window's matrix as :meth:`PieceOrder.window_matrix` makes it, from the local searches
+    (:func:`._tour_kernels._near_entries`: each piece end's ``K`` nearest piece starts, exact) instead of one
+    field per piece: a join no search lists costs the dear estimate (``ESTIMATES[0]``), the join and its
+    reversal the least of the two (a transit reversed is a transit). ``s``: the start state (none: ``start``,
+    any heading), searched from as the exit of one more piece, dropped after."""
+    k = en.size
+    if s.size:
+        en, ex = np.concatenate([en, s ^ 2, s ^ 2]), np.concatenate([ex, s, s])
+    succ, scost, rad = RT._near_entries(sub, cols, en, ex, start, turn, K)
+    succ, scost, rad = succ[: k + 1], scost[: k + 1], np.minimum(rad[: k + 1], RT.INF // 64)
+    r1, c1 = np.divmod(np.concatenate([ex[:k] // 4, s // 4 if s.size else [start]]), cols)
+    r2, c2 = np.divmod(en[:k] // 4, cols)
+    man = np.abs(r1[:, None] - r2[None, :]) + np.abs(c1[:, None] - c2[None, :])
+    mul, add = ESTIMATES[0]
+    C = (np.maximum(rad[:, None], man) * mul) // 4 + add * turn[0]
+    ok = (succ >= 0) & (succ < k)
+    C[np.nonzero(ok)[0], succ[ok]] = scost[ok]
+    o = np.arange(k) ^ 1
+    C[:k] = np.minimum(C[:k], C[:k][o][:, o].T)  # a -> b and rev(b) -> rev(a)
+    for r in range(k // 2):
+        C[2 * r: 2 * r + 2, 2 * r: 2 * r + 2] = RT.INF
+    return C.astype(np.int64)
+
+
 class PieceOrder:
     """The pieces of a coverage path and their re-ordering (see the module's docstring).
 
@@ -164,10 +214,12 @@ class PieceOrder:
         pos = np.unique(p, return_index=True)
         at = np.searchsorted(pos[0], self.cells[first])
         i0 = pos[1][at]
+        self._first = pos  # each cell's first place on the path (the windows' sub-maps)
         self.h_in = _dirs(np.where(i0 > 0, p[i0] - p[np.maximum(i0 - 1, 0)], 1), cols)
         self.split = bool(split)
         if split:
             self._split_u_turns()
+        self._ends: tuple[np.ndarray, np.ndarray] | None = None  # :meth:`ends`, for the windows
 
     def _split_u_turns(self) -> None:
         """Each piece cut after the middle move of every U-turn inside it (a move between two opposite ones, as
@@ -277,6 +329,123 @@ class PieceOrder:
         last = getattr(self, "_matrix", None)
         return last is not None and (last[0] == K or 0 < K < last[0])
 
+    def windows(self, W: int, offset: int = 0) -> list[tuple[int, int]]:
+        """The windows of a round: runs ``(lo, hi)`` of the pieces ``lo..hi-1`` (ids from 1, in path order) of
+        ``W`` pieces, the first one ``offset`` pieces long (none where ``offset`` is 0), the last what is left."""
+        P = self.n_pieces
+        cuts = [1, *range(1 + offset % W if offset % W else 1 + W, P, W), P]
+        return [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+
+    def ranked_windows(self, W: int, offset: int, kicks: int) -> list[tuple[int, int, float]]:
+        """The windows of a round (:meth:`windows`, three pieces or more) with their counted work
+        (:meth:`window_work`, ``kicks`` per piece), the most promising first: by the path's positions in them that
+        enter no new cell (their transits' moves) per unit of work."""
+        out = []
+        for lo, hi in self.windows(W, offset):
+            if hi - lo < 3:
+                continue
+            a, b = self._span(lo, hi)
+            w = self.window_work(lo, hi, kicks * (hi - lo))
+            out.append((-(b - a - int(self.ptr[hi] - self.ptr[lo])) / w, lo, hi, w))
+        return [(lo, hi, w) for _, lo, hi, w in sorted(out)]
+
+    def _span(self, lo: int, hi: int) -> tuple[int, int]:
+        """The places on the path of the last cell of the piece before window ``(lo, hi)`` and of the first cell
+        of the piece after it (the path's end where none follows)."""
+        cells, idx = self._first
+        a = int(idx[np.searchsorted(cells, self.cells[self.ptr[lo] - 1])])
+        if hi >= self.n_pieces:
+            return a, self.path.size - 1
+        return a, int(idx[np.searchsorted(cells, self.cells[self.ptr[hi]])])
+
+    def _box(self, lo: int, hi: int, margin: int) -> tuple[slice, slice]:
+        """The sub-map of window ``(lo, hi)``: the bounding box, widened by ``margin`` cells, of the path from
+        the last cell of the piece before the window to the first cell of the piece after it (so the path's own
+        transits lie inside and every join of the window's own order has a finite cost there)."""
+        a, b = self._span(lo, hi)
+        r, c = np.divmod(self.path[a: b + 1], self.cols)
+        rows = self.reach2.shape[0]
+        return (slice(max(int(r.min()) - margin, 0), min(int(r.max()) + margin + 1, rows)),
+                slice(max(int(c.min()) - margin, 0), min(int(c.max()) + margin + 1, self.cols)))
+
+    def window_matrix(self, lo: int, hi: int, K: int | None = None, margin: int = WINDOW_MARGIN
+                      ) -> tuple[np.ndarray, int]:
+        """The cost matrix of window ``(lo, hi)`` on its sub-map (:meth:`_box`), as :meth:`matrix` ``(0)`` gives
+        it for the whole map (``K = 0``: one field per oriented piece; else each piece end's ``K`` nearest piece
+        starts exact, the other joins estimated: :func:`_near_dense`; default ``WINDOW_K``). Rows and columns:
+        the oriented pieces ``2 i + o`` (piece ``lo + i``); then, where a piece follows the window, that piece's
+        first state as a one-cell piece whose joins out of it forward and into it reversed cost ``_FAR`` more (so
+        the least order has it last, forward); the last row is the start: the last state of the piece before the
+        window (piece 0 of one cell: its cell, any heading). Returns the matrix and the number of reachable cells
+        of the sub-map."""
+        rs, cs = self._box(lo, hi, margin)
+        sub = np.ascontiguousarray(self.reach2[rs, cs]).reshape(-1)
+        sc = cs.stop - cs.start
+
+        def local(st: np.ndarray) -> np.ndarray:  # a state of the map -> the same state of the sub-map
+            r, c = np.divmod(st // 4, self.cols)
+            return 4 * ((r - rs.start) * sc + (c - cs.start)) + st % 4
+
+        if self._ends is None:
+            self._ends = self.ends()
+        entries, exits = self._ends
+        ix = np.arange(2 * (lo - 1), 2 * (hi - 1))
+        en, ex = local(entries[ix]), local(exits[ix])
+        end = hi < self.n_pieces
+        if end:  # the piece after the window: its first state and that state turned round
+            t = local(entries[2 * (hi - 1): 2 * hi - 1])
+            en = np.concatenate([en, t, t ^ 2])
+            ex = np.concatenate([ex, t, t ^ 2])
+        k = en.size
+        c0 = self.cells[self.ptr[lo] - 1]  # the last cell of the piece before the window
+        if lo > 1:
+            s = exits[2 * (lo - 2): 2 * lo - 3]
+        elif self.ptr[1] > 1:
+            s = 4 * c0 + _dirs(c0 - self.cells[self.ptr[1] - 2: self.ptr[1] - 1], self.cols)
+        else:
+            s = np.zeros(0, dtype=np.int64)  # a one-cell start: any heading (the matrix's own start row)
+        start = int(local(np.array([4 * c0]))[0] // 4)
+        K = WINDOW_K if K is None else K
+        if K > 0:
+            C = _near_dense(sub, sc, en, ex, local(s), start, self.turn, K)
+        else:
+            C = RT._cost_matrix(sub, sc, en, np.concatenate([ex, local(s)]), start, self.turn)
+            C = C[: k + 1]  # row k: the last state of the piece before (or the any-heading start row)
+        if end:
+            C[k - 2, :] += _FAR
+            C[:, k - 1] += _FAR
+        return np.ascontiguousarray(C), int(sub.sum())
+
+    def window_order(self, lo: int, hi: int, kicks: int, seed: int = 0, K: int | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, int]:
+        """Window ``(lo, hi)`` re-ordered on :meth:`window_matrix` ``(K)`` by iterated local search with ``kicks``
+        kicks from its own order: the pieces' ids and orientations, and the cost the matrix saved (0: the
+        window's own order, kept)."""
+        W = hi - lo
+        C, _ = self.window_matrix(lo, hi, K)
+        R = C.shape[1] // 2
+        t0, o0 = np.arange(R, dtype=np.int64), np.zeros(R, dtype=np.int64)
+        own = RT.tour_cost(C, t0, o0)
+        kk = RT._kicks(R, kicks if R >= 8 else 0, seed, 0)
+        tour, ori, _, _ = RT.order_ranks(C, RT.no_local(), 10, kk, 1, t0, o0)
+        new = RT.tour_cost(C, tour, ori)
+        if R > W and (tour[-1] != W or ori[-1] != 0):  # not the least order: the forced-last piece elsewhere
+            new = own
+        if new >= own:
+            return np.arange(lo, hi, dtype=np.int64), np.zeros(W, dtype=np.int64), 0
+        return tour[:W] + lo, ori[:W], int(own - new)
+
+    def window_work(self, lo: int, hi: int, kicks: int, K: int | None = None, margin: int = WINDOW_MARGIN) -> float:
+        """The counted work [us] of :meth:`window_order`: its matrix (the local searches, ``US_WINDOW_CELL_K`` per
+        successor and reachable cell of the sub-map; ``K = 0``: one field per oriented piece over them), the kicks
+        and the local search as the dense rounds count theirs."""
+        K = WINDOW_K if K is None else K
+        rs, cs = self._box(lo, hi, margin)
+        P = hi - lo + 1
+        n = int(self.reach2[rs, cs].sum())
+        w = US_WINDOW_CELL_K * K * n if K > 0 else (2 * P + 1) * n * _US_FIELD_CELL
+        return w + kicks * (_US_KICK + _US_KICK_PIECE * P) + US_ORDER_PIECE * P
+
     def walk(self, tour: np.ndarray, ori: np.ndarray, field_to: Callable[[int], np.ndarray] | None = None
              ) -> np.ndarray:
         """The path of an order: the first piece, then each piece's uncovered span (skipped when none is left)
@@ -332,6 +501,8 @@ class ReorderInfo(PassInfo):
         Rounds kept (each cut T) and rounds made.
     dense : bool
         The dense rounds alone, or a dense round kept after the local ones.
+    windows : int
+        Windowed dense rounds kept (maps above ``DENSE_MAX``; counted in ``rounds`` too).
 
     Examples
     --------
@@ -344,6 +515,7 @@ class ReorderInfo(PassInfo):
     rounds: int = 0
     tried: int = 0
     dense: bool = False
+    windows: int = 0
 
 
 def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int], objective: PlanTime,
@@ -402,8 +574,12 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
     info.dense = bool(whole)
     phases = [True] if whole else [False, True] if dense else [False]
     state = [best, key, po, 0]  # path, key, its pieces (None: cut them again), rounds made
+    # above DENSE_MAX: the local rounds within their share, then the windows with the rest
+    local = allowance if dense else (1.0 - WINDOW_SHARE) * allowance
     for on_dense in phases:
-        _rounds(state, reach2, turn, objective, on_dense, rounds, allowance, seed, field_to, info)
+        _rounds(state, reach2, turn, objective, on_dense, rounds, local, seed, field_to, info)
+    if not dense:
+        _window_rounds(state, reach2, turn, objective, rounds, allowance, seed, field_to, info)
     best, key, info.tried = state[0], state[1], state[3]
     info.after = key[0]
     return best, info
@@ -459,3 +635,51 @@ def _rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: P
         if dense:
             info.dense = True
     state[:3] = best, key, po
+
+
+def _window_rounds(state: list, reach2: np.ndarray, turn: tuple[int, int], objective: PlanTime, rounds: int,
+                   allowance: float, seed: int, field_to: Callable[[int], np.ndarray] | None,
+                   info: ReorderInfo) -> None:
+    """Windowed dense rounds (see ``WINDOW_PIECES``) from ``state`` = [path, key, pieces or None, rounds made],
+    updated in place with ``info``'s counts: each round re-cuts the path (split at its U-turns every other
+    round), re-orders its windows the most promising first (:meth:`PieceOrder.ranked_windows`,
+    :meth:`PieceOrder.window_order`) up to ``WINDOW_COVER`` of their work and while the allowance holds one more,
+    walks the spliced order once and keeps it where T falls; two rounds in a row that do not end them."""
+    best, key = state[0], state[1]
+    fails = 0
+    W = WINDOW_PIECES
+    for r in range(rounds):
+        po = PieceOrder(reach2, best, turn, split=r % 2 == 1)
+        P = po.n_pieces - 1
+        spent = (US_ROUND_CELL + US_WALK_CELL) * float(po.flat.sum())
+        wins = po.ranked_windows(W, (r // 2) % 2 * (W // 2), WINDOW_KICKS) if P >= 3 else []
+        if not wins or info.work + spent + wins[0][2] > allowance:  # not even one window: no round
+            break
+        tour, ori = np.arange(1, P + 1, dtype=np.int64), np.zeros(P, dtype=np.int64)
+        moved = False
+        total = sum(w for _, _, w in wins)
+        done = 0.0
+        for lo, hi, w in wins:
+            if done >= WINDOW_COVER * total or info.work + spent + w > allowance:
+                break
+            spent += w
+            done += w
+            t, o, gain = po.window_order(lo, hi, WINDOW_KICKS * (hi - lo), seed + r * P + lo)
+            if gain > 0:
+                tour[lo - 1: hi - 1], ori[lo - 1: hi - 1] = t, o
+                moved = True
+        info.work += spent
+        state[3] += 1
+        ck = key
+        if moved:
+            cand = po.walk(tour, ori, field_to)
+            ck = objective.key(cand)
+        if not objective.less(ck, key):
+            fails += 1
+            if fails == 2:
+                break
+            continue
+        best, key, fails = cand, ck, 0
+        info.rounds += 1
+        info.windows += 1
+    state[:3] = best, key, None
