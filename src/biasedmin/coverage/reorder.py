@@ -10,7 +10,9 @@ rank tours' matrices: on small maps the dense one (:func:`._tour_kernels._cost_m
 piece), else the local one (:func:`._tour_kernels._near_entries`: each piece end's 16 or 32 nearest piece starts by
 one bounded search, the joins it misses estimated cheap or dear: ``K_VIEWS``, ``ESTIMATES``); the order is the rank
 tours' iterated local search (2-opt with orientation flips, or-opt; double-bridge kicks on the dense matrix only;
-:func:`._tour_kernels.order_ranks`), started from the plan's own order. A round re-cuts the path it walked, so
+:func:`._tour_kernels.order_ranks`), started from the plan's own order; without the dense matrix, windowed dense
+rounds follow with what the local rounds leave (runs of consecutive pieces, each re-ordered with kicks on its own
+matrix over a sub-map, both ends fixed: :meth:`PieceOrder.window_order`). A round re-cuts the path it walked, so
 pieces that transits joined or trimmed are ordered again. The new order is walked as the rank tours walk theirs (in
 one compiled call, :func:`._reorder_kernels.walk_order`, with :func:`._tour_kernels._follow`: shortest transits
 that prefer uncovered cells), a piece whose ends a transit already covered trimmed to its uncovered span, or
@@ -541,7 +543,9 @@ def reorder_pieces(reach2: np.ndarray, path_f: np.ndarray, turn: tuple[int, int]
         matrix one does).
     dense : bool
         The dense matrix with ``KICKS_DENSE`` kicks per piece (small maps) where ``allowance`` holds
-        ``DENSE_ROUNDS`` of its rounds, else the local one and local search alone.
+        ``DENSE_ROUNDS`` of its rounds, else the local one and local search alone. Without it (big maps) the
+        local rounds take at most ``1 - WINDOW_SHARE`` of ``allowance`` and windowed dense rounds
+        (:func:`_window_rounds`, at most ``rounds`` of them) what is left.
     seed : int
         Seed of the kicks.
     field_to : callable, optional
