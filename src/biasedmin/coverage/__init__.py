@@ -11,7 +11,8 @@ Modules: ``config`` (:class:`CoverageConfig`), ``planner`` (:class:`CoveragePlan
 sinks), ``rank_tour`` (rank tours and splices), ``tour_plan`` (the tours' results: ranks and their order, the walked
 tour, its splice), ``sweeps`` (region tours, lane covers and the lower bound on
 T), ``forced`` (revisits every complete walk must make), ``transits`` (turn-priced transits), ``reorder`` and
-``shortcut`` (passes over the kept plan: its pieces re-ordered, its redundant stretches dropped), ``paper`` (the
+``shortcut`` (passes over the kept plan: its pieces re-ordered, its redundant stretches dropped), ``lp_bound``
+(:func:`lp_time_bound`, an LP lower bound on T of any complete walk), ``paper`` (the
 full-field procedure), ``metrics``, and the compiled kernels ``_kernels``, ``_tour_kernels`` and
 ``_shortcut_kernels``.
 
@@ -25,8 +26,9 @@ Examples
 """
 
 from .config import CoverageConfig
+from .lp_bound import LPBound, lp_time_bound
 from .metrics import configuration_space, coverage_metrics, turn_profile
 from .planner import FIELDS, POLICIES, CoveragePlan, CoveragePlanner, cover
 
 __all__ = ["cover", "CoveragePlan", "CoveragePlanner", "CoverageConfig", "coverage_metrics", "turn_profile",
-           "configuration_space", "POLICIES", "FIELDS"]
+           "configuration_space", "POLICIES", "FIELDS", "lp_time_bound", "LPBound"]

@@ -1,0 +1,236 @@
+"""The LP lower bound on T (coverage/lp_bound.py) against exhaustive least-T covering walks on tiny maps
+(Dijkstra over (visited set, cell, heading), written here with plain loops), against the planner's plans,
+and its bad input."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import deque
+
+import numpy as np
+import pytest
+
+import biasedmin as bm
+from biasedmin.coverage.lp_bound import LPBound, lp_time_bound
+
+STEPS = ((-1, 0), (0, 1), (1, 0), (0, -1))  # N, E, S, W
+MOVE, QUARTER = 1.0, (math.pi / 2) / 0.52  # the default figures at 0.3 m cells: 1 s a move, 3.02 s a quarter turn
+
+
+def _component(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
+    """The cells 4-connected to ``start`` (a BFS of its own)."""
+    seen = np.zeros_like(free)
+    seen[start] = True
+    q = deque([start])
+    while q:
+        r, c = q.popleft()
+        for dr, dc in STEPS:
+            v = (r + dr, c + dc)
+            if 0 <= v[0] < free.shape[0] and 0 <= v[1] < free.shape[1] and free[v] and not seen[v]:
+                seen[v] = True
+                q.append(v)
+    return seen
+
+
+def least_time(free: np.ndarray, start: tuple[int, int], move: float = MOVE, quarter: float = QUARTER) -> float:
+    """Exhaustive: the least T of any walk from ``start`` that visits every cell of its component, by Dijkstra
+    over (visited set, cell, heading); a move costs ``move`` plus ``quarter`` per quarter turn from the
+    heading before it (a reversal 2, none for the first move)."""
+    comp = _component(free, start)
+    cells = [tuple(int(v) for v in x) for x in np.argwhere(comp)]
+    ix = {c: i for i, c in enumerate(cells)}
+    nbs = [[(d, ix[(r + dr, c + dc)]) for d, (dr, dc) in enumerate(STEPS) if (r + dr, c + dc) in ix]
+           for r, c in cells]
+    full = (1 << len(cells)) - 1
+    s = ix[start]
+    best = {(1 << s, s, -1): 0.0}
+    heap = [(0.0, 1 << s, s, -1)]
+    while heap:
+        t, m, u, h = heapq.heappop(heap)
+        if m == full:
+            return t
+        if t > best[(m, u, h)]:
+            continue
+        for d, v in nbs[u]:
+            turns = 0 if h < 0 or d == h else (2 if (d - h) % 4 == 2 else 1)
+            key = (m | (1 << v), v, d)
+            tt = t + move + quarter * turns
+            if tt < best.get(key, math.inf):
+                best[key] = tt
+                heapq.heappush(heap, (tt, *key))
+    raise AssertionError("unreachable")
+
+
+def least_time_capped(free: np.ndarray, start: tuple[int, int], max_moves: int) -> float:
+    """Exhaustive as :func:`least_time`, among walks of at most ``max_moves`` moves (inf: none): breadth
+    first over (visited set, cell, heading) layer by layer, keeping each state's least T."""
+    comp = _component(free, start)
+    cells = [tuple(int(v) for v in x) for x in np.argwhere(comp)]
+    ix = {c: i for i, c in enumerate(cells)}
+    nbs = [[(d, ix[(r + dr, c + dc)]) for d, (dr, dc) in enumerate(STEPS) if (r + dr, c + dc) in ix]
+           for r, c in cells]
+    full = (1 << len(cells)) - 1
+    layer = {(1 << ix[start], ix[start], -1): 0.0}
+    best = 0.0 if full == 1 else math.inf
+    for _ in range(max_moves):
+        nxt: dict = {}
+        for (m, u, h), t in layer.items():
+            for d, v in nbs[u]:
+                turns = 0 if h < 0 or d == h else (2 if (d - h) % 4 == 2 else 1)
+                key = (m | (1 << v), v, d)
+                tt = t + MOVE + QUARTER * turns
+                if tt < nxt.get(key, math.inf):
+                    nxt[key] = tt
+        best = min([best] + [t for (m, _, _), t in nxt.items() if m == full])
+        layer = nxt
+    return best
+
+
+def _grid(free: np.ndarray) -> bm.GridMap:
+    return bm.GridMap(free, resolution=0.3, connectivity=4)  # 0.3 m at 0.3 m/s: 1 s a move
+
+
+def _random_map(rng: np.random.Generator, most: int = 12) -> tuple[np.ndarray, tuple[int, int]]:
+    """A small random map (holes of density 0.1-0.4 in up to 4 x 5) and a start, 2..``most`` cells connected."""
+    while True:
+        shape = (int(rng.integers(1, 5)), int(rng.integers(2, 6)))
+        free = rng.random(shape) > rng.uniform(0.1, 0.4)
+        cells = np.argwhere(free)
+        if len(cells) == 0:
+            continue
+        start = tuple(int(v) for v in cells[int(rng.integers(len(cells)))])
+        if 2 <= _component(free, start).sum() <= most:
+            return free, start
+
+
+def _shape(rows: list[str]) -> np.ndarray:
+    return np.array([[ch == "." for ch in r] for r in rows])
+
+
+SHAPES = {  # name: (map, start)
+    "rectangle 3x4": (np.ones((3, 4), bool), (0, 0)),
+    "rectangle 3x4 inside": (np.ones((3, 4), bool), (1, 1)),
+    "L": (_shape(["..##", "..##", "....", "...."]), (0, 0)),
+    "plus": (_shape(["#.#", "...", "#.#"]), (1, 1)),
+    "plus, from an arm": (_shape(["##.##", "##.##", ".....", "##.##"]), (0, 2)),
+    "dead end": (_shape(["....", "...#", "....", "#.##", "#.##"]), (0, 0)),
+    "ring": (_shape(["....", ".##.", "...."]), (0, 1)),
+}
+
+
+def test_bound_at_most_the_least_time_on_random_maps():
+    rng = np.random.default_rng(15)
+    tight = 0
+    for _ in range(40):
+        free, start = _random_map(rng)
+        b = lp_time_bound(_grid(free), start)
+        best = least_time(free, start)
+        assert b.optimal and b.n_cells == _component(free, start).sum()
+        assert b.t_lb <= best + 1e-9, (free.astype(int).tolist(), start, b.t_lb, best)
+        tight += b.t_lb > best - 1e-6
+    assert tight >= 25  # mostly exact on such maps (measured 34 of 40); it says something
+
+
+@pytest.mark.parametrize("turn_rate", [0.05, 3.0, 50.0])
+def test_bound_at_most_the_least_time_at_other_figures(turn_rate):
+    """Turns dear (31 s a quarter turn) or nearly free: still below the exhaustive optimum at those figures."""
+    rng = np.random.default_rng(int(turn_rate * 100))
+    quarter = (math.pi / 2) / turn_rate
+    for _ in range(12):
+        free, start = _random_map(rng, most=10)
+        b = lp_time_bound(_grid(free), start, turn_rate=turn_rate)
+        assert b.optimal and b.t_lb <= least_time(free, start, quarter=quarter) + 1e-9
+
+
+@pytest.mark.parametrize("name", sorted(SHAPES))
+def test_bound_at_most_the_least_time_on_shapes(name):
+    free, start = SHAPES[name]
+    b = lp_time_bound(_grid(free), start)
+    assert b.optimal and b.t_lb <= least_time(free, start) + 1e-9
+    assert b.t_lb <= b.primal and b.primal - b.t_lb <= 1e-6 * b.primal  # the safe dual is the value, nearly
+    assert b.moves >= b.n_cells - 1 - 1e-9
+
+
+@pytest.mark.parametrize("free, start, moves, quarters", [
+    # by hand: a corridor from an end, straight; from its third cell: back 2, reverse, on 5
+    (np.ones((1, 6), bool), (0, 0), 5, 0),
+    (np.ones((1, 6), bool), (0, 2), 7, 2),
+    # a 2x3 rectangle from a corner: along the long side, a U (2 quarter turns); from the middle of a long
+    # side: to the corner, down, along, up (3); a walk with 2 turns from there would need a reversal or a
+    # revisit (2 quarters and 2 moves more)
+    (np.ones((2, 3), bool), (0, 0), 5, 2),
+    (np.ones((2, 3), bool), (0, 1), 5, 3),
+    (np.ones((3, 1), bool), (1, 0), 3, 2),
+])
+def test_bound_exact_where_the_optimum_is_known(free, start, moves, quarters):
+    best = moves * MOVE + quarters * QUARTER
+    assert least_time(free, start) == pytest.approx(best, abs=1e-9)
+    b = lp_time_bound(_grid(free), start)
+    assert b.t_lb == pytest.approx(best, rel=1e-8) and b.t_lb <= best
+    assert b.moves == pytest.approx(moves, abs=1e-6) and b.quarter_turns == pytest.approx(quarters, abs=1e-6)
+
+
+def test_overlap_cap_bounds_the_capped_walks():
+    """With max_overlap the bound is at most the least T among walks within the cap (exhaustive, moves
+    limited), at least the uncapped bound, and above it on some maps (the cap binds: walks with fewer
+    revisits need more turns)."""
+    rng = np.random.default_rng(7)
+    raised = infeasible = 0
+    for _ in range(20):
+        free, start = _random_map(rng, most=10)
+        n = int(_component(free, start).sum())
+        base = lp_time_bound(_grid(free), start)
+        for cap in (0.0, 0.2):
+            b = lp_time_bound(_grid(free), start, max_overlap=cap)
+            best = least_time_capped(free, start, int(math.floor((n - 1) * (1 + cap) + 1e-9)))
+            if b.optimal:
+                assert base.t_lb - 1e-6 <= b.t_lb <= best + 1e-9
+                assert b.moves <= (n - 1) * (1 + cap) + 1e-6
+                raised += b.t_lb > base.t_lb + 1e-6
+            else:  # an infeasible relaxation proves that no walk is within the cap
+                assert b.status == "infeasible" and best == math.inf
+                infeasible += 1
+    assert raised >= 5 and infeasible >= 5, (raised, infeasible)  # measured 10 and 12 of 40
+
+
+def test_bound_below_the_planners_plans():
+    for grid in (bm.datasets.floor_plan(20, 28, seed=1), bm.datasets.corridor_tree(4, 5, spacing=2, seed=0),
+                 bm.GridMap(np.ones((9, 13), bool), connectivity=4)):
+        g = bm.GridMap(grid.free, resolution=0.3, connectivity=4)
+        start = tuple(int(v) for v in np.argwhere(g.free)[0])
+        m = bm.cover(g, start).metrics
+        b = lp_time_bound(g, start)
+        assert b.optimal and b.n_cells == m["n_reachable"]
+        assert b.t_lb <= m["time_s"] + 1e-9
+        capped = lp_time_bound(g, start, max_overlap=max(m["overlap"], 0.0))
+        assert capped.optimal and b.t_lb - 1e-6 <= capped.t_lb <= m["time_s"] + 1e-9
+
+
+def test_one_cell_and_time_limit():
+    one = np.zeros((3, 3), bool)
+    one[1, 1] = True
+    b = lp_time_bound(_grid(one), (1, 1))
+    assert b.optimal and b.t_lb == 0.0 and b.n_cells == 1
+    big = bm.datasets.floor_plan(60, 80, seed=0)
+    start = tuple(int(v) for v in np.argwhere(big.free)[0])
+    b = lp_time_bound(big, start, time_limit=1e-4)
+    assert b.status == "time limit" and not b.optimal and math.isnan(b.t_lb)
+    assert isinstance(b, LPBound)
+
+
+@pytest.mark.parametrize("call, err, fragment", [
+    (lambda g: lp_time_bound(g, (0, 1)), bm.DestinationError, "obstacle"),
+    (lambda g: lp_time_bound(g, (5, 0)), bm.DestinationError, "outside"),
+    (lambda g: lp_time_bound(g, (0, 0), tool=2), bm.ParameterError, "tool=1 only"),
+    (lambda g: lp_time_bound(g, (0, 0), max_overlap=-0.1), bm.ParameterError, "max_overlap"),
+    (lambda g: lp_time_bound(g, (0, 0), speed=0.0), bm.ParameterError, "speed"),
+    (lambda g: lp_time_bound(g, (0, 0), time_limit=-1), bm.ParameterError, "time_limit"),
+    (lambda g: lp_time_bound(g.free, (0, 0)), bm.ParameterError, "GridMap"),
+    (lambda g: lp_time_bound(bm.GridMap(np.zeros((2, 2), bool)), (0, 0)), bm.DestinationError, "obstacle"),
+])
+def test_bad_input(call, err, fragment):
+    free = np.ones((2, 3), bool)
+    free[0, 1] = False
+    with pytest.raises(err, match=fragment):
+        call(bm.GridMap(free, connectivity=4))
