@@ -78,20 +78,45 @@ def tree_lower_bound(grid: bm.GridMap, start: tuple[int, int]) -> int:
     return int(2 * (fin.sum() - 1) - dist[fin].max())
 
 
-def time_lower_bound(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52) -> tuple[float, int]:
-    """A lower bound on the estimated time T of ANY complete 4-connected coverage walk from ``start``, and the
-    lane count it rests on: (|R| - 1) moves (each new cell needs one) plus (tau - 1) quarter turns, where tau is
-    the fewest maximal straight runs (rows and columns of free cells) that cover R. A walk is a chain of
-    straight segments joined by turns (each at least 90 degrees); each segment lies in one maximal run, so the
-    runs of its segments cover R and there are at least tau segments. tau is a minimum vertex cover of the
-    bipartite graph cell = edge (its row run, its column run), so by Konig's theorem a maximum matching."""
+# the LP bound (coverage.lp_bound) is solved on maps up to LP_CELLS reachable cells, each solve within LP_LIMIT s
+# (HiGHS's dual simplex: 0.5 s at 4k cells, 15 s at 24k, measured in benchmarks/README "Session 15: an LP bound")
+LP_CELLS, LP_LIMIT = 60_000, 300.0
+_LP_CACHE: dict = {}
+
+
+def lp_bounds(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52, max_overlap=None,
+              limit: float = LP_LIMIT, cells: int = LP_CELLS):
+    """``coverage.lp_bound.lp_time_bound`` of the map (None above ``cells`` reachable cells), kept per map,
+    start, figures and cap, so the tables that ask for it again do not solve it twice."""
+    from biasedmin.coverage.lp_bound import lp_time_bound
+
+    key = (grid.shape, hash(grid.free.tobytes()), tuple(int(v) for v in start), grid.resolution, speed, turn_rate,
+           max_overlap)
+    if key not in _LP_CACHE:
+        n = int(reachable(grid.free, start).sum())
+        _LP_CACHE[key] = None if n > cells else lp_time_bound(grid, start, speed, turn_rate,
+                                                               max_overlap=max_overlap, time_limit=limit)
+    return _LP_CACHE[key]
+
+
+def time_lower_bound(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52,
+                     lp: bool = True) -> tuple[float, int, object]:
+    """A lower bound on the estimated time T of ANY complete 4-connected coverage walk from ``start``, the lane
+    count it rests on and the LP bound: the best of (|R| - 1) moves (each new cell needs one) plus (tau - 1)
+    quarter turns, where tau is the fewest maximal straight runs (rows and columns of free cells) that cover R,
+    and, with ``lp``, :func:`lp_bounds` (the LP relaxation of the cycle cover with turn costs, when solved to
+    optimality; None where not solved). The lanes' argument: a walk is a chain of straight segments joined by
+    turns (each at least 90 degrees); each segment lies in one maximal run, so the runs of its segments cover R
+    and there are at least tau segments. tau is a minimum vertex cover of the bipartite graph cell = edge (its
+    row run, its column run), so by Konig's theorem a maximum matching."""
     from biasedmin.coverage.metrics import PlanTime
     from biasedmin.coverage.sweeps import fewest_lanes, time_floor
 
     f = reachable(grid.free, start)
     tau = fewest_lanes(f)  # the planner's own skip uses the same bound (sweeps.time_floor)
     t_lb = time_floor(PlanTime(f.shape[1], grid.resolution, speed, turn_rate), int(f.sum()), tau)
-    return t_lb, tau
+    b = lp_bounds(grid, start, speed, turn_rate) if lp else None
+    return (max(t_lb, b.t_lb) if b is not None and b.optimal else t_lb), tau, b
 
 
 def open_bounds(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 0.52,
@@ -99,26 +124,42 @@ def open_bounds(grid: bm.GridMap, start, speed: float = 0.3, turn_rate: float = 
     """The bounds that judge the open-plan target (T <= 0.90 x greedy and overlap <= 5 %) on a map, for ANY
     complete 4-connected walk from ``start``: ``forced`` revisit moves (coverage.forced: the pockets behind a
     single cell that must be left again; overlap >= forced / |R|), ``mu`` (sweeps.balanced_lanes: at least
-    2 mu - 2 quarter turns, HiGHS's proven bound within ``time_limit`` s), and ``t_lb``, the time floor with
-    both (sweeps.time_floor), beside :func:`time_lower_bound`'s ``t_lb0``."""
+    2 mu - 2 quarter turns, HiGHS's proven bound within ``time_limit`` s), ``t_floor``, the time floor with
+    both (sweeps.time_floor), beside the lanes' ``t_lb0``; ``lp`` (:func:`lp_bounds`) and ``lp5``, the LP bound
+    on walks of overlap <= 5 % (None where not solved); ``t_lb``, the best of the floor and the LP;
+    ``t_lb5``, a bound on T of every walk that meets the overlap target (the LP's with the cap, or ``t_lb``)."""
     from biasedmin.coverage.forced import forced_revisits
     from biasedmin.coverage.metrics import PlanTime
     from biasedmin.coverage.sweeps import balanced_lanes, time_floor
 
     f = reachable(grid.free, start)
     n = int(f.sum())
-    t_lb0, tau = time_lower_bound(grid, start, speed, turn_rate)
+    _, tau, lp = time_lower_bound(grid, start, speed, turn_rate)
+    t_lb0 = time_lower_bound(grid, start, speed, turn_rate, lp=False)[0]
     forced, mu = forced_revisits(f, start), balanced_lanes(f, time_limit)
     obj = PlanTime(f.shape[1], grid.resolution, speed, turn_rate)
+    t_floor = time_floor(obj, n, tau, forced, mu)
+    lp5 = lp_bounds(grid, start, speed, turn_rate, max_overlap=0.05) if lp is not None else None
+    t_lb = max(t_floor, lp.t_lb) if lp is not None and lp.optimal else t_floor
+    t_lb5 = max(t_lb, lp5.t_lb) if lp5 is not None and lp5.optimal else t_lb
     return {"n": n, "tau": tau, "mu": mu, "forced": forced, "overlap_lb": forced / n, "t_lb0": t_lb0,
-            "t_lb": time_floor(obj, n, tau, forced, mu)}
+            "t_floor": t_floor, "lp": lp, "lp5": lp5, "t_lb": t_lb, "t_lb5": t_lb5}
+
+
+def _lp_cell(b, tg: float) -> str:
+    """An LP bound / greedy's T, with the solve's seconds; why not, where it gave none."""
+    if b is None:
+        return "- (not solved)"
+    return f"{b.t_lb / tg:.3f} ({b.seconds:.1f} s)" if b.optimal else f"- ({b.status}, {b.seconds:.0f} s)"
 
 
 def open_table(rows: list, bounds: dict) -> str:
     """The open-plan target per map (T <= 0.90 x greedy's T and overlap <= 5 %): the kept plan's figures beside
-    the bounds of :func:`open_bounds`; "impossible" where a bound alone rules a half of the target out."""
-    lines = ["| map | \\|R\\| | T / greedy | overlap | forced revisits (overlap >=) | tau / mu | T bound / greedy "
-             "(was) | T <= 0.90 | overlap <= 5 % |", "|---|---|---|---|---|---|---|---|---|"]
+    the bounds of :func:`open_bounds`; "impossible" where a bound alone rules a half of the target out, and in
+    the column "both" "impossible" where no walk of overlap <= 5 % has T <= 0.90 (the LP with the cap)."""
+    lines = ["| map | \\|R\\| | T / greedy | overlap | forced revisits (overlap >=) | tau / mu | T floor / greedy "
+             "(lanes) | LP bound / greedy | LP bound, overlap <= 5 % / greedy | T <= 0.90 | overlap <= 5 % | both |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     by = {(name, meth): m for name, _, meth, m in rows}
     for name, kind, meth, m in rows:
         if meth != "smooth" or kind != "open":
@@ -126,9 +167,11 @@ def open_table(rows: list, bounds: dict) -> str:
         b, tg = bounds[name], by[(name, "greedy")]["time_s"]
         t_ok = "met" if m["time_s"] <= 0.9 * tg else ("impossible" if b["t_lb"] > 0.9 * tg else "missed")
         o_ok = "met" if m["overlap"] <= 0.05 else ("impossible" if b["overlap_lb"] > 0.05 else "missed")
+        both = "met" if t_ok == o_ok == "met" else ("impossible" if b["t_lb5"] > 0.9 * tg else "open")
         lines.append(f"| {name} | {b['n']} | {m['time_s'] / tg:.3f} | {100 * m['overlap']:.2f} % | {b['forced']} "
-                     f"({100 * b['overlap_lb']:.2f} %) | {b['tau']} / {b['mu']} | {b['t_lb'] / tg:.3f} "
-                     f"({b['t_lb0'] / tg:.3f}) | {t_ok} | {o_ok} |")
+                     f"({100 * b['overlap_lb']:.2f} %) | {b['tau']} / {b['mu']} | {b['t_floor'] / tg:.3f} "
+                     f"({b['t_lb0'] / tg:.3f}) | {_lp_cell(b['lp'], tg)} | {_lp_cell(b['lp5'], tg)} | {t_ok} | "
+                     f"{o_ok} | {both} |")
     return "\n".join(lines)
 
 
@@ -689,18 +732,19 @@ def open_hall(n: int, seed: int = 0) -> bm.GridMap:
 
 
 def bound_table(rows: list, bounds: dict) -> str:
-    """Per map: the lower bound on T of any complete walk (:func:`time_lower_bound`) against greedy's and the
-    default policy's T, so a target such as T <= 0.80 x greedy can be judged reachable or not."""
-    lines = ["| map | kind | \\|R\\| | lanes (tau) | T lower bound [s] | bound / greedy | smooth / greedy | "
-             "smooth / bound |", "|---|---|---|---|---|---|---|---|"]
+    """Per map: the lower bounds on T of any complete walk (:func:`time_lower_bound`: the lanes' and the LP's)
+    against greedy's and the default policy's T, so a target such as T <= 0.80 x greedy can be judged reachable
+    or not; "T lower bound", "bound / greedy" and "smooth / bound" are over the better of the two."""
+    lines = ["| map | kind | \\|R\\| | lanes (tau) | T lower bound [s] | bound / greedy | LP bound / greedy (solve) | "
+             "smooth / greedy | smooth / bound |", "|---|---|---|---|---|---|---|---|---|"]
     by = {(name, meth): m for name, _, meth, m in rows}
     for name, kind, _, m in rows:
         if _ != "smooth":
             continue
-        t_lb, tau = bounds[name]
+        t_lb, tau, lp = bounds[name]
         tg = by[(name, "greedy")]["time_s"]
         lines.append(f"| {name} | {kind} | {m['n_reachable']} | {tau} | {t_lb:.0f} | {t_lb / tg:.3f} | "
-                     f"{m['time_s'] / tg:.3f} | {m['time_s'] / t_lb:.3f} |")
+                     f"{_lp_cell(lp, tg)} | {m['time_s'] / tg:.3f} | {m['time_s'] / t_lb:.3f} |")
     return "\n".join(lines)
 
 
