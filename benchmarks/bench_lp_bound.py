@@ -4,7 +4,7 @@ revisits and balanced lanes), on the quick maps, the 5k-50k big maps and the Mov
 the 100k office and the 195k hall under a time limit. Every plan is checked complete and legal and its T
 asserted >= every bound first. Run::
 
-    PYTHONPATH=src python benchmarks/bench_lp_bound.py [--quick] [--huge] [--limit 300]
+    PYTHONPATH=src python benchmarks/bench_lp_bound.py [--quick] [--huge] [--limit 300] [--halls 50000,100000]
 """
 
 from __future__ import annotations
@@ -69,6 +69,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="only six small maps (under a minute)")
     ap.add_argument("--huge", action="store_true", help="only the 100k+ office and the 195k hall")
     ap.add_argument("--limit", type=float, default=B.LP_LIMIT, help="HiGHS's time limit per solve [s]")
+    ap.add_argument("--halls", default="", metavar="N,N",
+                    help="only generated open halls (bench_coverage.open_hall) of about these many cells")
     args = ap.parse_args()
     print(f"load average at start: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
@@ -76,7 +78,9 @@ def main() -> None:
           "greedy | LP bound / greedy | LP quarter turns (per lane) | LP revisit moves | LP bound, overlap <= 5 % / "
           "greedy | kept / best bound | LP solve [s] (+ capped) | max RSS [GB] | bounds [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, kind, grid, start in _maps(args.quick, args.huge):
+    halls = [(f"open hall {g.shape[0]}x{g.shape[1]}", "open", g, B.first_free(g))
+             for g in (B.open_hall(int(n)) for n in args.halls.split(",") if n)]
+    for name, kind, grid, start in halls or _maps(args.quick, args.huge):
         print(measure(name, kind, grid, start, args.limit), flush=True)
     print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
