@@ -234,3 +234,47 @@ def test_bad_input(call, err, fragment):
     free[0, 1] = False
     with pytest.raises(err, match=fragment):
         call(bm.GridMap(free, connectivity=4))
+
+
+def _walk_point(comp: np.ndarray, path: list) -> np.ndarray:
+    """The LP point of a walk (the module's argument, built here cell by cell): an end at each end, a pass at
+    every inner position, over the columns of lp_bound._program."""
+    from biasedmin.coverage.lp_bound import _columns, _neighbours
+
+    flat, nb = _neighbours(comp)
+    cell, d1, d2, _ = _columns(nb)
+    where = {(int(c), int(a), int(b)): j for j, (c, a, b) in enumerate(zip(cell, d1, d2, strict=True))}
+    ix = {int(f): i for i, f in enumerate(flat)}
+    cols = comp.shape[1]
+    at = [ix[r * cols + c] for r, c in path]
+
+    def heading(i: int, j: int) -> int:  # the direction from path position i to position j
+        return STEPS.index((path[j][0] - path[i][0], path[j][1] - path[i][1]))
+
+    x = np.zeros(cell.size)
+    x[where[(at[0], heading(0, 1), -1)]] += 1
+    x[where[(at[-1], heading(-1, -2), -1)]] += 1
+    for i in range(1, len(path) - 1):
+        a, b = sorted((heading(i, i - 1), heading(i, i + 1)))
+        key = (at[i], a, b) if (at[i], a, b) in where else (at[i], b, a)  # (W, N) is listed as (3, 0)
+        x[where[key]] += 1
+    return x
+
+
+def test_every_walk_is_a_point_with_its_time():
+    """The argument of the module docstring, checked on the planner's plans and greedy-like walks: the walk's
+    point satisfies every constraint and its objective is the walk's T as coverage_metrics measures it."""
+    from biasedmin.coverage.lp_bound import _neighbours, _program
+
+    for grid in (bm.datasets.floor_plan(20, 28, seed=1), bm.datasets.corridor_tree(4, 5, spacing=2, seed=0)):
+        g = bm.GridMap(grid.free, resolution=0.3, connectivity=4)
+        start = tuple(int(v) for v in np.argwhere(g.free)[0])
+        path = [tuple(int(v) for v in p) for p in bm.cover(g, start).path]
+        comp = _component(g.free, start)
+        flat, nb = _neighbours(comp)
+        s = int(np.searchsorted(flat, start[0] * g.shape[1] + start[1]))
+        c, a_ub, b_ub, a_eq, b_eq, _ = _program(nb, s, MOVE, QUARTER, None)
+        x = _walk_point(comp, path)
+        assert np.allclose(a_eq @ x, b_eq) and np.all(a_ub @ x <= b_ub + 1e-9)
+        m = bm.coverage_metrics(g, path, reachable=comp)
+        assert c @ x + MOVE == pytest.approx(m["time_s"], rel=1e-12)
