@@ -132,6 +132,20 @@ def test_bound_at_most_the_least_time_on_random_maps():
     assert tight >= 25  # mostly exact on such maps (measured 34 of 40); it says something
 
 
+def test_connectivity_cuts_stay_below_and_raise_the_bound():
+    """With cuts (rounds of subtour cuts for an open walk) the bound is still at most the exhaustive optimum,
+    never below the plain LP, and above it on some maps (measured: exact on 36 of these 40 against 34)."""
+    rng = np.random.default_rng(15)
+    raised = 0
+    for _ in range(40):
+        free, start = _random_map(rng)
+        b0, b = lp_time_bound(_grid(free), start), lp_time_bound(_grid(free), start, cuts=10)
+        assert b.optimal and b0.t_lb - 1e-9 <= b.t_lb <= least_time(free, start) + 1e-9
+        raised += b.t_lb > b0.t_lb + 1e-6
+        assert (b.cuts > 0) >= (b.t_lb > b0.t_lb + 1e-6)  # a rise needs a cut
+    assert raised >= 2
+
+
 @pytest.mark.parametrize("turn_rate", [0.05, 3.0, 50.0])
 def test_bound_at_most_the_least_time_at_other_figures(turn_rate):
     """Turns dear (31 s a quarter turn) or nearly free: still below the exhaustive optimum at those figures."""
@@ -227,6 +241,7 @@ def test_one_cell_and_time_limit():
     (lambda g: lp_time_bound(g, (0, 0), speed=0.0), bm.ParameterError, "speed"),
     (lambda g: lp_time_bound(g, (0, 0), time_limit=-1), bm.ParameterError, "time_limit"),
     (lambda g: lp_time_bound(g.free, (0, 0)), bm.ParameterError, "GridMap"),
+    (lambda g: lp_time_bound(g, (0, 0), cuts=-1), bm.ParameterError, "cuts must be an integer"),
     (lambda g: lp_time_bound(bm.GridMap(np.zeros((2, 2), bool)), (0, 0)), bm.DestinationError, "obstacle"),
 ])
 def test_bad_input(call, err, fragment):

@@ -13,7 +13,10 @@ given start, and relaxed to x >= 0. Per reachable cell c (R: the cells 4-connect
 
 Constraints: at every cell the passes and ends sum to >= 1 (it is covered); the ends sum to 2, those at the
 start to >= 1; for every edge {c, c'} the uses of it counted at c (a reversal twice) equal those counted at
-c'. With ``max_overlap`` also moves <= (|R| - 1)(1 + max_overlap).
+c'. With ``max_overlap`` also moves <= (|R| - 1)(1 + max_overlap). With ``cuts`` rounds, connectivity cuts
+(subtour elimination for an open walk): for a set S of cells without the start, the traversals of the edges
+leaving S plus the ends in S are >= 2 (the walk starts outside S and enters it; unless it ends in S it leaves
+it again), added for each connected piece of the optimum's support that misses the start, and re-solved.
 
 Why every walk is a point of it. Let v_0 = s, v_1, ..., v_m be a complete walk with m >= 1 moves. Set the end
 variable of (v_0, edge v_0 v_1) and of (v_m, edge v_m v_{m-1}) to 1 (added: 2 if both are the same), and for
@@ -97,7 +100,9 @@ class LPBound:
     max_overlap : float or None
         The cap on overlap the bound was computed under.
     n_vars, n_rows : int
-        The LP's size.
+        The LP's size (with the cuts).
+    cuts : int
+        Connectivity cuts added (``cuts=`` rounds of :func:`lp_time_bound`).
 
     Examples
     --------
@@ -117,6 +122,7 @@ class LPBound:
     max_overlap: float | None
     n_vars: int
     n_rows: int
+    cuts: int = 0
 
     @property
     def optimal(self) -> bool:
@@ -237,9 +243,35 @@ def _safe_dual(c, a_ub, b_ub, a_eq, b_eq, res, is_end) -> float:
     return dual + 2.0 * float(np.minimum(r_scaled[is_end], 0.0).sum())
 
 
+def _cuts(x: np.ndarray, nb: np.ndarray, s: int) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The connectivity cuts an LP point violates, as rows of ``-coef x <= -2``: one per connected piece S of
+    the point's support (cells joined by the edges its variables use) that does not hold the start ``s``;
+    coef = the variable's edges leaving S (a reversal's twice) + 1 for an end in S."""
+    from scipy.sparse.csgraph import connected_components
+
+    cell, d1, d2, q = _columns(nb)
+    used = x > 1e-9
+    a = np.concatenate([cell[used], cell[used & (d2 >= 0)]])
+    b = np.concatenate([nb[cell[used], d1[used]], nb[cell[used & (d2 >= 0)], d2[used & (d2 >= 0)]]])
+    n = nb.shape[0]
+    k, lab = connected_components(sp.coo_matrix((np.ones(a.size), (a, b)), shape=(n, n)), directed=False)
+    if k == 1:
+        return sp.csr_matrix((0, x.size)), np.zeros(0)
+    own = lab[cell]
+    out1 = lab[nb[cell, d1]] != own
+    out2 = (d2 >= 0) & (lab[nb[cell, np.maximum(d2, 0)]] != own)
+    coef = out1.astype(np.float64) + out2 + (q < 0)
+    row = np.delete(np.arange(k), lab[s])  # the pieces without the start, numbered 0..k-2
+    rank = np.full(k, -1)
+    rank[row] = np.arange(k - 1)
+    keep = (rank[own] >= 0) & (coef > 0)
+    a_cut = sp.csr_matrix((-coef[keep], (rank[own][keep], np.nonzero(keep)[0])), shape=(k - 1, x.size))
+    return a_cut, np.full(k - 1, -2.0)
+
+
 def lp_time_bound(grid: GridMap, start: Any, speed: float = 0.3, turn_rate: float = 0.52, tool: int = 1,
                   max_overlap: float | None = None, time_limit: float | None = None,
-                  method: str = "highs") -> LPBound:
+                  method: str = "highs", cuts: int = 0) -> LPBound:
     """A lower bound on T of any complete 4-connected coverage walk (tool 1) of the cells connected to
     ``start``: the LP relaxation of the cycle cover with turn costs (Fekete & Krupke) for an open walk (module
     docstring: the program, why every walk is a point of it, how the number is made safe).
@@ -261,6 +293,9 @@ def lp_time_bound(grid: GridMap, start: Any, speed: float = 0.3, turn_rate: floa
         Seconds for HiGHS; a solve it stops early gives no bound (``status`` "time limit", ``t_lb`` nan).
     method : str
         linprog's HiGHS method (``"highs"``, ``"highs-ds"``, ``"highs-ipm"``).
+    cuts : int
+        Rounds of connectivity cuts (module docstring): after each solve, a cut per piece of the support that
+        misses the start, then solved again (each round a full solve); 0: none. The bound only rises.
 
     Returns
     -------
@@ -271,7 +306,7 @@ def lp_time_bound(grid: GridMap, start: Any, speed: float = 0.3, turn_rate: floa
     biasedmin.DestinationError
         The start is outside the map or blocked.
     biasedmin.ParameterError
-        Not a 2-D GridMap, tool other than 1, a bad speed, turn rate, cap or time limit.
+        Not a 2-D GridMap, tool other than 1, a bad speed, turn rate, cap, time limit or number of rounds.
 
     Examples
     --------
@@ -286,6 +321,8 @@ def lp_time_bound(grid: GridMap, start: Any, speed: float = 0.3, turn_rate: floa
     speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
     if time_limit is not None:
         time_limit = positive(time_limit, "time_limit")
+    if isinstance(cuts, bool) or not isinstance(cuts, (int, np.integer)) or cuts < 0:
+        raise ParameterError(f"cuts must be an integer >= 0 (rounds of connectivity cuts), got {cuts!r}")
     t0 = time.perf_counter()
     comp = _component(np.asarray(grid.free, dtype=bool), st)
     flat, nb = _neighbours(comp)
@@ -297,18 +334,26 @@ def lp_time_bound(grid: GridMap, start: Any, speed: float = 0.3, turn_rate: floa
     cap = None if max_overlap is None else (n - 1) * (1.0 + float(max_overlap))
     c, a_ub, b_ub, a_eq, b_eq, q = _program(nb, s, move, quarter, cap)
     options = {} if time_limit is None else {"time_limit": float(time_limit)}
-    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method,
-                  options=options)
+    n_cuts = 0
+    for r in range(cuts + 1):
+        res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method,
+                      options=options)
+        if res.status != 0 or r == cuts:
+            break
+        a_cut, b_cut = _cuts(res.x, nb, s)
+        if not b_cut.size:
+            break
+        a_ub, b_ub, n_cuts = sp.vstack([a_ub, a_cut], format="csr"), np.concatenate([b_ub, b_cut]), n_cuts + b_cut.size
     size = (int(c.size), int(a_ub.shape[0] + a_eq.shape[0]))
     if res.status != 0:
         status = {1: "time limit", 2: "infeasible", 3: "unbounded", 4: "numerical trouble"}.get(res.status,
                                                                                             str(res.message))
         return LPBound(math.nan, math.nan, math.nan, n, status, time.perf_counter() - t0, math.nan,
-                       max_overlap, *size)
+                       max_overlap, *size, n_cuts)
     x = res.x
     passes = q >= 0
     dual = _safe_dual(c, a_ub, b_ub, a_eq, b_eq, res, ~passes) + move  # + the move the two ends make
     primal = float(res.fun) + move
     t_lb = min(dual, primal) * (1.0 - _SAFETY)
     return LPBound(t_lb, float(x[passes].sum()) + 1.0, float((x[passes] * q[passes]).sum()), n, "optimal",
-                   time.perf_counter() - t0, primal, max_overlap, *size)
+                   time.perf_counter() - t0, primal, max_overlap, *size, n_cuts)
