@@ -464,6 +464,8 @@ def _entries() -> list[Entry]:
         E("lp-bound-overlap-negative", "parameter", "the LP bound on T with max_overlap -0.05",
           lambda t: bm.coverage.lp_time_bound(_open(), (0, 0), max_overlap=-0.05), P,
           "max_overlap must be a finite number >= 0"),
+        E("lp-bound-cuts-negative", "parameter", "the LP bound on T with cuts=-1 rounds",
+          lambda t: bm.coverage.lp_time_bound(_open(), (0, 0), cuts=-1), P, "cuts must be an integer >= 0"),
         E("furniture-not-probability", "parameter", "floor_plan furniture = 5 (a probability)",
           lambda t: bm.datasets.floor_plan(40, 50, furniture=5), P, "furniture must be a probability"),
         E("maze-extra-openings-float", "parameter", "maze extra_openings = 1.5",
