@@ -36,14 +36,32 @@ _EST = [4, 1]
 _LOCAL_SPAN = 30  # kicks on a local cost matrix cut the order within this many places
 KICKS_PER_RANK = 100  # the most local-search kicks per rank in one ordering (see reorder)
 _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
+# rank_labels' hard constraint: one cell's axis changes the ranks by at most 4, so no cut pays it; within int32
+_FORCED = 1 << 30
 
 
-def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "source") -> tuple[np.ndarray, int]:
+def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "source",
+                force: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Lane axis per reachable cell (1 horizontal, 0 vertical, -1 elsewhere) with the fewest ranks.
 
     ``noise`` > 0 adds random tie-breaking costs (0..noise per cell and axis, far below one rank in total),
     which picks another of the many minimum labellings; ``side`` takes the minimum cut nearest to the
-    source or to the sink. Returns the labels and the number of ranks.
+    source or to the sink. ``force``: an axis per cell (1, 0, or -1 for free to choose; shaped like
+    ``reach``), a hard constraint: the fewest ranks among the labellings that give those cells those axes (a
+    "return lane" along a door wall; benchmarks/bench_coverage_lanes.py). Returns the labels and the number
+    of ranks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage._tour_kernels import rank_labels
+    >>> rank_labels(np.ones((2, 5), bool))[1]  # two horizontal lanes
+    2
+    >>> force = np.full((2, 5), -1, np.int8)
+    >>> force[0, 0] = 0  # the first cell vertical: a lane of its own, one more in all
+    >>> lab, n = rank_labels(np.ones((2, 5), bool), force=force)
+    >>> lab.tolist(), n
+    ([[0, 1, 1, 1, 1], [1, 1, 1, 1, 1]], 3)
     """
     import scipy.sparse as sp
     from scipy.sparse.csgraph import breadth_first_order, maximum_flow
@@ -65,6 +83,12 @@ def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "s
     rng = np.random.default_rng(seed)
     cost_h = np.where(west_open[free], 0, _BIG) + (rng.integers(0, noise + 1, n) if noise else 0)
     cost_v = np.where(north_open[free], 0, _BIG) + (rng.integers(0, noise + 1, n) if noise else 0)
+    if force is not None:  # the other axis of a forced cell costs _FORCED: no minimum cut takes it
+        f = np.asarray(force)[free]
+        if np.any((f != -1) & (f != 0) & (f != 1)):
+            raise ValueError("force holds an axis other than -1 (free), 0 (vertical) or 1 (horizontal)")
+        cost_h = cost_h + np.where(f == 0, _FORCED, 0)
+        cost_v = cost_v + np.where(f == 1, _FORCED, 0)
     a = np.concatenate([np.full(n, s), ids, idx[:, :-1][hl], idx[1:, :][vu]])
     b = np.concatenate([ids, np.full(n, t), idx[:, 1:][hl], idx[:-1, :][vu]])
     c = np.concatenate([cost_h, cost_v, np.full(int(hl.sum()), _BIG), np.full(int(vu.sum()), _BIG)])
@@ -777,7 +801,7 @@ def _oriented(ptr, cells, axes, r, o):
 
 def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: str,
               iters: int, n_pool: int = 1, todo: np.ndarray | None = None, local: int = 0,
-              guide: np.ndarray | None = None, pre: tuple | None = None) -> RankOrder:
+              guide: np.ndarray | None = None, pre: tuple | None = None, force: np.ndarray | None = None) -> RankOrder:
     """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``pre``: the
     variant's (ptr, cells, axes, min ranks, C) from :func:`shared_matrices` (dense, all of ``reach``). ``todo``:
     the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it).
@@ -785,14 +809,15 @@ def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: 
     one, each rank's ``local`` nearest successors (:func:`_near_entries`; the order's ``C`` is then None
     and its ``sp`` holds it). ``guide``: a coverage path (flat cells) whose order the local search starts
     from instead of nearest neighbour (:func:`guided_order`): on a local matrix, nearest neighbour strands
-    ranks and comes back for them along transits the matrix does not list."""
+    ranks and comes back for them along transits the matrix does not list. ``force``: lane axes fixed
+    beforehand (:func:`rank_labels`; ignored with ``pre``)."""
     turn = turns_of(turn)
     rows, cols = reach.shape
     if pre is not None:  # labels, ranks and dense matrix made already (:func:`shared_matrices`)
         ptr, cells, axes, n_ranks, C = pre
         R = axes.size
     else:
-        lab, n_ranks = rank_labels(reach if todo is None else todo, noise=noise, seed=seed, side=side)
+        lab, n_ranks = rank_labels(reach if todo is None else todo, noise=noise, seed=seed, side=side, force=force)
         ptr, cells, axes = ranks_of(lab)
         R = axes.size
         entries, exits = _rank_ends(ptr, cells, axes)
