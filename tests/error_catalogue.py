@@ -459,6 +459,8 @@ def _entries() -> list[Entry]:
           lambda t: bm.CoverageConfig(turn_pricing="by angle"), P, "turn_pricing must be 'angle' or 'flat'"),
         E("cover-room-width-0", "parameter", "coverage regions='rooms' with room_width 0",
           lambda t: bm.cover(_open(), (0, 0), regions="rooms", room_width=0), P, "room_width must be an integer"),
+        E("cover-lp-threshold", "parameter", "CoverageConfig lp_threshold 0.5 (no axis would be decisive)",
+          lambda t: bm.CoverageConfig(lp_threshold=0.5), P, "lp_threshold must be a number in (0.5, 1]"),
         E("lp-bound-tool-2", "parameter", "the LP bound on T for a 2 x 2 tool (tool 1 only)",
           lambda t: bm.coverage.lp_time_bound(_open(), (0, 0), tool=2), P, "supports tool=1 only"),
         E("lp-bound-overlap-negative", "parameter", "the LP bound on T with max_overlap -0.05",

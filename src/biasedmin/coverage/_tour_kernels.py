@@ -851,11 +851,12 @@ def shared_matrices(reach: np.ndarray, start: int, turn, variants: list) -> list
     """The ranks and dense cost matrices of several labellings (``variants``: (noise, seed, side) each), with
     one field per distinct rank entry state: a field depends only on its target, and labellings share most
     ranks (the first four of the benchmark's small maps need 25-52 % distinct fields). The same matrices as
-    :func:`plan_tour` makes one by one; returns its ``pre`` argument per variant."""
+    :func:`plan_tour` makes one by one; returns its ``pre`` argument per variant. A variant may carry a fourth
+    entry, its ``force`` (:func:`rank_labels`; None: none)."""
     flat = np.ascontiguousarray(reach.reshape(-1))
     parts = []
-    for noise, seed, side in variants:
-        lab, n_ranks = rank_labels(reach, noise=noise, seed=seed, side=side)
+    for noise, seed, side, *force in variants:
+        lab, n_ranks = rank_labels(reach, noise=noise, seed=seed, side=side, force=force[0] if force else None)
         ptr, cells, axes = ranks_of(lab)
         parts.append((ptr, cells, axes, n_ranks, *_rank_ends(ptr, cells, axes)))
     u_en = np.unique(np.concatenate([p[4] for p in parts]))

@@ -168,6 +168,16 @@ class CoverageConfig:
         the Manhattan distance, plus one turn). The order starts from the incremental plan's (ranks in the
         order it first enters them), then local search (no kicks, no splices); the tour is kept if its T is
         the least. ``metrics["planner"]`` is then ``"rank tour (local)"``.
+    lp_lanes, lp_threshold : int, float
+        LP lanes for the rank tours (:mod:`.lp_axes`; where the dense rank tours run, on maps of at most
+        ``lp_lanes`` reachable cells; 0 turns them off): the LP relaxation of :func:`.lp_bound.lp_time_bound` is
+        solved, and where its optimum passes a cell with an E-W share of at least ``lp_threshold`` (at most
+        1 - ``lp_threshold``) the cell's lane axis is forced horizontal (vertical). The two extreme minimum cuts
+        with those axes forced are the first labellings tried, then the plain ones as the budget allows;
+        ``metrics["planner"]`` then names the tour ``"rank tour (LP lanes)"`` (``"rank tour (LP lanes) +
+        incremental"`` and so on). The LP's work (about 0.1-0.2 ms per cell, growing faster than linearly) is
+        counted in the planning budget; where it would not fit it is skipped (``metrics["budget_skips"]``).
+        Measured in benchmarks/README.md ("Session 15: LP lanes in the planner").
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
@@ -263,6 +273,8 @@ class CoverageConfig:
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
     rank_tours: int = 4
     local_ranks: int = 16
+    lp_lanes: int = 6000
+    lp_threshold: float = 0.75
     region_cells: int = 3000
     region_max: int = 40_000
     compare_paper: bool = True
@@ -296,6 +308,8 @@ class CoverageConfig:
             raise ParameterError(f"home_along must be a finite number > 0, got {self.home_along!r}")
         if not (_is_real(self.window) and self.window >= 0):
             raise ParameterError(f"window must be a finite number >= 0, got {self.window!r}")
+        if not (_is_real(self.lp_threshold) and 0.5 < self.lp_threshold <= 1):
+            raise ParameterError(f"lp_threshold must be a number in (0.5, 1], got {self.lp_threshold!r}")
         if self.room_fill > 1:
             raise ParameterError(f"room_fill must be a fraction in [0, 1], got {self.room_fill!r}")
         counts = {"room_width": (1, "an integer >= 1"),
@@ -303,6 +317,7 @@ class CoverageConfig:
                   "room_exact": (0, "an integer >= 0 (largest room walked exactly, cells)"),
                   "rank_tours": (0, "an integer >= 0 (labellings tried; 0 = off)"),
                   "local_ranks": (0, "an integer >= 0 (successors per rank of the local cost matrix; 0 = off)"),
+                  "lp_lanes": (0, "an integer >= 0 (largest map of the LP's lane axes, reachable cells; 0 = off)"),
                   "region_cells": (0, "an integer >= 0 (cells per region of the region tour; 0 = off)"),
                   "region_max": (0, "an integer >= 0 (largest map of the region tour, reachable cells)"),
                   "sink_search": (0, "an integer >= 0 (cells)"),

@@ -20,7 +20,7 @@ from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _tour_kernels as RT
-from . import portfolio, reorder, shortcut, sweeps, transits
+from . import lp_axes, portfolio, reorder, shortcut, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -83,6 +83,8 @@ class CoveragePlan:
         (whole plans made for the building-level order, see ``sink_search``), ``planner`` (the name of the
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
+        ``"rank tour (LP lanes)"``, ``"rank tour (LP lanes) + incremental"`` and so on where the tour's labelling
+        had the LP bound's lane axes forced, see ``CoverageConfig.lp_lanes``;
         a runner-up rank tour, ``"rank tour #2"``, ``"rank tour #2 + incremental"`` and so on, where the passes
         started from it (see ``RUNNERS``);
         any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
@@ -480,15 +482,30 @@ class CoveragePlanner:
             base = ws.cfg.weights
             weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
                                           if w != inc.weights]
+        lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work)
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
                             sweeps.transit_turns(ws.cfg, self.grid.resolution), objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
-                            finish, paper_flat, weightings, spent=inc.work,  # the budget counts the portfolio
-                            runners=RUNNERS)
+                            finish, paper_flat, weightings, spent=inc.work + lp_work,  # the budget counts the
+                            runners=RUNNERS, lanes=lanes)                              # portfolio and the LP
         tour, tried = search.run()
-        self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips, search.spent
+        self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \
+            search.spent
         self._runner_tours = search.runner_ups()
         return tour, tried
+
+    def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float) -> tuple:
+        """The rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
+        ``lp_lanes`` cells, where the work counted before (``spent``) and the LP's estimated work
+        (:func:`.lp_axes.lp_work`) stay within ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not
+        made), the LP's counted work [us] and the budget skips (1 where it did not fit)."""
+        cfg, n = self.config, ws.n_reach
+        if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
+            return None, 0.0, 0
+        work = lp_axes.lp_work(ws.reach2)
+        if spent + work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+            return None, 0.0, 1
+        return lp_axes.lp_axes(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold)), work, 0
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      tour_path: np.ndarray | None) -> Tour | None:
@@ -725,12 +742,14 @@ def _steering(ws: Workspace, w: dict, home: np.ndarray) -> Steering:
 
 def _tour_name(tour: Tour) -> str:
     """The planner name of a rank tour: ``"rank tour"``, ``"rank tour (local)"``, ``"rank tour + incremental"``,
-    ``"rank tour + paper"`` or ``"paper + rank tour"``."""
+    ``"rank tour + paper"`` or ``"paper + rank tour"``; ``"rank tour (LP lanes)"`` and so on where its labelling
+    had the LP's lane axes forced."""
     if tour.splice is not None and not tour.splice.rank_tour_first:
         return "paper + rank tour"
     if tour.local:
         return "rank tour (local)"
-    return "rank tour" + (f" + {tour.splice.kind}" if tour.splice is not None else "")
+    return "rank tour" + (" (LP lanes)" if tour.lanes else "") + (f" + {tour.splice.kind}" if tour.splice is not None
+                                                                  else "")
 
 
 def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:

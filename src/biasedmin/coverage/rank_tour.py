@@ -54,6 +54,11 @@ _LOCAL_VARIANTS, _LOCAL_ONE_ABOVE = 2, 50_000
 _US_KICK, _US_KICK_RANK, _US_WALK_CELL, _US_FIELD_CELL = 8.0, 0.15, 2.5, 0.1
 # the first labellings past the budget are skipped too, except the two extreme minimum cuts (rank_variant 0, 1)
 _RANK_ALWAYS = 2
+# with lane axes forced by the LP bound's optimum (``lanes``, :mod:`.lp_axes`): the two extreme cuts forced come
+# first (always run: the LP was admitted for them), then up to _LP_PLAIN plain labellings, each only where its
+# estimated work fits in the budget (their matrices are not made otherwise; measured: benchmarks/README.md,
+# "Session 15: LP lanes in the planner")
+_LP_VARIANTS, _LP_PLAIN, _LP_ITERS = 2, 4, 2000
 
 
 def rank_variant(i: int) -> tuple[int, int, str]:
@@ -101,6 +106,8 @@ class TourSearch:
     (the portfolio's), which the planning budget counts with the searches'. :meth:`run` returns the tour kept
     (a :class:`.tour_plan.Tour`; None if none) and the orders searched. ``runners``: how many of the best distinct
     tours walked, whatever their T, :meth:`runner_ups` hands back (0: none are kept; the search is the same).
+    ``lanes``: lane axes to force (:func:`.lp_axes.lp_axes`; None: none): the two extreme cuts with them are the
+    first labellings, then up to ``_LP_PLAIN`` plain ones (:meth:`labellings`); their tours have ``lanes`` set.
 
     Examples
     --------
@@ -119,8 +126,9 @@ class TourSearch:
                  bar: float, inc_turns: int | None,
                  finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
                  paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = (),
-                 spent: float = 0.0, runners: int = 0) -> None:
+                 spent: float = 0.0, runners: int = 0, lanes: np.ndarray | None = None) -> None:
         self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
+        self.lanes = lanes
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
         self.spent = float(spent)  # counted work [us] of the planning so far (see _US_KICK)
@@ -196,7 +204,9 @@ class TourSearch:
         matrix), keep it if it is the best."""
         order = replace(plan, tour=tour.copy(), ori=ori.copy())
         path, targets, stops = RT.walk(self.reach2, self.s_flat, order, self.turn_cost)
-        walked = Tour(order, path, targets, self.turn_cost, turns=turns_moves(path)[0], local=local)
+        labs = self.labellings()
+        forced = source < len(labs) and len(labs[source]) > 3
+        walked = Tour(order, path, targets, self.turn_cost, turns=turns_moves(path)[0], local=local, lanes=forced)
         miss = self.keep(path, walked)
         self.walked.append((miss, len(self.walked), source, walked, stops))
         return miss
@@ -261,15 +271,38 @@ class TourSearch:
                     self.keep(full, Tour(order, full, np.concatenate([targets_p[: j + 1], rest_t]), self.turn_cost,
                                          splice=Splice("paper first", cut, j + 1)))
 
-    def extra(self, i: int) -> Callable[[], None]:
-        """One more labelling, ``i``, its pool walked."""
+    def extra(self, i: int, shift: int = 0) -> Callable[[], None]:
+        """One more labelling, ``i`` (plain), its pool walked (as labelling ``i + shift`` of the search)."""
         def search() -> None:
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS_EXTRA,
                                 _RANK_POOL)
             self.tried += 1
             for tour, ori in zip(*plan.pool, strict=True):
-                self.consider(plan, tour, ori, i)
+                self.consider(plan, tour, ori, i + shift)
         return search
+
+    def labellings(self) -> list[tuple]:
+        """The first labellings :meth:`run` tries, in order: ``rank_variant(i)`` (noise, seed, side) for the
+        ``n_variants`` plain ones; with ``lanes``, first the two extreme cuts with ``lanes`` as a fourth entry
+        (the ``force`` of :func:`._tour_kernels.rank_labels`), then at most ``_LP_PLAIN`` plain ones.
+
+        Examples
+        --------
+        >>> import math
+        >>> import numpy as np
+        >>> from biasedmin.coverage.metrics import PlanTime
+        >>> from biasedmin.coverage.rank_tour import TourSearch
+        >>> lanes = np.ones((3, 4), np.int8)
+        >>> search = TourSearch(np.ones((3, 4), bool), 0, 4, 0.25, PlanTime(4, 1.0, 0.3, 0.52), math.inf, None,
+        ...                     lanes=lanes)
+        >>> [(v[2], len(v) > 3) for v in search.labellings()][:3]
+        [('source', True), ('sink', True), ('source', False)]
+        """
+        plain = [rank_variant(i) for i in range(self.n_variants)]
+        if self.lanes is None or self.n_variants == 0:
+            return plain
+        forced = [(*rank_variant(i), self.lanes) for i in range(min(_LP_VARIANTS, self.n_variants))]
+        return forced + plain[:_LP_PLAIN]
 
     def run_local(self, guide: np.ndarray, local: int) -> tuple[Tour | None, int]:
         """Big maps: rank tours on a local cost matrix (``local`` successors per rank), each order started
@@ -297,19 +330,26 @@ class TourSearch:
         if self.hopeless(np.array([self.s_flat], dtype=np.int64)):  # even a walk without turns cannot win
             self.skipped += 1
             return None, 0
-        pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost,
-                                 [rank_variant(i) for i in range(self.n_variants)])
+        labs = self.labellings()
         n = int(self.reach2.sum())
         budget = US_BUDGET + US_PER_CELL * n
-        # the shared matrices: one field per distinct entry, 33-52 % of all labellings' entries (measured)
-        self.spent += 0.4 * sum(2 * p[2].size for p in pre) * n * _US_FIELD_CELL
-        for i in range(self.n_variants):
-            work = _kick_work(_RANK_ITERS, pre[i][2].size) + n * _US_WALK_CELL
+        if self.lanes is None:
+            pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, labs)
+            # the shared matrices: one field per distinct entry, 33-52 % of all labellings' entries (measured)
+            self.spent += 0.4 * sum(2 * p[2].size for p in pre) * n * _US_FIELD_CELL
+        else:
+            pre = self._lp_matrices(labs, n, budget)
+        for i, variant in enumerate(labs):
+            if pre[i] is None:  # a plain labelling after the forced ones past the budget: no matrix made
+                self.budget_skips += 1
+                continue
+            iters = _LP_ITERS if len(variant) > 3 else _RANK_ITERS
+            work = _kick_work(iters, pre[i][2].size) + n * _US_WALK_CELL
             if i >= _RANK_ALWAYS and self.spent + work > budget:  # a tie-broken labelling past the budget
                 self.budget_skips += 1
                 continue
             self.spent += work
-            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS, pre=pre[i])
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *variant[:3], iters, pre=pre[i])
             self.tried += 1
             miss = self.consider(plan, plan.tour, plan.ori, i)
             # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
@@ -323,7 +363,7 @@ class TourSearch:
         if self.finish is not None and few_turns:
             steps.append((self.splices, self.work("splices")))
         if self.near:
-            steps += [(self.extra(i), self.work("extra"))
+            steps += [(self.extra(i, len(labs) - self.n_variants), self.work("extra"))
                       for i in range(self.n_variants, self.n_variants + _RANK_EXTRA)]
         if self.paper_plan is not None and few_turns:
             steps.append((self.paper_first, self.work("paper_first")))
@@ -337,6 +377,28 @@ class TourSearch:
             left -= cost
             step()
         return self._result()
+
+    def _lp_matrices(self, labs: list[tuple], n: int, budget: float) -> list[tuple | None]:
+        """With ``lanes``: the forced labellings' matrices (shared), then the plain ones' (shared among them) for
+        those whose estimated work still fits in ``budget`` after the forced ones' (each as if it had the forced
+        ones' ranks, no fewer than its own, its fields unshared), None for the rest; their fields counted."""
+        n_f = sum(len(v) > 3 for v in labs)
+        pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, labs[:n_f])
+        self.spent += _entries(pre).size * n * _US_FIELD_CELL  # one field per distinct entry
+        ranks = max(p[2].size for p in pre)
+        total = self.spent + sum(_kick_work(_LP_ITERS, p[2].size) + n * _US_WALK_CELL for p in pre)
+        take = 0
+        for _ in labs[n_f:]:
+            est = 2 * ranks * n * _US_FIELD_CELL + _kick_work(_RANK_ITERS, ranks) + n * _US_WALK_CELL
+            if total + est > budget:
+                break
+            total += est
+            take += 1
+        if take:
+            plain = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, labs[n_f : n_f + take])
+            self.spent += 0.4 * sum(2 * p[2].size for p in plain) * n * _US_FIELD_CELL  # as without lanes
+            pre += plain
+        return pre + [None] * (len(labs) - len(pre))
 
     def work(self, step: str) -> float:
         """The estimated work [us] of one of :meth:`run`'s later searches (see ``_US_KICK``)."""
@@ -356,6 +418,12 @@ class TourSearch:
             r_f = int(round(ranks * (1.0 - f)))
             total += 2 * r_f * n * _US_FIELD_CELL + _kick_work(_PAPER_FIRST_ITERS, r_f) + walks
         return _PAPER_FIRST_LABELLINGS * total
+
+
+def _entries(pres: list[tuple]) -> np.ndarray:
+    """The distinct rank entry states of labellings' matrices (``shared_matrices``'s ``pre`` entries)."""
+    parts = [RT._rank_ends(p[0], p[1], p[2])[0] for p in pres if p[2].size]
+    return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
 
 def _kick_work(iters: int, ranks: int) -> float:

@@ -142,6 +142,8 @@ class Tour:
         Region tours: the number of regions; None for rank tours.
     polished : bool
         Region tours: the order straightened across the regions (:meth:`.sweeps.RegionTour.polish`).
+    lanes : bool
+        Rank tours: its labelling had lane axes forced by the LP bound's optimum (:func:`.lp_axes.lp_axes`).
 
     Examples
     --------
@@ -163,6 +165,7 @@ class Tour:
     splice: Splice | None = None
     regions: int | None = None
     polished: bool = False
+    lanes: bool = False
 
     @property
     def ranks(self) -> int:

@@ -1,0 +1,154 @@
+"""LP lanes (issue 18): :func:`biasedmin.coverage.lp_axes.lp_axes` on maps whose LP optimum is known by hand,
+the forced labellings respecting the axes, and the planner with them on (``CoverageConfig.lp_lanes``) against
+the same planner with them off: no higher T, a complete legal walk, the same plan where they are off or do
+not fit."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+
+import biasedmin as bm
+from biasedmin.coverage import _tour_kernels as RT
+from biasedmin.coverage.lp_axes import lp_axes, lp_work
+from biasedmin.coverage.metrics import PlanTime
+from biasedmin.coverage.rank_tour import TourSearch
+
+
+def _obj(reach: np.ndarray) -> PlanTime:
+    return PlanTime(reach.shape[1], 0.3, 0.3, 0.52)
+
+
+def _check_walk(grid: bm.GridMap, start, path) -> None:
+    """Every free cell 4-connected to the start covered, every move one 4-step."""
+    p = np.asarray(path)
+    assert tuple(p[0]) == tuple(start)
+    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1)
+    from scipy import ndimage
+    lab, _ = ndimage.label(grid.free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    reach = lab == lab[tuple(start)]
+    covered = np.zeros_like(reach)
+    covered[p[:, 0], p[:, 1]] = True
+    assert np.array_equal(covered, reach)
+    assert grid.free[p[:, 0], p[:, 1]].all()
+
+
+def _hash(path) -> str:
+    return hashlib.sha1(np.asarray(path, dtype=np.int64).tobytes()).hexdigest()[:16]
+
+
+def test_rectangle_one_axis_along_its_length():
+    # a wide rectangle: the optimum sweeps along the long side (its end columns hold the U-turns between the
+    # lanes, where the walk does move N-S); its transpose the other way round
+    reach = np.ones((4, 12), bool)
+    ax = lp_axes(reach, 0, _obj(reach))
+    inner = ax[:, 1:-1]
+    assert not (inner == 0).any() and (inner == 1).mean() >= 0.9 and (ax == 1).mean() >= 0.8
+    ax_t = lp_axes(reach.T.copy(), 0, _obj(reach.T))
+    inner_t = ax_t[1:-1, :]
+    assert not (inner_t == 1).any() and (inner_t == 0).mean() >= 0.9 and (ax_t == 0).mean() >= 0.8
+    # the same map, the same axes (HiGHS is deterministic)
+    assert np.array_equal(ax, lp_axes(reach, 0, _obj(reach)))
+
+
+def test_l_and_plus_corridors_by_hand():
+    # an L of 1-wide corridors from the end of its horizontal arm: each arm's cells pass straight along it
+    free = np.zeros((7, 9), bool)
+    free[0, :] = True
+    free[:, 8] = True
+    ax = lp_axes(free, 0, _obj(free))
+    assert (ax[0, :8] == 1).all() and (ax[1:, 8] == 0).all()
+    assert ax[0, 8] == -1  # the corner: an L pass, half E-W
+    assert (ax[~free] == -1).all()
+    # a plus from the end of its west arm: the walk goes out and back along the other arms (reversals by their
+    # axis), so every arm cell but the centre keeps its arm's axis
+    plus = np.zeros((9, 9), bool)
+    plus[4, :] = True
+    plus[:, 4] = True
+    ax = lp_axes(plus, 4 * 9, _obj(plus))
+    horiz = np.zeros_like(plus)
+    horiz[4, :] = True
+    horiz[4, 4] = False
+    vert = plus & ~horiz
+    vert[4, 4] = False
+    assert (ax[horiz] == 1).all() and (ax[vert] == 0).all()
+
+
+def test_bad_input_is_refused():
+    reach = np.ones((3, 3), bool)
+    with pytest.raises(bm.ParameterError, match="threshold"):
+        lp_axes(reach, 0, _obj(reach), 0.5)
+    with pytest.raises(bm.ParameterError, match="start"):
+        lp_axes(reach, 9, _obj(reach))
+    with pytest.raises(bm.ParameterError, match="bool mask"):
+        lp_axes(reach.astype(int), 0, _obj(reach))
+
+
+def test_lp_work_grows_with_openness():
+    corridor = np.ones((1, 1000), bool)
+    square = np.ones((40, 25), bool)
+    assert lp_work(corridor) == pytest.approx(80.0 * 1000)
+    assert lp_work(square) > 2 * lp_work(corridor)
+
+
+def test_forced_labellings_respect_the_axes():
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=1)
+    reach = np.asarray(grid.free, bool)
+    from scipy import ndimage
+    lab, _ = ndimage.label(reach, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    r0 = tuple(np.argwhere(reach)[0])
+    reach = lab == lab[r0]
+    s = r0[0] * reach.shape[1] + r0[1]
+    force = lp_axes(reach, s, _obj(reach))
+    assert (force >= 0).sum() > 0.5 * reach.sum()
+    for side in ("source", "sink"):
+        labels, n = RT.rank_labels(reach, side=side, force=force)
+        assert np.array_equal(labels[force >= 0], force[force >= 0])
+        assert n >= RT.rank_labels(reach, side=side)[1]  # no fewer lanes than the unconstrained minimum
+    # the search's first labellings are the two extreme cuts forced, then the plain ones
+    search = TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=force)
+    labs = search.labellings()
+    assert [len(v) > 3 for v in labs] == [True, True, False, False, False, False]
+    tour, _ = search.run()
+    assert tour is not None and tour.lanes
+    assert np.unique(tour.path).size == reach.sum()
+
+
+@pytest.mark.parametrize("maker,lp_kept", [(lambda: bm.datasets.room_grid(5, 6, room=5, seed=0), True),
+                                           (lambda: bm.datasets.room_grid(4, 4, room=5, seed=3), False)])
+def test_planner_with_lp_lanes_no_slower_and_complete(maker, lp_kept):
+    grid = bm.GridMap(maker().free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    off = bm.cover(grid, start, lp_lanes=0)
+    on = bm.cover(grid, start)
+    for plan in (off, on):
+        _check_walk(grid, start, plan.path)
+    assert on.metrics["time_s"] <= off.metrics["time_s"] * (1 + 1e-12)
+    # the names say what was kept (the benchmark's room grid: an LP-lanes tour, 0.7780 -> 0.7656 x greedy's T)
+    assert not any("LP lanes" in k for k in off.metrics["candidates"])
+    if lp_kept:
+        assert on.metrics["planner"].startswith("rank tour (LP lanes)")
+        assert on.metrics["time_s"] < off.metrics["time_s"]
+    assert on.metrics["planner"] in on.metrics["candidates"]
+    assert on.metrics["candidates"][on.metrics["planner"]] == min(on.metrics["candidates"].values())
+
+
+def test_off_or_not_fitting_is_the_plan_without():
+    # off: the plan the planner made before LP lanes (hash of this branch's base, 5991c17; a later change of the
+    # planner's default plan on this map changes it)
+    rg = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
+    plan = bm.cover(rg, tuple(int(v) for v in np.argwhere(rg.free)[0]), lp_lanes=0)
+    assert _hash(plan.path) == "7f180216e99e7a11" and plan.metrics["planner"] == "rank tour #2 + reorder + shortcuts"
+    grid = bm.GridMap(bm.datasets.room_grid(3, 4, room=5, seed=1).free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    off = bm.cover(grid, start, lp_lanes=0)
+    # a map above lp_lanes cells: the LP is not made, the plan is the one without
+    small = bm.cover(grid, start, lp_lanes=int(grid.free.sum()) // 2)
+    assert _hash(small.path) == _hash(off.path)
+    # an open rectangle: the LP's estimated work does not fit the budget; skipped, counted, the same plan
+    rect = bm.datasets.open_rectangle(40, 60)
+    a, b = bm.cover(rect, (0, 0)), bm.cover(rect, (0, 0), lp_lanes=0)
+    assert _hash(a.path) == _hash(b.path) and a.metrics["budget_skips"] == b.metrics["budget_skips"] + 1
