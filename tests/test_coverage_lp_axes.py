@@ -132,6 +132,9 @@ def test_planner_with_lp_lanes_no_slower_and_complete(maker, lp_kept):
     if lp_kept:
         assert on.metrics["planner"].startswith("rank tour (LP lanes)")
         assert on.metrics["time_s"] < off.metrics["time_s"]
+        # the full-field replay (field="global") walks the same LP-lanes tour and passes
+        glob = bm.cover(grid, start, field="global")
+        assert glob.metrics["planner"] == on.metrics["planner"] and glob.path == on.path
     assert on.metrics["planner"] in on.metrics["candidates"]
     assert on.metrics["candidates"][on.metrics["planner"]] == min(on.metrics["candidates"].values())
 

@@ -147,15 +147,16 @@ def test_a_runner_up_wins_somewhere(monkeypatch):
     full-field replay (field="global") gives the same path."""
     grid = _maps()[0]
     start = _first_free(grid)
-    _, one = _plan(grid, start, 1, monkeypatch)
-    _, two = _plan(grid, start, 2, monkeypatch)
+    # the plain labellings' tours (with LP lanes the first tour's passes win there: tests/test_coverage_lp_axes.py)
+    _, one = _plan(grid, start, 1, monkeypatch, lp_lanes=0)
+    _, two = _plan(grid, start, 2, monkeypatch, lp_lanes=0)
     _check_plan(grid, start, two)
     base = _start_of(two.metrics["planner"])
     assert base.startswith("rank tour #"), two.metrics["planner"]
     assert two.metrics["time_s"] < one.metrics["time_s"]
     assert two.metrics["candidates"][base] > two.metrics["candidates"][_start_of(one.metrics["planner"])]
     monkeypatch.setattr(PL, "RUNNERS", 2)
-    glob = bm.cover(grid, start, field="global")
+    glob = bm.cover(grid, start, field="global", lp_lanes=0)
     assert glob.metrics["planner"] == two.metrics["planner"] and glob.path == two.path
 
 

@@ -92,7 +92,8 @@ def test_rank_tour_kept_complete_legal_guarded_and_replayed(maker):
     full ``bm.solve`` on the state graph) gives the same path and targets."""
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, reorder_rounds=0, shortcuts=False)  # the rank tour itself (not reordered)
+    # the rank tour itself (not reordered), of the plain labellings (LP lanes: tests/test_coverage_lp_axes.py)
+    plan = bm.cover(grid, start, reorder_rounds=0, shortcuts=False, lp_lanes=0)
     assert plan.metrics["planner"] == "rank tour" and plan.metrics["ranks"] > 0
     ref = reachable_oracle(grid.free, start, 1, 4, False)
     assert (plan.covered == ref).all() and (replay_covered(grid.free, plan.path, 1) == ref).all()
@@ -102,7 +103,7 @@ def test_rank_tour_kept_complete_legal_guarded_and_replayed(maker):
     alone = bm.cover(grid, start, rank_tours=0, reorder_rounds=0, shortcuts=False)
     assert alone.metrics["planner"] == "incremental"
     assert plan.metrics["time_s"] < alone.metrics["time_s"]
-    glob = bm.cover(grid, start, field="global", reorder_rounds=0, shortcuts=False)
+    glob = bm.cover(grid, start, field="global", reorder_rounds=0, shortcuts=False, lp_lanes=0)
     assert glob.path == plan.path and glob.targets == plan.targets
 
 
@@ -111,7 +112,8 @@ def test_rank_tour_beats_greedy_on_a_small_room_plan():
     greedy) with less overlap (the benchmark measures the rest)."""
     grid = bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start, reorder_rounds=0, shortcuts=False).metrics  # the rank tour itself (not reordered)
+    # the rank tour itself (not reordered), of the plain labellings
+    plan = bm.cover(grid, start, reorder_rounds=0, shortcuts=False, lp_lanes=0).metrics
     greedy = bm.cover(grid, start, policy="paper").metrics
     assert plan["planner"] == "rank tour"
     assert plan["turns"] <= 0.75 * greedy["turns"] and plan["overlap"] <= greedy["overlap"]
@@ -148,7 +150,7 @@ def test_near_miss_searched_on(maker):
     or than the plan without rank tours, complete and legal; the global field replays a splice exactly."""
     grid = maker()
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    plan = bm.cover(grid, start)
+    plan = bm.cover(grid, start, lp_lanes=0)  # the plain labellings' near misses
     greedy = bm.cover(grid, start, policy="paper").metrics
     m = plan.metrics
     assert m["rank_tours_tried"] >= 4 and m["time_s"] <= min(m["candidates"].values()) * (1 + 1e-12)
@@ -158,7 +160,7 @@ def test_near_miss_searched_on(maker):
     alone = bm.cover(grid, start, rank_tours=0).metrics
     assert m["time_s"] <= alone["time_s"] * (1 + 1e-12)
     if "rank tour +" in m["planner"]:
-        glob = bm.cover(grid, start, field="global")
+        glob = bm.cover(grid, start, field="global", lp_lanes=0)
         assert glob.path == plan.path and glob.targets == plan.targets
 
 
@@ -211,7 +213,7 @@ def test_splices_guarded_complete_and_replayed_by_the_global_field():
     with (by angle, at 1 m cells a quarter turn is 1 move, and fewer of them keep a splice)."""
     kinds, kept = set(), 0
     # the splices themselves, not their reordering
-    flat = {"turn_pricing": "flat", "reorder_rounds": 0, "shortcuts": False}
+    flat = {"turn_pricing": "flat", "reorder_rounds": 0, "shortcuts": False, "lp_lanes": 0}
     for free, start in (m for seed, n in ((16, 3), (31, 3), (38, 2)) for m in _walled_maps(seed, n)):
         grid = bm.GridMap(free, connectivity=4)
         plan = bm.cover(grid, start, **flat)
@@ -248,7 +250,8 @@ def test_rank_tours_are_kept_on_random_maps():
     for _ in range(20):
         free = rng.random((12, 12)) >= 0.15
         start = tuple(int(v) for v in np.argwhere(free)[0])
-        kept += bm.cover(bm.GridMap(free, connectivity=4), start, shortcuts=False).metrics["planner"] == "rank tour"
+        kept += bm.cover(bm.GridMap(free, connectivity=4), start, shortcuts=False,
+                         lp_lanes=0).metrics["planner"] == "rank tour"
     assert kept >= 3
 
 
@@ -372,7 +375,7 @@ def test_splices_compute_both_kinds_and_each_is_complete(monkeypatch):
     for free, start in _walled_maps(1, 60):
         seen.clear()
         grid = bm.GridMap(free, connectivity=4)
-        bm.cover(grid, start)
+        bm.cover(grid, start, lp_lanes=0)  # the plain labellings' splices
         if not seen:
             continue
         oracle = reachable_oracle(free, start, 1, 4, False)
