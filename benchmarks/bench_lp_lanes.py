@@ -63,8 +63,8 @@ def main() -> None:
           f"kicks {args.iters}, LP_SHARE {args.share}")
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
     print("| map | \\|R\\| | off: T / greedy | on: T / greedy | on / off | kept (on) | process s off / on / budget |"
-          " on / budget | counted s off / on | budget skips off / on |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          " on / budget | counted s off / on | budget skips off / on | overlap off / on |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     ratios, worst = [], 0.0
     for name, grid, start in _maps(args.quick, args.seeds):
         reach = B.reachable(grid.free, start)
@@ -78,7 +78,7 @@ def main() -> None:
         print(f"| {name} | {n} | {t_off / tg:.4f} | {t_on / tg:.4f} | {t_on / t_off:.4f} | {m_on['planner']} | "
               f"{s_off:.2f} / {s_on:.2f} / {budget:.2f} | {s_on / budget:.2f} | {m_off['counted']:.2f} / "
               f"{m_on['counted']:.2f} | {m_off['budget_skips']} / "
-              f"{m_on['budget_skips']} |", flush=True)
+              f"{m_on['budget_skips']} | {m_off['overlap']:.3f} / {m_on['overlap']:.3f} |", flush=True)
     print(f"\non / off T: lower on {sum(r < 1 - 1e-9 for r in ratios)}, higher on {sum(r > 1 + 1e-9 for r in ratios)} "
           f"of {len(ratios)}; mean {sum(ratios) / len(ratios):.4f}; most of the budget (on): {worst:.2f}")
     print(f"load average at end: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

@@ -111,7 +111,8 @@ def test_forced_labellings_respect_the_axes():
     # the search's first labellings are the two extreme cuts forced, then the plain ones
     search = TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=force)
     labs = search.labellings()
-    assert [len(v) > 3 for v in labs] == [True, True, False, False, False, False]
+    assert [len(v) > 3 for v in labs] == [True, True, False, False]  # the plain extreme cuts, no tie-broken ones
+    assert [v[2] for v in labs] == ["source", "sink", "source", "sink"]
     tour, _ = search.run()
     assert tour is not None and tour.lanes
     assert np.unique(tour.path).size == reach.sum()

@@ -55,10 +55,12 @@ _US_KICK, _US_KICK_RANK, _US_WALK_CELL, _US_FIELD_CELL = 8.0, 0.15, 2.5, 0.1
 # the first labellings past the budget are skipped too, except the two extreme minimum cuts (rank_variant 0, 1)
 _RANK_ALWAYS = 2
 # with lane axes forced by the LP bound's optimum (``lanes``, :mod:`.lp_axes`): the two extreme cuts forced come
-# first (always run: the LP was admitted for them), then up to _LP_PLAIN plain labellings, each only where its
-# estimated work fits in the budget (their matrices are not made otherwise; measured: benchmarks/README.md,
-# "Session 15: LP lanes in the planner")
-_LP_VARIANTS, _LP_PLAIN, _LP_ITERS = 2, 4, 2000
+# first (always run: the LP was admitted for them), _LP_ITERS kicks each, then the two plain extreme cuts, each only
+# where its estimated work fits in the budget (their matrices are not made otherwise), no tie-broken ones. Measured
+# (benchmarks/README.md, "Session 15: LP lanes in the planner"; T / greedy's T over 21 maps, mean on / off): 1000
+# kicks 0.9870, 2000 0.9855, 3000 0.9845, the planning time on / off (median) 1.12 / 1.21 / 1.35; the tie-broken
+# plain labellings only ran on maps where they changed nothing (room grid, corridor trees: +0.3 s there)
+_LP_VARIANTS, _LP_PLAIN, _LP_ITERS = 2, 2, 2000
 
 
 def rank_variant(i: int) -> tuple[int, int, str]:
