@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -56,8 +57,8 @@ def test_cover_rank_tour_and_robot_flags(tmp_path):
         assert res["metrics"]["planner"] == api.metrics["planner"]
         planners.append(res["metrics"]["planner"])
     # the plan the passes over the kept plan started from (" + reorder", " + shortcuts", in turn, any number), a
-    # rank tour or a runner-up one ("rank tour #2", planner.RUNNERS)
-    assert [p.split(" + ")[0].split(" #")[0] for p in planners[:2]] == ["incremental", "rank tour"]
+    # rank tour or a runner-up one ("rank tour #2", planner.RUNNERS), here of a labelling with the LP's lanes
+    assert [re.sub(r" #\d+", "", p.split(" + ")[0]) for p in planners[:2]] == ["incremental", "rank tour (LP lanes)"]
 
 
 def test_cover_bad_start_is_one_line_error(room_png):

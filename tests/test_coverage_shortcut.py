@@ -243,8 +243,10 @@ def _grid_graph(reach):
 def test_planner_candidate_switch_and_global_replay():
     grid = bm.GridMap(bm.datasets.room_grid(3, 3, room=4, seed=0).free, connectivity=4, resolution=0.3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    on = bm.cover(grid, start)
-    off = bm.cover(grid, start, shortcuts=False)
+    # the plain labellings (with LP lanes a runner-up tour's shortcuts win here, "rank tour #2 (LP lanes) +
+    # shortcuts" against "rank tour (LP lanes)" without the pass: tests/test_coverage_lp_axes.py)
+    on = bm.cover(grid, start, lp_lanes=0)
+    off = bm.cover(grid, start, shortcuts=False, lp_lanes=0)
     m, mo = on.metrics, off.metrics
     assert not any(n.endswith(" + shortcuts") for n in mo["candidates"])
     assert {n: t for n, t in m["candidates"].items() if not n.endswith(" + shortcuts")} == mo["candidates"]
@@ -253,7 +255,7 @@ def test_planner_candidate_switch_and_global_replay():
     assert math.isclose(m["candidates"][m["planner"]], m["time_s"], rel_tol=1e-9)
     cols = grid.shape[1]
     _check_walk(grid.free, start, on.path_array[:, 0] * cols + on.path_array[:, 1])
-    glob = bm.cover(grid, start, field="global")  # every transit from a full BMC equilibrium: the same walk
+    glob = bm.cover(grid, start, field="global", lp_lanes=0)  # every transit from a full BMC equilibrium: the same walk
     assert glob.metrics["planner"] == m["planner"] and glob.path == on.path
     paper = bm.cover(grid, start, policy="paper").metrics
     assert paper["planner"] == "paper"
