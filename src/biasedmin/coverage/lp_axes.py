@@ -108,8 +108,9 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
 # maps with open rooms (small-room plan, arena, open hall) and 430 on an open rectangle (the LP's optimum is
 # degenerate there), growing with the share of cells whose 5 x 5 block is free ("open": 0.0-0.84 there); the
 # estimate US_LP_CELL + US_LP_OPEN x open^2 per cell is above every one of them (benchmarks/README.md, "Session
-# 15: LP lanes in the planner"). The LP is made only where the work counted before it plus its own stays within
-# LP_SHARE of the budget (so that the two forced labellings and the passes still fit)
+# 15: LP lanes in the planner"). The LP is made only where the work counted before it (the portfolio's, 0.02-0.5 s
+# on those maps) plus its own stays within LP_SHARE of the budget: 0.05-0.62 of it on the cluttered maps and the
+# arena, 0.94 and 1.02 on the open rectangle and the open hall (skipped; the LP did not change their plans)
 US_LP_CELL, US_LP_OPEN, LP_SHARE = 80.0, 520.0, 0.7
 
 
