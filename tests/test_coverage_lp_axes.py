@@ -156,3 +156,22 @@ def test_off_or_not_fitting_is_the_plan_without():
     rect = bm.datasets.open_rectangle(40, 60)
     a, b = bm.cover(rect, (0, 0)), bm.cover(rect, (0, 0), lp_lanes=0)
     assert _hash(a.path) == _hash(b.path) and a.metrics["budget_skips"] == b.metrics["budget_skips"] + 1
+
+
+def test_forced_labellings_always_run_the_plain_ones_within_the_budget(monkeypatch):
+    """With no budget at all the two forced labellings still run (the LP was admitted for them) and the plain
+    ones are skipped, each counted; with the default budget on a small map all four run."""
+    from biasedmin.coverage import rank_tour
+
+    reach = np.ones((6, 9), bool)
+    reach[2:4, 3:6] = False
+    force = lp_axes(reach, 0, _obj(reach))
+    full = TourSearch(reach, 0, 4, (3, 6), _obj(reach), math.inf, None, lanes=force)
+    full.run()
+    assert full.tried == 4 and full.budget_skips == 0
+    monkeypatch.setattr(rank_tour, "US_BUDGET", 0.0)
+    monkeypatch.setattr(rank_tour, "US_PER_CELL", 0.0)
+    cut = TourSearch(reach, 0, 4, (3, 6), _obj(reach), math.inf, None, lanes=force)
+    tour, tried = cut.run()
+    assert tried == 2 and cut.budget_skips == 2 and tour is not None and tour.lanes
+    assert np.unique(tour.path).size == reach.sum()

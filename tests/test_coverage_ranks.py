@@ -448,11 +448,12 @@ def test_later_rank_searches_run_within_the_work_budget(monkeypatch):
 
     free, start = list(_walled_maps(38, 3))[2]
     grid = bm.GridMap(free, connectivity=4)
-    full = bm.cover(grid, start).metrics
+    # the plain labellings' searches (with LP lanes the forced ones: tests/test_coverage_lp_axes.py)
+    full = bm.cover(grid, start, lp_lanes=0).metrics
     assert full["budget_skips"] == 0 and full["rank_tours_tried"] > 4
     monkeypatch.setattr(rank_tour, "US_BUDGET", 0.0)
     monkeypatch.setattr(rank_tour, "US_PER_CELL", 0.0)
-    cut = bm.cover(grid, start)
+    cut = bm.cover(grid, start, lp_lanes=0)
     assert cut.metrics["budget_skips"] > 0 and cut.metrics["rank_tours_tried"] == rank_tour._RANK_ALWAYS == 2
     assert (cut.covered == reachable_oracle(free, start, 1, 4, False)).all()
     assert_legal(free, cut.path, 1, 4)
@@ -470,11 +471,11 @@ def test_planning_budget_counts_the_portfolio(monkeypatch):
     grid = bm.GridMap(free, connectivity=4)
     monkeypatch.setattr(portfolio, "US_PLAN_CELL", 0.0)
     monkeypatch.setattr(portfolio, "US_WALK_NODE", 0.0)
-    free_plans = bm.cover(grid, start).metrics
+    free_plans = bm.cover(grid, start, lp_lanes=0).metrics  # the plain labellings' searches
     assert free_plans["budget_skips"] == 0 and free_plans["rank_tours_tried"] > 4
     n = int(free_plans["n_reachable"])
     monkeypatch.setattr(portfolio, "US_PLAN_CELL", (rank_tour.US_BUDGET + rank_tour.US_PER_CELL * n) / n)
-    dear = bm.cover(grid, start)
+    dear = bm.cover(grid, start, lp_lanes=0)
     assert dear.metrics["budget_skips"] > 0 and dear.metrics["rank_tours_tried"] == rank_tour._RANK_ALWAYS
     assert (dear.covered == reachable_oracle(free, start, 1, 4, False)).all()
     assert dear.metrics["time_s"] <= min(dear.metrics["candidates"].values()) * (1 + 1e-12)
