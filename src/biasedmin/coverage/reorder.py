@@ -111,19 +111,11 @@ US_WINDOW_CELL_K = 0.06
 US_MATRIX_CELL_K = {False: 0.11, True: 0.14}  # pieces as cut, split at their U-turns
 _US_FIELD_CELL, _US_KICK, _US_KICK_PIECE = 0.1, 8.0, 0.15
 _BUDGET_SHARE, _BUDGET_FLOOR = 0.5, 0.15
-# on maps above DENSE_MAX and up to WIDE_MAX cells the rounds may take WIDE_SHARE of what is left (the shortcut pass
-# then gets its floor). Measured (session 15, T / greedy's T, with the windowed rounds; share 0.5 / 0.75 / 0.9 /
-# 1.0): the 101k office 0.8014 / 0.8001 / 0.7997 / 0.7995, the 50k office 0.8096 / 0.8070 / - / 0.8064; at 0.9
-# the 25k office 0.7944 -> 0.7943, the 32k furnished plan 0.7726 -> 0.7716, Berlin 0.5314 -> 0.5307, the 24k hall
-# and arena2 the same; counted work 96 % of the budget (50k, 101k). Above WIDE_MAX the count runs behind the
-# clock (the 203k office at 0.9: 21.7 s of process time for a 21.3 s budget, load 2.7), so the share stays 0.5
-WIDE_SHARE, WIDE_MAX = 0.9, 120_000
 
 
 def allowance(n_reach: int, spent: float = 0.0) -> float:
     """The counted work [us] the rounds may take on a map of ``n_reach`` cells, ``spent`` counted already:
-    half of what is left of the planning budget (1 s + 100 us per cell), at least 15 % of the budget; on maps of
-    more than ``DENSE_MAX`` and at most ``WIDE_MAX`` cells ``WIDE_SHARE`` of what is left.
+    half of what is left of the planning budget (1 s + 100 us per cell), at least 15 % of the budget.
 
     Examples
     --------
@@ -133,8 +125,7 @@ def allowance(n_reach: int, spent: float = 0.0) -> float:
     """
     from .sweeps import budget_share
 
-    share = WIDE_SHARE if DENSE_MAX < n_reach <= WIDE_MAX else _BUDGET_SHARE
-    return budget_share(n_reach, spent, share, _BUDGET_FLOOR)
+    return budget_share(n_reach, spent, _BUDGET_SHARE, _BUDGET_FLOOR)
 
 
 def cut_pieces(path_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
