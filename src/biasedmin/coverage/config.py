@@ -177,7 +177,10 @@ class CoverageConfig:
         ``metrics["planner"]`` then names the tour ``"rank tour (LP lanes)"`` (``"rank tour (LP lanes) +
         incremental"`` and so on). The LP's work (about 0.1-0.2 ms per cell, growing faster than linearly) is
         counted in the planning budget; where it would not fit it is skipped (``metrics["budget_skips"]``).
-        Measured in benchmarks/README.md ("Session 15: LP lanes in the planner").
+        Measured in benchmarks/README.md ("Session 15: LP lanes in the planner"). The default, 4000 cells, keeps
+        them off the 4.5k-5k maps, which meet their targets without them and where the LP and the forced
+        labellings' bigger matrices took planning past the budget (5k office 2.44 s of 1.49 s, session 15's
+        quiet run); the small-room plan (3938 cells) gains 0.8083 -> 0.7982 x greedy's T.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
@@ -273,7 +276,7 @@ class CoverageConfig:
     alt_weights: Sequence[dict] = ({"turn_weight": 1.5}, {"home_weight": 2.0}, {"room_width": 3})
     rank_tours: int = 4
     local_ranks: int = 16
-    lp_lanes: int = 6000
+    lp_lanes: int = 4000
     lp_threshold: float = 0.75
     region_cells: int = 3000
     region_max: int = 40_000
