@@ -65,3 +65,20 @@ def heading_graph(reach: np.ndarray, move: float, quarter: float, half: float):
                         w.append(float(half if abs(h2 - h) == 2 else quarter))
     n = 4 * rows * cols
     return csr_matrix((w, (src, dst)), shape=(n, n))
+
+
+def component(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
+    """The cells 4-connected to ``start`` (a BFS of its own, for the coverage tests' references)."""
+    from collections import deque
+
+    seen = np.zeros_like(free)
+    seen[start] = True
+    q = deque([start])
+    while q:
+        r, c = q.popleft()
+        for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
+            v = (r + dr, c + dc)
+            if 0 <= v[0] < free.shape[0] and 0 <= v[1] < free.shape[1] and free[v] and not seen[v]:
+                seen[v] = True
+                q.append(v)
+    return seen

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections import deque
 
 import numpy as np
 import pytest
+from _gridcheck import component as _component
 
 import biasedmin as bm
 from biasedmin.coverage.lp_bound import LPBound, lp_time_bound
@@ -18,19 +18,6 @@ STEPS = ((-1, 0), (0, 1), (1, 0), (0, -1))  # N, E, S, W
 MOVE, QUARTER = 1.0, (math.pi / 2) / 0.52  # the default figures at 0.3 m cells: 1 s a move, 3.02 s a quarter turn
 
 
-def _component(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
-    """The cells 4-connected to ``start`` (a BFS of its own)."""
-    seen = np.zeros_like(free)
-    seen[start] = True
-    q = deque([start])
-    while q:
-        r, c = q.popleft()
-        for dr, dc in STEPS:
-            v = (r + dr, c + dc)
-            if 0 <= v[0] < free.shape[0] and 0 <= v[1] < free.shape[1] and free[v] and not seen[v]:
-                seen[v] = True
-                q.append(v)
-    return seen
 
 
 def least_time(free: np.ndarray, start: tuple[int, int], move: float = MOVE, quarter: float = QUARTER) -> float:

@@ -8,24 +8,10 @@ from collections import deque
 import networkx as nx
 import numpy as np
 import pytest
+from _gridcheck import component as _component
 
 import biasedmin as bm
 from biasedmin.coverage.forced import forced_revisits, separated_children
-
-
-def _component(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
-    """The cells 4-connected to ``start`` (a BFS of its own)."""
-    seen = np.zeros_like(free)
-    seen[start] = True
-    q = deque([start])
-    while q:
-        r, c = q.popleft()
-        for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
-            v = (r + dr, c + dc)
-            if 0 <= v[0] < free.shape[0] and 0 <= v[1] < free.shape[1] and free[v] and not seen[v]:
-                seen[v] = True
-                q.append(v)
-    return seen
 
 
 def _least_revisits(free: np.ndarray, start: tuple[int, int]) -> int:
