@@ -109,7 +109,7 @@ def guided_plan(planner: _Recorder, force: np.ndarray | None, n_lab: int | None 
     turn = RT.turns_of(sweeps.transit_turns(planner.config, planner.grid.resolution))
     best, lanes, ts = None, [], []
     for i in range(int(planner.config.rank_tours) if n_lab is None else n_lab):
-        order = RT.plan_tour(ws.reach2, ws.s_flat, turn, *rank_tour.rank_variant(i), rank_tour._RANK_ITERS,
+        order = RT.plan_tour(ws.reach2, ws.s_flat, turn, rank_tour.rank_variant(i), rank_tour._RANK_ITERS,
                              force=force)
         lanes.append(int(order.ranks))
         path, targets, _ = RT.walk(ws.reach2, ws.s_flat, order, turn)

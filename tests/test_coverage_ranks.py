@@ -126,7 +126,7 @@ def test_search_pool_and_reorder():
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     reach = bm.cover(grid, start).reachable
     s = start[0] * grid.shape[1] + start[1]
-    plan = RT.plan_tour(reach, s, 4, 0, 0, "source", 500, n_pool=8)
+    plan = RT.plan_tour(reach, s, 4, (0, 0, "source"), 500, n_pool=8)
     R = plan.ranks
     pool_t, pool_o = plan.pool
     assert 1 <= pool_t.shape[0] <= 8 and pool_t.shape[1] == R
@@ -492,7 +492,7 @@ def test_shared_matrices_equal_the_matrices_made_one_by_one():
     pre = RT.shared_matrices(reach, s, 4, [rank_variant(i) for i in range(4)])
     entries = set()
     for i, (ptr, cells, axes, n_ranks, C) in enumerate(pre):
-        alone = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
+        alone = RT.plan_tour(reach, s, 4, rank_variant(i), 0)
         assert np.array_equal(ptr, alone.ptr) and np.array_equal(cells, alone.cells)
         assert np.array_equal(axes, alone.axes) and n_ranks == alone.min_ranks
         assert C.dtype == alone.C.dtype and np.array_equal(C, alone.C)
@@ -514,7 +514,7 @@ def test_dense_rank_matrix_symmetric_under_reversal_and_kick_costs_exact():
         reach = reachable_oracle(free, start, 1, 4, False)
         s = start[0] * free.shape[1] + start[1]
         for i in range(2):
-            plan = RT.plan_tour(reach, s, 4, *rank_variant(i), 0)
+            plan = RT.plan_tour(reach, s, 4, rank_variant(i), 0)
             C, R = plan.C, plan.ranks
             if R < 8:
                 continue

@@ -77,7 +77,7 @@ def test_plan_tour_walks_a_forced_labelling_completely():
     free[2:4, 3:6] = False
     force = np.full(free.shape, -1, np.int8)
     force[:, 0] = 0
-    plan = RT.plan_tour(free, 0, (3, 6), 0, 0, "source", 200, force=force)
+    plan = RT.plan_tour(free, 0, (3, 6), (0, 0, "source"), 200, force=force)
     path, _, _ = RT.walk(free, 0, plan, (3, 6))
     assert set(path.tolist()) == set(np.flatnonzero(free).tolist())
     r, c = np.divmod(path, free.shape[1])

@@ -799,10 +799,11 @@ def _oriented(ptr, cells, axes, r, o):
     return (cs if o == 0 else cs[::-1]), _DIR_OF_AXIS[axes[r]][o]
 
 
-def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: str,
-              iters: int, n_pool: int = 1, todo: np.ndarray | None = None, local: int = 0,
+def plan_tour(reach: np.ndarray, start: int, turn, variant: tuple[int, int, str], iters: int, n_pool: int = 1,
+              todo: np.ndarray | None = None, local: int = 0,
               guide: np.ndarray | None = None, pre: tuple | None = None, force: np.ndarray | None = None) -> RankOrder:
-    """Labels, ranks, cost matrix ``C`` and the rank order of one variant (see :func:`reorder`). ``pre``: the
+    """Labels, ranks, cost matrix ``C`` and the rank order of one variant, ``(noise, seed, side)`` of
+    :func:`rank_labels` (``rank_tour.rank_variant``; see :func:`reorder`). ``pre``: the
     variant's (ptr, cells, axes, min ranks, C) from :func:`shared_matrices` (dense, all of ``reach``). ``todo``:
     the cells to cut into ranks (default: all of ``reach``; the transits may use every cell of it).
     ``local`` > 0: instead of the dense matrix (one field per rank over the whole map: quadratic), the local
@@ -812,6 +813,7 @@ def plan_tour(reach: np.ndarray, start: int, turn, noise: int, seed: int, side: 
     ranks and comes back for them along transits the matrix does not list. ``force``: lane axes fixed
     beforehand (:func:`rank_labels`; ignored with ``pre``)."""
     turn = turns_of(turn)
+    noise, seed, side = variant
     rows, cols = reach.shape
     if pre is not None:  # labels, ranks and dense matrix made already (:func:`shared_matrices`)
         ptr, cells, axes, n_ranks, C = pre

@@ -486,7 +486,7 @@ class CoveragePlanner:
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
                             sweeps.transit_turns(ws.cfg, self.grid.resolution), objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
-                            finish, paper_flat, weightings, spent=inc.work + lp_work,  # the budget counts the
+                            (finish, weightings), paper_flat, spent=inc.work + lp_work,  # the budget counts the
                             runners=RUNNERS, lanes=lanes)                              # portfolio and the LP
         tour, tried = search.run()
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \

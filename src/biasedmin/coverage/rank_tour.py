@@ -98,11 +98,12 @@ class TourSearch:
 
     ``inc_turns``: the turns of the incremental plan (None: none was made); tours with fewer turns are worth
     more search. When none is kept, near misses (T within 5 % of ``bar``) get more search, and tours are
-    spliced: cut after a sweep, the rest planned by ``finish(prefix, w)`` from the prefix's end, the prefix
-    covered: the incremental planner with each weighting of ``weightings``, or the paper's procedure (``w``
-    None). A rank tour spends few turns but more moves in its transits, the other two the other way round; a
-    splice can beat both. Last, the other way round: the paper's plan (``paper_plan``: flat path and targets)
-    cut after a target, the rest by a rank tour. ``turn`` prices the heading changes of the transits' field:
+    spliced (``splice``: the pair ``(finish, weightings)``): cut after a sweep, the rest planned by
+    ``finish(prefix, w)`` from the prefix's end, the prefix covered: the incremental planner with each weighting
+    of ``weightings``, or the paper's procedure (``w`` None). A rank tour spends few turns but more moves in
+    its transits, the other two the other way round; a splice can beat both. Last, the other way round: the
+    paper's plan (``paper_plan``: flat path and targets) cut after a target, the rest by a rank tour. ``turn``
+    prices the heading changes of the transits' field:
     ``(quarter, half)`` in moves (:func:`.sweeps.transit_turns`), or a float ``move_cost`` (any heading change
     ``round(1 / move_cost)`` moves, the flat pricing). ``spent``: the counted work [us] of the plans made before
     (the portfolio's), which the planning budget counts with the searches'. :meth:`run` returns the tour kept
@@ -126,11 +127,12 @@ class TourSearch:
     def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, turn: float | tuple[int, int],
                  objective: PlanTime,
                  bar: float, inc_turns: int | None,
-                 finish: Callable[[np.ndarray, dict | None], tuple] | None = None,
-                 paper_plan: tuple[np.ndarray, np.ndarray] | None = None, weightings: Sequence[dict] = (),
+                 splice: tuple[Callable[[np.ndarray, dict | None], tuple], Sequence[dict]] | None = None,
+                 paper_plan: tuple[np.ndarray, np.ndarray] | None = None,
                  spent: float = 0.0, runners: int = 0, lanes: np.ndarray | None = None) -> None:
         self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
         self.lanes = lanes
+        finish, weightings = splice if splice is not None else (None, ())
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
         self.spent = float(spent)  # counted work [us] of the planning so far (see _US_KICK)
@@ -263,7 +265,7 @@ class TourSearch:
             done[path_p[:cut]] = True
             end = int(path_p[cut - 1])
             for i in range(_PAPER_FIRST_LABELLINGS):
-                plan = RT.plan_tour(reach2, end, self.turn_cost, *rank_variant(i), _PAPER_FIRST_ITERS, _RANK_POOL,
+                plan = RT.plan_tour(reach2, end, self.turn_cost, rank_variant(i), _PAPER_FIRST_ITERS, _RANK_POOL,
                                     todo=reach2 & ~done.reshape(reach2.shape))
                 self.tried += 1
                 for tour, ori in zip(*plan.pool, strict=True):
@@ -276,7 +278,7 @@ class TourSearch:
     def extra(self, i: int, shift: int = 0) -> Callable[[], None]:
         """One more labelling, ``i`` (plain), its pool walked (as labelling ``i + shift`` of the search)."""
         def search() -> None:
-            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), _RANK_ITERS_EXTRA,
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, rank_variant(i), _RANK_ITERS_EXTRA,
                                 _RANK_POOL)
             self.tried += 1
             for tour, ori in zip(*plan.pool, strict=True):
@@ -314,7 +316,7 @@ class TourSearch:
             self.skipped += 1
             return None, 0
         for i in range(min(self.n_variants, _LOCAL_VARIANTS if self.reach2.sum() <= _LOCAL_ONE_ABOVE else 1)):
-            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *rank_variant(i), 0, 1, local=local,
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, rank_variant(i), 0, 1, local=local,
                                 guide=guide)
             self.tried += 1
             self.consider(plan, plan.tour, plan.ori, i, local=True)
@@ -351,7 +353,7 @@ class TourSearch:
                 self.budget_skips += 1
                 continue
             self.spent += work
-            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, *variant[:3], iters, pre=pre[i])
+            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, variant[:3], iters, pre=pre[i])
             self.tried += 1
             miss = self.consider(plan, plan.tour, plan.ori, i)
             # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
