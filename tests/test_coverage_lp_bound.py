@@ -20,16 +20,27 @@ MOVE, QUARTER = 1.0, (math.pi / 2) / 0.52  # the default figures at 0.3 m cells:
 
 
 
-def least_time(free: np.ndarray, start: tuple[int, int], move: float = MOVE, quarter: float = QUARTER) -> float:
-    """Exhaustive: the least T of any walk from ``start`` that visits every cell of its component, by Dijkstra
-    over (visited set, cell, heading); a move costs ``move`` plus ``quarter`` per quarter turn from the
-    heading before it (a reversal 2, none for the first move)."""
+def _cell_graph(free: np.ndarray, start: tuple[int, int]) -> tuple[list, dict, int]:
+    """The start's 4-connected component as the exhaustive searches walk it: each cell's (heading, neighbour
+    index) pairs, the index of each cell, and the bit mask of all of them."""
     comp = _component(free, start)
     cells = [tuple(int(v) for v in x) for x in np.argwhere(comp)]
     ix = {c: i for i, c in enumerate(cells)}
     nbs = [[(d, ix[(r + dr, c + dc)]) for d, (dr, dc) in enumerate(STEPS) if (r + dr, c + dc) in ix]
            for r, c in cells]
-    full = (1 << len(cells)) - 1
+    return nbs, ix, (1 << len(cells)) - 1
+
+
+def _turns(h: int, d: int) -> int:
+    """Quarter turns from heading ``h`` (-1: none yet) to ``d``: a reversal 2."""
+    return 0 if h < 0 or d == h else (2 if (d - h) % 4 == 2 else 1)
+
+
+def least_time(free: np.ndarray, start: tuple[int, int], move: float = MOVE, quarter: float = QUARTER) -> float:
+    """Exhaustive: the least T of any walk from ``start`` that visits every cell of its component, by Dijkstra
+    over (visited set, cell, heading); a move costs ``move`` plus ``quarter`` per quarter turn from the
+    heading before it (a reversal 2, none for the first move)."""
+    nbs, ix, full = _cell_graph(free, start)
     s = ix[start]
     best = {(1 << s, s, -1): 0.0}
     heap = [(0.0, 1 << s, s, -1)]
@@ -40,7 +51,7 @@ def least_time(free: np.ndarray, start: tuple[int, int], move: float = MOVE, qua
         if t > best[(m, u, h)]:
             continue
         for d, v in nbs[u]:
-            turns = 0 if h < 0 or d == h else (2 if (d - h) % 4 == 2 else 1)
+            turns = _turns(h, d)
             key = (m | (1 << v), v, d)
             tt = t + move + quarter * turns
             if tt < best.get(key, math.inf):
@@ -52,19 +63,14 @@ def least_time(free: np.ndarray, start: tuple[int, int], move: float = MOVE, qua
 def least_time_capped(free: np.ndarray, start: tuple[int, int], max_moves: int) -> float:
     """Exhaustive as :func:`least_time`, among walks of at most ``max_moves`` moves (inf: none): breadth
     first over (visited set, cell, heading) layer by layer, keeping each state's least T."""
-    comp = _component(free, start)
-    cells = [tuple(int(v) for v in x) for x in np.argwhere(comp)]
-    ix = {c: i for i, c in enumerate(cells)}
-    nbs = [[(d, ix[(r + dr, c + dc)]) for d, (dr, dc) in enumerate(STEPS) if (r + dr, c + dc) in ix]
-           for r, c in cells]
-    full = (1 << len(cells)) - 1
+    nbs, ix, full = _cell_graph(free, start)
     layer = {(1 << ix[start], ix[start], -1): 0.0}
     best = 0.0 if full == 1 else math.inf
     for _ in range(max_moves):
         nxt: dict = {}
         for (m, u, h), t in layer.items():
             for d, v in nbs[u]:
-                turns = 0 if h < 0 or d == h else (2 if (d - h) % 4 == 2 else 1)
+                turns = _turns(h, d)
                 key = (m | (1 << v), v, d)
                 tt = t + MOVE + QUARTER * turns
                 if tt < nxt.get(key, math.inf):
