@@ -175,3 +175,84 @@ def test_forced_labellings_always_run_the_plain_ones_within_the_budget(monkeypat
     tour, tried = cut.run()
     assert tried == 2 and cut.budget_skips == 2 and tour is not None and tour.lanes
     assert np.unique(tour.path).size == reach.sum()
+
+
+def test_windowed_axes_by_hand_on_a_strip():
+    # a 2 x 20 strip: the whole map's optimum sweeps two E-W lanes, its U-turn in the last column (free there).
+    # Tiles of 5 columns without a margin: each tile's own LP turns in its last column, so those columns come
+    # out free; grown by 3 cells, every tile's lanes run on through its edges and the axes are the whole map's
+    strip = np.ones((2, 20), bool)
+    whole = lp_axes(strip, 0, _obj(strip))
+    assert (whole[:, :19] == 1).all() and (whole[:, 19] == -1).all()
+    bare = lp_axes(strip, 0, _obj(strip), window=(5, 0))
+    assert (bare[:, [4, 9, 14, 19]] == -1).all()
+    assert (np.delete(bare, [4, 9, 14, 19], axis=1) == 1).all()
+    assert np.array_equal(lp_axes(strip, 0, _obj(strip), window=(5, 3)), whole)
+    # a map inside one tile: the whole map's LP itself
+    assert np.array_equal(lp_axes(strip, 0, _obj(strip), window=(20, 3)), whole)
+    with pytest.raises(bm.ParameterError, match="window"):
+        lp_axes(strip, 0, _obj(strip), window=(5, -1))
+    with pytest.raises(bm.ParameterError, match="window"):
+        lp_axes(strip, 0, _obj(strip), window=[5, 3])
+
+
+def test_windowed_axes_on_a_room_grid_near_the_whole_maps():
+    # a 782-cell room grid in 12-cell tiles: a margin makes the tiles' axes agree with the whole map's LP on more
+    # cells, and the forced rank tours of either axes are complete walks of about the same T
+    grid = bm.datasets.room_grid(5, 6, room=5, seed=0)
+    from scipy import ndimage
+    lab, _ = ndimage.label(grid.free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    r0 = tuple(np.argwhere(grid.free)[0])
+    reach = lab == lab[r0]
+    s = r0[0] * reach.shape[1] + r0[1]
+    whole = lp_axes(reach, s, _obj(reach))
+    bare = lp_axes(reach, s, _obj(reach), window=(12, 0))
+    grown = lp_axes(reach, s, _obj(reach), window=(12, 6))
+    agree = [(a[reach] == whole[reach]).mean() for a in (bare, grown)]
+    assert agree[0] < agree[1] and agree[1] >= 0.8, agree
+    assert ((grown >= 0) <= reach).all()  # decisive only on the map's cells
+    times = []
+    for force in (whole, grown):
+        tour, _ = TourSearch(reach, s, 2, (3, 6), _obj(reach), math.inf, None, lanes=force).run()
+        assert tour is not None and tour.lanes and np.unique(tour.path).size == reach.sum()
+        times.append(_obj(reach).time(tour.path))
+    assert abs(times[1] / times[0] - 1) < 0.03, times
+    # the windows' estimated work counts the margins: more cells than the map's
+    assert lp_work(reach, (12, 6)) > lp_work(reach) > 0
+
+
+def test_lp_lanes_on_maps_beyond_the_dense_rank_tours(monkeypatch):
+    # with sink_search below twice the map, the local rank tours run: lp_big above the map makes their LP (per
+    # lp_window tile, grown by lp_margin), their labellings forced; lp_window 0 makes one LP of the whole map;
+    # lp_lanes (the dense rank tours' limit) does not act there, and lp_big below the map (or 0, the default) none
+    from biasedmin.coverage import lp_axes as LA
+
+    grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    calls, forced = [], []
+    real, real_plan = LA.lp_axes, RT.plan_tour
+
+    def spy(reach2, s, objective, threshold=0.75, window=None):
+        calls.append(window)
+        return real(reach2, s, objective, threshold, window)
+
+    def spy_plan(*a, **k):  # the local rank tours' labellings: forced or not
+        forced.append(k.get("local", 0) > 0 and k.get("force") is not None)
+        return real_plan(*a, **k)
+    monkeypatch.setattr(LA, "lp_axes", spy)
+    monkeypatch.setattr(RT, "plan_tour", spy_plan)
+    monkeypatch.setattr(LA, "LP_SHARE", math.inf)  # this small map's counted work is over the gate: lifted here
+    base = dict(sink_search=200, region_cells=0)
+    off = bm.cover(grid, start, **base)
+    assert forced and not any(forced) and calls == []
+    forced.clear()
+    on = bm.cover(grid, start, lp_big=10**6, lp_window=12, lp_margin=6, **base)
+    assert forced and all(forced)
+    one = bm.cover(grid, start, lp_big=10**6, lp_window=0, **base)
+    assert calls == [(12, 6), None]
+    for plan in (off, on, one):
+        _check_walk(grid, start, plan.path)
+        assert plan.metrics["candidates"][plan.metrics["planner"]] == min(plan.metrics["candidates"].values())
+    calls.clear()
+    low = bm.cover(grid, start, lp_big=500, lp_lanes=10**6, **base)
+    assert calls == [] and _hash(low.path) == _hash(off.path)

@@ -181,6 +181,16 @@ class CoverageConfig:
         them off the 4.5k-5k maps, which meet their targets without them and where the LP and the forced
         labellings' bigger matrices took planning past the budget (5k office 2.44 s of 1.49 s, session 15's
         quiet run); the small-room plan (3938 cells) gains 0.8083 -> 0.7982 x greedy's T.
+    lp_big, lp_window, lp_margin : int
+        LP lanes on the maps beyond the dense rank tours (more than ``sink_search // 2`` reachable cells), of at
+        most ``lp_big`` cells (0 turns them off): the local rank tours' labellings and the region tour's lanes
+        get the LP's axes forced (``"rank tour (local, LP lanes)"``), the LP solved per square tile of
+        ``lp_window`` cells a side, each grown by ``lp_margin`` cells (:func:`.lp_axes.lp_axes`'s ``window``;
+        ``lp_window=0``: one LP of the whole map): linear work instead of HiGHS's faster growth; its work counted
+        and gated as ``lp_lanes``'s. Measured in benchmarks/README.md ("Session 16: LP lanes at scale"): with
+        60 + 6 the 25k and 50k offices' T / greedy fall 0.7944 -> 0.7824 and 0.8096 -> 0.7919 where the LP's
+        work is not counted (the whole map's LP: 0.7792 and 0.7906), but counted (about 100 us per cell, load 7)
+        it takes the budget of the region tour and the passes and only 0.7920 and 0.8033 are left; off by default.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
@@ -278,6 +288,9 @@ class CoverageConfig:
     local_ranks: int = 16
     lp_lanes: int = 4000
     lp_threshold: float = 0.75
+    lp_big: int = 0
+    lp_window: int = 60
+    lp_margin: int = 6
     region_cells: int = 3000
     region_max: int = 40_000
     compare_paper: bool = True
@@ -321,6 +334,9 @@ class CoverageConfig:
                   "rank_tours": (0, "an integer >= 0 (labellings tried; 0 = off)"),
                   "local_ranks": (0, "an integer >= 0 (successors per rank of the local cost matrix; 0 = off)"),
                   "lp_lanes": (0, "an integer >= 0 (largest map of the LP's lane axes, reachable cells; 0 = off)"),
+                  "lp_big": (0, "an integer >= 0 (largest big map of the LP's lane axes, reachable cells; 0 = off)"),
+                  "lp_window": (0, "an integer >= 0 (cells a side of the LP's windows on big maps; 0 = one LP)"),
+                  "lp_margin": (0, "an integer >= 0 (cells each LP window is grown by)"),
                   "region_cells": (0, "an integer >= 0 (cells per region of the region tour; 0 = off)"),
                   "region_max": (0, "an integer >= 0 (largest map of the region tour, reachable cells)"),
                   "sink_search": (0, "an integer >= 0 (cells)"),

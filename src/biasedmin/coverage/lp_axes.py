@@ -20,8 +20,14 @@ from .metrics import PlanTime
 
 __all__ = ["lp_axes"]
 
+# the windows' LPs: HiGHS's dual simplex without presolve, the fastest of scipy's HiGHS settings measured on the
+# 5k and 25k offices (0.5-0.7x the default's process time, the same optimum; the interior point method was 3-4x
+# slower, its tolerances or no crossover no help: benchmarks/README.md, "Session 16: LP lanes at scale")
+WINDOW_SOLVER: tuple[str, dict] = ("highs-ds", {"presolve": False})
 
-def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float) -> np.ndarray:
+
+def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, method: str = "highs",
+              options: dict | None = None) -> np.ndarray:
     """Per cell of ``reach2`` the E-W share of its edge uses at the LP's optimum (a straight E-W pass 1, a
     straight N-S pass 0, an L 1/2, a reversal or an end by the axis of its edge; nan outside ``reach2`` or
     where the optimum does not use the cell's edges). ``reach2`` must be 4-connected and hold ``s_flat``."""
@@ -31,7 +37,7 @@ def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float) -> n
         return share.reshape(reach2.shape)
     s = int(np.searchsorted(flat, s_flat))
     c, a_ub, b_ub, a_eq, b_eq, _ = lp_bound._program(nb, s, move, quarter, None)
-    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method, options=options)
     if res.status != 0:  # no optimum (not expected on a connected map): nothing decisive
         return share.reshape(reach2.shape)
     cell, d1, d2, _ = lp_bound._columns(nb)  # the program's columns, in its order
@@ -44,7 +50,47 @@ def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float) -> n
     return share.reshape(reach2.shape)
 
 
-def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: float = 0.75) -> np.ndarray:
+def _window_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, window: tuple[int, int],
+                  solver: tuple[str, dict | None]) -> np.ndarray:
+    """:func:`_ew_share` per window: the map cut into square tiles of ``window[0]`` cells a side, each solved on
+    its tile grown by ``window[1]`` cells each way (the margin, where the lanes crossing the tile's edge are
+    free to end), one LP per 4-connected piece of that grown tile which holds cells of the tile (its start
+    the map's start where it holds it, else its first cell); each cell's share from its own tile's LP."""
+    side, margin = window
+    rows, cols = reach2.shape
+    share = np.full(reach2.shape, np.nan)
+    for r0 in range(0, rows, side):
+        for c0 in range(0, cols, side):
+            g0, g1 = max(r0 - margin, 0), min(r0 + side + margin, rows)
+            h0, h1 = max(c0 - margin, 0), min(c0 + side + margin, cols)
+            box = (slice(g0, g1), slice(h0, h1))
+            core = np.zeros((g1 - g0, h1 - h0), bool)
+            core[r0 - g0 : r0 - g0 + side, c0 - h0 : c0 - h0 + side] = True
+            _solve_pieces(reach2[box], box, s_flat, cols, share, (move, quarter, *solver), keep=core)
+    return share
+
+
+def _solve_pieces(part: np.ndarray, box: tuple, s_flat: int, cols: int, share: np.ndarray, prices: tuple,
+                  keep: np.ndarray | None = None) -> None:
+    """:func:`_ew_share` on each 4-connected piece of ``part`` (the cells of a window within the map's slices
+    ``box``), written into ``share[box]`` where ``keep`` (default: the piece itself); a piece's start is
+    the map's ``s_flat`` where it holds it, else its first cell."""
+    sub_lab, n_sub = ndimage.label(part)
+    sr, sc = divmod(s_flat, cols)
+    r0, c0 = box[0].start, box[1].start
+    for j in range(1, n_sub + 1):
+        comp = sub_lab == j
+        if keep is not None and not (comp & keep).any():
+            continue
+        inside = r0 <= sr < box[0].stop and c0 <= sc < box[1].stop and comp[sr - r0, sc - c0]
+        s_loc = (sr - r0) * comp.shape[1] + (sc - c0) if inside else int(np.flatnonzero(comp)[0])
+        got = _ew_share(comp, s_loc, *prices)
+        mask = comp if keep is None else comp & keep
+        share[box][mask] = got[mask]
+
+
+def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: float = 0.75,
+            window: tuple[int, int] | None = None) -> np.ndarray:
     """Lane axes where the LP bound's optimum is decisive: per cell 1 (horizontal) where the E-W share of its
     edge uses at the optimum is >= ``threshold``, 0 (vertical) where it is <= 1 - ``threshold``, -1 (free)
     elsewhere and outside ``reach2``.
@@ -52,7 +98,11 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     The LP is :func:`.lp_bound.lp_time_bound`'s program (the same builders, no overlap cap), solved by HiGHS;
     a straight E-W pass counts 1, a straight N-S pass 0, an L 1/2, a reversal or an end by its edge's axis.
     HiGHS is deterministic, so the same map gives the same axes (another scipy / HiGHS version may pick
-    another optimal vertex).
+    another optimal vertex). With ``window`` = (side, margin) the map is cut into square tiles of ``side``
+    cells, each tile's axes from the LP of the tile grown by ``margin`` cells each way (one per 4-connected
+    piece of it; the lanes crossing the grown tile's edge end there), by HiGHS's dual simplex without presolve
+    (``WINDOW_SOLVER``): the LP's work grows linearly with the map instead of faster (benchmarks/README.md,
+    "Session 16: LP lanes at scale"); a map inside one tile gets the whole map's LP.
 
     Parameters
     ----------
@@ -64,6 +114,8 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
         The cell size, speed and turn rate the LP prices moves and quarter turns with.
     threshold : float
         In (0.5, 1]: how decisive the optimum must be.
+    window : (int, int) or None
+        Tiles of ``side`` >= 1 cells a side, grown by ``margin`` >= 0 cells for their LPs; None: one LP.
 
     Returns
     -------
@@ -73,7 +125,8 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     Raises
     ------
     biasedmin.ParameterError
-        ``reach2`` not a 2-D mask, ``start`` not one of its cells, ``threshold`` outside (0.5, 1].
+        ``reach2`` not a 2-D mask, ``start`` not one of its cells, ``threshold`` outside (0.5, 1], ``window``
+        not None nor a pair of integers side >= 1, margin >= 0.
 
     Examples
     --------
@@ -82,6 +135,8 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     >>> from biasedmin.coverage.metrics import PlanTime
     >>> reach = np.ones((3, 8), bool)  # a wide rectangle: horizontal lanes, the U-turns' cells left free
     >>> lp_axes(reach, 0, PlanTime(8, 0.3, 0.3, 0.52)).tolist()[1]
+    [-1, 1, 1, 1, 1, 1, 1, -1]
+    >>> lp_axes(reach, 0, PlanTime(8, 0.3, 0.3, 0.52), window=(4, 2)).tolist()[1]  # two tiles, 4 columns each
     [-1, 1, 1, 1, 1, 1, 1, -1]
     """
     reach2 = np.asarray(reach2)
@@ -93,9 +148,27 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not math.isfinite(threshold) \
             or not 0.5 < threshold <= 1:
         raise ParameterError(f"lp_axes: threshold must be in (0.5, 1], got {threshold!r}")
+    if window is not None and (not isinstance(window, tuple) or len(window) != 2
+                               or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in window)
+                               or window[0] < 1 or window[1] < 0):
+        raise ParameterError(f"lp_axes: window must be None or (side >= 1, margin >= 0) integers, got {window!r}")
     move, quarter = objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate
-    share = _ew_share(reach2, int(start), move, quarter)
-    out = np.full(reach2.shape, -1, dtype=np.int8)
+    if window is None or _one_tile(reach2, window[0]):
+        share = _ew_share(reach2, int(start), move, quarter)
+    else:
+        share = _window_share(reach2, int(start), move, quarter, (int(window[0]), int(window[1])), WINDOW_SOLVER)
+    return _axes(share, threshold)
+
+
+def _one_tile(reach2: np.ndarray, side: int) -> bool:
+    """Whether the cells of ``reach2`` lie in one tile of ``side`` cells a side (of the tiling from 0, 0)."""
+    rr, cc = np.nonzero(reach2)
+    return rr.size == 0 or (rr.min() // side == rr.max() // side and cc.min() // side == cc.max() // side)
+
+
+def _axes(share: np.ndarray, threshold: float) -> np.ndarray:
+    """1 where ``share`` >= ``threshold``, 0 where <= 1 - ``threshold``, -1 elsewhere (nan included)."""
+    out = np.full(share.shape, -1, dtype=np.int8)
     ok = np.isfinite(share)
     out[ok & (share >= threshold)] = 1
     out[ok & (share <= 1 - threshold)] = 0
@@ -114,9 +187,29 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
 US_LP_CELL, US_LP_OPEN, LP_SHARE = 80.0, 520.0, 0.7
 
 
-def lp_work(reach2: np.ndarray) -> float:
+# where the LP runs in a child process on the second core while the portfolio plans (the lpproc16 branch's
+# design), its work overlaps the portfolio's: the planning before the rank tours then counts the larger of the two
+# instead of their sum (:func:`before_tours`). False here: the LP is solved in line, after the portfolio
+CONCURRENT = False
+
+
+def before_tours(spent: float, work: float) -> float:
+    """The counted work [us] of the planning before the rank tours: the portfolio's ``spent`` and the LP's
+    ``work``, added up, or the larger of them where the LP runs concurrently (``CONCURRENT``).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.lp_axes import before_tours
+    >>> before_tours(2.0e6, 3.0e6)
+    5000000.0
+    """
+    return max(spent, work) if CONCURRENT else spent + work
+
+
+def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
     """The LP's estimated work [us] on the cells ``reach2`` (``US_LP_CELL + US_LP_OPEN x open^2`` per cell,
-    ``open`` the share of cells whose 5 x 5 block lies in ``reach2``).
+    ``open`` the share of cells whose 5 x 5 block lies in ``reach2``); with ``window`` (:func:`lp_axes`'s) per
+    cell of every grown tile (the margins counted once per tile they are in).
 
     Examples
     --------
@@ -124,10 +217,17 @@ def lp_work(reach2: np.ndarray) -> float:
     >>> from biasedmin.coverage.lp_axes import lp_work
     >>> lp_work(np.ones((1, 1000), bool))  # a corridor: no open cell
     80000.0
+    >>> lp_work(np.ones((1, 1000), bool), window=(100, 10))  # 10 tiles, 8 of them grown by 20 cells, 2 by 10
+    94400.0
     """
     reach2 = np.asarray(reach2, dtype=bool)
     n = int(reach2.sum())
     if n == 0:
         return 0.0
     open_share = float(ndimage.binary_erosion(reach2, np.ones((5, 5), bool)).sum()) / n
+    if window is not None and not _one_tile(reach2, window[0]):
+        side, margin = window
+        rows, cols = reach2.shape
+        n = sum(int(reach2[max(r0 - margin, 0) : r0 + side + margin, max(c0 - margin, 0) : c0 + side + margin].sum())
+                for r0 in range(0, rows, side) for c0 in range(0, cols, side))
     return n * (US_LP_CELL + US_LP_OPEN * open_share ** 2)

@@ -274,6 +274,7 @@ class CoveragePlanner:
         if paper is not None:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
+        lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
         self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         bar = min((c[0] for c in cands.values()), default=float("inf"))
@@ -283,14 +284,15 @@ class CoveragePlanner:
             tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
         elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
             turn = sweeps.transit_turns(cfg, self.grid.resolution)
-            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None)
+            lanes, self._lp_work, self._budget_skips = self._lp_lanes(ws, objective, inc.work)
+            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None, lanes=lanes)
             tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
             self._skipped = search.skipped
         named = {}  # the tours among the candidates, by name
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour.path)
             named[_tour_name(tour)] = tour
-        region = self._region_tour(ws, inc, objective, cands, tour.path if tour is not None else None)
+        region = self._region_tour(ws, inc, objective, cands, tour.path if tour is not None else None, lanes)
         if region is not None:
             cands["region tour"] = objective.key(region.path)
             named["region tour"] = region
@@ -383,8 +385,9 @@ class CoveragePlanner:
         order = [p for p in PASS_ORDER if (p == "reorder" and cfg.reorder_rounds > 0) or (p == "shortcuts" and
                                                                                         cfg.shortcuts)]
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
-        # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README)
-        spent = self._spent = max(inc.work, self._tour_work) + self._region_work
+        # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README), the
+        # big maps' LP lanes (the dense rank tours' count theirs)
+        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = self._pass_allowance = sum(shares.values())
         idle = 0  # passes in a row that kept nothing
@@ -486,8 +489,9 @@ class CoveragePlanner:
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
                             sweeps.transit_turns(ws.cfg, self.grid.resolution), objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
-                            (finish, weightings), paper_flat, spent=inc.work + lp_work,  # the budget counts the
-                            runners=RUNNERS, lanes=lanes)                              # portfolio and the LP
+                            (finish, weightings), paper_flat,
+                            spent=lp_axes.before_tours(inc.work, lp_work),  # the budget counts the portfolio, the LP
+                            runners=RUNNERS, lanes=lanes)
         tour, tried = search.run()
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \
             search.spent
@@ -496,30 +500,36 @@ class CoveragePlanner:
 
     def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float) -> tuple:
         """The rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
-        ``lp_lanes`` cells, where the work counted before (``spent``) and the LP's estimated work
-        (:func:`.lp_axes.lp_work`) stay within ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not
-        made), the LP's counted work [us] and the budget skips (1 where it did not fit)."""
+        ``lp_lanes`` cells (beyond ``sink_search // 2`` cells: ``lp_big``, per ``lp_window``), where the work
+        counted before (``spent``) and the LP's estimated work (:func:`.lp_axes.lp_work`) stay within
+        ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
+        budget skips (1 where it did not fit)."""
         cfg, n = self.config, ws.n_reach
-        if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
+        big = 2 * n > cfg.sink_search  # beyond the dense rank tours' maps: the local rank tours and region tour
+        limit = cfg.lp_big if big else cfg.lp_lanes
+        if limit == 0 or n > limit or cfg.rank_tours == 0:
             return None, 0.0, 0
-        work = lp_axes.lp_work(ws.reach2)
-        if spent + work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+        # there one LP per window (linear work); the dense rank tours' maps keep the whole map's LP
+        window = (int(cfg.lp_window), int(cfg.lp_margin)) if big and cfg.lp_window > 0 else None
+        work = lp_axes.lp_work(ws.reach2, window)
+        if lp_axes.before_tours(spent, work) > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
             return None, 0.0, 1
-        return lp_axes.lp_axes(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold)), work, 0
+        return lp_axes.lp_axes(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window), work, 0
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
-                     tour_path: np.ndarray | None) -> Tour | None:
+                     tour_path: np.ndarray | None, lanes: np.ndarray | None = None) -> Tour | None:
         """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
         cut along the incremental plan, then along the rank tour ``tour_path`` where its counted work still
         fits, each then polished across its regions (:meth:`.sweeps.RegionTour.polish`) where the budget has room
-        left; None where it is off, over its work allowance, or cannot win (bound)."""
+        left; its lanes with the LP's axes ``lanes`` forced (None: none); None where it is off, over its work
+        allowance, or cannot win (bound)."""
         cfg = self.config
         if (cfg.region_cells == 0 or ws.pol_code != 1 or self.tool != 1 or self.conn != 4 or cfg.regions is not None
                 or inc.plan is None or not max(cfg.region_cells, cfg.sink_search // 2) < ws.n_reach <= cfg.region_max):
             return None
         size = sweeps.region_size(ws.n_reach, int(cfg.region_cells))
         search = sweeps.RegionTour(ws.reach2, ws.s_flat, sweeps.transit_turns(cfg, self.grid.resolution), size,
-                                   sweeps.KICKS)
+                                   sweeps.KICKS, lanes)
         bar = min(c[0] for c in cands.values())
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= bar:  # no walk can win
             self._skipped += 1
@@ -529,7 +539,8 @@ class CoveragePlanner:
         # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
         guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
         # the same planning budget as the rank tours', less what the portfolio's plans already counted
-        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach - inc.work
+        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach - lp_axes.before_tours(inc.work,
+                                                                                                      self._lp_work)
         outs = []
         for guide in guides:
             if work > left:
@@ -747,7 +758,7 @@ def _tour_name(tour: Tour) -> str:
     if tour.splice is not None and not tour.splice.rank_tour_first:
         return "paper + rank tour"
     if tour.local:
-        return "rank tour (local)"
+        return "rank tour (local, LP lanes)" if tour.lanes else "rank tour (local)"
     return "rank tour" + (" (LP lanes)" if tour.lanes else "") + (f" + {tour.splice.kind}" if tour.splice is not None
                                                                   else "")
 

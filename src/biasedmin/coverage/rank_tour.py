@@ -310,14 +310,14 @@ class TourSearch:
 
     def run_local(self, guide: np.ndarray, local: int) -> tuple[Tour | None, int]:
         """Big maps: rank tours on a local cost matrix (``local`` successors per rank), each order started
-        from the coverage path ``guide`` (the incremental plan); the tour kept (None if none) and the number
-        of rank orders searched."""
+        from the coverage path ``guide`` (the incremental plan), the labellings with ``lanes`` forced where
+        given; the tour kept (None if none) and the number of rank orders searched."""
         if self.hopeless(np.array([self.s_flat], dtype=np.int64)):
             self.skipped += 1
             return None, 0
         for i in range(min(self.n_variants, _LOCAL_VARIANTS if self.reach2.sum() <= _LOCAL_ONE_ABOVE else 1)):
             plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, rank_variant(i), 0, 1, local=local,
-                                guide=guide)
+                                guide=guide, force=self.lanes)
             self.tried += 1
             self.consider(plan, plan.tour, plan.ori, i, local=True)
         return self._result()

@@ -231,8 +231,8 @@ class RegionTour:
     """The region tour of a map: ``reach2`` (bool, rows x cols, 4-connected reachable cells), start
     ``s_flat``, transits' heading-change costs ``turn_cost`` (moves: an int for any heading change, or
     ``(quarter, half)``, :func:`transit_turns`), regions of ``size`` cells, ``kicks``
-    kicks per region's order. :meth:`plan` returns the tour as a :class:`.tour_plan.Tour` (its ``regions``
-    set).
+    kicks per region's order, ``lanes`` lane axes forced in its labelling (:mod:`.lp_axes`; None: none).
+    :meth:`plan` returns the tour as a :class:`.tour_plan.Tour` (its ``regions`` set).
 
     Examples
     --------
@@ -250,10 +250,12 @@ class RegionTour:
     turn_cost: int | tuple[int, int]
     size: int
     kicks: int
+    lanes: np.ndarray | None = None
 
     def labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        """The ranks of the minimum lane cover (the rank tours' first labelling): ptr, cells, axes, count."""
-        lab, n_min = RT.rank_labels(self.reach2)
+        """The ranks of the minimum lane cover (the rank tours' first labelling; with ``lanes``, the LP's lane
+        axes, forced: :func:`._tour_kernels.rank_labels`'s ``force``): ptr, cells, axes, count."""
+        lab, n_min = RT.rank_labels(self.reach2, force=self.lanes)
         ptr, cells, axes = RT.ranks_of(lab)
         return ptr, cells, axes, n_min
 
