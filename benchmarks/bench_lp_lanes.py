@@ -94,8 +94,9 @@ def big(largest: int, smallest: int, windows: list[tuple[int, int]], whole: bool
     """The big offices (``B.big_maps(largest)``): the default plan against the same planner with LP lanes forced
     in its local rank tours and region tour regardless of budget, from the whole-map LP and from windowed LPs;
     T / greedy's T of each (paths checked), the axes' agreement with the whole map's, LP process time."""
-    print("| map | \\|R\\| | axes | LP s | forced cells | agree w/ whole | T / greedy | on / off | kept | plan s |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| map | \\|R\\| | axes | LP s | forced cells | agree w/ whole | T / greedy | on / off | kept | plan s "
+          "| counted s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, grid, start in [(n, g, s) for n, _, g, s in B.big_maps(largest) if n.startswith("office")]:
         reach = B.reachable(grid.free, start)
         n, s_flat = int(reach.sum()), start[0] * reach.shape[1] + start[1]
@@ -103,7 +104,8 @@ def big(largest: int, smallest: int, windows: list[tuple[int, int]], whole: bool
             continue
         tg = B.run_one(grid, start, "greedy")["time_s"]
         t_off, m_off, s_off = _plan(grid, start, reach)
-        print(f"| {name} | {n} | off | - | - | - | {t_off / tg:.4f} | 1 | {m_off['planner']} | {s_off:.2f} |",
+        print(f"| {name} | {n} | off | - | - | - | {t_off / tg:.4f} | 1 | {m_off['planner']} | {s_off:.2f} "
+              f"| {m_off['counted']:.2f} |",
               flush=True)
         ref = None
         for window in ([None] if whole else []) + windows:
@@ -114,7 +116,7 @@ def big(largest: int, smallest: int, windows: list[tuple[int, int]], whole: bool
                 t_on, m_on, s_on = _plan(grid, start, reach, lp_lanes=10**9)  # the small maps' lp_lanes
             label = "whole" if window is None else f"window {window[0]}+{window[1]}"
             print(f"| {name} | {n} | {label} | {dt:.2f} | {(ax[reach] >= 0).mean():.3f} | {agree} | {t_on / tg:.4f} "
-                  f"| {t_on / t_off:.4f} | {m_on['planner']} | {s_on:.2f} |", flush=True)
+                  f"| {t_on / t_off:.4f} | {m_on['planner']} | {s_on:.2f} | {m_on['counted']:.2f} |", flush=True)
         # the planner's own LP lanes (lp_window, lp_margin: the defaults), the size limits and the budget's gate lifted
         share, lp_axes.LP_SHARE = lp_axes.LP_SHARE, math.inf
         try:
@@ -122,7 +124,7 @@ def big(largest: int, smallest: int, windows: list[tuple[int, int]], whole: bool
         finally:
             lp_axes.LP_SHARE = share
         print(f"| {name} | {n} | planner (lp_big=10**9, no gate) | - | - | - | {t_cf / tg:.4f} | {t_cf / t_off:.4f} "
-              f"| {m_cf['planner']} | {s_cf:.2f} |", flush=True)
+              f"| {m_cf['planner']} | {s_cf:.2f} | {m_cf['counted']:.2f} |", flush=True)
 
 
 def main() -> None:

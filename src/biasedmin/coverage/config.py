@@ -188,9 +188,11 @@ class CoverageConfig:
         ``lp_window`` cells a side, each grown by ``lp_margin`` cells (:func:`.lp_axes.lp_axes`'s ``window``;
         ``lp_window=0``: one LP of the whole map): linear work instead of HiGHS's faster growth; its work counted
         and gated as ``lp_lanes``'s. Measured in benchmarks/README.md ("Session 16: LP lanes at scale"): with
-        60 + 6 the 25k and 50k offices' T / greedy fall 0.7944 -> 0.7824 and 0.8096 -> 0.7919 where the LP's
-        work is not counted (the whole map's LP: 0.7792 and 0.7906), but counted (about 100 us per cell, load 7)
-        it takes the budget of the region tour and the passes and only 0.7920 and 0.8033 are left; off by default.
+        60 + 6 the 25k, 50k and 101k offices' T / greedy fall 0.7944 -> 0.7824, 0.8096 -> 0.7919 and 0.8014 ->
+        0.7884 where the LP's work is not counted (the whole map's LP: 0.7792 and 0.7906 on the first two), but
+        counted (about 100 us per cell, load 7: the budget's whole per-cell term) it takes the budget of the region
+        tour and the passes and leaves 0.7920, 0.8033 and 0.7977, the planning at about twice the budget; off by
+        default.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
