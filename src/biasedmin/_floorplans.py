@@ -4,7 +4,6 @@ small rooms and tree-shaped corridor maps. Deterministic by ``seed`` (numpy Gene
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from ._validation import seed_int
 from .errors import ParameterError
@@ -69,6 +68,7 @@ def floor_plan(rows: int = 100, cols: int = 140, seed: int = 0, min_room: int = 
     door = _check_int(door, "door", 1)
     rng = np.random.default_rng(seed_int(seed))
     free = np.zeros((rows, cols), bool)
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     free[1:-1, 1:-1] = True
     doors: list[tuple[slice, slice]] = []
     rooms: list[tuple[int, int, int, int]] = []

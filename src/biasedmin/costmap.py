@@ -35,7 +35,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 from .errors import MapFormatError, ParameterError
 
@@ -125,6 +124,7 @@ def inflate(values: Any, resolution: float, inflation_radius: float = 0.55, insc
     lethal = (v == LETHAL) | ((v == NO_INFORMATION) if inflate_around_unknown else False)
     if not lethal.any():
         return v.copy()
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     d = ndimage.distance_transform_edt(~lethal)  # cells from the nearest lethal cell
     within = d <= math.ceil(radius / res)
     out = np.zeros(v.shape, dtype=np.float64)

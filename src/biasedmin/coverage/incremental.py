@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from .. import _progress
 from ..errors import ParameterError
@@ -294,6 +293,7 @@ def room_tables(region: np.ndarray, n_regions: int, moves: np.ndarray, offs: np.
         u = np.flatnonzero(has)
         door[u[lab[u + offs[k]] != lab[u]]] = True
     # one sink per door: the middle cell of each run of door-side cells (8-connected components)
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     dlab, _ = ndimage.label(door.reshape(-1, cols), structure=np.ones((3, 3), bool))
     dlab = dlab.reshape(-1)
     sink_lists = []
@@ -350,6 +350,7 @@ def rooms(reach: np.ndarray, width: int, moves: np.ndarray, n_dirs: int, offs: n
            doors: bool = True) -> tuple[np.ndarray, int]:
     """Rooms: components of the cells a ``width x width`` square covers (morphological opening), then every
     other reachable cell (doors, narrow gaps) joins the nearest room (geodesic BFS)."""
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     wide = ndimage.binary_opening(reach, structure=np.ones((width, width), bool))
     lab, n = ndimage.label(wide)
     if n == 0:
