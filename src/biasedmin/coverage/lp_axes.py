@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 from scipy import ndimage
-from scipy.optimize import linprog
 
 from ..errors import ParameterError
 from . import lp_bound
+from ._lp_solve import solve_lp
 from .metrics import PlanTime
 
 __all__ = ["lp_axes"]
@@ -31,7 +31,7 @@ def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float) -> n
         return share.reshape(reach2.shape)
     s = int(np.searchsorted(flat, s_flat))
     c, a_ub, b_ub, a_eq, b_eq, _ = lp_bound._program(nb, s, move, quarter, None)
-    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     if res.status != 0:  # no optimum (not expected on a connected map): nothing decisive
         return share.reshape(reach2.shape)
     cell, d1, d2, _ = lp_bound._columns(nb)  # the program's columns, in its order

@@ -61,11 +61,11 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 from scipy import ndimage
-from scipy.optimize import linprog
 
 from .._validation import positive
 from ..errors import ParameterError
 from ..grid import GridMap
+from ._lp_solve import solve_lp
 
 __all__ = ["LPBound", "lp_time_bound", "PASSES"]
 
@@ -336,8 +336,9 @@ def lp_time_bound(grid: GridMap, start: Any, speed: float = 0.3, turn_rate: floa
     options = {} if time_limit is None else {"time_limit": float(time_limit)}
     n_cuts = 0
     for r in range(cuts + 1):
-        res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method,
-                      options=options)
+        # in a child process: HiGHS would swallow a Ctrl-C here for minutes on a big map (_lp_solve)
+        res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method,
+                       options=options)
         if res.status != 0 or r == cuts:
             break
         a_cut, b_cut = _cuts(res.x, nb, s)

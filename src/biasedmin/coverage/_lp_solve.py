@@ -1,0 +1,246 @@
+"""The coverage package's LP solves in a child process, so that Ctrl-C stops them at once (issue 18).
+
+HiGHS takes SIGINT for itself while it solves: a Ctrl-C during ``scipy.optimize.linprog`` is lost (measured in
+session 15: SIGINT 3 s into :func:`.lp_bound.lp_time_bound` on the 50k office, the solve ran 12 s more and
+returned normally; a Python thread does not help). So :func:`solve_lp` forks a child that solves and sends the
+answer back on a pipe while the parent waits in ``os.read``, where a SIGINT raises :class:`KeyboardInterrupt`;
+on that (or any exception) the parent kills the child (SIGKILL) and reaps it before re-raising. :class:`Job`
+runs any function so, and can be started early and collected later: the planner solves its LP lanes beside its
+other work that way (:meth:`.planner.CoveragePlanner.plan`).
+
+Why fork: the child inherits the matrices, only the answer is pickled back, and the child costs a few
+milliseconds (benchmarks/README.md, "Session 16: LP in a child process"). After a fork the child has only the
+forking thread; the parent's thread pools (OpenBLAS's, numba's, a HiGHS task executor the parent started
+itself) are not in it. The child runs only HiGHS's serial solvers (linprog's simplex and IPM, no MIP), never a
+numba kernel, and was checked to finish after the parent had solved LPs and a multi-threaded MIP, and after
+numba's parallel kernels ran (tests/test_coverage_lp_sigint.py). The child ignores SIGINT (the parent
+decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin`` command's supervisor kills the
+command's process, its LP child goes too) and leaves by ``os._exit`` (never the parent's atexit handlers).
+
+Where fork is not available or not wanted (not Linux, ``BIASEDMIN_NO_FORK`` set, or already in such a child),
+the call runs in-process when its result is asked for, as before: the same answer, Ctrl-C lost as before.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import pickle
+import signal
+import struct
+import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.optimize import OptimizeResult, linprog
+
+__all__ = ["Job", "solve_lp", "forks"]
+
+_IN_CHILD = False  # set in a child: a solve there runs in-process (no grandchild)
+_HEAD = struct.Struct("<Q")  # the answer's length, before the pickled answer
+_PR_SET_PDEATHSIG = 1
+
+
+def forks() -> bool:
+    """Whether a :class:`Job` runs in a child process here (Linux, no ``BIASEDMIN_NO_FORK``, not in a child).
+
+    Examples
+    --------
+    >>> import os, sys
+    >>> from biasedmin.coverage._lp_solve import forks
+    >>> forks() == (sys.platform.startswith("linux") and not os.environ.get("BIASEDMIN_NO_FORK"))
+    True
+    """
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and not os.environ.get("BIASEDMIN_NO_FORK") \
+        and not _IN_CHILD
+
+
+class Job:
+    """``fn(*args, **kwargs)`` in a forked child process, started now; :meth:`result` waits for its value (or
+    raises its exception), :meth:`cancel` kills it. A :class:`KeyboardInterrupt` (or any exception) while
+    :meth:`result` waits kills the child and propagates. Use it as a context manager, or call :meth:`cancel`
+    when the result is not wanted: on leaving the ``with`` block the child is killed if still running.
+
+    The value must be picklable (it comes back on a pipe). Where :func:`forks` is False the call runs
+    in-process in :meth:`result` instead (and :meth:`cancel` skips it).
+
+    Examples
+    --------
+    >>> from biasedmin.coverage._lp_solve import Job
+    >>> with Job(sum, [1, 2, 3]) as job:
+    ...     job.result()
+    6
+    """
+
+    def __init__(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> None:
+        self._call: tuple | None = (fn, args, kwargs)
+        self.pid: int | None = None  # the child's process id while it runs (None: none)
+        self._fd, self._owner = -1, os.getpid()  # a forked copy of this object (in another job's child) is inert
+        if not forks():
+            return  # in-process, at result()
+        read_fd, write_fd = os.pipe()
+        parent = os.getpid()
+        # no SIGINT between the fork and the parent knowing the child's pid (it would orphan the child)
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            with warnings.catch_warnings():  # Python >= 3.12 warns on fork with threads: see the module docstring
+                warnings.simplefilter("ignore", DeprecationWarning)
+                pid = os.fork()
+        except OSError:  # no process to be had (limits, memory): in-process then
+            os.close(read_fd)
+            os.close(write_fd)
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            return
+        if pid == 0:
+            _child(self._call, read_fd, write_fd, parent, old)  # never returns
+        self.pid, self._fd, self._call = pid, read_fd, None
+        os.close(write_fd)
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a Ctrl-C that came meanwhile is raised here
+
+    def result(self) -> Any:
+        """The function's value; its exception re-raised; on an interrupt the child killed first."""
+        if self.pid is None:
+            if self._call is None:
+                raise RuntimeError("this Job was cancelled or its result already taken")
+            fn, args, kwargs = self._call
+            self._call = None
+            return fn(*args, **kwargs)
+        try:
+            n = _HEAD.unpack(_read(self._fd, _HEAD.size))[0]
+            kind, value = pickle.loads(_read(self._fd, n))
+        except EOFError:  # the child died before answering (killed from outside, out of memory, a crash)
+            status = self._reap()
+            raise RuntimeError(f"the LP's child process ended without an answer ({_how(status)})") from None
+        except BaseException:
+            self.cancel()
+            raise
+        self._reap()
+        if kind == "err":
+            raise value
+        return value
+
+    def cancel(self) -> None:
+        """Kill the child (SIGKILL) and reap it; nothing where it has ended or never ran. Idempotent."""
+        self._call = None
+        if self.pid is None or os.getpid() != self._owner:
+            return
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # a second Ctrl-C must not leave a zombie
+        try:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+            self._reap()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    def _reap(self) -> int:
+        """Wait for the child, close the pipe; its wait status (0 where already reaped)."""
+        pid, self.pid = self.pid, None
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+        status = 0
+        if pid is not None:
+            with contextlib.suppress(ChildProcessError):
+                status = os.waitpid(pid, 0)[1]
+        return status
+
+    def __enter__(self) -> Job:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.cancel()
+
+    def __del__(self) -> None:  # an abandoned job: no child left behind
+        with contextlib.suppress(Exception):
+            self.cancel()
+
+
+def solve_lp(c: np.ndarray, A_ub: Any = None, b_ub: Any = None, A_eq: Any = None, b_eq: Any = None,  # noqa: N803
+             bounds: Any = (0, None), method: str = "highs", options: dict | None = None) -> OptimizeResult:
+    """``scipy.optimize.linprog(c, A_ub=..., b_ub=..., A_eq=..., b_eq=..., bounds=..., method=..., options=...)``
+    solved in a child process (:class:`Job`), so that Ctrl-C stops it at once: a :class:`KeyboardInterrupt`
+    while it solves kills the child and propagates. The answer is linprog's, bit for bit, with what the callers
+    read: ``status``, ``success``, ``message``, ``x``, ``fun``, ``nit``, and ``eqlin`` / ``ineqlin`` with their
+    ``marginals`` (the duals :func:`.lp_bound.lp_time_bound` makes its safe bound from).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage._lp_solve import solve_lp
+    >>> res = solve_lp(np.array([1.0, 2.0]), A_ub=-np.eye(2), b_ub=-np.ones(2))  # x >= 1, least x0 + 2 x1
+    >>> res.status, res.fun, res.x.tolist(), res.ineqlin.marginals.tolist()
+    (0, 3.0, [1.0, 1.0], [-1.0, -2.0])
+    """
+    with Job(_linprog, c, A_ub, b_ub, A_eq, b_eq, bounds, method, options) as job:
+        return job.result()
+
+
+def _linprog(c: np.ndarray, a_ub: Any, b_ub: Any, a_eq: Any, b_eq: Any, bounds: Any, method: str,
+             options: dict | None) -> OptimizeResult:
+    """linprog's answer, trimmed to what is read (the slacks and bound duals stay behind: less to pickle)."""
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method=method,
+                  options={} if options is None else options)
+    out = OptimizeResult(status=res.status, success=res.success, message=res.message, x=res.get("x"),
+                         fun=res.get("fun"), nit=res.get("nit"))
+    for side in ("eqlin", "ineqlin"):
+        if res.get(side) is not None:
+            out[side] = OptimizeResult(marginals=res[side].marginals)
+    return out
+
+
+def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> None:
+    """In the child: run ``call``, send ("ok", value) or ("err", exception) to the parent, leave."""
+    global _IN_CHILD
+    try:
+        _IN_CHILD = True
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a terminal's Ctrl-C reaches us too: the parent decides
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        os.close(read_fd)
+        _die_with(parent)
+        fn, args, kwargs = call
+        try:
+            out = ("ok", fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - the parent re-raises it
+            out = ("err", exc)
+        try:
+            data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:  # noqa: BLE001 - an unpicklable value or exception: say so
+            data = pickle.dumps(("err", RuntimeError(f"the LP child's answer could not be sent back: {exc!r}")))
+        view = memoryview(_HEAD.pack(len(data)) + data)
+        while view:
+            view = view[os.write(write_fd, view):]
+    finally:
+        os._exit(0)
+
+
+def _die_with(parent: int) -> None:
+    """SIGKILL to this process when its parent dies (Linux ``prctl(PR_SET_PDEATHSIG)``); gone already: leave."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _read(fd: int, n: int) -> bytes:
+    """Exactly ``n`` bytes from ``fd`` (EOFError where the writer closed first)."""
+    parts, left = [], n
+    while left:
+        chunk = os.read(fd, min(left, 1 << 20))
+        if not chunk:
+            raise EOFError
+        parts.append(chunk)
+        left -= len(chunk)
+    return b"".join(parts)
+
+
+def _how(status: int) -> str:
+    """A child's wait status in words."""
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        with contextlib.suppress(ValueError):
+            return f"killed by {signal.Signals(sig).name}"
+        return f"killed by signal {sig}"
+    return f"exit code {os.waitstatus_to_exitcode(status)}"
