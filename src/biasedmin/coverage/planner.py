@@ -19,8 +19,8 @@ import numpy as np
 from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
+from . import _lp_solve, lp_axes, portfolio, reorder, shortcut, sweeps, transits
 from . import _tour_kernels as RT
-from . import lp_axes, portfolio, reorder, shortcut, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -232,6 +232,7 @@ class CoveragePlanner:
                                  f"region")
         self._cgrid = GridMap(self._conf, connectivity=conn, corner_cutting=grid.corner_cutting,
                               resolution=grid.resolution, origin=grid.origin)
+        self._lp_job: _lp_solve.Job | None = None  # the LP lanes' solve while plan() runs
 
     def plan(self, start: Any) -> CoveragePlan:
         """A complete coverage plan from ``start`` (the top-left cell of the footprint).
@@ -260,8 +261,20 @@ class CoveragePlanner:
         t0 = time.perf_counter()
         start = _check_start(self.grid, start, self._conf, self.tool)
         ws = Workspace(self.grid, self._cgrid, start, self.policy, self.tool, self.conn, self.field, self.config)
+        objective = PlanTime(ws.cols, self.grid.resolution, self.config.speed, self.config.turn_rate)
+        # the LP lanes' solve starts now in a child process, beside the portfolio's work, and is collected (or
+        # killed) where the rank tours' gate decides (_lp_lanes); never left running, whatever happens meanwhile
+        self._lp_job = self._lp_start(ws, objective)
+        try:
+            return self._plan(ws, objective, start, t0)
+        finally:
+            if self._lp_job is not None:
+                self._lp_job.cancel()
+            self._lp_job = None
+
+    def _plan(self, ws: Workspace, objective: PlanTime, start: tuple[int, int], t0: float) -> CoveragePlan:
+        """The strategies in turn on workspace ``ws`` (:meth:`plan`'s body)."""
         cfg = self.config
-        objective = PlanTime(ws.cols, self.grid.resolution, cfg.speed, cfg.turn_rate)
         # the paper's procedure is a candidate of the default policy: cheap (one compiled greedy run) and the
         # plan the others must beat
         paper = self._paper(start) if ws.pol_code == 1 and cfg.compare_paper else None
@@ -499,13 +512,27 @@ class CoveragePlanner:
         ``lp_lanes`` cells, where the work counted before (``spent``) and the LP's estimated work
         (:func:`.lp_axes.lp_work`) stay within ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not
         made), the LP's counted work [us] and the budget skips (1 where it did not fit)."""
-        cfg, n = self.config, ws.n_reach
-        if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
+        n = ws.n_reach
+        # started by plan(); None where the LP lanes are off here
+        job, self._lp_job = self._lp_job, None
+        if job is None:
             return None, 0.0, 0
         work = lp_axes.lp_work(ws.reach2)
         if spent + work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+            job.cancel()
             return None, 0.0, 1
-        return lp_axes.lp_axes(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold)), work, 0
+        with job:
+            return job.result(), work, 0
+
+    def _lp_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | None:
+        """The LP lanes' :func:`.lp_axes.lp_axes` started in a child process (:class:`._lp_solve.Job`) where
+        :meth:`_lp_lanes` will be asked for them: the rank tours run (:meth:`_plan`) and the map has at most
+        ``lp_lanes`` cells; else None. Its work is counted as before, where the gate admits it (the same plans)."""
+        cfg = self.config
+        tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
+        if not tours or 2 * ws.n_reach > cfg.sink_search or cfg.lp_lanes == 0 or ws.n_reach > cfg.lp_lanes:
+            return None
+        return _lp_solve.Job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      tour_path: np.ndarray | None) -> Tour | None:
