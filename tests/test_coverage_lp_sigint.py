@@ -1,0 +1,255 @@
+"""The coverage LPs solve in a child process (coverage/_lp_solve.py, issue 18): Ctrl-C stops them at once.
+
+HiGHS takes SIGINT for itself while it solves, so before this a Ctrl-C during ``lp_time_bound`` was lost (the
+solve ran to its end and returned normally). Here: a SIGINT sent mid-solve to a process running
+``lp_time_bound``, ``lp_axes`` or ``bm.cover`` raises KeyboardInterrupt within about a second and leaves no
+child process (checked by pid); a killed parent takes its LP child with it; the answers are linprog's in-process
+ones bit for bit; a child forked after the parent ran HiGHS (a multi-threaded MIP) and numba's parallel kernels
+solves and returns; without fork the solve runs in-process.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+import biasedmin as bm
+from biasedmin.coverage import _lp_solve, lp_axes, lp_bound
+from biasedmin.coverage.lp_bound import lp_time_bound
+from biasedmin.coverage.metrics import PlanTime
+
+linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the LP child process is Linux only")
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    stat = f.read()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(d))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    """``pid`` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _program(grid: bm.GridMap, start: tuple[int, int]) -> tuple:
+    comp = lp_bound._component(np.asarray(grid.free, dtype=bool), start)
+    flat, nb = lp_bound._neighbours(comp)
+    s = int(np.searchsorted(flat, start[0] * grid.shape[1] + start[1]))
+    return lp_bound._program(nb, s, grid.resolution / 0.3, (np.pi / 2) / 0.52, None)[:5]
+
+
+_MAPS = [(bm.GridMap(np.ones((4, 7), bool), resolution=0.3), (0, 0)),
+         (bm.datasets.room_grid(3, 4, 5, seed=2), None),
+         (bm.datasets.floor_plan(30, 40, seed=3, min_room=6, door=2), None)]
+_MAPS = [(g, s if s is not None else tuple(int(v) for v in np.argwhere(g.free)[0])) for g, s in _MAPS]
+
+
+# a script for a subprocess: build the map, run the call; KeyboardInterrupt -> its time printed, exit 7
+_SCRIPT = """
+import sys, time, numpy as np, biasedmin as bm
+from biasedmin.coverage import lp_axes
+from biasedmin.coverage.lp_bound import lp_time_bound
+from biasedmin.coverage.metrics import PlanTime
+g = bm.datasets.floor_plan({rows}, {cols}, seed=1, min_room=10, door=3)
+s = tuple(int(v) for v in np.argwhere(g.free)[0])
+print("ready", flush=True)
+try:
+    {call}
+    print("returned", flush=True)
+except BaseException as exc:  # a Ctrl-C in a compiled kernel's call surfaces as numba's SystemError, caused by it
+    t, e = time.monotonic(), exc
+    while e is not None and not isinstance(e, KeyboardInterrupt):
+        e = e.__cause__ or e.__context__
+    if e is None:
+        raise
+    print("KeyboardInterrupt", t, type(exc).__name__, flush=True)
+    sys.exit(7)
+"""
+
+
+def _interrupt(call: str, rows: int = 140, cols: int = 200, wait: float = 0.5, sig: int = signal.SIGINT) -> tuple:
+    """Run ``call`` in a subprocess on a floor plan, send ``sig`` ``wait`` s after its first child process
+    appears (the LP's); (return code, its output, seconds from the signal to the KeyboardInterrupt (to the
+    exit where there was none), the children seen). The clock is the system's monotonic one, as the script's."""
+    code = _SCRIPT.format(rows=rows, cols=cols, call=call)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        t0 = time.monotonic()
+        kids: list[int] = []
+        while not kids and proc.poll() is None and time.monotonic() - t0 < 120:
+            kids = _children(proc.pid)
+            time.sleep(0.005)
+        assert kids, f"no child process appeared: {proc.communicate()}"
+        time.sleep(wait)
+        assert proc.poll() is None, "the call ended before the signal: make the map bigger"
+        t1 = time.monotonic()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=60)
+        t2 = time.monotonic()
+        for line in out.splitlines():
+            if line.startswith("KeyboardInterrupt "):
+                t2 = float(line.split()[1])
+        return proc.returncode, out + err, t2 - t1, kids
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
+@linux
+@pytest.mark.parametrize("call", ["lp_time_bound(g, s)", "lp_axes.lp_axes(g.free, int(s[0] * g.shape[1] + s[1]), "
+                                                         "PlanTime(g.shape[1], 1, 1, 1))"])
+def test_sigint_mid_solve_raises_at_once(call):
+    # the LP on this 23k-cell plan solves for ~10 s here (lp_time_bound: 3.9 s on 11k cells at load 7)
+    rc, out, seconds, kids = _interrupt(call)
+    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
+    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
+    time.sleep(0.05)
+    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+
+
+@linux
+def test_sigint_during_cover_kills_the_lp_child():
+    # lp_lanes and sink_search raised so that the LP lanes run on this 11k-cell plan (its LP: seconds); the
+    # planner starts the LP child first, then works beside it: the interrupt lands in the planner's own work
+    # (a compiled kernel cannot be stopped mid-way: it raises when the kernel returns) or in its wait for the LP
+    call = ("bm.cover(g, s, lp_lanes=200_000, sink_search=400_000, alt_weights=(), local_ranks=0, "
+            "reorder_rounds=0, shortcuts=False)")
+    rc, out, seconds, kids = _interrupt(call, rows=100, cols=140, wait=0.3)
+    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
+    assert seconds < 2.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
+    time.sleep(0.05)
+    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+
+
+@linux
+def test_a_killed_parent_takes_its_lp_child_along():
+    # SIGKILL cannot be caught: the child dies with its parent (PR_SET_PDEATHSIG); the biasedmin command's
+    # supervisor kills the command's process so on Ctrl-C
+    rc, out, _, kids = _interrupt("lp_time_bound(g, s)", sig=signal.SIGKILL)
+    assert rc == -signal.SIGKILL
+    t = time.monotonic()
+    while any(_alive(k) for k in kids) and time.monotonic() - t < 2:
+        time.sleep(0.02)
+    assert not any(_alive(k) for k in kids), f"orphaned LP children: {kids}"
+
+
+@pytest.mark.parametrize("i", range(len(_MAPS)))
+def test_answers_equal_linprog_in_process(i):
+    grid, start = _MAPS[i]
+    c, a_ub, b_ub, a_eq, b_eq = _program(grid, start)
+    ref = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    got = _lp_solve.solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    assert got.status == ref.status == 0 and got.fun == ref.fun
+    assert np.array_equal(got.x, ref.x)
+    assert np.array_equal(got.eqlin.marginals, ref.eqlin.marginals)
+    assert np.array_equal(got.ineqlin.marginals, ref.ineqlin.marginals)
+
+
+@pytest.mark.parametrize("i", range(len(_MAPS)))
+def test_bound_and_axes_equal_in_process(i, monkeypatch):
+    grid, start = _MAPS[i]
+    forked = lp_time_bound(grid, start, max_overlap=0.2, cuts=1)
+    reach, flat = lp_bound._component(np.asarray(grid.free, dtype=bool), start), start[0] * grid.shape[1] + start[1]
+    objective = PlanTime(grid.shape[1], grid.resolution, 0.3, 0.52)
+    axes = lp_axes.lp_axes(reach, flat, objective)
+    monkeypatch.setattr(_lp_solve, "forks", lambda: False)
+    here = lp_time_bound(grid, start, max_overlap=0.2, cuts=1)
+    assert (forked.t_lb, forked.primal, forked.moves, forked.quarter_turns, forked.status, forked.cuts) == \
+        (here.t_lb, here.primal, here.moves, here.quarter_turns, here.status, here.cuts)
+    assert forked.status == "optimal"
+    assert (axes >= 0).any() and np.array_equal(axes, lp_axes.lp_axes(reach, flat, objective))
+
+
+def test_in_process_without_fork(monkeypatch):
+    monkeypatch.setenv("BIASEDMIN_NO_FORK", "1")
+
+    def no_fork():
+        raise AssertionError("forked although BIASEDMIN_NO_FORK is set")
+    monkeypatch.setattr(os, "fork", no_fork)
+    assert not _lp_solve.forks()
+    res = _lp_solve.solve_lp(np.array([1.0, 2.0]), A_ub=-np.eye(2), b_ub=-np.ones(2))
+    assert res.status == 0 and res.x.tolist() == [1.0, 1.0]
+    calls = []
+    job = _lp_solve.Job(calls.append, 1)
+    job.cancel()  # in-process: not run at all
+    assert calls == [] and job.pid is None
+
+
+@linux
+def test_job_errors_and_cancel():
+    with pytest.raises(ZeroDivisionError):
+        _lp_solve.Job(divmod, 1, 0).result()
+    job = _lp_solve.Job(time.sleep, 30)
+    pid = job.pid
+    assert pid is not None and _alive(pid)
+    job.cancel()
+    assert job.pid is None and not _alive(pid)
+    job = _lp_solve.Job(time.sleep, 30)
+    os.kill(job.pid, signal.SIGKILL)  # killed from outside: an error, not a hang or a wrong answer
+    with pytest.raises(RuntimeError, match="killed by SIGKILL"):
+        job.result()
+
+
+@linux
+def test_child_solves_after_parent_threads():
+    # the fork hazard: the parent's thread pools are not in the child. Here the parent first runs a HiGHS MIP on
+    # 3 threads (HiGHS's task executor starts workers) and a numba parallel kernel (numba's pool), then the
+    # child must still solve; in a subprocess so that a deadlock is a timeout, not a hung test run
+    code = textwrap.dedent("""
+        import os, warnings, numpy as np, numba
+        from scipy.optimize import LinearConstraint, linprog, milp
+        import biasedmin as bm
+        from biasedmin.coverage import _lp_solve
+        from biasedmin.coverage.lp_bound import lp_time_bound
+        threads = lambda: len(os.listdir("/proc/self/task"))
+        before = threads()
+        a = np.ones((1, 40))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            milp(np.arange(1.0, 41.0), constraints=[LinearConstraint(a, 2.5, np.inf)], integrality=np.ones(40),
+                 options={"threads": 3})
+        after_mip = threads()
+        @numba.njit(parallel=True, cache=False)
+        def twice(x):
+            y = np.empty_like(x)
+            for i in numba.prange(x.size):
+                y[i] = 2 * x[i]
+            return y
+        twice(np.ones(1000))
+        layer, at_fork = numba.threading_layer(), threads()  # raises where no pool was launched
+        g = bm.datasets.floor_plan(30, 40, seed=3, min_room=6, door=2)
+        s = tuple(int(v) for v in np.argwhere(g.free)[0])
+        b = lp_time_bound(g, s)
+        _lp_solve.forks = lambda: False
+        assert b.t_lb == lp_time_bound(g, s).t_lb and b.optimal
+        print("ok", before, after_mip, at_fork, layer)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180)
+    assert out.returncode == 0 and out.stdout.startswith("ok"), out.stdout + out.stderr
+    before, after_mip, at_fork = map(int, out.stdout.split()[1:4])
+    assert after_mip > before  # HiGHS's workers were started in the parent
+    assert at_fork > before  # threads beside the main one when the child was forked
