@@ -72,9 +72,9 @@ import sys, time, numpy as np, biasedmin as bm
 from biasedmin.coverage import lp_axes
 from biasedmin.coverage.lp_bound import lp_time_bound
 from biasedmin.coverage.metrics import PlanTime
-g = bm.datasets.floor_plan({rows}, {cols}, seed=1, min_room=10, door=3)
+{setup}
+g = {grid}
 s = tuple(int(v) for v in np.argwhere(g.free)[0])
-print("ready", flush=True)
 try:
     {call}
     print("returned", flush=True)
@@ -89,11 +89,17 @@ except BaseException as exc:  # a Ctrl-C in a compiled kernel's call surfaces as
 """
 
 
-def _interrupt(call: str, rows: int = 140, cols: int = 200, wait: float = 0.5, sig: int = signal.SIGINT) -> tuple:
-    """Run ``call`` in a subprocess on a floor plan, send ``sig`` ``wait`` s after its first child process
-    appears (the LP's); (return code, its output, seconds from the signal to the KeyboardInterrupt (to the
-    exit where there was none), the children seen). The clock is the system's monotonic one, as the script's."""
-    code = _SCRIPT.format(rows=rows, cols=cols, call=call)
+# the floor plan of 23k cells: its LP solves for ~10 s here (lp_time_bound: 3.9 s on 11k cells at load 7)
+_PLAN = "bm.datasets.floor_plan(140, 200, seed=1, min_room=10, door=3)"
+
+
+def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", wait: float = 0.5,
+               sig: int = signal.SIGINT) -> tuple:
+    """Run ``call`` in a subprocess on map ``grid`` (after ``setup``), send ``sig`` ``wait`` s after its first
+    child process appears (the LP's) and it printed the line ``marker``; (return code, its output, seconds from
+    the signal to the KeyboardInterrupt (to the exit where there was none), the children seen). The clock is
+    the system's monotonic one, as the script's."""
+    code = _SCRIPT.format(grid=grid, setup=setup, call=call)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     try:
@@ -103,11 +109,15 @@ def _interrupt(call: str, rows: int = 140, cols: int = 200, wait: float = 0.5, s
             kids = _children(proc.pid)
             time.sleep(0.005)
         assert kids, f"no child process appeared: {proc.communicate()}"
+        seen = ""
+        while marker and marker not in seen and proc.poll() is None:
+            seen += proc.stdout.readline()
         time.sleep(wait)
         assert proc.poll() is None, "the call ended before the signal: make the map bigger"
         t1 = time.monotonic()
         proc.send_signal(sig)
         out, err = proc.communicate(timeout=60)
+        out = seen + out
         t2 = time.monotonic()
         for line in out.splitlines():
             if line.startswith("KeyboardInterrupt "):
@@ -123,7 +133,6 @@ def _interrupt(call: str, rows: int = 140, cols: int = 200, wait: float = 0.5, s
 @pytest.mark.parametrize("call", ["lp_time_bound(g, s)", "lp_axes.lp_axes(g.free, int(s[0] * g.shape[1] + s[1]), "
                                                          "PlanTime(g.shape[1], 1, 1, 1))"])
 def test_sigint_mid_solve_raises_at_once(call):
-    # the LP on this 23k-cell plan solves for ~10 s here (lp_time_bound: 3.9 s on 11k cells at load 7)
     rc, out, seconds, kids = _interrupt(call)
     assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
     assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
@@ -131,16 +140,27 @@ def test_sigint_mid_solve_raises_at_once(call):
     assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
 
 
+# the planner's wait for its LP lanes: on an open 60 x 60 room the LP (degenerate there) takes seconds and the
+# planning before it a fraction of that; the gate is opened (LP_SHARE) so that the planner waits for the LP
+# rather than killing it, and the script says when it starts to collect it
+_COLLECT = """
+from biasedmin.coverage import lp_axes as LA, planner as PL
+LA.LP_SHARE = 100.0
+gate = PL.CoveragePlanner._lp_lanes
+def collect(self, *args):
+    print("collecting", flush=True)
+    return gate(self, *args)
+PL.CoveragePlanner._lp_lanes = collect
+"""
+
+
 @linux
-def test_sigint_during_cover_kills_the_lp_child():
-    # lp_lanes and sink_search raised so that the LP lanes run on this 11k-cell plan (its LP: seconds); the
-    # planner starts the LP child first, then works beside it: the interrupt lands in the planner's own work
-    # (a compiled kernel cannot be stopped mid-way: it raises when the kernel returns) or in its wait for the LP
-    call = ("bm.cover(g, s, lp_lanes=200_000, sink_search=400_000, alt_weights=(), local_ranks=0, "
-            "reorder_rounds=0, shortcuts=False)")
-    rc, out, seconds, kids = _interrupt(call, rows=100, cols=140, wait=0.3)
+def test_sigint_while_cover_waits_for_its_lp():
+    # the planner started the LP child at the beginning of plan() and now waits for it (Job.result)
+    rc, out, seconds, kids = _interrupt("bm.cover(g, s)", grid="bm.datasets.open_rectangle(60, 60)", setup=_COLLECT,
+                                        marker="collecting", wait=0.2)
     assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
-    assert seconds < 2.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
+    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
     time.sleep(0.05)
     assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
 

@@ -18,7 +18,8 @@ decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin`` com
 command's process, its LP child goes too) and leaves by ``os._exit`` (never the parent's atexit handlers).
 
 Where fork is not available or not wanted (not Linux, ``BIASEDMIN_NO_FORK`` set, or already in such a child),
-the call runs in-process when its result is asked for, as before: the same answer, Ctrl-C lost as before.
+and for LPs too small to be worth a process (``SMALL_VARS``), the call runs in-process when its result is asked
+for, as before: the same answer, Ctrl-C lost as before (for a small LP: for some 20 ms).
 """
 
 from __future__ import annotations
@@ -37,11 +38,16 @@ from typing import Any
 import numpy as np
 from scipy.optimize import OptimizeResult, linprog
 
-__all__ = ["Job", "solve_lp", "forks"]
+__all__ = ["Job", "solve_lp", "forks", "SMALL_VARS"]
 
 _IN_CHILD = False  # set in a child: a solve there runs in-process (no grandchild)
 _HEAD = struct.Struct("<Q")  # the answer's length, before the pickled answer
 _PR_SET_PDEATHSIG = 1
+# LPs of at most this many variables solve in-process (:func:`solve_lp`): a child costs ~17 ms of process time
+# and 20-60 ms wall here (fork of a 140-210 MB process, its exit; benchmarks/README.md, "Session 16: LP in a
+# child process"), more than such a solve (linprog: 12 ms on 100 open cells, 1.2k variables; 14-21 ms on
+# 200-400 cells, 2-2.5k variables), so a Ctrl-C waits at most that long, as for a compiled kernel's call
+SMALL_VARS = 2500
 
 
 def forks() -> bool:
@@ -79,7 +85,8 @@ class Job:
         self._call: tuple | None = (fn, args, kwargs)
         self.pid: int | None = None  # the child's process id while it runs (None: none)
         self._fd, self._owner = -1, os.getpid()  # a forked copy of this object (in another job's child) is inert
-        if not forks():
+        here = kwargs.pop("_here", False)
+        if here or not forks():
             return  # in-process, at result()
         read_fd, write_fd = os.pipe()
         parent = os.getpid()
@@ -99,6 +106,19 @@ class Job:
         self.pid, self._fd, self._call = pid, read_fd, None
         os.close(write_fd)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a Ctrl-C that came meanwhile is raised here
+
+    @classmethod
+    def here(cls, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Job:
+        """A job that runs in-process at :meth:`result` (a call shorter than a process costs: ``SMALL_VARS``).
+
+        Examples
+        --------
+        >>> from biasedmin.coverage._lp_solve import Job
+        >>> job = Job.here(sum, [1, 2])
+        >>> job.pid, job.result()
+        (None, 3)
+        """
+        return cls(fn, *args, _here=True, **kwargs)
 
     def result(self) -> Any:
         """The function's value; its exception re-raised; on an interrupt the child killed first."""
@@ -174,7 +194,9 @@ def solve_lp(c: np.ndarray, A_ub: Any = None, b_ub: Any = None, A_eq: Any = None
     >>> res.status, res.fun, res.x.tolist(), res.ineqlin.marginals.tolist()
     (0, 3.0, [1.0, 1.0], [-1.0, -2.0])
     """
-    with Job(_linprog, c, A_ub, b_ub, A_eq, b_eq, bounds, method, options) as job:
+    job = (Job.here if np.size(c) <= SMALL_VARS else Job)(_linprog, c, A_ub, b_ub, A_eq, b_eq, bounds, method,
+                                                          options)
+    with job:
         return job.result()
 
 

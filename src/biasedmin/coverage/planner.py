@@ -532,7 +532,9 @@ class CoveragePlanner:
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
         if not tours or 2 * ws.n_reach > cfg.sink_search or cfg.lp_lanes == 0 or ws.n_reach > cfg.lp_lanes:
             return None
-        return _lp_solve.Job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
+        # at most 12 variables per cell (10 passes, 4 ends, less the walls'): a small LP is solved in-process
+        job = _lp_solve.Job.here if 12 * ws.n_reach <= _lp_solve.SMALL_VARS else _lp_solve.Job
+        return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      tour_path: np.ndarray | None) -> Tour | None:
