@@ -23,7 +23,7 @@ import resource
 import statistics
 import sys
 import time
-from functools import partial
+from functools import partial, partialmethod
 from pathlib import Path
 
 import numpy as np
@@ -109,7 +109,7 @@ def planner(reps: int) -> None:
             continue
         used: list = []
         gate = PL.CoveragePlanner._lp_lanes
-        PL.CoveragePlanner._lp_lanes = partial(_recorded, gate, used)
+        PL.CoveragePlanner._lp_lanes = partialmethod(_recorded, gate, used)
         try:
             ha, ma, *_ = _cover(g, s, False)  # warm (compiled kernels) and the reference path
             hb, mb, *_ = _cover(g, s, True)
@@ -131,7 +131,7 @@ def planner(reps: int) -> None:
 _forks = _lp_solve.forks
 
 
-def _recorded(gate, used: list, self, *args):
+def _recorded(self, gate, used: list, *args):
     """The planner's ``_lp_lanes``, its answers recorded in ``used``."""
     used.append(gate(self, *args))
     return used[-1]

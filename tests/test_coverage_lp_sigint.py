@@ -178,7 +178,8 @@ def test_a_killed_parent_takes_its_lp_child_along():
 
 
 @pytest.mark.parametrize("i", range(len(_MAPS)))
-def test_answers_equal_linprog_in_process(i):
+def test_answers_equal_linprog_in_process(i, monkeypatch):
+    monkeypatch.setattr(_lp_solve, "SMALL_VARS", 0)  # every LP in a child, the 28-cell one too
     grid, start = _MAPS[i]
     c, a_ub, b_ub, a_eq, b_eq = _program(grid, start)
     ref = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
@@ -191,6 +192,7 @@ def test_answers_equal_linprog_in_process(i):
 
 @pytest.mark.parametrize("i", range(len(_MAPS)))
 def test_bound_and_axes_equal_in_process(i, monkeypatch):
+    monkeypatch.setattr(_lp_solve, "SMALL_VARS", 0)
     grid, start = _MAPS[i]
     forked = lp_time_bound(grid, start, max_overlap=0.2, cuts=1)
     reach, flat = lp_bound._component(np.asarray(grid.free, dtype=bool), start), start[0] * grid.shape[1] + start[1]
@@ -273,3 +275,16 @@ def test_child_solves_after_parent_threads():
     before, after_mip, at_fork = map(int, out.stdout.split()[1:4])
     assert after_mip > before  # HiGHS's workers were started in the parent
     assert at_fork > before  # threads beside the main one when the child was forked
+
+
+def test_small_lps_solve_in_process(monkeypatch):
+    grid, start = _MAPS[0]  # 28 cells: fewer variables than SMALL_VARS
+    c, a_ub, b_ub, a_eq, b_eq = _program(grid, start)
+    assert c.size <= _lp_solve.SMALL_VARS
+
+    def no_fork():
+        raise AssertionError("forked for a small LP")
+    monkeypatch.setattr(os, "fork", no_fork)
+    got = _lp_solve.solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    ref = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    assert got.status == 0 and np.array_equal(got.x, ref.x)

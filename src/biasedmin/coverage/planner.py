@@ -57,6 +57,11 @@ PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 # bench_coverage's 42 held-out, 10 new seeds) T is lower on 13 (mean -0.0034, room grid seed 9 0.7467 -> 0.7358),
 # higher on none; RUNNER_SHARE 0.34: lower on 11 (mean -0.0029). The small maps only (see _starts)
 RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
+# the LP lanes' solve runs in a child process beside the planning (:meth:`CoveragePlanner._lp_start`) where its
+# estimated work (:func:`.lp_axes.lp_work`) is at least this [us]; below it in-process, where it is collected: a
+# child costs ~17 ms of process time and 20-60 ms wall on this host (benchmarks/README.md, "Session 16: LP in a
+# child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
+LP_FORK_US = 50_000.0
 
 
 @dataclass
@@ -512,28 +517,34 @@ class CoveragePlanner:
         ``lp_lanes`` cells, where the work counted before (``spent``) and the LP's estimated work
         (:func:`.lp_axes.lp_work`) stay within ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not
         made), the LP's counted work [us] and the budget skips (1 where it did not fit)."""
-        n = ws.n_reach
-        # started by plan(); None where the LP lanes are off here
-        job, self._lp_job = self._lp_job, None
-        if job is None:
+        cfg, n = self.config, ws.n_reach
+        job, self._lp_job = self._lp_job, None  # started by plan() (None: not started)
+        if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
             return None, 0.0, 0
         work = lp_axes.lp_work(ws.reach2)
         if spent + work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
-            job.cancel()
+            if job is not None:
+                job.cancel()
             return None, 0.0, 1
+        if job is None:  # not started early (a direct call): solved here
+            job = _lp_solve.Job.here(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
         with job:
             return job.result(), work, 0
 
     def _lp_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | None:
         """The LP lanes' :func:`.lp_axes.lp_axes` started in a child process (:class:`._lp_solve.Job`) where
-        :meth:`_lp_lanes` will be asked for them: the rank tours run (:meth:`_plan`) and the map has at most
-        ``lp_lanes`` cells; else None. Its work is counted as before, where the gate admits it (the same plans)."""
-        cfg = self.config
+        :meth:`_lp_lanes` will be asked for them (the rank tours run, see :meth:`_plan`, on a map of at most
+        ``lp_lanes`` cells) and its gate can admit them (the LP's estimated work alone within its share); a
+        job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
+        The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
+        cfg, n = self.config, ws.n_reach
         tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
-        if not tours or 2 * ws.n_reach > cfg.sink_search or cfg.lp_lanes == 0 or ws.n_reach > cfg.lp_lanes:
+        if not tours or 2 * n > cfg.sink_search or cfg.lp_lanes == 0 or n > cfg.lp_lanes:
             return None
-        # at most 12 variables per cell (10 passes, 4 ends, less the walls'): a small LP is solved in-process
-        job = _lp_solve.Job.here if 12 * ws.n_reach <= _lp_solve.SMALL_VARS else _lp_solve.Job
+        work = lp_axes.lp_work(ws.reach2)
+        if work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):  # the gate will say no
+            return None
+        job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
         return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
