@@ -255,7 +255,8 @@ def test_child_solves_after_parent_threads():
             milp(np.arange(1.0, 41.0), constraints=[LinearConstraint(a, 2.5, np.inf)], integrality=np.ones(40),
                  options={"threads": 3})
         after_mip = threads()
-        @numba.njit(parallel=True, cache=False)
+        from biasedmin._compile import njit
+        @njit(parallel=True, cache=False)
         def twice(x):
             y = np.empty_like(x)
             for i in numba.prange(x.size):
