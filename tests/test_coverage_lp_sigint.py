@@ -53,6 +53,13 @@ def _alive(pid: int) -> bool:
         return False
 
 
+def _gone(pids: list[int], since: float, limit: float = 2.0) -> None:
+    """Assert that the processes ``pids`` end within ``limit`` s of ``since`` (the signal)."""
+    while any(_alive(p) for p in pids) and time.monotonic() - since < limit:
+        time.sleep(0.01)
+    assert not any(_alive(p) for p in pids), f"child processes still running {limit} s after the signal: {pids}"
+
+
 def _program(grid: bm.GridMap, start: tuple[int, int]) -> tuple:
     comp = lp_bound._component(np.asarray(grid.free, dtype=bool), start)
     flat, nb = lp_bound._neighbours(comp)
@@ -116,6 +123,7 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
         assert proc.poll() is None, "the call ended before the signal: make the map bigger"
         t1 = time.monotonic()
         proc.send_signal(sig)
+        _gone(kids, t1)  # before communicate(): an orphan would hold the output pipes open until it ends
         out, err = proc.communicate(timeout=60)
         out = seen + out
         t2 = time.monotonic()
@@ -169,12 +177,8 @@ def test_sigint_while_cover_waits_for_its_lp():
 def test_a_killed_parent_takes_its_lp_child_along():
     # SIGKILL cannot be caught: the child dies with its parent (PR_SET_PDEATHSIG); the biasedmin command's
     # supervisor kills the command's process so on Ctrl-C
-    rc, out, _, kids = _interrupt("lp_time_bound(g, s)", sig=signal.SIGKILL)
-    assert rc == -signal.SIGKILL
-    t = time.monotonic()
-    while any(_alive(k) for k in kids) and time.monotonic() - t < 2:
-        time.sleep(0.02)
-    assert not any(_alive(k) for k in kids), f"orphaned LP children: {kids}"
+    rc, out, _, kids = _interrupt("lp_time_bound(g, s)", sig=signal.SIGKILL)  # the child ends within 2 s
+    assert rc == -signal.SIGKILL and kids
 
 
 @pytest.mark.parametrize("i", range(len(_MAPS)))
@@ -289,3 +293,32 @@ def test_small_lps_solve_in_process(monkeypatch):
     got = _lp_solve.solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     ref = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     assert got.status == 0 and np.array_equal(got.x, ref.x)
+
+
+@linux
+def test_ctrl_c_of_biasedmin_cover_takes_the_lp_grandchild_along(tmp_path):
+    # the command runs in a supervised child (_interrupt.supervise) that ignores SIGINT; on Ctrl-C the supervisor
+    # SIGKILLs it, and the LP lanes' child under it must go too (PR_SET_PDEATHSIG), not solve on as an orphan
+    import imageio.v3 as iio
+
+    grid = bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)  # 3.9k cells: the LP lanes run
+    path = tmp_path / "rooms.png"
+    iio.imwrite(path, np.where(grid.free, 255, 0).astype(np.uint8))
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    proc = subprocess.Popen([sys.executable, "-m", "biasedmin", "cover", str(path), "--start",
+                             f"{start[0]},{start[1]}", "--connectivity", "4"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        t0, lp = time.monotonic(), []
+        while not lp and proc.poll() is None and time.monotonic() - t0 < 120:
+            lp = [g for c in _children(proc.pid) for g in _children(c)]
+            time.sleep(0.002)
+        assert lp, f"no LP child appeared under the command: {proc.communicate()}"
+        proc.send_signal(signal.SIGINT)
+        _gone(lp, time.monotonic())  # an orphan would solve on, holding the output pipes
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err)
