@@ -19,8 +19,8 @@ import numpy as np
 from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
+from . import _lp_solve, lp_axes, portfolio, reorder, shortcut, sweeps, transits
 from . import _tour_kernels as RT
-from . import lp_axes, portfolio, reorder, shortcut, sweeps, transits
 from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
@@ -57,6 +57,11 @@ PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 # bench_coverage's 42 held-out, 10 new seeds) T is lower on 13 (mean -0.0034, room grid seed 9 0.7467 -> 0.7358),
 # higher on none; RUNNER_SHARE 0.34: lower on 11 (mean -0.0029). The small maps only (see _starts)
 RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
+# the LP lanes' solve runs in a child process beside the planning (:meth:`CoveragePlanner._lp_start`) where its
+# estimated work (:func:`.lp_axes.lp_work`) is at least this [us]; below it in-process, where it is collected: a
+# child costs ~17 ms of process time and 20-60 ms wall on this host (benchmarks/README.md, "Session 16: LP in a
+# child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
+LP_FORK_US = 50_000.0
 
 
 @dataclass
@@ -232,6 +237,7 @@ class CoveragePlanner:
                                  f"region")
         self._cgrid = GridMap(self._conf, connectivity=conn, corner_cutting=grid.corner_cutting,
                               resolution=grid.resolution, origin=grid.origin)
+        self._lp_job: _lp_solve.Job | None = None  # the LP lanes' solve while plan() runs
 
     def plan(self, start: Any) -> CoveragePlan:
         """A complete coverage plan from ``start`` (the top-left cell of the footprint).
@@ -260,8 +266,20 @@ class CoveragePlanner:
         t0 = time.perf_counter()
         start = _check_start(self.grid, start, self._conf, self.tool)
         ws = Workspace(self.grid, self._cgrid, start, self.policy, self.tool, self.conn, self.field, self.config)
+        objective = PlanTime(ws.cols, self.grid.resolution, self.config.speed, self.config.turn_rate)
+        # the LP lanes' solve starts now in a child process, beside the portfolio's work, and is collected (or
+        # killed) where the rank tours' gate decides (_lp_lanes); never left running, whatever happens meanwhile
+        self._lp_job = self._lp_start(ws, objective)
+        try:
+            return self._plan(ws, objective, start, t0)
+        finally:
+            if self._lp_job is not None:
+                self._lp_job.cancel()
+            self._lp_job = None
+
+    def _plan(self, ws: Workspace, objective: PlanTime, start: tuple[int, int], t0: float) -> CoveragePlan:
+        """The strategies in turn on workspace ``ws`` (:meth:`plan`'s body)."""
         cfg = self.config
-        objective = PlanTime(ws.cols, self.grid.resolution, cfg.speed, cfg.turn_rate)
         # the paper's procedure is a candidate of the default policy: cheap (one compiled greedy run) and the
         # plan the others must beat
         paper = self._paper(start) if ws.pol_code == 1 and cfg.compare_paper else None
@@ -505,16 +523,25 @@ class CoveragePlanner:
         ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
         budget skips (1 where it did not fit)."""
         cfg, n = self.config, ws.n_reach
+        job, self._lp_job = self._lp_job, None  # started by plan() (None: not started)
         big = 2 * n > cfg.sink_search  # beyond the dense rank tours' maps: the local rank tours and region tour
         limit = cfg.lp_big if big else cfg.lp_lanes
         if limit == 0 or n > limit or cfg.rank_tours == 0:
+            if job is not None:
+                job.cancel()
             return None, 0.0, 0
         # there one LP per window (linear work); the dense rank tours' maps keep the whole map's LP
         window = (int(cfg.lp_window), int(cfg.lp_margin)) if big and cfg.lp_window > 0 else None
         work = lp_axes.lp_work(ws.reach2, window)
         if lp_axes.before_tours(spent, work) > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+            if job is not None:
+                job.cancel()
             return None, 0.0, 1
-        return lp_axes.lp_axes(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window), work, 0
+        if job is None:  # not started early (the big maps, a direct call): solved here
+            job = _lp_solve.Job.here(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold),
+                                     window)
+        with job:
+            return job.result(), work, 0
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      tour_path: np.ndarray | None, lanes: np.ndarray | None = None) -> Tour | None:
