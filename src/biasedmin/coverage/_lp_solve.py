@@ -33,10 +33,12 @@ import struct
 import sys
 import warnings
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.optimize import OptimizeResult, linprog
+
+if TYPE_CHECKING:
+    from scipy.optimize import OptimizeResult
 
 __all__ = ["Job", "solve_lp", "forks", "SMALL_VARS"]
 
@@ -203,6 +205,7 @@ def solve_lp(c: np.ndarray, A_ub: Any = None, b_ub: Any = None, A_eq: Any = None
 def _linprog(c: np.ndarray, a_ub: Any, b_ub: Any, a_eq: Any, b_eq: Any, bounds: Any, method: str,
              options: dict | None) -> OptimizeResult:
     """linprog's answer, trimmed to what is read (the slacks and bound duals stay behind: less to pickle)."""
+    from scipy.optimize import OptimizeResult, linprog  # here, not at the top: ~0.2 s off every CLI start
     res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method=method,
                   options={} if options is None else options)
     out = OptimizeResult(status=res.status, success=res.success, message=res.message, x=res.get("x"),

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import ndimage
 
 from ..errors import ParameterError
 from . import lp_bound
@@ -75,6 +74,7 @@ def _solve_pieces(part: np.ndarray, box: tuple, s_flat: int, cols: int, share: n
     """:func:`_ew_share` on each 4-connected piece of ``part`` (the cells of a window within the map's slices
     ``box``), written into ``share[box]`` where ``keep`` (default: the piece itself); a piece's start is
     the map's ``s_flat`` where it holds it, else its first cell."""
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     sub_lab, n_sub = ndimage.label(part)
     sr, sc = divmod(s_flat, cols)
     r0, c0 = box[0].start, box[1].start
@@ -224,6 +224,7 @@ def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
     n = int(reach2.sum())
     if n == 0:
         return 0.0
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     open_share = float(ndimage.binary_erosion(reach2, np.ones((5, 5), bool)).sum()) / n
     if window is not None and not _one_tile(reach2, window[0]):
         side, margin = window

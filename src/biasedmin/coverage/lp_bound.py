@@ -60,7 +60,6 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy import ndimage
 
 from .._validation import positive
 from ..errors import ParameterError
@@ -132,6 +131,7 @@ class LPBound:
 
 def _component(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
     """The cells 4-connected to ``start``."""
+    from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
     lab, _ = ndimage.label(free, structure=np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]]))
     return lab == lab[start]
 
