@@ -149,7 +149,7 @@ def test_item09_memory_estimate_is_not_below_what_a_video_uses(tmp_path):
     code = ("import resource, numpy as np, biasedmin as bm\n"
             "from biasedmin.viz.maps import wave_video\n"
             "g = bm.GridMap(np.ones((60, 60), bool))\n"
-            "x = np.random.default_rng(0).random((400, 60, 60)) * 80\n"
+            "x = np.random.default_rng(0).random((200, 60, 60)) * 80\n"
             "import imageio.v2, PIL.Image  # imported before the baseline: their code is not frames\n"
             "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
             f"wave_video(g, x, {str(tmp_path / 'w.gif')!r})\n"
@@ -160,7 +160,7 @@ def test_item09_memory_estimate_is_not_below_what_a_video_uses(tmp_path):
     from PIL import Image
 
     with Image.open(tmp_path / "w.gif") as im:  # the frames as written: map panel, colour bar, legend
-        need = video_bytes(400, im.height, im.width, ".gif")
+        need = video_bytes(200, im.height, im.width, ".gif")
     assert used <= need, (used, need)
 
 
