@@ -543,6 +543,22 @@ class CoveragePlanner:
         with job:
             return job.result(), work, 0
 
+    def _lp_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | None:
+        """The LP lanes' :func:`.lp_axes.lp_axes` started in a child process (:class:`._lp_solve.Job`) where
+        :meth:`_lp_lanes` will be asked for them (the rank tours run, see :meth:`_plan`, on a map of at most
+        ``lp_lanes`` cells) and its gate can admit them (the LP's estimated work alone within its share); a
+        job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
+        The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
+        cfg, n = self.config, ws.n_reach
+        tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
+        if not tours or 2 * n > cfg.sink_search or cfg.lp_lanes == 0 or n > cfg.lp_lanes:
+            return None
+        work = lp_axes.lp_work(ws.reach2)
+        if work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):  # the gate will say no
+            return None
+        job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
+        return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
+
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      tour_path: np.ndarray | None, lanes: np.ndarray | None = None) -> Tour | None:
         """The best region tour (:mod:`.sweeps`) on maps of ``region_cells`` to ``region_max`` cells, its regions
