@@ -16,6 +16,7 @@ from scipy.sparse.csgraph import dijkstra
 from test_coverage import assert_legal, random_maps, reachable_oracle, replay_covered
 
 import biasedmin as bm
+from biasedmin._compile import njit
 from biasedmin.coverage import _tour_kernels as RT
 
 
@@ -82,6 +83,70 @@ def test_transit_field_is_the_shortest_path_to_the_leader():
             ref = dijkstra(A.T.tocsr(), indices=target)
             ok = np.isfinite(ref)
             assert (dist[ok] == ref[ok]).all() and (dist[~ok] == RT.INF).all()
+
+
+def _serpentine(turns: int) -> np.ndarray:
+    """A one-cell corridor folded ``turns`` times: its far end is ``turns`` heading changes away."""
+    free = np.zeros((2 * (turns // 2) + 1, 7), dtype=bool)
+    free[::2] = True
+    for i, r in enumerate(range(1, free.shape[0], 2)):
+        free[r, 6 if i % 2 == 0 else 0] = True
+    return free
+
+
+@pytest.mark.parametrize("case", ["rooms", "serpentine"])
+def test_cost_table_is_the_shortest_transit_of_every_pair(case):
+    """``_cost_table`` (many fields swept side by side, Dial's buckets where the sweeps would not settle)
+    equals scipy's Dijkstra on ``state_graph`` for every (exit, entry) pair and the start row, with flat and
+    angle turn pricing; on the serpentine (120 heading changes end to end) the sweeps do not settle within
+    their limit, so the fallback is what is checked there."""
+    if case == "rooms":
+        reach = bm.datasets.floor_plan(20, 26, seed=1, min_room=10, door=3).free
+    else:
+        reach = _serpentine(120)
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    cols = reach.shape[1]
+    rng = np.random.default_rng(1)
+    free_cells = np.flatnonzero(flat)
+    start = int(free_cells[0])
+    for turn_cost in ((1, 1), (3, 6), (3, 5), (2, 3)):
+        states = 4 * rng.choice(free_cells, 40, replace=False) + rng.integers(0, 4, 40)
+        entries, exits = np.unique(states[:37]), np.unique(states[3:])
+        idx, ahead = RT._sweep_graph(flat, cols)
+        D = np.full((ahead.shape[1], 4, RT._LANES), RT._INF32, dtype=np.int32)
+        D[idx[free_cells[-1]], 0, 0] = 0  # the field to the far end, from every state
+        settled = RT._sweep_fields(ahead, D, np.int32(turn_cost[0]), np.int32(turn_cost[1]), RT._SWEEPS)
+        assert (settled > 0) == (case == "rooms")
+        C = RT._cost_table(flat, cols, entries, exits, start, turn_cost)
+        A = RT.state_graph(reach, turn_cost).to_scipy()
+        ref = dijkstra(A.T.tocsr(), indices=entries)  # row j: every state's cost to entries[j]
+        want = np.vstack([ref[:, exits].T, ref[:, 4 * start : 4 * start + 4].min(axis=1)])
+        assert np.isfinite(want).all() and C.shape == want.shape and (C == want).all(), turn_cost
+    blocked = flat.copy()  # an entry cut off from the exits: INF, as Dial's field leaves it
+    far = int(free_cells[-1])
+    blocked[far - 1] = blocked[far - cols] = False
+    C = RT._cost_table(blocked, cols, np.array([4 * far]), np.array([4 * start]), start, (3, 6))
+    assert (C == RT.INF).all()
+
+
+@njit(cache=False)
+def _numba_argsort(a):
+    return np.argsort(a)  # numba's own quicksort, the candidate lists' reference
+
+
+def test_argsort_head_is_numbas_argsort_prefix():
+    """``_argsort_head(a, K)`` is ``np.argsort(a)[:K]`` as numba computes it (not NumPy: their quicksorts
+    order ties differently), ties included, for sizes around the insertion-sort cut (15) and cost-matrix
+    rows: few distinct values (many ties), sorted, reversed and constant rows, INF entries."""
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 2, 14, 15, 16, 17, 40, 333, 675):
+        rows = [rng.integers(0, 4, n), rng.integers(0, 10**6, n), np.arange(n), np.arange(n)[::-1].copy(),
+                np.full(n, 7), np.where(rng.random(n) < 0.1, RT.INF, rng.integers(0, 50, n))]
+        for a in rows:
+            a = np.ascontiguousarray(a, dtype=np.int64)
+            full = _numba_argsort(a)
+            for K in {0, 1, 5, 10, n // 2, n}:
+                assert RT._argsort_head(a, K).tolist() == full[:K].tolist(), (n, K)
 
 
 @pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(3, 4, room=5, seed=2),

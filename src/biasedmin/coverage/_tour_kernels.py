@@ -194,11 +194,12 @@ def _field(reach, cols, target, turn, dist, head, nxt, qv, stop=-1):
     m = 1
     pending = 1
     cur = 0
+    b = 0  # cur % nb, kept beside cur (no division per state)
     while pending > 0:
-        b = cur % nb
         e = head[b]
         if e < 0:
             cur += 1
+            b = b + 1 if b + 1 < nb else 0
             continue
         head[b] = nxt[e]
         pending -= 1
@@ -226,7 +227,7 @@ def _field(reach, cols, target, turn, dist, head, nxt, qv, stop=-1):
             s2 = 4 * p + h
             if d + 1 < dist[s2]:
                 dist[s2] = d + 1
-                bb = (d + 1) % nb
+                bb = b + 1 if b + 1 < nb else 0
                 qv[m] = s2
                 nxt[m] = head[bb]
                 head[bb] = m
@@ -238,7 +239,7 @@ def _field(reach, cols, target, turn, dist, head, nxt, qv, stop=-1):
                 tc = turn[1] if abs(h2 - h) == 2 else turn[0]
                 if d + tc < dist[s2]:
                     dist[s2] = d + tc
-                    bb = (d + tc) % nb
+                    bb = b + tc if b + tc < nb else b + tc - nb
                     qv[m] = s2
                     nxt[m] = head[bb]
                     head[bb] = m
@@ -248,23 +249,123 @@ def _field(reach, cols, target, turn, dist, head, nxt, qv, stop=-1):
     return dist
 
 
+_LANES = 16  # fields swept side by side (one int32 vector of each cell's state per heading)
+_SWEEPS = 32  # sweeps before a batch of fields falls back to Dial's buckets (paths of many turns: mazes)
+_INF32 = 1 << 30
+
+
+@njit(cache=True)
+def _sweep_graph(reach, cols):
+    """The free cells numbered 0..F-1 in row-major order (``idx``: -1 on blocked cells) and ``ahead[h, q]``:
+    the number of the cell one move ahead of cell ``q`` along heading ``h`` (-1: blocked or off the map)."""
+    n = reach.size
+    idx = np.full(n, -1, dtype=np.int64)
+    F = 0
+    for c in range(n):
+        if reach[c]:
+            idx[c] = F
+            F += 1
+    ahead = np.full((4, F), -1, dtype=np.int64)
+    for c in range(n):
+        if reach[c]:
+            for h in range(4):
+                p = _ahead(c, h, cols, n)
+                if p >= 0 and reach[p]:
+                    ahead[h, idx[c]] = idx[p]
+    return idx, ahead
+
+
+@njit(cache=True)
+def _sweep_fields(ahead, D, tq, th, limit):
+    """Gauss-Seidel sweeps of the reversed fields in ``D`` (F x 4 x lanes, int32; each lane one field, its
+    target at 0, every other state at ``_INF32``) until none changes: per heading h, the cells in the order
+    the moves along h are reversed (so a straight run settles in one sweep), each state lowered to the
+    cheapest of its move and its three heading changes. The fixed point of these Bellman equations (weights
+    >= 1) is the one exact field, whatever the order, so the result is Dial's, entry for entry. Returns the
+    rounds it took, -1 if ``limit`` rounds did not settle it (each round settles at least one more straight
+    run of every shortest path: a path of many turns needs many rounds; the corridor trees need ~60)."""
+    F = D.shape[0]
+    # mod[q]: the last sweep that lowered a state of cell q; a state whose inputs (its own cell, the cell
+    # ahead) kept their values since its heading's previous sweep is settled and is skipped
+    mod = np.zeros(F, dtype=np.int64)
+    s = 0
+    for rnd in range(limit):
+        acc = np.int32(0)  # any bit set: some state was lowered this round
+        for h in (0, 2, 1, 3):
+            hl, hr, hb = (h + 1) % 4, (h + 3) % 4, (h + 2) % 4
+            up = h == 0 or h == 3  # N and W: the cell ahead is numbered lower, so it is swept first
+            old = s - 4
+            for t in range(F):
+                q = t if up else F - 1 - t
+                p = ahead[h, q]
+                lo = np.int32(0)
+                if p >= 0:
+                    if mod[q] < old and mod[p] < old:
+                        continue
+                    for b in range(_LANES):
+                        o = D[q, h, b]
+                        v = min(min(o, D[p, h, b] + 1), min(min(D[q, hl, b], D[q, hr, b]) + tq, D[q, hb, b] + th))
+                        D[q, h, b] = v
+                        lo |= o ^ v
+                else:
+                    if mod[q] < old:
+                        continue
+                    for b in range(_LANES):
+                        o = D[q, h, b]
+                        v = min(o, min(min(D[q, hl, b], D[q, hr, b]) + tq, D[q, hb, b] + th))
+                        D[q, h, b] = v
+                        lo |= o ^ v
+                if lo != 0:
+                    mod[q] = s
+                    acc |= lo
+            s += 1
+        if acc == 0:
+            return rnd + 1
+    return -1
+
+
 @njit(cache=True)
 def _cost_table(reach, cols, entries, exits, start, turn):
     """T[i, j]: cost from state ``exits[i]`` (row ``exits.size``: the start, any heading) to state
-    ``entries[j]``, one field per entry."""
+    ``entries[j]``, one field per entry: ``_LANES`` fields at a time by sweeps (:func:`_sweep_fields`), or
+    where their paths turn too often to settle in ``_SWEEPS`` rounds, one by one by Dial's buckets
+    (:func:`_field`). Both give the exact fields, so the table is the same either way."""
     n = reach.size
     k = entries.size
     m = exits.size
     C = np.empty((m + 1, k), dtype=np.int64)
+    idx, ahead = _sweep_graph(reach, cols)
+    L = _LANES
+    D = np.empty((ahead.shape[1], 4, L), dtype=np.int32)
     dist, head, nxt, qv = _buffers(n, turn)
-    for j in range(k):
-        _field(reach, cols, entries[j], turn, dist, head, nxt, qv, -1)  # stop given: one compile
-        for i in range(m):
-            C[i, j] = dist[exits[i]]
-        best = INF
-        for h in range(4):
-            best = min(best, dist[4 * start + h])
-        C[m, j] = best
+    big = np.int32(_INF32)
+    sweep = True  # until a batch does not settle in _SWEEPS rounds: then this map's paths turn too often
+    for j0 in range(0, k, L):
+        nb = min(L, k - j0)
+        if sweep:
+            D[:] = big
+            for b in range(nb):
+                D[idx[entries[j0 + b] // 4], entries[j0 + b] % 4, b] = 0
+            sweep = _sweep_fields(ahead, D, np.int32(turn[0]), np.int32(turn[1]), _SWEEPS) > 0
+        if sweep:
+            for b in range(nb):
+                for i in range(m + 1):
+                    if i < m:
+                        v = D[idx[exits[i] // 4], exits[i] % 4, b]
+                    else:
+                        v = big
+                        for h in range(4):
+                            v = min(v, D[idx[start], h, b])
+                    C[i, j0 + b] = v if v < big else INF
+            continue
+        for j in range(j0, j0 + nb):
+            _field(reach, cols, entries[j], turn, dist, head, nxt, qv, -1)  # stop given: one compile
+            for i in range(m):
+                C[i, j] = dist[exits[i]]
+            best = INF
+            for h in range(4):
+                best = min(best, dist[4 * start + h])
+            C[m, j] = best
     return C
 
 
@@ -312,13 +413,14 @@ def _near_entries(reach, cols, entries, exits, start, turn, K):
             m += 1
         pending = m
         cur = 0
+        b = 0  # cur % nb (see _field)
         found = 0
         own = i // 2 if i < k else -1
         while pending > 0 and found < K:
-            b = cur % nb
             e = head[b]
             if e < 0:
                 cur += 1
+                b = b + 1 if b + 1 < nb else 0
                 continue
             head[b] = nxt[e]
             pending -= 1
@@ -338,7 +440,7 @@ def _near_entries(reach, cols, entries, exits, start, turn, K):
                 s2 = 4 * q + h
                 if d + 1 < dist[s2]:
                     dist[s2] = d + 1
-                    bb = (d + 1) % nb
+                    bb = b + 1 if b + 1 < nb else 0
                     qv[m] = s2
                     nxt[m] = head[bb]
                     head[bb] = m
@@ -350,7 +452,7 @@ def _near_entries(reach, cols, entries, exits, start, turn, K):
                     tc = turn[1] if abs(h2 - h) == 2 else turn[0]
                     if d + tc < dist[s2]:
                         dist[s2] = d + tc
-                        bb = (d + tc) % nb
+                        bb = b + tc if b + tc < nb else b + tc - nb
                         qv[m] = s2
                         nxt[m] = head[bb]
                         head[bb] = m
@@ -661,6 +763,68 @@ def _local_search(C, sp, succ, pred, tour, ori, pos, active, stack, n):
     return gain
 
 
+@njit(cache=True)
+def _argsort_head(a, K):
+    """``np.argsort(a)[:K]`` exactly as numba computes it (its quicksort: median-of-three partitions, stashed
+    pivot, insertion sort below 15 items, the larger side pushed), except that partitions lying wholly at or
+    past position ``K`` are left unsorted. A partition is only ever permuted within its own range, so the
+    first ``K`` positions, ties included, come out as the full sort leaves them, for O(n + K log K) work
+    instead of O(n log n)."""
+    n = a.size
+    R = np.arange(n)
+    if n < 2:
+        return R[:K].copy()
+    st_lo = np.empty(128, dtype=np.int64)
+    st_hi = np.empty(128, dtype=np.int64)
+    st_lo[0], st_hi[0] = 0, n - 1
+    s = 1
+    while s > 0:
+        s -= 1
+        low, high = st_lo[s], st_hi[s]
+        while high - low >= 15 and low < K:
+            mid = (low + high) >> 1  # numba's partition, step for step
+            if a[R[mid]] < a[R[low]]:
+                R[low], R[mid] = R[mid], R[low]
+            if a[R[high]] < a[R[mid]]:
+                R[high], R[mid] = R[mid], R[high]
+            if a[R[mid]] < a[R[low]]:
+                R[low], R[mid] = R[mid], R[low]
+            pivot = a[R[mid]]
+            R[high], R[mid] = R[mid], R[high]
+            i, j = low, high - 1
+            while True:
+                while i < high and a[R[i]] < pivot:
+                    i += 1
+                while j >= low and pivot < a[R[j]]:
+                    j -= 1
+                if i >= j:
+                    break
+                R[i], R[j] = R[j], R[i]
+                i += 1
+                j -= 1
+            R[i], R[high] = R[high], R[i]
+            if high - i > i - low:
+                if high > i:
+                    st_lo[s], st_hi[s] = i + 1, high
+                    s += 1
+                high = i - 1
+            else:
+                if i > low:
+                    st_lo[s], st_hi[s] = low, i - 1
+                    s += 1
+                low = i + 1
+        if low < K:  # numba's insertion sort of [low, high]
+            for i in range(low + 1, high + 1):
+                r = R[i]
+                v = a[r]
+                j = i
+                while j > low and v < a[R[j - 1]]:
+                    R[j] = R[j - 1]
+                    j -= 1
+                R[j] = r
+    return R[:K].copy()
+
+
 @njit(cache=True, nogil=True)  # nogil: the progress display runs meanwhile
 def order_ranks(C, sp, n_cand, kicks, n_pool, init_t, init_o):
     """Nearest neighbour from the start (or the order ``init_t``, ``init_o`` when they are not empty), then
@@ -714,11 +878,11 @@ def order_ranks(C, sp, n_cand, kicks, n_pool, init_t, init_o):
         K = min(n_cand, k)
         succ = np.empty((k + 1, K), dtype=np.int64)
         for u in range(k + 1):
-            succ[u] = np.argsort(C[u])[:K]
+            succ[u] = _argsort_head(C[u], K)  # np.argsort(C[u])[:K], the same lists
         pred = np.empty((k, K), dtype=np.int64)
         CT = C.T.copy()  # contiguous columns: one argsort specialisation (a column view is another compile)
         for v in range(k):
-            pred[v] = np.argsort(CT[v])[:K]
+            pred[v] = _argsort_head(CT[v], K)
     else:
         K = min(n_cand, sp[0].shape[1])
         succ = sp[0][:, :K].copy()
