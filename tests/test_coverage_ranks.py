@@ -596,3 +596,17 @@ def test_dense_rank_matrix_symmetric_under_reversal_and_kick_costs_exact():
             assert sorted(kicked.tour.tolist()) == list(range(R))
             checked += 1
     assert checked >= 5
+
+
+def test_plan_key_counts_revisits_as_distinct_cells_do():
+    """``PlanTime.key``'s revisits (path length less its distinct cells, counted per cell) equal the count by
+    ``np.unique`` on paths with and without repeats, and by hand on a small one."""
+    from biasedmin.coverage.metrics import PlanTime
+
+    obj = PlanTime(cols=7, resolution=0.3, speed=0.3, turn_rate=0.52)
+    assert obj.key([0, 1, 2, 1, 0, 7])[1] == 2 and obj.key([5])[1] == 0 and obj.key([])[1] == 0
+    rng = np.random.default_rng(4)
+    for n in (2, 50, 5000):
+        for hi in (n // 2 + 1, 10 * n):
+            f = rng.integers(0, hi, n)
+            assert obj.key(f)[1] == n - np.unique(f).size

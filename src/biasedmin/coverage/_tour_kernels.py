@@ -399,6 +399,12 @@ def _near_entries(reach, cols, entries, exits, start, turn, K):
     rad = np.zeros(k + 1, dtype=np.int64)
     dist, head, nxt, qv = _buffers(n, turn)
     nb = max(turn[0], turn[1]) + 2
+    # border[c]: bit 1 if c is in the last column, bit 2 if in the first; the cell ahead without a division
+    border = np.zeros(n, dtype=np.uint8)
+    for c in range(cols - 1, n, cols):
+        border[c] |= 1
+    for c in range(0, n, cols):
+        border[c] |= 2
     for i in range(k + 1):
         for e in range(head[nb]):
             dist[qv[e]] = INF
@@ -435,7 +441,14 @@ def _near_entries(reach, cols, entries, exits, start, turn, K):
                 found += 1
             c = st // 4
             h = st % 4
-            q = _ahead(c, h, cols, n)
+            if h == 0:  # _ahead(c, h, cols, n)
+                q = c - cols
+            elif h == 2:
+                q = c + cols if c + cols < n else -1
+            elif h == 1:
+                q = c + 1 if border[c] & 1 == 0 else -1
+            else:
+                q = c - 1 if border[c] & 2 == 0 else -1
             if q >= 0 and reach[q]:
                 s2 = 4 * q + h
                 if d + 1 < dist[s2]:

@@ -199,6 +199,14 @@ def _time(length_m: float, rotation: float, speed: float, turn_rate: float) -> f
     return length_m / speed + rotation / turn_rate
 
 
+def _distinct(f: np.ndarray) -> int:
+    """The number of distinct cells of a path of flat cells: ``np.unique(f).size``, by a count per cell (the
+    planner asks it of every candidate plan: on the 50k office np.unique took ~50 ms a path, this ~1 ms)."""
+    if f.size == 0 or f.min() < 0:
+        return int(np.unique(f).size)
+    return int(np.count_nonzero(np.bincount(f)))
+
+
 class PlanTime:
     """The objective of the planner: T of a path of flat cells, and the order of plans by (T, revisits).
 
@@ -234,7 +242,7 @@ class PlanTime:
     def key(self, path_f: Any) -> tuple[float, int]:
         """(T, revisits): revisits only break ties between plans of equal time."""
         f = np.asarray(path_f, dtype=np.int64)
-        return self.time(f), int(f.size - np.unique(f).size)
+        return self.time(f), int(f.size - _distinct(f))
 
     @staticmethod
     def less(a: tuple[float, int], b: tuple[float, int]) -> bool:
