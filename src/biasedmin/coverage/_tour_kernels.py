@@ -211,18 +211,20 @@ def _field(reach, cols, target, turn, dist, head, nxt, qv, stop=-1):
             break
         c = st // 4
         h = st % 4
-        # predecessor by a move: the cell behind c along h, same heading
-        r = c // cols
-        col = c - r * cols
+        # predecessor by a move: the cell behind c along h, same heading (the column, a division, only for E, W)
         p = -1
-        if h == 0 and c + cols < n:
-            p = c + cols
-        elif h == 2 and r > 0:
-            p = c - cols
-        elif h == 1 and col > 0:
-            p = c - 1
-        elif h == 3 and col < cols - 1:
-            p = c + 1
+        if h == 0:
+            if c + cols < n:
+                p = c + cols
+        elif h == 2:
+            if c >= cols:
+                p = c - cols
+        else:
+            col = c % cols
+            if h == 1 and col > 0:
+                p = c - 1
+            elif h == 3 and col < cols - 1:
+                p = c + 1
         if p >= 0 and reach[p]:
             s2 = 4 * p + h
             if d + 1 < dist[s2]:
