@@ -127,6 +127,11 @@ def test_cost_table_is_the_shortest_transit_of_every_pair(case):
     blocked[far - 1] = blocked[far - cols] = False
     C = RT._cost_table(blocked, cols, np.array([4 * far]), np.array([4 * start]), start, (3, 6))
     assert (C == RT.INF).all()
+    huge = (1 << 28, 1 << 29)  # int32 sweeps would overflow: Dial's buckets (int64) make the table
+    en, ex = np.array([4 * far + 1, 4 * start]), np.array([4 * start + 2, 4 * far])
+    C = RT._cost_table(flat, cols, en, ex, start, huge)
+    ref = dijkstra(RT.state_graph(reach, huge).to_scipy().T.tocsr(), indices=en)
+    assert (C == np.vstack([ref[:, ex].T, ref[:, 4 * start : 4 * start + 4].min(axis=1)])).all()
 
 
 @njit(cache=False)

@@ -341,7 +341,9 @@ def _cost_table(reach, cols, entries, exits, start, turn):
     D = np.empty((ahead.shape[1], 4, L), dtype=np.int32)
     dist, head, nxt, qv = _buffers(n, turn)
     big = np.int32(_INF32)
-    sweep = True  # until a batch does not settle in _SWEEPS rounds: then this map's paths turn too often
+    # until a batch does not settle in _SWEEPS rounds (this map's paths turn too often); int32 states: turn
+    # costs far below _INF32, so no sum overflows
+    sweep = max(turn[0], turn[1]) < 1 << 20
     for j0 in range(0, k, L):
         nb = min(L, k - j0)
         if sweep:
