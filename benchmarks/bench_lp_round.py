@@ -1,0 +1,84 @@
+"""LP rounding (coverage.lp_round, issue 18): the cycle-cover LP made integral, its pieces merged into one walk,
+against the default plan (``bm.cover``, the plan kept) and plain greedy on the open maps (arena, arena2,
+turtlebot3) and the cluttered ones (small-room, dense, room grid, the 5k office). Per map: the LP's integral
+share and pieces, T / greedy and overlap of the raw merged walk, of the walk polished by the planner's reorder
+and shortcut passes, and of the kept plan, and the process time of each. Every walk is checked complete and
+legal (bench_coverage.check) and T is recomputed by ``bm.coverage_metrics`` first. Run::
+
+    PYTHONPATH=src python benchmarks/bench_lp_round.py [--quick] [--maps arena,dense]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench_coverage as B  # noqa: E402
+
+import biasedmin as bm  # noqa: E402
+from biasedmin.coverage.lp_round import lp_round_walk  # noqa: E402
+
+MAPS = ("MovingAI arena.map", "MovingAI arena2.map", "turtlebot3 ROS map 0.05 m", "small-room floor plan 60x80 seed 0",
+        "dense floor plan (6-cell rooms, 1-cell doors)", "room grid 5x6 of 5x5, seed 0", "office of small rooms")
+QUICK = ("MovingAI arena.map", "small-room floor plan 60x80 seed 0", "room grid 5x6 of 5x5, seed 0")
+
+
+def _maps(names) -> list:
+    allm = {n: (g, s) for n, _, g, s, _ in B.maps(True)}
+    allm.update({n: (g, s) for n, _, g, s in B.big_maps(5_000)})
+    out = []
+    for key in names:
+        hit = [n for n in allm if n.startswith(key)]
+        if hit:
+            out.append((hit[0], *allm[hit[0]]))
+        else:
+            print(f"(no map {key!r}: ../shared/data missing?)")
+    return out
+
+
+def _measure(grid, start, path) -> dict:
+    B.check(grid, start, path)
+    return bm.coverage_metrics(grid, path, reachable=B.reachable(grid.free, start))
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="arena, small-room and room grid only")
+    ap.add_argument("--maps", default="", help="comma-separated name prefixes instead")
+    ap.add_argument("--limit", type=float, default=10.0, help="seconds for the integer re-solve")
+    a = ap.parse_args(argv)
+    names = a.maps.split(",") if a.maps else (QUICK if a.quick else MAPS)
+    print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
+    print("| map | \\|R\\| | integral share | pieces (exch / joins) | LP / greedy | merged / greedy | plan | "
+          "T / greedy | moves | turns | overlap | process time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, grid, start in _maps(names):
+        tg = _measure(grid, start, B.greedy_bfs(grid, start))["time_s"]
+        rows = []
+        t0 = time.process_time()
+        w = lp_round_walk(grid, start, time_limit=a.limit, polish=True)
+        rows.append(("LP rounded, merged, reorder + shortcuts", w.path, time.process_time() - t0))
+        print(f"# {name}: integer re-solve {w.milp_status}; T / greedy: LP {w.t_lp / tg:.4f}, integer cover "
+              f"{w.t_int / tg:.4f} (its walks apart), merged {w.t_merged / tg:.4f}, polished {w.t / tg:.4f}; "
+              f"process time {w.seconds}", flush=True)
+        t0 = time.process_time()
+        plan = bm.cover(grid, start)
+        rows.append((f"kept: {plan.metrics['planner']}", plan.path, time.process_time() - t0))
+        for k, (label, path, dt) in enumerate(rows):
+            m = _measure(grid, start, path)
+            if k == 0:
+                assert abs(m["time_s"] - w.t) <= 1e-6 * w.t, (m["time_s"], w.t)
+                head = (f"| {name} | {m['n_reachable']} | {w.integral_share:.3f} | {w.n_pieces} ({w.exchanges} / "
+                        f"{w.detours}) | {w.t_lp / tg:.3f} | {w.t_merged / tg:.4f} |")
+            else:
+                head = "| | | | | | |"
+            print(f"{head} {label} | {m['time_s'] / tg:.4f} | {m['moves']} | {m['turns']} | "
+                  f"{100 * m['overlap']:.2f} % | {dt:.2f} |", flush=True)
+    print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
+
+
+if __name__ == "__main__":
+    main()

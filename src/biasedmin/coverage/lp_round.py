@@ -1,0 +1,513 @@
+"""A coverage walk from the LP's own structure (Fekete & Krupke's route for coverage with turn costs): solve
+the cycle-cover LP of :mod:`.lp_bound`, make it integral, cut the integer cover into its pieces (one open walk
+from the start and closed cycles) and merge the pieces into one walk, cheapest join first.
+
+1. *Integral.* The LP optimum (:func:`.lp_bound._program`) is mostly integral. Its integral part is fixed, and
+   the cells with a fractional variable, grown by ``grow`` rings, are solved again as an integer program
+   (``scipy.optimize.milp``, within ``time_limit``). Fixing the rest can leave an odd number of uses crossing
+   the region's border, so no integer point (HiGHS proves it on arena for 0-2 rings; the whole-map MILP finds
+   no feasible point in 90 s there): the re-solve may use extra walk ends, each charged ``end_cost``, so the
+   cover can hold several open walks.
+2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
+   through each cell cuts the cover into closed walks and open walks (one from the start).
+3. *Merge.* Two pieces join by an *exchange*: a move a -> b of one and an antiparallel move c -> d of a cycle
+   on the opposite side of a unit square (d beside a, c beside b) become a -> d, ..., c -> b (no move added; a
+   cycle is reversed where the two moves are parallel); by a *detour* from a cell u of one to a neighbour v of
+   a cycle: u -> v, around the cycle, v -> u (two moves), or one move where u ends an open walk; or by a *link*
+   from an open walk's end to another open walk's end by a shortest transit. T's change is computed exactly at
+   the junctions; each round makes the cheapest joins of distinct pieces, until one walk is left.
+4. Optionally the planner's own passes polish the walk (:func:`.reorder.reorder_pieces`,
+   :func:`.shortcut.shortcut_path`).
+
+The walk is complete (the cover covers every cell, and joins only add visits) and legal (unit moves between
+reachable cells), and both are checked before it is returned.
+
+Examples
+--------
+>>> import numpy as np, biasedmin as bm
+>>> from biasedmin.coverage.lp_round import lp_round_walk
+>>> grid = bm.GridMap(np.ones((4, 4), bool), resolution=0.3)
+>>> w = lp_round_walk(grid, (0, 0))
+>>> len(set(map(tuple, w.path.tolist()))), w.n_pieces >= 1, w.t >= w.t_lp - 1e-9
+(16, True, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+
+from ..errors import ParameterError
+from . import lp_bound as LB
+from .metrics import PlanTime
+
+__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces"]
+
+_OPP = (2, 3, 0, 1)
+
+
+@dataclass(frozen=True)
+class LPRoundWalk:
+    """A coverage walk made from the LP (:func:`lp_round_walk`).
+
+    Attributes
+    ----------
+    path : numpy.ndarray
+        (k, 2) cells (row, col), from the start.
+    t : float
+        T [s] of ``path`` (:class:`.metrics.PlanTime`, the arithmetic of :func:`biasedmin.coverage_metrics`).
+    t_lp, t_int, t_merged : float
+        T of the LP optimum, of the integer cover (its pieces' T as if free to join) and of the merged walk
+        before any polishing pass.
+    integral_share : float
+        Share of the LP optimum's used variables (x > 0) that are integral.
+    n_pieces : int
+        Pieces of the integer cover (open walks + cycles).
+    exchanges, detours : int
+        Joins the merge made: exchanges, and detours with links (transits).
+    seconds : dict
+        Process time [s] of "lp", "milp", "merge" and "polish".
+    milp_status : str
+        What the integer re-solve said (``"optimal"``, ``"time limit"``, ...).
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> w = bm.coverage.lp_round.lp_round_walk(bm.GridMap(np.ones((2, 3), bool), resolution=0.3), (0, 0))
+    >>> w.path.tolist(), round(w.t, 3)
+    ([[0, 0], [0, 1], [0, 2], [1, 2], [1, 1], [1, 0]], 11.042)
+    """
+
+    path: np.ndarray
+    t: float
+    t_lp: float
+    t_int: float
+    t_merged: float
+    integral_share: float
+    n_pieces: int
+    exchanges: int
+    detours: int
+    seconds: dict
+    milp_status: str
+
+
+def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limit: float = 10.0,
+                  grow: int = 2, end_cost: float | None = None) -> tuple[np.ndarray, np.ndarray, str]:
+    """An integer point of the cycle-cover program (:func:`.lp_bound._program`, no cap) near the LP optimum.
+
+    Parameters
+    ----------
+    nb : numpy.ndarray
+        (n, 4) neighbours in R order (:func:`.lp_bound._neighbours`).
+    s : int
+        The start's R index.
+    move, quarter : float
+        T of a move and of a quarter turn [s].
+    time_limit : float
+        Seconds for the integer re-solve.
+    grow : int
+        Rings of cells around the fractional ones that are solved again with them.
+    end_cost : float, optional
+        T [s] charged per walk end in the re-solve (extra ends: more open walks, joined by transits later);
+        default half of a move and two quarter turns.
+
+    Returns
+    -------
+    x_lp, x_int, status : numpy.ndarray, numpy.ndarray, str
+        The LP optimum, the integer point (the columns of :func:`.lp_bound._columns`) and the re-solve's status.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_bound import _neighbours
+    >>> from biasedmin.coverage.lp_round import integer_cover
+    >>> _, nb = _neighbours(np.ones((2, 2), bool))
+    >>> x_lp, x, status = integer_cover(nb, 0, 1.0, 3.0)
+    >>> status, int(x.sum())  # three passes (two L) and two ends: 0 -> 1 -> 3 -> 2
+    ('optimal', 4)
+    """
+    c, a_ub, b_ub, a_eq, b_eq, _ = LB._program(nb, s, move, quarter, None)
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    if res.status != 0:
+        raise ParameterError(f"the cover LP was not solved: {res.message}")
+    x = res.x
+    cell = LB._columns(nb)[0]
+    frac = np.abs(x - np.round(x)) > 1e-6
+    free = np.zeros(nb.shape[0], bool)
+    free[cell[frac]] = True
+    if not free.any():
+        return x, np.round(x), "optimal"
+    for _ in range(grow):
+        ring = nb[free].ravel()
+        free[ring[ring >= 0]] = True
+    # The region's integer program: the uses crossing its border are fixed, so their parity can leave it
+    # without any integer point; extra walk ends (more open walks, each pair priced as one move and two quarter
+    # turns, about a short transit joining them) make every region feasible. The ends' row becomes ">= 2".
+    is_end = LB._columns(nb)[3] < 0
+    m = a_eq.shape[0] - 1
+    pen = (move + 2 * quarter) / 2 if end_cost is None else float(end_cost)
+    c2 = np.where(is_end, pen, c)
+    a_ub2 = sp.vstack([a_ub, -a_eq[m]], format="csr")
+    b_ub2 = np.concatenate([b_ub, [-2.0]])
+    lo = np.where(free[cell], 0.0, np.round(x))
+    hi = np.where(free[cell], np.inf, np.round(x))
+    r = milp(c2, constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2), LinearConstraint(a_eq[:m], 0.0, 0.0)],
+             integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
+    status = {0: "optimal", 1: "time limit"}.get(r.status, str(r.message))
+    if r.x is None:
+        raise ParameterError(f"no integer cover found near the LP optimum ({status})")
+    return x, np.round(r.x), f"{status} ({int(free.sum())} cells)"
+
+
+def cover_pieces(nb: np.ndarray, x: np.ndarray, s: int) -> tuple[list, list]:
+    """The integer cover ``x`` cut into its walks: the open ones, the one from ``s`` first, and the closed ones
+    (R indices; a closed walk's last cell steps to its first).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_bound import _neighbours, _columns
+    >>> from biasedmin.coverage.lp_round import cover_pieces
+    >>> _, nb = _neighbours(np.ones((2, 2), bool))  # R order 0 1 / 2 3
+    >>> cell, d1, d2, q = _columns(nb)
+    >>> x = np.zeros(cell.size)
+    >>> for c, a, b in ((1, 2, 3), (3, 3, 0), (2, 1, -1), (0, 1, -1)):  # 0 -> 1 -> 3 -> 2
+    ...     x[(cell == c) & (d1 == a) & (d2 == b)] = 1
+    >>> cover_pieces(nb, x, 0)
+    ([[0, 1, 3, 2]], [])
+    """
+    cell, d1, d2, _ = LB._columns(nb)
+    # slots[(c, d)]: the uses of c's edge d, as (column, copy, side); side 0 is d1, side 1 is d2 (a reversal
+    # has both sides on d1, an end only side 0)
+    slots: dict = {}
+    for j in np.nonzero(x > 0.5)[0]:
+        for k in range(int(round(x[j]))):
+            for side in (0, 1) if d2[j] >= 0 else (0,):
+                d = d1[j] if side == 0 or d2[j] == d1[j] else d2[j]
+                slots.setdefault((int(cell[j]), int(d)), []).append((int(j), k, side))
+    used: set = set()
+
+    def direction(slot) -> int:
+        j, _, side = slot
+        return int(d1[j] if side == 0 or d2[j] == d1[j] else d2[j])
+
+    def trace(c: int, out) -> list:  # from cell c leaving by the slot ``out``, until an end or back
+        walk = [c]
+        while True:
+            used.add(out)
+            d = direction(out)
+            c = int(nb[c, d])
+            arrive = next(t for t in slots[(c, _OPP[d])] if t not in used)  # any free use: the pairing
+            used.add(arrive)
+            if d2[arrive[0]] < 0:
+                return walk + [c]
+            out = (arrive[0], arrive[1], 1 - arrive[2])
+            if out in used:  # the first slot's other side: the walk is closed
+                return walk
+            walk.append(c)
+
+    first = next(t for (c, _), v in slots.items() if c == s for t in v if d2[t[0]] < 0)
+    walks = [trace(s, first)]
+    for (c, _), v in sorted(slots.items()):  # the other open walks (an integer cover with extra ends)
+        walks += [trace(c, t) for t in v if t not in used and d2[t[0]] < 0]
+    cycles = []
+    for (c, _), v in sorted(slots.items()):
+        for t in v:
+            if t not in used and d2[t[0]] >= 0:
+                cycles.append(trace(c, t))
+    return walks, cycles
+
+
+def _turns(rc: np.ndarray, a, b, c) -> int:
+    """Quarter turns at ``b`` between the moves a -> b and b -> c (0 where either is missing)."""
+    if a is None or c is None:
+        return 0
+    u, v = rc[b] - rc[a], rc[c] - rc[b]
+    dot = int(u[0] * v[0] + u[1] * v[1])
+    return 0 if dot == 1 else (2 if dot == -1 else 1)
+
+
+def _at(piece: list, closed: bool, i: int):
+    """``piece[i]`` (cyclic where closed; None off an open walk's ends)."""
+    if closed:
+        return piece[i % len(piece)]
+    return piece[i] if 0 <= i < len(piece) else None
+
+
+def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -> list:
+    """Every exchange (module docstring): (quarter turns added, host, i, guest, j, reversed) with the host's move
+    i -> i + 1 and the guest's (closed) move j -> j + 1 on opposite sides of a unit square, antiparallel."""
+    moves: dict = {}
+    for p, w in enumerate(pieces):
+        for i in range(len(w) if closed[p] else len(w) - 1):
+            a, b = w[i], _at(w, closed[p], i + 1)
+            if a != b:
+                moves.setdefault((min(a, b), max(a, b)), []).append((p, i))
+    out = []
+    for p, w in enumerate(pieces):
+        for i in range(len(w) if closed[p] else len(w) - 1):
+            a, b = w[i], _at(w, closed[p], i + 1)
+            step = rc[b] - rc[a]
+            for side in (-1, 1):  # the parallel edges beside a -> b
+                off = np.array([step[1], step[0]]) * side
+                a2, b2 = rc[a] + off + 1, rc[b] + off + 1
+                ia, ib = int(lookup[a2[0], a2[1]]), int(lookup[b2[0], b2[1]])
+                if ia < 0 or ib < 0:
+                    continue
+                for g, j in moves.get((min(ia, ib), max(ia, ib)), ()):
+                    if g == p or not closed[g]:
+                        continue
+                    gw = pieces[g]
+                    m = len(gw)
+                    rev = gw[j] == ia  # the guest's move runs beside a -> b the same way: walk it reversed
+                    if rev:
+                        gw, j = gw[::-1], (m - 2 - j) % m
+                    c, d = gw[j], gw[(j + 1) % m]
+                    pm, pp = _at(w, closed[p], i - 1), _at(w, closed[p], i + 2)
+                    qm, qp = gw[(j - 1) % m], gw[(j + 2) % m]
+                    old = _turns(rc, pm, a, b) + _turns(rc, a, b, pp) + _turns(rc, qm, c, d) + _turns(rc, c, d, qp)
+                    new = _turns(rc, pm, a, d) + _turns(rc, a, d, qp) + _turns(rc, qm, c, b) + _turns(rc, c, b, pp)
+                    out.append((new - old, 0, p, i, g, j, rev, None))
+    return out
+
+
+def _detours(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list:
+    """Every detour (module docstring): (quarter turns added, moves added, host, i, guest, j, False) from the
+    host's position i to the guest's (closed) position j, its 4-neighbour."""
+    where: dict = {}
+    for p, w in enumerate(pieces):
+        for i, u in enumerate(w):
+            where.setdefault(u, []).append((p, i))
+    out = []
+    for g, gw in enumerate(pieces):
+        if not closed[g]:
+            continue
+        m = len(gw)
+        for j, v in enumerate(gw):
+            q1, qm = gw[(j + 1) % m], gw[(j - 1) % m]
+            for u in nb[v]:
+                for p, i in where.get(int(u), ()):
+                    if p == g:
+                        continue
+                    w, u = pieces[p], int(u)
+                    pm, pn = _at(w, closed[p], i - 1), _at(w, closed[p], i + 1)
+                    old = _turns(rc, pm, u, pn) + _turns(rc, qm, v, q1)
+                    if pn is None:  # the open walk's end: go on into the cycle and end there
+                        out.append((_turns(rc, pm, u, v) + _turns(rc, u, v, q1) - old, 1, p, i, g, j, False, None))
+                    else:
+                        new = _turns(rc, pm, u, v) + _turns(rc, u, v, q1) + _turns(rc, qm, v, u) + _turns(rc, v, u, pn)
+                        out.append((new - old, 2, p, i, g, j, False, None))
+    return out
+
+
+def _seq_turns(rc: np.ndarray, seq: list) -> int:
+    """Quarter turns inside a walk ``seq``."""
+    return sum(_turns(rc, seq[k - 1], seq[k], seq[k + 1]) for k in range(1, len(seq) - 1))
+
+
+def _links(pieces: list, closed: list, adj: sp.csr_matrix, rc: np.ndarray) -> list:
+    """Every link of two open walks: the end of one (the host) to the first or last cell of another (never the
+    walk from the start, which keeps its first cell) by a shortest transit: (quarter turns added, moves added,
+    host, -1, guest, -1, reversed, transit cells)."""
+    from scipy.sparse.csgraph import shortest_path
+
+    opened = [k for k, cl in enumerate(closed) if not cl]
+    if len(opened) < 2:
+        return []
+    src = [pieces[k][-1] for k in opened]
+    dist, pred = shortest_path(adj, unweighted=True, indices=src, return_predecessors=True)
+    out = []
+    for a, p in enumerate(opened):
+        w = pieces[p]
+        for g in opened[1:]:
+            if g == p:
+                continue
+            for rev in (False, True):
+                gw = pieces[g][::-1] if rev else pieces[g]
+                path, v = [], gw[0]
+                while v != w[-1]:  # the transit back from the guest's first cell to the host's end
+                    path.append(int(v))
+                    v = pred[a, v]
+                path = path[::-1]  # cells after w[-1], up to gw[0]
+                seq = w[-2:] + path + gw[1:2]
+                out.append((_seq_turns(rc, seq), int(dist[a, gw[0]]), p, -1, g, -1, rev, path))
+    return out
+
+
+def merge_pieces(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray, move: float,
+                 quarter: float) -> tuple[list, int, int]:
+    """The pieces joined into one walk, cheapest join first (module docstring): each round computes every
+    exchange, detour and link and makes the cheapest ones whose pieces no cheaper join of the round touched.
+
+    Parameters
+    ----------
+    pieces : list of list of int
+        Walks of R indices; ``closed[k]``: piece k is a closed walk (its last cell steps to its first). The
+        first is open and keeps its first cell (the start); the other open walks may be reversed.
+    nb : numpy.ndarray
+        (n, 4) neighbours in R order (-1: none).
+    rc : numpy.ndarray
+        (n, 2) row, col of each R index.
+    move, quarter : float
+        T of a move and of a quarter turn [s].
+
+    Returns
+    -------
+    walk, exchanges, detours : list of int, int, int
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_bound import _neighbours
+    >>> from biasedmin.coverage.lp_round import merge_pieces
+    >>> _, nb = _neighbours(np.ones((2, 4), bool))  # R order 0 1 2 3 / 4 5 6 7
+    >>> rc = np.array([(r, c) for r in range(2) for c in range(4)])
+    >>> merge_pieces([[0, 1, 5, 4], [2, 3, 7, 6]], [True, True], nb, rc, 1.0, 3.0)  # two squares, one ring
+    ([0, 1, 2, 3, 7, 6, 5, 4], 1, 0)
+    """
+    pieces, closed = [list(p) for p in pieces], list(closed)
+    rows, cols = int(rc[:, 0].max()) + 3, int(rc[:, 1].max()) + 3
+    lookup = np.full((rows, cols), -1, dtype=np.int64)
+    lookup[rc[:, 0] + 1, rc[:, 1] + 1] = np.arange(rc.shape[0])
+    n = rc.shape[0]
+    a = np.repeat(np.arange(n), 4)
+    b = nb.ravel()
+    adj = sp.csr_matrix((np.ones(int((b >= 0).sum())), (a[b >= 0], b[b >= 0])), shape=(n, n))
+    n_ex = n_det = 0
+    while len(pieces) > 1:
+        cands = (_exchanges(pieces, closed, rc, lookup) + _detours(pieces, closed, nb, rc)
+                 + _links(pieces, closed, adj, rc))
+        if not cands:
+            raise ParameterError("the cover's pieces do not touch: the cells are not 4-connected")
+        cands.sort(key=lambda t: (t[1] * move + t[0] * quarter, t[1], t[2], t[3], t[4], t[5]))
+        touched: set = set()
+        joins = []
+        for cand in cands:
+            p, g = cand[2], cand[4]
+            if p in touched or g in touched:
+                continue
+            touched.update((p, g))
+            joins.append(cand)
+        gone = set()
+        for _, extra, p, i, g, j, rev, path in joins:
+            w, gw = pieces[p], pieces[g][::-1] if rev else pieces[g]
+            m = len(gw)
+            if path is not None:  # link: the host's end, the transit, the guest
+                pieces[p] = w + path + gw[1:]
+                n_det += 1
+            else:
+                if extra == 0:  # exchange: a, d ... c, b
+                    ins = [gw[(j + 1 + t) % m] for t in range(m)]
+                    n_ex += 1
+                else:  # detour: u, v ... v (, u)
+                    ins = [gw[(j + t) % m] for t in range(m)] + [gw[j]] + ([w[i]] if extra == 2 else [])
+                    n_det += 1
+                pieces[p] = w[:i + 1] + ins + w[i + 1:]
+            gone.add(g)
+        pieces = [w for k, w in enumerate(pieces) if k not in gone]
+        closed = [cl for k, cl in enumerate(closed) if k not in gone]
+    return pieces[0], n_ex, n_det
+
+
+def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, time_limit: float = 10.0,
+                  grow: int = 2, polish: bool = False) -> LPRoundWalk:
+    """A complete 4-connected coverage walk (tool 1) from ``start``: the cycle-cover LP rounded, its pieces
+    merged (module docstring), optionally polished by the planner's reorder and shortcut passes.
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map; its ``resolution`` is the cell size [m]. Moves are 4-connected.
+    start : (row, col)
+        The walk's first cell (free).
+    speed, turn_rate : float
+        The robot's figures [m/s], [rad/s].
+    time_limit : float
+        Seconds for the integer re-solve of the fractional cells (:func:`integer_cover`).
+    grow : int
+        Rings around the fractional cells solved again with them.
+    polish : bool
+        Then :func:`.reorder.reorder_pieces` (dense on small maps) and :func:`.shortcut.shortcut_path`, each kept
+        only where T falls.
+
+    Returns
+    -------
+    LPRoundWalk
+
+    Raises
+    ------
+    biasedmin.DestinationError
+        The start is outside the map or blocked.
+    biasedmin.ParameterError
+        Not a 2-D GridMap, a bad speed or turn rate, or no integer cover within the time limit.
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage.lp_round import lp_round_walk
+    >>> free = np.ones((3, 6), bool); free[1, 1:5] = False  # a ring of 14 cells
+    >>> w = lp_round_walk(bm.GridMap(free, resolution=0.3), (0, 0))
+    >>> len(w.path), w.n_pieces  # once around, no revisit
+    (14, 1)
+    """
+    from .._validation import positive
+    from . import reorder, shortcut, sweeps
+    from .config import CoverageConfig
+
+    grid, st = LB._check(grid, start, 1, None)
+    speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
+    secs = {}
+    t0 = time.process_time()
+    comp = LB._component(np.asarray(grid.free, dtype=bool), st)
+    flat, nb = LB._neighbours(comp)
+    cols = grid.shape[1]
+    rc = np.stack(np.divmod(flat, cols), axis=1)
+    move, quarter = grid.resolution / speed, (math.pi / 2) / turn_rate
+    objective = PlanTime(cols, grid.resolution, speed, turn_rate)
+    if flat.size == 1:
+        p = np.array([st])
+        return LPRoundWalk(p, 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
+    s = int(np.searchsorted(flat, st[0] * cols + st[1]))
+    x_lp, x, status = integer_cover(nb, s, move, quarter, time_limit, grow)
+    _, _, _, q = LB._columns(nb)
+    t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
+    t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
+    used = x_lp > 1e-9
+    share = float(np.mean(np.abs(x_lp[used] - np.round(x_lp[used])) < 1e-6))
+    secs["lp+milp"] = time.process_time() - t0
+    t0 = time.process_time()
+    walks, cycles = cover_pieces(nb, x, s)
+    walk_r, n_ex, n_det = merge_pieces(walks + cycles, [False] * len(walks) + [True] * len(cycles), nb, rc, move,
+                                       quarter)
+    path_f = flat[np.asarray(walk_r, dtype=np.int64)]
+    secs["merge"] = time.process_time() - t0
+    t_merged = objective.time(path_f)
+    if polish:
+        t0 = time.process_time()
+        reach2 = comp
+        turn = sweeps.transit_turns(CoverageConfig(), grid.resolution)
+        out, _ = reorder.reorder_pieces(reach2, path_f, turn, objective, dense=flat.size <= reorder.DENSE_MAX)
+        out, _ = shortcut.shortcut_path(reach2, np.asarray(out, dtype=np.int64), turn, objective)
+        if objective.time(out) < t_merged:
+            path_f = np.asarray(out, dtype=np.int64)
+        secs["polish"] = time.process_time() - t0
+    path = np.stack(np.divmod(path_f, cols), axis=1)
+    _check_walk(comp, path, st)
+    return LPRoundWalk(path, objective.time(path_f), t_lp, t_int, t_merged, share, len(walks) + len(cycles), n_ex,
+                       n_det, secs, status)
+
+
+def _check_walk(comp: np.ndarray, path: np.ndarray, start: tuple[int, int]) -> None:
+    """The walk starts at ``start``, makes unit moves on reachable cells and visits every one of them."""
+    ok = (tuple(path[0]) == tuple(start) and bool(np.all(np.abs(np.diff(path, axis=0)).sum(axis=1) == 1))
+          and bool(comp[path[:, 0], path[:, 1]].all()))
+    seen = np.zeros_like(comp)
+    seen[path[:, 0], path[:, 1]] = True
+    if not ok or not np.array_equal(seen, comp):
+        raise AssertionError("lp_round_walk made an incomplete or illegal walk (a bug)")

@@ -1,0 +1,101 @@
+"""LP rounding (issue 18, :mod:`biasedmin.coverage.lp_round`): the merged walk is complete and legal on small
+maps (checked against scipy's flood fill of the reachable set, not the module's own check), its T is
+``coverage_metrics``' and at least the LP bound; merges of given pieces worked out by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import biasedmin as bm
+from biasedmin.coverage.lp_bound import _neighbours, lp_time_bound
+from biasedmin.coverage.lp_round import lp_round_walk, merge_pieces
+
+
+def _reach(free: np.ndarray, start) -> np.ndarray:
+    lab, _ = ndimage.label(free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    return lab == lab[tuple(start)]
+
+
+def _small_maps():
+    rng = np.random.default_rng(18)
+    out = [("room grid", bm.datasets.room_grid(2, 3, room=4, seed=1).free, None),
+           ("floor plan", bm.datasets.floor_plan(16, 20, seed=2, min_room=5, door=2).free, None),
+           ("ring", np.pad(np.zeros((2, 4), bool), 1, constant_values=True), (0, 0))]
+    for k in range(3):
+        f = rng.random((7, 9)) > 0.2
+        out.append((f"random {k}", f, None))
+    return out
+
+
+@pytest.mark.parametrize("name, free, start", _small_maps(), ids=lambda v: v if isinstance(v, str) else "")
+def test_walk_complete_legal_and_priced(name, free, start):
+    start = start or tuple(int(v) for v in np.argwhere(free)[0])
+    grid = bm.GridMap(free, resolution=0.3)
+    w = lp_round_walk(grid, start, polish=name == "floor plan")
+    p = np.asarray(w.path)
+    assert tuple(p[0]) == start
+    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1), "a move that is not one 4-step"
+    assert free[p[:, 0], p[:, 1]].all(), "a cell on an obstacle"
+    seen = np.zeros_like(free)
+    seen[p[:, 0], p[:, 1]] = True
+    assert np.array_equal(seen, _reach(free, start)), "coverage incomplete"
+    m = bm.coverage_metrics(grid, p)
+    assert w.t == pytest.approx(m["time_s"], rel=1e-12)
+    assert w.t >= lp_time_bound(grid, start).t_lb - 1e-9
+    assert w.t <= w.t_merged + 1e-9
+
+
+def test_ring_is_walked_once():
+    free = np.pad(np.zeros((2, 4), bool), 1, constant_values=True)  # a 4 x 6 ring of 16 cells
+    w = lp_round_walk(bm.GridMap(free, resolution=0.3), (0, 0))
+    assert len(w.path) == 16 and len({tuple(c) for c in w.path.tolist()}) == 16
+
+
+def _grid_nb(rows: int, cols: int):
+    _, nb = _neighbours(np.ones((rows, cols), bool))
+    rc = np.array([(r, c) for r in range(rows) for c in range(cols)])
+    return nb, rc
+
+
+def test_merge_two_squares_by_exchange():
+    """Two 2 x 2 cycles side by side (R order 0 1 2 3 / 4 5 6 7): the exchange of the moves 1 -> 5 and 6 -> 2
+    (antiparallel, one unit apart) gives the 2 x 4 ring: no move added, the four turns at 1, 5, 2, 6 gone."""
+    nb, rc = _grid_nb(2, 4)
+    walk, ex, det = merge_pieces([[0, 1, 5, 4], [2, 3, 7, 6]], [True, True], nb, rc, 1.0, 3.0)
+    assert (ex, det) == (1, 0)
+    assert walk == [0, 1, 2, 3, 7, 6, 5, 4]
+
+
+def test_merge_reverses_a_parallel_cycle():
+    """The right square walked the other way (2 -> 6 beside 1 -> 5, parallel): it is reversed first."""
+    nb, rc = _grid_nb(2, 4)
+    walk, ex, _ = merge_pieces([[0, 1, 5, 4], [2, 6, 7, 3]], [True, True], nb, rc, 1.0, 3.0)
+    assert ex == 1 and walk == [0, 1, 2, 3, 7, 6, 5, 4]
+
+
+def test_merge_open_walk_and_cycle_and_link():
+    """A 3 x 3 grid (0 1 2 / 3 4 5 / 6 7 8): the open walk 0 -> 1 -> 2 and the cycle 4 5 8 7; the cheapest join
+    is the exchange of 1 -> 2 with 5 -> 4 (none added, the walk turns at 1 and 2 instead of the cycle's corners
+    4 and 5); then cells 3 and 6 as a second open walk 3 -> 6, linked from the end."""
+    nb, rc = _grid_nb(3, 3)
+    walk, ex, det = merge_pieces([[0, 1, 2], [4, 5, 8, 7]], [False, True], nb, rc, 1.0, 3.0)
+    assert (ex, det) == (1, 0) and walk == [0, 1, 4, 7, 8, 5, 2]
+    walk, ex, det = merge_pieces([[0, 1, 2], [6, 3]], [False, False], nb, rc, 1.0, 3.0)
+    # the link from 2 to 6 or to 3 (the guest reversed): 3 is nearer (2 moves: 2 -> 5 -> 4 -> 3 is 3; 2 -> 1 -> 0
+    # -> 3 too); the shortest transit to the guest's nearer end, then the guest
+    assert det == 1 and walk[:3] == [0, 1, 2] and set(walk) >= {0, 1, 2, 3, 6}
+    assert walk[-2:] in ([3, 6], [6, 3])
+    assert np.all(np.abs(np.diff(rc[walk], axis=0)).sum(axis=1) == 1)
+
+
+def test_bad_input():
+    grid = bm.GridMap(np.ones((3, 3), bool), resolution=0.3)
+    with pytest.raises(bm.errors.DestinationError):
+        lp_round_walk(grid, (5, 5))
+    with pytest.raises(bm.errors.ParameterError):
+        lp_round_walk(grid, (0, 0), speed=-1.0)
+    assert math.isfinite(lp_round_walk(grid, (1, 1)).t)
