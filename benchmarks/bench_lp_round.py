@@ -5,7 +5,7 @@ share and pieces, T / greedy and overlap of the raw merged walk, of the walk pol
 and shortcut passes, and of the kept plan, and the process time of each. Every walk is checked complete and
 legal (bench_coverage.check) and T is recomputed by ``bm.coverage_metrics`` first. Run::
 
-    PYTHONPATH=src python benchmarks/bench_lp_round.py [--quick] [--maps arena,dense]
+    PYTHONPATH=src python benchmarks/bench_lp_round.py [--quick] [--maps "MovingAI arena.map;dense"] [--end-cost 3.5]
 """
 
 from __future__ import annotations
@@ -47,10 +47,11 @@ def _measure(grid, start, path) -> dict:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="arena, small-room and room grid only")
-    ap.add_argument("--maps", default="", help="comma-separated name prefixes instead")
+    ap.add_argument("--maps", default="", help="semicolon-separated name prefixes instead")
     ap.add_argument("--limit", type=float, default=10.0, help="seconds for the integer re-solve")
+    ap.add_argument("--end-cost", type=float, default=None, help="T [s] per extra walk end (lp_round_walk)")
     a = ap.parse_args(argv)
-    names = a.maps.split(",") if a.maps else (QUICK if a.quick else MAPS)
+    names = a.maps.split(";") if a.maps else (QUICK if a.quick else MAPS)
     print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
     print("| map | \\|R\\| | integral share | pieces (exch / joins) | LP / greedy | merged / greedy | plan | "
           "T / greedy | moves | turns | overlap | process time [s] |")
@@ -59,7 +60,11 @@ def main(argv=None) -> None:
         tg = _measure(grid, start, B.greedy_bfs(grid, start))["time_s"]
         rows = []
         t0 = time.process_time()
-        w = lp_round_walk(grid, start, time_limit=a.limit, polish=True)
+        try:
+            w = lp_round_walk(grid, start, time_limit=a.limit, polish=True, end_cost=a.end_cost)
+        except bm.errors.ParameterError as e:  # HiGHS found no integer point within the limits: a result too
+            print(f"| {name} | {grid.n_free} | - | - | - | - | {e} ({time.process_time() - t0:.1f} s) | | | | | |")
+            continue
         rows.append(("LP rounded, merged, reorder + shortcuts", w.path, time.process_time() - t0))
         print(f"# {name}: integer re-solve {w.milp_status}; T / greedy: LP {w.t_lp / tg:.4f}, integer cover "
               f"{w.t_int / tg:.4f} (its walks apart), merged {w.t_merged / tg:.4f}, polished {w.t / tg:.4f}; "

@@ -79,16 +79,16 @@ def test_merge_reverses_a_parallel_cycle():
 
 def test_merge_open_walk_and_cycle_and_link():
     """A 3 x 3 grid (0 1 2 / 3 4 5 / 6 7 8): the open walk 0 -> 1 -> 2 and the cycle 4 5 8 7; the cheapest join
-    is the exchange of 1 -> 2 with 5 -> 4 (none added, the walk turns at 1 and 2 instead of the cycle's corners
-    4 and 5); then cells 3 and 6 as a second open walk 3 -> 6, linked from the end."""
+    is the exchange of 1 -> 2 with the cycle's 4 -> 5 (parallel: the cycle is walked reversed; no move added);
+    then the open walks 0 -> 1 -> 2 and 6 -> 3, linked from the end by the cheapest transit."""
     nb, rc = _grid_nb(3, 3)
     walk, ex, det = merge_pieces([[0, 1, 2], [4, 5, 8, 7]], [False, True], nb, rc, 1.0, 3.0)
     assert (ex, det) == (1, 0) and walk == [0, 1, 4, 7, 8, 5, 2]
     walk, ex, det = merge_pieces([[0, 1, 2], [6, 3]], [False, False], nb, rc, 1.0, 3.0)
-    # the link from 2 to 6 or to 3 (the guest reversed): 3 is nearer (2 moves: 2 -> 5 -> 4 -> 3 is 3; 2 -> 1 -> 0
-    # -> 3 too); the shortest transit to the guest's nearer end, then the guest
-    assert det == 1 and walk[:3] == [0, 1, 2] and set(walk) >= {0, 1, 2, 3, 6}
-    assert walk[-2:] in ([3, 6], [6, 3])
+    # from the end 2: to 3 (the guest reversed) 3 moves and 3 quarter turns either way round (2 5 4 3 or 2 1 0 3),
+    # to 6 4 moves and 3 quarter turns: the link goes to 3, then 6
+    assert (ex, det) == (0, 1) and walk[:3] == [0, 1, 2] and walk[-2:] == [3, 6] and len(walk) == 7
+    assert walk[3:5] in ([5, 4], [1, 0])
     assert np.all(np.abs(np.diff(rc[walk], axis=0)).sum(axis=1) == 1)
 
 

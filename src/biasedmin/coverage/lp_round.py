@@ -152,16 +152,20 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     is_end = LB._columns(nb)[3] < 0
     m = a_eq.shape[0] - 1
     pen = (move + 2 * quarter) / 2 if end_cost is None else float(end_cost)
-    c2 = np.where(is_end, pen, c)
     a_ub2 = sp.vstack([a_ub, -a_eq[m]], format="csr")
     b_ub2 = np.concatenate([b_ub, [-2.0]])
     lo = np.where(free[cell], 0.0, np.round(x))
     hi = np.where(free[cell], np.inf, np.round(x))
-    r = milp(c2, constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2), LinearConstraint(a_eq[:m], 0.0, 0.0)],
-             integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
-    status = {0: "optimal", 1: "time limit"}.get(r.status, str(r.message))
+    for price in (pen, pen / 4, 0.0):  # HiGHS finds no point at all within the limit where ends are dear
+        r = milp(np.where(is_end, price, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
+                                                         LinearConstraint(a_eq[:m], 0.0, 0.0)],
+                 integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
+        status = {0: "optimal", 1: "time limit"}.get(r.status, str(r.message))
+        if r.x is not None:
+            break
     if r.x is None:
         raise ParameterError(f"no integer cover found near the LP optimum ({status})")
+    status += f", end cost {price:.2f} s"
     return x, np.round(r.x), f"{status} ({int(free.sum())} cells)"
 
 
@@ -416,7 +420,7 @@ def merge_pieces(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray, mov
 
 
 def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, time_limit: float = 10.0,
-                  grow: int = 2, polish: bool = False) -> LPRoundWalk:
+                  grow: int = 2, polish: bool = False, end_cost: float | None = None) -> LPRoundWalk:
     """A complete 4-connected coverage walk (tool 1) from ``start``: the cycle-cover LP rounded, its pieces
     merged (module docstring), optionally polished by the planner's reorder and shortcut passes.
 
@@ -435,6 +439,8 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     polish : bool
         Then :func:`.reorder.reorder_pieces` (dense on small maps) and :func:`.shortcut.shortcut_path`, each kept
         only where T falls.
+    end_cost : float, optional
+        T [s] per extra walk end in the integer re-solve (:func:`integer_cover`).
 
     Returns
     -------
@@ -474,7 +480,7 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
         p = np.array([st])
         return LPRoundWalk(p, 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
     s = int(np.searchsorted(flat, st[0] * cols + st[1]))
-    x_lp, x, status = integer_cover(nb, s, move, quarter, time_limit, grow)
+    x_lp, x, status = integer_cover(nb, s, move, quarter, time_limit, grow, end_cost)
     _, _, _, q = LB._columns(nb)
     t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
     t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
