@@ -65,7 +65,7 @@ def main(argv=None) -> None:
         except bm.errors.ParameterError as e:  # HiGHS found no integer point within the limits: a result too
             print(f"| {name} | {grid.n_free} | - | - | - | - | {e} ({time.process_time() - t0:.1f} s) | | | | | |")
             continue
-        rows.append(("LP rounded, merged, reorder + shortcuts", w.path, time.process_time() - t0))
+        rows.append(("LP rounded, merged, passes", w.path, time.process_time() - t0))
         print(f"# {name}: integer re-solve {w.milp_status}; T / greedy: LP {w.t_lp / tg:.4f}, integer cover "
               f"{w.t_int / tg:.4f} (its walks apart), merged {w.t_merged / tg:.4f}, polished {w.t / tg:.4f}; "
               f"process time {w.seconds}", flush=True)

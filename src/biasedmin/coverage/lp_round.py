@@ -437,8 +437,8 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     grow : int
         Rings around the fractional cells solved again with them.
     polish : bool
-        Then :func:`.reorder.reorder_pieces` (dense on small maps) and :func:`.shortcut.shortcut_path`, each kept
-        only where T falls.
+        Then :func:`.reorder.reorder_pieces` (dense on small maps), :func:`.shortcut.shortcut_path` and the
+        reorder again (the planner's order), each kept only where T falls.
     end_cost : float, optional
         T [s] per extra walk end in the integer re-solve (:func:`integer_cover`).
 
@@ -498,10 +498,14 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
         t0 = time.process_time()
         reach2 = comp
         turn = sweeps.transit_turns(CoverageConfig(), grid.resolution)
-        out, _ = reorder.reorder_pieces(reach2, path_f, turn, objective, dense=flat.size <= reorder.DENSE_MAX)
-        out, _ = shortcut.shortcut_path(reach2, np.asarray(out, dtype=np.int64), turn, objective)
-        if objective.time(out) < t_merged:
-            path_f = np.asarray(out, dtype=np.int64)
+        dense = flat.size <= reorder.DENSE_MAX
+        for step in ("reorder", "shortcut", "reorder"):  # the planner's order of its passes
+            if step == "reorder":
+                out, _ = reorder.reorder_pieces(reach2, path_f, turn, objective, dense=dense)
+            else:
+                out, _ = shortcut.shortcut_path(reach2, path_f, turn, objective)
+            if objective.time(out) < objective.time(path_f):
+                path_f = np.asarray(out, dtype=np.int64)
         secs["polish"] = time.process_time() - t0
     path = np.stack(np.divmod(path_f, cols), axis=1)
     _check_walk(comp, path, st)
