@@ -31,7 +31,7 @@ def _small_maps():
     return out
 
 
-@pytest.mark.parametrize("name, free, start", _small_maps(), ids=lambda v: v if isinstance(v, str) else "")
+@pytest.mark.parametrize("name, free, start", _small_maps(), ids=[m[0] for m in _small_maps()])
 def test_walk_complete_legal_and_priced(name, free, start):
     start = start or tuple(int(v) for v in np.argwhere(free)[0])
     grid = bm.GridMap(free, resolution=0.3)

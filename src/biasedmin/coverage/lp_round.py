@@ -7,7 +7,9 @@ from the start and closed cycles) and merge the pieces into one walk, cheapest j
    (``scipy.optimize.milp``, within ``time_limit``). Fixing the rest can leave an odd number of uses crossing
    the region's border, so no integer point (HiGHS proves it on arena for 0-2 rings; the whole-map MILP finds
    no feasible point in 90 s there): the re-solve may use extra walk ends, each charged ``end_cost``, so the
-   cover can hold several open walks.
+   cover can hold several open walks. Then a *repair*: the cells within ``REPAIR_RINGS`` of every walk end are
+   re-solved with the ends ``REPAIR_PRICE`` times dearer (the cover so far is a point of that program, so
+   there is one to find), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 70 ends, then 4).
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
    through each cell cuts the cover into closed walks and open walks (one from the start).
 3. *Merge.* Two pieces join by an *exchange*: a move a -> b of one and an antiparallel move c -> d of a cycle
@@ -50,6 +52,9 @@ from .metrics import PlanTime
 __all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces"]
 
 _OPP = (2, 3, 0, 1)
+REPAIR_ROUNDS = 3  # repair re-solves around the walk ends (integer_cover)
+REPAIR_RINGS = 4  # rings of cells around each end re-solved
+REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 
 
 @dataclass(frozen=True)
@@ -165,8 +170,29 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
             break
     if r.x is None:
         raise ParameterError(f"no integer cover found near the LP optimum ({status})")
-    status += f", end cost {price:.2f} s"
-    return x, np.round(r.x), f"{status} ({int(free.sum())} cells)"
+    status += f", end cost {price:.2f} s ({int(free.sum())} cells)"
+    xi = np.round(r.x)
+    # Repair: around the walk ends only (REPAIR_RINGS rings), with the ends priced REPAIR_PRICE x dearer; the
+    # current cover is a point of each of these small programs, so HiGHS finds one, and the ends pair off
+    # inside (arena: 70 ends -> 4).
+    for _ in range(REPAIR_ROUNDS):
+        near = np.zeros(nb.shape[0], bool)
+        near[cell[is_end & (xi > 0.5)]] = True
+        for _ in range(REPAIR_RINGS):
+            ring = nb[near].ravel()
+            near[ring[ring >= 0]] = True
+        lo, hi = np.where(near[cell], 0.0, xi), np.where(near[cell], np.inf, xi)
+        r = milp(np.where(is_end, REPAIR_PRICE * pen, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
+                                                                      LinearConstraint(a_eq[:m], 0.0, 0.0)],
+                 integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
+        if r.x is None:
+            break
+        before = xi[is_end].sum()
+        xi = np.round(r.x)
+        status += f"; repair: {int(before)} -> {int(xi[is_end].sum())} ends ({int(near.sum())} cells)"
+        if xi[is_end].sum() >= before:
+            break
+    return x, xi, status
 
 
 def cover_pieces(nb: np.ndarray, x: np.ndarray, s: int) -> tuple[list, list]:
