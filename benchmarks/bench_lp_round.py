@@ -1,7 +1,7 @@
 """LP rounding (coverage.lp_round, issue 18): the cycle-cover LP made integral, its pieces merged into one walk,
-against the default plan (``bm.cover``, the plan kept) and plain greedy on the open maps (arena, arena2,
-turtlebot3) and the cluttered ones (small-room, dense, room grid, the 5k office). Per map: the LP's integral
-share and pieces, T / greedy and overlap of the raw merged walk, of the walk polished by the planner's reorder
+against the default plan (``bm.cover``, the plan kept) and plain greedy on the open maps (arena, turtlebot3;
+arena2 only on request) and the cluttered ones (small-room, dense, room grid, the 5k office). Per map: the LP's
+integral share and pieces, T / greedy and overlap of the raw merged walk, of the walk polished by the planner's reorder
 and shortcut passes, and of the kept plan, and the process time of each. Every walk is checked complete and
 legal (bench_coverage.check) and T is recomputed by ``bm.coverage_metrics`` first. Run::
 
@@ -21,7 +21,8 @@ import bench_coverage as B  # noqa: E402
 import biasedmin as bm  # noqa: E402
 from biasedmin.coverage.lp_round import lp_round_walk  # noqa: E402
 
-MAPS = ("MovingAI arena.map", "MovingAI arena2.map", "turtlebot3 ROS map 0.05 m", "small-room floor plan 60x80 seed 0",
+# arena2 (24k cells) is left out: its integer re-solve and merge ran over 4 minutes (--maps "MovingAI arena2.map")
+MAPS = ("MovingAI arena.map", "turtlebot3 ROS map 0.05 m", "small-room floor plan 60x80 seed 0",
         "dense floor plan (6-cell rooms, 1-cell doors)", "room grid 5x6 of 5x5, seed 0", "office of small rooms")
 QUICK = ("MovingAI arena.map", "small-room floor plan 60x80 seed 0", "room grid 5x6 of 5x5, seed 0")
 

@@ -9,7 +9,8 @@ from the start and closed cycles) and merge the pieces into one walk, cheapest j
    no feasible point in 90 s there): the re-solve may use extra walk ends, each charged ``end_cost``, so the
    cover can hold several open walks. Then a *repair*: the cells within ``REPAIR_RINGS`` of every walk end are
    re-solved with the ends ``REPAIR_PRICE`` times dearer (the cover so far is a point of that program, so
-   there is one to find), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 70 ends, then 4).
+   there is one to find), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 70 ends, then 4); where
+   HiGHS finds nothing within the limit, with half the rings.
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
    through each cell cuts the cover into closed walks and open walks (one from the start).
 3. *Merge.* Two pieces join by an *exchange*: a move a -> b of one and an antiparallel move c -> d of a cycle
@@ -175,18 +176,21 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     # Repair: around the walk ends only (REPAIR_RINGS rings), with the ends priced REPAIR_PRICE x dearer; the
     # current cover is a point of each of these small programs, so HiGHS finds one, and the ends pair off
     # inside (arena: 70 ends -> 4).
-    for _ in range(REPAIR_ROUNDS):
+    rings, rounds = REPAIR_RINGS, 0
+    while rounds < REPAIR_ROUNDS and rings > 0:
         near = np.zeros(nb.shape[0], bool)
         near[cell[is_end & (xi > 0.5)]] = True
-        for _ in range(REPAIR_RINGS):
+        for _ in range(rings):
             ring = nb[near].ravel()
             near[ring[ring >= 0]] = True
         lo, hi = np.where(near[cell], 0.0, xi), np.where(near[cell], np.inf, xi)
         r = milp(np.where(is_end, REPAIR_PRICE * pen, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
                                                                       LinearConstraint(a_eq[:m], 0.0, 0.0)],
                  integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
-        if r.x is None:
-            break
+        if r.x is None:  # nothing found within the limit: fewer rings
+            rings //= 2
+            continue
+        rounds += 1
         before = xi[is_end].sum()
         xi = np.round(r.x)
         status += f"; repair: {int(before)} -> {int(xi[is_end].sum())} ends ({int(near.sum())} cells)"
