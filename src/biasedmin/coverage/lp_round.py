@@ -10,7 +10,8 @@ from the start and closed cycles) and merge the pieces into one walk, cheapest j
    cover can hold several open walks. Then a *repair*: the cells within ``REPAIR_RINGS`` of every walk end are
    re-solved with the ends ``REPAIR_PRICE`` times dearer (the cover so far is a point of that program, so
    there is one to find), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 70 ends, then 4); where
-   HiGHS finds nothing within the limit, with half the rings.
+   HiGHS finds nothing within the limit, with half the rings. Each repair stops after ``REPAIR_NODES``
+   branch-and-bound nodes (a count, so the walk does not depend on the host's speed; 6 x ``time_limit`` guards).
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
    through each cell cuts the cover into closed walks and open walks (one from the start).
 3. *Merge.* Two pieces join by an *exchange*: a move a -> b of one and an antiparallel move c -> d of a cycle
@@ -56,6 +57,7 @@ _OPP = (2, 3, 0, 1)
 REPAIR_ROUNDS = 3  # repair re-solves around the walk ends (integer_cover)
 REPAIR_RINGS = 4  # rings of cells around each end re-solved
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
+REPAIR_NODES = 20  # branch-and-bound nodes per repair: a count, not the clock, ends it (arena: solved in them)
 
 
 @dataclass(frozen=True)
@@ -186,7 +188,8 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
         lo, hi = np.where(near[cell], 0.0, xi), np.where(near[cell], np.inf, xi)
         r = milp(np.where(is_end, REPAIR_PRICE * pen, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
                                                                       LinearConstraint(a_eq[:m], 0.0, 0.0)],
-                 integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
+                 integrality=np.ones(c.size), bounds=Bounds(lo, hi),
+                 options={"node_limit": REPAIR_NODES, "time_limit": 6 * float(time_limit)})  # the clock: a guard
         if r.x is None:  # nothing found within the limit: fewer rings
             rings //= 2
             continue
