@@ -127,7 +127,11 @@ def test_cost_table_is_the_shortest_transit_of_every_pair(case):
     blocked[far - 1] = blocked[far - cols] = False
     C = RT._cost_table(blocked, cols, np.array([4 * far]), np.array([4 * start]), start, (3, 6))
     assert (C == RT.INF).all()
-    huge = (1 << 28, 1 << 29)  # int32 sweeps would overflow: Dial's buckets (int64) make the table
+    # turn costs of 2**20 and more go to Dial's buckets (int64): the int32 sweeps could overflow. On a short
+    # serpentine, as Dial's buckets run through every cost up to the largest distance (2**29 took minutes)
+    huge, reach = (1 << 20, 1 << 21), _serpentine(6)
+    flat, cols = np.ascontiguousarray(reach.reshape(-1)), reach.shape[1]
+    start, far = int(np.flatnonzero(flat)[0]), int(np.flatnonzero(flat)[-1])
     en, ex = np.array([4 * far + 1, 4 * start]), np.array([4 * start + 2, 4 * far])
     C = RT._cost_table(flat, cols, en, ex, start, huge)
     ref = dijkstra(RT.state_graph(reach, huge).to_scipy().T.tocsr(), indices=en)
