@@ -121,6 +121,7 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
             seen += proc.stdout.readline()
         time.sleep(wait)
         assert proc.poll() is None, "the call ended before the signal: make the map bigger"
+        kids = sorted(set(kids) | set(_children(proc.pid)))  # and those started since (lp_round's milp)
         t1 = time.monotonic()
         proc.send_signal(sig)
         _gone(kids, t1)  # before communicate(): an orphan would hold the output pipes open until it ends
@@ -322,3 +323,26 @@ def test_ctrl_c_of_biasedmin_cover_takes_the_lp_grandchild_along(tmp_path):
             proc.kill()
             proc.communicate()
     assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err)
+
+
+# lp_round's integer re-solves (scipy.optimize.milp, HiGHS as well) run in a child too: the script says when each
+# starts; on the small-room plan the second one, the first end repair, takes ~30 s here (the first 0.4 s)
+_MILP = """
+from biasedmin.coverage import lp_round as LR
+milp, calls = LR._milp, []
+def said(*args, **kwargs):
+    calls.append(1)
+    print("milp", len(calls), flush=True)
+    return milp(*args, **kwargs)
+LR._milp = said
+"""
+
+
+@linux
+def test_sigint_during_lp_round_milp():
+    rc, out, seconds, kids = _interrupt("LR.lp_round_walk(g, s)", setup=_MILP, marker="milp 2", wait=1.0,
+                                        grid="bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)")
+    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
+    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
+    time.sleep(0.05)
+    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"

@@ -45,10 +45,11 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+from scipy.optimize import Bounds, LinearConstraint, milp
 
 from ..errors import ParameterError
 from . import lp_bound as LB
+from ._lp_solve import Job, solve_lp
 from .metrics import PlanTime
 
 __all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces"]
@@ -105,6 +106,13 @@ class LPRoundWalk:
     milp_status: str
 
 
+def _milp(*args: Any, **kwargs: Any) -> Any:
+    """``scipy.optimize.milp`` in a child process (:class:`._lp_solve.Job`): HiGHS takes SIGINT for itself while
+    it solves, so in-process a Ctrl-C would be lost until the solve ends; there it kills the child at once."""
+    with Job(milp, *args, **kwargs) as job:
+        return job.result()
+
+
 def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limit: float = 10.0,
                   grow: int = 2, end_cost: float | None = None) -> tuple[np.ndarray, np.ndarray, str]:
     """An integer point of the cycle-cover program (:func:`.lp_bound._program`, no cap) near the LP optimum.
@@ -141,7 +149,7 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     ('optimal', 4)
     """
     c, a_ub, b_ub, a_eq, b_eq, _ = LB._program(nb, s, move, quarter, None)
-    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
+    res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     if res.status != 0:
         raise ParameterError(f"the cover LP was not solved: {res.message}")
     x = res.x
@@ -165,7 +173,7 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     lo = np.where(free[cell], 0.0, np.round(x))
     hi = np.where(free[cell], np.inf, np.round(x))
     for price in (pen, pen / 4, 0.0):  # HiGHS finds no point at all within the limit where ends are dear
-        r = milp(np.where(is_end, price, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
+        r = _milp(np.where(is_end, price, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
                                                          LinearConstraint(a_eq[:m], 0.0, 0.0)],
                  integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
         status = {0: "optimal", 1: "time limit"}.get(r.status, str(r.message))
@@ -186,7 +194,7 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
             ring = nb[near].ravel()
             near[ring[ring >= 0]] = True
         lo, hi = np.where(near[cell], 0.0, xi), np.where(near[cell], np.inf, xi)
-        r = milp(np.where(is_end, REPAIR_PRICE * pen, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
+        r = _milp(np.where(is_end, REPAIR_PRICE * pen, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
                                                                       LinearConstraint(a_eq[:m], 0.0, 0.0)],
                  integrality=np.ones(c.size), bounds=Bounds(lo, hi),
                  options={"node_limit": REPAIR_NODES, "time_limit": 6 * float(time_limit)})  # the clock: a guard
