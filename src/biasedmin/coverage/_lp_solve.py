@@ -13,9 +13,10 @@ milliseconds (benchmarks/README.md, "Session 16: LP in a child process"). After 
 forking thread; the parent's thread pools (OpenBLAS's, numba's, a HiGHS task executor the parent started
 itself) are not in it. The child runs only HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s ``milp``,
 whose threads start in the child), never a numba kernel, and was checked to finish after the parent had solved
-LPs and a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py). The child ignores SIGINT (the parent
-decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin`` command's supervisor kills the
-command's process, its LP child goes too) and leaves by ``os._exit`` (never the parent's atexit handlers).
+LPs and a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py). The
+child ignores SIGINT (the parent decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin``
+command's supervisor kills the command's process, its LP child goes too) and leaves by ``os._exit`` (never the
+parent's atexit handlers).
 
 Where fork is not available or not wanted (not Linux, ``BIASEDMIN_NO_FORK`` set, or already in such a child),
 and for LPs too small to be worth a process (``SMALL_VARS``), the call runs in-process when its result is asked
