@@ -99,3 +99,14 @@ def test_bad_input():
     with pytest.raises(bm.errors.ParameterError):
         lp_round_walk(grid, (0, 0), speed=-1.0)
     assert math.isfinite(lp_round_walk(grid, (1, 1)).t)
+    for kw in ({"time_limit": 0.0}, {"time_limit": float("nan")}, {"grow": -1}, {"grow": 1.5}, {"end_cost": -1.0}):
+        with pytest.raises(bm.errors.ParameterError, match=next(iter(kw))):
+            lp_round_walk(grid, (0, 0), **kw)
+
+
+def test_no_integer_cover_in_the_time_limit_is_a_convergence_error():
+    # a solver's budget, not bad input: the room grid's LP is fractional, and no integer point comes in 1 ns
+    grid = bm.datasets.room_grid(3, 4, 5, seed=2)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    with pytest.raises(bm.ConvergenceError, match="no integer cover .* within time_limit"):
+        lp_round_walk(grid, start, time_limit=1e-9)

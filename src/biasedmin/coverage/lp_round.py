@@ -47,7 +47,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from ..errors import ParameterError
+from ..errors import ConvergenceError, ParameterError
 from . import lp_bound as LB
 from ._lp_solve import Job, solve_lp
 from .metrics import PlanTime
@@ -151,7 +151,7 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     c, a_ub, b_ub, a_eq, b_eq, _ = LB._program(nb, s, move, quarter, None)
     res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     if res.status != 0:
-        raise ParameterError(f"the cover LP was not solved: {res.message}")
+        raise ConvergenceError(f"the cover LP was not solved: {res.message}")
     x = res.x
     cell = LB._columns(nb)[0]
     frac = np.abs(x - np.round(x)) > 1e-6
@@ -180,7 +180,8 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
         if r.x is not None:
             break
     if r.x is None:
-        raise ParameterError(f"no integer cover found near the LP optimum ({status})")
+        raise ConvergenceError(f"no integer cover found near the LP optimum within time_limit = {time_limit} s "
+                               f"({status}); a larger time_limit may find one")
     status += f", end cost {price:.2f} s ({int(free.sum())} cells)"
     xi = np.round(r.x)
     # Repair: around the walk ends only (REPAIR_RINGS rings), with the ends priced REPAIR_PRICE x dearer; the
@@ -492,7 +493,9 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     biasedmin.DestinationError
         The start is outside the map or blocked.
     biasedmin.ParameterError
-        Not a 2-D GridMap, a bad speed or turn rate, or no integer cover within the time limit.
+        Not a 2-D GridMap; a bad speed, turn rate, time limit, ``grow`` or ``end_cost``.
+    biasedmin.ConvergenceError
+        HiGHS found no integer cover within ``time_limit`` (a solver's budget, not bad input).
 
     Examples
     --------
@@ -509,6 +512,10 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
 
     grid, st = LB._check(grid, start, 1, None)
     speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
+    time_limit = positive(time_limit, "time_limit")
+    if isinstance(grow, bool) or not isinstance(grow, (int, np.integer)) or grow < 0:
+        raise ParameterError(f"grow must be an integer >= 0 (rings of cells), got {grow!r}")
+    end_cost = None if end_cost is None else positive(end_cost, "end_cost", allow_zero=True)
     secs = {}
     t0 = time.process_time()
     comp = LB._component(np.asarray(grid.free, dtype=bool), st)
