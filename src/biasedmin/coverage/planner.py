@@ -294,7 +294,7 @@ class CoveragePlanner:
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
         self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
-        tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
+        tours = self._tours_apply(ws)
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
             if paper is None:  # the rank tours' last resort starts from it (not a candidate itself)
@@ -533,7 +533,7 @@ class CoveragePlanner:
         # there one LP per window (linear work); the dense rank tours' maps keep the whole map's LP
         window = (int(cfg.lp_window), int(cfg.lp_margin)) if big and cfg.lp_window > 0 else None
         work = lp_axes.lp_work(ws.reach2, window)
-        if lp_axes.before_tours(spent, work) > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+        if not _lp_fits(n, spent, work):
             if job is not None:
                 job.cancel()
             return None, 0.0, 1
@@ -543,6 +543,12 @@ class CoveragePlanner:
         with job:
             return job.result(), work, 0
 
+    def _tours_apply(self, ws: Workspace) -> bool:
+        """Whether the rank and region tours run on workspace ``ws``: the default policy, tool 1, 4-connected moves,
+        no regions given, ``rank_tours`` > 0 (:meth:`_plan` and :meth:`_lp_start` ask alike)."""
+        cfg = self.config
+        return cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
+
     def _lp_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | None:
         """The LP lanes' :func:`.lp_axes.lp_axes` started in a child process (:class:`._lp_solve.Job`) where
         :meth:`_lp_lanes` will be asked for them (the rank tours run, see :meth:`_plan`, on a map of at most
@@ -550,11 +556,10 @@ class CoveragePlanner:
         job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
         The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
         cfg, n = self.config, ws.n_reach
-        tours = cfg.rank_tours > 0 and ws.pol_code == 1 and self.tool == 1 and self.conn == 4 and cfg.regions is None
-        if not tours or 2 * n > cfg.sink_search or cfg.lp_lanes == 0 or n > cfg.lp_lanes:
+        if not self._tours_apply(ws) or 2 * n > cfg.sink_search or cfg.lp_lanes == 0 or n > cfg.lp_lanes:
             return None
         work = lp_axes.lp_work(ws.reach2)
-        if work > lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):  # the gate will say no
+        if not _lp_fits(n, 0.0, work):  # the gate will say no
             return None
         job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
         return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
@@ -743,6 +748,12 @@ class _Key(tuple):
 
     def __lt__(self, other: tuple) -> bool:
         return PlanTime.less(self, other)
+
+
+def _lp_fits(n_reach: int, spent: float, work: float) -> bool:
+    """The LP lanes' gate: the work counted before (``spent``, 0 when asked before the planning) and the LP's
+    estimated ``work`` [us] within ``lp_axes.LP_SHARE`` of the planning budget of ``n_reach`` cells."""
+    return lp_axes.before_tours(spent, work) <= lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n_reach)
 
 
 def passes_allowance(n_reach: int, spent: float = 0.0, passes: tuple = ("reorder", "shortcuts")) -> dict:
