@@ -41,7 +41,7 @@ import numpy as np
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
 
-__all__ = ["Job", "solve_lp", "forks", "SMALL_VARS"]
+__all__ = ["Job", "solve_lp", "solve_highs", "highs_options", "forks", "SMALL_VARS", "HIGHS_DS"]
 
 _IN_CHILD = False  # set in a child: a solve there runs in-process (no grandchild)
 _HEAD = struct.Struct("<Q")  # the answer's length, before the pickled answer
@@ -51,6 +51,9 @@ _PR_SET_PDEATHSIG = 1
 # child process"), more than such a solve (linprog: 12 ms on 100 open cells, 1.2k variables; 14-21 ms on
 # 200-400 cells, 2-2.5k variables), so a Ctrl-C waits at most that long, as for a compiled kernel's call
 SMALL_VARS = 2500
+# :func:`solve_highs`'s default HiGHS options: the dual simplex, serial, without presolve (the fastest setting
+# measured on the coverage LPs: benchmarks/README.md, "Session 17: a cheaper LP for lp_axes")
+HIGHS_DS: dict = {"solver": "simplex", "simplex_strategy": 1, "presolve": "off"}
 
 
 def forks() -> bool:
@@ -201,6 +204,95 @@ def solve_lp(c: np.ndarray, A_ub: Any = None, b_ub: Any = None, A_eq: Any = None
                                                           options)
     with job:
         return job.result()
+
+
+def highs_options(options: dict | None) -> dict:
+    """``options`` (HiGHS option names and values; None: :data:`HIGHS_DS`) checked against HiGHS itself, before
+    any work: a name HiGHS does not know or a value it refuses is a :class:`biasedmin.ParameterError`.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage._lp_solve import highs_options
+    >>> highs_options({"solver": "ipm", "run_crossover": "off"})
+    {'solver': 'ipm', 'run_crossover': 'off'}
+    >>> highs_options({"simplex_strategy": 99})
+    Traceback (most recent call last):
+    ...
+    biasedmin.errors.ParameterError: HiGHS refuses the option simplex_strategy=99 (unknown name or bad value)
+    """
+    from ..errors import ParameterError
+
+    if options is None:
+        return dict(HIGHS_DS)
+    if not isinstance(options, dict) or not all(isinstance(k, str) for k in options):
+        raise ParameterError(f"HiGHS options must be a dict of option names to values, got {options!r}")
+    import highspy  # here, not at the top: ~0.05 s off every CLI start, and only the LP callers need it
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)  # HiGHS prints its refusals otherwise
+    for key, val in options.items():
+        if key == "output_flag" or isinstance(val, (dict, list, tuple)) or val is None \
+                or h.setOptionValue(key, val) != highspy.HighsStatus.kOk:
+            raise ParameterError(f"HiGHS refuses the option {key}={val!r} (unknown name or bad value)")
+    return dict(options)
+
+
+def solve_highs(c: np.ndarray, A_ub: Any, b_ub: np.ndarray, A_eq: Any, b_eq: np.ndarray,  # noqa: N803
+                options: dict | None = None) -> OptimizeResult:
+    """``min c x`` over ``A_ub x <= b_ub``, ``A_eq x == b_eq``, ``x >= 0`` (sparse matrices), by HiGHS through its
+    own binding ``highspy``: the model passed as arrays (no Python loop over its columns, as scipy's wrapper has),
+    with ``options`` (:func:`highs_options`; None: the dual simplex without presolve, :data:`HIGHS_DS`), in a
+    child process as :func:`solve_lp` (Ctrl-C stops it at once; in-process for at most ``SMALL_VARS`` variables).
+    The answer has linprog's ``status`` (0 optimal, 1 a limit, 2 infeasible, 3 unbounded, 4 other), ``success``,
+    ``message``, ``x``, ``fun``, ``nit`` (simplex + IPM + PDLP iterations); no duals.
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.sparse as sp
+    >>> from biasedmin.coverage._lp_solve import solve_highs
+    >>> res = solve_highs(np.array([1.0, 2.0]), sp.csr_matrix(-np.eye(2)), -np.ones(2), sp.csr_matrix((0, 2)),
+    ...                   np.zeros(0))  # x >= 1, least x0 + 2 x1
+    >>> res.status, res.fun, res.x.tolist()
+    (0, 3.0, [1.0, 1.0])
+    """
+    options = highs_options(options)
+    job = (Job.here if np.size(c) <= SMALL_VARS else Job)(_highs, c, A_ub, b_ub, A_eq, b_eq, options)
+    with job:
+        return job.result()
+
+
+def _highs(c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarray, options: dict) -> OptimizeResult:
+    """:func:`solve_highs`'s solve: one HiGHS model, rows ``A_ub`` (``-inf <= . <= b_ub``) then ``A_eq``."""
+    import highspy
+    import scipy.sparse as sp
+    from scipy.optimize import OptimizeResult
+
+    a = sp.vstack([a_ub, a_eq], format="csc")
+    n, m = int(np.size(c)), int(a.shape[0])
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, m
+    lp.col_cost_ = np.asarray(c, dtype=np.float64)
+    lp.col_lower_, lp.col_upper_ = np.zeros(n), np.full(n, highspy.kHighsInf)
+    lp.row_lower_ = np.concatenate([np.full(np.size(b_ub), -highspy.kHighsInf), b_eq]).astype(np.float64)
+    lp.row_upper_ = np.concatenate([b_ub, b_eq]).astype(np.float64)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = n, m
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = a.indptr, a.indices, a.data
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    for key, val in options.items():
+        h.setOptionValue(key, val)
+    h.passModel(lp)
+    h.run()
+    ms, info = h.getModelStatus(), h.getInfo()
+    codes = {highspy.HighsModelStatus.kOptimal: 0, highspy.HighsModelStatus.kTimeLimit: 1,
+             highspy.HighsModelStatus.kIterationLimit: 1, highspy.HighsModelStatus.kInfeasible: 2,
+             highspy.HighsModelStatus.kUnbounded: 3}
+    status = codes.get(ms, 4)
+    nit = int(info.simplex_iteration_count) + int(info.ipm_iteration_count) + int(info.pdlp_iteration_count)
+    x = np.asarray(h.getSolution().col_value, dtype=np.float64) if status == 0 else None
+    return OptimizeResult(status=status, success=status == 0, message=h.modelStatusToString(ms), x=x,
+                          fun=float(np.dot(c, x)) if x is not None else None, nit=nit)
 
 
 def _linprog(c: np.ndarray, a_ub: Any, b_ub: Any, a_eq: Any, b_eq: Any, bounds: Any, method: str,

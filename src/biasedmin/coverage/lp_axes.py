@@ -14,29 +14,52 @@ import numpy as np
 
 from ..errors import ParameterError
 from . import lp_bound
-from ._lp_solve import solve_lp
+from ._lp_solve import HIGHS_DS, SMALL_VARS, Job, highs_options, solve_highs, solve_lp
 from .metrics import PlanTime
 
 __all__ = ["lp_axes"]
 
-# the windows' LPs: HiGHS's dual simplex without presolve, the fastest of scipy's HiGHS settings measured on the
-# 5k and 25k offices (0.5-0.7x the default's process time, the same optimum; the interior point method was 3-4x
-# slower, its tolerances or no crossover no help: benchmarks/README.md, "Session 16: LP lanes at scale")
-WINDOW_SOLVER: tuple[str, dict] = ("highs-ds", {"presolve": False})
+# the LPs' solvers, (method, options): a linprog method ("highs", "highs-ds", "highs-ipm") with linprog's
+# options, or "highspy": HiGHS through its own binding with HiGHS's options (:func:`._lp_solve.solve_highs`).
+# The windows' LPs: HiGHS's dual simplex without presolve, through highspy: the same axes as linprog's
+# "highs-ds" without presolve (session 16's setting) on the maps measured, at 0.75-0.85x its process time
+# (scipy's wrapper loops over the columns in Python); no HiGHS setting, nor one block-diagonal model of all
+# tiles, nor column generation, was cheaper (benchmarks/README.md, "Session 17: a cheaper LP for lp_axes")
+WINDOW_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
+# the whole map's LP (the small maps, <= lp_lanes cells): the same, 0.4-0.8x the process time of linprog's
+# default "highs" (presolve on) that it replaces, with bit-identical axes on the 20 small maps measured (so the
+# same paths: tests/test_coverage_lp_axes.py hashes them); another HiGHS version may pick another optimal vertex
+WHOLE_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
+_LINPROG = ("highs", "highs-ds", "highs-ipm")
+
+
+def _check_solver(solver: tuple) -> tuple[str, dict | None]:
+    """``solver`` = (method, options) checked before any work (:data:`WINDOW_SOLVER`): a known method, and for
+    "highspy" options HiGHS takes (:func:`._lp_solve.highs_options`); else a ParameterError."""
+    if not isinstance(solver, tuple) or len(solver) != 2 or solver[0] not in (*_LINPROG, "highspy") \
+            or not (solver[1] is None or isinstance(solver[1], dict)):
+        raise ParameterError(f"lp_axes: a solver is (method, options or None), method one of {(*_LINPROG, 'highspy')}, "
+                             f"got {solver!r}")
+    return (solver[0], highs_options(solver[1])) if solver[0] == "highspy" else solver
 
 
 def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, method: str = "highs",
               options: dict | None = None) -> np.ndarray:
     """Per cell of ``reach2`` the E-W share of its edge uses at the LP's optimum (a straight E-W pass 1, a
     straight N-S pass 0, an L 1/2, a reversal or an end by the axis of its edge; nan outside ``reach2`` or
-    where the optimum does not use the cell's edges). ``reach2`` must be 4-connected and hold ``s_flat``."""
+    where the optimum does not use the cell's edges). ``reach2`` must be 4-connected and hold ``s_flat``.
+    ``method``: linprog's, or "highspy" (:data:`WINDOW_SOLVER`), ``options`` its options."""
     flat, nb = lp_bound._neighbours(reach2)
     share = np.full(reach2.size, np.nan)
     if flat.size < 2:
         return share.reshape(reach2.shape)
     s = int(np.searchsorted(flat, s_flat))
     c, a_ub, b_ub, a_eq, b_eq, _ = lp_bound._program(nb, s, move, quarter, None)
-    res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method, options=options)
+    if method == "highspy":
+        res = solve_highs(c, a_ub, b_ub, a_eq, b_eq, options)
+    else:
+        res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method,
+                       options=options)
     if res.status != 0:  # no optimum (not expected on a connected map): nothing decisive
         return share.reshape(reach2.shape)
     cell, d1, d2, _ = lp_bound._columns(nb)  # the program's columns, in its order
@@ -95,14 +118,15 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     edge uses at the optimum is >= ``threshold``, 0 (vertical) where it is <= 1 - ``threshold``, -1 (free)
     elsewhere and outside ``reach2``.
 
-    The LP is :func:`.lp_bound.lp_time_bound`'s program (the same builders, no overlap cap), solved by HiGHS;
-    a straight E-W pass counts 1, a straight N-S pass 0, an L 1/2, a reversal or an end by its edge's axis.
-    HiGHS is deterministic, so the same map gives the same axes (another scipy / HiGHS version may pick
-    another optimal vertex). With ``window`` = (side, margin) the map is cut into square tiles of ``side``
-    cells, each tile's axes from the LP of the tile grown by ``margin`` cells each way (one per 4-connected
-    piece of it; the lanes crossing the grown tile's edge end there), by HiGHS's dual simplex without presolve
-    (``WINDOW_SOLVER``): the LP's work grows linearly with the map instead of faster (benchmarks/README.md,
-    "Session 16: LP lanes at scale"); a map inside one tile gets the whole map's LP.
+    The LP is :func:`.lp_bound.lp_time_bound`'s program (the same builders, no overlap cap), solved by HiGHS's
+    dual simplex without presolve through ``highspy`` (``WHOLE_SOLVER``); a straight E-W pass counts 1, a
+    straight N-S pass 0, an L 1/2, a reversal or an end by its edge's axis. HiGHS is deterministic, so the same
+    map gives the same axes (another HiGHS version may pick another optimal vertex). With ``window`` = (side,
+    margin) the map is cut into square tiles of ``side`` cells, each tile's axes from the LP of the tile grown
+    by ``margin`` cells each way (one per 4-connected piece of it; the lanes crossing the grown tile's edge end
+    there), by the same solver (``WINDOW_SOLVER``), all tiles in one child process: the LP's work grows
+    linearly with the map instead of faster (benchmarks/README.md, "Session 16: LP lanes at scale"); a map
+    inside one tile gets the whole map's LP.
 
     Parameters
     ----------
@@ -154,9 +178,12 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
         raise ParameterError(f"lp_axes: window must be None or (side >= 1, margin >= 0) integers, got {window!r}")
     move, quarter = objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate
     if window is None or _one_tile(reach2, window[0]):
-        share = _ew_share(reach2, int(start), move, quarter)
+        share = _ew_share(reach2, int(start), move, quarter, *_check_solver(WHOLE_SOLVER))
     else:
-        share = _window_share(reach2, int(start), move, quarter, (int(window[0]), int(window[1])), WINDOW_SOLVER)
+        # every tile's LP in one child process (Ctrl-C kills it at once), not a child per tile (~17 ms each)
+        args = (reach2, int(start), move, quarter, (int(window[0]), int(window[1])), _check_solver(WINDOW_SOLVER))
+        with (Job.here if int(reach2.sum()) * 14 <= SMALL_VARS else Job)(_window_share, *args) as job:
+            share = job.result()
     return _axes(share, threshold)
 
 
