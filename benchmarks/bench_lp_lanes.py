@@ -138,7 +138,7 @@ def main() -> None:
     ap.add_argument("--smallest", type=int, default=0, help="with --big: skip the offices of fewer cells")
     ap.add_argument("--windows", nargs="*", default=[], help="with --big: windowed LPs, side+margin each (60+6)")
     ap.add_argument("--no-whole", action="store_true", help="with --big: no whole-map LP")
-    ap.add_argument("--method", default="highs", help="with --big: linprog's method for the axes")
+    ap.add_argument("--method", default="highs", help="with --big: linprog's method for the axes, or highspy")
     ap.add_argument("--concurrent", action="store_true",
                     help="with --big: count the LP as run beside the portfolio (lp_axes.CONCURRENT)")
     ap.add_argument("--free", action="store_true",

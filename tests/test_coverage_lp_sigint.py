@@ -140,7 +140,10 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
 
 @linux
 @pytest.mark.parametrize("call", ["lp_time_bound(g, s)", "lp_axes.lp_axes(g.free, int(s[0] * g.shape[1] + s[1]), "
-                                                         "PlanTime(g.shape[1], 1, 1, 1))"])
+                                                         "PlanTime(g.shape[1], 1, 1, 1))",
+                                  # the windows' LPs, all in one child (highspy's): 24 tiles, ~2 s here
+                                  "lp_axes.lp_axes(g.free, int(s[0] * g.shape[1] + s[1]), "
+                                  "PlanTime(g.shape[1], 1, 1, 1), window=(40, 6))"])
 def test_sigint_mid_solve_raises_at_once(call):
     rc, out, seconds, kids = _interrupt(call)
     assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out

@@ -22,11 +22,12 @@ __all__ = ["lp_axes"]
 # the LPs' solvers, (method, options): a linprog method ("highs", "highs-ds", "highs-ipm") with linprog's
 # options, or "highspy": HiGHS through its own binding with HiGHS's options (:func:`._lp_solve.solve_highs`).
 # The windows' LPs: HiGHS's dual simplex without presolve, through highspy: the same axes as linprog's
-# "highs-ds" without presolve (session 16's setting) on the maps measured, at 0.75-0.85x its process time
-# (scipy's wrapper loops over the columns in Python); no HiGHS setting, nor one block-diagonal model of all
-# tiles, nor column generation, was cheaper (benchmarks/README.md, "Session 17: a cheaper LP for lp_axes")
+# "highs-ds" without presolve (session 16's setting) on the 25k office, at 0.8-1.0x its process time (scipy's
+# wrapper loops over the columns in Python), 0.76x with the forks saved by solving all tiles in one child; no
+# other HiGHS setting, nor IPM / PDLP / PDHG, nor one block-diagonal model of all tiles, nor column generation
+# was cheaper (benchmarks/README.md, "Session 17: a cheaper LP for lp_axes")
 WINDOW_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
-# the whole map's LP (the small maps, <= lp_lanes cells): the same, 0.4-0.8x the process time of linprog's
+# the whole map's LP (the small maps, <= lp_lanes cells): the same, 0.4-0.9x the process time of linprog's
 # default "highs" (presolve on) that it replaces, with bit-identical axes on the 20 small maps measured (so the
 # same paths: tests/test_coverage_lp_axes.py hashes them); another HiGHS version may pick another optimal vertex
 WHOLE_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
