@@ -6,6 +6,8 @@ the child process equal to the in-process one, and bad options or solvers refuse
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -122,3 +124,27 @@ def test_bad_solver_constant_is_refused(solver, monkeypatch):
     monkeypatch.setattr(lp_axes, "WINDOW_SOLVER", solver)
     with pytest.raises(bm.ParameterError):
         lp_axes.lp_axes(reach, s, obj, window=(8, 2))
+
+
+_AFTER_THREADS = """
+import numpy as np, biasedmin as bm
+from biasedmin.coverage import _lp_solve, lp_bound
+grid = bm.datasets.floor_plan(30, 40, seed=3, min_room=6, door=2)
+start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+comp = lp_bound._component(np.asarray(grid.free, dtype=bool), start)
+flat, nb = lp_bound._neighbours(comp)
+prog = lp_bound._program(nb, int(np.searchsorted(flat, start[0] * grid.shape[1] + start[1])), 1.0, 3.02, None)[:5]
+here = _lp_solve._highs(*prog, {"solver": "simplex", "simplex_strategy": 3})  # HiGHS's threads start here
+assert here.status == 0
+child = _lp_solve.solve_highs(*prog)  # forked after them: the child has none of the parent's threads
+assert _lp_solve.forks() and child.status == 0 and abs(child.fun - here.fun) <= 1e-9 * abs(here.fun)
+print("ok")
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the LP child process is Linux only")
+def test_child_solves_after_the_parent_ran_highs_threads():
+    # the fork hazard (coverage/_lp_solve.py's docstring): highspy's task scheduler started in the parent by a
+    # parallel dual simplex (PAMI), then a solve in a forked child; run in a fresh process, a hang times out
+    out = subprocess.run([sys.executable, "-c", _AFTER_THREADS], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr

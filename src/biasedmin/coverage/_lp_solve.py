@@ -12,8 +12,10 @@ Why fork: the child inherits the matrices, only the answer is pickled back, and 
 milliseconds (benchmarks/README.md, "Session 16: LP in a child process"). After a fork the child has only the
 forking thread; the parent's thread pools (OpenBLAS's, numba's, a HiGHS task executor the parent started
 itself) are not in it. The child runs only HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s ``milp``,
-whose threads start in the child), never a numba kernel, and was checked to finish after the parent had solved
-LPs and a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py). The
+whose threads start in the child; :func:`solve_highs`' highspy, whose task scheduler is another copy of HiGHS's),
+never a numba kernel, and was checked to finish after the parent had solved LPs and a multi-threaded MIP, and
+after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py), and after the parent ran highspy's parallel
+dual simplex (tests/test_coverage_lp_highs.py). The
 child ignores SIGINT (the parent decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin``
 command's supervisor kills the command's process, its LP child goes too) and leaves by ``os._exit`` (never the
 parent's atexit handlers).
