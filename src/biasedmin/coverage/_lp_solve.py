@@ -233,8 +233,9 @@ def highs_options(options: dict | None) -> dict:
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)  # HiGHS prints its refusals otherwise
     for key, val in options.items():
-        if key == "output_flag" or isinstance(val, (dict, list, tuple)) or val is None \
-                or h.setOptionValue(key, val) != highspy.HighsStatus.kOk:
+        if key in ("output_flag", "log_to_console"):
+            raise ParameterError(f"HiGHS option {key} is biasedmin's (off: the solve prints nothing), got {val!r}")
+        if isinstance(val, (dict, list, tuple)) or val is None or h.setOptionValue(key, val) != highspy.HighsStatus.kOk:
             raise ParameterError(f"HiGHS refuses the option {key}={val!r} (unknown name or bad value)")
     return dict(options)
 

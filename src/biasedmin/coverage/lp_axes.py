@@ -32,6 +32,7 @@ WINDOW_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
 # same paths: tests/test_coverage_lp_axes.py hashes them); another HiGHS version may pick another optimal vertex
 WHOLE_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
 _LINPROG = ("highs", "highs-ds", "highs-ipm")
+_VARS_PER_CELL = 14  # the LP's variables per cell, at most (10 passes, 4 ends): the windows' child or not
 
 
 def _check_solver(solver: tuple) -> tuple[str, dict | None]:
@@ -151,7 +152,8 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     ------
     biasedmin.ParameterError
         ``reach2`` not a 2-D mask, ``start`` not one of its cells, ``threshold`` outside (0.5, 1], ``window``
-        not None nor a pair of integers side >= 1, margin >= 0.
+        not None nor a pair of integers side >= 1, margin >= 0; ``WHOLE_SOLVER`` or ``WINDOW_SOLVER`` not a
+        known method with options its solver takes.
 
     Examples
     --------
@@ -183,7 +185,7 @@ def lp_axes(reach2: np.ndarray, start: int, objective: PlanTime, threshold: floa
     else:
         # every tile's LP in one child process (Ctrl-C kills it at once), not a child per tile (~17 ms each)
         args = (reach2, int(start), move, quarter, (int(window[0]), int(window[1])), _check_solver(WINDOW_SOLVER))
-        with (Job.here if int(reach2.sum()) * 14 <= SMALL_VARS else Job)(_window_share, *args) as job:
+        with (Job.here if int(reach2.sum()) * _VARS_PER_CELL <= SMALL_VARS else Job)(_window_share, *args) as job:
             share = job.result()
     return _axes(share, threshold)
 
