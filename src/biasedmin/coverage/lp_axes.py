@@ -22,8 +22,8 @@ __all__ = ["lp_axes"]
 # the LPs' solvers, (method, options): a linprog method ("highs", "highs-ds", "highs-ipm") with linprog's
 # options, or "highspy": HiGHS through its own binding with HiGHS's options (:func:`._lp_solve.solve_highs`).
 # The windows' LPs: HiGHS's dual simplex without presolve, through highspy: the same axes as linprog's
-# "highs-ds" without presolve (session 16's setting) on the 25k office, at 0.8-1.0x its process time (scipy's
-# wrapper loops over the columns in Python), 0.76x with the forks saved by solving all tiles in one child; no
+# "highs-ds" without presolve (session 16's setting) on the 25k office, at 0.97-1.08x its process time (no gain
+# by itself), 0.74-0.76x with the forks saved by solving all tiles in one child (parent + child CPU); no
 # other HiGHS setting, nor IPM / PDLP / PDHG, nor one block-diagonal model of all tiles, nor column generation
 # was cheaper (benchmarks/README.md, "Session 17: a cheaper LP for lp_axes")
 WINDOW_SOLVER: tuple[str, dict | None] = ("highspy", HIGHS_DS)
