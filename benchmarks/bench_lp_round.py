@@ -3,7 +3,8 @@ against the default plan (``bm.cover``, the plan kept) and plain greedy on the o
 arena2 only on request) and the cluttered ones (small-room, dense, room grid, the 5k office). Per map: the LP's
 integral share and pieces, T / greedy and overlap of the raw merged walk, of the walk polished by the planner's reorder
 and shortcut passes, and of the kept plan, and the process time of each. Every walk is checked complete and
-legal (bench_coverage.check) and T is recomputed by ``bm.coverage_metrics`` first. Run::
+legal (bench_coverage.check) and T is recomputed by ``bm.coverage_metrics`` first. Process times are the
+parent's and its child processes' (the integer step's, the planner's LP) together. Run::
 
     PYTHONPATH=src python benchmarks/bench_lp_round.py [--quick] [--maps "MovingAI arena.map;dense"] [--end-cost 3.5]
 """
@@ -19,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_coverage as B  # noqa: E402
 
 import biasedmin as bm  # noqa: E402
-from biasedmin.coverage.lp_round import lp_round_walk  # noqa: E402
+from biasedmin.coverage.lp_round import _children_seconds, lp_round_walk  # noqa: E402
 
 # arena2 (24k cells) is left out: its integer re-solve and merge ran over 4 minutes (--maps "MovingAI arena2.map")
 MAPS = ("MovingAI arena.map", "turtlebot3 ROS map 0.05 m", "small-room floor plan 60x80 seed 0",
@@ -49,7 +50,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="arena, small-room and room grid only")
     ap.add_argument("--maps", default="", help="semicolon-separated name prefixes instead")
-    ap.add_argument("--limit", type=float, default=10.0, help="seconds for the integer re-solve")
+    ap.add_argument("--nodes", type=int, default=None, help="branch-and-bound nodes per piece of the re-solve")
     ap.add_argument("--end-cost", type=float, default=None, help="T [s] per extra walk end (lp_round_walk)")
     a = ap.parse_args(argv)
     names = a.maps.split(";") if a.maps else (QUICK if a.quick else MAPS)
@@ -62,17 +63,19 @@ def main(argv=None) -> None:
         rows = []
         t0 = time.process_time()
         try:
-            w = lp_round_walk(grid, start, time_limit=a.limit, polish=True, end_cost=a.end_cost)
-        except bm.errors.ParameterError as e:  # HiGHS found no integer point within the limits: a result too
+            w = lp_round_walk(grid, start, polish=True, end_cost=a.end_cost,
+                              **({} if a.nodes is None else {"nodes": a.nodes}))
+        except bm.errors.ConvergenceError as e:  # HiGHS found no integer point within the limits: a result too
             print(f"| {name} | {grid.n_free} | - | - | - | - | {e} ({time.process_time() - t0:.1f} s) | | | | | |")
             continue
-        rows.append(("LP rounded, merged, passes", w.path, time.process_time() - t0))
+        rows.append(("LP rounded, merged, passes", w.path, time.process_time() - t0 + w.child_seconds))
         print(f"# {name}: integer re-solve {w.milp_status}; T / greedy: LP {w.t_lp / tg:.4f}, integer cover "
               f"{w.t_int / tg:.4f} (its walks apart), merged {w.t_merged / tg:.4f}, polished {w.t / tg:.4f}; "
-              f"process time {w.seconds}", flush=True)
-        t0 = time.process_time()
+              f"process time {w.seconds}, child {w.child_seconds:.2f} s", flush=True)
+        t0, k0 = time.process_time(), _children_seconds()
         plan = bm.cover(grid, start)
-        rows.append((f"kept: {plan.metrics['planner']}", plan.path, time.process_time() - t0))
+        rows.append((f"kept: {plan.metrics['planner']}", plan.path,
+                     time.process_time() - t0 + _children_seconds() - k0))
         for k, (label, path, dt) in enumerate(rows):
             m = _measure(grid, start, path)
             if k == 0:

@@ -11,7 +11,8 @@ import pytest
 from scipy import ndimage
 
 import biasedmin as bm
-from biasedmin.coverage.lp_bound import _neighbours, lp_time_bound
+from biasedmin.coverage import lp_round as LR
+from biasedmin.coverage.lp_bound import _columns, _neighbours, lp_time_bound
 from biasedmin.coverage.lp_round import lp_round_walk, merge_pieces
 
 
@@ -99,14 +100,56 @@ def test_bad_input():
     with pytest.raises(bm.errors.ParameterError):
         lp_round_walk(grid, (0, 0), speed=-1.0)
     assert math.isfinite(lp_round_walk(grid, (1, 1)).t)
-    for kw in ({"time_limit": 0.0}, {"time_limit": float("nan")}, {"grow": -1}, {"grow": 1.5}, {"end_cost": -1.0}):
+    for kw in ({"nodes": 0}, {"nodes": 2.5}, {"nodes": True}, {"grow": -1}, {"grow": 1.5}, {"end_cost": -1.0}):
         with pytest.raises(bm.errors.ParameterError, match=next(iter(kw))):
             lp_round_walk(grid, (0, 0), **kw)
 
 
-def test_no_integer_cover_in_the_time_limit_is_a_convergence_error():
-    # a solver's budget, not bad input: the room grid's LP is fractional, and no integer point comes in 1 ns
+def test_no_integer_cover_within_the_nodes_is_a_convergence_error(monkeypatch):
+    # a solver's budget, not bad input: the room grid's LP is fractional; HiGHS made to find nothing at any price of
+    # the ends (the child process is forked after the patch, so it solves with it too)
     grid = bm.datasets.room_grid(3, 4, 5, seed=2)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    with pytest.raises(bm.ConvergenceError, match="no integer cover .* within time_limit"):
-        lp_round_walk(grid, start, time_limit=1e-9)
+    calls = []
+
+    def nothing(c, a, rlo, rhi, x, cols, nodes, start):
+        calls.append(nodes)
+        return None, "Reached node limit"
+
+    monkeypatch.setattr(LR, "_sub_mip", nothing)
+    monkeypatch.setenv("BIASEDMIN_NO_FORK", "1")  # in-process: the calls are seen here
+    with pytest.raises(bm.ConvergenceError, match="no integer cover .* within nodes = 7"):
+        lp_round_walk(grid, start, nodes=7)
+    assert calls == [7, 7, 7]  # the ends at their price, a quarter of it, free
+
+
+def test_same_walk_in_a_child_and_in_process(monkeypatch):
+    # the integer step's limits are counts, not the clock: the walk does not depend on where (or how fast) it runs
+    grid = bm.datasets.floor_plan(16, 20, seed=2, min_room=5, door=2)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    a = lp_round_walk(grid, start)
+    monkeypatch.setenv("BIASEDMIN_NO_FORK", "1")
+    b = lp_round_walk(grid, start)
+    assert np.array_equal(a.path, b.path) and a.milp_status == b.milp_status
+
+
+def test_integer_cover_is_a_point_of_the_program():
+    # independent of integer_cover's own check: every cell covered, each edge's uses equal at its two cells, an
+    # end at the start, the ends even and at least 2, integral and >= 0
+    free = bm.datasets.room_grid(2, 3, room=4, seed=1).free
+    start = tuple(int(v) for v in np.argwhere(free)[0])
+    flat, nb = _neighbours(_reach(free, start))
+    s = int(np.searchsorted(flat, start[0] * free.shape[1] + start[1]))
+    _, x, _ = LR.integer_cover(nb, s, 1.0, 3.0)
+    cell, d1, d2, _ = _columns(nb)
+    assert np.array_equal(x, np.round(x)) and (x >= 0).all()
+    assert (np.bincount(cell, x, minlength=nb.shape[0]) >= 1).all()
+    uses = np.zeros(nb.shape)
+    np.add.at(uses, (cell, d1), x)
+    np.add.at(uses, (cell[d2 >= 0], d2[d2 >= 0]), x[d2 >= 0])
+    for c in range(nb.shape[0]):
+        for d in range(4):
+            if nb[c, d] >= 0:
+                assert uses[c, d] == uses[nb[c, d], (d + 2) % 4]
+    ends = x[d2 < 0]
+    assert ends.sum() >= 2 and ends.sum() % 2 == 0 and x[(d2 < 0) & (cell == s)].sum() >= 1

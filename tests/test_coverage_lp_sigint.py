@@ -325,16 +325,17 @@ def test_ctrl_c_of_biasedmin_cover_takes_the_lp_grandchild_along(tmp_path):
     assert proc.returncode == 130 and "interrupted" in err, (proc.returncode, err)
 
 
-# lp_round's integer re-solves (scipy.optimize.milp, HiGHS as well) run in a child too: the script says when each
-# starts; on the small-room plan the second one, the first end repair, takes ~30 s here (the first 0.4 s)
+# lp_round's integer step (its LP and HiGHS's integer re-solves through highspy) runs in a child too: the script
+# says when each re-solve starts (printed by the child, which shares the script's stdout); on the small-room plan
+# the repairs after the second one take ~10 s here
 _MILP = """
 from biasedmin.coverage import lp_round as LR
-milp, calls = LR._milp, []
+mip, calls = LR._sub_mip, []
 def said(*args, **kwargs):
     calls.append(1)
     print("milp", len(calls), flush=True)
-    return milp(*args, **kwargs)
-LR._milp = said
+    return mip(*args, **kwargs)
+LR._sub_mip = said
 """
 
 

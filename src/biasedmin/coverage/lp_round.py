@@ -3,15 +3,16 @@ the cycle-cover LP of :mod:`.lp_bound`, make it integral, cut the integer cover 
 from the start and closed cycles) and merge the pieces into one walk, cheapest join first.
 
 1. *Integral.* The LP optimum (:func:`.lp_bound._program`) is mostly integral. Its integral part is fixed, and
-   the cells with a fractional variable, grown by ``grow`` rings, are solved again as an integer program
-   (``scipy.optimize.milp``, within ``time_limit``). Fixing the rest can leave an odd number of uses crossing
-   the region's border, so no integer point (HiGHS proves it on arena for 0-2 rings; the whole-map MILP finds
-   no feasible point in 90 s there): the re-solve may use extra walk ends, each charged ``end_cost``, so the
-   cover can hold several open walks. Then a *repair*: the cells within ``REPAIR_RINGS`` of every walk end are
-   re-solved with the ends ``REPAIR_PRICE`` times dearer (the cover so far is a point of that program, so
-   there is one to find), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 70 ends, then 4); where
-   HiGHS finds nothing within the limit, with half the rings. Each repair stops after ``REPAIR_NODES``
-   branch-and-bound nodes (a count, so the walk does not depend on the host's speed; 6 x ``time_limit`` guards).
+   the cells with a fractional variable, grown by ``grow`` rings, are solved again as an integer program by
+   HiGHS (``highspy``), one 4-connected piece of them at a time, each within ``nodes`` branch-and-bound nodes.
+   Fixing the rest can leave an odd number of uses crossing a piece's border, so no integer point (HiGHS
+   proves it on arena for 0-2 rings; the whole-map MILP finds no feasible point in 90 s there): the re-solve
+   may use extra walk ends, each charged ``end_cost``, so the cover can hold several open walks. Then a
+   *repair*: the cells within ``REPAIR_RINGS`` of every walk end are re-solved, piece by piece, with the ends
+   ``REPAIR_PRICE`` times dearer, each from the cover so far as HiGHS's start (a point of that program, so it
+   returns one at least as good), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 72 ends, then 4),
+   each stopped after ``REPAIR_NODES`` nodes. Every limit is a count, so the walk does not depend on the
+   host's speed; the integer step runs in a child process (:class:`._lp_solve.Job`), so Ctrl-C stops it.
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
    through each cell cuts the cover into closed walks and open walks (one from the start).
 3. *Merge.* Two pieces join by an *exchange*: a move a -> b of one and an antiparallel move c -> d of a cycle
@@ -45,7 +46,6 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, milp
 
 from ..errors import ConvergenceError, ParameterError
 from . import lp_bound as LB
@@ -58,7 +58,15 @@ _OPP = (2, 3, 0, 1)
 REPAIR_ROUNDS = 3  # repair re-solves around the walk ends (integer_cover)
 REPAIR_RINGS = 4  # rings of cells around each end re-solved
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
-REPAIR_NODES = 20  # branch-and-bound nodes per repair: a count, not the clock, ends it (arena: solved in them)
+REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
+FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
+# a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
+# largest value on the maps measured; the bound halves HiGHS's root work on arena's repairs, with the same optimum
+USES = 2.0
+# HiGHS's MIP options: one thread (its search is then deterministic, and the host has two cores for the planner
+# and this); no analytic centre at the root (an interior point solve that took 70 % of a repair's time on arena:
+# 6.5 -> 1.9 s on 303 cells, the same optimum)
+HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False}
 
 
 @dataclass(frozen=True)
@@ -81,9 +89,13 @@ class LPRoundWalk:
     exchanges, detours : int
         Joins the merge made: exchanges, and detours with links (transits).
     seconds : dict
-        Process time [s] of "lp", "milp", "merge" and "polish".
+        Process time [s] of "lp+milp" (the parent's: the integer step's child process is not in it, see
+        ``child_seconds``), "merge" and "polish".
     milp_status : str
-        What the integer re-solve said (``"optimal"``, ``"time limit"``, ...).
+        What the integer re-solves said (``"optimal"``, ``"node limit"``, the ends' prices, the repairs).
+    child_seconds : float
+        Process time [s] of the integer step's child process (the LP and the re-solves; 0 where it ran
+        in-process).
 
     Examples
     --------
@@ -104,18 +116,68 @@ class LPRoundWalk:
     detours: int
     seconds: dict
     milp_status: str
+    child_seconds: float = 0.0
 
 
-def _milp(*args: Any, **kwargs: Any) -> Any:
-    """``scipy.optimize.milp`` in a child process (:class:`._lp_solve.Job`): HiGHS takes SIGINT for itself while
-    it solves, so in-process a Ctrl-C would be lost until the solve ends; there it kills the child at once."""
-    with Job(milp, *args, **kwargs) as job:
-        return job.result()
+def _sub_mip(c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray, x: np.ndarray, cols: np.ndarray,
+             nodes: int, start: bool) -> tuple[np.ndarray | None, str]:
+    """The columns ``cols`` of  min c x, rlo <= a x <= rhi, 0 <= x <= max(USES, x) integer  re-solved by HiGHS
+    (``highspy``), the other columns fixed at ``x`` (moved to the rows' sides; only the rows those columns touch
+    are passed), within ``nodes`` branch-and-bound nodes; with ``start``, ``x[cols]`` is HiGHS's start (it must
+    be feasible). The new values of ``cols`` (None: no point found) and HiGHS's status."""
+    import highspy  # here, not at the top: only lp_round solves integer programs this way
+
+    sub = a[:, cols]
+    rows = np.unique(sub.indices)
+    shift = (a @ x - sub @ x[cols])[rows]
+    sub = sp.csc_matrix(sub.tocsr()[rows])
+    h = highspy.Highs()
+    for key, value in HIGHS_MIP.items():
+        h.setOptionValue(key, value)
+    h.setOptionValue("mip_max_nodes", int(nodes))
+    k = cols.size
+    h.passModel(k, rows.size, sub.nnz, 1, 1, 0.0, np.ascontiguousarray(c[cols], dtype=np.float64), np.zeros(k),
+                np.maximum(x[cols], USES), rlo[rows] - shift, rhi[rows] - shift, sub.indptr.astype(np.int32),
+                sub.indices.astype(np.int32), sub.data.astype(np.float64), np.ones(k, dtype=np.int32))
+    if start:
+        h.setSolution(k, np.arange(k, dtype=np.int32), np.asarray(x[cols], dtype=np.float64))
+    h.run()
+    status = h.modelStatusToString(h.getModelStatus())
+    if h.getInfo().primal_solution_status != 2:  # kSolutionStatusFeasible: no point
+        return None, status
+    return np.round(np.asarray(h.getSolution().col_value, dtype=np.float64)), status
 
 
-def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limit: float = 10.0,
+def _pieces_of(mask: np.ndarray, nb: np.ndarray) -> list[np.ndarray]:
+    """The 4-connected pieces of the cells ``mask`` (R indices), each as a sorted array of cells, by first cell."""
+    from scipy.sparse.csgraph import connected_components
+
+    idx = np.nonzero(mask)[0]
+    local = np.full(nb.shape[0] + 1, -1, dtype=np.int64)  # nb's -1 (no neighbour) reads the last entry
+    local[idx] = np.arange(idx.size)
+    nbl = local[nb[idx]]
+    a, b = np.repeat(np.arange(idx.size), 4), nbl.ravel()
+    ok = b >= 0
+    k, lab = connected_components(sp.coo_matrix((np.ones(int(ok.sum())), (a[ok], b[ok])), shape=(idx.size,) * 2),
+                                  directed=False)
+    order = np.argsort(lab, kind="stable")
+    return np.split(idx[order], np.cumsum(np.bincount(lab, minlength=k))[:-1])
+
+
+def _grown(cells: np.ndarray, nb: np.ndarray, rings: int) -> np.ndarray:
+    """The mask of ``cells`` (a mask over R) grown by ``rings`` rings of 4-neighbours."""
+    out = cells.copy()
+    for _ in range(rings):
+        ring = nb[out].ravel()
+        out[ring[ring >= 0]] = True
+    return out
+
+
+def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: int = FIRST_NODES,
                   grow: int = 2, end_cost: float | None = None) -> tuple[np.ndarray, np.ndarray, str]:
-    """An integer point of the cycle-cover program (:func:`.lp_bound._program`, no cap) near the LP optimum.
+    """An integer point of the cycle-cover program (:func:`.lp_bound._program`, no cap) near the LP optimum,
+    solved in a child process (:class:`._lp_solve.Job`: HiGHS takes SIGINT for itself while it solves, so
+    in-process a Ctrl-C would be lost until the solve ends; there it kills the child at once).
 
     Parameters
     ----------
@@ -125,8 +187,9 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
         The start's R index.
     move, quarter : float
         T of a move and of a quarter turn [s].
-    time_limit : float
-        Seconds for the integer re-solve.
+    nodes : int
+        Branch-and-bound nodes for each piece of the first integer re-solve (a count: the point found does not
+        depend on the host's speed).
     grow : int
         Rings of cells around the fractional ones that are solved again with them.
     end_cost : float, optional
@@ -136,7 +199,13 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     Returns
     -------
     x_lp, x_int, status : numpy.ndarray, numpy.ndarray, str
-        The LP optimum, the integer point (the columns of :func:`.lp_bound._columns`) and the re-solve's status.
+        The LP optimum, the integer point (the columns of :func:`.lp_bound._columns`) and what the re-solves
+        said.
+
+    Raises
+    ------
+    biasedmin.ConvergenceError
+        The LP unsolved, or no integer point found within ``nodes`` (a solver's budget).
 
     Examples
     --------
@@ -145,70 +214,87 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, time_limi
     >>> from biasedmin.coverage.lp_round import integer_cover
     >>> _, nb = _neighbours(np.ones((2, 2), bool))
     >>> x_lp, x, status = integer_cover(nb, 0, 1.0, 3.0)
-    >>> status, int(x.sum())  # three passes (two L) and two ends: 0 -> 1 -> 3 -> 2
+    >>> status.split(",")[0], int(x.sum())  # three passes (two L) and two ends: 0 -> 1 -> 3 -> 2
     ('optimal', 4)
     """
+    with Job(_integer_cover, nb, s, move, quarter, int(nodes), int(grow), end_cost) as job:
+        return job.result()
+
+
+def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: int, grow: int,
+                   end_cost: float | None) -> tuple[np.ndarray, np.ndarray, str]:
+    """:func:`integer_cover`'s work (in its child process)."""
     c, a_ub, b_ub, a_eq, b_eq, _ = LB._program(nb, s, move, quarter, None)
     res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
     if res.status != 0:
         raise ConvergenceError(f"the cover LP was not solved: {res.message}")
     x = res.x
-    cell = LB._columns(nb)[0]
+    cell, _, _, q = LB._columns(nb)
     frac = np.abs(x - np.round(x)) > 1e-6
     free = np.zeros(nb.shape[0], bool)
     free[cell[frac]] = True
     if not free.any():
         return x, np.round(x), "optimal"
-    for _ in range(grow):
-        ring = nb[free].ravel()
-        free[ring[ring >= 0]] = True
-    # The region's integer program: the uses crossing its border are fixed, so their parity can leave it
-    # without any integer point; extra walk ends (more open walks, each pair priced as one move and two quarter
-    # turns, about a short transit joining them) make every region feasible. The ends' row becomes ">= 2".
-    is_end = LB._columns(nb)[3] < 0
+    # The integer program without the ends' row: the uses crossing a re-solved region's border are fixed, so
+    # their parity can leave it without any integer point; extra walk ends (more open walks, each pair priced as
+    # one move and two quarter turns, about a short transit joining them) make every region feasible, so the ends
+    # sum to at least 2, which the start's row (an end there) and parity (the ends of every cover are even:
+    # 2 moves = 2 passes + ends) imply. Without that row the 4-connected pieces of the region share no row and are
+    # solved one by one (smaller programs: HiGHS's work grows faster than their size).
+    is_end = q < 0
     m = a_eq.shape[0] - 1
+    a = sp.vstack([a_ub, a_eq[:m]], format="csc")
+    rlo = np.concatenate([np.full(a_ub.shape[0], -np.inf), np.zeros(m)])
+    rhi = np.concatenate([b_ub, np.zeros(m)])
     pen = (move + 2 * quarter) / 2 if end_cost is None else float(end_cost)
-    a_ub2 = sp.vstack([a_ub, -a_eq[m]], format="csr")
-    b_ub2 = np.concatenate([b_ub, [-2.0]])
-    lo = np.where(free[cell], 0.0, np.round(x))
-    hi = np.where(free[cell], np.inf, np.round(x))
-    for price in (pen, pen / 4, 0.0):  # HiGHS finds no point at all within the limit where ends are dear
-        r = _milp(np.where(is_end, price, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
-                                                         LinearConstraint(a_eq[:m], 0.0, 0.0)],
-                 integrality=np.ones(c.size), bounds=Bounds(lo, hi), options={"time_limit": float(time_limit)})
-        status = {0: "optimal", 1: "time limit"}.get(r.status, str(r.message))
-        if r.x is not None:
-            break
-    if r.x is None:
-        raise ConvergenceError(f"no integer cover found near the LP optimum within time_limit = {time_limit} s "
-                               f"({status}); a larger time_limit may find one")
-    status += f", end cost {price:.2f} s ({int(free.sum())} cells)"
-    xi = np.round(r.x)
-    # Repair: around the walk ends only (REPAIR_RINGS rings), with the ends priced REPAIR_PRICE x dearer; the
-    # current cover is a point of each of these small programs, so HiGHS finds one, and the ends pair off
-    # inside (arena: 70 ends -> 4).
-    rings, rounds = REPAIR_RINGS, 0
-    while rounds < REPAIR_ROUNDS and rings > 0:
-        near = np.zeros(nb.shape[0], bool)
-        near[cell[is_end & (xi > 0.5)]] = True
-        for _ in range(rings):
-            ring = nb[near].ravel()
-            near[ring[ring >= 0]] = True
-        lo, hi = np.where(near[cell], 0.0, xi), np.where(near[cell], np.inf, xi)
-        r = _milp(np.where(is_end, REPAIR_PRICE * pen, c), constraints=[LinearConstraint(a_ub2, -np.inf, b_ub2),
-                                                                      LinearConstraint(a_eq[:m], 0.0, 0.0)],
-                 integrality=np.ones(c.size), bounds=Bounds(lo, hi),
-                 options={"node_limit": REPAIR_NODES, "time_limit": 6 * float(time_limit)})  # the clock: a guard
-        if r.x is None:  # nothing found within the limit: fewer rings
-            rings //= 2
-            continue
-        rounds += 1
-        before = xi[is_end].sum()
-        xi = np.round(r.x)
+    xi = np.where(frac, 0.0, np.round(x))
+    solved, prices, said = 0, set(), "optimal"
+    for piece in _pieces_of(_grown(free, nb, grow), nb):
+        inside = np.zeros(nb.shape[0], bool)
+        inside[piece] = True
+        cols = np.nonzero(inside[cell])[0]
+        for price in (pen, pen / 4, 0.0):  # HiGHS may find no point within its nodes where the ends are dear
+            got, status = _sub_mip(np.where(is_end, price, c), a, rlo, rhi, xi, cols, nodes, False)
+            if got is not None:
+                break
+        if got is None:
+            raise ConvergenceError(f"no integer cover found near the LP optimum within nodes = {nodes} "
+                                   f"branch-and-bound nodes ({status}); a larger nodes may find one")
+        xi[cols] = got
+        solved += piece.size
+        prices.add(price)
+        said = said if status == "Optimal" else "node limit"
+    status = f"{said}, end cost {', '.join(f'{p:.2f}' for p in sorted(prices, reverse=True))} s ({solved} cells)"
+    return x, *_repair(nb, xi, c, a, rlo, rhi, is_end, cell, REPAIR_PRICE * pen, status)
+
+
+def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray,
+            is_end: np.ndarray, cell: np.ndarray, price: float, status: str) -> tuple[np.ndarray, str]:
+    """The integer cover ``xi`` repaired around its walk ends: the cells within ``REPAIR_RINGS`` of every end
+    re-solved with the ends at ``price``, piece by piece (4-connected), each from the cover so far (a point of
+    its program, so HiGHS has one from the start and returns one at least as good), within ``REPAIR_NODES``
+    nodes; up to ``REPAIR_ROUNDS`` rounds while the ends fall (arena: 72 ends, then 4). The cover and ``status``
+    with what the repairs did."""
+    cost = np.where(is_end, price, c)
+    for _ in range(REPAIR_ROUNDS):
+        ends = np.zeros(nb.shape[0], bool)
+        ends[cell[is_end & (xi > 0.5)]] = True
+        before, near = xi[is_end].sum(), _grown(ends, nb, REPAIR_RINGS)
+        for piece in _pieces_of(near, nb):
+            inside = np.zeros(nb.shape[0], bool)
+            inside[piece] = True
+            cols = np.nonzero(inside[cell])[0]
+            got, _ = _sub_mip(cost, a, rlo, rhi, xi, cols, REPAIR_NODES, True)
+            if got is not None and cost[cols] @ got <= cost[cols] @ xi[cols]:
+                xi[cols] = got
         status += f"; repair: {int(before)} -> {int(xi[is_end].sum())} ends ({int(near.sum())} cells)"
         if xi[is_end].sum() >= before:
             break
-    return x, xi, status
+    viol = np.maximum(a @ xi - rhi, 0) + np.maximum(rlo - a @ xi, 0)
+    if viol.max(initial=0.0) > 1e-6 or (xi < 0).any():
+        raise AssertionError("integer_cover made a point outside its program (a bug)")
+    return xi, status
+
 
 
 def cover_pieces(nb: np.ndarray, x: np.ndarray, s: int) -> tuple[list, list]:
@@ -461,7 +547,7 @@ def merge_pieces(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray, mov
     return pieces[0], n_ex, n_det
 
 
-def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, time_limit: float = 10.0,
+def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, nodes: int = FIRST_NODES,
                   grow: int = 2, polish: bool = False, end_cost: float | None = None) -> LPRoundWalk:
     """A complete 4-connected coverage walk (tool 1) from ``start``: the cycle-cover LP rounded, its pieces
     merged (module docstring), optionally polished by the planner's reorder and shortcut passes.
@@ -474,8 +560,9 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
         The walk's first cell (free).
     speed, turn_rate : float
         The robot's figures [m/s], [rad/s].
-    time_limit : float
-        Seconds for the integer re-solve of the fractional cells (:func:`integer_cover`).
+    nodes : int
+        Branch-and-bound nodes for each piece of the integer re-solve of the fractional cells
+        (:func:`integer_cover`), >= 1.
     grow : int
         Rings around the fractional cells solved again with them.
     polish : bool
@@ -495,7 +582,7 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     biasedmin.ParameterError
         Not a 2-D GridMap; a bad speed, turn rate, time limit, ``grow`` or ``end_cost``.
     biasedmin.ConvergenceError
-        HiGHS found no integer cover within ``time_limit`` (a solver's budget, not bad input).
+        HiGHS found no integer cover within ``nodes`` (a solver's budget, not bad input).
 
     Examples
     --------
@@ -512,7 +599,8 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
 
     grid, st = LB._check(grid, start, 1, None)
     speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
-    time_limit = positive(time_limit, "time_limit")
+    if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)) or nodes < 1:
+        raise ParameterError(f"nodes must be an integer >= 1 (branch-and-bound nodes), got {nodes!r}")
     if isinstance(grow, bool) or not isinstance(grow, (int, np.integer)) or grow < 0:
         raise ParameterError(f"grow must be an integer >= 0 (rings of cells), got {grow!r}")
     end_cost = None if end_cost is None else positive(end_cost, "end_cost", allow_zero=True)
@@ -528,7 +616,9 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
         p = np.array([st])
         return LPRoundWalk(p, 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
     s = int(np.searchsorted(flat, st[0] * cols + st[1]))
-    x_lp, x, status = integer_cover(nb, s, move, quarter, time_limit, grow, end_cost)
+    kids = _children_seconds()
+    x_lp, x, status = integer_cover(nb, s, move, quarter, int(nodes), grow, end_cost)
+    kids = _children_seconds() - kids
     _, _, _, q = LB._columns(nb)
     t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
     t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
@@ -558,7 +648,15 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     path = np.stack(np.divmod(path_f, cols), axis=1)
     _check_walk(comp, path, st)
     return LPRoundWalk(path, objective.time(path_f), t_lp, t_int, t_merged, share, len(walks) + len(cycles), n_ex,
-                       n_det, secs, status)
+                       n_det, secs, status, kids)
+
+
+def _children_seconds() -> float:
+    """Process time [s] of this process's ended and reaped child processes so far (user + system)."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
 
 def _check_walk(comp: np.ndarray, path: np.ndarray, start: tuple[int, int]) -> None:
