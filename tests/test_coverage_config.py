@@ -23,6 +23,7 @@ BAD = {
     "alt_weights": ([{"speed": 1.0}], "alt_weights"), "rank_tours": (-2, "rank_tours"),
     "local_ranks": (2.5, "local_ranks"), "lp_lanes": (-1, "lp_lanes"), "lp_threshold": (0.5, "lp_threshold"),
     "lp_big": ("all", "lp_big"), "lp_window": (-1, "lp_window"), "lp_margin": (2.5, "lp_margin"),
+    "lp_round": (-5, "lp_round"),
     "region_cells": (-1, "region_cells"), "region_max": (0.5, "region_max"),
     "compare_paper": (0, "compare_paper"),
     "move_cost": (-0.5, "move_cost"), "exit_weight": (float("inf"), "exit_weight"), "room_fill": (1.5, "room_fill"),

@@ -153,3 +153,24 @@ def test_integer_cover_is_a_point_of_the_program():
                 assert uses[c, d] == uses[nb[c, d], (d + 2) % 4]
     ends = x[d2 < 0]
     assert ends.sum() >= 2 and ends.sum() % 2 == 0 and x[(d2 < 0) & (cell == s)].sum() >= 1
+
+
+def test_planner_candidate_kept_only_with_least_time():
+    # CoverageConfig.lp_round: one more candidate; the plan kept has the least T of all (revisits break ties), is
+    # complete and legal (scipy's flood fill), and lp_round=0 computes no such candidate and the same plan as before
+    grid = bm.datasets.floor_plan(16, 20, seed=2, min_room=5, door=2)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    off = bm.cover(grid, start)
+    on = bm.cover(grid, start, lp_round=10_000)
+    assert "LP rounding" not in off.metrics["candidates"] and "LP rounding" in on.metrics["candidates"]
+    p = on.path_array
+    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1)
+    seen = np.zeros_like(grid.free)
+    seen[p[:, 0], p[:, 1]] = True
+    assert np.array_equal(seen, _reach(grid.free, start))
+    t = on.metrics["time_s"]
+    assert t == pytest.approx(on.metrics["candidates"][on.metrics["planner"]], rel=1e-12)
+    assert t <= min(on.metrics["candidates"].values()) * (1 + 1e-9)
+    assert np.array_equal(bm.cover(grid, start, lp_round=0).path_array, off.path_array)
+    w = lp_round_walk(grid, start)
+    assert on.metrics["candidates"]["LP rounding"] == pytest.approx(w.t, rel=1e-12)  # the unpolished walk's T

@@ -193,6 +193,16 @@ class CoverageConfig:
         counted (about 100 us per cell, load 7: the budget's whole per-cell term) it takes the budget of the region
         tour and the passes and leaves 0.7920, 0.8033 and 0.7977, the planning at about twice the budget; off by
         default.
+    lp_round : int
+        LP rounding (:func:`.lp_round.lp_round_walk`: the cycle-cover LP made integral by HiGHS, its pieces merged
+        into one walk) as one more candidate, on maps of at most ``lp_round`` reachable cells (``"smooth"``,
+        tool 1, 4-connected, ``field="incremental"``, ``regions=None``; 0 turns it off), unless a cheap bound
+        (:func:`.sweeps.time_floor`) shows it cannot beat the plans before it; the passes then polish it where it
+        is the plan of least T (``metrics["planner"]``: ``"LP rounding + reorder + shortcuts"`` and so on). Its
+        counted work (``planner.US_ROUND_CELL`` per cell) is added to the planning's before the passes. Measured
+        in benchmarks/README.md ("Session 17: LP rounding in the planning"): on the MovingAI arena (2054 cells)
+        both open-map targets met, 0.7327 x greedy's T and 3.21 % overlap against 0.7486 and 6.57 %, but at about
+        1.5-3 ms of process time per cell, over the budget's 0.1 ms: off by default.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
@@ -293,6 +303,7 @@ class CoverageConfig:
     lp_big: int = 0
     lp_window: int = 60
     lp_margin: int = 6
+    lp_round: int = 0
     region_cells: int = 3000
     region_max: int = 40_000
     compare_paper: bool = True
@@ -339,6 +350,7 @@ class CoverageConfig:
                   "lp_big": (0, "an integer >= 0 (largest big map of the LP's lane axes, reachable cells; 0 = off)"),
                   "lp_window": (0, "an integer >= 0 (cells a side of the LP's windows on big maps; 0 = one LP)"),
                   "lp_margin": (0, "an integer >= 0 (cells each LP window is grown by)"),
+                  "lp_round": (0, "an integer >= 0 (largest map of the LP rounding, reachable cells; 0 = off)"),
                   "region_cells": (0, "an integer >= 0 (cells per region of the region tour; 0 = off)"),
                   "region_max": (0, "an integer >= 0 (largest map of the region tour, reachable cells)"),
                   "sink_search": (0, "an integer >= 0 (cells)"),

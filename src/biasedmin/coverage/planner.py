@@ -62,6 +62,10 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 # child costs ~17 ms of process time and 20-60 ms wall on this host (benchmarks/README.md, "Session 16: LP in a
 # child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
 LP_FORK_US = 50_000.0
+# LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time of
+# lp_round_walk without its polish, its child process's included, was 1.4-1.6 ms per cell on the MovingAI arena and
+# 2.6-3.0 on the small-room plan at load 6-7 (benchmarks/README.md, "Session 17: LP rounding in the planning")
+US_ROUND_CELL = 3000.0
 
 
 @dataclass
@@ -89,7 +93,8 @@ class CoveragePlan:
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
         ``"rank tour (LP lanes)"``, ``"rank tour (LP lanes) + incremental"`` and so on where the tour's labelling
-        had the LP bound's lane axes forced, see ``CoverageConfig.lp_lanes``;
+        had the LP bound's lane axes forced, see ``CoverageConfig.lp_lanes``; ``"LP rounding"``, the LP
+        rounded to a walk, see ``CoverageConfig.lp_round``;
         a runner-up rank tour, ``"rank tour #2"``, ``"rank tour #2 + incremental"`` and so on, where the passes
         started from it (see ``RUNNERS``);
         any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
@@ -293,7 +298,7 @@ class CoveragePlanner:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
-        self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
+        self._tour_work = self._region_work = self._round_work = 0.0  # counted work [us] of tours, LP rounding
         tours = self._tours_apply(ws)
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -314,6 +319,9 @@ class CoveragePlanner:
         if region is not None:
             cands["region tour"] = objective.key(region.path)
             named["region tour"] = region
+        self._rounded = self._lp_round(ws, objective, cands)
+        if self._rounded is not None:
+            cands["LP rounding"] = objective.key(self._rounded)
         starts = self._starts(ws, objective, cands, named)
         if cfg.reorder_rounds == 0 and not cfg.shortcuts:  # no pass: a runner-up cannot end lower (a candidate still)
             starts = starts[:1]
@@ -363,6 +371,8 @@ class CoveragePlanner:
             if self.field == "global":
                 paper = self._paper(start, field="global")
             return None, (_flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered)
+        if name == "LP rounding":  # a walk, no tour (field="incremental" only, see _lp_round)
+            return None, _pieced(ws, self._rounded)
         if name not in ("incremental", "paper"):
             if self.field == "global":
                 tour = self._replay_tour(ws, inc, tour)
@@ -405,7 +415,8 @@ class CoveragePlanner:
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README), the
         # big maps' LP lanes (the dense rank tours' count theirs)
-        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work
+        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work \
+            + self._round_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = self._pass_allowance = sum(shares.values())
         idle = 0  # passes in a row that kept nothing
@@ -614,6 +625,31 @@ class CoveragePlanner:
             if best is None or objective.less(objective.key(out.path), objective.key(best.path)):
                 best = out
         return best
+
+    def _lp_round(self, ws: Workspace, objective: PlanTime, cands: dict) -> np.ndarray | None:
+        """LP rounding's walk (:func:`.lp_round.lp_round_walk`, unpolished: the passes polish the plan kept), flat
+        cells, on maps of 2 to ``lp_round`` cells (the default policy, tool 1, 4-connected moves, the incremental
+        field, no regions) where the time floor (:func:`.sweeps.time_floor`) is below the least T of the
+        candidates ``cands``; its counted work (``US_ROUND_CELL`` per cell) goes to ``_round_work``. None where it
+        is off, cannot win, or HiGHS found no integer cover within its nodes."""
+        from ..errors import ConvergenceError
+        from . import lp_round
+
+        cfg = self.config
+        if (cfg.lp_round == 0 or not 2 <= ws.n_reach <= cfg.lp_round or ws.pol_code != 1 or self.tool != 1
+                or self.conn != 4 or self.field != "incremental" or cfg.regions is not None):
+            return None
+        if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= min(c[0] for c in
+                                                                                         cands.values()):
+            self._skipped += 1  # no walk can win
+            return None
+        self._round_work = US_ROUND_CELL * ws.n_reach
+        grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
+        try:
+            walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate)
+        except ConvergenceError:  # a solver's budget: no candidate, the plans before it stand
+            return None
+        return walk.path[:, 0] * ws.cols + walk.path[:, 1]
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: Tour) -> Tour:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the
