@@ -172,5 +172,5 @@ def test_planner_candidate_kept_only_with_least_time():
     assert t == pytest.approx(on.metrics["candidates"][on.metrics["planner"]], rel=1e-12)
     assert t <= min(on.metrics["candidates"].values()) * (1 + 1e-9)
     assert np.array_equal(bm.cover(grid, start, lp_round=0).path_array, off.path_array)
-    w = lp_round_walk(grid, start)
-    assert on.metrics["candidates"]["LP rounding"] == pytest.approx(w.t, rel=1e-12)  # the unpolished walk's T
+    w = lp_round_walk(grid, start, polish=True)
+    assert on.metrics["candidates"]["LP rounding"] == pytest.approx(w.t, rel=1e-12)  # the polished walk's T

@@ -11,9 +11,10 @@ other work that way (:meth:`.planner.CoveragePlanner.plan`).
 Why fork: the child inherits the matrices, only the answer is pickled back, and the child costs a few
 milliseconds (benchmarks/README.md, "Session 16: LP in a child process"). After a fork the child has only the
 forking thread; the parent's thread pools (OpenBLAS's, numba's, a HiGHS task executor the parent started
-itself) are not in it. The child runs only HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s ``milp``,
-whose threads start in the child), never a numba kernel, and was checked to finish after the parent had solved
-LPs and a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py). The
+itself) are not in it. The child runs only HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s integer
+step, its LP and its ``highspy`` re-solves, one thread each), never a numba kernel, and was checked to finish
+after the parent had solved LPs and a multi-threaded MIP, and after numba's parallel kernels ran
+(tests/test_coverage_lp_sigint.py). The
 child ignores SIGINT (the parent decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin``
 command's supervisor kills the command's process, its LP child goes too) and leaves by ``os._exit`` (never the
 parent's atexit handlers).

@@ -195,14 +195,16 @@ class CoverageConfig:
         default.
     lp_round : int
         LP rounding (:func:`.lp_round.lp_round_walk`: the cycle-cover LP made integral by HiGHS, its pieces merged
-        into one walk) as one more candidate, on maps of at most ``lp_round`` reachable cells (``"smooth"``,
-        tool 1, 4-connected, ``field="incremental"``, ``regions=None``; 0 turns it off), unless a cheap bound
-        (:func:`.sweeps.time_floor`) shows it cannot beat the plans before it; the passes then polish it where it
-        is the plan of least T (``metrics["planner"]``: ``"LP rounding + reorder + shortcuts"`` and so on). Its
-        counted work (``planner.US_ROUND_CELL`` per cell) is added to the planning's before the passes. Measured
-        in benchmarks/README.md ("Session 17: LP rounding in the planning"): on the MovingAI arena (2054 cells)
-        both open-map targets met, 0.7327 x greedy's T and 3.21 % overlap against 0.7486 and 6.57 %, but at about
-        1.5-3 ms of process time per cell, over the budget's 0.1 ms: off by default.
+        into one walk, polished by its own reorder and shortcut passes) as one more candidate, on maps of at most
+        ``lp_round`` reachable cells (``"smooth"``, tool 1, 4-connected, ``field="incremental"``,
+        ``regions=None``; 0 turns it off), unless a cheap bound (:func:`.sweeps.time_floor`) shows it cannot beat
+        the plans before it; ``metrics["planner"]`` then says ``"LP rounding"`` (``"LP rounding + shortcuts"``
+        and so on where the planner's passes improve it). Its counted work (``planner.US_ROUND_CELL`` per cell)
+        is added to the planning's before the passes. Measured in benchmarks/README.md ("Session 17: LP
+        rounding in the planning"): both open-map targets met on the MovingAI arena (0.7327 x greedy's T, 3.21 %
+        overlap, against 0.7486 and 6.57 %) and lower T and overlap on the small-room plan (0.7890, 3.71 %
+        against 0.7982, 5.54 %), but at 1.5-3 ms of process time per cell, against the budget's 0.1 ms: off by
+        default.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``

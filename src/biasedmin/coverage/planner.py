@@ -63,8 +63,8 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 # child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
 LP_FORK_US = 50_000.0
 # LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time of
-# lp_round_walk without its polish, its child process's included, was 1.4-1.6 ms per cell on the MovingAI arena and
-# 2.6-3.0 on the small-room plan at load 6-7 (benchmarks/README.md, "Session 17: LP rounding in the planning")
+# lp_round_walk with its polish, its child process's included, was 1.6-1.8 ms per cell on the MovingAI arena and
+# 3.0-3.2 on the small-room plan at load 6-7 (benchmarks/README.md, "Session 17: LP rounding in the planning")
 US_ROUND_CELL = 3000.0
 
 
@@ -627,8 +627,10 @@ class CoveragePlanner:
         return best
 
     def _lp_round(self, ws: Workspace, objective: PlanTime, cands: dict) -> np.ndarray | None:
-        """LP rounding's walk (:func:`.lp_round.lp_round_walk`, unpolished: the passes polish the plan kept), flat
-        cells, on maps of 2 to ``lp_round`` cells (the default policy, tool 1, 4-connected moves, the incremental
+        """LP rounding's walk (:func:`.lp_round.lp_round_walk`, polished by its own reorder and shortcut passes
+        without a limit: its merged pieces are far from what those make of them, the small-room plan 0.867 ->
+        0.789 x greedy's T with 372k us of counted reorder work, 0.818 within the planner's passes' allowance),
+        flat cells, on maps of 2 to ``lp_round`` cells (the default policy, tool 1, 4-connected moves, the incremental
         field, no regions) where the time floor (:func:`.sweeps.time_floor`) is below the least T of the
         candidates ``cands``; its counted work (``US_ROUND_CELL`` per cell) goes to ``_round_work``. None where it
         is off, cannot win, or HiGHS found no integer cover within its nodes."""
@@ -646,7 +648,8 @@ class CoveragePlanner:
         self._round_work = US_ROUND_CELL * ws.n_reach
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
         try:
-            walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate)
+            walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate,
+                                          polish=True)
         except ConvergenceError:  # a solver's budget: no candidate, the plans before it stand
             return None
         return walk.path[:, 0] * ws.cols + walk.path[:, 1]
