@@ -66,6 +66,10 @@ LP_FORK_US = 50_000.0
 # lp_round_walk with its polish, its child process's included, was 1.6-1.8 ms per cell on the MovingAI arena and
 # 3.0-3.2 on the small-room plan at load 6-7 (benchmarks/README.md, "Session 17: LP rounding in the planning")
 US_ROUND_CELL = 3000.0
+# LP rounding runs only where at least this share of the cells have their 5 x 5 block free (the open share of
+# :func:`.lp_axes.lp_work`): it was kept on the maps of 0.29-0.82 (office 5k, small-room, MovingAI arenas,
+# turtlebot3) and lost, its work counted, on those of 0.04 (room grid) and 0.26 (dense floor plan)
+ROUND_OPEN = 0.28
 
 
 @dataclass
@@ -630,10 +634,11 @@ class CoveragePlanner:
         """LP rounding's walk (:func:`.lp_round.lp_round_walk`, polished by its own reorder and shortcut passes
         without a limit: its merged pieces are far from what those make of them, the small-room plan 0.867 ->
         0.789 x greedy's T with 372k us of counted reorder work, 0.818 within the planner's passes' allowance),
-        flat cells, on maps of 2 to ``lp_round`` cells (the default policy, tool 1, 4-connected moves, the incremental
-        field, no regions) where the time floor (:func:`.sweeps.time_floor`) is below the least T of the
-        candidates ``cands``; its counted work (``US_ROUND_CELL`` per cell) goes to ``_round_work``. None where it
-        is off, cannot win, or HiGHS found no integer cover within its nodes."""
+        flat cells, on maps of 2 to ``lp_round`` cells (the default policy, tool 1, 4-connected moves, the
+        incremental field, no regions), open enough (``ROUND_OPEN``), where the time floor
+        (:func:`.sweeps.time_floor`) is below the least T of the candidates ``cands``; its counted work
+        (``US_ROUND_CELL`` per cell) goes to ``_round_work``. None where it is off, cannot win, or HiGHS found no
+        integer cover within its nodes."""
         from ..errors import ConvergenceError
         from . import lp_round
 
@@ -641,6 +646,10 @@ class CoveragePlanner:
         if (cfg.lp_round == 0 or not 2 <= ws.n_reach <= cfg.lp_round or ws.pol_code != 1 or self.tool != 1
                 or self.conn != 4 or self.field != "incremental" or cfg.regions is not None):
             return None
+        from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
+
+        if float(ndimage.binary_erosion(ws.reach2, np.ones((5, 5), bool)).sum()) < ROUND_OPEN * ws.n_reach:
+            return None  # a map of small rooms: where it lost
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= min(c[0] for c in
                                                                                          cands.values()):
             self._skipped += 1  # no walk can win
