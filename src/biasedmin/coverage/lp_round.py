@@ -61,7 +61,8 @@ REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
 # a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
-# largest value on the maps measured; the bound halves HiGHS's root work on arena's repairs, with the same optimum
+# largest value on the maps measured; with the bound HiGHS's root work is less (arena's largest repaired piece: 1.5 s
+# against 1.9-2.3 s, load 5-7), the optimum the same
 USES = 2.0
 # HiGHS's MIP options: one thread (its search is then deterministic, and the host has two cores for the planner
 # and this); no analytic centre at the root (an interior point solve that took 70 % of a repair's time on arena:
@@ -291,10 +292,9 @@ def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo
         if xi[is_end].sum() >= before:
             break
     viol = np.maximum(a @ xi - rhi, 0) + np.maximum(rlo - a @ xi, 0)
-    if viol.max(initial=0.0) > 1e-6 or (xi < 0).any():
+    if viol.max(initial=0.0) > 1e-6 or (xi < 0).any() or xi[is_end].sum() < 2:
         raise AssertionError("integer_cover made a point outside its program (a bug)")
     return xi, status
-
 
 
 def cover_pieces(nb: np.ndarray, x: np.ndarray, s: int) -> tuple[list, list]:
