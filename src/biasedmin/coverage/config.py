@@ -203,7 +203,7 @@ class CoverageConfig:
         is added to the planning's before the passes. Measured in benchmarks/README.md ("Session 17: LP
         rounding in the planning"): both open-map targets met on the MovingAI arena (0.7327 x greedy's T, 3.21 %
         overlap, against 0.7486 and 6.57 %) and lower T and overlap on the small-room plan (0.7890, 3.71 %
-        against 0.7982, 5.54 %), but at 1.5-3 ms of process time per cell, against the budget's 0.1 ms: off by
+        against 0.7982, 5.54 %), but at 1.1-8 ms of process time per cell, against the budget's 0.1 ms: off by
         default.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
