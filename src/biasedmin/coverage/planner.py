@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DestinationError, MapFormatError, ParameterError
+from ..errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
 from . import _lp_solve, lp_axes, portfolio, reorder, shortcut, sweeps, transits
@@ -641,8 +641,7 @@ class CoveragePlanner:
         (:func:`.sweeps.time_floor`) is below the least T of the candidates ``cands``; its counted work
         (``US_ROUND_CELL`` per cell) goes to ``_round_work``. None where it is off, cannot win, or HiGHS found no
         integer cover within its nodes."""
-        from ..errors import ConvergenceError
-        from . import lp_round
+        from . import lp_round  # here, not at the top: only where it runs
 
         cfg = self.config
         if (cfg.lp_round == 0 or not 2 <= ws.n_reach <= cfg.lp_round or ws.pol_code != 1 or self.tool != 1
