@@ -223,10 +223,13 @@ def test_windowed_axes_on_a_room_grid_near_the_whole_maps():
 
 def test_lp_lanes_on_maps_beyond_the_dense_rank_tours(monkeypatch):
     # with sink_search below twice the map, the local rank tours run: lp_big above the map makes their LP (per
-    # lp_window tile, grown by lp_margin), their labellings forced; lp_window 0 makes one LP of the whole map;
-    # lp_lanes (the dense rank tours' limit) does not act there, and lp_big below the map (or 0, the default) none
+    # lp_window tile, grown by lp_margin), their labellings forced (BIG_MODE "late": the plain local rank tour
+    # first, then one with its labellings forced, a late candidate); lp_window 0 makes one LP of the whole map; lp_lanes (the dense rank tours' limit) does not
+    # act there, and lp_big below the map (or 0) none
     from biasedmin.coverage import lp_axes as LA
+    from biasedmin.coverage import planner as PL
 
+    monkeypatch.setenv("BIASEDMIN_NO_FORK", "1")  # the LP in-process, where the spy sees it
     grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     calls, forced = [], []
@@ -236,23 +239,87 @@ def test_lp_lanes_on_maps_beyond_the_dense_rank_tours(monkeypatch):
         calls.append(window)
         return real(reach2, s, objective, threshold, window)
 
+    tiled, real_tiles = [], LA.tiles_share
+
+    def spy_tiles(*a, **k):  # the windows' LPs (lp_axes.TiledLP): the same LPs as lp_axes(window=...) solves
+        tiled.append(a[3])
+        return real_tiles(*a, **k)
+
     def spy_plan(*a, **k):  # the local rank tours' labellings: forced or not
         forced.append(k.get("local", 0) > 0 and k.get("force") is not None)
         return real_plan(*a, **k)
     monkeypatch.setattr(LA, "lp_axes", spy)
     monkeypatch.setattr(RT, "plan_tour", spy_plan)
-    monkeypatch.setattr(LA, "LP_SHARE", math.inf)  # this small map's counted work is over the gate: lifted here
+    monkeypatch.setattr(LA, "tiles_share", spy_tiles)
+    monkeypatch.setattr(PL, "BIG_LP_SHARE", math.inf)  # this small map's counted work is over the gate: lifted
     base = dict(sink_search=200, region_cells=0)
-    off = bm.cover(grid, start, **base)
+    off = bm.cover(grid, start, lp_big=0, **base)
     assert forced and not any(forced) and calls == []
     forced.clear()
     on = bm.cover(grid, start, lp_big=10**6, lp_window=12, lp_margin=6, **base)
-    assert forced and all(forced)
+    assert forced and all(forced)  # BIG_MODE "forced": the LP's axes in the (only) local rank tours
+    assert "rank tour (local, LP lanes)" in on.metrics["candidates"]
+    assert tiled and set(tiled) == {(12, 6)} and calls == []
+    forced.clear()
+    monkeypatch.setattr(PL, "BIG_MODE", "late")  # the plain local rank tours, then as many with the axes forced
+    late = bm.cover(grid, start, lp_big=10**6, lp_window=12, lp_margin=6, **base)
+    n_local = len(forced) // 2
+    assert n_local >= 1 and forced == [False] * n_local + [True] * n_local
+    assert "rank tour (local, LP lanes)" in late.metrics["candidates"], late.metrics["candidates"]
+    monkeypatch.setattr(PL, "BIG_MODE", "forced")
     one = bm.cover(grid, start, lp_big=10**6, lp_window=0, **base)
-    assert calls == [(12, 6), None]
-    for plan in (off, on, one):
+    assert calls == [None]
+    for plan in (off, on, one, late):
         _check_walk(grid, start, plan.path)
         assert plan.metrics["candidates"][plan.metrics["planner"]] == min(plan.metrics["candidates"].values())
     calls.clear()
     low = bm.cover(grid, start, lp_big=500, lp_lanes=10**6, **base)
     assert calls == [] and _hash(low.path) == _hash(off.path)
+
+
+def test_big_lp_lanes_by_default():
+    # a 6k-cell office (beyond the dense rank tours' sink_search // 2 = 5000 cells): by default its LP lanes are
+    # solved in children beside the portfolio, then forced in the local rank tour; the plan is complete and legal
+    # and the kept plan has the least T of every candidate computed; with lp_big=0 no LP lanes
+    grid = bm.datasets.floor_plan(72, 100, seed=1, min_room=10, door=3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    on = bm.cover(grid, start)
+    _check_walk(grid, start, on.path)
+    cands = on.metrics["candidates"]
+    assert "rank tour (local, LP lanes)" in cands
+    assert cands[on.metrics["planner"]] == min(cands.values())
+    assert on.metrics["time_s"] == pytest.approx(min(cands.values()))
+    off = bm.cover(grid, start, lp_big=0)
+    _check_walk(grid, start, off.path)
+    assert "rank tour (local, LP lanes)" not in off.metrics["candidates"]
+
+
+@pytest.mark.parametrize("fork", [True, False])
+def test_tiled_lp_equals_the_windowed_axes(fork, monkeypatch):
+    # lp_axes.TiledLP: the tiles queued on a pipe, taken by one child, then by two (help): lp_axes(window=...)'s
+    # axes bit for bit, whichever process solved which tile; without fork the same, in-process
+    from biasedmin.coverage import _lp_solve
+    from biasedmin.coverage.lp_axes import TiledLP, window_tiles
+
+    if not fork:
+        monkeypatch.setenv("BIASEDMIN_NO_FORK", "1")
+    elif not _lp_solve.forks():
+        pytest.skip("no fork here")
+    grid = bm.datasets.room_grid(5, 6, room=5, seed=0)
+    from scipy import ndimage
+    lab, _ = ndimage.label(grid.free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    r0 = tuple(np.argwhere(grid.free)[0])
+    reach = lab == lab[r0]
+    s = r0[0] * reach.shape[1] + r0[1]
+    ref = lp_axes(reach, s, _obj(reach), window=(12, 6))
+    assert len(window_tiles(reach, (12, 6))) >= 4
+    for helped in (False, True):
+        lp = TiledLP(reach, s, _obj(reach), 0.75, (12, 6))
+        if helped:
+            lp.help()
+        assert np.array_equal(lp.result(), ref)
+        assert all(job.pid is None for job in lp.jobs)  # both children reaped
+    lp = TiledLP(reach, s, _obj(reach), 0.75, (12, 6))
+    lp.cancel()  # killed before it answered: nothing left, cancel again harmless
+    lp.cancel()
+    assert all(job.pid is None for job in lp.jobs)

@@ -174,6 +174,35 @@ def test_sigint_while_cover_waits_for_its_lp():
     assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
 
 
+# the big maps' LP lanes (beyond sink_search // 2 cells): the LP starts in a child at plan()'s beginning, and
+# the parent collects it after the portfolio (_lp_collect), its windows then shared with a second child; on a
+# 100 x 100 open room (the LP degenerate there: seconds per 60 x 60 tile, tens of seconds for the whole map's LP)
+# the portfolio ends first; the gate is opened
+_COLLECT_BIG = """
+from biasedmin.coverage import planner as PL
+PL.BIG_LP_SHARE = 100.0
+collect_lp = PL.CoveragePlanner._lp_collect
+def collect(self, *args):
+    print("collecting", flush=True)
+    return collect_lp(self, *args)
+PL.CoveragePlanner._lp_collect = collect
+"""
+
+
+@linux
+@pytest.mark.parametrize("window", [0, 60])
+def test_sigint_while_cover_waits_for_its_big_lp(window):
+    # lp_window 0: one child solving the whole map's LP; 60: the tiles' queue, two children by then
+    rc, out, seconds, kids = _interrupt(f"bm.cover(g, s, lp_big=10**6, lp_window={window})",
+                                        grid="bm.datasets.open_rectangle(100, 100)", setup=_COLLECT_BIG,
+                                        marker="collecting", wait=0.3)
+    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
+    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
+    time.sleep(0.05)
+    assert len(kids) >= (1 if window == 0 else 2), kids
+    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+
+
 @linux
 def test_a_killed_parent_takes_its_lp_child_along():
     # SIGKILL cannot be caught: the child dies with its parent (PR_SET_PDEATHSIG); the biasedmin command's

@@ -183,16 +183,15 @@ class CoverageConfig:
         quiet run); the small-room plan (3938 cells) gains 0.8083 -> 0.7982 x greedy's T.
     lp_big, lp_window, lp_margin : int
         LP lanes on the maps beyond the dense rank tours (more than ``sink_search // 2`` reachable cells), of at
-        most ``lp_big`` cells (0 turns them off): the local rank tours' labellings and the region tour's lanes
-        get the LP's axes forced (``"rank tour (local, LP lanes)"``), the LP solved per square tile of
-        ``lp_window`` cells a side, each grown by ``lp_margin`` cells (:func:`.lp_axes.lp_axes`'s ``window``;
-        ``lp_window=0``: one LP of the whole map): linear work instead of HiGHS's faster growth; its work counted
-        and gated as ``lp_lanes``'s. Measured in benchmarks/README.md ("Session 16: LP lanes at scale"): with
-        60 + 6 the 25k, 50k and 101k offices' T / greedy fall 0.7944 -> 0.7824, 0.8096 -> 0.7919 and 0.8014 ->
-        0.7884 where the LP's work is not counted (the whole map's LP: 0.7792 and 0.7906 on the first two), but
-        counted (about 100 us per cell, load 7: the budget's whole per-cell term) it takes the budget of the region
-        tour and the passes and leaves 0.7920, 0.8033 and 0.7977, the planning at about twice the budget; off by
-        default.
+        most ``lp_big`` cells (0 turns them off): the LP solved per square tile of ``lp_window`` cells a side, each
+        grown by ``lp_margin`` cells (:func:`.lp_axes.lp_axes`'s ``window``; ``lp_window=0``: one LP of the whole
+        map), in child processes on the second core from the start of the plan (:class:`.lp_axes.TiledLP`: one
+        child while the portfolio plans, then two on the tiles left); the local rank tours' labellings and the
+        region tour's lanes get its axes forced (``"rank tour (local, LP lanes)"``). Admitted where the LP's
+        estimated work, counted as run beside the portfolio, ends within ``planner.BIG_LP_SHARE`` of the planning
+        budget; the parent then always waits for it. Measured in benchmarks/README.md ("Session 17: LP lanes on
+        the big offices"): T / greedy 0.8070 -> 0.7949 (50k office), 0.7995 -> 0.7917 (101k), MEASURED_203K,
+        planned within the budget by the counted work; the default, 250,000 cells, covers the benchmark's offices.
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
@@ -290,7 +289,7 @@ class CoverageConfig:
     local_ranks: int = 16
     lp_lanes: int = 4000
     lp_threshold: float = 0.75
-    lp_big: int = 0
+    lp_big: int = 250_000
     lp_window: int = 60
     lp_margin: int = 6
     region_cells: int = 3000

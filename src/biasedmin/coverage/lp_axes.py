@@ -9,15 +9,18 @@ every small cluttered map tried.
 from __future__ import annotations
 
 import math
+import os
+import struct
+from collections.abc import Callable
 
 import numpy as np
 
 from ..errors import ParameterError
 from . import lp_bound
-from ._lp_solve import solve_lp
+from ._lp_solve import Job, solve_lp
 from .metrics import PlanTime
 
-__all__ = ["lp_axes"]
+__all__ = ["lp_axes", "TiledLP", "window_tiles"]
 
 # the windows' LPs: HiGHS's dual simplex without presolve, the fastest of scipy's HiGHS settings measured on the
 # 5k and 25k offices (0.5-0.7x the default's process time, the same optimum; the interior point method was 3-4x
@@ -185,6 +188,11 @@ def _axes(share: np.ndarray, threshold: float) -> np.ndarray:
 # on those maps) plus its own stays within LP_SHARE of the budget: 0.05-0.62 of it on the cluttered maps and the
 # arena, 0.94 and 1.02 on the open rectangle and the open hall (skipped; the LP did not change their plans)
 US_LP_CELL, US_LP_OPEN, LP_SHARE = 80.0, 520.0, 0.7
+# the windows' LPs (:func:`lp_work` with a window; the big maps only): the same estimate per grown-tile cell times
+# US_LP_WINDOW. Measured (session 17, benchmarks/README.md "Session 17: LP lanes on the big offices"; windows 60 + 6,
+# WINDOW_SOLVER, one process, load 5): 72 us per grown-tile cell on the 50k and 203k offices alike (60-87 per tile,
+# open share 0.34, estimate 141 unscaled); in the planner's two children 65-102 (load 7, their imports included)
+US_LP_WINDOW = 0.55
 
 
 # where the LP runs in a child process on the second core while the portfolio plans (the lpproc16 branch's
@@ -209,7 +217,7 @@ def before_tours(spent: float, work: float) -> float:
 def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
     """The LP's estimated work [us] on the cells ``reach2`` (``US_LP_CELL + US_LP_OPEN x open^2`` per cell,
     ``open`` the share of cells whose 5 x 5 block lies in ``reach2``); with ``window`` (:func:`lp_axes`'s) per
-    cell of every grown tile (the margins counted once per tile they are in).
+    cell of every grown tile (the margins counted once per tile they are in), times ``US_LP_WINDOW``.
 
     Examples
     --------
@@ -217,8 +225,8 @@ def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
     >>> from biasedmin.coverage.lp_axes import lp_work
     >>> lp_work(np.ones((1, 1000), bool))  # a corridor: no open cell
     80000.0
-    >>> lp_work(np.ones((1, 1000), bool), window=(100, 10))  # 10 tiles, 8 of them grown by 20 cells, 2 by 10
-    94400.0
+    >>> lp_work(np.ones((1, 1000), bool), window=(100, 10))  # 10 tiles, 8 grown by 20 cells, 2 by 10; x 0.55
+    51920.0
     """
     reach2 = np.asarray(reach2, dtype=bool)
     n = int(reach2.sum())
@@ -231,4 +239,136 @@ def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
         rows, cols = reach2.shape
         n = sum(int(reach2[max(r0 - margin, 0) : r0 + side + margin, max(c0 - margin, 0) : c0 + side + margin].sum())
                 for r0 in range(0, rows, side) for c0 in range(0, cols, side))
+        return n * US_LP_WINDOW * (US_LP_CELL + US_LP_OPEN * open_share ** 2)
     return n * (US_LP_CELL + US_LP_OPEN * open_share ** 2)
+
+
+def window_tiles(reach2: np.ndarray, window: tuple[int, int]) -> list[tuple[int, int, int]]:
+    """The tiles of :func:`lp_axes`'s ``window`` = (side, margin) whose own square holds cells of ``reach2``, in
+    :func:`_window_share`'s order (row-major): (first row, first column, cells of the tile grown by the margin).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_axes import window_tiles
+    >>> window_tiles(np.ones((1, 10), bool), (4, 1))
+    [(0, 0, 5), (0, 4, 6), (0, 8, 3)]
+    """
+    side, margin = window
+    rows, cols = reach2.shape
+    out = []
+    for r0 in range(0, rows, side):
+        for c0 in range(0, cols, side):
+            if reach2[r0 : r0 + side, c0 : c0 + side].any():
+                grown = reach2[max(r0 - margin, 0) : r0 + side + margin, max(c0 - margin, 0) : c0 + side + margin]
+                out.append((r0, c0, int(grown.sum())))
+    return out
+
+
+def tiles_share(reach2: np.ndarray, s_flat: int, objective: PlanTime, window: tuple[int, int],
+                tiles: list[tuple[int, int, int]], take: Callable[[], int | None]) -> np.ndarray:
+    """:func:`_window_share` for the tiles whose indices into ``tiles`` (:func:`window_tiles`) ``take()`` hands
+    out, one at a time, until it returns None: the E-W shares of those tiles' own cells, nan elsewhere. Each
+    tile's LP is the one :func:`_window_share` solves for it (the same builders, solver and start), so the shares
+    of a partition of the tiles, put together, are :func:`_window_share`'s bit for bit: which process solves which
+    tile changes nothing (:class:`TileQueue`)."""
+    side, margin = window
+    rows, cols = reach2.shape
+    move, quarter = objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate
+    share = np.full(reach2.shape, np.nan)
+    while (i := take()) is not None:
+        r0, c0, _ = tiles[i]
+        g0, g1 = max(r0 - margin, 0), min(r0 + side + margin, rows)
+        h0, h1 = max(c0 - margin, 0), min(c0 + side + margin, cols)
+        box = (slice(g0, g1), slice(h0, h1))
+        core = np.zeros((g1 - g0, h1 - h0), bool)
+        core[r0 - g0 : r0 - g0 + side, c0 - h0 : c0 - h0 + side] = True
+        _solve_pieces(reach2[box], box, s_flat, cols, share, (move, quarter, *WINDOW_SOLVER), keep=core)
+    return share
+
+
+class TiledLP:
+    """:func:`lp_axes` with ``window`` solved by two processes on the two cores: the tiles (:func:`window_tiles`)
+    are queued on a pipe (their indices, 4 bytes each: a pipe's reads of at most ``PIPE_BUF`` bytes are atomic,
+    so each tile is taken once), a child process (:class:`._lp_solve.Job`) takes them from now on; :meth:`help`
+    starts a second child that takes the rest alongside it (where the parent would otherwise wait); :meth:`result`
+    waits for both and puts their shares together: :func:`lp_axes`'s axes bit for bit, whichever process solved
+    which tile. A KeyboardInterrupt (or any exception) while waiting kills both children (:class:`.Job`);
+    :meth:`cancel` kills them too. Without fork both run in-process in :meth:`result`, the first taking all tiles.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_axes import TiledLP, lp_axes
+    >>> from biasedmin.coverage.metrics import PlanTime
+    >>> reach, obj = np.ones((3, 8), bool), PlanTime(8, 0.3, 0.3, 0.52)
+    >>> lp = TiledLP(reach, 0, obj, 0.75, (4, 2))
+    >>> lp.help()
+    >>> np.array_equal(lp.result(), lp_axes(reach, 0, obj, window=(4, 2)))
+    True
+    """
+
+    def __init__(self, reach2: np.ndarray, s_flat: int, objective: PlanTime, threshold: float,
+                 window: tuple[int, int]) -> None:
+        self.tiles = window_tiles(reach2, window)
+        self.threshold = threshold
+        self._args = (reach2, s_flat, objective, window, self.tiles)
+        self._fd = -1
+        self.jobs: list = []
+        if 4 * len(self.tiles) > _PIPE_TILES:  # more than a pipe holds unread: one child takes them all
+            self.jobs.append(Job(tiles_share, *self._args, _Take(None, len(self.tiles))))
+            return
+        read_fd, write_fd = os.pipe()
+        try:
+            os.write(write_fd, b"".join(struct.pack("<I", i) for i in range(len(self.tiles))))
+        finally:
+            os.close(write_fd)  # the readers see the end of the queue once it is empty
+        self._fd = read_fd
+        self.jobs.append(Job(tiles_share, *self._args, _Take(read_fd)))
+
+    def help(self) -> None:
+        """Start the second child on the tiles still queued (nothing where there is no queue)."""
+        if self._fd >= 0 and len(self.jobs) == 1:
+            self.jobs.append(Job(tiles_share, *self._args, _Take(self._fd)))
+
+    def result(self) -> np.ndarray:
+        """The axes (:func:`lp_axes`'s with the window): waits for the children; their errors re-raised."""
+        try:
+            shares = [job.result() for job in self.jobs]
+        finally:
+            self.cancel()
+        share = shares[0]
+        for other in shares[1:]:
+            share = np.where(np.isnan(share), other, share)  # each cell is in one tile's own square
+        return _axes(share, self.threshold)
+
+    def cancel(self) -> None:
+        """Kill the children (where running) and close the queue. Idempotent."""
+        for job in self.jobs:
+            job.cancel()
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+    def __enter__(self) -> TiledLP:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.cancel()
+
+
+# the tile indices a pipe holds before its writer blocks (Linux: 64 KiB; 16k tiles, far more than the maps have)
+_PIPE_TILES = 65536
+
+
+class _Take:
+    """The next tile index from the queue ``fd`` (None at its end); without a queue (``fd`` None) 0 .. n - 1."""
+
+    def __init__(self, fd: int | None, n: int = 0) -> None:
+        self.fd, self.left = fd, iter(range(n))
+
+    def __call__(self) -> int | None:
+        if self.fd is None:
+            return next(self.left, None)
+        got = os.read(self.fd, 4)
+        return struct.unpack("<I", got)[0] if len(got) == 4 else None

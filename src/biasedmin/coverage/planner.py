@@ -25,7 +25,7 @@ from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
 from .paper import Steering, plan_global
-from .rank_tour import TourSearch
+from .rank_tour import TourSearch, local_work
 from .tour_plan import Tour
 
 __all__ = ["cover", "CoveragePlan", "CoveragePlanner", "POLICIES", "FIELDS"]
@@ -62,6 +62,28 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 # child costs ~17 ms of process time and 20-60 ms wall on this host (benchmarks/README.md, "Session 16: LP in a
 # child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
 LP_FORK_US = 50_000.0
+# the big maps' LP lanes (beyond sink_search // 2 cells, CoverageConfig.lp_big): the LP, per lp_window tile, runs
+# in a child process on the second core from the start of plan() (:meth:`CoveragePlanner._lp_big_start`,
+# :class:`.lp_axes.TiledLP`), and after the portfolio a second child takes the tiles still queued while the parent
+# waits; counted as concurrent: the LP's estimated work W (:func:`.lp_axes.lp_work` + 2 x BIG_LP_CHILD) ends at
+# max(P, (W + P) / 2), P the parent's work counted by then, and it is admitted where that estimate, with P the
+# portfolio's one plan (portfolio.US_PLAN_CELL per cell), is within BIG_LP_SHARE of the budget: decided from the
+# estimates only (never the clock), and where admitted the parent always waits for it. BIG_MODE "forced": the local
+# rank tours' labellings and the region tour's lanes get the LP's axes (the plain ones are not made); "late": the
+# plain planning first (its passes within LATE_SHARE of their allowance), then the local rank tour with the axes
+# forced and its passes as a late candidate (:meth:`CoveragePlanner._lp_late`), the least T kept. Measured
+# (benchmarks/README.md, "Session 17: LP lanes on the big offices"; T / greedy's T, 50k office, load 7-8): forced
+# 0.7919, late 0.7926 at about twice the parent's process time (8.4 s against 4.4 s), so "forced"
+BIG_LP_SHARE, BIG_MODE, LATE_SHARE = 0.7, "forced", 1.0
+# a child's own work [us] beside its LPs (scipy.optimize's import, HiGHS's first solve, the answer's pickle): the
+# first 50k-office tile took 154 us per grown-tile cell in a fresh process, the others 60-83 (load 5)
+BIG_LP_CHILD = 0.5e6
+# the passes' counted work on the big maps (beyond sink_search // 2 cells): their own estimates (reorder.US_*,
+# shortcut._US_*, calibrated on the small maps) times these. Measured process time over their own estimate
+# (50k / 101k / 203k offices, load 7, LP lanes off and on): reorder 0.63 / 0.56 / 0.53 and 0.63 / 0.76 / 0.48,
+# shortcuts 0.37 / 0.31 / 0.26 and 0.33 / 0.46 / 0.28; the factors are near the largest, which leaves the work
+# that is not counted (the paper's plan, the workspace, the metrics) some room
+BIG_REORDER, BIG_SHORTCUTS = 0.7, 0.4
 
 
 @dataclass
@@ -237,7 +259,8 @@ class CoveragePlanner:
                                  f"region")
         self._cgrid = GridMap(self._conf, connectivity=conn, corner_cutting=grid.corner_cutting,
                               resolution=grid.resolution, origin=grid.origin)
-        self._lp_job: _lp_solve.Job | None = None  # the LP lanes' solve while plan() runs
+        self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
+        self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
 
     def plan(self, start: Any) -> CoveragePlan:
         """A complete coverage plan from ``start`` (the top-left cell of the footprint).
@@ -294,18 +317,18 @@ class CoveragePlanner:
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
         self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
-        tours = self._tours_apply(ws)
+        tours, big = self._tours_apply(ws), False
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
             if paper is None:  # the rank tours' last resort starts from it (not a candidate itself)
                 paper = self._paper(start, tool=1, connectivity=4)
             tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
         elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
-            turn = sweeps.transit_turns(cfg, self.grid.resolution)
-            lanes, self._lp_work, self._budget_skips = self._lp_lanes(ws, objective, inc.work)
-            search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None, lanes=lanes)
-            tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
-            self._skipped = search.skipped
+            big = True
+            if self._lp_job is not None and BIG_MODE == "forced":  # the LP's axes forced in the local rank tours
+                lanes = self._lp_collect(inc.work)
+                self._lp_work = self._tour_work - inc.work  # the region tour's budget counts the LP's end so
+            tour, n_tours = self._local_tour(ws, inc, objective, bar, lanes)
         named = {}  # the tours among the candidates, by name
         if tour is not None:
             cands[_tour_name(tour)] = objective.key(tour.path)
@@ -318,8 +341,65 @@ class CoveragePlanner:
         if cfg.reorder_rounds == 0 and not cfg.shortcuts:  # no pass: a runner-up cannot end lower (a candidate still)
             starts = starts[:1]
         plans = [(name, *self._start_plan(ws, inc, name, named.get(name), paper, made, start)) for name in starts]
-        path_f, targets_f, covered, kept, tour = self._passes(ws, inc, objective, cands, plans)
+        late = big and self._lp_job is not None
+        out = self._passes(ws, inc, objective, cands, plans, LATE_SHARE if late else 1.0)
+        if late:  # the LP lanes' tour, a late candidate: the least T is kept
+            out, n_tours = self._lp_late(ws, inc, objective, cands, out, start, n_tours)
+        path_f, targets_f, covered, kept, tour = out
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
+
+    def _local_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, bar: float,
+                    lanes: np.ndarray | None) -> tuple:
+        """Big maps: the local rank tours (:meth:`.rank_tour.TourSearch.run_local`, the incremental plan their
+        guide), their labellings with the LP's ``lanes`` forced (None: plain): the tour kept (None: none below
+        ``bar``) and the orders searched; their counted work (:func:`.rank_tour.local_work`) added to
+        ``_tour_work`` (which counts the portfolio's too, as the dense rank tours' search does)."""
+        cfg = self.config
+        turn = sweeps.transit_turns(cfg, self.grid.resolution)
+        search = TourSearch(ws.reach2, ws.s_flat, int(cfg.rank_tours), turn, objective, bar, None, lanes=lanes)
+        tour, n_tours = search.run_local(inc.plan.path, int(cfg.local_ranks))
+        self._skipped += search.skipped
+        self._tour_work = max(self._tour_work, inc.work) + local_work(ws.n_reach, n_tours)
+        return tour, n_tours
+
+    def _lp_collect(self, spent: float) -> np.ndarray:
+        """The big maps' LP axes (:meth:`_lp_big_start`), collected when the parent's work counted so far is
+        ``spent``: the parent's second child takes the tiles still queued (:meth:`.lp_axes.TiledLP.help`) and the
+        parent waits for both. Counted concurrent (``_tour_work``, where the plans after it start): the child
+        alone until ``spent``, then the two children on the rest, ``max(spent, (W + spent) / 2)`` for the LP's
+        estimated work W; decided from the estimates only, never the clock."""
+        job, self._lp_job = self._lp_job, None
+        with job:
+            if self._lp_big_work > spent and isinstance(job, lp_axes.TiledLP):
+                job.help()
+            lanes = job.result()
+        self._tour_work = max(spent, (self._lp_big_work + spent) / 2)
+        return lanes
+
+    def _lp_late(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
+                 plain: tuple, start: tuple[int, int], n_tours: int) -> tuple:
+        """The big maps' LP lanes as a late candidate: the plain plan ``plain`` (its passes' output: flat path,
+        targets, covered mask, name, tour) made while the child solved the LP (:meth:`_lp_start`); now the LP's
+        axes collected (waited for), the local rank tour with them forced (``"rank tour (local, LP lanes)"``)
+        and its passes within what the budget leaves after both (the LP's work concurrent with the plain
+        planning's: the later of the two ends); the plan of least T of the two (the plain one on a tie) and the
+        orders searched in all."""
+        lanes = self._lp_collect(self._spent + sum(w for _, w, _ in self._pass_work))  # the plain planning's work
+        self._region_work = 0.0  # counted in the plain planning's work
+        tour, tried = self._local_tour(ws, inc, objective, float("inf"), lanes)
+        if tour is None:
+            return plain, n_tours + tried
+        name = _tour_name(tour)
+        cands[name] = objective.key(tour.path)
+        first = self._pass_work, self._pass_allowance, self._spent, self._runner_work
+        tour, plan = self._start_plan(ws, inc, name, tour, None, None, start)
+        late = self._passes(ws, inc, objective, cands, [(name, tour, plan)])
+        if objective.less(objective.key(late[0]), objective.key(plain[0])):
+            self._runner_work = first[3] + self._runner_work
+            return late, n_tours + tried
+        self._pass_work, self._pass_allowance, self._spent, self._runner_work = first[0], first[1], first[2], \
+            first[3] + self._runner_work
+        return plain, n_tours + tried
 
     def _starts(self, ws: Workspace, objective: PlanTime, cands: dict, named: dict) -> list[str]:
         """The names of the plans the passes start from: the ``RUNNERS`` distinct plans of least T before the
@@ -372,16 +452,16 @@ class CoveragePlanner:
         return None, made if made is not None else self._incremental_kept(ws, inc)
 
     def _passes(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
-                plans: list) -> tuple:
+                plans: list, scale: float = 1.0) -> tuple:
         """The passes (:meth:`_passes_from`) on each start of ``plans`` (name, tour, (flat path, targets, covered
         mask)), least T first: the first within the whole allowance (:func:`passes_allowance`), each runner-up
         within ``RUNNER_SHARE`` of it; the plan of least T they end at (a runner-up's only where strictly less).
         The plan, the name kept (the start's, then its passes') and the start's tour. ``_pass_work`` and
         ``_pass_allowance`` are the kept start's; ``_runner_work`` holds every start's (name, counted work, allowance,
-        T [s] its passes end at), in turn."""
+        T [s] its passes end at), in turn. ``scale``: the first start's share of its allowance."""
         best, self._runner_work = None, []
         for j, (name, tour, plan) in enumerate(plans):
-            *out, kept = self._passes_from(ws, inc, objective, cands, name, plan, 1.0 if j == 0 else RUNNER_SHARE)
+            *out, kept = self._passes_from(ws, inc, objective, cands, name, plan, scale if j == 0 else RUNNER_SHARE)
             self._runner_work.append((name, sum(w for _, w, _ in self._pass_work), self._pass_allowance,
                                       objective.key(out[0])[0]))
             if best is None or objective.less(objective.key(out[0]), objective.key(best[0][0])):
@@ -443,12 +523,13 @@ class CoveragePlanner:
             def field_to(state: int) -> np.ndarray:
                 d = np.asarray(solve(sg, [state], method="event").distances)
                 return np.where(np.isfinite(d), d, float(RT.INF)).astype(np.int64)
+        scale = BIG_REORDER if 2 * ws.n_reach > cfg.sink_search else 1.0  # its estimates, measured on big maps
         out, info = reorder.reorder_pieces(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
-                                           int(cfg.reorder_rounds), left, ws.n_reach <= reorder.DENSE_MAX,
+                                           int(cfg.reorder_rounds), left / scale, ws.n_reach <= reorder.DENSE_MAX,
                                            field_to=field_to)
         if info.rounds == 0:
-            return (*plan, kept, info.work)
-        return (*_pieced(ws, out), _add_name(cands, kept, " + reorder", objective.key(out)), info.work)
+            return (*plan, kept, info.work * scale)
+        return (*_pieced(ws, out), _add_name(cands, kept, " + reorder", objective.key(out)), info.work * scale)
 
     def _shortcuts(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple,
                    left: float) -> tuple:
@@ -457,11 +538,13 @@ class CoveragePlanner:
         shortcuts"``, kept where its T is less (the targets those of its pieces, as the reorder pass's); the plan,
         the name kept and the work counted."""
         turn = sweeps.transit_turns(self.config, self.grid.resolution)
-        out, info = shortcut.shortcut_path(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective, left,
+        scale = BIG_SHORTCUTS if 2 * ws.n_reach > self.config.sink_search else 1.0  # as the reorder pass's
+        out, info = shortcut.shortcut_path(ws.reach2, np.asarray(plan[0], dtype=np.int64), turn, objective,
+                                           left / scale,
                                            field_to=_full_fields(ws.reach2, turn) if self.field == "global" else None)
         if info.splices == 0:
-            return (*plan, kept, info.work)
-        return (*_pieced(ws, out), _add_name(cands, kept, " + shortcuts", objective.key(out)), info.work)
+            return (*plan, kept, info.work * scale)
+        return (*_pieced(ws, out), _add_name(cands, kept, " + shortcuts", objective.key(out)), info.work * scale)
 
     def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
         """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and
@@ -517,29 +600,24 @@ class CoveragePlanner:
         return tour, tried
 
     def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float) -> tuple:
-        """The rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
-        ``lp_lanes`` cells (beyond ``sink_search // 2`` cells: ``lp_big``, per ``lp_window``), where the work
+        """The dense rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
+        ``lp_lanes`` cells (the big maps': :meth:`_lp_start`, :meth:`_lp_late`), where the work
         counted before (``spent``) and the LP's estimated work (:func:`.lp_axes.lp_work`) stay within
         ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
         budget skips (1 where it did not fit)."""
         cfg, n = self.config, ws.n_reach
         job, self._lp_job = self._lp_job, None  # started by plan() (None: not started)
-        big = 2 * n > cfg.sink_search  # beyond the dense rank tours' maps: the local rank tours and region tour
-        limit = cfg.lp_big if big else cfg.lp_lanes
-        if limit == 0 or n > limit or cfg.rank_tours == 0:
+        if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
             if job is not None:
                 job.cancel()
             return None, 0.0, 0
-        # there one LP per window (linear work); the dense rank tours' maps keep the whole map's LP
-        window = (int(cfg.lp_window), int(cfg.lp_margin)) if big and cfg.lp_window > 0 else None
-        work = lp_axes.lp_work(ws.reach2, window)
+        work = lp_axes.lp_work(ws.reach2)  # the dense rank tours' maps: the whole map's LP
         if not _lp_fits(n, spent, work):
             if job is not None:
                 job.cancel()
             return None, 0.0, 1
-        if job is None:  # not started early (the big maps, a direct call): solved here
-            job = _lp_solve.Job.here(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold),
-                                     window)
+        if job is None:  # not started early (a direct call): solved here
+            job = _lp_solve.Job.here(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
         with job:
             return job.result(), work, 0
 
@@ -556,13 +634,38 @@ class CoveragePlanner:
         job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
         The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
         cfg, n = self.config, ws.n_reach
-        if not self._tours_apply(ws) or 2 * n > cfg.sink_search or cfg.lp_lanes == 0 or n > cfg.lp_lanes:
+        self._lp_big_work = 0.0
+        if not self._tours_apply(ws):
+            return None
+        if 2 * n > cfg.sink_search:  # the big maps: their LP lanes' tour is a late candidate (_lp_late)
+            return self._lp_big_start(ws, objective)
+        if cfg.lp_lanes == 0 or n > cfg.lp_lanes:
             return None
         work = lp_axes.lp_work(ws.reach2)
         if not _lp_fits(n, 0.0, work):  # the gate will say no
             return None
         job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
         return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
+
+    def _lp_big_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | None:
+        """The big maps' LP lanes (beyond ``sink_search // 2`` cells, at most ``lp_big``, the local rank tours
+        on): :func:`.lp_axes.lp_axes` per ``lp_window`` tile grown by ``lp_margin`` started in a child process
+        now, where its estimated work (:func:`.lp_axes.lp_work`, ``_lp_big_work``) is within ``BIG_LP_SHARE`` of the
+        planning budget (decided from the estimate only: where it is admitted the parent always waits for it);
+        else None."""
+        cfg, n = self.config, ws.n_reach
+        if cfg.lp_big == 0 or n > cfg.lp_big or cfg.local_ranks == 0:
+            return None
+        window = (int(cfg.lp_window), int(cfg.lp_margin)) if cfg.lp_window > 0 else None
+        work = lp_axes.lp_work(ws.reach2, window) + 2 * BIG_LP_CHILD  # two children, each importing HiGHS
+        # the LP alone in its child while the portfolio plans (its estimated work), then shared by two children:
+        # it must end within BIG_LP_SHARE of the budget
+        if (work + portfolio.US_PLAN_CELL * n) / 2 > BIG_LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+            return None
+        self._lp_big_work = work
+        if window is None or len(lp_axes.window_tiles(ws.reach2, window)) < 2:  # one LP: one child
+            return _lp_solve.Job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window)
+        return lp_axes.TiledLP(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window)
 
     def _region_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      tour_path: np.ndarray | None, lanes: np.ndarray | None = None) -> Tour | None:

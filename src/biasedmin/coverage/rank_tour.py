@@ -18,7 +18,7 @@ from .portfolio import US_PLAN_CELL
 from .sweeps import US_BUDGET, US_PER_CELL
 from .tour_plan import RankOrder, Splice, Tour
 
-__all__ = ["TourSearch", "rank_variant", "cut_points"]
+__all__ = ["TourSearch", "rank_variant", "cut_points", "local_work"]
 
 _RANK_ITERS = 3000  # local-search kicks per rank order (25 us each on 300 ranks)
 # when no tour is kept but one misses by at most 5 % (its T over the best T of the plans already made): the
@@ -41,6 +41,12 @@ _PAPER_FIRST_AT, _PAPER_FIRST_LABELLINGS, _PAPER_FIRST_ITERS = (0.15, 0.2, 0.25,
 # about as much as the incremental plan at 200k; on the 313-cell room grid seed 2 only the sink side wins);
 # no kicks (on the local matrix they gained -1.5..+1.3 % of T at 2-3x the time)
 _LOCAL_VARIANTS, _LOCAL_ONE_ABOVE = 2, 50_000
+# the counted work [us] of one local rank tour (labelling, local matrix, guided order, walk) per reachable cell,
+# which the big maps' budget counts before their passes (:func:`local_work`; uncounted before session 17): process
+# time of the one tour above 50k cells 0.34-0.50 s on the 50k office, 0.71-0.96 s on the 101k and 1.37-1.95 s on the
+# 203k (6.7-10 us per cell, load 5-8, with and without LP lanes; benchmarks/README.md "Session 17: LP lanes on the
+# big offices")
+_US_LOCAL_CELL = 8.0
 # the planning budget (the issue's 1 s + 1 s per 10k cells, i.e. 1 s + 100 us per cell) counts the work of the
 # whole plan, without reading the clock (so plans stay reproducible): the incremental plans of the portfolio
 # (portfolio.US_PLAN_CELL), the first labellings (their cost matrices, kicks and walks), and before each later
@@ -61,6 +67,18 @@ _RANK_ALWAYS = 2
 # kicks 0.9870, 2000 0.9855, 3000 0.9845, the planning time on / off (median) 1.12 / 1.21 / 1.35; the tie-broken
 # plain labellings only ran on maps where they changed nothing (room grid, corridor trees: +0.3 s there)
 _LP_VARIANTS, _LP_PLAIN, _LP_ITERS = 2, 2, 2000
+
+
+def local_work(n_reach: int, tours: int) -> float:
+    """The counted work [us] of ``tours`` local rank tours (:meth:`TourSearch.run_local`) on ``n_reach`` cells.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.rank_tour import local_work
+    >>> local_work(50_000, 2) > local_work(50_000, 1) > 0
+    True
+    """
+    return float(tours) * n_reach * _US_LOCAL_CELL
 
 
 def rank_variant(i: int) -> tuple[int, int, str]:
