@@ -414,20 +414,23 @@ def test_local_cost_matrix_lists_the_nearest_ranks_exactly():
 def test_local_rank_tours_on_big_maps_complete_least_time_and_replayed():
     """With the local cost matrix (a map above ``sink_search // 2`` cells, here by setting it to 0): the
     local rank tour is kept where its T is the least of the candidates, covers the flood fill, moves legally,
-    and ``field="global"`` rebuilds the same path from full BMC equilibria; ``local_ranks=0`` turns it off."""
+    and ``field="global"`` rebuilds the same path from full BMC equilibria; ``local_ranks=0`` turns it off. The
+    same with the LP's lanes forced in it (``lp_big``, on by default: ``"rank tour (local, LP lanes)"``)."""
     grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    # the local tour itself (not reordered)
-    plan = bm.cover(grid, start, sink_search=0, reorder_rounds=0, shortcuts=False)
-    m = plan.metrics
-    assert m["planner"] == "rank tour (local)" and m["ranks"] > 0
-    assert m["candidates"]["rank tour (local)"] == min(m["candidates"].values()) == m["time_s"]
-    assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
-    assert_legal(grid.free, plan.path, 1, 4)
-    glob = bm.cover(grid, start, sink_search=0, field="global", reorder_rounds=0, shortcuts=False)
-    assert glob.path == plan.path and glob.targets == plan.targets
+    for lp_big, name in ((0, "rank tour (local)"), (10**6, "rank tour (local, LP lanes)")):
+        # the local tour itself (not reordered)
+        plan = bm.cover(grid, start, sink_search=0, reorder_rounds=0, shortcuts=False, lp_big=lp_big)
+        m = plan.metrics
+        assert m["planner"] == name and m["ranks"] > 0
+        assert m["candidates"][name] == min(m["candidates"].values()) == m["time_s"]
+        assert (plan.covered == reachable_oracle(grid.free, start, 1, 4, False)).all()
+        assert_legal(grid.free, plan.path, 1, 4)
+        glob = bm.cover(grid, start, sink_search=0, field="global", reorder_rounds=0, shortcuts=False, lp_big=lp_big)
+        assert glob.path == plan.path and glob.targets == plan.targets
     off = bm.cover(grid, start, sink_search=0, local_ranks=0, reorder_rounds=0, shortcuts=False)
-    assert off.metrics["planner"] != "rank tour (local)" and "rank tour (local)" not in off.metrics["candidates"]
+    assert not off.metrics["planner"].startswith("rank tour (local")
+    assert not any(n.startswith("rank tour (local") for n in off.metrics["candidates"])
 
 
 def test_splices_compute_both_kinds_and_each_is_complete(monkeypatch):

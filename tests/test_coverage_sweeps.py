@@ -165,7 +165,8 @@ def test_planner_keeps_least_time_with_region_tour_a_candidate(seed, monkeypatch
     # the passes on one start: with runner-ups, the region tour would also change which plans they start from
     # (tests/test_coverage_passes.py)
     monkeypatch.setattr(PL, "RUNNERS", 1)
-    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False)  # the region tour itself
+    # the region tour itself (its plain lanes: lp_big=0)
+    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False, lp_big=0)
     plan = bm.cover(grid, start, **cfg)
     m = plan.metrics
     cands = m["candidates"]
