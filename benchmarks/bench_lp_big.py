@@ -4,8 +4,8 @@
 the LP child's process times (the child's from ``os.times()``'s children fields, which count a reaped child),
 their sum and max, the wall time, the load average, the budget (1 s + 100 us per cell). ``--phases`` also prints
 the counted work [s] against the process time [s] of each phase of the plan (the portfolio, the local rank tours,
-the reorder and shortcut passes, the LP's windows solved in-process), the figures the counted-work constants are
-calibrated on. Run::
+the reorder and shortcut passes), the figures the counted-work constants are calibrated on; ``--lp`` the LP's
+windows timed alone (``lp_axes.lp_axes``, each window's LP in its own child by ``solve_lp``). Run::
 
     PYTHONPATH=src python benchmarks/bench_lp_big.py [--big 50000] [--smallest 40000] [--phases] [--off] [--lp]
         [--maps office furnished MovingAI "open hall"] [--mode forced|late] [--lp-share 0.7] [--lp-big N]

@@ -224,8 +224,8 @@ def test_windowed_axes_on_a_room_grid_near_the_whole_maps():
 def test_lp_lanes_on_maps_beyond_the_dense_rank_tours(monkeypatch):
     # with sink_search below twice the map, the local rank tours run: lp_big above the map makes their LP (per
     # lp_window tile, grown by lp_margin), their labellings forced (BIG_MODE "late": the plain local rank tour
-    # first, then one with its labellings forced, a late candidate); lp_window 0 makes one LP of the whole map; lp_lanes (the dense rank tours' limit) does not
-    # act there, and lp_big below the map (or 0) none
+    # first, then one with its labellings forced, a late candidate); lp_window 0 makes one LP of the whole map;
+    # lp_lanes (the dense rank tours' limit) does not act there, and lp_big below the map (or 0) none
     from biasedmin.coverage import lp_axes as LA
     from biasedmin.coverage import planner as PL
 

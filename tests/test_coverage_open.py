@@ -254,7 +254,7 @@ def test_region_size_doubles_above_the_threshold_and_the_planner_uses_it(monkeyp
     from biasedmin.coverage import planner as PL
 
     monkeypatch.setattr(PL, "RUNNERS", 1)
-    cfg = dict(sink_search=400, region_cells=150, region_max=10_000)
+    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, lp_big=0)  # the plain region tours
     small = bm.cover(grid, start, **cfg).metrics
     n = small["n_reachable"]
     monkeypatch.setattr(sweeps, "_BIG_REGIONS", n - 1)  # this map now counts as big

@@ -316,9 +316,8 @@ def test_passes_in_turn_gain_on_a_furnished_plan(monkeypatch):
     the default (planner.PASS_CYCLES) beats one cycle, with the name of every pass kept, in turn (the plan of
     session 16's counting: no LP lanes, ``lp_big=0``, the big maps' pass estimates unscaled and the local rank
     tours not counted; with session 17's the second cycle keeps nothing on this map)."""
-    from biasedmin.coverage import CoverageConfig
+    from biasedmin.coverage import CoverageConfig, rank_tour
     from biasedmin.coverage import planner as PL
-    from biasedmin.coverage import rank_tour
 
     monkeypatch.setattr(PL, "BIG_REORDER", 1.0)
     monkeypatch.setattr(PL, "BIG_SHORTCUTS", 1.0)

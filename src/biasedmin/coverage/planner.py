@@ -111,7 +111,8 @@ class CoveragePlan:
         plan kept: ``"incremental"``, ``"paper"``, ``"rank tour"``, ``"rank tour + incremental"``,
         ``"rank tour + paper"``, ``"paper + rank tour"``, ``"rank tour (local)"`` or ``"region tour"``, big maps;
         ``"rank tour (LP lanes)"``, ``"rank tour (LP lanes) + incremental"`` and so on where the tour's labelling
-        had the LP bound's lane axes forced, see ``CoverageConfig.lp_lanes``;
+        had the LP bound's lane axes forced, see ``CoverageConfig.lp_lanes``, and ``"rank tour (local, LP lanes)"`` on
+        the big maps, see ``CoverageConfig.lp_big``;
         a runner-up rank tour, ``"rank tour #2"``, ``"rank tour #2 + incremental"`` and so on, where the passes
         started from it (see ``RUNNERS``);
         any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
