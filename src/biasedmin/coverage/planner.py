@@ -370,11 +370,13 @@ class CoveragePlanner:
         alone until ``spent``, then the two children on the rest, ``max(spent, (W + spent) / 2)`` for the LP's
         estimated work W; decided from the estimates only, never the clock."""
         job, self._lp_job = self._lp_job, None
+        tiled = isinstance(job, lp_axes.TiledLP)
         with job:
-            if self._lp_big_work > spent and isinstance(job, lp_axes.TiledLP):
+            if self._lp_big_work > spent and tiled:
                 job.help()
             lanes = job.result()
-        self._tour_work = max(spent, (self._lp_big_work + spent) / 2)
+        # one child (one LP: lp_window 0 or a map in one tile) ends at its own estimate
+        self._tour_work = max(spent, (self._lp_big_work + spent) / 2 if tiled else self._lp_big_work)
         return lanes
 
     def _lp_late(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
@@ -602,7 +604,7 @@ class CoveragePlanner:
 
     def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float) -> tuple:
         """The dense rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
-        ``lp_lanes`` cells (the big maps': :meth:`_lp_start`, :meth:`_lp_late`), where the work
+        ``lp_lanes`` cells (the big maps': :meth:`_lp_big_start`, :meth:`_lp_collect`), where the work
         counted before (``spent``) and the LP's estimated work (:func:`.lp_axes.lp_work`) stay within
         ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
         budget skips (1 where it did not fit)."""
@@ -638,7 +640,7 @@ class CoveragePlanner:
         self._lp_big_work = 0.0
         if not self._tours_apply(ws):
             return None
-        if 2 * n > cfg.sink_search:  # the big maps: their LP lanes' tour is a late candidate (_lp_late)
+        if 2 * n > cfg.sink_search:  # the big maps: the LP per window, on both cores
             return self._lp_big_start(ws, objective)
         if cfg.lp_lanes == 0 or n > cfg.lp_lanes:
             return None
@@ -648,23 +650,25 @@ class CoveragePlanner:
         job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
         return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
 
-    def _lp_big_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | None:
+    def _lp_big_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | lp_axes.TiledLP | None:
         """The big maps' LP lanes (beyond ``sink_search // 2`` cells, at most ``lp_big``, the local rank tours
-        on): :func:`.lp_axes.lp_axes` per ``lp_window`` tile grown by ``lp_margin`` started in a child process
-        now, where its estimated work (:func:`.lp_axes.lp_work`, ``_lp_big_work``) is within ``BIG_LP_SHARE`` of the
-        planning budget (decided from the estimate only: where it is admitted the parent always waits for it);
-        else None."""
+        on): :func:`.lp_axes.lp_axes` per ``lp_window`` tile grown by ``lp_margin``, started now in a child process
+        (:class:`.lp_axes.TiledLP`; one LP, ``lp_window=0`` or a map in one tile: a :class:`._lp_solve.Job`),
+        where its estimated work (:func:`.lp_axes.lp_work` + ``BIG_LP_CHILD`` per child, ``_lp_big_work``), counted
+        as concurrent (see ``BIG_LP_SHARE``), ends within ``BIG_LP_SHARE`` of the planning budget: decided from the
+        estimates only; where it is admitted the parent always waits for it (:meth:`_lp_collect`). Else None."""
         cfg, n = self.config, ws.n_reach
         if cfg.lp_big == 0 or n > cfg.lp_big or cfg.local_ranks == 0:
             return None
         window = (int(cfg.lp_window), int(cfg.lp_margin)) if cfg.lp_window > 0 else None
-        work = lp_axes.lp_work(ws.reach2, window) + 2 * BIG_LP_CHILD  # two children, each importing HiGHS
-        # the LP alone in its child while the portfolio plans (its estimated work), then shared by two children:
-        # it must end within BIG_LP_SHARE of the budget
-        if (work + portfolio.US_PLAN_CELL * n) / 2 > BIG_LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+        tiled = window is not None and len(lp_axes.window_tiles(ws.reach2, window)) >= 2
+        work = lp_axes.lp_work(ws.reach2, window) + (2 if tiled else 1) * BIG_LP_CHILD  # each child imports HiGHS
+        # tiled: the LP alone in its child while the portfolio plans, then shared by two children; else one child
+        end = (work + portfolio.US_PLAN_CELL * n) / 2 if tiled else work
+        if end > BIG_LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
             return None
         self._lp_big_work = work
-        if window is None or len(lp_axes.window_tiles(ws.reach2, window)) < 2:  # one LP: one child
+        if not tiled:
             return _lp_solve.Job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window)
         return lp_axes.TiledLP(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window)
 
