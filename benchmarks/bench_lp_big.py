@@ -8,7 +8,7 @@ the reorder and shortcut passes), the figures the counted-work constants are cal
 windows timed alone (``lp_axes.lp_axes``, each window's LP in its own child by ``solve_lp``). Run::
 
     PYTHONPATH=src python benchmarks/bench_lp_big.py [--big 50000] [--smallest 40000] [--phases] [--off] [--lp]
-        [--maps office furnished MovingAI "open hall"] [--mode forced|late] [--lp-share 0.7] [--lp-big N]
+        [--maps office furnished MovingAI "open hall"] [--lp-share 0.7] [--lp-big N]
 """
 
 from __future__ import annotations
@@ -90,14 +90,12 @@ def main() -> None:
     ap.add_argument("--phases", action="store_true", help="counted work against process time per phase")
     ap.add_argument("--off", action="store_true", help="also the plan with lp_big=0 (the old default)")
     ap.add_argument("--lp", action="store_true", help="also the LP's windows solved in-process, timed")
-    ap.add_argument("--mode", default=P.BIG_MODE, help="planner.BIG_MODE: late (a late candidate) or forced")
-    ap.add_argument("--late-share", type=float, default=P.LATE_SHARE, help="planner.LATE_SHARE")
     ap.add_argument("--lp-big", type=int, default=None, help="CoverageConfig.lp_big of the default row")
     ap.add_argument("--lp-share", type=float, default=P.BIG_LP_SHARE, help="planner.BIG_LP_SHARE (the gate)")
     args = ap.parse_args()
-    P.BIG_MODE, P.LATE_SHARE, P.BIG_LP_SHARE = args.mode, args.late_share, args.lp_share
+    P.BIG_LP_SHARE = args.lp_share
     on = {} if args.lp_big is None else {"lp_big": args.lp_big}
-    print(f"load average at start: {_load()}; mode {args.mode}, late share {args.late_share}, gate {args.lp_share}, "
+    print(f"load average at start: {_load()}; gate {args.lp_share}, "
           f"{on or 'defaults'}")
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compiled kernels loaded outside the timings
     print("| office | cells | plan | T / greedy | kept | parent s | child s | sum | max | wall s | budget s | load |")

@@ -223,8 +223,7 @@ def test_windowed_axes_on_a_room_grid_near_the_whole_maps():
 
 def test_lp_lanes_on_maps_beyond_the_dense_rank_tours(monkeypatch):
     # with sink_search below twice the map, the local rank tours run: lp_big above the map makes their LP (per
-    # lp_window tile, grown by lp_margin), their labellings forced (BIG_MODE "late": the plain local rank tour
-    # first, then one with its labellings forced, a late candidate); lp_window 0 makes one LP of the whole map;
+    # lp_window tile, grown by lp_margin), their labellings forced; lp_window 0 makes one LP of the whole map;
     # lp_lanes (the dense rank tours' limit) does not act there, and lp_big below the map (or 0) none
     from biasedmin.coverage import lp_axes as LA
     from biasedmin.coverage import planner as PL
@@ -257,19 +256,12 @@ def test_lp_lanes_on_maps_beyond_the_dense_rank_tours(monkeypatch):
     assert forced and not any(forced) and calls == []
     forced.clear()
     on = bm.cover(grid, start, lp_big=10**6, lp_window=12, lp_margin=6, **base)
-    assert forced and all(forced)  # BIG_MODE "forced": the LP's axes in the (only) local rank tours
+    assert forced and all(forced)  # the LP's axes in the (only) local rank tours
     assert "rank tour (local, LP lanes)" in on.metrics["candidates"]
     assert tiled and set(tiled) == {(12, 6)} and calls == []
-    forced.clear()
-    monkeypatch.setattr(PL, "BIG_MODE", "late")  # the plain local rank tours, then as many with the axes forced
-    late = bm.cover(grid, start, lp_big=10**6, lp_window=12, lp_margin=6, **base)
-    n_local = len(forced) // 2
-    assert n_local >= 1 and forced == [False] * n_local + [True] * n_local
-    assert "rank tour (local, LP lanes)" in late.metrics["candidates"], late.metrics["candidates"]
-    monkeypatch.setattr(PL, "BIG_MODE", "forced")
     one = bm.cover(grid, start, lp_big=10**6, lp_window=0, **base)
     assert calls == [None]
-    for plan in (off, on, one, late):
+    for plan in (off, on, one):
         _check_walk(grid, start, plan.path)
         assert plan.metrics["candidates"][plan.metrics["planner"]] == min(plan.metrics["candidates"].values())
     calls.clear()

@@ -68,13 +68,12 @@ LP_FORK_US = 50_000.0
 # waits; counted as concurrent: the LP's estimated work W (:func:`.lp_axes.lp_work` + 2 x BIG_LP_CHILD) ends at
 # max(P, (W + P) / 2), P the parent's work counted by then, and it is admitted where that estimate, with P the
 # portfolio's one plan (portfolio.US_PLAN_CELL per cell), is within BIG_LP_SHARE of the budget: decided from the
-# estimates only (never the clock), and where admitted the parent always waits for it. BIG_MODE "forced": the local
-# rank tours' labellings and the region tour's lanes get the LP's axes (the plain ones are not made); "late": the
-# plain planning first (its passes within LATE_SHARE of their allowance), then the local rank tour with the axes
-# forced and its passes as a late candidate (:meth:`CoveragePlanner._lp_late`), the least T kept. Measured
-# (benchmarks/README.md, "Session 17: LP lanes on the big offices"; T / greedy's T, 50k office, load 7-8): forced
-# 0.7919, late 0.7926 at about twice the parent's process time (8.4 s against 4.4 s), so "forced"
-BIG_LP_SHARE, BIG_MODE, LATE_SHARE = 0.7, "forced", 1.0
+# estimates only (never the clock), and where admitted the parent always waits for it. The local rank tours'
+# labellings and the region tour's lanes then get the LP's axes (the plain ones are not made). Measured against the
+# LP-lanes tour as a late candidate after the whole plain planning (benchmarks/README.md, "Session 17: LP lanes on
+# the big offices"; T / greedy's T, the same constants, load 6-8): 50k office 0.7941 here against 0.7978 late, 101k
+# 0.7895 against 0.7918, the late design at 2.9-3.8x the parent's process time (over the budget); so this one
+BIG_LP_SHARE = 0.7
 # a child's own work [us] beside its LPs (scipy.optimize's import, HiGHS's first solve, the answer's pickle): the
 # first 50k-office tile took 154 us per grown-tile cell in a fresh process, the others 60-83 (load 5)
 BIG_LP_CHILD = 0.5e6
@@ -318,15 +317,14 @@ class CoveragePlanner:
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
         self._tour_work = self._region_work = 0.0  # counted work [us] of the rank and region tours
-        tours, big = self._tours_apply(ws), False
+        tours = self._tours_apply(ws)
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
             if paper is None:  # the rank tours' last resort starts from it (not a candidate itself)
                 paper = self._paper(start, tool=1, connectivity=4)
             tour, n_tours = self._rank_tour(ws, inc, paper, objective, bar)
         elif tours and cfg.local_ranks > 0 and inc.plan is not None:  # big maps: the local cost matrix
-            big = True
-            if self._lp_job is not None and BIG_MODE == "forced":  # the LP's axes forced in the local rank tours
+            if self._lp_job is not None:  # the LP's axes forced in the local rank tours
                 lanes = self._lp_collect(inc.work)
                 self._lp_work = self._tour_work - inc.work  # the region tour's budget counts the LP's end so
             tour, n_tours = self._local_tour(ws, inc, objective, bar, lanes)
@@ -342,11 +340,7 @@ class CoveragePlanner:
         if cfg.reorder_rounds == 0 and not cfg.shortcuts:  # no pass: a runner-up cannot end lower (a candidate still)
             starts = starts[:1]
         plans = [(name, *self._start_plan(ws, inc, name, named.get(name), paper, made, start)) for name in starts]
-        late = big and self._lp_job is not None
-        out = self._passes(ws, inc, objective, cands, plans, LATE_SHARE if late else 1.0)
-        if late:  # the LP lanes' tour, a late candidate: the least T is kept
-            out, n_tours = self._lp_late(ws, inc, objective, cands, out, start, n_tours)
-        path_f, targets_f, covered, kept, tour = out
+        path_f, targets_f, covered, kept, tour = self._passes(ws, inc, objective, cands, plans)
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
 
     def _local_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, bar: float,
@@ -378,31 +372,6 @@ class CoveragePlanner:
         # one child (one LP: lp_window 0 or a map in one tile) ends at its own estimate
         self._tour_work = max(spent, (self._lp_big_work + spent) / 2 if tiled else self._lp_big_work)
         return lanes
-
-    def _lp_late(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
-                 plain: tuple, start: tuple[int, int], n_tours: int) -> tuple:
-        """The big maps' LP lanes as a late candidate: the plain plan ``plain`` (its passes' output: flat path,
-        targets, covered mask, name, tour) made while the child solved the LP (:meth:`_lp_start`); now the LP's
-        axes collected (waited for), the local rank tour with them forced (``"rank tour (local, LP lanes)"``)
-        and its passes within what the budget leaves after both (the LP's work concurrent with the plain
-        planning's: the later of the two ends); the plan of least T of the two (the plain one on a tie) and the
-        orders searched in all."""
-        lanes = self._lp_collect(self._spent + sum(w for _, w, _ in self._pass_work))  # the plain planning's work
-        self._region_work = 0.0  # counted in the plain planning's work
-        tour, tried = self._local_tour(ws, inc, objective, float("inf"), lanes)
-        if tour is None:
-            return plain, n_tours + tried
-        name = _tour_name(tour)
-        cands[name] = objective.key(tour.path)
-        first = self._pass_work, self._pass_allowance, self._spent, self._runner_work
-        tour, plan = self._start_plan(ws, inc, name, tour, None, None, start)
-        late = self._passes(ws, inc, objective, cands, [(name, tour, plan)])
-        if objective.less(objective.key(late[0]), objective.key(plain[0])):
-            self._runner_work = first[3] + self._runner_work
-            return late, n_tours + tried
-        self._pass_work, self._pass_allowance, self._spent, self._runner_work = first[0], first[1], first[2], \
-            first[3] + self._runner_work
-        return plain, n_tours + tried
 
     def _starts(self, ws: Workspace, objective: PlanTime, cands: dict, named: dict) -> list[str]:
         """The names of the plans the passes start from: the ``RUNNERS`` distinct plans of least T before the
@@ -455,16 +424,16 @@ class CoveragePlanner:
         return None, made if made is not None else self._incremental_kept(ws, inc)
 
     def _passes(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
-                plans: list, scale: float = 1.0) -> tuple:
+                plans: list) -> tuple:
         """The passes (:meth:`_passes_from`) on each start of ``plans`` (name, tour, (flat path, targets, covered
         mask)), least T first: the first within the whole allowance (:func:`passes_allowance`), each runner-up
         within ``RUNNER_SHARE`` of it; the plan of least T they end at (a runner-up's only where strictly less).
         The plan, the name kept (the start's, then its passes') and the start's tour. ``_pass_work`` and
         ``_pass_allowance`` are the kept start's; ``_runner_work`` holds every start's (name, counted work, allowance,
-        T [s] its passes end at), in turn. ``scale``: the first start's share of its allowance."""
+        T [s] its passes end at), in turn."""
         best, self._runner_work = None, []
         for j, (name, tour, plan) in enumerate(plans):
-            *out, kept = self._passes_from(ws, inc, objective, cands, name, plan, scale if j == 0 else RUNNER_SHARE)
+            *out, kept = self._passes_from(ws, inc, objective, cands, name, plan, 1.0 if j == 0 else RUNNER_SHARE)
             self._runner_work.append((name, sum(w for _, w, _ in self._pass_work), self._pass_allowance,
                                       objective.key(out[0])[0]))
             if best is None or objective.less(objective.key(out[0]), objective.key(best[0][0])):
