@@ -188,11 +188,13 @@ def _axes(share: np.ndarray, threshold: float) -> np.ndarray:
 # on those maps) plus its own stays within LP_SHARE of the budget: 0.05-0.62 of it on the cluttered maps and the
 # arena, 0.94 and 1.02 on the open rectangle and the open hall (skipped; the LP did not change their plans)
 US_LP_CELL, US_LP_OPEN, LP_SHARE = 80.0, 520.0, 0.7
-# the windows' LPs (:func:`lp_work` with a window; the big maps only): the same estimate per grown-tile cell times
-# US_LP_WINDOW. Measured (session 17, benchmarks/README.md "Session 17: LP lanes on the big offices"; windows 60 + 6,
-# WINDOW_SOLVER, one process, load 5): 72 us per grown-tile cell on the 50k and 203k offices alike (60-87 per tile,
-# open share 0.34, estimate 141 unscaled); in the planner's two children 65-102 (load 7, their imports included)
-US_LP_WINDOW = 0.55
+# the windows' LPs (:func:`lp_work` with a window; the big maps only): US_LP_WIN_CELL + US_LP_WIN_OPEN x open^2 per
+# grown-tile cell. Measured (session 17, benchmarks/README.md "Session 17: LP lanes on the big offices"; windows
+# 60 + 6, WINDOW_SOLVER, one process, load 5, us per grown-tile cell): the offices 72 (50k and 203k alike, 60-87 per
+# tile; open share 0.34; estimate 82.7), the 32k furnished plan 70 (open 0.13; 67.6), the 24k open hall 180 (open
+# 0.84; 170), arena2 141 (open 0.74; 147): within -5..+15 %, where the whole map's estimate above (for the HiGHS
+# default with presolve) was 0.39-0.79x off
+US_LP_WIN_CELL, US_LP_WIN_OPEN = 65.0, 150.0
 
 
 # where the LP runs in a child process on the second core while the portfolio plans (the lpproc16 branch's
@@ -217,7 +219,8 @@ def before_tours(spent: float, work: float) -> float:
 def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
     """The LP's estimated work [us] on the cells ``reach2`` (``US_LP_CELL + US_LP_OPEN x open^2`` per cell,
     ``open`` the share of cells whose 5 x 5 block lies in ``reach2``); with ``window`` (:func:`lp_axes`'s) per
-    cell of every grown tile (the margins counted once per tile they are in), times ``US_LP_WINDOW``.
+    cell of every grown tile (the margins counted once per tile they are in), ``US_LP_WIN_CELL + US_LP_WIN_OPEN x
+    open^2`` per cell.
 
     Examples
     --------
@@ -225,8 +228,8 @@ def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
     >>> from biasedmin.coverage.lp_axes import lp_work
     >>> lp_work(np.ones((1, 1000), bool))  # a corridor: no open cell
     80000.0
-    >>> lp_work(np.ones((1, 1000), bool), window=(100, 10))  # 10 tiles, 8 grown by 20 cells, 2 by 10; x 0.55
-    51920.0
+    >>> lp_work(np.ones((1, 1000), bool), window=(100, 10))  # 10 tiles, 8 grown by 20 cells, 2 by 10: 1180 cells
+    76700.0
     """
     reach2 = np.asarray(reach2, dtype=bool)
     n = int(reach2.sum())
@@ -239,7 +242,7 @@ def lp_work(reach2: np.ndarray, window: tuple[int, int] | None = None) -> float:
         rows, cols = reach2.shape
         n = sum(int(reach2[max(r0 - margin, 0) : r0 + side + margin, max(c0 - margin, 0) : c0 + side + margin].sum())
                 for r0 in range(0, rows, side) for c0 in range(0, cols, side))
-        return n * US_LP_WINDOW * (US_LP_CELL + US_LP_OPEN * open_share ** 2)
+        return n * (US_LP_WIN_CELL + US_LP_WIN_OPEN * open_share ** 2)
     return n * (US_LP_CELL + US_LP_OPEN * open_share ** 2)
 
 
