@@ -190,8 +190,8 @@ class CoverageConfig:
         region tour's lanes get its axes forced (``"rank tour (local, LP lanes)"``). Admitted where the LP's
         estimated work, counted as run beside the portfolio, ends within ``planner.BIG_LP_SHARE`` of the planning
         budget; the parent then always waits for it. Measured in benchmarks/README.md ("Session 17: LP lanes on
-        the big offices"; T / greedy, off -> on): 0.8070 -> 0.7941 (50k office), 0.7995 -> 0.7895 (101k), 0.8033 ->
-        0.7987 (203k), 0.7723 -> 0.7426 (32k furnished plan), planned within the budget by the counted work; the
+        the big offices"; T / greedy, off -> on): 0.8063 -> 0.7935 (50k office), 0.7990 -> 0.7888 (101k), 0.8015 ->
+        0.7979 (203k), 0.7723 -> 0.7425 (32k furnished plan), planned within the budget by the counted work; the
         default, 250,000 cells, covers the benchmark's offices and furnished plans (the open halls, arena2 and
         Berlin are over the gate: their LP costs 2-4x more per cell).
     region_cells, region_max : int

@@ -79,10 +79,11 @@ BIG_LP_SHARE = 0.7
 BIG_LP_CHILD = 0.5e6
 # the passes' counted work on the big maps (beyond sink_search // 2 cells): their own estimates (reorder.US_*,
 # shortcut._US_*, calibrated on the small maps) times these. Measured process time over their own estimate
-# (50k / 101k / 203k offices, load 7, LP lanes off and on): reorder 0.63 / 0.56 / 0.53 and 0.63 / 0.76 / 0.48,
-# shortcuts 0.37 / 0.31 / 0.26 and 0.33 / 0.46 / 0.28; the factors are near the largest, which leaves the work
-# that is not counted (the paper's plan, the workspace, the metrics) some room
-BIG_REORDER, BIG_SHORTCUTS = 0.7, 0.4
+# (50k / 101k / 203k offices, LP lanes off and on): load 7, reorder 0.63 / 0.56 / 0.53 and 0.63 / 0.76 / 0.48,
+# shortcuts 0.37 / 0.31 / 0.26 and 0.33 / 0.46 / 0.28; load 5.5-6, reorder 0.42-0.48, shortcuts 0.23-0.26. The
+# factors are about the median, above it at the lower load, which leaves the work that is not counted (the
+# paper's plan, the workspace, the metrics) some room
+BIG_REORDER, BIG_SHORTCUTS = 0.6, 0.35
 
 
 @dataclass
