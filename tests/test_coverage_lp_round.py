@@ -178,3 +178,24 @@ def test_planner_candidate_kept_only_with_least_time(monkeypatch):
     assert np.array_equal(bm.cover(grid, start, lp_round=0).path_array, off.path_array)
     w = lp_round_walk(grid, start, polish=True)
     assert on.metrics["candidates"]["LP rounding"] == pytest.approx(w.t, rel=1e-12)  # the polished walk's T
+
+
+def test_same_walk_after_a_parallel_highs_solve_in_this_process(monkeypatch):
+    # HiGHS's task scheduler is global: a parallel dual simplex (PAMI, as lp_axes' highspy LPs may start) left it
+    # at 2+ threads, and the one-thread integer step then refused to run ("Not Set": no integer cover found);
+    # the walk must be the one of a fresh process, in-process and in the child
+    from biasedmin.coverage import _lp_solve
+    from biasedmin.coverage import lp_bound as LB
+
+    grid = bm.datasets.floor_plan(16, 20, seed=2, min_room=5, door=2)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    want = lp_round_walk(grid, start)
+    comp = LB._component(np.asarray(grid.free, dtype=bool), start)
+    flat, nb = LB._neighbours(comp)
+    prog = LB._program(nb, int(np.searchsorted(flat, start[0] * grid.shape[1] + start[1])), 1.0, 3.02, None)[:5]
+    for env in (None, "1"):
+        assert _lp_solve._highs(*prog, {"solver": "simplex", "simplex_strategy": 3, "threads": 2}).status == 0
+        if env:
+            monkeypatch.setenv("BIASEDMIN_NO_FORK", env)
+        got = lp_round_walk(grid, start)
+        assert np.array_equal(got.path, want.path) and got.milp_status == want.milp_status

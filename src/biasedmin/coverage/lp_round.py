@@ -132,6 +132,11 @@ def _sub_mip(c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray, 
     rows = np.unique(sub.indices)
     shift = (a @ x - sub @ x[cols])[rows]
     sub = sp.csc_matrix(sub.tocsr()[rows])
+    if highspy.Highs.getThreadSchedulerNumThreads() > 1:
+        # HiGHS's task scheduler is global and keeps the thread count it started with: after a solve of this
+        # process with its default threads (lp_axes' highspy LPs) a one-thread MIP would refuse to run (status
+        # "Not Set"), so the scheduler is started again with one thread
+        highspy.Highs.resetGlobalScheduler(True)
     h = highspy.Highs()
     for key, value in HIGHS_MIP.items():
         h.setOptionValue(key, value)
@@ -142,7 +147,9 @@ def _sub_mip(c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray, 
                 sub.indices.astype(np.int32), sub.data.astype(np.float64), np.ones(k, dtype=np.int32))
     if start:
         h.setSolution(k, np.arange(k, dtype=np.int32), np.asarray(x[cols], dtype=np.float64))
-    h.run()
+    if h.run() == highspy.HighsStatus.kError:  # a refused setting, not a search that found nothing
+        raise ConvergenceError(f"HiGHS refused lp_round's integer step (model status "
+                               f"{h.modelStatusToString(h.getModelStatus())!r})")
     status = h.modelStatusToString(h.getModelStatus())
     if h.getInfo().primal_solution_status != 2:  # kSolutionStatusFeasible: no point
         return None, status
