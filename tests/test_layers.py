@@ -25,7 +25,7 @@ PKG = SRC / "biasedmin"
 # covers every engine module, ``biasedmin.io`` every reader). A new module must be given a layer here.
 LAYERS: list[tuple[str, ...]] = [
     # base: errors and utilities every layer may use
-    ("errors", "_compile", "_memory", "_interrupt", "_progress", "_output"),
+    ("errors", "_compile", "_memory", "_interrupt", "_sigint", "_progress", "_output"),
     # model (costmap: Nav2's cell rules as arrays, which GridMap.from_costmap and GridMap.inflate apply)
     ("graph", "grid", "costmap"),
     # formats and the paper's equations, both over the model only

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ._sigint import guard
 from ._validation import (
     check_cells,
     initial_states,
@@ -329,6 +330,7 @@ class Consensus:
         return self._sets_cache
 
     # ------------------------------------------------------------------ stepping
+    @guard
     def step(self, dt: float | None = None) -> Consensus:
         """One round (discrete), or ``dt`` of time (continuous; default ``eps``)."""
         if self.mode == "discrete":
@@ -339,6 +341,7 @@ class Consensus:
             self._advance(self._s + positive(self.eps if dt is None else dt, "dt") / self.eps)
         return self
 
+    @guard
     def run(self, rounds: int | None = None, t_end: float | None = None) -> Consensus:
         """Run ``rounds`` more rounds, or until time ``t_end`` (absolute, ``>= self.time``).
 
@@ -362,6 +365,7 @@ class Consensus:
             self._advance(t / self.eps)
         return self
 
+    @guard
     def run_until_converged(self, max_rounds: int | None = None, tol: float | None = None,
                             strict: bool = False) -> int | float:
         """Run until the network is at rest; return the rounds (discrete) or the time (continuous) used.

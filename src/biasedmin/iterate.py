@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ._sigint import guard
 from ._validation import initial_states, positive, seed_int, state_shape, validate
 from .engines import Engine, RelaxResult, get_engine
 from .errors import ConvergenceError, ConvergenceWarning, ParameterError
@@ -60,6 +61,7 @@ class IterationResult:
         return self.final
 
 
+@guard
 def iterate(
     model: Any,
     destinations: Any,

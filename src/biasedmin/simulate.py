@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ._sigint import guard
 from ._validation import initial_states, positive, state_shape, validate
 from .engines import Engine, get_engine
 from .errors import ConvergenceWarning, ParameterError, StepSizeWarning
@@ -90,6 +91,7 @@ class Trajectory:
         return float(self.errors[-1]) if self.errors is not None else float("nan")
 
 
+@guard
 def simulate(
     model: Any,
     destinations: Any,

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from ._sigint import guard
 from ._validation import initial_states, positive, seed_int, validate
 from .engines import Engine, FieldResult, get_engine
 from .errors import ConvergenceError, ParameterError
@@ -22,6 +23,7 @@ CONTINUOUS_TOL = 1e-12
 _BACKEND_ONLY = ("client", "chunks", "partitions", "partitioner", "progress", "threads")
 
 
+@guard
 def solve(
     model: Any,
     destinations: Any,

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import _progress
+from ._sigint import guard
 from ._validation import check_model, node_index, validate
 from .engines import Engine, get_engine
 from .errors import BiasedMinError, ParameterError
@@ -91,6 +92,7 @@ class FieldSequence(Sequence):
                                                                                        strict=True)]
 
 
+@guard
 def solve_many(
     model: Any,
     destination_sets: Sequence[Any],

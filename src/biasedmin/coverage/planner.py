@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._sigint import guard
 from ..errors import DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
@@ -239,6 +240,7 @@ class CoveragePlanner:
                               resolution=grid.resolution, origin=grid.origin)
         self._lp_job: _lp_solve.Job | None = None  # the LP lanes' solve while plan() runs
 
+    @guard  # Ctrl-C: a clean KeyboardInterrupt, never inside numba's callbacks
     def plan(self, start: Any) -> CoveragePlan:
         """A complete coverage plan from ``start`` (the top-left cell of the footprint).
 

@@ -1,0 +1,151 @@
+"""Ctrl-C during a library call (``bm.cover``, ``bm.solve``, ...): a clean KeyboardInterrupt, soon.
+
+Python runs its SIGINT handler between the bytecodes of whatever Python code runs next. While a compiled
+kernel runs, that can be Python called *from* compiled or foreign code, which does not pass an exception on:
+
+- numba's compiled code fetches constants with its C helper ``numba_unpickle``, which calls
+  ``numba.core.serialize._numba_unpickle`` (for instance the ``ndarray`` type of every array a kernel returns,
+  boxed at its end). Raised there, the KeyboardInterrupt makes the helper return NULL, which the kernel's code
+  does not check: it passes NULL on as the array's type (NumPy then dereferences it: SIGSEGV), or calls the
+  helper again with the exception set (``SystemError: ... returned a result with an exception set``, caused by
+  the KeyboardInterrupt).
+- llvmlite's ctypes callbacks (its object cache's, while numba loads a cached kernel): ctypes prints
+  "Exception ignored" and drops the KeyboardInterrupt (the call goes on: the Ctrl-C is lost), or LLVM goes on
+  with no buffer (SIGSEGV).
+- finalizers (``__del__``, ``weakref.finalize``): Python drops the exception.
+
+:func:`guard` (a decorator of the library's entry points) replaces, for the duration of the outermost call,
+Python's default SIGINT handler with :func:`_handler`: it raises KeyboardInterrupt at once where no frame of
+the interrupted stack is one of those callbacks (as the default handler would), and otherwise trips the signal
+again (``_thread.interrupt_main``), so that it is handled anew at the interpreter's next check, until it lands
+in a safe frame: in practice on the kernel call's return. The original handler is always restored. Nothing is
+changed outside the main thread, or where SIGINT has another handler than Python's default (the ``biasedmin``
+command's child ignores it: its parent kills it, see :mod:`biasedmin._interrupt`; a user's own handler).
+"""
+
+from __future__ import annotations
+
+import _thread
+import contextlib
+import functools
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from types import FrameType
+from typing import Any, TypeVar
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: The source files whose frames are callbacks from C that drop or mishandle an exception (see above), filled
+#: on first use: numba's unpickler of constants, and llvmlite's ffi wrapper (a frame it called runs inside a C
+#: call: a ctypes callback).
+_FILES: dict[str, str] = {}
+
+
+def _files() -> dict[str, str]:
+    if not _FILES:
+        for key, name in (("serialize", "numba.core.serialize"), ("ffi", "llvmlite.binding.ffi"),
+                          ("weakref", "weakref")):
+            mod = sys.modules.get(name)
+            _FILES[key] = getattr(mod, "__file__", None) or f"<no {name}>"
+    return _FILES
+
+
+def _safe(frame: FrameType | None) -> bool:
+    """Whether a KeyboardInterrupt raised in ``frame`` propagates to its callers: no frame of the stack is
+    numba's constant unpickler, a callback from llvmlite's C calls, or a finalizer."""
+    files = _files()
+    f = frame
+    while f is not None:
+        code, back = f.f_code, f.f_back
+        if code.co_filename == files["serialize"] or code.co_name == "__del__":
+            return False
+        if code.co_filename == files["weakref"] and code.co_name == "__call__":  # weakref.finalize's callback
+            return False
+        if back is not None and back.f_code.co_filename == files["ffi"]:  # called while ffi waits on C
+            return False
+        f = back
+    return True
+
+
+class _State:
+    """The deferred Ctrl-C: ``deferred`` while a SIGINT waits for a safe frame; ``lock`` orders the watcher's
+    trips against the guard's end (no trip after the original handler is back)."""
+
+    lock = threading.RLock()  # reentrant: the handler may run in the main thread while it holds the lock
+    deferred = False
+    watching = False
+
+
+def _watch() -> None:
+    """The watcher thread: trips SIGINT again every millisecond while one is deferred. Not from the handler
+    itself: the interpreter would handle that trip inside the handler, recursively, in the same unsafe place."""
+    while True:
+        time.sleep(0.001)
+        with _State.lock:
+            if not _State.deferred:
+                _State.watching = False
+                return
+            _thread.interrupt_main()
+
+
+def _handler(signum: int, frame: FrameType | None) -> None:
+    if _safe(frame):
+        with _State.lock:
+            _State.deferred = False
+        raise KeyboardInterrupt
+    with _State.lock:
+        _State.deferred = True
+        if not _State.watching:
+            _State.watching = True
+            _thread.start_new_thread(_watch, ())
+
+
+def _checkpoint() -> None:
+    """Does nothing: its call is where the interpreter handles a SIGINT still tripped (entering a function is
+    one of its checks), while :func:`_handler` is still installed."""
+
+
+def _ours() -> bool:
+    """Whether this call installs the handler: in the main thread, over Python's default handler (not over an
+    outer guard's, SIG_IGN or a user's handler)."""
+    return threading.current_thread() is threading.main_thread() \
+        and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@contextlib.contextmanager
+def _installed() -> Any:
+    old = None
+    if _ours():
+        with contextlib.suppress(ValueError, OSError):  # no signals here (a subinterpreter)
+            old = signal.signal(signal.SIGINT, _handler)
+    if old is None:
+        yield
+        return
+    try:
+        yield
+    finally:
+        with _State.lock:  # the watcher trips no more; one tripped already is handled in _checkpoint, by us
+            was, _State.deferred = _State.deferred, False
+        try:
+            _checkpoint()
+            if was:  # deferred, and its trip not yet sent: the call ended first, the Ctrl-C still counts
+                raise KeyboardInterrupt
+        finally:
+            with contextlib.suppress(ValueError, OSError, TypeError):
+                signal.signal(signal.SIGINT, old)
+            with _State.lock:  # deferred again in _checkpoint (a guarded call inside a callback): drop it
+                _State.deferred = False
+
+
+def guard(fn: F) -> F:
+    """Decorate a library entry point: a Ctrl-C during its call raises KeyboardInterrupt, never inside
+    numba's or llvmlite's callbacks (module docstring)."""
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with _installed():
+            return fn(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
