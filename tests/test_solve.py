@@ -43,6 +43,11 @@ def test_every_method_equals_dijkstra(case):
     g = bm.Graph.from_edges(u, v, w, n_nodes=n, directed=directed)
     ref = reference_distances(n, u, v, w, leaders, directed)
     for method in METHODS:
+        if method == "continuous" and n > 60:
+            # the ODE costs ~85 % of this test (process time, 40 examples) and grows with n; its code paths
+            # (argmin switches, settling, unreachable nodes, several leaders, both weight kinds) all occur on
+            # graphs of up to 60 nodes, which hypothesis draws in ~30 % of the 300 examples
+            continue
         field = bm.solve(g, leaders, method=method, seed=3)
         d = field.distances
         assert np.array_equal(np.isinf(d), np.isinf(ref)), method

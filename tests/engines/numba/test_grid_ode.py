@@ -120,8 +120,7 @@ def test_settled_tiles_wake_when_a_disturbance_reaches_them():
     assert (moved.reshape(32, 130)[:, :95] > 1e-3).any()
 
 
-@pytest.mark.parametrize("norm", ["rms", "max"])
-def test_switch_correction_is_more_accurate_at_the_same_tolerance(norm):
+def test_switch_correction_is_more_accurate_at_the_same_tolerance():
     # a small maze-like map: many argmin switches as the wave meets the random start
     free = np.random.default_rng(7).random((24, 31)) > 0.25
     grid = bm.GridMap(free)
@@ -133,18 +132,21 @@ def test_switch_correction_is_more_accurate_at_the_same_tolerance(norm):
     act = np.flatnonzero(np.isfinite(exact) & ~leaders)
     x0 = np.where(np.isfinite(exact), np.random.default_rng(3).random(free.size) * exact[act].max(), np.inf)
     s = np.linspace(0, 60, 7)
+    # the reference (DOP853 at 1e-13 on a non-smooth right-hand side) is most of this test's time: computed
+    # once for both error norms (they were two parametrisations, each computing the same reference)
     ref = solve_ivp(_numpy_rhs(grid, leaders, act), (0, s[-1]), x0[act], method="DOP853", t_eval=s, rtol=1e-13,
                     atol=1e-13).y.T
 
-    def err(**kw):
+    def err(norm, **kw):
         r = eng.integrate(grid, leaders, x0=x0, s_samples=s, rtol=1e-6, atol=1e-8, norm=norm, **kw)
         return np.abs(np.stack([q[act] for q in r.states]) - ref).max(), r
 
-    plain, _ = err()
-    fixed, r = err(switch_substeps=8)
-    assert r.info["switch_steps"] > 0 and r.info["switch_cells"] > 0
-    assert fixed < plain / 3, (plain, fixed)
-    assert fixed < 1e-3
+    for norm in ("rms", "max"):
+        plain, _ = err(norm)
+        fixed, r = err(norm, switch_substeps=8)
+        assert r.info["switch_steps"] > 0 and r.info["switch_cells"] > 0, norm
+        assert fixed < plain / 3, (norm, plain, fixed)
+        assert fixed < 1e-3, norm
 
 
 def test_switch_correction_options_are_checked():
