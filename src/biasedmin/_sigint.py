@@ -77,6 +77,7 @@ class _State:
     lock = threading.RLock()  # reentrant: the handler may run in the main thread while it holds the lock
     deferred = False
     watching = False
+    active = False  # an outermost guarded call is running (in the main thread)
 
 
 def _watch() -> None:
@@ -108,44 +109,43 @@ def _checkpoint() -> None:
     one of its checks), while :func:`_handler` is still installed."""
 
 
-def _ours() -> bool:
-    """Whether this call installs the handler: in the main thread, over Python's default handler (not over an
-    outer guard's, SIG_IGN or a user's handler)."""
-    return threading.current_thread() is threading.main_thread() \
-        and signal.getsignal(signal.SIGINT) is signal.default_int_handler
-
-
-@contextlib.contextmanager
-def _installed() -> Any:
-    old = None
-    if _ours():
-        with contextlib.suppress(ValueError, OSError):  # no signals here (a subinterpreter)
-            old = signal.signal(signal.SIGINT, _handler)
-    if old is None:
-        yield
-        return
+def _leave(old: Any) -> None:
+    """The end of the outermost guarded call: a Ctrl-C still deferred raises here; ``old`` is put back."""
+    with _State.lock:  # the watcher trips no more; one tripped already is handled in _checkpoint, by us
+        was, _State.deferred = _State.deferred, False
     try:
-        yield
+        _checkpoint()
+        if was:  # deferred, and its trip not yet sent: the call ended first, the Ctrl-C still counts
+            raise KeyboardInterrupt
     finally:
-        with _State.lock:  # the watcher trips no more; one tripped already is handled in _checkpoint, by us
-            was, _State.deferred = _State.deferred, False
-        try:
-            _checkpoint()
-            if was:  # deferred, and its trip not yet sent: the call ended first, the Ctrl-C still counts
-                raise KeyboardInterrupt
-        finally:
-            with contextlib.suppress(ValueError, OSError, TypeError):
-                signal.signal(signal.SIGINT, old)
-            with _State.lock:  # deferred again in _checkpoint (a guarded call inside a callback): drop it
-                _State.deferred = False
+        with contextlib.suppress(ValueError, OSError, TypeError):
+            signal.signal(signal.SIGINT, old)
+        with _State.lock:  # deferred again in _checkpoint (a guarded call inside a callback): dropped
+            _State.deferred = False
 
 
 def guard(fn: F) -> F:
     """Decorate a library entry point: a Ctrl-C during its call raises KeyboardInterrupt, never inside
-    numba's or llvmlite's callbacks (module docstring)."""
+    numba's or llvmlite's callbacks (module docstring). Costs two ``signal.signal`` calls per outermost call
+    (3-9 us); nested guarded calls, and calls outside the main thread, run as they are."""
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        with _installed():
+        if threading.current_thread() is not threading.main_thread() or _State.active:
             return fn(*args, **kwargs)
+        try:
+            old = signal.signal(signal.SIGINT, _handler)
+        except (ValueError, OSError):  # no signals here (a subinterpreter)
+            return fn(*args, **kwargs)
+        _State.active = True
+        try:
+            if old is not signal.default_int_handler:  # not ours to change: SIG_IGN, a user's handler
+                signal.signal(signal.SIGINT, old)
+                return fn(*args, **kwargs)
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                _leave(old)
+        finally:
+            _State.active = False
 
     return wrapper  # type: ignore[return-value]
