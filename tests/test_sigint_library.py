@@ -111,21 +111,28 @@ def default_sigint():
     signal.signal(signal.SIGINT, old)
 
 
-def test_a_ctrl_c_in_a_finalizer_raises_after_it(default_sigint):
+@pytest.mark.parametrize("tracer", [False, True])
+def test_a_ctrl_c_in_a_finalizer_raises_after_it(default_sigint, tracer):
+    # tracer: someone else's (a debugger, coverage) is left in place; the signal is tripped again instead
     steps = []
 
     @_sigint.guard
     def call() -> None:
         _Finalized()  # dropped at once: its __del__ runs here
-        steps.append("after")
+        steps.append("after")  # the deferred Ctrl-C raises at this line already (the first run in a safe frame)
         t = time.monotonic()
-        while time.monotonic() - t < 2:  # the deferred Ctrl-C raises here, within milliseconds (the watcher)
+        while time.monotonic() - t < 2:
             pass
-        steps.append("looped")  # (at the end of the call at the latest)
+        steps.append("looped")  # not here (the end of the call, where it would raise at the latest)
 
-    with pytest.raises(KeyboardInterrupt):
-        call()
-    assert steps == ["after"], steps
+    old = sys.gettrace()
+    sys.settrace((lambda frame, event, arg: None) if tracer else None)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call()
+    finally:
+        sys.settrace(old)
+    assert "looped" not in steps and (tracer or not steps), steps
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 

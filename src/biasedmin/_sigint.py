@@ -78,11 +78,13 @@ class _State:
     deferred = False
     watching = False
     active = False  # an outermost guarded call is running (in the main thread)
+    armed: list = []  # the frames given our tracer while deferred (main thread only)
 
 
 def _watch() -> None:
-    """The watcher thread: trips SIGINT again every millisecond while one is deferred. Not from the handler
-    itself: the interpreter would handle that trip inside the handler, recursively, in the same unsafe place."""
+    """The watcher thread (where a tracer is already set: a debugger, coverage): trips SIGINT again every
+    millisecond while one is deferred. Not from the handler itself: the interpreter would handle that trip
+    inside the handler, recursively, in the same unsafe place."""
     while True:
         time.sleep(0.001)
         with _State.lock:
@@ -92,6 +94,37 @@ def _watch() -> None:
             _thread.interrupt_main()
 
 
+def _line(frame: FrameType, event: str, arg: Any) -> Any:
+    """The tracer while a Ctrl-C is deferred: raises it at the first line (or call) run in a safe frame, that
+    is right after the kernel call returns; callbacks' frames are not traced."""
+    if not _State.deferred:
+        return None
+    if _safe(frame):
+        _disarm()
+        _State.deferred = False
+        raise KeyboardInterrupt
+    return None if event == "call" else _line
+
+
+def _arm(frame: FrameType | None) -> None:
+    """Trace the lines of the interrupted stack's frames (and the calls of new ones) until one is safe.
+    The signal's frame is inside the callback; its callers resume once the kernel returns."""
+    f = frame
+    while f is not None:
+        f.f_trace, f.f_trace_lines = _line, True
+        _State.armed.append(f)
+        f = f.f_back
+    sys.settrace(_line)
+
+
+def _disarm() -> None:
+    if _State.armed:
+        sys.settrace(None)
+        for f in _State.armed:
+            f.f_trace = None
+        _State.armed.clear()
+
+
 def _handler(signum: int, frame: FrameType | None) -> None:
     if _safe(frame):
         with _State.lock:
@@ -99,7 +132,11 @@ def _handler(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
     with _State.lock:
         _State.deferred = True
-        if not _State.watching:
+        if _State.armed or _State.watching:
+            return
+        if sys.gettrace() is None:  # the deterministic way: the next line run in a safe frame raises
+            _arm(frame)
+        else:  # a tracer is someone else's (a debugger, coverage): left alone, the signal is tripped again
             _State.watching = True
             _thread.start_new_thread(_watch, ())
 
@@ -113,6 +150,7 @@ def _leave(old: Any) -> None:
     """The end of the outermost guarded call: a Ctrl-C still deferred raises here; ``old`` is put back."""
     with _State.lock:  # the watcher trips no more; one tripped already is handled in _checkpoint, by us
         was, _State.deferred = _State.deferred, False
+        _disarm()
     try:
         _checkpoint()
         if was:  # deferred, and its trip not yet sent: the call ended first, the Ctrl-C still counts
@@ -122,6 +160,7 @@ def _leave(old: Any) -> None:
             signal.signal(signal.SIGINT, old)
         with _State.lock:  # deferred again in _checkpoint (a guarded call inside a callback): dropped
             _State.deferred = False
+            _disarm()
 
 
 def guard(fn: F) -> F:
