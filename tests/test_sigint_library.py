@@ -34,6 +34,8 @@ import numba.core.codegen as CG
 import numba.core.serialize as S
 import numpy as np
 
+# Python's default handler, as a library user's process has it (a shell's background job inherits SIGINT ignored)
+signal.signal(signal.SIGINT, signal.default_int_handler)
 arm = {"unpickle": 0, "getbuffer": 0}
 seen = {"unpickle": 0, "getbuffer": 0, "t": None}
 
