@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._sigint import guard
 from ..errors import ConvergenceError, DestinationError, MapFormatError, ParameterError
 from ..grid import GridMap, check_connectivity
 from . import _kernels as K
@@ -274,6 +275,7 @@ class CoveragePlanner:
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
 
+    @guard  # Ctrl-C: a clean KeyboardInterrupt, never inside numba's callbacks
     def plan(self, start: Any) -> CoveragePlan:
         """A complete coverage plan from ``start`` (the top-left cell of the footprint).
 
