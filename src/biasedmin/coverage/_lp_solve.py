@@ -321,6 +321,7 @@ def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> 
         signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         os.close(read_fd)
         _die_with(parent)
+        _one_blas_thread()
         fn, args, kwargs = call
         try:
             out = ("ok", fn(*args, **kwargs))
@@ -335,6 +336,15 @@ def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> 
             view = view[os.write(write_fd, view):]
     finally:
         os._exit(0)
+
+
+def _one_blas_thread() -> None:
+    """One OpenBLAS thread in the child. numpy's and scipy's OpenBLAS keep worker threads that spin after a call:
+    in an LP child they took 1.2-2.5 s of CPU per 5 s of HiGHS's (the 50k office's tiles, quiet host) from the
+    parent and the other LP child on a 2-core machine; the LPs' arithmetic runs in HiGHS, not in BLAS."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1, user_api="blas")
 
 
 def _die_with(parent: int) -> None:
