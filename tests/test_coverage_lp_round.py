@@ -193,7 +193,10 @@ def test_same_walk_after_a_parallel_highs_solve_in_this_process(monkeypatch):
     comp = LB._component(np.asarray(grid.free, dtype=bool), start)
     flat, nb = LB._neighbours(comp)
     prog = LB._program(nb, int(np.searchsorted(flat, start[0] * grid.shape[1] + start[1])), 1.0, 3.02, None)[:5]
+    import highspy
+
     for env in (None, "1"):
+        highspy.Highs.resetGlobalScheduler(True)  # whatever ran before: the next solve starts it with 2 threads
         assert _lp_solve._highs(*prog, {"solver": "simplex", "simplex_strategy": 3, "threads": 2}).status == 0
         if env:
             monkeypatch.setenv("BIASEDMIN_NO_FORK", env)

@@ -132,11 +132,7 @@ def _sub_mip(c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray, 
     rows = np.unique(sub.indices)
     shift = (a @ x - sub @ x[cols])[rows]
     sub = sp.csc_matrix(sub.tocsr()[rows])
-    if highspy.Highs.getThreadSchedulerNumThreads() > 1:
-        # HiGHS's task scheduler is global and keeps the thread count it started with: after a solve of this
-        # process with its default threads (lp_axes' highspy LPs) a one-thread MIP would refuse to run (status
-        # "Not Set"), so the scheduler is started again with one thread
-        highspy.Highs.resetGlobalScheduler(True)
+    _one_thread_scheduler()
     h = highspy.Highs()
     for key, value in HIGHS_MIP.items():
         h.setOptionValue(key, value)
@@ -225,8 +221,22 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: in
     >>> status.split(",")[0], int(x.sum())  # three passes (two L) and two ends: 0 -> 1 -> 3 -> 2
     ('optimal', 4)
     """
+    _one_thread_scheduler()  # here, before the fork: the child inherits a scheduler it can start
     with Job(_integer_cover, nb, s, move, quarter, int(nodes), int(grow), end_cost) as job:
         return job.result()
+
+
+def _one_thread_scheduler() -> None:
+    """HiGHS's task scheduler is global and keeps the thread count it started with: after a solve of this process
+    with its default threads (lp_axes' highspy LPs solved in-process) the one-thread integer step would refuse to
+    run (status "Not Set"), so the scheduler is stopped here, to start again with one thread. Never in an LP child
+    process: its scheduler's threads stayed in the parent, and stopping it there waits on them forever."""
+    import highspy  # here, not at the top: only lp_round solves integer programs this way
+
+    from . import _lp_solve
+
+    if not _lp_solve._IN_CHILD and highspy.Highs.getThreadSchedulerNumThreads() > 1:
+        highspy.Highs.resetGlobalScheduler(True)
 
 
 def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: int, grow: int,
