@@ -83,18 +83,27 @@ def _window_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, 
     its tile grown by ``window[1]`` cells each way (the margin, where the lanes crossing the tile's edge are
     free to end), one LP per 4-connected piece of that grown tile which holds cells of the tile (its start
     the map's start where it holds it, else its first cell); each cell's share from its own tile's LP."""
-    side, margin = window
-    rows, cols = reach2.shape
+    side, rows, cols = window[0], *reach2.shape
     share = np.full(reach2.shape, np.nan)
     for r0 in range(0, rows, side):
         for c0 in range(0, cols, side):
-            g0, g1 = max(r0 - margin, 0), min(r0 + side + margin, rows)
-            h0, h1 = max(c0 - margin, 0), min(c0 + side + margin, cols)
-            box = (slice(g0, g1), slice(h0, h1))
-            core = np.zeros((g1 - g0, h1 - h0), bool)
-            core[r0 - g0 : r0 - g0 + side, c0 - h0 : c0 - h0 + side] = True
-            _solve_pieces(reach2[box], box, s_flat, cols, share, (move, quarter, *solver), keep=core)
+            _solve_tile(reach2, r0, c0, window, s_flat, share, (move, quarter, *solver))
     return share
+
+
+def _solve_tile(reach2: np.ndarray, r0: int, c0: int, window: tuple[int, int], s_flat: int, share: np.ndarray,
+                prices: tuple) -> None:
+    """The tile of ``window`` = (side, margin) whose first cell is (``r0``, ``c0``): its shares written into
+    ``share`` from the LPs of the tile grown by the margin (:func:`_solve_pieces`, ``prices`` = (move, quarter,
+    method, options))."""
+    side, margin = window
+    rows, cols = reach2.shape
+    g0, g1 = max(r0 - margin, 0), min(r0 + side + margin, rows)
+    h0, h1 = max(c0 - margin, 0), min(c0 + side + margin, cols)
+    box = (slice(g0, g1), slice(h0, h1))
+    core = np.zeros((g1 - g0, h1 - h0), bool)
+    core[r0 - g0 : r0 - g0 + side, c0 - h0 : c0 - h0 + side] = True
+    _solve_pieces(reach2[box], box, s_flat, cols, share, prices, keep=core)
 
 
 def _solve_pieces(part: np.ndarray, box: tuple, s_flat: int, cols: int, share: np.ndarray, prices: tuple,
@@ -305,18 +314,11 @@ def tiles_share(reach2: np.ndarray, s_flat: int, objective: PlanTime, window: tu
     tile's LP is the one :func:`_window_share` solves for it (the same builders, solver and start), so the shares
     of a partition of the tiles, put together, are :func:`_window_share`'s bit for bit: which process solves which
     tile changes nothing (:class:`TileQueue`)."""
-    side, margin = window
-    rows, cols = reach2.shape
     move, quarter = objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate
     share = np.full(reach2.shape, np.nan)
     while (i := take()) is not None:
         r0, c0, _ = tiles[i]
-        g0, g1 = max(r0 - margin, 0), min(r0 + side + margin, rows)
-        h0, h1 = max(c0 - margin, 0), min(c0 + side + margin, cols)
-        box = (slice(g0, g1), slice(h0, h1))
-        core = np.zeros((g1 - g0, h1 - h0), bool)
-        core[r0 - g0 : r0 - g0 + side, c0 - h0 : c0 - h0 + side] = True
-        _solve_pieces(reach2[box], box, s_flat, cols, share, (move, quarter, *WINDOW_SOLVER), keep=core)
+        _solve_tile(reach2, r0, c0, window, s_flat, share, (move, quarter, *WINDOW_SOLVER))
     return share
 
 
