@@ -313,7 +313,7 @@ def tiles_share(reach2: np.ndarray, s_flat: int, objective: PlanTime, window: tu
     out, one at a time, until it returns None: the E-W shares of those tiles' own cells, nan elsewhere. Each
     tile's LP is the one :func:`_window_share` solves for it (the same builders, solver and start), so the shares
     of a partition of the tiles, put together, are :func:`_window_share`'s bit for bit: which process solves which
-    tile changes nothing (:class:`TileQueue`)."""
+    tile changes nothing (:class:`TiledLP`)."""
     move, quarter = objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate
     share = np.full(reach2.shape, np.nan)
     while (i := take()) is not None:

@@ -87,7 +87,9 @@ def coverage_figure(plan: Any, out: str | Path, title: str | None = None, dpi: i
     ax.plot(start[1], start[0], marker="*", color="red", markersize=14, markeredgecolor="black", linestyle="none")
     ax.plot(c[-1, 1], c[-1, 0], marker="s", color="gold", markersize=8, markeredgecolor="black", linestyle="none")
     # name the plan actually kept (metrics["planner"]), not only the policy asked for
-    ax.set_title(f"(b) path: plan {m.get('planner', m['policy'])!r} ({m['policy']} policy), covered area shaded",
+    # on a line of its own: the big maps' names ("rank tour (local, LP lanes) + reorder + shortcuts") ran past the
+    # figure's edge on one line
+    ax.set_title(f"(b) path ({m['policy']} policy), covered area shaded\nplan {m.get('planner', m['policy'])!r}",
                  fontsize=10)
     unit = length_unit(grid)
     length = f"{m['length_m']:.1f} m" if unit == "m" else f"{m['length_cells']:.1f} cells"
