@@ -94,16 +94,8 @@ def _ew_share(reach2, s_flat, move, quarter, method="highs", options=None):
     return _EW_SHARE(reach2, s_flat, move, quarter, method, options)
 
 
-def _axes(reach, s_flat, window, solver) -> tuple[np.ndarray, float]:
-    """The axes of ``solver`` (whole map: ``window`` None) and the process time [s] of building and solving."""
-    obj = PlanTime(reach.shape[1], 0.3, 0.3, 0.52)
-    move, quarter = obj.resolution / obj.speed, (math.pi / 2) / obj.turn_rate
-    p0 = time.process_time()
-    if window is None:
-        share = lp_axes._ew_share(reach, s_flat, move, quarter, *solver)
-    else:
-        share = lp_axes._window_share(reach, s_flat, move, quarter, window, solver)
-    return lp_axes._axes(share, 0.75), time.process_time() - p0
+# the axes of ``solver`` (whole map: ``window`` None) and the process time [s] of building and solving them
+_axes = BL._big_axes
 
 
 def _objective(reach, s_flat, solver) -> tuple[float, int]:

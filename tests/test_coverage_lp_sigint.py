@@ -138,6 +138,16 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
             proc.communicate()
 
 
+def _raised_at_once(rc: int, out: str, seconds: float, kids: list, least_kids: int = 0) -> None:
+    """What every SIGINT test of an LP wait asks: a KeyboardInterrupt (the script's exit code 7), not the call's
+    return, within 1 s of the signal, at least ``least_kids`` LP children seen and none of them left."""
+    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
+    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
+    time.sleep(0.05)
+    assert len(kids) >= least_kids, kids
+    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+
+
 @linux
 @pytest.mark.parametrize("call", ["lp_time_bound(g, s)", "lp_axes.lp_axes(g.free, int(s[0] * g.shape[1] + s[1]), "
                                                          "PlanTime(g.shape[1], 1, 1, 1))",
@@ -146,24 +156,28 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
                                   "PlanTime(g.shape[1], 1, 1, 1), window=(40, 6))"])
 def test_sigint_mid_solve_raises_at_once(call):
     rc, out, seconds, kids = _interrupt(call)
-    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
-    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
-    time.sleep(0.05)
-    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+    _raised_at_once(rc, out, seconds, kids)
 
 
 # the planner's wait for its LP lanes: on an open 60 x 60 room the LP (degenerate there) takes seconds and the
 # planning before it a fraction of that; the gate is opened (LP_SHARE) so that the planner waits for the LP
 # rather than killing it, and the script says when it starts to collect it
-_COLLECT = """
-from biasedmin.coverage import lp_axes as LA, planner as PL
-LA.LP_SHARE = 100.0
-gate = PL.CoveragePlanner._lp_lanes
+def _announcing(prelude: str, method: str) -> str:
+    """A setup script: ``prelude``, then the planner's ``method`` (where it collects its LP) printing
+    "collecting" before it runs."""
+    return prelude + f"""
+collect_lp = PL.CoveragePlanner.{method}
 def collect(self, *args):
     print("collecting", flush=True)
-    return gate(self, *args)
-PL.CoveragePlanner._lp_lanes = collect
+    return collect_lp(self, *args)
+PL.CoveragePlanner.{method} = collect
 """
+
+
+_COLLECT = _announcing("""
+from biasedmin.coverage import lp_axes as LA, planner as PL
+LA.LP_SHARE = 100.0
+""", "_lp_lanes")
 
 
 @linux
@@ -171,25 +185,17 @@ def test_sigint_while_cover_waits_for_its_lp():
     # the planner started the LP child at the beginning of plan() and now waits for it (Job.result)
     rc, out, seconds, kids = _interrupt("bm.cover(g, s)", grid="bm.datasets.open_rectangle(60, 60)", setup=_COLLECT,
                                         marker="collecting", wait=0.2)
-    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
-    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
-    time.sleep(0.05)
-    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+    _raised_at_once(rc, out, seconds, kids)
 
 
 # the big maps' LP lanes (beyond sink_search // 2 cells): the LP starts in a child at plan()'s beginning, and
 # the parent collects it after the portfolio (_lp_collect), its windows then shared with a second child; on a
 # 100 x 100 open room (the LP degenerate there: seconds per 60 x 60 tile, tens of seconds for the whole map's LP)
 # the portfolio ends first; the gate is opened
-_COLLECT_BIG = """
+_COLLECT_BIG = _announcing("""
 from biasedmin.coverage import planner as PL
 PL.BIG_LP_SHARE = 100.0
-collect_lp = PL.CoveragePlanner._lp_collect
-def collect(self, *args):
-    print("collecting", flush=True)
-    return collect_lp(self, *args)
-PL.CoveragePlanner._lp_collect = collect
-"""
+""", "_lp_collect")
 
 
 @linux
@@ -199,11 +205,7 @@ def test_sigint_while_cover_waits_for_its_big_lp(window):
     rc, out, seconds, kids = _interrupt(f"bm.cover(g, s, lp_big=10**6, lp_window={window})",
                                         grid="bm.datasets.open_rectangle(100, 100)", setup=_COLLECT_BIG,
                                         marker="collecting", wait=0.3)
-    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
-    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
-    time.sleep(0.05)
-    assert len(kids) >= (1 if window == 0 else 2), kids
-    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+    _raised_at_once(rc, out, seconds, kids, least_kids=1 if window == 0 else 2)
 
 
 @linux
@@ -375,7 +377,4 @@ LR._sub_mip = said
 def test_sigint_during_lp_round_milp():
     rc, out, seconds, kids = _interrupt("LR.lp_round_walk(g, s)", setup=_MILP, marker="milp 2", wait=1.0,
                                         grid="bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)")
-    assert rc == 7 and "KeyboardInterrupt" in out and "returned" not in out, out
-    assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
-    time.sleep(0.05)
-    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+    _raised_at_once(rc, out, seconds, kids)
