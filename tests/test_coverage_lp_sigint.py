@@ -75,7 +75,8 @@ _MAPS = [(g, s if s is not None else tuple(int(v) for v in np.argwhere(g.free)[0
 
 # a script for a subprocess: build the map, run the call; KeyboardInterrupt -> its time printed, exit 7
 _SCRIPT = """
-import sys, time, numpy as np, biasedmin as bm
+import signal, sys, time, numpy as np, biasedmin as bm
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a pytest started as a background job passes SIGINT ignored
 from biasedmin.coverage import lp_axes
 from biasedmin.coverage.lp_bound import lp_time_bound
 from biasedmin.coverage.metrics import PlanTime
