@@ -78,6 +78,42 @@ def test_child_answer_equals_in_process():
     assert np.array_equal(child.x, here.x) and child.fun == here.fun and child.nit == here.nit
 
 
+def _highs_lp_reference(c, a_ub, b_ub, a_eq, b_eq) -> tuple:
+    """The same LP passed to HiGHS as a ``highspy.HighsLp`` (session 17's way, field by field), solved with
+    :data:`._lp_solve.HIGHS_DS`: (x, simplex iterations)."""
+    import highspy
+
+    a = sp.vstack([a_ub, a_eq], format="csc")
+    n, m = c.size, a.shape[0]
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, m
+    lp.col_cost_, lp.col_lower_, lp.col_upper_ = c, np.zeros(n), np.full(n, highspy.kHighsInf)
+    lp.row_lower_ = np.concatenate([np.full(b_ub.size, -highspy.kHighsInf), b_eq])
+    lp.row_upper_ = np.concatenate([b_ub, b_eq])
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = n, m
+    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = a.indptr, a.indices, a.data
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    for key, val in _lp_solve.HIGHS_DS.items():
+        h.setOptionValue(key, val)
+    h.passModel(lp)
+    h.run()
+    return np.asarray(h.getSolution().col_value), int(h.getInfo().simplex_iteration_count)
+
+
+@pytest.mark.parametrize("grid", _MAPS, ids=["rectangle", "room grid", "floor plan"])
+def test_array_model_equals_a_highs_lp(grid):
+    # _highs passes the model by passModel's array overload (session 18, cheaper): the same model as a HighsLp
+    # field by field, so the same simplex iterations and the same optimum bit for bit (the windows' axes, and so
+    # the big maps' plans, do not move)
+    c, a_ub, b_ub, a_eq, b_eq = _program(grid)
+    res = _lp_solve._highs(c, a_ub, b_ub, a_eq, b_eq, _lp_solve.highs_options(None))
+    x, nit = _highs_lp_reference(c, a_ub, b_ub, a_eq, b_eq)
+    assert res.status == 0 and nit > 0
+    assert np.array_equal(res.x, x) and res.nit == nit
+
+
 @pytest.mark.parametrize("grid", _MAPS, ids=["rectangle", "room grid", "floor plan"])
 def test_axes_equal_linprogs(grid, monkeypatch):
     # the whole map's axes: the same as from linprog's default (session 16's solver) on these maps, so the

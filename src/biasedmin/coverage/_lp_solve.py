@@ -267,25 +267,13 @@ def solve_highs(c: np.ndarray, A_ub: Any, b_ub: np.ndarray, A_eq: Any, b_eq: np.
 def _highs(c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarray, options: dict) -> OptimizeResult:
     """:func:`solve_highs`'s solve: one HiGHS model, rows ``A_ub`` (``-inf <= . <= b_ub``) then ``A_eq``."""
     import highspy
-    import scipy.sparse as sp
     from scipy.optimize import OptimizeResult
 
-    a = sp.vstack([a_ub, a_eq], format="csc")
-    n, m = int(np.size(c)), int(a.shape[0])
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = n, m
-    lp.col_cost_ = np.asarray(c, dtype=np.float64)
-    lp.col_lower_, lp.col_upper_ = np.zeros(n), np.full(n, highspy.kHighsInf)
-    lp.row_lower_ = np.concatenate([np.full(np.size(b_ub), -highspy.kHighsInf), b_eq]).astype(np.float64)
-    lp.row_upper_ = np.concatenate([b_ub, b_eq]).astype(np.float64)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = n, m
-    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = a.indptr, a.indices, a.data
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     for key, val in options.items():
         h.setOptionValue(key, val)
-    h.passModel(lp)
+    _pass_model(h, c, a_ub, b_ub, a_eq, b_eq)
     h.run()
     ms, info = h.getModelStatus(), h.getInfo()
     codes = {highspy.HighsModelStatus.kOptimal: 0, highspy.HighsModelStatus.kTimeLimit: 1,
@@ -296,6 +284,28 @@ def _highs(c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarr
     x = np.asarray(h.getSolution().col_value, dtype=np.float64) if status == 0 else None
     return OptimizeResult(status=status, success=status == 0, message=h.modelStatusToString(ms), x=x,
                           fun=float(np.dot(c, x)) if x is not None else None, nit=nit)
+
+
+def _pass_model(h: Any, c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarray) -> None:
+    """The LP ``min c x``, ``A_ub x <= b_ub``, ``A_eq x == b_eq``, ``x >= 0`` into the ``highspy.Highs`` ``h`` by
+    ``passModel``'s array overload (HiGHS's C-style ``passModel``: the arrays' buffers read in C). Not through a
+    ``HighsLp``: its fields are ``std::vector``s that pybind11 fills one Python float at a time, 0.7 of the 50k
+    office's 5.3 s of tile solves (session 18, benchmarks/README.md "Session 18: the big offices' LP children");
+    the model HiGHS gets is the same, so the same iterations and the same optimum bit for bit (83 of 83 tile LPs
+    checked, tests/test_coverage_lp_highs.py)."""
+    import highspy
+    import scipy.sparse as sp
+
+    a = sp.vstack([a_ub, a_eq], format="csc")
+    n, m, inf = int(np.size(c)), int(a.shape[0]), highspy.kHighsInf
+    row_lower = np.concatenate([np.full(np.size(b_ub), -inf), b_eq]).astype(np.float64)
+    row_upper = np.concatenate([b_ub, b_eq]).astype(np.float64)
+    status = h.passModel(n, m, int(a.nnz), int(highspy.MatrixFormat.kColwise), int(highspy.ObjSense.kMinimize), 0.0,
+                         np.asarray(c, dtype=np.float64), np.zeros(n), np.full(n, inf), row_lower, row_upper,
+                         a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data.astype(np.float64),
+                         np.zeros(n, dtype=np.int32))  # integrality: every column continuous
+    if status == highspy.HighsStatus.kError:
+        raise RuntimeError(f"HiGHS refused the LP's model ({n} columns, {m} rows)")
 
 
 def _linprog(c: np.ndarray, a_ub: Any, b_ub: Any, a_eq: Any, b_eq: Any, bounds: Any, method: str,
