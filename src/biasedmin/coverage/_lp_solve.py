@@ -302,7 +302,8 @@ def _pass_model(h: Any, c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b
     row_upper = np.concatenate([b_ub, b_eq]).astype(np.float64)
     status = h.passModel(n, m, int(a.nnz), int(highspy.MatrixFormat.kColwise), int(highspy.ObjSense.kMinimize), 0.0,
                          np.asarray(c, dtype=np.float64), np.zeros(n), np.full(n, inf), row_lower, row_upper,
-                         a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data.astype(np.float64),
+                         a.indptr.astype(np.int32, copy=False), a.indices.astype(np.int32, copy=False),
+                         a.data.astype(np.float64, copy=False),
                          np.zeros(n, dtype=np.int32))  # integrality: every column continuous
     if status == highspy.HighsStatus.kError:
         raise RuntimeError(f"HiGHS refused the LP's model ({n} columns, {m} rows)")
