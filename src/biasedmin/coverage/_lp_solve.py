@@ -289,10 +289,10 @@ def _highs(c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarr
 def _pass_model(h: Any, c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarray) -> None:
     """The LP ``min c x``, ``A_ub x <= b_ub``, ``A_eq x == b_eq``, ``x >= 0`` into the ``highspy.Highs`` ``h`` by
     ``passModel``'s array overload (HiGHS's C-style ``passModel``: the arrays' buffers read in C). Not through a
-    ``HighsLp``: its fields are ``std::vector``s that pybind11 fills one Python float at a time, 0.7 of the 50k
-    office's 5.3 s of tile solves (session 18, benchmarks/README.md "Session 18: the big offices' LP children");
-    the model HiGHS gets is the same, so the same iterations and the same optimum bit for bit (83 of 83 tile LPs
-    checked, tests/test_coverage_lp_highs.py)."""
+    ``HighsLp``: its fields are ``std::vector``s that pybind11 fills one element at a time (33-41 ms against
+    9-11 ms here for a 52k-column LP; 0.72 s of the 50k office's 6.7 s of tile solves; benchmarks/README.md,
+    "Session 18: the big offices' LP children"). The model HiGHS gets is the same, so the same iterations and the
+    same optimum bit for bit (the 50k office's 83 tile LPs; tests/test_coverage_lp_highs.py)."""
     import highspy
     import scipy.sparse as sp
 
