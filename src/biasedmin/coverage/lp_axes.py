@@ -12,6 +12,7 @@ import math
 import os
 import struct
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -49,24 +50,21 @@ def _check_solver(solver: tuple) -> tuple[str, dict | None]:
 
 
 def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, method: str = "highs",
-              options: dict | None = None) -> np.ndarray:
+              options: dict | None = None, with_x: bool = False) -> np.ndarray | tuple:
     """Per cell of ``reach2`` the E-W share of its edge uses at the LP's optimum (a straight E-W pass 1, a
     straight N-S pass 0, an L 1/2, a reversal or an end by the axis of its edge; nan outside ``reach2`` or
     where the optimum does not use the cell's edges). ``reach2`` must be 4-connected and hold ``s_flat``.
-    ``method``: linprog's, or "highspy" (:data:`WINDOW_SOLVER`), ``options`` its options."""
+    ``method``: linprog's, or "highspy" (:data:`WINDOW_SOLVER`), ``options`` its options. With ``with_x``:
+    (share, the optimum in :func:`.lp_bound._columns`' order or None where there is none), for LP rounding
+    (:func:`.lp_round.lanes_and_lp`: the same solve serves both)."""
     flat, nb = lp_bound._neighbours(reach2)
     share = np.full(reach2.size, np.nan)
     if flat.size < 2:
-        return share.reshape(reach2.shape)
+        return (share.reshape(reach2.shape), None) if with_x else share.reshape(reach2.shape)
     s = int(np.searchsorted(flat, s_flat))
-    c, a_ub, b_ub, a_eq, b_eq, _ = lp_bound._program(nb, s, move, quarter, None)
-    if method == "highspy":
-        res = solve_highs(c, a_ub, b_ub, a_eq, b_eq, options)
-    else:
-        res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method,
-                       options=options)
+    res = _solve(*lp_bound._program(nb, s, move, quarter, None)[:5], method, options)
     if res.status != 0:  # no optimum (not expected on a connected map): nothing decisive
-        return share.reshape(reach2.shape)
+        return (share.reshape(reach2.shape), None) if with_x else share.reshape(reach2.shape)
     cell, d1, d2, _ = lp_bound._columns(nb)  # the program's columns, in its order
     ew1 = (d1 % 2 == 1).astype(np.float64)
     ew2 = np.where(d2 < 0, ew1, d2 % 2 == 1).astype(np.float64)  # an end: the axis of its one edge
@@ -74,7 +72,16 @@ def _ew_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, meth
     h = np.bincount(cell, x * (ew1 + ew2) / 2, minlength=flat.size)
     tot = np.bincount(cell, x, minlength=flat.size)
     share[flat] = np.where(tot > 1e-9, h / np.maximum(tot, 1e-300), np.nan)
-    return share.reshape(reach2.shape)
+    return (share.reshape(reach2.shape), x) if with_x else share.reshape(reach2.shape)
+
+
+def _solve(c: np.ndarray, a_ub: Any, b_ub: np.ndarray, a_eq: Any, b_eq: np.ndarray, method: str,
+           options: dict | None) -> Any:
+    """The cover LP (:func:`.lp_bound._program`'s arrays, x >= 0) by ``method``: "highspy"
+    (:func:`._lp_solve.solve_highs`) or a linprog method (:func:`._lp_solve.solve_lp`)."""
+    if method == "highspy":
+        return solve_highs(c, a_ub, b_ub, a_eq, b_eq, options)
+    return solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method=method, options=options)
 
 
 def _window_share(reach2: np.ndarray, s_flat: int, move: float, quarter: float, window: tuple[int, int],

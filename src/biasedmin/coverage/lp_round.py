@@ -48,11 +48,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ConvergenceError, ParameterError
+from . import lp_axes
 from . import lp_bound as LB
-from ._lp_solve import Job, solve_lp
+from ._lp_solve import Job
 from .metrics import PlanTime
 
-__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces"]
+__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces", "lanes_and_lp"]
 
 _OPP = (2, 3, 0, 1)
 REPAIR_ROUNDS = 3  # repair re-solves around the walk ends (integer_cover)
@@ -178,7 +179,8 @@ def _grown(cells: np.ndarray, nb: np.ndarray, rings: int) -> np.ndarray:
 
 
 def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: int = FIRST_NODES,
-                  grow: int = 2, end_cost: float | None = None) -> tuple[np.ndarray, np.ndarray, str]:
+                  grow: int = 2, end_cost: float | None = None,
+                  lp: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, str]:
     """An integer point of the cycle-cover program (:func:`.lp_bound._program`, no cap) near the LP optimum,
     solved in a child process (:class:`._lp_solve.Job`: HiGHS takes SIGINT for itself while it solves, so
     in-process a Ctrl-C would be lost until the solve ends; there it kills the child at once).
@@ -199,6 +201,9 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: in
     end_cost : float, optional
         T [s] charged per walk end in the re-solve (extra ends: more open walks, joined by transits later);
         default half of a move and two quarter turns.
+    lp : numpy.ndarray, optional
+        The LP optimum, solved already (:func:`lanes_and_lp`: the planner's LP lanes solve the same program by
+        the same solver); None: solved here.
 
     Returns
     -------
@@ -222,7 +227,7 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: in
     ('optimal', 4)
     """
     _one_thread_scheduler()  # here, before the fork: the child inherits a scheduler it can start
-    with Job(_integer_cover, nb, s, move, quarter, int(nodes), int(grow), end_cost) as job:
+    with Job(_integer_cover, nb, s, move, quarter, int(nodes), int(grow), end_cost, lp) as job:
         return job.result()
 
 
@@ -240,13 +245,18 @@ def _one_thread_scheduler() -> None:
 
 
 def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: int, grow: int,
-                   end_cost: float | None) -> tuple[np.ndarray, np.ndarray, str]:
+                   end_cost: float | None, lp: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, str]:
     """:func:`integer_cover`'s work (in its child process)."""
     c, a_ub, b_ub, a_eq, b_eq, _ = LB._program(nb, s, move, quarter, None)
-    res = solve_lp(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
-    if res.status != 0:
-        raise ConvergenceError(f"the cover LP was not solved: {res.message}")
-    x = res.x
+    if lp is None:  # the LP lanes' solver (lp_axes.WHOLE_SOLVER): the same optimum as theirs
+        method, options = lp_axes._check_solver(lp_axes.WHOLE_SOLVER)
+        if method == "highspy":  # HiGHS's scheduler then starts with one thread, as the integer step needs
+            options = {**options, "threads": 1}
+        res = lp_axes._solve(c, a_ub, b_ub, a_eq, b_eq, method, options)
+        if res.status != 0:
+            raise ConvergenceError(f"the cover LP was not solved: {res.message}")
+        lp = res.x
+    x = np.asarray(lp, dtype=np.float64)
     cell, _, _, q = LB._columns(nb)
     frac = np.abs(x - np.round(x)) > 1e-6
     free = np.zeros(nb.shape[0], bool)
@@ -390,40 +400,73 @@ def _at(piece: list, closed: bool, i: int):
 
 
 def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -> list:
-    """Every exchange (module docstring): (quarter turns added, host, i, guest, j, reversed) with the host's move
-    i -> i + 1 and the guest's (closed) move j -> j + 1 on opposite sides of a unit square, antiparallel."""
-    moves: dict = {}
-    for p, w in enumerate(pieces):
-        for i in range(len(w) if closed[p] else len(w) - 1):
-            a, b = w[i], _at(w, closed[p], i + 1)
-            if a != b:
-                moves.setdefault((min(a, b), max(a, b)), []).append((p, i))
-    out = []
-    for p, w in enumerate(pieces):
-        for i in range(len(w) if closed[p] else len(w) - 1):
-            a, b = w[i], _at(w, closed[p], i + 1)
-            step = rc[b] - rc[a]
-            for side in (-1, 1):  # the parallel edges beside a -> b
-                off = np.array([step[1], step[0]]) * side
-                a2, b2 = rc[a] + off + 1, rc[b] + off + 1
-                ia, ib = int(lookup[a2[0], a2[1]]), int(lookup[b2[0], b2[1]])
-                if ia < 0 or ib < 0:
-                    continue
-                for g, j in moves.get((min(ia, ib), max(ia, ib)), ()):
-                    if g == p or not closed[g]:
-                        continue
-                    gw = pieces[g]
-                    m = len(gw)
-                    rev = gw[j] == ia  # the guest's move runs beside a -> b the same way: walk it reversed
-                    if rev:
-                        gw, j = gw[::-1], (m - 2 - j) % m
-                    c, d = gw[j], gw[(j + 1) % m]
-                    pm, pp = _at(w, closed[p], i - 1), _at(w, closed[p], i + 2)
-                    qm, qp = gw[(j - 1) % m], gw[(j + 2) % m]
-                    old = _turns(rc, pm, a, b) + _turns(rc, a, b, pp) + _turns(rc, qm, c, d) + _turns(rc, c, d, qp)
-                    new = _turns(rc, pm, a, d) + _turns(rc, a, d, qp) + _turns(rc, qm, c, b) + _turns(rc, c, b, pp)
-                    out.append((new - old, 0, p, i, g, j, rev, None))
-    return out
+    """Every exchange (module docstring): (quarter turns added, 0, host, i, guest, j, reversed, None) with the host's
+    move i -> i + 1 and the guest's (closed) move j -> j + 1 (j in the guest's reversed order where reversed) on
+    opposite sides of a unit square, antiparallel; in the order of the host's moves, the sides (-1, 1), then the
+    guest's moves. In arrays (numpy): every move of every piece at once, the guests' found by their edge's key in
+    sorted order (arena: 0.57 -> 0.05 s a merge, load 5; the same joins as the loop over moves it replaces)."""
+    n = rc.shape[0]
+    lens = np.array([len(w) for w in pieces], dtype=np.int64)
+    cl = np.array(closed, dtype=bool)
+    starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    allc = np.concatenate([np.asarray(w, dtype=np.int64) for w in pieces])
+    owner = np.repeat(np.arange(lens.size), lens)
+    pos = np.arange(allc.size) - starts[owner]
+
+    def at(k: np.ndarray, off: int) -> np.ndarray:  # the cell off positions on (cyclic where closed; -1 off an end)
+        q = pos[k] + off
+        m = lens[owner[k]]
+        ok = cl[owner[k]] | ((q >= 0) & (q < m))
+        return np.where(ok, allc[starts[owner[k]] + q % m], -1)
+
+    mv = np.nonzero(cl[owner] | (pos < lens[owner] - 1))[0]  # every move k -> k + 1 of every piece
+    a, b = allc[mv], at(mv, 1)
+    mv, a, b = mv[a != b], a[a != b], b[a != b]
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    gsel = cl[owner[mv]]  # the guests' moves (closed pieces), sorted by key, ties in their order
+    gmv, gkey = mv[gsel], key[gsel]
+    order = np.argsort(gkey, kind="stable")
+    gmv, gkey = gmv[order], gkey[order]
+    step = rc[b] - rc[a]
+    hosts, guests, sides = [], [], []
+    for side in (-1, 1):  # the parallel edges beside a -> b
+        r2 = rc[a] + step[:, ::-1] * side + 1
+        s2 = rc[b] + step[:, ::-1] * side + 1
+        ia, ib = lookup[r2[:, 0], r2[:, 1]], lookup[s2[:, 0], s2[:, 1]]
+        ok = (ia >= 0) & (ib >= 0)
+        k2 = np.where(ok, np.minimum(ia, ib) * n + np.maximum(ia, ib), -1)
+        lo, hi = np.searchsorted(gkey, k2, "left"), np.searchsorted(gkey, k2, "right")
+        cnt = np.where(ok, hi - lo, 0)
+        h = np.repeat(np.arange(mv.size), cnt)
+        g = np.repeat(lo, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        keep = owner[gmv[g]] != owner[mv[h]]
+        hosts.append(h[keep])
+        guests.append(g[keep])
+        sides.append(np.full(int(keep.sum()), side))
+    h, g, side = np.concatenate(hosts), np.concatenate(guests), np.concatenate(sides)
+    o = np.lexsort((g, side, h))  # the loop's order: host move, side, guest move
+    h, g, side = h[o], g[o], side[o]
+    hk, gk = mv[h], gmv[g]
+    ha, hb = a[h], b[h]
+    r2 = rc[ha] + step[h][:, ::-1] * side[:, None] + 1
+    ia = lookup[r2[:, 0], r2[:, 1]]
+    rev = allc[gk] == ia  # the guest's move runs beside a -> b the same way: walk it reversed
+    c, d = np.where(rev, at(gk, 1), allc[gk]), np.where(rev, allc[gk], at(gk, 1))
+    qm, qp = np.where(rev, at(gk, 2), at(gk, -1)), np.where(rev, at(gk, -1), at(gk, 2))
+    pm, pp = at(hk, -1), at(hk, 2)
+
+    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:  # _turns on arrays (-1: missing)
+        u, v = rc[y] - rc[x], rc[z] - rc[y]
+        dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+        return np.where((x < 0) | (z < 0), 0, np.where(dot == 1, 0, np.where(dot == -1, 2, 1)))
+
+    old = turns(pm, ha, hb) + turns(ha, hb, pp) + turns(qm, c, d) + turns(c, d, qp)
+    new = turns(pm, ha, d) + turns(ha, d, qp) + turns(qm, c, hb) + turns(c, hb, pp)
+    m = lens[owner[gk]]
+    j = np.where(rev, (m - 2 - pos[gk]) % m, pos[gk])
+    return [(dq, 0, p, i, gg, jj, rv, None) for dq, p, i, gg, jj, rv in
+            zip((new - old).tolist(), owner[hk].tolist(), pos[hk].tolist(), owner[gk].tolist(), j.tolist(),
+                rev.tolist(), strict=True)]
 
 
 def _detours(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list:
@@ -565,7 +608,8 @@ def merge_pieces(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray, mov
 
 
 def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, nodes: int = FIRST_NODES,
-                  grow: int = 2, polish: bool = False, end_cost: float | None = None) -> LPRoundWalk:
+                  grow: int = 2, polish: bool = False, end_cost: float | None = None, config: Any = None,
+                  lp: np.ndarray | None = None) -> LPRoundWalk:
     """A complete 4-connected coverage walk (tool 1) from ``start``: the cycle-cover LP rounded, its pieces
     merged (module docstring), optionally polished by the planner's reorder and shortcut passes.
 
@@ -587,6 +631,10 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
         reorder again (the planner's order), each kept only where T falls.
     end_cost : float, optional
         T [s] per extra walk end in the integer re-solve (:func:`integer_cover`).
+    config : CoverageConfig, optional
+        The planner's configuration: the polish's transit turns (``turn_pricing``); None: the default's.
+    lp : numpy.ndarray, optional
+        The cover LP's optimum on this map and start, solved already (:func:`lanes_and_lp`); None: solved here.
 
     Returns
     -------
@@ -597,7 +645,7 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     biasedmin.DestinationError
         The start is outside the map or blocked.
     biasedmin.ParameterError
-        Not a 2-D GridMap; a bad speed, turn rate, time limit, ``grow`` or ``end_cost``.
+        Not a 2-D GridMap; a bad speed, turn rate, ``nodes``, ``grow``, ``end_cost``, ``config`` or ``lp``.
     biasedmin.ConvergenceError
         HiGHS found no integer cover within ``nodes`` (a solver's budget, not bad input).
 
@@ -610,33 +658,29 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     >>> len(w.path), w.n_pieces  # once around, no revisit
     (14, 1)
     """
-    from .._validation import positive
-    from . import reorder, shortcut, sweeps
     from .config import CoverageConfig
 
     grid, st = LB._check(grid, start, 1, None)
-    speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
-    if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)) or nodes < 1:
-        raise ParameterError(f"nodes must be an integer >= 1 (branch-and-bound nodes), got {nodes!r}")
-    if isinstance(grow, bool) or not isinstance(grow, (int, np.integer)) or grow < 0:
-        raise ParameterError(f"grow must be an integer >= 0 (rings of cells), got {grow!r}")
-    end_cost = None if end_cost is None else positive(end_cost, "end_cost", allow_zero=True)
+    speed, turn_rate, end_cost = _check_args(speed, turn_rate, nodes, grow, end_cost)
+    if config is not None and not isinstance(config, CoverageConfig):
+        raise ParameterError(f"config must be a CoverageConfig or None, got {type(config).__name__}")
     secs = {}
     t0 = time.process_time()
     comp = LB._component(np.asarray(grid.free, dtype=bool), st)
     flat, nb = LB._neighbours(comp)
     cols = grid.shape[1]
-    rc = np.stack(np.divmod(flat, cols), axis=1)
     move, quarter = grid.resolution / speed, (math.pi / 2) / turn_rate
     objective = PlanTime(cols, grid.resolution, speed, turn_rate)
     if flat.size == 1:
-        p = np.array([st])
-        return LPRoundWalk(p, 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
+        return LPRoundWalk(np.array([st]), 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
+    cell, _, _, q = LB._columns(nb)
+    if lp is not None and (not isinstance(lp, np.ndarray) or lp.shape != cell.shape):
+        raise ParameterError(f"lp must be the cover LP's optimum, an array of {cell.size} values (lanes_and_lp), "
+                             f"got {type(lp).__name__} of shape {getattr(lp, 'shape', None)}")
     s = int(np.searchsorted(flat, st[0] * cols + st[1]))
     kids = _children_seconds()
-    x_lp, x, status = integer_cover(nb, s, move, quarter, int(nodes), grow, end_cost)
+    x_lp, x, status = integer_cover(nb, s, move, quarter, int(nodes), grow, end_cost, lp)
     kids = _children_seconds() - kids
-    _, _, _, q = LB._columns(nb)
     t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
     t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
     used = x_lp > 1e-9
@@ -644,28 +688,80 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     secs["lp+milp"] = time.process_time() - t0
     t0 = time.process_time()
     walks, cycles = cover_pieces(nb, x, s)
-    walk_r, n_ex, n_det = merge_pieces(walks + cycles, [False] * len(walks) + [True] * len(cycles), nb, rc, move,
-                                       quarter)
+    walk_r, n_ex, n_det = merge_pieces(walks + cycles, [False] * len(walks) + [True] * len(cycles), nb,
+                                       np.stack(np.divmod(flat, cols), axis=1), move, quarter)
     path_f = flat[np.asarray(walk_r, dtype=np.int64)]
     secs["merge"] = time.process_time() - t0
     t_merged = objective.time(path_f)
     if polish:
         t0 = time.process_time()
-        reach2 = comp
-        turn = sweeps.transit_turns(CoverageConfig(), grid.resolution)
-        dense = flat.size <= reorder.DENSE_MAX
-        for step in ("reorder", "shortcut", "reorder"):  # the planner's order of its passes
-            if step == "reorder":
-                out, _ = reorder.reorder_pieces(reach2, path_f, turn, objective, dense=dense)
-            else:
-                out, _ = shortcut.shortcut_path(reach2, path_f, turn, objective)
-            if objective.time(out) < objective.time(path_f):
-                path_f = np.asarray(out, dtype=np.int64)
+        path_f = _polish(comp, path_f, objective, config if config is not None else CoverageConfig())
         secs["polish"] = time.process_time() - t0
     path = np.stack(np.divmod(path_f, cols), axis=1)
     _check_walk(comp, path, st)
     return LPRoundWalk(path, objective.time(path_f), t_lp, t_int, t_merged, share, len(walks) + len(cycles), n_ex,
                        n_det, secs, status, kids)
+
+
+def _check_args(speed: Any, turn_rate: Any, nodes: Any, grow: Any, end_cost: Any) -> tuple:
+    """:func:`lp_round_walk`'s figures checked (a ParameterError naming the bad one): speed, turn rate, end cost."""
+    from .._validation import positive
+
+    speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
+    if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)) or nodes < 1:
+        raise ParameterError(f"nodes must be an integer >= 1 (branch-and-bound nodes), got {nodes!r}")
+    if isinstance(grow, bool) or not isinstance(grow, (int, np.integer)) or grow < 0:
+        raise ParameterError(f"grow must be an integer >= 0 (rings of cells), got {grow!r}")
+    return speed, turn_rate, None if end_cost is None else positive(end_cost, "end_cost", allow_zero=True)
+
+
+def _polish(comp: np.ndarray, path_f: np.ndarray, objective: PlanTime, config: Any) -> np.ndarray:
+    """The planner's passes in its order (reorder, shortcuts, reorder; dense reorder on small maps), each kept
+    only where T falls, with ``config``'s transit turns."""
+    from . import reorder, shortcut, sweeps
+
+    turn = sweeps.transit_turns(config, objective.resolution)
+    dense = int(comp.sum()) <= reorder.DENSE_MAX
+    for step in ("reorder", "shortcut", "reorder"):
+        if step == "reorder":
+            out, _ = reorder.reorder_pieces(comp, path_f, turn, objective, dense=dense)
+        else:
+            out, _ = shortcut.shortcut_path(comp, path_f, turn, objective)
+        if objective.time(out) < objective.time(path_f):
+            path_f = np.asarray(out, dtype=np.int64)
+    return path_f
+
+
+def lanes_and_lp(reach2: np.ndarray, start: int, objective: PlanTime,
+                 threshold: float = 0.75) -> tuple[np.ndarray, np.ndarray | None]:
+    """The LP lanes' axes (:func:`.lp_axes.lp_axes` on the whole map, bit for bit) and the LP optimum they come
+    from (in :func:`.lp_bound._columns`' order; None where there is none), from one solve: the planner's LP
+    lanes and LP rounding solve the same program (:func:`.lp_bound._program`, no cap) by the same solver
+    (``lp_axes.WHOLE_SOLVER``), so LP rounding takes this optimum (``lp_round_walk(lp=...)``) instead of
+    solving it again (arena: 0.4-0.8 s of process time).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_axes import lp_axes
+    >>> from biasedmin.coverage.lp_round import lanes_and_lp
+    >>> from biasedmin.coverage.metrics import PlanTime
+    >>> reach = np.ones((3, 8), bool)
+    >>> axes, x = lanes_and_lp(reach, 0, PlanTime(8, 0.3, 0.3, 0.52))
+    >>> np.array_equal(axes, lp_axes(reach, 0, PlanTime(8, 0.3, 0.3, 0.52))), x.size > 0
+    (True, True)
+    """
+    reach2 = np.asarray(reach2)
+    if reach2.ndim != 2 or reach2.dtype != bool or isinstance(start, bool) \
+            or not isinstance(start, (int, np.integer)) or not 0 <= start < reach2.size or not reach2.flat[start]:
+        raise ParameterError(f"lanes_and_lp needs a 2-D bool mask and the flat index of one of its cells, got "
+                             f"{reach2.dtype} of shape {reach2.shape} and {start!r}")
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not 0.5 < threshold <= 1:
+        raise ParameterError(f"lanes_and_lp: threshold must be in (0.5, 1], got {threshold!r}")
+    move, quarter = objective.resolution / objective.speed, (math.pi / 2) / objective.turn_rate
+    share, x = lp_axes._ew_share(reach2, int(start), move, quarter, *lp_axes._check_solver(lp_axes.WHOLE_SOLVER),
+                                 with_x=True)
+    return lp_axes._axes(share, threshold), x
 
 
 def _children_seconds() -> float:

@@ -273,6 +273,7 @@ class CoveragePlanner:
         self._cgrid = GridMap(self._conf, connectivity=conn, corner_cutting=grid.corner_cutting,
                               resolution=grid.resolution, origin=grid.origin)
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
+        self._round_lp: np.ndarray | None = None  # the LP lanes' optimum, for LP rounding (_lanes_call)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
 
     @guard  # Ctrl-C: a clean KeyboardInterrupt, never inside numba's callbacks
@@ -306,6 +307,7 @@ class CoveragePlanner:
         objective = PlanTime(ws.cols, self.grid.resolution, self.config.speed, self.config.turn_rate)
         # the LP lanes' solve starts now in a child process, beside the portfolio's work, and is collected (or
         # killed) where the rank tours' gate decides (_lp_lanes); never left running, whatever happens meanwhile
+        self._round_lp = None
         self._lp_job = self._lp_start(ws, objective)
         try:
             return self._plan(ws, objective, start, t0)
@@ -609,9 +611,12 @@ class CoveragePlanner:
                 job.cancel()
             return None, 0.0, 1
         if job is None:  # not started early (a direct call): solved here
-            job = _lp_solve.Job.here(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
+            job = _lp_solve.Job.here(*self._lanes_call(ws, objective))
         with job:
-            return job.result(), work, 0
+            lanes = job.result()
+        if isinstance(lanes, tuple):  # lp_round.lanes_and_lp: the LP's optimum too, for LP rounding
+            lanes, self._round_lp = lanes
+        return lanes, work, 0
 
     def _tours_apply(self, ws: Workspace) -> bool:
         """Whether the rank and region tours run on workspace ``ws``: the default policy, tool 1, 4-connected moves,
@@ -637,7 +642,18 @@ class CoveragePlanner:
         if not _lp_fits(n, 0.0, work):  # the gate will say no
             return None
         job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
-        return job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold))
+        return job(*self._lanes_call(ws, objective))
+
+    def _lanes_call(self, ws: Workspace, objective: PlanTime) -> tuple:
+        """The small maps' LP lanes solve, (function, arguments...): :func:`.lp_axes.lp_axes`, or where LP
+        rounding will run (:meth:`_round_admits`) :func:`.lp_round.lanes_and_lp`, the same axes and the LP's
+        optimum, which LP rounding then takes instead of solving the same LP again."""
+        args = (ws.reach2, ws.s_flat, objective, float(self.config.lp_threshold))
+        if self._round_admits(ws):
+            from . import lp_round  # here, not at the top: only where it runs
+
+            return (lp_round.lanes_and_lp, *args)
+        return (lp_axes.lp_axes, *args)
 
     def _lp_big_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | lp_axes.TiledLP | None:
         """The big maps' LP lanes (beyond ``sink_search // 2`` cells, at most ``lp_big``, the local rank tours
@@ -724,13 +740,9 @@ class CoveragePlanner:
         from . import lp_round  # here, not at the top: only where it runs
 
         cfg = self.config
-        if (cfg.lp_round == 0 or not 2 <= ws.n_reach <= cfg.lp_round or ws.pol_code != 1 or self.tool != 1
-                or self.conn != 4 or self.field != "incremental" or cfg.regions is not None):
+        lp, self._round_lp = self._round_lp, None  # the LP lanes' optimum where they solved it (_lanes_call)
+        if not self._round_admits(ws):
             return None
-        from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
-
-        if float(ndimage.binary_erosion(ws.reach2, np.ones((5, 5), bool)).sum()) < ROUND_OPEN * ws.n_reach:
-            return None  # a map of small rooms: where it lost
         if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= min(c[0] for c in
                                                                                          cands.values()):
             self._skipped += 1  # no walk can win
@@ -739,10 +751,22 @@ class CoveragePlanner:
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
         try:
             walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate,
-                                          polish=True)
+                                          polish=True, config=cfg, lp=lp)
         except ConvergenceError:  # a solver's budget: no candidate, the plans before it stand
             return None
         return walk.path[:, 0] * ws.cols + walk.path[:, 1]
+
+    def _round_admits(self, ws: Workspace) -> bool:
+        """Whether LP rounding may run on workspace ``ws`` (:meth:`_lp_round`): ``lp_round`` on, a map of 2 to
+        ``lp_round`` cells, the default policy, tool 1, 4-connected moves, the incremental field, no regions, and
+        open enough (``ROUND_OPEN``; a map of small rooms is where it lost). Cheap: one erosion of the map."""
+        cfg = self.config
+        if (cfg.lp_round == 0 or not 2 <= ws.n_reach <= cfg.lp_round or ws.pol_code != 1 or self.tool != 1
+                or self.conn != 4 or self.field != "incremental" or cfg.regions is not None):
+            return False
+        from scipy import ndimage  # here, not at the top: scipy.ndimage adds ~0.3 s to every CLI start
+
+        return float(ndimage.binary_erosion(ws.reach2, np.ones((5, 5), bool)).sum()) >= ROUND_OPEN * ws.n_reach
 
     def _replay_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, tour: Tour) -> Tour:
         """``field="global"``: the same rank order, every transit following a full BMC equilibrium; the
