@@ -66,10 +66,13 @@ def test_planner_passes_the_lanes_optimum_on(monkeypatch):
     objective = PlanTime(grid.shape[1], grid.resolution, cfg.speed, cfg.turn_rate)
     want = LR.lanes_and_lp(reach, start[0] * grid.shape[1] + start[1], objective, cfg.lp_threshold)[1]
     assert np.array_equal(seen[0][0], want)
-    # the LP lanes not asked (lp_lanes = 0): LP rounding solves the LP itself, to the same walk
+    # the same walk as LP rounding's own (its LP solved by itself, its integer step not started early)
+    assert shared.metrics["candidates"]["LP rounding"] == pytest.approx(
+        walk(grid, start, cfg.speed, cfg.turn_rate, polish=True, config=cfg).t, rel=1e-12)
+    # the LP lanes not made (lp_lanes = 0): on a map of the dense rank tours no LP rounding either (its own LP
+    # would cost what the LP lanes' gate refused)
     alone = bm.cover(grid, start, config=cfg.replace(lp_lanes=0))
-    assert seen[1][0] is None
-    assert shared.metrics["candidates"]["LP rounding"] == alone.metrics["candidates"]["LP rounding"]
+    assert len(seen) == 1 and "LP rounding" not in alone.metrics["candidates"]
 
 
 def test_polish_takes_the_callers_transit_turns(monkeypatch):
@@ -97,3 +100,49 @@ def test_bad_shared_input():
         LR.lanes_and_lp(np.ones((3, 3), bool), 0, objective, 0.4)
     with pytest.raises(bm.errors.ParameterError, match="mask"):
         LR.lanes_and_lp(np.ones((3, 3), bool), 9, objective)
+
+
+def test_cover_job_is_the_walks_own_integer_step():
+    grid = bm.datasets.floor_plan(16, 20, seed=2, min_room=5, door=2)
+    start = _start(grid)
+    want = LR.lp_round_walk(grid, start, polish=True)
+    with LR.CoverJob(grid, start) as job:
+        got = LR.lp_round_walk(grid, start, polish=True, cover=job)
+    assert np.array_equal(got.path, want.path) and got.milp_status == want.milp_status
+    with LR.CoverJob(grid, start, nodes=50) as job, pytest.raises(bm.errors.ParameterError, match="cover"):
+        LR.lp_round_walk(grid, start, cover=job)  # started with other limits
+    other = _maps()[1][1]
+    with LR.CoverJob(other, _start(other)) as job, pytest.raises(bm.errors.ParameterError, match="cover"):
+        LR.lp_round_walk(grid, start, cover=job)  # on another map
+    job = LR.CoverJob(grid, start)
+    pid = job.job.pid
+    job.cancel()
+    if pid is not None:  # forked: killed and reaped
+        with pytest.raises(ChildProcessError):
+            import os
+            os.waitpid(pid, 0)
+
+
+def test_repair_rounds_never_add_ends():
+    # an open map with a block: the first re-solve leaves extra ends; each repair round's ends are no more than
+    # before it (each piece starts from the cover so far), and the point is one of the program (its rows, checked
+    # here, not by integer_cover)
+    free = np.ones((14, 18), bool)
+    free[4:9, 5:12] = False
+    free[2, 14] = False
+    start = (0, 0)
+    flat, nb = LB._neighbours(free)
+    _, x, status = LR.integer_cover(nb, 0, 1.0, 3.0)
+    rounds = [p.split(" ends")[0].split(": ")[1] for p in status.split("; ")[1:]]
+    assert len(rounds) >= 2, status  # the map makes the repairs run
+    for r in rounds:
+        before, after = (int(v) for v in r.split(" -> "))
+        assert after <= before
+    c, a_ub, b_ub, a_eq, b_eq, q = LB._program(nb, 0, 1.0, 3.0, None)
+    assert np.array_equal(x, np.round(x)) and (x >= 0).all()
+    assert (a_ub @ x <= b_ub + 1e-9).all()
+    assert np.allclose(a_eq[:-1] @ x, b_eq[:-1])  # every edge's uses agree (the ends' row is relaxed: >= 2, even)
+    ends = x[q < 0].sum()
+    assert ends >= 2 and ends % 2 == 0
+    w = LR.lp_round_walk(bm.GridMap(free, resolution=0.3), start)
+    assert {tuple(c) for c in w.path.tolist()} == {tuple(c) for c in np.argwhere(free).tolist()}

@@ -378,3 +378,13 @@ def test_sigint_during_lp_round_milp():
     rc, out, seconds, kids = _interrupt("LR.lp_round_walk(g, s)", setup=_MILP, marker="milp 2", wait=1.0,
                                         grid="bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)")
     _raised_at_once(rc, out, seconds, kids)
+
+
+@linux
+def test_sigint_during_the_planners_lp_round_integer_step():
+    # the planner starts LP rounding's integer step (lp_round.CoverJob) in a child beside its rank tours, from the
+    # LP lanes' optimum: a Ctrl-C while its re-solves run kills it (and any LP child) at once
+    setup = _MILP + "from biasedmin.coverage import planner\nplanner.ROUND_OPEN = 0.0\n"
+    rc, out, seconds, kids = _interrupt("bm.cover(g, s, lp_round=10_000)", setup=setup, marker="milp 2", wait=0.5,
+                                        grid="bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)")
+    _raised_at_once(rc, out, seconds, kids, least_kids=1)

@@ -8,11 +8,12 @@ from the start and closed cycles) and merge the pieces into one walk, cheapest j
    Fixing the rest can leave an odd number of uses crossing a piece's border, so no integer point (HiGHS
    proves it on arena for 0-2 rings; the whole-map MILP finds no feasible point in 90 s there): the re-solve
    may use extra walk ends, each charged ``end_cost``, so the cover can hold several open walks. Then a
-   *repair*: the cells within ``REPAIR_RINGS`` of every walk end are re-solved, piece by piece, with the ends
+   *repair*: the cells within some rings of every walk end are re-solved, piece by piece, with the ends
    ``REPAIR_PRICE`` times dearer, each from the cover so far as HiGHS's start (a point of that program, so it
-   returns one at least as good), up to ``REPAIR_ROUNDS`` times while the ends fall (arena: 72 ends, then 4),
-   each stopped after ``REPAIR_NODES`` nodes. Every limit is a count, so the walk does not depend on the
-   host's speed; the integer step runs in a child process (:class:`._lp_solve.Job`), so Ctrl-C stops it.
+   returns one at least as good), one round per entry of ``REPAIR_RINGS`` (1, then 4 rings) while the ends fall
+   (arena: 72 ends, 10, then 4), each stopped after ``REPAIR_NODES`` nodes. Every limit is a count, so the walk
+   does not depend on the host's speed; the integer step runs in a child process (:class:`._lp_solve.Job`), so
+   Ctrl-C stops it; :class:`CoverJob` starts it beside the caller's work (the planner's, on the second core).
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
    through each cell cuts the cover into closed walks and open walks (one from the start).
 3. *Merge.* Two pieces join by an *exchange*: a move a -> b of one and an antiparallel move c -> d of a cycle
@@ -53,11 +54,17 @@ from . import lp_bound as LB
 from ._lp_solve import Job
 from .metrics import PlanTime
 
-__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces", "lanes_and_lp"]
+__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces", "lanes_and_lp",
+           "CoverJob"]
 
 _OPP = (2, 3, 0, 1)
-REPAIR_ROUNDS = 3  # repair re-solves around the walk ends (integer_cover)
-REPAIR_RINGS = 4  # rings of cells around each end re-solved
+# the repair rounds around the walk ends (integer_cover): the rings of cells around each end re-solved in each, in
+# turn; a round whose ends did not fall ends them unless the next grows the rings. One ring first pairs the ends
+# beside each other in small programs, then four rings the rest. Measured (benchmarks/README.md, "Session 18: LP
+# rounding's time"; T / greedy's T, overlap, the repairs' process time at load 8-10): arena (4, 4, 4) 0.7327 /
+# 3.21 % in 1.95 s, (1, 4, 4) the same walk in 0.82 s, (2, 4, 4) the same in 1.09 s; small-room (4, 4, 4) 0.7890 /
+# 3.71 % in 12.6 s, (1, 4, 4) 0.7971 / 4.88 % in 3.8 s (the default plan there: 0.7982 / 5.54 %)
+REPAIR_RINGS = (1, 4, 4)
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
@@ -226,9 +233,61 @@ def integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: in
     >>> status.split(",")[0], int(x.sum())  # three passes (two L) and two ends: 0 -> 1 -> 3 -> 2
     ('optimal', 4)
     """
-    _one_thread_scheduler()  # here, before the fork: the child inherits a scheduler it can start
-    with Job(_integer_cover, nb, s, move, quarter, int(nodes), int(grow), end_cost, lp) as job:
+    with _cover_job(nb, s, move, quarter, int(nodes), int(grow), end_cost, lp) as job:
         return job.result()
+
+
+def _cover_job(nb: np.ndarray, s: int, move: float, quarter: float, nodes: int, grow: int, end_cost: float | None,
+               lp: np.ndarray | None) -> Job:
+    """:func:`integer_cover`'s child process, started now."""
+    _one_thread_scheduler()  # here, before the fork: the child inherits a scheduler it can start
+    return Job(_integer_cover, nb, s, move, quarter, nodes, grow, end_cost, lp)
+
+
+class CoverJob:
+    """LP rounding's integer step (:func:`integer_cover`) started now in a child process, beside the caller's
+    work; :func:`lp_round_walk` with ``cover=`` this job collects it (the same walk as without: the same
+    program and limits, the limits counts). :meth:`cancel` kills it; so does leaving a ``with`` block.
+
+    Parameters
+    ----------
+    grid, start, speed, turn_rate, nodes, grow, end_cost, lp
+        As :func:`lp_round_walk`'s (checked the same way).
+
+    Examples
+    --------
+    >>> import numpy as np, biasedmin as bm
+    >>> from biasedmin.coverage.lp_round import CoverJob, lp_round_walk
+    >>> grid = bm.GridMap(np.ones((3, 4), bool), resolution=0.3)
+    >>> with CoverJob(grid, (0, 0)) as job:
+    ...     w = lp_round_walk(grid, (0, 0), cover=job)
+    >>> np.array_equal(w.path, lp_round_walk(grid, (0, 0)).path)
+    True
+    """
+
+    def __init__(self, grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, nodes: int = FIRST_NODES,
+                 grow: int = 2, end_cost: float | None = None, lp: np.ndarray | None = None) -> None:
+        grid, st = LB._check(grid, start, 1, None)
+        speed, turn_rate, end_cost = _check_args(speed, turn_rate, nodes, grow, end_cost)
+        comp = LB._component(np.asarray(grid.free, dtype=bool), st)
+        flat, nb = LB._neighbours(comp)
+        _check_lp(lp, nb)
+        # what lp_round_walk checks it is asked about: the same cells, start, prices and limits
+        self.key = (comp.tobytes(), comp.shape, st, grid.resolution, speed, turn_rate, int(nodes), int(grow), end_cost)
+        s = int(np.searchsorted(flat, st[0] * grid.shape[1] + st[1]))
+        self.job = None if flat.size == 1 else _cover_job(nb, s, grid.resolution / speed, (math.pi / 2) / turn_rate,
+                                                          int(nodes), int(grow), end_cost, lp)
+
+    def cancel(self) -> None:
+        """Kill the child (nothing where it ended or was collected)."""
+        if self.job is not None:
+            self.job.cancel()
+
+    def __enter__(self) -> CoverJob:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.cancel()
 
 
 def _one_thread_scheduler() -> None:
@@ -298,16 +357,16 @@ def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: i
 
 def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray,
             is_end: np.ndarray, cell: np.ndarray, price: float, status: str) -> tuple[np.ndarray, str]:
-    """The integer cover ``xi`` repaired around its walk ends: the cells within ``REPAIR_RINGS`` of every end
-    re-solved with the ends at ``price``, piece by piece (4-connected), each from the cover so far (a point of
-    its program, so HiGHS has one from the start and returns one at least as good), within ``REPAIR_NODES``
-    nodes; up to ``REPAIR_ROUNDS`` rounds while the ends fall (arena: 72 ends, then 4). The cover and ``status``
-    with what the repairs did."""
+    """The integer cover ``xi`` repaired around its walk ends: the cells within ``REPAIR_RINGS[k]`` rings of every
+    end re-solved in round k with the ends at ``price``, piece by piece (4-connected), each from the cover so far
+    (a point of its program, so HiGHS has one from the start and returns one at least as good), within
+    ``REPAIR_NODES`` nodes; a round whose ends did not fall ends the rounds unless the next has more rings (arena:
+    72 ends, 10, then 4). The cover and ``status`` with what the repairs did."""
     cost = np.where(is_end, price, c)
-    for _ in range(REPAIR_ROUNDS):
+    for k, rings in enumerate(REPAIR_RINGS):
         ends = np.zeros(nb.shape[0], bool)
         ends[cell[is_end & (xi > 0.5)]] = True
-        before, near = xi[is_end].sum(), _grown(ends, nb, REPAIR_RINGS)
+        before, near = xi[is_end].sum(), _grown(ends, nb, rings)
         for piece in _pieces_of(near, nb):
             inside = np.zeros(nb.shape[0], bool)
             inside[piece] = True
@@ -315,8 +374,8 @@ def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo
             got, _ = _sub_mip(cost, a, rlo, rhi, xi, cols, REPAIR_NODES, True)
             if got is not None and cost[cols] @ got <= cost[cols] @ xi[cols]:
                 xi[cols] = got
-        status += f"; repair: {int(before)} -> {int(xi[is_end].sum())} ends ({int(near.sum())} cells)"
-        if xi[is_end].sum() >= before:
+        status += f"; repair: {int(before)} -> {int(xi[is_end].sum())} ends ({int(near.sum())} cells, {rings} rings)"
+        if xi[is_end].sum() >= before and (k + 1 == len(REPAIR_RINGS) or REPAIR_RINGS[k + 1] <= rings):
             break
     viol = np.maximum(a @ xi - rhi, 0) + np.maximum(rlo - a @ xi, 0)
     if viol.max(initial=0.0) > 1e-6 or (xi < 0).any() or xi[is_end].sum() < 2:
@@ -609,7 +668,7 @@ def merge_pieces(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray, mov
 
 def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 0.52, nodes: int = FIRST_NODES,
                   grow: int = 2, polish: bool = False, end_cost: float | None = None, config: Any = None,
-                  lp: np.ndarray | None = None) -> LPRoundWalk:
+                  lp: np.ndarray | None = None, cover: CoverJob | None = None) -> LPRoundWalk:
     """A complete 4-connected coverage walk (tool 1) from ``start``: the cycle-cover LP rounded, its pieces
     merged (module docstring), optionally polished by the planner's reorder and shortcut passes.
 
@@ -635,6 +694,9 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
         The planner's configuration: the polish's transit turns (``turn_pricing``); None: the default's.
     lp : numpy.ndarray, optional
         The cover LP's optimum on this map and start, solved already (:func:`lanes_and_lp`); None: solved here.
+    cover : CoverJob, optional
+        The integer step started already on this map, start, figures and limits (then ``lp`` is its); None:
+        run here.
 
     Returns
     -------
@@ -645,7 +707,8 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     biasedmin.DestinationError
         The start is outside the map or blocked.
     biasedmin.ParameterError
-        Not a 2-D GridMap; a bad speed, turn rate, ``nodes``, ``grow``, ``end_cost``, ``config`` or ``lp``.
+        Not a 2-D GridMap; a bad speed, turn rate, ``nodes``, ``grow``, ``end_cost``, ``config`` or ``lp``; a
+        ``cover`` started on another map, start, figures or limits.
     biasedmin.ConvergenceError
         HiGHS found no integer cover within ``nodes`` (a solver's budget, not bad input).
 
@@ -671,16 +734,18 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     cols = grid.shape[1]
     move, quarter = grid.resolution / speed, (math.pi / 2) / turn_rate
     objective = PlanTime(cols, grid.resolution, speed, turn_rate)
+    if cover is not None and (not isinstance(cover, CoverJob) or cover.key != (
+            comp.tobytes(), comp.shape, st, grid.resolution, speed, turn_rate, int(nodes), int(grow), end_cost)):
+        raise ParameterError("cover must be a CoverJob started on this map and start with these figures and limits")
     if flat.size == 1:
         return LPRoundWalk(np.array([st]), 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
-    cell, _, _, q = LB._columns(nb)
-    if lp is not None and (not isinstance(lp, np.ndarray) or lp.shape != cell.shape):
-        raise ParameterError(f"lp must be the cover LP's optimum, an array of {cell.size} values (lanes_and_lp), "
-                             f"got {type(lp).__name__} of shape {getattr(lp, 'shape', None)}")
+    _check_lp(lp, nb)
     s = int(np.searchsorted(flat, st[0] * cols + st[1]))
     kids = _children_seconds()
-    x_lp, x, status = integer_cover(nb, s, move, quarter, int(nodes), grow, end_cost, lp)
+    with cover.job if cover is not None else _cover_job(nb, s, move, quarter, int(nodes), grow, end_cost, lp) as job:
+        x_lp, x, status = job.result()
     kids = _children_seconds() - kids
+    q = LB._columns(nb)[3]
     t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
     t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
     used = x_lp > 1e-9
@@ -701,6 +766,14 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     _check_walk(comp, path, st)
     return LPRoundWalk(path, objective.time(path_f), t_lp, t_int, t_merged, share, len(walks) + len(cycles), n_ex,
                        n_det, secs, status, kids)
+
+
+def _check_lp(lp: Any, nb: np.ndarray) -> None:
+    """``lp`` None or an array of the program's column count (:func:`lanes_and_lp`), else a ParameterError."""
+    size = LB._columns(nb)[0].size
+    if lp is not None and (not isinstance(lp, np.ndarray) or lp.shape != (size,)):
+        raise ParameterError(f"lp must be the cover LP's optimum, an array of {size} values (lanes_and_lp), "
+                             f"got {type(lp).__name__} of shape {getattr(lp, 'shape', None)}")
 
 
 def _check_args(speed: Any, turn_rate: Any, nodes: Any, grow: Any, end_cost: Any) -> tuple:

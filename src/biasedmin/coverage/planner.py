@@ -274,6 +274,7 @@ class CoveragePlanner:
                               resolution=grid.resolution, origin=grid.origin)
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
         self._round_lp: np.ndarray | None = None  # the LP lanes' optimum, for LP rounding (_lanes_call)
+        self._round_job = None  # LP rounding's integer step while the tours plan (_round_start)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
 
     @guard  # Ctrl-C: a clean KeyboardInterrupt, never inside numba's callbacks
@@ -307,14 +308,15 @@ class CoveragePlanner:
         objective = PlanTime(ws.cols, self.grid.resolution, self.config.speed, self.config.turn_rate)
         # the LP lanes' solve starts now in a child process, beside the portfolio's work, and is collected (or
         # killed) where the rank tours' gate decides (_lp_lanes); never left running, whatever happens meanwhile
-        self._round_lp = None
+        self._round_lp = self._round_job = None
         self._lp_job = self._lp_start(ws, objective)
         try:
             return self._plan(ws, objective, start, t0)
         finally:
-            if self._lp_job is not None:
-                self._lp_job.cancel()
-            self._lp_job = None
+            for job in (self._lp_job, self._round_job):
+                if job is not None:
+                    job.cancel()
+            self._lp_job = self._round_job = None
 
     def _plan(self, ws: Workspace, objective: PlanTime, start: tuple[int, int], t0: float) -> CoveragePlan:
         """The strategies in turn on workspace ``ws`` (:meth:`plan`'s body)."""
@@ -616,6 +618,8 @@ class CoveragePlanner:
             lanes = job.result()
         if isinstance(lanes, tuple):  # lp_round.lanes_and_lp: the LP's optimum too, for LP rounding
             lanes, self._round_lp = lanes
+            if self._round_lp is not None:  # its integer step starts now, beside the rank and region tours
+                self._round_job = self._round_start(ws)
         return lanes, work, 0
 
     def _tours_apply(self, ws: Workspace) -> bool:
@@ -734,27 +738,43 @@ class CoveragePlanner:
         0.789 x greedy's T with 372k us of counted reorder work, 0.818 within the planner's passes' allowance),
         flat cells, on maps of 2 to ``lp_round`` cells (the default policy, tool 1, 4-connected moves, the
         incremental field, no regions), open enough (``ROUND_OPEN``), where the time floor
-        (:func:`.sweeps.time_floor`) is below the least T of the candidates ``cands``; its counted work
-        (``US_ROUND_CELL`` per cell) goes to ``_round_work``. None where it is off, cannot win, or HiGHS found no
+        (:func:`.sweeps.time_floor`) is below the least T of the candidates ``cands``; on the dense rank tours'
+        maps only from the LP lanes' optimum (:meth:`_lanes_call`), its integer step started in a child process
+        when they were collected (:meth:`_round_start`) and collected here. Its counted work (``US_ROUND_CELL``
+        per cell) goes to ``_round_work``. None where it is off, cannot win, or HiGHS found no
         integer cover within its nodes."""
         from . import lp_round  # here, not at the top: only where it runs
 
         cfg = self.config
         lp, self._round_lp = self._round_lp, None  # the LP lanes' optimum where they solved it (_lanes_call)
-        if not self._round_admits(ws):
-            return None
-        if sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) >= min(c[0] for c in
-                                                                                         cands.values()):
-            self._skipped += 1  # no walk can win
+        job, self._round_job = self._round_job, None  # its integer step, started with it (_round_start)
+        # on the dense rank tours' maps only with the LP lanes' optimum: where their gate refused the LP (its
+        # estimated work over its share of the budget), LP rounding's own solve of the same LP would not fit either
+        admitted = self._round_admits(ws) and (lp is not None or 2 * ws.n_reach > cfg.sink_search)
+        floor = sweeps.time_floor(objective, ws.n_reach, sweeps.fewest_lanes(ws.reach2)) if admitted else 0.0
+        if not admitted or floor >= min(c[0] for c in cands.values()):
+            if job is not None:
+                job.cancel()
+            self._skipped += admitted  # no walk can win
             return None
         self._round_work = US_ROUND_CELL * ws.n_reach
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
         try:
             walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate,
-                                          polish=True, config=cfg, lp=lp)
+                                          polish=True, config=cfg, lp=lp, cover=job)
         except ConvergenceError:  # a solver's budget: no candidate, the plans before it stand
             return None
         return walk.path[:, 0] * ws.cols + walk.path[:, 1]
+
+    def _round_start(self, ws: Workspace):
+        """LP rounding's integer step (:class:`.lp_round.CoverJob`) started from the LP lanes' optimum, in a child
+        process beside the rank and region tours; :meth:`_lp_round` collects it or kills it. The walk is the
+        same as that of one started there (counts, not the clock, end its solves)."""
+        from . import lp_round  # here, not at the top: only where it runs
+
+        grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
+        return lp_round.CoverJob(grid, divmod(int(ws.s_flat), ws.cols), self.config.speed, self.config.turn_rate,
+                                 lp=self._round_lp)
 
     def _round_admits(self, ws: Workspace) -> bool:
         """Whether LP rounding may run on workspace ``ws`` (:meth:`_lp_round`): ``lp_round`` on, a map of 2 to
