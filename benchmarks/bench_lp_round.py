@@ -7,6 +7,12 @@ legal (bench_coverage.check) and T is recomputed by ``bm.coverage_metrics`` firs
 parent's and its child processes' (the integer step's, the planner's LP) together. Run::
 
     PYTHONPATH=src python benchmarks/bench_lp_round.py [--quick] [--maps "MovingAI arena.map;dense"] [--end-cost 3.5]
+
+With ``--planner`` it times the planner instead: ``bm.cover`` with ``lp_round=0`` (off), the default and
+``lp_round=100000`` (on wherever its gates let it), each path checked and priced as above, with the planner kept,
+T / greedy, overlap, wall, the parent's and the child processes' process time, the budget and the load::
+
+    PYTHONPATH=src python benchmarks/bench_lp_round.py --planner --maps "MovingAI arena.map;small-room"
 """
 
 from __future__ import annotations
@@ -46,15 +52,43 @@ def _measure(grid, start, path) -> dict:
     return bm.coverage_metrics(grid, path, reachable=B.reachable(grid.free, start))
 
 
+def planner_table(names, reps: int = 1) -> None:
+    """``bm.cover`` with LP rounding off, at its default and on up to 100k cells, per map (module docstring)."""
+    print("| map | \\|R\\| | lp_round | kept | T / greedy | overlap | wall [s] | parent + children [s] | budget [s] | "
+          "load |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    default = bm.coverage.CoverageConfig().lp_round
+    for name, grid, start in _maps(names):
+        tg = _measure(grid, start, B.greedy_bfs(grid, start))["time_s"]
+        for mode in (0, default, 100_000):
+            for _ in range(reps):
+                load = Path("/proc/loadavg").read_text().split()[0]
+                t0, k0, w0 = time.process_time(), _children_seconds(), time.perf_counter()
+                plan = bm.cover(grid, start, lp_round=mode)
+                wall, par, kids = time.perf_counter() - w0, time.process_time() - t0, _children_seconds() - k0
+                m = _measure(grid, start, plan.path)
+                n = m["n_reachable"]
+                print(f"| {name} | {n} | {mode} | {plan.metrics['planner']} | {m['time_s'] / tg:.4f} | "
+                      f"{100 * m['overlap']:.2f} % | {wall:.2f} | {par:.2f} + {kids:.2f} | {1 + n / 1e4:.2f} | "
+                      f"{load} |", flush=True)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="arena, small-room and room grid only")
     ap.add_argument("--maps", default="", help="semicolon-separated name prefixes instead")
     ap.add_argument("--nodes", type=int, default=None, help="branch-and-bound nodes per piece of the re-solve")
     ap.add_argument("--end-cost", type=float, default=None, help="T [s] per extra walk end (lp_round_walk)")
+    ap.add_argument("--planner", action="store_true", help="time bm.cover with lp_round off / default / on")
+    ap.add_argument("--reps", type=int, default=1, help="runs of each plan (--planner)")
     a = ap.parse_args(argv)
     names = a.maps.split(";") if a.maps else (QUICK if a.quick else MAPS)
     print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
+    if a.planner:
+        bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # the kernels loaded before the first timing
+        planner_table(names, a.reps)
+        print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
+        return
     print("| map | \\|R\\| | integral share | pieces (exch / joins) | LP / greedy | merged / greedy | plan | "
           "T / greedy | moves | turns | overlap | process time [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")

@@ -198,14 +198,16 @@ class CoverageConfig:
         LP rounding (:func:`.lp_round.lp_round_walk`: the cycle-cover LP made integral by HiGHS, its pieces merged
         into one walk, polished by its own reorder and shortcut passes) as one more candidate, on maps of at most
         ``lp_round`` reachable cells (``"smooth"``, tool 1, 4-connected, ``field="incremental"``,
-        ``regions=None``; 0 turns it off), unless a cheap bound (:func:`.sweeps.time_floor`) shows it cannot beat
-        the plans before it; ``metrics["planner"]`` then says ``"LP rounding"`` (``"LP rounding + shortcuts"``
-        and so on where the planner's passes improve it). Its counted work (``planner.US_ROUND_CELL`` per cell)
-        is added to the planning's before the passes. Measured in benchmarks/README.md ("Session 17: LP
-        rounding in the planning"): both open-map targets met on the MovingAI arena (0.7327 x greedy's T, 3.21 %
-        overlap, against 0.7486 and 6.57 %) and lower T and overlap on the small-room plan (0.7890, 3.71 %
-        against 0.7982, 5.54 %), but at 1.1-8 ms of process time per cell, against the budget's 0.1 ms: off by
-        default.
+        ``regions=None``; 0 turns it off), open enough (``planner.ROUND_OPEN``), unless a cheap bound
+        (:func:`.sweeps.time_floor`) shows it cannot beat the plans before it; on the dense rank tours' maps
+        (at most ``sink_search // 2`` cells) only where the LP lanes' gate admitted their LP, whose optimum it
+        takes, its integer step then in a child process beside the rank tours. ``metrics["planner"]`` then says
+        ``"LP rounding"`` (``"LP rounding + shortcuts"`` and so on where the planner's passes improve it). Its
+        counted work (``planner.US_ROUND_CELL`` per cell) is added to the planning's before the passes. Off by
+        default: on the MovingAI arena it meets both open-map targets (0.7327 x greedy's T, 3.21 % overlap,
+        against 0.7486 and 6.57 %) but its integer step still takes 1.2-1.4 s of process time after the LP
+        (0.37-0.42 s), one after the other on the second core, against a budget of 1.21 s (benchmarks/README.md,
+        "Session 18: LP rounding's time").
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``

@@ -272,8 +272,7 @@ class CoverJob:
         comp = LB._component(np.asarray(grid.free, dtype=bool), st)
         flat, nb = LB._neighbours(comp)
         _check_lp(lp, nb)
-        # what lp_round_walk checks it is asked about: the same cells, start, prices and limits
-        self.key = (comp.tobytes(), comp.shape, st, grid.resolution, speed, turn_rate, int(nodes), int(grow), end_cost)
+        self.key = _cover_key(comp, st, grid.resolution, speed, turn_rate, nodes, grow, end_cost)
         s = int(np.searchsorted(flat, st[0] * grid.shape[1] + st[1]))
         self.job = None if flat.size == 1 else _cover_job(nb, s, grid.resolution / speed, (math.pi / 2) / turn_rate,
                                                           int(nodes), int(grow), end_cost, lp)
@@ -727,15 +726,14 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     speed, turn_rate, end_cost = _check_args(speed, turn_rate, nodes, grow, end_cost)
     if config is not None and not isinstance(config, CoverageConfig):
         raise ParameterError(f"config must be a CoverageConfig or None, got {type(config).__name__}")
-    secs = {}
-    t0 = time.process_time()
+    secs, t0 = {}, time.process_time()
     comp = LB._component(np.asarray(grid.free, dtype=bool), st)
     flat, nb = LB._neighbours(comp)
     cols = grid.shape[1]
     move, quarter = grid.resolution / speed, (math.pi / 2) / turn_rate
     objective = PlanTime(cols, grid.resolution, speed, turn_rate)
-    if cover is not None and (not isinstance(cover, CoverJob) or cover.key != (
-            comp.tobytes(), comp.shape, st, grid.resolution, speed, turn_rate, int(nodes), int(grow), end_cost)):
+    if cover is not None and (not isinstance(cover, CoverJob) or cover.key != _cover_key(
+            comp, st, grid.resolution, speed, turn_rate, nodes, grow, end_cost)):
         raise ParameterError("cover must be a CoverJob started on this map and start with these figures and limits")
     if flat.size == 1:
         return LPRoundWalk(np.array([st]), 0.0, 0.0, 0.0, 0.0, 1.0, 1, 0, 0, {}, "optimal")
@@ -744,12 +742,8 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     kids = _children_seconds()
     with cover.job if cover is not None else _cover_job(nb, s, move, quarter, int(nodes), grow, end_cost, lp) as job:
         x_lp, x, status = job.result()
-    kids = _children_seconds() - kids
-    q = LB._columns(nb)[3]
-    t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
-    t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
-    used = x_lp > 1e-9
-    share = float(np.mean(np.abs(x_lp[used] - np.round(x_lp[used])) < 1e-6))
+    kids = _children_seconds() - kids  # the child's, reaped in result()
+    t_lp, t_int, share = _figures(x_lp, x, LB._columns(nb)[3], move, quarter)
     secs["lp+milp"] = time.process_time() - t0
     t0 = time.process_time()
     walks, cycles = cover_pieces(nb, x, s)
@@ -766,6 +760,20 @@ def lp_round_walk(grid: Any, start: Any, speed: float = 0.3, turn_rate: float = 
     _check_walk(comp, path, st)
     return LPRoundWalk(path, objective.time(path_f), t_lp, t_int, t_merged, share, len(walks) + len(cycles), n_ex,
                        n_det, secs, status, kids)
+
+
+def _figures(x_lp: np.ndarray, x: np.ndarray, q: np.ndarray, move: float, quarter: float) -> tuple:
+    """T of the LP optimum and of the integer cover (its walks as if free to join), and the LP's integral share."""
+    t_lp = float(x_lp[q >= 0].sum() + 1) * move + float((x_lp * np.maximum(q, 0)).sum()) * quarter
+    t_int = float(x[q >= 0].sum() + x[q < 0].sum() / 2) * move + float((x * np.maximum(q, 0)).sum()) * quarter
+    used = x_lp > 1e-9
+    return t_lp, t_int, float(np.mean(np.abs(x_lp[used] - np.round(x_lp[used])) < 1e-6))
+
+
+def _cover_key(comp: np.ndarray, st: tuple, *figures: Any) -> tuple:
+    """What a :class:`CoverJob` was started on (the cells, the start, the prices and limits), for
+    :func:`lp_round_walk` to check it is asked about the same."""
+    return (comp.tobytes(), comp.shape, tuple(st), *(v if v is None else float(v) for v in figures))
 
 
 def _check_lp(lp: Any, nb: np.ndarray) -> None:
