@@ -755,7 +755,7 @@ class CoveragePlanner:
         if not admitted or floor >= min(c[0] for c in cands.values()):
             if job is not None:
                 job.cancel()
-            self._skipped += admitted  # no walk can win
+            self._skipped += int(admitted)  # admitted: no walk can win
             return None
         self._round_work = US_ROUND_CELL * ws.n_reach
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
@@ -766,7 +766,7 @@ class CoveragePlanner:
             return None
         return walk.path[:, 0] * ws.cols + walk.path[:, 1]
 
-    def _round_start(self, ws: Workspace):
+    def _round_start(self, ws: Workspace) -> Any:
         """LP rounding's integer step (:class:`.lp_round.CoverJob`) started from the LP lanes' optimum, in a child
         process beside the rank and region tours; :meth:`_lp_round` collects it or kills it. The walk is the
         same as that of one started there (counts, not the clock, end its solves)."""
