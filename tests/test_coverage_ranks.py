@@ -63,7 +63,7 @@ def test_transit_field_is_the_shortest_path_to_the_leader():
     by angle (a half turn dearer than a quarter, also below two quarters, where the half-turn edge matters)."""
     grid = bm.datasets.floor_plan(20, 26, seed=1, min_room=10, door=3)
     reach = grid.free
-    flat = np.ascontiguousarray(reach.reshape(-1))
+    flat = reach.reshape(-1).copy()  # writable, as the planner passes it: the kernels' compiled (cached) types
     n = flat.size
     rng = np.random.default_rng(0)
     c0 = int(np.flatnonzero(flat)[0])
@@ -104,7 +104,7 @@ def test_cost_table_is_the_shortest_transit_of_every_pair(case):
         reach = bm.datasets.floor_plan(20, 26, seed=1, min_room=10, door=3).free
     else:
         reach = _serpentine(120)
-    flat = np.ascontiguousarray(reach.reshape(-1))
+    flat = reach.reshape(-1).copy()
     cols = reach.shape[1]
     rng = np.random.default_rng(1)
     free_cells = np.flatnonzero(flat)
@@ -130,7 +130,7 @@ def test_cost_table_is_the_shortest_transit_of_every_pair(case):
     # turn costs of 2**20 and more go to Dial's buckets (int64): the int32 sweeps could overflow. On a short
     # serpentine, as Dial's buckets run through every cost up to the largest distance (2**29 took minutes)
     huge, reach = (1 << 20, 1 << 21), _serpentine(6)
-    flat, cols = np.ascontiguousarray(reach.reshape(-1)), reach.shape[1]
+    flat, cols = reach.reshape(-1).copy(), reach.shape[1]
     start, far = int(np.flatnonzero(flat)[0]), int(np.flatnonzero(flat)[-1])
     en, ex = np.array([4 * far + 1, 4 * start]), np.array([4 * start + 2, 4 * far])
     C = RT._cost_table(flat, cols, en, ex, start, huge)
@@ -395,7 +395,7 @@ def test_local_cost_matrix_lists_the_nearest_ranks_exactly():
     exits = np.array([4 * RT._oriented(ptr, cells, axes, r, o)[0][-1] + RT._oriented(ptr, cells, axes, r, o)[1]
                       for r in range(R) for o in range(2)], dtype=np.int64)
     start = int(np.flatnonzero(reach.reshape(-1))[0])
-    flat = np.ascontiguousarray(reach.reshape(-1))
+    flat = reach.reshape(-1).copy()
     succ, scost, rad = RT._near_entries(flat, cols, entries, exits, start, turn_cost, K)
     A = RT.state_graph(reach, turn_cost).to_scipy()
     for a in [*range(0, 2 * R, 7), 2 * R]:
@@ -477,7 +477,7 @@ def test_kept_tour_drops_its_cost_matrices_and_pool():
     from biasedmin.coverage.rank_tour import TourSearch
 
     grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
-    reach = grid.free
+    reach = grid.free.copy()  # writable, as the planner's reachable set: the kernels' compiled (cached) types
     s = int(np.flatnonzero(reach.reshape(-1))[0])
     obj = PlanTime(reach.shape[1], 1.0, 0.3, 0.52)
     search = TourSearch(reach, s, 2, 0.25, obj, math.inf, None)
@@ -501,7 +501,7 @@ def test_near_miss_gate_searches_on_only_within_five_percent():
     from biasedmin.coverage.rank_tour import TourSearch
 
     grid = bm.datasets.room_grid(3, 4, room=5, seed=2)
-    reach = grid.free
+    reach = grid.free.copy()  # writable, as the planner's reachable set: the kernels' compiled (cached) types
     s = int(np.flatnonzero(reach.reshape(-1))[0])
     obj = PlanTime(reach.shape[1], 1.0, 0.3, 0.52)
     first, tried = TourSearch(reach, s, 4, 0.25, obj, math.inf, None).run()

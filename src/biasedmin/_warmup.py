@@ -65,17 +65,108 @@ def _solve_special() -> None:
     reorder.renumber(g.indptr, g.indices, g.weights, reorder.bfs_order(g.indptr, g.indices))
 
 
+def _cluttered_grid() -> Any:
+    """An 8-connected grid with scattered obstacles: the buckets mode of the grid kernels (``grid_mode``)."""
+    import numpy as np
+
+    from .grid import GridMap
+
+    free = np.random.default_rng(0).random((24, 30)) > 0.3
+    free[0, 0] = True
+    return GridMap(free, connectivity=8)
+
+
+def _float32_and_renumbered() -> None:
+    # bm.solve(..., dtype=np.float32) on every kind of model, and graphs of reorder.MIN_NODES nodes or more
+    # solved (or searched, as csgraph.dijkstra and solve_many do) again: the renumbered arrays are writable
+    # where the graph's own are read-only, so each is a specialisation of its own
+    import numpy as np
+
+    from . import solve
+    from .engines.numba import reorder
+    from .engines.numba.engine import NumbaEngine
+    from .graph import Graph
+    from .grid import GridMap
+
+    clutter = _cluttered_grid()
+    far = tuple(int(v) for v in np.argwhere(clutter.free)[-1])
+    for model, goal, src in [*_models(), (clutter, [(0, 0)], far)]:
+        solve(model, goal, dtype=np.float32).path(src)
+    solve(GridMap(np.ones((4, 5, 6), bool), connectivity=6), [(0, 0, 0)], dtype=np.float32)
+    min_nodes = reorder.MIN_NODES
+    reorder.MIN_NODES = 1  # the paper graph stands in for a big one
+    try:
+        for dtype in (np.float64, np.float32):
+            g = _models()[0][0]
+            for _ in range(3):  # plain, builds the order, uses it
+                solve(g, [0], dtype=dtype)
+        for weights in ([1.0, 2.0, 1.5, 1.0], [1.0, 0.0, 1.5, 1.0]):  # Dinitz's buckets; the heap (a zero weight)
+            g = Graph.from_edges([0, 1, 2, 3], [1, 2, 3, 0], weights)
+            for _ in range(3):
+                NumbaEngine().expand(g, np.array([0]))
+    finally:
+        reorder.MIN_NODES = min_nodes
+
+
+def _striped_types() -> None:
+    # the striped kernel's buckets mode and float32 states, each through its hand-over to the serial kernel
+    import numpy as np
+
+    from .engines.numba import engine as ne
+    from .engines.numba import grid_event_parallel as gp
+    from .engines.numba.threads import barriers_cheap
+
+    if numba.config.NUMBA_NUM_THREADS < 2 or not barriers_cheap():
+        return
+    saved = {k: getattr(gp, k) for k in ("POP_NS", "ROUND_US", "SLACK_S")}
+    for k in saved:  # every chunk of rounds counts as slow: the hand-over (``pending``) runs too
+        setattr(gp, k, 0.0)
+    try:
+        for grid in (_models()[1][0], _cluttered_grid()):
+            lead = np.zeros(grid.shape[0] * grid.shape[1], bool)
+            lead[0] = True
+            for dtype in (np.float64, np.float32):
+                x = np.full(lead.size, np.inf, dtype)
+                x[0] = 0.0
+                ne._grid_event(grid, lead, x, 2)
+    finally:
+        for k, v in saved.items():
+            setattr(gp, k, v)
+
+
+def _graph_inputs() -> None:
+    # scipy's matrices (int32 indices), duplicate entries summed, and the csgraph drop-in's forward search
+    import numpy as np
+    import scipy.sparse as sp
+
+    from . import csgraph
+    from .graph import Graph
+
+    coo = sp.coo_matrix((np.array([1.0, 2.0, 0.5, 1.5]), (np.array([0, 1, 1, 2]), np.array([1, 2, 2, 0]))),
+                        shape=(3, 3))
+    for directed in (False, True):
+        Graph.from_scipy(coo, directed=directed)
+        Graph.from_scipy(coo.tocsr(), directed=directed)
+    for a in (coo.tocsr(), sp.csr_matrix(np.array([[0, 1.0, 0], [0, 0, 2.0], [1e-12, 0, 0]]))):
+        csgraph.dijkstra(a, indices=0, return_predecessors=True)
+
+
 def _simulate_all() -> None:
     import numpy as np
 
     from . import datasets, simulate
     from .grid import GridMap
+    from .options import SimulateOptions
 
     g, dest = datasets.paper_graph()
     grid = GridMap(np.ones((10, 12), bool), connectivity=8)
     for model, goal in ((g, dest), (grid, [(0, 0)])):
         for integrator in ("dp45", "rk4", "euler"):
             simulate(model, goal, eps=1e-3, t_end=2e-2, n_samples=3, integrator=integrator)
+    # the switch correction (grids, dp45), and a cost map's states
+    simulate(grid, [(0, 0)], eps=1e-3, t_end=2e-2, n_samples=3, options=SimulateOptions(switch_substeps=4))
+    costs = np.arange(1.0, 1.0 + 10 * 12).reshape(10, 12) % 5 + 1
+    simulate(GridMap(np.ones((10, 12), bool), costs=costs), [(0, 0)], eps=1e-3, t_end=2e-2, n_samples=3)
 
 
 def _maze_all() -> None:
@@ -129,6 +220,11 @@ def _consensus_all() -> None:
     Consensus(grid, [(0, 0)], seed=0).run(rounds=20)
     net = Consensus(grid, [(0, 0)], eps=1e-3, mode="continuous", x0="random", seed=0, x0_scale=1.0)
     net.run(t_end=5e-3)
+    g, dest = _models()[0][:2]  # on a graph: the poison remedy (synchronous rounds over exact links), noise
+    Consensus(g, dest, seed=0, remedy="poison").run(rounds=20)
+    Consensus(g, dest, seed=0, faults=Faults(noise=0.01)).run(rounds=20)
+    costs = np.arange(1.0, 1.0 + 8 * 9).reshape(8, 9) % 3 + 1  # a cost map, a cell blocked on it
+    Consensus(GridMap(np.ones((8, 9), bool), costs=costs), [(0, 0)]).block((0, 8))
 
 
 def _costs_voxels_batches() -> None:
@@ -139,7 +235,7 @@ def _costs_voxels_batches() -> None:
     from .grid import GridMap
 
     costs = np.arange(1.0, 1.0 + 12 * 14).reshape(12, 14) % 7 + 1
-    for c in (costs, np.where(costs > 3, costs, 0.0)):
+    for c in (costs, np.where(costs > 3, costs, 0.0), np.asfortranarray(costs)):
         solve(GridMap(np.ones((12, 14), bool), costs=c), [(0, 0)], method="event").path((11, 13))
     for conn in (6, 26):
         solve(GridMap(np.ones((4, 5, 6), bool), connectivity=conn), [(0, 0, 0)], method="event").path((3, 4, 5))
@@ -154,6 +250,32 @@ def _costs_voxels_batches() -> None:
         m.traceback(tuple(k - 1 for k in shape))
 
 
+def _dask_parts() -> None:
+    # what a Dask worker runs on a tile and on a graph part (engines/dask/parts.py, no cluster needed): its
+    # arrays arrive unpickled, so writable where the in-process engines pass read-only ones
+    import importlib.util
+
+    import numpy as np
+
+    if importlib.util.find_spec("distributed") is None:  # the dask extra is not installed
+        return
+    from .engines.dask import parts
+
+    free = np.ones((10, 12), bool)
+    free[3:8, 5] = False
+    for dtype in ("float64", "float32"):
+        static = parts.grid_tile_static((0, 0), free, (0, 10, 0, 12), free.shape, {}, {}, (8, False, 1.0),
+                                        np.array([14]), dtype)
+        parts.relax_tile(None, static, [])
+    g = _models()[0][0]
+    rev = g.reverse()
+    fwd_arrays = tuple(np.array(a) for a in (g.indptr, g.indices, g.weights))
+    rev_arrays = tuple(np.array(a) for a in (rev.indptr, rev.indices, rev.weights))
+    static = parts.graph_part_static(0, np.arange(g.n_nodes), g.n_nodes, fwd_arrays, rev_arrays, np.array([0]),
+                                     {}, {})
+    parts.relax(None, static, [])
+
+
 #: What ``biasedmin compile`` runs: small problems through every public entry point, so that each kernel is
 #: compiled for exactly the argument types the commands and the library use.
 WORKLOADS: list[tuple[str, Callable[[], None]]] = [
@@ -162,11 +284,15 @@ WORKLOADS: list[tuple[str, Callable[[], None]]] = [
     ("solve: continuous", _solve(("continuous",))),
     ("solve: float32 states, parallel striped kernel, graph renumbering", _solve_special),
     ("solve: cost maps, 3-D grids, batches (solve_many), biasedmin.mcp", _costs_voxels_batches),
-    ("simulate: dp45, rk4, euler", _simulate_all),
+    ("solve: float32 states everywhere, renumbered big graphs", _float32_and_renumbered),
+    ("solve: the striped kernel's buckets and float32 states", _striped_types),
+    ("solve: scipy matrices, biasedmin.csgraph", _graph_inputs),
+    ("simulate: dp45, rk4, euler, switch correction, cost maps", _simulate_all),
     ("mazes: the paper maze", _maze_all),
     ("cover: paper and smooth (the demo's)", _cover_demo),
     ("cover: paper, smooth, global field, tool 2, 8-connected", _cover_all),
-    ("consensus: imperfect links, continuous", _consensus_all),
+    ("consensus: imperfect links, continuous, poison remedy", _consensus_all),
+    ("dask: a tile's and a graph part's kernels (with the dask extra)", _dask_parts),
 ]
 
 
@@ -180,9 +306,14 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
         times[name] = times.get(name, 0.0) + seconds
         report(f"  {name:<48} {seconds:6.1f} s")
 
-    from . import _progress
+    import warnings
 
-    with compile_events(end=end):
+    from . import _progress
+    from .errors import ConvergenceWarning
+
+    # the workloads are cut short on purpose: their "stopped before the dynamics settled" says nothing here
+    with compile_events(end=end), warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
         for title, work in WORKLOADS:
             if only and not any(title.startswith(o) for o in only):
                 continue

@@ -945,7 +945,7 @@ def serve(
 @app.command("compile")
 def compile_kernels(
     only: list[str] = typer.Option([], "--only", help="compile for these parts only (repeatable): solve, "
-                                   "simulate, mazes, cover, consensus, or a longer prefix of a part's title "
+                                   "simulate, mazes, cover, consensus, dask, or a longer prefix of a part's title "
                                    "('solve: event')"),
 ) -> None:
     """Compile every kernel ahead, once per machine (else each command's first run does: minutes).

@@ -331,7 +331,7 @@ def test_seeded_grid_kernel_is_incremental_and_exact():
     want = dijkstra(A.T, indices=[ids[2, 3], ids[80, 60]], min_only=True)
     ref = np.full(free.shape, np.inf)
     ref[free] = want[ids[free]]
-    moves, c = grid.moves.ravel(), grid.step_costs
+    moves, c = np.array(grid.moves.ravel()), grid.step_costs  # writable, as a worker's tile holds them
     q = (np.empty(1 << 14, np.uint32), np.empty(1 << 14, np.uint32))
     x = np.full(free.size, np.inf)
     x[2 * 70 + 3] = 0.0

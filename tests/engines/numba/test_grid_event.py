@@ -82,8 +82,9 @@ def _modes_run(grid: bm.GridMap, leaders: np.ndarray, mode: int, dtype=np.float6
     c = grid.step_costs.astype(dtype)
     cap = 1 << 14
     lead = np.flatnonzero(leaders) if leaders.dtype == bool else leaders
+    # ``ahead`` given (0: no prefetch), as the engine gives it: the kernel's types `biasedmin compile` built
     assert F.grid_event(x, lead.astype(np.uint32), grid.moves.ravel(), grid.shape[1], c[0], c[4],
-                        np.empty(cap, np.uint32), np.empty(cap, np.uint32), mode) > 0
+                        np.empty(cap, np.uint32), np.empty(cap, np.uint32), mode, 0) > 0
     return x
 
 
@@ -149,7 +150,7 @@ def test_queue_overflow_is_reported_and_retried():
     for mode in (0, 1, 2):
         x = np.where(leaders, 0.0, np.inf)
         assert F.grid_event(x, np.flatnonzero(leaders).astype(np.uint32), grid.moves.ravel(), 64, c[0], c[4],
-                            tiny, tiny.copy(), mode) == -1
+                            tiny, tiny.copy(), mode, 0) == -1
     # the engine retries with longer buffers and gets the exact answer
     ref = _scipy_grid(grid, np.flatnonzero(leaders))
     np.testing.assert_allclose(event_states(grid, leaders)[0], ref, rtol=1e-12)
@@ -219,7 +220,7 @@ def test_event_relax_matches_scipy_and_csr_event(n, deg, directed, seed):
     leaders = rng.choice(n, size=min(n, 1 + seed % 3), replace=False)
     x = np.full(n, np.inf)
     x[leaders] = 0.0
-    upd = event_relax(x, np.r_[leaders, leaders[:1]].astype(np.int64), *topology(g, reverse=True))
+    upd = event_relax(x, np.r_[leaders, leaders[:1]].astype(np.int64), *topology(g, reverse=True), np.inf)
     ref = dijkstra(g.to_scipy().T.tocsr(), directed=True, indices=leaders, min_only=True)
     np.testing.assert_allclose(x, ref, rtol=1e-12)
     y = np.full(n, np.inf)
@@ -242,7 +243,7 @@ def test_event_relax_grid_sources_with_start_values_and_restart(seed):
     x = np.full(free.size, np.inf)
     x[src] = start
     topo = topology(grid)
-    assert event_relax(x, src.astype(np.int64), *topo) > 0
+    assert event_relax(x, src.astype(np.int64), *topo, np.inf) > 0
     A = grid.graph().to_scipy().tocoo()
     ids = grid.node_ids.ravel()
     k = cells.size
@@ -259,7 +260,7 @@ def test_event_relax_grid_sources_with_start_values_and_restart(seed):
     before = x.copy()
     s = src[np.argmax(start)]
     x[s] = 0.0
-    event_relax(x, np.array([s], np.int64), *topo)
+    event_relax(x, np.array([s], np.int64), *topo, np.inf)
     assert np.all(x <= before) and x[s] == 0.0
     start2 = start.copy()
     start2[np.argmax(start)] = 0.0
