@@ -222,7 +222,7 @@ def _consensus_all() -> None:
     net.run(t_end=5e-3)
     g, dest = _models()[0][:2]  # on a graph: the poison remedy (synchronous rounds over exact links), noise
     Consensus(g, dest, seed=0, remedy="poison").run(rounds=20)
-    Consensus(g, dest, seed=0, faults=Faults(noise=0.01)).run(rounds=20)
+    Consensus(g, dest, seed=0, faults=Faults(noise=0.01)).run_until_converged()  # its band: tight_hops
     costs = np.arange(1.0, 1.0 + 8 * 9).reshape(8, 9) % 3 + 1  # a cost map, a cell blocked on it
     Consensus(GridMap(np.ones((8, 9), bool), costs=costs), [(0, 0)]).block((0, 8))
 
@@ -266,14 +266,14 @@ def _dask_parts() -> None:
     for dtype in ("float64", "float32"):
         static = parts.grid_tile_static((0, 0), free, (0, 10, 0, 12), free.shape, {}, {}, (8, False, 1.0),
                                         np.array([14]), dtype)
-        parts.relax_tile(None, static, [])
+        parts.trace_local(parts.relax_tile(None, static, []), static, 3 * 14 + 10)
     g = _models()[0][0]
     rev = g.reverse()
     fwd_arrays = tuple(np.array(a) for a in (g.indptr, g.indices, g.weights))
     rev_arrays = tuple(np.array(a) for a in (rev.indptr, rev.indices, rev.weights))
     static = parts.graph_part_static(0, np.arange(g.n_nodes), g.n_nodes, fwd_arrays, rev_arrays, np.array([0]),
                                      {}, {})
-    parts.relax(None, static, [])
+    parts.trace_local(parts.relax(None, static, []), static, g.n_nodes - 1)
 
 
 #: What ``biasedmin compile`` runs: small problems through every public entry point, so that each kernel is

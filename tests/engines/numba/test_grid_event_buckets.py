@@ -32,7 +32,7 @@ def _two_queue(grid: bm.GridMap, leaders: np.ndarray, dtype=np.float64) -> tuple
     c = grid.step_costs.astype(dtype)
     q = np.empty(1 << 14, np.uint32)
     upd = F.grid_event(x, leaders.astype(np.uint32), grid.moves.ravel(), grid.shape[1], c[0], c[4], q, q.copy(),
-                       F.MODE_BRANCHY)
+                       F.MODE_BRANCHY, 0)  # ``ahead`` given, as the engine gives it: the types compiled ahead
     return x, upd
 
 
