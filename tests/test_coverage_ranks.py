@@ -18,6 +18,7 @@ from test_coverage import assert_legal, random_maps, reachable_oracle, replay_co
 import biasedmin as bm
 from biasedmin._compile import njit
 from biasedmin.coverage import _tour_kernels as RT
+from biasedmin.coverage.tour_plan import RankOrder
 
 
 def _n_ranks(free: np.ndarray, lab: np.ndarray) -> int:
@@ -381,10 +382,15 @@ def test_time_objective_on_random_maps():
         bm.cover(bm.datasets.open_rectangle(4, 4), (0, 0), overlap_guard=1)
 
 
-def test_local_cost_matrix_lists_the_nearest_ranks_exactly():
+@pytest.mark.parametrize("threads", [1, 3])
+def test_local_cost_matrix_lists_the_nearest_ranks_exactly(monkeypatch, threads):
     """The local cost matrix: each oriented rank's K listed successors are its K nearest first states of
     other ranks, at their shortest-path costs on the (cell, heading) graph (scipy's Dijkstra from its end
-    state; from every heading at the start), and its reach is no more than any unlisted rank's cost."""
+    state; from every heading at the start), and its reach is no more than any unlisted rank's cost. With
+    its rows shared by ``threads`` threads (every row threaded here: ``_NEAR_ROWS`` 1) as with one."""
+    monkeypatch.setattr(RT, "_NEAR_ROWS", 1)
+    monkeypatch.setattr(RT, "_NEAR_THREADS", threads)
+    monkeypatch.setattr(RT, "_near_threads", lambda: threads)  # whatever the cores of this machine
     grid = bm.datasets.floor_plan(24, 30, seed=4, min_room=8, door=2)
     reach = grid.free
     lab, _ = RT.rank_labels(reach)
@@ -622,3 +628,68 @@ def test_plan_key_counts_revisits_as_distinct_cells_do():
         for hi in (n // 2 + 1, 10 * n):
             f = rng.integers(0, hi, n)
             assert obj.key(f)[1] == n - np.unique(f).size
+
+
+def test_ranks_of_and_their_ends_match_a_scan_of_the_labels():
+    """``ranks_of`` (whole arrays) against a scan cell by cell: the horizontal runs row by row, then the
+    vertical ones column by column, each maximal, its cells in increasing order; ``_rank_ends`` against each
+    oriented rank's first and last state as ``_oriented`` walks it. Random labellings (with -1 holes),
+    none and one-cell maps among them."""
+    rng = np.random.default_rng(3)
+    labs = [rng.integers(-1, 2, size=(int(rng.integers(1, 12)), int(rng.integers(1, 12)))).astype(np.int8)
+            for _ in range(60)] + [np.full((2, 3), -1, np.int8), np.ones((1, 1), np.int8)]
+    for lab in labs:
+        rows, cols = lab.shape
+        runs = []
+        for axis, outer, inner, cell in ((1, rows, cols, lambda i, j, c=cols: i * c + j),
+                                         (0, cols, rows, lambda i, j, c=cols: j * c + i)):
+            for i in range(outer):
+                j = 0
+                while j < inner:
+                    if lab.flat[cell(i, j)] != axis:
+                        j += 1
+                        continue
+                    run = []
+                    while j < inner and lab.flat[cell(i, j)] == axis:
+                        run.append(cell(i, j))
+                        j += 1
+                    runs.append((axis, run))
+        ptr, cells, axes = RT.ranks_of(lab)
+        assert axes.tolist() == [a for a, _ in runs]
+        assert [cells[ptr[r]:ptr[r + 1]].tolist() for r in range(axes.size)] == [run for _, run in runs]
+        entries, exits = RT._rank_ends(ptr, cells, axes)
+        want = [(4 * int(cs[0]) + h, 4 * int(cs[-1]) + h) for r in range(axes.size) for o in range(2)
+                for cs, h in [RT._oriented(ptr, cells, axes, r, o)]]
+        assert list(zip(entries.tolist(), exits.tolist(), strict=True)) == want
+
+
+def test_walk_compiled_matches_the_walk_on_full_fields():
+    """``walk``'s compiled default (``_walk_order``: fields stopped where each transit starts) against its
+    loop with ``field_to`` handing full fields (Dial's buckets, never stopped): the same path, targets and
+    stops, for random rank orders and a covered start set (``covered0``), on a floor plan with rooms."""
+    grid = bm.datasets.floor_plan(30, 40, seed=2, min_room=8, door=2)
+    reach = grid.free
+    flat = np.ascontiguousarray(reach.reshape(-1))
+    cols, turn = reach.shape[1], RT.turns_of((3, 5))
+    lab, _ = RT.rank_labels(reach)
+    ptr, cells, axes = RT.ranks_of(lab)
+    R = axes.size
+    start = int(np.flatnonzero(flat)[0])
+    dist, head, nxt, qv = RT._buffers(flat.size, turn)
+
+    def full(state: int) -> np.ndarray:
+        return RT._field(flat, cols, state, turn, dist, head, nxt, qv, -1).copy()
+
+    rng = np.random.default_rng(5)
+    for trial in range(6):
+        order = RankOrder(ptr, cells, axes, rng.permutation(R).astype(np.int64), rng.integers(0, 2, R), R, None)
+        done = None
+        if trial % 2:
+            done = np.zeros(flat.size, bool)
+            done[cells[: cells.size // 3]] = True
+        got = RT.walk(reach, start, order, turn, covered0=done)
+        want = RT.walk(reach, start, order, turn, field_to=full, covered0=done)
+        for g, w in zip(got, want, strict=True):
+            assert g.dtype == w.dtype and g.tolist() == w.tolist()
+        assert set(got[0].tolist()) | (set() if done is None else set(np.flatnonzero(done).tolist())) \
+            == set(np.flatnonzero(flat).tolist())  # complete

@@ -23,6 +23,8 @@ transit already covered is trimmed to its uncovered span, or skipped.
 
 from __future__ import annotations
 
+import os
+import threading
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -38,6 +40,9 @@ KICKS_PER_RANK = 100  # the most local-search kicks per rank in one ordering (se
 _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below it in total
 # rank_labels' hard constraint: one cell's axis changes the ranks by at most 4, so no cut pays it; within int32
 _FORCED = 1 << 30
+# _near_entries: rows shared by this many threads from this many rows on (a thread's start and its buffers cost
+# about a search of a few hundred states: the windows' small sub-map matrices stay on one)
+_NEAR_THREADS, _NEAR_ROWS = 2, 256
 
 
 def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "source",
@@ -110,22 +115,37 @@ def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "s
 
 
 def ranks_of(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ranks of a labelling: ``ptr``, ``cells`` (flat, increasing along the rank) and ``axis`` (1 H, 0 V)."""
+    """The ranks of a labelling: ``ptr``, ``cells`` (flat, increasing along the rank) and ``axis`` (1 H, 0 V):
+    the horizontal runs row by row, then the vertical ones column by column (whole arrays, no loop per rank:
+    the big maps' thousands of ranks).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage._tour_kernels import ranks_of
+    >>> ptr, cells, axes = ranks_of(np.array([[1, 1, 0], [-1, 0, 0]], np.int8))
+    >>> ptr.tolist(), cells.tolist(), axes.tolist()
+    ([0, 2, 4], [0, 1, 2, 5], [1, 0])
+    """
     rows, cols = lab.shape
-    out, axes = [], []
+    first, lengths, steps, axes = [], [], [], []
     for axis, m in ((1, lab == 1), (0, (lab == 0).T)):
         pad = np.zeros((m.shape[0], m.shape[1] + 2), dtype=np.int8)
         pad[:, 1:-1] = m
         d = np.diff(pad, axis=1)
-        r0, c0 = np.nonzero(d == 1)
+        r0, c0 = np.nonzero(d == 1)  # row-major: the runs in the order of a loop over rows, then along them
         _, c1 = np.nonzero(d == -1)
-        for r, a, b in zip(r0, c0, c1, strict=True):
-            out.append(r * cols + np.arange(a, b) if axis == 1 else np.arange(a, b) * cols + r)
-            axes.append(axis)
-    ptr = np.zeros(len(out) + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum([len(x) for x in out])
-    cells = np.concatenate(out).astype(np.int64) if out else np.zeros(0, dtype=np.int64)
-    return ptr, cells, np.asarray(axes, dtype=np.int64)
+        first.append(r0 * cols + c0 if axis == 1 else c0 * cols + r0)
+        lengths.append(c1 - c0)
+        steps.append(np.full(r0.size, 1 if axis == 1 else cols, dtype=np.int64))
+        axes.append(np.full(r0.size, axis, dtype=np.int64))
+    length = np.concatenate(lengths).astype(np.int64)
+    ptr = np.zeros(length.size + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(length)
+    along = np.arange(ptr[-1], dtype=np.int64) - np.repeat(ptr[:-1], length)  # each cell's place in its rank
+    cells = np.repeat(np.concatenate(first).astype(np.int64), length) + along * np.repeat(np.concatenate(steps),
+                                                                                          length)
+    return ptr, cells, np.concatenate(axes)
 
 
 def turns_of(turn) -> tuple[int, int]:
@@ -386,30 +406,80 @@ def _cost_matrix(reach, cols, entries, exits, start, turn):
     return C
 
 
-@njit(cache=True)
-def _near_entries(reach, cols, entries, exits, start, turn, K):
+def _near_entries(reach: np.ndarray, cols: int, entries: np.ndarray, exits: np.ndarray, start: int,
+                  turn: tuple[int, int], K: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The local cost matrix: for each oriented rank's end state (row 2R: the start, any heading) its ``K``
     nearest first states of other ranks, by a forward search (Dial's buckets) that stops when it has settled
     ``K`` of them. Returns ``succ`` (-1 where fewer were found), their costs (ascending), and ``rad``: the
     cost the search had reached, a lower bound on the cost to every rank it did not list. Work: one ball per
-    rank holding about ``K`` ranks, so O(K N) in all instead of the dense matrix's O(R N)."""
-    n = reach.size
+    rank holding about ``K`` ranks, so O(K N) in all instead of the dense matrix's O(R N).
+
+    The rows' searches are independent (each from a clean field): above ``_NEAR_ROWS`` rows they are shared
+    by ``_NEAR_THREADS`` threads (:func:`_near_rows`, which release the GIL), rows interleaved; every row is
+    the same search whatever the thread, so the matrix is the same as one thread's. The big maps' passes run
+    after the LP's children have ended, when the second core is idle (benchmarks/README.md, "Session 18: the
+    big maps' work after the LP")."""
     k = entries.size
-    entry_of = np.full(4 * n, -1, dtype=np.int64)
-    for j in range(k):
-        entry_of[entries[j]] = j
+    entry_of, border = _near_prep(reach.size, cols, entries)
     succ = np.full((k + 1, K), -1, dtype=np.int64)
     scost = np.full((k + 1, K), INF, dtype=np.int64)
     rad = np.zeros(k + 1, dtype=np.int64)
-    dist, head, nxt, qv = _buffers(n, turn)
-    nb = max(turn[0], turn[1]) + 2
-    # border[c]: bit 1 if c is in the last column, bit 2 if in the first; the cell ahead without a division
+    args = (reach, cols, entry_of, border, exits, start, turn, K)
+    step = _near_threads() if k + 1 >= _NEAR_ROWS else 1
+    errors: list[BaseException] = []
+
+    def rows(first: int) -> None:
+        try:
+            _near_rows(*args, first, step, succ, scost, rad)
+        except BaseException as e:  # noqa: BLE001 - handed to the caller's thread below
+            errors.append(e)
+
+    workers = [threading.Thread(target=rows, args=(t,), daemon=True) for t in range(1, step)]
+    for w in workers:
+        w.start()
+    _near_rows(*args, 0, step, succ, scost, rad)
+    for w in workers:
+        w.join()
+    if errors:
+        raise errors[0]
+    return succ, scost, rad
+
+
+def _near_threads() -> int:
+    """The threads :func:`_near_entries` shares its rows among: ``_NEAR_THREADS``, at most the cores this
+    process may run on."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity on this platform (macOS, Windows)
+        cores = os.cpu_count() or 1
+    return max(1, min(_NEAR_THREADS, cores))
+
+
+@njit(cache=True)
+def _near_prep(n, cols, entries):
+    """:func:`_near_entries`' tables: the entry of each state (-1: none; the last entry where two share a
+    state) and ``border[c]``: bit 1 if cell c is in the last column, bit 2 if in the first (the cell ahead
+    without a division)."""
+    entry_of = np.full(4 * n, -1, dtype=np.int64)
+    for j in range(entries.size):
+        entry_of[entries[j]] = j
     border = np.zeros(n, dtype=np.uint8)
     for c in range(cols - 1, n, cols):
         border[c] |= 1
     for c in range(0, n, cols):
         border[c] |= 2
-    for i in range(k + 1):
+    return entry_of, border
+
+
+@njit(cache=True, nogil=True)  # nogil: the rows' threads run at once
+def _near_rows(reach, cols, entry_of, border, exits, start, turn, K, first, step, succ, scost, rad):
+    """Rows ``first``, ``first + step``, ... of :func:`_near_entries`' matrix, written to ``succ``, ``scost``,
+    ``rad`` (each row's search on this call's own buffers)."""
+    n = reach.size
+    k = succ.shape[0] - 1  # the last row: the start's
+    dist, head, nxt, qv = _buffers(n, turn)
+    nb = max(turn[0], turn[1]) + 2
+    for i in range(first, k + 1, step):
         for e in range(head[nb]):
             dist[qv[e]] = INF
         head[:nb] = -1
@@ -477,7 +547,7 @@ def _near_entries(reach, cols, entries, exits, start, turn, K):
                         pending += 1
         head[nb] = m
         rad[i] = cur if found == K else INF // 4  # exhausted: every rank it can reach is listed
-    return succ, scost, rad
+    return 0
 
 
 @njit(cache=True)
@@ -1018,15 +1088,16 @@ def plan_tour(reach: np.ndarray, start: int, turn, variant: tuple[int, int, str]
 
 
 def _rank_ends(ptr: np.ndarray, cells: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """First and last state (4 x cell + heading) of each oriented rank 2 r + o."""
+    """First and last state (4 x cell + heading) of each oriented rank 2 r + o (as :func:`_oriented` walks it:
+    forward from its first cell with ``_DIR_OF_AXIS[axis][0]``, reversed from its last with ``[1]``)."""
     R = axes.size
+    head_cell, tail_cell = cells[ptr[:-1]], cells[ptr[1:] - 1]
+    fwd = np.where(axes == 0, _DIR_OF_AXIS[0][0], _DIR_OF_AXIS[1][0])
+    rev = np.where(axes == 0, _DIR_OF_AXIS[0][1], _DIR_OF_AXIS[1][1])
     entries = np.empty(2 * R, dtype=np.int64)
     exits = np.empty(2 * R, dtype=np.int64)
-    for r in range(R):
-        for o in range(2):
-            cs, h = _oriented(ptr, cells, axes, r, o)
-            entries[2 * r + o] = 4 * cs[0] + h
-            exits[2 * r + o] = 4 * cs[-1] + h
+    entries[0::2], exits[0::2] = 4 * head_cell + fwd, 4 * tail_cell + fwd
+    entries[1::2], exits[1::2] = 4 * tail_cell + rev, 4 * head_cell + rev
     return entries, exits
 
 
@@ -1126,15 +1197,17 @@ def walk(reach: np.ndarray, start: int, plan: RankOrder, turn,
     flat = np.ascontiguousarray(reach.reshape(-1))
     n = flat.size
     turn = turns_of(turn)
-    default_field = field_to is None
-    if field_to is None:
-        dist, head, nxt, qv = _buffers(n, turn)
-
-        def field_to(state: int, src: int = -1) -> np.ndarray:
-            return _field(flat, cols, state, turn, dist, head, nxt, qv, src)
-
     covered = np.zeros(n, dtype=bool) if covered0 is None else covered0.astype(bool).copy()
     covered[start] = True
+    default_field = field_to is None
+    if default_field:  # the same walk in one compiled call (:func:`_walk_order`)
+        path, targets, stops, ok = _walk_order(flat, cols, plan.ptr, plan.cells, plan.axes,
+                                               np.ascontiguousarray(plan.tour, dtype=np.int64),
+                                               np.ascontiguousarray(plan.ori, dtype=np.int64), int(start), turn,
+                                               covered)
+        if not ok:
+            raise RuntimeError("rank tour: a transit found no parent (field and map disagree)")
+        return path, targets, stops
     path = [np.array([start], dtype=np.int64)]
     targets, stops = [], []
     n_path = 1
@@ -1146,7 +1219,7 @@ def walk(reach: np.ndarray, start: int, plan: RankOrder, turn,
         if un.size == 0:
             continue
         cs = cs[un[0] : un[-1] + 1]
-        d = field_to(4 * int(cs[0]) + h, state) if default_field else field_to(4 * int(cs[0]) + h)
+        d = field_to(4 * int(cs[0]) + h)
         if state < 0:  # the start: the heading it is cheapest to leave with
             state = 4 * start + int(np.argmin(d[4 * start : 4 * start + 4]))
         m, state = _follow(flat, cols, d, state, turn, covered, buf)
@@ -1160,3 +1233,57 @@ def walk(reach: np.ndarray, start: int, plan: RankOrder, turn,
         n_path += m + cs.size - 1
         stops.append(n_path)
     return np.concatenate(path), np.asarray(targets, dtype=np.int64), np.asarray(stops, dtype=np.int64)
+
+
+@njit(cache=True)
+def _walk_order(flat, cols, ptr, cells, axes, tour, ori, start, turn, covered):
+    """:func:`walk` with the default field (Dial's buckets, stopped where the transit starts), in one call:
+    ``covered`` (flat, the start's cell set) is updated in place. Returns the path, the targets, the path's
+    length after each sweep and False where a transit found no parent (then the rest is undefined)."""
+    n = flat.size
+    dist, head, nxt, qv = _buffers(n, turn)
+    buf = np.empty(4 * n + 4, dtype=np.int64)
+    path = np.empty(2 * n + 16, dtype=np.int64)
+    targets = np.empty(tour.size, dtype=np.int64)
+    stops = np.empty(tour.size, dtype=np.int64)
+    path[0] = start
+    n_path, n_t, state = 1, 0, -1
+    for x in range(tour.size):
+        r, o = tour[x], ori[x]
+        lo, L = ptr[r], ptr[r + 1] - ptr[r]
+        h = (2 if o == 0 else 0) if axes[r] == 0 else (1 if o == 0 else 3)  # _DIR_OF_AXIS
+        first, last = -1, -1  # the uncovered span along the rank as walked
+        for q in range(L):
+            if not covered[cells[lo + q] if o == 0 else cells[lo + L - 1 - q]]:
+                if first < 0:
+                    first = q
+                last = q
+        if first < 0:
+            continue
+        c0 = cells[lo + first] if o == 0 else cells[lo + L - 1 - first]
+        d = _field(flat, cols, 4 * c0 + h, turn, dist, head, nxt, qv, state)
+        if state < 0:  # the start: the heading it is cheapest to leave with (the first least)
+            state = 4 * start
+            for k in range(1, 4):
+                if d[4 * start + k] < d[state]:
+                    state = 4 * start + k
+        m, state = _follow(flat, cols, d, state, turn, covered, buf)
+        if m < 0:
+            return path[:n_path], targets[:n_t], stops[:n_t], False
+        if n_path + m + (last - first) > path.size:  # room for the transit and the span
+            grown = np.empty(2 * (n_path + m + last - first) + 16, dtype=np.int64)
+            grown[:n_path] = path[:n_path]
+            path = grown
+        path[n_path : n_path + m] = buf[:m]
+        n_path += m
+        for q in range(first, last + 1):
+            c = cells[lo + q] if o == 0 else cells[lo + L - 1 - q]
+            if q > first:
+                path[n_path] = c
+                n_path += 1
+            covered[c] = True
+        targets[n_t] = c0
+        state = 4 * (cells[lo + last] if o == 0 else cells[lo + L - 1 - last]) + h
+        stops[n_t] = n_path
+        n_t += 1
+    return path[:n_path].copy(), targets[:n_t].copy(), stops[:n_t].copy(), True
