@@ -14,6 +14,7 @@ from scipy.sparse.csgraph import dijkstra
 
 import biasedmin as bm
 from biasedmin.coverage import _tour_kernels as RT
+from biasedmin.coverage import reorder
 from biasedmin.coverage.metrics import PlanTime
 from biasedmin.coverage.reorder import K_VIEWS, PieceOrder, allowance, cut_pieces, reorder_pieces
 
@@ -460,3 +461,17 @@ def test_the_dense_rounds_never_open_windows(monkeypatch):
     out, _ = reorder_pieces(reach, path, TURN, obj, dense=True)
     _check_walk(grid, start, out)
     assert bm.cover(grid, start).metrics["n_reachable"] <= RO.DENSE_MAX
+
+
+def test_first_visits_match_numpy_unique():
+    """``_first_visits`` (one compiled pass) against ``np.unique(p, return_index=True)``: the same distinct
+    cells, first places and dtypes, on random paths with many repeats, one cell, none, and a negative cell
+    (numpy's own then)."""
+    rng = np.random.default_rng(7)
+    paths = [rng.integers(0, max(1, n // 3), n) for n in (1, 2, 7, 50, 2000) for _ in range(5)]
+    paths += [np.zeros(0, np.int64), np.array([5, 5, 5]), np.array([3, -1, 3])]
+    for p in paths:
+        p = np.asarray(p, dtype=np.int64)
+        want, got = np.unique(p, return_index=True), reorder._first_visits(p)
+        for w, g in zip(want, got, strict=True):
+            assert w.dtype == g.dtype and w.tolist() == g.tolist()

@@ -121,3 +121,25 @@ def walk_order(flat, cols, ptr, cells, h_in, tour, ori, turn):
         ce = _cell(cells, a, b, o, e)
         state = 4 * ce + (_arrive(cells, a, b, o, e, cols, h) if e > j else _leave(cells, a, b, o, j, cols, h))
     return out[:m].copy(), True
+
+
+@njit(cache=True)
+def first_visits(p, n):
+    """The distinct cells of the path ``p`` (flat cells in ``0..n-1``), increasing, and the place of each one's
+    first visit: ``np.unique(p, return_index=True)`` without its sort (the reorder pass cuts the 50k office's
+    path of ~93k cells into pieces twice a round)."""
+    first = np.full(n, -1, dtype=np.int64)
+    m = 0
+    for i in range(p.size):
+        if first[p[i]] < 0:
+            first[p[i]] = i
+            m += 1
+    cells = np.empty(m, dtype=np.int64)
+    idx = np.empty(m, dtype=np.int64)
+    k = 0
+    for c in range(n):
+        if first[c] >= 0:
+            cells[k] = c
+            idx[k] = first[c]
+            k += 1
+    return cells, idx

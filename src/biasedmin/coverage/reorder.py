@@ -142,11 +142,19 @@ def cut_pieces(path_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     p = np.asarray(path_f, dtype=np.int64)
     new = np.zeros(p.size, dtype=bool)
-    new[np.unique(p, return_index=True)[1]] = True
+    new[_first_visits(p)[1]] = True
     idx = np.flatnonzero(new)
     starts = np.flatnonzero(np.diff(idx, prepend=-2) != 1)
     ptr = np.append(starts, idx.size).astype(np.int64)
     return ptr, p[idx]
+
+
+def _first_visits(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(p, return_index=True)`` of a path of flat cells (:func:`._reorder_kernels.first_visits`:
+    one pass, no sort; numpy's where a cell is negative, which no path has)."""
+    if p.size == 0 or p.min() < 0:
+        return np.unique(p, return_index=True)
+    return RK.first_visits(p, int(p.max()) + 1)
 
 
 def _dirs(d: np.ndarray, cols: int) -> np.ndarray:
@@ -213,7 +221,7 @@ class PieceOrder:
         p, cols = self.path, self.cols
         # the heading each piece is entered with on the path (the transit's last move): a one-cell piece keeps it
         first = self.ptr[:-1]
-        pos = np.unique(p, return_index=True)
+        pos = _first_visits(p)
         at = np.searchsorted(pos[0], self.cells[first])
         i0 = pos[1][at]
         self._first = pos  # each cell's first place on the path (the windows' sub-maps)
