@@ -129,7 +129,7 @@ def ranks_of(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     >>> from biasedmin.coverage._tour_kernels import ranks_of
     >>> ptr, cells, axes = ranks_of(np.array([[1, 1, 0], [-1, 0, 0]], np.int8))
     >>> ptr.tolist(), cells.tolist(), axes.tolist()
-    ([0, 2, 4], [0, 1, 2, 5], [1, 0])
+    ([0, 2, 3, 5], [0, 1, 4, 2, 5], [1, 0, 0])
     """
     rows, cols = lab.shape
     first, lengths, steps, axes = [], [], [], []

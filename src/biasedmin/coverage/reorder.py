@@ -154,7 +154,7 @@ def _first_visits(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     one pass, no sort; numpy's where a cell is negative, which no path has)."""
     if p.size == 0 or p.min() < 0:
         return np.unique(p, return_index=True)
-    return RK.first_visits(p, int(p.max()) + 1)
+    return RK.first_visits(np.ascontiguousarray(p, dtype=np.int64), int(p.max()) + 1)  # one compiled layout
 
 
 def _dirs(d: np.ndarray, cols: int) -> np.ndarray:
