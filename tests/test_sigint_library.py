@@ -79,8 +79,9 @@ print(json.dumps({"done": True}), flush=True)
 """
 
 # (call, callback, k-th callback from now): trips while solve, then cover, load their kernels (getbuffer), then
-# in the unpickler at its first, 40th and 300th call of a cover (of about 400)
-_MOMENTS = ["solve:getbuffer:1", "cover:getbuffer:3", "cover:unpickle:1", "cover:unpickle:40", "cover:unpickle:300"]
+# in the unpickler at its first, 40th and 120th call of a cover (of 176 since session 18's compiled walks; 402
+# before: a cover that calls its kernels fewer times unpickles fewer constants)
+_MOMENTS = ["solve:getbuffer:1", "cover:getbuffer:3", "cover:unpickle:1", "cover:unpickle:40", "cover:unpickle:120"]
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or sys.platform == "win32", reason="POSIX signals")
