@@ -41,12 +41,11 @@ _BIG = 1 << 16  # weight of one rank in the cut; tie-breaking noise stays below 
 # rank_labels' hard constraint: one cell's axis changes the ranks by at most 4, so no cut pays it; within int32
 _FORCED = 1 << 30
 # _near_entries: rows shared by this many threads from this many rows on (a thread's start and its buffers cost
-# about a search of a few hundred states: the windows' small sub-map matrices stay on one). One by default: on the
-# session-18 host, whose second core other jobs kept busy, two threads gave 0.75-1.1x the wall time of one (50k /
-# 101k offices' rank ends and split pieces) and a gain is unmeasured where the second core is idle (after the LP's
-# children end); benchmarks/bench_post_lp.py compares 1 and 2 (benchmarks/README.md, "Session 18: the big maps'
-# work after the LP")
-_NEAR_THREADS, _NEAR_ROWS = 1, 256
+# about a search of a few hundred states: the windows' small sub-map matrices stay on one). Two: on an idle 2-core
+# host (load 1.4-1.6) the big offices' work after the LP took 1.08-1.20x less wall with 2 than with 1 (25k-203k
+# offices, plans 1.01-1.08x faster, the same paths); under other jobs' load 0.75-1.3x (benchmarks/README.md,
+# "Session 18: the big maps' work after the LP"; benchmarks/bench_post_lp.py compares 1 and 2)
+_NEAR_THREADS, _NEAR_ROWS = 2, 256
 
 
 def rank_labels(reach: np.ndarray, noise: int = 0, seed: int = 0, side: str = "source",
@@ -419,7 +418,7 @@ def _near_entries(reach: np.ndarray, cols: int, entries: np.ndarray, exits: np.n
     rank holding about ``K`` ranks, so O(K N) in all instead of the dense matrix's O(R N).
 
     The rows' searches are independent (each from a clean field): from ``_NEAR_ROWS`` rows on they may be
-    shared by ``_NEAR_THREADS`` threads (:func:`_near_rows`, which release the GIL; one by default, see
+    shared by ``_NEAR_THREADS`` threads (:func:`_near_rows`, which release the GIL; two by default, see
     there), rows interleaved; every row is the same search whatever the thread, so the matrix is the same as
     one thread's."""
     k = entries.size
