@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._compile import njit
-from ._tour_kernels import _buffers, _field, _follow
+from ._tour_kernels import _buffers, _field, _follow, _grow
 
 
 @njit(cache=True)
@@ -53,15 +53,6 @@ def _arrive(cells, a, b, o, i, cols, h):
     if i > 0:
         return _dir(_cell(cells, a, b, o, i) - _cell(cells, a, b, o, i - 1), cols)
     return _dir(_cell(cells, a, b, o, 1) - _cell(cells, a, b, o, 0), cols)
-
-
-@njit(cache=True)
-def _grow(out, m, need):
-    if m + need <= out.size:
-        return out
-    big = np.empty(max(2 * out.size, m + need), dtype=np.int64)
-    big[:m] = out[:m]
-    return big
 
 
 @njit(cache=True)

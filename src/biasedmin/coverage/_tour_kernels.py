@@ -189,6 +189,17 @@ def state_graph(reach: np.ndarray, turn):
 
 
 @njit(cache=True)
+def _grow(out, m, need):
+    """``out`` (its first ``m`` entries kept) with room for ``need`` more: itself, or a copy at least twice its
+    size (the walks' paths, whose transits' lengths are known only as they are followed)."""
+    if m + need <= out.size:
+        return out
+    big = np.empty(max(2 * out.size, m + need), dtype=np.int64)
+    big[:m] = out[:m]
+    return big
+
+
+@njit(cache=True)
 def _buffers(n, turn):
     """Work arrays of :func:`_field` for a map of ``n`` cells: distances, bucket heads, links, states."""
     cap = 16 * n + 8  # every state pushed at most once per incoming edge (1 move + 3 turns)
@@ -1272,10 +1283,7 @@ def _walk_order(flat, cols, ptr, cells, axes, tour, ori, start, turn, covered):
         m, state = _follow(flat, cols, d, state, turn, covered, buf)
         if m < 0:
             return path[:n_path], targets[:n_t], stops[:n_t], False
-        if n_path + m + (last - first) > path.size:  # room for the transit and the span
-            grown = np.empty(2 * (n_path + m + last - first) + 16, dtype=np.int64)
-            grown[:n_path] = path[:n_path]
-            path = grown
+        path = _grow(path, n_path, m + last - first)  # room for the transit and the span
         path[n_path : n_path + m] = buf[:m]
         n_path += m
         for q in range(first, last + 1):
