@@ -45,7 +45,7 @@ def _check_plan(grid, start, plan):
 
 def _start_of(name):
     """The plan the passes started from: ``name`` without its passes' suffixes."""
-    while name.endswith((" + reorder", " + shortcuts")):
+    while name.endswith((" + reorder", " + shortcuts", " + cheap turns")):
         name = name.rsplit(" + ", 1)[0]
     return name
 
@@ -168,6 +168,6 @@ def test_the_paper_policy_and_no_passes_keep_one_plan(monkeypatch):
     assert paper.metrics["planner"] == "paper" and list(paper.metrics["candidates"]) == ["paper"]
     planner, plan = _plan(grid, start, 3, monkeypatch, reorder_rounds=0, shortcuts=False)
     assert [(w, a) for _, w, a, _ in planner._runner_work] == [(0, 0.0)]  # one start, no pass run
-    assert not any(n.endswith((" + reorder", " + shortcuts")) for n in plan.metrics["candidates"])
+    assert not any(n.endswith((" + reorder", " + shortcuts", " + cheap turns")) for n in plan.metrics["candidates"])
     assert " + " not in plan.metrics["planner"]
     assert plan.metrics["time_s"] == pytest.approx(min(plan.metrics["candidates"].values()), rel=1e-12)

@@ -288,9 +288,11 @@ def test_a_sliced_matrix_is_the_search_for_fewer_successors():
 
 def test_passes_in_turn_within_one_allowance(monkeypatch):
     """The passes over the kept plan (planner.PASS_ORDER) share one allowance of counted work, each a candidate
-    named after the plan it started from; more cycles keep the first cycle's plan or a faster one."""
+    named after the plan it started from; more cycles keep the first cycle's plan or a faster one (the cheap-turn
+    pass after them off: it starts from the plan they end at, tests/test_coverage_cheap_turns.py)."""
     from biasedmin.coverage import planner as PL
 
+    monkeypatch.setattr(PL, "cheap_allowance", lambda *a: 0.0)
     for grid in _maps():
         start = _first_free(grid)
         monkeypatch.setattr(PL, "PASS_CYCLES", 1)
@@ -316,13 +318,15 @@ def test_passes_in_turn_gain_on_a_furnished_plan(monkeypatch):
     """On the benchmark's 5k furnished floor plan a reorder after the shortcuts (the second cycle) keeps a plan:
     the default (planner.PASS_CYCLES) beats one cycle, with the name of every pass kept, in turn (the plan of
     session 16's counting: no LP lanes, ``lp_big=0``, the big maps' pass estimates unscaled and the local rank
-    tours not counted; with session 17's the second cycle keeps nothing on this map)."""
+    tours not counted; with session 17's the second cycle keeps nothing on this map; the cheap-turn pass off)."""
     from biasedmin.coverage import CoverageConfig, rank_tour
     from biasedmin.coverage import planner as PL
 
     monkeypatch.setattr(PL, "BIG_REORDER", 1.0)
     monkeypatch.setattr(PL, "BIG_SHORTCUTS", 1.0)
     monkeypatch.setattr(rank_tour, "_US_LOCAL_CELL", 0.0)
+    # the cheap-turn pass off: with one cycle it keeps the plan the second cycle keeps here (the same T)
+    monkeypatch.setattr(PL, "cheap_allowance", lambda *a: 0.0)
 
     g = bm.datasets.floor_plan(71, 99, seed=2, min_room=8, door=2, furniture=1.0)
     grid = bm.GridMap(g.free, connectivity=4, resolution=0.3)

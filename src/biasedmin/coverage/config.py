@@ -279,7 +279,10 @@ class CoverageConfig:
         fields. Kept only where its T is less (``metrics["planner"]`` is then the plan's name plus
         ``" + shortcuts"``). Measured in benchmarks/README.md ("Session 14: shortcuts"). The two passes share
         one allowance of counted work (:func:`.planner.passes_allowance`); shortcuts first, a second reorder
-        after them, or the two in turn measured no lower T ("Session 14: the passes together").
+        after them, or the two in turn measured no lower T ("Session 14: the passes together"). Where both passes
+        are on, once they stop they run again with a quarter turn priced at half its time (the cheap-turn pass,
+        ``planner.CHEAP_K``), kept only where the true T is less, then again at the true price ("Session 19: a
+        cheaper-turn pass").
 
     Examples
     --------

@@ -47,6 +47,14 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
 # the 42 held-out seeds (up to 0.0031: room grid seed 12 0.8223 -> 0.8192); elsewhere the same T (the first turn
 # is the same plan whatever the cycles)
 PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
+# the "cheap turns" pass (:meth:`CoveragePlanner._cheap_turns`): the reorder and shortcut passes with a quarter turn
+# priced CHEAP_K x its true time (their objective and their transits' turns), the reorder part within CHEAP_REORDER
+# of its allowance, the shortcut part what is left; its allowance CHEAP_SHARE x the other passes' together (on top
+# of theirs), its result a candidate kept where the TRUE key is less, as every pass's. Measured (benchmarks/README.md,
+# "Session 18: the open maps' overlap", bench_overlap_front.py --passes): on arena2 the passes at k = 0.5 after
+# the default plan reached 0.7101 x greedy's T / 4.96 % overlap (the default 0.7147 / 5.94 %), capped at about 1 s
+# of process time 0.7107 / 4.98 %
+CHEAP_K, CHEAP_FLOOR, CHEAP_REORDER = 0.5, 0.5, 0.9
 # the passes start from the RUNNERS plans of least T before them (:meth:`CoveragePlanner._starts`), a runner-up only
 # where its T is within RUNNER_GAP of the best's: the best within the passes' whole allowance, as before, each
 # runner-up within RUNNER_SHARE of it; the least T they end at is kept (a runner-up's only where strictly less).
@@ -95,6 +103,11 @@ BIG_LP_CHILD = 0.5e6
 # factors are about the median, above it at the lower load, which leaves the work that is not counted (the
 # paper's plan, the workspace, the metrics) some room
 BIG_REORDER, BIG_SHORTCUTS = 0.6, 0.35
+# the share of the region tours' counted work (:mod:`.sweeps`' estimate, about 2x the clock by design so that they
+# take about half the budget) that the cheap-turn pass's allowance counts as spent (:func:`cheap_allowance`): their
+# process time was 0.17-0.24 of it on arena2, the 24k hall, the 100x140 floor plan and turtlebot3 at load 1.1
+# (benchmarks/README.md, "Session 19: a cheaper-turn pass"); the other passes' allowance counts it whole
+REGION_CLOCK = 0.25
 
 
 @dataclass
@@ -128,7 +141,9 @@ class CoveragePlan:
         a runner-up rank tour, ``"rank tour #2"``, ``"rank tour #2 + incremental"`` and so on, where the passes
         started from it (see ``RUNNERS``);
         any of them plus ``" + reorder"`` where its pieces were re-ordered, see ``CoverageConfig.reorder_rounds``,
-        and plus ``" + shortcuts"`` where redundant stretches were dropped, see ``CoverageConfig.shortcuts``) and
+        and plus ``" + shortcuts"`` where redundant stretches were dropped, see ``CoverageConfig.shortcuts``, and
+        plus ``" + cheap turns"`` where those two passes with a quarter turn priced at ``CHEAP_K`` of its time,
+        run after them, gave a faster plan) and
         ``candidates`` (the estimated time T [s] of every plan computed, by name: the plan kept has the least,
         revisits breaking ties) and ``bound_skips`` (rank-tour searches and splice completions not run because
         a cheap lower bound on their T showed they could not win) and ``budget_skips`` (rank-tour labellings after the
@@ -451,27 +466,29 @@ class CoveragePlanner:
         """The passes (:meth:`_passes_from`) on each start of ``plans`` (name, tour, (flat path, targets, covered
         mask)), least T first: the first within the whole allowance (:func:`passes_allowance`), each runner-up
         within ``RUNNER_SHARE`` of it; the plan of least T they end at (a runner-up's only where strictly less).
-        The plan, the name kept (the start's, then its passes') and the start's tour. ``_pass_work`` and
-        ``_pass_allowance`` are the kept start's; ``_runner_work`` holds every start's (name, counted work, allowance,
-        T [s] its passes end at), in turn."""
+        The plan, the name kept (the start's, then its passes') and the start's tour. ``_pass_work``,
+        ``_pass_allowance`` and ``_cheap_allowance`` are the kept start's; ``_runner_work`` holds every start's
+        (name, counted work, allowance, T [s] its passes end at), in turn."""
         best, self._runner_work = None, []
         for j, (name, tour, plan) in enumerate(plans):
             *out, kept = self._passes_from(ws, inc, objective, cands, name, plan, 1.0 if j == 0 else RUNNER_SHARE)
             self._runner_work.append((name, sum(w for _, w, _ in self._pass_work), self._pass_allowance,
                                       objective.key(out[0])[0]))
             if best is None or objective.less(objective.key(out[0]), objective.key(best[0][0])):
-                best = (out, kept, tour, self._pass_work, self._pass_allowance)
-        out, kept, tour, self._pass_work, self._pass_allowance = best
+                best = (out, kept, tour, self._pass_work, self._pass_allowance, self._cheap_allowance)
+        out, kept, tour, self._pass_work, self._pass_allowance, self._cheap_allowance = best
         return (*out, kept, tour)
 
     def _passes_from(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, cands: dict,
                      kept: str, plan: tuple, scale: float = 1.0) -> tuple:
-        """The passes over plan ``plan`` (flat path, targets, covered mask), named ``kept``, in turn,
-        ``PASS_ORDER``: each a candidate kept where its T is less (:meth:`_reorder`, :meth:`_shortcuts`), all of
-        them within ``scale`` times one allowance of counted work (:func:`passes_allowance`); the plan and the
-        name kept."""
+        """The passes over plan ``plan`` (flat path, targets, covered mask), named ``kept``: ``PASS_ORDER`` in
+        cycles (:meth:`_cycles`), each a candidate kept where its T is less (:meth:`_reorder`, :meth:`_shortcuts`),
+        within ``scale`` times one allowance of counted work (:func:`passes_allowance`); then, where they stop,
+        the cheap-turn pass (:meth:`_cheap_turns`) within its own allowance (``CHEAP_SHARE``), and where it kept
+        a plan the cycles again on what is left. The plan and the name kept."""
         cfg = self.config
-        self._pass_work, self._pass_allowance = [], 0.0  # (pass, counted work, kept a plan) in turn; their allowance
+        # (pass, counted work, kept a plan) in turn; their allowance, the cheap-turn pass's part of it
+        self._pass_work, self._pass_allowance, self._cheap_allowance = [], 0.0, 0.0
         self._spent = 0.0  # the counted work [us] of the plans made before the passes
         if ws.pol_code != 1 or self.tool != 1 or self.conn != 4:
             return (*plan, kept)
@@ -480,10 +497,28 @@ class CoveragePlanner:
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README), the
         # big maps' LP lanes (the dense rank tours' count theirs)
-        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work \
-            + self._round_work
+        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) \
+            + self._region_work + self._round_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
-        left = self._pass_allowance = sum(shares.values())
+        left = sum(shares.values())
+        # the cheap-turn pass after the others stop, from the plan they end at: where it keeps nothing the plan is
+        # theirs, so its T is never above theirs
+        cheap = scale * cheap_allowance(ws.n_reach, spent, self._region_work, left / scale) if len(order) == 2 else 0.0
+        self._pass_allowance, self._cheap_allowance = left + cheap, cheap
+        plan, kept, left = self._cycles(ws, objective, cands, kept, plan, order, shares, left)
+        if cheap > 0:
+            before = kept
+            *plan, kept, work = self._cheap_turns(ws, objective, cands, kept, tuple(plan), cheap)
+            self._pass_work.append(("cheap turns", work, kept != before))
+            if kept != before:
+                plan, kept, _ = self._cycles(ws, objective, cands, kept, plan, order, None, left + cheap - work)
+        return (*plan, kept)
+
+    def _cycles(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple, order: list,
+                shares: dict | None, left: float) -> tuple:
+        """The passes ``order`` over ``plan`` in turn, repeated up to ``PASS_CYCLES`` times while a pass keeps a
+        plan, within ``left`` counted work [us], the first cycle's passes each within its ``shares`` (None: the
+        whole of ``left``); the plan, the name kept and the allowance left."""
         idle = 0  # passes in a row that kept nothing
         # a pass alone is not repeated: its own loop ends where it stops paying
         for i in range(len(order) * (PASS_CYCLES if len(set(order)) > 1 else 1)):
@@ -494,14 +529,14 @@ class CoveragePlanner:
                 break
             # the first cycle: each pass within its own share (a pass that ends early leaves its rest to the
             # cycles after it); then what is left
-            allow = min(left, shares[name]) if i < len(order) else left
+            allow = min(left, shares[name]) if i < len(order) and shares is not None else left
             run = self._reorder if name == "reorder" else self._shortcuts
             before = kept
             *plan, kept, work = run(ws, objective, cands, kept, tuple(plan), allow)
             self._pass_work.append((name, work, kept != before))
             idle = 0 if kept != before else idle + 1
             left -= work
-        return (*plan, kept)
+        return tuple(plan), kept, left
 
     def _reorder(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple,
                  left: float) -> tuple:
@@ -541,6 +576,37 @@ class CoveragePlanner:
         if info.splices == 0:
             return (*plan, kept, info.work * scale)
         return (*_pieced(ws, out), _add_name(cands, kept, " + shortcuts", objective.key(out)), info.work * scale)
+
+    def _cheap_turns(self, ws: Workspace, objective: PlanTime, cands: dict, kept: str, plan: tuple,
+                     left: float) -> tuple:
+        """The kept plan ``plan`` (flat path, targets, covered mask) re-ordered (:mod:`.reorder`, within
+        ``CHEAP_REORDER`` of ``left`` counted work [us]) and shortcut (:mod:`.shortcut`, the rest) with a quarter
+        turn priced ``CHEAP_K`` x its true time, in their objective and their transits' turns: where the lesser of
+        the two by the TRUE key (``objective``) is less than the plan's, a candidate, ``kept + " + cheap turns"``,
+        kept (the targets those of its pieces); the plan, the name kept and the work counted."""
+        cfg = self.config
+        cheap = cfg.replace(turn_rate=cfg.turn_rate / CHEAP_K)
+        price = PlanTime(ws.cols, self.grid.resolution, cfg.speed, cheap.turn_rate)
+        turn = sweeps.transit_turns(cheap, self.grid.resolution)
+        big = 2 * ws.n_reach > cfg.sink_search
+        s_r, s_s = (BIG_REORDER, BIG_SHORTCUTS) if big else (1.0, 1.0)  # their estimates, as the passes' own
+        field_to = _full_fields(ws.reach2, turn) if self.field == "global" else None
+        path = np.asarray(plan[0], dtype=np.int64)
+        mid, info = reorder.reorder_pieces(ws.reach2, path, turn, price, int(cfg.reorder_rounds),
+                                           CHEAP_REORDER * left / s_r, ws.n_reach <= reorder.DENSE_MAX,
+                                           field_to=field_to)
+        work = info.work * s_r
+        out, info = shortcut.shortcut_path(ws.reach2, mid, turn, price, max(0.0, left - work) / s_s,
+                                           field_to=field_to)
+        work += info.work * s_s
+        best, key = path, objective.key(path)
+        for p in (mid, out):  # the true key decides, never the cheap price's
+            k = objective.key(p)
+            if objective.less(k, key):
+                best, key = p, k
+        if best is path:
+            return (*plan, kept, work)
+        return (*_pieced(ws, best), _add_name(cands, kept, " + cheap turns", key), work)
 
     def _incremental_kept(self, ws: Workspace, inc: portfolio.IncrementalPlans) -> tuple:
         """The incremental plan kept (replayed with the full field for ``field="global"``): flat path and
@@ -944,6 +1010,24 @@ def passes_allowance(n_reach: int, spent: float = 0.0, passes: tuple = ("reorder
     first = reorder.allowance(n_reach, spent) if "reorder" in passes else 0.0
     shares = {"reorder": first, "shortcuts": shortcut.allowance(n_reach, spent + first)}
     return {p: shares[p] for p in dict.fromkeys(passes)}
+
+
+def cheap_allowance(n_reach: int, spent: float, region: float, passes: float) -> float:
+    """The counted work [us] the cheap-turn pass may take on a map of ``n_reach`` cells, after the other passes'
+    allowance ``passes``: what is left of the planning budget (1 s + 100 us per cell) where the plans before the
+    passes count ``spent``, the region tours' ``region`` of it at ``REGION_CLOCK``, and at least ``CHEAP_FLOOR`` x
+    ``passes``.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.planner import cheap_allowance
+    >>> cheap_allowance(20_000, spent=3.6e6, region=3.0e6, passes=0.6e6)  # 3 s - 1.35 s - 0.6 s
+    1050000.0
+    >>> cheap_allowance(20_000, spent=3.6e6, region=0.0, passes=0.6e6)  # no region tours: the floor
+    300000.0
+    """
+    budget = sweeps.US_BUDGET + sweeps.US_PER_CELL * n_reach
+    return max(CHEAP_FLOOR * passes, budget - (spent - (1.0 - REGION_CLOCK) * region) - passes)
 
 
 def _pieced(ws: Workspace, out: np.ndarray) -> tuple:
