@@ -191,7 +191,7 @@ def test_item18_cover_names_the_plan_kept(tmp_path, saved_figs):
     assert met["planner"] in met["candidates"] and met["time_s"] == pytest.approx(min(met["candidates"].values()))
     assert met["time_s"] <= paper.metrics["time_s"] * (1 + 1e-12)
     text = run_cli("cover", m, "--start", "0,0", "--connectivity", "4")
-    assert f"plan: {met['planner']})" in text.stdout
+    assert f"plan: {met['planner']})" in " ".join(text.stdout.split())  # the console may wrap a long name
     # the figure's title names the plan kept, not the policy asked for
     res = CliRunner().invoke(cli.app, ["cover", str(m), "--start", "0,0", "--connectivity", "4", "--image",
                                        str(tmp_path / "c.png")])

@@ -47,13 +47,16 @@ REMOVED = {"omega": "it is now called turn_rate (rad/s)",
 # the 42 held-out seeds (up to 0.0031: room grid seed 12 0.8223 -> 0.8192); elsewhere the same T (the first turn
 # is the same plan whatever the cycles)
 PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
-# the "cheap turns" pass (:meth:`CoveragePlanner._cheap_turns`): the reorder and shortcut passes with a quarter turn
-# priced CHEAP_K x its true time (their objective and their transits' turns), the reorder part within CHEAP_REORDER
-# of its allowance, the shortcut part what is left; its allowance CHEAP_SHARE x the other passes' together (on top
-# of theirs), its result a candidate kept where the TRUE key is less, as every pass's. Measured (benchmarks/README.md,
-# "Session 18: the open maps' overlap", bench_overlap_front.py --passes): on arena2 the passes at k = 0.5 after
-# the default plan reached 0.7101 x greedy's T / 4.96 % overlap (the default 0.7147 / 5.94 %), capped at about 1 s
-# of process time 0.7107 / 4.98 %
+# the cheap-turn pass (:meth:`CoveragePlanner._cheap_turns`), run where the PASS_ORDER cycles stop: the reorder and
+# shortcut passes with a quarter turn priced CHEAP_K x its true time (their objective and their transits' turns),
+# the reorder part within CHEAP_REORDER of its allowance, the shortcut part what is left; kept where the TRUE key is
+# less, then the cycles again; its allowance :func:`cheap_allowance` (at least CHEAP_FLOOR x the other passes').
+# Measured (benchmarks/README.md, "Session 19: a cheaper-turn pass"; T / greedy's T, overlap): arena2 0.7147 / 5.94 %
+# -> 0.7102 / 4.96 %, turtlebot3 0.2698 / 7.20 % -> 0.2697 / 6.64 %, small-room 0.7982 -> 0.7949, the 25k office
+# 0.7858 -> 0.7816, the 203k office 0.7979 -> 0.7899; T lower on 8 of the 15 quick and mid maps, 17 of the 52
+# held-out small maps and the 4 big maps, higher on none. With an allowance of 2x the other passes' on arena2:
+# k = 0.4 kept nothing (there and on turtlebot3), k = 0.6 0.7137 / 5.71 %, CHEAP_REORDER 0.75 0.7107 / 5.13 %;
+# the pass before the cycles raised T (arena2 0.7155, turtlebot3 0.2702)
 CHEAP_K, CHEAP_FLOOR, CHEAP_REORDER = 0.5, 0.5, 0.9
 # the passes start from the RUNNERS plans of least T before them (:meth:`CoveragePlanner._starts`), a runner-up only
 # where its T is within RUNNER_GAP of the best's: the best within the passes' whole allowance, as before, each
