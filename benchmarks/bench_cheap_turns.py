@@ -1,21 +1,21 @@
 """The cheap-turn pass (``planner.CoveragePlanner._cheap_turns``, session 19) measured, and the counting it is sized by.
 
-``--compare SETS``: each map planned without the pass (``planner.cheap_allowance`` returning 0) and with it (the
-default), interleaved, best of ``--reps`` timings: T / plain greedy's T, overlap (recomputed from the path, the
+``--compare``: each map of ``--sets`` planned without the pass (``planner.cheap_allowance`` returning 0) and with it
+(the default), interleaved, best of ``--reps`` timings: T / plain greedy's T, overlap (recomputed from the path, the
 plan checked complete and 4-connected), wall, the parent's and its children's process time, the load, the path's
 md5 and the plan kept. Sets: ``quick`` (bench_coverage's quick maps), ``arena`` (the MovingAI arenas), ``mid``
 (bench_coverage.big_maps of 4k-25k cells), ``held`` (bench_coverage_runners' held-out small maps and
 bench_coverage's held-out maps), ``big`` (the 50k-203k offices and MovingAI Berlin).
 
-``--stages``: the default planning of the maps of more than 4k cells, each stage's counted work (the
+``--stages``: the default planning of the maps of ``--sets`` of more than 4k cells, each stage's counted work (the
 portfolio's and tours', the region tours', the passes') beside its measured wall and process time (each stage's
 call timed), to see where the counting is pessimistic.
 
 Usage::
 
-    PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --compare quick,arena,mid --reps 2
-    PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --compare held
-    PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --compare big
+    PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --compare --sets quick,arena,mid --reps 2
+    PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --compare --sets held
+    PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --compare --sets big
     PYTHONPATH=src MPLBACKEND=Agg python benchmarks/bench_cheap_turns.py --stages --off --reps 2
 """
 
@@ -146,17 +146,19 @@ def stages(maps: list, reps: int, on: bool) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--compare", default="", help="sets of maps, comma separated: quick,arena,mid,held,big")
+    ap.add_argument("--compare", action="store_true", help="each map without the pass and with it")
     ap.add_argument("--stages", action="store_true", help="counted work against measured time, maps above 4k cells")
+    ap.add_argument("--sets", default="quick,arena,mid", help="sets of maps, comma separated: quick,arena,mid,held,big")
     ap.add_argument("--off", action="store_true", help="--stages without the cheap-turn pass")
     ap.add_argument("--reps", type=int, default=1, help="runs per map (compare: best of, interleaved)")
     ap.add_argument("--only", default="", help="only the maps whose name holds this")
     args = ap.parse_args()
     bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # compile outside the timings
+    sets = args.sets.split(",")
     if args.compare:
-        compare(_maps(args.compare.split(","), args.only), args.reps)
+        compare(_maps(sets, args.only), args.reps)
     if args.stages:
-        stages(_maps(["quick", "arena", "mid", "big"], args.only), args.reps, not args.off)
+        stages(_maps(sets, args.only), args.reps, not args.off)
 
 
 if __name__ == "__main__":
