@@ -487,7 +487,7 @@ class CoveragePlanner:
         """The passes over plan ``plan`` (flat path, targets, covered mask), named ``kept``: ``PASS_ORDER`` in
         cycles (:meth:`_cycles`), each a candidate kept where its T is less (:meth:`_reorder`, :meth:`_shortcuts`),
         within ``scale`` times one allowance of counted work (:func:`passes_allowance`); then, where they stop,
-        the cheap-turn pass (:meth:`_cheap_turns`) within its own allowance (``CHEAP_SHARE``), and where it kept
+        the cheap-turn pass (:meth:`_cheap_turns`) within its own allowance (:func:`cheap_allowance`), and where it kept
         a plan the cycles again on what is left. The plan and the name kept."""
         cfg = self.config
         # (pass, counted work, kept a plan) in turn; their allowance, the cheap-turn pass's part of it
@@ -500,8 +500,8 @@ class CoveragePlanner:
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README), the
         # big maps' LP lanes (the dense rank tours' count theirs)
-        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) \
-            + self._region_work + self._round_work
+        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work \
+            + self._round_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = sum(shares.values())
         # the cheap-turn pass after the others stop, from the plan they end at: where it keeps nothing the plan is
@@ -598,10 +598,10 @@ class CoveragePlanner:
         mid, info = reorder.reorder_pieces(ws.reach2, path, turn, price, int(cfg.reorder_rounds),
                                            CHEAP_REORDER * left / s_r, ws.n_reach <= reorder.DENSE_MAX,
                                            field_to=field_to)
-        work = info.work * s_r
-        out, info = shortcut.shortcut_path(ws.reach2, mid, turn, price, max(0.0, left - work) / s_s,
-                                           field_to=field_to)
-        work += info.work * s_s
+        work, out = info.work * s_r, mid
+        if work < left:  # the shortcut part on what the reorder part left (a pass runs once even on nothing)
+            out, info = shortcut.shortcut_path(ws.reach2, mid, turn, price, (left - work) / s_s, field_to=field_to)
+            work += info.work * s_s
         best, key = path, objective.key(path)
         for p in (mid, out):  # the true key decides, never the cheap price's
             k = objective.key(p)
