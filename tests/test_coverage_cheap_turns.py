@@ -163,3 +163,16 @@ def test_the_pass_needs_both_other_passes(plans):
         plan = planner.plan(start)
         assert not any("cheap turns" in n for n in plan.metrics["candidates"])
         assert all(name != "cheap turns" for name, *_ in planner._pass_work)
+
+
+def test_the_full_field_replay_walks_the_same_plan():
+    """On a room grid (5 x 6 rooms of 5 x 5, seed 6) the pass keeps a plan; ``field="global"`` (every transit from a
+    full BMC equilibrium, the cheap price's turn costs in its state graph) walks the same path."""
+    g = bm.datasets.room_grid(5, 6, room=5, seed=6)
+    grid = bm.GridMap(g.free, connectivity=4, resolution=0.3)
+    start = _first_free(grid)
+    inc = bm.cover(grid, start)
+    assert inc.metrics["planner"].endswith(" + cheap turns"), inc.metrics["planner"]
+    glob = bm.cover(grid, start, field="global")
+    _check_plan(grid, start, glob.path)
+    assert glob.metrics["planner"] == inc.metrics["planner"] and glob.path == inc.path
