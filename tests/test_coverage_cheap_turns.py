@@ -152,6 +152,8 @@ def test_cheap_allowance_by_hand():
     assert got == pytest.approx(budget - (3.6e6 - 3.0e6 + PL.REGION_CLOCK * 3.0e6) - 0.5e6)
     # no room left: the floor, a share of the other passes' allowance
     assert PL.cheap_allowance(n, spent=9e6, region=0.0, passes=0.5e6) == pytest.approx(PL.CHEAP_FLOOR * 0.5e6)
+    # the big maps' floor 0: nothing where the budget has nothing left (the pass then does not run)
+    assert PL.cheap_allowance(n, spent=9e6, region=0.0, passes=0.5e6, floor=0.0) == 0.0
     # more region work counted at its clock leaves more
     assert PL.cheap_allowance(n, 3.6e6, 3.0e6, 0.5e6) > PL.cheap_allowance(n, 3.6e6, 1.0e6, 0.5e6)
 

@@ -50,10 +50,11 @@ PASS_ORDER, PASS_CYCLES = ("reorder", "shortcuts"), 4
 # the cheap-turn pass (:meth:`CoveragePlanner._cheap_turns`), run where the PASS_ORDER cycles stop: the reorder and
 # shortcut passes with a quarter turn priced CHEAP_K x its true time (their objective and their transits' turns),
 # the reorder part within CHEAP_REORDER of its allowance, the shortcut part what is left; kept where the TRUE key is
-# less, then the cycles again; its allowance :func:`cheap_allowance` (at least CHEAP_FLOOR x the other passes').
+# less, then the cycles again; its allowance :func:`cheap_allowance` (on the small maps at least CHEAP_FLOOR x the
+# other passes'; a floor on the big maps took the 50k-203k offices' counted work about 4 % over their budget).
 # Measured (benchmarks/README.md, "Session 19: a cheaper-turn pass"; T / greedy's T, overlap): arena2 0.7147 / 5.94 %
 # -> 0.7102 / 4.96 %, turtlebot3 0.2698 / 7.20 % -> 0.2697 / 6.64 %, small-room 0.7982 -> 0.7949, the 25k office
-# 0.7858 -> 0.7816, the 203k office 0.7979 -> 0.7899; T lower on 8 of the 15 quick and mid maps, 17 of the 52
+# 0.7858 -> 0.7824, the 203k office 0.7979 -> 0.7920; T lower on 8 of the 15 quick and mid maps, 17 of the 52
 # held-out small maps and the 4 big maps, higher on none. With an allowance of 2x the other passes' on arena2:
 # k = 0.4 kept nothing (there and on turtlebot3), k = 0.6 0.7137 / 5.71 %, CHEAP_REORDER 0.75 0.7107 / 5.13 %;
 # the pass before the cycles raised T (arena2 0.7155, turtlebot3 0.2702)
@@ -506,7 +507,11 @@ class CoveragePlanner:
         left = sum(shares.values())
         # the cheap-turn pass after the others stop, from the plan they end at: where it keeps nothing the plan is
         # theirs, so its T is never above theirs
-        cheap = scale * cheap_allowance(ws.n_reach, spent, self._region_work, left / scale) if len(order) == 2 else 0.0
+        # the floor on the small maps only: the big maps' estimates were set from their process time (BIG_*,
+        # local_work), so there the pass takes what their budget has left, and nothing where none is
+        floor = CHEAP_FLOOR if 2 * ws.n_reach <= cfg.sink_search else 0.0
+        cheap = scale * cheap_allowance(ws.n_reach, spent, self._region_work, left / scale, floor) \
+            if len(order) == 2 else 0.0
         self._pass_allowance, self._cheap_allowance = left + cheap, cheap
         plan, kept, left = self._cycles(ws, objective, cands, kept, plan, order, shares, left)
         if cheap > 0:
@@ -1015,11 +1020,11 @@ def passes_allowance(n_reach: int, spent: float = 0.0, passes: tuple = ("reorder
     return {p: shares[p] for p in dict.fromkeys(passes)}
 
 
-def cheap_allowance(n_reach: int, spent: float, region: float, passes: float) -> float:
+def cheap_allowance(n_reach: int, spent: float, region: float, passes: float, floor: float = CHEAP_FLOOR) -> float:
     """The counted work [us] the cheap-turn pass may take on a map of ``n_reach`` cells, after the other passes'
     allowance ``passes``: what is left of the planning budget (1 s + 100 us per cell) where the plans before the
-    passes count ``spent``, the region tours' ``region`` of it at ``REGION_CLOCK``, and at least ``CHEAP_FLOOR`` x
-    ``passes``.
+    passes count ``spent``, the region tours' ``region`` of it at ``REGION_CLOCK``, and at least ``floor`` x
+    ``passes`` (the planner: ``CHEAP_FLOOR`` on the small maps, 0 on the big ones).
 
     Examples
     --------
@@ -1030,7 +1035,7 @@ def cheap_allowance(n_reach: int, spent: float, region: float, passes: float) ->
     300000.0
     """
     budget = sweeps.US_BUDGET + sweeps.US_PER_CELL * n_reach
-    return max(CHEAP_FLOOR * passes, budget - (spent - (1.0 - REGION_CLOCK) * region) - passes)
+    return max(floor * passes, budget - (spent - (1.0 - REGION_CLOCK) * region) - passes)
 
 
 def _pieced(ws: Workspace, out: np.ndarray) -> tuple:
