@@ -102,11 +102,11 @@ _PLAN = "bm.datasets.floor_plan(140, 200, seed=1, min_room=10, door=3)"
 
 
 def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", wait: float = 0.5,
-               sig: int = signal.SIGINT) -> tuple:
+               sig: int = signal.SIGINT, limit: float = 2.0) -> tuple:
     """Run ``call`` in a subprocess on map ``grid`` (after ``setup``), send ``sig`` ``wait`` s after its first
     child process appears (the LP's) and it printed the line ``marker``; (return code, its output, seconds from
-    the signal to the KeyboardInterrupt (to the exit where there was none), the children seen). The clock is
-    the system's monotonic one, as the script's."""
+    the signal to the KeyboardInterrupt (to the exit where there was none), the children and their children
+    seen, all gone within ``limit`` s of the signal). The clock is the system's monotonic one, as the script's."""
     code = _SCRIPT.format(grid=grid, setup=setup, call=call)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
@@ -123,9 +123,10 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
         time.sleep(wait)
         assert proc.poll() is None, "the call ended before the signal: make the map bigger"
         kids = sorted(set(kids) | set(_children(proc.pid)))  # and those started since (lp_round's milp)
+        kids = sorted(set(kids) | {g for k in kids for g in _children(k)})  # their helpers (lp_round's split)
         t1 = time.monotonic()
         proc.send_signal(sig)
-        _gone(kids, t1)  # before communicate(): an orphan would hold the output pipes open until it ends
+        _gone(kids, t1, limit)  # before communicate(): an orphan would hold the output pipes open until it ends
         out, err = proc.communicate(timeout=60)
         out = seen + out
         t2 = time.monotonic()
@@ -379,6 +380,35 @@ def test_sigint_during_lp_round_milp():
     rc, out, seconds, kids = _interrupt("LR.lp_round_walk(g, s)", setup=_MILP, marker="milp 2", wait=1.0,
                                         grid="bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)")
     _raised_at_once(rc, out, seconds, kids)
+
+
+# the integer step's helper (lp_round._solve_pieces: a round's pieces shared with a process beside the integer
+# step's child, its child): the split forced on the first round; the helper says when it starts its share, which
+# then takes 30 s (a slow solve: the signal is sent while it runs)
+_HELPER = """
+import os
+from biasedmin.coverage import lp_round as LR
+LR.SPLIT_WORK = 0
+each = LR._each
+def announced(solve, cols):
+    print("helper", os.getpid(), flush=True)
+    time.sleep(30)
+    return each(solve, cols)
+LR._each = announced
+"""
+
+
+@linux
+def test_sigint_while_the_integer_steps_helper_solves():
+    # a Ctrl-C while the helper solves its share: KeyboardInterrupt at once, the integer step's child and its
+    # helper (the child's child, which the parent does not kill: it goes with the child, PR_SET_PDEATHSIG) both
+    # gone within 1 s
+    rc, out, seconds, kids = _interrupt("LR.lp_round_walk(g, s)", setup=_HELPER, marker="helper", wait=0.2,
+                                        grid="bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3)",
+                                        limit=1.0)
+    helper = int(next(line for line in out.splitlines() if line.startswith("helper ")).split()[1])
+    assert helper in kids, (helper, kids)  # the helper was seen, so _interrupt checked it gone
+    _raised_at_once(rc, out, seconds, kids, least_kids=2)
 
 
 @linux

@@ -58,6 +58,11 @@ SMALL_VARS = 2500
 HIGHS_DS: dict = {"solver": "simplex", "simplex_strategy": 1, "presolve": "off"}
 
 
+def _forking() -> bool:
+    """Whether this platform and environment fork at all (Linux, no ``BIASEDMIN_NO_FORK``), in a child or not."""
+    return sys.platform.startswith("linux") and hasattr(os, "fork") and not os.environ.get("BIASEDMIN_NO_FORK")
+
+
 def forks() -> bool:
     """Whether a :class:`Job` runs in a child process here (Linux, no ``BIASEDMIN_NO_FORK``, not in a child).
 
@@ -68,8 +73,7 @@ def forks() -> bool:
     >>> forks() == (sys.platform.startswith("linux") and not os.environ.get("BIASEDMIN_NO_FORK"))
     True
     """
-    return sys.platform.startswith("linux") and hasattr(os, "fork") and not os.environ.get("BIASEDMIN_NO_FORK") \
-        and not _IN_CHILD
+    return _forking() and not _IN_CHILD
 
 
 class Job:
@@ -93,8 +97,8 @@ class Job:
         self._call: tuple | None = (fn, args, kwargs)
         self.pid: int | None = None  # the child's process id while it runs (None: none)
         self._fd, self._owner = -1, os.getpid()  # a forked copy of this object (in another job's child) is inert
-        here = kwargs.pop("_here", False)
-        if here or not forks():
+        here, beside = kwargs.pop("_here", False), kwargs.pop("_beside", False)
+        if here or not (forks() or (beside and _IN_CHILD and _forking())):
             return  # in-process, at result()
         read_fd, write_fd = os.pipe()
         parent = os.getpid()
@@ -127,6 +131,22 @@ class Job:
         (None, 3)
         """
         return cls(fn, *args, _here=True, **kwargs)
+
+    @classmethod
+    def beside(cls, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Job:
+        """A job in a child process even when called inside a job's child: a helper beside that child, on the
+        other core (:mod:`.lp_round`'s integer step splits a round's pieces so). It is the child's child: it
+        dies with it (``PR_SET_PDEATHSIG``), so a Ctrl-C that kills the child takes it along. Where fork is not
+        wanted (:func:`forks` without the child), in-process at :meth:`result`.
+
+        Examples
+        --------
+        >>> from biasedmin.coverage._lp_solve import Job
+        >>> with Job.beside(max, 2, 5) as job:
+        ...     job.result()
+        5
+        """
+        return cls(fn, *args, _beside=True, **kwargs)
 
     def result(self) -> Any:
         """The function's value; its exception re-raised; on an interrupt the child killed first."""

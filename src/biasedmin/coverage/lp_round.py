@@ -67,6 +67,13 @@ _OPP = (2, 3, 0, 1)
 REPAIR_RINGS = (1, 4, 4)
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
+# a round's pieces (the first re-solve's, each repair round's) are shared with a helper process beside the integer
+# step's (:func:`_solve_pieces`, on the host's second core) where the helper's share weighs at least this, a piece
+# weighing its columns squared (HiGHS's root work grows faster than a piece's size): a helper costs a fork and its
+# first HiGHS run 10-80 ms of process time (measured, load 2-2.5), and where no core is free it only adds that
+# (arena at load 1.8-2.5: planning 1.62-2.24 s split against 1.33-1.76 s not); where one is, the small-room plan's
+# integer step took 2.65 s against 3.85 s. Arena's rounds stay whole: their helper's shares would be 0.06-0.6 M
+SPLIT_WORK = 1_000_000
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
 # a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
 # largest value on the maps measured; with the bound HiGHS's root work is less (arena's largest repaired piece: 1.5 s
@@ -74,8 +81,12 @@ FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (are
 USES = 2.0
 # HiGHS's MIP options: one thread (its search is then deterministic, and the host has two cores for the planner
 # and this); no analytic centre at the root (an interior point solve that took 70 % of a repair's time on arena:
-# 6.5 -> 1.9 s on 303 cells, the same optimum)
-HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False}
+# 6.5 -> 1.9 s on 303 cells, the same optimum); no feasibility jump (HiGHS >= 1.10's start heuristic: ~5 ms on
+# every piece however small, up to 0.14 s on arena's largest; the repairs start from a point already, and the
+# first re-solve's pieces found theirs without it: arena's integer step 1.10-1.15 -> 0.60 s of process time, the
+# same T; benchmarks/README.md, "Session 19: LP rounding within the arena's budget")
+HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False,
+             "mip_heuristic_run_feasibility_jump": False}
 
 
 @dataclass(frozen=True)
@@ -334,22 +345,22 @@ def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: i
     rhi = np.concatenate([b_ub, np.zeros(m)])
     pen = (move + 2 * quarter) / 2 if end_cost is None else float(end_cost)
     xi = np.where(frac, 0.0, np.round(x))
-    solved, prices, said = 0, set(), "optimal"
-    for piece in _pieces_of(_grown(free, nb, grow), nb):
-        inside = np.zeros(nb.shape[0], bool)
-        inside[piece] = True
-        cols = np.nonzero(inside[cell])[0]
+    pieces = _pieces_of(_grown(free, nb, grow), nb)
+
+    def first(cols: np.ndarray) -> tuple:  # a piece of the first re-solve: its point, HiGHS's status, the price
         for price in (pen, pen / 4, 0.0):  # HiGHS may find no point within its nodes where the ends are dear
             got, status = _sub_mip(np.where(is_end, price, c), a, rlo, rhi, xi, cols, nodes, False)
             if got is not None:
-                break
-        if got is None:
-            raise ConvergenceError(f"no integer cover found near the LP optimum within nodes = {nodes} "
-                                   f"branch-and-bound nodes ({status}); a larger nodes may find one")
+                return got, status, price
+        raise ConvergenceError(f"no integer cover found near the LP optimum within nodes = {nodes} "
+                               f"branch-and-bound nodes ({status}); a larger nodes may find one")
+
+    said, prices = "optimal", set()
+    for cols, (got, status, price) in zip(*_solve_pieces(first, pieces, cell, nb.shape[0]), strict=True):
         xi[cols] = got
-        solved += piece.size
         prices.add(price)
         said = said if status == "Optimal" else "node limit"
+    solved = sum(p.size for p in pieces)
     status = f"{said}, end cost {', '.join(f'{p:.2f}' for p in sorted(prices, reverse=True))} s ({solved} cells)"
     return x, *_repair(nb, xi, c, a, rlo, rhi, is_end, cell, REPAIR_PRICE * pen, status)
 
@@ -362,16 +373,17 @@ def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo
     ``REPAIR_NODES`` nodes; a round whose ends did not fall ends the rounds unless the next has more rings (arena:
     72 ends, 10, then 4). The cover and ``status`` with what the repairs did."""
     cost = np.where(is_end, price, c)
+
+    def fix(cols: np.ndarray) -> np.ndarray | None:  # a repaired piece: its new point, None to keep the old one
+        got, _ = _sub_mip(cost, a, rlo, rhi, xi, cols, REPAIR_NODES, True)
+        return got if got is not None and cost[cols] @ got <= cost[cols] @ xi[cols] else None
+
     for k, rings in enumerate(REPAIR_RINGS):
         ends = np.zeros(nb.shape[0], bool)
         ends[cell[is_end & (xi > 0.5)]] = True
         before, near = xi[is_end].sum(), _grown(ends, nb, rings)
-        for piece in _pieces_of(near, nb):
-            inside = np.zeros(nb.shape[0], bool)
-            inside[piece] = True
-            cols = np.nonzero(inside[cell])[0]
-            got, _ = _sub_mip(cost, a, rlo, rhi, xi, cols, REPAIR_NODES, True)
-            if got is not None and cost[cols] @ got <= cost[cols] @ xi[cols]:
+        for cols, got in zip(*_solve_pieces(fix, _pieces_of(near, nb), cell, nb.shape[0]), strict=True):
+            if got is not None:
                 xi[cols] = got
         status += f"; repair: {int(before)} -> {int(xi[is_end].sum())} ends ({int(near.sum())} cells, {rings} rings)"
         if xi[is_end].sum() >= before and (k + 1 == len(REPAIR_RINGS) or REPAIR_RINGS[k + 1] <= rings):
@@ -380,6 +392,57 @@ def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo
     if viol.max(initial=0.0) > 1e-6 or (xi < 0).any() or xi[is_end].sum() < 2:
         raise AssertionError("integer_cover made a point outside its program (a bug)")
     return xi, status
+
+
+def _solve_pieces(solve: Any, pieces: list[np.ndarray], cell: np.ndarray, n: int) -> tuple[list, list]:
+    """The columns of each piece (cells, R indices) and ``solve(columns)`` of each, in the pieces' order. The
+    pieces share no row, so each answer depends on its own piece alone (the columns of the others do not reach
+    its rows), not on which process solved it nor in which order: where the helper's share (:func:`_split`)
+    weighs ``SPLIT_WORK`` or more, a helper process (:meth:`._lp_solve.Job.beside`, on the other core) solves it
+    while this one solves the rest. A Ctrl-C that kills this process takes the
+    helper along; an exception in either is raised here (the helper killed first)."""
+    inside = np.zeros(n, bool)
+    cols = []
+    for piece in pieces:
+        inside[piece] = True
+        cols.append(np.nonzero(inside[cell])[0])
+        inside[piece] = False
+    work = np.array([k.size for k in cols], dtype=np.int64) ** 2
+    theirs = _split(work)
+    if not theirs.any() or work[theirs].sum() < SPLIT_WORK:
+        return cols, [solve(k) for k in cols]
+    with Job.beside(_each, solve, [cols[k] for k in np.nonzero(theirs)[0]]) as helper:
+        out: list = [None] * len(cols)
+        for k in np.nonzero(~theirs)[0]:
+            out[k] = solve(cols[k])
+        for k, got in zip(np.nonzero(theirs)[0], helper.result(), strict=True):
+            out[k] = got
+    return cols, out
+
+
+def _each(solve: Any, cols: list[np.ndarray]) -> list:
+    """``solve`` of each of ``cols`` (the helper's share of :func:`_solve_pieces`)."""
+    return [solve(k) for k in cols]
+
+
+def _split(work: np.ndarray) -> np.ndarray:
+    """The pieces (their estimated work) the helper solves (True) in :func:`_solve_pieces`: the largest first,
+    each to the process with less work so far (ties to this one), so the two shares are about even.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_round import _split
+    >>> _split(np.array([700, 1100, 500, 480])).tolist()  # 1100 + 480 here, 700 + 500 there
+    [True, False, True, False]
+    """
+    load = [0, 0]
+    theirs = np.zeros(work.size, bool)
+    for k in np.argsort(-work, kind="stable"):
+        side = int(load[1] < load[0])
+        theirs[k] = bool(side)
+        load[side] += int(work[k])
+    return theirs
 
 
 def cover_pieces(nb: np.ndarray, x: np.ndarray, s: int) -> tuple[list, list]:
