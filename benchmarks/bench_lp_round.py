@@ -13,6 +13,13 @@ With ``--planner`` it times the planner instead: ``bm.cover`` with ``lp_round=0`
 T / greedy, overlap, wall, the parent's and the child processes' process time, the budget and the load::
 
     PYTHONPATH=src python benchmarks/bench_lp_round.py --planner --maps "MovingAI arena.map;small-room"
+
+``--split``: the integer step alone (the planner's ``CoverJob`` from the shared LP), its pieces shared with a
+helper process (``lp_round.SPLIT_WORK``) and not, alternating, wall and process time, the covers compared.
+``--path``: ``bm.cover`` with LP rounding on, the parent's process time before the LP, during the tours and after the
+integer step, the children's, and the critical path a quiet two-core host would take from them::
+
+    PYTHONPATH=src python benchmarks/bench_lp_round.py --path --reps 3 --maps "MovingAI arena.map"
 """
 
 from __future__ import annotations
@@ -73,6 +80,95 @@ def planner_table(names, reps: int = 1) -> None:
                       f"{load} |", flush=True)
 
 
+def _shared_lp(grid, start):
+    """The map's reachable cells, as a GridMap, and the cover LP's optimum as the planner's LP lanes solve it."""
+    import numpy as np
+
+    from biasedmin.coverage import lp_bound
+    from biasedmin.coverage.lp_round import lanes_and_lp
+    from biasedmin.coverage.metrics import PlanTime
+
+    comp = lp_bound._component(np.asarray(grid.free, dtype=bool), tuple(start))
+    _, lp = lanes_and_lp(comp, int(start[0] * grid.shape[1] + start[1]), PlanTime(grid.shape[1], grid.resolution,
+                                                                                    0.3, 0.52))
+    return bm.GridMap(comp, connectivity=4, resolution=grid.resolution), lp
+
+
+def split_table(names, reps: int = 3) -> None:
+    """The integer step alone (``lp_round.CoverJob`` from the shared LP, as the planner starts it): its wall and
+    process time (its child's and the helper's) with the split as it is (``SPLIT_WORK``) and off, alternating;
+    the cover must be the same."""
+    import numpy as np
+
+    from biasedmin.coverage import lp_round as LR
+
+    print("| map | split | wall [s] | process [s] | same cover | load |")
+    print("|---|---|---|---|---|---|")
+    split = LR.SPLIT_WORK
+    for name, grid, start in _maps(names):
+        g, lp = _shared_lp(grid, start)
+        ref = None
+        for _ in range(reps):
+            for work in (split, float("inf")):
+                LR.SPLIT_WORK = work
+                load = Path("/proc/loadavg").read_text().split()[0]
+                k0, w0 = _children_seconds(), time.perf_counter()
+                with LR.CoverJob(g, tuple(start), lp=lp) as job:
+                    x = job.job.result()[1]
+                wall, cpu = time.perf_counter() - w0, _children_seconds() - k0
+                ref = x if ref is None else ref
+                print(f"| {name} | {'on' if work == split else 'off'} | {wall:.3f} | {cpu:.3f} | "
+                      f"{np.array_equal(ref, x)} | {load} |", flush=True)
+        LR.SPLIT_WORK = split
+
+
+def path_table(names, reps: int = 3) -> None:
+    """``bm.cover`` with LP rounding on (``lp_round=100_000``), the parent's process time in its stages and each
+    child's:
+    before the LP lanes' LP is collected, the tours while the integer step runs, the tail after it (collection,
+    merge, polish, passes); and the critical path a quiet two-core host would take from them: max(parent before
+    the LP, the LP's child) + max(tours, the integer step's child) + tail (the fork and pipe latencies left out)."""
+    from biasedmin.coverage import _lp_solve
+
+    marks: list = []
+    result = _lp_solve.Job.result
+
+    def timed(self):  # every Job collected: the parent's clock and its reaped children's before and after
+        marks.append((time.process_time(), _children_seconds()))
+        out = result(self)
+        marks.append((time.process_time(), _children_seconds()))
+        return out
+
+    print("| map | kept | T / greedy | wall [s] | parent: before LP, tours, tail [s] | LP child [s] | "
+          "integer step child [s] | critical path [s] | budget [s] | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    _lp_solve.Job.result = timed
+    try:
+        for name, grid, start in _maps(names):
+            tg = _measure(grid, start, B.greedy_bfs(grid, start))["time_s"]
+            for _ in range(reps):
+                marks.clear()
+                load = Path("/proc/loadavg").read_text().split()[0]
+                p0, w0 = (time.process_time(), _children_seconds()), time.perf_counter()
+                plan = bm.cover(grid, start, lp_round=100_000)
+                wall, p1 = time.perf_counter() - w0, (time.process_time(), _children_seconds())
+                m = _measure(grid, start, plan.path)
+                if len(marks) < 4:  # no integer step (LP rounding gated off): nothing to split up
+                    print(f"| {name} | {plan.metrics['planner']} | {m['time_s'] / tg:.4f} | {wall:.2f} | "
+                          f"{p1[0] - p0[0]:.2f} (no integer step) | | | | | {load} |", flush=True)
+                    continue
+                before, lp = marks[0][0] - p0[0], marks[1][1] - marks[0][1]
+                tours, step = marks[-2][0] - marks[1][0], marks[-1][1] - marks[-2][1]
+                tail = p1[0] - marks[-1][0]
+                crit = max(before, lp) + max(tours, step) + tail
+                n = m["n_reachable"]
+                print(f"| {name} | {plan.metrics['planner']} | {m['time_s'] / tg:.4f} | {wall:.2f} | {before:.2f}, "
+                      f"{tours:.2f}, {tail:.2f} | {lp:.2f} | {step:.2f} | {crit:.2f} | {1 + n / 1e4:.2f} | {load} |",
+                      flush=True)
+    finally:
+        _lp_solve.Job.result = result
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="arena, small-room and room grid only")
@@ -80,13 +176,15 @@ def main(argv=None) -> None:
     ap.add_argument("--nodes", type=int, default=None, help="branch-and-bound nodes per piece of the re-solve")
     ap.add_argument("--end-cost", type=float, default=None, help="T [s] per extra walk end (lp_round_walk)")
     ap.add_argument("--planner", action="store_true", help="time bm.cover with lp_round off / default / on")
-    ap.add_argument("--reps", type=int, default=1, help="runs of each plan (--planner)")
+    ap.add_argument("--reps", type=int, default=1, help="runs of each plan (--planner, --split, --path)")
+    ap.add_argument("--split", action="store_true", help="the integer step alone, its split on and off")
+    ap.add_argument("--path", action="store_true", help="bm.cover's stages and its quiet-host critical path")
     a = ap.parse_args(argv)
     names = a.maps.split(";") if a.maps else (QUICK if a.quick else MAPS)
     print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
-    if a.planner:
+    if a.planner or a.split or a.path:
         bm.cover(bm.datasets.open_rectangle(3, 3), (0, 0))  # the kernels loaded before the first timing
-        planner_table(names, a.reps)
+        (planner_table if a.planner else split_table if a.split else path_table)(names, a.reps)
         print(f"# {time.strftime('%H:%M:%S')} load {Path('/proc/loadavg').read_text().split()[:3]}")
         return
     print("| map | \\|R\\| | integral share | pieces (exch / joins) | LP / greedy | merged / greedy | plan | "

@@ -63,12 +63,12 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 # child costs ~17 ms of process time and 20-60 ms wall on this host (benchmarks/README.md, "Session 16: LP in a
 # child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
 LP_FORK_US = 50_000.0
-# LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it added
-# to the planning (lp_round_walk with its polish, its child process's included) was 1.1 ms per cell on turtlebot3,
-# 1.3-2.1 on the MovingAI arena, 1.9 on arena2, 3.1 on the small-room plan and 8.1 on the 5k office at load 4-11
-# (benchmarks/README.md, "Session 17: LP rounding in the planning"); any such value is above the budget's 0.1 ms,
-# so the passes after it get their floors
-US_ROUND_CELL = 3000.0
+# LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it
+# adds after the LP lanes' LP (its integer step's child, the merge and the polish) was 0.78-0.95 s on the MovingAI
+# arena's 2054 cells at load 3, 380-460 us per cell (benchmarks/README.md, "Session 19: LP rounding within the
+# arena's budget"; 1.1-2.1 ms per cell before it, session 17; the small-room plan's 0.8-0.9 ms). On the arena any
+# value leaves the passes after it their floors (the work counted before it, 1.05 M us, is near the budget)
+US_ROUND_CELL = 500.0
 # LP rounding runs only where at least this share of the cells have their 5 x 5 block free (the open share of
 # :func:`.lp_axes.lp_work`): it was kept on the maps of 0.29-0.82 (office 5k, small-room, MovingAI arenas,
 # turtlebot3) and lost, its work counted, on those of 0.04 (room grid) and 0.26 (dense floor plan)
