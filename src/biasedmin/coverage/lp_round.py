@@ -81,10 +81,11 @@ FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (are
 USES = 2.0
 # HiGHS's MIP options: one thread (its search is then deterministic, and the host has two cores for the planner
 # and this); no analytic centre at the root (an interior point solve that took 70 % of a repair's time on arena:
-# 6.5 -> 1.9 s on 303 cells, the same optimum); no feasibility jump (HiGHS >= 1.10's start heuristic: ~5 ms on
-# every piece however small, up to 0.14 s on arena's largest; the repairs start from a point already, and the
-# first re-solve's pieces found theirs without it: arena's integer step 1.10-1.15 -> 0.60 s of process time, the
-# same T; benchmarks/README.md, "Session 19: LP rounding within the arena's budget")
+# 6.5 -> 1.9 s on 303 cells, the same optimum); no feasibility jump (a start heuristic, on by default in highspy
+# 1.16: ~5 ms on every piece however small, 0.05-0.14 s on arena's largest; the repairs start from a point
+# already, and the first re-solve's pieces found theirs without it: arena's integer step 1.0-1.15 -> 0.60 s of
+# process time, the same T; benchmarks/README.md, "Session 19: LP rounding within the arena's budget"; an older
+# HiGHS without the option refuses it silently)
 HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False,
              "mip_heuristic_run_feasibility_jump": False}
 
