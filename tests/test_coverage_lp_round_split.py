@@ -92,3 +92,30 @@ def test_split_shares_are_even_and_cover_every_piece():
         assert abs(int(work[theirs].sum()) - int(work[~theirs].sum())) <= int(work.max())
         assert np.array_equal(theirs, LR._split(work.copy()))
     assert not LR._split(np.array([7])).any()  # one piece: solved here
+
+
+@linux
+def test_the_helpers_error_reaches_the_caller(monkeypatch):
+    # no point at any price of the ends in the helper only (forked after the patch; this process solves its share
+    # as before): the helper's ConvergenceError comes back through its pipe, and no helper is left
+    here, solve = os.getpid(), LR._sub_mip
+    monkeypatch.setattr(LR, "_sub_mip", lambda *args: solve(*args) if os.getpid() == here else (None, "node limit"))
+    before = set(_kids())
+    with pytest.raises(bm.ConvergenceError, match="no integer cover"):
+        _cover(monkeypatch, 0)
+    assert set(_kids()) <= before
+
+
+def _kids() -> list[int]:
+    """This process's live child processes (from /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == os.getpid() and fields[0] != "Z":
+                out.append(int(d))
+    return out
