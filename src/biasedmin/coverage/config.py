@@ -206,9 +206,10 @@ class CoverageConfig:
         counted work (``planner.US_ROUND_CELL`` per cell) is added to the planning's before the passes. Off by
         default: on the MovingAI arena it meets both open-map targets (0.7327 x greedy's T, 3.21 % overlap,
         against 0.7486 and 6.57 %), its integer step now 0.6-0.8 s of process time after the LP (0.33-0.48 s),
-        about the budget of 1.21 s on the critical path (1.14-1.27 s from the process times at load 3-4); but on
-        open floor plans of the same size and openness (1.5-2k cells) it ran beside the tours and lost on 6 of 7,
-        adding 0.6-5.7 s of wall time (benchmarks/README.md, "Session 19: LP rounding within the arena's budget").
+        about the budget of 1.21 s on the critical path (~1.15 s from quiet process times, 1.14-1.59 s from those
+        at load 3-4; not measured on a quiet host); but on open floor plans of the same size and openness (1.5-2k
+        cells) it ran beside the tours and lost on 6 of 7, adding 0.6-5.7 s of wall time (benchmarks/README.md,
+        "Session 19: LP rounding within the arena's budget").
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``

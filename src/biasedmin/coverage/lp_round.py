@@ -71,8 +71,9 @@ REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the
 # step's (:func:`_solve_pieces`, on the host's second core) where the helper's share weighs at least this, a piece
 # weighing its columns squared (HiGHS's root work grows faster than a piece's size): a helper costs a fork and its
 # first HiGHS run 10-80 ms of process time (measured, load 2-2.5), and where no core is free it only adds that
-# (arena at load 1.8-2.5: planning 1.62-2.24 s split against 1.33-1.76 s not); where one is, the small-room plan's
-# integer step took 2.65 s against 3.85 s. Arena's rounds stay whole: their helper's shares would be 0.06-0.6 M
+# (the small-room plan's and turtlebot3's integer steps at load 3-4: 10-15 % more process time, mostly more wall);
+# where one is, the small-room plan's took 2.65 s against 3.85 s (benchmarks/README.md, "Session 19: LP rounding
+# within the arena's budget"). Arena's rounds stay whole: their helper's shares would be 0.06-0.6 M
 SPLIT_WORK = 1_000_000
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
 # a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
@@ -400,8 +401,8 @@ def _solve_pieces(solve: Any, pieces: list[np.ndarray], cell: np.ndarray, n: int
     pieces share no row, so each answer depends on its own piece alone (the columns of the others do not reach
     its rows), not on which process solved it nor in which order: where the helper's share (:func:`_split`)
     weighs ``SPLIT_WORK`` or more, a helper process (:meth:`._lp_solve.Job.beside`, on the other core) solves it
-    while this one solves the rest. A Ctrl-C that kills this process takes the
-    helper along; an exception in either is raised here (the helper killed first)."""
+    while this one solves the rest. A Ctrl-C that kills this process takes the helper along; an exception in
+    either is raised here (the helper killed first)."""
     inside = np.zeros(n, bool)
     cols = []
     for piece in pieces:
