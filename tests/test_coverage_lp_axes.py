@@ -177,6 +177,78 @@ def test_forced_labellings_always_run_the_plain_ones_within_the_budget(monkeypat
     assert np.unique(tour.path).size == reach.sum()
 
 
+def _search_outcome(search: TourSearch) -> tuple:
+    """What a rank search decided and counted, for comparing searches: its tour, tries, counts, runner-ups."""
+    tour, tried = search.run()
+    return (tour.path.tolist() if tour is not None else None, tour.targets.tolist() if tour is not None else None,
+            tried, search.spent, search.budget_skips, search.skipped, [t.path.tolist() for t in search.runner_ups()])
+
+
+@pytest.mark.parametrize("budget", [True, False])
+def test_plain_labellings_made_ahead_are_the_searchs_own(monkeypatch, budget):
+    """The plain labellings' matrices and orders made ahead (PlainAhead, while the LP child solves) are those
+    plan_tour makes alone (its own dense matrix, not the shared one), and a search given any number of the steps
+    made decides and counts as one given none, with the LP's lanes and without; with no budget the plain ones made
+    ahead are not used (the forced ones alone run, as before)."""
+    from biasedmin.coverage import rank_tour
+
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=1)
+    reach = np.asarray(grid.free, bool)
+    s = int(np.flatnonzero(reach.reshape(-1))[0])
+    force = lp_axes(reach, s, _obj(reach))
+    full = rank_tour.PlainAhead(reach, s, 4, (3, 6))
+    while full.step():
+        pass
+    assert list(full.orders) == [rank_tour.rank_variant(0), rank_tour.rank_variant(1)]
+    for v, order in full.orders.items():
+        alone = RT.plan_tour(reach, s, (3, 6), v, rank_tour._RANK_ITERS)
+        for f in ("ptr", "cells", "axes", "tour", "ori", "C"):
+            assert np.array_equal(getattr(order, f), getattr(alone, f)), (v, f)
+        assert order.min_ranks == alone.min_ranks
+        assert all(np.array_equal(a, b) for a, b in zip(order.pool, alone.pool, strict=True))
+    if not budget:
+        monkeypatch.setattr(rank_tour, "US_BUDGET", 0.0)
+        monkeypatch.setattr(rank_tour, "US_PER_CELL", 0.0)
+    for lanes in (force, None):
+        def search(ahead, lanes=lanes):
+            return TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=lanes, runners=2, ahead=ahead)
+
+        ref = _search_outcome(search(None))
+        assert ref[2] == (4 if budget else 2)  # without a budget: the first two alone (the forced ones, or plain)
+        for steps in range(4):
+            ahead = rank_tour.PlainAhead(reach, s, 4, (3, 6))
+            for _ in range(steps):
+                ahead.step()
+            assert _search_outcome(search(ahead)) == ref, (steps, lanes is None)
+
+
+def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
+    """The planner's work while its LP child solves (rank_tour.PlainAhead's steps in _lp_lanes) changes only the
+    wall time: with none of it (the child's answer taken as there at once) and with all of it (taken as never
+    there until the steps are done) the plan and every count are the same, and nothing is made twice."""
+    from biasedmin.coverage import _lp_solve
+
+    grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    made = []
+    plan_tour = RT.plan_tour
+
+    def counted(*args, **kwargs):
+        made.append(args[3])
+        return plan_tour(*args, **kwargs)
+    monkeypatch.setattr(RT, "plan_tour", counted)
+    plans, orders = [], []
+    for ready in (lambda job: True, lambda job: False):
+        monkeypatch.setattr(_lp_solve.Job, "ready", ready)
+        made.clear()
+        plans.append(bm.cover(grid, start))
+        orders.append(sorted(made))
+    keys = ("planner", "candidates", "budget_skips", "bound_skips", "time_s", "rank_tours_tried")
+    assert plans[0].path == plans[1].path and plans[0].metrics["planner"].startswith("rank tour (LP lanes)")
+    assert [plans[0].metrics[k] for k in keys] == [plans[1].metrics[k] for k in keys]
+    assert orders[0] == orders[1] and len(orders[0]) >= 4  # the same orders made, once each
+
+
 def test_windowed_axes_by_hand_on_a_strip():
     # a 2 x 20 strip: the whole map's optimum sweeps two E-W lanes, its U-turn in the last column (free there).
     # Tiles of 5 columns without a margin: each tile's own LP turns in its last column, so those columns come

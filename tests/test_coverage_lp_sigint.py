@@ -189,6 +189,26 @@ def test_sigint_while_cover_waits_for_its_lp():
     _raised_at_once(rc, out, seconds, kids)
 
 
+# while the LP child solves, the parent makes the plain labellings' matrices and orders (rank_tour.PlainAhead.step,
+# called from _lp_lanes): a Ctrl-C in one of those steps (compiled kernels) must raise there and kill the child too
+_AHEAD = _COLLECT + """
+from biasedmin.coverage import rank_tour as RK
+ahead_step = RK.PlainAhead.step
+def step(self):
+    print("ahead", flush=True)
+    return ahead_step(self)
+RK.PlainAhead.step = step
+"""
+
+
+@linux
+def test_sigint_while_cover_works_ahead_of_its_lp():
+    rc, out, seconds, kids = _interrupt("bm.cover(g, s)", grid="bm.datasets.open_rectangle(60, 60)", setup=_AHEAD,
+                                        marker="ahead", wait=0.01)
+    _raised_at_once(rc, out, seconds, kids, least_kids=1)
+    assert "collecting" in out  # the step ran inside the LP's collection
+
+
 # the big maps' LP lanes (beyond sink_search // 2 cells): the LP starts in a child at plan()'s beginning, and
 # the parent collects it after the portfolio (_lp_collect), its windows then shared with a second child; on a
 # 100 x 100 open room (the LP degenerate there: seconds per 60 x 60 tile, tens of seconds for the whole map's LP)
@@ -274,6 +294,26 @@ def test_job_errors_and_cancel():
     os.kill(job.pid, signal.SIGKILL)  # killed from outside: an error, not a hang or a wrong answer
     with pytest.raises(RuntimeError, match="killed by SIGKILL"):
         job.result()
+
+
+@linux
+def test_job_ready_never_blocks():
+    job = _lp_solve.Job(time.sleep, 0.5)
+    t0 = time.monotonic()
+    assert not job.ready() and time.monotonic() - t0 < 0.2  # the child still sleeps; no wait for it
+    while not job.ready():
+        assert time.monotonic() - t0 < 30, "the child's answer never came"
+        time.sleep(0.01)
+    assert time.monotonic() - t0 >= 0.5 and job.result() is None and job.ready()
+    job = _lp_solve.Job(time.sleep, 30)
+    os.kill(job.pid, signal.SIGKILL)  # a dead child is ready too: result() then says how it ended
+    t0 = time.monotonic()
+    while not job.ready():
+        assert time.monotonic() - t0 < 10
+        time.sleep(0.01)
+    with pytest.raises(RuntimeError, match="killed by SIGKILL"):
+        job.result()
+    assert _lp_solve.Job.here(sum, [1, 2]).ready()  # in-process: nothing to wait for
 
 
 @linux

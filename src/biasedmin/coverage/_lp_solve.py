@@ -31,6 +31,7 @@ import contextlib
 import ctypes
 import os
 import pickle
+import select
 import signal
 import struct
 import sys
@@ -127,6 +128,25 @@ class Job:
         (None, 3)
         """
         return cls(fn, *args, _here=True, **kwargs)
+
+    def ready(self) -> bool:
+        """Whether :meth:`result` would not wait for a child: its answer (or its end) is on the pipe, or it runs
+        in-process (the caller then has no idle time to fill). Never blocks: a caller may do other work between
+        calls while the child solves (:meth:`.planner.CoveragePlanner._lp_lanes`).
+
+        Examples
+        --------
+        >>> import time
+        >>> from biasedmin.coverage._lp_solve import Job, forks
+        >>> with Job(time.sleep, 0.5) as job:
+        ...     busy = not job.ready()  # the child still sleeps (where forks() is False: in-process, ready)
+        ...     job.result()
+        >>> busy == forks(), job.ready()
+        (True, True)
+        """
+        if self.pid is None:
+            return True
+        return bool(select.select([self._fd], [], [], 0)[0])
 
     def result(self) -> Any:
         """The function's value; its exception re-raised; on an interrupt the child killed first."""

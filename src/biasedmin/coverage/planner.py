@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from typing import Any
@@ -26,7 +26,7 @@ from .config import CoverageConfig
 from .incremental import KernelPlan, Workspace
 from .metrics import PlanTime, configuration_space, coverage_metrics, turns_moves
 from .paper import Steering, plan_global
-from .rank_tour import TourSearch, local_work
+from .rank_tour import PlainAhead, TourSearch, local_work
 from .tour_plan import Tour
 
 __all__ = ["cover", "CoveragePlan", "CoveragePlanner", "POLICIES", "FIELDS"]
@@ -582,25 +582,30 @@ class CoveragePlanner:
             base = ws.cfg.weights
             weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
                                           if w != inc.weights]
-        lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work)
-        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
-                            sweeps.transit_turns(ws.cfg, self.grid.resolution), objective, bar,
+        turn = sweeps.transit_turns(ws.cfg, self.grid.resolution)
+        # the plain labellings' matrices and orders, the same with any lanes, made while the LP child solves
+        ahead = PlainAhead(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn)
+        lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work, ahead.step)
+        search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn, objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             (finish, weightings), paper_flat,
                             spent=lp_axes.before_tours(inc.work, lp_work),  # the budget counts the portfolio, the LP
-                            runners=RUNNERS, lanes=lanes)
+                            runners=RUNNERS, lanes=lanes, ahead=ahead)
         tour, tried = search.run()
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \
             search.spent
         self._runner_tours = search.runner_ups()
         return tour, tried
 
-    def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float) -> tuple:
+    def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float,
+                  idle: Callable[[], bool] | None = None) -> tuple:
         """The dense rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
         ``lp_lanes`` cells (the big maps': :meth:`_lp_big_start`, :meth:`_lp_collect`), where the work
         counted before (``spent``) and the LP's estimated work (:func:`.lp_axes.lp_work`) stay within
         ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
-        budget skips (1 where it did not fit)."""
+        budget skips (1 where it did not fit). While the LP's child has not answered, ``idle`` (work that does not
+        depend on the LP; it says whether it made something) runs step by step: only the wall time changes, as
+        nothing decided depends on how many steps it made."""
         cfg, n = self.config, ws.n_reach
         job, self._lp_job = self._lp_job, None  # started by plan() (None: not started)
         if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
@@ -614,7 +619,9 @@ class CoveragePlanner:
             return None, 0.0, 1
         if job is None:  # not started early (a direct call): solved here
             job = _lp_solve.Job.here(*self._lanes_call(ws, objective))
-        with job:
+        with job:  # a Ctrl-C in idle's steps kills the child too
+            while idle is not None and not job.ready() and idle():
+                pass
             lanes = job.result()
         if isinstance(lanes, tuple):  # lp_round.lanes_and_lp: the LP's optimum too, for LP rounding
             lanes, self._round_lp = lanes

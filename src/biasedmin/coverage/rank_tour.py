@@ -18,7 +18,7 @@ from .portfolio import US_PLAN_CELL
 from .sweeps import US_BUDGET, US_PER_CELL
 from .tour_plan import RankOrder, Splice, Tour
 
-__all__ = ["TourSearch", "rank_variant", "cut_points", "local_work"]
+__all__ = ["TourSearch", "PlainAhead", "rank_variant", "cut_points", "local_work"]
 
 _RANK_ITERS = 3000  # local-search kicks per rank order (25 us each on 300 ranks)
 # when no tour is kept but one misses by at most 5 % (its T over the best T of the plans already made): the
@@ -109,6 +109,51 @@ def cut_points(path: np.ndarray, ends: np.ndarray, fractions: Sequence[float], n
     return sorted({int(np.searchsorted(counts, f * n)) for f in fractions})
 
 
+class PlainAhead:
+    """The plain labellings' matrices and rank orders that :meth:`TourSearch.run` takes whatever the LP lanes turn
+    out to be, made ahead, one step at a time (:meth:`step`), while the parent has nothing else to do: the small
+    maps' LP lanes solve in a child process and the parent waits for them before the rank tours
+    (:meth:`.planner.CoveragePlanner._lp_lanes`). With lanes the search runs the first ``_LP_PLAIN`` plain
+    labellings after the forced ones (where they fit in the budget), without lanes the same ones first; their
+    matrices (:func:`._tour_kernels.shared_matrices`) and orders (:func:`._tour_kernels.plan_tour`, ``_RANK_ITERS``
+    kicks) do not depend on the lanes, so those made here are the ones the search would make: the same tours, the
+    same counted work (counted by the search, never here). What is not made ahead the search makes itself.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.rank_tour import PlainAhead
+    >>> ahead = PlainAhead(np.ones((4, 6), bool), 0, 4, (1, 2))
+    >>> steps = 0
+    >>> while ahead.step():
+    ...     steps += 1
+    >>> steps, sorted(ahead.orders) == sorted(ahead.pres) == [(0, 0, "sink"), (0, 0, "source")]
+    (3, True)
+    """
+
+    def __init__(self, reach2: np.ndarray, s_flat: int, n_variants: int, turn: tuple[int, int]) -> None:
+        self.reach2, self.s_flat, self.turn_cost = reach2, s_flat, RT.turns_of(turn)
+        self.variants = [rank_variant(i) for i in range(min(n_variants, _LP_PLAIN))]
+        self.pres: dict[tuple, tuple] = {}  # variant -> its shared_matrices entry
+        self.orders: dict[tuple, RankOrder] = {}  # variant -> plan_tour's order with _RANK_ITERS kicks
+
+    def step(self) -> bool:
+        """Make the next piece (first the matrices of all the variants together, sharing their fields, then one
+        order per call); whether one was made (False: all are)."""
+        if not self.variants:
+            return False
+        if not self.pres:
+            pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, self.variants)
+            self.pres = dict(zip(self.variants, pre, strict=True))
+            return True
+        for v in self.variants:
+            if v not in self.orders:
+                self.orders[v] = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, v, _RANK_ITERS,
+                                              pre=self.pres[v])
+                return True
+        return False
+
+
 class TourSearch:
     """The search for the rank tour (``n_variants`` labellings) of least estimated time T (``objective``), kept
     only if its T is below ``bar`` (the least T of the plans already made: the incremental plan's and the
@@ -129,6 +174,8 @@ class TourSearch:
     tours walked, whatever their T, :meth:`runner_ups` hands back (0: none are kept; the search is the same).
     ``lanes``: lane axes to force (:func:`.lp_axes.lp_axes`; None: none): the two extreme cuts with them are the
     first labellings, then up to ``_LP_PLAIN`` plain ones (:meth:`labellings`); their tours have ``lanes`` set.
+    ``ahead``: the plain labellings' matrices and orders made beforehand (:class:`PlainAhead`; None: none), taken
+    instead of making them again (the same ones).
 
     Examples
     --------
@@ -147,9 +194,10 @@ class TourSearch:
                  bar: float, inc_turns: int | None,
                  splice: tuple[Callable[[np.ndarray, dict | None], tuple], Sequence[dict]] | None = None,
                  paper_plan: tuple[np.ndarray, np.ndarray] | None = None,
-                 spent: float = 0.0, runners: int = 0, lanes: np.ndarray | None = None) -> None:
+                 spent: float = 0.0, runners: int = 0, lanes: np.ndarray | None = None,
+                 ahead: PlainAhead | None = None) -> None:
         self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
-        self.lanes = lanes
+        self.lanes, self.ahead = lanes, ahead
         finish, weightings = splice if splice is not None else (None, ())
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
@@ -356,7 +404,7 @@ class TourSearch:
         n = int(self.reach2.sum())
         budget = US_BUDGET + US_PER_CELL * n
         if self.lanes is None:
-            pre = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, labs)
+            pre = self._shared(labs)
             # the shared matrices: one field per distinct entry, 33-52 % of all labellings' entries (measured)
             self.spent += 0.4 * sum(2 * p[2].size for p in pre) * n * _US_FIELD_CELL
         else:
@@ -371,7 +419,10 @@ class TourSearch:
                 self.budget_skips += 1
                 continue
             self.spent += work
-            plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, variant[:3], iters, pre=pre[i])
+            # a plain labelling (three entries; a forced one carries its lanes) may have been ordered ahead
+            plan = self.ahead.orders.get(variant) if self.ahead is not None and len(variant) == 3 else None
+            if plan is None:
+                plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, variant[:3], iters, pre=pre[i])
             self.tried += 1
             miss = self.consider(plan, plan.tour, plan.ori, i)
             # a near miss that saves turns: a tour with no fewer turns than the incremental plan can only win on
@@ -417,10 +468,19 @@ class TourSearch:
             total += est
             take += 1
         if take:
-            plain = RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, labs[n_f : n_f + take])
+            plain = self._shared(labs[n_f : n_f + take])
             self.spent += 0.4 * sum(2 * p[2].size for p in plain) * n * _US_FIELD_CELL  # as without lanes
             pre += plain
         return pre + [None] * (len(labs) - len(pre))
+
+    def _shared(self, variants: list[tuple]) -> list[tuple]:
+        """:func:`._tour_kernels.shared_matrices` of the plain ``variants``, those made ahead (``ahead``) taken
+        from there: a labelling's matrix is the same whichever others share its fields."""
+        have = self.ahead.pres if self.ahead is not None else {}
+        rest = [v for v in variants if v not in have]
+        made = dict(zip(rest, RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, rest), strict=True)) \
+            if rest else {}
+        return [have[v] if v in have else made[v] for v in variants]
 
     def work(self, step: str) -> float:
         """The estimated work [us] of one of :meth:`run`'s later searches (see ``_US_KICK``)."""
