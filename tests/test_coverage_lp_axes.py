@@ -223,30 +223,52 @@ def test_plain_labellings_made_ahead_are_the_searchs_own(monkeypatch, budget):
 
 
 def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
-    """The planner's work while its LP child solves (rank_tour.PlainAhead's steps in _lp_lanes) changes only the
-    wall time: with none of it (the child's answer taken as there at once) and with all of it (taken as never
-    there until the steps are done) the plan and every count are the same, and nothing is made twice."""
+    """The plain labellings' pieces made ahead (rank_tour.PlainAhead: by the LP's child after its LP, by the parent
+    while it waits in _lp_lanes) change only the wall time: without a child (BIASEDMIN_NO_FORK, the reference: the
+    search makes every piece itself), with the child's pieces all taken (each wait for the child made to block),
+    with the parent making them all while it waits (the child's answers taken as never there until it is done)
+    and as it comes, the plan and every count are the same; each piece is made once in the parent, and the child's
+    replace the parent's two orders where they are taken."""
+    import select
+
     from biasedmin.coverage import _lp_solve
 
     grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     made = []
-    plan_tour = RT.plan_tour
+    plan_tour, ready = RT.plan_tour, _lp_solve.Job.ready
 
     def counted(*args, **kwargs):
         made.append(args[3])
         return plan_tour(*args, **kwargs)
     monkeypatch.setattr(RT, "plan_tour", counted)
-    plans, orders = [], []
-    for ready in (lambda job: True, lambda job: False):
-        monkeypatch.setattr(_lp_solve.Job, "ready", ready)
-        made.clear()
-        plans.append(bm.cover(grid, start))
-        orders.append(sorted(made))
+
+    def blocking(job):  # the child's next message is waited for
+        return job.pid is None or bool(select.select([job._fd], [], [], 60)[0])
+
+    def plan(mode):
+        with monkeypatch.context() as m:
+            if mode == "no fork":
+                m.setenv("BIASEDMIN_NO_FORK", "1")
+            elif mode == "child's":
+                m.setattr(_lp_solve.Job, "ready", blocking)
+            elif mode == "parent's":
+                m.setattr(_lp_solve.Job, "ready", lambda job: job.pid is None)
+            made.clear()
+            return bm.cover(grid, start), sorted(made)
+
+    ref, ref_made = plan("no fork")
     keys = ("planner", "candidates", "budget_skips", "bound_skips", "time_s", "rank_tours_tried")
-    assert plans[0].path == plans[1].path and plans[0].metrics["planner"].startswith("rank tour (LP lanes)")
-    assert [plans[0].metrics[k] for k in keys] == [plans[1].metrics[k] for k in keys]
-    assert orders[0] == orders[1] and len(orders[0]) >= 4  # the same orders made, once each
+    assert ref.metrics["planner"].startswith("rank tour (LP lanes)") and len(ref_made) >= 4
+    for mode in ("child's", "parent's", "as it comes"):
+        got, got_made = plan(mode)
+        assert got.path == ref.path, mode
+        assert [got.metrics[k] for k in keys] == [ref.metrics[k] for k in keys], mode
+        if mode == "parent's":
+            assert got_made == ref_made  # the same orders, once each
+        if mode == "child's":  # the two plain extreme cuts' orders came from the child
+            assert len(got_made) == len(ref_made) - 2 and set(got_made) <= set(ref_made)
+    assert _lp_solve.Job.ready is ready
 
 
 def test_windowed_axes_by_hand_on_a_strip():

@@ -11,11 +11,13 @@ other work that way (:meth:`.planner.CoveragePlanner.plan`).
 Why fork: the child inherits the matrices, only the answer is pickled back, and the child costs a few
 milliseconds (benchmarks/README.md, "Session 16: LP in a child process"). After a fork the child has only the
 forking thread; the parent's thread pools (OpenBLAS's, numba's, a HiGHS task executor the parent started
-itself) are not in it. The child runs only HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s integer
+itself) are not in it. The child runs HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s integer
 step, its LP and its ``highspy`` re-solves, one thread each; :func:`solve_highs`' highspy, whose task scheduler
-is another copy of HiGHS's), never a numba kernel, and was checked to finish after the parent had solved LPs and
-a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py), and after the
-parent ran highspy's parallel dual simplex (tests/test_coverage_lp_highs.py). The
+is another copy of HiGHS's) and, in the planner's small maps' LP child after its LP, the rank tours' serial
+numba kernels (:class:`.rank_tour.PlainAhead`: no parallel kernel, no thread of numba's; forked from the main
+thread at the start of a plan, never while the parent compiles), and was checked to finish after the parent had
+solved LPs and a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py),
+and after the parent ran highspy's parallel dual simplex (tests/test_coverage_lp_highs.py). The
 child ignores SIGINT (the parent decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin``
 command's supervisor kills the command's process, its LP child goes too) and leaves by ``os._exit`` (never the
 parent's atexit handlers).
@@ -29,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import inspect
 import os
 import pickle
 import select
@@ -81,6 +84,11 @@ class Job:
 
     The value must be picklable (it comes back on a pipe). Where :func:`forks` is False the call runs
     in-process in :meth:`result` instead (and :meth:`cancel` skips it).
+
+    Where ``fn`` returns a generator, :meth:`result` is its first item, and the child goes on making the others,
+    each sent back as it is made; :meth:`more` takes the next one where it has come (never waiting for it), and
+    the child is killed at :meth:`cancel` (or the ``with`` block's end) whether or not it has ended. In-process
+    there is only the first item (the caller makes the rest itself: there is no second core to make them on).
 
     Examples
     --------
@@ -155,20 +163,49 @@ class Job:
                 raise RuntimeError("this Job was cancelled or its result already taken")
             fn, args, kwargs = self._call
             self._call = None
-            return fn(*args, **kwargs)
+            value = fn(*args, **kwargs)
+            if inspect.isgenerator(value):  # in-process: its first item only (see the class docstring)
+                first = next(value)
+                value.close()
+                return first
+            return value
         try:
-            n = _HEAD.unpack(_read(self._fd, _HEAD.size))[0]
-            kind, value = pickle.loads(_read(self._fd, n))
+            kind, value = self._message()
         except EOFError:  # the child died before answering (killed from outside, out of memory, a crash)
             status = self._reap()
             raise RuntimeError(f"the LP's child process ended without an answer ({_how(status)})") from None
         except BaseException:
             self.cancel()
             raise
-        self._reap()
+        if kind != "more":  # a generator's first item: the child goes on (more(), cancel())
+            self._reap()
         if kind == "err":
             raise value
         return value
+
+    def more(self) -> Any:
+        """The next item of a generator's (after :meth:`result`'s first) where the child has sent it; None where it
+        has not come yet, the generator has ended or failed, or there is no child (in-process, or a plain value):
+        the caller then makes what it lacks itself. Waits only while an item that has begun to come is read."""
+        if self.pid is None or not self.ready():
+            return None
+        try:
+            kind, value = self._message()
+        except EOFError:
+            kind, value = "end", None
+        except BaseException:
+            self.cancel()
+            raise
+        if kind != "more":
+            self._reap()
+            return None
+        return value
+
+    def _message(self) -> tuple:
+        """The child's next message, (kind, value): "ok" / "err" (a call's answer), "more" (a generator's item),
+        "end" (its last was sent). EOFError where the child closed the pipe first."""
+        n = _HEAD.unpack(_read(self._fd, _HEAD.size))[0]
+        return pickle.loads(_read(self._fd, n))
 
     def cancel(self) -> None:
         """Kill the child (SIGKILL) and reap it; nothing where it has ended or never ran. Idempotent."""
@@ -344,7 +381,8 @@ def _linprog(c: np.ndarray, a_ub: Any, b_ub: Any, a_eq: Any, b_eq: Any, bounds: 
 
 
 def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> None:
-    """In the child: run ``call``, send ("ok", value) or ("err", exception) to the parent, leave."""
+    """In the child: run ``call``, send ("ok", value) or ("err", exception) to the parent, leave; where the value is
+    a generator, its items as ("more", item), then ("end", None) (an error after the first item ends it so too)."""
     global _IN_CHILD
     try:
         _IN_CHILD = True
@@ -354,19 +392,33 @@ def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> 
         _die_with(parent)
         _one_blas_thread()
         fn, args, kwargs = call
+        items = None
         try:
             out = ("ok", fn(*args, **kwargs))
+            if inspect.isgenerator(out[1]):
+                items = out[1]
+                out = ("more", next(items))
         except BaseException as exc:  # noqa: BLE001 - the parent re-raises it
-            out = ("err", exc)
-        try:
-            data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
-        except Exception as exc:  # noqa: BLE001 - an unpicklable value or exception: say so
-            data = pickle.dumps(("err", RuntimeError(f"the LP child's answer could not be sent back: {exc!r}")))
-        view = memoryview(_HEAD.pack(len(data)) + data)
-        while view:
-            view = view[os.write(write_fd, view):]
+            out, items = ("err", exc), None
+        _send(write_fd, out)
+        if items is not None:
+            with contextlib.suppress(Exception):  # the parent makes what did not come itself
+                for item in items:
+                    _send(write_fd, ("more", item))
+            _send(write_fd, ("end", None))
     finally:
         os._exit(0)
+
+
+def _send(fd: int, out: tuple) -> None:
+    """One message to the parent: its length, then ``out`` pickled (an unpicklable one as an error saying so)."""
+    try:
+        data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:  # noqa: BLE001 - an unpicklable value or exception: say so
+        data = pickle.dumps(("err", RuntimeError(f"the LP child's answer could not be sent back: {exc!r}")))
+    view = memoryview(_HEAD.pack(len(data)) + data)
+    while view:
+        view = view[os.write(fd, view):]
 
 
 def _one_blas_thread() -> None:

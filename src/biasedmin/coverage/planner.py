@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from typing import Any
@@ -274,6 +274,7 @@ class CoveragePlanner:
                               resolution=grid.resolution, origin=grid.origin)
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
         self._round_lp: np.ndarray | None = None  # the LP lanes' optimum, for LP rounding (_lanes_call)
+        self._ahead: PlainAhead | None = None  # the plain labellings' pieces, made by the LP's child too (_lp_start)
         self._round_job = None  # LP rounding's integer step while the tours plan (_round_start)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
 
@@ -316,7 +317,7 @@ class CoveragePlanner:
             for job in (self._lp_job, self._round_job):
                 if job is not None:
                     job.cancel()
-            self._lp_job = self._round_job = None
+            self._lp_job = self._round_job = self._ahead = None
 
     def _plan(self, ws: Workspace, objective: PlanTime, start: tuple[int, int], t0: float) -> CoveragePlan:
         """The strategies in turn on workspace ``ws`` (:meth:`plan`'s body)."""
@@ -583,31 +584,38 @@ class CoveragePlanner:
             weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
                                           if w != inc.weights]
         turn = sweeps.transit_turns(ws.cfg, self.grid.resolution)
-        # the plain labellings' matrices and orders, the same with any lanes, made while the LP child solves
-        ahead = PlainAhead(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn)
+        # the plain labellings' matrices and orders, the same with any lanes: made by the LP's child after its LP
+        # (_lp_start) and here while it solves
+        ahead = self._ahead if self._ahead is not None else PlainAhead(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
+                                                                       turn)
         lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work, ahead.step)
+        self._lp_done(ahead.complete())
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn, objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             (finish, weightings), paper_flat,
                             spent=lp_axes.before_tours(inc.work, lp_work),  # the budget counts the portfolio, the LP
                             runners=RUNNERS, lanes=lanes, ahead=ahead)
         tour, tried = search.run()
+        self._lp_done(True)
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \
             search.spent
         self._runner_tours = search.runner_ups()
         return tour, tried
 
     def _lp_lanes(self, ws: Workspace, objective: PlanTime, spent: float,
-                  idle: Callable[[], bool] | None = None) -> tuple:
+                  idle: Callable[[float], Any] | None = None) -> tuple:
         """The dense rank tours' forced lane axes (:func:`.lp_axes.lp_axes`, ``lp_threshold``) on maps of at most
         ``lp_lanes`` cells (the big maps': :meth:`_lp_big_start`, :meth:`_lp_collect`), where the work
         counted before (``spent``) and the LP's estimated work (:func:`.lp_axes.lp_work`) stay within
         ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
         budget skips (1 where it did not fit). While the LP's child has not answered, ``idle`` (work that does not
-        depend on the LP; it says whether it made something) runs step by step: only the wall time changes, as
+        depend on the LP, given the work counted before the rank tours; None where it has nothing left) runs step
+        by step: only the wall time changes, as
         nothing decided depends on how many steps it made."""
         cfg, n = self.config, ws.n_reach
-        job, self._lp_job = self._lp_job, None  # started by plan() (None: not started)
+        # started by plan() (None: not started); left in _lp_job, which plan() kills at its end, whatever happens
+        # here or later (its child goes on with the plain labellings' pieces after the LP's answer: PlainAhead)
+        job = self._lp_job
         if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
             if job is not None:
                 job.cancel()
@@ -618,16 +626,22 @@ class CoveragePlanner:
                 job.cancel()
             return None, 0.0, 1
         if job is None:  # not started early (a direct call): solved here
-            job = _lp_solve.Job.here(*self._lanes_call(ws, objective))
-        with job:  # a Ctrl-C in idle's steps kills the child too
-            while idle is not None and not job.ready() and idle():
-                pass
-            lanes = job.result()
+            job = self._lp_job = _lp_solve.Job.here(*self._lanes_call(ws, objective))
+        while idle is not None and not job.ready() and idle(lp_axes.before_tours(spent, work)) is not None:
+            pass
+        lanes = job.result()
         if isinstance(lanes, tuple):  # lp_round.lanes_and_lp: the LP's optimum too, for LP rounding
             lanes, self._round_lp = lanes
             if self._round_lp is not None:  # its integer step starts now, beside the rank and region tours
                 self._round_job = self._round_start(ws)
         return lanes, work, 0
+
+    def _lp_done(self, done: bool) -> None:
+        """The small maps' LP child (:meth:`_rank_tour`) killed where ``done``: its LP collected, and nothing it
+        makes after that wanted any more (:class:`.rank_tour.PlainAhead`'s pieces all made, or the search over), so
+        that its core is free."""
+        if done and self._lp_job is not None:
+            self._lp_job.cancel()
 
     def _tours_apply(self, ws: Workspace) -> bool:
         """Whether the rank and region tours run on workspace ``ws``: the default policy, tool 1, 4-connected moves,
@@ -642,7 +656,7 @@ class CoveragePlanner:
         job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
         The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
         cfg, n = self.config, ws.n_reach
-        self._lp_big_work = 0.0
+        self._lp_big_work, self._ahead = 0.0, None
         if not self._tours_apply(ws):
             return None
         if 2 * n > cfg.sink_search:  # the big maps: the LP per window, on both cores
@@ -652,8 +666,14 @@ class CoveragePlanner:
         work = lp_axes.lp_work(ws.reach2)
         if not _lp_fits(n, 0.0, work):  # the gate will say no
             return None
-        job = _lp_solve.Job.here if work < LP_FORK_US else _lp_solve.Job
-        return job(*self._lanes_call(ws, objective))
+        if work < LP_FORK_US:
+            return _lp_solve.Job.here(*self._lanes_call(ws, objective))
+        # the child makes the plain labellings' pieces after its LP (the rank tours take those that came by then)
+        self._ahead = PlainAhead(ws.reach2, ws.s_flat, int(cfg.rank_tours), sweeps.transit_turns(cfg,
+                                                                                               self.grid.resolution))
+        job = _lp_solve.Job(_lanes_then_ahead, self._lanes_call(ws, objective), self._ahead)
+        self._ahead.source = job
+        return job
 
     def _lanes_call(self, ws: Workspace, objective: PlanTime) -> tuple:
         """The small maps' LP lanes solve, (function, arguments...): :func:`.lp_axes.lp_axes`, or where LP
@@ -995,6 +1015,15 @@ def _tour_name(tour: Tour) -> str:
         return "rank tour (local, LP lanes)" if tour.lanes else "rank tour (local)"
     return "rank tour" + (" (LP lanes)" if tour.lanes else "") + (f" + {tour.splice.kind}" if tour.splice is not None
                                                                   else "")
+
+
+def _lanes_then_ahead(call: tuple, ahead: PlainAhead) -> Iterator:
+    """The small maps' LP child (:meth:`CoveragePlanner._lp_start`): the LP lanes' solve ``call`` (function,
+    arguments...), then the plain labellings' pieces (:meth:`.rank_tour.PlainAhead.pieces`; its core is idle after
+    the LP otherwise, while the parent still plans), each sent back as it is made (:class:`._lp_solve.Job`)."""
+    fn, *args = call
+    yield fn(*args)
+    yield from ahead.pieces()
 
 
 def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:
