@@ -222,6 +222,42 @@ def test_plain_labellings_made_ahead_are_the_searchs_own(monkeypatch, budget):
             assert _search_outcome(search(ahead)) == ref, (steps, lanes is None)
 
 
+@pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(5, 6, room=5, seed=0),
+                                   lambda: bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3),
+                                   lambda: bm.datasets.floor_plan(60, 80, seed=3, min_room=6, door=1, furniture=1.0)])
+def test_plain_pieces_made_ahead_only_where_the_search_may_run_them(maker):
+    """PlainAhead.fits is a lower bound: wherever the search (with the LP's lanes, the work counted before it
+    ``spent``) makes a plain labelling's matrix, fits(spent) is True; and it does say no, not far beyond where the
+    search stops making them."""
+    from scipy import ndimage
+
+    from biasedmin.coverage import rank_tour
+
+    free = maker().free
+    lab, _ = ndimage.label(free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    r0 = tuple(np.argwhere(free)[0])
+    reach = lab == lab[r0]
+    s, n = r0[0] * reach.shape[1] + r0[1], int(reach.sum())
+    force = lp_axes(reach, s, _obj(reach))
+    budget = rank_tour.US_BUDGET + rank_tour.US_PER_CELL * n
+    ahead = rank_tour.PlainAhead(reach, s, 4, (3, 6))
+
+    def plain_runs(spent: float) -> bool:
+        search = TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=force, spent=spent)
+        return any(p is not None for p in search._lp_matrices(search.labellings(), n, budget)[2:])
+
+    # the most counted before the search at which it still makes a plain labelling (it does less the more was
+    # counted): found by bisection, within budget / 1024
+    lo, hi = -budget, budget
+    for _ in range(11):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if plain_runs(mid) else (lo, mid)
+    assert ahead.fits(lo) and not ahead.fits(budget)
+    # and how near the bound comes: within 0.3 of the budget of the search's own threshold (measured: 0.04, 0.27,
+    # 0.06; the small-room plan's forced labellings have 337 ranks against its minimum cut's 265)
+    assert not ahead.fits(lo + 0.3 * budget)
+
+
 def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
     """The plain labellings' pieces made ahead (rank_tour.PlainAhead: by the LP's child after its LP, by the parent
     while it waits in _lp_lanes) change only the wall time: without a child (BIASEDMIN_NO_FORK, the reference: the
