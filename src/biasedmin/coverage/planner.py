@@ -63,6 +63,11 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 # child costs ~17 ms of process time and 20-60 ms wall on this host (benchmarks/README.md, "Session 16: LP in a
 # child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
 LP_FORK_US = 50_000.0
+# the plain labellings' matrices and orders (:class:`.rank_tour.PlainAhead`, the same with any lanes) are made ahead
+# on the small maps: by the parent while it waits for its LP child (LP_WAIT_AHEAD, :meth:`CoveragePlanner._lp_lanes`)
+# and by the child after its LP (LP_CHILD_AHEAD, :meth:`CoveragePlanner._lp_start`); the plans are the same either
+# way, only the wall time changes (benchmarks/README.md, "Session 19: the parent's wait for the LP child")
+LP_WAIT_AHEAD, LP_CHILD_AHEAD = True, True
 # LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it added
 # to the planning (lp_round_walk with its polish, its child process's included) was 1.1 ms per cell on turtlebot3,
 # 1.3-2.1 on the MovingAI arena, 1.9 on arena2, 3.1 on the small-room plan and 8.1 on the 5k office at load 4-11
@@ -588,7 +593,7 @@ class CoveragePlanner:
         # (_lp_start) and here while it solves
         ahead = self._ahead if self._ahead is not None else PlainAhead(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
                                                                        turn)
-        lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work, ahead.step)
+        lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work, ahead.step if LP_WAIT_AHEAD else None)
         self._lp_done(ahead.complete())
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn, objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
@@ -668,9 +673,12 @@ class CoveragePlanner:
             return None
         if work < LP_FORK_US:
             return _lp_solve.Job.here(*self._lanes_call(ws, objective))
-        # the child makes the plain labellings' pieces after its LP (the rank tours take those that came by then)
-        self._ahead = PlainAhead(ws.reach2, ws.s_flat, int(cfg.rank_tours), sweeps.transit_turns(cfg,
-                                                                                               self.grid.resolution))
+        # the child makes the plain labellings' pieces after its LP (the rank tours take those that came by then),
+        # where the search may run them whatever the portfolio counts (at least nothing: the LP's work counted alone)
+        ahead = PlainAhead(ws.reach2, ws.s_flat, int(cfg.rank_tours), sweeps.transit_turns(cfg, self.grid.resolution))
+        if not LP_CHILD_AHEAD or not ahead.fits(lp_axes.before_tours(0.0, work)):
+            return _lp_solve.Job(*self._lanes_call(ws, objective))
+        self._ahead = ahead
         job = _lp_solve.Job(_lanes_then_ahead, self._lanes_call(ws, objective), self._ahead)
         self._ahead.source = job
         return job
