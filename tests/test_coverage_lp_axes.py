@@ -268,7 +268,9 @@ def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
     import select
 
     from biasedmin.coverage import _lp_solve
+    from biasedmin.coverage import planner as pl
 
+    monkeypatch.setattr(pl, "LP_CHILD_AHEAD", True)  # off by default: the child's pieces too
     grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
     made = []
@@ -305,6 +307,10 @@ def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
         if mode == "child's":  # the two plain extreme cuts' orders came from the child
             assert len(got_made) == len(ref_made) - 2 and set(got_made) <= set(ref_made)
     assert _lp_solve.Job.ready is ready
+    monkeypatch.setattr(pl, "LP_CHILD_AHEAD", False)  # the default: the parent's steps alone, the same plan
+    got, got_made = plan("as it comes")
+    assert got.path == ref.path and [got.metrics[k] for k in keys] == [ref.metrics[k] for k in keys]
+    assert got_made == ref_made
 
 
 def test_windowed_axes_by_hand_on_a_strip():

@@ -65,9 +65,14 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 LP_FORK_US = 50_000.0
 # the plain labellings' matrices and orders (:class:`.rank_tour.PlainAhead`, the same with any lanes) are made ahead
 # on the small maps: by the parent while it waits for its LP child (LP_WAIT_AHEAD, :meth:`CoveragePlanner._lp_lanes`)
-# and by the child after its LP (LP_CHILD_AHEAD, :meth:`CoveragePlanner._lp_start`); the plans are the same either
-# way, only the wall time changes (benchmarks/README.md, "Session 19: the parent's wait for the LP child")
-LP_WAIT_AHEAD, LP_CHILD_AHEAD = True, True
+# and, where LP_CHILD_AHEAD, by the child after its LP too (:meth:`CoveragePlanner._lp_start`); the plans are the
+# same either way, only the wall time changes. Measured (benchmarks/README.md, "Session 19: the parent's wait for
+# the LP child"; benchmarks/bench_lp_ahead.py, the modes in turn in one process, load 2.6-3.2): the parent's own
+# steps cut the MovingAI arena's wait for its LP 350-490 -> 145-230 ms; the child's pieces cut the room grid's
+# rank-tour CPU 0.254 -> 0.180 s but not its wall (0.256 -> 0.314 s: a piece of 1-3 MB crosses the 64 KiB pipe in
+# turns of both processes, each waiting for the other to be scheduled on the loaded host) and cost the corridor tree
+# 0.78 -> 1.11 s: off until a quiet host shows it pays
+LP_WAIT_AHEAD, LP_CHILD_AHEAD = True, False
 # LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it added
 # to the planning (lp_round_walk with its polish, its child process's included) was 1.1 ms per cell on turtlebot3,
 # 1.3-2.1 on the MovingAI arena, 1.9 on arena2, 3.1 on the small-room plan and 8.1 on the 5k office at load 4-11
@@ -615,8 +620,7 @@ class CoveragePlanner:
         ``lp_axes.LP_SHARE`` of the planning budget: the axes (None: not made), the LP's counted work [us] and the
         budget skips (1 where it did not fit). While the LP's child has not answered, ``idle`` (work that does not
         depend on the LP, given the work counted before the rank tours; None where it has nothing left) runs step
-        by step: only the wall time changes, as
-        nothing decided depends on how many steps it made."""
+        by step: only the wall time changes, as nothing decided depends on how many steps it made."""
         cfg, n = self.config, ws.n_reach
         # started by plan() (None: not started); left in _lp_job, which plan() kills at its end, whatever happens
         # here or later (its child goes on with the plain labellings' pieces after the LP's answer: PlainAhead)

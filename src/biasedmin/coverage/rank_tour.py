@@ -182,7 +182,9 @@ class PlainAhead:
         return all(v in self.orders for v in self.variants)
 
     def pieces(self) -> Iterator[tuple]:
-        """Every piece still to make, in turn (the LP child's, after its LP: :meth:`step` until None)."""
+        """Every piece still to make, in turn (the LP child's, after its LP: :meth:`step` until None; there is
+        no source to take pieces from there)."""
+        self.source = None
         while (piece := self.step()) is not None:
             yield piece
 
