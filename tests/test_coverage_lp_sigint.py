@@ -329,6 +329,11 @@ def _items(n: int, fail: bool = False):
 @linux
 def test_job_stream_first_item_then_more():
     job = _lp_solve.Job(_items, 4)
+    t0 = time.monotonic()
+    while not job.ready():
+        assert time.monotonic() - t0 < 30
+        time.sleep(0.01)
+    assert job.more() is None  # the first item is result()'s, even where it has come
     assert job.result() == 0 and job.pid is not None  # the child goes on
     got, t0 = [], time.monotonic()
     while len(got) < 3:

@@ -102,6 +102,7 @@ class Job:
         self._call: tuple | None = (fn, args, kwargs)
         self.pid: int | None = None  # the child's process id while it runs (None: none)
         self._fd, self._owner = -1, os.getpid()  # a forked copy of this object (in another job's child) is inert
+        self._first = False  # result() has read the first message: more() may read the next ones
         here = kwargs.pop("_here", False)
         if here or not forks():
             return  # in-process, at result()
@@ -177,6 +178,7 @@ class Job:
         except BaseException:
             self.cancel()
             raise
+        self._first = True
         if kind != "more":  # a generator's first item: the child goes on (more(), cancel())
             self._reap()
         if kind == "err":
@@ -186,8 +188,9 @@ class Job:
     def more(self) -> Any:
         """The next item of a generator's (after :meth:`result`'s first) where the child has sent it; None where it
         has not come yet, the generator has ended or failed, or there is no child (in-process, or a plain value):
-        the caller then makes what it lacks itself. Waits only while an item that has begun to come is read."""
-        if self.pid is None or not self.ready():
+        the caller then makes what it lacks itself; None too before :meth:`result` has taken the first (never
+        read here in its place). Waits only while an item that has begun to come is read."""
+        if self.pid is None or not self._first or not self.ready():
             return None
         try:
             kind, value = self._message()
