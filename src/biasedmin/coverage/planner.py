@@ -70,10 +70,9 @@ LP_FORK_US = 50_000.0
 # the LP child"; benchmarks/bench_lp_ahead.py, the modes in turn in one process): the parent's own steps cut the
 # MovingAI arena's wait for its LP 350-490 -> 145-230 ms, its plan 1.47 -> 1.23 s and the 20x20 corridor tree's
 # 1.20 -> 1.00 s (load 1.9-2.5; at load 3-4 within the noise, its steps then share the cores with the LP); the
-# child's pieces (load 2.6-3.2) cut the room grid's
-# rank-tour CPU 0.254 -> 0.180 s but not its wall (0.256 -> 0.314 s: a piece of 1-3 MB crosses the 64 KiB pipe in
-# turns of both processes, each waiting for the other to be scheduled on the loaded host) and cost the corridor tree
-# 0.78 -> 1.11 s: off until a quiet host shows it pays
+# child's pieces (load 2.6-3.2) cut the room grid's rank-tour CPU 0.254 -> 0.180 s but not its wall (0.256 -> 0.314
+# s: a piece of 1-3 MB crosses the 64 KiB pipe in turns of both processes, each waiting for the other to be
+# scheduled on the loaded host) and cost the corridor tree 0.78 -> 1.11 s: off until a quiet host shows it pays
 LP_WAIT_AHEAD, LP_CHILD_AHEAD = True, False
 # LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it added
 # to the planning (lp_round_walk with its polish, its child process's included) was 1.1 ms per cell on turtlebot3,
