@@ -177,6 +177,142 @@ def test_forced_labellings_always_run_the_plain_ones_within_the_budget(monkeypat
     assert np.unique(tour.path).size == reach.sum()
 
 
+def _search_outcome(search: TourSearch) -> tuple:
+    """What a rank search decided and counted, for comparing searches: its tour, tries, counts, runner-ups."""
+    tour, tried = search.run()
+    return (tour.path.tolist() if tour is not None else None, tour.targets.tolist() if tour is not None else None,
+            tried, search.spent, search.budget_skips, search.skipped, [t.path.tolist() for t in search.runner_ups()])
+
+
+@pytest.mark.parametrize("budget", [True, False])
+def test_plain_labellings_made_ahead_are_the_searchs_own(monkeypatch, budget):
+    """The plain labellings' matrices and orders made ahead (PlainAhead, while the LP child solves) are those
+    plan_tour makes alone (its own dense matrix, not the shared one), and a search given any number of the steps
+    made decides and counts as one given none, with the LP's lanes and without; with no budget the plain ones made
+    ahead are not used (the forced ones alone run, as before)."""
+    from biasedmin.coverage import rank_tour
+
+    grid = bm.datasets.room_grid(3, 4, room=5, seed=1)
+    reach = np.asarray(grid.free, bool)
+    s = int(np.flatnonzero(reach.reshape(-1))[0])
+    force = lp_axes(reach, s, _obj(reach))
+    full = rank_tour.PlainAhead(reach, s, 4, (3, 6))
+    while full.step():
+        pass
+    assert list(full.orders) == [rank_tour.rank_variant(0), rank_tour.rank_variant(1)]
+    for v, order in full.orders.items():
+        alone = RT.plan_tour(reach, s, (3, 6), v, rank_tour._RANK_ITERS)
+        for f in ("ptr", "cells", "axes", "tour", "ori", "C"):
+            assert np.array_equal(getattr(order, f), getattr(alone, f)), (v, f)
+        assert order.min_ranks == alone.min_ranks
+        assert all(np.array_equal(a, b) for a, b in zip(order.pool, alone.pool, strict=True))
+    if not budget:
+        monkeypatch.setattr(rank_tour, "US_BUDGET", 0.0)
+        monkeypatch.setattr(rank_tour, "US_PER_CELL", 0.0)
+    for lanes in (force, None):
+        def search(ahead, lanes=lanes):
+            return TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=lanes, runners=2, ahead=ahead)
+
+        ref = _search_outcome(search(None))
+        assert ref[2] == (4 if budget else 2)  # without a budget: the first two alone (the forced ones, or plain)
+        for steps in range(4):
+            ahead = rank_tour.PlainAhead(reach, s, 4, (3, 6))
+            for _ in range(steps):
+                ahead.step()
+            assert _search_outcome(search(ahead)) == ref, (steps, lanes is None)
+
+
+@pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(5, 6, room=5, seed=0),
+                                   lambda: bm.datasets.floor_plan(60, 80, seed=0, min_room=10, door=3),
+                                   lambda: bm.datasets.floor_plan(60, 80, seed=3, min_room=6, door=1, furniture=1.0)])
+def test_plain_pieces_made_ahead_only_where_the_search_may_run_them(maker):
+    """PlainAhead.fits is a lower bound: wherever the search (with the LP's lanes, the work counted before it
+    ``spent``) makes a plain labelling's matrix, fits(spent) is True; and it does say no, not far beyond where the
+    search stops making them."""
+    from scipy import ndimage
+
+    from biasedmin.coverage import rank_tour
+
+    free = maker().free
+    lab, _ = ndimage.label(free, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    r0 = tuple(np.argwhere(free)[0])
+    reach = lab == lab[r0]
+    s, n = r0[0] * reach.shape[1] + r0[1], int(reach.sum())
+    force = lp_axes(reach, s, _obj(reach))
+    budget = rank_tour.US_BUDGET + rank_tour.US_PER_CELL * n
+    ahead = rank_tour.PlainAhead(reach, s, 4, (3, 6))
+
+    def plain_runs(spent: float) -> bool:
+        search = TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=force, spent=spent)
+        return any(p is not None for p in search._lp_matrices(search.labellings(), n, budget)[2:])
+
+    # the most counted before the search at which it still makes a plain labelling (it does less the more was
+    # counted): found by bisection, within budget / 1024
+    lo, hi = -budget, budget
+    for _ in range(11):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if plain_runs(mid) else (lo, mid)
+    assert ahead.fits(lo) and not ahead.fits(budget)
+    # and how near the bound comes: within 0.3 of the budget of the search's own threshold (measured: 0.04, 0.27,
+    # 0.06; the small-room plan's forced labellings have 337 ranks against its minimum cut's 265)
+    assert not ahead.fits(lo + 0.3 * budget)
+
+
+def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
+    """The plain labellings' pieces made ahead (rank_tour.PlainAhead: by the LP's child after its LP, by the parent
+    while it waits in _lp_lanes) change only the wall time: without a child (BIASEDMIN_NO_FORK, the reference: the
+    search makes every piece itself), with the child's pieces all taken (each wait for the child made to block),
+    with the parent making them all while it waits (the child's answers taken as never there until it is done)
+    and as it comes, the plan and every count are the same; each piece is made once in the parent, and the child's
+    replace the parent's two orders where they are taken."""
+    import select
+
+    from biasedmin.coverage import _lp_solve
+    from biasedmin.coverage import planner as pl
+
+    monkeypatch.setattr(pl, "LP_CHILD_AHEAD", True)  # off by default: the child's pieces too
+    grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
+    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+    made = []
+    plan_tour, ready = RT.plan_tour, _lp_solve.Job.ready
+
+    def counted(*args, **kwargs):
+        made.append(args[3])
+        return plan_tour(*args, **kwargs)
+    monkeypatch.setattr(RT, "plan_tour", counted)
+
+    def blocking(job):  # the child's next message is waited for
+        return job.pid is None or bool(select.select([job._fd], [], [], 60)[0])
+
+    def plan(mode):
+        with monkeypatch.context() as m:
+            if mode == "no fork":
+                m.setenv("BIASEDMIN_NO_FORK", "1")
+            elif mode == "child's":
+                m.setattr(_lp_solve.Job, "ready", blocking)
+            elif mode == "parent's":
+                m.setattr(_lp_solve.Job, "ready", lambda job: job.pid is None)
+            made.clear()
+            return bm.cover(grid, start), sorted(made)
+
+    ref, ref_made = plan("no fork")
+    keys = ("planner", "candidates", "budget_skips", "bound_skips", "time_s", "rank_tours_tried")
+    assert ref.metrics["planner"].startswith("rank tour (LP lanes)") and len(ref_made) >= 4
+    for mode in ("child's", "parent's", "as it comes"):
+        got, got_made = plan(mode)
+        assert got.path == ref.path, mode
+        assert [got.metrics[k] for k in keys] == [ref.metrics[k] for k in keys], mode
+        if mode == "parent's":
+            assert got_made == ref_made  # the same orders, once each
+        if mode == "child's":  # the two plain extreme cuts' orders came from the child
+            assert len(got_made) == len(ref_made) - 2 and set(got_made) <= set(ref_made)
+    assert _lp_solve.Job.ready is ready
+    monkeypatch.setattr(pl, "LP_CHILD_AHEAD", False)  # the default: the parent's steps alone, the same plan
+    got, got_made = plan("as it comes")
+    assert got.path == ref.path and [got.metrics[k] for k in keys] == [ref.metrics[k] for k in keys]
+    assert got_made == ref_made
+
+
 def test_windowed_axes_by_hand_on_a_strip():
     # a 2 x 20 strip: the whole map's optimum sweeps two E-W lanes, its U-turn in the last column (free there).
     # Tiles of 5 columns without a margin: each tile's own LP turns in its last column, so those columns come

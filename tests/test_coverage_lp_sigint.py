@@ -190,6 +190,27 @@ def test_sigint_while_cover_waits_for_its_lp():
     _raised_at_once(rc, out, seconds, kids)
 
 
+# while the LP child solves, the parent makes the plain labellings' matrices and orders (rank_tour.PlainAhead.step,
+# called from _lp_lanes): a Ctrl-C in one of those steps (compiled kernels) must raise there and kill the child too
+_AHEAD = _COLLECT + """
+from biasedmin.coverage import rank_tour as RK
+ahead_step = RK.PlainAhead.step
+def step(self, *args):
+    print("ahead", flush=True)
+    return ahead_step(self, *args)
+RK.PlainAhead.step = step
+RK.PlainAhead.fits = lambda self, spent: True  # the pieces made whatever the budget (the gate is opened too)
+"""
+
+
+@linux
+def test_sigint_while_cover_works_ahead_of_its_lp():
+    rc, out, seconds, kids = _interrupt("bm.cover(g, s)", grid="bm.datasets.open_rectangle(60, 60)", setup=_AHEAD,
+                                        marker="ahead", wait=0.01)
+    _raised_at_once(rc, out, seconds, kids, least_kids=1)
+    assert "collecting" in out  # the step ran inside the LP's collection
+
+
 # the big maps' LP lanes (beyond sink_search // 2 cells): the LP starts in a child at plan()'s beginning, and
 # the parent collects it after the portfolio (_lp_collect), its windows then shared with a second child; on a
 # 100 x 100 open room (the LP degenerate there: seconds per 60 x 60 tile, tens of seconds for the whole map's LP)
@@ -275,6 +296,73 @@ def test_job_errors_and_cancel():
     os.kill(job.pid, signal.SIGKILL)  # killed from outside: an error, not a hang or a wrong answer
     with pytest.raises(RuntimeError, match="killed by SIGKILL"):
         job.result()
+
+
+@linux
+def test_job_ready_never_blocks():
+    job = _lp_solve.Job(time.sleep, 0.5)
+    t0 = time.monotonic()
+    assert not job.ready() and time.monotonic() - t0 < 0.2  # the child still sleeps; no wait for it
+    while not job.ready():
+        assert time.monotonic() - t0 < 30, "the child's answer never came"
+        time.sleep(0.01)
+    assert time.monotonic() - t0 >= 0.5 and job.result() is None and job.ready()
+    job = _lp_solve.Job(time.sleep, 30)
+    os.kill(job.pid, signal.SIGKILL)  # a dead child is ready too: result() then says how it ended
+    t0 = time.monotonic()
+    while not job.ready():
+        assert time.monotonic() - t0 < 10
+        time.sleep(0.01)
+    with pytest.raises(RuntimeError, match="killed by SIGKILL"):
+        job.result()
+    assert _lp_solve.Job.here(sum, [1, 2]).ready()  # in-process: nothing to wait for
+
+
+def _items(n: int, fail: bool = False):
+    """A generator of 0.1 s items (a Job's stream), failing after the first where ``fail``."""
+    for i in range(n):
+        if fail and i == 1:
+            raise ValueError("no second item")
+        time.sleep(0.1)
+        yield i
+
+
+@linux
+def test_job_stream_first_item_then_more():
+    job = _lp_solve.Job(_items, 4)
+    t0 = time.monotonic()
+    while not job.ready():
+        assert time.monotonic() - t0 < 30
+        time.sleep(0.01)
+    assert job.more() is None  # the first item is result()'s, even where it has come
+    assert job.result() == 0 and job.pid is not None  # the child goes on
+    got, t0 = [], time.monotonic()
+    while len(got) < 3:
+        item = job.more()
+        assert time.monotonic() - t0 < 30
+        if item is None:
+            assert not job.ready()  # None only while nothing has come
+            time.sleep(0.01)
+        else:
+            got.append(item)
+    assert got == [1, 2, 3]
+    while job.pid is not None:  # then its end: reaped, more() None from then on
+        assert job.more() is None and time.monotonic() - t0 < 30
+        time.sleep(0.01)
+    assert job.more() is None
+    job = _lp_solve.Job(_items, 2, fail=True)  # an error after the first item ends the stream
+    assert job.result() == 0
+    t0 = time.monotonic()
+    while job.pid is not None:
+        assert job.more() is None and time.monotonic() - t0 < 30
+        time.sleep(0.01)
+    job = _lp_solve.Job(_items, 1000)  # killed mid-stream, whatever it has left
+    assert job.result() == 0
+    pid = job.pid
+    job.cancel()
+    assert job.pid is None and not _alive(pid) and job.more() is None
+    here = _lp_solve.Job.here(_items, 3)  # in-process: the first item only
+    assert here.result() == 0 and here.more() is None
 
 
 @linux
