@@ -42,6 +42,9 @@ def _cover(monkeypatch, split_work: float, tmp_path=None) -> tuple:
 
         monkeypatch.setattr(LR, "_each", noted)
     nb, s, move, quarter = _problem(_GRID)
+    # as integer_cover does before its child: a planner run earlier in this process (another test) may have
+    # started HiGHS's global scheduler with its default threads, and the one-thread step would not run then
+    LR._one_thread_scheduler()
     return LR._integer_cover(nb, s, move, quarter, LR.FIRST_NODES, 2, None, None)
 
 
