@@ -776,8 +776,9 @@ def big_table(largest: int = 200_000, methods: tuple = ("smooth", "paper", "gree
 
 
 def _post_pass(name: str) -> bool:
-    """Whether a candidate's name is that of a pass over the kept plan (" + reorder", " + shortcuts")."""
-    return name.endswith(" + reorder") or name.endswith(" + shortcuts")
+    """Whether a candidate's name is that of a pass over the kept plan (" + reorder", " + shortcuts",
+    " + cheap turns")."""
+    return name.endswith((" + reorder", " + shortcuts", " + cheap turns"))
 
 
 def region_table(rows: list, maps: list) -> str:

@@ -43,8 +43,9 @@ def row(name: str, grid: bm.GridMap, start) -> tuple[str, dict, dict]:
     tg = bm.coverage_metrics(grid, g, reachable=reachable(grid.free, start))["time_s"]
     off, dt_off = _plan(grid, start, shortcuts=False)
     on, dt_on = _plan(grid, start)
-    # the candidates of the passes after a shortcut pass (planner.PASS_CYCLES) left out too
-    same = {n: t for n, t in on["candidates"].items() if " + shortcuts" not in n}
+    # the candidates of the passes after a shortcut pass (planner.PASS_CYCLES) left out too, and the cheap-turn
+    # pass's (it runs only with both other passes on)
+    same = {n: t for n, t in on["candidates"].items() if " + shortcuts" not in n and " + cheap turns" not in n}
     assert same == off["candidates"], (name, same, off["candidates"])
     assert on["time_s"] <= off["time_s"] * (1 + 1e-12), name
     n = on["n_reachable"]
