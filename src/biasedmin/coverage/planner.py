@@ -307,6 +307,7 @@ class CoveragePlanner:
         self._ahead: PlainAhead | None = None  # the plain labellings' pieces, made by the LP's child too (_lp_start)
         self._round_job = None  # LP rounding's integer step while the tours plan (_round_start)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
+        self._lp_tiled = False  # the big maps' LP lanes: tiles shared by two children (_lp_big_start) or one LP
 
     @guard  # Ctrl-C: a clean KeyboardInterrupt, never inside numba's callbacks
     def plan(self, start: Any) -> CoveragePlan:
@@ -416,7 +417,7 @@ class CoveragePlanner:
         alone until ``spent``, then the two children on the rest, ``max(spent, (W + spent) / 2)`` for the LP's
         estimated work W; decided from the estimates only, never the clock."""
         job, self._lp_job = self._lp_job, None
-        tiled = isinstance(job, lp_axes.TiledLP)
+        tiled = self._lp_tiled  # a TiledLP (two children), as counted where it started
         with job:
             if self._lp_big_work > spent and tiled:
                 job.help()
@@ -713,11 +714,9 @@ class CoveragePlanner:
             job = self._lp_job = _lp_solve.Job.here(*self._lanes_call(ws, objective))
         while idle is not None and not job.ready() and idle(lp_axes.before_tours(spent, work)) is not None:
             pass
-        lanes = job.result()
-        if isinstance(lanes, tuple):  # lp_round.lanes_and_lp: the LP's optimum too, for LP rounding
-            lanes, self._round_lp = lanes
-            if self._round_lp is not None:  # its integer step starts now, beside the rank and region tours
-                self._round_job = self._round_start(ws)
+        lanes, self._round_lp = job.result()  # the LP's optimum for LP rounding (_lanes_call), or None
+        if self._round_lp is not None:  # its integer step starts now, beside the rank and region tours
+            self._round_job = self._round_start(ws)
         return lanes, work, 0
 
     def _lp_done(self, done: bool) -> None:
@@ -740,7 +739,7 @@ class CoveragePlanner:
         job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
         The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
         cfg, n = self.config, ws.n_reach
-        self._lp_big_work, self._ahead = 0.0, None
+        self._lp_big_work, self._lp_tiled, self._ahead = 0.0, False, None
         if not self._tours_apply(ws):
             return None
         if 2 * n > cfg.sink_search:  # the big maps: the LP per window, on both cores
@@ -763,15 +762,16 @@ class CoveragePlanner:
         return job
 
     def _lanes_call(self, ws: Workspace, objective: PlanTime) -> tuple:
-        """The small maps' LP lanes solve, (function, arguments...): :func:`.lp_axes.lp_axes`, or where LP
-        rounding will run (:meth:`_round_admits`) :func:`.lp_round.lanes_and_lp`, the same axes and the LP's
-        optimum, which LP rounding then takes instead of solving the same LP again."""
+        """The small maps' LP lanes solve, (function, arguments...), whose value is (axes, the LP's optimum or
+        None): where LP rounding will run (:meth:`_round_admits`) :func:`.lp_round.lanes_and_lp`, the axes and the
+        optimum, which LP rounding then takes instead of solving the same LP again; else :func:`.lp_axes.lp_axes`'
+        axes alone (:func:`_axes_only`)."""
         args = (ws.reach2, ws.s_flat, objective, float(self.config.lp_threshold))
         if self._round_admits(ws):
             from . import lp_round  # here, not at the top: only where it runs
 
             return (lp_round.lanes_and_lp, *args)
-        return (lp_axes.lp_axes, *args)
+        return (_axes_only, *args)
 
     def _lp_big_start(self, ws: Workspace, objective: PlanTime) -> _lp_solve.Job | lp_axes.TiledLP | None:
         """The big maps' LP lanes (beyond ``sink_search // 2`` cells, at most ``lp_big``, the local rank tours
@@ -790,7 +790,7 @@ class CoveragePlanner:
         end = (work + portfolio.US_PLAN_CELL * n) / 2 if tiled else work
         if end > BIG_LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
             return None
-        self._lp_big_work = work
+        self._lp_big_work, self._lp_tiled = work, tiled
         if not tiled:
             return _lp_solve.Job(lp_axes.lp_axes, ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window)
         return lp_axes.TiledLP(ws.reach2, ws.s_flat, objective, float(cfg.lp_threshold), window)
@@ -1120,6 +1120,12 @@ def _tour_name(tour: Tour) -> str:
         return "rank tour (local, LP lanes)" if tour.lanes else "rank tour (local)"
     return "rank tour" + (" (LP lanes)" if tour.lanes else "") + (f" + {tour.splice.kind}" if tour.splice is not None
                                                                   else "")
+
+
+def _axes_only(*args: Any) -> tuple[np.ndarray, None]:
+    """:func:`.lp_axes.lp_axes` of ``args``, with no LP optimum: the value :func:`.lp_round.lanes_and_lp` gives,
+    less the optimum (:meth:`CoveragePlanner._lanes_call`)."""
+    return lp_axes.lp_axes(*args), None
 
 
 def _lanes_then_ahead(call: tuple, ahead: PlainAhead) -> Iterator:
