@@ -65,3 +65,18 @@ def strict_json(text: str) -> dict:
 def colourbars(fig) -> list:
     """The colour-bar axes of a matplotlib figure."""
     return [a for a in fig.axes if hasattr(a, "_colorbar")]
+
+
+def check_cover_walk(free: np.ndarray, start: tuple[int, int], cells) -> None:
+    """A coverage walk ``cells`` ((row, col) per step) checked against scipy's flood fill: it starts at
+    ``start``, makes unit 4-moves on free cells, and visits exactly the start's 4-connected component."""
+    from scipy import ndimage
+
+    p = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    assert tuple(p[0]) == tuple(start)
+    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1), "a jump or a diagonal"
+    assert free[p[:, 0], p[:, 1]].all(), "a move onto an obstacle"
+    lab, _ = ndimage.label(free)  # 4-connected by default
+    seen = np.zeros(free.shape, bool)
+    seen[p[:, 0], p[:, 1]] = True
+    assert (seen == (lab == lab[tuple(start)])).all(), "coverage incomplete"

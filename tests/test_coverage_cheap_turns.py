@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import ndimage
+from helpers import check_cover_walk
 
 import biasedmin as bm
 from biasedmin.coverage import planner as PL
@@ -31,14 +31,7 @@ def _first_free(grid):
 
 def _check_plan(grid, start, path):
     """Unit 4-moves on free cells from the start, the covered set the flood fill of the start's component."""
-    p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
-    assert tuple(p[0]) == start
-    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1), "a jump or a diagonal"
-    assert grid.free[p[:, 0], p[:, 1]].all(), "a move onto an obstacle"
-    lab, _ = ndimage.label(grid.free)
-    seen = np.zeros(grid.shape, bool)
-    seen[p[:, 0], p[:, 1]] = True
-    assert (seen == (lab == lab[start])).all(), "coverage incomplete"
+    check_cover_walk(grid.free, start, path)
 
 
 def _true_time(grid, path):

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import check_cover_walk
 from scipy import ndimage
 
 import biasedmin as bm
@@ -33,14 +34,7 @@ def _first_free(grid):
 
 def _check_plan(grid, start, plan):
     """Unit 4-moves on free cells from the start, the covered set the flood fill of the start's component."""
-    p = plan.path_array
-    assert tuple(p[0]) == start
-    assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1), "a jump or a diagonal"
-    assert grid.free[p[:, 0], p[:, 1]].all(), "a move onto an obstacle"
-    lab, _ = ndimage.label(grid.free)
-    seen = np.zeros(grid.shape, bool)
-    seen[p[:, 0], p[:, 1]] = True
-    assert (seen == (lab == lab[start])).all(), "coverage incomplete"
+    check_cover_walk(grid.free, start, plan.path_array)
 
 
 def _start_of(name):
