@@ -67,6 +67,12 @@ def colourbars(fig) -> list:
     return [a for a in fig.axes if hasattr(a, "_colorbar")]
 
 
+def first_free(grid) -> tuple[int, int]:
+    """The first free cell of ``grid`` in row-major order, as a (row, col) pair of ints."""
+    r, c = np.argwhere(grid.free)[0]
+    return int(r), int(c)
+
+
 def check_cover_walk(free: np.ndarray, start: tuple[int, int], cells) -> None:
     """A coverage walk ``cells`` ((row, col) per step) checked against scipy's flood fill: it starts at
     ``start``, makes unit 4-moves on free cells, and visits exactly the start's 4-connected component."""

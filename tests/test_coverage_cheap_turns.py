@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import check_cover_walk
+from helpers import check_cover_walk, first_free
 
 import biasedmin as bm
 from biasedmin.coverage import planner as PL
@@ -24,16 +24,6 @@ def _maps():
     return [bm.GridMap(g.free, connectivity=4, resolution=0.3) for g in out]
 
 
-def _first_free(grid):
-    r, c = np.argwhere(grid.free)[0]
-    return int(r), int(c)
-
-
-def _check_plan(grid, start, path):
-    """Unit 4-moves on free cells from the start, the covered set the flood fill of the start's component."""
-    check_cover_walk(grid.free, start, path)
-
-
 def _true_time(grid, path):
     return bm.coverage_metrics(grid, path)["time_s"]
 
@@ -43,7 +33,7 @@ def plans():
     """Each map planned with the cheap-turn pass (the default) and without it (its allowance 0)."""
     out = []
     for grid in _maps():
-        start = _first_free(grid)
+        start = first_free(grid)
         on = PL.CoveragePlanner(grid)
         with_it = on.plan(start)
         keep = PL.cheap_allowance
@@ -60,8 +50,8 @@ def plans():
 @pytest.mark.parametrize("i", range(3))
 def test_plans_with_the_pass_are_complete_legal_and_never_slower(plans, i):
     grid, start, on, with_it, off, without = plans[i]
-    _check_plan(grid, start, with_it.path)
-    _check_plan(grid, start, without.path)
+    check_cover_walk(grid.free, start, with_it.path)
+    check_cover_walk(grid.free, start, without.path)
     t_on, t_off = _true_time(grid, with_it.path), _true_time(grid, without.path)
     assert t_on == pytest.approx(with_it.metrics["time_s"], rel=1e-12)
     assert t_on <= t_off * (1 + 1e-12)
@@ -114,7 +104,7 @@ def test_the_pass_alone_keeps_only_a_faster_plan():
 
     g = bm.datasets.floor_plan(36, 50, seed=3, min_room=5, door=1)
     grid = bm.GridMap(g.free, connectivity=4, resolution=0.3)
-    start = _first_free(grid)
+    start = first_free(grid)
     planner = PL.CoveragePlanner(grid)
     ws = Workspace(grid, planner._cgrid, start, "smooth", 1, 4, "incremental", planner.config)
     obj = PlanTime(ws.cols, grid.resolution, planner.config.speed, planner.config.turn_rate)
@@ -127,7 +117,7 @@ def test_the_pass_alone_keeps_only_a_faster_plan():
     assert work > 0
     assert kept == "paper + cheap turns", "the paper's plan is far from a local optimum: the pass must win"
     path = np.stack(np.divmod(out[0], cols), axis=1)
-    _check_plan(grid, start, path)
+    check_cover_walk(grid.free, start, path)
     assert PlanTime.less(obj.key(out[0]), obj.key(flat))
     assert cands[kept] == obj.key(out[0])
     assert _true_time(grid, path) == pytest.approx(cands[kept][0], rel=1e-12)
@@ -165,9 +155,9 @@ def test_the_full_field_replay_walks_the_same_plan():
     full BMC equilibrium, the cheap price's turn costs in its state graph) walks the same path."""
     g = bm.datasets.room_grid(5, 6, room=5, seed=6)
     grid = bm.GridMap(g.free, connectivity=4, resolution=0.3)
-    start = _first_free(grid)
+    start = first_free(grid)
     inc = bm.cover(grid, start)
     assert inc.metrics["planner"].endswith(" + cheap turns"), inc.metrics["planner"]
     glob = bm.cover(grid, start, field="global")
-    _check_plan(grid, start, glob.path)
+    check_cover_walk(grid.free, start, glob.path)
     assert glob.metrics["planner"] == inc.metrics["planner"] and glob.path == inc.path

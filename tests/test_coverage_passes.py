@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import check_cover_walk
+from helpers import check_cover_walk, first_free
 from scipy import ndimage
 
 import biasedmin as bm
@@ -25,11 +25,6 @@ def _maps():
     out = [d.room_grid(5, 6, room=5, seed=0), d.room_grid(3, 3, room=4, seed=0),
            d.floor_plan(30, 40, seed=0, min_room=6, door=1)]
     return [bm.GridMap(g.free, connectivity=4, resolution=0.3) for g in out]
-
-
-def _first_free(grid):
-    r, c = np.argwhere(grid.free)[0]
-    return int(r), int(c)
 
 
 def _check_plan(grid, start, plan):
@@ -51,7 +46,7 @@ def _plan(grid, start, runners, monkeypatch, **kw):
 
 
 def _search(grid, runners):
-    start = _first_free(grid)
+    start = first_free(grid)
     lab, _ = ndimage.label(grid.free)
     reach = lab == lab[start]
     obj = PlanTime(grid.shape[1], 0.3, 0.3, 0.52)
@@ -87,7 +82,7 @@ def test_runner_ups_are_distinct_walks_least_time_first_and_leave_the_search_alo
 @pytest.mark.parametrize("i", range(3))
 def test_kept_plan_has_the_least_time_of_its_candidates(i, monkeypatch):
     grid = _maps()[i]
-    start = _first_free(grid)
+    start = first_free(grid)
     planner, plan = _plan(grid, start, 3, monkeypatch)
     _check_plan(grid, start, plan)
     m = plan.metrics
@@ -117,7 +112,7 @@ def test_one_start_is_the_passes_on_the_best_start(i, monkeypatch):
     """RUNNERS = 1: no runner-up among the candidates, and the plan is the one the passes on the first start end
     at in a run with runner-ups (the same search, the same first start, the same allowance)."""
     grid = _maps()[i]
-    start = _first_free(grid)
+    start = first_free(grid)
     one_p, one = _plan(grid, start, 1, monkeypatch)
     more_p, more = _plan(grid, start, 3, monkeypatch)
     assert not any(" #" in n for n in one.metrics["candidates"])
@@ -140,7 +135,7 @@ def test_a_runner_up_wins_somewhere(monkeypatch):
     below the first's: the plan is named after it and is faster than the passes on the best start alone; the
     full-field replay (field="global") gives the same path."""
     grid = _maps()[0]
-    start = _first_free(grid)
+    start = first_free(grid)
     # the plain labellings' tours (with LP lanes the first tour's passes win there: tests/test_coverage_lp_axes.py)
     _, one = _plan(grid, start, 1, monkeypatch, lp_lanes=0)
     _, two = _plan(grid, start, 2, monkeypatch, lp_lanes=0)
@@ -156,7 +151,7 @@ def test_a_runner_up_wins_somewhere(monkeypatch):
 
 def test_the_paper_policy_and_no_passes_keep_one_plan(monkeypatch):
     grid = _maps()[1]
-    start = _first_free(grid)
+    start = first_free(grid)
     monkeypatch.setattr(PL, "RUNNERS", 3)
     paper = bm.cover(grid, start, policy="paper")
     assert paper.metrics["planner"] == "paper" and list(paper.metrics["candidates"]) == ["paper"]
