@@ -177,9 +177,10 @@ def test_forced_labellings_always_run_the_plain_ones_within_the_budget(monkeypat
     assert np.unique(tour.path).size == reach.sum()
 
 
-def _search_outcome(search: TourSearch) -> tuple:
-    """What a rank search decided and counted, for comparing searches: its tour, tries, counts, runner-ups."""
-    tour, tried = search.run()
+def _search_outcome(search: TourSearch, ahead=None) -> tuple:
+    """What a rank search decided and counted, for comparing searches: its tour, tries, counts, runner-ups
+    (``ahead``: :meth:`TourSearch.run`'s pieces made beforehand)."""
+    tour, tried = search.run(ahead)
     return (tour.path.tolist() if tour is not None else None, tour.targets.tolist() if tour is not None else None,
             tried, search.spent, search.budget_skips, search.skipped, [t.path.tolist() for t in search.runner_ups()])
 
@@ -210,16 +211,16 @@ def test_plain_labellings_made_ahead_are_the_searchs_own(monkeypatch, budget):
         monkeypatch.setattr(rank_tour, "US_BUDGET", 0.0)
         monkeypatch.setattr(rank_tour, "US_PER_CELL", 0.0)
     for lanes in (force, None):
-        def search(ahead, lanes=lanes):
-            return TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=lanes, runners=2, ahead=ahead)
+        def search(lanes=lanes):
+            return TourSearch(reach, s, 4, (3, 6), _obj(reach), math.inf, None, lanes=lanes, runners=2)
 
-        ref = _search_outcome(search(None))
+        ref = _search_outcome(search())
         assert ref[2] == (4 if budget else 2)  # without a budget: the first two alone (the forced ones, or plain)
         for steps in range(4):
             ahead = rank_tour.PlainAhead(reach, s, 4, (3, 6))
             for _ in range(steps):
                 ahead.step()
-            assert _search_outcome(search(ahead)) == ref, (steps, lanes is None)
+            assert _search_outcome(search(), ahead) == ref, (steps, lanes is None)
 
 
 @pytest.mark.parametrize("maker", [lambda: bm.datasets.room_grid(5, 6, room=5, seed=0),

@@ -680,8 +680,8 @@ class CoveragePlanner:
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             (finish, weightings), paper_flat,
                             spent=lp_axes.before_tours(inc.work, lp_work),  # the budget counts the portfolio, the LP
-                            runners=RUNNERS, lanes=lanes, ahead=ahead)
-        tour, tried = search.run()
+                            runners=RUNNERS, lanes=lanes)
+        tour, tried = search.run(ahead)
         self._lp_done(True)
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \
             search.spent

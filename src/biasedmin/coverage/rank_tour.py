@@ -221,8 +221,6 @@ class TourSearch:
     tours walked, whatever their T, :meth:`runner_ups` hands back (0: none are kept; the search is the same).
     ``lanes``: lane axes to force (:func:`.lp_axes.lp_axes`; None: none): the two extreme cuts with them are the
     first labellings, then up to ``_LP_PLAIN`` plain ones (:meth:`labellings`); their tours have ``lanes`` set.
-    ``ahead``: the plain labellings' matrices and orders made beforehand (:class:`PlainAhead`; None: none), taken
-    instead of making them again (the same ones).
 
     Examples
     --------
@@ -241,10 +239,10 @@ class TourSearch:
                  bar: float, inc_turns: int | None,
                  splice: tuple[Callable[[np.ndarray, dict | None], tuple], Sequence[dict]] | None = None,
                  paper_plan: tuple[np.ndarray, np.ndarray] | None = None,
-                 spent: float = 0.0, runners: int = 0, lanes: np.ndarray | None = None,
-                 ahead: PlainAhead | None = None) -> None:
+                 spent: float = 0.0, runners: int = 0, lanes: np.ndarray | None = None) -> None:
         self.reach2, self.s_flat, self.n_variants, self.objective = reach2, s_flat, n_variants, objective
-        self.lanes, self.ahead = lanes, ahead
+        self.lanes = lanes
+        self.ahead: PlainAhead | None = None  # the plain labellings' pieces made before run() (its argument)
         finish, weightings = splice if splice is not None else (None, ())
         self.inc_turns, self.finish, self.paper_plan = inc_turns, finish, paper_plan
         self.weightings = list(weightings)
@@ -441,8 +439,11 @@ class TourSearch:
             best = replace(best, order=replace(best.order, C=None, sp=None, pool=None))
         return best, self.tried
 
-    def run(self) -> tuple[Tour | None, int]:
-        """The tour kept (None if none) and the number of rank orders searched."""
+    def run(self, ahead: PlainAhead | None = None) -> tuple[Tour | None, int]:
+        """The tour kept (None if none) and the number of rank orders searched. ``ahead``: the plain labellings'
+        matrices and orders made beforehand (:class:`PlainAhead`; None: none), taken instead of making them again
+        (the same ones, so the same search)."""
+        self.ahead = ahead
         inc = self.inc_turns
         if self.hopeless(np.array([self.s_flat], dtype=np.int64)):  # even a walk without turns cannot win
             self.skipped += 1
