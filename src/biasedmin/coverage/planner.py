@@ -788,7 +788,7 @@ class CoveragePlanner:
         work = lp_axes.lp_work(ws.reach2, window) + (2 if tiled else 1) * BIG_LP_CHILD  # each child imports HiGHS
         # tiled: the LP alone in its child while the portfolio plans, then shared by two children; else one child
         end = (work + portfolio.US_PLAN_CELL * n) / 2 if tiled else work
-        if end > BIG_LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n):
+        if end > BIG_LP_SHARE * sweeps.planning_budget(n):
             return None
         self._lp_big_work, self._lp_tiled = work, tiled
         if not tiled:
@@ -818,8 +818,7 @@ class CoveragePlanner:
         # the incremental plan first: the better guide on 27 of 30 open floor plans (the local rank tour: 22)
         guides = [inc.plan.path] + ([tour_path] if tour_path is not None else [])
         # the same planning budget as the rank tours', less what the portfolio's plans already counted
-        best, left = None, sweeps.US_BUDGET + sweeps.US_PER_CELL * ws.n_reach - lp_axes.before_tours(inc.work,
-                                                                                                      self._lp_work)
+        best, left = None, sweeps.planning_budget(ws.n_reach) - lp_axes.before_tours(inc.work, self._lp_work)
         outs = []
         for guide in guides:
             if work > left:
@@ -1040,7 +1039,7 @@ class _Key(tuple):
 def _lp_fits(n_reach: int, spent: float, work: float) -> bool:
     """The LP lanes' gate: the work counted before (``spent``, 0 when asked before the planning) and the LP's
     estimated ``work`` [us] within ``lp_axes.LP_SHARE`` of the planning budget of ``n_reach`` cells."""
-    return lp_axes.before_tours(spent, work) <= lp_axes.LP_SHARE * (sweeps.US_BUDGET + sweeps.US_PER_CELL * n_reach)
+    return lp_axes.before_tours(spent, work) <= lp_axes.LP_SHARE * sweeps.planning_budget(n_reach)
 
 
 def passes_allowance(n_reach: int, spent: float = 0.0, passes: tuple = ("reorder", "shortcuts")) -> dict:
@@ -1074,7 +1073,7 @@ def cheap_allowance(n_reach: int, spent: float, region: float, passes: float, fl
     >>> cheap_allowance(20_000, spent=3.6e6, region=0.0, passes=0.6e6)  # no region tours: the floor
     300000.0
     """
-    budget = sweeps.US_BUDGET + sweeps.US_PER_CELL * n_reach
+    budget = sweeps.planning_budget(n_reach)
     return max(floor * passes, budget - (spent - (1.0 - REGION_CLOCK) * region) - passes)
 
 

@@ -63,6 +63,18 @@ US_BUDGET, US_PER_CELL = 1.0e6, 100.0
 _MARGIN = 4
 
 
+def planning_budget(n_reach: int) -> float:
+    """The issue's planning budget [us of counted work] on a map of ``n_reach`` cells: 1 s + 100 us per cell.
+
+    Examples
+    --------
+    >>> from biasedmin.coverage.sweeps import planning_budget
+    >>> planning_budget(10_000)
+    2000000.0
+    """
+    return US_BUDGET + US_PER_CELL * n_reach
+
+
 def budget_share(n_reach: int, spent: float, share: float, floor: float) -> float:
     """The counted work [us] a later pass may take on a map of ``n_reach`` cells, ``spent`` counted already:
     ``share`` of what is left of the planning budget (1 s + 100 us per cell), at least ``floor`` of the budget.
@@ -73,7 +85,7 @@ def budget_share(n_reach: int, spent: float, share: float, floor: float) -> floa
     >>> budget_share(10_000, 3e6, 0.5, 0.15)
     300000.0
     """
-    budget = US_BUDGET + US_PER_CELL * n_reach
+    budget = planning_budget(n_reach)
     return max(share * (budget - spent), floor * budget)
 
 
