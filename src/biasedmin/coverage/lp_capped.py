@@ -1,0 +1,217 @@
+"""Coverage walks under an overlap cap: LP rounding (:mod:`.lp_round`) with a move priced above its time.
+
+The planner minimises T and breaks ties by revisits; a cap on the overlap (revisit moves over the cells) is no
+part of its order. The cap's Lagrangian form is: price every move ``price`` times its time, so that a revisit
+costs more than it takes, and let the T-minimal machinery find the walk under that price. Here that machinery
+is LP rounding: the cover LP (:func:`.lp_bound.lp_time_bound`'s program) and its integer step solved at the
+priced speed ``speed / price``, the pieces merged at that price, then polished by the planner's passes
+(:func:`.lp_round._polish`: reorder, shortcuts, reorder) at a move price of its own, then the cheap-turn step
+(the planner's :meth:`~.planner.CoveragePlanner._cheap_turns` with ``planner.CHEAP_K``), kept only where the
+TRUE key falls. Every (price, end cost, polish price) is a trial; the walk returned is the one of least true
+(T, revisits) among those within the cap.
+
+Why LP rounding: it is the only strategy that reached T below the default plan's on the TurtleBot3 map (0.2642 x
+greedy's T against 0.2697, session 19) and its LP bound is the same with the cap as without (0.252: the
+relaxation gives up nothing for it). Measured (benchmarks/README.md, "Session 20: turtlebot3's overlap"): the
+TurtleBot3 map's default plan is 2624.68 s at 6.64 % overlap; at price 2.5 with end cost 5 this finds 2622.51 s
+at 4.64 % (moves priced 1.5 x in the polish). The price scan is not monotone (2.2 gave more T and more overlap
+than 2.0 and 2.4): hence a few prices, end costs and polish prices, not one.
+
+Its cost is the LP's and the integer step's per price (one LP per price, an integer step per end cost, both
+in child processes: Ctrl-C stops them): on the TurtleBot3 map (7936 cells) about 5 s of process time per LP,
+far above the planner's budget (1 s + 100 us per cell = 1.79 s). So it is a tool of its own, not a strategy of
+the planner.
+
+Examples
+--------
+>>> import numpy as np, biasedmin as bm
+>>> from biasedmin.coverage.lp_capped import capped_walk
+>>> free = np.ones((4, 6), bool)
+>>> w = capped_walk(bm.GridMap(free, resolution=0.3), (0, 0), max_overlap=0.1, prices=(2.0,), end_costs=(None,),
+...                 polish=(1.0,))
+>>> len(set(map(tuple, w.path.tolist()))), w.meets, w.overlap <= 0.1
+(24, True, True)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConvergenceError, ParameterError
+from . import lp_bound as LB
+from .metrics import PlanTime
+
+__all__ = ["CappedWalk", "capped_walk", "PRICES", "END_COSTS", "POLISH"]
+
+# the move prices of the LP and its integer step, the end costs of the integer step (None: its own), and the move
+# prices of the polish (each trial's own price too). On the TurtleBot3 map (README, session 20; T [s] / moves after
+# the best polish, the cap 5 % = 8332 moves): price 2.0 2608.8 / 8437, 2.5 2622.5 / 8304 with end cost 5 (within
+# the cap; 2633.8 / 8299 without), 2.6 2627.6 / 8262 with end cost 5, 3.0 2627.5 / 8334
+PRICES = (2.0, 2.5, 3.0)
+END_COSTS = (None, 5.0)
+POLISH = (1.0, 1.5, 2.0)
+
+
+@dataclass
+class CappedWalk:
+    """:func:`capped_walk`'s answer.
+
+    Attributes
+    ----------
+    path : numpy.ndarray of int, shape (n, 2)
+        The walk, (row, col) per step: the trial of least true (T, revisits) within the cap, or where none is
+        the trial of least overlap.
+    t : float
+        Its T [s] at the true figures (:class:`.metrics.PlanTime`).
+    overlap : float
+        Its revisit moves over the cells it covers (the planner's ``overlap`` for tool 1).
+    meets : bool
+        Whether ``overlap`` is within the cap.
+    trials : list of (price, end_cost, polish_price, T, overlap)
+        Every trial in turn; a failed integer step (HiGHS's node limits) as ``(price, end_cost, None, inf, inf)``.
+    """
+
+    path: np.ndarray
+    t: float
+    overlap: float
+    meets: bool
+    trials: list = field(default_factory=list)
+
+
+def capped_walk(grid: Any, start: Any, max_overlap: float = 0.05, speed: float = 0.3, turn_rate: float = 0.52, *,
+                prices: tuple = PRICES, end_costs: tuple = END_COSTS, polish: tuple = POLISH,
+                config: Any = None) -> CappedWalk:
+    """A complete 4-connected coverage walk (tool 1) from ``start`` of least T with at most ``max_overlap``
+    overlap, from LP rounding at each move price in ``prices`` (module docstring).
+
+    Parameters
+    ----------
+    grid : GridMap
+        The map; its ``resolution`` is the cell size [m]. Moves are 4-connected.
+    start : (row, col)
+        The walk's first cell (free).
+    max_overlap : float
+        The cap on revisit moves over cells, >= 0.
+    speed, turn_rate : float
+        The robot's figures [m/s], [rad/s]: T is priced with them.
+    prices : tuple of float
+        Move prices (each > 0; 1 is LP rounding's own walk) of the LP and its integer step: one LP each.
+    end_costs : tuple of (float or None)
+        The integer step's end costs (:func:`.lp_round.integer_cover`; None: its own): an integer step each.
+    polish : tuple of float
+        Move prices (each > 0) of the polish, besides the trial's own price: a polish each.
+    config : CoverageConfig, optional
+        The polish's transit turns (``turn_pricing``); None: the default's.
+
+    Returns
+    -------
+    CappedWalk
+
+    Raises
+    ------
+    biasedmin.DestinationError
+        The start is outside the map or blocked.
+    biasedmin.ParameterError
+        Not a 2-D GridMap; a bad cap, speed, turn rate, price, end cost or config.
+    """
+    from .._validation import positive
+    from .config import CoverageConfig
+
+    grid, st = LB._check(grid, start, 1, max_overlap)
+    speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
+    prices, polish = _prices(prices, "prices"), _prices(polish, "polish")
+    end_costs = _end_costs(end_costs)
+    if config is not None and not isinstance(config, CoverageConfig):
+        raise ParameterError(f"config must be a CoverageConfig or None, got {type(config).__name__}")
+    cfg = (config if config is not None else CoverageConfig()).replace(speed=speed, turn_rate=turn_rate)
+    comp = LB._component(np.asarray(grid.free, dtype=bool), st)
+    cols, n = grid.shape[1], int(comp.sum())
+    true = PlanTime(cols, grid.resolution, speed, turn_rate)
+    trials, best, least = [], None, None  # best: within the cap, least T; least: least overlap
+    for price in prices:
+        for ec, raw in _rounded(comp, st, grid.resolution, speed / price, turn_rate, end_costs, cfg):
+            if raw is None:
+                trials.append((price, ec, None, math.inf, math.inf))
+                continue
+            for pp in sorted({price, *polish}, reverse=True):
+                path_f = _polished(comp, raw, true, cfg, pp)
+                key = true.key(path_f)
+                ovl = key[1] / n
+                trials.append((price, ec, pp, key[0], ovl))
+                if ovl <= max_overlap and (best is None or true.less(key, best[0])):
+                    best = (key, path_f, ovl)
+                if least is None or (ovl, key[0]) < (least[2], least[0][0]):
+                    least = (key, path_f, ovl)
+    if least is None:
+        raise ConvergenceError("LP rounding found no integer cover at any price (HiGHS's node limits)")
+    key, path_f, ovl = best if best is not None else least
+    return CappedWalk(np.stack(np.divmod(path_f, cols), axis=1), key[0], ovl, best is not None, trials)
+
+
+def _rounded(comp: np.ndarray, st: tuple, res: float, speed: float, turn_rate: float, end_costs: tuple,
+             cfg: Any) -> Any:
+    """(end cost, unpolished LP-rounding walk as flat cells or None where HiGHS found no cover) for each end
+    cost, at ``speed`` (the priced one): the LP solved once, in a child process, for all of them."""
+    from ..grid import GridMap
+    from . import lp_round
+    from ._lp_solve import Job
+
+    cols = comp.shape[1]
+    objective = PlanTime(cols, res, speed, turn_rate)
+    with Job(lp_round.lanes_and_lp, comp, st[0] * cols + st[1], objective, float(cfg.lp_threshold)) as job:
+        lp = job.result()[1]
+    g = GridMap(comp, connectivity=4, resolution=res)
+    for ec in end_costs:
+        try:
+            w = lp_round.lp_round_walk(g, st, speed, turn_rate, polish=False, end_cost=ec, lp=lp)
+        except ConvergenceError:  # a solver's budget at this price: the other trials stand
+            yield ec, None
+            continue
+        yield ec, w.path[:, 0] * cols + w.path[:, 1]
+
+
+def _polished(comp: np.ndarray, raw: np.ndarray, true: PlanTime, cfg: Any, price: float) -> np.ndarray:
+    """``raw`` polished by the planner's passes with moves priced ``price`` x (:func:`.lp_round._polish`), then
+    the cheap-turn step (reorder and shortcuts with a quarter turn priced ``planner.CHEAP_K`` x), that step kept
+    only where the true key (``true``) falls."""
+    from . import lp_round, reorder, shortcut, sweeps
+    from .planner import CHEAP_K
+
+    moved = cfg.replace(speed=cfg.speed / price)
+    path_f = lp_round._polish(comp, raw, PlanTime(true.cols, true.resolution, moved.speed, cfg.turn_rate), moved)
+    cheap = cfg.replace(turn_rate=cfg.turn_rate / CHEAP_K)
+    c_obj = PlanTime(true.cols, true.resolution, cfg.speed, cheap.turn_rate)
+    turn = sweeps.transit_turns(cheap, true.resolution)
+    mid, _ = reorder.reorder_pieces(comp, path_f, turn, c_obj, dense=int(comp.sum()) <= reorder.DENSE_MAX)
+    out, _ = shortcut.shortcut_path(comp, mid, turn, c_obj)
+    best = path_f
+    for p in (mid, out):  # the true key decides, never the cheap price's
+        if true.less(true.key(p), true.key(best)):
+            best = np.asarray(p, dtype=np.int64)
+    return best
+
+
+def _prices(values: Any, name: str) -> tuple:
+    """A non-empty tuple of finite prices > 0, else a ParameterError naming ``name``."""
+    from .._validation import positive
+
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__") or not tuple(values):
+        raise ParameterError(f"{name} must be a non-empty sequence of numbers > 0, got {values!r}")
+    if any(isinstance(v, bool) for v in values):
+        raise ParameterError(f"{name} must hold numbers > 0, not booleans, got {values!r}")
+    return tuple(positive(v, name) for v in values)
+
+
+def _end_costs(values: Any) -> tuple:
+    """A non-empty tuple of end costs (None or a finite number >= 0), else a ParameterError."""
+    from .._validation import positive
+
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__") or not tuple(values):
+        raise ParameterError(f"end_costs must be a non-empty sequence of numbers >= 0 or None, got {values!r}")
+    if any(isinstance(v, bool) for v in values):
+        raise ParameterError(f"end_costs must hold numbers >= 0 or None, not booleans, got {values!r}")
+    return tuple(None if v is None else positive(v, "end_costs", allow_zero=True) for v in values)
