@@ -48,8 +48,9 @@ def main() -> None:
               f"load {os.getloadavg()[0]:.1f} ({m['planner']})", flush=True)
         w, wall, cpu, kids = _timed(capped_walk, g, s, args.cap)
         mc = bm.coverage_metrics(g, [tuple(c) for c in w.path.tolist()], reachable=bc.reachable(g.free, s))
-        print(f"  capped walk  T {mc['time_s']:.2f} s ({mc['time_s'] / t_greedy:.4f}) overlap {100 * mc['overlap']:.2f} "
-              f"% moves {len(w.path) - 1} within {100 * args.cap:.0f} %: {w.meets} wall {wall:.1f} parent {cpu:.1f} "
+        print(f"  capped walk  T {mc['time_s']:.2f} s ({mc['time_s'] / t_greedy:.4f}) "
+              f"overlap {100 * mc['overlap']:.2f} % moves {len(w.path) - 1} within {100 * args.cap:.0f} %: {w.meets} "
+              f"wall {wall:.1f} parent {cpu:.1f} "
               f"children {kids:.1f} s load {os.getloadavg()[0]:.1f}")
         for price, ec, pp, t, ovl in w.trials:
             print(f"    price {price:4.2f} end cost {ec!s:5s} polish {pp!s:5s} T {t:9.2f} overlap {100 * ovl:6.2f} %")

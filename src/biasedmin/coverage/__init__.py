@@ -12,7 +12,8 @@ sinks), ``rank_tour`` (rank tours and splices), ``tour_plan`` (the tours' result
 tour, its splice), ``sweeps`` (region tours, lane covers and the lower bound on
 T), ``forced`` (revisits every complete walk must make), ``transits`` (turn-priced transits), ``reorder`` and
 ``shortcut`` (passes over the kept plan: its pieces re-ordered, its redundant stretches dropped), ``lp_bound``
-(:func:`lp_time_bound`, an LP lower bound on T of any complete walk), ``paper`` (the
+(:func:`lp_time_bound`, an LP lower bound on T of any complete walk), ``lp_capped`` (a walk under an overlap cap:
+LP rounding with a move priced above its time), ``paper`` (the
 full-field procedure), ``metrics``, and the compiled kernels ``_kernels``, ``_tour_kernels`` and
 ``_shortcut_kernels``.
 

@@ -14,8 +14,9 @@ Why LP rounding: it is the only strategy that reached T below the default plan's
 greedy's T against 0.2697, session 19) and its LP bound is the same with the cap as without (0.252: the
 relaxation gives up nothing for it). Measured (benchmarks/README.md, "Session 20: turtlebot3's overlap"): the
 TurtleBot3 map's default plan is 2624.68 s at 6.64 % overlap; at price 2.5 with end cost 5 this finds 2622.51 s
-at 4.64 % (moves priced 1.5 x in the polish). The price scan is not monotone (2.2 gave more T and more overlap
-than 2.0 and 2.4): hence a few prices, end costs and polish prices, not one.
+at 4.64 % and at price 2.65 (its own end cost) 2615.51 s at 4.12 % (moves priced 1.5 x in the polish). The walks
+do not follow the price smoothly (2.2 gave more T and more overlap than 2.0 and 2.4): hence a few prices, end costs
+and polish prices, not one.
 
 Its cost is the LP's and the integer step's per price (one LP per price, an integer step per end cost, both
 in child processes: Ctrl-C stops them): on the TurtleBot3 map (7936 cells) about 5 s of process time per LP,
@@ -48,10 +49,13 @@ from .metrics import PlanTime
 __all__ = ["CappedWalk", "capped_walk", "PRICES", "END_COSTS", "POLISH"]
 
 # the move prices of the LP and its integer step, the end costs of the integer step (None: its own), and the move
-# prices of the polish (each trial's own price too). On the TurtleBot3 map (README, session 20; T [s] / moves after
-# the best polish, the cap 5 % = 8332 moves): price 2.0 2608.8 / 8437, 2.5 2622.5 / 8304 with end cost 5 (within
-# the cap; 2633.8 / 8299 without), 2.6 2627.6 / 8262 with end cost 5, 3.0 2627.5 / 8334
-PRICES = (2.0, 2.5, 3.0)
+# prices of the polish (each trial's own price too). The walks do not follow the price smoothly: on the TurtleBot3
+# map (README, session 20; T [s] / moves after the polish at 1.5, the cap 5 % = 8332 moves) price 2.4 gave 2633.7 /
+# 8371, 2.45 with end cost 5 2623.1 / 8271 (within), 2.5 with end cost 5 2622.5 / 8304 (within), 2.55 2643.5 / 8339,
+# 2.65 2615.5 / 8262 (within), 2.75 2618.1 / 8350; 3 of the 23 (price, end cost) pairs tried there, in 2.0-3.5,
+# met the cap at no more T than the default plan's. An end cost of 8 at price 2.5 ran its integer step for over
+# 3.5 min of process time (stopped by hand): the end costs here are the two measured to end
+PRICES = (2.0, 2.5, 2.65, 3.0)
 END_COSTS = (None, 5.0)
 POLISH = (1.0, 1.5, 2.0)
 
