@@ -103,3 +103,33 @@ def test_capped_walk_blocked_start():
         capped_walk(bm.GridMap(free, resolution=0.05), (1, 1))
     with pytest.raises(bm.ParameterError, match="GridMap"):
         capped_walk(free, (0, 0))
+
+
+# Ctrl-C: during the LP (in its child) and during a polish (compiled kernels in this process); the harness is the
+# LP SIGINT tests' (a subprocess, the signal, the KeyboardInterrupt within 1 s, no child left)
+from test_coverage_lp_sigint import _PLAN, _interrupt, _raised_at_once, linux  # noqa: E402
+
+_CAPPED = "from biasedmin.coverage.lp_capped import capped_walk"
+_POLISHING = _CAPPED + """
+from biasedmin.coverage import lp_capped as LC
+polished = LC._polished
+def announce(*args):
+    print("polish", flush=True)
+    return polished(*args)
+LC._polished = announce
+"""
+
+
+@linux
+def test_sigint_during_capped_walks_lp():
+    rc, out, seconds, kids = _interrupt("capped_walk(g, s, prices=(2.0,), end_costs=(None,))", grid=_PLAN,
+                                        setup=_CAPPED)
+    _raised_at_once(rc, out, seconds, kids, least_kids=1)
+
+
+@linux
+def test_sigint_during_capped_walks_polish():
+    rc, out, seconds, kids = _interrupt("capped_walk(g, s, prices=(2.0,), end_costs=(None,), polish=(1.0, 1.5))",
+                                        grid="bm.datasets.floor_plan(60, 80, seed=3, min_room=8, door=2)",
+                                        setup=_POLISHING, marker="polish", wait=0.05)
+    _raised_at_once(rc, out, seconds, kids, least_kids=1)

@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from .._sigint import guard
 from ..errors import ConvergenceError, ParameterError
 from . import lp_bound as LB
 from .metrics import PlanTime
@@ -86,6 +87,7 @@ class CappedWalk:
     trials: list = field(default_factory=list)
 
 
+@guard  # Ctrl-C: a clean KeyboardInterrupt, never inside numba's callbacks (the polishes' kernels)
 def capped_walk(grid: Any, start: Any, max_overlap: float = 0.05, speed: float = 0.3, turn_rate: float = 0.52, *,
                 prices: tuple = PRICES, end_costs: tuple = END_COSTS, polish: tuple = POLISH,
                 config: Any = None) -> CappedWalk:
