@@ -14,14 +14,17 @@ Why LP rounding: it is the only strategy that reached T below the default plan's
 greedy's T against 0.2697, session 19) and its LP bound is the same with the cap as without (0.252: the
 relaxation gives up nothing for it). Measured (benchmarks/README.md, "Session 20: turtlebot3's overlap"): the
 TurtleBot3 map's default plan is 2624.68 s at 6.64 % overlap; at price 2.5 with end cost 5 this finds 2622.51 s
-at 4.64 % and at price 2.65 (its own end cost) 2615.51 s at 4.12 % (moves priced 1.5 x in the polish). The walks
-do not follow the price smoothly (2.2 gave more T and more overlap than 2.0 and 2.4): hence a few prices, end costs
-and polish prices, not one.
+at 4.65 % (moves priced 1.5 x in the polish) and at price 2.65 (its own end cost, the polish at 2.65) **2615.18 s
+at 4.10 %**, the walk :func:`capped_walk` returns there by default. The walks do not follow the price smoothly
+(2.2 gave more T and more overlap than 2.0 and 2.4): hence a few prices, end costs and polish prices, not one.
+Price 1 (LP rounding's own walk) is among them: on the MovingAI arena that walk is the answer (0.7327 x greedy's T
+at 3.21 %, the default plan's 0.7486 at 6.57 %).
 
 Its cost is the LP's and the integer step's per price (one LP per price, an integer step per end cost, both
-in child processes: Ctrl-C stops them): on the TurtleBot3 map (7936 cells) about 5 s of process time per LP,
-far above the planner's budget (1 s + 100 us per cell = 1.79 s). So it is a tool of its own, not a strategy of
-the planner.
+in child processes: Ctrl-C stops them) and the polishes' (in this process): on the TurtleBot3 map (7936 cells)
+4.6 s of process time per LP and 56 s of children's and 26 s of this process's time in all (four prices), far
+above the planner's budget (1 s + 100 us per cell = 1.79 s); on the arena 21 s against 1.21 s. So it is a tool of
+its own, not a strategy of the planner.
 
 Examples
 --------
@@ -56,7 +59,10 @@ __all__ = ["CappedWalk", "capped_walk", "PRICES", "END_COSTS", "POLISH"]
 # 2.65 2615.5 / 8262 (within), 2.75 2618.1 / 8350; 3 of the 23 (price, end cost) pairs tried there, in 2.0-3.5,
 # met the cap at no more T than the default plan's. An end cost of 8 at price 2.5 ran its integer step for over
 # 3.5 min of process time (stopped by hand): the end costs here are the two measured to end
-PRICES = (2.0, 2.5, 2.65, 3.0)
+# price 1 is LP rounding's own walk (polished as the planner's passes would), so the answer is never slower than
+# it where that walk is within the cap: on the MovingAI arena it is the one kept, 0.7327 x greedy's T at 3.21 %
+# (the priced ones there 0.7347-0.7704); on the TurtleBot3 map its trials are 8.4-9.6 %
+PRICES = (1.0, 2.0, 2.5, 2.65, 3.0)
 END_COSTS = (None, 5.0)
 POLISH = (1.0, 1.5, 2.0)
 
