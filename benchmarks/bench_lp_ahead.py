@@ -1,6 +1,7 @@
 """The plain labellings made ahead on the small maps (session 19, helper idle19): the same process, the modes in
-turn per plan, so that every mode sees the same load: none (as before session 19), the parent's in its wait for the
-LP child (``planner.LP_WAIT_AHEAD``), and the child's after its LP too (``LP_CHILD_AHEAD``). Per map and mode the
+turn per plan, so that every mode sees the same load: none (as before session 19) and the parent's in its wait for
+the LP child (``planner.LP_WAIT_AHEAD``; the child's after its LP, session 19's third mode, was removed in session
+20: it did not pay). Per map and mode the
 median wall [s], the parent's and the children's process time, and in brackets those of the rank-tour step alone
 (``_rank_tour``: the LP's collection and the search, the part the modes change), the load average; the paths
 equal across modes (asserted). Run::
@@ -20,7 +21,7 @@ import bench_coverage as bc
 import biasedmin as bm
 from biasedmin.coverage import planner as pl
 
-MODES = {"none": (False, False), "parent": (True, False), "parent+child": (True, True)}
+MODES = {"none": False, "parent": True}
 TOURS: list = []  # this plan's rank-tour step (the LP's collection and the search): wall, process time [s]
 
 
@@ -53,9 +54,8 @@ def main() -> None:
         paths, loads = set(), []
         names = list(MODES)
         for rep in range(args.reps):
-            for mode in names[rep % 3:] + names[: rep % 3]:  # the order rotated: each mode first in turn
-                wait, child = MODES[mode]
-                pl.LP_WAIT_AHEAD, pl.LP_CHILD_AHEAD = wait, child
+            for mode in names[rep % 2:] + names[: rep % 2]:  # the order rotated: each mode first in turn
+                pl.LP_WAIT_AHEAD = MODES[mode]
                 TOURS.clear()
                 t0, c0, ch0 = time.perf_counter(), time.process_time(), os.times()
                 p = bm.cover(g, s)
@@ -65,7 +65,7 @@ def main() -> None:
                                    *TOURS[0]))
                 paths.add(tuple(p.path))
                 loads.append(os.getloadavg()[0])
-        pl.LP_WAIT_AHEAD, pl.LP_CHILD_AHEAD = True, True
+        pl.LP_WAIT_AHEAD = True
         assert len(paths) == 1, f"{name}: the modes' paths differ"
         cells = [" / ".join(f"{statistics.median(r[i] for r in runs[m]):.3f}" for i in range(3))
                  + " (" + " / ".join(f"{statistics.median(r[i] for r in runs[m]):.3f}" for i in (3, 4)) + ")"

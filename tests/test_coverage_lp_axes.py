@@ -260,27 +260,33 @@ def test_plain_pieces_made_ahead_only_where_the_search_may_run_them(maker):
 
 
 def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
-    """The plain labellings' pieces made ahead (rank_tour.PlainAhead: by the LP's child after its LP, by the parent
-    while it waits in _lp_lanes) change only the wall time: without a child (BIASEDMIN_NO_FORK, the reference: the
-    search makes every piece itself), with the child's pieces all taken (each wait for the child made to block),
-    with the parent making them all while it waits (the child's answers taken as never there until it is done)
-    and as it comes, the plan and every count are the same; each piece is made once in the parent, and the child's
-    replace the parent's two orders where they are taken."""
+    """The plain labellings' pieces made ahead (rank_tour.PlainAhead, by the parent while it waits for the LP child
+    in _lp_lanes) change only the wall time: without a child (BIASEDMIN_NO_FORK, the reference: the search makes
+    every piece itself), with none made ahead (each wait for the child made to block until its answer), with the
+    parent making them all while it waits (the child's answer taken as never there until it is done) and as it
+    comes, the plan and every count are the same, and each order is made once."""
     import select
 
     from biasedmin.coverage import _lp_solve
     from biasedmin.coverage import planner as pl
+    from biasedmin.coverage.rank_tour import PlainAhead
 
-    monkeypatch.setattr(pl, "LP_CHILD_AHEAD", True)  # off by default: the child's pieces too
+    assert pl.LP_WAIT_AHEAD  # the default: the parent's steps
     grid = bm.GridMap(bm.datasets.room_grid(5, 6, room=5, seed=0).free, connectivity=4, resolution=0.3)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    made = []
-    plan_tour, ready = RT.plan_tour, _lp_solve.Job.ready
+    made, ahead = [], []
+    plan_tour, ready, step = RT.plan_tour, _lp_solve.Job.ready, PlainAhead.step
 
     def counted(*args, **kwargs):
         made.append(args[3])
         return plan_tour(*args, **kwargs)
     monkeypatch.setattr(RT, "plan_tour", counted)
+
+    def stepped(self, *args):  # the pieces made ahead
+        piece = step(self, *args)
+        ahead.extend([] if piece is None else [piece[0]])
+        return piece
+    monkeypatch.setattr(PlainAhead, "step", stepped)
 
     def blocking(job):  # the child's next message is waited for
         return job.pid is None or bool(select.select([job._fd], [], [], 60)[0])
@@ -289,29 +295,25 @@ def test_plans_the_same_however_much_is_made_ahead(monkeypatch):
         with monkeypatch.context() as m:
             if mode == "no fork":
                 m.setenv("BIASEDMIN_NO_FORK", "1")
-            elif mode == "child's":
+            elif mode == "none ahead":
                 m.setattr(_lp_solve.Job, "ready", blocking)
             elif mode == "parent's":
                 m.setattr(_lp_solve.Job, "ready", lambda job: job.pid is None)
             made.clear()
+            ahead.clear()
             return bm.cover(grid, start), sorted(made)
 
     ref, ref_made = plan("no fork")
     keys = ("planner", "candidates", "budget_skips", "bound_skips", "time_s", "rank_tours_tried")
     assert ref.metrics["planner"].startswith("rank tour (LP lanes)") and len(ref_made) >= 4
-    for mode in ("child's", "parent's", "as it comes"):
+    for mode in ("none ahead", "parent's", "as it comes"):
         got, got_made = plan(mode)
         assert got.path == ref.path, mode
         assert [got.metrics[k] for k in keys] == [ref.metrics[k] for k in keys], mode
-        if mode == "parent's":
-            assert got_made == ref_made  # the same orders, once each
-        if mode == "child's":  # the two plain extreme cuts' orders came from the child
-            assert len(got_made) == len(ref_made) - 2 and set(got_made) <= set(ref_made)
+        assert got_made == ref_made, mode  # the same orders, once each
+        if mode != "as it comes":  # the parent made every piece ahead, or none
+            assert ahead == (["pres", "order", "order"] if mode == "parent's" else []), mode
     assert _lp_solve.Job.ready is ready
-    monkeypatch.setattr(pl, "LP_CHILD_AHEAD", False)  # the default: the parent's steps alone, the same plan
-    got, got_made = plan("as it comes")
-    assert got.path == ref.path and [got.metrics[k] for k in keys] == [ref.metrics[k] for k in keys]
-    assert got_made == ref_made
 
 
 def test_windowed_axes_by_hand_on_a_strip():

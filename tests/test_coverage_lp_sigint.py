@@ -318,53 +318,6 @@ def test_job_ready_never_blocks():
     assert _lp_solve.Job.here(sum, [1, 2]).ready()  # in-process: nothing to wait for
 
 
-def _items(n: int, fail: bool = False):
-    """A generator of 0.1 s items (a Job's stream), failing after the first where ``fail``."""
-    for i in range(n):
-        if fail and i == 1:
-            raise ValueError("no second item")
-        time.sleep(0.1)
-        yield i
-
-
-@linux
-def test_job_stream_first_item_then_more():
-    job = _lp_solve.Job(_items, 4)
-    t0 = time.monotonic()
-    while not job.ready():
-        assert time.monotonic() - t0 < 30
-        time.sleep(0.01)
-    assert job.more() is None  # the first item is result()'s, even where it has come
-    assert job.result() == 0 and job.pid is not None  # the child goes on
-    got, t0 = [], time.monotonic()
-    while len(got) < 3:
-        item = job.more()
-        assert time.monotonic() - t0 < 30
-        if item is None:
-            assert not job.ready()  # None only while nothing has come
-            time.sleep(0.01)
-        else:
-            got.append(item)
-    assert got == [1, 2, 3]
-    while job.pid is not None:  # then its end: reaped, more() None from then on
-        assert job.more() is None and time.monotonic() - t0 < 30
-        time.sleep(0.01)
-    assert job.more() is None
-    job = _lp_solve.Job(_items, 2, fail=True)  # an error after the first item ends the stream
-    assert job.result() == 0
-    t0 = time.monotonic()
-    while job.pid is not None:
-        assert job.more() is None and time.monotonic() - t0 < 30
-        time.sleep(0.01)
-    job = _lp_solve.Job(_items, 1000)  # killed mid-stream, whatever it has left
-    assert job.result() == 0
-    pid = job.pid
-    job.cancel()
-    assert job.pid is None and not _alive(pid) and job.more() is None
-    here = _lp_solve.Job.here(_items, 3)  # in-process: the first item only
-    assert here.result() == 0 and here.more() is None
-
-
 @linux
 def test_child_solves_after_parent_threads():
     # the fork hazard: the parent's thread pools are not in the child. Here the parent first runs a HiGHS MIP on

@@ -11,16 +11,14 @@ other work that way (:meth:`.planner.CoveragePlanner.plan`).
 Why fork: the child inherits the matrices, only the answer is pickled back, and the child costs a few
 milliseconds (benchmarks/README.md, "Session 16: LP in a child process"). After a fork the child has only the
 forking thread; the parent's thread pools (OpenBLAS's, numba's, a HiGHS task executor the parent started
-itself) are not in it. The child runs HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s integer
-step, its LP and its ``highspy`` re-solves, one thread each; :func:`solve_highs`' highspy, whose task scheduler
-is another copy of HiGHS's) and, in the planner's small maps' LP child after its LP, the rank tours' serial
-numba kernels (:class:`.rank_tour.PlainAhead`: no parallel kernel, no thread of numba's; forked from the main
-thread at the start of a plan, never while the parent compiles), and was checked to finish after the parent had
-solved LPs and a multi-threaded MIP, and after numba's parallel kernels ran (tests/test_coverage_lp_sigint.py),
-and after the parent ran highspy's parallel dual simplex (tests/test_coverage_lp_highs.py). The
-child ignores SIGINT (the parent decides), dies with its parent (``PR_SET_PDEATHSIG``: when the ``biasedmin``
-command's supervisor kills the command's process, its LP child goes too) and leaves by ``os._exit`` (never the
-parent's atexit handlers).
+itself) are not in it. The child runs HiGHS (linprog's simplex and IPM; :mod:`.lp_round`'s integer step, its
+LP and its ``highspy`` re-solves, one thread each; :func:`solve_highs`' highspy, whose task scheduler is another
+copy of HiGHS's) and :mod:`.lp_axes`' numpy and scipy work around its LPs, and was checked to finish after the
+parent had solved LPs and a multi-threaded MIP, and after numba's parallel kernels ran
+(tests/test_coverage_lp_sigint.py), and after the parent ran highspy's parallel dual simplex
+(tests/test_coverage_lp_highs.py). The child ignores SIGINT (the parent decides), dies with its parent
+(``PR_SET_PDEATHSIG``: when the ``biasedmin`` command's supervisor kills the command's process, its LP child goes
+too) and leaves by ``os._exit`` (never the parent's atexit handlers).
 
 Where fork is not available or not wanted (not Linux, ``BIASEDMIN_NO_FORK`` set, or already in such a child),
 and for LPs too small to be worth a process (``SMALL_VARS``), the call runs in-process when its result is asked
@@ -31,7 +29,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import inspect
 import os
 import pickle
 import select
@@ -89,11 +86,6 @@ class Job:
     The value must be picklable (it comes back on a pipe). Where :func:`forks` is False the call runs
     in-process in :meth:`result` instead (and :meth:`cancel` skips it).
 
-    Where ``fn`` returns a generator, :meth:`result` is its first item, and the child goes on making the others,
-    each sent back as it is made; :meth:`more` takes the next one where it has come (never waiting for it), and
-    the child is killed at :meth:`cancel` (or the ``with`` block's end) whether or not it has ended. In-process
-    there is only the first item (the caller makes the rest itself: there is no second core to make them on).
-
     Examples
     --------
     >>> from biasedmin.coverage._lp_solve import Job
@@ -106,7 +98,6 @@ class Job:
         self._call: tuple | None = (fn, args, kwargs)
         self.pid: int | None = None  # the child's process id while it runs (None: none)
         self._fd, self._owner = -1, os.getpid()  # a forked copy of this object (in another job's child) is inert
-        self._first = False  # result() has read the first message: more() may read the next ones
         here, beside = kwargs.pop("_here", False), kwargs.pop("_beside", False)
         if here or not (forks() or (beside and _IN_CHILD and _forking())):
             return  # in-process, at result()
@@ -184,12 +175,7 @@ class Job:
                 raise RuntimeError("this Job was cancelled or its result already taken")
             fn, args, kwargs = self._call
             self._call = None
-            value = fn(*args, **kwargs)
-            if inspect.isgenerator(value):  # in-process: its first item only (see the class docstring)
-                first = next(value)
-                value.close()
-                return first
-            return value
+            return fn(*args, **kwargs)
         try:
             kind, value = self._message()
         except EOFError:  # the child died before answering (killed from outside, out of memory, a crash)
@@ -198,35 +184,14 @@ class Job:
         except BaseException:
             self.cancel()
             raise
-        self._first = True
-        if kind != "more":  # a generator's first item: the child goes on (more(), cancel())
-            self._reap()
+        self._reap()
         if kind == "err":
             raise value
         return value
 
-    def more(self) -> Any:
-        """The next item of a generator's (after :meth:`result`'s first) where the child has sent it; None where it
-        has not come yet, the generator has ended or failed, or there is no child (in-process, or a plain value):
-        the caller then makes what it lacks itself; None too before :meth:`result` has taken the first (never
-        read here in its place). Waits only while an item that has begun to come is read."""
-        if self.pid is None or not self._first or not self.ready():
-            return None
-        try:
-            kind, value = self._message()
-        except EOFError:
-            kind, value = "end", None
-        except BaseException:
-            self.cancel()
-            raise
-        if kind != "more":
-            self._reap()
-            return None
-        return value
-
     def _message(self) -> tuple:
-        """The child's next message, (kind, value): "ok" / "err" (a call's answer), "more" (a generator's item),
-        "end" (its last was sent). EOFError where the child closed the pipe first."""
+        """The child's answer, (kind, value): "ok" (the value) or "err" (the exception). EOFError where the child
+        closed the pipe first."""
         n = _HEAD.unpack(_read(self._fd, _HEAD.size))[0]
         return pickle.loads(_read(self._fd, n))
 
@@ -404,8 +369,7 @@ def _linprog(c: np.ndarray, a_ub: Any, b_ub: Any, a_eq: Any, b_eq: Any, bounds: 
 
 
 def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> None:
-    """In the child: run ``call``, send ("ok", value) or ("err", exception) to the parent, leave; where the value is
-    a generator, its items as ("more", item), then ("end", None) (an error after the first item ends it so too)."""
+    """In the child: run ``call``, send ("ok", value) or ("err", exception) to the parent, leave."""
     global _IN_CHILD
     try:
         _IN_CHILD = True
@@ -415,20 +379,11 @@ def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> 
         _die_with(parent)
         _one_blas_thread()
         fn, args, kwargs = call
-        items = None
         try:
             out = ("ok", fn(*args, **kwargs))
-            if inspect.isgenerator(out[1]):
-                items = out[1]
-                out = ("more", next(items))
         except BaseException as exc:  # noqa: BLE001 - the parent re-raises it
-            out, items = ("err", exc), None
+            out = ("err", exc)
         _send(write_fd, out)
-        if items is not None:
-            with contextlib.suppress(Exception):  # the parent makes what did not come itself
-                for item in items:
-                    _send(write_fd, ("more", item))
-            _send(write_fd, ("end", None))
     finally:
         os._exit(0)
 

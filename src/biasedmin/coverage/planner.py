@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from typing import Any
@@ -76,16 +76,13 @@ RUNNERS, RUNNER_SHARE, RUNNER_GAP = 2, 0.5, 1.01
 # child process"); on the 397-cell corridor tree (32 ms estimated) it took planning from 0.61 to 0.73 s wall
 LP_FORK_US = 50_000.0
 # the plain labellings' matrices and orders (:class:`.rank_tour.PlainAhead`, the same with any lanes) are made ahead
-# on the small maps: by the parent while it waits for its LP child (LP_WAIT_AHEAD, :meth:`CoveragePlanner._lp_lanes`)
-# and, where LP_CHILD_AHEAD, by the child after its LP too (:meth:`CoveragePlanner._lp_start`); the plans are the
-# same either way, only the wall time changes. Measured (benchmarks/README.md, "Session 19: the parent's wait for
-# the LP child"; benchmarks/bench_lp_ahead.py, the modes in turn in one process): the parent's own steps cut the
-# MovingAI arena's wait for its LP 350-490 -> 145-230 ms, its plan 1.47 -> 1.23 s and the 20x20 corridor tree's
-# 1.20 -> 1.00 s (load 1.9-2.5; at load 3-4 within the noise, its steps then share the cores with the LP); the
-# child's pieces (load 2.6-3.2) cut the room grid's rank-tour CPU 0.254 -> 0.180 s but not its wall (0.256 -> 0.314
-# s: a piece of 1-3 MB crosses the 64 KiB pipe in turns of both processes, each waiting for the other to be
-# scheduled on the loaded host) and cost the corridor tree 0.78 -> 1.11 s: off until a quiet host shows it pays
-LP_WAIT_AHEAD, LP_CHILD_AHEAD = True, False
+# on the small maps by the parent while it waits for its LP child (:meth:`CoveragePlanner._lp_lanes`); the plans
+# are the same, only the wall time changes. Measured (benchmarks/README.md, "Session 19: the parent's wait for the
+# LP child"; benchmarks/bench_lp_ahead.py): the MovingAI arena's plan 1.24 -> 1.03 s, the small-room plan's 1.61 ->
+# 1.42 s, the 20x20 corridor tree's 1.25 -> 1.04 s (quiet host). The LP child making them after its LP too (session
+# 19's LP_CHILD_AHEAD, streamed back on the pipe) was measured not to pay (the room grid 1.04 -> 0.99 s, elsewhere
+# no gain or a loss: 1-3 MB pieces cross a 64 KiB pipe) and removed in session 20
+LP_WAIT_AHEAD = True
 # LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it
 # adds after the LP lanes' LP (its integer step's child, the merge and the polish) was 0.78-0.95 s on the MovingAI
 # arena's 2054 cells at load 3, 380-460 us per cell (benchmarks/README.md, "Session 19: LP rounding within the
@@ -304,7 +301,6 @@ class CoveragePlanner:
                               resolution=grid.resolution, origin=grid.origin)
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
         self._round_lp: np.ndarray | None = None  # the LP lanes' optimum, for LP rounding (_lanes_call)
-        self._ahead: PlainAhead | None = None  # the plain labellings' pieces, made by the LP's child too (_lp_start)
         self._round_job = None  # LP rounding's integer step while the tours plan (_round_start)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
         self._lp_tiled = False  # the big maps' LP lanes: tiles shared by two children (_lp_big_start) or one LP
@@ -348,7 +344,7 @@ class CoveragePlanner:
             for job in (self._lp_job, self._round_job):
                 if job is not None:
                     job.cancel()
-            self._lp_job = self._round_job = self._ahead = None
+            self._lp_job = self._round_job = None
 
     def _plan(self, ws: Workspace, objective: PlanTime, start: tuple[int, int], t0: float) -> CoveragePlan:
         """The strategies in turn on workspace ``ws`` (:meth:`plan`'s body)."""
@@ -670,19 +666,15 @@ class CoveragePlanner:
             weightings = [inc.weights] + [w for w in [base, *({**base, **a} for a in ws.cfg.alt_weights)]
                                           if w != inc.weights]
         turn = sweeps.transit_turns(ws.cfg, self.grid.resolution)
-        # the plain labellings' matrices and orders, the same with any lanes: made by the LP's child after its LP
-        # (_lp_start) and here while it solves
-        ahead = self._ahead if self._ahead is not None else PlainAhead(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours),
-                                                                       turn)
+        # the plain labellings' matrices and orders, the same with any lanes: made here while the LP child solves
+        ahead = PlainAhead(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn)
         lanes, lp_work, lp_skip = self._lp_lanes(ws, objective, inc.work, ahead.step if LP_WAIT_AHEAD else None)
-        self._lp_done(ahead.complete())
         search = TourSearch(ws.reach2, ws.s_flat, int(ws.cfg.rank_tours), turn, objective, bar,
                             turns_moves(inc.plan.path)[0] if inc.plan is not None else None,
                             (finish, weightings), paper_flat,
                             spent=lp_axes.before_tours(inc.work, lp_work),  # the budget counts the portfolio, the LP
                             runners=RUNNERS, lanes=lanes)
         tour, tried = search.run(ahead)
-        self._lp_done(True)
         self._skipped, self._budget_skips, self._tour_work = search.skipped, search.budget_skips + lp_skip, \
             search.spent
         self._runner_tours = search.runner_ups()
@@ -699,7 +691,7 @@ class CoveragePlanner:
         by step: only the wall time changes, as nothing decided depends on how many steps it made."""
         cfg, n = self.config, ws.n_reach
         # started by plan() (None: not started); left in _lp_job, which plan() kills at its end, whatever happens
-        # here or later (its child goes on with the plain labellings' pieces after the LP's answer: PlainAhead)
+        # here or later
         job = self._lp_job
         if cfg.lp_lanes == 0 or n > cfg.lp_lanes or cfg.rank_tours == 0:
             if job is not None:
@@ -719,13 +711,6 @@ class CoveragePlanner:
             self._round_job = self._round_start(ws)
         return lanes, work, 0
 
-    def _lp_done(self, done: bool) -> None:
-        """The small maps' LP child (:meth:`_rank_tour`) killed where ``done``: its LP collected, and nothing it
-        makes after that wanted any more (:class:`.rank_tour.PlainAhead`'s pieces all made, or the search over), so
-        that its core is free."""
-        if done and self._lp_job is not None:
-            self._lp_job.cancel()
-
     def _tours_apply(self, ws: Workspace) -> bool:
         """Whether the rank and region tours run on workspace ``ws``: the default policy, tool 1, 4-connected moves,
         no regions given, ``rank_tours`` > 0 (:meth:`_plan` and :meth:`_lp_start` ask alike)."""
@@ -739,7 +724,7 @@ class CoveragePlanner:
         job run in-process at collection where the LP's estimated work is below ``LP_FORK_US``; else None.
         The gate and the work counted are :meth:`_lp_lanes`' as before, so the plans are the same."""
         cfg, n = self.config, ws.n_reach
-        self._lp_big_work, self._lp_tiled, self._ahead = 0.0, False, None
+        self._lp_big_work, self._lp_tiled = 0.0, False
         if not self._tours_apply(ws):
             return None
         if 2 * n > cfg.sink_search:  # the big maps: the LP per window, on both cores
@@ -751,15 +736,7 @@ class CoveragePlanner:
             return None
         if work < LP_FORK_US:
             return _lp_solve.Job.here(*self._lanes_call(ws, objective))
-        # the child makes the plain labellings' pieces after its LP (the rank tours take those that came by then),
-        # where the search may run them whatever the portfolio counts (at least nothing: the LP's work counted alone)
-        ahead = PlainAhead(ws.reach2, ws.s_flat, int(cfg.rank_tours), sweeps.transit_turns(cfg, self.grid.resolution))
-        if not LP_CHILD_AHEAD or not ahead.fits(lp_axes.before_tours(0.0, work)):
-            return _lp_solve.Job(*self._lanes_call(ws, objective))
-        self._ahead = ahead
-        job = _lp_solve.Job(_lanes_then_ahead, self._lanes_call(ws, objective), self._ahead)
-        self._ahead.source = job
-        return job
+        return _lp_solve.Job(*self._lanes_call(ws, objective))
 
     def _lanes_call(self, ws: Workspace, objective: PlanTime) -> tuple:
         """The small maps' LP lanes solve, (function, arguments...), whose value is (axes, the LP's optimum or
@@ -1125,15 +1102,6 @@ def _axes_only(*args: Any) -> tuple[np.ndarray, None]:
     """:func:`.lp_axes.lp_axes` of ``args``, with no LP optimum: the value :func:`.lp_round.lanes_and_lp` gives,
     less the optimum (:meth:`CoveragePlanner._lanes_call`)."""
     return lp_axes.lp_axes(*args), None
-
-
-def _lanes_then_ahead(call: tuple, ahead: PlainAhead) -> Iterator:
-    """The small maps' LP child (:meth:`CoveragePlanner._lp_start`): the LP lanes' solve ``call`` (function,
-    arguments...), then the plain labellings' pieces (:meth:`.rank_tour.PlainAhead.pieces`; its core is idle after
-    the LP otherwise, while the parent still plans), each sent back as it is made (:class:`._lp_solve.Job`)."""
-    fn, *args = call
-    yield fn(*args)
-    yield from ahead.pieces()
 
 
 def _check_start(grid: GridMap, start: Any, conf: np.ndarray, tool: int) -> tuple[int, int]:

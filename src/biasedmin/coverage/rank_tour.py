@@ -7,9 +7,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
@@ -113,16 +112,12 @@ def cut_points(path: np.ndarray, ends: np.ndarray, fractions: Sequence[float], n
 class PlainAhead:
     """The plain labellings' matrices and rank orders that :meth:`TourSearch.run` takes whatever the LP lanes turn
     out to be, made ahead, one piece at a time (:meth:`step`), where a core would otherwise be idle: the small
-    maps' LP lanes solve in a child process, which makes these pieces after its LP (while the parent still plans:
-    :meth:`.planner.CoveragePlanner._lp_start`), and the parent makes them while it waits for the LP
+    maps' LP lanes solve in a child process, and the parent makes these pieces while it waits for the LP
     (:meth:`.planner.CoveragePlanner._lp_lanes`). With lanes the search runs the first ``_LP_PLAIN`` plain
     labellings after the forced ones (where they fit in the budget), without lanes the same ones first; their
     matrices (:func:`._tour_kernels.shared_matrices`) and orders (:func:`._tour_kernels.plan_tour`, ``_RANK_ITERS``
     kicks) do not depend on the lanes, so those made ahead are the ones the search would make: the same tours, the
     same counted work (counted by the search, never here). What is not made ahead the search makes itself.
-
-    ``source``: where the child's pieces come from (a :class:`._lp_solve.Job`'s :meth:`~._lp_solve.Job.more`;
-    None: none), taken in (:meth:`absorb`) before each piece is made here and wherever the search looks.
 
     Examples
     --------
@@ -142,15 +137,13 @@ class PlainAhead:
         self.n_forced = min(n_variants, _LP_VARIANTS)
         self.pres: dict[tuple, tuple] = {}  # variant -> its shared_matrices entry
         self.orders: dict[tuple, RankOrder] = {}  # variant -> plan_tour's order with _RANK_ITERS kicks
-        self.source: Any = None
         self._r0: int | None = None  # the fewest ranks of any labelling (the plain minimum cut's)
 
     def step(self, spent: float | None = None) -> tuple | None:
         """Make the next piece (first the matrices of all the variants together, sharing their fields, then one
-        order per call), after taking in what the source sent; the piece, ``("pres", {variant: matrices})`` or
+        order per call); the piece, ``("pres", {variant: matrices})`` or
         ``("order", variant, order)``, or None where all are made, or where with the work counted before the
         search, ``spent``, the search will run no plain labelling after the forced ones (:meth:`fits`)."""
-        self.absorb()
         if spent is not None and not self.fits(spent):
             return None
         if self.variants and not self.pres:
@@ -169,36 +162,13 @@ class PlainAhead:
         after the forced ones (with lanes, :meth:`TourSearch._lp_matrices`): a lower bound on what the search counts
         by then, the forced labellings having no fewer ranks than the plain minimum cut's ``r0`` (their fields, 2
         ``r0`` distinct entries at least, their kicks and walks) and the plain one estimated at ``r0`` ranks. False:
-        none will run, so none is made ahead (where the parent would make them: the child's core is idle anyway)."""
+        none will run, so none is made ahead."""
         if self._r0 is None:
             self._r0 = int(RT.rank_labels(self.reach2)[1])
         r, n = self._r0, int(self.reach2.sum())
         forced = 2 * r * n * _US_FIELD_CELL + self.n_forced * (_kick_work(_LP_ITERS, r) + n * _US_WALK_CELL)
         plain = 2 * r * n * _US_FIELD_CELL + _kick_work(_RANK_ITERS, r) + n * _US_WALK_CELL
         return spent + forced + plain <= US_BUDGET + US_PER_CELL * n
-
-    def complete(self) -> bool:
-        """Whether every piece is made (or taken in)."""
-        return all(v in self.orders for v in self.variants)
-
-    def pieces(self) -> Iterator[tuple]:
-        """Every piece still to make, in turn (the LP child's, after its LP: :meth:`step` until None; there is
-        no source to take pieces from there)."""
-        self.source = None
-        while (piece := self.step()) is not None:
-            yield piece
-
-    def absorb(self) -> None:
-        """Take in the pieces the source has sent by now (never waiting for one); those made here already stay
-        (the same values)."""
-        while self.source is not None:
-            piece = self.source.more()
-            if piece is None:
-                return
-            if piece[0] == "pres":
-                self.pres = self.pres or piece[1]
-            else:
-                self.orders.setdefault(piece[1], piece[2])
 
 
 class TourSearch:
@@ -470,7 +440,6 @@ class TourSearch:
             # a plain labelling (three entries; a forced one carries its lanes) may have been ordered ahead
             plan = None
             if self.ahead is not None and len(variant) == 3:
-                self.ahead.absorb()
                 plan = self.ahead.orders.get(variant)
             if plan is None:
                 plan = RT.plan_tour(self.reach2, self.s_flat, self.turn_cost, variant[:3], iters, pre=pre[i])
@@ -527,8 +496,6 @@ class TourSearch:
     def _shared(self, variants: list[tuple]) -> list[tuple]:
         """:func:`._tour_kernels.shared_matrices` of the plain ``variants``, those made ahead (``ahead``) taken
         from there: a labelling's matrix is the same whichever others share its fields."""
-        if self.ahead is not None:
-            self.ahead.absorb()
         have = self.ahead.pres if self.ahead is not None else {}
         rest = [v for v in variants if v not in have]
         made = dict(zip(rest, RT.shared_matrices(self.reach2, self.s_flat, self.turn_cost, rest), strict=True)) \
