@@ -7,14 +7,15 @@ This sits in the command-line layer: it calls the api, the apps and the engines,
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numba
 
 from ._compile import compile_events
 
-__all__ = ["WORKLOADS", "warm_up", "compile_in_background"]
+__all__ = ["WORKLOADS", "warm_up", "lanes", "compile_in_background"]
 
 
 def _models() -> list:
@@ -277,35 +278,116 @@ def _dask_parts() -> None:
 
 
 #: What ``biasedmin compile`` runs: small problems through every public entry point, so that each kernel is
-#: compiled for exactly the argument types the commands and the library use.
-WORKLOADS: list[tuple[str, Callable[[], None]]] = [
-    ("solve: event method and paths (graphs, grids)", _solve(("event",))),
-    ("solve: synchronous and asynchronous rounds", _solve(("synchronous", "asynchronous"))),
-    ("solve: continuous", _solve(("continuous",))),
-    ("solve: float32 states, parallel striped kernel, graph renumbering", _solve_special),
-    ("solve: cost maps, 3-D grids, batches (solve_many), biasedmin.mcp", _costs_voxels_batches),
-    ("solve: float32 states everywhere, renumbered big graphs", _float32_and_renumbered),
-    ("solve: the striped kernel's buckets and float32 states", _striped_types),
-    ("solve: scipy matrices, biasedmin.csgraph", _graph_inputs),
-    ("simulate: dp45, rk4, euler, switch correction, cost maps", _simulate_all),
-    ("mazes: the paper maze", _maze_all),
-    ("cover: paper and smooth (the demo's)", _cover_demo),
-    ("cover: paper, smooth, global field, tool 2, 8-connected", _cover_all),
-    ("consensus: imperfect links, continuous, poison remedy", _consensus_all),
-    ("dask: a tile's and a graph part's kernels (with the dask extra)", _dask_parts),
+#: compiled for exactly the argument types the commands and the library use; (title, work, seconds), the seconds
+#: each took on a cold cache, alone, on the 2-core host (session 20, 192 s in all): how :func:`warm_up` shares
+#: them among its processes.
+WORKLOADS: list[tuple[str, Callable[[], None], float]] = [
+    ("solve: event method and paths (graphs, grids)", _solve(("event",)), 5.6),
+    ("solve: synchronous and asynchronous rounds", _solve(("synchronous", "asynchronous")), 4.1),
+    ("solve: continuous", _solve(("continuous",)), 28.6),
+    ("solve: float32 states, parallel striped kernel, graph renumbering", _solve_special, 11.5),
+    ("solve: cost maps, 3-D grids, batches (solve_many), biasedmin.mcp", _costs_voxels_batches, 8.4),
+    ("solve: float32 states everywhere, renumbered big graphs", _float32_and_renumbered, 13.5),
+    ("solve: the striped kernel's buckets and float32 states", _striped_types, 23.2),
+    ("solve: scipy matrices, biasedmin.csgraph", _graph_inputs, 0.4),
+    ("simulate: dp45, rk4, euler, switch correction, cost maps", _simulate_all, 26.5),
+    ("mazes: the paper maze", _maze_all, 0.8),
+    ("cover: paper and smooth (the demo's)", _cover_demo, 49.1),
+    ("cover: paper, smooth, global field, tool 2, 8-connected", _cover_all, 2.4),
+    ("consensus: imperfect links, continuous, poison remedy", _consensus_all, 12.3),
+    ("dask: a tile's and a graph part's kernels (with the dask extra)", _dask_parts, 5.8),
 ]
+MAX_JOBS = 4  # jobs=0: one process per core, at most this many (the longest workload bounds the wall time anyway)
 
 
-def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None) -> dict[str, float]:
+def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None,
+            jobs: int = 1) -> dict[str, float]:
     """Run :data:`WORKLOADS` (those whose title starts with one of ``only``, if given), reporting each kernel
-    compiled and its time through ``report``. Returns {kernel: seconds} of the kernels compiled (empty when
-    every kernel was in the cache already)."""
+    compiled and its time through ``report``, in ``jobs`` processes side by side (0: one per core, at most
+    ``MAX_JOBS``). Returns {kernel: seconds} of the kernels compiled (empty when every kernel was in the cache
+    already).
+
+    With more than one job the workloads are shared out (:func:`lanes`) and the others' run in child processes
+    (:func:`_lane_main`) while this one runs its own; then this one runs theirs again, which loads
+    what they compiled from the disk cache and compiles whatever one of them did not leave there (a child that
+    failed or was killed). Every process saves to numba's cache under one lock (:func:`_locked_saves`): numba
+    numbers a function's cache entries from its index, so two processes saving new entries of one function at
+    once could both take the same number, and one's index would then name the other's code. Where the
+    environment names a lock (``BIASEDMIN_COMPILE_LOCK``: :func:`compile_in_background`'s caller compiles
+    meanwhile), that one.
+
+    Examples
+    --------
+    >>> from biasedmin._warmup import warm_up
+    >>> times = warm_up(report=lambda line: None, only=["mazes"])  # compiled already: {} (or what was missing)
+    >>> all(seconds > 0 for seconds in times.values())
+    True
+    """
+    chosen = [(t, w, s) for t, w, s in WORKLOADS if not only or any(t.startswith(o) for o in only)]
+    import os
+    import threading
+
+    n = _jobs(jobs)
     times: dict[str, float] = {}
+    mutex = threading.Lock()  # end() is called by the lanes' reader threads too
 
     def end(name: str, seconds: float) -> None:
-        times[name] = times.get(name, 0.0) + seconds
-        report(f"  {name:<48} {seconds:6.1f} s")
+        with mutex:
+            times[name] = times.get(name, 0.0) + seconds
+            report(f"  {name:<48} {seconds:6.1f} s")
 
+    shares = lanes([(t, s) for t, _, s in chosen], n)
+    given = os.environ.get(_LOCK_ENV)  # a lock shared with the process that started this one
+    if len(shares) <= 1 and not given:
+        _run_lane(chosen, report, end)
+        return times
+    with _locked_saves(given) as lock:
+        others = [_Lane(share, lock, report, end) for share in shares[1:]]
+        try:
+            _run_lane([c for c in chosen if c[0] in shares[0]], report, end)
+            for lane in others:
+                lane.wait()
+        finally:
+            for lane in others:
+                lane.stop()
+        _run_lane([c for c in chosen if c[0] not in shares[0]], lambda line: None, end)  # what they left out
+    return times
+
+
+def lanes(workloads: list[tuple[str, float]], n: int) -> list[list[str]]:
+    """The titles of ``workloads`` ((title, seconds) pairs) shared among at most ``n`` processes: the longest
+    first, each to the process with the least so far (ties to the first); each share keeps the workloads' order
+    (a later workload reuses what an earlier one of its process compiled). No empty share.
+
+    Examples
+    --------
+    >>> from biasedmin._warmup import lanes
+    >>> lanes([("a", 5.0), ("b", 30.0), ("c", 20.0), ("d", 10.0)], 2)  # 30 + 5 there, 20 + 10 here
+    [['a', 'b'], ['c', 'd']]
+    """
+    load = [0.0] * max(1, min(n, len(workloads)))
+    side = {}
+    for title, seconds in sorted(workloads, key=lambda w: -w[1]):
+        k = load.index(min(load))
+        side[title] = k
+        load[k] += seconds
+    return [[t for t, _ in workloads if side[t] == k] for k in range(len(load)) if k in side.values()]
+
+
+def _jobs(jobs: int) -> int:
+    """``jobs`` checked: an int >= 0, 0 meaning one per core (at most ``MAX_JOBS``)."""
+    import os
+
+    from .errors import ParameterError
+
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
+        raise ParameterError(f"jobs must be an integer >= 0 (0: one process per core), got {jobs!r}")
+    return jobs or max(1, min(os.cpu_count() or 1, MAX_JOBS))
+
+
+def _run_lane(chosen: list, report: Callable[[str], None], end: Callable[[str, float], None]) -> None:
+    """The workloads ``chosen`` here, one after the other, their titles to ``report`` and each kernel compiled
+    to ``end(kernel, seconds)``."""
     import warnings
 
     from . import _progress
@@ -314,13 +396,100 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
     # the workloads are cut short on purpose: their "stopped before the dynamics settled" says nothing here
     with compile_events(end=end), warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        for title, work in WORKLOADS:
-            if only and not any(title.startswith(o) for o in only):
-                continue
+        for title, work, _ in chosen:
             report(title)
             with _progress.task(title):  # a front end shows the kernel being compiled meanwhile
                 work()
-    return times
+
+
+class _Lane:
+    """A child process running the workloads ``titles`` (:func:`_lane_main`), its titles and kernels
+    passed on to ``report`` and ``end`` as they come (a thread reads its lines); saves under the file lock
+    ``lock``. :meth:`stop` kills it (nothing where it has ended)."""
+
+    def __init__(self, titles: list[str], lock: str, report: Callable[[str], None],
+                 end: Callable[[str, float], None]) -> None:
+        import os
+        import subprocess
+        import sys
+        import threading
+
+        env = {**os.environ, _LOCK_ENV: lock}
+        self.proc = subprocess.Popen([sys.executable, "-c", _LANE_CODE, *titles], stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
+        self.reader = threading.Thread(target=self._read, args=(report, end), daemon=True)
+        self.reader.start()
+
+    def _read(self, report: Callable[[str], None], end: Callable[[str, float], None]) -> None:
+        for line in self.proc.stdout:
+            kind, *rest = line.rstrip("\n").split("\t")
+            if kind == "T" and len(rest) == 1:
+                report(rest[0])
+            elif kind == "K" and len(rest) == 2:
+                end(rest[0], float(rest[1]))
+
+    def wait(self) -> None:
+        """Until the process has ended and its lines are all passed on (its exit status does not matter: the
+        caller runs its workloads again)."""
+        self.proc.wait()
+        self.reader.join()
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        self.reader.join(timeout=5)
+
+
+_LOCK_ENV = "BIASEDMIN_COMPILE_LOCK"  # the lanes' lock file (set by warm_up for its child processes)
+_LANE_CODE = "import sys; from biasedmin._warmup import _lane_main; _lane_main(sys.argv[1:])"
+
+
+@contextlib.contextmanager
+def _locked_saves(path: str | None = None) -> Iterator[str]:
+    """Within the block every numba cache save of this process holds the file lock ``path`` (a new temporary
+    file where None, removed at the end): numba's ``IndexDataCacheFile.save`` reads the function's index, takes
+    the first unused entry number and writes the index and the entry, so two processes adding entries to one
+    function at once could both take the same number (see :func:`warm_up`); under the lock each save sees the
+    other's. Yields the lock's path, for the child processes."""
+    import fcntl
+    import os
+    import tempfile
+
+    from numba.core import caching
+
+    own = path is None
+    if own:
+        fd, path = tempfile.mkstemp(prefix="biasedmin-compile-", suffix=".lock")
+        os.close(fd)
+    save = caching.IndexDataCacheFile.save
+
+    def locked(self: Any, key: Any, data: Any) -> None:
+        with open(path, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)  # released when f closes
+            save(self, key, data)
+
+    caching.IndexDataCacheFile.save = locked
+    try:
+        yield path
+    finally:
+        caching.IndexDataCacheFile.save = save
+        if own:
+            with contextlib.suppress(OSError):
+                os.unlink(path)
+
+
+def _lane_main(titles: list[str]) -> None:
+    """A :class:`_Lane`'s process (``python -c _LANE_CODE TITLE...``). Runs the workloads of exactly these
+    titles, printing "T<tab>title" before each and "K<tab>kernel<tab>seconds" for each kernel compiled."""
+    import os
+
+    def say(*fields: object) -> None:
+        print("\t".join(map(str, fields)), flush=True)
+
+    chosen = [w for w in WORKLOADS if w[0] in titles]
+    with _locked_saves(os.environ.get(_LOCK_ENV)):
+        _run_lane(chosen, lambda title: say("T", title), lambda name, seconds: say("K", name, f"{seconds:.3f}"))
 
 
 def _cached(kernel: Any) -> bool:
@@ -331,11 +500,13 @@ def _cached(kernel: Any) -> bool:
         return False
 
 
-def compile_in_background(part: str, probe: Any) -> Any:
+def compile_in_background(part: str, probe: Any, lock: str | None = None) -> Any:
     """Start ``biasedmin compile --only PART`` in a background process if ``probe`` (a kernel that part
     uses) is not in the disk cache; returns the process (``wait()`` for it before the part runs) or None.
 
-    On a machine with a second core the part's kernels compile meanwhile, and the part then loads them.
+    On a machine with a second core the part's kernels compile meanwhile, and the part then loads them. ``lock``:
+    the caller's :func:`_locked_saves` lock, where it compiles meanwhile too (its saves and the process's then
+    take turns).
     """
     import os
     import subprocess
@@ -344,7 +515,10 @@ def compile_in_background(part: str, probe: Any) -> Any:
     if _cached(probe) or (os.cpu_count() or 1) < 2 or os.environ.get("BIASEDMIN_NO_PREFETCH"):
         return None
     try:
-        return subprocess.Popen([sys.executable, "-m", "biasedmin", "compile", "--only", part],
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        env = {**os.environ, _LOCK_ENV: lock} if lock else None
+        return subprocess.Popen([sys.executable, "-m", "biasedmin", "compile", "--jobs", "1", "--only", part],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=env)
     except OSError:
         return None
+

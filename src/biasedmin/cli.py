@@ -947,6 +947,8 @@ def compile_kernels(
     only: list[str] = typer.Option([], "--only", help="compile for these parts only (repeatable): solve, "
                                    "simulate, mazes, cover, consensus, dask, or a longer prefix of a part's title "
                                    "('solve: event')"),
+    jobs: int = typer.Option(0, "--jobs", min=0, help="processes compiling side by side (0: one per core, at "
+                             "most 4)"),
 ) -> None:
     """Compile every kernel ahead, once per machine (else each command's first run does: minutes).
 
@@ -958,7 +960,7 @@ def compile_kernels(
     from ._warmup import warm_up
 
     t0 = time.perf_counter()
-    times = warm_up(lambda line: err_console.print(line, highlight=False, markup=False), only or None)
+    times = warm_up(lambda line: err_console.print(line, highlight=False, markup=False), only or None, jobs)
     total = time.perf_counter() - t0
     if times:
         err_console.print(f"compiled {len(times)} kernels in {total:.1f} s", highlight=False)

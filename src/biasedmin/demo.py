@@ -101,16 +101,18 @@ def run(out: Path, console: Any) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     from . import _progress
-    from ._warmup import compile_in_background
+    from ._warmup import _locked_saves, compile_in_background
     from .coverage import _kernels as _coverage_kernels
 
-    # a cold cache: the coverage kernels compile on the second core while the first two parts run
-    ahead = compile_in_background("cover: paper and smooth", _coverage_kernels.plan)
-    for title, part in PARTS:
-        if part is coverage_part and ahead is not None:
-            with _progress.task("waiting for the coverage kernels to compile (first run only)"):
-                ahead.wait()
-        console.rule(title)
-        with _progress.task(title):
-            written += part(out, console)
+    # a cold cache: the coverage kernels compile on the second core while the first two parts run (and compile
+    # theirs: both processes' cache saves take turns under one lock)
+    with _locked_saves() as lock:
+        ahead = compile_in_background("cover: paper and smooth", _coverage_kernels.plan, lock)
+        for title, part in PARTS:
+            if part is coverage_part and ahead is not None:
+                with _progress.task("waiting for the coverage kernels to compile (first run only)"):
+                    ahead.wait()
+            console.rule(title)
+            with _progress.task(title):
+                written += part(out, console)
     return written

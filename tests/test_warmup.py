@@ -1,0 +1,157 @@
+"""``biasedmin compile`` in several processes (_warmup: lanes, the lock on numba's cache saves, the lanes' end).
+
+The command's single-process behaviour (what it compiles, the notice, the Makefile) is tested in
+tests/regressions/test_soundness_runtime.py (item 22).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import biasedmin as bm
+from biasedmin import _warmup as W
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+posix = pytest.mark.skipif(os.name != "posix", reason="flock and signals: POSIX")
+
+
+def _env(**extra: str) -> dict:
+    return {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", ""), **extra}
+
+
+def test_lanes_share_every_workload_once_longest_first():
+    work = [(t, s) for t, _, s in W.WORKLOADS]
+    for n in (1, 2, 3, 4, len(work), len(work) + 3):
+        shares = W.lanes(work, n)
+        assert len(shares) == min(n, len(work)) and all(shares)
+        assert sorted(t for share in shares for t in share) == sorted(t for t, _ in work)
+        for share in shares:  # the workloads' own order within each process
+            assert share == [t for t, _ in work if t in share]
+        loads = [sum(dict(work)[t] for t in share) for share in shares]
+        # longest first to the least loaded: no process carries more than the least one plus the longest workload
+        assert max(loads) <= min(loads) + max(s for _, s in work) + 1e-9
+    # by hand: 30 to the first, 20 and then 10 to the second (less so far), 5 to the first (a tie: the first)
+    assert W.lanes([("a", 5.0), ("b", 30.0), ("c", 20.0), ("d", 10.0)], 2) == [["a", "b"], ["c", "d"]]
+    assert W.lanes([], 2) == []
+
+
+@pytest.mark.parametrize("jobs", [-1, 1.5, True, "2", None])
+def test_bad_jobs_refused_before_any_work(jobs, monkeypatch):
+    ran = []
+    monkeypatch.setattr(W, "_run_lane", lambda *a: ran.append(a))
+    with pytest.raises(bm.ParameterError, match="jobs must be an integer >= 0"):
+        W.warm_up(lambda line: None, ["mazes"], jobs)
+    assert not ran
+
+
+def test_cli_refuses_negative_jobs():
+    proc = subprocess.run([sys.executable, "-m", "biasedmin", "compile", "--jobs", "-1"], capture_output=True,
+                          text=True, env=_env(), timeout=120)
+    assert proc.returncode == 2 and "--jobs" in proc.stderr, proc.stderr
+
+
+@posix
+def test_saves_hold_the_lock_and_the_patch_is_undone(tmp_path, monkeypatch):
+    from numba.core import caching
+
+    original, seen = caching.IndexDataCacheFile.save, []
+
+    def probe(self, key, data):  # another process tries the lock while this save runs
+        code = ("import fcntl, sys\nf = open(sys.argv[1], 'a')\ntry:\n    fcntl.flock(f, fcntl.LOCK_EX | "
+                "fcntl.LOCK_NB)\nexcept BlockingIOError:\n    sys.exit(3)\n")
+        seen.append(subprocess.run([sys.executable, "-c", code, lock], timeout=60).returncode)
+
+    monkeypatch.setattr(caching.IndexDataCacheFile, "save", probe)
+    with W._locked_saves() as lock:
+        assert Path(lock).exists()
+        caching.IndexDataCacheFile.save(None, "key", "data")
+        with open(lock, "a") as f:  # between saves the lock is free
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    assert seen == [3]  # held during the save
+    assert caching.IndexDataCacheFile.save is probe and not Path(lock).exists()
+    monkeypatch.setattr(caching.IndexDataCacheFile, "save", original)
+    given = tmp_path / "given.lock"  # a lane's lock, given by its parent: left in place
+    with W._locked_saves(str(given)):
+        pass
+    assert caching.IndexDataCacheFile.save is original
+
+
+@posix
+def test_two_processes_compile_into_one_cold_cache(tmp_path):
+    # two small workloads in two processes on an empty cache: the kernels of both reported (the lane's passed
+    # on by its reader), the cache then complete (a second run compiles nothing), and what it compiled works
+    env = _env(NUMBA_CACHE_DIR=str(tmp_path / "cache"), COLUMNS="200")
+    only = ["--only", "mazes", "--only", "solve: scipy"]
+    proc = subprocess.run([sys.executable, "-m", "biasedmin", "compile", "--jobs", "2", *only], capture_output=True,
+                          text=True, env=env, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert "mazes: the paper maze" in lines and "solve: scipy matrices, biasedmin.csgraph" in lines
+    names = {ln.split()[0] for ln in lines if ln.startswith("  ")}
+    assert {"_mazes._dfs_tree", "engines.numba.csr_event.csr_expand"} <= names, names  # one of each workload
+    assert lines[-1].startswith("compiled ")
+    again = subprocess.run([sys.executable, "-m", "biasedmin", "compile", "--jobs", "1", *only],
+                           capture_output=True, text=True, env=env, timeout=900)
+    assert "every kernel was compiled already" in again.stderr, again.stderr
+    # the kernels loaded from that cache give scipy's distances (a random graph, int32 indices as scipy's)
+    check = ("import numpy as np, scipy.sparse as sp, scipy.sparse.csgraph as cg\n"
+             "from biasedmin import csgraph\n"
+             "a = sp.random(300, 300, density=0.02, random_state=5, format='csr') * 10 + 0\n"
+             "a.data += 0.1\n"
+             "d, p = csgraph.dijkstra(a, indices=0, return_predecessors=True)\n"
+             "print(np.allclose(d, cg.dijkstra(a, indices=0)), np.isfinite(d).sum())\n")
+    run = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 0 and run.stdout.split()[0] == "True" and int(run.stdout.split()[1]) > 100, \
+        run.stdout + run.stderr
+
+
+def test_an_interrupted_compile_stops_its_lanes(monkeypatch):
+    # a Ctrl-C (KeyboardInterrupt) in this process's own share: every lane process killed, nothing left running
+    started = []
+    real = W._Lane.__init__
+
+    def spy(self, *args):
+        real(self, *args)
+        started.append(self)
+    monkeypatch.setattr(W._Lane, "__init__", spy)
+
+    def interrupted(chosen, report, end):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(W, "_run_lane", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        W.warm_up(lambda line: None, ["mazes", "solve: scipy"], 2)
+    assert len(started) == 1 and started[0].proc.poll() is not None
+
+
+def test_one_process_takes_the_lock_it_is_given(tmp_path, monkeypatch):
+    # compile_in_background's process (one job) saves under its caller's lock, named in the environment
+    taken, ran = [], []
+    real = W._locked_saves
+
+    def spy(path=None):
+        taken.append(path)
+        return real(path)
+    monkeypatch.setattr(W, "_locked_saves", spy)
+    monkeypatch.setattr(W, "_run_lane", lambda chosen, report, end: ran.append([t for t, _, _ in chosen]))
+    W.warm_up(lambda line: None, ["mazes"], 1)
+    assert taken == [] and ran == [["mazes: the paper maze"]]
+    lock = str(tmp_path / "caller.lock")
+    monkeypatch.setenv(W._LOCK_ENV, lock)
+    ran.clear()
+    W.warm_up(lambda line: None, ["mazes"], 1)
+    assert taken == [lock] and ran[0] == ["mazes: the paper maze"]
+    with monkeypatch.context() as m:  # and compile_in_background passes its caller's lock on
+        started = []
+        m.setattr(subprocess, "Popen", lambda args, **kw: started.append((args, kw.get("env"))))
+        m.setattr(W, "_cached", lambda probe: False)
+        m.setattr(os, "cpu_count", lambda: 2)
+        m.delenv("BIASEDMIN_NO_PREFETCH", raising=False)
+        W.compile_in_background("mazes", None, "/tmp/x.lock")
+    (args, env), = started
+    assert args[-4:] == ["--jobs", "1", "--only", "mazes"] and env[W._LOCK_ENV] == "/tmp/x.lock"
