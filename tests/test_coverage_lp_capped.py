@@ -79,21 +79,39 @@ def test_capped_walk_below_any_overlap_gives_the_least_overlap():
 @pytest.mark.parametrize("kwargs, match", [
     ({"max_overlap": -0.1}, "max_overlap"),
     ({"max_overlap": float("nan")}, "max_overlap"),
+    ({"max_overlap": None}, "max_overlap"),  # lp_bound's "no cap", not one here
     ({"prices": ()}, "prices"),
     ({"prices": (0.0,)}, "prices"),
     ({"prices": (True,)}, "prices"),
     ({"prices": "2"}, "prices"),
     ({"polish": (-1.0,)}, "polish"),
     ({"end_costs": (-1.0,)}, "end_costs"),
+    ({"end_costs": ()}, "end_costs"),
+    ({"polish": iter(())}, "polish"),
     ({"end_costs": ("a",)}, "end_costs"),
     ({"speed": 0.0}, "speed"),
     ({"turn_rate": -1.0}, "turn_rate"),
     ({"config": {"speed": 0.3}}, "config"),
 ])
-def test_capped_walk_bad_input(kwargs, match):
+def test_capped_walk_bad_input(kwargs, match, monkeypatch):
+    from biasedmin.coverage import lp_capped as LC
+
+    def no_work(*args):
+        raise AssertionError("work started before the input was checked")
+    monkeypatch.setattr(LC, "_rounded", no_work)
     grid = bm.GridMap(np.ones((3, 4), bool), resolution=0.05)
     with pytest.raises(bm.ParameterError, match=match):
         capped_walk(grid, (0, 0), **kwargs)
+
+
+def test_capped_walk_takes_iterators_as_sequences():
+    # each of prices, end_costs and polish read once: an iterator gives the walk and trials of the same tuple
+    grid = bm.GridMap(_pillars(), resolution=0.05)
+    start = first_free(grid)
+    ref = capped_walk(grid, start, 0.2, SPEED, TURN, prices=(2.0,), end_costs=(None,), polish=(1.0,))
+    got = capped_walk(grid, start, 0.2, SPEED, TURN, prices=iter([2.0]), end_costs=iter([None]), polish=iter([1.0]))
+    assert len(ref.trials) == 2 and got.trials == ref.trials
+    assert np.array_equal(got.path, ref.path)
 
 
 def test_capped_walk_blocked_start():

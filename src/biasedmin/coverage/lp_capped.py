@@ -58,8 +58,8 @@ __all__ = ["CappedWalk", "capped_walk", "PRICES", "END_COSTS", "POLISH"]
 # 8371, 2.45 with end cost 5 2623.1 / 8271 (within), 2.5 with end cost 5 2622.5 / 8304 (within), 2.55 2643.5 / 8339,
 # 2.65 2615.5 / 8262 (within), 2.75 2618.1 / 8350; 3 of the 23 (price, end cost) pairs tried there, in 2.0-3.5,
 # met the cap at no more T than the default plan's. An end cost of 8 at price 2.5 ran its integer step for over
-# 3.5 min of process time (stopped by hand): the end costs here are the two measured to end
-# price 1 is LP rounding's own walk (polished as the planner's passes would), so the answer is never slower than
+# 3.5 min of process time (stopped by hand): the end costs here are the two measured to end.
+# Price 1 is LP rounding's own walk (polished as the planner's passes would), so the answer is never slower than
 # it where that walk is within the cap: on the MovingAI arena it is the one kept, 0.7327 x greedy's T at 3.21 %
 # (the priced ones there 0.7347-0.7704); on the TurtleBot3 map its trials are 8.4-9.6 %
 PRICES = (1.0, 2.0, 2.5, 2.65, 3.0)
@@ -133,6 +133,8 @@ def capped_walk(grid: Any, start: Any, max_overlap: float = 0.05, speed: float =
     from .._validation import positive
     from .config import CoverageConfig
 
+    if max_overlap is None:  # lp_bound's check lets None through (its "no cap"): here a cap is the point
+        raise ParameterError("max_overlap must be a finite number >= 0, got None")
     grid, st = LB._check(grid, start, 1, max_overlap)
     speed, turn_rate = positive(speed, "speed"), positive(turn_rate, "turn_rate")
     prices, polish = _prices(prices, "prices"), _prices(polish, "polish")
@@ -211,7 +213,10 @@ def _prices(values: Any, name: str) -> tuple:
     """A non-empty tuple of finite prices > 0, else a ParameterError naming ``name``."""
     from .._validation import positive
 
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__") or not tuple(values):
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise ParameterError(f"{name} must be a non-empty sequence of numbers > 0, got {values!r}")
+    values = tuple(values)  # once: an iterator read twice would come back empty the second time
+    if not values:
         raise ParameterError(f"{name} must be a non-empty sequence of numbers > 0, got {values!r}")
     if any(isinstance(v, bool) for v in values):
         raise ParameterError(f"{name} must hold numbers > 0, not booleans, got {values!r}")
@@ -222,7 +227,10 @@ def _end_costs(values: Any) -> tuple:
     """A non-empty tuple of end costs (None or a finite number >= 0), else a ParameterError."""
     from .._validation import positive
 
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__") or not tuple(values):
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise ParameterError(f"end_costs must be a non-empty sequence of numbers >= 0 or None, got {values!r}")
+    values = tuple(values)  # once, as in _prices
+    if not values:
         raise ParameterError(f"end_costs must be a non-empty sequence of numbers >= 0 or None, got {values!r}")
     if any(isinstance(v, bool) for v in values):
         raise ParameterError(f"end_costs must hold numbers >= 0 or None, not booleans, got {values!r}")
