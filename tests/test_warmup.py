@@ -6,7 +6,6 @@ tests/regressions/test_soundness_runtime.py (item 22).
 
 from __future__ import annotations
 
-import fcntl
 import os
 import subprocess
 import sys
@@ -58,6 +57,8 @@ def test_cli_refuses_negative_jobs():
 
 @posix
 def test_saves_hold_the_lock_and_the_patch_is_undone(tmp_path, monkeypatch):
+    import fcntl
+
     from numba.core import caching
 
     original, seen = caching.IndexDataCacheFile.save, []
@@ -77,9 +78,80 @@ def test_saves_hold_the_lock_and_the_patch_is_undone(tmp_path, monkeypatch):
     assert caching.IndexDataCacheFile.save is probe and not Path(lock).exists()
     monkeypatch.setattr(caching.IndexDataCacheFile, "save", original)
     given = tmp_path / "given.lock"  # a lane's lock, given by its parent: left in place
+    load = caching.IndexDataCacheFile.load
     with W._locked_saves(str(given)):
         pass
-    assert caching.IndexDataCacheFile.save is original
+    assert caching.IndexDataCacheFile.save is original and caching.IndexDataCacheFile.load is load
+
+
+@posix
+def test_a_load_waits_for_a_save_under_way(tmp_path):
+    # a save writes the function's index, then its entry: a load in between, where the index was stale (the
+    # source edited since; its entry files left on disk), read the old entry file under the new key. Here the
+    # saving thread holds the lock as another process would; the load must wait and get the new entry.
+    import threading
+    import time
+
+    from numba.core import caching
+
+    caching.IndexDataCacheFile(str(tmp_path), "f", "old stamp").save("k_old", "OLD code")  # entry 1, stale now
+    new = caching.IndexDataCacheFile(str(tmp_path), "f", "new stamp")
+    written, save_data = threading.Event(), caching.IndexDataCacheFile._save_data
+
+    def slowed(self, name, data):  # the index is written already; the entry comes 0.5 s later
+        written.set()
+        time.sleep(0.5)
+        save_data(self, name, data)
+
+    with W._locked_saves():
+        caching.IndexDataCacheFile._save_data = slowed
+        try:
+            saver = threading.Thread(target=new.save, args=("k", "NEW code"))
+            saver.start()
+            assert written.wait(30)
+            got = new.load("k")
+            saver.join(30)
+        finally:
+            caching.IndexDataCacheFile._save_data = save_data
+    assert got == "NEW code"
+
+
+def test_no_file_lock_means_one_process(monkeypatch):
+    # no fcntl (Windows): nothing patched, no lock file, and warm_up compiles in this process alone
+    from numba.core import caching
+
+    monkeypatch.setitem(sys.modules, "fcntl", None)  # import fcntl now raises ImportError
+    save, load = caching.IndexDataCacheFile.save, caching.IndexDataCacheFile.load
+    with W._locked_saves() as lock:
+        assert lock is None and caching.IndexDataCacheFile.save is save and caching.IndexDataCacheFile.load is load
+    ran = []
+    monkeypatch.setattr(W, "_run_lane", lambda chosen, report, end: ran.append([t for t, _, _ in chosen]))
+    monkeypatch.setattr(W, "_Lane", None)  # never started
+    W.warm_up(lambda line: None, ["mazes", "solve: scipy"], 2)
+    assert ran == [["solve: scipy matrices, biasedmin.csgraph", "mazes: the paper maze"]]
+
+
+def test_a_lane_that_fails_to_start_stops_the_others(monkeypatch):
+    # the second lane's start fails (no process: out of memory, too many files): the first is stopped all the same
+    made, stopped = [], []
+
+    class Fake:
+        def __init__(self, titles, lock, report, end):
+            if made:
+                raise OSError("no second process")
+            made.append(self)
+
+        def wait(self):
+            pass
+
+        def stop(self):
+            stopped.append(self)
+
+    monkeypatch.setattr(W, "_Lane", Fake)
+    monkeypatch.setattr(W, "_run_lane", lambda *args: None)
+    with pytest.raises(OSError, match="no second process"):
+        W.warm_up(lambda line: None, ["mazes", "solve: scipy", "solve: event"], 3)
+    assert len(made) == 1 and stopped == made
 
 
 @posix

@@ -312,9 +312,10 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
     what they compiled from the disk cache and compiles whatever one of them did not leave there (a child that
     failed or was killed). Every process saves to numba's cache under one lock (:func:`_locked_saves`): numba
     numbers a function's cache entries from its index, so two processes saving new entries of one function at
-    once could both take the same number, and one's index would then name the other's code. Where the
-    environment names a lock (``BIASEDMIN_COMPILE_LOCK``: :func:`compile_in_background`'s caller compiles
-    meanwhile), that one.
+    once could both take the same number, and one's index would then name the other's code (and its loads share
+    the lock: none reads an entry a save has named but not yet written). Where the environment names a lock
+    (``BIASEDMIN_COMPILE_LOCK``: :func:`compile_in_background`'s caller compiles meanwhile), that one. Where
+    there is no file lock (no ``fcntl``, as on Windows), one process whatever ``jobs`` says.
 
     Examples
     --------
@@ -342,8 +343,13 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
         _run_lane(chosen, report, end)
         return times
     with _locked_saves(given) as lock:
-        others = [_Lane(share, lock, report, end) for share in shares[1:]]
-        try:
+        if lock is None:  # no file lock here (no fcntl, as on Windows): one process, never racing saves
+            _run_lane(chosen, report, end)
+            return times
+        others: list[_Lane] = []
+        try:  # each lane stopped whatever happens, one whose start failed after others had started included
+            for share in shares[1:]:
+                others.append(_Lane(share, lock, report, end))
             _run_lane([c for c in chosen if c[0] in shares[0]], report, end)
             for lane in others:
                 lane.wait()
@@ -446,34 +452,52 @@ _LANE_CODE = "import sys; from biasedmin._warmup import _lane_main; _lane_main(s
 
 
 @contextlib.contextmanager
-def _locked_saves(path: str | None = None) -> Iterator[str]:
+def _locked_saves(path: str | None = None) -> Iterator[str | None]:
     """Within the block every numba cache save of this process holds the file lock ``path`` (a new temporary
-    file where None, removed at the end): numba's ``IndexDataCacheFile.save`` reads the function's index, takes
-    the first unused entry number and writes the index and the entry, so two processes adding entries to one
-    function at once could both take the same number (see :func:`warm_up`); under the lock each save sees the
-    other's. Yields the lock's path, for the child processes."""
-    import fcntl
+    file where None, removed at the end) and every cache load shares it: numba's ``IndexDataCacheFile.save``
+    reads the function's index, takes the first unused entry number and writes the index and the entry, so two
+    processes adding entries to one function at once could both take the same number (see :func:`warm_up`);
+    under the lock each save sees the other's. A load between a save's index and its entry would read the entry
+    file that number named before: where the source has changed since (an old index, its entries left on disk),
+    another function's or another version's code; under the shared lock it waits for the save to end. Yields the
+    lock's path, for the child processes; None where there is no lock (no ``fcntl``, as on Windows, or no
+    temporary file could be made): nothing is patched then, and the caller compiles in one process."""
     import os
     import tempfile
 
+    try:
+        import fcntl
+    except ImportError:
+        fcntl = None
+    own = path is None
+    if own and fcntl is not None:
+        try:
+            fd, path = tempfile.mkstemp(prefix="biasedmin-compile-", suffix=".lock")
+            os.close(fd)
+        except OSError:  # no writable temporary folder
+            path = None
+    if fcntl is None or path is None:
+        yield None
+        return
     from numba.core import caching
 
-    own = path is None
-    if own:
-        fd, path = tempfile.mkstemp(prefix="biasedmin-compile-", suffix=".lock")
-        os.close(fd)
-    save = caching.IndexDataCacheFile.save
+    save, load = caching.IndexDataCacheFile.save, caching.IndexDataCacheFile.load
 
     def locked(self: Any, key: Any, data: Any) -> None:
         with open(path, "a") as f:
             fcntl.flock(f, fcntl.LOCK_EX)  # released when f closes
             save(self, key, data)
 
-    caching.IndexDataCacheFile.save = locked
+    def shared(self: Any, key: Any) -> Any:
+        with open(path, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_SH)  # loads side by side, never inside a save
+            return load(self, key)
+
+    caching.IndexDataCacheFile.save, caching.IndexDataCacheFile.load = locked, shared
     try:
         yield path
     finally:
-        caching.IndexDataCacheFile.save = save
+        caching.IndexDataCacheFile.save, caching.IndexDataCacheFile.load = save, load
         if own:
             with contextlib.suppress(OSError):
                 os.unlink(path)
