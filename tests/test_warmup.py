@@ -154,6 +154,66 @@ def test_a_lane_that_fails_to_start_stops_the_others(monkeypatch):
     assert len(made) == 1 and stopped == made
 
 
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, ended but not reaped, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG: Linux")
+def test_a_lane_dies_with_its_parent(tmp_path):
+    # the biasedmin command's supervisor kills the command's process with SIGKILL (Ctrl-C, SIGTERM): no finally
+    # there stops the lanes, which ignore SIGINT as that process did. Here the lane waits on the cache lock (held
+    # here) at its first load, printing nothing, so only dying with its parent ends it.
+    import fcntl
+    import signal
+    import time
+
+    lock = tmp_path / "held.lock"
+    code = ("import time\nfrom biasedmin import _warmup as W\n"
+            f"lane = W._Lane(['mazes: the paper maze'], {str(lock)!r}, lambda line: print(line, flush=True), "
+            "lambda *a: None)\nprint(lane.proc.pid, flush=True)\ntime.sleep(120)\n")
+    with open(lock, "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                                env=_env(NUMBA_CACHE_DIR=str(tmp_path / "cache")))
+        lane = int(proc.stdout.readline())
+        try:
+            assert proc.stdout.readline().strip() == "mazes: the paper maze"  # its workload has begun
+            time.sleep(0.5)
+            assert _alive(lane)  # waiting on the lock
+            proc.kill()
+            proc.wait()
+            t0 = time.monotonic()
+            while _alive(lane) and time.monotonic() - t0 < 10:
+                time.sleep(0.05)
+            assert not _alive(lane)
+        finally:
+            if _alive(lane):
+                os.kill(lane, signal.SIGKILL)
+            proc.kill()
+
+
+@posix
+def test_own_lock_file_announced_to_the_supervisor(monkeypatch):
+    # the command's supervisor removes announced files after it SIGKILLs the command: the lock is one of them
+    import fnmatch
+
+    from biasedmin import _interrupt
+
+    seen = []
+    monkeypatch.setattr(_interrupt, "announce", lambda folder, prefix, suffix: seen.append((folder, prefix, suffix)))
+    with W._locked_saves() as lock:
+        (folder, prefix, suffix), = seen
+        assert Path(lock).parent == Path(folder) and fnmatch.fnmatch(Path(lock).name, f"{prefix}*{suffix}")
+        assert str(os.getpid()) in prefix  # this process's own, never another's
+    seen.clear()
+    with W._locked_saves(lock):  # a lock given by the parent is the parent's to remove
+        assert seen == []
+
+
 @posix
 def test_two_processes_compile_into_one_cold_cache(tmp_path):
     # two small workloads in two processes on an empty cache: the kernels of both reported (the lane's passed

@@ -411,7 +411,8 @@ def _run_lane(chosen: list, report: Callable[[str], None], end: Callable[[str, f
 class _Lane:
     """A child process running the workloads ``titles`` (:func:`_lane_main`), its titles and kernels
     passed on to ``report`` and ``end`` as they come (a thread reads its lines); saves under the file lock
-    ``lock``. :meth:`stop` kills it (nothing where it has ended)."""
+    ``lock``. :meth:`stop` kills it (nothing where it has ended); on Linux it also dies with this process, however
+    this one ends (:func:`_lane_main`)."""
 
     def __init__(self, titles: list[str], lock: str, report: Callable[[str], None],
                  end: Callable[[str, float], None]) -> None:
@@ -420,7 +421,7 @@ class _Lane:
         import sys
         import threading
 
-        env = {**os.environ, _LOCK_ENV: lock}
+        env = {**os.environ, _LOCK_ENV: lock, _PARENT_ENV: str(os.getpid())}
         self.proc = subprocess.Popen([sys.executable, "-c", _LANE_CODE, *titles], stdin=subprocess.DEVNULL,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
         self.reader = threading.Thread(target=self._read, args=(report, end), daemon=True)
@@ -448,6 +449,7 @@ class _Lane:
 
 
 _LOCK_ENV = "BIASEDMIN_COMPILE_LOCK"  # the lanes' lock file (set by warm_up for its child processes)
+_PARENT_ENV = "BIASEDMIN_COMPILE_PARENT"  # the process a lane dies with (_lane_main)
 _LANE_CODE = "import sys; from biasedmin._warmup import _lane_main; _lane_main(sys.argv[1:])"
 
 
@@ -464,6 +466,7 @@ def _locked_saves(path: str | None = None) -> Iterator[str | None]:
     temporary file could be made): nothing is patched then, and the caller compiles in one process."""
     import os
     import tempfile
+    from pathlib import Path
 
     try:
         import fcntl
@@ -471,8 +474,13 @@ def _locked_saves(path: str | None = None) -> Iterator[str | None]:
         fcntl = None
     own = path is None
     if own and fcntl is not None:
+        from . import _interrupt
+
+        # announced first: where the biasedmin command's supervisor kills this process, it removes the file
+        prefix, suffix = f"biasedmin-compile-{_interrupt.pid_tag()}-", ".lock"
+        _interrupt.announce(Path(tempfile.gettempdir()), prefix, suffix)
         try:
-            fd, path = tempfile.mkstemp(prefix="biasedmin-compile-", suffix=".lock")
+            fd, path = tempfile.mkstemp(prefix=prefix, suffix=suffix)
             os.close(fd)
         except OSError:  # no writable temporary folder
             path = None
@@ -507,6 +515,13 @@ def _lane_main(titles: list[str]) -> None:
     """A :class:`_Lane`'s process (``python -c _LANE_CODE TITLE...``). Runs the workloads of exactly these
     titles, printing "T<tab>title" before each and "K<tab>kernel<tab>seconds" for each kernel compiled."""
     import os
+
+    parent = os.environ.get(_PARENT_ENV)
+    if parent:  # killed with its parent: the biasedmin command's supervisor SIGKILLs that one on Ctrl-C, and a lane
+        # ignores SIGINT as the command's process did, so it would compile on, unseen, until its next line
+        from .coverage._lp_solve import _die_with
+
+        _die_with(int(parent))
 
     def say(*fields: object) -> None:
         print("\t".join(map(str, fields)), flush=True)
