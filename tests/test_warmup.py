@@ -214,6 +214,43 @@ def test_own_lock_file_announced_to_the_supervisor(monkeypatch):
         assert seen == []
 
 
+def test_reports_one_line_at_a_time(monkeypatch):
+    # a lane's reader thread and this process report side by side: the caller's report is never entered twice
+    # at once (print's line and its newline are two writes)
+    import threading
+    import time
+
+    busy, overlaps = threading.Lock(), []
+
+    def report(line):
+        if not busy.acquire(blocking=False):
+            overlaps.append(line)
+            return
+        time.sleep(0.002)
+        busy.release()
+
+    class Fake:  # a lane whose reader reports titles and kernels while this process does
+        def __init__(self, titles, lock, report, end):
+            self.thread = threading.Thread(target=lambda: [f(*a) for _ in range(100) for f, a in
+                                                           ((report, ("a title",)), (end, ("kernel", 1.0)))])
+            self.thread.start()
+
+        def wait(self):
+            self.thread.join()
+
+        stop = wait
+
+    def here(chosen, report, end):
+        for _ in range(100):
+            report("my title")
+            end("mine", 1.0)
+
+    monkeypatch.setattr(W, "_Lane", Fake)
+    monkeypatch.setattr(W, "_run_lane", here)
+    times = W.warm_up(lambda line: report(line), ["mazes", "solve: scipy"], 2)
+    assert overlaps == [] and times == {"kernel": 100.0, "mine": 200.0}  # this one ran twice (its share, the rest)
+
+
 @posix
 def test_two_processes_compile_into_one_cold_cache(tmp_path):
     # two small workloads in two processes on an empty cache: the kernels of both reported (the lane's passed

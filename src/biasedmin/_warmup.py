@@ -330,12 +330,17 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
 
     n = _jobs(jobs)
     times: dict[str, float] = {}
-    mutex = threading.Lock()  # end() is called by the lanes' reader threads too
+    mutex = threading.Lock()  # the lanes' reader threads report too: one line at a time
+    given_report = report
+
+    def report(line: str) -> None:
+        with mutex:
+            given_report(line)
 
     def end(name: str, seconds: float) -> None:
         with mutex:
             times[name] = times.get(name, 0.0) + seconds
-            report(f"  {name:<48} {seconds:6.1f} s")
+            given_report(f"  {name:<48} {seconds:6.1f} s")
 
     shares = lanes([(t, s) for t, _, s in chosen], n)
     given = os.environ.get(_LOCK_ENV)  # a lock shared with the process that started this one
