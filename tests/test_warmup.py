@@ -131,6 +131,7 @@ def test_no_file_lock_means_one_process(monkeypatch):
     assert ran == [["solve: scipy matrices, biasedmin.csgraph", "mazes: the paper maze"]]
 
 
+@posix  # lanes need the file lock
 def test_a_lane_that_fails_to_start_stops_the_others(monkeypatch):
     # the second lane's start fails (no process: out of memory, too many files): the first is stopped all the same
     made, stopped = [], []
@@ -214,6 +215,7 @@ def test_own_lock_file_announced_to_the_supervisor(monkeypatch):
         assert seen == []
 
 
+@posix  # lanes need the file lock
 def test_reports_one_line_at_a_time(monkeypatch):
     # a lane's reader thread and this process report side by side: the caller's report is never entered twice
     # at once (print's line and its newline are two writes)
@@ -280,6 +282,7 @@ def test_two_processes_compile_into_one_cold_cache(tmp_path):
         run.stdout + run.stderr
 
 
+@posix  # lanes need the file lock
 def test_an_interrupted_compile_stops_its_lanes(monkeypatch):
     # a Ctrl-C (KeyboardInterrupt) in this process's own share: every lane process killed, nothing left running
     started = []
