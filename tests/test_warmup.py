@@ -49,6 +49,15 @@ def test_bad_jobs_refused_before_any_work(jobs, monkeypatch):
     assert not ran
 
 
+@pytest.mark.parametrize("only", [["bogus"], ["mazes", "solve: bogus"]])
+def test_unknown_part_refused_before_any_work(only, monkeypatch):
+    ran = []
+    monkeypatch.setattr(W, "_run_lane", lambda *a: ran.append(a))
+    with pytest.raises(bm.ParameterError, match=r"no part's title starts with .*bogus.*\(the parts: consensus, "):
+        W.warm_up(lambda line: None, only, 1)
+    assert not ran
+
+
 def test_cli_refuses_negative_jobs():
     proc = subprocess.run([sys.executable, "-m", "biasedmin", "compile", "--jobs", "-1"], capture_output=True,
                           text=True, env=_env(), timeout=120)

@@ -324,11 +324,18 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
     >>> all(seconds > 0 for seconds in times.values())
     True
     """
-    chosen = [(t, w, s) for t, w, s in WORKLOADS if not only or any(t.startswith(o) for o in only)]
     import os
     import threading
 
+    from .errors import ParameterError
+
     n = _jobs(jobs)
+    unknown = [o for o in only or () if not any(t.startswith(o) for t, _, _ in WORKLOADS)]
+    if unknown:  # else nothing is compiled for it, and the command says every kernel was compiled already
+        parts = sorted({t.split(":")[0] for t, _, _ in WORKLOADS})
+        raise ParameterError(f"only: no part's title starts with {', '.join(map(repr, unknown))} (the parts: "
+                             f"{', '.join(parts)}, or a longer prefix of a title)")
+    chosen = [(t, w, s) for t, w, s in WORKLOADS if not only or any(t.startswith(o) for o in only)]
     times: dict[str, float] = {}
     mutex = threading.Lock()  # the lanes' reader threads report too: one line at a time
     given_report = report
