@@ -22,9 +22,9 @@ at 3.21 %, the default plan's 0.7486 at 6.57 %).
 
 Its cost is the LP's and the integer step's per price (one LP per price, an integer step per end cost, both
 in child processes: Ctrl-C stops them) and the polishes' (in this process): on the TurtleBot3 map (7936 cells)
-4.6 s of process time per LP and 56 s of children's and 26 s of this process's time in all (four prices), far
-above the planner's budget (1 s + 100 us per cell = 1.79 s); on the arena 21 s against 1.21 s. So it is a tool of
-its own, not a strategy of the planner.
+4.6 s of process time per LP and 56 s of children's and 26 s of this process's time in all (four prices, before
+price 1 joined the defaults: one LP and its trials more), far above the planner's budget (1 s + 100 us per cell =
+1.79 s); on the arena 21 s against 1.21 s. So it is a tool of its own, not a strategy of the planner.
 
 Examples
 --------
