@@ -54,8 +54,8 @@ from . import lp_bound as LB
 from ._lp_solve import Job
 from .metrics import PlanTime
 
-__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces", "lanes_and_lp",
-           "CoverJob"]
+__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "pair_ends", "cover_pieces", "merge_pieces",
+           "lanes_and_lp", "CoverJob"]
 
 _OPP = (2, 3, 0, 1)
 # the repair rounds around the walk ends (integer_cover): the rings of cells around each end re-solved in each, in
@@ -64,7 +64,7 @@ _OPP = (2, 3, 0, 1)
 # rounding's time"; T / greedy's T, overlap, the repairs' process time at load 8-10): arena (4, 4, 4) 0.7327 /
 # 3.21 % in 1.95 s, (1, 4, 4) the same walk in 0.82 s, (2, 4, 4) the same in 1.09 s; small-room (4, 4, 4) 0.7890 /
 # 3.71 % in 12.6 s, (1, 4, 4) 0.7971 / 4.88 % in 3.8 s (the default plan there: 0.7982 / 5.54 %)
-REPAIR_RINGS = (1, 4, 4)
+REPAIR_RINGS = (1, 4)
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
 # a round's pieces (the first re-solve's, each repair round's) are shared with a helper process beside the integer
@@ -75,6 +75,8 @@ REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the
 # where one is, the small-room plan's took 2.65 s against 3.85 s (benchmarks/README.md, "Session 19: LP rounding
 # within the arena's budget"). Arena's rounds stay whole: their helper's shares would be 0.06-0.6 M
 SPLIT_WORK = 1_000_000
+# the first re-solve's walk ends paired into passes before the repairs (:func:`pair_ends`)
+PAIR_ENDS = True
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
 # a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
 # largest value on the maps measured; with the bound HiGHS's root work is less (arena's largest repaired piece: 1.5 s
@@ -88,7 +90,9 @@ USES = 2.0
 # process time, the same T; benchmarks/README.md, "Session 19: LP rounding within the arena's budget"; an older
 # HiGHS without the option refuses it silently)
 HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False,
-             "mip_heuristic_run_feasibility_jump": False}
+             "mip_heuristic_run_feasibility_jump": False, "mip_detect_symmetry": False,
+             "mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False,
+             "mip_heuristic_run_root_reduced_cost": False}
 
 
 @dataclass(frozen=True)
@@ -364,7 +368,113 @@ def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: i
         said = said if status == "Optimal" else "node limit"
     solved = sum(p.size for p in pieces)
     status = f"{said}, end cost {', '.join(f'{p:.2f}' for p in sorted(prices, reverse=True))} s ({solved} cells)"
+    if PAIR_ENDS:
+        before = int(xi[is_end].sum())
+        xi = pair_ends(nb, xi, s, move, quarter)
+        status += f"; paired: {before} -> {int(xi[is_end].sum())} ends"
     return x, *_repair(nb, xi, c, a, rlo, rhi, is_end, cell, REPAIR_PRICE * pen, status)
+
+
+def _pass_columns(nb: np.ndarray) -> np.ndarray:
+    """(14, n) the column of each pass kind (:data:`.lp_bound.PASSES`' order, 0-9) and of each end (10 + its
+    direction) at each cell (-1: the cell has no such column), from :func:`.lp_bound._columns`."""
+    cell, d1, d2, _ = LB._columns(nb)
+    kind = np.full((4, 5), -1, dtype=np.int64)  # [d1, d2 + 1]: the kind of the pass (or end, d2 = -1)
+    for k, (a, b, _) in enumerate(LB.PASSES):
+        kind[a, b + 1] = kind[b, a + 1] = k
+    kind[np.arange(4), 0] = 10 + np.arange(4)
+    out = np.full((14, nb.shape[0]), -1, dtype=np.int64)
+    out[kind[d1, d2 + 1], cell] = np.arange(cell.size)
+    return out
+
+
+def _quarters(a: int, b: int) -> int:
+    """Quarter turns of a pass through edges ``a`` and ``b`` (0 straight, 1 an L, 2 back the same edge)."""
+    return 2 if a == b else (0 if (a - b) % 4 == 2 else 1)
+
+
+def pair_ends(nb: np.ndarray, x: np.ndarray, s: int, move: float, quarter: float) -> np.ndarray:
+    """The integer cover ``x`` with walk ends paired into passes, cheapest pair first: two ends in cells u, v
+    that are 4-neighbours become passes of u and v through the edge u-v (one move more, a walk fewer, or a walk
+    closed into a cycle that an exchange joins at no move), two ends in one cell a pass of it (no move more); one
+    end at the start ``s`` is kept (the walk's first). A pair's cost is T's change, move + quarter x (the two new
+    passes' quarter turns), or quarter x the pass's turns in one cell; ties go to the lower end (cell,
+    direction), then direction of the join: deterministic, no solver (on the MovingAI arena the first re-solve's
+    70 ends fall to 26, and the one-ring repair after it to 12 in 0.04 s where HiGHS's own rounds took 0.5 s;
+    benchmarks/README.md, "Session 20: the arena's overlap"). Each end is in at most one pair, so the work is
+    linear in the ends (few: tens) after one pass over the columns.
+
+    Parameters
+    ----------
+    nb : numpy.ndarray
+        (n, 4) neighbours in R order (:func:`.lp_bound._neighbours`).
+    x : numpy.ndarray
+        An integer point of the cover program without the ends' row (:func:`integer_cover`'s columns).
+    s : int
+        The start's R index (one of its ends, if any, stays).
+    move, quarter : float
+        T of a move and of a quarter turn [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        A new integer point: each edge's uses still agree at its two cells, every cell still covered.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_bound import _neighbours, _columns
+    >>> from biasedmin.coverage.lp_round import pair_ends, cover_pieces
+    >>> _, nb = _neighbours(np.ones((2, 2), bool))  # R order 0 1 / 2 3
+    >>> cell, d1, d2, q = _columns(nb)
+    >>> x = np.zeros(cell.size)
+    >>> for c, a, b in ((0, 1, -1), (1, 3, -1), (2, 1, -1), (3, 3, -1)):  # two walks 0 -> 1 and 2 -> 3
+    ...     x[(cell == c) & (d1 == a) & (d2 == b)] = 1
+    >>> cover_pieces(nb, pair_ends(nb, x, 0, 1.0, 3.0), 0)  # 1 and 3 paired: one walk, one move more
+    ([[0, 1, 3, 2]], [])
+    """
+    col = _pass_columns(nb)
+    cell, d1, _, q = LB._columns(nb)
+    x = np.array(x, dtype=np.float64)
+    units = [(int(cell[j]), int(d1[j])) for j in np.nonzero((q < 0) & (x > 0.5))[0] for _ in range(int(round(x[j])))]
+    keep = next((i for i, (u, _) in enumerate(units) if u == s), -1)  # the start's first end stays
+    at: dict = {}
+    for i, (u, _) in enumerate(units):
+        at.setdefault(u, []).append(i)
+    cands = []  # (T's change, i, k, direction of the join u -> v, or -1 in one cell)
+    for i, (u, du) in enumerate(units):
+        if i == keep:
+            continue
+        for k in at[u]:
+            if k > i and k != keep:
+                cands.append((quarter * _quarters(du, units[k][1]), i, k, -1))
+        for d in range(4):
+            for k in at.get(int(nb[u, d]), ()):
+                if k > i and k != keep:
+                    cands.append((move + quarter * (_quarters(du, d) + _quarters(units[k][1], _OPP[d])), i, k, d))
+    cands.sort()
+    done = np.zeros(len(units), bool)
+    for _, i, k, d in cands:
+        if done[i] or done[k]:
+            continue
+        done[i] = done[k] = True
+        (u, du), (v, dv) = units[i], units[k]
+        x[col[10 + du, u]] -= 1
+        x[col[10 + dv, v]] -= 1
+        if d < 0:
+            x[_pass_col(col, u, du, dv)] += 1
+        else:
+            x[_pass_col(col, u, du, d)] += 1
+            x[_pass_col(col, v, dv, _OPP[d])] += 1
+    return x
+
+
+def _pass_col(col: np.ndarray, u: int, a: int, b: int) -> int:
+    """The column of cell ``u``'s pass through edges ``a`` and ``b`` (``col``: :func:`_pass_columns`)."""
+    for k, (p, r, _) in enumerate(LB.PASSES):
+        if {p, r} == {a, b}:
+            return int(col[k, u])
+    raise AssertionError(f"no pass through edges {a}, {b} (a bug)")
 
 
 def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray,

@@ -86,12 +86,6 @@ LP_FORK_US = 50_000.0
 # s: a piece of 1-3 MB crosses the 64 KiB pipe in turns of both processes, each waiting for the other to be
 # scheduled on the loaded host) and cost the corridor tree 0.78 -> 1.11 s: off until a quiet host shows it pays
 LP_WAIT_AHEAD, LP_CHILD_AHEAD = True, False
-# LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it
-# adds after the LP lanes' LP (its integer step's child, the merge and the polish) was 0.78-0.95 s on the MovingAI
-# arena's 2054 cells at load 3, 380-460 us per cell (benchmarks/README.md, "Session 19: LP rounding within the
-# arena's budget"; 1.1-2.1 ms per cell before it, session 17; the small-room plan's 0.8-0.9 ms). On the arena any
-# value leaves the passes after it their floors (the work counted before it, 1.05 M us, is near the budget)
-US_ROUND_CELL = 500.0
 # LP rounding runs only where at least this share of the cells have their 5 x 5 block free (the open share of
 # :func:`.lp_axes.lp_work`): it was kept on the maps of 0.29-0.82 (office 5k, small-room, MovingAI arenas,
 # turtlebot3) and lost, its work counted, on those of 0.04 (room grid) and 0.26 (dense floor plan)
@@ -366,7 +360,7 @@ class CoveragePlanner:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
-        self._tour_work = self._region_work = self._round_work = 0.0  # counted work [us] of tours, LP rounding
+        self._tour_work = self._region_work = 0.0  # counted work [us] of tours
         tours = self._tours_apply(ws)
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -386,14 +380,19 @@ class CoveragePlanner:
         if region is not None:
             cands["region tour"] = objective.key(region.path)
             named["region tour"] = region
-        self._rounded = self._lp_round(ws, objective, cands)
-        if self._rounded is not None:
-            cands["LP rounding"] = objective.key(self._rounded)
         starts = self._starts(ws, objective, cands, named)
         if cfg.reorder_rounds == 0 and not cfg.shortcuts:  # no pass: a runner-up cannot end lower (a candidate still)
             starts = starts[:1]
         plans = [(name, *self._start_plan(ws, inc, name, named.get(name), paper, made, start)) for name in starts]
         path_f, targets_f, covered, kept, tour = self._passes(ws, inc, objective, cands, plans)
+        # LP rounding last, its integer step's child having run beside the tours and the passes: its walk (polished
+        # by its own passes) replaces the plan only where its (T, revisits) is less, and nothing before it saw it
+        # (no start, no counted work), so where it loses the plan is the one made without it, and T never rises
+        rounded = self._lp_round(ws, objective, {**cands, kept: objective.key(path_f)})
+        if rounded is not None:
+            cands["LP rounding"] = objective.key(rounded)
+            if objective.less(cands["LP rounding"], objective.key(path_f)):
+                (path_f, targets_f, covered), kept, tour = _pieced(ws, rounded), "LP rounding", None
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
 
     def _local_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, bar: float,
@@ -468,8 +467,6 @@ class CoveragePlanner:
             if self.field == "global":
                 paper = self._paper(start, field="global")
             return None, (_flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered)
-        if name == "LP rounding":  # a walk, no tour (field="incremental" only, see _lp_round)
-            return None, _pieced(ws, self._rounded)
         if name not in ("incremental", "paper"):
             if self.field == "global":
                 tour = self._replay_tour(ws, inc, tour)
@@ -514,8 +511,7 @@ class CoveragePlanner:
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README), the
         # big maps' LP lanes (the dense rank tours' count theirs)
-        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work \
-            + self._round_work
+        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = sum(shares.values())
         # the cheap-turn pass after the others stop, from the plan they end at: where it keeps nothing the plan is
@@ -853,9 +849,9 @@ class CoveragePlanner:
         incremental field, no regions), open enough (``ROUND_OPEN``), where the time floor
         (:func:`.sweeps.time_floor`) is below the least T of the candidates ``cands``; on the dense rank tours'
         maps only from the LP lanes' optimum (:meth:`_lanes_call`), its integer step started in a child process
-        when they were collected (:meth:`_round_start`) and collected here. Its counted work (``US_ROUND_CELL``
-        per cell) goes to ``_round_work``. None where it is off, cannot win, or HiGHS found no
-        integer cover within its nodes."""
+        when they were collected (:meth:`_round_start`) and collected here, after the passes (:meth:`_plan`:
+        nothing before it sees its walk, so its work is counted nowhere; arena's merge and polish: 0.05-0.1 s of
+        process time). None where it is off, cannot win, or HiGHS found no integer cover within its nodes."""
         from . import lp_round  # here, not at the top: only where it runs
 
         cfg = self.config
@@ -870,7 +866,6 @@ class CoveragePlanner:
                 job.cancel()
             self._skipped += int(admitted)  # admitted: no walk can win
             return None
-        self._round_work = US_ROUND_CELL * ws.n_reach
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
         try:
             walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate,
