@@ -166,3 +166,23 @@ def test_arena_meets_the_open_target_with_lp_rounding(shared_data):
     assert on.metrics["planner"] == "LP rounding"
     assert _plan_t(grid, on) < _plan_t(grid, off)
     assert (len(on.path_array) - n) / n <= 0.05
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_detours_in_arrays_are_the_loops(monkeypatch, seed):
+    # the merge's detours made in arrays: the same set as the loop over the guests' cells, on the first re-solve's
+    # pieces (tens of walks and cycles) and on the cover with its ends paired
+    free = bm.datasets.floor_plan(40, 56, seed=seed).free
+    start = tuple(int(v) for v in np.argwhere(free)[0])
+    free = LB._component(free, start)
+    nb, s, x = _first_cover(monkeypatch, free, start)
+    flat, _ = LB._neighbours(free)
+    rc = np.stack(np.divmod(flat, free.shape[1]), axis=1)
+    made = 0
+    for cover in (x, LR.pair_ends(nb, x, s, MOVE, QUARTER)):
+        walks, cycles = LR.cover_pieces(nb, cover, s)
+        pieces, closed = walks + cycles, [False] * len(walks) + [True] * len(cycles)
+        got = LR._detours(pieces, closed, nb, rc)
+        assert sorted(got) == sorted(LR._detours_loop(pieces, closed, nb, rc))
+        made += len(got)
+    assert made > 0  # the maps have cycles beside other pieces

@@ -703,8 +703,52 @@ def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -
 
 
 def _detours(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list:
-    """Every detour (module docstring): (quarter turns added, moves added, host, i, guest, j, False) from the
-    host's position i to the guest's (closed) position j, its 4-neighbour."""
+    """Every detour (module docstring): (quarter turns added, moves added, host, i, guest, j, False, None) from the
+    host's position i to the guest's (closed) position j, its 4-neighbour. In arrays (numpy), every guest cell's
+    4 neighbours at once, their positions in the other pieces found in the cells' sorted order (arena: 0.05 s of
+    a merge's 0.075 in the loop over cells it replaces, which :func:`_detours_loop` keeps for the tests; the same
+    set of joins, and the merge sorts them by a key that tells each apart)."""
+    lens = np.array([len(w) for w in pieces], dtype=np.int64)
+    cl = np.array(closed, dtype=bool)
+    starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    allc = np.concatenate([np.asarray(w, dtype=np.int64) for w in pieces])
+    owner = np.repeat(np.arange(lens.size), lens)
+    pos = np.arange(allc.size) - starts[owner]
+
+    def at(k: np.ndarray, off: int) -> np.ndarray:  # the cell off positions on (cyclic where closed; -1 off an end)
+        q = pos[k] + off
+        m = lens[owner[k]]
+        ok = cl[owner[k]] | ((q >= 0) & (q < m))
+        return np.where(ok, allc[starts[owner[k]] + q % m], -1)
+
+    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:  # _turns on arrays (-1: missing)
+        u, v = rc[y] - rc[x], rc[z] - rc[y]
+        dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+        return np.where((x < 0) | (z < 0), 0, np.where(dot == 1, 0, np.where(dot == -1, 2, 1)))
+
+    order = np.argsort(allc, kind="stable")
+    sorted_c = allc[order]
+    gk = np.repeat(np.nonzero(cl[owner])[0], 4)  # every closed piece's position, once per direction
+    u = nb[allc[gk], np.tile(np.arange(4), gk.size // 4)]
+    lo, hi = np.searchsorted(sorted_c, u, "left"), np.searchsorted(sorted_c, u, "right")
+    cnt = np.where(u >= 0, hi - lo, 0)
+    g = np.repeat(gk, cnt)
+    h = order[np.repeat(lo, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)]
+    keep = owner[h] != owner[g]
+    g, h = g[keep], h[keep]
+    uu, v = allc[h], allc[g]
+    pm, pn, q1, qm = at(h, -1), at(h, 1), at(g, 1), at(g, -1)
+    old = turns(pm, uu, pn) + turns(qm, v, q1)
+    into = turns(pm, uu, v) + turns(uu, v, q1)
+    end = pn < 0  # the open walk's end: go on into the cycle and end there
+    dq = np.where(end, into, into + turns(qm, v, uu) + turns(v, uu, pn)) - old
+    return [(a, b, p, i, gg, j, False, None) for a, b, p, i, gg, j in
+            zip(dq.tolist(), np.where(end, 1, 2).tolist(), owner[h].tolist(), pos[h].tolist(), owner[g].tolist(),
+                pos[g].tolist(), strict=True)]
+
+
+def _detours_loop(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list:
+    """:func:`_detours` by a loop over the guests' cells (its reference in the tests)."""
     where: dict = {}
     for p, w in enumerate(pieces):
         for i, u in enumerate(w):
