@@ -195,21 +195,17 @@ class CoverageConfig:
         default, 250,000 cells, covers the benchmark's offices and furnished plans (the open halls, arena2 and
         Berlin are over the gate: their LP costs 2-4x more per cell).
     lp_round : int
-        LP rounding (:func:`.lp_round.lp_round_walk`: the cycle-cover LP made integral by HiGHS, its pieces merged
-        into one walk, polished by its own reorder and shortcut passes) as one more candidate, on maps of at most
-        ``lp_round`` reachable cells (``"smooth"``, tool 1, 4-connected, ``field="incremental"``,
+        LP rounding (:func:`.lp_round.lp_round_walk`: the cycle-cover LP made integral by HiGHS, its walk ends
+        paired, its pieces merged into one walk, polished by its own reorder and shortcut passes) on maps of at
+        most ``lp_round`` reachable cells (``"smooth"``, tool 1, 4-connected, ``field="incremental"``,
         ``regions=None``; 0 turns it off), open enough (``planner.ROUND_OPEN``), unless a cheap bound
-        (:func:`.sweeps.time_floor`) shows it cannot beat the plans before it; on the dense rank tours' maps
-        (at most ``sink_search // 2`` cells) only where the LP lanes' gate admitted their LP, whose optimum it
-        takes, its integer step then in a child process beside the rank tours. ``metrics["planner"]`` then says
-        ``"LP rounding"`` (``"LP rounding + shortcuts"`` and so on where the planner's passes improve it). Its
-        counted work (``planner.US_ROUND_CELL`` per cell) is added to the planning's before the passes. Off by
-        default: on the MovingAI arena it meets both open-map targets (0.7327 x greedy's T, 3.21 % overlap,
-        against 0.7486 and 6.57 %), its integer step now 0.6-0.8 s of process time after the LP (0.33-0.48 s),
-        about the budget of 1.21 s on the critical path (~1.15 s from quiet process times, 1.14-1.59 s from those
-        at load 3-4; not measured on a quiet host); but on open floor plans of the same size and openness (1.5-2k
-        cells) it ran beside the tours and lost on 6 of 7, adding 0.6-5.7 s of wall time (benchmarks/README.md,
-        "Session 19: LP rounding within the arena's budget").
+        (:func:`.sweeps.time_floor`) shows it cannot beat the plan; on the dense rank tours' maps (at most
+        ``sink_search // 2`` cells) only where the LP lanes' gate admitted their LP, whose optimum it takes, its
+        integer step then in a child process beside the rank tours and the passes. It comes last: its walk
+        replaces the plan only where its (T, revisits) is less (``metrics["planner"]`` is then ``"LP rounding"``),
+        and nothing before it sees it, so where it loses the plan is the one made without it. The default, 2,500
+        cells, covers the MovingAI arena (2,054 cells): 0.7363 x greedy's T at 3.26 % overlap, against 0.7486 and
+        6.57 % without it (benchmarks/README.md, "Session 20: the arena's overlap").
     region_cells, region_max : int
         Region tours (:mod:`.sweeps`; ``"smooth"``, tool 1, 4-connected, ``regions=None``, maps of more than
         ``max(region_cells, sink_search // 2)`` and at most ``region_max`` reachable cells; ``region_cells=0``
@@ -313,7 +309,7 @@ class CoverageConfig:
     lp_big: int = 250_000
     lp_window: int = 60
     lp_margin: int = 6
-    lp_round: int = 0
+    lp_round: int = 2500
     region_cells: int = 3000
     region_max: int = 40_000
     compare_paper: bool = True
