@@ -7,11 +7,13 @@ from the start and closed cycles) and merge the pieces into one walk, cheapest j
    HiGHS (``highspy``), one 4-connected piece of them at a time, each within ``nodes`` branch-and-bound nodes.
    Fixing the rest can leave an odd number of uses crossing a piece's border, so no integer point (HiGHS
    proves it on arena for 0-2 rings; the whole-map MILP finds no feasible point in 90 s there): the re-solve
-   may use extra walk ends, each charged ``end_cost``, so the cover can hold several open walks. Then a
-   *repair*: the cells within some rings of every walk end are re-solved, piece by piece, with the ends
-   ``REPAIR_PRICE`` times dearer, each from the cover so far as HiGHS's start (a point of that program, so it
-   returns one at least as good), one round per entry of ``REPAIR_RINGS`` (1, then 4 rings) while the ends fall
-   (arena: 72 ends, 10, then 4), each stopped after ``REPAIR_NODES`` nodes. Every limit is a count, so the walk
+   may use extra walk ends, each charged ``end_cost``, so the cover can hold several open walks. Then the
+   walk ends are *paired* (:func:`pair_ends`, no solver): two ends in 4-neighbour cells (or in one cell) become
+   passes, cheapest pair first (arena: 70 ends -> 26). Then a *repair*: the cells within some rings of every
+   walk end are re-solved, piece by piece, with the ends ``REPAIR_PRICE`` times dearer, each from the cover so
+   far as HiGHS's start (a point of that program, so it returns one at least as good), one round per entry of
+   ``REPAIR_RINGS`` (1, then 4 rings) while the ends fall (arena: 26 ends, 12, then 6), each stopped after
+   ``REPAIR_NODES`` nodes. Every limit is a count, so the walk
    does not depend on the host's speed; the integer step runs in a child process (:class:`._lp_solve.Job`), so
    Ctrl-C stops it; :class:`CoverJob` starts it beside the caller's work (the planner's, on the second core).
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
@@ -63,7 +65,10 @@ _OPP = (2, 3, 0, 1)
 # beside each other in small programs, then four rings the rest. Measured (benchmarks/README.md, "Session 18: LP
 # rounding's time"; T / greedy's T, overlap, the repairs' process time at load 8-10): arena (4, 4, 4) 0.7327 /
 # 3.21 % in 1.95 s, (1, 4, 4) the same walk in 0.82 s, (2, 4, 4) the same in 1.09 s; small-room (4, 4, 4) 0.7890 /
-# 3.71 % in 12.6 s, (1, 4, 4) 0.7971 / 4.88 % in 3.8 s (the default plan there: 0.7982 / 5.54 %)
+# 3.71 % in 12.6 s, (1, 4, 4) 0.7971 / 4.88 % in 3.8 s (the default plan there: 0.7982 / 5.54 %). After the ends
+# are paired (PAIR_ENDS; "Session 20: the arena's overlap", in-process, load 2.2-3.3; arena's walk T [s] / overlap,
+# the repairs' process time): () 2706.51 / 6.96 %, (1,) 2674.72 / 3.94 % in 0.05 s, (1, 4) 2642.59 / 3.26 % in
+# 0.22 s, (4,) the same in 0.27 s, (3,) 2692.72 / 4.82 % in 0.22 s; the third round of (1, 4, 4) made no fewer ends
 REPAIR_RINGS = (1, 4)
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
@@ -75,7 +80,10 @@ REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the
 # where one is, the small-room plan's took 2.65 s against 3.85 s (benchmarks/README.md, "Session 19: LP rounding
 # within the arena's budget"). Arena's rounds stay whole: their helper's shares would be 0.06-0.6 M
 SPLIT_WORK = 1_000_000
-# the first re-solve's walk ends paired into passes before the repairs (:func:`pair_ends`)
+# the first re-solve's walk ends paired into passes before the repairs (:func:`pair_ends`): arena's repairs then
+# start from 26 ends, not 70, and the one-ring round's largest piece (1091 columns, 0.13-0.19 s) is gone; the walk
+# 2629.51 s / 3.21 % -> 2642.59 / 3.26 %, the repairs 0.32-0.51 -> 0.22 s; floor_plan(40, 56) seeds 5, 6: the
+# repairs 1.7-2.3 s -> 0.26-0.29 s ("Session 20: the arena's overlap")
 PAIR_ENDS = True
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
 # a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
@@ -88,7 +96,9 @@ USES = 2.0
 # 1.16: ~5 ms on every piece however small, 0.05-0.14 s on arena's largest; the repairs start from a point
 # already, and the first re-solve's pieces found theirs without it: arena's integer step 1.0-1.15 -> 0.60 s of
 # process time, the same T; benchmarks/README.md, "Session 19: LP rounding within the arena's budget"; an older
-# HiGHS without the option refuses it silently)
+# HiGHS without the option refuses it silently); no symmetry detection, RINS, RENS nor root reduced-cost heuristic
+# (sub-MIP heuristics and searches that dominated the repairs' time: arena's integer step 0.67 -> 0.49 s in-process
+# at load 2.3-3.3, the same walk with (1, 4, 4) rings; "Session 20: the arena's overlap")
 HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False,
              "mip_heuristic_run_feasibility_jump": False, "mip_detect_symmetry": False,
              "mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False,
