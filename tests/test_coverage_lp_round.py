@@ -159,14 +159,16 @@ def test_integer_cover_is_a_point_of_the_program():
 def test_planner_candidate_kept_only_with_least_time(monkeypatch):
     # CoverageConfig.lp_round: one more candidate; the plan kept has the least T of all (revisits break ties), is
     # complete and legal (scipy's flood fill), and lp_round=0 computes no such candidate and the same plan as before.
-    # This small floor plan is below the open share LP rounding runs on (ROUND_OPEN): no candidate by default
+    # This small floor plan is below the open share LP rounding runs on (ROUND_OPEN): no candidate by default. With
+    # the gate open LP rounding runs (last, arena20) and loses to the passes' plan, which is then the plan without it
     grid = bm.datasets.floor_plan(16, 20, seed=2, min_room=5, door=2)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    off = bm.cover(grid, start)
+    off = bm.cover(grid, start, lp_round=0)
     assert "LP rounding" not in bm.cover(grid, start, lp_round=10_000).metrics["candidates"]
     monkeypatch.setattr(planner, "ROUND_OPEN", 0.0)
     on = bm.cover(grid, start, lp_round=10_000)
-    assert "LP rounding" not in off.metrics["candidates"] and on.metrics["planner"] == "LP rounding"
+    assert "LP rounding" not in off.metrics["candidates"] and "LP rounding" in on.metrics["candidates"]
+    assert on.metrics["planner"] != "LP rounding" and np.array_equal(on.path_array, off.path_array)
     p = on.path_array
     assert np.all(np.abs(np.diff(p, axis=0)).sum(axis=1) == 1)
     seen = np.zeros_like(grid.free)

@@ -137,17 +137,23 @@ def _plan_t(grid: bm.GridMap, plan) -> float:
 
 
 def test_planner_with_lp_rounding_never_more_t_and_the_same_plan_where_it_loses():
-    # a 1.9k-cell open floor plan (the tests' floor_plan(40, 56), seed 5): LP rounding runs, loses, and the plan is
-    # the one made without it, bit for bit (nothing before it saw its walk)
-    grid = bm.GridMap(bm.datasets.floor_plan(40, 56, seed=5).free, connectivity=4, resolution=0.3)
-    start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    off = bm.cover(grid, start, config=CoverageConfig(lp_round=0))
-    on = bm.cover(grid, start, config=CoverageConfig(lp_round=10_000))
-    check_cover_walk(grid.free, start, on.path_array)
-    assert "LP rounding" in on.metrics["candidates"]
-    assert _plan_t(grid, on) <= _plan_t(grid, off) + 1e-9
-    if on.metrics["planner"] != "LP rounding":
-        assert np.array_equal(on.path_array, off.path_array)
+    # 1.9k-cell open floor plans (the tests' floor_plan(40, 56)): LP rounding runs on both; on seed 5 its walk is
+    # kept (less T), on seed 6 it loses and the plan is the one made without it, bit for bit (nothing before it
+    # saw its walk); T recomputed from the path, every plan complete and legal
+    kept = []
+    for seed in (5, 6):
+        grid = bm.GridMap(bm.datasets.floor_plan(40, 56, seed=seed).free, connectivity=4, resolution=0.3)
+        start = tuple(int(v) for v in np.argwhere(grid.free)[0])
+        off = bm.cover(grid, start, config=CoverageConfig(lp_round=0))
+        on = bm.cover(grid, start, config=CoverageConfig(lp_round=10_000))
+        check_cover_walk(grid.free, start, on.path_array)
+        assert "LP rounding" in on.metrics["candidates"] and "LP rounding" not in off.metrics["candidates"]
+        if on.metrics["planner"] == "LP rounding":
+            assert _plan_t(grid, on) < _plan_t(grid, off)
+        else:
+            assert np.array_equal(on.path_array, off.path_array)
+        kept.append(on.metrics["planner"] == "LP rounding")
+    assert kept == [True, False]  # the two cases, each on its map
 
 
 def test_arena_meets_the_open_target_with_lp_rounding(shared_data):
@@ -186,3 +192,19 @@ def test_detours_in_arrays_are_the_loops(monkeypatch, seed):
         assert sorted(got) == sorted(LR._detours_loop(pieces, closed, nb, rc))
         made += len(got)
     assert made > 0  # the maps have cycles beside other pieces
+
+
+def test_repair_keeps_pieces_over_its_column_limit(monkeypatch):
+    # REPAIR_COLS: a repaired piece of more columns is not re-solved; at 0 none is, so the integer step's cover is
+    # the first re-solve's with its ends paired, bit for bit, and its status says the repairs made no fewer ends
+    free = bm.datasets.floor_plan(40, 56, seed=6).free
+    start = tuple(int(v) for v in np.argwhere(free)[0])
+    free = LB._component(free, start)
+    nb, s, x = _first_cover(monkeypatch, free, start)
+    monkeypatch.setattr(LR, "PAIR_ENDS", True)
+    monkeypatch.setattr(LR, "REPAIR_RINGS", (1, 4))
+    monkeypatch.setattr(LR, "REPAIR_COLS", 0)
+    _, y, status = LR._integer_cover(nb, s, MOVE, QUARTER, LR.FIRST_NODES, 2, None, None)
+    assert np.array_equal(y, LR.pair_ends(nb, x, s, MOVE, QUARTER))
+    paired = int(status.split("paired: ")[1].split(" -> ")[1].split(" ")[0])
+    assert f"repair: {paired} -> {paired} ends" in status

@@ -72,6 +72,12 @@ _OPP = (2, 3, 0, 1)
 REPAIR_RINGS = (1, 4)
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
+# a repaired piece of more columns is kept as it is: HiGHS's root work on a piece grows faster than its size and is
+# not bounded by REPAIR_NODES (floor_plan(40, 56, seed=2)'s 4-ring piece of 1467 columns took 0.55 s, arena's
+# largest, 704 columns, 0.055 s; the integer step in-process at load 2-4 then took 0.04-0.28 s on arena and
+# floor_plan(40, 56) seeds 1-6, against 0.13-0.65 s without the limit; arena's walk the same; "Session 20: the
+# arena's overlap")
+REPAIR_COLS = 800
 # a round's pieces (the first re-solve's, each repair round's) are shared with a helper process beside the integer
 # step's (:func:`_solve_pieces`, on the host's second core) where the helper's share weighs at least this, a piece
 # weighing its columns squared (HiGHS's root work grows faster than a piece's size): a helper costs a fork and its
@@ -497,6 +503,8 @@ def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo
     cost = np.where(is_end, price, c)
 
     def fix(cols: np.ndarray) -> np.ndarray | None:  # a repaired piece: its new point, None to keep the old one
+        if cols.size > REPAIR_COLS:  # too large to repair at a known cost: kept as it is
+            return None
         got, _ = _sub_mip(cost, a, rlo, rhi, xi, cols, REPAIR_NODES, True)
         return got if got is not None and cost[cols] @ got <= cost[cols] @ xi[cols] else None
 
