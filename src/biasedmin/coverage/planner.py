@@ -299,7 +299,7 @@ class CoveragePlanner:
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
         self._round_lp: np.ndarray | None = None  # the LP lanes' optimum, for LP rounding (_lanes_call)
         self._ahead: PlainAhead | None = None  # the plain labellings' pieces, made by the LP's child too (_lp_start)
-        self._round_job = None  # LP rounding's integer step while the tours plan (_round_start)
+        self._round_job = None  # LP rounding's integer step while the tours and passes plan (_round_start)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
         self._lp_tiled = False  # the big maps' LP lanes: tiles shared by two children (_lp_big_start) or one LP
 
@@ -876,8 +876,8 @@ class CoveragePlanner:
 
     def _round_start(self, ws: Workspace) -> Any:
         """LP rounding's integer step (:class:`.lp_round.CoverJob`) started from the LP lanes' optimum, in a child
-        process beside the rank and region tours; :meth:`_lp_round` collects it or kills it. The walk is the
-        same as that of one started there (counts, not the clock, end its solves)."""
+        process beside the rank and region tours and the passes; :meth:`_lp_round` collects it or kills it. The
+        walk is the same as that of one started there (counts, not the clock, end its solves)."""
         from . import lp_round  # here, not at the top: only where it runs
 
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
