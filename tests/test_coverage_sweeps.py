@@ -183,7 +183,8 @@ def test_planner_keeps_least_time_with_region_tour_a_candidate(seed, monkeypatch
 
 def test_region_tour_kept_and_replayed_with_the_full_field(monkeypatch):
     monkeypatch.setattr(sweeps, "US_PER_CELL", float("inf"))
-    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False)  # the region tour itself
+    # the region tour itself; LP rounding off (on these 1.9k-cell open plans it replaces the plan where its T is less)
+    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False, lp_round=0)
     kept = None
     for seed in range(2, 8):  # a map where it wins (found by this loop, not hard-coded)
         grid = _open_plan(seed)
@@ -203,7 +204,8 @@ def test_region_tour_kept_and_replayed_with_the_full_field(monkeypatch):
 def test_work_allowance_and_bound_skip(monkeypatch):
     grid = _open_plan(0)
     start = tuple(int(v) for v in np.argwhere(grid.free)[0])
-    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False)  # the region tour itself
+    # the region tour itself; LP rounding off (its own bound skip would count too where no walk can win)
+    cfg = dict(sink_search=400, region_cells=150, region_max=10_000, shortcuts=False, lp_round=0)
     monkeypatch.setattr(sweeps, "US_PER_CELL", 0.0)
     monkeypatch.setattr(sweeps, "US_BUDGET", 0.0)
     m = bm.cover(grid, start, **cfg).metrics
