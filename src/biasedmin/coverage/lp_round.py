@@ -74,9 +74,9 @@ REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
 # a repaired piece of more columns is kept as it is: HiGHS's root work on a piece grows faster than its size and is
 # not bounded by REPAIR_NODES (floor_plan(40, 56, seed=2)'s 4-ring piece of 1467 columns took 0.55 s, arena's
-# largest, 704 columns, 0.055 s; the integer step in-process at load 2-4 then took 0.04-0.28 s on arena and
-# floor_plan(40, 56) seeds 1-6, against 0.13-0.65 s without the limit; arena's walk the same; "Session 20: the
-# arena's overlap")
+# largest, 704 columns, 0.055 s). The integer step in one process (no split), load 1: arena 0.34 s either way (its
+# walk the same), floor_plan(40, 56) seeds 1-6 0.07-0.28 s against 0.13-0.65 s, the shipped 40x48 arena 0.53
+# against 1.80 s; at 600 arena's walk is worse (2691.67 s, 5.06 %; "Session 20: the arena's overlap")
 REPAIR_COLS = 800
 # a round's pieces (the first re-solve's, each repair round's) are shared with a helper process beside the integer
 # step's (:func:`_solve_pieces`, on the host's second core) where the helper's share weighs at least this, a piece
