@@ -7,11 +7,13 @@ from the start and closed cycles) and merge the pieces into one walk, cheapest j
    HiGHS (``highspy``), one 4-connected piece of them at a time, each within ``nodes`` branch-and-bound nodes.
    Fixing the rest can leave an odd number of uses crossing a piece's border, so no integer point (HiGHS
    proves it on arena for 0-2 rings; the whole-map MILP finds no feasible point in 90 s there): the re-solve
-   may use extra walk ends, each charged ``end_cost``, so the cover can hold several open walks. Then a
-   *repair*: the cells within some rings of every walk end are re-solved, piece by piece, with the ends
-   ``REPAIR_PRICE`` times dearer, each from the cover so far as HiGHS's start (a point of that program, so it
-   returns one at least as good), one round per entry of ``REPAIR_RINGS`` (1, then 4 rings) while the ends fall
-   (arena: 72 ends, 10, then 4), each stopped after ``REPAIR_NODES`` nodes. Every limit is a count, so the walk
+   may use extra walk ends, each charged ``end_cost``, so the cover can hold several open walks. Then the
+   walk ends are *paired* (:func:`pair_ends`, no solver): two ends in 4-neighbour cells (or in one cell) become
+   passes, cheapest pair first (arena: 70 ends -> 26). Then a *repair*: the cells within some rings of every
+   walk end are re-solved, piece by piece, with the ends ``REPAIR_PRICE`` times dearer, each from the cover so
+   far as HiGHS's start (a point of that program, so it returns one at least as good), one round per entry of
+   ``REPAIR_RINGS`` (1, then 4 rings) while the ends fall (arena: 26 ends, 12, then 6), each stopped after
+   ``REPAIR_NODES`` nodes. Every limit is a count, so the walk
    does not depend on the host's speed; the integer step runs in a child process (:class:`._lp_solve.Job`), so
    Ctrl-C stops it; :class:`CoverJob` starts it beside the caller's work (the planner's, on the second core).
 2. *Pieces.* Every edge's uses agree at its two cells, so pairing the uses at each edge and following a pass
@@ -54,8 +56,8 @@ from . import lp_bound as LB
 from ._lp_solve import Job
 from .metrics import PlanTime
 
-__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "cover_pieces", "merge_pieces", "lanes_and_lp",
-           "CoverJob"]
+__all__ = ["LPRoundWalk", "lp_round_walk", "integer_cover", "pair_ends", "cover_pieces", "merge_pieces",
+           "lanes_and_lp", "CoverJob"]
 
 _OPP = (2, 3, 0, 1)
 # the repair rounds around the walk ends (integer_cover): the rings of cells around each end re-solved in each, in
@@ -63,10 +65,19 @@ _OPP = (2, 3, 0, 1)
 # beside each other in small programs, then four rings the rest. Measured (benchmarks/README.md, "Session 18: LP
 # rounding's time"; T / greedy's T, overlap, the repairs' process time at load 8-10): arena (4, 4, 4) 0.7327 /
 # 3.21 % in 1.95 s, (1, 4, 4) the same walk in 0.82 s, (2, 4, 4) the same in 1.09 s; small-room (4, 4, 4) 0.7890 /
-# 3.71 % in 12.6 s, (1, 4, 4) 0.7971 / 4.88 % in 3.8 s (the default plan there: 0.7982 / 5.54 %)
-REPAIR_RINGS = (1, 4, 4)
+# 3.71 % in 12.6 s, (1, 4, 4) 0.7971 / 4.88 % in 3.8 s (the default plan there: 0.7982 / 5.54 %). After the ends
+# are paired (PAIR_ENDS; "Session 20: the arena's overlap", in-process, load 2.2-3.3; arena's walk T [s] / overlap,
+# the repairs' process time): () 2706.51 / 6.96 %, (1,) 2674.72 / 3.94 % in 0.05 s, (1, 4) 2642.59 / 3.26 % in
+# 0.22 s, (4,) the same in 0.27 s, (3,) 2692.72 / 4.82 % in 0.22 s; the third round of (1, 4, 4) made no fewer ends
+REPAIR_RINGS = (1, 4)
 REPAIR_PRICE = 3.0  # the ends' price there, times integer_cover's end_cost
 REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the clock, ends it
+# a repaired piece of more columns is kept as it is: HiGHS's root work on a piece grows faster than its size and is
+# not bounded by REPAIR_NODES (floor_plan(40, 56, seed=2)'s 4-ring piece of 1467 columns took 0.55 s, arena's
+# largest, 704 columns, 0.055 s). The integer step in one process (no split), load 1: arena 0.34 s either way (its
+# walk the same), floor_plan(40, 56) seeds 1-6 0.07-0.28 s against 0.13-0.65 s, the shipped 40x48 arena 0.53
+# against 1.80 s; at 600 arena's walk is worse (2691.67 s, 5.06 %; "Session 20: the arena's overlap")
+REPAIR_COLS = 800
 # a round's pieces (the first re-solve's, each repair round's) are shared with a helper process beside the integer
 # step's (:func:`_solve_pieces`, on the host's second core) where the helper's share weighs at least this, a piece
 # weighing its columns squared (HiGHS's root work grows faster than a piece's size): a helper costs a fork and its
@@ -75,6 +86,11 @@ REPAIR_NODES = 20  # branch-and-bound nodes per repaired piece: a count, not the
 # where one is, the small-room plan's took 2.65 s against 3.85 s (benchmarks/README.md, "Session 19: LP rounding
 # within the arena's budget"). Arena's rounds stay whole: their helper's shares would be 0.06-0.6 M
 SPLIT_WORK = 1_000_000
+# the first re-solve's walk ends paired into passes before the repairs (:func:`pair_ends`): arena's repairs then
+# start from 26 ends, not 70, and the one-ring round's largest piece (1091 columns, 0.13-0.19 s) is gone; the walk
+# 2629.51 s / 3.21 % -> 2642.59 / 3.26 %, the repairs 0.32-0.51 -> 0.22 s; floor_plan(40, 56) seeds 5, 6: the
+# repairs 1.7-2.3 s -> 0.26-0.29 s ("Session 20: the arena's overlap")
+PAIR_ENDS = True
 FIRST_NODES = 200  # branch-and-bound nodes per piece of the first re-solve (arena: each solved at its root)
 # a pass (or end) variable is at most USES in the re-solves, or its value before where that is more: the LP optimum's
 # largest value on the maps measured; with the bound HiGHS's root work is less (arena's largest repaired piece: 1.5 s
@@ -86,9 +102,13 @@ USES = 2.0
 # 1.16: ~5 ms on every piece however small, 0.05-0.14 s on arena's largest; the repairs start from a point
 # already, and the first re-solve's pieces found theirs without it: arena's integer step 1.0-1.15 -> 0.60 s of
 # process time, the same T; benchmarks/README.md, "Session 19: LP rounding within the arena's budget"; an older
-# HiGHS without the option refuses it silently)
+# HiGHS without the option refuses it silently); no symmetry detection, RINS, RENS nor root reduced-cost heuristic
+# (sub-MIP heuristics and searches that dominated the repairs' time: arena's integer step 0.67 -> 0.49 s in-process
+# at load 2.3-3.3, the same walk with (1, 4, 4) rings; "Session 20: the arena's overlap")
 HIGHS_MIP = {"output_flag": False, "threads": 1, "mip_find_analytic_centre": False,
-             "mip_heuristic_run_feasibility_jump": False}
+             "mip_heuristic_run_feasibility_jump": False, "mip_detect_symmetry": False,
+             "mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False,
+             "mip_heuristic_run_root_reduced_cost": False}
 
 
 @dataclass(frozen=True)
@@ -364,7 +384,113 @@ def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: i
         said = said if status == "Optimal" else "node limit"
     solved = sum(p.size for p in pieces)
     status = f"{said}, end cost {', '.join(f'{p:.2f}' for p in sorted(prices, reverse=True))} s ({solved} cells)"
+    if PAIR_ENDS:
+        before = int(xi[is_end].sum())
+        xi = pair_ends(nb, xi, s, move, quarter)
+        status += f"; paired: {before} -> {int(xi[is_end].sum())} ends"
     return x, *_repair(nb, xi, c, a, rlo, rhi, is_end, cell, REPAIR_PRICE * pen, status)
+
+
+def _pass_columns(nb: np.ndarray) -> np.ndarray:
+    """(14, n) the column of each pass kind (:data:`.lp_bound.PASSES`' order, 0-9) and of each end (10 + its
+    direction) at each cell (-1: the cell has no such column), from :func:`.lp_bound._columns`."""
+    cell, d1, d2, _ = LB._columns(nb)
+    kind = np.full((4, 5), -1, dtype=np.int64)  # [d1, d2 + 1]: the kind of the pass (or end, d2 = -1)
+    for k, (a, b, _) in enumerate(LB.PASSES):
+        kind[a, b + 1] = kind[b, a + 1] = k
+    kind[np.arange(4), 0] = 10 + np.arange(4)
+    out = np.full((14, nb.shape[0]), -1, dtype=np.int64)
+    out[kind[d1, d2 + 1], cell] = np.arange(cell.size)
+    return out
+
+
+def _quarters(a: int, b: int) -> int:
+    """Quarter turns of a pass through edges ``a`` and ``b`` (0 straight, 1 an L, 2 back the same edge)."""
+    return 2 if a == b else (0 if (a - b) % 4 == 2 else 1)
+
+
+def pair_ends(nb: np.ndarray, x: np.ndarray, s: int, move: float, quarter: float) -> np.ndarray:
+    """The integer cover ``x`` with walk ends paired into passes, cheapest pair first: two ends in cells u, v
+    that are 4-neighbours become passes of u and v through the edge u-v (one move more, a walk fewer, or a walk
+    closed into a cycle that an exchange joins at no move), two ends in one cell a pass of it (no move more); one
+    end at the start ``s`` is kept (the walk's first). A pair's cost is T's change, move + quarter x (the two new
+    passes' quarter turns), or quarter x the pass's turns in one cell; ties go to the lower end (cell,
+    direction), then direction of the join: deterministic, no solver (on the MovingAI arena the first re-solve's
+    70 ends fall to 26, and the one-ring repair after it to 12 in 0.04 s where HiGHS's own rounds took 0.5 s;
+    benchmarks/README.md, "Session 20: the arena's overlap"). Each end is in at most one pair, so the work is
+    linear in the ends (few: tens) after one pass over the columns.
+
+    Parameters
+    ----------
+    nb : numpy.ndarray
+        (n, 4) neighbours in R order (:func:`.lp_bound._neighbours`).
+    x : numpy.ndarray
+        An integer point of the cover program without the ends' row (:func:`integer_cover`'s columns).
+    s : int
+        The start's R index (one of its ends, if any, stays).
+    move, quarter : float
+        T of a move and of a quarter turn [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        A new integer point: each edge's uses still agree at its two cells, every cell still covered.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from biasedmin.coverage.lp_bound import _neighbours, _columns
+    >>> from biasedmin.coverage.lp_round import pair_ends, cover_pieces
+    >>> _, nb = _neighbours(np.ones((2, 2), bool))  # R order 0 1 / 2 3
+    >>> cell, d1, d2, q = _columns(nb)
+    >>> x = np.zeros(cell.size)
+    >>> for c, a, b in ((0, 1, -1), (1, 3, -1), (2, 1, -1), (3, 3, -1)):  # two walks 0 -> 1 and 2 -> 3
+    ...     x[(cell == c) & (d1 == a) & (d2 == b)] = 1
+    >>> cover_pieces(nb, pair_ends(nb, x, 0, 1.0, 3.0), 0)  # 1 and 3 paired: one walk, one move more
+    ([[0, 1, 3, 2]], [])
+    """
+    col = _pass_columns(nb)
+    cell, d1, _, q = LB._columns(nb)
+    x = np.array(x, dtype=np.float64)
+    units = [(int(cell[j]), int(d1[j])) for j in np.nonzero((q < 0) & (x > 0.5))[0] for _ in range(int(round(x[j])))]
+    keep = next((i for i, (u, _) in enumerate(units) if u == s), -1)  # the start's first end stays
+    at: dict = {}
+    for i, (u, _) in enumerate(units):
+        at.setdefault(u, []).append(i)
+    cands = []  # (T's change, i, k, direction of the join u -> v, or -1 in one cell)
+    for i, (u, du) in enumerate(units):
+        if i == keep:
+            continue
+        for k in at[u]:
+            if k > i and k != keep:
+                cands.append((quarter * _quarters(du, units[k][1]), i, k, -1))
+        for d in range(4):
+            for k in at.get(int(nb[u, d]), ()):
+                if k > i and k != keep:
+                    cands.append((move + quarter * (_quarters(du, d) + _quarters(units[k][1], _OPP[d])), i, k, d))
+    cands.sort()
+    done = np.zeros(len(units), bool)
+    for _, i, k, d in cands:
+        if done[i] or done[k]:
+            continue
+        done[i] = done[k] = True
+        (u, du), (v, dv) = units[i], units[k]
+        x[col[10 + du, u]] -= 1
+        x[col[10 + dv, v]] -= 1
+        if d < 0:
+            x[_pass_col(col, u, du, dv)] += 1
+        else:
+            x[_pass_col(col, u, du, d)] += 1
+            x[_pass_col(col, v, dv, _OPP[d])] += 1
+    return x
+
+
+def _pass_col(col: np.ndarray, u: int, a: int, b: int) -> int:
+    """The column of cell ``u``'s pass through edges ``a`` and ``b`` (``col``: :func:`_pass_columns`)."""
+    for k, (p, r, _) in enumerate(LB.PASSES):
+        if {p, r} == {a, b}:
+            return int(col[k, u])
+    raise AssertionError(f"no pass through edges {a}, {b} (a bug)")
 
 
 def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray,
@@ -377,6 +503,8 @@ def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo
     cost = np.where(is_end, price, c)
 
     def fix(cols: np.ndarray) -> np.ndarray | None:  # a repaired piece: its new point, None to keep the old one
+        if cols.size > REPAIR_COLS:  # too large to repair at a known cost: kept as it is
+            return None
         got, _ = _sub_mip(cost, a, rlo, rhi, xi, cols, REPAIR_NODES, True)
         return got if got is not None and cost[cols] @ got <= cost[cols] @ xi[cols] else None
 
@@ -593,8 +721,52 @@ def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -
 
 
 def _detours(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list:
-    """Every detour (module docstring): (quarter turns added, moves added, host, i, guest, j, False) from the
-    host's position i to the guest's (closed) position j, its 4-neighbour."""
+    """Every detour (module docstring): (quarter turns added, moves added, host, i, guest, j, False, None) from the
+    host's position i to the guest's (closed) position j, its 4-neighbour. In arrays (numpy), every guest cell's
+    4 neighbours at once, their positions in the other pieces found in the cells' sorted order (arena: 0.05 s of
+    a merge's 0.075 in the loop over cells it replaces, which :func:`_detours_loop` keeps for the tests; the same
+    set of joins, and the merge sorts them by a key that tells each apart)."""
+    lens = np.array([len(w) for w in pieces], dtype=np.int64)
+    cl = np.array(closed, dtype=bool)
+    starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    allc = np.concatenate([np.asarray(w, dtype=np.int64) for w in pieces])
+    owner = np.repeat(np.arange(lens.size), lens)
+    pos = np.arange(allc.size) - starts[owner]
+
+    def at(k: np.ndarray, off: int) -> np.ndarray:  # the cell off positions on (cyclic where closed; -1 off an end)
+        q = pos[k] + off
+        m = lens[owner[k]]
+        ok = cl[owner[k]] | ((q >= 0) & (q < m))
+        return np.where(ok, allc[starts[owner[k]] + q % m], -1)
+
+    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:  # _turns on arrays (-1: missing)
+        u, v = rc[y] - rc[x], rc[z] - rc[y]
+        dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+        return np.where((x < 0) | (z < 0), 0, np.where(dot == 1, 0, np.where(dot == -1, 2, 1)))
+
+    order = np.argsort(allc, kind="stable")
+    sorted_c = allc[order]
+    gk = np.repeat(np.nonzero(cl[owner])[0], 4)  # every closed piece's position, once per direction
+    u = nb[allc[gk], np.tile(np.arange(4), gk.size // 4)]
+    lo, hi = np.searchsorted(sorted_c, u, "left"), np.searchsorted(sorted_c, u, "right")
+    cnt = np.where(u >= 0, hi - lo, 0)
+    g = np.repeat(gk, cnt)
+    h = order[np.repeat(lo, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)]
+    keep = owner[h] != owner[g]
+    g, h = g[keep], h[keep]
+    uu, v = allc[h], allc[g]
+    pm, pn, q1, qm = at(h, -1), at(h, 1), at(g, 1), at(g, -1)
+    old = turns(pm, uu, pn) + turns(qm, v, q1)
+    into = turns(pm, uu, v) + turns(uu, v, q1)
+    end = pn < 0  # the open walk's end: go on into the cycle and end there
+    dq = np.where(end, into, into + turns(qm, v, uu) + turns(v, uu, pn)) - old
+    return [(a, b, p, i, gg, j, False, None) for a, b, p, i, gg, j in
+            zip(dq.tolist(), np.where(end, 1, 2).tolist(), owner[h].tolist(), pos[h].tolist(), owner[g].tolist(),
+                pos[g].tolist(), strict=True)]
+
+
+def _detours_loop(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list:
+    """:func:`_detours` by a loop over the guests' cells (its reference in the tests)."""
     where: dict = {}
     for p, w in enumerate(pieces):
         for i, u in enumerate(w):
