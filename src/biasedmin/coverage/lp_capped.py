@@ -13,12 +13,15 @@ TRUE key falls. Every (price, end cost, polish price) is a trial; the walk retur
 Why LP rounding: it is the only strategy that reached T below the default plan's on the TurtleBot3 map (0.2642 x
 greedy's T against 0.2697, session 19) and its LP bound is the same with the cap as without (0.252: the
 relaxation gives up nothing for it). Measured (benchmarks/README.md, "Session 20: turtlebot3's overlap"): the
-TurtleBot3 map's default plan is 2624.68 s at 6.64 % overlap; at price 2.5 with end cost 5 this finds 2622.51 s
-at 4.65 % (moves priced 1.5 x in the polish) and at price 2.65 (its own end cost, the polish at 2.65) **2615.18 s
-at 4.10 %**, the walk :func:`capped_walk` returns there by default. The walks do not follow the price smoothly
-(2.2 gave more T and more overlap than 2.0 and 2.4): hence a few prices, end costs and polish prices, not one.
-Price 1 (LP rounding's own walk) is among them: on the MovingAI arena that walk is the answer (0.7327 x greedy's T
-at 3.21 %, the default plan's 0.7486 at 6.57 %).
+TurtleBot3 map's default plan is 2624.68 s at 6.64 % overlap; with the integer step's HiGHS repairs of session 19
+this found 2622.51 s at 4.65 % (price 2.5, end cost 5, moves priced 1.5 x in the polish) and **2615.18 s at 4.10
+%** (price 2.65, its own end cost, the polish at 2.65). Since the walk ends are paired before the repairs
+(:data:`.lp_round.PAIR_ENDS`, session 20) the default trials there give 2634.47 s at 4.18 % (within the cap, 0.37 %
+more T than the default plan), and with the pairing off 2614.26 s at 4.94 % (price 2.65, end cost 5, polish 1.0).
+The walks do not follow the price (or the repair) smoothly (2.2 gave more T and more overlap than 2.0 and 2.4):
+hence a few prices, end costs and polish prices, not one.
+Price 1 (LP rounding's own walk) is among them: on the MovingAI arena that walk is the answer (0.7363 x greedy's T
+at 3.26 %, the planner's own plan there since LP rounding is on by default; 18 s wall at load 3).
 
 Its cost is the LP's and the integer step's per price (one LP per price, an integer step per end cost, both
 in child processes: Ctrl-C stops them) and the polishes' (in this process): on the TurtleBot3 map (7936 cells)
@@ -54,14 +57,15 @@ __all__ = ["CappedWalk", "capped_walk", "PRICES", "END_COSTS", "POLISH"]
 
 # the move prices of the LP and its integer step, the end costs of the integer step (None: its own), and the move
 # prices of the polish (each trial's own price too). The walks do not follow the price smoothly: on the TurtleBot3
-# map (README, session 20; T [s] / moves after the polish at 1.5, the cap 5 % = 8332 moves) price 2.4 gave 2633.7 /
+# map (README, session 20, with the HiGHS repairs before the end pairing; T [s] / moves after the polish at 1.5, the
+# cap 5 % = 8332 moves) price 2.4 gave 2633.7 /
 # 8371, 2.45 with end cost 5 2623.1 / 8271 (within), 2.5 with end cost 5 2622.5 / 8304 (within), 2.55 2643.5 / 8339,
 # 2.65 2615.5 / 8262 (within), 2.75 2618.1 / 8350; 3 of the 23 (price, end cost) pairs tried there, in 2.0-3.5,
 # met the cap at no more T than the default plan's. An end cost of 8 at price 2.5 ran its integer step for over
 # 3.5 min of process time (stopped by hand): the end costs here are the two measured to end
 # price 1 is LP rounding's own walk (polished as the planner's passes would), so the answer is never slower than
-# it where that walk is within the cap: on the MovingAI arena it is the one kept, 0.7327 x greedy's T at 3.21 %
-# (the priced ones there 0.7347-0.7704); on the TurtleBot3 map its trials are 8.4-9.6 %
+# it where that walk is within the cap: on the MovingAI arena it was the one kept, 0.7327 x greedy's T at 3.21 %
+# (the priced ones there 0.7347-0.7704; before the end pairing); on the TurtleBot3 map its trials are 8.1-9.9 %
 PRICES = (1.0, 2.0, 2.5, 2.65, 3.0)
 END_COSTS = (None, 5.0)
 POLISH = (1.0, 1.5, 2.0)
