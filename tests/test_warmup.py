@@ -6,6 +6,7 @@ tests/regressions/test_soundness_runtime.py (item 22).
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import subprocess
@@ -155,3 +156,112 @@ def test_one_process_takes_the_lock_it_is_given(tmp_path, monkeypatch):
         W.compile_in_background("mazes", None, "/tmp/x.lock")
     (args, env), = started
     assert args[-4:] == ["--jobs", "1", "--only", "mazes"] and env[W._LOCK_ENV] == "/tmp/x.lock"
+
+
+def _tree(pid: int) -> list[int]:
+    """The processes below ``pid`` (from /proc), children first."""
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+            if ppid == pid:
+                out += [int(d), *_tree(int(d))]
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc and PR_SET_PDEATHSIG: Linux")
+def test_a_killed_compile_leaves_no_process_and_no_lock(tmp_path):
+    # SIGTERM to the command alone (not its process group): its supervisor kills the command's process with
+    # SIGKILL, which runs no cleanup; the lane must die with it (PR_SET_PDEATHSIG) and the lock file go (announced
+    # to the supervisor, which removes it)
+    import signal
+    import tempfile
+    import time
+
+    env = _env(NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    args = [sys.executable, "-m", "biasedmin", "compile", "--jobs", "2", "--only", "solve: continuous",
+            "--only", "simulate"]
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        t0, kids = time.monotonic(), []
+        while len(kids) < 2 and time.monotonic() - t0 < 120:  # the command's process and its lane
+            kids = _tree(proc.pid)
+            time.sleep(0.05)
+        assert len(kids) >= 2, proc.stderr.read() if proc.poll() is not None else kids
+        time.sleep(1.0)
+        kids = _tree(proc.pid)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+        t1 = time.monotonic()
+        while any(_alive(k) for k in kids) and time.monotonic() - t1 < 10:
+            time.sleep(0.05)
+        assert not any(_alive(k) for k in kids), kids
+        left = [f for f in os.listdir(tempfile.gettempdir())
+                if any(f.startswith(f"biasedmin-compile-{k}-") for k in kids)]
+        assert not left, left
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for k in _tree(proc.pid):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(k, signal.SIGKILL)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG: Linux")
+def test_die_with_kills_a_process_when_its_parent_dies():
+    # a parent that starts a child (die_with, then a silent minute) and is then SIGKILLed: the child goes at once
+    import signal
+    import time
+
+    child = ("import os, sys, time\nfrom biasedmin._interrupt import die_with\ndie_with(int(sys.argv[1]))\n"
+             "print('ready', flush=True)\ntime.sleep(60)\n")
+    parent = ("import os, subprocess, sys, time\n"
+              f"p = subprocess.Popen([sys.executable, '-c', {child!r}, str(os.getpid())], stdout=subprocess.PIPE,"
+              " text=True)\n"
+              "assert p.stdout.readline() == 'ready\\n'\nprint(p.pid, flush=True)\ntime.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True, env=_env())
+    try:
+        pid = int(proc.stdout.readline())
+        assert _alive(pid)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        t0 = time.monotonic()
+        while _alive(pid) and time.monotonic() - t0 < 5:
+            time.sleep(0.02)
+        assert not _alive(pid)
+    finally:
+        proc.kill()
+
+
+def test_a_lane_dies_with_its_parent_and_the_lock_is_announced(tmp_path, monkeypatch):
+    # the lane's process arms die_with with the pid its parent gave; the own lock file is announced to the
+    # command's supervisor under a pattern that names this process only, before it is made
+    from biasedmin import _interrupt
+
+    armed, announced = [], []
+    monkeypatch.setattr(_interrupt, "die_with", lambda pid: armed.append(pid))
+    monkeypatch.setattr(_interrupt, "announce", lambda folder, prefix, suffix: announced.append((folder, prefix,
+                                                                                                 suffix)))
+    monkeypatch.setattr(W, "_run_lane", lambda chosen, report, end: None)
+    monkeypatch.setenv(W._PARENT_ENV, "4242")
+    monkeypatch.setenv(W._LOCK_ENV, str(tmp_path / "given.lock"))
+    W._lane_main(["mazes: the paper maze"])
+    assert armed == [4242] and announced == []  # a given lock is its parent's to remove
+    monkeypatch.delenv(W._LOCK_ENV)
+    with W._locked_saves() as lock:
+        (folder, prefix, suffix), = announced
+        assert prefix == f"biasedmin-compile-{os.getpid()}-" and suffix == ".lock"
+        assert Path(lock).parent == folder and Path(lock).name.startswith(prefix) and lock.endswith(suffix)

@@ -16,6 +16,7 @@ as :class:`KeyboardInterrupt` once the running kernel has returned.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import glob
 import os
 import signal
@@ -56,6 +57,16 @@ def announce(folder: Path, prefix: str, suffix: str) -> None:
         if len(msg) <= 4096:  # PIPE_BUF: written whole or not at all
             with contextlib.suppress(OSError):
                 os.write(_PIPE[0], msg)
+
+
+def die_with(parent: int) -> None:
+    """SIGKILL to this process when its parent dies (Linux ``prctl(PR_SET_PDEATHSIG)``; elsewhere nothing), so that
+    a helper process never outlives the command that started it (the supervisor kills that one with SIGKILL, which
+    runs no cleanup); where the parent (pid ``parent``) is gone already, leave at once."""
+    with contextlib.suppress(OSError, AttributeError, TypeError):
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
 
 
 def pid_tag() -> str:

@@ -414,7 +414,7 @@ class _Lane:
         import sys
         import threading
 
-        env = {**os.environ, _LOCK_ENV: lock}
+        env = {**os.environ, _LOCK_ENV: lock, _PARENT_ENV: str(os.getpid())}
         self.proc = subprocess.Popen([sys.executable, "-c", _LANE_CODE, *titles], stdin=subprocess.DEVNULL,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
         self.reader = threading.Thread(target=self._read, args=(report, end), daemon=True)
@@ -442,6 +442,7 @@ class _Lane:
 
 
 _LOCK_ENV = "BIASEDMIN_COMPILE_LOCK"  # the lanes' lock file (set by warm_up for its child processes)
+_PARENT_ENV = "BIASEDMIN_COMPILE_PARENT"  # the process that started a lane: the lane dies with it
 _LANE_CODE = "import sys; from biasedmin._warmup import _lane_main; _lane_main(sys.argv[1:])"
 
 
@@ -455,12 +456,17 @@ def _locked_saves(path: str | None = None) -> Iterator[str]:
     import fcntl
     import os
     import tempfile
+    from pathlib import Path
 
     from numba.core import caching
 
+    from ._interrupt import announce, pid_tag
+
     own = path is None
-    if own:
-        fd, path = tempfile.mkstemp(prefix="biasedmin-compile-", suffix=".lock")
+    if own:  # announced first: where the command's supervisor kills this process, it removes the file
+        prefix, folder = f"biasedmin-compile-{pid_tag()}-", tempfile.gettempdir()
+        announce(Path(folder), prefix, ".lock")
+        fd, path = tempfile.mkstemp(prefix=prefix, suffix=".lock", dir=folder)
         os.close(fd)
     save = caching.IndexDataCacheFile.save
 
@@ -487,6 +493,10 @@ def _lane_main(titles: list[str]) -> None:
     def say(*fields: object) -> None:
         print("\t".join(map(str, fields)), flush=True)
 
+    from ._interrupt import die_with
+
+    # the command's supervisor kills its process with SIGKILL on Ctrl-C (no cleanup runs there): never outlive it
+    die_with(int(os.environ.get(_PARENT_ENV, os.getppid())))
     chosen = [w for w in WORKLOADS if w[0] in titles]
     with _locked_saves(os.environ.get(_LOCK_ENV)):
         _run_lane(chosen, lambda title: say("T", title), lambda name, seconds: say("K", name, f"{seconds:.3f}"))

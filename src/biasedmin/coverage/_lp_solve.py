@@ -28,7 +28,6 @@ for, as before: the same answer, Ctrl-C lost as before (for a small LP: for some
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import pickle
 import select
@@ -41,6 +40,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._interrupt import die_with
+
 if TYPE_CHECKING:
     from scipy.optimize import OptimizeResult
 
@@ -48,7 +49,6 @@ __all__ = ["Job", "solve_lp", "solve_highs", "highs_options", "forks", "SMALL_VA
 
 _IN_CHILD = False  # set in a child: a solve there runs in-process (no grandchild)
 _HEAD = struct.Struct("<Q")  # the answer's length, before the pickled answer
-_PR_SET_PDEATHSIG = 1
 # LPs of at most this many variables solve in-process (:func:`solve_lp`): a child costs ~17 ms of process time
 # and 20-60 ms wall here (fork of a 140-210 MB process, its exit; benchmarks/README.md, "Session 16: LP in a
 # child process"), more than such a solve (linprog: 12 ms on 100 open cells, 1.2k variables; 14-21 ms on
@@ -376,7 +376,7 @@ def _child(call: tuple, read_fd: int, write_fd: int, parent: int, mask: Any) -> 
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a terminal's Ctrl-C reaches us too: the parent decides
         signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         os.close(read_fd)
-        _die_with(parent)
+        die_with(parent)
         _one_blas_thread()
         fn, args, kwargs = call
         try:
@@ -406,14 +406,6 @@ def _one_blas_thread() -> None:
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1, user_api="blas")
-
-
-def _die_with(parent: int) -> None:
-    """SIGKILL to this process when its parent dies (Linux ``prctl(PR_SET_PDEATHSIG)``); gone already: leave."""
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-    if os.getppid() != parent:  # the parent died before prctl took effect
-        os._exit(1)
 
 
 def _read(fd: int, n: int) -> bytes:
