@@ -461,7 +461,7 @@ class _Lane:
 
 
 _LOCK_ENV = "BIASEDMIN_COMPILE_LOCK"  # the lanes' lock file (set by warm_up for its child processes)
-_PARENT_ENV = "BIASEDMIN_COMPILE_PARENT"  # the process a lane dies with (_lane_main)
+_PARENT_ENV = "BIASEDMIN_COMPILE_PARENT"  # the process that started a lane: the lane dies with it
 _LANE_CODE = "import sys; from biasedmin._warmup import _lane_main; _lane_main(sys.argv[1:])"
 
 
@@ -486,13 +486,13 @@ def _locked_saves(path: str | None = None) -> Iterator[str | None]:
         fcntl = None
     own = path is None
     if own and fcntl is not None:
-        from . import _interrupt
+        from ._interrupt import announce, pid_tag
 
-        # announced first: where the biasedmin command's supervisor kills this process, it removes the file
-        prefix, suffix = f"biasedmin-compile-{_interrupt.pid_tag()}-", ".lock"
-        _interrupt.announce(Path(tempfile.gettempdir()), prefix, suffix)
+        # announced first: where the command's supervisor kills this process, it removes the file
+        prefix, folder = f"biasedmin-compile-{pid_tag()}-", tempfile.gettempdir()
+        announce(Path(folder), prefix, ".lock")
         try:
-            fd, path = tempfile.mkstemp(prefix=prefix, suffix=suffix)
+            fd, path = tempfile.mkstemp(prefix=prefix, suffix=".lock", dir=folder)
             os.close(fd)
         except OSError:  # no writable temporary folder
             path = None
@@ -528,16 +528,13 @@ def _lane_main(titles: list[str]) -> None:
     titles, printing "T<tab>title" before each and "K<tab>kernel<tab>seconds" for each kernel compiled."""
     import os
 
-    parent = os.environ.get(_PARENT_ENV)
-    if parent:  # killed with its parent: the biasedmin command's supervisor SIGKILLs that one on Ctrl-C, and a lane
-        # ignores SIGINT as the command's process did, so it would compile on, unseen, until its next line
-        from .coverage._lp_solve import _die_with
-
-        _die_with(int(parent))
-
     def say(*fields: object) -> None:
         print("\t".join(map(str, fields)), flush=True)
 
+    from ._interrupt import die_with
+
+    # the command's supervisor kills its process with SIGKILL on Ctrl-C (no cleanup runs there): never outlive it
+    die_with(int(os.environ.get(_PARENT_ENV, os.getppid())))
     chosen = [w for w in WORKLOADS if w[0] in titles]
     with _locked_saves(os.environ.get(_LOCK_ENV)):
         _run_lane(chosen, lambda title: say("T", title), lambda name, seconds: say("K", name, f"{seconds:.3f}"))

@@ -83,12 +83,6 @@ LP_FORK_US = 50_000.0
 # 19's LP_CHILD_AHEAD, streamed back on the pipe) was measured not to pay (the room grid 1.04 -> 0.99 s, elsewhere
 # no gain or a loss: 1-3 MB pieces cross a 64 KiB pipe) and removed in session 20
 LP_WAIT_AHEAD = True
-# LP rounding's counted work [us] per reachable cell (:meth:`CoveragePlanner._lp_round`): the process time it
-# adds after the LP lanes' LP (its integer step's child, the merge and the polish) was 0.78-0.95 s on the MovingAI
-# arena's 2054 cells at load 3, 380-460 us per cell (benchmarks/README.md, "Session 19: LP rounding within the
-# arena's budget"; 1.1-2.1 ms per cell before it, session 17; the small-room plan's 0.8-0.9 ms). On the arena any
-# value leaves the passes after it their floors (the work counted before it, 1.05 M us, is near the budget)
-US_ROUND_CELL = 500.0
 # LP rounding runs only where at least this share of the cells have their 5 x 5 block free (the open share of
 # :func:`.lp_axes.lp_work`): it was kept on the maps of 0.29-0.82 (office 5k, small-room, MovingAI arenas,
 # turtlebot3) and lost, its work counted, on those of 0.04 (room grid) and 0.26 (dense floor plan)
@@ -301,7 +295,7 @@ class CoveragePlanner:
                               resolution=grid.resolution, origin=grid.origin)
         self._lp_job: _lp_solve.Job | lp_axes.TiledLP | None = None  # the LP lanes' solve while plan() runs
         self._round_lp: np.ndarray | None = None  # the LP lanes' optimum, for LP rounding (_lanes_call)
-        self._round_job = None  # LP rounding's integer step while the tours plan (_round_start)
+        self._round_job = None  # LP rounding's integer step while the tours and passes plan (_round_start)
         self._lp_big_work = 0.0  # the big maps' LP lanes' estimated work [us] (0: not started)
         self._lp_tiled = False  # the big maps' LP lanes: tiles shared by two children (_lp_big_start) or one LP
 
@@ -362,7 +356,7 @@ class CoveragePlanner:
             cands["paper"] = objective.key(_flat(paper.path, ws.cols))
         tour, n_tours, self._skipped, self._budget_skips, self._runner_tours = None, 0, 0, 0, []
         lanes, self._lp_work = None, 0.0  # the LP lanes of the big maps (local rank tours, region tour)
-        self._tour_work = self._region_work = self._round_work = 0.0  # counted work [us] of tours, LP rounding
+        self._tour_work = self._region_work = 0.0  # counted work [us] of tours
         tours = self._tours_apply(ws)
         bar = min((c[0] for c in cands.values()), default=float("inf"))
         if tours and 2 * ws.n_reach <= cfg.sink_search:
@@ -382,14 +376,19 @@ class CoveragePlanner:
         if region is not None:
             cands["region tour"] = objective.key(region.path)
             named["region tour"] = region
-        self._rounded = self._lp_round(ws, objective, cands)
-        if self._rounded is not None:
-            cands["LP rounding"] = objective.key(self._rounded)
         starts = self._starts(ws, objective, cands, named)
         if cfg.reorder_rounds == 0 and not cfg.shortcuts:  # no pass: a runner-up cannot end lower (a candidate still)
             starts = starts[:1]
         plans = [(name, *self._start_plan(ws, inc, name, named.get(name), paper, made, start)) for name in starts]
         path_f, targets_f, covered, kept, tour = self._passes(ws, inc, objective, cands, plans)
+        # LP rounding last, its integer step's child having run beside the tours and the passes: its walk (polished
+        # by its own passes) replaces the plan only where its (T, revisits) is less, and nothing before it saw it
+        # (no start, no counted work), so where it loses the plan is the one made without it, and T never rises
+        rounded = self._lp_round(ws, objective, {**cands, kept: objective.key(path_f)})
+        if rounded is not None:
+            cands["LP rounding"] = objective.key(rounded)
+            if objective.less(cands["LP rounding"], objective.key(path_f)):
+                (path_f, targets_f, covered), kept, tour = _pieced(ws, rounded), "LP rounding", None
         return self._finish(ws, inc, kept, tour, n_tours, cands, path_f, targets_f, covered, t0)
 
     def _local_tour(self, ws: Workspace, inc: portfolio.IncrementalPlans, objective: PlanTime, bar: float,
@@ -464,8 +463,6 @@ class CoveragePlanner:
             if self.field == "global":
                 paper = self._paper(start, field="global")
             return None, (_flat(paper.path, ws.cols), _flat(paper.targets, ws.cols), paper.covered)
-        if name == "LP rounding":  # a walk, no tour (field="incremental" only, see _lp_round)
-            return None, _pieced(ws, self._rounded)
         if name not in ("incremental", "paper"):
             if self.field == "global":
                 tour = self._replay_tour(ws, inc, tour)
@@ -510,8 +507,7 @@ class CoveragePlanner:
         # the plans made before counted: the portfolio's, the rank tours' (which count the portfolio's too), the
         # region tours' (a runner-up's share is of the same allowance: the passes' floors, measured in README), the
         # big maps' LP lanes (the dense rank tours' count theirs)
-        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work \
-            + self._round_work
+        spent = self._spent = max(lp_axes.before_tours(inc.work, self._lp_work), self._tour_work) + self._region_work
         shares = {p: scale * a for p, a in passes_allowance(ws.n_reach, spent, tuple(order)).items()}
         left = sum(shares.values())
         # the cheap-turn pass after the others stop, from the plan they end at: where it keeps nothing the plan is
@@ -830,9 +826,9 @@ class CoveragePlanner:
         incremental field, no regions), open enough (``ROUND_OPEN``), where the time floor
         (:func:`.sweeps.time_floor`) is below the least T of the candidates ``cands``; on the dense rank tours'
         maps only from the LP lanes' optimum (:meth:`_lanes_call`), its integer step started in a child process
-        when they were collected (:meth:`_round_start`) and collected here. Its counted work (``US_ROUND_CELL``
-        per cell) goes to ``_round_work``. None where it is off, cannot win, or HiGHS found no
-        integer cover within its nodes."""
+        when they were collected (:meth:`_round_start`) and collected here, after the passes (:meth:`_plan`:
+        nothing before it sees its walk, so its work is counted nowhere; arena's merge and polish: 0.05-0.1 s of
+        process time). None where it is off, cannot win, or HiGHS found no integer cover within its nodes."""
         from . import lp_round  # here, not at the top: only where it runs
 
         cfg = self.config
@@ -847,7 +843,6 @@ class CoveragePlanner:
                 job.cancel()
             self._skipped += int(admitted)  # admitted: no walk can win
             return None
-        self._round_work = US_ROUND_CELL * ws.n_reach
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
         try:
             walk = lp_round.lp_round_walk(grid, divmod(int(ws.s_flat), ws.cols), cfg.speed, cfg.turn_rate,
@@ -858,8 +853,8 @@ class CoveragePlanner:
 
     def _round_start(self, ws: Workspace) -> Any:
         """LP rounding's integer step (:class:`.lp_round.CoverJob`) started from the LP lanes' optimum, in a child
-        process beside the rank and region tours; :meth:`_lp_round` collects it or kills it. The walk is the
-        same as that of one started there (counts, not the clock, end its solves)."""
+        process beside the rank and region tours and the passes; :meth:`_lp_round` collects it or kills it. The
+        walk is the same as that of one started there (counts, not the clock, end its solves)."""
         from . import lp_round  # here, not at the top: only where it runs
 
         grid = GridMap(ws.reach2, connectivity=4, resolution=self.grid.resolution)
