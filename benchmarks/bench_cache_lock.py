@@ -16,7 +16,11 @@ from biasedmin import _warmup as W
 
 
 def main() -> None:
-    entry = caching.IndexDataCacheFile(tempfile.mkdtemp(prefix="bench-cache-lock-"), "f", "stamp")
+    with tempfile.TemporaryDirectory(prefix="bench-cache-lock-") as folder:
+        rounds(caching.IndexDataCacheFile(folder, "f", "stamp"))
+
+
+def rounds(entry: caching.IndexDataCacheFile) -> None:
     entry.save("k", b"x" * 100_000)
 
     def per_load() -> float:
