@@ -152,7 +152,7 @@ def test_a_lane_that_fails_to_start_stops_the_others(monkeypatch):
                 raise OSError("no second process")
             made.append(self)
 
-        def wait(self):
+        def wait(self, limit=None):
             pass
 
         def stop(self):
@@ -183,11 +183,12 @@ def test_reports_one_line_at_a_time(monkeypatch):
 
     class Fake:  # a lane whose reader reports titles and kernels while this process does
         def __init__(self, titles, lock, report, end):
+            self.titles = titles
             self.thread = threading.Thread(target=lambda: [f(*a) for _ in range(100) for f, a in
                                                            ((report, ("a title",)), (end, ("kernel", 1.0)))])
             self.thread.start()
 
-        def wait(self):
+        def wait(self, limit=None):
             self.thread.join()
 
         stop = wait
@@ -251,32 +252,51 @@ def test_an_interrupted_compile_stops_its_lanes(monkeypatch):
     assert len(started) == 1 and started[0].proc.poll() is not None
 
 
-def test_one_process_takes_the_lock_it_is_given(tmp_path, monkeypatch):
-    # compile_in_background's process (one job) saves under its caller's lock, named in the environment
-    taken, ran = [], []
-    real = W._locked_saves
-
-    def spy(path=None):
-        taken.append(path)
-        return real(path)
-    monkeypatch.setattr(W, "_locked_saves", spy)
-    monkeypatch.setattr(W, "_run_lane", lambda chosen, report, end: ran.append([t for t, _, _ in chosen]))
-    W.warm_up(lambda line: None, ["mazes"], 1)
-    assert taken == [] and ran == [["mazes: the paper maze"]]
-    lock = str(tmp_path / "caller.lock")
-    monkeypatch.setenv(W._LOCK_ENV, lock)
-    ran.clear()
-    W.warm_up(lambda line: None, ["mazes"], 1)
-    assert taken == [lock] and ran[0] == ["mazes: the paper maze"]
-    with monkeypatch.context() as m:  # and compile_in_background passes its caller's lock on
-        started = []
-        m.setattr(subprocess, "Popen", lambda args, **kw: started.append((args, kw.get("env"))))
-        m.setattr(W, "_cached", lambda probe: False)
-        m.setattr(os, "cpu_count", lambda: 2)
-        m.delenv("BIASEDMIN_NO_PREFETCH", raising=False)
-        W.compile_in_background("mazes", None, "/tmp/x.lock")
+def test_the_background_compile_is_a_lane_under_its_callers_lock(monkeypatch):
+    # compile_in_background (the demo's): a lane process for the part's workloads, under the caller's lock, dying
+    # with the caller; none without a lock (no fcntl), for a part no title starts with, or where it is cached
+    started = []
+    monkeypatch.setattr(subprocess, "Popen", lambda args, **kw: started.append((args, kw.get("env"))) or "proc")
+    monkeypatch.setattr(W, "_cached", lambda probe: False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    monkeypatch.delenv("BIASEDMIN_NO_PREFETCH", raising=False)
+    assert W.compile_in_background("cover: paper and smooth", None, "/tmp/x.lock") == "proc"
     (args, env), = started
-    assert args[-4:] == ["--jobs", "1", "--only", "mazes"] and env[W._LOCK_ENV] == "/tmp/x.lock"
+    assert args[1:] == ["-c", W._LANE_CODE, "cover: paper and smooth (the demo's)"]
+    assert env[W._LOCK_ENV] == "/tmp/x.lock" and env[W._PARENT_ENV] == str(os.getpid())
+    assert W.compile_in_background("cover: paper and smooth", None, None) is None
+    assert W.compile_in_background("no such part", None, "/tmp/x.lock") is None
+    monkeypatch.setattr(W, "_cached", lambda probe: True)
+    assert W.compile_in_background("cover: paper and smooth", None, "/tmp/x.lock") is None and len(started) == 1
+
+
+@posix
+def test_a_hung_lane_is_killed_and_its_share_compiled_here(monkeypatch):
+    # a lane that never ends (its process replaced by a sleep): killed after its limit, its share run here
+    import time
+
+    real = W._Lane.__init__
+    lanes_made, ran = [], []
+
+    def sleeper(self, titles, lock, report, end):
+        real(self, titles, lock, report, end)
+        self.proc.kill()
+        self.proc.wait()
+        self.reader.join()
+        self.proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"], stdout=subprocess.PIPE,
+                                     text=True)
+        lanes_made.append(self)
+    monkeypatch.setattr(W._Lane, "__init__", sleeper)
+    monkeypatch.setattr(W._Lane, "_read", lambda self, report, end: None)
+    monkeypatch.setattr(W, "_run_lane", lambda chosen, report, end: ran.append([t for t, _, _ in chosen]))
+    monkeypatch.setattr(W, "LANE_WAIT", 0.0)
+    monkeypatch.setattr(W, "LANE_SLACK", 1.0)
+    t0 = time.monotonic()
+    W.warm_up(lambda line: None, ["mazes", "solve: scipy"], 2)
+    assert time.monotonic() - t0 < 30
+    (lane,), = [lanes_made]
+    assert lane.proc.poll() is not None  # killed
+    assert ran == [["mazes: the paper maze"], ["solve: scipy matrices, biasedmin.csgraph"]]  # its share here
 
 
 def _tree(pid: int) -> list[int]:

@@ -298,6 +298,9 @@ WORKLOADS: list[tuple[str, Callable[[], None], float]] = [
     ("dask: a tile's and a graph part's kernels (with the dask extra)", _dask_parts, 5.8),
 ]
 MAX_JOBS = 4  # jobs=0: one process per core, at most this many (the longest workload bounds the wall time anyway)
+# a lane still running after LANE_WAIT times its workloads' seconds (above) + LANE_SLACK s is killed and its share
+# compiled here: a hung lane (none seen) costs that wait, never the command
+LANE_WAIT, LANE_SLACK = 20.0, 300.0
 
 
 def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None,
@@ -313,8 +316,8 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
     failed or was killed). Every process saves to numba's cache under one lock (:func:`_locked_saves`): numba
     numbers a function's cache entries from its index, so two processes saving new entries of one function at
     once could both take the same number, and one's index would then name the other's code (and its loads share
-    the lock: none reads an entry a save has named but not yet written). Where the environment names a lock
-    (``BIASEDMIN_COMPILE_LOCK``: :func:`compile_in_background`'s caller compiles meanwhile), that one. Where
+    the lock: none reads an entry a save has named but not yet written). A lane still running after
+    ``LANE_WAIT`` times its workloads' seconds + ``LANE_SLACK`` is killed (its share then compiles here). Where
     there is no file lock (no ``fcntl``, as on Windows), one process whatever ``jobs`` says.
 
     Examples
@@ -324,7 +327,6 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
     >>> all(seconds > 0 for seconds in times.values())
     True
     """
-    import os
     import threading
 
     from .errors import ParameterError
@@ -350,11 +352,10 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
             given_report(f"  {name:<48} {seconds:6.1f} s")
 
     shares = lanes([(t, s) for t, _, s in chosen], n)
-    given = os.environ.get(_LOCK_ENV)  # a lock shared with the process that started this one
-    if len(shares) <= 1 and not given:
+    if len(shares) <= 1:
         _run_lane(chosen, report, end)
         return times
-    with _locked_saves(given) as lock:
+    with _locked_saves() as lock:
         if lock is None:  # no file lock here (no fcntl, as on Windows): one process, never racing saves
             _run_lane(chosen, report, end)
             return times
@@ -364,7 +365,7 @@ def warm_up(report: Callable[[str], None] = print, only: list[str] | None = None
                 others.append(_Lane(share, lock, report, end))
             _run_lane([c for c in chosen if c[0] in shares[0]], report, end)
             for lane in others:
-                lane.wait()
+                lane.wait(LANE_WAIT * sum(sec for t, _, sec in chosen if t in lane.titles) + LANE_SLACK)
         finally:
             for lane in others:
                 lane.stop()
@@ -433,6 +434,7 @@ class _Lane:
         import sys
         import threading
 
+        self.titles = titles
         env = {**os.environ, _LOCK_ENV: lock, _PARENT_ENV: str(os.getpid())}
         self.proc = subprocess.Popen([sys.executable, "-c", _LANE_CODE, *titles], stdin=subprocess.DEVNULL,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
@@ -447,10 +449,15 @@ class _Lane:
             elif kind == "K" and len(rest) == 2:
                 end(rest[0], float(rest[1]))
 
-    def wait(self) -> None:
-        """Until the process has ended and its lines are all passed on (its exit status does not matter: the
-        caller runs its workloads again)."""
-        self.proc.wait()
+    def wait(self, limit: float) -> None:
+        """Until the process has ended and its lines are all passed on, or for ``limit`` seconds, after which it
+        is killed (its exit status does not matter: the caller runs its workloads again)."""
+        import subprocess
+
+        try:
+            self.proc.wait(timeout=limit)
+        except subprocess.TimeoutExpired:
+            self.stop()
         self.reader.join()
 
     def stop(self) -> None:
@@ -460,7 +467,7 @@ class _Lane:
         self.reader.join(timeout=5)
 
 
-_LOCK_ENV = "BIASEDMIN_COMPILE_LOCK"  # the lanes' lock file (set by warm_up for its child processes)
+_LOCK_ENV = "BIASEDMIN_COMPILE_LOCK"  # a lane's lock file (set by warm_up and compile_in_background)
 _PARENT_ENV = "BIASEDMIN_COMPILE_PARENT"  # the process that started a lane: the lane dies with it
 _LANE_CODE = "import sys; from biasedmin._warmup import _lane_main; _lane_main(sys.argv[1:])"
 
@@ -548,25 +555,27 @@ def _cached(kernel: Any) -> bool:
         return False
 
 
-def compile_in_background(part: str, probe: Any, lock: str | None = None) -> Any:
-    """Start ``biasedmin compile --only PART`` in a background process if ``probe`` (a kernel that part
-    uses) is not in the disk cache; returns the process (``wait()`` for it before the part runs) or None.
+def compile_in_background(part: str, probe: Any, lock: str | None) -> Any:
+    """Start the workloads whose titles start with ``part`` in a background process (a lane,
+    :func:`_lane_main`: it dies with this process) if ``probe`` (a kernel that part uses) is not in the disk cache
+    and ``lock`` (the caller's :func:`_locked_saves` lock: the caller compiles meanwhile too, and their saves take
+    turns) is one; returns the process (``wait()`` for it before the part runs) or None.
 
-    On a machine with a second core the part's kernels compile meanwhile, and the part then loads them. ``lock``:
-    the caller's :func:`_locked_saves` lock, where it compiles meanwhile too (its saves and the process's then
-    take turns).
+    On a machine with a second core the part's kernels compile meanwhile, and the part then loads them. Without a
+    lock (no fcntl, as on Windows) there is no background process: the part compiles its kernels itself.
     """
     import os
     import subprocess
     import sys
 
-    if _cached(probe) or (os.cpu_count() or 1) < 2 or os.environ.get("BIASEDMIN_NO_PREFETCH"):
+    titles = [t for t, _, _ in WORKLOADS if t.startswith(part)]
+    if (not titles or lock is None or _cached(probe) or (os.cpu_count() or 1) < 2
+            or os.environ.get("BIASEDMIN_NO_PREFETCH")):
         return None
     try:
-        env = {**os.environ, _LOCK_ENV: lock} if lock else None
-        return subprocess.Popen([sys.executable, "-m", "biasedmin", "compile", "--jobs", "1", "--only", part],
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=env)
+        env = {**os.environ, _LOCK_ENV: lock, _PARENT_ENV: str(os.getpid())}
+        return subprocess.Popen([sys.executable, "-c", _LANE_CODE, *titles], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     except OSError:
         return None
 
