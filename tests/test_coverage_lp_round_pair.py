@@ -31,6 +31,17 @@ def _first_cover(monkeypatch, free: np.ndarray, start: tuple[int, int]) -> tuple
     return nb, s, x
 
 
+def _floor_plan_cover(monkeypatch, seed: int) -> tuple:
+    """floor_plan(40, 56, seed)'s first re-solve (:func:`_first_cover`) from its first free cell: nb, the start's
+    R index, the cover and the cells' (row, col) in R order."""
+    free = bm.datasets.floor_plan(40, 56, seed=seed).free
+    start = tuple(int(v) for v in np.argwhere(free)[0])
+    free = LB._component(free, start)
+    nb, s, x = _first_cover(monkeypatch, free, start)
+    flat, _ = LB._neighbours(free)
+    return nb, s, x, np.stack(np.divmod(flat, free.shape[1]), axis=1)
+
+
 def _check_point(nb: np.ndarray, s: int, x: np.ndarray) -> None:
     """x integral, >= 0, every cell covered, each edge's uses equal at its two cells, an end at the start, the
     ends even and at least 2 (from the columns alone)."""
@@ -67,12 +78,7 @@ def test_paired_cover_is_a_point_and_each_pair_adds_its_price(monkeypatch, seed)
     # open 1.9k-cell floor plans (floor_plan(40, 56)): the first re-solve leaves 32 / 68 walk ends; the pairing
     # keeps a point of the program with fewer ends, and the walks' moves and quarter turns (counted on their cells)
     # are what the program's columns say, one move more per pair of neighbours at most
-    free = bm.datasets.floor_plan(40, 56, seed=seed).free
-    start = tuple(int(v) for v in np.argwhere(free)[0])
-    free = LB._component(free, start)
-    nb, s, x = _first_cover(monkeypatch, free, start)
-    flat, _ = LB._neighbours(free)
-    rc = np.stack(np.divmod(flat, free.shape[1]), axis=1)
+    nb, s, x, rc = _floor_plan_cover(monkeypatch, seed)
     y = LR.pair_ends(nb, x, s, MOVE, QUARTER)
     _check_point(nb, s, x)
     _check_point(nb, s, y)
@@ -178,12 +184,7 @@ def test_arena_meets_the_open_target_with_lp_rounding(shared_data):
 def test_detours_in_arrays_are_the_loops(monkeypatch, seed):
     # the merge's detours made in arrays: the same set as the loop over the guests' cells, on the first re-solve's
     # pieces (tens of walks and cycles) and on the cover with its ends paired
-    free = bm.datasets.floor_plan(40, 56, seed=seed).free
-    start = tuple(int(v) for v in np.argwhere(free)[0])
-    free = LB._component(free, start)
-    nb, s, x = _first_cover(monkeypatch, free, start)
-    flat, _ = LB._neighbours(free)
-    rc = np.stack(np.divmod(flat, free.shape[1]), axis=1)
+    nb, s, x, rc = _floor_plan_cover(monkeypatch, seed)
     made = 0
     for cover in (x, LR.pair_ends(nb, x, s, MOVE, QUARTER)):
         walks, cycles = LR.cover_pieces(nb, cover, s)

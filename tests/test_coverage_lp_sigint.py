@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 import pytest
+from helpers import alive, children
 from scipy.optimize import linprog
 
 import biasedmin as bm
@@ -29,35 +30,11 @@ from biasedmin.coverage.metrics import PlanTime
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the LP child process is Linux only")
 
 
-def _children(pid: int) -> list[int]:
-    """The processes whose parent is ``pid`` (from /proc)."""
-    out = []
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            try:
-                with open(f"/proc/{d}/stat") as f:
-                    stat = f.read()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                out.append(int(d))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    """``pid`` exists and is not a zombie."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 def _gone(pids: list[int], since: float, limit: float = 2.0) -> None:
     """Assert that the processes ``pids`` end within ``limit`` s of ``since`` (the signal)."""
-    while any(_alive(p) for p in pids) and time.monotonic() - since < limit:
+    while any(alive(p) for p in pids) and time.monotonic() - since < limit:
         time.sleep(0.01)
-    assert not any(_alive(p) for p in pids), f"child processes still running {limit} s after the signal: {pids}"
+    assert not any(alive(p) for p in pids), f"child processes still running {limit} s after the signal: {pids}"
 
 
 def _program(grid: bm.GridMap, start: tuple[int, int]) -> tuple:
@@ -114,7 +91,7 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
         t0 = time.monotonic()
         kids: list[int] = []
         while not kids and proc.poll() is None and time.monotonic() - t0 < 120:
-            kids = _children(proc.pid)
+            kids = children(proc.pid)
             time.sleep(0.005)
         assert kids, f"no child process appeared: {proc.communicate()}"
         seen = ""
@@ -122,8 +99,8 @@ def _interrupt(call: str, grid: str = _PLAN, setup: str = "", marker: str = "", 
             seen += proc.stdout.readline()
         time.sleep(wait)
         assert proc.poll() is None, "the call ended before the signal: make the map bigger"
-        kids = sorted(set(kids) | set(_children(proc.pid)))  # and those started since (lp_round's milp)
-        kids = sorted(set(kids) | {g for k in kids for g in _children(k)})  # their helpers (lp_round's split)
+        kids = sorted(set(kids) | set(children(proc.pid)))  # and those started since (lp_round's milp)
+        kids = sorted(set(kids) | {g for k in kids for g in children(k)})  # their helpers (lp_round's split)
         t1 = time.monotonic()
         proc.send_signal(sig)
         _gone(kids, t1, limit)  # before communicate(): an orphan would hold the output pipes open until it ends
@@ -147,7 +124,7 @@ def _raised_at_once(rc: int, out: str, seconds: float, kids: list, least_kids: i
     assert seconds < 1.0, f"{seconds:.2f} s from SIGINT to KeyboardInterrupt"
     time.sleep(0.05)
     assert len(kids) >= least_kids, kids
-    assert not any(_alive(k) for k in kids), f"child processes left: {kids}"
+    assert not any(alive(k) for k in kids), f"child processes left: {kids}"
 
 
 @linux
@@ -289,9 +266,9 @@ def test_job_errors_and_cancel():
         _lp_solve.Job(divmod, 1, 0).result()
     job = _lp_solve.Job(time.sleep, 30)
     pid = job.pid
-    assert pid is not None and _alive(pid)
+    assert pid is not None and alive(pid)
     job.cancel()
-    assert job.pid is None and not _alive(pid)
+    assert job.pid is None and not alive(pid)
     job = _lp_solve.Job(time.sleep, 30)
     os.kill(job.pid, signal.SIGKILL)  # killed from outside: an error, not a hang or a wrong answer
     with pytest.raises(RuntimeError, match="killed by SIGKILL"):
@@ -389,7 +366,7 @@ def test_ctrl_c_of_biasedmin_cover_takes_the_lp_grandchild_along(tmp_path):
     try:
         t0, lp = time.monotonic(), []
         while not lp and proc.poll() is None and time.monotonic() - t0 < 120:
-            lp = [g for c in _children(proc.pid) for g in _children(c)]
+            lp = [g for c in children(proc.pid) for g in children(c)]
             time.sleep(0.002)
         assert lp, f"no LP child appeared under the command: {proc.communicate()}"
         proc.send_signal(signal.SIGINT)

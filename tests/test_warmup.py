@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import alive, children
 
 import biasedmin as bm
 from biasedmin import _warmup as W
@@ -301,25 +302,8 @@ def test_a_hung_lane_is_killed_and_its_share_compiled_here(monkeypatch):
 
 def _tree(pid: int) -> list[int]:
     """The processes below ``pid`` (from /proc), children first."""
-    out = []
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            try:
-                with open(f"/proc/{d}/stat") as f:
-                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
-            except OSError:
-                continue
-            if ppid == pid:
-                out += [int(d), *_tree(int(d))]
-    return out
+    return [k for c in children(pid) for k in (c, *_tree(c))]
 
-
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc and PR_SET_PDEATHSIG: Linux")
@@ -347,9 +331,9 @@ def test_a_killed_compile_leaves_no_process_and_no_lock(tmp_path):
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=60) == 128 + signal.SIGTERM
         t1 = time.monotonic()
-        while any(_alive(k) for k in kids) and time.monotonic() - t1 < 10:
+        while any(alive(k) for k in kids) and time.monotonic() - t1 < 10:
             time.sleep(0.05)
-        assert not any(_alive(k) for k in kids), kids
+        assert not any(alive(k) for k in kids), kids
         left = [f for f in os.listdir(tempfile.gettempdir())
                 if any(f.startswith(f"biasedmin-compile-{k}-") for k in kids)]
         assert not left, left
@@ -376,13 +360,13 @@ def test_die_with_kills_a_process_when_its_parent_dies():
     proc = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True, env=_env())
     try:
         pid = int(proc.stdout.readline())
-        assert _alive(pid)
+        assert alive(pid)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
         t0 = time.monotonic()
-        while _alive(pid) and time.monotonic() - t0 < 5:
+        while alive(pid) and time.monotonic() - t0 < 5:
             time.sleep(0.02)
-        assert not _alive(pid)
+        assert not alive(pid)
     finally:
         proc.kill()
 

@@ -650,13 +650,10 @@ def _at(piece: list, closed: bool, i: int):
     return piece[i] if 0 <= i < len(piece) else None
 
 
-def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -> list:
-    """Every exchange (module docstring): (quarter turns added, 0, host, i, guest, j, reversed, None) with the host's
-    move i -> i + 1 and the guest's (closed) move j -> j + 1 (j in the guest's reversed order where reversed) on
-    opposite sides of a unit square, antiparallel; in the order of the host's moves, the sides (-1, 1), then the
-    guest's moves. In arrays (numpy): every move of every piece at once, the guests' found by their edge's key in
-    sorted order (arena: 0.57 -> 0.05 s a merge, load 5; the same joins as the loop over moves it replaces)."""
-    n = rc.shape[0]
+def _flat_pieces(pieces: list, closed: list) -> tuple:
+    """The pieces' cells in one array, for the merge's joins in arrays (:func:`_exchanges`, :func:`_detours`):
+    (cells, each one's piece, its position there, the pieces' lengths, which are closed, ``at(k, off)``: the cell
+    ``off`` positions on from flat index ``k``, cyclic where the piece is closed, -1 off an open one's end)."""
     lens = np.array([len(w) for w in pieces], dtype=np.int64)
     cl = np.array(closed, dtype=bool)
     starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
@@ -664,12 +661,30 @@ def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -
     owner = np.repeat(np.arange(lens.size), lens)
     pos = np.arange(allc.size) - starts[owner]
 
-    def at(k: np.ndarray, off: int) -> np.ndarray:  # the cell off positions on (cyclic where closed; -1 off an end)
+    def at(k: np.ndarray, off: int) -> np.ndarray:
         q = pos[k] + off
         m = lens[owner[k]]
         ok = cl[owner[k]] | ((q >= 0) & (q < m))
         return np.where(ok, allc[starts[owner[k]] + q % m], -1)
 
+    return allc, owner, pos, lens, cl, at
+
+
+def _turns_arrays(rc: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """:func:`_turns` of the moves x -> y -> z on arrays of cells (0 where x or z is -1, missing)."""
+    u, v = rc[y] - rc[x], rc[z] - rc[y]
+    dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+    return np.where((x < 0) | (z < 0), 0, np.where(dot == 1, 0, np.where(dot == -1, 2, 1)))
+
+
+def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -> list:
+    """Every exchange (module docstring): (quarter turns added, 0, host, i, guest, j, reversed, None) with the host's
+    move i -> i + 1 and the guest's (closed) move j -> j + 1 (j in the guest's reversed order where reversed) on
+    opposite sides of a unit square, antiparallel; in the order of the host's moves, the sides (-1, 1), then the
+    guest's moves. In arrays (numpy): every move of every piece at once, the guests' found by their edge's key in
+    sorted order (arena: 0.57 -> 0.05 s a merge, load 5; the same joins as the loop over moves it replaces)."""
+    n = rc.shape[0]
+    allc, owner, pos, lens, cl, at = _flat_pieces(pieces, closed)
     mv = np.nonzero(cl[owner] | (pos < lens[owner] - 1))[0]  # every move k -> k + 1 of every piece
     a, b = allc[mv], at(mv, 1)
     mv, a, b = mv[a != b], a[a != b], b[a != b]
@@ -706,10 +721,8 @@ def _exchanges(pieces: list, closed: list, rc: np.ndarray, lookup: np.ndarray) -
     qm, qp = np.where(rev, at(gk, 2), at(gk, -1)), np.where(rev, at(gk, -1), at(gk, 2))
     pm, pp = at(hk, -1), at(hk, 2)
 
-    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:  # _turns on arrays (-1: missing)
-        u, v = rc[y] - rc[x], rc[z] - rc[y]
-        dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
-        return np.where((x < 0) | (z < 0), 0, np.where(dot == 1, 0, np.where(dot == -1, 2, 1)))
+    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        return _turns_arrays(rc, x, y, z)
 
     old = turns(pm, ha, hb) + turns(ha, hb, pp) + turns(qm, c, d) + turns(c, d, qp)
     new = turns(pm, ha, d) + turns(ha, d, qp) + turns(qm, c, hb) + turns(c, hb, pp)
@@ -726,23 +739,10 @@ def _detours(pieces: list, closed: list, nb: np.ndarray, rc: np.ndarray) -> list
     4 neighbours at once, their positions in the other pieces found in the cells' sorted order (arena: 0.05 s of
     a merge's 0.075 in the loop over cells it replaces, which :func:`_detours_loop` keeps for the tests; the same
     set of joins, and the merge sorts them by a key that tells each apart)."""
-    lens = np.array([len(w) for w in pieces], dtype=np.int64)
-    cl = np.array(closed, dtype=bool)
-    starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
-    allc = np.concatenate([np.asarray(w, dtype=np.int64) for w in pieces])
-    owner = np.repeat(np.arange(lens.size), lens)
-    pos = np.arange(allc.size) - starts[owner]
+    allc, owner, pos, _, cl, at = _flat_pieces(pieces, closed)
 
-    def at(k: np.ndarray, off: int) -> np.ndarray:  # the cell off positions on (cyclic where closed; -1 off an end)
-        q = pos[k] + off
-        m = lens[owner[k]]
-        ok = cl[owner[k]] | ((q >= 0) & (q < m))
-        return np.where(ok, allc[starts[owner[k]] + q % m], -1)
-
-    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:  # _turns on arrays (-1: missing)
-        u, v = rc[y] - rc[x], rc[z] - rc[y]
-        dot = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
-        return np.where((x < 0) | (z < 0), 0, np.where(dot == 1, 0, np.where(dot == -1, 2, 1)))
+    def turns(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        return _turns_arrays(rc, x, y, z)
 
     order = np.argsort(allc, kind="stable")
     sorted_c = allc[order]
