@@ -382,13 +382,19 @@ def test_ctrl_c_of_biasedmin_cover_takes_the_lp_grandchild_along(tmp_path):
 # lp_round's integer step (its LP and HiGHS's integer re-solves through highspy) runs in a child too: the script
 # says when each re-solve starts (printed by the child, which shares the script's stdout); on the small-room plan
 # the repairs after the second one take ~10 s here
+# the integer step's HiGHS runs announced; after the second the step stays busy (its solves alone, since session
+# 20's end pairing, can end before the signal: the test then saw the call return)
 _MILP = """
+import time
 from biasedmin.coverage import lp_round as LR
 mip, calls = LR._sub_mip, []
 def said(*args, **kwargs):
     calls.append(1)
     print("milp", len(calls), flush=True)
-    return mip(*args, **kwargs)
+    got = mip(*args, **kwargs)
+    if len(calls) == 2:
+        time.sleep(30)
+    return got
 LR._sub_mip = said
 """
 
