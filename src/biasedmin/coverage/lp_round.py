@@ -391,22 +391,28 @@ def _integer_cover(nb: np.ndarray, s: int, move: float, quarter: float, nodes: i
     return x, *_repair(nb, xi, c, a, rlo, rhi, is_end, cell, REPAIR_PRICE * pen, status)
 
 
+def _pass_table() -> tuple[np.ndarray, np.ndarray]:
+    """[a, b]: the kind (:data:`.lp_bound.PASSES`' index) and the quarter turns of a pass through edges a and b."""
+    kind, turns = np.full((4, 4), -1, dtype=np.int64), np.zeros((4, 4), dtype=np.int64)
+    for k, (a, b, t) in enumerate(LB.PASSES):
+        kind[a, b] = kind[b, a] = k
+        turns[a, b] = turns[b, a] = t
+    return kind, turns
+
+
+_PASS_KIND, _PASS_TURNS = _pass_table()
+
+
 def _pass_columns(nb: np.ndarray) -> np.ndarray:
     """(14, n) the column of each pass kind (:data:`.lp_bound.PASSES`' order, 0-9) and of each end (10 + its
     direction) at each cell (-1: the cell has no such column), from :func:`.lp_bound._columns`."""
     cell, d1, d2, _ = LB._columns(nb)
     kind = np.full((4, 5), -1, dtype=np.int64)  # [d1, d2 + 1]: the kind of the pass (or end, d2 = -1)
-    for k, (a, b, _) in enumerate(LB.PASSES):
-        kind[a, b + 1] = kind[b, a + 1] = k
+    kind[:, 1:] = _PASS_KIND
     kind[np.arange(4), 0] = 10 + np.arange(4)
     out = np.full((14, nb.shape[0]), -1, dtype=np.int64)
     out[kind[d1, d2 + 1], cell] = np.arange(cell.size)
     return out
-
-
-def _quarters(a: int, b: int) -> int:
-    """Quarter turns of a pass through edges ``a`` and ``b`` (0 straight, 1 an L, 2 back the same edge)."""
-    return 2 if a == b else (0 if (a - b) % 4 == 2 else 1)
 
 
 def pair_ends(nb: np.ndarray, x: np.ndarray, s: int, move: float, quarter: float) -> np.ndarray:
@@ -463,11 +469,12 @@ def pair_ends(nb: np.ndarray, x: np.ndarray, s: int, move: float, quarter: float
             continue
         for k in at[u]:
             if k > i and k != keep:
-                cands.append((quarter * _quarters(du, units[k][1]), i, k, -1))
+                cands.append((quarter * int(_PASS_TURNS[du, units[k][1]]), i, k, -1))
         for d in range(4):
             for k in at.get(int(nb[u, d]), ()):
                 if k > i and k != keep:
-                    cands.append((move + quarter * (_quarters(du, d) + _quarters(units[k][1], _OPP[d])), i, k, d))
+                    turns = int(_PASS_TURNS[du, d] + _PASS_TURNS[units[k][1], _OPP[d]])
+                    cands.append((move + quarter * turns, i, k, d))
     cands.sort()
     done = np.zeros(len(units), bool)
     for _, i, k, d in cands:
@@ -478,19 +485,11 @@ def pair_ends(nb: np.ndarray, x: np.ndarray, s: int, move: float, quarter: float
         x[col[10 + du, u]] -= 1
         x[col[10 + dv, v]] -= 1
         if d < 0:
-            x[_pass_col(col, u, du, dv)] += 1
+            x[col[_PASS_KIND[du, dv], u]] += 1
         else:
-            x[_pass_col(col, u, du, d)] += 1
-            x[_pass_col(col, v, dv, _OPP[d])] += 1
+            x[col[_PASS_KIND[du, d], u]] += 1
+            x[col[_PASS_KIND[dv, _OPP[d]], v]] += 1
     return x
-
-
-def _pass_col(col: np.ndarray, u: int, a: int, b: int) -> int:
-    """The column of cell ``u``'s pass through edges ``a`` and ``b`` (``col``: :func:`_pass_columns`)."""
-    for k, (p, r, _) in enumerate(LB.PASSES):
-        if {p, r} == {a, b}:
-            return int(col[k, u])
-    raise AssertionError(f"no pass through edges {a}, {b} (a bug)")
 
 
 def _repair(nb: np.ndarray, xi: np.ndarray, c: np.ndarray, a: sp.csc_matrix, rlo: np.ndarray, rhi: np.ndarray,
