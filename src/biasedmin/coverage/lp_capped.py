@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from .._sigint import guard
+from .._validation import positive
 from ..errors import ConvergenceError, ParameterError
 from . import lp_bound as LB
 from .metrics import PlanTime
@@ -134,7 +135,6 @@ def capped_walk(grid: Any, start: Any, max_overlap: float = 0.05, speed: float =
     biasedmin.ParameterError
         Not a 2-D GridMap; a bad cap, speed, turn rate, price, end cost or config.
     """
-    from .._validation import positive
     from .config import CoverageConfig
 
     if max_overlap is None:  # lp_bound's check lets None through (its "no cap"): here a cap is the point
@@ -215,27 +215,23 @@ def _polished(comp: np.ndarray, raw: np.ndarray, true: PlanTime, cfg: Any, price
 
 def _prices(values: Any, name: str) -> tuple:
     """A non-empty tuple of finite prices > 0, else a ParameterError naming ``name``."""
-    from .._validation import positive
-
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
-        raise ParameterError(f"{name} must be a non-empty sequence of numbers > 0, got {values!r}")
-    values = tuple(values)  # once: an iterator read twice would come back empty the second time
-    if not values:
-        raise ParameterError(f"{name} must be a non-empty sequence of numbers > 0, got {values!r}")
-    if any(isinstance(v, bool) for v in values):
-        raise ParameterError(f"{name} must hold numbers > 0, not booleans, got {values!r}")
-    return tuple(positive(v, name) for v in values)
+    return _numbers(values, name, "numbers > 0", lambda v: positive(v, name))
 
 
 def _end_costs(values: Any) -> tuple:
     """A non-empty tuple of end costs (None or a finite number >= 0), else a ParameterError."""
-    from .._validation import positive
+    return _numbers(values, "end_costs", "numbers >= 0 or None",
+                    lambda v: None if v is None else positive(v, "end_costs", allow_zero=True))
 
+
+def _numbers(values: Any, name: str, what: str, check: Any) -> tuple:
+    """``values`` as a non-empty tuple (read once: an iterator read twice would come back empty), no booleans,
+    each through ``check``; else a ParameterError naming ``name`` and saying ``what`` it must hold."""
     if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
-        raise ParameterError(f"end_costs must be a non-empty sequence of numbers >= 0 or None, got {values!r}")
-    values = tuple(values)  # once, as in _prices
+        raise ParameterError(f"{name} must be a non-empty sequence of {what}, got {values!r}")
+    values = tuple(values)
     if not values:
-        raise ParameterError(f"end_costs must be a non-empty sequence of numbers >= 0 or None, got {values!r}")
+        raise ParameterError(f"{name} must be a non-empty sequence of {what}, got {values!r}")
     if any(isinstance(v, bool) for v in values):
-        raise ParameterError(f"end_costs must hold numbers >= 0 or None, not booleans, got {values!r}")
-    return tuple(None if v is None else positive(v, "end_costs", allow_zero=True) for v in values)
+        raise ParameterError(f"{name} must hold {what}, not booleans, got {values!r}")
+    return tuple(check(v) for v in values)
